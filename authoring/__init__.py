@@ -1,0 +1,1 @@
+"""Authoring toolkit for installers and venue managers: the Textual TUI, marker sheets, GeoJSON."""

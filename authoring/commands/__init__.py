@@ -1,0 +1,1 @@
+"""Authoring commands, imported lazily by :mod:`runtime.cli`."""

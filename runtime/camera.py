@@ -1,0 +1,130 @@
+"""Pinhole camera looking at the floor: the pitch homography shared by the simulator and vision.
+
+Frames. The *floor frame* of the phone has its origin at the camera's floor point (straight below
+the camera), ``right`` along device +x projected on the floor, ``fwd`` along device +y projected
+on the floor (the walking direction), z up. The camera is at height ``h`` above that origin.
+
+The phone is held screen up and pitched by ``theta`` (top edge raised) and rolled by ``phi``
+(about device y). With ``R = Rx(theta) @ Ry(phi)`` the device axes in the floor frame are the
+columns of R. The rear camera looks along device -z; OpenCV camera axes are
+``x_c = +x_dev`` (image u), ``y_c = -y_dev`` (image v grows towards device -y) and
+``z_c = -z_dev``, i.e. ``C = R @ diag(1, -1, -1)``. A floor point ``P = (right, fwd, 0)`` maps to
+
+    p_c = C^T (P - (0, 0, h)),      (u, v) = (fx * x_c / z_c + cx, fy * y_c / z_c + cy)
+
+which on the plane z = 0 is the homography ``H = K [C^T e1, C^T e2, -h C^T e3]``. For pitch 0 the
+camera looks straight down and the walking direction is the top of the image.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+__all__ = ["CameraModel", "DEFAULT_CAMERA"]
+
+
+@dataclass(frozen=True, slots=True)
+class CameraModel:
+    """Intrinsics plus the phone's nominal height and pitch.
+
+    Attributes:
+        width, height: image size [px].
+        fx, fy, cx, cy: pinhole intrinsics [px].
+        height_m: camera height above the floor [m].
+        pitch_deg: tilt of the phone's top edge above horizontal [deg] (0 = flat, looking down).
+    """
+
+    width: int = 192
+    height: int = 144
+    fx: float = 150.0
+    fy: float = 150.0
+    cx: float = 95.5
+    cy: float = 71.5
+    height_m: float = 1.1
+    pitch_deg: float = 20.0
+
+    # ------------------------------------------------------------------ construction
+
+    def scaled(self, width: int, height: int) -> "CameraModel":
+        """The same camera at another image size (intrinsics scaled, pose kept)."""
+        sx, sy = width / self.width, height / self.height
+        return replace(
+            self,
+            width=int(width),
+            height=int(height),
+            fx=self.fx * sx,
+            fy=self.fy * sy,
+            cx=(self.cx + 0.5) * sx - 0.5,
+            cy=(self.cy + 0.5) * sy - 0.5,
+        )
+
+    def with_pose(self, *, height_m: float | None = None, pitch_deg: float | None = None) -> "CameraModel":
+        """The same intrinsics held at another height or pitch."""
+        return replace(
+            self,
+            height_m=self.height_m if height_m is None else float(height_m),
+            pitch_deg=self.pitch_deg if pitch_deg is None else float(pitch_deg),
+        )
+
+    @property
+    def K(self) -> np.ndarray:
+        """3x3 intrinsic matrix."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    # ------------------------------------------------------------------ geometry
+
+    def camera_axes(self, pitch_rad: float | None = None, roll_rad: float = 0.0) -> np.ndarray:
+        """Columns: OpenCV camera axes (x_c, y_c, z_c) expressed in the floor frame."""
+        th = math.radians(self.pitch_deg) if pitch_rad is None else pitch_rad
+        c, s = math.cos(th), math.sin(th)
+        rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+        ry = np.array([[cr, 0.0, sr], [0.0, 1.0, 0.0], [-sr, 0.0, cr]])
+        return rx @ ry @ np.diag([1.0, -1.0, -1.0])
+
+    def floor_to_pixel(
+        self, pitch_rad: float | None = None, roll_rad: float = 0.0, height_m: float | None = None
+    ) -> np.ndarray:
+        """Homography H (3x3) taking floor (right_m, fwd_m, 1) to pixel (u, v, 1) up to scale."""
+        h = self.height_m if height_m is None else height_m
+        ct = self.camera_axes(pitch_rad, roll_rad).T
+        m = np.column_stack([ct[:, 0], ct[:, 1], -h * ct[:, 2]])
+        return self.K @ m
+
+    def pixel_to_floor(
+        self, pitch_rad: float | None = None, roll_rad: float = 0.0, height_m: float | None = None
+    ) -> np.ndarray:
+        """Inverse homography: pixel (u, v, 1) to floor (right_m, fwd_m, 1) up to scale."""
+        return np.linalg.inv(self.floor_to_pixel(pitch_rad, roll_rad, height_m))
+
+    def project(self, right_m: np.ndarray, fwd_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Project floor points with the nominal pose.
+
+        Returns:
+            (u, v, in_front): pixel coordinates and a mask of points in front of the camera.
+        """
+        p = self.floor_to_pixel() @ np.vstack([np.ravel(right_m), np.ravel(fwd_m), np.ones(np.size(right_m))])
+        w = p[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return p[0] / w, p[1] / w, w > 1e-9
+
+    def unproject(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Floor points (right_m, fwd_m) seen at pixels (u, v), and a mask of rays that hit the floor."""
+        p = self.pixel_to_floor() @ np.vstack([np.ravel(u), np.ravel(v), np.ones(np.size(u))])
+        w = p[2]
+        # a ray hits the floor when its direction has a negative z component in the floor frame
+        rays = self.camera_axes() @ (np.linalg.inv(self.K) @ np.vstack([np.ravel(u), np.ravel(v), np.ones(np.size(u))]))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return p[0] / w, p[1] / w, rays[2] < -1e-9
+
+    def metres_per_pixel_at(self, fwd_m: float) -> float:
+        """Approximate floor size of one pixel at ``fwd_m`` ahead on the centre line [m/px]."""
+        u0, v0, _ = self.project(np.array([0.0]), np.array([fwd_m]))
+        u1, _, _ = self.project(np.array([0.01]), np.array([fwd_m]))
+        return 0.01 / max(abs(float(u1[0] - u0[0])), 1e-9)
+
+
+DEFAULT_CAMERA = CameraModel()

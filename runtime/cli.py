@@ -1,0 +1,80 @@
+"""The ``arianna`` command line: one dispatcher, one module per command, imported lazily.
+
+Each command module exposes ``add_arguments(parser)`` and ``run(args) -> int``. Authoring commands
+live in :mod:`authoring.commands` and are imported only when called, so ``import runtime`` never
+loads Textual. Exit codes: 0 ok, 1 the work ran and found problems, 2 bad usage or unreadable input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from runtime.errors import AriannaError
+
+__all__ = ["COMMANDS", "main", "build_parser"]
+
+#: command name -> (module, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("runtime.commands.demo", "simulate a walk in the bundled demo venue and navigate it end to end"),
+    "validate": ("runtime.commands.validate", "every problem of a venue, with file, line, element id and message"),
+    "info": ("runtime.commands.info", "counts, tape length, bounding box and destinations of a venue"),
+    "route": ("runtime.commands.route", "the route between two places and the instructions that would be spoken"),
+    "simulate": ("runtime.commands.simulate", "write a synthetic recording (camera + IMU + truth) of a walk"),
+    "import": ("runtime.commands.import_cmd", "turn a real phone export into a recording"),
+    "navigate": ("runtime.commands.navigate", "run the runtime on a recording and print guidance events"),
+    "vision": ("runtime.commands.vision", "run the vision stage on an image, a video or a recording"),
+    "steps": ("runtime.commands.steps", "run step detection on an IMU file or recording"),
+    "eval": ("runtime.commands.eval_cmd", "the paper's experiments: PDR-only against the fused tracker"),
+    "bench": ("runtime.commands.bench", "per-stage cost and real-time factor"),
+    "author": ("authoring.commands.author", "the authoring TUI (creates the venue if it does not exist)"),
+    "markers": ("authoring.commands.markers", "printable marker sheets (PNG or PDF) at true size"),
+    "export": ("authoring.commands.export", "export a venue as GeoJSON"),
+    "import-geojson": ("authoring.commands.import_geojson", "start a venue from a GeoJSON file"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse exits 2 on bad usage, as the design wants
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser; with ``command``, only that sub-command's module is imported."""
+    parser = _Parser(prog="arianna", description="ARIANNA venue toolkit and navigation runtime.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == command:
+            importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command is not None and command not in COMMANDS:
+        command = None
+    try:
+        parser = build_parser(command)
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        module = importlib.import_module(COMMANDS[args.command][0])
+        return int(module.run(args) or 0)
+    except AriannaError as exc:
+        print(f"arianna: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("arianna: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

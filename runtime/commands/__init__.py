@@ -1,0 +1,1 @@
+"""One module per ``arianna`` command (see :mod:`runtime.cli`)."""

@@ -1,0 +1,85 @@
+"""Atomic file writes: temp file in the same folder, fsync, rename; optional ``.bak`` of the old file.
+
+Every writer in the project goes through here, so that a crash or a kill at any moment leaves
+either the old file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_replace_dir"]
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically.
+
+    Args:
+        path: destination file; its folder is created if missing.
+        data: the complete new content.
+        backup: keep the previous version as ``<path>.bak`` (itself replaced atomically).
+
+    Returns:
+        The destination path.
+    """
+    dest = Path(path)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    tmp = Path(tmp_name)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        if backup and dest.exists():
+            bak = dest.with_name(dest.name + ".bak")
+            fd2, tmp_bak = tempfile.mkstemp(prefix=f".{bak.name}.", suffix=".tmp", dir=dest.parent)
+            os.close(fd2)
+            shutil.copy2(dest, tmp_bak)
+            os.replace(tmp_bak, bak)
+        os.replace(tmp, dest)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(dest.parent)
+    return dest
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, *, backup: bool = False) -> Path:
+    """UTF-8 text version of :func:`atomic_write_bytes`."""
+    return atomic_write_bytes(path, text.encode("utf-8"), backup=backup)
+
+
+def atomic_replace_dir(staging: str | os.PathLike, dest: str | os.PathLike) -> Path:
+    """Move a fully written ``staging`` folder into place as ``dest``.
+
+    An existing ``dest`` is renamed aside first and removed only after the new one is in place,
+    so an interruption leaves either the old folder or the new one (plus a ``.old`` folder).
+    """
+    staging, dest = Path(staging), Path(dest)
+    old = dest.with_name(dest.name + ".old")
+    if old.exists():
+        shutil.rmtree(old)
+    if dest.exists():
+        os.replace(dest, old)
+    os.replace(staging, dest)
+    _fsync_dir(dest.parent)
+    if old.exists():
+        shutil.rmtree(old)
+    return dest

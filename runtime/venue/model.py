@@ -1,0 +1,204 @@
+"""The venue model: frozen, typed values built by the loader from ``venues/<id>/venue.yaml``.
+
+Coordinates are metres in the venue frame (x right/east, y up/north). Headings and orientations
+are stored as installers write them, in degrees CCW from +x; the runtime converts to radians.
+Geometry (shapely lines, the networkx graph) is derived in :mod:`runtime.venue.graph`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "TAPE_COLORS",
+    "NODE_KINDS",
+    "LANDMARK_KINDS",
+    "POI_SIDES",
+    "GeoRef",
+    "TapeStyle",
+    "Node",
+    "EdgeMessages",
+    "Edge",
+    "Landmark",
+    "Poi",
+    "Venue",
+]
+
+#: Tape colors the vision stage knows HSV ranges for.
+TAPE_COLORS = ("blue", "yellow", "red", "green", "white", "orange", "magenta", "black")
+NODE_KINDS = ("junction", "end", "corner")
+LANDMARK_KINDS = ("aruco", "qr")
+POI_SIDES = ("left", "right", "ahead")
+ENVIRONMENTS = ("indoor", "outdoor")
+
+
+@dataclass(frozen=True, slots=True)
+class GeoRef:
+    """Geo-reference of the venue origin.
+
+    Attributes:
+        lat_deg, lon_deg: WGS84 latitude/longitude of the venue origin (0, 0) [deg].
+        bearing_deg: compass bearing of the venue +y axis, clockwise from true north [deg].
+    """
+
+    lat_deg: float
+    lon_deg: float
+    bearing_deg: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TapeStyle:
+    """Tape defaults: walking an edge from->to, ``left_color`` is on the left."""
+
+    left_color: str = "blue"
+    right_color: str = "yellow"
+    band_width_m: float = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Node:
+    """A junction, corner or end of the tape graph."""
+
+    id: str
+    x_m: float
+    y_m: float
+    kind: str = "junction"
+    name: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class EdgeMessages:
+    """Spoken messages when entering an edge: ``forward`` from its from-node, ``backward`` from its to-node."""
+
+    forward: str = ""
+    backward: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Edge:
+    """A tape segment between two nodes, optionally bent through intermediate points.
+
+    Attributes:
+        points: intermediate (x_m, y_m) vertices between the from and to nodes.
+        colors: (left, right) override of the venue's tape colors for from->to, or None.
+        bidirectional: False means the tape may only be walked from->to.
+        environment: "indoor" or "outdoor".
+    """
+
+    id: str
+    from_node: str
+    to_node: str
+    points: tuple[tuple[float, float], ...] = ()
+    colors: tuple[str, str] | None = None
+    bidirectional: bool = True
+    environment: str = "indoor"
+    surface: str = ""
+    messages: EdgeMessages = field(default_factory=EdgeMessages)
+
+
+@dataclass(frozen=True, slots=True)
+class Landmark:
+    """A floor marker at surveyed coordinates.
+
+    Attributes:
+        kind: "aruco" or "qr".
+        dictionary: OpenCV ArUco dictionary name (e.g. "DICT_4X4_50"); "" for QR.
+        marker_id: ArUco id; -1 for QR.
+        payload: QR payload text; "" for ArUco.
+        x_m, y_m: marker centre [m].
+        orientation_deg: direction of the printed marker's top edge, CCW from +x [deg].
+        size_m: printed side length of the marker (black border included) [m].
+        text: what is spoken when it is read.
+    """
+
+    id: str
+    kind: str
+    x_m: float
+    y_m: float
+    orientation_deg: float = 90.0
+    size_m: float = 0.15
+    dictionary: str = ""
+    marker_id: int = -1
+    payload: str = ""
+    text: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Poi:
+    """A point of interest.
+
+    Position is either ``(x_m, y_m)`` or ``edge`` + ``offset_m`` along it from its from-node; the
+    loader always fills ``x_m, y_m`` (from the edge when given that way).
+
+    Attributes:
+        side: where it is for a walker on the tape: "left", "right" or "ahead".
+        radius_m: announce radius [m].
+        destination: True when users can choose it as a destination.
+    """
+
+    id: str
+    name: str
+    x_m: float
+    y_m: float
+    description: str = ""
+    edge: str = ""
+    offset_m: float | None = None
+    side: str = "ahead"
+    radius_m: float = 4.0
+    category: str = ""
+    destination: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Venue:
+    """A whole venue. ``lines`` maps element ids (and key paths) to their YAML line numbers."""
+
+    id: str
+    name: str
+    description: str = ""
+    geo: GeoRef | None = None
+    tape: TapeStyle = field(default_factory=TapeStyle)
+    nodes: tuple[Node, ...] = ()
+    edges: tuple[Edge, ...] = ()
+    landmarks: tuple[Landmark, ...] = ()
+    pois: tuple[Poi, ...] = ()
+    source: str = field(default="", compare=False)
+    lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
+
+    # small lookups used everywhere; the graph module holds the geometry
+    def node(self, node_id: str) -> Node:
+        """The node with this id (KeyError if absent)."""
+        for n in self.nodes:
+            if n.id == node_id:
+                return n
+        raise KeyError(node_id)
+
+    def edge(self, edge_id: str) -> Edge:
+        """The edge with this id (KeyError if absent)."""
+        for e in self.edges:
+            if e.id == edge_id:
+                return e
+        raise KeyError(edge_id)
+
+    def landmark(self, landmark_id: str) -> Landmark:
+        """The landmark with this id (KeyError if absent)."""
+        for lm in self.landmarks:
+            if lm.id == landmark_id:
+                return lm
+        raise KeyError(landmark_id)
+
+    def poi(self, poi_id: str) -> Poi:
+        """The POI with this id (KeyError if absent)."""
+        for p in self.pois:
+            if p.id == poi_id:
+                return p
+        raise KeyError(poi_id)
+
+    def edge_colors(self, edge: Edge) -> tuple[str, str]:
+        """(left, right) colors walking ``edge`` from->to."""
+        return edge.colors or (self.tape.left_color, self.tape.right_color)
+
+    @property
+    def destinations(self) -> tuple[Poi, ...]:
+        """POIs users can choose as destinations."""
+        return tuple(p for p in self.pois if p.destination)
