@@ -1,0 +1,82 @@
+"""Atomic writes survive a real process being killed mid-write (SIGKILL at random moments)."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from runtime.fsio import atomic_replace_dir, atomic_write_bytes, atomic_write_text
+
+WRITER = r"""
+import sys, hashlib
+from runtime.fsio import atomic_write_bytes
+path = sys.argv[1]
+i = 0
+while True:
+    i += 1
+    body = (b"%08d" % i) * 400_000          # ~3 MB, each version distinct
+    atomic_write_bytes(path, hashlib.sha256(body).hexdigest().encode() + b"\n" + body, backup=True)
+    print(i, flush=True)
+"""
+
+
+def _intact(path: Path) -> bool:
+    data = path.read_bytes()
+    digest, _, body = data.partition(b"\n")
+    return hashlib.sha256(body).hexdigest().encode() == digest
+
+
+def test_killed_writer_never_leaves_a_half_written_file(tmp_path: Path) -> None:
+    target = tmp_path / "venue.yaml"
+    rng = np.random.default_rng(7)
+    for _ in range(6):
+        proc = subprocess.Popen([sys.executable, "-c", WRITER, str(target)], stdout=subprocess.PIPE)
+        assert proc.stdout is not None
+        proc.stdout.readline()  # at least one complete version exists
+        time.sleep(float(rng.uniform(0.0, 0.3)))
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        assert _intact(target), "the destination must hold a complete version after a kill"
+        bak = target.with_name("venue.yaml.bak")
+        if bak.exists():
+            assert _intact(bak)
+
+
+def test_backup_keeps_previous_version(tmp_path: Path) -> None:
+    p = tmp_path / "a.txt"
+    atomic_write_text(p, "one")
+    atomic_write_text(p, "two", backup=True)
+    assert p.read_text() == "two"
+    assert (tmp_path / "a.txt.bak").read_text() == "one"
+    assert not [f for f in tmp_path.iterdir() if f.name.endswith(".tmp")]
+
+
+def test_failed_write_leaves_old_file_and_no_temp(tmp_path: Path) -> None:
+    p = tmp_path / "a.txt"
+    atomic_write_text(p, "old")
+
+    try:
+        atomic_write_bytes(p, None)  # type: ignore[arg-type]  # write() raises TypeError
+    except TypeError:
+        pass
+    assert p.read_text() == "old"
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["a.txt"]
+
+
+def test_replace_dir_swaps_whole_folder(tmp_path: Path) -> None:
+    dest = tmp_path / "rec"
+    dest.mkdir()
+    (dest / "old.txt").write_text("old")
+    staging = tmp_path / ".rec.staging"
+    staging.mkdir()
+    (staging / "new.txt").write_text("new")
+    atomic_replace_dir(staging, dest)
+    assert sorted(f.name for f in dest.iterdir()) == ["new.txt"]
+    assert not staging.exists() and not (tmp_path / "rec.old").exists()
