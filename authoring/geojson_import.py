@@ -1,0 +1,278 @@
+"""Start a venue from GeoJSON drawn in QGIS or geojson.io (or exported by :mod:`authoring.geojson`).
+
+* **LineStrings** (and each part of a MultiLineString) become tapes; intermediate vertices are
+  kept as edge points. Lines are cut where another line crosses them or ends on them (within
+  ``tolerance_m``); the cut pieces' ends within ``tolerance_m`` of each other become one node:
+  ``end`` when one tape ends there, ``corner`` for two, ``junction`` for three or more.
+* **Points** with ``kind`` = ``aruco``/``qr`` become landmarks at their surveyed coordinates,
+  ``poi`` a POI snapped onto the nearest tape (``name`` required), ``node`` names the node it
+  lies on (id, node_kind, name). Points without ``kind`` are skipped.
+* **Frame**: the ``arianna`` member's ``frame`` (``local-metres`` or ``WGS84``) and ``geo``; plain
+  GeoJSON is WGS84 (RFC 7946): the origin becomes the south-west corner of the data, +y north.
+
+Every problem is collected (feature index, id, what is wrong) before one :class:`GeoJsonError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+from shapely.geometry import LineString, Point
+from shapely.ops import substring
+
+from authoring.errors import EditError, GeoJsonError
+from authoring.geojson import LocalFrame
+from authoring.model import edits
+from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, TAPE_COLORS, Edge, EdgeMessages, GeoRef, Landmark, Node, Venue
+
+__all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
+
+SNAP_TOLERANCE_M = 0.25  # [m] line ends and crossings closer than this are one node
+MAX_PROBLEMS_SHOWN = 12  # [problems] listed in one error message
+
+
+def _fail(problems: list[str], source: str) -> None:
+    shown = "\n  ".join(problems[:MAX_PROBLEMS_SHOWN])
+    more = f"\n  ... and {len(problems) - MAX_PROBLEMS_SHOWN} more" if len(problems) > MAX_PROBLEMS_SHOWN else ""
+    raise GeoJsonError(f"{len(problems)} problem(s) in the GeoJSON:\n  {shown}{more}", where=source, hint="fix the features named above and import again")
+
+
+def _features(data: dict[str, Any], problems: list[str]) -> list[dict[str, Any]]:
+    kind = data.get("type")
+    if kind == "Feature":
+        return [data]
+    if kind != "FeatureCollection" or not isinstance(data.get("features"), list):
+        problems.append(f"top-level type is {kind!r}, expected a FeatureCollection with a 'features' list")
+        return []
+    return data["features"]
+
+
+def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: list[str]) -> tuple[LocalFrame | None, GeoRef | None]:
+    meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
+    if meta.get("frame") == "local-metres":
+        return None, None
+    geo = meta.get("geo")
+    if isinstance(geo, dict):
+        try:
+            ref = GeoRef(float(geo["lat_deg"]), float(geo["lon_deg"]), float(geo.get("bearing_deg", 0.0)))
+            return LocalFrame(ref), ref
+        except (KeyError, TypeError, ValueError):
+            problems.append("'arianna.geo' needs numeric lat_deg, lon_deg (and bearing_deg)")
+    bad = [(lon, lat) for lon, lat in coords if not (-180 <= lon <= 180 and -90 <= lat <= 90)]
+    if bad:
+        problems.append(f"coordinate {list(bad[0])} is not WGS84 [lon, lat]; if these are metres, add \"arianna\": {{\"frame\": \"local-metres\"}}")
+        return None, None
+    if not coords:
+        return None, None
+    ref = GeoRef(round(min(c[1] for c in coords), 7), round(min(c[0] for c in coords), 7), 0.0)
+    return LocalFrame(ref), ref
+
+
+def _positions(value: Any) -> list[tuple[float, float]] | None:
+    if not isinstance(value, list):
+        return None
+    out = []
+    for pos in value:
+        if not (isinstance(pos, list) and len(pos) >= 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in pos[:2])):
+            return None
+        if not all(math.isfinite(c) for c in pos[:2]):
+            return None
+        out.append((float(pos[0]), float(pos[1])))
+    return out
+
+
+def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tuple[int, dict, list]], list[tuple[int, dict, tuple]]]:
+    """Split features into (index, properties, line coords) and (index, properties, point)."""
+    lines, points = [], []
+    for i, f in enumerate(features):
+        where = f"feature {i}"
+        if not isinstance(f, dict) or f.get("type") != "Feature" or not isinstance(f.get("geometry"), dict):
+            problems.append(f"{where}: not a Feature with a geometry")
+            continue
+        props = f.get("properties") if isinstance(f.get("properties"), dict) else {}
+        where += f" ({props['id']})" if "id" in props else ""
+        geom = f["geometry"]
+        gtype, coords = geom.get("type"), geom.get("coordinates")
+        if gtype == "LineString":
+            parts = [coords]
+        elif gtype == "MultiLineString" and isinstance(coords, list):
+            parts = coords
+        elif gtype == "Point":
+            pos = _positions([coords])
+            if pos is None:
+                problems.append(f"{where}: Point coordinates must be [x, y] numbers")
+            else:
+                points.append((i, props, pos[0]))
+            continue
+        else:
+            problems.append(f"{where}: geometry {gtype!r} is not used (only LineString, MultiLineString and Point)")
+            continue
+        for part in parts:
+            pos = _positions(part)
+            if pos is None or len(pos) < 2:
+                problems.append(f"{where}: a LineString needs at least two [x, y] positions")
+            else:
+                lines.append((i, props, pos))
+    return lines, points
+
+
+def _cut_offsets(k: int, lines: list[LineString], tol: float) -> list[float]:
+    """Offsets along line ``k`` where another line crosses it or ends on it."""
+    line = lines[k]
+    offsets = []
+    for j, other in enumerate(lines):
+        if j == k:
+            continue
+        hits = [Point(other.coords[0]), Point(other.coords[-1])]
+        hits = [p for p in hits if line.distance(p) <= tol]
+        inter = line.intersection(other)
+        hits += [g for g in getattr(inter, "geoms", [inter]) if isinstance(g, Point)]
+        for p in hits:
+            d = float(line.project(p))
+            if tol < d < line.length - tol:
+                offsets.append(d)
+    offsets.sort()
+    merged: list[float] = []
+    for d in offsets:
+        if not merged or d - merged[-1] > tol:
+            merged.append(d)
+    return merged
+
+
+def _pieces(lines: list[LineString], tol: float) -> list[tuple[int, LineString]]:
+    out = []
+    for k, line in enumerate(lines):
+        cuts = [0.0, *_cut_offsets(k, lines, tol), line.length]
+        out.extend((k, substring(line, a, b)) for a, b in zip(cuts, cuts[1:]))
+    return out
+
+
+def _node_for(nodes: list[list], x: float, y: float, tol: float) -> int:
+    for k, (nx_, ny_, _deg) in enumerate(nodes):
+        if math.hypot(nx_ - x, ny_ - y) <= tol:
+            nodes[k][2] += 1
+            return k
+    nodes.append([x, y, 1])
+    return len(nodes) - 1
+
+
+def _edge_from(props: dict, edge_id: str, a: str, b: str, pts: tuple, problems: list[str], where: str) -> Edge:
+    colors = None
+    left, right = props.get("left_color"), props.get("right_color")
+    if left or right:
+        if left in TAPE_COLORS and right in TAPE_COLORS:
+            colors = (left, right)
+        else:
+            problems.append(f"{where}: tape colors {left!r}/{right!r} must be among {', '.join(TAPE_COLORS)}")
+    messages = EdgeMessages(str(props.get("message_forward") or ""), str(props.get("message_backward") or ""))
+    return Edge(edge_id, a, b, pts, colors, bool(props.get("bidirectional", True)), str(props.get("environment") or "indoor"), str(props.get("surface") or ""), messages)
+
+
+def _build_tapes(venue: Venue, parsed: list[tuple[int, dict, list]], tol: float, problems: list[str]) -> Venue:
+    lines = [LineString(c) for _, _, c in parsed]
+    pieces = _pieces(lines, tol)
+    counts = {k: sum(1 for kk, _ in pieces if kk == k) for k in range(len(lines))}
+    nodes: list[list] = []
+    ends = []
+    for k, piece in pieces:
+        coords = list(piece.coords)
+        ends.append((_node_for(nodes, *coords[0], tol), _node_for(nodes, *coords[-1], tol), tuple((round(x, 3), round(y, 3)) for x, y in coords[1:-1])))
+    kinds = {1: "end", 2: "corner"}
+    venue = replace(venue, nodes=tuple(Node(f"n{i + 1}", round(x, 3) + 0.0, round(y, 3) + 0.0, kinds.get(deg, "junction")) for i, (x, y, deg) in enumerate(nodes)))
+    edges, used = [], set()
+    for (k, _piece), (a, b, pts) in zip(pieces, ends):
+        index, props, _ = parsed[k]
+        wanted = str(props.get("id") or "")
+        edge_id = wanted if wanted and counts[k] == 1 and wanted not in used else f"e{len(edges) + 1}"
+        while edge_id in used:
+            edge_id += "_"
+        used.add(edge_id)
+        if a == b and not pts:
+            problems.append(f"feature {index}: a tape shorter than the {tol} m snapping tolerance")
+            continue
+        edges.append(_edge_from(props, edge_id, f"n{a + 1}", f"n{b + 1}", pts, problems, f"feature {index}"))
+    return replace(venue, edges=tuple(edges))
+
+
+def _name_node(venue: Venue, props: dict, x: float, y: float, tol: float, problems: list[str], where: str) -> Venue:
+    near = [n for n in venue.nodes if math.hypot(n.x_m - x, n.y_m - y) <= tol]
+    if not near:
+        return venue
+    node = near[0]
+    kind = props.get("node_kind") or node.kind
+    if kind not in NODE_KINDS:
+        problems.append(f"{where}: node_kind {kind!r} must be one of {', '.join(NODE_KINDS)}")
+        return venue
+    new_id = str(props.get("id") or node.id)
+    if new_id != node.id and new_id in {i.id for i in (*venue.nodes, *venue.edges)}:
+        new_id = node.id
+    renamed = Node(new_id, node.x_m, node.y_m, kind, str(props.get("name") or node.name))
+    edges = tuple(replace(e, from_node=new_id if e.from_node == node.id else e.from_node, to_node=new_id if e.to_node == node.id else e.to_node) for e in venue.edges)
+    return replace(venue, nodes=tuple(renamed if n.id == node.id else n for n in venue.nodes), edges=edges)
+
+
+def _add_point(venue: Venue, props: dict, x: float, y: float, tol: float, problems: list[str], where: str) -> Venue:
+    kind = props.get("kind")
+    try:
+        if kind == "node":
+            return _name_node(venue, props, x, y, tol, problems, where)
+        if kind in LANDMARK_KINDS:
+            venue, lm_id = edits.add_landmark(
+                venue, x, y, kind=kind, dictionary=str(props.get("dictionary") or edits.DEFAULT_DICTIONARY),
+                size_m=float(props.get("size_m", 0.15)), orientation_deg=props.get("orientation_deg"),
+                payload=str(props.get("payload") or ""), text=str(props.get("text") or ""), snap=False,
+            )
+            lm = venue.landmark(lm_id)
+            if kind == "aruco" and isinstance(props.get("marker_id"), int) and props["marker_id"] >= 0:
+                lm = replace(lm, marker_id=props["marker_id"])
+            return _rename(venue, "landmarks", lm, props)
+        if kind == "poi":
+            venue, poi_id = edits.add_poi(
+                venue, str(props.get("name") or ""), x, y, description=str(props.get("description") or ""),
+                side=props.get("side") or None, radius_m=float(props.get("radius_m", 4.0)),
+                destination=bool(props.get("destination", True)), category=str(props.get("category") or ""),
+            )
+            return _rename(venue, "pois", venue.poi(poi_id), props)
+    except (EditError, TypeError, ValueError) as exc:
+        problems.append(f"{where}: {exc}")
+        return venue
+    problems.append(f"{where}: Point kind {kind!r} is unknown (use aruco, qr, poi or node)")
+    return venue
+
+
+def _rename(venue: Venue, field: str, item: Any, props: dict) -> Venue:
+    wanted = str(props.get("id") or "")
+    taken = {i.id for i in (*venue.nodes, *venue.edges, *venue.landmarks, *venue.pois)}
+    new = replace(item, id=wanted) if wanted and wanted not in taken else item
+    return replace(venue, **{field: tuple(new if i is item or i.id == item.id else i for i in getattr(venue, field))})
+
+
+def geojson_to_venue(data: dict[str, Any], venue_id: str, name: str = "", *, tolerance_m: float = SNAP_TOLERANCE_M, source: str = "GeoJSON") -> Venue:
+    """Build a venue from a parsed GeoJSON object.
+
+    Raises:
+        GeoJsonError: with every problem found (feature index, id, what is wrong).
+    """
+    problems: list[str] = []
+    features = _features(data, problems)
+    lines, points = _parse(features, problems)
+    if not lines and not problems:
+        problems.append("no LineString features: draw the tapes as lines")
+    every = [c for _, _, cs in lines for c in cs] + [p for _, _, p in points]
+    frame, geo = _frame(data, every, problems)
+    if problems:
+        _fail(problems, source)
+    conv = (lambda c: frame.to_venue(*c)) if frame else (lambda c: c)
+    lines = [(i, props, [conv(c) for c in cs]) for i, props, cs in lines]
+    meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
+    venue = Venue(id=venue_id, name=name or str(meta.get("name") or venue_id), geo=geo)
+    venue = _build_tapes(venue, lines, tolerance_m, problems)
+    for i, props, pos in sorted(points, key=lambda item: item[1].get("kind") != "node"):
+        where = f"feature {i}" + (f" ({props['id']})" if "id" in props else "")
+        if "kind" in props:
+            venue = _add_point(venue, props, *conv(pos), tolerance_m, problems, where)
+    if problems:
+        _fail(problems, source)
+    return venue

@@ -1,0 +1,216 @@
+"""Printable marker sheets: every landmark's ArUco marker or QR code at its true printed size.
+
+A page is an A4 sheet (210 x 297 mm) drawn by matplotlib on axes whose data units are
+millimetres and which fill the figure exactly, so one data unit prints as one millimetre:
+
+    figure = (210 / 25.4) x (297 / 25.4) inches;  a marker of side s_m spans 1000 * s_m units.
+
+A PDF therefore prints at true size (print at 100 %, no "fit to page"); a PNG at ``dpi`` dots
+per inch has ``1000 * s_m / 25.4 * dpi`` pixels per marker side and carries that dpi in its
+pHYs chunk. ``size_m`` is the black square's side: for ArUco the black border included, for QR
+the symbol without its quiet zone (a white margin of four modules is printed around it).
+
+Each card holds the marker, its landmark id and dictionary/id or payload, a 10 cm calibration bar
+(measure it with a ruler to check the print scale) and placement instructions: the venue
+coordinates and a small plan (x right, y up) with an arrow showing where the marker's top edge
+must point (``orientation_deg``, CCW from +x). Cards are packed in rows, several per page.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from authoring.errors import MarkerSheetError
+from runtime.venue.model import Landmark, Venue
+
+__all__ = ["PAGE_W_MM", "PAGE_H_MM", "DEFAULT_DPI", "marker_image", "layout_cards", "write_marker_sheets"]
+
+PAGE_W_MM, PAGE_H_MM = 210.0, 297.0  # [mm] A4 portrait
+MARGIN_MM = 10.0  # [mm] page margin
+GAP_MM = 6.0  # [mm] between cards
+TEXT_MM = 44.0  # [mm] below the marker: texts, calibration bar, placement plan
+BAR_MM = 100.0  # [mm] calibration bar length (10 cm)
+QUIET_MODULES = 4  # [modules] white margin around a QR code
+DEFAULT_DPI = 300  # [dots/inch] PNG resolution
+MM_PER_INCH = 25.4
+
+
+def _aruco_dictionary(name: str):
+    code = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
+    if code is None:
+        raise MarkerSheetError(f"unknown ArUco dictionary {name!r}", hint="use an OpenCV name such as DICT_4X4_50")
+    return cv2.aruco.getPredefinedDictionary(code)
+
+
+def marker_image(landmark: Landmark) -> tuple[np.ndarray, int]:
+    """The marker as a small uint8 image (one pixel per bit/module) and its quiet zone in pixels.
+
+    The black square (what ``size_m`` measures) spans the image minus ``quiet`` pixels each side.
+    """
+    if landmark.kind == "aruco":
+        dictionary = _aruco_dictionary(landmark.dictionary)
+        bits = dictionary.markerSize + 2  # black border of one bit each side
+        if not 0 <= landmark.marker_id < dictionary.bytesList.shape[0]:
+            raise MarkerSheetError(f"marker id {landmark.marker_id} is outside {landmark.dictionary}", where=f"landmark {landmark.id}")
+        return cv2.aruco.generateImageMarker(dictionary, landmark.marker_id, bits, borderBits=1), 0
+    if landmark.kind == "qr":
+        if not landmark.payload:
+            raise MarkerSheetError("QR landmark has no payload", where=f"landmark {landmark.id}", hint="set the text the code carries")
+        code = cv2.QRCodeEncoder.create().encode(landmark.payload)
+        if code is None or code.size == 0:
+            raise MarkerSheetError("cannot encode this QR payload", where=f"landmark {landmark.id}")
+        rows, cols = np.nonzero(code < 128)
+        symbol = code[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
+        return np.pad(symbol, QUIET_MODULES, constant_values=255), QUIET_MODULES
+    raise MarkerSheetError(f"landmark kind {landmark.kind!r} has no printable marker", where=f"landmark {landmark.id}")
+
+
+@dataclass(frozen=True, slots=True)
+class Card:
+    """One landmark placed on a page: its top-left corner and the marker's outer side [mm]."""
+
+    landmark: Landmark
+    page: int
+    x_mm: float
+    y_mm: float
+    outer_mm: float
+    width_mm: float
+
+
+def _outer_mm(landmark: Landmark) -> float:
+    image, quiet = marker_image(landmark)
+    side_mm = landmark.size_m * 1000.0
+    return side_mm * image.shape[0] / (image.shape[0] - 2 * quiet)
+
+
+def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark]) -> list[Card]:
+    """Pack one card per landmark in rows on A4 pages (top-left origin, y down, mm)."""
+    usable_w, usable_h = PAGE_W_MM - 2 * MARGIN_MM, PAGE_H_MM - 2 * MARGIN_MM
+    cards: list[Card] = []
+    page, x, y, row_h = 0, MARGIN_MM, MARGIN_MM, 0.0
+    for lm in landmarks:
+        outer = _outer_mm(lm)
+        w, h = max(outer, BAR_MM), outer + TEXT_MM
+        if w > usable_w or h > usable_h:
+            raise MarkerSheetError(f"a {lm.size_m * 100:.0f} cm marker does not fit on an A4 page", where=f"landmark {lm.id}", hint="use markers of at most 18 cm, or print it at a print shop")
+        if x + w > MARGIN_MM + usable_w + 1e-9:
+            x, y, row_h = MARGIN_MM, y + row_h + GAP_MM, 0.0
+        if y + h > MARGIN_MM + usable_h + 1e-9:
+            page, x, y, row_h = page + 1, MARGIN_MM, MARGIN_MM, 0.0
+        cards.append(Card(lm, page, x, y, outer, w))
+        x, row_h = x + w + GAP_MM, max(row_h, h)
+    return cards
+
+
+def _describe(lm: Landmark) -> str:
+    if lm.kind == "aruco":
+        return f"ArUco {lm.dictionary} id {lm.marker_id}, {lm.size_m * 100:.1f} cm"
+    return f"QR \"{lm.payload}\", {lm.size_m * 100:.1f} cm"
+
+
+def _draw_card(ax, card: Card) -> None:
+    lm, x0, y0, outer = card.landmark, card.x_mm, card.y_mm, card.outer_mm
+    image, _ = marker_image(lm)
+    ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="nearest", extent=(x0, x0 + outer, y0 + outer, y0))
+    ty = y0 + outer + 4
+    title = f"{lm.id}" + (f" - {lm.text}" if lm.text else "")
+    ax.text(x0, ty, title[:60], fontsize=9, weight="bold", va="top")
+    ax.text(x0, ty + 5, _describe(lm), fontsize=7, va="top")
+    ax.text(x0, ty + 9.5, f"centre at x = {lm.x_m:.2f} m, y = {lm.y_m:.2f} m; top edge toward {lm.orientation_deg:.0f} deg", fontsize=6.5, va="top")
+    ax.text(x0, ty + 13.5, "(deg CCW from the plan's +x axis; this side up = top edge)", fontsize=6, va="top")
+    by = ty + 20
+    ax.add_patch(_rect(x0, by, BAR_MM, 2.0))
+    for cm in range(11):
+        ax.plot([x0 + 10 * cm] * 2, [by + 2.0, by + (4.5 if cm % 5 == 0 else 3.5)], color="black", lw=0.6)
+    ax.text(x0, by + 5, "10 cm calibration bar: measure it, it must be exactly 100 mm", fontsize=6, va="top")
+    _draw_plan(ax, x0 + card.width_mm - 16, ty + 2, lm.orientation_deg)
+
+
+def _rect(x: float, y: float, w: float, h: float):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((x, y), w, h, color="black", lw=0)
+
+
+def _draw_plan(ax, cx: float, cy: float, orientation_deg: float) -> None:
+    """A 14 mm plan: x right, y up, and a red arrow where the marker's top edge points."""
+    r = 7.0  # [mm] plan radius
+    ox, oy = cx + r, cy + r
+    ax.annotate("", xy=(ox + r, oy), xytext=(ox - r, oy), arrowprops={"arrowstyle": "->", "lw": 0.5, "color": "gray"})
+    ax.annotate("", xy=(ox, oy - r), xytext=(ox, oy + r), arrowprops={"arrowstyle": "->", "lw": 0.5, "color": "gray"})
+    ax.text(ox + r, oy + 1, "x", fontsize=5, va="top", color="gray")
+    ax.text(ox + 0.8, oy - r, "y", fontsize=5, va="top", color="gray")
+    a = math.radians(orientation_deg)
+    ax.annotate("", xy=(ox + 0.9 * r * math.cos(a), oy - 0.9 * r * math.sin(a)), xytext=(ox, oy), arrowprops={"arrowstyle": "-|>", "lw": 1.2, "color": "red"})
+
+
+def _page_figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(PAGE_W_MM / MM_PER_INCH, PAGE_H_MM / MM_PER_INCH))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, PAGE_W_MM)
+    ax.set_ylim(PAGE_H_MM, 0)
+    ax.set_axis_off()
+    return fig, ax
+
+
+def _page_paths(out: Path, pages: int) -> list[Path]:
+    if out.suffix.lower() == ".pdf" or pages == 1:
+        return [out]
+    return [out] + [out.with_name(f"{out.stem}-{k + 1}{out.suffix}") for k in range(1, pages)]
+
+
+def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI) -> list[Path]:
+    """Write the sheets as one PDF (one page per sheet) or PNGs (``out``, ``out-2.png``, ...).
+
+    Written atomically (rendered in memory, then :func:`runtime.fsio.atomic_write_bytes`).
+
+    Raises:
+        MarkerSheetError: no landmarks, an unknown output type, a marker that does not fit.
+    """
+    from io import BytesIO
+
+    from runtime.fsio import atomic_write_bytes
+
+    out = Path(out)
+    kind = out.suffix.lower()
+    if kind not in (".pdf", ".png"):
+        raise MarkerSheetError(f"cannot write marker sheets as {out.suffix or 'a file without extension'}", where=str(out), hint="name the output FILE.pdf or FILE.png")
+    if not venue.landmarks:
+        raise MarkerSheetError(f"venue {venue.id} has no landmarks", hint="add landmarks in `arianna author` first")
+    if not 72 <= dpi <= 2400:
+        raise MarkerSheetError(f"dpi {dpi} is outside 72..2400")
+    cards = layout_cards(venue.landmarks)
+    pages = max(c.page for c in cards) + 1
+    figures = []
+    for page in range(pages):
+        fig, ax = _page_figure()
+        ax.text(MARGIN_MM, PAGE_H_MM - 4, f"ARIANNA venue {venue.id} - marker sheet {page + 1}/{pages} - print at 100 % (no fit to page)", fontsize=6, color="gray")
+        for card in cards:
+            if card.page == page:
+                _draw_card(ax, card)
+        figures.append(fig)
+    paths = _page_paths(out, pages)
+    if kind == ".pdf":
+        from matplotlib.backends.backend_pdf import PdfPages
+
+        buf = BytesIO()
+        with PdfPages(buf) as pdf:
+            for fig in figures:
+                pdf.savefig(fig)
+        atomic_write_bytes(out, buf.getvalue())
+        return paths
+    for fig, path in zip(figures, paths):
+        buf = BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+        atomic_write_bytes(path, buf.getvalue())
+    return paths

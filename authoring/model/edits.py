@@ -1,0 +1,307 @@
+"""Pure edits of a venue: each takes a :class:`Venue` and returns a new one (values are frozen).
+
+Because an edit never mutates, undo and redo in :mod:`authoring.model.session` are just a stack
+of venues. Ids are assigned as ``n1, n2, ...`` (nodes), ``e1, ...`` (edges), ``lm1, ...``
+(landmarks) and ``poi1, ...`` (POIs), always the first free number. A POI placed on a tape keeps
+``edge`` + ``offset_m``; its ``x_m, y_m`` are re-derived from them after every edit so they never
+go stale when a node moves.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import fields, replace
+from typing import Any
+
+from authoring.errors import EditError
+from authoring.model.geometry import edge_line, point_from_bearing, snap_to_tapes, split_coords
+from runtime.venue.model import (
+    LANDMARK_KINDS,
+    NODE_KINDS,
+    POI_SIDES,
+    TAPE_COLORS,
+    Edge,
+    EdgeMessages,
+    Landmark,
+    Node,
+    Poi,
+    Venue,
+)
+
+__all__ = [
+    "KINDS",
+    "DEFAULT_DICTIONARY",
+    "next_id",
+    "next_marker_id",
+    "element",
+    "add_node",
+    "add_node_from",
+    "move_node",
+    "add_edge",
+    "split_edge",
+    "swap_colors",
+    "set_edge_messages",
+    "add_landmark",
+    "add_poi",
+    "update",
+    "delete",
+]
+
+#: element kind -> (Venue field, id prefix, value type)
+KINDS: dict[str, tuple[str, str, type]] = {
+    "node": ("nodes", "n", Node),
+    "edge": ("edges", "e", Edge),
+    "landmark": ("landmarks", "lm", Landmark),
+    "poi": ("pois", "poi", Poi),
+}
+DEFAULT_DICTIONARY = "DICT_4X4_50"
+DICTIONARY_SIZES = {"50": 50, "100": 100, "250": 250, "1000": 1000}  # markers per dictionary
+
+
+def _items(venue: Venue, kind: str) -> tuple[Any, ...]:
+    if kind not in KINDS:
+        raise EditError(f"unknown element kind {kind!r}", hint=f"use one of {', '.join(KINDS)}")
+    return getattr(venue, KINDS[kind][0])
+
+
+def _all_ids(venue: Venue) -> set[str]:
+    return {item.id for kind in KINDS for item in _items(venue, kind)}
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise EditError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise EditError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
+def next_id(venue: Venue, kind: str) -> str:
+    """The first free id ``<prefix><k>`` for an element kind (ids are unique across kinds)."""
+    prefix = KINDS[kind][1]
+    used = _all_ids(venue)
+    k = 1
+    while f"{prefix}{k}" in used:
+        k += 1
+    return f"{prefix}{k}"
+
+
+def next_marker_id(venue: Venue, dictionary: str = DEFAULT_DICTIONARY) -> int:
+    """The smallest ArUco id of ``dictionary`` no landmark uses yet."""
+    used = {lm.marker_id for lm in venue.landmarks if lm.kind == "aruco" and lm.dictionary == dictionary}
+    size = DICTIONARY_SIZES.get(dictionary.rsplit("_", 1)[-1], 1000)
+    for k in range(size):
+        if k not in used:
+            return k
+    raise EditError(f"every marker id of {dictionary} is used", hint="pick a larger dictionary, e.g. DICT_4X4_100")
+
+
+def element(venue: Venue, kind: str, element_id: str) -> Any:
+    """The element of ``kind`` with ``element_id`` (EditError if absent)."""
+    for item in _items(venue, kind):
+        if item.id == element_id:
+            return item
+    raise EditError(f"no {kind} with id {element_id!r}")
+
+
+def _with(venue: Venue, kind: str, items: list[Any]) -> Venue:
+    return _refresh_pois(replace(venue, **{KINDS[kind][0]: tuple(items)}))
+
+
+def _refresh_pois(venue: Venue) -> Venue:
+    """Re-derive x, y of POIs placed by edge + offset (clamped onto the edge)."""
+    pois = []
+    for p in venue.pois:
+        if p.edge and p.offset_m is not None:
+            try:
+                line = edge_line(venue, venue.edge(p.edge))
+            except KeyError:
+                line = None
+            if line is not None:
+                pt = line.interpolate(min(max(p.offset_m, 0.0), line.length))
+                p = replace(p, x_m=float(pt.x), y_m=float(pt.y))
+        pois.append(p)
+    return replace(venue, pois=tuple(pois))
+
+
+def add_node(venue: Venue, x_m: float, y_m: float, kind: str = "junction", name: str = "") -> tuple[Venue, str]:
+    """Add a node at absolute venue coordinates; returns (venue, new id)."""
+    if kind not in NODE_KINDS:
+        raise EditError(f"node kind {kind!r} is unknown", hint=f"use one of {', '.join(NODE_KINDS)}")
+    node = Node(next_id(venue, "node"), _finite("x_m", x_m), _finite("y_m", y_m), kind, name)
+    return _with(venue, "node", [*venue.nodes, node]), node.id
+
+
+def add_node_from(venue: Venue, from_id: str, bearing_deg: float, distance_m: float, *, connect: bool = True, kind: str = "junction") -> tuple[Venue, str]:
+    """Add a node ``distance_m`` from node ``from_id`` at compass ``bearing_deg``, optionally taped to it."""
+    base = element(venue, "node", from_id)
+    distance = _finite("distance_m", distance_m)
+    if distance <= 0:
+        raise EditError(f"distance must be positive, got {distance_m}", hint="measure from the existing node, in metres")
+    x, y = point_from_bearing(venue, base.x_m, base.y_m, _finite("bearing_deg", bearing_deg), distance)
+    venue, node_id = add_node(venue, round(x, 3), round(y, 3), kind)
+    if connect:
+        venue, _ = add_edge(venue, from_id, node_id)
+    return venue, node_id
+
+
+def move_node(venue: Venue, node_id: str, x_m: float, y_m: float) -> Venue:
+    """Move a node; the edges follow, POIs on them keep their offsets."""
+    node = element(venue, "node", node_id)
+    moved = replace(node, x_m=_finite("x_m", x_m), y_m=_finite("y_m", y_m))
+    return _with(venue, "node", [moved if n.id == node_id else n for n in venue.nodes])
+
+
+def _colors(colors: tuple[str, str] | None) -> tuple[str, str] | None:
+    if colors is None:
+        return None
+    left, right = colors
+    for c in (left, right):
+        if c not in TAPE_COLORS:
+            raise EditError(f"tape color {c!r} is unknown", hint=f"use one of {', '.join(TAPE_COLORS)}")
+    return (left, right)
+
+
+def add_edge(venue: Venue, from_id: str, to_id: str, points: tuple[tuple[float, float], ...] = (), colors: tuple[str, str] | None = None) -> tuple[Venue, str]:
+    """Tape from one node to another through intermediate ``points``; returns (venue, new id)."""
+    element(venue, "node", from_id)
+    element(venue, "node", to_id)
+    if from_id == to_id and not points:
+        raise EditError(f"an edge from {from_id} to itself needs intermediate points")
+    pts = tuple((_finite("x_m", x), _finite("y_m", y)) for x, y in points)
+    edge = Edge(next_id(venue, "edge"), from_id, to_id, pts, _colors(colors))
+    return _with(venue, "edge", [*venue.edges, edge]), edge.id
+
+
+def split_edge(venue: Venue, edge_id: str, x_m: float, y_m: float) -> tuple[Venue, str]:
+    """Split an edge at the point of it nearest (x_m, y_m); the new node is a junction.
+
+    The first half keeps the id, the second gets a new one; both keep colors, direction,
+    environment and surface; the forward message stays on the first half, the backward one on
+    the second. POIs on the edge move to the half they lie on.
+    """
+    edge = element(venue, "edge", edge_id)
+    snap = snap_to_tapes(venue, x_m, y_m, edge_id)
+    line = edge_line(venue, edge)
+    if snap is None or line is None:
+        raise EditError(f"edge {edge_id} has no length to split")
+    if snap.offset_m < 0.01 or snap.offset_m > line.length - 0.01:
+        raise EditError(f"the split point is at an end of {edge_id}", hint="pick a point along the tape, not at a node")
+    before, after, cut = split_coords(list(line.coords), snap.offset_m)
+    venue, node_id = add_node(venue, round(cut[0], 3), round(cut[1], 3), "junction")
+    second_id = next_id(venue, "edge")
+    first = replace(edge, to_node=node_id, points=tuple(before), messages=EdgeMessages(edge.messages.forward, ""))
+    second = replace(edge, id=second_id, from_node=node_id, points=tuple(after), messages=EdgeMessages("", edge.messages.backward))
+    edges = []
+    for e in venue.edges:
+        edges.extend([first, second] if e.id == edge_id else [e])
+    pois = []
+    for p in venue.pois:
+        if p.edge == edge_id and p.offset_m is not None and p.offset_m > snap.offset_m:
+            p = replace(p, edge=second_id, offset_m=p.offset_m - snap.offset_m)
+        pois.append(p)
+    return _refresh_pois(replace(venue, edges=tuple(edges), pois=tuple(pois))), node_id
+
+
+def swap_colors(venue: Venue, edge_id: str) -> Venue:
+    """Swap which tape color is on the left of an edge walked from->to."""
+    edge = element(venue, "edge", edge_id)
+    left, right = venue.edge_colors(edge)
+    return update(venue, "edge", edge_id, colors=(right, left))
+
+
+def set_edge_messages(venue: Venue, edge_id: str, forward: str, backward: str) -> Venue:
+    """Spoken messages on entering an edge: ``forward`` from its from-node, ``backward`` from its to-node."""
+    return update(venue, "edge", edge_id, messages=EdgeMessages(forward.strip(), backward.strip()))
+
+
+def add_landmark(venue: Venue, x_m: float, y_m: float, *, kind: str = "aruco", dictionary: str = DEFAULT_DICTIONARY, size_m: float = 0.15, orientation_deg: float | None = None, payload: str = "", text: str = "", snap: bool = True) -> tuple[Venue, str]:
+    """Add a landmark snapped onto the nearest tape with the next free marker id.
+
+    ``orientation_deg`` defaults to the tape direction there (the marker's top edge points along
+    the tape from->to); a QR landmark gets ``payload`` (default ``<venue id>/<landmark id>``).
+    """
+    if kind not in LANDMARK_KINDS:
+        raise EditError(f"landmark kind {kind!r} is unknown", hint=f"use one of {', '.join(LANDMARK_KINDS)}")
+    size = _finite("size_m", size_m)
+    if not 0.02 <= size <= 2.0:
+        raise EditError(f"marker size {size} m is implausible", hint="printed side length in metres, e.g. 0.15")
+    x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+    orientation = 90.0
+    s = snap_to_tapes(venue, x, y) if snap else None
+    if s is not None:
+        x, y, orientation = round(s.x_m, 3), round(s.y_m, 3), round(s.bearing_deg % 360.0, 1)
+    if orientation_deg is not None:
+        orientation = _finite("orientation_deg", orientation_deg) % 360.0
+    lm_id = next_id(venue, "landmark")
+    if kind == "aruco":
+        lm = Landmark(lm_id, kind, x, y, orientation, size, dictionary, next_marker_id(venue, dictionary), "", text)
+    else:
+        lm = Landmark(lm_id, kind, x, y, orientation, size, "", -1, payload or f"{venue.id}/{lm_id}", text)
+    return _with(venue, "landmark", [*venue.landmarks, lm]), lm_id
+
+
+def add_poi(venue: Venue, name: str, x_m: float, y_m: float, *, description: str = "", side: str | None = None, radius_m: float = 4.0, destination: bool = True, category: str = "") -> tuple[Venue, str]:
+    """Add a POI snapped onto the nearest tape (edge + offset); ``side`` defaults to where the point lies."""
+    if not name.strip():
+        raise EditError("a POI needs a name", hint="the name is what users choose and hear")
+    if side is not None and side not in POI_SIDES:
+        raise EditError(f"POI side {side!r} is unknown", hint=f"use one of {', '.join(POI_SIDES)}")
+    radius = _finite("radius_m", radius_m)
+    if radius <= 0:
+        raise EditError(f"announce radius must be positive, got {radius_m}")
+    x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+    s = snap_to_tapes(venue, x, y)
+    poi_id = next_id(venue, "poi")
+    if s is None:
+        poi = Poi(poi_id, name.strip(), x, y, description.strip(), side=side or "ahead", radius_m=radius, category=category.strip(), destination=destination)
+    else:
+        poi = Poi(poi_id, name.strip(), s.x_m, s.y_m, description.strip(), s.edge_id, round(s.offset_m, 3), side or s.side, radius, category.strip(), destination)
+    return _with(venue, "poi", [*venue.pois, poi]), poi_id
+
+
+def update(venue: Venue, kind: str, element_id: str, **changes: Any) -> Venue:
+    """Change fields of one element (``id`` cannot change here)."""
+    item = element(venue, kind, element_id)
+    names = {f.name for f in fields(KINDS[kind][2])}
+    unknown = set(changes) - names
+    if unknown or "id" in changes:
+        raise EditError(f"cannot set {', '.join(sorted(unknown | ({'id'} & set(changes))))} of a {kind}")
+    if kind == "edge" and "colors" in changes:
+        changes["colors"] = _colors(changes["colors"])
+    for key in ("x_m", "y_m", "size_m", "radius_m", "orientation_deg"):
+        if key in changes:
+            changes[key] = _finite(key, changes[key])
+    new = replace(item, **changes)
+    return _with(venue, kind, [new if i.id == element_id else i for i in _items(venue, kind)])
+
+
+def delete(venue: Venue, kind: str, element_id: str) -> Venue:
+    """Delete one element; deleting a node deletes its edges, POIs on deleted edges keep their x, y."""
+    element(venue, kind, element_id)
+    venue = _with(venue, kind, [i for i in _items(venue, kind) if i.id != element_id])
+    if kind == "node":
+        gone = {e.id for e in venue.edges if element_id in (e.from_node, e.to_node)}
+        venue = replace(venue, edges=tuple(e for e in venue.edges if e.id not in gone))
+    else:
+        gone = {element_id} if kind == "edge" else set()
+    if gone:
+        venue = replace(venue, pois=tuple(replace(p, edge="", offset_m=None) if p.edge in gone else p for p in venue.pois))
+    return venue
+
+
+def parse_points(text: str) -> tuple[tuple[float, float], ...]:
+    """Parse intermediate points typed as ``x,y; x,y`` (spaces allowed)."""
+    pts = []
+    for chunk in filter(None, (c.strip() for c in re.split(r"[;\n]", text))):
+        parts = [p for p in re.split(r"[,\s]+", chunk) if p]
+        if len(parts) != 2:
+            raise EditError(f"point {chunk!r} is not 'x,y'", hint="type points as x,y; x,y in metres")
+        pts.append((_finite("x_m", parts[0]), _finite("y_m", parts[1])))
+    return tuple(pts)
+
+
+__all__.append("parse_points")

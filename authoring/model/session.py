@@ -1,0 +1,249 @@
+"""The open venue: edits with undo/redo, save with the on-disk change guard, autosave and recovery.
+
+Pure Python (no Textual), driven by the TUI and by unit tests alike.
+
+* **History**: venues are frozen values, so the history is a stack of ``(label, venue)``; undo
+  pops one, redo pushes it back; a new edit clears the redo stack.
+* **Dirty**: the venue differs from the one last saved or loaded (value equality; ``source`` and
+  ``lines`` do not count).
+* **On-disk guard**: the SHA-256 of ``venue.yaml`` is kept from open/save; if the file on disk
+  no longer matches, :meth:`EditSession.save` raises :class:`DiskConflictError` instead of
+  overwriting. The user then reloads (an undoable edit, nothing lost), or keeps theirs: their
+  file is copied to ``venue.theirs-<UTC time>.yaml`` and ours is saved.
+* **Autosave**: after every edit the venue is written atomically to ``.autosave/venue.yaml`` in
+  the venue folder; a clean save or quit removes it. When the editor starts and finds one that
+  differs from ``venue.yaml``, it offers to restore it (after a crash or a kill).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import shutil
+from collections.abc import Callable
+from dataclasses import replace
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from authoring.errors import DiskConflictError, EditError
+from runtime.errors import Problem, VenueError
+from runtime.fsio import atomic_write_text
+from runtime.venue.loader import read_venue
+from runtime.venue.model import Venue
+from runtime.venue.validate import validate_venue
+from runtime.venue.writer import save_venue, venue_to_dict
+
+__all__ = ["VENUE_FILE", "AUTOSAVE_DIR", "EditSession", "open_session", "new_venue_id"]
+
+VENUE_FILE = "venue.yaml"
+AUTOSAVE_DIR = ".autosave"
+HISTORY_LIMIT = 500  # [edits] kept for undo
+
+
+def new_venue_id(folder: Path) -> str:
+    """A venue id from a folder name: lower case letters, digits, ``-`` and ``_``."""
+    slug = re.sub(r"[^a-z0-9_-]+", "-", folder.resolve().name.lower()).strip("-")
+    return slug or "venue"
+
+
+def _digest(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except FileNotFoundError:
+        return None
+
+
+def _read(path: Path) -> Venue:
+    """Load a venue for editing: structural errors refuse, validation errors are for the editor to show."""
+    venue, problems = read_venue(path)
+    if venue is None:
+        errors = [p for p in problems if p.severity == "error"]
+        raise VenueError(f"cannot open {path} for editing", errors or problems, hint="fix these lines in a text editor, then open it again")
+    return venue
+
+
+class EditSession:
+    """One venue folder opened for editing.
+
+    Attributes:
+        folder: the venue folder; ``path`` is its ``venue.yaml``.
+        venue: the current state.
+        saved: the venue as last loaded from or saved to disk.
+        is_new: True when ``venue.yaml`` did not exist when opened.
+    """
+
+    def __init__(self, folder: Path, venue: Venue, *, is_new: bool) -> None:
+        self.folder = folder
+        self.path = folder / VENUE_FILE
+        self.venue = venue
+        self.saved = venue
+        self.is_new = is_new
+        self._disk_digest = _digest(self.path)
+        self._undo: list[tuple[str, Venue]] = []
+        self._redo: list[tuple[str, Venue]] = []
+        self.autosave_enabled = True
+
+    # -- history -------------------------------------------------------------------------------
+    @property
+    def dirty(self) -> bool:
+        """True when there are unsaved changes."""
+        return self.venue != self.saved
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self._redo)
+
+    def apply(self, label: str, edit: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        """Run a pure edit ``edit(venue, *args, **kwargs)`` and record it for undo.
+
+        The edit returns a Venue or ``(Venue, value)``; ``value`` (e.g. a new id) is returned.
+        An :class:`EditError` leaves the venue and history unchanged.
+        """
+        result = edit(self.venue, *args, **kwargs)
+        new, value = result if isinstance(result, tuple) else (result, None)
+        if not isinstance(new, Venue):
+            raise EditError(f"edit {label!r} did not return a venue")
+        if new != self.venue:
+            self._undo.append((label, self.venue))
+            del self._undo[:-HISTORY_LIMIT]
+            self._redo.clear()
+            self.venue = new
+            self.write_autosave()
+        return value
+
+    def undo(self) -> str | None:
+        """Undo the last edit; returns its label, or None when there is nothing to undo."""
+        if not self._undo:
+            return None
+        label, previous = self._undo.pop()
+        self._redo.append((label, self.venue))
+        self.venue = previous
+        self.write_autosave()
+        return label
+
+    def redo(self) -> str | None:
+        """Redo the last undone edit; returns its label, or None."""
+        if not self._redo:
+            return None
+        label, following = self._redo.pop()
+        self._undo.append((label, self.venue))
+        self.venue = following
+        self.write_autosave()
+        return label
+
+    def problems(self) -> list[Problem]:
+        """Every problem the runtime's validator finds in the current venue, errors first."""
+        found = validate_venue(self.venue)
+        return sorted(found, key=lambda p: (p.severity != "error", p.line or 0))
+
+    # -- disk ------------------------------------------------------------------------------------
+    def disk_changed(self) -> bool:
+        """True when ``venue.yaml`` on disk differs from what was opened or last saved."""
+        return _digest(self.path) != self._disk_digest
+
+    def save(self, *, force: bool = False) -> Path:
+        """Save atomically with ``venue.yaml.bak`` (runtime writer); refuses if the file changed on disk.
+
+        Raises:
+            DiskConflictError: the file changed since it was opened (unless ``force``).
+        """
+        if self.disk_changed() and not force:
+            raise DiskConflictError(
+                "venue.yaml changed on disk since it was opened",
+                where=str(self.path),
+                hint="reload it (your edits stay undoable), or keep yours and save theirs as a copy",
+            )
+        self.folder.mkdir(parents=True, exist_ok=True)
+        save_venue(self.venue, self.path)
+        self._disk_digest = _digest(self.path)
+        self.saved = self.venue
+        self.is_new = False
+        self.discard_autosave()
+        return self.path
+
+    def keep_mine(self) -> Path | None:
+        """Copy the changed file on disk to ``venue.theirs-<UTC>.yaml``, then save ours; returns the copy."""
+        copy = None
+        if self.path.exists():
+            stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+            copy = self.folder / f"venue.theirs-{stamp}.yaml"
+            shutil.copy2(self.path, copy)
+        self.save(force=True)
+        return copy
+
+    def reload(self) -> None:
+        """Replace the venue with the file on disk, as an undoable edit."""
+        theirs = _read(self.path)
+        self._disk_digest = _digest(self.path)
+        self.saved = theirs
+        self.apply("reload from disk", lambda _v: theirs)
+
+    # -- autosave ----------------------------------------------------------------------------
+    @property
+    def autosave_path(self) -> Path:
+        return self.folder / AUTOSAVE_DIR / VENUE_FILE
+
+    def write_autosave(self) -> None:
+        """Write the current venue to the autosave file (atomically); removes it when clean."""
+        if not self.autosave_enabled:
+            return
+        if not self.dirty:
+            self.discard_autosave()
+            return
+        text = yaml.safe_dump(venue_to_dict(self.venue), sort_keys=False, allow_unicode=True)
+        atomic_write_text(self.autosave_path, text)
+
+    def discard_autosave(self) -> None:
+        """Remove the autosave file (after a save, a clean quit, or a refused recovery)."""
+        self.autosave_path.unlink(missing_ok=True)
+        try:
+            self.autosave_path.parent.rmdir()
+        except OSError:
+            pass
+
+    def recovery(self) -> Venue | None:
+        """The autosaved venue left by a crash, when it differs from the file; None otherwise."""
+        if not self.autosave_path.exists():
+            return None
+        try:
+            venue = _read(self.autosave_path)
+        except VenueError:
+            return None
+        venue = replace(venue, source=str(self.path))
+        return venue if venue != self.saved else None
+
+    def restore(self, venue: Venue) -> None:
+        """Take the recovered venue as an undoable edit (the saved file is untouched until saving)."""
+        self.apply("restore autosave", lambda _v: venue)
+
+
+def open_session(folder: str | Path) -> EditSession:
+    """Open a venue folder (or its venue.yaml) for editing; an empty or missing folder starts a new venue.
+
+    Raises:
+        EditError: the folder holds other files but no venue.yaml.
+        VenueError: venue.yaml cannot be parsed.
+    """
+    folder = Path(folder)
+    if folder.name == VENUE_FILE:
+        folder = folder.parent
+    path = folder / VENUE_FILE
+    if path.exists():
+        return EditSession(folder, _read(path), is_new=False)
+    if folder.exists() and not folder.is_dir():
+        raise EditError(f"{folder} is a file, not a venue folder", hint="give the folder that holds venue.yaml")
+    others = [p.name for p in folder.iterdir() if p.name != AUTOSAVE_DIR] if folder.exists() else []
+    if others:
+        raise EditError(
+            f"{folder} has files but no {VENUE_FILE}",
+            hint="give an empty or new folder to start a venue, or the folder that holds venue.yaml",
+        )
+    name = folder.resolve().name
+    return EditSession(folder, Venue(id=new_venue_id(folder), name=name, source=str(path)), is_new=True)
