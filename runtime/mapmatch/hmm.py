@@ -1,0 +1,266 @@
+"""Online HMM map matching of fused poses onto the tape graph (Newson & Krumm 2009; Valhalla Meili).
+
+Hidden states are tape positions: at every HMM step the candidates are the nearest point of every
+edge within ``radius_m`` of the pose (``VenueGraph.candidates``; the nearest tape when none is that
+close). A new step is taken when the pose has moved ``min_step_m`` since the last one; in between,
+the pose is projected onto the edge of the current best candidate.
+
+Emission of candidate j for a pose at distance d_j from it, with tape bearing b_j and heading h::
+
+    log e_j = -1/2 (d_j / s)^2 - 1/2 (dh_j / s_h)^2,    s = hypot(sigma_m, min(sigma_pose, cap))
+    dh_j = |wrap(h - b_j)|, or min(dh, pi - dh) on a bidirectional edge (walked either way)
+
+Transition i -> j, with g_ij the shortest distance along the tape between the candidates
+(:class:`~runtime.mapmatch.distances.GraphDistances`) and w the straight distance between the two
+poses (the distance walked)::
+
+    log T_ij = -|g_ij - w| / beta_m
+
+Online Viterbi keeps v_j = max_i (v_i + log T_ij) + log e_j with a back-pointer, and the forward
+probability alpha_j = sum_i alpha_i T_ij e_j (normalised) for the confidence. Fixed lag: once a
+step is older than ``lag_s`` its state on the best path is committed (reported in
+:attr:`MapMatcher.committed`) and every current hypothesis that does not descend from it is
+dropped, so a junction decision, once the walker has moved on, is never revised. The match
+reported for the *current* pose is the best current hypothesis (no delay for guidance).
+
+Re-initialisation (a fresh HMM, prior = emission only) happens when the camera sees the tape again
+after losing it for ``reinit_after_lost_s``, when the pose jumps farther than walking explains (a
+marker fix), and when no transition is possible (an HMM break, as in Newson & Krumm).
+
+Example::
+
+    >>> matcher = MapMatcher(graph)                  # doctest: +SKIP
+    >>> match = matcher.update(pose, tape_visible=True)   # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.mapmatch.distances import GraphDistances, project_on_edge
+from runtime.values import MapMatch, Pose
+from runtime.venue.graph import TapePosition, VenueGraph
+
+__all__ = ["MapMatchConfig", "MapMatcher", "to_match", "heading_error"]
+
+
+@dataclass(frozen=True, slots=True)
+class MapMatchConfig:
+    """Tuning of the matcher (defaults fit a fused pose good to a few decimetres)."""
+
+    radius_m: float = 3.0  # [m] candidate search radius around the pose
+    sigma_m: float = 0.3  # [m] emission std of the pose-to-tape distance
+    pose_sigma_cap_m: float = 1.5  # [m] at most this much pose uncertainty widens the emission
+    heading_sigma_rad: float = 0.6  # [rad] emission std of heading against tape bearing
+    beta_m: float = 0.5  # [m] transition scale of |graph distance - walked distance|
+    min_step_m: float = 0.2  # [m] motion between HMM steps
+    lag_s: float = 1.5  # [s] fixed lag after which a step's state is committed
+    reinit_after_lost_s: float = 3.0  # [s] tape out of view this long -> fresh HMM on reacquisition
+    jump_m: float = 1.0  # [m] pose displacement beyond walking that counts as a jump
+    max_speed_mps: float = 2.5  # [m/s] fastest plausible walking
+    max_candidates: int = 8  # [-] nearest edges kept per step
+    feedback_min_confidence: float = 0.6  # [-] below this no tape reference is fed to the tracker
+
+
+@dataclass(slots=True)
+class _Step:
+    t_s: float
+    x_m: float
+    y_m: float
+    cands: list[TapePosition]
+    log_v: np.ndarray
+    back: np.ndarray
+    log_alpha: np.ndarray
+
+
+def heading_error(heading_rad: float, bearing_rad: float, bidirectional: bool) -> float:
+    """Absolute angle between a heading and a tape bearing [rad], either way on a two-way tape."""
+    d = abs(math.remainder(heading_rad - bearing_rad, 2.0 * math.pi))
+    return min(d, math.pi - d) if bidirectional else d
+
+
+def to_match(t_s: float, pos: TapePosition, confidence: float) -> MapMatch:
+    """A MapMatch at ``t_s`` from a tape position (its cross-track taken as the pose's)."""
+    return MapMatch(t_s, pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, pos.bearing_rad,
+                    pos.cross_track_m, float(min(max(confidence, 0.0), 1.0)))
+
+
+def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
+    m = np.max(a, axis=axis, keepdims=True)
+    m = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        return np.squeeze(m, axis=axis) + np.log(np.sum(np.exp(a - m), axis=axis))
+
+
+class MapMatcher:
+    """Online map matcher: feed fused poses in time order, get the matched tape position.
+
+    Attributes:
+        committed: the fixed-lag (smoothed) matches, one per committed HMM step, oldest first.
+        resets: how many times the HMM was re-initialised (the first start not counted).
+        last: the most recent match returned by :meth:`update`.
+    """
+
+    def __init__(self, graph: VenueGraph, config: MapMatchConfig | None = None,
+                 distances: GraphDistances | None = None) -> None:
+        self.graph = graph
+        self.config = config or MapMatchConfig()
+        self.distances = distances or GraphDistances(graph)
+        self._bidir = {e.id: e.bidirectional for e in graph.venue.edges}
+        self._steps: list[_Step] = []
+        self._lost_since_s: float | None = None
+        self._last_pose: Pose | None = None
+        self.committed: list[MapMatch] = []
+        self.resets = 0
+        self.last: MapMatch | None = None
+
+    # ------------------------------------------------------------------ public API
+
+    def reset(self) -> None:
+        """Forget the HMM history; the next pose starts a fresh match."""
+        if self._steps:
+            self.resets += 1
+        self._steps = []
+
+    def update(self, pose: Pose, tape_visible: bool = True) -> MapMatch | None:
+        """Match ``pose`` (time-ordered) and return the matched tape position, None on an empty venue."""
+        self._track_loss(pose.t_s, tape_visible)
+        if self._jumped(pose):
+            self.reset()
+        self._last_pose = pose
+        if self._steps and self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
+            match = self._reproject(pose)
+        else:
+            step, broke = self._new_step(pose)
+            if step is None:
+                return None
+            if broke:
+                self.reset()
+            self._steps.append(step)
+            self._commit_lagged(pose.t_s)
+            match = self._report(self._steps[-1], pose.t_s)
+        self.last = match
+        return match
+
+    def peek(self, pose: Pose) -> MapMatch | None:
+        """What :meth:`update` would return for ``pose``, without changing the matcher's state."""
+        if self._steps and not self._jumped(pose):
+            if self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
+                return self._reproject(pose)
+            step, _ = self._new_step(pose)
+        else:
+            step = self._initial_step(pose)
+        return None if step is None else self._report(step, pose.t_s)
+
+    def tape_reference(self, pose: Pose, vision: object | None) -> TapePosition | None:
+        """Adapter for ``TrackingPipeline(tape_reference=...)``: the matched tape under the camera.
+
+        Returns the matched tape position for ``pose`` when the camera sees the tape
+        (``vision.tape.visible``) and the match is confident, else None. Does not change state:
+        the navigator's :meth:`update` with the corrected pose does that.
+        """
+        tape = getattr(vision, "tape", None)
+        if tape is None or not getattr(tape, "visible", False):
+            return None
+        match = self.peek(pose)
+        if match is None or match.confidence < self.config.feedback_min_confidence:
+            return None
+        return project_on_edge(self.graph, match.edge_id, pose.x_m, pose.y_m)
+
+    # ------------------------------------------------------------------ state changes
+
+    def _track_loss(self, t_s: float, tape_visible: bool) -> None:
+        if tape_visible:
+            since = self._lost_since_s
+            if since is not None and t_s - since >= self.config.reinit_after_lost_s:
+                self.reset()
+            self._lost_since_s = None
+        elif self._lost_since_s is None:
+            self._lost_since_s = t_s
+
+    def _jumped(self, pose: Pose) -> bool:
+        prev = self._last_pose
+        if prev is None:
+            return False
+        moved = math.hypot(pose.x_m - prev.x_m, pose.y_m - prev.y_m)
+        dt_s = max(pose.t_s - prev.t_s, 0.0)
+        return moved > self.config.jump_m + self.config.max_speed_mps * dt_s
+
+    @staticmethod
+    def _moved_m(step: _Step, pose: Pose) -> float:
+        return math.hypot(pose.x_m - step.x_m, pose.y_m - step.y_m)
+
+    # ------------------------------------------------------------------ HMM maths
+
+    def _candidates(self, pose: Pose) -> list[TapePosition]:
+        found = self.graph.candidates(pose.x_m, pose.y_m, self.config.radius_m)
+        if not found:
+            found = self.graph.candidates(pose.x_m, pose.y_m, math.inf)[:1]
+        return found[: self.config.max_candidates]
+
+    def _emission(self, cands: list[TapePosition], pose: Pose) -> np.ndarray:
+        cfg = self.config
+        sigma_m = math.hypot(cfg.sigma_m, min(pose.pos_sigma_m, cfg.pose_sigma_cap_m))
+        d = np.array([c.distance_m for c in cands]) / sigma_m
+        dh = np.array([heading_error(pose.heading_rad, c.bearing_rad, self._bidir.get(c.edge_id, True))
+                       for c in cands]) / cfg.heading_sigma_rad
+        return -0.5 * d * d - 0.5 * dh * dh
+
+    def _initial_step(self, pose: Pose) -> _Step | None:
+        cands = self._candidates(pose)
+        if not cands:
+            return None
+        log_e = self._emission(cands, pose)
+        log_alpha = log_e - _logsumexp(log_e)
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_e - np.max(log_e),
+                     np.full(len(cands), -1), log_alpha)
+
+    def _new_step(self, pose: Pose) -> tuple[_Step | None, bool]:
+        """The next step after the last one, and whether the HMM broke (no transition possible)."""
+        if not self._steps:
+            return self._initial_step(pose), False
+        prev = self._steps[-1]
+        cands = self._candidates(pose)
+        if not cands:
+            return None, False
+        walked_m = self._moved_m(prev, pose)
+        g = np.array([[self.distances.between(a, b) for b in cands] for a in prev.cands])
+        log_t = -np.abs(g - walked_m) / self.config.beta_m  # -inf where not connected
+        log_e = self._emission(cands, pose)
+        scores = prev.log_v[:, None] + log_t
+        back = np.argmax(scores, axis=0)
+        log_v = scores[back, np.arange(len(cands))] + log_e
+        if not np.any(np.isfinite(log_v)):  # HMM break: start again from this pose
+            return self._initial_step(pose), True
+        log_alpha = _logsumexp(prev.log_alpha[:, None] + log_t, axis=0) + log_e
+        log_alpha = log_alpha - _logsumexp(log_alpha)
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_v - np.max(log_v), back, log_alpha), False
+
+    def _commit_lagged(self, now_s: float) -> None:
+        """Commit steps older than the lag on the best path and prune what contradicts them."""
+        while len(self._steps) > 1 and self._steps[0].t_s < now_s - self.config.lag_s:
+            cur = self._steps[-1]
+            ancestors = np.arange(len(cur.cands))
+            for step in reversed(self._steps[1:]):
+                ancestors = step.back[ancestors]
+            oldest = self._steps[0]
+            keep = int(ancestors[int(np.argmax(cur.log_v))])
+            self.committed.append(to_match(oldest.t_s, oldest.cands[keep], float(np.exp(oldest.log_alpha[keep]))))
+            dropped = ancestors != keep
+            cur.log_v = np.where(dropped, -np.inf, cur.log_v)
+            cur.log_alpha = np.where(dropped, -np.inf, cur.log_alpha)
+            cur.log_alpha = cur.log_alpha - _logsumexp(cur.log_alpha)
+            self._steps.pop(0)
+
+    def _report(self, step: _Step, t_s: float) -> MapMatch:
+        best = int(np.argmax(step.log_v))
+        return to_match(t_s, step.cands[best], float(np.exp(step.log_alpha[best])))
+
+    def _reproject(self, pose: Pose) -> MapMatch:
+        step = self._steps[-1]
+        best = int(np.argmax(step.log_v))
+        pos = project_on_edge(self.graph, step.cands[best].edge_id, pose.x_m, pose.y_m)
+        return to_match(pose.t_s, pos, float(np.exp(step.log_alpha[best])))

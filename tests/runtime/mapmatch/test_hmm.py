@@ -1,0 +1,131 @@
+"""The online HMM matcher on hand-built graphs with synthetic, seeded pose sequences."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from runtime.mapmatch import MapMatchConfig, MapMatcher
+from runtime.mapmatch.distances import GraphDistances
+from runtime.mapmatch.hmm import heading_error
+
+from mapmatch_helpers import pose_at, walk
+
+
+def test_graph_distances_on_the_tee(tee):
+    d = GraphDistances(tee)
+    a = tee.position("e1", 2.0)
+    assert d.between(a, tee.position("e1", 7.5)) == pytest.approx(5.5)
+    assert d.between(a, tee.position("e3", 3.0)) == pytest.approx(8.0 + 3.0)
+    assert d.between(tee.position("e2", 4.0), tee.position("e3", 3.0)) == pytest.approx(7.0)
+    assert d.nodes("A", "D") == pytest.approx(20.0)
+
+
+def test_heading_error_either_way_on_two_way_tape():
+    assert heading_error(math.pi, 0.0, bidirectional=True) == pytest.approx(0.0)
+    assert heading_error(math.pi, 0.0, bidirectional=False) == pytest.approx(math.pi)
+    assert heading_error(0.3, -0.2, bidirectional=True) == pytest.approx(0.5)
+
+
+def test_noiseless_walk_round_the_corner_matches_exactly(tee):
+    matcher = MapMatcher(tee)
+    for t_s, x, y, h in walk([(1, 0), (10, 0), (10, 8)]):
+        m = matcher.update(pose_at(t_s, x, y, h))
+        if x < 9.5:
+            assert m.edge_id == "e1" and m.offset_m == pytest.approx(x, abs=1e-6)
+        elif y > 0.5:
+            assert m.edge_id == "e3" and m.offset_m == pytest.approx(y, abs=1e-6)
+        if x < 9.5 or y > 0.5:
+            assert abs(m.cross_track_m) < 1e-6
+    assert matcher.resets == 0
+
+
+def test_cross_track_sign_is_left_positive(tee):
+    m = MapMatcher(tee).update(pose_at(0.0, 4.0, 0.4, 0.0))
+    assert m.edge_id == "e1" and m.cross_track_m == pytest.approx(0.4)
+    m = MapMatcher(tee).update(pose_at(0.0, 4.0, -0.3, 0.0))
+    assert m.cross_track_m == pytest.approx(-0.3)
+
+
+def test_junction_resolved_as_the_walker_moves_on(tee):
+    """Noisy poses through the junction: once 1.5 m up the branch, the match and the committed
+    (fixed-lag) stream are on e3 and never on e2, the branch not taken."""
+    rng = np.random.default_rng(7)
+    matcher = MapMatcher(tee)
+    for t_s, x, y, h in walk([(2, 0), (10, 0), (10, 8)]):
+        p = pose_at(t_s, x + rng.normal(0, 0.15), y + rng.normal(0, 0.15), h + rng.normal(0, 0.1))
+        m = matcher.update(p)
+        if y > 1.5:
+            assert m.edge_id == "e3"
+    # the junction point itself belongs to every edge there; beyond 0.5 m from B, never e2
+    assert not [c for c in matcher.committed if c.edge_id == "e2" and c.offset_m > 0.5]
+    assert [c.edge_id for c in matcher.committed][-1] == "e3"
+
+
+def test_parallel_tape_does_not_steal_the_match(ladder):
+    """Walking P with poses biased 0.45 m towards Q (0.75 m away) and noisy: the nearest tape flips
+    to Q many times, the HMM stays on P (reaching Q would mean a 40 m detour)."""
+    rng = np.random.default_rng(11)
+    matcher = MapMatcher(ladder)
+    nearest_on_q = hmm_on_q = 0
+    for t_s, x, y, h in walk([(1, 0), (18, 0)]):
+        p = pose_at(t_s, x, y + 0.45 + rng.normal(0, 0.25), h)
+        nearest_on_q += ladder.nearest(p.x_m, p.y_m).edge_id == "Q"
+        m = matcher.update(p)
+        hmm_on_q += x > 2.0 and m.edge_id == "Q"  # the very first poses have no history yet
+    assert nearest_on_q >= 20
+    assert hmm_on_q == 0
+
+
+def test_pose_jump_reinitialises(ladder):
+    matcher = MapMatcher(ladder)
+    for t_s, x, y, h in walk([(1, 0), (5, 0)]):
+        assert matcher.update(pose_at(t_s, x, y, h)).edge_id == "P"
+    m = matcher.update(pose_at(t_s + 0.1, 6.0, 1.2, 0.0))  # a marker fix puts us on Q, 1.6 m away
+    assert matcher.resets == 1
+    assert m.edge_id == "Q"
+
+
+def test_tape_lost_for_long_reinitialises_on_reacquisition(ladder):
+    matcher = MapMatcher(ladder, MapMatchConfig(reinit_after_lost_s=2.0))
+    samples = walk([(1, 0), (8, 0)])
+    for t_s, x, y, h in samples:
+        visible = not (2.0 <= t_s < 5.0)
+        matcher.update(pose_at(t_s, x, y, h), tape_visible=visible)
+    assert matcher.resets == 1
+
+
+def test_short_tape_loss_keeps_history(ladder):
+    matcher = MapMatcher(ladder, MapMatchConfig(reinit_after_lost_s=2.0))
+    for t_s, x, y, h in walk([(1, 0), (8, 0)]):
+        matcher.update(pose_at(t_s, x, y, h), tape_visible=not (2.0 <= t_s < 3.0))
+    assert matcher.resets == 0
+
+
+def test_tape_reference_only_when_tape_seen_and_never_mutates(tee):
+    matcher = MapMatcher(tee)
+    for t_s, x, y, h in walk([(1, 0), (6, 0)]):
+        matcher.update(pose_at(t_s, x, y, h))
+    n_committed = len(matcher.committed)
+    probe = pose_at(t_s + 0.1, 6.4, 0.2, 0.0)
+    seen = SimpleNamespace(tape=SimpleNamespace(visible=True))
+    ref = matcher.tape_reference(probe, seen)
+    assert ref.edge_id == "e1" and ref.offset_m == pytest.approx(6.4) and ref.cross_track_m == pytest.approx(0.2)
+    assert matcher.tape_reference(probe, SimpleNamespace(tape=SimpleNamespace(visible=False))) is None
+    assert matcher.tape_reference(probe, None) is None
+    assert len(matcher.committed) == n_committed and matcher.last.offset_m == pytest.approx(6.0)
+
+
+def test_far_from_every_tape_still_matches_nearest(tee):
+    m = MapMatcher(tee).update(pose_at(0.0, 4.0, -6.0, 0.0))
+    assert m.edge_id == "e1" and m.cross_track_m == pytest.approx(-6.0)
+
+
+def test_confidence_is_a_probability(tee):
+    matcher = MapMatcher(tee)
+    confs = [matcher.update(pose_at(t, x, y, h)).confidence for t, x, y, h in walk([(1, 0), (10, 0), (10, 6)])]
+    assert all(0.0 <= c <= 1.0 for c in confs)
+    assert np.median(confs) > 0.9
