@@ -1,0 +1,16 @@
+"""Recordings: the folder format (``meta.yaml``, ``imu.csv``, frames, ``truth.csv``), its reader and writer.
+
+* :func:`open_recording` checks a folder and returns a :class:`Recording` with lazy, time-ordered
+  streams (:meth:`Recording.imu`, :meth:`Recording.frames`, :meth:`Recording.stream`);
+* :class:`RecordingWriter` writes one atomically (staging folder, rename on a clean close);
+* :mod:`runtime.recording.importers` turns Sensor Logger, phyphox and generic CSV exports into one.
+
+The format is specified in ``../shared/DESIGN.md`` and :mod:`runtime.recording.meta`.
+"""
+
+from runtime.recording.extra import read_extra
+from runtime.recording.meta import FORMAT, RecordingMeta
+from runtime.recording.reader import Recording, open_recording
+from runtime.recording.writer import RecordingWriter
+
+__all__ = ["FORMAT", "RecordingMeta", "Recording", "open_recording", "RecordingWriter", "read_extra"]

@@ -1,0 +1,22 @@
+"""Importers: real phone exports and other people's data sets -> ARIANNA recordings.
+
+* :func:`import_csv` / :func:`read_csv_imu`: any CSV with a column map (e.g. the Oxford step counter);
+* :func:`import_sensorlogger`: Sensor Logger exports (folder or zip, Android or iOS);
+* :func:`import_phyphox`: phyphox CSV exports (folder or zip).
+
+Every importer checks its input, writes through :class:`~runtime.recording.RecordingWriter`
+(staging folder + atomic rename, so a killed import never leaves half a recording) and returns an
+:class:`ImportReport`.
+"""
+
+from runtime.recording.importers.common import ImportReport, ImuArrays
+from runtime.recording.importers.csv_import import import_csv, parse_column_map, read_csv_arrays, read_csv_imu
+
+__all__ = [
+    "ImportReport",
+    "ImuArrays",
+    "import_csv",
+    "read_csv_imu",
+    "read_csv_arrays",
+    "parse_column_map",
+]

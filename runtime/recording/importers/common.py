@@ -1,0 +1,178 @@
+"""What every importer shares: the report, resampling onto one timeline, writing the recording.
+
+Resampling. Phones log each sensor on its own clock ticks. The recording has one IMU timeline:
+the accelerometer's. Another sensor (gyroscope, gravity, magnetometer) with samples
+``(t_k, v_k)`` is linearly interpolated onto each accelerometer time ``t``,
+``v(t) = v_k + (v_{k+1} - v_k) (t - t_k) / (t_{k+1} - t_k)``; accelerometer samples outside the
+other sensor's time span are trimmed (counted in the report), never extrapolated.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from runtime.errors import RecordingError
+from runtime.recording.meta import RecordingMeta
+from runtime.recording.writer import RecordingWriter
+from runtime.values import ImuSample
+
+__all__ = ["ImportReport", "ImuArrays", "interp_onto", "estimate_rate_hz", "write_recording", "check_out"]
+
+
+@dataclass
+class ImuArrays:
+    """IMU data of an import on one timeline, before it is written.
+
+    Attributes:
+        t_s: times [s] from the first sample, strictly increasing.
+        acc: (N, 3) specific force [m/s^2] (Android convention), or None when not recorded.
+        gyro: (N, 3) angular rate [rad/s], or None.
+        mag: (N, 3) magnetic field [uT], or None.
+        extra: named per-sample columns kept for ``extra.csv``.
+        problems: what was dropped or changed, one line each.
+        dropped: reason -> rows dropped.
+    """
+
+    t_s: np.ndarray
+    acc: np.ndarray | None = None
+    gyro: np.ndarray | None = None
+    mag: np.ndarray | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+    dropped: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def missing(self) -> list[str]:
+        """Sensors absent from the source ("accel", "gyro")."""
+        return [name for name, v in (("accel", self.acc), ("gyro", self.gyro)) if v is None]
+
+    def select(self, mask: np.ndarray) -> "ImuArrays":
+        """The rows where ``mask`` is True."""
+        pick = (lambda a: None if a is None else a[mask])
+        return ImuArrays(self.t_s[mask], pick(self.acc), pick(self.gyro), pick(self.mag),
+                         {k: v[mask] for k, v in self.extra.items()}, list(self.problems), dict(self.dropped))
+
+
+@dataclass
+class ImportReport:
+    """Summary of one import, printed by ``arianna import``.
+
+    Attributes:
+        format: importer name; source: input path; out: recording written.
+        n_imu: IMU samples written; n_frames: frames written.
+        duration_s: time of the last IMU sample [s]; rate_hz: median IMU rate [Hz].
+        dropped: reason -> number of input rows dropped.
+        problems: human-readable notes (drops, trims, conversions).
+        missing: sensors the source lacked (written as 0).
+        kept: names of the columns stored in ``extra.csv``.
+    """
+
+    format: str
+    source: str
+    out: str
+    n_imu: int
+    n_frames: int
+    duration_s: float
+    rate_hz: float
+    dropped: dict[str, int] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+    missing: tuple[str, ...] = ()
+    kept: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {
+            "format": self.format, "source": self.source, "out": self.out, "n_imu": self.n_imu,
+            "n_frames": self.n_frames, "duration_s": round(self.duration_s, 6), "rate_hz": round(self.rate_hz, 3),
+            "dropped": dict(self.dropped), "problems": list(self.problems), "missing": list(self.missing),
+            "kept": list(self.kept),
+        }
+
+
+def interp_onto(t_s: np.ndarray, src_t_s: np.ndarray, src_v: np.ndarray) -> np.ndarray:
+    """Linear interpolation of (M, k) samples ``src_v`` at ``src_t_s`` onto times ``t_s``."""
+    return np.column_stack([np.interp(t_s, src_t_s, src_v[:, j]) for j in range(src_v.shape[1])])
+
+
+def estimate_rate_hz(t_s: np.ndarray) -> float:
+    """Median sampling rate [Hz] (0 with fewer than two samples)."""
+    if t_s.size < 2:
+        return 0.0
+    dt = float(np.median(np.diff(t_s)))
+    return 1.0 / dt if dt > 0 else 0.0
+
+
+def check_out(out: Path, overwrite: bool) -> None:
+    """Refuse to replace an existing recording (or any file) unless ``overwrite``."""
+    if out.exists() and not overwrite:
+        raise RecordingError("already exists", where=str(out), hint="choose another --out or pass --force to replace it")
+    if out.exists() and not out.is_dir():
+        raise RecordingError("exists and is not a folder", where=str(out), hint="choose another --out")
+
+
+def _unique_times(data: ImuArrays) -> ImuArrays:
+    """Drop samples whose time repeats at the writer's 1 us resolution."""
+    r = np.round(data.t_s, 6)
+    keep = np.ones(r.size, dtype=bool)
+    keep[1:] = r[1:] > r[:-1]
+    if keep.all():
+        return data
+    n = int(np.count_nonzero(~keep))
+    out = data.select(keep)
+    out.problems.append(f"{n} samples dropped: closer than 1 us to the previous one")
+    out.dropped["repeated time at 1 us"] = out.dropped.get("repeated time at 1 us", 0) + n
+    return out
+
+
+def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays, *, fmt: str, source: str,
+                    frames=None, video: bool = True, rate_hz: float | None = None) -> ImportReport:
+    """Write an import as a recording (atomically) and return the report.
+
+    Args:
+        out: destination folder (callers check overwriting with :func:`check_out`).
+        meta: meta to write; ``extra["missing"]`` is set from ``data``.
+        data: the IMU arrays; a sensor that is None is written as zeros.
+        frames: optional iterable of ``(t_s, image_bgr)``.
+        video: store frames as ``frames.avi`` (MJPG) rather than PNG files.
+        rate_hz: nominal IMU rate for ``meta.yaml``; default: the median rate of ``data``.
+    """
+    data = _unique_times(data)
+    if data.t_s.size == 0:
+        raise RecordingError("no usable IMU samples in the input", where=source,
+                             hint="; ".join(data.problems) or "check the file and the column map")
+    n = data.t_s.size
+    zeros = np.zeros((n, 3))
+    acc = data.acc if data.acc is not None else zeros
+    gyro = data.gyro if data.gyro is not None else zeros
+    extra = dict(meta.extra)
+    if data.missing:
+        extra["missing"] = data.missing
+    rate = rate_hz if rate_hz and math.isfinite(rate_hz) and rate_hz > 0 else estimate_rate_hz(data.t_s)
+    rate = rate if rate > 0 else 100.0  # a single sample has no rate; keep the format's default
+    meta = RecordingMeta(format=meta.format, device=meta.device, source=meta.source, imu_rate_hz=rate,
+                         camera=meta.camera, venue_id=meta.venue_id, route=meta.route, extra=extra)
+    n_frames = 0
+    with RecordingWriter(out, meta, video=video, magnetometer=data.mag is not None) as w:
+        mag = data.mag
+        for i in range(n):
+            a, g = acc[i], gyro[i]
+            if mag is None:
+                w.add_imu(ImuSample(float(data.t_s[i]), a[0], a[1], a[2], g[0], g[1], g[2]))
+            else:
+                w.add_imu(ImuSample(float(data.t_s[i]), a[0], a[1], a[2], g[0], g[1], g[2], *mag[i]))
+        if data.extra:
+            w.write_extra(data.t_s, data.extra)
+        for t_s, image in frames or ():
+            w.add_frame(t_s, image)
+        n_frames = w.n_frames
+    return ImportReport(
+        format=fmt, source=source, out=os.fspath(out), n_imu=n, n_frames=n_frames,
+        duration_s=float(data.t_s[-1]), rate_hz=estimate_rate_hz(data.t_s), dropped=dict(data.dropped),
+        problems=list(data.problems), missing=tuple(data.missing), kept=tuple(data.extra),
+    )
