@@ -1,0 +1,180 @@
+"""``arianna steps PATH``: step detection on an IMU file or a recording folder.
+
+Prints the steps found, their times, the cadence and the walked distance for a Weinberg ``beta``.
+``PATH`` is a recording folder (``meta.yaml`` + ``imu.csv``) or a CSV file read with a column map,
+e.g. the Oxford step-counter files::
+
+    arianna steps user1_hand.csv --format csv --columns t_ns,ax,ay,az,_,_,_ --no-header
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+from pathlib import Path
+
+from runtime.errors import UsageError
+from runtime.pdr import Pdr, PdrConfig
+from runtime.values import ImuSample, StepEvent
+
+__all__ = ["add_arguments", "run", "summarize"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``arianna steps``."""
+    parser.add_argument("path", help="a recording folder or an IMU CSV file")
+    parser.add_argument("--format", choices=("auto", "recording", "csv"), default="auto",
+                        help="how to read PATH (auto: a folder is a recording, a file is CSV)")
+    parser.add_argument("--columns", default="t_s,ax,ay,az,gx,gy,gz",
+                        help="CSV column map: t_ns|t_ms|t_s, ax..gz, mx..mz, _ to skip (default %(default)s)")
+    parser.add_argument("--no-header", action="store_true", help="the CSV has no header line")
+    parser.add_argument("--beta", type=float, default=0.5,
+                        help="Weinberg coefficient: step length = beta * (a_max - a_min)^(1/4) [m] (default %(default)s)")
+    parser.add_argument("--list", action="store_true", help="print every step, not only the summary")
+    parser.add_argument("--json", action="store_true", help="one JSON object per step, then a summary line")
+
+
+def _load(args: argparse.Namespace) -> tuple[list[ImuSample], list[str]]:
+    path = Path(args.path)
+    if not path.exists():
+        raise UsageError(f"no such file or folder: {path}", hint="give a recording folder or an IMU CSV file")
+    fmt = args.format
+    if fmt == "auto":
+        fmt = "recording" if path.is_dir() else "csv"
+    if fmt == "recording":
+        from runtime.recording import open_recording
+
+        rec = open_recording(path)
+        return list(rec.imu()), list(rec.problems)
+    if path.is_dir():
+        raise UsageError(f"{path} is a folder", hint="use --format recording (or auto) for a recording folder")
+    columns = [c.strip() for c in args.columns.split(",")]
+    try:  # the recording engineer's importer, when it has landed
+        from runtime.recording.importers import read_csv_imu
+    except ImportError:
+        return _read_csv_imu(path, columns, header=not args.no_header)
+    samples, problems = read_csv_imu(path, columns, header=not args.no_header)
+    return list(samples), [str(p) for p in problems]
+
+
+_TIME_SCALE = {"t_ns": 1e-9, "t_ms": 1e-3, "t_s": 1.0}  # [s per unit]
+_VALUE_NAMES = ("ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz")
+
+
+def _read_csv_imu(path: Path, columns: list[str], header: bool) -> tuple[list[ImuSample], list[str]]:
+    """Fallback CSV reader (numpy) used until runtime.recording.importers.read_csv_imu exists."""
+    import numpy as np
+
+    unknown = [c for c in columns if c not in _TIME_SCALE and c not in _VALUE_NAMES and c not in ("_", "skip")]
+    times = [c for c in columns if c in _TIME_SCALE]
+    if unknown or len(times) != 1 or not {"ax", "ay", "az"} <= set(columns):
+        raise UsageError(f"bad --columns {','.join(columns)}",
+                         hint="name one time column (t_ns, t_ms or t_s), ax, ay, az, optionally gx..mz, _ to skip")
+    try:
+        data = np.genfromtxt(path, delimiter=",", skip_header=1 if header else 0, dtype=float, invalid_raise=False)
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"cannot read {path}: {exc}") from exc
+    data = np.atleast_2d(data)
+    if data.size == 0 or data.shape[1] < len(columns):
+        raise UsageError(f"{path}: expected {len(columns)} columns, found {0 if data.size == 0 else data.shape[1]}",
+                         hint="check --columns and --no-header")
+    col = {name: data[:, i] for i, name in enumerate(columns) if name not in ("_", "skip")}
+    t = col[times[0]] * _TIME_SCALE[times[0]]
+    acc = np.column_stack([col["ax"], col["ay"], col["az"]])
+    ok = np.isfinite(t) & (t != 0.0) & np.all(np.isfinite(acc), axis=1) & np.any(acc != 0.0, axis=1)
+    problems = [f"{path.name}: {int((~ok).sum())} rows dropped (zero time, all-zero or non-numeric values)"] if (~ok).any() else []
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return [], problems
+    t0 = t[idx[0]]
+    nan = np.full(len(t), np.nan)
+    vals = [col.get(n, nan) for n in _VALUE_NAMES]
+    samples: list[ImuSample] = []
+    last, backwards = -np.inf, 0
+    for i in idx:
+        ts = float(t[i] - t0)
+        if not ts > last:
+            backwards += 1
+            continue
+        last = ts
+        samples.append(ImuSample(ts, *(float(v[i]) for v in vals)))
+    if backwards:
+        problems.append(f"{path.name}: {backwards} rows dropped (time not increasing)")
+    return samples, problems
+
+
+def _run_pdr(samples: list[ImuSample]) -> tuple[list[StepEvent], float]:
+    """The steps, and the time classified as walking [s]."""
+    pdr = Pdr(PdrConfig())
+    steps: list[StepEvent] = []
+    walking_s, last_t = 0.0, None
+    for s in samples:
+        was_walking = pdr.walking
+        for ev in pdr.update(s):
+            if isinstance(ev, StepEvent):
+                steps.append(ev)
+        if last_t is not None and was_walking and s.t_s > last_t:
+            walking_s += min(s.t_s - last_t, pdr.config.max_gap_s)
+        last_t = s.t_s if last_t is None else max(last_t, s.t_s)
+    return steps, walking_s
+
+
+def summarize(steps: list[StepEvent], duration_s: float, walking_s: float, beta_m: float) -> dict:
+    """The summary figures of a step list (JSON-ready)."""
+    periods = [s.period_s for s in steps if math.isfinite(s.period_s) and s.period_s <= 2.0]
+    distance = beta_m * math.fsum(s.u2 for s in steps)
+    median_period = statistics.median(periods) if periods else math.nan
+    return {
+        "kind": "summary",
+        "steps": len(steps),
+        "duration_s": round(duration_s, 3),
+        "walking_s": round(walking_s, 3),
+        "first_step_s": round(steps[0].t_s, 3) if steps else None,
+        "last_step_s": round(steps[-1].t_s, 3) if steps else None,
+        "median_period_s": round(median_period, 4) if periods else None,
+        "cadence_steps_per_min": round(60.0 / median_period, 2) if periods else None,
+        "beta_m": beta_m,
+        "distance_m": round(distance, 3),
+        "mean_step_m": round(distance / len(steps), 4) if steps else None,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Detect the steps and print them."""
+    if not (args.beta > 0.0 and math.isfinite(args.beta)):
+        raise UsageError(f"--beta must be a positive number of metres, got {args.beta}")
+    samples, problems = _load(args)
+    if not samples:
+        raise UsageError(f"{args.path}: no usable IMU samples", hint="; ".join(problems) or "check --columns and --no-header")
+    steps, walking_s = _run_pdr(samples)
+    summary = summarize(steps, samples[-1].t_s - samples[0].t_s, walking_s, args.beta)
+    summary["path"] = str(args.path)
+    summary["problems"] = problems
+    if args.json:
+        for s in steps:
+            print(json.dumps({"kind": "step", "t_s": round(s.t_s, 3), "a_max": round(s.a_max, 3), "a_min": round(s.a_min, 3),
+                              "u2": round(s.u2, 4), "period_s": None if math.isnan(s.period_s) else round(s.period_s, 3),
+                              "length_m": round(args.beta * s.u2, 3)}))
+        print(json.dumps(summary))
+        return 0
+    _print_text(steps, summary, args)
+    return 0
+
+
+def _print_text(steps: list[StepEvent], summary: dict, args: argparse.Namespace) -> None:
+    if args.list:
+        print("     t_s   period_s   a_max   a_min     u2  length_m")
+        for s in steps:
+            print(f"{s.t_s:8.2f} {s.period_s:10.3f} {s.a_max:7.2f} {s.a_min:7.2f} {s.u2:6.3f} {args.beta * s.u2:9.3f}")
+    for p in summary["problems"]:
+        print(f"note: {p}")
+    print(f"{summary['path']}: {summary['steps']} steps in {summary['duration_s']:.1f} s "
+          f"(walking {summary['walking_s']:.1f} s)")
+    if summary["steps"]:
+        cad = summary["cadence_steps_per_min"]
+        print(f"first step {summary['first_step_s']:.2f} s, last step {summary['last_step_s']:.2f} s, "
+              f"cadence {cad if cad is not None else 'n/a'} steps/min")
+        print(f"distance {summary['distance_m']:.2f} m at beta {summary['beta_m']:g} m "
+              f"(mean step {summary['mean_step_m']:.3f} m)")

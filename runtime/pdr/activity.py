@@ -1,0 +1,122 @@
+"""Standing still or walking, from the accelerometer's covariance over a sliding window (paper V-A).
+
+Over the last ``window_s`` seconds of accelerometer samples ``f_i`` (device frame, m/s^2) the
+classifier keeps running sums, so each sample costs O(1)::
+
+    C = E[f f^T] - E[f] E[f]^T,        sigma = sqrt(trace C)        [m/s^2]
+
+Standing still, ``sigma`` is sensor noise plus hand tremor (a few hundredths of m/s^2); walking
+with the phone in hand it is 1-3 m/s^2. Hysteresis keeps one sway from flipping the state:
+
+* still -> walking when ``sigma > walk_on_mps2`` for ``walk_hold_s``, or at once when the step
+  detector reports a step (a detected step is evidence of walking);
+* walking -> still when ``sigma < still_off_mps2`` for ``still_hold_s`` *and* no step came in the
+  last ``still_hold_s``.
+
+Samples with NaN are ignored; a gap in time longer than the window restarts the window.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+__all__ = ["ActivityConfig", "ActivityClassifier"]
+
+
+@dataclass(frozen=True, slots=True)
+class ActivityConfig:
+    """Thresholds of the activity classifier.
+
+    Attributes:
+        window_s: sliding window length [s].
+        walk_on_mps2: sigma above which the user is walking [m/s^2].
+        still_off_mps2: sigma below which the user may be standing still [m/s^2].
+        walk_hold_s: how long sigma must stay above ``walk_on_mps2`` [s]; longer than the window,
+            so that one jolt (which stays in the window for ``window_s``) cannot flip the state;
+            walking onset is normally signalled sooner by the first detected step.
+        still_hold_s: how long sigma must stay below ``still_off_mps2`` (and no step) [s].
+    """
+
+    window_s: float = 1.0
+    walk_on_mps2: float = 0.6
+    still_off_mps2: float = 0.3
+    walk_hold_s: float = 1.2
+    still_hold_s: float = 1.0
+
+
+class ActivityClassifier:
+    """Sliding-window covariance classifier with hysteresis; starts as standing still."""
+
+    def __init__(self, config: ActivityConfig | None = None) -> None:
+        self.config = config or ActivityConfig()
+        self.walking = False
+        self.sigma_mps2 = 0.0
+        self._buf: deque[tuple[float, float, float, float]] = deque()
+        self._sums = [0.0] * 6  # sx, sy, sz, sxx, syy, szz (cross terms not needed for the trace)
+        self._above_since: float | None = None
+        self._below_since: float | None = None
+        self._last_step_t = -math.inf
+
+    def _push(self, t_s: float, ax: float, ay: float, az: float) -> None:
+        s = self._sums
+        self._buf.append((t_s, ax, ay, az))
+        s[0] += ax; s[1] += ay; s[2] += az  # noqa: E702
+        s[3] += ax * ax; s[4] += ay * ay; s[5] += az * az  # noqa: E702
+        while self._buf and self._buf[0][0] < t_s - self.config.window_s:
+            _, bx, by, bz = self._buf.popleft()
+            s[0] -= bx; s[1] -= by; s[2] -= bz  # noqa: E702
+            s[3] -= bx * bx; s[4] -= by * by; s[5] -= bz * bz  # noqa: E702
+
+    def _sigma(self) -> float:
+        n = len(self._buf)
+        if n < 2:
+            return 0.0
+        s = self._sums
+        var = sum(s[3 + i] / n - (s[i] / n) ** 2 for i in range(3))
+        return math.sqrt(max(var, 0.0))
+
+    def reset_window(self) -> None:
+        """Forget the window (after a gap in the stream); the current state is kept."""
+        self._buf.clear()
+        self._sums = [0.0] * 6
+        self._above_since = self._below_since = None
+
+    def note_step(self, t_s: float) -> bool:
+        """A step was detected at ``t_s``; returns True when this switched the state to walking."""
+        self._last_step_t = t_s
+        self._below_since = None
+        if not self.walking:
+            self.walking = True
+            return True
+        return False
+
+    def update(self, t_s: float, ax: float, ay: float, az: float) -> bool:
+        """Feed one sample; returns True when the state changed (read ``.walking``)."""
+        cfg = self.config
+        self._push(t_s, ax, ay, az)
+        sigma = self._sigma()
+        self.sigma_mps2 = sigma
+        if len(self._buf) < 3 or self._buf[-1][0] - self._buf[0][0] < 0.5 * cfg.window_s:
+            return False
+        if sigma > cfg.walk_on_mps2:
+            self._above_since = t_s if self._above_since is None else self._above_since
+        else:
+            self._above_since = None
+        if sigma < cfg.still_off_mps2:
+            self._below_since = t_s if self._below_since is None else self._below_since
+        else:
+            self._below_since = None
+        if not self.walking and self._above_since is not None and t_s - self._above_since >= cfg.walk_hold_s:
+            self.walking = True
+            return True
+        if (
+            self.walking
+            and self._below_since is not None
+            and t_s - self._below_since >= cfg.still_hold_s
+            and t_s - self._last_step_t >= cfg.still_hold_s
+        ):
+            self.walking = False
+            return True
+        return False

@@ -1,0 +1,92 @@
+"""Heading from the gyroscope: yaw rate on the gravity estimate, integrated, bias re-estimated at rest.
+
+With ``up`` the unit gravity-opposite vector in the device frame (:mod:`runtime.pdr.gravity`), the
+gyro vector ``w`` (rad/s) and its bias vector ``b``::
+
+    u1 = (w - b) . up                  [rad/s]   (the paper's omega_z - b, eq. 1)
+    dgamma = sum_k u1(k) dt_k          [rad]     accumulated between two filter predictions
+
+Projecting on gravity makes the yaw rate independent of how the phone is tilted. The bias vector
+is the mean gyro reading while the user stands still (paper V-B): a still period of at least
+``min_still_s`` replaces the bias with the mean of that period (a running mean over it, so a
+longer stop gives a better estimate). Samples join the mean ``guard_s`` late, and only if the
+user is still still then, because the activity classifier recognises walking about a second late. Samples with NaN gyro values add nothing; a gap longer than
+``max_gap_s`` is not integrated (the rotation during it is unknown; vision or a marker corrects it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+__all__ = ["HeadingIntegrator"]
+
+
+class HeadingIntegrator:
+    """Integrates the bias-corrected yaw rate; re-estimates the gyro bias during still periods.
+
+    Args:
+        min_still_s: shortest still period that updates the bias [s].
+        initial_bias: starting gyro bias vector in device axes [rad/s].
+        guard_s: delay before a still sample joins the bias mean [s] (the activity latency).
+    """
+
+    def __init__(self, min_still_s: float = 1.0, initial_bias: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 guard_s: float = 1.0) -> None:
+        self.min_still_s = float(min_still_s)
+        self.bias = tuple(float(b) for b in initial_bias)
+        self.yaw_rate_radps = 0.0
+        self.heading_rad = 0.0  # integral of u1 since the start [rad], unwrapped
+        self._pending_rad = 0.0
+        self._still_sum = [0.0, 0.0, 0.0]
+        self._still_n = 0
+        self._still_t0: float | None = None
+        self.bias_updates = 0
+        self.guard_s = float(guard_s)
+        self._guard: deque[tuple[float, float, float, float]] = deque()
+
+    def update(self, t_s: float, gx: float, gy: float, gz: float, up: tuple[float, float, float],
+               dt_s: float, still: bool) -> None:
+        """Feed one gyro sample [rad/s] with the current "up" vector and activity state."""
+        if math.isnan(gx) or math.isnan(gy) or math.isnan(gz):
+            self.yaw_rate_radps = 0.0
+            return
+        self._track_still(t_s, gx, gy, gz, still)
+        bx, by, bz = self.bias
+        ux, uy, uz = up
+        self.yaw_rate_radps = (gx - bx) * ux + (gy - by) * uy + (gz - bz) * uz
+        step = self.yaw_rate_radps * dt_s
+        self.heading_rad += step
+        self._pending_rad += step
+
+    def _track_still(self, t_s: float, gx: float, gy: float, gz: float, still: bool) -> None:
+        if not still:
+            self._still_t0 = None
+            self._still_n = 0
+            self._still_sum = [0.0, 0.0, 0.0]
+            self._guard.clear()
+            return
+        if self._still_t0 is None:
+            self._still_t0 = t_s
+        # a sample joins the mean only once it is guard_s old and the user is still still: the
+        # activity classifier notices walking ~1 s late, and a turn in that second is no bias
+        self._guard.append((t_s, gx, gy, gz))
+        if self._guard[0][0] > t_s - self.guard_s:
+            return
+        _, hx, hy, hz = self._guard.popleft()
+        s = self._still_sum
+        s[0] += hx; s[1] += hy; s[2] += hz  # noqa: E702
+        self._still_n += 1
+        if t_s - self._still_t0 >= self.min_still_s + self.guard_s and self._still_n >= 10:
+            n = self._still_n
+            self.bias = (s[0] / n, s[1] / n, s[2] / n)
+            self.bias_updates += 1
+
+    def bias_along(self, up: tuple[float, float, float]) -> float:
+        """The bias projected on "up": the yaw-rate bias [rad/s]."""
+        return self.bias[0] * up[0] + self.bias[1] * up[1] + self.bias[2] * up[2]
+
+    def pop_change_rad(self) -> float:
+        """Heading change integrated since the last call [rad] (the filter's ``u1 T``)."""
+        d, self._pending_rad = self._pending_rad, 0.0
+        return d

@@ -1,0 +1,123 @@
+"""The pedestrian dead-reckoning stage: IMU samples in, step and activity events out (paper V).
+
+Per IMU sample, in this order: the gravity estimate, the activity classifier (accelerometer
+covariance), the step detector (vertical acceleration) and the heading integrator (gyro on gravity,
+bias re-estimated while still). All per-sample work is scalar Python arithmetic (no array
+allocation), so 100 Hz costs a few microseconds per sample.
+
+Robustness: a sample whose time does not increase is dropped (counted in ``dropped``); one with NaN
+accelerometer values is dropped too (NaN gyro values only stop the heading integration); a gap
+longer than ``max_gap_s`` restarts the sliding window and the half-seen step and is not integrated.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from runtime.pdr.activity import ActivityClassifier, ActivityConfig
+from runtime.pdr.gravity import GravityEstimator
+from runtime.pdr.heading import HeadingIntegrator
+from runtime.pdr.steps import StepConfig, StepDetector
+from runtime.values import ActivityChange, ImuSample, StepEvent
+
+__all__ = ["PdrConfig", "Pdr", "detect_steps"]
+
+
+@dataclass(frozen=True, slots=True)
+class PdrConfig:
+    """Every parameter of the PDR stage.
+
+    Attributes:
+        gravity_tau_s: low-pass time constant of the gravity estimate [s].
+        max_gap_s: longest time between samples that is still integrated [s].
+        min_still_s: shortest still period that re-estimates the gyro bias [s].
+        initial_bias_radps: gyro bias vector before the first still period [rad/s].
+        activity: the activity classifier's thresholds.
+        steps: the step detector's parameters.
+    """
+
+    gravity_tau_s: float = 1.0
+    max_gap_s: float = 0.2
+    min_still_s: float = 1.0
+    initial_bias_radps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    activity: ActivityConfig = field(default_factory=ActivityConfig)
+    steps: StepConfig = field(default_factory=StepConfig)
+
+
+class Pdr:
+    """Streaming PDR: ``update(sample)`` returns the steps and activity changes it caused."""
+
+    def __init__(self, config: PdrConfig | None = None) -> None:
+        self.config = config or PdrConfig()
+        cfg = self.config
+        self.gravity = GravityEstimator(cfg.gravity_tau_s)
+        self.activity = ActivityClassifier(cfg.activity)
+        self.steps = StepDetector(cfg.steps)
+        self.heading = HeadingIntegrator(cfg.min_still_s, cfg.initial_bias_radps)
+        self.t_s = -math.inf
+        self.dropped = 0
+        self.gaps = 0
+
+    # ------------------------------------------------------------------ read-outs
+
+    @property
+    def yaw_rate_radps(self) -> float:
+        """Latest bias-corrected yaw rate u1 [rad/s]."""
+        return self.heading.yaw_rate_radps
+
+    @property
+    def bias_radps(self) -> float:
+        """Current gyro bias projected on the vertical [rad/s]."""
+        return self.heading.bias_along(self.gravity.up)
+
+    @property
+    def walking(self) -> bool:
+        """True while the user is classified as walking."""
+        return self.activity.walking
+
+    def pop_heading_change_rad(self) -> float:
+        """Heading change integrated since the last call [rad] (consumed by the tracker)."""
+        return self.heading.pop_change_rad()
+
+    # ------------------------------------------------------------------ update
+
+    def update(self, sample: ImuSample) -> list[StepEvent | ActivityChange]:
+        """Process one IMU sample."""
+        t = sample.t_s
+        if not t > self.t_s or math.isnan(sample.ax) or math.isnan(sample.ay) or math.isnan(sample.az):
+            self.dropped += 1
+            return []
+        dt = t - self.t_s
+        self.t_s = t
+        if dt > self.config.max_gap_s:  # first sample, or a stall: nothing to integrate over it
+            if math.isfinite(dt):
+                self.gaps += 1
+            self.activity.reset_window()
+            self.steps.reset_phase()
+            dt = 0.0
+        events: list[StepEvent | ActivityChange] = []
+        ax, ay, az = sample.ax, sample.ay, sample.az
+        self.gravity.update(ax, ay, az, dt)
+        if self.activity.update(t, ax, ay, az):
+            events.append(ActivityChange(t_s=t, walking=self.activity.walking))
+        if dt > 0.0:
+            step = self.steps.update(t, self.gravity.vertical(ax, ay, az), dt)
+            if step is not None:
+                if self.activity.note_step(t):
+                    events.append(ActivityChange(t_s=t, walking=True))
+                events.append(step)
+        self.heading.update(t, sample.gx, sample.gy, sample.gz, self.gravity.up, dt, not self.activity.walking)
+        return events
+
+
+def detect_steps(samples: Iterable[ImuSample], config: PdrConfig | None = None) -> list[StepEvent]:
+    """All steps in a batch of IMU samples (a convenience for ``arianna steps`` and tests)."""
+    pdr = Pdr(config)
+    out: list[StepEvent] = []
+    for s in samples:
+        for ev in pdr.update(s):
+            if isinstance(ev, StepEvent):
+                out.append(ev)
+    return out

@@ -1,0 +1,171 @@
+"""Step detection from the vertical acceleration: peaks, valleys, zero crossings, adaptive thresholds.
+
+Input is the vertical acceleration ``a_v`` (gravity removed, + up; see :mod:`runtime.pdr.gravity`),
+smoothed by two cascaded first-order low-passes (cut-off ``smooth_hz``; together about -12 dB/oct,
+group delay ~ 1/(pi f_c))::
+
+    s1 += alpha (a_v - s1),  s2 += alpha (s1 - s2),   alpha = dt / (1/(2 pi f_c) + dt)
+
+Each step of a hand-held phone gives one up-down cycle of ``s2``: a maximum ``a_max > 0`` at heel
+strike, then a minimum ``a_min < 0``. A two-phase state machine finds them:
+
+1. *seek peak*: track the running maximum; it is confirmed once the signal falls ``hyst`` below it,
+   and the peak must be above ``+peak_thr`` (so the signal crossed zero upwards before it);
+2. *seek valley*: track the running minimum (a higher maximum met first replaces the peak); it is
+   confirmed once the signal rises ``hyst`` above it, below ``-peak_thr`` (a downward zero crossing
+   lies between peak and valley).
+
+The pair is a step when ``a_max - a_min >= amp_thr`` and at least ``min_interval`` passed since the
+previous step; a valley that comes too early keeps the peak and waits for a later, deeper valley
+(a pocketed phone sees a double-humped cycle on the leg without the phone). The thresholds adapt to the walker, learning from the first steps: with ``A`` the
+exponential mean of accepted amplitudes and ``P`` that of accepted periods (both start at the
+config's priors and learn quickly over the first ``learn_steps`` steps, then slowly)::
+
+    amp_thr = max(min_amp, k_amp A),  peak_thr = max(min_peak, k_peak A / 2),  hyst = k_hyst A / 2
+    min_interval = clip(k_interval P, min_period, max_refractory)
+
+Detection runs on the smoothed ``s2``, whose amplitude the two low-passes shrink (by ~25% at a
+1.8 Hz cadence); ``a_max`` and ``a_min`` reported with the step are therefore the extremes, since
+the previous valley confirmation, of a lighter one-stage low-pass (``extremes_hz``) that keeps the
+true range and only removes sensor noise, so that Weinberg's ``beta`` keeps its usual meaning.
+
+The step is emitted when its valley is confirmed (a latency of about a quarter stride); its time is
+that detection time, so events stay in stream order. The Weinberg input is
+``u2 = (a_max - a_min) ** 0.25`` (:mod:`runtime.pdr.weinberg`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from runtime.pdr.weinberg import weinberg_u2
+from runtime.values import StepEvent
+
+__all__ = ["StepConfig", "StepDetector"]
+
+
+@dataclass(frozen=True, slots=True)
+class StepConfig:
+    """Parameters of the step detector (priors for the adaptive thresholds).
+
+    Attributes:
+        smooth_hz: low-pass cut-off of the vertical acceleration used for detection [Hz].
+        extremes_hz: cut-off of the lighter low-pass whose extremes give a_max, a_min [Hz].
+        prior_amp_mps2: initial guess of a step's peak-to-valley range [m/s^2].
+        prior_period_s: initial guess of the step period [s].
+        min_amp_mps2: smallest peak-to-valley range that can be a step [m/s^2].
+        min_peak_mps2: smallest |peak| / |valley| around zero [m/s^2].
+        k_amp, k_peak, k_hyst: fractions of the learnt amplitude for the thresholds [-].
+        k_interval: fraction of the learnt period below which a second step is refused [-].
+        min_period_s, max_period_s: plausible step periods [s] (0.25 s = 4 steps/s running).
+        max_refractory_s: upper bound of ``min_interval`` [s]; without it, a detector that once
+            locked on strides (a phone in a trouser pocket sees one leg) would refuse every
+            other step forever.
+        learn_steps: number of first steps learnt with a fast rate [-].
+        learn_rate_fast, learn_rate_slow: exponential-mean weights of a new step [-].
+    """
+
+    smooth_hz: float = 3.0
+    extremes_hz: float = 12.0
+    prior_amp_mps2: float = 3.0
+    prior_period_s: float = 0.55
+    min_amp_mps2: float = 0.8
+    min_peak_mps2: float = 0.25
+    k_amp: float = 0.3
+    k_peak: float = 0.2
+    k_hyst: float = 0.15
+    k_interval: float = 0.6
+    min_period_s: float = 0.25
+    max_period_s: float = 2.0
+    max_refractory_s: float = 0.4
+    learn_steps: int = 4
+    learn_rate_fast: float = 0.4
+    learn_rate_slow: float = 0.1
+
+
+class StepDetector:
+    """Streaming peak/valley step detector over the vertical acceleration."""
+
+    def __init__(self, config: StepConfig | None = None) -> None:
+        self.config = config or StepConfig()
+        cfg = self.config
+        self.amp_mps2 = cfg.prior_amp_mps2
+        self.period_s = cfg.prior_period_s
+        self.n_steps = 0
+        self._s1 = self._s2 = self._fast = 0.0
+        self._last_step_t = -math.inf
+        self.reset_phase()
+
+    def reset_phase(self) -> None:
+        """Forget a half-seen step (after a gap in the stream); learnt thresholds are kept."""
+        self._seek_peak = True
+        self._max = -math.inf
+        self._max_t = -math.inf
+        self._min = math.inf
+        self._win_max, self._win_min = -math.inf, math.inf
+
+    @property
+    def smoothed_mps2(self) -> float:
+        """The current smoothed vertical acceleration [m/s^2]."""
+        return self._s2
+
+    def _thresholds(self) -> tuple[float, float, float, float]:
+        cfg = self.config
+        a = self.amp_mps2
+        amp_thr = max(cfg.min_amp_mps2, cfg.k_amp * a)
+        peak_thr = max(cfg.min_peak_mps2, cfg.k_peak * a / 2.0)
+        hyst = max(0.05, cfg.k_hyst * a / 2.0)
+        min_interval = min(max(cfg.k_interval * self.period_s, cfg.min_period_s), cfg.max_refractory_s)
+        return amp_thr, peak_thr, hyst, min_interval
+
+    def update(self, t_s: float, a_v_mps2: float, dt_s: float) -> StepEvent | None:
+        """Feed one vertical acceleration sample; returns a step when one is confirmed now."""
+        alpha = dt_s / (1.0 / (2.0 * math.pi * self.config.smooth_hz) + dt_s)
+        self._s1 += alpha * (a_v_mps2 - self._s1)
+        self._s2 += alpha * (self._s1 - self._s2)
+        beta = dt_s / (1.0 / (2.0 * math.pi * self.config.extremes_hz) + dt_s)
+        self._fast += beta * (a_v_mps2 - self._fast)
+        if self._fast > self._win_max:
+            self._win_max = self._fast
+        if self._fast < self._win_min:
+            self._win_min = self._fast
+        s = self._s2
+        _, peak_thr, hyst, _ = self._thresholds()
+        if self._seek_peak:
+            if s > self._max:
+                self._max, self._max_t = s, t_s
+            if self._max > peak_thr and s < self._max - hyst:
+                self._seek_peak = False
+                self._min = s
+            return None
+        if s > self._max:  # a higher peak before any valley: it replaces the first one
+            self._max, self._max_t, self._min = s, t_s, s
+            return None
+        if s < self._min:
+            self._min = s
+        if self._min < -peak_thr and s > self._min + hyst:
+            if t_s - self._last_step_t < self._thresholds()[3]:
+                self._min = s  # too early: keep the peak and wait for a later, deeper valley
+                return None
+            step = self._candidate(t_s, self._max - self._min, self._win_max, self._win_min)
+            self._win_max, self._win_min = -math.inf, math.inf
+            self._seek_peak = True
+            self._max, self._max_t = s, t_s
+            return step
+        return None
+
+    def _candidate(self, t_s: float, amp: float, a_max: float, a_min: float) -> StepEvent | None:
+        cfg = self.config
+        amp_thr = self._thresholds()[0]
+        period = t_s - self._last_step_t
+        if amp < amp_thr:
+            return None
+        rate = cfg.learn_rate_fast if self.n_steps < cfg.learn_steps else cfg.learn_rate_slow
+        self.amp_mps2 += rate * (amp - self.amp_mps2)
+        if period <= cfg.max_period_s:
+            self.period_s += rate * (period - self.period_s)
+        self.n_steps += 1
+        self._last_step_t = t_s
+        period_out = period if math.isfinite(period) else math.nan
+        return StepEvent(t_s=t_s, a_max=a_max, a_min=a_min, u2=weinberg_u2(a_max, a_min), period_s=period_out)
