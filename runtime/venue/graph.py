@@ -1,7 +1,15 @@
 """Graph queries on a venue: tape geometry, nearest tape, shortest routes (also mid-edge), turns.
 
-CONTRACT STUB — the signatures and value types below are the agreed interface; the foundation
-work fills in the bodies (networkx MultiGraph keyed by edge id, shapely LineStrings).
+The tape graph is a networkx MultiGraph keyed by edge id (two tapes may join the same two nodes).
+Routes: the directed version of the graph (both directions for bidirectional edges, from->to only
+for one-way edges) gets two virtual nodes, START and GOAL, joined to the ends of the start and
+goal edges by the partial pieces of those edges (and START->GOAL directly when both are on the
+same edge and the direction is allowed); Dijkstra on edge length gives the shortest route.
+Zero-length pieces (a start or goal exactly at a node) are dropped.
+
+Turn angle at a node: with b_in the walking bearing of the last segment before the node and b_out
+that of the first segment after it (polyline-aware, reversed by pi on pieces walked to->from),
+angle = wrap(b_out - b_in) in (-pi, pi].
 
 Sign conventions: ``cross_track_m`` is + when the point lies to the LEFT of the edge walked
 from->to; turn ``angle_rad`` is + for a left (CCW) turn, in (-pi, pi].
@@ -9,12 +17,17 @@ from->to; turn ``angle_rad`` is + for a left (CCW) turn, in (-pi, pi].
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
 from shapely.geometry import LineString
 
-from runtime.venue.model import Venue
+from runtime.errors import UsageError, VenueError
+from runtime.venue.geometry import edge_points, point_at, wrap_angle
+from runtime.venue.model import Edge, Venue
 
 __all__ = ["TapePosition", "RoutePiece", "Turn", "Route", "VenueGraph"]
 
@@ -92,6 +105,73 @@ class Route:
     turns: tuple[Turn, ...]
 
 
+
+_START, _GOAL = "\x00start", "\x00goal"  # virtual route nodes (cannot clash with venue ids)
+_EPS_M = 1e-9  # [m] pieces shorter than this are dropped
+
+
+class _EdgeGeom:
+    """One edge's vertices, cumulative offsets, LineString and length."""
+
+    def __init__(self, edge: Edge, vertices: np.ndarray) -> None:
+        self.edge = edge
+        self.vertices = [tuple(map(float, p)) for p in vertices]
+        steps = np.hypot(*np.diff(vertices, axis=0).T) if len(vertices) > 1 else np.zeros(0)
+        self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
+        self.length_m = float(self.cum_m[-1])
+        self.line = LineString(self.vertices)
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """All non-degenerate segments of all edges stacked, for vectorised projection."""
+
+    a: np.ndarray  # (S, 2) segment starts [m]
+    d: np.ndarray  # (S, 2) segment vectors [m]
+    len2: np.ndarray  # (S,) squared lengths [m^2]
+    start_off: np.ndarray  # (S,) offset of the segment start along its edge [m]
+    bearing: np.ndarray  # (S,) segment direction [rad]
+    bounds: list[tuple[int, int]]  # per edge (in venue order): its slice of the arrays
+
+
+def _stack_segments(geoms: list[_EdgeGeom]) -> _Segments | None:
+    a, d, off, bounds = [], [], [], []
+    for g in geoms:
+        lo = len(a)
+        for i in range(len(g.vertices) - 1):
+            p, q = g.vertices[i], g.vertices[i + 1]
+            if math.dist(p, q) > 0.0:
+                a.append(p)
+                d.append((q[0] - p[0], q[1] - p[1]))
+                off.append(float(g.cum_m[i]))
+        bounds.append((lo, len(a)))
+    if not a:
+        return None
+    a_arr, d_arr = np.asarray(a), np.asarray(d)
+    return _Segments(a_arr, d_arr, np.einsum("ij,ij->i", d_arr, d_arr), np.asarray(off),
+                     np.arctan2(d_arr[:, 1], d_arr[:, 0]), bounds)
+
+
+def _sub_points(g: _EdgeGeom, a: float, b: float) -> list[tuple[float, float]]:
+    """Vertices of ``g`` between offsets a and b, in the order a -> b."""
+    lo, hi = min(a, b), max(a, b)
+    inner = [g.vertices[i] for i in range(len(g.vertices)) if lo < g.cum_m[i] < hi]
+    pts = [point_at(g.vertices, lo)[:2], *inner, point_at(g.vertices, hi)[:2]]
+    return pts if a <= b else pts[::-1]
+
+
+def _listing(names: Iterable[str], limit: int = 30) -> str:
+    names = list(names)
+    text = ", ".join(names[:limit]) or "(none)"
+    return text + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+def _describe(place: TapePosition | str) -> str:
+    if isinstance(place, str):
+        return repr(place)
+    return f"{place.offset_m:.2f} m along edge {place.edge_id!r}"
+
+
 class VenueGraph:
     """Geometry and graph of a loaded venue.
 
@@ -100,38 +180,122 @@ class VenueGraph:
         graph: ``networkx.MultiGraph``; nodes are node ids with ``x_m, y_m`` attributes; edges are
             keyed by edge id and carry ``line`` (shapely LineString from->to), ``length_m``,
             ``edge_id`` and ``from_node``.
+
+    Example:
+        >>> from runtime.venue.model import Venue, Node, Edge
+        >>> v = Venue(id="v", name="V", nodes=(Node("a", 0, 0), Node("b", 4, 0), Node("c", 4, 3)),
+        ...           edges=(Edge("ab", "a", "b"), Edge("bc", "b", "c")))
+        >>> g = VenueGraph(v)
+        >>> r = g.route("a", "c")
+        >>> r.length_m, [round(math.degrees(t.angle_rad)) for t in r.turns]
+        (7.0, [90])
     """
 
     venue: Venue
     graph: nx.MultiGraph
 
     def __init__(self, venue: Venue) -> None:
-        raise NotImplementedError
+        self.venue = venue
+        self._nodes = {n.id: n for n in venue.nodes}
+        self._edges: dict[str, _EdgeGeom] = {}
+        self.graph = nx.MultiGraph()
+        for n in venue.nodes:
+            self.graph.add_node(n.id, x_m=n.x_m, y_m=n.y_m)
+        for e in venue.edges:
+            try:
+                pts = edge_points(self._nodes, e)
+            except KeyError as exc:
+                raise VenueError(
+                    f"edge {e.id!r} refers to unknown node {exc.args[0]!r}",
+                    where=venue.source or venue.id,
+                    hint="run `arianna validate` on the venue and fix its errors first",
+                ) from None
+            geom = _EdgeGeom(e, np.asarray(pts, dtype=float))
+            self._edges[e.id] = geom
+            self.graph.add_edge(e.from_node, e.to_node, key=e.id, line=geom.line,
+                                length_m=geom.length_m, edge_id=e.id, from_node=e.from_node)
+        self._digraph = self._directed()
+        self._segments = _stack_segments(list(self._edges.values()))
+
+    def _directed(self) -> nx.MultiDiGraph:
+        dg = nx.MultiDiGraph()
+        dg.add_nodes_from(self._nodes)
+        for g in self._edges.values():
+            e = g.edge
+            dg.add_edge(e.from_node, e.to_node, key=(e.id, True), length_m=g.length_m,
+                        piece=(e.id, True, 0.0, g.length_m))
+            if e.bidirectional:
+                dg.add_edge(e.to_node, e.from_node, key=(e.id, False), length_m=g.length_m,
+                            piece=(e.id, False, g.length_m, 0.0))
+        return dg
+
+    # ------------------------------------------------------------------ geometry of one edge
+
+    def _geom(self, edge_id: str) -> _EdgeGeom:
+        try:
+            return self._edges[edge_id]
+        except KeyError:
+            raise UsageError(f"unknown edge {edge_id!r}", where=self.venue.id,
+                             hint=f"edges are: {_listing(self._edges)}") from None
 
     def line(self, edge_id: str) -> LineString:
         """The edge's polyline from its from-node to its to-node."""
-        raise NotImplementedError
+        return self._geom(edge_id).line
 
     def length(self, edge_id: str) -> float:
         """The edge's length [m]."""
-        raise NotImplementedError
+        return self._geom(edge_id).length_m
 
     @property
     def total_length_m(self) -> float:
         """Sum of all tape lengths [m]."""
-        raise NotImplementedError
+        return float(sum(g.length_m for g in self._edges.values()))
 
     def position(self, edge_id: str, offset_m: float) -> TapePosition:
         """The exact position at ``offset_m`` along ``edge_id`` (clamped to the edge)."""
-        raise NotImplementedError
+        g = self._geom(edge_id)
+        offset = min(max(float(offset_m), 0.0), g.length_m)
+        x, y, bearing = point_at(g.vertices, offset)
+        return TapePosition(edge_id, offset, x, y, bearing)
+
+    # ------------------------------------------------------------------ nearest tape
 
     def nearest(self, x_m: float, y_m: float) -> TapePosition:
         """The nearest tape position to a point, with distance and signed cross-track."""
-        raise NotImplementedError
+        found = self.candidates(x_m, y_m, math.inf)
+        if not found:
+            raise UsageError("the venue has no tape", where=self.venue.id,
+                             hint="add at least one edge between two nodes")
+        return found[0]
 
     def candidates(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
         """The nearest position on every edge within ``radius_m`` of the point, nearest first."""
-        raise NotImplementedError
+        s = self._segments
+        if s is None:
+            return []
+        p = np.array([x_m, y_m], dtype=float)
+        rel = p - s.a
+        t = np.clip(np.einsum("ij,ij->i", rel, s.d) / s.len2, 0.0, 1.0)
+        foot = s.a + t[:, None] * s.d
+        dist = np.hypot(*(p - foot).T)
+        out: list[TapePosition] = []
+        for k, g in enumerate(self._edges.values()):
+            lo, hi = s.bounds[k]
+            if hi == lo:
+                continue
+            i = lo + int(np.argmin(dist[lo:hi]))
+            if dist[i] > radius_m:
+                continue
+            seg_len = math.sqrt(s.len2[i])
+            cross = (s.d[i, 0] * rel[i, 1] - s.d[i, 1] * rel[i, 0]) / seg_len
+            out.append(TapePosition(
+                g.edge.id, float(min(s.start_off[i] + t[i] * seg_len, g.length_m)),
+                float(foot[i, 0]), float(foot[i, 1]), float(s.bearing[i]),
+                float(dist[i]), float(cross)))
+        out.sort(key=lambda tp: tp.distance_m)
+        return out
+
+    # ------------------------------------------------------------------ named places
 
     def resolve(self, ref: str) -> TapePosition:
         """A named place as a tape position: a node id, a POI id or name, or a landmark id.
@@ -139,19 +303,136 @@ class VenueGraph:
         Raises:
             UsageError: unknown name (the message lists what exists).
         """
-        raise NotImplementedError
+        v = self.venue
+        if ref in self._nodes:
+            return self._node_position(ref)
+        pois = {p.id: p for p in v.pois}
+        marks = {lm.id: lm for lm in v.landmarks}
+        poi = pois.get(ref) or next((p for p in v.pois if p.name.casefold() == ref.casefold()), None)
+        if poi is not None:
+            if poi.edge and poi.edge in self._edges and poi.offset_m is not None:
+                return self.position(poi.edge, poi.offset_m)
+            return self.nearest(poi.x_m, poi.y_m)
+        if ref in marks:
+            return self.nearest(marks[ref].x_m, marks[ref].y_m)
+        node = next((n for n in v.nodes if n.name and n.name.casefold() == ref.casefold()), None)
+        if node is not None:
+            return self._node_position(node.id)
+        raise UsageError(
+            f"no node, point of interest or landmark called {ref!r} in venue {v.id!r}",
+            hint=f"nodes: {_listing(self._nodes)}; points of interest: "
+                 f"{_listing([f'{p.id} ({p.name})' for p in v.pois])}; landmarks: {_listing(marks)}",
+        )
+
+    def _node_position(self, node_id: str) -> TapePosition:
+        for g in self._edges.values():
+            if g.edge.from_node == node_id:
+                return self.position(g.edge.id, 0.0)
+            if g.edge.to_node == node_id:
+                return self.position(g.edge.id, g.length_m)
+        raise UsageError(f"node {node_id!r} has no tape attached", where=self.venue.id,
+                         hint="connect it with an edge, or choose another place")
+
+    # ------------------------------------------------------------------ routes
 
     def route(self, start: TapePosition | str, goal: TapePosition | str) -> Route:
         """Shortest route between two positions (mid-edge allowed) or named places.
 
         Respects one-way edges (``bidirectional: false``). Raises UsageError if unreachable.
         """
-        raise NotImplementedError
+        s = self.resolve(start) if isinstance(start, str) else start
+        g = self.resolve(goal) if isinstance(goal, str) else goal
+        dg = self._with_virtual(s, g)
+        try:
+            path = nx.dijkstra_path(dg, _START, _GOAL, weight="length_m")
+        except nx.NetworkXNoPath:
+            raise UsageError(
+                f"no route from {_describe(start)} to {_describe(goal)} in venue {self.venue.id!r}",
+                hint="the places are on disconnected tapes, or one-way tapes point the other way",
+            ) from None
+        hops = [min(dg[u][v].values(), key=lambda d: d["length_m"])["piece"] for u, v in zip(path, path[1:])]
+        return self._assemble(s, g, path, hops)
+
+    def _with_virtual(self, s: TapePosition, g: TapePosition) -> nx.MultiDiGraph:
+        es, eg = self._geom(s.edge_id), self._geom(g.edge_id)
+        so, go = min(max(s.offset_m, 0.0), es.length_m), min(max(g.offset_m, 0.0), eg.length_m)
+        dg = self._digraph.copy()
+        dg.add_nodes_from((_START, _GOAL))
+
+        def hop(u: str, v: str, eid: str, forward: bool, a: float, b: float) -> None:
+            dg.add_edge(u, v, key=(eid, forward, u, v), length_m=abs(b - a), piece=(eid, forward, a, b))
+
+        e = es.edge
+        hop(_START, e.to_node, e.id, True, so, es.length_m)
+        if e.bidirectional or so <= _EPS_M:
+            hop(_START, e.from_node, e.id, False, so, 0.0)
+        e = eg.edge
+        hop(e.from_node, _GOAL, e.id, True, 0.0, go)
+        if e.bidirectional or go >= eg.length_m - _EPS_M:
+            hop(e.to_node, _GOAL, e.id, False, eg.length_m, go)
+        if s.edge_id == g.edge_id and (go >= so or e.bidirectional or so - go <= _EPS_M):
+            hop(_START, _GOAL, e.id, go >= so, so, go)
+        return dg
+
+    def _assemble(self, s: TapePosition, g: TapePosition, path: list, hops: list) -> Route:
+        pieces: list[RoutePiece] = []
+        turns: list[Turn] = []
+        at_m = 0.0
+        for i, (eid, forward, a, b) in enumerate(hops):
+            node = path[i]
+            if pieces and node not in (_START, _GOAL) and abs(b - a) > _EPS_M:
+                prev = pieces[-1]
+                turns.append(self._turn(node, at_m, prev, eid, forward, a))
+            if abs(b - a) > _EPS_M:
+                pieces.append(RoutePiece(eid, forward, a, b, abs(b - a), at_m))
+                at_m += abs(b - a)
+        nodes = self._nodes_passed(pieces)
+        start = self.position(s.edge_id, s.offset_m)
+        goal = self.position(g.edge_id, g.offset_m)
+        return Route(start, goal, tuple(pieces), nodes, at_m, tuple(turns))
+
+    def _nodes_passed(self, pieces: list[RoutePiece]) -> tuple[str, ...]:
+        """Every node the pieces start or end at, in walking order, without repeats in a row."""
+        out: list[str] = []
+        for p in pieces:
+            g = self._edges[p.edge_id]
+            for off in (p.start_offset_m, p.end_offset_m):
+                node = g.edge.from_node if off <= _EPS_M else g.edge.to_node if off >= g.length_m - _EPS_M else None
+                if node is not None and (not out or out[-1] != node):
+                    out.append(node)
+        return tuple(out)
+
+    def _turn(self, node: str, at_m: float, prev: RoutePiece, eid: str, forward: bool, a: float) -> Turn:
+        gin, gout = self._edges[prev.edge_id], self._edges[eid]
+        b_in = point_at(gin.vertices, prev.end_offset_m)[2] + (0.0 if prev.forward else math.pi)
+        b_out = point_at(gout.vertices, a)[2] + (0.0 if forward else math.pi)
+        n = self._nodes[node]
+        return Turn(node, at_m, wrap_angle(b_out - b_in), n.x_m, n.y_m, prev.edge_id, eid,
+                    int(self.graph.degree(node)))
 
     def route_point(self, route: Route, along_m: float) -> TapePosition:
         """The position ``along_m`` metres along a route (clamped), bearing in walking direction."""
-        raise NotImplementedError
+        if not route.pieces:
+            return route.start
+        along = min(max(along_m, 0.0), route.length_m)
+        piece = next((p for p in route.pieces if along <= p.start_m + p.length_m), route.pieces[-1])
+        step = min(along - piece.start_m, piece.length_m)
+        offset = piece.start_offset_m + (step if piece.forward else -step)
+        pos = self.position(piece.edge_id, offset)
+        if piece.forward:
+            return pos
+        # at a vertex point_at gives the segment with the lower offsets: the one walked next
+        return TapePosition(pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, wrap_angle(pos.bearing_rad + math.pi))
 
     def route_polyline(self, route: Route) -> LineString:
         """The route as one LineString in walking order."""
-        raise NotImplementedError
+        pts: list[tuple[float, float]] = []
+        for p in route.pieces:
+            for q in _sub_points(self._edges[p.edge_id], p.start_offset_m, p.end_offset_m):
+                if not pts or math.dist(pts[-1], q) > 1e-12:
+                    pts.append(q)
+        if len(pts) == 1:
+            pts.append(pts[0])
+        if not pts:
+            pts = [(route.start.x_m, route.start.y_m)] * 2
+        return LineString(pts)

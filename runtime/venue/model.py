@@ -14,6 +14,7 @@ __all__ = [
     "NODE_KINDS",
     "LANDMARK_KINDS",
     "POI_SIDES",
+    "ENVIRONMENTS",
     "GeoRef",
     "TapeStyle",
     "Node",
@@ -22,6 +23,9 @@ __all__ = [
     "Landmark",
     "Poi",
     "Venue",
+    "SECTIONS",
+    "VENUE_FORMAT",
+    "line_key",
 ]
 
 #: Tape colors the vision stage knows HSV ranges for.
@@ -30,6 +34,17 @@ NODE_KINDS = ("junction", "end", "corner")
 LANDMARK_KINDS = ("aruco", "qr")
 POI_SIDES = ("left", "right", "ahead")
 ENVIRONMENTS = ("indoor", "outdoor")
+#: the element lists of a venue, as named in venue.yaml and in ``Venue.lines`` keys
+SECTIONS = ("nodes", "edges", "landmarks", "pois")
+VENUE_FORMAT = "arianna-venue/1"
+
+
+def line_key(section: str, element_id: str, occurrence: int = 0) -> str:
+    """The ``Venue.lines`` key of an element: ``"nodes.n1"``; a repeated id's k-th copy gets ``"~k"``.
+
+    Key paths below an element append ``"." + key`` (``"edges.e1.points.2"``).
+    """
+    return f"{section}.{element_id}" + (f"~{occurrence}" if occurrence else "")
 
 
 @dataclass(frozen=True, slots=True)

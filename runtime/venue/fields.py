@@ -1,0 +1,292 @@
+"""Typed field access for the loader: each venue.yaml element mapping -> a model value.
+
+A :class:`Reader` records a :class:`~runtime.errors.Problem` (with the key's line) for every
+missing, unknown or mistyped key and returns None for that field; the element builders return
+None when the element cannot be built at all. Value ranges and cross-references are the
+validator's job (:mod:`runtime.venue.validate`), so that a hand-built Venue is checked the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from runtime.errors import Problem
+from runtime.venue.geometry import edge_points, point_at
+from runtime.venue.model import Edge, EdgeMessages, GeoRef, Landmark, Node, Poi, TapeStyle
+from runtime.venue.yamlsrc import KeyPath
+
+__all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "place_poi"]
+
+TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape",
+            "nodes", "edges", "landmarks", "pois")
+NODE_KEYS = ("id", "x", "y", "kind", "name")
+EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages")
+LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "orientation_deg",
+                 "size_m", "text")
+POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "radius_m",
+            "category", "destination")
+MAX_POINTS = 10_000  # intermediate points per edge
+
+
+def type_name(value: Any) -> str:
+    """A user-facing name for the YAML type of ``value``."""
+    if isinstance(value, bool):
+        return "true/false value"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "text"
+    if isinstance(value, list):
+        return "list"
+    if isinstance(value, dict):
+        return "mapping"
+    return type(value).__name__
+
+
+class Reader:
+    """Field access that reports problems instead of raising."""
+
+    def __init__(self, file: str, lines: dict[KeyPath, int]) -> None:
+        self.file = file
+        self.lines = lines
+        self.problems: list[Problem] = []
+
+    def line(self, path: KeyPath) -> int | None:
+        """The line of ``path`` or of its nearest recorded parent."""
+        for n in range(len(path), -1, -1):
+            if path[:n] in self.lines:
+                return self.lines[path[:n]]
+        return None
+
+    def error(self, path: KeyPath, element: str, message: str, code: str) -> None:
+        """Record an error at ``path``."""
+        self.problems.append(Problem("error", self.file, self.line(path), element, message, code))
+
+    def mapping(self, value: Any, path: KeyPath, element: str, what: str) -> dict | None:
+        """``value`` if it is a mapping with text keys, else an error and None."""
+        if not isinstance(value, dict):
+            self.error(path, element, f"{what} must be a mapping (`key: value` lines), not a "
+                       f"{type_name(value)}", "wrong-type")
+            return None
+        return value
+
+    def known_keys(self, m: dict, allowed: tuple[str, ...], path: KeyPath, element: str) -> None:
+        """An error for every key of ``m`` not in ``allowed``."""
+        for key in m:
+            if key not in allowed:
+                self.error((*path, key), element, f"unknown key {key!r}; the keys here are: "
+                           f"{', '.join(allowed)} (check the spelling)", "unknown-key")
+
+    def _get(self, m: dict, key: str, path: KeyPath, element: str, required: bool) -> Any:
+        value = m.get(key)
+        if value is None and required:
+            self.error(path, element, f"missing `{key}`; add it", "missing-field")
+        return value
+
+    def text(self, m: dict, key: str, path: KeyPath, element: str, *, required: bool = False,
+             free: bool = False) -> str | None:
+        """A text value (``free`` text also accepts a number, e.g. a name like 2024)."""
+        value = self._get(m, key, path, element, required)
+        if value is None or isinstance(value, str):
+            return value
+        if free and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return str(value)
+        self.error((*path, key), element, f"`{key}` must be text, not a {type_name(value)}"
+                   f" ({value!r:.40}); quote it", "wrong-type")
+        return None
+
+    def number(self, m: dict, key: str, path: KeyPath, element: str, *,
+               required: bool = False) -> float | None:
+        """A number as float (NaN/inf pass through; the validator reports them)."""
+        value = self._get(m, key, path, element, required)
+        if value is None:
+            return None
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            try:
+                return float(value)
+            except OverflowError:
+                self.error((*path, key), element, f"`{key}` is too large a number", "out-of-range")
+                return None
+        hint = "; write it with a decimal point, e.g. 1.0e+3" if isinstance(value, str) and "e" in value else ""
+        self.error((*path, key), element, f"`{key}` must be a number, not a {type_name(value)}"
+                   f" ({value!r:.40}){hint}", "wrong-type")
+        return None
+
+    def integer(self, m: dict, key: str, path: KeyPath, element: str) -> int | None:
+        """A whole number."""
+        value = m.get(key)
+        if value is None or (isinstance(value, int) and not isinstance(value, bool)):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        self.error((*path, key), element, f"`{key}` must be a whole number, not {value!r:.40}",
+                   "wrong-type")
+        return None
+
+    def boolean(self, m: dict, key: str, path: KeyPath, element: str) -> bool | None:
+        """``true`` or ``false``."""
+        value = m.get(key)
+        if value is None or isinstance(value, bool):
+            return value
+        self.error((*path, key), element, f"`{key}` must be true or false, not {value!r:.40}",
+                   "wrong-type")
+        return None
+
+    def pair(self, value: Any, path: KeyPath, element: str, what: str, kind: type) -> tuple | None:
+        """A two-item list of numbers (``kind`` float) or of text (``kind`` str)."""
+        ok = isinstance(value, list) and len(value) == 2 and all(
+            (isinstance(v, (int, float)) and not isinstance(v, bool)) if kind is float else isinstance(v, str)
+            for v in value)
+        if not ok:
+            shape = "[x, y] (two numbers)" if kind is float else "[left, right] (two color names)"
+            self.error(path, element, f"{what} must be {shape}, not {value!r:.60}", "wrong-type")
+            return None
+        try:
+            return tuple(kind(v) for v in value)
+        except OverflowError:
+            self.error(path, element, f"{what} holds too large a number", "out-of-range")
+            return None
+
+
+def _opt(value: Any, default: Any) -> Any:
+    return default if value is None else value
+
+
+def node(r: Reader, item: Any, path: KeyPath, el: str) -> Node | None:
+    """A node mapping -> Node."""
+    m = r.mapping(item, path, el, "a node")
+    if m is None:
+        return None
+    r.known_keys(m, NODE_KEYS, path, el)
+    nid = r.text(m, "id", path, el, required=True)
+    x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
+    kind, name = r.text(m, "kind", path, el), r.text(m, "name", path, el, free=True)
+    if nid is None or x is None or y is None:
+        return None
+    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""))
+
+
+def _points(r: Reader, value: Any, path: KeyPath, el: str) -> tuple | None:
+    if value is None:
+        return ()
+    if not isinstance(value, list) or len(value) > MAX_POINTS:
+        r.error((*path, "points"), el, f"`points` must be a list of at most {MAX_POINTS} [x, y] "
+                "pairs, e.g. [[1.0, 2.0], [3.0, 2.5]]", "wrong-type")
+        return None
+    pts = [r.pair(p, (*path, "points", i), el, f"point {i + 1}", float) for i, p in enumerate(value)]
+    return None if any(p is None for p in pts) else tuple(pts)
+
+
+def edge(r: Reader, item: Any, path: KeyPath, el: str) -> Edge | None:
+    """An edge mapping -> Edge."""
+    m = r.mapping(item, path, el, "an edge")
+    if m is None:
+        return None
+    r.known_keys(m, EDGE_KEYS, path, el)
+    eid = r.text(m, "id", path, el, required=True)
+    a, b = r.text(m, "from", path, el, required=True), r.text(m, "to", path, el, required=True)
+    pts = _points(r, m.get("points"), path, el)
+    colors = None if m.get("colors") is None else r.pair(m["colors"], (*path, "colors"), el, "`colors`", str)
+    bidir = r.boolean(m, "bidirectional", path, el)
+    env, surface = r.text(m, "environment", path, el), r.text(m, "surface", path, el, free=True)
+    messages = _messages(r, m.get("messages"), (*path, "messages"), el)
+    if None in (eid, a, b, pts, messages) or (colors is None and m.get("colors") is not None):
+        return None
+    return Edge(eid, a, b, pts, colors, _opt(bidir, True), _opt(env, "indoor"), _opt(surface, ""), messages)
+
+
+def _messages(r: Reader, value: Any, path: KeyPath, el: str) -> EdgeMessages | None:
+    if value is None:
+        return EdgeMessages()
+    m = r.mapping(value, path, el, "`messages`")
+    if m is None:
+        return None
+    r.known_keys(m, ("forward", "backward"), path, el)
+    fwd, back = r.text(m, "forward", path, el, free=True), r.text(m, "backward", path, el, free=True)
+    return EdgeMessages(_opt(fwd, ""), _opt(back, ""))
+
+
+def landmark(r: Reader, item: Any, path: KeyPath, el: str) -> Landmark | None:
+    """A landmark mapping -> Landmark."""
+    m = r.mapping(item, path, el, "a landmark")
+    if m is None:
+        return None
+    r.known_keys(m, LANDMARK_KEYS, path, el)
+    lid, kind = r.text(m, "id", path, el, required=True), r.text(m, "kind", path, el, required=True)
+    x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
+    orient, size = r.number(m, "orientation_deg", path, el), r.number(m, "size_m", path, el)
+    dictionary, marker_id = r.text(m, "dictionary", path, el), r.integer(m, "marker_id", path, el)
+    payload, text = r.text(m, "payload", path, el, free=True), r.text(m, "text", path, el, free=True)
+    if None in (lid, kind, x, y):
+        return None
+    return Landmark(lid, kind, x, y, _opt(orient, 90.0), _opt(size, 0.15), _opt(dictionary, ""),
+                    _opt(marker_id, -1), _opt(payload, ""), _opt(text, ""))
+
+
+def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
+    """A POI mapping -> Poi (x, y NaN when placed on an edge; :func:`place_poi` fills them)."""
+    m = r.mapping(item, path, el, "a point of interest")
+    if m is None:
+        return None
+    r.known_keys(m, POI_KEYS, path, el)
+    pid, name = r.text(m, "id", path, el, required=True), r.text(m, "name", path, el, required=True, free=True)
+    on_edge = m.get("edge") is not None or m.get("offset_m") is not None
+    has_xy = m.get("x") is not None or m.get("y") is not None
+    if on_edge == has_xy:
+        r.error(path, el, "give the position either as `x` and `y` or as `edge` and `offset_m` "
+                f"({'not both' if on_edge else 'neither is given'})", "poi-position")
+    x = r.number(m, "x", path, el, required=not on_edge)
+    y = r.number(m, "y", path, el, required=not on_edge)
+    edge_id = r.text(m, "edge", path, el, required=on_edge)
+    offset = r.number(m, "offset_m", path, el, required=on_edge)
+    desc, side = r.text(m, "description", path, el, free=True), r.text(m, "side", path, el)
+    radius, cat = r.number(m, "radius_m", path, el), r.text(m, "category", path, el, free=True)
+    dest = r.boolean(m, "destination", path, el)
+    if pid is None or name is None:
+        return None
+    return Poi(pid, name, _opt(x, math.nan), _opt(y, math.nan), _opt(desc, ""), _opt(edge_id, ""),
+               offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False))
+
+
+def place_poi(p: Poi, nodes: dict[str, Node], edges: dict[str, Edge]) -> Poi:
+    """Fill ``x_m, y_m`` of a POI given as edge + offset (left NaN when the edge is unknown)."""
+    if not p.edge or p.offset_m is None or p.edge not in edges:
+        return p
+    try:
+        x, y, _ = point_at(edge_points(nodes, edges[p.edge]), p.offset_m)
+    except KeyError:
+        return p
+    return Poi(p.id, p.name, x, y, p.description, p.edge, p.offset_m, p.side, p.radius_m,
+               p.category, p.destination)
+
+
+def geo(r: Reader, value: Any) -> GeoRef | None:
+    """The optional ``geo`` mapping -> GeoRef."""
+    if value is None:
+        return None
+    m = r.mapping(value, ("geo",), "geo", "`geo`")
+    if m is None:
+        return None
+    r.known_keys(m, ("lat_deg", "lon_deg", "bearing_deg"), ("geo",), "geo")
+    lat = r.number(m, "lat_deg", ("geo",), "geo", required=True)
+    lon = r.number(m, "lon_deg", ("geo",), "geo", required=True)
+    bearing = r.number(m, "bearing_deg", ("geo",), "geo")
+    return None if lat is None or lon is None else GeoRef(lat, lon, _opt(bearing, 0.0))
+
+
+def tape(r: Reader, value: Any) -> TapeStyle:
+    """The optional ``tape`` mapping -> TapeStyle (defaults for what is missing or broken)."""
+    if value is None:
+        return TapeStyle()
+    m = r.mapping(value, ("tape",), "tape", "`tape`")
+    if m is None:
+        return TapeStyle()
+    r.known_keys(m, ("left_color", "right_color", "band_width_m"), ("tape",), "tape")
+    d = TapeStyle()
+    left, right = r.text(m, "left_color", ("tape",), "tape"), r.text(m, "right_color", ("tape",), "tape")
+    width = r.number(m, "band_width_m", ("tape",), "tape")
+    return TapeStyle(_opt(left, d.left_color), _opt(right, d.right_color), _opt(width, d.band_width_m))
+
+
+BUILDERS = {"nodes": node, "edges": edge, "landmarks": landmark, "pois": poi}

@@ -1,0 +1,282 @@
+"""Validation of a venue: every problem in one pass, each with file, line, element id and a fix.
+
+:func:`validate_venue` runs the value rules here (ids, enums, colors, ranges, finiteness,
+references, markers, spoken texts) and the geometric rules of :mod:`runtime.venue.checks_geometry`
+(zero-length edges, self loops, crossing or touching tapes, markers and POIs off the tape,
+connectivity, one-way reachability). It works on any :class:`Venue`, loaded or built in code.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import defaultdict
+from collections.abc import Collection
+from functools import lru_cache
+from typing import Any
+
+from runtime.errors import Problem
+from runtime.venue.model import (
+    ENVIRONMENTS, LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, Landmark, Venue, line_key,
+)
+
+__all__ = ["ID_PATTERN", "LIMITS", "Checker", "validate_venue", "aruco_dictionary_size", "aruco_dictionaries"]
+
+ID_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$")
+#: name -> (low, high, low inclusive) for numeric fields
+LIMITS = {
+    "coordinate": (-100_000.0, 100_000.0),  # [m] |x|, |y| within 100 km of the origin
+    "band_width_m": (0.01, 0.5),  # [m]
+    "size_m": (0.03, 2.0),  # [m] printed marker side
+    "radius_m": (0.1, 100.0),  # [m] POI announce radius
+    "lat_deg": (-90.0, 90.0),
+    "lon_deg": (-180.0, 180.0),
+    "bearing_deg": (-360.0, 360.0),
+    "orientation_deg": (-360.0, 360.0),
+}
+
+
+class Checker:
+    """Collects problems for one venue, finding each element's line in ``venue.lines``."""
+
+    def __init__(self, venue: Venue, broken: Collection[str] = ()) -> None:
+        self.venue = venue
+        self.broken = set(broken)
+        self.file = venue.source or f"<venue {venue.id}>"
+        self.problems: list[Problem] = []
+        self._occurrence: dict[int, int] = {}
+        for section in ("nodes", "edges", "landmarks", "pois"):
+            seen: dict[str, int] = defaultdict(int)
+            for el in getattr(venue, section):
+                self._occurrence[id(el)] = seen[el.id]
+                seen[el.id] += 1
+
+    def key(self, section: str, el: Any) -> str:
+        """The line key of an element (repeated ids get their own key)."""
+        return line_key(section, el.id, self._occurrence.get(id(el), 0))
+
+    def line(self, key: str, field: str = "") -> int | None:
+        """The line of ``key.field``, else of ``key``."""
+        lines = self.venue.lines
+        return lines.get(f"{key}.{field}") if field and f"{key}.{field}" in lines else lines.get(key)
+
+    def add(self, severity: str, section: str, el: Any, field: str, message: str, code: str) -> None:
+        """Report a problem about element ``el`` of ``section`` (``el`` None: a venue-level key)."""
+        if el is None:
+            self.problems.append(Problem(severity, self.file, self.venue.lines.get(field), field or "(venue)",
+                                         message, code))
+            return
+        key = self.key(section, el)
+        self.problems.append(Problem(severity, self.file, self.line(key, field), el.id, message, code))
+
+    def error(self, section: str, el: Any, field: str, message: str, code: str) -> None:
+        """An error."""
+        self.add("error", section, el, field, message, code)
+
+    def warn(self, section: str, el: Any, field: str, message: str, code: str) -> None:
+        """A warning."""
+        self.add("warning", section, el, field, message, code)
+
+    def number(self, section: str, el: Any, field: str, value: float, limit: str) -> bool:
+        """Check ``value`` is finite and within ``LIMITS[limit]``; True when it is."""
+        if not math.isfinite(value):
+            self.error(section, el, field, f"`{field}` is {value}; give a finite number", "not-finite")
+            return False
+        lo, hi = LIMITS[limit]
+        if not lo <= value <= hi:
+            self.error(section, el, field, f"`{field}` is {value:g}, outside {lo:g} .. {hi:g}", "out-of-range")
+            return False
+        return True
+
+
+def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Problem]:
+    """Every problem of ``venue``: errors first in file order, then warnings.
+
+    Args:
+        venue: the venue (loaded, or built in code).
+        broken: line keys of elements the loader had to leave out; references to them are not
+            reported again.
+    """
+    from runtime.venue import checks_geometry
+
+    c = Checker(venue, broken)
+    _venue_fields(c)
+    _ids(c)
+    _nodes(c)
+    _edges(c)
+    _landmarks(c)
+    _pois(c)
+    checks_geometry.run(c)
+    order = {"error": 0, "warning": 1}
+    return sorted(c.problems, key=lambda p: (order.get(p.severity, 2), p.line if p.line is not None else 0))
+
+
+def _venue_fields(c: Checker) -> None:
+    v = c.venue
+    if not ID_PATTERN.match(v.id):
+        c.error("", None, "id", f"venue id {v.id!r} must be 1-64 letters, digits, '-' or '_' "
+                "(it names the folder and QR payloads)", "bad-id")
+    if not v.name.strip():
+        c.error("", None, "name", "the venue needs a `name` users will hear", "missing-field")
+    t = v.tape
+    for field, color in (("tape.left_color", t.left_color), ("tape.right_color", t.right_color)):
+        if color not in TAPE_COLORS:
+            c.error("", None, field, f"unknown tape color {color!r}; use one of {', '.join(TAPE_COLORS)}",
+                    "bad-color")
+    if t.left_color == t.right_color:
+        c.error("", None, "tape.left_color", "left and right tape colors must differ, or walkers cannot "
+                "tell the direction of the tape", "same-colors")
+    c.number("", None, "tape.band_width_m", t.band_width_m, "band_width_m")
+    if v.geo is not None:
+        for field in ("lat_deg", "lon_deg", "bearing_deg"):
+            c.number("", None, f"geo.{field}", getattr(v.geo, field), field)
+    if not v.edges and not any(k.startswith("edges.") for k in c.broken):
+        c.error("", None, "edges", "the venue has no tape: add at least one edge between two nodes",
+                "no-tape")
+
+
+def _ids(c: Checker) -> None:
+    first: dict[str, tuple[str, object]] = {}
+    for section in ("nodes", "edges", "landmarks", "pois"):
+        for el in getattr(c.venue, section):
+            if not ID_PATTERN.match(el.id):
+                c.error(section, el, "id", f"id {el.id!r} must be 1-64 letters, digits, '-' or '_', "
+                        "starting with a letter or digit", "bad-id")
+            if el.id in first:
+                other_section, other = first[el.id]
+                where = c.line(c.key(other_section, other))
+                c.error(section, el, "id", f"id {el.id!r} is already used by {other_section[:-1]} "
+                        f"{el.id!r}" + (f" at line {where}" if where else "") + "; ids must be unique "
+                        "across nodes, edges, landmarks and POIs: rename one", "duplicate-id")
+            else:
+                first[el.id] = (section, el)
+
+
+def _nodes(c: Checker) -> None:
+    for n in c.venue.nodes:
+        c.number("nodes", n, "x", n.x_m, "coordinate")
+        c.number("nodes", n, "y", n.y_m, "coordinate")
+        if n.kind not in NODE_KINDS:
+            c.error("nodes", n, "kind", f"node kind {n.kind!r} is not one of {', '.join(NODE_KINDS)}", "bad-enum")
+
+
+def _edges(c: Checker) -> None:
+    node_ids = {n.id for n in c.venue.nodes}
+    for e in c.venue.edges:
+        for field, ref in (("from", e.from_node), ("to", e.to_node)):
+            if ref not in node_ids and line_key("nodes", ref) not in c.broken:
+                c.error("edges", e, field, f"edge {e.id!r} goes {field} node {ref!r}, which does not exist; "
+                        "add the node or fix the id", "unknown-ref")
+        for i, (x, y) in enumerate(e.points):
+            for value in (x, y):
+                if not c.number("edges", e, f"points.{i}", value, "coordinate"):
+                    break
+        if e.colors is not None:
+            for color in e.colors:
+                if color not in TAPE_COLORS:
+                    c.error("edges", e, "colors", f"unknown tape color {color!r}; use one of "
+                            f"{', '.join(TAPE_COLORS)}", "bad-color")
+            if e.colors[0] == e.colors[1]:
+                c.error("edges", e, "colors", "left and right colors must differ", "same-colors")
+        if e.environment not in ENVIRONMENTS:
+            c.error("edges", e, "environment", f"environment {e.environment!r} is not one of "
+                    f"{', '.join(ENVIRONMENTS)}", "bad-enum")
+
+
+@lru_cache(maxsize=1)
+def aruco_dictionaries() -> dict[str, int]:
+    """OpenCV's predefined ArUco dictionaries: name -> number of markers."""
+    import cv2
+
+    out = {}
+    for name in dir(cv2.aruco):
+        if name.startswith("DICT_") and isinstance(getattr(cv2.aruco, name), int):
+            out[name] = int(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name)).bytesList.shape[0])
+    return out
+
+
+def aruco_dictionary_size(name: str) -> int | None:
+    """How many markers the dictionary holds, or None for an unknown name."""
+    return aruco_dictionaries().get(name)
+
+
+def _landmarks(c: Checker) -> None:
+    seen_ids: dict[tuple[str, int], str] = {}
+    seen_payloads: dict[str, str] = {}
+    for lm in c.venue.landmarks:
+        c.number("landmarks", lm, "x", lm.x_m, "coordinate")
+        c.number("landmarks", lm, "y", lm.y_m, "coordinate")
+        c.number("landmarks", lm, "size_m", lm.size_m, "size_m")
+        c.number("landmarks", lm, "orientation_deg", lm.orientation_deg, "orientation_deg")
+        if lm.kind == "aruco":
+            _aruco(c, lm, seen_ids)
+        elif lm.kind == "qr":
+            if not lm.payload:
+                c.error("landmarks", lm, "payload", "a QR landmark needs the `payload` text printed in it",
+                        "missing-field")
+            elif lm.payload in seen_payloads:
+                c.error("landmarks", lm, "payload", f"QR payload {lm.payload!r} is also used by landmark "
+                        f"{seen_payloads[lm.payload]!r}; a reading could not tell them apart", "duplicate-marker")
+            else:
+                seen_payloads[lm.payload] = lm.id
+            if lm.dictionary or lm.marker_id != -1:
+                c.warn("landmarks", lm, "dictionary", "a QR landmark ignores `dictionary` and `marker_id`; "
+                       "remove them", "ignored-field")
+        else:
+            c.error("landmarks", lm, "kind", f"landmark kind {lm.kind!r} is not one of "
+                    f"{', '.join(LANDMARK_KINDS)}", "bad-enum")
+
+
+def _aruco(c: Checker, lm: Landmark, seen: dict[tuple[str, int], str]) -> None:
+    size = aruco_dictionary_size(lm.dictionary)
+    if not lm.dictionary:
+        c.error("landmarks", lm, "dictionary", "an ArUco landmark needs `dictionary`, e.g. DICT_4X4_50",
+                "missing-field")
+    elif size is None:
+        near = [d for d in aruco_dictionaries() if d.upper() == lm.dictionary.upper()]
+        c.error("landmarks", lm, "dictionary", f"unknown ArUco dictionary {lm.dictionary!r}"
+                + (f" (did you mean {near[0]}?)" if near else "; use an OpenCV name such as DICT_4X4_50, "
+                   "DICT_5X5_100 or DICT_6X6_250"), "unknown-dictionary")
+    if lm.marker_id < 0:
+        c.error("landmarks", lm, "marker_id", "an ArUco landmark needs `marker_id` (0 or more)", "missing-field")
+    elif size is not None and lm.marker_id >= size:
+        c.error("landmarks", lm, "marker_id", f"marker_id {lm.marker_id} is not in {lm.dictionary}, "
+                f"which holds ids 0..{size - 1}", "out-of-range")
+    elif size is not None:
+        k = (lm.dictionary, lm.marker_id)
+        if k in seen:
+            c.error("landmarks", lm, "marker_id", f"{k[0]} marker {k[1]} is also used by landmark "
+                    f"{seen[k]!r}; give each marker its own id", "duplicate-marker")
+        else:
+            seen[k] = lm.id
+    if lm.payload:
+        c.warn("landmarks", lm, "payload", "an ArUco landmark ignores `payload`; remove it", "ignored-field")
+
+
+def _pois(c: Checker) -> None:
+    edges = {e.id for e in c.venue.edges}
+    names: dict[str, str] = {}
+    for p in c.venue.pois:
+        if p.edge:
+            if p.edge not in edges:
+                if line_key("edges", p.edge) not in c.broken:
+                    c.error("pois", p, "edge", f"POI {p.id!r} is placed on edge {p.edge!r}, which does not "
+                            "exist; fix the edge id or give x and y", "unknown-ref")
+            elif p.offset_m is not None and not math.isfinite(p.offset_m):
+                c.error("pois", p, "offset_m", f"`offset_m` is {p.offset_m}; give a finite number", "not-finite")
+        else:
+            c.number("pois", p, "x", p.x_m, "coordinate")
+            c.number("pois", p, "y", p.y_m, "coordinate")
+        c.number("pois", p, "radius_m", p.radius_m, "radius_m")
+        if p.side not in POI_SIDES:
+            c.error("pois", p, "side", f"side {p.side!r} is not one of {', '.join(POI_SIDES)}", "bad-enum")
+        if not p.name.strip():
+            c.error("pois", p, "name", "the POI needs a `name` users will hear", "missing-field")
+        elif p.name.casefold() in names:
+            c.warn("pois", p, "name", f"name {p.name!r} is also the name of POI {names[p.name.casefold()]!r}; "
+                   "users choose destinations by name: make them differ", "duplicate-name")
+        else:
+            names[p.name.casefold()] = p.id
+        if p.destination and not p.description.strip():
+            c.warn("pois", p, "description", f"destination {p.name!r} has no spoken `description`; "
+                   "add one sentence saying what is there", "no-description")

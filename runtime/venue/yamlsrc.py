@@ -1,0 +1,87 @@
+"""YAML text -> plain data plus the 1-based line of every key and list item.
+
+One parse with PyYAML's SafeLoader: the document is composed into a node tree (which carries
+marks), the tree's lines are collected iteratively (no recursion, aliases visited once) and the
+same tree is constructed into plain Python data exactly as ``yaml.safe_load`` would. Every failure
+becomes a :class:`~runtime.errors.Problem`; nothing else escapes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+
+from runtime.errors import Problem
+
+__all__ = ["MAX_BYTES", "KeyPath", "parse_yaml"]
+
+MAX_BYTES = 5_000_000  # [bytes] larger venue files are refused
+MAX_DEPTH = 40  # nesting levels whose lines are recorded (a venue needs 5)
+
+#: a key path: ("nodes", 3, "x")
+KeyPath = tuple[Any, ...]
+
+
+def _problem(file: str, line: int | None, message: str, code: str) -> Problem:
+    return Problem("error", file, line, "(file)", message, code)
+
+
+def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Problem]]:
+    """Parse ``data`` (the file's bytes).
+
+    Returns:
+        (document, lines, problems): ``document`` is None when the text could not be parsed;
+        ``lines`` maps key paths (tuples of keys and list indices) to 1-based lines.
+    """
+    if len(data) > MAX_BYTES:
+        return None, {}, [_problem(file, None, f"the file is {len(data)} bytes, more than the "
+                                   f"{MAX_BYTES} a venue may have; split it or remove unused data",
+                                   "file-too-large")]
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        return None, {}, [_problem(file, line, "the file is not UTF-8 text (is it a venue.yaml?); "
+                                   "save it as UTF-8", "not-text")]
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        doc = loader.construct_document(root) if root is not None else None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        what = " ".join(str(x) for x in (exc.context, exc.problem) if x)
+        return None, {}, [_problem(file, line, f"bad YAML: {what}; fix the syntax at this line",
+                                   "yaml-syntax")]
+    except yaml.YAMLError as exc:
+        return None, {}, [_problem(file, None, f"bad YAML: {exc}", "yaml-syntax")]
+    except RecursionError:
+        return None, {}, [_problem(file, None, "the YAML is nested too deeply; a venue needs only "
+                                   "a few levels", "yaml-too-deep")]
+    except (ValueError, TypeError, OverflowError) as exc:  # e.g. an impossible !!timestamp
+        return None, {}, [_problem(file, None, f"bad YAML value: {exc}", "yaml-syntax")]
+    finally:
+        loader.dispose()
+    return doc, _line_map(root) if root is not None else {}, []
+
+
+def _line_map(root: yaml.Node) -> dict[KeyPath, int]:
+    lines: dict[KeyPath, int] = {}
+    seen: set[int] = set()
+    stack: list[tuple[KeyPath, yaml.Node]] = [((), root)]
+    while stack:
+        path, node = stack.pop()
+        lines.setdefault(path, node.start_mark.line + 1)
+        if id(node) in seen or len(path) >= MAX_DEPTH:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode):
+                    sub = (*path, key.value)
+                    lines.setdefault(sub, key.start_mark.line + 1)
+                    stack.append((sub, value))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(((*path, i), item) for i, item in enumerate(node.value))
+    return lines
