@@ -1,0 +1,194 @@
+"""The one place the spoken turn wording lives (navigator, ``arianna route``, the TUI preview).
+
+Turn classes by the absolute turn angle |a| (+ left, - right, as in :class:`runtime.venue.graph.Turn`):
+straight |a| <= 22.5 deg, slight 22.5-60, turn 60-120, sharp 120-180. Instructions are verb +
+direction (+ place): "In 6 metres, turn left at Entrance hall." Two turns closer than
+``COMBINE_M`` are spoken as one ("turn left, then right"). Distances are rounded to whole metres.
+
+Example:
+    >>> import math
+    >>> turn_phrase(math.radians(90)), turn_phrase(math.radians(-40)), turn_phrase(0.1)
+    ('turn left', 'bear right', 'continue straight')
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from runtime.venue.graph import Route, Turn, VenueGraph
+from runtime.venue.model import Poi, Venue
+
+__all__ = [
+    "STRAIGHT_DEG", "SLIGHT_DEG", "TURN_DEG", "COMBINE_M",
+    "Instruction", "turn_class", "turn_phrase", "distance_phrase", "arrival_text", "route_instructions",
+]
+
+STRAIGHT_DEG = 22.5  # [deg] |angle| up to this is straight on
+SLIGHT_DEG = 60.0  # [deg] up to this is a slight turn ("bear")
+TURN_DEG = 120.0  # [deg] up to this is a turn; beyond, sharp
+COMBINE_M = 2.0  # [m] turns closer than this are spoken together
+
+
+@dataclass(frozen=True, slots=True)
+class Instruction:
+    """One spoken instruction of a route.
+
+    Attributes:
+        at_m: where along the route it applies [m] (the node of a turn, 0 for the start).
+        kind: "start", "turn", "straight" (through a junction), "message" (the venue's text for
+            the edge being entered) or "arrive".
+        text: what is spoken.
+        node_id: the node concerned ("" for none).
+        angle_rad: the turn angle (+ left), 0 when not a turn.
+        distance_m: distance from the previous start/turn instruction [m].
+    """
+
+    at_m: float
+    kind: str
+    text: str
+    node_id: str = ""
+    angle_rad: float = 0.0
+    distance_m: float = 0.0
+
+
+def turn_class(angle_rad: float) -> str:
+    """"straight", "slight", "turn" or "sharp" for a turn angle."""
+    a = abs(math.degrees(angle_rad))
+    if a <= STRAIGHT_DEG:
+        return "straight"
+    if a <= SLIGHT_DEG:
+        return "slight"
+    return "turn" if a <= TURN_DEG else "sharp"
+
+
+def _side(angle_rad: float) -> str:
+    return "left" if angle_rad > 0 else "right"
+
+
+def turn_phrase(angle_rad: float) -> str:
+    """"continue straight", "bear left", "turn left" or "turn sharp left" (right for negative)."""
+    cls = turn_class(angle_rad)
+    if cls == "straight":
+        return "continue straight"
+    return {"slight": "bear", "turn": "turn", "sharp": "turn sharp"}[cls] + " " + _side(angle_rad)
+
+
+def _then_phrase(angle_rad: float) -> str:
+    cls = turn_class(angle_rad)
+    return {"straight": "straight on", "slight": "bear " + _side(angle_rad),
+            "turn": _side(angle_rad), "sharp": "sharp " + _side(angle_rad)}[cls]
+
+
+def distance_phrase(distance_m: float) -> str:
+    """"In 6 metres", "In 1 metre" or "Now" (under half a metre)."""
+    d = round(distance_m)
+    if d <= 0:
+        return "Now"
+    return f"In {d} metre" + ("" if d == 1 else "s")
+
+
+def arrival_text(name: str, side: str = "") -> str:
+    """"You have arrived at Cafe, on your left." (``side`` left/right/ahead, or "" for none)."""
+    if side in ("left", "right"):
+        return f"You have arrived at {name}, on your {side}."
+    if side == "ahead":
+        return f"You have arrived at {name}, straight ahead."
+    return f"You have arrived at {name}."
+
+
+def _decisions(route: Route) -> list[tuple[Turn, Turn | None]]:
+    """Turns worth speaking, with the turn combined into each (or None)."""
+    spoken = [t for t in route.turns if turn_class(t.angle_rad) != "straight" or t.branches > 2]
+    out: list[tuple[Turn, Turn | None]] = []
+    i = 0
+    while i < len(spoken):
+        t = spoken[i]
+        nxt = spoken[i + 1] if i + 1 < len(spoken) else None
+        if (nxt is not None and nxt.at_m - t.at_m < COMBINE_M
+                and turn_class(t.angle_rad) != "straight" and turn_class(nxt.angle_rad) != "straight"):
+            out.append((t, nxt))
+            i += 2
+        else:
+            out.append((t, None))
+            i += 1
+    return out
+
+
+def _place(venue: Venue, node_id: str) -> str:
+    try:
+        name = venue.node(node_id).name
+    except KeyError:
+        return ""
+    return f" at {name}" if name else ""
+
+
+def _goal_poi(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None) -> Poi | None:
+    if goal_ref is not None:
+        found = [p for p in venue.pois if p.id == goal_ref or p.name.casefold() == goal_ref.casefold()]
+        return found[0] if found else None
+    for p in venue.pois:
+        pos = graph.resolve(p.id)
+        if pos.edge_id == route.goal.edge_id and abs(pos.offset_m - route.goal.offset_m) < 0.01:
+            return p
+    return None
+
+
+def _arrival(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None) -> str:
+    poi = _goal_poi(graph, route, venue, goal_ref)
+    if poi is not None:
+        side = poi.side
+        last = route.pieces[-1] if route.pieces else None
+        if last is not None and not last.forward and side in ("left", "right") and last.edge_id == graph.resolve(poi.id).edge_id:
+            side = "right" if side == "left" else "left"
+        return arrival_text(poi.name, side)
+    node = route.nodes[-1] if route.nodes and route.goal.offset_m in (0.0, graph.length(route.goal.edge_id)) else ""
+    name = _place(venue, node)[4:] if node else ""
+    return arrival_text(name or (node if node else "your destination"))
+
+
+def _messages(graph: VenueGraph, route: Route, venue: Venue) -> list[Instruction]:
+    out = []
+    for p in route.pieces:
+        edge = venue.edge(p.edge_id)
+        at_node = p.start_offset_m == 0.0 if p.forward else p.start_offset_m == graph.length(p.edge_id)
+        text = edge.messages.forward if p.forward else edge.messages.backward
+        if at_node and text:
+            node = edge.from_node if p.forward else edge.to_node
+            out.append(Instruction(p.start_m, "message", text, node))
+    return out
+
+
+def route_instructions(graph: VenueGraph, route: Route, venue: Venue | None = None,
+                       goal_ref: str | None = None) -> list[Instruction]:
+    """The instructions for walking ``route``, in order along it.
+
+    Args:
+        graph: the venue's graph; route: the route; venue: defaults to ``graph.venue``.
+        goal_ref: the place the user asked for (a POI id or name gives "on your left"); when
+            None, a POI at the route's goal is found by position.
+    """
+    venue = venue or graph.venue
+    out: list[Instruction] = []
+    last_m = 0.0
+    decisions = _decisions(route)
+    for t, then in decisions:
+        d = t.at_m - last_m
+        if then is not None:
+            phrase = f"{turn_phrase(t.angle_rad)}, then {_then_phrase(then.angle_rad)}"
+        elif turn_class(t.angle_rad) == "straight":
+            phrase = "continue straight through the junction"
+        else:
+            phrase = turn_phrase(t.angle_rad)
+        kind = "straight" if turn_class(t.angle_rad) == "straight" and then is None else "turn"
+        out.append(Instruction(t.at_m, kind, f"{distance_phrase(d)}, {phrase}{_place(venue, t.node_id)}.",
+                               t.node_id, t.angle_rad, d))
+        last_m = (then or t).at_m
+    first = round(decisions[0][0].at_m if decisions else route.length_m)
+    start_text = f"Follow the tape for {first} metre{'' if first == 1 else 's'}." if first >= 1 else "Follow the tape."
+    start = Instruction(0.0, "start", start_text, route.nodes[0] if route.nodes else "")
+    arrive = Instruction(route.length_m, "arrive", _arrival(graph, route, venue, goal_ref),
+                         route.nodes[-1] if route.nodes else "", 0.0, route.length_m - last_m)
+    rank = {"start": 0, "turn": 1, "straight": 1, "message": 2, "arrive": 3}
+    events = [start, *out, *_messages(graph, route, venue), arrive]
+    return sorted(events, key=lambda i: (i.at_m if i.kind != "arrive" else math.inf, rank[i.kind]))

@@ -1,0 +1,131 @@
+"""Write a :class:`~runtime.venue.model.Venue` back to ``venue.yaml``.
+
+:func:`venue_to_dict` gives plain data in a stable key order (the order of venues/README.md),
+leaving out values equal to their defaults; :func:`save_venue` dumps it as YAML (coordinate pairs
+in flow style, ``[x, y]``) and writes it atomically, keeping the previous file as
+``venue.yaml.bak``. Loading what was saved gives an equal Venue (floats are written with
+``repr`` precision).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from runtime.fsio import atomic_write_text
+from runtime.venue.loader import venue_file
+from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Venue
+
+__all__ = ["venue_to_dict", "venue_to_yaml", "save_venue"]
+
+
+def _node(n: Node) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": n.id, "x": n.x_m, "y": n.y_m, "kind": n.kind}
+    if n.name:
+        d["name"] = n.name
+    return d
+
+
+def _edge(e: Edge) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": e.id, "from": e.from_node, "to": e.to_node}
+    if e.points:
+        d["points"] = [[x, y] for x, y in e.points]
+    if e.colors is not None:
+        d["colors"] = list(e.colors)
+    if not e.bidirectional:
+        d["bidirectional"] = False
+    d["environment"] = e.environment
+    if e.surface:
+        d["surface"] = e.surface
+    msgs = {k: v for k, v in (("forward", e.messages.forward), ("backward", e.messages.backward)) if v}
+    if msgs:
+        d["messages"] = msgs
+    return d
+
+
+def _landmark(lm: Landmark) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": lm.id, "kind": lm.kind}
+    if lm.dictionary:
+        d["dictionary"] = lm.dictionary
+    if lm.marker_id != -1:
+        d["marker_id"] = lm.marker_id
+    if lm.payload:
+        d["payload"] = lm.payload
+    d.update({"x": lm.x_m, "y": lm.y_m, "orientation_deg": lm.orientation_deg, "size_m": lm.size_m})
+    if lm.text:
+        d["text"] = lm.text
+    return d
+
+
+def _poi(p: Poi) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": p.id, "name": p.name}
+    if p.description:
+        d["description"] = p.description
+    if p.edge:
+        d["edge"] = p.edge
+        d["offset_m"] = p.offset_m
+    else:
+        d["x"], d["y"] = p.x_m, p.y_m
+    d.update({"side": p.side, "radius_m": p.radius_m})
+    if p.category:
+        d["category"] = p.category
+    d["destination"] = p.destination
+    return d
+
+
+def _geo(g: GeoRef) -> dict[str, float]:
+    return {"lat_deg": g.lat_deg, "lon_deg": g.lon_deg, "bearing_deg": g.bearing_deg}
+
+
+def _tape(t: TapeStyle) -> dict[str, Any]:
+    return {"left_color": t.left_color, "right_color": t.right_color, "band_width_m": t.band_width_m}
+
+
+def venue_to_dict(venue: Venue) -> dict[str, Any]:
+    """The venue as plain data in the stable key order of ``venue.yaml``."""
+    d: dict[str, Any] = {"format": VENUE_FORMAT, "id": venue.id, "name": venue.name}
+    if venue.description:
+        d["description"] = venue.description
+    d["units"] = "metres"
+    if venue.geo is not None:
+        d["geo"] = _geo(venue.geo)
+    d["tape"] = _tape(venue.tape)
+    d["nodes"] = [_node(n) for n in venue.nodes]
+    d["edges"] = [_edge(e) for e in venue.edges]
+    d["landmarks"] = [_landmark(lm) for lm in venue.landmarks]
+    d["pois"] = [_poi(p) for p in venue.pois]
+    return d
+
+
+class _Dumper(yaml.SafeDumper):
+    """Safe dumper: short scalar lists (coordinate pairs, colors) in flow style, the rest in block."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+    flow = all(not isinstance(v, (list, dict)) for v in data) or all(
+        isinstance(v, list) and all(not isinstance(w, (list, dict)) for w in v) for v in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=bool(data) and flow)
+
+
+_Dumper.add_representer(list, _represent_list)
+
+
+def venue_to_yaml(venue: Venue) -> str:
+    """The text of ``venue.yaml`` for ``venue``."""
+    body = yaml.dump(venue_to_dict(venue), Dumper=_Dumper, sort_keys=False, allow_unicode=True,
+                     width=100, default_flow_style=False)
+    return f"# ARIANNA venue {venue.id} (format described in venues/README.md)\n{body}"
+
+
+def save_venue(venue: Venue, path: str | os.PathLike) -> Path:
+    """Write ``venue`` to a venue folder or ``venue.yaml`` atomically, keeping ``venue.yaml.bak``.
+
+    Returns:
+        The file written.
+    """
+    p = Path(path)
+    dest = p if p.suffix in (".yaml", ".yml") else venue_file(p) if p.is_dir() else p / "venue.yaml"
+    return atomic_write_text(dest, venue_to_yaml(venue), backup=True)
