@@ -1,0 +1,155 @@
+"""Generic CSV importer: column maps, drop rules, extra columns, limits, the CLI, the Oxford files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from runtime.cli import main
+from runtime.errors import RecordingError, UsageError
+from runtime.recording import open_recording, read_extra
+from runtime.recording.importers import import_csv, parse_column_map, read_csv_imu
+
+OXFORD_COLUMNS = "t_ns,ax,ay,az,_,_,_"
+
+
+def _oxford_like(path, n=50, t0_ns=1_012_461_540_465, first_zero=True):
+    """Rows as in the Oxford files: ns since boot, accel, three cumulative step counts."""
+    rng = np.random.default_rng(3)
+    lines = []
+    for i in range(n):
+        t = t0_ns + i * 10_000_000 + int(rng.integers(-50_000, 50_000))
+        a = (0.0, 0.0, 0.0) if (first_zero and i == 0) else tuple(rng.normal(0, 1, 3) + (0, 5, 8))
+        lines.append(f"{t},{a[0]:.7g},{a[1]:.7g},{a[2]:.7g},{i // 10},{i // 9},0")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_oxford_like_file_reads_with_column_map(tmp_path):
+    src = _oxford_like(tmp_path / "ox.csv")
+    samples, problems = read_csv_imu(src, OXFORD_COLUMNS.split(","), header=False)
+    assert len(samples) == 49  # the all-zero first row is dropped
+    assert samples[0].t_s == 0.0
+    assert samples[-1].t_s == pytest.approx(0.48, abs=1e-3)
+    assert all(s.gx == 0.0 and s.gz == 0.0 for s in samples)
+    assert problems == [
+        "ox.csv: 1 row dropped: 1 with an all-zero accelerometer (sensor not started) (first at line 1)",
+        "ox.csv: no gyro columns; they read 0",
+    ]
+
+
+def test_time_units_and_relative_time(tmp_path):
+    src = tmp_path / "a.csv"
+    src.write_text("time_ms,ax,ay,az,gx,gy,gz\n1000,0,0,9.8,0,0,0\n1010,0,0,9.8,0,0,1\n1020.5,0,0,9.8,0,0,2\n")
+    samples, problems = read_csv_imu(src, "t_ms,ax,ay,az,gx,gy,gz".split(","))
+    assert [s.t_s for s in samples] == pytest.approx([0.0, 0.01, 0.0205])
+    assert [s.gz for s in samples] == [0.0, 1.0, 2.0]
+    assert problems == []
+
+
+def test_header_names_are_the_default_map(tmp_path):
+    src = tmp_path / "h.csv"
+    src.write_text("t_s, ax ,ay,az,notes\n0.5,1,2,3,x\n0.6,1,2,3,y\n")
+    samples, problems = read_csv_imu(src, None, header=True)
+    assert [(s.t_s, s.ax, s.az) for s in samples] == [(0.0, 1.0, 3.0), (pytest.approx(0.1), 1.0, 3.0)]
+
+
+def test_rate_without_time_column_and_delimiter(tmp_path):
+    src = tmp_path / "r.csv"
+    src.write_text("1;2;3\n1;2;3\nbad;2;3\n1;2;3\n")
+    samples, problems = read_csv_imu(src, ["ax", "ay", "az"], header=False, rate_hz=50, delimiter=";")
+    assert [s.t_s for s in samples] == pytest.approx([0.0, 0.02, 0.06])  # a dropped row leaves a gap
+    assert "1 with NaN/non-numeric values (first at line 3)" in problems[0]
+    with pytest.raises(UsageError, match="--rate"):
+        read_csv_imu(src, ["ax", "ay", "az"], header=False, delimiter=";")
+
+
+def test_bad_rows_are_dropped_with_reasons(tmp_path):
+    src = tmp_path / "b.csv"
+    src.write_text(
+        "0,1,1,1\n"  # zero timestamp
+        "10,1,1,1\n"
+        "20,1,nan,1\n"
+        "30,1,1\n"  # short
+        "5,1,1,1\n"  # backwards
+        "40,1,1,1\n"
+        "40,1,1,1\n"  # repeat
+        "50,1,1,1\n"
+        "60,1,1"  # truncated last line without newline
+    )
+    samples, problems = read_csv_imu(src, ["t_ms", "ax", "ay", "az"], header=False)
+    assert [s.t_s for s in samples] == pytest.approx([0.0, 0.03, 0.04])
+    assert problems[0] == (
+        "b.csv: 6 rows dropped: 1 with a zero timestamp (first at line 1), 1 with NaN/non-numeric values "
+        "(first at line 3), 1 with the wrong number of fields (first at line 4), 2 with time going backwards "
+        "or repeating (first at line 5), 1 cut short at the end of the file (truncated last line) (first at line 9)"
+    )
+
+
+def test_column_map_mistakes_are_reported_together():
+    with pytest.raises(UsageError) as info:
+        parse_column_map(["t_ns", "t_s", "ax", "ay", "gx", "gx", "Bad Name"], keep=["nope"])
+    msg = str(info.value)
+    for part in ("not a word", "used twice", "more than one time column", "ax, ay given without az",
+                 "--keep names nope"):
+        assert part in msg
+    with pytest.raises(UsageError, match="neither ax,ay,az nor gx,gy,gz"):
+        parse_column_map(["t_s", "_", "skip"])
+
+
+def test_map_wider_than_file_and_limits(tmp_path):
+    src = tmp_path / "w.csv"
+    src.write_text("1,2,3\n")
+    with pytest.raises(UsageError, match="names 5 columns but the file has 3"):
+        read_csv_imu(src, ["t_s", "ax", "ay", "az", "_"], header=False)
+    with pytest.raises(RecordingError, match="over the limit"):
+        import_csv(src, tmp_path / "rec", ["t_s", "ax", "ay"], header=False, max_bytes=3)
+    long = tmp_path / "long.csv"
+    long.write_text("t_s,ax,ay,az\n" + "1," * 6000 + "\n")
+    with pytest.raises(RecordingError, match="line 2 is longer than 10000 characters"):
+        read_csv_imu(long, None)
+
+
+def test_binary_file_is_a_recording_error(tmp_path):
+    src = tmp_path / "bin.csv"
+    src.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises((RecordingError, UsageError)):
+        import_csv(src, tmp_path / "rec", ["t_s", "ax", "ay", "az"], header=False)
+    assert not (tmp_path / "rec").exists()
+
+
+def test_import_keeps_extra_columns_and_refuses_overwrite(tmp_path):
+    src = _oxford_like(tmp_path / "ox.csv", n=30)
+    out = tmp_path / "rec"
+    rep = import_csv(src, out, "t_ns,ax,ay,az,algo_steps,gt_steps,hw_steps".split(","), header=False, keep=["gt_steps"])
+    assert rep.n_imu == 29 and rep.missing == ("gyro",) and rep.kept == ("gt_steps",)
+    rec = open_recording(out)
+    assert rec.meta.missing == ("gyro",) and rec.meta.source == "csv"
+    extra = read_extra(rec)
+    assert list(extra) == ["t_s", "gt_steps"]
+    assert extra["gt_steps"].tolist() == [i // 9 for i in range(1, 30)]
+    assert extra["t_s"] == pytest.approx(rec.imu_array()[:, 0])
+    with pytest.raises(RecordingError, match="already exists"):
+        import_csv(src, out, OXFORD_COLUMNS.split(","), header=False)
+    assert read_extra(tmp_path) == {}
+
+
+def test_cli_import_csv_text_and_json(tmp_path, capsys):
+    src = _oxford_like(tmp_path / "ox.csv", n=101)
+    out = tmp_path / "rec"
+    assert main(["import", "csv", str(src), "--columns", OXFORD_COLUMNS, "--no-header", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "100 IMU samples, 0.99 s, 100.0 Hz, 0 frames" in text
+    assert "not in the source (written as 0): gyro" in text
+    assert "1 with an all-zero accelerometer" in text
+    assert main(["import", "csv", str(src), "--columns", OXFORD_COLUMNS, "--no-header", "--out", str(out)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert main(["import", "csv", str(src), "--columns", OXFORD_COLUMNS, "--no-header", "--out", str(out),
+                 "--force", "--json"]) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert lines[-1]["summary"] is True and lines[-1]["n_imu"] == 100 and lines[-1]["missing"] == ["gyro"]
+    assert "problem" in lines[0]
+    assert main(["import", "csv", str(src), "--columns", "t_ns,ax", "--no-header", "--out", str(tmp_path / "x")]) == 2
+    assert "bad column map" in capsys.readouterr().err
