@@ -19,7 +19,7 @@ from runtime.venue import fields as F
 from runtime.venue.model import SECTIONS, VENUE_FORMAT, Venue, line_key
 from runtime.venue.yamlsrc import MAX_BYTES, KeyPath, parse_yaml
 
-__all__ = ["VENUE_FILE", "venue_file", "read_venue", "check_venue", "load_venue", "parse_venue"]
+__all__ = ["VENUE_FILE", "find_venue", "venue_file", "read_venue", "check_venue", "load_venue", "parse_venue"]
 
 VENUE_FILE = "venue.yaml"
 UNITS = ("metres", "meters", "m")
@@ -29,6 +29,28 @@ def venue_file(path: str | os.PathLike) -> Path:
     """The ``venue.yaml`` of a venue folder, or ``path`` itself when it names a file."""
     p = Path(path)
     return p / VENUE_FILE if p.is_dir() else p
+
+
+def find_venue(ref: str | os.PathLike) -> Path:
+    """The venue.yaml a command-line VENUE argument names.
+
+    ``ref`` is a venue folder, its ``venue.yaml``, or a plain venue id looked up under
+    ``./venues`` and then under the bundled ``venues/`` of this checkout.
+
+    Raises:
+        UsageError: nothing of that name exists.
+    """
+    p = Path(ref)
+    if p.exists():
+        return venue_file(p)
+    tried = [p]
+    if len(p.parts) == 1:
+        for root in (Path.cwd() / "venues", Path(__file__).resolve().parents[2] / "venues"):
+            tried.append(root / p)
+            if (root / p / VENUE_FILE).is_file():
+                return root / p / VENUE_FILE
+    raise UsageError(f"no venue {str(ref)!r} (looked at {', '.join(map(str, tried))})",
+                     hint="give a venue folder, its venue.yaml, or the id of a venue under venues/")
 
 
 def read_venue(path: str | os.PathLike) -> tuple[Venue | None, list[Problem]]:

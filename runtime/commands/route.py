@@ -1,0 +1,53 @@
+"""``arianna route VENUE --from A --to B``: the route and the instructions that would be spoken.
+
+A and B are node ids, POI ids or names (case-insensitive) or landmark ids.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from runtime.guidance.wording import route_instructions
+from runtime.venue.graph import VenueGraph
+from runtime.venue.loader import find_venue, load_venue
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``arianna route``."""
+    parser.add_argument("venue", metavar="VENUE", help="venue folder, its venue.yaml, or a bundled venue id")
+    parser.add_argument("--from", dest="start", required=True, metavar="A",
+                        help="start: node id, POI id or name, or landmark id")
+    parser.add_argument("--to", dest="goal", required=True, metavar="B",
+                        help="goal: node id, POI id or name, or landmark id")
+    parser.add_argument("--json", action="store_true", help="one JSON object per instruction, then a summary")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute and print the route; returns the exit code."""
+    venue = load_venue(find_venue(args.venue))
+    graph = VenueGraph(venue)
+    route = graph.route(args.start, args.goal)
+    steps = route_instructions(graph, route, venue, goal_ref=args.goal)
+    edges = [p.edge_id for p in route.pieces]
+    if args.json:
+        for i in steps:
+            print(json.dumps({"at_m": round(i.at_m, 3), "kind": i.kind, "text": i.text, "node": i.node_id,
+                              "angle_deg": round(math.degrees(i.angle_rad), 1)}, ensure_ascii=False))
+        print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal,
+                          "length_m": round(route.length_m, 3), "nodes": list(route.nodes), "edges": edges,
+                          "turns": [{"node": t.node_id, "at_m": round(t.at_m, 3),
+                                     "angle_deg": round(math.degrees(t.angle_rad), 1)} for t in route.turns]},
+                         ensure_ascii=False))
+        return 0
+    print(f"route in {venue.name} from {args.start} to {args.goal}: {route.length_m:.1f} m")
+    print(f"  nodes: {' -> '.join(route.nodes) or '(none: start and goal on one tape)'}")
+    pieces = [f"{p.edge_id}{'' if p.forward else ' (reversed)'} {p.length_m:.1f} m" for p in route.pieces]
+    print(f"  edges: {' -> '.join(pieces)}")
+    print("  instructions:")
+    for i in steps:
+        print(f"    {i.at_m:6.1f} m  {i.text}")
+    return 0
