@@ -1,0 +1,171 @@
+"""HSV colour models of the tape colours: default intervals per colour name, masks, re-sampling.
+
+OpenCV's 8-bit HSV is used throughout: hue ``H`` in [0, 180) (degrees / 2), saturation ``S`` and
+value ``V`` in [0, 255]. A colour is a *union* of boxes ``[h_lo, h_hi] x [s_lo, s_hi] x [v_lo, v_hi]``
+(an :class:`HsvInterval`); a box with ``h_lo > h_hi`` wraps through hue 0 (red). The paper's mixed
+scheme re-samples these boxes from the pixels inside a tape band delimited by the geometric
+scheme (:func:`fit_color_model`): hue is circular, so it is unwrapped around its circular mean
+before taking percentiles; when a shadow covers part of the band the value channel is bimodal
+(the paper's Fig. 4), which Otsu's split of ``V`` detects -- each mode then gets its own box.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from runtime.errors import UsageError
+from runtime.venue.model import TAPE_COLORS
+
+__all__ = [
+    "HsvInterval",
+    "ColorModel",
+    "DEFAULT_COLOR_MODELS",
+    "COLOR_PROTOTYPES",
+    "color_model",
+    "color_mask",
+    "prototype_distance",
+    "fit_color_model",
+]
+
+HUE_PAD = 4  # [OpenCV hue units, 2 deg] padding around re-sampled hue percentiles
+SAT_PAD = 30  # [0..255] padding around re-sampled saturation percentiles
+VAL_PAD = 35  # [0..255] padding around re-sampled value percentiles
+MIN_MODE_FRACTION = 0.12  # a V mode must hold this share of the band's pixels to get its own box
+MIN_MODE_GAP_V = 45.0  # [0..255] minimum distance between the two V mode means to call it bimodal
+MIN_SAMPLE_PIXELS = 30  # fewer band pixels than this cannot be re-sampled
+
+
+@dataclass(frozen=True, slots=True)
+class HsvInterval:
+    """One HSV box; ``h_lo > h_hi`` means the hue range wraps through 0."""
+
+    h_lo: int
+    h_hi: int
+    s_lo: int = 0
+    s_hi: int = 255
+    v_lo: int = 0
+    v_hi: int = 255
+
+    def boxes(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(lower, upper) bounds for cv2.inRange; two boxes when the hue wraps."""
+        s = (max(self.s_lo, 0), min(self.s_hi, 255))
+        v = (max(self.v_lo, 0), min(self.v_hi, 255))
+        hues = [(self.h_lo, self.h_hi)] if self.h_lo <= self.h_hi else [(0, self.h_hi), (self.h_lo, 179)]
+        return [
+            (np.array([h0, s[0], v[0]], np.uint8), np.array([h1, s[1], v[1]], np.uint8)) for h0, h1 in hues
+        ]
+
+
+@dataclass(frozen=True, slots=True)
+class ColorModel:
+    """A tape colour: its name and the union of HSV boxes that count as that colour."""
+
+    name: str
+    intervals: tuple[HsvInterval, ...]
+    resampled: bool = False
+
+
+#: Broad default boxes, good under ordinary indoor light; the mixed scheme narrows or moves them.
+DEFAULT_COLOR_MODELS: dict[str, ColorModel] = {
+    "blue": ColorModel("blue", (HsvInterval(95, 130, 80, 255, 35, 255),)),
+    "yellow": ColorModel("yellow", (HsvInterval(18, 38, 80, 255, 60, 255),)),
+    "red": ColorModel("red", (HsvInterval(171, 7, 90, 255, 50, 255),)),
+    "green": ColorModel("green", (HsvInterval(40, 85, 70, 255, 35, 255),)),
+    "orange": ColorModel("orange", (HsvInterval(8, 17, 110, 255, 70, 255),)),
+    "magenta": ColorModel("magenta", (HsvInterval(140, 170, 70, 255, 50, 255),)),
+    "white": ColorModel("white", (HsvInterval(0, 179, 0, 40, 190, 255),)),
+    "black": ColorModel("black", (HsvInterval(0, 179, 0, 255, 0, 45),)),
+}
+
+#: Typical (H, S, V) of each colour: used to tell which band is which colour when the boxes fail.
+COLOR_PROTOTYPES: dict[str, tuple[float, float, float]] = {
+    "blue": (112.0, 200.0, 160.0),
+    "yellow": (28.0, 200.0, 210.0),
+    "red": (0.0, 210.0, 170.0),
+    "green": (62.0, 180.0, 150.0),
+    "orange": (13.0, 220.0, 220.0),
+    "magenta": (155.0, 180.0, 180.0),
+    "white": (0.0, 10.0, 235.0),
+    "black": (0.0, 40.0, 25.0),
+}
+
+
+def color_model(name: str) -> ColorModel:
+    """The default model of a tape colour name (one of :data:`runtime.venue.model.TAPE_COLORS`)."""
+    try:
+        return DEFAULT_COLOR_MODELS[name]
+    except KeyError:
+        raise UsageError(
+            f"unknown tape colour {name!r}", hint=f"use one of {', '.join(TAPE_COLORS)}"
+        ) from None
+
+
+def color_mask(hsv: np.ndarray, model: ColorModel) -> np.ndarray:
+    """uint8 mask (0/255) of the pixels of an HSV image inside any box of ``model``."""
+    out = None
+    for iv in model.intervals:
+        for lo, hi in iv.boxes():
+            m = cv2.inRange(hsv, lo, hi)
+            out = m if out is None else cv2.bitwise_or(out, m)
+    return out if out is not None else np.zeros(hsv.shape[:2], np.uint8)
+
+
+def prototype_distance(hsv_pixels: np.ndarray, name: str) -> float:
+    """Mean distance of HSV pixels (N, 3) to a colour's prototype; hue counts only when saturated."""
+    if hsv_pixels.size == 0:
+        return math.inf
+    h0, s0, v0 = COLOR_PROTOTYPES[name]
+    px = hsv_pixels.astype(np.float32)
+    dh = np.abs(px[:, 0] - h0)
+    dh = np.minimum(dh, 180.0 - dh) * (255.0 / 90.0)  # hue difference on the 0..255 scale
+    chroma = np.minimum(px[:, 1], s0) / 255.0  # hue is meaningless for grey pixels or grey colours
+    d = chroma * dh + 0.5 * np.abs(px[:, 1] - s0) + 0.25 * np.abs(px[:, 2] - v0)
+    return float(np.mean(d))
+
+
+def _otsu_split(values: np.ndarray) -> float:
+    """Otsu threshold of 8-bit values."""
+    thr, _ = cv2.threshold(values.reshape(-1, 1).astype(np.uint8), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    return float(thr)
+
+
+def _box(px: np.ndarray) -> HsvInterval:
+    """One padded box around the central 96 % of HSV pixels (N, 3), hue unwrapped."""
+    ang = px[:, 0].astype(np.float64) * (math.pi / 90.0)
+    mean_h = math.atan2(float(np.mean(np.sin(ang))), float(np.mean(np.cos(ang)))) * (90.0 / math.pi)
+    rel = (px[:, 0].astype(np.float64) - mean_h + 90.0) % 180.0 - 90.0  # hue relative to its mean
+    lo_h, hi_h = np.percentile(rel, [2.0, 98.0])
+    lo_s, hi_s = np.percentile(px[:, 1], [2.0, 98.0])
+    lo_v, hi_v = np.percentile(px[:, 2], [2.0, 98.0])
+    h_lo = int(math.floor(mean_h + lo_h - HUE_PAD)) % 180
+    h_hi = int(math.ceil(mean_h + hi_h + HUE_PAD)) % 180
+    if hi_h - lo_h + 2 * HUE_PAD >= 179:
+        h_lo, h_hi = 0, 179
+    return HsvInterval(
+        h_lo, h_hi,
+        int(max(lo_s - SAT_PAD, 0)), int(min(hi_s + SAT_PAD, 255)),
+        int(max(lo_v - VAL_PAD, 0)), int(min(hi_v + VAL_PAD, 255)),
+    )
+
+
+def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
+    """Re-sample a colour's boxes from the HSV pixels (N, 3) of one tape band.
+
+    Returns one box, or two when the value channel is bimodal (part of the band in shadow);
+    None when there are too few pixels.
+    """
+    px = np.asarray(hsv_pixels).reshape(-1, 3)
+    if len(px) < MIN_SAMPLE_PIXELS:
+        return None
+    v = px[:, 2]
+    thr = _otsu_split(v)
+    dark, lit = px[v <= thr], px[v > thr]
+    frac = min(len(dark), len(lit)) / len(px)
+    if frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS:
+        if float(np.mean(lit[:, 2])) - float(np.mean(dark[:, 2])) >= MIN_MODE_GAP_V:
+            return ColorModel(name, (_box(lit), _box(dark)), resampled=True)
+    return ColorModel(name, (_box(px),), resampled=True)

@@ -1,0 +1,107 @@
+"""Per-pixel floor coordinates of the working image, and area-weighted floor moments of masks.
+
+The camera model's inverse homography ``G = H^-1`` maps a pixel ``(u, v, 1)`` to homogeneous floor
+coordinates ``(X, Y, W)``; the floor point is ``(right, fwd) = (X / W, Y / W)``. The floor area seen
+by one pixel is the Jacobian determinant of that map, which for a homography is
+
+    |d(right, fwd) / d(u, v)| = |det G| / |W|^3.
+
+Moments of a blob *on the floor* weight every mask pixel by that area, so near pixels (many per
+square metre) and far pixels (few) count in proportion to the floor they cover:
+
+    m = sum_i a_i [1, x_i, y_i, x_i^2, x_i y_i, y_i^2]        (x = right, y = fwd)
+
+which is one matrix-vector product with a precomputed (6, N) weight matrix. Centroid and
+covariance follow as ``c = (m1, m2) / m0`` and ``C = [[m3, m4], [m4, m5]] / m0 - c c^T``.
+Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.camera import CameraModel
+
+__all__ = ["FloorGrid", "FloorMoments"]
+
+MAX_RANGE_M = 3.5  # [m] floor points farther than this from the camera's floor point are ignored
+
+
+@dataclass(frozen=True, slots=True)
+class FloorMoments:
+    """Area-weighted floor moments of one mask.
+
+    Attributes:
+        area_m2: floor area of the mask [m^2].
+        centroid_m: (right, fwd) [m].
+        cov_m2: 2x2 covariance of (right, fwd) over the blob [m^2].
+    """
+
+    area_m2: float
+    centroid_m: tuple[float, float]
+    cov_m2: tuple[tuple[float, float], tuple[float, float]]
+
+    def cov(self) -> np.ndarray:
+        """The covariance as a 2x2 array."""
+        return np.array(self.cov_m2)
+
+
+class FloorGrid:
+    """Floor coordinates, pixel areas and moment weights of every pixel of a camera's image.
+
+    Args:
+        camera: the working-size camera model (its nominal height and pitch are used).
+        max_range_m: pixels farther than this on the floor are ignored.
+    """
+
+    def __init__(self, camera: CameraModel, max_range_m: float = MAX_RANGE_M) -> None:
+        self.camera = camera
+        h, w = camera.height, camera.width
+        u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        g = camera.pixel_to_floor()
+        hom = g @ np.vstack([u.ravel(), v.ravel(), np.ones(u.size)])
+        wz = hom[2]
+        x, y, hits = camera.unproject(u.ravel(), v.ravel())
+        ok = hits & (np.abs(wz) > 1e-12)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            area = np.abs(np.linalg.det(g)) / np.abs(wz) ** 3
+        ok &= np.hypot(x, y) <= max_range_m
+        x = np.where(ok, x, 0.0)
+        y = np.where(ok, y, 0.0)
+        area = np.where(ok, area, 0.0)
+        self.right_m = x.reshape(h, w).astype(np.float32)
+        self.fwd_m = y.reshape(h, w).astype(np.float32)
+        self.area_m2 = area.reshape(h, w).astype(np.float32)
+        self.valid = ok.reshape(h, w)
+        self._weights = np.vstack([area, area * x, area * y, area * x * x, area * x * y, area * y * y]).astype(
+            np.float64
+        )
+        self._weights32 = self._weights.astype(np.float32)
+
+    def raw_moments(self, masks: np.ndarray) -> np.ndarray:
+        """Raw moments (6, K) of K masks given as a (K, H*W) or (H*W,) 0/1 float32 array."""
+        return self._weights32 @ masks.T.astype(np.float32, copy=False)
+
+    def moments(self, mask: np.ndarray) -> FloorMoments | None:
+        """Floor moments of a uint8/bool mask (H, W); None when it covers no floor."""
+        m = self.raw_moments((mask.reshape(-1) > 0).astype(np.float32))
+        return moments_from_raw(np.asarray(m, dtype=np.float64).ravel())
+
+    def floor_points(self, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right_m, fwd_m, area_m2) of the valid pixels of a mask."""
+        sel = (mask > 0) & self.valid
+        return self.right_m[sel], self.fwd_m[sel], self.area_m2[sel]
+
+
+def moments_from_raw(m: np.ndarray) -> FloorMoments | None:
+    """Centroid and covariance from raw moments ``[m0, mx, my, mxx, mxy, myy]``."""
+    m0 = float(m[0])
+    if m0 <= 1e-12:
+        return None
+    cx, cy = float(m[1]) / m0, float(m[2]) / m0
+    cxx = max(float(m[3]) / m0 - cx * cx, 0.0)
+    cyy = max(float(m[5]) / m0 - cy * cy, 0.0)
+    cxy = float(m[4]) / m0 - cx * cy
+    return FloorMoments(m0, (cx, cy), ((cxx, cxy), (cxy, cyy)))

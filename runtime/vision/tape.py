@@ -1,0 +1,197 @@
+"""The tape detector: colour, geometric or mixed scheme on the working-size image.
+
+Mixed scheme (the paper's): the colour scheme runs on every frame; every ``resample_period_s``
+(and at most every ``RETRY_PERIOD_S`` while the colour scheme sees nothing) the geometric scheme
+delimits the tape and the HSV boxes of both colours are re-sampled from the pixels inside the
+bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). A re-sampled
+model is accepted only if it is plausible: it must cover most of its own band, little of the
+other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
+tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
+geometric one does, the geometric observation is returned for that frame.
+
+Input frames of any size are area-downscaled to the camera model's working size first; invalid
+frames (None, wrong dtype or shape, empty, all one value) give a "no tape" observation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.errors import UsageError
+from runtime.values import JunctionObservation, TapeObservation
+from runtime.vision.colors import ColorModel, color_mask, color_model, fit_color_model
+from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.junction import detect_junction
+from runtime.vision.stages import to_hsv
+from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
+from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
+
+__all__ = ["SCHEMES", "WORKING_SIZE", "TapeResult", "TapeDetector", "working_camera", "prepare_frame"]
+
+SCHEMES = ("color", "geometric", "mixed")
+WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at
+RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
+MIN_OWN_BAND_COVER = 0.7  # [1] a re-sampled colour must cover this share of its own band
+MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
+MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
+RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
+PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
+
+
+@dataclass(frozen=True, slots=True)
+class TapeResult:
+    """What the detector saw in one frame."""
+
+    tape: TapeObservation
+    junction: JunctionObservation | None = None
+    resampled: bool = False
+
+
+def working_camera(camera: CameraModel) -> CameraModel:
+    """The working-size (192x144) model of a recording's camera (intrinsics scaled, pose kept)."""
+    if (camera.width, camera.height) == WORKING_SIZE:
+        return camera
+    return camera.scaled(*WORKING_SIZE)
+
+
+def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | None:
+    """A BGR uint8 (height, width, 3) frame, area-downscaled; None for an unusable frame."""
+    if not isinstance(image_bgr, np.ndarray) or image_bgr.dtype != np.uint8 or image_bgr.size == 0:
+        return None
+    img = image_bgr
+    if img.ndim == 2:
+        img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+    elif img.ndim != 3 or img.shape[2] not in (3, 4):
+        return None
+    elif img.shape[2] == 4:
+        img = cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
+    if img.shape[0] < 8 or img.shape[1] < 8:
+        return None
+    if img.shape[:2] != (height, width):
+        img = cv2.resize(img, (width, height), interpolation=cv2.INTER_AREA)
+    if int(img.max()) == int(img.min()):
+        return None  # blank (all zeros, all white, or one flat value): nothing to see
+    return np.ascontiguousarray(img)
+
+
+class TapeDetector:
+    """Tape direction and lateral offset from camera frames.
+
+    Args:
+        camera: working-size camera model (see :func:`working_camera`).
+        left_color, right_color: tape colour names (left band walking the tape's direction).
+        band_width_m: nominal width of one band [m].
+        scheme: "color", "geometric" or "mixed".
+        resample_period_s: mixed scheme: period of the geometric re-sampling [s].
+    """
+
+    def __init__(
+        self,
+        camera: CameraModel,
+        left_color: str = "blue",
+        right_color: str = "yellow",
+        band_width_m: float = 0.05,
+        scheme: str = "mixed",
+        resample_period_s: float = 1.0,
+    ) -> None:
+        if scheme not in SCHEMES:
+            raise UsageError(f"unknown tape scheme {scheme!r}", hint=f"use one of {', '.join(SCHEMES)}")
+        if not band_width_m > 0:
+            raise UsageError(f"tape band width must be positive, got {band_width_m}")
+        self.camera = camera
+        self.grid = FloorGrid(camera)
+        self.left_name, self.right_name = left_color, right_color
+        self.defaults = (color_model(left_color), color_model(right_color))
+        self.models: tuple[ColorModel, ColorModel] = self.defaults
+        self.band_width_m = float(band_width_m)
+        self.scheme = scheme
+        self.resample_period_s = float(resample_period_s)
+        self._last_geometric_t = -math.inf
+        self._prior: tuple[float, float] | None = None  # (t_s, angle) of the last resolved direction
+        self.n_resampled = 0
+
+    # ------------------------------------------------------------------ public
+
+    def detect(self, t_s: float, image_bgr: object) -> TapeResult:
+        """Detect the tape in one frame (any size; downscaled to the working size)."""
+        img = prepare_frame(image_bgr, self.camera.width, self.camera.height)
+        if img is None:
+            return TapeResult(TapeObservation(t_s, False, scheme=self.scheme))
+        hsv = to_hsv(img)
+        prior = self._prior_angle(t_s)
+        if self.scheme == "geometric":
+            geo = self._geometric(t_s, img, hsv, prior)
+            return self._finish(TapeResult(geo.observation))
+        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
+        if not fit.observation.visible and self.models is not self.defaults:
+            fit = detect_color_tape(t_s, hsv, self.grid, *self.defaults, self.band_width_m, prior, self.scheme)
+        resampled = False
+        obs = fit.observation
+        if self.scheme == "mixed" and self._geometric_due(t_s, obs.visible):
+            geo = self._geometric(t_s, img, hsv, prior)
+            resampled = self._resample(hsv, geo)
+            if resampled:
+                fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
+                obs = fit.observation
+            if not obs.visible and geo.observation.visible:
+                obs = replace(geo.observation, scheme=self.scheme)
+        junction = None if fit.straight or not obs.visible else detect_junction(t_s, fit, self.grid, self.band_width_m)
+        return self._finish(TapeResult(obs, junction, resampled))
+
+    def reset_colors(self) -> None:
+        """Forget re-sampled colour boxes (back to the default ones)."""
+        self.models = self.defaults
+
+    # ------------------------------------------------------------------ internals
+
+    def _prior_angle(self, t_s: float) -> float | None:
+        if self._prior is None or abs(t_s - self._prior[0]) > PRIOR_MEMORY_S:
+            return None
+        return self._prior[1]
+
+    def _finish(self, result: TapeResult) -> TapeResult:
+        if result.tape.visible and result.tape.order_resolved:
+            self._prior = (result.tape.t_s, result.tape.angle_rad)
+        return result
+
+    def _geometric(self, t_s: float, img: np.ndarray, hsv: np.ndarray, prior: float | None) -> GeometricTapeFit:
+        self._last_geometric_t = t_s
+        return detect_geometric_tape(
+            t_s, img, hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior, self.scheme
+        )
+
+    def _geometric_due(self, t_s: float, color_visible: bool) -> bool:
+        since = t_s - self._last_geometric_t
+        if since < 0:  # time went backwards (a new recording): start over
+            since = math.inf
+        return since >= self.resample_period_s or (not color_visible and since >= RETRY_PERIOD_S)
+
+    def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> bool:
+        """Re-sample both colour models from the delimited bands; True when accepted."""
+        if geo.bands is None or not geo.observation.order_resolved:
+            return False
+        bands = replace(
+            geo.bands,
+            along_min_m=geo.bands.along_min_m - RESAMPLE_EXTEND_M,
+            along_max_m=geo.bands.along_max_m + RESAMPLE_EXTEND_M,
+        )
+        in_l, in_r = bands.band_masks(self.grid)
+        new_l = fit_color_model(self.left_name, hsv[in_l])
+        new_r = fit_color_model(self.right_name, hsv[in_r])
+        if new_l is None or new_r is None:
+            return False
+        floor = self.grid.valid & (np.abs(geo.bands.across_m(self.grid)) > 3.0 * geo.bands.band_width_m)
+        for new, own, other in ((new_l, in_l, in_r), (new_r, in_r, in_l)):
+            m = color_mask(hsv, new) > 0
+            if m[own].mean() < MIN_OWN_BAND_COVER or m[other].mean() > MAX_OTHER_BAND_COVER:
+                return False
+            if floor.any() and m[floor].mean() > MAX_FLOOR_COVER:
+                return False
+        self.models = (new_l, new_r)
+        self.n_resampled += 1
+        return True

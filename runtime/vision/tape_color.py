@@ -1,0 +1,127 @@
+"""Colour-based tape detection (every frame): HSV blobs of the two band colours, floor moments.
+
+Each band colour gives a blob; its area-weighted floor moments (:mod:`floorgrid`) give a
+centroid ``c`` and a covariance ``C``. The tape direction is the major axis of the *pooled*
+covariance ``(A_l C_l + A_r C_r) / (A_l + A_r)`` (pooling within-band covariances keeps the axis
+along the bands even when one band is seen longer than the other). The 180 degree ambiguity is
+resolved by the colour order: the left colour's centroid must lie on the left, ``(c_l - c_r) . n_r
+< 0``. Along the right normal ``n_r`` a band of width ``w`` has its centroid at ``w / 2`` from the
+centreline, so
+
+    offset = ((c_l + c_r) / 2) . n_r,      band width = (c_r - c_l) . n_r,
+
+both independent of how much of each band is in view. With one colour only the offset is
+``c . n_r -+ w / 2`` with the nominal width and the direction is folded towards a prior (the
+last resolved angle, else straight ahead), flagged ``order_resolved = False``. A straight band of
+width ``w`` has a cross-band standard deviation of ``w / sqrt(12)``; a blob much wider than that is
+not one straight tape (a corner, a junction, or clutter) and lowers the confidence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.values import TapeObservation
+from runtime.vision.colors import ColorModel, color_mask
+from runtime.vision.floorgrid import FloorGrid, FloorMoments, moments_from_raw
+from runtime.vision.geometry import fold_to_prior, principal_axis, right_normal, wrap_angle
+
+__all__ = ["ColorTapeFit", "detect_color_tape", "MIN_BAND_LENGTH_M"]
+
+MIN_BAND_LENGTH_M = 0.12  # [m] a band must show at least this much length (as area / width)
+STRAIGHT_WIDTH_FACTOR = 2.0  # [1] cross-band spread above this x nominal means "not one straight band"
+FULL_CONFIDENCE_LENGTH_M = 0.5  # [m] visible tape length at which coverage confidence saturates
+
+
+@dataclass(frozen=True, slots=True)
+class ColorTapeFit:
+    """Result of the colour scheme on one frame.
+
+    Attributes:
+        observation: the tape observation (``visible=False`` for "no tape").
+        mask_left, mask_right: the two colour blobs (uint8 0/255), for junction search and display.
+        straight: False when a blob is too wide to be one straight band.
+    """
+
+    observation: TapeObservation
+    mask_left: np.ndarray
+    mask_right: np.ndarray
+    straight: bool
+
+
+def _band_ok(m: FloorMoments | None, band_width_m: float) -> bool:
+    return m is not None and m.area_m2 >= band_width_m * MIN_BAND_LENGTH_M
+
+
+def _spread_width(m: FloorMoments, angle_rad: float) -> float:
+    """Equivalent width sqrt(12 var) of a blob across the direction ``angle``."""
+    n = right_normal(angle_rad)
+    return math.sqrt(max(12.0 * float(n @ m.cov() @ n), 0.0))
+
+
+def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool) -> float:
+    cover = min(1.0, length_m / FULL_CONFIDENCE_LENGTH_M)
+    width = math.exp(-(((width_ratio - 1.0) / 0.5) ** 2)) if math.isfinite(width_ratio) else 0.3
+    return float(cover * width * (1.0 if both else 0.6) * (1.0 if straight else 0.5))
+
+
+def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float]:
+    """(angle, offset, band width, length) from both band blobs."""
+    pooled = (ml.area_m2 * ml.cov() + mr.area_m2 * mr.cov()) / (ml.area_m2 + mr.area_m2)
+    axis, var_major, _ = principal_axis(pooled)
+    cl, cr = np.array(ml.centroid_m), np.array(mr.centroid_m)
+    angle = axis if float((cl - cr) @ right_normal(axis)) < 0.0 else wrap_angle(axis + math.pi)
+    n = right_normal(angle)
+    ol, orr = float(cl @ n), float(cr @ n)
+    length = (ml.area_m2 + mr.area_m2) / (2.0 * w)
+    return angle, 0.5 * (ol + orr), orr - ol, length
+
+
+def detect_color_tape(
+    t_s: float,
+    hsv: np.ndarray,
+    grid: FloorGrid,
+    left: ColorModel,
+    right: ColorModel,
+    band_width_m: float,
+    prior_angle_rad: float | None = None,
+    scheme: str = "color",
+) -> ColorTapeFit:
+    """Run the colour scheme on one working-size HSV frame.
+
+    Args:
+        t_s: frame time [s].
+        hsv: OpenCV HSV image of the camera's working size.
+        grid: floor coordinates of that camera's pixels.
+        left, right: colour models of the left and right bands.
+        band_width_m: nominal width of one band [m].
+        prior_angle_rad: direction to fold towards when only one colour is seen.
+        scheme: name written into the observation.
+    """
+    mask_l, mask_r = color_mask(hsv, left), color_mask(hsv, right)
+    stacked = np.stack([mask_l.reshape(-1), mask_r.reshape(-1)]).astype(np.float32) * (1.0 / 255.0)
+    raw = np.asarray(grid.raw_moments(stacked), dtype=np.float64)
+    ml, mr = moments_from_raw(raw[:, 0]), moments_from_raw(raw[:, 1])
+    ok_l, ok_r = _band_ok(ml, band_width_m), _band_ok(mr, band_width_m)
+    if not (ok_l or ok_r):
+        return ColorTapeFit(TapeObservation(t_s, False, scheme=scheme), mask_l, mask_r, True)
+    w = band_width_m
+    if ok_l and ok_r:
+        angle, offset, width, length = _fit_two(ml, mr, w)
+        straight = all(_spread_width(m, angle) <= STRAIGHT_WIDTH_FACTOR * w for m in (ml, mr))
+        conf = _confidence(length, width / w, True, straight)
+        obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, True)
+        return ColorTapeFit(obs, mask_l, mask_r, straight)
+    m, is_left = (ml, True) if ok_l else (mr, False)
+    axis, _, _ = principal_axis(m.cov())
+    angle = fold_to_prior(axis, 0.0 if prior_angle_rad is None else prior_angle_rad)
+    c = float(np.array(m.centroid_m) @ right_normal(angle))
+    offset = c + w / 2.0 if is_left else c - w / 2.0
+    width = _spread_width(m, angle)
+    straight = width <= STRAIGHT_WIDTH_FACTOR * w
+    conf = _confidence(m.area_m2 / w, width / w, False, straight)
+    obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, False)
+    return ColorTapeFit(obs, mask_l, mask_r, straight)

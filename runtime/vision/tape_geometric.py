@@ -1,0 +1,231 @@
+"""Geometric tape detection (periodic): smoothing, Canny, Hough global maximum, cross profile.
+
+1. Grey image, Gaussian smoothing (sigma relative to the width), Canny, Hough; the global maximum
+   is the strongest straight edge, which on a bi-coloured tape is one of its three parallel edges
+   (outer left, middle, outer right), as the paper notes.
+2. The Canny pixels within ``REFINE_PX`` of that line are mapped to the floor and fitted by their
+   principal axis: the floor direction ``d`` (heading is not quantised to the Hough bin) and a
+   point ``q`` on the edge, plus the visible extent along it.
+3. Which of the three edges it is: the image is sampled on floor lines parallel to ``d`` at
+   offsets ``o`` across it (the *cross profile*). For a centreline candidate ``c`` in
+   ``{-w, 0, +w}`` the two strips ``[c - w, c]`` and ``[c, c + w]`` must each be uniform, differ
+   from each other, and differ from the floor just outside; the best-scoring candidate wins.
+4. Which band is which colour: the strips' pixels are compared with the colour prototypes
+   (:func:`colors.prototype_distance`); the cheaper assignment orients ``d``.
+
+The result also *delimits* the bands (:class:`TapeBands`) so the mixed scheme can re-sample the
+HSV intervals from the pixels inside them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.values import TapeObservation
+from runtime.vision.colors import prototype_distance
+from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
+from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, to_gray
+
+__all__ = ["TapeBands", "GeometricTapeFit", "detect_geometric_tape"]
+
+REFINE_PX = 1.5  # [px] Canny pixels this close to the Hough line refine it
+PROFILE_STEPS_PER_BAND = 8  # [1] cross-profile samples per band width
+PROFILE_ALONG = 16  # [1] samples along the tape per cross offset
+MIN_EDGE_PIXELS = 12  # [px] fewer refined edge pixels than this: no line
+MIN_EDGE_LENGTH_M = 0.15  # [m] shortest floor extent of the edge
+ORDER_MARGIN = 8.0  # [prototype distance] colour assignments closer than this leave the order open
+MIN_TAPE_SCORE = 60.0  # [BGR distance] cross-profile score of a bi-coloured tape (a shadow edge: ~20)
+MAX_LINES_TRIED = 6  # [1] Hough lines (strongest first) tried before giving up
+
+
+@dataclass(frozen=True, slots=True)
+class TapeBands:
+    """The tape delimited on the floor: centreline through ``point`` along ``angle``, extent along.
+
+    Attributes:
+        angle_rad: tape direction relative to device +y (left colour on the left when resolved).
+        offset_m: centreline offset along the right normal [m].
+        along_min_m, along_max_m: visible extent along the direction, from the foot point [m].
+        band_width_m: width of one band [m].
+    """
+
+    angle_rad: float
+    offset_m: float
+    along_min_m: float
+    along_max_m: float
+    band_width_m: float
+
+    def across_m(self, grid: FloorGrid) -> np.ndarray:
+        """Signed distance of every pixel's floor point from the centreline (+ right) [m]."""
+        n = right_normal(self.angle_rad)
+        return grid.right_m * n[0] + grid.fwd_m * n[1] - self.offset_m
+
+    def band_masks(self, grid: FloorGrid, margin_frac: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+        """Boolean pixel masks of the interior of the left and right bands (edges trimmed)."""
+        n = right_normal(self.angle_rad)
+        d = np.array([-n[1], n[0]])
+        o = self.across_m(grid)
+        s = grid.right_m * d[0] + grid.fwd_m * d[1]
+        m = margin_frac * self.band_width_m
+        w = self.band_width_m
+        along = (s >= self.along_min_m) & (s <= self.along_max_m) & grid.valid
+        return along & (o >= -w + m) & (o <= -m), along & (o >= m) & (o <= w - m)
+
+
+@dataclass(frozen=True, slots=True)
+class GeometricTapeFit:
+    """Result of the geometric scheme: the observation and, when visible, the delimited bands."""
+
+    observation: TapeObservation
+    bands: TapeBands | None
+    votes: float = 0.0
+
+
+def _refine(edges: np.ndarray, grid: FloorGrid, rho: float, theta: float):
+    """Floor PCA of the Canny pixels near a Hough line: (axis angle, point, along min, along max)."""
+    vs, us = np.nonzero(edges)
+    near = np.abs(us * math.cos(theta) + vs * math.sin(theta) - rho) <= REFINE_PX
+    us, vs = us[near], vs[near]
+    ok = grid.valid[vs, us]
+    x, y = grid.right_m[vs[ok], us[ok]].astype(np.float64), grid.fwd_m[vs[ok], us[ok]].astype(np.float64)
+    if len(x) < MIN_EDGE_PIXELS:
+        return None
+    q = np.array([x.mean(), y.mean()])
+    cov = np.cov(np.vstack([x - q[0], y - q[1]]))
+    evals, evecs = np.linalg.eigh(cov)
+    d = evecs[:, 1]
+    s = (x - q[0]) * d[0] + (y - q[1]) * d[1]
+    if s.max() - s.min() < MIN_EDGE_LENGTH_M:
+        return None
+    return fold_to_prior(angle_of(d[0], d[1]), 0.0), q, float(s.min()), float(s.max())
+
+
+def _sample_profile(image: np.ndarray, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
+    """Pixels (K, J, C) sampled at floor points q + s d + o n, with a validity mask (K, J)."""
+    s = np.linspace(s_lo, s_hi, PROFILE_ALONG)
+    pts = q[None, None, :] + s[None, :, None] * d + offsets[:, None, None] * n
+    hmat = camera.floor_to_pixel()
+    flat = pts.reshape(-1, 2)
+    p = hmat @ np.vstack([flat[:, 0], flat[:, 1], np.ones(len(flat))])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u, v = p[0] / p[2], p[1] / p[2]
+    ok = (p[2] > 0) & (u >= 0) & (u <= camera.width - 1) & (v >= 0) & (v <= camera.height - 1)
+    ui = np.clip(np.nan_to_num(np.round(u)), 0, camera.width - 1).astype(int)
+    vi = np.clip(np.nan_to_num(np.round(v)), 0, camera.height - 1).astype(int)
+    vals = image[vi, ui].reshape(len(offsets), PROFILE_ALONG, -1).astype(np.float32)
+    return vals, ok.reshape(len(offsets), PROFILE_ALONG)
+
+
+def _strip(vals, ok, offsets, lo, hi):
+    sel = (offsets >= lo - 1e-9) & (offsets <= hi + 1e-9)
+    px = vals[sel][ok[sel]]
+    return px
+
+
+def _strip_stats(px: np.ndarray):
+    if len(px) < 4:
+        return None, math.inf
+    mu = px.mean(axis=0)
+    return mu, float(np.mean(np.linalg.norm(px - mu, axis=1)))
+
+
+def _choose_centre(bgr_vals, ok, offsets, w: float) -> tuple[float, float]:
+    """(centre offset relative to the edge line, score) of the best of the three candidates."""
+    best = (0.0, -math.inf)
+    for c in (-w, 0.0, w):
+        inner = 0.15 * w
+        a_mu, a_sd = _strip_stats(_strip(bgr_vals, ok, offsets, c - w + inner, c - inner))
+        b_mu, b_sd = _strip_stats(_strip(bgr_vals, ok, offsets, c + inner, c + w - inner))
+        oa_mu, _ = _strip_stats(_strip(bgr_vals, ok, offsets, c - 2 * w + inner, c - w - inner))
+        ob_mu, _ = _strip_stats(_strip(bgr_vals, ok, offsets, c + w + inner, c + 2 * w - inner))
+        if a_mu is None or b_mu is None:
+            continue
+        score = float(np.linalg.norm(a_mu - b_mu)) - 2.0 * (a_sd + b_sd)
+        score += float(np.linalg.norm(a_mu - oa_mu)) if oa_mu is not None else 0.0
+        score += float(np.linalg.norm(b_mu - ob_mu)) if ob_mu is not None else 0.0
+        if score > best[1]:
+            best = (c, score)
+    return best
+
+
+def _band_width(bgr_vals, ok, offsets, c: float, w: float) -> float:
+    """Band width from the cross-profile gradient peaks near the two outer edges [m]."""
+    prof = np.array([bgr_vals[k][ok[k]].mean(axis=0) if ok[k].any() else np.full(3, np.nan) for k in range(len(offsets))])
+    grad = np.linalg.norm(np.diff(prof, axis=0), axis=1)
+    mid = 0.5 * (offsets[1:] + offsets[:-1])
+    edges = []
+    for centre in (c - w, c + w):
+        sel = (np.abs(mid - centre) <= 0.5 * w) & np.isfinite(grad)
+        if not sel.any():
+            return w
+        edges.append(mid[sel][int(np.argmax(grad[sel]))])
+    return 0.5 * float(edges[1] - edges[0])
+
+
+def _fit_line(image_bgr, hsv, grid, edges, line, left_name, right_name, w, prior, t_s, scheme):
+    """Tape fit around one Hough line, or None when the line is not a tape edge."""
+    rho, theta, votes = line
+    fit = _refine(edges, grid, rho, theta)
+    if fit is None:
+        return None
+    axis, q, s_lo, s_hi = fit
+    n = right_normal(axis)
+    d = np.array([-n[1], n[0]])
+    offsets = np.arange(-3 * PROFILE_STEPS_PER_BAND, 3 * PROFILE_STEPS_PER_BAND + 1) * (w / PROFILE_STEPS_PER_BAND)
+    bgr_vals, ok = _sample_profile(image_bgr, grid.camera, q, d, n, s_lo, s_hi, offsets)
+    c, score = _choose_centre(bgr_vals, ok, offsets, w)
+    if not score >= MIN_TAPE_SCORE:
+        return None
+    hsv_vals, _ = _sample_profile(hsv, grid.camera, q, d, n, s_lo, s_hi, offsets)
+    left_px = _strip(hsv_vals, ok, offsets, c - 0.85 * w, c - 0.15 * w)
+    right_px = _strip(hsv_vals, ok, offsets, c + 0.15 * w, c + 0.85 * w)
+    keep = prototype_distance(left_px, left_name) + prototype_distance(right_px, right_name)
+    flip = prototype_distance(left_px, right_name) + prototype_distance(right_px, left_name)
+    width = _band_width(bgr_vals, ok, offsets, c, w)
+    offset = float(q @ n) + c
+    foot = offset * n
+    s_min, s_max = float((q - foot) @ d) + s_lo, float((q - foot) @ d) + s_hi
+    angle, resolved = axis, abs(flip - keep) >= ORDER_MARGIN
+    if (resolved and flip < keep) or (
+        not resolved and prior is not None and fold_to_prior(axis, prior) != axis
+    ):
+        angle, offset, s_min, s_max = wrap_angle(axis + math.pi), -offset, -s_max, -s_min
+    conf = float(min(1.0, (s_max - s_min) / 0.5) * (1.0 if resolved else 0.6) * min(1.0, score / (3 * MIN_TAPE_SCORE)))
+    obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, resolved)
+    return GeometricTapeFit(obs, TapeBands(angle, offset, s_min, s_max, w), float(votes))
+
+
+def detect_geometric_tape(
+    t_s: float,
+    image_bgr: np.ndarray,
+    hsv: np.ndarray,
+    grid: FloorGrid,
+    left_name: str,
+    right_name: str,
+    band_width_m: float,
+    prior_angle_rad: float | None = None,
+    scheme: str = "geometric",
+) -> GeometricTapeFit:
+    """Run the geometric scheme on one working-size frame (BGR and its HSV).
+
+    The Hough global maximum is tried first; when its cross profile does not look like a
+    bi-coloured tape in the expected colours (a shadow boundary, a wall edge), the next strongest
+    lines are tried, up to ``MAX_LINES_TRIED``; failing that, the first tape-like line whose colour
+    order stays open is returned.
+    """
+    edges = canny_edges(gaussian_smoothing(to_gray(image_bgr)))
+    lines = hough_lines(edges)
+    fallback = None
+    for line in lines[:MAX_LINES_TRIED]:
+        fit = _fit_line(
+            image_bgr, hsv, grid, edges, line, left_name, right_name, band_width_m, prior_angle_rad, t_s, scheme
+        )
+        if fit is not None and fit.observation.order_resolved:
+            return fit
+        fallback = fallback or fit
+    return fallback or GeometricTapeFit(TapeObservation(t_s, False, scheme=scheme), None)

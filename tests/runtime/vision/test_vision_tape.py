@@ -1,0 +1,170 @@
+"""Tape detection on exact synthetic frames: known angle and offset, colour order, junctions, shadows."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from runtime.camera import CameraModel
+from runtime.errors import UsageError
+from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
+
+from .synth import Scene, TapeRay, expected_tape, render
+
+CAM = CameraModel()
+# (tape bearing, phone x, phone y, phone yaw) in the world frame
+POSES = [
+    (math.pi / 2, 0.0, 0.0, math.pi / 2),
+    (math.pi / 2, -0.1, 0.0, math.pi / 2 + 0.2),
+    (0.3, 0.0, 0.3, 0.5),
+    (math.pi / 2, 0.2, 0.0, math.pi / 2 - 0.3),
+    (math.pi / 2, 0.05, 0.0, -math.pi / 2 + 0.1),  # walking the tape backwards: angle near 180 deg
+]
+
+
+def _err_deg(a: float, b: float) -> float:
+    return abs(math.degrees(math.remainder(a - b, 2 * math.pi)))
+
+
+@pytest.mark.parametrize("scheme", ["color", "geometric", "mixed"])
+@pytest.mark.parametrize("pose", POSES)
+def test_angle_and_offset_on_the_floor(scheme: str, pose) -> None:
+    bearing, x, y, yaw = pose
+    tape = TapeRay(0.0, 0.0, bearing)
+    img = render(CAM, Scene([tape]), x, y, yaw)
+    obs = TapeDetector(CAM, scheme=scheme).detect(0.0, img).tape
+    angle, offset = expected_tape(tape, x, y, yaw)
+    assert obs.visible and obs.order_resolved
+    assert _err_deg(obs.angle_rad, angle) < 0.6
+    assert abs(obs.offset_m - offset) < 0.006
+    assert abs(obs.band_width_m - 0.05) < 0.008
+    assert obs.scheme == scheme and 0.5 < obs.confidence <= 1.0
+
+
+def test_true_pitch_other_than_nominal_shifts_the_answer_but_stays_close() -> None:
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    img = render(CAM, Scene([tape]), -0.1, 0.0, math.pi / 2 + 0.2, pitch_rad=math.radians(22.0))
+    obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
+    angle, offset = expected_tape(tape, -0.1, 0.0, math.pi / 2 + 0.2)
+    assert _err_deg(obs.angle_rad, angle) < 2.0 and abs(obs.offset_m - offset) < 0.02
+
+
+def test_full_resolution_frames_are_downscaled_to_the_working_camera() -> None:
+    full = CAM.scaled(640, 480)
+    assert working_camera(full).width == 192 and working_camera(full).height == 144
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    img = render(full, Scene([tape]), 0.08, 0.0, math.pi / 2 - 0.1, ss=1)
+    obs = TapeDetector(working_camera(full), scheme="color").detect(0.0, img).tape
+    angle, offset = expected_tape(tape, 0.08, 0.0, math.pi / 2 - 0.1)
+    assert _err_deg(obs.angle_rad, angle) < 0.6 and abs(obs.offset_m - offset) < 0.006
+
+
+def test_one_colour_only_is_flagged_and_folded_towards_ahead() -> None:
+    tape = TapeRay(0.0, 0.0, -math.pi / 2, left="yellow", right="green")  # blue missing
+    img = render(CAM, Scene([tape]), 0.0, 0.0, math.pi / 2 + 0.1)
+    obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
+    assert obs.visible and not obs.order_resolved
+    assert abs(math.degrees(obs.angle_rad)) < 90.0
+    assert abs(obs.offset_m) < 0.01  # the yellow band's centre is w/2 right of the centreline
+
+
+def test_colour_order_resolves_the_180_degree_ambiguity() -> None:
+    swapped = TapeRay(0.0, 0.0, math.pi / 2, left="yellow", right="blue")
+    img = render(CAM, Scene([swapped]), 0.0, 0.0, math.pi / 2)
+    for scheme in ("color", "geometric"):
+        obs = TapeDetector(CAM, scheme=scheme).detect(0.0, img).tape
+        assert obs.order_resolved and _err_deg(obs.angle_rad, math.pi) < 0.6
+
+
+def test_corner_gives_a_junction_observation_with_both_branches() -> None:
+    scene = Scene([TapeRay(0, -2, math.pi / 2, length_m=2.6, both_ways=False), TapeRay(0, 0.6, 0.0, both_ways=False)])
+    res = TapeDetector(CAM, scheme="color").detect(0.0, render(CAM, scene, 0.0, 0.0, math.pi / 2))
+    j = res.junction
+    assert j is not None and len(j.angles_rad) == 2
+    got = sorted(math.degrees(a) for a in j.angles_rad)
+    assert abs(got[0] + 90.0) < 3.0 and abs(abs(got[1]) - 180.0) < 3.0
+    assert abs(j.fwd_m - 0.6) < 0.04 and abs(j.right_m) < 0.03
+
+
+def test_straight_tape_has_no_junction() -> None:
+    res = TapeDetector(CAM, scheme="mixed").detect(0.0, render(CAM, Scene([TapeRay(0, 0, 1.4)]), 0, 0, 1.5))
+    assert res.junction is None
+
+
+def test_mixed_scheme_resamples_colours_under_a_shadow_the_defaults_miss() -> None:
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    scene = Scene([tape], shadow_y_above=-5.0, shadow_gain=0.22)  # everything in deep shadow
+    img = render(CAM, scene, 0.03, 0.0, math.pi / 2)
+    color_only = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
+    det = TapeDetector(CAM, scheme="mixed")
+    first = det.detect(0.0, img)
+    later = det.detect(0.05, img)
+    assert not color_only.visible or not color_only.order_resolved
+    assert first.resampled and det.models[0].resampled
+    assert later.tape.visible and later.tape.order_resolved and later.tape.scheme == "mixed"
+    assert abs(later.tape.offset_m - (-0.03)) < 0.01
+
+
+def test_mixed_scheme_learns_two_modes_when_a_shadow_crosses_the_tape() -> None:
+    scene = Scene([TapeRay(0.0, 0.0, math.pi / 2)], shadow_y_above=0.55, shadow_gain=0.25)
+    img = render(CAM, scene, 0.0, 0.0, math.pi / 2)
+    det = TapeDetector(CAM, scheme="mixed")
+    res = det.detect(0.0, img)
+    assert res.resampled
+    assert len(det.models[0].intervals) == 2 or len(det.models[1].intervals) == 2
+    assert res.tape.visible and abs(res.tape.offset_m) < 0.01
+
+
+@pytest.mark.parametrize(
+    "frame",
+    [
+        None,
+        np.zeros((144, 192, 3), np.uint8),  # black
+        np.full((480, 640, 3), 255, np.uint8),  # blown out
+        np.zeros((0, 0, 3), np.uint8),
+        np.zeros((144, 192, 3), np.float32),
+        np.zeros((5, 5, 3), np.uint8),
+        np.zeros((144, 192, 7), np.uint8),
+        "not an image",
+    ],
+)
+@pytest.mark.parametrize("scheme", ["color", "geometric", "mixed"])
+def test_unusable_frames_give_no_tape(frame, scheme: str) -> None:
+    res = TapeDetector(CAM, scheme=scheme).detect(1.0, frame)
+    assert not res.tape.visible and res.junction is None and res.tape.t_s == 1.0
+
+
+def test_dark_and_overexposed_frames_give_no_tape() -> None:
+    scene = Scene([TapeRay(0.0, 0.0, math.pi / 2)])
+    dark = render(CAM, scene, 0, 0, math.pi / 2, gain=0.04)
+    bright = np.clip(render(CAM, scene, 0, 0, math.pi / 2).astype(np.float32) * 20.0, 0, 255).astype(np.uint8)
+    rng = np.random.default_rng(3)
+    noise = rng.integers(0, 12, (144, 192, 3), dtype=np.uint8)
+    for img in (dark, bright, noise):
+        for scheme in ("color", "mixed"):
+            assert not TapeDetector(CAM, scheme=scheme).detect(0.0, img).tape.visible
+
+
+def test_floor_without_tape_gives_no_tape() -> None:
+    img = render(CAM, Scene([]), 0.0, 0.0, 0.3)
+    for scheme in ("color", "mixed"):
+        assert not TapeDetector(CAM, scheme=scheme).detect(0.0, img).tape.visible
+
+
+def test_prepare_frame_keeps_grey_and_bgra() -> None:
+    grey = np.tile(np.arange(192, dtype=np.uint8), (144, 1))
+    assert prepare_frame(grey, 192, 144).shape == (144, 192, 3)
+    bgra = cv2.cvtColor(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), cv2.COLOR_BGR2BGRA)
+    assert prepare_frame(bgra, 96, 72).shape == (72, 96, 3)
+
+
+def test_bad_arguments_are_usage_errors() -> None:
+    with pytest.raises(UsageError):
+        TapeDetector(CAM, scheme="fancy")
+    with pytest.raises(UsageError):
+        TapeDetector(CAM, left_color="purple")
+    with pytest.raises(UsageError):
+        TapeDetector(CAM, band_width_m=0.0)
