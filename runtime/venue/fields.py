@@ -75,8 +75,10 @@ class Reader:
         """An error for every key of ``m`` not in ``allowed``."""
         for key in m:
             if key not in allowed:
+                hint = (" (a text with a comma in {...} must be quoted)" if isinstance(key, str) and " " in key
+                        else " (check the spelling)")
                 self.error((*path, key), element, f"unknown key {key!r}; the keys here are: "
-                           f"{', '.join(allowed)} (check the spelling)", "unknown-key")
+                           f"{', '.join(allowed)}{hint}", "unknown-key")
 
     def _get(self, m: dict, key: str, path: KeyPath, element: str, required: bool) -> Any:
         value = m.get(key)
