@@ -1,0 +1,77 @@
+"""Guidance settings: when and how often the navigator speaks, with NavCog / Wayfindr defaults.
+
+Defaults: turn instructions 6 m and 2 m before a turn (NavCog's "in N feet" and "now" prompts,
+metric); progress every 12 m (Wayfindr: reassure at regular intervals, 10-15 m); POIs announced
+within 4 m, at most one callout every 4 s; arrival within 2 m; off the tape after 2 s without it;
+wrong way after 5 m against the route by more than 120 degrees; no turn instruction when the
+position sigma exceeds 1.5 m (the user is sent to the next marker instead).
+
+A venue may override any field: :meth:`GuidanceConfig.with_overrides` takes a mapping (e.g. a
+``guidance:`` block of ``venue.yaml``) and rejects unknown keys with the list of known ones.
+
+Example::
+
+    >>> GuidanceConfig().with_overrides({"turn_far_m": 8}).turn_far_m
+    8.0
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+
+from runtime.errors import UsageError
+
+__all__ = ["GuidanceConfig"]
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceConfig:
+    """When the navigator speaks. Distances along the route [m], times [s], angles [deg]."""
+
+    turn_far_m: float = 6.0  # [m] "In 6 metres, turn left"
+    turn_near_m: float = 2.0  # [m] "Turn left now"
+    combine_turns_m: float = 5.0  # [m] a second turn this soon after the first is announced with it
+    straight_deg: float = 22.5  # [deg] below this a node is passed straight on (no turn prompt)
+    progress_every_m: float = 12.0  # [m] residual-distance reassurance interval
+    progress_min_residual_m: float = 6.0  # [m] no progress prompt this close to the end
+    poi_min_interval_s: float = 4.0  # [s] between a spoken message and a POI callout
+    arrive_m: float = 2.0  # [m] residual distance that counts as arrived
+    off_tape_after_s: float = 2.0  # [s] tape out of view before "The tape is ... to your left"
+    off_tape_repeat_s: float = 6.0  # [s] repeat the off-tape hint while still off
+    tape_debounce_s: float = 0.3  # [s] a tape in/out change must last this long for the haptic state
+    wrong_way_deg: float = 120.0  # [deg] heading against the route by more than this ...
+    wrong_way_m: float = 5.0  # [m] ... for this far walked
+    reroute_m: float = 1.0  # [m] on another branch this far from the route: new route
+    uncertain_sigma_m: float = 1.5  # [m] position sigma above which no turn prompt is given
+    marker_repeat_s: float = 20.0  # [s] the same marker is not read out again within this
+
+    @property
+    def straight_rad(self) -> float:
+        """:attr:`straight_deg` in radians."""
+        return math.radians(self.straight_deg)
+
+    @property
+    def wrong_way_rad(self) -> float:
+        """:attr:`wrong_way_deg` in radians."""
+        return math.radians(self.wrong_way_deg)
+
+    def with_overrides(self, overrides: Mapping[str, object] | None, where: str | None = None) -> "GuidanceConfig":
+        """A copy with the given fields replaced (numbers only).
+
+        Raises:
+            UsageError: an unknown key or a value that is not a non-negative number.
+        """
+        if not overrides:
+            return self
+        known = {f.name for f in fields(self)}
+        changes: dict[str, float] = {}
+        for key, value in overrides.items():
+            if key not in known:
+                raise UsageError(f"unknown guidance setting {key!r}", where=where,
+                                 hint=f"known settings: {', '.join(sorted(known))}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or math.isnan(value):
+                raise UsageError(f"guidance setting {key!r} must be a non-negative number, not {value!r}", where=where)
+            changes[key] = float(value)
+        return replace(self, **changes)

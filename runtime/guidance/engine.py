@@ -1,0 +1,320 @@
+"""The guidance engine: map-matched poses in, GuidanceEvents (text, haptic, earcon) out.
+
+Per update (one fused pose, its map match, whether the camera sees the tape, marker fixes):
+
+1. route: planned from the first match to the destination POI; re-planned from the match when the
+   walker is on another branch farther than ``reroute_m`` from the route (event ``reroute``);
+2. arrival when the residual distance along the route is within ``arrive_m``; nothing after it but
+   marker read-outs;
+3. the tape: a haptic-only ``on_tape`` / ``tape_lost`` event when visibility changes (debounced;
+   the phone loops the on-tape pattern until told to stop); after ``off_tape_after_s`` without the
+   tape, ``off_tape`` says where the tape is (side from the pose heading to the matched point,
+   distance from the cross-track), repeated every ``off_tape_repeat_s``; ``back_on_tape`` after;
+4. wrong way: heading against the route by more than ``wrong_way_deg`` for ``wrong_way_m`` walked;
+5. turn prompts (:mod:`runtime.guidance.turns`), replaced by ``uncertain`` when the pose sigma is
+   above ``uncertain_sigma_m``; the venue's per-edge messages on entering an edge of the route;
+6. POIs within their radius, once each, no sooner than ``poi_min_interval_s`` after the previous
+   callout nor while another message is being spoken (queued until then);
+   :meth:`GuidanceEngine.repeat_last` repeats the last callout;
+7. progress every ``progress_every_m`` with the residual distance; marker read-outs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from runtime.errors import UsageError
+from runtime.guidance import haptics, phrases
+from runtime.guidance.config import GuidanceConfig
+from runtime.guidance.progress import OFF_ROUTE, RouteTracker
+from runtime.guidance.turns import FAR, NEAR, TurnPrompter
+from runtime.values import GuidanceEvent, MapMatch, MarkerFix, Pose
+from runtime.venue.graph import TapePosition, VenueGraph
+from runtime.venue.model import Poi, Venue
+
+__all__ = ["GuidanceEngine", "TurnPass", "find_poi"]
+
+UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
+PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
+POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
+EPS_S = 1e-6  # [s] timing tolerance of sample clocks
+
+_EARCON = {"turn": "turn", "arrival": "arrive", "off_tape": "alert", "wrong_way": "alert", "uncertain": "alert",
+           "reroute": "alert"}
+_HAPTIC = {"arrival": haptics.ARRIVAL, "off_tape": haptics.OFF_TAPE, "back_on_tape": haptics.ON_TAPE,
+           "on_tape": haptics.ON_TAPE, "start": haptics.ON_TAPE}
+
+
+@dataclass(frozen=True, slots=True)
+class TurnPass:
+    """A prompted turn the walker went through, with when it was prompted (NaN: never)."""
+
+    node_id: str
+    at_m: float
+    t_s: float
+    angle_rad: float
+    far_t_s: float
+    near_t_s: float
+    near_text: str
+
+
+def find_poi(venue: Venue, ref: str) -> Poi:
+    """The POI with id ``ref``, or else with that name (case-insensitive).
+
+    Raises:
+        UsageError: no such POI; the message lists the destinations (or all POIs).
+    """
+    for p in venue.pois:
+        if p.id == ref:
+            return p
+    for p in venue.pois:
+        if p.name.casefold() == ref.strip().casefold():
+            return p
+    choices = venue.destinations or venue.pois
+    listing = ", ".join(f"{p.id} ({p.name})" for p in choices) or "none"
+    raise UsageError(f"no point of interest {ref!r} in venue {venue.id!r}", hint=f"destinations: {listing}")
+
+
+class GuidanceEngine:
+    """Turns a time-ordered stream of (pose, match) into guidance events towards one destination.
+
+    Attributes:
+        destination: the POI; goal: its tape position.
+        events: every event emitted so far; turn_passes: prompted turns walked through.
+        arrived: True after the arrival event; reroutes: number of new routes after the first.
+    """
+
+    def __init__(self, graph: VenueGraph, destination: str, config: GuidanceConfig | None = None) -> None:
+        self.graph = graph
+        self.venue = graph.venue
+        self.config = config or GuidanceConfig()
+        self.destination = find_poi(self.venue, destination)
+        self.goal: TapePosition = graph.resolve(self.destination.id)
+        self.events: list[GuidanceEvent] = []
+        self.turn_passes: list[TurnPass] = []
+        self.arrived = False
+        self.reroutes = 0
+        self.tracker: RouteTracker | None = None
+        self.prompter: TurnPrompter | None = None
+        self._prompt_t: dict[tuple[int, str], tuple[float, str]] = {}
+        self._pois_done: set[str] = set()
+        self._poi_queue: list[Poi] = []
+        self._last_spoken: GuidanceEvent | None = None
+        self._last_poi: GuidanceEvent | None = None
+        self._tape_state: bool | None = None
+        self._tape_candidate: tuple[bool, float] | None = None
+        self._lost_since_s: float | None = None
+        self._off_told_s: float | None = None
+        self._wrong_m = 0.0
+        self._wrong_told = False
+        self._prev_xy: tuple[float, float] | None = None
+        self._marker_t: dict[str, float] = {}
+        self._uncertain_t = -math.inf
+        self._progress_along_m = 0.0
+        self._pieces_told = 0
+
+    # ------------------------------------------------------------------ public API
+
+    @property
+    def residual_m(self) -> float:
+        """Distance left along the route [m]; NaN before the first match."""
+        return self.tracker.residual_m if self.tracker else math.nan
+
+    @property
+    def route(self):
+        """The current route (None before the first match)."""
+        return self.tracker.route if self.tracker else None
+
+    def update(self, pose: Pose, match: MapMatch | None, tape_visible: bool,
+               fixes: Sequence[MarkerFix] = ()) -> list[GuidanceEvent]:
+        """The events due at ``pose.t_s`` (often none)."""
+        out: list[GuidanceEvent] = []
+        if match is not None and not self.arrived:
+            self._guide(pose, match, tape_visible, out)
+        self._markers(pose, match, fixes, out)
+        self._prev_xy = (pose.x_m, pose.y_m)
+        return out
+
+    def repeat_last(self, t_s: float, kind: str | None = "poi") -> GuidanceEvent | None:
+        """Repeat the last POI callout (``kind=None``: the last spoken message), as a ``repeat`` event."""
+        last = self._last_poi if kind == "poi" else self._last_spoken
+        if last is None:
+            return None
+        ev = replace(last, t_s=t_s, kind="repeat", extra={**last.extra, "of": last.kind})
+        self.events.append(ev)
+        return ev
+
+    # ------------------------------------------------------------------ the steps
+
+    def _guide(self, pose: Pose, match: MapMatch, tape_visible: bool, out: list[GuidanceEvent]) -> None:
+        if self.tracker is None:
+            self._plan(pose, match, "start", out)
+        else:
+            prev_along = self.tracker.along_m
+            if self.tracker.update(match) == OFF_ROUTE and self._plan(pose, match, "reroute", out):
+                prev_along = 0.0
+            self._record_passes(pose.t_s, prev_along)
+        if self.tracker.residual_m <= self.config.arrive_m:
+            self._arrive(pose, match, out)
+            return
+        self._tape(pose, match, tape_visible, out)
+        self._wrong_way(pose, match, out)
+        self._turns(pose, match, out)
+        self._edge_messages(pose, match, out)
+        self._pois(pose, match, out)
+        self._progress(pose, match, out)
+
+    def _emit(self, out: list[GuidanceEvent], kind: str, text: str, pose: Pose, match: MapMatch | None,
+              haptic: haptics.HapticPattern | None = None, **extra: object) -> GuidanceEvent:
+        pattern = haptic if haptic is not None else _HAPTIC.get(kind, haptics.ATTENTION if text else None)
+        ev = GuidanceEvent(
+            t_s=pose.t_s, kind=kind, text=text, haptic=pattern.timings_ms if pattern else (),
+            residual_m=self.residual_m, edge=match.edge_id if match else "",
+            offset_m=match.offset_m if match else math.nan, pose=(pose.x_m, pose.y_m, pose.heading_rad),
+            earcon=_EARCON.get(kind, "info") if text else "", extra=dict(extra),
+        )
+        out.append(ev)
+        self.events.append(ev)
+        if text:
+            self._last_spoken = ev
+        return ev
+
+    def _quiet_for_s(self, t_s: float) -> float:
+        return math.inf if self._last_spoken is None else t_s - self._last_spoken.t_s
+
+    def _plan(self, pose: Pose, match: MapMatch, kind: str, out: list[GuidanceEvent]) -> bool:
+        start = TapePosition(match.edge_id, match.offset_m, match.x_m, match.y_m, match.bearing_rad)
+        try:
+            route = self.graph.route(start, self.goal)
+        except UsageError:
+            if kind == "start":
+                raise
+            return False  # no way from this branch (one-way tape): keep the old route
+        self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
+        self.prompter = TurnPrompter(self.venue, route, self.config)
+        self._prompt_t = {}
+        self._progress_along_m = 0.0
+        self._pieces_told = 1
+        self._wrong_m, self._wrong_told = 0.0, False
+        name = self.destination.name
+        if kind == "start":
+            against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad())
+            first = "Turn around, then walk along the tape." if against > self.config.wrong_way_rad else ""
+            self._emit(out, "start", phrases.start_text(route.length_m, name, first), pose, match,
+                       route_m=route.length_m)
+        else:
+            self.reroutes += 1
+            self._emit(out, "reroute", phrases.reroute_text(route.length_m, name), pose, match, route_m=route.length_m)
+        return True
+
+    def _record_passes(self, t_s: float, prev_along_m: float) -> None:
+        along = self.tracker.along_m
+        for i, pt in enumerate(self.prompter.turns):
+            if prev_along_m < pt.turn.at_m <= along:
+                far_t, _ = self._prompt_t.get((i, FAR), (math.nan, ""))
+                near_t, near_text = self._prompt_t.get((i, NEAR), (math.nan, ""))
+                self.turn_passes.append(TurnPass(pt.turn.node_id, pt.turn.at_m, t_s, pt.turn.angle_rad,
+                                                 far_t, near_t, near_text))
+
+    def _arrive(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        p = self.destination
+        goal_pt = self.tracker.point(self.tracker.route.length_m)
+        side = phrases.lateral_side(goal_pt.bearing_rad, (goal_pt.x_m, goal_pt.y_m), (p.x_m, p.y_m))
+        side = side or (p.side if p.side in ("left", "right") else "ahead")
+        self.arrived = True
+        self._emit(out, "arrival", phrases.arrival_text(p.name, side), pose, match, poi_id=p.id, side=side)
+
+    def _tape(self, pose: Pose, match: MapMatch, visible: bool, out: list[GuidanceEvent]) -> None:
+        cfg, t_s = self.config, pose.t_s
+        if self._tape_candidate is None or self._tape_candidate[0] != visible:
+            self._tape_candidate = (visible, t_s)
+        if self._tape_state != visible and (self._tape_state is None or t_s - self._tape_candidate[1] >= cfg.tape_debounce_s):
+            self._tape_state = visible
+            self._emit(out, "on_tape" if visible else "tape_lost", "", pose, match)
+        if visible:
+            if self._off_told_s is not None:
+                self._emit(out, "back_on_tape", phrases.BACK_ON_TAPE, pose, match)
+            self._lost_since_s = self._off_told_s = None
+            return
+        if self._lost_since_s is None:
+            self._lost_since_s = t_s
+        due = t_s - self._lost_since_s >= cfg.off_tape_after_s - EPS_S
+        if due and (self._off_told_s is None or t_s - self._off_told_s >= cfg.off_tape_repeat_s - EPS_S):
+            side = phrases.side_of(pose.heading_rad, (pose.x_m, pose.y_m), (match.x_m, match.y_m))
+            dist_m = abs(match.cross_track_m)
+            self._off_told_s = t_s
+            self._emit(out, "off_tape", phrases.off_tape_text(side, dist_m), pose, match, side=side, distance_m=dist_m)
+
+    def _wrong_way(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        moved = 0.0 if self._prev_xy is None else math.hypot(pose.x_m - self._prev_xy[0], pose.y_m - self._prev_xy[1])
+        if RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad()) > self.config.wrong_way_rad:
+            self._wrong_m += moved
+        else:
+            self._wrong_m, self._wrong_told = 0.0, False
+        if self._wrong_m >= self.config.wrong_way_m and not self._wrong_told:
+            self._wrong_told = True
+            self._emit(out, "wrong_way", phrases.wrong_way_text(self.destination.name), pose, match)
+
+    def _turns(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        for prompt in self.prompter.due(self.tracker.along_m):
+            if pose.pos_sigma_m > self.config.uncertain_sigma_m:
+                if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
+                    self._uncertain_t = pose.t_s
+                    self._emit(out, "uncertain", phrases.UNCERTAIN, pose, match, node_id=prompt.turn.node_id)
+                continue
+            self._prompt_t[(prompt.index, prompt.stage)] = (pose.t_s, prompt.text)
+            pattern = haptics.TURN_AHEAD if prompt.stage == FAR else haptics.TURN_NOW
+            self._emit(out, "turn", prompt.text, pose, match, haptic=pattern, node_id=prompt.turn.node_id,
+                       stage=prompt.stage, angle_rad=prompt.turn.angle_rad, at_m=prompt.turn.at_m)
+
+    def _edge_messages(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        pieces = self.tracker.route.pieces
+        while self._pieces_told <= self.tracker.piece_index and self._pieces_told < len(pieces):
+            piece = pieces[self._pieces_told]
+            self._pieces_told += 1
+            msgs = self.venue.edge(piece.edge_id).messages
+            text = msgs.forward if piece.forward else msgs.backward
+            if text.strip():
+                self._emit(out, "message", text.strip(), pose, match, edge_id=piece.edge_id)
+
+    def _pois(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        for p in self.venue.pois:
+            if p.id == self.destination.id or p.id in self._pois_done:
+                continue
+            if math.hypot(p.x_m - pose.x_m, p.y_m - pose.y_m) <= p.radius_m:
+                self._pois_done.add(p.id)
+                self._poi_queue.append(p)
+        if not self._poi_queue or self._quiet_for_s(pose.t_s) < POI_QUIET_S:
+            return
+        if self._last_poi is not None and pose.t_s - self._last_poi.t_s < self.config.poi_min_interval_s - EPS_S:
+            return
+        p = self._poi_queue.pop(0)
+        bearing = self.tracker.bearing_rad()
+        side = phrases.lateral_side(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m))
+        if side is None:
+            side = "behind" if phrases.side_of(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m)) == "behind" else "ahead"
+        self._last_poi = self._emit(out, "poi", phrases.poi_text(p.name, side, p.description), pose, match,
+                                    poi_id=p.id, side=side)
+
+    def _progress(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
+        cfg, tr = self.config, self.tracker
+        if tr.along_m - self._progress_along_m < cfg.progress_every_m or tr.residual_m < cfg.progress_min_residual_m:
+            return
+        upcoming = [t for t in self.prompter.turns if 0.0 <= t.turn.at_m - tr.along_m <= cfg.turn_far_m]
+        if upcoming or self._quiet_for_s(pose.t_s) < PROGRESS_QUIET_S:
+            return
+        self._progress_along_m = tr.along_m
+        self._emit(out, "progress", phrases.progress_text(tr.residual_m, self.destination.name), pose, match)
+
+    def _markers(self, pose: Pose, match: MapMatch | None, fixes: Sequence[MarkerFix], out: list[GuidanceEvent]) -> None:
+        for fix in fixes:
+            try:
+                lm = self.venue.landmark(fix.landmark_id)
+            except KeyError:
+                continue
+            if not lm.text.strip() or pose.t_s - self._marker_t.get(lm.id, -math.inf) < self.config.marker_repeat_s:
+                continue
+            self._marker_t[lm.id] = pose.t_s
+            self._emit(out, "marker", lm.text.strip(), pose, match, landmark_id=lm.id)

@@ -1,0 +1,146 @@
+"""The navigator's spoken sentences, apart from the turn wording (that is :mod:`wording`'s).
+
+Every message is verb + direction + landmark where there is one ("Turn left now at Cafe";
+"The tape is 40 centimetres to your left"). Distances are spoken in whole metres from 1 m up and in
+tens of centimetres below. Sides are taken relative to the walker's heading h: with v the vector
+from the walker to the thing, a = wrap(atan2(v) - h); |a| <= 45 deg is ahead, |a| >= 135 deg
+behind, a > 0 left, a < 0 right.
+
+Example::
+
+    >>> distance_words(0.43), distance_words(1.0), distance_words(6.4)
+    ('40 centimetres', '1 metre', '6 metres')
+    >>> off_tape_text("left", 0.4)
+    'The tape is 40 centimetres to your left.'
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "distance_words",
+    "side_of",
+    "lateral_side",
+    "turn_far_text",
+    "turn_near_text",
+    "straight_text",
+    "off_tape_text",
+    "arrival_text",
+    "poi_text",
+    "progress_text",
+    "start_text",
+    "reroute_text",
+    "wrong_way_text",
+    "BACK_ON_TAPE",
+    "UNCERTAIN",
+]
+
+BACK_ON_TAPE = "You are back on the tape."
+UNCERTAIN = "Position uncertain, walk on to the next marker."
+UNDER_YOU_M = 0.1  # [m] closer than this the tape is "right under the phone"
+AHEAD_RAD = math.radians(45.0)  # [rad] within this of the heading: ahead
+BEHIND_RAD = math.radians(135.0)  # [rad] beyond this from the heading: behind
+
+
+def distance_words(distance_m: float) -> str:
+    """A spoken distance: '40 centimetres', '1 metre', '12 metres'."""
+    d = abs(float(distance_m))
+    if d < 0.95:
+        cm = max(10, int(round(d * 10.0)) * 10)
+        return f"{cm} centimetres"
+    m = int(round(d))
+    return "1 metre" if m == 1 else f"{m} metres"
+
+
+def side_of(heading_rad: float, from_xy: tuple[float, float], to_xy: tuple[float, float]) -> str:
+    """Where ``to_xy`` is for a walker at ``from_xy`` facing ``heading_rad``: left/right/ahead/behind."""
+    dx, dy = to_xy[0] - from_xy[0], to_xy[1] - from_xy[1]
+    if math.hypot(dx, dy) < 1e-9:
+        return "ahead"
+    a = math.remainder(math.atan2(dy, dx) - heading_rad, 2.0 * math.pi)
+    if abs(a) <= AHEAD_RAD:
+        return "ahead"
+    if abs(a) >= BEHIND_RAD:
+        return "behind"
+    return "left" if a > 0 else "right"
+
+
+def lateral_side(bearing_rad: float, on_line_xy: tuple[float, float], thing_xy: tuple[float, float],
+                 min_m: float = 0.3) -> str | None:
+    """'left' or 'right' of a line walked along ``bearing_rad``; None when within ``min_m`` of it."""
+    dx, dy = thing_xy[0] - on_line_xy[0], thing_xy[1] - on_line_xy[1]
+    lateral = math.cos(bearing_rad) * dy - math.sin(bearing_rad) * dx  # + left
+    if abs(lateral) < min_m:
+        return None
+    return "left" if lateral > 0 else "right"
+
+
+def _at(landmark: str) -> str:
+    return f" at {landmark}" if landmark else ""
+
+
+def _sentence(text: str) -> str:
+    text = text.strip()
+    return text[:1].upper() + text[1:] + ("" if text.endswith((".", "!", "?")) else ".")
+
+
+def turn_far_text(distance_m: float, phrase: str, landmark: str = "", then: str = "") -> str:
+    """'In 6 metres, turn left at Cafe, then bear right.'"""
+    tail = f", then {then}" if then else ""
+    return _sentence(f"In {distance_words(distance_m)}, {phrase}{_at(landmark)}{tail}")
+
+
+def turn_near_text(phrase: str, landmark: str = "", then: str = "", then_m: float = math.nan) -> str:
+    """'Turn left now at Cafe, then in 3 metres bear right.'"""
+    tail = ""
+    if then:
+        tail = f", then in {distance_words(then_m)} {then}" if math.isfinite(then_m) else f", then {then}"
+    return _sentence(f"{phrase} now{_at(landmark)}{tail}")
+
+
+def straight_text(phrase: str, landmark: str = "") -> str:
+    """Through a junction without turning: 'Continue straight on at Hall.'"""
+    return _sentence(f"{phrase} on{_at(landmark)}")
+
+
+def off_tape_text(side: str, distance_m: float) -> str:
+    """Where the tape is: 'The tape is 40 centimetres to your left.'"""
+    if distance_m < UNDER_YOU_M:
+        return "The tape is right under you: sweep the phone slowly left and right."
+    where = {"left": "to your left", "right": "to your right", "ahead": "ahead of you", "behind": "behind you"}[side]
+    return f"The tape is {distance_words(distance_m)} {where}."
+
+
+def arrival_text(name: str, side: str) -> str:
+    """'You have arrived at <name>, on your <side>.' ('straight ahead' when it is ahead)."""
+    where = "straight ahead" if side in ("ahead", "behind") else f"on your {side}"
+    return f"You have arrived at {name}, {where}."
+
+
+def poi_text(name: str, side: str, description: str = "") -> str:
+    """'You are passing <name>, on your left. <description>'"""
+    where = "straight ahead" if side == "ahead" else ("behind you" if side == "behind" else f"on your {side}")
+    text = f"You are passing {name}, {where}."
+    return f"{text} {_sentence(description)}" if description.strip() else text
+
+
+def progress_text(residual_m: float, destination: str) -> str:
+    """'Keep walking straight on, 24 metres to <destination>.'"""
+    return f"Keep walking straight on, {distance_words(residual_m)} to {destination}."
+
+
+def start_text(length_m: float, destination: str, first: str = "") -> str:
+    """'Route to <destination>, 35 metres. Walk straight on along the tape.'"""
+    lead = first or "Walk straight on along the tape."
+    return f"Route to {destination}, {distance_words(length_m)}. {_sentence(lead)}"
+
+
+def reroute_text(length_m: float, destination: str) -> str:
+    """'You have left the route. New route to <destination>, 18 metres.'"""
+    return f"You have left the route. New route to {destination}, {distance_words(length_m)}."
+
+
+def wrong_way_text(destination: str) -> str:
+    """'You are walking away from <destination>. Turn around.'"""
+    return f"You are walking away from {destination}. Turn around."

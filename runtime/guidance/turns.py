@@ -1,0 +1,121 @@
+"""Turn prompts along a route: "In 6 metres, turn left" and "Turn left now", combined when close.
+
+Every node the route passes with |angle| >= ``straight_deg`` gets a far prompt once the remaining
+distance r = at_m - along_m is within ``turn_far_m`` (spoken with r rounded to whole metres) and a
+near prompt within ``turn_near_m``; a junction passed straight on (more than two branches) gets a
+near prompt only. If the next prompted turn follows within ``combine_turns_m``, it is said in the
+same sentence ("..., then bear right") and its own far prompt is dropped; its near prompt stays.
+Wording of the turn itself: :func:`runtime.guidance.wording.turn_phrase`, the one place for it.
+The landmark spoken with a turn is the node's name, else the nearest POI within
+``LANDMARK_RADIUS_M`` of the node.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from runtime.guidance import phrases
+from runtime.guidance.config import GuidanceConfig
+from runtime.guidance.wording import turn_phrase
+from runtime.venue.graph import Route, Turn
+from runtime.venue.model import Venue
+
+__all__ = ["Prompt", "PromptedTurn", "TurnPrompter", "FAR", "NEAR"]
+
+FAR, NEAR = "far", "near"
+LANDMARK_RADIUS_M = 3.0  # [m] a POI this close to a turn node names the turn
+MISSED_M = 0.5  # [m] a turn this far behind the walker is no longer prompted
+
+
+@dataclass(frozen=True, slots=True)
+class PromptedTurn:
+    """A turn of the route that is prompted, with its wording."""
+
+    turn: Turn
+    phrase: str
+    landmark: str
+    near_only: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Prompt:
+    """A prompt due now: which turn, which stage, and the sentence."""
+
+    index: int
+    stage: str
+    text: str
+    turn: Turn
+
+
+def _landmark(venue: Venue, turn: Turn) -> str:
+    node = venue.node(turn.node_id)
+    if node.name:
+        return node.name
+    near = [(math.hypot(p.x_m - turn.x_m, p.y_m - turn.y_m), p.name) for p in venue.pois]
+    near = [item for item in near if item[0] <= LANDMARK_RADIUS_M]
+    return min(near)[1] if near else ""
+
+
+def prompted_turns(venue: Venue, route: Route, config: GuidanceConfig) -> list[PromptedTurn]:
+    """The turns of ``route`` that get prompts, in route order."""
+    out = []
+    for turn in route.turns:
+        straight = abs(turn.angle_rad) < config.straight_rad
+        if straight and turn.branches <= 2:
+            continue
+        out.append(PromptedTurn(turn, turn_phrase(turn.angle_rad), _landmark(venue, turn), near_only=straight))
+    return out
+
+
+class TurnPrompter:
+    """Which turn prompts are due as the walker advances along one route."""
+
+    def __init__(self, venue: Venue, route: Route, config: GuidanceConfig) -> None:
+        self.config = config
+        self.turns = prompted_turns(venue, route, config)
+        self.done: set[tuple[int, str]] = set()
+
+    def _then(self, i: int) -> tuple[str, float]:
+        """The phrase and gap [m] of the turn following turn ``i`` closely, ('', nan) if none."""
+        if i + 1 >= len(self.turns):
+            return "", math.nan
+        gap_m = self.turns[i + 1].turn.at_m - self.turns[i].turn.at_m
+        if gap_m > self.config.combine_turns_m:
+            return "", math.nan
+        return self.turns[i + 1].phrase, gap_m
+
+    def _text(self, i: int, stage: str, remaining_m: float) -> str:
+        t = self.turns[i]
+        if t.near_only:
+            return phrases.straight_text(t.phrase, t.landmark)
+        then, gap_m = self._then(i)
+        if then:
+            self.done.add((i + 1, FAR))
+        if stage == FAR:
+            return phrases.turn_far_text(remaining_m, t.phrase, t.landmark, then)
+        return phrases.turn_near_text(t.phrase, t.landmark, then, gap_m)
+
+    def due(self, along_m: float) -> list[Prompt]:
+        """Prompts to give at ``along_m``; each is returned once (then marked done)."""
+        out: list[Prompt] = []
+        cfg = self.config
+        for i, t in enumerate(self.turns):
+            remaining_m = t.turn.at_m - along_m
+            if remaining_m > cfg.turn_far_m:
+                break
+            if remaining_m < -MISSED_M:
+                self.done.update({(i, FAR), (i, NEAR)})
+                continue
+            if remaining_m <= cfg.turn_near_m:
+                stage = NEAR
+                self.done.add((i, FAR))
+            elif t.near_only:
+                continue
+            else:
+                stage = FAR
+            if (i, stage) in self.done:
+                continue
+            self.done.add((i, stage))
+            out.append(Prompt(i, stage, self._text(i, stage, remaining_m), t.turn))
+        return out

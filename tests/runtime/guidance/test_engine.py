@@ -1,0 +1,135 @@
+"""The guidance engine on a hand-built venue with synthetic pose sequences (seeded, noiseless)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from guidance_helpers import run_walk
+from runtime.errors import UsageError
+from runtime.guidance import haptics
+from runtime.guidance.config import GuidanceConfig
+from runtime.guidance.engine import find_poi
+from runtime.values import MarkerFix
+
+TO_CAFE = [(0, 0), (0, 10), (10, 10)]
+
+
+def kinds(engine, *wanted):
+    return [e for e in engine.events if e.kind in wanted]
+
+
+def test_walk_to_the_cafe_gets_every_instruction_in_order(hall):
+    eng = run_walk(hall, "cafe", TO_CAFE)
+    spoken = [e for e in eng.events if e.text]
+    assert spoken[0].kind == "start" and spoken[0].text.startswith("Route to Cafe, 20 metres.")
+    turns = kinds(eng, "turn")
+    assert [t.text for t in turns] == ["In 6 metres, turn right at Hall.", "Turn right now at Hall."]
+    assert [t.haptic for t in turns] == [haptics.TURN_AHEAD.timings_ms, haptics.TURN_NOW.timings_ms]
+    assert all(t.pose[1] < 10.0 for t in turns)  # both before the junction
+    assert turns[0].residual_m == pytest.approx(16.0, abs=0.3)
+    assert eng.turn_passes[0].node_id == "J" and eng.turn_passes[0].near_t_s < eng.turn_passes[0].t_s
+    (arrival,) = kinds(eng, "arrival")
+    assert arrival.text == "You have arrived at Cafe, on your left."
+    assert arrival.residual_m <= 2.0 and arrival.haptic == haptics.ARRIVAL.timings_ms
+    assert arrival is eng.events[-1] and eng.arrived
+    assert [e.text for e in kinds(eng, "message")] == ["East corridor, towards the cafe."]
+    assert all(e.earcon for e in spoken)
+
+
+def test_every_poi_on_the_way_once_with_its_side(hall):
+    eng = run_walk(hall, "cafe", TO_CAFE)
+    pois = kinds(eng, "poi")
+    assert [(p.extra["poi_id"], p.extra["side"]) for p in pois] == [("desk", "right"), ("poster", "right")]
+    assert pois[0].text == "You are passing Ticket desk, on your right. Audio guides here."
+    # the destination is not a POI callout, and the shed is nowhere near the way
+    assert eng.repeat_last(99.0).text == pois[-1].text
+
+
+def test_poi_waits_for_the_minimum_interval(hall):
+    eng = run_walk(hall, "cafe", TO_CAFE, config=GuidanceConfig(poi_min_interval_s=6.0))
+    pois = kinds(eng, "poi")
+    assert len(pois) == 2
+    assert pois[1].t_s - pois[0].t_s >= 6.0 - 1e-6
+
+
+def test_wrong_branch_reroutes_once_and_says_wrong_way(hall):
+    eng = run_walk(hall, "cafe", [(0, 0), (0, 10), (-7, 10)])
+    reroutes = kinds(eng, "reroute")
+    assert len(reroutes) == 1 and eng.reroutes == 1
+    assert reroutes[0].edge == "j_w" and -2.5 < reroutes[0].pose[0] < -0.9
+    assert reroutes[0].text.startswith("You have left the route. New route to Cafe")
+    assert [p.pieces[0].edge_id for p in [eng.route]] == ["j_w"] and not eng.route.pieces[0].forward
+    (wrong,) = kinds(eng, "wrong_way")
+    assert wrong.text == "You are walking away from Cafe. Turn around."
+    assert wrong.pose[0] <= reroutes[0].pose[0] - 4.8  # 5 m walked against the new route
+    assert not eng.arrived
+
+
+@pytest.mark.parametrize("dx, side", [(0.4, "left"), (-0.6, "right")])
+def test_off_tape_points_to_the_right_side(hall, dx, side):
+    """Walking north 0.4 m east of the tape, the camera loses it at 3 s: the tape is on the left."""
+    eng = run_walk(hall, "garden", [(0, 0), (0, 9)], shift=(dx, 0.0), visible=lambda t: not 3.0 <= t < 6.5)
+    off = kinds(eng, "off_tape")
+    assert off and off[0].t_s == pytest.approx(5.0, abs=0.11)
+    cm = int(round(abs(dx) * 100))
+    assert off[0].text == f"The tape is {cm} centimetres to your {side}."
+    assert off[0].haptic == haptics.OFF_TAPE.timings_ms and off[0].earcon == "alert"
+    (back,) = kinds(eng, "back_on_tape")
+    assert back.text == "You are back on the tape." and back.t_s == pytest.approx(6.5, abs=0.15)
+    states = [e.kind for e in kinds(eng, "on_tape", "tape_lost")]
+    assert states == ["on_tape", "tape_lost", "on_tape"]
+
+
+def test_short_tape_dropout_says_nothing(hall):
+    eng = run_walk(hall, "garden", [(0, 0), (0, 9)], visible=lambda t: not 3.0 <= t < 4.5)
+    assert not kinds(eng, "off_tape", "back_on_tape")
+
+
+def test_uncertain_position_gives_no_turn_instruction(hall):
+    eng = run_walk(hall, "cafe", TO_CAFE, sigma=lambda t: 3.0)
+    assert not kinds(eng, "turn")
+    (unc,) = kinds(eng, "uncertain")
+    assert unc.text == "Position uncertain, walk on to the next marker."
+
+
+def test_progress_with_residual_on_a_long_straight(hall):
+    eng = run_walk(hall, "garden", [(0, 0), (0, 20)])
+    (prog,) = kinds(eng, "progress")
+    assert prog.text == "Keep walking straight on, 8 metres to Garden."
+    # the junction is passed straight on: one near prompt, no far prompt
+    assert [t.text for t in kinds(eng, "turn")] == ["Continue straight on at Hall."]
+    assert kinds(eng, "arrival")[0].text == "You have arrived at Garden, straight ahead."
+
+
+def test_close_turns_are_combined(zigzag):
+    eng = run_walk(zigzag, "top", [(0, 0), (0, 10), (3, 10), (3, 20)])
+    texts = [t.text for t in kinds(eng, "turn")]
+    assert texts[0] == "In 6 metres, turn right, then turn left."
+    assert texts[1] == "Turn right now, then in 3 metres turn left."
+    assert texts[2] == "Turn left now."
+    assert len(texts) == 3
+
+
+def test_marker_read_once(hall):
+    fix = MarkerFix(0.0, "m_j", 0.0, 9.0, math.pi / 2, (0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01), 0.5)
+    quiet = MarkerFix(0.0, "m_quiet", 0.0, 2.0, math.pi / 2, (0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01), 0.5)
+    eng = run_walk(hall, "garden", [(0, 0), (0, 9)], fixes=lambda t: (fix, quiet) if t > 6.0 else ())
+    assert [e.text for e in kinds(eng, "marker")] == ["Hall junction."]
+
+
+def test_find_poi_by_id_or_name(hall):
+    assert find_poi(hall.venue, "cafe").id == "cafe"
+    assert find_poi(hall.venue, "ticket DESK").id == "desk"
+    with pytest.raises(UsageError) as err:
+        find_poi(hall.venue, "moon")
+    assert "cafe (Cafe)" in str(err.value)
+
+
+def test_config_overrides_are_checked():
+    assert GuidanceConfig().with_overrides({"arrive_m": 1}).arrive_m == 1.0
+    with pytest.raises(UsageError, match="known settings"):
+        GuidanceConfig().with_overrides({"arrival_m": 1})
+    with pytest.raises(UsageError, match="non-negative"):
+        GuidanceConfig().with_overrides({"arrive_m": -1})
