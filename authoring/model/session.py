@@ -26,15 +26,13 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from authoring.errors import DiskConflictError, EditError
 from runtime.errors import Problem, VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import read_venue
 from runtime.venue.model import Venue
 from runtime.venue.validate import validate_venue
-from runtime.venue.writer import save_venue, venue_to_dict
+from runtime.venue.writer import save_venue, venue_to_yaml
 
 __all__ = ["VENUE_FILE", "AUTOSAVE_DIR", "EditSession", "open_session", "new_venue_id"]
 
@@ -197,8 +195,7 @@ class EditSession:
         if not self.dirty:
             self.discard_autosave()
             return
-        text = yaml.safe_dump(venue_to_dict(self.venue), sort_keys=False, allow_unicode=True)
-        atomic_write_text(self.autosave_path, text)
+        atomic_write_text(self.autosave_path, venue_to_yaml(self.venue))
 
     def discard_autosave(self) -> None:
         """Remove the autosave file (after a save, a clean quit, or a refused recovery)."""

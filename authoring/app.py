@@ -1,0 +1,65 @@
+"""The authoring TUI application: wires the editor, route preview and dialogs to one edit session.
+
+:func:`build_app` is the one factory used by ``arianna author`` and by the tests.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from textual.app import App
+from textual.binding import Binding
+
+from authoring.model.session import EditSession, open_session
+from authoring.screens.dialogs import ChoiceScreen
+from authoring.screens.editor import EditorScreen
+
+__all__ = ["AuthorApp", "build_app"]
+
+
+class AuthorApp(App):
+    """``arianna author``: edit one venue folder."""
+
+    CSS_PATH = "authoring.tcss"
+    TITLE = "ARIANNA author"
+    BINDINGS = [Binding("ctrl+q", "quit", "quit", show=False, priority=True)]
+
+    def __init__(self, session: EditSession) -> None:
+        super().__init__()
+        self.session = session
+
+    def on_mount(self) -> None:
+        self.push_screen(EditorScreen(self.session))
+        recovered = self.session.recovery()
+        if recovered is not None:
+            self.push_screen(
+                ChoiceScreen(
+                    "[b]An autosave from an editing session that did not end cleanly was found.[/b]\n"
+                    f"It has {len(recovered.nodes)} nodes, {len(recovered.edges)} tapes, {len(recovered.landmarks)} landmarks and "
+                    f"{len(recovered.pois)} POIs. Restore it (you can still undo), or discard it?",
+                    [("y", "Restore it"), ("n", "Discard it")],
+                ),
+                lambda choice: self._recover(recovered, choice),
+            )
+
+    def _recover(self, recovered, choice: str | None) -> None:
+        if choice == "y":
+            self.session.restore(recovered)
+            self.notify("restored the autosave; save with ctrl+s")
+        else:
+            self.session.discard_autosave()
+        if isinstance(self.screen, EditorScreen):
+            self.screen.redraw()
+
+    async def action_quit(self) -> None:
+        """Quit through the editor, which asks when there are unsaved changes."""
+        for screen in self.screen_stack:
+            if isinstance(screen, EditorScreen):
+                screen.action_quit_editor()
+                return
+        self.exit()
+
+
+def build_app(folder: str | Path) -> AuthorApp:
+    """Open (or start) the venue in ``folder`` and build the app; errors are raised before the TUI starts."""
+    return AuthorApp(open_session(folder))

@@ -1,0 +1,1 @@
+"""Screens of the authoring TUI: the editor, the route preview, and the modal forms and questions."""

@@ -1,0 +1,126 @@
+"""Modal forms and questions: one generic form (fields -> values -> an edit) and a choice dialog.
+
+A form stays open while its edit fails: the error (an :class:`AriannaError`) is shown under the
+fields, so a mistyped number is corrected in place and nothing typed is lost.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.screen import ModalScreen
+from textual.widgets import Button, Checkbox, Input, Label, Select, Static
+
+from runtime.errors import AriannaError
+
+__all__ = ["Field", "FormScreen", "ChoiceScreen"]
+
+
+@dataclass(frozen=True, slots=True)
+class Field:
+    """One form field: ``kind`` is "text", "select" (``options``) or "bool"; ``help`` is shown beside it."""
+
+    name: str
+    label: str
+    value: str | bool = ""
+    kind: str = "text"
+    options: tuple[str, ...] = ()
+    help: str = ""
+
+
+class FormScreen(ModalScreen[bool]):
+    """A titled form; ``enter`` in a text field (or ``ctrl+o``, or OK) applies ``on_submit(values)``, ``escape`` cancels."""
+
+    AUTO_FOCUS = "Input, Select, Checkbox"
+
+    BINDINGS = [
+        Binding("escape", "cancel", "cancel"),
+        Binding("ctrl+o", "submit", "OK"),
+    ]
+
+    def __init__(self, title: str, fields: list[Field], on_submit: Callable[[dict[str, str | bool]], None], note: str = "") -> None:
+        super().__init__()
+        self.title_text, self.fields, self.on_submit, self.note = title, fields, on_submit, note
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="form"):
+            yield Label(f"[b]{self.title_text}[/b]", id="form-title")
+            if self.note:
+                yield Static(self.note, id="form-note")
+            with VerticalScroll(id="form-fields", can_focus=False):
+                for f in self.fields:
+                    with Horizontal(classes="field-row"):
+                        yield Label(f.label, classes="field-label")
+                        if f.kind == "select":
+                            yield Select([(o, o) for o in f.options], value=f.value if f.value in f.options else f.options[0], allow_blank=False, compact=True, id=f"f-{f.name}")
+                        elif f.kind == "bool":
+                            yield Checkbox("", value=bool(f.value), compact=True, id=f"f-{f.name}")
+                        else:
+                            yield Input(value=str(f.value), compact=True, id=f"f-{f.name}")
+                    if f.help:
+                        yield Label(f"[dim]{f.help}[/dim]", classes="field-help")
+            yield Static("", id="form-error")
+            with Horizontal(id="form-buttons"):
+                yield Button("OK (enter)", variant="primary", compact=True, id="ok")
+                yield Button("Cancel (esc)", compact=True, id="cancel")
+
+    def values(self) -> dict[str, str | bool]:
+        out: dict[str, str | bool] = {}
+        for f in self.fields:
+            widget = self.query_one(f"#f-{f.name}")
+            out[f.name] = widget.value if f.kind != "text" else widget.value.strip()
+        return out
+
+    def action_submit(self) -> None:
+        try:
+            self.on_submit(self.values())
+        except AriannaError as exc:
+            self.query_one("#form-error", Static).update(f"[b red]{exc}[/]")
+            return
+        self.dismiss(True)
+
+    def action_cancel(self) -> None:
+        self.dismiss(False)
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        self.action_submit()
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        event.stop()
+        self.action_submit() if event.button.id == "ok" else self.action_cancel()
+
+
+class ChoiceScreen(ModalScreen[str]):
+    """A question with a few answers, each with a key; ``escape`` answers "cancel"."""
+
+    BINDINGS = [Binding("escape", "choose('cancel')", "cancel")]
+
+    def __init__(self, question: str, choices: list[tuple[str, str]]) -> None:
+        super().__init__()
+        self.question, self.choices = question, choices
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="choice"):
+            yield Static(self.question, id="choice-question")
+            with Horizontal(id="choice-buttons"):
+                for key, label in self.choices:
+                    yield Button(f"{label} ({key})", compact=True, id=f"c-{key}")
+
+    def on_key(self, event) -> None:
+        for key, _label in self.choices:
+            if event.key == key:
+                event.stop()
+                self.dismiss(key)
+                return
+
+    def action_choose(self, key: str) -> None:
+        self.dismiss(key)
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        event.stop()
+        self.dismiss(event.button.id.removeprefix("c-"))

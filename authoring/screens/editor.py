@@ -1,0 +1,302 @@
+"""The editor screen: map, inspector, live validation panel and every editing action.
+
+Each action opens a form from :mod:`authoring.screens.element_forms` (or applies directly) on the
+:class:`~authoring.model.session.EditSession`; after every change the map, inspector, problems
+and status line are redrawn from the session, so the screen holds no venue state of its own
+except the selection.
+"""
+
+from __future__ import annotations
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Header, Static
+
+from authoring.errors import DiskConflictError
+from authoring.model import edits
+from authoring.model.session import EditSession
+from authoring.screens import element_forms as forms
+from authoring.screens.dialogs import ChoiceScreen, FormScreen
+from authoring.widgets.inspector import Inspector
+from authoring.widgets.map_canvas import MapCanvas
+from authoring.widgets.validation import ValidationPanel
+from runtime.errors import AriannaError
+
+__all__ = ["EditorScreen"]
+
+
+class EditorScreen(Screen):
+    """Map on the left; inspector and problems on the right; status line; footer with every key."""
+
+    BINDINGS = [
+        Binding("n", "add_node", "node"),
+        Binding("b", "add_bearing", "bearing"),
+        Binding("e", "add_edge", "tape"),
+        Binding("s", "split", "split"),
+        Binding("l", "add_landmark", "landmark"),
+        Binding("p", "add_poi", "POI"),
+        Binding("enter", "edit", "edit"),
+        Binding("m", "messages", "msgs"),
+        Binding("c", "swap_colors", "colors"),
+        Binding("delete,x", "delete", "del", key_display="x"),
+        Binding("u,ctrl+z", "undo", "undo", key_display="u"),
+        Binding("r,ctrl+y", "redo", "redo", key_display="r"),
+        Binding("ctrl+s", "save", "save"),
+        Binding("v", "route", "route"),
+        Binding("k", "markers", "markers"),
+        Binding("i", "venue", "venue"),
+        Binding("right_square_bracket", "cycle(1)", "next", key_display="]"),
+        Binding("left_square_bracket", "cycle(-1)", "prev", key_display="["),
+        Binding("question_mark", "app.show_help_panel", "keys", key_display="?"),
+        Binding("q", "quit_editor", "quit"),
+    ]
+
+    def __init__(self, session: EditSession) -> None:
+        super().__init__()
+        self.session = session
+        self.selection: tuple[str, str] | None = None
+        self.previous_node: str | None = None
+        self.cursor_m = (0.0, 0.0)
+
+    def compose(self) -> ComposeResult:
+        yield Header()
+        with Horizontal(id="main"):
+            yield MapCanvas(self.session.venue, id="map")
+            with Vertical(id="side"):
+                yield Inspector(id="inspector")
+                yield ValidationPanel(id="problems")
+        yield Static("", id="status")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.query_one(MapCanvas).focus()
+        self.redraw()
+
+    # -- drawing ---------------------------------------------------------------------------------
+    @property
+    def selected_id(self) -> str | None:
+        return self.selection[1] if self.selection else None
+
+    def redraw(self) -> None:
+        """Redraw everything from the session (after any edit, undo or selection change)."""
+        venue = self.session.venue
+        if self.selection and not self._exists(*self.selection):
+            self.selection = None
+        self.query_one(MapCanvas).show(venue, self.selected_id)
+        kind, eid = self.selection or (None, None)
+        self.query_one(Inspector).show(venue, kind, eid)
+        self.query_one(ValidationPanel).show(venue, self.session.problems())
+        self.app.sub_title = f"{self.session.folder.name}/{self.session.path.name}" + (" [unsaved]" if self.session.dirty else "") + (" (new)" if self.session.is_new else "")
+        self._status()
+
+    def _status(self) -> None:
+        x, y = self.cursor_m
+        view = self.query_one(MapCanvas).view
+        sel = f"{self.selection[0]} {self.selection[1]}" if self.selection else "nothing"
+        dirty = "unsaved changes" if self.session.dirty else "saved"
+        self.query_one("#status", Static).update(f"cursor x={x:.2f} y={y:.2f} m | 1 cell = {2 * view.m_per_dot:.3g} m | selected: {sel} | {dirty}")
+
+    def _exists(self, kind: str, element_id: str) -> bool:
+        try:
+            edits.element(self.session.venue, kind, element_id)
+        except AriannaError:
+            return False
+        return True
+
+    def select(self, kind: str | None, element_id: str | None, *, center: bool = False) -> None:
+        """Select an element (None clears); a node selection remembers the previous node for tapes."""
+        if kind == "node" and self.selection and self.selection[0] == "node" and self.selection[1] != element_id:
+            self.previous_node = self.selection[1]
+        self.selection = (kind, element_id) if kind and element_id else None
+        if center and self.selection:
+            item = edits.element(self.session.venue, kind, element_id)
+            if hasattr(item, "x_m"):
+                self.query_one(MapCanvas).center_on(item.x_m, item.y_m)
+        self.redraw()
+
+    # -- messages ------------------------------------------------------------------------------
+    def on_map_canvas_cursor_moved(self, message: MapCanvas.CursorMoved) -> None:
+        self.cursor_m = (message.x_m, message.y_m)
+        self._status()
+
+    def on_map_canvas_picked(self, message: MapCanvas.Picked) -> None:
+        self.select(message.kind, message.element_id)
+
+    def on_validation_panel_problem_picked(self, message: ValidationPanel.ProblemPicked) -> None:
+        if message.element_id is None:
+            self.notify(message.problem.message, title="venue-wide problem")
+            return
+        for kind in edits.KINDS:
+            if self._exists(kind, message.element_id):
+                self.select(kind, message.element_id, center=True)
+                return
+
+    # -- forms -------------------------------------------------------------------------------
+    def open_form(self, form: forms.Form) -> None:
+        """Show a form; on OK its edit is applied and the element it returns is selected."""
+        title, fields, note, apply = form
+        made: list[str | None] = []
+
+        def submit(values: dict) -> None:
+            made.append(apply(self.session, values))
+
+        def done(ok: bool | None) -> None:
+            if ok and made:
+                new_id = made[-1]
+                kind = next((k for k in edits.KINDS if new_id and self._exists(k, new_id)), None)
+                self.select(kind, new_id) if kind else self.redraw()
+
+        self.app.push_screen(FormScreen(title, fields, submit, note), done)
+
+    def _need(self, kind: str) -> str | None:
+        if self.selection and self.selection[0] == kind:
+            return self.selection[1]
+        self.notify(f"select a {kind} first (move the cursor onto it and press space)", severity="warning")
+        return None
+
+    def _run(self, label: str, edit, *args, **kwargs) -> object:
+        try:
+            return self.session.apply(label, edit, *args, **kwargs)
+        except AriannaError as exc:
+            self.notify(str(exc), severity="error", title=label)
+            return None
+        finally:
+            self.redraw()
+
+    # -- actions -------------------------------------------------------------------------------
+    def action_add_node(self) -> None:
+        self.open_form(forms.node_form(*self.cursor_m))
+
+    def action_add_bearing(self) -> None:
+        node = self.selection[1] if self.selection and self.selection[0] == "node" else (self.session.venue.nodes[-1].id if self.session.venue.nodes else "")
+        if not node:
+            self.notify("add a first node by coordinates (n), then measure from it", severity="warning")
+            return
+        self.open_form(forms.bearing_form(node))
+
+    def action_add_edge(self) -> None:
+        current = self.selected_id if self.selection and self.selection[0] == "node" else ""
+        self.open_form(forms.edge_form(self.session.venue, self.previous_node or "", current or ""))
+
+    def action_split(self) -> None:
+        edge_id = self._need("edge")
+        if edge_id:
+            node = self._run("split tape", edits.split_edge, edge_id, *self.cursor_m)
+            if node:
+                self.select("node", node)
+
+    def action_add_landmark(self) -> None:
+        self.open_form(forms.landmark_form(self.session.venue, *self.cursor_m))
+
+    def action_add_poi(self) -> None:
+        self.open_form(forms.poi_form(*self.cursor_m))
+
+    def action_edit(self) -> None:
+        if self.selection:
+            self.open_form(forms.edit_form(self.session.venue, *self.selection))
+        else:
+            self.notify("nothing selected: space picks what is under the cursor", severity="warning")
+
+    def action_messages(self) -> None:
+        edge_id = self._need("edge")
+        if edge_id:
+            self.open_form(forms.messages_form(self.session.venue, edge_id))
+
+    def action_swap_colors(self) -> None:
+        edge_id = self._need("edge")
+        if edge_id:
+            self._run("swap colors", edits.swap_colors, edge_id)
+
+    def action_delete(self) -> None:
+        if self.selection:
+            kind, eid = self.selection
+            self._run(f"delete {kind} {eid}", edits.delete, kind, eid)
+            self.notify(f"deleted {kind} {eid} (u undoes)")
+
+    def action_undo(self) -> None:
+        label = self.session.undo()
+        self.notify(f"undid: {label}" if label else "nothing to undo")
+        self.redraw()
+
+    def action_redo(self) -> None:
+        label = self.session.redo()
+        self.notify(f"redid: {label}" if label else "nothing to redo")
+        self.redraw()
+
+    def action_cycle(self, step: int) -> None:
+        venue = self.session.venue
+        order = [(k, i.id) for k in edits.KINDS for i in getattr(venue, edits.KINDS[k][0])]
+        if not order:
+            return
+        k = order.index(self.selection) + step if self.selection in order else (0 if step > 0 else -1)
+        self.select(*order[k % len(order)], center=True)
+
+    def action_venue(self) -> None:
+        self.open_form(forms.venue_form(self.session.venue))
+
+    def action_markers(self) -> None:
+        from authoring.markers import write_marker_sheets
+
+        try:
+            paths = write_marker_sheets(self.session.venue, self.session.folder / "markers.pdf")
+        except AriannaError as exc:
+            self.notify(str(exc), severity="error", title="marker sheets")
+            return
+        self.notify(f"wrote {paths[0]}: print at 100 %", title="marker sheets")
+
+    def action_route(self) -> None:
+        from authoring.screens.route import RouteScreen
+
+        self.app.push_screen(RouteScreen(self.session.venue))
+
+    # -- save and quit --------------------------------------------------------------------------
+    def action_save(self, then_quit: bool = False) -> None:
+        try:
+            path = self.session.save()
+        except DiskConflictError:
+            self._conflict(then_quit)
+            return
+        except AriannaError as exc:
+            self.notify(str(exc), severity="error", title="not saved")
+            return
+        self.notify(f"saved {path} (previous version in {path.name}.bak)")
+        self.redraw()
+        if then_quit:
+            self.app.exit()
+
+    def _conflict(self, then_quit: bool) -> None:
+        def answer(choice: str | None) -> None:
+            if choice == "r":
+                try:
+                    self.session.reload()
+                except AriannaError as exc:
+                    self.notify(str(exc), severity="error", title="cannot reload")
+                    return
+                self.notify("reloaded the file from disk; u brings your version back")
+            elif choice == "k":
+                copy = self.session.keep_mine()
+                self.notify(f"saved yours; theirs is kept as {copy.name if copy else 'nothing (file was gone)'}")
+                if then_quit:
+                    self.app.exit()
+            self.redraw()
+
+        question = "[b]venue.yaml changed on disk since you opened it.[/b]\nReload theirs (your edits stay undoable), or keep yours and save theirs as a copy?"
+        self.app.push_screen(ChoiceScreen(question, [("r", "Reload theirs"), ("k", "Keep mine, copy theirs"), ("escape", "Cancel")]), answer)
+
+    def action_quit_editor(self) -> None:
+        if not self.session.dirty:
+            self.session.discard_autosave()
+            self.app.exit()
+            return
+
+        def answer(choice: str | None) -> None:
+            if choice == "s":
+                self.action_save(then_quit=True)
+            elif choice == "d":
+                self.session.discard_autosave()
+                self.app.exit()
+
+        question = "[b]There are unsaved changes.[/b] Save them before quitting?"
+        self.app.push_screen(ChoiceScreen(question, [("s", "Save and quit"), ("d", "Quit, discard changes"), ("escape", "Cancel")]), answer)

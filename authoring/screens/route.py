@@ -1,0 +1,119 @@
+"""Route preview screen: pick two places, see the route on the map and the spoken instructions; play one."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from textual import work
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Header, OptionList, Select, Static
+from textual.widgets.option_list import Option
+
+from authoring.model.route_preview import Preview, place_choices, preview_route
+from authoring.widgets.map_canvas import MapCanvas
+from runtime.errors import AriannaError
+from runtime.venue.model import Venue
+
+__all__ = ["RouteScreen"]
+
+
+class RouteScreen(Screen):
+    """From / to selectors, the route drawn on the map, the instruction list; ``p`` speaks one."""
+
+    BINDINGS = [
+        Binding("escape,q", "back", "back to editor"),
+        Binding("p", "play", "play instruction"),
+        Binding("g", "compute", "route"),
+    ]
+
+    def __init__(self, venue: Venue) -> None:
+        super().__init__()
+        self.venue = venue
+        self.preview: Preview | None = None
+        choices = place_choices(venue)
+        self.choices = choices
+        self.start = choices[0][1] if choices else None
+        self.goal = choices[1][1] if len(choices) > 1 else self.start
+
+    def compose(self) -> ComposeResult:
+        yield Header()
+        with Horizontal(id="main"):
+            yield MapCanvas(self.venue, id="route-map")
+            with Vertical(id="side"):
+                options = [(label, ref) for label, ref in self.choices]
+                yield Static("[b]from[/b]")
+                yield Select(options, value=self.start if options else Select.BLANK, id="from", allow_blank=not options)
+                yield Static("[b]to[/b]")
+                yield Select(options, value=self.goal if options else Select.BLANK, id="to", allow_blank=not options)
+                yield Static("", id="route-summary")
+                yield OptionList(id="instructions")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.action_compute()
+        self.query_one("#instructions", OptionList).focus()
+
+    def on_select_changed(self, event: Select.Changed) -> None:
+        if event.value is Select.BLANK:
+            return
+        if event.select.id == "from":
+            self.start = str(event.value)
+        else:
+            self.goal = str(event.value)
+        self.action_compute()
+
+    def action_compute(self) -> None:
+        summary = self.query_one("#route-summary", Static)
+        listing = self.query_one("#instructions", OptionList)
+        listing.clear_options()
+        self.preview = None
+        if not self.start or not self.goal:
+            summary.update("add POIs or nodes to preview a route")
+            return
+        try:
+            self.preview = preview_route(self.venue, self.start, self.goal)
+        except AriannaError as exc:
+            summary.update(f"[b red]no route:[/] {exc}")
+            self.query_one(MapCanvas).show(self.venue, None, None)
+            return
+        summary.update(f"[b]{self.start} -> {self.goal}[/b]: {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions")
+        for ins in self.preview.instructions:
+            listing.add_option(Option(f"{ins.at_m:6.1f} m  {ins.text}"))
+        self.query_one(MapCanvas).show(self.venue, None, list(self.preview.coords))
+
+    def instruction_texts(self) -> list[str]:
+        """The instructions as shown (for tests and for the player)."""
+        return [ins.text for ins in self.preview.instructions] if self.preview else []
+
+    def action_play(self) -> None:
+        listing = self.query_one("#instructions", OptionList)
+        texts = self.instruction_texts()
+        index = listing.highlighted if listing.highlighted is not None else 0
+        if not texts:
+            self.notify("no instruction to play", severity="warning")
+            return
+        self._speak(texts[min(index, len(texts) - 1)])
+
+    def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
+        event.stop()
+        self.action_play()
+
+    @work(thread=True, exclusive=True)
+    def _speak(self, text: str) -> None:
+        from runtime.guidance import speech
+
+        try:
+            with tempfile.TemporaryDirectory(prefix="arianna-preview-") as tmp:
+                wav = speech.synthesize(text, Path(tmp) / "instruction.wav")
+                speech.play(wav)
+        except AriannaError as exc:
+            self.app.call_from_thread(self.notify, str(exc), severity="error", title="speech")
+            return
+        self.app.call_from_thread(self.notify, f"spoke: {text}")
+
+    def action_back(self) -> None:
+        self.app.pop_screen()

@@ -1,0 +1,1 @@
+"""Widgets of the authoring TUI: the map canvas, the validation panel and the inspector."""

@@ -1,0 +1,67 @@
+"""The inspector: the selected element's fields, or a short guide when nothing is selected."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+from textual.widgets import Static
+
+from authoring.errors import EditError
+from authoring.model.geometry import bearing_between, edge_coords
+from runtime.venue.model import Venue
+
+__all__ = ["Inspector", "describe"]
+
+GUIDE = (
+    "[b]Nothing selected.[/b]\n"
+    "Move the cursor with the arrows (or click), [b]space[/b] picks what is under it, "
+    "[b]tab[/b] cycles. [b]n[/b] node at cursor, [b]b[/b] node by bearing+distance from the "
+    "selected node, [b]e[/b] tape, [b]l[/b] landmark, [b]p[/b] POI, [b]v[/b] route preview."
+)
+
+
+def _format(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}".rstrip("0").rstrip(".")
+    if isinstance(value, tuple) and value and isinstance(value[0], tuple):
+        return "; ".join(f"{x:g},{y:g}" for x, y in value)
+    return str(value)
+
+
+def describe(venue: Venue, kind: str, element_id: str) -> str:
+    """Rich markup listing an element's fields (and, for a tape, its length and compass bearing)."""
+    from authoring.model.edits import element
+
+    item = element(venue, kind, element_id)
+    lines = [f"[b]{kind} {element_id}[/b]"]
+    for f in fields(item):
+        if f.name == "id":
+            continue
+        value = getattr(item, f.name)
+        if f.name == "messages":
+            lines.append(f"message forward: {value.forward or '-'}")
+            lines.append(f"message backward: {value.backward or '-'}")
+            continue
+        lines.append(f"{f.name}: {_format(value) if value not in ('', None, ()) else '-'}")
+    if kind == "edge":
+        coords = edge_coords(venue, item)
+        if coords:
+            length = sum(((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5 for (x0, y0), (x1, y1) in zip(coords, coords[1:]))
+            bearing, _ = bearing_between(venue, *coords[0], *coords[1])
+            left, right = venue.edge_colors(item)
+            lines.append(f"length: {length:.2f} m, leaves {item.from_node} at compass {bearing:.0f} deg")
+            lines.append(f"walking {item.from_node}->{item.to_node}: {left} on the left, {right} on the right")
+    return "\n".join(lines)
+
+
+class Inspector(Static):
+    """Shows :func:`describe` of the selection."""
+
+    def show(self, venue: Venue, kind: str | None, element_id: str | None) -> None:
+        if kind is None or element_id is None:
+            self.update(GUIDE)
+            return
+        try:
+            self.update(describe(venue, kind, element_id))
+        except EditError:  # the element was deleted under the selection
+            self.update(GUIDE)

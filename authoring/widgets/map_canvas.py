@@ -1,0 +1,151 @@
+"""The map widget: draws the venue to scale, moves a cursor, zooms and pans; mouse where it helps.
+
+Rendering is :func:`authoring.widgets.map_render.render_map`; this widget keeps the
+:class:`MapView`, reacts to keys and the mouse and posts messages; it never edits the venue.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from rich.text import Text
+from textual import events
+from textual.binding import Binding
+from textual.message import Message
+from textual.widget import Widget
+
+from authoring.widgets.map_render import ZOOM_STEP, MapView, fit_view, render_map
+from runtime.venue.model import Venue
+
+__all__ = ["MapCanvas", "nearest_element"]
+
+PICK_CELLS = 2.5  # [cells] a click this close to an element selects it
+PAN_CELLS = 8  # [cells] per pan key press
+
+
+def nearest_element(venue: Venue, view: MapView, x_m: float, y_m: float) -> tuple[str, str] | None:
+    """(kind, id) of the glyph element or tape nearest a venue point within :data:`PICK_CELLS`."""
+    from authoring.model.geometry import snap_to_tapes
+
+    radius_m = PICK_CELLS * 2 * view.m_per_dot
+    best: tuple[float, str, str] | None = None
+    groups = (("node", venue.nodes, 0.0), ("landmark", venue.landmarks, 0.1), ("poi", venue.pois, 0.1))
+    for kind, items, penalty_m in groups:
+        for item in items:
+            d = math.hypot(item.x_m - x_m, item.y_m - y_m) + penalty_m * radius_m
+            if d <= radius_m and (best is None or d < best[0]):
+                best = (d, kind, item.id)
+    if best is not None:
+        return best[1], best[2]
+    snap = snap_to_tapes(venue, x_m, y_m)
+    if snap is not None and snap.distance_m <= radius_m:
+        return "edge", snap.edge_id
+    return None
+
+
+class MapCanvas(Widget, can_focus=True):
+    """The venue map with a cursor (arrows), zoom (+/-), pan (shift+arrows) and fit (f)."""
+
+    BINDINGS = [
+        Binding("up", "cursor(0, -1)", "cursor", show=False),
+        Binding("down", "cursor(0, 1)", "cursor", show=False),
+        Binding("left", "cursor(-1, 0)", "cursor", show=False),
+        Binding("right", "cursor(1, 0)", "cursor", show=False),
+        Binding("shift+up", "pan(0, -1)", "pan", show=False),
+        Binding("shift+down", "pan(0, 1)", "pan", show=False),
+        Binding("shift+left", "pan(-1, 0)", "pan", show=False),
+        Binding("shift+right", "pan(1, 0)", "pan", show=False),
+        Binding("plus,equals_sign", "zoom(0.6667)", "zoom in", key_display="+"),
+        Binding("minus", "zoom(1.5)", "zoom out", key_display="-"),
+        Binding("f", "fit", "fit"),
+        Binding("space", "pick", "pick at cursor", key_display="space"),
+    ]
+
+    class CursorMoved(Message):
+        """The cursor moved; ``x_m, y_m`` are its venue coordinates."""
+
+        def __init__(self, x_m: float, y_m: float) -> None:
+            super().__init__()
+            self.x_m, self.y_m = x_m, y_m
+
+    class Picked(Message):
+        """The user picked what is under the cursor (space or a click): ``kind, element_id`` or None."""
+
+        def __init__(self, kind: str | None, element_id: str | None, x_m: float, y_m: float) -> None:
+            super().__init__()
+            self.kind, self.element_id, self.x_m, self.y_m = kind, element_id, x_m, y_m
+
+    def __init__(self, venue: Venue, *, id: str | None = None) -> None:
+        super().__init__(id=id)
+        self.venue = venue
+        self.view = MapView()
+        self.selection: str | None = None
+        self.route_coords: list[tuple[float, float]] | None = None
+        self._fitted = False
+
+    def show(self, venue: Venue, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None) -> None:
+        """Draw a new state (after an edit, a selection or a route)."""
+        self.venue, self.selection, self.route_coords = venue, selection, route_coords
+        self.refresh()
+
+    def render(self) -> Text:
+        return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True)
+
+    def on_resize(self, event: events.Resize) -> None:
+        self.view = self.view.resized(self.content_size.width, self.content_size.height)
+        if not self._fitted:
+            self.view = fit_view(self.venue, self.view)
+            self._fitted = True
+        self._moved()
+
+    def _moved(self) -> None:
+        self.refresh()
+        self.post_message(self.CursorMoved(*self.view.cursor_m))
+
+    def action_cursor(self, dcol: int, drow: int) -> None:
+        v = self.view
+        col, row = v.cursor_col + dcol, v.cursor_row + drow
+        if not 0 <= col < v.width or not 0 <= row < v.height - 1:
+            self.view = v.panned(dcol * PAN_CELLS, drow * PAN_CELLS)
+            col, row = col - dcol * PAN_CELLS, row - drow * PAN_CELLS
+        self.view = replace(self.view, cursor_col=col, cursor_row=row)
+        self._moved()
+
+    def action_pan(self, dcol: int, drow: int) -> None:
+        self.view = self.view.panned(dcol * PAN_CELLS, drow * PAN_CELLS)
+        self._moved()
+
+    def action_zoom(self, factor: float) -> None:
+        self.view = self.view.zoomed(factor)
+        self._moved()
+
+    def action_fit(self) -> None:
+        self.view = fit_view(self.venue, self.view)
+        self._moved()
+
+    def action_pick(self) -> None:
+        x, y = self.view.cursor_m
+        hit = nearest_element(self.venue, self.view, x, y)
+        self.post_message(self.Picked(hit[0] if hit else None, hit[1] if hit else None, x, y))
+
+    def center_on(self, x_m: float, y_m: float) -> None:
+        """Put the cursor on a venue point, panning when it is off screen."""
+        col, row = self.view.venue_to_cell(x_m, y_m)
+        if not (0 <= col < self.view.width and 0 <= row < self.view.height - 1):
+            self.view = replace(self.view, center_x_m=x_m, center_y_m=y_m)
+        self.view = self.view.with_cursor_at(x_m, y_m)
+        self._moved()
+
+    def on_click(self, event: events.Click) -> None:
+        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2))
+        self._moved()
+        self.action_pick()
+
+    def on_mouse_scroll_up(self, event: events.MouseScrollUp) -> None:
+        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2)).zoomed(1 / ZOOM_STEP)
+        self._moved()
+
+    def on_mouse_scroll_down(self, event: events.MouseScrollDown) -> None:
+        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2)).zoomed(ZOOM_STEP)
+        self._moved()
