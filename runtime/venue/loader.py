@@ -136,7 +136,7 @@ class _Builder:
             return None
         r.known_keys(doc, F.TOP_KEYS, (), "(venue)")
         self._header(doc)
-        top = {k: v for k, v in self.r.lines.items() if k and k[0] not in SECTIONS}
+        top = {k: v for k, v in self.r.lines.items() if k and (k[0] not in SECTIONS or len(k) == 1)}
         self.venue_lines.update({".".join(map(str, k)): v for k, v in top.items()})
         elements = {s: self._section(doc, s) for s in SECTIONS}
         nodes = {n.id: n for n in elements["nodes"]}

@@ -52,8 +52,10 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         what = " ".join(str(x) for x in (exc.context, exc.problem) if x)
-        return None, {}, [_problem(file, line, f"bad YAML: {what}; fix the syntax at this line",
-                                   "yaml-syntax")]
+        if exc.context_mark is not None and exc.problem_mark is not None and exc.context_mark.line != mark.line:
+            what += f" (in the part that starts at line {exc.context_mark.line + 1})"
+        return None, {}, [_problem(file, line, f"bad YAML: {what}; fix the syntax at or just before "
+                                   "this line", "yaml-syntax")]
     except yaml.YAMLError as exc:
         return None, {}, [_problem(file, None, f"bad YAML: {exc}", "yaml-syntax")]
     except RecursionError:
