@@ -31,6 +31,7 @@ __all__ = [
     "Line",
     "iter_lines",
     "parse_floats",
+    "parse_time",
     "check_size",
     "split_header",
     "open_binary",
@@ -190,6 +191,16 @@ def parse_floats(fields: list[str], decimal_comma: bool = False) -> list[float] 
             return None
         out.append(v)
     return out
+
+
+def parse_time(text: str) -> int | float | None:
+    """A timestamp field: an exact int when it is one (epoch nanoseconds exceed float precision), else a finite float."""
+    s = text.strip().strip('"')
+    try:
+        return int(s)
+    except ValueError:
+        v = parse_floats([s])
+        return v[0] if v else None
 
 
 def open_binary(path: Path, *, where: str | None = None) -> BinaryIO:

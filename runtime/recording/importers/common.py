@@ -22,7 +22,7 @@ from runtime.recording.meta import RecordingMeta
 from runtime.recording.writer import RecordingWriter
 from runtime.values import ImuSample
 
-__all__ = ["ImportReport", "ImuArrays", "interp_onto", "estimate_rate_hz", "write_recording", "check_out"]
+__all__ = ["ImportReport", "ImuArrays", "interp_onto", "align", "estimate_rate_hz", "write_recording", "check_out"]
 
 
 @dataclass
@@ -53,10 +53,10 @@ class ImuArrays:
         return [name for name, v in (("accel", self.acc), ("gyro", self.gyro)) if v is None]
 
     def select(self, mask: np.ndarray) -> "ImuArrays":
-        """The rows where ``mask`` is True."""
+        """The rows where ``mask`` is True (sharing this one's ``problems`` and ``dropped``)."""
         pick = (lambda a: None if a is None else a[mask])
         return ImuArrays(self.t_s[mask], pick(self.acc), pick(self.gyro), pick(self.mag),
-                         {k: v[mask] for k, v in self.extra.items()}, list(self.problems), dict(self.dropped))
+                         {k: v[mask] for k, v in self.extra.items()}, self.problems, self.dropped)
 
 
 @dataclass
@@ -98,6 +98,36 @@ class ImportReport:
 def interp_onto(t_s: np.ndarray, src_t_s: np.ndarray, src_v: np.ndarray) -> np.ndarray:
     """Linear interpolation of (M, k) samples ``src_v`` at ``src_t_s`` onto times ``t_s``."""
     return np.column_stack([np.interp(t_s, src_t_s, src_v[:, j]) for j in range(src_v.shape[1])])
+
+
+def align(t_s: np.ndarray, series: dict[str, tuple[np.ndarray, np.ndarray]], trim: set[str]
+          ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Interpolate other sensors onto the timeline ``t_s``.
+
+    Args:
+        t_s: the timeline (accelerometer times) [s].
+        series: name -> (times [s], (M, 3) values) of each other sensor.
+        trim: names whose time span limits the timeline (outside it the sample is dropped);
+            the others read NaN outside their span.
+
+    Returns:
+        (keep, values): mask of timeline samples kept, and name -> (N, 3) values on all of ``t_s``.
+    """
+    keep = np.ones(t_s.size, dtype=bool)
+    out: dict[str, np.ndarray] = {}
+    for name, (src_t, src_v) in series.items():
+        if src_t.size == 0:
+            keep[:] = keep & (name not in trim)
+            out[name] = np.full((t_s.size, 3), np.nan)
+            continue
+        inside = (t_s >= src_t[0]) & (t_s <= src_t[-1])
+        v = interp_onto(t_s, src_t, src_v) if src_t.size > 1 else np.repeat(src_v[:1], t_s.size, axis=0)
+        if name in trim:
+            keep &= inside
+        else:
+            v[~inside] = np.nan
+        out[name] = v
+    return keep, out
 
 
 def estimate_rate_hz(t_s: np.ndarray) -> float:

@@ -97,15 +97,6 @@ def parse_column_map(columns: list[str], keep: tuple[str, ...] | list[str] = ())
     )
 
 
-def _parse_time(text: str) -> int | float | None:
-    s = text.strip().strip('"')
-    try:
-        return int(s)
-    except ValueError:
-        v = R.parse_floats([s])
-        return v[0] if v else None
-
-
 class _Rows:
     """Accumulates valid rows of a CSV."""
 
@@ -119,7 +110,7 @@ class _Rows:
         cmap = self.cmap
         bad = R.TRUNCATED if line.last_unterminated else R.NON_NUMERIC
         if cmap.time is not None:
-            t = _parse_time(fields[cmap.time[0]])
+            t = R.parse_time(fields[cmap.time[0]])
             if t is None:
                 drops.drop(bad, line.number)
                 return

@@ -1,0 +1,187 @@
+"""Sensor Logger (tszheichoi/awesome-sensor-logger) exports -> recordings.
+
+An export is a folder or a zip of one CSV per sensor, each with columns ``time`` (epoch ns),
+optionally ``seconds_elapsed`` (s), then ``z, y, x`` (matched by name, so order does not matter),
+plus ``Metadata.csv`` (one row: ``device name``, ``platform``, ``appVersion``, ...).
+
+Acceleration. The recording needs specific force with gravity (Android ``TYPE_ACCELEROMETER``):
+``TotalAcceleration.csv`` is that; otherwise ``Accelerometer.csv`` (Sensor Logger's is *without*
+gravity) plus ``Gravity.csv`` interpolated onto its times, ``a = a_lin + g``.
+
+Platforms. Android files are in m/s^2 with a flat, screen-up phone reading +9.81 on z. iOS files
+(CoreMotion) are in units of g with the opposite sign (flat phone: z = -1), so iOS acceleration is
+converted ``a_android = -G0 * a_ios`` with ``G0 = 9.80665 m/s^2``, unless ``Metadata.csv`` says
+the export was standardised. Without a platform in ``Metadata.csv`` it is inferred from the
+magnitude (median ``|a|`` under 3 means units of g, i.e. iOS). Gyroscope (rad/s) and magnetometer
+(uT) use the same axes and signs on both.
+
+Timeline: the accelerometer's times; gyroscope and gravity are linearly interpolated onto them
+and the accelerometer samples outside their span are trimmed; the magnetometer reads NaN outside
+its span. A camera video in the export (``*.mp4``/``*.mov`` whose name is not the microphone's) is
+decoded into ``frames.avi``; its frame ``k`` is put at its own timestamp measured from the first
+accelerometer sample (Sensor Logger gives no finer sync; the report says so).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path, PurePosixPath
+
+import numpy as np
+
+from runtime.errors import RecordingError
+from runtime.recording import rows as R
+from runtime.recording.importers.common import ImportReport, ImuArrays, align, check_out, write_recording
+from runtime.recording.importers.sensor_table import SensorTable, read_sensor_table
+from runtime.recording.importers.video import iter_video_frames
+from runtime.recording.meta import RecordingMeta
+
+__all__ = ["import_sensorlogger", "read_sensorlogger", "G0"]
+
+G0 = 9.80665  # [m/s^2] standard gravity
+_VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi")
+_TIME_SCALE = {"time": 1e-9, "seconds_elapsed": 1.0}  # [s per unit]
+
+
+def _classify(name: str) -> str | None:
+    n = name.strip().lower()
+    if n in ("time", "seconds_elapsed", "x", "y", "z"):
+        return n
+    return None
+
+
+def _table(ex, member: str) -> SensorTable:
+    with ex.open(member) as fh:
+        return read_sensor_table(fh, ex.where(member), _classify, ("x", "y", "z"), ("time", "seconds_elapsed"))
+
+
+def _metadata(ex) -> dict[str, str]:
+    member = ex.find("Metadata.csv")
+    if member is None:
+        return {}
+    text = ex.read_bytes(member).decode("utf-8", errors="replace").lstrip("\ufeff")
+    rows = list(csv.reader(io.StringIO(text)))
+    if len(rows) < 2:
+        return {}
+    return {k.strip().lower(): v.strip() for k, v in zip(rows[0], rows[1])}
+
+
+def _clock(tables: list[SensorTable]) -> str:
+    """The time column every table has: ``time`` (ns) if all have it, else ``seconds_elapsed``."""
+    if all(t.time_key == "time" for t in tables):
+        return "time"
+    if all(t.time_key == "seconds_elapsed" or "seconds_elapsed" in t.values for t in tables):
+        return "seconds_elapsed"
+    raise RecordingError("the sensor files do not share a time column (time or seconds_elapsed)",
+                         where=", ".join(t.label for t in tables))
+
+
+def _times(table: SensorTable, clock: str, t0: int | float) -> np.ndarray:
+    raw = table.t_raw if table.time_key == clock else table.values[clock].tolist()
+    return np.array([r - t0 for r in raw], dtype=float) * _TIME_SCALE[clock]
+
+
+def _platform(meta: dict[str, str], acc: np.ndarray, notes: list[str]) -> str:
+    platform = meta.get("platform", "").lower()
+    if platform in ("ios", "android"):
+        return platform
+    guess = "ios" if acc.size and float(np.median(np.linalg.norm(acc, axis=1))) < 3.0 else "android"
+    notes.append(f"Metadata.csv gives no platform; guessed {guess} from the acceleration magnitude")
+    return guess
+
+
+def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
+    """Read the IMU part of an opened export (an :class:`ExportSource`); ``notes`` collects remarks."""
+    meta = _metadata(ex)
+    total, lin = ex.find("TotalAcceleration.csv"), ex.find("Accelerometer.csv")
+    grav, gyro_m = ex.find("Gravity.csv"), ex.find("Gyroscope.csv")
+    mag_m = ex.find("Magnetometer.csv")
+    if total is None and (lin is None or grav is None):
+        have = ", ".join(PurePosixPath(m).name for m in ex.members[:12]) or "nothing"
+        raise RecordingError(
+            "no acceleration with gravity: need TotalAcceleration.csv, or Accelerometer.csv plus Gravity.csv "
+            f"(found: {have})", where=str(ex.path),
+            hint="enable TotalAcceleration (or Accelerometer and Gravity) in Sensor Logger and export again")
+    acc_t = _table(ex, total or lin)
+    others = {"gravity": _table(ex, grav)} if total is None else {}
+    if gyro_m:
+        others["gyro"] = _table(ex, gyro_m)
+    if mag_m:
+        others["mag"] = _table(ex, mag_m)
+    tables = [acc_t, *others.values()]
+    for t in tables:
+        if t.drops.message():
+            notes.append(t.drops.message())
+    if len(acc_t) == 0:
+        raise RecordingError("no usable accelerometer rows", where=acc_t.label, hint="; ".join(notes) or None)
+    clock = _clock(tables)
+    t0 = acc_t.t_raw[0] if acc_t.time_key == clock else acc_t.values[clock][0]
+    t_s = _times(acc_t, clock, t0)
+    keep, aligned = align(t_s, {k: (_times(v, clock, t0), v.xyz()) for k, v in others.items()},
+                          trim={"gravity", "gyro"})
+    acc = acc_t.xyz() + (aligned["gravity"] if "gravity" in aligned else 0.0)
+    platform = _platform(meta, acc[keep], notes)
+    standardised = meta.get("standardisation", meta.get("standardised", "")).lower() in ("true", "yes", "1")
+    if platform == "ios" and not standardised:
+        acc = -G0 * acc
+        notes.append("iOS export: acceleration converted from g (iOS sign) to m/s^2 (Android sign)")
+    if not keep.all():
+        notes.append(f"{int(np.count_nonzero(~keep))} accelerometer samples outside the gyroscope/gravity "
+                     "time span trimmed")
+    data = ImuArrays(t_s, acc, aligned.get("gyro"), aligned.get("mag"))
+    data = data.select(keep)  # times stay on the first accelerometer sample's clock (the video's too)
+    data.problems = list(notes)
+    data.dropped = {}
+    for t in tables:
+        for reason, n in t.drops.counts.items():
+            data.dropped[reason] = data.dropped.get(reason, 0) + n
+    return data, {**meta, "platform": platform}
+
+
+def _video_member(ex) -> str | None:
+    videos = [m for m in ex.members if PurePosixPath(m).suffix.lower() in _VIDEO_SUFFIXES
+              and not any(w in PurePosixPath(m).name.lower() for w in ("microphone", "audio"))]
+    return min(videos, key=lambda m: (m.count("/"), m)) if videos else None
+
+
+def import_sensorlogger(
+    src: str | os.PathLike,
+    out: str | os.PathLike,
+    *,
+    overwrite: bool = False,
+    device: str = "",
+    frame_width: int | None = None,
+    max_bytes: int = R.MAX_INPUT_BYTES,
+) -> ImportReport:
+    """Import a Sensor Logger export (folder or zip) as a recording at ``out``.
+
+    Args:
+        src: the export folder or zip.
+        out: recording folder to write (refused if it exists, unless ``overwrite``).
+        device: phone model for ``meta.yaml`` (default: Metadata.csv's device name).
+        frame_width: downscale video frames to this width [px] (aspect kept); None keeps them.
+        max_bytes: largest file accepted.
+    """
+    from runtime.recording.importers.source import ExportSource
+
+    out_p = Path(out)
+    check_out(out_p, overwrite)
+    notes: list[str] = []
+    with ExportSource(src, max_bytes=max_bytes, what="Sensor Logger export") as ex, \
+            tempfile.TemporaryDirectory(prefix="arianna-import-") as tmp:
+        data, info = read_sensorlogger(ex, notes)
+        video = _video_member(ex)
+        frames = None
+        if video is not None:
+            frames = iter_video_frames(ex.local_path(video, Path(tmp)), ex.where(video), frame_width, data.problems)
+            data.problems.append(f"video {PurePosixPath(video).name}: frames timed from the first accelerometer "
+                                 "sample (the export has no finer sync)")
+        meta = RecordingMeta(
+            device=device or info.get("device name", "") or info.get("model", ""), source="sensorlogger",
+            extra={"imported_from": Path(src).name, "platform": info.get("platform", ""),
+                   "app_version": info.get("appversion", "")},
+        )
+        return write_recording(out_p, meta, data, fmt="sensorlogger", source=os.fspath(src), frames=frames)

@@ -1,0 +1,179 @@
+"""Sensor Logger importer on realistic fixtures generated here: Android folder, iOS zip,
+Accelerometer + Gravity variant, camera video, broken exports."""
+
+from __future__ import annotations
+
+import zipfile
+
+import numpy as np
+import pytest
+
+from runtime.cli import main
+from runtime.errors import RecordingError
+from runtime.recording import open_recording
+from runtime.recording.importers.sensorlogger import G0, import_sensorlogger
+
+EPOCH_NS = 1_700_000_000_123_456_789  # [ns] beyond float precision on purpose
+
+
+def motion(t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """True specific force with gravity (Android convention), its gravity part, and the angular rate."""
+    lin = np.column_stack([0.3 * np.sin(2 * np.pi * t_s), 0.2 + 0 * t_s, 1.5 * np.sin(2 * np.pi * 1.8 * t_s)])
+    grav = np.column_stack([0 * t_s, 0.8 + 0 * t_s, 9.77 + 0 * t_s])
+    gyro = np.column_stack([0.05 * np.cos(t_s), -0.02 + 0 * t_s, 0.4 * np.sin(0.5 * t_s)])
+    return lin + grav, grav, gyro
+
+
+def _sensor_csv(t_s: np.ndarray, xyz: np.ndarray, with_elapsed: bool = True) -> str:
+    lines = ["time,seconds_elapsed,z,y,x" if with_elapsed else "time,z,y,x"]
+    for t, (x, y, z) in zip(t_s, xyz):
+        ns = EPOCH_NS + int(round(t * 1e9))
+        el = f"{t:.9f}," if with_elapsed else ""
+        lines.append(f"{ns},{el}{z:.9g},{y:.9g},{x:.9g}")
+    return "\n".join(lines) + "\n"
+
+
+def _metadata(platform: str) -> str:
+    return ("version,device name,recording epoch time,recording time,recording timezone,platform,appVersion,"
+            "device id,sensors,sampleRateMs\n"
+            f"3,Test Phone,1700000000123,2023-11-14_22-13-20,UTC,{platform},1.30.0,abc,"
+            "\"Accelerometer|Gyroscope\",10\n")
+
+
+def _export(platform: str, *, variant: str, n: int = 300, seed: int = 5) -> dict[str, str]:
+    rng = np.random.default_rng(seed)
+    t_acc = np.arange(n) * 0.01 + rng.uniform(-0.001, 0.001, n)
+    t_acc[0] = 0.0  # the recording's clock starts at the first accelerometer sample
+    t_gyr = np.arange(-2, n + 2) * 0.01 + 0.004
+    total, grav, _ = motion(t_acc)
+    _, grav_g, gyro = motion(t_gyr)
+    files = {"Metadata.csv": _metadata(platform), "Gyroscope.csv": _sensor_csv(t_gyr, gyro)}
+    ios = (lambda a: a / -G0) if platform == "ios" else (lambda a: a)
+    if variant == "total":
+        files["TotalAcceleration.csv"] = _sensor_csv(t_acc, ios(total))
+    else:
+        files["Accelerometer.csv"] = _sensor_csv(t_acc, ios(total - grav))
+        files["Gravity.csv"] = _sensor_csv(t_gyr, ios(grav_g))
+    files["Orientation.csv"] = "time,seconds_elapsed,qz,qy,qx,qw,roll,pitch,yaw\n"
+    return files
+
+
+def _check(out, n_expected: int, platform: str):
+    rec = open_recording(out)
+    imu = rec.imu_array()
+    assert imu.shape[0] == n_expected
+    total, _, gyro = motion(imu[:, 0])
+    assert np.abs(imu[:, 1:4] - total).max() < 0.01  # m/s^2, Android sign, gravity included
+    assert np.abs(imu[:, 4:7] - gyro).max() < 2e-3  # linear interpolation of a smooth rate
+    assert imu[0, 0] == pytest.approx(0.0, abs=1e-6)
+    assert rec.meta.source == "sensorlogger" and rec.meta.device == "Test Phone"
+    assert rec.meta.extra["platform"] == platform and rec.meta.missing == ()
+    return rec
+
+
+def test_android_folder_total_acceleration(tmp_path):
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export("android", variant="total").items():
+        (src / name).write_text(text)
+    rep = import_sensorlogger(src, tmp_path / "rec")
+    assert rep.n_imu == 300 and rep.rate_hz == pytest.approx(100, abs=2) and rep.n_frames == 0
+    _check(tmp_path / "rec", 300, "android")
+
+
+def test_ios_zip_in_subfolder_is_converted_to_android_convention(tmp_path):
+    src = tmp_path / "2023-11-14_22-13-20.zip"
+    with zipfile.ZipFile(src, "w") as zf:
+        for name, text in _export("ios", variant="total").items():
+            zf.writestr(f"2023-11-14_22-13-20/{name}", text)
+    rep = import_sensorlogger(src, tmp_path / "rec")
+    assert any("iOS export" in p for p in rep.problems)
+    rec = _check(tmp_path / "rec", 300, "ios")
+    assert np.median(rec.imu_array()[:, 3]) > 9.0  # flat-ish phone reads +g on z
+
+
+@pytest.mark.parametrize("platform", ["android", "ios"])
+def test_accelerometer_plus_gravity_variant(tmp_path, platform):
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export(platform, variant="lin+grav").items():
+        (src / name).write_text(text)
+    import_sensorlogger(src, tmp_path / "rec")
+    _check(tmp_path / "rec", 300, platform)
+
+
+def test_platform_guessed_without_metadata(tmp_path):
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export("ios", variant="total").items():
+        if name != "Metadata.csv":
+            (src / name).write_text(text)
+    rep = import_sensorlogger(src, tmp_path / "rec")
+    assert any("guessed ios" in p for p in rep.problems)
+    assert np.median(open_recording(tmp_path / "rec").imu_array()[:, 3]) > 9.0
+
+
+def test_gyro_span_trims_and_bad_rows_are_counted(tmp_path):
+    files = _export("android", variant="total")
+    lines = files["TotalAcceleration.csv"].splitlines()
+    lines[10] = lines[10].replace(lines[10].split(",")[2], "NaN")
+    lines[20] = lines[19]  # repeated time
+    files["TotalAcceleration.csv"] = "\n".join(lines) + "\n"
+    g = files["Gyroscope.csv"].splitlines()
+    files["Gyroscope.csv"] = "\n".join(g[:1] + g[1:200]) + "\n"  # gyro stops at ~1.97 s
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in files.items():
+        (src / name).write_text(text)
+    rep = import_sensorlogger(src, tmp_path / "rec")
+    assert rep.dropped == {"with NaN/non-numeric values": 1, "with time going backwards or repeating": 1}
+    assert any("TotalAcceleration.csv: 2 rows dropped" in p and "(first at line 11)" in p for p in rep.problems)
+    assert any("outside the gyroscope/gravity time span trimmed" in p for p in rep.problems)
+    assert 190 <= rep.n_imu <= 200
+
+
+def test_camera_video_becomes_frames(tmp_path):
+    import cv2
+
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export("android", variant="total").items():
+        (src / name).write_text(text)
+    vw = cv2.VideoWriter(str(src / "Camera.avi"), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (64, 48))
+    for i in range(12):
+        vw.write(np.full((48, 64, 3), 20 * i, np.uint8))
+    vw.release()
+    (src / "Microphone.mp4").write_bytes(b"not a video: must be ignored")
+    rep = import_sensorlogger(src, tmp_path / "rec", frame_width=32)
+    assert rep.n_frames == 12
+    rec = open_recording(tmp_path / "rec")
+    frames = list(rec.frames())
+    assert len(frames) == 12 and frames[0].image.shape == (24, 32, 3)
+    assert rec.frame_times() == pytest.approx(np.arange(12) / 10.0, abs=1e-3)
+    assert int(frames[5].image.mean()) == pytest.approx(100, abs=4)
+
+
+def test_broken_exports_give_recording_errors(tmp_path):
+    src = tmp_path / "export"
+    src.mkdir()
+    (src / "Gyroscope.csv").write_text("time,seconds_elapsed,z,y,x\n")
+    with pytest.raises(RecordingError, match="need TotalAcceleration.csv, or Accelerometer.csv plus Gravity.csv"):
+        import_sensorlogger(src, tmp_path / "rec")
+    (src / "TotalAcceleration.csv").write_text("time,seconds_elapsed,a,b,c\n1,2,3,4,5\n")
+    with pytest.raises(RecordingError, match="has no column for x, y, z"):
+        import_sensorlogger(src, tmp_path / "rec")
+    bad_zip = tmp_path / "e.zip"
+    bad_zip.write_bytes(b"PK\x03\x04 truncated garbage")
+    with pytest.raises(RecordingError, match="not a folder or a zip"):
+        import_sensorlogger(bad_zip, tmp_path / "rec")
+    assert not (tmp_path / "rec").exists()
+
+
+def test_cli_sensorlogger(tmp_path, capsys):
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export("android", variant="total").items():
+        (src / name).write_text(text)
+    assert main(["import", "sensorlogger", str(src), "--out", str(tmp_path / "rec")]) == 0
+    assert "300 IMU samples, 2.99 s" in capsys.readouterr().out
+    assert main(["import", "sensorlogger", str(src), "--out", str(tmp_path / "rec2"), "--columns", "t_s"]) == 2
