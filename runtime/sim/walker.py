@@ -1,0 +1,184 @@
+"""Walker kinematics in time: when the walker stands, when it steps, how far along the route it is.
+
+The walk is a sequence of *legs* (walking from rest to rest along the route) separated by *rests*
+(the stand-still at the start, stops at points of interest, turnarounds, the end).
+
+Steps. Within a leg, step ``k`` starts at ``tau_k`` and lasts ``T_k = 1 / (f * c(s) * (1 + e_f))``
+with the profile cadence ``f``, a turn factor ``c`` and a per-step jitter ``e_f``; its planned
+length is ``L_k = L * l(s) * (1 + e_l)``. Near a turn of ``dchi`` radians within +-1 m the speed
+factor is ``g = 1 - (1 - turn_slowdown) * min(|dchi| / (pi/2), 1)``, split as ``l = g^0.7`` (shorter
+steps) and ``c = g^0.3`` (slower cadence). The planned lengths are scaled to sum to the leg length.
+
+Speed. The mean speed ``V_k = L_k / T_k`` is interpolated linearly between step midpoints, from 0 at
+the leg start (half speed in the first step) to 0 at the leg end, so the velocity is continuous and
+accelerations stay human. Within a step the speed oscillates,
+``v = v_mean (1 + a cos(2 pi phi))`` with the gait phase ``phi`` (``phi = k`` at ``tau_k``), and the
+along-route coordinate ``s(t) = integral v dt`` is scaled to end exactly at the leg end.
+
+Vertical acceleration (world z, gravity removed) is ``a_v = (A_k / 2) sin(2 pi phi)``: zero at each
+step boundary, a peak at a quarter step, a valley at three quarters, so the peak-to-valley range of
+step ``k`` is exactly ``A_k``. ``A_k`` follows the Weinberg relation for the length the walker really
+covers in that step (``walked`` along :class:`runtime.sim.path.WalkPath`):
+``A_k = (L_true / beta)^4 (1 + e_w)``. The matching vertical displacement of the phone is
+``z = -a_v / (2 pi / T_k)^2`` (about 2 cm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.sim.config import SimConfig
+from runtime.sim.path import DS_M, WalkPath
+
+__all__ = ["Rest", "Timeline", "walk_timeline"]
+
+
+@dataclass(frozen=True, slots=True)
+class Rest:
+    """Standing still at ``at_m`` along the route for ``duration_s``; ``turn_rad`` is turned meanwhile."""
+
+    at_m: float
+    duration_s: float
+    turn_rad: float = 0.0
+    kind: str = "stop"
+
+
+@dataclass(frozen=True, eq=False)
+class Timeline:
+    """The walk sampled on a uniform time grid.
+
+    Attributes:
+        t_s: grid times [s] (``dt_s`` apart, from 0).
+        along_m: along-route coordinate s(t) [m].
+        phase: gait phase (integer at step starts; constant while standing).
+        speed_ratio: mean speed / nominal speed (0 while standing) [-].
+        vert_acc_mps2: world vertical acceleration of the phone (gravity removed) [m/s^2].
+        bob_m: vertical displacement of the phone [m].
+        step_t_s, step_period_s, step_length_m, step_range_mps2: per true step: start time [s],
+            duration [s], walked length [m], vertical acceleration peak-to-valley [m/s^2].
+        rests: the rests with their start times ``rest_t_s``.
+    """
+
+    dt_s: float
+    t_s: np.ndarray
+    along_m: np.ndarray
+    phase: np.ndarray
+    speed_ratio: np.ndarray
+    vert_acc_mps2: np.ndarray
+    bob_m: np.ndarray
+    step_t_s: np.ndarray
+    step_period_s: np.ndarray
+    step_length_m: np.ndarray
+    step_range_mps2: np.ndarray
+    rests: tuple[Rest, ...]
+    rest_t_s: tuple[float, ...]
+
+    @property
+    def duration_s(self) -> float:
+        """Total length of the walk [s]."""
+        return float(self.t_s[-1])
+
+
+def _turn_factor(path: WalkPath, cfg: SimConfig) -> np.ndarray:
+    """Speed factor g(s) from the heading change within +-1 m [-]."""
+    chi = path.direction_rad
+    k = int(round(1.0 / DS_M))
+    ahead = np.concatenate([chi[k:], np.full(k, chi[-1])])
+    behind = np.concatenate([np.full(k, chi[0]), chi[:-k]])
+    change = np.minimum(np.abs(ahead - behind) / (math.pi / 2.0), 1.0)
+    return 1.0 - (1.0 - cfg.turn_slowdown) * change
+
+
+def _plan_steps(sa: float, sb: float, g: np.ndarray, path: WalkPath, cfg: SimConfig, rng: np.random.Generator):
+    """Planned step durations [s] and lengths [m] covering the leg [sa, sb]."""
+    periods, lengths, s = [], [], sa
+    while s < sb - 1e-6:
+        gs = float(path.lookup(s, g))
+        L = cfg.step_length_m * gs**0.7 * (1.0 + cfg.step_length_jitter * rng.standard_normal())
+        f = cfg.cadence_hz * gs**0.3 * (1.0 + cfg.cadence_jitter * rng.standard_normal())
+        L = max(L, 0.2 * cfg.step_length_m)
+        lengths.append(L)
+        periods.append(1.0 / max(f, 0.3))
+        s += L
+    lengths = np.asarray(lengths)
+    if len(lengths) > 1 and s - sb > 0.5 * lengths[-1]:  # drop an overshooting last step
+        lengths, periods = lengths[:-1], periods[:-1]
+    return np.asarray(periods), lengths * ((sb - sa) / lengths.sum())
+
+
+def _leg_on_grid(t: np.ndarray, t0: float, periods: np.ndarray, lengths: np.ndarray, cfg: SimConfig):
+    """Phase, mean-speed ratio and along offset of one leg on the grid times ``t`` inside it."""
+    tau = t0 + np.concatenate([[0.0], np.cumsum(periods)])
+    phase = np.interp(t, tau, np.arange(len(tau), dtype=float))
+    v_nodes = lengths / periods
+    mids = 0.5 * (tau[:-1] + tau[1:])
+    v_nodes = v_nodes.copy()
+    v_nodes[0] *= 0.5
+    if len(v_nodes) > 1:
+        v_nodes[-1] *= 0.5
+    v_mean = np.interp(t, np.concatenate([[tau[0]], mids, [tau[-1]]]), np.concatenate([[0.0], v_nodes, [0.0]]))
+    v = v_mean * (1.0 + cfg.forward_bob * np.cos(2.0 * math.pi * phase))
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    if s[-1] > 0:
+        s *= lengths.sum() / s[-1]
+    return tau, phase, v_mean / cfg.speed_mps, s
+
+
+def _schedule(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.Generator):
+    """Ordered rests and legs: [(kind, t_start, duration, payload)]."""
+    g = _turn_factor(path, cfg)
+    items, t, s_prev = [], 0.0, 0.0
+    for rest in sorted(rests, key=lambda r: r.at_m):
+        if rest.at_m > s_prev + 1e-6:
+            periods, lengths = _plan_steps(s_prev, rest.at_m, g, path, cfg, rng)
+            items.append(("leg", t, float(periods.sum()), (s_prev, periods, lengths)))
+            t += float(periods.sum())
+            s_prev = rest.at_m
+        items.append(("rest", t, rest.duration_s, rest))
+        t += rest.duration_s
+    return items, t
+
+
+def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.Generator) -> Timeline:
+    """Sample the walk along ``path`` with ``rests`` on the IMU grid (``1 / cfg.imu_rate_hz``)."""
+    items, t_end = _schedule(path, rests, cfg, rng)
+    dt = 1.0 / cfg.imu_rate_hz
+    t = np.arange(int(math.floor(t_end / dt)) + 1) * dt
+    along, phase = np.zeros_like(t), np.zeros_like(t)
+    ratio, vert, bob = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
+    step_t, step_T, step_L, step_A = [], [], [], []
+    phase_base, rest_t = 0.0, []
+    for kind, t0, dur, payload in items:
+        inside = (t >= t0) & (t < t0 + dur) if kind == "leg" else (t >= t0)
+        if kind == "rest":
+            rest_t.append(t0)
+            along[inside] = payload.at_m
+            phase[inside] = phase_base
+            continue
+        sa, periods, lengths = payload
+        ti = t[inside]
+        tau, ph, rt, s = _leg_on_grid(np.concatenate([[t0], ti, [t0 + dur]]), t0, periods, lengths, cfg)
+        along[inside] = sa + s[1:-1]
+        ratio[inside] = rt[1:-1]
+        phase[inside] = phase_base + ph[1:-1]
+        walked = path.lookup(sa + np.interp(tau, np.concatenate([[t0], ti, [t0 + dur]]), s), path.walked_m)
+        true_L = np.diff(walked)
+        A = (np.maximum(true_L, 0.0) / cfg.weinberg_beta_m) ** 4
+        A *= np.maximum(1.0 + cfg.weinberg_error * rng.standard_normal(len(A)), 0.2)
+        k = np.minimum(ph[1:-1].astype(int), len(A) - 1)
+        vert[inside] = 0.5 * A[k] * np.sin(2.0 * math.pi * ph[1:-1])
+        bob[inside] = -vert[inside] / (2.0 * math.pi / periods[k]) ** 2
+        step_t.extend(tau[:-1])
+        step_T.extend(periods)
+        step_L.extend(true_L)
+        step_A.extend(A)
+        phase_base += len(periods)
+    rests_sorted = tuple(p for kind, _, _, p in items if kind == "rest")
+    return Timeline(
+        dt, t, along, phase, ratio, vert, bob,
+        np.asarray(step_t), np.asarray(step_T), np.asarray(step_L), np.asarray(step_A),
+        rests_sorted, tuple(rest_t),
+    )
