@@ -11,11 +11,15 @@ Every importer checks its input, writes through :class:`~runtime.recording.Recor
 
 from runtime.recording.importers.common import ImportReport, ImuArrays
 from runtime.recording.importers.csv_import import import_csv, parse_column_map, read_csv_arrays, read_csv_imu
+from runtime.recording.importers.phyphox import import_phyphox
+from runtime.recording.importers.sensorlogger import import_sensorlogger
 
 __all__ = [
     "ImportReport",
     "ImuArrays",
     "import_csv",
+    "import_sensorlogger",
+    "import_phyphox",
     "read_csv_imu",
     "read_csv_arrays",
     "parse_column_map",

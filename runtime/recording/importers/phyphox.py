@@ -126,7 +126,8 @@ def _sensor_members(ex) -> list[str]:
             and "meta" not in PurePosixPath(m).parts[:-1] and not PurePosixPath(m).name.startswith("._")]
 
 
-def _triples(ex, notes: list[str]) -> tuple[dict[str, tuple[np.ndarray, np.ndarray, str]], set[str]]:
+def _triples(ex, notes: list[str], dropped: dict[str, int]
+             ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray, str]], set[str]]:
     """kind -> (raw times [s], (N, 3) SI values, file label); and the kinds seen anywhere."""
     found: dict[str, tuple[np.ndarray, np.ndarray, str]] = {}
     seen: set[str] = set()
@@ -134,6 +135,8 @@ def _triples(ex, notes: list[str]) -> tuple[dict[str, tuple[np.ndarray, np.ndarr
         table, scales = _read_table(ex, member)
         if table.drops.message():
             notes.append(table.drops.message())
+        for reason, n in table.drops.counts.items():
+            dropped[reason] = dropped.get(reason, 0) + n
         if table.time_key not in scales:
             continue
         for kind in ("acc", "gyro", "mag", "lin"):
@@ -148,7 +151,8 @@ def _triples(ex, notes: list[str]) -> tuple[dict[str, tuple[np.ndarray, np.ndarr
 
 def read_phyphox(ex, notes: list[str]) -> ImuArrays:
     """The IMU part of an opened phyphox export (an :class:`ExportSource`)."""
-    found, seen = _triples(ex, notes)
+    dropped: dict[str, int] = {}
+    found, seen = _triples(ex, notes, dropped)
     if "acc" not in found or found["acc"][0].size == 0:
         why = ("it has only linear acceleration (without g): record with phyphox's 'Acceleration with g'"
                if "lin" in seen else "no CSV with 'Acceleration x/y/z' columns and a 'Time' column")
@@ -159,7 +163,8 @@ def read_phyphox(ex, notes: list[str]) -> ImuArrays:
     keep, aligned = align(t_acc, others, trim={"gyro"})
     if not keep.all():
         notes.append(f"{int(np.count_nonzero(~keep))} accelerometer samples outside the gyroscope time span trimmed")
-    data = ImuArrays(t_acc - t_acc[0], acc, aligned.get("gyro"), aligned.get("mag"), problems=notes).select(keep)
+    data = ImuArrays(t_acc - t_acc[0], acc, aligned.get("gyro"), aligned.get("mag"), problems=notes,
+                     dropped=dropped).select(keep)
     if data.t_s.size:
         data.t_s = data.t_s - data.t_s[0]
     return data
