@@ -1,9 +1,9 @@
 """Printable marker sheets: every landmark's ArUco marker or QR code at its true printed size.
 
-A page is an A4 sheet (210 x 297 mm) drawn by matplotlib on axes whose data units are
+A page is an A4 sheet (210 x 297 mm; A3 when a marker does not fit A4) drawn by matplotlib on axes whose data units are
 millimetres and which fill the figure exactly, so one data unit prints as one millimetre:
 
-    figure = (210 / 25.4) x (297 / 25.4) inches;  a marker of side s_m spans 1000 * s_m units.
+    figure = (W_mm / 25.4) x (H_mm / 25.4) inches;  a marker of side s_m spans 1000 * s_m units.
 
 A PDF therefore prints at true size (print at 100 %, no "fit to page"); a PNG at ``dpi`` dots
 per inch has ``1000 * s_m / 25.4 * dpi`` pixels per marker side and carries that dpi in its
@@ -28,9 +28,10 @@ import numpy as np
 from authoring.errors import MarkerSheetError
 from runtime.venue.model import Landmark, Venue
 
-__all__ = ["PAGE_W_MM", "PAGE_H_MM", "DEFAULT_DPI", "marker_image", "layout_cards", "write_marker_sheets"]
+__all__ = ["PAPERS", "DEFAULT_DPI", "marker_image", "layout_cards", "choose_paper", "write_marker_sheets"]
 
-PAGE_W_MM, PAGE_H_MM = 210.0, 297.0  # [mm] A4 portrait
+#: paper name -> (width, height) [mm], portrait
+PAPERS = {"a4": (210.0, 297.0), "a3": (297.0, 420.0), "letter": (215.9, 279.4)}
 MARGIN_MM = 10.0  # [mm] page margin
 GAP_MM = 6.0  # [mm] between cards
 TEXT_MM = 44.0  # [mm] below the marker: texts, calibration bar, placement plan
@@ -88,16 +89,17 @@ def _outer_mm(landmark: Landmark) -> float:
     return side_mm * image.shape[0] / (image.shape[0] - 2 * quiet)
 
 
-def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark]) -> list[Card]:
-    """Pack one card per landmark in rows on A4 pages (top-left origin, y down, mm)."""
-    usable_w, usable_h = PAGE_W_MM - 2 * MARGIN_MM, PAGE_H_MM - 2 * MARGIN_MM
+def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark], paper: str = "a4") -> list[Card]:
+    """Pack one card per landmark in rows on pages of ``paper`` (top-left origin, y down, mm)."""
+    page_w, page_h = PAPERS[paper]
+    usable_w, usable_h = page_w - 2 * MARGIN_MM, page_h - 2 * MARGIN_MM
     cards: list[Card] = []
     page, x, y, row_h = 0, MARGIN_MM, MARGIN_MM, 0.0
     for lm in landmarks:
         outer = _outer_mm(lm)
         w, h = max(outer, BAR_MM), outer + TEXT_MM
         if w > usable_w or h > usable_h:
-            raise MarkerSheetError(f"a {lm.size_m * 100:.0f} cm marker does not fit on an A4 page", where=f"landmark {lm.id}", hint="use markers of at most 18 cm, or print it at a print shop")
+            raise MarkerSheetError(f"a {lm.size_m * 100:.0f} cm {lm.kind} marker ({outer:.0f} mm with its quiet zone) does not fit on {paper.upper()} paper", where=f"landmark {lm.id}", hint="choose a larger --paper (a3), or a smaller marker")
         if x + w > MARGIN_MM + usable_w + 1e-9:
             x, y, row_h = MARGIN_MM, y + row_h + GAP_MM, 0.0
         if y + h > MARGIN_MM + usable_h + 1e-9:
@@ -149,16 +151,29 @@ def _draw_plan(ax, cx: float, cy: float, orientation_deg: float) -> None:
     ax.annotate("", xy=(ox + 0.9 * r * math.cos(a), oy - 0.9 * r * math.sin(a)), xytext=(ox, oy), arrowprops={"arrowstyle": "-|>", "lw": 1.2, "color": "red"})
 
 
-def _page_figure():
+def choose_paper(landmarks: tuple[Landmark, ...] | list[Landmark]) -> str:
+    """A4 when every card fits on it, else A3 (else the A4 error is raised)."""
+    for paper in ("a4", "a3"):
+        try:
+            layout_cards(landmarks, paper)
+            return paper
+        except MarkerSheetError:
+            continue
+    layout_cards(landmarks, "a4")
+    return "a4"
+
+
+def _page_figure(paper: str):
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(PAGE_W_MM / MM_PER_INCH, PAGE_H_MM / MM_PER_INCH))
+    page_w, page_h = PAPERS[paper]
+    fig = Figure(figsize=(page_w / MM_PER_INCH, page_h / MM_PER_INCH))
     ax = fig.add_axes((0, 0, 1, 1))
-    ax.set_xlim(0, PAGE_W_MM)
-    ax.set_ylim(PAGE_H_MM, 0)
+    ax.set_xlim(0, page_w)
+    ax.set_ylim(page_h, 0)
     ax.set_axis_off()
     return fig, ax
 
@@ -169,8 +184,10 @@ def _page_paths(out: Path, pages: int) -> list[Path]:
     return [out] + [out.with_name(f"{out.stem}-{k + 1}{out.suffix}") for k in range(1, pages)]
 
 
-def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI) -> list[Path]:
+def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI, paper: str = "auto") -> list[Path]:
     """Write the sheets as one PDF (one page per sheet) or PNGs (``out``, ``out-2.png``, ...).
+
+    ``paper`` is "a4", "a3", "letter" or "auto" (A4, or A3 when a marker does not fit A4).
 
     Written atomically (rendered in memory, then :func:`runtime.fsio.atomic_write_bytes`).
 
@@ -189,12 +206,15 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
         raise MarkerSheetError(f"venue {venue.id} has no landmarks", hint="add landmarks in `arianna author` first")
     if not 72 <= dpi <= 2400:
         raise MarkerSheetError(f"dpi {dpi} is outside 72..2400")
-    cards = layout_cards(venue.landmarks)
+    if paper != "auto" and paper not in PAPERS:
+        raise MarkerSheetError(f"unknown paper {paper!r}", hint=f"use auto or one of {', '.join(PAPERS)}")
+    paper = choose_paper(venue.landmarks) if paper == "auto" else paper
+    cards = layout_cards(venue.landmarks, paper)
     pages = max(c.page for c in cards) + 1
     figures = []
     for page in range(pages):
-        fig, ax = _page_figure()
-        ax.text(MARGIN_MM, PAGE_H_MM - 4, f"ARIANNA venue {venue.id} - marker sheet {page + 1}/{pages} - print at 100 % (no fit to page)", fontsize=6, color="gray")
+        fig, ax = _page_figure(paper)
+        ax.text(MARGIN_MM, PAPERS[paper][1] - 4, f"ARIANNA venue {venue.id} - marker sheet {page + 1}/{pages} ({paper.upper()}) - print at 100 % (no fit to page)", fontsize=6, color="gray")
         for card in cards:
             if card.page == page:
                 _draw_card(ax, card)

@@ -1,0 +1,31 @@
+"""``arianna export VENUE --geojson FILE``: the venue as GeoJSON (WGS84 when geo-referenced)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("venue", help="venue folder or its venue.yaml")
+    parser.add_argument("--geojson", required=True, metavar="FILE", help="GeoJSON file to write")
+    parser.add_argument("--json", action="store_true", help="print a JSON summary line")
+
+
+def run(args: argparse.Namespace) -> int:
+    from authoring.geojson import venue_to_geojson, write_geojson
+    from runtime.venue.loader import load_venue
+
+    venue = load_venue(args.venue)
+    path = write_geojson(venue, args.geojson)
+    data = venue_to_geojson(venue)
+    counts: dict[str, int] = {}
+    for f in data["features"]:
+        counts[f["properties"]["kind"]] = counts.get(f["properties"]["kind"], 0) + 1
+    summary = {"summary": True, "venue": venue.id, "file": str(path), "frame": data["arianna"]["frame"], "features": len(data["features"]), "by_kind": counts}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        kinds = ", ".join(f"{v} {k}" for k, v in counts.items())
+        print(f"wrote {path}: {summary['features']} features ({kinds}) in {summary['frame']} coordinates")
+    return 0

@@ -1,0 +1,79 @@
+"""Marker sheets: every marker is detected by OpenCV with its id/payload at its true printed size."""
+
+from __future__ import annotations
+
+import re
+
+import cv2
+import numpy as np
+import pytest
+from PIL import Image
+
+from authoring.errors import MarkerSheetError
+from authoring.markers import PAPERS, write_marker_sheets
+from runtime.cli import main
+from runtime.venue.model import Landmark, Venue
+from runtime.venue.writer import save_venue
+
+DPI = 200  # [dots/inch] enough for detection, fast to render
+
+LANDMARKS = (
+    Landmark("door", "aruco", 1.0, 2.0, 90.0, 0.12, "DICT_4X4_50", 3, "", "main door"),
+    Landmark("lift", "qr", 3.0, 4.0, 0.0, 0.06, "", -1, "site/lift", "lift"),
+    Landmark("desk", "aruco", 5.0, 2.0, 45.0, 0.05, "DICT_4X4_50", 7, "", "desk"),
+)
+
+
+def _side_px(corners: np.ndarray) -> float:
+    c = corners.reshape(4, 2)
+    return float(np.mean([np.linalg.norm(c[i] - c[(i + 1) % 4]) for i in range(4)]))
+
+
+def test_png_markers_are_detected_with_their_ids_and_true_size(tmp_path):
+    paths = write_marker_sheets(Venue("site", "Site", landmarks=LANDMARKS), tmp_path / "sheet.png", dpi=DPI)
+    found: dict[str, float] = {}
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    for path in paths:
+        image = Image.open(path)
+        assert image.info["dpi"] == pytest.approx((DPI, DPI), abs=0.01)
+        gray = np.array(image.convert("L"))
+        corners, ids, _ = detector.detectMarkers(gray)
+        for c, i in zip(corners, [] if ids is None else ids.ravel()):
+            found[f"aruco:{i}"] = _side_px(c)
+        text, points, _ = cv2.QRCodeDetector().detectAndDecode(gray)
+        if text:
+            found[f"qr:{text}"] = _side_px(points)
+    expected = {"aruco:3": 0.12, "qr:site/lift": 0.06, "aruco:7": 0.05}
+    assert set(found) == set(expected)
+    for key, size_m in expected.items():
+        assert found[key] == pytest.approx(size_m / 0.0254 * DPI, rel=0.02), key
+
+
+def test_pdf_pages_have_the_exact_paper_size(tmp_path):
+    out = write_marker_sheets(Venue("site", "Site", landmarks=LANDMARKS[:1]), tmp_path / "m.pdf")[0]
+    boxes = re.findall(rb"/MediaBox \[ *0 0 ([\d.]+) ([\d.]+) *\]", out.read_bytes())
+    w_pt, h_pt = (v / 25.4 * 72 for v in PAPERS["a4"])  # [pt] 72 points per inch
+    assert len(boxes) == 1
+    assert (float(boxes[0][0]), float(boxes[0][1])) == pytest.approx((w_pt, h_pt), abs=0.01)
+
+
+def test_errors_name_the_problem(tmp_path):
+    with pytest.raises(MarkerSheetError, match="no landmarks"):
+        write_marker_sheets(Venue("site", "Site"), tmp_path / "m.pdf")
+    with pytest.raises(MarkerSheetError, match="FILE.pdf or FILE.png"):
+        write_marker_sheets(Venue("site", "Site", landmarks=LANDMARKS), tmp_path / "m.svg")
+    huge = Landmark("big", "aruco", 0, 0, 90, 0.5, "DICT_4X4_50", 1)
+    with pytest.raises(MarkerSheetError, match="does not fit"):
+        write_marker_sheets(Venue("site", "Site", landmarks=(huge,)), tmp_path / "m.pdf")
+    bad = Landmark("odd", "aruco", 0, 0, 90, 0.1, "DICT_NOPE", 1)
+    with pytest.raises(MarkerSheetError, match="unknown ArUco dictionary"):
+        write_marker_sheets(Venue("site", "Site", landmarks=(bad,)), tmp_path / "m.pdf")
+
+
+def test_cli_writes_sheets_of_a_bundled_venue(tmp_path, capsys):
+    from tests.conftest import VENUES_DIR
+
+    assert main(["markers", str(VENUES_DIR / "demo-museum"), "--out", str(tmp_path / "m.pdf"), "--json"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert '"summary": true' in last and (tmp_path / "m.pdf").stat().st_size > 1000
+    assert main(["markers", str(tmp_path / "missing"), "--out", str(tmp_path / "x.pdf")]) == 2
