@@ -38,6 +38,7 @@ __all__ = ["GuidanceEngine", "TurnPass", "find_poi"]
 
 UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
 PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
+MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 
@@ -196,7 +197,7 @@ class GuidanceEngine:
         self.prompter = TurnPrompter(self.venue, route, self.config)
         self._prompt_t = {}
         self._progress_along_m = 0.0
-        self._pieces_told = 1
+        self._pieces_told = 0 if self._starts_at_node(route) else 1
         self._wrong_m, self._wrong_told = 0.0, False
         name = self.destination.name
         if kind == "start":
@@ -206,8 +207,18 @@ class GuidanceEngine:
                        route_m=route.length_m)
         else:
             self.reroutes += 1
-            self._emit(out, "reroute", phrases.reroute_text(route.length_m, name), pose, match, route_m=route.length_m)
+            against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad()) > self.config.wrong_way_rad
+            self._emit(out, "reroute", phrases.reroute_text(route.length_m, name, against), pose, match,
+                       route_m=route.length_m)
         return True
+
+    def _starts_at_node(self, route) -> bool:
+        """True when the route begins at (within half a metre of) the first edge's end node."""
+        if not route.pieces:
+            return False
+        first = route.pieces[0]
+        end_m = 0.0 if first.forward else self.graph.length(first.edge_id)
+        return abs(first.start_offset_m - end_m) <= 0.5
 
     def _record_passes(self, t_s: float, prev_along_m: float) -> None:
         along = self.tracker.along_m
@@ -273,6 +284,8 @@ class GuidanceEngine:
         pieces = self.tracker.route.pieces
         while self._pieces_told <= self.tracker.piece_index and self._pieces_told < len(pieces):
             piece = pieces[self._pieces_told]
+            if self._pieces_told > 0 and self.tracker.along_m < piece.start_m + min(MESSAGE_AFTER_M, piece.length_m / 2):
+                return
             self._pieces_told += 1
             msgs = self.venue.edge(piece.edge_id).messages
             text = msgs.forward if piece.forward else msgs.backward
@@ -291,7 +304,7 @@ class GuidanceEngine:
         if self._last_poi is not None and pose.t_s - self._last_poi.t_s < self.config.poi_min_interval_s - EPS_S:
             return
         p = self._poi_queue.pop(0)
-        bearing = self.tracker.bearing_rad()
+        bearing = pose.heading_rad  # the side as the walker faces, even when walking the wrong way
         side = phrases.lateral_side(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m))
         if side is None:
             side = "behind" if phrases.side_of(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m)) == "behind" else "ahead"

@@ -136,9 +136,10 @@ def start_text(length_m: float, destination: str, first: str = "") -> str:
     return f"Route to {destination}, {distance_words(length_m)}. {_sentence(lead)}"
 
 
-def reroute_text(length_m: float, destination: str) -> str:
-    """'You have left the route. New route to <destination>, 18 metres.'"""
-    return f"You have left the route. New route to {destination}, {distance_words(length_m)}."
+def reroute_text(length_m: float, destination: str, turn_around: bool = False) -> str:
+    """'You have left the route. New route to <destination>, 18 metres.' (+ 'Turn around.')"""
+    text = f"You have left the route. New route to {destination}, {distance_words(length_m)}."
+    return text + " Turn around." if turn_around else text
 
 
 def wrong_way_text(destination: str) -> str:

@@ -1,0 +1,177 @@
+"""How well a navigated walk went, against the recording's ground truth.
+
+For every fused pose p (time t) with its map match (edge e, offset o, bearing b), the truth at t
+is interpolated linearly (x, y) and projected onto e, giving the true offset o*. Then
+
+* along-track error of the match: o - o* (counted only when the truth is within
+  ``SAME_EDGE_M`` of e; otherwise the sample counts as matched to the wrong edge);
+* cross-track error of the fused pose: (p - truth) . n with n = (-sin b, cos b), + left;
+* end error: |last pose - truth at its time|, also as % of the true path length;
+* at arrival: the along-track error of the match and the truth's distance to the goal point;
+* turn timing: for every prompted turn walked through, the truth's time at the node (closest
+  approach within ``NODE_PASS_M``; of several passages, the one nearest in time to the
+  navigator's) must not precede any prompt given for it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from runtime.guidance.engine import TurnPass
+from runtime.mapmatch.distances import project_on_edge
+from runtime.nav.navigator import NavRecord
+from runtime.values import GuidanceEvent, TruthSample
+from runtime.venue.graph import TapePosition, VenueGraph
+
+__all__ = ["NavAccuracy", "TurnCheck", "nav_accuracy", "turn_checks", "truth_xy"]
+
+SAME_EDGE_M = 1.0  # [m] truth this close to the matched edge: the match is on the right tape
+NODE_PASS_M = 1.5  # [m] truth this close to a node passes it
+PASS_WINDOW_S = 30.0  # [s] look for the truth's passage this long around the navigator's
+
+
+@dataclass(frozen=True, slots=True)
+class TurnCheck:
+    """One prompted turn: when it was prompted, when the truth reached the node, and if in time."""
+
+    node_id: str
+    prompt_t_s: float
+    truth_t_s: float
+    ok: bool
+
+
+@dataclass(frozen=True, slots=True)
+class NavAccuracy:
+    """Accuracy figures of one navigated walk [m, s, %]."""
+
+    samples: int
+    along_rms_m: float
+    along_max_m: float
+    cross_rms_m: float
+    cross_max_m: float
+    right_edge_pct: float
+    end_m: float
+    end_pct: float
+    distance_m: float
+    arrival_along_m: float
+    arrival_to_goal_m: float
+    turns: int
+    turns_in_time: int
+
+    @property
+    def all_turns_in_time(self) -> bool:
+        """True when every prompted turn was prompted before the walker reached it."""
+        return self.turns_in_time == self.turns
+
+    def to_dict(self) -> dict[str, float | int | bool]:
+        """Plain figures (rounded to mm) for JSON output."""
+        out = {k: (round(v, 3) if isinstance(v, float) and math.isfinite(v) else v) for k, v in asdict(self).items()}
+        out = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}
+        out["all_turns_in_time"] = self.all_turns_in_time
+        return out
+
+
+def truth_xy(truth: Sequence[TruthSample], t_s: np.ndarray | float) -> np.ndarray:
+    """Truth position(s) at ``t_s``, linearly interpolated (clamped at the ends), shape (..., 2)."""
+    ts = np.array([s.t_s for s in truth])
+    t = np.asarray(t_s, dtype=float)
+    x = np.interp(t, ts, [s.x_m for s in truth])
+    y = np.interp(t, ts, [s.y_m for s in truth])
+    return np.stack([x, y], axis=-1)
+
+
+def _path_length_m(truth: Sequence[TruthSample]) -> float:
+    xy = np.array([(s.x_m, s.y_m) for s in truth])
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+
+
+def _errors(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequence[NavRecord]):
+    along, cross, right = [], [], 0
+    for rec in track:
+        if rec.match is None:
+            continue
+        tx, ty = truth_xy(truth, rec.pose.t_s)
+        b = rec.match.bearing_rad
+        cross.append((rec.pose.x_m - tx) * -math.sin(b) + (rec.pose.y_m - ty) * math.cos(b))
+        true_pos = project_on_edge(graph, rec.match.edge_id, float(tx), float(ty))
+        if true_pos.distance_m <= SAME_EDGE_M:
+            right += 1
+            along.append(rec.match.offset_m - true_pos.offset_m)
+    return np.array(along), np.array(cross), right
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a * a))) if a.size else math.nan
+
+
+def _max_abs(a: np.ndarray) -> float:
+    return float(np.max(np.abs(a))) if a.size else math.nan
+
+
+def _passage_near(ts: np.ndarray, d: np.ndarray, t_s: float) -> float:
+    """Time of the truth's passage by a node (closest approach of a run within NODE_PASS_M)
+    nearest in time to ``t_s``; NaN when none within PASS_WINDOW_S."""
+    close = d <= NODE_PASS_M
+    best, best_gap = math.nan, PASS_WINDOW_S
+    k = 0
+    while k < len(d):
+        if not close[k]:
+            k += 1
+            continue
+        end = k
+        while end < len(d) and close[end]:
+            end += 1
+        i = k + int(np.argmin(d[k:end]))
+        if abs(ts[i] - t_s) <= best_gap:
+            best, best_gap = float(ts[i]), abs(ts[i] - t_s)
+        k = end
+    return best
+
+
+def turn_checks(graph: VenueGraph, truth: Sequence[TruthSample], passes: Sequence[TurnPass]) -> list[TurnCheck]:
+    """Whether each prompted turn walked through was prompted before the truth reached its node."""
+    ts = np.array([s.t_s for s in truth])
+    xy = np.array([(s.x_m, s.y_m) for s in truth])
+    out = []
+    for p in passes:
+        node = graph.venue.node(p.node_id)
+        truth_t = _passage_near(ts, np.hypot(xy[:, 0] - node.x_m, xy[:, 1] - node.y_m), p.t_s)
+        prompts = [t for t in (p.far_t_s, p.near_t_s) if math.isfinite(t)]
+        ok = bool(prompts) and math.isfinite(truth_t) and max(prompts) <= truth_t
+        out.append(TurnCheck(p.node_id, max(prompts) if prompts else math.nan, truth_t, ok))
+    return out
+
+
+def nav_accuracy(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequence[NavRecord],
+                 passes: Sequence[TurnPass] = (), arrival: GuidanceEvent | None = None,
+                 goal: TapePosition | None = None) -> NavAccuracy:
+    """The accuracy summary of a walk (see the module docstring)."""
+    along, cross, right = _errors(graph, truth, track)
+    n = sum(1 for r in track if r.match is not None)
+    last = track[-1].pose if track else None
+    distance_m = _path_length_m(truth)
+    end_m = math.nan
+    if last is not None:
+        tx, ty = truth_xy(truth, last.t_s)
+        end_m = math.hypot(last.x_m - tx, last.y_m - ty)
+    arrival_along = arrival_goal = math.nan
+    if arrival is not None:
+        at = [r for r in track if r.pose.t_s == arrival.t_s and r.match is not None]
+        if at:
+            a, _, ok = _errors(graph, truth, at[-1:])
+            arrival_along = abs(float(a[0])) if ok else math.nan
+        if goal is not None:
+            tx, ty = truth_xy(truth, arrival.t_s)
+            arrival_goal = math.hypot(goal.x_m - tx, goal.y_m - ty)
+    checks = turn_checks(graph, truth, passes)
+    return NavAccuracy(
+        samples=n, along_rms_m=_rms(along), along_max_m=_max_abs(along), cross_rms_m=_rms(cross),
+        cross_max_m=_max_abs(cross), right_edge_pct=100.0 * right / n if n else math.nan, end_m=end_m,
+        end_pct=100.0 * end_m / distance_m if distance_m > 0 else math.nan, distance_m=distance_m,
+        arrival_along_m=arrival_along, arrival_to_goal_m=arrival_goal,
+        turns=len(checks), turns_in_time=sum(c.ok for c in checks),
+    )
