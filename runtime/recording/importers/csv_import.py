@@ -150,6 +150,26 @@ class _Rows:
                          {k: np.asarray(v, dtype=float) for k, v in self.extra.items()})
 
 
+def _map_and_width(lines, src: Path, columns: list[str] | None, header: bool, delimiter: str,
+                   keep: tuple[str, ...] | list[str]) -> tuple[ColumnMap, int | None]:
+    """Consume the header (if any); the column map and the header's field count (None without header)."""
+    if not header:
+        return parse_column_map(list(columns or []), keep), None
+    first = next(lines, None)
+    if first is None or first.binary or not first.text.strip():
+        raise RecordingError("line 1 is not a text CSV header", where=str(src),
+                             hint="pass --no-header if the file starts with data")
+    names = R.split_header(first.text, delimiter)
+    if columns is not None:
+        return parse_column_map(list(columns), keep), len(names)
+    derived = [n.lower() if n.lower() in _all_vocab() or _LABEL.match(n.lower()) else "_" for n in names]
+    try:
+        return parse_column_map(derived, keep), len(names)
+    except UsageError as exc:
+        raise RecordingError(f"the header does not give a usable column map: {exc.message}",
+                             where=f"{src}:1", hint="name the columns with --columns") from None
+
+
 def read_csv_arrays(
     path: str | os.PathLike,
     columns: list[str] | None,
@@ -180,21 +200,11 @@ def read_csv_arrays(
     drops = R.DropCounter(src.name)
     with R.open_binary(src) as fh:
         lines = R.iter_lines(fh, where=str(src), refuse_long=True)
-        expected = None
-        if header:
-            first = next(lines, None)
-            if first is None or first.binary or not first.text.strip():
-                raise RecordingError("line 1 is not a text CSV header", where=str(src),
-                                     hint="pass --no-header if the file starts with data")
-            names = R.split_header(first.text, delimiter)
-            expected = len(names)
-            if columns is None:
-                columns = [n.lower() if n.lower() in _all_vocab() or _LABEL.match(n.lower()) else "_" for n in names]
-        cmap = parse_column_map(list(columns), keep)
+        cmap, expected = _map_and_width(lines, src, columns, header, delimiter, keep)
         if cmap.time is None and rate_hz is None:
             raise UsageError("the column map has no time column (t_ns, t_ms or t_s): give the rate with --rate HZ")
         rows = _Rows(cmap)
-        k = -1
+        k = -1  # data row number, for times from the rate
         for line in lines:
             if line.binary:
                 drops.drop(R.BINARY, line.number)
@@ -207,8 +217,8 @@ def read_csv_arrays(
             if expected is None:
                 expected = len(fields)
             if cmap.width > expected:
-                raise UsageError(f"the column map names {cmap.width} columns but the file has {expected}",
-                                 where=f"{src}:{line.number}")
+                raise RecordingError(f"the column map names {cmap.width} columns but the file has {expected}",
+                                     where=f"{src}:{line.number}", hint="check --columns against the file")
             if len(fields) != expected:
                 drops.drop(R.TRUNCATED if line.last_unterminated else R.FIELD_COUNT, line.number)
                 continue

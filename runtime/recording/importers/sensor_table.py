@@ -131,5 +131,5 @@ def _read_rows(lines, label: str, header: list[str], index: dict[str, int], deli
             continue
         t_raw.append(t)
         vals.append(v)
-    arr = np.asarray(vals, dtype=float).reshape(-1, len(keys))
+    arr = np.asarray(vals, dtype=float).reshape(len(vals), len(keys))
     return SensorTable(label, t_raw, {k: arr[:, j] for j, k in enumerate(keys)}, drops, header, time_key)

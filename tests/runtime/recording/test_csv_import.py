@@ -102,7 +102,7 @@ def test_column_map_mistakes_are_reported_together():
 def test_map_wider_than_file_and_limits(tmp_path):
     src = tmp_path / "w.csv"
     src.write_text("1,2,3\n")
-    with pytest.raises(UsageError, match="names 5 columns but the file has 3"):
+    with pytest.raises(RecordingError, match="names 5 columns but the file has 3"):
         read_csv_imu(src, ["t_s", "ax", "ay", "az", "_"], header=False)
     with pytest.raises(RecordingError, match="over the limit"):
         import_csv(src, tmp_path / "rec", ["t_s", "ax", "ay"], header=False, max_bytes=3)
