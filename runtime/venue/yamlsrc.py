@@ -44,7 +44,12 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
         line = data[: exc.start].count(b"\n") + 1
         return None, {}, [_problem(file, line, "the file is not UTF-8 text (is it a venue.yaml?); "
                                    "save it as UTF-8", "not-text")]
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        return None, {}, [_problem(file, line, f"character {exc.character!r} is not allowed in a YAML "
+                                   "file; remove it (is this file binary?)", "not-text")]
     try:
         root = loader.get_single_node()
         doc = loader.construct_document(root) if root is not None else None
@@ -56,6 +61,10 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
             what += f" (in the part that starts at line {exc.context_mark.line + 1})"
         return None, {}, [_problem(file, line, f"bad YAML: {what}; fix the syntax at or just before "
                                    "this line", "yaml-syntax")]
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        return None, {}, [_problem(file, line, f"character {exc.character!r} is not allowed in a YAML "
+                                   "file; remove it", "not-text")]
     except yaml.YAMLError as exc:
         return None, {}, [_problem(file, None, f"bad YAML: {exc}", "yaml-syntax")]
     except RecursionError:

@@ -1,0 +1,140 @@
+"""The loader never lets anything but the project's own errors escape, whatever it is fed.
+
+Random documents, mutated copies of a valid venue, mutated text, random bytes and a few
+hand-picked nasties (deep nesting, huge numbers, NaN, alias bombs, binary garbage, a huge file).
+Hypothesis runs derandomized with a bounded number of examples so the test is fast and repeatable.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from runtime.errors import AriannaError, Problem
+from runtime.venue.graph import VenueGraph
+from runtime.venue.loader import parse_venue, read_venue
+from runtime.venue.validate import validate_venue
+
+GOOD = (Path(__file__).parent / "fixtures" / "good.yaml").read_text()
+BASE = yaml.safe_load(GOOD)
+FUZZ = settings(max_examples=150, derandomize=True, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+scalars = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.integers(min_value=10**300, max_value=10**400),
+    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=20),
+    st.sampled_from(["a", "b", "ab", "DICT_4X4_50", "aruco", "qr", "left", "blue", "red", "", "x", "nodes"]),
+)
+documents = st.recursive(scalars, lambda kids: st.one_of(
+    st.lists(kids, max_size=5), st.dictionaries(st.one_of(st.text(max_size=8), st.sampled_from(
+        ["id", "x", "y", "from", "to", "points", "kind", "nodes", "edges", "pois", "landmarks"])), kids, max_size=5),
+), max_leaves=25)
+
+
+def _exercise(data: bytes | str) -> list[Problem]:
+    """Parse, validate and (when clean) build the graph: the whole path a command takes."""
+    try:
+        venue, problems, broken = parse_venue(data, "fuzz.yaml")
+        if venue is not None:
+            problems = problems + validate_venue(venue, broken=broken)
+            if not any(p.severity == "error" for p in problems):
+                g = VenueGraph(venue)
+                for n in venue.nodes[:2]:
+                    g.resolve(n.id)
+    except AriannaError:
+        return []
+    assert all(isinstance(p, Problem) and p.severity in ("error", "warning") for p in problems)
+    return problems
+
+
+def _paths(doc, prefix=()):
+    yield prefix
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            yield from _paths(v, (*prefix, i))
+
+
+@FUZZ
+@given(documents)
+def test_random_documents(doc):
+    _exercise(yaml.safe_dump(doc, allow_unicode=True))
+
+
+@FUZZ
+@given(st.data())
+def test_mutated_venues(data):
+    doc = copy.deepcopy(BASE)
+    for _ in range(data.draw(st.integers(1, 4))):
+        paths = [p for p in _paths(doc) if p]
+        path = data.draw(st.sampled_from(paths))
+        parent = doc
+        for key in path[:-1]:
+            parent = parent[key]
+        action = data.draw(st.sampled_from(["replace", "delete", "duplicate"]))
+        if action == "replace":
+            parent[path[-1]] = data.draw(documents)
+        elif action == "delete":
+            del parent[path[-1]]
+        elif isinstance(parent, list):
+            parent.append(copy.deepcopy(parent[path[-1]]))
+    problems = _exercise(yaml.safe_dump(doc, allow_unicode=True))
+    assert all(p.line is None or p.line >= 1 for p in problems)
+
+
+@FUZZ
+@given(st.data())
+def test_mutated_text(data):
+    text = GOOD
+    for _ in range(data.draw(st.integers(1, 5))):
+        i = data.draw(st.integers(0, len(text)))
+        j = data.draw(st.integers(i, min(len(text), i + 10)))
+        text = text[:i] + data.draw(st.text(max_size=6) | st.sampled_from(["{", "}", "[", ":", "- ", "\t", "&a", "*a", "!!binary"])) + text[j:]
+    _exercise(text)
+
+
+@FUZZ
+@given(st.binary(max_size=300))
+def test_random_bytes(data):
+    _exercise(data)
+
+
+@pytest.mark.parametrize("text", [
+    "[" * 5000,
+    "a:\n" + "".join("  " * i + "- \n" for i in range(200)),
+    "x: 1" + "0" * 500,
+    "nodes:\n  - {id: a, x: 1" + "0" * 400 + ", y: 0}\n",
+    "nodes:\n  - {id: a, x: .nan, y: .inf}\n  - {id: b, x: -.inf, y: 0}\nedges:\n  - {id: ab, from: a, to: b}\n",
+    "a: &a [1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a]\nc: &c [*b, *b, *b, *b, *b, *b, *b, *b]\n"
+    "d: &d [*c, *c, *c, *c, *c, *c, *c, *c]\ne: [*d, *d, *d, *d, *d, *d, *d, *d]\n",
+    "format: arianna-venue/1\nid: x\nname: x\nnodes: &n\n  - {id: a, x: 0, y: 0}\nedges: *n\npois: *n\n",
+    "\x00\x01\x02binary\xff",
+    "- a\n- b\n",
+    "--- a\n--- b\n",
+    "when: 2024-13-45\n",
+    "key: !!python/object:os.system ls\n",
+    "nodes: [{? [a, b] : c}]\n",
+    "",
+])
+def test_nasty_documents(text: str):
+    problems = _exercise(text)
+    assert problems  # every one of these is wrong in some way and says so
+
+
+def test_binary_garbage_and_huge_files_are_refused_with_a_message(tmp_path: Path):
+    junk = tmp_path / "junk.yaml"
+    junk.write_bytes(bytes(range(256)) * 4)
+    venue, problems = read_venue(junk)
+    assert venue is None and problems[0].code == "not-text"
+    big = tmp_path / "big" / "venue.yaml"
+    big.parent.mkdir()
+    big.write_bytes(b"# padding\n" * 600_000)
+    venue, problems = read_venue(big.parent)
+    assert venue is None and problems[0].code == "file-too-large" and "5000000" in problems[0].message
