@@ -174,15 +174,15 @@ def route_instructions(graph: VenueGraph, route: Route, venue: Venue | None = No
     decisions = _decisions(route)
     for t, then in decisions:
         d = t.at_m - last_m
+        place = _place(venue, t.node_id)
         if then is not None:
-            phrase = f"{turn_phrase(t.angle_rad)}, then {_then_phrase(then.angle_rad)}"
+            phrase = f"{turn_phrase(t.angle_rad)}{place}, then {_then_phrase(then.angle_rad)}"
         elif turn_class(t.angle_rad) == "straight":
-            phrase = "continue straight through the junction"
+            phrase = f"continue straight through the junction{place}"
         else:
-            phrase = turn_phrase(t.angle_rad)
+            phrase = f"{turn_phrase(t.angle_rad)}{place}"
         kind = "straight" if turn_class(t.angle_rad) == "straight" and then is None else "turn"
-        out.append(Instruction(t.at_m, kind, f"{distance_phrase(d)}, {phrase}{_place(venue, t.node_id)}.",
-                               t.node_id, t.angle_rad, d))
+        out.append(Instruction(t.at_m, kind, f"{distance_phrase(d)}, {phrase}.", t.node_id, t.angle_rad, d))
         last_m = (then or t).at_m
     first = round(decisions[0][0].at_m if decisions else route.length_m)
     start_text = f"Follow the tape for {first} metre{'' if first == 1 else 's'}." if first >= 1 else "Follow the tape."
