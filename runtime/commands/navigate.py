@@ -1,0 +1,102 @@
+"""``arianna navigate VENUE --recording REC --to POI``: run the runtime on a recording, print guidance.
+
+Every event is printed as it happens (``--json``: one object per line
+``{t_s, kind, text, haptic, residual_m, edge, offset_m, pose, ...}``); the last line is a summary.
+With ground truth in the recording the summary has the along-track and cross-track errors, the end
+error (m and % of the distance walked) and whether every turn prompt came before its turn; the exit
+code is then 1 when a turn prompt came late or the walk never arrived.
+
+The start pose is known, as in the paper: ``--start PLACE`` (node, POI or landmark; heading along
+the route from there), else the recording's first truth sample, else the first place of the
+recording's route. ``--audio-dir DIR`` writes one WAV per spoken event (earcon + espeak-ng),
+``--speak`` plays them; without espeak-ng the events are text and one note says speech is off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from runtime.errors import UsageError
+from runtime.nav.accuracy import nav_accuracy
+from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
+from runtime.nav.session import StartPose, start_from_place, start_from_truth
+from runtime.venue.graph import VenueGraph
+from runtime.venue.loader import find_venue, load_venue
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``arianna navigate``."""
+    parser.add_argument("venue", metavar="VENUE", help="venue folder, its venue.yaml, or a bundled venue id")
+    parser.add_argument("--recording", required=True, metavar="REC", help="recording folder")
+    parser.add_argument("--to", dest="destination", required=True, metavar="POI", help="destination POI id or name")
+    parser.add_argument("--start", metavar="PLACE", help="known start place (default: truth, else the recording's route)")
+    parser.add_argument("--pdr-only", action="store_true", help="track with the IMU only (the paper's baseline)")
+    parser.add_argument("--audio-dir", metavar="DIR", help="write one WAV per spoken event into DIR")
+    parser.add_argument("--speak", action="store_true", help="play the spoken events (needs espeak-ng and a player)")
+    parser.add_argument("--voice", default="en", help="espeak-ng voice (default: en)")
+    parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
+
+
+def _start(args: argparse.Namespace, graph: VenueGraph, rec) -> StartPose:
+    if args.start:
+        return start_from_place(graph, args.start, args.destination)
+    if rec.has_truth:
+        return start_from_truth(rec.truth())
+    if rec.meta.route:
+        return start_from_place(graph, rec.meta.route[0], args.destination)
+    raise UsageError("the start pose is unknown: the recording has no truth.csv and no route in meta.yaml",
+                     where=str(args.recording), hint="give the start place with --start PLACE")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Navigate the recording; returns the exit code."""
+    from runtime.nav.navigator import Navigator
+    from runtime.recording import open_recording
+
+    venue = load_venue(find_venue(args.venue))
+    graph = VenueGraph(venue)
+    rec = open_recording(args.recording)
+    start = _start(args, graph, rec)
+    nav = Navigator.create(venue, graph, args.destination, rec.meta.camera,
+                           mode="pdr" if args.pdr_only else "fused", start=start)
+    audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
+    if audio is not None and audio.note:
+        print(f"arianna: {audio.note}", file=sys.stderr)
+    try:
+        for ev in nav.run(rec.stream()):
+            wav = audio.say(ev) if audio is not None else None
+            print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
+    finally:
+        if audio is not None:
+            audio.close()
+    return _summary(args, graph, rec, nav, audio)
+
+
+def _summary(args, graph, rec, nav, audio) -> int:
+    engine = nav.engine
+    arrival = next((e for e in engine.events if e.kind == "arrival"), None)
+    summary = {"summary": True, "venue": graph.venue.id, "destination": engine.destination.id,
+               "mode": "pdr" if args.pdr_only else "fused", "arrived": arrival is not None,
+               "events": len(engine.events), "reroutes": engine.reroutes, "poses": len(nav.track),
+               "frames": nav.frames, "audio_files": len(audio.written) if audio else 0}
+    code = 0
+    acc = None
+    if rec.has_truth and nav.track:
+        acc = nav_accuracy(graph, rec.truth(), nav.track, engine.turn_passes, arrival, engine.goal)
+        summary["accuracy"] = acc.to_dict()
+        code = 0 if (arrival is not None and acc.all_turns_in_time) else 1
+    if args.json:
+        print(json.dumps(summary, ensure_ascii=False))
+        return code
+    state = "arrived" if arrival is not None else "did not arrive"
+    print(f"{state} at {engine.destination.name}; {len(engine.events)} events, {engine.reroutes} re-routes")
+    if acc is not None:
+        for line in accuracy_lines(summary["mode"], acc):
+            print(line)
+    else:
+        print("no ground truth in the recording: no accuracy figures")
+    return code

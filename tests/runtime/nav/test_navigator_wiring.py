@@ -1,0 +1,135 @@
+"""Navigator wiring with a stand-in tracker: vision visibility, marker fixes, pdr mode, reports."""
+
+from __future__ import annotations
+
+import json
+import math
+import wave
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from nav_helpers import noisy_poses, route_walk
+from runtime.guidance import speech
+from runtime.guidance.engine import GuidanceEngine
+from runtime.mapmatch import MapMatcher
+from runtime.nav.accuracy import nav_accuracy, truth_xy
+from runtime.nav.navigator import Navigator
+from runtime.nav.report import AudioOut, event_dict, event_line
+from runtime.nav.session import start_from_place, start_from_truth
+from runtime.values import FrameSample, ImuSample, MarkerFix
+
+
+class StandInTracker:
+    """Returns a prepared pose per frame; its vision says the tape is visible except in a window."""
+
+    def __init__(self, poses, lost=(math.inf, math.inf), fix_at=None):
+        self.poses = {round(p.t_s, 3): p for p in poses}
+        self.lost = lost
+        self.fix_at = fix_at
+        self.last_vision = None
+
+    def process(self, item):
+        if isinstance(item, ImuSample):
+            return None
+        visible = not self.lost[0] <= item.t_s < self.lost[1]
+        fixes = []
+        if self.fix_at is not None and abs(item.t_s - self.fix_at) < 1e-6:
+            fixes = [MarkerFix(item.t_s, "m_hall", 0.0, 9.3, math.pi / 2, (0.01,) * 9, 0.6)]
+        self.last_vision = SimpleNamespace(t_s=item.t_s, tape=SimpleNamespace(visible=visible), fixes=fixes)
+        return self.poses.get(round(item.t_s, 3))
+
+
+def _items(truth):
+    img = np.zeros((2, 2, 3), np.uint8)
+    for k, s in enumerate(truth):
+        yield ImuSample(s.t_s, 0, 0, 9.81, 0, 0, 0)
+        yield FrameSample(s.t_s, k, img)
+
+
+@pytest.fixture(scope="module")
+def walk(museum):
+    truth = route_walk(museum, ["entrance", "cafe"])
+    return truth, noisy_poses(truth, seed=21)
+
+
+def _nav(museum, poses, uses_camera=True, **kw):
+    return Navigator(StandInTracker(poses, **kw), MapMatcher(museum), GuidanceEngine(museum, "cafe"), uses_camera)
+
+
+def test_navigator_feeds_vision_visibility_and_fixes(museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses, lost=(3.0, 6.0), fix_at=truth[60].t_s)
+    events = list(nav.run(_items(truth)))
+    kinds = [e.kind for e in events]
+    assert kinds[0] == "start" and kinds[-1] == "arrival"
+    assert "off_tape" in kinds and "back_on_tape" in kinds
+    assert [e.text for e in events if e.kind == "marker"] == ["Entrance hall junction."]
+    assert nav.frames == len(truth) and len(nav.track) == len(truth)
+    assert not nav.track[35].tape_visible and nav.track[70].tape_visible
+
+
+def test_pdr_mode_ignores_the_camera(museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses, uses_camera=False, lost=(3.0, 6.0), fix_at=truth[60].t_s)
+    kinds = [e.kind for e in nav.run(_items(truth))]
+    assert "off_tape" not in kinds and "marker" not in kinds and kinds[-1] == "arrival"
+
+
+def test_accuracy_of_a_perfect_track_is_zero(museum, walk):
+    truth, _ = walk
+    exact = noisy_poses(truth, seed=0, white_m=0.0, drift_m=0.0, heading_rad=0.0)
+    nav = _nav(museum, exact)
+    list(nav.run(_items(truth)))
+    arrival = nav.engine.events[-1]
+    acc = nav_accuracy(museum, truth, nav.track, nav.engine.turn_passes, arrival, nav.engine.goal)
+    assert acc.along_rms_m < 1e-6 and acc.cross_rms_m < 1e-6 and acc.end_m < 1e-6
+    assert acc.arrival_to_goal_m == pytest.approx(2.0, abs=0.15)
+    assert acc.all_turns_in_time and acc.turns == 2
+    assert acc.distance_m == pytest.approx(36.0, abs=0.2)
+    d = acc.to_dict()
+    assert json.dumps(d) and d["all_turns_in_time"] is True
+
+
+def test_truth_interpolation(walk):
+    truth, _ = walk
+    mid = truth_xy(truth, (truth[10].t_s + truth[11].t_s) / 2)
+    assert mid[1] == pytest.approx((truth[10].y_m + truth[11].y_m) / 2)
+
+
+def test_start_poses(museum, walk):
+    s = start_from_place(museum, "entrance", "cafe")
+    assert (s.x_m, s.y_m) == (0.0, 0.0) and s.heading_rad == pytest.approx(math.pi / 2)
+    s = start_from_place(museum, "cafe", "exit")
+    assert s.heading_rad == pytest.approx(math.pi)  # at the cafe, facing back west
+    assert start_from_truth(walk[0]).heading_rad == pytest.approx(math.pi / 2, abs=0.01)
+
+
+def test_event_lines_and_json(museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses)
+    ev = next(iter(nav.run(_items(truth))))
+    d = event_dict(ev)
+    assert set(d) >= {"t_s", "kind", "text", "haptic", "residual_m", "edge", "offset_m", "pose"}
+    assert json.loads(json.dumps(d)) == d
+    assert "Route to Cafe" in event_line(ev)
+
+
+@pytest.mark.skipif(not speech.available(), reason="espeak-ng not installed")
+def test_audio_out_writes_one_wav_per_spoken_event(tmp_path, museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses)
+    audio = AudioOut(tmp_path / "audio")
+    events = list(nav.run(_items(truth)))
+    paths = [audio.say(e) for e in events[:6]]
+    spoken = [e for e in events[:6] if e.text]
+    assert len(audio.written) == len(spoken) and all(p is None for p, e in zip(paths, events[:6]) if not e.text)
+    with wave.open(str(audio.written[0]), "rb") as w:
+        assert w.getnframes() > 0
+
+
+def test_audio_out_without_espeak_says_speech_is_off(tmp_path, monkeypatch):
+    monkeypatch.setattr(speech, "ESPEAK", "espeak-ng-missing-here")
+    audio = AudioOut(tmp_path / "audio", play=True)
+    assert not audio.enabled and "speech is off" in audio.note
