@@ -78,6 +78,7 @@ class TileCanvas:
         self._cache: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self._capacity = int(cache_tiles)
         self.tiles_rendered = 0
+        self._last_mosaic: tuple[tuple[int, int, int, int], np.ndarray] | None = None
         lines = {e.id: edge_line(venue, e.id) for e in venue.edges}
         self._lines = lines
         surfaces = {e.id: surface_for(cfg.surface or e.surface, e.environment) for e in venue.edges}
@@ -146,6 +147,17 @@ class TileCanvas:
         if len(self._cache) > self._capacity:
             self._cache.popitem(last=False)
         return img
+
+    def tile_mosaic(self, col0: int, row0: int, col1: int, row1: int) -> tuple[np.ndarray, int, int]:
+        """Whole tiles covering canvas pixels [row0, row1) x [col0, col1), and the global (col, row)
+        of the mosaic's first pixel; the last mosaic is reused while the tile range is the same."""
+        i0, i1 = col0 // TILE_PX, (col1 - 1) // TILE_PX
+        j0, j1 = row0 // TILE_PX, (row1 - 1) // TILE_PX
+        key = (i0, i1, j0, j1)
+        if self._last_mosaic is None or self._last_mosaic[0] != key:
+            img = self.mosaic(i0 * TILE_PX, j0 * TILE_PX, (i1 + 1) * TILE_PX, (j1 + 1) * TILE_PX)
+            self._last_mosaic = (key, img)
+        return self._last_mosaic[1], i0 * TILE_PX, j0 * TILE_PX
 
     def mosaic(self, col0: int, row0: int, col1: int, row1: int) -> np.ndarray:
         """Canvas pixels [row0, row1) x [col0, col1) (global indices) assembled from tiles."""

@@ -19,6 +19,8 @@ Per-cell randomness comes from an integer hash of the cell indices and the seed 
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = ["SURFACES", "SURFACE_ALIASES", "default_surface", "surface_for", "render_texture"]
@@ -54,16 +56,21 @@ def _hash01(i: np.ndarray, j: np.ndarray, salt: int) -> np.ndarray:
     return (h & 0xFFFFFF).astype(np.float32) / float(0x1000000)
 
 
+@lru_cache(maxsize=8)
+def _speckle_patch(seed: int) -> np.ndarray:
+    return np.random.default_rng([seed, 7]).standard_normal((_NOISE_TILE_PX, _NOISE_TILE_PX)).astype(np.float32)
+
+
 def _speckle(rows: np.ndarray, cols: np.ndarray, seed: int, scale: float) -> np.ndarray:
-    patch = np.random.default_rng([seed, 7]).standard_normal((_NOISE_TILE_PX, _NOISE_TILE_PX)).astype(np.float32)
-    return patch[np.ix_(rows % _NOISE_TILE_PX, cols % _NOISE_TILE_PX)] * scale
+    patch = _speckle_patch(int(seed))
+    return patch[np.ix_(rows % _NOISE_TILE_PX, cols % _NOISE_TILE_PX)] * np.float32(scale)
 
 
 def _grid(x0_m: float, y_top_m: float, res_m: float, shape: tuple[int, int], row0: int, col0: int):
     rows = np.arange(shape[0]) + row0
     cols = np.arange(shape[1]) + col0
-    x = (x0_m + (np.arange(shape[1]) + 0.5) * res_m).astype(np.float64)[None, :]
-    y = (y_top_m - (np.arange(shape[0]) + 0.5) * res_m).astype(np.float64)[:, None]
+    x = (x0_m + (np.arange(shape[1]) + 0.5) * res_m)[None, :]
+    y = (y_top_m - (np.arange(shape[0]) + 0.5) * res_m)[:, None]
     return x, y, rows, cols
 
 

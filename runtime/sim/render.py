@@ -81,10 +81,11 @@ class FrameRenderer:
         self._corners = np.array([[0, 0, 1], [w - 1, 0, 1], [w - 1, h - 1, 1], [0, h - 1, 1], [w / 2, 0, 1]], float).T
         yy, xx = np.mgrid[0:camera.height, 0:camera.width]
         r2 = ((xx - camera.cx) / camera.width) ** 2 + ((yy - camera.cy) / camera.height) ** 2
-        self._vignette = (1.0 - 0.35 * r2).astype(np.float32)[:, :, None] if cfg.light_variation > 0 else None
         rng = np.random.default_rng([self.seed, 21])
         self._light_phases = rng.uniform(0, 2 * math.pi, 3)
-        self._cast = 1.0 + 0.04 * rng.standard_normal(3) if cfg.light_variation > 0 else np.ones(3)
+        cast = 1.0 + 0.04 * rng.standard_normal(3)
+        vignette = (1.0 - 0.35 * r2)[:, :, None] * cast[None, None, :]
+        self._shading = vignette.astype(np.float32) if cfg.light_variation > 0 else None
         n_occ = rng.poisson(cfg.occlusions_per_min * duration_s / 60.0) if cfg.occlusions_per_min > 0 else 0
         self._occlusions = sorted((float(rng.uniform(0, duration_s)), float(rng.uniform(0.5, 2.0)), int(rng.integers(4)), float(rng.uniform(0.25, 0.45))) for _ in range(n_occ))
         self._noise_bank = rng.standard_normal((4, camera.height + 16, camera.width + 16, 3)).astype(np.float32) if cfg.sensor_noise_dn > 0 else None
@@ -108,7 +109,7 @@ class FrameRenderer:
         px = v2c @ np.vstack([q, np.ones(q.shape[1])])
         col0, row0 = int(math.floor(px[0].min())) - 2, int(math.floor(px[1].min())) - 2
         col1, row1 = int(math.ceil(px[0].max())) + 3, int(math.ceil(px[1].max())) + 3
-        src = c.mosaic(col0, row0, col1, row1)
+        src, col0, row0 = c.tile_mosaic(col0, row0, col1, row1)
         shift = np.array([[1.0, 0.0, col0], [0.0, 1.0, row0], [0.0, 0.0, 1.0]])
         m = v2i @ np.linalg.inv(v2c) @ shift
         return cv2.warpPerspective(src, m, self.size_ss, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=c.background)
@@ -168,18 +169,16 @@ class FrameRenderer:
             if k >= 2:
                 img = cv2.blur(img, (1, k))
         self._occlude(img, pose.t_s)
-        gain = self._light(pose.t_s) if cfg.light_variation > 0 else 1.0
-        out = img.astype(np.float32)
-        if self._vignette is not None or gain != 1.0:
-            out *= (gain * self._cast).astype(np.float32)
-            if self._vignette is not None:
-                out *= self._vignette
-        if self._noise_bank is not None:
-            rng = np.random.default_rng([self.seed, 31, index])
-            b, dy, dx = int(rng.integers(4)), int(rng.integers(16)), int(rng.integers(16))
-            h, w = img.shape[:2]
-            out += self._noise_bank[b, dy : dy + h, dx : dx + w] * (cfg.sensor_noise_dn / math.sqrt(max(gain, 0.2)))
-        img = np.clip(out, 0, 255).astype(np.uint8)
+        gain = self._light(pose.t_s) if self._shading is not None else 1.0
+        if self._shading is not None or self._noise_bank is not None:
+            out = img * self._shading * np.float32(gain) if self._shading is not None else img.astype(np.float32)
+            if self._noise_bank is not None:
+                rng = np.random.default_rng([self.seed, 31, index])
+                b, dy, dx = int(rng.integers(4)), int(rng.integers(16)), int(rng.integers(16))
+                h, w = img.shape[:2]
+                sigma = np.float32(cfg.sensor_noise_dn / math.sqrt(max(gain, 0.2)))
+                out += self._noise_bank[b, dy : dy + h, dx : dx + w] * sigma
+            img = np.clip(out, 0, 255, out=out).astype(np.uint8)
         if cfg.jpeg_quality > 0:
             ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(cfg.jpeg_quality)])
             if ok:

@@ -94,7 +94,7 @@ def plan_walk(venue: Venue, graph: VenueGraph, waypoints: list[str], cfg: SimCon
     n_passes = cfg.laps
     if cfg.duration_s > 0:
         per_pass_s = length / (cfg.speed_mps * cfg.turn_slowdown**0.5) + len(stops_one) * cfg.poi_stop_s + cfg.turnaround_s
-        n_passes = max(1, int(math.ceil((cfg.duration_s - cfg.stand_still_s) / per_pass_s)) + 1)
+        n_passes = max(1, int(math.ceil(1.3 * (cfg.duration_s - cfg.stand_still_s) / per_pass_s)) + 1)
     if closed:
         lap = line[1:]
         passes = (np.vstack([line] + [lap] * (n_passes - 1)),)

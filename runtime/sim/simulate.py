@@ -142,13 +142,23 @@ class Simulation:
         markers = [marker_print(lm) for lm in self.venue.landmarks]
         return FrameRenderer(canvas, markers, self.camera, cfg, self.seed, self.duration_s)
 
+    def frame_poses(self) -> list[FramePose]:
+        """The true phone pose at every nominal frame time (dropped ones included)."""
+        t = self.frame_t_s
+        p = self.track.at(t)
+        tl = self.timeline
+        phase = np.interp(t, tl.t_s, tl.phase)
+        speed = np.interp(t, tl.t_s, tl.speed_ratio) * self.config.speed_mps
+        cols = [t, p["x_m"], p["y_m"], p["yaw_rad"], p["pitch_rad"], p["roll_rad"], p["height_m"], phase, speed]
+        return [FramePose(*map(float, row)) for row in zip(*cols)]
+
     def frames(self) -> Iterator[FrameSample]:
         """The camera frames that were not dropped, rendered one at a time."""
         index = 0
-        for k, (t, dropped) in enumerate(zip(self.frame_t_s, self.frame_dropped)):
-            if dropped:
+        for k, pose in enumerate(self.frame_poses()):
+            if self.frame_dropped[k]:
                 continue
-            yield FrameSample(float(t), index, self.renderer.render(self.pose_at(float(t)), k))
+            yield FrameSample(pose.t_s, index, self.renderer.render(pose, k))
             index += 1
 
     def imu_samples(self) -> Iterator[ImuSample]:
