@@ -13,6 +13,7 @@ import math
 from collections.abc import Iterator
 from pathlib import Path
 
+from runtime.errors import RecordingError
 from runtime.recording import rows as R
 
 __all__ = ["Table", "read_tail_time"]
@@ -83,7 +84,11 @@ class Table:
         opt = [self.index[c] for c in self.optional if c in self.index]
         n_fields = len(self.columns)
         last_t = -math.inf
-        with open(self.path, "rb") as fh:
+        try:
+            fh = open(self.path, "rb")  # noqa: SIM115 - closed below
+        except OSError as exc:
+            raise RecordingError(f"cannot be read any more ({exc.strerror or exc})", where=str(self.path)) from exc
+        with fh:
             lines = R.iter_lines(fh, where=self.label)
             next(lines, None)  # header
             for line in lines:

@@ -45,6 +45,7 @@ VIDEO_FPS = 20.0  # [Hz] nominal rate stored in frames.avi (timing comes from fr
 _BUF_BYTES = 1 << 20  # [bytes] write buffer of the CSV files
 _PNG_WORKERS = 2  # threads encoding PNG frames (cv2.imencode releases the GIL)
 _PNG_PENDING = 32  # frames queued at most before add_frame waits (bounds memory)
+_OWN_FILES = {"meta.yaml", "imu.csv", "frames.csv", "truth.csv", "extra.csv", "frames", "frames.avi"}
 
 
 class RecordingWriter:
@@ -76,6 +77,7 @@ class RecordingWriter:
         self._png_level = int(png_compression)
         self._jpeg_quality = int(jpeg_quality)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale_staging(self.path)
         self.staging = self.path.parent / f".{self.path.name}.staging-{os.getpid()}-{secrets.token_hex(3)}"
         self.staging.mkdir()
         self._closed = False
@@ -222,6 +224,12 @@ class RecordingWriter:
         (self.staging / "extra.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
         self._extra_written = True
 
+    def write_text(self, name: str, text: str) -> None:
+        """Add a side file (e.g. the simulator's ``truth_steps.csv``) to the recording being written."""
+        if not name or "/" in name or "\\" in name or name.startswith(".") or name in _OWN_FILES:
+            raise RecordingError(f"side file name {name!r} must be a plain file name, not one of {sorted(_OWN_FILES)}")
+        atomic_write_text(self.staging / name, text)
+
     # ------------------------------------------------------------------ finish
 
     def _close_files(self) -> None:
@@ -273,3 +281,25 @@ def _write_png(dest: Path, img: np.ndarray, level: int) -> None:
         raise RecordingError("could not encode the frame as PNG", where=str(dest))
     with open(dest, "wb") as fh:
         fh.write(buf.tobytes())
+
+
+def _remove_stale_staging(dest: Path) -> None:
+    """Remove staging folders of ``dest`` left by writers that were killed (their process is gone)."""
+    for old in dest.parent.glob(f".{dest.name}.staging-*-*"):
+        try:
+            pid = int(old.name.rsplit("-", 2)[-2])
+        except ValueError:
+            continue
+        if pid == os.getpid() or _alive(pid):
+            continue
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

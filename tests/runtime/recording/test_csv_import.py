@@ -153,3 +153,33 @@ def test_cli_import_csv_text_and_json(tmp_path, capsys):
     assert "problem" in lines[0]
     assert main(["import", "csv", str(src), "--columns", "t_ns,ax", "--no-header", "--out", str(tmp_path / "x")]) == 2
     assert "bad column map" in capsys.readouterr().err
+
+
+def test_killed_import_never_leaves_a_half_written_recording(tmp_path):
+    """SIGKILL at some moment of an import: REC is either absent or complete, never partial."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    src = tmp_path / "big.csv"
+    rng = np.random.default_rng(9)
+    n = 120_000
+    t = 1_000_000_000 + np.arange(n) * 10_000_000
+    a = rng.normal(0, 1, (n, 3)) + (0, 0, 9.8)
+    src.write_text("".join(f"{ti},{x:.6f},{y:.6f},{z:.6f}\n" for ti, (x, y, z) in zip(t, a)))
+    out = tmp_path / "rec"
+    for delay_s in (0.3, 1.0):
+        proc = subprocess.Popen([sys.executable, "-m", "runtime.cli", "import", "csv", str(src), "--columns",
+                                 "t_ns,ax,ay,az", "--no-header", "--out", str(out), "--force"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay_s)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        if out.exists():
+            assert len(open_recording(out).imu_array()) == n
+    # a later import completes and clears the staging folders the killed ones left behind
+    import_csv(src, out, ["t_ns", "ax", "ay", "az"], header=False, overwrite=True)
+    assert len(open_recording(out).imu_array()) == n
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.csv", "rec"]

@@ -148,3 +148,29 @@ def test_gray_frames_are_stored_as_bgr(tmp_path):
         w.add_frame(0.0, np.full((8, 10), 77, np.uint8))
     (frame,) = open_recording(tmp_path / "rec").frames()
     assert frame.image.shape == (8, 10, 3) and int(frame.image[0, 0, 0]) == 77
+
+
+def test_side_files_and_their_names(tmp_path):
+    with RecordingWriter(tmp_path / "rec", META) as w:
+        w.add_imu(ImuSample(0.0, 0, 0, 9.8, 0, 0, 0))
+        w.write_text("truth_steps.csv", "t_s\n0.5\n")
+        for bad in ("imu.csv", "../x", ".hidden", ""):
+            with pytest.raises(RecordingError, match="plain file name"):
+                w.write_text(bad, "x")
+    assert (tmp_path / "rec" / "truth_steps.csv").read_text() == "t_s\n0.5\n"
+    assert open_recording(tmp_path / "rec").problems == []
+
+
+def test_stale_staging_of_a_killed_writer_is_removed(tmp_path):
+    import subprocess
+    import sys
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".rec.staging-{int(dead.stdout)}-abcdef"
+    stale.mkdir()
+    (stale / "imu.csv").write_text("t_s,ax\n")
+    unrelated = tmp_path / ".other.staging-1-abcdef"
+    unrelated.mkdir()
+    with RecordingWriter(tmp_path / "rec", META) as w:
+        w.add_imu(ImuSample(0.0, 0, 0, 9.8, 0, 0, 0))
+    assert not stale.exists() and unrelated.exists()

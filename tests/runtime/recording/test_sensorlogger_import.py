@@ -24,12 +24,13 @@ def motion(t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lin + grav, grav, gyro
 
 
-def _sensor_csv(t_s: np.ndarray, xyz: np.ndarray, with_elapsed: bool = True) -> str:
-    lines = ["time,seconds_elapsed,z,y,x" if with_elapsed else "time,z,y,x"]
+def _sensor_csv(t_s: np.ndarray, xyz: np.ndarray, clock: str = "both") -> str:
+    lines = {"both": "time,seconds_elapsed,z,y,x", "time": "time,z,y,x", "elapsed": "seconds_elapsed,z,y,x"}[clock]
+    lines = [lines]
     for t, (x, y, z) in zip(t_s, xyz):
-        ns = EPOCH_NS + int(round(t * 1e9))
-        el = f"{t:.9f}," if with_elapsed else ""
-        lines.append(f"{ns},{el}{z:.9g},{y:.9g},{x:.9g}")
+        ns = f"{EPOCH_NS + int(round(t * 1e9))}," if clock != "elapsed" else ""
+        el = f"{t + 12.5:.9f}," if clock != "time" else ""
+        lines.append(f"{ns}{el}{z:.9g},{y:.9g},{x:.9g}")
     return "\n".join(lines) + "\n"
 
 
@@ -40,20 +41,20 @@ def _metadata(platform: str) -> str:
             "\"Accelerometer|Gyroscope\",10\n")
 
 
-def _export(platform: str, *, variant: str, n: int = 300, seed: int = 5) -> dict[str, str]:
+def _export(platform: str, *, variant: str, n: int = 300, seed: int = 5, clock: str = "both") -> dict[str, str]:
     rng = np.random.default_rng(seed)
     t_acc = np.arange(n) * 0.01 + rng.uniform(-0.001, 0.001, n)
     t_acc[0] = 0.0  # the recording's clock starts at the first accelerometer sample
     t_gyr = np.arange(-2, n + 2) * 0.01 + 0.004
     total, grav, _ = motion(t_acc)
     _, grav_g, gyro = motion(t_gyr)
-    files = {"Metadata.csv": _metadata(platform), "Gyroscope.csv": _sensor_csv(t_gyr, gyro)}
+    files = {"Metadata.csv": _metadata(platform), "Gyroscope.csv": _sensor_csv(t_gyr, gyro, clock)}
     ios = (lambda a: a / -G0) if platform == "ios" else (lambda a: a)
     if variant == "total":
-        files["TotalAcceleration.csv"] = _sensor_csv(t_acc, ios(total))
+        files["TotalAcceleration.csv"] = _sensor_csv(t_acc, ios(total), clock)
     else:
-        files["Accelerometer.csv"] = _sensor_csv(t_acc, ios(total - grav))
-        files["Gravity.csv"] = _sensor_csv(t_gyr, ios(grav_g))
+        files["Accelerometer.csv"] = _sensor_csv(t_acc, ios(total - grav), clock)
+        files["Gravity.csv"] = _sensor_csv(t_gyr, ios(grav_g), clock)
     files["Orientation.csv"] = "time,seconds_elapsed,qz,qy,qx,qw,roll,pitch,yaw\n"
     return files
 
@@ -100,6 +101,27 @@ def test_accelerometer_plus_gravity_variant(tmp_path, platform):
         (src / name).write_text(text)
     import_sensorlogger(src, tmp_path / "rec")
     _check(tmp_path / "rec", 300, platform)
+
+
+@pytest.mark.parametrize("clock", ["time", "elapsed"])
+def test_either_time_column_alone(tmp_path, clock):
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in _export("android", variant="lin+grav", clock=clock).items():
+        (src / name).write_text(text)
+    import_sensorlogger(src, tmp_path / "rec")
+    _check(tmp_path / "rec", 300, "android")
+
+
+def test_mixed_time_columns_use_seconds_elapsed(tmp_path):
+    src = tmp_path / "export"
+    src.mkdir()
+    files = _export("android", variant="total")
+    files["Gyroscope.csv"] = _export("android", variant="total", clock="elapsed")["Gyroscope.csv"]
+    for name, text in files.items():
+        (src / name).write_text(text)
+    import_sensorlogger(src, tmp_path / "rec")
+    _check(tmp_path / "rec", 300, "android")
 
 
 def test_platform_guessed_without_metadata(tmp_path):
