@@ -79,3 +79,13 @@ def test_demo_museum_route_length_matches_the_geometry():
     r = g.route("entrance", "Cafe")
     assert r.length_m == pytest.approx(10.0 + 15.0 + 11.0)  # straight tapes along the plan
     assert g.route_polyline(r).length == pytest.approx(r.length_m)
+
+
+def test_the_complete_example_in_venues_readme_is_valid(tmp_path: Path):
+    text = (VENUES_DIR / "README.md").read_text()
+    example = text.split("```yaml\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "venue.yaml").write_text(example)
+    venue, problems = check_venue(tmp_path)
+    assert venue is not None and venue.id == "small-gallery" and [str(p) for p in problems] == []
+    assert {e.id for e in venue.edges if not e.bidirectional} == {"to_back"}
+    assert VenueGraph(venue).route("door", "statue").length_m == pytest.approx(17.0)
