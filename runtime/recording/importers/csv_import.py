@@ -150,6 +150,32 @@ class _Rows:
                          {k: np.asarray(v, dtype=float) for k, v in self.extra.items()})
 
 
+def _read_data(lines, src: Path, cmap: ColumnMap, expected: int | None, delimiter: str, rate_hz: float | None,
+               drops: R.DropCounter) -> _Rows:
+    """Parse the data lines into valid rows, counting the dropped ones."""
+    rows = _Rows(cmap)
+    k = -1  # data row number, for times from the rate
+    for line in lines:
+        if line.binary:
+            drops.drop(R.BINARY, line.number)
+            k += 1
+            continue
+        if not line.text.strip():
+            continue
+        k += 1
+        fields = line.text.split(delimiter)
+        if expected is None:
+            expected = len(fields)
+        if cmap.width > expected:
+            raise RecordingError(f"the column map names {cmap.width} columns but the file has {expected}",
+                                 where=f"{src}:{line.number}", hint="check --columns against the file")
+        if len(fields) != expected:
+            drops.drop(R.TRUNCATED if line.last_unterminated else R.FIELD_COUNT, line.number)
+            continue
+        rows.add(line, fields, k, rate_hz, drops)
+    return rows
+
+
 def _map_and_width(lines, src: Path, columns: list[str] | None, header: bool, delimiter: str,
                    keep: tuple[str, ...] | list[str]) -> tuple[ColumnMap, int | None]:
     """Consume the header (if any); the column map and the header's field count (None without header)."""
@@ -203,26 +229,7 @@ def read_csv_arrays(
         cmap, expected = _map_and_width(lines, src, columns, header, delimiter, keep)
         if cmap.time is None and rate_hz is None:
             raise UsageError("the column map has no time column (t_ns, t_ms or t_s): give the rate with --rate HZ")
-        rows = _Rows(cmap)
-        k = -1  # data row number, for times from the rate
-        for line in lines:
-            if line.binary:
-                drops.drop(R.BINARY, line.number)
-                k += 1
-                continue
-            if not line.text.strip():
-                continue
-            k += 1
-            fields = line.text.split(delimiter)
-            if expected is None:
-                expected = len(fields)
-            if cmap.width > expected:
-                raise RecordingError(f"the column map names {cmap.width} columns but the file has {expected}",
-                                     where=f"{src}:{line.number}", hint="check --columns against the file")
-            if len(fields) != expected:
-                drops.drop(R.TRUNCATED if line.last_unterminated else R.FIELD_COUNT, line.number)
-                continue
-            rows.add(line, fields, k, rate_hz, drops)
+        rows = _read_data(lines, src, cmap, expected, delimiter, rate_hz, drops)
     data = rows.arrays(cmap.time[1] if cmap.time else 1.0)
     if drops.message():
         data.problems.append(drops.message())

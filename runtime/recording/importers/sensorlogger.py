@@ -93,6 +93,17 @@ def _platform(meta: dict[str, str], acc: np.ndarray, notes: list[str]) -> str:
     return guess
 
 
+def _android_acc(acc: np.ndarray, keep: np.ndarray, meta: dict[str, str], notes: list[str]
+                 ) -> tuple[np.ndarray, str]:
+    """Acceleration in the Android convention, and the platform it came from."""
+    platform = _platform(meta, acc[keep], notes)
+    standardised = meta.get("standardisation", meta.get("standardised", "")).lower() in ("true", "yes", "1")
+    if platform == "ios" and not standardised:
+        notes.append("iOS export: acceleration converted from g (iOS sign) to m/s^2 (Android sign)")
+        return -G0 * acc, platform
+    return acc, platform
+
+
 def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
     """Read the IMU part of an opened export (an :class:`ExportSource`); ``notes`` collects remarks."""
     meta = _metadata(ex)
@@ -122,12 +133,7 @@ def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
     t_s = _times(acc_t, clock, t0)
     keep, aligned = align(t_s, {k: (_times(v, clock, t0), v.xyz()) for k, v in others.items()},
                           trim={"gravity", "gyro"})
-    acc = acc_t.xyz() + (aligned["gravity"] if "gravity" in aligned else 0.0)
-    platform = _platform(meta, acc[keep], notes)
-    standardised = meta.get("standardisation", meta.get("standardised", "")).lower() in ("true", "yes", "1")
-    if platform == "ios" and not standardised:
-        acc = -G0 * acc
-        notes.append("iOS export: acceleration converted from g (iOS sign) to m/s^2 (Android sign)")
+    acc, platform = _android_acc(acc_t.xyz() + aligned.get("gravity", 0.0), keep, meta, notes)
     if not keep.all():
         notes.append(f"{int(np.count_nonzero(~keep))} accelerometer samples outside the gyroscope/gravity "
                      "time span trimmed")
