@@ -73,9 +73,10 @@ class ActivityClassifier:
         n = len(self._buf)
         if n < 2:
             return 0.0
-        s = self._sums
-        var = sum(s[3 + i] / n - (s[i] / n) ** 2 for i in range(3))
-        return math.sqrt(max(var, 0.0))
+        sx, sy, sz, sxx, syy, szz = self._sums
+        mx, my, mz = sx / n, sy / n, sz / n
+        var = sxx / n - mx * mx + syy / n - my * my + szz / n - mz * mz
+        return math.sqrt(var) if var > 0.0 else 0.0
 
     def reset_window(self) -> None:
         """Forget the window (after a gap in the stream); the current state is kept."""

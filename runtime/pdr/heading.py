@@ -10,7 +10,10 @@ Projecting on gravity makes the yaw rate independent of how the phone is tilted.
 is the mean gyro reading while the user stands still (paper V-B): a still period of at least
 ``min_still_s`` replaces the bias with the mean of that period (a running mean over it, so a
 longer stop gives a better estimate). Samples join the mean ``guard_s`` late, and only if the
-user is still still then, because the activity classifier recognises walking about a second late. Samples with NaN gyro values add nothing; a gap longer than
+user is still still then, because the activity classifier recognises walking about a second late.
+When the bias changes, the heading integrated since the still period began is recomputed with the
+new bias (the raw integral is kept), so the seconds before the estimate was ready do not leave a
+heading error behind. Samples with NaN gyro values add nothing; a gap longer than
 ``max_gap_s`` is not integrated (the rotation during it is unknown; vision or a marker corrects it).
 """
 
@@ -44,6 +47,7 @@ class HeadingIntegrator:
         self.bias_updates = 0
         self.guard_s = float(guard_s)
         self._guard: deque[tuple[float, float, float, float]] = deque()
+        self._raw_rad = self._applied_rad = self._still_dt_s = 0.0  # over the current still period
 
     def update(self, t_s: float, gx: float, gy: float, gz: float, up: tuple[float, float, float],
                dt_s: float, still: bool) -> None:
@@ -51,28 +55,38 @@ class HeadingIntegrator:
         if math.isnan(gx) or math.isnan(gy) or math.isnan(gz):
             self.yaw_rate_radps = 0.0
             return
-        self._track_still(t_s, gx, gy, gz, still)
+        updated = self._track_still(t_s, gx, gy, gz, still)
         bx, by, bz = self.bias
         ux, uy, uz = up
         self.yaw_rate_radps = (gx - bx) * ux + (gy - by) * uy + (gz - bz) * uz
         step = self.yaw_rate_radps * dt_s
+        if still:
+            self._raw_rad += (gx * ux + gy * uy + gz * uz) * dt_s
+            self._applied_rad += step
+            self._still_dt_s += dt_s
+        if updated:  # re-integrate the whole still period with the new bias
+            desired = self._raw_rad - (bx * ux + by * uy + bz * uz) * self._still_dt_s
+            step += desired - self._applied_rad
+            self._applied_rad = desired
         self.heading_rad += step
         self._pending_rad += step
 
-    def _track_still(self, t_s: float, gx: float, gy: float, gz: float, still: bool) -> None:
+    def _track_still(self, t_s: float, gx: float, gy: float, gz: float, still: bool) -> bool:
+        """Collect still samples; True when the bias was just re-estimated."""
         if not still:
             self._still_t0 = None
             self._still_n = 0
             self._still_sum = [0.0, 0.0, 0.0]
             self._guard.clear()
-            return
+            return False
         if self._still_t0 is None:
             self._still_t0 = t_s
+            self._raw_rad = self._applied_rad = self._still_dt_s = 0.0
         # a sample joins the mean only once it is guard_s old and the user is still still: the
         # activity classifier notices walking ~1 s late, and a turn in that second is no bias
         self._guard.append((t_s, gx, gy, gz))
         if self._guard[0][0] > t_s - self.guard_s:
-            return
+            return False
         _, hx, hy, hz = self._guard.popleft()
         s = self._still_sum
         s[0] += hx; s[1] += hy; s[2] += hz  # noqa: E702
@@ -81,6 +95,8 @@ class HeadingIntegrator:
             n = self._still_n
             self.bias = (s[0] / n, s[1] / n, s[2] / n)
             self.bias_updates += 1
+            return True
+        return False
 
     def bias_along(self, up: tuple[float, float, float]) -> float:
         """The bias projected on "up": the yaw-rate bias [rad/s]."""

@@ -67,7 +67,7 @@ class StepConfig:
     """
 
     smooth_hz: float = 3.0
-    extremes_hz: float = 12.0
+    extremes_hz: float = 20.0
     prior_amp_mps2: float = 3.0
     prior_period_s: float = 0.55
     min_amp_mps2: float = 0.8

@@ -1,0 +1,169 @@
+"""A small typed wrapper around filterpy's ``ExtendedKalmanFilter``: nonlinear predict, wrapped
+angle residuals, a Mahalanobis gate that counts what it rejects.
+
+Predict: the caller evaluates the motion model (:mod:`runtime.fusion.models`) and passes
+``f(x)``, its Jacobian ``F`` and ``Q``; filterpy then does ``P = F P F^T + Q``.
+
+Update with measurement ``z``, model ``h``, Jacobian ``H`` and noise ``R``::
+
+    y  = z - h(x)              (angle components wrapped to [-pi, pi))
+    S  = H P H^T + R
+    d2 = y^T S^-1 y            (squared Mahalanobis distance)
+
+The update is refused when ``d2`` exceeds the chi-square quantile ``GATE_CHI2[dim z]`` (99.7 %, the
+1-D "3 sigma") or ``z`` is not finite; otherwise filterpy applies it (Joseph form). ``stats`` counts
+``used``, ``gated`` and ``invalid`` per measurement kind. After ``relock_after`` gated updates of
+the same kind in a row, the state is too sure of itself for a measurement that keeps agreeing with
+itself (e.g. the tape after a long camera gap): the covariance is inflated along ``H`` by the
+residual so the next one gets through (kinds with ``relock_after=0`` never relock, e.g. markers,
+so that a wrongly surveyed marker cannot drag the track away).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from runtime.fusion.models import DIM, IG, wrap_angle
+
+__all__ = ["GATE_CHI2", "Ekf", "UpdateResult"]
+
+#: chi-square 99.7 % quantiles by degrees of freedom [-]
+GATE_CHI2 = {1: 8.81, 2: 11.62, 3: 14.16}
+
+
+class _Filter(ExtendedKalmanFilter):
+    """filterpy EKF whose ``predict_x`` takes the already propagated state as ``u``."""
+
+    def predict_x(self, u: np.ndarray = 0) -> None:  # type: ignore[override]
+        self.x = u
+
+
+class UpdateResult:
+    """Outcome of one update: accepted or not, and its squared Mahalanobis distance."""
+
+    __slots__ = ("accepted", "d2", "reason")
+
+    def __init__(self, accepted: bool, d2: float, reason: str) -> None:
+        self.accepted, self.d2, self.reason = accepted, d2, reason
+
+    def __bool__(self) -> bool:
+        return self.accepted
+
+
+class Ekf:
+    """The tracker's filter: state ``x`` (5,), covariance ``P`` (5, 5).
+
+    Args:
+        x0: initial state; P0: initial covariance.
+        gate_scale: multiplies every chi-square threshold (1 = 99.7 %).
+    """
+
+    def __init__(self, x0: Sequence[float], P0: np.ndarray, gate_scale: float = 1.0) -> None:
+        self._kf = _Filter(dim_x=DIM, dim_z=1)
+        self._kf.x = np.asarray(x0, dtype=float).copy()
+        self._kf.P = np.asarray(P0, dtype=float).copy()
+        self.gate_scale = float(gate_scale)
+        self.stats: dict[str, dict[str, int]] = {}
+        self._streak: dict[str, int] = {}
+
+    @property
+    def x(self) -> np.ndarray:
+        """State estimate (a view; do not modify)."""
+        return self._kf.x
+
+    @property
+    def P(self) -> np.ndarray:
+        """State covariance."""
+        return self._kf.P
+
+    def set_state(self, x: np.ndarray, P: np.ndarray | None = None) -> None:
+        """Overwrite the state (and covariance), e.g. for a re-initialisation."""
+        self._kf.x = np.asarray(x, dtype=float).copy()
+        if P is not None:
+            self._kf.P = np.asarray(P, dtype=float).copy()
+
+    def predict(self, x_next: np.ndarray, F: np.ndarray, Q: np.ndarray) -> None:
+        """Propagate: ``x = x_next`` (= f(x)), ``P = F P F^T + Q``."""
+        kf = self._kf
+        kf.F = F
+        kf.Q = Q
+        kf.predict(u=x_next)
+
+    def shift(self, index: int, delta: float, variance: float) -> None:
+        """Predict with ``F = I``: add ``delta`` to one state and ``variance`` to its diagonal.
+
+        The same as :meth:`predict` with ``f(x) = x + delta e_i``, ``F = I``, ``Q = variance e_i e_i^T``
+        without the two 5x5 products (it runs at every camera frame).
+        """
+        self._kf.x[index] += delta
+        self._kf.P[index, index] += variance
+
+    def _count(self, kind: str, what: str) -> None:
+        self.stats.setdefault(kind, {"used": 0, "gated": 0, "invalid": 0})[what] += 1
+
+    def update(self, kind: str, z: Sequence[float], hx: np.ndarray, H: np.ndarray, R: np.ndarray,
+               angles: Sequence[int] = (), relock_after: int = 0) -> UpdateResult:
+        """Gate and apply one measurement.
+
+        Args:
+            kind: name for the statistics ("heading", "cross_track", "marker", ...).
+            z: measurement; hx: h(x) at the current state; H: its Jacobian; R: noise covariance.
+            angles: indices of z that are angles (their residual is wrapped).
+            relock_after: gated updates in a row after which the covariance is inflated (0: never).
+        """
+        z = np.asarray(z, dtype=float)
+        R = np.atleast_2d(np.asarray(R, dtype=float))
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(R))):
+            self._count(kind, "invalid")
+            return UpdateResult(False, math.nan, "invalid")
+        y = z - hx
+        for i in angles:
+            y[i] = wrap_angle(y[i])
+        P = self._kf.P
+        S = H @ P @ H.T + R
+        if len(y) == 1:
+            s00 = float(S[0, 0])
+            d2 = float(y[0] * y[0] / s00) if s00 > 0.0 else math.inf
+        else:
+            try:
+                d2 = float(y @ np.linalg.solve(S, y))
+            except np.linalg.LinAlgError:
+                d2 = math.inf
+        if not math.isfinite(d2):
+            self._count(kind, "invalid")
+            return UpdateResult(False, math.nan, "singular")
+        if d2 > GATE_CHI2.get(len(z), 16.0) * self.gate_scale:
+            self._count(kind, "gated")
+            streak = self._streak.get(kind, 0) + 1
+            self._streak[kind] = streak
+            if relock_after and streak >= relock_after:
+                self._inflate(H, y)
+                self._streak[kind] = 0
+            return UpdateResult(False, d2, "gated")
+        self._streak[kind] = 0
+        self._apply(z, y, H, R)
+        self._count(kind, "used")
+        return UpdateResult(True, d2, "used")
+
+    def _apply(self, z: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
+        kf = self._kf
+        x_old, P_old = kf.x.copy(), kf.P.copy()
+        # filterpy computes y = residual(z, Hx(x)); hand it the residual already wrapped
+        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: z - y, R=R)
+        kf.P = 0.5 * (kf.P + kf.P.T)
+        if not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
+            kf.x, kf.P = x_old, P_old  # numerical trouble: keep the prior rather than NaN
+            return
+        kf.x[IG] = wrap_angle(kf.x[IG])
+
+    def _inflate(self, H: np.ndarray, y: np.ndarray) -> None:
+        """Add the residual's size as variance to the states this measurement sees."""
+        for row, resid in zip(H, y):
+            norm2 = float(row @ row)
+            if norm2 > 0.0:
+                u = row / math.sqrt(norm2)
+                self._kf.P += np.outer(u, u) * (resid * resid / norm2)

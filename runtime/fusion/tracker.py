@@ -1,0 +1,294 @@
+"""The fused tracker: PDR predictions, vision and marker updates of the 5-state EKF (paper VI).
+
+Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the equations):
+
+* ``on_imu``: the PDR stage integrates the gyro; at a detected step the filter first applies the
+  heading change integrated so far, then the step prediction, then (fused mode) the optical-flow
+  displacement summed over that step as a measurement of ``s``. A switch to "still" zeroes ``s``.
+* ``on_tape``: a heading prediction up to the frame time, then the vision heading made absolute
+  with the tape the user is matched to (``z = theta_left - alpha``), then the lateral offset as a
+  cross-track constraint to the tape centreline. ``theta_left`` is the tape bearing (from->to) or
+  that plus pi when the edge's colors are the venue's swapped (the direction along which the LEFT
+  color is on the left, which is what the camera's angle refers to).
+* ``on_flow``: accumulates the phone's forward floor displacement until the next step.
+* ``on_marker``: position + heading with the fix's covariance (floored).
+* ``on_junction``: the crossing point of an identified junction, seen at a floor offset.
+
+Modes: ``"fused"`` uses everything; ``"pdr"`` is the same filter fed only by the IMU (the
+paper's baseline); ``"quantized"`` replaces vision by what the paper's CNN gives (Fig. 10): the
+tape direction as walked and a left/right-of-the-tape tag (a cross-track of +-``quantized_side_m``),
+both with coarse noise, and no flow, no markers, no junctions.
+
+Updates pass a Mahalanobis gate (:class:`runtime.fusion.ekf.Ekf`), counted in ``stats``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from runtime.fusion import models as m
+from runtime.fusion.config import TrackerConfig
+from runtime.fusion.ekf import Ekf
+from runtime.pdr import Pdr, PdrConfig
+from runtime.values import (ActivityChange, FlowObservation, ImuSample, JunctionObservation, MarkerFix, Pose,
+                            StepEvent, TapeObservation)
+from runtime.venue.graph import TapePosition
+from runtime.venue.model import Venue
+
+__all__ = ["MODES", "Tracker", "left_color_flipped"]
+
+MODES = ("fused", "pdr", "quantized")
+MAX_FLOW_STEP_S = 1.2  # [s] longest step period over which summed flow still measures one step
+
+
+def left_color_flipped(venue: Venue | None, edge_id: str) -> bool:
+    """True when walking ``edge_id`` from->to puts the venue's RIGHT tape color on the left."""
+    if venue is None:
+        return False
+    try:
+        edge = venue.edge(edge_id)
+    except KeyError:
+        return False
+    left, right = venue.edge_colors(edge)
+    return (left, right) == (venue.tape.right_color, venue.tape.left_color) and left != right
+
+
+class Tracker:
+    """The 5-state EKF fed by the PDR stage and the vision observations.
+
+    Args:
+        config: noise, prior and gate parameters.
+        x_m, y_m, heading_rad: the known start pose (paper: "initial position and heading are
+            supposed known").
+        mode: "fused", "pdr" or "quantized".
+        venue: the venue, to read edge color overrides (None: every edge has the default colors).
+        pdr_config: parameters of the PDR stage.
+        t_s: time of the start pose [s].
+    """
+
+    def __init__(self, config: TrackerConfig | None = None, x_m: float = 0.0, y_m: float = 0.0,
+                 heading_rad: float = 0.0, mode: str = "fused", *, venue: Venue | None = None,
+                 pdr_config: PdrConfig | None = None, t_s: float = 0.0) -> None:
+        if mode not in MODES:
+            raise ValueError(f"unknown tracker mode {mode!r}; use one of {', '.join(MODES)}")
+        self.config = cfg = config or TrackerConfig()
+        self.mode = mode
+        self.venue = venue
+        self.pdr = Pdr(pdr_config)
+        x0 = [x_m, y_m, 0.0, m.wrap_angle(heading_rad), cfg.beta0_m]
+        P0 = np.diag([cfg.sigma_pos0_m**2, cfg.sigma_pos0_m**2, cfg.sigma_step_m**2,
+                      cfg.sigma_heading0_rad**2, cfg.sigma_beta0_m**2])
+        self.ekf = Ekf(x0, P0, cfg.gate_scale)
+        self.t_s = float(t_s)
+        self.steps = 0
+        self.step_times: list[float] = []  # [s] detected step events (the paper's checkpoints)
+        self._t_heading = float(t_s)
+        self._turn_rad = 0.0
+        self._flow_m = self._flow_dt_s = 0.0
+        self._flow_n = 0
+        self._last_tape_t = -math.inf
+        self._t_step = -math.inf  # [s] time of the last step event
+        self._period_s = 0.55  # [s] step period used to extrapolate between steps
+
+    # ------------------------------------------------------------------ read-outs
+
+    @property
+    def stats(self) -> dict[str, dict[str, int]]:
+        """Updates used / gated / invalid per measurement kind, plus the PDR's counts."""
+        out = {k: dict(v) for k, v in self.ekf.stats.items()}
+        out["pdr"] = {"steps": self.steps, "dropped": self.pdr.dropped, "gaps": self.pdr.gaps}
+        return out
+
+    def lead_fraction(self, t_s: float) -> float:
+        """How far into the next step the phone is at ``t_s``: elapsed / step period, in [0, 1].
+
+        0 at a step event; 0 again once a step is overdue by a quarter period (the user stopped).
+        """
+        elapsed = t_s - self._t_step
+        if not (elapsed > 0.0) or elapsed > 1.25 * self._period_s:
+            return 0.0
+        return min(elapsed / self._period_s, 1.0)
+
+    def pose(self) -> Pose:
+        """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance."""
+        x, P = self.ekf.x, self.ekf.P
+        k = self.lead_fraction(self.t_s)
+        if k > 0.0:
+            J = np.eye(m.DIM)
+            J[:2] = m.H_lead(x, k)
+            pos, P = m.lead_point(x, k), J @ P @ J.T
+        else:
+            pos = x[:2]
+        return Pose(t_s=self.t_s, x_m=float(pos[0]), y_m=float(pos[1]), step_m=float(x[m.IS]),
+                    heading_rad=float(m.wrap_angle(x[m.IG])), beta_m=float(x[m.IB]),
+                    cov=tuple(float(v) for v in P.ravel()), source=self.mode)
+
+    # ------------------------------------------------------------------ prediction
+
+    def _advance_heading(self, t_s: float) -> None:
+        """Apply the gyro's heading change since the last prediction, with its random-walk noise."""
+        dg = self.pdr.pop_heading_change_rad()
+        dt = t_s - self._t_heading
+        if dt > 0.0:
+            self._t_heading = t_s
+        else:
+            dt = 0.0
+        self._turn_rad += dg
+        self.ekf.shift(m.IG, dg, self.config.q_heading_rad2ps * dt)
+
+    def on_imu(self, sample: ImuSample) -> Pose | None:
+        """Feed one IMU sample; returns the pose when a step (or a stop) changed the state."""
+        changed = False
+        for ev in self.pdr.update(sample):
+            if isinstance(ev, StepEvent):
+                self._on_step(ev)
+                changed = True
+            elif isinstance(ev, ActivityChange) and not ev.walking:
+                x_next, F = m.stop_motion(self.ekf.x)
+                self.ekf.predict(x_next, F, np.zeros((m.DIM, m.DIM)))
+                self._reset_flow()
+                changed = True
+        if sample.t_s > self.t_s:
+            self.t_s = sample.t_s
+        return self.pose() if changed else None
+
+    def _on_step(self, ev: StepEvent) -> None:
+        cfg = self.config
+        self._advance_heading(ev.t_s)
+        turn, self._turn_rad = self._turn_rad, 0.0
+        x_next, F = m.step_motion(self.ekf.x, 0.0, ev.u2, turn)
+        sigma_g = cfg.sigma_step_heading_rad
+        Q = m.step_noise(x_next, turn, cfg.sigma_step_m, sigma_g, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
+        self.ekf.predict(x_next, F, Q)
+        self.steps += 1
+        self.step_times.append(ev.t_s)
+        self._t_step = ev.t_s
+        if math.isfinite(ev.period_s) and ev.period_s <= MAX_FLOW_STEP_S:
+            self._period_s = max(ev.period_s, 0.25)
+        if self.mode == "fused":
+            self._flow_update(ev)
+        self._reset_flow()
+
+    # ------------------------------------------------------------------ flow
+
+    def _reset_flow(self) -> None:
+        self._flow_m = self._flow_dt_s = 0.0
+        self._flow_n = 0
+
+    def on_flow(self, obs: FlowObservation) -> None:
+        """Accumulate the optical-flow displacement until the next step (fused mode only)."""
+        if self.mode != "fused":
+            return
+        if not obs.valid or not (math.isfinite(obs.fwd_m) and math.isfinite(obs.dt_s)) or obs.dt_s <= 0.0:
+            self.ekf._count("flow", "invalid")
+            return
+        self._flow_m += obs.fwd_m
+        self._flow_dt_s += obs.dt_s
+        self._flow_n += 1
+
+    def _flow_update(self, ev: StepEvent) -> None:
+        cfg = self.config
+        period = ev.period_s
+        if not (math.isfinite(period) and 0.0 < period <= MAX_FLOW_STEP_S) or self._flow_n == 0:
+            return
+        covered = min(self._flow_dt_s, period)
+        if covered < cfg.min_flow_coverage * period:
+            return
+        z = self._flow_m * period / max(self._flow_dt_s, covered)
+        var = self._flow_n * cfg.sigma_flow_frame_m**2 + (cfg.flow_scale_sigma * z) ** 2
+        x = self.ekf.x
+        self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
+
+    # ------------------------------------------------------------------ vision
+
+    def on_tape(self, obs: TapeObservation, tape: TapePosition | None, flipped: bool | None = None) -> Pose | None:
+        """A tape observation with the tape reference it belongs to; returns the pose if updated.
+
+        Args:
+            obs: the camera's tape observation.
+            tape: the tape position the user is matched to (None: no association, ignored).
+            flipped: override of the color-order test (None: read it from the venue).
+        """
+        cfg = self.config
+        if self.mode == "pdr" or tape is None or not obs.visible or not math.isfinite(obs.angle_rad):
+            return None
+        if obs.t_s - self._last_tape_t < cfg.tape_update_period_s:
+            return None
+        self._last_tape_t = obs.t_s
+        self._advance_heading(obs.t_s)
+        self.t_s = max(self.t_s, obs.t_s)
+        if flipped is None:
+            flipped = left_color_flipped(self.venue, tape.edge_id)
+        theta = tape.bearing_rad + (math.pi if flipped else 0.0)
+        if self.mode == "quantized":
+            self._quantized_update(obs, tape, theta)
+        else:
+            self._tape_update(obs, tape, theta)
+        return self.pose()
+
+    def _tape_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
+        cfg = self.config
+        x = self.ekf.x
+        z_g = m.wrap_angle(theta - obs.angle_rad)
+        sigma = cfg.sigma_vision_heading_rad
+        if not obs.order_resolved:  # one color seen: the direction may be flipped, take the nearer
+            if abs(m.wrap_angle(z_g + math.pi - x[m.IG])) < abs(m.wrap_angle(z_g - x[m.IG])):
+                z_g = m.wrap_angle(z_g + math.pi)
+            sigma *= cfg.unresolved_heading_factor
+        self.ekf.update("heading", [z_g], m.h_heading(x), m.H_heading(x), [[sigma**2]], angles=(0,),
+                        relock_after=cfg.relock_tape_after)
+        if not math.isfinite(obs.offset_m):
+            return
+        x = self.ekf.x
+        sign = 1.0 if math.cos(theta - z_g) >= 0.0 else -1.0
+        args = (tape.x_m, tape.y_m, theta, sign, self.lead_fraction(obs.t_s))
+        self.ekf.update("cross_track", [obs.offset_m], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
+                        [[cfg.sigma_offset_m**2]], relock_after=cfg.relock_tape_after)
+
+    def _quantized_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
+        cfg = self.config
+        x = self.ekf.x
+        along = math.cos(obs.angle_rad) >= 0.0  # walking with the left-color direction or against it
+        z_g = m.wrap_angle(theta if along else theta + math.pi)
+        self.ekf.update("quantized_heading", [z_g], m.h_heading(x), m.H_heading(x),
+                        [[cfg.sigma_quantized_heading_rad**2]], angles=(0,), relock_after=cfg.relock_tape_after)
+        if not math.isfinite(obs.offset_m) or obs.offset_m == 0.0:
+            return
+        x = self.ekf.x
+        z = math.copysign(cfg.quantized_side_m, obs.offset_m)
+        args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_fraction(obs.t_s))
+        self.ekf.update("quantized_side", [z], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
+                        [[cfg.sigma_quantized_side_m**2]], relock_after=cfg.relock_tape_after)
+
+    def on_marker(self, fix: MarkerFix) -> Pose | None:
+        """A marker fix (position + heading with covariance); returns the pose if accepted."""
+        if self.mode != "fused":
+            return None
+        cfg = self.config
+        self._advance_heading(fix.t_s)
+        self.t_s = max(self.t_s, fix.t_s)
+        R = np.array(fix.cov, dtype=float).reshape(3, 3) if len(fix.cov) == 9 else np.full((3, 3), np.nan)
+        floors = (cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_rad**2)
+        for i, f in enumerate(floors):
+            R[i, i] = max(R[i, i], f) if math.isfinite(R[i, i]) else R[i, i]
+        x, k = self.ekf.x, self.lead_fraction(fix.t_s)
+        if math.isfinite(fix.heading_rad) and np.all(np.isfinite(R)):
+            res = self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, k), m.H_pose(x, k), R,
+                                  angles=(2,))
+        else:  # a fix without a usable heading still fixes the position
+            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, k), m.H_position(x, k), R[:2, :2])
+        return self.pose() if res else None
+
+    def on_junction(self, obs: JunctionObservation, node_xy: tuple[float, float] | None) -> Pose | None:
+        """A junction/corner seen in the image, once identified as the node at ``node_xy``."""
+        if self.mode != "fused" or node_xy is None:
+            return None
+        self._advance_heading(obs.t_s)
+        self.t_s = max(self.t_s, obs.t_s)
+        x, k = self.ekf.x, self.lead_fraction(obs.t_s)
+        var = self.config.sigma_junction_m**2
+        res = self.ekf.update("junction", list(node_xy), m.h_junction(x, obs.fwd_m, obs.right_m, k),
+                              m.H_junction(x, obs.fwd_m, obs.right_m, k), np.diag([var, var]))
+        return self.pose() if res else None

@@ -1,0 +1,159 @@
+"""The fused tracker on seeded synthetic walks: accuracy, beta, gating, faults, modes, color order."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fusion_synth import run_tracker, synth_path_walk
+
+from runtime.fusion import Tracker, TrackerConfig, left_color_flipped
+from runtime.fusion.accuracy import score_track
+from runtime.values import ImuSample, MarkerFix
+from runtime.venue.model import Edge, Node, Venue
+
+SQUARE = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0), (0.0, 0.0)]
+TWO_LAPS = SQUARE + SQUARE[1:]
+NOISY = dict(bias=(0.001, -0.001, 0.002), bias_drift_radps=3e-5, acc_noise=0.05, gyro_noise=0.003,
+             heading_noise_rad=0.05, offset_noise_m=0.03, flow_noise_m=0.005, cross_m=0.05)
+
+
+def track(walk, mode, config=None, **kw):
+    tracker = Tracker(config or TrackerConfig(), *walk.start, mode=mode, **kw)
+    poses = run_tracker(tracker, walk, **({"skip": kw.pop("skip")} if "skip" in kw else {}))
+    return tracker, poses, score_track(poses, walk.truth, tracker.step_times)
+
+
+@pytest.fixture(scope="module")
+def clean_walk():
+    return synth_path_walk(1, TWO_LAPS)
+
+
+def test_noiseless_walk_gives_near_zero_error(clean_walk):
+    tracker, _, fused = track(clean_walk, "fused")
+    assert fused.checkpoints == len(clean_walk.step_times)
+    assert fused.mean_m < 0.06 and fused.max_m < 0.2
+    assert fused.end_pct < 0.1
+    assert tracker.stats["heading"]["gated"] == 0 and tracker.stats["cross_track"]["gated"] == 0
+    _, _, pdr = track(clean_walk, "pdr")
+    assert pdr.end_pct < 0.3 and pdr.mean_m < 0.15
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_seeded_noisy_walks_stay_within_bounds(seed):
+    walk = synth_path_walk(seed, TWO_LAPS, still_s=0.5, **NOISY)  # no stop: the gyro bias is never estimated
+    _, poses, fused = track(walk, "fused")
+    _, _, pdr = track(walk, "pdr")
+    assert fused.end_pct < 0.5 and fused.max_m < 0.3
+    assert 0.6 < pdr.end_pct < 5.0
+    assert fused.mean_m < 0.5 * pdr.mean_m
+    assert all(np.all(np.isfinite(p.cov)) for p in poses)
+
+
+def test_beta_is_estimated_from_optical_flow():
+    walk = synth_path_walk(4, TWO_LAPS, beta_m=0.56, **NOISY)
+    tracker, _, fused = track(walk, "fused")
+    _, _, pdr = track(walk, "pdr")
+    assert tracker.pose().beta_m == pytest.approx(0.56, rel=0.03)
+    assert fused.end_pct < 0.5
+    assert pdr.mean_m > 3 * fused.mean_m  # the baseline keeps the prior beta = 0.5
+
+
+def test_gyro_bias_is_recovered_after_the_initial_stop():
+    bias = (0.0, 0.002, 0.004)  # [rad/s]
+    straight = [(0.0, 0.0), (40.0, 0.0)]
+    still = synth_path_walk(5, straight, still_s=10.0, bias=bias)
+    moving = synth_path_walk(5, straight, still_s=0.5, bias=bias)
+    _, with_stop, _ = track(still, "pdr")
+    _, without, _ = track(moving, "pdr")
+    # the walk is along +x: the lateral (y) end error is the heading drift's
+    assert abs(with_stop[-1].y_m) < 0.05
+    assert abs(without[-1].y_m) > 10 * abs(with_stop[-1].y_m)
+
+
+def test_a_wrong_marker_fix_5m_away_is_rejected_and_a_right_one_used():
+    walk = synth_path_walk(6, [(0.0, 0.0), (30.0, 0.0)], **NOISY)
+    tracker = Tracker(TrackerConfig(), *walk.start, mode="fused")
+    cov = (0.05**2, 0, 0, 0, 0.05**2, 0, 0, 0, math.radians(3) ** 2)
+    truth = {round(s.t_s, 2): s for s in walk.truth}
+    for item in walk.events():
+        if isinstance(item, ImuSample):
+            tracker.on_imu(item)
+            t = round(item.t_s, 2)
+            if t == 15.0:
+                before = tracker.pose()
+                good = truth[t]
+                assert tracker.on_marker(MarkerFix(item.t_s, "m1", good.x_m + 5.0, good.y_m, good.heading_rad, cov, 1.0)) is None
+                after = tracker.pose()
+                assert math.hypot(after.x_m - before.x_m, after.y_m - before.y_m) < 1e-9
+            if t == 20.0:
+                good = truth[t]
+                assert tracker.on_marker(MarkerFix(item.t_s, "m2", good.x_m + 0.1, good.y_m, good.heading_rad, cov, 1.0))
+        elif item[0] == "tape":
+            tracker.on_tape(item[1], item[2])
+        elif item[0] == "flow":
+            tracker.on_flow(item[1])
+    assert tracker.stats["marker"] == {"used": 1, "gated": 1, "invalid": 0}
+
+
+def test_nan_burst_camera_gap_and_imu_stall_do_not_break_the_filter():
+    walk = synth_path_walk(7, TWO_LAPS, **NOISY)
+    nan = math.nan
+
+    def faulty(items):
+        for it in items:
+            if isinstance(it, ImuSample):
+                if 20.0 <= it.t_s < 22.0:
+                    it = ImuSample(it.t_s, nan, nan, nan, nan, nan, nan)  # NaN burst
+                elif 40.0 <= it.t_s < 41.0:
+                    continue  # 1 s IMU stall
+            elif 25.0 <= it[1].t_s < 35.0:
+                continue  # no camera for 10 s
+            yield it
+
+    walk.events = lambda orig=walk.events: list(faulty(orig()))
+    tracker, poses, fused = track(walk, "fused")
+    assert all(math.isfinite(p.x_m) and math.isfinite(p.y_m) and np.all(np.isfinite(p.cov)) for p in poses)
+    assert tracker.stats["pdr"]["dropped"] >= 200 and tracker.stats["pdr"]["gaps"] >= 1
+    assert fused.end_m < 0.5  # recovered by the end
+    late = [p for p in poses if p.t_s > 55.0]
+    assert late and late[-1].pos_sigma_m < 0.5
+
+
+def test_covariance_grows_without_vision_and_stays_bounded_with_it():
+    walk = synth_path_walk(10, [(0.0, 0.0), (40.0, 0.0)], **NOISY)
+    _, pdr_poses, _ = track(walk, "pdr")
+    _, fused_poses, _ = track(walk, "fused")
+    assert pdr_poses[-1].pos_sigma_m > 3 * pdr_poses[len(pdr_poses) // 4].pos_sigma_m
+    cov = np.array(fused_poses[-1].cov).reshape(5, 5)
+    assert math.sqrt(cov[1, 1]) < 0.05  # the tape pins the cross-track position
+    assert fused_poses[-1].pos_sigma_m < 0.6  # along the tape: the start's 0.3 m plus flow's growth
+    assert pdr_poses[-1].pos_sigma_m > 10 * fused_poses[-1].pos_sigma_m
+    np.testing.assert_allclose(cov, cov.T, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(cov) > -1e-12)
+
+
+def test_quantized_mode_uses_only_the_side_tag_and_beats_pdr():
+    walk = synth_path_walk(8, TWO_LAPS, still_s=0.5, **NOISY)
+    tracker, _, quantized = track(walk, "quantized")
+    _, _, pdr = track(walk, "pdr")
+    _, _, fused = track(walk, "fused")
+    assert set(tracker.stats) == {"quantized_heading", "quantized_side", "pdr"}
+    assert fused.mean_m < quantized.mean_m < pdr.mean_m
+
+
+def test_swapped_edge_colors_flip_the_tape_direction():
+    venue = Venue(id="v", name="v", nodes=(Node("a", 0.0, 0.0), Node("b", 30.0, 0.0)),
+                  edges=(Edge("e0", "a", "b", colors=("yellow", "blue")),))
+    assert left_color_flipped(venue, "e0")
+    assert not left_color_flipped(venue, "unknown") and not left_color_flipped(None, "e0")
+    walk = synth_path_walk(9, [(0.0, 0.0), (30.0, 0.0)], flipped=True, **NOISY)
+    tracker, _, fused = track(walk, "fused", venue=venue)
+    assert fused.end_m < 0.2
+    assert tracker.stats["heading"]["gated"] == 0
+
+
+def test_unknown_mode_is_refused():
+    with pytest.raises(ValueError):
+        Tracker(TrackerConfig(), mode="magic")
