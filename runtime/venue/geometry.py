@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import LineString
 
 from runtime.venue.model import Edge, Node, Venue
 
-__all__ = ["Point", "poi_point", "edge_points", "polyline_length", "point_at", "wrap_angle"]
+__all__ = [
+    "Point", "poi_point", "edge_points", "polyline_length", "point_at", "wrap_angle",
+    "EdgeGeometry", "SegmentStack", "stack_segments", "sub_points",
+]
 
 Point = tuple[float, float]
 
@@ -66,3 +73,54 @@ def poi_point(venue: Venue, edge_id: str, offset_m: float) -> tuple[float, float
     except KeyError:
         return math.nan, math.nan
     return x, y
+
+
+class EdgeGeometry:
+    """One edge's vertices, cumulative offsets ``cum_m``, LineString ``line`` and ``length_m``."""
+
+    def __init__(self, edge: Edge, vertices: np.ndarray) -> None:
+        self.edge = edge
+        self.vertices = [tuple(map(float, p)) for p in vertices]
+        steps = np.hypot(*np.diff(vertices, axis=0).T) if len(vertices) > 1 else np.zeros(0)
+        self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
+        self.length_m = float(self.cum_m[-1])
+        self.line = LineString(self.vertices)
+
+
+@dataclass(frozen=True)
+class SegmentStack:
+    """All non-degenerate segments of all edges stacked, for vectorised projection."""
+
+    a: np.ndarray  # (S, 2) segment starts [m]
+    d: np.ndarray  # (S, 2) segment vectors [m]
+    len2: np.ndarray  # (S,) squared lengths [m^2]
+    start_off: np.ndarray  # (S,) offset of the segment start along its edge [m]
+    bearing: np.ndarray  # (S,) segment direction [rad]
+    bounds: list[tuple[int, int]]  # per edge (in venue order): its slice of the arrays
+
+
+def stack_segments(geoms: list[EdgeGeometry]) -> SegmentStack | None:
+    """Stack the segments of ``geoms`` (None when there is none)."""
+    a, d, off, bounds = [], [], [], []
+    for g in geoms:
+        lo = len(a)
+        for i in range(len(g.vertices) - 1):
+            p, q = g.vertices[i], g.vertices[i + 1]
+            if math.dist(p, q) > 0.0:
+                a.append(p)
+                d.append((q[0] - p[0], q[1] - p[1]))
+                off.append(float(g.cum_m[i]))
+        bounds.append((lo, len(a)))
+    if not a:
+        return None
+    a_arr, d_arr = np.asarray(a), np.asarray(d)
+    return SegmentStack(a_arr, d_arr, np.einsum("ij,ij->i", d_arr, d_arr), np.asarray(off),
+                        np.arctan2(d_arr[:, 1], d_arr[:, 0]), bounds)
+
+
+def sub_points(g: EdgeGeometry, a: float, b: float) -> list[tuple[float, float]]:
+    """Vertices of ``g`` between offsets a and b, in the order a -> b."""
+    lo, hi = min(a, b), max(a, b)
+    inner = [g.vertices[i] for i in range(len(g.vertices)) if lo < g.cum_m[i] < hi]
+    pts = [point_at(g.vertices, lo)[:2], *inner, point_at(g.vertices, hi)[:2]]
+    return pts if a <= b else pts[::-1]

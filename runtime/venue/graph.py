@@ -26,8 +26,8 @@ import numpy as np
 from shapely.geometry import LineString
 
 from runtime.errors import UsageError, VenueError
-from runtime.venue.geometry import edge_points, point_at, wrap_angle
-from runtime.venue.model import Edge, Venue
+from runtime.venue.geometry import EdgeGeometry, edge_points, point_at, stack_segments, sub_points, wrap_angle
+from runtime.venue.model import Venue
 
 __all__ = ["TapePosition", "RoutePiece", "Turn", "Route", "VenueGraph"]
 
@@ -110,56 +110,6 @@ _START, _GOAL = "\x00start", "\x00goal"  # virtual route nodes (cannot clash wit
 _EPS_M = 1e-9  # [m] pieces shorter than this are dropped
 
 
-class _EdgeGeom:
-    """One edge's vertices, cumulative offsets, LineString and length."""
-
-    def __init__(self, edge: Edge, vertices: np.ndarray) -> None:
-        self.edge = edge
-        self.vertices = [tuple(map(float, p)) for p in vertices]
-        steps = np.hypot(*np.diff(vertices, axis=0).T) if len(vertices) > 1 else np.zeros(0)
-        self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
-        self.length_m = float(self.cum_m[-1])
-        self.line = LineString(self.vertices)
-
-
-@dataclass(frozen=True)
-class _Segments:
-    """All non-degenerate segments of all edges stacked, for vectorised projection."""
-
-    a: np.ndarray  # (S, 2) segment starts [m]
-    d: np.ndarray  # (S, 2) segment vectors [m]
-    len2: np.ndarray  # (S,) squared lengths [m^2]
-    start_off: np.ndarray  # (S,) offset of the segment start along its edge [m]
-    bearing: np.ndarray  # (S,) segment direction [rad]
-    bounds: list[tuple[int, int]]  # per edge (in venue order): its slice of the arrays
-
-
-def _stack_segments(geoms: list[_EdgeGeom]) -> _Segments | None:
-    a, d, off, bounds = [], [], [], []
-    for g in geoms:
-        lo = len(a)
-        for i in range(len(g.vertices) - 1):
-            p, q = g.vertices[i], g.vertices[i + 1]
-            if math.dist(p, q) > 0.0:
-                a.append(p)
-                d.append((q[0] - p[0], q[1] - p[1]))
-                off.append(float(g.cum_m[i]))
-        bounds.append((lo, len(a)))
-    if not a:
-        return None
-    a_arr, d_arr = np.asarray(a), np.asarray(d)
-    return _Segments(a_arr, d_arr, np.einsum("ij,ij->i", d_arr, d_arr), np.asarray(off),
-                     np.arctan2(d_arr[:, 1], d_arr[:, 0]), bounds)
-
-
-def _sub_points(g: _EdgeGeom, a: float, b: float) -> list[tuple[float, float]]:
-    """Vertices of ``g`` between offsets a and b, in the order a -> b."""
-    lo, hi = min(a, b), max(a, b)
-    inner = [g.vertices[i] for i in range(len(g.vertices)) if lo < g.cum_m[i] < hi]
-    pts = [point_at(g.vertices, lo)[:2], *inner, point_at(g.vertices, hi)[:2]]
-    return pts if a <= b else pts[::-1]
-
-
 def _listing(names: Iterable[str], limit: int = 30) -> str:
     names = list(names)
     text = ", ".join(names[:limit]) or "(none)"
@@ -197,7 +147,7 @@ class VenueGraph:
     def __init__(self, venue: Venue) -> None:
         self.venue = venue
         self._nodes = {n.id: n for n in venue.nodes}
-        self._edges: dict[str, _EdgeGeom] = {}
+        self._edges: dict[str, EdgeGeometry] = {}
         self.graph = nx.MultiGraph()
         for n in venue.nodes:
             self.graph.add_node(n.id, x_m=n.x_m, y_m=n.y_m)
@@ -210,12 +160,12 @@ class VenueGraph:
                     where=venue.source or venue.id,
                     hint="run `arianna validate` on the venue and fix its errors first",
                 ) from None
-            geom = _EdgeGeom(e, np.asarray(pts, dtype=float))
+            geom = EdgeGeometry(e, np.asarray(pts, dtype=float))
             self._edges[e.id] = geom
             self.graph.add_edge(e.from_node, e.to_node, key=e.id, line=geom.line,
                                 length_m=geom.length_m, edge_id=e.id, from_node=e.from_node)
         self._digraph = self._directed()
-        self._segments = _stack_segments(list(self._edges.values()))
+        self._segments = stack_segments(list(self._edges.values()))
 
     def _directed(self) -> nx.MultiDiGraph:
         dg = nx.MultiDiGraph()
@@ -231,7 +181,7 @@ class VenueGraph:
 
     # ------------------------------------------------------------------ geometry of one edge
 
-    def _geom(self, edge_id: str) -> _EdgeGeom:
+    def _geom(self, edge_id: str) -> EdgeGeometry:
         try:
             return self._edges[edge_id]
         except KeyError:
@@ -428,7 +378,7 @@ class VenueGraph:
         """The route as one LineString in walking order."""
         pts: list[tuple[float, float]] = []
         for p in route.pieces:
-            for q in _sub_points(self._edges[p.edge_id], p.start_offset_m, p.end_offset_m):
+            for q in sub_points(self._edges[p.edge_id], p.start_offset_m, p.end_offset_m):
                 if not pts or math.dist(pts[-1], q) > 1e-12:
                     pts.append(q)
         if len(pts) == 1:
