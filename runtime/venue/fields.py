@@ -9,6 +9,7 @@ validator's job (:mod:`runtime.venue.validate`), so that a hand-built Venue is c
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from runtime.errors import Problem
@@ -27,6 +28,7 @@ LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "
 POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "radius_m",
             "category", "destination")
 MAX_POINTS = 10_000  # intermediate points per edge
+_EXPONENT = re.compile(r"^[-+]?\d+(\.\d*)?[eE][-+]?\d+$")
 
 
 def type_name(value: Any) -> str:
@@ -75,8 +77,8 @@ class Reader:
         """An error for every key of ``m`` not in ``allowed``."""
         for key in m:
             if key not in allowed:
-                hint = (" (a text with a comma in {...} must be quoted)" if isinstance(key, str) and " " in key
-                        else " (check the spelling)")
+                hint = (" (if it is the end of a text cut at a comma, put the whole text in quotes)"
+                        if m[key] is None else " (check the spelling)")
                 self.error((*path, key), element, f"unknown key {key!r}; the keys here are: "
                            f"{', '.join(allowed)}{hint}", "unknown-key")
 
@@ -110,7 +112,8 @@ class Reader:
             except OverflowError:
                 self.error((*path, key), element, f"`{key}` is too large a number", "out-of-range")
                 return None
-        hint = "; write it with a decimal point, e.g. 1.0e+3" if isinstance(value, str) and "e" in value else ""
+        hint = ("; YAML reads exponents without a decimal point as text: write e.g. 1.0e+3"
+                if isinstance(value, str) and _EXPONENT.match(value) else "")
         self.error((*path, key), element, f"`{key}` must be a number, not a {type_name(value)}"
                    f" ({value!r:.40}){hint}", "wrong-type")
         return None
