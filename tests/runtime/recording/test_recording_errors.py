@@ -192,3 +192,20 @@ def test_bad_frames_csv_rows_are_dropped(tmp_path):
         "frames.csv: 3 rows dropped: 2 with NaN/non-numeric values (first at line 3), "
         "1 with time going backwards or repeating (first at line 4)"
     ]
+
+
+def test_truncated_video_frames_are_skipped_and_counted(tmp_path):
+    rng = np.random.default_rng(4)
+    with RecordingWriter(tmp_path / "rec", RecordingMeta(source="test"), video=True) as w:
+        w.add_imu(ImuSample(0.0, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0))
+        for i in range(10):
+            w.add_frame(0.05 * i, rng.integers(0, 255, (48, 64, 3), dtype=np.uint8))
+    video = tmp_path / "rec" / "frames.avi"
+    data = video.read_bytes()
+    video.write_bytes(data[: int(len(data) * 0.6)])
+    r = open_recording(tmp_path / "rec")
+    indices = [f.index for f in r.frames()]
+    assert 3 <= len(indices) < 10 and indices == list(range(len(indices)))
+    lost = 10 - len(indices)
+    assert r.problems == [f"frames.csv: {lost} frames dropped: {lost} that could not be decoded "
+                          f"(first at line {len(indices) + 2})"]
