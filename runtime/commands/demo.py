@@ -1,7 +1,8 @@
 """``arianna demo``: simulate a walk in the bundled demo museum and navigate it end to end.
 
 The simulator walks from ``--from`` (default: the main entrance) to ``--to`` (default: the cafe)
-with seed ``--seed``; the walk stays in memory. Two navigators run side by side on the same sensor
+with seed ``--seed`` and the simulator's ``demo`` scenario settings (stops at points of interest);
+the walk stays in memory. Two navigators run side by side on the same sensor
 stream: the fused tracker (camera + IMU, the one the user hears) and the PDR-only baseline. The
 spoken events are printed as they happen under a plain-text progress bar with the residual
 distance; at the end, an accuracy summary of both against the simulator's truth and a PNG of the
@@ -125,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     from runtime.nav.accuracy import nav_accuracy
     from runtime.nav.plot import plot_tracks
     from runtime.nav.session import start_from_place
-    from runtime.sim import SimConfig, simulate
+    from runtime.sim import simulate
+    from runtime.sim.scenarios import SCENARIOS
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import load_venue
 
@@ -134,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
     dest = find_poi(venue, args.destination)
     start = start_from_place(graph, args.start, dest.id)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="arianna-demo-"))
-    sim = simulate(venue, [args.start, dest.id], SimConfig(), args.seed, graph=graph, scenario="demo")
+    sim = simulate(venue, [args.start, dest.id], SCENARIOS["demo"].config, args.seed, graph=graph, scenario="demo")
     fused, pdr = _navigators(venue, graph, dest.id, sim.camera, start)
     audio = AudioOut(out / "audio") if args.audio else None
     if not args.json:

@@ -63,6 +63,7 @@ class MapMatchConfig:
     max_speed_mps: float = 2.5  # [m/s] fastest plausible walking
     max_candidates: int = 8  # [-] nearest edges kept per step
     feedback_min_confidence: float = 0.6  # [-] below this no tape reference is fed to the tracker
+    feedback_max_angle_deg: float = 35.0  # [deg] seen tape direction vs candidate edge direction
 
 
 @dataclass(slots=True)
@@ -110,6 +111,10 @@ class MapMatcher:
         self.config = config or MapMatchConfig()
         self.distances = distances or GraphDistances(graph)
         self._bidir = {e.id: e.bidirectional for e in graph.venue.edges}
+        venue = graph.venue
+        swapped = (venue.tape.right_color, venue.tape.left_color)
+        # edges whose LEFT color (walking from->to) is the venue's right one: the camera's direction flips
+        self._flipped = {e.id for e in venue.edges if venue.edge_colors(e) == swapped and swapped[0] != swapped[1]}
         self._steps: list[_Step] = []
         self._lost_since_s: float | None = None
         self._last_pose: Pose | None = None
@@ -147,28 +152,52 @@ class MapMatcher:
 
     def peek(self, pose: Pose) -> MapMatch | None:
         """What :meth:`update` would return for ``pose``, without changing the matcher's state."""
-        if self._steps and not self._jumped(pose):
-            if self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
-                return self._reproject(pose)
-            step, _ = self._new_step(pose)
-        else:
-            step = self._initial_step(pose)
+        if self._steps and not self._jumped(pose) and self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
+            return self._reproject(pose)
+        step = self._peek_step(pose)
         return None if step is None else self._report(step, pose.t_s)
 
     def tape_reference(self, pose: Pose, vision: object | None) -> TapePosition | None:
         """Adapter for ``TrackingPipeline(tape_reference=...)``: the matched tape under the camera.
 
-        Returns the matched tape position for ``pose`` when the camera sees the tape
-        (``vision.tape.visible``) and the match is confident, else None. Does not change state:
-        the navigator's :meth:`update` with the corrected pose does that.
+        Only when the camera sees the tape (``vision.tape.visible``). Of the HMM's candidates for
+        ``pose``, those whose direction agrees with the tape direction seen (pose heading + tape
+        angle, within ``feedback_max_angle_deg``; modulo pi when the color order is unresolved)
+        are kept; the one with the highest posterior is returned if its posterior among them is at
+        least ``feedback_min_confidence``. Does not change state: the navigator's :meth:`update`
+        with the corrected pose does that.
         """
         tape = getattr(vision, "tape", None)
         if tape is None or not getattr(tape, "visible", False):
             return None
-        match = self.peek(pose)
-        if match is None or match.confidence < self.config.feedback_min_confidence:
+        step = self._peek_step(pose)
+        if step is None:
             return None
-        return project_on_edge(self.graph, match.edge_id, pose.x_m, pose.y_m)
+        seen_rad = pose.heading_rad + float(getattr(tape, "angle_rad", math.nan))
+        ok = [j for j, c in enumerate(step.cands)
+              if not math.isfinite(seen_rad) or self._agrees(c, seen_rad, getattr(tape, "order_resolved", True))]
+        if not ok:
+            return None
+        post = np.exp(step.log_alpha[ok])
+        best = int(np.argmax(post))
+        if post[best] < self.config.feedback_min_confidence * float(np.sum(post)):
+            return None
+        return project_on_edge(self.graph, step.cands[ok[best]].edge_id, pose.x_m, pose.y_m)
+
+    def _agrees(self, cand: TapePosition, seen_rad: float, order_resolved: bool) -> bool:
+        theta = cand.bearing_rad + (math.pi if cand.edge_id in self._flipped else 0.0)
+        diff = abs(math.remainder(seen_rad - theta, 2.0 * math.pi))
+        if not order_resolved:
+            diff = min(diff, math.pi - diff)
+        return diff <= math.radians(self.config.feedback_max_angle_deg)
+
+    def _peek_step(self, pose: Pose) -> _Step | None:
+        """The HMM step :meth:`update` would add for ``pose`` (the last one if it barely moved)."""
+        if not self._steps or self._jumped(pose):
+            return self._initial_step(pose)
+        if self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
+            return self._steps[-1]
+        return self._new_step(pose)[0]
 
     # ------------------------------------------------------------------ state changes
 

@@ -8,7 +8,8 @@ through ``tape_reference``), and hands pose + match + tape visibility + marker f
 :class:`~runtime.guidance.engine.GuidanceEngine`. Everything is kept in :attr:`Navigator.track`
 for the accuracy summary and the plot.
 
-Tape visibility comes from the last frame the vision stage processed; in ``pdr`` mode (no camera
+Poses are thinned to at most one per ``POSE_PERIOD_S`` (the tracker may give one per IMU sample);
+a pose at a camera frame is always used. Tape visibility comes from the last frame the vision stage processed; in ``pdr`` mode (no camera
 used) the tape is taken as always in view, so no off-tape prompts are given there.
 
 Example::
@@ -33,7 +34,9 @@ from runtime.values import FrameSample, GuidanceEvent, ImuSample, MapMatch, Pose
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 
-__all__ = ["NavRecord", "Navigator", "PoseSource"]
+__all__ = ["NavRecord", "Navigator", "PoseSource", "POSE_PERIOD_S"]
+
+POSE_PERIOD_S = 0.05  # [s] guidance runs at up to 20 Hz
 
 
 class PoseSource(Protocol):
@@ -72,6 +75,7 @@ class Navigator:
         self.frames = 0
         self._tape_visible = True
         self._pending_fixes: list = []
+        self._last_t_s = -float("inf")
 
     @classmethod
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
@@ -106,6 +110,9 @@ class Navigator:
                 self._pending_fixes.extend(getattr(vision, "fixes", ()) or ())
         if pose is None:
             return []  # marker fixes wait for the next pose
+        if not isinstance(item, FrameSample) and pose.t_s - self._last_t_s < POSE_PERIOD_S:
+            return []
+        self._last_t_s = pose.t_s
         fixes, self._pending_fixes = tuple(self._pending_fixes), []
         match = self.matcher.update(pose, self._tape_visible)
         self.track.append(NavRecord(pose, match, self._tape_visible))

@@ -129,3 +129,21 @@ def test_confidence_is_a_probability(tee):
     confs = [matcher.update(pose_at(t, x, y, h)).confidence for t, x, y, h in walk([(1, 0), (10, 0), (10, 6)])]
     assert all(0.0 <= c <= 1.0 for c in confs)
     assert np.median(confs) > 0.9
+
+
+def test_tape_reference_follows_the_direction_the_camera_sees(tee):
+    """Near the junction, walking east on e1: a tape seen pointing north is e3, not e1; a tape seen
+    pointing nowhere near any candidate gives no reference."""
+    matcher = MapMatcher(tee)
+    for t_s, x, y, h in walk([(5, 0), (9.6, 0)]):
+        matcher.update(pose_at(t_s, x, y, h))
+    probe = pose_at(t_s + 0.1, 9.8, 0.05, 0.0)
+
+    def seen(angle_rad, resolved=True):
+        return SimpleNamespace(tape=SimpleNamespace(visible=True, angle_rad=angle_rad, order_resolved=resolved))
+
+    assert matcher.tape_reference(probe, seen(0.0)).edge_id in ("e1", "e2")  # east-west line
+    assert matcher.tape_reference(probe, seen(math.pi / 2)).edge_id == "e3"
+    assert matcher.tape_reference(probe, seen(-math.pi / 2, resolved=False)).edge_id == "e3"
+    assert matcher.tape_reference(probe, seen(-math.pi / 2)) is None  # e3 points north, not south
+    assert matcher.tape_reference(probe, seen(math.pi / 4)) is None
