@@ -76,12 +76,18 @@ class RecordingWriter:
         self.magnetometer = magnetometer
         self._png_level = int(png_compression)
         self._jpeg_quality = int(jpeg_quality)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        _remove_stale_staging(self.path)
         self.staging = self.path.parent / f".{self.path.name}.staging-{os.getpid()}-{secrets.token_hex(3)}"
-        self.staging.mkdir()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            _remove_stale_staging(self.path)
+            self.staging.mkdir()
+            self._imu: IO[str] = open(self.staging / "imu.csv", "w", encoding="utf-8", newline="\n",
+                                      buffering=_BUF_BYTES)
+        except OSError as exc:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            raise RecordingError(f"cannot write a recording here: {exc.strerror or exc}", where=str(self.path),
+                                 hint="choose another --out") from exc
         self._closed = False
-        self._imu: IO[str] = open(self.staging / "imu.csv", "w", encoding="utf-8", newline="\n", buffering=_BUF_BYTES)
         self._imu.write("t_s,ax,ay,az,gx,gy,gz" + (",mx,my,mz" if magnetometer else "") + "\n")
         self._frames_csv: IO[str] | None = None
         self._truth: IO[str] | None = None
@@ -252,6 +258,10 @@ class RecordingWriter:
             text = yaml.safe_dump(meta_to_dict(self.meta), sort_keys=False, allow_unicode=True)
             atomic_write_text(self.staging / "meta.yaml", text)
             atomic_replace_dir(self.staging, self.path)
+        except OSError as exc:
+            self.abort()
+            raise RecordingError(f"could not finish the recording: {exc.strerror or exc}", where=str(self.path),
+                                 hint="check free disk space and permissions") from exc
         except BaseException:
             self.abort()
             raise

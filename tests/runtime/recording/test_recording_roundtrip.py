@@ -174,3 +174,10 @@ def test_stale_staging_of_a_killed_writer_is_removed(tmp_path):
     with RecordingWriter(tmp_path / "rec", META) as w:
         w.add_imu(ImuSample(0.0, 0, 0, 9.8, 0, 0, 0))
     assert not stale.exists() and unrelated.exists()
+
+
+def test_unwritable_destination_is_a_recording_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(RecordingError, match="cannot write a recording here"):
+        RecordingWriter(blocker / "rec", META)
