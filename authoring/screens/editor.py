@@ -131,6 +131,7 @@ class EditorScreen(Screen):
         for kind in edits.KINDS:
             if self._exists(kind, message.element_id):
                 self.select(kind, message.element_id, center=True)
+                self.query_one(MapCanvas).focus()  # so enter edits it right away
                 return
 
     # -- forms -------------------------------------------------------------------------------
