@@ -138,3 +138,41 @@ def test_binary_garbage_and_huge_files_are_refused_with_a_message(tmp_path: Path
     big.write_bytes(b"# padding\n" * 600_000)
     venue, problems = read_venue(big.parent)
     assert venue is None and problems[0].code == "file-too-large" and "5000000" in problems[0].message
+
+
+ids = st.sampled_from(["a", "b", "c", "d", "e1", "", "x y", "é"])
+coords = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-20, 20))
+words = st.sampled_from(["", "blue", "yellow", "red", "junction", "end", "left", "ahead", "aruco", "qr",
+                         "DICT_4X4_50", "DICT_6X6_250", "nope", "indoor", "outdoor"])
+
+
+@st.composite
+def venues_in_code(draw):
+    """Venues as the authoring tools could build them, with no loader in between."""
+    from runtime.venue.model import Edge, EdgeMessages, GeoRef, Landmark, Node, Poi, TapeStyle, Venue
+
+    nodes = draw(st.lists(st.builds(Node, ids, coords, coords, words, st.text(max_size=5)), max_size=6))
+    pts = st.lists(st.tuples(coords, coords), max_size=3).map(tuple)
+    edges = draw(st.lists(st.builds(Edge, ids, ids, ids, pts, st.none() | st.tuples(words, words), st.booleans(),
+                                    words, st.text(max_size=5), st.builds(EdgeMessages)), max_size=6))
+    marks = draw(st.lists(st.builds(Landmark, ids, words, coords, coords, coords, coords, words,
+                                    st.integers(-2, 2000), st.text(max_size=5)), max_size=4))
+    pois = draw(st.lists(st.builds(Poi, ids, st.text(max_size=5), coords, coords, st.text(max_size=5), ids | st.just(""),
+                                   st.none() | coords, words, coords, st.text(max_size=3), st.booleans()), max_size=4))
+    geo = draw(st.none() | st.builds(GeoRef, coords, coords, coords))
+    return Venue(draw(ids), draw(st.text(max_size=5)), geo=geo, tape=draw(st.builds(TapeStyle, words, words, coords)),
+                 nodes=tuple(nodes), edges=tuple(edges), landmarks=tuple(marks), pois=tuple(pois))
+
+
+@FUZZ
+@given(venues_in_code())
+def test_validate_never_crashes_on_venues_built_in_code(venue):
+    problems = validate_venue(venue)
+    assert all(isinstance(p, Problem) for p in problems)
+    if not any(p.severity == "error" for p in problems) and venue.edges:
+        g = VenueGraph(venue)
+        for n in venue.nodes[:3]:
+            try:
+                g.route(venue.nodes[0].id, n.id)
+            except AriannaError:
+                pass
