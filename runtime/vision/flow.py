@@ -1,19 +1,30 @@
-"""Speed from optical flow: floor features tracked between frames, a rigid fit on the floor.
+"""Speed from optical flow: floor features tracked between frames, camera motion over a plane.
 
 Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tracked into the
-current frame with pyramidal Lucas-Kanade and both ends are mapped to the floor through the
-camera model's inverse homography. A floor point fixed in the world, seen at ``p0`` in the
-previous floor frame, appears at
+current frame with pyramidal Lucas-Kanade. A camera translating by ``T`` and rotating by a small
+``W`` (both in camera axes) moves the normalised image point ``(x, y)`` of a static point at
+depth ``Z`` by the motion field (Longuet-Higgins and Prazdny)
 
-    p1 = R(-phi) (p0 - d)
+    du = (-T_x + x T_z) / Z + x y W_x - (1 + x^2) W_y + y W_z
+    dv = (-T_y + y T_z) / Z + (1 + y^2) W_x - x y W_y - x W_z
 
-when the phone moves by ``d`` (expressed in the previous floor frame) and turns by ``phi``
-(counter-clockwise, as the gyro's yaw). A rigid 2D fit ``p1 = R p0 + t`` (RANSAC for the inliers,
-then the least-squares rotation of the inliers' centred points, Kabsch) gives
-``phi = -angle(R)`` and ``d = -R^T t``: the floor moves opposite to the phone. The measurement is
-dropped (``valid = False``) when ``|phi| / dt`` exceeds ``max_rotation_rad_s`` (the paper found
-flow unreliable at corners) or when fewer than ``min_tracks`` inliers remain. Unusable frames
-reset the tracker (the next good frame starts a new pair, like the first one).
+and for floor points the inverse depth is linear in the image point: with ``n`` the floor's up
+direction in camera axes and the camera ``h`` above the floor, ``1 / Z = -(n . (x, y, 1)) / h``.
+So every track gives two equations linear in the six unknowns, written in the floor axes as
+``T = C^T T_f``, ``W = C^T W_f`` (``C``: camera axes in the floor frame, columns). They are solved
+by least squares with coefficients at the midpoint of each track (the finite-step error is then
+second order) and a weak prior ``PRIOR_WEIGHT`` pulling vertical motion, pitch and roll changes
+to zero, which keeps the solution rigid-like when the tracks cluster in a small part of the image
+(a featureless floor) and lets the data decide when they spread. Which tracks to use is decided
+first by RANSAC of a rigid 2D motion of the tracks mapped to the floor (the shoes and a wrong
+track are not floor); residual outliers are then dropped once more. Unlike the rigid fit itself,
+this separates the hand's pitch and roll tremor from the translation, which a fixed floor mapping
+reads as motion (in the simulator: 1 cm of false motion per frame while standing still).
+
+The phone's floor displacement is the camera centre's horizontal motion ``(T_f,right, T_f,fwd)``;
+the yaw change is ``W_f,up`` (CCW positive, as the gyro's yaw). A measurement is dropped (``valid = False``) when the yaw rate
+exceeds ``max_rotation_rad_s`` (the paper found flow unreliable at corners) or fewer than
+``min_tracks`` tracks remain. Unusable frames reset the tracker.
 """
 
 from __future__ import annotations
@@ -28,25 +39,76 @@ from runtime.values import FlowObservation
 from runtime.vision.stages import to_gray
 from runtime.vision.tape import prepare_frame
 
-__all__ = ["FlowEstimator", "rigid_fit", "MAX_ROTATION_RAD_S"]
+__all__ = ["FlowEstimator", "solve_floor_motion", "rigid_inliers", "MAX_ROTATION_RAD_S"]
 
-MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster image rotation drops the measurement
+MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement
-MAX_CORNERS = 60  # [1] features detected per frame
+MAX_CORNERS = 50  # [1] features detected per frame
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
-RANSAC_TOL_M = 0.012  # [m] inlier tolerance of the rigid fit on the floor
-LK_WIN = (15, 15)  # [px] Lucas-Kanade window
+LK_WIN = (13, 13)  # [px] Lucas-Kanade window
 LK_LEVELS = 2  # [1] pyramid levels above the base image
 BORDER_PX = 4  # [px] features this close to the image border are not used
+OUTLIER_FACTOR = 3.0  # [1] residuals above this x the median are left out
+OUTLIER_FLOOR = 2e-3  # [normalised image units] ... but never below this (~0.3 px at fx = 150)
+RANSAC_TOL_M = 0.012  # [m] inlier tolerance of the rigid floor fit that picks the tracks
+PRIOR_WEIGHT = 0.1  # [1] (track noise / prior sigma)^2 on vertical motion, pitch and roll changes
+PRIOR = np.diag([0.0, 0.0, PRIOR_WEIGHT, PRIOR_WEIGHT, PRIOR_WEIGHT, 0.0]) + 1e-12 * np.eye(6)
 
 
-def rigid_fit(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares rotation R (2x2) and translation t with p1 ~ R p0 + t (Kabsch)."""
-    c0, c1 = p0.mean(axis=0), p1.mean(axis=0)
-    h = (p0 - c0).T @ (p1 - c1)
-    ang = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
-    r = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
-    return r, c1 - r @ c0
+def _floor_points(camera: CameraModel, px: np.ndarray) -> np.ndarray:
+    q = camera.pixel_to_floor() @ np.vstack([px[:, 0], px[:, 1], np.ones(len(px))])
+    return (q[:2] / q[2]).T
+
+
+def rigid_inliers(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> np.ndarray:
+    """Tracks consistent with one rigid motion of the floor (RANSAC on the nominal floor mapping)."""
+    _, inl = cv2.estimateAffinePartial2D(
+        _floor_points(camera, p0_px), _floor_points(camera, p1_px), method=cv2.RANSAC,
+        ransacReprojThreshold=RANSAC_TOL_M, maxIters=200, confidence=0.99, refineIters=0,
+    )
+    return np.zeros(len(p0_px), bool) if inl is None else inl.ravel() == 1
+
+
+def solve_floor_motion(
+    camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray, keep: np.ndarray | None = None, passes: int = 2
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Camera motion between two frames of the floor from tracked pixels (N, 2) -> (N, 2).
+
+    Args:
+        keep: tracks to use (default all); residual outliers are removed from them.
+
+    Returns:
+        (translation (right, fwd, up) [m], rotation (about right, fwd, up) [rad], inliers), both
+        in the previous frame's floor axes.
+    """
+    x0 = (p0_px[:, 0] - camera.cx) / camera.fx
+    y0 = (p0_px[:, 1] - camera.cy) / camera.fy
+    x1 = (p1_px[:, 0] - camera.cx) / camera.fx
+    y1 = (p1_px[:, 1] - camera.cy) / camera.fy
+    x, y = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    axes = camera.camera_axes()
+    up = axes.T @ np.array([0.0, 0.0, 1.0])
+    invz = -(up[0] * x + up[1] * y + up[2]) / camera.height_m
+    n = len(x)
+    a = np.zeros((2 * n, 6))
+    a[:n, 0], a[:n, 2], a[:n, 3], a[:n, 4], a[:n, 5] = -invz, x * invz, x * y, -(1.0 + x * x), y
+    a[n:, 1], a[n:, 2], a[n:, 3], a[n:, 4], a[n:, 5] = -invz, y * invz, 1.0 + y * y, -x * y, -x
+    to_floor = np.zeros((6, 6))
+    to_floor[:3, :3], to_floor[3:, 3:] = axes.T, axes.T
+    a = a @ to_floor  # unknowns in floor axes: (T_right, T_fwd, T_up, W_right, W_fwd, W_up)
+    b = np.concatenate([x1 - x0, y1 - y0])
+    keep = np.ones(n, bool) if keep is None else keep.copy()
+    sol = np.zeros(6)
+    for _ in range(passes):
+        if keep.sum() < 3:
+            break
+        w = np.concatenate([keep, keep])
+        aw = a[w]
+        sol = np.linalg.solve(aw.T @ aw + PRIOR, aw.T @ b[w])
+        r = a @ sol - b
+        rr = np.hypot(r[:n], r[n:])
+        keep &= rr <= max(OUTLIER_FACTOR * float(np.median(rr[keep])), OUTLIER_FLOOR)
+    return sol[:3], sol[3:], int(keep.sum())
 
 
 class FlowEstimator:
@@ -54,7 +116,7 @@ class FlowEstimator:
 
     Args:
         camera: working-size camera model.
-        max_rotation_rad_s: rotation rate above which a measurement is dropped.
+        max_rotation_rad_s: yaw rate above which a measurement is dropped.
         min_tracks: fewest inlier tracks for a valid measurement.
     """
 
@@ -64,7 +126,6 @@ class FlowEstimator:
         self.camera = camera
         self.max_rotation_rad_s = float(max_rotation_rad_s)
         self.min_tracks = int(min_tracks)
-        self._g = camera.pixel_to_floor()
         self._mask = self._feature_mask(camera)
         self._prev: tuple[float, np.ndarray] | None = None
 
@@ -80,10 +141,6 @@ class FlowEstimator:
     def reset(self) -> None:
         """Forget the previous frame."""
         self._prev = None
-
-    def _to_floor(self, pts: np.ndarray) -> np.ndarray:
-        p = self._g @ np.vstack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
-        return (p[:2] / p[2]).T
 
     def update(self, t_s: float, image_bgr: object) -> FlowObservation | None:
         """Feed one frame; the displacement since the previous frame, None for the first one."""
@@ -106,17 +163,11 @@ class FlowEstimator:
         ok = status.ravel() == 1
         if ok.sum() < self.min_tracks:
             return bad
-        f0, f1 = self._to_floor(p0.reshape(-1, 2)[ok]), self._to_floor(p1.reshape(-1, 2)[ok])
-        _, inl = cv2.estimateAffinePartial2D(
-            f0, f1, method=cv2.RANSAC, ransacReprojThreshold=RANSAC_TOL_M, maxIters=200, confidence=0.99, refineIters=0
-        )
-        if inl is None or int(inl.sum()) < self.min_tracks:
+        a, b = p0.reshape(-1, 2)[ok], p1.reshape(-1, 2)[ok]
+        move, turn, n = solve_floor_motion(self.camera, a, b, rigid_inliers(self.camera, a, b))
+        if n < self.min_tracks:
             return bad
-        sel = inl.ravel() == 1
-        r, t = rigid_fit(f0[sel], f1[sel])
-        phi = -math.atan2(r[1, 0], r[0, 0])
-        d = -r.T @ t
-        n = int(sel.sum())
-        if abs(phi) / dt_s > self.max_rotation_rad_s:
-            return FlowObservation(t_s, dt_s, float(d[1]), float(d[0]), math.nan, phi, False, n)
-        return FlowObservation(t_s, dt_s, float(d[1]), float(d[0]), float(math.hypot(*d) / dt_s), phi, True, n)
+        right, fwd, yaw = float(move[0]), float(move[1]), float(turn[2])
+        if abs(yaw) / dt_s > self.max_rotation_rad_s:
+            return FlowObservation(t_s, dt_s, fwd, right, math.nan, yaw, False, n)
+        return FlowObservation(t_s, dt_s, fwd, right, math.hypot(right, fwd) / dt_s, yaw, True, n)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from runtime.camera import CameraModel
-from runtime.vision.flow import FlowEstimator, rigid_fit
+from runtime.vision.flow import FlowEstimator, rigid_inliers, solve_floor_motion
 
 from .synth import Scene, TapeRay, render
 
@@ -61,11 +61,28 @@ def test_featureless_and_broken_frames_do_not_crash() -> None:
     assert est.update(0.25, a).valid
 
 
-def test_rigid_fit_recovers_rotation_and_translation() -> None:
-    rng = np.random.default_rng(7)
-    p0 = rng.uniform(-1, 1, (30, 2))
-    ang = 0.3
-    r = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
-    p1 = p0 @ r.T + np.array([0.2, -0.1])
-    rr, t = rigid_fit(p0, p1)
-    assert np.allclose(rr, r) and np.allclose(t, [0.2, -0.1])
+def test_pitch_tremor_is_not_read_as_motion() -> None:
+    yaw = math.pi / 2
+    a = render(CAM, SCENE, 0.0, 0.0, yaw, ss=2)
+    b = render(CAM, SCENE, 0.0, 0.03, yaw, ss=2, pitch_rad=math.radians(20.0) + 0.012, roll_rad=-0.008)
+    est = FlowEstimator(CAM)
+    est.update(0.0, a)
+    obs = est.update(0.05, b)
+    assert obs.valid and abs(obs.fwd_m - 0.03) < 0.003 and abs(obs.right_m) < 0.003
+
+
+def test_motion_field_solution_on_exact_projections() -> None:
+    rng = np.random.default_rng(11)
+    right, fwd = rng.uniform(-0.8, 0.8, 40), rng.uniform(0.1, 1.0, 40)
+    u0, v0, _ = CAM.project(right, fwd)
+    # the phone moves 4 cm forward, 1 cm right and turns 0.02 rad left: floor points in the new frame
+    c, s = math.cos(0.02), math.sin(0.02)
+    r1, f1 = right - 0.01, fwd - 0.04
+    r2, f2 = c * r1 + s * f1, -s * r1 + c * f1
+    u1, v1, _ = CAM.project(r2, f2)
+    p0, p1 = np.column_stack([u0, v0]), np.column_stack([u1, v1])
+    assert rigid_inliers(CAM, p0, p1).all()
+    move, turn, n = solve_floor_motion(CAM, p0, p1)
+    assert n == 40
+    assert abs(move[0] - 0.01) < 5e-4 and abs(move[1] - 0.04) < 5e-4 and abs(move[2]) < 5e-4
+    assert abs(turn[2] - 0.02) < 5e-4 and abs(turn[0]) < 5e-4

@@ -1,0 +1,255 @@
+"""Vision against truth: heading and offset errors, detection rate and flow speed error per scheme.
+
+Every frame of a simulated walk or a recording with truth goes once through a prepared
+working-size image into one :class:`TapeDetector` per scheme and one :class:`FlowEstimator`;
+:class:`truth.TapeTruth` says what the frame truly showed. Per scheme:
+
+* detection rate: tape reported visible / frames with the tape in view;
+* heading error ``wrap(measured - true)`` on frames of straight tape (mean, standard deviation),
+  with errors beyond ``GROSS_ERROR_DEG`` counted apart (a wrong colour order is a 180 degree
+  error) and left out of mean and deviation;
+* lateral offset RMS error on the same frames;
+* false detections: tape reported where none is in view.
+
+Flow (scheme-independent): speed error ``|d_measured| / dt - |p(t) - p(t - dt)| / dt`` on valid
+measurements while walking outside turns (true yaw rate below ``TURN_RATE_DEG_S``), the share
+dropped, and the false speed measured while standing still (hand tremor).
+Targets (issue 4): heading |mean| <= 1 deg and std <= 2 deg, offset RMS <= 2 cm, detection >= 98 %.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.errors import RecordingError, UsageError
+from runtime.values import FrameSample
+from runtime.venue.graph import VenueGraph
+from runtime.venue.model import Venue
+from runtime.vision.flow import FlowEstimator
+from runtime.vision.tape import SCHEMES, TapeDetector, prepare_frame, working_camera
+from runtime.vision.truth import FrameTruth, TapeTruth, read_truth_frames, truth_from_samples
+
+__all__ = ["SchemeScores", "FlowScores", "VisionScores", "evaluate_vision", "TARGETS"]
+
+GROSS_ERROR_DEG = 20.0  # [deg] heading errors beyond this are counted as gross, not averaged
+TURN_RATE_DEG_S = 20.0  # [deg/s] frames turning faster than this are "in a turn" for the speed error
+WALKING_SPEED_MPS = 0.2  # [m/s] true speeds above this count as walking, below 0.02 as standing
+TARGETS = {"heading_mean_deg": 1.0, "heading_std_deg": 2.0, "offset_rms_m": 0.02, "detection_rate": 0.98}
+
+
+@dataclass(frozen=True, slots=True)
+class SchemeScores:
+    """Tape scores of one scheme (angles in degrees for reading; NaN when there was nothing to score)."""
+
+    scheme: str
+    frames: int
+    in_view: int
+    detected: int
+    detection_rate: float
+    straight: int
+    heading_mean_deg: float
+    heading_std_deg: float
+    heading_p95_deg: float
+    offset_rms_m: float
+    offset_mean_m: float
+    gross_errors: int
+    false_detections: int
+
+    def misses(self) -> dict[str, float]:
+        """Each target missed and by how much (empty when all are met)."""
+        out = {}
+        if not abs(self.heading_mean_deg) <= TARGETS["heading_mean_deg"]:
+            out["heading_mean_deg"] = abs(self.heading_mean_deg) - TARGETS["heading_mean_deg"]
+        if not self.heading_std_deg <= TARGETS["heading_std_deg"]:
+            out["heading_std_deg"] = self.heading_std_deg - TARGETS["heading_std_deg"]
+        if not self.offset_rms_m <= TARGETS["offset_rms_m"]:
+            out["offset_rms_m"] = self.offset_rms_m - TARGETS["offset_rms_m"]
+        if not self.detection_rate >= TARGETS["detection_rate"]:
+            out["detection_rate"] = TARGETS["detection_rate"] - self.detection_rate
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class FlowScores:
+    """Optical-flow speed error while walking outside turns [m/s], and what was dropped.
+
+    Attributes:
+        measured: frame pairs measured; valid: not dropped; scored: valid, walking, not turning.
+        speed_mean_err_mps, speed_rms_err_mps: speed error on the scored pairs.
+        mean_true_speed_mps: mean true speed of the scored pairs.
+        still_mean_speed_mps: mean measured speed while truly standing (false motion).
+    """
+
+    measured: int
+    valid: int
+    scored: int
+    speed_mean_err_mps: float
+    speed_rms_err_mps: float
+    mean_true_speed_mps: float
+    still_mean_speed_mps: float
+
+
+@dataclass(frozen=True, slots=True)
+class VisionScores:
+    """Scores of one recording or simulation: one entry per scheme, plus the flow."""
+
+    source: str
+    venue_id: str
+    frames: int
+    schemes: tuple[SchemeScores, ...]
+    flow: FlowScores | None
+    extra: dict = field(default_factory=dict)
+
+    def scheme(self, name: str) -> SchemeScores:
+        """The scores of one scheme."""
+        for s in self.schemes:
+            if s.scheme == name:
+                return s
+        raise KeyError(name)
+
+
+class _Tally:
+    def __init__(self, scheme: str) -> None:
+        self.scheme, self.frames, self.in_view, self.detected, self.false = scheme, 0, 0, 0, 0
+        self.head_err: list[float] = []
+        self.off_err: list[float] = []
+        self.gross = 0
+
+    def add(self, obs, truth) -> None:
+        self.frames += 1
+        self.in_view += truth.in_view
+        self.detected += truth.in_view and obs.visible
+        self.false += (not truth.in_view) and obs.visible
+        if truth.straight and obs.visible:
+            err = math.degrees(math.remainder(obs.angle_rad - truth.angle_rad, 2 * math.pi))
+            if abs(err) > GROSS_ERROR_DEG:
+                self.gross += 1
+            else:
+                self.head_err.append(err)
+                self.off_err.append(obs.offset_m - truth.offset_m)
+
+    def scores(self) -> SchemeScores:
+        h, o = np.array(self.head_err), np.array(self.off_err)
+        nan = math.nan
+        return SchemeScores(
+            self.scheme, self.frames, self.in_view, self.detected,
+            self.detected / self.in_view if self.in_view else nan, len(h),
+            float(h.mean()) if len(h) else nan, float(h.std()) if len(h) else nan,
+            float(np.percentile(np.abs(h), 95)) if len(h) else nan,
+            float(np.sqrt(np.mean(o**2))) if len(o) else nan, float(o.mean()) if len(o) else nan,
+            self.gross, self.false,
+        )
+
+
+def _source_frames(source) -> tuple[str, CameraModel, Iterable[FrameSample], Callable[[float], FrameTruth]]:
+    """(label, camera, frames, truth lookup) of a Simulation, a Recording or a recording path."""
+    if hasattr(source, "pose_at") and hasattr(source, "frames"):  # runtime.sim.Simulation
+        def sim_truth(t_s: float) -> FrameTruth:
+            p = source.pose_at(t_s)
+            return FrameTruth(t_s, p.x_m, p.y_m, p.yaw_rad, p.pitch_rad, p.roll_rad, p.height_m)
+
+        label = f"simulation:{getattr(source, 'scenario', '') or source.venue.id}:seed={source.seed}"
+        return label, source.meta.camera, source.frames(), sim_truth
+    if isinstance(source, (str, os.PathLike)):
+        from runtime.recording import open_recording
+
+        source = open_recording(source)
+    camera = source.meta.camera
+    table = read_truth_frames(source.path)
+    if table is not None:
+        times = np.array(sorted(table))
+
+        def rec_truth(t_s: float) -> FrameTruth:
+            k = int(np.clip(np.searchsorted(times, t_s), 1, len(times) - 1)) if len(times) > 1 else 0
+            best = min((k - 1, k), key=lambda i: abs(times[i] - t_s)) if len(times) > 1 else 0
+            return table[float(times[best])]
+
+        if not len(times):
+            raise RecordingError("truth_frames.csv has no frames", where=str(source.path))
+        return str(source.path), camera, source.frames(), rec_truth
+    return str(source.path), camera, source.frames(), truth_from_samples(source.truth(), camera)
+
+
+def _flow_truth(prev: FrameTruth, cur: FrameTruth, dt_s: float) -> tuple[float, float]:
+    """(true speed [m/s], true yaw rate [deg/s]) between two frames."""
+    speed = math.hypot(cur.x_m - prev.x_m, cur.y_m - prev.y_m) / dt_s
+    rate = math.degrees(abs(math.remainder(cur.heading_rad - prev.heading_rad, 2 * math.pi))) / dt_s
+    return speed, rate
+
+
+def _iterate(frames: Iterable[FrameSample], max_frames: int | None) -> Iterator[FrameSample]:
+    for k, f in enumerate(frames):
+        if max_frames is not None and k >= max_frames:
+            return
+        yield f
+
+
+def evaluate_vision(
+    source,
+    venue: Venue,
+    scheme: str | tuple[str, ...] = SCHEMES,
+    *,
+    graph: VenueGraph | None = None,
+    max_frames: int | None = None,
+    flow: bool = True,
+) -> VisionScores:
+    """Score the tape detector (each scheme) and the optical flow against the truth.
+
+    Args:
+        source: a :class:`runtime.sim.Simulation`, a :class:`runtime.recording.Recording` or the
+            path of a recording folder with ``truth_frames.csv`` or ``truth.csv``.
+        venue: the venue walked (tape colours, width and geometry).
+        scheme: one scheme name or several.
+        max_frames: stop after this many frames (quick looks).
+        flow: also score the optical-flow speed.
+    """
+    schemes = (scheme,) if isinstance(scheme, str) else tuple(scheme)
+    for s in schemes:
+        if s not in SCHEMES:
+            raise UsageError(f"unknown tape scheme {s!r}", hint=f"use one of {', '.join(SCHEMES)}")
+    label, camera, frames, truth_at = _source_frames(source)
+    cam = working_camera(camera)
+    style = venue.tape
+    truth_tape = TapeTruth(venue, style.left_color, style.right_color, graph)
+    detectors = [TapeDetector(cam, style.left_color, style.right_color, style.band_width_m, s) for s in schemes]
+    tallies = [_Tally(s) for s in schemes]
+    flow_est = FlowEstimator(cam) if flow else None
+    errs: list[float] = []
+    speeds: list[float] = []
+    still: list[float] = []
+    n_flow = n_valid = n = 0
+    prev_truth: FrameTruth | None = None
+    for frame in _iterate(frames, max_frames):
+        n += 1
+        ft = truth_at(frame.t_s)
+        tt = truth_tape.at(cam, ft)
+        img = prepare_frame(frame.image, cam.width, cam.height)
+        for det, tally in zip(detectors, tallies):
+            tally.add(det.detect(frame.t_s, img).tape, tt)
+        if flow_est is not None:
+            obs = flow_est.update(frame.t_s, img)
+            if obs is not None and prev_truth is not None:
+                n_flow += 1
+                n_valid += obs.valid
+                true_speed, rate = _flow_truth(prev_truth, ft, obs.dt_s)
+                if obs.valid and rate < TURN_RATE_DEG_S and true_speed >= WALKING_SPEED_MPS:
+                    errs.append(obs.speed_mps - true_speed)
+                    speeds.append(true_speed)
+                elif obs.valid and true_speed < 0.02:
+                    still.append(obs.speed_mps)
+        prev_truth = ft
+    flow_scores = None
+    if flow_est is not None:
+        e = np.array(errs)
+        flow_scores = FlowScores(
+            n_flow, n_valid, len(e),
+            float(e.mean()) if len(e) else math.nan, float(np.sqrt(np.mean(e**2))) if len(e) else math.nan,
+            float(np.mean(speeds)) if speeds else math.nan, float(np.mean(still)) if still else math.nan,
+        )
+    return VisionScores(label, venue.id, n, tuple(t.scores() for t in tallies), flow_scores)

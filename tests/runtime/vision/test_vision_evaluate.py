@@ -1,0 +1,117 @@
+"""Vision evaluation and pipeline on a small simulated walk rendered by the exact test renderer."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import pytest
+
+from runtime.camera import CameraModel
+from runtime.errors import UsageError
+from runtime.values import FrameSample
+from runtime.venue.model import Edge, Landmark, Node, Venue
+from runtime.vision.evaluate import evaluate_vision
+from runtime.vision.pipeline import VisionPipeline
+from runtime.vision.truth import FrameTruth, TapeTruth
+
+from .synth import FloorMarker, Scene, TapeRay, render
+
+CAM = CameraModel()
+VENUE = Venue(
+    id="corridor",
+    name="corridor",
+    nodes=(Node("a", 0.0, 0.0, "end"), Node("b", 0.0, 12.0, "end")),
+    edges=(Edge("ab", "a", "b"),),
+    landmarks=(Landmark("m", "aruco", 0.1, 3.0, 90.0, 0.15, "DICT_4X4_50", 4),),
+)
+
+
+@dataclass(frozen=True)
+class _Pose:
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    pitch_rad: float
+    roll_rad: float
+    height_m: float
+
+
+@dataclass(frozen=True)
+class _Meta:
+    camera: CameraModel
+
+
+class FakeSimulation:
+    """Duck-typed runtime.sim.Simulation: a walk north along x = 0 with a weave and a tremor."""
+
+    def __init__(self, n_frames: int = 40, seed: int = 5) -> None:
+        self.venue, self.seed, self.scenario = VENUE, seed, "fake"
+        self.meta = _Meta(CAM)
+        self.n = n_frames
+        rng = np.random.default_rng(seed)
+        self.pitch_noise = rng.normal(0.0, math.radians(0.2), n_frames)
+        self.scene = Scene([TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)])
+
+    def pose_at(self, t_s: float) -> _Pose:
+        k = min(int(round(t_s * 20)), self.n - 1)
+        return _Pose(0.06 * math.sin(t_s), 1.0 + 1.1 * t_s, math.pi / 2 + 0.15 * math.sin(1.3 * t_s),
+                     math.radians(20.0) + self.pitch_noise[k], 0.0, 1.1)
+
+    def frames(self):
+        for k in range(self.n):
+            t = k / 20.0
+            p = self.pose_at(t)
+            img = render(CAM, self.scene, p.x_m, p.y_m, p.yaw_rad, ss=2, pitch_rad=p.pitch_rad)
+            yield FrameSample(t, k, img)
+
+
+def test_truth_of_a_straight_tape_frame() -> None:
+    tt = TapeTruth(VENUE, "blue", "yellow")
+    true = tt.at(CAM, FrameTruth(0.0, 0.1, 2.0, math.pi / 2 + 0.2, math.radians(20.0), 0.0, 1.1))
+    assert true.in_view and true.straight
+    assert true.angle_rad == pytest.approx(-0.2) and true.offset_m == pytest.approx(-0.1, abs=0.006)
+    away = tt.at(CAM, FrameTruth(0.0, 5.0, 2.0, math.pi / 2, math.radians(20.0), 0.0, 1.1))
+    assert not away.in_view
+
+
+def test_evaluation_scores_every_scheme_and_the_flow() -> None:
+    scores = evaluate_vision(FakeSimulation(), VENUE)
+    assert scores.frames == 40 and [s.scheme for s in scores.schemes] == ["color", "geometric", "mixed"]
+    for name in ("color", "mixed"):
+        s = scores.scheme(name)
+        assert s.in_view == 40 and s.detection_rate == 1.0 and s.straight == 40
+        assert abs(s.heading_mean_deg) < 1.0 and s.heading_std_deg < 1.0
+        assert s.offset_rms_m < 0.012 and s.gross_errors == 0 and not s.misses()
+    assert scores.scheme("geometric").detection_rate > 0.8
+    f = scores.flow
+    assert f.measured == 39 and f.scored >= 30
+    assert abs(f.speed_mean_err_mps) < 0.1 and f.speed_rms_err_mps < 0.25
+
+
+def test_a_wrong_scheme_name_is_a_usage_error() -> None:
+    with pytest.raises(UsageError):
+        evaluate_vision(FakeSimulation(2), VENUE, "hough")
+
+
+def test_pipeline_runs_tape_flow_and_markers_per_frame() -> None:
+    full = CAM.scaled(640, 480)
+    pipe = VisionPipeline(full, VENUE)
+    assert pipe.camera.width == 192 and pipe.camera.height == 144
+    bitmap = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), 4, 120)
+    tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
+    scene = Scene([tape], [FloorMarker(bitmap, 0.1, 3.0, math.pi / 2, 0.15)])
+    results = []
+    for k in range(3):
+        img = render(full, scene, 0.0, 2.4 + 0.05 * k, math.pi / 2, ss=1)
+        results.append(pipe.process(FrameSample(k * 0.05, k, img)))
+    first, last = results[0], results[-1]
+    assert first.flow is None and last.flow is not None and last.flow.valid
+    assert abs(last.flow.fwd_m - 0.05) < 0.005
+    assert last.tape.visible and abs(last.tape.angle_rad) < 0.02
+    assert len(last.fixes) == 1 and abs(last.fixes[0].y_m - 2.5) < 0.03 and not last.unknown
+    assert abs(last.flow_scale_ratio - 1.0) < 0.15
+    broken = pipe.process(FrameSample(0.2, 3, None))
+    assert not broken.tape.visible and broken.flow is None and broken.fixes == ()
