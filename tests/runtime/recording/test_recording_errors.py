@@ -209,3 +209,13 @@ def test_truncated_video_frames_are_skipped_and_counted(tmp_path):
     lost = 10 - len(indices)
     assert r.problems == [f"frames.csv: {lost} frames dropped: {lost} that could not be decoded "
                           f"(first at line {len(indices) + 2})"]
+
+
+def test_long_and_binary_lines_are_dropped_not_loaded(tmp_path):
+    rec = _write(tmp_path / "rec")
+    text = _imu_text([_good_row(0.0), "9" * 25_000, "0.01\x00,0,0,9.81,0,0,0", _good_row(0.02)]).encode()
+    (rec / "imu.csv").write_bytes(text.replace(b"\x00", b"\x00\xff"))
+    r = open_recording(rec)
+    assert [s.t_s for s in r.imu()] == [0.0, 0.02]
+    assert r.problems == ["imu.csv: 2 rows dropped: 1 longer than 10000 characters (first at line 3), "
+                          "1 with binary (non-text) bytes (first at line 4)"]
