@@ -23,7 +23,8 @@ Noise levels and their sources (the IMU numbers are used by :mod:`runtime.sim.im
 ``SimConfig.clean()`` turns every noise source off: no tremor, sway, cross-track wander or tape
 departures, constant step length and cadence, perfect sensors, no photometric effects and no
 dropped frames. What stays is deterministic: rounded corners (``corner_radius_m``), slowing at
-turns, the per-step body motion that the IMU must show, and the yaw lag.
+turns (by shorter steps only: the cadence stays constant), the per-step body motion that the IMU
+must show, and the yaw lag.
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ class SimConfig:
 
     Walker: ``step_length_m`` (0.5-0.8), ``cadence_hz`` steps per second (1.5-2.1),
     ``weinberg_beta_m`` (hand-held phone), ``step_length_jitter`` / ``cadence_jitter`` (fractions,
-    per step), ``turn_slowdown`` (speed factor at a 90 deg turn), ``corner_radius_m`` (how much the
+    per step), ``turn_slowdown`` (speed factor at a 90 deg turn, taken as shorter steps and, with the
+    share ``turn_cadence_share``, a slower cadence), ``corner_radius_m`` (how much the
     walker rounds a corner), ``cross_track_sigma_m`` (wander of the correction loop, clipped at
     ``cross_track_max_m``), ``departures_per_min`` of ``departure_m`` lasting ``departure_s``,
     ``stand_still_s`` at the start, ``end_still_s`` at the end, ``stop_at_pois`` for
@@ -72,7 +74,8 @@ class SimConfig:
     step_length_jitter: float = 0.03  # [-] sigma per step
     cadence_jitter: float = 0.02  # [-] sigma per step
     forward_bob: float = 0.12  # [-] forward speed oscillation within a step (fraction of mean)
-    turn_slowdown: float = 0.6  # [-] speed factor at a 90 deg turn
+    turn_slowdown: float = 0.75  # [-] speed factor at a 90 deg turn
+    turn_cadence_share: float = 0.3  # [-] exponent share of the slowdown taken by the cadence
     corner_radius_m: float = 0.3  # [m] sigma of the corner rounding
     cross_track_sigma_m: float = 0.08  # [m]
     cross_track_max_m: float = 0.3  # [m]
@@ -185,6 +188,7 @@ class SimConfig:
             self,
             step_length_jitter=0.0,
             cadence_jitter=0.0,
+            turn_cadence_share=0.0,
             cross_track_sigma_m=0.0,
             departures_per_min=0.0,
             tremor_deg=0.0,

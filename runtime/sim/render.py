@@ -120,7 +120,7 @@ class FrameRenderer:
             dist = math.hypot(mp.x_m - pose.x_m, mp.y_m - pose.y_m)
             if dist > 4.0:
                 continue
-            level = mp.level_for(mpp * (1.0 + dist / max(pose.height_m, 0.3)))
+            level = mp.level_for(0.5 * mpp * (1.0 + dist / max(pose.height_m, 0.3)))
             m = v2i @ bitmap_to_venue(mp, level)
             bgr = cv2.cvtColor(mp.levels[level], cv2.COLOR_GRAY2BGR)
             cv2.warpPerspective(bgr, m, self.size_ss, dst=img, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_TRANSPARENT)

@@ -6,8 +6,8 @@ The walk is a sequence of *legs* (walking from rest to rest along the route) sep
 Steps. Within a leg, step ``k`` starts at ``tau_k`` and lasts ``T_k = 1 / (f * c(s) * (1 + e_f))``
 with the profile cadence ``f``, a turn factor ``c`` and a per-step jitter ``e_f``; its planned
 length is ``L_k = L * l(s) * (1 + e_l)``. Near a turn of ``dchi`` radians within +-1 m the speed
-factor is ``g = 1 - (1 - turn_slowdown) * min(|dchi| / (pi/2), 1)``, split as ``l = g^0.7`` (shorter
-steps) and ``c = g^0.3`` (slower cadence). The planned lengths are scaled to sum to the leg length.
+factor is ``g = 1 - (1 - turn_slowdown) * min(|dchi| / (pi/2), 1)``, split as ``l = g^(1-k)``
+(shorter steps) and ``c = g^k`` (slower cadence) with ``k = turn_cadence_share`` (0.3; 0 when clean). The planned lengths are scaled to sum to the leg length.
 
 Speed. The mean speed ``V_k = L_k / T_k`` is interpolated linearly between step midpoints, from 0 at
 the leg start (half speed in the first step) to 0 at the leg end, so the velocity is continuous and
@@ -97,8 +97,9 @@ def _plan_steps(sa: float, sb: float, g: np.ndarray, path: WalkPath, cfg: SimCon
     periods, lengths, s = [], [], sa
     while s < sb - 1e-6:
         gs = float(path.lookup(s, g))
-        L = cfg.step_length_m * gs**0.7 * (1.0 + cfg.step_length_jitter * rng.standard_normal())
-        f = cfg.cadence_hz * gs**0.3 * (1.0 + cfg.cadence_jitter * rng.standard_normal())
+        share = cfg.turn_cadence_share
+        L = cfg.step_length_m * gs ** (1.0 - share) * (1.0 + cfg.step_length_jitter * rng.standard_normal())
+        f = cfg.cadence_hz * gs**share * (1.0 + cfg.cadence_jitter * rng.standard_normal())
         L = max(L, 0.2 * cfg.step_length_m)
         lengths.append(L)
         periods.append(1.0 / max(f, 0.3))
