@@ -8,6 +8,7 @@ validator's job (:mod:`runtime.venue.validate`), so that a hand-built Venue is c
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import Any
@@ -26,7 +27,7 @@ EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environme
 LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "orientation_deg",
                  "size_m", "text")
 POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "radius_m",
-            "category", "destination")
+            "category", "destination", "audio")
 MAX_POINTS = 10_000  # intermediate points per edge
 _EXPONENT = re.compile(r"^[-+]?\d+(\.\d*)?[eE][-+]?\d+$")
 
@@ -247,11 +248,11 @@ def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
     offset = r.number(m, "offset_m", path, el, required=on_edge)
     desc, side = r.text(m, "description", path, el, free=True), r.text(m, "side", path, el)
     radius, cat = r.number(m, "radius_m", path, el), r.text(m, "category", path, el, free=True)
-    dest = r.boolean(m, "destination", path, el)
+    dest, audio = r.boolean(m, "destination", path, el), r.text(m, "audio", path, el)
     if pid is None or name is None:
         return None
     return Poi(pid, name, _opt(x, math.nan), _opt(y, math.nan), _opt(desc, ""), _opt(edge_id, ""),
-               offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False))
+               offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False), _opt(audio, ""))
 
 
 def place_poi(p: Poi, nodes: dict[str, Node], edges: dict[str, Edge]) -> Poi:
@@ -262,8 +263,7 @@ def place_poi(p: Poi, nodes: dict[str, Node], edges: dict[str, Edge]) -> Poi:
         x, y, _ = point_at(edge_points(nodes, edges[p.edge]), p.offset_m)
     except KeyError:
         return p
-    return Poi(p.id, p.name, x, y, p.description, p.edge, p.offset_m, p.side, p.radius_m,
-               p.category, p.destination)
+    return dataclasses.replace(p, x_m=x, y_m=y)
 
 
 def geo(r: Reader, value: Any) -> GeoRef | None:

@@ -149,6 +149,7 @@ class Poi:
         side: where it is for a walker on the tape: "left", "right" or "ahead".
         radius_m: announce radius [m].
         destination: True when users can choose it as a destination.
+        audio: optional recorded description, a path relative to the venue folder ("" for none).
     """
 
     id: str
@@ -162,6 +163,7 @@ class Poi:
     radius_m: float = 4.0
     category: str = ""
     destination: bool = False
+    audio: str = ""
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path, PurePosixPath, PureWindowsPath
 from collections import defaultdict
 from collections.abc import Collection
 from functools import lru_cache
@@ -277,6 +278,20 @@ def _pois(c: Checker) -> None:
                    "users choose destinations by name: make them differ", "duplicate-name")
         else:
             names[p.name.casefold()] = p.id
+        if p.audio:
+            _asset(c, "pois", p, "audio", p.audio)
         if p.destination and not p.description.strip():
             c.warn("pois", p, "description", f"destination {p.name!r} has no spoken `description`; "
                    "add one sentence saying what is there", "no-description")
+
+
+def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:
+    """A file a venue refers to must be inside the venue folder (relative, no ``..``)."""
+    path = PurePosixPath(rel.replace("\\", "/"))
+    if path.is_absolute() or ".." in path.parts or PureWindowsPath(rel).drive:
+        c.error(section, el, field, f"`{field}` {rel!r} points outside the venue folder; give a path "
+                "relative to the folder, without '..'", "unsafe-path")
+        return
+    if c.venue.source and Path(c.venue.source).is_file() and not (Path(c.venue.source).parent / path).is_file():
+        c.warn(section, el, field, f"`{field}` file {rel!r} is not in the venue folder; add it or fix the path",
+               "missing-file")

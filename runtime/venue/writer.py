@@ -73,6 +73,8 @@ def _poi(p: Poi) -> dict[str, Any]:
     if p.category:
         d["category"] = p.category
     d["destination"] = p.destination
+    if p.audio:
+        d["audio"] = p.audio
     return d
 
 

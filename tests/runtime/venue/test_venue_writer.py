@@ -48,13 +48,14 @@ def test_odd_values_survive_a_round_trip(tmp_path: Path):
         edges=(Edge("ab", "a", "b", points=((3.0, 1e-3),), colors=("red", "white"), bidirectional=False,
                     environment="outdoor", surface="gravel", messages=EdgeMessages("on", "")),),
         pois=(Poi("p", "123", 5.0, 0.0, description="'quoted' \"both\"", edge="ab", offset_m=5.0,
-                  side="ahead", radius_m=2.5, category="x", destination=True),),
+                  side="ahead", radius_m=2.5, category="x", destination=True, audio="audio/p.ogg"),),
     )
     save_venue(venue, tmp_path / "odd" / "venue.yaml")
     again = load_venue(tmp_path / "odd")
     assert dataclasses.replace(again, pois=()) == dataclasses.replace(venue, pois=())
     (p,) = again.pois
     assert (p.name, p.description, p.edge, p.offset_m) == ("123", "'quoted' \"both\"", "ab", 5.0)
+    assert p.audio == "audio/p.ogg"
 
 
 def test_save_keeps_the_previous_version_as_bak(tmp_path: Path):
