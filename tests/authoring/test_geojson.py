@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -12,7 +13,8 @@ from authoring.geojson_import import geojson_to_venue
 from runtime.cli import main
 from runtime.venue.loader import load_venue
 from runtime.venue.model import GeoRef
-from tests.conftest import VENUES_DIR
+
+VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"  # the bundled venues
 
 
 def _fc(*features, **top):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -71,7 +72,7 @@ def test_errors_name_the_problem(tmp_path):
 
 
 def test_cli_writes_sheets_of_a_bundled_venue(tmp_path, capsys):
-    from tests.conftest import VENUES_DIR
+    VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"
 
     assert main(["markers", str(VENUES_DIR / "demo-museum"), "--out", str(tmp_path / "m.pdf"), "--json"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]

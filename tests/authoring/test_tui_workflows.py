@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 from authoring.model import edits
 from authoring.model.session import open_session
@@ -11,8 +12,9 @@ from authoring.screens.editor import EditorScreen
 from authoring.screens.route import RouteScreen
 from authoring.widgets.validation import ValidationPanel
 from runtime.venue.loader import load_venue
-from tests.authoring.tui_helpers import drive, fill, keys
-from tests.conftest import VENUES_DIR
+from authoring_tui_helpers import drive, fill, keys
+
+VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"  # the bundled venues
 
 
 async def _make_site(app, pilot) -> None:
