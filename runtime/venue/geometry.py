@@ -97,6 +97,7 @@ class SegmentStack:
     start_off: np.ndarray  # (S,) offset of the segment start along its edge [m]
     bearing: np.ndarray  # (S,) segment direction [rad]
     bounds: list[tuple[int, int]]  # per edge (in venue order): its slice of the arrays
+    edge_of: np.ndarray  # (S,) index of the segment's edge in venue order
 
 
 def stack_segments(geoms: list[EdgeGeometry]) -> SegmentStack | None:
@@ -114,8 +115,9 @@ def stack_segments(geoms: list[EdgeGeometry]) -> SegmentStack | None:
     if not a:
         return None
     a_arr, d_arr = np.asarray(a), np.asarray(d)
+    edge_of = np.concatenate([np.full(hi - lo, k, dtype=int) for k, (lo, hi) in enumerate(bounds)])
     return SegmentStack(a_arr, d_arr, np.einsum("ij,ij->i", d_arr, d_arr), np.asarray(off),
-                        np.arctan2(d_arr[:, 1], d_arr[:, 0]), bounds)
+                        np.arctan2(d_arr[:, 1], d_arr[:, 0]), bounds, edge_of)
 
 
 def sub_points(g: EdgeGeometry, a: float, b: float) -> list[tuple[float, float]]:

@@ -165,7 +165,8 @@ class VenueGraph:
             self.graph.add_edge(e.from_node, e.to_node, key=e.id, line=geom.line,
                                 length_m=geom.length_m, edge_id=e.id, from_node=e.from_node)
         self._digraph = self._directed()
-        self._segments = stack_segments(list(self._edges.values()))
+        self._geoms = list(self._edges.values())
+        self._segments = stack_segments(self._geoms)
 
     def _directed(self) -> nx.MultiDiGraph:
         dg = nx.MultiDiGraph()
@@ -212,38 +213,47 @@ class VenueGraph:
 
     def nearest(self, x_m: float, y_m: float) -> TapePosition:
         """The nearest tape position to a point, with distance and signed cross-track."""
-        found = self.candidates(x_m, y_m, math.inf)
-        if not found:
+        proj = self._project(x_m, y_m)
+        if proj is None:
             raise UsageError("the venue has no tape", where=self.venue.id,
                              hint="add at least one edge between two nodes")
-        return found[0]
+        return self._foot(int(np.argmin(proj[2])), *proj)
 
     def candidates(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
         """The nearest position on every edge within ``radius_m`` of the point, nearest first."""
+        proj = self._project(x_m, y_m)
+        if proj is None:
+            return []
+        dist = proj[2]
+        close = np.nonzero(dist <= radius_m)[0]
+        out: list[TapePosition] = []
+        seen: set[int] = set()
+        for i in close[np.argsort(dist[close], kind="stable")]:
+            k = int(self._segments.edge_of[i])
+            if k not in seen:
+                seen.add(k)
+                out.append(self._foot(int(i), *proj))
+        return out
+
+    def _project(self, x_m: float, y_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(rel, t, dist, foot) of the point against every segment (see the geometry module)."""
         s = self._segments
         if s is None:
-            return []
+            return None
         p = np.array([x_m, y_m], dtype=float)
         rel = p - s.a
         t = np.clip(np.einsum("ij,ij->i", rel, s.d) / s.len2, 0.0, 1.0)
         foot = s.a + t[:, None] * s.d
-        dist = np.hypot(*(p - foot).T)
-        out: list[TapePosition] = []
-        for k, g in enumerate(self._edges.values()):
-            lo, hi = s.bounds[k]
-            if hi == lo:
-                continue
-            i = lo + int(np.argmin(dist[lo:hi]))
-            if dist[i] > radius_m:
-                continue
-            seg_len = math.sqrt(s.len2[i])
-            cross = (s.d[i, 0] * rel[i, 1] - s.d[i, 1] * rel[i, 0]) / seg_len
-            out.append(TapePosition(
-                g.edge.id, float(min(s.start_off[i] + t[i] * seg_len, g.length_m)),
-                float(foot[i, 0]), float(foot[i, 1]), float(s.bearing[i]),
-                float(dist[i]), float(cross)))
-        out.sort(key=lambda tp: tp.distance_m)
-        return out
+        return rel, t, np.hypot(*(p - foot).T), foot
+
+    def _foot(self, i: int, rel: np.ndarray, t: np.ndarray, dist: np.ndarray, foot: np.ndarray) -> TapePosition:
+        s = self._segments
+        g = self._geoms[int(s.edge_of[i])]
+        seg_len = math.sqrt(s.len2[i])
+        cross = (s.d[i, 0] * rel[i, 1] - s.d[i, 1] * rel[i, 0]) / seg_len
+        return TapePosition(g.edge.id, float(min(s.start_off[i] + t[i] * seg_len, g.length_m)),
+                            float(foot[i, 0]), float(foot[i, 1]), float(s.bearing[i]),
+                            float(dist[i]), float(cross))
 
     # ------------------------------------------------------------------ named places
 
