@@ -38,7 +38,7 @@ CANNY_HIGH = 80  # [grey levels] Canny hysteresis high threshold at the referenc
 REFERENCE_CONTRAST = 150.0  # [grey levels] 2..98 percentile spread the thresholds are set for
 MIN_CONTRAST = 12.0  # [grey levels] flatter images than this have no usable edges
 HOUGH_RHO_PX = 1.0  # [px] accumulator resolution in rho
-HOUGH_THETA_RAD = math.pi / 180.0  # [rad] accumulator resolution in theta
+HOUGH_THETA_RAD = math.pi / 90.0  # [rad] accumulator resolution in theta (the fit refines it)
 HOUGH_MIN_VOTES = 25  # [edge pixels] weakest line reported
 
 
@@ -55,19 +55,20 @@ def to_gray(image_bgr: np.ndarray) -> np.ndarray:
 def gaussian_smoothing(gray: np.ndarray, sigma_rel: float = SIGMA_REL) -> np.ndarray:
     """Gaussian blur with sigma = ``sigma_rel`` x image width [px]."""
     sigma_px = max(sigma_rel * gray.shape[1], 0.3)
-    return cv2.GaussianBlur(gray, (0, 0), sigma_px)
+    k = 2 * math.ceil(2.0 * sigma_px) + 1  # kernel out to 2 sigma
+    return cv2.GaussianBlur(gray, (k, k), sigma_px)
 
 
 def canny_edges(smoothed: np.ndarray, low: float | None = None, high: float | None = None) -> np.ndarray:
     """Canny edge map (uint8 0/255).
 
-    Without explicit thresholds they scale with the image contrast (the 2..98 percentile spread
-    of grey levels), so that a dark or shadowed frame still gives the tape's edges.
+    Without explicit thresholds they scale with the image contrast (four standard deviations of
+    the grey levels, about their 2..98 percentile spread), so that a dark or shadowed frame still
+    gives the tape's edges.
     """
     if low is None or high is None:
-        sub = smoothed[::4, ::4]
-        lo_p, hi_p = np.percentile(sub, [2.0, 98.0])
-        contrast = max(float(hi_p - lo_p), MIN_CONTRAST)
+        _, std = cv2.meanStdDev(smoothed)
+        contrast = max(4.0 * float(std[0, 0]), MIN_CONTRAST)  # ~ the 2..98 percentile spread
         k = min(contrast / REFERENCE_CONTRAST, 1.0)
         low, high = CANNY_LOW * k, CANNY_HIGH * k
     return cv2.Canny(smoothed, low, high)

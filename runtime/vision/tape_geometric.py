@@ -33,7 +33,7 @@ from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, 
 
 __all__ = ["TapeBands", "GeometricTapeFit", "detect_geometric_tape"]
 
-REFINE_PX = 1.5  # [px] Canny pixels this close to the Hough line refine it
+REFINE_PX = 2.0  # [px] Canny pixels this close to the Hough line refine it
 PROFILE_STEPS_PER_BAND = 8  # [1] cross-profile samples per band width
 PROFILE_ALONG = 16  # [1] samples along the tape per cross offset
 MIN_EDGE_PIXELS = 12  # [px] fewer refined edge pixels than this: no line
@@ -105,46 +105,67 @@ def _refine(edges: np.ndarray, grid: FloorGrid, rho: float, theta: float):
     return fold_to_prior(angle_of(d[0], d[1]), 0.0), q, float(s.min()), float(s.max())
 
 
-def _sample_profile(image: np.ndarray, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
-    """Pixels (K, J, C) sampled at floor points q + s d + o n, with a validity mask (K, J)."""
+def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
+    """Pixels (K, J, C) of each image sampled at floor points q + s d + o n, and a validity mask (K, J)."""
     s = np.linspace(s_lo, s_hi, PROFILE_ALONG)
-    pts = q[None, None, :] + s[None, :, None] * d + offsets[:, None, None] * n
-    hmat = camera.floor_to_pixel()
-    flat = pts.reshape(-1, 2)
-    p = hmat @ np.vstack([flat[:, 0], flat[:, 1], np.ones(len(flat))])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u, v = p[0] / p[2], p[1] / p[2]
-    ok = (p[2] > 0) & (u >= 0) & (u <= camera.width - 1) & (v >= 0) & (v <= camera.height - 1)
-    ui = np.clip(np.nan_to_num(np.round(u)), 0, camera.width - 1).astype(int)
-    vi = np.clip(np.nan_to_num(np.round(v)), 0, camera.height - 1).astype(int)
-    vals = image[vi, ui].reshape(len(offsets), PROFILE_ALONG, -1).astype(np.float32)
-    return vals, ok.reshape(len(offsets), PROFILE_ALONG)
+    px = q[0] + s[None, :] * d[0] + offsets[:, None] * n[0]
+    py = q[1] + s[None, :] * d[1] + offsets[:, None] * n[1]
+    h = camera.floor_to_pixel()
+    w = h[2, 0] * px + h[2, 1] * py + h[2, 2]
+    wpos = w > 1e-9
+    wsafe = np.where(wpos, w, 1.0)
+    u = (h[0, 0] * px + h[0, 1] * py + h[0, 2]) / wsafe
+    v = (h[1, 0] * px + h[1, 1] * py + h[1, 2]) / wsafe
+    ok = wpos & (u >= 0) & (u <= camera.width - 1) & (v >= 0) & (v <= camera.height - 1)
+    ui = np.where(ok, u + 0.5, 0).astype(np.intp)
+    vi = np.where(ok, v + 0.5, 0).astype(np.intp)
+    return [img[vi, ui].astype(np.float32) for img in images], ok
 
 
 def _strip(vals, ok, offsets, lo, hi):
+    """The valid samples (N, C) of the cross offsets in [lo, hi]."""
     sel = (offsets >= lo - 1e-9) & (offsets <= hi + 1e-9)
-    px = vals[sel][ok[sel]]
-    return px
+    return vals[sel][ok[sel]]
 
 
-def _strip_stats(px: np.ndarray):
-    if len(px) < 4:
-        return None, math.inf
-    mu = px.mean(axis=0)
-    return mu, float(np.mean(np.linalg.norm(px - mu, axis=1)))
+class _Profile:
+    """Per-offset sums of a cross profile, for constant-time strip means and spreads."""
+
+    def __init__(self, vals: np.ndarray, ok: np.ndarray, offsets: np.ndarray) -> None:
+        okf = ok.astype(np.float32)
+        self.offsets = offsets
+        cnt = okf.sum(axis=1)
+        s1 = np.einsum("kjc,kj->kc", vals, okf)
+        s2 = np.einsum("kjc,kjc,kj->k", vals, vals, okf)
+        self.mean = s1 / np.maximum(cnt, 1.0)[:, None]
+        self.mean[cnt == 0] = np.nan
+        self._cnt = np.concatenate([[0.0], np.cumsum(cnt)])
+        self._s1 = np.vstack([np.zeros((1, vals.shape[2])), np.cumsum(s1, axis=0)])
+        self._s2 = np.concatenate([[0.0], np.cumsum(s2)])
+
+    def strip(self, lo: float, hi: float) -> tuple[np.ndarray | None, float]:
+        """(mean colour, RMS spread) of the samples with offsets in [lo, hi]."""
+        i = int(np.searchsorted(self.offsets, lo - 1e-9, side="left"))
+        j = int(np.searchsorted(self.offsets, hi + 1e-9, side="right"))
+        n = self._cnt[j] - self._cnt[i]
+        if n < 4:
+            return None, math.inf
+        mu = (self._s1[j] - self._s1[i]) / n
+        var = (self._s2[j] - self._s2[i]) / n - float(mu @ mu)
+        return mu, math.sqrt(max(var, 0.0))
 
 
-def _choose_centre(bgr_vals, ok, offsets, w: float) -> tuple[float, float]:
+def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
     """(centre offset relative to the edge line, score) of the best of the three candidates."""
     best = (0.0, -math.inf)
+    inner = 0.15 * w
     for c in (-w, 0.0, w):
-        inner = 0.15 * w
-        a_mu, a_sd = _strip_stats(_strip(bgr_vals, ok, offsets, c - w + inner, c - inner))
-        b_mu, b_sd = _strip_stats(_strip(bgr_vals, ok, offsets, c + inner, c + w - inner))
-        oa_mu, _ = _strip_stats(_strip(bgr_vals, ok, offsets, c - 2 * w + inner, c - w - inner))
-        ob_mu, _ = _strip_stats(_strip(bgr_vals, ok, offsets, c + w + inner, c + 2 * w - inner))
+        a_mu, a_sd = prof.strip(c - w + inner, c - inner)
+        b_mu, b_sd = prof.strip(c + inner, c + w - inner)
         if a_mu is None or b_mu is None:
             continue
+        oa_mu, _ = prof.strip(c - 2 * w + inner, c - w - inner)
+        ob_mu, _ = prof.strip(c + w + inner, c + 2 * w - inner)
         score = float(np.linalg.norm(a_mu - b_mu)) - 2.0 * (a_sd + b_sd)
         score += float(np.linalg.norm(a_mu - oa_mu)) if oa_mu is not None else 0.0
         score += float(np.linalg.norm(b_mu - ob_mu)) if ob_mu is not None else 0.0
@@ -153,10 +174,10 @@ def _choose_centre(bgr_vals, ok, offsets, w: float) -> tuple[float, float]:
     return best
 
 
-def _band_width(bgr_vals, ok, offsets, c: float, w: float) -> float:
+def _band_width(prof: _Profile, c: float, w: float) -> float:
     """Band width from the cross-profile gradient peaks near the two outer edges [m]."""
-    prof = np.array([bgr_vals[k][ok[k]].mean(axis=0) if ok[k].any() else np.full(3, np.nan) for k in range(len(offsets))])
-    grad = np.linalg.norm(np.diff(prof, axis=0), axis=1)
+    grad = np.linalg.norm(np.diff(prof.mean, axis=0), axis=1)
+    offsets = prof.offsets
     mid = 0.5 * (offsets[1:] + offsets[:-1])
     edges = []
     for centre in (c - w, c + w):
@@ -177,16 +198,16 @@ def _fit_line(image_bgr, hsv, grid, edges, line, left_name, right_name, w, prior
     n = right_normal(axis)
     d = np.array([-n[1], n[0]])
     offsets = np.arange(-3 * PROFILE_STEPS_PER_BAND, 3 * PROFILE_STEPS_PER_BAND + 1) * (w / PROFILE_STEPS_PER_BAND)
-    bgr_vals, ok = _sample_profile(image_bgr, grid.camera, q, d, n, s_lo, s_hi, offsets)
-    c, score = _choose_centre(bgr_vals, ok, offsets, w)
+    (bgr_vals, hsv_vals), ok = _sample_profile((image_bgr, hsv), grid.camera, q, d, n, s_lo, s_hi, offsets)
+    prof = _Profile(bgr_vals, ok, offsets)
+    c, score = _choose_centre(prof, w)
     if not score >= MIN_TAPE_SCORE:
         return None
-    hsv_vals, _ = _sample_profile(hsv, grid.camera, q, d, n, s_lo, s_hi, offsets)
     left_px = _strip(hsv_vals, ok, offsets, c - 0.85 * w, c - 0.15 * w)
     right_px = _strip(hsv_vals, ok, offsets, c + 0.15 * w, c + 0.85 * w)
     keep = prototype_distance(left_px, left_name) + prototype_distance(right_px, right_name)
     flip = prototype_distance(left_px, right_name) + prototype_distance(right_px, left_name)
-    width = _band_width(bgr_vals, ok, offsets, c, w)
+    width = _band_width(prof, c, w)
     offset = float(q @ n) + c
     foot = offset * n
     s_min, s_max = float((q - foot) @ d) + s_lo, float((q - foot) @ d) + s_hi

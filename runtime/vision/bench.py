@@ -1,0 +1,101 @@
+"""Per-stage cost of the vision stage on one thread (what ``arianna bench`` reports).
+
+Each stage of the paper's Table 1 and each whole scheme is timed on the same working-size frames
+with ``cv2.setNumThreads(1)``; the reported figure is the best of ``rounds`` passes over the
+frames, divided by the number of frames (the machine is shared: the best pass is the one least
+disturbed by others).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import cv2
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.vision.colors import color_model
+from runtime.vision.flow import FlowEstimator
+from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.stages import (
+    blob_moments,
+    canny_edges,
+    gaussian_smoothing,
+    hough_global_max,
+    hsv_threshold,
+    to_gray,
+    to_hsv,
+)
+from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
+from runtime.vision.tape_color import detect_color_tape
+from runtime.vision.tape_geometric import detect_geometric_tape
+
+__all__ = ["bench_stages"]
+
+
+def _best(fn: Callable[[int], object], n: int, rounds: int) -> float:
+    best = float("inf")
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for k in range(n):
+            fn(k)
+        best = min(best, time.perf_counter() - t0)
+    return best / n
+
+
+def bench_stages(
+    camera: CameraModel,
+    frames: Sequence[np.ndarray],
+    left_color: str = "blue",
+    right_color: str = "yellow",
+    band_width_m: float = 0.05,
+    rounds: int = 3,
+) -> dict[str, float]:
+    """Seconds per call of every vision stage on one thread, on the given frames (any size).
+
+    Keys: ``hsv``, ``hsv_threshold``, ``blob_moments``, ``color`` (the whole colour scheme from BGR),
+    ``gaussian_smoothing``, ``canny``, ``hough``, ``geometric`` (the whole geometric scheme),
+    ``mixed`` (the detector in the mixed scheme, per frame), ``flow`` (per frame pair).
+    """
+    cam = working_camera(camera)
+    imgs = [f for f in (prepare_frame(x, cam.width, cam.height) for x in frames) if f is not None]
+    if not imgs:
+        return {}
+    n = len(imgs)
+    grid = FloorGrid(cam)
+    left, right = color_model(left_color), color_model(right_color)
+    hsv = [to_hsv(i) for i in imgs]
+    masks = [hsv_threshold(h, left) for h in hsv]
+    gray = [to_gray(i) for i in imgs]
+    smooth = [gaussian_smoothing(g) for g in gray]
+    edges = [canny_edges(s) for s in smooth]
+    old_threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        out = {
+            "hsv": _best(lambda k: to_hsv(imgs[k]), n, rounds),
+            "hsv_threshold": _best(lambda k: (hsv_threshold(hsv[k], left), hsv_threshold(hsv[k], right)), n, rounds),
+            "blob_moments": _best(lambda k: blob_moments(grid, masks[k]), n, rounds),
+            "color": _best(
+                lambda k: detect_color_tape(0.0, to_hsv(imgs[k]), grid, left, right, band_width_m), n, rounds
+            ),
+            "gaussian_smoothing": _best(lambda k: gaussian_smoothing(gray[k]), n, rounds),
+            "canny": _best(lambda k: canny_edges(smooth[k]), n, rounds),
+            "hough": _best(lambda k: hough_global_max(edges[k]), n, rounds),
+            "geometric": _best(
+                lambda k: detect_geometric_tape(
+                    0.0, imgs[k], to_hsv(imgs[k]), grid, left_color, right_color, band_width_m
+                ),
+                n,
+                rounds,
+            ),
+        }
+        det = TapeDetector(cam, left_color, right_color, band_width_m, "mixed")
+        out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k]), n, rounds)
+        flow = FlowEstimator(cam)
+        flow.update(-1.0, imgs[-1])
+        out["flow"] = _best(lambda k: flow.update(float(k) + time.perf_counter(), imgs[k]), n, rounds)
+    finally:
+        cv2.setNumThreads(old_threads)
+    return out
