@@ -10,11 +10,14 @@ Noise levels and their sources (the IMU numbers are used by :mod:`runtime.sim.im
   per sample sigma = density * sqrt(rate / 2) = 0.07 deg/s at 100 Hz.
 * gyroscope constant bias 0.1-0.5 deg/s per axis: a phone-grade MEMS after factory trim
   (the datasheet allows +-5 deg/s untrimmed; phones calibrate most of it away).
-* gyroscope bias random walk 0.004 deg/s/sqrt(s) and a sensitivity (scale factor) error of
-  0.8 % sigma (datasheet tolerance +-3 %): with the start-up bias calibration these two set the
-  PDR-only heading drift. They were chosen so that a PDR that calibrates the bias in the first
-  10 s and uses the walker's true Weinberg beta ends a few % of the distance away from the truth
-  (the paper: 3.1 m over 76 m outdoors); ``tests/runtime/sim/test_sim_drift.py`` measures it.
+* gyroscope bias random walk 0.01 deg/s/sqrt(s) (in-run drift of a warm-up phone, well above the
+  datasheet's bias instability) and a sensitivity (scale factor) error of 1.2 % sigma (datasheet
+  tolerance +-3 %), plus a per-walk Weinberg beta 3 % sigma around the nominal 0.48 m (users
+  differ; the fusion estimates beta): together they set the PDR-only drift. They were chosen so that
+  a PDR that calibrates the gyro bias in the first 10 s and uses the nominal beta ends a few % of the
+  distance away from the truth, as in the paper (3.1 m over 76 m outdoors, 4 %). Measured on the
+  ``outdoor`` scenario, seeds 0-7: 1.0-3.3 m, mean 3.1 % with the runtime's PDR stage, 2.6 % with the
+  plain PDR of ``tests/runtime/sim/test_sim_drift.py`` (which checks 1-8 %).
 * accelerometer white noise 300 ug/sqrt(Hz): MPU6500 datasheet; zero-g offset 0.03 m/s^2 sigma.
 * Weinberg model error: the vertical acceleration range of each step deviates from
   ``(L / beta)^4`` by a 6 % sigma factor (step length errors of ~1.5 % per step, which average out).
@@ -43,7 +46,8 @@ class SimConfig:
     """Walker profile, phone pose, sensor noise and rendering switches of one simulated walk.
 
     Walker: ``step_length_m`` (0.5-0.8), ``cadence_hz`` steps per second (1.5-2.1),
-    ``weinberg_beta_m`` (hand-held phone), ``step_length_jitter`` / ``cadence_jitter`` (fractions,
+    ``weinberg_beta_m`` (hand-held phone; each walk draws its own beta with ``weinberg_beta_sigma``
+    relative spread, as users differ), ``step_length_jitter`` / ``cadence_jitter`` (fractions,
     per step), ``turn_slowdown`` (speed factor at a 90 deg turn, taken as shorter steps and, with the
     share ``turn_cadence_share``, a slower cadence), ``corner_radius_m`` (how much the
     walker rounds a corner), ``cross_track_sigma_m`` (wander of the correction loop, clipped at
@@ -70,7 +74,8 @@ class SimConfig:
     # walker
     step_length_m: float = 0.70  # [m]
     cadence_hz: float = 1.8  # [steps/s]
-    weinberg_beta_m: float = 0.48  # [m] step = beta * (a_max - a_min)^(1/4)
+    weinberg_beta_m: float = 0.48  # [m] step = beta * (a_max - a_min)^(1/4), nominal
+    weinberg_beta_sigma: float = 0.03  # [-] spread of the walker's own beta around the nominal
     step_length_jitter: float = 0.03  # [-] sigma per step
     cadence_jitter: float = 0.02  # [-] sigma per step
     forward_bob: float = 0.12  # [-] forward speed oscillation within a step (fraction of mean)
@@ -104,8 +109,8 @@ class SimConfig:
     imu_jitter_s: float = 0.002  # [s] uniform +-
     gyro_noise_dps_rthz: float = 0.01  # [deg/s/sqrt(Hz)]
     gyro_bias_dps: tuple[float, float] = (0.1, 0.5)  # [deg/s] per-axis magnitude range
-    gyro_bias_rw_dps_rts: float = 0.004  # [deg/s/sqrt(s)]
-    gyro_scale_sigma: float = 0.008  # [-]
+    gyro_bias_rw_dps_rts: float = 0.01  # [deg/s/sqrt(s)]
+    gyro_scale_sigma: float = 0.012  # [-]
     accel_noise_ug_rthz: float = 300.0  # [ug/sqrt(Hz)]
     accel_bias_mps2: float = 0.03  # [m/s^2] sigma per axis
     weinberg_error: float = 0.06  # [-] sigma of the per-step range factor
@@ -204,6 +209,7 @@ class SimConfig:
             accel_noise_ug_rthz=0.0,
             accel_bias_mps2=0.0,
             weinberg_error=0.0,
+            weinberg_beta_sigma=0.0,
             frame_jitter_s=0.0,
             drop_rate=0.0,
             light_variation=0.0,

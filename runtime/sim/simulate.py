@@ -100,7 +100,8 @@ class Simulation:
                 "seed": self.seed, "scenario": self.scenario, "waypoints": list(self.waypoints),
                 "laps": cfg.laps, "duration_s": round(self.duration_s, 3), "distance_m": round(self.distance_m, 3),
                 "clean": cfg == cfg.clean(), "step_length_m": cfg.step_length_m, "cadence_hz": cfg.cadence_hz,
-                "weinberg_beta_m": cfg.weinberg_beta_m, "stand_still_s": cfg.stand_still_s,
+                "weinberg_beta_m": cfg.weinberg_beta_m, "weinberg_beta_true_m": round(self.timeline.beta_m, 6),
+                "stand_still_s": cfg.stand_still_s,
                 "frame_rate_hz": cfg.frame_rate_hz, "dropped_frames": int(self.frame_dropped.sum()),
                 "gyro_bias_rads": [float(b) for b in self.imu.gyro_bias_rads],
             }
@@ -209,7 +210,8 @@ def simulate(venue: Venue, waypoints: list[str], config: SimConfig, seed: int, *
     path = build_path(list(plan.passes), config, rng)
     starts = [0.0] + list(path.pass_ends_m[:-1])
     lengths = [b - a for a, b in zip(starts, path.pass_ends_m)]
-    timeline = walk_timeline(path, rests_for(plan, path.pass_ends_m, lengths, config), config, rng)
+    beta = config.weinberg_beta_m * (1.0 + config.weinberg_beta_sigma * rng.standard_normal())
+    timeline = walk_timeline(path, rests_for(plan, path.pass_ends_m, lengths, config), config, rng, beta)
     if config.duration_s > 0 and timeline.duration_s > config.duration_s:
         timeline = _cut(timeline, config.duration_s)
     track = phone_track(timeline, path, config, rng)

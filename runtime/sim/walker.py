@@ -19,7 +19,8 @@ Vertical acceleration (world z, gravity removed) is ``a_v = (A_k / 2) sin(2 pi p
 step boundary, a peak at a quarter step, a valley at three quarters, so the peak-to-valley range of
 step ``k`` is exactly ``A_k``. ``A_k`` follows the Weinberg relation for the length the walker really
 covers in that step (``walked`` along :class:`runtime.sim.path.WalkPath`):
-``A_k = (L_true / beta)^4 (1 + e_w)``. The matching vertical displacement of the phone is
+``A_k = (L_true / beta)^4 (1 + e_w)``, with this walker's own ``beta`` (drawn per walk around the
+profile's nominal value by :func:`runtime.sim.simulate.simulate`). The matching vertical displacement of the phone is
 ``z = -a_v / (2 pi / T_k)^2`` (about 2 cm).
 """
 
@@ -60,6 +61,7 @@ class Timeline:
         step_t_s, step_period_s, step_length_m, step_range_mps2: per true step: start time [s],
             duration [s], walked length [m], vertical acceleration peak-to-valley [m/s^2].
         rests: the rests with their start times ``rest_t_s``.
+        beta_m: the Weinberg beta this walker's steps obey [m].
     """
 
     dt_s: float
@@ -75,6 +77,7 @@ class Timeline:
     step_range_mps2: np.ndarray
     rests: tuple[Rest, ...]
     rest_t_s: tuple[float, ...]
+    beta_m: float
 
     @property
     def duration_s(self) -> float:
@@ -143,8 +146,13 @@ def _schedule(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.
     return items, t
 
 
-def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.Generator) -> Timeline:
-    """Sample the walk along ``path`` with ``rests`` on the IMU grid (``1 / cfg.imu_rate_hz``)."""
+def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.Generator,
+                  beta_m: float | None = None) -> Timeline:
+    """Sample the walk along ``path`` with ``rests`` on the IMU grid (``1 / cfg.imu_rate_hz``).
+
+    ``beta_m`` is the walker's Weinberg beta (default: the profile's ``weinberg_beta_m``).
+    """
+    beta = cfg.weinberg_beta_m if beta_m is None else float(beta_m)
     items, t_end = _schedule(path, rests, cfg, rng)
     dt = 1.0 / cfg.imu_rate_hz
     t = np.arange(int(math.floor(t_end / dt)) + 1) * dt
@@ -167,7 +175,7 @@ def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.ran
         phase[inside] = phase_base + ph[1:-1]
         walked = path.lookup(sa + np.interp(tau, np.concatenate([[t0], ti, [t0 + dur]]), s), path.walked_m)
         true_L = np.diff(walked)
-        A = (np.maximum(true_L, 0.0) / cfg.weinberg_beta_m) ** 4
+        A = (np.maximum(true_L, 0.0) / beta) ** 4
         A *= np.maximum(1.0 + cfg.weinberg_error * rng.standard_normal(len(A)), 0.2)
         k = np.minimum(ph[1:-1].astype(int), len(A) - 1)
         vert[inside] = 0.5 * A[k] * np.sin(2.0 * math.pi * ph[1:-1])
@@ -181,5 +189,5 @@ def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.ran
     return Timeline(
         dt, t, along, phase, ratio, vert, bob,
         np.asarray(step_t), np.asarray(step_T), np.asarray(step_L), np.asarray(step_A),
-        rests_sorted, tuple(rest_t),
+        rests_sorted, tuple(rest_t), beta,
     )

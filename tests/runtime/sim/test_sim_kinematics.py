@@ -64,7 +64,7 @@ def test_weinberg_holds_per_step(clean_loop, noisy_loop):
     for sim, tol in ((clean_loop, 1e-9), (noisy_loop, 0.25)):
         tl = sim.timeline
         walking = tl.step_length_m > 0.4
-        est = sim.config.weinberg_beta_m * tl.step_range_mps2[walking] ** 0.25
+        est = tl.beta_m * tl.step_range_mps2[walking] ** 0.25
         rel = np.abs(est - tl.step_length_m[walking]) / tl.step_length_m[walking]
         assert rel.max() < tol
     # the measured (accelerometer, gravity-projected) range of each clean step matches too
