@@ -17,7 +17,7 @@ from shapely import STRtree
 from shapely.geometry import LineString, MultiPoint, Point
 
 from runtime.venue.geometry import edge_points, polyline_length
-from runtime.venue.model import Edge
+from runtime.venue.model import Edge, Poi
 from runtime.venue.validate import Checker
 
 __all__ = ["MAX_OFF_TAPE_M", "SHORT_EDGE_M", "MIN_GAP_M", "run"]
@@ -113,7 +113,8 @@ def _pair(c: Checker, a: tuple[Edge, LineString], b: tuple[Edge, LineString]) ->
 def _off_tape(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
     if not lines:
         return
-    geoms = [line for _, line in lines.values()]
+    items = list(lines.values())
+    geoms = [line for _, line in items]
     tree = STRtree(geoms)
     for section, els in (("landmarks", c.venue.landmarks), ("pois", c.venue.pois)):
         for el in els:
@@ -132,13 +133,14 @@ def _off_tape(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
             if not 0.0 <= p.offset_m <= length + 1e-9:
                 c.error("pois", p, "offset_m", f"offset_m {p.offset_m:g} is outside edge {p.edge!r}, which is "
                         f"{length:.2f} m long", "out-of-range")
-        elif not p.edge and p.side in ("left", "right") and math.isfinite(p.x_m + p.y_m) and lines:
-            _side(c, p, lines)
+        elif not p.edge and p.side in ("left", "right") and math.isfinite(p.x_m + p.y_m) and max(
+                abs(p.x_m), abs(p.y_m)) <= 1e5:
+            pt = Point(p.x_m, p.y_m)
+            _side(c, p, pt, items[int(tree.nearest(pt))])
 
 
-def _side(c: Checker, p, lines: dict[str, tuple[Edge, LineString]]) -> None:
-    pt = Point(p.x_m, p.y_m)
-    e, line = min(lines.values(), key=lambda item: item[1].distance(pt))
+def _side(c: Checker, p: Poi, pt: Point, nearest: tuple[Edge, LineString]) -> None:
+    e, line = nearest
     if line.distance(pt) < 0.05 or line.distance(pt) > MAX_OFF_TAPE_M:
         return
     s = line.project(pt)
@@ -163,9 +165,9 @@ def _graph(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
     nodes = {}
     for n in c.venue.nodes:
         nodes.setdefault(n.id, n)
+    attached = {e.from_node for e in c.venue.edges} | {e.to_node for e in c.venue.edges}
     for nid, n in nodes.items():
-        attached = any(nid in (e.from_node, e.to_node) for e in c.venue.edges)
-        if g.degree(nid) == 0 and not attached:
+        if g.degree(nid) == 0 and nid not in attached:
             c.warn("nodes", n, "", f"node {nid!r} has no tape; connect it with an edge or remove it", "isolated-node")
     parts = sorted((p for p in nx.connected_components(g) if len(p) > 1 or g.degree(next(iter(p))) > 0),
                    key=lambda p: (-len(p), sorted(p)[0]))

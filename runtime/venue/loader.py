@@ -126,6 +126,7 @@ class _Builder:
         self.r = reader
         self.broken: set[str] = set()
         self.venue_lines: dict[str, int] = {}
+        self._by_element: dict[KeyPath, list[tuple[KeyPath, int]]] | None = None
 
     def build(self, doc: Any) -> Venue | None:
         r = self.r
@@ -193,8 +194,11 @@ class _Builder:
         return out
 
     def _record_lines(self, path: KeyPath, key: str) -> None:
-        n = len(path)
-        for p, line in self.r.lines.items():
-            if p[:n] == path:
-                self.venue_lines[".".join([key, *map(str, p[n:])])] = line
+        if self._by_element is None:  # group once: (section, index) -> [(rest of path, line)]
+            self._by_element = {}
+            for p, line in self.r.lines.items():
+                if len(p) >= 2 and p[0] in SECTIONS:
+                    self._by_element.setdefault(p[:2], []).append((p[2:], line))
+        for rest, line in self._by_element.get(path, ()):
+            self.venue_lines[".".join([key, *map(str, rest)])] = line
 

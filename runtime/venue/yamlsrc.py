@@ -1,6 +1,6 @@
 """YAML text -> plain data plus the 1-based line of every key and list item.
 
-One parse with PyYAML's SafeLoader: the document is composed into a node tree (which carries
+One parse with PyYAML's safe loader (libyaml's when available): the document is composed into a node tree (which carries
 marks), the tree's lines are collected iteratively (no recursion, aliases visited once) and the
 same tree is constructed into plain Python data exactly as ``yaml.safe_load`` would. Every failure
 becomes a :class:`~runtime.errors.Problem`; nothing else escapes.
@@ -18,6 +18,8 @@ __all__ = ["MAX_BYTES", "KeyPath", "parse_yaml"]
 
 MAX_BYTES = 5_000_000  # [bytes] larger venue files are refused
 MAX_DEPTH = 40  # nesting levels whose lines are recorded (a venue needs 5)
+#: libyaml's safe loader when PyYAML was built with it (same results and marks, ~10x faster)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 #: a key path: ("nodes", 3, "x")
 KeyPath = tuple[Any, ...]
@@ -45,10 +47,10 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
         return None, {}, [_problem(file, line, "the file is not UTF-8 text (is it a venue.yaml?); "
                                    "save it as UTF-8", "not-text")]
     try:
-        loader = yaml.SafeLoader(text)
+        loader = _LOADER(text)
     except yaml.reader.ReaderError as exc:
         line = text[: exc.position].count("\n") + 1
-        return None, {}, [_problem(file, line, f"character {exc.character!r} is not allowed in a YAML "
+        return None, {}, [_problem(file, line, f"character {_char(exc.character)} is not allowed in a YAML "
                                    "file; remove it (is this file binary?)", "not-text")]
     try:
         root = loader.get_single_node()
@@ -63,7 +65,7 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
                                    "this line", "yaml-syntax")]
     except yaml.reader.ReaderError as exc:
         line = text[: exc.position].count("\n") + 1
-        return None, {}, [_problem(file, line, f"character {exc.character!r} is not allowed in a YAML "
+        return None, {}, [_problem(file, line, f"character {_char(exc.character)} is not allowed in a YAML "
                                    "file; remove it", "not-text")]
     except yaml.YAMLError as exc:
         return None, {}, [_problem(file, None, f"bad YAML: {exc}", "yaml-syntax")]
@@ -75,6 +77,11 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
     finally:
         loader.dispose()
     return doc, _line_map(root) if root is not None else {}, []
+
+
+def _char(character: object) -> str:
+    code = character if isinstance(character, int) else ord(str(character)[:1] or "\0")
+    return f"U+{code:04X}"
 
 
 def _line_map(root: yaml.Node) -> dict[KeyPath, int]:
