@@ -66,13 +66,14 @@ def read_venue(path: str | os.PathLike) -> tuple[Venue | None, list[Problem]]:
 
 
 def check_venue(path: str | os.PathLike) -> tuple[Venue | None, list[Problem]]:
-    """:func:`read_venue` plus every validation rule, in one pass (errors and warnings)."""
+    """:func:`read_venue` plus every validation rule, in one pass: errors, then warnings, by line."""
     from runtime.venue.validate import validate_venue
 
     venue, problems, broken = _read(path)
     if venue is not None:
         problems = problems + validate_venue(venue, broken=broken)
-    return venue, problems
+    rank = {"error": 0, "warning": 1}
+    return venue, sorted(problems, key=lambda p: (rank.get(p.severity, 2), p.line or 0))
 
 
 def load_venue(path: str | os.PathLike) -> Venue:
@@ -143,9 +144,12 @@ class _Builder:
         nodes = {n.id: n for n in elements["nodes"]}
         edges = {e.id: e for e in elements["edges"]}
         pois = tuple(F.place_poi(p, nodes, edges) for p in elements["pois"])
+        vid = r.text(doc, "id", ("id",), "id", required=True)
+        name = r.text(doc, "name", ("name",), "name", required=True, free=True)
+        self.broken.update(k for k, v in (("id", vid), ("name", name)) if v is None)
         return Venue(
-            id=r.text(doc, "id", ("id",), "(venue)", required=True) or "",
-            name=r.text(doc, "name", ("name",), "(venue)", required=True) or "",
+            id=vid or "",
+            name=name or "",
             description=r.text(doc, "description", ("description",), "(venue)") or "",
             geo=F.geo(r, doc.get("geo")),
             tape=F.tape(r, doc.get("tape")),

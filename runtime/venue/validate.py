@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path, PurePosixPath, PureWindowsPath
 from collections import defaultdict
 from collections.abc import Collection
 from functools import lru_cache
+from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
 from runtime.errors import Problem
@@ -95,8 +95,8 @@ def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Proble
 
     Args:
         venue: the venue (loaded, or built in code).
-        broken: line keys of elements the loader had to leave out; references to them are not
-            reported again.
+        broken: line keys of elements the loader had to leave out (and ``"id"``/``"name"`` when
+            the venue's own were missing); they are not reported again.
     """
     from runtime.venue import checks_geometry
 
@@ -114,10 +114,10 @@ def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Proble
 
 def _venue_fields(c: Checker) -> None:
     v = c.venue
-    if not ID_PATTERN.match(v.id):
+    if not ID_PATTERN.match(v.id) and "id" not in c.broken:
         c.error("", None, "id", f"venue id {v.id!r} must be 1-64 letters, digits, '-' or '_' "
                 "(it names the folder and QR payloads)", "bad-id")
-    if not v.name.strip():
+    if not v.name.strip() and "name" not in c.broken:
         c.error("", None, "name", "the venue needs a `name` users will hear", "missing-field")
     t = v.tape
     for field, color in (("tape.left_color", t.left_color), ("tape.right_color", t.right_color)):
@@ -137,7 +137,7 @@ def _venue_fields(c: Checker) -> None:
 
 
 def _ids(c: Checker) -> None:
-    first: dict[str, tuple[str, object]] = {}
+    first: dict[str, tuple[str, Any]] = {}
     for section in ("nodes", "edges", "landmarks", "pois"):
         for el in getattr(c.venue, section):
             if not ID_PATTERN.match(el.id):
