@@ -134,17 +134,31 @@ def _goal_poi(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | Non
     return None
 
 
+def _walker_side(graph: VenueGraph, route: Route, poi: Poi) -> str:
+    """The POI's side for the walker arriving: from where it lies when it is off the tape, else
+    its declared side (relative to its edge walked from->to), flipped when that edge is walked
+    backwards at the end of the route."""
+    if poi.side not in ("left", "right"):
+        return poi.side
+    end = graph.route_point(route, route.length_m)
+    dx, dy = poi.x_m - end.x_m, poi.y_m - end.y_m
+    if math.hypot(dx, dy) >= 0.05:
+        cross = math.cos(end.bearing_rad) * dy - math.sin(end.bearing_rad) * dx
+        return "left" if cross > 0 else "right"
+    last = route.pieces[-1] if route.pieces else None
+    if last is not None and not last.forward and last.edge_id == graph.resolve(poi.id).edge_id:
+        return "right" if poi.side == "left" else "left"
+    return poi.side
+
+
 def _arrival(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None) -> str:
     poi = _goal_poi(graph, route, venue, goal_ref)
     if poi is not None:
-        side = poi.side
-        last = route.pieces[-1] if route.pieces else None
-        if last is not None and not last.forward and side in ("left", "right") and last.edge_id == graph.resolve(poi.id).edge_id:
-            side = "right" if side == "left" else "left"
-        return arrival_text(poi.name, side)
-    node = route.nodes[-1] if route.nodes and route.goal.offset_m in (0.0, graph.length(route.goal.edge_id)) else ""
-    name = _place(venue, node)[4:] if node else ""
-    return arrival_text(name or (node if node else "your destination"))
+        return arrival_text(poi.name, _walker_side(graph, route, poi))
+    at_node = route.goal.offset_m in (0.0, graph.length(route.goal.edge_id))
+    node = route.nodes[-1] if route.nodes and at_node else ""
+    name = _place(venue, node)[len(" at "):] if node else ""
+    return arrival_text(name or node or "your destination")
 
 
 def _messages(graph: VenueGraph, route: Route, venue: Venue) -> list[Instruction]:
