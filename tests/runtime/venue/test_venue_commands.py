@@ -96,3 +96,14 @@ def test_route_requires_from_and_to(capsys):
     with pytest.raises(SystemExit) as info:
         main(["route", "demo-museum", "--to", "cafe"])
     assert info.value.code == 2
+
+
+def test_the_venue_core_imports_without_the_tui():
+    import subprocess
+    import sys
+
+    code = ("import sys, runtime.venue.loader, runtime.venue.graph, runtime.venue.writer, runtime.guidance.wording, "
+            "runtime.commands.validate, runtime.commands.info, runtime.commands.route; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('textual', 'authoring')]; print(bad)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
