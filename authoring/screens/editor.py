@@ -147,7 +147,7 @@ class EditorScreen(Screen):
             if ok and made:
                 new_id = made[-1]
                 kind = next((k for k in edits.KINDS if new_id and self._exists(k, new_id)), None)
-                self.select(kind, new_id) if kind else self.redraw()
+                self.select(kind, new_id, center=True) if kind else self.redraw()
 
         self.app.push_screen(FormScreen(title, fields, submit, note), done)
 

@@ -15,7 +15,7 @@ __all__ = ["Inspector", "describe"]
 GUIDE = (
     "[b]Nothing selected.[/b]\n"
     "Move the cursor with the arrows (or click), [b]space[/b] picks what is under it, "
-    "[b]tab[/b] cycles. [b]n[/b] node at cursor, [b]b[/b] node by bearing+distance from the "
+    "[b]\\[[/b] and [b]][/b] cycle. [b]n[/b] node at cursor, [b]b[/b] node by bearing+distance from the "
     "selected node, [b]e[/b] tape, [b]l[/b] landmark, [b]p[/b] POI, [b]v[/b] route preview."
 )
 

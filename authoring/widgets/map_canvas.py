@@ -130,10 +130,15 @@ class MapCanvas(Widget, can_focus=True):
         self.post_message(self.Picked(hit[0] if hit else None, hit[1] if hit else None, x, y))
 
     def center_on(self, x_m: float, y_m: float) -> None:
-        """Put the cursor on a venue point, panning when it is off screen."""
+        """Put the cursor on a venue point; when it is off screen, fit the venue (or pan to it)."""
         col, row = self.view.venue_to_cell(x_m, y_m)
         if not (0 <= col < self.view.width and 0 <= row < self.view.height - 1):
-            self.view = replace(self.view, center_x_m=x_m, center_y_m=y_m)
+            fitted = fit_view(self.venue, self.view)
+            if fitted.m_per_dot <= self.view.m_per_dot * 4:
+                self.view = fitted
+            col, row = self.view.venue_to_cell(x_m, y_m)
+            if not (0 <= col < self.view.width and 0 <= row < self.view.height - 1):
+                self.view = replace(self.view, center_x_m=x_m, center_y_m=y_m)
         self.view = self.view.with_cursor_at(x_m, y_m)
         self._moved()
 

@@ -1,0 +1,73 @@
+"""SVG snapshots of the main screens at 120 x 40 (update with --snapshot-update when screens change)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from textual.widgets import Input
+
+from authoring.app import build_app
+from authoring.model import edits
+from authoring.model.session import open_session
+
+SIZE = (120, 40)  # [cells]
+VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"  # the bundled venues
+
+
+def _site(tmp_path: Path) -> Path:
+    folder = tmp_path / "site"
+    s = open_session(folder)
+    a = s.apply("", edits.add_node, 0, 0)
+    b = s.apply("", edits.add_node_from, a, 90, 12)
+    c = s.apply("", edits.add_node_from, b, 0, 8)
+    s.apply("", edits.add_node_from, b, 180, 5)
+    s.apply("", edits.add_landmark, 3, 0)
+    s.apply("", edits.add_landmark, 12, 4, kind="qr")
+    s.apply("", edits.add_poi, "Office", 12.5, 6, description="the office door")
+    s.apply("", edits.add_poi, "Toilets", 6, -1, description="toilets, on the right")
+    s.save()
+    return folder
+
+
+async def _no_blink(pilot) -> None:
+    for field in pilot.app.screen.query(Input):
+        field.cursor_blink = False
+    await pilot.pause()
+
+
+def test_editor_screen(snap_compare, tmp_path):
+    async def run_before(pilot):
+        await pilot.press("right_square_bracket", "right_square_bracket")  # select n2
+        await pilot.pause()
+
+    assert snap_compare(build_app(_site(tmp_path)), terminal_size=SIZE, run_before=run_before)
+
+
+def test_add_poi_form(snap_compare, tmp_path):
+    async def run_before(pilot):
+        await pilot.press("p")
+        await pilot.pause()
+        await _no_blink(pilot)
+
+    assert snap_compare(build_app(_site(tmp_path)), terminal_size=SIZE, run_before=run_before)
+
+
+def test_quit_with_unsaved_changes_dialog(snap_compare, tmp_path):
+    async def run_before(pilot):
+        pilot.app.session.apply("move", edits.move_node, "n1", 0, 1)
+        await pilot.press("q")
+        await pilot.pause()
+
+    assert snap_compare(build_app(_site(tmp_path)), terminal_size=SIZE, run_before=run_before)
+
+
+def test_route_preview_screen(snap_compare, tmp_path):
+    folder = tmp_path / "museum"
+    shutil.copytree(VENUES_DIR / "demo-museum", folder)
+
+    async def run_before(pilot):
+        await pilot.press("v")
+        await pilot.pause()
+
+    assert snap_compare(build_app(folder), terminal_size=SIZE, run_before=run_before)
