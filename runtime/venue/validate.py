@@ -78,6 +78,16 @@ class Checker:
         """A warning."""
         self.add("warning", section, el, field, message, code)
 
+    def choice(self, section: str, el: Any, field: str, value: str, allowed: tuple[str, ...], what: str,
+               code: str = "bad-enum") -> bool:
+        """Check ``value`` is one of ``allowed``; True when it is."""
+        if value in allowed:
+            return True
+        near = [a for a in allowed if a == value.strip().lower()]
+        hint = f" (write {near[0]!r}: names are lower case)" if near else ""
+        self.error(section, el, field, f"{what} {value!r} is not one of {', '.join(allowed)}{hint}", code)
+        return False
+
     def number(self, section: str, el: Any, field: str, value: float, limit: str) -> bool:
         """Check ``value`` is finite and within ``LIMITS[limit]``; True when it is."""
         if not math.isfinite(value):
@@ -121,9 +131,7 @@ def _venue_fields(c: Checker) -> None:
         c.error("", None, "name", "the venue needs a `name` users will hear", "missing-field")
     t = v.tape
     for field, color in (("tape.left_color", t.left_color), ("tape.right_color", t.right_color)):
-        if color not in TAPE_COLORS:
-            c.error("", None, field, f"unknown tape color {color!r}; use one of {', '.join(TAPE_COLORS)}",
-                    "bad-color")
+        c.choice("", None, field, color, TAPE_COLORS, "tape color", "bad-color")
     if t.left_color == t.right_color:
         c.error("", None, "tape.left_color", "left and right tape colors must differ, or walkers cannot "
                 "tell the direction of the tape", "same-colors")
@@ -157,8 +165,7 @@ def _nodes(c: Checker) -> None:
     for n in c.venue.nodes:
         c.number("nodes", n, "x", n.x_m, "coordinate")
         c.number("nodes", n, "y", n.y_m, "coordinate")
-        if n.kind not in NODE_KINDS:
-            c.error("nodes", n, "kind", f"node kind {n.kind!r} is not one of {', '.join(NODE_KINDS)}", "bad-enum")
+        c.choice("nodes", n, "kind", n.kind, NODE_KINDS, "node kind")
 
 
 def _edges(c: Checker) -> None:
@@ -174,14 +181,10 @@ def _edges(c: Checker) -> None:
                     break
         if e.colors is not None:
             for color in e.colors:
-                if color not in TAPE_COLORS:
-                    c.error("edges", e, "colors", f"unknown tape color {color!r}; use one of "
-                            f"{', '.join(TAPE_COLORS)}", "bad-color")
+                c.choice("edges", e, "colors", color, TAPE_COLORS, "tape color", "bad-color")
             if e.colors[0] == e.colors[1]:
                 c.error("edges", e, "colors", "left and right colors must differ", "same-colors")
-        if e.environment not in ENVIRONMENTS:
-            c.error("edges", e, "environment", f"environment {e.environment!r} is not one of "
-                    f"{', '.join(ENVIRONMENTS)}", "bad-enum")
+        c.choice("edges", e, "environment", e.environment, ENVIRONMENTS, "environment")
 
 
 @lru_cache(maxsize=1)
@@ -224,8 +227,7 @@ def _landmarks(c: Checker) -> None:
                 c.warn("landmarks", lm, "dictionary", "a QR landmark ignores `dictionary` and `marker_id`; "
                        "remove them", "ignored-field")
         else:
-            c.error("landmarks", lm, "kind", f"landmark kind {lm.kind!r} is not one of "
-                    f"{', '.join(LANDMARK_KINDS)}", "bad-enum")
+            c.choice("landmarks", lm, "kind", lm.kind, LANDMARK_KINDS, "landmark kind")
 
 
 def _aruco(c: Checker, lm: Landmark, seen: dict[tuple[str, int], str]) -> None:
@@ -269,8 +271,7 @@ def _pois(c: Checker) -> None:
             c.number("pois", p, "x", p.x_m, "coordinate")
             c.number("pois", p, "y", p.y_m, "coordinate")
         c.number("pois", p, "radius_m", p.radius_m, "radius_m")
-        if p.side not in POI_SIDES:
-            c.error("pois", p, "side", f"side {p.side!r} is not one of {', '.join(POI_SIDES)}", "bad-enum")
+        c.choice("pois", p, "side", p.side, POI_SIDES, "side")
         if not p.name.strip():
             c.error("pois", p, "name", "the POI needs a `name` users will hear", "missing-field")
         elif p.name.casefold() in names:

@@ -87,3 +87,11 @@ def test_find_venue_by_folder_file_or_bundled_id(tmp_path: Path, monkeypatch):
         find_venue("nope")
     with pytest.raises(UsageError, match="no venue at"):
         read_venue(tmp_path / "empty-folder")
+
+
+def test_enum_in_the_wrong_case_gets_a_hint(tmp_path: Path):
+    (tmp_path / "venue.yaml").write_text(HEAD + "nodes:\n  - {id: a, x: 0, y: 0, kind: End}\n  - {id: b, x: 4, y: 0}\n"
+                                                "edges:\n  - {id: ab, from: a, to: b, colors: [Red, white]}\n")
+    _, problems = check_venue(tmp_path)
+    assert [(p.code, p.element, p.line) for p in problems] == [("bad-enum", "a", 5), ("bad-color", "ab", 8)]
+    assert "write 'end'" in problems[0].message and "write 'red'" in problems[1].message
