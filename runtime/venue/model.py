@@ -146,7 +146,8 @@ class Poi:
     loader always fills ``x_m, y_m`` (from the edge when given that way).
 
     Attributes:
-        side: where it is for a walker on the tape: "left", "right" or "ahead".
+        side: "left" or "right" of the tape walking its nearest edge from->to (the same
+            convention as the tape colors), or "ahead" (at the end of the tape, in front).
         radius_m: announce radius [m].
         destination: True when users can choose it as a destination.
         audio: optional recorded description, a path relative to the venue folder ("" for none).
