@@ -9,7 +9,13 @@ working-size image into one :class:`TapeDetector` per scheme and one :class:`Flo
   with errors beyond ``GROSS_ERROR_DEG`` counted apart (a wrong colour order is a 180 degree
   error) and left out of mean and deviation;
 * lateral offset RMS error on the same frames;
-* false detections: tape reported where none is in view.
+* false detections: tape reported where none is in view;
+* observations below ``MIN_SCORED_CONFIDENCE`` on straight tape are counted (``low_confidence``)
+  and left out of the error statistics: they are what the tracker should not use either.
+
+Each is scored twice when asked: as vision alone makes it (the camera model's nominal pitch and
+height: the hand's roll sway then moves the tape sideways by ``h tan(roll)``) and corrected with
+the frame's true attitude (:mod:`attitude`), the bound an IMU attitude estimate can reach.
 
 Flow (scheme-independent): speed error ``|d_measured| / dt - |p(t) - p(t - dt)| / dt`` on valid
 measurements while walking outside turns (true yaw rate below ``TURN_RATE_DEG_S``), the share
@@ -31,12 +37,14 @@ from runtime.errors import RecordingError, UsageError
 from runtime.values import FrameSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
+from runtime.vision.attitude import correct_for_attitude
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.tape import SCHEMES, TapeDetector, prepare_frame, working_camera
 from runtime.vision.truth import FrameTruth, TapeTruth, read_truth_frames, truth_from_samples
 
 __all__ = ["SchemeScores", "FlowScores", "VisionScores", "evaluate_vision", "TARGETS"]
 
+MIN_SCORED_CONFIDENCE = 0.3  # [1] straight-tape observations below this confidence are counted apart
 GROSS_ERROR_DEG = 20.0  # [deg] heading errors beyond this are counted as gross, not averaged
 TURN_RATE_DEG_S = 20.0  # [deg/s] frames turning faster than this are "in a turn" for the speed error
 WALKING_SPEED_MPS = 0.2  # [m/s] true speeds above this count as walking, below 0.02 as standing
@@ -48,6 +56,7 @@ class SchemeScores:
     """Tape scores of one scheme (angles in degrees for reading; NaN when there was nothing to score)."""
 
     scheme: str
+    attitude: str
     frames: int
     in_view: int
     detected: int
@@ -60,6 +69,7 @@ class SchemeScores:
     offset_mean_m: float
     gross_errors: int
     false_detections: int
+    low_confidence: int
 
     def misses(self) -> dict[str, float]:
         """Each target missed and by how much (empty when all are met)."""
@@ -106,17 +116,19 @@ class VisionScores:
     flow: FlowScores | None
     extra: dict = field(default_factory=dict)
 
-    def scheme(self, name: str) -> SchemeScores:
-        """The scores of one scheme."""
+    def scheme(self, name: str, attitude: str = "nominal") -> SchemeScores:
+        """The scores of one scheme (with the nominal or the true attitude)."""
         for s in self.schemes:
-            if s.scheme == name:
+            if s.scheme == name and s.attitude == attitude:
                 return s
-        raise KeyError(name)
+        raise KeyError((name, attitude))
 
 
 class _Tally:
-    def __init__(self, scheme: str) -> None:
-        self.scheme, self.frames, self.in_view, self.detected, self.false = scheme, 0, 0, 0, 0
+    def __init__(self, scheme: str, attitude: str) -> None:
+        self.scheme, self.attitude = scheme, attitude
+        self.low_confidence = 0
+        self.frames, self.in_view, self.detected, self.false = 0, 0, 0, 0
         self.head_err: list[float] = []
         self.off_err: list[float] = []
         self.gross = 0
@@ -126,7 +138,9 @@ class _Tally:
         self.in_view += truth.in_view
         self.detected += truth.in_view and obs.visible
         self.false += (not truth.in_view) and obs.visible
-        if truth.straight and obs.visible:
+        if truth.straight and obs.visible and obs.confidence < MIN_SCORED_CONFIDENCE:
+            self.low_confidence += 1
+        elif truth.straight and obs.visible:
             err = math.degrees(math.remainder(obs.angle_rad - truth.angle_rad, 2 * math.pi))
             if abs(err) > GROSS_ERROR_DEG:
                 self.gross += 1
@@ -138,12 +152,12 @@ class _Tally:
         h, o = np.array(self.head_err), np.array(self.off_err)
         nan = math.nan
         return SchemeScores(
-            self.scheme, self.frames, self.in_view, self.detected,
+            self.scheme, self.attitude, self.frames, self.in_view, self.detected,
             self.detected / self.in_view if self.in_view else nan, len(h),
             float(h.mean()) if len(h) else nan, float(h.std()) if len(h) else nan,
             float(np.percentile(np.abs(h), 95)) if len(h) else nan,
             float(np.sqrt(np.mean(o**2))) if len(o) else nan, float(o.mean()) if len(o) else nan,
-            self.gross, self.false,
+            self.gross, self.false, self.low_confidence,
         )
 
 
@@ -198,6 +212,7 @@ def evaluate_vision(
     graph: VenueGraph | None = None,
     max_frames: int | None = None,
     flow: bool = True,
+    attitudes: tuple[str, ...] = ("nominal", "true"),
 ) -> VisionScores:
     """Score the tape detector (each scheme) and the optical flow against the truth.
 
@@ -208,6 +223,9 @@ def evaluate_vision(
         scheme: one scheme name or several.
         max_frames: stop after this many frames (quick looks).
         flow: also score the optical-flow speed.
+        attitudes: "nominal" scores the observations as vision alone makes them (the camera
+            model's nominal pitch and height); "true" also scores them corrected with the true
+            pitch, roll and height of each frame (what an ideal IMU attitude would give).
     """
     schemes = (scheme,) if isinstance(scheme, str) else tuple(scheme)
     for s in schemes:
@@ -218,7 +236,10 @@ def evaluate_vision(
     style = venue.tape
     truth_tape = TapeTruth(venue, style.left_color, style.right_color, graph)
     detectors = [TapeDetector(cam, style.left_color, style.right_color, style.band_width_m, s) for s in schemes]
-    tallies = [_Tally(s) for s in schemes]
+    for a in attitudes:
+        if a not in ("nominal", "true"):
+            raise UsageError(f"unknown attitude source {a!r}", hint="use nominal or true")
+    tallies = [[_Tally(s, a) for a in attitudes] for s in schemes]
     flow_est = FlowEstimator(cam) if flow else None
     errs: list[float] = []
     speeds: list[float] = []
@@ -230,8 +251,12 @@ def evaluate_vision(
         ft = truth_at(frame.t_s)
         tt = truth_tape.at(cam, ft)
         img = prepare_frame(frame.image, cam.width, cam.height)
-        for det, tally in zip(detectors, tallies):
-            tally.add(det.detect(frame.t_s, img).tape, tt)
+        for det, per_att in zip(detectors, tallies):
+            obs = det.detect(frame.t_s, img).tape
+            for tally in per_att:
+                att = obs if tally.attitude == "nominal" else correct_for_attitude(
+                    obs, cam, ft.pitch_rad, ft.roll_rad, ft.height_m)
+                tally.add(att, tt)
         if flow_est is not None:
             obs = flow_est.update(frame.t_s, img)
             if obs is not None and prev_truth is not None:
@@ -252,4 +277,4 @@ def evaluate_vision(
             float(e.mean()) if len(e) else math.nan, float(np.sqrt(np.mean(e**2))) if len(e) else math.nan,
             float(np.mean(speeds)) if speeds else math.nan, float(np.mean(still)) if still else math.nan,
         )
-    return VisionScores(label, venue.id, n, tuple(t.scores() for t in tallies), flow_scores)
+    return VisionScores(label, venue.id, n, tuple(t.scores() for per in tallies for t in per), flow_scores)

@@ -90,11 +90,17 @@ class VisionPipeline:
             return
         self._scale = ratio if math.isnan(self._scale) else (1 - SCALE_SMOOTHING) * self._scale + SCALE_SMOOTHING * ratio
 
-    def process(self, frame: FrameSample) -> VisionResult:
-        """Run every vision stage on one frame."""
+    def process(self, frame: FrameSample, attitude: tuple[float, ...] | None = None) -> VisionResult:
+        """Run every vision stage on one frame.
+
+        Args:
+            frame: the frame (any size).
+            attitude: optional actual ``(pitch_rad, roll_rad[, height_m])`` of the phone, which
+                corrects the tape observation (see :meth:`TapeDetector.detect`).
+        """
         t_s = frame.t_s
         small = prepare_frame(frame.image, self.camera.width, self.camera.height)
-        tape_res = self.tape.detect(t_s, small)
+        tape_res = self.tape.detect(t_s, small, attitude)
         flow = self.flow.update(t_s, small)
         self._update_scale(tape_res.tape)
         fixes: tuple[MarkerFix, ...] = ()

@@ -24,6 +24,7 @@ import numpy as np
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import JunctionObservation, TapeObservation
+from runtime.vision.attitude import correct_for_attitude
 from runtime.vision.colors import ColorModel, color_mask, color_model, fit_color_model
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.junction import detect_junction
@@ -117,8 +118,22 @@ class TapeDetector:
 
     # ------------------------------------------------------------------ public
 
-    def detect(self, t_s: float, image_bgr: object) -> TapeResult:
-        """Detect the tape in one frame (any size; downscaled to the working size)."""
+    def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> TapeResult:
+        """Detect the tape in one frame (any size; downscaled to the working size).
+
+        Args:
+            t_s: frame time [s].
+            image_bgr: the frame.
+            attitude: the phone's actual ``(pitch_rad, roll_rad)`` or ``(pitch_rad, roll_rad,
+                height_m)`` when known (e.g. from the IMU's gravity estimate); the observation is
+                then corrected from the camera model's nominal pose (:mod:`attitude`).
+        """
+        result = self._detect(t_s, image_bgr)
+        if attitude is None or not result.tape.visible:
+            return result
+        return replace(result, tape=correct_for_attitude(result.tape, self.camera, *attitude))
+
+    def _detect(self, t_s: float, image_bgr: object) -> TapeResult:
         img = prepare_frame(image_bgr, self.camera.width, self.camera.height)
         if img is None:
             return TapeResult(TapeObservation(t_s, False, scheme=self.scheme))

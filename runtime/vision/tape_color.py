@@ -8,9 +8,12 @@ resolved by the colour order: the left colour's centroid must lie on the left, `
 < 0``. Along the right normal ``n_r`` a band of width ``w`` has its centroid at ``w / 2`` from the
 centreline, so
 
-    offset = ((c_l + c_r) / 2) . n_r,      band width = (c_r - c_l) . n_r,
+    offset = ((c_l + c_r) / 2) . n_r,
 
-both independent of how much of each band is in view. With one colour only the offset is
+independent of how much of each band is in view (pixels blended at a colour boundary shift both
+centroids the same way, so they cancel in the offset). The band width is measured from each
+band's spread across the tape, ``sqrt(12 n_r^T C n_r)`` (area-weighted mean of the two bands),
+which such a shift leaves unchanged. With one colour only the offset is
 ``c . n_r -+ w / 2`` with the nominal width and the direction is folded towards a prior (the
 last resolved angle, else straight ahead), flagged ``order_resolved = False``. A straight band of
 width ``w`` has a cross-band standard deviation of ``w / sqrt(12)``; a blob much wider than that is
@@ -34,6 +37,7 @@ __all__ = ["ColorTapeFit", "detect_color_tape", "MIN_BAND_LENGTH_M"]
 MIN_BAND_LENGTH_M = 0.12  # [m] a band must show at least this much length (as area / width)
 STRAIGHT_WIDTH_FACTOR = 2.0  # [1] cross-band spread above this x nominal means "not one straight band"
 FULL_CONFIDENCE_LENGTH_M = 0.5  # [m] visible tape length at which coverage confidence saturates
+NOT_STRAIGHT_CONFIDENCE = 0.25  # [1] shape factor of a blob that is not one straight band
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,9 +67,15 @@ def _spread_width(m: FloorMoments, angle_rad: float) -> float:
 
 
 def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool) -> float:
+    """Coverage x width plausibility x colour order; a blob that is not one straight band
+    (a corner seen as the average of its branches) gets ``NOT_STRAIGHT_CONFIDENCE`` instead of
+    the width factor."""
     cover = min(1.0, length_m / FULL_CONFIDENCE_LENGTH_M)
-    width = math.exp(-(((width_ratio - 1.0) / 0.5) ** 2)) if math.isfinite(width_ratio) else 0.3
-    return float(cover * width * (1.0 if both else 0.6) * (1.0 if straight else 0.5))
+    if straight:
+        shape = math.exp(-(((width_ratio - 1.0) / 0.5) ** 2)) if math.isfinite(width_ratio) else 0.3
+    else:
+        shape = NOT_STRAIGHT_CONFIDENCE
+    return float(cover * shape * (1.0 if both else 0.6))
 
 
 def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float]:
@@ -76,8 +86,9 @@ def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float
     angle = axis if float((cl - cr) @ right_normal(axis)) < 0.0 else wrap_angle(axis + math.pi)
     n = right_normal(angle)
     ol, orr = float(cl @ n), float(cr @ n)
-    length = (ml.area_m2 + mr.area_m2) / (2.0 * w)
-    return angle, 0.5 * (ol + orr), orr - ol, length
+    al, ar = ml.area_m2, mr.area_m2
+    width = (al * _spread_width(ml, angle) + ar * _spread_width(mr, angle)) / (al + ar)
+    return angle, 0.5 * (ol + orr), width, (al + ar) / (2.0 * w)
 
 
 def detect_color_tape(

@@ -79,13 +79,17 @@ def test_truth_of_a_straight_tape_frame() -> None:
 
 def test_evaluation_scores_every_scheme_and_the_flow() -> None:
     scores = evaluate_vision(FakeSimulation(), VENUE)
-    assert scores.frames == 40 and [s.scheme for s in scores.schemes] == ["color", "geometric", "mixed"]
-    for name in ("color", "mixed"):
-        s = scores.scheme(name)
+    assert scores.frames == 40
+    assert [(s.scheme, s.attitude) for s in scores.schemes] == [
+        (a, b) for a in ("color", "geometric", "mixed") for b in ("nominal", "true")
+    ]
+    for name, att in (("color", "nominal"), ("mixed", "nominal"), ("color", "true")):
+        s = scores.scheme(name, att)
         assert s.in_view == 40 and s.detection_rate == 1.0 and s.straight == 40
         assert abs(s.heading_mean_deg) < 1.0 and s.heading_std_deg < 1.0
         assert s.offset_rms_m < 0.012 and s.gross_errors == 0 and not s.misses()
     assert scores.scheme("geometric").detection_rate > 0.8
+    assert scores.scheme("color", "true").offset_rms_m < scores.scheme("color").offset_rms_m + 0.002
     f = scores.flow
     assert f.measured == 39 and f.scored >= 30
     assert abs(f.speed_mean_err_mps) < 0.1 and f.speed_rms_err_mps < 0.25

@@ -168,3 +168,16 @@ def test_bad_arguments_are_usage_errors() -> None:
         TapeDetector(CAM, left_color="purple")
     with pytest.raises(UsageError):
         TapeDetector(CAM, band_width_m=0.0)
+
+
+def test_known_attitude_corrects_the_roll_and_pitch_of_the_hand() -> None:
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    pitch, roll, height = math.radians(24.0), math.radians(2.5), 1.2
+    img = render(CAM, Scene([tape]), -0.08, 0.0, math.pi / 2 + 0.15, pitch_rad=pitch, roll_rad=roll, height_m=height)
+    det = TapeDetector(CAM, scheme="color")
+    raw = det.detect(0.0, img).tape
+    fixed = det.detect(0.0, img, attitude=(pitch, roll, height)).tape
+    angle, offset = expected_tape(tape, -0.08, 0.0, math.pi / 2 + 0.15)
+    assert abs(raw.offset_m - offset) > 0.03  # 2.5 deg of roll moves the tape by ~5 cm
+    assert _err_deg(fixed.angle_rad, angle) < 0.6 and abs(fixed.offset_m - offset) < 0.006
+    assert abs(fixed.band_width_m - 0.05) < 0.008

@@ -1,0 +1,59 @@
+"""Correct a tape observation for the phone's actual pitch, roll and height.
+
+The detectors map pixels to the floor with the camera model's *nominal* pitch and height; when the
+hand tilts the phone, the same pixels show other floor points (a roll of 1 degree moves the tape
+by about ``h tan 1 deg`` ~ 2 cm at 1.1 m). When the attitude is known (from the IMU's gravity
+estimate), the fitted centreline is moved into the true floor frame through
+
+    T = H_true^-1 H_nominal        (nominal floor -> pixel -> true floor)
+
+which maps lines to lines: two points of the centreline (about the middle of the view) are
+mapped and the angle and offset recomputed from them; the band width is scaled by the local
+stretch across the tape.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.values import TapeObservation
+from runtime.vision.geometry import angle_of, direction, right_normal
+
+__all__ = ["correct_for_attitude"]
+
+HALF_SPAN_M = 0.3  # [m] the two centreline points mapped lie this far either side of mid-view
+
+
+def _map(t: np.ndarray, p: np.ndarray) -> np.ndarray | None:
+    q = t @ np.array([p[0], p[1], 1.0])
+    return None if abs(q[2]) < 1e-9 else q[:2] / q[2]
+
+
+def correct_for_attitude(
+    obs: TapeObservation, camera: CameraModel, pitch_rad: float, roll_rad: float = 0.0, height_m: float | None = None
+) -> TapeObservation:
+    """The observation re-expressed for the true pitch, roll (and height) of the phone."""
+    if not obs.visible:
+        return obs
+    h_nom = camera.floor_to_pixel()
+    t = np.linalg.inv(camera.floor_to_pixel(pitch_rad, roll_rad, height_m)) @ h_nom
+    d, n = direction(obs.angle_rad), right_normal(obs.angle_rad)
+    foot = obs.offset_m * n
+    cx, cy, _ = camera.unproject(np.array([(camera.width - 1) / 2.0]), np.array([(camera.height - 1) / 2.0]))
+    mid_s = float((np.array([cx[0], cy[0]]) - foot) @ d)
+    a, b = _map(t, foot + (mid_s - HALF_SPAN_M) * d), _map(t, foot + (mid_s + HALF_SPAN_M) * d)
+    c = _map(t, foot + mid_s * d + obs.band_width_m * n) if math.isfinite(obs.band_width_m) else None
+    if a is None or b is None:
+        return obs
+    angle = angle_of(*(b - a))
+    n_new = right_normal(angle)
+    offset = float(a @ n_new)
+    width = obs.band_width_m
+    m = _map(t, foot + mid_s * d)
+    if c is not None and m is not None:
+        width = abs(float((c - m) @ n_new))
+    return replace(obs, angle_rad=angle, offset_m=offset, band_width_m=width)
