@@ -10,6 +10,6 @@
 
 from runtime.fusion.config import TrackerConfig
 from runtime.fusion.ekf import Ekf
-from runtime.fusion.tracker import MODES, Tracker, left_color_flipped
+from runtime.fusion.tracker import MODES, Tracker, TrackerStats, left_color_flipped
 
-__all__ = ["TrackerConfig", "Tracker", "Ekf", "MODES", "left_color_flipped"]
+__all__ = ["TrackerConfig", "Tracker", "TrackerStats", "Ekf", "MODES", "left_color_flipped"]

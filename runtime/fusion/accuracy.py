@@ -10,7 +10,7 @@
 >>> truth = [TruthSample(0.0, 0.0, 0.0, 0.0), TruthSample(10.0, 10.0, 0.0, 0.0)]
 >>> poses = [_pose(5.0, 5.0, 0.3), _pose(10.0, 10.0, 0.4)]
 >>> s = score_track(poses, truth, [5.0, 10.0])
->>> round(s.mean_m, 3), round(s.end_m, 3), round(s.end_pct, 2)
+>>> round(s.checkpoint_mean_m, 3), round(s.end_error_m, 3), round(s.end_error_pct, 2)
 (0.35, 0.4, 4.0)
 """
 
@@ -33,18 +33,18 @@ class TrackScores:
 
     Attributes:
         checkpoints: number of step events scored.
-        mean_m, max_m, rms_m: checkpoint errors [m].
-        end_m: end error [m]; end_pct: end error as % of ``distance_m``.
+        checkpoint_mean_m, checkpoint_max_m, checkpoint_rms_m: checkpoint errors [m].
+        end_error_m: end error [m]; end_error_pct: end error as % of ``distance_m``.
         distance_m: length of the true path [m].
         duration_s: time covered by the truth [s].
     """
 
     checkpoints: int
-    mean_m: float
-    max_m: float
-    rms_m: float
-    end_m: float
-    end_pct: float
+    checkpoint_mean_m: float
+    checkpoint_max_m: float
+    checkpoint_rms_m: float
+    end_error_m: float
+    end_error_pct: float
     distance_m: float
     duration_s: float
 
@@ -52,11 +52,11 @@ class TrackScores:
         """JSON-ready figures (rounded to mm / 0.01 %)."""
         return {
             "checkpoints": self.checkpoints,
-            "mean_m": round(self.mean_m, 3),
-            "max_m": round(self.max_m, 3),
-            "rms_m": round(self.rms_m, 3),
-            "end_m": round(self.end_m, 3),
-            "end_pct": round(self.end_pct, 2),
+            "checkpoint_mean_m": round(self.checkpoint_mean_m, 3),
+            "checkpoint_max_m": round(self.checkpoint_max_m, 3),
+            "checkpoint_rms_m": round(self.checkpoint_rms_m, 3),
+            "end_error_m": round(self.end_error_m, 3),
+            "end_error_pct": round(self.end_error_pct, 2),
             "distance_m": round(self.distance_m, 2),
             "duration_s": round(self.duration_s, 2),
         }
@@ -95,11 +95,11 @@ def score_track(poses: Sequence[Pose], truth: Sequence[TruthSample], step_times:
     end = float(np.linalg.norm(pxy[-1] - truth_at(truth, np.array([max(pt[-1], truth[-1].t_s)]))[0]))
     return TrackScores(
         checkpoints=int(len(errs)),
-        mean_m=float(errs.mean()) if len(errs) else math.nan,
-        max_m=float(errs.max()) if len(errs) else math.nan,
-        rms_m=float(math.sqrt(float(np.mean(errs**2)))) if len(errs) else math.nan,
-        end_m=end,
-        end_pct=100.0 * end / distance if distance > 0 else math.nan,
+        checkpoint_mean_m=float(errs.mean()) if len(errs) else math.nan,
+        checkpoint_max_m=float(errs.max()) if len(errs) else math.nan,
+        checkpoint_rms_m=float(math.sqrt(float(np.mean(errs**2)))) if len(errs) else math.nan,
+        end_error_m=end,
+        end_error_pct=100.0 * end / distance if distance > 0 else math.nan,
         distance_m=distance,
         duration_s=float(truth[-1].t_s - truth[0].t_s),
     )

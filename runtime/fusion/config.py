@@ -16,7 +16,8 @@ documented noise levels, and are the same for the PDR-only baseline and the fuse
   a few cm -> sigma 5 cm.
 * optical flow: the paper's Fig. 6 shows ~0.1 m/s speed error at 20 Hz, i.e. ~5 mm per frame,
   plus a scale error from the camera height (~5 %).
-* markers: their own covariance (from the vision stage), floored at 3 cm / 2 deg.
+* markers: their own covariance (from the vision stage), floored at 8 cm / 3 deg: on the
+  simulator's frames the fixes scatter by 0.1-0.3 m while claiming 2-3 cm.
 * junctions: the crossing point is located to ~10-15 cm.
 * quantized mode (the paper's CNN comparison): only "left of the tape" / "right of the tape" and
   the tape's direction, coarse: heading sigma 15 deg, side as a cross-track of +-0.15 m with
@@ -40,6 +41,8 @@ class TrackerConfig:
         sigma_heading0_rad: initial heading sigma [rad].
         beta0_m: initial Weinberg coefficient [m]; sigma_beta0_m its sigma [m].
         sigma_step_m: step-length noise per step [m].
+        sigma_first_step_m: the same for the first step after standing still [m] (gait initiation:
+            the start-up half step before it is too gentle to detect, so that step is uncertain).
         sigma_step_heading_rad: heading noise per step (sway, gait) [rad].
         q_heading_rad2ps: heading random-walk intensity (residual gyro bias and noise) [rad^2/s].
         q_xy_m2: extra position noise per step [m^2].
@@ -57,6 +60,8 @@ class TrackerConfig:
         relock_tape_after: gated tape updates in a row before the covariance is inflated [-].
         tape_update_period_s: shortest time between two tape updates [s] (consecutive frames'
             errors are correlated, so 20 Hz updates would make the filter over-confident).
+        min_tape_confidence: tape observations below this detector confidence are not used [-];
+            above it the heading and offset sigmas are divided by sqrt(confidence).
     """
 
     sigma_pos0_m: float = 0.3
@@ -64,6 +69,7 @@ class TrackerConfig:
     beta0_m: float = 0.5
     sigma_beta0_m: float = 0.1
     sigma_step_m: float = 0.05
+    sigma_first_step_m: float = 0.3
     sigma_step_heading_rad: float = math.radians(1.0)
     q_heading_rad2ps: float = 1e-4
     q_xy_m2: float = 0.02**2
@@ -74,8 +80,8 @@ class TrackerConfig:
     sigma_flow_frame_m: float = 0.005
     flow_scale_sigma: float = 0.05
     min_flow_coverage: float = 0.7
-    min_marker_sigma_m: float = 0.03
-    min_marker_sigma_rad: float = math.radians(2.0)
+    min_marker_sigma_m: float = 0.08
+    min_marker_sigma_rad: float = math.radians(3.0)
     sigma_junction_m: float = 0.15
     sigma_quantized_heading_rad: float = math.radians(15.0)
     quantized_side_m: float = 0.15
@@ -83,3 +89,4 @@ class TrackerConfig:
     gate_scale: float = 1.0
     relock_tape_after: int = 20
     tape_update_period_s: float = 0.1
+    min_tape_confidence: float = 0.25

@@ -39,19 +39,20 @@ Measurements (``z = h(X) + v``)
 -------------------------------
 Between two step events the position state stays where the last step put it, while the phone
 walks on. Measurements of *where the phone is* (cross-track, marker, junction) therefore look at
-the *lead point*, a fraction ``k`` (elapsed time / step period, from the tracker) of the last
-step further along the heading::
+the *lead point*, ``l = k s`` further along the heading, with ``k`` the elapsed fraction of the
+step period (from the tracker, 0 at a step event and while standing)::
 
-    p(X, k) = (x + k s cos(gamma), y + k s sin(gamma))
-    dp/dX   = [[1, 0, k cos(gamma), -k s sin(gamma), 0], [0, 1, k sin(gamma), k s cos(gamma), 0]]
+    p(X, l) = (x + l cos(gamma), y + l sin(gamma))
+    dp/dX   = [[1, 0, 0, -l sin(gamma), 0], [0, 1, 0, l cos(gamma), 0]]
 
-(``k = 0`` at the step event itself, and whenever the user stands still, where ``s = 0``.)
+``l`` enters as a known input (evaluated with the current ``s``), not through ``s``: otherwise every
+cross-track residual on a bend would leak into ``s`` and, through their correlation, into ``beta``.
 
 * heading: ``h = gamma``, ``H = e_g`` (residual wrapped to (-pi, pi]);
 * step displacement (optical flow summed over the step): ``h = s``, ``H = e_s`` -- the paper's
   ``|v| = s / T`` with both sides multiplied by the step period;
-* position (marker or identified junction without geometry): ``h = p(X, k)``;
-* pose (marker fix): ``h = (p(X, k), gamma)``;
+* position (marker or identified junction without geometry): ``h = p(X, l)``;
+* pose (marker fix): ``h = (p(X, l), gamma)``;
 * tape cross-track: for a tape through ``(px, py)`` with the direction ``theta`` along which the
   left color is on the left, the signed distance of the phone, + left of ``theta``, is
   ``c = -(p_x - px) sin(theta) + (p_y - py) cos(theta)``; the camera reports the tape *to the right*
@@ -166,68 +167,68 @@ def H_step(x: np.ndarray) -> np.ndarray:
     return H
 
 
-def lead_point(x: np.ndarray, k: float = 0.0) -> np.ndarray:
-    """Where the phone is a fraction ``k`` of a step after the last step event [m]."""
-    return np.array([x[IX] + k * x[IS] * math.cos(x[IG]), x[IY] + k * x[IS] * math.sin(x[IG])])
+def lead_point(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
+    """Where the phone is ``lead_m`` metres along the heading past the last step position [m]."""
+    return np.array([x[IX] + lead_m * math.cos(x[IG]), x[IY] + lead_m * math.sin(x[IG])])
 
 
-def H_lead(x: np.ndarray, k: float = 0.0) -> np.ndarray:
-    """Jacobian (2, 5) of :func:`lead_point`."""
+def H_lead(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
+    """Jacobian (2, 5) of :func:`lead_point` (``lead_m`` is an input, not a state)."""
     c, s = math.cos(x[IG]), math.sin(x[IG])
     return np.array([
-        [1.0, 0.0, k * c, -k * x[IS] * s, 0.0],
-        [0.0, 1.0, k * s, k * x[IS] * c, 0.0],
+        [1.0, 0.0, 0.0, -lead_m * s, 0.0],
+        [0.0, 1.0, 0.0, lead_m * c, 0.0],
     ])
 
 
-def h_position(x: np.ndarray, k: float = 0.0) -> np.ndarray:
-    """Position (x, y) [m], ``k`` of a step after the last step event."""
-    return lead_point(x, k)
+def h_position(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
+    """Position (x, y) [m], ``lead_m`` along the heading past the last step position."""
+    return lead_point(x, lead_m)
 
 
-def H_position(x: np.ndarray, k: float = 0.0) -> np.ndarray:
+def H_position(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
     """Jacobian of :func:`h_position`."""
-    return H_lead(x, k)
+    return H_lead(x, lead_m)
 
 
-def h_pose(x: np.ndarray, k: float = 0.0) -> np.ndarray:
+def h_pose(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
     """Position and heading (x, y, gamma)."""
-    p = lead_point(x, k)
+    p = lead_point(x, lead_m)
     return np.array([p[0], p[1], x[IG]])
 
 
-def H_pose(x: np.ndarray, k: float = 0.0) -> np.ndarray:
+def H_pose(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
     """Jacobian of :func:`h_pose`."""
     H = np.zeros((3, DIM))
-    H[:2] = H_lead(x, k)
+    H[:2] = H_lead(x, lead_m)
     H[2, IG] = 1.0
     return H
 
 
-def h_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, k: float = 0.0) -> np.ndarray:
+def h_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
     """Camera-frame lateral offset of the tape [m] (+ tape to the right)."""
-    p = lead_point(x, k)
+    p = lead_point(x, lead_m)
     c = -(p[0] - px_m) * math.sin(theta_rad) + (p[1] - py_m) * math.cos(theta_rad)
     return np.array([sign * c])
 
 
-def H_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, k: float = 0.0) -> np.ndarray:
+def H_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
     """Jacobian of :func:`h_cross_track`."""
     n = np.array([-math.sin(theta_rad), math.cos(theta_rad)])
-    return (sign * n @ H_lead(x, k)).reshape(1, DIM)
+    return (sign * n @ H_lead(x, lead_m)).reshape(1, DIM)
 
 
-def h_junction(x: np.ndarray, fwd_m: float, right_m: float, k: float = 0.0) -> np.ndarray:
+def h_junction(x: np.ndarray, fwd_m: float, right_m: float, lead_m: float = 0.0) -> np.ndarray:
     """Venue position of a floor point seen ``fwd_m`` ahead and ``right_m`` right of the phone."""
     c, s = math.cos(x[IG]), math.sin(x[IG])
-    p = lead_point(x, k)
+    p = lead_point(x, lead_m)
     return np.array([p[0] + fwd_m * c + right_m * s, p[1] + fwd_m * s - right_m * c])
 
 
-def H_junction(x: np.ndarray, fwd_m: float, right_m: float, k: float = 0.0) -> np.ndarray:
+def H_junction(x: np.ndarray, fwd_m: float, right_m: float, lead_m: float = 0.0) -> np.ndarray:
     """Jacobian of :func:`h_junction`."""
     c, s = math.cos(x[IG]), math.sin(x[IG])
-    H = H_lead(x, k)
+    H = H_lead(x, lead_m)
     H[0, IG] += -fwd_m * s + right_m * c
     H[1, IG] += fwd_m * c + right_m * s
     return H

@@ -10,7 +10,9 @@ Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the e
   cross-track constraint to the tape centreline. ``theta_left`` is the tape bearing (from->to) or
   that plus pi when the edge's colors are the venue's swapped (the direction along which the LEFT
   color is on the left, which is what the camera's angle refers to).
-* ``on_flow``: accumulates the phone's forward floor displacement until the next step.
+* ``on_flow``: keeps the phone's recent forward floor displacements; at the next step their sum
+  over that step measures ``s`` (the first step after standing also covers the start-up half step,
+  which is too gentle to be detected).
 * ``on_marker``: position + heading with the fix's covariance (floored).
 * ``on_junction``: the crossing point of an identified junction, seen at a floor offset.
 
@@ -25,6 +27,8 @@ Updates pass a Mahalanobis gate (:class:`runtime.fusion.ekf.Ekf`), counted in ``
 from __future__ import annotations
 
 import math
+from collections import deque
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,10 +41,42 @@ from runtime.values import (ActivityChange, FlowObservation, ImuSample, Junction
 from runtime.venue.graph import TapePosition
 from runtime.venue.model import Venue
 
-__all__ = ["MODES", "Tracker", "left_color_flipped"]
+__all__ = ["MODES", "Tracker", "TrackerStats", "left_color_flipped"]
 
 MODES = ("fused", "pdr", "quantized")
 MAX_FLOW_STEP_S = 1.2  # [s] longest step period over which summed flow still measures one step
+FIRST_STEP_WINDOW_S = 1.5  # [s] flow window of the first step after standing (start-up half step + step)
+FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
+
+
+@dataclass(frozen=True)
+class TrackerStats:
+    """What the tracker did with its inputs.
+
+    Attributes:
+        used, gated, invalid: updates per measurement kind ("heading", "cross_track", "flow",
+            "marker", "junction", "quantized_heading", "quantized_side"): applied, refused by the
+            Mahalanobis gate, refused as non-finite.
+        steps: steps detected; imu_dropped: IMU samples dropped (time not increasing, NaN);
+        imu_gaps: gaps in the IMU stream longer than the PDR's ``max_gap_s``.
+    """
+
+    used: dict[str, int] = field(default_factory=dict)
+    gated: dict[str, int] = field(default_factory=dict)
+    invalid: dict[str, int] = field(default_factory=dict)
+    steps: int = 0
+    imu_dropped: int = 0
+    imu_gaps: int = 0
+
+    @property
+    def total_gated(self) -> int:
+        """Updates refused by the gate, all kinds together."""
+        return sum(self.gated.values())
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {"used": dict(self.used), "gated": dict(self.gated), "invalid": dict(self.invalid),
+                "steps": self.steps, "imu_dropped": self.imu_dropped, "imu_gaps": self.imu_gaps}
 
 
 def left_color_flipped(venue: Venue | None, edge_id: str) -> bool:
@@ -86,8 +122,7 @@ class Tracker:
         self.step_times: list[float] = []  # [s] detected step events (the paper's checkpoints)
         self._t_heading = float(t_s)
         self._turn_rad = 0.0
-        self._flow_m = self._flow_dt_s = 0.0
-        self._flow_n = 0
+        self._flows: deque[tuple[float, float, float]] = deque()  # (t_s, dt_s, fwd_m) of recent flow
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
@@ -95,30 +130,32 @@ class Tracker:
     # ------------------------------------------------------------------ read-outs
 
     @property
-    def stats(self) -> dict[str, dict[str, int]]:
+    def stats(self) -> TrackerStats:
         """Updates used / gated / invalid per measurement kind, plus the PDR's counts."""
-        out = {k: dict(v) for k, v in self.ekf.stats.items()}
-        out["pdr"] = {"steps": self.steps, "dropped": self.pdr.dropped, "gaps": self.pdr.gaps}
-        return out
+        st = self.ekf.stats
+        return TrackerStats(used={k: v["used"] for k, v in st.items()}, gated={k: v["gated"] for k, v in st.items()},
+                            invalid={k: v["invalid"] for k, v in st.items()}, steps=self.steps,
+                            imu_dropped=self.pdr.dropped, imu_gaps=self.pdr.gaps)
 
-    def lead_fraction(self, t_s: float) -> float:
-        """How far into the next step the phone is at ``t_s``: elapsed / step period, in [0, 1].
+    def lead_m(self, t_s: float) -> float:
+        """How far the phone has walked past the last step position at ``t_s`` [m].
 
-        0 at a step event; 0 again once a step is overdue by a quarter period (the user stopped).
+        The elapsed fraction of the step period (at most 1) times the last step's displacement;
+        0 at a step event, and 0 again once a step is overdue by a quarter period (the user stopped).
         """
         elapsed = t_s - self._t_step
         if not (elapsed > 0.0) or elapsed > 1.25 * self._period_s:
             return 0.0
-        return min(elapsed / self._period_s, 1.0)
+        return min(elapsed / self._period_s, 1.0) * max(float(self.ekf.x[m.IS]), 0.0)
 
     def pose(self) -> Pose:
         """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance."""
         x, P = self.ekf.x, self.ekf.P
-        k = self.lead_fraction(self.t_s)
-        if k > 0.0:
+        lead = self.lead_m(self.t_s)
+        if lead > 0.0:
             J = np.eye(m.DIM)
-            J[:2] = m.H_lead(x, k)
-            pos, P = m.lead_point(x, k), J @ P @ J.T
+            J[:2] = m.H_lead(x, lead)
+            pos, P = m.lead_point(x, lead), J @ P @ J.T
         else:
             pos = x[:2]
         return Pose(t_s=self.t_s, x_m=float(pos[0]), y_m=float(pos[1]), step_m=float(x[m.IS]),
@@ -148,7 +185,6 @@ class Tracker:
             elif isinstance(ev, ActivityChange) and not ev.walking:
                 x_next, F = m.stop_motion(self.ekf.x)
                 self.ekf.predict(x_next, F, np.zeros((m.DIM, m.DIM)))
-                self._reset_flow()
                 changed = True
         if sample.t_s > self.t_s:
             self.t_s = sample.t_s
@@ -158,46 +194,53 @@ class Tracker:
         cfg = self.config
         self._advance_heading(ev.t_s)
         turn, self._turn_rad = self._turn_rad, 0.0
+        first = not (math.isfinite(ev.period_s) and ev.period_s <= MAX_FLOW_STEP_S)
         x_next, F = m.step_motion(self.ekf.x, 0.0, ev.u2, turn)
-        sigma_g = cfg.sigma_step_heading_rad
-        Q = m.step_noise(x_next, turn, cfg.sigma_step_m, sigma_g, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
+        sigma_s = cfg.sigma_first_step_m if first else cfg.sigma_step_m
+        Q = m.step_noise(x_next, turn, sigma_s, cfg.sigma_step_heading_rad, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
         self.ekf.predict(x_next, F, Q)
         self.steps += 1
         self.step_times.append(ev.t_s)
-        self._t_step = ev.t_s
-        if math.isfinite(ev.period_s) and ev.period_s <= MAX_FLOW_STEP_S:
-            self._period_s = max(ev.period_s, 0.25)
         if self.mode == "fused":
-            self._flow_update(ev)
-        self._reset_flow()
+            self._flow_update(ev.t_s, FIRST_STEP_WINDOW_S if first else ev.period_s, first)
+        self._t_step = ev.t_s
+        if not first:
+            self._period_s = max(ev.period_s, 0.25)
 
     # ------------------------------------------------------------------ flow
 
-    def _reset_flow(self) -> None:
-        self._flow_m = self._flow_dt_s = 0.0
-        self._flow_n = 0
-
     def on_flow(self, obs: FlowObservation) -> None:
-        """Accumulate the optical-flow displacement until the next step (fused mode only)."""
+        """Keep the optical-flow displacement of the last seconds for the step updates (fused mode)."""
         if self.mode != "fused":
             return
         if not obs.valid or not (math.isfinite(obs.fwd_m) and math.isfinite(obs.dt_s)) or obs.dt_s <= 0.0:
             self.ekf._count("flow", "invalid")
             return
-        self._flow_m += obs.fwd_m
-        self._flow_dt_s += obs.dt_s
-        self._flow_n += 1
+        self._flows.append((obs.t_s, obs.dt_s, obs.fwd_m))
+        while self._flows and self._flows[0][0] < obs.t_s - FLOW_MEMORY_S:
+            self._flows.popleft()
 
-    def _flow_update(self, ev: StepEvent) -> None:
+    def _flow_update(self, t_s: float, window_s: float, first: bool) -> None:
+        """Flow summed over the step just detected (``window_s`` back from ``t_s``) measures ``s``.
+
+        A first step after standing still also gets the start-up half step, which has too little
+        vertical acceleration to be detected: its window is ``FIRST_STEP_WINDOW_S`` and its
+        displacement is uncertain (``sigma_first_step_m``), so the flow sets it.
+        """
         cfg = self.config
-        period = ev.period_s
-        if not (math.isfinite(period) and 0.0 < period <= MAX_FLOW_STEP_S) or self._flow_n == 0:
+        t0 = max(t_s - window_s, self._t_step)
+        used = [(dt, d) for (t, dt, d) in self._flows if t0 < t <= t_s]
+        if not used:
             return
-        covered = min(self._flow_dt_s, period)
-        if covered < cfg.min_flow_coverage * period:
+        covered = sum(dt for dt, _ in used)
+        dist = sum(d for _, d in used)
+        if self._flows:  # the window cannot start before the flow history does
+            t0 = max(t0, self._flows[0][0] - self._flows[0][1])
+        span = t_s - t0
+        if covered < cfg.min_flow_coverage * span:
             return
-        z = self._flow_m * period / max(self._flow_dt_s, covered)
-        var = self._flow_n * cfg.sigma_flow_frame_m**2 + (cfg.flow_scale_sigma * z) ** 2
+        z = dist * span / covered  # frames dropped (or flow refused) inside the window: scale up
+        var = len(used) * cfg.sigma_flow_frame_m**2 + (cfg.flow_scale_sigma * z) ** 2
         x = self.ekf.x
         self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
 
@@ -214,7 +257,7 @@ class Tracker:
         cfg = self.config
         if self.mode == "pdr" or tape is None or not obs.visible or not math.isfinite(obs.angle_rad):
             return None
-        if obs.t_s - self._last_tape_t < cfg.tape_update_period_s:
+        if obs.t_s - self._last_tape_t < cfg.tape_update_period_s or obs.confidence < cfg.min_tape_confidence:
             return None
         self._last_tape_t = obs.t_s
         self._advance_heading(obs.t_s)
@@ -232,7 +275,8 @@ class Tracker:
         cfg = self.config
         x = self.ekf.x
         z_g = m.wrap_angle(theta - obs.angle_rad)
-        sigma = cfg.sigma_vision_heading_rad
+        weak = 1.0 / math.sqrt(min(max(obs.confidence, cfg.min_tape_confidence), 1.0))  # low confidence: noisier
+        sigma = cfg.sigma_vision_heading_rad * weak
         if not obs.order_resolved:  # one color seen: the direction may be flipped, take the nearer
             if abs(m.wrap_angle(z_g + math.pi - x[m.IG])) < abs(m.wrap_angle(z_g - x[m.IG])):
                 z_g = m.wrap_angle(z_g + math.pi)
@@ -243,9 +287,9 @@ class Tracker:
             return
         x = self.ekf.x
         sign = 1.0 if math.cos(theta - z_g) >= 0.0 else -1.0
-        args = (tape.x_m, tape.y_m, theta, sign, self.lead_fraction(obs.t_s))
+        args = (tape.x_m, tape.y_m, theta, sign, self.lead_m(obs.t_s))
         self.ekf.update("cross_track", [obs.offset_m], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
-                        [[cfg.sigma_offset_m**2]], relock_after=cfg.relock_tape_after)
+                        [[(cfg.sigma_offset_m * weak) ** 2]], relock_after=cfg.relock_tape_after)
 
     def _quantized_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
         cfg = self.config
@@ -258,7 +302,7 @@ class Tracker:
             return
         x = self.ekf.x
         z = math.copysign(cfg.quantized_side_m, obs.offset_m)
-        args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_fraction(obs.t_s))
+        args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_m(obs.t_s))
         self.ekf.update("quantized_side", [z], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
                         [[cfg.sigma_quantized_side_m**2]], relock_after=cfg.relock_tape_after)
 
@@ -273,12 +317,12 @@ class Tracker:
         floors = (cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_rad**2)
         for i, f in enumerate(floors):
             R[i, i] = max(R[i, i], f) if math.isfinite(R[i, i]) else R[i, i]
-        x, k = self.ekf.x, self.lead_fraction(fix.t_s)
+        x, lead = self.ekf.x, self.lead_m(fix.t_s)
         if math.isfinite(fix.heading_rad) and np.all(np.isfinite(R)):
-            res = self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, k), m.H_pose(x, k), R,
+            res = self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, lead), m.H_pose(x, lead), R,
                                   angles=(2,))
         else:  # a fix without a usable heading still fixes the position
-            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, k), m.H_position(x, k), R[:2, :2])
+            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, lead), m.H_position(x, lead), R[:2, :2])
         return self.pose() if res else None
 
     def on_junction(self, obs: JunctionObservation, node_xy: tuple[float, float] | None) -> Pose | None:
@@ -287,8 +331,8 @@ class Tracker:
             return None
         self._advance_heading(obs.t_s)
         self.t_s = max(self.t_s, obs.t_s)
-        x, k = self.ekf.x, self.lead_fraction(obs.t_s)
+        x, lead = self.ekf.x, self.lead_m(obs.t_s)
         var = self.config.sigma_junction_m**2
-        res = self.ekf.update("junction", list(node_xy), m.h_junction(x, obs.fwd_m, obs.right_m, k),
-                              m.H_junction(x, obs.fwd_m, obs.right_m, k), np.diag([var, var]))
+        res = self.ekf.update("junction", list(node_xy), m.h_junction(x, obs.fwd_m, obs.right_m, lead),
+                              m.H_junction(x, obs.fwd_m, obs.right_m, lead), np.diag([var, var]))
         return self.pose() if res else None

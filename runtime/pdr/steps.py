@@ -70,10 +70,10 @@ class StepConfig:
     extremes_hz: float = 20.0
     prior_amp_mps2: float = 3.0
     prior_period_s: float = 0.55
-    min_amp_mps2: float = 0.8
-    min_peak_mps2: float = 0.25
-    k_amp: float = 0.3
-    k_peak: float = 0.2
+    min_amp_mps2: float = 0.5
+    min_peak_mps2: float = 0.15
+    k_amp: float = 0.2
+    k_peak: float = 0.1
     k_hyst: float = 0.15
     k_interval: float = 0.6
     min_period_s: float = 0.25

@@ -35,7 +35,7 @@ CASES = {
     "cross_track": (lambda x: m.h_cross_track(x, 1.0, -2.0, 0.8, -1.0, 0.5),
                     lambda x: m.H_cross_track(x, 1.0, -2.0, 0.8, -1.0, 0.5)),
     "junction": (lambda x: m.h_junction(x, 1.2, -0.3, 0.3), lambda x: m.H_junction(x, 1.2, -0.3, 0.3)),
-    "lead": (lambda x: m.lead_point(x, 0.6), lambda x: m.H_lead(x, 0.6)),
+    "lead": (lambda x: m.lead_point(x, 0.4), lambda x: m.H_lead(x, 0.4)),
 }
 
 

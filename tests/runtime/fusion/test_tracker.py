@@ -33,11 +33,11 @@ def clean_walk():
 def test_noiseless_walk_gives_near_zero_error(clean_walk):
     tracker, _, fused = track(clean_walk, "fused")
     assert fused.checkpoints == len(clean_walk.step_times)
-    assert fused.mean_m < 0.06 and fused.max_m < 0.2
-    assert fused.end_pct < 0.1
-    assert tracker.stats["heading"]["gated"] == 0 and tracker.stats["cross_track"]["gated"] == 0
+    assert fused.checkpoint_mean_m < 0.06 and fused.checkpoint_max_m < 0.2
+    assert fused.end_error_pct < 0.1
+    assert tracker.stats.gated["heading"] == 0 and tracker.stats.gated["cross_track"] == 0
     _, _, pdr = track(clean_walk, "pdr")
-    assert pdr.end_pct < 0.3 and pdr.mean_m < 0.15
+    assert pdr.end_error_pct < 0.3 and pdr.checkpoint_mean_m < 0.15
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -45,9 +45,9 @@ def test_seeded_noisy_walks_stay_within_bounds(seed):
     walk = synth_path_walk(seed, TWO_LAPS, still_s=0.5, **NOISY)  # no stop: the gyro bias is never estimated
     _, poses, fused = track(walk, "fused")
     _, _, pdr = track(walk, "pdr")
-    assert fused.end_pct < 0.5 and fused.max_m < 0.3
-    assert 0.6 < pdr.end_pct < 5.0
-    assert fused.mean_m < 0.5 * pdr.mean_m
+    assert fused.end_error_pct < 0.5 and fused.checkpoint_max_m < 0.3
+    assert 0.6 < pdr.end_error_pct < 5.0
+    assert fused.checkpoint_mean_m < 0.5 * pdr.checkpoint_mean_m
     assert all(np.all(np.isfinite(p.cov)) for p in poses)
 
 
@@ -56,8 +56,8 @@ def test_beta_is_estimated_from_optical_flow():
     tracker, _, fused = track(walk, "fused")
     _, _, pdr = track(walk, "pdr")
     assert tracker.pose().beta_m == pytest.approx(0.56, rel=0.03)
-    assert fused.end_pct < 0.5
-    assert pdr.mean_m > 3 * fused.mean_m  # the baseline keeps the prior beta = 0.5
+    assert fused.end_error_pct < 0.5
+    assert pdr.checkpoint_mean_m > 3 * fused.checkpoint_mean_m  # the baseline keeps the prior beta = 0.5
 
 
 def test_gyro_bias_is_recovered_after_the_initial_stop():
@@ -94,7 +94,8 @@ def test_a_wrong_marker_fix_5m_away_is_rejected_and_a_right_one_used():
             tracker.on_tape(item[1], item[2])
         elif item[0] == "flow":
             tracker.on_flow(item[1])
-    assert tracker.stats["marker"] == {"used": 1, "gated": 1, "invalid": 0}
+    st = tracker.stats
+    assert (st.used["marker"], st.gated["marker"], st.invalid["marker"]) == (1, 1, 0)
 
 
 def test_nan_burst_camera_gap_and_imu_stall_do_not_break_the_filter():
@@ -115,8 +116,8 @@ def test_nan_burst_camera_gap_and_imu_stall_do_not_break_the_filter():
     walk.events = lambda orig=walk.events: list(faulty(orig()))
     tracker, poses, fused = track(walk, "fused")
     assert all(math.isfinite(p.x_m) and math.isfinite(p.y_m) and np.all(np.isfinite(p.cov)) for p in poses)
-    assert tracker.stats["pdr"]["dropped"] >= 200 and tracker.stats["pdr"]["gaps"] >= 1
-    assert fused.end_m < 0.5  # recovered by the end
+    assert tracker.stats.imu_dropped >= 200 and tracker.stats.imu_gaps >= 1
+    assert fused.end_error_m < 0.5  # recovered by the end
     late = [p for p in poses if p.t_s > 55.0]
     assert late and late[-1].pos_sigma_m < 0.5
 
@@ -139,8 +140,8 @@ def test_quantized_mode_uses_only_the_side_tag_and_beats_pdr():
     tracker, _, quantized = track(walk, "quantized")
     _, _, pdr = track(walk, "pdr")
     _, _, fused = track(walk, "fused")
-    assert set(tracker.stats) == {"quantized_heading", "quantized_side", "pdr"}
-    assert fused.mean_m < quantized.mean_m < pdr.mean_m
+    assert set(tracker.stats.used) == {"quantized_heading", "quantized_side"}
+    assert fused.checkpoint_mean_m < quantized.checkpoint_mean_m < pdr.checkpoint_mean_m
 
 
 def test_swapped_edge_colors_flip_the_tape_direction():
@@ -150,8 +151,8 @@ def test_swapped_edge_colors_flip_the_tape_direction():
     assert not left_color_flipped(venue, "unknown") and not left_color_flipped(None, "e0")
     walk = synth_path_walk(9, [(0.0, 0.0), (30.0, 0.0)], flipped=True, **NOISY)
     tracker, _, fused = track(walk, "fused", venue=venue)
-    assert fused.end_m < 0.2
-    assert tracker.stats["heading"]["gated"] == 0
+    assert fused.end_error_m < 0.2
+    assert tracker.stats.gated["heading"] == 0
 
 
 def test_unknown_mode_is_refused():

@@ -1,0 +1,80 @@
+"""Which tape (and which junction) an observation belongs to: the tracker's default association.
+
+Tape. The camera gives the direction along which the LEFT color lies on the left, relative to the
+phone (``alpha``); with the pose heading ``gamma`` that direction in the venue is
+``theta_seen = gamma + alpha``. A candidate edge position (``VenueGraph.candidates`` within
+``radius_m``) has ``theta_left = bearing`` (``+ pi`` on an edge whose colors are the venue's
+swapped). The candidate is plausible when ``|wrap(theta_seen - theta_left)| < max_angle_rad``
+(modulo pi when the color order was not resolved); among plausible ones the lowest
+``distance / sigma_d + angle / sigma_a`` wins. The map matcher (runtime.mapmatch) can replace this
+through ``TrackingPipeline(tape_reference=...)``.
+
+Junction. The crossing point seen at ``(fwd, right)`` from the phone is at
+``p + fwd (cos g, sin g) + right (sin g, -cos g)``; it is identified with the nearest junction or
+corner node within ``max_node_m`` when the second nearest is at least ``ambiguity_ratio`` times
+farther.
+"""
+
+from __future__ import annotations
+
+import math
+
+from runtime.fusion.models import wrap_angle
+from runtime.fusion.tracker import left_color_flipped
+from runtime.values import JunctionObservation, Pose, TapeObservation
+from runtime.venue.graph import TapePosition, VenueGraph
+
+__all__ = ["NearestTape", "identify_junction"]
+
+
+class NearestTape:
+    """Nearest-tape association gated by distance and heading agreement.
+
+    Args:
+        graph: the venue graph.
+        radius_m: search radius around the pose [m].
+        max_angle_rad: largest disagreement between seen and candidate tape direction [rad].
+        sigma_d_m, sigma_a_rad: scales of the cost terms [m], [rad].
+    """
+
+    def __init__(self, graph: VenueGraph, radius_m: float = 1.5, max_angle_rad: float = math.radians(35.0),
+                 sigma_d_m: float = 0.3, sigma_a_rad: float = math.radians(10.0)) -> None:
+        self.graph = graph
+        self.radius_m = radius_m
+        self.max_angle_rad = max_angle_rad
+        self.sigma_d_m = sigma_d_m
+        self.sigma_a_rad = sigma_a_rad
+
+    def __call__(self, pose: Pose, vision: object | None) -> TapePosition | None:
+        """The tape position the observation in ``vision.tape`` belongs to, or None."""
+        tape: TapeObservation | None = getattr(vision, "tape", None)
+        if tape is None or not tape.visible or not math.isfinite(tape.angle_rad):
+            return None
+        theta_seen = pose.heading_rad + tape.angle_rad
+        best, best_cost = None, math.inf
+        for cand in self.graph.candidates(pose.x_m, pose.y_m, self.radius_m):
+            theta = cand.bearing_rad + (math.pi if left_color_flipped(self.graph.venue, cand.edge_id) else 0.0)
+            diff = abs(wrap_angle(theta_seen - theta))
+            if not tape.order_resolved:
+                diff = min(diff, math.pi - diff)
+            if diff > self.max_angle_rad:
+                continue
+            cost = cand.distance_m / self.sigma_d_m + diff / self.sigma_a_rad
+            if cost < best_cost:
+                best, best_cost = cand, cost
+        return best
+
+
+def identify_junction(graph: VenueGraph, pose: Pose, obs: JunctionObservation, max_node_m: float = 1.0,
+                      ambiguity_ratio: float = 2.0) -> tuple[float, float] | None:
+    """The (x, y) of the junction/corner node the observation shows, or None when unsure."""
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    px = pose.x_m + obs.fwd_m * c + obs.right_m * s
+    py = pose.y_m + obs.fwd_m * s - obs.right_m * c
+    dists = sorted((math.hypot(n.x_m - px, n.y_m - py), n.x_m, n.y_m) for n in graph.venue.nodes
+                   if n.kind in ("junction", "corner"))
+    if not dists or dists[0][0] > max_node_m:
+        return None
+    if len(dists) > 1 and dists[1][0] < ambiguity_ratio * dists[0][0]:
+        return None
+    return dists[0][1], dists[0][2]

@@ -1,0 +1,242 @@
+"""The tracking pipeline: a time-ordered stream of IMU samples and frames in, fused poses out.
+
+Per item:
+
+* ``ImuSample`` -> :meth:`Tracker.on_imu` (PDR, prediction at steps);
+* ``FrameSample`` (not in ``pdr`` mode, where the camera is never looked at) -> the vision stage
+  (:class:`runtime.vision.pipeline.VisionPipeline`, built lazily on the first frame) -> the
+  tracker: optical flow, marker fixes, then the tape observation with the tape reference from
+  ``tape_reference(pose, vision)`` (default :class:`runtime.fusion.association.NearestTape`; the
+  navigator passes the HMM map matcher's), then an identified junction. The reference's bearing is
+  taken where the camera looks (the image centre's floor point, ``view_ahead_m`` ahead along the
+  edge as walked): on a bend that is the tangent the camera fits, not the one at the feet.
+
+The streams must come merged in time order (the recording reader and the simulator do this); an
+item older than the last one is still used (the PDR drops IMU samples whose time goes backwards).
+Start pose: ``start`` = ``(x_m, y_m, heading_rad)``, a :class:`TapePosition` (its bearing is the
+heading) or any object with ``x_m, y_m, heading_rad``; without it the pipeline waits for the first
+marker fix and returns no pose until then (the PDR runs meanwhile, so the gyro bias is learnt).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.fusion.association import NearestTape, identify_junction
+from runtime.fusion.config import TrackerConfig
+from runtime.fusion.tracker import MODES, Tracker, TrackerStats
+from runtime.pdr import PdrConfig
+from runtime.values import FrameSample, ImuSample, MarkerFix, Pose
+from runtime.venue.graph import TapePosition, VenueGraph
+from runtime.venue.model import Venue
+
+__all__ = ["PipelineStats", "TrackingPipeline", "TrackResult", "track", "start_pose", "view_ahead_m"]
+
+TapeReference = Callable[[Pose, object], "TapePosition | None"]
+
+
+@dataclass(frozen=True)
+class PipelineStats(TrackerStats):
+    """Tracker statistics plus what the vision side saw.
+
+    Attributes:
+        frames: frames given to the vision stage; tape_seen: frames with the tape visible;
+        tape_unmatched: frames whose tape had no tape reference; fixes: marker fixes seen;
+        junctions: junction observations; junctions_identified: those tied to a node.
+    """
+
+    frames: int = 0
+    tape_seen: int = 0
+    tape_unmatched: int = 0
+    fixes: int = 0
+    junctions: int = 0
+    junctions_identified: int = 0
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        out = super().as_dict()
+        out.update(frames=self.frames, tape_seen=self.tape_seen, tape_unmatched=self.tape_unmatched,
+                   fixes=self.fixes, junctions=self.junctions, junctions_identified=self.junctions_identified)
+        return out
+
+
+def view_ahead_m(camera: CameraModel) -> float:
+    """How far ahead of the phone the image centre meets the floor [m] (0 looking straight down)."""
+    _, fwd, hits = camera.unproject(np.array([camera.cx]), np.array([camera.cy]))
+    return float(fwd[0]) if bool(hits[0]) and math.isfinite(float(fwd[0])) else 0.0
+
+
+def start_pose(start: object) -> tuple[float, float, float, float]:
+    """``(t_s, x_m, y_m, heading_rad)`` from a tuple, a TapePosition or a pose-like object."""
+    if isinstance(start, TapePosition):
+        return 0.0, start.x_m, start.y_m, start.bearing_rad
+    if isinstance(start, tuple | list) and len(start) == 3:
+        return 0.0, float(start[0]), float(start[1]), float(start[2])
+    if all(hasattr(start, a) for a in ("x_m", "y_m", "heading_rad")):
+        return float(getattr(start, "t_s", 0.0)), float(start.x_m), float(start.y_m), float(start.heading_rad)
+    raise TypeError(f"cannot use {start!r} as a start pose: give (x_m, y_m, heading_rad) or a TapePosition")
+
+
+class TrackingPipeline:
+    """PDR + vision + EKF over one walk.
+
+    Args:
+        venue, graph: the venue and its graph.
+        camera: the recording's camera model (the frames' resolution).
+        mode: "fused", "pdr" or "quantized".
+        config: tracker parameters; pdr_config: PDR parameters.
+        tape_reference: ``(pose, vision) -> TapePosition | None``; default nearest-tape association.
+        start: the known start pose (see the module docstring), or None to wait for a marker.
+        scheme: the tape detector's scheme ("color", "geometric", "mixed").
+        vision: a ready vision stage (anything with ``process(frame) -> VisionResult``), e.g. for tests.
+    """
+
+    def __init__(self, venue: Venue, graph: VenueGraph, camera: CameraModel, mode: str = "fused",
+                 config: TrackerConfig | None = None, tape_reference: TapeReference | None = None,
+                 start: object | None = None, *, pdr_config: PdrConfig | None = None, scheme: str = "mixed",
+                 vision: object | None = None) -> None:
+        if mode not in MODES:
+            raise ValueError(f"unknown tracking mode {mode!r}; use one of {', '.join(MODES)}")
+        self.venue, self.graph, self.camera, self.mode, self.scheme = venue, graph, camera, mode, scheme
+        self.tape_reference = tape_reference or NearestTape(graph)
+        t0, x0, y0, h0 = start_pose(start) if start is not None else (0.0, 0.0, 0.0, 0.0)
+        self.tracker = Tracker(config or TrackerConfig(), x0, y0, h0, mode, venue=venue, pdr_config=pdr_config, t_s=t0)
+        self.initialized = start is not None
+        self.last_vision: object | None = None
+        self._vision = vision
+        self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0)
+        self.view_ahead_m = view_ahead_m(camera)
+
+    @property
+    def stats(self) -> PipelineStats:
+        """Tracker and vision statistics so far."""
+        st = self.tracker.stats
+        return PipelineStats(**{k: getattr(st, k) for k in TrackerStats.__dataclass_fields__}, **self._counts)
+
+    def pose(self) -> Pose | None:
+        """The current pose (None before the start pose is known)."""
+        return self.tracker.pose() if self.initialized else None
+
+    def _vision_stage(self) -> object:
+        if self._vision is None:
+            from runtime.vision.pipeline import VisionPipeline  # OpenCV only when frames come
+
+            self._vision = VisionPipeline(self.camera, self.venue, self.scheme, markers=self.mode == "fused")
+        return self._vision
+
+    def process(self, item: ImuSample | FrameSample) -> Pose | None:
+        """Feed one item; the pose when the state was updated, else None."""
+        if isinstance(item, ImuSample):
+            pose = self.tracker.on_imu(item)
+            return pose if self.initialized else None
+        if self.mode == "pdr" or not isinstance(item, FrameSample):
+            return None
+        vis = self._vision_stage().process(item)
+        self.last_vision = vis
+        self._counts["frames"] += 1
+        return self._use_vision(vis)
+
+    def _use_vision(self, vis: object) -> Pose | None:
+        tr = self.tracker
+        updated = False
+        flow = getattr(vis, "flow", None)
+        if flow is not None:
+            tr.on_flow(flow)
+        for fix in getattr(vis, "fixes", ()) or ():
+            self._counts["fixes"] += 1
+            updated |= self._use_fix(fix)
+        if not self.initialized:
+            return None
+        tape = getattr(vis, "tape", None)
+        if tape is not None and tape.visible:
+            self._counts["tape_seen"] += 1
+            pose = tr.pose()
+            ref = self.tape_reference(pose, vis)
+            if ref is None:
+                self._counts["tape_unmatched"] += 1
+            elif tr.on_tape(tape, self._seen_ahead(ref, pose)) is not None:
+                updated = True
+        junction = getattr(vis, "junction", None)
+        if junction is not None and self.mode == "fused":
+            self._counts["junctions"] += 1
+            node = identify_junction(self.graph, tr.pose(), junction)
+            if node is not None:
+                self._counts["junctions_identified"] += 1
+                updated |= tr.on_junction(junction, node) is not None
+        return tr.pose() if updated else None
+
+    def _seen_ahead(self, ref: TapePosition, pose: Pose) -> TapePosition:
+        """The tape where the camera looks: ``view_ahead_m`` further along the edge as walked.
+
+        On a bend the tape line the camera fits is the tangent there, not at the phone's feet.
+        """
+        if self.view_ahead_m <= 0.0:
+            return ref
+        ahead = self.view_ahead_m if math.cos(pose.heading_rad - ref.bearing_rad) >= 0.0 else -self.view_ahead_m
+        try:
+            pos = self.graph.position(ref.edge_id, ref.offset_m + ahead)
+        except (KeyError, ValueError):
+            return ref
+        return replace(ref, bearing_rad=pos.bearing_rad)
+
+    def _use_fix(self, fix: MarkerFix) -> bool:
+        if self.initialized:
+            return self.tracker.on_marker(fix) is not None
+        if self.mode != "fused" or not (math.isfinite(fix.x_m) and math.isfinite(fix.y_m) and math.isfinite(fix.heading_rad)):
+            return False
+        self._start_at_fix(fix)
+        return True
+
+    def _start_at_fix(self, fix: MarkerFix) -> None:
+        """Place the filter at the first marker fix (keeping beta and the PDR's state)."""
+        ekf = self.tracker.ekf
+        x = ekf.x.copy()
+        x[0], x[1], x[3] = fix.x_m, fix.y_m, fix.heading_rad
+        P = ekf.P.copy()
+        cov = np.array(fix.cov, dtype=float).reshape(3, 3) if len(fix.cov) == 9 else np.diag([0.1, 0.1, 0.01])
+        idx = [0, 1, 3]
+        P[np.ix_(idx, range(5))] = 0.0
+        P[np.ix_(range(5), idx)] = 0.0
+        P[np.ix_(idx, idx)] = cov + np.diag([self.tracker.config.min_marker_sigma_m**2] * 2 + [self.tracker.config.min_marker_sigma_rad**2])
+        ekf.set_state(x, P)
+        self.tracker.t_s = max(self.tracker.t_s, fix.t_s)
+        self.initialized = True
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """A tracked walk: every pose, the detected step times and the statistics."""
+
+    poses: list[Pose]
+    step_times: list[float]
+    stats: PipelineStats
+    mode: str = "fused"
+    extra: dict = field(default_factory=dict, compare=False)
+
+
+def track(stream: Iterable[ImuSample | FrameSample], venue: Venue, graph: VenueGraph, camera: CameraModel,
+          mode: str = "fused", *, config: TrackerConfig | None = None, tape_reference: TapeReference | None = None,
+          start: object | None = None, pdr_config: PdrConfig | None = None, scheme: str = "mixed",
+          vision: object | None = None) -> TrackResult:
+    """Run the pipeline over a whole stream (batch use: evaluation, benchmarks, tests).
+
+    The result's poses end with the final state, so the end error is that of the last item.
+    """
+    pipe = TrackingPipeline(venue, graph, camera, mode, config, tape_reference, start,
+                            pdr_config=pdr_config, scheme=scheme, vision=vision)
+    poses: list[Pose] = []
+    for item in stream:
+        if mode == "pdr" and isinstance(item, FrameSample):
+            continue
+        pose = pipe.process(item)
+        if pose is not None:
+            poses.append(pose)
+    final = pipe.pose()
+    if final is not None and (not poses or final.t_s >= poses[-1].t_s):
+        poses.append(replace(final))
+    return TrackResult(poses, list(pipe.tracker.step_times), pipe.stats, mode)
