@@ -198,9 +198,8 @@ def route_instructions(graph: VenueGraph, route: Route, venue: Venue | None = No
         kind = "straight" if turn_class(t.angle_rad) == "straight" and then is None else "turn"
         out.append(Instruction(t.at_m, kind, f"{distance_phrase(d)}, {phrase}.", t.node_id, t.angle_rad, d))
         last_m = (then or t).at_m
-    whole = round(route.length_m)  # the first turn says its own distance; without one, say the walk's
-    start_text = (f"Follow the tape for {whole} metre{'' if whole == 1 else 's'}."
-                  if not decisions and whole >= 1 else "Follow the tape.")
+    first = round(decisions[0][0].at_m if decisions else route.length_m)
+    start_text = f"Follow the tape for {first} metre{'' if first == 1 else 's'}." if first >= 1 else "Follow the tape."
     start = Instruction(0.0, "start", start_text, route.nodes[0] if route.nodes else "")
     arrive = Instruction(route.length_m, "arrive", _arrival(graph, route, venue, goal_ref),
                          route.nodes[-1] if route.nodes else "", 0.0, route.length_m - last_m)

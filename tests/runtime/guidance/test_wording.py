@@ -50,7 +50,7 @@ def test_route_instructions_combine_close_turns_and_add_messages():
     steps = route_instructions(g, r)
     assert all(isinstance(i, Instruction) for i in steps)
     assert [(i.kind, i.text) for i in steps] == [
-        ("start", "Follow the tape."),
+        ("start", "Follow the tape for 6 metres."),
         ("message", "Long corridor."),
         ("turn", "In 6 metres, turn left at the fountain, then left."),
         ("turn", "In 2 metres, turn right."),  # counted from c, the second of the combined turns
@@ -74,7 +74,7 @@ def test_straight_through_a_junction_is_spoken_and_a_plain_corner_is_not():
     g = VenueGraph(Venue("v", "V", nodes=nodes, edges=edges))
     steps = route_instructions(g, g.route("a", "k"))
     assert [(i.kind, i.text) for i in steps] == [
-        ("start", "Follow the tape."),
+        ("start", "Follow the tape for 5 metres."),
         ("straight", "In 5 metres, continue straight through the junction at the hall."),
         ("arrive", "You have arrived at k."),
     ]
