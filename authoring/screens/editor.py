@@ -12,13 +12,14 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
-from textual.widgets import Footer, Header, Static
+from textual.widgets import Header, Static
 
 from authoring.errors import DiskConflictError
 from authoring.model import edits
 from authoring.model.session import EditSession
 from authoring.screens import element_forms as forms
 from authoring.screens.dialogs import ChoiceScreen, FormScreen
+from authoring.widgets.footer import KeyFooter
 from authoring.widgets.inspector import Inspector
 from authoring.widgets.map_canvas import MapCanvas
 from authoring.widgets.validation import ValidationPanel
@@ -35,7 +36,7 @@ class EditorScreen(Screen):
         Binding("b", "add_bearing", "bearing"),
         Binding("e", "add_edge", "tape"),
         Binding("s", "split", "split"),
-        Binding("l", "add_landmark", "landmark"),
+        Binding("l", "add_landmark", "marker"),
         Binding("p", "add_poi", "POI"),
         Binding("enter", "edit", "edit"),
         Binding("m", "messages", "msgs"),
@@ -45,7 +46,7 @@ class EditorScreen(Screen):
         Binding("r,ctrl+y", "redo", "redo", key_display="r"),
         Binding("ctrl+s", "save", "save"),
         Binding("v", "route", "route"),
-        Binding("k", "markers", "markers"),
+        Binding("k", "markers", "sheets"),
         Binding("i", "venue", "venue"),
         Binding("right_square_bracket", "cycle(1)", "next", key_display="]"),
         Binding("left_square_bracket", "cycle(-1)", "prev", key_display="["),
@@ -68,7 +69,7 @@ class EditorScreen(Screen):
                 yield Inspector(id="inspector")
                 yield ValidationPanel(id="problems")
         yield Static("", id="status")
-        yield Footer()
+        yield KeyFooter(compact=True, show_command_palette=False)
 
     def on_mount(self) -> None:
         self.query_one(MapCanvas).focus()

@@ -56,10 +56,10 @@ class MapCanvas(Widget, can_focus=True):
         Binding("shift+down", "pan(0, 1)", "pan", show=False),
         Binding("shift+left", "pan(-1, 0)", "pan", show=False),
         Binding("shift+right", "pan(1, 0)", "pan", show=False),
-        Binding("plus,equals_sign", "zoom(0.6667)", "zoom in", key_display="+"),
-        Binding("minus", "zoom(1.5)", "zoom out", key_display="-"),
+        Binding("plus,equals_sign", "zoom(0.6667)", "zoom", key_display="+"),
+        Binding("minus", "zoom(1.5)", "out", key_display="-"),
         Binding("f", "fit", "fit"),
-        Binding("space", "pick", "pick at cursor", key_display="space"),
+        Binding("space", "pick", "pick", key_display="spc"),
     ]
 
     class CursorMoved(Message):
