@@ -39,6 +39,7 @@ TILE_PX = 256  # [px]
 SURFACE_BAND_M = 2.5  # [m] full width of an edge's own floor
 _WEAR_CELL_M = 0.04  # [m]
 _SHADOW_EVERY_M = 8.0  # [m] mean tape length between shadows
+_TILE_BLUR_PX = 0.6  # [px] lens blur of the canvas (keeps thin joints from breaking up when sampled)
 
 
 def edge_line(venue: Venue, edge_id: str) -> LineString:
@@ -198,7 +199,7 @@ class TileCanvas:
             self._wear(img, floor, i, j)
         if self._shadows:
             self._shade(img, i, j)
-        return img
+        return cv2.GaussianBlur(img, (3, 3), _TILE_BLUR_PX)
 
     def _visible(self, shapes: list[_Shape], i: int, j: int) -> list[_Shape]:
         bx0, by0, bx1, by1 = self._tile_bounds(i, j, 0.01)

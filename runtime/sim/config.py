@@ -65,7 +65,7 @@ class SimConfig:
     accelerometer ``accel_noise_ug_rthz``, ``accel_bias_mps2``; ``weinberg_error``.
 
     Camera: ``camera`` (intrinsics; ``width`` x ``height`` override the size), ``frame_rate_hz``,
-    ``frame_jitter_s``, ``exposure_s``, ``drop_rate`` (probability a frame is lost), and the
+    ``frame_jitter_s``, ``exposure_s``, ``supersample``, ``drop_rate`` (probability a frame is lost), and the
     photometric switches ``light_variation``, ``shadows``, ``motion_blur``, ``sensor_noise_dn``,
     ``jpeg_quality`` (0 = no compression), ``feet``, ``occlusions_per_min``, ``tape_wear``;
     ``surface`` forces one floor texture ("" = per edge / environment).
@@ -121,6 +121,7 @@ class SimConfig:
     frame_rate_hz: float = 20.0  # [Hz]
     frame_jitter_s: float = 0.001  # [s] uniform +-
     exposure_s: float = 1.0 / 60.0  # [s]
+    supersample: int = 1  # [-] render at this multiple of the size, then area-average (2 = smoother, 3x slower)
     drop_rate: float = 0.01  # [-]
     light_variation: float = 0.25  # [-] relative amplitude of slow light changes
     shadows: bool = True
@@ -148,6 +149,7 @@ class SimConfig:
             ("imu_jitter_s", 0.0 <= self.imu_jitter_s < 0.4 / self.imu_rate_hz, "below 0.4 sample periods"),
             ("drop_rate", 0.0 <= self.drop_rate < 1.0, "0..1"),
             ("jpeg_quality", 0 <= self.jpeg_quality <= 100, "0..100"),
+            ("supersample", 1 <= self.supersample <= 4, "1..4"),
             ("stand_still_s", self.stand_still_s >= 0.0, ">= 0 s"),
         ]
         bad = [f"{name} must be {rule}" for name, ok, rule in checks if not ok]

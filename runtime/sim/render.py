@@ -73,7 +73,7 @@ class FrameRenderer:
 
     def __init__(self, canvas: TileCanvas, markers: list[MarkerPrint], camera: CameraModel, cfg: SimConfig, seed: int, duration_s: float) -> None:
         self.canvas, self.markers, self.camera, self.cfg, self.seed = canvas, markers, camera, cfg, int(seed)
-        self.ss = 2 if camera.width <= 400 else 1
+        self.ss = int(cfg.supersample)
         w, h = camera.width * self.ss, camera.height * self.ss
         self.size_ss = (w, h)
         k = float(self.ss)

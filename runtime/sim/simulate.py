@@ -137,8 +137,7 @@ class Simulation:
     def renderer(self) -> FrameRenderer:
         """The frame renderer (its floor canvas is built tile by tile on demand)."""
         cfg = self.config
-        ss = 2 if self.camera.width <= 400 else 1
-        res = float(np.clip(cfg.phone_height_m / (self.camera.fx * ss), 0.002, 0.008))
+        res = float(np.clip(cfg.phone_height_m / (self.camera.fx * cfg.supersample), 0.002, 0.008))
         canvas = TileCanvas(self.venue, cfg, self.seed, res)
         markers = [marker_print(lm) for lm in self.venue.landmarks]
         return FrameRenderer(canvas, markers, self.camera, cfg, self.seed, self.duration_s)
