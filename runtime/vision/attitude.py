@@ -21,7 +21,7 @@ import numpy as np
 
 from runtime.camera import CameraModel
 from runtime.values import TapeObservation
-from runtime.vision.geometry import angle_of, direction, right_normal
+from runtime.vision.geometry import angle_of, device_offset, direction, right_normal
 
 __all__ = ["correct_for_attitude"]
 
@@ -42,7 +42,7 @@ def correct_for_attitude(
     h_nom = camera.floor_to_pixel()
     t = np.linalg.inv(camera.floor_to_pixel(pitch_rad, roll_rad, height_m)) @ h_nom
     d, n = direction(obs.angle_rad), right_normal(obs.angle_rad)
-    foot = obs.offset_m * n
+    foot = device_offset(obs.offset_m, obs.angle_rad) * n
     cx, cy, _ = camera.unproject(np.array([(camera.width - 1) / 2.0]), np.array([(camera.height - 1) / 2.0]))
     mid_s = float((np.array([cx[0], cy[0]]) - foot) @ d)
     a, b = _map(t, foot + (mid_s - HALF_SPAN_M) * d), _map(t, foot + (mid_s + HALF_SPAN_M) * d)
@@ -56,4 +56,4 @@ def correct_for_attitude(
     m = _map(t, foot + mid_s * d)
     if c is not None and m is not None:
         width = abs(float((c - m) @ n_new))
-    return replace(obs, angle_rad=angle, offset_m=offset, band_width_m=width)
+    return replace(obs, angle_rad=angle, offset_m=device_offset(offset, angle), band_width_m=width)

@@ -7,10 +7,16 @@ direction is reported as ``angle`` relative to device +y, counter-clockwise posi
     n_r(angle) = (cos angle, sin angle)        (its right-hand normal)
     n_l(angle) = -n_r(angle)
 
-so ``angle = atan2(-d_right, d_fwd)``. The lateral offset of the tape is the signed distance of
-its centreline from the camera's floor point along ``n_r``: positive when the tape lies to the
-right of the phone as seen looking along the tape direction (for ``|angle| < 90 deg``, i.e. the
-phone pointing along the tape, that is the device's right).
+so ``angle = atan2(-d_right, d_fwd)``. Inside the detectors the lateral offset of the tape is the
+signed distance ``o_n`` of its centreline from the camera's floor point along ``n_r`` (smooth in
+the angle). :class:`runtime.values.TapeObservation` reports it in the *device* sense, + when the
+centreline's nearest point lies on the device's right (``x > 0``), as the fusion's measurement
+model reads it:
+
+    offset_m = o_n  if cos(angle) >= 0  else  -o_n          (:func:`device_offset`, an involution)
+
+The two agree while the phone points along the tape's left-colour direction and differ in sign
+while it points against it.
 """
 
 from __future__ import annotations
@@ -19,7 +25,9 @@ import math
 
 import numpy as np
 
-__all__ = ["wrap_angle", "direction", "right_normal", "angle_of", "principal_axis", "fold_to_prior"]
+__all__ = [
+    "wrap_angle", "direction", "right_normal", "angle_of", "principal_axis", "fold_to_prior", "device_offset",
+]
 
 
 def wrap_angle(a_rad: float) -> float:
@@ -53,6 +61,11 @@ def principal_axis(cov: np.ndarray) -> tuple[float, float, float]:
     half_tr, det_term = 0.5 * (cxx + cyy), math.hypot(0.5 * (cxx - cyy), cxy)
     a = angle_of(math.cos(theta), math.sin(theta))
     return fold_to_prior(a, 0.0), half_tr + det_term, max(half_tr - det_term, 0.0)
+
+
+def device_offset(offset_m: float, angle_rad: float) -> float:
+    """Offset along the tape's right normal <-> offset in the device sense (the same map both ways)."""
+    return offset_m if math.cos(angle_rad) >= 0.0 else -offset_m
 
 
 def fold_to_prior(angle_rad: float, prior_rad: float) -> float:

@@ -15,7 +15,8 @@ centroids the same way, so they cancel in the offset). The band width is measure
 band's spread across the tape, ``sqrt(12 n_r^T C n_r)`` (area-weighted mean of the two bands),
 which such a shift leaves unchanged. With one colour only the offset is
 ``c . n_r -+ w / 2`` with the nominal width and the direction is folded towards a prior (the
-last resolved angle, else straight ahead), flagged ``order_resolved = False``. A straight band of
+last resolved angle, else straight ahead), flagged ``order_resolved = False``. The observation carries the offset in the device sense
+(:func:`geometry.device_offset`). A straight band of
 width ``w`` has a cross-band standard deviation of ``w / sqrt(12)``; a blob much wider than that is
 not one straight tape (a corner, a junction, or clutter) and lowers the confidence.
 """
@@ -30,7 +31,7 @@ import numpy as np
 from runtime.values import TapeObservation
 from runtime.vision.colors import ColorModel, color_mask
 from runtime.vision.floorgrid import FloorGrid, FloorMoments, moments_from_raw
-from runtime.vision.geometry import fold_to_prior, principal_axis, right_normal, wrap_angle
+from runtime.vision.geometry import device_offset, fold_to_prior, principal_axis, right_normal, wrap_angle
 
 __all__ = ["ColorTapeFit", "detect_color_tape", "MIN_BAND_LENGTH_M"]
 
@@ -124,7 +125,7 @@ def detect_color_tape(
         angle, offset, width, length = _fit_two(ml, mr, w)
         straight = all(_spread_width(m, angle) <= STRAIGHT_WIDTH_FACTOR * w for m in (ml, mr))
         conf = _confidence(length, width / w, True, straight)
-        obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, True)
+        obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, True)
         return ColorTapeFit(obs, mask_l, mask_r, straight)
     m, is_left = (ml, True) if ok_l else (mr, False)
     axis, _, _ = principal_axis(m.cov())
@@ -134,5 +135,5 @@ def detect_color_tape(
     width = _spread_width(m, angle)
     straight = width <= STRAIGHT_WIDTH_FACTOR * w
     conf = _confidence(m.area_m2 / w, width / w, False, straight)
-    obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, False)
+    obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, False)
     return ColorTapeFit(obs, mask_l, mask_r, straight)

@@ -11,7 +11,9 @@
    ``{-w, 0, +w}`` the two strips ``[c - w, c]`` and ``[c, c + w]`` must each be uniform, differ
    from each other, and differ from the floor just outside; the best-scoring candidate wins.
 4. Which band is which colour: the strips' pixels are compared with the colour prototypes
-   (:func:`colors.prototype_distance`); the cheaper assignment orients ``d``.
+   (:func:`colors.prototype_distance`); the cheaper assignment orients ``d``. When neither
+   assignment brings both strips within ``COLOR_MATCH_MAX`` of their colours, the line is not the
+   tape (a QR sheet, a door sill, a shadow edge) and the next line is tried.
 
 The result also *delimits* the bands (:class:`TapeBands`) so the mixed scheme can re-sample the
 HSV intervals from the pixels inside them.
@@ -28,7 +30,7 @@ from runtime.camera import CameraModel
 from runtime.values import TapeObservation
 from runtime.vision.colors import prototype_distance
 from runtime.vision.floorgrid import FloorGrid
-from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
+from runtime.vision.geometry import angle_of, device_offset, fold_to_prior, right_normal, wrap_angle
 from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, to_gray
 
 __all__ = ["TapeBands", "GeometricTapeFit", "detect_geometric_tape"]
@@ -39,6 +41,7 @@ PROFILE_ALONG = 16  # [1] samples along the tape per cross offset
 MIN_EDGE_PIXELS = 12  # [px] fewer refined edge pixels than this: no line
 MIN_EDGE_LENGTH_M = 0.15  # [m] shortest floor extent of the edge
 ORDER_MARGIN = 8.0  # [prototype distance] colour assignments closer than this leave the order open
+COLOR_MATCH_MAX = 75.0  # [prototype distance] a strip farther than this from its colour is not tape
 MIN_TAPE_SCORE = 60.0  # [BGR distance] cross-profile score of a bi-coloured tape (a shadow edge: ~20)
 MAX_LINES_TRIED = 6  # [1] Hough lines (strongest first) tried before giving up
 
@@ -205,8 +208,11 @@ def _fit_line(image_bgr, hsv, grid, edges, line, left_name, right_name, w, prior
         return None
     left_px = _strip(hsv_vals, ok, offsets, c - 0.85 * w, c - 0.15 * w)
     right_px = _strip(hsv_vals, ok, offsets, c + 0.15 * w, c + 0.85 * w)
-    keep = prototype_distance(left_px, left_name) + prototype_distance(right_px, right_name)
-    flip = prototype_distance(left_px, right_name) + prototype_distance(right_px, left_name)
+    d_ll, d_rr = prototype_distance(left_px, left_name), prototype_distance(right_px, right_name)
+    d_lr, d_rl = prototype_distance(left_px, right_name), prototype_distance(right_px, left_name)
+    if min(max(d_ll, d_rr), max(d_lr, d_rl)) > COLOR_MATCH_MAX:
+        return None  # two uniform strips, but not in the tape's colours (a sheet, a door sill)
+    keep, flip = d_ll + d_rr, d_lr + d_rl
     width = _band_width(prof, c, w)
     offset = float(q @ n) + c
     foot = offset * n
@@ -217,7 +223,7 @@ def _fit_line(image_bgr, hsv, grid, edges, line, left_name, right_name, w, prior
     ):
         angle, offset, s_min, s_max = wrap_angle(axis + math.pi), -offset, -s_max, -s_min
     conf = float(min(1.0, (s_max - s_min) / 0.5) * (1.0 if resolved else 0.6) * min(1.0, score / (3 * MIN_TAPE_SCORE)))
-    obs = TapeObservation(t_s, True, angle, offset, width, conf, scheme, resolved)
+    obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, resolved)
     return GeometricTapeFit(obs, TapeBands(angle, offset, s_min, s_max, w), float(votes))
 
 

@@ -12,7 +12,8 @@ and it is *seen* when ``floor_to_pixel(pitch, roll, height)`` puts it inside the
 margin). The tape is *in view* when at least ``MIN_VIEW_LENGTH_M`` of centreline is seen; it is
 *straight* when every seen sample lies within ``STRAIGHT_TOL_M`` of one line with one direction.
 Then the true angle is ``wrap(beta - psi)`` and the true offset ``(q - p) . n_r(beta)`` with
-``n_r(beta) = (sin beta, -cos beta)``, the conventions of :mod:`runtime.vision.geometry`.
+``n_r(beta) = (sin beta, -cos beta)``, turned into the device sense like the observations
+(:func:`runtime.vision.geometry.device_offset`).
 Truth per frame comes from a :class:`runtime.sim.Simulation` (``pose_at``) or a recording's
 ``truth_frames.csv`` (``t_s,x,y,heading,pitch_deg,roll_deg,height_m,dropped``), falling back to
 ``truth.csv`` with the camera model's nominal pitch and height.
@@ -33,6 +34,7 @@ from runtime.errors import RecordingError
 from runtime.values import TruthSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
+from runtime.vision.geometry import device_offset
 
 __all__ = ["FrameTruth", "TrueTape", "TapeTruth", "read_truth_frames", "truth_from_samples"]
 
@@ -129,7 +131,7 @@ class TapeTruth:
         if not (np.all(dist <= STRAIGHT_TOL_M) and np.all(same_dir)):
             return TrueTape(True, False, math.nan, math.nan, seen_m)
         angle = math.remainder(beta - ft.heading_rad, 2.0 * math.pi)
-        return TrueTape(True, True, angle, float(rel_seen[k] @ n_r), seen_m)
+        return TrueTape(True, True, angle, device_offset(float(rel_seen[k] @ n_r), angle), seen_m)
 
 
 def truth_from_samples(samples: list[TruthSample], camera: CameraModel) -> "callable":

@@ -157,8 +157,8 @@ def _paint_marker(img, mk: FloorMarker, wx, wy) -> None:
 
 
 def expected_tape(tape: TapeRay, x_m: float, y_m: float, yaw_rad: float) -> tuple[float, float]:
-    """(angle_rad relative to device +y, offset_m along the tape's right normal) of a full-line tape."""
+    """(angle_rad relative to device +y, offset_m + when the tape is on the device's right)."""
     b = tape.bearing_rad
     angle = math.remainder(b - yaw_rad, 2 * math.pi)
-    offset = (tape.x0 - x_m) * math.sin(b) - (tape.y0 - y_m) * math.cos(b)
-    return angle, offset
+    offset = (tape.x0 - x_m) * math.sin(b) - (tape.y0 - y_m) * math.cos(b)  # along the tape's right normal
+    return angle, offset if math.cos(angle) >= 0 else -offset
