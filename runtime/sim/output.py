@@ -7,10 +7,11 @@ Files beside the recording's own ``meta.yaml``, ``imu.csv``, ``frames.csv`` + fr
   heading (device +y projected on the floor, radians CCW from +x, wrapped to (-pi, pi]) at 100 Hz;
 * ``truth_steps.csv`` ``t_s,period_s,length_m,range_mps2``: every true step (start time, duration,
   length walked, peak-to-valley vertical acceleration);
-* ``truth_frames.csv`` ``t_s,frame,x,y,heading,pitch_deg,roll_deg,height_m,dropped``: the true
-  camera pose at every nominal frame time; ``frame`` is the index in ``frames.csv`` or -1 when the
-  frame was dropped (``dropped`` = 1), so the true tape angle and offset of each frame follow from
-  :class:`runtime.camera.CameraModel` and the venue.
+* ``truth_frames.csv`` ``t_s,frame,x,y,heading,pitch_deg,roll_deg,height_m,dropped,tape_edge,
+  tape_angle_rad,tape_offset_m,tape_distance_m``: the true camera pose at every nominal frame time;
+  ``frame`` is the index in ``frames.csv`` or -1 when the frame was dropped (``dropped`` = 1); the
+  ``tape_*`` columns are the nearest tape as a :class:`runtime.values.TapeObservation` would report
+  it (:func:`runtime.sim.truth.tape_truth`).
 
 Everything is written into the writer's staging folder and appears atomically on close.
 """
@@ -28,6 +29,7 @@ from runtime.errors import UsageError
 from runtime.fsio import atomic_write_text
 from runtime.recording.writer import RecordingWriter
 from runtime.sim.simulate import Simulation
+from runtime.sim.truth import tape_truth
 from runtime.values import FrameSample, TruthSample
 
 __all__ = ["WriteSummary", "write_recording"]
@@ -58,12 +60,14 @@ def _truth_frames_csv(sim: Simulation) -> str:
     p = sim.track.at(sim.frame_t_s)
     heading = np.angle(np.exp(1j * p["yaw_rad"]))
     index = np.cumsum(~sim.frame_dropped) - 1
-    lines = ["t_s,frame,x,y,heading,pitch_deg,roll_deg,height_m,dropped"]
+    lines = ["t_s,frame,x,y,heading,pitch_deg,roll_deg,height_m,dropped,tape_edge,tape_angle_rad,tape_offset_m,tape_distance_m"]
     for k, t in enumerate(sim.frame_t_s):
         d = bool(sim.frame_dropped[k])
+        tape = tape_truth(sim.graph, float(p["x_m"][k]), float(p["y_m"][k]), float(heading[k]))
         lines.append(
             f"{t:.6f},{-1 if d else int(index[k])},{p['x_m'][k]:.6f},{p['y_m'][k]:.6f},{heading[k]:.6f},"
-            f"{np.degrees(p['pitch_rad'][k]):.4f},{np.degrees(p['roll_rad'][k]):.4f},{p['height_m'][k]:.5f},{int(d)}"
+            f"{np.degrees(p['pitch_rad'][k]):.4f},{np.degrees(p['roll_rad'][k]):.4f},{p['height_m'][k]:.5f},{int(d)},"
+            f"{tape.edge_id},{tape.angle_rad:.6f},{tape.offset_m:.6f},{tape.distance_m:.6f}"
         )
     return "\n".join(lines) + "\n"
 

@@ -62,7 +62,7 @@ class Simulation:
     """One simulated walk; build it with :func:`simulate`.
 
     Attributes:
-        venue, config, seed, waypoints: what was asked for.
+        venue, config, seed, waypoints: what was asked for; graph: the venue's VenueGraph.
         route: the walked route (one lap / one direction); plan: passes and stops.
         path, timeline, track, imu: the walk's arrays (see their modules).
         frame_t_s, frame_dropped: every nominal frame time [s] and whether it was lost.
@@ -71,12 +71,14 @@ class Simulation:
 
     def __init__(self, venue: Venue, waypoints: list[str], config: SimConfig, seed: int, plan: WalkPlan,
                  path: WalkPath, timeline: Timeline, track: PhoneTrack, imu: ImuArrays,
-                 frame_t_s: np.ndarray, frame_dropped: np.ndarray, scenario: str = "") -> None:
+                 frame_t_s: np.ndarray, frame_dropped: np.ndarray, scenario: str = "",
+                 graph: VenueGraph | None = None) -> None:
         self.venue, self.waypoints, self.config, self.seed = venue, list(waypoints), config, int(seed)
         self.plan, self.route = plan, plan.route
         self.path, self.timeline, self.track, self.imu = path, timeline, track, imu
         self.frame_t_s, self.frame_dropped = frame_t_s, frame_dropped
         self.scenario = scenario
+        self.graph = graph or VenueGraph(venue)
         self.camera = config.camera_model
 
     # ------------------------------------------------------------------ summary values
@@ -216,4 +218,4 @@ def simulate(venue: Venue, waypoints: list[str], config: SimConfig, seed: int, *
     track = phone_track(timeline, path, config, rng)
     imu = synthesize_imu(track, timeline, config, rng)
     frame_t, dropped = _frame_schedule(timeline.duration_s, config, rng)
-    return Simulation(venue, waypoints, config, seed, plan, path, timeline, track, imu, frame_t, dropped, scenario)
+    return Simulation(venue, waypoints, config, seed, plan, path, timeline, track, imu, frame_t, dropped, scenario, graph)

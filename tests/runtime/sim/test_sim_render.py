@@ -115,3 +115,18 @@ def test_dropped_frames_are_missing_from_the_stream():
     assert gaps.max() > 0.09  # a real hole in the 20 Hz stream
     times = [s.t_s for s in sim.stream()]
     assert all(a <= b for a, b in zip(times, times[1:]))
+
+
+def test_tape_truth_matches_the_pose_convention(clean_walk):
+    from runtime.sim.truth import tape_truth
+
+    sim = clean_walk
+    # walking north on the north-going tape, 10 cm to its left (west): tape 10 cm to the right, angle 0
+    t = tape_truth(sim.graph, -0.10, 5.0, math.pi / 2)
+    assert t.edge_id == "e" and t.angle_rad == pytest.approx(0.0, abs=1e-9) and t.offset_m == pytest.approx(0.10)
+    # facing south on it: the tape points backwards (angle pi), and 10 cm to the left of the device
+    t = tape_truth(sim.graph, -0.10, 5.0, -math.pi / 2)
+    assert abs(t.angle_rad) == pytest.approx(math.pi) and t.offset_m == pytest.approx(-0.10)
+    # heading 30 deg left of the tape: the tape is seen turned 30 deg clockwise (negative)
+    t = tape_truth(sim.graph, 0.0, 5.0, math.pi / 2 + math.radians(30))
+    assert t.angle_rad == pytest.approx(-math.radians(30))
