@@ -1,0 +1,87 @@
+"""Aggregation over seeds and the plain-text tables that ``arianna eval`` prints."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.evaluation.experiments import RunScores
+
+__all__ = ["ModeSummary", "summarize", "format_table", "END_ERROR_BOUND_PCT"]
+
+END_ERROR_BOUND_PCT = 1.0  # [% of distance] fused end error bound (the paper: 0.41 m of 76 m)
+
+_FIELDS = ("checkpoint_mean_m", "checkpoint_max_m", "end_error_m", "end_error_pct", "along_rms_m", "right_edge_pct")
+
+
+@dataclass(frozen=True)
+class ModeSummary:
+    """Median and worst over seeds of every figure, for one scenario and mode."""
+
+    scenario: str
+    mode: str
+    seeds: int
+    distance_m: float
+    median: dict[str, float]
+    worst: dict[str, float]
+    realtime_factor: float  # seconds of walk per second spent in this mode's runtime
+
+    def as_dict(self) -> dict:
+        """Plain dict for ``--json``."""
+        def r(d: dict) -> dict:
+            return {k: round(v, 4) for k, v in d.items()}
+
+        return {"scenario": self.scenario, "mode": self.mode, "seeds": self.seeds,
+                "distance_m": round(self.distance_m, 2), "median": r(self.median), "worst": r(self.worst),
+                "realtime_factor": round(self.realtime_factor, 1)}
+
+
+def _nanmax(a: np.ndarray) -> float:
+    return float(np.nanmax(a)) if np.isfinite(a).any() else math.nan
+
+
+def summarize(runs: Sequence[RunScores]) -> list[ModeSummary]:
+    """One summary per (scenario, mode), in the order first seen."""
+    keys: list[tuple[str, str]] = []
+    for r in runs:
+        if (r.scenario, r.mode) not in keys:
+            keys.append((r.scenario, r.mode))
+    out = []
+    for sc, mode in keys:
+        group = [r for r in runs if r.scenario == sc and r.mode == mode]
+        med, worst = {}, {}
+        for f in _FIELDS:
+            a = np.array([getattr(r, f) for r in group], float)
+            med[f] = float(np.nanmedian(a)) if np.isfinite(a).any() else math.nan
+            worst[f] = _nanmax(a)
+        walk_s = sum(r.duration_s for r in group)
+        cpu_s = sum(r.cpu_s for r in group)
+        out.append(ModeSummary(sc, mode, len(group), float(np.median([r.distance_m for r in group])), med, worst,
+                               walk_s / cpu_s if cpu_s > 0 else math.inf))
+    return out
+
+
+def _f(v: float, digits: int = 2) -> str:
+    return "  n/a" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def format_table(summaries: Sequence[ModeSummary]) -> str:
+    """The accuracy table: median (worst) over seeds for every scenario and mode."""
+    head = (f"{'scenario':<9} {'mode':<10} {'dist m':>7} {'seeds':>5}  {'checkpoint mean m':>17}  "
+            f"{'checkpoint max m':>16}  {'end error m':>12}  {'end error %':>12}  {'along RMS m':>13}  {'RTF':>6}")
+    lines = [head, "-" * len(head)]
+    def cell(s: ModeSummary, f: str, w: int, d: int = 2) -> str:
+        return f"{_f(s.median[f], d)} ({_f(s.worst[f], d)})".rjust(w)
+
+    for s in summaries:
+        lines.append(
+            f"{s.scenario:<9} {s.mode:<10} {s.distance_m:>7.1f} {s.seeds:>5}  {cell(s, 'checkpoint_mean_m', 17)}  "
+            f"{cell(s, 'checkpoint_max_m', 16)}  {cell(s, 'end_error_m', 12)}  {cell(s, 'end_error_pct', 12)}  "
+            f"{cell(s, 'along_rms_m', 13)}  {s.realtime_factor:>6.0f}"
+        )
+    lines.append("figures: median (worst) over seeds; along RMS = map-matched along-track error on the right tape; "
+                 "RTF = seconds of walk per second of runtime")
+    return "\n".join(lines)
