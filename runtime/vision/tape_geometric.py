@@ -5,11 +5,14 @@
    (outer left, middle, outer right), as the paper notes.
 2. The Canny pixels within ``REFINE_PX`` of that line are mapped to the floor and fitted by their
    principal axis: the floor direction ``d`` (heading is not quantised to the Hough bin) and a
-   point ``q`` on the edge, plus the visible extent along it.
+   point ``q`` on the edge, plus the visible extent along it -- the longest unbroken run of edge
+   pixels, since at a bend the infinite line also crosses the edges of the other pieces.
 3. Which of the three edges it is: the image is sampled on floor lines parallel to ``d`` at
    offsets ``o`` across it (the *cross profile*). For a centreline candidate ``c`` in
    ``{-w, 0, +w}`` the two strips ``[c - w, c]`` and ``[c, c + w]`` must each be uniform, differ
-   from each other, and differ from the floor just outside; the best-scoring candidate wins.
+   from each other, and differ from the floor just outside -- compared at each position along
+   the tape (same light) and reduced by the median over the positions, so a shadow across the
+   tape does not spoil it; the best-scoring candidate wins.
 4. Which band is which colour: the strips' pixels are compared with the colour prototypes
    (:func:`colors.prototype_distance`); the cheaper assignment orients ``d``. When neither
    assignment brings both strips within ``COLOR_MATCH_MAX`` of their colours, the line is not the
@@ -40,9 +43,11 @@ PROFILE_STEPS_PER_BAND = 8  # [1] cross-profile samples per band width
 PROFILE_ALONG = 16  # [1] samples along the tape per cross offset
 MIN_EDGE_PIXELS = 12  # [px] fewer refined edge pixels than this: no line
 MIN_EDGE_LENGTH_M = 0.15  # [m] shortest floor extent of the edge
+MAX_GAP_M = 0.05  # [m] a longer gap between edge pixels along the line ends a run
 ORDER_MARGIN = 8.0  # [prototype distance] colour assignments closer than this leave the order open
 COLOR_MATCH_MAX = 75.0  # [prototype distance] a strip farther than this from its colour is not tape
 MIN_TAPE_SCORE = 60.0  # [BGR distance] cross-profile score of a bi-coloured tape (a shadow edge: ~20)
+MIN_PROFILE_COLUMNS = 4  # [1] along samples where both strips are seen, fewest to score a line
 MAX_LINES_TRIED = 6  # [1] Hough lines (strongest first) tried before giving up
 
 
@@ -98,14 +103,37 @@ def _refine(edges: np.ndarray, grid: FloorGrid, rho: float, theta: float):
     x, y = grid.right_m[vs[ok], us[ok]].astype(np.float64), grid.fwd_m[vs[ok], us[ok]].astype(np.float64)
     if len(x) < MIN_EDGE_PIXELS:
         return None
-    q = np.array([x.mean(), y.mean()])
-    cov = np.cov(np.vstack([x - q[0], y - q[1]]))
-    evals, evecs = np.linalg.eigh(cov)
-    d = evecs[:, 1]
-    s = (x - q[0]) * d[0] + (y - q[1]) * d[1]
-    if s.max() - s.min() < MIN_EDGE_LENGTH_M:
+    for _ in range(2):  # fit, keep the longest unbroken run of edge pixels, fit again
+        q = np.array([x.mean(), y.mean()])
+        evals, evecs = np.linalg.eigh(np.cov(np.vstack([x - q[0], y - q[1]])))
+        d = evecs[:, 1]
+        s = (x - q[0]) * d[0] + (y - q[1]) * d[1]
+        run = _longest_run(s)
+        if run.sum() < MIN_EDGE_PIXELS:
+            return None
+        if run.all():
+            break
+        x, y = x[run], y[run]
+    s_run = s[run]
+    if s_run.max() - s_run.min() < MIN_EDGE_LENGTH_M:
         return None
-    return fold_to_prior(angle_of(d[0], d[1]), 0.0), q, float(s.min()), float(s.max())
+    return fold_to_prior(angle_of(d[0], d[1]), 0.0), q, float(s_run.min()), float(s_run.max())
+
+
+def _longest_run(s: np.ndarray) -> np.ndarray:
+    """Mask of the along-line positions in the run with the most pixels and no gap over MAX_GAP_M.
+
+    Where the tape bends, the infinite Hough line also crosses the edges of the other pieces;
+    only the unbroken run belongs to the straight piece that was found.
+    """
+    order = np.argsort(s)
+    breaks = np.nonzero(np.diff(s[order]) > MAX_GAP_M)[0]
+    starts = np.concatenate([[0], breaks + 1])
+    ends = np.concatenate([breaks + 1, [len(s)]])
+    k = int(np.argmax(ends - starts))
+    mask = np.zeros(len(s), bool)
+    mask[order[starts[k] : ends[k]]] = True
+    return mask
 
 
 def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
@@ -132,30 +160,34 @@ def _strip(vals, ok, offsets, lo, hi):
 
 
 class _Profile:
-    """Per-offset sums of a cross profile, for constant-time strip means and spreads."""
+    """Cumulative sums of a cross profile (offsets x along samples), for strip statistics.
+
+    Strips are compared *per along sample* (the same position along the tape, so the same light)
+    and the per-sample scores are reduced by their median: a shadow across the tape or the part
+    of the line beyond a bend spoils a few samples, not the score.
+    """
 
     def __init__(self, vals: np.ndarray, ok: np.ndarray, offsets: np.ndarray) -> None:
         okf = ok.astype(np.float32)
         self.offsets = offsets
+        wv = vals * okf[:, :, None]
+        zero = np.zeros((1, ok.shape[1]))
+        self._cnt = np.concatenate([zero, np.cumsum(okf, axis=0)])
+        self._s1 = np.concatenate([np.zeros((1,) + vals.shape[1:]), np.cumsum(wv, axis=0)])
+        self._s2 = np.concatenate([zero, np.cumsum(np.einsum("kjc,kjc->kj", wv, vals), axis=0)])
         cnt = okf.sum(axis=1)
-        s1 = np.einsum("kjc,kj->kc", vals, okf)
-        s2 = np.einsum("kjc,kjc,kj->k", vals, vals, okf)
-        self.mean = s1 / np.maximum(cnt, 1.0)[:, None]
+        self.mean = wv.sum(axis=1) / np.maximum(cnt, 1.0)[:, None]
         self.mean[cnt == 0] = np.nan
-        self._cnt = np.concatenate([[0.0], np.cumsum(cnt)])
-        self._s1 = np.vstack([np.zeros((1, vals.shape[2])), np.cumsum(s1, axis=0)])
-        self._s2 = np.concatenate([[0.0], np.cumsum(s2)])
 
-    def strip(self, lo: float, hi: float) -> tuple[np.ndarray | None, float]:
-        """(mean colour, RMS spread) of the samples with offsets in [lo, hi]."""
+    def strip(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per along sample: mean colour (J, C), RMS spread (J) and sample count (J) in [lo, hi]."""
         i = int(np.searchsorted(self.offsets, lo - 1e-9, side="left"))
         j = int(np.searchsorted(self.offsets, hi + 1e-9, side="right"))
         n = self._cnt[j] - self._cnt[i]
-        if n < 4:
-            return None, math.inf
-        mu = (self._s1[j] - self._s1[i]) / n
-        var = (self._s2[j] - self._s2[i]) / n - float(mu @ mu)
-        return mu, math.sqrt(max(var, 0.0))
+        nn = np.maximum(n, 1.0)
+        mu = (self._s1[j] - self._s1[i]) / nn[:, None]
+        var = (self._s2[j] - self._s2[i]) / nn - np.einsum("jc,jc->j", mu, mu)
+        return mu, np.sqrt(np.maximum(var, 0.0)), n
 
 
 def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
@@ -163,17 +195,19 @@ def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
     best = (0.0, -math.inf)
     inner = 0.15 * w
     for c in (-w, 0.0, w):
-        a_mu, a_sd = prof.strip(c - w + inner, c - inner)
-        b_mu, b_sd = prof.strip(c + inner, c + w - inner)
-        if a_mu is None or b_mu is None:
+        a_mu, a_sd, a_n = prof.strip(c - w + inner, c - inner)
+        b_mu, b_sd, b_n = prof.strip(c + inner, c + w - inner)
+        oa_mu, _, oa_n = prof.strip(c - 2 * w + inner, c - w - inner)
+        ob_mu, _, ob_n = prof.strip(c + w + inner, c + 2 * w - inner)
+        cols = (a_n >= 2) & (b_n >= 2)
+        if cols.sum() < MIN_PROFILE_COLUMNS:
             continue
-        oa_mu, _ = prof.strip(c - 2 * w + inner, c - w - inner)
-        ob_mu, _ = prof.strip(c + w + inner, c + 2 * w - inner)
-        score = float(np.linalg.norm(a_mu - b_mu)) - 2.0 * (a_sd + b_sd)
-        score += float(np.linalg.norm(a_mu - oa_mu)) if oa_mu is not None else 0.0
-        score += float(np.linalg.norm(b_mu - ob_mu)) if ob_mu is not None else 0.0
-        if score > best[1]:
-            best = (c, score)
+        score = np.linalg.norm(a_mu - b_mu, axis=1) - 2.0 * (a_sd + b_sd)
+        score += np.where(oa_n >= 2, np.linalg.norm(a_mu - oa_mu, axis=1), 0.0)
+        score += np.where(ob_n >= 2, np.linalg.norm(b_mu - ob_mu, axis=1), 0.0)
+        med = float(np.median(score[cols]))
+        if med > best[1]:
+            best = (c, med)
     return best
 
 
