@@ -12,7 +12,8 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    distance from the cross-track), repeated every ``off_tape_repeat_s``; ``back_on_tape`` after;
 4. wrong way: heading against the route by more than ``wrong_way_deg`` for ``wrong_way_m`` walked;
 5. turn prompts (:mod:`runtime.guidance.turns`), replaced by ``uncertain`` when the pose sigma is
-   above ``uncertain_sigma_m``; the venue's per-edge messages on entering an edge of the route;
+   above ``uncertain_sigma_m``; when the camera sees a junction ahead and the tracker puts the next
+   turn within ``JUNCTION_SEEN_M``, the seen distance counts (the tracker may lag behind); the venue's per-edge messages on entering an edge of the route;
 6. POIs within their radius, once each, no sooner than ``poi_min_interval_s`` after the previous
    callout nor while another message is being spoken (queued until then);
    :meth:`GuidanceEngine.repeat_last` repeats the last callout;
@@ -30,7 +31,7 @@ from runtime.guidance import haptics, phrases
 from runtime.guidance.config import GuidanceConfig
 from runtime.guidance.progress import OFF_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
-from runtime.values import GuidanceEvent, MapMatch, MarkerFix, Pose
+from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Poi, Venue
 
@@ -39,6 +40,7 @@ __all__ = ["GuidanceEngine", "TurnPass", "find_poi"]
 UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
 PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
 MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
+JUNCTION_SEEN_M = 4.0  # [m] a junction seen ahead is the next turn's if the tracker puts it this close
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 
@@ -115,6 +117,7 @@ class GuidanceEngine:
         self._uncertain_t = -math.inf
         self._progress_along_m = 0.0
         self._pieces_told = 0
+        self._junction: JunctionObservation | None = None
 
     # ------------------------------------------------------------------ public API
 
@@ -129,9 +132,14 @@ class GuidanceEngine:
         return self.tracker.route if self.tracker else None
 
     def update(self, pose: Pose, match: MapMatch | None, tape_visible: bool,
-               fixes: Sequence[MarkerFix] = ()) -> list[GuidanceEvent]:
-        """The events due at ``pose.t_s`` (often none)."""
+               fixes: Sequence[MarkerFix] = (), junction: JunctionObservation | None = None) -> list[GuidanceEvent]:
+        """The events due at ``pose.t_s`` (often none).
+
+        ``junction``: a junction or corner the camera sees now; when the next prompted turn is
+        plausibly that one, its distance ahead replaces the tracked distance for the turn prompt.
+        """
         out: list[GuidanceEvent] = []
+        self._junction = junction
         if match is not None and not self.arrived:
             self._guide(pose, match, tape_visible, out)
         self._markers(pose, match, fixes, out)
@@ -268,8 +276,23 @@ class GuidanceEngine:
             self._wrong_told = True
             self._emit(out, "wrong_way", phrases.wrong_way_text(self.destination.name), pose, match)
 
+    def _prompt_along_m(self) -> float:
+        """Along-route distance for turn prompts: the tracked one, or later when the camera sees the
+        next turn's junction closer than the tracker thinks it is."""
+        along = self.tracker.along_m
+        jn = self._junction
+        if jn is None or not math.isfinite(jn.fwd_m) or jn.fwd_m < -0.5:
+            return along
+        for t in self.prompter.turns:
+            gap_m = t.turn.at_m - along
+            if gap_m >= -0.5:
+                if gap_m <= JUNCTION_SEEN_M and jn.fwd_m < gap_m:
+                    return max(along, t.turn.at_m - max(jn.fwd_m, 0.0))
+                break
+        return along
+
     def _turns(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
-        for prompt in self.prompter.due(self.tracker.along_m):
+        for prompt in self.prompter.due(self._prompt_along_m()):
             if pose.pos_sigma_m > self.config.uncertain_sigma_m:
                 if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                     self._uncertain_t = pose.t_s

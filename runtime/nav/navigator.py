@@ -75,6 +75,7 @@ class Navigator:
         self.frames = 0
         self._tape_visible = True
         self._pending_fixes: list = []
+        self._junction = None
         self._last_t_s = -float("inf")
 
     @classmethod
@@ -108,6 +109,7 @@ class Navigator:
             if vision is not None and self.uses_camera:
                 self._tape_visible = bool(vision.tape.visible)
                 self._pending_fixes.extend(getattr(vision, "fixes", ()) or ())
+                self._junction = getattr(vision, "junction", None)
         if pose is None:
             return []  # marker fixes wait for the next pose
         if not isinstance(item, FrameSample) and pose.t_s - self._last_t_s < POSE_PERIOD_S:
@@ -116,7 +118,8 @@ class Navigator:
         fixes, self._pending_fixes = tuple(self._pending_fixes), []
         match = self.matcher.update(pose, self._tape_visible)
         self.track.append(NavRecord(pose, match, self._tape_visible))
-        return self.engine.update(pose, match, self._tape_visible, fixes)
+        junction, self._junction = self._junction, None
+        return self.engine.update(pose, match, self._tape_visible, fixes, junction)
 
     def run(self, items: Iterable[ImuSample | FrameSample]) -> Iterator[GuidanceEvent]:
         """Feed every item; yields the events as they happen."""

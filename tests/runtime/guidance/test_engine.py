@@ -133,3 +133,31 @@ def test_config_overrides_are_checked():
         GuidanceConfig().with_overrides({"arrival_m": 1})
     with pytest.raises(UsageError, match="non-negative"):
         GuidanceConfig().with_overrides({"arrive_m": -1})
+
+
+def _lagging_walk(graph, junction_seen: bool):
+    """Walk S -> J -> E at 1 m/s with the tracker 2.5 m behind along the route; the camera sees the
+    junction when the walker is within 1.5 m of it."""
+    from runtime.guidance.engine import GuidanceEngine
+    from runtime.mapmatch import MapMatcher
+    from runtime.values import JunctionObservation
+    from guidance_helpers import pose_at
+
+    route = graph.route("S", "cafe")
+    matcher, engine = MapMatcher(graph), GuidanceEngine(graph, "cafe")
+    for k in range(int((route.length_m - 0.5) * 10)):
+        true_m = 2.5 + k / 10
+        p = graph.route_point(route, true_m - 2.5)
+        pose = pose_at(k / 10, p.x_m, p.y_m, p.bearing_rad)
+        ahead_m = 10.0 - true_m
+        jn = JunctionObservation(k / 10, (0.0, -1.57), ahead_m, 0.0, 0.9) if junction_seen and 0 < ahead_m <= 1.5 else None
+        engine.update(pose, matcher.update(pose, True), True, (), jn)
+    (near,) = [e for e in engine.events if e.kind == "turn" and e.extra["stage"] == "near"]
+    return near.pose[1] + 2.5  # the walker's true position along the first tape then
+
+
+def test_junction_in_view_brings_the_turn_prompt_forward(hall):
+    """Without the camera the "now" prompt comes when the walker is already 0.5 m from the node;
+    with the junction in view it comes when the junction appears 1.5 m ahead."""
+    assert _lagging_walk(hall, junction_seen=False) == pytest.approx(10.5, abs=0.15)
+    assert _lagging_walk(hall, junction_seen=True) == pytest.approx(8.5, abs=0.15)
