@@ -1,0 +1,152 @@
+"""The tracking pipeline: stream in, poses out; association, start from a marker, modes, the simulator."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from fusion_synth import synth_path_walk
+
+from runtime.camera import DEFAULT_CAMERA
+from runtime.fusion import TrackerConfig
+from runtime.fusion.accuracy import score_track
+from runtime.fusion.association import NearestTape, identify_junction
+from runtime.fusion.pipeline import TrackingPipeline, start_pose, track, view_ahead_m
+from runtime.values import FrameSample, ImuSample, JunctionObservation, MarkerFix, Pose, TapeObservation
+from runtime.venue.graph import TapePosition, VenueGraph
+from runtime.venue.model import Edge, Node, Venue
+
+NOISY = dict(bias=(0.001, -0.001, 0.002), bias_drift_radps=3e-5, acc_noise=0.05, gyro_noise=0.003,
+             heading_noise_rad=0.03, offset_noise_m=0.02, flow_noise_m=0.005, cross_m=0.05)
+L_VENUE = Venue(id="l", name="L", nodes=(Node("a", 0.0, 0.0, "end"), Node("b", 20.0, 0.0, "corner"), Node("c", 20.0, 15.0, "end")),
+                edges=(Edge("ab", "a", "b"), Edge("bc", "b", "c")))
+
+
+@dataclass(frozen=True)
+class FakeVision:
+    """What runtime.vision.pipeline.VisionResult carries, for a stand-in vision stage."""
+
+    t_s: float
+    tape: TapeObservation
+    junction: JunctionObservation | None
+    flow: object | None
+    fixes: tuple = ()
+    detections: tuple = ()
+    unknown: tuple = ()
+
+
+class StubVision:
+    """Replays the synthetic walk's observations for the frame at the same time."""
+
+    def __init__(self, walk, fixes=()):
+        self.by_t = {round(o.t_s, 3): o for o, _ in walk.tapes}
+        self.flow = {round(f.t_s, 3): f for f in walk.flows}
+        self.fixes = {round(f.t_s, 3): f for f in fixes}
+
+    def process(self, frame):
+        k = round(frame.t_s, 3)
+        fix = self.fixes.get(k)
+        return FakeVision(frame.t_s, self.by_t[k], None, self.flow.get(k), (fix,) if fix else ())
+
+
+def stream_of(walk):
+    image = np.zeros((2, 2, 3), np.uint8)
+    items = [(s.t_s, 0, s) for s in walk.imu] + [(o.t_s, 1, FrameSample(o.t_s, i, image)) for i, (o, _) in enumerate(walk.tapes)]
+    return [it for _, _, it in sorted(items, key=lambda x: (x[0], x[1]))]
+
+
+@pytest.fixture(scope="module")
+def l_walk():
+    return synth_path_walk(3, [(0.0, 0.0), (20.0, 0.0), (20.0, 15.0)], **NOISY)
+
+
+def test_fused_pipeline_on_a_venue_graph():
+    l_walk = synth_path_walk(4, [(0.0, 0.0), (20.0, 0.0), (20.0, 15.0)], still_s=0.5, **NOISY)  # no bias estimate
+    graph = VenueGraph(L_VENUE)
+    res = track(stream_of(l_walk), L_VENUE, graph, DEFAULT_CAMERA, "fused", start=l_walk.start,
+                vision=StubVision(l_walk))
+    scores = score_track(res.poses, l_walk.truth, res.step_times)
+    assert scores.end_error_pct < 0.5 and scores.checkpoint_mean_m < 0.15
+    assert res.stats.frames == len(l_walk.tapes) and res.stats.tape_unmatched < 0.02 * res.stats.frames
+    assert res.stats.used["heading"] > 0 and res.stats.used["flow"] > 0
+    pdr = track(stream_of(l_walk), L_VENUE, graph, DEFAULT_CAMERA, "pdr", start=l_walk.start, vision=StubVision(l_walk))
+    assert pdr.stats.frames == 0 and pdr.stats.used == {}
+    assert score_track(pdr.poses, l_walk.truth, pdr.step_times).checkpoint_mean_m > scores.checkpoint_mean_m
+
+
+def test_pipeline_waits_for_a_marker_when_the_start_is_unknown(l_walk):
+    cov = (0.05**2, 0, 0, 0, 0.05**2, 0, 0, 0, math.radians(2) ** 2)
+    t_fix = l_walk.tapes[40][0].t_s  # at 2 s, still standing
+    s0 = l_walk.truth[0]
+    fix = MarkerFix(t_fix, "m", s0.x_m, s0.y_m, s0.heading_rad, cov, 0.5)
+    pipe = TrackingPipeline(L_VENUE, VenueGraph(L_VENUE), DEFAULT_CAMERA, "fused", vision=StubVision(l_walk, [fix]))
+    first_pose_t = None
+    for item in stream_of(l_walk):
+        pose = pipe.process(item)
+        if pose is not None and first_pose_t is None:
+            first_pose_t = pose.t_s
+    assert first_pose_t == pytest.approx(t_fix)
+    end = pipe.pose()
+    assert math.hypot(end.x_m - l_walk.truth[-1].x_m, end.y_m - l_walk.truth[-1].y_m) < 0.3
+
+
+def test_nearest_tape_uses_heading_agreement_and_color_order():
+    graph = VenueGraph(L_VENUE)
+    assoc = NearestTape(graph)
+    pose = Pose(0.0, 19.8, 0.2, 0.7, 0.0, 0.5, (0.0,) * 25)  # near the corner, walking +x
+    along_ab = FakeVision(0.0, TapeObservation(0.0, True, 0.0, 0.0, 0.05, 1.0), None, None)
+    along_bc = FakeVision(0.0, TapeObservation(0.0, True, math.pi / 2, 0.0, 0.05, 1.0), None, None)
+    assert assoc(pose, along_ab).edge_id == "ab"
+    assert assoc(pose, along_bc).edge_id == "bc"
+    nothing = FakeVision(0.0, TapeObservation(0.0, False), None, None)
+    assert assoc(pose, nothing) is None
+    diagonal = FakeVision(0.0, TapeObservation(0.0, True, math.radians(-135), 0.0, 0.05, 1.0), None, None)
+    assert assoc(pose, diagonal) is None
+
+
+def test_junction_identification_needs_a_unique_nearby_node():
+    graph = VenueGraph(L_VENUE)
+    pose = Pose(0.0, 19.0, 0.0, 0.7, 0.0, 0.5, (0.0,) * 25)
+    seen = JunctionObservation(0.0, (0.0, math.pi / 2), 0.9, 0.05, 0.8)
+    assert identify_junction(graph, pose, seen) == (20.0, 0.0)
+    far = JunctionObservation(0.0, (0.0, math.pi / 2), 5.0, 0.0, 0.8)
+    assert identify_junction(graph, pose, far) is None
+
+
+def test_start_pose_forms_and_view_ahead():
+    assert start_pose((1.0, 2.0, 0.5)) == (0.0, 1.0, 2.0, 0.5)
+    assert start_pose(TapePosition("ab", 3.0, 3.0, 0.0, 0.25)) == (0.0, 3.0, 0.0, 0.25)
+    assert start_pose(Pose(4.0, 1.0, 1.0, 0.0, 1.5, 0.5, (0.0,) * 25))[0] == 4.0
+    with pytest.raises(TypeError):
+        start_pose("somewhere")
+    assert view_ahead_m(DEFAULT_CAMERA) == pytest.approx(DEFAULT_CAMERA.height_m * math.tan(math.radians(20.0)), rel=1e-6)
+    assert view_ahead_m(DEFAULT_CAMERA.with_pose(pitch_deg=0.0)) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_unknown_mode_is_refused():
+    with pytest.raises(ValueError):
+        TrackingPipeline(L_VENUE, VenueGraph(L_VENUE), DEFAULT_CAMERA, "magic")
+
+
+def test_simulated_s_path_fused_beats_pdr():
+    """The real chain: simulator frames -> vision -> tracker, on the paper's short S path."""
+    sim_mod = pytest.importorskip("runtime.sim")
+    from runtime.sim.scenarios import SCENARIOS
+    from runtime.venue.loader import find_venue, load_venue
+
+    sc = SCENARIOS["s-path"]
+    venue = load_venue(find_venue(sc.venue_id))
+    sim = sim_mod.simulate(venue, list(sc.waypoints), sc.settings(), 3)
+    graph = VenueGraph(venue)
+    first = sim.truth[0]
+    start = (first.x_m, first.y_m, first.heading_rad)
+    fused = track(sim.stream(), venue, graph, sim.meta.camera, "fused", start=start)
+    pdr = track(sim.imu_samples(), venue, graph, sim.meta.camera, "pdr", start=start)
+    truth = list(sim.truth)
+    f, p = score_track(fused.poses, truth, fused.step_times), score_track(pdr.poses, truth, pdr.step_times)
+    assert fused.stats.used.get("heading", 0) > 50
+    assert f.end_error_m < 0.5 and f.end_error_m < p.end_error_m
+    assert all(np.all(np.isfinite(q.cov)) for q in fused.poses)
+    assert isinstance(TrackerConfig().beta0_m, float) and isinstance(sim.imu_samples().__next__(), ImuSample)
