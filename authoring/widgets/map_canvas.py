@@ -142,15 +142,23 @@ class MapCanvas(Widget, can_focus=True):
         self.view = self.view.with_cursor_at(x_m, y_m)
         self._moved()
 
+    def _cursor_to(self, event: events.MouseEvent) -> bool:
+        """Move the cursor to the mouse cell (content coordinates, inside the border)."""
+        offset = event.get_content_offset(self)
+        if offset is None:
+            return False
+        self.view = replace(self.view, cursor_col=min(offset.x, self.view.width - 1), cursor_row=min(offset.y, self.view.height - 2))
+        return True
+
     def on_click(self, event: events.Click) -> None:
-        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2))
-        self._moved()
-        self.action_pick()
+        if self._cursor_to(event):
+            self._moved()
+            self.action_pick()
 
     def on_mouse_scroll_up(self, event: events.MouseScrollUp) -> None:
-        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2)).zoomed(1 / ZOOM_STEP)
-        self._moved()
+        if self._cursor_to(event):
+            self.action_zoom(1 / ZOOM_STEP)
 
     def on_mouse_scroll_down(self, event: events.MouseScrollDown) -> None:
-        self.view = replace(self.view, cursor_col=event.x, cursor_row=min(event.y, self.view.height - 2)).zoomed(ZOOM_STEP)
-        self._moved()
+        if self._cursor_to(event):
+            self.action_zoom(ZOOM_STEP)

@@ -32,6 +32,19 @@ async def _make_site(app, pilot) -> None:
     await fill(app, pilot)
 
 
+def _saved_site(folder: Path, landmarks: int = 0) -> Path:
+    """The same four-node site as :func:`_make_site`, built without the TUI and saved."""
+    s = open_session(folder)
+    a = s.apply("", edits.add_node, 0, 0)
+    b = s.apply("", edits.add_node_from, a, 90, 10)
+    c = s.apply("", edits.add_node_from, b, 0, 6)
+    s.apply("", edits.add_node_from, c, 270, 10)
+    for k in range(landmarks):
+        s.apply("", edits.add_landmark, 3 + 4 * k, 0)
+    s.save()
+    return folder
+
+
 def test_create_a_venue_from_nothing_and_load_it_with_the_runtime(tmp_path):
     folder = tmp_path / "site"
 
@@ -58,12 +71,9 @@ def test_create_a_venue_from_nothing_and_load_it_with_the_runtime(tmp_path):
 
 def test_a_validation_error_appears_selects_its_element_and_is_fixed(tmp_path):
     async def script(app, pilot):
-        await _make_site(app, pilot)
-        await keys(pilot, "l")
-        await fill(app, pilot, x="3", y="0")
         await keys(pilot, "l")
         await fill(app, pilot, x="7", y="0")
-        assert app.session.venue.landmark("lm2").marker_id == 1
+        assert app.session.venue.landmark("lm2").marker_id == 1  # the next free id
         await keys(pilot, "enter")  # edit the selected landmark lm2
         await fill(app, pilot, marker_id="0")
         panel = app.screen.query_one(ValidationPanel)
@@ -79,39 +89,41 @@ def test_a_validation_error_appears_selects_its_element_and_is_fixed(tmp_path):
         assert not [p for p in panel.problems if p.severity == "error"]
         assert "none" in str(panel.border_title) or "0 errors" in str(panel.border_title)
 
-    drive(tmp_path / "site", script)
+    drive(_saved_site(tmp_path / "site", landmarks=1), script)
 
 
 def test_undo_and_redo_every_edit_from_the_keyboard(tmp_path):
     async def script(app, pilot):
-        await _make_site(app, pilot)
+        await keys(pilot, "n")
+        await fill(app, pilot, x="0", y="-4")
+        await keys(pilot, "e")
+        await fill(app, pilot, **{"from": "n5", "to": "n1"})
+        venue = app.session.venue
+        assert (len(venue.nodes), len(venue.edges)) == (5, 4)
+        await keys(pilot, "u")
         assert len(app.session.venue.edges) == 3
         await keys(pilot, "u")
-        assert len(app.session.venue.edges) == 2
-        await keys(pilot, "u", "u")
-        assert len(app.session.venue.nodes) == 2
-        await keys(pilot, "r", "r", "r")
-        assert len(app.session.venue.nodes) == 4 and len(app.session.venue.edges) == 3
-        await keys(pilot, "left_square_bracket")  # from nothing selected: the last element, tape e3
-        assert app.screen.selection == ("edge", "e3")
+        assert len(app.session.venue.nodes) == 4
+        await keys(pilot, "r", "r")
+        assert app.session.venue == venue
+        await keys(pilot, "left_square_bracket")  # from nothing selected: the last element, tape e4
+        assert app.screen.selection == ("edge", "e4")
         await keys(pilot, "x")
-        assert [e.id for e in app.session.venue.edges] == ["e1", "e2"]
-        await keys(pilot, "left_square_bracket", "left_square_bracket", "left_square_bracket")  # e2, e1, n4
-        assert app.screen.selection == ("node", "n4")
+        assert [e.id for e in app.session.venue.edges] == ["e1", "e2", "e3"]
+        await keys(pilot, *["left_square_bracket"] * 4)  # e3, e2, e1, then node n5
+        assert app.screen.selection == ("node", "n5")
         await keys(pilot, "x")
-        assert len(app.session.venue.nodes) == 3
+        assert len(app.session.venue.nodes) == 4
         await keys(pilot, "ctrl+z", "ctrl+z")
-        assert len(app.session.venue.nodes) == 4 and len(app.session.venue.edges) == 3
+        assert app.session.venue == venue
 
-    drive(tmp_path / "site", script)
+    drive(_saved_site(tmp_path / "site"), script)
 
 
 def test_saving_over_a_file_changed_on_disk_asks_and_keeps_both(tmp_path):
     folder = tmp_path / "site"
 
     async def script(app, pilot):
-        await _make_site(app, pilot)
-        await keys(pilot, "ctrl+s")
         other = open_session(folder)
         other.apply("theirs", edits.add_node, 99, 99)
         other.save()
@@ -122,7 +134,7 @@ def test_saving_over_a_file_changed_on_disk_asks_and_keeps_both(tmp_path):
         await keys(pilot, "k")
         assert not app.session.dirty
 
-    drive(folder, script)
+    drive(_saved_site(folder), script)
     copies = list(folder.glob("venue.theirs-*.yaml"))
     assert len(copies) == 1 and any(n.x_m == 99 for n in load_venue(copies[0]).nodes)
     assert any(n.x_m == -3 for n in load_venue(folder).nodes)
@@ -132,8 +144,6 @@ def test_reload_after_a_change_on_disk_keeps_mine_undoable(tmp_path):
     folder = tmp_path / "site"
 
     async def script(app, pilot):
-        await _make_site(app, pilot)
-        await keys(pilot, "ctrl+s")
         other = open_session(folder)
         other.apply("theirs", edits.add_node, 99, 99)
         other.save()
@@ -145,7 +155,7 @@ def test_reload_after_a_change_on_disk_keeps_mine_undoable(tmp_path):
         await keys(pilot, "u")
         assert any(n.x_m == -3 for n in app.session.venue.nodes)
 
-    drive(folder, script)
+    drive(_saved_site(folder), script)
 
 
 def test_quitting_with_unsaved_changes_asks(tmp_path):
@@ -202,5 +212,31 @@ def test_route_preview_shows_the_navigators_instructions(tmp_path):
         assert screen.preview.coords[0] != screen.preview.coords[-1]
         await keys(pilot, "escape")
         assert isinstance(app.screen, EditorScreen)
+
+    drive(folder, script)
+
+
+def test_click_split_messages_and_marker_sheets_from_the_editor(tmp_path):
+    from authoring.widgets.map_canvas import MapCanvas
+
+    folder = _saved_site(tmp_path / "site", landmarks=1)
+
+    async def script(app, pilot):
+        canvas = app.screen.query_one(MapCanvas)
+        col, row = canvas.view.venue_to_cell(10, 3)  # on tape e2, between n2 and n3
+        await pilot.click(MapCanvas, offset=(col + 1, row + 1))  # +1: the border
+        await pilot.pause()
+        assert app.screen.selection == ("edge", "e2")
+        await keys(pilot, "s")  # split e2 at the clicked point
+        node = app.screen.selection[1]
+        assert app.session.venue.node(node).kind == "junction" and len(app.session.venue.edges) == 4
+        await keys(pilot, "right_square_bracket")  # the element after the new (last) node: tape e1
+        assert app.screen.selection == ("edge", "e1")
+        edge = "e1"
+        await keys(pilot, "m")
+        await fill(app, pilot, forward="towards the office", backward="towards the entrance")
+        assert app.session.venue.edge(edge).messages.forward == "towards the office"
+        await keys(pilot, "k")
+        assert (folder / "markers.pdf").stat().st_size > 1000
 
     drive(folder, script)
