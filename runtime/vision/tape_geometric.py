@@ -24,6 +24,7 @@ HSV intervals from the pixels inside them.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -94,19 +95,28 @@ class GeometricTapeFit:
     votes: float = 0.0
 
 
-def _refine(edges: np.ndarray, grid: FloorGrid, rho: float, theta: float):
+class _EdgePixels:
+    """The Canny pixels of a frame that see the floor: image (u, v) and floor (x, y) coordinates."""
+
+    def __init__(self, edges: np.ndarray, grid: FloorGrid) -> None:
+        vs, us = np.nonzero(edges)
+        ok = grid.valid[vs, us]
+        vs, us = vs[ok], us[ok]
+        self.u, self.v = us.astype(np.float64), vs.astype(np.float64)
+        self.x, self.y = grid.right_m[vs, us].astype(np.float64), grid.fwd_m[vs, us].astype(np.float64)
+
+
+def _refine(pix: _EdgePixels, rho: float, theta: float):
     """Floor PCA of the Canny pixels near a Hough line: (axis angle, point, along min, along max)."""
-    vs, us = np.nonzero(edges)
-    near = np.abs(us * math.cos(theta) + vs * math.sin(theta) - rho) <= REFINE_PX
-    us, vs = us[near], vs[near]
-    ok = grid.valid[vs, us]
-    x, y = grid.right_m[vs[ok], us[ok]].astype(np.float64), grid.fwd_m[vs[ok], us[ok]].astype(np.float64)
+    near = np.abs(pix.u * math.cos(theta) + pix.v * math.sin(theta) - rho) <= REFINE_PX
+    x, y = pix.x[near], pix.y[near]
     if len(x) < MIN_EDGE_PIXELS:
         return None
     for _ in range(2):  # fit, keep the longest unbroken run of edge pixels, fit again
         q = np.array([x.mean(), y.mean()])
-        evals, evecs = np.linalg.eigh(np.cov(np.vstack([x - q[0], y - q[1]])))
-        d = evecs[:, 1]
+        dx, dy = x - q[0], y - q[1]
+        cov = np.array([[dx @ dx, dx @ dy], [dx @ dy, dy @ dy]])
+        d = np.linalg.eigh(cov)[1][:, 1]
         s = (x - q[0]) * d[0] + (y - q[1]) * d[1]
         run = _longest_run(s)
         if run.sum() < MIN_EDGE_PIXELS:
@@ -136,12 +146,17 @@ def _longest_run(s: np.ndarray) -> np.ndarray:
     return mask
 
 
+@functools.lru_cache(maxsize=8)
+def _floor_to_pixel(camera: CameraModel) -> np.ndarray:
+    return camera.floor_to_pixel()
+
+
 def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
     """Pixels (K, J, C) of each image sampled at floor points q + s d + o n, and a validity mask (K, J)."""
     s = np.linspace(s_lo, s_hi, PROFILE_ALONG)
     px = q[0] + s[None, :] * d[0] + offsets[:, None] * n[0]
     py = q[1] + s[None, :] * d[1] + offsets[:, None] * n[1]
-    h = camera.floor_to_pixel()
+    h = _floor_to_pixel(camera)
     w = h[2, 0] * px + h[2, 1] * py + h[2, 2]
     wpos = w > 1e-9
     wsafe = np.where(wpos, w, 1.0)
@@ -154,9 +169,10 @@ def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
 
 
 def _strip(vals, ok, offsets, lo, hi):
-    """The valid samples (N, C) of the cross offsets in [lo, hi]."""
-    sel = (offsets >= lo - 1e-9) & (offsets <= hi + 1e-9)
-    return vals[sel][ok[sel]]
+    """The valid samples (N, C) of the cross offsets in [lo, hi] (offsets ascending)."""
+    i = int(np.searchsorted(offsets, lo - 1e-9, side="left"))
+    j = int(np.searchsorted(offsets, hi + 1e-9, side="right"))
+    return vals[i:j][ok[i:j]]
 
 
 class _Profile:
@@ -191,14 +207,17 @@ class _Profile:
 
 
 def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
-    """(centre offset relative to the edge line, score) of the best of the three candidates."""
-    best = (0.0, -math.inf)
+    """(centre offset relative to the edge line, score) of the best of the three candidates.
+
+    The candidates' strips are the six band-wide slices ``[k w, (k + 1) w]``, k = -3..2, each
+    trimmed by 15 %; candidate ``c = m w`` uses slices m-1, m (its bands) and m-2, m+1 (outside).
+    """
     inner = 0.15 * w
-    for c in (-w, 0.0, w):
-        a_mu, a_sd, a_n = prof.strip(c - w + inner, c - inner)
-        b_mu, b_sd, b_n = prof.strip(c + inner, c + w - inner)
-        oa_mu, _, oa_n = prof.strip(c - 2 * w + inner, c - w - inner)
-        ob_mu, _, ob_n = prof.strip(c + w + inner, c + 2 * w - inner)
+    slices = [prof.strip(k * w + inner, (k + 1) * w - inner) for k in range(-3, 3)]
+    best = (0.0, -math.inf)
+    for m in (-1, 0, 1):
+        (a_mu, a_sd, a_n), (b_mu, b_sd, b_n) = slices[m + 2], slices[m + 3]
+        (oa_mu, _, oa_n), (ob_mu, _, ob_n) = slices[m + 1], slices[m + 4]
         cols = (a_n >= 2) & (b_n >= 2)
         if cols.sum() < MIN_PROFILE_COLUMNS:
             continue
@@ -207,7 +226,7 @@ def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
         score += np.where(ob_n >= 2, np.linalg.norm(b_mu - ob_mu, axis=1), 0.0)
         med = float(np.median(score[cols]))
         if med > best[1]:
-            best = (c, med)
+            best = (m * w, med)
     return best
 
 
@@ -225,10 +244,10 @@ def _band_width(prof: _Profile, c: float, w: float) -> float:
     return 0.5 * float(edges[1] - edges[0])
 
 
-def _fit_line(image_bgr, hsv, grid, edges, line, left_name, right_name, w, prior, t_s, scheme):
+def _fit_line(image_bgr, hsv, grid, pix, line, left_name, right_name, w, prior, t_s, scheme):
     """Tape fit around one Hough line, or None when the line is not a tape edge."""
     rho, theta, votes = line
-    fit = _refine(edges, grid, rho, theta)
+    fit = _refine(pix, rho, theta)
     if fit is None:
         return None
     axis, q, s_lo, s_hi = fit
@@ -281,10 +300,11 @@ def detect_geometric_tape(
     """
     edges = canny_edges(gaussian_smoothing(to_gray(image_bgr)))
     lines = hough_lines(edges)
+    pix = _EdgePixels(edges, grid) if len(lines) else None
     fallback = None
     for line in lines[:MAX_LINES_TRIED]:
         fit = _fit_line(
-            image_bgr, hsv, grid, edges, line, left_name, right_name, band_width_m, prior_angle_rad, t_s, scheme
+            image_bgr, hsv, grid, pix, line, left_name, right_name, band_width_m, prior_angle_rad, t_s, scheme
         )
         if fit is not None and fit.observation.order_resolved:
             return fit
