@@ -113,7 +113,7 @@ def venue_to_geojson(venue: Venue) -> dict[str, Any]:
     for p in venue.pois:
         props = {
             "kind": "poi", "id": p.id, "name": p.name, "description": p.description, "side": p.side,
-            "radius_m": p.radius_m, "category": p.category, "destination": p.destination,
+            "radius_m": p.radius_m, "category": p.category, "destination": p.destination, "audio": p.audio,
         }
         features.append(_feature({"type": "Point", "coordinates": _point(frame, p.x_m, p.y_m)}, props))
     geo = {"lat_deg": venue.geo.lat_deg, "lon_deg": venue.geo.lon_deg, "bearing_deg": venue.geo.bearing_deg} if venue.geo else None

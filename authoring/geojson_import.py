@@ -234,7 +234,10 @@ def _add_point(venue: Venue, props: dict, x: float, y: float, tol: float, proble
                 side=props.get("side") or None, radius_m=float(props.get("radius_m", 4.0)),
                 destination=bool(props.get("destination", True)), category=str(props.get("category") or ""),
             )
-            return _rename(venue, "pois", venue.poi(poi_id), props)
+            poi = venue.poi(poi_id)
+            if props.get("audio"):
+                poi = replace(poi, audio=str(props["audio"]))
+            return _rename(venue, "pois", poi, props)
     except (EditError, TypeError, ValueError) as exc:
         problems.append(f"{where}: {exc}")
         return venue

@@ -162,6 +162,7 @@ def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
     return [
         Field("name", "name", item.name), Field("description", "spoken description", item.description), Field("side", "side", item.side, "select", POI_SIDES),
         Field("radius_m", "announce radius [m]", f"{item.radius_m:g}"), Field("category", "category", item.category), Field("destination", "destination", item.destination, "bool"),
+        Field("audio", "recorded description", item.audio, help="a file in the venue folder, e.g. audio/cafe.wav"),
     ]
 
 

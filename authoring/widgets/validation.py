@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from textual.message import Message
 from textual.widgets import OptionList
 from textual.widgets.option_list import Option
@@ -18,6 +20,7 @@ def element_of(venue: Venue, problem: Problem) -> str | None:
     if problem.element in ids:
         return problem.element
     for part in problem.element.replace("[", ".").replace("]", "").replace("/", ".").split("."):
+        part = re.sub(r"~\d+$", "", part)  # the k-th copy of a repeated id
         if part in ids:
             return part
     return None
