@@ -8,7 +8,8 @@ plan). Tile ``(i, j)`` holds columns ``[i N, (i+1) N)`` and rows ``[j N, (j+1) N
 What a tile shows: the floor texture of the nearest tape's ``surface`` (bands of
 ``SURFACE_BAND_M`` around each edge whose surface differs from the venue's most common one), the
 two tape bands of every edge (``left`` color on the left walking from->to, ``band_width_m`` each;
-exact shapely single-sided buffers filled with sub-pixel precision), tape wear (smooth value noise:
+exact shapely single-sided buffers filled with sub-pixel precision; where tapes meet each runs on by
+one band width, as an installer overlaps them, so corners have no notch), tape wear (smooth value noise:
 where it is high the floor shows through), and hard shadows fixed in the world (dark quadrilaterals
 crossing the tapes at random angles, ~1 per 8 m of tape). Markers are not drawn here; the frame
 renderer warps their full-resolution bitmaps straight into each frame.
@@ -54,6 +55,17 @@ class _Shape:
     ring: np.ndarray  # (k, 2) venue coordinates
     bounds: tuple[float, float, float, float]
     value: tuple[int, int, int] | float
+
+
+def _extend(line: LineString, head_m: float, tail_m: float) -> LineString:
+    """The line run on straight by ``head_m`` before its start and ``tail_m`` after its end."""
+    pts = np.asarray(line.coords, dtype=float)
+    if len(pts) < 2 or line.length <= 0:
+        return line
+    d0, d1 = pts[0] - pts[1], pts[-1] - pts[-2]
+    pts[0] = pts[0] + d0 / max(np.hypot(*d0), 1e-12) * head_m
+    pts[-1] = pts[-1] + d1 / max(np.hypot(*d1), 1e-12) * tail_m
+    return LineString(pts)
 
 
 def _rings(geom) -> list[np.ndarray]:
@@ -106,9 +118,14 @@ class TileCanvas:
     def _tape_shapes(self) -> list[_Shape]:
         shapes = []
         w = self.venue.tape.band_width_m
+        degree: dict[str, int] = {}
+        for e in self.venue.edges:
+            for n in (e.from_node, e.to_node):
+                degree[n] = degree.get(n, 0) + 1
         for e in self.venue.edges:
             left, right = self.venue.edge_colors(e)
-            line = self._lines[e.id]
+            # where tapes meet, each runs on by a band width so a corner has no notch (as laid)
+            line = _extend(self._lines[e.id], w if degree[e.from_node] > 1 else 0.0, w if degree[e.to_node] > 1 else 0.0)
             for dist, color in ((w, left), (-w, right)):
                 band = line.buffer(dist, single_sided=True, cap_style="flat", join_style="mitre")
                 for ring in _rings(band):

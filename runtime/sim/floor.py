@@ -133,7 +133,8 @@ def _stone(x, y, seed, res_m):
     xs = x + (j % 2) * (w / 3)
     i = np.floor(xs / w)
     tone = 0.92 + 0.08 * _hash01(i, j, seed)
-    vein = 0.05 * np.sin(xs / 0.05 + 4.0 * np.sin(y / 0.13 + i)) * (_hash01(i, j, seed + 1) > 0.5)
+    wave = np.abs(np.sin(xs / 0.21 + 2.5 * np.sin(y / 0.17 + 3.0 * i) + 1.7 * j))
+    vein = -0.12 * (wave < 0.03) * (_hash01(i, j, seed + 1) > 0.5)  # thin dark veins on half the slabs
     fx, fy = xs / w - i, y / h - j
     joint = (fx < max(0.002, res_m) / w) | (fy < max(0.002, res_m) / h)
     base = np.array([190.0, 200.0, 212.0], np.float32)
