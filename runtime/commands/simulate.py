@@ -18,7 +18,7 @@ import time
 from runtime.errors import UsageError
 from runtime.sim.config import SimConfig
 from runtime.sim.output import write_recording
-from runtime.sim.scenarios import SCENARIOS, get_scenario
+from runtime.sim.scenarios import SCENARIOS, WALKERS, get_scenario, walker_profile
 from runtime.sim.simulate import simulate
 from runtime.venue.loader import find_venue, load_venue
 
@@ -36,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (same seed, same walk; default 0)")
     parser.add_argument("--clean", action="store_true", help="turn every noise source off")
     parser.add_argument("--scenario", choices=sorted(SCENARIOS), help="a preset walk (paper experiments, demo)")
+    parser.add_argument("--walker", choices=sorted(WALKERS), help="walker profile (step length, cadence, phone height and pitch)")
+    parser.add_argument("--phone-height-m", type=float, help="phone height above the floor [m] (0.9-1.3 typical)")
+    parser.add_argument("--pitch-deg", type=float, help="phone pitch, top edge up [deg] (0-40 typical)")
     parser.add_argument("--laps", type=int, help="walk the route this many times (loops) or passes (back and forth)")
     parser.add_argument("--width", type=int, help="frame width [px] (default 192)")
     parser.add_argument("--height", type=int, help="frame height [px] (default 144)")
@@ -60,7 +63,11 @@ def _settings(args: argparse.Namespace) -> tuple[str, list[str], SimConfig, str]
         raise UsageError("no venue given", hint="name a venue (e.g. venues/demo-museum) or a --scenario")
     if not waypoints:
         raise UsageError("no route given", hint="give --from A --to B, or a --scenario")
-    changes: dict[str, object] = {}
+    changes: dict[str, object] = walker_profile(args.walker) if args.walker else {}
+    if args.phone_height_m is not None:
+        changes["phone_height_m"] = args.phone_height_m
+    if args.pitch_deg is not None:
+        changes["pitch_deg"] = args.pitch_deg
     if args.laps is not None:
         changes["laps"] = args.laps
     if args.width is not None or args.height is not None:

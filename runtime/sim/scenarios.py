@@ -8,6 +8,9 @@
 
 All start with the paper's 10 s of standing still (:class:`SimConfig` default) and use the
 Galaxy S6 setting: IMU at 100 Hz, camera at 20 Hz, 192x144.
+
+:data:`WALKERS` are walker profiles spanning the issue's ranges (step 0.5-0.8 m, cadence
+1.5-2.1 Hz, phone at 0.9-1.3 m, pitch 0-40 deg); ``SimConfig().with_(**WALKERS["slow"])``.
 """
 
 from __future__ import annotations
@@ -17,7 +20,18 @@ from dataclasses import dataclass, field
 from runtime.errors import UsageError
 from runtime.sim.config import SimConfig
 
-__all__ = ["Scenario", "SCENARIOS", "get_scenario"]
+__all__ = ["Scenario", "SCENARIOS", "WALKERS", "get_scenario", "walker_profile"]
+
+#: walker profile name -> SimConfig changes
+WALKERS: dict[str, dict[str, float]] = {
+    "average": {},
+    "slow": {"step_length_m": 0.5, "cadence_hz": 1.5, "weinberg_beta_m": 0.42, "phone_height_m": 0.95, "pitch_deg": 35.0,
+             "tremor_deg": 0.5},
+    "brisk": {"step_length_m": 0.8, "cadence_hz": 2.1, "weinberg_beta_m": 0.52, "phone_height_m": 1.25, "pitch_deg": 10.0},
+    "child": {"step_length_m": 0.5, "cadence_hz": 2.0, "weinberg_beta_m": 0.40, "phone_height_m": 0.9, "pitch_deg": 25.0},
+    "flat": {"pitch_deg": 0.0},
+    "tilted": {"pitch_deg": 40.0},
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +59,14 @@ SCENARIOS: dict[str, Scenario] = {
     "demo": Scenario("demo-museum", ("entrance", "cafe"), 1, SimConfig(stop_at_pois=True),
                      "demo museum: main entrance to the cafe, stopping at points of interest"),
 }
+
+
+def walker_profile(name: str) -> dict[str, float]:
+    """The SimConfig changes of walker profile ``name`` (UsageError listing them otherwise)."""
+    try:
+        return dict(WALKERS[name])
+    except KeyError:
+        raise UsageError(f"no walker profile {name!r}", hint=f"use one of {', '.join(WALKERS)}") from None
 
 
 def get_scenario(name: str) -> Scenario:
