@@ -82,6 +82,7 @@ class EditSession:
         self._disk_digest = _digest(self.path)
         self._undo: list[tuple[str, Venue]] = []
         self._redo: list[tuple[str, Venue]] = []
+        self._checked: tuple[Venue, list[Problem]] | None = None  # last venue validated, its problems
         self.autosave_enabled = True
 
     # -- history -------------------------------------------------------------------------------
@@ -137,9 +138,11 @@ class EditSession:
         return label
 
     def problems(self) -> list[Problem]:
-        """Every problem the runtime's validator finds in the current venue, errors first."""
-        found = validate_venue(self.venue)
-        return sorted(found, key=lambda p: (p.severity != "error", p.line or 0))
+        """Every problem the runtime's validator finds in the current venue, errors first (cached per state)."""
+        if self._checked is None or self._checked[0] is not self.venue:
+            found = validate_venue(self.venue)
+            self._checked = (self.venue, sorted(found, key=lambda p: (p.severity != "error", p.line or 0)))
+        return list(self._checked[1])
 
     # -- disk ------------------------------------------------------------------------------------
     def disk_changed(self) -> bool:
