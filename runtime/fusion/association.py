@@ -12,7 +12,7 @@ through ``TrackingPipeline(tape_reference=...)``.
 Junction. The crossing point seen at ``(fwd, right)`` from the phone is at
 ``p + fwd (cos g, sin g) + right (sin g, -cos g)``; it is identified with the nearest junction or
 corner node within ``max_node_m`` when the second nearest is at least ``ambiguity_ratio`` times
-farther.
+farther, and when the seen branch directions match the tapes leaving that node.
 """
 
 from __future__ import annotations
@@ -25,6 +25,9 @@ from runtime.values import JunctionObservation, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
 
 __all__ = ["NearestTape", "identify_junction"]
+
+NODE_PROBE_M = 0.3  # [m] how far from a node its tapes' directions are read
+STRAIGHT_RAD = math.radians(30.0)  # [rad] two tapes within this of a straight line do not make a corner
 
 
 class NearestTape:
@@ -65,16 +68,42 @@ class NearestTape:
         return best
 
 
+def _node_directions(graph: VenueGraph, node_id: str) -> list[float]:
+    """Directions [rad] of the tapes leaving a node, measured just off it."""
+    out = []
+    for e in graph.venue.edges:
+        if e.from_node == node_id:
+            out.append(graph.position(e.id, NODE_PROBE_M).bearing_rad)
+        if e.to_node == node_id:
+            length = graph.length(e.id)
+            out.append(graph.position(e.id, max(length - NODE_PROBE_M, 0.0)).bearing_rad + math.pi)
+    return out
+
+
 def identify_junction(graph: VenueGraph, pose: Pose, obs: JunctionObservation, max_node_m: float = 1.0,
-                      ambiguity_ratio: float = 2.0) -> tuple[float, float] | None:
-    """The (x, y) of the junction/corner node the observation shows, or None when unsure."""
+                      ambiguity_ratio: float = 2.0, max_branch_rad: float = math.radians(25.0)) -> tuple[float, float] | None:
+    """The (x, y) of the junction/corner node the observation shows, or None when unsure.
+
+    Besides being the unique node near the seen crossing point, the node must look like what was
+    seen: at least two seen branches (one at a tape end) made absolute with the pose heading within
+    ``max_branch_rad`` of tapes leaving the node, and the node must really turn or branch (two
+    tapes continuing nearly straight through a "corner" node on a smooth bend are not a corner
+    the camera can locate).
+    """
     c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
     px = pose.x_m + obs.fwd_m * c + obs.right_m * s
     py = pose.y_m + obs.fwd_m * s - obs.right_m * c
-    dists = sorted((math.hypot(n.x_m - px, n.y_m - py), n.x_m, n.y_m) for n in graph.venue.nodes
+    dists = sorted((math.hypot(n.x_m - px, n.y_m - py), n.id, n.x_m, n.y_m) for n in graph.venue.nodes
                    if n.kind in ("junction", "corner"))
     if not dists or dists[0][0] > max_node_m:
         return None
     if len(dists) > 1 and dists[1][0] < ambiguity_ratio * dists[0][0]:
         return None
-    return dists[0][1], dists[0][2]
+    dirs = _node_directions(graph, dists[0][1])
+    if not dirs or (len(dirs) == 2 and abs(wrap_angle(dirs[0] - dirs[1])) > math.pi - STRAIGHT_RAD):
+        return None
+    seen = [pose.heading_rad + a for a in obs.angles_rad]
+    matched = sum(1 for a in seen if min(abs(wrap_angle(a - d)) for d in dirs) <= max_branch_rad)
+    if matched < min(2, len(dirs)):  # a tape end (one tape) needs its one branch
+        return None
+    return dists[0][2], dists[0][3]

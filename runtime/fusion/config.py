@@ -58,6 +58,9 @@ class TrackerConfig:
         quantized_side_m: cross-track implied by "left"/"right" [m]; sigma_quantized_side_m its sigma.
         gate_scale: multiplier of the chi-square gates (1 = 99.7 %) [-].
         relock_tape_after: gated tape updates in a row before the covariance is inflated [-].
+        relock_marker_after: gated marker fixes in a row (each within ``relock_marker_max_m`` of
+            the track [m]) after which the track is taken to be over-confident and the covariance is
+            inflated so the next fix is used [-]; a fix farther away is never used.
         tape_update_period_s: shortest time between two tape updates [s] (consecutive frames'
             errors are correlated, so 20 Hz updates would make the filter over-confident).
         min_tape_confidence: tape observations below this detector confidence are not used [-];
@@ -88,5 +91,7 @@ class TrackerConfig:
     sigma_quantized_side_m: float = 0.15
     gate_scale: float = 1.0
     relock_tape_after: int = 20
+    relock_marker_after: int = 3
+    relock_marker_max_m: float = 1.5
     tape_update_period_s: float = 0.1
     min_tape_confidence: float = 0.25

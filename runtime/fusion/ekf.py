@@ -15,8 +15,9 @@ The update is refused when ``d2`` exceeds the chi-square quantile ``GATE_CHI2[di
 ``used``, ``gated`` and ``invalid`` per measurement kind. After ``relock_after`` gated updates of
 the same kind in a row, the state is too sure of itself for a measurement that keeps agreeing with
 itself (e.g. the tape after a long camera gap): the covariance is inflated along ``H`` by the
-residual so the next one gets through (kinds with ``relock_after=0`` never relock, e.g. markers,
-so that a wrongly surveyed marker cannot drag the track away).
+residual so the next one gets through. Only residuals up to ``relock_max`` count (markers relock
+after a few consistent fixes within ~1.5 m, so that a fix far away, e.g. a wrongly surveyed or
+swapped marker, cannot drag the track; ``relock_after=0`` never relocks).
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ class Ekf:
         self.stats.setdefault(kind, {"used": 0, "gated": 0, "invalid": 0})[what] += 1
 
     def update(self, kind: str, z: Sequence[float], hx: np.ndarray, H: np.ndarray, R: np.ndarray,
-               angles: Sequence[int] = (), relock_after: int = 0) -> UpdateResult:
+               angles: Sequence[int] = (), relock_after: int = 0, relock_max: float = math.inf) -> UpdateResult:
         """Gate and apply one measurement.
 
         Args:
@@ -114,6 +115,8 @@ class Ekf:
             z: measurement; hx: h(x) at the current state; H: its Jacobian; R: noise covariance.
             angles: indices of z that are angles (their residual is wrapped).
             relock_after: gated updates in a row after which the covariance is inflated (0: never).
+            relock_max: only residuals with a norm up to this count towards a relock (a fix 5 m
+                away never relocks the filter, however often it is seen).
         """
         z = np.asarray(z, dtype=float)
         R = np.atleast_2d(np.asarray(R, dtype=float))
@@ -138,7 +141,7 @@ class Ekf:
             return UpdateResult(False, math.nan, "singular")
         if d2 > GATE_CHI2.get(len(z), 16.0) * self.gate_scale:
             self._count(kind, "gated")
-            streak = self._streak.get(kind, 0) + 1
+            streak = self._streak.get(kind, 0) + 1 if float(np.linalg.norm(y)) <= relock_max else 0
             self._streak[kind] = streak
             if relock_after and streak >= relock_after:
                 self._inflate(H, y)

@@ -38,6 +38,7 @@ from runtime.venue.model import Venue
 __all__ = ["PipelineStats", "TrackingPipeline", "TrackResult", "track", "start_pose", "view_ahead_m"]
 
 TapeReference = Callable[[Pose, object], "TapePosition | None"]
+PDR_POSE_PERIOD_S = 0.05  # [s] pose period of the pdr mode between steps (the other modes: every frame)
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,7 @@ class TrackingPipeline:
         self._vision = vision
         self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0)
         self.view_ahead_m = view_ahead_m(camera)
+        self._last_emit_t = -math.inf
 
     @property
     def stats(self) -> PipelineStats:
@@ -130,18 +132,32 @@ class TrackingPipeline:
         return self._vision
 
     def process(self, item: ImuSample | FrameSample) -> Pose | None:
-        """Feed one item; the pose when the state was updated, else None."""
+        """Feed one item; the pose when the state was updated, else None.
+
+        A pose comes at every step, at every frame (the heading predicted to the frame time and the
+        vision updates applied) and, in ``pdr`` mode, every ``PDR_POSE_PERIOD_S`` of IMU time.
+        """
         if isinstance(item, ImuSample):
             pose = self.tracker.on_imu(item)
-            return pose if self.initialized else None
+            if not self.initialized:
+                return None
+            if pose is None and self.mode == "pdr" and item.t_s - self._last_emit_t >= PDR_POSE_PERIOD_S:
+                pose = self.tracker.predict_to(item.t_s)  # the baseline's pose between steps, at the camera rate
+            if pose is not None:
+                self._last_emit_t = pose.t_s
+            return pose
         if self.mode == "pdr" or not isinstance(item, FrameSample):
             return None
         vis = self._vision_stage().process(item)
         self.last_vision = vis
         self._counts["frames"] += 1
-        return self._use_vision(vis)
+        self._use_vision(vis)
+        if not self.initialized:
+            return None
+        self._last_emit_t = item.t_s
+        return self.tracker.predict_to(item.t_s)
 
-    def _use_vision(self, vis: object) -> Pose | None:
+    def _use_vision(self, vis: object) -> bool:
         tr = self.tracker
         updated = False
         flow = getattr(vis, "flow", None)
@@ -151,7 +167,7 @@ class TrackingPipeline:
             self._counts["fixes"] += 1
             updated |= self._use_fix(fix)
         if not self.initialized:
-            return None
+            return updated
         tape = getattr(vis, "tape", None)
         if tape is not None and tape.visible:
             self._counts["tape_seen"] += 1
@@ -168,7 +184,7 @@ class TrackingPipeline:
             if node is not None:
                 self._counts["junctions_identified"] += 1
                 updated |= tr.on_junction(junction, node) is not None
-        return tr.pose() if updated else None
+        return updated
 
     def _seen_ahead(self, ref: TapePosition, pose: Pose) -> TapePosition:
         """The tape where the camera looks: ``view_ahead_m`` further along the edge as walked.

@@ -175,6 +175,13 @@ class Tracker:
         self._turn_rad += dg
         self.ekf.shift(m.IG, dg, self.config.q_heading_rad2ps * dt)
 
+    def predict_to(self, t_s: float) -> Pose:
+        """Bring the heading up to ``t_s`` (no measurement) and return the pose there."""
+        self._advance_heading(t_s)
+        if t_s > self.t_s:
+            self.t_s = t_s
+        return self.pose()
+
     def on_imu(self, sample: ImuSample) -> Pose | None:
         """Feed one IMU sample; returns the pose when a step (or a stop) changed the state."""
         changed = False
@@ -320,9 +327,10 @@ class Tracker:
         x, lead = self.ekf.x, self.lead_m(fix.t_s)
         if math.isfinite(fix.heading_rad) and np.all(np.isfinite(R)):
             res = self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, lead), m.H_pose(x, lead), R,
-                                  angles=(2,))
+                                  angles=(2,), relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
         else:  # a fix without a usable heading still fixes the position
-            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, lead), m.H_position(x, lead), R[:2, :2])
+            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, lead), m.H_position(x, lead), R[:2, :2],
+                                  relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
         return self.pose() if res else None
 
     def on_junction(self, obs: JunctionObservation, node_xy: tuple[float, float] | None) -> Pose | None:

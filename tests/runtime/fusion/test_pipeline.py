@@ -109,10 +109,13 @@ def test_nearest_tape_uses_heading_agreement_and_color_order():
 def test_junction_identification_needs_a_unique_nearby_node():
     graph = VenueGraph(L_VENUE)
     pose = Pose(0.0, 19.0, 0.0, 0.7, 0.0, 0.5, (0.0,) * 25)
-    seen = JunctionObservation(0.0, (0.0, math.pi / 2), 0.9, 0.05, 0.8)
+    # branches point away from the crossing: back towards the walker and to the left
+    seen = JunctionObservation(0.0, (math.pi, math.pi / 2), 0.9, 0.05, 0.8)
     assert identify_junction(graph, pose, seen) == (20.0, 0.0)
-    far = JunctionObservation(0.0, (0.0, math.pi / 2), 5.0, 0.0, 0.8)
+    far = JunctionObservation(0.0, (math.pi, math.pi / 2), 5.0, 0.0, 0.8)
     assert identify_junction(graph, pose, far) is None
+    wrong_shape = JunctionObservation(0.0, (math.pi, -math.pi / 2), 0.9, 0.05, 0.8)  # a right turn: not this corner
+    assert identify_junction(graph, pose, wrong_shape) is None
 
 
 def test_start_pose_forms_and_view_ahead():
