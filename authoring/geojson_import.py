@@ -25,7 +25,7 @@ from shapely.ops import substring
 from authoring.errors import EditError, GeoJsonError
 from authoring.geojson import LocalFrame
 from authoring.model import edits
-from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, TAPE_COLORS, Edge, EdgeMessages, GeoRef, Landmark, Node, Venue
+from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, TAPE_COLORS, Edge, EdgeMessages, GeoRef, Node, Venue
 
 __all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
 

@@ -184,23 +184,8 @@ def _page_paths(out: Path, pages: int) -> list[Path]:
     return [out] + [out.with_name(f"{out.stem}-{k + 1}{out.suffix}") for k in range(1, pages)]
 
 
-def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI, paper: str = "auto") -> list[Path]:
-    """Write the sheets as one PDF (one page per sheet) or PNGs (``out``, ``out-2.png``, ...).
-
-    ``paper`` is "a4", "a3", "letter" or "auto" (A4, or A3 when a marker does not fit A4).
-
-    Written atomically (rendered in memory, then :func:`runtime.fsio.atomic_write_bytes`).
-
-    Raises:
-        MarkerSheetError: no landmarks, an unknown output type, a marker that does not fit.
-    """
-    from io import BytesIO
-
-    from runtime.fsio import atomic_write_bytes
-
-    out = Path(out)
-    kind = out.suffix.lower()
-    if kind not in (".pdf", ".png"):
+def _check_request(venue: Venue, out: Path, dpi: int, paper: str) -> None:
+    if out.suffix.lower() not in (".pdf", ".png"):
         raise MarkerSheetError(f"cannot write marker sheets as {out.suffix or 'a file without extension'}", where=str(out), hint="name the output FILE.pdf or FILE.png")
     if not venue.landmarks:
         raise MarkerSheetError(f"venue {venue.id} has no landmarks", hint="add landmarks in `arianna author` first")
@@ -208,6 +193,40 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
         raise MarkerSheetError(f"dpi {dpi} is outside 72..2400")
     if paper != "auto" and paper not in PAPERS:
         raise MarkerSheetError(f"unknown paper {paper!r}", hint=f"use auto or one of {', '.join(PAPERS)}")
+
+
+def _save(figures: list, paths: list[Path], dpi: int) -> None:
+    """Render in memory, then write each file atomically (one PDF of all pages, or one PNG per page)."""
+    from io import BytesIO
+
+    from runtime.fsio import atomic_write_bytes
+
+    if paths[0].suffix.lower() == ".pdf":
+        from matplotlib.backends.backend_pdf import PdfPages
+
+        buf = BytesIO()
+        with PdfPages(buf) as pdf:
+            for fig in figures:
+                pdf.savefig(fig)
+        atomic_write_bytes(paths[0], buf.getvalue())
+        return
+    for fig, path in zip(figures, paths):
+        buf = BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+        atomic_write_bytes(path, buf.getvalue())
+
+
+def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI, paper: str = "auto") -> list[Path]:
+    """Write the sheets as one PDF (one page per sheet) or PNGs (``out``, ``out-2.png``, ...).
+
+    ``paper`` is "a4", "a3", "letter" or "auto" (A4, or A3 when a marker does not fit A4).
+    Written atomically (rendered in memory, then :func:`runtime.fsio.atomic_write_bytes`).
+
+    Raises:
+        MarkerSheetError: no landmarks, an unknown output type, a marker that does not fit.
+    """
+    out = Path(out)
+    _check_request(venue, out, dpi, paper)
     paper = choose_paper(venue.landmarks) if paper == "auto" else paper
     cards = layout_cards(venue.landmarks, paper)
     pages = max(c.page for c in cards) + 1
@@ -220,17 +239,5 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
                 _draw_card(ax, card)
         figures.append(fig)
     paths = _page_paths(out, pages)
-    if kind == ".pdf":
-        from matplotlib.backends.backend_pdf import PdfPages
-
-        buf = BytesIO()
-        with PdfPages(buf) as pdf:
-            for fig in figures:
-                pdf.savefig(fig)
-        atomic_write_bytes(out, buf.getvalue())
-        return paths
-    for fig, path in zip(figures, paths):
-        buf = BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi)
-        atomic_write_bytes(path, buf.getvalue())
+    _save(figures, paths, dpi)
     return paths

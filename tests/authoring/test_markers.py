@@ -14,7 +14,6 @@ from authoring.errors import MarkerSheetError
 from authoring.markers import PAPERS, write_marker_sheets
 from runtime.cli import main
 from runtime.venue.model import Landmark, Venue
-from runtime.venue.writer import save_venue
 
 DPI = 200  # [dots/inch] enough for detection, fast to render
 

@@ -12,7 +12,7 @@ from runtime.venue.loader import load_venue
 
 def _build(session) -> None:
     a = session.apply("node", edits.add_node, 0, 0)
-    b = session.apply("bearing", edits.add_node_from, a, 90, 8)
+    session.apply("bearing", edits.add_node_from, a, 90, 8)
     session.apply("poi", edits.add_poi, "Office", 6, 1, description="the office door")
 
 

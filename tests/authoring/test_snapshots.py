@@ -20,7 +20,7 @@ def _site(tmp_path: Path) -> Path:
     s = open_session(folder)
     a = s.apply("", edits.add_node, 0, 0)
     b = s.apply("", edits.add_node_from, a, 90, 12)
-    c = s.apply("", edits.add_node_from, b, 0, 8)
+    s.apply("", edits.add_node_from, b, 0, 8)
     s.apply("", edits.add_node_from, b, 180, 5)
     s.apply("", edits.add_landmark, 3, 0)
     s.apply("", edits.add_landmark, 12, 4, kind="qr")
