@@ -25,7 +25,7 @@ def _site(tmp_path: Path) -> Path:
     s.apply("", edits.add_landmark, 3, 0)
     s.apply("", edits.add_landmark, 12, 4, kind="qr")
     s.apply("", edits.add_poi, "Office", 12.5, 6, description="the office door")
-    s.apply("", edits.add_poi, "Toilets", 6, -1, description="toilets, on the right")
+    s.apply("", edits.add_poi, "Toilets", 6, -1)  # no spoken description: a warning in the panel
     s.save()
     return folder
 
