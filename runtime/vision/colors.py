@@ -37,6 +37,11 @@ VAL_PAD = 35  # [0..255] padding around re-sampled value percentiles
 MIN_MODE_FRACTION = 0.12  # a V mode must hold this share of the band's pixels to get its own box
 MIN_MODE_GAP_V = 45.0  # [0..255] minimum distance between the two V mode means to call it bimodal
 MIN_SAMPLE_PIXELS = 30  # fewer band pixels than this cannot be re-sampled
+MIN_CHROMA_SAT = 50  # [0..255] re-sampled boxes of chromatic colours never go below this saturation
+MIN_VALUE = 15  # [0..255] ... nor any box below this value (sensor black)
+ACHROMATIC = ("white", "black")
+MAX_HUE_SPREAD = 24.0  # [OpenCV hue units] 5..95 percentile hue spread of one paint (48 deg)
+MAX_MODE_HUE_SHIFT = 8.0  # [OpenCV hue units] a shadowed mode keeps the lit mode's hue within this
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,39 +138,70 @@ def _otsu_split(values: np.ndarray) -> float:
     return float(thr)
 
 
-def _box(px: np.ndarray) -> HsvInterval:
-    """One padded box around the central 96 % of HSV pixels (N, 3), hue unwrapped."""
+def _hue_stats(px: np.ndarray) -> tuple[float, float, float]:
+    """(circular mean hue, 5th and 95th percentile of the hue relative to it) [OpenCV hue units]."""
     ang = px[:, 0].astype(np.float64) * (math.pi / 90.0)
     mean_h = math.atan2(float(np.mean(np.sin(ang))), float(np.mean(np.cos(ang)))) * (90.0 / math.pi)
-    rel = (px[:, 0].astype(np.float64) - mean_h + 90.0) % 180.0 - 90.0  # hue relative to its mean
-    lo_h, hi_h = np.percentile(rel, [2.0, 98.0])
-    lo_s, hi_s = np.percentile(px[:, 1], [2.0, 98.0])
-    lo_v, hi_v = np.percentile(px[:, 2], [2.0, 98.0])
+    rel = (px[:, 0].astype(np.float64) - mean_h + 90.0) % 180.0 - 90.0
+    lo, hi = np.percentile(rel, [5.0, 95.0])
+    return mean_h, float(lo), float(hi)
+
+
+def _box(px: np.ndarray, chromatic: bool) -> HsvInterval:
+    """One padded box around the central 90 % of HSV pixels (N, 3), hue unwrapped.
+
+    For a chromatic colour the saturation floor stays at ``MIN_CHROMA_SAT`` at least: worn spots
+    and pixels blended with the floor at the band's edges would otherwise open the box to grey.
+    """
+    mean_h, lo_h, hi_h = _hue_stats(px)
+    lo_s, hi_s = np.percentile(px[:, 1], [5.0, 95.0])
+    lo_v, hi_v = np.percentile(px[:, 2], [5.0, 95.0])
     h_lo = int(math.floor(mean_h + lo_h - HUE_PAD)) % 180
     h_hi = int(math.ceil(mean_h + hi_h + HUE_PAD)) % 180
-    if hi_h - lo_h + 2 * HUE_PAD >= 179:
+    if not chromatic or hi_h - lo_h + 2 * HUE_PAD >= 179:
         h_lo, h_hi = 0, 179
+    s_floor = MIN_CHROMA_SAT if chromatic else 0
     return HsvInterval(
         h_lo, h_hi,
-        int(max(lo_s - SAT_PAD, 0)), int(min(hi_s + SAT_PAD, 255)),
-        int(max(lo_v - VAL_PAD, 0)), int(min(hi_v + VAL_PAD, 255)),
+        int(max(lo_s - SAT_PAD, s_floor)), int(min(hi_s + SAT_PAD, 255)),
+        int(max(lo_v - VAL_PAD, MIN_VALUE)), int(min(hi_v + VAL_PAD, 255)),
     )
+
+
+def _consistent(px: np.ndarray, chromatic: bool) -> bool:
+    """A band's pixels look like one paint: a narrow hue spread (only checked for chromatic colours)."""
+    if not chromatic:
+        return True
+    _, lo, hi = _hue_stats(px)
+    return hi - lo <= MAX_HUE_SPREAD
 
 
 def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
     """Re-sample a colour's boxes from the HSV pixels (N, 3) of one tape band.
 
-    Returns one box, or two when the value channel is bimodal (part of the band in shadow);
-    None when there are too few pixels.
+    Returns one box, or two when the value channel is bimodal (part of the band in shadow) and
+    the dark mode keeps the lit mode's hue (a shadow darkens a paint, it does not change its hue;
+    dark pixels of another hue are a shoe or a marker and are dropped). None when there are too
+    few pixels or their hue is spread too wide to be one paint.
     """
     px = np.asarray(hsv_pixels).reshape(-1, 3)
     if len(px) < MIN_SAMPLE_PIXELS:
         return None
+    chromatic = name not in ACHROMATIC
     v = px[:, 2]
     thr = _otsu_split(v)
     dark, lit = px[v <= thr], px[v > thr]
     frac = min(len(dark), len(lit)) / len(px)
-    if frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS:
-        if float(np.mean(lit[:, 2])) - float(np.mean(dark[:, 2])) >= MIN_MODE_GAP_V:
-            return ColorModel(name, (_box(lit), _box(dark)), resampled=True)
-    return ColorModel(name, (_box(px),), resampled=True)
+    bimodal = (
+        frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS
+        and float(np.mean(lit[:, 2])) - float(np.mean(dark[:, 2])) >= MIN_MODE_GAP_V
+    )
+    if bimodal and _consistent(lit, chromatic):
+        if _consistent(dark, chromatic) and (
+            not chromatic or abs(((_hue_stats(dark)[0] - _hue_stats(lit)[0]) + 90.0) % 180.0 - 90.0) <= MAX_MODE_HUE_SHIFT
+        ):
+            return ColorModel(name, (_box(lit, chromatic), _box(dark, chromatic)), resampled=True)
+        return ColorModel(name, (_box(lit, chromatic),), resampled=True)
+    if not _consistent(px, chromatic):
+        return None
+    return ColorModel(name, (_box(px, chromatic),), resampled=True)

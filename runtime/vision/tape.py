@@ -187,7 +187,12 @@ class TapeDetector:
         return since >= self.resample_period_s or (not color_visible and since >= RETRY_PERIOD_S)
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> bool:
-        """Re-sample both colour models from the delimited bands; True when accepted."""
+        """Re-sample both colour models from the delimited bands; True when accepted.
+
+        Each new model keeps the default boxes too when they are themselves plausible in this
+        frame (they then only gain the modes the light calls for, e.g. the shadowed part), and
+        drops them when they match the floor or the other band.
+        """
         if geo.bands is None or not geo.observation.order_resolved:
             return False
         bands = replace(
@@ -196,17 +201,27 @@ class TapeDetector:
             along_max_m=geo.bands.along_max_m + RESAMPLE_EXTEND_M,
         )
         in_l, in_r = bands.band_masks(self.grid)
-        new_l = fit_color_model(self.left_name, hsv[in_l])
-        new_r = fit_color_model(self.right_name, hsv[in_r])
-        if new_l is None or new_r is None:
+        fitted = (fit_color_model(self.left_name, hsv[in_l]), fit_color_model(self.right_name, hsv[in_r]))
+        if fitted[0] is None or fitted[1] is None:
             return False
         floor = self.grid.valid & (np.abs(geo.bands.across_m(self.grid)) > 3.0 * geo.bands.band_width_m)
-        for new, own, other in ((new_l, in_l, in_r), (new_r, in_r, in_l)):
-            m = color_mask(hsv, new) > 0
-            if m[own].mean() < MIN_OWN_BAND_COVER or m[other].mean() > MAX_OTHER_BAND_COVER:
+        chosen = []
+        for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
+            if self._plausible(hsv, default, own, other, floor, need_own=0.0):
+                new = ColorModel(new.name, new.intervals + default.intervals, resampled=True)
+            if not self._plausible(hsv, new, own, other, floor, need_own=MIN_OWN_BAND_COVER):
                 return False
-            if floor.any() and m[floor].mean() > MAX_FLOOR_COVER:
-                return False
-        self.models = (new_l, new_r)
+            chosen.append(new)
+        self.models = (chosen[0], chosen[1])
         self.n_resampled += 1
         return True
+
+    @staticmethod
+    def _plausible(hsv, model: ColorModel, own, other, floor, need_own: float) -> bool:
+        """The model covers ``need_own`` of its band, little of the other band and of the floor."""
+        m = color_mask(hsv, model) > 0
+        if own.any() and m[own].mean() < need_own:
+            return False
+        if other.any() and m[other].mean() > MAX_OTHER_BAND_COVER:
+            return False
+        return not (floor.any() and m[floor].mean() > MAX_FLOOR_COVER)

@@ -114,7 +114,10 @@ def test_mixed_scheme_learns_two_modes_when_a_shadow_crosses_the_tape() -> None:
     det = TapeDetector(CAM, scheme="mixed")
     res = det.detect(0.0, img)
     assert res.resampled
-    assert len(det.models[0].intervals) == 2 or len(det.models[1].intervals) == 2
+    learned = [[iv for iv in m.intervals if iv not in d.intervals] for m, d in zip(det.models, det.defaults)]
+    assert any(len(modes) == 2 for modes in learned)  # a lit and a shadowed mode of one colour
+    lit, dark = sorted(max(learned, key=len), key=lambda iv: -iv.v_hi)
+    assert dark.v_hi < lit.v_lo and abs(dark.h_lo - lit.h_lo) <= 4  # same hue, darker
     assert res.tape.visible and abs(res.tape.offset_m) < 0.01
 
 
