@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from runtime.fusion.models import DIM, IG, wrap_angle
 
-__all__ = ["GATE_CHI2", "Ekf", "UpdateResult"]
+__all__ = ["GATE_CHI2", "Ekf", "Measurement", "UpdateResult"]
 
 #: chi-square 99.7 % quantiles by degrees of freedom [-]
 GATE_CHI2 = {1: 8.81, 2: 11.62, 3: 14.16}
@@ -41,6 +42,30 @@ class _Filter(ExtendedKalmanFilter):
 
     def predict_x(self, u: np.ndarray = 0) -> None:  # type: ignore[override]
         self.x = u
+
+
+class Measurement(NamedTuple):
+    """One measurement for :meth:`Ekf.update_many` (fields as in :meth:`Ekf.update`)."""
+
+    kind: str
+    z: Sequence[float]
+    hx: np.ndarray
+    H: np.ndarray
+    R: np.ndarray | Sequence[Sequence[float]]
+    angles: tuple[int, ...] = ()
+    relock_after: int = 0
+    relock_max: float = math.inf
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    n = sum(b.shape[0] for b in blocks)
+    out = np.zeros((n, n))
+    k = 0
+    for b in blocks:
+        d = b.shape[0]
+        out[k:k + d, k:k + d] = b
+        k += d
+    return out
 
 
 class UpdateResult:
@@ -118,16 +143,42 @@ class Ekf:
             relock_max: only residuals with a norm up to this count towards a relock (a fix 5 m
                 away never relocks the filter, however often it is seen).
         """
-        z = np.asarray(z, dtype=float)
-        R = np.atleast_2d(np.asarray(R, dtype=float))
-        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(R))):
+        m = Measurement(kind, z, hx, H, R, tuple(angles), relock_after, relock_max)
+        return self.update_many([m])[0]
+
+    def update_many(self, measurements: Sequence["Measurement"]) -> list[UpdateResult]:
+        """Gate each measurement against the current state, then apply the accepted ones together.
+
+        One filterpy update for all of them (a stacked ``z``, block-diagonal ``R``): the same
+        result as sequential updates for independent noises, at a fraction of the cost.
+        """
+        results, accepted = [], []
+        for m in measurements:
+            res, prepared = self._gate(m)
+            results.append(res)
+            if prepared is not None:
+                accepted.append(prepared)
+        if accepted:
+            z = np.concatenate([a[0] for a in accepted])
+            y = np.concatenate([a[1] for a in accepted])
+            H = np.vstack([a[2] for a in accepted])
+            R = accepted[0][3] if len(accepted) == 1 else _block_diag([a[3] for a in accepted])
+            self._apply(z, y, H, R)
+        return results
+
+    def _gate(self, m: "Measurement") -> tuple[UpdateResult, tuple | None]:
+        """Residual and Mahalanobis test of one measurement; counts it."""
+        kind = m.kind
+        z = np.asarray(m.z, dtype=float)
+        R = np.atleast_2d(np.asarray(m.R, dtype=float))
+        if not math.isfinite(float(z.sum()) + float(R.sum())):  # NaN or inf anywhere propagates into the sums
             self._count(kind, "invalid")
-            return UpdateResult(False, math.nan, "invalid")
-        y = z - hx
-        for i in angles:
+            return UpdateResult(False, math.nan, "invalid"), None
+        y = z - m.hx
+        for i in m.angles:
             y[i] = wrap_angle(y[i])
-        P = self._kf.P
-        S = H @ P @ H.T + R
+        H = m.H
+        S = H @ self._kf.P @ H.T + R
         if len(y) == 1:
             s00 = float(S[0, 0])
             d2 = float(y[0] * y[0] / s00) if s00 > 0.0 else math.inf
@@ -138,19 +189,18 @@ class Ekf:
                 d2 = math.inf
         if not math.isfinite(d2):
             self._count(kind, "invalid")
-            return UpdateResult(False, math.nan, "singular")
+            return UpdateResult(False, math.nan, "singular"), None
         if d2 > GATE_CHI2.get(len(z), 16.0) * self.gate_scale:
             self._count(kind, "gated")
-            streak = self._streak.get(kind, 0) + 1 if float(np.linalg.norm(y)) <= relock_max else 0
+            streak = self._streak.get(kind, 0) + 1 if float(np.linalg.norm(y)) <= m.relock_max else 0
             self._streak[kind] = streak
-            if relock_after and streak >= relock_after:
+            if m.relock_after and streak >= m.relock_after:
                 self._inflate(H, y)
                 self._streak[kind] = 0
-            return UpdateResult(False, d2, "gated")
+            return UpdateResult(False, d2, "gated"), None
         self._streak[kind] = 0
-        self._apply(z, y, H, R)
         self._count(kind, "used")
-        return UpdateResult(True, d2, "used")
+        return UpdateResult(True, d2, "used"), (z, y, H, R)
 
     def _apply(self, z: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
         kf = self._kf
@@ -158,7 +208,7 @@ class Ekf:
         # filterpy computes y = residual(z, Hx(x)); hand it the residual already wrapped
         kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: z - y, R=R)
         kf.P = 0.5 * (kf.P + kf.P.T)
-        if not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
+        if not math.isfinite(float(kf.x.sum()) + float(kf.P.sum())):
             kf.x, kf.P = x_old, P_old  # numerical trouble: keep the prior rather than NaN
             return
         kf.x[IG] = wrap_angle(kf.x[IG])

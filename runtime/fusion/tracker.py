@@ -34,7 +34,7 @@ import numpy as np
 
 from runtime.fusion import models as m
 from runtime.fusion.config import TrackerConfig
-from runtime.fusion.ekf import Ekf
+from runtime.fusion.ekf import Ekf, Measurement
 from runtime.pdr import Pdr, PdrConfig
 from runtime.values import (ActivityChange, FlowObservation, ImuSample, JunctionObservation, MarkerFix, Pose,
                             StepEvent, TapeObservation)
@@ -160,7 +160,7 @@ class Tracker:
             pos = x[:2]
         return Pose(t_s=self.t_s, x_m=float(pos[0]), y_m=float(pos[1]), step_m=float(x[m.IS]),
                     heading_rad=float(m.wrap_angle(x[m.IG])), beta_m=float(x[m.IB]),
-                    cov=tuple(float(v) for v in P.ravel()), source=self.mode)
+                    cov=tuple(P.ravel().tolist()), source=self.mode)
 
     # ------------------------------------------------------------------ prediction
 
@@ -288,30 +288,28 @@ class Tracker:
             if abs(m.wrap_angle(z_g + math.pi - x[m.IG])) < abs(m.wrap_angle(z_g - x[m.IG])):
                 z_g = m.wrap_angle(z_g + math.pi)
             sigma *= cfg.unresolved_heading_factor
-        self.ekf.update("heading", [z_g], m.h_heading(x), m.H_heading(x), [[sigma**2]], angles=(0,),
-                        relock_after=cfg.relock_tape_after)
-        if not math.isfinite(obs.offset_m):
-            return
-        x = self.ekf.x
-        sign = 1.0 if math.cos(theta - z_g) >= 0.0 else -1.0
-        args = (tape.x_m, tape.y_m, theta, sign, self.lead_m(obs.t_s))
-        self.ekf.update("cross_track", [obs.offset_m], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
-                        [[(cfg.sigma_offset_m * weak) ** 2]], relock_after=cfg.relock_tape_after)
+        batch = [Measurement("heading", [z_g], m.h_heading(x), m.H_heading(x), [[sigma**2]], (0,),
+                             cfg.relock_tape_after)]
+        if math.isfinite(obs.offset_m):
+            sign = 1.0 if math.cos(theta - z_g) >= 0.0 else -1.0
+            args = (tape.x_m, tape.y_m, theta, sign, self.lead_m(obs.t_s))
+            batch.append(Measurement("cross_track", [obs.offset_m], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
+                                     [[(cfg.sigma_offset_m * weak) ** 2]], (), cfg.relock_tape_after))
+        self.ekf.update_many(batch)
 
     def _quantized_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
         cfg = self.config
         x = self.ekf.x
         along = math.cos(obs.angle_rad) >= 0.0  # walking with the left-color direction or against it
         z_g = m.wrap_angle(theta if along else theta + math.pi)
-        self.ekf.update("quantized_heading", [z_g], m.h_heading(x), m.H_heading(x),
-                        [[cfg.sigma_quantized_heading_rad**2]], angles=(0,), relock_after=cfg.relock_tape_after)
-        if not math.isfinite(obs.offset_m) or obs.offset_m == 0.0:
-            return
-        x = self.ekf.x
-        z = math.copysign(cfg.quantized_side_m, obs.offset_m)
-        args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_m(obs.t_s))
-        self.ekf.update("quantized_side", [z], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
-                        [[cfg.sigma_quantized_side_m**2]], relock_after=cfg.relock_tape_after)
+        batch = [Measurement("quantized_heading", [z_g], m.h_heading(x), m.H_heading(x),
+                             [[cfg.sigma_quantized_heading_rad**2]], (0,), cfg.relock_tape_after)]
+        if math.isfinite(obs.offset_m) and obs.offset_m != 0.0:
+            z = math.copysign(cfg.quantized_side_m, obs.offset_m)
+            args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_m(obs.t_s))
+            batch.append(Measurement("quantized_side", [z], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
+                                     [[cfg.sigma_quantized_side_m**2]], (), cfg.relock_tape_after))
+        self.ekf.update_many(batch)
 
     def on_marker(self, fix: MarkerFix) -> Pose | None:
         """A marker fix (position + heading with covariance); returns the pose if accepted."""
