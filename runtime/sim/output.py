@@ -77,15 +77,17 @@ def write_recording(sim: Simulation, out_path: str | os.PathLike, *, overwrite: 
 
     Args:
         overwrite: replace an existing ``out_path`` (otherwise that is a UsageError).
-        video: store frames as ``frames.avi`` (MJPG) instead of PNG files.
+        video: store frames as ``frames.avi`` (MJPG) instead of PNG files; the video's JPEG
+            compression then stands in for the simulated one (at the config's ``jpeg_quality``).
     """
     out = Path(out_path)
     if out.exists() and not overwrite:
         raise UsageError(f"{out} already exists", hint="choose another --out, or add --force to replace it")
     t0 = time.perf_counter()
     n_frames = 0
-    with RecordingWriter(out, sim.meta, video=video) as writer:
-        for s in sim.stream():
+    quality = sim.config.jpeg_quality or 95
+    with RecordingWriter(out, sim.meta, video=video, jpeg_quality=quality) as writer:
+        for s in sim.stream(compress=not video):
             if isinstance(s, FrameSample):
                 writer.add_frame(s.t_s, s.image)
                 n_frames += 1

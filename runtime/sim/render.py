@@ -161,7 +161,7 @@ class FrameRenderer:
                 skin = np.array([90, 120, 190], np.float32)
                 img[:] = (img * (1 - mask) + skin * mask).astype(np.uint8)
 
-    def _photometry(self, img: np.ndarray, pose: FramePose, index: int) -> np.ndarray:
+    def _photometry(self, img: np.ndarray, pose: FramePose, index: int, compress: bool = True) -> np.ndarray:
         cfg = self.cfg
         if cfg.motion_blur and pose.speed_mps > 0.05:
             mpp = pose.height_m / self.camera.fy / max(math.cos(pose.pitch_rad), 0.3)
@@ -179,7 +179,7 @@ class FrameRenderer:
                 sigma = np.float32(cfg.sensor_noise_dn / math.sqrt(max(gain, 0.2)))
                 out += self._noise_bank[b, dy : dy + h, dx : dx + w] * sigma
             img = np.clip(out, 0, 255, out=out).astype(np.uint8)
-        if cfg.jpeg_quality > 0:
+        if compress and cfg.jpeg_quality > 0:
             ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(cfg.jpeg_quality)])
             if ok:
                 img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
@@ -187,12 +187,15 @@ class FrameRenderer:
 
     # ------------------------------------------------------------------ frames
 
-    def render(self, pose: FramePose, index: int) -> np.ndarray:
-        """The BGR uint8 frame (camera height x width) seen at ``pose``."""
+    def render(self, pose: FramePose, index: int, compress: bool = True) -> np.ndarray:
+        """The BGR uint8 frame (camera height x width) seen at ``pose``.
+
+        ``compress=False`` leaves out the JPEG step (for writers that compress the frame themselves).
+        """
         v2i = self.venue_to_image_ss(pose)
         img = self._floor(pose, v2i)
         self._markers(img, pose, v2i)
         self._feet(img, pose)
         if self.ss != 1:
             img = cv2.resize(img, (self.camera.width, self.camera.height), interpolation=cv2.INTER_AREA)
-        return self._photometry(img, pose, index)
+        return self._photometry(img, pose, index, compress)

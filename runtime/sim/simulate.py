@@ -154,13 +154,16 @@ class Simulation:
         cols = [t, p["x_m"], p["y_m"], p["yaw_rad"], p["pitch_rad"], p["roll_rad"], p["height_m"], phase, speed]
         return [FramePose(*map(float, row)) for row in zip(*cols)]
 
-    def frames(self) -> Iterator[FrameSample]:
-        """The camera frames that were not dropped, rendered one at a time."""
+    def frames(self, compress: bool = True) -> Iterator[FrameSample]:
+        """The camera frames that were not dropped, rendered one at a time.
+
+        ``compress=False`` skips the simulated JPEG compression (a video writer applies its own).
+        """
         index = 0
         for k, pose in enumerate(self.frame_poses()):
             if self.frame_dropped[k]:
                 continue
-            yield FrameSample(pose.t_s, index, self.renderer.render(pose, k))
+            yield FrameSample(pose.t_s, index, self.renderer.render(pose, k, compress))
             index += 1
 
     def imu_samples(self) -> Iterator[ImuSample]:
@@ -169,9 +172,9 @@ class Simulation:
         for i, t in enumerate(self.imu.t_s):
             yield ImuSample(float(t), float(a[i, 0]), float(a[i, 1]), float(a[i, 2]), float(g[i, 0]), float(g[i, 1]), float(g[i, 2]))
 
-    def stream(self) -> Iterator[ImuSample | FrameSample]:
+    def stream(self, compress: bool = True) -> Iterator[ImuSample | FrameSample]:
         """IMU samples and frames merged in time order (an IMU sample first on equal times)."""
-        frames = self.frames()
+        frames = self.frames(compress)
         nxt = next(frames, None)
         for s in self.imu_samples():
             while nxt is not None and nxt.t_s < s.t_s:

@@ -73,3 +73,14 @@ def test_command_writes_a_recording_and_a_json_summary(tmp_path, capsys):
     assert "already exists" in capsys.readouterr().err
     assert main(["simulate", "demo-museum", "--from", "entrance", "--to", "nowhere", "--out", str(tmp_path / "x")]) == 2
     assert "nowhere" in capsys.readouterr().err
+
+
+def test_video_recording_is_accepted_by_the_reader(tmp_path):
+    sim = walk(straight_venue(), ["a", "b"], short_config(), seed=6)
+    summary = write_recording(sim, tmp_path / "vid", video=True)
+    rec = open_recording(tmp_path / "vid")
+    frames = list(rec.frames())
+    assert (tmp_path / "vid" / "frames.avi").is_file() and len(frames) == summary.n_frames
+    # the video's own compression stands in for the simulated JPEG: close to the uncompressed frame
+    raw = list(sim.frames(compress=False))[40].image.astype(int)
+    assert np.abs(frames[40].image.astype(int) - raw).mean() < 6.0
