@@ -45,7 +45,7 @@ class AuthorApp(App):
     def _recover(self, recovered, choice: str | None) -> None:
         if choice == "y":
             self.session.restore(recovered)
-            self.notify("restored the autosave; save with ctrl+s")
+            self.notify("restored the autosave; save with ctrl+s", markup=False)
         else:
             self.session.discard_autosave()
         if isinstance(self.screen, EditorScreen):

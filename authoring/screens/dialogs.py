@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
@@ -48,13 +49,13 @@ class FormScreen(ModalScreen[bool]):
 
     def compose(self) -> ComposeResult:
         with Vertical(id="form"):
-            yield Label(f"[b]{self.title_text}[/b]", id="form-title")
+            yield Label(Text(self.title_text, style="bold"), id="form-title")
             if self.note:
-                yield Static(self.note, id="form-note")
+                yield Static(Text(self.note), id="form-note")
             with VerticalScroll(id="form-fields", can_focus=False):
                 for f in self.fields:
                     with Horizontal(classes="field-row"):
-                        yield Label(f.label, classes="field-label")
+                        yield Label(Text(f.label), classes="field-label")
                         if f.kind == "select":
                             yield Select([(o, o) for o in f.options], value=f.value if f.value in f.options else f.options[0], allow_blank=False, compact=True, id=f"f-{f.name}")
                         elif f.kind == "bool":
@@ -62,7 +63,7 @@ class FormScreen(ModalScreen[bool]):
                         else:
                             yield Input(value=str(f.value), compact=True, id=f"f-{f.name}")
                     if f.help:
-                        yield Label(f"[dim]{f.help}[/dim]", classes="field-help")
+                        yield Label(Text(f.help), classes="field-help")
             yield Static("", id="form-error")
             with Horizontal(id="form-buttons"):
                 yield Button("OK (enter)", variant="primary", compact=True, id="ok")
@@ -79,7 +80,7 @@ class FormScreen(ModalScreen[bool]):
         try:
             self.on_submit(self.values())
         except AriannaError as exc:
-            self.query_one("#form-error", Static).update(f"[b red]{exc}[/]")
+            self.query_one("#form-error", Static).update(Text(str(exc), style="bold red"))
             return
         self.dismiss(True)
 

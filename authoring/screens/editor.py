@@ -8,6 +8,7 @@ except the selection.
 
 from __future__ import annotations
 
+from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
@@ -97,7 +98,7 @@ class EditorScreen(Screen):
         view = self.query_one(MapCanvas).view
         sel = f"{self.selection[0]} {self.selection[1]}" if self.selection else "nothing"
         dirty = "unsaved changes" if self.session.dirty else "saved"
-        self.query_one("#status", Static).update(f"cursor x={x:.2f} y={y:.2f} m | 1 cell = {2 * view.m_per_dot:.3g} m | selected: {sel} | {dirty}")
+        self.query_one("#status", Static).update(Text(f"cursor x={x:.2f} y={y:.2f} m | 1 cell = {2 * view.m_per_dot:.3g} m | selected: {sel} | {dirty}"))
 
     def _exists(self, kind: str, element_id: str) -> bool:
         try:
@@ -127,7 +128,7 @@ class EditorScreen(Screen):
 
     def on_validation_panel_problem_picked(self, message: ValidationPanel.ProblemPicked) -> None:
         if message.element_id is None:
-            self.notify(message.problem.message, title="venue-wide problem")
+            self.notify(message.problem.message, title="venue-wide problem", markup=False)
             return
         for kind in edits.KINDS:
             if self._exists(kind, message.element_id):
@@ -155,14 +156,14 @@ class EditorScreen(Screen):
     def _need(self, kind: str) -> str | None:
         if self.selection and self.selection[0] == kind:
             return self.selection[1]
-        self.notify(f"select a {kind} first (move the cursor onto it and press space)", severity="warning")
+        self.notify(f"select a {kind} first (move the cursor onto it and press space)", severity="warning", markup=False)
         return None
 
     def _run(self, label: str, edit, *args, **kwargs) -> object:
         try:
             return self.session.apply(label, edit, *args, **kwargs)
         except AriannaError as exc:
-            self.notify(str(exc), severity="error", title=label)
+            self.notify(str(exc), severity="error", title=label, markup=False)
             return None
         finally:
             self.redraw()
@@ -174,7 +175,7 @@ class EditorScreen(Screen):
     def action_add_bearing(self) -> None:
         node = self.selection[1] if self.selection and self.selection[0] == "node" else (self.session.venue.nodes[-1].id if self.session.venue.nodes else "")
         if not node:
-            self.notify("add a first node by coordinates (n), then measure from it", severity="warning")
+            self.notify("add a first node by coordinates (n), then measure from it", severity="warning", markup=False)
             return
         self.open_form(forms.bearing_form(node))
 
@@ -199,7 +200,7 @@ class EditorScreen(Screen):
         if self.selection:
             self.open_form(forms.edit_form(self.session.venue, *self.selection))
         else:
-            self.notify("nothing selected: space picks what is under the cursor", severity="warning")
+            self.notify("nothing selected: space picks what is under the cursor", severity="warning", markup=False)
 
     def action_messages(self) -> None:
         edge_id = self._need("edge")
@@ -215,16 +216,16 @@ class EditorScreen(Screen):
         if self.selection:
             kind, eid = self.selection
             self._run(f"delete {kind} {eid}", edits.delete, kind, eid)
-            self.notify(f"deleted {kind} {eid} (u undoes)")
+            self.notify(f"deleted {kind} {eid} (u undoes)", markup=False)
 
     def action_undo(self) -> None:
         label = self.session.undo()
-        self.notify(f"undid: {label}" if label else "nothing to undo")
+        self.notify(f"undid: {label}" if label else "nothing to undo", markup=False)
         self.redraw()
 
     def action_redo(self) -> None:
         label = self.session.redo()
-        self.notify(f"redid: {label}" if label else "nothing to redo")
+        self.notify(f"redid: {label}" if label else "nothing to redo", markup=False)
         self.redraw()
 
     def action_cycle(self, step: int) -> None:
@@ -244,9 +245,9 @@ class EditorScreen(Screen):
         try:
             paths = write_marker_sheets(self.session.venue, self.session.folder / "markers.pdf")
         except AriannaError as exc:
-            self.notify(str(exc), severity="error", title="marker sheets")
+            self.notify(str(exc), severity="error", title="marker sheets", markup=False)
             return
-        self.notify(f"wrote {paths[0]}: print at 100 %", title="marker sheets")
+        self.notify(f"wrote {paths[0]}: print at 100 %", title="marker sheets", markup=False)
 
     def action_route(self) -> None:
         from authoring.screens.route import RouteScreen
@@ -261,9 +262,9 @@ class EditorScreen(Screen):
             self._conflict(then_quit)
             return
         except AriannaError as exc:
-            self.notify(str(exc), severity="error", title="not saved")
+            self.notify(str(exc), severity="error", title="not saved", markup=False)
             return
-        self.notify(f"saved {path} (previous version in {path.name}.bak)")
+        self.notify(f"saved {path} (previous version in {path.name}.bak)", markup=False)
         self.redraw()
         if then_quit:
             self.app.exit()
@@ -274,12 +275,12 @@ class EditorScreen(Screen):
                 try:
                     self.session.reload()
                 except AriannaError as exc:
-                    self.notify(str(exc), severity="error", title="cannot reload")
+                    self.notify(str(exc), severity="error", title="cannot reload", markup=False)
                     return
-                self.notify("reloaded the file from disk; u brings your version back")
+                self.notify("reloaded the file from disk; u brings your version back", markup=False)
             elif choice == "k":
                 copy = self.session.keep_mine()
-                self.notify(f"saved yours; theirs is kept as {copy.name if copy else 'nothing (file was gone)'}")
+                self.notify(f"saved yours; theirs is kept as {copy.name if copy else 'nothing (file was gone)'}", markup=False)
                 if then_quit:
                     self.app.exit()
             self.redraw()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+from rich.text import Text
 from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
@@ -44,7 +45,7 @@ class RouteScreen(Screen):
         with Horizontal(id="main"):
             yield MapCanvas(self.venue, id="route-map")
             with Vertical(id="side"):
-                options = [(label, ref) for label, ref in self.choices]
+                options = [(Text(label), ref) for label, ref in self.choices]
                 yield Static("[b]from[/b]")
                 yield Select(options, value=self.start if options else Select.BLANK, id="from", allow_blank=not options)
                 yield Static("[b]to[/b]")
@@ -77,12 +78,12 @@ class RouteScreen(Screen):
         try:
             self.preview = preview_route(self.venue, self.start, self.goal)
         except AriannaError as exc:
-            summary.update(f"[b red]no route:[/] {exc}")
+            summary.update(Text.assemble(("no route: ", "bold red"), str(exc)))
             self.query_one(MapCanvas).show(self.venue, None, None)
             return
-        summary.update(f"[b]{self.start} -> {self.goal}[/b]: {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions")
+        summary.update(Text.assemble((f"{self.start} -> {self.goal}", "bold"), f": {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions"))
         for ins in self.preview.instructions:
-            listing.add_option(Option(f"{ins.at_m:6.1f} m  {ins.text}"))
+            listing.add_option(Option(Text(f"{ins.at_m:6.1f} m  {ins.text}")))
         self.query_one(MapCanvas).show(self.venue, None, list(self.preview.coords))
 
     def instruction_texts(self) -> list[str]:
@@ -94,7 +95,7 @@ class RouteScreen(Screen):
         texts = self.instruction_texts()
         index = listing.highlighted if listing.highlighted is not None else 0
         if not texts:
-            self.notify("no instruction to play", severity="warning")
+            self.notify("no instruction to play", severity="warning", markup=False)
             return
         self._speak(texts[min(index, len(texts) - 1)])
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import fields
 
+from rich.text import Text
 from textual.widgets import Static
 
 from authoring.errors import EditError
@@ -28,12 +29,12 @@ def _format(value: object) -> str:
     return str(value)
 
 
-def describe(venue: Venue, kind: str, element_id: str) -> str:
-    """Rich markup listing an element's fields (and, for a tape, its length and compass bearing)."""
+def describe(venue: Venue, kind: str, element_id: str) -> Text:
+    """The element's fields as plain text (user text is never read as markup), and for a tape its length and bearing."""
     from authoring.model.edits import element
 
     item = element(venue, kind, element_id)
-    lines = [f"[b]{kind} {element_id}[/b]"]
+    lines = []
     for f in fields(item):
         if f.name == "id":
             continue
@@ -51,7 +52,7 @@ def describe(venue: Venue, kind: str, element_id: str) -> str:
             left, right = venue.edge_colors(item)
             lines.append(f"length: {length:.2f} m, leaves {item.from_node} at compass {bearing:.0f} deg")
             lines.append(f"walking {item.from_node}->{item.to_node}: {left} on the left, {right} on the right")
-    return "\n".join(lines)
+    return Text.assemble((f"{kind} {element_id}", "bold"), "\n", "\n".join(lines))
 
 
 class Inspector(Static):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 
+from rich.text import Text
 from textual.message import Message
 from textual.widgets import OptionList
 from textual.widgets.option_list import Option
@@ -48,8 +49,8 @@ class ValidationPanel(OptionList):
         errors = sum(p.severity == "error" for p in problems)
         self.border_title = f"Problems: {errors} errors, {len(problems) - errors} warnings" if problems else "Problems: none, the venue is valid"
         for p in problems:
-            mark = "[b red]E[/]" if p.severity == "error" else "[b yellow]W[/]"
-            self.add_option(Option(f"{mark} [{p.element}] {p.message}"))
+            mark = ("E", "bold red") if p.severity == "error" else ("W", "bold yellow")
+            self.add_option(Option(Text.assemble(mark, f" [{p.element}] {p.message}")))
 
     def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
         event.stop()

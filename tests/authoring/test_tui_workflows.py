@@ -240,3 +240,19 @@ def test_click_split_messages_and_marker_sheets_from_the_editor(tmp_path):
         assert (folder / "markers.pdf").stat().st_size > 1000
 
     drive(folder, script)
+
+
+def test_names_with_brackets_are_shown_literally_not_as_markup(tmp_path):
+    from authoring.widgets.inspector import Inspector
+
+    async def script(app, pilot):
+        await keys(pilot, "p")
+        await fill(app, pilot, name="Room [/b] [A]", description="a [red]odd[/] name", x="5", y="0")
+        shown = str(app.screen.query_one(Inspector).render())
+        assert "Room [/b] [A]" in shown and "a [red]odd[/] name" in shown
+        await keys(pilot, "n")
+        await fill(app, pilot, x="[oops", y="0")
+        assert isinstance(app.screen, FormScreen)  # the error is shown in the form, the app lives
+        await keys(pilot, "escape")
+
+    drive(_saved_site(tmp_path / "site"), script)
