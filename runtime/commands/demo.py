@@ -152,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
         accs[name] = nav_accuracy(graph, truth, nav.track, nav.engine.turn_passes, arrival, nav.engine.goal)
     tracks = {"truth": [(s.x_m, s.y_m) for s in truth],
               "pdr": [(r.pose.x_m, r.pose.y_m) for r in pdr.track],
-              "fused": [(r.pose.x_m, r.pose.y_m) for r in fused.track]}
+              "fused": [(r.pose.x_m, r.pose.y_m) for r in fused.track],
+              "matched": [(r.match.x_m, r.match.y_m) for r in fused.track if r.match is not None]}
     png = plot_tracks(graph, tracks, out / "demo-tracks.png",
                       title=f"{venue.name}: {args.start} to {dest.name} (seed {args.seed})")
     atomic_write_text(out / "events.jsonl", "".join(json.dumps(d, ensure_ascii=False) + "\n" for d in lines))

@@ -67,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
     try:
-        for ev in nav.run(rec.stream()):
+        items = rec.imu() if args.pdr_only else rec.stream()  # PDR-only never looks at the frames
+        for ev in nav.run(items):
             wav = audio.say(ev) if audio is not None else None
             print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
     finally:

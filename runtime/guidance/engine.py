@@ -41,6 +41,7 @@ UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
 PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
 MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
 JUNCTION_SEEN_M = 4.0  # [m] a junction seen ahead is the next turn's if the tracker puts it this close
+AT_POI_M = 0.5  # [m] a POI this close to the matched point is where the walker is ("You are at ...")
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 
@@ -102,6 +103,7 @@ class GuidanceEngine:
         self.tracker: RouteTracker | None = None
         self.prompter: TurnPrompter | None = None
         self._prompt_t: dict[tuple[int, str], tuple[float, str]] = {}
+        self._passed: set[int] = set()
         self._pois_done: set[str] = set()
         self._poi_queue: list[Poi] = []
         self._last_spoken: GuidanceEvent | None = None
@@ -204,6 +206,7 @@ class GuidanceEngine:
         self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
         self.prompter = TurnPrompter(self.venue, route, self.config)
         self._prompt_t = {}
+        self._passed: set[int] = set()
         self._progress_along_m = 0.0
         self._pieces_told = 0 if self._starts_at_node(route) else 1
         self._wrong_m, self._wrong_told = 0.0, False
@@ -231,7 +234,8 @@ class GuidanceEngine:
     def _record_passes(self, t_s: float, prev_along_m: float) -> None:
         along = self.tracker.along_m
         for i, pt in enumerate(self.prompter.turns):
-            if prev_along_m < pt.turn.at_m <= along:
+            if prev_along_m < pt.turn.at_m <= along and i not in self._passed:
+                self._passed.add(i)
                 far_t, _ = self._prompt_t.get((i, FAR), (math.nan, ""))
                 near_t, near_text = self._prompt_t.get((i, NEAR), (math.nan, ""))
                 self.turn_passes.append(TurnPass(pt.turn.node_id, pt.turn.at_m, t_s, pt.turn.angle_rad,
@@ -327,6 +331,10 @@ class GuidanceEngine:
         if self._last_poi is not None and pose.t_s - self._last_poi.t_s < self.config.poi_min_interval_s - EPS_S:
             return
         p = self._poi_queue.pop(0)
+        if math.hypot(p.x_m - match.x_m, p.y_m - match.y_m) <= AT_POI_M:
+            self._last_poi = self._emit(out, "poi", phrases.at_poi_text(p.name, p.description), pose, match,
+                                        poi_id=p.id, side="here")
+            return
         bearing = pose.heading_rad  # the side as the walker faces, even when walking the wrong way
         side = phrases.lateral_side(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m))
         if side is None:

@@ -28,6 +28,7 @@ __all__ = [
     "off_tape_text",
     "arrival_text",
     "poi_text",
+    "at_poi_text",
     "progress_text",
     "start_text",
     "reroute_text",
@@ -122,6 +123,12 @@ def poi_text(name: str, side: str, description: str = "") -> str:
     """'You are passing <name>, on your left. <description>'"""
     where = "straight ahead" if side == "ahead" else ("behind you" if side == "behind" else f"on your {side}")
     text = f"You are passing {name}, {where}."
+    return f"{text} {_sentence(description)}" if description.strip() else text
+
+
+def at_poi_text(name: str, description: str = "") -> str:
+    """'You are at <name>. <description>'"""
+    text = f"You are at {name}."
     return f"{text} {_sentence(description)}" if description.strip() else text
 
 

@@ -61,8 +61,13 @@ class RouteTracker:
         return best
 
     def distance_from_route_m(self, x_m: float, y_m: float) -> float:
-        """Straight distance from a point to the route polyline [m]."""
-        return float(self.polyline.distance(Point(x_m, y_m)))
+        """Straight distance from a point to the route [m]: its polyline, or the whole first edge
+        (behind the start counts as on the route, see the module docstring)."""
+        p = Point(x_m, y_m)
+        d = float(self.polyline.distance(p))
+        if self.route.pieces:
+            d = min(d, float(self.graph.line(self.route.pieces[0].edge_id).distance(p)))
+        return d
 
     def update(self, match: MapMatch) -> str:
         """Advance with a new match; ON_ROUTE, NEAR_ROUTE (along kept) or OFF_ROUTE."""

@@ -2,7 +2,8 @@
 
 Drawn with matplotlib's Agg backend (no display needed) into memory and written atomically.
 Tapes are grey lines, nodes dots, POIs labelled diamonds, markers squares; each track is a
-polyline of (x_m, y_m) in the venue frame, with equal axis scales.
+polyline of (x_m, y_m) in the venue frame, with equal axis scales, the view fitted to the tracks
+with a ``MARGIN_M`` border (the whole venue when there are no tracks).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ TRACK_STYLES: dict[str, dict[str, object]] = {
     "fused": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.3},
     "matched": {"color": "tab:green", "linestyle": ":", "linewidth": 1.3},
 }
+MARGIN_M = 4.0  # [m] map shown around the tracks
 LABELS = {"truth": "ground truth", "pdr": "PDR only", "fused": "fused (camera + IMU)", "matched": "map-matched"}
 
 
@@ -58,7 +60,16 @@ def plot_tracks(graph: VenueGraph, tracks: Mapping[str, Sequence[tuple[float, fl
         xs, ys = zip(*pts)
         ax.plot(xs, ys, label=LABELS.get(name, name), zorder=4, **TRACK_STYLES.get(name, {}))
         ax.scatter([xs[0]], [ys[0]], marker="o", s=20, color=TRACK_STYLES.get(name, {}).get("color", "k"), zorder=5)
-    ax.set_aspect("equal", adjustable="datalim")
+    pts = [p for track in tracks.values() for p in track]
+    if pts:
+        xs, ys = zip(*pts)
+        half_m = max(max(xs) - min(xs), max(ys) - min(ys)) / 2.0 + MARGIN_M
+        cx, cy = (max(xs) + min(xs)) / 2.0, (max(ys) + min(ys)) / 2.0
+        ax.set_xlim(cx - half_m, cx + half_m)
+        ax.set_ylim(cy - half_m, cy + half_m)
+        ax.set_aspect("equal", adjustable="box")
+    else:
+        ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, linewidth=0.3, alpha=0.5)

@@ -1,0 +1,108 @@
+"""``arianna navigate`` and the pieces of ``arianna demo`` through the real CLI entry point.
+
+The recording is a short simulated walk written to disk once; the CLI runs use ``--pdr-only`` (the
+IMU only, fast); the fused navigator is exercised in test_navigator.py.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+
+import pytest
+
+from runtime.cli import main
+from runtime.commands import demo
+from runtime.guidance import speech
+from runtime.sim import SimConfig, simulate
+from runtime.sim.output import write_recording
+
+
+@pytest.fixture(scope="module")
+def recording(museum, tmp_path_factory):
+    sim = simulate(museum.venue, ["entrance", "shop"], SimConfig(stand_still_s=3.0, frame_rate_hz=5.0), 2, graph=museum)
+    out = tmp_path_factory.mktemp("nav") / "rec"
+    write_recording(sim, out)
+    return out
+
+
+def _json_lines(text):
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def test_navigate_json_events_and_summary(recording, capsys):
+    code = main(["navigate", "demo-museum", "--recording", str(recording), "--to", "Museum shop", "--pdr-only", "--json"])
+    lines = _json_lines(capsys.readouterr().out)
+    events, summary = lines[:-1], lines[-1]
+    assert summary["summary"] and summary["arrived"] and summary["mode"] == "pdr"
+    assert code == (0 if summary["accuracy"]["all_turns_in_time"] else 1)
+    assert events[0]["kind"] == "start" and events[-1]["kind"] == "arrival"
+    for ev in events:
+        assert set(ev) >= {"t_s", "kind", "text", "haptic", "residual_m", "edge", "offset_m", "pose"}
+    acc = summary["accuracy"]
+    assert set(acc) >= {"along_rms_m", "cross_rms_m", "end_m", "end_pct", "turns", "all_turns_in_time"}
+    assert 17.0 < acc["distance_m"] < 19.0
+
+
+def test_navigate_text_output(recording, capsys):
+    main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only"])
+    out = capsys.readouterr().out
+    assert "[start" in out and "Route to Museum shop" in out
+    assert "arrived at Museum shop" in out and "end error" in out
+
+
+@pytest.mark.skipif(not speech.available(), reason="espeak-ng not installed")
+def test_navigate_writes_one_wav_per_spoken_event(recording, tmp_path, capsys):
+    main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only", "--json",
+          "--audio-dir", str(tmp_path / "wav")])
+    lines = _json_lines(capsys.readouterr().out)
+    spoken = [ev for ev in lines[:-1] if ev["text"]]
+    assert len(list((tmp_path / "wav").glob("*.wav"))) == len(spoken) == lines[-1]["audio_files"]
+    assert all(ev["audio"].endswith(".wav") for ev in spoken)
+
+
+def test_navigate_without_espeak_says_speech_is_off(recording, capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr(speech, "ESPEAK", "espeak-ng-not-here")
+    code = main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only",
+                 "--audio-dir", str(tmp_path / "wav")])
+    captured = capsys.readouterr()
+    assert captured.err.count("speech is off") == 1 and "[arrival" in captured.out
+    assert code in (0, 1) and not (tmp_path / "wav").exists()
+
+
+def test_navigate_bad_destination_is_exit_2(recording, capsys):
+    assert main(["navigate", "demo-museum", "--recording", str(recording), "--to", "moon", "--pdr-only"]) == 2
+    err = capsys.readouterr().err
+    assert "no point of interest 'moon'" in err and "cafe (Cafe)" in err
+
+
+def test_navigate_without_truth_uses_the_route_start(recording, tmp_path, capsys):
+    bare = tmp_path / "bare"
+    shutil.copytree(recording, bare)
+    (bare / "truth.csv").unlink()
+    code = main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only", "--json"])
+    summary = _json_lines(capsys.readouterr().out)[-1]
+    assert code == 0 and "accuracy" not in summary and summary["arrived"]
+
+
+def test_navigate_missing_recording_is_exit_2(tmp_path, capsys):
+    assert main(["navigate", "demo-museum", "--recording", str(tmp_path / "none"), "--to", "shop"]) == 2
+    assert "arianna: error" in capsys.readouterr().err
+
+
+def test_demo_unknown_venue_says_what_to_do(capsys):
+    assert main(["demo", "--venue", "no-such-venue"]) == 2
+    assert "--venue PATH" in capsys.readouterr().err
+
+
+def test_demo_progress_bar_plain_text():
+    buf = io.StringIO()
+    bar = demo._Bar(40.0, stream=buf)
+    for t in range(0, 41):
+        bar.draw(float(t), 40.0 - t)
+    bar.draw(40.0, 0.0, force=True)
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("[------------------------------]   0%")
+    assert lines[-1].startswith("[##############################] 100%") and "0.0 m to go" in lines[-1]
+    assert 5 <= len(lines) <= 7  # a line per quarter on a pipe, not one per redraw
