@@ -91,7 +91,9 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
         if not isinstance(f, dict) or f.get("type") != "Feature" or not isinstance(f.get("geometry"), dict):
             problems.append(f"{where}: not a Feature with a geometry")
             continue
-        props = f.get("properties") if isinstance(f.get("properties"), dict) else {}
+        props = dict(f.get("properties")) if isinstance(f.get("properties"), dict) else {}
+        if "id" not in props and isinstance(f.get("id"), (str, int)):
+            props["id"] = str(f["id"])  # the Feature's own id member (RFC 7946 3.2)
         where += f" ({props['id']})" if "id" in props else ""
         geom = f["geometry"]
         gtype, coords = geom.get("type"), geom.get("coordinates")

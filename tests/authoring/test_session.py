@@ -91,3 +91,12 @@ def test_validation_problems_come_from_the_runtime(tmp_path):
     assert any(p.severity == "error" for p in s.problems())
     _build(s)
     assert not [p for p in s.problems() if p.severity == "error"]
+
+
+def test_an_unparsable_venue_is_refused_with_its_problems(tmp_path):
+    from runtime.errors import VenueError
+
+    (tmp_path / "venue.yaml").write_text("id: [unclosed\n")
+    with pytest.raises(VenueError, match="cannot open") as info:
+        open_session(tmp_path)
+    assert info.value.problems and info.value.problems[0].line is not None
