@@ -272,7 +272,7 @@ def update(venue: Venue, kind: str, element_id: str, **changes: Any) -> Venue:
         raise EditError(f"cannot set {', '.join(sorted(unknown | ({'id'} & set(changes))))} of a {kind}")
     if kind == "edge" and "colors" in changes:
         changes["colors"] = _colors(changes["colors"])
-    for key in ("x_m", "y_m", "size_m", "radius_m", "orientation_deg"):
+    for key in ("x_m", "y_m", "size_m", "radius_m", "orientation_deg", "offset_m"):
         if key in changes:
             changes[key] = _finite(key, changes[key])
     new = replace(item, **changes)

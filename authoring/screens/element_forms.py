@@ -159,8 +159,9 @@ def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
             Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("orientation_deg", "orientation [deg]", f"{item.orientation_deg:g}", help="CCW from +x"),
             Field("size_m", "size [m]", f"{item.size_m:g}"), Field("marker_id", "marker id", str(item.marker_id)), Field("payload", "QR payload", item.payload), Field("text", "spoken text", item.text),
         ]
+    where = [Field("offset_m", f"offset along tape {item.edge} [m]", f"{item.offset_m:g}", help="from its from-node")] if item.edge and item.offset_m is not None else []
     return [
-        Field("name", "name", item.name), Field("description", "spoken description", item.description), Field("side", "side", item.side, "select", POI_SIDES),
+        Field("name", "name", item.name), Field("description", "spoken description", item.description), *where, Field("side", "side", item.side, "select", POI_SIDES),
         Field("radius_m", "announce radius [m]", f"{item.radius_m:g}"), Field("category", "category", item.category), Field("destination", "destination", item.destination, "bool"),
         Field("audio", "recorded description", item.audio, help="a file in the venue folder, e.g. audio/cafe.wav"),
     ]
@@ -168,7 +169,7 @@ def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
 
 def _edit_changes(venue: Venue, kind: str, v: dict[str, Any]) -> dict[str, Any]:
     changes = dict(v)
-    for key in ("x_m", "y_m", "orientation_deg", "size_m", "radius_m"):
+    for key in ("x_m", "y_m", "orientation_deg", "size_m", "radius_m", "offset_m"):
         if key in changes:
             changes[key] = _num(v, key, key)
     if "marker_id" in changes:

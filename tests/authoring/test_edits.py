@@ -116,3 +116,9 @@ def test_bad_values_are_refused_with_the_field_named():
 def test_swap_colors_overrides_the_venue_default():
     v = edits.swap_colors(_square(), "e1")
     assert v.edge_colors(v.edge("e1")) == ("yellow", "blue")
+
+
+def test_a_poi_moves_along_its_tape_by_offset():
+    v, poi = edits.add_poi(_square(), "Desk", 3, 1)
+    v = edits.update(v, "poi", poi, offset_m=7.5)
+    assert (v.poi(poi).x_m, v.poi(poi).y_m) == pytest.approx((7.5, 0))
