@@ -9,7 +9,8 @@ working-size image into one :class:`TapeDetector` per scheme and one :class:`Flo
   with errors beyond ``GROSS_ERROR_DEG`` counted apart (a wrong colour order is a 180 degree
   error) and left out of mean and deviation;
 * lateral offset RMS error on the same frames;
-* false detections: tape reported where none is in view;
+* false detections: tape reported with at least ``MIN_SCORED_CONFIDENCE`` where none is in view
+  (a low-confidence stub of a tape end just outside the truth's view is not counted);
 * observations below ``MIN_SCORED_CONFIDENCE`` on straight tape are counted (``low_confidence``)
   and left out of the error statistics: they are what the tracker should not use either.
 
@@ -137,7 +138,7 @@ class _Tally:
         self.frames += 1
         self.in_view += truth.in_view
         self.detected += truth.in_view and obs.visible
-        self.false += (not truth.in_view) and obs.visible
+        self.false += (not truth.in_view) and obs.visible and obs.confidence >= MIN_SCORED_CONFIDENCE
         if truth.straight and obs.visible and obs.confidence < MIN_SCORED_CONFIDENCE:
             self.low_confidence += 1
         elif truth.straight and obs.visible:

@@ -10,7 +10,8 @@ roll and height, a sample ``q`` is in the floor frame at
 
 and it is *seen* when ``floor_to_pixel(pitch, roll, height)`` puts it inside the image (with a
 margin). The tape is *in view* when at least ``MIN_VIEW_LENGTH_M`` of centreline is seen; it is
-*straight* when every seen sample lies within ``STRAIGHT_TOL_M`` of one line with one direction.
+*straight* when every sample seen or just past the border (``STRAIGHT_MARGIN_PX``: a band's
+width still shows there) lies within ``STRAIGHT_TOL_M`` of one line with one direction.
 Then the true angle is ``wrap(beta - psi)`` and the true offset ``(q - p) . n_r(beta)`` with
 ``n_r(beta) = (sin beta, -cos beta)``, turned into the device sense like the observations
 (:func:`runtime.vision.geometry.device_offset`).
@@ -42,6 +43,7 @@ SPACING_M = 0.01  # [m] centreline sampling step
 MIN_VIEW_LENGTH_M = 0.3  # [m] seen centreline needed to call the tape "in view"
 STRAIGHT_TOL_M = 0.01  # [m] seen samples this close to one line make a straight view
 VIEW_MARGIN_PX = 2.0  # [px] samples this close to the image border do not count as seen
+STRAIGHT_MARGIN_PX = 4.0  # [px] ... but samples this far past it still make the view "not straight"
 SEARCH_RADIUS_M = 4.0  # [m] only samples this close to the phone are projected
 
 
@@ -117,17 +119,21 @@ class TapeTruth:
         p = camera.floor_to_pixel(ft.pitch_rad, ft.roll_rad, ft.height_m) @ np.vstack([right, fwd, np.ones(len(rel))])
         with np.errstate(divide="ignore", invalid="ignore"):
             u, v = p[0] / p[2], p[1] / p[2]
-        m = VIEW_MARGIN_PX
-        seen = (p[2] > 1e-9) & (u >= m) & (u <= camera.width - 1 - m) & (v >= m) & (v <= camera.height - 1 - m)
+        def inside(m: float) -> np.ndarray:
+            return (p[2] > 1e-9) & (u >= m) & (u <= camera.width - 1 - m) & (v >= m) & (v <= camera.height - 1 - m)
+
+        seen = inside(VIEW_MARGIN_PX)
         seen_m = float(seen.sum()) * SPACING_M
         if seen_m < MIN_VIEW_LENGTH_M:
             return TrueTape(False, False, math.nan, math.nan, seen_m)
         rel_seen, b_seen = rel[seen], bearings[seen]
         k = int(np.argmin(np.einsum("ij,ij->i", rel_seen, rel_seen)))
+        touching = inside(-STRAIGHT_MARGIN_PX)  # tape just past the border still shows its band
+        rel_all, b_all = rel[touching], bearings[touching]
         beta = float(b_seen[k])
         n_r = np.array([math.sin(beta), -math.cos(beta)])
-        dist = np.abs((rel_seen - rel_seen[k]) @ n_r)
-        same_dir = np.abs(np.angle(np.exp(1j * (b_seen - beta)))) < math.radians(1.0)
+        dist = np.abs((rel_all - rel_seen[k]) @ n_r)
+        same_dir = np.abs(np.angle(np.exp(1j * (b_all - beta)))) < math.radians(1.0)
         if not (np.all(dist <= STRAIGHT_TOL_M) and np.all(same_dir)):
             return TrueTape(True, False, math.nan, math.nan, seen_m)
         angle = math.remainder(beta - ft.heading_rad, 2.0 * math.pi)
