@@ -146,6 +146,23 @@ def _schedule(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.
     return items, t
 
 
+def _leg(t_leg: np.ndarray, t0: float, dur: float, payload, path: WalkPath, cfg: SimConfig,
+         rng: np.random.Generator, beta: float) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, ...]]:
+    """Grid values (along, phase, ratio, vert, bob) of one leg at ``t_leg`` and its true steps."""
+    sa, periods, lengths = payload
+    knots = np.concatenate([[t0], t_leg, [t0 + dur]])
+    tau, ph, rt, s = _leg_on_grid(knots, t0, periods, lengths, cfg)
+    walked = path.lookup(sa + np.interp(tau, knots, s), path.walked_m)
+    true_L = np.diff(walked)
+    A = (np.maximum(true_L, 0.0) / beta) ** 4
+    A *= np.maximum(1.0 + cfg.weinberg_error * rng.standard_normal(len(A)), 0.2)
+    k = np.minimum(ph[1:-1].astype(int), len(A) - 1)
+    vert = 0.5 * A[k] * np.sin(2.0 * math.pi * ph[1:-1])
+    grid = {"along": sa + s[1:-1], "phase": ph[1:-1], "ratio": rt[1:-1], "vert": vert,
+            "bob": -vert / (2.0 * math.pi / periods[k]) ** 2}
+    return grid, (tau[:-1], periods, true_L, A)
+
+
 def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.Generator,
                   beta_m: float | None = None) -> Timeline:
     """Sample the walk along ``path`` with ``rests`` on the IMU grid (``1 / cfg.imu_rate_hz``).
@@ -156,38 +173,24 @@ def walk_timeline(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.ran
     items, t_end = _schedule(path, rests, cfg, rng)
     dt = 1.0 / cfg.imu_rate_hz
     t = np.arange(int(math.floor(t_end / dt)) + 1) * dt
-    along, phase = np.zeros_like(t), np.zeros_like(t)
-    ratio, vert, bob = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
-    step_t, step_T, step_L, step_A = [], [], [], []
+    grid = {k: np.zeros_like(t) for k in ("along", "phase", "ratio", "vert", "bob")}
+    steps: list[tuple[np.ndarray, ...]] = []
     phase_base, rest_t = 0.0, []
     for kind, t0, dur, payload in items:
-        inside = (t >= t0) & (t < t0 + dur) if kind == "leg" else (t >= t0)
         if kind == "rest":
+            inside = t >= t0
             rest_t.append(t0)
-            along[inside] = payload.at_m
-            phase[inside] = phase_base
+            grid["along"][inside] = payload.at_m
+            grid["phase"][inside] = phase_base
             continue
-        sa, periods, lengths = payload
-        ti = t[inside]
-        tau, ph, rt, s = _leg_on_grid(np.concatenate([[t0], ti, [t0 + dur]]), t0, periods, lengths, cfg)
-        along[inside] = sa + s[1:-1]
-        ratio[inside] = rt[1:-1]
-        phase[inside] = phase_base + ph[1:-1]
-        walked = path.lookup(sa + np.interp(tau, np.concatenate([[t0], ti, [t0 + dur]]), s), path.walked_m)
-        true_L = np.diff(walked)
-        A = (np.maximum(true_L, 0.0) / beta) ** 4
-        A *= np.maximum(1.0 + cfg.weinberg_error * rng.standard_normal(len(A)), 0.2)
-        k = np.minimum(ph[1:-1].astype(int), len(A) - 1)
-        vert[inside] = 0.5 * A[k] * np.sin(2.0 * math.pi * ph[1:-1])
-        bob[inside] = -vert[inside] / (2.0 * math.pi / periods[k]) ** 2
-        step_t.extend(tau[:-1])
-        step_T.extend(periods)
-        step_L.extend(true_L)
-        step_A.extend(A)
-        phase_base += len(periods)
+        inside = (t >= t0) & (t < t0 + dur)
+        values, leg_steps = _leg(t[inside], t0, dur, payload, path, cfg, rng, beta)
+        values["phase"] = values["phase"] + phase_base
+        for name, v in values.items():
+            grid[name][inside] = v
+        steps.append(leg_steps)
+        phase_base += len(leg_steps[1])
+    per_step = [np.concatenate([s[j] for s in steps]) if steps else np.zeros(0) for j in range(4)]
     rests_sorted = tuple(p for kind, _, _, p in items if kind == "rest")
-    return Timeline(
-        dt, t, along, phase, ratio, vert, bob,
-        np.asarray(step_t), np.asarray(step_T), np.asarray(step_L), np.asarray(step_A),
-        rests_sorted, tuple(rest_t), beta,
-    )
+    return Timeline(dt, t, grid["along"], grid["phase"], grid["ratio"], grid["vert"], grid["bob"],
+                    *per_step, rests_sorted, tuple(rest_t), beta)
