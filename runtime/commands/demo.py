@@ -88,11 +88,11 @@ class _Bar:
             self.stream.write("\r" + " " * (BAR_WIDTH + 45) + "\r")
 
 
-def _navigators(venue, graph, destination: str, camera, start):
+def _navigators(venue, graph, destination: str, camera, start, guidance):
     from runtime.nav.navigator import Navigator
 
-    fused = Navigator.create(venue, graph, destination, camera, mode="fused", start=start)
-    pdr = Navigator.create(venue, graph, destination, camera, mode="pdr", start=start)
+    fused = Navigator.create(venue, graph, destination, camera, mode="fused", start=start, guidance=guidance)
+    pdr = Navigator.create(venue, graph, destination, camera, mode="pdr", start=start, guidance=guidance)
     return fused, pdr
 
 
@@ -131,13 +131,16 @@ def run(args: argparse.Namespace) -> int:
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import load_venue
 
-    venue = load_venue(_venue_path(args.venue))
+    from runtime.guidance.config import venue_guidance_config
+
+    venue_yaml = _venue_path(args.venue)
+    venue = load_venue(venue_yaml)
     graph = VenueGraph(venue)
     dest = find_poi(venue, args.destination)
     start = start_from_place(graph, args.start, dest.id)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="arianna-demo-"))
     sim = simulate(venue, [args.start, dest.id], SCENARIOS["demo"].config, args.seed, graph=graph, scenario="demo")
-    fused, pdr = _navigators(venue, graph, dest.id, sim.camera, start)
+    fused, pdr = _navigators(venue, graph, dest.id, sim.camera, start, venue_guidance_config(venue_yaml))
     audio = AudioOut(out / "audio") if args.audio else None
     if not args.json:
         print(f"ARIANNA demo: {venue.name}, {args.start} -> {dest.name}, simulated walk of "

@@ -10,6 +10,7 @@ The start pose is known, as in the paper: ``--start PLACE`` (node, POI or landma
 the route from there), else the recording's first truth sample, else the first place of the
 recording's route. ``--audio-dir DIR`` writes one WAV per spoken event (earcon + espeak-ng),
 ``--speak`` plays them; without espeak-ng the events are text and one note says speech is off.
+Guidance timing follows the venue's optional ``guidance.yaml`` (see runtime.guidance.config).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import json
 import sys
 
 from runtime.errors import UsageError
+from runtime.guidance.config import venue_guidance_config
 from runtime.nav.accuracy import nav_accuracy
 from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
 from runtime.nav.session import StartPose, start_from_place, start_from_truth
@@ -57,12 +59,14 @@ def run(args: argparse.Namespace) -> int:
     from runtime.nav.navigator import Navigator
     from runtime.recording import open_recording
 
-    venue = load_venue(find_venue(args.venue))
+    venue_yaml = find_venue(args.venue)
+    venue = load_venue(venue_yaml)
     graph = VenueGraph(venue)
     rec = open_recording(args.recording)
     start = _start(args, graph, rec)
     nav = Navigator.create(venue, graph, args.destination, rec.meta.camera,
-                           mode="pdr" if args.pdr_only else "fused", start=start)
+                           mode="pdr" if args.pdr_only else "fused", start=start,
+                           guidance=venue_guidance_config(venue_yaml))
     audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)

@@ -6,8 +6,10 @@ within 4 m, at most one callout every 4 s; arrival within 2 m; off the tape afte
 wrong way after 5 m against the route by more than 120 degrees; no turn instruction when the
 position sigma exceeds 1.5 m (the user is sent to the next marker instead).
 
-A venue may override any field: :meth:`GuidanceConfig.with_overrides` takes a mapping (e.g. a
-``guidance:`` block of ``venue.yaml``) and rejects unknown keys with the list of known ones.
+A venue may override any field: :meth:`GuidanceConfig.with_overrides` takes a mapping and rejects
+unknown keys with the list of known ones; :func:`venue_guidance_config` reads the optional
+``guidance.yaml`` beside a venue's ``venue.yaml`` (a flat mapping of field: number), until the venue
+model carries such a block itself.
 
 Example::
 
@@ -18,12 +20,18 @@ Example::
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import yaml
 
 from runtime.errors import UsageError
 
-__all__ = ["GuidanceConfig"]
+__all__ = ["GuidanceConfig", "venue_guidance_config", "GUIDANCE_FILE"]
+
+GUIDANCE_FILE = "guidance.yaml"
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,3 +83,24 @@ class GuidanceConfig:
                 raise UsageError(f"guidance setting {key!r} must be a non-negative number, not {value!r}", where=where)
             changes[key] = float(value)
         return replace(self, **changes)
+
+
+def venue_guidance_config(venue_yaml: str | os.PathLike) -> GuidanceConfig:
+    """The defaults with the overrides of ``guidance.yaml`` beside ``venue_yaml``, if there is one.
+
+    Raises:
+        UsageError: the file is not YAML, not a mapping, or has unknown keys or bad values.
+    """
+    path = Path(venue_yaml).with_name(GUIDANCE_FILE)
+    if not path.is_file():
+        return GuidanceConfig()
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise UsageError(f"cannot read the guidance settings: {exc}", where=str(path)) from None
+    if data is None:
+        return GuidanceConfig()
+    if not isinstance(data, Mapping):
+        raise UsageError("guidance settings must be a mapping of setting: number", where=str(path),
+                         hint="e.g. 'turn_far_m: 8'")
+    return GuidanceConfig().with_overrides(data, where=str(path))

@@ -161,3 +161,20 @@ def test_junction_in_view_brings_the_turn_prompt_forward(hall):
     with the junction in view it comes when the junction appears 1.5 m ahead."""
     assert _lagging_walk(hall, junction_seen=False) == pytest.approx(10.5, abs=0.15)
     assert _lagging_walk(hall, junction_seen=True) == pytest.approx(8.5, abs=0.15)
+
+
+def test_guidance_yaml_beside_the_venue(tmp_path):
+    from runtime.guidance.config import venue_guidance_config
+
+    venue_yaml = tmp_path / "venue.yaml"
+    assert venue_guidance_config(venue_yaml) == GuidanceConfig()
+    (tmp_path / "guidance.yaml").write_text("turn_far_m: 8\npoi_min_interval_s: 6\n")
+    cfg = venue_guidance_config(venue_yaml)
+    assert (cfg.turn_far_m, cfg.poi_min_interval_s, cfg.arrive_m) == (8.0, 6.0, 2.0)
+    (tmp_path / "guidance.yaml").write_text("turn_far: 8\n")
+    with pytest.raises(UsageError) as err:
+        venue_guidance_config(venue_yaml)
+    assert "guidance.yaml" in str(err.value) and "turn_far_m" in str(err.value)
+    (tmp_path / "guidance.yaml").write_text("[1, 2]\n")
+    with pytest.raises(UsageError, match="mapping"):
+        venue_guidance_config(venue_yaml)
