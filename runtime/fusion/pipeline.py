@@ -47,7 +47,8 @@ class PipelineStats(TrackerStats):
 
     Attributes:
         frames: frames given to the vision stage; tape_seen: frames with the tape visible;
-        tape_unmatched: frames whose tape had no tape reference; fixes: marker fixes seen;
+        tape_unmatched: tape sightings the tracker wanted but no tape reference was found for;
+        fixes: marker fixes seen;
         junctions: junction observations; junctions_identified: those tied to a node.
     """
 
@@ -171,6 +172,7 @@ class TrackingPipeline:
         tape = getattr(vis, "tape", None)
         if tape is not None and tape.visible:
             self._counts["tape_seen"] += 1
+        if tape is not None and tr.wants_tape(tape):
             pose = tr.pose()
             ref = self.tape_reference(pose, vis)
             if ref is None:

@@ -253,6 +253,15 @@ class Tracker:
 
     # ------------------------------------------------------------------ vision
 
+    def wants_tape(self, obs: TapeObservation) -> bool:
+        """Whether :meth:`on_tape` would use this observation (mode, visibility, rate, confidence).
+
+        Lets the caller skip the tape association for frames the tracker would ignore anyway.
+        """
+        cfg = self.config
+        return (self.mode != "pdr" and obs.visible and math.isfinite(obs.angle_rad)
+                and obs.t_s - self._last_tape_t >= cfg.tape_update_period_s and obs.confidence >= cfg.min_tape_confidence)
+
     def on_tape(self, obs: TapeObservation, tape: TapePosition | None, flipped: bool | None = None) -> Pose | None:
         """A tape observation with the tape reference it belongs to; returns the pose if updated.
 
@@ -261,10 +270,7 @@ class Tracker:
             tape: the tape position the user is matched to (None: no association, ignored).
             flipped: override of the color-order test (None: read it from the venue).
         """
-        cfg = self.config
-        if self.mode == "pdr" or tape is None or not obs.visible or not math.isfinite(obs.angle_rad):
-            return None
-        if obs.t_s - self._last_tape_t < cfg.tape_update_period_s or obs.confidence < cfg.min_tape_confidence:
+        if tape is None or not self.wants_tape(obs):
             return None
         self._last_tape_t = obs.t_s
         self._advance_heading(obs.t_s)
