@@ -79,6 +79,7 @@ class Simulation:
         self.frame_t_s, self.frame_dropped = frame_t_s, frame_dropped
         self.scenario = scenario
         self.graph = graph or VenueGraph(venue)
+        self.markers = [marker_print(lm) for lm in venue.landmarks]  # bad dictionaries fail here, not mid-write
         self.camera = config.camera_model
 
     # ------------------------------------------------------------------ summary values
@@ -141,8 +142,7 @@ class Simulation:
         cfg = self.config
         res = float(np.clip(cfg.phone_height_m / (self.camera.fx * cfg.supersample), 0.002, 0.008))
         canvas = TileCanvas(self.venue, cfg, self.seed, res)
-        markers = [marker_print(lm) for lm in self.venue.landmarks]
-        return FrameRenderer(canvas, markers, self.camera, cfg, self.seed, self.duration_s)
+        return FrameRenderer(canvas, self.markers, self.camera, cfg, self.seed, self.duration_s)
 
     def frame_poses(self) -> list[FramePose]:
         """The true phone pose at every nominal frame time (dropped ones included)."""

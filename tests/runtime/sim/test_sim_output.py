@@ -84,3 +84,15 @@ def test_video_recording_is_accepted_by_the_reader(tmp_path):
     # the video's own compression stands in for the simulated JPEG: close to the uncompressed frame
     raw = list(sim.frames(compress=False))[40].image.astype(int)
     assert np.abs(frames[40].image.astype(int) - raw).mean() < 6.0
+
+
+def test_a_bad_marker_fails_before_anything_is_written(tmp_path):
+    from dataclasses import replace
+
+    from runtime.venue.model import Landmark
+
+    v = straight_venue()
+    bad = replace(v, landmarks=(Landmark("m9", "aruco", 0.2, 3.0, 90.0, 0.15, "DICT_9X9_7", 1),))
+    with pytest.raises(UsageError, match="m9.*DICT_9X9_7"):
+        walk(bad, ["a", "b"], short_config())
+    assert not any(tmp_path.iterdir())
