@@ -93,6 +93,7 @@ class StepDetector:
         self.amp_mps2 = cfg.prior_amp_mps2
         self.period_s = cfg.prior_period_s
         self.n_steps = 0
+        self._thr: tuple[float, float, float, float] | None = None
         self._s1 = self._s2 = self._fast = 0.0
         self._last_step_t = -math.inf
         self.reset_phase()
@@ -111,6 +112,12 @@ class StepDetector:
         return self._s2
 
     def _thresholds(self) -> tuple[float, float, float, float]:
+        """(amp_thr, peak_thr, hyst, min_interval), recomputed only when a step was learnt."""
+        if self._thr is None:
+            self._thr = self._compute_thresholds()
+        return self._thr
+
+    def _compute_thresholds(self) -> tuple[float, float, float, float]:
         cfg = self.config
         a = self.amp_mps2
         amp_thr = max(cfg.min_amp_mps2, cfg.k_amp * a)
@@ -166,6 +173,7 @@ class StepDetector:
         if period <= cfg.max_period_s:
             self.period_s += rate * (period - self.period_s)
         self.n_steps += 1
+        self._thr = None
         self._last_step_t = t_s
         period_out = period if math.isfinite(period) else math.nan
         return StepEvent(t_s=t_s, a_max=a_max, a_min=a_min, u2=weinberg_u2(a_max, a_min), period_s=period_out)
