@@ -15,13 +15,16 @@ accelerations stay human. Within a step the speed oscillates,
 ``v = v_mean (1 + a cos(2 pi phi))`` with the gait phase ``phi`` (``phi = k`` at ``tau_k``), and the
 along-route coordinate ``s(t) = integral v dt`` is scaled to end exactly at the leg end.
 
-Vertical acceleration (world z, gravity removed) is ``a_v = (A_k / 2) sin(2 pi phi)``: zero at each
-step boundary, a peak at a quarter step, a valley at three quarters, so the peak-to-valley range of
+Vertical acceleration (world z, gravity removed) is ``a_v = A_k w(phi) / W`` with the step shape
+``w = sin(2 pi phi) + h sin(4 pi phi)`` (``h = STEP_HARMONIC``: a sharper, earlier heel-strike peak
+and a flatter valley, as hand-held recordings show) and ``W = max w - min w``: zero at each step
+boundary, one peak in the first half, one valley in the second, so the peak-to-valley range of
 step ``k`` is exactly ``A_k``. ``A_k`` follows the Weinberg relation for the length the walker really
 covers in that step (``walked`` along :class:`runtime.sim.path.WalkPath`):
 ``A_k = (L_true / beta)^4 (1 + e_w)``, with this walker's own ``beta`` (drawn per walk around the
-profile's nominal value by :func:`runtime.sim.simulate.simulate`). The matching vertical displacement of the phone is
-``z = -a_v / (2 pi / T_k)^2`` (about 2 cm).
+profile's nominal value by :func:`runtime.sim.simulate.simulate`). The matching vertical
+displacement of the phone is ``z = -(A_k / W) (sin(2 pi phi) + h sin(4 pi phi) / 4) / (2 pi / T_k)^2``
+(about 2 cm).
 """
 
 from __future__ import annotations
@@ -34,7 +37,11 @@ import numpy as np
 from runtime.sim.config import SimConfig
 from runtime.sim.path import DS_M, WalkPath
 
-__all__ = ["Rest", "Timeline", "walk_timeline"]
+__all__ = ["STEP_HARMONIC", "Rest", "Timeline", "walk_timeline"]
+
+STEP_HARMONIC = 0.25  # [-] second-harmonic share of the vertical step pattern
+_PHI = np.linspace(0.0, 1.0, 2001)
+_STEP_RANGE = float(np.ptp(np.sin(2 * np.pi * _PHI) + STEP_HARMONIC * np.sin(4 * np.pi * _PHI)))  # W
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,9 +164,11 @@ def _leg(t_leg: np.ndarray, t0: float, dur: float, payload, path: WalkPath, cfg:
     A = (np.maximum(true_L, 0.0) / beta) ** 4
     A *= np.maximum(1.0 + cfg.weinberg_error * rng.standard_normal(len(A)), 0.2)
     k = np.minimum(ph[1:-1].astype(int), len(A) - 1)
-    vert = 0.5 * A[k] * np.sin(2.0 * math.pi * ph[1:-1])
-    grid = {"along": sa + s[1:-1], "phase": ph[1:-1], "ratio": rt[1:-1], "vert": vert,
-            "bob": -vert / (2.0 * math.pi / periods[k]) ** 2}
+    x = 2.0 * math.pi * ph[1:-1]
+    scale = A[k] / _STEP_RANGE
+    vert = scale * (np.sin(x) + STEP_HARMONIC * np.sin(2.0 * x))
+    bob = -scale * (np.sin(x) + STEP_HARMONIC * np.sin(2.0 * x) / 4.0) / (2.0 * math.pi / periods[k]) ** 2
+    grid = {"along": sa + s[1:-1], "phase": ph[1:-1], "ratio": rt[1:-1], "vert": vert, "bob": bob}
     return grid, (tau[:-1], periods, true_L, A)
 
 
