@@ -11,7 +11,7 @@ two tape bands of every edge (``left`` color on the left walking from->to, ``ban
 exact shapely single-sided buffers filled with sub-pixel precision; where tapes meet each runs on by
 one band width, as an installer overlaps them, so corners have no notch), tape wear (smooth value noise:
 where it is high the floor shows through), and hard shadows fixed in the world (dark quadrilaterals
-crossing the tapes at random angles, ~1 per 8 m of tape). Markers are not drawn here; the frame
+crossing the tapes at random angles, ~1 per 15 m of tape indoors and per 6 m outdoors). Markers are not drawn here; the frame
 renderer warps their full-resolution bitmaps straight into each frame.
 """
 
@@ -39,7 +39,7 @@ TAPE_BGR: dict[str, tuple[int, int, int]] = {
 TILE_PX = 256  # [px]
 SURFACE_BAND_M = 2.5  # [m] full width of an edge's own floor
 _WEAR_CELL_M = 0.04  # [m]
-_SHADOW_EVERY_M = 8.0  # [m] mean tape length between shadows
+_SHADOW_EVERY_M = {"indoor": 15.0, "outdoor": 6.0}  # [m] mean tape length between hard shadows
 _TILE_BLUR_PX = 0.6  # [px] lens blur of the canvas (keeps thin joints from breaking up when sampled)
 
 
@@ -140,7 +140,8 @@ class TileCanvas:
         shapes = []
         for e in self.venue.edges:
             line = self._lines[e.id]
-            for _ in range(rng.poisson(line.length / _SHADOW_EVERY_M)):
+            every_m = _SHADOW_EVERY_M["outdoor" if e.environment == "outdoor" else "indoor"]
+            for _ in range(rng.poisson(line.length / every_m)):
                 p = line.interpolate(rng.uniform(0, line.length))
                 a = rng.uniform(0, math.pi)
                 width, length = rng.uniform(0.15, 1.0), rng.uniform(2.0, 4.0)
