@@ -1,0 +1,130 @@
+"""``arianna bench``: what the runtime costs, on one thread (issue 8).
+
+Prints, with the machine it ran on:
+
+* the paper's Table 1, measured: Gaussian smoothing, Canny, Hough, HSV thresholding, moments, the
+  three tape schemes, optical flow, ArUco and QR decoding, EKF predict and update, map matching;
+  per call, median and best pass, at 192x144 and 640x480 (:mod:`runtime.evaluation.bench_stages`);
+* the runtime's CPU by stage on a short walk, and the mixed tape scheme against the geometric
+  scheme on every frame of it;
+* the real-time factor and peak memory of the whole navigator on a ten-minute and a one-hour walk
+  (``--quick``: one and six minutes), each in a fresh process (:mod:`runtime.evaluation.bench_realtime`).
+
+Exits 1 when a target is missed: real-time factor >= 100, mixed <= 25 % of geometric, the long
+walk's peak memory within 10 % of the short one's. Progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from runtime.errors import UsageError
+
+__all__ = ["add_arguments", "run"]
+
+FULL = {"walks_s": (600.0, 3600.0), "breakdown_s": 120.0, "passes": 7}
+QUICK = {"walks_s": (60.0, 360.0), "breakdown_s": 40.0, "passes": 3}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``arianna bench``."""
+    p.add_argument("--quick", action="store_true", help="1- and 6-minute walks instead of 10 and 60, fewer passes")
+    p.add_argument("--seed", type=int, default=7, help="seed of the simulated walks (default 7)")
+    p.add_argument("--jobs", type=int, default=2, metavar="N",
+                   help="measurements run at once, one process each (CPU time and peak memory are per process; "
+                        "default 2)")
+    p.add_argument("--json", action="store_true", help="JSON lines instead of tables")
+
+
+class _Progress:
+    """Progress lines on stderr with the elapsed wall time."""
+
+    def __init__(self, labels: list[str]) -> None:
+        self.t0 = time.perf_counter()
+        self.labels = labels
+
+    def __call__(self, index: int, message: str) -> None:
+        print(f"[bench {time.perf_counter() - self.t0:6.0f} s] {self.labels[index]}: {message}", file=sys.stderr,
+              flush=True)
+
+
+def _measure(args: argparse.Namespace, plan: dict) -> tuple:
+    from runtime.evaluation.bench_machine import run_isolated_all
+    from runtime.evaluation.bench_realtime import WalkSpec, measure_breakdown, measure_walk
+    from runtime.evaluation.bench_stages import table1
+
+    short_s, long_s = plan["walks_s"]
+    jobs = [
+        (measure_walk, (WalkSpec(long_s, seed=args.seed),)),  # the longest first: it sets the elapsed time
+        (measure_walk, (WalkSpec(short_s, seed=args.seed),)),
+        (table1, (plan["passes"],)),
+        (measure_breakdown, (WalkSpec(plan["breakdown_s"], seed=args.seed),)),
+    ]
+    labels = [f"{long_s / 60:.0f}-min walk", f"{short_s / 60:.0f}-min walk", "table 1", "breakdown"]
+    progress = _Progress(labels)
+    long_walk, short_walk, rows, breakdown = run_isolated_all(jobs, progress, max_parallel=args.jobs)
+    return short_walk, long_walk, rows, breakdown
+
+
+def _print_text(info: dict, rows, breakdown, walks, ts, elapsed_s: float) -> None:
+    from runtime.evaluation.bench_machine import machine_line
+    from runtime.evaluation.bench_report import breakdown_table, stage_table, target_lines, walk_table
+
+    print("ARIANNA bench: what the runtime costs on one thread (CPU time)")
+    print(machine_line(info))
+    print()
+    print("Table 1, measured (per call: median / best pass)")
+    print(stage_table(rows))
+    print()
+    print("Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)")
+    print(breakdown_table(breakdown))
+    print()
+    print("Whole runtime (IMU 100 Hz, camera 20 Hz, vision, EKF, map matching, guidance), simulator excluded")
+    print(walk_table(walks))
+    for w in walks:
+        kinds = ", ".join(f"{k} {n}" for k, n in w.events.items())
+        print(f"  {w.duration_s / 60:.0f} min: {w.poses} poses, events: {kinds or 'none'}; "
+              f"simulator CPU {w.sim_cpu_s:.0f} s (not counted), wall {w.wall_s:.0f} s")
+    print()
+    for line in target_lines(ts):
+        print(line)
+    print(f"elapsed {elapsed_s:.0f} s")
+
+
+def _print_json(info: dict, rows, breakdown, walks, ts, elapsed_s: float) -> None:
+    print(json.dumps({"kind": "machine", **info}))
+    for r in rows:
+        print(json.dumps({"kind": "stage", **r.as_dict()}))
+    for s in breakdown.shares:
+        print(json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
+                          "share_pct": round(s.share_pct, 2)}))
+    print(json.dumps({"kind": "tape_schemes", "frames": breakdown.frames, "mixed_us": round(1e6 * breakdown.mixed_s, 1),
+                      "geometric_us": round(1e6 * breakdown.geometric_s, 1), "duration_s": breakdown.duration_s}))
+    for w in walks:
+        print(json.dumps({"kind": "walk", **w.as_dict()}))
+    for t in ts:
+        print(json.dumps(t.as_dict()))
+    print(json.dumps({"kind": "summary", "ok": all(t.ok for t in ts), "failed": [t.name for t in ts if not t.ok],
+                      "elapsed_s": round(elapsed_s, 1)}))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Measure, print, judge; 0 when every target is met, 1 otherwise."""
+    from runtime.evaluation.bench_machine import machine_info
+    from runtime.evaluation.bench_report import targets
+    from runtime.evaluation.bench_stages import mixed_ratio
+
+    if args.jobs < 1:
+        raise UsageError("--jobs must be at least 1")
+    t0 = time.perf_counter()
+    info = machine_info()
+    plan = QUICK if args.quick else FULL
+    short_walk, long_walk, rows, breakdown = _measure(args, plan)
+    ts = targets(short_walk, long_walk, breakdown, mixed_ratio(rows))
+    printer = _print_json if args.json else _print_text
+    printer(info, rows, breakdown, [short_walk, long_walk], ts, time.perf_counter() - t0)
+    sys.stdout.flush()
+    return 0 if all(t.ok for t in ts) else 1

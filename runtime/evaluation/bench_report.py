@@ -1,0 +1,125 @@
+"""Tables and targets of ``arianna bench``: Table 1 at two sizes, the walks, the CPU breakdown, PASS/FAIL.
+
+Targets (issue 8):
+
+* real-time factor of the whole runtime on the ten-minute walk >= ``RTF_TARGET``;
+* the mixed scheme's cost <= ``MIXED_TARGET`` of the geometric scheme on every frame (measured on
+  the breakdown walk's continuous frames; the Table-1 frames' ratio is shown beside it);
+* peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+from runtime.evaluation.bench_stages import SIZES, StageCost
+
+__all__ = ["RTF_TARGET", "MIXED_TARGET", "MEMORY_TARGET", "Target", "targets", "format_duration",
+           "stage_table", "walk_table", "breakdown_table", "target_lines"]
+
+RTF_TARGET = 100.0  # [s of recording per CPU s]
+MIXED_TARGET = 0.25  # [-] mixed / geometric-every-frame
+MEMORY_TARGET = 0.10  # [-] long walk's peak RSS over the short walk's, minus 1
+
+
+@dataclass(frozen=True)
+class Target:
+    """One target: what, the measured figure, the bound, met or not."""
+
+    name: str
+    value: float
+    bound: float
+    ok: bool
+    text: str
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {"kind": "target", "name": self.name, "value": round(self.value, 4), "bound": self.bound,
+                "ok": self.ok, "text": self.text}
+
+
+def format_duration(seconds: float) -> str:
+    """``12.3 us`` below a millisecond, ``1.23 ms`` below a second, else ``1.23 s``."""
+    if not math.isfinite(seconds):
+        return "n/a"
+    if seconds < 1e-3:
+        return f"{1e6 * seconds:.1f} us"
+    if seconds < 1.0:
+        return f"{1e3 * seconds:.2f} ms"
+    return f"{seconds:.2f} s"
+
+
+def _cell(row: StageCost | None) -> str:
+    return "–" if row is None else f"{format_duration(row.median_s)} / {format_duration(row.best_s)}"
+
+
+def stage_table(rows: list[StageCost]) -> str:
+    """Markdown table: one line per stage, median / best per call at each size."""
+    sizes = [f"{w}x{h}" for w, h in SIZES]
+    order: list[str] = []
+    for r in rows:
+        if r.stage not in order:
+            order.append(r.stage)
+    by = {(r.stage, r.size): r for r in rows}
+    head = "| stage (per call, one thread) | " + " | ".join(f"{s} median / best" for s in sizes) + " |"
+    lines = [head, "|---|" + "---:|" * len(sizes)]
+    for stage in order:
+        if (stage, "-") in by:
+            cells = [_cell(by[(stage, "-")]), "(any size)"]
+        else:
+            cells = [_cell(by.get((stage, s))) for s in sizes]
+        lines.append(f"| {stage} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def walk_table(walks: list[WalkCost]) -> str:
+    """Markdown table of the walks: duration, CPU, real-time factor, memory."""
+    lines = ["| walk | distance | IMU / frames | runtime CPU | real-time factor | per IMU sample | per frame "
+             "| RSS at start | peak RSS | RSS growth |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for w in walks:
+        growth = f"{w.growth_mb_per_h:+.1f} MB/h" if math.isfinite(w.growth_mb_per_h) else "n/a"
+        lines.append(f"| {w.duration_s / 60:.0f} min | {w.distance_m:.0f} m | {w.imu_samples} / {w.frames} "
+                     f"| {w.cpu_s:.1f} s | {w.rtf:.1f}x | {format_duration(w.us_per_imu * 1e-6)} "
+                     f"| {format_duration(w.us_per_frame * 1e-6)} | {w.rss_start_mb:.0f} MB | {w.peak_rss_mb:.0f} MB "
+                     f"| {growth} |")
+    return "\n".join(lines)
+
+
+def breakdown_table(b: Breakdown) -> str:
+    """Markdown table of the runtime's CPU by stage over the breakdown walk."""
+    lines = [f"| stage ({b.duration_s:.0f} s walk, {b.frames} frames) | CPU | share | calls | per call |",
+             "|---|---:|---:|---:|---:|"]
+    for s in b.shares:
+        lines.append(f"| {s.stage} | {s.cpu_s:.2f} s | {s.share_pct:.1f}% | {s.calls} "
+                     f"| {format_duration(s.us_per_call * 1e-6)} |")
+    return "\n".join(lines)
+
+
+def targets(short: WalkCost, long: WalkCost, breakdown: Breakdown, table_ratio: float) -> list[Target]:
+    """The three targets, measured."""
+    rtf_ok = short.rtf >= RTF_TARGET
+    ratio = breakdown.mixed_ratio
+    mixed_ok = math.isfinite(ratio) and ratio <= MIXED_TARGET
+    growth = long.peak_rss_mb / short.peak_rss_mb - 1.0 if short.peak_rss_mb > 0 else math.nan
+    mem_ok = math.isfinite(growth) and growth <= MEMORY_TARGET
+    return [
+        Target("real_time_factor", short.rtf, RTF_TARGET, rtf_ok,
+               f"real-time factor {short.rtf:.1f}x on the {short.duration_s / 60:.0f}-min walk "
+               f"({long.rtf:.1f}x on the {long.duration_s / 60:.0f}-min walk); target >= {RTF_TARGET:.0f}x"),
+        Target("mixed_vs_geometric", ratio, MIXED_TARGET, mixed_ok,
+               f"mixed scheme {100 * ratio:.0f}% of geometric-every-frame on the walk "
+               f"({format_duration(breakdown.mixed_s)} vs {format_duration(breakdown.geometric_s)} per frame; "
+               f"{100 * table_ratio:.0f}% on the Table-1 frames); target <= {100 * MIXED_TARGET:.0f}%"),
+        Target("memory_flat", growth, MEMORY_TARGET, mem_ok,
+               f"peak RSS {long.peak_rss_mb:.0f} MB after {long.duration_s / 60:.0f} min vs "
+               f"{short.peak_rss_mb:.0f} MB after {short.duration_s / 60:.0f} min ({100 * growth:+.1f}%); "
+               f"target within +{100 * MEMORY_TARGET:.0f}%"),
+    ]
+
+
+def target_lines(ts: list[Target]) -> list[str]:
+    """``PASS: ...`` / ``FAIL: ...`` per target."""
+    return [f"{'PASS' if t.ok else 'FAIL'}: {t.text}" for t in ts]

@@ -1,0 +1,87 @@
+"""``arianna bench`` wiring and targets, on made-up measurements (the measuring itself is tested apart)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+import runtime.commands.bench as bench_cmd
+from runtime.cli import main
+from runtime.evaluation.bench_realtime import Breakdown, StageShare, WalkCost
+from runtime.evaluation.bench_report import format_duration, stage_table, targets, walk_table
+from runtime.evaluation.bench_stages import StageCost
+
+
+def _walk(duration_s: float, cpu_s: float, peak_mb: float) -> WalkCost:
+    return WalkCost(duration_s=duration_s, distance_m=duration_s * 0.9, imu_samples=int(duration_s * 100),
+                    frames=int(duration_s * 20), cpu_s=cpu_s, rtf=duration_s / cpu_s, us_per_imu=20.0,
+                    us_per_frame=900.0, setup_cpu_s=0.5, rss_start_mb=150.0, peak_rss_mb=peak_mb,
+                    rss_end_mb=peak_mb - 1, growth_mb_per_h=1.5, rss_samples=((60.0, 151.0), (120.0, 152.0)),
+                    events={"start": 1, "turn": 2}, poses=1000, sim_cpu_s=9.0, wall_s=30.0)
+
+
+def _breakdown(mixed_s: float, geometric_s: float) -> Breakdown:
+    shares = [StageShare("markers: QR", 3.0, 100, 75.0), StageShare("guidance", 1.0, 100, 25.0)]
+    return Breakdown(shares, 40.0, 800, mixed_s, geometric_s)
+
+
+ROWS = [StageCost("Gaussian smoothing", "192x144", 6.5e-5, 6.0e-5, 20, 3),
+        StageCost("Gaussian smoothing", "640x480", 2.0e-3, 1.9e-3, 20, 3),
+        StageCost("mixed scheme (per frame)", "192x144", 2e-4, 2e-4, 20, 3),
+        StageCost("geometric scheme", "192x144", 1.6e-3, 1.5e-3, 20, 3),
+        StageCost("EKF predict (step)", "-", 1.5e-5, 1.3e-5, 200, 3)]
+
+
+def test_targets_pass_and_fail_on_their_bounds():
+    short, long = _walk(600, 5.0, 200.0), _walk(3600, 30.0, 219.0)
+    ts = targets(short, long, _breakdown(2e-4, 1e-3), 0.3)
+    assert [t.ok for t in ts] == [True, True, True]
+    ts = targets(_walk(600, 10.0, 200.0), _walk(3600, 60.0, 221.0), _breakdown(3e-4, 1e-3), 0.3)
+    assert [t.ok for t in ts] == [False, False, False]
+    assert ts[0].value == pytest.approx(60.0) and ts[2].value == pytest.approx(0.105)
+    assert not targets(short, long, _breakdown(2e-4, 0.0), 0.3)[1].ok  # no geometric figure: not a pass
+
+
+def test_tables_show_both_sizes_and_size_free_rows():
+    table = stage_table(ROWS)
+    assert "| Gaussian smoothing | 65.0 us / 60.0 us | 2.00 ms / 1.90 ms |" in table
+    assert "| EKF predict (step) | 15.0 us / 13.0 us | (any size) |" in table
+    assert "| mixed scheme (per frame) | 200.0 us / 200.0 us | – |" in table
+    walks = walk_table([_walk(600, 5.0, 200.0)])
+    assert "| 10 min |" in walks and "120.0x" in walks and "+1.5 MB/h" in walks
+    assert format_duration(2.5) == "2.50 s" and format_duration(math.nan) == "n/a"
+
+
+def _fake_measure(short, long, breakdown):
+    def measure(args, plan):
+        assert plan is (bench_cmd.QUICK if args.quick else bench_cmd.FULL)
+        return short, long, ROWS, breakdown
+
+    return measure
+
+
+def test_json_lines_end_with_a_summary_and_a_missed_target_exits_1(monkeypatch, capsys):
+    monkeypatch.setattr(bench_cmd, "_measure", _fake_measure(_walk(600, 10.0, 200.0), _walk(3600, 60.0, 201.0),
+                                                             _breakdown(2e-4, 1e-3)))
+    assert main(["bench", "--quick", "--json"]) == 1
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    kinds = [d["kind"] for d in lines]
+    assert kinds[0] == "machine" and kinds[-1] == "summary"
+    assert {"stage", "breakdown", "tape_schemes", "walk", "target"} <= set(kinds)
+    assert lines[-1]["ok"] is False and lines[-1]["failed"] == ["real_time_factor"]
+
+
+def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
+    monkeypatch.setattr(bench_cmd, "_measure", _fake_measure(_walk(600, 5.0, 200.0), _walk(3600, 30.0, 201.0),
+                                                             _breakdown(2e-4, 1e-3)))
+    assert main(["bench"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("PASS: ") == 3 and "FAIL" not in out
+    assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
+
+
+def test_bad_jobs_is_a_usage_error(capsys):
+    assert main(["bench", "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err
