@@ -130,3 +130,41 @@ def test_tape_truth_matches_the_pose_convention(clean_walk):
     # heading 30 deg left of the tape: the tape is seen turned 30 deg clockwise (negative)
     t = tape_truth(sim.graph, 0.0, 5.0, math.pi / 2 + math.radians(30))
     assert t.angle_rad == pytest.approx(-math.radians(30))
+
+
+def test_edge_color_override_and_walking_against_the_edge():
+    from dataclasses import replace
+
+    v = straight_venue()
+    v = replace(v, edges=(replace(v.edges[0], colors=("red", "green")),))
+    sim = walk(v, ["b", "a"], short_config().clean(), seed=2)  # walking south, against from->to
+    poses = sim.frame_poses()
+    w = v.tape.band_width_m
+    red, green = np.array(TAPE_BGR["red"]), np.array(TAPE_BGR["green"])
+    checked = 0
+    for f in sim.frames():
+        pose = poses[f.index]
+        if not 8.0 < pose.y_m < 10.0:
+            continue
+        ahead = pose.y_m - 0.5
+        # from->to runs north with red on its left (west); walking south the walker sees red on the right
+        for x, want in ((-w / 2, red), (w / 2, green)):
+            u, v_px = _venue_to_pixel(sim, pose, np.array([x]), np.array([ahead]))
+            px = f.image[int(round(v_px[0])), int(round(u[0]))].astype(int)
+            assert np.abs(px - want).max() <= 12, (f.index, px, want)
+            checked += 1
+        assert u[0] < sim.camera.cx  # green (east) is on the walker's left, i.e. left in the image
+    assert checked >= 20
+
+
+def test_light_level_changes_only_when_noise_is_on():
+    v = straight_venue()
+    means = {}
+    for name, cfg in (("noisy", short_config(duration_s=60.0, light_variation=0.3)), ("clean", short_config(duration_s=60.0).clean())):
+        sim = walk(v, ["a", "b"], cfg, seed=4)
+        poses = sim.frame_poses()
+        still = [k for k, p in enumerate(poses) if p.t_s < 1.8]  # standing at the start: same view
+        late = [k for k, p in enumerate(poses) if p.speed_mps == 0.0 and p.t_s > 40.0]  # standing at the far end
+        means[name] = [float(sim.renderer.render(poses[k], k).mean()) for k in still[::8] + late[::40]]
+    assert np.ptp(means["clean"][:4]) < 1.0
+    assert np.ptp(means["noisy"]) > 5.0
