@@ -8,6 +8,7 @@ disturbed by others).
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Sequence
 
@@ -37,7 +38,7 @@ __all__ = ["bench_stages"]
 def _best(fn: Callable[[int], object], n: int, rounds: int) -> float:
     best = float("inf")
     for _ in range(rounds):
-        t0 = time.perf_counter()
+        t0 = time.perf_counter()  # the lead's bench swaps in a CPU clock
         for k in range(n):
             fn(k)
         best = min(best, time.perf_counter() - t0)
@@ -94,8 +95,9 @@ def bench_stages(
         det = TapeDetector(cam, left_color, right_color, band_width_m, "mixed")
         out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k]), n, rounds)
         flow = FlowEstimator(cam)
-        flow.update(-1.0, imgs[-1])
-        out["flow"] = _best(lambda k: flow.update(float(k) + time.perf_counter(), imgs[k]), n, rounds)
+        clock = itertools.count(1)
+        flow.update(0.0, imgs[-1])
+        out["flow"] = _best(lambda k: flow.update(0.05 * next(clock), imgs[k]), n, rounds)
     finally:
         cv2.setNumThreads(old_threads)
     return out

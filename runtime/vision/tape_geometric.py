@@ -170,9 +170,17 @@ def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
 
 def _strip(vals, ok, offsets, lo, hi):
     """The valid samples (N, C) of the cross offsets in [lo, hi] (offsets ascending)."""
-    i = int(np.searchsorted(offsets, lo - 1e-9, side="left"))
-    j = int(np.searchsorted(offsets, hi + 1e-9, side="right"))
+    i, j = _index_range(offsets, lo, hi)
     return vals[i:j][ok[i:j]]
+
+
+def _index_range(offsets: np.ndarray, lo: float, hi: float) -> tuple[int, int]:
+    """Slice [i, j) of the evenly spaced ``offsets`` that lie in [lo, hi]."""
+    step = float(offsets[1] - offsets[0])
+    o0 = float(offsets[0])
+    i = max(int(math.ceil((lo - o0) / step - 1e-6)), 0)
+    j = min(int(math.floor((hi - o0) / step + 1e-6)) + 1, len(offsets))
+    return i, max(j, i)
 
 
 class _Profile:
@@ -197,8 +205,7 @@ class _Profile:
 
     def strip(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per along sample: mean colour (J, C), RMS spread (J) and sample count (J) in [lo, hi]."""
-        i = int(np.searchsorted(self.offsets, lo - 1e-9, side="left"))
-        j = int(np.searchsorted(self.offsets, hi + 1e-9, side="right"))
+        i, j = _index_range(self.offsets, lo, hi)
         n = self._cnt[j] - self._cnt[i]
         nn = np.maximum(n, 1.0)
         mu = (self._s1[j] - self._s1[i]) / nn[:, None]

@@ -1,0 +1,109 @@
+"""The Table-1 stages one by one, the floor grid, and the colour models."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from runtime.camera import CameraModel
+from runtime.errors import UsageError
+from runtime.vision.colors import HsvInterval, ColorModel, color_mask, color_model, fit_color_model
+from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.stages import (
+    blob_moments,
+    canny_edges,
+    gaussian_smoothing,
+    hough_global_max,
+    hsv_threshold,
+    to_gray,
+    to_hsv,
+)
+
+from .synth import Scene, TapeRay, render
+
+CAM = CameraModel()
+
+
+def test_pixel_areas_match_finite_differences_of_the_floor_map() -> None:
+    grid = FloorGrid(CAM)
+    v, u = 100, 60
+    dx_du = grid.right_m[v, u + 1] - grid.right_m[v, u - 1]
+    dy_du = grid.fwd_m[v, u + 1] - grid.fwd_m[v, u - 1]
+    dx_dv = grid.right_m[v + 1, u] - grid.right_m[v - 1, u]
+    dy_dv = grid.fwd_m[v + 1, u] - grid.fwd_m[v - 1, u]
+    assert grid.area_m2[v, u] == pytest.approx(abs(dx_du * dy_dv - dx_dv * dy_du) / 4.0, rel=1e-3)
+    assert grid.valid.all()  # at 20 deg pitch the whole image is floor within range
+    steep = FloorGrid(CAM.with_pose(pitch_deg=70.0))  # the top rows look above the horizon
+    assert not steep.valid[0].any() and steep.valid[-1].all() and steep.area_m2[0].max() == 0.0
+
+
+def test_blob_moments_of_a_floor_rectangle() -> None:
+    grid = FloorGrid(CAM)
+    mask = ((np.abs(grid.right_m - 0.1) <= 0.05) & (np.abs(grid.fwd_m - 0.6) <= 0.2) & grid.valid).astype(np.uint8) * 255
+    m = blob_moments(grid, mask)
+    assert m.area_m2 == pytest.approx(0.1 * 0.4, rel=0.05)
+    assert m.centroid_m[0] == pytest.approx(0.1, abs=0.004) and m.centroid_m[1] == pytest.approx(0.6, abs=0.004)
+    cov = m.cov()
+    assert cov[1, 1] == pytest.approx(0.4**2 / 12, rel=0.08) and cov[0, 0] == pytest.approx(0.1**2 / 12, rel=0.15)
+    assert blob_moments(grid, np.zeros_like(mask)) is None
+
+
+def test_hough_global_maximum_is_the_tape_not_the_grout() -> None:
+    img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2 + 0.35)], tiles=True), 0.0, 0.0, math.pi / 2)
+    edges = canny_edges(gaussian_smoothing(to_gray(img)))
+    rho, theta, votes = hough_global_max(edges)
+    # the tape's image direction: project two points of its centreline
+    d = np.array([-math.sin(0.35), math.cos(0.35)])
+    u, v, _ = CAM.project(np.array([0.2 * d[0], 0.9 * d[0]]), np.array([0.2 * d[1], 0.9 * d[1]]))
+    normal = math.atan2(u[1] - u[0], -(v[1] - v[0]))  # Hough theta is the normal's direction
+    diff = abs(math.remainder(theta - normal, math.pi))
+    assert diff < math.radians(4.0) and votes > 40
+
+
+def test_smoothing_sigma_is_relative_to_the_resolution() -> None:
+    rng = np.random.default_rng(2)
+    small = rng.integers(0, 255, (144, 192), dtype=np.uint8)
+    big = cv2.resize(small, (384, 288), interpolation=cv2.INTER_NEAREST)
+    a = gaussian_smoothing(small).astype(float)
+    b = cv2.resize(gaussian_smoothing(big), (192, 144), interpolation=cv2.INTER_AREA).astype(float)
+    assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > 0.9  # the same share of the scene is blurred
+
+
+def test_hsv_threshold_and_red_wrapping_through_zero() -> None:
+    img = np.zeros((4, 6, 3), np.uint8)
+    img[:, 0] = (0, 0, 220)  # red, hue 0
+    img[:, 1] = (40, 20, 220)  # red, hue ~176
+    img[:, 2] = (220, 90, 20)  # blue
+    img[:, 3] = (30, 210, 235)  # yellow
+    img[:, 4] = (128, 128, 128)  # grey
+    hsv = to_hsv(img)
+    red = hsv_threshold(hsv, color_model("red")) > 0
+    assert red[:, 0].all() and red[:, 1].all() and not red[:, 2:].any()
+    assert (hsv_threshold(hsv, color_model("blue")) > 0)[:, 2].all()
+    assert (color_mask(hsv, color_model("yellow")) > 0)[:, 3].all()
+    assert not (color_mask(hsv, color_model("white")) > 0)[:, 4].any()
+    with pytest.raises(UsageError):
+        color_model("chartreuse")
+
+
+def test_fit_color_model_finds_a_shadowed_mode_and_rejects_mixed_paint() -> None:
+    rng = np.random.default_rng(4)
+    lit = np.column_stack([rng.normal(108, 2, 300), rng.normal(210, 10, 300), rng.normal(190, 8, 300)])
+    dark = np.column_stack([rng.normal(109, 2, 200), rng.normal(205, 10, 200), rng.normal(60, 6, 200)])
+    px = np.clip(np.vstack([lit, dark]), 0, 255).astype(np.uint8)
+    model = fit_color_model("blue", px)
+    assert model is not None and model.resampled and len(model.intervals) == 2
+    hsv = px.reshape(-1, 1, 3)
+    assert (color_mask(hsv, model) > 0).mean() > 0.95
+    mixed = np.clip(np.column_stack([rng.uniform(0, 180, 300), rng.normal(200, 5, 300), rng.normal(150, 5, 300)]), 0, 255)
+    assert fit_color_model("blue", mixed.astype(np.uint8)) is None  # not one paint
+    assert fit_color_model("blue", px[:5]) is None  # too few pixels
+
+
+def test_interval_boxes() -> None:
+    assert len(HsvInterval(170, 10).boxes()) == 2 and len(HsvInterval(10, 20).boxes()) == 1
+    empty = ColorModel("blue", ())
+    assert not color_mask(np.zeros((2, 2, 3), np.uint8), empty).any()
