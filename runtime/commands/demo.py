@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 import time
@@ -74,7 +75,7 @@ class _Bar:
             return
         self._next_s = t_s + BAR_EVERY_S
         fill = int(round(frac * BAR_WIDTH))
-        left = f"{residual_m:5.1f} m to go" if residual_m == residual_m else "  locating  "
+        left = f"{residual_m:5.1f} m to go" if math.isfinite(residual_m) else "  locating  "
         text = f"[{'#' * fill}{'-' * (BAR_WIDTH - fill)}] {100 * frac:3.0f}%  t={t_s:5.1f} s  {left}"
         if self.tty:
             self.stream.write("\r" + text)
@@ -122,6 +123,7 @@ def _walk(sim, fused, pdr, args, audio: AudioOut | None) -> list[dict]:
 def run(args: argparse.Namespace) -> int:
     """Simulate, navigate, summarise, plot; returns the exit code."""
     t0 = time.perf_counter()
+    from runtime.guidance.config import venue_guidance_config
     from runtime.guidance.engine import find_poi
     from runtime.nav.accuracy import nav_accuracy
     from runtime.nav.plot import plot_tracks
@@ -130,8 +132,6 @@ def run(args: argparse.Namespace) -> int:
     from runtime.sim.scenarios import SCENARIOS
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import load_venue
-
-    from runtime.guidance.config import venue_guidance_config
 
     venue_yaml = _venue_path(args.venue)
     venue = load_venue(venue_yaml)

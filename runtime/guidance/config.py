@@ -29,7 +29,7 @@ import yaml
 
 from runtime.errors import UsageError
 
-__all__ = ["GuidanceConfig", "venue_guidance_config", "GUIDANCE_FILE"]
+__all__ = ["GUIDANCE_FILE", "GuidanceConfig", "venue_guidance_config"]
 
 GUIDANCE_FILE = "guidance.yaml"
 
@@ -65,7 +65,7 @@ class GuidanceConfig:
         """:attr:`wrong_way_deg` in radians."""
         return math.radians(self.wrong_way_deg)
 
-    def with_overrides(self, overrides: Mapping[str, object] | None, where: str | None = None) -> "GuidanceConfig":
+    def with_overrides(self, overrides: Mapping[str, object] | None, where: str | None = None) -> GuidanceConfig:
         """A copy with the given fields replaced (numbers only).
 
         Raises:

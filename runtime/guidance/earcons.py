@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SAMPLE_RATE_HZ", "EARCONS", "earcon"]
+__all__ = ["EARCONS", "SAMPLE_RATE_HZ", "earcon"]
 
 SAMPLE_RATE_HZ = 22050  # [Hz] espeak-ng's output rate
 TONE_S = 0.09  # [s] length of one tone

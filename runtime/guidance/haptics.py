@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["HapticPattern", "PATTERNS", "pattern", "ON_TAPE", "OFF_TAPE", "TURN_AHEAD", "TURN_NOW", "ARRIVAL", "ATTENTION"]
+__all__ = ["ARRIVAL", "ATTENTION", "OFF_TAPE", "ON_TAPE", "PATTERNS", "TURN_AHEAD", "TURN_NOW", "HapticPattern", "pattern"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,22 +19,22 @@ from __future__ import annotations
 import math
 
 __all__ = [
-    "distance_words",
-    "side_of",
-    "lateral_side",
-    "turn_far_text",
-    "turn_near_text",
-    "straight_text",
-    "off_tape_text",
-    "arrival_text",
-    "poi_text",
-    "at_poi_text",
-    "progress_text",
-    "start_text",
-    "reroute_text",
-    "wrong_way_text",
     "BACK_ON_TAPE",
     "UNCERTAIN",
+    "arrival_text",
+    "at_poi_text",
+    "distance_words",
+    "lateral_side",
+    "off_tape_text",
+    "poi_text",
+    "progress_text",
+    "reroute_text",
+    "side_of",
+    "start_text",
+    "straight_text",
+    "turn_far_text",
+    "turn_near_text",
+    "wrong_way_text",
 ]
 
 BACK_ON_TAPE = "You are back on the tape."

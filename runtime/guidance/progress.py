@@ -21,7 +21,7 @@ from shapely.geometry import Point
 from runtime.values import MapMatch
 from runtime.venue.graph import Route, TapePosition, VenueGraph
 
-__all__ = ["RouteTracker", "ON_ROUTE", "NEAR_ROUTE", "OFF_ROUTE"]
+__all__ = ["NEAR_ROUTE", "OFF_ROUTE", "ON_ROUTE", "RouteTracker"]
 
 ON_ROUTE, NEAR_ROUTE, OFF_ROUTE = "on", "near", "off"
 OFFSET_TOL_M = 0.5  # [m] a match this far beyond a piece's ends still counts as on it

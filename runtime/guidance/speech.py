@@ -29,7 +29,7 @@ import numpy as np
 from runtime.errors import AriannaError
 from runtime.fsio import atomic_write_bytes
 
-__all__ = ["SpeechError", "available", "synthesize", "play", "player", "DEFAULT_SPEED_WPM"]
+__all__ = ["DEFAULT_SPEED_WPM", "SpeechError", "available", "play", "player", "synthesize"]
 
 ESPEAK = "espeak-ng"
 DEFAULT_SPEED_WPM = 165  # [words/min] a little under espeak's 175: clearer for navigation prompts

@@ -21,7 +21,7 @@ from runtime.guidance.wording import turn_phrase
 from runtime.venue.graph import Route, Turn
 from runtime.venue.model import Venue
 
-__all__ = ["Prompt", "PromptedTurn", "TurnPrompter", "FAR", "NEAR"]
+__all__ = ["FAR", "NEAR", "Prompt", "PromptedTurn", "TurnPrompter"]
 
 FAR, NEAR = "far", "near"
 LANDMARK_RADIUS_M = 3.0  # [m] a POI this close to a turn node names the turn

@@ -44,7 +44,7 @@ from runtime.mapmatch.distances import GraphDistances, project_on_edge
 from runtime.values import MapMatch, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 
-__all__ = ["MapMatchConfig", "MapMatcher", "to_match", "heading_error"]
+__all__ = ["MapMatchConfig", "MapMatcher", "heading_error", "to_match"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,7 +27,7 @@ from runtime.nav.navigator import NavRecord
 from runtime.values import GuidanceEvent, TruthSample
 from runtime.venue.graph import TapePosition, VenueGraph
 
-__all__ = ["NavAccuracy", "TurnCheck", "nav_accuracy", "turn_checks", "truth_xy"]
+__all__ = ["NavAccuracy", "TurnCheck", "nav_accuracy", "truth_xy", "turn_checks"]
 
 SAME_EDGE_M = 1.0  # [m] truth this close to the matched edge: the match is on the right tape
 NODE_PASS_M = 1.5  # [m] truth this close to a node passes it

@@ -34,7 +34,7 @@ from runtime.values import FrameSample, GuidanceEvent, ImuSample, MapMatch, Pose
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 
-__all__ = ["NavRecord", "Navigator", "PoseSource", "POSE_PERIOD_S"]
+__all__ = ["POSE_PERIOD_S", "NavRecord", "Navigator", "PoseSource"]
 
 POSE_PERIOD_S = 0.05  # [s] guidance runs at up to 20 Hz
 
@@ -81,7 +81,7 @@ class Navigator:
     @classmethod
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
                mode: str = "fused", start: object | None = None, guidance: GuidanceConfig | None = None,
-               matching: MapMatchConfig | None = None, tracker_config: object | None = None) -> "Navigator":
+               matching: MapMatchConfig | None = None, tracker_config: object | None = None) -> Navigator:
         """A navigator with the fused tracker (``mode`` "fused" or "pdr") towards ``destination``.
 
         Raises:

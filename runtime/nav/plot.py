@@ -16,7 +16,7 @@ from pathlib import Path
 from runtime.fsio import atomic_write_bytes
 from runtime.venue.graph import VenueGraph
 
-__all__ = ["plot_tracks", "TRACK_STYLES"]
+__all__ = ["TRACK_STYLES", "plot_tracks"]
 
 #: track name -> matplotlib style (colour, line style, width)
 TRACK_STYLES: dict[str, dict[str, object]] = {

@@ -19,7 +19,7 @@ from runtime.guidance.earcons import earcon
 from runtime.nav.accuracy import NavAccuracy
 from runtime.values import GuidanceEvent
 
-__all__ = ["event_dict", "event_line", "AudioOut", "accuracy_lines", "finite"]
+__all__ = ["AudioOut", "accuracy_lines", "event_dict", "event_line", "finite"]
 
 
 def finite(value: float, digits: int = 3) -> float | None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from guidance_helpers import run_walk
+
 from runtime.errors import UsageError
 from runtime.guidance import haptics
 from runtime.guidance.config import GuidanceConfig
@@ -138,10 +138,11 @@ def test_config_overrides_are_checked():
 def _lagging_walk(graph, junction_seen: bool):
     """Walk S -> J -> E at 1 m/s with the tracker 2.5 m behind along the route; the camera sees the
     junction when the walker is within 1.5 m of it."""
+    from guidance_helpers import pose_at
+
     from runtime.guidance.engine import GuidanceEngine
     from runtime.mapmatch import MapMatcher
     from runtime.values import JunctionObservation
-    from guidance_helpers import pose_at
 
     route = graph.route("S", "cafe")
     matcher, engine = MapMatcher(graph), GuidanceEngine(graph, "cafe")

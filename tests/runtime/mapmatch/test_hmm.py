@@ -7,12 +7,11 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from mapmatch_helpers import pose_at, walk
 
 from runtime.mapmatch import MapMatchConfig, MapMatcher
 from runtime.mapmatch.distances import GraphDistances
 from runtime.mapmatch.hmm import heading_error
-
-from mapmatch_helpers import pose_at, walk
 
 
 def test_graph_distances_on_the_tee(tee):

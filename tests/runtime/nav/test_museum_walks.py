@@ -8,8 +8,8 @@ venue's routes, turns and POIs.
 from __future__ import annotations
 
 import pytest
-
 from nav_helpers import navigate_poses, noisy_poses, route_walk
+
 from runtime.guidance.wording import turn_phrase
 from runtime.nav.accuracy import nav_accuracy, turn_checks
 

@@ -99,7 +99,7 @@ def test_demo_unknown_venue_says_what_to_do(capsys):
 def test_demo_progress_bar_plain_text():
     buf = io.StringIO()
     bar = demo._Bar(40.0, stream=buf)
-    for t in range(0, 41):
+    for t in range(41):
         bar.draw(float(t), 40.0 - t)
     bar.draw(40.0, 0.0, force=True)
     lines = buf.getvalue().splitlines()

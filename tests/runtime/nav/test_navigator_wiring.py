@@ -9,8 +9,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
 from nav_helpers import noisy_poses, route_walk
+
 from runtime.guidance import speech
 from runtime.guidance.engine import GuidanceEngine
 from runtime.mapmatch import MapMatcher
