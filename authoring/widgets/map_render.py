@@ -10,7 +10,8 @@ and lies in cell ``(u // 2, v // 4)``; a cell's centre maps back with the invers
 sampled every half dot; cells alternate between its left and right color every few dots so both
 bands show. Nodes (``●``), ArUco (``▣``) and QR (``▦``) landmarks, destination POIs (``★``) and
 other POIs (``☆``) are glyphs drawn over the tapes; the selection is shown reversed, a previewed
-route in bold on a dark background, the cursor as ``┼``. The last row holds a scale bar.
+route in bold on a dark background, the cursor as ``┼``. Node ids and POI names are written
+beside their glyphs where the cells are free. The last row holds a scale bar.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ TAPE_STYLES = {
 GLYPHS = {"node": "●", "aruco": "▣", "qr": "▦", "poi": "☆", "destination": "★", "cursor": "┼"}
 _BITS = ((0x01, 0x08), (0x02, 0x10), (0x04, 0x20), (0x40, 0x80))  # [row][col] braille dot bits
 BAND_DOTS = 3  # [dots] length of one color band along a drawn tape
+LABEL_CHARS = 12  # [cells] longest POI name label drawn
 ZOOM_STEP = 1.5  # [-] factor per zoom in/out
 MIN_M_PER_DOT, MAX_M_PER_DOT = 0.005, 50.0  # [m] zoom limits
 
@@ -147,6 +149,20 @@ def _glyphs(venue: Venue) -> list[tuple[str, float, float, str, str]]:
     return out
 
 
+def _labels(venue: Venue, view: MapView, occupied: set[tuple[int, int]]) -> dict[tuple[int, int], tuple[str, str]]:
+    """Node ids and POI names beside their glyphs, only in cells nothing else is drawn in."""
+    out: dict[tuple[int, int], tuple[str, str]] = {}
+    items = [(n.x_m, n.y_m, n.id, "grey70") for n in venue.nodes] + [(p.x_m, p.y_m, p.name[:LABEL_CHARS], "green") for p in venue.pois]
+    for x, y, label, style in items:
+        col, row = view.venue_to_cell(x, y)
+        for dc, dr in ((1, 0), (1, -1), (1, 1), (-len(label), 0)):
+            cells = [(col + dc + k, row + dr) for k in range(len(label))]
+            if all(0 <= c < view.width and 0 <= r < view.height - 1 and (c, r) not in occupied and (c, r) not in out for c, r in cells):
+                out.update({cell: (ch, style) for cell, ch in zip(cells, label)})
+                break
+    return out
+
+
 def _route_cells(view: MapView, route_coords: list[tuple[float, float]] | None) -> set[tuple[int, int]]:
     cells: set[tuple[int, int]] = set()
     if not route_coords:
@@ -159,7 +175,7 @@ def _route_cells(view: MapView, route_coords: list[tuple[float, float]] | None) 
     return cells
 
 
-def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True) -> Text:
+def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True, show_labels: bool = True) -> Text:
     """The map as ``view.height`` lines of ``view.width`` cells (the last one the scale bar)."""
     dots: dict[tuple[int, int], int] = {}
     colors: dict[tuple[int, int], str] = {}
@@ -170,6 +186,7 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
     for item_id, x, y, glyph, style in _glyphs(venue):
         cell = view.venue_to_cell(x, y)
         glyphs[cell] = (glyph, style + (" reverse" if item_id == selection else ""))
+    labels = _labels(venue, view, set(dots) | set(glyphs)) if show_labels else {}
     text = Text(no_wrap=True, overflow="crop")
     for row in range(view.height - 1):
         for col in range(view.width):
@@ -180,6 +197,8 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
                 continue
             if cell in glyphs:
                 glyph, style = glyphs[cell]
+            elif cell in labels:
+                glyph, style = labels[cell]
             elif cell in dots:
                 glyph, style = chr(0x2800 + dots[cell]), colors[cell] + (" " + marks[cell] if cell in marks else "")
             else:

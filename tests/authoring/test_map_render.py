@@ -55,3 +55,14 @@ def test_selection_is_reversed_and_scale_bar_is_round():
     cells, label = scale_bar(MapView(m_per_dot=0.1), max_cells=20)
     assert (cells, label) == (10, "2 m")  # 20 cells = 4 m: the largest 1-2-5 length below is 2 m
     assert text.plain.split("\n")[-1].endswith(scale_bar(view, 20)[1])
+
+
+def test_node_ids_and_poi_names_are_written_in_free_cells():
+    v = _venue()
+    view = fit_view(v, MapView(width=80, height=24))
+    lines = render_map(v, view, show_cursor=False).plain.split("\n")
+    col, row = view.venue_to_cell(0, 0)
+    assert any(lines[r][col + 1 : col + 3] == "n1" for r in (row, row - 1, row + 1))
+    assert "Cafe" in "\n".join(lines)
+    bare = render_map(v, view, show_cursor=False, show_labels=False).plain
+    assert "Cafe" not in bare and "n1" not in bare
