@@ -73,6 +73,22 @@ def attitude_matrices(yaw_rad: np.ndarray, pitch_rad: np.ndarray, roll_rad: np.n
     return _rz(yaw_rad - math.pi / 2.0) @ _rx(pitch_rad) @ _ry(roll_rad)
 
 
+_CHUNK = 50_000  # [samples] attitude matrices are built this many at a time (bounds memory)
+
+
+def _body_signals(yaw, pitch, roll, acc_w, d_yaw, d_pitch, d_roll):
+    """Specific force, body rate and "up" in device axes for one chunk of samples."""
+    R = attitude_matrices(yaw, pitch, roll)
+    f_dev = np.einsum("nji,nj->ni", R, acc_w)
+    ry_t = np.swapaxes(_ry(roll), 1, 2)
+    rx_t = np.swapaxes(_rx(pitch), 1, 2)
+    zeros = np.zeros_like(d_yaw)
+    w = np.einsum("nij,nj->ni", ry_t @ rx_t, np.column_stack([zeros, zeros, d_yaw]))
+    w += np.einsum("nij,nj->ni", ry_t, np.column_stack([d_pitch, zeros, zeros]))
+    w += np.column_stack([zeros, d_roll, zeros])
+    return f_dev, w, R[:, 2, :]  # R^T e_z is the third row of R
+
+
 def _true_signals(track: PhoneTrack, tl: Timeline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     dt = tl.dt_s
     acc_w = np.column_stack([
@@ -80,17 +96,13 @@ def _true_signals(track: PhoneTrack, tl: Timeline) -> tuple[np.ndarray, np.ndarr
         np.gradient(np.gradient(track.y_m, dt), dt),
         tl.vert_acc_mps2 + GRAVITY_MPS2,
     ])
-    R = attitude_matrices(track.yaw_rad, track.pitch_rad, track.roll_rad)
-    f_dev = np.einsum("nji,nj->ni", R, acc_w)
-    d_yaw, d_pitch, d_roll = (np.gradient(v, dt) for v in (track.yaw_rad, track.pitch_rad, track.roll_rad))
-    ry_t = np.swapaxes(_ry(track.roll_rad), 1, 2)
-    rx_t = np.swapaxes(_rx(track.pitch_rad), 1, 2)
-    zeros = np.zeros_like(d_yaw)
-    w = np.einsum("nij,nj->ni", ry_t @ rx_t, np.column_stack([zeros, zeros, d_yaw]))
-    w += np.einsum("nij,nj->ni", ry_t, np.column_stack([d_pitch, zeros, zeros]))
-    w += np.column_stack([zeros, d_roll, zeros])
-    up_dev = R[:, 2, :]  # rows of R^T e_z = third row of R
-    return f_dev, w, up_dev
+    angles = (track.yaw_rad, track.pitch_rad, track.roll_rad)
+    rates = [np.gradient(v, dt) for v in angles]
+    parts = [
+        _body_signals(*(v[a : a + _CHUNK] for v in angles), acc_w[a : a + _CHUNK], *(r[a : a + _CHUNK] for r in rates))
+        for a in range(0, len(acc_w), _CHUNK)
+    ]
+    return tuple(np.concatenate([p[j] for p in parts]) for j in range(3))
 
 
 def _interp_columns(t_new: np.ndarray, t_grid: np.ndarray, values: np.ndarray) -> np.ndarray:
