@@ -159,13 +159,14 @@ def _run_frames(args: argparse.Namespace) -> int:
 
 def _print_scores(scores: VisionScores, as_json: bool) -> None:
     for s in scores.schemes:
-        row = {k: (_num(v, 5) if isinstance(v, float) else v) for k, v in s.__class__.__dict__.items() if False}
         row = {"scheme": s.scheme, "attitude": s.attitude, "frames": s.frames, "in_view": s.in_view,
                "detection_rate": _num(s.detection_rate), "straight_frames": s.straight,
                "heading_mean_deg": _num(s.heading_mean_deg, 3), "heading_std_deg": _num(s.heading_std_deg, 3),
                "heading_p95_deg": _num(s.heading_p95_deg, 3), "offset_rms_m": _num(s.offset_rms_m, 4),
                "offset_mean_m": _num(s.offset_mean_m, 4), "gross_errors": s.gross_errors,
                "low_confidence": s.low_confidence, "false_detections": s.false_detections,
+               "corner_frames": s.corner_frames, "junction_detected": s.junction_detected,
+               "junction_pos_rms_m": _num(s.junction_pos_rms_m, 4), "junction_false": s.junction_false,
                "misses": {k: _num(v, 4) for k, v in s.misses().items()}}
         if as_json:
             print(json.dumps(row))
@@ -175,6 +176,9 @@ def _print_scores(scores: VisionScores, as_json: bool) -> None:
                   f"heading {s.heading_mean_deg:+.2f} +- {s.heading_std_deg:.2f} deg (p95 {s.heading_p95_deg:.2f}) "
                   f"on {s.straight} straight  offset rms {100 * s.offset_rms_m:.2f} cm  gross {s.gross_errors}  "
                   f"low-conf {s.low_confidence}  false {s.false_detections}  -> {miss}")
+            if s.attitude == "nominal" and s.corner_frames:
+                print(f"{'':9s} corners in view {s.corner_frames}: junction seen in {s.junction_detected} "
+                      f"(crossing rms {100 * s.junction_pos_rms_m:.1f} cm), {s.junction_false} without a corner in view")
     f = scores.flow
     if f is not None:
         row = {"flow": True, "measured": f.measured, "valid": f.valid, "scored": f.scored,

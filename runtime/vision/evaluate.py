@@ -9,6 +9,10 @@ working-size image into one :class:`TapeDetector` per scheme and one :class:`Flo
   with errors beyond ``GROSS_ERROR_DEG`` counted apart (a wrong colour order is a 180 degree
   error) and left out of mean and deviation;
 * lateral offset RMS error on the same frames;
+* corners and junctions: frames with a bend of the tape inside the image, how many gave a
+  junction observation and the RMS distance of its crossing point from the true bend (scored on
+  the first attitude entry only: the junction is not attitude-corrected), and junction
+  observations where no bend is in view;
 * false detections: tape reported with at least ``MIN_SCORED_CONFIDENCE`` where none is in view
   (a low-confidence stub of a tape end just outside the truth's view is not counted);
 * observations below ``MIN_SCORED_CONFIDENCE`` on straight tape are counted (``low_confidence``)
@@ -71,6 +75,10 @@ class SchemeScores:
     gross_errors: int
     false_detections: int
     low_confidence: int
+    corner_frames: int = 0
+    junction_detected: int = 0
+    junction_pos_rms_m: float = math.nan
+    junction_false: int = 0
 
     def misses(self) -> dict[str, float]:
         """Each target missed and by how much (empty when all are met)."""
@@ -133,6 +141,17 @@ class _Tally:
         self.head_err: list[float] = []
         self.off_err: list[float] = []
         self.gross = 0
+        self.corner_frames = self.junction_detected = self.junction_false = 0
+        self.junction_err: list[float] = []
+
+    def add_junction(self, junction, bend: tuple[float, float] | None) -> None:
+        if bend is None:
+            self.junction_false += junction is not None
+            return
+        self.corner_frames += 1
+        if junction is not None:
+            self.junction_detected += 1
+            self.junction_err.append(math.hypot(junction.right_m - bend[0], junction.fwd_m - bend[1]))
 
     def add(self, obs, truth) -> None:
         self.frames += 1
@@ -158,7 +177,8 @@ class _Tally:
             float(h.mean()) if len(h) else nan, float(h.std()) if len(h) else nan,
             float(np.percentile(np.abs(h), 95)) if len(h) else nan,
             float(np.sqrt(np.mean(o**2))) if len(o) else nan, float(o.mean()) if len(o) else nan,
-            self.gross, self.false, self.low_confidence,
+            self.gross, self.false, self.low_confidence, self.corner_frames, self.junction_detected,
+            float(np.sqrt(np.mean(np.square(self.junction_err)))) if self.junction_err else nan, self.junction_false,
         )
 
 
@@ -251,9 +271,12 @@ def evaluate_vision(
         n += 1
         ft = truth_at(frame.t_s)
         tt = truth_tape.at(cam, ft)
+        bend = truth_tape.bend_in_view(cam, ft)
         img = prepare_frame(frame.image, cam.width, cam.height)
         for det, per_att in zip(detectors, tallies):
-            obs = det.detect(frame.t_s, img).tape
+            res = det.detect(frame.t_s, img)
+            obs = res.tape
+            per_att[0].add_junction(res.junction, bend)
             for tally in per_att:
                 att = obs if tally.attitude == "nominal" else correct_for_attitude(
                     obs, cam, ft.pitch_rad, ft.roll_rad, ft.height_m)

@@ -44,6 +44,8 @@ MIN_VIEW_LENGTH_M = 0.3  # [m] seen centreline needed to call the tape "in view"
 STRAIGHT_TOL_M = 0.01  # [m] seen samples this close to one line make a straight view
 VIEW_MARGIN_PX = 2.0  # [px] samples this close to the image border do not count as seen
 STRAIGHT_MARGIN_PX = 4.0  # [px] ... but samples this far past it still make the view "not straight"
+BEND_MIN_RAD = math.radians(25.0)  # [rad] a direction change above this is a corner for the truth
+BEND_MARGIN_PX = 10.0  # [px] a corner must be this far inside the image to count as seen
 SEARCH_RADIUS_M = 4.0  # [m] only samples this close to the phone are projected
 
 
@@ -103,6 +105,24 @@ class TapeTruth:
                 dirs.append(np.full(n, math.atan2(seg[1], seg[0]) + flip))
         self.points = np.vstack(pts) if pts else np.zeros((0, 2))
         self.bearings = np.concatenate(dirs) if dirs else np.zeros(0)
+        self.bends = _bend_points(venue, graph)
+
+    def bend_in_view(self, camera: CameraModel, ft: FrameTruth) -> tuple[float, float] | None:
+        """(right_m, fwd_m) of the nearest bend or junction of the tape inside the image, or None."""
+        if not len(self.bends):
+            return None
+        rel = self.bends - np.array([ft.x_m, ft.y_m])
+        s, c = math.sin(ft.heading_rad), math.cos(ft.heading_rad)
+        right, fwd = rel[:, 0] * s - rel[:, 1] * c, rel[:, 0] * c + rel[:, 1] * s
+        p = camera.floor_to_pixel(ft.pitch_rad, ft.roll_rad, ft.height_m) @ np.vstack([right, fwd, np.ones(len(rel))])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u, v = p[0] / p[2], p[1] / p[2]
+        m = BEND_MARGIN_PX
+        ok = (p[2] > 1e-9) & (u >= m) & (u <= camera.width - 1 - m) & (v >= m) & (v <= camera.height - 1 - m)
+        if not ok.any():
+            return None
+        k = int(np.argmin(np.where(ok, right**2 + fwd**2, np.inf)))
+        return float(right[k]), float(fwd[k])
 
     def at(self, camera: CameraModel, ft: FrameTruth) -> TrueTape:
         """The true tape of one frame seen by ``camera`` (working or full size) at pose ``ft``."""
@@ -138,6 +158,30 @@ class TapeTruth:
             return TrueTape(True, False, math.nan, math.nan, seen_m)
         angle = math.remainder(beta - ft.heading_rad, 2.0 * math.pi)
         return TrueTape(True, True, angle, device_offset(float(rel_seen[k] @ n_r), angle), seen_m)
+
+
+def _bend_points(venue: Venue, graph: VenueGraph) -> np.ndarray:
+    """Nodes and polyline vertices where the tape changes direction by more than ``BEND_MIN_RAD``."""
+    out = []
+    away: dict[str, list[float]] = {}
+    for edge in venue.edges:
+        line = np.asarray(graph.line(edge.id).coords, dtype=float)
+        if len(line) < 2:
+            continue
+        a0, a1 = line[1] - line[0], line[-2] - line[-1]
+        away.setdefault(edge.from_node, []).append(math.atan2(a0[1], a0[0]))
+        away.setdefault(edge.to_node, []).append(math.atan2(a1[1], a1[0]))
+        for prev, cur, nxt in zip(line[:-2], line[1:-1], line[2:]):
+            a, b = cur - prev, nxt - cur
+            turn = math.atan2(float(a[0] * b[1] - a[1] * b[0]), float(a @ b))
+            if abs(turn) > BEND_MIN_RAD:
+                out.append(cur)
+    for node_id, dirs in away.items():
+        straight_through = len(dirs) == 2 and abs(math.remainder(dirs[0] - dirs[1], 2 * math.pi)) > math.pi - BEND_MIN_RAD
+        if len(dirs) >= 2 and not straight_through:
+            n = venue.node(node_id)
+            out.append(np.array([n.x_m, n.y_m]))
+    return np.array(out) if out else np.zeros((0, 2))
 
 
 def truth_from_samples(samples: list[TruthSample], camera: CameraModel) -> "callable":

@@ -11,6 +11,8 @@ from runtime.errors import UsageError
 from runtime.values import FrameSample
 from runtime.vision.evaluate import evaluate_vision
 from runtime.vision.pipeline import VisionPipeline
+from runtime.venue.model import Edge, Node, Venue
+from runtime.vision.tape import TapeDetector
 from runtime.vision.truth import FrameTruth, TapeTruth
 
 from .fakewalk import CAM, VENUE, FakeSimulation
@@ -67,3 +69,21 @@ def test_pipeline_runs_tape_flow_and_markers_per_frame() -> None:
     assert abs(last.flow_scale_ratio - 1.0) < 0.15
     broken = pipe.process(FrameSample(0.2, 3, None))
     assert not broken.tape.visible and broken.flow is None and broken.fixes == ()
+
+
+def test_truth_knows_where_the_tape_bends() -> None:
+    venue = Venue(
+        id="ell", name="ell",
+        nodes=(Node("a", 0.0, 0.0, "end"), Node("b", 0.0, 2.0, "corner"), Node("c", 2.0, 2.0, "end")),
+        edges=(Edge("ab", "a", "b"), Edge("bc", "b", "c")),
+    )
+    tt = TapeTruth(venue, "blue", "yellow")
+    ft = FrameTruth(0.0, 0.0, 1.45, math.pi / 2, math.radians(20.0), 0.0, 1.1)
+    right, fwd = tt.bend_in_view(CAM, ft)
+    assert right == pytest.approx(0.0, abs=1e-9) and fwd == pytest.approx(0.55)
+    view = tt.at(CAM, ft)
+    assert view.in_view and not view.straight
+    assert tt.bend_in_view(CAM, FrameTruth(0.0, 0.0, 0.2, math.pi / 2, math.radians(20.0), 0.0, 1.1)) is None
+    scene = Scene([TapeRay(0, 0, math.pi / 2, length_m=2.0, both_ways=False), TapeRay(0, 2, 0.0, both_ways=False)])
+    res = TapeDetector(CAM, scheme="mixed").detect(0.0, render(CAM, scene, 0.0, 1.45, math.pi / 2))
+    assert res.junction is not None and math.hypot(res.junction.right_m - right, res.junction.fwd_m - fwd) < 0.05
