@@ -26,6 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"only this scenario (repeatable; default {', '.join(PAPER_SCENARIOS)})")
     p.add_argument("--vision", action="store_true", help="also score the vision stage on every bundled venue")
     p.add_argument("--faults", action="store_true", help="run the fault-injection table instead (issue 9)")
+    p.add_argument("--soak", nargs="?", type=float, const=60.0, default=None, metavar="MIN",
+                   help="run the soak instead: one navigated walk of MIN simulated minutes (default 60; issue 9)")
     p.add_argument("--plots", metavar="DIR", help="write PNG figures (tracks like the paper's Figs. 7-9, Fig. 10)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
                    help="walks simulated in parallel, one process each (default: all cores)")
@@ -53,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
         from runtime.evaluation.fault_table import run_fault_table
 
         return run_fault_table(args)
+    if args.soak is not None:
+        from runtime.evaluation.soak import run_soak_command
+
+        return run_soak_command(args)
     from runtime.evaluation.report import END_ERROR_BOUND_PCT, format_table, summarize
     from runtime.sim.scenarios import SCENARIOS
 
