@@ -58,6 +58,7 @@ class SimConfig:
 
     Phone: ``phone_height_m`` (0.9-1.3), ``pitch_deg`` (0-40), ``tremor_deg`` (std of 3-8 Hz hand
     tremor), ``sway_m`` / ``sway_roll_deg`` / ``sway_yaw_deg`` (body sway at stride frequency),
+    ``pitch_wander_deg`` / ``roll_wander_deg`` / ``height_wander_m`` (slow drift of the arm),
     ``yaw_lag_s`` (the hand follows the walking direction with this time constant).
 
     IMU: ``imu_rate_hz``, ``imu_jitter_s``, gyroscope ``gyro_noise_dps_rthz``, ``gyro_bias_dps``
@@ -103,6 +104,9 @@ class SimConfig:
     sway_roll_deg: float = 1.5  # [deg]
     sway_yaw_deg: float = 1.5  # [deg]
     pitch_bob_deg: float = 0.6  # [deg] at step frequency
+    pitch_wander_deg: float = 2.0  # [deg] std of the slow (0.05-0.5 Hz) drift of the arm
+    roll_wander_deg: float = 1.5  # [deg] std
+    height_wander_m: float = 0.02  # [m] std
     yaw_lag_s: float = 0.25  # [s]
     # IMU
     imu_rate_hz: float = 100.0  # [Hz]
@@ -203,6 +207,9 @@ class SimConfig:
             sway_roll_deg=0.0,
             sway_yaw_deg=0.0,
             pitch_bob_deg=0.0,
+            pitch_wander_deg=0.0,
+            roll_wander_deg=0.0,
+            height_wander_m=0.0,
             imu_jitter_s=0.0,
             gyro_noise_dps_rthz=0.0,
             gyro_bias_dps=(0.0, 0.0),

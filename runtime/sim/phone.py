@@ -10,10 +10,13 @@ Attitude. ``R = Rz(psi - pi/2) Rx(theta) Ry(phi_r)`` takes device axes to the ve
 * yaw ``psi``: the walking direction through a first-order lag ``yaw_lag_s``
   (``psi' = (chi - psi) / tau``), turned on the spot during turnaround rests (smoothstep), plus sway
   at stride frequency and hand tremor. ``psi`` is the truth heading (device +y projected).
-* pitch ``theta`` = profile pitch + a bob at step frequency + tremor; roll ``phi_r`` = sway at
-  stride frequency + tremor. Tremor is white noise band-passed to 3-8 Hz (physiological tremor),
-  scaled to ``tremor_deg`` standard deviation per axis.
-* height = profile height + the vertical bob of :mod:`runtime.sim.walker`.
+* pitch ``theta`` = profile pitch + a bob at step frequency + slow wander + tremor; roll
+  ``phi_r`` = sway at stride frequency + slow wander + tremor. Tremor is white noise band-passed to
+  3-8 Hz (physiological tremor), scaled to ``tremor_deg`` standard deviation per axis; the wander
+  (the arm drifting) is band-passed to 0.05-0.5 Hz with ``pitch_wander_deg`` / ``roll_wander_deg``,
+  full while walking and 30 % of it while standing (the speed ratio through a 1 s lag).
+* height = profile height + the vertical bob of :mod:`runtime.sim.walker` + a slow wander of
+  ``height_wander_m``.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ from runtime.sim.walker import Timeline
 __all__ = ["PhoneTrack", "phone_track"]
 
 _TREMOR_BAND_HZ = (3.0, 8.0)  # [Hz]
+_WANDER_BAND_HZ = (0.05, 0.5)  # [Hz]
+_STILL_WANDER = 0.3  # [-] share of the arm's wander left while standing still
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,12 +56,14 @@ class PhoneTrack:
         return {n: np.interp(t_s, self.t_s, getattr(self, n)) for n in names}
 
 
-def _band_noise(n: int, dt_s: float, std: float, rng: np.random.Generator) -> np.ndarray:
+def _band_noise(n: int, dt_s: float, std: float, rng: np.random.Generator,
+                band_hz: tuple[float, float] = _TREMOR_BAND_HZ) -> np.ndarray:
+    """White noise band-passed to ``band_hz`` and scaled to ``std`` (zeros when ``std`` is 0)."""
     if std <= 0.0 or n < 4:
         return np.zeros(n)
     spec = np.fft.rfft(rng.standard_normal(n))
     f = np.fft.rfftfreq(n, dt_s)
-    spec[(f < _TREMOR_BAND_HZ[0]) | (f > _TREMOR_BAND_HZ[1])] = 0.0
+    spec[(f < band_hz[0]) | (f > band_hz[1])] = 0.0
     x = np.fft.irfft(spec, n)
     return x * (std / max(float(np.std(x)), 1e-12))
 
@@ -110,11 +117,14 @@ def phone_track(tl: Timeline, path: WalkPath, cfg: SimConfig, rng: np.random.Gen
     pitch = math.radians(cfg.pitch_deg) + math.radians(cfg.pitch_bob_deg) * step
     pitch = pitch + _band_noise(n, dt, math.radians(cfg.tremor_deg), rng)
     roll = math.radians(cfg.sway_roll_deg) * stride + _band_noise(n, dt, math.radians(cfg.tremor_deg), rng)
+    calm = _lag(np.minimum(tl.speed_ratio, 1.0), dt, 1.0) * (1.0 - _STILL_WANDER) + _STILL_WANDER
+    pitch = pitch + calm * _band_noise(n, dt, math.radians(cfg.pitch_wander_deg), rng, _WANDER_BAND_HZ)
+    roll = roll + calm * _band_noise(n, dt, math.radians(cfg.roll_wander_deg), rng, _WANDER_BAND_HZ)
     x = path.lookup(tl.along_m, path.xy_m[:, 0])
     y = path.lookup(tl.along_m, path.xy_m[:, 1])
     heading = path.direction_at(tl.along_m, pass_index(tl))
     sway = cfg.sway_m * stride
     x = x + sway * np.sin(heading)
     y = y - sway * np.cos(heading)
-    height = cfg.phone_height_m + tl.bob_m
+    height = cfg.phone_height_m + tl.bob_m + calm * _band_noise(n, dt, cfg.height_wander_m, rng, _WANDER_BAND_HZ)
     return PhoneTrack(tl.t_s, x, y, yaw, np.asarray(pitch, dtype=float) * np.ones(n), roll * np.ones(n), height)
