@@ -10,10 +10,11 @@ per inch has ``1000 * s_m / 25.4 * dpi`` pixels per marker side and carries that
 pHYs chunk. ``size_m`` is the black square's side: for ArUco the black border included, for QR
 the symbol without its quiet zone (a white margin of four modules is printed around it).
 
-Each card holds the marker, its landmark id and dictionary/id or payload, a 10 cm calibration bar
-(measure it with a ruler to check the print scale) and placement instructions: the venue
-coordinates and a small plan (x right, y up) with an arrow showing where the marker's top edge
-must point (``orientation_deg``, CCW from +x). Cards are packed in rows, several per page.
+Each card holds the marker, its landmark id, name and dictionary/id or payload, its true size, and
+placement instructions: the venue coordinates and a small plan (x right, y up) with an arrow
+showing where the marker's top edge must point (``orientation_deg``, CCW from +x). Cards are
+packed in rows, several per page (nine 5 cm or four 8 cm markers fit an A4 sheet; a 15 cm one fills
+it); every sheet carries one 10 cm calibration bar to check the print scale with a ruler.
 """
 
 from __future__ import annotations
@@ -32,10 +33,12 @@ __all__ = ["PAPERS", "DEFAULT_DPI", "marker_image", "layout_cards", "choose_pape
 
 #: paper name -> (width, height) [mm], portrait
 PAPERS = {"a4": (210.0, 297.0), "a3": (297.0, 420.0), "letter": (215.9, 279.4)}
-MARGIN_MM = 10.0  # [mm] page margin
+MARGIN_MM = 8.0  # [mm] page margin
 GAP_MM = 6.0  # [mm] between cards
-TEXT_MM = 44.0  # [mm] below the marker: texts, calibration bar, placement plan
-BAR_MM = 100.0  # [mm] calibration bar length (10 cm)
+TEXT_MM = 30.0  # [mm] below the marker: id, kind, placement texts and the orientation plan
+CARD_MIN_W_MM = 58.0  # [mm] narrowest card (room for the texts and the plan)
+BAR_MM = 100.0  # [mm] calibration bar length (10 cm), one per sheet
+FOOTER_MM = 24.0  # [mm] reserved at the bottom of a sheet for the calibration bar
 QUIET_MODULES = 4  # [modules] white margin around a QR code
 DEFAULT_DPI = 300  # [dots/inch] PNG resolution
 MM_PER_INCH = 25.4
@@ -92,12 +95,12 @@ def _outer_mm(landmark: Landmark) -> float:
 def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark], paper: str = "a4") -> list[Card]:
     """Pack one card per landmark in rows on pages of ``paper`` (top-left origin, y down, mm)."""
     page_w, page_h = PAPERS[paper]
-    usable_w, usable_h = page_w - 2 * MARGIN_MM, page_h - 2 * MARGIN_MM
+    usable_w, usable_h = page_w - 2 * MARGIN_MM, page_h - 2 * MARGIN_MM - FOOTER_MM
     cards: list[Card] = []
     page, x, y, row_h = 0, MARGIN_MM, MARGIN_MM, 0.0
     for lm in landmarks:
         outer = _outer_mm(lm)
-        w, h = max(outer, BAR_MM), outer + TEXT_MM
+        w, h = max(outer, CARD_MIN_W_MM), outer + TEXT_MM
         if w > usable_w or h > usable_h:
             raise MarkerSheetError(f"a {lm.size_m * 100:.0f} cm {lm.kind} marker ({outer:.0f} mm with its quiet zone) does not fit on {paper.upper()} paper", where=f"landmark {lm.id}", hint="choose a larger --paper (a3), or a smaller marker")
         if x + w > MARGIN_MM + usable_w + 1e-9:
@@ -119,18 +122,23 @@ def _draw_card(ax, card: Card) -> None:
     lm, x0, y0, outer = card.landmark, card.x_mm, card.y_mm, card.outer_mm
     image, _ = marker_image(lm)
     ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="nearest", extent=(x0, x0 + outer, y0 + outer, y0))
-    ty = y0 + outer + 4
+    ty = y0 + outer + 3
     title = f"{lm.id}" + (f" - {lm.text}" if lm.text else "")
-    ax.text(x0, ty, title[:60], fontsize=9, weight="bold", va="top")
-    ax.text(x0, ty + 5, _describe(lm), fontsize=7, va="top")
-    ax.text(x0, ty + 9.5, f"centre at x = {lm.x_m:.2f} m, y = {lm.y_m:.2f} m; top edge toward {lm.orientation_deg:.0f} deg", fontsize=6.5, va="top")
-    ax.text(x0, ty + 13.5, "(deg CCW from the plan's +x axis; this side up = top edge)", fontsize=6, va="top")
-    by = ty + 20
+    ax.text(x0, ty, title[:40], fontsize=8, weight="bold", va="top")
+    ax.text(x0, ty + 4.5, _describe(lm), fontsize=6, va="top")
+    ax.text(x0, ty + 8.5, f"centre: x = {lm.x_m:.2f} m, y = {lm.y_m:.2f} m", fontsize=6, va="top")
+    ax.text(x0, ty + 12.5, f"top edge: {lm.orientation_deg % 360:.0f} deg CCW from +x", fontsize=6, va="top")
+    ax.text(x0, ty + 16.5, f"black square = {lm.size_m * 1000:.0f} mm", fontsize=6, va="top")
+    _draw_plan(ax, x0 + card.width_mm - 14, ty + 6, lm.orientation_deg)
+
+
+def _draw_bar(ax, page_h_mm: float) -> None:
+    """The sheet's 10 cm calibration bar, at the bottom left, ticks every centimetre."""
+    x0, by = MARGIN_MM, page_h_mm - MARGIN_MM - FOOTER_MM + 8
     ax.add_patch(_rect(x0, by, BAR_MM, 2.0))
     for cm in range(11):
         ax.plot([x0 + 10 * cm] * 2, [by + 2.0, by + (4.5 if cm % 5 == 0 else 3.5)], color="black", lw=0.6)
-    ax.text(x0, by + 5, "10 cm calibration bar: measure it, it must be exactly 100 mm", fontsize=6, va="top")
-    _draw_plan(ax, x0 + card.width_mm - 16, ty + 2, lm.orientation_deg)
+    ax.text(x0, by + 6, "10 cm calibration bar: it must measure exactly 100 mm, or the markers on this sheet are not at true size", fontsize=6, va="top")
 
 
 def _rect(x: float, y: float, w: float, h: float):
@@ -237,6 +245,7 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
         for card in cards:
             if card.page == page:
                 _draw_card(ax, card)
+        _draw_bar(ax, PAPERS[paper][1])
         figures.append(fig)
     paths = _page_paths(out, pages)
     _save(figures, paths, dpi)

@@ -77,3 +77,12 @@ def test_cli_writes_sheets_of_a_bundled_venue(tmp_path, capsys):
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert '"summary": true' in last and (tmp_path / "m.pdf").stat().st_size > 1000
     assert main(["markers", str(tmp_path / "missing"), "--out", str(tmp_path / "x.pdf")]) == 2
+
+
+def test_small_markers_share_a_page():
+    from authoring.markers import layout_cards
+
+    small = [Landmark(f"m{k}", "aruco", 0, 0, 90, 0.05, "DICT_4X4_50", k) for k in range(6)]
+    assert {c.page for c in layout_cards(small, "a4")} == {0}
+    medium = [Landmark(f"m{k}", "aruco", 0, 0, 90, 0.08, "DICT_4X4_50", k) for k in range(5)]
+    assert [c.page for c in layout_cards(medium, "a4")] == [0, 0, 0, 0, 1]
