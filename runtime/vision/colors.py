@@ -27,6 +27,8 @@ __all__ = [
     "COLOR_PROTOTYPES",
     "color_model",
     "color_mask",
+    "contains",
+    "simplify",
     "prototype_distance",
     "fit_color_model",
 ]
@@ -97,6 +99,29 @@ COLOR_PROTOTYPES: dict[str, tuple[float, float, float]] = {
     "white": (0.0, 10.0, 235.0),
     "black": (0.0, 40.0, 25.0),
 }
+
+
+def _hue_set(iv: HsvInterval) -> set[int]:
+    return set(range(iv.h_lo, iv.h_hi + 1)) if iv.h_lo <= iv.h_hi else set(range(iv.h_lo, 180)) | set(range(0, iv.h_hi + 1))
+
+
+def contains(outer: HsvInterval, inner: HsvInterval) -> bool:
+    """True when every HSV value of ``inner`` is inside ``outer``."""
+    return (
+        outer.s_lo <= inner.s_lo and inner.s_hi <= outer.s_hi and outer.v_lo <= inner.v_lo
+        and inner.v_hi <= outer.v_hi and _hue_set(inner) <= _hue_set(outer)
+    )
+
+
+def simplify(intervals: tuple[HsvInterval, ...]) -> tuple[HsvInterval, ...]:
+    """The boxes without those inside another one (fewer ``inRange`` calls per frame)."""
+    out: list[HsvInterval] = []
+    for k, iv in enumerate(intervals):
+        others = intervals[:k] + intervals[k + 1 :]
+        if any(contains(o, iv) and (o != iv or j < k) for j, o in enumerate(others)):
+            continue
+        out.append(iv)
+    return tuple(out)
 
 
 def color_model(name: str) -> ColorModel:

@@ -12,6 +12,7 @@ centreline beyond ``2 w`` from it; each branch direction points away from the cr
 
 from __future__ import annotations
 
+import functools
 import math
 
 import cv2
@@ -27,42 +28,67 @@ __all__ = ["detect_junction", "MIN_SEPARATION_RAD"]
 MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ by this much
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes
 MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch
+MAX_LINES = 24  # [1] strongest outline lines looked at
 _KERNEL = np.ones((3, 3), np.uint8)
 
 
-def _floor_axis(grid: FloorGrid, rho: float, theta: float) -> float | None:
-    """Floor direction (folded to a line, relative to device +y) of an image line."""
+def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> np.ndarray:
+    """Floor direction (folded to a line, relative to device +y) of each image line; NaN if off the floor.
+
+    Each line (rho, theta) is sampled at two points 20 px either side of its point nearest the
+    image centre, and both are mapped to the floor with the nominal homography.
+    """
     cam = grid.camera
-    c, s = math.cos(theta), math.sin(theta)
-    foot = np.array([rho * c, rho * s])
-    mid = np.array([(cam.width - 1) / 2.0, (cam.height - 1) / 2.0])
-    along = np.array([-s, c])
-    base = foot + along * float((mid - foot) @ along)
-    pts = np.stack([base - 20.0 * along, base + 20.0 * along])
-    x, y, hits = cam.unproject(pts[:, 0], pts[:, 1])
-    if not hits.all():
-        return None
-    return fold_to_prior(angle_of(x[1] - x[0], y[1] - y[0]), 0.0)
+    rho, theta = lines[:, 0], lines[:, 1]
+    c, s = np.cos(theta), np.sin(theta)
+    mid_u, mid_v = (cam.width - 1) / 2.0, (cam.height - 1) / 2.0
+    t = (mid_u - rho * c) * -s + (mid_v - rho * s) * c  # along-line coordinate of the centre's foot
+    bu, bv = rho * c - s * t, rho * s + c * t
+    g = _pixel_to_floor(cam)
+    out = np.full(len(lines), np.nan)
+    ends = [g @ np.vstack([bu - k * 20.0 * s, bv + k * 20.0 * c, np.ones(len(bu))]) for k in (-1.0, 1.0)]
+    h0, h1 = ends
+    ok = (np.abs(h0[2]) > 1e-9) & (np.abs(h1[2]) > 1e-9) & _in_front(grid, ends)
+    x0, y0 = h0[0] / np.where(ok, h0[2], 1.0), h0[1] / np.where(ok, h0[2], 1.0)
+    x1, y1 = h1[0] / np.where(ok, h1[2], 1.0), h1[1] / np.where(ok, h1[2], 1.0)
+    for k in np.nonzero(ok)[0]:
+        out[k] = fold_to_prior(angle_of(float(x1[k] - x0[k]), float(y1[k] - y0[k])), 0.0)
+    return out
+
+
+def _in_front(grid: FloorGrid, ends: list[np.ndarray]) -> np.ndarray:
+    """Both homogeneous floor points in front of the camera (the ray hits the floor).
+
+    The homogeneous scale of the inverse homography changes sign at the horizon: a point is in
+    front when its sign is the image centre's (which sees the floor at the pitches phones are held).
+    """
+    g = _pixel_to_floor(grid.camera)
+    ref = np.sign((g @ np.array([(grid.camera.width - 1) / 2.0, (grid.camera.height - 1) / 2.0, 1.0]))[2])
+    return (np.sign(ends[0][2]) == ref) & (np.sign(ends[1][2]) == ref)
+
+
+@functools.lru_cache(maxsize=8)
+def _pixel_to_floor(camera) -> np.ndarray:
+    return camera.pixel_to_floor()
 
 
 def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] | None:
     edges = cv2.morphologyEx(union, cv2.MORPH_GRADIENT, _KERNEL)
-    lines = hough_lines(edges, min_votes=15)
-    axes: list[tuple[float, float]] = []
-    for rho, theta, votes in lines[:40]:
-        a = _floor_axis(grid, rho, theta)
-        if a is None:
-            continue
-        if not axes:
-            axes.append((a, votes))
-            continue
-        sep = abs(wrap_angle(2.0 * (a - axes[0][0]))) / 2.0  # undirected line separation
-        if sep >= MIN_SEPARATION_RAD and votes >= MIN_SECOND_VOTES * axes[0][1]:
-            axes.append((a, votes))
-            break
-    if len(axes) < 2:
+    lines = hough_lines(edges, min_votes=15)[:MAX_LINES]
+    if len(lines) < 2:
         return None
-    return axes[0][0], axes[1][0], min(1.0, axes[1][1] / axes[0][1])
+    axes = _floor_axes(grid, lines)
+    first = None
+    for a, votes in zip(axes, lines[:, 2]):
+        if not np.isfinite(a):
+            continue
+        if first is None:
+            first = (float(a), float(votes))
+            continue
+        sep = abs(wrap_angle(2.0 * (a - first[0]))) / 2.0  # undirected line separation
+        if sep >= MIN_SEPARATION_RAD and votes >= MIN_SECOND_VOTES * first[1]:
+            return first[0], float(a), min(1.0, float(votes) / first[1])
+    return None
 
 
 def _centre_offset(x: np.ndarray, y: np.ndarray, axis: float, w: float, hint: float) -> float:

@@ -25,7 +25,7 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.attitude import correct_for_attitude
-from runtime.vision.colors import ColorModel, color_mask, color_model, fit_color_model
+from runtime.vision.colors import ColorModel, color_mask, color_model, fit_color_model, simplify
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.junction import detect_junction
 from runtime.vision.stages import to_hsv
@@ -208,7 +208,7 @@ class TapeDetector:
         chosen = []
         for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
             if self._plausible(hsv, default, own, other, floor, need_own=0.0):
-                new = ColorModel(new.name, new.intervals + default.intervals, resampled=True)
+                new = ColorModel(new.name, simplify(new.intervals + default.intervals), resampled=True)
             if not self._plausible(hsv, new, own, other, floor, need_own=MIN_OWN_BAND_COVER):
                 return False
             chosen.append(new)

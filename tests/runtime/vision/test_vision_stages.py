@@ -107,3 +107,12 @@ def test_interval_boxes() -> None:
     assert len(HsvInterval(170, 10).boxes()) == 2 and len(HsvInterval(10, 20).boxes()) == 1
     empty = ColorModel("blue", ())
     assert not color_mask(np.zeros((2, 2, 3), np.uint8), empty).any()
+
+
+def test_simplify_drops_boxes_inside_others() -> None:
+    from runtime.vision.colors import contains, simplify
+
+    big, small, other, wrap = HsvInterval(18, 38, 80), HsvInterval(20, 30, 120, 250, 100, 240), HsvInterval(100, 120), HsvInterval(170, 5)
+    assert contains(big, small) and not contains(small, big) and contains(HsvInterval(160, 10), wrap)
+    assert simplify((small, big, other)) == (big, other)
+    assert simplify((big, big)) == (big,)

@@ -115,9 +115,10 @@ def test_mixed_scheme_learns_two_modes_when_a_shadow_crosses_the_tape() -> None:
     res = det.detect(0.0, img)
     assert res.resampled
     learned = [[iv for iv in m.intervals if iv not in d.intervals] for m, d in zip(det.models, det.defaults)]
-    assert any(len(modes) == 2 for modes in learned)  # a lit and a shadowed mode of one colour
-    lit, dark = sorted(max(learned, key=len), key=lambda iv: -iv.v_hi)
-    assert dark.v_hi < lit.v_lo and abs(dark.h_lo - lit.h_lo) <= 4  # same hue, darker
+    # the lit part is inside the default box (dropped as redundant); the shadowed mode is new,
+    # darker than the default box allows, and of the paint's own hue
+    dark_yellow = [iv for iv in learned[1] if iv.v_lo < det.defaults[1].intervals[0].v_lo]
+    assert dark_yellow and all(18 <= iv.h_lo <= iv.h_hi <= 38 for iv in dark_yellow)
     assert res.tape.visible and abs(res.tape.offset_m) < 0.01
 
 
