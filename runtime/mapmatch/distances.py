@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import networkx as nx
+from shapely.geometry import Point
 
 from runtime.venue.graph import TapePosition, VenueGraph
 
@@ -59,8 +60,11 @@ class GraphDistances:
 
 
 def project_on_edge(graph: VenueGraph, edge_id: str, x_m: float, y_m: float) -> TapePosition:
-    """The nearest point of one given edge to (x_m, y_m), with distance and signed cross-track."""
-    for cand in graph.candidates(x_m, y_m, math.inf):
-        if cand.edge_id == edge_id:
-            return cand
-    raise KeyError(edge_id)
+    """The nearest point of one given edge to (x_m, y_m), with distance and signed cross-track.
+
+    The cross-track sign is taken against the edge's direction at the foot point (+ left)."""
+    offset_m = float(graph.line(edge_id).project(Point(x_m, y_m)))
+    foot = graph.position(edge_id, offset_m)
+    dx, dy = x_m - foot.x_m, y_m - foot.y_m
+    cross_m = math.cos(foot.bearing_rad) * dy - math.sin(foot.bearing_rad) * dx
+    return TapePosition(edge_id, foot.offset_m, foot.x_m, foot.y_m, foot.bearing_rad, math.hypot(dx, dy), cross_m)

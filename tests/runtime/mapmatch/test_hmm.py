@@ -146,3 +146,17 @@ def test_tape_reference_follows_the_direction_the_camera_sees(tee):
     assert matcher.tape_reference(probe, seen(-math.pi / 2, resolved=False)).edge_id == "e3"
     assert matcher.tape_reference(probe, seen(-math.pi / 2)) is None  # e3 points north, not south
     assert matcher.tape_reference(probe, seen(math.pi / 4)) is None
+
+
+def test_projection_on_one_edge_agrees_with_the_candidates(ladder, tee):
+    from runtime.mapmatch.distances import project_on_edge
+
+    rng = np.random.default_rng(3)
+    for graph in (ladder, tee):
+        for x, y in rng.uniform(-2.0, 22.0, (40, 2)):
+            for cand in graph.candidates(x, y, math.inf):
+                p = project_on_edge(graph, cand.edge_id, x, y)
+                assert p.offset_m == pytest.approx(cand.offset_m, abs=1e-9)
+                assert p.distance_m == pytest.approx(cand.distance_m, abs=1e-9)
+                if p.distance_m > 1e-6 and 0.0 < p.offset_m < graph.length(p.edge_id):
+                    assert p.cross_track_m == pytest.approx(cand.cross_track_m, abs=1e-9)
