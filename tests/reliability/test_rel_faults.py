@@ -1,0 +1,180 @@
+"""The fault transformers (runtime.evaluation.faults) do what their names say, and the fault table's
+scoring helpers (clock mapping, wrong-instruction check, table text) are right (issue 9)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from runtime.evaluation.fault_table import ClockMapper, FaultOutcome, format_fault_table, wrong_instructions
+from runtime.evaluation.faults import STREAM_FAULTS, VENUE_FAULTS, apply_fault
+from runtime.values import FrameSample, GuidanceEvent, ImuSample
+from runtime.venue.graph import VenueGraph
+from runtime.venue.loader import find_venue, load_venue
+
+FAULTS = {f.name: f for f in STREAM_FAULTS + VENUE_FAULTS}
+DEMO = load_venue(find_venue("demo-museum"))
+
+
+def _stream(duration_s: float = 40.0) -> list:
+    """IMU at 100 Hz and 20 Hz frames (a gradient image, so rotations show), time-ordered."""
+    img = np.tile(np.arange(48, dtype=np.uint8)[None, :, None] * 5, (36, 1, 3))
+    img[:4] = 7
+    items: list = []
+    for k in range(int(duration_s * 100)):
+        t = k / 100.0
+        items.append(ImuSample(t, 0.1, 0.2, 9.8, 0.01, 0.02, 0.03))
+        if k % 5 == 0:
+            items.append(FrameSample(t, k // 5, img.copy()))
+    return items
+
+
+def _frames(items) -> list[FrameSample]:
+    return [it for it in items if isinstance(it, FrameSample)]
+
+
+def _imu(items) -> list[ImuSample]:
+    return [it for it in items if isinstance(it, ImuSample)]
+
+
+def test_every_fault_is_named_once_and_described():
+    names = [f.name for f in STREAM_FAULTS + VENUE_FAULTS]
+    assert len(names) == len(set(names)) and all(f.description for f in STREAM_FAULTS + VENUE_FAULTS)
+    assert all((f.stream is None) != (f.venue is None) or f.name == "none" for f in STREAM_FAULTS + VENUE_FAULTS)
+
+
+@pytest.mark.parametrize("name, kept", [("drop-10", 0.9), ("drop-50", 0.5)])
+def test_random_frame_drops_keep_the_expected_share_and_every_imu_sample(name, kept):
+    items = _stream()
+    out = list(apply_fault(FAULTS[name], items, seed=4))
+    assert len(_imu(out)) == len(_imu(items))
+    assert abs(len(_frames(out)) / len(_frames(items)) - kept) < 0.06
+    assert out == list(apply_fault(FAULTS[name], items, seed=4))  # seeded
+
+
+def test_camera_gap_removes_frames_for_ten_seconds_only():
+    out = list(apply_fault(FAULTS["camera-gap-10s"], _stream(), 0))
+    ts = [f.t_s for f in _frames(out)]
+    assert not [t for t in ts if 20.0 <= t < 30.0] and min(t for t in ts if t >= 20.0) == pytest.approx(30.0)
+    assert len(_imu(out)) == 4000
+
+
+@pytest.mark.parametrize("name, value", [("black-5s", 0), ("overexposed-5s", 255)])
+def test_black_and_white_frames_inside_the_window(name, value):
+    out = _frames(apply_fault(FAULTS[name], _stream(), 0))
+    inside = [f for f in out if 20.0 <= f.t_s < 25.0]
+    outside = [f for f in out if not 20.0 <= f.t_s < 25.0]
+    assert inside and all(np.all(f.image == value) for f in inside)
+    assert all(f.image.std() > 0 for f in outside)
+
+
+def test_frozen_camera_repeats_one_image():
+    items = _stream()
+    for k, f in enumerate(_frames(items)):
+        f.image[0, 0, 0] = k % 256  # every frame different
+    out = _frames(apply_fault(FAULTS["frozen-5s"], items, 0))
+    inside = [f.image for f in out if 20.0 <= f.t_s < 25.0]
+    assert len(inside) == 100 and all(np.array_equal(inside[0], im) for im in inside)
+    assert not np.array_equal(inside[0], [f.image for f in out if f.t_s >= 25.0][0])
+
+
+def test_imu_stall_and_burst():
+    items = _stream()
+    stalled = _imu(apply_fault(FAULTS["imu-stall-1s"], items, 0))
+    assert len(stalled) == 3900 and not [s for s in stalled if 25.0 <= s.t_s < 26.0]
+    burst = list(apply_fault(FAULTS["imu-burst-1s"], items, 0))
+    assert sorted(s.t_s for s in _imu(burst)) == [s.t_s for s in _imu(items)]  # nothing lost
+    ts = [it.t_s for it in burst]
+    back = [i for i in range(1, len(ts)) if ts[i] < ts[i - 1]]
+    assert len(back) == 1 and ts[back[0] - 1] >= 25.9 and ts[back[0]] == pytest.approx(25.0)  # delivered late,
+    assert ts[back[0] + 100] == pytest.approx(26.0)  # all at once, before the first sample after the stall
+
+
+def test_nan_burst_only_inside_its_window():
+    out = _imu(apply_fault(FAULTS["imu-nan-2s"], _stream(), 0))
+    nan = [s for s in out if math.isnan(s.ax)]
+    assert len(nan) == 200 and all(25.0 <= s.t_s < 27.0 for s in nan)
+
+
+@pytest.mark.parametrize("name, jump", [("clock-back-2s", -2.0), ("clock-fwd-5s", 5.0)])
+def test_clock_jumps_shift_everything_after(name, jump):
+    items = _stream()
+    out = list(apply_fault(FAULTS[name], items, 0))
+    assert len(out) == len(items)
+    for a, b in zip(items, out):
+        assert b.t_s == pytest.approx(a.t_s + (jump if a.t_s >= 25.0 else 0.0))
+
+
+def test_device_rotations_rotate_imu_axes_and_image():
+    items = _stream(1.0)
+    up = list(apply_fault(FAULTS["upside-down"], items, 0))
+    s = _imu(up)[0]
+    assert (s.ax, s.ay, s.az, s.gx, s.gy, s.gz) == (-0.1, -0.2, 9.8, -0.01, -0.02, 0.03)
+    assert np.array_equal(_frames(up)[0].image, np.rot90(_frames(items)[0].image, 2))
+    land = list(apply_fault(FAULTS["landscape"], items, 0))
+    s = _imu(land)[0]
+    assert (s.ax, s.ay, s.gx, s.gy) == (0.2, -0.1, 0.02, -0.01)
+    assert _frames(land)[0].image.shape == _frames(items)[0].image.shape  # resized back to the camera size
+
+
+def test_venue_faults_change_only_the_landmarks():
+    moved = FAULTS["marker-moved-2m"].venue(DEMO)
+    assert moved.landmarks[0].x_m == pytest.approx(DEMO.landmarks[0].x_m + 2.0)
+    assert moved.landmarks[1:] == DEMO.landmarks[1:] and moved.edges == DEMO.edges
+    forgot = FAULTS["marker-unknown"].venue(DEMO)
+    assert len(forgot.landmarks) == len(DEMO.landmarks) - 1 and DEMO.landmarks[0] not in forgot.landmarks
+    swapped = FAULTS["marker-swapped"].venue(DEMO)
+    ar = [lm for lm in DEMO.landmarks if lm.kind == "aruco"]
+    sw = {lm.id: lm for lm in swapped.landmarks}
+    assert sw[ar[0].id].marker_id == ar[1].marker_id and sw[ar[1].id].marker_id == ar[0].marker_id
+    assert (sw[ar[0].id].x_m, sw[ar[0].id].y_m) == (ar[0].x_m, ar[0].y_m)
+
+
+def test_clock_mapper_maps_stream_times_back():
+    fwd = ClockMapper((25.0, 5.0))
+    for t in (24.9, 30.0, 31.0):
+        fwd.item(t)
+        fwd.true_t(t)
+    assert [fwd.lookup(t) for t in (24.9, 30.0, 31.0)] == [24.9, 25.0, 26.0]
+    back = ClockMapper((25.0, -2.0))
+    seen = [24.0, 24.98, 23.0, 23.5, 24.5]  # the jump: 25.0 -> 23.0, then on
+    for t in seen:
+        back.item(t)
+        back.true_t(t)
+    assert [back.lookup(t) for t in seen] == [24.0, 24.98, 25.0, 25.5, 26.5]
+    same = ClockMapper(None)
+    same.item(3.0)
+    assert same.true_t(3.0) == 3.0 and math.isnan(same.lookup(math.nan))
+
+
+def _turn(t_s: float, node: str, angle_deg: float) -> GuidanceEvent:
+    return GuidanceEvent(t_s=t_s, kind="turn", text=f"turn at {node}",
+                         extra={"node_id": node, "angle_rad": math.radians(angle_deg)})
+
+
+def test_wrong_instructions_are_off_route_nodes_wrong_directions_and_wrong_way_warnings():
+    graph = VenueGraph(DEMO)
+    route = graph.route("entrance", graph.resolve("cafe"))  # right at the hall, straight at the east corridor
+    hall = next(t for t in route.turns if t.node_id == "hall")
+    assert hall.angle_rad < 0
+    good = [_turn(1.0, "hall", math.degrees(hall.angle_rad)), _turn(2.0, "east_jn", 0.0)]
+    assert wrong_instructions(route, good) == []
+    bad = [_turn(1.0, "hall", 90.0), _turn(2.0, "west_jn", -90.0),
+           GuidanceEvent(t_s=3.0, kind="wrong_way", text="You are walking away from Cafe.")]
+    found = wrong_instructions(route, bad)
+    assert len(found) == 3 and "wrong direction at hall" in found[0] and "not on the route" in found[1]
+
+
+def test_table_names_crashes_and_every_fault_not_survived():
+    ok = FaultOutcome("none", "ref", arrived=True, arrival_to_goal_m=0.4, end_error_m=0.3, along_max_m=0.8,
+                      turns_in_time=2, turns_total=2, recovered=True)
+    crash = FaultOutcome("imu-nan-2s", "nan", crashed="ValueError: nan")
+    late = FaultOutcome("drop-50", "half", arrived=True, end_error_m=0.5, turns_in_time=1, turns_total=2,
+                        recovered=True)
+    text = format_fault_table([ok, crash, late])
+    assert ok.survived and not crash.survived and not late.survived
+    assert "CRASH imu-nan-2s: ValueError: nan" in text
+    assert text.splitlines()[-1] == "not survived: imu-nan-2s, drop-50"
+    assert crash.as_dict()["end_error_m"] is None and ok.as_dict()["survived"] is True
