@@ -3,7 +3,8 @@
 Geometry. For a phone at floor point ``p`` with yaw ``psi``, pitch, roll and height (the true values
 of that instant), venue -> floor frame is ``right = (q - p) . (sin psi, -cos psi)``,
 ``fwd = (q - p) . (cos psi, sin psi)``; floor -> pixel is ``CameraModel.floor_to_pixel``. A frame is
-rendered at ``SS`` times the output size (pixel centres ``u_ss = SS u + (SS - 1) / 2``) as
+rendered at ``SS = supersample`` times the output size (default 1; pixel centres
+``u_ss = SS u + (SS - 1) / 2``) as
 
     image_ss = warpPerspective(canvas, S H_fp T_vf C^-1)
 
