@@ -187,3 +187,48 @@ def test_parse_venue_of_a_yaml_bomb_is_refused_quickly():
         f"{chr(98 + i)}: &{chr(98 + i)} [" + ",".join([f"*{chr(97 + i)}"] * 50) + "]\n" for i in range(6))
     venue, problems, _ = parse_venue(bomb, "bomb.yaml")
     assert venue is None or problems
+
+
+def test_a_python_tag_in_a_recordings_meta_yaml_is_refused_and_never_run(tmp_path):
+    from runtime.errors import RecordingError
+    from runtime.recording import open_recording
+    from runtime.recording.importers.csv_import import import_csv
+
+    src = tmp_path / "imu.csv"
+    src.write_text("".join(f"{1_000_000_000 + k * 10_000_000},0.1,0.2,9.8\n" for k in range(50)))
+    rec = tmp_path / "rec"
+    import_csv(src, rec, ["t_ns", "ax", "ay", "az"], header=False)
+    marker = tmp_path / "ran"
+    meta = rec / "meta.yaml"
+    meta.write_text(meta.read_text() + f'\nnote: !!python/object/apply:os.system ["touch {marker}"]\n')
+    with pytest.raises(RecordingError) as info:
+        open_recording(rec).imu_array()
+    assert "meta.yaml" in str(info.value) and not marker.exists()
+
+
+def test_spoken_venue_text_is_one_argument_never_a_shell_command(tmp_path, monkeypatch):
+    from runtime.guidance import speech
+
+    seen: list[list[str]] = []
+
+    def fake_run(cmd, **kwargs):
+        assert not kwargs.get("shell"), "espeak-ng must not run through a shell"
+        seen.append(list(cmd))
+        out = Path(cmd[cmd.index("-w") + 1])
+        import io
+        import wave
+        buf = io.BytesIO()
+        with wave.open(buf, "wb") as w:
+            w.setnchannels(1)
+            w.setsampwidth(2)
+            w.setframerate(22050)
+            w.writeframes(b"\0\0" * 100)
+        out.write_bytes(buf.getvalue())
+        return subprocess.CompletedProcess(cmd, 0, "", "")
+
+    monkeypatch.setattr(speech, "available", lambda: True)
+    monkeypatch.setattr(speech.subprocess, "run", fake_run)
+    text = f"-w /tmp/x $(touch {tmp_path / 'ran'}); rm -rf /"
+    speech.synthesize(text, tmp_path / "a.wav")
+    assert seen and seen[0][-1] == text and seen[0][-2] == "--"  # one argument, after the end of options
+    assert not (tmp_path / "ran").exists()
