@@ -4,23 +4,24 @@ Detection: one ``cv2.aruco.ArucoDetector`` per dictionary the venue's landmarks 
 extra ones asked for), with sub-pixel corner refinement; QR codes through :func:`qr.decode_qr`.
 A detection whose id / payload is not a venue landmark is reported as *unknown* and not used.
 
-Pose: the marker's printed square (side ``s``) has, in the *marker frame* (x along its top edge
-to the right, y towards its top, z out of the floor), the corners TL (-s/2, s/2), TR (s/2, s/2),
-BR (s/2, -s/2), BL (-s/2, -s/2), in OpenCV's corner order. ``solvePnP`` (IPPE for squares) gives
-the camera pose in that frame: the camera centre ``C = -R^T t`` and the device +y axis
-``-R^T e_y`` (image v grows towards device -y). Of the two planar solutions the one with the
-camera above the floor and the phone's pitch closest to the nominal one is kept (smaller
-reprojection error first). With the landmark's surveyed centre ``M`` and top direction
-``theta`` (``orientation_deg``, CCW from +x), the marker frame is the venue frame rotated by
-``theta - pi/2``, so
+Pose. The marker lies on the floor, so its four image corners map to the floor through the
+camera model's inverse homography (nominal pitch and height, or the actual attitude when given):
+floor points ``f_i`` in the phone's floor frame (right, fwd). The printed square of side ``s``
+has, in the *marker frame* (x along its top edge to the right, y towards its top), the corners
+TL (-s/2, s/2), TR (s/2, s/2), BR (s/2, -s/2), BL (-s/2, -s/2) in OpenCV's corner order; a rigid
+2D fit (Kabsch) ``f_i ~ R(alpha) m_i + c`` gives the marker centre ``c`` and its top direction
+``a = alpha + pi/2`` in the floor frame, and the RMS residual ``r`` [m] of the corners (a wrong
+attitude or a bad corner distorts the square). With the landmark's surveyed centre ``M`` and top
+direction ``theta`` (``orientation_deg``, CCW from +x):
 
-    phone (x, y) = M + Rot(theta - pi/2) (C_x, C_y),      heading = theta - pi/2 + atan2(Y_y, Y_x)
+    heading psi = theta - a + pi/2,      phone (x, y) = M - Rot(psi - pi/2) c
 
-with ``Y`` the device +y axis projected on the floor, in the marker frame. The covariance is
-diagonal, growing with the floor distance ``d`` from the phone to the marker and with the RMS
-reprojection residual ``r`` [px]:
+(the floor frame's right axis points at ``psi - pi/2`` in the venue). On the simulator's walks
+this planar solution is several times more accurate than ``solvePnP`` at 192x144, whose tilt is
+ill-determined from a 20-pixel square. The covariance is diagonal, growing with the floor
+distance ``d`` from the phone to the marker centre and with ``r``:
 
-    sigma_xy = 0.02 + 0.03 d^2 + 0.01 d r   [m],     sigma_heading = 1 deg + 2 deg d + 0.5 deg r.
+    sigma_xy = 0.01 + 0.025 d^2 + 2 r   [m],      sigma_heading = 0.6 deg + 1.5 deg d + r / s  [rad].
 """
 
 from __future__ import annotations
@@ -40,14 +41,13 @@ from runtime.vision.qr import decode_qr, normalise_payload
 __all__ = ["MarkerResult", "MarkerLocator", "aruco_dictionary", "marker_pose", "ARUCO_DICTIONARIES"]
 
 ARUCO_DICTIONARIES = tuple(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
-POS_SIGMA0_M = 0.02  # [m] position sigma of a marker fix at zero distance
-POS_SIGMA_PER_M2 = 0.03  # [m/m^2] growth with distance squared
-POS_SIGMA_RES = 0.01  # [m/(m px)] growth with distance x reprojection residual
-HEAD_SIGMA0_RAD = math.radians(1.0)  # [rad] heading sigma at zero distance
-HEAD_SIGMA_PER_M = math.radians(2.0)  # [rad/m]
-HEAD_SIGMA_RES = math.radians(0.5)  # [rad/px]
-MAX_RESIDUAL_PX = 4.0  # [px] fixes with a larger RMS reprojection residual are not used
-MAX_FIX_DISTANCE_M = 4.0  # [m] markers farther than this on the floor give no fix
+POS_SIGMA0_M = 0.01  # [m] position sigma of a marker fix at zero distance
+POS_SIGMA_PER_M2 = 0.025  # [m/m^2] growth with distance squared
+POS_SIGMA_RES = 2.0  # [1] growth with the corners' RMS residual [m/m]
+HEAD_SIGMA0_RAD = math.radians(0.6)  # [rad] heading sigma at zero distance
+HEAD_SIGMA_PER_M = math.radians(1.5)  # [rad/m]
+MAX_RESIDUAL_REL = 0.15  # [1] fixes whose corner residual exceeds this share of the side are not used
+MAX_FIX_DISTANCE_M = 3.0  # [m] markers farther than this on the floor give no fix
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,56 +66,54 @@ def aruco_dictionary(name: str):
     return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
 
 
-def _device_pitch_deg(r_marker_cam: np.ndarray) -> float:
-    """Tilt of the phone's screen normal from the floor normal [deg], from the camera rotation."""
-    dev_z = -r_marker_cam.T[:, 2]  # device z = -camera z, in the marker frame
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(dev_z[2])))))
-
-
 def marker_pose(
-    corners_px: np.ndarray, size_m: float, camera: CameraModel
+    corners_px: np.ndarray, size_m: float, camera: CameraModel, attitude: tuple[float, ...] | None = None
 ) -> tuple[float, float, float, float] | None:
-    """The phone seen from a floor marker: ``(C_x, C_y, heading, residual)``.
+    """A floor marker seen by the phone: ``(c_right, c_fwd, a, residual)``.
 
-    Returns the camera's floor point (C_x, C_y) in the marker frame [m], the direction of the
-    device +y axis on the floor in the marker frame [rad, CCW from the marker's x], and the RMS
-    reprojection residual [px]; None when no solution has the camera above the floor.
+    Args:
+        corners_px: the 4 image corners (TL, TR, BR, BL of the printed marker).
+        size_m: printed side [m].
+        camera: camera model at the image's size.
+        attitude: actual ``(pitch_rad, roll_rad[, height_m])``; default the nominal pose.
+
+    Returns:
+        the marker centre in the phone's floor frame [m], the direction its top faces there [rad,
+        CCW from the floor frame's right axis] and the corners' RMS residual from a square [m];
+        None when a corner does not map to the floor.
     """
-    h = size_m / 2.0
-    obj = np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
-    img = np.asarray(corners_px, np.float64).reshape(4, 1, 2)
-    try:
-        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(obj, img, camera.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
-    except cv2.error:
+    g = camera.pixel_to_floor(*(attitude or ()))
+    c = np.asarray(corners_px, np.float64).reshape(4, 2)
+    h = g @ np.vstack([c[:, 0], c[:, 1], np.ones(4)])
+    front = np.sign((g @ np.array([camera.cx, camera.cy, 1.0]))[2])
+    if not np.all(np.sign(h[2]) == front):
         return None
-    best = None
-    for k in range(int(n)):
-        r, _ = cv2.Rodrigues(rvecs[k])
-        c = -r.T @ tvecs[k].reshape(3)
-        if c[2] <= 0.05:  # camera must be above the floor
-            continue
-        err = float(np.ravel(errs[k])[0]) if errs is not None else 0.0
-        key = (round(err, 1), abs(_device_pitch_deg(r) - camera.pitch_deg))
-        if best is None or key < best[0]:
-            y_dev = -r.T[:, 1]
-            best = (key, (float(c[0]), float(c[1]), math.atan2(float(y_dev[1]), float(y_dev[0])), err))
-    return None if best is None else best[1]
+    f = (h[:2] / h[2]).T
+    half = size_m / 2.0
+    m = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+    fc, mc = f.mean(axis=0), m.mean(axis=0)
+    cov = (m - mc).T @ (f - fc)
+    alpha = math.atan2(cov[0, 1] - cov[1, 0], cov[0, 0] + cov[1, 1])
+    rot = np.array([[math.cos(alpha), -math.sin(alpha)], [math.sin(alpha), math.cos(alpha)]])
+    fitted = (m - mc) @ rot.T + fc
+    residual = float(np.sqrt(np.mean(np.sum((f - fitted) ** 2, axis=1))))
+    return float(fc[0]), float(fc[1]), alpha + math.pi / 2.0, residual
 
 
 def _fix(t_s: float, lm: Landmark, pose: tuple[float, float, float, float]) -> MarkerFix | None:
-    cx, cy, head_m, res = pose
+    cx, cy, up_rad, res = pose
     dist = math.hypot(cx, cy)
-    if res > MAX_RESIDUAL_PX or dist > MAX_FIX_DISTANCE_M:
+    if res > MAX_RESIDUAL_REL * lm.size_m or dist > MAX_FIX_DISTANCE_M:
         return None
-    rot = math.radians(lm.orientation_deg) - math.pi / 2.0
+    psi = math.radians(lm.orientation_deg) - up_rad + math.pi / 2.0
+    rot = psi - math.pi / 2.0
     c, s = math.cos(rot), math.sin(rot)
-    x = lm.x_m + c * cx - s * cy
-    y = lm.y_m + s * cx + c * cy
-    heading = math.remainder(rot + head_m, 2.0 * math.pi)
-    sp = POS_SIGMA0_M + POS_SIGMA_PER_M2 * dist**2 + POS_SIGMA_RES * dist * res
-    sh = HEAD_SIGMA0_RAD + HEAD_SIGMA_PER_M * dist + HEAD_SIGMA_RES * res
+    x = lm.x_m - (c * cx - s * cy)
+    y = lm.y_m - (s * cx + c * cy)
+    sp = POS_SIGMA0_M + POS_SIGMA_PER_M2 * dist**2 + POS_SIGMA_RES * res
+    sh = HEAD_SIGMA0_RAD + HEAD_SIGMA_PER_M * dist + res / lm.size_m
     cov = (sp * sp, 0.0, 0.0, 0.0, sp * sp, 0.0, 0.0, 0.0, sh * sh)
-    return MarkerFix(t_s, lm.id, x, y, heading, cov, dist)
+    return MarkerFix(t_s, lm.id, x, y, math.remainder(psi, 2.0 * math.pi), cov, dist)
 
 
 class MarkerLocator:
@@ -168,8 +166,12 @@ class MarkerLocator:
                 out.append(MarkerDetection(t_s, "qr", "", -1, hit.payload, hit.corners_px))
         return out
 
-    def detect(self, t_s: float, image_bgr: object) -> MarkerResult:
-        """Decode markers in a frame and compute a fix for each known one."""
+    def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> MarkerResult:
+        """Decode markers in a frame and compute a fix for each known one.
+
+        Args:
+            attitude: actual ``(pitch_rad, roll_rad[, height_m])`` of the phone when known.
+        """
         if not isinstance(image_bgr, np.ndarray) or image_bgr.dtype != np.uint8 or image_bgr.ndim not in (2, 3):
             return MarkerResult()
         if min(image_bgr.shape[:2]) < 16:
@@ -182,7 +184,7 @@ class MarkerLocator:
             if lm is None:
                 unknown.append(d)
                 continue
-            pose = marker_pose(np.array(d.corners_px), lm.size_m, camera)
+            pose = marker_pose(np.array(d.corners_px), lm.size_m, camera, attitude)
             fix = None if pose is None else _fix(t_s, lm, pose)
             if fix is not None:
                 fixes.append(fix)

@@ -107,6 +107,6 @@ class VisionPipeline:
         dets: tuple[MarkerDetection, ...] = ()
         unknown: tuple[MarkerDetection, ...] = ()
         if self.markers is not None and isinstance(frame.image, np.ndarray):
-            m = self.markers.detect(t_s, frame.image)
+            m = self.markers.detect(t_s, frame.image, attitude)
             fixes, dets, unknown = m.fixes, m.detections, m.unknown
         return VisionResult(t_s, tape_res.tape, tape_res.junction, flow, fixes, dets, unknown, self._scale)
