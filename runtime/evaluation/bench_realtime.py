@@ -31,7 +31,10 @@ import math
 import time
 from collections import Counter, defaultdict
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
+
+from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
+from runtime.values import FrameSample
 
 __all__ = ["WalkSpec", "WalkCost", "StageShare", "Breakdown", "StageClock", "instrument", "measure_walk", "measure_breakdown", "KEEP_TRACK"]
 
@@ -185,8 +188,6 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
     """
     import multiprocessing as mp
 
-    from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
-    from runtime.values import FrameSample
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
@@ -203,8 +204,9 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
         _, camera, duration_s, distance_m = _receive(recv)
         nav = _navigator(venue, graph, spec, camera)
         setup_cpu_s = time.process_time() - c0
-        return _feed_all(recv, nav, spec, duration_s, distance_m, setup_cpu_s, wall0, progress,
-                         rss_mb, peak_rss_mb, FrameSample)
+        cost = _feed_all(recv, nav, duration_s, progress)
+        return WalkCost(duration_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
+                        wall_s=time.perf_counter() - wall0, **cost)
     finally:
         recv.close()
         producer.join(timeout=10.0)
@@ -212,8 +214,8 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
             producer.kill()
 
 
-def _feed_all(recv, nav, spec, duration_s, distance_m, setup_cpu_s, wall0, progress, rss_mb, peak_rss_mb,
-              frame_type) -> WalkCost:
+def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | None) -> dict:
+    """Feed every item from the simulator pipe to ``nav``, timing only ``feed``; the WalkCost fields."""
     clock = time.process_time
     cpu = {True: 0.0, False: 0.0}  # is a frame -> CPU [s]
     count = {True: 0, False: 0}
@@ -222,13 +224,9 @@ def _feed_all(recv, nav, spec, duration_s, distance_m, setup_cpu_s, wall0, progr
     rss_start = rss_mb()
     samples: list[tuple[float, float]] = []
     next_sample = SAMPLE_EVERY_S
-    while True:
-        msg = _receive(recv)
-        if msg[0] == "end":
-            sim_cpu_s = float(msg[1])
-            break
+    while (msg := _receive(recv))[0] != "end":
         for item in msg[1]:
-            is_frame = isinstance(item, frame_type)
+            is_frame = isinstance(item, FrameSample)
             t0 = clock()
             events = nav.feed(item)
             cpu[is_frame] += clock() - t0
@@ -239,19 +237,17 @@ def _feed_all(recv, nav, spec, duration_s, distance_m, setup_cpu_s, wall0, progr
             del nav.track[:-KEEP_TRACK]
             samples.append((next_sample, rss_mb()))
             if progress is not None:
-                total = cpu[True] + cpu[False]
-                progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {total:.0f} s, "
-                         f"RSS {samples[-1][1]:.0f} MB")
+                spent = cpu[True] + cpu[False]
+                progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {spent:.0f} s "
+                         f"(real-time factor {next_sample / max(spent, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
             next_sample += SAMPLE_EVERY_S
-    poses += len(nav.track)
     total = cpu[True] + cpu[False]
-    return WalkCost(
-        duration_s=duration_s, distance_m=distance_m, imu_samples=count[False], frames=count[True],
-        cpu_s=total, rtf=duration_s / total if total > 0 else math.inf,
-        us_per_imu=1e6 * cpu[False] / max(count[False], 1), us_per_frame=1e6 * cpu[True] / max(count[True], 1),
-        setup_cpu_s=setup_cpu_s, rss_start_mb=rss_start, peak_rss_mb=peak_rss_mb(), rss_end_mb=rss_mb(),
-        growth_mb_per_h=_slope_mb_per_h(samples), rss_samples=tuple(samples), events=dict(sorted(kinds.items())),
-        poses=poses, sim_cpu_s=sim_cpu_s, wall_s=time.perf_counter() - wall0)
+    return dict(imu_samples=count[False], frames=count[True], cpu_s=total,
+                rtf=duration_s / total if total > 0 else math.inf,
+                us_per_imu=1e6 * cpu[False] / max(count[False], 1), us_per_frame=1e6 * cpu[True] / max(count[True], 1),
+                rss_start_mb=rss_start, peak_rss_mb=peak_rss_mb(), rss_end_mb=rss_mb(),
+                growth_mb_per_h=_slope_mb_per_h(samples), rss_samples=tuple(samples),
+                events=dict(sorted(kinds.items())), poses=poses + len(nav.track), sim_cpu_s=float(msg[1]))
 
 
 # --------------------------------------------------------------------------- breakdown
