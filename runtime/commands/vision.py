@@ -192,12 +192,30 @@ def _print_scores(scores: VisionScores, as_json: bool) -> None:
                   f"{f.speed_rms_err_mps:.3f} m/s rms per frame; standing still reads {f.still_mean_speed_mps:.3f} m/s")
 
 
+def _print_markers(scores: VisionScores, as_json: bool) -> None:
+    m = scores.markers
+    if m is None:
+        return
+    row = {"markers": True, "frames_with_marker": m.frames_with_marker, "fixes": m.fixes, "unknown": m.unknown,
+           "pos_median_m": _num(m.pos_median_m), "pos_p95_m": _num(m.pos_p95_m),
+           "heading_median_deg": _num(m.heading_median_deg, 3), "within_2sigma": _num(m.within_2sigma, 3)}
+    if as_json:
+        print(json.dumps(row))
+    elif m.fixes:
+        print(f"markers   {m.fixes} fixes in {m.frames_with_marker} frames: position error median "
+              f"{100 * m.pos_median_m:.1f} cm, p95 {100 * m.pos_p95_m:.1f} cm; heading median "
+              f"{m.heading_median_deg:.2f} deg; {100 * m.within_2sigma:.0f} % inside 2 sigma; {m.unknown} unknown")
+    else:
+        print(f"markers   no fixes ({m.frames_with_marker} frames with a marker, {m.unknown} unknown)")
+
+
 def _run_eval(args: argparse.Namespace) -> int:
     if not args.venue:
         raise UsageError("--eval needs --venue (the venue walked in the recording)")
     venue = _venue(args, "")
     scores = evaluate_vision(args.path, venue, SCHEMES, max_frames=args.max_frames)
     _print_scores(scores, args.json)
+    _print_markers(scores, args.json)
     chosen = scores.scheme(args.scheme)
     ok = not chosen.misses()
     summary = {"summary": True, "path": scores.source, "venue": venue.id, "frames": scores.frames,

@@ -25,6 +25,8 @@ the frame's true attitude (:mod:`attitude`), the bound an IMU attitude estimate 
 Flow (scheme-independent): speed error ``|d_measured| / dt - |p(t) - p(t - dt)| / dt`` on valid
 measurements while walking outside turns (true yaw rate below ``TURN_RATE_DEG_S``), the share
 dropped, and the false speed measured while standing still (hand tremor).
+Markers: every fix's position and heading error against the truth of its frame, and whether
+the position error is inside twice the fix's stated sigma (is the covariance honest).
 Targets (issue 4): heading |mean| <= 1 deg and std <= 2 deg, offset RMS <= 2 cm, detection >= 98 %.
 """
 
@@ -44,10 +46,11 @@ from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 from runtime.vision.attitude import correct_for_attitude
 from runtime.vision.flow import FlowEstimator
+from runtime.vision.markers import MarkerLocator
 from runtime.vision.tape import SCHEMES, TapeDetector, prepare_frame, working_camera
 from runtime.vision.truth import FrameTruth, TapeTruth, read_truth_frames, truth_from_samples
 
-__all__ = ["SchemeScores", "FlowScores", "VisionScores", "evaluate_vision", "TARGETS"]
+__all__ = ["SchemeScores", "FlowScores", "MarkerScores", "VisionScores", "evaluate_vision", "TARGETS"]
 
 MIN_SCORED_CONFIDENCE = 0.3  # [1] straight-tape observations below this confidence are counted apart
 GROSS_ERROR_DEG = 20.0  # [deg] heading errors beyond this are counted as gross, not averaged
@@ -115,6 +118,26 @@ class FlowScores:
 
 
 @dataclass(frozen=True, slots=True)
+class MarkerScores:
+    """Marker fixes against truth (nominal attitude).
+
+    Attributes:
+        frames_with_marker: frames where a marker was decoded; fixes: fixes made; unknown: decoded
+            markers that are not venue landmarks.
+        pos_median_m, pos_p95_m: position error of the fixes [m]; heading_median_deg: heading error.
+        within_2sigma: share of fixes whose position error is inside twice their stated sigma.
+    """
+
+    frames_with_marker: int
+    fixes: int
+    unknown: int
+    pos_median_m: float
+    pos_p95_m: float
+    heading_median_deg: float
+    within_2sigma: float
+
+
+@dataclass(frozen=True, slots=True)
 class VisionScores:
     """Scores of one recording or simulation: one entry per scheme, plus the flow."""
 
@@ -123,6 +146,7 @@ class VisionScores:
     frames: int
     schemes: tuple[SchemeScores, ...]
     flow: FlowScores | None
+    markers: MarkerScores | None = None
     extra: dict = field(default_factory=dict)
 
     def scheme(self, name: str, attitude: str = "nominal") -> SchemeScores:
@@ -182,6 +206,30 @@ class _Tally:
         )
 
 
+class _MarkerTally:
+    def __init__(self) -> None:
+        self.frames = self.unknown = 0
+        self.errors: list[tuple[float, float, float]] = []
+
+    def add(self, result, ft: FrameTruth) -> None:
+        self.frames += bool(result.detections)
+        self.unknown += len(result.unknown)
+        for fix in result.fixes:
+            pos = math.hypot(fix.x_m - ft.x_m, fix.y_m - ft.y_m)
+            head = math.degrees(abs(math.remainder(fix.heading_rad - ft.heading_rad, 2 * math.pi)))
+            self.errors.append((pos, head, math.sqrt(fix.cov[0])))
+
+    def scores(self) -> MarkerScores:
+        e = np.array(self.errors).reshape(-1, 3)
+        nan = math.nan
+        if not len(e):
+            return MarkerScores(self.frames, 0, self.unknown, nan, nan, nan, nan)
+        return MarkerScores(
+            self.frames, len(e), self.unknown, float(np.median(e[:, 0])), float(np.percentile(e[:, 0], 95)),
+            float(np.median(e[:, 1])), float(np.mean(e[:, 0] <= 2.0 * e[:, 2])),
+        )
+
+
 def _source_frames(source) -> tuple[str, CameraModel, Iterable[FrameSample], Callable[[float], FrameTruth]]:
     """(label, camera, frames, truth lookup) of a Simulation, a Recording or a recording path."""
     if hasattr(source, "pose_at") and hasattr(source, "frames"):  # runtime.sim.Simulation
@@ -234,6 +282,7 @@ def evaluate_vision(
     max_frames: int | None = None,
     flow: bool = True,
     attitudes: tuple[str, ...] = ("nominal", "true"),
+    markers: bool = True,
 ) -> VisionScores:
     """Score the tape detector (each scheme) and the optical flow against the truth.
 
@@ -247,6 +296,7 @@ def evaluate_vision(
         attitudes: "nominal" scores the observations as vision alone makes them (the camera
             model's nominal pitch and height); "true" also scores them corrected with the true
             pitch, roll and height of each frame (what an ideal IMU attitude would give).
+        markers: also score the marker fixes (full-resolution frames, nominal attitude).
     """
     schemes = (scheme,) if isinstance(scheme, str) else tuple(scheme)
     for s in schemes:
@@ -262,6 +312,8 @@ def evaluate_vision(
             raise UsageError(f"unknown attitude source {a!r}", hint="use nominal or true")
     tallies = [[_Tally(s, a) for a in attitudes] for s in schemes]
     flow_est = FlowEstimator(cam) if flow else None
+    locator = MarkerLocator(camera, venue) if markers and venue.landmarks else None
+    marker_tally = _MarkerTally()
     errs: list[float] = []
     speeds: list[float] = []
     still: list[float] = []
@@ -292,6 +344,8 @@ def evaluate_vision(
                     speeds.append(true_speed)
                 elif obs.valid and true_speed < 0.02:
                     still.append(obs.speed_mps)
+        if locator is not None:
+            marker_tally.add(locator.detect(frame.t_s, frame.image), ft)
         prev_truth = ft
     flow_scores = None
     if flow_est is not None:
@@ -301,4 +355,7 @@ def evaluate_vision(
             float(e.mean()) if len(e) else math.nan, float(np.sqrt(np.mean(e**2))) if len(e) else math.nan,
             float(np.mean(speeds)) if speeds else math.nan, float(np.mean(still)) if still else math.nan,
         )
-    return VisionScores(label, venue.id, n, tuple(t.scores() for per in tallies for t in per), flow_scores)
+    return VisionScores(
+        label, venue.id, n, tuple(t.scores() for per in tallies for t in per), flow_scores,
+        marker_tally.scores() if locator is not None else None,
+    )

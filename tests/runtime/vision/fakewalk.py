@@ -10,13 +10,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from runtime.camera import CameraModel
 from runtime.values import FrameSample
 from runtime.venue.model import Edge, Landmark, Node, Venue
 
-from .synth import Scene, TapeRay, render
+from .synth import FloorMarker, Scene, TapeRay, render
 
 CAM = CameraModel()
 VENUE = Venue(
@@ -24,7 +25,7 @@ VENUE = Venue(
     name="corridor",
     nodes=(Node("a", 0.0, 0.0, "end"), Node("b", 0.0, 12.0, "end")),
     edges=(Edge("ab", "a", "b"),),
-    landmarks=(Landmark("m", "aruco", 0.1, 3.0, 90.0, 0.15, "DICT_4X4_50", 4),),
+    landmarks=(Landmark("m", "aruco", 0.3, 2.4, 90.0, 0.15, "DICT_4X4_50", 4),),
 )
 
 
@@ -52,7 +53,12 @@ class FakeSimulation:
         self.n = n_frames
         rng = np.random.default_rng(seed)
         self.pitch_noise = rng.normal(0.0, math.radians(0.2), n_frames)
-        self.scene = Scene([TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)])
+        bitmap = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), 4, 120)
+        lm = VENUE.landmarks[0]
+        self.scene = Scene(
+            [TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)],
+            [FloorMarker(bitmap, lm.x_m, lm.y_m, math.radians(lm.orientation_deg), lm.size_m)],
+        )
 
     def pose_at(self, t_s: float) -> _Pose:
         k = min(int(round(t_s * 20)), self.n - 1)

@@ -40,6 +40,8 @@ def test_evaluation_scores_every_scheme_and_the_flow() -> None:
         assert s.offset_rms_m < 0.012 and s.gross_errors == 0 and not s.misses()
     assert scores.scheme("geometric").detection_rate > 0.8
     assert scores.scheme("color", "true").offset_rms_m < scores.scheme("color").offset_rms_m + 0.002
+    m = scores.markers
+    assert m.fixes >= 5 and m.unknown == 0 and m.pos_median_m < 0.02 and m.within_2sigma >= 0.8
     f = scores.flow
     assert f.measured == 39 and f.scored >= 30
     assert abs(f.speed_mean_err_mps) < 0.1 and f.speed_rms_err_mps < 0.25
@@ -56,16 +58,17 @@ def test_pipeline_runs_tape_flow_and_markers_per_frame() -> None:
     assert pipe.camera.width == 192 and pipe.camera.height == 144
     bitmap = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), 4, 120)
     tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
-    scene = Scene([tape], [FloorMarker(bitmap, 0.1, 3.0, math.pi / 2, 0.15)])
+    scene = Scene([tape], [FloorMarker(bitmap, 0.3, 2.4, math.pi / 2, 0.15)])
     results = []
     for k in range(3):
-        img = render(full, scene, 0.0, 2.4 + 0.05 * k, math.pi / 2, ss=1)
+        img = render(full, scene, 0.0, 1.8 + 0.05 * k, math.pi / 2, ss=1)
         results.append(pipe.process(FrameSample(k * 0.05, k, img)))
     first, last = results[0], results[-1]
     assert first.flow is None and last.flow is not None and last.flow.valid
     assert abs(last.flow.fwd_m - 0.05) < 0.005
     assert last.tape.visible and abs(last.tape.angle_rad) < 0.02
-    assert len(last.fixes) == 1 and abs(last.fixes[0].y_m - 2.5) < 0.03 and not last.unknown
+    assert len(last.fixes) == 1 and abs(last.fixes[0].y_m - 1.9) < 0.02 and not last.unknown
+    assert abs(last.fixes[0].x_m) < 0.02 and abs(math.remainder(last.fixes[0].heading_rad - math.pi / 2, 2 * math.pi)) < 0.02
     assert abs(last.flow_scale_ratio - 1.0) < 0.15
     broken = pipe.process(FrameSample(0.2, 3, None))
     assert not broken.tape.visible and broken.flow is None and broken.fixes == ()
