@@ -46,10 +46,11 @@ class RouteScreen(Screen):
             yield MapCanvas(self.venue, id="route-map")
             with Vertical(id="side"):
                 options = [(Text(label), ref) for label, ref in self.choices]
-                yield Static("[b]from[/b]")
-                yield Select(options, value=self.start if options else Select.BLANK, id="from", allow_blank=not options)
-                yield Static("[b]to[/b]")
-                yield Select(options, value=self.goal if options else Select.BLANK, id="to", allow_blank=not options)
+                if options:
+                    yield Static("[b]from[/b]")
+                    yield Select(options, value=self.start, id="from", allow_blank=False)
+                    yield Static("[b]to[/b]")
+                    yield Select(options, value=self.goal, id="to", allow_blank=False)
                 yield Static("", id="route-summary")
                 yield OptionList(id="instructions")
         yield Footer()

@@ -256,3 +256,14 @@ def test_names_with_brackets_are_shown_literally_not_as_markup(tmp_path):
         await keys(pilot, "escape")
 
     drive(_saved_site(tmp_path / "site"), script)
+
+
+def test_route_preview_of_an_empty_venue_says_what_to_do(tmp_path):
+    async def script(app, pilot):
+        await keys(pilot, "v")
+        assert isinstance(app.screen, RouteScreen) and not app.screen.instruction_texts()
+        assert "add POIs or nodes" in str(app.screen.query_one("#route-summary").render())
+        await keys(pilot, "p", "escape")
+        assert isinstance(app.screen, EditorScreen)
+
+    drive(tmp_path / "empty", script)
