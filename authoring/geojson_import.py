@@ -9,6 +9,7 @@
   lies on (id, node_kind, name). Points without ``kind`` are skipped.
 * **Frame**: the ``arianna`` member's ``frame`` (``local-metres`` or ``WGS84``) and ``geo``; plain
   GeoJSON is WGS84 (RFC 7946): the origin becomes the south-west corner of the data, +y north.
+  A QGIS ``crs`` member naming a projected system is refused with a hint to export as EPSG:4326.
 
 Every problem is collected (feature index, id, what is wrong) before one :class:`GeoJsonError`.
 """
@@ -49,9 +50,25 @@ def _features(data: dict[str, Any], problems: list[str]) -> list[dict[str, Any]]
     return data["features"]
 
 
+WGS84_CRS_NAMES = ("urn:ogc:def:crs:OGC:1.3:CRS84", "urn:ogc:def:crs:EPSG::4326", "EPSG:4326")
+
+
+def _crs_name(data: dict[str, Any]) -> str | None:
+    """The old (2008) GeoJSON ``crs`` name QGIS writes, e.g. ``urn:ogc:def:crs:EPSG::32633``."""
+    crs = data.get("crs")
+    if isinstance(crs, dict) and isinstance(crs.get("properties"), dict):
+        name = crs["properties"].get("name")
+        return str(name) if name else None
+    return None
+
+
 def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: list[str]) -> tuple[LocalFrame | None, GeoRef | None]:
     meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
     if meta.get("frame") == "local-metres":
+        return None, None
+    crs = _crs_name(data)
+    if crs is not None and crs not in WGS84_CRS_NAMES:
+        problems.append(f"coordinates are in {crs}; export the layer as WGS84 (EPSG:4326), as GeoJSON requires")
         return None, None
     geo = meta.get("geo")
     if isinstance(geo, dict):

@@ -98,6 +98,7 @@ def test_plain_wgs84_gets_a_south_west_origin():
         (_fc(_line([[0, 0], [5, 0]]), _point([1, 0], kind="poi"), **LOCAL), "needs a name"),
         (_fc(_line([[0, 0], [5, 0]]), _point([1, 0], kind="bench"), **LOCAL), "kind 'bench' is unknown"),
         (_fc(_line([[0, 0], [5, 0]], left_color="pink", right_color="blue"), **LOCAL), "tape colors"),
+        (_fc(_line([[4e5, 4.5e6], [4e5, 4.5e6 + 9]]), crs={"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32633"}}), "EPSG:4326"),
     ],
 )
 def test_bad_geojson_gives_a_clear_error(data, message):
