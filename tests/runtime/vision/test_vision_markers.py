@@ -114,4 +114,4 @@ def test_qr_photos_decode_more_than_plain_opencv(shared_data) -> None:
         exact += expected in payloads
         assert all(p == expected for p in payloads)  # never a wrong payload
         plain += cv2.QRCodeDetector().detectAndDecode(img)[0] == expected
-    assert plain == 3 and exact >= 7
+    assert plain == 3 and exact == 8
