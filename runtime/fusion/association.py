@@ -6,7 +6,10 @@ phone (``alpha``); with the pose heading ``gamma`` that direction in the venue i
 ``radius_m``) has ``theta_left = bearing`` (``+ pi`` on an edge whose colors are the venue's
 swapped). The candidate is plausible when ``|wrap(theta_seen - theta_left)| < max_angle_rad``
 (modulo pi when the color order was not resolved); among plausible ones the lowest
-``distance / sigma_d + angle / sigma_a`` wins. The map matcher (runtime.mapmatch) can replace this
+``distance / sigma_d + angle / sigma_a`` wins; a candidate whose foot is the end of its edge with
+the pose more than ``BEYOND_END_M`` past that end is dropped (that tape ended behind the phone). When the pose's own heading is uncertain (after an
+IMU gap) the window widens to 3 heading sigmas and ``sigma_a`` to one, and the search radius to
+3 position sigmas. The map matcher (runtime.mapmatch) can replace this
 through ``TrackingPipeline(tape_reference=...)``.
 
 Junction. The crossing point seen at ``(fwd, right)`` from the phone is at
@@ -27,6 +30,7 @@ from runtime.venue.graph import TapePosition, VenueGraph
 __all__ = ["NearestTape", "identify_junction"]
 
 NODE_PROBE_M = 0.3  # [m] how far from a node its tapes' directions are read
+BEYOND_END_M = 0.5  # [m] a pose this far past the end of a tape is not on it
 STRAIGHT_RAD = math.radians(30.0)  # [rad] two tapes within this of a straight line do not make a corner
 
 
@@ -35,18 +39,23 @@ class NearestTape:
 
     Args:
         graph: the venue graph.
-        radius_m: search radius around the pose [m].
+        radius_m: search radius around the pose [m]; it grows to 3 position sigmas (at most
+            ``max_radius_m``) when the pose is uncertain, e.g. after an IMU gap.
         max_angle_rad: largest disagreement between seen and candidate tape direction [rad].
         sigma_d_m, sigma_a_rad: scales of the cost terms [m], [rad].
     """
 
     def __init__(self, graph: VenueGraph, radius_m: float = 1.5, max_angle_rad: float = math.radians(35.0),
-                 sigma_d_m: float = 0.3, sigma_a_rad: float = math.radians(10.0)) -> None:
+                 sigma_d_m: float = 0.3, sigma_a_rad: float = math.radians(10.0), max_radius_m: float = 10.0) -> None:
         self.graph = graph
         self.radius_m = radius_m
+        self.max_radius_m = max_radius_m
         self.max_angle_rad = max_angle_rad
         self.sigma_d_m = sigma_d_m
         self.sigma_a_rad = sigma_a_rad
+
+    def _beyond_end_m(self, cand: TapePosition, pose: Pose) -> float:
+        return _beyond_end_m_of(self.graph, cand, pose.x_m, pose.y_m)
 
     def __call__(self, pose: Pose, vision: object | None) -> TapePosition | None:
         """The tape position the observation in ``vision.tape`` belongs to, or None."""
@@ -54,18 +63,35 @@ class NearestTape:
         if tape is None or not tape.visible or not math.isfinite(tape.angle_rad):
             return None
         theta_seen = pose.heading_rad + tape.angle_rad
+        sigma_g = math.sqrt(max(pose.cov[18], 0.0)) if len(pose.cov) == 25 else 0.0  # heading sigma
+        max_angle = min(max(self.max_angle_rad, 3.0 * sigma_g), math.pi)
+        sigma_a = max(self.sigma_a_rad, sigma_g)
+        radius = min(max(self.radius_m, 3.0 * pose.pos_sigma_m), self.max_radius_m) if len(pose.cov) == 25 else self.radius_m
         best, best_cost = None, math.inf
-        for cand in self.graph.candidates(pose.x_m, pose.y_m, self.radius_m):
+        for cand in self.graph.candidates(pose.x_m, pose.y_m, radius):
+            if self._beyond_end_m(cand, pose) > BEYOND_END_M:
+                continue  # the camera cannot see a tape that ended behind the phone
             theta = cand.bearing_rad + (math.pi if left_color_flipped(self.graph.venue, cand.edge_id) else 0.0)
             diff = abs(wrap_angle(theta_seen - theta))
             if not tape.order_resolved:
                 diff = min(diff, math.pi - diff)
-            if diff > self.max_angle_rad:
+            if diff > max_angle:
                 continue
-            cost = cand.distance_m / self.sigma_d_m + diff / self.sigma_a_rad
+            cost = cand.distance_m / self.sigma_d_m + diff / sigma_a
             if cost < best_cost:
                 best, best_cost = cand, cost
         return best
+
+
+def _beyond_end_m_of(graph: VenueGraph, cand: TapePosition, x_m: float, y_m: float) -> float:
+    """How far past the end of its edge a point lies whose nearest tape position is ``cand`` [m]."""
+    c, s = math.cos(cand.bearing_rad), math.sin(cand.bearing_rad)
+    along = (x_m - cand.x_m) * c + (y_m - cand.y_m) * s
+    if cand.offset_m <= 1e-9:
+        return -along
+    if cand.offset_m >= graph.length(cand.edge_id) - 1e-9:
+        return along
+    return 0.0
 
 
 def _node_directions(graph: VenueGraph, node_id: str) -> list[float]:

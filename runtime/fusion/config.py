@@ -57,6 +57,8 @@ class TrackerConfig:
         sigma_quantized_heading_rad: quantized-mode heading noise [rad].
         quantized_side_m: cross-track implied by "left"/"right" [m]; sigma_quantized_side_m its sigma.
         gate_scale: multiplier of the chi-square gates (1 = 99.7 %) [-].
+        gap_turn_radps: heading sigma added per second of IMU gap [rad/s] (a walker turns a 90 deg
+            corner in about 2 s; capped at 90 deg).
         relock_tape_after: gated tape updates in a row before the covariance is inflated [-].
         relock_marker_after: gated marker fixes in a row (each within ``relock_marker_max_m`` of
             the track [m]) after which the track is taken to be over-confident and the covariance is
@@ -90,6 +92,7 @@ class TrackerConfig:
     quantized_side_m: float = 0.15
     sigma_quantized_side_m: float = 0.15
     gate_scale: float = 1.0
+    gap_turn_radps: float = 0.8
     relock_tape_after: int = 20
     relock_marker_after: int = 3
     relock_marker_max_m: float = 1.5

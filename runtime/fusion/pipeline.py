@@ -39,6 +39,9 @@ __all__ = ["PipelineStats", "TrackingPipeline", "TrackResult", "track", "start_p
 
 TapeReference = Callable[[Pose, object], "TapePosition | None"]
 PDR_POSE_PERIOD_S = 0.05  # [s] pose period of the pdr mode between steps (the other modes: every frame)
+LOST_AFTER = 10  # wanted tape sightings in a row without a tape near the track (1 s at 10 Hz): lost
+LOST_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when lost
+LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,8 @@ class PipelineStats(TrackerStats):
         tape_unmatched: tape sightings the tracker wanted but no tape reference was found for;
         fixes: marker fixes seen;
         junctions: junction observations; junctions_identified: those tied to a node.
+        widened: times the track admitted being lost (tape seen, none near the track, for
+            ``LOST_AFTER`` wanted sightings in a row) and widened its covariance.
     """
 
     frames: int = 0
@@ -58,12 +63,14 @@ class PipelineStats(TrackerStats):
     fixes: int = 0
     junctions: int = 0
     junctions_identified: int = 0
+    widened: int = 0
 
     def as_dict(self) -> dict:
         """JSON-ready."""
         out = super().as_dict()
         out.update(frames=self.frames, tape_seen=self.tape_seen, tape_unmatched=self.tape_unmatched,
-                   fixes=self.fixes, junctions=self.junctions, junctions_identified=self.junctions_identified)
+                   fixes=self.fixes, junctions=self.junctions, junctions_identified=self.junctions_identified,
+                   widened=self.widened)
         return out
 
 
@@ -111,7 +118,9 @@ class TrackingPipeline:
         self.initialized = start is not None
         self.last_vision: object | None = None
         self._vision = vision
-        self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0)
+        self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0,
+                            widened=0)
+        self._unmatched_run = 0
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
 
@@ -152,6 +161,7 @@ class TrackingPipeline:
         vis = self._vision_stage().process(item)
         self.last_vision = vis
         self._counts["frames"] += 1
+        self.tracker.note_frame(item.t_s)
         self._use_vision(vis)
         if not self.initialized:
             return None
@@ -177,8 +187,14 @@ class TrackingPipeline:
             ref = self.tape_reference(pose, vis)
             if ref is None:
                 self._counts["tape_unmatched"] += 1
-            elif tr.on_tape(tape, self._seen_ahead(ref, pose)) is not None:
-                updated = True
+                self._unmatched_run += 1
+                if self._unmatched_run >= LOST_AFTER and self.mode == "fused":  # tape seen where the track has none
+                    tr.widen(LOST_SIGMA_HEADING_RAD, LOST_SIGMA_POS_M)
+                    self._counts["widened"] += 1
+                    self._unmatched_run = 0
+            else:
+                self._unmatched_run = 0
+                updated |= tr.on_tape(tape, self._seen_ahead(ref, pose)) is not None
         junction = getattr(vis, "junction", None)
         if junction is not None and self.mode == "fused":
             self._counts["junctions"] += 1

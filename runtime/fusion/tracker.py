@@ -47,6 +47,8 @@ MODES = ("fused", "pdr", "quantized")
 MAX_FLOW_STEP_S = 1.2  # [s] longest step period over which summed flow still measures one step
 FIRST_STEP_WINDOW_S = 1.5  # [s] flow window of the first step after standing (start-up half step + step)
 FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
+FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
+GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,7 @@ class Tracker:
         self._t_heading = float(t_s)
         self._turn_rad = 0.0
         self._flows: deque[tuple[float, float, float]] = deque()  # (t_s, dt_s, fwd_m) of recent flow
+        self._frame_times: deque[float] = deque(maxlen=FRAME_MEMORY)  # [s] recent camera frame times
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
@@ -185,7 +188,19 @@ class Tracker:
     def on_imu(self, sample: ImuSample) -> Pose | None:
         """Feed one IMU sample; returns the pose when a step (or a stop) changed the state."""
         changed = False
-        for ev in self.pdr.update(sample):
+        gaps, jumps, t_prev = self.pdr.gaps, self.pdr.clock_jumps, self.pdr.t_s
+        events = self.pdr.update(sample)
+        if self.pdr.clock_jumps > jumps:
+            self._rebase(self.pdr.last_jump_s)
+        if self.pdr.gaps > gaps:
+            # frames inside the IMU gap show that time really passed; none: the clock jumped forward
+            inside = any(t_prev < t < sample.t_s - GAP_EDGE_S for t in self._frame_times)
+            since = self._t_step if t_prev - self._t_step < 1.25 * self._period_s else t_prev
+            self._coast(self.pdr.last_gap_s, sample.t_s - since if inside else 0.0)
+            if inside:
+                self._t_step = sample.t_s  # the coasted position is where the phone is now
+            changed = True
+        for ev in events:
             if isinstance(ev, StepEvent):
                 self._on_step(ev)
                 changed = True
@@ -196,6 +211,40 @@ class Tracker:
         if sample.t_s > self.t_s:
             self.t_s = sample.t_s
         return self.pose() if changed else None
+
+    def _rebase(self, jump_s: float) -> None:
+        """The clock was set back by ``-jump_s``: move every stored time with it."""
+        self.t_s += jump_s
+        self._t_heading += jump_s
+        self._t_step += jump_s
+        self._last_tape_t += jump_s
+        self._frame_times = deque(t + jump_s for t in self._frame_times)
+        self._flows = deque((t + jump_s, dt, d) for t, dt, d in self._flows)
+        self.ekf._count("clock_jump", "used")
+
+    def _coast(self, gap_s: float, walked_s: float) -> None:
+        """The IMU was silent for ``gap_s``: carry on at the last speed and widen the covariance.
+
+        Steps and turns in the gap are unknown: a walker keeps walking at ``s / period`` along the
+        heading for ``walked_s`` (from the last step to now, when camera frames show that the time
+        really passed; 0 when none came, which may be a clock jump), with
+        step-length noise of half that distance, and the heading may have turned by up to
+        ``gap_turn_radps * gap_s`` (capped at 90 deg), so vision and markers can pull it back.
+        """
+        cfg = self.config
+        sigma_g = min(cfg.gap_turn_radps * gap_s, math.pi / 2)
+        x = self.ekf.x
+        dist = max(float(x[m.IS]), 0.0) / self._period_s * walked_s if self.pdr.walking else 0.0
+        beta = float(x[m.IB])
+        if dist > 0.0 and beta > 0.0:
+            x_next, F = m.step_motion(x, 0.0, dist / beta, 0.0)
+            x_next[m.IS], F[m.IS] = x[m.IS], np.eye(m.DIM)[m.IS]  # the last step's length is kept
+            Q = m.step_noise(x_next, 0.0, 0.5 * dist, sigma_g, cfg.q_xy_m2, 0.0)
+            Q[m.IS, :] = Q[:, m.IS] = 0.0
+            self.ekf.predict(x_next, F, Q)
+        else:
+            self.ekf.shift(m.IG, 0.0, sigma_g**2)
+        self.ekf._count("imu_gap", "used")
 
     def _on_step(self, ev: StepEvent) -> None:
         cfg = self.config
@@ -252,6 +301,17 @@ class Tracker:
         self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
 
     # ------------------------------------------------------------------ vision
+
+    def widen(self, sigma_heading_rad: float, sigma_pos_m: float) -> None:
+        """Admit being lost: add heading and position variance (vision can then re-anchor the track)."""
+        self.ekf.shift(m.IG, 0.0, sigma_heading_rad**2)
+        self.ekf.shift(m.IX, 0.0, sigma_pos_m**2)
+        self.ekf.shift(m.IY, 0.0, sigma_pos_m**2)
+        self.ekf._count("widen", "used")
+
+    def note_frame(self, t_s: float) -> None:
+        """A camera frame was taken at ``t_s`` (tells a real IMU stall from a clock jump)."""
+        self._frame_times.append(t_s)
 
     def wants_tape(self, obs: TapeObservation) -> bool:
         """Whether :meth:`on_tape` would use this observation (mode, visibility, rate, confidence).

@@ -98,6 +98,10 @@ class HeadingIntegrator:
             return True
         return False
 
+    def reset_still(self) -> None:
+        """Forget the current still period (its times no longer hold, e.g. after a clock jump)."""
+        self._track_still(0.0, 0.0, 0.0, 0.0, False)
+
     def bias_along(self, up: tuple[float, float, float]) -> float:
         """The bias projected on "up": the yaw-rate bias [rad/s]."""
         return self.bias[0] * up[0] + self.bias[1] * up[1] + self.bias[2] * up[2]

@@ -7,7 +7,9 @@ allocation), so 100 Hz costs a few microseconds per sample.
 
 Robustness: a sample whose time does not increase is dropped (counted in ``dropped``); one with NaN
 accelerometer values is dropped too (NaN gyro values only stop the heading integration); a gap
-longer than ``max_gap_s`` restarts the sliding window and the half-seen step and is not integrated.
+longer than ``max_gap_s`` restarts the sliding window and the half-seen step and is not integrated;
+a sample more than ``clock_jump_s`` older than the last one means the clock was set back, and the
+stream goes on from the new time (``clock_jumps``).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from runtime.values import ActivityChange, ImuSample, StepEvent
 
 __all__ = ["PdrConfig", "Pdr", "detect_steps"]
 
+NOMINAL_DT_S = 0.01  # [s] sample interval assumed across a backward clock jump
+
 
 @dataclass(frozen=True, slots=True)
 class PdrConfig:
@@ -32,6 +36,8 @@ class PdrConfig:
     Attributes:
         gravity_tau_s: low-pass time constant of the gravity estimate [s].
         max_gap_s: longest time between samples that is still integrated [s].
+        clock_jump_s: a sample this much older than the previous one means the clock was set back
+            [s]: the stream continues from the new time instead of being dropped until it catches up.
         min_still_s: shortest still period that re-estimates the gyro bias [s].
         initial_bias_radps: gyro bias vector before the first still period [rad/s].
         activity: the activity classifier's thresholds.
@@ -40,6 +46,7 @@ class PdrConfig:
 
     gravity_tau_s: float = 1.0
     max_gap_s: float = 0.2
+    clock_jump_s: float = 0.5
     min_still_s: float = 1.0
     initial_bias_radps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     activity: ActivityConfig = field(default_factory=ActivityConfig)
@@ -59,6 +66,9 @@ class Pdr:
         self.t_s = -math.inf
         self.dropped = 0
         self.gaps = 0
+        self.last_gap_s = 0.0  # [s] length of the latest gap in the stream
+        self.clock_jumps = 0
+        self.last_jump_s = 0.0  # [s] size of the latest backward clock jump (negative)
 
     # ------------------------------------------------------------------ read-outs
 
@@ -81,12 +91,28 @@ class Pdr:
         """Heading change integrated since the last call [rad] (consumed by the tracker)."""
         return self.heading.pop_change_rad()
 
+    def _shift_times(self, delta_s: float) -> None:
+        """Move the stages' remembered times with a clock that was set back by ``-delta_s``."""
+        self.steps._last_step_t += delta_s
+        self.steps._max_t += delta_s
+        self.activity.reset_window()
+        self.activity._last_step_t += delta_s
+        self.heading.reset_still()
+
     # ------------------------------------------------------------------ update
 
     def update(self, sample: ImuSample) -> list[StepEvent | ActivityChange]:
         """Process one IMU sample."""
         t = sample.t_s
-        if not t > self.t_s or math.isnan(sample.ax) or math.isnan(sample.ay) or math.isnan(sample.az):
+        if math.isnan(sample.ax) or math.isnan(sample.ay) or math.isnan(sample.az):
+            self.dropped += 1
+            return []
+        if t < self.t_s - self.config.clock_jump_s:  # the clock was set back: carry on from the new time
+            self.clock_jumps += 1
+            self.last_jump_s = t - self.t_s
+            self.t_s = t - NOMINAL_DT_S
+            self._shift_times(self.last_jump_s)
+        if not t > self.t_s:
             self.dropped += 1
             return []
         dt = t - self.t_s
@@ -94,6 +120,7 @@ class Pdr:
         if dt > self.config.max_gap_s:  # first sample, or a stall: nothing to integrate over it
             if math.isfinite(dt):
                 self.gaps += 1
+                self.last_gap_s = dt
             self.activity.reset_window()
             self.steps.reset_phase()
             dt = 0.0

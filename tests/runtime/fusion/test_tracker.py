@@ -158,3 +158,34 @@ def test_swapped_edge_colors_flip_the_tape_direction():
 def test_unknown_mode_is_refused():
     with pytest.raises(ValueError):
         Tracker(TrackerConfig(), mode="magic")
+
+
+def _walk_into_gap(with_frames):
+    """A straight walk whose IMU goes silent for 2 s at t=15 s; the camera keeps running or not."""
+    walk = synth_path_walk(11, [(0.0, 0.0), (40.0, 0.0)], **NOISY)
+    tracker = Tracker(TrackerConfig(), *walk.start, mode="pdr")
+    after = None
+    for s in walk.imu:
+        if 15.0 <= s.t_s < 17.0:
+            if with_frames and round(s.t_s * 100) % 5 == 0:
+                tracker.note_frame(s.t_s)
+            continue
+        tracker.on_imu(s)
+        if after is None and s.t_s >= 17.0:
+            after = tracker.pose()
+    truth_x = next(t.x_m for t in walk.truth if t.t_s >= after.t_s)
+    return tracker, after, truth_x
+
+
+def test_an_imu_stall_coasts_at_the_walking_speed_and_widens_the_heading():
+    tracker, after, truth_x = _walk_into_gap(with_frames=True)
+    assert tracker.stats.used["imu_gap"] == 1
+    assert abs(after.x_m - truth_x) < 0.6  # 2.5 m walked in the gap, carried on at the last speed
+    assert after.cov[18] > 0.5  # heading variance [rad^2]: the turns in the gap are unknown
+
+
+def test_a_gap_without_frames_does_not_coast():
+    """No frame in the gap either: maybe the clock jumped forward, so nothing is extrapolated."""
+    tracker, after, truth_x = _walk_into_gap(with_frames=False)
+    assert tracker.stats.used["imu_gap"] == 1
+    assert truth_x - after.x_m > 1.5

@@ -138,3 +138,13 @@ def test_config_is_a_frozen_value():
     cfg = PdrConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.max_gap_s = 1.0  # type: ignore[misc]
+
+
+def test_a_clock_set_back_does_not_lose_the_following_samples():
+    walk = synth_walk(14, segments=(("still", 2.0), ("walk", 20.0)))
+    jumped = [dataclasses.replace(s, t_s=s.t_s - 2.0) if s.t_s >= 10.0 else s for s in walk.samples]
+    pdr, events = run(jumped)
+    steps = [e for e in events if isinstance(e, StepEvent)]
+    assert pdr.clock_jumps == 1
+    assert abs(len(steps) - len(walk.step_times)) <= 2
+    assert pdr.dropped == 0
