@@ -121,7 +121,7 @@ def _describe(lm: Landmark) -> str:
 def _draw_card(ax, card: Card) -> None:
     lm, x0, y0, outer = card.landmark, card.x_mm, card.y_mm, card.outer_mm
     image, _ = marker_image(lm)
-    ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="nearest", extent=(x0, x0 + outer, y0 + outer, y0))
+    ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="none", extent=(x0, x0 + outer, y0 + outer, y0))
     ty = y0 + outer + 3
     title = f"{lm.id}" + (f" - {lm.text}" if lm.text else "")
     ax.text(x0, ty, title[:40], fontsize=8, weight="bold", va="top")

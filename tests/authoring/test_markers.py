@@ -57,6 +57,25 @@ def test_pdf_pages_have_the_exact_paper_size(tmp_path):
     assert (float(boxes[0][0]), float(boxes[0][1])) == pytest.approx((w_pt, h_pt), abs=0.01)
 
 
+def test_pdf_markers_are_placed_at_true_size():
+    """The image transform in the PDF content stream: width and height in points = size_m / 0.0254 * 72."""
+    import tempfile
+    import zlib
+
+    sizes_m = {"door": 0.12, "desk": 0.05}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = write_marker_sheets(Venue("site", "Site", landmarks=(LANDMARKS[0], LANDMARKS[2])), f"{tmp}/m.pdf")[0]
+        data = out.read_bytes()
+    placed = []
+    for stream in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", data, re.S):
+        try:
+            text = zlib.decompress(stream)
+        except zlib.error:
+            continue
+        placed += [float(w) for w, h in re.findall(rb"cm ([\d.]+) 0 0 -([\d.]+)\s+0 [\d.]+ cm /I\w*\d+ Do", text) if w == h]
+    assert sorted(placed) == pytest.approx(sorted(v / 0.0254 * 72 for v in sizes_m.values()), abs=1e-3)
+
+
 def test_errors_name_the_problem(tmp_path):
     with pytest.raises(MarkerSheetError, match="no landmarks"):
         write_marker_sheets(Venue("site", "Site"), tmp_path / "m.pdf")
