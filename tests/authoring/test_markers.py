@@ -72,7 +72,8 @@ def test_pdf_markers_are_placed_at_true_size():
             text = zlib.decompress(stream)
         except zlib.error:
             continue
-        placed += [float(w) for w, h in re.findall(rb"cm ([\d.]+) 0 0 -([\d.]+)\s+0 [\d.]+ cm /I\w*\d+ Do", text) if w == h]
+        matrices = re.findall(rb"cm\s+([\d.]+)\s+0\s+0\s+-([\d.]+)\s+0\s+[\d.]+\s+cm\s+/I\w*\d+\s+Do", text)
+        placed += [float(w) for w, h in matrices if w == h]
     assert sorted(placed) == pytest.approx(sorted(v / 0.0254 * 72 for v in sizes_m.values()), abs=1e-3)
 
 
