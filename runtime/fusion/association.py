@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 from runtime.fusion.models import wrap_angle
-from runtime.fusion.tracker import left_color_flipped
+from runtime.fusion.colors import left_color_flipped
 from runtime.values import JunctionObservation, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
 

@@ -29,7 +29,8 @@ import numpy as np
 from runtime.camera import CameraModel
 from runtime.fusion.association import NearestTape, identify_junction
 from runtime.fusion.config import TrackerConfig
-from runtime.fusion.tracker import MODES, Tracker, TrackerStats
+from runtime.fusion.stats import TrackerStats
+from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
 from runtime.values import FrameSample, ImuSample, MarkerFix, Pose
 from runtime.venue.graph import TapePosition, VenueGraph

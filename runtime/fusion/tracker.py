@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from runtime.fusion import models as m
 from runtime.fusion.config import TrackerConfig
+from runtime.fusion.colors import left_color_flipped
 from runtime.fusion.ekf import Ekf, Measurement
+from runtime.fusion.stats import TrackerStats
 from runtime.pdr import Pdr, PdrConfig
 from runtime.values import (ActivityChange, FlowObservation, ImuSample, JunctionObservation, MarkerFix, Pose,
                             StepEvent, TapeObservation)
@@ -49,48 +50,6 @@ FIRST_STEP_WINDOW_S = 1.5  # [s] flow window of the first step after standing (s
 FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
-
-
-@dataclass(frozen=True)
-class TrackerStats:
-    """What the tracker did with its inputs.
-
-    Attributes:
-        used, gated, invalid: updates per measurement kind ("heading", "cross_track", "flow",
-            "marker", "junction", "quantized_heading", "quantized_side"): applied, refused by the
-            Mahalanobis gate, refused as non-finite.
-        steps: steps detected; imu_dropped: IMU samples dropped (time not increasing, NaN);
-        imu_gaps: gaps in the IMU stream longer than the PDR's ``max_gap_s``.
-    """
-
-    used: dict[str, int] = field(default_factory=dict)
-    gated: dict[str, int] = field(default_factory=dict)
-    invalid: dict[str, int] = field(default_factory=dict)
-    steps: int = 0
-    imu_dropped: int = 0
-    imu_gaps: int = 0
-
-    @property
-    def total_gated(self) -> int:
-        """Updates refused by the gate, all kinds together."""
-        return sum(self.gated.values())
-
-    def as_dict(self) -> dict:
-        """JSON-ready."""
-        return {"used": dict(self.used), "gated": dict(self.gated), "invalid": dict(self.invalid),
-                "steps": self.steps, "imu_dropped": self.imu_dropped, "imu_gaps": self.imu_gaps}
-
-
-def left_color_flipped(venue: Venue | None, edge_id: str) -> bool:
-    """True when walking ``edge_id`` from->to puts the venue's RIGHT tape color on the left."""
-    if venue is None:
-        return False
-    try:
-        edge = venue.edge(edge_id)
-    except KeyError:
-        return False
-    left, right = venue.edge_colors(edge)
-    return (left, right) == (venue.tape.right_color, venue.tape.left_color) and left != right
 
 
 class Tracker:
