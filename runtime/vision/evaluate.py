@@ -18,9 +18,11 @@ working-size image into one :class:`TapeDetector` per scheme and one :class:`Flo
 * observations below ``MIN_SCORED_CONFIDENCE`` on straight tape are counted (``low_confidence``)
   and left out of the error statistics: they are what the tracker should not use either.
 
-Each is scored twice when asked: as vision alone makes it (the camera model's nominal pitch and
-height: the hand's roll sway then moves the tape sideways by ``h tan(roll)``) and corrected with
-the frame's true attitude (:mod:`attitude`), the bound an IMU attitude estimate can reach.
+Each is scored for up to three attitude sources: as vision alone makes it (the camera model's
+nominal pitch and height: the hand's roll sway then moves the tape sideways by ``h tan(roll)``),
+corrected with the pitch and roll of a complementary filter on the walk's own IMU samples
+(:mod:`imu_attitude`, what the runtime can do), and corrected with the frame's true attitude
+(:mod:`attitude`, the bound).
 
 Flow (scheme-independent): speed error ``|d_measured| / dt - |p(t) - p(t - dt)| / dt`` on valid
 measurements while walking outside turns (true yaw rate below ``TURN_RATE_DEG_S``), the share
@@ -41,11 +43,12 @@ import numpy as np
 
 from runtime.camera import CameraModel
 from runtime.errors import RecordingError, UsageError
-from runtime.values import FrameSample
+from runtime.values import FrameSample, ImuSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 from runtime.vision.attitude import correct_for_attitude
 from runtime.vision.flow import FlowEstimator
+from runtime.vision.imu_attitude import AttitudeFilter
 from runtime.vision.markers import MarkerLocator
 from runtime.vision.tape import SCHEMES, TapeDetector, prepare_frame, working_camera
 from runtime.vision.truth import FrameTruth, TapeTruth, read_truth_frames, truth_from_samples
@@ -230,15 +233,15 @@ class _MarkerTally:
         )
 
 
-def _source_frames(source) -> tuple[str, CameraModel, Iterable[FrameSample], Callable[[float], FrameTruth]]:
-    """(label, camera, frames, truth lookup) of a Simulation, a Recording or a recording path."""
+def _source_frames(source) -> tuple[str, CameraModel, Iterable[FrameSample], Callable[[float], FrameTruth], object]:
+    """(label, camera, frames, truth lookup, merged IMU+frame stream or None) of a source."""
     if hasattr(source, "pose_at") and hasattr(source, "frames"):  # runtime.sim.Simulation
         def sim_truth(t_s: float) -> FrameTruth:
             p = source.pose_at(t_s)
             return FrameTruth(t_s, p.x_m, p.y_m, p.yaw_rad, p.pitch_rad, p.roll_rad, p.height_m)
 
         label = f"simulation:{getattr(source, 'scenario', '') or source.venue.id}:seed={source.seed}"
-        return label, source.meta.camera, source.frames(), sim_truth
+        return label, source.meta.camera, source.frames(), sim_truth, getattr(source, "stream", None)
     if isinstance(source, (str, os.PathLike)):
         from runtime.recording import open_recording
 
@@ -255,8 +258,17 @@ def _source_frames(source) -> tuple[str, CameraModel, Iterable[FrameSample], Cal
 
         if not len(times):
             raise RecordingError("truth_frames.csv has no frames", where=str(source.path))
-        return str(source.path), camera, source.frames(), rec_truth
-    return str(source.path), camera, source.frames(), truth_from_samples(source.truth(), camera)
+        return str(source.path), camera, source.frames(), rec_truth, source.stream
+    return str(source.path), camera, source.frames(), truth_from_samples(source.truth(), camera), source.stream
+
+
+def _with_attitude(obs, cam: CameraModel, attitude: str, ft: FrameTruth, imu_att):
+    """The observation as scored for one attitude source (nominal, IMU filter, true)."""
+    if attitude == "true":
+        return correct_for_attitude(obs, cam, ft.pitch_rad, ft.roll_rad, ft.height_m)
+    if attitude == "imu" and imu_att is not None:
+        return correct_for_attitude(obs, cam, imu_att[0], imu_att[1])
+    return obs
 
 
 def _flow_truth(prev: FrameTruth, cur: FrameTruth, dt_s: float) -> tuple[float, float]:
@@ -266,11 +278,18 @@ def _flow_truth(prev: FrameTruth, cur: FrameTruth, dt_s: float) -> tuple[float, 
     return speed, rate
 
 
-def _iterate(frames: Iterable[FrameSample], max_frames: int | None) -> Iterator[FrameSample]:
-    for k, f in enumerate(frames):
+def _iterate(frames: Iterable, max_frames: int | None) -> Iterator[tuple[FrameSample, tuple[float, float] | None]]:
+    """(frame, IMU attitude or None); from a merged stream the IMU samples feed an AttitudeFilter."""
+    filt = AttitudeFilter()
+    k = 0
+    for item in frames:
+        if isinstance(item, ImuSample):
+            filt.update(item)
+            continue
         if max_frames is not None and k >= max_frames:
             return
-        yield f
+        k += 1
+        yield item, filt.attitude()
 
 
 def evaluate_vision(
@@ -281,7 +300,7 @@ def evaluate_vision(
     graph: VenueGraph | None = None,
     max_frames: int | None = None,
     flow: bool = True,
-    attitudes: tuple[str, ...] = ("nominal", "true"),
+    attitudes: tuple[str, ...] = ("nominal", "imu", "true"),
     markers: bool = True,
 ) -> VisionScores:
     """Score the tape detector (each scheme) and the optical flow against the truth.
@@ -294,22 +313,28 @@ def evaluate_vision(
         max_frames: stop after this many frames (quick looks).
         flow: also score the optical-flow speed.
         attitudes: "nominal" scores the observations as vision alone makes them (the camera
-            model's nominal pitch and height); "true" also scores them corrected with the true
-            pitch, roll and height of each frame (what an ideal IMU attitude would give).
+            model's nominal pitch and height); "imu" corrected with the pitch and roll of an
+            :class:`imu_attitude.AttitudeFilter` run on the source's IMU samples (skipped when the
+            source has no IMU stream); "true" corrected with the true pitch, roll and height of
+            each frame (the bound a perfect attitude would give).
         markers: also score the marker fixes (full-resolution frames, nominal attitude).
     """
     schemes = (scheme,) if isinstance(scheme, str) else tuple(scheme)
     for s in schemes:
         if s not in SCHEMES:
             raise UsageError(f"unknown tape scheme {s!r}", hint=f"use one of {', '.join(SCHEMES)}")
-    label, camera, frames, truth_at = _source_frames(source)
+    label, camera, frames, truth_at, stream = _source_frames(source)
+    if "imu" in attitudes and stream is None:
+        attitudes = tuple(a for a in attitudes if a != "imu")  # no IMU to estimate it from
+    elif "imu" in attitudes:
+        frames = stream()
     cam = working_camera(camera)
     style = venue.tape
     truth_tape = TapeTruth(venue, style.left_color, style.right_color, graph)
     detectors = [TapeDetector(cam, style.left_color, style.right_color, style.band_width_m, s) for s in schemes]
     for a in attitudes:
-        if a not in ("nominal", "true"):
-            raise UsageError(f"unknown attitude source {a!r}", hint="use nominal or true")
+        if a not in ("nominal", "imu", "true"):
+            raise UsageError(f"unknown attitude source {a!r}", hint="use nominal, imu or true")
     tallies = [[_Tally(s, a) for a in attitudes] for s in schemes]
     flow_est = FlowEstimator(cam) if flow else None
     locator = MarkerLocator(camera, venue) if markers and venue.landmarks else None
@@ -319,7 +344,7 @@ def evaluate_vision(
     still: list[float] = []
     n_flow = n_valid = n = 0
     prev_truth: FrameTruth | None = None
-    for frame in _iterate(frames, max_frames):
+    for frame, imu_att in _iterate(frames, max_frames):
         n += 1
         ft = truth_at(frame.t_s)
         tt = truth_tape.at(cam, ft)
@@ -330,9 +355,7 @@ def evaluate_vision(
             obs = res.tape
             per_att[0].add_junction(res.junction, bend)
             for tally in per_att:
-                att = obs if tally.attitude == "nominal" else correct_for_attitude(
-                    obs, cam, ft.pitch_rad, ft.roll_rad, ft.height_m)
-                tally.add(att, tt)
+                tally.add(_with_attitude(obs, cam, tally.attitude, ft, imu_att), tt)
         if flow_est is not None:
             obs = flow_est.update(frame.t_s, img)
             if obs is not None and prev_truth is not None:

@@ -28,8 +28,9 @@ def walk(tmp_path_factory):
     rec = root / "rec"
     rows = ["t_s,frame,x,y,heading,pitch_deg,roll_deg,height_m,dropped"]
     with RecordingWriter(rec, RecordingMeta(source="test", camera=CAM, venue_id="corridor")) as w:
+        pitch = math.radians(20.0)  # the phone held at the camera model's pitch, no roll
         for k in range(130):
-            w.add_imu(ImuSample(k * 0.01, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0))
+            w.add_imu(ImuSample(k * 0.01, 0.0, 9.81 * math.sin(pitch), 9.81 * math.cos(pitch), 0.0, 0.0, 0.0))
         for f in sim.frames():
             w.add_frame(f.t_s, f.image)
             p = sim.pose_at(f.t_s)
@@ -48,10 +49,11 @@ def test_eval_prints_every_scheme_and_meets_the_targets(walk, capsys) -> None:
     lines = _json_lines(capsys)
     rows = [r for r in lines if "scheme" in r and "attitude" in r]
     assert {(r["scheme"], r["attitude"]) for r in rows} == {
-        (s, a) for s in ("color", "geometric", "mixed") for a in ("nominal", "true")
+        (s, a) for s in ("color", "geometric", "mixed") for a in ("nominal", "imu", "true")
     }
-    mixed = next(r for r in rows if r["scheme"] == "mixed" and r["attitude"] == "nominal")
-    assert mixed["in_view"] == 24 and mixed["detection_rate"] == 1.0 and mixed["misses"] == {}
+    for attitude in ("nominal", "imu"):
+        mixed = next(r for r in rows if r["scheme"] == "mixed" and r["attitude"] == attitude)
+        assert mixed["in_view"] == 24 and mixed["detection_rate"] == 1.0 and mixed["misses"] == {}
     assert any(r.get("flow") for r in lines)
     assert lines[-1]["summary"] and lines[-1]["targets_met"] is True
 

@@ -185,3 +185,19 @@ def test_known_attitude_corrects_the_roll_and_pitch_of_the_hand() -> None:
     assert abs(raw.offset_m - offset) > 0.03  # 2.5 deg of roll moves the tape by ~5 cm
     assert _err_deg(fixed.angle_rad, angle) < 0.6 and abs(fixed.offset_m - offset) < 0.006
     assert abs(fixed.band_width_m - 0.05) < 0.008
+
+
+def test_imu_attitude_filter_recovers_a_rolled_and_pitched_phone() -> None:
+    from runtime.values import ImuSample
+    from runtime.vision.imu_attitude import AttitudeFilter
+
+    pitch, roll = math.radians(25.0), math.radians(-3.0)
+    up = (-math.sin(roll) * math.cos(pitch), math.sin(pitch), math.cos(roll) * math.cos(pitch))
+    rng = np.random.default_rng(8)
+    filt = AttitudeFilter()
+    assert filt.attitude() is None
+    for k in range(600):  # 6 s of a noisy accelerometer and a gyro that only sees yaw
+        a = 9.81 * np.array(up) + rng.normal(0.0, 0.3, 3)
+        filt.update(ImuSample(k * 0.01, *a, 0.3 * up[0], 0.3 * up[1], 0.3 * up[2]))
+    p, r = filt.attitude()
+    assert abs(math.degrees(p - pitch)) < 0.5 and abs(math.degrees(r - roll)) < 0.5
