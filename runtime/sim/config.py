@@ -16,8 +16,8 @@ Noise levels and their sources (the IMU numbers are used by :mod:`runtime.sim.im
   differ; the fusion estimates beta): together they set the PDR-only drift. They were chosen so that
   a PDR that calibrates the gyro bias in the first 10 s and uses the nominal beta ends a few % of the
   distance away from the truth, as in the paper (3.1 m over 76 m outdoors, 4 %). Measured on the
-  ``outdoor`` scenario, seeds 0-7: 1.0-4.8 m, mean 3.7 % with the runtime's PDR stage
-  (:mod:`runtime.pdr`), 3.8 % with the plain PDR of ``tests/runtime/sim/test_sim_drift.py`` (which
+  ``outdoor`` scenario, seeds 0-7: 1.7-3.7 m, mean 3.4 % with the runtime's PDR stage
+  (:mod:`runtime.pdr`), 2.7 % with the plain PDR of ``tests/runtime/sim/test_sim_drift.py`` (which
   checks 1-8 %). The slow arm wander of pitch and roll (:mod:`runtime.sim.phone`) adds to it: the
   gyro is projected on a lagging gravity estimate.
 * accelerometer white noise 300 ug/sqrt(Hz): MPU6500 datasheet; zero-g offset 0.03 m/s^2 sigma.

@@ -2,9 +2,10 @@
 
 A route arrives as one or more *passes* (polylines in walking order; a back-and-forth walk has a
 pass per direction). Each pass is resampled every ``DS_M`` by arc length and its corners are rounded
-by a Gaussian filter of the coordinates (sigma ``corner_radius_m``); the ends are padded by point
-reflection, ``P[-j] = 2 P[0] - P[j]``, so straight segments stay exactly straight and the ends stay
-put. The passes are then concatenated into one along-route coordinate ``s`` [m].
+by a Gaussian filter of the coordinates (sigma ``corner_radius_m``); the ends are padded with a
+straight run-in and run-out along the first and last segment, so straight segments stay exactly
+straight, the ends stay put (to a few mm when a corner is within 4 sigma of an end) and no corner
+is mirrored into a kink. The passes are then concatenated into one along-route coordinate ``s`` [m].
 
 The walker's lateral position is ``P(s) + n(s) d(s)`` with ``n`` the left normal and ``d`` the
 cross-track [m, + left], a function of the distance walked (it freezes while standing):
@@ -14,7 +15,8 @@ cross-track [m, + left], a function of the distance walked (it freezes while sta
 * departures: ``departures_per_min`` bumps of ``departure_m`` (random side) that ramp out over
   1.5 s of walking, stay for ``departure_s`` and ramp back (smoothstep);
 * near corners the wander is attenuated by ``1 / (1 + (kappa * 0.5 m)^2)`` (kappa: curvature
-  [1/m]) so the offset path never folds over itself, and it is ramped to 0 over the first and last
+  [1/m], spread by a +-0.3 m maximum filter) so the offset path never folds over itself, and the
+  result is smoothed (sigma 0.15 m) so the walker steers without kinks, and it is ramped to 0 over the first and last
   metre of every pass (the walk starts and turns round on the tape).
 """
 
@@ -23,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
 from runtime.sim.config import SimConfig
 
@@ -33,6 +35,7 @@ DS_M = 0.01  # [m] resampling step along the route
 _NOISE_DS_M = 0.1  # [m] grid of the wander noise
 _RAMP_M = 1.0  # [m] wander ramp at the ends of a pass
 _DEPARTURE_RAMP_S = 1.5  # [s]
+_LINE_SMOOTH_M = 0.15  # [m] sigma of the final smoothing of the cross-track
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,15 +94,23 @@ def _resample(points: np.ndarray, ds_m: float) -> np.ndarray:
     return np.column_stack([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])])
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.hypot(*v))
+    return v / n if n > 1e-12 else np.array([1.0, 0.0])
+
+
 def _round_corners(points: np.ndarray, radius_m: float) -> np.ndarray:
     """Resampled, Gaussian-rounded polyline (ends fixed, straights kept straight)."""
     dense = _resample(np.asarray(points, dtype=float), DS_M)
     if radius_m <= 0.0 or len(dense) < 3:
         return dense
     sigma = radius_m / DS_M
-    pad = min(int(4 * sigma) + 1, len(dense) - 1)
-    head = 2 * dense[0] - dense[pad:0:-1]
-    tail = 2 * dense[-1] - dense[-2 : -pad - 2 : -1]
+    pad = int(4 * sigma) + 1
+    raw = np.asarray(points, dtype=float)
+    u0, u1 = _unit(raw[1] - raw[0]), _unit(raw[-1] - raw[-2])
+    steps = (np.arange(pad, 0, -1) * DS_M)[:, None]
+    head = dense[0] - steps * u0  # straight run-in / run-out: ends stay put and no corner is mirrored
+    tail = dense[-1] + steps[::-1] * u1
     padded = np.vstack([head, dense, tail])
     smooth = gaussian_filter1d(padded, sigma, axis=0, mode="nearest")[pad : pad + len(dense)]
     return _resample(smooth, DS_M)
@@ -138,13 +149,30 @@ def _wander(s_m: np.ndarray, cfg: SimConfig, rng: np.random.Generator) -> np.nda
     return d
 
 
+def slices_of(ends: list[float]) -> list[tuple[int, int]]:
+    """(first, last) sample index of each pass ending at ``ends`` [m]."""
+    out, first = [], 0
+    for e in ends:
+        last = int(round(e / DS_M))
+        out.append((first, last))
+        first = last
+    return out
+
+
+def _smooth_per_pass(d: np.ndarray, slices: list[tuple[int, int]], sigma: float) -> np.ndarray:
+    """Gaussian-smoothed cross-track, each pass on its own (the ends are 0 and stay 0)."""
+    out = d.copy()
+    for a, b in slices:
+        out[a : b + 1] = gaussian_filter1d(d[a : b + 1], sigma, mode="constant")
+    return out
+
+
 def _pass_ramp(s_m: np.ndarray, ends: list[float]) -> np.ndarray:
     ramp = np.ones_like(s_m)
     starts = [0.0] + ends[:-1]
     for a, b in zip(starts, ends):
         inside = (s_m >= a) & (s_m <= b)
-        local = np.minimum(s_m[inside] - a, b - s_m[inside])
-        ramp[inside] = _smoothstep(local / _RAMP_M)
+        ramp[inside] = _smoothstep((s_m[inside] - a) / _RAMP_M) * _smoothstep((b - s_m[inside]) / _RAMP_M)  # smooth even on short passes
     return ramp
 
 
@@ -167,9 +195,11 @@ def build_path(passes: list[np.ndarray], cfg: SimConfig, rng: np.random.Generato
     kappa = np.abs(np.gradient(tangent, DS_M))
     for e in ends[:-1]:  # the tangent flips at a turnaround: no curvature there, just a rest
         kappa[np.abs(s - e) < 2 * DS_M] = 0.0
-    kappa = gaussian_filter1d(kappa, 0.2 / DS_M)
+    kappa = gaussian_filter1d(maximum_filter1d(kappa, int(0.6 / DS_M) + 1), 0.3 / DS_M)  # spread tight spots
     d = _wander(s, cfg, rng) * _pass_ramp(s, ends) / (1.0 + (kappa * 0.5) ** 2)
     normal = np.column_stack([-np.sin(tangent), np.cos(tangent)])
+    if np.any(d != 0.0):  # a walker steers smoothly: no kinks where the wander meets a corner
+        d = _smooth_per_pass(d, slices_of(ends), _LINE_SMOOTH_M / DS_M)
     xy = centre + normal * d[:, None]
     step = np.hypot(*np.diff(xy, axis=0).T)
     walked = np.concatenate([[0.0], np.cumsum(step)])

@@ -83,7 +83,11 @@ def pass_index(tl: Timeline) -> np.ndarray:
 
 
 def _yaw_target(tl: Timeline, path: WalkPath) -> np.ndarray:
-    """Walking direction over time, with the on-the-spot turns of turnaround rests."""
+    """Walking direction over time, with the on-the-spot turns of turnaround rests.
+
+    A turn rest rotates smoothly from the direction it arrived in to the one the next pass leaves
+    in (both as walked, so nothing jumps afterwards), the way round its planned ``turn_rad`` says.
+    """
     passes = pass_index(tl)
     chi = path.direction_at(tl.along_m, passes)
     for rest, t0 in zip(tl.rests, tl.rest_t_s):
@@ -92,9 +96,14 @@ def _yaw_target(tl: Timeline, path: WalkPath) -> np.ndarray:
         inside = (tl.t_s >= t0) & (tl.t_s < t0 + rest.duration_s)
         if not inside.any():
             continue
-        before = float(chi[np.argmax(inside)])
+        first, last = int(np.argmax(inside)), int(len(inside) - 1 - np.argmax(inside[::-1]))
+        before = float(chi[max(first - 1, 0)])
+        after = float(chi[min(last + 1, len(chi) - 1)])
+        delta = math.remainder(after - before, 2.0 * math.pi)
+        if delta * rest.turn_rad < 0 and abs(rest.turn_rad) > math.pi / 2:
+            delta += math.copysign(2.0 * math.pi, rest.turn_rad)
         u = _smoothstep((tl.t_s[inside] - t0) / rest.duration_s)
-        chi[inside] = before + rest.turn_rad * u
+        chi[inside] = before + delta * u
     wrapped = np.angle(np.exp(1j * chi))
     return np.unwrap(wrapped)
 

@@ -3,7 +3,9 @@
 ``plan_walk`` routes between consecutive waypoints with :class:`runtime.venue.graph.VenueGraph`
 and joins the legs into one route. A route that ends where it starts (a loop) is walked ``laps``
 times without stopping, as one pass; an open route is walked back and forth, one pass per
-direction, with a turn on the spot in between. With ``duration_s`` passes are added until the
+direction, with a turn on the spot in between; a tape vertex that turns more than 120 degrees also
+ends a pass (the walker stops and pivots there, as nobody walks round a hairpin at speed). With
+``duration_s`` passes are added until the
 estimated walking time exceeds it (the walk is cut at exactly ``duration_s`` later).
 
 Stops (``stop_at_pois``): every point of interest within ``POI_STOP_RADIUS_M`` of the route's
@@ -29,6 +31,7 @@ __all__ = ["POI_STOP_RADIUS_M", "WalkPlan", "plan_walk", "join_routes", "rests_f
 
 POI_STOP_RADIUS_M = 1.5  # [m]
 _CLOSED_M = 0.05  # [m] a route whose ends are this close is a loop
+SHARP_TURN_RAD = math.radians(120.0)  # [rad] sharper tape turns are walked by stopping and pivoting
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +43,7 @@ class WalkPlan:
     passes: tuple[np.ndarray, ...]
     closed: bool
     stops: tuple[tuple[int, float, str], ...]  # (pass index, along the pass [m], poi id)
+    turns: tuple[float, ...] = ()  # [rad] turned on the spot between pass k and k+1 (+ left)
 
 
 def join_routes(routes: list[Route]) -> Route:
@@ -97,12 +101,39 @@ def plan_walk(venue: Venue, graph: VenueGraph, waypoints: list[str], cfg: SimCon
         n_passes = max(1, int(math.ceil(1.3 * (cfg.duration_s - cfg.stand_still_s) / per_pass_s)) + 1)
     if closed:
         lap = line[1:]
-        passes = (np.vstack([line] + [lap] * (n_passes - 1)),)
-        stops = tuple((0, k * length + a, pid) for k in range(n_passes) for a, pid in stops_one)
+        walks = [np.vstack([line] + [lap] * (n_passes - 1))]
+        stops = [(0, k * length + a, pid) for k in range(n_passes) for a, pid in stops_one]
+        turns: list[float] = []
     else:
-        passes = tuple(line if k % 2 == 0 else line[::-1].copy() for k in range(n_passes))
-        stops = tuple((k, a if k % 2 == 0 else length - a, pid) for k in range(n_passes) for a, pid in stops_one)
-    return WalkPlan(route, line, passes, closed, stops)
+        walks = [line if k % 2 == 0 else line[::-1].copy() for k in range(n_passes)]
+        stops = [(k, a if k % 2 == 0 else length - a, pid) for k in range(n_passes) for a, pid in stops_one]
+        turns = [math.pi] * (n_passes - 1)
+    passes, turns, stops = _split_sharp(walks, turns, stops)
+    return WalkPlan(route, line, tuple(passes), closed, tuple(stops), tuple(turns))
+
+
+def _split_sharp(walks: list[np.ndarray], turns: list[float], stops: list[tuple[int, float, str]]):
+    """Split every pass at vertices that turn more than SHARP_TURN_RAD (a pivot on the spot there)."""
+    passes, all_turns, index_map = [], [], []
+    for k, w in enumerate(walks):
+        seg = np.diff(w, axis=0)
+        heading = np.arctan2(seg[:, 1], seg[:, 0])
+        turn = np.angle(np.exp(1j * np.diff(heading)))
+        cuts = [i + 1 for i in np.nonzero(np.abs(turn) > SHARP_TURN_RAD)[0]]
+        bounds = [0, *cuts, len(w) - 1]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+        index_map.append([(len(passes) + j, along[a], along[b]) for j, (a, b) in enumerate(zip(bounds, bounds[1:]))])
+        for j, (a, b) in enumerate(zip(bounds, bounds[1:])):
+            passes.append(w[a : b + 1])
+            if j < len(cuts):
+                all_turns.append(float(turn[cuts[j] - 1]))
+        if k < len(turns):
+            all_turns.append(turns[k])
+    new_stops = []
+    for k, a, pid in stops:
+        j, a0, _ = next((m for m in index_map[k] if a <= m[2]), index_map[k][-1])
+        new_stops.append((j, a - a0, pid))
+    return passes, all_turns, new_stops
 
 
 def rests_for(plan: WalkPlan, pass_ends_m: tuple[float, ...], pass_lengths_m: list[float], cfg: SimConfig) -> list[Rest]:
@@ -113,7 +144,7 @@ def rests_for(plan: WalkPlan, pass_ends_m: tuple[float, ...], pass_lengths_m: li
         # the rounded pass is slightly shorter than the polyline; scale the stop onto it
         raw = float(np.sum(np.hypot(*np.diff(plan.passes[k], axis=0).T)))
         rests.append(Rest(starts[k] + along * pass_lengths_m[k] / raw, cfg.poi_stop_s, 0.0, f"poi:{pid}"))
-    for e in pass_ends_m[:-1]:
-        rests.append(Rest(e, cfg.turnaround_s, math.pi, "turnaround"))
+    for e, turn in zip(pass_ends_m[:-1], plan.turns):
+        rests.append(Rest(e, cfg.turnaround_s * abs(turn) / math.pi, turn, "turnaround"))
     rests.append(Rest(pass_ends_m[-1], cfg.end_still_s, 0.0, "end"))
     return rests

@@ -6,8 +6,12 @@ The walk is a sequence of *legs* (walking from rest to rest along the route) sep
 Steps. Within a leg, step ``k`` starts at ``tau_k`` and lasts ``T_k = 1 / (f * c(s) * (1 + e_f))``
 with the profile cadence ``f``, a turn factor ``c`` and a per-step jitter ``e_f``; its planned
 length is ``L_k = L * l(s) * (1 + e_l)``. Near a turn of ``dchi`` radians within +-1 m the speed
-factor is ``g = 1 - (1 - turn_slowdown) * min(|dchi| / (pi/2), 1)``, split as ``l = g^(1-k)``
-(shorter steps) and ``c = g^k`` (slower cadence) with ``k = turn_cadence_share`` (0.3; 0 when clean). The planned lengths are scaled to sum to the leg length.
+factor is ``g = 1 - (1 - turn_slowdown) * min(|dchi| / (pi/2), 2)`` (a hairpin slows twice as much
+as a right angle), also capped so that ``v^2 kappa`` stays below 2.5 m/s^2 on tight curves, and the
+slowest point within a step sets that step; it is split as ``l = g^(1-k)``
+(shorter steps) and ``c = g^k`` (slower cadence) with ``k = turn_cadence_share`` (0.3; 0 when clean).
+Steps are added until the ramped speed profile below covers the leg, then every planned length is
+shortened by the same factor so that it covers it exactly.
 
 Speed. The mean speed ``V_k = L_k / T_k`` is interpolated linearly between step midpoints, from 0 at
 the leg start (half speed in the first step) to 0 at the leg end, so the velocity is continuous and
@@ -39,6 +43,7 @@ from runtime.sim.path import DS_M, WalkPath
 
 __all__ = ["STEP_HARMONIC", "Rest", "Timeline", "walk_timeline"]
 
+_LATERAL_ACC_MPS2 = 2.5  # [m/s^2] the walker slows so that v^2 * curvature stays below this
 STEP_HARMONIC = 0.25  # [-] second-harmonic share of the vertical step pattern
 _PHI = np.linspace(0.0, 1.0, 2001)
 _STEP_RANGE = float(np.ptp(np.sin(2 * np.pi * _PHI) + STEP_HARMONIC * np.sin(4 * np.pi * _PHI)))  # W
@@ -93,48 +98,61 @@ class Timeline:
 
 
 def _turn_factor(path: WalkPath, cfg: SimConfig) -> np.ndarray:
-    """Speed factor g(s) from the heading change within +-1 m [-]."""
+    """Speed factor g(s) [-]: slower for the heading change within +-1 m and for tight curves."""
     chi = path.direction_rad
     k = int(round(1.0 / DS_M))
-    ahead = np.concatenate([chi[k:], np.full(k, chi[-1])])
-    behind = np.concatenate([np.full(k, chi[0]), chi[:-k]])
-    change = np.minimum(np.abs(ahead - behind) / (math.pi / 2.0), 1.0)
-    return 1.0 - (1.0 - cfg.turn_slowdown) * change
+    idx = np.arange(len(chi))
+    ahead, behind = chi[np.minimum(idx + k, len(chi) - 1)], chi[np.maximum(idx - k, 0)]
+    change = np.minimum(np.abs(ahead - behind) / (math.pi / 2.0), 2.0)
+    g = np.maximum(1.0 - (1.0 - cfg.turn_slowdown) * change, 0.3)
+    kappa = np.abs(np.gradient(chi, DS_M)) if len(chi) > 1 else np.zeros(1)
+    for a, b in path.pass_slices[:-1]:  # no curvature across a turnaround (the walker stops there)
+        kappa[max(b - 2, 0) : b + 3] = 0.0
+    v_max = np.sqrt(_LATERAL_ACC_MPS2 / np.maximum(kappa, 1e-9))  # [m/s]
+    return np.minimum(g, np.maximum(v_max / cfg.speed_mps, 0.2))
+
+
+def _mean_speed_nodes(t0: float, periods: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Knots (t, v) of the piecewise-linear mean speed: 0 at the ends, half speed in the end steps."""
+    tau = t0 + np.concatenate([[0.0], np.cumsum(periods)])
+    v = lengths / periods
+    v[0] *= 0.5
+    if len(v) > 1:
+        v[-1] *= 0.5
+    knots_t = np.concatenate([[tau[0]], 0.5 * (tau[:-1] + tau[1:]), [tau[-1]]])
+    return knots_t, np.concatenate([[0.0], v, [0.0]])
 
 
 def _plan_steps(sa: float, sb: float, g: np.ndarray, path: WalkPath, cfg: SimConfig, rng: np.random.Generator):
-    """Planned step durations [s] and lengths [m] covering the leg [sa, sb]."""
-    periods, lengths, s = [], [], sa
-    while s < sb - 1e-6:
-        gs = float(path.lookup(s, g))
+    """Planned step durations [s] and lengths [m] covering the leg [sa, sb].
+
+    Steps are added until the ramped mean speed covers the leg, then all lengths are shortened by
+    the same factor so that it covers it exactly (a short leg gets short steps, never fast ones).
+    """
+    periods, lengths, covered, s = [], [], 0.0, sa
+    while covered < sb - sa - 1e-9:
+        span = (path.s_m >= s) & (path.s_m <= min(s + cfg.step_length_m, sb))  # the slowest point of this step
+        gs = float(g[span].min()) if span.any() else float(path.lookup(min(s, sb), g))
         share = cfg.turn_cadence_share
         L = cfg.step_length_m * gs ** (1.0 - share) * (1.0 + cfg.step_length_jitter * rng.standard_normal())
         f = cfg.cadence_hz * gs**share * (1.0 + cfg.cadence_jitter * rng.standard_normal())
-        L = max(L, 0.2 * cfg.step_length_m)
-        lengths.append(L)
+        lengths.append(max(L, 0.2 * cfg.step_length_m))
         periods.append(1.0 / max(f, 0.3))
-        s += L
-    lengths = np.asarray(lengths)
-    if len(lengths) > 1 and s - sb > 0.5 * lengths[-1]:  # drop an overshooting last step
-        lengths, periods = lengths[:-1], periods[:-1]
-    return np.asarray(periods), lengths * ((sb - sa) / lengths.sum())
+        s += lengths[-1]
+        kt, kv = _mean_speed_nodes(0.0, np.asarray(periods), np.asarray(lengths))
+        covered = float(np.sum(0.5 * (kv[1:] + kv[:-1]) * np.diff(kt)))
+    return np.asarray(periods), np.asarray(lengths) * ((sb - sa) / covered)
 
 
-def _leg_on_grid(t: np.ndarray, t0: float, periods: np.ndarray, lengths: np.ndarray, cfg: SimConfig):
+def _leg_on_grid(t: np.ndarray, t0: float, periods: np.ndarray, lengths: np.ndarray, leg_m: float, cfg: SimConfig):
     """Phase, mean-speed ratio and along offset of one leg on the grid times ``t`` inside it."""
     tau = t0 + np.concatenate([[0.0], np.cumsum(periods)])
     phase = np.interp(t, tau, np.arange(len(tau), dtype=float))
-    v_nodes = lengths / periods
-    mids = 0.5 * (tau[:-1] + tau[1:])
-    v_nodes = v_nodes.copy()
-    v_nodes[0] *= 0.5
-    if len(v_nodes) > 1:
-        v_nodes[-1] *= 0.5
-    v_mean = np.interp(t, np.concatenate([[tau[0]], mids, [tau[-1]]]), np.concatenate([[0.0], v_nodes, [0.0]]))
+    v_mean = np.interp(t, *_mean_speed_nodes(t0, periods, lengths))
     v = v_mean * (1.0 + cfg.forward_bob * np.cos(2.0 * math.pi * phase))
     s = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
     if s[-1] > 0:
-        s *= lengths.sum() / s[-1]
+        s *= leg_m / s[-1]
     return tau, phase, v_mean / cfg.speed_mps, s
 
 
@@ -145,7 +163,7 @@ def _schedule(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.
     for rest in sorted(rests, key=lambda r: r.at_m):
         if rest.at_m > s_prev + 1e-6:
             periods, lengths = _plan_steps(s_prev, rest.at_m, g, path, cfg, rng)
-            items.append(("leg", t, float(periods.sum()), (s_prev, periods, lengths)))
+            items.append(("leg", t, float(periods.sum()), (s_prev, rest.at_m, periods, lengths)))
             t += float(periods.sum())
             s_prev = rest.at_m
         items.append(("rest", t, rest.duration_s, rest))
@@ -156,9 +174,9 @@ def _schedule(path: WalkPath, rests: list[Rest], cfg: SimConfig, rng: np.random.
 def _leg(t_leg: np.ndarray, t0: float, dur: float, payload, path: WalkPath, cfg: SimConfig,
          rng: np.random.Generator, beta: float) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, ...]]:
     """Grid values (along, phase, ratio, vert, bob) of one leg at ``t_leg`` and its true steps."""
-    sa, periods, lengths = payload
+    sa, sb, periods, lengths = payload
     knots = np.concatenate([[t0], t_leg, [t0 + dur]])
-    tau, ph, rt, s = _leg_on_grid(knots, t0, periods, lengths, cfg)
+    tau, ph, rt, s = _leg_on_grid(knots, t0, periods, lengths, sb - sa, cfg)
     walked = path.lookup(sa + np.interp(tau, knots, s), path.walked_m)
     true_L = np.diff(walked)
     A = (np.maximum(true_L, 0.0) / beta) ** 4

@@ -44,10 +44,10 @@ def test_clean_step_peaks_count_the_true_steps(clean_loop):
                 armed = True
         return peaks
 
-    assert count(0.05) == len(clean_loop.truth_steps)
-    # with a detector-like 0.5 m/s^2 threshold only the gentle first and last steps of a walk hide
+    assert count(0.01) == len(clean_loop.truth_steps)
+    # with a detector-like 0.5 m/s^2 threshold the short steps (start, end, slowing in corners) hide
     assert count(0.5) == int(np.sum(clean_loop.timeline.step_range_mps2 / 2 > 0.5))
-    assert count(0.5) >= len(clean_loop.truth_steps) - 2
+    assert count(0.5) >= 0.75 * len(clean_loop.truth_steps)
 
 
 def test_clean_cadence_is_constant_and_walk_is_on_the_tape(clean_loop):
