@@ -120,13 +120,41 @@ def _walk(sim, fused, pdr, args, audio: AudioOut | None) -> list[dict]:
     return lines
 
 
+def _results(graph, sim, fused, pdr, out: Path, title: str, lines: list[dict]):
+    """Accuracy of both navigators, the plot and the events file."""
+    from runtime.nav.accuracy import nav_accuracy
+    from runtime.nav.plot import plot_tracks
+
+    truth = list(sim.truth)
+    accs = {}
+    for name, nav in (("fused", fused), ("pdr", pdr)):
+        arrival = next((e for e in nav.engine.events if e.kind == "arrival"), None)
+        accs[name] = nav_accuracy(graph, truth, nav.track, nav.engine.turn_passes, arrival, nav.engine.goal)
+    tracks = {"truth": [(s.x_m, s.y_m) for s in truth],
+              "pdr": [(r.pose.x_m, r.pose.y_m) for r in pdr.track],
+              "fused": [(r.pose.x_m, r.pose.y_m) for r in fused.track],
+              "matched": [(r.match.x_m, r.match.y_m) for r in fused.track if r.match is not None]}
+    png = plot_tracks(graph, tracks, out / "demo-tracks.png", title=title)
+    atomic_write_text(out / "events.jsonl", "".join(json.dumps(d, ensure_ascii=False) + "\n" for d in lines))
+    return accs, png
+
+
+def _print_summary(summary: dict, accs: dict, dest_name: str, audio: AudioOut | None) -> None:
+    print(f"{'arrived at' if summary['arrived'] else 'did NOT arrive at'} {dest_name}")
+    for name, label in (("fused", "fused (camera + IMU)"), ("pdr", "PDR only")):
+        for line in accuracy_lines(label, accs[name]):
+            print(line)
+    print(f"plot of truth, PDR-only and fused tracks: {summary['plot']}")
+    wavs = f"; audio: {len(audio.written)} WAV files in {audio.folder}" if audio is not None and audio.written else ""
+    print(f"events: {summary['events_file']}{wavs}")
+    print(f"done in {summary['elapsed_s']:.1f} s")
+
+
 def run(args: argparse.Namespace) -> int:
     """Simulate, navigate, summarise, plot; returns the exit code."""
     t0 = time.perf_counter()
     from runtime.guidance.config import venue_guidance_config
     from runtime.guidance.engine import find_poi
-    from runtime.nav.accuracy import nav_accuracy
-    from runtime.nav.plot import plot_tracks
     from runtime.nav.session import start_from_place
     from runtime.sim import simulate
     from runtime.sim.scenarios import SCENARIOS
@@ -148,33 +176,13 @@ def run(args: argparse.Namespace) -> int:
         if audio is not None and audio.note:
             print(f"note: {audio.note}")
     lines = _walk(sim, fused, pdr, args, audio)
-    truth = list(sim.truth)
-    accs = {}
-    for name, nav in (("fused", fused), ("pdr", pdr)):
-        arrival = next((e for e in nav.engine.events if e.kind == "arrival"), None)
-        accs[name] = nav_accuracy(graph, truth, nav.track, nav.engine.turn_passes, arrival, nav.engine.goal)
-    tracks = {"truth": [(s.x_m, s.y_m) for s in truth],
-              "pdr": [(r.pose.x_m, r.pose.y_m) for r in pdr.track],
-              "fused": [(r.pose.x_m, r.pose.y_m) for r in fused.track],
-              "matched": [(r.match.x_m, r.match.y_m) for r in fused.track if r.match is not None]}
-    png = plot_tracks(graph, tracks, out / "demo-tracks.png",
-                      title=f"{venue.name}: {args.start} to {dest.name} (seed {args.seed})")
-    atomic_write_text(out / "events.jsonl", "".join(json.dumps(d, ensure_ascii=False) + "\n" for d in lines))
-    elapsed_s = time.perf_counter() - t0
-    arrived = fused.engine.arrived
+    accs, png = _results(graph, sim, fused, pdr, out, f"{venue.name}: {args.start} to {dest.name} (seed {args.seed})", lines)
     summary = {"summary": True, "venue": venue.id, "from": args.start, "to": dest.id, "seed": args.seed,
-               "arrived": arrived, "distance_m": finite(sim.distance_m), "walk_s": finite(sim.duration_s),
+               "arrived": fused.engine.arrived, "distance_m": finite(sim.distance_m), "walk_s": finite(sim.duration_s),
                "fused": accs["fused"].to_dict(), "pdr": accs["pdr"].to_dict(), "plot": str(png),
-               "events_file": str(out / "events.jsonl"), "elapsed_s": finite(elapsed_s, 2)}
+               "events_file": str(out / "events.jsonl"), "elapsed_s": finite(time.perf_counter() - t0, 2)}
     if args.json:
         print(json.dumps(summary, ensure_ascii=False))
     else:
-        print(f"{'arrived at' if arrived else 'did NOT arrive at'} {dest.name}")
-        for name, label in (("fused", "fused (camera + IMU)"), ("pdr", "PDR only")):
-            for line in accuracy_lines(label, accs[name]):
-                print(line)
-        print(f"plot of truth, PDR-only and fused tracks: {png}")
-        print(f"events: {out / 'events.jsonl'}" + (f"; audio: {len(audio.written)} WAV files in {audio.folder}"
-                                                    if audio is not None and audio.written else ""))
-        print(f"done in {elapsed_s:.1f} s")
-    return 0 if arrived else 1
+        _print_summary(summary, accs, dest.name, audio)
+    return 0 if fused.engine.arrived else 1
