@@ -3,9 +3,9 @@
 ``arianna author VENUE_DIR`` opens a venue (or starts one in an empty or missing folder). Keys
 (all in the footer; ``?`` lists them): arrows move the cursor, ``space`` or a click picks what is
 under it, ``[``/``]`` cycle through elements, ``+``/``-``/``f`` zoom and fit, shift+arrows pan;
-``n`` node at the cursor, ``b`` node by compass bearing (degrees clockwise from north; north is
+``n`` node at the cursor, ``b`` ("survey") node by compass bearing (degrees clockwise from north; north is
 the plan's +y without a geo-reference) and distance from the selected node, ``e`` tape between
-the last two nodes picked, ``s`` split the selected tape at the cursor, ``l`` landmark and ``p``
+the last two nodes picked, ``s`` split the selected tape at the cursor, ``a`` bend it through the cursor, ``l`` landmark and ``p``
 POI at the cursor (snapped onto the nearest tape), ``enter`` edit, ``m`` tape messages, ``c``
 swap tape colors, ``x`` delete, ``u``/``r`` undo/redo, ``ctrl+s`` save, ``v`` route preview,
 ``k`` marker sheets (``markers.pdf`` in the venue folder), ``i`` venue properties, ``q`` quit.

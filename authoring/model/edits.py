@@ -15,7 +15,9 @@ from dataclasses import fields, replace
 from typing import Any
 
 from authoring.errors import EditError
-from authoring.model.geometry import edge_line, point_from_bearing, snap_to_tapes, split_coords
+from shapely.geometry import LineString, Point
+
+from authoring.model.geometry import edge_coords, edge_line, point_from_bearing, snap_to_tapes, split_coords
 from runtime.venue.model import (
     LANDMARK_KINDS,
     NODE_KINDS,
@@ -40,6 +42,7 @@ __all__ = [
     "move_node",
     "add_edge",
     "split_edge",
+    "add_edge_point",
     "swap_colors",
     "set_edge_messages",
     "add_landmark",
@@ -204,6 +207,22 @@ def split_edge(venue: Venue, edge_id: str, x_m: float, y_m: float) -> tuple[Venu
             p = replace(p, edge=second_id, offset_m=p.offset_m - snap.offset_m)
         pois.append(p)
     return _refresh_pois(replace(venue, edges=tuple(edges), pois=tuple(pois))), node_id
+
+
+def add_edge_point(venue: Venue, edge_id: str, x_m: float, y_m: float) -> Venue:
+    """Bend a tape through (x_m, y_m): the point becomes an intermediate point in the nearest segment."""
+    edge = element(venue, "edge", edge_id)
+    coords = edge_coords(venue, edge)
+    if coords is None:
+        raise EditError(f"edge {edge_id} has a missing node")
+    x, y = round(_finite("x_m", x_m), 3), round(_finite("y_m", y_m), 3)
+    if any(math.hypot(x - cx, y - cy) < 0.01 for cx, cy in coords):
+        raise EditError(f"({x}, {y}) is already a point of {edge_id}", hint="move the cursor to where the tape bends")
+    q = Point(x, y)
+    nearest = min(range(len(coords) - 1), key=lambda i: LineString(coords[i : i + 2]).distance(q))
+    points = list(edge.points)
+    points.insert(nearest, (x, y))
+    return update(venue, "edge", edge_id, points=tuple(points))
 
 
 def swap_colors(venue: Venue, edge_id: str) -> Venue:

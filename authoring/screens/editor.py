@@ -34,9 +34,10 @@ class EditorScreen(Screen):
 
     BINDINGS = [
         Binding("n", "add_node", "node"),
-        Binding("b", "add_bearing", "bearing"),
+        Binding("b", "add_bearing", "survey", tooltip="add a node by compass bearing and distance from the selected node"),
         Binding("e", "add_edge", "tape"),
         Binding("s", "split", "split"),
+        Binding("a", "bend", "bend"),
         Binding("l", "add_landmark", "marker"),
         Binding("p", "add_poi", "POI"),
         Binding("enter", "edit", "edit"),
@@ -189,6 +190,11 @@ class EditorScreen(Screen):
             node = self._run("split tape", edits.split_edge, edge_id, *self.cursor_m)
             if node:
                 self.select("node", node)
+
+    def action_bend(self) -> None:
+        edge_id = self._need("edge")
+        if edge_id:
+            self._run("bend tape", edits.add_edge_point, edge_id, *self.cursor_m)
 
     def action_add_landmark(self) -> None:
         self.open_form(forms.landmark_form(self.session.venue, *self.cursor_m))

@@ -7,7 +7,7 @@ from textual.widgets import Footer
 
 __all__ = ["KeyFooter"]
 
-COLUMNS = 12  # [keys] per footer row
+COLUMNS = 13  # [keys] per footer row
 
 
 class KeyFooter(Footer):

@@ -122,3 +122,13 @@ def test_a_poi_moves_along_its_tape_by_offset():
     v, poi = edits.add_poi(_square(), "Desk", 3, 1)
     v = edits.update(v, "poi", poi, offset_m=7.5)
     assert (v.poi(poi).x_m, v.poi(poi).y_m) == pytest.approx((7.5, 0))
+
+
+def test_bending_a_tape_inserts_the_point_in_the_nearest_segment():
+    v = _square()
+    v = edits.add_edge_point(v, "e1", 5, -2)
+    v = edits.add_edge_point(v, "e1", 8, -1)
+    v = edits.add_edge_point(v, "e1", 2, -1)
+    assert v.edge("e1").points == ((2, -1), (5, -2), (8, -1))
+    with pytest.raises(EditError, match="already a point"):
+        edits.add_edge_point(v, "e1", 5, -2)

@@ -227,6 +227,11 @@ def test_click_split_messages_and_marker_sheets_from_the_editor(tmp_path):
         await pilot.click(MapCanvas, offset=(col + 1, row + 1))  # +1: the border
         await pilot.pause()
         assert app.screen.selection == ("edge", "e2")
+        canvas.center_on(11, 1.5)
+        await keys(pilot, "a")  # bend e2 through the cursor
+        assert app.session.venue.edge("e2").points and len(app.session.venue.edges) == 3
+        await keys(pilot, "u")
+        canvas.center_on(10, 3)
         await keys(pilot, "s")  # split e2 at the clicked point
         node = app.screen.selection[1]
         assert app.session.venue.node(node).kind == "junction" and len(app.session.venue.edges) == 4
