@@ -145,7 +145,10 @@ def color_mask(hsv: np.ndarray, model: ColorModel) -> np.ndarray:
 
 
 def prototype_distance(hsv_pixels: np.ndarray, name: str) -> float:
-    """Mean distance of HSV pixels (N, 3) to a colour's prototype; hue counts only when saturated."""
+    """Median distance of HSV pixels (N, 3) to a colour's prototype; hue counts only when saturated.
+
+    The median, so that a marker or a shoe covering part of a band does not decide its colour.
+    """
     if hsv_pixels.size == 0:
         return math.inf
     h0, s0, v0 = COLOR_PROTOTYPES[name]
@@ -154,7 +157,7 @@ def prototype_distance(hsv_pixels: np.ndarray, name: str) -> float:
     dh = np.minimum(dh, 180.0 - dh) * (255.0 / 90.0)  # hue difference on the 0..255 scale
     chroma = np.minimum(px[:, 1], s0) / 255.0  # hue is meaningless for grey pixels or grey colours
     d = chroma * dh + 0.5 * np.abs(px[:, 1] - s0) + 0.25 * np.abs(px[:, 2] - v0)
-    return float(np.mean(d))
+    return float(np.median(d))
 
 
 def _otsu_split(values: np.ndarray) -> float:

@@ -49,7 +49,7 @@ ORDER_MARGIN = 8.0  # [prototype distance] colour assignments closer than this l
 COLOR_MATCH_MAX = 75.0  # [prototype distance] a strip farther than this from its colour is not tape
 MIN_TAPE_SCORE = 60.0  # [BGR distance] cross-profile score of a bi-coloured tape (a shadow edge: ~20)
 MIN_PROFILE_COLUMNS = 4  # [1] along samples where both strips are seen, fewest to score a line
-MAX_LINES_TRIED = 6  # [1] Hough lines (strongest first) tried before giving up
+MAX_LINES_TRIED = 10  # [1] Hough lines (strongest first) tried before giving up
 
 
 @dataclass(frozen=True, slots=True)
