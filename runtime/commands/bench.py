@@ -51,7 +51,8 @@ class _Progress:
               flush=True)
 
 
-def _measure(args: argparse.Namespace, plan: dict) -> tuple:
+def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
+    """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished."""
     from runtime.evaluation.bench_machine import run_isolated_all
     from runtime.evaluation.bench_realtime import WalkSpec, measure_breakdown, measure_walk
     from runtime.evaluation.bench_stages import table1
@@ -59,62 +60,54 @@ def _measure(args: argparse.Namespace, plan: dict) -> tuple:
     short_s, long_s = plan["walks_s"]
     jobs = [
         (measure_walk, (WalkSpec(long_s, seed=args.seed),)),  # the longest first: it sets the elapsed time
-        (measure_walk, (WalkSpec(short_s, seed=args.seed),)),
         (table1, (plan["passes"],)),
         (measure_breakdown, (WalkSpec(plan["breakdown_s"], seed=args.seed),)),
+        (measure_walk, (WalkSpec(short_s, seed=args.seed),)),
     ]
-    labels = [f"{long_s / 60:.0f}-min walk", f"{short_s / 60:.0f}-min walk", "table 1", "breakdown"]
-    progress = _Progress(labels)
-    long_walk, short_walk, rows, breakdown = run_isolated_all(jobs, progress, max_parallel=args.jobs)
+    labels = [f"{long_s / 60:.0f}-min walk", "table 1", "breakdown", f"{short_s / 60:.0f}-min walk"]
+    long_walk, rows, breakdown, short_walk = run_isolated_all(jobs, _Progress(labels), max_parallel=args.jobs,
+                                                              on_result=on_result)
     return short_walk, long_walk, rows, breakdown
 
 
-def _print_text(info: dict, rows, breakdown, walks, ts, elapsed_s: float) -> None:
-    from runtime.evaluation.bench_machine import machine_line
-    from runtime.evaluation.bench_report import breakdown_table, stage_table, target_lines, walk_table
+def _text_section(value) -> list[str]:
+    """The report lines of one finished measurement."""
+    from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+    from runtime.evaluation.bench_report import breakdown_table, stage_table, walk_table
 
-    print("ARIANNA bench: what the runtime costs on one thread (CPU time)")
-    print(machine_line(info))
-    print()
-    print("Table 1, measured (per call: median / best pass)")
-    print(stage_table(rows))
-    print()
-    print("Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)")
-    print(breakdown_table(breakdown))
-    print()
-    print("Whole runtime (IMU 100 Hz, camera 20 Hz, vision, EKF, map matching, guidance), simulator excluded")
-    print(walk_table(walks))
-    for w in walks:
-        kinds = ", ".join(f"{k} {n}" for k, n in w.events.items())
-        print(f"  {w.duration_s / 60:.0f} min: {w.poses} poses, events: {kinds or 'none'}; "
-              f"simulator CPU {w.sim_cpu_s:.0f} s (not counted), wall {w.wall_s:.0f} s")
-    print()
-    for line in target_lines(ts):
-        print(line)
-    print(f"elapsed {elapsed_s:.0f} s")
+    if isinstance(value, WalkCost):
+        kinds = ", ".join(f"{k} {n}" for k, n in value.events.items())
+        sim_cpu = f"{value.sim_cpu_s:.0f} s" if value.complete else "n/a"
+        stopped = "" if value.complete else f" (stopped after {value.duration_s / 60:.1f} of {value.planned_s / 60:.0f} min)"
+        return [f"Whole runtime, {value.planned_s / 60:.0f}-min walk{stopped} (IMU 100 Hz, camera 20 Hz, vision, EKF, "
+                "map matching, guidance; simulator excluded)", walk_table([value]),
+                f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (not counted), "
+                f"wall {value.wall_s:.0f} s", ""]
+    if isinstance(value, Breakdown):
+        return ["Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)",
+                breakdown_table(value), ""]
+    return ["Table 1, measured (per call: median / best pass)", stage_table(value), ""]
 
 
-def _print_json(info: dict, rows, breakdown, walks, ts, elapsed_s: float) -> None:
-    print(json.dumps({"kind": "machine", **info}))
-    for r in rows:
-        print(json.dumps({"kind": "stage", **r.as_dict()}))
-    for s in breakdown.shares:
-        print(json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
-                          "share_pct": round(s.share_pct, 2)}))
-    print(json.dumps({"kind": "tape_schemes", "frames": breakdown.frames, "mixed_us": round(1e6 * breakdown.mixed_s, 1),
-                      "geometric_us": round(1e6 * breakdown.geometric_s, 1), "duration_s": breakdown.duration_s}))
-    for w in walks:
-        print(json.dumps({"kind": "walk", **w.as_dict()}))
-    for t in ts:
-        print(json.dumps(t.as_dict()))
-    print(json.dumps({"kind": "summary", "ok": all(t.ok for t in ts), "failed": [t.name for t in ts if not t.ok],
-                      "elapsed_s": round(elapsed_s, 1)}))
+def _json_section(value) -> list[str]:
+    """The JSON lines of one finished measurement."""
+    from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+
+    if isinstance(value, WalkCost):
+        return [json.dumps({"kind": "walk", **value.as_dict()})]
+    if isinstance(value, Breakdown):
+        lines = [json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
+                             "share_pct": round(s.share_pct, 2)}) for s in value.shares]
+        lines.append(json.dumps({"kind": "tape_schemes", "frames": value.frames, "mixed_us": round(1e6 * value.mixed_s, 1),
+                                 "geometric_us": round(1e6 * value.geometric_s, 1), "duration_s": value.duration_s}))
+        return lines
+    return [json.dumps({"kind": "stage", **r.as_dict()}) for r in value]
 
 
 def run(args: argparse.Namespace) -> int:
-    """Measure, print, judge; 0 when every target is met, 1 otherwise."""
-    from runtime.evaluation.bench_machine import machine_info
-    from runtime.evaluation.bench_report import targets
+    """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
+    from runtime.evaluation.bench_machine import machine_info, machine_line
+    from runtime.evaluation.bench_report import target_lines, targets
     from runtime.evaluation.bench_stages import mixed_ratio
 
     if args.jobs < 1:
@@ -122,9 +115,29 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     info = machine_info()
     plan = QUICK if args.quick else FULL
-    short_walk, long_walk, rows, breakdown = _measure(args, plan)
-    ts = targets(short_walk, long_walk, breakdown, mixed_ratio(rows))
-    printer = _print_json if args.json else _print_text
-    printer(info, rows, breakdown, [short_walk, long_walk], ts, time.perf_counter() - t0)
+    if args.json:
+        print(json.dumps({"kind": "machine", **info}), flush=True)
+    else:
+        print("ARIANNA bench: what the runtime costs on one thread (CPU time)")
+        print(machine_line(info))
+        print(flush=True)
+    section = _json_section if args.json else _text_section
+
+    def on_result(_index: int, value) -> None:
+        if value is not None:
+            print("\n".join(section(value)), flush=True)
+
+    short_walk, long_walk, rows, breakdown = _measure(args, plan, on_result)
+    ts = targets(short_walk, long_walk, breakdown, mixed_ratio(rows) if rows else float("nan"))
+    elapsed_s = time.perf_counter() - t0
+    if args.json:
+        for t in ts:
+            print(json.dumps(t.as_dict()))
+        print(json.dumps({"kind": "summary", "ok": all(t.ok for t in ts), "failed": [t.name for t in ts if not t.ok],
+                          "elapsed_s": round(elapsed_s, 1)}))
+    else:
+        for line in target_lines(ts):
+            print(line)
+        print(f"elapsed {elapsed_s:.0f} s")
     sys.stdout.flush()
     return 0 if all(t.ok for t in ts) else 1

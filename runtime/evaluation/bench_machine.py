@@ -118,21 +118,27 @@ def _restore(saved: dict[str, str | None]) -> None:
 
 
 def run_isolated_all(jobs: list[tuple[Callable[..., Any], tuple]],
-                     on_progress: Callable[[int, str], None] | None = None, max_parallel: int = 1) -> list[Any]:
+                     on_progress: Callable[[int, str], None] | None = None, max_parallel: int = 1,
+                     on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """Run every ``fn(*args, progress=callback)``, each in a fresh one-thread ``spawn`` process.
 
     At most ``max_parallel`` run at once, started in job order. ``fn`` must be importable (module
     level); it may call ``progress(message)``, which reaches ``on_progress(job_index, message)``
-    while it runs. Returns the results in job order. Parallel jobs share the machine, which is fine
-    for CPU time and per-process peak memory (not for wall time).
+    while it runs; ``on_result(job_index, value)`` is called as each job finishes. Returns the
+    results in job order. Parallel jobs share the machine, which is fine for CPU time and
+    per-process peak memory (not for wall time).
+
+    Ctrl-C (SIGINT reaches the whole process group) stops the jobs: those that catch it and return
+    what they have (the walks do) still deliver; the others, and jobs not started, give None.
 
     Raises:
-        RuntimeError: a child raised (its message) or died without a result.
+        RuntimeError: a child raised (its message) or died without a result (not after Ctrl-C).
     """
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
     procs: dict[int, Any] = {}
     out: dict[int, Any] = {}
+    failed: set[int] = set()
 
     def start(i: int) -> None:
         fn, args = jobs[i]
@@ -146,31 +152,43 @@ def run_isolated_all(jobs: list[tuple[Callable[..., Any], tuple]],
         if on_progress is not None:
             on_progress(i, "started")
 
+    def done() -> bool:
+        return all(i in out or i in failed for i in procs)
+
     pending = list(range(len(jobs)))
+    stopping = False
     try:
-        while len(out) < len(jobs):
-            while pending and len(procs) - len(out) < max(max_parallel, 1):
-                start(pending.pop(0))
+        while pending or not done():
             try:
+                while not stopping and pending and len(procs) - len(out) - len(failed) < max(max_parallel, 1):
+                    start(pending.pop(0))
                 index, kind, payload = results.get(timeout=5.0)
+            except KeyboardInterrupt:
+                stopping, pending = True, []
+                continue
             except queue.Empty:  # check the children are still alive
-                dead = [i for i, p in procs.items() if i not in out and not p.is_alive()]
-                if dead:
+                dead = [i for i, p in procs.items() if i not in out and i not in failed and not p.is_alive()]
+                if dead and not stopping:
                     raise RuntimeError(f"benchmark process {dead[0]} died (exit code {procs[dead[0]].exitcode})") from None
+                failed.update(dead)
                 continue
             if kind == "progress":
                 if on_progress is not None:
                     on_progress(index, payload)
             elif kind == "error":
-                raise RuntimeError(payload)
+                if not stopping:
+                    raise RuntimeError(payload)
+                failed.add(index)
             else:
                 out[index] = payload
+                if on_result is not None:
+                    on_result(index, payload)
     finally:
         for p in procs.values():
             p.join(timeout=10.0)
             if p.is_alive():
                 p.kill()
-    return [out[i] for i in range(len(jobs))]
+    return [out.get(i) for i in range(len(jobs))]
 
 
 def run_isolated(fn: Callable[..., Any], args: tuple = (), on_progress: Callable[[str], None] | None = None) -> Any:

@@ -60,7 +60,8 @@ class WalkCost:
     """CPU and memory of the runtime over one walk.
 
     Attributes:
-        duration_s: walk length [s]; distance_m: walked [m]; imu_samples, frames: items fed.
+        duration_s: walk measured [s]: ``planned_s`` unless stopped early (``complete`` False, Ctrl-C);
+        distance_m: the whole planned walk's [m]; imu_samples, frames: items fed.
         cpu_s: CPU seconds inside ``Navigator.feed`` [s]; rtf: duration_s / cpu_s;
         us_per_imu, us_per_frame: ``cpu_s`` split by item kind [us per item].
         setup_cpu_s: building the navigator (venue graph, matcher, engine) [s].
@@ -68,10 +69,13 @@ class WalkCost:
         rss_end_mb: RSS at the end; growth_mb_per_h: slope of the RSS samples after warm-up.
         rss_samples: (walk time [s], RSS [MB]) every ``SAMPLE_EVERY_S``.
         events: guidance events by kind; poses: poses the navigator produced.
-        sim_cpu_s: the simulator process's own CPU (not part of cpu_s) [s]; wall_s: elapsed [s].
+        sim_cpu_s: the simulator process's own CPU (not part of cpu_s; NaN when stopped) [s];
+        wall_s: elapsed [s].
     """
 
     duration_s: float
+    planned_s: float
+    complete: bool
     distance_m: float
     imu_samples: int
     frames: int
@@ -143,10 +147,13 @@ def _produce(spec: WalkSpec, conn) -> None:
             chunk.append(item)
         conn.send(("items", chunk))
         conn.send(("end", time.process_time()))
-    except (BrokenPipeError, EOFError):
-        return  # the walk's process went away; nothing to report to
-    except BaseException as exc:
-        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    except (BrokenPipeError, EOFError, KeyboardInterrupt):
+        return  # the walk's process went away or the bench was stopped: nothing to report
+    except Exception as exc:  # the walk's process reports it as the walk's error
+        try:
+            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+        except OSError:
+            pass
     finally:
         conn.close()
 
@@ -184,7 +191,7 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
     """CPU and memory of the navigator over one simulated walk (run it in a fresh process).
 
     The simulator runs in its own process (started here) and streams the items; only
-    ``Navigator.feed`` is timed.
+    ``Navigator.feed`` is timed. Ctrl-C stops the walk and returns what was measured so far.
     """
     import multiprocessing as mp
 
@@ -205,7 +212,7 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
         nav = _navigator(venue, graph, spec, camera)
         setup_cpu_s = time.process_time() - c0
         cost = _feed_all(recv, nav, duration_s, progress)
-        return WalkCost(duration_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
+        return WalkCost(planned_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
                         wall_s=time.perf_counter() - wall0, **cost)
     finally:
         recv.close()
@@ -224,30 +231,36 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
     rss_start = rss_mb()
     samples: list[tuple[float, float]] = []
     next_sample = SAMPLE_EVERY_S
-    while (msg := _receive(recv))[0] != "end":
-        for item in msg[1]:
-            is_frame = isinstance(item, FrameSample)
-            t0 = clock()
-            events = nav.feed(item)
-            cpu[is_frame] += clock() - t0
-            count[is_frame] += 1
-            kinds.update(e.kind for e in events)
-        if msg[1] and msg[1][-1].t_s >= next_sample:
-            poses += max(len(nav.track) - KEEP_TRACK, 0)
-            del nav.track[:-KEEP_TRACK]
-            samples.append((next_sample, rss_mb()))
-            if progress is not None:
-                spent = cpu[True] + cpu[False]
-                progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {spent:.0f} s "
-                         f"(real-time factor {next_sample / max(spent, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
-            next_sample += SAMPLE_EVERY_S
+    walked_s, sim_cpu_s, complete = 0.0, math.nan, False
+    try:
+        while (msg := _receive(recv))[0] != "end":
+            for item in msg[1]:
+                is_frame = isinstance(item, FrameSample)
+                t0 = clock()
+                events = nav.feed(item)
+                cpu[is_frame] += clock() - t0
+                count[is_frame] += 1
+                walked_s = item.t_s
+                kinds.update(e.kind for e in events)
+            if walked_s >= next_sample:
+                poses += max(len(nav.track) - KEEP_TRACK, 0)
+                del nav.track[:-KEEP_TRACK]
+                samples.append((next_sample, rss_mb()))
+                if progress is not None:
+                    spent = cpu[True] + cpu[False]
+                    progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {spent:.0f} s "
+                             f"(real-time factor {next_sample / max(spent, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
+                next_sample += SAMPLE_EVERY_S
+        sim_cpu_s, complete, walked_s = float(msg[1]), True, duration_s
+    except KeyboardInterrupt:  # stopped by the user: what was walked so far is still a measurement
+        pass
     total = cpu[True] + cpu[False]
-    return dict(imu_samples=count[False], frames=count[True], cpu_s=total,
-                rtf=duration_s / total if total > 0 else math.inf,
+    return dict(duration_s=walked_s, complete=complete, imu_samples=count[False], frames=count[True], cpu_s=total,
+                rtf=walked_s / total if total > 0 else math.nan,
                 us_per_imu=1e6 * cpu[False] / max(count[False], 1), us_per_frame=1e6 * cpu[True] / max(count[True], 1),
                 rss_start_mb=rss_start, peak_rss_mb=peak_rss_mb(), rss_end_mb=rss_mb(),
                 growth_mb_per_h=_slope_mb_per_h(samples), rss_samples=tuple(samples),
-                events=dict(sorted(kinds.items())), poses=poses + len(nav.track), sim_cpu_s=float(msg[1]))
+                events=dict(sorted(kinds.items())), poses=poses + len(nav.track), sim_cpu_s=sim_cpu_s)
 
 
 # --------------------------------------------------------------------------- breakdown

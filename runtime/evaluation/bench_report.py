@@ -6,6 +6,9 @@ Targets (issue 8):
 * the mixed scheme's cost <= ``MIXED_TARGET`` of the geometric scheme on every frame (measured on
   the breakdown walk's continuous frames; the Table-1 frames' ratio is shown beside it);
 * peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's.
+
+A measurement that is missing (the bench was stopped) misses its target and says so; the memory
+target is not judged when either walk was stopped early.
 """
 
 from __future__ import annotations
@@ -81,7 +84,8 @@ def walk_table(walks: list[WalkCost]) -> str:
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for w in walks:
         growth = f"{w.growth_mb_per_h:+.1f} MB/h" if math.isfinite(w.growth_mb_per_h) else "n/a"
-        lines.append(f"| {w.duration_s / 60:.0f} min | {w.distance_m:.0f} m | {w.imu_samples} / {w.frames} "
+        name = f"{w.duration_s / 60:.0f} min" if w.complete else f"{w.duration_s / 60:.1f} of {w.planned_s / 60:.0f} min"
+        lines.append(f"| {name} | {w.distance_m:.0f} m | {w.imu_samples} / {w.frames} "
                      f"| {w.cpu_s:.1f} s | {w.rtf:.1f}x | {format_duration(w.us_per_imu * 1e-6)} "
                      f"| {format_duration(w.us_per_frame * 1e-6)} | {w.rss_start_mb:.0f} MB | {w.peak_rss_mb:.0f} MB "
                      f"| {growth} |")
@@ -98,26 +102,47 @@ def breakdown_table(b: Breakdown) -> str:
     return "\n".join(lines)
 
 
-def targets(short: WalkCost, long: WalkCost, breakdown: Breakdown, table_ratio: float) -> list[Target]:
-    """The three targets, measured."""
-    rtf_ok = short.rtf >= RTF_TARGET
+def _walk_name(w: WalkCost) -> str:
+    if w.complete:
+        return f"{w.planned_s / 60:.0f}-min walk"
+    return f"{w.planned_s / 60:.0f}-min walk stopped after {w.duration_s / 60:.1f} min"
+
+
+def _rtf_target(short: WalkCost | None, long: WalkCost | None) -> Target:
+    if short is None or not short.duration_s > 0:
+        return Target("real_time_factor", math.nan, RTF_TARGET, False, "real-time factor not measured (walk stopped)")
+    other = f" ({long.rtf:.1f}x on the {_walk_name(long)})" if long is not None and long.duration_s > 0 else ""
+    return Target("real_time_factor", short.rtf, RTF_TARGET, short.rtf >= RTF_TARGET,
+                  f"real-time factor {short.rtf:.1f}x on the {_walk_name(short)}{other}; target >= {RTF_TARGET:.0f}x")
+
+
+def _mixed_target(breakdown: Breakdown | None, table_ratio: float) -> Target:
+    table = f"{100 * table_ratio:.0f}% on the Table-1 frames" if math.isfinite(table_ratio) else "Table 1 not measured"
+    if breakdown is None:
+        return Target("mixed_vs_geometric", math.nan, MIXED_TARGET, False,
+                      f"mixed scheme against geometric not measured on a walk ({table})")
     ratio = breakdown.mixed_ratio
-    mixed_ok = math.isfinite(ratio) and ratio <= MIXED_TARGET
-    growth = long.peak_rss_mb / short.peak_rss_mb - 1.0 if short.peak_rss_mb > 0 else math.nan
-    mem_ok = math.isfinite(growth) and growth <= MEMORY_TARGET
-    return [
-        Target("real_time_factor", short.rtf, RTF_TARGET, rtf_ok,
-               f"real-time factor {short.rtf:.1f}x on the {short.duration_s / 60:.0f}-min walk "
-               f"({long.rtf:.1f}x on the {long.duration_s / 60:.0f}-min walk); target >= {RTF_TARGET:.0f}x"),
-        Target("mixed_vs_geometric", ratio, MIXED_TARGET, mixed_ok,
-               f"mixed scheme {100 * ratio:.0f}% of geometric-every-frame on the walk "
-               f"({format_duration(breakdown.mixed_s)} vs {format_duration(breakdown.geometric_s)} per frame; "
-               f"{100 * table_ratio:.0f}% on the Table-1 frames); target <= {100 * MIXED_TARGET:.0f}%"),
-        Target("memory_flat", growth, MEMORY_TARGET, mem_ok,
-               f"peak RSS {long.peak_rss_mb:.0f} MB after {long.duration_s / 60:.0f} min vs "
-               f"{short.peak_rss_mb:.0f} MB after {short.duration_s / 60:.0f} min ({100 * growth:+.1f}%); "
-               f"target within +{100 * MEMORY_TARGET:.0f}%"),
-    ]
+    return Target("mixed_vs_geometric", ratio, MIXED_TARGET, math.isfinite(ratio) and ratio <= MIXED_TARGET,
+                  f"mixed scheme {100 * ratio:.0f}% of geometric-every-frame on the walk "
+                  f"({format_duration(breakdown.mixed_s)} vs {format_duration(breakdown.geometric_s)} per frame; "
+                  f"{table}); target <= {100 * MIXED_TARGET:.0f}%")
+
+
+def _memory_target(short: WalkCost | None, long: WalkCost | None) -> Target:
+    if short is None or long is None or not short.peak_rss_mb > 0:
+        return Target("memory_flat", math.nan, MEMORY_TARGET, False, "memory of the two walks not measured")
+    growth = long.peak_rss_mb / short.peak_rss_mb - 1.0
+    text = (f"peak RSS {long.peak_rss_mb:.0f} MB on the {_walk_name(long)} vs {short.peak_rss_mb:.0f} MB on the "
+            f"{_walk_name(short)} ({100 * growth:+.1f}%); target within +{100 * MEMORY_TARGET:.0f}%")
+    if not (long.complete and short.complete):
+        return Target("memory_flat", growth, MEMORY_TARGET, False, "not judged, a walk was stopped: " + text)
+    return Target("memory_flat", growth, MEMORY_TARGET, growth <= MEMORY_TARGET, text)
+
+
+def targets(short: WalkCost | None, long: WalkCost | None, breakdown: Breakdown | None,
+            table_ratio: float) -> list[Target]:
+    """The three targets, measured (a missing measurement is a miss that says so)."""
+    return [_rtf_target(short, long), _mixed_target(breakdown, table_ratio), _memory_target(short, long)]
 
 
 def target_lines(ts: list[Target]) -> list[str]:

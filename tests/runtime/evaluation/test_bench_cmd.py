@@ -14,8 +14,9 @@ from runtime.evaluation.bench_report import format_duration, stage_table, target
 from runtime.evaluation.bench_stages import StageCost
 
 
-def _walk(duration_s: float, cpu_s: float, peak_mb: float) -> WalkCost:
-    return WalkCost(duration_s=duration_s, distance_m=duration_s * 0.9, imu_samples=int(duration_s * 100),
+def _walk(duration_s: float, cpu_s: float, peak_mb: float, planned_s: float | None = None) -> WalkCost:
+    return WalkCost(duration_s=duration_s, planned_s=planned_s or duration_s, complete=planned_s is None,
+                    distance_m=duration_s * 0.9, imu_samples=int(duration_s * 100),
                     frames=int(duration_s * 20), cpu_s=cpu_s, rtf=duration_s / cpu_s, us_per_imu=20.0,
                     us_per_frame=900.0, setup_cpu_s=0.5, rss_start_mb=150.0, peak_rss_mb=peak_mb,
                     rss_end_mb=peak_mb - 1, growth_mb_per_h=1.5, rss_samples=((60.0, 151.0), (120.0, 152.0)),
@@ -44,6 +45,17 @@ def test_targets_pass_and_fail_on_their_bounds():
     assert not targets(short, long, _breakdown(2e-4, 0.0), 0.3)[1].ok  # no geometric figure: not a pass
 
 
+def test_stopped_or_missing_measurements_miss_their_targets_and_say_so():
+    stopped = _walk(1500, 10.0, 205.0, planned_s=3600)
+    ts = targets(_walk(600, 5.0, 200.0), stopped, None, 0.3)
+    assert ts[0].ok and "stopped after 25.0 min" in ts[0].text
+    assert not ts[1].ok and "not measured" in ts[1].text and "30% on the Table-1 frames" in ts[1].text
+    assert not ts[2].ok and ts[2].text.startswith("not judged") and ts[2].value == pytest.approx(0.025)
+    ts = targets(None, None, None, math.nan)
+    assert not any(t.ok for t in ts) and all("not measured" in t.text for t in ts)
+    assert "| 25.0 of 60 min |" in walk_table([stopped])
+
+
 def test_tables_show_both_sizes_and_size_free_rows():
     table = stage_table(ROWS)
     assert "| Gaussian smoothing | 65.0 us / 60.0 us | 2.00 ms / 1.90 ms |" in table
@@ -55,8 +67,10 @@ def test_tables_show_both_sizes_and_size_free_rows():
 
 
 def _fake_measure(short, long, breakdown):
-    def measure(args, plan):
+    def measure(args, plan, on_result):
         assert plan is (bench_cmd.QUICK if args.quick else bench_cmd.FULL)
+        for value in (long, ROWS, breakdown, short):
+            on_result(0, value)
         return short, long, ROWS, breakdown
 
     return measure
@@ -80,6 +94,7 @@ def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
     out = capsys.readouterr().out
     assert out.count("PASS: ") == 3 and "FAIL" not in out
     assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
+    assert out.index("60-min walk") < out.index("Table 1") < out.index("10-min walk")  # printed as they come
 
 
 def test_bad_jobs_is_a_usage_error(capsys):

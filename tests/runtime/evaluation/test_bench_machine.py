@@ -24,10 +24,12 @@ def _fail(progress=None) -> None:
 
 
 def test_children_run_on_one_thread_report_progress_and_return_in_job_order():
-    seen = []
+    seen, finished = [], []
     outs = run_isolated_all([(_report_threads, ("x",)), (_report_threads, ("y",))],
-                            lambda i, m: seen.append((i, m)), max_parallel=2)
+                            lambda i, m: seen.append((i, m)), max_parallel=2,
+                            on_result=lambda i, v: finished.append((i, v["tag"])))
     assert [o["tag"] for o in outs] == ["x", "y"]
+    assert sorted(finished) == [(0, "x"), (1, "y")]
     assert len({o["pid"] for o in outs} | {os.getpid()}) == 3
     for out in outs:
         assert all(v == "1" for v in out["env"].values())

@@ -85,12 +85,13 @@ def test_a_short_walk_streams_from_the_simulator_and_every_item_is_fed():
         cv2.setNumThreads(threads)
     assert pipe.closed and pipe.sent[0][0] == "meta" and pipe.sent[-1][0] == "end"
     assert all(kind == "items" for kind, *_ in pipe.sent[1:-1])
-    _, camera, duration_s, _distance = pipe.recv()
+    _, camera, planned_s, _distance = pipe.recv()
     venue = load_venue(find_venue(spec.venue_id))
     graph = VenueGraph(venue)
     progress: list[str] = []
-    cost = _feed_all(pipe, _navigator(venue, graph, spec, camera), duration_s, progress.append)
-    assert duration_s == pytest.approx(3.0, abs=0.05)
+    cost = _feed_all(pipe, _navigator(venue, graph, spec, camera), planned_s, progress.append)
+    duration_s = cost["duration_s"]
+    assert cost["complete"] and duration_s == planned_s == pytest.approx(3.0, abs=0.05)
     assert cost["imu_samples"] == pytest.approx(300, abs=3)
     assert 50 <= cost["frames"] <= 61  # 20 Hz, a few dropped
     assert cost["cpu_s"] > 0 and cost["rtf"] == pytest.approx(duration_s / cost["cpu_s"])
@@ -98,7 +99,7 @@ def test_a_short_walk_streams_from_the_simulator_and_every_item_is_fed():
     assert cost["peak_rss_mb"] >= cost["rss_start_mb"] > 0
     assert cost["events"].get("start") == 1 and cost["poses"] > 0 and cost["sim_cpu_s"] > 0
     assert progress == []  # no whole minute walked
-    WalkCost(duration_s=duration_s, distance_m=_distance, setup_cpu_s=0.1, wall_s=1.0, **cost)  # fields match
+    WalkCost(planned_s=planned_s, distance_m=_distance, setup_cpu_s=0.1, wall_s=1.0, **cost)  # fields match
 
 
 def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
