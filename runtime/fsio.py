@@ -27,6 +27,16 @@ def _fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+def _target_mode(dest: Path) -> int:
+    """The mode the new file gets: the old file's, else what the umask allows (as ``open()`` would)."""
+    try:
+        return dest.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically.
 
@@ -43,6 +53,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = F
     fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     tmp = Path(tmp_name)
     try:
+        os.chmod(tmp, _target_mode(dest))  # mkstemp makes 0600; keep the file readable as before
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

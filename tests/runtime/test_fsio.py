@@ -80,3 +80,15 @@ def test_replace_dir_swaps_whole_folder(tmp_path: Path) -> None:
     atomic_replace_dir(staging, dest)
     assert sorted(f.name for f in dest.iterdir()) == ["new.txt"]
     assert not staging.exists() and not (tmp_path / "rec.old").exists()
+
+
+def test_new_files_follow_the_umask_and_replaced_files_keep_their_mode(tmp_path: Path) -> None:
+    old = os.umask(0o022)
+    try:
+        p = atomic_write_text(tmp_path / "new.yaml", "x")
+        assert p.stat().st_mode & 0o777 == 0o644
+        os.chmod(p, 0o640)
+        atomic_write_text(p, "y", backup=True)
+        assert p.stat().st_mode & 0o777 == 0o640
+    finally:
+        os.umask(old)
