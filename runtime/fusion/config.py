@@ -97,4 +97,4 @@ class TrackerConfig:
     relock_marker_after: int = 3
     relock_marker_max_m: float = 1.5
     tape_update_period_s: float = 0.1
-    min_tape_confidence: float = 0.25
+    min_tape_confidence: float = 0.3
