@@ -11,6 +11,7 @@ before taking percentiles; when a shadow covers part of the band the value chann
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -134,13 +135,17 @@ def color_model(name: str) -> ColorModel:
         ) from None
 
 
+@functools.lru_cache(maxsize=64)
+def _bounds(model: ColorModel) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    return tuple(b for iv in model.intervals for b in iv.boxes())
+
+
 def color_mask(hsv: np.ndarray, model: ColorModel) -> np.ndarray:
     """uint8 mask (0/255) of the pixels of an HSV image inside any box of ``model``."""
     out = None
-    for iv in model.intervals:
-        for lo, hi in iv.boxes():
-            m = cv2.inRange(hsv, lo, hi)
-            out = m if out is None else cv2.bitwise_or(out, m)
+    for lo, hi in _bounds(model):
+        m = cv2.inRange(hsv, lo, hi)
+        out = m if out is None else cv2.bitwise_or(out, m, dst=out)
     return out if out is not None else np.zeros(hsv.shape[:2], np.uint8)
 
 

@@ -114,8 +114,9 @@ def detect_color_tape(
         scheme: name written into the observation.
     """
     mask_l, mask_r = color_mask(hsv, left), color_mask(hsv, right)
-    stacked = np.stack([mask_l.reshape(-1), mask_r.reshape(-1)]).astype(np.float32) * (1.0 / 255.0)
-    raw = np.asarray(grid.raw_moments(stacked), dtype=np.float64)
+    stacked = np.empty((2, mask_l.size), np.float32)
+    stacked[0], stacked[1] = mask_l.reshape(-1), mask_r.reshape(-1)  # 0/255: scaled back below
+    raw = np.asarray(grid.raw_moments(stacked), dtype=np.float64) * (1.0 / 255.0)
     ml, mr = moments_from_raw(raw[:, 0]), moments_from_raw(raw[:, 1])
     ok_l, ok_r = _band_ok(ml, band_width_m), _band_ok(mr, band_width_m)
     if not (ok_l or ok_r):
