@@ -54,7 +54,11 @@ class _Progress:
 def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
     """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished."""
     from runtime.evaluation.bench_machine import run_isolated_all
-    from runtime.evaluation.bench_realtime import WalkSpec, measure_breakdown, measure_walk
+    from runtime.evaluation.bench_realtime import (
+        WalkSpec,
+        measure_breakdown,
+        measure_walk,
+    )
     from runtime.evaluation.bench_stages import table1
 
     short_s, long_s = plan["walks_s"]
@@ -79,10 +83,11 @@ def _text_section(value) -> list[str]:
         kinds = ", ".join(f"{k} {n}" for k, n in value.events.items())
         sim_cpu = f"{value.sim_cpu_s:.0f} s" if value.complete else "n/a"
         stopped = "" if value.complete else f" (stopped after {value.duration_s / 60:.1f} of {value.planned_s / 60:.0f} min)"
-        return [f"Whole runtime, {value.planned_s / 60:.0f}-min walk{stopped} (IMU 100 Hz, camera 20 Hz, vision, EKF, "
-                "map matching, guidance; simulator excluded)", walk_table([value]),
-                f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (not counted), "
-                f"wall {value.wall_s:.0f} s", ""]
+        title = (f"Whole runtime, {value.planned_s / 60:.0f}-min walk{stopped} (IMU 100 Hz, camera 20 Hz, vision, "
+                 "EKF, map matching, guidance; simulator excluded)")
+        note = (f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (not counted), "
+                f"wall {value.wall_s:.0f} s")
+        return [title, walk_table([value]), note, ""]
     if isinstance(value, Breakdown):
         return ["Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)",
                 breakdown_table(value), ""]

@@ -24,8 +24,17 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["THREAD_ENV", "machine_info", "machine_line", "single_thread_env", "limit_threads_here",
-           "run_isolated", "run_isolated_all", "peak_rss_mb", "rss_mb"]
+__all__ = [
+    "THREAD_ENV",
+    "limit_threads_here",
+    "machine_info",
+    "machine_line",
+    "peak_rss_mb",
+    "rss_mb",
+    "run_isolated",
+    "run_isolated_all",
+    "single_thread_env",
+]
 
 #: environment variables that pin the numeric libraries' thread pools
 THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
 from runtime.values import FrameSample
 
-__all__ = ["WalkSpec", "WalkCost", "StageShare", "Breakdown", "StageClock", "instrument", "measure_walk", "measure_breakdown", "KEEP_TRACK"]
+__all__ = ["KEEP_TRACK", "Breakdown", "StageClock", "StageShare", "WalkCost", "WalkSpec", "instrument", "measure_breakdown", "measure_walk"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples, track trims and progress messages
@@ -255,12 +255,13 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
     except KeyboardInterrupt:  # stopped by the user: what was walked so far is still a measurement
         pass
     total = cpu[True] + cpu[False]
-    return dict(duration_s=walked_s, complete=complete, imu_samples=count[False], frames=count[True], cpu_s=total,
-                rtf=walked_s / total if total > 0 else math.nan,
-                us_per_imu=1e6 * cpu[False] / max(count[False], 1), us_per_frame=1e6 * cpu[True] / max(count[True], 1),
-                rss_start_mb=rss_start, peak_rss_mb=peak_rss_mb(), rss_end_mb=rss_mb(),
-                growth_mb_per_h=_slope_mb_per_h(samples), rss_samples=tuple(samples),
-                events=dict(sorted(kinds.items())), poses=poses + len(nav.track), sim_cpu_s=sim_cpu_s)
+    return {"duration_s": walked_s, "complete": complete, "imu_samples": count[False], "frames": count[True],
+            "cpu_s": total, "rtf": walked_s / total if total > 0 else math.nan,
+            "us_per_imu": 1e6 * cpu[False] / max(count[False], 1),
+            "us_per_frame": 1e6 * cpu[True] / max(count[True], 1),
+            "rss_start_mb": rss_start, "peak_rss_mb": peak_rss_mb(), "rss_end_mb": rss_mb(),
+            "growth_mb_per_h": _slope_mb_per_h(samples), "rss_samples": tuple(samples),
+            "events": dict(sorted(kinds.items())), "poses": poses + len(nav.track), "sim_cpu_s": sim_cpu_s}
 
 
 # --------------------------------------------------------------------------- breakdown

@@ -19,8 +19,18 @@ from dataclasses import dataclass
 from runtime.evaluation.bench_realtime import Breakdown, WalkCost
 from runtime.evaluation.bench_stages import SIZES, StageCost
 
-__all__ = ["RTF_TARGET", "MIXED_TARGET", "MEMORY_TARGET", "Target", "targets", "format_duration",
-           "stage_table", "walk_table", "breakdown_table", "target_lines"]
+__all__ = [
+    "MEMORY_TARGET",
+    "MIXED_TARGET",
+    "RTF_TARGET",
+    "Target",
+    "breakdown_table",
+    "format_duration",
+    "stage_table",
+    "target_lines",
+    "targets",
+    "walk_table",
+]
 
 RTF_TARGET = 100.0  # [s of recording per CPU s]
 MIXED_TARGET = 0.25  # [-] mixed / geometric-every-frame
@@ -79,8 +89,8 @@ def stage_table(rows: list[StageCost]) -> str:
 
 def walk_table(walks: list[WalkCost]) -> str:
     """Markdown table of the walks: duration, CPU, real-time factor, memory."""
-    lines = ["| walk | distance | IMU / frames | runtime CPU | real-time factor | per IMU sample | per frame "
-             "| RSS at start | peak RSS | RSS growth |",
+    lines = [("| walk | distance | IMU / frames | runtime CPU | real-time factor | per IMU sample | per frame "
+              "| RSS at start | peak RSS | RSS growth |"),
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for w in walks:
         growth = f"{w.growth_mb_per_h:+.1f} MB/h" if math.isfinite(w.growth_mb_per_h) else "n/a"

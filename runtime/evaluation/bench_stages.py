@@ -28,8 +28,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StageCost", "Frames", "sample_frames", "time_passes", "vision_rows", "stage_rows", "marker_rows",
-           "filter_rows", "matcher_rows", "table1", "mixed_ratio", "SIZES"]
+__all__ = [
+    "SIZES",
+    "Frames",
+    "StageCost",
+    "filter_rows",
+    "marker_rows",
+    "matcher_rows",
+    "mixed_ratio",
+    "sample_frames",
+    "stage_rows",
+    "table1",
+    "time_passes",
+    "vision_rows",
+]
 
 SIZES = ((192, 144), (640, 480))  # [px] (width, height) of the two columns
 FRAME_PERIOD_S = 0.05  # [s] camera at 20 Hz
@@ -145,8 +157,15 @@ def stage_rows(frames: Frames, passes: int) -> list[StageCost]:
     """The Table-1 stages on the frames at their own size (for sizes the vision bench does not run)."""
     from runtime.vision.colors import color_model
     from runtime.vision.floorgrid import FloorGrid
-    from runtime.vision.stages import (blob_moments, canny_edges, gaussian_smoothing, hough_global_max,
-                                       hsv_threshold, to_gray, to_hsv)
+    from runtime.vision.stages import (
+        blob_moments,
+        canny_edges,
+        gaussian_smoothing,
+        hough_global_max,
+        hsv_threshold,
+        to_gray,
+        to_hsv,
+    )
     from runtime.vision.tape import WORKING_SIZE, prepare_frame
 
     imgs, n = frames.images, len(frames.images)
@@ -237,12 +256,12 @@ def matcher_rows(frames: Frames, passes: int, n_calls: int = 400) -> list[StageC
     from runtime.values import Pose
 
     cov = tuple(float(v) for v in np.diag([0.04, 0.04, 0.01, 0.003, 0.001]).ravel())
-    truth = frames.truth[:: max(int(round(FRAME_PERIOD_S * 100)), 1)]  # 100 Hz truth -> 20 Hz poses
+    truth = frames.truth[:: max(round(FRAME_PERIOD_S * 100), 1)]  # 100 Hz truth -> 20 Hz poses
     poses = [Pose(s.t_s, s.x_m, s.y_m, 0.7, s.heading_rad, 0.48, cov) for s in truth[:n_calls]]
     per_call = []
     for _ in range(max(passes, 1)):
         matcher = MapMatcher(frames.graph)
-        per_call += time_passes(lambda k: matcher.update(poses[k], True), len(poses), 1)
+        per_call += time_passes(lambda k, mm=matcher: mm.update(poses[k], True), len(poses), 1)
     return [_cost("map matching (MapMatcher.update)", "-", per_call, len(poses))]
 
 

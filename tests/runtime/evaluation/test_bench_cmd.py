@@ -10,7 +10,12 @@ import pytest
 import runtime.commands.bench as bench_cmd
 from runtime.cli import main
 from runtime.evaluation.bench_realtime import Breakdown, StageShare, WalkCost
-from runtime.evaluation.bench_report import format_duration, stage_table, targets, walk_table
+from runtime.evaluation.bench_report import (
+    format_duration,
+    stage_table,
+    targets,
+    walk_table,
+)
 from runtime.evaluation.bench_stages import StageCost
 
 

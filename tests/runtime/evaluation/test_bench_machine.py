@@ -6,8 +6,15 @@ import os
 
 import pytest
 
-from runtime.evaluation.bench_machine import (THREAD_ENV, machine_info, machine_line, peak_rss_mb, rss_mb,
-                                              run_isolated, run_isolated_all)
+from runtime.evaluation.bench_machine import (
+    THREAD_ENV,
+    machine_info,
+    machine_line,
+    peak_rss_mb,
+    rss_mb,
+    run_isolated,
+    run_isolated_all,
+)
 
 
 def _report_threads(tag: str, progress=None) -> dict:

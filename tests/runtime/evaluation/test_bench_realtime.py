@@ -7,8 +7,17 @@ import math
 import pytest
 
 import runtime.vision.markers as markers_mod
-from runtime.evaluation.bench_realtime import (WARMUP_S, StageClock, WalkCost, WalkSpec, _feed_all, _navigator,
-                                               _produce, _slope_mb_per_h, measure_breakdown)
+from runtime.evaluation.bench_realtime import (
+    WARMUP_S,
+    StageClock,
+    WalkCost,
+    WalkSpec,
+    _feed_all,
+    _navigator,
+    _produce,
+    _slope_mb_per_h,
+    measure_breakdown,
+)
 
 
 class _FakeClock:

@@ -9,8 +9,17 @@ import numpy as np
 import pytest
 
 import runtime.vision.bench as vision_bench
-from runtime.evaluation.bench_stages import (StageCost, filter_rows, marker_rows, matcher_rows, mixed_ratio,
-                                             sample_frames, stage_rows, time_passes, vision_rows)
+from runtime.evaluation.bench_stages import (
+    StageCost,
+    filter_rows,
+    marker_rows,
+    matcher_rows,
+    mixed_ratio,
+    sample_frames,
+    stage_rows,
+    time_passes,
+    vision_rows,
+)
 
 
 @pytest.fixture(scope="module")
