@@ -11,7 +11,9 @@ Prints, with the machine it ran on:
   (``--quick``: one and six minutes), each in a fresh process (:mod:`runtime.evaluation.bench_realtime`).
 
 Exits 1 when a target is missed: real-time factor >= 100, mixed <= 25 % of geometric, the long
-walk's peak memory within 10 % of the short one's. Progress goes to stderr.
+walk's peak memory within 10 % of the short one's, and no exception out of ``Navigator.feed`` (the
+bench counts such items, prints the first ones and walks on). Each measurement is printed as it
+finishes; Ctrl-C stops the walks and prints what they measured so far. Progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -87,11 +89,18 @@ def _text_section(value) -> list[str]:
                  "EKF, map matching, guidance; simulator excluded)")
         note = (f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (not counted), "
                 f"wall {value.wall_s:.0f} s")
-        return [title, walk_table([value]), note, ""]
+        return [title, walk_table([value]), note, *_error_lines(value), ""]
     if isinstance(value, Breakdown):
         return ["Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)",
-                breakdown_table(value), ""]
+                breakdown_table(value), *_error_lines(value), ""]
     return ["Table 1, measured (per call: median / best pass)", stage_table(value), ""]
+
+
+def _error_lines(value) -> list[str]:
+    if not value.errors:
+        return []
+    return [f"  RUNTIME ERRORS: Navigator.feed raised on {value.errors} items, skipped; first:"] + [
+        f"    {e}" for e in value.first_errors]
 
 
 def _json_section(value) -> list[str]:
@@ -104,7 +113,8 @@ def _json_section(value) -> list[str]:
         lines = [json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
                              "share_pct": round(s.share_pct, 2)}) for s in value.shares]
         lines.append(json.dumps({"kind": "tape_schemes", "frames": value.frames, "mixed_us": round(1e6 * value.mixed_s, 1),
-                                 "geometric_us": round(1e6 * value.geometric_s, 1), "duration_s": value.duration_s}))
+                                 "geometric_us": round(1e6 * value.geometric_s, 1), "duration_s": value.duration_s,
+                                 "errors": value.errors, "first_errors": list(value.first_errors)}))
         return lines
     return [json.dumps({"kind": "stage", **r.as_dict()}) for r in value]
 

@@ -137,11 +137,13 @@ def run_isolated_all(jobs: list[tuple[Callable[..., Any], tuple]],
     results in job order. Parallel jobs share the machine, which is fine for CPU time and
     per-process peak memory (not for wall time).
 
-    Ctrl-C (SIGINT reaches the whole process group) stops the jobs: those that catch it and return
-    what they have (the walks do) still deliver; the others, and jobs not started, give None.
+    A job that raises gives None (its message goes to ``on_progress`` as ``FAILED: ...``); the
+    others go on. Ctrl-C (SIGINT reaches the whole process group) stops the jobs: those that catch
+    it and return what they have (the walks do) still deliver; the others, and jobs not started,
+    give None.
 
     Raises:
-        RuntimeError: a child raised (its message) or died without a result (not after Ctrl-C).
+        RuntimeError: a child died without a result (killed, out of memory), not after Ctrl-C.
     """
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
@@ -184,10 +186,10 @@ def run_isolated_all(jobs: list[tuple[Callable[..., Any], tuple]],
             if kind == "progress":
                 if on_progress is not None:
                     on_progress(index, payload)
-            elif kind == "error":
-                if not stopping:
-                    raise RuntimeError(payload)
+            elif kind == "error":  # the other jobs go on; this one gives None
                 failed.add(index)
+                if on_progress is not None and not stopping:
+                    on_progress(index, f"FAILED: {payload}")
             else:
                 out[index] = payload
                 if on_result is not None:

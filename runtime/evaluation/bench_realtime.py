@@ -70,7 +70,8 @@ class WalkCost:
         rss_samples: (walk time [s], RSS [MB]) every ``SAMPLE_EVERY_S``.
         events: guidance events by kind; poses: poses the navigator produced.
         sim_cpu_s: the simulator process's own CPU (not part of cpu_s; NaN when stopped) [s];
-        wall_s: elapsed [s].
+        wall_s: elapsed [s]; errors: items on which ``Navigator.feed`` raised (the walk goes on with
+        the next item), first_errors: the first three, with the item's time and the exception.
     """
 
     duration_s: float
@@ -93,6 +94,8 @@ class WalkCost:
     poses: int
     sim_cpu_s: float
     wall_s: float
+    errors: int = 0
+    first_errors: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
         """JSON-ready (floats rounded)."""
@@ -232,12 +235,17 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
     samples: list[tuple[float, float]] = []
     next_sample = SAMPLE_EVERY_S
     walked_s, sim_cpu_s, complete = 0.0, math.nan, False
+    errors: list[str] = []
     try:
         while (msg := _receive(recv))[0] != "end":
             for item in msg[1]:
                 is_frame = isinstance(item, FrameSample)
                 t0 = clock()
-                events = nav.feed(item)
+                try:
+                    events = nav.feed(item)
+                except Exception as exc:  # a runtime crash is a finding: count it, say where, walk on
+                    events = ()
+                    errors.append(f"t={item.t_s:.2f} s {type(item).__name__}: {type(exc).__name__}: {exc}")
                 cpu[is_frame] += clock() - t0
                 count[is_frame] += 1
                 walked_s = item.t_s
@@ -261,7 +269,8 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
             "us_per_frame": 1e6 * cpu[True] / max(count[True], 1),
             "rss_start_mb": rss_start, "peak_rss_mb": peak_rss_mb(), "rss_end_mb": rss_mb(),
             "growth_mb_per_h": _slope_mb_per_h(samples), "rss_samples": tuple(samples),
-            "events": dict(sorted(kinds.items())), "poses": poses + len(nav.track), "sim_cpu_s": sim_cpu_s}
+            "events": dict(sorted(kinds.items())), "poses": poses + len(nav.track), "sim_cpu_s": sim_cpu_s,
+            "errors": len(errors), "first_errors": tuple(errors[:3])}
 
 
 # --------------------------------------------------------------------------- breakdown
@@ -350,6 +359,7 @@ class Breakdown:
         shares: exclusive CPU per stage, most expensive first; duration_s: walk length [s].
         frames: frames seen; mixed_s, geometric_s: mean CPU per frame of the navigator's mixed tape
             detector and of a shadow geometric-scheme detector on the same frames [s].
+        errors, first_errors: items on which the navigator raised, as in :class:`WalkCost`.
     """
 
     shares: list[StageShare]
@@ -357,6 +367,8 @@ class Breakdown:
     frames: int
     mixed_s: float
     geometric_s: float
+    errors: int = 0
+    first_errors: tuple[str, ...] = ()
 
     @property
     def mixed_ratio(self) -> float:
@@ -402,13 +414,18 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     clock = StageClock()
     undo = instrument(nav, clock)
     shadow = _shadow_geometric(vision, clock)
+    errors: list[str] = []
     try:
         for item in sim.stream():
-            nav.feed(item)
+            try:
+                nav.feed(item)
+            except Exception as exc:  # counted and reported like the walks' (see _feed_all)
+                errors.append(f"t={item.t_s:.2f} s {type(item).__name__}: {type(exc).__name__}: {exc}")
     finally:
         undo()
     if progress is not None:
         progress(f"breakdown walk of {sim.duration_s:.0f} s done")
     n = max(int(shadow["frames"]), 1)
     return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]),
-                     clock.cpu_s.get("vision: tape (mixed)", 0.0) / n, shadow["geometric_s"] / n)
+                     clock.cpu_s.get("vision: tape (mixed)", 0.0) / n, shadow["geometric_s"] / n,
+                     len(errors), tuple(errors[:3]))

@@ -7,8 +7,9 @@ Targets (issue 8):
   the breakdown walk's continuous frames; the Table-1 frames' ratio is shown beside it);
 * peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's.
 
-A measurement that is missing (the bench was stopped) misses its target and says so; the memory
-target is not judged when either walk was stopped early.
+A measurement that is missing (the bench was stopped, or a measurement crashed) misses its target
+and says so; the memory target is not judged when either walk was stopped early. A fourth line
+checks that ``Navigator.feed`` raised on no item of the walks (the bench counts and skips those).
 """
 
 from __future__ import annotations
@@ -149,10 +150,22 @@ def _memory_target(short: WalkCost | None, long: WalkCost | None) -> Target:
     return Target("memory_flat", growth, MEMORY_TARGET, growth <= MEMORY_TARGET, text)
 
 
+def _errors_target(short: WalkCost | None, long: WalkCost | None, breakdown: Breakdown | None) -> Target:
+    runs = [r for r in (short, long, breakdown) if r is not None]
+    n = sum(r.errors for r in runs)
+    first = next((e for r in runs for e in r.first_errors), "")
+    text = "the runtime raised on no item" if n == 0 else f"the runtime raised on {n} items (first: {first})"
+    return Target("runtime_errors", float(n), 0.0, n == 0 and bool(runs), text if runs else "runtime errors not measured (no walk)")
+
+
 def targets(short: WalkCost | None, long: WalkCost | None, breakdown: Breakdown | None,
             table_ratio: float) -> list[Target]:
-    """The three targets, measured (a missing measurement is a miss that says so)."""
-    return [_rtf_target(short, long), _mixed_target(breakdown, table_ratio), _memory_target(short, long)]
+    """The three targets of the issue, measured, and that the runtime never raised on the walks.
+
+    A missing measurement is a miss that says so.
+    """
+    return [_rtf_target(short, long), _mixed_target(breakdown, table_ratio), _memory_target(short, long),
+            _errors_target(short, long, breakdown)]
 
 
 def target_lines(ts: list[Target]) -> list[str]:

@@ -43,9 +43,9 @@ ROWS = [StageCost("Gaussian smoothing", "192x144", 6.5e-5, 6.0e-5, 20, 3),
 def test_targets_pass_and_fail_on_their_bounds():
     short, long = _walk(600, 5.0, 200.0), _walk(3600, 30.0, 219.0)
     ts = targets(short, long, _breakdown(2e-4, 1e-3), 0.3)
-    assert [t.ok for t in ts] == [True, True, True]
+    assert [t.ok for t in ts] == [True, True, True, True]
     ts = targets(_walk(600, 10.0, 200.0), _walk(3600, 60.0, 221.0), _breakdown(3e-4, 1e-3), 0.3)
-    assert [t.ok for t in ts] == [False, False, False]
+    assert [t.ok for t in ts] == [False, False, False, True]
     assert ts[0].value == pytest.approx(60.0) and ts[2].value == pytest.approx(0.105)
     assert not targets(short, long, _breakdown(2e-4, 0.0), 0.3)[1].ok  # no geometric figure: not a pass
 
@@ -56,9 +56,22 @@ def test_stopped_or_missing_measurements_miss_their_targets_and_say_so():
     assert ts[0].ok and "stopped after 25.0 min" in ts[0].text
     assert not ts[1].ok and "not measured" in ts[1].text and "30% on the Table-1 frames" in ts[1].text
     assert not ts[2].ok and ts[2].text.startswith("not judged") and ts[2].value == pytest.approx(0.025)
+    assert "| 25.0 of 60 min |" in walk_table([stopped])
     ts = targets(None, None, None, math.nan)
     assert not any(t.ok for t in ts) and all("not measured" in t.text for t in ts)
-    assert "| 25.0 of 60 min |" in walk_table([stopped])
+
+
+def test_runtime_errors_fail_the_bench_and_are_printed(monkeypatch, capsys):
+    from dataclasses import replace
+
+    crashed = replace(_walk(600, 5.0, 200.0), errors=2, first_errors=("t=12.30 s FrameSample: error: boom",))
+    ts = targets(crashed, _walk(3600, 30.0, 201.0), _breakdown(2e-4, 1e-3), 0.3)
+    assert [t.ok for t in ts] == [True, True, True, False] and "2 items" in ts[3].text
+    monkeypatch.setattr(bench_cmd, "_measure", _fake_measure(crashed, _walk(3600, 30.0, 201.0),
+                                                             _breakdown(2e-4, 1e-3)))
+    assert main(["bench"]) == 1
+    out = capsys.readouterr().out
+    assert "RUNTIME ERRORS: Navigator.feed raised on 2 items" in out and "t=12.30 s FrameSample" in out
 
 
 def test_tables_show_both_sizes_and_size_free_rows():
@@ -97,7 +110,7 @@ def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
                                                              _breakdown(2e-4, 1e-3)))
     assert main(["bench"]) == 0
     out = capsys.readouterr().out
-    assert out.count("PASS: ") == 3 and "FAIL" not in out
+    assert out.count("PASS: ") == 4 and "FAIL" not in out
     assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
     assert out.index("60-min walk") < out.index("Table 1") < out.index("10-min walk")  # printed as they come
 
