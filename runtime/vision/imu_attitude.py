@@ -8,14 +8,16 @@ bounces and sways, points along ``u`` too (a flat phone reads +9.81 on z). So
 
     u <- normalise(u - dt (w - b) x u),       u <- normalise((1 - dt / tau) u + (dt / tau) a / |a|)
 
-with ``b`` the gyro bias when one is known (e.g. the PDR's estimate at rest; default 0: a bias
-``b`` then leaves an error of about ``b tau``, 0.5 deg for 0.3 deg/s). On the simulator's walks
-(roll sway 1.4 deg RMS) the roll error is 0.7 deg RMS with ``tau = 1.5 s``. With the camera model's ``R = Rx(pitch) Ry(roll)``
-the up vector in device axes is ``(-sin roll cos pitch, sin pitch, cos roll cos pitch)``, hence
+with ``b`` the gyro bias when one is known (e.g. the PDR's estimate at rest; default 0). With
+the camera model's ``R = Rx(pitch) Ry(roll)`` the up vector in device axes is ``(-sin roll cos pitch, sin pitch, cos roll cos pitch)``, hence
 
     pitch = asin(u_y),      roll = atan2(-u_x, u_z).
 
-Yaw does not enter: turning about the vertical leaves ``u`` unchanged.
+Yaw does not enter: turning about the vertical leaves ``u`` unchanged. Limits: a corner's
+centripetal and braking accelerations tilt the accelerometer's direction by several degrees
+(they leak in with weight ``dt / tau``), and the gyro bias leaves ``b tau``; on the simulator's
+walks the walking pitch error is 1-2 deg and the roll error about the roll sway itself (1-1.7 deg
+RMS), so this filter is a first step, not yet the attitude the offset target needs.
 """
 
 from __future__ import annotations
