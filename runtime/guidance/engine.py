@@ -8,8 +8,9 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    marker read-outs;
 3. the tape: a haptic-only ``on_tape`` / ``tape_lost`` event when visibility changes (debounced;
    the phone loops the on-tape pattern until told to stop); after ``off_tape_after_s`` without the
-   tape, ``off_tape`` says where the tape is (side from the pose heading to the matched point,
-   distance from the cross-track), repeated every ``off_tape_repeat_s``; ``back_on_tape`` after;
+   tape, ``off_tape`` says where the tape is (left or right of the way the walker goes along it;
+   ahead/behind when they face across it; distance from the cross-track), repeated every
+   ``off_tape_repeat_s``; ``back_on_tape`` after;
 4. wrong way: heading against the route by more than ``wrong_way_deg`` for ``wrong_way_m`` walked;
 5. turn prompts (:mod:`runtime.guidance.turns`), replaced by ``uncertain`` when the pose sigma is
    above ``uncertain_sigma_m``; when the camera sees a junction ahead and the tracker puts the next
@@ -42,6 +43,7 @@ PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
 MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
 JUNCTION_SEEN_M = 4.0  # [m] a junction seen ahead is the next turn's if the tracker puts it this close
 AT_POI_M = 0.5  # [m] a POI this close to the matched point is where the walker is ("You are at ...")
+ACROSS_DEG = 60.0  # [deg] heading this far off the tape's direction: the walker faces across it
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 
@@ -265,10 +267,23 @@ class GuidanceEngine:
             self._lost_since_s = t_s
         due = t_s - self._lost_since_s >= cfg.off_tape_after_s - EPS_S
         if due and (self._off_told_s is None or t_s - self._off_told_s >= cfg.off_tape_repeat_s - EPS_S):
-            side = phrases.side_of(pose.heading_rad, (pose.x_m, pose.y_m), (match.x_m, match.y_m))
+            side = self._tape_side(pose, match)
             dist_m = abs(match.cross_track_m)
             self._off_told_s = t_s
             self._emit(out, "off_tape", phrases.off_tape_text(side, dist_m), pose, match, side=side, distance_m=dist_m)
+
+    @staticmethod
+    def _tape_side(pose: Pose, match: MapMatch) -> str:
+        """Where the matched tape is for the walker: left/right of the way they walk along it, or,
+        when they face across it (more than ``ACROSS_DEG`` off its direction), ahead/behind/left/right
+        of their heading."""
+        bearing = match.bearing_rad
+        if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) > math.pi / 2:
+            bearing += math.pi  # walking the tape to->from
+        pose_xy, tape_xy = (pose.x_m, pose.y_m), (match.x_m, match.y_m)
+        if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) <= math.radians(ACROSS_DEG):
+            return phrases.lateral_side(bearing, pose_xy, tape_xy, min_m=0.0) or "left"
+        return phrases.side_of(pose.heading_rad, pose_xy, tape_xy)
 
     def _wrong_way(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
         moved = 0.0 if self._prev_xy is None else math.hypot(pose.x_m - self._prev_xy[0], pose.y_m - self._prev_xy[1])

@@ -23,6 +23,9 @@ step is older than ``lag_s`` its state on the best path is committed (reported i
 dropped, so a junction decision, once the walker has moved on, is never revised. The match
 reported for the *current* pose is the best current hypothesis (no delay for guidance).
 
+Off the tape the walker is not bound to the graph: once the camera has not seen the tape for
+``free_after_lost_s``, every step is matched on its own (emission only: the nearest tape whose
+direction agrees with the heading), which is what off-tape guidance should point to.
 Re-initialisation (a fresh HMM, prior = emission only) happens when the camera sees the tape again
 after losing it for ``reinit_after_lost_s``, when the pose jumps farther than walking explains (a
 marker fix), and when no transition is possible (an HMM break, as in Newson & Krumm).
@@ -59,6 +62,7 @@ class MapMatchConfig:
     min_step_m: float = 0.2  # [m] motion between HMM steps
     lag_s: float = 1.5  # [s] fixed lag after which a step's state is committed
     reinit_after_lost_s: float = 3.0  # [s] tape out of view this long -> fresh HMM on reacquisition
+    free_after_lost_s: float = 2.0  # [s] tape out of view this long -> each step matched on its own
     jump_m: float = 1.0  # [m] pose displacement beyond walking that counts as a jump
     max_speed_mps: float = 2.5  # [m/s] fastest plausible walking
     max_candidates: int = 8  # [-] nearest edges kept per step
@@ -136,8 +140,15 @@ class MapMatcher:
         if self._jumped(pose):
             self.reset()
         self._last_pose = pose
+        free = self._lost_since_s is not None and pose.t_s - self._lost_since_s >= self.config.free_after_lost_s
         if self._steps and self._moved_m(self._steps[-1], pose) < self.config.min_step_m:
             match = self._reproject(pose)
+        elif free:  # off the tape the walker moves freely: no graph continuity, nearest plausible tape
+            step = self._initial_step(pose)
+            if step is None:
+                return None
+            self._steps = [step]
+            match = self._report(step, pose.t_s)
         else:
             step, broke = self._new_step(pose)
             if step is None:

@@ -160,3 +160,16 @@ def test_projection_on_one_edge_agrees_with_the_candidates(ladder, tee):
                 assert p.distance_m == pytest.approx(cand.distance_m, abs=1e-9)
                 if p.distance_m > 1e-6 and 0.0 < p.offset_m < graph.length(p.edge_id):
                     assert p.cross_track_m == pytest.approx(cand.cross_track_m, abs=1e-9)
+
+
+@pytest.mark.parametrize("free_after_s, edge", [(2.0, "Q"), (1e9, "P")])
+def test_off_the_tape_the_match_is_free_of_the_graph(ladder, free_after_s, edge):
+    """Walking east on P, the walker drifts off it towards the parallel tape Q, ending 0.3 m from Q:
+    with the tape out of view for 2 s the match is Q, the tape now nearest; with graph continuity
+    (never free) it would stay on P, 40 m of tape away from Q."""
+    matcher = MapMatcher(ladder, MapMatchConfig(free_after_lost_s=free_after_s, reinit_after_lost_s=1e9))
+    for t_s, x, y, h in walk([(1, 0), (5, 0)]):
+        matcher.update(pose_at(t_s, x, y, h), tape_visible=True)
+    for t_s, x, y, h in walk([(5, 0), (9, 0.9), (12, 0.9)]):
+        m = matcher.update(pose_at(t_s + 4.1, x, y, h), tape_visible=False)
+    assert m.edge_id == edge

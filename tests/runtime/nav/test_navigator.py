@@ -64,15 +64,41 @@ def test_markers_read_and_matcher_feeds_the_tracker(fused_walk):
 
 
 def test_wrong_branch_rerouted_with_the_pdr_tracker(museum):
-    """To the shop (east at the hall), but the walker goes west to the west corridor and back.
+    """To the shop (east at the hall), but the walker goes west and on down to the toilets: a new
+    route on the west corridor, the wrong-way warning, another new route on the toilets' tape.
     PDR-only, so the IMU alone is simulated (no frames rendered)."""
-    sim = simulate(museum.venue, ["tactile_map", "west_jn", "shop"], SHORT, 4, graph=museum)
+    sim = simulate(museum.venue, ["tactile_map", "toilets"], SHORT, 4, graph=museum)
     nav = Navigator.create(museum.venue, museum, "shop", sim.camera, mode="pdr",
                            start=start_from_place(museum, "tactile_map", "shop"))
     for item in sim.imu_samples():
         nav.feed(item)
     reroutes = [e for e in nav.events if e.kind == "reroute"]
-    assert len(reroutes) == 1 and reroutes[0].edge == "hall_west"
-    assert nav.engine.route.pieces[-1].edge_id == "hall_east"
-    assert "hall" in nav.engine.route.nodes
-    assert _arrival(nav).text == "You have arrived at Museum shop, on your left."
+    assert [e.edge for e in reroutes] == ["hall_west", "west_toilets"]
+    assert all(e.text.startswith("You have left the route. New route to Museum shop,") for e in reroutes)
+    assert [e.kind for e in nav.events if e.kind == "wrong_way"] == ["wrong_way", "wrong_way"]
+    route = nav.engine.route
+    assert route.nodes[:2] == ("west_jn", "hall")
+    assert route.pieces[-1].edge_id == "hall_east" and not nav.engine.arrived
+
+
+def test_off_tape_guidance_points_to_the_tape(museum):
+    """Frequent 1.5 m departures from the tape: every "The tape is ... to your left/right" points the
+    way the tape really is from the walker (relative to the way along it), about as far as it is."""
+    from runtime.guidance.phrases import lateral_side
+    from runtime.nav.accuracy import truth_xy
+
+    cfg = SHORT.with_(departures_per_min=8.0, departure_m=1.5, departure_s=4.0, frame_rate_hz=5.0)
+    sim = simulate(museum.venue, ["entrance", "shop"], cfg, 1, graph=museum)
+    nav = Navigator.create(museum.venue, museum, "shop", sim.camera, start=start_from_place(museum, "entrance", "shop"))
+    for item in sim.stream():
+        nav.feed(item)
+    truth = list(sim.truth)
+    off = [e for e in nav.events if e.kind == "off_tape"]
+    assert len(off) >= 2
+    for ev in off:
+        tx, ty = truth_xy(truth, ev.t_s)
+        tape = museum.nearest(float(tx), float(ty))  # both tapes of this walk are walked from->to
+        assert ev.extra["side"] == lateral_side(tape.bearing_rad, (tx, ty), (tape.x_m, tape.y_m), min_m=0.0)
+        assert ev.text.endswith(f"to your {ev.extra['side']}.")
+        assert abs(ev.extra["distance_m"] - tape.distance_m) < 0.5
+    assert len([e for e in nav.events if e.kind == "back_on_tape"]) >= 1
