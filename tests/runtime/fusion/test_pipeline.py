@@ -153,3 +153,21 @@ def test_simulated_s_path_fused_beats_pdr():
     assert f.end_error_m < 0.5 and f.end_error_m < p.end_error_m
     assert all(np.all(np.isfinite(q.cov)) for q in fused.poses)
     assert isinstance(TrackerConfig().beta0_m, float) and isinstance(sim.imu_samples().__next__(), ImuSample)
+
+
+def test_a_corner_turned_during_an_imu_outage_is_recovered(l_walk):
+    """2 s of NaN IMU samples while the walker turns the corner: the gyro never sees the turn."""
+    t_corner = next(s.t_s for s in l_walk.truth if s.x_m >= 19.5)
+    nan = math.nan
+
+    def broken():
+        for item in stream_of(l_walk):
+            if isinstance(item, ImuSample) and t_corner - 1.0 <= item.t_s < t_corner + 1.0:
+                item = ImuSample(item.t_s, nan, nan, nan, nan, nan, nan)
+            yield item
+
+    graph = VenueGraph(L_VENUE)
+    res = track(broken(), L_VENUE, graph, DEFAULT_CAMERA, "fused", start=l_walk.start, vision=StubVision(l_walk))
+    end = res.poses[-1]
+    assert math.hypot(end.x_m - l_walk.truth[-1].x_m, end.y_m - l_walk.truth[-1].y_m) < 0.5
+    assert res.stats.used.get("imu_gap", 0) == 1
