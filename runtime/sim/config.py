@@ -16,8 +16,8 @@ Noise levels and their sources (the IMU numbers are used by :mod:`runtime.sim.im
   differ; the fusion estimates beta): together they set the PDR-only drift. They were chosen so that
   a PDR that calibrates the gyro bias in the first 10 s and uses the nominal beta ends a few % of the
   distance away from the truth, as in the paper (3.1 m over 76 m outdoors, 4 %). Measured on the
-  ``outdoor`` scenario, seeds 0-7: 1.7-3.7 m, mean 3.4 % with the runtime's PDR stage
-  (:mod:`runtime.pdr`), 2.7 % with the plain PDR of ``tests/runtime/sim/test_sim_drift.py`` (which
+  ``outdoor`` scenario, seeds 0-7: 1.6-3.4 m, mean 3.2 % with the runtime's PDR stage
+  (:mod:`runtime.pdr`), 2.6 % with the plain PDR of ``tests/runtime/sim/test_sim_drift.py`` (which
   checks 1-8 %). The slow arm wander of pitch and roll (:mod:`runtime.sim.phone`) adds to it: the
   gyro is projected on a lagging gravity estimate.
 * accelerometer white noise 300 ug/sqrt(Hz): MPU6500 datasheet; zero-g offset 0.03 m/s^2 sigma.
@@ -106,9 +106,9 @@ class SimConfig:
     sway_roll_deg: float = 1.5  # [deg]
     sway_yaw_deg: float = 1.5  # [deg]
     pitch_bob_deg: float = 0.6  # [deg] at step frequency
-    pitch_wander_deg: float = 2.0  # [deg] std of the slow (0.05-0.5 Hz) drift of the arm
-    roll_wander_deg: float = 1.5  # [deg] std
-    height_wander_m: float = 0.02  # [m] std
+    pitch_wander_deg: float = 1.0  # [deg] std of the slow (0.05-0.5 Hz) drift of the arm
+    roll_wander_deg: float = 0.75  # [deg] std
+    height_wander_m: float = 0.01  # [m] std
     yaw_lag_s: float = 0.25  # [s]
     # IMU
     imu_rate_hz: float = 100.0  # [Hz]
