@@ -106,3 +106,24 @@ def test_demo_progress_bar_plain_text():
     assert lines[0].startswith("[------------------------------]   0%")
     assert lines[-1].startswith("[##############################] 100%") and "0.0 m to go" in lines[-1]
     assert 5 <= len(lines) <= 7  # a line per quarter on a pipe, not one per redraw
+
+
+def test_navigate_unknown_start_is_exit_2(recording, capsys):
+    assert main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--start", "nowhere"]) == 2
+    assert "nowhere" in capsys.readouterr().err
+
+
+def test_navigate_without_truth_or_route_needs_a_start(recording, tmp_path, capsys):
+    import yaml
+
+    bare = tmp_path / "bare"
+    shutil.copytree(recording, bare)
+    (bare / "truth.csv").unlink()
+    meta = yaml.safe_load((bare / "meta.yaml").read_text())
+    meta.pop("route", None)
+    (bare / "meta.yaml").write_text(yaml.safe_dump(meta))
+    assert main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only"]) == 2
+    assert "--start PLACE" in capsys.readouterr().err
+    code = main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only", "--json",
+                 "--start", "entrance"])
+    assert code == 0 and _json_lines(capsys.readouterr().out)[-1]["arrived"]
