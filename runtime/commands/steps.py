@@ -51,58 +51,10 @@ def _load(args: argparse.Namespace) -> tuple[list[ImuSample], list[str]]:
     if path.is_dir():
         raise UsageError(f"{path} is a folder", hint="use --format recording (or auto) for a recording folder")
     columns = [c.strip() for c in args.columns.split(",")]
-    try:  # the recording engineer's importer, when it has landed
-        from runtime.recording.importers import read_csv_imu
-    except ImportError:
-        return _read_csv_imu(path, columns, header=not args.no_header)
+    from runtime.recording.importers import read_csv_imu
+
     samples, problems = read_csv_imu(path, columns, header=not args.no_header)
     return list(samples), [str(p) for p in problems]
-
-
-_TIME_SCALE = {"t_ns": 1e-9, "t_ms": 1e-3, "t_s": 1.0}  # [s per unit]
-_VALUE_NAMES = ("ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz")
-
-
-def _read_csv_imu(path: Path, columns: list[str], header: bool) -> tuple[list[ImuSample], list[str]]:
-    """Fallback CSV reader (numpy) used until runtime.recording.importers.read_csv_imu exists."""
-    import numpy as np
-
-    unknown = [c for c in columns if c not in _TIME_SCALE and c not in _VALUE_NAMES and c not in ("_", "skip")]
-    times = [c for c in columns if c in _TIME_SCALE]
-    if unknown or len(times) != 1 or not {"ax", "ay", "az"} <= set(columns):
-        raise UsageError(f"bad --columns {','.join(columns)}",
-                         hint="name one time column (t_ns, t_ms or t_s), ax, ay, az, optionally gx..mz, _ to skip")
-    try:
-        data = np.genfromtxt(path, delimiter=",", skip_header=1 if header else 0, dtype=float, invalid_raise=False)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"cannot read {path}: {exc}") from exc
-    data = np.atleast_2d(data)
-    if data.size == 0 or data.shape[1] < len(columns):
-        raise UsageError(f"{path}: expected {len(columns)} columns, found {0 if data.size == 0 else data.shape[1]}",
-                         hint="check --columns and --no-header")
-    col = {name: data[:, i] for i, name in enumerate(columns) if name not in ("_", "skip")}
-    t = col[times[0]] * _TIME_SCALE[times[0]]
-    acc = np.column_stack([col["ax"], col["ay"], col["az"]])
-    ok = np.isfinite(t) & (t != 0.0) & np.all(np.isfinite(acc), axis=1) & np.any(acc != 0.0, axis=1)
-    problems = [f"{path.name}: {int((~ok).sum())} rows dropped (zero time, all-zero or non-numeric values)"] if (~ok).any() else []
-    idx = np.flatnonzero(ok)
-    if idx.size == 0:
-        return [], problems
-    t0 = t[idx[0]]
-    nan = np.full(len(t), np.nan)
-    vals = [col.get(n, nan) for n in _VALUE_NAMES]
-    samples: list[ImuSample] = []
-    last, backwards = -np.inf, 0
-    for i in idx:
-        ts = float(t[i] - t0)
-        if not ts > last:
-            backwards += 1
-            continue
-        last = ts
-        samples.append(ImuSample(ts, *(float(v[i]) for v in vals)))
-    if backwards:
-        problems.append(f"{path.name}: {backwards} rows dropped (time not increasing)")
-    return samples, problems
 
 
 def _run_pdr(samples: list[ImuSample]) -> tuple[list[StepEvent], float]:
