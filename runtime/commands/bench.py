@@ -55,12 +55,9 @@ class _Progress:
 
 def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
     """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished."""
+    from runtime.evaluation.bench_breakdown import measure_breakdown
     from runtime.evaluation.bench_machine import run_isolated_all
-    from runtime.evaluation.bench_realtime import (
-        WalkSpec,
-        measure_breakdown,
-        measure_walk,
-    )
+    from runtime.evaluation.bench_realtime import WalkSpec, measure_walk
     from runtime.evaluation.bench_stages import table1
 
     short_s, long_s = plan["walks_s"]
@@ -78,7 +75,8 @@ def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
 
 def _text_section(value) -> list[str]:
     """The report lines of one finished measurement."""
-    from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+    from runtime.evaluation.bench_breakdown import Breakdown
+    from runtime.evaluation.bench_realtime import WalkCost
     from runtime.evaluation.bench_report import breakdown_table, stage_table, walk_table
 
     if isinstance(value, WalkCost):
@@ -105,7 +103,8 @@ def _error_lines(value) -> list[str]:
 
 def _json_section(value) -> list[str]:
     """The JSON lines of one finished measurement."""
-    from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+    from runtime.evaluation.bench_breakdown import Breakdown
+    from runtime.evaluation.bench_realtime import WalkCost
 
     if isinstance(value, WalkCost):
         return [json.dumps({"kind": "walk", **value.as_dict()})]

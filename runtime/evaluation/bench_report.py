@@ -17,7 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from runtime.evaluation.bench_realtime import Breakdown, WalkCost
+from runtime.evaluation.bench_breakdown import Breakdown
+from runtime.evaluation.bench_realtime import WalkCost
 from runtime.evaluation.bench_stages import SIZES, StageCost
 
 __all__ = [

@@ -9,7 +9,8 @@ import pytest
 
 import runtime.commands.bench as bench_cmd
 from runtime.cli import main
-from runtime.evaluation.bench_realtime import Breakdown, StageShare, WalkCost
+from runtime.evaluation.bench_breakdown import Breakdown, StageShare
+from runtime.evaluation.bench_realtime import WalkCost
 from runtime.evaluation.bench_report import (
     format_duration,
     stage_table,

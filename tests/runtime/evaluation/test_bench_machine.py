@@ -44,9 +44,10 @@ def test_children_run_on_one_thread_report_progress_and_return_in_job_order():
     assert sorted(seen) == [(0, "hello from x"), (0, "started"), (1, "hello from y"), (1, "started")]
 
 
-def test_a_failing_child_raises_with_its_message():
-    with pytest.raises(RuntimeError, match="ValueError: boom in the child"):
-        run_isolated(_fail)
+def test_a_failing_child_gives_none_and_says_why():
+    messages = []
+    assert run_isolated(_fail, (), messages.append) is None
+    assert messages == ["started", "FAILED: ValueError: boom in the child"]
 
 
 def test_machine_info_names_cpu_cores_and_versions():

@@ -1,0 +1,196 @@
+"""Where the runtime's CPU goes, stage by stage, on a simulated walk; mixed against geometric tape detection.
+
+The navigator is built as :meth:`Navigator.create` builds it (with the vision stage made up
+front, so its parts can be timed) and run on the demo museum's walk (``bench_realtime``'s walk,
+shorter) in this process. A wrap-timer sits on each stage's entry point (tape detector, optical
+flow, ArUco locator, QR decoder, PDR, tracker updates, map matcher, guidance, and the glue around
+them); each timer counts its own CPU time minus the timers nested inside it, so the shares add
+up to the whole of ``Navigator.feed``.
+
+A shadow geometric-scheme tape detector runs on every frame beside the navigator's mixed one
+(timed apart, its output unused), which gives the mixed scheme's cost against geometry on every
+frame, on a continuous walk: colour every frame, geometric re-sampling every second and while the
+tape is lost.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from runtime.evaluation.bench_realtime import WalkSpec, _simulation
+
+__all__ = ["Breakdown", "StageClock", "StageShare", "instrument", "measure_breakdown"]
+
+
+@dataclass(frozen=True)
+class StageShare:
+    """Exclusive CPU of one stage over the breakdown walk."""
+
+    stage: str
+    cpu_s: float
+    calls: int
+    share_pct: float
+
+    @property
+    def us_per_call(self) -> float:
+        """Mean CPU per call [us]."""
+        return 1e6 * self.cpu_s / self.calls if self.calls else math.nan
+
+
+class StageClock:
+    """Wrap-timers with exclusive accounting (a timer's own time minus its nested timers')."""
+
+    def __init__(self, clock: Callable[[], float] = time.process_time) -> None:
+        self.clock = clock
+        self.cpu_s: dict[str, float] = defaultdict(float)
+        self.calls: dict[str, int] = defaultdict(int)
+        self._stack: list[float] = []
+
+    def wrap(self, stage: str, fn: Callable) -> Callable:
+        """``fn`` timed under ``stage``."""
+
+        def timed(*args, **kwargs):
+            t0 = self.clock()
+            self._stack.append(0.0)
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                dt = self.clock() - t0
+                nested = self._stack.pop()
+                self.cpu_s[stage] += dt - nested
+                self.calls[stage] += 1
+                if self._stack:
+                    self._stack[-1] += dt
+
+        return timed
+
+    def apart(self, fn: Callable, *args, **kwargs) -> float:
+        """Run ``fn`` outside every stage (its time is taken out of the enclosing timer); its CPU [s]."""
+        t0 = self.clock()
+        fn(*args, **kwargs)
+        dt = self.clock() - t0
+        if self._stack:
+            self._stack[-1] += dt
+        return dt
+
+    def shares(self) -> list[StageShare]:
+        """Every stage, most expensive first, with its share of the total."""
+        total = sum(self.cpu_s.values()) or 1.0
+        rows = [StageShare(s, c, self.calls[s], 100.0 * c / total) for s, c in self.cpu_s.items()]
+        return sorted(rows, key=lambda r: -r.cpu_s)
+
+
+def instrument(nav, clock: StageClock) -> Callable[[], None]:
+    """Put a timer on every stage entry point of a navigator built with a ready vision stage.
+
+    The timers sit on the instances, except the QR decoder, a module function of
+    :mod:`runtime.vision.markers`; the returned function puts that one back.
+    """
+    import runtime.vision.markers as markers_mod
+
+    qr_decoder = markers_mod.decode_qr
+
+    pipe, vision = nav.pipeline, nav.pipeline._vision
+    nav.feed = clock.wrap("navigator (bookkeeping)", nav.feed)
+    pipe.process = clock.wrap("tracking pipeline (association)", pipe.process)
+    pipe.tape_reference = clock.wrap("map matcher", pipe.tape_reference)
+    tracker = pipe.tracker
+    for name in ("on_imu", "on_tape", "on_flow", "on_marker", "on_junction"):
+        setattr(tracker, name, clock.wrap("EKF (tracker updates)", getattr(tracker, name)))
+    tracker.pdr.update = clock.wrap("PDR (steps, heading)", tracker.pdr.update)
+    vision.process = clock.wrap("vision (resize, scale)", vision.process)
+    vision.flow.update = clock.wrap("vision: optical flow", vision.flow.update)
+    if vision.markers is not None:
+        vision.markers.detect = clock.wrap("markers: ArUco + pose", vision.markers.detect)
+        markers_mod.decode_qr = clock.wrap("markers: QR", markers_mod.decode_qr)
+    nav.matcher.update = clock.wrap("map matcher", nav.matcher.update)
+    nav.engine.update = clock.wrap("guidance", nav.engine.update)
+
+    def undo() -> None:
+        markers_mod.decode_qr = qr_decoder
+
+    return undo
+
+
+@dataclass(frozen=True)
+class Breakdown:
+    """Where the runtime's CPU went over one walk, and the tape detector against geometry on every frame.
+
+    Attributes:
+        shares: exclusive CPU per stage, most expensive first; duration_s: walk length [s].
+        frames: frames seen; mixed_s, geometric_s: mean CPU per frame of the navigator's mixed tape
+            detector and of a shadow geometric-scheme detector on the same frames [s].
+        errors, first_errors: items on which the navigator raised, as in :class:`WalkCost`.
+    """
+
+    shares: list[StageShare]
+    duration_s: float
+    frames: int
+    mixed_s: float
+    geometric_s: float
+    errors: int = 0
+    first_errors: tuple[str, ...] = ()
+
+    @property
+    def mixed_ratio(self) -> float:
+        """Mixed scheme over geometric scheme on every frame."""
+        return self.mixed_s / self.geometric_s if self.geometric_s > 0 else math.nan
+
+
+def _shadow_geometric(vision, clock: StageClock) -> dict[str, float]:
+    """Also run a geometric-scheme detector on every frame the mixed one sees (timed apart, not fed on)."""
+    from runtime.vision.tape import TapeDetector
+
+    det = vision.tape
+    shadow = TapeDetector(det.camera, det.left_name, det.right_name, det.band_width_m, "geometric")
+    mixed = clock.wrap("vision: tape (mixed)", det.detect)
+    cost = {"geometric_s": 0.0, "frames": 0}
+
+    def detect(t_s, image, *args, **kwargs):
+        result = mixed(t_s, image, *args, **kwargs)
+        cost["geometric_s"] += clock.apart(shadow.detect, t_s, image)
+        cost["frames"] += 1
+        return result
+
+    det.detect = detect
+    return cost
+
+
+def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = None) -> Breakdown:
+    """Exclusive CPU per stage over one walk, and mixed against geometric tape detection on its frames."""
+    from runtime.fusion.pipeline import TrackingPipeline
+    from runtime.guidance.engine import GuidanceEngine
+    from runtime.mapmatch import MapMatcher
+    from runtime.nav.navigator import Navigator
+    from runtime.nav.session import start_from_place
+    from runtime.vision.pipeline import VisionPipeline
+
+    venue, graph, sim = _simulation(spec)
+    start = start_from_place(graph, spec.waypoints[0], spec.destination)
+    matcher = MapMatcher(graph)
+    vision = VisionPipeline(sim.camera, venue, "mixed", markers=True)  # as TrackingPipeline builds it
+    pipe = TrackingPipeline(venue, graph, sim.camera, mode="fused", tape_reference=matcher.tape_reference,
+                            start=start, vision=vision)
+    nav = Navigator(pipe, matcher, GuidanceEngine(graph, spec.destination))
+    clock = StageClock()
+    undo = instrument(nav, clock)
+    shadow = _shadow_geometric(vision, clock)
+    errors: list[str] = []
+    try:
+        for item in sim.stream():
+            try:
+                nav.feed(item)
+            except Exception as exc:  # counted and reported like the walks' (see _feed_all)
+                errors.append(f"t={item.t_s:.2f} s {type(item).__name__}: {type(exc).__name__}: {exc}")
+    finally:
+        undo()
+    if progress is not None:
+        progress(f"breakdown walk of {sim.duration_s:.0f} s done")
+    n = max(int(shadow["frames"]), 1)
+    return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]),
+                     clock.cpu_s.get("vision: tape (mixed)", 0.0) / n, shadow["geometric_s"] / n,
+                     len(errors), tuple(errors[:3]))

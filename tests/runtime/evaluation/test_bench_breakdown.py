@@ -1,0 +1,61 @@
+"""CPU breakdown machinery: exclusive stage timers, every stage named on a short walk, patches undone."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import runtime.vision.markers as markers_mod
+from runtime.evaluation.bench_breakdown import StageClock, measure_breakdown
+from runtime.evaluation.bench_realtime import WalkSpec
+
+
+class _FakeClock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_stage_clock_counts_each_timer_without_its_nested_ones():
+    fake = _FakeClock()
+    clock = StageClock(fake)
+
+    def inner() -> None:
+        fake.now += 2.0
+
+    def shadow() -> None:
+        fake.now += 5.0
+
+    timed_inner = clock.wrap("inner", inner)
+
+    def outer() -> str:
+        fake.now += 1.0
+        timed_inner()
+        clock.apart(shadow)
+        fake.now += 3.0
+        return "done"
+
+    assert clock.wrap("outer", outer)() == "done"
+    timed_inner()
+    assert clock.cpu_s == {"outer": 4.0, "inner": 4.0}
+    assert clock.calls == {"outer": 1, "inner": 2}
+    shares = clock.shares()
+    assert [s.stage for s in shares] == ["outer", "inner"] or [s.stage for s in shares] == ["inner", "outer"]
+    assert sum(s.share_pct for s in shares) == pytest.approx(100.0)
+    assert shares[0].us_per_call in (4e6, 2e6)
+
+
+def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
+    decoder = markers_mod.decode_qr
+    b = measure_breakdown(WalkSpec(2.0, seed=3))
+    assert markers_mod.decode_qr is decoder
+    stages = {s.stage for s in b.shares}
+    for stage in ("vision: tape (mixed)", "vision: optical flow", "markers: ArUco + pose", "markers: QR",
+                  "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance"):
+        assert stage in stages
+    assert sum(s.share_pct for s in b.shares) == pytest.approx(100.0)
+    assert 30 <= b.frames <= 41
+    assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
