@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 
-import pytest
 
 from runtime.evaluation.bench_machine import (
     THREAD_ENV,
