@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 
-
 from runtime.evaluation.bench_machine import (
     THREAD_ENV,
     machine_info,
