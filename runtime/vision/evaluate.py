@@ -209,6 +209,41 @@ class _Tally:
         )
 
 
+class _FlowTally:
+    """Flow measurements against the true floor-point motion between consecutive frames."""
+
+    def __init__(self, estimator: FlowEstimator) -> None:
+        self.estimator = estimator
+        self.prev: FrameTruth | None = None
+        self.measured = self.valid = 0
+        self.errors: list[float] = []
+        self.speeds: list[float] = []
+        self.still: list[float] = []
+
+    def add(self, t_s: float, img, ft: FrameTruth) -> None:
+        obs = self.estimator.update(t_s, img)
+        prev, self.prev = self.prev, ft
+        if obs is None or prev is None:
+            return
+        self.measured += 1
+        self.valid += obs.valid
+        true_speed, rate = _flow_truth(prev, ft, obs.dt_s)
+        if obs.valid and rate < TURN_RATE_DEG_S and true_speed >= WALKING_SPEED_MPS:
+            self.errors.append(obs.speed_mps - true_speed)
+            self.speeds.append(true_speed)
+        elif obs.valid and true_speed < 0.02:
+            self.still.append(obs.speed_mps)
+
+    def scores(self) -> FlowScores:
+        e = np.array(self.errors)
+        nan = math.nan
+        return FlowScores(
+            self.measured, self.valid, len(e),
+            float(e.mean()) if len(e) else nan, float(np.sqrt(np.mean(e**2))) if len(e) else nan,
+            float(np.mean(self.speeds)) if self.speeds else nan, float(np.mean(self.still)) if self.still else nan,
+        )
+
+
 class _MarkerTally:
     def __init__(self) -> None:
         self.frames = self.unknown = 0
@@ -323,6 +358,9 @@ def evaluate_vision(
     for s in schemes:
         if s not in SCHEMES:
             raise UsageError(f"unknown tape scheme {s!r}", hint=f"use one of {', '.join(SCHEMES)}")
+    for a in attitudes:
+        if a not in ("nominal", "imu", "true"):
+            raise UsageError(f"unknown attitude source {a!r}", hint="use nominal, imu or true")
     label, camera, frames, truth_at, stream = _source_frames(source)
     if "imu" in attitudes and stream is None:
         attitudes = tuple(a for a in attitudes if a != "imu")  # no IMU to estimate it from
@@ -332,18 +370,11 @@ def evaluate_vision(
     style = venue.tape
     truth_tape = TapeTruth(venue, style.left_color, style.right_color, graph)
     detectors = [TapeDetector(cam, style.left_color, style.right_color, style.band_width_m, s) for s in schemes]
-    for a in attitudes:
-        if a not in ("nominal", "imu", "true"):
-            raise UsageError(f"unknown attitude source {a!r}", hint="use nominal, imu or true")
     tallies = [[_Tally(s, a) for a in attitudes] for s in schemes]
-    flow_est = FlowEstimator(cam) if flow else None
+    flow_tally = _FlowTally(FlowEstimator(cam)) if flow else None
     locator = MarkerLocator(camera, venue) if markers and venue.landmarks else None
     marker_tally = _MarkerTally()
-    errs: list[float] = []
-    speeds: list[float] = []
-    still: list[float] = []
-    n_flow = n_valid = n = 0
-    prev_truth: FrameTruth | None = None
+    n = 0
     for frame, imu_att in _iterate(frames, max_frames):
         n += 1
         ft = truth_at(frame.t_s)
@@ -352,33 +383,15 @@ def evaluate_vision(
         img = prepare_frame(frame.image, cam.width, cam.height)
         for det, per_att in zip(detectors, tallies):
             res = det.detect(frame.t_s, img)
-            obs = res.tape
             per_att[0].add_junction(res.junction, bend)
             for tally in per_att:
-                tally.add(_with_attitude(obs, cam, tally.attitude, ft, imu_att), tt)
-        if flow_est is not None:
-            obs = flow_est.update(frame.t_s, img)
-            if obs is not None and prev_truth is not None:
-                n_flow += 1
-                n_valid += obs.valid
-                true_speed, rate = _flow_truth(prev_truth, ft, obs.dt_s)
-                if obs.valid and rate < TURN_RATE_DEG_S and true_speed >= WALKING_SPEED_MPS:
-                    errs.append(obs.speed_mps - true_speed)
-                    speeds.append(true_speed)
-                elif obs.valid and true_speed < 0.02:
-                    still.append(obs.speed_mps)
+                tally.add(_with_attitude(res.tape, cam, tally.attitude, ft, imu_att), tt)
+        if flow_tally is not None:
+            flow_tally.add(frame.t_s, img, ft)
         if locator is not None:
             marker_tally.add(locator.detect(frame.t_s, frame.image), ft)
-        prev_truth = ft
-    flow_scores = None
-    if flow_est is not None:
-        e = np.array(errs)
-        flow_scores = FlowScores(
-            n_flow, n_valid, len(e),
-            float(e.mean()) if len(e) else math.nan, float(np.sqrt(np.mean(e**2))) if len(e) else math.nan,
-            float(np.mean(speeds)) if speeds else math.nan, float(np.mean(still)) if still else math.nan,
-        )
     return VisionScores(
-        label, venue.id, n, tuple(t.scores() for per in tallies for t in per), flow_scores,
+        label, venue.id, n, tuple(t.scores() for per in tallies for t in per),
+        flow_tally.scores() if flow_tally is not None else None,
         marker_tally.scores() if locator is not None else None,
     )
