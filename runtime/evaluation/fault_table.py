@@ -191,6 +191,19 @@ def run_fault(fault: Fault, route: tuple[str, str] = FULL_ROUTE, seed: int = SEE
     return out
 
 
+def _turns_in_time(nodes: list[str], checks) -> int:
+    """Turns of the true route whose first pass was prompted before the walker got there.
+
+    The engine records a pass each time its along-route distance crosses a turn, so a pose that
+    jitters back and forth over a node passes it twice: only the first counts; a turn never
+    passed (the walk did not get there, or no prompt was given) is not in time.
+    """
+    first: dict[str, bool] = {}
+    for c in checks:
+        first.setdefault(c.node_id, c.ok)
+    return sum(1 for n in nodes if first.get(n, False))
+
+
 def _score(out: FaultOutcome, nav, graph, sim, start: str, clock: ClockMapper) -> None:
     from runtime.guidance.turns import prompted_turns
     from runtime.nav.accuracy import nav_accuracy, turn_checks
@@ -200,8 +213,9 @@ def _score(out: FaultOutcome, nav, graph, sim, start: str, clock: ClockMapper) -
     records, passes, arrival = _retimed(nav, clock)
     engine = nav.engine
     out.arrived = engine.arrived
-    out.turns_total = len(prompted_turns(graph.venue, true_route, engine.config))
-    out.turns_in_time = sum(c.ok for c in turn_checks(graph, truth, passes))
+    nodes = [t.turn.node_id for t in prompted_turns(graph.venue, true_route, engine.config)]
+    out.turns_total = len(nodes)
+    out.turns_in_time = _turns_in_time(nodes, turn_checks(graph, truth, passes))
     bad = wrong_instructions(true_route, engine.events)
     out.wrong, out.notes = len(bad), bad
     out.uncertain = sum(1 for e in engine.events if e.kind == "uncertain")
@@ -250,18 +264,32 @@ def _job(job: tuple[str, tuple[str, str], int]) -> FaultOutcome:
         return FaultOutcome(fault.name, fault.description, crashed=f"{type(exc).__name__}: {exc}")
 
 
+def _run_all(jobs: list, n_jobs: int) -> list[FaultOutcome]:
+    """Every job, ``n_jobs`` processes at a time; one progress line per fault on stderr as it ends."""
+    def done(o: FaultOutcome) -> FaultOutcome:
+        state = "CRASH" if o.crashed else ("survived" if o.survived else "NOT survived")
+        print(f"  fault {o.fault}: {state} ({o.wall_s:.0f} s)", file=sys.stderr, flush=True)
+        return o
+
+    if n_jobs <= 1 or len(jobs) <= 1:
+        return [done(_job(j)) for j in jobs]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=min(n_jobs, len(jobs)), mp_context=mp.get_context("fork")) as ex:
+        return [done(o) for o in ex.map(_job, jobs)]
+
+
 def run_fault_table(args) -> int:
     """``arianna eval --faults [--quick] [--json] [--jobs N]``: 0 when every fault is survived, else 1."""
     import json
-
-    from runtime.commands.eval_cmd import _map
 
     route = QUICK_ROUTE if getattr(args, "quick", False) else FULL_ROUTE
     t0 = time.perf_counter()
     if not args.json:
         print(f"ARIANNA fault table: demo-museum, {route[0]} -> {route[1]}, seed {SEED}, fused navigator, "
               f"{len(ALL_FAULTS)} faults", flush=True)
-    outcomes = _map(_job, [(f.name, route, SEED) for f in ALL_FAULTS], max(1, int(args.jobs)))
+    outcomes = _run_all([(f.name, route, SEED) for f in ALL_FAULTS], max(1, int(args.jobs)))
     failed = [o.fault for o in outcomes if not o.survived]
     if args.json:
         for o in outcomes:

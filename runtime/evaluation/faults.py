@@ -164,6 +164,21 @@ def _move_landmark(venue: Venue, dx_m: float, dy_m: float) -> Venue:
     return dataclasses.replace(venue, landmarks=(moved,) + venue.landmarks[1:])
 
 
+def _move_first_aruco(venue: Venue, dx_m: float, dy_m: float) -> Venue:
+    """The first ArUco landmark (a junction marker) surveyed ``(dx, dy)`` away from where it lies."""
+    ar = next((lm for lm in venue.landmarks if lm.kind == "aruco"), None)
+    if ar is None:
+        return venue
+    moved = dataclasses.replace(ar, x_m=ar.x_m + dx_m, y_m=ar.y_m + dy_m)
+    return dataclasses.replace(venue, landmarks=tuple(moved if lm.id == ar.id else lm for lm in venue.landmarks))
+
+
+def _forget_first_aruco(venue: Venue) -> Venue:
+    """A junction marker on the floor that the venue file does not know: the first ArUco landmark dropped."""
+    ar = next((lm for lm in venue.landmarks if lm.kind == "aruco"), None)
+    return venue if ar is None else dataclasses.replace(venue, landmarks=tuple(lm for lm in venue.landmarks if lm.id != ar.id))
+
+
 def _forget_landmarks(venue: Venue) -> Venue:
     """Markers on the floor the venue file does not know (unknown ids): drop them from the venue."""
     return dataclasses.replace(venue, landmarks=tuple(lm for lm in venue.landmarks[1:]))
@@ -208,6 +223,9 @@ VENUE_FAULTS: tuple[Fault, ...] = (
     Fault("marker-moved-2m", "first landmark surveyed 2 m away from where it lies", venue=lambda v: _move_landmark(v, 2.0, 0.0)),
     Fault("marker-unknown", "a marker on the floor that the venue file does not know", venue=_forget_landmarks),
     Fault("marker-swapped", "two ArUco markers swapped on the floor", venue=_swap_marker_ids),
+    Fault("aruco-moved-2m", "first ArUco (junction) marker surveyed 2 m south of where it lies",
+          venue=lambda v: _move_first_aruco(v, 0.0, -2.0)),
+    Fault("aruco-unknown", "first ArUco (junction) marker on the floor but not in the venue file", venue=_forget_first_aruco),
 )
 
 

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from runtime.evaluation.fault_table import ClockMapper, FaultOutcome, format_fault_table, wrong_instructions
+from runtime.evaluation.fault_table import ClockMapper, FaultOutcome, _turns_in_time, format_fault_table, wrong_instructions
 from runtime.evaluation.faults import STREAM_FAULTS, VENUE_FAULTS, apply_fault
+from runtime.nav.accuracy import TurnCheck
 from runtime.values import FrameSample, GuidanceEvent, ImuSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.loader import find_venue, load_venue
@@ -178,3 +179,20 @@ def test_table_names_crashes_and_every_fault_not_survived():
     assert "CRASH imu-nan-2s: ValueError: nan" in text
     assert text.splitlines()[-1] == "not survived: imu-nan-2s, drop-50"
     assert crash.as_dict()["end_error_m"] is None and ok.as_dict()["survived"] is True
+
+
+def test_junction_marker_faults_move_or_drop_the_first_aruco_marker():
+    ar = next(lm for lm in DEMO.landmarks if lm.kind == "aruco")
+    moved = {lm.id: lm for lm in FAULTS["aruco-moved-2m"].venue(DEMO).landmarks}
+    assert (moved[ar.id].x_m, moved[ar.id].y_m) == (ar.x_m, pytest.approx(ar.y_m - 2.0))
+    assert all(moved[lm.id] == lm for lm in DEMO.landmarks if lm.id != ar.id)
+    left = FAULTS["aruco-unknown"].venue(DEMO).landmarks
+    assert ar.id not in {lm.id for lm in left} and len(left) == len(DEMO.landmarks) - 1
+
+
+def test_a_turn_counts_once_by_its_first_pass():
+    checks = [TurnCheck("hall", 10.0, 12.0, True), TurnCheck("hall", 15.0, 12.0, False),
+              TurnCheck("west_jn", 30.0, 29.0, False), TurnCheck("west_jn", 31.0, 35.0, True)]
+    assert _turns_in_time(["hall", "west_jn"], checks) == 1
+    assert _turns_in_time(["hall", "west_jn", "toilets_end"], checks[:1]) == 1
+    assert _turns_in_time([], checks) == 0
