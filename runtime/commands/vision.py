@@ -23,7 +23,7 @@ from runtime.vision.pipeline import VisionPipeline, VisionResult
 from runtime.vision.sources import open_frames
 from runtime.vision.tape import SCHEMES
 
-__all__ = ["add_arguments", "run", "result_to_dict"]
+__all__ = ["add_arguments", "result_to_dict", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

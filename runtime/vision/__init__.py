@@ -14,12 +14,12 @@ from runtime.vision.pipeline import VisionPipeline, VisionResult
 from runtime.vision.tape import TapeDetector, TapeResult, working_camera
 
 __all__ = [
-    "bench_stages",
-    "evaluate_vision",
-    "VisionScores",
-    "VisionPipeline",
-    "VisionResult",
     "TapeDetector",
     "TapeResult",
+    "VisionPipeline",
+    "VisionResult",
+    "VisionScores",
+    "bench_stages",
+    "evaluate_vision",
     "working_camera",
 ]

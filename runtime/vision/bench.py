@@ -17,8 +17,8 @@ import numpy as np
 
 from runtime.camera import CameraModel
 from runtime.vision.colors import color_model
-from runtime.vision.flow import FlowEstimator
 from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.flow import FlowEstimator
 from runtime.vision.stages import (
     blob_moments,
     canny_edges,

@@ -22,16 +22,16 @@ from runtime.errors import UsageError
 from runtime.venue.model import TAPE_COLORS
 
 __all__ = [
-    "HsvInterval",
-    "ColorModel",
-    "DEFAULT_COLOR_MODELS",
     "COLOR_PROTOTYPES",
-    "color_model",
+    "DEFAULT_COLOR_MODELS",
+    "ColorModel",
+    "HsvInterval",
     "color_mask",
+    "color_model",
     "contains",
-    "simplify",
-    "prototype_distance",
     "fit_color_model",
+    "prototype_distance",
+    "simplify",
 ]
 
 HUE_PAD = 4  # [OpenCV hue units, 2 deg] padding around re-sampled hue percentiles
@@ -103,7 +103,7 @@ COLOR_PROTOTYPES: dict[str, tuple[float, float, float]] = {
 
 
 def _hue_set(iv: HsvInterval) -> set[int]:
-    return set(range(iv.h_lo, iv.h_hi + 1)) if iv.h_lo <= iv.h_hi else set(range(iv.h_lo, 180)) | set(range(0, iv.h_hi + 1))
+    return set(range(iv.h_lo, iv.h_hi + 1)) if iv.h_lo <= iv.h_hi else set(range(iv.h_lo, 180)) | set(range(iv.h_hi + 1))
 
 
 def contains(outer: HsvInterval, inner: HsvInterval) -> bool:
@@ -189,8 +189,8 @@ def _box(px: np.ndarray, chromatic: bool) -> HsvInterval:
     mean_h, lo_h, hi_h = _hue_stats(px)
     lo_s, hi_s = np.percentile(px[:, 1], [5.0, 95.0])
     lo_v, hi_v = np.percentile(px[:, 2], [5.0, 95.0])
-    h_lo = int(math.floor(mean_h + lo_h - HUE_PAD)) % 180
-    h_hi = int(math.ceil(mean_h + hi_h + HUE_PAD)) % 180
+    h_lo = math.floor(mean_h + lo_h - HUE_PAD) % 180
+    h_hi = math.ceil(mean_h + hi_h + HUE_PAD) % 180
     if not chromatic or hi_h - lo_h + 2 * HUE_PAD >= 179:
         h_lo, h_hi = 0, 179
     s_floor = MIN_CHROMA_SAT if chromatic else 0

@@ -51,9 +51,14 @@ from runtime.vision.flow import FlowEstimator
 from runtime.vision.imu_attitude import AttitudeFilter
 from runtime.vision.markers import MarkerLocator
 from runtime.vision.tape import SCHEMES, TapeDetector, prepare_frame, working_camera
-from runtime.vision.truth import FrameTruth, TapeTruth, read_truth_frames, truth_from_samples
+from runtime.vision.truth import (
+    FrameTruth,
+    TapeTruth,
+    read_truth_frames,
+    truth_from_samples,
+)
 
-__all__ = ["SchemeScores", "FlowScores", "MarkerScores", "VisionScores", "evaluate_vision", "TARGETS"]
+__all__ = ["TARGETS", "FlowScores", "MarkerScores", "SchemeScores", "VisionScores", "evaluate_vision"]
 
 MIN_SCORED_CONFIDENCE = 0.3  # [1] straight-tape observations below this confidence are counted apart
 GROSS_ERROR_DEG = 20.0  # [deg] heading errors beyond this are counted as gross, not averaged

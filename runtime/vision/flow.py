@@ -39,7 +39,7 @@ from runtime.values import FlowObservation
 from runtime.vision.stages import to_gray
 from runtime.vision.tape import prepare_frame
 
-__all__ = ["FlowEstimator", "solve_floor_motion", "rigid_inliers", "MAX_ROTATION_RAD_S"]
+__all__ = ["MAX_ROTATION_RAD_S", "FlowEstimator", "rigid_inliers", "solve_floor_motion"]
 
 MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement

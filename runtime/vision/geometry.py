@@ -26,7 +26,13 @@ import math
 import numpy as np
 
 __all__ = [
-    "wrap_angle", "direction", "right_normal", "angle_of", "principal_axis", "fold_to_prior", "device_offset",
+    "angle_of",
+    "device_offset",
+    "direction",
+    "fold_to_prior",
+    "principal_axis",
+    "right_normal",
+    "wrap_angle",
 ]
 
 

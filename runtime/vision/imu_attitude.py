@@ -28,7 +28,7 @@ import numpy as np
 
 from runtime.values import ImuSample
 
-__all__ = ["AttitudeFilter", "TAU_S"]
+__all__ = ["TAU_S", "AttitudeFilter"]
 
 TAU_S = 1.5  # [s] the accelerometer's weight: shorter follows bounces, longer follows gyro bias
 

@@ -23,7 +23,7 @@ from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
 from runtime.vision.stages import hough_lines
 
-__all__ = ["detect_junction", "MIN_SEPARATION_RAD"]
+__all__ = ["MIN_SEPARATION_RAD", "detect_junction"]
 
 MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ by this much
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes

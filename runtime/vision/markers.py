@@ -38,7 +38,7 @@ from runtime.values import MarkerDetection, MarkerFix
 from runtime.venue.model import Landmark, Venue
 from runtime.vision.qr import decode_qr, normalise_payload
 
-__all__ = ["MarkerResult", "MarkerLocator", "aruco_dictionary", "marker_pose", "ARUCO_DICTIONARIES"]
+__all__ = ["ARUCO_DICTIONARIES", "MarkerLocator", "MarkerResult", "aruco_dictionary", "marker_pose"]
 
 ARUCO_DICTIONARIES = tuple(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
 POS_SIGMA0_M = 0.01  # [m] position sigma of a marker fix at zero distance

@@ -15,13 +15,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.camera import CameraModel
-from runtime.values import FlowObservation, FrameSample, JunctionObservation, MarkerDetection, MarkerFix, TapeObservation
+from runtime.values import (
+    FlowObservation,
+    FrameSample,
+    JunctionObservation,
+    MarkerDetection,
+    MarkerFix,
+    TapeObservation,
+)
 from runtime.venue.model import Venue
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.markers import MarkerLocator
 from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
-__all__ = ["VisionResult", "VisionPipeline"]
+__all__ = ["VisionPipeline", "VisionResult"]
 
 SCALE_SMOOTHING = 0.1  # [1] weight of a new band-width ratio in the running average
 SCALE_MIN_CONFIDENCE = 0.6  # [1] tape sightings below this confidence do not update the ratio

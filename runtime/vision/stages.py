@@ -22,14 +22,14 @@ from runtime.vision.floorgrid import FloorGrid, FloorMoments
 
 __all__ = [
     "SIGMA_REL",
-    "to_hsv",
-    "to_gray",
-    "gaussian_smoothing",
-    "canny_edges",
-    "hough_lines",
-    "hough_global_max",
-    "hsv_threshold",
     "blob_moments",
+    "canny_edges",
+    "gaussian_smoothing",
+    "hough_global_max",
+    "hough_lines",
+    "hsv_threshold",
+    "to_gray",
+    "to_hsv",
 ]
 
 SIGMA_REL = 0.0125  # [1] Gaussian sigma as a share of the image width (2.4 px at 192 px)

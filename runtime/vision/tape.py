@@ -25,14 +25,20 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.attitude import correct_for_attitude
-from runtime.vision.colors import ColorModel, color_mask, color_model, fit_color_model, simplify
+from runtime.vision.colors import (
+    ColorModel,
+    color_mask,
+    color_model,
+    fit_color_model,
+    simplify,
+)
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.junction import detect_junction
 from runtime.vision.stages import to_hsv
-from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
+from runtime.vision.tape_color import detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
 
-__all__ = ["SCHEMES", "WORKING_SIZE", "TapeResult", "TapeDetector", "working_camera", "prepare_frame"]
+__all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
 
 SCHEMES = ("color", "geometric", "mixed")
 WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at

@@ -31,9 +31,15 @@ import numpy as np
 from runtime.values import TapeObservation
 from runtime.vision.colors import ColorModel, color_mask
 from runtime.vision.floorgrid import FloorGrid, FloorMoments, moments_from_raw
-from runtime.vision.geometry import device_offset, fold_to_prior, principal_axis, right_normal, wrap_angle
+from runtime.vision.geometry import (
+    device_offset,
+    fold_to_prior,
+    principal_axis,
+    right_normal,
+    wrap_angle,
+)
 
-__all__ = ["ColorTapeFit", "detect_color_tape", "MIN_BAND_LENGTH_M"]
+__all__ = ["MIN_BAND_LENGTH_M", "ColorTapeFit", "detect_color_tape"]
 
 MIN_BAND_LENGTH_M = 0.12  # [m] a band must show at least this much length (as area / width)
 STRAIGHT_WIDTH_FACTOR = 2.0  # [1] cross-band spread above this x nominal means "not one straight band"
@@ -82,7 +88,7 @@ def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool)
 def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float]:
     """(angle, offset, band width, length) from both band blobs."""
     pooled = (ml.area_m2 * ml.cov() + mr.area_m2 * mr.cov()) / (ml.area_m2 + mr.area_m2)
-    axis, var_major, _ = principal_axis(pooled)
+    axis, _, _ = principal_axis(pooled)
     cl, cr = np.array(ml.centroid_m), np.array(mr.centroid_m)
     angle = axis if float((cl - cr) @ right_normal(axis)) < 0.0 else wrap_angle(axis + math.pi)
     n = right_normal(angle)

@@ -34,10 +34,16 @@ from runtime.camera import CameraModel
 from runtime.values import TapeObservation
 from runtime.vision.colors import prototype_distance
 from runtime.vision.floorgrid import FloorGrid
-from runtime.vision.geometry import angle_of, device_offset, fold_to_prior, right_normal, wrap_angle
+from runtime.vision.geometry import (
+    angle_of,
+    device_offset,
+    fold_to_prior,
+    right_normal,
+    wrap_angle,
+)
 from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, to_gray
 
-__all__ = ["TapeBands", "GeometricTapeFit", "detect_geometric_tape"]
+__all__ = ["GeometricTapeFit", "TapeBands", "detect_geometric_tape"]
 
 REFINE_PX = 2.0  # [px] Canny pixels this close to the Hough line refine it
 PROFILE_STEPS_PER_BAND = 8  # [1] cross-profile samples per band width
@@ -178,8 +184,8 @@ def _index_range(offsets: np.ndarray, lo: float, hi: float) -> tuple[int, int]:
     """Slice [i, j) of the evenly spaced ``offsets`` that lie in [lo, hi]."""
     step = float(offsets[1] - offsets[0])
     o0 = float(offsets[0])
-    i = max(int(math.ceil((lo - o0) / step - 1e-6)), 0)
-    j = min(int(math.floor((hi - o0) / step + 1e-6)) + 1, len(offsets))
+    i = max(math.ceil((lo - o0) / step - 1e-6), 0)
+    j = min(math.floor((hi - o0) / step + 1e-6) + 1, len(offsets))
     return i, max(j, i)
 
 

@@ -23,6 +23,7 @@ Truth per frame comes from a :class:`runtime.sim.Simulation` (``pose_at``) or a 
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
 from dataclasses import dataclass
@@ -37,7 +38,7 @@ from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 from runtime.vision.geometry import device_offset
 
-__all__ = ["FrameTruth", "TrueTape", "TapeTruth", "read_truth_frames", "truth_from_samples"]
+__all__ = ["FrameTruth", "TapeTruth", "TrueTape", "read_truth_frames", "truth_from_samples"]
 
 SPACING_M = 0.01  # [m] centreline sampling step
 MIN_VIEW_LENGTH_M = 0.3  # [m] seen centreline needed to call the tape "in view"
@@ -94,12 +95,12 @@ class TapeTruth:
             else:
                 continue
             line = np.asarray(graph.line(edge.id).coords, dtype=float)
-            for a, b in zip(line[:-1], line[1:]):
+            for a, b in itertools.pairwise(line):
                 seg = b - a
                 length = float(np.hypot(*seg))
                 if length <= 1e-9:
                     continue
-                n = max(int(math.ceil(length / SPACING_M)), 1)
+                n = max(math.ceil(length / SPACING_M), 1)
                 t = (np.arange(n) + 0.5) / n
                 pts.append(a + t[:, None] * seg)
                 dirs.append(np.full(n, math.atan2(seg[1], seg[0]) + flip))
@@ -184,7 +185,7 @@ def _bend_points(venue: Venue, graph: VenueGraph) -> np.ndarray:
     return np.array(out) if out else np.zeros((0, 2))
 
 
-def truth_from_samples(samples: list[TruthSample], camera: CameraModel) -> "callable":
+def truth_from_samples(samples: list[TruthSample], camera: CameraModel) -> callable:
     """A per-time truth lookup from ``truth.csv`` samples, with the nominal pitch and height."""
     if not samples:
         raise RecordingError("the recording has no truth", hint="evaluation needs truth.csv or truth_frames.csv")

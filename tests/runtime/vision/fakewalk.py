@@ -61,7 +61,7 @@ class FakeSimulation:
         )
 
     def pose_at(self, t_s: float) -> _Pose:
-        k = min(int(round(t_s * 20)), self.n - 1)
+        k = min(round(t_s * 20), self.n - 1)
         return _Pose(0.06 * math.sin(t_s), 1.0 + 1.1 * t_s, math.pi / 2 + 0.15 * math.sin(1.3 * t_s),
                      math.radians(20.0) + self.pitch_noise[k], 0.0, 1.1)
 

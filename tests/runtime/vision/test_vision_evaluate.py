@@ -3,20 +3,21 @@
 from __future__ import annotations
 
 import math
+
 import cv2
-import numpy as np
 import pytest
 
 from runtime.errors import UsageError
 from runtime.values import FrameSample
+from runtime.venue.model import Edge, Node, Venue
 from runtime.vision.evaluate import evaluate_vision
 from runtime.vision.pipeline import VisionPipeline
-from runtime.venue.model import Edge, Node, Venue
 from runtime.vision.tape import TapeDetector
 from runtime.vision.truth import FrameTruth, TapeTruth
 
 from .fakewalk import CAM, VENUE, FakeSimulation
 from .synth import FloorMarker, Scene, TapeRay, render
+
 
 def test_truth_of_a_straight_tape_frame() -> None:
     tt = TapeTruth(VENUE, "blue", "yellow")

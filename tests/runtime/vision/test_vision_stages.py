@@ -10,7 +10,13 @@ import pytest
 
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
-from runtime.vision.colors import HsvInterval, ColorModel, color_mask, color_model, fit_color_model
+from runtime.vision.colors import (
+    ColorModel,
+    HsvInterval,
+    color_mask,
+    color_model,
+    fit_color_model,
+)
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.stages import (
     blob_moments,
@@ -54,7 +60,7 @@ def test_blob_moments_of_a_floor_rectangle() -> None:
 def test_hough_global_maximum_is_the_tape_not_the_grout() -> None:
     img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2 + 0.35)], tiles=True), 0.0, 0.0, math.pi / 2)
     edges = canny_edges(gaussian_smoothing(to_gray(img)))
-    rho, theta, votes = hough_global_max(edges)
+    _rho, theta, votes = hough_global_max(edges)
     # the tape's image direction: project two points of its centreline
     d = np.array([-math.sin(0.35), math.cos(0.35)])
     u, v, _ = CAM.project(np.array([0.2 * d[0], 0.9 * d[0]]), np.array([0.2 * d[1], 0.9 * d[1]]))
