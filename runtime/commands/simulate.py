@@ -6,7 +6,10 @@ Examples::
     arianna simulate --scenario q-path --out /tmp/q --seed 3
     arianna simulate demo-museum --from entrance --to toilets --duration-s 600 --out /tmp/long --force
 
-The summary ends with ``simulated S s in N s`` (wall-clock time including writing).
+Frames go into ``frames.avi`` (MJPG at the simulated JPEG quality, so they are compressed once, as a
+phone video is) unless ``--frames png`` asks for lossless ``frames/NNNNNN.png`` files (about twice
+the CPU: PNG encoding of noisy frames costs ~1.5 ms each). The summary ends with
+``simulated S s in N s`` (wall-clock time including writing).
 """
 
 from __future__ import annotations
@@ -44,7 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=int, help="frame height [px] (default 144)")
     parser.add_argument("--duration-s", type=float, help="walk on (looping or back and forth) until this time [s]")
     parser.add_argument("--stops", action="store_true", help="stop at points of interest along the route")
-    parser.add_argument("--video", action="store_true", help="store frames as frames.avi (MJPG) instead of PNG files")
+    parser.add_argument("--frames", choices=("avi", "png"), default="avi",
+                        help="frames.avi (MJPG, compressed once like a phone video; default, 2x faster) "
+                             "or lossless frames/NNNNNN.png files")
     parser.add_argument("--json", action="store_true", help="one JSON object per line, the last a summary")
 
 
@@ -90,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"scenario {args.scenario!r} walks venue {get_scenario(args.scenario).venue_id!r}, not {venue.id!r}",
                          hint="leave out VENUE, or give --from/--to for this venue")
     sim = simulate(venue, waypoints, cfg, args.seed, scenario=name)
-    summary = write_recording(sim, args.out, overwrite=args.force, video=args.video)
+    summary = write_recording(sim, args.out, overwrite=args.force, video=args.frames == "avi")
     elapsed = time.perf_counter() - t0
     cam = sim.camera
     route = {
@@ -102,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         "duration_s": round(summary.duration_s, 3), "distance_m": round(summary.distance_m, 3),
         "imu_samples": summary.n_imu, "imu_rate_hz": cfg.imu_rate_hz, "frames": summary.n_frames,
         "dropped_frames": summary.n_dropped, "frame_rate_hz": cfg.frame_rate_hz, "width": cam.width, "height": cam.height,
+        "frame_format": args.frames,
         "truth_rows": summary.n_truth, "steps": summary.n_steps, "elapsed_s": round(elapsed, 3),
     }
     if args.json:
@@ -111,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"route in {venue.id}: {' -> '.join(sim.route.nodes) or ' -> '.join(waypoints)} "
           f"({sim.route.length_m:.1f} m{f', {cfg.laps} laps' if cfg.laps > 1 else ''})")
     print(f"wrote {summary.path}: {summary.n_imu} IMU samples at {cfg.imu_rate_hz:g} Hz, {summary.n_frames} frames "
-          f"{cam.width}x{cam.height} at {cfg.frame_rate_hz:g} Hz ({summary.n_dropped} dropped), "
+          f"{cam.width}x{cam.height} at {cfg.frame_rate_hz:g} Hz as {args.frames} ({summary.n_dropped} dropped), "
           f"truth.csv {summary.n_truth} rows, {summary.n_steps} steps")
     print(f"walked {summary.distance_m:.1f} m in {summary.duration_s:.1f} s (seed {args.seed}{', clean' if args.clean else ''})")
     print(f"simulated {summary.duration_s:.0f} s in {elapsed:.1f} s")

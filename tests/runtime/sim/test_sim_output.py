@@ -68,7 +68,13 @@ def test_command_writes_a_recording_and_a_json_summary(tmp_path, capsys):
     lines = [json.loads(x) for x in capsys.readouterr().out.strip().splitlines()]
     summary = lines[-1]
     assert summary["kind"] == "summary" and summary["imu_rate_hz"] == 100.0 and (summary["width"], summary["height"]) == (192, 144)
-    assert open_recording(out).meta.venue_id == "demo-museum"
+    assert open_recording(out).meta.venue_id == "demo-museum" and (out / "frames.avi").is_file()
+    png = tmp_path / "png"
+    assert main(["simulate", "demo-museum", "--from", "entrance", "--to", "hall", "--out", str(png), "--frames", "png", "--clean"]) == 0
+    assert (png / "frames" / "000000.png").is_file()
+    rows = (png / "frames.csv").read_text().strip().splitlines()[1:]
+    assert len(list(open_recording(png).frames())) == len(rows) == len(list((png / "frames").iterdir())) > 300
+    capsys.readouterr()
     assert main(["simulate", "demo-museum", "--from", "entrance", "--to", "hall", "--out", str(out)]) == 2
     assert "already exists" in capsys.readouterr().err
     assert main(["simulate", "demo-museum", "--from", "entrance", "--to", "nowhere", "--out", str(tmp_path / "x")]) == 2
