@@ -11,7 +11,8 @@ Figures (all against the simulator's truth; position error e(t) = |p(t) - truth(
 * max error over the walk and the error of the last pose before each marker passage (a passage is
   the first marker fix of a landmark after ``PASSAGE_GAP_S`` without one): with markers every few
   tens of metres, the error between markers must stay under ``BETWEEN_MARKERS_BOUND_M``;
-* growth: mean and max error in the first and the last ``WINDOW_S`` of the walk;
+* growth: mean and max error in the first and the last ``WINDOW_S`` of the walk (a third of the
+  walk when it is shorter than three windows);
 * memory: the process's resident set size sampled every simulated minute; first, last and the
   least-squares slope [MB/h] over the samples after ``WARMUP_S`` (imports, caches and the first
   allocations of numpy/OpenCV settle in the first minutes).
@@ -74,7 +75,10 @@ class SoakResult:
     reroutes: int = 0
     uncertain: int = 0
     events: int = 0
-    error: str = ""  # exception text when the runtime crashed
+    error: str = ""  # text of the first exception out of the navigator
+    crashes: int = 0  # items whose processing raised (the walk goes on with the next item)
+    walked_s: float = 0.0  # [s] of the walk navigated (< duration_s when stopped early by SIGTERM/SIGINT)
+    window_s: float = WINDOW_S  # [s] length of the first and last windows
     wall_s: float = 0.0
 
     @property
@@ -95,11 +99,11 @@ class SoakResult:
         """The bounds missed (empty when the soak passed)."""
         bad = []
         if self.error:
-            bad.append(f"crashed: {self.error}")
+            bad.append(f"crashed {self.crashes} time(s), first: {self.error}")
         if not self.max_pre_fix_m <= BETWEEN_MARKERS_BOUND_M:
             bad.append(f"error before a marker fix {self.max_pre_fix_m:.2f} m > {BETWEEN_MARKERS_BOUND_M} m")
         if not self.last_window[0] <= self.first_window[0] + GROWTH_BOUND_M:
-            bad.append(f"error grew: last {WINDOW_S / 60:.0f} min mean {self.last_window[0]:.2f} m vs "
+            bad.append(f"error grew: last {self.window_s / 60:.1f} min mean {self.last_window[0]:.2f} m vs "
                        f"first {self.first_window[0]:.2f} m")
         slope = self.rss_slope_mb_h
         if math.isfinite(slope) and slope > MEMORY_SLOPE_BOUND_MB_H:
@@ -111,12 +115,13 @@ class SoakResult:
         r = lambda v: None if not math.isfinite(v) else round(v, 3)  # noqa: E731
         return {
             "kind": "soak", "duration_s": r(self.duration_s), "distance_m": r(self.distance_m), "seed": self.seed,
-            "poses": self.poses, "max_error_m": r(self.max_error_m), "max_pre_fix_m": r(self.max_pre_fix_m),
+            "walked_s": r(self.walked_s), "window_s": r(self.window_s), "poses": self.poses,
+            "max_error_m": r(self.max_error_m), "max_pre_fix_m": r(self.max_pre_fix_m),
             "marker_passages": len(self.pre_fix), "first_window": [r(v) for v in self.first_window],
             "last_window": [r(v) for v in self.last_window], "rss_first_mb": r(self.rss[0][1]) if self.rss else None,
             "rss_last_mb": r(self.rss[-1][1]) if self.rss else None, "rss_slope_mb_h": r(self.rss_slope_mb_h),
             "arrivals": self.arrivals, "reroutes": self.reroutes, "uncertain": self.uncertain,
-            "events": self.events, "error": self.error, "wall_s": r(self.wall_s), "failed": self.verdict(),
+            "events": self.events, "crashes": self.crashes, "error": self.error, "wall_s": r(self.wall_s), "failed": self.verdict(),
         }
 
 
@@ -164,11 +169,23 @@ class _Watch:
                 f"{self.res.max_error_m:5.2f} m  marker passages {len(self.res.pre_fix)} (max error before a fix "
                 f"{self.res.max_pre_fix_m:5.2f} m)  arrivals {self.res.arrivals}  RSS {self.res.rss[-1][1]:6.1f} MB")
 
+    def crash(self, t_s: float, exc: Exception) -> None:
+        """An exception out of the navigator at ``t_s``: the first one's text is kept, all are counted."""
+        self.res.crashes += 1
+        if not self.res.error:
+            self.res.error = f"t={t_s:.2f} s {type(exc).__name__}: {exc}"
+
+    def walked_m(self, t_s: float) -> float:
+        """Length of the true path up to ``t_s`` [m]."""
+        n = int(np.searchsorted(self.ts, t_s, side="right"))
+        return float(np.sum(np.hypot(np.diff(self.xs[:n]), np.diff(self.ys[:n])))) if n > 1 else 0.0
+
     def windows(self, duration_s: float) -> None:
         if not self.errors:
             return
         t, e = np.array(self.errors).T
-        for name, sel in (("first_window", t <= WINDOW_S), ("last_window", t >= duration_s - WINDOW_S)):
+        w = self.res.window_s = min(WINDOW_S, duration_s / 3.0)
+        for name, sel in (("first_window", t <= w), ("last_window", t >= duration_s - w)):
             if sel.any():
                 setattr(self.res, name, (float(np.mean(e[sel])), float(np.max(e[sel]))))
 
@@ -179,15 +196,22 @@ def _next_engine(nav, graph, k: int):
     return GuidanceEngine(graph, SOAK_DESTINATIONS[k % len(SOAK_DESTINATIONS)], nav.engine.config)
 
 
-def _drive(nav, graph, sim, watch: _Watch, progress: Callable[[float, str], None] | None) -> None:
-    """Feed the whole stream; switch destination on arrival; sample and trim every minute."""
+def _drive(nav, graph, sim, watch: _Watch, progress: Callable[[float, str], None] | None,
+           stop: Callable[[], bool]) -> None:
+    """Feed the stream until its end or ``stop()``; switch destination on arrival; sample and trim every minute."""
     from runtime.values import FrameSample
 
     k = 0
     for item in sim.stream():
+        watch.res.walked_s = item.t_s
+        if isinstance(item, FrameSample) and stop():
+            break
         before = len(nav.track)
         error_before_m = watch.last_error_m
-        nav.feed(item)
+        try:
+            nav.feed(item)
+        except Exception as exc:  # a finding: counted and reported, then the walk goes on (as an app would)
+            watch.crash(item.t_s, exc)
         if len(nav.track) > before:
             watch.pose(nav.track[-1].pose)
         if isinstance(item, FrameSample):
@@ -214,8 +238,13 @@ def _count(res: SoakResult, engine) -> None:
 
 
 def run_soak(duration_s: float = 3600.0, seed: int = 1,
-             progress: Callable[[float, str], None] | None = None) -> SoakResult:
-    """Simulate and navigate the soak walk (see the module docstring); a crash is recorded, not raised."""
+             progress: Callable[[float, str], None] | None = None,
+             stop: Callable[[], bool] = lambda: False) -> SoakResult:
+    """Simulate and navigate the soak walk (see the module docstring); crashes are recorded, not raised.
+
+    ``stop`` is polled at every camera frame: when it returns True the walk ends there and the
+    figures cover what was walked (``walked_s``).
+    """
     from runtime.nav.navigator import Navigator
     from runtime.sim import SimConfig, simulate
     from runtime.venue.graph import VenueGraph
@@ -232,10 +261,11 @@ def run_soak(duration_s: float = 3600.0, seed: int = 1,
                            start=(first.x_m, first.y_m, first.heading_rad))
     watch = _Watch(res, sim.truth)
     try:
-        _drive(nav, graph, sim, watch, progress)
+        _drive(nav, graph, sim, watch, progress, stop)
     except Exception as exc:  # a crash is a finding: report it with the figures so far
         res.error = f"{type(exc).__name__}: {exc}"
-    watch.windows(res.duration_s)
+    watch.windows(res.walked_s)
+    res.distance_m = watch.walked_m(res.walked_s)
     res.wall_s = time.perf_counter() - t0
     return res
 
@@ -243,13 +273,14 @@ def run_soak(duration_s: float = 3600.0, seed: int = 1,
 def format_soak(res: SoakResult) -> str:
     """The soak figures as text lines."""
     lines = [
-        f"soak: demo-museum, {res.duration_s / 60:.0f} min, {res.distance_m:.0f} m walked, seed {res.seed}, "
+        f"soak: demo-museum, {res.walked_s / 60:.1f} of {res.duration_s / 60:.0f} min"
+        f"{' (stopped early)' if res.walked_s < res.duration_s - 1.0 else ''}, {res.distance_m:.0f} m walked, seed {res.seed}, "
         f"{res.poses} poses, {res.wall_s:.0f} s wall",
         f"  arrivals {res.arrivals}, re-routes {res.reroutes}, 'uncertain' {res.uncertain}, events {res.events}",
         f"  max error {res.max_error_m:.2f} m; before marker fixes: max {res.max_pre_fix_m:.2f} m over "
         f"{len(res.pre_fix)} passages",
-        f"  first {WINDOW_S / 60:.0f} min: mean {res.first_window[0]:.2f} m, max {res.first_window[1]:.2f} m; "
-        f"last {WINDOW_S / 60:.0f} min: mean {res.last_window[0]:.2f} m, max {res.last_window[1]:.2f} m",
+        f"  first {res.window_s / 60:.1f} min: mean {res.first_window[0]:.2f} m, max {res.first_window[1]:.2f} m; "
+        f"last {res.window_s / 60:.1f} min: mean {res.last_window[0]:.2f} m, max {res.last_window[1]:.2f} m",
     ]
     if res.rss:
         lines.append(f"  RSS first {res.rss[0][1]:.1f} MB, last {res.rss[-1][1]:.1f} MB, "
@@ -258,7 +289,7 @@ def format_soak(res: SoakResult) -> str:
         lines.append("  error before each marker fix [t s landmark m]: " + ", ".join(
             f"{t:.0f} {lm} {e:.2f}" for t, lm, e in res.pre_fix))
     if res.error:
-        lines.append(f"  CRASH: {res.error}")
+        lines.append(f"  CRASH ({res.crashes} item(s) raised; the walk went on): {res.error}")
     bad = res.verdict()
     lines.append("PASS: bounded between markers, no error or memory growth" if not bad else "FAIL: " + "; ".join(bad))
     return "\n".join(lines)
@@ -279,7 +310,19 @@ def run_soak_command(args) -> int:
     def progress(t_s: float, line: str) -> None:
         print(f"  soak {line}", file=sys.stderr, flush=True)
 
-    res = run_soak(60.0 * minutes, seed, progress)
+    stopping: list[int] = []
+
+    def ask_stop(signum, frame) -> None:  # SIGTERM / Ctrl-C: stop at the next frame and report
+        stopping.append(signum)
+
+    import signal
+
+    old = {s: signal.signal(s, ask_stop) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        res = run_soak(60.0 * minutes, seed, progress, stop=lambda: bool(stopping))
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
     if args.json:
         print(json.dumps(res.as_dict()))
     else:

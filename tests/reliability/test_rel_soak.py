@@ -59,7 +59,7 @@ def test_memory_slope_and_verdict():
     bad = res.verdict()
     assert any("crashed" in b for b in bad) and any("before a marker fix" in b for b in bad)
     text = format_soak(res)
-    assert "CRASH: ValueError: boom" in text and text.splitlines()[-1].startswith("FAIL")
+    assert "ValueError: boom" in text and "CRASH" in text and text.splitlines()[-1].startswith("FAIL")
     d = res.as_dict()
     assert d["kind"] == "soak" and d["rss_slope_mb_h"] == pytest.approx(60.0, abs=0.01) and d["failed"]
 
@@ -89,3 +89,28 @@ def test_soak_walk_and_destinations_exist_in_the_demo_museum():
 def test_soak_minutes_out_of_range_are_a_usage_error(minutes):
     with pytest.raises(UsageError, match="--soak"):
         run_soak_command(argparse.Namespace(soak=minutes, json=True, seeds=3))
+
+
+def test_a_soak_stops_on_request_and_counts_crashes_without_ending_the_walk(monkeypatch):
+    from runtime.evaluation.soak import run_soak
+    from runtime.nav.navigator import Navigator
+
+    real_feed = Navigator.feed
+    calls = {"items": 0, "frames": 0}
+
+    def flaky_feed(self, item):
+        calls["items"] += 1
+        if calls["items"] in (50, 120):
+            raise ValueError("boom")
+        return real_feed(self, item)
+
+    def stop() -> bool:
+        calls["frames"] += 1
+        return calls["frames"] > 40  # about two seconds of walk
+
+    monkeypatch.setattr(Navigator, "feed", flaky_feed)
+    res = run_soak(60.0, seed=2, stop=stop)
+    assert res.crashes == 2 and "ValueError: boom" in res.error and res.error.startswith("t=")
+    assert 1.0 < res.walked_s < 3.0 and res.duration_s == pytest.approx(60.0)
+    assert calls["items"] > 120  # the walk went on after the crashes
+    assert any("crashed 2 time(s)" in b for b in res.verdict())
