@@ -55,7 +55,9 @@ ORDER_MARGIN = 8.0  # [prototype distance] colour assignments closer than this l
 COLOR_MATCH_MAX = 75.0  # [prototype distance] a strip farther than this from its colour is not tape
 MIN_TAPE_SCORE = 60.0  # [BGR distance] cross-profile score of a bi-coloured tape (a shadow edge: ~20)
 MIN_PROFILE_COLUMNS = 4  # [1] along samples where both strips are seen, fewest to score a line
-MAX_LINES_TRIED = 10  # [1] Hough lines (strongest first) tried before giving up
+MAX_LINES_TRIED = 10
+DUPLICATE_RHO_PX = 3.0  # [px] Hough lines closer than this in rho ...
+DUPLICATE_THETA_RAD = math.radians(3.0)  # [rad] ... and in theta are the same edge  # [1] Hough lines (strongest first) tried before giving up
 
 
 @dataclass(frozen=True, slots=True)
@@ -293,6 +295,14 @@ def _fit_line(image_bgr, hsv, grid, pix, line, left_name, right_name, w, prior, 
     return GeometricTapeFit(obs, TapeBands(angle, offset, s_min, s_max, w), float(votes))
 
 
+def _same_line(line, other: tuple[float, float]) -> bool:
+    """Two Hough lines within ``DUPLICATE_RHO_PX`` and ``DUPLICATE_THETA_RAD`` of each other."""
+    d_theta = abs(math.remainder(float(line[1]) - other[1], math.pi))
+    flipped = abs(abs(float(line[1]) - other[1]) - math.pi) < DUPLICATE_THETA_RAD  # theta wraps at pi, rho flips
+    d_rho = abs(float(line[0]) + other[0]) if flipped else abs(float(line[0]) - other[0])
+    return d_theta < DUPLICATE_THETA_RAD and d_rho < DUPLICATE_RHO_PX
+
+
 def detect_geometric_tape(
     t_s: float,
     image_bgr: np.ndarray,
@@ -315,7 +325,11 @@ def detect_geometric_tape(
     lines = hough_lines(edges)
     pix = _EdgePixels(edges, grid) if len(lines) else None
     fallback = None
+    tried: list[tuple[float, float]] = []
     for line in lines[:MAX_LINES_TRIED]:
+        if any(_same_line(line, t) for t in tried):
+            continue  # a neighbouring accumulator cell of a line already tried: the same fit
+        tried.append((float(line[0]), float(line[1])))
         fit = _fit_line(
             image_bgr, hsv, grid, pix, line, left_name, right_name, band_width_m, prior_angle_rad, t_s, scheme
         )
