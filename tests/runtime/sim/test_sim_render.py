@@ -168,3 +168,13 @@ def test_light_level_changes_only_when_noise_is_on():
         means[name] = [float(sim.renderer.render(poses[k], k).mean()) for k in still[::8] + late[::40]]
     assert np.ptp(means["clean"][:4]) < 1.0
     assert np.ptp(means["noisy"]) > 5.0
+
+
+def test_a_frame_is_the_same_whatever_was_rendered_before():
+    cfg = short_config(drop_rate=0.0)
+    a = walk(straight_venue(), ["a", "b"], cfg, seed=8)
+    b = walk(straight_venue(), ["a", "b"], cfg, seed=8)
+    in_order = [f.image for _, f in zip(range(120), a.frames())]
+    poses = b.frame_poses()
+    for k in (119, 60, 3):  # out of order, on a cold tile cache
+        assert np.array_equal(b.renderer.render(poses[k], k), in_order[k])
