@@ -157,7 +157,10 @@ class MarkerLocator:
         gray = image_bgr if image_bgr.ndim == 2 else cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
         out: list[MarkerDetection] = []
         for name, det in self._detectors:
-            corners, ids, _ = det.detectMarkers(gray)
+            try:
+                corners, ids, _ = det.detectMarkers(gray)
+            except cv2.error:  # an OpenCV assertion on a pathological frame: no markers from it
+                continue
             for c, i in zip(corners, [] if ids is None else ids.ravel()):
                 pts = tuple((float(u), float(v)) for u, v in c.reshape(4, 2))
                 out.append(MarkerDetection(t_s, "aruco", name, int(i), "", pts))

@@ -57,14 +57,20 @@ def _attempts(gray: np.ndarray, thorough: bool):
 
 
 def _decode_multi(detector, img: np.ndarray) -> list[tuple[str, np.ndarray]]:
-    ok, texts, points, _ = detector.detectAndDecodeMulti(img)
+    try:
+        ok, texts, points, _ = detector.detectAndDecodeMulti(img)
+    except cv2.error:  # OpenCV asserts on some degenerate candidate quadrangles: nothing decoded
+        return []
     if not ok or points is None:
         return []
     return [(t, p) for t, p in zip(texts, points) if t]
 
 
 def _decode_one(detector, img: np.ndarray) -> list[tuple[str, np.ndarray]]:
-    text, points, _ = detector.detectAndDecode(img)
+    try:
+        text, points, _ = detector.detectAndDecode(img)
+    except cv2.error:  # as above: a failed attempt, the ladder goes on
+        return []
     if not text or points is None:
         return []
     return [(text, points.reshape(-1, 2))]

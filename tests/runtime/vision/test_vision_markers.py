@@ -115,3 +115,21 @@ def test_qr_photos_decode_more_than_plain_opencv(shared_data) -> None:
         assert all(p == expected for p in payloads)  # never a wrong payload
         plain += cv2.QRCodeDetector().detectAndDecode(img)[0] == expected
     assert plain == 3 and exact == 8
+
+
+def test_an_opencv_error_inside_a_decoder_is_a_failed_attempt_not_a_crash(monkeypatch) -> None:
+    import runtime.vision.qr as qr
+
+    class Exploding:
+        def detectAndDecodeMulti(self, img):
+            raise cv2.error("synthetic assertion")
+
+        def detectAndDecode(self, img):
+            raise cv2.error("synthetic assertion")
+
+    monkeypatch.setattr(qr.cv2, "QRCodeDetector", Exploding)
+    monkeypatch.setattr(qr.cv2, "QRCodeDetectorAruco", Exploding)
+    img = np.full((120, 160, 3), 200, np.uint8)
+    assert decode_qr(img, thorough=True) == []
+    loc = MarkerLocator(FULL, _venue(Landmark("q", "qr", 0.0, 1.0, payload="x")))
+    assert loc.detect(0.0, img).detections == ()
