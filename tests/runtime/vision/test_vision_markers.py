@@ -118,7 +118,7 @@ def test_qr_photos_decode_more_than_plain_opencv(shared_data) -> None:
 
 
 def test_an_opencv_error_inside_a_decoder_is_a_failed_attempt_not_a_crash(monkeypatch) -> None:
-    import runtime.vision.qr as qr
+    from runtime.vision import qr
 
     class Exploding:
         def detectAndDecodeMulti(self, img):
