@@ -20,10 +20,10 @@ from dataclasses import replace
 import numpy as np
 
 from runtime.camera import CameraModel
-from runtime.values import TapeObservation
+from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.geometry import angle_of, device_offset, direction, right_normal
 
-__all__ = ["correct_for_attitude"]
+__all__ = ["correct_for_attitude", "correct_junction"]
 
 HALF_SPAN_M = 0.3  # [m] the two centreline points mapped lie this far either side of mid-view
 
@@ -57,3 +57,19 @@ def correct_for_attitude(
     if c is not None and m is not None:
         width = abs(float((c - m) @ n_new))
     return replace(obs, angle_rad=angle, offset_m=device_offset(offset, angle), band_width_m=width)
+
+
+def correct_junction(
+    j: JunctionObservation, camera: CameraModel, pitch_rad: float, roll_rad: float = 0.0, height_m: float | None = None
+) -> JunctionObservation:
+    """A junction observation moved into the true floor frame (crossing point and branch directions)."""
+    t = np.linalg.inv(camera.floor_to_pixel(pitch_rad, roll_rad, height_m)) @ camera.floor_to_pixel()
+    cross = np.array([j.right_m, j.fwd_m])
+    c = _map(t, cross)
+    if c is None:
+        return j
+    angles = []
+    for a in j.angles_rad:
+        b = _map(t, cross + HALF_SPAN_M * direction(a))
+        angles.append(a if b is None else angle_of(*(b - c)))
+    return replace(j, angles_rad=tuple(sorted(angles)), fwd_m=float(c[1]), right_m=float(c[0]))

@@ -24,7 +24,7 @@ import numpy as np
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import JunctionObservation, TapeObservation
-from runtime.vision.attitude import correct_for_attitude
+from runtime.vision.attitude import correct_for_attitude, correct_junction
 from runtime.vision.colors import (
     ColorModel,
     color_mask,
@@ -137,7 +137,8 @@ class TapeDetector:
         result = self._detect(t_s, image_bgr)
         if attitude is None or not result.tape.visible:
             return result
-        return replace(result, tape=correct_for_attitude(result.tape, self.camera, *attitude))
+        junction = None if result.junction is None else correct_junction(result.junction, self.camera, *attitude)
+        return replace(result, tape=correct_for_attitude(result.tape, self.camera, *attitude), junction=junction)
 
     def _detect(self, t_s: float, image_bgr: object) -> TapeResult:
         img = prepare_frame(image_bgr, self.camera.width, self.camera.height)

@@ -201,3 +201,13 @@ def test_imu_attitude_filter_recovers_a_rolled_and_pitched_phone() -> None:
         filt.update(ImuSample(k * 0.01, *a, 0.3 * up[0], 0.3 * up[1], 0.3 * up[2]))
     p, r = filt.attitude()
     assert abs(math.degrees(p - pitch)) < 0.5 and abs(math.degrees(r - roll)) < 0.5
+
+
+def test_known_attitude_also_corrects_a_junction() -> None:
+    scene = Scene([TapeRay(0, -2, math.pi / 2, length_m=2.6, both_ways=False), TapeRay(0, 0.6, 0.0, both_ways=False)])
+    pitch, roll = math.radians(23.0), math.radians(2.0)
+    img = render(CAM, scene, 0.0, 0.0, math.pi / 2, pitch_rad=pitch, roll_rad=roll)
+    j = TapeDetector(CAM, scheme="color").detect(0.0, img, attitude=(pitch, roll)).junction
+    assert j is not None and abs(j.fwd_m - 0.6) < 0.04 and abs(j.right_m) < 0.03
+    got = sorted(math.degrees(a) for a in j.angles_rad)
+    assert abs(got[0] + 90.0) < 3.0 and abs(abs(got[1]) - 180.0) < 3.0
