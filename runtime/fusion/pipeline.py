@@ -56,6 +56,7 @@ class PipelineStats(TrackerStats):
         junctions: junction observations; junctions_identified: those tied to a node.
         widened: times the track admitted being lost (tape seen, none near the track, for
             ``LOST_AFTER`` wanted sightings in a row) and widened its covariance.
+        bad_items: items refused because their time was NaN or infinite.
     """
 
     frames: int = 0
@@ -65,13 +66,14 @@ class PipelineStats(TrackerStats):
     junctions: int = 0
     junctions_identified: int = 0
     widened: int = 0
+    bad_items: int = 0
 
     def as_dict(self) -> dict:
         """JSON-ready."""
         out = super().as_dict()
         out.update(frames=self.frames, tape_seen=self.tape_seen, tape_unmatched=self.tape_unmatched,
                    fixes=self.fixes, junctions=self.junctions, junctions_identified=self.junctions_identified,
-                   widened=self.widened)
+                   widened=self.widened, bad_items=self.bad_items)
         return out
 
 
@@ -120,7 +122,7 @@ class TrackingPipeline:
         self.last_vision: object | None = None
         self._vision = vision
         self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0,
-                            widened=0)
+                            widened=0, bad_items=0)
         self._unmatched_run = 0
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
@@ -148,6 +150,9 @@ class TrackingPipeline:
         A pose comes at every step, at every frame (the heading predicted to the frame time and the
         vision updates applied) and, in ``pdr`` mode, every ``PDR_POSE_PERIOD_S`` of IMU time.
         """
+        if not math.isfinite(getattr(item, "t_s", math.nan)):
+            self._counts["bad_items"] += 1  # a NaN or infinite time would poison every later time
+            return None
         if isinstance(item, ImuSample):
             pose = self.tracker.on_imu(item)
             if not self.initialized:

@@ -24,6 +24,8 @@ from collections import deque
 
 __all__ = ["HeadingIntegrator"]
 
+MAX_RATE_RADPS = 50.0  # [rad/s] beyond any hand motion (MPU6500 full scale is 2000 deg/s = 35 rad/s)
+
 
 class HeadingIntegrator:
     """Integrates the bias-corrected yaw rate; re-estimates the gyro bias during still periods.
@@ -52,8 +54,8 @@ class HeadingIntegrator:
     def update(self, t_s: float, gx: float, gy: float, gz: float, up: tuple[float, float, float],
                dt_s: float, still: bool) -> None:
         """Feed one gyro sample [rad/s] with the current "up" vector and activity state."""
-        if math.isnan(gx) or math.isnan(gy) or math.isnan(gz):
-            self.yaw_rate_radps = 0.0
+        if not (abs(gx) < MAX_RATE_RADPS and abs(gy) < MAX_RATE_RADPS and abs(gz) < MAX_RATE_RADPS):
+            self.yaw_rate_radps = 0.0  # NaN, inf or absurd: no heading change from this sample
             return
         updated = self._track_still(t_s, gx, gy, gz, still)
         bx, by, bz = self.bias

@@ -5,8 +5,9 @@ covariance), the step detector (vertical acceleration) and the heading integrato
 bias re-estimated while still). All per-sample work is scalar Python arithmetic (no array
 allocation), so 100 Hz costs a few microseconds per sample.
 
-Robustness: a sample whose time does not increase is dropped (counted in ``dropped``); one with NaN
-accelerometer values is dropped too (NaN gyro values only stop the heading integration); a gap
+Robustness: a sample whose time does not increase or is not finite is dropped (counted in
+``dropped``); one with NaN, infinite or absurd (> ``MAX_ACC_MPS2``) accelerometer values is dropped
+too (such gyro values only stop the heading integration); a gap
 longer than ``max_gap_s`` restarts the sliding window and the half-seen step and is not integrated;
 a sample more than ``clock_jump_s`` older than the last one means the clock was set back, and the
 stream goes on from the new time (``clock_jumps``).
@@ -27,6 +28,7 @@ from runtime.values import ActivityChange, ImuSample, StepEvent
 __all__ = ["PdrConfig", "Pdr", "detect_steps"]
 
 NOMINAL_DT_S = 0.01  # [s] sample interval assumed across a backward clock jump
+MAX_ACC_MPS2 = 1000.0  # [m/s^2] ~100 g: larger readings are sensor garbage, the sample is dropped
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,8 +106,9 @@ class Pdr:
     def update(self, sample: ImuSample) -> list[StepEvent | ActivityChange]:
         """Process one IMU sample."""
         t = sample.t_s
-        if math.isnan(sample.ax) or math.isnan(sample.ay) or math.isnan(sample.az):
-            self.dropped += 1
+        ax, ay, az = sample.ax, sample.ay, sample.az
+        if not (math.isfinite(t) and abs(ax) < MAX_ACC_MPS2 and abs(ay) < MAX_ACC_MPS2 and abs(az) < MAX_ACC_MPS2):
+            self.dropped += 1  # NaN/inf time, NaN/inf/absurd acceleration (abs(nan) < x is False)
             return []
         if t < self.t_s - self.config.clock_jump_s:  # the clock was set back: carry on from the new time
             self.clock_jumps += 1
@@ -125,7 +128,6 @@ class Pdr:
             self.steps.reset_phase()
             dt = 0.0
         events: list[StepEvent | ActivityChange] = []
-        ax, ay, az = sample.ax, sample.ay, sample.az
         self.gravity.update(ax, ay, az, dt)
         if self.activity.update(t, ax, ay, az):
             events.append(ActivityChange(t_s=t, walking=self.activity.walking))

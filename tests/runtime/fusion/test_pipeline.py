@@ -171,3 +171,16 @@ def test_a_corner_turned_during_an_imu_outage_is_recovered(l_walk):
     end = res.poses[-1]
     assert math.hypot(end.x_m - l_walk.truth[-1].x_m, end.y_m - l_walk.truth[-1].y_m) < 0.5
     assert res.stats.used.get("imu_gap", 0) == 1
+
+
+@pytest.mark.parametrize("t_bad", [math.inf, math.nan])
+def test_items_with_a_non_finite_time_are_refused(l_walk, t_bad):
+    items = stream_of(l_walk)
+    items.insert(1000, ImuSample(t_bad, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0))
+    items.insert(1500, FrameSample(t_bad, 0, np.zeros((2, 2, 3), np.uint8)))
+    res = track(items, L_VENUE, VenueGraph(L_VENUE), DEFAULT_CAMERA, "fused", start=l_walk.start,
+                vision=StubVision(l_walk))
+    assert res.stats.bad_items == 2
+    assert all(math.isfinite(p.t_s) and math.isfinite(p.x_m) for p in res.poses)
+    end = res.poses[-1]
+    assert math.hypot(end.x_m - l_walk.truth[-1].x_m, end.y_m - l_walk.truth[-1].y_m) < 0.3

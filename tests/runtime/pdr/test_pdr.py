@@ -148,3 +148,23 @@ def test_a_clock_set_back_does_not_lose_the_following_samples():
     assert pdr.clock_jumps == 1
     assert abs(len(steps) - len(walk.step_times)) <= 2
     assert pdr.dropped == 0
+
+
+@pytest.mark.parametrize("bad", [
+    dict(gx=math.inf), dict(gz=-math.inf), dict(gy=1e12), dict(ax=math.inf), dict(az=1e300), dict(t_s=math.inf),
+    dict(t_s=math.nan)], ids=["gx-inf", "gz-minus-inf", "gy-huge", "ax-inf", "az-huge", "t-inf", "t-nan"])
+def test_one_garbage_sample_does_not_poison_heading_or_time(bad):
+    walk = synth_walk(15, segments=(("still", 3.0), ("walk", 10.0)), yaw_rate=lambda t: 0.1)
+    samples = list(walk.samples)
+    samples[600] = dataclasses.replace(samples[600], **bad)
+    pdr = Pdr()
+    total = 0.0
+    steps = 0
+    for s in samples:
+        steps += sum(isinstance(e, StepEvent) for e in pdr.update(s))
+        change = pdr.pop_heading_change_rad()
+        if s.t_s >= 3.0:
+            total += change
+    assert math.isfinite(total) and total == pytest.approx(1.0, abs=0.05)
+    assert abs(steps - len(walk.step_times)) <= 1
+    assert math.isfinite(pdr.t_s)
