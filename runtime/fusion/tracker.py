@@ -16,6 +16,11 @@ Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the e
 * ``on_marker``: position + heading with the fix's covariance (floored).
 * ``on_junction``: the crossing point of an identified junction, seen at a floor offset.
 
+Faults: an IMU gap (stall, NaN burst) coasts at the last walking speed, when camera frames show
+that the time really passed, and widens the heading by up to 90 deg (a forward clock jump, with no
+frame inside the gap, does not coast); a clock set back moves every stored time with it;
+``widen`` lets the pipeline admit that the track is lost (tape seen, none near the track).
+
 Modes: ``"fused"`` uses everything; ``"pdr"`` is the same filter fed only by the IMU (the
 paper's baseline); ``"quantized"`` replaces vision by what the paper's CNN gives (Fig. 10): the
 tape direction as walked and a left/right-of-the-tape tag (a cross-track of +-``quantized_side_m``),

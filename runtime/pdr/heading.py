@@ -19,7 +19,6 @@ heading error behind. Samples with NaN gyro values add nothing; a gap longer tha
 
 from __future__ import annotations
 
-import math
 from collections import deque
 
 __all__ = ["HeadingIntegrator"]
