@@ -235,7 +235,7 @@ class Pose:
 
     Attributes:
         cov: 5x5 covariance, row-major, of (x_m, y_m, step_m, heading_rad, beta_m).
-        source: "fused" or "pdr".
+        source: "fused", "pdr" or "quantized" (the tracking mode that produced it).
     """
 
     t_s: float
