@@ -38,10 +38,8 @@ def _clean(duration_s: float = 4.0) -> list:
     return items
 
 
-# +-inf readings have their own (xfail) test below: one infinite gyro sample poisons the heading
-values = st.one_of(st.floats(allow_nan=True, allow_infinity=False), st.sampled_from([0.0, 1e300, -1e300, 9.81, math.nan]))
-# infinite timestamps have their own (xfail) test below
-times = st.one_of(st.floats(-10, 10), st.sampled_from([math.nan, 1e9, -1e9, 0.0]))
+values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, 1e300, -1e300, 9.81, math.nan]))
+times = st.one_of(st.floats(-10, 10), st.sampled_from([math.nan, math.inf, -math.inf, 1e9, -1e9, 0.0]))
 images = st.sampled_from([
     np.zeros((0, 0, 3), np.uint8), np.zeros((144, 192), np.uint8), np.zeros((144, 192, 4), np.uint8),
     np.zeros((7, 3000, 3), np.uint8), np.full((144, 192, 3), 0.5), np.full((144, 192, 3), np.nan, np.float32),
@@ -86,8 +84,6 @@ def test_one_bad_imu_sample_is_survived(bad):
     _assert_finite_poses(items)
 
 
-@pytest.mark.xfail(strict=True, reason="runtime/pdr/heading.py:55 drops NaN gyro samples but not infinite ones: one "
-                   "gyro reading of inf makes the heading NaN for the rest of the walk (every later pose NaN)")
 @pytest.mark.parametrize("axis", [3, 4, 5], ids=["gx", "gy", "gz"])
 def test_one_infinite_gyro_sample_does_not_poison_the_heading(axis):
     items = _clean()
@@ -97,9 +93,6 @@ def test_one_infinite_gyro_sample_does_not_poison_the_heading(axis):
     _assert_finite_poses(items)
 
 
-@pytest.mark.xfail(strict=True, reason="runtime/fusion/pipeline.py TrackingPipeline.process takes an item with an "
-                   "infinite timestamp: after one IMU sample at t=inf every later pose has t=NaN, after one frame at "
-                   "t=inf every later pose is at t=inf (tracking is lost for the rest of the walk)")
 @pytest.mark.parametrize("bad", [ImuSample(math.inf, 0.05, 0.3, 9.81, 0.0, 0.0, 0.0), FrameSample(math.inf, 3, GRAY)],
                          ids=["imu", "frame"])
 def test_one_item_with_an_infinite_timestamp_is_survived(bad):
