@@ -20,6 +20,7 @@ from runtime.venue.model import Venue
 from runtime.vision.evaluate import TARGETS, VisionScores, evaluate_vision
 from runtime.vision.markers import ARUCO_DICTIONARIES
 from runtime.vision.pipeline import VisionPipeline, VisionResult
+from runtime.vision.rates import EVERY_FRAME
 from runtime.vision.sources import open_frames
 from runtime.vision.tape import SCHEMES
 
@@ -122,7 +123,8 @@ def _run_frames(args: argparse.Namespace) -> int:
     for name in args.aruco_dict:
         if name not in ARUCO_DICTIONARIES:
             raise UsageError(f"unknown ArUco dictionary {name!r}", hint="use an OpenCV name such as DICT_4X4_50")
-    pipe = VisionPipeline(src.camera, venue, args.scheme, True, tuple(args.aruco_dict), _colors(args))
+    pipe = VisionPipeline(src.camera, venue, args.scheme, True, tuple(args.aruco_dict), _colors(args),
+                          rates=EVERY_FRAME)  # a diagnostic: every stage on every frame
     if src.kind == "image" and pipe.markers is not None:
         pipe.markers.thorough_qr = True  # a still photo: try every QR retry
     n = seen = valid = 0

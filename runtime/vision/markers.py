@@ -36,7 +36,7 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import MarkerDetection, MarkerFix
 from runtime.venue.model import Landmark, Venue
-from runtime.vision.qr import decode_qr, normalise_payload
+from runtime.vision.qr import decode_qr, normalise_payload, qr_finder_triple
 
 __all__ = ["ARUCO_DICTIONARIES", "MarkerLocator", "MarkerResult", "aruco_dictionary", "marker_pose"]
 
@@ -125,6 +125,9 @@ class MarkerLocator:
         extra_dictionaries: more ArUco dictionaries to decode (reported as unknown unless used).
         qr: look for QR codes (default: when the venue has QR landmarks or no venue is given).
         thorough_qr: run the whole QR retry ladder on every frame (still photos).
+        qr_gate: on a stream, decode QR only when the ArUco pass found three square candidates
+            that could be a QR code's finder patterns (:func:`qr.qr_finder_triple`), or when
+            ``qr_period_s`` passed since the last attempt (see :mod:`runtime.vision.rates`).
     """
 
     def __init__(
@@ -134,6 +137,8 @@ class MarkerLocator:
         extra_dictionaries: tuple[str, ...] = (),
         qr: bool | None = None,
         thorough_qr: bool = False,
+        qr_gate: bool = False,
+        qr_period_s: float = math.inf,
     ) -> None:
         self.camera = camera_full_res
         lms = venue.landmarks if venue is not None else ()
@@ -143,8 +148,13 @@ class MarkerLocator:
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         self._detectors = [(n, cv2.aruco.ArucoDetector(aruco_dictionary(n), params)) for n in names]
+        self._candidates = cv2.aruco.ArucoDetector(aruco_dictionary("DICT_4X4_50"), cv2.aruco.DetectorParameters())
         self.qr = bool(self._qr) or venue is None if qr is None else qr
         self.thorough_qr = thorough_qr
+        self.qr_gate = bool(qr_gate)
+        self.qr_period_s = float(qr_period_s)
+        self._last_qr_t = -math.inf
+        self.qr_attempts = 0
 
     def _camera_for(self, image: np.ndarray) -> CameraModel:
         h, w = image.shape[:2]
@@ -156,18 +166,30 @@ class MarkerLocator:
         """Every ArUco (of the configured dictionaries) and QR marker decoded in the image."""
         gray = image_bgr if image_bgr.ndim == 2 else cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
         out: list[MarkerDetection] = []
+        rejected: list[np.ndarray] = []
         for name, det in self._detectors:
             try:
-                corners, ids, _ = det.detectMarkers(gray)
+                corners, ids, rej = det.detectMarkers(gray)
             except cv2.error:  # an OpenCV assertion on a pathological frame: no markers from it
                 continue
+            rejected.extend(rej)
             for c, i in zip(corners, [] if ids is None else ids.ravel()):
                 pts = tuple((float(u), float(v)) for u, v in c.reshape(4, 2))
                 out.append(MarkerDetection(t_s, "aruco", name, int(i), "", pts))
-        if self.qr:
+        if self.qr and self._qr_due(t_s, gray, rejected):
+            self._last_qr_t = t_s
+            self.qr_attempts += 1
             for hit in decode_qr(gray, thorough=self.thorough_qr):
                 out.append(MarkerDetection(t_s, "qr", "", -1, hit.payload, hit.corners_px))
         return out
+
+    def _qr_due(self, t_s: float, gray: np.ndarray, rejected: list[np.ndarray]) -> bool:
+        """Gate off: always. Gate on: a finder-like triple among the square candidates, or the period passed."""
+        if not self.qr_gate or not 0.0 <= t_s - self._last_qr_t < self.qr_period_s:
+            return True
+        if not self._detectors:  # no ArUco pass to borrow candidates from: find them here
+            rejected = list(self._candidates.detectMarkers(gray)[2])
+        return qr_finder_triple(rejected)
 
     def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> MarkerResult:
         """Decode markers in a frame and compute a fix for each known one.

@@ -5,6 +5,14 @@ tape detector and the optical flow, and runs the marker locator on the full-reso
 The flow's floor scale is checked against the tape: the measured band width over the nominal one
 (``flow_scale_ratio``, smoothed over good tape sightings) is what the floor scale is off by when
 the phone is held higher or lower than the camera model assumes (both scale as 1 / height).
+
+Each stage runs at its own rate (:class:`runtime.vision.rates.VisionRates`; default
+:data:`~runtime.vision.rates.REALTIME`: tape and flow at 10 Hz, markers at 5 Hz, QR gated). On a
+frame where the tape stage is not due, the result carries the *previous* tape observation (its
+``t_s`` says when it was seen, ``tape_fresh`` is False): consumers that keep state (the tracker's
+tape updates are rate-limited by observation time) see nothing new, and those that only ask
+whether the tape is in view get the latest answer. Junctions, flow and marker results are only
+given on the frame whose stage produced them. ``rates=EVERY_FRAME`` runs everything every frame.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ from runtime.values import (
 from runtime.venue.model import Venue
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.markers import MarkerLocator
+from runtime.vision.rates import REALTIME, StageClock, VisionRates
 from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 __all__ = ["VisionPipeline", "VisionResult"]
@@ -46,6 +55,7 @@ class VisionResult:
         fixes: pose fixes from known markers; detections: every decoded marker; unknown: the
             decoded markers that are not venue landmarks.
         flow_scale_ratio: measured / nominal tape band width (running average, NaN until seen).
+        tape_fresh: False when the tape stage did not run on this frame (``tape`` is the last one).
     """
 
     t_s: float
@@ -56,6 +66,7 @@ class VisionResult:
     detections: tuple[MarkerDetection, ...]
     unknown: tuple[MarkerDetection, ...]
     flow_scale_ratio: float = math.nan
+    tape_fresh: bool = True
 
 
 class VisionPipeline:
@@ -68,6 +79,7 @@ class VisionPipeline:
         markers: run the marker locator (off for tape-only evaluation).
         extra_dictionaries: more ArUco dictionaries to decode.
         colors: (left, right) colour names overriding the venue's.
+        rates: how often each stage runs (default :data:`~runtime.vision.rates.REALTIME`).
     """
 
     def __init__(
@@ -78,6 +90,7 @@ class VisionPipeline:
         markers: bool = True,
         extra_dictionaries: tuple[str, ...] = (),
         colors: tuple[str, str] | None = None,
+        rates: VisionRates = REALTIME,
     ) -> None:
         self.camera_full_res = camera_full_res
         self.camera = working_camera(camera_full_res)
@@ -86,8 +99,12 @@ class VisionPipeline:
         width = style.band_width_m if style else 0.05
         self.tape = TapeDetector(self.camera, left, right, width, scheme)
         self.flow = FlowEstimator(self.camera)
-        self.markers = MarkerLocator(camera_full_res, venue, extra_dictionaries) if markers else None
+        self.rates = rates
+        self.markers = (MarkerLocator(camera_full_res, venue, extra_dictionaries, qr_gate=rates.qr_gate,
+                                      qr_period_s=rates.qr_period_s) if markers else None)
         self._scale = math.nan
+        self._clocks = {k: StageClock(getattr(rates, f"{k}_hz")) for k in ("tape", "flow", "markers")}
+        self._last_tape: TapeObservation | None = None
 
     def _update_scale(self, tape: TapeObservation) -> None:
         if not (tape.visible and tape.order_resolved and tape.confidence >= SCALE_MIN_CONFIDENCE):
@@ -98,7 +115,7 @@ class VisionPipeline:
         self._scale = ratio if math.isnan(self._scale) else (1 - SCALE_SMOOTHING) * self._scale + SCALE_SMOOTHING * ratio
 
     def process(self, frame: FrameSample, attitude: tuple[float, ...] | None = None) -> VisionResult:
-        """Run every vision stage on one frame.
+        """Run the vision stages due on one frame (every stage with ``EVERY_FRAME`` rates).
 
         Args:
             frame: the frame (any size).
@@ -106,14 +123,24 @@ class VisionPipeline:
                 corrects the tape observation (see :meth:`TapeDetector.detect`).
         """
         t_s = frame.t_s
+        clocks = self._clocks
         small = prepare_frame(frame.image, self.camera.width, self.camera.height)
-        tape_res = self.tape.detect(t_s, small, attitude)
-        flow = self.flow.update(t_s, small)
-        self._update_scale(tape_res.tape)
+        fresh = clocks["tape"].due(t_s) or self._last_tape is None or small is None
+        junction = None
+        if fresh:
+            tape_res = self.tape.detect(t_s, small, attitude)
+            tape, junction = tape_res.tape, tape_res.junction
+            self._last_tape = tape
+            self._update_scale(tape)
+        else:
+            tape = self._last_tape
+        flow = None
+        if small is None or clocks["flow"].due(t_s):
+            flow = self.flow.update(t_s, small)
         fixes: tuple[MarkerFix, ...] = ()
         dets: tuple[MarkerDetection, ...] = ()
         unknown: tuple[MarkerDetection, ...] = ()
-        if self.markers is not None and isinstance(frame.image, np.ndarray):
+        if self.markers is not None and isinstance(frame.image, np.ndarray) and clocks["markers"].due(t_s):
             m = self.markers.detect(t_s, frame.image, attitude)
             fixes, dets, unknown = m.fixes, m.detections, m.unknown
-        return VisionResult(t_s, tape_res.tape, tape_res.junction, flow, fixes, dets, unknown, self._scale)
+        return VisionResult(t_s, tape, junction, flow, fixes, dets, unknown, self._scale, fresh)

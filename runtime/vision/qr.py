@@ -15,10 +15,17 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-__all__ = ["QrHit", "decode_qr", "normalise_payload"]
+__all__ = ["QrHit", "decode_qr", "normalise_payload", "qr_finder_triple"]
 
 SHARPEN_KERNEL = np.array([[0, -1, 0], [-1, 5, -1], [0, -1, 0]], np.float32)
 CLAHE = cv2.createCLAHE(clipLimit=3.0, tileGridSize=(4, 4))  # local contrast for low-contrast codes
+FINDER_SIDE_RATIO = 1.8  # [1] largest side ratio of two finder patterns of one code (perspective)
+FINDER_LEG_RATIO = 1.8  # [1] largest ratio of the two legs of the finder L
+FINDER_HYPOT_MIN, FINDER_HYPOT_MAX = 1.1, 1.8  # [1] hypotenuse / mean leg of the L (sqrt 2 square-on)
+FINDER_LEG_MIN, FINDER_LEG_MAX = 1.5, 25.0  # [finder sides] leg length: (N - 7) / 7 for an N-module code
+FINDER_BLOCK_WIDTH = 0.6  # [finder sides] a similar square this close to a leg blocks it
+FINDER_FOURTH_RADIUS = 1.0  # [finder sides] a similar square this close to the L's fourth corner blocks it
+MAX_TRIPLES_CHECKED = 200  # [1] L-shaped triples whose fourth corner is looked at
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +40,55 @@ class QrHit:
 def normalise_payload(text: str) -> str:
     """Payload with ``\\r\\n`` and ``\\r`` line ends turned into ``\\n``."""
     return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def qr_finder_triple(candidates) -> bool:
+    """Whether three square candidates (e.g. ArUco's rejected ones) could be a QR code's finder patterns.
+
+    The finder patterns of a QR code are three dark squares of one size ``s`` at three corners of
+    the code: their centres form an L whose legs are equal, ``(N - 7) / 7 * s`` long for an
+    ``N``-module code (at least ``2 s``), with the hypotenuse ``sqrt 2`` times a leg. The tests
+    are loose (perspective, blur); a leg with a third similar square on it, or a similar square at
+    the fourth corner of the L, is a tile grid, not a code. Vectorised over every triple; ``candidates`` is a sequence of
+    (4, 2)-reshapeable corner arrays.
+    """
+    n = len(candidates)
+    if n < 3:
+        return False
+    quads = np.asarray(candidates, np.float64).reshape(n, 4, 2)
+    centre = quads.mean(axis=1)
+    side = np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=2).mean(axis=1)
+    dist = np.linalg.norm(centre[:, None, :] - centre[None, :, :], axis=2)
+    similar = np.maximum(side[:, None], side[None, :]) <= FINDER_SIDE_RATIO * np.minimum(side[:, None], side[None, :])
+    leg = dist / side[:, None]  # leg i -> j in units of i's side
+    leg_ok = similar & (leg >= FINDER_LEG_MIN) & (leg <= FINDER_LEG_MAX) & ~_blocked(centre, side, similar)
+    # corner vertex i with legs to j and k: d_ij, d_ik legs, d_jk hypotenuse
+    dij, dik, djk = dist[:, :, None], dist[:, None, :], dist[None, :, :]
+    legs = 0.5 * (dij + dik)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (leg_ok[:, :, None] & leg_ok[:, None, :]
+              & (np.maximum(dij, dik) <= FINDER_LEG_RATIO * np.minimum(dij, dik))
+              & (djk >= FINDER_HYPOT_MIN * legs) & (djk <= FINDER_HYPOT_MAX * legs))
+    for i, j, k in np.argwhere(ok)[:MAX_TRIPLES_CHECKED]:
+        fourth = centre[j] + centre[k] - centre[i]  # a code has no finder there; a tile grid has a tile
+        near = np.linalg.norm(centre - fourth, axis=1) < FINDER_FOURTH_RADIUS * side[i]
+        if not (near & similar[i]).any():
+            return True
+    return False
+
+
+def _blocked(centre: np.ndarray, side: np.ndarray, similar: np.ndarray) -> np.ndarray:
+    """(n, n): a third square of similar size lies on the segment i -> j (a floor's tile grid, not a code).
+
+    Between two finder patterns of a QR code there are only data modules, much smaller.
+    """
+    d = centre[None, :, :] - centre[:, None, :]  # i -> j
+    e = centre[None, None, :, :] - centre[:, None, None, :]  # i -> k, indexed [i, 1, k]
+    dd = np.maximum(np.einsum("ijc,ijc->ij", d, d), 1e-12)
+    along = np.einsum("ijc,ixkc->ijk", d, e) / dd[:, :, None]
+    cross = np.abs(d[:, :, None, 0] * e[:, :, :, 1] - d[:, :, None, 1] * e[:, :, :, 0]) / np.sqrt(dd)[:, :, None]
+    on = (along > 0.1) & (along < 0.9) & (cross < FINDER_BLOCK_WIDTH * side[:, None, None]) & similar[:, None, :]
+    return on.any(axis=2)
 
 
 def _resize(gray: np.ndarray, k: float) -> np.ndarray:

@@ -12,6 +12,7 @@ from runtime.values import FrameSample
 from runtime.venue.model import Edge, Node, Venue
 from runtime.vision.evaluate import evaluate_vision
 from runtime.vision.pipeline import VisionPipeline
+from runtime.vision.rates import EVERY_FRAME
 from runtime.vision.tape import TapeDetector
 from runtime.vision.truth import FrameTruth, TapeTruth
 
@@ -55,7 +56,7 @@ def test_a_wrong_scheme_name_is_a_usage_error() -> None:
 
 def test_pipeline_runs_tape_flow_and_markers_per_frame() -> None:
     full = CAM.scaled(640, 480)
-    pipe = VisionPipeline(full, VENUE)
+    pipe = VisionPipeline(full, VENUE, rates=EVERY_FRAME)
     assert pipe.camera.width == 192 and pipe.camera.height == 144
     bitmap = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), 4, 120)
     tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
