@@ -228,6 +228,9 @@ def read_csv_arrays(
         lines = R.iter_lines(fh, where=str(src), refuse_long=True)
         cmap, expected = _map_and_width(lines, src, columns, header, delimiter, keep)
         if cmap.time is None and rate_hz is None:
+            if columns is None:  # the map came from the file's own header: the file is at fault
+                raise RecordingError(f"the header of {src} names no time column (t_ns, t_ms or t_s)",
+                                     where=str(src), hint="give a column map with --columns, or the rate with --rate HZ")
             raise UsageError("the column map has no time column (t_ns, t_ms or t_s): give the rate with --rate HZ")
         rows = _read_data(lines, src, cmap, expected, delimiter, rate_hz, drops)
     data = rows.arrays(cmap.time[1] if cmap.time else 1.0)

@@ -183,3 +183,15 @@ def test_killed_import_never_leaves_a_half_written_recording(tmp_path):
     import_csv(src, out, ["t_ns", "ax", "ay", "az"], header=False, overwrite=True)
     assert len(open_recording(out).imu_array()) == n
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.csv", "rec"]
+
+
+def test_a_header_without_a_time_column_is_a_recording_error_naming_the_file(tmp_path):
+    """Found by the fuzz test: a mangled header must blame the file, not the user's command line."""
+    from runtime.errors import RecordingError
+    from runtime.recording.importers import read_csv_imu
+
+    src = tmp_path / "in.csv"
+    src.write_text("ax,ay,az\n0,0,9.8\n")
+    with pytest.raises(RecordingError, match="names no time column") as err:
+        read_csv_imu(src, None, True)
+    assert str(src) in str(err.value)
