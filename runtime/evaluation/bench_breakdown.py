@@ -122,8 +122,9 @@ class Breakdown:
 
     Attributes:
         shares: exclusive CPU per stage, most expensive first; duration_s: walk length [s].
-        frames: frames seen; mixed_s, geometric_s: mean CPU per frame of the navigator's mixed tape
-            detector and of a shadow geometric-scheme detector on the same frames [s].
+        frames: frames the tape detector ran on (the vision stage may skip some, see
+            ``runtime.vision.rates``); mixed_s, geometric_s: mean CPU per such frame of the
+            navigator's mixed tape detector and of a shadow geometric-scheme detector on it [s].
         errors, first_errors: items on which the navigator raised, as in :class:`WalkCost`.
     """
 

@@ -106,7 +106,7 @@ def walk_table(walks: list[WalkCost]) -> str:
 
 def breakdown_table(b: Breakdown) -> str:
     """Markdown table of the runtime's CPU by stage over the breakdown walk."""
-    lines = [f"| stage ({b.duration_s:.0f} s walk, {b.frames} frames) | CPU | share | calls | per call |",
+    lines = [f"| stage ({b.duration_s:.0f} s walk, tape detector on {b.frames} frames) | CPU | share | calls | per call |",
              "|---|---:|---:|---:|---:|"]
     for s in b.shares:
         lines.append(f"| {s.stage} | {s.cpu_s:.2f} s | {s.share_pct:.1f}% | {s.calls} "

@@ -57,5 +57,5 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
                   "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance"):
         assert stage in stages
     assert sum(s.share_pct for s in b.shares) == pytest.approx(100.0)
-    assert 30 <= b.frames <= 41
+    assert 10 <= b.frames <= 41  # 20 Hz camera; the vision stage may run the tape detector at a lower rate
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
