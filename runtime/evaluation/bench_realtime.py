@@ -42,13 +42,19 @@ CHUNK_S = 1.0  # [s of walk] items sent through the pipe at once
 
 @dataclass(frozen=True)
 class WalkSpec:
-    """Which walk to measure: demo-museum scenario settings, walked for ``duration_s``."""
+    """Which walk to measure: demo-museum scenario settings, walked for ``duration_s``.
+
+    The walker goes back and forth along ``waypoints``; the navigator guides it to ``destination``
+    and, on every arrival, to the next of ``then`` (a new guidance engine, as an app would start
+    for the next destination; the tracker and matcher keep running), so guidance stays busy.
+    """
 
     duration_s: float
     seed: int = 7
     venue_id: str = "demo-museum"
     waypoints: tuple[str, ...] = ("entrance", "cafe")
     destination: str = "cafe"
+    then: tuple[str, ...] = ("exit", "cafe")  # destinations after each arrival, in turn (empty: none)
 
 
 @dataclass(frozen=True)
@@ -195,7 +201,7 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
         _, camera, duration_s, distance_m = _receive(recv)
         nav = _navigator(venue, graph, spec, camera)
         setup_cpu_s = time.process_time() - c0
-        cost = _feed_all(recv, nav, duration_s, progress)
+        cost = _feed_all(recv, nav, duration_s, progress, spec.then)
         return WalkCost(planned_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
                         wall_s=time.perf_counter() - wall0, **cost)
     finally:
@@ -205,9 +211,21 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
             producer.kill()
 
 
-def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | None) -> dict:
-    """Feed every item from the simulator pipe to ``nav``, timing only ``feed``; the WalkCost fields."""
+def _next_engine(nav, destinations: tuple[str, ...], k: int):
+    from runtime.guidance.engine import GuidanceEngine
+
+    return GuidanceEngine(nav.engine.graph, destinations[k % len(destinations)], nav.engine.config)
+
+
+def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | None,
+              then: tuple[str, ...] = ()) -> dict:
+    """Feed every item from the simulator pipe to ``nav``, timing only ``feed``; the WalkCost fields.
+
+    On every arrival event the navigator gets a new guidance engine towards the next of ``then``
+    (built inside the timed span: starting a route is the runtime's work).
+    """
     clock = time.process_time
+    arrivals = 0
     cpu = {True: 0.0, False: 0.0}  # is a frame -> CPU [s]
     count = {True: 0, False: 0}
     kinds: Counter[str] = Counter()
@@ -224,6 +242,9 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
                 t0 = clock()
                 try:
                     events = nav.feed(item)
+                    if then and any(e.kind == "arrival" for e in events):
+                        nav.engine = _next_engine(nav, then, arrivals)
+                        arrivals += 1
                 except Exception as exc:  # a runtime crash is a finding: count it, say where, walk on
                     events = ()
                     errors.append(f"t={item.t_s:.2f} s {type(item).__name__}: {type(exc).__name__}: {exc}")

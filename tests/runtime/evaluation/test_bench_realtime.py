@@ -69,3 +69,30 @@ def test_a_short_walk_streams_from_the_simulator_and_every_item_is_fed():
     assert cost["events"].get("start") == 1 and cost["poses"] > 0 and cost["sim_cpu_s"] > 0
     assert progress == []  # no whole minute walked
     WalkCost(planned_s=planned_s, distance_m=_distance, setup_cpu_s=0.1, wall_s=1.0, **cost)  # fields match
+
+
+def test_each_arrival_starts_guidance_to_the_next_destination():
+    from runtime.guidance.engine import GuidanceEngine
+    from runtime.values import GuidanceEvent, ImuSample
+    from runtime.venue.graph import VenueGraph
+    from runtime.venue.loader import find_venue, load_venue
+
+    graph = VenueGraph(load_venue(find_venue("demo-museum")))
+
+    class _Nav:  # arrives on the 2nd and the 4th item
+        def __init__(self) -> None:
+            self.track: list = []
+            self.engine = GuidanceEngine(graph, "cafe")
+            self.goals: list[str] = []
+
+        def feed(self, item):
+            self.goals.append(self.engine.destination.id)
+            return [GuidanceEvent(item.t_s, "arrival", "")] if round(item.t_s * 100) in (2, 4) else []
+
+    items = [ImuSample(k / 100, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0) for k in range(1, 6)]
+    pipe = _Pipe()
+    pipe.sent = [("items", items), ("end", 0.5)]
+    nav = _Nav()
+    cost = _feed_all(pipe, nav, 0.05, None, ("exit", "cafe"))
+    assert nav.goals == ["cafe", "cafe", "exit", "exit", "cafe"]
+    assert cost["events"] == {"arrival": 2} and cost["complete"] and cost["imu_samples"] == 5
