@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["CameraModel", "DEFAULT_CAMERA"]
+__all__ = ["CameraModel", "DEFAULT_CAMERA", "NominalGeometry", "nominal_geometry"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,6 +79,11 @@ class CameraModel:
 
     def camera_axes(self, pitch_rad: float | None = None, roll_rad: float = 0.0) -> np.ndarray:
         """Columns: OpenCV camera axes (x_c, y_c, z_c) expressed in the floor frame."""
+        if pitch_rad is None and roll_rad == 0.0:
+            return nominal_geometry(self).axes.copy()
+        return self._camera_axes(pitch_rad, roll_rad)
+
+    def _camera_axes(self, pitch_rad: float | None, roll_rad: float) -> np.ndarray:
         th = math.radians(self.pitch_deg) if pitch_rad is None else pitch_rad
         c, s = math.cos(th), math.sin(th)
         rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
@@ -89,8 +95,13 @@ class CameraModel:
         self, pitch_rad: float | None = None, roll_rad: float = 0.0, height_m: float | None = None
     ) -> np.ndarray:
         """Homography H (3x3) taking floor (right_m, fwd_m, 1) to pixel (u, v, 1) up to scale."""
+        if pitch_rad is None and roll_rad == 0.0 and height_m is None:
+            return nominal_geometry(self).floor_to_pixel.copy()
+        return self._floor_to_pixel(pitch_rad, roll_rad, height_m)
+
+    def _floor_to_pixel(self, pitch_rad: float | None, roll_rad: float, height_m: float | None) -> np.ndarray:
         h = self.height_m if height_m is None else height_m
-        ct = self.camera_axes(pitch_rad, roll_rad).T
+        ct = self._camera_axes(pitch_rad, roll_rad).T
         m = np.column_stack([ct[:, 0], ct[:, 1], -h * ct[:, 2]])
         return self.K @ m
 
@@ -98,7 +109,9 @@ class CameraModel:
         self, pitch_rad: float | None = None, roll_rad: float = 0.0, height_m: float | None = None
     ) -> np.ndarray:
         """Inverse homography: pixel (u, v, 1) to floor (right_m, fwd_m, 1) up to scale."""
-        return np.linalg.inv(self.floor_to_pixel(pitch_rad, roll_rad, height_m))
+        if pitch_rad is None and roll_rad == 0.0 and height_m is None:
+            return nominal_geometry(self).pixel_to_floor.copy()
+        return np.linalg.inv(self._floor_to_pixel(pitch_rad, roll_rad, height_m))
 
     def project(self, right_m: np.ndarray, fwd_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project floor points with the nominal pose.
@@ -106,17 +119,19 @@ class CameraModel:
         Returns:
             (u, v, in_front): pixel coordinates and a mask of points in front of the camera.
         """
-        p = self.floor_to_pixel() @ np.vstack([np.ravel(right_m), np.ravel(fwd_m), np.ones(np.size(right_m))])
+        p = nominal_geometry(self).floor_to_pixel @ np.vstack([np.ravel(right_m), np.ravel(fwd_m), np.ones(np.size(right_m))])
         w = p[2]
         with np.errstate(divide="ignore", invalid="ignore"):
             return p[0] / w, p[1] / w, w > 1e-9
 
     def unproject(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Floor points (right_m, fwd_m) seen at pixels (u, v), and a mask of rays that hit the floor."""
-        p = self.pixel_to_floor() @ np.vstack([np.ravel(u), np.ravel(v), np.ones(np.size(u))])
+        geo = nominal_geometry(self)
+        pix = np.vstack([np.ravel(u), np.ravel(v), np.ones(np.size(u))])
+        p = geo.pixel_to_floor @ pix
         w = p[2]
         # a ray hits the floor when its direction has a negative z component in the floor frame
-        rays = self.camera_axes() @ (np.linalg.inv(self.K) @ np.vstack([np.ravel(u), np.ravel(v), np.ones(np.size(u))]))
+        rays = geo.pixel_to_ray @ pix
         with np.errstate(divide="ignore", invalid="ignore"):
             return p[0] / w, p[1] / w, rays[2] < -1e-9
 
@@ -125,6 +140,35 @@ class CameraModel:
         u0, v0, _ = self.project(np.array([0.0]), np.array([fwd_m]))
         u1, _, _ = self.project(np.array([0.01]), np.array([fwd_m]))
         return 0.01 / max(abs(float(u1[0] - u0[0])), 1e-9)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class NominalGeometry:
+    """A camera's matrices at its nominal pose, computed once (read-only arrays; do not modify).
+
+    Attributes:
+        axes: camera axes in the floor frame (columns), as ``camera_axes()``.
+        floor_to_pixel, pixel_to_floor: the homography and its inverse, as the methods give them.
+        pixel_to_ray: ``axes @ K^-1``: pixel (u, v, 1) to its ray direction in the floor frame.
+        up_cam: the floor's up direction in camera axes (``axes^T e_z``).
+    """
+
+    axes: np.ndarray
+    floor_to_pixel: np.ndarray
+    pixel_to_floor: np.ndarray
+    pixel_to_ray: np.ndarray
+    up_cam: np.ndarray
+
+
+@lru_cache(maxsize=64)
+def nominal_geometry(camera: CameraModel) -> NominalGeometry:
+    """The nominal-pose matrices of ``camera``, cached per camera model (frames reuse them)."""
+    axes = camera._camera_axes(None, 0.0)
+    h = camera._floor_to_pixel(None, 0.0, None)
+    arrays = (axes, h, np.linalg.inv(h), axes @ np.linalg.inv(camera.K), axes.T @ np.array([0.0, 0.0, 1.0]))
+    for a in arrays:
+        a.flags.writeable = False
+    return NominalGeometry(*arrays)
 
 
 DEFAULT_CAMERA = CameraModel()

@@ -8,8 +8,10 @@ through ``tape_reference``), and hands pose + match + tape visibility + marker f
 :class:`~runtime.guidance.engine.GuidanceEngine`. Everything is kept in :attr:`Navigator.track`
 for the accuracy summary and the plot.
 
-Poses are thinned to at most one per ``POSE_PERIOD_S`` (the tracker may give one per IMU sample);
-a pose at a camera frame is always used. Tape visibility comes from the last frame the vision stage processed; in ``pdr`` mode (no camera
+Poses are thinned to at most one per ``POSE_PERIOD_S`` (the tracker gives one per camera frame
+and one per step): map matching and guidance run at up to 10 Hz, the rate of the tracker's tape
+updates and of the vision stage's tape detector (:mod:`runtime.vision.rates`); that halves their
+cost on a 20 Hz camera, and a spoken prompt is not late by a tenth of a second. Tape visibility comes from the last frame the vision stage processed; in ``pdr`` mode (no camera
 used) the tape is taken as always in view, so no off-tape prompts are given there.
 
 Example::
@@ -36,7 +38,8 @@ from runtime.venue.model import Venue
 
 __all__ = ["POSE_PERIOD_S", "NavRecord", "Navigator", "PoseSource"]
 
-POSE_PERIOD_S = 0.05  # [s] guidance runs at up to 20 Hz
+POSE_PERIOD_S = 0.1  # [s] map matching and guidance run at up to 10 Hz
+POSE_SLACK_S = 0.01  # [s] frame-time jitter tolerated (a 10 Hz beat on a 20 Hz camera stays every 2nd frame)
 
 
 class PoseSource(Protocol):
@@ -109,11 +112,13 @@ class Navigator:
             if vision is not None and self.uses_camera:
                 self._tape_visible = bool(vision.tape.visible)
                 self._pending_fixes.extend(getattr(vision, "fixes", ()) or ())
-                self._junction = getattr(vision, "junction", None)
+                junction = getattr(vision, "junction", None)
+                if junction is not None:  # kept until a pose is used (poses are thinned)
+                    self._junction = junction
         if pose is None:
             return []  # marker fixes wait for the next pose
-        if not isinstance(item, FrameSample) and pose.t_s - self._last_t_s < POSE_PERIOD_S:
-            return []
+        if 0.0 <= pose.t_s - self._last_t_s < POSE_PERIOD_S - POSE_SLACK_S:
+            return []  # marker fixes and junctions wait for the next pose
         self._last_t_s = pose.t_s
         fixes, self._pending_fixes = tuple(self._pending_fixes), []
         match = self.matcher.update(pose, self._tape_visible)

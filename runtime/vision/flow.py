@@ -29,12 +29,13 @@ exceeds ``max_rotation_rad_s`` (the paper found flow unreliable at corners) or f
 
 from __future__ import annotations
 
+import functools
 import math
 
 import cv2
 import numpy as np
 
-from runtime.camera import CameraModel
+from runtime.camera import CameraModel, nominal_geometry
 from runtime.values import FlowObservation
 from runtime.vision.stages import to_gray
 from runtime.vision.tape import prepare_frame
@@ -56,7 +57,8 @@ PRIOR = np.diag([0.0, 0.0, PRIOR_WEIGHT, PRIOR_WEIGHT, PRIOR_WEIGHT, 0.0]) + 1e-
 
 
 def _floor_points(camera: CameraModel, px: np.ndarray) -> np.ndarray:
-    q = camera.pixel_to_floor() @ np.vstack([px[:, 0], px[:, 1], np.ones(len(px))])
+    g = nominal_geometry(camera).pixel_to_floor
+    q = g[:, :2] @ px.T.astype(np.float64) + g[:, 2:3]
     return (q[:2] / q[2]).T
 
 
@@ -67,6 +69,16 @@ def rigid_inliers(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> 
         ransacReprojThreshold=RANSAC_TOL_M, maxIters=200, confidence=0.99, refineIters=0,
     )
     return np.zeros(len(p0_px), bool) if inl is None else inl.ravel() == 1
+
+
+@functools.lru_cache(maxsize=16)
+def _to_floor(camera: CameraModel) -> np.ndarray:
+    """(6, 6) block-diagonal map of (T, W) in floor axes to camera axes (computed once per camera)."""
+    axes = nominal_geometry(camera).axes
+    to_floor = np.zeros((6, 6))
+    to_floor[:3, :3], to_floor[3:, 3:] = axes.T, axes.T
+    to_floor.flags.writeable = False
+    return to_floor
 
 
 def solve_floor_motion(
@@ -86,16 +98,13 @@ def solve_floor_motion(
     x1 = (p1_px[:, 0] - camera.cx) / camera.fx
     y1 = (p1_px[:, 1] - camera.cy) / camera.fy
     x, y = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    axes = camera.camera_axes()
-    up = axes.T @ np.array([0.0, 0.0, 1.0])
+    up = nominal_geometry(camera).up_cam
     invz = -(up[0] * x + up[1] * y + up[2]) / camera.height_m
     n = len(x)
     a = np.zeros((2 * n, 6))
     a[:n, 0], a[:n, 2], a[:n, 3], a[:n, 4], a[:n, 5] = -invz, x * invz, x * y, -(1.0 + x * x), y
     a[n:, 1], a[n:, 2], a[n:, 3], a[n:, 4], a[n:, 5] = -invz, y * invz, 1.0 + y * y, -x * y, -x
-    to_floor = np.zeros((6, 6))
-    to_floor[:3, :3], to_floor[3:, 3:] = axes.T, axes.T
-    a = a @ to_floor  # unknowns in floor axes: (T_right, T_fwd, T_up, W_right, W_fwd, W_up)
+    a = a @ _to_floor(camera)  # unknowns in floor axes: (T_right, T_fwd, T_up, W_right, W_fwd, W_up)
     b = np.concatenate([x1 - x0, y1 - y0])
     keep = np.ones(n, bool) if keep is None else keep.copy()
     sol = np.zeros(6)
