@@ -7,16 +7,19 @@ recording for the whole runtime). The defaults, and why each one loses nothing:
 
 * tape at 10 Hz: the paper's own camera rate, and the tracker takes at most one tape update per
   ``TrackerConfig.tape_update_period_s`` (0.1 s) anyway;
-* optical flow at 10 Hz: Lucas-Kanade tracks between frames 0.1 s apart (12 cm of floor at
-  walking speed, ~15 px at the working size, which the pyramid covers); the tracker sums the
-  displacements over each step, so fewer, longer displacements carry the same distance;
+* optical flow on every frame: at 10 Hz (Lucas-Kanade between frames 0.1 s apart) the distance
+  it measures is within 1% of the 20 Hz one, but the fused track's along-track error grew from
+  0.15 to 0.24-0.27 m (q-path, seeds 1 and 2; outdoor 0.20 -> 0.27 m). The cause is not found:
+  the tracker sums frame-pair displacements over each step window, and prorating the pairs that
+  straddle a step's start fixed the q-path end error (0.11 -> 0.01 m) but not the along-track
+  error. So the flow keeps the camera rate (``flow_hz`` is here to try again);
 * ArUco markers at 5 Hz: a 15 cm marker stays in view for about a second at walking speed, so it
   is still seen ~5 times;
 * QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr_finder_triple`: three
   rejected square candidates of similar size in an L, the three finder patterns of a QR code),
   and at least every ``qr_period_s`` regardless. The gate still opens on some tiled floors seen
   in perspective (46 of 1195 frames of the demo walk: three tiles whose L's fourth tile is out of
-  view); that costs ~0.5 ms per second of walk on average. A code whose finder patterns are too small to be
+  view): ~14 QR attempts a minute, ~2.5 ms of CPU per second of walk. A code whose finder patterns are too small to be
   square candidates (under ~6 px a side at 192 px, i.e. modules under ~1 px) cannot be decoded
   anyway.
 
@@ -46,7 +49,7 @@ class VisionRates:
     """
 
     tape_hz: float = 10.0
-    flow_hz: float = 10.0
+    flow_hz: float = math.inf
     markers_hz: float = 5.0
     qr_gate: bool = True
     qr_period_s: float = math.inf

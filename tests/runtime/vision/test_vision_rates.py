@@ -50,9 +50,13 @@ def test_rates_must_be_positive() -> None:
         VisionRates(qr_period_s=-1.0)
 
 
-def test_realtime_pipeline_skips_stages_and_repeats_the_last_tape() -> None:
+def test_realtime_rates_keep_flow_on_every_frame() -> None:
+    assert math.isinf(REALTIME.flow_hz) and REALTIME.tape_hz == 10.0 and REALTIME.markers_hz == 5.0
+
+
+def test_pipeline_skips_stages_and_repeats_the_last_tape() -> None:
     full = CAM.scaled(640, 480)
-    pipe = VisionPipeline(full, VENUE, rates=REALTIME)
+    pipe = VisionPipeline(full, VENUE, rates=VisionRates(tape_hz=10.0, flow_hz=10.0))
     tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
     results = []
     for k in range(9):
