@@ -66,8 +66,18 @@ def working_camera(camera: CameraModel) -> CameraModel:
     return camera.scaled(*WORKING_SIZE)
 
 
+_LAST_PREPARED: list = [None]  # the last frame prepare_frame returned (the pipeline hands it on to each stage)
+
+
 def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | None:
-    """A BGR uint8 (height, width, 3) frame, area-downscaled; None for an unusable frame."""
+    """A BGR uint8 (height, width, 3) frame, area-downscaled; None for an unusable frame.
+
+    The frame it returned last is returned as is when it comes back (the vision pipeline
+    prepares a frame once and hands it to the tape detector and the flow, which prepare again).
+    """
+    last = _LAST_PREPARED[0]
+    if image_bgr is last and last.shape[:2] == (height, width):
+        return last
     if not isinstance(image_bgr, np.ndarray) or image_bgr.dtype != np.uint8 or image_bgr.size == 0:
         return None
     img = image_bgr
@@ -83,7 +93,9 @@ def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | No
         img = cv2.resize(img, (width, height), interpolation=cv2.INTER_AREA)
     if int(img.max()) == int(img.min()):
         return None  # blank (all zeros, all white, or one flat value): nothing to see
-    return np.ascontiguousarray(img)
+    out = np.ascontiguousarray(img)
+    _LAST_PREPARED[0] = out
+    return out
 
 
 class TapeDetector:
