@@ -189,7 +189,7 @@ class MarkerLocator:
             return True
         if not self._detectors:  # no ArUco pass to borrow candidates from: find them here
             rejected = list(self._candidates.detectMarkers(gray)[2])
-        return qr_finder_triple(rejected)
+        return qr_finder_triple(rejected, gray)
 
     def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> MarkerResult:
         """Decode markers in a frame and compute a fix for each known one.

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-__all__ = ["QrHit", "decode_qr", "normalise_payload", "qr_finder_triple"]
+__all__ = ["QrHit", "decode_qr", "finder_like", "normalise_payload", "qr_finder_triple"]
 
 SHARPEN_KERNEL = np.array([[0, -1, 0], [-1, 5, -1], [0, -1, 0]], np.float32)
 CLAHE = cv2.createCLAHE(clipLimit=3.0, tileGridSize=(4, 4))  # local contrast for low-contrast codes
@@ -25,6 +25,8 @@ FINDER_HYPOT_MIN, FINDER_HYPOT_MAX = 1.1, 1.8  # [1] hypotenuse / mean leg of th
 FINDER_LEG_MIN, FINDER_LEG_MAX = 1.5, 25.0  # [finder sides] leg length: (N - 7) / 7 for an N-module code
 FINDER_BLOCK_WIDTH = 0.6  # [finder sides] a similar square this close to a leg blocks it
 FINDER_FOURTH_RADIUS = 1.0  # [finder sides] a similar square this close to the L's fourth corner blocks it
+FINDER_RING_AT = 0.57  # [1] share of the way from a finder's centre to its corner that lies on the light ring
+FINDER_MIN_CONTRAST = 20  # [grey levels] the light ring is at least this much lighter than the dark centre
 MAX_TRIPLES_CHECKED = 200  # [1] L-shaped triples whose fourth corner is looked at
 
 
@@ -42,20 +44,46 @@ def normalise_payload(text: str) -> str:
     return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
-def qr_finder_triple(candidates) -> bool:
+def finder_like(quads: np.ndarray, gray: np.ndarray) -> np.ndarray:
+    """(n,) which square candidates look like a finder pattern: a dark centre inside a light ring.
+
+    A finder pattern is 7 modules: a dark 3x3 centre, a light ring one module wide, a dark
+    border. The centre pixel and the four points ``FINDER_RING_AT`` of the way from the centre to
+    each corner (the light ring) are sampled; the ring must be ``FINDER_MIN_CONTRAST`` lighter
+    than the centre at every corner. A floor tile framed by grout (the usual false candidate)
+    is light in the middle.
+    """
+    h, w = gray.shape[:2]
+    centre = quads.mean(axis=1)
+    ring = centre[:, None, :] + FINDER_RING_AT * (quads - centre[:, None, :])
+    pts = np.concatenate([centre[:, None, :], ring], axis=1)  # (n, 5, 2)
+    u = np.clip(np.rint(pts[..., 0]).astype(int), 0, w - 1)
+    v = np.clip(np.rint(pts[..., 1]).astype(int), 0, h - 1)
+    g = gray[v, u].astype(np.int16)
+    return (g[:, 1:] - g[:, :1] >= FINDER_MIN_CONTRAST).all(axis=1)
+
+
+def qr_finder_triple(candidates, gray: np.ndarray | None = None) -> bool:
     """Whether three square candidates (e.g. ArUco's rejected ones) could be a QR code's finder patterns.
 
     The finder patterns of a QR code are three dark squares of one size ``s`` at three corners of
     the code: their centres form an L whose legs are equal, ``(N - 7) / 7 * s`` long for an
     ``N``-module code (at least ``2 s``), with the hypotenuse ``sqrt 2`` times a leg. The tests
     are loose (perspective, blur); a leg with a third similar square on it, or a similar square at
-    the fourth corner of the L, is a tile grid, not a code. Vectorised over every triple; ``candidates`` is a sequence of
-    (4, 2)-reshapeable corner arrays.
+    the fourth corner of the L, is a tile grid, not a code. With the grey image, only candidates
+    that look like finder patterns (:func:`finder_like`) count, and the fourth corner is not
+    looked at (a code's alignment pattern, dark centre in a light ring too, sits near it). Vectorised over every triple;
+    ``candidates`` is a sequence of (4, 2)-reshapeable corner arrays.
     """
     n = len(candidates)
     if n < 3:
         return False
     quads = np.asarray(candidates, np.float64).reshape(n, 4, 2)
+    if gray is not None:
+        quads = quads[finder_like(quads, gray)]
+        n = len(quads)
+        if n < 3:
+            return False
     centre = quads.mean(axis=1)
     side = np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=2).mean(axis=1)
     dist = np.linalg.norm(centre[:, None, :] - centre[None, :, :], axis=2)
@@ -69,6 +97,8 @@ def qr_finder_triple(candidates) -> bool:
         ok = (leg_ok[:, :, None] & leg_ok[:, None, :]
               & (np.maximum(dij, dik) <= FINDER_LEG_RATIO * np.minimum(dij, dik))
               & (djk >= FINDER_HYPOT_MIN * legs) & (djk <= FINDER_HYPOT_MAX * legs))
+    if gray is not None:  # finder-like squares only: a code's alignment pattern may sit at the fourth corner
+        return bool(ok.any())
     for i, j, k in np.argwhere(ok)[:MAX_TRIPLES_CHECKED]:
         fourth = centre[j] + centre[k] - centre[i]  # a code has no finder there; a tile grid has a tile
         near = np.linalg.norm(centre - fourth, axis=1) < FINDER_FOURTH_RADIUS * side[i]

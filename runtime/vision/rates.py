@@ -15,13 +15,13 @@ recording for the whole runtime). The defaults, and why each one loses nothing:
   error. So the flow keeps the camera rate (``flow_hz`` is here to try again);
 * ArUco markers at 5 Hz: a 15 cm marker stays in view for about a second at walking speed, so it
   is still seen ~5 times;
-* QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr_finder_triple`: three
-  rejected square candidates of similar size in an L, the three finder patterns of a QR code),
-  and at least every ``qr_period_s`` regardless. The gate still opens on some tiled floors seen
-  in perspective (46 of 1195 frames of the demo walk: three tiles whose L's fourth tile is out of
-  view): ~14 QR attempts a minute, ~2.5 ms of CPU per second of walk. A code whose finder patterns are too small to be
-  square candidates (under ~6 px a side at 192 px, i.e. modules under ~1 px) cannot be decoded
-  anyway.
+* QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr.qr_finder_triple`: three
+  rejected square candidates of similar size in an L, each with a dark centre in a light ring,
+  like the three finder patterns of a QR code), and at least every ``qr_period_s`` regardless.
+  On the demo walk the gate opens on 1 of 1195 frames (floor tiles framed by grout are square
+  candidates too, but light in the middle); on the 24 scaled QR photos it stays open wherever
+  the per-frame decoder succeeds. A code whose finder patterns are too small to be square
+  candidates (under ~6 px a side at 192 px, i.e. modules under ~1 px) cannot be decoded anyway.
 
 A stage is due at frame time ``t`` when ``t - t_last >= DUE_FRACTION / rate`` (so 10 Hz on a
 20 Hz stream is every second frame despite timestamp jitter) or when time went backwards.

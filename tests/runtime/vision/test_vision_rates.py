@@ -92,6 +92,11 @@ def test_finder_triple_of_a_real_code_and_not_of_a_grid_of_squares() -> None:
     code = np.full((300, 300), 255, np.uint8)
     code[45:255, 45:255] = _qr_bitmap("arianna:demo/entrance")
     assert qr_finder_triple(det.detectMarkers(code)[2])
+    assert qr_finder_triple(det.detectMarkers(code)[2], code)  # its finders look like finders
+    tiles = render(FULL, Scene([], []), 0.0, 0.0, math.pi / 2, ss=1)
+    gray = cv2.cvtColor(tiles, cv2.COLOR_BGR2GRAY)
+    rejected = det.detectMarkers(gray)[2]
+    assert len(rejected) >= 3 and not qr_finder_triple(rejected, gray)  # tiles are light in the middle
     square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], np.float64)
     row = [square + (40 * k, 0) for k in range(5)]  # squares in a line: no L
     assert not qr_finder_triple(row)
@@ -113,7 +118,7 @@ def test_gated_locator_decodes_a_qr_code_and_skips_a_plain_floor(monkeypatch) ->
     assert math.hypot(fix.x_m, fix.y_m) < 0.04 and loc.qr_attempts == 1
     tried = []
     monkeypatch.setattr(markers_mod, "decode_qr", lambda gray, thorough=False: tried.append(1) or [])
-    floor = render(FULL, Scene([], [], tiles=False), 0.0, 0.0, math.pi / 2, ss=1)  # tiles can pass the gate
+    floor = render(FULL, Scene([], []), 0.0, 0.0, math.pi / 2, ss=1)  # a tiled floor: its tiles are square candidates
     assert loc.detect(0.1, floor).detections == () and tried == []
     periodic = MarkerLocator(FULL, _venue(lm), qr_gate=True, qr_period_s=1.0)
     periodic.detect(0.0, floor)  # the first attempt is due at once
