@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["CameraModel", "DEFAULT_CAMERA", "NominalGeometry", "nominal_geometry"]
+__all__ = ["DEFAULT_CAMERA", "CameraModel", "NominalGeometry", "nominal_geometry"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["EVERY_FRAME", "REALTIME", "DUE_FRACTION", "StageClock", "VisionRates"]
+__all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "VisionRates"]
 
 DUE_FRACTION = 0.9  # [1] share of a stage's period after which the next frame is due
 
@@ -69,7 +69,7 @@ EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False)
 class StageClock:
     """When one stage last ran; :meth:`due` says whether it runs on the frame at ``t_s``."""
 
-    __slots__ = ("min_gap_s", "last_t_s")
+    __slots__ = ("last_t_s", "min_gap_s")
 
     def __init__(self, rate_hz: float) -> None:
         self.min_gap_s = DUE_FRACTION / rate_hz if math.isfinite(rate_hz) else 0.0
