@@ -47,7 +47,7 @@ class RunScores:
         along_rms_m: RMS along-track error of the map-matched position on the right tape [m]
             (``runtime.nav.accuracy``); right_edge_pct: % of matches on the tape truly walked.
         gated: measurements refused by the Mahalanobis gate.
-        cpu_s: wall time spent in this mode's pipeline and matcher (simulation excluded) [s].
+        cpu_s: CPU time spent in this mode's pipeline and matcher (simulation excluded) [s].
     """
 
     scenario: str
@@ -92,13 +92,13 @@ class _ModeRun:
                                      start=start)
         self.poses: list[Pose] = []
         self.records: list[NavRecord] = []
-        self.wall_s = 0.0
+        self.cpu_s = 0.0
         self.error = ""
 
     def feed(self, item) -> None:
         if self.error or (self.mode == "pdr" and isinstance(item, FrameSample)):
             return  # the baseline never looks at the camera: skip the cost too
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             pose = self.pipe.process(item)
             if pose is not None:
@@ -109,7 +109,7 @@ class _ModeRun:
                 self.records.append(NavRecord(pose, match, visible))
         except Exception as exc:  # a crash is an outcome the fault table must show, not hide
             self.error = f"{type(exc).__name__}: {exc}"
-        self.wall_s += time.perf_counter() - t0
+        self.cpu_s += time.process_time() - t0
 
 
 def run_walk(
@@ -181,6 +181,6 @@ def _score(scenario: str, seed: int, r: _ModeRun, graph: VenueGraph, sim, truth,
         right_edge_pct=nav.right_edge_pct,
         n_poses=len(r.poses),
         gated=r.pipe.stats.total_gated,
-        cpu_s=r.wall_s,
+        cpu_s=r.cpu_s,
     )
 

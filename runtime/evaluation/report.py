@@ -83,5 +83,5 @@ def format_table(summaries: Sequence[ModeSummary]) -> str:
             f"{cell(s, 'along_rms_m', 13)}  {s.realtime_factor:>6.0f}"
         )
     lines.append("figures: median (worst) over seeds; along RMS = map-matched along-track error on the right tape; "
-                 "RTF = seconds of walk per second of runtime")
+                 "RTF = seconds of walk per CPU second of runtime")
     return "\n".join(lines)
