@@ -180,13 +180,14 @@ def _hue_stats(px: np.ndarray) -> tuple[float, float, float]:
     return mean_h, float(lo), float(hi)
 
 
-def _box(px: np.ndarray, chromatic: bool) -> HsvInterval:
+def _box(px: np.ndarray, chromatic: bool, hue: tuple[float, float, float] | None = None) -> HsvInterval:
     """One padded box around the central 90 % of HSV pixels (N, 3), hue unwrapped.
 
     For a chromatic colour the saturation floor stays at ``MIN_CHROMA_SAT`` at least: worn spots
     and pixels blended with the floor at the band's edges would otherwise open the box to grey.
+    ``hue`` is ``_hue_stats(px)`` when the caller has it already.
     """
-    mean_h, lo_h, hi_h = _hue_stats(px)
+    mean_h, lo_h, hi_h = _hue_stats(px) if hue is None else hue
     lo_s, hi_s = np.percentile(px[:, 1], [5.0, 95.0])
     lo_v, hi_v = np.percentile(px[:, 2], [5.0, 95.0])
     h_lo = math.floor(mean_h + lo_h - HUE_PAD) % 180
@@ -201,12 +202,13 @@ def _box(px: np.ndarray, chromatic: bool) -> HsvInterval:
     )
 
 
-def _consistent(px: np.ndarray, chromatic: bool) -> bool:
-    """A band's pixels look like one paint: a narrow hue spread (only checked for chromatic colours)."""
-    if not chromatic:
-        return True
-    _, lo, hi = _hue_stats(px)
-    return hi - lo <= MAX_HUE_SPREAD
+def _consistent(hue: tuple[float, float, float], chromatic: bool) -> bool:
+    """A band's pixels look like one paint: a narrow hue spread (only checked for chromatic colours).
+
+    ``hue`` is ``_hue_stats`` of the pixels (computed once per pixel set, reused by :func:`_box`).
+    """
+    _, lo, hi = hue
+    return not chromatic or hi - lo <= MAX_HUE_SPREAD
 
 
 def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
@@ -229,12 +231,16 @@ def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
         frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS
         and float(np.mean(lit[:, 2])) - float(np.mean(dark[:, 2])) >= MIN_MODE_GAP_V
     )
-    if bimodal and _consistent(lit, chromatic):
-        if _consistent(dark, chromatic) and (
-            not chromatic or abs(((_hue_stats(dark)[0] - _hue_stats(lit)[0]) + 90.0) % 180.0 - 90.0) <= MAX_MODE_HUE_SHIFT
-        ):
-            return ColorModel(name, (_box(lit, chromatic), _box(dark, chromatic)), resampled=True)
-        return ColorModel(name, (_box(lit, chromatic),), resampled=True)
-    if not _consistent(px, chromatic):
+    if bimodal:
+        hue_lit = _hue_stats(lit)
+        if _consistent(hue_lit, chromatic):
+            hue_dark = _hue_stats(dark)
+            if _consistent(hue_dark, chromatic) and (
+                not chromatic or abs(((hue_dark[0] - hue_lit[0]) + 90.0) % 180.0 - 90.0) <= MAX_MODE_HUE_SHIFT
+            ):
+                return ColorModel(name, (_box(lit, chromatic, hue_lit), _box(dark, chromatic, hue_dark)), resampled=True)
+            return ColorModel(name, (_box(lit, chromatic, hue_lit),), resampled=True)
+    hue_all = _hue_stats(px)
+    if not _consistent(hue_all, chromatic):
         return None
-    return ColorModel(name, (_box(px, chromatic),), resampled=True)
+    return ColorModel(name, (_box(px, chromatic, hue_all),), resampled=True)

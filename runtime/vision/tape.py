@@ -219,11 +219,12 @@ class TapeDetector:
             along_min_m=geo.bands.along_min_m - RESAMPLE_EXTEND_M,
             along_max_m=geo.bands.along_max_m + RESAMPLE_EXTEND_M,
         )
-        in_l, in_r = bands.band_masks(self.grid)
+        across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
+        in_l, in_r = bands.band_masks(self.grid, across=across)
         fitted = (fit_color_model(self.left_name, hsv[in_l]), fit_color_model(self.right_name, hsv[in_r]))
         if fitted[0] is None or fitted[1] is None:
             return False
-        floor = self.grid.valid & (np.abs(geo.bands.across_m(self.grid)) > 3.0 * geo.bands.band_width_m)
+        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
         chosen = []
         for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
             if self._plausible(hsv, default, own, other, floor, need_own=0.0):

@@ -35,7 +35,6 @@ from runtime.vision.geometry import (
     device_offset,
     fold_to_prior,
     principal_axis,
-    right_normal,
     wrap_angle,
 )
 
@@ -68,9 +67,19 @@ def _band_ok(m: FloorMoments | None, band_width_m: float) -> bool:
 
 
 def _spread_width(m: FloorMoments, angle_rad: float) -> float:
-    """Equivalent width sqrt(12 var) of a blob across the direction ``angle``."""
-    n = right_normal(angle_rad)
-    return math.sqrt(max(12.0 * float(n @ m.cov() @ n), 0.0))
+    """Equivalent width sqrt(12 var) of a blob across the direction ``angle``.
+
+    ``var = n^T C n`` with ``n = (cos angle, sin angle)``, written out on floats (called a few
+    times per frame: 2x2 numpy products cost more in call overhead than in arithmetic).
+    """
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    (cxx, cxy), (_, cyy) = m.cov_m2
+    return math.sqrt(max(12.0 * (cxx * c * c + 2.0 * cxy * c * s + cyy * s * s), 0.0))
+
+
+def _along_normal(point: tuple[float, float], angle_rad: float) -> float:
+    """``point . n_r(angle)`` on floats."""
+    return point[0] * math.cos(angle_rad) + point[1] * math.sin(angle_rad)
 
 
 def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool) -> float:
@@ -87,13 +96,15 @@ def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool)
 
 def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float]:
     """(angle, offset, band width, length) from both band blobs."""
-    pooled = (ml.area_m2 * ml.cov() + mr.area_m2 * mr.cov()) / (ml.area_m2 + mr.area_m2)
-    axis, _, _ = principal_axis(pooled)
-    cl, cr = np.array(ml.centroid_m), np.array(mr.centroid_m)
-    angle = axis if float((cl - cr) @ right_normal(axis)) < 0.0 else wrap_angle(axis + math.pi)
-    n = right_normal(angle)
-    ol, orr = float(cl @ n), float(cr @ n)
     al, ar = ml.area_m2, mr.area_m2
+    pooled = [
+        [(al * ml.cov_m2[i][j] + ar * mr.cov_m2[i][j]) / (al + ar) for j in range(2)] for i in range(2)
+    ]
+    axis, _, _ = principal_axis(np.asarray(pooled))
+    cl, cr = ml.centroid_m, mr.centroid_m
+    diff = (cl[0] - cr[0], cl[1] - cr[1])
+    angle = axis if _along_normal(diff, axis) < 0.0 else wrap_angle(axis + math.pi)
+    ol, orr = _along_normal(cl, angle), _along_normal(cr, angle)
     width = (al * _spread_width(ml, angle) + ar * _spread_width(mr, angle)) / (al + ar)
     return angle, 0.5 * (ol + orr), width, (al + ar) / (2.0 * w)
 
@@ -137,7 +148,7 @@ def detect_color_tape(
     m, is_left = (ml, True) if ok_l else (mr, False)
     axis, _, _ = principal_axis(m.cov())
     angle = fold_to_prior(axis, 0.0 if prior_angle_rad is None else prior_angle_rad)
-    c = float(np.array(m.centroid_m) @ right_normal(angle))
+    c = _along_normal(m.centroid_m, angle)
     offset = c + w / 2.0 if is_left else c - w / 2.0
     width = _spread_width(m, angle)
     straight = width <= STRAIGHT_WIDTH_FACTOR * w

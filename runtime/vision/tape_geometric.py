@@ -82,11 +82,16 @@ class TapeBands:
         n = right_normal(self.angle_rad)
         return grid.right_m * n[0] + grid.fwd_m * n[1] - self.offset_m
 
-    def band_masks(self, grid: FloorGrid, margin_frac: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
-        """Boolean pixel masks of the interior of the left and right bands (edges trimmed)."""
+    def band_masks(
+        self, grid: FloorGrid, margin_frac: float = 0.2, across: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Boolean pixel masks of the interior of the left and right bands (edges trimmed).
+
+        ``across`` is :meth:`across_m` of these bands when the caller has it already.
+        """
         n = right_normal(self.angle_rad)
         d = np.array([-n[1], n[0]])
-        o = self.across_m(grid)
+        o = self.across_m(grid) if across is None else across
         s = grid.right_m * d[0] + grid.fwd_m * d[1]
         m = margin_frac * self.band_width_m
         w = self.band_width_m
