@@ -116,8 +116,15 @@ def solve_floor_motion(
         sol = np.linalg.solve(aw.T @ aw + PRIOR, aw.T @ b[w])
         r = a @ sol - b
         rr = np.hypot(r[:n], r[n:])
-        keep &= rr <= max(OUTLIER_FACTOR * float(np.median(rr[keep])), OUTLIER_FLOOR)
+        keep &= rr <= max(OUTLIER_FACTOR * _median(rr[keep]), OUTLIER_FLOOR)
     return sol[:3], sol[3:], int(keep.sum())
+
+
+def _median(values: np.ndarray) -> float:
+    """``np.median`` of a short 1-D array without its per-call overhead (same value)."""
+    s = np.sort(values)
+    k = len(s) // 2
+    return float(s[k]) if len(s) % 2 else 0.5 * (float(s[k - 1]) + float(s[k]))
 
 
 class FlowEstimator:
