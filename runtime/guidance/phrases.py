@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 
+from runtime.guidance import wording
+
 __all__ = [
     "BACK_ON_TAPE",
     "UNCERTAIN",
@@ -114,9 +116,12 @@ def off_tape_text(side: str, distance_m: float) -> str:
 
 
 def arrival_text(name: str, side: str) -> str:
-    """'You have arrived at <name>, on your <side>.' ('straight ahead' when it is ahead)."""
-    where = "straight ahead" if side in ("ahead", "behind") else f"on your {side}"
-    return f"You have arrived at {name}, {where}."
+    """'You have arrived at <name>, on your <side>.' ('straight ahead' when it is ahead).
+
+    The wording is :func:`runtime.guidance.wording.arrival_text`, the same sentence the route
+    preview and ``arianna route`` print; a destination just behind the walker counts as ahead.
+    """
+    return wording.arrival_text(name, "ahead" if side == "behind" else side)
 
 
 def poi_text(name: str, side: str, description: str = "") -> str:
