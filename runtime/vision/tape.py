@@ -3,7 +3,9 @@
 Mixed scheme (the paper's): the colour scheme runs on every frame; every ``resample_period_s``
 (and at most every ``RETRY_PERIOD_S`` while the colour scheme sees nothing) the geometric scheme
 delimits the tape and the HSV boxes of both colours are re-sampled from the pixels inside the
-bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). A re-sampled
+bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band) -- unless the
+boxes re-sampled before still cover ``KEEP_OWN_BAND_COVER`` of their own band and pass the checks
+below (the light has not changed: re-fitting would give the same boxes at ~1 ms a pass). A re-sampled
 model is accepted only if it is plausible: it must cover most of its own band, little of the
 other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
 tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
@@ -44,6 +46,7 @@ SCHEMES = ("color", "geometric", "mixed")
 WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at
 RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
 MIN_OWN_BAND_COVER = 0.7  # [1] a re-sampled colour must cover this share of its own band
+KEEP_OWN_BAND_COVER = 0.9  # [1] re-sampled boxes still covering this share of their band are kept
 MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
 MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
 RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
@@ -221,10 +224,15 @@ class TapeDetector:
         )
         across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
         in_l, in_r = bands.band_masks(self.grid, across=across)
+        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
+        if self.models is not self.defaults and all(
+            self._plausible(hsv, model, own, other, floor, need_own=KEEP_OWN_BAND_COVER)
+            for model, own, other in ((self.models[0], in_l, in_r), (self.models[1], in_r, in_l))
+        ):
+            return False  # the re-sampled boxes still fit this light: keep them
         fitted = (fit_color_model(self.left_name, hsv[in_l]), fit_color_model(self.right_name, hsv[in_r]))
         if fitted[0] is None or fitted[1] is None:
             return False
-        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
         chosen = []
         for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
             if self._plausible(hsv, default, own, other, floor, need_own=0.0):

@@ -108,6 +108,21 @@ def test_mixed_scheme_resamples_colours_under_a_shadow_the_defaults_miss() -> No
     assert abs(later.tape.offset_m - (-0.03)) < 0.01
 
 
+def test_mixed_scheme_keeps_resampled_boxes_while_they_fit_and_refits_when_the_light_changes() -> None:
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    lit = render(CAM, Scene([tape]), 0.0, 0.0, math.pi / 2)
+    dark = render(CAM, Scene([tape], shadow_y_above=-5.0, shadow_gain=0.22), 0.0, 0.0, math.pi / 2)
+    det = TapeDetector(CAM, scheme="mixed", resample_period_s=1.0)
+    assert det.detect(0.0, lit).resampled
+    learned = det.models
+    same_light = det.detect(1.0, lit)  # the geometric pass is due again, the boxes still fit
+    assert not same_light.resampled and det.models is learned and det.n_resampled == 1
+    assert same_light.tape.visible and same_light.tape.order_resolved
+    new_light = det.detect(2.0, dark)  # boxes learned in the light miss the shadowed paint
+    assert new_light.resampled and det.models is not learned and det.n_resampled == 2
+    assert new_light.tape.visible and abs(new_light.tape.offset_m) < 0.01
+
+
 def test_mixed_scheme_learns_two_modes_when_a_shadow_crosses_the_tape() -> None:
     scene = Scene([TapeRay(0.0, 0.0, math.pi / 2)], shadow_y_above=0.55, shadow_gain=0.25)
     img = render(CAM, scene, 0.0, 0.0, math.pi / 2)
