@@ -10,7 +10,7 @@ import pytest
 
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
-from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
+from runtime.vision.tape import STABLE_PERIOD_FACTOR, TapeDetector, prepare_frame, working_camera
 
 from .synth import Scene, TapeRay, expected_tape, render
 
@@ -118,7 +118,9 @@ def test_mixed_scheme_keeps_resampled_boxes_while_they_fit_and_refits_when_the_l
     same_light = det.detect(1.0, lit)  # the geometric pass is due again, the boxes still fit
     assert not same_light.resampled and det.models is learned and det.n_resampled == 1
     assert same_light.tape.visible and same_light.tape.order_resolved
-    new_light = det.detect(2.0, dark)  # boxes learned in the light miss the shadowed paint
+    det.detect(2.0, lit)  # a steady light is checked every STABLE_PERIOD_FACTOR periods only
+    assert det._last_geometric_t == 1.0
+    new_light = det.detect(1.0 + STABLE_PERIOD_FACTOR, dark)  # boxes learned in the light miss the shadow
     assert new_light.resampled and det.models is not learned and det.n_resampled == 2
     assert new_light.tape.visible and abs(new_light.tape.offset_m) < 0.01
 
