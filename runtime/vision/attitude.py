@@ -14,6 +14,7 @@ stretch across the tape.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -26,6 +27,13 @@ from runtime.vision.geometry import angle_of, device_offset, direction, right_no
 __all__ = ["correct_for_attitude", "correct_junction"]
 
 HALF_SPAN_M = 0.3  # [m] the two centreline points mapped lie this far either side of mid-view
+
+
+@functools.lru_cache(maxsize=16)
+def _view_centre(camera: CameraModel) -> tuple[float, float]:
+    """Nominal floor point (right_m, fwd_m) seen at the image centre (computed once per camera)."""
+    cx, cy, _ = camera.unproject(np.array([(camera.width - 1) / 2.0]), np.array([(camera.height - 1) / 2.0]))
+    return float(cx[0]), float(cy[0])
 
 
 def _map(t: np.ndarray, p: np.ndarray) -> np.ndarray | None:
@@ -43,8 +51,7 @@ def correct_for_attitude(
     t = np.linalg.inv(camera.floor_to_pixel(pitch_rad, roll_rad, height_m)) @ h_nom
     d, n = direction(obs.angle_rad), right_normal(obs.angle_rad)
     foot = device_offset(obs.offset_m, obs.angle_rad) * n
-    cx, cy, _ = camera.unproject(np.array([(camera.width - 1) / 2.0]), np.array([(camera.height - 1) / 2.0]))
-    mid_s = float((np.array([cx[0], cy[0]]) - foot) @ d)
+    mid_s = float((np.array(_view_centre(camera)) - foot) @ d)
     a, b = _map(t, foot + (mid_s - HALF_SPAN_M) * d), _map(t, foot + (mid_s + HALF_SPAN_M) * d)
     c = _map(t, foot + mid_s * d + obs.band_width_m * n) if math.isfinite(obs.band_width_m) else None
     if a is None or b is None:
