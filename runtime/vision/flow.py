@@ -1,7 +1,9 @@
 """Speed from optical flow: floor features tracked between frames, camera motion over a plane.
 
 Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tracked into the
-current frame with pyramidal Lucas-Kanade. A camera translating by ``T`` and rotating by a small
+current frame with pyramidal Lucas-Kanade. The rigid-fit inliers' ends are tracked on into the
+next frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor mask (corner detection
+is ~30% of the flow's cost; with fewer carried tracks the speed error grew on the farm recording). A camera translating by ``T`` and rotating by a small
 ``W`` (both in camera axes) moves the normalised image point ``(x, y)`` of a static point at
 depth ``Z`` by the motion field (Longuet-Higgins and Prazdny)
 
@@ -45,6 +47,7 @@ __all__ = ["MAX_ROTATION_RAD_S", "FlowEstimator", "rigid_inliers", "solve_floor_
 MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement
 MAX_CORNERS = 50  # [1] features detected per frame
+MIN_KEPT_TRACKS = 46  # [1] fewer inlier tracks than this carried over: detect features afresh
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
 LK_WIN = (13, 13)  # [px] Lucas-Kanade window
 LK_LEVELS = 2  # [1] pyramid levels above the base image
@@ -144,6 +147,7 @@ class FlowEstimator:
         self.min_tracks = int(min_tracks)
         self._mask = self._feature_mask(camera)
         self._prev: tuple[float, np.ndarray] | None = None
+        self._carried: np.ndarray | None = None  # inlier track ends of the last pair, (N, 1, 2) float32
 
     @staticmethod
     def _feature_mask(camera: CameraModel) -> np.ndarray:
@@ -157,22 +161,37 @@ class FlowEstimator:
     def reset(self) -> None:
         """Forget the previous frame."""
         self._prev = None
+        self._carried = None
 
     def update(self, t_s: float, image_bgr: object) -> FlowObservation | None:
         """Feed one frame; the displacement since the previous frame, None for the first one."""
         img = prepare_frame(image_bgr, self.camera.width, self.camera.height)
         if img is None:
-            self._prev = None
+            self.reset()
             return None
         gray = to_gray(img)
         prev, self._prev = self._prev, (t_s, gray)
         if prev is None or not t_s > prev[0]:
+            self._carried = None
             return None
-        return self._measure(t_s, t_s - prev[0], prev[1], gray)
+        carried, self._carried = self._carried, None
+        return self._measure(t_s, t_s - prev[0], prev[1], gray, carried)
 
-    def _measure(self, t_s: float, dt_s: float, g0: np.ndarray, g1: np.ndarray) -> FlowObservation:
+    def _features(self, g0: np.ndarray, carried: np.ndarray | None) -> np.ndarray | None:
+        """The last pair's inlier tracks still inside the mask, else fresh corners of ``g0``."""
+        if carried is not None:
+            u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, self.camera.width - 1)
+            v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, self.camera.height - 1)
+            kept = carried[self._mask[v, u] > 0]
+            if len(kept) >= MIN_KEPT_TRACKS:
+                return kept
+        return cv2.goodFeaturesToTrack(g0, MAX_CORNERS, 0.01, 5, mask=self._mask, blockSize=5)
+
+    def _measure(
+        self, t_s: float, dt_s: float, g0: np.ndarray, g1: np.ndarray, carried: np.ndarray | None = None
+    ) -> FlowObservation:
         bad = FlowObservation(t_s, dt_s, math.nan, math.nan, math.nan, math.nan, False, 0)
-        p0 = cv2.goodFeaturesToTrack(g0, MAX_CORNERS, 0.01, 5, mask=self._mask, blockSize=5)
+        p0 = self._features(g0, carried)
         if p0 is None or len(p0) < self.min_tracks:
             return bad
         p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, None, winSize=LK_WIN, maxLevel=LK_LEVELS)
@@ -180,7 +199,9 @@ class FlowEstimator:
         if ok.sum() < self.min_tracks:
             return bad
         a, b = p0.reshape(-1, 2)[ok], p1.reshape(-1, 2)[ok]
-        move, turn, n = solve_floor_motion(self.camera, a, b, rigid_inliers(self.camera, a, b))
+        inliers = rigid_inliers(self.camera, a, b)
+        move, turn, n = solve_floor_motion(self.camera, a, b, inliers)
+        self._carried = b[inliers].reshape(-1, 1, 2).astype(np.float32)
         if n < self.min_tracks:
             return bad
         right, fwd, yaw = float(move[0]), float(move[1]), float(turn[2])

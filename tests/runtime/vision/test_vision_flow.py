@@ -86,3 +86,24 @@ def test_motion_field_solution_on_exact_projections() -> None:
     assert n == 40
     assert abs(move[0] - 0.01) < 5e-4 and abs(move[1] - 0.04) < 5e-4 and abs(move[2]) < 5e-4
     assert abs(turn[2] - 0.02) < 5e-4 and abs(turn[0]) < 5e-4
+
+
+def test_tracks_are_carried_over_while_enough_remain_and_the_motion_stays_right(monkeypatch) -> None:
+    import runtime.vision.flow as flow_mod
+
+    yaw0 = math.pi / 2 + 0.1
+    c, s = math.cos(yaw0), math.sin(yaw0)
+    frames = [render(CAM, SCENE, 0.1 + 0.04 * k * c, 0.04 * k * s, yaw0, ss=2) for k in range(4)]
+    calls = []
+    real = flow_mod.cv2.goodFeaturesToTrack
+    monkeypatch.setattr(flow_mod.cv2, "goodFeaturesToTrack", lambda *a, **k: calls.append(1) or real(*a, **k))
+    est = FlowEstimator(CAM)
+    est.update(0.0, frames[0])
+    obs = [est.update(0.05 * k, frames[k]) for k in range(1, 4)]
+    assert all(o is not None and o.valid and abs(o.fwd_m - 0.04) < 0.004 and abs(o.right_m) < 0.004 for o in obs)
+    carried = est._carried
+    assert carried is not None and len(carried) >= 10
+    # fresh corners on the first pair only: on this textured floor >= MIN_KEPT_TRACKS tracks survive each pair
+    assert len(calls) == 1
+    est.reset()
+    assert est._carried is None
