@@ -149,6 +149,8 @@ def read_geojson(path: str | Path, *, max_bytes: int = MAX_GEOJSON_BYTES) -> dic
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise GeoJsonError(f"not valid JSON: {exc.msg}", where=f"{path}:{exc.lineno}:{exc.colno}", hint="export it again as GeoJSON") from None
+    except RecursionError:
+        raise GeoJsonError("the JSON is nested too deeply to be GeoJSON", where=str(path), hint="export it again as GeoJSON") from None
     if not isinstance(data, dict):
         raise GeoJsonError("the top level is not a JSON object", where=str(path), hint="a GeoJSON file is a FeatureCollection object")
     return data

@@ -94,7 +94,10 @@ def _positions(value: Any) -> list[tuple[float, float]] | None:
     for pos in value:
         if not (isinstance(pos, list) and len(pos) >= 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in pos[:2])):
             return None
-        if not all(math.isfinite(c) for c in pos[:2]):
+        try:
+            if not all(math.isfinite(c) for c in pos[:2]):
+                return None
+        except OverflowError:  # a JSON integer too large for a float
             return None
         out.append((float(pos[0]), float(pos[1])))
     return out

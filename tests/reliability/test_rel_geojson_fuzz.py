@@ -132,8 +132,6 @@ def test_a_file_over_the_size_limit_is_refused_with_a_message(tmp_path, capsys):
     assert "cannot read" in capsys.readouterr().err and not (tmp_path / "v" / "venue.yaml").exists()
 
 
-@pytest.mark.xfail(strict=True, reason="authoring.geojson_import._positions: math.isfinite on a huge JSON integer "
-                   "(10**400) raises OverflowError, which escapes instead of a GeoJsonError naming the feature")
 def test_a_huge_integer_coordinate_is_named():
     doc = {"type": "FeatureCollection", "arianna": {"frame": "local-metres"},
            "features": [{"type": "Feature", "properties": {},
@@ -142,8 +140,6 @@ def test_a_huge_integer_coordinate_is_named():
         geojson_to_venue(doc, "x")
 
 
-@pytest.mark.xfail(strict=True, reason="authoring.geojson.read_geojson: json.loads raises RecursionError on deeply "
-                   "nested arrays/objects; it escapes as a traceback instead of a GeoJsonError")
 def test_deeply_nested_json_is_refused_with_a_message(tmp_path):
     f = tmp_path / "deep.geojson"
     f.write_text("[" * 100_000 + "]" * 100_000)
