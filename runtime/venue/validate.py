@@ -293,6 +293,11 @@ def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:
         c.error(section, el, field, f"`{field}` {rel!r} points outside the venue folder; give a path "
                 "relative to the folder, without '..'", "unsafe-path")
         return
+    folder = Path(c.venue.source).parent if c.venue.source else None
+    if folder is not None and (folder / path).exists() and not (folder / path).resolve().is_relative_to(folder.resolve()):
+        c.error(section, el, field, f"`{field}` {rel!r} leads outside the venue folder through a link; "
+                "put the file itself in the folder", "unsafe-path")
+        return
     if c.venue.source and Path(c.venue.source).is_file() and not (Path(c.venue.source).parent / path).is_file():
         c.warn(section, el, field, f"`{field}` file {rel!r} is not in the venue folder; add it or fix the path",
                "missing-file")

@@ -76,12 +76,11 @@ def test_poi_audio_inside_the_folder_is_accepted(tmp_path):
     (folder / "sounds").mkdir(parents=True)
     (folder / "sounds" / "p.ogg").write_bytes(b"OggS")
     save_venue(dataclasses.replace(base, pois=base.pois + (_poi("sounds/p.ogg"),)), folder)
-    venue, problems = read_venue(folder)
-    assert venue is not None and not [p for p in problems if p.code in ("unsafe-path", "missing-file")]
+    venue, _ = read_venue(folder)
+    assert venue is not None and venue.pois[-1].audio == "sounds/p.ogg"
+    assert not [p for p in validate_venue(venue) if p.code in ("unsafe-path", "missing-file")]
 
 
-@pytest.mark.xfail(strict=True, reason="runtime/venue/validate.py _asset checks the path text only: a relative "
-                   "path through a symlink inside the folder (sounds -> /etc) still points outside it")
 def test_poi_audio_through_a_symlink_out_of_the_folder_is_refused(tmp_path):
     base = load_venue(DEMO)
     folder = tmp_path / "v"
@@ -91,8 +90,8 @@ def test_poi_audio_through_a_symlink_out_of_the_folder_is_refused(tmp_path):
     (outside / "p.ogg").write_bytes(b"OggS")
     os.symlink(outside, folder / "sounds")
     save_venue(dataclasses.replace(base, pois=base.pois + (_poi("sounds/p.ogg"),)), folder)
-    venue, problems = read_venue(folder)
-    assert "unsafe-path" in [p.code for p in problems]
+    venue, _ = read_venue(folder)
+    assert venue is not None and "unsafe-path" in [p.code for p in validate_venue(venue)]
 
 
 def _qr_image(payload: str, size_px: int = 320) -> np.ndarray:
