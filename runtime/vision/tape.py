@@ -3,11 +3,7 @@
 Mixed scheme (the paper's): the colour scheme runs on every frame; every ``resample_period_s``
 (and at most every ``RETRY_PERIOD_S`` while the colour scheme sees nothing) the geometric scheme
 delimits the tape and the HSV boxes of both colours are re-sampled from the pixels inside the
-bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band) -- unless the
-boxes re-sampled before still cover ``KEEP_OWN_BAND_COVER`` of their own band and pass the checks
-below (the light has not changed: re-fitting would give the same boxes at ~1 ms a pass); the next
-check then waits ``STABLE_PERIOD_FACTOR`` periods (a steady light is checked less often; a frame
-without tape still retries after ``RETRY_PERIOD_S``). A re-sampled
+bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). A re-sampled
 model is accepted only if it is plausible: it must cover most of its own band, little of the
 other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
 tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
@@ -42,14 +38,12 @@ from runtime.vision.stages import to_hsv
 from runtime.vision.tape_color import detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
 
-__all__ = ["SCHEMES", "STABLE_PERIOD_FACTOR", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
+__all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
 
 SCHEMES = ("color", "geometric", "mixed")
 WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at
 RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
 MIN_OWN_BAND_COVER = 0.7  # [1] a re-sampled colour must cover this share of its own band
-KEEP_OWN_BAND_COVER = 0.9  # [1] re-sampled boxes still covering this share of their band are kept
-STABLE_PERIOD_FACTOR = 2.0  # [1] after a check that kept the boxes, the next one waits this x the period
 MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
 MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
 RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
@@ -139,7 +133,6 @@ class TapeDetector:
         self._last_geometric_t = -math.inf
         self._prior: tuple[float, float] | None = None  # (t_s, angle) of the last resolved direction
         self.n_resampled = 0
-        self._stable = False  # the last geometric check kept the re-sampled boxes (the light is steady)
 
     # ------------------------------------------------------------------ public
 
@@ -187,7 +180,6 @@ class TapeDetector:
     def reset_colors(self) -> None:
         """Forget re-sampled colour boxes (back to the default ones)."""
         self.models = self.defaults
-        self._stable = False
 
     # ------------------------------------------------------------------ internals
 
@@ -211,8 +203,7 @@ class TapeDetector:
         since = t_s - self._last_geometric_t
         if since < 0:  # time went backwards (a new recording): start over
             since = math.inf
-        period = self.resample_period_s * (STABLE_PERIOD_FACTOR if self._stable else 1.0)
-        return since >= period or (not color_visible and since >= RETRY_PERIOD_S)
+        return since >= self.resample_period_s or (not color_visible and since >= RETRY_PERIOD_S)
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> bool:
         """Re-sample both colour models from the delimited bands; True when accepted.
@@ -221,7 +212,6 @@ class TapeDetector:
         frame (they then only gain the modes the light calls for, e.g. the shadowed part), and
         drops them when they match the floor or the other band.
         """
-        self._stable = False
         if geo.bands is None or not geo.observation.order_resolved:
             return False
         bands = replace(
@@ -231,16 +221,10 @@ class TapeDetector:
         )
         across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
         in_l, in_r = bands.band_masks(self.grid, across=across)
-        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
-        if self.models is not self.defaults and all(
-            self._plausible(hsv, model, own, other, floor, need_own=KEEP_OWN_BAND_COVER)
-            for model, own, other in ((self.models[0], in_l, in_r), (self.models[1], in_r, in_l))
-        ):
-            self._stable = True
-            return False  # the re-sampled boxes still fit this light: keep them
         fitted = (fit_color_model(self.left_name, hsv[in_l]), fit_color_model(self.right_name, hsv[in_r]))
         if fitted[0] is None or fitted[1] is None:
             return False
+        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
         chosen = []
         for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
             if self._plausible(hsv, default, own, other, floor, need_own=0.0):

@@ -10,7 +10,7 @@ import pytest
 
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
-from runtime.vision.tape import STABLE_PERIOD_FACTOR, TapeDetector, prepare_frame, working_camera
+from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 from .synth import Scene, TapeRay, expected_tape, render
 
@@ -106,23 +106,6 @@ def test_mixed_scheme_resamples_colours_under_a_shadow_the_defaults_miss() -> No
     assert first.resampled and det.models[0].resampled
     assert later.tape.visible and later.tape.order_resolved and later.tape.scheme == "mixed"
     assert abs(later.tape.offset_m - (-0.03)) < 0.01
-
-
-def test_mixed_scheme_keeps_resampled_boxes_while_they_fit_and_refits_when_the_light_changes() -> None:
-    tape = TapeRay(0.0, 0.0, math.pi / 2)
-    lit = render(CAM, Scene([tape]), 0.0, 0.0, math.pi / 2)
-    dark = render(CAM, Scene([tape], shadow_y_above=-5.0, shadow_gain=0.22), 0.0, 0.0, math.pi / 2)
-    det = TapeDetector(CAM, scheme="mixed", resample_period_s=1.0)
-    assert det.detect(0.0, lit).resampled
-    learned = det.models
-    same_light = det.detect(1.0, lit)  # the geometric pass is due again, the boxes still fit
-    assert not same_light.resampled and det.models is learned and det.n_resampled == 1
-    assert same_light.tape.visible and same_light.tape.order_resolved
-    det.detect(2.0, lit)  # a steady light is checked every STABLE_PERIOD_FACTOR periods only
-    assert det._last_geometric_t == 1.0
-    new_light = det.detect(1.0 + STABLE_PERIOD_FACTOR, dark)  # boxes learned in the light miss the shadow
-    assert new_light.resampled and det.models is not learned and det.n_resampled == 2
-    assert new_light.tape.visible and abs(new_light.tape.offset_m) < 0.01
 
 
 def test_mixed_scheme_learns_two_modes_when_a_shadow_crosses_the_tape() -> None:
