@@ -6,6 +6,7 @@ either the old file or the new one, never half of one.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import tempfile
@@ -37,6 +38,28 @@ def _target_mode(dest: Path) -> int:
         return 0o666 & ~umask
 
 
+def _clear_stale_temps(dest: Path) -> None:
+    """Remove temp files of earlier writes to ``dest`` that were killed before their rename.
+
+    Every writer holds an exclusive ``flock`` on its temp file until it is renamed, and the kernel
+    drops the lock when a process dies; a temp file whose lock can be taken is therefore stale,
+    while one that a concurrent writer is still filling is left alone.
+    """
+    for tmp in dest.parent.glob(f".{dest.name}.*.tmp"):
+        try:
+            fd = os.open(tmp, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            continue  # a live writer holds it
+        else:
+            tmp.unlink(missing_ok=True)
+        finally:
+            os.close(fd)
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically.
 
@@ -52,6 +75,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = F
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     tmp = Path(tmp_name)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # held until the rename: marks the temp file as in use
+    _clear_stale_temps(dest)
     try:
         os.chmod(tmp, _target_mode(dest))  # mkstemp makes 0600; keep the file readable as before
         with os.fdopen(fd, "wb") as fh:

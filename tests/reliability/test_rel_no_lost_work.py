@@ -97,9 +97,6 @@ def test_editor_killed_mid_save_never_loses_confirmed_work(tmp_path):
     assert not left, f"stray files after killed saves: {sorted(left)}"
 
 
-@pytest.mark.xfail(strict=True, reason="runtime/fsio.py atomic_write_bytes: a write killed after mkstemp leaves "
-                   "'.venue.yaml.<random>.tmp' beside venue.yaml for good; no later save removes it (the recording "
-                   "writer clears its stale staging folders, the file writer does not)")
 def test_a_later_save_clears_temp_files_left_by_a_killed_save(tmp_path):
     from authoring.model import edits
     from authoring.model.session import open_session

@@ -92,3 +92,19 @@ def test_new_files_follow_the_umask_and_replaced_files_keep_their_mode(tmp_path:
         assert p.stat().st_mode & 0o777 == 0o640
     finally:
         os.umask(old)
+
+
+def test_a_temp_file_of_a_live_writer_is_not_removed(tmp_path: Path) -> None:
+    import fcntl
+
+    dest = tmp_path / "venue.yaml"
+    live = tmp_path / ".venue.yaml.live.tmp"
+    fd = os.open(live, os.O_CREAT | os.O_WRONLY)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # as a concurrent writer holds it
+    try:
+        atomic_write_text(dest, "x")
+        assert live.exists()
+    finally:
+        os.close(fd)
+    atomic_write_text(dest, "y")  # once that writer is gone, its leftover is stale
+    assert not live.exists()
