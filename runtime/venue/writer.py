@@ -114,6 +114,18 @@ def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
 
 _Dumper.add_representer(list, _represent_list)
 
+#: YAML line breaks beyond \n and \r: PyYAML writes them raw in plain and single-quoted scalars and
+#: reads them back folded to a space, so such strings are written double-quoted (escaped as \N, \L, \P)
+_YAML_BREAKS = ("\x85", "\u2028", "\u2029")
+
+
+def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
+    style = '"' if any(b in data for b in _YAML_BREAKS) else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", data, style=style)
+
+
+_Dumper.add_representer(str, _represent_str)
+
 
 def venue_to_yaml(venue: Venue) -> str:
     """The text of ``venue.yaml`` for ``venue``."""

@@ -142,8 +142,8 @@ def test_a_venue_landmark_with_a_shell_payload_is_matched_as_plain_text(no_netwo
     assert [d.payload for d in result.detections] == [payload] and not result.unknown
 
 
-# lone surrogates cannot be UTF-8 at all; U+0085 (NEL) has its own xfail test below
-unicode_text = st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="\x85"),
+# lone surrogates cannot be UTF-8 at all; U+0085 (NEL) also has its own test below
+unicode_text = st.text(st.characters(blacklist_categories=("Cs",)),
                        min_size=1, max_size=40).filter(str.strip)
 
 
@@ -163,8 +163,6 @@ def test_unicode_text_survives_save_and_load(tmp_path, name, description, text):
     assert again.landmarks[0].text in (text, text.strip())
 
 
-@pytest.mark.xfail(strict=True, reason="runtime/venue/writer.py: PyYAML writes U+0085 (NEL) raw inside a quoted "
-                   "scalar and reads it back as a line break folded to a space: 'a\x85b' is saved as 'a b'")
 def test_a_next_line_character_survives_save_and_load(tmp_path):
     base = load_venue(DEMO)
     save_venue(dataclasses.replace(base, name="a\x85b"), tmp_path / "v")
