@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from runtime.errors import VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import venue_file
 from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Venue
@@ -120,6 +121,12 @@ _YAML_BREAKS = ("\x85", "\u2028", "\u2029")
 
 
 def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
+    try:
+        data.encode("utf-8")
+    except UnicodeEncodeError as exc:  # a lone surrogate, e.g. from JSON "\ud800": no file could hold it
+        raise VenueError(f"the text {data!r} holds a character that is not valid Unicode "
+                         f"({data[exc.start]!r} at position {exc.start})",
+                         hint="retype the text or remove that character, then save again") from None
     style = '"' if any(b in data for b in _YAML_BREAKS) else None
     return dumper.represent_scalar("tag:yaml.org,2002:str", data, style=style)
 

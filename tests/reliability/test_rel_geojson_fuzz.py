@@ -147,8 +147,6 @@ def test_deeply_nested_json_is_refused_with_a_message(tmp_path):
         read_geojson(f)
 
 
-@pytest.mark.xfail(strict=True, reason="a lone surrogate in a name (valid JSON \\ud800) is written by the venue writer "
-                   "as a YAML escape the loader then refuses: import-geojson saves a venue.yaml that cannot be opened")
 def test_a_name_with_a_lone_surrogate_never_gives_an_unloadable_venue(tmp_path):
     doc = json.loads(json.dumps(EXPORT).replace('"name": "Demo Museum"', '"name": "Demo \\ud800 Museum"'))
     try:
