@@ -62,7 +62,13 @@ class TrackerConfig:
         relock_tape_after: gated tape updates in a row before the covariance is inflated [-].
         relock_marker_after: gated marker fixes in a row (each within ``relock_marker_max_m`` of
             the track [m]) after which the track is taken to be over-confident and the covariance is
-            inflated so the next fix is used [-]; a fix farther away is never used.
+            inflated so the next fix is used [-]; a fix farther away is used only by a re-anchor:
+        reanchor_window_s: a gated marker fix re-anchors the track when the previous gated fix, at most
+            this long before [s], came from a DIFFERENT landmark and the two fixes agree with each
+            other: their distance matches the track's displacement between them within
+            ``reanchor_tol_m + reanchor_tol_frac * distance`` [m], [-], and their heading change
+            matches the track's within ``reanchor_heading_tol_rad`` [rad] (both rotation-invariant,
+            so a lost heading does not stop it). One swapped marker cannot do that on its own.
         tape_update_period_s: shortest time between two tape updates [s] (consecutive frames'
             errors are correlated, so 20 Hz updates would make the filter over-confident).
         min_tape_confidence: tape observations below this detector confidence are not used [-];
@@ -96,5 +102,9 @@ class TrackerConfig:
     relock_tape_after: int = 20
     relock_marker_after: int = 3
     relock_marker_max_m: float = 1.5
+    reanchor_window_s: float = 90.0  # [s]
+    reanchor_tol_m: float = 1.5  # [m]
+    reanchor_tol_frac: float = 0.15  # [-]
+    reanchor_heading_tol_rad: float = math.radians(25.0)  # [rad]
     tape_update_period_s: float = 0.1
     min_tape_confidence: float = 0.3

@@ -13,7 +13,8 @@ Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the e
 * ``on_flow``: keeps the phone's recent forward floor displacements; at the next step their sum
   over that step measures ``s`` (the first step after standing also covers the start-up half step,
   which is too gentle to be detected).
-* ``on_marker``: position + heading with the fix's covariance (floored).
+* ``on_marker``: position + heading with the fix's covariance (floored); a lost track re-anchors on
+  two agreeing fixes from different landmarks (:mod:`runtime.fusion.reanchor`).
 * ``on_junction``: the crossing point of an identified junction, seen at a floor offset.
 
 Faults: an IMU gap (stall, NaN burst) coasts at the last walking speed, when camera frames show
@@ -39,7 +40,8 @@ import numpy as np
 from runtime.fusion import models as m
 from runtime.fusion.config import TrackerConfig
 from runtime.fusion.colors import left_color_flipped
-from runtime.fusion.ekf import Ekf, Measurement
+from runtime.fusion.ekf import Ekf, Measurement, UpdateResult
+from runtime.fusion.reanchor import GatedFix, reanchor_agrees, reanchor_covariance
 from runtime.fusion.stats import TrackerStats
 from runtime.pdr import Pdr, PdrConfig
 from runtime.values import (ActivityChange, FlowObservation, ImuSample, JunctionObservation, MarkerFix, Pose,
@@ -93,6 +95,8 @@ class Tracker:
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
+        # the last gated marker fix: (t_s, landmark_id, fix (x, y, heading), track (x, y, heading))
+        self._gated_fix: GatedFix | None = None
 
     # ------------------------------------------------------------------ read-outs
 
@@ -352,14 +356,30 @@ class Tracker:
         floors = (cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_m**2, cfg.min_marker_sigma_rad**2)
         for i, f in enumerate(floors):
             R[i, i] = max(R[i, i], f) if math.isfinite(R[i, i]) else R[i, i]
+        res = self._marker_update(fix, R)
+        if res.reason == "gated":
+            p = m.h_pose(self.ekf.x, self.lead_m(fix.t_s))
+            if reanchor_agrees(cfg, self._gated_fix, fix, p):
+                reanchor_covariance(self.ekf, fix, p)
+                self._gated_fix = None
+                res = self._marker_update(fix, R)
+            else:
+                self._gated_fix = GatedFix(fix.t_s, fix.landmark_id, (fix.x_m, fix.y_m, fix.heading_rad),
+                                           (float(p[0]), float(p[1]), float(p[2])))
+        elif res:
+            self._gated_fix = None
+        return self.pose() if res else None
+
+    def _marker_update(self, fix: MarkerFix, R: np.ndarray) -> UpdateResult:
+        """The gated EKF update with a fix (pose, or position only without a usable heading)."""
+        cfg = self.config
         x, lead = self.ekf.x, self.lead_m(fix.t_s)
         if math.isfinite(fix.heading_rad) and np.all(np.isfinite(R)):
-            res = self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, lead), m.H_pose(x, lead), R,
-                                  angles=(2,), relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
-        else:  # a fix without a usable heading still fixes the position
-            res = self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, lead), m.H_position(x, lead), R[:2, :2],
-                                  relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
-        return self.pose() if res else None
+            return self.ekf.update("marker", [fix.x_m, fix.y_m, fix.heading_rad], m.h_pose(x, lead), m.H_pose(x, lead), R,
+                                   angles=(2,), relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
+        # a fix without a usable heading still fixes the position
+        return self.ekf.update("marker", [fix.x_m, fix.y_m], m.h_position(x, lead), m.H_position(x, lead), R[:2, :2],
+                               relock_after=cfg.relock_marker_after, relock_max=cfg.relock_marker_max_m)
 
     def on_junction(self, obs: JunctionObservation, node_xy: tuple[float, float] | None) -> Pose | None:
         """A junction/corner seen in the image, once identified as the node at ``node_xy``."""

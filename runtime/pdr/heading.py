@@ -13,7 +13,9 @@ longer stop gives a better estimate). Samples join the mean ``guard_s`` late, an
 user is still still then, because the activity classifier recognises walking about a second late.
 When the bias changes, the heading integrated since the still period began is recomputed with the
 new bias (the raw integral is kept), so the seconds before the estimate was ready do not leave a
-heading error behind. Samples with NaN gyro values add nothing; a gap longer than
+heading error behind. When the mean gyro vector over the last ``guard_s`` exceeds ``MAX_REST_RATE_RADPS`` (hand sway
+averages out, a pivot does not) the still period ends: the accelerometer stays quiet while the
+user turns on the spot, and a pivot's rate is no bias (taking it as one made the heading turn a phantom 360 deg after a turnaround). Samples with NaN gyro values add nothing; a gap longer than
 ``max_gap_s`` is not integrated (the rotation during it is unknown; vision or a marker corrects it).
 """
 
@@ -24,6 +26,7 @@ from collections import deque
 __all__ = ["HeadingIntegrator"]
 
 MAX_RATE_RADPS = 50.0  # [rad/s] beyond any hand motion (MPU6500 full scale is 2000 deg/s = 35 rad/s)
+MAX_REST_RATE_RADPS = 0.1  # [rad/s] a phone whose gyro MEAN over guard_s is larger is turning, not at rest
 
 
 class HeadingIntegrator:
@@ -48,6 +51,7 @@ class HeadingIntegrator:
         self.bias_updates = 0
         self.guard_s = float(guard_s)
         self._guard: deque[tuple[float, float, float, float]] = deque()
+        self._guard_sum = [0.0, 0.0, 0.0]  # [rad/s] sum of the gyro samples in _guard
         self._raw_rad = self._applied_rad = self._still_dt_s = 0.0  # over the current still period
 
     def update(self, t_s: float, gx: float, gy: float, gz: float, up: tuple[float, float, float],
@@ -74,21 +78,23 @@ class HeadingIntegrator:
 
     def _track_still(self, t_s: float, gx: float, gy: float, gz: float, still: bool) -> bool:
         """Collect still samples; True when the bias was just re-estimated."""
-        if not still:
+        if not still or self._turning(t_s, gx, gy, gz):
             self._still_t0 = None
             self._still_n = 0
             self._still_sum = [0.0, 0.0, 0.0]
             self._guard.clear()
+            self._guard_sum = [0.0, 0.0, 0.0]
             return False
         if self._still_t0 is None:
             self._still_t0 = t_s
             self._raw_rad = self._applied_rad = self._still_dt_s = 0.0
         # a sample joins the mean only once it is guard_s old and the user is still still: the
         # activity classifier notices walking ~1 s late, and a turn in that second is no bias
-        self._guard.append((t_s, gx, gy, gz))
         if self._guard[0][0] > t_s - self.guard_s:
             return False
         _, hx, hy, hz = self._guard.popleft()
+        g = self._guard_sum
+        g[0] -= hx; g[1] -= hy; g[2] -= hz  # noqa: E702
         s = self._still_sum
         s[0] += hx; s[1] += hy; s[2] += hz  # noqa: E702
         self._still_n += 1
@@ -98,6 +104,16 @@ class HeadingIntegrator:
             self.bias_updates += 1
             return True
         return False
+
+    def _turning(self, t_s: float, gx: float, gy: float, gz: float) -> bool:
+        """Queue the sample for the guard; True when the guard window's mean rate says "turning"."""
+        self._guard.append((t_s, gx, gy, gz))
+        g = self._guard_sum
+        g[0] += gx; g[1] += gy; g[2] += gz  # noqa: E702
+        n = len(self._guard)
+        if n < 10 or t_s - self._guard[0][0] < 0.5 * self.guard_s:
+            return False
+        return g[0] * g[0] + g[1] * g[1] + g[2] * g[2] > (MAX_REST_RATE_RADPS * n) ** 2
 
     def reset_still(self) -> None:
         """Forget the current still period (its times no longer hold, e.g. after a clock jump)."""
