@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from mapmatch_helpers import pose_at, walk
+from tests.synthetic_poses import pose_at, walk
 
 from runtime.mapmatch import MapMatchConfig, MapMatcher
 from runtime.mapmatch.distances import GraphDistances

@@ -1,4 +1,4 @@
-"""Synthetic poses and noiseless walks for the map-matching tests."""
+"""Synthetic fused poses and noiseless walks along a polyline, shared by the map-matching and guidance tests."""
 
 from __future__ import annotations
 
