@@ -34,20 +34,15 @@ class Fault:
     venue: Callable[[Venue], Venue] | None = None
 
 
-def _drop_frames(fraction: float) -> StreamFault:
+def _drop(kind: type, start_s: float = -math.inf, length_s: float = math.inf, fraction: float = 1.0) -> StreamFault:
+    """Items of ``kind`` inside ``[start_s, start_s + length_s)`` dropped, each with ``fraction`` odds."""
+
+    end_s = start_s + length_s if math.isfinite(start_s) else math.inf
+
     def f(items: Iterable[Item], rng: np.random.Generator) -> Iterator[Item]:
         for it in items:
-            if isinstance(it, FrameSample) and rng.random() < fraction:
-                continue
-            yield it
-
-    return f
-
-
-def _frame_burst_gap(start_s: float, length_s: float) -> StreamFault:
-    def f(items: Iterable[Item], rng: np.random.Generator) -> Iterator[Item]:
-        for it in items:
-            if isinstance(it, FrameSample) and start_s <= it.t_s < start_s + length_s:
+            if isinstance(it, kind) and start_s <= it.t_s < end_s and (
+                    fraction >= 1.0 or rng.random() < fraction):
                 continue
             yield it
 
@@ -72,18 +67,6 @@ def _frozen_camera(start_s: float, length_s: float) -> StreamFault:
                 if frozen is None:
                     frozen = it.image.copy()
                 it = FrameSample(it.t_s, it.index, frozen)
-            yield it
-
-    return f
-
-
-def _imu_stall(start_s: float, length_s: float) -> StreamFault:
-    """No IMU samples for a while (the sensor service stalled)."""
-
-    def f(items: Iterable[Item], rng: np.random.Generator) -> Iterator[Item]:
-        for it in items:
-            if isinstance(it, ImuSample) and start_s <= it.t_s < start_s + length_s:
-                continue
             yield it
 
     return f
@@ -204,13 +187,13 @@ def _overexposed(img: np.ndarray) -> np.ndarray:
 
 STREAM_FAULTS: tuple[Fault, ...] = (
     Fault("none", "no fault (reference)"),
-    Fault("drop-10", "10% of frames dropped at random", _drop_frames(0.10)),
-    Fault("drop-50", "50% of frames dropped at random", _drop_frames(0.50)),
-    Fault("camera-gap-10s", "no frames for 10 s from t=20 s", _frame_burst_gap(20.0, 10.0)),
+    Fault("drop-10", "10% of frames dropped at random", _drop(FrameSample, fraction=0.10)),
+    Fault("drop-50", "50% of frames dropped at random", _drop(FrameSample, fraction=0.50)),
+    Fault("camera-gap-10s", "no frames for 10 s from t=20 s", _drop(FrameSample, 20.0, 10.0)),
     Fault("black-5s", "black frames for 5 s from t=20 s", _replace_frames(20.0, 5.0, _black)),
     Fault("overexposed-5s", "white frames for 5 s from t=20 s", _replace_frames(20.0, 5.0, _overexposed)),
     Fault("frozen-5s", "camera frozen on one image for 5 s from t=20 s", _frozen_camera(20.0, 5.0)),
-    Fault("imu-stall-1s", "no IMU samples for 1 s from t=25 s", _imu_stall(25.0, 1.0)),
+    Fault("imu-stall-1s", "no IMU samples for 1 s from t=25 s", _drop(ImuSample, 25.0, 1.0)),
     Fault("imu-burst-1s", "1 s of IMU samples delivered late, out of order", _imu_burst(25.0, 1.0)),
     Fault("imu-nan-2s", "NaN IMU samples for 2 s from t=25 s", _nan_burst(25.0, 2.0)),
     Fault("clock-back-2s", "clock jumps 2 s backwards at t=25 s", _clock_jump(25.0, -2.0)),
