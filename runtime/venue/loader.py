@@ -11,6 +11,7 @@ references, geometry, markers, connectivity); :func:`load_venue` raises
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -31,11 +32,18 @@ def venue_file(path: str | os.PathLike) -> Path:
     return p / VENUE_FILE if p.is_dir() else p
 
 
+def venue_roots() -> tuple[Path, ...]:
+    """Folders searched for a venue given by id, in order (see :func:`find_venue`)."""
+    return (Path.cwd() / "venues", Path(__file__).resolve().parents[2] / "venues",
+            Path(sys.prefix) / "share" / "arianna" / "venues")
+
+
 def find_venue(ref: str | os.PathLike) -> Path:
     """The venue.yaml a command-line VENUE argument names.
 
     ``ref`` is a venue folder, its ``venue.yaml``, or a plain venue id looked up under
-    ``./venues`` and then under the bundled ``venues/`` of this checkout.
+    ``./venues``, then under the bundled ``venues/`` of this checkout (an editable install), then
+    under ``<prefix>/share/arianna/venues`` (where a wheel install puts the bundled venues).
 
     Raises:
         UsageError: nothing of that name exists.
@@ -45,7 +53,7 @@ def find_venue(ref: str | os.PathLike) -> Path:
         return venue_file(p)
     tried = [p]
     if len(p.parts) == 1:
-        for root in (Path.cwd() / "venues", Path(__file__).resolve().parents[2] / "venues"):
+        for root in venue_roots():
             tried.append(root / p)
             if (root / p / VENUE_FILE).is_file():
                 return root / p / VENUE_FILE

@@ -10,7 +10,8 @@ import pytest
 
 from runtime.venue.graph import VenueGraph
 from runtime.venue.loader import check_venue, load_venue
-VENUES_DIR = Path(__file__).resolve().parents[3] / "venues"
+REPO_ROOT = Path(__file__).resolve().parents[3]
+VENUES_DIR = REPO_ROOT / "venues"
 
 
 @pytest.mark.parametrize("name", ["roma-tre-lab", "farm-cultural-park", "demo-museum"])
@@ -89,3 +90,30 @@ def test_the_complete_example_in_venues_readme_is_valid(tmp_path: Path):
     assert venue is not None and venue.id == "small-gallery" and [str(p) for p in problems] == []
     assert {e.id for e in venue.edges if not e.bidirectional} == {"to_back"}
     assert VenueGraph(venue).route("door", "statue").length_m == pytest.approx(17.0)
+
+
+def test_every_bundled_venue_travels_with_a_wheel():
+    """Each venues/<id>/ file is listed in pyproject's data-files, under the folder find_venue searches."""
+    import sys
+    import tomllib
+
+    from runtime.venue.loader import venue_roots
+
+    data_files = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["data-files"]
+    for folder in sorted(p for p in VENUES_DIR.iterdir() if p.is_dir()):
+        files = sorted(str(f.relative_to(REPO_ROOT)) for f in folder.rglob("*") if f.is_file())
+        assert data_files.get(f"share/arianna/venues/{folder.name}") == files, folder.name
+    assert Path(sys.prefix) / "share" / "arianna" / "venues" in venue_roots()
+
+
+def test_a_venue_id_is_found_under_the_installed_share_folder(tmp_path, monkeypatch):
+    import sys
+
+    from runtime.venue.loader import find_venue
+
+    share = tmp_path / "share" / "arianna" / "venues" / "only-installed"
+    share.mkdir(parents=True)
+    (share / "venue.yaml").write_text("x")
+    monkeypatch.setattr(sys, "prefix", str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    assert find_venue("only-installed") == share / "venue.yaml"
