@@ -171,12 +171,35 @@ def _otsu_split(values: np.ndarray) -> float:
     return float(thr)
 
 
+def _percentiles_5_95(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.percentile(values, [5, 95], axis=0)`` (linear interpolation), from one partition.
+
+    The same order statistics and the same interpolation as numpy's (virtual index
+    ``q (n - 1)``, ``b - (b - a)(1 - g)`` for ``g >= 0.5``), without its per-call overhead
+    (a re-sampling takes up to a dozen of them).
+    """
+    n = values.shape[0]
+    picks = []
+    for q in (0.05, 0.95):
+        at = (n - 1) * q
+        lo = math.floor(at)
+        hi = lo + 1 if at < n - 1 else lo
+        picks.append((lo, hi, at - lo))
+    part = np.partition(values, sorted({k for lo, hi, _ in picks for k in (lo, hi)}), axis=0)
+    out = []
+    for lo, hi, g in picks:
+        a, b = part[lo], part[hi]
+        diff = b - a
+        out.append(b - diff * (1.0 - g) if g >= 0.5 else a + diff * g)
+    return out[0], out[1]
+
+
 def _hue_stats(px: np.ndarray) -> tuple[float, float, float]:
     """(circular mean hue, 5th and 95th percentile of the hue relative to it) [OpenCV hue units]."""
     ang = px[:, 0].astype(np.float64) * (math.pi / 90.0)
     mean_h = math.atan2(float(np.mean(np.sin(ang))), float(np.mean(np.cos(ang)))) * (90.0 / math.pi)
     rel = (px[:, 0].astype(np.float64) - mean_h + 90.0) % 180.0 - 90.0
-    lo, hi = np.percentile(rel, [5.0, 95.0])
+    lo, hi = _percentiles_5_95(rel)
     return mean_h, float(lo), float(hi)
 
 
@@ -188,8 +211,7 @@ def _box(px: np.ndarray, chromatic: bool, hue: tuple[float, float, float] | None
     ``hue`` is ``_hue_stats(px)`` when the caller has it already.
     """
     mean_h, lo_h, hi_h = _hue_stats(px) if hue is None else hue
-    lo_s, hi_s = np.percentile(px[:, 1], [5.0, 95.0])
-    lo_v, hi_v = np.percentile(px[:, 2], [5.0, 95.0])
+    (lo_s, lo_v), (hi_s, hi_v) = _percentiles_5_95(px[:, 1:3])
     h_lo = math.floor(mean_h + lo_h - HUE_PAD) % 180
     h_hi = math.ceil(mean_h + hi_h + HUE_PAD) % 180
     if not chromatic or hi_h - lo_h + 2 * HUE_PAD >= 179:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Iterator
 
 import cv2
 import numpy as np
@@ -32,11 +33,13 @@ MAX_LINES = 24  # [1] strongest outline lines looked at
 _KERNEL = np.ones((3, 3), np.uint8)
 
 
-def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> np.ndarray:
-    """Floor direction (folded to a line, relative to device +y) of each image line; NaN if off the floor.
+def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> Iterator[float]:
+    """Floor direction (folded to a line, relative to device +y) of each image line, in order; NaN if off the floor.
 
     Each line (rho, theta) is sampled at two points 20 px either side of its point nearest the
-    image centre, and both are mapped to the floor with the nominal homography.
+    image centre, and both are mapped to the floor with the nominal homography (all lines at
+    once); the directions are folded one by one as the caller asks for them (it usually stops
+    at the second or third line).
     """
     cam = grid.camera
     rho, theta = lines[:, 0], lines[:, 1]
@@ -45,15 +48,13 @@ def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> np.ndarray:
     t = (mid_u - rho * c) * -s + (mid_v - rho * s) * c  # along-line coordinate of the centre's foot
     bu, bv = rho * c - s * t, rho * s + c * t
     g = _pixel_to_floor(cam)
-    out = np.full(len(lines), np.nan)
     ends = [g @ np.vstack([bu - k * 20.0 * s, bv + k * 20.0 * c, np.ones(len(bu))]) for k in (-1.0, 1.0)]
     h0, h1 = ends
     ok = (np.abs(h0[2]) > 1e-9) & (np.abs(h1[2]) > 1e-9) & _in_front(grid, ends)
     x0, y0 = h0[0] / np.where(ok, h0[2], 1.0), h0[1] / np.where(ok, h0[2], 1.0)
     x1, y1 = h1[0] / np.where(ok, h1[2], 1.0), h1[1] / np.where(ok, h1[2], 1.0)
-    for k in np.nonzero(ok)[0]:
-        out[k] = fold_to_prior(angle_of(float(x1[k] - x0[k]), float(y1[k] - y0[k])), 0.0)
-    return out
+    for k in range(len(lines)):
+        yield fold_to_prior(angle_of(float(x1[k] - x0[k]), float(y1[k] - y0[k])), 0.0) if ok[k] else math.nan
 
 
 def _in_front(grid: FloorGrid, ends: list[np.ndarray]) -> np.ndarray:
@@ -80,7 +81,7 @@ def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] 
     axes = _floor_axes(grid, lines)
     first = None
     for a, votes in zip(axes, lines[:, 2]):
-        if not np.isfinite(a):
+        if not math.isfinite(a):
             continue
         if first is None:
             first = (float(a), float(votes))
@@ -91,11 +92,21 @@ def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] 
     return None
 
 
+def _median(values: np.ndarray) -> float:
+    """``np.median`` of a non-empty float array without NaNs (the same value, without its call overhead)."""
+    n = len(values)
+    mid = n // 2
+    if n % 2:
+        return float(np.partition(values, mid)[mid])
+    part = np.partition(values, (mid - 1, mid))
+    return (float(part[mid - 1]) + float(part[mid])) / 2.0
+
+
 def _centre_offset(x: np.ndarray, y: np.ndarray, axis: float, w: float, hint: float) -> float:
     n = right_normal(axis)
     o = x * n[0] + y * n[1]
     near = np.abs(o - hint) <= 3.0 * w
-    return float(np.median(o[near])) if near.any() else hint
+    return _median(o[near]) if near.any() else hint
 
 
 def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
@@ -117,8 +128,8 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
     x, y, area = x.astype(np.float64), y.astype(np.float64), area.astype(np.float64)
     w = band_width_m
     # a first guess of each centreline: the blob's median offset across each axis
-    o1 = _centre_offset(x, y, a1, w, float(np.median(x * right_normal(a1)[0] + y * right_normal(a1)[1])))
-    o2 = _centre_offset(x, y, a2, w, float(np.median(x * right_normal(a2)[0] + y * right_normal(a2)[1])))
+    o1 = _centre_offset(x, y, a1, w, _median(x * right_normal(a1)[0] + y * right_normal(a1)[1]))
+    o2 = _centre_offset(x, y, a2, w, _median(x * right_normal(a2)[0] + y * right_normal(a2)[1]))
     o1, o2 = _centre_offset(x, y, a1, w, o1), _centre_offset(x, y, a2, w, o2)
     cross = _intersect(a1, o1, a2, o2)
     if cross is None:

@@ -225,23 +225,42 @@ class TapeDetector:
         if fitted[0] is None or fitted[1] is None:
             return False
         floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
+        regions = _Regions(in_l, in_r, floor)
         chosen = []
-        for new, default, own, other in ((fitted[0], self.defaults[0], in_l, in_r), (fitted[1], self.defaults[1], in_r, in_l)):
-            if self._plausible(hsv, default, own, other, floor, need_own=0.0):
+        for new, default, own, other in ((fitted[0], self.defaults[0], 0, 1), (fitted[1], self.defaults[1], 1, 0)):
+            if regions.plausible(hsv, default, own, other, need_own=0.0):
                 new = ColorModel(new.name, simplify(new.intervals + default.intervals), resampled=True)
-            if not self._plausible(hsv, new, own, other, floor, need_own=MIN_OWN_BAND_COVER):
+            if not regions.plausible(hsv, new, own, other, need_own=MIN_OWN_BAND_COVER):
                 return False
             chosen.append(new)
         self.models = (chosen[0], chosen[1])
         self.n_resampled += 1
         return True
 
-    @staticmethod
-    def _plausible(hsv, model: ColorModel, own, other, floor, need_own: float) -> bool:
-        """The model covers ``need_own`` of its band, little of the other band and of the floor."""
-        m = color_mask(hsv, model) > 0
-        if own.any() and m[own].mean() < need_own:
+
+class _Regions:
+    """The left band, the right band and the floor of one re-sampling, as 0/255 masks with pixel counts.
+
+    A colour model's share of a region is ``count(mask & region) / count(region)`` (the mean of
+    the model's boolean mask over the region's pixels, counted by OpenCV).
+    """
+
+    __slots__ = ("counts", "masks")
+
+    def __init__(self, *regions: np.ndarray) -> None:
+        self.masks = [r.view(np.uint8) * np.uint8(255) for r in regions]
+        self.counts = [cv2.countNonZero(m) for m in self.masks]
+
+    def share(self, mask: np.ndarray, k: int) -> float:
+        """Share of region ``k``'s pixels inside ``mask`` (NaN for an empty region)."""
+        n = self.counts[k]
+        return cv2.countNonZero(cv2.bitwise_and(mask, self.masks[k])) / n if n else math.nan
+
+    def plausible(self, hsv: np.ndarray, model: ColorModel, own: int, other: int, need_own: float) -> bool:
+        """The model covers ``need_own`` of its band (region ``own``), little of the other band and of the floor."""
+        m = color_mask(hsv, model)
+        if self.counts[own] and self.share(m, own) < need_own:
             return False
-        if other.any() and m[other].mean() > MAX_OTHER_BAND_COVER:
+        if self.counts[other] and self.share(m, other) > MAX_OTHER_BAND_COVER:
             return False
-        return not (floor.any() and m[floor].mean() > MAX_FLOOR_COVER)
+        return not (self.counts[2] and self.share(m, 2) > MAX_FLOOR_COVER)

@@ -122,3 +122,22 @@ def test_simplify_drops_boxes_inside_others() -> None:
     assert contains(big, small) and not contains(small, big) and contains(HsvInterval(160, 10), wrap)
     assert simplify((small, big, other)) == (big, other)
     assert simplify((big, big)) == (big,)
+
+
+@pytest.mark.parametrize("n", [30, 31, 57, 200, 1001])
+def test_re_sampling_percentiles_are_numpys(n: int) -> None:
+    from runtime.vision.colors import _percentiles_5_95
+
+    rng = np.random.default_rng(n)
+    for values in (rng.integers(0, 256, (n, 2)).astype(np.uint8), rng.normal(0.0, 9.0, n)):
+        lo, hi = _percentiles_5_95(values)
+        ref = np.percentile(values, [5.0, 95.0], axis=0)
+        assert np.array_equal(lo, ref[0]) and np.array_equal(hi, ref[1])
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 8, 301])
+def test_junction_median_is_numpys(n: int) -> None:
+    from runtime.vision.junction import _median
+
+    values = np.random.default_rng(n).normal(0.0, 1.0, n)
+    assert _median(values) == float(np.median(values))
