@@ -4,7 +4,9 @@ One seeded walk in demo-museum (``FULL_ROUTE``: entrance to the painting gallery
 past the QR entrance marker and the hall, east and crossing ArUco markers; ``--quick``:
 ``QUICK_ROUTE``, entrance to the toilets, ~33 m, two turns) is simulated once per fault with the
 same seed, the fault of :mod:`runtime.evaluation.faults` is applied to the stream (or to the venue
-the runtime is given) and the fused :class:`~runtime.nav.navigator.Navigator` runs on it.
+the runtime is given; a fault may also change the simulated set-up, e.g. the camera of a phone in
+landscape, and the camera model the runtime is given) and the fused
+:class:`~runtime.nav.navigator.Navigator` runs on it.
 
 Outcome per fault, against the simulator's truth:
 
@@ -178,11 +180,13 @@ def run_fault(fault: Fault, route: tuple[str, str] = FULL_ROUTE, seed: int = SEE
     out = FaultOutcome(fault.name, fault.description)
     venue = load_venue(find_venue("demo-museum"))
     graph = VenueGraph(venue)
-    sim = simulate(venue, list(route), SCENARIOS["demo"].config.with_(**(overrides or {})), seed, graph=graph)
+    config = SCENARIOS["demo"].config.with_(**(overrides or {}))
+    sim = simulate(venue, list(route), fault.sim(config) if fault.sim is not None else config, seed, graph=graph)
+    camera = fault.camera(sim.camera) if fault.camera is not None else sim.camera
     rt_venue = fault.venue(venue) if fault.venue is not None else venue
     rt_graph = VenueGraph(rt_venue) if rt_venue is not venue else graph
     first = sim.truth[0]
-    nav = Navigator.create(rt_venue, rt_graph, route[1], sim.camera, mode="fused",
+    nav = Navigator.create(rt_venue, rt_graph, route[1], camera, mode="fused",
                            start=(first.x_m, first.y_m, first.heading_rad))
     clock = ClockMapper(_clock_of(fault))
     out.crashed = _feed(nav, apply_fault(fault, sim.stream(), seed), clock)

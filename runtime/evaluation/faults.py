@@ -4,6 +4,23 @@ Each fault is a small pure generator ``f(items, rng) -> items`` applied to the m
 recording or a simulation, so the runtime sees exactly what a misbehaving phone would deliver.
 Venue-level faults (a marker surveyed at the wrong spot, an unknown marker) change the venue the
 runtime is given instead of the stream; they live in :data:`VENUE_FAULTS`.
+
+The phone held otherwise than in portrait (:func:`_turned`) is physical: the phone is turned by
+``alpha = k pi/2`` about its z axis (counter-clockwise seen from the screen), so its camera sees
+the floor through the same lens turned with it. The simulation renders the walker-frame
+("canonical", portrait-axes) image with the camera of that holding (a fault's ``sim`` changes
+the simulator's config: for landscape the camera's long side lies along the walking direction,
+144 x 192 in portrait axes), and the phone delivers the sensor image (still 192 x 144) sampled
+along its own axes: a device pixel offset ``d = (u - cx, v - cy)`` from the principal point sees
+the canonical pixel at offset ``Rimg(alpha) d`` with ``Rimg(alpha) = [[cos a, sin a], [-sin a,
+cos a]]`` (u grows towards device +x, v towards device -y; at k = 1 the device's +x is the
+walking direction), i.e. ``np.rot90(canonical, -k)`` at a quarter turn. The IMU rotates with it:
+``v_d = R(alpha)^T v_c`` for the accelerometer, gyroscope and magnetometer, and while the phone
+turns its own rate ``d alpha / dt`` adds to the gyro's z. The runtime is given the sensor's camera
+model (a fault's ``camera`` maps the simulated model to it). A turn mid-walk (``start_s``) takes
+``turn_s``; the frames of the turn, whose corners the canonical render may not cover, repeat its
+border there. The turning faults render a 192 x 192 canonical square (the principal point at its
+centre) that holds both the portrait and the landscape sensor views.
 """
 
 from __future__ import annotations
@@ -15,6 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from runtime.camera import CameraModel
+from runtime.pdr.orientation import canonical_camera
+from runtime.sim.config import SimConfig
 from runtime.values import FrameSample, ImuSample
 from runtime.venue.model import Landmark, Venue
 
@@ -26,12 +46,18 @@ StreamFault = Callable[[Iterable[Item], np.random.Generator], Iterator[Item]]
 
 @dataclass(frozen=True)
 class Fault:
-    """A named fault: either a stream transformer or a venue transformer (or both)."""
+    """A named fault: either a stream transformer or a venue transformer (or both).
+
+    ``sim`` changes the simulator's config (the physical set-up the stream comes from) and
+    ``camera`` maps the simulated camera model to the one the runtime is given (the recording's).
+    """
 
     name: str
     description: str
     stream: StreamFault | None = None
     venue: Callable[[Venue], Venue] | None = None
+    sim: Callable[[SimConfig], SimConfig] | None = None
+    camera: Callable[[CameraModel], CameraModel] | None = None
 
 
 def _drop(kind: type, start_s: float = -math.inf, length_s: float = math.inf, fraction: float = 1.0) -> StreamFault:
@@ -113,29 +139,92 @@ def _clock_jump(at_s: float, jump_s: float) -> StreamFault:
     return f
 
 
-def _rotate_device(kind: str) -> StreamFault:
-    """The phone turned upside down (180 deg about its z axis) or into landscape (90 deg).
+SENSOR_SIZE = (192, 144)  # [px] width, height of the phone's frames in every holding
 
-    Both the IMU axes and the camera image rotate with the phone.
+
+def _device_imu(it: ImuSample, alpha_rad: float, rate_radps: float) -> ImuSample:
+    """What a phone turned by ``alpha_rad`` (turning at ``rate_radps``) measures: v_d = R^T v_c."""
+    c, s = math.cos(alpha_rad), math.sin(alpha_rad)
+    if abs(c) < 1e-12 or abs(s) < 1e-12:  # quarter turns exactly (no 1e-17 residues)
+        c, s = round(c), round(s)
+    rot = lambda x, y: (c * x + s * y, -s * x + c * y)  # noqa: E731
+    (ax, ay), (gx, gy), (mx, my) = rot(it.ax, it.ay), rot(it.gx, it.gy), rot(it.mx, it.my)
+    return dataclasses.replace(it, ax=ax, ay=ay, gx=gx, gy=gy, gz=it.gz + rate_radps, mx=mx, my=my)
+
+
+def _device_image(canonical: np.ndarray, alpha_rad: float, size: tuple[int, int]) -> np.ndarray:
+    """The sensor image of ``size`` (w, h) seen from the canonical render, the phone turned by ``alpha_rad``.
+
+    Both principal points are at the image centres (the simulated cameras' are).
     """
+    w, h = size
+    hc, wc = canonical.shape[:2]
+    k = round(alpha_rad / (math.pi / 2))
+    if abs(alpha_rad - k * math.pi / 2) < 1e-9:  # a quarter turn: a centred crop, rotated
+        cw, ch = (w, h) if k % 2 == 0 else (h, w)
+        x0, y0 = (wc - cw) // 2, (hc - ch) // 2
+        if x0 < 0 or y0 < 0:
+            raise ValueError(f"a {wc}x{hc} render cannot give a {w}x{h} sensor image turned {k * 90} deg")
+        return np.ascontiguousarray(np.rot90(canonical[y0:y0 + ch, x0:x0 + cw], -k))
+    import cv2
+
+    c, s = math.cos(alpha_rad), math.sin(alpha_rad)
+    m = np.array([[c, s, 0.0], [-s, c, 0.0]])  # device offset -> canonical offset
+    m[:, 2] = np.array([(wc - 1) / 2, (hc - 1) / 2]) - m[:, :2] @ np.array([(w - 1) / 2, (h - 1) / 2])
+    return cv2.warpAffine(canonical, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                          borderMode=cv2.BORDER_REPLICATE)
+
+
+def _turned(k: int, start_s: float = -math.inf, turn_s: float = 1.0, size: tuple[int, int] | None = None) -> StreamFault:
+    """The phone turned ``k`` quarter turns from portrait: from the start, or over ``turn_s`` from ``start_s``.
+
+    The stream must come from a canonical render that covers the sensor view of ``size`` (w, h;
+    None: the render's own size turned by k, e.g. a 144 x 192 landscape render gives 192 x 144).
+    """
+    full_rad = k * math.pi / 2
+
+    def angle(t_s: float) -> tuple[float, float]:
+        if t_s < start_s:
+            return 0.0, 0.0
+        if t_s >= start_s + turn_s:
+            return full_rad, 0.0
+        return full_rad * (t_s - start_s) / turn_s, full_rad / turn_s
 
     def f(items: Iterable[Item], rng: np.random.Generator) -> Iterator[Item]:
         for it in items:
+            alpha_rad, rate_radps = angle(it.t_s)
             if isinstance(it, ImuSample):
-                if kind == "upside-down":
-                    it = ImuSample(it.t_s, -it.ax, -it.ay, it.az, -it.gx, -it.gy, it.gz)
-                else:  # landscape: device x' = -y, y' = x (rotated 90 deg CCW about z)
-                    it = ImuSample(it.t_s, it.ay, -it.ax, it.az, it.gy, -it.gx, it.gz)
+                it = _device_imu(it, alpha_rad, rate_radps)
             elif isinstance(it, FrameSample):
-                img = np.ascontiguousarray(np.rot90(it.image, 2 if kind == "upside-down" else 1))
-                if kind != "upside-down":  # keep the frame size the camera model expects
-                    import cv2
-
-                    img = cv2.resize(img, (it.image.shape[1], it.image.shape[0]), interpolation=cv2.INTER_AREA)
-                it = FrameSample(it.t_s, it.index, img)
+                h, w = it.image.shape[:2]
+                out_size = size or ((w, h) if k % 2 == 0 else (h, w))
+                it = FrameSample(it.t_s, it.index, _device_image(it.image, alpha_rad, out_size))
             yield it
 
     return f
+
+
+def _landscape_sim(cfg: SimConfig) -> SimConfig:
+    """The walk seen by a phone in landscape, in portrait axes: the sensor's camera turned a quarter."""
+    cam = canonical_camera(cfg.camera_model.scaled(*SENSOR_SIZE), 1)
+    return cfg.with_(camera=cam, width=cam.width, height=cam.height)
+
+
+def _square_sim(cfg: SimConfig) -> SimConfig:
+    """A canonical square render holding the portrait and the landscape sensor view (centred)."""
+    side = max(SENSOR_SIZE)
+    cam = cfg.camera_model.scaled(*SENSOR_SIZE)
+    cam = dataclasses.replace(cam, width=side, height=side, cx=cam.cx + (side - cam.width) / 2,
+                              cy=cam.cy + (side - cam.height) / 2)
+    return cfg.with_(camera=cam, width=side, height=side)
+
+
+def _sensor_camera(cam: CameraModel) -> CameraModel:
+    """The phone's own 192 x 144 camera model of a canonical render (the recording's model)."""
+    w, h = SENSOR_SIZE
+    if (cam.width, cam.height) == (h, w):
+        return canonical_camera(cam, 3)  # the landscape render back to the sensor's axes
+    return dataclasses.replace(cam, width=w, height=h, cx=cam.cx - (cam.width - w) / 2, cy=cam.cy - (cam.height - h) / 2)
 
 
 def _move_landmark(venue: Venue, dx_m: float, dy_m: float) -> Venue:
@@ -198,8 +287,13 @@ STREAM_FAULTS: tuple[Fault, ...] = (
     Fault("imu-nan-2s", "NaN IMU samples for 2 s from t=25 s", _nan_burst(25.0, 2.0)),
     Fault("clock-back-2s", "clock jumps 2 s backwards at t=25 s", _clock_jump(25.0, -2.0)),
     Fault("clock-fwd-5s", "clock jumps 5 s forwards at t=25 s", _clock_jump(25.0, 5.0)),
-    Fault("upside-down", "phone held upside down (rotated 180 deg in the screen plane)", _rotate_device("upside-down")),
-    Fault("landscape", "phone held in landscape (rotated 90 deg)", _rotate_device("landscape")),
+    Fault("upside-down", "phone held upside down (rotated 180 deg in the screen plane)", _turned(2)),
+    Fault("landscape", "phone held in landscape, its top to the left (90 deg; the camera's long side ahead)",
+          _turned(1), sim=_landscape_sim, camera=_sensor_camera),
+    Fault("upside-down-at-20s", "phone turned upside down during 1 s from t=20 s", _turned(2, 20.0, size=SENSOR_SIZE),
+          sim=_square_sim, camera=_sensor_camera),
+    Fault("landscape-at-20s", "phone turned into landscape during 1 s from t=20 s", _turned(1, 20.0, size=SENSOR_SIZE),
+          sim=_square_sim, camera=_sensor_camera),
 )
 
 VENUE_FAULTS: tuple[Fault, ...] = (

@@ -1,10 +1,20 @@
 """The tracking pipeline: a time-ordered stream of IMU samples and frames in, fused poses out.
 
-Per item:
+Per item, first the device-orientation stage (:class:`runtime.pdr.orientation.DeviceOrientation`):
+every IMU sample updates it and is remapped to portrait axes with the remap in use (the last known
+screen orientation; portrait before any), every frame is rotated back to portrait (``np.rot90``)
+and seen through the camera model of the rotated image (transposed for landscape). While the
+orientation is unknown because the phone is being turned, or before the first one is known, frames
+are not looked at (the PDR carries the track; without any IMU sample portrait is assumed); a flat
+phone keeps the last remap. When the remap
+changes after frames were used, the track admits uncertainty (``tracker.widen`` by
+``ORIENTATION_SIGMA_HEADING_RAD`` and ``ORIENTATION_SIGMA_POS_M``) and tape and markers re-anchor it.
+Then:
 
 * ``ImuSample`` -> :meth:`Tracker.on_imu` (PDR, prediction at steps);
 * ``FrameSample`` (not in ``pdr`` mode, where the camera is never looked at) -> the vision stage
-  (:class:`runtime.vision.pipeline.VisionPipeline`, built lazily on the first frame) -> the
+  (:class:`runtime.vision.pipeline.VisionPipeline` for the portrait-rotated camera model, built
+  lazily on the first frame and again after an orientation change) -> the
   tracker: optical flow, marker fixes, then the tape observation with the tape reference from
   ``tape_reference(pose, vision)`` (default :class:`runtime.fusion.association.NearestTape`; the
   navigator passes the HMM map matcher's), then an identified junction. The reference's bearing is
@@ -32,6 +42,7 @@ from runtime.fusion.config import TrackerConfig
 from runtime.fusion.stats import TrackerStats
 from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
+from runtime.pdr.orientation import DeviceOrientation, OrientationEstimate, canonical_camera, canonical_frame, canonical_imu
 from runtime.values import FrameSample, ImuSample, MarkerFix, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Venue
@@ -43,6 +54,9 @@ PDR_POSE_PERIOD_S = 0.05  # [s] pose period of the pdr mode between steps (the o
 LOST_AFTER = 10  # wanted tape sightings in a row without a tape near the track (1 s at 10 Hz): lost
 LOST_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when lost
 LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
+ORIENTATION_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when the screen orientation changed
+ORIENTATION_SIGMA_POS_M = 1.0  # [m] position sigma added then
+HELD_REASONS = ("starting", "turning")  # orientation unknown for these reasons: frames are not looked at
 
 
 @dataclass(frozen=True)
@@ -57,6 +71,8 @@ class PipelineStats(TrackerStats):
         widened: times the track admitted being lost (tape seen, none near the track, for
             ``LOST_AFTER`` wanted sightings in a row) and widened its covariance.
         bad_items: items refused because their time was NaN or infinite.
+        frames_unoriented: frames not looked at (orientation unknown: starting or being turned).
+        orientation_changes: times the screen orientation in use changed.
     """
 
     frames: int = 0
@@ -67,13 +83,16 @@ class PipelineStats(TrackerStats):
     junctions_identified: int = 0
     widened: int = 0
     bad_items: int = 0
+    frames_unoriented: int = 0
+    orientation_changes: int = 0
 
     def as_dict(self) -> dict:
         """JSON-ready."""
         out = super().as_dict()
         out.update(frames=self.frames, tape_seen=self.tape_seen, tape_unmatched=self.tape_unmatched,
                    fixes=self.fixes, junctions=self.junctions, junctions_identified=self.junctions_identified,
-                   widened=self.widened, bad_items=self.bad_items)
+                   widened=self.widened, bad_items=self.bad_items, frames_unoriented=self.frames_unoriented,
+                   orientation_changes=self.orientation_changes)
         return out
 
 
@@ -105,7 +124,8 @@ class TrackingPipeline:
         tape_reference: ``(pose, vision) -> TapePosition | None``; default nearest-tape association.
         start: the known start pose (see the module docstring), or None to wait for a marker.
         scheme: the tape detector's scheme ("color", "geometric", "mixed").
-        vision: a ready vision stage (anything with ``process(frame) -> VisionResult``), e.g. for tests.
+        vision: a ready vision stage (anything with ``process(frame) -> VisionResult``), e.g. for tests;
+            it is given the portrait-rotated frames whatever the orientation and never rebuilt.
     """
 
     def __init__(self, venue: Venue, graph: VenueGraph, camera: CameraModel, mode: str = "fused",
@@ -121,8 +141,12 @@ class TrackingPipeline:
         self.initialized = start is not None
         self.last_vision: object | None = None
         self._vision = vision
+        self._vision_given = vision is not None
         self._counts = dict(frames=0, tape_seen=0, tape_unmatched=0, fixes=0, junctions=0, junctions_identified=0,
-                            widened=0, bad_items=0)
+                            widened=0, bad_items=0, frames_unoriented=0, orientation_changes=0)
+        self.orientation = DeviceOrientation()
+        self._turns = 0  # quarter turns of the remap in use
+        self._frames_at_turn = 0  # frames looked at when the remap last changed
         self._unmatched_run = 0
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
@@ -137,12 +161,32 @@ class TrackingPipeline:
         """The current pose (None before the start pose is known)."""
         return self.tracker.pose() if self.initialized else None
 
+    @property
+    def orientation_estimate(self) -> OrientationEstimate:
+        """The screen orientation as the orientation stage holds it now."""
+        return self.orientation.estimate
+
     def _vision_stage(self) -> object:
         if self._vision is None:
             from runtime.vision.pipeline import VisionPipeline  # OpenCV only when frames come
 
-            self._vision = VisionPipeline(self.camera, self.venue, self.scheme, markers=self.mode == "fused")
+            camera = canonical_camera(self.camera, self._turns)
+            self._vision = VisionPipeline(camera, self.venue, self.scheme, markers=self.mode == "fused")
         return self._vision
+
+    def _orient(self, item: ImuSample) -> ImuSample:
+        """Update the orientation stage; the sample in portrait axes. A new remap widens the track."""
+        est = self.orientation.update(item)
+        if est.quarter_turns != self._turns:
+            self._turns = est.quarter_turns
+            self._counts["orientation_changes"] += 1
+            if not self._vision_given:
+                self._vision = None  # rebuilt for the rotated camera model, without the old flow state
+            if self._counts["frames"] > self._frames_at_turn and self.initialized and self.mode == "fused":
+                self.tracker.widen(ORIENTATION_SIGMA_HEADING_RAD, ORIENTATION_SIGMA_POS_M)
+                self._counts["widened"] += 1
+            self._frames_at_turn = self._counts["frames"]
+        return canonical_imu(item, self._turns)
 
     def process(self, item: ImuSample | FrameSample) -> Pose | None:
         """Feed one item; the pose when the state was updated, else None.
@@ -154,7 +198,7 @@ class TrackingPipeline:
             self._counts["bad_items"] += 1  # a NaN or infinite time would poison every later time
             return None
         if isinstance(item, ImuSample):
-            pose = self.tracker.on_imu(item)
+            pose = self.tracker.on_imu(self._orient(item))
             if not self.initialized:
                 return None
             if pose is None and self.mode == "pdr" and item.t_s - self._last_emit_t >= PDR_POSE_PERIOD_S:
@@ -164,7 +208,15 @@ class TrackingPipeline:
             return pose
         if self.mode == "pdr" or not isinstance(item, FrameSample):
             return None
-        vis = self._vision_stage().process(item)
+        if self.orientation.samples and self.orientation.estimate.reason in HELD_REASONS:  # which way is up: unknown
+            self._counts["frames_unoriented"] += 1
+            self.last_vision = None
+            self.tracker.note_frame(item.t_s)
+            if not self.initialized:
+                return None
+            self._last_emit_t = item.t_s
+            return self.tracker.predict_to(item.t_s)
+        vis = self._vision_stage().process(canonical_frame(item, self._turns))
         self.last_vision = vis
         self._counts["frames"] += 1
         self.tracker.note_frame(item.t_s)

@@ -108,16 +108,61 @@ def test_clock_jumps_shift_everything_after(name, jump):
         assert b.t_s == pytest.approx(a.t_s + (jump if a.t_s >= 25.0 else 0.0))
 
 
-def test_device_rotations_rotate_imu_axes_and_image():
+def test_upside_down_turns_the_imu_axes_and_the_image_half_a_turn():
     items = _stream(1.0)
     up = list(apply_fault(FAULTS["upside-down"], items, 0))
     s = _imu(up)[0]
     assert (s.ax, s.ay, s.az, s.gx, s.gy, s.gz) == (-0.1, -0.2, 9.8, -0.01, -0.02, 0.03)
     assert np.array_equal(_frames(up)[0].image, np.rot90(_frames(items)[0].image, 2))
-    land = list(apply_fault(FAULTS["landscape"], items, 0))
-    s = _imu(land)[0]
-    assert (s.ax, s.ay, s.gx, s.gy) == (0.2, -0.1, 0.02, -0.01)
-    assert _frames(land)[0].image.shape == _frames(items)[0].image.shape  # resized back to the camera size
+    assert FAULTS["upside-down"].sim is None and FAULTS["upside-down"].camera is None
+
+
+def test_landscape_is_a_landscape_render_delivered_in_the_sensor_layout():
+    """The walk is rendered with the camera turned a quarter (144 x 192 in portrait axes, the long side
+    ahead); the phone delivers 192 x 144 frames and its own IMU axes; the runtime gets the sensor's model."""
+    from runtime.pdr.orientation import canonical_camera, canonical_frame, canonical_imu
+    from runtime.sim.config import SimConfig
+
+    fault = FAULTS["landscape"]
+    cfg = SimConfig()
+    sim_cam = fault.sim(cfg).camera_model
+    assert (sim_cam.width, sim_cam.height, sim_cam.cx, sim_cam.cy) == (144, 192, 71.5, 95.5)
+    assert (sim_cam.pitch_deg, sim_cam.height_m) == (cfg.pitch_deg, cfg.phone_height_m)
+    assert fault.camera(sim_cam) == cfg.camera_model and canonical_camera(cfg.camera_model, 1) == sim_cam
+    render = np.random.default_rng(0).integers(0, 255, (192, 144, 3), dtype=np.uint8)
+    imu = ImuSample(0.0, 0.1, 0.2, 9.8, 0.01, 0.02, 0.03, 20.0, -5.0, 40.0)
+    out = list(apply_fault(fault, [imu, FrameSample(0.0, 0, render)], 0))
+    s, frame = out[0], out[1]
+    assert (s.ax, s.ay, s.az, s.gx, s.gy, s.gz) == (0.2, -0.1, 9.8, 0.02, -0.01, 0.03)  # x_d = y_c, y_d = -x_c
+    assert frame.image.shape == (144, 192, 3) and np.array_equal(frame.image, np.rot90(render, -1))
+    assert canonical_imu(s, 1) == imu and np.array_equal(canonical_frame(frame, 1).image, render)  # exact way back
+
+
+def test_a_phone_turned_mid_walk_turns_over_one_second_with_its_gyro():
+    from runtime.sim.config import SimConfig
+
+    fault = FAULTS["upside-down-at-20s"]
+    cfg = SimConfig()
+    square = fault.sim(cfg).camera_model
+    assert (square.width, square.height, square.cx, square.cy) == (192, 192, 95.5, 95.5)
+    assert fault.camera(square) == cfg.camera_model and FAULTS["landscape-at-20s"].camera(square) == cfg.camera_model
+    render = np.random.default_rng(1).integers(0, 255, (192, 192, 3), dtype=np.uint8)
+    items = []
+    for i in range(2400):
+        t = i / 100.0
+        items.append(ImuSample(t, 0.0, 3.0, 9.0, 0.0, 0.0, 0.0))
+        if i % 5 == 0:
+            items.append(FrameSample(t, i // 5, render))
+    out = list(apply_fault(fault, items, 0))
+    frames = {round(f.t_s, 2): f.image for f in _frames(out)}
+    assert all(im.shape == (144, 192, 3) for im in frames.values())
+    assert np.array_equal(frames[19.95], render[24:168]) and np.array_equal(frames[21.0], np.rot90(render[24:168], 2))
+    imu = _imu(out)
+    turned = sum(s.gz for s in imu if 20.0 <= s.t_s < 21.0) / 100.0  # [rad] the phone's own rotation
+    assert turned == pytest.approx(math.pi, rel=0.02)
+    assert imu[1999].ay == 3.0 and imu[2100].ay == pytest.approx(-3.0) and imu[2050].ax == pytest.approx(3.0)
+    land = {round(f.t_s, 2): f.image for f in _frames(apply_fault(FAULTS["landscape-at-20s"], items, 0))}
+    assert np.array_equal(land[21.0], np.rot90(render[:, 24:168], -1))
 
 
 def test_venue_faults_change_only_the_landmarks():

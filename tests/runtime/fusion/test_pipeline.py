@@ -69,7 +69,9 @@ def test_fused_pipeline_on_a_venue_graph():
                 vision=StubVision(l_walk))
     scores = score_track(res.poses, l_walk.truth, res.step_times)
     assert scores.end_error_pct < 0.5 and scores.checkpoint_mean_m < 0.15
-    assert res.stats.frames == len(l_walk.tapes) and res.stats.tape_unmatched < 0.02 * res.stats.frames
+    # the frames of the first START_SETTLE_S wait for the screen orientation (portrait here)
+    assert res.stats.frames + res.stats.frames_unoriented == len(l_walk.tapes) and res.stats.frames_unoriented <= 5
+    assert res.stats.tape_unmatched < 0.02 * res.stats.frames and res.stats.orientation_changes == 0
     assert res.stats.used["heading"] > 0 and res.stats.used["flow"] > 0
     pdr = track(stream_of(l_walk), L_VENUE, graph, DEFAULT_CAMERA, "pdr", start=l_walk.start, vision=StubVision(l_walk))
     assert pdr.stats.frames == 0 and pdr.stats.used == {}
