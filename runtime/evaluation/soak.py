@@ -6,56 +6,55 @@ one destination after the other: on every arrival a new guidance engine is start
 next destination from wherever the walker is (the tracker and the map matcher keep running), so
 every lap has four fresh routes plus the engine's own re-routes when the walker turns round.
 
-Figures (all against the simulator's truth; position error e(t) = |p(t) - truth(t)| of every pose):
+The simulator runs in a child process (:mod:`runtime.evaluation.soak_sim`), so this process holds
+the runtime (navigator, tracker, matcher, engine) and the soak's bounded bookkeeping
+(:mod:`runtime.evaluation.soak_watch`) and nothing of the simulator's growing arrays and canvas.
+The navigator keeps its default bounded track (``Navigator.track``), as an app would.
 
-* max error over the walk and the error of the last pose before each marker passage (a passage is
-  the first marker fix of a landmark after ``PASSAGE_GAP_S`` without one): with markers every few
-  tens of metres, the error between markers must stay under ``BETWEEN_MARKERS_BOUND_M``;
-* growth: mean and max error in the first and the last ``WINDOW_S`` of the walk (a third of the
-  walk when it is shorter than three windows);
-* memory: the process's resident set size sampled every simulated minute; first, last and the
-  least-squares slope [MB/h] over the samples after ``WARMUP_S`` (imports, caches and the first
-  allocations of numpy/OpenCV settle in the first minutes).
+Figures and bounds (errors against the simulator's truth):
 
-The navigator's own history (``Navigator.track``: one record per pose, kept for plots) is trimmed
-to its last ``KEEP_TRACK`` records every minute, as a phone app would not keep it; everything the
-tracker, matcher and engine keep internally is left alone, so their growth shows in the RSS.
+* error just before each marker passage <= ``BETWEEN_MARKERS_BOUND_M``. Why 2 m: on the soak's
+  loop the markers (m_hall, m_east, m_cross, m_gallery_s, m_west, the entrance QR) are at most
+  about 31 m of tape apart (m_east -> east wing -> m_cross and m_cross -> west wing -> m_west;
+  the soak prints the longest true path between two passages, ``max_gap_m``). The PDR drift
+  model (the paper's PDR-only walks drift about 4 % of the distance: 3.1 m of 76 m outdoors; the
+  simulator draws a per-walk Weinberg-beta error of 3 % and 6 % per step, plus gyro bias
+  0.1-0.5 deg/s) predicts about 1.2 m over 31 m, 2.5 m at twice that sigma; the fused tracker's
+  bound is 1 % of the distance (0.3 m). 2 m is therefore "no worse than PDR alone at its
+  2-sigma between two markers": exceeding it means the fusion lost the track, not slow drift;
+* error growth: the mean error in the last ``WINDOW_S`` may exceed the first window's by at most
+  ``GROWTH_BOUND_M`` (a third of the walk when it is shorter than three windows);
+* memory: this process's resident set size sampled every simulated minute, least-squares slope
+  [MB/h] over the samples after ``WARMUP_S`` <= ``MEMORY_SLOPE_BOUND_MB_H``. Why 2 MB/h: the
+  runtime's steady state is ~200 MB; an app navigating 8 hours a day would then grow by at most
+  16 MB (8 %) before it is restarted, and a leak of one small record per pose (10 Hz, ~100 B)
+  is 3.6 MB/h, so the bound catches the kind of leak that was found (per-pose lists). The
+  slope's resolution over an hour of samples is about 0.2 MB/h (allocator pages). The
+  simulator process's peak RSS is reported apart, for information.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SOAK_WAYPOINTS", "SoakResult", "run_soak", "format_soak", "rss_mb"]
+from runtime.evaluation.bench_machine import rss_mb
+from runtime.evaluation.soak_watch import SoakWatch, WatchFigures
+
+__all__ = ["SOAK_DESTINATIONS", "SOAK_WAYPOINTS", "SoakResult", "format_soak", "rss_mb", "run_soak"]
 
 SOAK_WAYPOINTS = ("entrance", "cafe", "gallery", "toilets", "entrance")
 SOAK_DESTINATIONS = ("cafe", "gallery", "toilets", "exit")  # POIs at the waypoints, in walking order
-WINDOW_S = 600.0  # [s] first and last window compared for error growth
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples
-WARMUP_S = 300.0  # [s of walk] RSS samples before this are left out of the slope
-PASSAGE_GAP_S = 5.0  # [s] marker fixes of one landmark closer than this are one passage
-KEEP_TRACK = 200  # [records] of Navigator.track kept between trims
-BETWEEN_MARKERS_BOUND_M = 2.0  # [m] error allowed just before a marker fix
+WARMUP_S = 300.0  # [s of walk] RSS samples before this are left out of the slope (first lap: caches, pools)
+BETWEEN_MARKERS_BOUND_M = 2.0  # [m] error allowed just before a marker fix (see the module docstring)
 GROWTH_BOUND_M = 0.5  # [m] last-window mean error may exceed the first-window one by this much
-MEMORY_SLOPE_BOUND_MB_H = 20.0  # [MB/h] resident memory growth allowed after the warm-up
-
-
-def rss_mb() -> float:
-    """Resident set size of this process [MB] (Linux /proc; peak RSS elsewhere)."""
-    try:
-        with open("/proc/self/statm", encoding="ascii") as f:
-            pages = int(f.read().split()[1])
-        return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
-    except (OSError, ValueError, IndexError):
-        import resource
-
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+MEMORY_SLOPE_BOUND_MB_H = 2.0  # [MB/h] runtime memory growth allowed after the warm-up (see above)
+WORST_SHOWN = 5  # [-] worst passages printed with what led to them
 
 
 @dataclass
@@ -65,20 +64,17 @@ class SoakResult:
     duration_s: float
     distance_m: float
     seed: int
-    poses: int = 0
-    max_error_m: float = 0.0
-    pre_fix: list[tuple[float, str, float]] = field(default_factory=list)  # (t_s, landmark, error before)
-    first_window: tuple[float, float] = (math.nan, math.nan)  # (mean, max) error
-    last_window: tuple[float, float] = (math.nan, math.nan)
-    rss: list[tuple[float, float]] = field(default_factory=list)  # (t_s, MB)
+    watch: WatchFigures = field(default_factory=WatchFigures)
+    rss: list[tuple[float, float]] = field(default_factory=list)  # (t_s, MB) of the navigating process
+    sim_peak_rss_mb: float = math.nan  # the simulator process's peak (NaN when stopped early)
     arrivals: int = 0
     reroutes: int = 0
     uncertain: int = 0
     events: int = 0
+    track_kept: int = 0  # records in Navigator.track at the end
     error: str = ""  # text of the first exception out of the navigator
     crashes: int = 0  # items whose processing raised (the walk goes on with the next item)
     walked_s: float = 0.0  # [s] of the walk navigated (< duration_s when stopped early by SIGTERM/SIGINT)
-    window_s: float = WINDOW_S  # [s] length of the first and last windows
     wall_s: float = 0.0
 
     @property
@@ -93,101 +89,93 @@ class SoakResult:
     @property
     def max_pre_fix_m(self) -> float:
         """Largest error just before a marker fix (NaN when no marker was fixed)."""
-        return max((e for _, _, e in self.pre_fix), default=math.nan)
+        return max((p.error_m for p in self.watch.passages), default=math.nan)
+
+    def worst_passages(self, n: int = WORST_SHOWN):
+        """The ``n`` passages with the largest error before their fix, worst first."""
+        return sorted(self.watch.passages, key=lambda p: -p.error_m)[:n]
 
     def verdict(self) -> list[str]:
         """The bounds missed (empty when the soak passed)."""
-        bad = []
+        w, bad = self.watch, []
         if self.error:
             bad.append(f"crashed {self.crashes} time(s), first: {self.error}")
         if not self.max_pre_fix_m <= BETWEEN_MARKERS_BOUND_M:
             bad.append(f"error before a marker fix {self.max_pre_fix_m:.2f} m > {BETWEEN_MARKERS_BOUND_M} m")
-        if not self.last_window[0] <= self.first_window[0] + GROWTH_BOUND_M:
-            bad.append(f"error grew: last {self.window_s / 60:.1f} min mean {self.last_window[0]:.2f} m vs "
-                       f"first {self.first_window[0]:.2f} m")
+        if not w.last_window[0] <= w.first_window[0] + GROWTH_BOUND_M:
+            bad.append(f"error grew: last {w.window_s / 60:.1f} min mean {w.last_window[0]:.2f} m vs "
+                       f"first {w.first_window[0]:.2f} m")
         slope = self.rss_slope_mb_h
         if math.isfinite(slope) and slope > MEMORY_SLOPE_BOUND_MB_H:
-            bad.append(f"memory grew {slope:.1f} MB/h > {MEMORY_SLOPE_BOUND_MB_H} MB/h")
+            bad.append(f"runtime memory grew {slope:.1f} MB/h > {MEMORY_SLOPE_BOUND_MB_H} MB/h")
         return bad
 
     def as_dict(self) -> dict:
         """Plain figures for ``--json``."""
-        r = lambda v: None if not math.isfinite(v) else round(v, 3)  # noqa: E731
+        r = lambda v: None if not math.isfinite(v) else round(v, 3)
+        w = self.watch
         return {
             "kind": "soak", "duration_s": r(self.duration_s), "distance_m": r(self.distance_m), "seed": self.seed,
-            "walked_s": r(self.walked_s), "window_s": r(self.window_s), "poses": self.poses,
-            "max_error_m": r(self.max_error_m), "max_pre_fix_m": r(self.max_pre_fix_m),
-            "marker_passages": len(self.pre_fix), "first_window": [r(v) for v in self.first_window],
-            "last_window": [r(v) for v in self.last_window], "rss_first_mb": r(self.rss[0][1]) if self.rss else None,
+            "walked_s": r(self.walked_s), "window_s": r(w.window_s), "poses": w.poses,
+            "max_error_m": r(w.max_error_m), "max_pre_fix_m": r(self.max_pre_fix_m),
+            "marker_passages": len(w.passages), "max_gap_m": r(w.max_gap_m),
+            "worst_passages": [p.line() for p in self.worst_passages()],
+            "first_window": [r(v) for v in w.first_window], "last_window": [r(v) for v in w.last_window],
+            "rss_first_mb": r(self.rss[0][1]) if self.rss else None,
             "rss_last_mb": r(self.rss[-1][1]) if self.rss else None, "rss_slope_mb_h": r(self.rss_slope_mb_h),
+            "sim_peak_rss_mb": r(self.sim_peak_rss_mb), "track_kept": self.track_kept,
             "arrivals": self.arrivals, "reroutes": self.reroutes, "uncertain": self.uncertain,
-            "events": self.events, "crashes": self.crashes, "error": self.error, "wall_s": r(self.wall_s), "failed": self.verdict(),
+            "events": self.events, "crashes": self.crashes, "error": self.error, "wall_s": r(self.wall_s),
+            "failed": self.verdict(),
         }
 
 
-class _Watch:
-    """Online bookkeeping of one soak: error per pose, marker passages, windows, RSS samples."""
+class _Run:
+    """One soak walk's loop state: the navigator, the watch, the RSS samples and the engines' counts."""
 
-    def __init__(self, result: SoakResult, truth) -> None:
-        self.res = result
-        self.ts = np.array([s.t_s for s in truth])
-        self.xs = np.array([s.x_m for s in truth])
-        self.ys = np.array([s.y_m for s in truth])
-        self.errors: list[tuple[float, float]] = []  # (t_s, error) of every pose
-        self.last_error_m = math.nan
-        self._fix_t: dict[str, float] = {}
+    def __init__(self, nav, graph, res: SoakResult, watch: SoakWatch) -> None:
+        self.nav, self.graph, self.res, self.watch = nav, graph, res, watch
         self._next_sample_s = 0.0
+        self._engines = 0
 
-    def pose(self, pose) -> None:
-        tx = float(np.interp(pose.t_s, self.ts, self.xs))
-        ty = float(np.interp(pose.t_s, self.ts, self.ys))
-        err = math.hypot(pose.x_m - tx, pose.y_m - ty)
-        self.errors.append((pose.t_s, err))
-        self.res.max_error_m = max(self.res.max_error_m, err)
-        self.res.poses += 1
-        self.last_error_m = err
-
-    def fixes(self, t_s: float, landmark_ids, error_before_m: float) -> None:
-        for lm in landmark_ids:
-            if t_s - self._fix_t.get(lm, -math.inf) > PASSAGE_GAP_S and math.isfinite(error_before_m):
-                self.res.pre_fix.append((t_s, lm, error_before_m))
-            self._fix_t[lm] = t_s
+    def item(self, item, is_frame: bool) -> None:
+        """Feed one item; score the pose it produced, its marker fixes and events; switch on arrival."""
+        nav, watch = self.nav, self.watch
+        used = len(nav.track) + nav.track_dropped
+        error_before_m = watch.last_error_m
+        events = ()
+        try:
+            events = nav.feed(item)
+        except Exception as exc:  # a finding: counted and reported, then the walk goes on (as an app would)
+            self.res.crashes += 1
+            if not self.res.error:
+                self.res.error = f"t={item.t_s:.2f} s {type(exc).__name__}: {exc}"
+        if len(nav.track) + nav.track_dropped > used:
+            watch.pose(nav.track[-1].pose)
+        watch.events(events)
+        if is_frame:
+            fixes = getattr(getattr(nav.pipeline, "last_vision", None), "fixes", ()) or ()
+            if fixes:
+                watch.fixes(item.t_s, [f.landmark_id for f in fixes], error_before_m)
+        if nav.engine.arrived:
+            self.count_engine()
+            self._engines += 1
+            nav.engine = _next_engine(nav, self.graph, self._engines)
 
     def sample_due(self, t_s: float) -> bool:
+        """Take an RSS sample when a simulated minute has passed."""
         if t_s < self._next_sample_s:
             return False
         self._next_sample_s += SAMPLE_EVERY_S
         self.res.rss.append((t_s, rss_mb()))
         return True
 
-    def minute_line(self, t_s: float) -> str:
-        """Progress text: the last minute's max error, passages and RSS so far."""
-        recent = [e for t, e in self.errors if t > t_s - SAMPLE_EVERY_S]
-        worst = max(recent, default=math.nan)
-        mean = sum(recent) / len(recent) if recent else math.nan
-        return (f"t={t_s / 60:4.0f} min  error last min mean {mean:5.2f} max {worst:5.2f} m  overall max "
-                f"{self.res.max_error_m:5.2f} m  marker passages {len(self.res.pre_fix)} (max error before a fix "
-                f"{self.res.max_pre_fix_m:5.2f} m)  arrivals {self.res.arrivals}  RSS {self.res.rss[-1][1]:6.1f} MB")
-
-    def crash(self, t_s: float, exc: Exception) -> None:
-        """An exception out of the navigator at ``t_s``: the first one's text is kept, all are counted."""
-        self.res.crashes += 1
-        if not self.res.error:
-            self.res.error = f"t={t_s:.2f} s {type(exc).__name__}: {exc}"
-
-    def walked_m(self, t_s: float) -> float:
-        """Length of the true path up to ``t_s`` [m]."""
-        n = int(np.searchsorted(self.ts, t_s, side="right"))
-        return float(np.sum(np.hypot(np.diff(self.xs[:n]), np.diff(self.ys[:n])))) if n > 1 else 0.0
-
-    def windows(self, duration_s: float) -> None:
-        if not self.errors:
-            return
-        t, e = np.array(self.errors).T
-        w = self.res.window_s = min(WINDOW_S, duration_s / 3.0)
-        for name, sel in (("first_window", t <= w), ("last_window", t >= duration_s - w)):
-            if sel.any():
-                setattr(self.res, name, (float(np.mean(e[sel])), float(np.max(e[sel]))))
+    def count_engine(self) -> None:
+        res, engine = self.res, self.nav.engine
+        res.arrivals += int(engine.arrived)
+        res.reroutes += engine.reroutes
+        res.events += len(engine.events)
+        res.uncertain += sum(1 for e in engine.events if e.kind == "uncertain")
 
 
 def _next_engine(nav, graph, k: int):
@@ -196,98 +184,83 @@ def _next_engine(nav, graph, k: int):
     return GuidanceEngine(graph, SOAK_DESTINATIONS[k % len(SOAK_DESTINATIONS)], nav.engine.config)
 
 
-def _drive(nav, graph, sim, watch: _Watch, progress: Callable[[float, str], None] | None,
-           stop: Callable[[], bool]) -> None:
-    """Feed the stream until its end or ``stop()``; switch destination on arrival; sample and trim every minute."""
+def _drive(run: _Run, stream, progress: Callable[[float, str], None] | None, stop: Callable[[], bool]) -> None:
+    """Feed the stream until its end or ``stop()`` (polled at every frame); sample RSS every minute."""
     from runtime.values import FrameSample
 
-    k = 0
-    for item in sim.stream():
-        watch.res.walked_s = item.t_s
-        if isinstance(item, FrameSample) and stop():
+    for item in stream:
+        is_frame = isinstance(item, FrameSample)
+        if is_frame and stop():
             break
-        before = len(nav.track)
-        error_before_m = watch.last_error_m
-        try:
-            nav.feed(item)
-        except Exception as exc:  # a finding: counted and reported, then the walk goes on (as an app would)
-            watch.crash(item.t_s, exc)
-        if len(nav.track) > before:
-            watch.pose(nav.track[-1].pose)
-        if isinstance(item, FrameSample):
-            vision = getattr(nav.pipeline, "last_vision", None)
-            fixes = getattr(vision, "fixes", ()) or ()
-            if fixes:
-                watch.fixes(item.t_s, [f.landmark_id for f in fixes], error_before_m)
-        if nav.engine.arrived:
-            _count(watch.res, nav.engine)
-            k += 1
-            nav.engine = _next_engine(nav, graph, k)
-        if watch.sample_due(item.t_s):
-            del nav.track[:-KEEP_TRACK]
-            if progress is not None:
-                progress(item.t_s, watch.minute_line(item.t_s))
-    _count(watch.res, nav.engine)
-
-
-def _count(res: SoakResult, engine) -> None:
-    res.arrivals += int(engine.arrived)
-    res.reroutes += engine.reroutes
-    res.events += len(engine.events)
-    res.uncertain += sum(1 for e in engine.events if e.kind == "uncertain")
+        run.res.walked_s = item.t_s
+        run.item(item, is_frame)
+        if run.sample_due(item.t_s) and progress is not None:
+            progress(item.t_s, f"{run.watch.minute_line(item.t_s)}  arrivals {run.res.arrivals}  "
+                               f"RSS {run.res.rss[-1][1]:6.1f} MB")
+    run.count_engine()
 
 
 def run_soak(duration_s: float = 3600.0, seed: int = 1,
              progress: Callable[[float, str], None] | None = None,
              stop: Callable[[], bool] = lambda: False) -> SoakResult:
-    """Simulate and navigate the soak walk (see the module docstring); crashes are recorded, not raised.
+    """Simulate (in a child process) and navigate the soak walk; crashes are recorded, not raised.
 
     ``stop`` is polled at every camera frame: when it returns True the walk ends there and the
     figures cover what was walked (``walked_s``).
     """
+    from runtime.evaluation.soak_sim import SimFeed
     from runtime.nav.navigator import Navigator
-    from runtime.sim import SimConfig, simulate
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
     t0 = time.perf_counter()
     venue = load_venue(find_venue("demo-museum"))
     graph = VenueGraph(venue)
-    cfg = SimConfig(stop_at_pois=True, duration_s=duration_s)
-    sim = simulate(venue, list(SOAK_WAYPOINTS), cfg, seed, graph=graph)
-    res = SoakResult(float(sim.duration_s), float(sim.distance_m), seed)
-    first = sim.truth[0]
-    nav = Navigator.create(venue, graph, SOAK_DESTINATIONS[0], sim.camera, mode="fused",
-                           start=(first.x_m, first.y_m, first.heading_rad))
-    watch = _Watch(res, sim.truth)
-    try:
-        _drive(nav, graph, sim, watch, progress, stop)
-    except Exception as exc:  # a crash is a finding: report it with the figures so far
-        res.error = f"{type(exc).__name__}: {exc}"
+    with SimFeed(duration_s, seed, SOAK_WAYPOINTS) as feed:
+        tr = feed.truth
+        res = SoakResult(feed.duration_s, feed.distance_m, seed)
+        nav = Navigator.create(venue, graph, SOAK_DESTINATIONS[0], feed.camera, mode="fused",
+                               start=(float(tr.x_m[0]), float(tr.y_m[0]), float(tr.yaw_rad[0])))
+        watch = SoakWatch(tr)
+        run = _Run(nav, graph, res, watch)
+        try:
+            _drive(run, feed.stream(), progress, stop)
+        except Exception as exc:  # a crash (of the simulator too) is a finding: report it with the figures so far
+            res.error = res.error or f"{type(exc).__name__}: {exc}"
+        res.sim_peak_rss_mb = feed.sim_peak_rss_mb
+        n = tr.index(res.walked_s)
+        res.distance_m = float(np.sum(np.hypot(np.diff(tr.x_m[:n]), np.diff(tr.y_m[:n])))) if n > 1 else 0.0
     watch.windows(res.walked_s)
-    res.distance_m = watch.walked_m(res.walked_s)
+    res.watch = watch.fig
+    res.track_kept = len(nav.track)
     res.wall_s = time.perf_counter() - t0
     return res
 
 
 def format_soak(res: SoakResult) -> str:
     """The soak figures as text lines."""
+    w = res.watch
     lines = [
         f"soak: demo-museum, {res.walked_s / 60:.1f} of {res.duration_s / 60:.0f} min"
         f"{' (stopped early)' if res.walked_s < res.duration_s - 1.0 else ''}, {res.distance_m:.0f} m walked, seed {res.seed}, "
-        f"{res.poses} poses, {res.wall_s:.0f} s wall",
+        f"{w.poses} poses, {res.wall_s:.0f} s wall",
         f"  arrivals {res.arrivals}, re-routes {res.reroutes}, 'uncertain' {res.uncertain}, events {res.events}",
-        f"  max error {res.max_error_m:.2f} m; before marker fixes: max {res.max_pre_fix_m:.2f} m over "
-        f"{len(res.pre_fix)} passages",
-        f"  first {res.window_s / 60:.1f} min: mean {res.first_window[0]:.2f} m, max {res.first_window[1]:.2f} m; "
-        f"last {res.window_s / 60:.1f} min: mean {res.last_window[0]:.2f} m, max {res.last_window[1]:.2f} m",
+        f"  max error {w.max_error_m:.2f} m (t={w.max_error_t_s:.0f} s); before marker fixes: max {res.max_pre_fix_m:.2f} m "
+        f"over {len(w.passages)} passages (bound {BETWEEN_MARKERS_BOUND_M} m; longest true path between two "
+        f"passages {w.max_gap_m:.1f} m)",
+        f"  first {w.window_s / 60:.1f} min: mean {w.first_window[0]:.2f} m, max {w.first_window[1]:.2f} m; "
+        f"last {w.window_s / 60:.1f} min: mean {w.last_window[0]:.2f} m, max {w.last_window[1]:.2f} m",
     ]
     if res.rss:
-        lines.append(f"  RSS first {res.rss[0][1]:.1f} MB, last {res.rss[-1][1]:.1f} MB, "
-                     f"slope after {WARMUP_S / 60:.0f} min {res.rss_slope_mb_h:.1f} MB/h ({len(res.rss)} samples)")
-    if res.pre_fix:
+        lines.append(f"  runtime process RSS first {res.rss[0][1]:.1f} MB, last {res.rss[-1][1]:.1f} MB, slope after "
+                     f"{WARMUP_S / 60:.0f} min {res.rss_slope_mb_h:.2f} MB/h (bound {MEMORY_SLOPE_BOUND_MB_H} MB/h, "
+                     f"{len(res.rss)} samples); Navigator.track holds {res.track_kept} records; "
+                     f"simulator process (apart) peak RSS {res.sim_peak_rss_mb:.0f} MB")
+    if w.passages:
+        lines.append(f"  worst {min(WORST_SHOWN, len(w.passages))} passages (error of the last pose before the fix):")
+        lines.extend(f"    {p.line()}" for p in res.worst_passages())
         lines.append("  error before each marker fix [t s landmark m]: " + ", ".join(
-            f"{t:.0f} {lm} {e:.2f}" for t, lm, e in res.pre_fix))
+            f"{p.t_s:.0f} {p.landmark} {p.error_m:.2f}" for p in w.passages))
     if res.error:
         lines.append(f"  CRASH ({res.crashes} item(s) raised; the walk went on): {res.error}")
     bad = res.verdict()
@@ -298,6 +271,7 @@ def format_soak(res: SoakResult) -> str:
 def run_soak_command(args) -> int:
     """``arianna eval --soak [MINUTES] [--json]`` (seed 1): 0 when every bound holds, else 1."""
     import json
+    import signal
     import sys
 
     from runtime.errors import UsageError
@@ -314,8 +288,6 @@ def run_soak_command(args) -> int:
 
     def ask_stop(signum, frame) -> None:  # SIGTERM / Ctrl-C: stop at the next frame and report
         stopping.append(signum)
-
-    import signal
 
     old = {s: signal.signal(s, ask_stop) for s in (signal.SIGTERM, signal.SIGINT)}
     try:

@@ -18,8 +18,9 @@ poses (the distance walked)::
 
 Online Viterbi keeps v_j = max_i (v_i + log T_ij) + log e_j with a back-pointer, and the forward
 probability alpha_j = sum_i alpha_i T_ij e_j (normalised) for the confidence. Fixed lag: once a
-step is older than ``lag_s`` its state on the best path is committed (reported in
-:attr:`MapMatcher.committed`) and every current hypothesis that does not descend from it is
+step is older than ``lag_s`` its state on the best path is committed (the last
+``COMMITTED_KEEP`` are kept in :attr:`MapMatcher.committed`, a bounded history: a step is taken
+every ``min_step_m`` of walk, 18,000 an hour, none of which the matcher itself needs again) and every current hypothesis that does not descend from it is
 dropped, so a junction decision, once the walker has moved on, is never revised. The match
 reported for the *current* pose is the best current hypothesis (no delay for guidance).
 
@@ -39,6 +40,7 @@ Example::
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +49,9 @@ from runtime.mapmatch.distances import GraphDistances, project_on_edge
 from runtime.values import MapMatch, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 
-__all__ = ["MapMatchConfig", "MapMatcher", "heading_error", "to_match"]
+__all__ = ["COMMITTED_KEEP", "MapMatchConfig", "MapMatcher", "heading_error", "to_match"]
+
+COMMITTED_KEEP = 1000  # [steps] committed matches kept (at least the last 200 m of walk)
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,7 +108,8 @@ class MapMatcher:
     """Online map matcher: feed fused poses in time order, get the matched tape position.
 
     Attributes:
-        committed: the fixed-lag (smoothed) matches, one per committed HMM step, oldest first.
+        committed: the fixed-lag (smoothed) matches, one per committed HMM step, oldest first
+            (the last ``COMMITTED_KEEP``).
         resets: how many times the HMM was re-initialised (the first start not counted).
         last: the most recent match returned by :meth:`update`.
     """
@@ -122,7 +127,7 @@ class MapMatcher:
         self._steps: list[_Step] = []
         self._lost_since_s: float | None = None
         self._last_pose: Pose | None = None
-        self.committed: list[MapMatch] = []
+        self.committed: deque[MapMatch] = deque(maxlen=COMMITTED_KEEP)
         self.resets = 0
         self.last: MapMatch | None = None
 

@@ -5,8 +5,17 @@ time-ordered items (``ImuSample`` / ``FrameSample``), runs the fused tracker
 (``runtime.fusion.pipeline.TrackingPipeline``), matches every new pose onto the tape
 (:class:`~runtime.mapmatch.MapMatcher`, which also feeds the matched tape back to the tracker
 through ``tape_reference``), and hands pose + match + tape visibility + marker fixes to the
-:class:`~runtime.guidance.engine.GuidanceEngine`. Everything is kept in :attr:`Navigator.track`
-for the accuracy summary and the plot.
+:class:`~runtime.guidance.engine.GuidanceEngine`. Every used pose with its match is recorded in
+:attr:`Navigator.track` for the accuracy summary and the plot.
+
+The track is a bounded history: a phone app navigates for hours and must not keep one record per
+pose for ever (at 10 Hz that is 36,000 records an hour). Once it holds ``keep_track +
+TRACK_TRIM_RECORDS`` records the oldest are dropped down to ``keep_track`` (default
+``TRACK_KEEP_RECORDS``, the last five minutes of poses), and :attr:`Navigator.track_dropped`
+counts them, so a caller can tell a whole walk from its tail. Dropping in batches keeps the cost
+amortised (one list move per ``TRACK_TRIM_RECORDS`` poses) while ``track`` stays a plain list
+(slices, indices). Offline evaluation of a whole recording (accuracy over every pose, a plot of
+the whole track) passes ``keep_track=None``, which keeps everything.
 
 Poses are thinned to at most one per ``POSE_PERIOD_S`` (the tracker gives one per camera frame
 and one per step): map matching and guidance run at up to 10 Hz, the rate of the tracker's tape
@@ -29,6 +38,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from runtime.camera import CameraModel
+from runtime.errors import UsageError
 from runtime.guidance.config import GuidanceConfig
 from runtime.guidance.engine import GuidanceEngine
 from runtime.mapmatch import MapMatchConfig, MapMatcher
@@ -36,10 +46,12 @@ from runtime.values import FrameSample, GuidanceEvent, ImuSample, MapMatch, Pose
 from runtime.venue.graph import VenueGraph
 from runtime.venue.model import Venue
 
-__all__ = ["POSE_PERIOD_S", "NavRecord", "Navigator", "PoseSource"]
+__all__ = ["POSE_PERIOD_S", "TRACK_KEEP_RECORDS", "TRACK_TRIM_RECORDS", "NavRecord", "Navigator", "PoseSource"]
 
 POSE_PERIOD_S = 0.1  # [s] map matching and guidance run at up to 10 Hz
 POSE_SLACK_S = 0.01  # [s] frame-time jitter tolerated (a 10 Hz beat on a 20 Hz camera stays every 2nd frame)
+TRACK_KEEP_RECORDS = 3000  # [records] Navigator.track kept by default: 5 min of poses at 10 Hz (~2 MB)
+TRACK_TRIM_RECORDS = 500  # [records] dropped at once beyond the kept ones (50 s of poses)
 
 
 class PoseSource(Protocol):
@@ -64,17 +76,23 @@ class Navigator:
 
     Attributes:
         pipeline: the tracker; matcher: the map matcher; engine: the guidance engine.
-        track: one :class:`NavRecord` per pose; events: every guidance event so far.
-        frames: number of camera frames seen.
+        track: one :class:`NavRecord` per used pose, oldest first: the last ``keep_track`` or
+        more (all of them when ``keep_track`` is None); track_dropped: records dropped from its
+        start so far. events: every guidance event so far. frames: number of camera frames seen.
     """
 
     def __init__(self, pipeline: PoseSource, matcher: MapMatcher, engine: GuidanceEngine,
-                 uses_camera: bool = True) -> None:
+                 uses_camera: bool = True, keep_track: int | None = TRACK_KEEP_RECORDS) -> None:
+        if keep_track is not None and keep_track < 1:
+            raise UsageError(f"keep_track must be at least 1 record, not {keep_track}", where="Navigator",
+                             hint="pass None to keep every record")
         self.pipeline = pipeline
         self.matcher = matcher
         self.engine = engine
         self.uses_camera = uses_camera
+        self.keep_track = keep_track
         self.track: list[NavRecord] = []
+        self.track_dropped = 0
         self.frames = 0
         self._tape_visible = True
         self._pending_fixes: list = []
@@ -84,19 +102,24 @@ class Navigator:
     @classmethod
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
                mode: str = "fused", start: object | None = None, guidance: GuidanceConfig | None = None,
-               matching: MapMatchConfig | None = None, tracker_config: object | None = None) -> Navigator:
+               matching: MapMatchConfig | None = None, tracker_config: object | None = None,
+               keep_track: int | None = TRACK_KEEP_RECORDS) -> Navigator:
         """A navigator with the fused tracker (``mode`` "fused" or "pdr") towards ``destination``.
 
+        ``keep_track``: records of :attr:`track` kept (None: every one, for offline evaluation).
+
         Raises:
-            UsageError: unknown destination (the message lists the destinations).
+            UsageError: unknown destination (the message lists the destinations); keep_track < 1.
         """
-        from runtime.fusion.pipeline import TrackingPipeline  # the tracker pulls in vision and OpenCV
+        from runtime.fusion.pipeline import (
+            TrackingPipeline,  # the tracker pulls in vision and OpenCV
+        )
 
         engine = GuidanceEngine(graph, destination, guidance)
         matcher = MapMatcher(graph, matching)
         pipeline = TrackingPipeline(venue, graph, camera, mode=mode, config=tracker_config,
                                     tape_reference=matcher.tape_reference, start=start)
-        return cls(pipeline, matcher, engine, uses_camera=mode != "pdr")
+        return cls(pipeline, matcher, engine, uses_camera=mode != "pdr", keep_track=keep_track)
 
     @property
     def events(self) -> list[GuidanceEvent]:
@@ -122,9 +145,18 @@ class Navigator:
         self._last_t_s = pose.t_s
         fixes, self._pending_fixes = tuple(self._pending_fixes), []
         match = self.matcher.update(pose, self._tape_visible)
-        self.track.append(NavRecord(pose, match, self._tape_visible))
+        self._record(NavRecord(pose, match, self._tape_visible))
         junction, self._junction = self._junction, None
         return self.engine.update(pose, match, self._tape_visible, fixes, junction)
+
+    def _record(self, rec: NavRecord) -> None:
+        """Append to the track; drop its oldest records in a batch once it is over the bound."""
+        self.track.append(rec)
+        keep = self.keep_track
+        if keep is not None and len(self.track) >= keep + TRACK_TRIM_RECORDS:
+            n = len(self.track) - keep
+            del self.track[:n]
+            self.track_dropped += n
 
     def run(self, items: Iterable[ImuSample | FrameSample]) -> Iterator[GuidanceEvent]:
         """Feed every item; yields the events as they happen."""

@@ -1,6 +1,7 @@
-"""The soak's bookkeeping (runtime.evaluation.soak): passages, windows, memory slope, verdict (issue 9).
+"""The soak (runtime.evaluation.soak): memory slope, verdict, the walk's wiring and its stop (issue 9).
 
-The soak itself is a command (``arianna eval --soak``), not a test: it runs for many minutes.
+The soak itself is a command (``arianna eval --soak``), not a test: it runs for many minutes. Its
+per-pose bookkeeping is tested in tests/runtime/evaluation/test_soak_watch.py.
 """
 
 from __future__ import annotations
@@ -11,61 +12,60 @@ import math
 import pytest
 
 from runtime.errors import UsageError
-from runtime.evaluation.soak import (BETWEEN_MARKERS_BOUND_M, SOAK_DESTINATIONS, SOAK_WAYPOINTS, SoakResult,
-                                     _Watch, format_soak, rss_mb, run_soak_command)
+from runtime.evaluation.soak import (
+    BETWEEN_MARKERS_BOUND_M,
+    MEMORY_SLOPE_BOUND_MB_H,
+    SOAK_DESTINATIONS,
+    SOAK_WAYPOINTS,
+    SoakResult,
+    format_soak,
+    rss_mb,
+    run_soak_command,
+)
+from runtime.evaluation.soak_watch import Passage, WatchFigures
 from runtime.guidance.engine import find_poi
-from runtime.values import Pose, TruthSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.loader import find_venue, load_venue
 
 
-def _truth(duration_s: float = 1300.0) -> list[TruthSample]:
-    """Walking east at 1 m/s."""
-    return [TruthSample(t_s=float(t), x_m=float(t), y_m=0.0, heading_rad=0.0) for t in range(int(duration_s) + 1)]
+def _passage(t_s: float, landmark: str, error_m: float) -> Passage:
+    return Passage(t_s, landmark, error_m, "m_prev", 20.0, 15.0, 6.0, 90.0, 0.1, "turn 1")
 
 
-def _pose(t_s: float, x_m: float, y_m: float = 0.0) -> Pose:
-    return Pose(t_s=t_s, x_m=x_m, y_m=y_m, step_m=0.7, heading_rad=0.0, beta_m=0.48, cov=(0.0,) * 25)
-
-
-def test_errors_windows_and_marker_passages():
-    res = SoakResult(1200.0, 1200.0, 1)
-    w = _Watch(res, _truth())
-    for t in [t for t in range(0, 1201, 10) if t != 600]:
-        w.pose(_pose(float(t), t + (0.2 if t < 600 else 0.6), 0.0))  # error 0.2 m first half, 0.6 m after
-    w.fixes(100.0, ["m_hall"], 0.4)
-    w.fixes(100.05, ["m_hall"], 0.1)  # same passage: ignored
-    w.fixes(300.0, ["m_hall", "m_east"], 0.7)  # a new passage of m_hall and a first one of m_east
-    w.fixes(301.0, ["m_east"], math.nan)
-    w.windows(1200.0)
-    assert res.poses == 120 and res.max_error_m == pytest.approx(0.6)
-    assert [(t, lm) for t, lm, _ in res.pre_fix] == [(100.0, "m_hall"), (300.0, "m_hall"), (300.0, "m_east")]
-    assert res.max_pre_fix_m == pytest.approx(0.7)
-    assert res.first_window[0] == pytest.approx(0.2) and res.last_window[0] == pytest.approx(0.6)
-    assert res.verdict() == []  # 0.4 m growth is under the bound
-    res.last_window = (1.0, 1.5)
-    assert any("grew" in b for b in res.verdict())
+def _figures(*passages: Passage) -> WatchFigures:
+    return WatchFigures(poses=100, passages=list(passages), first_window=(0.3, 1.0), last_window=(0.3, 1.0))
 
 
 def test_memory_slope_and_verdict():
-    res = SoakResult(3600.0, 3000.0, 1, pre_fix=[(10.0, "m", 0.5)], first_window=(0.3, 1.0), last_window=(0.3, 1.0))
-    res.rss = [(60.0 * k, 400.0 + (50.0 if k < 5 else 0.0) + 0.1 * k) for k in range(61)]  # warm-up bump, then 6 MB/h
-    assert res.rss_slope_mb_h == pytest.approx(6.0, abs=0.01)
+    res = SoakResult(3600.0, 3000.0, 1, watch=_figures(_passage(10.0, "m", 0.5)))
+    slow = MEMORY_SLOPE_BOUND_MB_H / 2.0  # [MB/h]
+    res.rss = [(60.0 * k, 150.0 + (50.0 if k < 5 else 0.0) + slow / 60.0 * k) for k in range(61)]  # warm-up bump
+    assert res.rss_slope_mb_h == pytest.approx(slow, abs=0.01)
     assert res.verdict() == []
-    res.rss = [(60.0 * k, 400.0 + 1.0 * k) for k in range(61)]  # 60 MB/h: a leak
-    assert any("memory grew" in b for b in res.verdict())
-    res.pre_fix.append((20.0, "m2", BETWEEN_MARKERS_BOUND_M + 0.1))
+    res.rss = [(60.0 * k, 150.0 + 0.1 * k) for k in range(61)]  # 6 MB/h: a per-pose leak
+    assert any("memory grew 6.0 MB/h" in b for b in res.verdict())
+    res.watch.passages.append(_passage(20.0, "m2", BETWEEN_MARKERS_BOUND_M + 0.1))
     res.error = "ValueError: boom"
     bad = res.verdict()
     assert any("crashed" in b for b in bad) and any("before a marker fix" in b for b in bad)
+    assert [p.landmark for p in res.worst_passages(1)] == ["m2"]
     text = format_soak(res)
     assert "ValueError: boom" in text and "CRASH" in text and text.splitlines()[-1].startswith("FAIL")
+    assert "worst 2 passages" in text and "since m_prev" in text
     d = res.as_dict()
-    assert d["kind"] == "soak" and d["rss_slope_mb_h"] == pytest.approx(60.0, abs=0.01) and d["failed"]
+    assert d["kind"] == "soak" and d["rss_slope_mb_h"] == pytest.approx(6.0, abs=0.01) and d["failed"]
+    assert d["worst_passages"][0].startswith("t=") and d["marker_passages"] == 2
+
+
+def test_error_growth_fails_the_soak():
+    res = SoakResult(3600.0, 3000.0, 1, watch=_figures(_passage(10.0, "m", 0.5)))
+    assert res.verdict() == []
+    res.watch.last_window = (1.0, 1.5)
+    assert any("grew" in b for b in res.verdict())
 
 
 def test_no_marker_passage_is_not_a_pass():
-    res = SoakResult(600.0, 500.0, 1, first_window=(0.3, 1.0), last_window=(0.3, 1.0))
+    res = SoakResult(600.0, 500.0, 1, watch=_figures())
     assert math.isnan(res.max_pre_fix_m) and res.verdict()
 
 
@@ -109,8 +109,21 @@ def test_a_soak_stops_on_request_and_counts_crashes_without_ending_the_walk(monk
         return calls["frames"] > 40  # about two seconds of walk
 
     monkeypatch.setattr(Navigator, "feed", flaky_feed)
-    res = run_soak(60.0, seed=2, stop=stop)
+    res = run_soak(20.0, seed=2, stop=stop)
     assert res.crashes == 2 and "ValueError: boom" in res.error and res.error.startswith("t=")
-    assert 1.0 < res.walked_s < 3.0 and res.duration_s == pytest.approx(60.0)
+    assert 1.0 < res.walked_s < 3.0 and res.duration_s == pytest.approx(20.0)
+    assert res.watch.poses > 10 and res.rss and math.isnan(res.sim_peak_rss_mb)  # stopped: no simulator figures
     assert calls["items"] > 120  # the walk went on after the crashes
     assert any("crashed 2 time(s)" in b for b in res.verdict())
+
+
+def test_a_short_soak_runs_to_the_end_with_the_simulator_apart():
+    """The simulator streams from its own process: the walk ends with its figures, this process's RSS
+    samples are the runtime's, and the navigator's track is its own bounded history."""
+    from runtime.evaluation.soak import run_soak
+
+    res = run_soak(15.0, seed=3)
+    assert not res.error and res.walked_s == pytest.approx(res.duration_s, abs=0.1)
+    assert math.isfinite(res.sim_peak_rss_mb) and res.sim_peak_rss_mb > 10.0
+    assert res.rss and res.watch.poses > 30 and res.track_kept == res.watch.poses
+    assert res.watch.max_error_m < 1.0

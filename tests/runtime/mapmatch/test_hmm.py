@@ -7,11 +7,11 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from tests.synthetic_poses import pose_at, walk
 
 from runtime.mapmatch import MapMatchConfig, MapMatcher
 from runtime.mapmatch.distances import GraphDistances
 from runtime.mapmatch.hmm import heading_error
+from tests.synthetic_poses import pose_at, walk
 
 
 def test_graph_distances_on_the_tee(tee):
@@ -173,3 +173,20 @@ def test_off_the_tape_the_match_is_free_of_the_graph(ladder, free_after_s, edge)
     for t_s, x, y, h in walk([(5, 0), (9, 0.9), (12, 0.9)]):
         m = matcher.update(pose_at(t_s + 4.1, x, y, h), tape_visible=False)
     assert m.edge_id == edge
+
+
+def test_committed_matches_are_a_bounded_history(tee):
+    """Walking back and forth along e1 for more steps than are kept: the oldest commits fall out."""
+    from runtime.mapmatch.hmm import COMMITTED_KEEP
+
+    matcher = MapMatcher(tee)
+    lap = walk([(1, 0), (9, 0), (1, 0)], speed_mps=2.5)  # 0.25 m between poses: one HMM step each
+    t0, poses = 0.0, 0
+    while poses < COMMITTED_KEEP + 300:
+        for t_s, x, y, h in lap[:-1]:
+            matcher.update(pose_at(t0 + t_s, x, y, h))
+            poses += 1
+        t0 += lap[-1][0]
+    assert len(matcher.committed) == COMMITTED_KEEP
+    newest = matcher.committed[-1]
+    assert newest.edge_id == "e1" and matcher.last.t_s - newest.t_s < 2 * MapMatchConfig().lag_s

@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 from nav_helpers import noisy_poses, route_walk
 
+from runtime.errors import UsageError
 from runtime.guidance import speech
 from runtime.guidance.engine import GuidanceEngine
 from runtime.mapmatch import MapMatcher
+from runtime.nav import navigator
 from runtime.nav.accuracy import nav_accuracy, truth_xy
 from runtime.nav.navigator import Navigator
 from runtime.nav.report import AudioOut, event_dict, event_line
@@ -54,8 +56,9 @@ def walk(museum):
     return truth, noisy_poses(truth, seed=21)
 
 
-def _nav(museum, poses, uses_camera=True, **kw):
-    return Navigator(StandInTracker(poses, **kw), MapMatcher(museum), GuidanceEngine(museum, "cafe"), uses_camera)
+def _nav(museum, poses, uses_camera=True, keep_track=navigator.TRACK_KEEP_RECORDS, **kw):
+    return Navigator(StandInTracker(poses, **kw), MapMatcher(museum), GuidanceEngine(museum, "cafe"), uses_camera,
+                     keep_track=keep_track)
 
 
 def test_navigator_feeds_vision_visibility_and_fixes(museum, walk):
@@ -68,6 +71,25 @@ def test_navigator_feeds_vision_visibility_and_fixes(museum, walk):
     assert [e.text for e in events if e.kind == "marker"] == ["Entrance hall junction."]
     assert nav.frames == len(truth) and len(nav.track) == len(truth)
     assert not nav.track[35].tape_visible and nav.track[70].tape_visible
+
+
+def test_the_track_is_a_bounded_history(museum, walk, monkeypatch):
+    """Past keep_track + a trim batch the oldest records go; the newest stay, and the count adds up."""
+    truth, poses = walk
+    monkeypatch.setattr(navigator, "TRACK_TRIM_RECORDS", 20)
+    nav = _nav(museum, poses, keep_track=50)
+    lengths = []
+    for item in _items(truth):
+        nav.feed(item)
+        lengths.append(len(nav.track))
+    assert len(truth) > 200 and max(lengths) == 69 and min(lengths[100:]) == 50
+    assert len(nav.track) + nav.track_dropped == len(truth)
+    assert [r.pose.t_s for r in nav.track] == [p.t_s for p in poses[-len(nav.track):]]
+    whole = _nav(museum, poses, keep_track=None)
+    list(whole.run(_items(truth)))
+    assert len(whole.track) == len(truth) and whole.track_dropped == 0
+    with pytest.raises(UsageError, match="keep_track"):
+        _nav(museum, poses, keep_track=0)
 
 
 def test_pdr_mode_ignores_the_camera(museum, walk):
