@@ -9,6 +9,12 @@ are not looked at (the PDR carries the track; without any IMU sample portrait is
 phone keeps the last remap. When the remap
 changes after frames were used, the track admits uncertainty (``tracker.widen`` by
 ``ORIENTATION_SIGMA_HEADING_RAD`` and ``ORIENTATION_SIGMA_POS_M``) and tape and markers re-anchor it.
+Turning the phone in its screen plane by ``d alpha`` is a rotation about device z, which the PDR
+takes for a yaw of ``d alpha * up_z`` (it projects the gyro on gravity; ``up_z`` = cos of the
+screen's tilt). Gravity's in-plane angle turns by the same ``d alpha`` and the walker's own yaw
+does not move it, so while the phone is being turned (gravity more than ``STEADY_RAD`` off the
+remap's axis, or the orientation unknown for "turning") every change of that angle, times
+``up_z``, is taken back out of the heading as it happens.
 Then:
 
 * ``ImuSample`` -> :meth:`Tracker.on_imu` (PDR, prediction at steps);
@@ -39,6 +45,7 @@ import numpy as np
 from runtime.camera import CameraModel
 from runtime.fusion.association import NearestTape, identify_junction
 from runtime.fusion.config import TrackerConfig
+from runtime.fusion.models import IG
 from runtime.fusion.stats import TrackerStats
 from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
@@ -56,6 +63,7 @@ LOST_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when lost
 LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
 ORIENTATION_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when the screen orientation changed
 ORIENTATION_SIGMA_POS_M = 1.0  # [m] position sigma added then
+STEADY_RAD = math.radians(20.0)  # [rad] gravity this close to the remap's axis: the phone is not being turned
 HELD_REASONS = ("starting", "turning")  # orientation unknown for these reasons: frames are not looked at
 
 
@@ -147,6 +155,7 @@ class TrackingPipeline:
         self.orientation = DeviceOrientation()
         self._turns = 0  # quarter turns of the remap in use
         self._frames_at_turn = 0  # frames looked at when the remap last changed
+        self._beta_used_rad = math.nan  # [rad] gravity's in-plane angle up to which the phone's turn was taken out
         self._unmatched_run = 0
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
@@ -186,7 +195,17 @@ class TrackingPipeline:
                 self.tracker.widen(ORIENTATION_SIGMA_HEADING_RAD, ORIENTATION_SIGMA_POS_M)
                 self._counts["widened"] += 1
             self._frames_at_turn = self._counts["frames"]
+        self._take_out_phone_turn(est)
         return canonical_imu(item, self._turns)
+
+    def _take_out_phone_turn(self, est: OrientationEstimate) -> None:
+        """Remove the phantom yaw of the phone turning in its screen plane (see the module docstring)."""
+        beta_rad = self.orientation.beta_rad
+        off_rad = abs(math.remainder(beta_rad - self._turns * math.pi / 2, 2.0 * math.pi))
+        turning = (est.known and off_rad >= STEADY_RAD) or est.reason == "turning"
+        if turning and math.isfinite(self._beta_used_rad) and self.initialized:
+            self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * self.orientation.up_z, 0.0)
+        self._beta_used_rad = beta_rad
 
     def process(self, item: ImuSample | FrameSample) -> Pose | None:
         """Feed one item; the pose when the state was updated, else None.

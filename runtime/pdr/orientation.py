@@ -167,6 +167,8 @@ class DeviceOrientation:
         self._candidate: int | str | None = None  # k, "ambiguous" or "flat"
         self._candidate_t0 = math.nan
         self.samples = 0  # accelerometer samples used
+        self.up_z = 1.0  # [1] the low-passed "up" direction's component along device z (cos of the screen tilt)
+        self.beta_rad = 0.0  # [rad] in-plane angle of "up", unwrapped (grows by alpha as the phone turns by alpha)
         self.estimate = OrientationEstimate(0.0, UNKNOWN, 0, "starting", 0.0)
 
     def update(self, sample: ImuSample) -> OrientationEstimate:
@@ -189,11 +191,13 @@ class DeviceOrientation:
         """The instantaneous candidate: a quarter-turn count, "flat" or "ambiguous"."""
         fx, fy, fz = self._f
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        self.up_z = fz / norm if norm > 1e-6 else 1.0
         share = math.hypot(fx, fy) / norm if norm > 1e-6 else 0.0
         self._flat = share < (FLAT_LEAVE if self._flat else FLAT_ENTER)
         if self._flat:
             return "flat"
         beta = math.atan2(fx, fy)
+        self.beta_rad += math.remainder(beta - self.beta_rad, 2.0 * math.pi)
         if self._k is not None and _angle_off(beta, self._k) <= KEEP_RAD:
             return self._k
         k = round(beta / (math.pi / 2.0)) % 4
