@@ -247,7 +247,8 @@ def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
     chromatic = name not in ACHROMATIC
     v = px[:, 2]
     thr = _otsu_split(v)
-    dark, lit = px[v <= thr], px[v > thr]
+    dark_px = v <= thr
+    dark, lit = np.compress(dark_px, px, axis=0), np.compress(~dark_px, px, axis=0)  # = px[mask], cheaper
     frac = min(len(dark), len(lit)) / len(px)
     bimodal = (
         frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS

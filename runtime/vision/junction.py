@@ -1,8 +1,10 @@
 """Junction and corner observations: two or more tape directions in one frame.
 
 When the colour blob is not one straight band (see :mod:`tape_color`), the outline of the tape
-blob (morphological gradient of the union of both colour masks) goes through the Hough
-transform. Image lines map to floor lines through the camera homography; the strongest line
+blob goes through the Hough transform: its outer boundary, the 3x3 dilation of the union of both
+colour masks minus the union, one pixel wide (the Hough transform's cost is its pixel count times
+its angle bins: the two-pixel morphological gradient cost twice as much; on the bundled venues'
+vision walks the outer boundary finds as many junctions, as close to the true crossing). Image lines map to floor lines through the camera homography; the strongest line
 gives the first direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an
 undirected line) the second. Each direction's centreline offset is the median cross offset of
 the blob's floor points near that line; the crossing point is the intersection of the two
@@ -30,6 +32,7 @@ MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes
 MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch
 MAX_LINES = 24  # [1] strongest outline lines looked at
+MIN_VOTES = 15  # [outline pixels] weakest outline line looked at
 _KERNEL = np.ones((3, 3), np.uint8)
 
 
@@ -74,8 +77,8 @@ def _pixel_to_floor(camera) -> np.ndarray:
 
 
 def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] | None:
-    edges = cv2.morphologyEx(union, cv2.MORPH_GRADIENT, _KERNEL)
-    lines = hough_lines(edges, min_votes=15)[:MAX_LINES]
+    edges = cv2.subtract(cv2.dilate(union, _KERNEL), union)
+    lines = hough_lines(edges, min_votes=MIN_VOTES)[:MAX_LINES]
     if len(lines) < 2:
         return None
     axes = _floor_axes(grid, lines)

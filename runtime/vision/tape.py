@@ -221,7 +221,11 @@ class TapeDetector:
         )
         across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
         in_l, in_r = bands.band_masks(self.grid, across=across)
-        fitted = (fit_color_model(self.left_name, hsv[in_l]), fit_color_model(self.right_name, hsv[in_r]))
+        pixels = hsv.reshape(-1, 3)
+        fitted = (  # np.compress: the pixels of hsv[in_l] in the same order, without boolean indexing's cost
+            fit_color_model(self.left_name, np.compress(in_l.reshape(-1), pixels, axis=0)),
+            fit_color_model(self.right_name, np.compress(in_r.reshape(-1), pixels, axis=0)),
+        )
         if fitted[0] is None or fitted[1] is None:
             return False
         floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)

@@ -14,6 +14,14 @@ from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 from .synth import Scene, TapeRay, expected_tape, render
 
+
+def _branches_near(angles_rad, want_deg, tol_deg: float) -> bool:
+    """As many branches as wanted, each wanted direction within ``tol_deg`` of one (180 deg is -180 deg)."""
+    return len(angles_rad) == len(want_deg) and all(
+        min(abs(math.degrees(math.remainder(a - math.radians(w), 2.0 * math.pi))) for a in angles_rad) < tol_deg
+        for w in want_deg
+    )
+
 CAM = CameraModel()
 # (tape bearing, phone x, phone y, phone yaw) in the world frame
 POSES = [
@@ -84,8 +92,7 @@ def test_corner_gives_a_junction_observation_with_both_branches() -> None:
     res = TapeDetector(CAM, scheme="color").detect(0.0, render(CAM, scene, 0.0, 0.0, math.pi / 2))
     j = res.junction
     assert j is not None and len(j.angles_rad) == 2
-    got = sorted(math.degrees(a) for a in j.angles_rad)
-    assert abs(got[0] + 90.0) < 3.0 and abs(abs(got[1]) - 180.0) < 3.0
+    assert _branches_near(j.angles_rad, (-90.0, 180.0), 3.0)
     assert abs(j.fwd_m - 0.6) < 0.04 and abs(j.right_m) < 0.03
 
 
@@ -209,5 +216,4 @@ def test_known_attitude_also_corrects_a_junction() -> None:
     img = render(CAM, scene, 0.0, 0.0, math.pi / 2, pitch_rad=pitch, roll_rad=roll)
     j = TapeDetector(CAM, scheme="color").detect(0.0, img, attitude=(pitch, roll)).junction
     assert j is not None and abs(j.fwd_m - 0.6) < 0.04 and abs(j.right_m) < 0.03
-    got = sorted(math.degrees(a) for a in j.angles_rad)
-    assert abs(got[0] + 90.0) < 3.0 and abs(abs(got[1]) - 180.0) < 3.0
+    assert _branches_near(j.angles_rad, (-90.0, 180.0), 3.0)
