@@ -11,7 +11,15 @@ Update with measurement ``z``, model ``h``, Jacobian ``H`` and noise ``R``::
     d2 = y^T S^-1 y            (squared Mahalanobis distance)
 
 The update is refused when ``d2`` exceeds the chi-square quantile ``GATE_CHI2[dim z]`` (99.7 %, the
-1-D "3 sigma") or ``z`` is not finite; otherwise filterpy applies it (Joseph form). ``stats`` counts
+1-D "3 sigma") or ``z`` is not finite; otherwise it is applied with filterpy's update equations
+(Joseph form)::
+
+    K  = P H^T S^-1,    x' = x + K y,    P' = (I - K H) P (I - K H)^T + K R K^T
+
+computed by :meth:`_Filter.update_residual` from the residual already gated (filterpy's
+``update`` would recompute ``S`` and ``y`` and pay, on every call, for argument checks, scipy's
+validated ``inv`` and copies of ``z``, ``x`` and ``P`` that nothing here reads; ``S^-1`` of a 1-D
+update is a division). ``stats`` counts
 ``used``, ``gated`` and ``invalid`` per measurement kind. After ``relock_after`` gated updates of
 the same kind in a row, the state is too sure of itself for a measurement that keeps agreeing with
 itself (e.g. the tape after a long camera gap): the covariance is inflated along ``H`` by the
@@ -42,6 +50,20 @@ class _Filter(ExtendedKalmanFilter):
 
     def predict_x(self, u: np.ndarray = 0) -> None:  # type: ignore[override]
         self.x = u
+
+    def update_residual(self, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """filterpy's ``EKF.update`` equations for a given residual ``y``: the posterior ``(x, P)``.
+
+        The same products in the same order as filterpy (Joseph form); the state is left alone, so
+        the caller can keep the prior when the posterior is not finite.
+        """
+        P = self.P
+        PHT = P @ H.T
+        S = H @ PHT + R
+        SI = 1.0 / S if S.shape == (1, 1) else np.linalg.inv(S)  # a 1x1 inverse is exactly 1/s
+        K = PHT @ SI
+        I_KH = self._I - K @ H
+        return self.x + K @ y, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
 
 
 class Measurement(NamedTuple):
@@ -129,7 +151,10 @@ class Ekf:
         self._kf.P[index, index] += variance
 
     def _count(self, kind: str, what: str) -> None:
-        self.stats.setdefault(kind, {"used": 0, "gated": 0, "invalid": 0})[what] += 1
+        counts = self.stats.get(kind)
+        if counts is None:  # (not setdefault: that builds the default dict on every call)
+            counts = self.stats[kind] = {"used": 0, "gated": 0, "invalid": 0}
+        counts[what] += 1
 
     def update(self, kind: str, z: Sequence[float], hx: np.ndarray, H: np.ndarray, R: np.ndarray,
                angles: Sequence[int] = (), relock_after: int = 0, relock_max: float = math.inf) -> UpdateResult:
@@ -158,20 +183,24 @@ class Ekf:
             results.append(res)
             if prepared is not None:
                 accepted.append(prepared)
-        if accepted:
-            z = np.concatenate([a[0] for a in accepted])
-            y = np.concatenate([a[1] for a in accepted])
-            H = np.vstack([a[2] for a in accepted])
-            R = accepted[0][3] if len(accepted) == 1 else _block_diag([a[3] for a in accepted])
-            self._apply(z, y, H, R)
+        if len(accepted) == 1:
+            self._apply(*accepted[0])
+        elif accepted:
+            y = np.concatenate([a[0] for a in accepted])
+            H = np.vstack([a[1] for a in accepted])
+            self._apply(y, H, _block_diag([a[2] for a in accepted]))
         return results
 
     def _gate(self, m: "Measurement") -> tuple[UpdateResult, tuple | None]:
         """Residual and Mahalanobis test of one measurement; counts it."""
         kind = m.kind
         z = np.asarray(m.z, dtype=float)
-        R = np.atleast_2d(np.asarray(m.R, dtype=float))
-        if not math.isfinite(float(z.sum()) + float(R.sum())):  # NaN or inf anywhere propagates into the sums
+        R = np.asarray(m.R, dtype=float)
+        if R.ndim != 2:
+            R = np.atleast_2d(R)
+        # NaN or inf anywhere propagates into the sum (summed in Python: a numpy reduction's call
+        # overhead is several times the arithmetic on a few numbers)
+        if not math.isfinite(sum(z.tolist()) + sum(R.ravel().tolist())):
             self._count(kind, "invalid")
             return UpdateResult(False, math.nan, "invalid"), None
         y = z - m.hx
@@ -200,18 +229,17 @@ class Ekf:
             return UpdateResult(False, d2, "gated"), None
         self._streak[kind] = 0
         self._count(kind, "used")
-        return UpdateResult(True, d2, "used"), (z, y, H, R)
+        return UpdateResult(True, d2, "used"), (y, H, R)
 
-    def _apply(self, z: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
+    def _apply(self, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
+        """Apply a gated (stacked) measurement with its wrapped residual ``y``."""
         kf = self._kf
-        x_old, P_old = kf.x.copy(), kf.P.copy()
-        # filterpy computes y = residual(z, Hx(x)); hand it the residual already wrapped
-        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: z - y, R=R)
-        kf.P = 0.5 * (kf.P + kf.P.T)
-        if not math.isfinite(float(kf.x.sum()) + float(kf.P.sum())):
-            kf.x, kf.P = x_old, P_old  # numerical trouble: keep the prior rather than NaN
-            return
-        kf.x[IG] = wrap_angle(kf.x[IG])
+        x, P = kf.update_residual(y, H, R)
+        P = 0.5 * (P + P.T)
+        if not math.isfinite(sum(x.tolist()) + sum(P.ravel().tolist())):  # (summed in Python, as in _gate)
+            return  # numerical trouble: keep the prior rather than NaN
+        x[IG] = wrap_angle(x[IG])
+        kf.x, kf.P = x, P
 
     def _inflate(self, H: np.ndarray, y: np.ndarray) -> None:
         """Add the residual's size as variance to the states this measurement sees."""

@@ -207,15 +207,20 @@ def H_pose(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
 
 def h_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
     """Camera-frame lateral offset of the tape [m] (+ tape to the right)."""
-    p = lead_point(x, lead_m)
-    c = -(p[0] - px_m) * math.sin(theta_rad) + (p[1] - py_m) * math.cos(theta_rad)
+    g = x[IG]
+    lx, ly = x[IX] + lead_m * math.cos(g), x[IY] + lead_m * math.sin(g)  # lead_point, as scalars
+    c = -(lx - px_m) * math.sin(theta_rad) + (ly - py_m) * math.cos(theta_rad)
     return np.array([sign * c])
 
 
 def H_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
-    """Jacobian of :func:`h_cross_track`."""
-    n = np.array([-math.sin(theta_rad), math.cos(theta_rad)])
-    return (sign * n @ H_lead(x, lead_m)).reshape(1, DIM)
+    """Jacobian of :func:`h_cross_track`: ``sign * n^T dp/dX`` with ``n = (-sin theta, cos theta)``.
+
+    Written out (one small array instead of two and a product: it runs at every tape update).
+    """
+    nx, ny = -sign * math.sin(theta_rad), sign * math.cos(theta_rad)
+    g = x[IG]
+    return np.array([[nx, ny, 0.0, lead_m * (ny * math.cos(g) - nx * math.sin(g)), 0.0]])
 
 
 def h_junction(x: np.ndarray, fwd_m: float, right_m: float, lead_m: float = 0.0) -> np.ndarray:
