@@ -58,22 +58,25 @@ class ActivityClassifier:
         self._above_since: float | None = None
         self._below_since: float | None = None
         self._last_step_t = -math.inf
+        self._window_s = self.config.window_s  # [s] read on every sample
 
-    def _push(self, t_s: float, ax: float, ay: float, az: float) -> None:
-        s = self._sums
-        self._buf.append((t_s, ax, ay, az))
-        s[0] += ax; s[1] += ay; s[2] += az  # noqa: E702
-        s[3] += ax * ax; s[4] += ay * ay; s[5] += az * az  # noqa: E702
-        while self._buf and self._buf[0][0] < t_s - self.config.window_s:
-            _, bx, by, bz = self._buf.popleft()
-            s[0] -= bx; s[1] -= by; s[2] -= bz  # noqa: E702
-            s[3] -= bx * bx; s[4] -= by * by; s[5] -= bz * bz  # noqa: E702
-
-    def _sigma(self) -> float:
-        n = len(self._buf)
+    def _push(self, t_s: float, ax: float, ay: float, az: float) -> float:
+        """Add a sample to the window, drop those older than ``window_s``; sigma of the window."""
+        buf = self._buf
+        buf.append((t_s, ax, ay, az))
+        # the sums live in locals while they change (one list read and write per sample, not 12)
+        sx, sy, sz, sxx, syy, szz = self._sums
+        sx += ax; sy += ay; sz += az  # noqa: E702
+        sxx += ax * ax; syy += ay * ay; szz += az * az  # noqa: E702
+        oldest_s = t_s - self._window_s
+        while buf and buf[0][0] < oldest_s:
+            _, bx, by, bz = buf.popleft()
+            sx -= bx; sy -= by; sz -= bz  # noqa: E702
+            sxx -= bx * bx; syy -= by * by; szz -= bz * bz  # noqa: E702
+        self._sums = [sx, sy, sz, sxx, syy, szz]
+        n = len(buf)
         if n < 2:
             return 0.0
-        sx, sy, sz, sxx, syy, szz = self._sums
         mx, my, mz = sx / n, sy / n, sz / n
         var = sxx / n - mx * mx + syy / n - my * my + szz / n - mz * mz
         return math.sqrt(var) if var > 0.0 else 0.0
@@ -96,17 +99,19 @@ class ActivityClassifier:
     def update(self, t_s: float, ax: float, ay: float, az: float) -> bool:
         """Feed one sample; returns True when the state changed (read ``.walking``)."""
         cfg = self.config
-        self._push(t_s, ax, ay, az)
-        sigma = self._sigma()
+        sigma = self._push(t_s, ax, ay, az)
         self.sigma_mps2 = sigma
-        if len(self._buf) < 3 or self._buf[-1][0] - self._buf[0][0] < 0.5 * cfg.window_s:
+        buf = self._buf
+        if len(buf) < 3 or t_s - buf[0][0] < 0.5 * cfg.window_s:  # t_s is the newest sample's time
             return False
         if sigma > cfg.walk_on_mps2:
-            self._above_since = t_s if self._above_since is None else self._above_since
+            if self._above_since is None:
+                self._above_since = t_s
         else:
             self._above_since = None
         if sigma < cfg.still_off_mps2:
-            self._below_since = t_s if self._below_since is None else self._below_since
+            if self._below_since is None:
+                self._below_since = t_s
         else:
             self._below_since = None
         if not self.walking and self._above_since is not None and t_s - self._above_since >= cfg.walk_hold_s:

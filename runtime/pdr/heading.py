@@ -63,8 +63,8 @@ class HeadingIntegrator:
         updated = self._track_still(t_s, gx, gy, gz, still)
         bx, by, bz = self.bias
         ux, uy, uz = up
-        self.yaw_rate_radps = (gx - bx) * ux + (gy - by) * uy + (gz - bz) * uz
-        step = self.yaw_rate_radps * dt_s
+        yaw_rate = self.yaw_rate_radps = (gx - bx) * ux + (gy - by) * uy + (gz - bz) * uz
+        step = yaw_rate * dt_s
         if still:
             self._raw_rad += (gx * ux + gy * uy + gz * uz) * dt_s
             self._applied_rad += step
@@ -78,7 +78,10 @@ class HeadingIntegrator:
 
     def _track_still(self, t_s: float, gx: float, gy: float, gz: float, still: bool) -> bool:
         """Collect still samples; True when the bias was just re-estimated."""
+        if not still and self._still_t0 is None:
+            return False  # walking, and the still period is already forgotten (see below)
         if not still or self._turning(t_s, gx, gy, gz):
+            # after this, and only then, _still_t0 is None: the state above is all reset
             self._still_t0 = None
             self._still_n = 0
             self._still_sum = [0.0, 0.0, 0.0]

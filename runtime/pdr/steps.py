@@ -96,6 +96,8 @@ class StepDetector:
         self._thr: tuple[float, float, float, float] | None = None
         self._s1 = self._s2 = self._fast = 0.0
         self._last_step_t = -math.inf
+        self._smooth_tau_s = 1.0 / (2.0 * math.pi * cfg.smooth_hz)  # [s] time constants of the low-passes,
+        self._extremes_tau_s = 1.0 / (2.0 * math.pi * cfg.extremes_hz)  # [s] computed once, not per sample
         self.reset_phase()
 
     def reset_phase(self) -> None:
@@ -128,16 +130,16 @@ class StepDetector:
 
     def update(self, t_s: float, a_v_mps2: float, dt_s: float) -> StepEvent | None:
         """Feed one vertical acceleration sample; returns a step when one is confirmed now."""
-        alpha = dt_s / (1.0 / (2.0 * math.pi * self.config.smooth_hz) + dt_s)
-        self._s1 += alpha * (a_v_mps2 - self._s1)
-        self._s2 += alpha * (self._s1 - self._s2)
-        beta = dt_s / (1.0 / (2.0 * math.pi * self.config.extremes_hz) + dt_s)
-        self._fast += beta * (a_v_mps2 - self._fast)
-        if self._fast > self._win_max:
-            self._win_max = self._fast
-        if self._fast < self._win_min:
-            self._win_min = self._fast
-        s = self._s2
+        alpha = dt_s / (self._smooth_tau_s + dt_s)
+        s1 = self._s1 + alpha * (a_v_mps2 - self._s1)
+        s = self._s2 + alpha * (s1 - self._s2)
+        self._s1, self._s2 = s1, s
+        beta = dt_s / (self._extremes_tau_s + dt_s)
+        fast = self._fast = self._fast + beta * (a_v_mps2 - self._fast)
+        if fast > self._win_max:
+            self._win_max = fast
+        if fast < self._win_min:
+            self._win_min = fast
         _, peak_thr, hyst, _ = self._thresholds()
         if self._seek_peak:
             if s > self._max:
