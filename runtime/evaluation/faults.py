@@ -20,7 +20,8 @@ turns its own rate ``d alpha / dt`` adds to the gyro's z. The runtime is given t
 model (a fault's ``camera`` maps the simulated model to it). A turn mid-walk (``start_s``) takes
 ``turn_s``; the frames of the turn, whose corners the canonical render may not cover, repeat its
 border there. The turning faults render a 192 x 192 canonical square (the principal point at its
-centre) that holds both the portrait and the landscape sensor views.
+centre) that holds both the portrait and the landscape sensor views; the diagonal grip a 240 x 240
+one (the sensor's diagonal), which holds the view at any angle.
 """
 
 from __future__ import annotations
@@ -140,6 +141,7 @@ def _clock_jump(at_s: float, jump_s: float) -> StreamFault:
 
 
 SENSOR_SIZE = (192, 144)  # [px] width, height of the phone's frames in every holding
+DIAGONAL_SIDE = 240  # [px] a square render this big holds the sensor view at any angle (its diagonal)
 
 
 def _device_imu(it: ImuSample, alpha_rad: float, rate_radps: float) -> ImuSample:
@@ -175,8 +177,10 @@ def _device_image(canonical: np.ndarray, alpha_rad: float, size: tuple[int, int]
                           borderMode=cv2.BORDER_REPLICATE)
 
 
-def _turned(k: int, start_s: float = -math.inf, turn_s: float = 1.0, size: tuple[int, int] | None = None) -> StreamFault:
-    """The phone turned ``k`` quarter turns from portrait: from the start, or over ``turn_s`` from ``start_s``.
+def _turned(k: float, start_s: float = -math.inf, turn_s: float = 1.0, size: tuple[int, int] | None = None,
+            back_s: float = math.inf) -> StreamFault:
+    """The phone turned ``k`` quarter turns from portrait: from the start, or over ``turn_s`` from ``start_s``
+    (and back to portrait over ``turn_s`` from ``back_s``).
 
     The stream must come from a canonical render that covers the sensor view of ``size`` (w, h;
     None: the render's own size turned by k, e.g. a 144 x 192 landscape render gives 192 x 144).
@@ -184,11 +188,14 @@ def _turned(k: int, start_s: float = -math.inf, turn_s: float = 1.0, size: tuple
     full_rad = k * math.pi / 2
 
     def angle(t_s: float) -> tuple[float, float]:
-        if t_s < start_s:
+        """(alpha [rad], d alpha / dt [rad/s]) at ``t_s``."""
+        if t_s < start_s or t_s >= back_s + turn_s:
             return 0.0, 0.0
-        if t_s >= start_s + turn_s:
+        if t_s < start_s + turn_s:
+            return full_rad * (t_s - start_s) / turn_s, full_rad / turn_s
+        if t_s < back_s:
             return full_rad, 0.0
-        return full_rad * (t_s - start_s) / turn_s, full_rad / turn_s
+        return full_rad * (1.0 - (t_s - back_s) / turn_s), -full_rad / turn_s
 
     def f(items: Iterable[Item], rng: np.random.Generator) -> Iterator[Item]:
         for it in items:
@@ -210,9 +217,11 @@ def _landscape_sim(cfg: SimConfig) -> SimConfig:
     return cfg.with_(camera=cam, width=cam.width, height=cam.height)
 
 
-def _square_sim(cfg: SimConfig) -> SimConfig:
-    """A canonical square render holding the portrait and the landscape sensor view (centred)."""
-    side = max(SENSOR_SIZE)
+def _square_sim(cfg: SimConfig, side: int = max(SENSOR_SIZE)) -> SimConfig:
+    """A canonical square render holding the portrait and the landscape sensor view (centred).
+
+    ``side`` of at least the sensor's diagonal (240 px) holds the view at any angle.
+    """
     cam = cfg.camera_model.scaled(*SENSOR_SIZE)
     cam = dataclasses.replace(cam, width=side, height=side, cx=cam.cx + (side - cam.width) / 2,
                               cy=cam.cy + (side - cam.height) / 2)
@@ -294,6 +303,9 @@ STREAM_FAULTS: tuple[Fault, ...] = (
           sim=_square_sim, camera=_sensor_camera),
     Fault("landscape-at-20s", "phone turned into landscape during 1 s from t=20 s", _turned(1, 20.0, size=SENSOR_SIZE),
           sim=_square_sim, camera=_sensor_camera),
+    Fault("diagonal-8s", "phone held diagonally (45 deg in the screen plane) for 8 s from t=20 s",
+          _turned(0.5, 20.0, size=SENSOR_SIZE, back_s=28.0), sim=lambda cfg: _square_sim(cfg, DIAGONAL_SIDE),
+          camera=_sensor_camera),
 )
 
 VENUE_FAULTS: tuple[Fault, ...] = (

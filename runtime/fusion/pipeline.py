@@ -4,17 +4,20 @@ Per item, first the device-orientation stage (:class:`runtime.pdr.orientation.De
 every IMU sample updates it and is remapped to portrait axes with the remap in use (the last known
 screen orientation; portrait before any), every frame is rotated back to portrait (``np.rot90``)
 and seen through the camera model of the rotated image (transposed for landscape). While the
-orientation is unknown because the phone is being turned, or before the first one is known, frames
-are not looked at (the PDR carries the track; without any IMU sample portrait is assumed); a flat
-phone keeps the last remap. When the remap
-changes after frames were used, the track admits uncertainty (``tracker.widen`` by
+orientation is unknown because the phone is being turned or held between two ways, or before the
+first one is known, frames are not looked at (the PDR carries the track; without any IMU sample
+portrait is assumed); a flat phone keeps the last remap and its frames are looked at. When the
+remap changes after frames were used, the track admits uncertainty (``tracker.widen`` by
 ``ORIENTATION_SIGMA_HEADING_RAD`` and ``ORIENTATION_SIGMA_POS_M``) and tape and markers re-anchor it.
+
 Turning the phone in its screen plane by ``d alpha`` is a rotation about device z, which the PDR
 takes for a yaw of ``d alpha * up_z`` (it projects the gyro on gravity; ``up_z`` = cos of the
 screen's tilt). Gravity's in-plane angle turns by the same ``d alpha`` and the walker's own yaw
 does not move it, so while the phone is being turned (gravity more than ``STEADY_RAD`` off the
 remap's axis, or the orientation unknown for "turning") every change of that angle, times
-``up_z``, is taken back out of the heading as it happens.
+``up_z``, is taken back out of the heading as it happens (the changes telescope: a spell takes out
+the angle's net turn over it, so tremor leaves nothing behind).
+
 Then:
 
 * ``ImuSample`` -> :meth:`Tracker.on_imu` (PDR, prediction at steps);
@@ -77,7 +80,8 @@ class PipelineStats(TrackerStats):
         fixes: marker fixes seen;
         junctions: junction observations; junctions_identified: those tied to a node.
         widened: times the track admitted being lost (tape seen, none near the track, for
-            ``LOST_AFTER`` wanted sightings in a row) and widened its covariance.
+            ``LOST_AFTER`` wanted sightings in a row; or the screen orientation changed) and
+            widened its covariance.
         bad_items: items refused because their time was NaN or infinite.
         frames_unoriented: frames not looked at (orientation unknown: starting or being turned).
         orientation_changes: times the screen orientation in use changed.

@@ -19,6 +19,11 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    callout nor while another message is being spoken (queued until then);
    :meth:`GuidanceEngine.repeat_last` repeats the last callout;
 7. progress every ``progress_every_m`` with the residual distance; marker read-outs.
+
+Besides: :meth:`GuidanceEngine.device_hint` says "Hold the phone upright, camera towards the
+floor" when the screen orientation has been unknown for ``HOLD_HINT_AFTER_S`` because the phone is
+held between two orientations or keeps turning (the camera is not looked at then; a flat phone is
+still looked at and gets no hint), again every ``HOLD_HINT_REPEAT_S`` while it stays so.
 """
 
 from __future__ import annotations
@@ -46,9 +51,11 @@ AT_POI_M = 0.5  # [m] a POI this close to the matched point is where the walker 
 ACROSS_DEG = 60.0  # [deg] heading this far off the tape's direction: the walker faces across it
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
+HOLD_HINT_AFTER_S = 5.0  # [s] screen orientation unknown (phone held between two ways, or turning) this long: hint
+HOLD_HINT_REPEAT_S = 20.0  # [s] between two such hints
 
 _EARCON = {"turn": "turn", "arrival": "arrive", "off_tape": "alert", "wrong_way": "alert", "uncertain": "alert",
-           "reroute": "alert"}
+           "reroute": "alert", "hold_upright": "alert"}
 _HAPTIC = {"arrival": haptics.ARRIVAL, "off_tape": haptics.OFF_TAPE, "back_on_tape": haptics.ON_TAPE,
            "on_tape": haptics.ON_TAPE, "start": haptics.ON_TAPE}
 
@@ -122,6 +129,7 @@ class GuidanceEngine:
         self._progress_along_m = 0.0
         self._pieces_told = 0
         self._junction: JunctionObservation | None = None
+        self._hold_hint_t = -math.inf
 
     # ------------------------------------------------------------------ public API
 
@@ -148,6 +156,21 @@ class GuidanceEngine:
             self._guide(pose, match, tape_visible, out)
         self._markers(pose, match, fixes, out)
         self._prev_xy = (pose.x_m, pose.y_m)
+        return out
+
+    def device_hint(self, pose: Pose, orientation: object) -> list[GuidanceEvent]:
+        """The ``hold_upright`` hint when due (see the module docstring), else nothing.
+
+        ``orientation``: the tracking pipeline's screen-orientation estimate (``known``, ``reason``
+        and ``unknown_since_s``, as :class:`runtime.pdr.orientation.OrientationEstimate`).
+        """
+        since_s = getattr(orientation, "unknown_since_s", math.nan)
+        if (getattr(orientation, "known", True) or getattr(orientation, "reason", "") not in ("turning", "starting")
+                or not pose.t_s - since_s >= HOLD_HINT_AFTER_S or pose.t_s - self._hold_hint_t < HOLD_HINT_REPEAT_S):
+            return []
+        self._hold_hint_t = pose.t_s
+        out: list[GuidanceEvent] = []
+        self._emit(out, "hold_upright", phrases.HOLD_UPRIGHT, pose, None, haptic=haptics.ATTENTION)
         return out
 
     def repeat_last(self, t_s: float, kind: str | None = "poi") -> GuidanceEvent | None:

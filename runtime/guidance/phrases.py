@@ -22,6 +22,7 @@ from runtime.guidance import wording
 
 __all__ = [
     "BACK_ON_TAPE",
+    "HOLD_UPRIGHT",
     "UNCERTAIN",
     "arrival_text",
     "at_poi_text",
@@ -41,6 +42,7 @@ __all__ = [
 
 BACK_ON_TAPE = "You are back on the tape."
 UNCERTAIN = "Position uncertain, walk on to the next marker."
+HOLD_UPRIGHT = "Hold the phone upright, camera towards the floor."
 UNDER_YOU_M = 0.1  # [m] closer than this the tape is "right under the phone"
 AHEAD_RAD = math.radians(45.0)  # [rad] within this of the heading: ahead
 BEHIND_RAD = math.radians(135.0)  # [rad] beyond this from the heading: behind

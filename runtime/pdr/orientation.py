@@ -16,11 +16,15 @@ Classification. Held pitched by ``theta`` (top edge raised) and rolled by ``phi`
 "up" vector (accelerometer, specific force) in canonical axes is ``(-cos theta sin phi, sin theta,
 cos theta cos phi)``; in device axes its screen-plane part points at the in-plane angle
 
-    beta = atan2(up_dx, up_dy) = alpha + atan2(cos theta sin phi, -sin theta) - pi ~ alpha (phi small)
+    beta = atan2(up_dx, up_dy) = alpha + atan2(-cos theta sin phi, sin theta) ~ alpha (phi small)
 
-so ``k = round(beta / (pi/2)) mod 4``: 0 portrait (up along +y), 1 landscape-left (the phone's top
-towards the walker's left; up along +x), 2 upside-down (up along -y), 3 landscape-right. The
-screen-plane share ``s = |up_xy| / |up|`` is the sine of the screen's tilt from horizontal; under
+(``atan2(x, y)`` is the angle from +y towards +x; ``R^T`` turns a vector that way by alpha), so
+``k = round(beta / (pi/2)) mod 4``: 0 portrait (up along +y), 1 landscape-left (the phone's top
+towards the walker's left; up along +x), 2 upside-down (up along -y), 3 landscape-right. While the
+phone turns in its screen plane, ``beta`` turns with it and the walker's yaw leaves it alone (the
+stage keeps it unwrapped as ``beta_rad``, and ``up_z``, for the tracking pipeline).
+
+The screen-plane share ``s = |up_xy| / |up|`` is the sine of the screen's tilt from horizontal; under
 ``FLAT_ENTER`` (``FLAT_LEAVE`` to leave again) the rotation is unobservable: "unknown", reason
 "flat". Hysteresis: a known orientation is kept while ``beta`` stays within ``KEEP_RAD`` (60 deg)
 of it, so tremor, a crooked grip of 40 deg or a sideways roll never flips it; from no orientation,
@@ -76,7 +80,8 @@ class OrientationEstimate:
     """What the orientation stage holds after a sample.
 
     Attributes:
-        t_s: time of the last accelerometer sample used [s].
+        t_s: time of the sample that set this estimate [s] (the stage keeps the same estimate
+            while nothing in it changes).
         orientation: one of :data:`ORIENTATIONS`, or "unknown".
         quarter_turns: k of the remap in use (the last known orientation; 0 before any).
         reason: why it is unknown: "starting", "flat", "turning" ("" when known).
@@ -182,7 +187,8 @@ class DeviceOrientation:
             self._f = a  # the first sample, or after a gap: start the low-pass again
         elif dt_s >= 0.0:  # a sample from the past (clock set back) only classifies again
             alpha = dt_s / (self.tau_s + dt_s)
-            self._f = tuple(f + alpha * (v - f) for f, v in zip(self._f, a))
+            fx, fy, fz = self._f
+            self._f = (fx + alpha * (a[0] - fx), fy + alpha * (a[1] - fy), fz + alpha * (a[2] - fz))
         self._t_s = max(self._t_s, sample.t_s)
         self._step(sample.t_s, self._classify())
         return self.estimate
@@ -222,6 +228,8 @@ class DeviceOrientation:
 
     def _set(self, t_s: float, orientation: str, k: int, reason: str, changes: int | None = None) -> None:
         est = self.estimate
+        changes = est.changes if changes is None else changes
+        if (orientation, k, reason, changes) == (est.orientation, est.quarter_turns, est.reason, est.changes):
+            return  # nothing new (the usual case: one estimate per change, not per sample)
         since = math.nan if orientation != UNKNOWN else (est.unknown_since_s if not est.known else t_s)
-        self.estimate = OrientationEstimate(t_s, orientation, k, reason, since,
-                                            est.changes if changes is None else changes)
+        self.estimate = OrientationEstimate(t_s, orientation, k, reason, since, changes)

@@ -241,3 +241,28 @@ def test_a_turn_counts_once_by_its_first_pass():
     assert _turns_in_time(["hall", "west_jn"], checks) == 1
     assert _turns_in_time(["hall", "west_jn", "toilets_end"], checks[:1]) == 1
     assert _turns_in_time([], checks) == 0
+
+
+def test_a_phone_held_diagonally_for_a_while_turns_there_and_back():
+    from runtime.sim.config import SimConfig
+
+    fault = FAULTS["diagonal-8s"]
+    square = fault.sim(SimConfig()).camera_model
+    assert (square.width, square.height) == (240, 240) and fault.camera(square).cx == 95.5
+    render = np.random.default_rng(2).integers(0, 255, (240, 240, 3), dtype=np.uint8)
+    items = []
+    for i in range(3000):
+        t = i / 100.0
+        items.append(ImuSample(t, 0.0, 3.0, 9.0, 0.0, 0.0, 0.0))
+        if i % 10 == 0:
+            items.append(FrameSample(t, i // 10, render))
+    out = list(apply_fault(fault, items, 0))
+    imu = _imu(out)
+    held = [s for s in imu if 21.0 <= s.t_s < 28.0]
+    assert all(s.ax == pytest.approx(3.0 * math.sin(math.pi / 4)) and s.gz == 0.0 for s in held)
+    assert sum(s.gz for s in imu if 20.0 <= s.t_s < 21.0) / 100.0 == pytest.approx(math.pi / 4, rel=0.02)
+    assert sum(s.gz for s in imu) / 100.0 == pytest.approx(0.0, abs=0.02)  # turned back
+    frames = {round(f.t_s, 2): f.image for f in _frames(out)}
+    crop = render[48:192, 24:216]
+    assert np.array_equal(frames[19.9], crop) and np.array_equal(frames[29.0], crop)
+    assert frames[24.0].shape == crop.shape and not np.array_equal(frames[24.0], crop)

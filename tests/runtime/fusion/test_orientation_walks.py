@@ -20,6 +20,8 @@ FAULTS = {
     "landscape": Fault("landscape", "", _turned(1), sim=_landscape_sim, camera=_sensor_camera),
     "turned-upside-down": Fault("turned", "", _turned(2, STILL_S + 3.0, size=SENSOR_SIZE), sim=_square_sim,
                                 camera=_sensor_camera),
+    "turned-landscape": Fault("turned", "", _turned(1, STILL_S + 3.0, size=SENSOR_SIZE), sim=_square_sim,
+                              camera=_sensor_camera),
 }
 
 
@@ -46,9 +48,14 @@ def _end_error_m(s_path, fault: Fault):
     return math.hypot(end.x_m - last.x_m, end.y_m - last.y_m), res.stats
 
 
-@pytest.mark.parametrize("name", ["upside-down", "landscape", "turned-upside-down"])
-def test_a_walk_held_otherwise_ends_as_close_as_in_portrait(s_path, name):
-    ref_m, ref_stats = _end_error_m(s_path, FAULTS["portrait"])
+@pytest.fixture(scope="module")
+def portrait(s_path):
+    return _end_error_m(s_path, FAULTS["portrait"])
+
+
+@pytest.mark.parametrize("name", ["upside-down", "landscape", "turned-upside-down", "turned-landscape"])
+def test_a_walk_held_otherwise_ends_as_close_as_in_portrait(s_path, portrait, name):
+    ref_m, ref_stats = portrait
     err_m, stats = _end_error_m(s_path, FAULTS[name])
     assert ref_m < 0.5 and ref_stats.orientation_changes == 0
     assert err_m < 1.5 and err_m < ref_m + 0.5

@@ -47,8 +47,19 @@ def walk(k: int, seconds: float, rng: np.random.Generator, t0_s: float = 0.0, **
 
 
 def run(samples: list[ImuSample], det: DeviceOrientation | None = None):
+    """The stage and, per sample, (sample time, estimate after it)."""
     det = det or DeviceOrientation()
-    return det, [det.update(s) for s in samples]
+    return det, [Seen(s.t_s, det.update(s)) for s in samples]
+
+
+class Seen:
+    """An estimate as it stood after the sample at ``t_s`` (the stage keeps one object per change)."""
+
+    def __init__(self, t_s: float, est) -> None:
+        self.t_s, self.est = t_s, est
+
+    def __getattr__(self, name: str):
+        return getattr(self.est, name)
 
 
 @pytest.mark.parametrize("k", range(4))
@@ -164,3 +175,16 @@ def test_upside_down_keeps_the_size_and_mirrors_the_principal_point():
     assert canonical_camera(cam, 2) == CameraModel(cx=cam.width - 1 - 90.0, cy=cam.height - 1 - 70.0)
     t = canonical_camera(cam, 1)
     assert (t.width, t.height, t.fx, t.fy, t.cx, t.cy) == (cam.height, cam.width, cam.fy, cam.fx, 70.0, cam.width - 1 - 90.0)
+
+
+@pytest.mark.parametrize("position, expected", [("hand", "portrait"), ("bag", "landscape-left")])
+def test_real_walks_of_over_three_minutes_keep_one_orientation(shared_data, position, expected):
+    """Oxford Step Counter (Galaxy S6, ~100 Hz, real walking): held in the hand the phone is portrait
+    throughout, never flipped by the gait; lying on its side in a bag it is landscape."""
+    path = next((shared_data / "oxford-step-counter").glob(f"user1_{position}_*.csv"))
+    rows = np.loadtxt(path, delimiter=",")
+    rows = rows[np.any(rows[:, 1:4] != 0.0, axis=1)]  # the first row can be all zeros
+    det = DeviceOrientation()
+    ests = [det.update(ImuSample((r[0] - rows[0, 0]) * 1e-9, r[1], r[2], r[3], 0.0, 0.0, 0.0)) for r in rows]
+    share = sum(e.orientation == expected for e in ests) / len(ests)
+    assert (rows[-1, 0] - rows[0, 0]) * 1e-9 > 180.0 and share > 0.95 and ests[-1].changes == (0 if expected == "portrait" else 1)
