@@ -75,6 +75,7 @@ class FloorGrid:
         self.fwd_m = y.reshape(h, w).astype(np.float32)
         self.area_m2 = area.reshape(h, w).astype(np.float32)
         self.valid = ok.reshape(h, w)
+        self.valid_u8 = self.valid.astype(np.uint8) * np.uint8(255)  # the same as a 0/255 mask, for OpenCV
         self._weights = np.vstack([area, area * x, area * y, area * x * x, area * x * y, area * y * y]).astype(
             np.float64
         )

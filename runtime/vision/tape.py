@@ -35,7 +35,7 @@ from runtime.vision.colors import (
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.junction import detect_junction
 from runtime.vision.stages import to_hsv
-from runtime.vision.tape_color import detect_color_tape
+from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
 
 __all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
@@ -161,19 +161,22 @@ class TapeDetector:
         if self.scheme == "geometric":
             geo = self._geometric(t_s, img, hsv, prior)
             return self._finish(TapeResult(geo.observation))
-        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
-        if not fit.observation.visible and self.models is not self.defaults:
-            fit = detect_color_tape(t_s, hsv, self.grid, *self.defaults, self.band_width_m, prior, self.scheme)
-        resampled = False
-        obs = fit.observation
-        if self.scheme == "mixed" and self._geometric_due(t_s, obs.visible):
+        geo, resampled = None, False
+        if self.scheme == "mixed" and self._since_geometric(t_s) >= self.resample_period_s:
+            # due whatever the colour scheme sees: re-sample first, so that an accepted
+            # re-sampling needs one colour pass (with the new boxes), not two
+            geo = self._geometric(t_s, img, hsv, prior)
+            resampled = self._resample(hsv, geo)
+        fit = self._color(t_s, hsv, prior, fall_back=not resampled)
+        if (self.scheme == "mixed" and geo is None and not fit.observation.visible
+                and self._since_geometric(t_s) >= RETRY_PERIOD_S):
             geo = self._geometric(t_s, img, hsv, prior)
             resampled = self._resample(hsv, geo)
             if resampled:
-                fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
-                obs = fit.observation
-            if not obs.visible and geo.observation.visible:
-                obs = replace(geo.observation, scheme=self.scheme)
+                fit = self._color(t_s, hsv, prior, fall_back=False)
+        obs = fit.observation
+        if geo is not None and not obs.visible and geo.observation.visible:
+            obs = replace(geo.observation, scheme=self.scheme)
         junction = None if fit.straight or not obs.visible else detect_junction(t_s, fit, self.grid, self.band_width_m)
         return self._finish(TapeResult(obs, junction, resampled))
 
@@ -199,11 +202,17 @@ class TapeDetector:
             t_s, img, hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior, self.scheme
         )
 
-    def _geometric_due(self, t_s: float, color_visible: bool) -> bool:
+    def _since_geometric(self, t_s: float) -> float:
+        """Time since the last geometric pass [s]; infinite when time went backwards (a new recording)."""
         since = t_s - self._last_geometric_t
-        if since < 0:  # time went backwards (a new recording): start over
-            since = math.inf
-        return since >= self.resample_period_s or (not color_visible and since >= RETRY_PERIOD_S)
+        return math.inf if since < 0 else since
+
+    def _color(self, t_s: float, hsv: np.ndarray, prior: float | None, fall_back: bool) -> ColorTapeFit:
+        """The colour scheme with the current boxes; with ``fall_back``, the default boxes when those see nothing."""
+        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
+        if fall_back and not fit.observation.visible and self.models is not self.defaults:
+            fit = detect_color_tape(t_s, hsv, self.grid, *self.defaults, self.band_width_m, prior, self.scheme)
+        return fit
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> bool:
         """Re-sample both colour models from the delimited bands; True when accepted.
@@ -222,14 +231,13 @@ class TapeDetector:
         across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
         in_l, in_r = bands.band_masks(self.grid, across=across)
         pixels = hsv.reshape(-1, 3)
-        fitted = (  # np.compress: the pixels of hsv[in_l] in the same order, without boolean indexing's cost
+        fitted = (  # np.compress: the pixels inside each band in image order, cheaper than boolean indexing
             fit_color_model(self.left_name, np.compress(in_l.reshape(-1), pixels, axis=0)),
             fit_color_model(self.right_name, np.compress(in_r.reshape(-1), pixels, axis=0)),
         )
         if fitted[0] is None or fitted[1] is None:
             return False
-        floor = self.grid.valid & (np.abs(across) > 3.0 * geo.bands.band_width_m)
-        regions = _Regions(in_l, in_r, floor)
+        regions = _Regions(in_l, in_r, geo.bands.floor_mask(self.grid, 3.0 * geo.bands.band_width_m, across))
         chosen = []
         for new, default, own, other in ((fitted[0], self.defaults[0], 0, 1), (fitted[1], self.defaults[1], 1, 0)):
             if regions.plausible(hsv, default, own, other, need_own=0.0):
@@ -243,7 +251,7 @@ class TapeDetector:
 
 
 class _Regions:
-    """The left band, the right band and the floor of one re-sampling, as 0/255 masks with pixel counts.
+    """The left band, the right band and the floor of one re-sampling (0/255 masks) with pixel counts.
 
     A colour model's share of a region is ``count(mask & region) / count(region)`` (the mean of
     the model's boolean mask over the region's pixels, counted by OpenCV).
@@ -252,7 +260,7 @@ class _Regions:
     __slots__ = ("counts", "masks")
 
     def __init__(self, *regions: np.ndarray) -> None:
-        self.masks = [r.view(np.uint8) * np.uint8(255) for r in regions]
+        self.masks = list(regions)
         self.counts = [cv2.countNonZero(m) for m in self.masks]
 
     def share(self, mask: np.ndarray, k: int) -> float:

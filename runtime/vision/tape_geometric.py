@@ -28,6 +28,7 @@ import functools
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from runtime.camera import CameraModel
@@ -85,9 +86,11 @@ class TapeBands:
     def band_masks(
         self, grid: FloorGrid, margin_frac: float = 0.2, across: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Boolean pixel masks of the interior of the left and right bands (edges trimmed).
+        """Pixel masks (uint8 0/255) of the interior of the left and right bands (edges trimmed).
 
-        ``across`` is :meth:`across_m` of these bands when the caller has it already.
+        ``across`` is :meth:`across_m` of these bands when the caller has it already. The
+        interval tests are ``cv2.inRange`` on the float64 coordinates (inclusive bounds, as
+        ``lo <= x <= hi``), one pass each.
         """
         n = right_normal(self.angle_rad)
         d = np.array([-n[1], n[0]])
@@ -95,8 +98,15 @@ class TapeBands:
         s = grid.right_m * d[0] + grid.fwd_m * d[1]
         m = margin_frac * self.band_width_m
         w = self.band_width_m
-        along = (s >= self.along_min_m) & (s <= self.along_max_m) & grid.valid
-        return along & (o >= -w + m) & (o <= -m), along & (o >= m) & (o <= w - m)
+        along = cv2.bitwise_and(cv2.inRange(s, self.along_min_m, self.along_max_m), grid.valid_u8)
+        left = cv2.bitwise_and(cv2.inRange(o, -w + m, -m), along)
+        right = cv2.bitwise_and(cv2.inRange(o, m, w - m), along)
+        return left, right
+
+    def floor_mask(self, grid: FloorGrid, beyond_m: float, across: np.ndarray | None = None) -> np.ndarray:
+        """Pixel mask (uint8 0/255) of the floor farther than ``beyond_m`` from the centreline."""
+        o = self.across_m(grid) if across is None else across
+        return cv2.bitwise_and(cv2.bitwise_not(cv2.inRange(o, -beyond_m, beyond_m)), grid.valid_u8)
 
 
 @dataclass(frozen=True, slots=True)
