@@ -1,32 +1,45 @@
 """Speed from optical flow: floor features tracked between frames, camera motion over a plane.
 
-Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tracked into the
-current frame with pyramidal Lucas-Kanade. The rigid-fit inliers' ends are tracked on into the
-next frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor mask (corner detection
-is ~30% of the flow's cost; with fewer carried tracks the speed error grew on the farm recording). A camera translating by ``T`` and rotating by a small
-``W`` (both in camera axes) moves the normalised image point ``(x, y)`` of a static point at
-depth ``Z`` by the motion field (Longuet-Higgins and Prazdny)
+Corners (``cv2.goodFeaturesToTrack`` on the previous frame downscaled by ``DETECT_SCALE``: a
+quarter of the pixels, ~3x cheaper than at full size and as accurate) on the floor area are
+tracked into the current frame with pyramidal Lucas-Kanade. The rigid-fit inliers' ends are
+tracked on into the next frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor
+mask (with fewer, clustered tracks the speed error grows). Lucas-Kanade starts every track where
+the last pair's floor motion, scaled to the new frame gap, would carry it (constant velocity:
+the nominal floor homography ``H``, the rigid floor motion ``M`` of the last pair and
+``p1 ~ H M H^-1 p0``). It then only has to find the change of motion since the last pair, so one
+pyramid level and a 9x9 window do, and on a repeating floor (paving bricks ~10 px apart) a
+displacement of 20-25 px between frames 0.1 s apart does not snap to the wrong brick. Without a
+last pair (first pair, after a dropped measurement) tracks start in place with ``LK_LEVELS_COLD``.
+
+A camera translating by ``T`` and rotating by a small ``W`` (both in camera axes) moves the
+normalised image point ``(x, y)`` of a static point at depth ``Z`` by the motion field
+(Longuet-Higgins and Prazdny)
 
     du = (-T_x + x T_z) / Z + x y W_x - (1 + x^2) W_y + y W_z
     dv = (-T_y + y T_z) / Z + (1 + y^2) W_x - x y W_y - x W_z
 
 and for floor points the inverse depth is linear in the image point: with ``n`` the floor's up
 direction in camera axes and the camera ``h`` above the floor, ``1 / Z = -(n . (x, y, 1)) / h``.
-So every track gives two equations linear in the six unknowns, written in the floor axes as
-``T = C^T T_f``, ``W = C^T W_f`` (``C``: camera axes in the floor frame, columns). They are solved
-by least squares with coefficients at the midpoint of each track (the finite-step error is then
-second order) and a weak prior ``PRIOR_WEIGHT`` pulling vertical motion, pitch and roll changes
-to zero, which keeps the solution rigid-like when the tracks cluster in a small part of the image
-(a featureless floor) and lets the data decide when they spread. Which tracks to use is decided
-first by RANSAC of a rigid 2D motion of the tracks mapped to the floor (the shoes and a wrong
-track are not floor); residual outliers are then dropped once more. Unlike the rigid fit itself,
-this separates the hand's pitch and roll tremor from the translation, which a fixed floor mapping
-reads as motion (in the simulator: 1 cm of false motion per frame while standing still).
+So every track gives two equations ``a_u . s = du``, ``a_v . s = dv`` linear in the six unknowns
+``s``, written in the floor axes as ``T = C^T T_f``, ``W = C^T W_f`` (``C``: camera axes in the
+floor frame, columns). They are solved by least squares with coefficients at the midpoint of each
+track (the finite-step error is then second order) and a weak prior ``P`` (``PRIOR_WEIGHT``)
+pulling vertical motion, pitch and roll changes to zero, through the 6x6 normal equations
+``(A^T A + P) s = A^T b`` (Cholesky), which keeps the solution rigid-like when the tracks cluster
+in a small part of the image (a featureless floor) and lets the data decide when they spread.
+Which tracks to use is decided first by RANSAC of a rigid 2D motion of the tracks mapped to the
+floor (the shoes and a wrong track are not floor); tracks whose residual exceeds
+``OUTLIER_FACTOR`` x the median are then dropped and the system solved once more (not when none
+was dropped). Unlike the rigid fit itself, this separates the hand's pitch and roll tremor from
+the translation, which a fixed floor mapping reads as motion (in the simulator: 1 cm of false
+motion per frame while standing still).
 
 The phone's floor displacement is the camera centre's horizontal motion ``(T_f,right, T_f,fwd)``;
-the yaw change is ``W_f,up`` (CCW positive, as the gyro's yaw). A measurement is dropped (``valid = False``) when the yaw rate
-exceeds ``max_rotation_rad_s`` (the paper found flow unreliable at corners) or fewer than
-``min_tracks`` tracks remain. Unusable frames reset the tracker.
+the yaw change is ``W_f,up`` (CCW positive, as the gyro's yaw). A measurement is dropped
+(``valid = False``) when the yaw rate exceeds ``max_rotation_rad_s`` (the paper found flow
+unreliable at corners) or fewer than ``min_tracks`` tracks remain. Unusable frames reset the
+tracker.
 """
 
 from __future__ import annotations
@@ -46,11 +59,16 @@ __all__ = ["MAX_ROTATION_RAD_S", "FlowEstimator", "rigid_inliers", "solve_floor_
 
 MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement
-MAX_CORNERS = 50  # [1] features detected per frame
-MIN_KEPT_TRACKS = 46  # [1] fewer inlier tracks than this carried over: detect features afresh
+MAX_CORNERS = 60  # [1] features detected per frame (40: speed RMS 0.060 instead of 0.045 m/s on the farm walk)
+MIN_KEPT_TRACKS = 55  # [1] fewer inlier tracks than this carried over: detect features afresh
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
-LK_WIN = (13, 13)  # [px] Lucas-Kanade window
-LK_LEVELS = 2  # [1] pyramid levels above the base image
+DETECT_SCALE = 2  # [1] corners are detected on the image downscaled by this factor
+DETECT_MIN_DIST_PX = 2  # [px, downscaled image] least distance between two corners
+DETECT_BLOCK_PX = 3  # [px, downscaled image] corner measure window
+DETECT_QUALITY = 0.001  # [1] weakest corner kept, relative to the strongest (0.01 left ~20 on the lab floor)
+LK_WIN = (9, 9)  # [px] Lucas-Kanade window
+LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
+LK_LEVELS_COLD = 2  # [1] ... tracks started in place (no last pair to predict from)
 BORDER_PX = 4  # [px] features this close to the image border are not used
 OUTLIER_FACTOR = 3.0  # [1] residuals above this x the median are left out
 OUTLIER_FLOOR = 2e-3  # [normalised image units] ... but never below this (~0.3 px at fx = 150)
@@ -59,29 +77,48 @@ PRIOR_WEIGHT = 0.1  # [1] (track noise / prior sigma)^2 on vertical motion, pitc
 PRIOR = np.diag([0.0, 0.0, PRIOR_WEIGHT, PRIOR_WEIGHT, PRIOR_WEIGHT, 0.0]) + 1e-12 * np.eye(6)
 
 
-def _floor_points(camera: CameraModel, px: np.ndarray) -> np.ndarray:
-    g = nominal_geometry(camera).pixel_to_floor
-    q = g[:, :2] @ px.T.astype(np.float64) + g[:, 2:3]
-    return (q[:2] / q[2]).T
-
-
 def rigid_inliers(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> np.ndarray:
     """Tracks consistent with one rigid motion of the floor (RANSAC on the nominal floor mapping)."""
+    n = len(p0_px)
+    both = np.concatenate([p0_px, p1_px]).reshape(-1, 1, 2).astype(np.float64)
+    q = cv2.perspectiveTransform(both, nominal_geometry(camera).pixel_to_floor)
     _, inl = cv2.estimateAffinePartial2D(
-        _floor_points(camera, p0_px), _floor_points(camera, p1_px), method=cv2.RANSAC,
+        q[:n], q[n:], method=cv2.RANSAC,
         ransacReprojThreshold=RANSAC_TOL_M, maxIters=200, confidence=0.99, refineIters=0,
     )
-    return np.zeros(len(p0_px), bool) if inl is None else inl.ravel() == 1
+    return np.zeros(n, bool) if inl is None else inl.ravel() == 1
 
 
 @functools.lru_cache(maxsize=16)
-def _to_floor(camera: CameraModel) -> np.ndarray:
-    """(6, 6) block-diagonal map of (T, W) in floor axes to camera axes (computed once per camera)."""
-    axes = nominal_geometry(camera).axes
-    to_floor = np.zeros((6, 6))
-    to_floor[:3, :3], to_floor[3:, 3:] = axes.T, axes.T
-    to_floor.flags.writeable = False
-    return to_floor
+def _solve_constants(camera: CameraModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(principal point [px], 1 / focal lengths [1/px], -n / h [1/m], (6, 6) camera-to-floor-axes map)."""
+    geo = nominal_geometry(camera)
+    to_floor_t = np.zeros((6, 6))  # rows: floor-axes unknowns; applied to the camera-axes rows
+    to_floor_t[:3, :3], to_floor_t[3:, 3:] = geo.axes, geo.axes
+    out = (np.array([camera.cx, camera.cy]), np.array([1.0 / camera.fx, 1.0 / camera.fy]),
+           -geo.up_cam / camera.height_m, to_floor_t)
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+def _motion_rows(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The motion-field equations of the tracks: ``(A^T (6, 2N), b (2N,))``, u rows then v rows."""
+    centre, inv_f, inv_depth, to_floor_t = _solve_constants(camera)
+    q0 = (p0_px - centre) * inv_f
+    q1 = (p1_px - centre) * inv_f
+    mid = (q0 + q1) * 0.5
+    x, y = mid[:, 0], mid[:, 1]
+    invz = x * inv_depth[0] + y * inv_depth[1] + inv_depth[2]
+    xy = x * y
+    rows = np.empty((6, 2, len(x)))  # unknown, (u, v) equation, track; camera axes
+    rows[0, 0] = rows[1, 1] = -invz
+    rows[0, 1] = rows[1, 0] = 0.0
+    rows[2] = mid.T * invz
+    rows[3, 0], rows[3, 1] = xy, y * y + 1.0
+    rows[4, 0], rows[4, 1] = -1.0 - x * x, -xy
+    rows[5, 0], rows[5, 1] = y, -x
+    return to_floor_t @ rows.reshape(6, -1), (q1 - q0).T.ravel()
 
 
 def solve_floor_motion(
@@ -90,37 +127,34 @@ def solve_floor_motion(
     """Camera motion between two frames of the floor from tracked pixels (N, 2) -> (N, 2).
 
     Args:
-        keep: tracks to use (default all); residual outliers are removed from them.
+        keep: tracks to use (default all); residual outliers are removed from them between passes.
+        passes: most solves (a pass that would drop no track is not repeated).
 
     Returns:
-        (translation (right, fwd, up) [m], rotation (about right, fwd, up) [rad], inliers), both
-        in the previous frame's floor axes.
+        (translation (right, fwd, up) [m], rotation (about right, fwd, up) [rad], tracks used in
+        the last solve), both in the previous frame's floor axes.
     """
-    x0 = (p0_px[:, 0] - camera.cx) / camera.fx
-    y0 = (p0_px[:, 1] - camera.cy) / camera.fy
-    x1 = (p1_px[:, 0] - camera.cx) / camera.fx
-    y1 = (p1_px[:, 1] - camera.cy) / camera.fy
-    x, y = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    up = nominal_geometry(camera).up_cam
-    invz = -(up[0] * x + up[1] * y + up[2]) / camera.height_m
-    n = len(x)
-    a = np.zeros((2 * n, 6))
-    a[:n, 0], a[:n, 2], a[:n, 3], a[:n, 4], a[:n, 5] = -invz, x * invz, x * y, -(1.0 + x * x), y
-    a[n:, 1], a[n:, 2], a[n:, 3], a[n:, 4], a[n:, 5] = -invz, y * invz, 1.0 + y * y, -x * y, -x
-    a = a @ _to_floor(camera)  # unknowns in floor axes: (T_right, T_fwd, T_up, W_right, W_fwd, W_up)
-    b = np.concatenate([x1 - x0, y1 - y0])
-    keep = np.ones(n, bool) if keep is None else keep.copy()
-    sol = np.zeros(6)
-    for _ in range(passes):
-        if keep.sum() < 3:
+    at, b = _motion_rows(camera, np.asarray(p0_px, np.float64), np.asarray(p1_px, np.float64))
+    n = len(p0_px)
+    keep = np.ones(n, bool) if keep is None else np.array(keep, bool)
+    sol, used = np.zeros(6), 0
+    for k in range(passes):
+        used = int(np.count_nonzero(keep))
+        if used < 3:
             break
-        w = np.concatenate([keep, keep])
-        aw = a[w]
-        sol = np.linalg.solve(aw.T @ aw + PRIOR, aw.T @ b[w])
-        r = a @ sol - b
-        rr = np.hypot(r[:n], r[n:])
-        keep &= rr <= max(OUTLIER_FACTOR * _median(rr[keep]), OUTLIER_FLOOR)
-    return sol[:3], sol[3:], int(keep.sum())
+        aw = at * np.concatenate([keep, keep])  # rows of the left-out tracks zeroed
+        _, s = cv2.solve(aw @ at.T + PRIOR, (aw @ b).reshape(6, 1), flags=cv2.DECOMP_CHOLESKY)
+        sol = s.ravel()
+        if k == passes - 1:
+            break
+        r = sol @ at - b
+        rr = r[:n] * r[:n] + r[n:] * r[n:]  # squared residual of each track
+        limit = max(OUTLIER_FACTOR * math.sqrt(_median(rr[keep])), OUTLIER_FLOOR)
+        kept = keep & (rr <= limit * limit)
+        if np.count_nonzero(kept) == used:
+            break
+        keep = kept
+    return sol[:3], sol[3:], used
 
 
 def _median(values: np.ndarray) -> float:
@@ -146,8 +180,13 @@ class FlowEstimator:
         self.max_rotation_rad_s = float(max_rotation_rad_s)
         self.min_tracks = int(min_tracks)
         self._mask = self._feature_mask(camera)
+        self._small_size = (max(camera.width // DETECT_SCALE, 1), max(camera.height // DETECT_SCALE, 1))
+        self._small_mask = cv2.resize(self._mask, self._small_size, interpolation=cv2.INTER_NEAREST)
+        geo = nominal_geometry(camera)
+        self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
         self._prev: tuple[float, np.ndarray] | None = None
         self._carried: np.ndarray | None = None  # inlier track ends of the last pair, (N, 1, 2) float32
+        self._last: tuple[float, float, float, float] | None = None  # last pair: dt [s], right, fwd [m], yaw [rad]
 
     @staticmethod
     def _feature_mask(camera: CameraModel) -> np.ndarray:
@@ -162,6 +201,7 @@ class FlowEstimator:
         """Forget the previous frame."""
         self._prev = None
         self._carried = None
+        self._last = None
 
     def update(self, t_s: float, image_bgr: object) -> FlowObservation | None:
         """Feed one frame; the displacement since the previous frame, None for the first one."""
@@ -172,10 +212,11 @@ class FlowEstimator:
         gray = to_gray(img)
         prev, self._prev = self._prev, (t_s, gray)
         if prev is None or not t_s > prev[0]:
-            self._carried = None
+            self._carried = self._last = None
             return None
         carried, self._carried = self._carried, None
-        return self._measure(t_s, t_s - prev[0], prev[1], gray, carried)
+        last, self._last = self._last, None
+        return self._measure(t_s, t_s - prev[0], prev[1], gray, carried, last)
 
     def _features(self, g0: np.ndarray, carried: np.ndarray | None) -> np.ndarray | None:
         """The last pair's inlier tracks still inside the mask, else fresh corners of ``g0``."""
@@ -185,26 +226,52 @@ class FlowEstimator:
             kept = carried[self._mask[v, u] > 0]
             if len(kept) >= MIN_KEPT_TRACKS:
                 return kept
-        return cv2.goodFeaturesToTrack(g0, MAX_CORNERS, 0.01, 5, mask=self._mask, blockSize=5)
+        small = cv2.resize(g0, self._small_size, interpolation=cv2.INTER_AREA)
+        corners = cv2.goodFeaturesToTrack(small, MAX_CORNERS, DETECT_QUALITY, DETECT_MIN_DIST_PX,
+                                          mask=self._small_mask, blockSize=DETECT_BLOCK_PX)
+        if corners is None:
+            return None
+        # a downscaled pixel's centre (i + 0.5) is at full-size coordinate s (i + 0.5) - 0.5
+        return corners * np.float32(DETECT_SCALE) + np.float32(0.5 * (DETECT_SCALE - 1))
+
+    def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
+        """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""
+        last_dt_s, right_m, fwd_m, yaw_rad = last
+        k = dt_s / last_dt_s
+        right_m, fwd_m, yaw_rad = k * right_m, k * fwd_m, k * yaw_rad
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        # a floor point q (previous frame) is at R(-yaw) (q - d) in the next one
+        rigid = np.array([[c, s, -(c * right_m + s * fwd_m)], [-s, c, s * right_m - c * fwd_m], [0.0, 0.0, 1.0]])
+        return cv2.perspectiveTransform(p0, self._floor_to_pixel @ rigid @ self._pixel_to_floor)
+
+    def _track(self, g0: np.ndarray, g1: np.ndarray, p0: np.ndarray, dt_s: float, last) -> tuple[np.ndarray, np.ndarray]:
+        """Lucas-Kanade from ``p0`` in ``g0`` into ``g1``: (end points (N, 1, 2), tracked (N,) bool)."""
+        if last is None:
+            p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, None, winSize=LK_WIN, maxLevel=LK_LEVELS_COLD)
+        else:
+            p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, self._predicted(p0, dt_s, last), winSize=LK_WIN,
+                                                     maxLevel=LK_LEVELS, flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+        return p1, status.ravel() == 1
 
     def _measure(
-        self, t_s: float, dt_s: float, g0: np.ndarray, g1: np.ndarray, carried: np.ndarray | None = None
+        self, t_s: float, dt_s: float, g0: np.ndarray, g1: np.ndarray, carried: np.ndarray | None = None,
+        last: tuple[float, float, float, float] | None = None,
     ) -> FlowObservation:
         bad = FlowObservation(t_s, dt_s, math.nan, math.nan, math.nan, math.nan, False, 0)
         p0 = self._features(g0, carried)
         if p0 is None or len(p0) < self.min_tracks:
             return bad
-        p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, None, winSize=LK_WIN, maxLevel=LK_LEVELS)
-        ok = status.ravel() == 1
-        if ok.sum() < self.min_tracks:
+        p1, ok = self._track(g0, g1, p0, dt_s, last)
+        if np.count_nonzero(ok) < self.min_tracks:
             return bad
         a, b = p0.reshape(-1, 2)[ok], p1.reshape(-1, 2)[ok]
         inliers = rigid_inliers(self.camera, a, b)
         move, turn, n = solve_floor_motion(self.camera, a, b, inliers)
-        self._carried = b[inliers].reshape(-1, 1, 2).astype(np.float32)
+        self._carried = b[inliers].reshape(-1, 1, 2)
         if n < self.min_tracks:
             return bad
         right, fwd, yaw = float(move[0]), float(move[1]), float(turn[2])
+        self._last = (dt_s, right, fwd, yaw)
         if abs(yaw) / dt_s > self.max_rotation_rad_s:
             return FlowObservation(t_s, dt_s, fwd, right, math.nan, yaw, False, n)
         return FlowObservation(t_s, dt_s, fwd, right, math.hypot(right, fwd) / dt_s, yaw, True, n)

@@ -88,22 +88,110 @@ def test_motion_field_solution_on_exact_projections() -> None:
     assert abs(turn[2] - 0.02) < 5e-4 and abs(turn[0]) < 5e-4
 
 
-def test_tracks_are_carried_over_while_enough_remain_and_the_motion_stays_right(monkeypatch) -> None:
+def _walk_frames(step_m, yaw0: float = math.pi / 2 + 0.1, scene: Scene = SCENE, yaw_steps=None):
+    """Frames of a walk along ``yaw0`` moving ``step_m[k]`` forward (and turning ``yaw_steps[k]``) before frame k + 1."""
+    x, y, yaw = 0.1, 0.0, yaw0
+    frames = [render(CAM, scene, x, y, yaw, ss=2)]
+    for k, d in enumerate(step_m):
+        x, y = x + d * math.cos(yaw), y + d * math.sin(yaw)
+        yaw += 0.0 if yaw_steps is None else yaw_steps[k]
+        frames.append(render(CAM, scene, x, y, yaw, ss=2))
+    return frames
+
+
+def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> None:
     import runtime.vision.flow as flow_mod
 
-    yaw0 = math.pi / 2 + 0.1
-    c, s = math.cos(yaw0), math.sin(yaw0)
-    frames = [render(CAM, SCENE, 0.1 + 0.04 * k * c, 0.04 * k * s, yaw0, ss=2) for k in range(4)]
+    frames = _walk_frames([0.04] * 5)
     calls = []
     real = flow_mod.cv2.goodFeaturesToTrack
     monkeypatch.setattr(flow_mod.cv2, "goodFeaturesToTrack", lambda *a, **k: calls.append(1) or real(*a, **k))
     est = FlowEstimator(CAM)
     est.update(0.0, frames[0])
-    obs = [est.update(0.05 * k, frames[k]) for k in range(1, 4)]
-    assert all(o is not None and o.valid and abs(o.fwd_m - 0.04) < 0.004 and abs(o.right_m) < 0.004 for o in obs)
-    carried = est._carried
-    assert carried is not None and len(carried) >= 10
-    # fresh corners on the first pair only: on this textured floor >= MIN_KEPT_TRACKS tracks survive each pair
-    assert len(calls) == 1
+    carried_pairs = 0
+    for k in range(1, len(frames)):
+        carried = est._carried
+        if carried is None:
+            enough = False
+        else:
+            u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, CAM.width - 1)
+            v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, CAM.height - 1)
+            enough = int(np.count_nonzero(est._mask[v, u])) >= flow_mod.MIN_KEPT_TRACKS
+        before = len(calls)
+        o = est.update(0.05 * k, frames[k])
+        assert o is not None and o.valid and abs(o.fwd_m - 0.04) < 0.004 and abs(o.right_m) < 0.004
+        # fresh corners exactly when fewer than MIN_KEPT_TRACKS carried tracks are left on the floor mask
+        assert len(calls) - before == (0 if enough else 1)
+        carried_pairs += enough
+    assert carried_pairs >= 1 and len(calls) >= 1  # both branches ran on this textured floor
+    assert est._carried is not None and len(est._carried) >= 10
     est.reset()
     assert est._carried is None
+
+
+def test_frames_0_1_s_apart_at_walking_speed_are_measured() -> None:
+    """Flow at 10 Hz: displacements of 8-14 cm per pair (up to ~25 px near the image bottom)."""
+    steps = [0.03, 0.06, 0.09, 0.12, 0.14, 0.12, 0.08, 0.13]
+    frames = _walk_frames(steps)
+    est = FlowEstimator(CAM)
+    est.update(0.0, frames[0])
+    for k, d in enumerate(steps, start=1):
+        o = est.update(0.1 * k, frames[k])
+        assert o is not None and o.valid, k
+        assert abs(o.fwd_m - d) < 0.004 and abs(o.right_m) < 0.004, (k, o)
+        assert o.speed_mps == pytest.approx(d / 0.1, abs=0.04)
+
+
+def test_a_sudden_change_of_speed_or_turn_is_not_smoothed_away() -> None:
+    """Tracks start where the last pair's motion would carry them: the measurement must still follow the truth."""
+    steps = [0.04, 0.04, 0.04, 0.005, 0.0, 0.05, 0.05, 0.05]
+    turns = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.03, -0.03]
+    frames = _walk_frames(steps, yaw_steps=turns)
+    est = FlowEstimator(CAM)
+    est.update(0.0, frames[0])
+    for k, (d, w) in enumerate(zip(steps, turns), start=1):
+        o = est.update(0.05 * k, frames[k])
+        assert o is not None and o.valid, k
+        assert abs(o.fwd_m - d) < 0.003 and abs(o.right_m) < 0.003 and abs(o.rotation_rad - w) < 0.003, (k, o)
+
+
+def test_a_dropped_frame_scales_the_prediction_to_the_longer_gap() -> None:
+    frames = _walk_frames([0.04, 0.04, 0.08, 0.04])  # the frame between 2 and 3 was dropped: 0.1 s gap
+    est = FlowEstimator(CAM)
+    est.update(0.0, frames[0])
+    times = [0.05, 0.10, 0.20, 0.25]
+    for k, (t, d) in enumerate(zip(times, [0.04, 0.04, 0.08, 0.04]), start=1):
+        o = est.update(t, frames[k])
+        assert o.valid and abs(o.fwd_m - d) < 0.003 and o.speed_mps == pytest.approx(0.8, abs=0.06)
+
+
+def test_every_second_frame_of_a_simulated_walk_on_paving_bricks() -> None:
+    """The outdoor walk (paving bricks ~10 px apart) at 10 Hz: speed against the simulator's truth.
+
+    Started in place, Lucas-Kanade snapped to the wrong brick row on some pairs (speed error
+    up to 1.2 m/s, RMS 0.21 m/s on this walk); started at the predicted place it does not.
+    """
+    from dataclasses import replace
+
+    from runtime.sim import simulate
+    from runtime.sim.scenarios import get_scenario
+    from runtime.venue.loader import find_venue, load_venue
+    from runtime.vision.tape import working_camera
+
+    sc = get_scenario("outdoor")
+    sim = simulate(load_venue(find_venue(sc.venue_id)), list(sc.waypoints), replace(sc.settings(), duration_s=20.0), seed=1)
+    est = FlowEstimator(working_camera(sim.meta.camera))
+    errors, last = [], None
+    for k, pose in enumerate(sim.frame_poses()):
+        if k % 2 or sim.frame_dropped[k]:
+            continue  # every second frame (a dropped one leaves a 0.2 s gap)
+        obs = est.update(pose.t_s, sim.renderer.render(pose, k, True))
+        if obs is not None and obs.valid and last is not None:
+            true_speed = math.hypot(pose.x_m - last.x_m, pose.y_m - last.y_m) / obs.dt_s
+            turn_deg_s = math.degrees(abs(math.remainder(pose.yaw_rad - last.yaw_rad, 2 * math.pi))) / obs.dt_s
+            if true_speed >= 0.2 and turn_deg_s < 20.0:
+                errors.append(obs.speed_mps - true_speed)
+        last = pose
+    e = np.array(errors)
+    assert len(e) >= 80
+    assert abs(e.mean()) < 0.02 and math.sqrt(np.mean(e**2)) < 0.06 and np.abs(e).max() < 0.25
