@@ -1,6 +1,6 @@
 """Soak: one long simulated walk through demo-museum, navigated end to end, watched for growth.
 
-The walker loops entrance -> cafe -> gallery -> toilets -> entrance (about 167 m a lap, stopping
+The walker loops entrance -> cafe -> gallery -> toilets -> entrance (170 m of tape a lap, stopping
 at points of interest) for ``duration_s`` (default one hour). The fused navigator guides it towards
 one destination after the other: on every arrival a new guidance engine is started towards the
 next destination from wherever the walker is (the tracker and the map matcher keep running), so
@@ -13,23 +13,28 @@ The navigator keeps its default bounded track (``Navigator.track``), as an app w
 
 Figures and bounds (errors against the simulator's truth):
 
-* error just before each marker passage <= ``BETWEEN_MARKERS_BOUND_M``. Why 2 m: on the soak's
-  loop the markers (m_hall, m_east, m_cross, m_gallery_s, m_west, the entrance QR) are at most
-  about 31 m of tape apart (m_east -> east wing -> m_cross and m_cross -> west wing -> m_west;
-  the soak prints the longest true path between two passages, ``max_gap_m``). The PDR drift
-  model (the paper's PDR-only walks drift about 4 % of the distance: 3.1 m of 76 m outdoors; the
-  simulator draws a per-walk Weinberg-beta error of 3 % and 6 % per step, plus gyro bias
-  0.1-0.5 deg/s) predicts about 1.2 m over 31 m, 2.5 m at twice that sigma; the fused tracker's
-  bound is 1 % of the distance (0.3 m). 2 m is therefore "no worse than PDR alone at its
-  2-sigma between two markers": exceeding it means the fusion lost the track, not slow drift;
+* error just before each marker passage <= ``BETWEEN_MARKERS_BOUND_M``. Why 2 m: along the 170 m
+  loop the ArUco markers are 1.4 to 36 m of tape apart; the longest gaps are m_cross -> west wing
+  -> m_west (36.0 m) and m_east -> east wing -> m_cross (30.0 m). The entrance QR is not decoded
+  at the simulated 192 x 144 px, so m_hall -> entrance -> m_hall (18.6 m, with the two POI stops
+  each way and the turn on the spot at the entrance) is one gap too. The soak prints the longest
+  true path between two passages (``max_gap_m``). The PDR drift model predicts, over 36 m
+  (~51 steps of 0.7 m): the walker's own Weinberg-beta error (simulator: 3 % sigma per walk)
+  1.1 m, the per-step range error (6 % per step) 0.3 m, so ~1.1 m at one sigma and ~2.2 m at two;
+  the paper's PDR-only walks drift ~4 % (3.1 m of 76 m outdoors, 1.4 m over 36 m) and ``arianna
+  eval``'s PDR rows 1.6-6.6 %. The fused tracker's own bound is 1 % of the distance (0.36 m over
+  36 m). So 2 m is what dead reckoning alone would about reach between the two farthest markers:
+  a fused error beyond it means the fusion lost the track, not slow drift;
 * error growth: the mean error in the last ``WINDOW_S`` may exceed the first window's by at most
   ``GROWTH_BOUND_M`` (a third of the walk when it is shorter than three windows);
 * memory: this process's resident set size sampled every simulated minute, least-squares slope
-  [MB/h] over the samples after ``WARMUP_S`` <= ``MEMORY_SLOPE_BOUND_MB_H``. Why 2 MB/h: the
-  runtime's steady state is ~200 MB; an app navigating 8 hours a day would then grow by at most
-  16 MB (8 %) before it is restarted, and a leak of one small record per pose (10 Hz, ~100 B)
-  is 3.6 MB/h, so the bound catches the kind of leak that was found (per-pose lists). The
-  slope's resolution over an hour of samples is about 0.2 MB/h (allocator pages). The
+  [MB/h] over the samples after ``WARMUP_S`` <= ``MEMORY_SLOPE_BOUND_MB_H``. The warm-up is
+  10 min because the bounded histories fill first: ``Navigator.track`` reaches its bound after
+  5.8 min (3500 records at 10 Hz, ~4 MB: a pose's covariance alone is 25 floats), the first
+  lap (3.6 min) visits every place once, allocator pools settle. Why 2 MB/h: the runtime's
+  steady state is ~170 MB; an app navigating 8 hours a day would grow by at most 16 MB (~10 %)
+  before it is restarted, while a per-pose leak of even one small record (10 Hz, ~100 B) is
+  3.6 MB/h, so the bound catches the kind of leak that was found (per-pose lists). The
   simulator process's peak RSS is reported apart, for information.
 """
 
@@ -50,7 +55,7 @@ __all__ = ["SOAK_DESTINATIONS", "SOAK_WAYPOINTS", "SoakResult", "format_soak", "
 SOAK_WAYPOINTS = ("entrance", "cafe", "gallery", "toilets", "entrance")
 SOAK_DESTINATIONS = ("cafe", "gallery", "toilets", "exit")  # POIs at the waypoints, in walking order
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples
-WARMUP_S = 300.0  # [s of walk] RSS samples before this are left out of the slope (first lap: caches, pools)
+WARMUP_S = 600.0  # [s of walk] RSS samples before this are left out of the slope (see the module docstring)
 BETWEEN_MARKERS_BOUND_M = 2.0  # [m] error allowed just before a marker fix (see the module docstring)
 GROWTH_BOUND_M = 0.5  # [m] last-window mean error may exceed the first-window one by this much
 MEMORY_SLOPE_BOUND_MB_H = 2.0  # [MB/h] runtime memory growth allowed after the warm-up (see above)
@@ -142,7 +147,7 @@ class _Run:
         """Feed one item; score the pose it produced, its marker fixes and events; switch on arrival."""
         nav, watch = self.nav, self.watch
         used = len(nav.track) + nav.track_dropped
-        error_before_m = watch.last_error_m
+        before = watch.last  # the error a marker fix in this item would correct
         events = ()
         try:
             events = nav.feed(item)
@@ -156,7 +161,7 @@ class _Run:
         if is_frame:
             fixes = getattr(getattr(nav.pipeline, "last_vision", None), "fixes", ()) or ()
             if fixes:
-                watch.fixes(item.t_s, [f.landmark_id for f in fixes], error_before_m)
+                watch.fixes(item.t_s, [f.landmark_id for f in fixes], before)
         if nav.engine.arrived:
             self.count_engine()
             self._engines += 1
@@ -240,16 +245,16 @@ def run_soak(duration_s: float = 3600.0, seed: int = 1,
 def format_soak(res: SoakResult) -> str:
     """The soak figures as text lines."""
     w = res.watch
+    early = " (stopped early)" if res.walked_s < res.duration_s - 1.0 else ""
     lines = [
-        f"soak: demo-museum, {res.walked_s / 60:.1f} of {res.duration_s / 60:.0f} min"
-        f"{' (stopped early)' if res.walked_s < res.duration_s - 1.0 else ''}, {res.distance_m:.0f} m walked, seed {res.seed}, "
-        f"{w.poses} poses, {res.wall_s:.0f} s wall",
+        (f"soak: demo-museum, {res.walked_s / 60:.1f} of {res.duration_s / 60:.0f} min{early}, "
+         f"{res.distance_m:.0f} m walked, seed {res.seed}, {w.poses} poses, {res.wall_s:.0f} s wall"),
         f"  arrivals {res.arrivals}, re-routes {res.reroutes}, 'uncertain' {res.uncertain}, events {res.events}",
-        f"  max error {w.max_error_m:.2f} m (t={w.max_error_t_s:.0f} s); before marker fixes: max {res.max_pre_fix_m:.2f} m "
-        f"over {len(w.passages)} passages (bound {BETWEEN_MARKERS_BOUND_M} m; longest true path between two "
-        f"passages {w.max_gap_m:.1f} m)",
-        f"  first {w.window_s / 60:.1f} min: mean {w.first_window[0]:.2f} m, max {w.first_window[1]:.2f} m; "
-        f"last {w.window_s / 60:.1f} min: mean {w.last_window[0]:.2f} m, max {w.last_window[1]:.2f} m",
+        (f"  max error {w.max_error_m:.2f} m (t={w.max_error_t_s:.0f} s); before marker fixes: max "
+         f"{res.max_pre_fix_m:.2f} m over {len(w.passages)} passages (bound {BETWEEN_MARKERS_BOUND_M} m; longest "
+         f"true path between two passages {w.max_gap_m:.1f} m)"),
+        (f"  first {w.window_s / 60:.1f} min: mean {w.first_window[0]:.2f} m, max {w.first_window[1]:.2f} m; "
+         f"last {w.window_s / 60:.1f} min: mean {w.last_window[0]:.2f} m, max {w.last_window[1]:.2f} m"),
     ]
     if res.rss:
         lines.append(f"  runtime process RSS first {res.rss[0][1]:.1f} MB, last {res.rss[-1][1]:.1f} MB, slope after "

@@ -62,9 +62,16 @@ def _simulation(duration_s: float, seed: int, waypoints: tuple[str, ...]):
 
 
 def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> None:
-    """Child process: simulate the soak walk and stream it (see the module docstring)."""
+    """Child process: simulate the soak walk and stream it (see the module docstring).
+
+    Ctrl-C reaches the whole process group; the child ignores it, so the soak (which stops at the
+    next frame and reports) decides, and the child ends when the soak closes the pipe.
+    """
+    import signal
+
     from runtime.evaluation.bench_machine import limit_threads_here, peak_rss_mb
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_threads_here()  # the child must not take the cores the navigating process is measured on
     try:
         sim = _simulation(duration_s, seed, waypoints)

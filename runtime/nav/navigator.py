@@ -50,7 +50,7 @@ __all__ = ["POSE_PERIOD_S", "TRACK_KEEP_RECORDS", "TRACK_TRIM_RECORDS", "NavReco
 
 POSE_PERIOD_S = 0.1  # [s] map matching and guidance run at up to 10 Hz
 POSE_SLACK_S = 0.01  # [s] frame-time jitter tolerated (a 10 Hz beat on a 20 Hz camera stays every 2nd frame)
-TRACK_KEEP_RECORDS = 3000  # [records] Navigator.track kept by default: 5 min of poses at 10 Hz (~2 MB)
+TRACK_KEEP_RECORDS = 3000  # [records] Navigator.track kept by default: 5 min of poses at 10 Hz (~3.5 MB)
 TRACK_TRIM_RECORDS = 500  # [records] dropped at once beyond the kept ones (50 s of poses)
 
 
