@@ -1,15 +1,16 @@
 """Junction and corner observations: two or more tape directions in one frame.
 
-When the colour blob is not one straight band (see :mod:`tape_color`), the outline of the tape
-blob goes through the Hough transform: its outer boundary, the 3x3 dilation of the union of both
-colour masks minus the union, one pixel wide (the Hough transform's cost is its pixel count times
-its angle bins: the two-pixel morphological gradient cost twice as much; on the bundled venues'
-vision walks the outer boundary finds as many junctions, as close to the true crossing). Image lines map to floor lines through the camera homography; the strongest line
-gives the first direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an
-undirected line) the second. Each direction's centreline offset is the median cross offset of
-the blob's floor points near that line; the crossing point is the intersection of the two
-centrelines. A branch exists on a side of the crossing when enough tape lies along the
-centreline beyond ``2 w`` from it; each branch direction points away from the crossing.
+When every colour blob is too wide to be one straight band (see :mod:`tape_color`), the outline of
+the tape blob goes through the Hough transform: its outer boundary, the 3x3 dilation of the union
+of both colour masks minus the union, one pixel wide (the Hough transform's cost is its pixel count
+times its angle bins: the two-pixel morphological gradient cost twice as much; on the bundled
+venues' vision walks the outer boundary finds as many junctions, as close to the true crossing).
+Image lines map to floor lines through the camera homography; the strongest line gives the first
+direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an undirected line) the
+second. Each direction's centreline offset is the median cross offset of the blob's floor points
+near that line; the crossing point is the intersection of the two centrelines. A branch exists on a
+side of the crossing when enough tape lies along the centreline beyond ``2 w`` from it; each branch
+direction points away from the crossing.
 """
 
 from __future__ import annotations
@@ -121,7 +122,7 @@ def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
 
 
 def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> JunctionObservation | None:
-    """A junction/corner observation from a colour fit whose blob is not one straight band."""
+    """A junction/corner observation from a colour fit whose bands are both wider than straight."""
     union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
     axes = _two_axes(grid, union)
     if axes is None:

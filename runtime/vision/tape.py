@@ -177,7 +177,7 @@ class TapeDetector:
         obs = fit.observation
         if geo is not None and not obs.visible and geo.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)
-        junction = None if fit.straight or not obs.visible else detect_junction(t_s, fit, self.grid, self.band_width_m)
+        junction = detect_junction(t_s, fit, self.grid, self.band_width_m) if fit.branching and obs.visible else None
         return self._finish(TapeResult(obs, junction, resampled))
 
     def reset_colors(self) -> None:

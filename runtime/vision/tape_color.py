@@ -18,7 +18,11 @@ which such a shift leaves unchanged. With one colour only the offset is
 last resolved angle, else straight ahead), flagged ``order_resolved = False``. The observation carries the offset in the device sense
 (:func:`geometry.device_offset`). A straight band of
 width ``w`` has a cross-band standard deviation of ``w / sqrt(12)``; a blob much wider than that is
-not one straight tape (a corner, a junction, or clutter) and lowers the confidence.
+not one straight tape (a corner, a junction, or clutter) and lowers the confidence. A corner or
+junction widens *both* colour blobs (the tape is bi-coloured on every branch), floor clutter of
+one band's colour (yellowish wood, a blue mat) only that band's: only when both bands (or the
+one band seen) are wider than straight is a second direction possible (``ColorTapeFit.branching``,
+what the junction search waits for).
 """
 
 from __future__ import annotations
@@ -54,12 +58,15 @@ class ColorTapeFit:
         observation: the tape observation (``visible=False`` for "no tape").
         mask_left, mask_right: the two colour blobs (uint8 0/255), for junction search and display.
         straight: False when a blob is too wide to be one straight band.
+        branching: True when every band seen is too wide to be straight (a corner or junction
+            is possible; see the module docstring).
     """
 
     observation: TapeObservation
     mask_left: np.ndarray
     mask_right: np.ndarray
     straight: bool
+    branching: bool = False
 
 
 def _band_ok(m: FloorMoments | None, band_width_m: float) -> bool:
@@ -141,10 +148,11 @@ def detect_color_tape(
     w = band_width_m
     if ok_l and ok_r:
         angle, offset, width, length = _fit_two(ml, mr, w)
-        straight = all(_spread_width(m, angle) <= STRAIGHT_WIDTH_FACTOR * w for m in (ml, mr))
+        wide = [_spread_width(m, angle) > STRAIGHT_WIDTH_FACTOR * w for m in (ml, mr)]
+        straight = not any(wide)
         conf = _confidence(length, width / w, True, straight)
         obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, True)
-        return ColorTapeFit(obs, mask_l, mask_r, straight)
+        return ColorTapeFit(obs, mask_l, mask_r, straight, all(wide))
     m, is_left = (ml, True) if ok_l else (mr, False)
     axis, _, _ = principal_axis(m.cov())
     angle = fold_to_prior(axis, 0.0 if prior_angle_rad is None else prior_angle_rad)
@@ -154,4 +162,4 @@ def detect_color_tape(
     straight = width <= STRAIGHT_WIDTH_FACTOR * w
     conf = _confidence(m.area_m2 / w, width / w, False, straight)
     obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, False)
-    return ColorTapeFit(obs, mask_l, mask_r, straight)
+    return ColorTapeFit(obs, mask_l, mask_r, straight, not straight)

@@ -10,6 +10,7 @@ import pytest
 
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
+from runtime.vision.colors import color_model
 from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 from .synth import Scene, TapeRay, expected_tape, render
@@ -99,6 +100,24 @@ def test_corner_gives_a_junction_observation_with_both_branches() -> None:
 def test_straight_tape_has_no_junction() -> None:
     res = TapeDetector(CAM, scheme="mixed").detect(0.0, render(CAM, Scene([TapeRay(0, 0, 1.4)]), 0, 0, 1.5))
     assert res.junction is None
+
+
+def test_clutter_of_one_band_colour_is_no_branching_a_corner_is() -> None:
+    from runtime.vision.floorgrid import FloorGrid
+    from runtime.vision.stages import to_hsv
+    from runtime.vision.tape_color import detect_color_tape
+
+    grid = FloorGrid(CAM)
+    models = (color_model("blue"), color_model("yellow"))
+    img = render(CAM, Scene([TapeRay(0, 0, math.pi / 2)]), 0.0, 0.0, math.pi / 2)
+    for u in (15, 40, 150, 175):  # yellowish floor planks well beside the tape
+        cv2.rectangle(img, (u, 30), (u + 2, 70), (20, 190, 230), -1)
+    fit = detect_color_tape(0.0, to_hsv(img), grid, *models, 0.05)
+    assert fit.observation.visible and not fit.straight and not fit.branching
+    assert TapeDetector(CAM, scheme="color").detect(0.0, img).junction is None
+    corner = Scene([TapeRay(0, -2, math.pi / 2, length_m=2.6, both_ways=False), TapeRay(0, 0.6, 0.0, both_ways=False)])
+    fit = detect_color_tape(0.0, to_hsv(render(CAM, corner, 0.0, 0.0, math.pi / 2)), grid, *models, 0.05)
+    assert fit.branching
 
 
 def test_mixed_scheme_resamples_colours_under_a_shadow_the_defaults_miss() -> None:
