@@ -280,7 +280,7 @@ class GuidanceEvent:
 
     Attributes:
         kind: e.g. "turn", "progress", "poi", "arrival", "off_tape", "back_on_tape",
-            "wrong_way", "marker", "reroute", "uncertain", "start".
+            "wrong_way", "marker", "reroute", "uncertain", "hold_upright", "start".
         text: what is spoken ("" for haptic-only events).
         haptic: Android vibration pattern, alternating off/on durations [ms] starting with off.
         residual_m: remaining distance along the route [m] (NaN when unknown).

@@ -125,7 +125,9 @@ def run_walk(
     """Simulate ``scenario`` with ``seed`` once and track it in every mode of ``modes``.
 
     Args:
-        fault: optional fault injected into the stream (or into the venue the runtime is given).
+        fault: optional fault: injected into the stream, the venue the runtime is given, the
+            simulator's set-up (``Fault.sim``) and the camera model the runtime is given
+            (``Fault.camera``), as the fault table does.
         config_overrides: SimConfig fields to replace (e.g. ``duration_s`` for a soak).
         keep_tracks: keep (t, x, y) of every pose and of the truth for plots.
         on_item: called with the time of every stream item (progress).
@@ -135,11 +137,15 @@ def run_walk(
 
     sc = get_scenario(scenario)
     venue = load_venue(find_venue(sc.venue_id))
-    sim = simulate(venue, list(sc.waypoints), sc.settings().with_(**(config_overrides or {})), seed)
+    config = sc.settings().with_(**(config_overrides or {}))
+    if fault is not None and fault.sim is not None:
+        config = fault.sim(config)  # the physical set-up changes (e.g. a landscape render)
+    sim = simulate(venue, list(sc.waypoints), config, seed)
     runtime_venue = fault.venue(venue) if fault is not None and fault.venue is not None else venue
+    camera = fault.camera(sim.meta.camera) if fault is not None and fault.camera is not None else sim.meta.camera
     graph = VenueGraph(runtime_venue)
     first = sim.truth[0]
-    runs = [_ModeRun(m, runtime_venue, graph, sim.meta.camera, (first.x_m, first.y_m, first.heading_rad))
+    runs = [_ModeRun(m, runtime_venue, graph, camera, (first.x_m, first.y_m, first.heading_rad))
             for m in modes]
     stream: Iterable = sim.stream()
     if fault is not None:
