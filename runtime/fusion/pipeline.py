@@ -191,6 +191,7 @@ class TrackingPipeline:
         """Update the orientation stage; the sample in portrait axes. A new remap widens the track."""
         est = self.orientation.update(item)
         if est.quarter_turns != self._turns:
+            self.tracker.pdr.turn_axes(est.quarter_turns - self._turns)  # gravity and gyro bias in the new axes
             self._turns = est.quarter_turns
             self._counts["orientation_changes"] += 1
             if not self._vision_given:

@@ -51,6 +51,13 @@ class GravityEstimator:
             self.up = (fx / norm, fy / norm, fz / norm)
             self.magnitude_mps2 = norm
 
+    def turn_axes(self, rotate) -> None:
+        """The device axes were turned about z: ``rotate(x, y) -> (x', y')`` maps the estimate along."""
+        fx, fy, fz = self._f
+        self._f = (*rotate(fx, fy), fz)
+        ux, uy, uz = self.up
+        self.up = (*rotate(ux, uy), uz)
+
     def vertical(self, ax: float, ay: float, az: float) -> float:
         """Vertical acceleration with gravity removed [m/s^2], + upwards."""
         ux, uy, uz = self.up

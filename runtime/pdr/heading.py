@@ -122,6 +122,16 @@ class HeadingIntegrator:
         """Forget the current still period (its times no longer hold, e.g. after a clock jump)."""
         self._track_still(0.0, 0.0, 0.0, 0.0, False)
 
+    def turn_axes(self, rotate) -> None:
+        """The device axes were turned about z: ``rotate(x, y) -> (x', y')`` maps the bias along.
+
+        The gyro's bias is fixed in the phone, so in the new axes it is the old one turned. The
+        still period in progress restarts (its sums are in the old axes).
+        """
+        bx, by, bz = self.bias
+        self.bias = (*rotate(bx, by), bz)
+        self.reset_still()
+
     def bias_along(self, up: tuple[float, float, float]) -> float:
         """The bias projected on "up": the yaw-rate bias [rad/s]."""
         return self.bias[0] * up[0] + self.bias[1] * up[1] + self.bias[2] * up[2]

@@ -61,6 +61,7 @@ __all__ = [
     "canonical_imu",
     "device_imu",
     "quarter_turns_of",
+    "rotate_xy",
 ]
 
 ORIENTATIONS = ("portrait", "landscape-left", "upside-down", "landscape-right")  # index = quarter turns k
@@ -109,7 +110,7 @@ def quarter_turns_of(orientation: str) -> int:
     return ORIENTATIONS.index(orientation)
 
 
-def _rotate_xy(x: float, y: float, k: int) -> tuple[float, float]:
+def rotate_xy(x: float, y: float, k: int) -> tuple[float, float]:
     """``R(k pi/2) (x, y)``, exactly (no trigonometry)."""
     k %= 4
     if k == 0:
@@ -125,9 +126,9 @@ def canonical_imu(sample: ImuSample, k: int) -> ImuSample:
     """The sample in portrait axes, from a phone turned ``k`` quarter turns (see the module docstring)."""
     if k % 4 == 0:
         return sample
-    ax, ay = _rotate_xy(sample.ax, sample.ay, k)
-    gx, gy = _rotate_xy(sample.gx, sample.gy, k)
-    mx, my = _rotate_xy(sample.mx, sample.my, k)
+    ax, ay = rotate_xy(sample.ax, sample.ay, k)
+    gx, gy = rotate_xy(sample.gx, sample.gy, k)
+    mx, my = rotate_xy(sample.mx, sample.my, k)
     return replace(sample, ax=ax, ay=ay, gx=gx, gy=gy, mx=mx, my=my)
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from runtime.pdr.activity import ActivityClassifier, ActivityConfig
 from runtime.pdr.gravity import GravityEstimator
 from runtime.pdr.heading import HeadingIntegrator
+from runtime.pdr.orientation import rotate_xy
 from runtime.pdr.steps import StepConfig, StepDetector
 from runtime.values import ActivityChange, ImuSample, StepEvent
 
@@ -92,6 +93,15 @@ class Pdr:
     def pop_heading_change_rad(self) -> float:
         """Heading change integrated since the last call [rad] (consumed by the tracker)."""
         return self.heading.pop_change_rad()
+
+    def turn_axes(self, quarter_turns: int) -> None:
+        """The samples' axes turned by ``quarter_turns`` about z (the screen orientation in use
+        changed): the gravity estimate and the gyro bias follow, so neither has to be learnt anew."""
+        def rotate(x: float, y: float) -> tuple[float, float]:
+            return rotate_xy(x, y, quarter_turns)
+
+        self.gravity.turn_axes(rotate)
+        self.heading.turn_axes(rotate)
 
     def _shift_times(self, delta_s: float) -> None:
         """Move the stages' remembered times with a clock that was set back by ``-delta_s``."""

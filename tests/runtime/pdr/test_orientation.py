@@ -188,3 +188,25 @@ def test_real_walks_of_over_three_minutes_keep_one_orientation(shared_data, posi
     ests = [det.update(ImuSample((r[0] - rows[0, 0]) * 1e-9, r[1], r[2], r[3], 0.0, 0.0, 0.0)) for r in rows]
     share = sum(e.orientation == expected for e in ests) / len(ests)
     assert (rows[-1, 0] - rows[0, 0]) * 1e-9 > 180.0 and share > 0.95 and ests[-1].changes == (0 if expected == "portrait" else 1)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_a_remap_change_carries_the_learnt_gyro_bias_and_gravity_into_the_new_axes(k):
+    """The bias is fixed in the phone: after the remap turns by k, the PDR's bias and "up" are the
+    ones a portrait-held phone with the same sensor would have learnt in the new axes."""
+    from runtime.pdr import Pdr
+    from runtime.pdr.orientation import rotate_xy
+
+    bias = (0.011, -0.023, 0.004)  # [rad/s] in device axes
+    up_dev = (0.0, math.sin(math.radians(25)), math.cos(math.radians(25)))
+    pdr = Pdr()
+    for i in range(300):  # 3 s at rest: the bias is learnt
+        pdr.update(ImuSample(i * 0.01, 9.81 * up_dev[0], 9.81 * up_dev[1], 9.81 * up_dev[2], *bias))
+    assert pdr.heading.bias_updates >= 1
+    learnt = pdr.heading.bias
+    assert learnt == pytest.approx(bias, abs=1e-9)
+    pdr.turn_axes(k)
+    assert pdr.heading.bias == pytest.approx((*rotate_xy(bias[0], bias[1], k), bias[2]), abs=1e-9)
+    assert pdr.gravity.up == pytest.approx((*rotate_xy(up_dev[0], up_dev[1], k), up_dev[2]), abs=1e-6)
+    # the yaw-rate bias (bias along up) is the same number: it does not depend on the axes
+    assert pdr.heading.bias_along(pdr.gravity.up) == pytest.approx(sum(b * u for b, u in zip(bias, up_dev)), abs=1e-9)
