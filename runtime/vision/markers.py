@@ -2,6 +2,10 @@
 
 Detection: one ``cv2.aruco.ArucoDetector`` per dictionary the venue's landmarks use (plus any
 extra ones asked for), with sub-pixel corner refinement; QR codes through :func:`qr.decode_qr`.
+The detector thresholds the image adaptively at window sizes 3 and 13 px, not OpenCV's default
+3, 13 and 23: each size is a full thresholding and contour pass (a third of the cost), and on the
+simulator's walks, OpenCV's marker photo and the QR photos (whose finder patterns open the QR
+gate through the rejected candidates) the 23 px pass found nothing the other two missed.
 A detection whose id / payload is not a venue landmark is reported as *unknown* and not used.
 
 Pose. The marker lies on the floor, so its four image corners map to the floor through the
@@ -48,6 +52,7 @@ HEAD_SIGMA0_RAD = math.radians(0.6)  # [rad] heading sigma at zero distance
 HEAD_SIGMA_PER_M = math.radians(1.5)  # [rad/m]
 MAX_RESIDUAL_REL = 0.15  # [1] fixes whose corner residual exceeds this share of the side are not used
 MAX_FIX_DISTANCE_M = 3.0  # [m] markers farther than this on the floor give no fix
+ARUCO_MAX_WINDOW_PX = 13  # [px] largest adaptive-threshold window: sizes 3 and 13 (OpenCV's default adds 23)
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,6 +152,7 @@ class MarkerLocator:
         names = sorted({d for d, _ in self._aruco} | set(extra_dictionaries))
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        params.adaptiveThreshWinSizeMax = ARUCO_MAX_WINDOW_PX
         self._detectors = [(n, cv2.aruco.ArucoDetector(aruco_dictionary(n), params)) for n in names]
         self._candidates = cv2.aruco.ArucoDetector(aruco_dictionary("DICT_4X4_50"), cv2.aruco.DetectorParameters())
         self.qr = bool(self._qr) or venue is None if qr is None else qr

@@ -12,7 +12,7 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.venue.model import Landmark, Venue
 from runtime.vision.markers import MarkerLocator, aruco_dictionary
-from runtime.vision.qr import decode_qr
+from runtime.vision.qr import decode_qr, qr_finder_triple
 
 from .synth import FloorMarker, Scene, render
 
@@ -102,6 +102,17 @@ def test_all_six_markers_of_the_opencv_photo(shared_data) -> None:
     res = loc.detect(0.0, img)
     assert sorted(d.marker_id for d in res.detections) == [23, 40, 62, 98, 124, 203]
     assert all(d.dictionary == "DICT_6X6_250" for d in res.detections) and len(res.unknown) == 6
+
+
+def test_the_locators_aruco_pass_opens_the_qr_gate_on_every_qr_photo(shared_data) -> None:
+    """The QR gate reads the ArUco pass's rejected candidates: its threshold windows must still find the finders."""
+    loc = MarkerLocator(FULL, None, extra_dictionaries=("DICT_4X4_50",), qr=False)
+    (_, det), = loc._detectors
+    photos = sorted((shared_data / "qr-photos").glob("*.webp"))
+    assert len(photos) == 8
+    for img_path in photos:
+        gray = cv2.cvtColor(cv2.imread(str(img_path)), cv2.COLOR_BGR2GRAY)
+        assert qr_finder_triple(list(det.detectMarkers(gray)[2]), gray), img_path.name
 
 
 def test_qr_photos_decode_more_than_plain_opencv(shared_data) -> None:
