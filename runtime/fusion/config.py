@@ -52,6 +52,12 @@ class TrackerConfig:
         sigma_offset_m: tape lateral-offset noise [m].
         sigma_flow_frame_m: flow displacement noise per frame [m]; flow_scale_sigma: relative [-].
         min_flow_coverage: fraction of a step that flow must cover to be used [-].
+        flow_gap_sigma: relative sigma of the displacement guessed for the uncovered part of a step
+            (the covered part's mean speed; walking speed varies within a step) [-].
+        flow_pair_ratio: a frame pair slower or faster than the step's predicted mean speed by more
+            than this factor is refused as an outlier [-] (the speed varies by ~15 % within a step,
+            good pairs at 20 Hz stay within 0.6-1.4 of it; at 10 Hz 5 % of the pairs read ~0 or
+            backwards: tracks locked one tile period off).
         min_marker_sigma_m, min_marker_sigma_rad: floors of the marker covariance [m], [rad].
         sigma_junction_m: junction position noise [m].
         sigma_quantized_heading_rad: quantized-mode heading noise [rad].
@@ -91,6 +97,8 @@ class TrackerConfig:
     sigma_flow_frame_m: float = 0.005
     flow_scale_sigma: float = 0.05
     min_flow_coverage: float = 0.7
+    flow_gap_sigma: float = 0.2
+    flow_pair_ratio: float = 2.0
     min_marker_sigma_m: float = 0.08
     min_marker_sigma_rad: float = math.radians(3.0)
     sigma_junction_m: float = 0.15

@@ -3,16 +3,18 @@
 Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the equations):
 
 * ``on_imu``: the PDR stage integrates the gyro; at a detected step the filter first applies the
-  heading change integrated so far, then the step prediction, then (fused mode) the optical-flow
-  displacement summed over that step as a measurement of ``s``. A switch to "still" zeroes ``s``.
+  heading change integrated so far, then the step prediction; (fused mode) the optical-flow
+  displacement over that step then measures ``s`` as soon as the flow has covered the step's end.
+  A switch to "still" zeroes ``s``.
 * ``on_tape``: a heading prediction up to the frame time, then the vision heading made absolute
   with the tape the user is matched to (``z = theta_left - alpha``), then the lateral offset as a
   cross-track constraint to the tape centreline. ``theta_left`` is the tape bearing (from->to) or
   that plus pi when the edge's colors are the venue's swapped (the direction along which the LEFT
   color is on the left, which is what the camera's angle refers to).
-* ``on_flow``: keeps the phone's recent forward floor displacements; at the next step their sum
-  over that step measures ``s`` (the first step after standing also covers the start-up half step,
-  which is too gentle to be detected).
+* ``on_flow``: adds the frame pair to the flow odometry (:mod:`runtime.fusion.odometry`), which
+  measures ``s`` over the step's window. A step event falls inside a frame pair, so that waits for
+  the pair covering the step's end (or ``FLOW_WAIT_S``, the next step, a stop or an IMU gap: then
+  with what came). A first step after standing also covers the undetected start-up half step.
 * ``on_marker``: position + heading with the fix's covariance (floored); a lost track re-anchors on
   two agreeing fixes from different landmarks (:mod:`runtime.fusion.reanchor`).
 * ``on_junction``: the crossing point of an identified junction, seen at a floor offset.
@@ -41,6 +43,7 @@ from runtime.fusion import models as m
 from runtime.fusion.config import TrackerConfig
 from runtime.fusion.colors import left_color_flipped
 from runtime.fusion.ekf import Ekf, Measurement, UpdateResult
+from runtime.fusion.odometry import FlowOdometry, step_measurement
 from runtime.fusion.reanchor import GatedFix, reanchor_agrees, reanchor_covariance
 from runtime.fusion.stats import TrackerStats
 from runtime.pdr import Pdr, PdrConfig
@@ -55,6 +58,7 @@ MODES = ("fused", "pdr", "quantized")
 MAX_FLOW_STEP_S = 1.2  # [s] longest step period over which summed flow still measures one step
 FIRST_STEP_WINDOW_S = 1.5  # [s] flow window of the first step after standing (start-up half step + step)
 FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
+FLOW_WAIT_S = 0.3  # [s] longest wait after a step for the flow to cover it (then: what came)
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
 
@@ -90,11 +94,13 @@ class Tracker:
         self.step_times: list[float] = []  # [s] detected step events (the paper's checkpoints)
         self._t_heading = float(t_s)
         self._turn_rad = 0.0
-        self._flows: deque[tuple[float, float, float]] = deque()  # (t_s, dt_s, fwd_m) of recent flow
+        self._odometry = FlowOdometry(FLOW_MEMORY_S)
+        self._flow_wait: tuple[float, float, bool] | None = None  # (t0_s, t1_s, first) of the step awaiting flow
         self._frame_times: deque[float] = deque(maxlen=FRAME_MEMORY)  # [s] recent camera frame times
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
+        self._lead_cap_m = math.inf  # [m] longest lead (a first step's s holds the start-up half step)
         # the last gated marker fix: (t_s, landmark_id, fix (x, y, heading), track (x, y, heading))
         self._gated_fix: GatedFix | None = None
 
@@ -111,13 +117,14 @@ class Tracker:
     def lead_m(self, t_s: float) -> float:
         """How far the phone has walked past the last step position at ``t_s`` [m].
 
-        The elapsed fraction of the step period (at most 1) times the last step's displacement;
-        0 at a step event, and 0 again once a step is overdue by a quarter period (the user stopped).
+        The elapsed fraction of the step period (at most 1) times the last step's displacement
+        (after a first step, which holds the start-up half step too, at most that step's predicted
+        length); 0 at a step event, and 0 again once a step is overdue by a quarter period (stopped).
         """
         elapsed = t_s - self._t_step
         if not (elapsed > 0.0) or elapsed > 1.25 * self._period_s:
             return 0.0
-        return min(elapsed / self._period_s, 1.0) * max(float(self.ekf.x[m.IS]), 0.0)
+        return min(elapsed / self._period_s, 1.0) * max(min(float(self.ekf.x[m.IS]), self._lead_cap_m), 0.0)
 
     def pose(self) -> Pose:
         """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance."""
@@ -158,6 +165,8 @@ class Tracker:
         changed = False
         gaps, jumps, t_prev = self.pdr.gaps, self.pdr.clock_jumps, self.pdr.t_s
         events = self.pdr.update(sample)
+        if self._flow_wait is not None and (events or self.pdr.gaps > gaps or sample.t_s - self._flow_wait[1] > FLOW_WAIT_S):
+            self._flow_update()  # before a step, stop or coast changes s; or the flow is late: use what came
         if self.pdr.clock_jumps > jumps:
             self._rebase(self.pdr.last_jump_s)
         if self.pdr.gaps > gaps:
@@ -187,7 +196,9 @@ class Tracker:
         self._t_step += jump_s
         self._last_tape_t += jump_s
         self._frame_times = deque(t + jump_s for t in self._frame_times)
-        self._flows = deque((t + jump_s, dt, d) for t, dt, d in self._flows)
+        self._odometry.shift(jump_s)
+        if self._flow_wait is not None:
+            self._flow_wait = (self._flow_wait[0] + jump_s, self._flow_wait[1] + jump_s, self._flow_wait[2])
         self.ekf._count("clock_jump", "used")
 
     def _coast(self, gap_s: float, walked_s: float) -> None:
@@ -225,8 +236,11 @@ class Tracker:
         self.ekf.predict(x_next, F, Q)
         self.steps += 1
         self.step_times.append(ev.t_s)
-        if self.mode == "fused":
-            self._flow_update(ev.t_s, FIRST_STEP_WINDOW_S if first else ev.period_s, first)
+        self._lead_cap_m = float(x_next[m.IS]) if first else math.inf
+        if self.mode == "fused":  # measured once the flow has covered the step (at most a pair later)
+            self._flow_wait = (max(ev.t_s - (FIRST_STEP_WINDOW_S if first else ev.period_s), self._t_step), ev.t_s, first)
+            if self._odometry.end_s >= ev.t_s:
+                self._flow_update()
         self._t_step = ev.t_s
         if not first:
             self._period_s = max(ev.period_s, 0.25)
@@ -234,39 +248,32 @@ class Tracker:
     # ------------------------------------------------------------------ flow
 
     def on_flow(self, obs: FlowObservation) -> None:
-        """Keep the optical-flow displacement of the last seconds for the step updates (fused mode)."""
+        """Add a frame pair to the flow odometry (fused mode); a step waiting for it is measured."""
         if self.mode != "fused":
             return
+        wait = self._flow_wait
         if not obs.valid or not (math.isfinite(obs.fwd_m) and math.isfinite(obs.dt_s)) or obs.dt_s <= 0.0:
             self.ekf._count("flow", "invalid")
+            if wait is not None and obs.t_s >= wait[1]:  # the pair over the step's end is lost: use what came
+                self._flow_update()
             return
-        self._flows.append((obs.t_s, obs.dt_s, obs.fwd_m))
-        while self._flows and self._flows[0][0] < obs.t_s - FLOW_MEMORY_S:
-            self._flows.popleft()
+        self._odometry.add(obs.t_s, obs.dt_s, obs.fwd_m)
+        if wait is not None and self._odometry.end_s >= wait[1]:
+            self._flow_update()
 
-    def _flow_update(self, t_s: float, window_s: float, first: bool) -> None:
-        """Flow summed over the step just detected (``window_s`` back from ``t_s``) measures ``s``.
-
-        A first step after standing still also gets the start-up half step, which has too little
-        vertical acceleration to be detected: its window is ``FIRST_STEP_WINDOW_S`` and its
-        displacement is uncertain (``sigma_first_step_m``), so the flow sets it.
-        """
-        cfg = self.config
-        t0 = max(t_s - window_s, self._t_step)
-        used = [(dt, d) for (t, dt, d) in self._flows if t0 < t <= t_s]
-        if not used:
+    def _flow_update(self) -> None:
+        """The flow over the waiting step's window measures ``s`` (:func:`odometry.step_measurement`)."""
+        if self._flow_wait is None:
             return
-        covered = sum(dt for dt, _ in used)
-        dist = sum(d for _, d in used)
-        if self._flows:  # the window cannot start before the flow history does
-            t0 = max(t0, self._flows[0][0] - self._flows[0][1])
-        span = t_s - t0
-        if covered < cfg.min_flow_coverage * span:
-            return
-        z = dist * span / covered  # frames dropped (or flow refused) inside the window: scale up
-        var = len(used) * cfg.sigma_flow_frame_m**2 + (cfg.flow_scale_sigma * z) ** 2
-        x = self.ekf.x
-        self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
+        t0, t1, first = self._flow_wait
+        self._flow_wait = None
+        z, var, refused = step_measurement(self._odometry, self.config, (t0, t1), float(self.ekf.x[m.IS]),
+                                           self._period_s, first)
+        for _ in range(refused):
+            self.ekf._count("flow_pair", "gated")
+        if z is not None:
+            x = self.ekf.x
+            self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
 
     # ------------------------------------------------------------------ vision
 
