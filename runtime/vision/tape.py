@@ -161,19 +161,21 @@ class TapeDetector:
         if self.scheme == "geometric":
             geo = self._geometric(t_s, img, hsv, prior)
             return self._finish(TapeResult(geo.observation))
-        geo, resampled = None, False
+        geo, masks, resampled = None, None, False
         if self.scheme == "mixed" and self._since_geometric(t_s) >= self.resample_period_s:
             # due whatever the colour scheme sees: re-sample first, so that an accepted
             # re-sampling needs one colour pass (with the new boxes), not two
             geo = self._geometric(t_s, img, hsv, prior)
-            resampled = self._resample(hsv, geo)
-        fit = self._color(t_s, hsv, prior, fall_back=not resampled)
+            masks = self._resample(hsv, geo)
+            resampled = masks is not None
+        fit = self._color(t_s, hsv, prior, fall_back=not resampled, masks=masks)
         if (self.scheme == "mixed" and geo is None and not fit.observation.visible
                 and self._since_geometric(t_s) >= RETRY_PERIOD_S):
             geo = self._geometric(t_s, img, hsv, prior)
-            resampled = self._resample(hsv, geo)
+            masks = self._resample(hsv, geo)
+            resampled = masks is not None
             if resampled:
-                fit = self._color(t_s, hsv, prior, fall_back=False)
+                fit = self._color(t_s, hsv, prior, fall_back=False, masks=masks)
         obs = fit.observation
         if geo is not None and not obs.visible and geo.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)
@@ -207,22 +209,26 @@ class TapeDetector:
         since = t_s - self._last_geometric_t
         return math.inf if since < 0 else since
 
-    def _color(self, t_s: float, hsv: np.ndarray, prior: float | None, fall_back: bool) -> ColorTapeFit:
-        """The colour scheme with the current boxes; with ``fall_back``, the default boxes when those see nothing."""
-        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme)
+    def _color(self, t_s: float, hsv: np.ndarray, prior: float | None, fall_back: bool,
+               masks: tuple[np.ndarray, np.ndarray] | None = None) -> ColorTapeFit:
+        """The colour scheme with the current boxes; with ``fall_back``, the default boxes when those see nothing.
+
+        ``masks`` are the current boxes' masks of this frame when the re-sampling made them already.
+        """
+        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme, masks)
         if fall_back and not fit.observation.visible and self.models is not self.defaults:
             fit = detect_color_tape(t_s, hsv, self.grid, *self.defaults, self.band_width_m, prior, self.scheme)
         return fit
 
-    def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> bool:
-        """Re-sample both colour models from the delimited bands; True when accepted.
+    def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> tuple[np.ndarray, np.ndarray] | None:
+        """Re-sample both colour models from the delimited bands; the new models' masks when accepted, else None.
 
         Each new model keeps the default boxes too when they are themselves plausible in this
         frame (they then only gain the modes the light calls for, e.g. the shadowed part), and
         drops them when they match the floor or the other band.
         """
         if geo.bands is None or not geo.observation.order_resolved:
-            return False
+            return None
         bands = replace(
             geo.bands,
             along_min_m=geo.bands.along_min_m - RESAMPLE_EXTEND_M,
@@ -236,18 +242,22 @@ class TapeDetector:
             fit_color_model(self.right_name, np.compress(in_r.reshape(-1), pixels, axis=0)),
         )
         if fitted[0] is None or fitted[1] is None:
-            return False
+            return None
         regions = _Regions(in_l, in_r, geo.bands.floor_mask(self.grid, 3.0 * geo.bands.band_width_m, across))
-        chosen = []
+        chosen, masks = [], []
         for new, default, own, other in ((fitted[0], self.defaults[0], 0, 1), (fitted[1], self.defaults[1], 1, 0)):
-            if regions.plausible(hsv, default, own, other, need_own=0.0):
+            mask = color_mask(hsv, new)
+            default_mask = color_mask(hsv, default)
+            if regions.plausible(default_mask, own, other, need_own=0.0):
                 new = ColorModel(new.name, simplify(new.intervals + default.intervals), resampled=True)
-            if not regions.plausible(hsv, new, own, other, need_own=MIN_OWN_BAND_COVER):
-                return False
+                mask = cv2.bitwise_or(mask, default_mask)  # the union of the boxes' masks is the joined model's
+            if not regions.plausible(mask, own, other, need_own=MIN_OWN_BAND_COVER):
+                return None
             chosen.append(new)
+            masks.append(mask)
         self.models = (chosen[0], chosen[1])
         self.n_resampled += 1
-        return True
+        return masks[0], masks[1]
 
 
 class _Regions:
@@ -268,9 +278,9 @@ class _Regions:
         n = self.counts[k]
         return cv2.countNonZero(cv2.bitwise_and(mask, self.masks[k])) / n if n else math.nan
 
-    def plausible(self, hsv: np.ndarray, model: ColorModel, own: int, other: int, need_own: float) -> bool:
-        """The model covers ``need_own`` of its band (region ``own``), little of the other band and of the floor."""
-        m = color_mask(hsv, model)
+    def plausible(self, m: np.ndarray, own: int, other: int, need_own: float) -> bool:
+        """A colour model's mask ``m`` covers ``need_own`` of its band (region ``own``) and little of
+        the other band and of the floor."""
         if self.counts[own] and self.share(m, own) < need_own:
             return False
         if self.counts[other] and self.share(m, other) > MAX_OTHER_BAND_COVER:

@@ -125,6 +125,7 @@ def detect_color_tape(
     band_width_m: float,
     prior_angle_rad: float | None = None,
     scheme: str = "color",
+    masks: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> ColorTapeFit:
     """Run the colour scheme on one working-size HSV frame.
 
@@ -136,8 +137,9 @@ def detect_color_tape(
         band_width_m: nominal width of one band [m].
         prior_angle_rad: direction to fold towards when only one colour is seen.
         scheme: name written into the observation.
+        masks: ``(color_mask(hsv, left), color_mask(hsv, right))`` when the caller has them already.
     """
-    mask_l, mask_r = color_mask(hsv, left), color_mask(hsv, right)
+    mask_l, mask_r = (color_mask(hsv, left), color_mask(hsv, right)) if masks is None else masks
     stacked = np.empty((2, mask_l.size), np.float32)
     stacked[0], stacked[1] = mask_l.reshape(-1), mask_r.reshape(-1)  # 0/255: scaled back below
     raw = np.asarray(grid.raw_moments(stacked), dtype=np.float64) * (1.0 / 255.0)
