@@ -1,16 +1,17 @@
 """Speed from optical flow: floor features tracked between frames, camera motion over a plane.
 
-Corners (``cv2.goodFeaturesToTrack`` on the previous frame downscaled by ``DETECT_SCALE``: a
-quarter of the pixels, ~3x cheaper than at full size and as accurate) on the floor area are
-tracked into the current frame with pyramidal Lucas-Kanade. The rigid-fit inliers' ends are
-tracked on into the next frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor
-mask (with fewer, clustered tracks the speed error grows). Lucas-Kanade starts every track where
-the last pair's floor motion, scaled to the new frame gap, would carry it (constant velocity:
-the nominal floor homography ``H``, the rigid floor motion ``M`` of the last pair and
-``p1 ~ H M H^-1 p0``). It then only has to find the change of motion since the last pair, so one
-pyramid level and a 9x9 window do, and on a repeating floor (paving bricks ~10 px apart) a
-displacement of 20-25 px between frames 0.1 s apart does not snap to the wrong brick. Without a
-last pair (first pair, after a dropped measurement) tracks start in place with ``LK_LEVELS_COLD``.
+Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tracked into the
+current frame with pyramidal Lucas-Kanade. (Corners of the half-size image cost a third, but on
+the lab floor's fine speckle they overestimated the distance by ~1% more and the q-path's fused
+end error grew from 0.01 to 0.12 m.) The rigid-fit inliers' ends are tracked on into the next
+frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor mask (with fewer, clustered
+tracks the speed error grows). Lucas-Kanade starts every track where the last pair's floor
+motion, scaled to the new frame gap, would carry it (constant velocity: with the nominal floor
+homography ``H`` and the last pair's rigid floor motion ``M``, ``p1 ~ H M H^-1 p0``). It then
+only has to find the change of motion since the last pair, so one pyramid level and a 9x9
+window do, and on a repeating floor (paving bricks ~10 px apart) a displacement of 20-25 px
+between frames 0.1 s apart does not snap to the wrong brick row. Without a last pair (first
+pair, after a dropped measurement) tracks start in place with ``LK_LEVELS_COLD`` levels.
 
 A camera translating by ``T`` and rotating by a small ``W`` (both in camera axes) moves the
 normalised image point ``(x, y)`` of a static point at depth ``Z`` by the motion field
@@ -59,13 +60,12 @@ __all__ = ["MAX_ROTATION_RAD_S", "FlowEstimator", "rigid_inliers", "solve_floor_
 
 MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement
-MAX_CORNERS = 60  # [1] features detected per frame (40: speed RMS 0.060 instead of 0.045 m/s on the farm walk)
-MIN_KEPT_TRACKS = 55  # [1] fewer inlier tracks than this carried over: detect features afresh
+MAX_CORNERS = 60  # [1] features detected per frame (50: speed RMS 0.049 instead of 0.045 m/s on the farm walk)
+MIN_KEPT_TRACKS = 50  # [1] fewer inlier tracks than this carried over: detect features afresh
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
-DETECT_SCALE = 2  # [1] corners are detected on the image downscaled by this factor
-DETECT_MIN_DIST_PX = 2  # [px, downscaled image] least distance between two corners
-DETECT_BLOCK_PX = 3  # [px, downscaled image] corner measure window
-DETECT_QUALITY = 0.001  # [1] weakest corner kept, relative to the strongest (0.01 left ~20 on the lab floor)
+CORNER_QUALITY = 0.01  # [1] weakest corner kept, relative to the strongest
+CORNER_MIN_DIST_PX = 5  # [px] least distance between two corners
+CORNER_BLOCK_PX = 5  # [px] corner measure window
 LK_WIN = (9, 9)  # [px] Lucas-Kanade window
 LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
 LK_LEVELS_COLD = 2  # [1] ... tracks started in place (no last pair to predict from)
@@ -180,8 +180,6 @@ class FlowEstimator:
         self.max_rotation_rad_s = float(max_rotation_rad_s)
         self.min_tracks = int(min_tracks)
         self._mask = self._feature_mask(camera)
-        self._small_size = (max(camera.width // DETECT_SCALE, 1), max(camera.height // DETECT_SCALE, 1))
-        self._small_mask = cv2.resize(self._mask, self._small_size, interpolation=cv2.INTER_NEAREST)
         geo = nominal_geometry(camera)
         self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
         self._prev: tuple[float, np.ndarray] | None = None
@@ -226,13 +224,8 @@ class FlowEstimator:
             kept = carried[self._mask[v, u] > 0]
             if len(kept) >= MIN_KEPT_TRACKS:
                 return kept
-        small = cv2.resize(g0, self._small_size, interpolation=cv2.INTER_AREA)
-        corners = cv2.goodFeaturesToTrack(small, MAX_CORNERS, DETECT_QUALITY, DETECT_MIN_DIST_PX,
-                                          mask=self._small_mask, blockSize=DETECT_BLOCK_PX)
-        if corners is None:
-            return None
-        # a downscaled pixel's centre (i + 0.5) is at full-size coordinate s (i + 0.5) - 0.5
-        return corners * np.float32(DETECT_SCALE) + np.float32(0.5 * (DETECT_SCALE - 1))
+        return cv2.goodFeaturesToTrack(g0, MAX_CORNERS, CORNER_QUALITY, CORNER_MIN_DIST_PX, mask=self._mask,
+                                       blockSize=CORNER_BLOCK_PX)
 
     def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
         """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""
