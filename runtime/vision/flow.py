@@ -4,14 +4,16 @@ Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tra
 current frame with pyramidal Lucas-Kanade. (Corners of the half-size image cost a third, but on
 the lab floor's fine speckle they overestimated the distance by ~1% more and the q-path's fused
 end error grew from 0.01 to 0.12 m.) The rigid-fit inliers' ends are tracked on into the next
-frame while at least ``MIN_KEPT_TRACKS`` of them remain on the floor mask (with fewer, clustered
-tracks the speed error grows). Lucas-Kanade starts every track where the last pair's floor
-motion, scaled to the new frame gap, would carry it (constant velocity: with the nominal floor
-homography ``H`` and the last pair's rigid floor motion ``M``, ``p1 ~ H M H^-1 p0``). It then
-only has to find the change of motion since the last pair, so one pyramid level and a 9x9
-window do, and on a repeating floor (paving bricks ~10 px apart) a displacement of 20-25 px
-between frames 0.1 s apart does not snap to the wrong brick row. Without a last pair (first
-pair, after a dropped measurement) tracks start in place with ``LK_LEVELS_COLD`` levels.
+frame while at least ``MIN_KEPT_TRACKS`` of them, or ``KEPT_SHARE`` of the corners the last
+detection found (a plain floor has fewer), remain on the floor mask (with fewer, clustered
+tracks the speed error grows: a share of 0.75 instead of 0.85 gave +10% on the farm walk).
+Lucas-Kanade starts every track where the last pair's floor motion, scaled to the new frame gap,
+would carry it (constant velocity: with the nominal floor homography ``H`` and the last pair's
+rigid floor motion ``M``, ``p1 ~ H M H^-1 p0``). It then only has to find the change of motion
+since the last pair, so one pyramid level and a 9x9 window do, and on a repeating floor (paving
+bricks ~10 px apart) a displacement of 20-25 px between frames 0.1 s apart does not snap to the
+wrong brick row. Without a last pair (first pair, after a dropped measurement) tracks start in
+place with ``LK_LEVELS_COLD`` levels.
 
 A camera translating by ``T`` and rotating by a small ``W`` (both in camera axes) moves the
 normalised image point ``(x, y)`` of a static point at depth ``Z`` by the motion field
@@ -61,7 +63,8 @@ __all__ = ["MAX_ROTATION_RAD_S", "FlowEstimator", "rigid_inliers", "solve_floor_
 MAX_ROTATION_RAD_S = math.radians(45.0)  # [rad/s] faster yaw drops the measurement
 MIN_TRACKS = 10  # [1] fewest inlier tracks for a valid measurement
 MAX_CORNERS = 60  # [1] features detected per frame (50: speed RMS 0.049 instead of 0.045 m/s on the farm walk)
-MIN_KEPT_TRACKS = 50  # [1] fewer inlier tracks than this carried over: detect features afresh
+MIN_KEPT_TRACKS = 50  # [1] fewer inlier tracks than this carried over: detect features afresh ...
+KEPT_SHARE = 0.85  # [1] ... or fewer than this share of the corners the last detection found
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
 CORNER_QUALITY = 0.01  # [1] weakest corner kept, relative to the strongest
 CORNER_MIN_DIST_PX = 5  # [px] least distance between two corners
@@ -184,6 +187,7 @@ class FlowEstimator:
         self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
         self._prev: tuple[float, np.ndarray] | None = None
         self._carried: np.ndarray | None = None  # inlier track ends of the last pair, (N, 1, 2) float32
+        self._detected = 0  # corners the last detection found
         self._last: tuple[float, float, float, float] | None = None  # last pair: dt [s], right, fwd [m], yaw [rad]
 
     @staticmethod
@@ -217,15 +221,17 @@ class FlowEstimator:
         return self._measure(t_s, t_s - prev[0], prev[1], gray, carried, last)
 
     def _features(self, g0: np.ndarray, carried: np.ndarray | None) -> np.ndarray | None:
-        """The last pair's inlier tracks still inside the mask, else fresh corners of ``g0``."""
+        """The last pair's inlier tracks still inside the mask while enough remain, else fresh corners of ``g0``."""
         if carried is not None:
             u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, self.camera.width - 1)
             v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, self.camera.height - 1)
             kept = carried[self._mask[v, u] > 0]
-            if len(kept) >= MIN_KEPT_TRACKS:
+            if len(kept) >= min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected)):
                 return kept
-        return cv2.goodFeaturesToTrack(g0, MAX_CORNERS, CORNER_QUALITY, CORNER_MIN_DIST_PX, mask=self._mask,
-                                       blockSize=CORNER_BLOCK_PX)
+        corners = cv2.goodFeaturesToTrack(g0, MAX_CORNERS, CORNER_QUALITY, CORNER_MIN_DIST_PX, mask=self._mask,
+                                          blockSize=CORNER_BLOCK_PX)
+        self._detected = 0 if corners is None else len(corners)
+        return corners
 
     def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
         """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""

@@ -102,7 +102,7 @@ def _walk_frames(step_m, yaw0: float = math.pi / 2 + 0.1, scene: Scene = SCENE, 
 def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> None:
     import runtime.vision.flow as flow_mod
 
-    frames = _walk_frames([0.04] * 5)
+    frames = _walk_frames([0.04] * 8)
     calls = []
     real = flow_mod.cv2.goodFeaturesToTrack
     monkeypatch.setattr(flow_mod.cv2, "goodFeaturesToTrack", lambda *a, **k: calls.append(1) or real(*a, **k))
@@ -116,11 +116,13 @@ def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> Non
         else:
             u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, CAM.width - 1)
             v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, CAM.height - 1)
-            enough = int(np.count_nonzero(est._mask[v, u])) >= flow_mod.MIN_KEPT_TRACKS
+            need = min(flow_mod.MIN_KEPT_TRACKS, math.ceil(flow_mod.KEPT_SHARE * est._detected))
+            enough = int(np.count_nonzero(est._mask[v, u])) >= need
         before = len(calls)
         o = est.update(0.05 * k, frames[k])
         assert o is not None and o.valid and abs(o.fwd_m - 0.04) < 0.004 and abs(o.right_m) < 0.004
-        # fresh corners exactly when fewer than MIN_KEPT_TRACKS carried tracks are left on the floor mask
+        # fresh corners exactly when fewer than MIN_KEPT_TRACKS (or KEPT_SHARE of the last detection's
+        # corners) carried tracks are left on the floor mask
         assert len(calls) - before == (0 if enough else 1)
         carried_pairs += enough
     assert carried_pairs >= 1 and len(calls) >= 1  # both branches ran on this textured floor
