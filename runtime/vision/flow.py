@@ -226,7 +226,7 @@ class FlowEstimator:
             u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, self.camera.width - 1)
             v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, self.camera.height - 1)
             kept = carried[self._mask[v, u] > 0]
-            if len(kept) >= min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected)):
+            if len(kept) >= max(self.min_tracks, min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected))):
                 return kept
         corners = cv2.goodFeaturesToTrack(g0, MAX_CORNERS, CORNER_QUALITY, CORNER_MIN_DIST_PX, mask=self._mask,
                                           blockSize=CORNER_BLOCK_PX)
@@ -243,7 +243,9 @@ class FlowEstimator:
         rigid = np.array([[c, s, -(c * right_m + s * fwd_m)], [-s, c, s * right_m - c * fwd_m], [0.0, 0.0, 1.0]])
         return cv2.perspectiveTransform(p0, self._floor_to_pixel @ rigid @ self._pixel_to_floor)
 
-    def _track(self, g0: np.ndarray, g1: np.ndarray, p0: np.ndarray, dt_s: float, last) -> tuple[np.ndarray, np.ndarray]:
+    def _track(
+        self, g0: np.ndarray, g1: np.ndarray, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float] | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Lucas-Kanade from ``p0`` in ``g0`` into ``g1``: (end points (N, 1, 2), tracked (N,) bool)."""
         if last is None:
             p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, None, winSize=LK_WIN, maxLevel=LK_LEVELS_COLD)

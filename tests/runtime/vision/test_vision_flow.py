@@ -116,7 +116,7 @@ def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> Non
         else:
             u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, CAM.width - 1)
             v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, CAM.height - 1)
-            need = min(flow_mod.MIN_KEPT_TRACKS, math.ceil(flow_mod.KEPT_SHARE * est._detected))
+            need = max(est.min_tracks, min(flow_mod.MIN_KEPT_TRACKS, math.ceil(flow_mod.KEPT_SHARE * est._detected)))
             enough = int(np.count_nonzero(est._mask[v, u])) >= need
         before = len(calls)
         o = est.update(0.05 * k, frames[k])
