@@ -92,8 +92,11 @@ class _Bar:
 def _navigators(venue, graph, destination: str, camera, start, guidance):
     from runtime.nav.navigator import Navigator
 
-    fused = Navigator.create(venue, graph, destination, camera, mode="fused", start=start, guidance=guidance)
-    pdr = Navigator.create(venue, graph, destination, camera, mode="pdr", start=start, guidance=guidance)
+    # the demo scores and plots the whole walk: keep every record
+    fused = Navigator.create(venue, graph, destination, camera, mode="fused", start=start, guidance=guidance,
+                             keep_track=None)
+    pdr = Navigator.create(venue, graph, destination, camera, mode="pdr", start=start, guidance=guidance,
+                           keep_track=None)
     return fused, pdr
 
 

@@ -56,7 +56,7 @@ def _start(args: argparse.Namespace, graph: VenueGraph, rec) -> StartPose:
 
 def run(args: argparse.Namespace) -> int:
     """Navigate the recording; returns the exit code."""
-    from runtime.nav.navigator import Navigator
+    from runtime.nav.navigator import TRACK_KEEP_RECORDS, Navigator
     from runtime.recording import open_recording
 
     venue_yaml = find_venue(args.venue)
@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     start = _start(args, graph, rec)
     nav = Navigator.create(venue, graph, args.destination, rec.meta.camera,
                            mode="pdr" if args.pdr_only else "fused", start=start,
-                           guidance=venue_guidance_config(venue_yaml))
+                           guidance=venue_guidance_config(venue_yaml),
+                           keep_track=None if rec.has_truth else TRACK_KEEP_RECORDS)  # truth: score the whole walk
     audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
@@ -86,7 +87,7 @@ def _summary(args, graph, rec, nav, audio) -> int:
     arrival = next((e for e in engine.events if e.kind == "arrival"), None)
     summary = {"summary": True, "venue": graph.venue.id, "destination": engine.destination.id,
                "mode": "pdr" if args.pdr_only else "fused", "arrived": arrival is not None,
-               "events": len(engine.events), "reroutes": engine.reroutes, "poses": len(nav.track),
+               "events": len(engine.events), "reroutes": engine.reroutes, "poses": len(nav.track) + nav.track_dropped,
                "frames": nav.frames, "audio_files": len(audio.written) if audio else 0}
     code = 0
     acc = None

@@ -187,7 +187,7 @@ def run_fault(fault: Fault, route: tuple[str, str] = FULL_ROUTE, seed: int = SEE
     rt_graph = VenueGraph(rt_venue) if rt_venue is not venue else graph
     first = sim.truth[0]
     nav = Navigator.create(rt_venue, rt_graph, route[1], camera, mode="fused",
-                           start=(first.x_m, first.y_m, first.heading_rad))
+                           start=(first.x_m, first.y_m, first.heading_rad), keep_track=None)  # _feed reads nav.track[n:]
     clock = ClockMapper(_clock_of(fault))
     out.crashed = _feed(nav, apply_fault(fault, sim.stream(), seed), clock)
     _score(out, nav, graph, sim, route[0], clock)

@@ -147,7 +147,11 @@ class Navigator:
         match = self.matcher.update(pose, self._tape_visible)
         self._record(NavRecord(pose, match, self._tape_visible))
         junction, self._junction = self._junction, None
-        return self.engine.update(pose, match, self._tape_visible, fixes, junction)
+        events = self.engine.update(pose, match, self._tape_visible, fixes, junction)
+        orientation = getattr(self.pipeline, "orientation_estimate", None)  # a stand-in tracker may have none
+        if orientation is not None:
+            events = events + self.engine.device_hint(pose, orientation)  # "Hold the phone upright" when due
+        return events
 
     def _record(self, rec: NavRecord) -> None:
         """Append to the track; drop its oldest records in a batch once it is over the bound."""

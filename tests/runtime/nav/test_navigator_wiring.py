@@ -155,3 +155,27 @@ def test_audio_out_without_espeak_says_speech_is_off(tmp_path, monkeypatch):
     monkeypatch.setattr(speech, "ESPEAK", "espeak-ng-missing-here")
     audio = AudioOut(tmp_path / "audio", play=True)
     assert not audio.enabled and "speech is off" in audio.note
+
+
+class TurningTracker(StandInTracker):
+    """A stand-in whose phone is held between two screen orientations from t = 2 s on."""
+
+    @property
+    def orientation_estimate(self):
+        from runtime.pdr.orientation import OrientationEstimate
+
+        t = self.last_vision.t_s if self.last_vision is not None else 0.0
+        if t < 2.0:
+            return OrientationEstimate(t, "portrait", 0)
+        return OrientationEstimate(t, "unknown", 0, "turning", 2.0)
+
+
+def test_the_navigator_asks_to_hold_the_phone_upright_when_its_orientation_stays_unknown(museum, walk):
+    truth, poses = walk
+    nav = Navigator(TurningTracker(poses), MapMatcher(museum), GuidanceEngine(museum, "cafe"))
+    events = [e for item in _items(truth) for e in nav.feed(item)]
+    hints = [e for e in events if e.kind == "hold_upright"]
+    assert hints, "no hint while the orientation was unknown for the whole walk"
+    assert hints[0].t_s >= 2.0 + 5.0 - 0.2  # after HOLD_HINT_AFTER_S of unknown orientation, not at once
+    assert "upright" in hints[0].text
+    assert all(b.t_s - a.t_s >= 19.9 for a, b in zip(hints, hints[1:]))  # repeated, not every pose
