@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 
 import networkx as nx
-from shapely.geometry import Point
 
 from runtime.venue.graph import TapePosition, VenueGraph
 
@@ -63,8 +62,4 @@ def project_on_edge(graph: VenueGraph, edge_id: str, x_m: float, y_m: float) -> 
     """The nearest point of one given edge to (x_m, y_m), with distance and signed cross-track.
 
     The cross-track sign is taken against the edge's direction at the foot point (+ left)."""
-    offset_m = float(graph.line(edge_id).project(Point(x_m, y_m)))
-    foot = graph.position(edge_id, offset_m)
-    dx, dy = x_m - foot.x_m, y_m - foot.y_m
-    cross_m = math.cos(foot.bearing_rad) * dy - math.sin(foot.bearing_rad) * dx
-    return TapePosition(edge_id, foot.offset_m, foot.x_m, foot.y_m, foot.bearing_rad, math.hypot(dx, dy), cross_m)
+    return graph.project_on(edge_id, x_m, y_m)

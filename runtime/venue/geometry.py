@@ -18,7 +18,7 @@ from shapely.geometry import LineString
 from runtime.venue.model import Edge, Node, Venue
 
 __all__ = [
-    "Point", "poi_point", "edge_points", "polyline_length", "point_at", "wrap_angle",
+    "Point", "poi_point", "edge_points", "polyline_length", "point_at", "project_point", "wrap_angle",
     "EdgeGeometry", "SegmentStack", "stack_segments", "sub_points",
 ]
 
@@ -57,6 +57,31 @@ def point_at(points: Sequence[Point], offset_m: float) -> tuple[float, float, fl
     x = p[0] + t * (q[0] - p[0])
     y = p[1] + t * (q[1] - p[1])
     return x, y, math.atan2(q[1] - p[1], q[0] - p[0])
+
+
+def project_point(points: Sequence[Point], x_m: float, y_m: float) -> tuple[float, float, float, float]:
+    """(offset_m, foot x_m, foot y_m, bearing_rad) of the polyline's nearest point to (x_m, y_m).
+
+    The module docstring's segment projection, in plain floats (this runs at the map matcher's
+    rate, where a shapely ``project`` per call costs ~4x more). On a tie (up to rounding) the
+    earlier segment wins, so a foot on a vertex takes the bearing of the segment before it, as
+    :func:`point_at` gives it for the vertex's offset.
+    """
+    best = (math.inf, 0.0, float(points[0][0]), float(points[0][1]), 0.0)
+    start_m = 0.0
+    for (ax, ay), (bx, by) in zip(points, points[1:]):
+        dx, dy = bx - ax, by - ay
+        len2 = dx * dx + dy * dy
+        if len2 <= 0.0:
+            continue
+        t = min(max(((x_m - ax) * dx + (y_m - ay) * dy) / len2, 0.0), 1.0)
+        fx, fy = ax + t * dx, ay + t * dy
+        d2 = (x_m - fx) ** 2 + (y_m - fy) ** 2
+        length = math.sqrt(len2)
+        if d2 < best[0] * (1.0 - 1e-12) - 1e-18:  # a foot on a vertex (a tie up to rounding): the earlier segment
+            best = (d2, start_m + t * length, fx, fy, math.atan2(dy, dx))
+        start_m += length
+    return best[1], best[2], best[3], best[4]
 
 
 def wrap_angle(angle_rad: float) -> float:

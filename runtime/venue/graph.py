@@ -26,7 +26,15 @@ import numpy as np
 from shapely.geometry import LineString
 
 from runtime.errors import UsageError, VenueError
-from runtime.venue.geometry import EdgeGeometry, edge_points, point_at, stack_segments, sub_points, wrap_angle
+from runtime.venue.geometry import (
+    EdgeGeometry,
+    edge_points,
+    point_at,
+    project_point,
+    stack_segments,
+    sub_points,
+    wrap_angle,
+)
 from runtime.venue.model import Venue
 
 __all__ = ["TapePosition", "RoutePiece", "Turn", "Route", "VenueGraph"]
@@ -208,6 +216,15 @@ class VenueGraph:
         offset = min(max(float(offset_m), 0.0), g.length_m)
         x, y, bearing = point_at(g.vertices, offset)
         return TapePosition(edge_id, offset, x, y, bearing)
+
+    def project_on(self, edge_id: str, x_m: float, y_m: float) -> TapePosition:
+        """The nearest point of one given edge to (x_m, y_m), with distance and signed cross-track
+        (+ left of the edge's direction at the foot point)."""
+        g = self._geom(edge_id)
+        offset_m, fx, fy, bearing = project_point(g.vertices, x_m, y_m)
+        dx, dy = x_m - fx, y_m - fy
+        cross_m = math.cos(bearing) * dy - math.sin(bearing) * dx
+        return TapePosition(edge_id, min(offset_m, g.length_m), fx, fy, bearing, math.hypot(dx, dy), cross_m)
 
     # ------------------------------------------------------------------ nearest tape
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -215,3 +216,36 @@ def test_tape_position_type_is_plain_frozen_value():
     p = TapePosition("ab", 1.0, 1.0, 0.0, 0.0)
     with pytest.raises(AttributeError):
         p.offset_m = 2.0  # type: ignore[misc]
+
+
+def test_project_on_an_edge_agrees_with_shapely_away_from_vertices():
+    """VenueGraph.project_on (plain floats, the map matcher's hot path) against shapely's project."""
+    import random
+
+    from shapely.geometry import Point
+
+    from runtime.venue.loader import load_venue
+
+    rng = random.Random(5)
+    venues = Path(__file__).resolve().parents[3] / "venues"
+    checked = 0
+    for vid in ("demo-museum", "farm-cultural-park"):
+        g = VenueGraph(load_venue(venues / vid))
+        for e in g.venue.edges:
+            for _ in range(100):
+                near = g.position(e.id, rng.uniform(0.0, g.length(e.id)))  # near the tape, as the matcher asks
+                x, y = near.x_m + rng.uniform(-3.0, 3.0), near.y_m + rng.uniform(-3.0, 3.0)
+                got = g.project_on(e.id, x, y)
+                offset = float(g.line(e.id).project(Point(x, y)))
+                ref = g.position(e.id, offset)
+                assert got.offset_m == pytest.approx(offset, abs=1e-9)
+                assert (got.x_m, got.y_m) == pytest.approx((ref.x_m, ref.y_m), abs=1e-9)
+                assert got.distance_m == pytest.approx(math.hypot(x - ref.x_m, y - ref.y_m), abs=1e-9)
+                on_vertex = any(math.dist((got.x_m, got.y_m), v) < 1e-9 for v in g.line(e.id).coords)
+                if not on_vertex:  # at a vertex the bearing (and the cross-track sign) is a convention
+                    assert got.bearing_rad == pytest.approx(ref.bearing_rad, abs=1e-12)
+                    dx, dy = x - ref.x_m, y - ref.y_m
+                    cross = math.cos(ref.bearing_rad) * dy - math.sin(ref.bearing_rad) * dx
+                    assert got.cross_track_m == pytest.approx(cross, abs=1e-9)
+                    checked += 1
+    assert checked > 500
