@@ -223,8 +223,9 @@ class FlowEstimator:
     def _features(self, g0: np.ndarray, carried: np.ndarray | None) -> np.ndarray | None:
         """The last pair's inlier tracks still inside the mask while enough remain, else fresh corners of ``g0``."""
         if carried is not None:
-            u = np.clip(np.rint(carried[:, 0, 0]).astype(int), 0, self.camera.width - 1)
-            v = np.clip(np.rint(carried[:, 0, 1]).astype(int), 0, self.camera.height - 1)
+            # np.minimum/np.maximum: np.clip's per-call dtype checks cost more than the clipping here
+            u = np.minimum(np.maximum(np.rint(carried[:, 0, 0]).astype(int), 0), self.camera.width - 1)
+            v = np.minimum(np.maximum(np.rint(carried[:, 0, 1]).astype(int), 0), self.camera.height - 1)
             kept = carried[self._mask[v, u] > 0]
             if len(kept) >= max(self.min_tracks, min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected))):
                 return kept
