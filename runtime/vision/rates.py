@@ -7,12 +7,22 @@ recording for the whole runtime). The defaults, and why each one loses nothing:
 
 * tape at 10 Hz: the paper's own camera rate, and the tracker takes at most one tape update per
   ``TrackerConfig.tape_update_period_s`` (0.1 s) anyway;
-* optical flow on every frame: at 10 Hz (Lucas-Kanade between frames 0.1 s apart) the distance
-  it measures is within 1% of the 20 Hz one, but the fused track's along-track error grew from
-  0.15 to 0.24-0.27 m (q-path, seeds 1 and 2; outdoor 0.20 -> 0.27 m). The cause is not found:
-  the tracker sums frame-pair displacements over each step window, and prorating the pairs that
-  straddle a step's start fixed the q-path end error (0.11 -> 0.01 m) but not the along-track
-  error. So the flow keeps the camera rate (``flow_hz`` is here to try again);
+* optical flow on every frame, still: at 10 Hz the fused track is nearly as good, not as good.
+  The along-track error that grew 0.15 -> 0.24-0.27 m at 10 Hz had two causes, both fixed: the
+  tracker summed whole frame pairs by their end time (now :mod:`runtime.fusion.odometry` prorates
+  them over each step and waits for the pair covering the step's end), and Lucas-Kanade locked
+  one floor-tile period off on ~5% of the 10 Hz pairs (now tracks start where the last pair's
+  motion predicts, ed1e21d, and the tracker refuses pairs far off the predicted speed). At
+  df4d012, ``eval --seeds 3`` fused along RMS median (worst), 20 Hz -> 10 Hz: s-path 0.19 (0.24)
+  -> 0.21 (0.24) m, q-path 0.10 (0.11) -> 0.10 (0.12) m, outdoor 0.15 (0.15) -> 0.14 (0.15) m;
+  end errors equal (0.16 / 0.01 / 0.39 %). Yet the 10 Hz flow measures the steps *better*
+  (q-path seeds 1-3, flow-measured steps minus truth: +3..+5 mm at 10 Hz, +7..+10 mm at 20 Hz;
+  the flow reads 0.5-1 mm too far per pair, whatever its length). The fused track lags the truth
+  by a few cm on average at either rate, mostly from the steps where the flow is refused (fast
+  rotation at corners: Weinberg only, 2-4.5 cm too short); the 20 Hz over-reading happens to
+  cancel part of that lag. Flow at 10 Hz takes the ``bench --quick`` real-time factor from 50.7x
+  to 62.0x (flow 40% -> 26% of the runtime's CPU): set ``flow_hz = 10`` once the corner steps
+  are right;
 * ArUco markers at 5 Hz: a 15 cm marker stays in view for about a second at walking speed, so it
   is still seen ~5 times;
 * QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr.qr_finder_triple`: three
