@@ -230,9 +230,12 @@ class Tracker:
         self._advance_heading(ev.t_s)
         turn, self._turn_rad = self._turn_rad, 0.0
         first = not (math.isfinite(ev.period_s) and ev.period_s <= MAX_FLOW_STEP_S)
-        x_next, F = m.step_motion(self.ekf.x, 0.0, ev.u2, turn)
+        # a first step after standing walks off in the heading turned to while standing (a pivot
+        # on the spot is no curve: moving along the mid-turn heading put the track ~1 m aside)
+        walk_turn = 0.0 if first else turn
+        x_next, F = m.step_motion(self.ekf.x, 0.0, ev.u2, walk_turn)
         sigma_s = cfg.sigma_first_step_m if first else cfg.sigma_step_m
-        Q = m.step_noise(x_next, turn, sigma_s, cfg.sigma_step_heading_rad, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
+        Q = m.step_noise(x_next, walk_turn, sigma_s, cfg.sigma_step_heading_rad, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
         self.ekf.predict(x_next, F, Q)
         self.steps += 1
         self.step_times.append(ev.t_s)
