@@ -3,26 +3,25 @@
 A phone's camera gives 20-30 frames per second; the navigator does not need every stage on
 every frame, and running them all costs ~15 ms of CPU per frame (the QR ladder alone ~12 ms), far
 over the real-time budget (issue 8: real-time factor >= 100, i.e. 10 ms of CPU per second of
-recording for the whole runtime). The defaults, and why each one loses nothing:
+recording for the whole runtime). The defaults, and what each one gives up:
 
 * tape at 10 Hz: the paper's own camera rate, and the tracker takes at most one tape update per
   ``TrackerConfig.tape_update_period_s`` (0.1 s) anyway;
-* optical flow on every frame, still: at 10 Hz the fused track is nearly as good, not as good.
-  The along-track error that grew 0.15 -> 0.24-0.27 m at 10 Hz had two causes, both fixed: the
-  tracker summed whole frame pairs by their end time (now :mod:`runtime.fusion.odometry` prorates
-  them over each step and waits for the pair covering the step's end), and Lucas-Kanade locked
-  one floor-tile period off on ~5% of the 10 Hz pairs (now tracks start where the last pair's
-  motion predicts, ed1e21d, and the tracker refuses pairs far off the predicted speed). At
-  df4d012, ``eval --seeds 3`` fused along RMS median (worst), 20 Hz -> 10 Hz: s-path 0.19 (0.24)
-  -> 0.21 (0.24) m, q-path 0.10 (0.11) -> 0.10 (0.12) m, outdoor 0.15 (0.15) -> 0.14 (0.15) m;
-  end errors equal (0.16 / 0.01 / 0.39 %). Yet the 10 Hz flow measures the steps *better*
-  (q-path seeds 1-3, flow-measured steps minus truth: +3..+5 mm at 10 Hz, +7..+10 mm at 20 Hz;
-  the flow reads 0.5-1 mm too far per pair, whatever its length). The fused track lags the truth
-  by a few cm on average at either rate, mostly from the steps where the flow is refused (fast
-  rotation at corners: Weinberg only, 2-4.5 cm too short); the 20 Hz over-reading happens to
-  cancel part of that lag. Flow at 10 Hz takes the ``bench --quick`` real-time factor from 50.7x
-  to 62.0x (flow 40% -> 26% of the runtime's CPU): set ``flow_hz = 10`` once the corner steps
-  are right;
+* optical flow at 10 Hz (frame pairs 0.1 s apart). The along-track error that once grew
+  0.15 -> 0.24-0.27 m at 10 Hz had two causes, both fixed: the tracker summed whole frame pairs
+  by their end time (now :mod:`runtime.fusion.odometry` prorates them over each step and waits
+  for the pair covering the step's end), and Lucas-Kanade locked one floor-tile period off on ~5%
+  of the 10 Hz pairs (now tracks start where the last pair's motion predicts, and the tracker
+  refuses pairs far off the predicted speed). ``eval --seeds 3`` fused along RMS median (worst),
+  20 Hz -> 10 Hz: s-path 0.19 (0.24) -> 0.21 (0.24) m, q-path 0.10 (0.11) -> 0.10 (0.12) m,
+  outdoor 0.15 (0.15) -> 0.14 (0.15) m; end errors equal (0.16 / 0.01 / 0.39 %); ``eval --quick``
+  gives the same table at both rates. The 10 Hz flow measures the steps slightly *better*
+  (q-path seeds 1-3, flow-measured steps minus truth: +3..+5 mm at 10 Hz, +7..+10 mm at 20 Hz:
+  the flow reads 0.5-1 mm too far per pair, whatever its length); the 1-2 cm the s-path median
+  loses comes from the corner steps where the flow is refused for fast rotation (Weinberg only,
+  2-4.5 cm too short), which the 20 Hz over-reading happened to offset. Against that, the flow
+  at 10 Hz takes the ``bench --quick`` real-time factor from ~51x to ~62x (flow 40% -> 26% of
+  the runtime's CPU), which the issue-8 budget needs more than those centimetres;
 * ArUco markers at 5 Hz: a 15 cm marker stays in view for about a second at walking speed, so it
   is still seen ~5 times;
 * QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr.qr_finder_triple`: three
@@ -59,7 +58,7 @@ class VisionRates:
     """
 
     tape_hz: float = 10.0
-    flow_hz: float = math.inf
+    flow_hz: float = 10.0
     markers_hz: float = 5.0
     qr_gate: bool = True
     qr_period_s: float = math.inf

@@ -50,8 +50,8 @@ def test_rates_must_be_positive() -> None:
         VisionRates(qr_period_s=-1.0)
 
 
-def test_realtime_rates_keep_flow_on_every_frame() -> None:
-    assert math.isinf(REALTIME.flow_hz) and REALTIME.tape_hz == 10.0 and REALTIME.markers_hz == 5.0
+def test_realtime_rates_run_tape_and_flow_at_10_hz_and_markers_at_5() -> None:
+    assert REALTIME.flow_hz == 10.0 and REALTIME.tape_hz == 10.0 and REALTIME.markers_hz == 5.0
 
 
 def test_pipeline_skips_stages_and_repeats_the_last_tape() -> None:
