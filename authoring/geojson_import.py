@@ -32,6 +32,7 @@ __all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
 
 SNAP_TOLERANCE_M = 0.25  # [m] line ends and crossings closer than this are one node
 MAX_PROBLEMS_SHOWN = 12  # [problems] listed in one error message
+MAX_COORD = 1e5  # [m or deg] larger coordinates are refused (the venue rules' bound; huge ones overflow GEOS)
 
 
 def _fail(problems: list[str], source: str) -> None:
@@ -95,7 +96,7 @@ def _positions(value: Any) -> list[tuple[float, float]] | None:
         if not (isinstance(pos, list) and len(pos) >= 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in pos[:2])):
             return None
         try:
-            if not all(math.isfinite(c) for c in pos[:2]):
+            if not all(math.isfinite(c) and abs(c) <= MAX_COORD for c in pos[:2]):
                 return None
         except OverflowError:  # a JSON integer too large for a float
             return None
@@ -124,7 +125,7 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
         elif gtype == "Point":
             pos = _positions([coords])
             if pos is None:
-                problems.append(f"{where}: Point coordinates must be [x, y] numbers")
+                problems.append(f"{where}: Point coordinates must be [x, y] numbers within +-{MAX_COORD:g}")
             else:
                 points.append((i, props, pos[0]))
             continue
@@ -134,7 +135,7 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
         for part in parts:
             pos = _positions(part)
             if pos is None or len(pos) < 2:
-                problems.append(f"{where}: a LineString needs at least two [x, y] positions")
+                problems.append(f"{where}: a LineString needs at least two [x, y] positions, numbers within +-{MAX_COORD:g}")
             else:
                 lines.append((i, props, pos))
     return lines, points
@@ -260,7 +261,7 @@ def _add_point(venue: Venue, props: dict, x: float, y: float, tol: float, proble
             if props.get("audio"):
                 poi = replace(poi, audio=str(props["audio"]))
             return _rename(venue, "pois", poi, props)
-    except (EditError, TypeError, ValueError) as exc:
+    except (EditError, TypeError, ValueError, OverflowError) as exc:  # OverflowError: float() of a huge JSON integer
         problems.append(f"{where}: {exc}")
         return venue
     problems.append(f"{where}: Point kind {kind!r} is unknown (use aruco, qr, poi or node)")

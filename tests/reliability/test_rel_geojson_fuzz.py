@@ -156,3 +156,18 @@ def test_a_name_with_a_lone_surrogate_never_gives_an_unloadable_venue(tmp_path):
         return  # refused with a message: fine
     again, problems = read_venue(tmp_path / "v")
     assert again is not None, [str(p) for p in problems]
+
+
+def test_finite_but_huge_coordinates_and_numbers_are_named_not_crashes():
+    """Found by a longer, randomised run of the mutation fuzz: 1e200 m overflowed shapely's substring
+    and GEOS's project; a huge integer size_m overflowed float()."""
+    line = {"type": "Feature", "properties": {},
+            "geometry": {"type": "LineString", "coordinates": [[0, 0], [1e200, 0]]}}
+    doc = {"type": "FeatureCollection", "arianna": {"frame": "local-metres"}, "features": [line]}
+    with pytest.raises(AriannaError, match="feature 0.*within"):
+        geojson_to_venue(doc, "x")
+    doc = copy.deepcopy(EXPORT)
+    marker = next(f for f in doc["features"] if f["properties"].get("kind") == "aruco")
+    marker["properties"]["size_m"] = 10**400
+    with pytest.raises(AriannaError, match="too large|out of range|int too large"):
+        geojson_to_venue(doc, "x")
