@@ -288,6 +288,7 @@ STREAM_FAULTS: tuple[Fault, ...] = (
     Fault("drop-10", "10% of frames dropped at random", _drop(FrameSample, fraction=0.10)),
     Fault("drop-50", "50% of frames dropped at random", _drop(FrameSample, fraction=0.50)),
     Fault("camera-gap-10s", "no frames for 10 s from t=20 s", _drop(FrameSample, 20.0, 10.0)),
+    Fault("camera-gap-45s", "no frames for 45 s from t=15 s (PDR alone past two turns)", _drop(FrameSample, 15.0, 45.0)),
     Fault("black-5s", "black frames for 5 s from t=20 s", _replace_frames(20.0, 5.0, _black)),
     Fault("overexposed-5s", "white frames for 5 s from t=20 s", _replace_frames(20.0, 5.0, _overexposed)),
     Fault("frozen-5s", "camera frozen on one image for 5 s from t=20 s", _frozen_camera(20.0, 5.0)),

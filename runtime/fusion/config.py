@@ -52,6 +52,9 @@ class TrackerConfig:
         sigma_offset_m: tape lateral-offset noise [m].
         sigma_flow_frame_m: flow displacement noise per frame [m]; flow_scale_sigma: relative [-].
         min_flow_coverage: fraction of a step that flow must cover to be used [-].
+        blind_drift_frac: along-track error growth while nothing measures the distance walked
+            (no flow, marker or junction update), as a share of that distance [-]: the PDR's
+            step-length bias drifts linearly, not as a random walk (PDR-only end errors 1-7 %).
         flow_gap_sigma: relative sigma of the displacement guessed for the uncovered part of a step
             (the covered part's mean speed; walking speed varies within a step) [-].
         flow_pair_ratio: a frame pair slower or faster than the step's predicted mean speed by more
@@ -98,6 +101,7 @@ class TrackerConfig:
     flow_scale_sigma: float = 0.05
     min_flow_coverage: float = 0.7
     flow_gap_sigma: float = 0.2
+    blind_drift_frac: float = 0.03
     flow_pair_ratio: float = 2.0
     min_marker_sigma_m: float = 0.08
     min_marker_sigma_rad: float = math.radians(3.0)

@@ -117,6 +117,21 @@ def step_motion(x: np.ndarray, dg_rad: float, u2: float, turn_rad: float = 0.0) 
     return out, F
 
 
+def blind_drift_noise(x_next: np.ndarray, blind_m: float, frac: float) -> np.ndarray:
+    """Extra along-track variance of a step walked with nothing measuring the distance.
+
+    An along-track error growing linearly with the blind distance ``D`` (sigma = ``frac * D``)
+    needs the variance increment ``frac^2 ((D + s)^2 - D^2)`` for a step of length ``s``, along
+    the step's heading; returned as the (DIM, DIM) addition to the step's ``Q``.
+    """
+    s = max(float(x_next[IS]), 0.0)
+    inc = frac * frac * ((blind_m + s) ** 2 - blind_m * blind_m)
+    c, sn = math.cos(x_next[IG]), math.sin(x_next[IG])
+    Q = np.zeros((DIM, DIM))
+    Q[IX, IX], Q[IX, IY], Q[IY, IX], Q[IY, IY] = inc * c * c, inc * c * sn, inc * c * sn, inc * sn * sn
+    return Q
+
+
 def step_noise(x_next: np.ndarray, turn_rad: float, sigma_s_m: float, sigma_g_rad: float,
                q_xy_m2: float, q_beta_m2: float) -> np.ndarray:
     """Process noise ``Q`` of one step, evaluated at the predicted state."""

@@ -100,6 +100,7 @@ class Tracker:
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
+        self.blind_m = 0.0  # [m] walked since the last flow, marker or junction update measured the distance
         self._lead_cap_m = math.inf  # [m] longest lead (a first step's s holds the start-up half step)
         # the last gated marker fix: (t_s, landmark_id, fix (x, y, heading), track (x, y, heading))
         self._gated_fix: GatedFix | None = None
@@ -236,6 +237,8 @@ class Tracker:
         x_next, F = m.step_motion(self.ekf.x, 0.0, ev.u2, walk_turn)
         sigma_s = cfg.sigma_first_step_m if first else cfg.sigma_step_m
         Q = m.step_noise(x_next, walk_turn, sigma_s, cfg.sigma_step_heading_rad, cfg.q_xy_m2, cfg.sigma_beta_step_m**2)
+        Q += m.blind_drift_noise(x_next, self.blind_m, cfg.blind_drift_frac)  # so "uncertain" can come true
+        self.blind_m += max(float(x_next[m.IS]), 0.0)
         self.ekf.predict(x_next, F, Q)
         self.steps += 1
         self.step_times.append(ev.t_s)
@@ -276,7 +279,8 @@ class Tracker:
             self.ekf._count("flow_pair", "gated")
         if z is not None:
             x = self.ekf.x
-            self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]])
+            if self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]]):
+                self.blind_m = 0.0
 
     # ------------------------------------------------------------------ vision
 
@@ -378,6 +382,8 @@ class Tracker:
                                            (float(p[0]), float(p[1]), float(p[2])))
         elif res:
             self._gated_fix = None
+        if res:
+            self.blind_m = 0.0
         return self.pose() if res else None
 
     def _marker_update(self, fix: MarkerFix, R: np.ndarray) -> UpdateResult:
@@ -401,4 +407,6 @@ class Tracker:
         var = self.config.sigma_junction_m**2
         res = self.ekf.update("junction", list(node_xy), m.h_junction(x, obs.fwd_m, obs.right_m, lead),
                               m.H_junction(x, obs.fwd_m, obs.right_m, lead), np.diag([var, var]))
+        if res:
+            self.blind_m = 0.0
         return self.pose() if res else None

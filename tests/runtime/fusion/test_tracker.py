@@ -189,3 +189,40 @@ def test_a_gap_without_frames_does_not_coast():
     tracker, after, truth_x = _walk_into_gap(with_frames=False)
     assert tracker.stats.used["imu_gap"] == 1
     assert truth_x - after.x_m > 1.5
+
+
+def test_along_track_sigma_grows_with_the_distance_walked_blind_and_falls_back_with_flow():
+    """Camera lost (no tape, no flow) after the flow has learnt the step gain: the gain's own
+    variance is then small, yet the PDR's step lengths drift linearly with the distance walked.
+    The along-track sigma must reach about blind_drift_frac x that distance (so that guidance can
+    say it is unsure), and stop growing fast once the flow measures the steps again."""
+    walk = synth_path_walk(11, [(0.0, 0.0), (80.0, 0.0)], **NOISY)
+    blind = (20.0, 50.0)  # [s] no camera
+
+    def skip(item):
+        return not isinstance(item, ImuSample) and blind[0] <= item[1].t_s < blind[1]
+
+    def sigma_along_at(poses, t_s):
+        p = min(poses, key=lambda q: abs(q.t_s - t_s))
+        return math.sqrt(np.array(p.cov).reshape(5, 5)[0, 0]), p  # the walk is along +x
+
+    def blind_run(config):
+        tracker = Tracker(config, *walk.start, mode="fused")
+        return tracker, run_tracker(tracker, walk, skip=skip)
+
+    cfg = TrackerConfig()
+    tracker, poses = blind_run(cfg)
+    before, p0 = sigma_along_at(poses, blind[0])
+    end, p1 = sigma_along_at(poses, blind[1] - 0.05)
+    walked = p1.x_m - p0.x_m
+    assert walked > 20.0
+    assert end >= 0.8 * cfg.blind_drift_frac * walked > 2 * before  # linear growth while blind
+    _, off_poses = blind_run(TrackerConfig(blind_drift_frac=0.0))
+    end_off, _ = sigma_along_at(off_poses, blind[1] - 0.05)
+    assert end_off < 0.8 * end  # step noise and the learnt gain alone stay below it
+    # the flow is back: it measures the steps again, so sigma stops growing that fast (only a
+    # marker or junction would pull the position itself back)
+    growth_blind = end - sigma_along_at(poses, blind[1] - 10.0)[0]
+    growth_after = sigma_along_at(poses, blind[1] + 10.0)[0] - end
+    assert growth_after < 0.3 * growth_blind
+    assert tracker.blind_m < 2.0
