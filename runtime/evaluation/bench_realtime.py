@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
 from runtime.values import FrameSample
 
-__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk"]
+__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples, track trims and progress messages
@@ -121,6 +121,17 @@ def _simulation(spec: WalkSpec):
     return venue, graph, simulate(venue, list(spec.waypoints), cfg, spec.seed, graph=graph, scenario="demo")
 
 
+def send_in_chunks(conn, items, chunk_s: float = CHUNK_S) -> None:
+    """Send a time-ordered stream through a pipe as ``("items", [...])`` messages of ``chunk_s`` of walk each."""
+    chunk, until = [], chunk_s
+    for item in items:
+        if item.t_s >= until:
+            conn.send(("items", chunk))
+            chunk, until = [], until + chunk_s
+        chunk.append(item)
+    conn.send(("items", chunk))
+
+
 def _produce(spec: WalkSpec, conn) -> None:
     """Simulator process: meta first, then the stream in chunks of ``CHUNK_S``, then its own CPU."""
     from runtime.evaluation.bench_machine import limit_threads_here
@@ -129,13 +140,7 @@ def _produce(spec: WalkSpec, conn) -> None:
     try:
         _, _, sim = _simulation(spec)
         conn.send(("meta", sim.camera, sim.duration_s, sim.distance_m))
-        chunk, until = [], CHUNK_S
-        for item in sim.stream():
-            if item.t_s >= until:
-                conn.send(("items", chunk))
-                chunk, until = [], until + CHUNK_S
-            chunk.append(item)
-        conn.send(("items", chunk))
+        send_in_chunks(conn, sim.stream())
         conn.send(("end", time.process_time()))
     except (BrokenPipeError, EOFError, KeyboardInterrupt):
         return  # the walk's process went away or the bench was stopped: nothing to report

@@ -70,6 +70,7 @@ def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> N
     import signal
 
     from runtime.evaluation.bench_machine import limit_threads_here, peak_rss_mb
+    from runtime.evaluation.bench_realtime import send_in_chunks
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_threads_here()  # the child must not take the cores the navigating process is measured on
@@ -79,13 +80,7 @@ def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> N
         truth = {"t_s": np.asarray(tr.t_s, float), "x_m": np.asarray(tr.x_m, float),
                  "y_m": np.asarray(tr.y_m, float), "yaw_rad": np.asarray(tr.yaw_rad, float)}
         conn.send(("meta", sim.camera, float(sim.duration_s), float(sim.distance_m), truth))
-        chunk, until = [], CHUNK_S
-        for item in sim.stream():
-            if item.t_s >= until:
-                conn.send(("items", chunk))
-                chunk, until = [], until + CHUNK_S
-            chunk.append(item)
-        conn.send(("items", chunk))
+        send_in_chunks(conn, sim.stream(), CHUNK_S)
         conn.send(("end", time.process_time(), peak_rss_mb()))
     except (BrokenPipeError, EOFError, KeyboardInterrupt):
         return  # the soak stopped early and closed its end
