@@ -19,6 +19,18 @@ FAULTS = {f.name: f for f in STREAM_FAULTS + VENUE_FAULTS}
 DEMO = load_venue(find_venue("demo-museum"))
 
 
+def _still_stream(render: np.ndarray, duration_s: float, frame_hz: float) -> list:
+    """A phone held still (gravity (0, 3, 9) m/s^2) at 100 Hz IMU, seeing ``render`` at ``frame_hz``."""
+    items = []
+    every = round(100 / frame_hz)
+    for i in range(round(duration_s * 100)):
+        t = i / 100.0
+        items.append(ImuSample(t, 0.0, 3.0, 9.0, 0.0, 0.0, 0.0))
+        if i % every == 0:
+            items.append(FrameSample(t, i // every, render))
+    return items
+
+
 def _stream(duration_s: float = 40.0) -> list:
     """IMU at 100 Hz and 20 Hz frames (a gradient image, so rotations show), time-ordered."""
     img = np.tile(np.arange(48, dtype=np.uint8)[None, :, None] * 5, (36, 1, 3))
@@ -147,12 +159,7 @@ def test_a_phone_turned_mid_walk_turns_over_one_second_with_its_gyro():
     assert (square.width, square.height, square.cx, square.cy) == (192, 192, 95.5, 95.5)
     assert fault.camera(square) == cfg.camera_model and FAULTS["landscape-at-20s"].camera(square) == cfg.camera_model
     render = np.random.default_rng(1).integers(0, 255, (192, 192, 3), dtype=np.uint8)
-    items = []
-    for i in range(2400):
-        t = i / 100.0
-        items.append(ImuSample(t, 0.0, 3.0, 9.0, 0.0, 0.0, 0.0))
-        if i % 5 == 0:
-            items.append(FrameSample(t, i // 5, render))
+    items = _still_stream(render, 24.0, 20.0)
     out = list(apply_fault(fault, items, 0))
     frames = {round(f.t_s, 2): f.image for f in _frames(out)}
     assert all(im.shape == (144, 192, 3) for im in frames.values())
@@ -250,13 +257,7 @@ def test_a_phone_held_diagonally_for_a_while_turns_there_and_back():
     square = fault.sim(SimConfig()).camera_model
     assert (square.width, square.height) == (240, 240) and fault.camera(square).cx == 95.5
     render = np.random.default_rng(2).integers(0, 255, (240, 240, 3), dtype=np.uint8)
-    items = []
-    for i in range(3000):
-        t = i / 100.0
-        items.append(ImuSample(t, 0.0, 3.0, 9.0, 0.0, 0.0, 0.0))
-        if i % 10 == 0:
-            items.append(FrameSample(t, i // 10, render))
-    out = list(apply_fault(fault, items, 0))
+    out = list(apply_fault(fault, _still_stream(render, 30.0, 10.0), 0))
     imu = _imu(out)
     held = [s for s in imu if 21.0 <= s.t_s < 28.0]
     assert all(s.ax == pytest.approx(3.0 * math.sin(math.pi / 4)) and s.gz == 0.0 for s in held)
