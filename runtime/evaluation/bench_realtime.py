@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
 from runtime.values import FrameSample
 
-__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks"]
+__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks", "serve_simulation"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples, track trims and progress messages
@@ -132,25 +132,38 @@ def send_in_chunks(conn, items, chunk_s: float = CHUNK_S) -> None:
     conn.send(("items", chunk))
 
 
-def _produce(spec: WalkSpec, conn) -> None:
-    """Simulator process: meta first, then the stream in chunks of ``CHUNK_S``, then its own CPU."""
-    from runtime.evaluation.bench_machine import limit_threads_here
+def serve_simulation(conn, body: Callable[[], None]) -> None:
+    """Run a simulator process's ``body`` (which sends its messages through ``conn``), then close the pipe.
 
-    limit_threads_here()
+    The other end going away (or Ctrl-C) ends it quietly: there is nobody to report to. Any other
+    exception is sent as ``("error", text)``, for the measuring process to report as the walk's.
+    """
     try:
-        _, _, sim = _simulation(spec)
-        conn.send(("meta", sim.camera, sim.duration_s, sim.distance_m))
-        send_in_chunks(conn, sim.stream())
-        conn.send(("end", time.process_time()))
+        body()
     except (BrokenPipeError, EOFError, KeyboardInterrupt):
-        return  # the walk's process went away or the bench was stopped: nothing to report
-    except Exception as exc:  # the walk's process reports it as the walk's error
+        return
+    except Exception as exc:
         try:
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
         except OSError:
             pass
     finally:
         conn.close()
+
+
+def _produce(spec: WalkSpec, conn) -> None:
+    """Simulator process: meta first, then the stream in chunks of ``CHUNK_S``, then its own CPU."""
+    from runtime.evaluation.bench_machine import limit_threads_here
+
+    limit_threads_here()
+
+    def body() -> None:
+        _, _, sim = _simulation(spec)
+        conn.send(("meta", sim.camera, sim.duration_s, sim.distance_m))
+        send_in_chunks(conn, sim.stream())
+        conn.send(("end", time.process_time()))
+
+    serve_simulation(conn, body)
 
 
 def _receive(conn):

@@ -70,11 +70,12 @@ def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> N
     import signal
 
     from runtime.evaluation.bench_machine import limit_threads_here, peak_rss_mb
-    from runtime.evaluation.bench_realtime import send_in_chunks
+    from runtime.evaluation.bench_realtime import send_in_chunks, serve_simulation
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_threads_here()  # the child must not take the cores the navigating process is measured on
-    try:
+
+    def body() -> None:
         sim = _simulation(duration_s, seed, waypoints)
         tr = sim.track
         truth = {"t_s": np.asarray(tr.t_s, float), "x_m": np.asarray(tr.x_m, float),
@@ -82,15 +83,8 @@ def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> N
         conn.send(("meta", sim.camera, float(sim.duration_s), float(sim.distance_m), truth))
         send_in_chunks(conn, sim.stream(), CHUNK_S)
         conn.send(("end", time.process_time(), peak_rss_mb()))
-    except (BrokenPipeError, EOFError, KeyboardInterrupt):
-        return  # the soak stopped early and closed its end
-    except Exception as exc:  # the soak reports it as the simulator's error
-        try:
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
-        except OSError:
-            pass
-    finally:
-        conn.close()
+
+    serve_simulation(conn, body)  # a soak stopped early closes its end: the child just ends
 
 
 class SimFeed:

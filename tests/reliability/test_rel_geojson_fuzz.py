@@ -23,6 +23,7 @@ from runtime.errors import AriannaError
 from runtime.venue.loader import find_venue, load_venue, read_venue
 from runtime.venue.validate import validate_venue
 from runtime.venue.writer import save_venue
+from tests.fuzz_helpers import doc_paths
 
 FUZZ = settings(max_examples=60, derandomize=True, deadline=2000,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
@@ -57,16 +58,6 @@ def _import(data, tmp_path: Path | None = None) -> None:
         assert again is not None, [str(p) for p in problems]
 
 
-def _paths(doc, prefix=()):
-    yield prefix
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            yield from _paths(v, (*prefix, i))
-
-
 @FUZZ
 @given(json_docs)
 def test_random_json_documents(doc):
@@ -80,7 +71,7 @@ def test_random_json_documents(doc):
 def test_mutated_exports(tmp_path, data):
     doc = copy.deepcopy(EXPORT)
     for _ in range(data.draw(st.integers(1, 4))):
-        paths = [p for p in _paths(doc) if p]
+        paths = [p for p in doc_paths(doc) if p]
         path = data.draw(st.sampled_from(paths))
         parent = doc
         for key in path[:-1]:

@@ -19,6 +19,7 @@ from runtime.errors import AriannaError, Problem
 from runtime.venue.graph import VenueGraph
 from runtime.venue.loader import parse_venue, read_venue
 from runtime.venue.validate import validate_venue
+from tests.fuzz_helpers import doc_paths
 
 GOOD = (Path(__file__).parent / "fixtures" / "good.yaml").read_text()
 BASE = yaml.safe_load(GOOD)
@@ -52,16 +53,6 @@ def _exercise(data: bytes | str) -> list[Problem]:
     return problems
 
 
-def _paths(doc, prefix=()):
-    yield prefix
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            yield from _paths(v, (*prefix, i))
-
-
 @FUZZ
 @given(documents)
 def test_random_documents(doc):
@@ -73,7 +64,7 @@ def test_random_documents(doc):
 def test_mutated_venues(data):
     doc = copy.deepcopy(BASE)
     for _ in range(data.draw(st.integers(1, 4))):
-        paths = [p for p in _paths(doc) if p]
+        paths = [p for p in doc_paths(doc) if p]
         path = data.draw(st.sampled_from(paths))
         parent = doc
         for key in path[:-1]:

@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from runtime.camera import CameraModel
+from runtime.sim.render import FramePose
 from runtime.values import FrameSample
 from runtime.venue.model import Edge, Landmark, Node, Venue
 
@@ -27,16 +28,6 @@ VENUE = Venue(
     edges=(Edge("ab", "a", "b"),),
     landmarks=(Landmark("m", "aruco", 0.3, 2.4, 90.0, 0.15, "DICT_4X4_50", 4),),
 )
-
-
-@dataclass(frozen=True)
-class _Pose:
-    x_m: float
-    y_m: float
-    yaw_rad: float
-    pitch_rad: float
-    roll_rad: float
-    height_m: float
 
 
 @dataclass(frozen=True)
@@ -60,9 +51,9 @@ class FakeSimulation:
             [FloorMarker(bitmap, lm.x_m, lm.y_m, math.radians(lm.orientation_deg), lm.size_m)],
         )
 
-    def pose_at(self, t_s: float) -> _Pose:
+    def pose_at(self, t_s: float) -> FramePose:
         k = min(round(t_s * 20), self.n - 1)
-        return _Pose(0.06 * math.sin(t_s), 1.0 + 1.1 * t_s, math.pi / 2 + 0.15 * math.sin(1.3 * t_s),
+        return FramePose(t_s, 0.06 * math.sin(t_s), 1.0 + 1.1 * t_s, math.pi / 2 + 0.15 * math.sin(1.3 * t_s),
                      math.radians(20.0) + self.pitch_noise[k], 0.0, 1.1)
 
     def frames(self):
