@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from runtime.fusion.models import wrap_angle
+from runtime.fusion.models import DIM, IG, wrap_angle
 from runtime.fusion.colors import left_color_flipped
 from runtime.values import JunctionObservation, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
@@ -54,22 +54,20 @@ class NearestTape:
         self.sigma_d_m = sigma_d_m
         self.sigma_a_rad = sigma_a_rad
 
-    def _beyond_end_m(self, cand: TapePosition, pose: Pose) -> float:
-        return _beyond_end_m_of(self.graph, cand, pose.x_m, pose.y_m)
-
     def __call__(self, pose: Pose, vision: object | None) -> TapePosition | None:
         """The tape position the observation in ``vision.tape`` belongs to, or None."""
         tape: TapeObservation | None = getattr(vision, "tape", None)
         if tape is None or not tape.visible or not math.isfinite(tape.angle_rad):
             return None
         theta_seen = pose.heading_rad + tape.angle_rad
-        sigma_g = math.sqrt(max(pose.cov[18], 0.0)) if len(pose.cov) == 25 else 0.0  # heading sigma
+        full = len(pose.cov) == DIM * DIM  # a pose with the tracker's covariance
+        sigma_g = math.sqrt(max(pose.cov[IG * DIM + IG], 0.0)) if full else 0.0  # heading sigma
         max_angle = min(max(self.max_angle_rad, 3.0 * sigma_g), math.pi)
         sigma_a = max(self.sigma_a_rad, sigma_g)
-        radius = min(max(self.radius_m, 3.0 * pose.pos_sigma_m), self.max_radius_m) if len(pose.cov) == 25 else self.radius_m
+        radius = min(max(self.radius_m, 3.0 * pose.pos_sigma_m), self.max_radius_m) if full else self.radius_m
         best, best_cost = None, math.inf
         for cand in self.graph.candidates(pose.x_m, pose.y_m, radius):
-            if self._beyond_end_m(cand, pose) > BEYOND_END_M:
+            if _beyond_end_m_of(self.graph, cand, pose.x_m, pose.y_m) > BEYOND_END_M:
                 continue  # the camera cannot see a tape that ended behind the phone
             theta = cand.bearing_rad + (math.pi if left_color_flipped(self.graph.venue, cand.edge_id) else 0.0)
             diff = abs(wrap_angle(theta_seen - theta))

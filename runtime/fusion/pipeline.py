@@ -52,7 +52,15 @@ from runtime.fusion.models import IG
 from runtime.fusion.stats import TrackerStats
 from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
-from runtime.pdr.orientation import DeviceOrientation, OrientationEstimate, canonical_camera, canonical_frame, canonical_imu
+from runtime.pdr.orientation import (
+    HELD_REASONS,
+    DeviceOrientation,
+    OrientationEstimate,
+    angle_off,
+    canonical_camera,
+    canonical_frame,
+    canonical_imu,
+)
 from runtime.values import FrameSample, ImuSample, MarkerFix, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Venue
@@ -67,7 +75,6 @@ LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
 ORIENTATION_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when the screen orientation changed
 ORIENTATION_SIGMA_POS_M = 1.0  # [m] position sigma added then
 STEADY_RAD = math.radians(20.0)  # [rad] gravity this close to the remap's axis: the phone is not being turned
-HELD_REASONS = ("starting", "turning")  # orientation unknown for these reasons: frames are not looked at
 
 
 @dataclass(frozen=True)
@@ -206,7 +213,7 @@ class TrackingPipeline:
     def _take_out_phone_turn(self, est: OrientationEstimate) -> None:
         """Remove the phantom yaw of the phone turning in its screen plane (see the module docstring)."""
         beta_rad = self.orientation.beta_rad
-        off_rad = abs(math.remainder(beta_rad - self._turns * math.pi / 2, 2.0 * math.pi))
+        off_rad = angle_off(beta_rad, self._turns)
         turning = (est.known and off_rad >= STEADY_RAD) or est.reason == "turning"
         if turning and math.isfinite(self._beta_used_rad) and self.initialized:
             self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * self.orientation.up_z, 0.0)
@@ -232,19 +239,15 @@ class TrackingPipeline:
             return pose
         if self.mode == "pdr" or not isinstance(item, FrameSample):
             return None
+        self.tracker.note_frame(item.t_s)
         if self.orientation.samples and self.orientation.estimate.reason in HELD_REASONS:  # which way is up: unknown
             self._counts["frames_unoriented"] += 1
             self.last_vision = None
-            self.tracker.note_frame(item.t_s)
-            if not self.initialized:
-                return None
-            self._last_emit_t = item.t_s
-            return self.tracker.predict_to(item.t_s)
-        vis = self._vision_stage().process(canonical_frame(item, self._turns))
-        self.last_vision = vis
-        self._counts["frames"] += 1
-        self.tracker.note_frame(item.t_s)
-        self._use_vision(vis)
+        else:
+            vis = self._vision_stage().process(canonical_frame(item, self._turns))
+            self.last_vision = vis
+            self._counts["frames"] += 1
+            self._use_vision(vis)
         if not self.initialized:
             return None
         self._last_emit_t = item.t_s

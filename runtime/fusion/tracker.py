@@ -196,7 +196,7 @@ class Tracker:
         self._t_heading += jump_s
         self._t_step += jump_s
         self._last_tape_t += jump_s
-        self._frame_times = deque(t + jump_s for t in self._frame_times)
+        self._frame_times = deque((t + jump_s for t in self._frame_times), maxlen=FRAME_MEMORY)
         self._odometry.shift(jump_s)
         if self._flow_wait is not None:
             self._flow_wait = (self._flow_wait[0] + jump_s, self._flow_wait[1] + jump_s, self._flow_wait[2])

@@ -37,6 +37,7 @@ from runtime.guidance import haptics, phrases
 from runtime.guidance.config import GuidanceConfig
 from runtime.guidance.progress import OFF_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
+from runtime.pdr.orientation import HELD_REASONS
 from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Poi, Venue
@@ -165,7 +166,7 @@ class GuidanceEngine:
         and ``unknown_since_s``, as :class:`runtime.pdr.orientation.OrientationEstimate`).
         """
         since_s = getattr(orientation, "unknown_since_s", math.nan)
-        if (getattr(orientation, "known", True) or getattr(orientation, "reason", "") not in ("turning", "starting")
+        if (getattr(orientation, "known", True) or getattr(orientation, "reason", "") not in HELD_REASONS
                 or not pose.t_s - since_s >= HOLD_HINT_AFTER_S or pose.t_s - self._hold_hint_t < HOLD_HINT_REPEAT_S):
             return []
         self._hold_hint_t = pose.t_s
@@ -301,10 +302,10 @@ class GuidanceEngine:
         when they face across it (more than ``ACROSS_DEG`` off its direction), ahead/behind/left/right
         of their heading."""
         bearing = match.bearing_rad
-        if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) > math.pi / 2:
+        if RouteTracker.heading_against(pose.heading_rad, bearing) > math.pi / 2:
             bearing += math.pi  # walking the tape to->from
         pose_xy, tape_xy = (pose.x_m, pose.y_m), (match.x_m, match.y_m)
-        if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) <= math.radians(ACROSS_DEG):
+        if RouteTracker.heading_against(pose.heading_rad, bearing) <= math.radians(ACROSS_DEG):
             return phrases.lateral_side(bearing, pose_xy, tape_xy, min_m=0.0) or "left"
         return phrases.side_of(pose.heading_rad, pose_xy, tape_xy)
 

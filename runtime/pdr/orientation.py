@@ -53,9 +53,11 @@ from runtime.camera import CameraModel
 from runtime.values import FrameSample, ImuSample
 
 __all__ = [
+    "HELD_REASONS",
     "ORIENTATIONS",
     "DeviceOrientation",
     "OrientationEstimate",
+    "angle_off",
     "canonical_camera",
     "canonical_frame",
     "canonical_imu",
@@ -66,6 +68,7 @@ __all__ = [
 
 ORIENTATIONS = ("portrait", "landscape-left", "upside-down", "landscape-right")  # index = quarter turns k
 UNKNOWN = "unknown"
+HELD_REASONS = ("starting", "turning")  # unknown for these reasons: which way is up is not known (frames wait)
 TAU_S = 0.4  # [s] gravity low-pass time constant (a stride's bounce is ~0.15 of its amplitude after it)
 SETTLE_S = 0.75  # [s] a new candidate must hold this long before it is adopted
 START_SETTLE_S = 0.2  # [s] ... the first one, from the start (nothing to flip yet; frames wait for it)
@@ -153,7 +156,7 @@ def canonical_camera(camera: CameraModel, k: int) -> CameraModel:
     return cam
 
 
-def _angle_off(beta_rad: float, k: int) -> float:
+def angle_off(beta_rad: float, k: int) -> float:
     """|beta - k pi/2| wrapped to [0, pi] [rad]."""
     return abs(math.remainder(beta_rad - k * math.pi / 2.0, 2.0 * math.pi))
 
@@ -205,10 +208,10 @@ class DeviceOrientation:
             return "flat"
         beta = math.atan2(fx, fy)
         self.beta_rad += math.remainder(beta - self.beta_rad, 2.0 * math.pi)
-        if self._k is not None and _angle_off(beta, self._k) <= KEEP_RAD:
+        if self._k is not None and angle_off(beta, self._k) <= KEEP_RAD:
             return self._k
         k = round(beta / (math.pi / 2.0)) % 4
-        return k if _angle_off(beta, k) <= ACCEPT_RAD else "ambiguous"
+        return k if angle_off(beta, k) <= ACCEPT_RAD else "ambiguous"
 
     def _step(self, t_s: float, cand: int | str) -> None:
         if cand != self._candidate:
