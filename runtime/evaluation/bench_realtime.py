@@ -12,10 +12,10 @@ and only ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds)::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
-``Navigator.track`` (one record per pose, kept for plots and the accuracy summary) is trimmed to
-its last ``KEEP_TRACK`` records every ``SAMPLE_EVERY_S`` of walk, as a phone app would not keep a
+``Navigator.track`` (one record per pose, kept for plots and the accuracy summary) keeps its last
+``KEEP_TRACK`` records (the navigator's own bound, ``keep_track``), as a phone app would not keep a
 plot history; everything the tracker, matcher and engine keep is left alone, so their growth shows.
-RSS is sampled at the same time; the growth rate is the least-squares slope of the samples taken
+RSS is sampled every ``SAMPLE_EVERY_S`` of walk; the growth rate is the least-squares slope of the samples taken
 after ``WARMUP_S`` (imports, OpenCV detectors and numpy pools settle in the first minutes).
 
 Where the time goes is measured apart, on a shorter walk (:mod:`runtime.evaluation.bench_breakdown`).
@@ -35,7 +35,7 @@ from runtime.values import FrameSample
 __all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks", "serve_simulation"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
-SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples, track trims and progress messages
+SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
 WARMUP_S = 120.0  # [s of walk] RSS samples before this are left out of the growth slope
 CHUNK_S = 1.0  # [s of walk] items sent through the pipe at once
 
@@ -181,7 +181,7 @@ def _navigator(venue, graph, spec: WalkSpec, camera):
     from runtime.nav.session import start_from_place
 
     start = start_from_place(graph, spec.waypoints[0], spec.destination)
-    return Navigator.create(venue, graph, spec.destination, camera, mode="fused", start=start)
+    return Navigator.create(venue, graph, spec.destination, camera, mode="fused", start=start, keep_track=KEEP_TRACK)
 
 
 def _slope_mb_per_h(samples: list[tuple[float, float]]) -> float:
@@ -247,7 +247,6 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
     cpu = {True: 0.0, False: 0.0}  # is a frame -> CPU [s]
     count = {True: 0, False: 0}
     kinds: Counter[str] = Counter()
-    poses = 0
     rss_start = rss_mb()
     samples: list[tuple[float, float]] = []
     next_sample = SAMPLE_EVERY_S
@@ -271,8 +270,6 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
                 walked_s = item.t_s
                 kinds.update(e.kind for e in events)
             if walked_s >= next_sample:
-                poses += max(len(nav.track) - KEEP_TRACK, 0)
-                del nav.track[:-KEEP_TRACK]
                 samples.append((next_sample, rss_mb()))
                 if progress is not None:
                     spent = cpu[True] + cpu[False]
@@ -289,5 +286,5 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
             "us_per_frame": 1e6 * cpu[True] / max(count[True], 1),
             "rss_start_mb": rss_start, "peak_rss_mb": peak_rss_mb(), "rss_end_mb": rss_mb(),
             "growth_mb_per_h": _slope_mb_per_h(samples), "rss_samples": tuple(samples),
-            "events": dict(sorted(kinds.items())), "poses": poses + len(nav.track), "sim_cpu_s": sim_cpu_s,
+            "events": dict(sorted(kinds.items())), "poses": len(nav.track) + nav.track_dropped, "sim_cpu_s": sim_cpu_s,
             "errors": len(errors), "first_errors": tuple(errors[:3])}

@@ -111,11 +111,6 @@ class ClockMapper:
         return self._true.get(t_s, t_s)
 
 
-def _clock_of(fault: Fault) -> tuple[float, float] | None:
-    clock = {"clock-back-2s": (25.0, -2.0), "clock-fwd-5s": (25.0, 5.0)}
-    return getattr(fault, "clock", None) or clock.get(fault.name)
-
-
 def _direction(angle_rad: float) -> str:
     from runtime.guidance.wording import turn_class
 
@@ -188,7 +183,7 @@ def run_fault(fault: Fault, route: tuple[str, str] = FULL_ROUTE, seed: int = SEE
     first = sim.truth[0]
     nav = Navigator.create(rt_venue, rt_graph, route[1], camera, mode="fused",
                            start=(first.x_m, first.y_m, first.heading_rad), keep_track=None)  # _feed reads nav.track[n:]
-    clock = ClockMapper(_clock_of(fault))
+    clock = ClockMapper(fault.clock)
     out.crashed = _feed(nav, apply_fault(fault, sim.stream(), seed), clock)
     _score(out, nav, graph, sim, route[0], clock)
     out.wall_s = time.perf_counter() - t0

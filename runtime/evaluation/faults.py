@@ -59,6 +59,7 @@ class Fault:
     venue: Callable[[Venue], Venue] | None = None
     sim: Callable[[SimConfig], SimConfig] | None = None
     camera: Callable[[CameraModel], CameraModel] | None = None
+    clock: tuple[float, float] | None = None  # (at_s, jump_s) of a clock jump, for scoring against truth
 
 
 def _drop(kind: type, start_s: float = -math.inf, length_s: float = math.inf, fraction: float = 1.0) -> StreamFault:
@@ -142,6 +143,11 @@ def _clock_jump(at_s: float, jump_s: float) -> StreamFault:
 
 SENSOR_SIZE = (192, 144)  # [px] width, height of the phone's frames in every holding
 DIAGONAL_SIDE = 240  # [px] a square render this big holds the sensor view at any angle (its diagonal)
+
+
+def _clock_fault(name: str, description: str, at_s: float, jump_s: float) -> Fault:
+    """A clock jump, which the fault table must also know of to score the walk against truth."""
+    return Fault(name, description, _clock_jump(at_s, jump_s), clock=(at_s, jump_s))
 
 
 def _device_imu(it: ImuSample, alpha_rad: float, rate_radps: float) -> ImuSample:
@@ -295,8 +301,8 @@ STREAM_FAULTS: tuple[Fault, ...] = (
     Fault("imu-stall-1s", "no IMU samples for 1 s from t=25 s", _drop(ImuSample, 25.0, 1.0)),
     Fault("imu-burst-1s", "1 s of IMU samples delivered late, out of order", _imu_burst(25.0, 1.0)),
     Fault("imu-nan-2s", "NaN IMU samples for 2 s from t=25 s", _nan_burst(25.0, 2.0)),
-    Fault("clock-back-2s", "clock jumps 2 s backwards at t=25 s", _clock_jump(25.0, -2.0)),
-    Fault("clock-fwd-5s", "clock jumps 5 s forwards at t=25 s", _clock_jump(25.0, 5.0)),
+    _clock_fault("clock-back-2s", "clock jumps 2 s backwards at t=25 s", 25.0, -2.0),
+    _clock_fault("clock-fwd-5s", "clock jumps 5 s forwards at t=25 s", 25.0, 5.0),
     Fault("upside-down", "phone held upside down (rotated 180 deg in the screen plane)", _turned(2)),
     Fault("landscape", "phone held in landscape, its top to the left (90 deg; the camera's long side ahead)",
           _turned(1), sim=_landscape_sim, camera=_sensor_camera),

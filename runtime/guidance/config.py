@@ -28,6 +28,7 @@ from pathlib import Path
 import yaml
 
 from runtime.errors import UsageError
+from runtime.venue.yamlsrc import MAX_BYTES
 
 __all__ = ["GUIDANCE_FILE", "GuidanceConfig", "venue_guidance_config"]
 
@@ -95,7 +96,11 @@ def venue_guidance_config(venue_yaml: str | os.PathLike) -> GuidanceConfig:
     if not path.is_file():
         return GuidanceConfig()
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        raw = path.read_bytes()
+        if len(raw) > MAX_BYTES:  # the venue files' cap: a settings file this big is not one
+            raise UsageError(f"the guidance settings are {len(raw)} bytes, more than the {MAX_BYTES} a venue "
+                             "file may have", where=str(path), hint="keep only 'setting: number' lines in it")
+        data = yaml.safe_load(raw.decode("utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise UsageError(f"cannot read the guidance settings: {exc}", where=str(path)) from None
     if data is None:

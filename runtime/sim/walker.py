@@ -131,8 +131,10 @@ def _plan_steps(sa: float, sb: float, g: np.ndarray, path: WalkPath, cfg: SimCon
     """
     periods, lengths, covered, s = [], [], 0.0, sa
     while covered < sb - sa - 1e-9:
-        span = (path.s_m >= s) & (path.s_m <= min(s + cfg.step_length_m, sb))  # the slowest point of this step
-        gs = float(g[span].min()) if span.any() else float(path.lookup(min(s, sb), g))
+        # the slowest point of this step: s_m only grows, so the samples in [s, s + L] are one slice
+        i0 = int(np.searchsorted(path.s_m, s, "left"))
+        i1 = int(np.searchsorted(path.s_m, min(s + cfg.step_length_m, sb), "right"))
+        gs = float(g[i0:i1].min()) if i1 > i0 else float(path.lookup(min(s, sb), g))
         share = cfg.turn_cadence_share
         L = cfg.step_length_m * gs ** (1.0 - share) * (1.0 + cfg.step_length_jitter * rng.standard_normal())
         f = cfg.cadence_hz * gs**share * (1.0 + cfg.cadence_jitter * rng.standard_normal())

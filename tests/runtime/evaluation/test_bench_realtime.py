@@ -82,6 +82,7 @@ def test_each_arrival_starts_guidance_to_the_next_destination():
     class _Nav:  # arrives on the 2nd and the 4th item
         def __init__(self) -> None:
             self.track: list = []
+            self.track_dropped = 0  # as Navigator: records its bounded track let go
             self.engine = GuidanceEngine(graph, "cafe")
             self.goals: list[str] = []
 

@@ -179,3 +179,15 @@ def test_guidance_yaml_beside_the_venue(tmp_path):
     (tmp_path / "guidance.yaml").write_text("[1, 2]\n")
     with pytest.raises(UsageError, match="mapping"):
         venue_guidance_config(venue_yaml)
+
+
+def test_an_oversized_guidance_yaml_is_refused_with_a_message(tmp_path):
+    from runtime.guidance.config import venue_guidance_config
+    from runtime.venue.yamlsrc import MAX_BYTES
+
+    venue_yaml = tmp_path / "venue.yaml"
+    venue_yaml.write_text("x")
+    (tmp_path / "guidance.yaml").write_bytes(b"# " + b"x" * MAX_BYTES + b"\nturn_far_m: 8\n")
+    with pytest.raises(UsageError, match="more than") as err:
+        venue_guidance_config(venue_yaml)
+    assert err.value.where == str(tmp_path / "guidance.yaml")
