@@ -93,11 +93,11 @@ def bench_stages(
             ),
         }
         det = TapeDetector(cam, left_color, right_color, band_width_m, "mixed")
-        out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k]), n, rounds)
+        out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k], prepared=True), n, rounds)
         flow = FlowEstimator(cam)
         clock = itertools.count(1)
-        flow.update(0.0, imgs[-1])
-        out["flow"] = _best(lambda k: flow.update(0.05 * next(clock), imgs[k]), n, rounds)
+        flow.update(0.0, imgs[-1], prepared=True)
+        out["flow"] = _best(lambda k: flow.update(0.05 * next(clock), imgs[k], prepared=True), n, rounds)
     finally:
         cv2.setNumThreads(old_threads)
     return out

@@ -226,7 +226,7 @@ class _FlowTally:
         self.still: list[float] = []
 
     def add(self, t_s: float, img, ft: FrameTruth) -> None:
-        obs = self.estimator.update(t_s, img)
+        obs = self.estimator.update(t_s, img, prepared=True)
         prev, self.prev = self.prev, ft
         if obs is None or prev is None:
             return
@@ -387,7 +387,7 @@ def evaluate_vision(
         bend = truth_tape.bend_in_view(cam, ft)
         img = prepare_frame(frame.image, cam.width, cam.height)
         for det, per_att in zip(detectors, tallies):
-            res = det.detect(frame.t_s, img)
+            res = det.detect(frame.t_s, img, prepared=True)
             per_att[0].add_junction(res.junction, bend)
             for tally in per_att:
                 tally.add(_with_attitude(res.tape, cam, tally.attitude, ft, imu_att), tt)

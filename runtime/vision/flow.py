@@ -205,9 +205,13 @@ class FlowEstimator:
         self._carried = None
         self._last = None
 
-    def update(self, t_s: float, image_bgr: object) -> FlowObservation | None:
-        """Feed one frame; the displacement since the previous frame, None for the first one."""
-        img = prepare_frame(image_bgr, self.camera.width, self.camera.height)
+    def update(self, t_s: float, image_bgr: object, prepared: bool = False) -> FlowObservation | None:
+        """Feed one frame; the displacement since the previous frame, None for the first one.
+
+        ``prepared``: the frame is already :func:`prepare_frame`'s result (or None), as the vision
+        pipeline hands it on.
+        """
+        img = image_bgr if prepared else prepare_frame(image_bgr, self.camera.width, self.camera.height)
         if img is None:
             self.reset()
             return None

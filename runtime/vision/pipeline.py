@@ -128,7 +128,7 @@ class VisionPipeline:
         fresh = clocks["tape"].due(t_s) or self._last_tape is None or small is None
         junction = None
         if fresh:
-            tape_res = self.tape.detect(t_s, small, attitude)
+            tape_res = self.tape.detect(t_s, small, attitude, prepared=True)
             tape, junction = tape_res.tape, tape_res.junction
             self._last_tape = tape
             self._update_scale(tape)
@@ -136,7 +136,7 @@ class VisionPipeline:
             tape = self._last_tape
         flow = None
         if small is None or clocks["flow"].due(t_s):
-            flow = self.flow.update(t_s, small)
+            flow = self.flow.update(t_s, small, prepared=True)
         fixes: tuple[MarkerFix, ...] = ()
         dets: tuple[MarkerDetection, ...] = ()
         unknown: tuple[MarkerDetection, ...] = ()

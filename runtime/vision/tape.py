@@ -66,18 +66,12 @@ def working_camera(camera: CameraModel) -> CameraModel:
     return camera.scaled(*WORKING_SIZE)
 
 
-_LAST_PREPARED: list = [None]  # the last frame prepare_frame returned (the pipeline hands it on to each stage)
-
-
 def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | None:
     """A BGR uint8 (height, width, 3) frame, area-downscaled; None for an unusable frame.
 
-    The frame it returned last is returned as is when it comes back (the vision pipeline
-    prepares a frame once and hands it to the tape detector and the flow, which prepare again).
+    The vision pipeline prepares each frame once and hands the result to the tape detector and
+    the flow with ``prepared=True``.
     """
-    last = _LAST_PREPARED[0]
-    if image_bgr is last and last.shape[:2] == (height, width):
-        return last
     if not isinstance(image_bgr, np.ndarray) or image_bgr.dtype != np.uint8 or image_bgr.size == 0:
         return None
     img = image_bgr
@@ -93,9 +87,7 @@ def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | No
         img = cv2.resize(img, (width, height), interpolation=cv2.INTER_AREA)
     if int(img.max()) == int(img.min()):
         return None  # blank (all zeros, all white, or one flat value): nothing to see
-    out = np.ascontiguousarray(img)
-    _LAST_PREPARED[0] = out
-    return out
+    return np.ascontiguousarray(img)
 
 
 class TapeDetector:
@@ -136,24 +128,25 @@ class TapeDetector:
 
     # ------------------------------------------------------------------ public
 
-    def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> TapeResult:
+    def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None,
+               prepared: bool = False) -> TapeResult:
         """Detect the tape in one frame (any size; downscaled to the working size).
 
         Args:
             t_s: frame time [s].
-            image_bgr: the frame.
+            image_bgr: the frame; with ``prepared``, already :func:`prepare_frame`'s result (or None).
             attitude: the phone's actual ``(pitch_rad, roll_rad)`` or ``(pitch_rad, roll_rad,
                 height_m)`` when known (e.g. from the IMU's gravity estimate); the observation is
                 then corrected from the camera model's nominal pose (:mod:`attitude`).
         """
-        result = self._detect(t_s, image_bgr)
+        img = image_bgr if prepared else prepare_frame(image_bgr, self.camera.width, self.camera.height)
+        result = self._detect(t_s, img)
         if attitude is None or not result.tape.visible:
             return result
         junction = None if result.junction is None else correct_junction(result.junction, self.camera, *attitude)
         return replace(result, tape=correct_for_attitude(result.tape, self.camera, *attitude), junction=junction)
 
-    def _detect(self, t_s: float, image_bgr: object) -> TapeResult:
-        img = prepare_frame(image_bgr, self.camera.width, self.camera.height)
+    def _detect(self, t_s: float, img: np.ndarray | None) -> TapeResult:
         if img is None:
             return TapeResult(TapeObservation(t_s, False, scheme=self.scheme))
         hsv = to_hsv(img)
