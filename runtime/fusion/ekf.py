@@ -150,7 +150,8 @@ class Ekf:
         self._kf.x[index] += delta
         self._kf.P[index, index] += variance
 
-    def _count(self, kind: str, what: str) -> None:
+    def count(self, kind: str, what: str) -> None:
+        """Count one ``what`` ("used", "gated", "invalid") of measurement or event ``kind`` in :attr:`stats`."""
         counts = self.stats.get(kind)
         if counts is None:  # (not setdefault: that builds the default dict on every call)
             counts = self.stats[kind] = {"used": 0, "gated": 0, "invalid": 0}
@@ -201,7 +202,7 @@ class Ekf:
         # NaN or inf anywhere propagates into the sum (summed in Python: a numpy reduction's call
         # overhead is several times the arithmetic on a few numbers)
         if not math.isfinite(sum(z.tolist()) + sum(R.ravel().tolist())):
-            self._count(kind, "invalid")
+            self.count(kind, "invalid")
             return UpdateResult(False, math.nan, "invalid"), None
         y = z - m.hx
         for i in m.angles:
@@ -217,10 +218,10 @@ class Ekf:
             except np.linalg.LinAlgError:
                 d2 = math.inf
         if not math.isfinite(d2):
-            self._count(kind, "invalid")
+            self.count(kind, "invalid")
             return UpdateResult(False, math.nan, "singular"), None
         if d2 > GATE_CHI2.get(len(z), 16.0) * self.gate_scale:
-            self._count(kind, "gated")
+            self.count(kind, "gated")
             streak = self._streak.get(kind, 0) + 1 if float(np.linalg.norm(y)) <= m.relock_max else 0
             self._streak[kind] = streak
             if m.relock_after and streak >= m.relock_after:
@@ -228,7 +229,7 @@ class Ekf:
                 self._streak[kind] = 0
             return UpdateResult(False, d2, "gated"), None
         self._streak[kind] = 0
-        self._count(kind, "used")
+        self.count(kind, "used")
         return UpdateResult(True, d2, "used"), (y, H, R)
 
     def _apply(self, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:

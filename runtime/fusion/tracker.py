@@ -200,7 +200,7 @@ class Tracker:
         self._odometry.shift(jump_s)
         if self._flow_wait is not None:
             self._flow_wait = (self._flow_wait[0] + jump_s, self._flow_wait[1] + jump_s, self._flow_wait[2])
-        self.ekf._count("clock_jump", "used")
+        self.ekf.count("clock_jump", "used")
 
     def _coast(self, gap_s: float, walked_s: float) -> None:
         """The IMU was silent for ``gap_s``: carry on at the last speed and widen the covariance.
@@ -224,7 +224,7 @@ class Tracker:
             self.ekf.predict(x_next, F, Q)
         else:
             self.ekf.shift(m.IG, 0.0, sigma_g**2)
-        self.ekf._count("imu_gap", "used")
+        self.ekf.count("imu_gap", "used")
 
     def _on_step(self, ev: StepEvent) -> None:
         cfg = self.config
@@ -259,7 +259,7 @@ class Tracker:
             return
         wait = self._flow_wait
         if not obs.valid or not (math.isfinite(obs.fwd_m) and math.isfinite(obs.dt_s)) or obs.dt_s <= 0.0:
-            self.ekf._count("flow", "invalid")
+            self.ekf.count("flow", "invalid")
             if wait is not None and obs.t_s >= wait[1]:  # the pair over the step's end is lost: use what came
                 self._flow_update()
             return
@@ -276,7 +276,7 @@ class Tracker:
         z, var, refused = step_measurement(self._odometry, self.config, (t0, t1), float(self.ekf.x[m.IS]),
                                            self._period_s, first)
         for _ in range(refused):
-            self.ekf._count("flow_pair", "gated")
+            self.ekf.count("flow_pair", "gated")
         if z is not None:
             x = self.ekf.x
             if self.ekf.update("flow", [z], m.h_step(x), m.H_step(x), [[var]]):
@@ -289,7 +289,7 @@ class Tracker:
         self.ekf.shift(m.IG, 0.0, sigma_heading_rad**2)
         self.ekf.shift(m.IX, 0.0, sigma_pos_m**2)
         self.ekf.shift(m.IY, 0.0, sigma_pos_m**2)
-        self.ekf._count("widen", "used")
+        self.ekf.count("widen", "used")
 
     def note_frame(self, t_s: float) -> None:
         """A camera frame was taken at ``t_s`` (tells a real IMU stall from a clock jump)."""

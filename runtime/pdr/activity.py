@@ -87,6 +87,11 @@ class ActivityClassifier:
         self._sums = [0.0] * 6
         self._above_since = self._below_since = None
 
+    def shift_times(self, delta_s: float) -> None:
+        """The clock was set back by ``-delta_s``: forget the window, move the last step's time."""
+        self.reset_window()
+        self._last_step_t += delta_s
+
     def note_step(self, t_s: float) -> bool:
         """A step was detected at ``t_s``; returns True when this switched the state to walking."""
         self._last_step_t = t_s

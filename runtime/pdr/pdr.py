@@ -97,6 +97,7 @@ class Pdr:
     def turn_axes(self, quarter_turns: int) -> None:
         """The samples' axes turned by ``quarter_turns`` about z (the screen orientation in use
         changed): the gravity estimate and the gyro bias follow, so neither has to be learnt anew."""
+
         def rotate(x: float, y: float) -> tuple[float, float]:
             return rotate_xy(x, y, quarter_turns)
 
@@ -105,10 +106,8 @@ class Pdr:
 
     def _shift_times(self, delta_s: float) -> None:
         """Move the stages' remembered times with a clock that was set back by ``-delta_s``."""
-        self.steps._last_step_t += delta_s
-        self.steps._max_t += delta_s
-        self.activity.reset_window()
-        self.activity._last_step_t += delta_s
+        self.steps.shift_times(delta_s)
+        self.activity.shift_times(delta_s)
         self.heading.reset_still()
 
     # ------------------------------------------------------------------ update

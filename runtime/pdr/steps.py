@@ -128,6 +128,11 @@ class StepDetector:
         min_interval = min(max(cfg.k_interval * self.period_s, cfg.min_period_s), cfg.max_refractory_s)
         return amp_thr, peak_thr, hyst, min_interval
 
+    def shift_times(self, delta_s: float) -> None:
+        """The clock was set back by ``-delta_s``: move the remembered step and peak times with it."""
+        self._last_step_t += delta_s
+        self._max_t += delta_s
+
     def update(self, t_s: float, a_v_mps2: float, dt_s: float) -> StepEvent | None:
         """Feed one vertical acceleration sample; returns a step when one is confirmed now."""
         alpha = dt_s / (self._smooth_tau_s + dt_s)
