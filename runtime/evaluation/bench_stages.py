@@ -124,12 +124,6 @@ def sample_frames(width: int, height: int, n_frames: int, seed: int = 7) -> Fram
 # --------------------------------------------------------------------------- vision
 
 
-class _CpuClock:
-    """Stands in for the ``time`` module inside :mod:`runtime.vision.bench` (CPU, not wall time)."""
-
-    perf_counter = staticmethod(time.process_time)
-
-
 _VISION_ROWS = (("gaussian_smoothing", "Gaussian smoothing"), ("canny", "Canny"), ("hough", "Hough"),
                 ("hsv", "HSV conversion"), ("hsv_threshold", "HSV thresholding (2 colours)"),
                 ("blob_moments", "blob moments"), ("color", "colour scheme"), ("geometric", "geometric scheme"),
@@ -141,13 +135,9 @@ def vision_rows(frames: Frames, passes: int) -> list[StageCost]:
     import runtime.vision.bench as vision_bench
 
     style = frames.venue.tape
-    saved = vision_bench.time
-    vision_bench.time = _CpuClock  # one pass per call, timed in CPU seconds
-    try:
-        runs = [vision_bench.bench_stages(frames.camera, frames.images, style.left_color, style.right_color,
-                                          style.band_width_m, rounds=1) for _ in range(max(passes, 1))]
-    finally:
-        vision_bench.time = saved
+    runs = [vision_bench.bench_stages(frames.camera, frames.images, style.left_color, style.right_color,
+                                      style.band_width_m, rounds=1, clock=time.process_time)  # one pass, CPU seconds
+            for _ in range(max(passes, 1))]
     size = "192x144"
     return [_cost(label, size, [r[key] for r in runs], len(frames.images), "vision.bench")
             for key, label in _VISION_ROWS if runs and key in runs[0]]

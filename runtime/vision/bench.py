@@ -35,13 +35,13 @@ from runtime.vision.tape_geometric import detect_geometric_tape
 __all__ = ["bench_stages"]
 
 
-def _best(fn: Callable[[int], object], n: int, rounds: int) -> float:
+def _best(fn: Callable[[int], object], n: int, rounds: int, clock: Callable[[], float]) -> float:
     best = float("inf")
     for _ in range(rounds):
-        t0 = time.perf_counter()  # the lead's bench swaps in a CPU clock
+        t0 = clock()
         for k in range(n):
             fn(k)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best / n
 
 
@@ -52,8 +52,11 @@ def bench_stages(
     right_color: str = "yellow",
     band_width_m: float = 0.05,
     rounds: int = 3,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> dict[str, float]:
     """Seconds per call of every vision stage on one thread, on the given frames (any size).
+
+    ``clock``: wall time by default; ``arianna bench`` passes ``time.process_time`` (CPU seconds).
 
     Keys: ``hsv``, ``hsv_threshold``, ``blob_moments``, ``color`` (the whole colour scheme from BGR),
     ``gaussian_smoothing``, ``canny``, ``hough``, ``geometric`` (the whole geometric scheme),
@@ -75,29 +78,30 @@ def bench_stages(
     cv2.setNumThreads(1)
     try:
         out = {
-            "hsv": _best(lambda k: to_hsv(imgs[k]), n, rounds),
-            "hsv_threshold": _best(lambda k: (hsv_threshold(hsv[k], left), hsv_threshold(hsv[k], right)), n, rounds),
-            "blob_moments": _best(lambda k: blob_moments(grid, masks[k]), n, rounds),
+            "hsv": _best(lambda k: to_hsv(imgs[k]), n, rounds, clock),
+            "hsv_threshold": _best(lambda k: (hsv_threshold(hsv[k], left), hsv_threshold(hsv[k], right)), n, rounds, clock),
+            "blob_moments": _best(lambda k: blob_moments(grid, masks[k]), n, rounds, clock),
             "color": _best(
-                lambda k: detect_color_tape(0.0, to_hsv(imgs[k]), grid, left, right, band_width_m), n, rounds
+                lambda k: detect_color_tape(0.0, to_hsv(imgs[k]), grid, left, right, band_width_m), n, rounds, clock
             ),
-            "gaussian_smoothing": _best(lambda k: gaussian_smoothing(gray[k]), n, rounds),
-            "canny": _best(lambda k: canny_edges(smooth[k]), n, rounds),
-            "hough": _best(lambda k: hough_global_max(edges[k]), n, rounds),
+            "gaussian_smoothing": _best(lambda k: gaussian_smoothing(gray[k]), n, rounds, clock),
+            "canny": _best(lambda k: canny_edges(smooth[k]), n, rounds, clock),
+            "hough": _best(lambda k: hough_global_max(edges[k]), n, rounds, clock),
             "geometric": _best(
                 lambda k: detect_geometric_tape(
                     0.0, imgs[k], to_hsv(imgs[k]), grid, left_color, right_color, band_width_m
                 ),
                 n,
                 rounds,
+                clock,
             ),
         }
         det = TapeDetector(cam, left_color, right_color, band_width_m, "mixed")
-        out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k], prepared=True), n, rounds)
+        out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k], prepared=True), n, rounds, clock)
         flow = FlowEstimator(cam)
-        clock = itertools.count(1)
+        frame_no = itertools.count(1)
         flow.update(0.0, imgs[-1], prepared=True)
-        out["flow"] = _best(lambda k: flow.update(0.05 * next(clock), imgs[k], prepared=True), n, rounds)
+        out["flow"] = _best(lambda k: flow.update(0.05 * next(frame_no), imgs[k], prepared=True), n, rounds, clock)
     finally:
         cv2.setNumThreads(old_threads)
     return out
