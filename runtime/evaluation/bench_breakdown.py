@@ -163,20 +163,14 @@ def _shadow_geometric(vision, clock: StageClock) -> dict[str, float]:
 
 def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = None) -> Breakdown:
     """Exclusive CPU per stage over one walk, and mixed against geometric tape detection on its frames."""
-    from runtime.fusion.pipeline import TrackingPipeline
-    from runtime.guidance.engine import GuidanceEngine
-    from runtime.mapmatch import MapMatcher
     from runtime.nav.navigator import Navigator
     from runtime.nav.session import start_from_place
     from runtime.vision.pipeline import VisionPipeline
 
     venue, graph, sim = _simulation(spec)
     start = start_from_place(graph, spec.waypoints[0], spec.destination)
-    matcher = MapMatcher(graph)
-    vision = VisionPipeline(sim.camera, venue, "mixed", markers=True)  # as TrackingPipeline builds it
-    pipe = TrackingPipeline(venue, graph, sim.camera, mode="fused", tape_reference=matcher.tape_reference,
-                            start=start, vision=vision)
-    nav = Navigator(pipe, matcher, GuidanceEngine(graph, spec.destination))
+    vision = VisionPipeline(sim.camera, venue, "mixed", markers=True)  # as the tracker builds it; made here to be timed
+    nav = Navigator.create(venue, graph, spec.destination, sim.camera, mode="fused", start=start, vision=vision)
     clock = StageClock()
     undo = instrument(nav, clock)
     shadow = _shadow_geometric(vision, clock)

@@ -103,10 +103,11 @@ class Navigator:
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
                mode: str = "fused", start: object | None = None, guidance: GuidanceConfig | None = None,
                matching: MapMatchConfig | None = None, tracker_config: object | None = None,
-               keep_track: int | None = TRACK_KEEP_RECORDS) -> Navigator:
+               keep_track: int | None = TRACK_KEEP_RECORDS, vision: object | None = None) -> Navigator:
         """A navigator with the fused tracker (``mode`` "fused" or "pdr") towards ``destination``.
 
         ``keep_track``: records of :attr:`track` kept (None: every one, for offline evaluation).
+        ``vision``: a ready vision stage for the tracker (default: it builds its own on the first frame).
 
         Raises:
             UsageError: unknown destination (the message lists the destinations); keep_track < 1.
@@ -118,7 +119,7 @@ class Navigator:
         engine = GuidanceEngine(graph, destination, guidance)
         matcher = MapMatcher(graph, matching)
         pipeline = TrackingPipeline(venue, graph, camera, mode=mode, config=tracker_config,
-                                    tape_reference=matcher.tape_reference, start=start)
+                                    tape_reference=matcher.tape_reference, start=start, vision=vision)
         return cls(pipeline, matcher, engine, uses_camera=mode != "pdr", keep_track=keep_track)
 
     @property
