@@ -149,7 +149,7 @@ def _wander(s_m: np.ndarray, cfg: SimConfig, rng: np.random.Generator) -> np.nda
     return d
 
 
-def slices_of(ends: list[float]) -> list[tuple[int, int]]:
+def _slices_of(ends: list[float]) -> list[tuple[int, int]]:
     """(first, last) sample index of each pass ending at ``ends`` [m]."""
     out, first = [], 0
     for e in ends:
@@ -198,20 +198,18 @@ def build_path(passes: list[np.ndarray], cfg: SimConfig, rng: np.random.Generato
     kappa = gaussian_filter1d(maximum_filter1d(kappa, int(0.6 / DS_M) + 1), 0.3 / DS_M)  # spread tight spots
     d = _wander(s, cfg, rng) * _pass_ramp(s, ends) / (1.0 + (kappa * 0.5) ** 2)
     normal = np.column_stack([-np.sin(tangent), np.cos(tangent)])
+    slices = _slices_of(ends)
     if np.any(d != 0.0):  # a walker steers smoothly: no kinks where the wander meets a corner
-        d = _smooth_per_pass(d, slices_of(ends), _LINE_SMOOTH_M / DS_M)
+        d = _smooth_per_pass(d, slices, _LINE_SMOOTH_M / DS_M)
     xy = centre + normal * d[:, None]
     step = np.hypot(*np.diff(xy, axis=0).T)
     walked = np.concatenate([[0.0], np.cumsum(step)])
     direction = np.empty(len(xy))
-    slices, per_pass, first = [], [], 0
-    for e in ends:  # per pass: the direction is undefined across a turnaround
-        last = int(round(e / DS_M))
+    per_pass = []
+    for first, last in slices:  # per pass: the direction is undefined across a turnaround
         chi = _direction(xy[first : last + 1])
         if per_pass:
             chi += 2 * np.pi * np.round((per_pass[-1][-1] - chi[0]) / (2 * np.pi))
-        slices.append((first, last))
         per_pass.append(chi)
         direction[first : last + 1] = chi
-        first = last
     return WalkPath(s, centre, xy, d, walked, direction, tuple(ends), tuple(slices), tuple(per_pass))
