@@ -109,6 +109,19 @@ def rss_mb() -> float:
         return peak_rss_mb()
 
 
+def rss_slope_mb_per_h(samples, warmup_s: float, min_points: int = 2) -> float:
+    """Least-squares slope [MB/h] of ``(t_s, rss_mb)`` samples taken at or after ``warmup_s``;
+    NaN with fewer than ``min_points`` of them or no spread in time."""
+    pts = [(t, m) for t, m in samples if t >= warmup_s]
+    n = len(pts)
+    if n < max(min_points, 2):
+        return float("nan")
+    mt = sum(t for t, _ in pts) / n
+    mm = sum(m for _, m in pts) / n
+    var = sum((t - mt) ** 2 for t, _ in pts)
+    return 3600.0 * sum((t - mt) * (m - mm) for t, m in pts) / var if var > 0 else float("nan")
+
+
 def _child(index: int, fn: Callable[..., Any], args: tuple, results) -> None:
     limit_threads_here()
     try:

@@ -29,7 +29,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
-from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb
+from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb, rss_slope_mb_per_h
 from runtime.values import FrameSample
 
 __all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks", "serve_simulation"]
@@ -185,14 +185,8 @@ def _navigator(venue, graph, spec: WalkSpec, camera):
 
 
 def _slope_mb_per_h(samples: list[tuple[float, float]]) -> float:
-    pts = [(t, m) for t, m in samples if t >= WARMUP_S]
-    if len(pts) < 2:
-        return math.nan
-    n = len(pts)
-    mt = sum(t for t, _ in pts) / n
-    mm = sum(m for _, m in pts) / n
-    var = sum((t - mt) ** 2 for t, _ in pts)
-    return 3600.0 * sum((t - mt) * (m - mm) for t, m in pts) / var if var > 0 else math.nan
+    """RSS growth after ``WARMUP_S`` [MB/h] (NaN with fewer than two samples)."""
+    return rss_slope_mb_per_h(samples, WARMUP_S)
 
 
 def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) -> WalkCost:

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from runtime.evaluation.bench_machine import rss_mb
+from runtime.evaluation.bench_machine import rss_mb, rss_slope_mb_per_h
 from runtime.evaluation.soak_watch import SoakWatch, WatchFigures
 
 __all__ = ["SOAK_DESTINATIONS", "SOAK_WAYPOINTS", "SoakResult", "format_soak", "rss_mb", "run_soak"]
@@ -85,11 +85,7 @@ class SoakResult:
     @property
     def rss_slope_mb_h(self) -> float:
         """Least-squares slope of RSS after the warm-up [MB/h]; NaN with fewer than 3 samples."""
-        pts = [(t, m) for t, m in self.rss if t >= WARMUP_S]
-        if len(pts) < 3:
-            return math.nan
-        t, m = np.array(pts).T
-        return float(np.polyfit(t / 3600.0, m, 1)[0])
+        return rss_slope_mb_per_h(self.rss, WARMUP_S, min_points=3)
 
     @property
     def max_pre_fix_m(self) -> float:
