@@ -8,7 +8,13 @@ scheme, optical flow, ArUco + QR markers), PDR + EKF, HMM map matching and guida
 Isolation: :func:`measure_walk` runs in a fresh one-thread process (``bench_machine``); it starts
 the simulator in a *second* process that streams the items through a pipe, so the walk's process
 holds only the runtime (its peak RSS is the runtime's, not the simulator's ~30 MB/h of arrays),
-and only ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds)::
+and only ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds). The two processes
+take turns (lockstep): the simulator makes the next ``CHUNK_S`` of walk only when the runtime asks
+for it, after feeding the last one, and the runtime waits (no CPU) while it does. Run side by side,
+the simulator's rendering on the other vCPU -- on a 2-vCPU machine often the sibling hyperthread of
+the same core -- slowed the runtime's own CPU time by ~10-15% (the same 60 s walk, runtime alone:
+70x; beside a busy process: 62x), so the factor measured the neighbour as much as the runtime; a
+phone's camera and IMU drivers do not render anything on the navigator's core::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
@@ -121,15 +127,32 @@ def _simulation(spec: WalkSpec):
     return venue, graph, simulate(venue, list(spec.waypoints), cfg, spec.seed, graph=graph, scenario="demo")
 
 
-def send_in_chunks(conn, items, chunk_s: float = CHUNK_S) -> None:
-    """Send a time-ordered stream through a pipe as ``("items", [...])`` messages of ``chunk_s`` of walk each."""
+def send_in_chunks(conn, items, chunk_s: float = CHUNK_S, lockstep: bool = False) -> None:
+    """Send a time-ordered stream through a pipe as ``("items", [...])`` messages of ``chunk_s`` of walk each.
+
+    With ``lockstep`` every chunk is made only after the other end asked for it with ``("next",)``
+    (and the end waits for the request after the last chunk), so the two processes take turns.
+    """
+    if lockstep:
+        _await_request(conn)
     chunk, until = [], chunk_s
     for item in items:
         if item.t_s >= until:
             conn.send(("items", chunk))
+            if lockstep:
+                _await_request(conn)
             chunk, until = [], until + chunk_s
         chunk.append(item)
     conn.send(("items", chunk))
+    if lockstep:
+        _await_request(conn)
+
+
+def _await_request(conn) -> None:
+    """Block until the measuring process asks for the next chunk (EOFError when it went away)."""
+    msg = conn.recv()
+    if msg != ("next",):
+        raise RuntimeError(f"simulator: expected a ('next',) request on the pipe, got {msg!r}")
 
 
 def serve_simulation(conn, body: Callable[[], None]) -> None:
@@ -152,7 +175,7 @@ def serve_simulation(conn, body: Callable[[], None]) -> None:
 
 
 def _produce(spec: WalkSpec, conn) -> None:
-    """Simulator process: meta first, then the stream in chunks of ``CHUNK_S``, then its own CPU."""
+    """Simulator process: meta first, then the stream in chunks of ``CHUNK_S`` (each on request), then its own CPU."""
     from runtime.evaluation.bench_machine import limit_threads_here
 
     limit_threads_here()
@@ -160,7 +183,7 @@ def _produce(spec: WalkSpec, conn) -> None:
     def body() -> None:
         _, _, sim = _simulation(spec)
         conn.send(("meta", sim.camera, sim.duration_s, sim.distance_m))
-        send_in_chunks(conn, sim.stream())
+        send_in_chunks(conn, sim.stream(), lockstep=True)
         conn.send(("end", time.process_time()))
 
     serve_simulation(conn, body)
@@ -202,22 +225,22 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
 
     wall0 = time.perf_counter()
     ctx = mp.get_context("spawn")
-    recv, send = ctx.Pipe(duplex=False)
-    producer = ctx.Process(target=_produce, args=(spec, send), daemon=True)
+    conn, child_conn = ctx.Pipe(duplex=True)  # items one way, ("next",) requests the other
+    producer = ctx.Process(target=_produce, args=(spec, child_conn), daemon=True)
     producer.start()
-    send.close()
+    child_conn.close()
     try:
         c0 = time.process_time()
         venue = load_venue(find_venue(spec.venue_id))
         graph = VenueGraph(venue)
-        _, camera, duration_s, distance_m = _receive(recv)
+        _, camera, duration_s, distance_m = _receive(conn)
         nav = _navigator(venue, graph, spec, camera)
         setup_cpu_s = time.process_time() - c0
-        cost = _feed_all(recv, nav, duration_s, progress, spec.then)
+        cost = _feed_all(conn, nav, duration_s, progress, spec.then)
         return WalkCost(planned_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
                         wall_s=time.perf_counter() - wall0, **cost)
     finally:
-        recv.close()
+        conn.close()
         producer.join(timeout=10.0)
         if producer.is_alive():
             producer.kill()
@@ -229,9 +252,11 @@ def _next_engine(nav, destinations: tuple[str, ...], k: int):
     return GuidanceEngine(nav.engine.graph, destinations[k % len(destinations)], nav.engine.config)
 
 
-def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | None,
+def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | None,
               then: tuple[str, ...] = ()) -> dict:
     """Feed every item from the simulator pipe to ``nav``, timing only ``feed``; the WalkCost fields.
+
+    Each chunk is asked for with ``("next",)`` once the previous one is fed (see ``send_in_chunks``).
 
     On every arrival event the navigator gets a new guidance engine towards the next of ``then``
     (built inside the timed span: starting a route is the runtime's work).
@@ -247,7 +272,8 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
     walked_s, sim_cpu_s, complete = 0.0, math.nan, False
     errors: list[str] = []
     try:
-        while (msg := _receive(recv))[0] != "end":
+        conn.send(("next",))
+        while (msg := _receive(conn))[0] != "end":
             for item in msg[1]:
                 is_frame = isinstance(item, FrameSample)
                 t0 = clock()
@@ -270,6 +296,7 @@ def _feed_all(recv, nav, duration_s: float, progress: Callable[[str], None] | No
                     progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {spent:.0f} s "
                              f"(real-time factor {next_sample / max(spent, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
                 next_sample += SAMPLE_EVERY_S
+            conn.send(("next",))
         sim_cpu_s, complete, walked_s = float(msg[1]), True, duration_s
     except KeyboardInterrupt:  # stopped by the user: what was walked so far is still a measurement
         pass

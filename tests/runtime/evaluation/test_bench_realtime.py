@@ -14,6 +14,7 @@ from runtime.evaluation.bench_realtime import (
     _navigator,
     _produce,
     _slope_mb_per_h,
+    send_in_chunks,
 )
 
 
@@ -24,41 +25,45 @@ def test_rss_slope_is_per_hour_and_skips_the_warm_up():
 
 
 class _Pipe:
-    """In-process stand-in for both ends of the simulator pipe."""
+    """In-process stand-in for the measuring end of the simulator pipe: replies from a list, requests kept."""
 
-    def __init__(self) -> None:
-        self.sent: list = []
-        self.closed = False
+    def __init__(self, replies: list) -> None:
+        self.replies = list(replies)
+        self.requests: list = []
 
     def send(self, msg) -> None:
-        self.sent.append(msg)
+        self.requests.append(msg)
 
     def recv(self):
-        return self.sent.pop(0)
-
-    def close(self) -> None:
-        self.closed = True
+        return self.replies.pop(0)
 
 
-def test_a_short_walk_streams_from_the_simulator_and_every_item_is_fed():
+def test_a_short_walk_streams_from_the_simulator_in_lockstep_and_every_item_is_fed():
+    import multiprocessing
+    import threading
+
     import cv2
 
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
     threads = cv2.getNumThreads()
-    pipe, spec = _Pipe(), WalkSpec(3.0, seed=3)
+    here, there = multiprocessing.Pipe(duplex=True)
+    spec = WalkSpec(3.0, seed=3)
+    producer = threading.Thread(target=_produce, args=(spec, there), daemon=True)  # the simulator process's part
     try:
-        _produce(spec, pipe)  # what the simulator process sends
+        producer.start()
+        kind, camera, planned_s, _distance = here.recv()
+        assert kind == "meta"
+        assert not here.poll(0.5)  # nothing is simulated before it is asked for
+        venue = load_venue(find_venue(spec.venue_id))
+        graph = VenueGraph(venue)
+        progress: list[str] = []
+        cost = _feed_all(here, _navigator(venue, graph, spec, camera), planned_s, progress.append)
+        producer.join(timeout=30.0)
     finally:
         cv2.setNumThreads(threads)
-    assert pipe.closed and pipe.sent[0][0] == "meta" and pipe.sent[-1][0] == "end"
-    assert all(kind == "items" for kind, *_ in pipe.sent[1:-1])
-    _, camera, planned_s, _distance = pipe.recv()
-    venue = load_venue(find_venue(spec.venue_id))
-    graph = VenueGraph(venue)
-    progress: list[str] = []
-    cost = _feed_all(pipe, _navigator(venue, graph, spec, camera), planned_s, progress.append)
+    assert not producer.is_alive()
     duration_s = cost["duration_s"]
     assert cost["complete"] and duration_s == planned_s == pytest.approx(3.0, abs=0.05)
     assert cost["imu_samples"] == pytest.approx(300, abs=3)
@@ -69,6 +74,20 @@ def test_a_short_walk_streams_from_the_simulator_and_every_item_is_fed():
     assert cost["events"].get("start") == 1 and cost["poses"] > 0 and cost["sim_cpu_s"] > 0
     assert progress == []  # no whole minute walked
     WalkCost(planned_s=planned_s, distance_m=_distance, setup_cpu_s=0.1, wall_s=1.0, **cost)  # fields match
+
+
+def test_lockstep_sends_each_chunk_only_when_asked_and_refuses_anything_else():
+    from runtime.values import ImuSample
+
+    items = [ImuSample(k / 100, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0) for k in range(250)]  # 2.5 s: 3 chunks
+    pipe = _Pipe([("next",)] * 3)
+    with pytest.raises(IndexError):  # the 4th request (before the end) never came
+        send_in_chunks(pipe, iter(items), 1.0, lockstep=True)
+    assert [len(msg[1]) for msg in pipe.requests] == [100, 100, 50]
+    pipe = _Pipe([("next",), ("stop",)])
+    with pytest.raises(RuntimeError, match="expected a"):
+        send_in_chunks(pipe, iter(items), 1.0, lockstep=True)
+    assert len(pipe.requests) == 1
 
 
 def test_each_arrival_starts_guidance_to_the_next_destination():
@@ -91,9 +110,9 @@ def test_each_arrival_starts_guidance_to_the_next_destination():
             return [GuidanceEvent(item.t_s, "arrival", "")] if round(item.t_s * 100) in (2, 4) else []
 
     items = [ImuSample(k / 100, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0) for k in range(1, 6)]
-    pipe = _Pipe()
-    pipe.sent = [("items", items), ("end", 0.5)]
+    pipe = _Pipe([("items", items), ("end", 0.5)])
     nav = _Nav()
     cost = _feed_all(pipe, nav, 0.05, None, ("exit", "cafe"))
     assert nav.goals == ["cafe", "cafe", "exit", "exit", "cafe"]
     assert cost["events"] == {"arrival": 2} and cost["complete"] and cost["imu_samples"] == 5
+    assert pipe.requests == [("next",), ("next",)]  # one request before each chunk and after the last
