@@ -54,6 +54,7 @@ from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
 from runtime.pdr.orientation import (
     HELD_REASONS,
+    UNKNOWN,
     DeviceOrientation,
     OrientationEstimate,
     angle_off,
@@ -196,28 +197,30 @@ class TrackingPipeline:
 
     def _orient(self, item: ImuSample) -> ImuSample:
         """Update the orientation stage; the sample in portrait axes. A new remap widens the track."""
-        est = self.orientation.update(item)
+        orientation = self.orientation
+        est = orientation.update(item)
         if est.quarter_turns != self._turns:
-            self.tracker.pdr.turn_axes(est.quarter_turns - self._turns)  # gravity and gyro bias in the new axes
-            self._turns = est.quarter_turns
-            self._counts["orientation_changes"] += 1
-            if not self._vision_given:
-                self._vision = None  # rebuilt for the rotated camera model, without the old flow state
-            if self._counts["frames"] > self._frames_at_turn and self.initialized and self.mode == "fused":
-                self.tracker.widen(ORIENTATION_SIGMA_HEADING_RAD, ORIENTATION_SIGMA_POS_M)
-                self._counts["widened"] += 1
-            self._frames_at_turn = self._counts["frames"]
-        self._take_out_phone_turn(est)
-        return canonical_imu(item, self._turns)
-
-    def _take_out_phone_turn(self, est: OrientationEstimate) -> None:
-        """Remove the phantom yaw of the phone turning in its screen plane (see the module docstring)."""
-        beta_rad = self.orientation.beta_rad
-        off_rad = angle_off(beta_rad, self._turns)
-        turning = (est.known and off_rad >= STEADY_RAD) or est.reason == "turning"
-        if turning and math.isfinite(self._beta_used_rad) and self.initialized:
-            self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * self.orientation.up_z, 0.0)
+            self._new_remap(est.quarter_turns)
+        # the phantom yaw of the phone turning in its screen plane is taken out (see the module
+        # docstring; inlined: it runs at every IMU sample)
+        beta_rad = orientation.beta_rad
+        if (((angle_off(beta_rad, self._turns) >= STEADY_RAD and est.orientation != UNKNOWN) or est.reason == "turning")
+                and math.isfinite(self._beta_used_rad) and self.initialized):
+            self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * orientation.up_z, 0.0)
         self._beta_used_rad = beta_rad
+        return canonical_imu(item, self._turns) if self._turns else item
+
+    def _new_remap(self, turns: int) -> None:
+        """The screen orientation in use changed to ``turns`` quarter turns: remap, rebuild, widen."""
+        self.tracker.pdr.turn_axes(turns - self._turns)  # gravity and gyro bias in the new axes
+        self._turns = turns
+        self._counts["orientation_changes"] += 1
+        if not self._vision_given:
+            self._vision = None  # rebuilt for the rotated camera model, without the old flow state
+        if self._counts["frames"] > self._frames_at_turn and self.initialized and self.mode == "fused":
+            self.tracker.widen(ORIENTATION_SIGMA_HEADING_RAD, ORIENTATION_SIGMA_POS_M)
+            self._counts["widened"] += 1
+        self._frames_at_turn = self._counts["frames"]
 
     def process(self, item: ImuSample | FrameSample) -> Pose | None:
         """Feed one item; the pose when the state was updated, else None.
@@ -225,21 +228,33 @@ class TrackingPipeline:
         A pose comes at every step, at every frame (the heading predicted to the frame time and the
         vision updates applied) and, in ``pdr`` mode, every ``PDR_POSE_PERIOD_S`` of IMU time.
         """
-        if not math.isfinite(getattr(item, "t_s", math.nan)):
+        return None if self.advance(item) is None else self.tracker.pose()
+
+    def advance(self, item: ImuSample | FrameSample) -> float | None:
+        """:meth:`process` without building the pose: its time [s] when there is one, else None.
+
+        :meth:`pose` then gives that pose, until the next item (a caller that thins the poses,
+        like the navigator, builds only those it uses).
+        """
+        t_s = getattr(item, "t_s", math.nan)
+        if not math.isfinite(t_s):
             self._counts["bad_items"] += 1  # a NaN or infinite time would poison every later time
             return None
+        tracker = self.tracker
         if isinstance(item, ImuSample):
-            pose = self.tracker.on_imu(self._orient(item))
+            changed = tracker.advance_imu(self._orient(item))
             if not self.initialized:
                 return None
-            if pose is None and self.mode == "pdr" and item.t_s - self._last_emit_t >= PDR_POSE_PERIOD_S:
-                pose = self.tracker.predict_to(item.t_s)  # the baseline's pose between steps, at the camera rate
-            if pose is not None:
-                self._last_emit_t = pose.t_s
-            return pose
+            if not changed and self.mode == "pdr" and t_s - self._last_emit_t >= PDR_POSE_PERIOD_S:
+                tracker.advance_to(t_s)  # the baseline's pose between steps, at the camera rate
+                changed = True
+            if not changed:
+                return None
+            self._last_emit_t = tracker.t_s
+            return tracker.t_s
         if self.mode == "pdr" or not isinstance(item, FrameSample):
             return None
-        self.tracker.note_frame(item.t_s)
+        tracker.note_frame(t_s)
         if self.orientation.samples and self.orientation.estimate.reason in HELD_REASONS:  # which way is up: unknown
             self._counts["frames_unoriented"] += 1
             self.last_vision = None
@@ -250,8 +265,9 @@ class TrackingPipeline:
             self._use_vision(vis)
         if not self.initialized:
             return None
-        self._last_emit_t = item.t_s
-        return self.tracker.predict_to(item.t_s)
+        self._last_emit_t = t_s
+        tracker.advance_to(t_s)
+        return tracker.t_s
 
     def _use_vision(self, vis: object) -> bool:
         tr = self.tracker
@@ -279,7 +295,7 @@ class TrackingPipeline:
                     self._unmatched_run = 0
             else:
                 self._unmatched_run = 0
-                updated |= tr.on_tape(tape, self._seen_ahead(ref, pose)) is not None
+                updated |= tr.apply_tape(tape, self._seen_ahead(ref, pose))
         junction = getattr(vis, "junction", None)
         if junction is not None and self.mode == "fused":
             self._counts["junctions"] += 1

@@ -61,6 +61,8 @@ FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
 FLOW_WAIT_S = 0.3  # [s] longest wait after a step for the flow to cover it (then: what came)
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
+# the rows of the pose's lead Jacobian below H_lead (the identity's)
+_J_S, _J_G, _J_B = (0.0, 0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 class Tracker:
@@ -128,17 +130,20 @@ class Tracker:
         return min(elapsed / self._period_s, 1.0) * max(min(float(self.ekf.x[m.IS]), self._lead_cap_m), 0.0)
 
     def pose(self) -> Pose:
-        """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance."""
+        """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance.
+
+        Built on demand: the ``advance_*``/``apply_*`` methods only say whether the state changed,
+        so a caller that thins the poses (the navigator uses one per ``POSE_PERIOD_S``) does not pay
+        for a covariance product and tuple at every frame.
+        """
         x, P = self.ekf.x, self.ekf.P
+        px, py, s_m, g_rad, beta_m = x.tolist()
         lead = self.lead_m(self.t_s)
         if lead > 0.0:
-            J = np.eye(m.DIM)
-            J[:2] = m.H_lead(x, lead)
-            pos, P = m.lead_point(x, lead), J @ P @ J.T
-        else:
-            pos = x[:2]
-        return Pose(t_s=self.t_s, x_m=float(pos[0]), y_m=float(pos[1]), step_m=float(x[m.IS]),
-                    heading_rad=float(m.wrap_angle(x[m.IG])), beta_m=float(x[m.IB]),
+            c, sn = math.cos(g_rad), math.sin(g_rad)
+            J = np.array([[1.0, 0.0, 0.0, -lead * sn, 0.0], [0.0, 1.0, 0.0, lead * c, 0.0], _J_S, _J_G, _J_B])  # H_lead over I
+            px, py, P = px + lead * c, py + lead * sn, J @ P @ J.T  # lead_point
+        return Pose(t_s=self.t_s, x_m=px, y_m=py, step_m=s_m, heading_rad=m.wrap_angle(g_rad), beta_m=beta_m,
                     cov=tuple(P.ravel().tolist()), source=self.mode)
 
     # ------------------------------------------------------------------ prediction
@@ -156,13 +161,21 @@ class Tracker:
 
     def predict_to(self, t_s: float) -> Pose:
         """Bring the heading up to ``t_s`` (no measurement) and return the pose there."""
+        self.advance_to(t_s)
+        return self.pose()
+
+    def advance_to(self, t_s: float) -> None:
+        """Bring the heading up to ``t_s`` (no measurement); :meth:`predict_to` without the pose."""
         self._advance_heading(t_s)
         if t_s > self.t_s:
             self.t_s = t_s
-        return self.pose()
 
     def on_imu(self, sample: ImuSample) -> Pose | None:
         """Feed one IMU sample; returns the pose when a step (or a stop) changed the state."""
+        return self.pose() if self.advance_imu(sample) else None
+
+    def advance_imu(self, sample: ImuSample) -> bool:
+        """:meth:`on_imu` without the pose: True when a step, a stop or a coast changed the state."""
         changed = False
         gaps, jumps, t_prev = self.pdr.gaps, self.pdr.clock_jumps, self.pdr.t_s
         events = self.pdr.update(sample)
@@ -188,7 +201,7 @@ class Tracker:
                 changed = True
         if sample.t_s > self.t_s:
             self.t_s = sample.t_s
-        return self.pose() if changed else None
+        return changed
 
     def _rebase(self, jump_s: float) -> None:
         """The clock was set back by ``-jump_s``: move every stored time with it."""
@@ -312,8 +325,12 @@ class Tracker:
             tape: the tape position the user is matched to (None: no association, ignored).
             flipped: override of the color-order test (None: read it from the venue).
         """
+        return self.pose() if self.apply_tape(obs, tape, flipped) else None
+
+    def apply_tape(self, obs: TapeObservation, tape: TapePosition | None, flipped: bool | None = None) -> bool:
+        """:meth:`on_tape` without the pose: True when the observation was used."""
         if tape is None or not self.wants_tape(obs):
-            return None
+            return False
         self._last_tape_t = obs.t_s
         self._advance_heading(obs.t_s)
         self.t_s = max(self.t_s, obs.t_s)
@@ -324,7 +341,7 @@ class Tracker:
             self._quantized_update(obs, tape, theta)
         else:
             self._tape_update(obs, tape, theta)
-        return self.pose()
+        return True
 
     def _tape_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
         cfg = self.config

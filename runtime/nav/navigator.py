@@ -55,7 +55,12 @@ TRACK_TRIM_RECORDS = 500  # [records] dropped at once beyond the kept ones (50 s
 
 
 class PoseSource(Protocol):
-    """What the navigator needs of the tracker (``TrackingPipeline`` satisfies it)."""
+    """What the navigator needs of the tracker (``TrackingPipeline`` satisfies it).
+
+    A source may also have ``advance(item) -> t_s | None`` (``process`` without building the pose)
+    and ``pose()`` (the pose ``process`` would have returned, up to the next item); the navigator
+    then builds only the poses it keeps (one per ``POSE_PERIOD_S``).
+    """
 
     last_vision: object | None
 
@@ -98,6 +103,7 @@ class Navigator:
         self._pending_fixes: list = []
         self._junction = None
         self._last_t_s = -float("inf")
+        self._advance = getattr(pipeline, "advance", None)
 
     @classmethod
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
@@ -129,7 +135,12 @@ class Navigator:
 
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:
         """Process one sensor item; the guidance events due now (often none)."""
-        pose = self.pipeline.process(item)
+        pose = None
+        if self._advance is not None:  # the pose is built only if it is used (see PoseSource)
+            t_s = self._advance(item)
+        else:
+            pose = self.pipeline.process(item)
+            t_s = None if pose is None else pose.t_s
         if isinstance(item, FrameSample):
             self.frames += 1
             vision = getattr(self.pipeline, "last_vision", None)
@@ -139,10 +150,12 @@ class Navigator:
                 junction = getattr(vision, "junction", None)
                 if junction is not None:  # kept until a pose is used (poses are thinned)
                     self._junction = junction
-        if pose is None:
+        if t_s is None:
             return []  # marker fixes wait for the next pose
-        if 0.0 <= pose.t_s - self._last_t_s < POSE_PERIOD_S - POSE_SLACK_S:
+        if 0.0 <= t_s - self._last_t_s < POSE_PERIOD_S - POSE_SLACK_S:
             return []  # marker fixes and junctions wait for the next pose
+        if pose is None:
+            pose = self.pipeline.pose()
         self._last_t_s = pose.t_s
         fixes, self._pending_fixes = tuple(self._pending_fixes), []
         match = self.matcher.update(pose, self._tape_visible)

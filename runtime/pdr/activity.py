@@ -104,10 +104,9 @@ class ActivityClassifier:
     def update(self, t_s: float, ax: float, ay: float, az: float) -> bool:
         """Feed one sample; returns True when the state changed (read ``.walking``)."""
         cfg = self.config
-        sigma = self._push(t_s, ax, ay, az)
-        self.sigma_mps2 = sigma
+        sigma = self.sigma_mps2 = self._push(t_s, ax, ay, az)
         buf = self._buf
-        if len(buf) < 3 or t_s - buf[0][0] < 0.5 * cfg.window_s:  # t_s is the newest sample's time
+        if len(buf) < 3 or t_s - buf[0][0] < 0.5 * self._window_s:  # t_s is the newest sample's time
             return False
         if sigma > cfg.walk_on_mps2:
             if self._above_since is None:

@@ -36,20 +36,23 @@ class GravityEstimator:
         self.up = (0.0, 0.0, 1.0)
         self.magnitude_mps2 = GRAVITY_MPS2
 
-    def update(self, ax: float, ay: float, az: float, dt_s: float) -> None:
-        """Feed one accelerometer sample [m/s^2] taken ``dt_s`` after the previous one."""
+    def update(self, ax: float, ay: float, az: float, dt_s: float) -> float:
+        """Feed one accelerometer sample [m/s^2] taken ``dt_s`` after the previous one; returns its
+        vertical acceleration (:meth:`vertical`) against the updated estimate [m/s^2]."""
         if not self._started:
-            self._f = (ax, ay, az)
+            fx, fy, fz = ax, ay, az
             self._started = True
         else:
             alpha = dt_s / (self.tau_s + dt_s)
             fx, fy, fz = self._f
-            self._f = (fx + alpha * (ax - fx), fy + alpha * (ay - fy), fz + alpha * (az - fz))
-        fx, fy, fz = self._f
+            fx, fy, fz = fx + alpha * (ax - fx), fy + alpha * (ay - fy), fz + alpha * (az - fz)
+        self._f = (fx, fy, fz)
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         if norm > 1e-6:
-            self.up = (fx / norm, fy / norm, fz / norm)
+            ux, uy, uz = self.up = (fx / norm, fy / norm, fz / norm)
             self.magnitude_mps2 = norm
+            return ax * ux + ay * uy + az * uz - norm
+        return self.vertical(ax, ay, az)
 
     def turn_axes(self, rotate) -> None:
         """The device axes were turned about z: ``rotate(x, y) -> (x', y')`` maps the estimate along."""

@@ -77,6 +77,7 @@ ACCEPT_RAD = math.radians(30.0)  # [rad] from no orientation, one this close to 
 FLAT_ENTER = math.sin(math.radians(8.0))  # [1] screen-plane share of gravity under which the phone is flat
 FLAT_LEAVE = math.sin(math.radians(12.0))  # [1] ... and over which it is no longer flat
 MAX_DT_S = 0.5  # [s] a longer gap between samples restarts the low-pass from the next sample
+_TWO_PI = 2.0 * math.pi  # [rad]
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,19 +183,22 @@ class DeviceOrientation:
 
     def update(self, sample: ImuSample) -> OrientationEstimate:
         """Feed one IMU sample (device axes); samples with non-finite accelerations are skipped."""
-        a = (sample.ax, sample.ay, sample.az)
-        if not all(math.isfinite(v) and abs(v) < 1e3 for v in a) or not math.isfinite(sample.t_s):
+        ax, ay, az, t_s = sample.ax, sample.ay, sample.az, sample.t_s
+        # (abs(nan) < x is False: one comparison per value tests finite and sane; it runs at 100 Hz)
+        if not (abs(ax) < 1e3 and abs(ay) < 1e3 and abs(az) < 1e3 and math.isfinite(t_s)):
             return self.estimate
         self.samples += 1
-        dt_s = sample.t_s - self._t_s
-        if self._f is None or dt_s > MAX_DT_S:
-            self._f = a  # the first sample, or after a gap: start the low-pass again
+        dt_s = t_s - self._t_s
+        f = self._f
+        if f is None or dt_s > MAX_DT_S:
+            self._f = (ax, ay, az)  # the first sample, or after a gap: start the low-pass again
         elif dt_s >= 0.0:  # a sample from the past (clock set back) only classifies again
             alpha = dt_s / (self.tau_s + dt_s)
-            fx, fy, fz = self._f
-            self._f = (fx + alpha * (a[0] - fx), fy + alpha * (a[1] - fy), fz + alpha * (a[2] - fz))
-        self._t_s = max(self._t_s, sample.t_s)
-        self._step(sample.t_s, self._classify())
+            fx, fy, fz = f
+            self._f = (fx + alpha * (ax - fx), fy + alpha * (ay - fy), fz + alpha * (az - fz))
+        if t_s > self._t_s:
+            self._t_s = t_s
+        self._step(t_s, self._classify())
         return self.estimate
 
     def _classify(self) -> int | str:
@@ -207,9 +211,10 @@ class DeviceOrientation:
         if self._flat:
             return "flat"
         beta = math.atan2(fx, fy)
-        self.beta_rad += math.remainder(beta - self.beta_rad, 2.0 * math.pi)
-        if self._k is not None and angle_off(beta, self._k) <= KEEP_RAD:
-            return self._k
+        self.beta_rad += math.remainder(beta - self.beta_rad, _TWO_PI)
+        k = self._k
+        if k is not None and angle_off(beta, k) <= KEEP_RAD:
+            return k
         k = round(beta / (math.pi / 2.0)) % 4
         return k if angle_off(beta, k) <= ACCEPT_RAD else "ambiguous"
 
@@ -217,6 +222,8 @@ class DeviceOrientation:
         if cand != self._candidate:
             self._candidate, self._candidate_t0 = cand, t_s
         est = self.estimate
+        if cand == self._k and est.quarter_turns == cand and est.reason == "" and est.orientation == ORIENTATIONS[cand]:
+            return  # the orientation held stays (the usual case; what _set would find unchanged)
         settle_s = self.start_settle_s if est.reason == "starting" else self.settle_s
         settled = t_s - self._candidate_t0 >= settle_s
         if isinstance(cand, int) and cand == self._k:

@@ -72,6 +72,7 @@ class Pdr:
         self.last_gap_s = 0.0  # [s] length of the latest gap in the stream
         self.clock_jumps = 0
         self.last_jump_s = 0.0  # [s] size of the latest backward clock jump (negative)
+        self._max_gap_s, self._clock_jump_s = cfg.max_gap_s, cfg.clock_jump_s  # [s] read on every sample
 
     # ------------------------------------------------------------------ read-outs
 
@@ -119,7 +120,7 @@ class Pdr:
         if not (math.isfinite(t) and abs(ax) < MAX_ACC_MPS2 and abs(ay) < MAX_ACC_MPS2 and abs(az) < MAX_ACC_MPS2):
             self.dropped += 1  # NaN/inf time, NaN/inf/absurd acceleration (abs(nan) < x is False)
             return []
-        if t < self.t_s - self.config.clock_jump_s:  # the clock was set back: carry on from the new time
+        if t < self.t_s - self._clock_jump_s:  # the clock was set back: carry on from the new time
             self.clock_jumps += 1
             self.last_jump_s = t - self.t_s
             self.t_s = t - NOMINAL_DT_S
@@ -129,24 +130,25 @@ class Pdr:
             return []
         dt = t - self.t_s
         self.t_s = t
-        if dt > self.config.max_gap_s:  # first sample, or a stall: nothing to integrate over it
+        activity, gravity = self.activity, self.gravity
+        if dt > self._max_gap_s:  # first sample, or a stall: nothing to integrate over it
             if math.isfinite(dt):
                 self.gaps += 1
                 self.last_gap_s = dt
-            self.activity.reset_window()
+            activity.reset_window()
             self.steps.reset_phase()
             dt = 0.0
         events: list[StepEvent | ActivityChange] = []
-        self.gravity.update(ax, ay, az, dt)
-        if self.activity.update(t, ax, ay, az):
-            events.append(ActivityChange(t_s=t, walking=self.activity.walking))
+        a_v = gravity.update(ax, ay, az, dt)
+        if activity.update(t, ax, ay, az):
+            events.append(ActivityChange(t_s=t, walking=activity.walking))
         if dt > 0.0:
-            step = self.steps.update(t, self.gravity.vertical(ax, ay, az), dt)
+            step = self.steps.update(t, a_v, dt)
             if step is not None:
-                if self.activity.note_step(t):
+                if activity.note_step(t):
                     events.append(ActivityChange(t_s=t, walking=True))
                 events.append(step)
-        self.heading.update(t, sample.gx, sample.gy, sample.gz, self.gravity.up, dt, not self.activity.walking)
+        self.heading.update(t, sample.gx, sample.gy, sample.gz, gravity.up, dt, not activity.walking)
         return events
 
 

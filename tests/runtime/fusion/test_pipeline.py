@@ -186,3 +186,21 @@ def test_items_with_a_non_finite_time_are_refused(l_walk, t_bad):
     assert all(math.isfinite(p.t_s) and math.isfinite(p.x_m) for p in res.poses)
     end = res.poses[-1]
     assert math.hypot(end.x_m - l_walk.truth[-1].x_m, end.y_m - l_walk.truth[-1].y_m) < 0.3
+
+
+@pytest.mark.parametrize("mode", ["fused", "pdr"])
+def test_advance_then_pose_is_what_process_returns(l_walk, mode):
+    """The navigator's lazy path (advance, then pose() only for the poses it keeps) sees the same
+    poses at the same items as process(), in both pose-emitting regimes (frames; pdr's IMU beat)."""
+    graph = VenueGraph(L_VENUE)
+    eager = TrackingPipeline(L_VENUE, graph, DEFAULT_CAMERA, mode, start=l_walk.start, vision=StubVision(l_walk))
+    lazy = TrackingPipeline(L_VENUE, graph, DEFAULT_CAMERA, mode, start=l_walk.start, vision=StubVision(l_walk))
+    n = 0
+    for item in stream_of(l_walk):
+        pose = eager.process(item)
+        t_s = lazy.advance(item)
+        assert (pose is None) == (t_s is None)
+        if pose is not None:
+            assert t_s == pose.t_s and lazy.pose() == pose
+            n += 1
+    assert n > 100 and lazy.pose() == eager.pose()
