@@ -83,6 +83,15 @@ class _Step:
     log_v: np.ndarray
     back: np.ndarray
     log_alpha: np.ndarray
+    best: int = -1  # argmax of log_v once read (-1: not yet; reset when log_v changes)
+    best_conf: float = math.nan  # exp(log_alpha[best]) then
+
+    def best_of(self) -> tuple[int, float]:
+        """The best candidate's index and its posterior (read once per step, not per pose)."""
+        if self.best < 0:
+            best = int(np.argmax(self.log_v))
+            self.best, self.best_conf = best, float(np.exp(self.log_alpha[best]))
+        return self.best, self.best_conf
 
 
 def heading_error(heading_rad: float, bearing_rad: float, bidirectional: bool) -> float:
@@ -98,10 +107,17 @@ def to_match(t_s: float, pos: TapePosition, confidence: float) -> MapMatch:
 
 
 def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
-    m = np.max(a, axis=axis, keepdims=True)
+    """``log(sum(exp(a)))`` along ``axis``, shifted by the maximum (-inf for an all -inf slice).
+
+    Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
+    arithmetic); the where/errstate only for a slice without a finite maximum.
+    """
+    m = a.max(axis=axis, keepdims=True)
+    if np.isfinite(m).all():  # then each exp(a - m) slice sums to >= 1: no log(0)
+        return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
     m = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore"):
-        return np.squeeze(m, axis=axis) + np.log(np.sum(np.exp(a - m), axis=axis))
+        return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
 
 
 class MapMatcher:
@@ -128,6 +144,7 @@ class MapMatcher:
         self._lost_since_s: float | None = None
         self._last_pose: Pose | None = None
         self.committed: deque[MapMatch] = deque(maxlen=COMMITTED_KEEP)
+        self._max_angle_rad = math.radians(self.config.feedback_max_angle_deg)  # [rad]
         self.resets = 0
         self.last: MapMatch | None = None
 
@@ -190,22 +207,24 @@ class MapMatcher:
         if step is None:
             return None
         seen_rad = pose.heading_rad + float(getattr(tape, "angle_rad", math.nan))
-        ok = [j for j, c in enumerate(step.cands)
-              if not math.isfinite(seen_rad) or self._agrees(c, seen_rad, getattr(tape, "order_resolved", True))]
-        if not ok:
+        resolved = getattr(tape, "order_resolved", True)
+        agree = not math.isfinite(seen_rad)
+        log_alpha = step.log_alpha.tolist()  # (a few candidates: plain floats, not numpy calls)
+        post = [(math.exp(log_alpha[j]), j) for j, c in enumerate(step.cands)
+                if agree or self._agrees(c, seen_rad, resolved)]
+        if not post:
             return None
-        post = np.exp(step.log_alpha[ok])
-        best = int(np.argmax(post))
-        if post[best] < self.config.feedback_min_confidence * float(np.sum(post)):
+        p_best, best = max(post, key=lambda pj: pj[0])  # (the first of equal ones, as argmax)
+        if p_best < self.config.feedback_min_confidence * sum(p for p, _ in post):
             return None
-        return project_on_edge(self.graph, step.cands[ok[best]].edge_id, pose.x_m, pose.y_m)
+        return project_on_edge(self.graph, step.cands[best].edge_id, pose.x_m, pose.y_m)
 
     def _agrees(self, cand: TapePosition, seen_rad: float, order_resolved: bool) -> bool:
         theta = cand.bearing_rad + (math.pi if cand.edge_id in self._flipped else 0.0)
         diff = abs(math.remainder(seen_rad - theta, 2.0 * math.pi))
         if not order_resolved:
             diff = min(diff, math.pi - diff)
-        return diff <= math.radians(self.config.feedback_max_angle_deg)
+        return diff <= self._max_angle_rad
 
     def _peek_step(self, pose: Pose) -> _Step | None:
         """The HMM step :meth:`update` would add for ``pose`` (the last one if it barely moved)."""
@@ -249,10 +268,13 @@ class MapMatcher:
     def _emission(self, cands: list[TapePosition], pose: Pose) -> np.ndarray:
         cfg = self.config
         sigma_m = math.hypot(cfg.sigma_m, min(pose.pos_sigma_m, cfg.pose_sigma_cap_m))
-        d = np.array([c.distance_m for c in cands]) / sigma_m
-        dh = np.array([heading_error(pose.heading_rad, c.bearing_rad, self._bidir.get(c.edge_id, True))
-                       for c in cands]) / cfg.heading_sigma_rad
-        return -0.5 * d * d - 0.5 * dh * dh
+        sigma_h, heading, bidir = cfg.heading_sigma_rad, pose.heading_rad, self._bidir
+        out = []
+        for c in cands:  # in floats (a few candidates; the same roundings as elementwise numpy)
+            d = c.distance_m / sigma_m
+            dh = heading_error(heading, c.bearing_rad, bidir.get(c.edge_id, True)) / sigma_h
+            out.append(-0.5 * d * d - 0.5 * dh * dh)
+        return np.array(out)
 
     def _initial_step(self, pose: Pose) -> _Step | None:
         cands = self._candidates(pose)
@@ -260,7 +282,7 @@ class MapMatcher:
             return None
         log_e = self._emission(cands, pose)
         log_alpha = log_e - _logsumexp(log_e)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_e - np.max(log_e),
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_e - log_e.max(),
                      np.full(len(cands), -1), log_alpha)
 
     def _new_step(self, pose: Pose) -> tuple[_Step | None, bool]:
@@ -272,17 +294,18 @@ class MapMatcher:
         if not cands:
             return None, False
         walked_m = self._moved_m(prev, pose)
-        g = np.array([[self.distances.between(a, b) for b in cands] for a in prev.cands])
-        log_t = -np.abs(g - walked_m) / self.config.beta_m  # -inf where not connected
+        between, beta_m = self.distances.between, self.config.beta_m
+        # log T in floats (the same roundings as elementwise numpy); -inf where not connected
+        log_t = np.array([[-abs(between(a, b) - walked_m) / beta_m for b in cands] for a in prev.cands])
         log_e = self._emission(cands, pose)
         scores = prev.log_v[:, None] + log_t
-        back = np.argmax(scores, axis=0)
+        back = scores.argmax(axis=0)
         log_v = scores[back, np.arange(len(cands))] + log_e
-        if not np.any(np.isfinite(log_v)):  # HMM break: start again from this pose
+        if not np.isfinite(log_v).any():  # HMM break: start again from this pose
             return self._initial_step(pose), True
         log_alpha = _logsumexp(prev.log_alpha[:, None] + log_t, axis=0) + log_e
         log_alpha = log_alpha - _logsumexp(log_alpha)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_v - np.max(log_v), back, log_alpha), False
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_v - log_v.max(), back, log_alpha), False
 
     def _commit_lagged(self, now_s: float) -> None:
         """Commit steps older than the lag on the best path and prune what contradicts them."""
@@ -292,20 +315,21 @@ class MapMatcher:
             for step in reversed(self._steps[1:]):
                 ancestors = step.back[ancestors]
             oldest = self._steps[0]
-            keep = int(ancestors[int(np.argmax(cur.log_v))])
+            keep = int(ancestors[int(cur.log_v.argmax())])
             self.committed.append(to_match(oldest.t_s, oldest.cands[keep], float(np.exp(oldest.log_alpha[keep]))))
             dropped = ancestors != keep
             cur.log_v = np.where(dropped, -np.inf, cur.log_v)
             cur.log_alpha = np.where(dropped, -np.inf, cur.log_alpha)
             cur.log_alpha = cur.log_alpha - _logsumexp(cur.log_alpha)
+            cur.best = -1
             self._steps.pop(0)
 
     def _report(self, step: _Step, t_s: float) -> MapMatch:
-        best = int(np.argmax(step.log_v))
-        return to_match(t_s, step.cands[best], float(np.exp(step.log_alpha[best])))
+        best, conf = step.best_of()
+        return to_match(t_s, step.cands[best], conf)
 
     def _reproject(self, pose: Pose) -> MapMatch:
         step = self._steps[-1]
-        best = int(np.argmax(step.log_v))
+        best, conf = step.best_of()
         pos = project_on_edge(self.graph, step.cands[best].edge_id, pose.x_m, pose.y_m)
-        return to_match(pose.t_s, pos, float(np.exp(step.log_alpha[best])))
+        return to_match(pose.t_s, pos, conf)

@@ -60,7 +60,8 @@ class HeadingIntegrator:
         if not (abs(gx) < MAX_RATE_RADPS and abs(gy) < MAX_RATE_RADPS and abs(gz) < MAX_RATE_RADPS):
             self.yaw_rate_radps = 0.0  # NaN, inf or absurd: no heading change from this sample
             return
-        updated = self._track_still(t_s, gx, gy, gz, still)
+        # walking, and the still period already forgotten: nothing to track (the usual case, no call)
+        updated = (still or self._still_t0 is not None) and self._track_still(t_s, gx, gy, gz, still)
         bx, by, bz = self.bias
         ux, uy, uz = up
         yaw_rate = self.yaw_rate_radps = (gx - bx) * ux + (gy - by) * uy + (gz - bz) * uz

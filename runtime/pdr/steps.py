@@ -145,7 +145,8 @@ class StepDetector:
             self._win_max = fast
         if fast < self._win_min:
             self._win_min = fast
-        _, peak_thr, hyst, _ = self._thresholds()
+        thr = self._thr or self._thresholds()  # (the cached thresholds without a call, at 100 Hz)
+        peak_thr, hyst = thr[1], thr[2]
         if self._seek_peak:
             if s > self._max:
                 self._max, self._max_t = s, t_s
@@ -159,7 +160,7 @@ class StepDetector:
         if s < self._min:
             self._min = s
         if self._min < -peak_thr and s > self._min + hyst:
-            if t_s - self._last_step_t < self._thresholds()[3]:
+            if t_s - self._last_step_t < thr[3]:
                 self._min = s  # too early: keep the peak and wait for a later, deeper valley
                 return None
             step = self._candidate(t_s, self._max - self._min, self._win_max, self._win_min)

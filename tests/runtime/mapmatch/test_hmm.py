@@ -10,7 +10,7 @@ import pytest
 
 from runtime.mapmatch import MapMatchConfig, MapMatcher
 from runtime.mapmatch.distances import GraphDistances
-from runtime.mapmatch.hmm import heading_error
+from runtime.mapmatch.hmm import _logsumexp, heading_error
 from tests.synthetic_poses import pose_at, walk
 
 
@@ -21,6 +21,20 @@ def test_graph_distances_on_the_tee(tee):
     assert d.between(a, tee.position("e3", 3.0)) == pytest.approx(8.0 + 3.0)
     assert d.between(tee.position("e2", 4.0), tee.position("e3", 3.0)) == pytest.approx(7.0)
     assert d.nodes("A", "D") == pytest.approx(20.0)
+
+
+def test_logsumexp_matches_the_direct_sum_and_keeps_all_minus_inf_slices():
+    rng = np.random.default_rng(3)
+    a = rng.normal(-3.0, 2.0, size=(4, 3))
+    a[1, 2] = -np.inf
+    np.testing.assert_allclose(_logsumexp(a[0]), np.log(np.sum(np.exp(a[0]))), rtol=1e-12)
+    np.testing.assert_allclose(_logsumexp(a, axis=0), np.log(np.sum(np.exp(a), axis=0)), rtol=1e-12)
+    big = np.array([800.0, 799.0])  # exp overflows without the shift
+    assert _logsumexp(big) == pytest.approx(800.0 + math.log1p(math.exp(-1.0)))
+    a[:, 1] = -np.inf  # a candidate no previous one connects to
+    out = _logsumexp(a, axis=0)
+    assert out[1] == -np.inf and np.isfinite(out[[0, 2]]).all()
+    assert _logsumexp(np.full(3, -np.inf)) == -np.inf
 
 
 def test_heading_error_either_way_on_two_way_tape():
