@@ -1,9 +1,15 @@
 """Speed from optical flow: floor features tracked between frames, camera motion over a plane.
 
-Corners (``cv2.goodFeaturesToTrack``) on the previous frame's floor area are tracked into the
-current frame with pyramidal Lucas-Kanade. (Corners of the half-size image cost a third, but on
-the lab floor's fine speckle they overestimated the distance by ~1% more and the q-path's fused
-end error grew from 0.01 to 0.12 m.) The rigid-fit inliers' ends are tracked on into the next
+Corners on the previous frame's floor area are tracked into the current frame with pyramidal
+Lucas-Kanade. The corners are FAST corners (``cv2.FastFeatureDetector``, threshold adapted to the
+floor's contrast), the strongest by FAST score, at most one per ``CORNER_CELL_PX`` cell: ~50 us per
+detection against ~180 us for ``cv2.goodFeaturesToTrack`` (minimum-eigenvalue corners, quality
+0.01, 5 px apart), whose full-image eigenvalue map was the flow's costliest step after
+Lucas-Kanade; on the four simulated walks the speed RMS was the same or lower (demo walk 0.045 ->
+0.042 m/s, farm 0.039 -> 0.039, lab 0.054 -> 0.048) and the speed bias smaller (+0.011 -> +0.004
+m/s on the demo walk). (Corners of the half-size image cost a third, but on the lab floor's fine
+speckle they overestimated the distance by ~1% more and the q-path's fused end error grew from
+0.01 to 0.12 m.) The rigid-fit inliers' ends are tracked on into the next
 frame while at least ``MIN_KEPT_TRACKS`` of them, or ``KEPT_SHARE`` of the corners the last
 detection found (a plain floor has fewer), remain on the floor mask (with fewer, clustered
 tracks the speed error grows: a share of 0.75 instead of 0.85 gave +10% on the farm walk).
@@ -66,9 +72,11 @@ MAX_CORNERS = 60  # [1] features detected per frame (50: speed RMS 0.049 instead
 MIN_KEPT_TRACKS = 50  # [1] fewer inlier tracks than this carried over: detect features afresh ...
 KEPT_SHARE = 0.85  # [1] ... or fewer than this share of the corners the last detection found
 FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
-CORNER_QUALITY = 0.01  # [1] weakest corner kept, relative to the strongest
-CORNER_MIN_DIST_PX = 5  # [px] least distance between two corners
-CORNER_BLOCK_PX = 5  # [px] corner measure window
+FAST_START = 12  # [grey levels] FAST threshold of a new estimator ...
+FAST_THRESHOLDS = (6, 40)  # [grey levels] ... kept within these bounds ...
+FAST_STEP = 2  # [grey levels] ... and moved by this after a detection ...
+FAST_WANT = (1.5, 3.0)  # [1] ... that found fewer / more than these multiples of MAX_CORNERS candidates
+CORNER_CELL_PX = 5  # [px] side of the cells of which each gives at most one corner (the strongest)
 LK_WIN = (9, 9)  # [px] Lucas-Kanade window
 LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
 LK_LEVELS_COLD = 2  # [1] ... tracks started in place (no last pair to predict from)
@@ -183,6 +191,7 @@ class FlowEstimator:
         self.max_rotation_rad_s = float(max_rotation_rad_s)
         self.min_tracks = int(min_tracks)
         self._mask = self._feature_mask(camera)
+        self._fast = cv2.FastFeatureDetector_create(FAST_START)  # its threshold adapts (see _corners)
         geo = nominal_geometry(camera)
         self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
         self._prev: tuple[float, np.ndarray] | None = None
@@ -233,10 +242,31 @@ class FlowEstimator:
             kept = carried[self._mask[v, u] > 0]
             if len(kept) >= max(self.min_tracks, min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected))):
                 return kept
-        corners = cv2.goodFeaturesToTrack(g0, MAX_CORNERS, CORNER_QUALITY, CORNER_MIN_DIST_PX, mask=self._mask,
-                                          blockSize=CORNER_BLOCK_PX)
+        corners = self._corners(g0)
         self._detected = 0 if corners is None else len(corners)
         return corners
+
+    def _corners(self, g0: np.ndarray) -> np.ndarray | None:
+        """The ``MAX_CORNERS`` strongest FAST corners of ``g0`` on the floor mask, one per cell at most: (N, 1, 2).
+
+        The FAST threshold follows the floor's contrast: a detection with too few (too many) candidates
+        lowers (raises) it for the next one.
+        """
+        kps = self._fast.detect(g0, self._mask)
+        n = len(kps)
+        thr = self._fast.getThreshold()
+        if n < FAST_WANT[0] * MAX_CORNERS and thr > FAST_THRESHOLDS[0]:
+            self._fast.setThreshold(max(thr - FAST_STEP, FAST_THRESHOLDS[0]))
+        elif n > FAST_WANT[1] * MAX_CORNERS and thr < FAST_THRESHOLDS[1]:
+            self._fast.setThreshold(min(thr + FAST_STEP, FAST_THRESHOLDS[1]))
+        if not n:
+            return None
+        resp = np.array([k.response for k in kps], np.float32)
+        pts = cv2.KeyPoint.convert(kps)[np.argsort(-resp, kind="stable")]
+        cell = (pts[:, 1] // CORNER_CELL_PX).astype(int) * self.camera.width + (pts[:, 0] // CORNER_CELL_PX).astype(int)
+        _, first = np.unique(cell, return_index=True)  # the strongest corner of each cell ...
+        first.sort()  # ... strongest first
+        return pts[first[:MAX_CORNERS]].reshape(-1, 1, 2)
 
     def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
         """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""

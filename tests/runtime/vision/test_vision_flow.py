@@ -9,6 +9,7 @@ import pytest
 
 from runtime.camera import CameraModel
 from runtime.vision.flow import FlowEstimator, rigid_inliers, solve_floor_motion
+from runtime.vision.stages import to_gray
 
 from .synth import Scene, TapeRay, render
 
@@ -99,14 +100,14 @@ def _walk_frames(step_m, yaw0: float = math.pi / 2 + 0.1, scene: Scene = SCENE, 
     return frames
 
 
-def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> None:
+def test_tracks_are_carried_over_exactly_while_enough_remain() -> None:
     import runtime.vision.flow as flow_mod
 
     frames = _walk_frames([0.04] * 8)
     calls = []
-    real = flow_mod.cv2.goodFeaturesToTrack
-    monkeypatch.setattr(flow_mod.cv2, "goodFeaturesToTrack", lambda *a, **k: calls.append(1) or real(*a, **k))
     est = FlowEstimator(CAM)
+    real = est._corners
+    est._corners = lambda g: calls.append(1) or real(g)
     est.update(0.0, frames[0])
     carried_pairs = 0
     for k in range(1, len(frames)):
@@ -129,6 +130,34 @@ def test_tracks_are_carried_over_exactly_while_enough_remain(monkeypatch) -> Non
     assert est._carried is not None and len(est._carried) >= 10
     est.reset()
     assert est._carried is None
+
+
+def test_corners_are_the_strongest_one_per_cell_and_the_fast_threshold_follows_the_contrast() -> None:
+    import runtime.vision.flow as flow_mod
+
+    est = FlowEstimator(CAM)
+    g = to_gray(_walk_frames([])[0])
+    p = est._corners(g)
+    assert p is not None and p.shape[1:] == (1, 2) and p.dtype == np.float32
+    assert flow_mod.MIN_TRACKS <= len(p) <= flow_mod.MAX_CORNERS
+    u, v = np.rint(p[:, 0, 0]).astype(int), np.rint(p[:, 0, 1]).astype(int)
+    assert (est._mask[v, u] > 0).all()
+    cells = (p[:, 0, 1] // flow_mod.CORNER_CELL_PX) * CAM.width + p[:, 0, 0] // flow_mod.CORNER_CELL_PX
+    assert len(np.unique(cells)) == len(p)
+    # a low-contrast copy of the floor gives fewer candidates: the threshold steps down, not below its floor
+    faint = (128 + (g.astype(int) - 128) // 6).astype(np.uint8)
+    thresholds = []
+    for _ in range(12):
+        est._corners(faint)
+        thresholds.append(est._fast.getThreshold())
+    assert min(thresholds) == flow_mod.FAST_THRESHOLDS[0] < max(thresholds)
+    assert all(b <= a for a, b in zip(thresholds, thresholds[1:]))
+    # a busy (noisy) floor gives many: it steps up again, not above its ceiling
+    busy = np.random.default_rng(3).integers(0, 256, g.shape).astype(np.uint8)
+    for _ in range(30):
+        p = est._corners(busy)
+    assert est._fast.getThreshold() == flow_mod.FAST_THRESHOLDS[1] and len(p) == flow_mod.MAX_CORNERS
+    assert est._corners(np.full_like(g, 90)) is None  # a flat image has no corners
 
 
 def test_frames_0_1_s_apart_at_walking_speed_are_measured() -> None:
