@@ -20,6 +20,7 @@ import numpy as np
 
 from runtime.errors import UsageError
 from runtime.venue.model import TAPE_COLORS
+from runtime.vision.orderstats import median
 
 __all__ = [
     "COLOR_PROTOTYPES",
@@ -162,7 +163,7 @@ def prototype_distance(hsv_pixels: np.ndarray, name: str) -> float:
     dh = np.minimum(dh, 180.0 - dh) * (255.0 / 90.0)  # hue difference on the 0..255 scale
     chroma = np.minimum(px[:, 1], s0) / 255.0  # hue is meaningless for grey pixels or grey colours
     d = chroma * dh + 0.5 * np.abs(px[:, 1] - s0) + 0.25 * np.abs(px[:, 2] - v0)
-    return float(np.median(d))
+    return median(d)
 
 
 def _otsu_split(values: np.ndarray) -> float:

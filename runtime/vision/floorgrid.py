@@ -14,19 +14,41 @@ square metre) and far pixels (few) count in proportion to the floor they cover:
 which is one matrix-vector product with a precomputed (6, N) weight matrix. Centroid and
 covariance follow as ``c = (m1, m2) / m0`` and ``C = [[m3, m4], [m4, m5]] / m0 - c c^T``.
 Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0.
+
+A *sampled* grid (:func:`sampled_camera`) holds every ``step``-th pixel of every ``step``-th row
+of the image, ``img[::step, ::step]``: sample ``(i, j)`` is pixel ``(step i, step j)``, so its
+camera has ``f / step`` and ``c / step`` (not the area-downscaling convention of
+:meth:`CameraModel.scaled`), and each sample's area weight is that of the ``step x step`` pixels
+it stands for (the Jacobian of the sampled camera is ``step^2`` times the full one's). Moments on
+the sampled grid estimate the full grid's from a quarter of the pixels (step 2).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from runtime.camera import CameraModel
 
-__all__ = ["FloorGrid", "FloorMoments"]
+__all__ = ["FloorGrid", "FloorMoments", "sampled_camera"]
 
 MAX_RANGE_M = 3.5  # [m] floor points farther than this from the camera's floor point are ignored
+
+
+def sampled_camera(camera: CameraModel, step: int) -> CameraModel:
+    """The camera model of ``img[::step, ::step]`` of ``camera``'s images (pose kept)."""
+    if step < 1:
+        raise ValueError(f"sampling step must be >= 1, got {step}")
+    return replace(
+        camera,
+        width=len(range(0, camera.width, step)),
+        height=len(range(0, camera.height, step)),
+        fx=camera.fx / step,
+        fy=camera.fy / step,
+        cx=camera.cx / step,
+        cy=camera.cy / step,
+    )
 
 
 @dataclass(frozen=True, slots=True)

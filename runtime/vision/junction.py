@@ -25,6 +25,7 @@ import numpy as np
 from runtime.values import JunctionObservation
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
+from runtime.vision.orderstats import median
 from runtime.vision.stages import hough_lines
 
 __all__ = ["MIN_SEPARATION_RAD", "detect_junction"]
@@ -96,21 +97,11 @@ def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] 
     return None
 
 
-def _median(values: np.ndarray) -> float:
-    """``np.median`` of a non-empty float array without NaNs (the same value, without its call overhead)."""
-    n = len(values)
-    mid = n // 2
-    if n % 2:
-        return float(np.partition(values, mid)[mid])
-    part = np.partition(values, (mid - 1, mid))
-    return (float(part[mid - 1]) + float(part[mid])) / 2.0
-
-
 def _centre_offset(x: np.ndarray, y: np.ndarray, axis: float, w: float, hint: float) -> float:
     n = right_normal(axis)
     o = x * n[0] + y * n[1]
     near = np.abs(o - hint) <= 3.0 * w
-    return _median(o[near]) if near.any() else hint
+    return median(o[near]) if near.any() else hint
 
 
 def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
@@ -132,8 +123,8 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
     x, y, area = x.astype(np.float64), y.astype(np.float64), area.astype(np.float64)
     w = band_width_m
     # a first guess of each centreline: the blob's median offset across each axis
-    o1 = _centre_offset(x, y, a1, w, _median(x * right_normal(a1)[0] + y * right_normal(a1)[1]))
-    o2 = _centre_offset(x, y, a2, w, _median(x * right_normal(a2)[0] + y * right_normal(a2)[1]))
+    o1 = _centre_offset(x, y, a1, w, median(x * right_normal(a1)[0] + y * right_normal(a1)[1]))
+    o2 = _centre_offset(x, y, a2, w, median(x * right_normal(a2)[0] + y * right_normal(a2)[1]))
     o1, o2 = _centre_offset(x, y, a1, w, o1), _centre_offset(x, y, a2, w, o2)
     cross = _intersect(a1, o1, a2, o2)
     if cross is None:

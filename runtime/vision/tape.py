@@ -9,6 +9,16 @@ other band and little of the floor outside the tape -- otherwise a grout line mi
 tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
 geometric one does, the geometric observation is returned for that frame.
 
+The colour scheme and the re-sampling work on a *sampled grid*, every ``COLOR_STEP``-th pixel of
+every ``COLOR_STEP``-th row (96x72 of the 192x144 working image; :func:`floorgrid.sampled_camera`):
+the floor moments of a band blob are area-weighted sums, and a quarter of the pixels, each
+weighing the floor of four, estimate them with the same centroid and spread (on the bundled
+venues' vision walks the offset RMS and the heading error stay within 0.02 cm and 0.03 deg of
+the full grid's), at a quarter of the HSV thresholding and moment cost; the boxes' percentiles
+and the plausibility shares are statistics of the band pixels, which a quarter of them estimate
+as well. The geometric scheme and the junction search (whose Hough outline wants every pixel:
+on the sampled grid the crossing point comes out ~1 cm worse) keep the full working image.
+
 Input frames of any size are area-downscaled to the camera model's working size first; invalid
 frames (None, wrong dtype or shape, empty, all one value) give a "no tape" observation.
 """
@@ -32,7 +42,7 @@ from runtime.vision.colors import (
     fit_color_model,
     simplify,
 )
-from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.floorgrid import FloorGrid, sampled_camera
 from runtime.vision.junction import detect_junction
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
@@ -48,6 +58,7 @@ MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
 MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
 RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
+COLOR_STEP = 2  # [px] the colour pass and the re-sampling look at every 2nd pixel of every 2nd row
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,9 +96,11 @@ def prepare_frame(image_bgr: object, width: int, height: int) -> np.ndarray | No
         return None
     if img.shape[:2] != (height, width):
         img = cv2.resize(img, (width, height), interpolation=cv2.INTER_AREA)
-    if int(img.max()) == int(img.min()):
+    img = np.ascontiguousarray(img)
+    lo, hi, _, _ = cv2.minMaxLoc(img.reshape(img.shape[0], -1))  # one pass over a one-channel view
+    if lo == hi:
         return None  # blank (all zeros, all white, or one flat value): nothing to see
-    return np.ascontiguousarray(img)
+    return img
 
 
 class TapeDetector:
@@ -116,6 +129,7 @@ class TapeDetector:
             raise UsageError(f"tape band width must be positive, got {band_width_m}")
         self.camera = camera
         self.grid = FloorGrid(camera)
+        self.color_grid = FloorGrid(sampled_camera(camera, COLOR_STEP))
         self.left_name, self.right_name = left_color, right_color
         self.defaults = (color_model(left_color), color_model(right_color))
         self.models: tuple[ColorModel, ColorModel] = self.defaults
@@ -149,30 +163,33 @@ class TapeDetector:
     def _detect(self, t_s: float, img: np.ndarray | None) -> TapeResult:
         if img is None:
             return TapeResult(TapeObservation(t_s, False, scheme=self.scheme))
-        hsv = to_hsv(img)
+        frame = _Frame(img)
         prior = self._prior_angle(t_s)
         if self.scheme == "geometric":
-            geo = self._geometric(t_s, img, hsv, prior)
+            geo = self._geometric(t_s, frame, prior)
             return self._finish(TapeResult(geo.observation))
         geo, masks, resampled = None, None, False
         if self.scheme == "mixed" and self._since_geometric(t_s) >= self.resample_period_s:
             # due whatever the colour scheme sees: re-sample first, so that an accepted
             # re-sampling needs one colour pass (with the new boxes), not two
-            geo = self._geometric(t_s, img, hsv, prior)
-            masks = self._resample(hsv, geo)
+            geo = self._geometric(t_s, frame, prior)
+            masks = self._resample(frame.sampled_hsv, geo)
             resampled = masks is not None
-        fit = self._color(t_s, hsv, prior, fall_back=not resampled, masks=masks)
+        fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=not resampled, masks=masks)
         if (self.scheme == "mixed" and geo is None and not fit.observation.visible
                 and self._since_geometric(t_s) >= RETRY_PERIOD_S):
-            geo = self._geometric(t_s, img, hsv, prior)
-            masks = self._resample(hsv, geo)
+            geo = self._geometric(t_s, frame, prior)
+            masks = self._resample(frame.sampled_hsv, geo)
             resampled = masks is not None
             if resampled:
-                fit = self._color(t_s, hsv, prior, fall_back=False, masks=masks)
+                fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
         obs = fit.observation
         if geo is not None and not obs.visible and geo.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)
-        junction = detect_junction(t_s, fit, self.grid, self.band_width_m) if fit.branching and obs.visible else None
+        junction = None
+        if fit.branching and obs.visible:  # the outline at full size: the sampled blobs' is too coarse
+            full = replace(fit, mask_left=color_mask(frame.hsv, models[0]), mask_right=color_mask(frame.hsv, models[1]))
+            junction = detect_junction(t_s, full, self.grid, self.band_width_m)
         return self._finish(TapeResult(obs, junction, resampled))
 
     def reset_colors(self) -> None:
@@ -191,10 +208,11 @@ class TapeDetector:
             self._prior = (result.tape.t_s, result.tape.angle_rad)
         return result
 
-    def _geometric(self, t_s: float, img: np.ndarray, hsv: np.ndarray, prior: float | None) -> GeometricTapeFit:
+    def _geometric(self, t_s: float, frame: _Frame, prior: float | None) -> GeometricTapeFit:
         self._last_geometric_t = t_s
         return detect_geometric_tape(
-            t_s, img, hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior, self.scheme
+            t_s, frame.bgr, frame.hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior,
+            self.scheme,
         )
 
     def _since_geometric(self, t_s: float) -> float:
@@ -203,15 +221,18 @@ class TapeDetector:
         return math.inf if since < 0 else since
 
     def _color(self, t_s: float, hsv: np.ndarray, prior: float | None, fall_back: bool,
-               masks: tuple[np.ndarray, np.ndarray] | None = None) -> ColorTapeFit:
-        """The colour scheme with the current boxes; with ``fall_back``, the default boxes when those see nothing.
+               masks: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel]]:
+        """The colour scheme on the sampled grid with the current boxes (and the boxes it used);
+        with ``fall_back``, the default boxes when those see nothing.
 
         ``masks`` are the current boxes' masks of this frame when the re-sampling made them already.
         """
-        fit = detect_color_tape(t_s, hsv, self.grid, *self.models, self.band_width_m, prior, self.scheme, masks)
-        if fall_back and not fit.observation.visible and self.models is not self.defaults:
-            fit = detect_color_tape(t_s, hsv, self.grid, *self.defaults, self.band_width_m, prior, self.scheme)
-        return fit
+        models = self.models
+        fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
+        if fall_back and not fit.observation.visible and models is not self.defaults:
+            models = self.defaults
+            fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme)
+        return fit, models
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> tuple[np.ndarray, np.ndarray] | None:
         """Re-sample both colour models from the delimited bands; the new models' masks when accepted, else None.
@@ -227,8 +248,9 @@ class TapeDetector:
             along_min_m=geo.bands.along_min_m - RESAMPLE_EXTEND_M,
             along_max_m=geo.bands.along_max_m + RESAMPLE_EXTEND_M,
         )
-        across = geo.bands.across_m(self.grid)  # the extension along leaves it as it is
-        in_l, in_r = bands.band_masks(self.grid, across=across)
+        grid = self.color_grid
+        across = geo.bands.across_m(grid)  # the extension along leaves it as it is
+        in_l, in_r = bands.band_masks(grid, across=across)
         pixels = hsv.reshape(-1, 3)
         fitted = (  # np.compress: the pixels inside each band in image order, cheaper than boolean indexing
             fit_color_model(self.left_name, np.compress(in_l.reshape(-1), pixels, axis=0)),
@@ -236,7 +258,7 @@ class TapeDetector:
         )
         if fitted[0] is None or fitted[1] is None:
             return None
-        regions = _Regions(in_l, in_r, geo.bands.floor_mask(self.grid, 3.0 * geo.bands.band_width_m, across))
+        regions = _Regions(in_l, in_r, geo.bands.floor_mask(grid, 3.0 * geo.bands.band_width_m, across))
         chosen, masks = [], []
         for new, default, own, other in ((fitted[0], self.defaults[0], 0, 1), (fitted[1], self.defaults[1], 1, 0)):
             mask = color_mask(hsv, new)
@@ -251,6 +273,42 @@ class TapeDetector:
         self.models = (chosen[0], chosen[1])
         self.n_resampled += 1
         return masks[0], masks[1]
+
+
+class _Frame:
+    """One prepared frame and its HSV images, each converted when first asked for."""
+
+    __slots__ = ("_hsv", "_sampled", "bgr")
+
+    def __init__(self, bgr: np.ndarray) -> None:
+        self.bgr = bgr
+        self._hsv: np.ndarray | None = None
+        self._sampled: np.ndarray | None = None
+
+    @property
+    def hsv(self) -> np.ndarray:
+        """HSV of the whole frame (the geometric pass, the junction outline)."""
+        if self._hsv is None:
+            self._hsv = to_hsv(self.bgr)
+        return self._hsv
+
+    @property
+    def sampled_hsv(self) -> np.ndarray:
+        """HSV of the sampled grid ``bgr[::COLOR_STEP, ::COLOR_STEP]`` (the colour pass, the re-sampling)."""
+        if self._sampled is None:
+            # the same pixels' HSV either way (the conversion is per pixel)
+            self._sampled = _sample(self._hsv) if self._hsv is not None else to_hsv(_sample(self.bgr))
+        return self._sampled
+
+
+def _sample(img: np.ndarray) -> np.ndarray:
+    """``img[::COLOR_STEP, ::COLOR_STEP]``, contiguous (OpenCV's nearest-neighbour resize by an integer
+    factor picks exactly those pixels, ~4x faster than numpy's strided copy)."""
+    h, w = img.shape[:2]
+    size = (len(range(0, w, COLOR_STEP)), len(range(0, h, COLOR_STEP)))
+    if w % COLOR_STEP or h % COLOR_STEP:
+        return np.ascontiguousarray(img[::COLOR_STEP, ::COLOR_STEP])
+    return cv2.resize(img, size, interpolation=cv2.INTER_NEAREST)
 
 
 class _Regions:

@@ -56,7 +56,7 @@ class ColorTapeFit:
 
     Attributes:
         observation: the tape observation (``visible=False`` for "no tape").
-        mask_left, mask_right: the two colour blobs (uint8 0/255), for junction search and display.
+        mask_left, mask_right: the two colour blobs (uint8 0/255) on the grid the scheme ran on.
         straight: False when a blob is too wide to be one straight band.
         branching: True when every band seen is too wide to be straight (a corner or junction
             is possible; see the module docstring).
@@ -131,7 +131,7 @@ def detect_color_tape(
 
     Args:
         t_s: frame time [s].
-        hsv: OpenCV HSV image of the camera's working size.
+        hsv: OpenCV HSV image of the size of ``grid``'s camera.
         grid: floor coordinates of that camera's pixels.
         left, right: colour models of the left and right bands.
         band_width_m: nominal width of one band [m].

@@ -42,6 +42,7 @@ from runtime.vision.geometry import (
     right_normal,
     wrap_angle,
 )
+from runtime.vision.orderstats import median
 from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, to_gray
 
 __all__ = ["GeometricTapeFit", "TapeBands", "detect_geometric_tape"]
@@ -254,7 +255,7 @@ def _choose_centre(prof: _Profile, w: float) -> tuple[float, float]:
         score = np.linalg.norm(a_mu - b_mu, axis=1) - 2.0 * (a_sd + b_sd)
         score += np.where(oa_n >= 2, np.linalg.norm(a_mu - oa_mu, axis=1), 0.0)
         score += np.where(ob_n >= 2, np.linalg.norm(b_mu - ob_mu, axis=1), 0.0)
-        med = float(np.median(score[cols]))
+        med = median(score[cols])
         if med > best[1]:
             best = (m * w, med)
     return best

@@ -136,8 +136,9 @@ def test_re_sampling_percentiles_are_numpys(n: int) -> None:
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 8, 301])
-def test_junction_median_is_numpys(n: int) -> None:
-    from runtime.vision.junction import _median
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_median_is_numpys(n: int, dtype) -> None:
+    from runtime.vision.orderstats import median
 
-    values = np.random.default_rng(n).normal(0.0, 1.0, n)
-    assert _median(values) == float(np.median(values))
+    values = np.random.default_rng(n).normal(0.0, 1.0, n).astype(dtype)
+    assert median(values) == float(np.median(values))  # float32 pairs are averaged in float32, as numpy does
