@@ -19,7 +19,10 @@ rigid floor motion ``M``, ``p1 ~ H M H^-1 p0``). It then only has to find the ch
 since the last pair, so one pyramid level and a 9x9 window do, and on a repeating floor (paving
 bricks ~10 px apart) a displacement of 20-25 px between frames 0.1 s apart does not snap to the
 wrong brick row. Without a last pair (first pair, after a dropped measurement) tracks start in
-place with ``LK_LEVELS_COLD`` levels.
+place with ``LK_LEVELS_COLD`` levels. Started at the prediction (median 3 px, 90th percentile 7 px
+off on the demo walk), a track stops after ``LK_STOP`` (15 iterations or a step under 0.02 px
+instead of OpenCV's 30 and 0.01): Lucas-Kanade 126 -> 115 us per pair, the end points 0.1 px or
+less apart for 95% of the tracks, the speed RMS unchanged (0.042 m/s on the demo walk).
 
 A camera translating by ``T`` and rotating by a small ``W`` (both in camera axes) moves the
 normalised image point ``(x, y)`` of a static point at depth ``Z`` by the motion field
@@ -80,6 +83,7 @@ CORNER_CELL_PX = 5  # [px] side of the cells of which each gives at most one cor
 LK_WIN = (9, 9)  # [px] Lucas-Kanade window
 LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
 LK_LEVELS_COLD = 2  # [1] ... tracks started in place (no last pair to predict from)
+LK_STOP = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 15, 0.02)  # [1, px] most iterations, least step
 BORDER_PX = 4  # [px] features this close to the image border are not used
 OUTLIER_FACTOR = 3.0  # [1] residuals above this x the median are left out
 OUTLIER_FLOOR = 2e-3  # [normalised image units] ... but never below this (~0.3 px at fx = 150)
@@ -286,7 +290,8 @@ class FlowEstimator:
             p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, None, winSize=LK_WIN, maxLevel=LK_LEVELS_COLD)
         else:
             p1, status, _ = cv2.calcOpticalFlowPyrLK(g0, g1, p0, self._predicted(p0, dt_s, last), winSize=LK_WIN,
-                                                     maxLevel=LK_LEVELS, flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+                                                     maxLevel=LK_LEVELS, flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+                                                     criteria=LK_STOP)
         return p1, status.ravel() == 1
 
     def _measure(
