@@ -80,6 +80,8 @@ class Measurement(NamedTuple):
 
 
 def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    if all(b.shape == (1, 1) for b in blocks):  # 1-D measurements (the tape's heading and offset)
+        return np.diag([b.item(0) for b in blocks])
     n = sum(b.shape[0] for b in blocks)
     out = np.zeros((n, n))
     k = 0
@@ -188,7 +190,7 @@ class Ekf:
             self._apply(*accepted[0])
         elif accepted:
             y = np.concatenate([a[0] for a in accepted])
-            H = np.vstack([a[1] for a in accepted])
+            H = np.concatenate([a[1] for a in accepted])  # (stacks the rows, as vstack; fewer checks)
             self._apply(y, H, _block_diag([a[2] for a in accepted]))
         return results
 
@@ -205,13 +207,16 @@ class Ekf:
             self.count(kind, "invalid")
             return UpdateResult(False, math.nan, "invalid"), None
         y = z - m.hx
-        for i in m.angles:
-            y[i] = wrap_angle(y[i])
+        if m.angles:  # wrapped in floats (numpy scalar arithmetic costs more than the maths)
+            yl = y.tolist()
+            for i in m.angles:
+                yl[i] = wrap_angle(yl[i])
+            y = np.array(yl)
         H = m.H
         S = H @ self._kf.P @ H.T + R
         if len(y) == 1:
-            s00 = float(S[0, 0])
-            d2 = float(y[0] * y[0] / s00) if s00 > 0.0 else math.inf
+            s00, y0 = S.item(0), y.item(0)
+            d2 = y0 * y0 / s00 if s00 > 0.0 else math.inf
         else:
             try:
                 d2 = float(y @ np.linalg.solve(S, y))
@@ -237,9 +242,10 @@ class Ekf:
         kf = self._kf
         x, P = kf.update_residual(y, H, R)
         P = 0.5 * (P + P.T)
-        if not math.isfinite(sum(x.tolist()) + sum(P.ravel().tolist())):  # (summed in Python, as in _gate)
+        xl = x.tolist()
+        if not math.isfinite(sum(xl) + sum(P.ravel().tolist())):  # (summed in Python, as in _gate)
             return  # numerical trouble: keep the prior rather than NaN
-        x[IG] = wrap_angle(x[IG])
+        x[IG] = wrap_angle(xl[IG])
         kf.x, kf.P = x, P
 
     def _inflate(self, H: np.ndarray, y: np.ndarray) -> None:

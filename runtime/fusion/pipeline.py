@@ -317,7 +317,8 @@ class TrackingPipeline:
             pos = self.graph.position(ref.edge_id, ref.offset_m + ahead)
         except (KeyError, ValueError):
             return ref
-        return replace(ref, bearing_rad=pos.bearing_rad)
+        # (the constructor, not dataclasses.replace: this runs at every tape update)
+        return TapePosition(ref.edge_id, ref.offset_m, ref.x_m, ref.y_m, pos.bearing_rad, ref.distance_m, ref.cross_track_m)
 
     def _use_fix(self, fix: MarkerFix) -> bool:
         if self.initialized:

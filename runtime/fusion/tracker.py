@@ -106,6 +106,7 @@ class Tracker:
         self._lead_cap_m = math.inf  # [m] longest lead (a first step's s holds the start-up half step)
         # the last gated marker fix: (t_s, landmark_id, fix (x, y, heading), track (x, y, heading))
         self._gated_fix: GatedFix | None = None
+        self._flipped: dict[str, bool] = {}  # edge id -> left_color_flipped (the venue does not change)
 
     # ------------------------------------------------------------------ read-outs
 
@@ -335,7 +336,9 @@ class Tracker:
         self._advance_heading(obs.t_s)
         self.t_s = max(self.t_s, obs.t_s)
         if flipped is None:
-            flipped = left_color_flipped(self.venue, tape.edge_id)
+            flipped = self._flipped.get(tape.edge_id)
+            if flipped is None:  # looked up once per edge (Venue.edge is a scan)
+                flipped = self._flipped[tape.edge_id] = left_color_flipped(self.venue, tape.edge_id)
         theta = tape.bearing_rad + (math.pi if flipped else 0.0)
         if self.mode == "quantized":
             self._quantized_update(obs, tape, theta)

@@ -115,6 +115,8 @@ class GuidanceEngine:
         self._prompt_t: dict[tuple[int, str], tuple[float, str]] = {}
         self._passed: set[int] = set()
         self._pois_done: set[str] = set()
+        # POIs not called out yet, in venue order, as (x_m, y_m, radius_m, poi): tested at every update
+        self._pois_left = [(p.x_m, p.y_m, p.radius_m, p) for p in self.venue.pois if p.id != self.destination.id]
         self._poi_queue: list[Poi] = []
         self._last_spoken: GuidanceEvent | None = None
         self._last_poi: GuidanceEvent | None = None
@@ -359,12 +361,14 @@ class GuidanceEngine:
                 self._emit(out, "message", text.strip(), pose, match, edge_id=piece.edge_id)
 
     def _pois(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
-        for p in self.venue.pois:
-            if p.id == self.destination.id or p.id in self._pois_done:
-                continue
-            if math.hypot(p.x_m - pose.x_m, p.y_m - pose.y_m) <= p.radius_m:
-                self._pois_done.add(p.id)
-                self._poi_queue.append(p)
+        x_m, y_m = pose.x_m, pose.y_m
+        near = [q[3] for q in self._pois_left if math.hypot(q[0] - x_m, q[1] - y_m) <= q[2]]
+        if near:
+            for p in near:
+                if p.id not in self._pois_done:
+                    self._pois_done.add(p.id)
+                    self._poi_queue.append(p)
+            self._pois_left = [q for q in self._pois_left if q[3].id not in self._pois_done]
         if not self._poi_queue or self._quiet_for_s(pose.t_s) < POI_QUIET_S:
             return
         if self._last_poi is not None and pose.t_s - self._last_poi.t_s < self.config.poi_min_interval_s - EPS_S:

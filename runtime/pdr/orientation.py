@@ -78,6 +78,7 @@ FLAT_ENTER = math.sin(math.radians(8.0))  # [1] screen-plane share of gravity un
 FLAT_LEAVE = math.sin(math.radians(12.0))  # [1] ... and over which it is no longer flat
 MAX_DT_S = 0.5  # [s] a longer gap between samples restarts the low-pass from the next sample
 _TWO_PI = 2.0 * math.pi  # [rad]
+_AXIS_RAD = tuple(k * math.pi / 2.0 for k in range(4))  # [rad] k pi/2 as angle_off computes it
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,7 +199,12 @@ class DeviceOrientation:
             self._f = (fx + alpha * (ax - fx), fy + alpha * (ay - fy), fz + alpha * (az - fz))
         if t_s > self._t_s:
             self._t_s = t_s
-        self._step(t_s, self._classify())
+        cand = self._classify()
+        if cand != self._candidate:
+            self._candidate, self._candidate_t0 = cand, t_s
+        est = self.estimate
+        if not (cand == self._k and est.quarter_turns == cand and est.reason == "" and est.orientation == ORIENTATIONS[cand]):
+            self._step(t_s, cand)  # (else the orientation held stays: the usual case, what _set would find unchanged)
         return self.estimate
 
     def _classify(self) -> int | str:
@@ -213,17 +219,14 @@ class DeviceOrientation:
         beta = math.atan2(fx, fy)
         self.beta_rad += math.remainder(beta - self.beta_rad, _TWO_PI)
         k = self._k
-        if k is not None and angle_off(beta, k) <= KEEP_RAD:
+        if k is not None and abs(math.remainder(beta - _AXIS_RAD[k], _TWO_PI)) <= KEEP_RAD:  # angle_off, inlined
             return k
         k = round(beta / (math.pi / 2.0)) % 4
         return k if angle_off(beta, k) <= ACCEPT_RAD else "ambiguous"
 
     def _step(self, t_s: float, cand: int | str) -> None:
-        if cand != self._candidate:
-            self._candidate, self._candidate_t0 = cand, t_s
+        """A candidate that is not the orientation held: settle, adopt, or say why it is unknown."""
         est = self.estimate
-        if cand == self._k and est.quarter_turns == cand and est.reason == "" and est.orientation == ORIENTATIONS[cand]:
-            return  # the orientation held stays (the usual case; what _set would find unchanged)
         settle_s = self.start_settle_s if est.reason == "starting" else self.settle_s
         settled = t_s - self._candidate_t0 >= settle_s
         if isinstance(cand, int) and cand == self._k:
