@@ -6,6 +6,14 @@ The detector thresholds the image adaptively at window sizes 3 and 13 px, not Op
 3, 13 and 23: each size is a full thresholding and contour pass (a third of the cost), and on the
 simulator's walks, OpenCV's marker photo and the QR photos (whose finder patterns open the QR
 gate through the rejected candidates) the 23 px pass found nothing the other two missed.
+Contours whose perimeter is under ``ARUCO_MIN_PERIMETER_RATE`` = 10 % of the image's longer side
+(19 px at 192 px: squares under ~5 px a side) are not candidates (OpenCV's default 3 %): no 4x4
+marker decodes that small (its 6 cells would be under a pixel; the smallest the walks decode has
+27 %, the smallest of OpenCV's marker photo 19 %), and the finder patterns of a QR code that small
+have modules under a pixel (see :mod:`runtime.vision.rates`). The tiled floors' small contours
+were most of the candidates: the pass costs ~17 % less, with the same detections and corners on
+every frame of the s-path, q-path, outdoor and demo walks, the same six markers of the photo and
+the QR gate open on every QR photo (native and scaled to 192, 320, 640 px) the decoder reads.
 A detection whose id / payload is not a venue landmark is reported as *unknown* and not used.
 
 Pose. The marker lies on the floor, so its four image corners map to the floor through the
@@ -53,6 +61,7 @@ HEAD_SIGMA_PER_M = math.radians(1.5)  # [rad/m]
 MAX_RESIDUAL_REL = 0.15  # [1] fixes whose corner residual exceeds this share of the side are not used
 MAX_FIX_DISTANCE_M = 3.0  # [m] markers farther than this on the floor give no fix
 ARUCO_MAX_WINDOW_PX = 13  # [px] largest adaptive-threshold window: sizes 3 and 13 (OpenCV's default adds 23)
+ARUCO_MIN_PERIMETER_RATE = 0.1  # [1] smallest candidate's perimeter / the image's longer side (OpenCV's default 0.03)
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,6 +162,7 @@ class MarkerLocator:
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         params.adaptiveThreshWinSizeMax = ARUCO_MAX_WINDOW_PX
+        params.minMarkerPerimeterRate = ARUCO_MIN_PERIMETER_RATE
         self._detectors = [(n, cv2.aruco.ArucoDetector(aruco_dictionary(n), params)) for n in names]
         self._candidates = cv2.aruco.ArucoDetector(aruco_dictionary("DICT_4X4_50"), cv2.aruco.DetectorParameters())
         self.qr = bool(self._qr) or venue is None if qr is None else qr

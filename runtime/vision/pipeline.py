@@ -2,6 +2,12 @@
 
 ``VisionPipeline.process(frame)`` downscales the frame once to the 192x144 working size for the
 tape detector and the optical flow, and runs the marker locator on the full-resolution frame.
+The downscale (and the blank-frame check with it, :func:`runtime.vision.tape.prepare_frame`) is
+done only on frames where the tape or the flow is due (every second frame at 10 Hz on a 20 Hz
+stream; at 640x480 it costs ~0.9 ms). A frame that is no image (None: a failed capture) is
+always unusable at once: the tape result is a fresh "no tape" and the flow starts over; a
+damaged or blank image array on a frame no stage is due on is only found on the next frame that
+is prepared (50 ms later at 20 Hz), where it resets the flow the same way.
 The flow's floor scale is checked against the tape: the measured band width over the nominal one
 (``flow_scale_ratio``, smoothed over good tape sightings) is what the floor scale is off by when
 the phone is held higher or lower than the camera model assumes (both scale as 1 / height).
@@ -13,6 +19,9 @@ frame where the tape stage is not due, the result carries the *previous* tape ob
 tape updates are rate-limited by observation time) see nothing new, and those that only ask
 whether the tape is in view get the latest answer. Junctions, flow and marker results are only
 given on the frame whose stage produced them. ``rates=EVERY_FRAME`` runs everything every frame.
+The caller may say whether a venue landmark can be in view (``markers_near``, from the tracked
+pose: :func:`runtime.vision.reach.markers_near`); where none can be, the marker pass slows to
+``rates.markers_far_hz`` (see :mod:`runtime.vision.rates`).
 """
 
 from __future__ import annotations
@@ -41,6 +50,7 @@ __all__ = ["VisionPipeline", "VisionResult"]
 
 SCALE_SMOOTHING = 0.1  # [1] weight of a new band-width ratio in the running average
 SCALE_MIN_CONFIDENCE = 0.6  # [1] tape sightings below this confidence do not update the ratio
+_NOT_PREPARED = object()  # the frame no stage was due on, left unprepared (None is an unusable frame)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,7 +113,8 @@ class VisionPipeline:
         self.markers = (MarkerLocator(camera_full_res, venue, extra_dictionaries, qr_gate=rates.qr_gate,
                                       qr_period_s=rates.qr_period_s) if markers else None)
         self._scale = math.nan
-        self._clocks = {k: StageClock(getattr(rates, f"{k}_hz")) for k in ("tape", "flow", "markers")}
+        self._tape_clock, self._flow_clock = StageClock(rates.tape_hz), StageClock(rates.flow_hz)
+        self._markers_clock, self._far_clock = StageClock(rates.markers_hz), StageClock(rates.markers_far_hz)
         self._last_tape: TapeObservation | None = None
 
     def _update_scale(self, tape: TapeObservation) -> None:
@@ -114,18 +125,28 @@ class VisionPipeline:
             return
         self._scale = ratio if math.isnan(self._scale) else (1 - SCALE_SMOOTHING) * self._scale + SCALE_SMOOTHING * ratio
 
-    def process(self, frame: FrameSample, attitude: tuple[float, ...] | None = None) -> VisionResult:
+    def process(self, frame: FrameSample, attitude: tuple[float, ...] | None = None,
+                markers_near: bool | None = None) -> VisionResult:
         """Run the vision stages due on one frame (every stage with ``EVERY_FRAME`` rates).
 
         Args:
             frame: the frame (any size).
             attitude: optional actual ``(pitch_rad, roll_rad[, height_m])`` of the phone, which
                 corrects the tape observation (see :meth:`TapeDetector.detect`).
+            markers_near: whether a venue landmark may be in view (:func:`runtime.vision.reach.markers_near`):
+                False runs the marker pass at ``rates.markers_far_hz`` only; True or None (not
+                known) at ``rates.markers_hz``.
         """
-        t_s = frame.t_s
-        clocks = self._clocks
-        small = prepare_frame(frame.image, self.camera.width, self.camera.height)
-        fresh = clocks["tape"].due(t_s) or self._last_tape is None or small is None
+        t_s, image = frame.t_s, frame.image
+        tape_clock, flow_clock = self._tape_clock, self._flow_clock
+        tape_due, flow_due = tape_clock.is_due(t_s), flow_clock.is_due(t_s)
+        if tape_due:
+            tape_clock.ran(t_s)
+        fresh = tape_due or self._last_tape is None
+        small = _NOT_PREPARED
+        if fresh or flow_due or not isinstance(image, np.ndarray):
+            small = prepare_frame(image, self.camera.width, self.camera.height)
+            fresh = fresh or small is None
         junction = None
         if fresh:
             tape_res = self.tape.detect(t_s, small, attitude, prepared=True)
@@ -135,12 +156,19 @@ class VisionPipeline:
         else:
             tape = self._last_tape
         flow = None
-        if small is None or clocks["flow"].due(t_s):
+        if small is None or flow_due:
+            if small is not None:
+                flow_clock.ran(t_s)
             flow = self.flow.update(t_s, small, prepared=True)
-        fixes: tuple[MarkerFix, ...] = ()
-        dets: tuple[MarkerDetection, ...] = ()
-        unknown: tuple[MarkerDetection, ...] = ()
-        if self.markers is not None and isinstance(frame.image, np.ndarray) and clocks["markers"].due(t_s):
-            m = self.markers.detect(t_s, frame.image, attitude)
-            fixes, dets, unknown = m.fixes, m.detections, m.unknown
-        return VisionResult(t_s, tape, junction, flow, fixes, dets, unknown, self._scale, fresh)
+        if (self.markers is not None and isinstance(image, np.ndarray) and self._markers_clock.due(t_s)
+                and self._marker_pass_due(t_s, markers_near)):
+            m = self.markers.detect(t_s, image, attitude)
+            return VisionResult(t_s, tape, junction, flow, m.fixes, m.detections, m.unknown, self._scale, fresh)
+        return VisionResult(t_s, tape, junction, flow, (), (), (), self._scale, fresh)
+
+    def _marker_pass_due(self, t_s: float, markers_near: bool | None) -> bool:
+        """On a 5 Hz tick: always, unless no landmark can be near and the slow background pass is not due."""
+        if markers_near is False and not self._far_clock.is_due(t_s):
+            return False
+        self._far_clock.ran(t_s)
+        return True

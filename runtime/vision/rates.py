@@ -22,8 +22,17 @@ recording for the whole runtime). The defaults, and what each one gives up:
   2-4.5 cm too short), which the 20 Hz over-reading happened to offset. Against that, the flow
   at 10 Hz takes the ``bench --quick`` real-time factor from ~51x to ~62x (flow 40% -> 26% of
   the runtime's CPU), which the issue-8 budget needs more than those centimetres;
-* ArUco markers at 5 Hz: a 15 cm marker stays in view for about a second at walking speed, so it
-  is still seen ~5 times;
+* ArUco markers at 5 Hz while a venue landmark may be in view, 1 Hz otherwise. A 15 cm marker
+  stays in view for about a second at walking speed, so at 5 Hz it is still seen ~5 times. The
+  caller says whether a landmark may be in view (``VisionPipeline.process(markers_near=...)``,
+  computed by :func:`runtime.vision.reach.markers_near` from the tracked pose and its sigma);
+  where none can be, the pass runs at ``markers_far_hz`` only, so that a marker the venue file
+  does not know, or one the tracker does not expect (lost or wrongly placed track), is still
+  found (it stays in view ~1 s, so about once as it passes). The slow passes fall on the 5 Hz ticks (a far pass is
+  one of the 5 Hz passes, not a separate clock), so the passes near a landmark are on the same
+  frames as without a hint. The bench's demo-museum walk stays near landmarks much of the time
+  (its route passes three of the five and stops by them): a landmark may be in view on 51 % of
+  its frames (5 min walk), so the hint leaves ~60 % of the marker passes, with the same fixes;
 * QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr.qr_finder_triple`: three
   rejected square candidates of similar size in an L, each with a dark centre in a light ring,
   like the three finder patterns of a QR code), and at least every ``qr_period_s`` regardless.
@@ -53,6 +62,8 @@ class VisionRates:
 
     Attributes:
         tape_hz: tape detector [Hz]; flow_hz: optical flow [Hz]; markers_hz: ArUco + QR pass [Hz].
+        markers_far_hz: the marker pass while no landmark can be in view (the caller's hint) [Hz];
+            at most ``markers_hz`` (one of its passes).
         qr_gate: decode QR only when the ArUco pass saw a QR-like pattern (or ``qr_period_s`` passed).
         qr_period_s: longest time between two QR attempts on a marker pass, gate or not [s].
     """
@@ -62,9 +73,10 @@ class VisionRates:
     markers_hz: float = 5.0
     qr_gate: bool = True
     qr_period_s: float = math.inf
+    markers_far_hz: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("tape_hz", "flow_hz", "markers_hz"):
+        for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"VisionRates.{name} must be positive, got {getattr(self, name)}")
         if not self.qr_period_s > 0:
@@ -72,7 +84,7 @@ class VisionRates:
 
 
 REALTIME = VisionRates()
-EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False)
+EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf)
 
 
 class StageClock:
@@ -84,10 +96,19 @@ class StageClock:
         self.min_gap_s = DUE_FRACTION / rate_hz if math.isfinite(rate_hz) else 0.0
         self.last_t_s = -math.inf
 
+    def is_due(self, t_s: float) -> bool:
+        """Whether the stage should run at ``t_s`` (without counting it as run; see :meth:`ran`)."""
+        gap = t_s - self.last_t_s
+        return gap >= self.min_gap_s or gap < 0.0  # due, or time went backwards (a new recording)
+
+    def ran(self, t_s: float) -> None:
+        """Count the stage as run at ``t_s``."""
+        self.last_t_s = t_s
+
     def due(self, t_s: float) -> bool:
         """True (and the stage counts as run at ``t_s``) when the stage should run now."""
         gap = t_s - self.last_t_s
-        if gap >= self.min_gap_s or gap < 0.0:  # due, or time went backwards (a new recording)
+        if gap >= self.min_gap_s or gap < 0.0:  # as is_due, inline: this runs three times a frame
             self.last_t_s = t_s
             return True
         return False

@@ -125,3 +125,53 @@ def test_gated_locator_decodes_a_qr_code_and_skips_a_plain_floor(monkeypatch) ->
     periodic.detect(0.5, floor)
     periodic.detect(1.2, floor)
     assert len(tried) == 2
+
+
+def _marker_calls(pipe: VisionPipeline, hints, frame_s: float = 0.05) -> list[float]:
+    """Times of the marker passes over a 20 Hz stream with one hint per frame."""
+    calls: list[float] = []
+    pipe.markers.detect = lambda t_s, image, attitude=None: calls.append(t_s) or markers_mod.MarkerResult()
+    img = np.full((480, 640, 3), 128, np.uint8)
+    img[::7] = 30
+    for k, near in enumerate(hints):
+        pipe.process(FrameSample(k * frame_s, k, img), markers_near=near)
+    return calls
+
+
+def test_markers_slow_to_the_background_rate_where_no_landmark_can_be_in_view() -> None:
+    assert _marker_calls(VisionPipeline(FULL, VENUE), [False] * 50) == pytest.approx([0.0, 1.0, 2.0])
+    assert _marker_calls(VisionPipeline(FULL, VENUE), [None] * 10) == pytest.approx([0.0, 0.2, 0.4])
+    # near for the first 0.5 s: the 5 Hz passes, then the next background pass 1 s after the last one
+    hints = [True] * 10 + [False] * 40
+    assert _marker_calls(VisionPipeline(FULL, VENUE), hints) == pytest.approx([0.0, 0.2, 0.4, 1.4, 2.4])
+    # far, then near again: the 5 Hz ticks come back at once, on the same frames as without a hint
+    hints = [False] * 12 + [True] * 8
+    assert _marker_calls(VisionPipeline(FULL, VENUE), hints) == pytest.approx([0.0, 0.6, 0.8])
+    every = VisionPipeline(FULL, VENUE, rates=EVERY_FRAME)
+    assert len(_marker_calls(every, [False] * 6)) == 6
+    with pytest.raises(ValueError):
+        VisionRates(markers_far_hz=0.0)
+
+
+def test_a_frame_no_stage_is_due_on_is_not_prepared(monkeypatch) -> None:
+    from runtime.vision import pipeline as pipeline_mod
+
+    prepared = []
+    real = pipeline_mod.prepare_frame
+    monkeypatch.setattr(pipeline_mod, "prepare_frame", lambda img, w, h: prepared.append(1) or real(img, w, h))
+    pipe = VisionPipeline(FULL, VENUE, markers=False)
+    tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
+    img = render(FULL, Scene([tape], []), 0.0, 1.8, math.pi / 2, ss=1)
+    for k in range(6):
+        pipe.process(FrameSample(k * 0.05, k, img))
+    assert len(prepared) == 3  # tape and flow at 10 Hz: every second frame
+    # a blank image on a frame no stage is due on is found on the next prepared frame, and resets the flow there
+    blank = np.zeros_like(img)
+    assert pipe.process(FrameSample(0.30, 6, img)).tape_fresh  # due: prepared
+    stale = pipe.process(FrameSample(0.35, 7, blank))
+    assert not stale.tape_fresh and stale.tape.visible
+    found = pipe.process(FrameSample(0.40, 8, blank))
+    assert found.tape_fresh and not found.tape.visible and found.flow is None
+    again = pipe.process(FrameSample(0.50, 9, img))
+    assert again.flow is None  # the flow starts over after the blank frame: no pair across it
+    assert pipe.process(FrameSample(0.60, 10, img)).flow is not None
