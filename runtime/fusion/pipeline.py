@@ -57,7 +57,6 @@ from runtime.pdr.orientation import (
     UNKNOWN,
     DeviceOrientation,
     OrientationEstimate,
-    angle_off,
     canonical_camera,
     canonical_frame,
     canonical_imu,
@@ -204,7 +203,8 @@ class TrackingPipeline:
         # the phantom yaw of the phone turning in its screen plane is taken out (see the module
         # docstring; inlined: it runs at every IMU sample)
         beta_rad = orientation.beta_rad
-        if (((angle_off(beta_rad, self._turns) >= STEADY_RAD and est.orientation != UNKNOWN) or est.reason == "turning")
+        off_rad = abs(math.remainder(beta_rad - self._turns * math.pi / 2.0, 2.0 * math.pi))  # angle_off, inline
+        if (((off_rad >= STEADY_RAD and est.orientation != UNKNOWN) or est.reason == "turning")
                 and math.isfinite(self._beta_used_rad) and self.initialized):
             self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * orientation.up_z, 0.0)
         self._beta_used_rad = beta_rad

@@ -61,8 +61,7 @@ FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
 FLOW_WAIT_S = 0.3  # [s] longest wait after a step for the flow to cover it (then: what came)
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
-# the rows of the pose's lead Jacobian below H_lead (the identity's)
-_J_S, _J_G, _J_B = (0.0, 0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 0.0, 1.0)
+_EYE = np.eye(m.DIM)  # copied, never written
 
 
 class Tracker:
@@ -142,7 +141,8 @@ class Tracker:
         lead = self.lead_m(self.t_s)
         if lead > 0.0:
             c, sn = math.cos(g_rad), math.sin(g_rad)
-            J = np.array([[1.0, 0.0, 0.0, -lead * sn, 0.0], [0.0, 1.0, 0.0, lead * c, 0.0], _J_S, _J_G, _J_B])  # H_lead over I
+            J = _EYE.copy()  # H_lead over the identity's last rows
+            J[0, m.IG], J[1, m.IG] = -lead * sn, lead * c
             px, py, P = px + lead * c, py + lead * sn, J @ P @ J.T  # lead_point
         return Pose(t_s=self.t_s, x_m=px, y_m=py, step_m=s_m, heading_rad=m.wrap_angle(g_rad), beta_m=beta_m,
                     cov=tuple(P.ravel().tolist()), source=self.mode)

@@ -112,6 +112,8 @@ def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
     Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
     arithmetic); the where/errstate only for a slice without a finite maximum.
     """
+    if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
+        return a.squeeze(axis=axis).copy()
     m = a.max(axis=axis, keepdims=True)
     if np.isfinite(m).all():  # then each exp(a - m) slice sums to >= 1: no log(0)
         return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
@@ -300,7 +302,7 @@ class MapMatcher:
         log_e = self._emission(cands, pose)
         scores = prev.log_v[:, None] + log_t
         back = scores.argmax(axis=0)
-        log_v = scores[back, np.arange(len(cands))] + log_e
+        log_v = scores.max(axis=0) + log_e  # = scores[back, j]
         if not np.isfinite(log_v).any():  # HMM break: start again from this pose
             return self._initial_step(pose), True
         log_alpha = _logsumexp(prev.log_alpha[:, None] + log_t, axis=0) + log_e

@@ -35,6 +35,7 @@ def test_logsumexp_matches_the_direct_sum_and_keeps_all_minus_inf_slices():
     out = _logsumexp(a, axis=0)
     assert out[1] == -np.inf and np.isfinite(out[[0, 2]]).all()
     assert _logsumexp(np.full(3, -np.inf)) == -np.inf
+    assert _logsumexp(np.array([-2.5])) == -2.5 and _logsumexp(np.array([[-np.inf, 1.0]]), axis=0).tolist() == [-np.inf, 1.0]
 
 
 def test_heading_error_either_way_on_two_way_tape():
