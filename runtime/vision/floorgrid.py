@@ -102,6 +102,10 @@ class FloorGrid:
             np.float64
         )
         self._weights32 = self._weights.astype(np.float32)
+        self._valid_flat = self.valid.reshape(-1)
+        self._all_valid = bool(self._valid_flat.all())
+        # the float32 coordinates widened once (exactly) for floor_points
+        self._points64 = tuple(a.reshape(-1).astype(np.float64) for a in (self.right_m, self.fwd_m, self.area_m2))
 
     def raw_moments(self, masks: np.ndarray) -> np.ndarray:
         """Raw moments (6, K) of K masks given as a (K, H*W) or (H*W,) 0/1 float32 array."""
@@ -113,9 +117,11 @@ class FloorGrid:
         return moments_from_raw(np.asarray(m, dtype=np.float64).ravel())
 
     def floor_points(self, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(right_m, fwd_m, area_m2) of the valid pixels of a mask."""
-        sel = (mask > 0) & self.valid
-        return self.right_m[sel], self.fwd_m[sel], self.area_m2[sel]
+        """(right_m, fwd_m, area_m2) of the valid pixels of a mask, in image order, as float64 arrays."""
+        idx = np.flatnonzero(mask)
+        if not self._all_valid:
+            idx = idx[self._valid_flat[idx]]
+        return self._points64[0][idx], self._points64[1][idx], self._points64[2][idx]
 
 
 def moments_from_raw(m: np.ndarray) -> FloorMoments | None:

@@ -1,10 +1,12 @@
 """Junction and corner observations: two or more tape directions in one frame.
 
 When every colour blob is too wide to be one straight band (see :mod:`tape_color`), the outline of
-the tape blob goes through the Hough transform: its outer boundary, the 3x3 dilation of the union
-of both colour masks minus the union, one pixel wide (the Hough transform's cost is its pixel count
-times its angle bins: the two-pixel morphological gradient cost twice as much; on the bundled
-venues' vision walks the outer boundary finds as many junctions, as close to the true crossing).
+the tape blob goes through the Hough transform: its outer boundary, the 4-neighbour (cross-shaped)
+dilation of the union of both colour masks minus the union, one pixel wide and 4-connected (the
+Hough transform's cost is its pixel count times its angle bins: the two-pixel morphological
+gradient cost twice as much, and the 3x3-square dilation's boundary has a staircase of extra
+pixels along oblique edges, ~15 % more Hough cost, and on the bundled venues' vision walks put the
+crossing farther from the true bend: roma lab RMS 10.9 cm against 9.3 cm with the cross).
 Image lines map to floor lines through the camera homography; the strongest line gives the first
 direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an undirected line) the
 second. Each direction's centreline offset is the median cross offset of the blob's floor points
@@ -35,7 +37,7 @@ MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line
 MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch
 MAX_LINES = 24  # [1] strongest outline lines looked at
 MIN_VOTES = 15  # [outline pixels] weakest outline line looked at
-_KERNEL = np.ones((3, 3), np.uint8)
+_KERNEL = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))  # 4-neighbour dilation
 
 
 def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> Iterator[float]:
@@ -97,11 +99,10 @@ def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] 
     return None
 
 
-def _centre_offset(x: np.ndarray, y: np.ndarray, axis: float, w: float, hint: float) -> float:
-    n = right_normal(axis)
-    o = x * n[0] + y * n[1]
-    near = np.abs(o - hint) <= 3.0 * w
-    return median(o[near]) if near.any() else hint
+def _centre_offset(across: np.ndarray, w: float, hint: float) -> float:
+    """Median of the cross offsets ``across`` within ``3 w`` of ``hint`` (``hint`` when none is)."""
+    near = np.abs(across - hint) <= 3.0 * w
+    return median(across[near]) if near.any() else hint
 
 
 def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
@@ -120,21 +121,24 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         return None
     a1, a2, vote_ratio = axes
     x, y, area = grid.floor_points(union)
-    x, y, area = x.astype(np.float64), y.astype(np.float64), area.astype(np.float64)
     w = band_width_m
-    # a first guess of each centreline: the blob's median offset across each axis
-    o1 = _centre_offset(x, y, a1, w, median(x * right_normal(a1)[0] + y * right_normal(a1)[1]))
-    o2 = _centre_offset(x, y, a2, w, median(x * right_normal(a2)[0] + y * right_normal(a2)[1]))
-    o1, o2 = _centre_offset(x, y, a1, w, o1), _centre_offset(x, y, a2, w, o2)
+    normals = (right_normal(a1), right_normal(a2))
+    across = [x * n[0] + y * n[1] for n in normals]  # each floor point's offset across each axis
+    # a first guess of each centreline: the blob's median offset across each axis, then twice
+    # the median of the points near it
+    offsets = []
+    for o in across:
+        off = _centre_offset(o, w, median(o))
+        offsets.append(_centre_offset(o, w, off))
+    o1, o2 = offsets
     cross = _intersect(a1, o1, a2, o2)
     if cross is None:
         return None
     branches: list[float] = []
-    for axis, off in ((a1, o1), (a2, o2)):
+    for axis, n, o, off in ((a1, normals[0], across[0], o1), (a2, normals[1], across[1], o2)):
         before = len(branches)
-        n = right_normal(axis)
         d = np.array([-n[1], n[0]])
-        near = np.abs(x * n[0] + y * n[1] - off) <= 1.5 * w
+        near = np.abs(o - off) <= 1.5 * w
         s = (x[near] - cross[0]) * d[0] + (y[near] - cross[1]) * d[1]
         a_near = area[near]
         for sign in (1.0, -1.0):

@@ -7,7 +7,11 @@ bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a ba
 model is accepted only if it is plausible: it must cover most of its own band, little of the
 other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
 tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
-geometric one does, the geometric observation is returned for that frame.
+geometric one does, the geometric observation is returned for that frame. The colour pass runs
+first on every frame; when it saw both bands, the periodic geometric pass looks only around its
+blobs (``REGION_MARGIN_PX`` around them: on the 60 s demo walk a third of the Canny pixels are
+elsewhere, wood grain and grout) and over the whole image only when that finds no resolved tape;
+an accepted re-sampling then runs the colour pass again with the new boxes.
 
 The colour scheme and the re-sampling work on a *sampled grid*, every ``COLOR_STEP``-th pixel of
 every ``COLOR_STEP``-th row (96x72 of the 192x144 working image; :func:`floorgrid.sampled_camera`):
@@ -59,6 +63,8 @@ MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside th
 RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
 COLOR_STEP = 2  # [px] the colour pass and the re-sampling look at every 2nd pixel of every 2nd row
+REGION_MARGIN_PX = 2  # [sampled px] the mixed scheme's geometric pass looks this far around the colour blobs
+_REGION_KERNEL = np.ones((2 * REGION_MARGIN_PX + 1, 2 * REGION_MARGIN_PX + 1), np.uint8)
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,13 +175,14 @@ class TapeDetector:
             geo = self._geometric(t_s, frame, prior)
             return self._finish(TapeResult(geo.observation))
         geo, masks, resampled = None, None, False
+        fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=True)
         if self.scheme == "mixed" and self._since_geometric(t_s) >= self.resample_period_s:
-            # due whatever the colour scheme sees: re-sample first, so that an accepted
-            # re-sampling needs one colour pass (with the new boxes), not two
-            geo = self._geometric(t_s, frame, prior)
+            # due whatever the colour scheme sees; the geometric pass looks around the colour blobs first
+            geo = self._geometric(t_s, frame, prior, self._region(fit))
             masks = self._resample(frame.sampled_hsv, geo)
             resampled = masks is not None
-        fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=not resampled, masks=masks)
+            if resampled:
+                fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
         if (self.scheme == "mixed" and geo is None and not fit.observation.visible
                 and self._since_geometric(t_s) >= RETRY_PERIOD_S):
             geo = self._geometric(t_s, frame, prior)
@@ -208,12 +215,25 @@ class TapeDetector:
             self._prior = (result.tape.t_s, result.tape.angle_rad)
         return result
 
-    def _geometric(self, t_s: float, frame: _Frame, prior: float | None) -> GeometricTapeFit:
+    def _geometric(self, t_s: float, frame: _Frame, prior: float | None,
+                   region: np.ndarray | None = None) -> GeometricTapeFit:
+        """The geometric pass; within ``region`` first when given, the whole image when that finds no resolved tape."""
         self._last_geometric_t = t_s
-        return detect_geometric_tape(
-            t_s, frame.bgr, frame.hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior,
-            self.scheme,
-        )
+        args = (t_s, frame.bgr, frame.hsv, self.grid, self.left_name, self.right_name, self.band_width_m, prior,
+                self.scheme)
+        if region is not None:
+            geo = detect_geometric_tape(*args, region=region)
+            if geo.observation.visible and geo.observation.order_resolved:
+                return geo
+        return detect_geometric_tape(*args)
+
+    def _region(self, fit: ColorTapeFit) -> np.ndarray | None:
+        """Where a colour fit that saw both bands puts the tape: its blobs, dilated by ``REGION_MARGIN_PX``, full size."""
+        if not (fit.observation.visible and fit.observation.order_resolved):
+            return None
+        union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
+        near = cv2.dilate(union, _REGION_KERNEL)
+        return cv2.resize(near, (self.camera.width, self.camera.height), interpolation=cv2.INTER_NEAREST)
 
     def _since_geometric(self, t_s: float) -> float:
         """Time since the last geometric pass [s]; infinite when time went backwards (a new recording)."""

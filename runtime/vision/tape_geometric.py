@@ -329,15 +329,21 @@ def detect_geometric_tape(
     band_width_m: float,
     prior_angle_rad: float | None = None,
     scheme: str = "geometric",
+    region: np.ndarray | None = None,
 ) -> GeometricTapeFit:
     """Run the geometric scheme on one working-size frame (BGR and its HSV).
 
     The Hough global maximum is tried first; when its cross profile does not look like a
     bi-coloured tape in the expected colours (a shadow boundary, a wall edge), the next strongest
     lines are tried, up to ``MAX_LINES_TRIED``; failing that, the first tape-like line whose colour
-    order stays open is returned.
+    order stays open is returned. ``region`` (uint8 0/255, the image's size) is where the tape is
+    expected: Canny pixels outside it take no part in the Hough transform and the line fits (the
+    mixed scheme passes the neighbourhood of its colour blobs; the edge thresholds still come from
+    the whole image).
     """
     edges = canny_edges(gaussian_smoothing(to_gray(image_bgr)))
+    if region is not None:
+        edges = cv2.bitwise_and(edges, region)
     lines = hough_lines(edges)
     pix = _EdgePixels(edges, grid) if len(lines) else None
     fallback = None

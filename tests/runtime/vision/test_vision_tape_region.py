@@ -1,0 +1,62 @@
+"""The mixed scheme's geometric pass looks around the colour blobs first (the whole image when that fails)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.vision.floorgrid import FloorGrid
+from runtime.vision.stages import to_hsv
+from runtime.vision.tape import TapeDetector
+from runtime.vision.tape_geometric import detect_geometric_tape
+
+from .synth import Scene, TapeRay, render
+
+CAM = CameraModel()
+
+
+def _frame():
+    return render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), -0.05, 0.0, math.pi / 2 + 0.15)
+
+
+def test_a_region_around_the_tape_finds_the_same_tape_and_one_without_it_finds_none() -> None:
+    img = _frame()
+    hsv, grid = to_hsv(img), FloorGrid(CAM)
+    whole = detect_geometric_tape(0.0, img, hsv, grid, "blue", "yellow", 0.05)
+    det = TapeDetector(CAM, scheme="mixed")
+    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(img[::2, ::2])), None, fall_back=True)
+    region = det._region(fit)
+    assert region is not None and region.shape == img.shape[:2] and 0 < np.count_nonzero(region) < region.size // 2
+    near = detect_geometric_tape(0.0, img, hsv, grid, "blue", "yellow", 0.05, region=region)
+    assert whole.observation.visible and near.observation.visible and near.observation.order_resolved
+    assert abs(near.observation.angle_rad - whole.observation.angle_rad) < math.radians(0.5)
+    assert abs(near.observation.offset_m - whole.observation.offset_m) < 0.003
+    away = detect_geometric_tape(0.0, img, hsv, grid, "blue", "yellow", 0.05, region=255 - region)
+    assert not away.observation.visible
+
+
+def test_no_region_without_both_bands_and_the_whole_image_when_the_region_fails() -> None:
+    det = TapeDetector(CAM, scheme="mixed")
+    img = _frame()
+    blank = render(CAM, Scene([]), 0.0, 0.0, 0.3)
+    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(blank[::2, ::2])), None, fall_back=True)
+    assert det._region(fit) is None
+    from runtime.vision.tape import _Frame
+
+    empty = np.zeros(img.shape[:2], np.uint8)  # a region that cannot hold the tape
+    geo = det._geometric(0.0, _Frame(img), None, empty)
+    assert geo.observation.visible and geo.observation.order_resolved
+
+
+def test_floor_points_are_the_masks_valid_pixels_in_image_order() -> None:
+    grid = FloorGrid(CAM)
+    mask = np.zeros((CAM.height, CAM.width), np.uint8)
+    mask[100:104, 50:60] = 255
+    x, y, a = grid.floor_points(mask)
+    sel = mask > 0
+    assert x.dtype == np.float64 and len(x) == 40
+    assert np.array_equal(x, grid.right_m[sel].astype(np.float64))
+    assert np.array_equal(y, grid.fwd_m[sel].astype(np.float64))
+    assert np.array_equal(a, grid.area_m2[sel].astype(np.float64))
