@@ -1,8 +1,12 @@
 """Junction and corner observations: two or more tape directions in one frame.
 
 When every colour blob is too wide to be one straight band (see :mod:`tape_color`), the outline of
-the tape blob goes through the Hough transform: its outer boundary, the 4-neighbour (cross-shaped)
-dilation of the union of both colour masks minus the union, one pixel wide and 4-connected (the
+the tape blob goes through the Hough transform. The blob is the union of both colour masks
+without its specks: 8-connected pieces under ``MIN_PIECE_SHARE`` of the largest piece's area are
+floor clutter of a band's colour (on a yellowish wood floor some 50-70 grain specks, which gave
+two thirds of the outline's pixels and so of the Hough's cost; the pieces a corner or a shadow
+splits the tape into are far larger). The outline is its outer boundary, the 4-neighbour (cross-shaped)
+dilation of the blob minus the blob, one pixel wide and 4-connected (the
 Hough transform's cost is its pixel count times its angle bins: the two-pixel morphological
 gradient cost twice as much, and the 3x3-square dilation's boundary has a staircase of extra
 pixels along oblique edges, ~15 % more Hough cost, and on the bundled venues' vision walks put the
@@ -36,6 +40,7 @@ MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes
 MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch
 MAX_LINES = 24  # [1] strongest outline lines looked at
+MIN_PIECE_SHARE = 0.1  # [1] blob pieces under this share of the largest piece's area are clutter
 MIN_VOTES = 15  # [outline pixels] weakest outline line looked at
 _KERNEL = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))  # 4-neighbour dilation
 
@@ -113,9 +118,24 @@ def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
     return np.linalg.solve(m, np.array([o1, o2]))
 
 
+def _main_blobs(union: np.ndarray) -> np.ndarray:
+    """The union's 8-connected pieces of at least ``MIN_PIECE_SHARE`` of its largest piece's area."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8, ltype=cv2.CV_16U)
+    if n <= 2:
+        return union
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    kept = np.flatnonzero(areas >= MIN_PIECE_SHARE * areas.max()) + 1
+    if len(kept) == n - 1:
+        return union
+    out = cv2.compare(labels, int(kept[0]), cv2.CMP_EQ)
+    for k in kept[1:]:  # few: the tape's pieces (a shadow or a corner splits it), not the specks
+        out = cv2.bitwise_or(out, cv2.compare(labels, int(k), cv2.CMP_EQ), dst=out)
+    return out
+
+
 def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> JunctionObservation | None:
     """A junction/corner observation from a colour fit whose bands are both wider than straight."""
-    union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
+    union = _main_blobs(cv2.bitwise_or(fit.mask_left, fit.mask_right))
     axes = _two_axes(grid, union)
     if axes is None:
         return None

@@ -60,3 +60,19 @@ def test_floor_points_are_the_masks_valid_pixels_in_image_order() -> None:
     assert np.array_equal(x, grid.right_m[sel].astype(np.float64))
     assert np.array_equal(y, grid.fwd_m[sel].astype(np.float64))
     assert np.array_equal(a, grid.area_m2[sel].astype(np.float64))
+
+
+def test_junction_blob_drops_specks_and_keeps_the_tapes_pieces() -> None:
+    from runtime.vision.junction import _main_blobs
+
+    union = np.zeros((144, 192), np.uint8)
+    union[10:130, 90:100] = 255  # the tape (1200 px)
+    union[60:70, 20:60] = 255  # a piece a shadow split off (400 px, a third of the largest)
+    for k in range(8):  # grain specks of the band's colour
+        union[5 + 15 * k : 7 + 15 * k, 150:155] = 255
+    out = _main_blobs(union)
+    assert np.count_nonzero(out) == 1200 + 400
+    assert np.array_equal(out[10:130, 90:100], union[10:130, 90:100]) and not out[:, 140:].any()
+    clean = np.zeros_like(union)
+    clean[10:130, 90:100] = 255
+    assert _main_blobs(clean) is clean
