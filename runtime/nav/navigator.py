@@ -103,7 +103,7 @@ class Navigator:
         self._pending_fixes: list = []
         self._junction = None
         self._last_t_s = -float("inf")
-        self._advance = getattr(pipeline, "advance", None)
+        self._lazy = callable(getattr(pipeline, "advance", None))  # (looked up per item: stays instrumentable)
 
     @classmethod
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
@@ -136,8 +136,8 @@ class Navigator:
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:
         """Process one sensor item; the guidance events due now (often none)."""
         pose = None
-        if self._advance is not None:  # the pose is built only if it is used (see PoseSource)
-            t_s = self._advance(item)
+        if self._lazy:  # the pose is built only if it is used (see PoseSource)
+            t_s = self.pipeline.advance(item)
         else:
             pose = self.pipeline.process(item)
             t_s = None if pose is None else pose.t_s
