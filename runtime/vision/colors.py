@@ -197,9 +197,11 @@ def _percentiles_5_95(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _hue_stats(px: np.ndarray) -> tuple[float, float, float]:
     """(circular mean hue, 5th and 95th percentile of the hue relative to it) [OpenCV hue units]."""
-    ang = px[:, 0].astype(np.float64) * (math.pi / 90.0)
-    mean_h = math.atan2(float(np.mean(np.sin(ang))), float(np.mean(np.cos(ang)))) * (90.0 / math.pi)
-    rel = (px[:, 0].astype(np.float64) - mean_h + 90.0) % 180.0 - 90.0
+    hue = px[:, 0].astype(np.float64)
+    ang = hue * (math.pi / 90.0)
+    n = len(ang)  # sums over n: np.mean's own reduction and division, without its per-call overhead
+    mean_h = math.atan2(float(np.sin(ang).sum() / n), float(np.cos(ang).sum() / n)) * (90.0 / math.pi)
+    rel = (hue - mean_h + 90.0) % 180.0 - 90.0
     lo, hi = _percentiles_5_95(rel)
     return mean_h, float(lo), float(hi)
 
@@ -253,7 +255,8 @@ def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
     frac = min(len(dark), len(lit)) / len(px)
     bimodal = (
         frac >= MIN_MODE_FRACTION and len(dark) >= MIN_SAMPLE_PIXELS and len(lit) >= MIN_SAMPLE_PIXELS
-        and float(np.mean(lit[:, 2])) - float(np.mean(dark[:, 2])) >= MIN_MODE_GAP_V
+        and float(lit[:, 2].sum(dtype=np.float64) / len(lit)) - float(dark[:, 2].sum(dtype=np.float64) / len(dark))
+        >= MIN_MODE_GAP_V
     )
     if bimodal:
         hue_lit = _hue_stats(lit)
