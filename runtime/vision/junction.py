@@ -34,7 +34,7 @@ from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_
 from runtime.vision.orderstats import median
 from runtime.vision.stages import hough_lines
 
-__all__ = ["MIN_SEPARATION_RAD", "detect_junction"]
+__all__ = ["MIN_SEPARATION_RAD", "detect_junction", "main_blobs"]
 
 MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ by this much
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes
@@ -118,15 +118,16 @@ def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
     return np.linalg.solve(m, np.array([o1, o2]))
 
 
-def _main_blobs(union: np.ndarray) -> np.ndarray:
-    """The union's 8-connected pieces of at least ``MIN_PIECE_SHARE`` of its largest piece's area."""
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8, ltype=cv2.CV_16U)
+def main_blobs(mask: np.ndarray) -> np.ndarray:
+    """The mask's 8-connected pieces of at least ``MIN_PIECE_SHARE`` of its largest piece's area
+    (the mask itself when nothing is dropped)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_16U)
     if n <= 2:
-        return union
+        return mask
     areas = stats[1:, cv2.CC_STAT_AREA]
     kept = np.flatnonzero(areas >= MIN_PIECE_SHARE * areas.max()) + 1
     if len(kept) == n - 1:
-        return union
+        return mask
     out = cv2.compare(labels, int(kept[0]), cv2.CMP_EQ)
     for k in kept[1:]:  # few: the tape's pieces (a shadow or a corner splits it), not the specks
         out = cv2.bitwise_or(out, cv2.compare(labels, int(k), cv2.CMP_EQ), dst=out)
@@ -135,7 +136,7 @@ def _main_blobs(union: np.ndarray) -> np.ndarray:
 
 def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> JunctionObservation | None:
     """A junction/corner observation from a colour fit whose bands are both wider than straight."""
-    union = _main_blobs(cv2.bitwise_or(fit.mask_left, fit.mask_right))
+    union = main_blobs(cv2.bitwise_or(fit.mask_left, fit.mask_right))
     axes = _two_axes(grid, union)
     if axes is None:
         return None

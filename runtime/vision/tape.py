@@ -21,7 +21,11 @@ venues' vision walks the offset RMS and the heading error stay within 0.02 cm an
 the full grid's), at a quarter of the HSV thresholding and moment cost; the boxes' percentiles
 and the plausibility shares are statistics of the band pixels, which a quarter of them estimate
 as well. The geometric scheme and the junction search (whose Hough outline wants every pixel:
-on the sampled grid the crossing point comes out ~1 cm worse) keep the full working image.
+on the sampled grid the crossing point comes out ~1 cm worse) keep the full working image. The
+junction search runs when both bands look wider than straight and still do without their specks
+(on the demo museum's wood floor, grain of the yellow band's colour beside a straight tape
+widened both blobs on half of the 51 frames that asked for a search on the 60 s demo walk; none
+of those found a junction).
 
 Input frames of any size are area-downscaled to the camera model's working size first; invalid
 frames (None, wrong dtype or shape, empty, all one value) give a "no tape" observation.
@@ -47,7 +51,7 @@ from runtime.vision.colors import (
     simplify,
 )
 from runtime.vision.floorgrid import FloorGrid, sampled_camera
-from runtime.vision.junction import detect_junction
+from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
@@ -194,10 +198,22 @@ class TapeDetector:
         if geo is not None and not obs.visible and geo.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)
         junction = None
-        if fit.branching and obs.visible:  # the outline at full size: the sampled blobs' is too coarse
+        if fit.branching and obs.visible and self._still_branching(t_s, frame.sampled_hsv, fit, prior, models):
+            # the outline at full size: the sampled blobs' is too coarse
             full = replace(fit, mask_left=color_mask(frame.hsv, models[0]), mask_right=color_mask(frame.hsv, models[1]))
             junction = detect_junction(t_s, full, self.grid, self.band_width_m)
         return self._finish(TapeResult(obs, junction, resampled))
+
+    def _still_branching(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
+                         models: tuple[ColorModel, ColorModel]) -> bool:
+        """Both bands of a branching colour fit still wider than straight without their specks
+        (:func:`junction.main_blobs` of each band's blob): floor clutter of one colour next to the tape widens
+        a band as a corner does."""
+        masks = (main_blobs(fit.mask_left), main_blobs(fit.mask_right))
+        if masks[0] is fit.mask_left and masks[1] is fit.mask_right:
+            return True
+        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
+        return again.observation.visible and again.branching
 
     def reset_colors(self) -> None:
         """Forget re-sampled colour boxes (back to the default ones)."""

@@ -63,16 +63,42 @@ def test_floor_points_are_the_masks_valid_pixels_in_image_order() -> None:
 
 
 def test_junction_blob_drops_specks_and_keeps_the_tapes_pieces() -> None:
-    from runtime.vision.junction import _main_blobs
+    from runtime.vision.junction import main_blobs
 
     union = np.zeros((144, 192), np.uint8)
     union[10:130, 90:100] = 255  # the tape (1200 px)
     union[60:70, 20:60] = 255  # a piece a shadow split off (400 px, a third of the largest)
     for k in range(8):  # grain specks of the band's colour
         union[5 + 15 * k : 7 + 15 * k, 150:155] = 255
-    out = _main_blobs(union)
+    out = main_blobs(union)
     assert np.count_nonzero(out) == 1200 + 400
     assert np.array_equal(out[10:130, 90:100], union[10:130, 90:100]) and not out[:, 140:].any()
     clean = np.zeros_like(union)
     clean[10:130, 90:100] = 255
-    assert _main_blobs(clean) is clean
+    assert main_blobs(clean) is clean
+
+
+def test_specks_of_both_colours_beside_a_straight_tape_ask_for_no_junction_search() -> None:
+    import cv2
+
+    from runtime.vision import tape as tape_module
+
+    img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), 0.0, 0.0, math.pi / 2)
+    rng = np.random.default_rng(11)
+    for k in range(40):  # small blue and yellow specks (a painted floor's grain) well beside the tape
+        u = int(rng.choice([rng.integers(5, 60), rng.integers(135, 185)]))
+        v = int(rng.integers(5, 139))
+        cv2.rectangle(img, (u, v), (u + 2, v + 2), (200, 80, 20) if k % 2 else (20, 190, 230), -1)
+    det = TapeDetector(CAM, scheme="color")
+    hsv = to_hsv(np.ascontiguousarray(img[::2, ::2]))
+    fit, models = det._color(0.0, hsv, None, fall_back=True)
+    assert fit.observation.visible and fit.branching  # the specks widen both blobs as a corner would
+    assert not det._still_branching(0.0, hsv, fit, None, models)
+    calls = []
+    real = tape_module.detect_junction
+    tape_module.detect_junction = lambda *a: calls.append(a) or real(*a)
+    try:
+        res = det.detect(0.0, img)
+    finally:
+        tape_module.detect_junction = real
+    assert res.tape.visible and res.junction is None and not calls
