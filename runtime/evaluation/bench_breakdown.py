@@ -96,10 +96,11 @@ def instrument(nav, clock: StageClock) -> Callable[[], None]:
 
     pipe, vision = nav.pipeline, nav.pipeline._vision
     nav.feed = clock.wrap("navigator (bookkeeping)", nav.feed)
-    pipe.process = clock.wrap("tracking pipeline (association)", pipe.process)
+    for name in ("advance", "pose"):  # the navigator's entry points (it builds only the poses it keeps)
+        setattr(pipe, name, clock.wrap("tracking pipeline (association)", getattr(pipe, name)))
     pipe.tape_reference = clock.wrap("map matcher", pipe.tape_reference)
     tracker = pipe.tracker
-    for name in ("on_imu", "on_tape", "on_flow", "on_marker", "on_junction"):
+    for name in ("advance_imu", "advance_to", "apply_tape", "on_flow", "on_marker", "on_junction"):
         setattr(tracker, name, clock.wrap("EKF (tracker updates)", getattr(tracker, name)))
     tracker.pdr.update = clock.wrap("PDR (steps, heading)", tracker.pdr.update)
     vision.process = clock.wrap("vision (resize, scale)", vision.process)

@@ -52,10 +52,16 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     decoder = markers_mod.decode_qr
     b = measure_breakdown(WalkSpec(2.0, seed=3))
     assert markers_mod.decode_qr is decoder
-    stages = {s.stage for s in b.shares}
+    stages = {s.stage: s for s in b.shares}
     for stage in ("vision: tape (mixed)", "vision: optical flow", "markers: ArUco + pose", "markers: QR",
-                  "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance"):
+                  "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance",
+                  "tracking pipeline (association)", "navigator (bookkeeping)"):
         assert stage in stages
+    # the timers sit on the methods the navigator really calls: every item passes the pipeline, every
+    # IMU sample the tracker (200 at 100 Hz), so neither is lumped into the navigator's bookkeeping
+    items = stages["navigator (bookkeeping)"].calls
+    assert stages["tracking pipeline (association)"].calls >= items >= 200
+    assert stages["EKF (tracker updates)"].calls >= 195
     assert sum(s.share_pct for s in b.shares) == pytest.approx(100.0)
     assert 10 <= b.frames <= 41  # 20 Hz camera; the vision stage may run the tape detector at a lower rate
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
