@@ -20,8 +20,9 @@ tape updates are rate-limited by observation time) see nothing new, and those th
 whether the tape is in view get the latest answer. Junctions, flow and marker results are only
 given on the frame whose stage produced them. ``rates=EVERY_FRAME`` runs everything every frame.
 The caller may say whether a venue landmark can be in view (``markers_near``, from the tracked
-pose: :func:`runtime.vision.reach.markers_near`); where none can be, the marker pass slows to
-``rates.markers_far_hz`` (see :mod:`runtime.vision.rates`).
+pose: :func:`runtime.vision.reach.markers_near`); where none can be, or while the optical flow
+says the view has not moved since a marker pass that decoded nothing (``rates.still_view_m``),
+the marker pass slows to ``rates.markers_far_hz`` (see :mod:`runtime.vision.rates`).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ __all__ = ["VisionPipeline", "VisionResult"]
 
 SCALE_SMOOTHING = 0.1  # [1] weight of a new band-width ratio in the running average
 SCALE_MIN_CONFIDENCE = 0.6  # [1] tape sightings below this confidence do not update the ratio
+VIEW_RADIUS_M = 1.0  # [m] floor motion per radian of turn in the still-view test (the view's floor is ~1 m away)
 _NOT_PREPARED = object()  # the frame no stage was due on, left unprepared (None is an unusable frame)
 
 
@@ -116,6 +118,8 @@ class VisionPipeline:
         self._tape_clock, self._flow_clock = StageClock(rates.tape_hz), StageClock(rates.flow_hz)
         self._markers_clock, self._far_clock = StageClock(rates.markers_hz), StageClock(rates.markers_far_hz)
         self._last_tape: TapeObservation | None = None
+        self._moved_m = math.inf  # [m] floor motion the flow measured since the last marker pass (inf: not known)
+        self._last_pass_found = False  # the last marker pass decoded a marker
 
     def _update_scale(self, tape: TapeObservation) -> None:
         if not (tape.visible and tape.order_resolved and tape.confidence >= SCALE_MIN_CONFIDENCE):
@@ -160,15 +164,26 @@ class VisionPipeline:
             if small is not None:
                 flow_clock.ran(t_s)
             flow = self.flow.update(t_s, small, prepared=True)
+            self._note_motion(flow)
         if (self.markers is not None and isinstance(image, np.ndarray) and self._markers_clock.due(t_s)
                 and self._marker_pass_due(t_s, markers_near)):
             m = self.markers.detect(t_s, image, attitude)
+            self._last_pass_found = bool(m.detections)
             return VisionResult(t_s, tape, junction, flow, m.fixes, m.detections, m.unknown, self._scale, fresh)
         return VisionResult(t_s, tape, junction, flow, (), (), (), self._scale, fresh)
 
+    def _note_motion(self, flow: FlowObservation | None) -> None:
+        """Add a frame pair's floor motion to the view's since the last marker pass (unknown: infinite)."""
+        if flow is None or not flow.valid:
+            self._moved_m = math.inf
+        else:
+            self._moved_m += math.hypot(flow.fwd_m, flow.right_m) + VIEW_RADIUS_M * abs(flow.rotation_rad)
+
     def _marker_pass_due(self, t_s: float, markers_near: bool | None) -> bool:
-        """On a 5 Hz tick: always, unless no landmark can be near and the slow background pass is not due."""
-        if markers_near is False and not self._far_clock.is_due(t_s):
+        """On a 5 Hz tick: yes, unless (no landmark near, or an empty view stood still) and no slow pass is due."""
+        slow = markers_near is False or (self._moved_m < self.rates.still_view_m and not self._last_pass_found)
+        if slow and not self._far_clock.is_due(t_s):
             return False
         self._far_clock.ran(t_s)
+        self._moved_m = 0.0
         return True

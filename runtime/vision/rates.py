@@ -28,11 +28,24 @@ recording for the whole runtime). The defaults, and what each one gives up:
   computed by :func:`runtime.vision.reach.markers_near` from the tracked pose and its sigma);
   where none can be, the pass runs at ``markers_far_hz`` only, so that a marker the venue file
   does not know, or one the tracker does not expect (lost or wrongly placed track), is still
-  found (it stays in view ~1 s, so about once as it passes). The slow passes fall on the 5 Hz ticks (a far pass is
-  one of the 5 Hz passes, not a separate clock), so the passes near a landmark are on the same
-  frames as without a hint. The bench's demo-museum walk stays near landmarks much of the time
-  (its route passes three of the five and stops by them): a landmark may be in view on 51 % of
-  its frames (5 min walk), so the hint leaves ~60 % of the marker passes, with the same fixes;
+  found (it stays in view ~1 s, so about once as it passes). The slow passes fall on the 5 Hz
+  ticks (a far pass is one of the 5 Hz passes, not a separate clock), so the passes near a
+  landmark are on the same frames as without a hint. The bench's demo-museum walk stays near
+  landmarks much of the time (its route passes three of the five and stops by them): a landmark
+  may be in view on 51 % of its frames (5 min walk), so the hint leaves ~60 % of the marker
+  passes (897 of 1493), with the same fixes.
+  The pass slows to ``markers_far_hz`` too while an empty view stands still: the last pass
+  decoded nothing and the optical flow since then adds up to under ``still_view_m`` = 3 cm of
+  floor motion (``|d| + 1 m x |rotation|`` per frame pair, about 4 px at the working size; every
+  pair valid), which holds while the walker stands and not while walking, even slowly (0.3 m/s
+  is 6 cm between two 5 Hz ticks). The same view gives the same nothing, so standing at a point
+  of interest for a minute costs 60 passes, not 300; a pair the flow refused or missed (a gap,
+  a blank frame, a fast turn) counts as motion. A view with a marker in it keeps the 5 Hz
+  passes: standing on the start or end marker of a walk, their repeated fixes are what holds
+  the track there (with them at 1 Hz, or at 2-3 Hz as the hand's tremor moves the view past
+  3 cm, the q-path's fused end error went 0.01 -> 0.18 m). On the 5 min bench walk (a third of
+  its time standing, at the stops) the two rules together leave 761 of the 1493 passes,
+  and the same 43 fixes and navigator output;
 * QR codes only when the ArUco pass found a *QR-like* pattern (:func:`qr.qr_finder_triple`: three
   rejected square candidates of similar size in an L, each with a dark centre in a light ring,
   like the three finder patterns of a QR code), and at least every ``qr_period_s`` regardless.
@@ -62,8 +75,10 @@ class VisionRates:
 
     Attributes:
         tape_hz: tape detector [Hz]; flow_hz: optical flow [Hz]; markers_hz: ArUco + QR pass [Hz].
-        markers_far_hz: the marker pass while no landmark can be in view (the caller's hint) [Hz];
-            at most ``markers_hz`` (one of its passes).
+        markers_far_hz: the marker pass while no landmark can be in view (the caller's hint) or
+            the view has not moved since the last pass [Hz]; at most ``markers_hz`` (one of its passes).
+        still_view_m: the view counts as not moved while the optical flow since the last marker
+            pass adds up to less than this much floor motion (0: never) [m].
         qr_gate: decode QR only when the ArUco pass saw a QR-like pattern (or ``qr_period_s`` passed).
         qr_period_s: longest time between two QR attempts on a marker pass, gate or not [s].
     """
@@ -74,17 +89,20 @@ class VisionRates:
     qr_gate: bool = True
     qr_period_s: float = math.inf
     markers_far_hz: float = 1.0
+    still_view_m: float = 0.03
 
     def __post_init__(self) -> None:
         for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"VisionRates.{name} must be positive, got {getattr(self, name)}")
+        if not self.still_view_m >= 0:
+            raise ValueError(f"VisionRates.still_view_m must be >= 0, got {self.still_view_m}")
         if not self.qr_period_s > 0:
             raise ValueError(f"VisionRates.qr_period_s must be positive, got {self.qr_period_s}")
 
 
 REALTIME = VisionRates()
-EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf)
+EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf, still_view_m=0.0)
 
 
 class StageClock:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from runtime.camera import CameraModel
-from runtime.values import FrameSample
+from runtime.values import FrameSample, MarkerDetection
 from runtime.venue.model import Landmark, Venue
 from runtime.vision import markers as markers_mod
 from runtime.vision.markers import MarkerLocator
@@ -48,6 +48,8 @@ def test_rates_must_be_positive() -> None:
         VisionRates(tape_hz=0.0)
     with pytest.raises(ValueError):
         VisionRates(qr_period_s=-1.0)
+    with pytest.raises(ValueError):
+        VisionRates(still_view_m=-0.01)
 
 
 def test_realtime_rates_run_tape_and_flow_at_10_hz_and_markers_at_5() -> None:
@@ -175,3 +177,40 @@ def test_a_frame_no_stage_is_due_on_is_not_prepared(monkeypatch) -> None:
     again = pipe.process(FrameSample(0.50, 9, img))
     assert again.flow is None  # the flow starts over after the blank frame: no pair across it
     assert pipe.process(FrameSample(0.60, 10, img)).flow is not None
+
+
+def test_markers_slow_down_while_an_empty_view_stands_still() -> None:
+    pipe = VisionPipeline(FULL, VENUE)
+    calls: list[float] = []
+    pipe.markers.detect = lambda t_s, image, attitude=None: calls.append(t_s) or markers_mod.MarkerResult()
+    tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
+    flows = []
+    for k in range(50):  # standing for 1.5 s, then walking north at 1 m/s
+        y_m = 1.8 + 0.05 * max(k - 29, 0)
+        img = render(FULL, Scene([tape], []), 0.0, y_m, math.pi / 2, ss=1)
+        r = pipe.process(FrameSample(k * 0.05, k, img))
+        flows.append(r.flow)
+    assert all(f.valid and math.hypot(f.fwd_m, f.right_m) < 0.01 for f in flows[2:29:2])  # the flow sees the stand
+    assert calls == pytest.approx([0.0, 1.0, 1.6, 1.8, 2.0, 2.2, 2.4])
+    # a frame the flow cannot pair counts as motion: the next tick passes
+    calls.clear()
+    still = VisionPipeline(FULL, VENUE)
+    still.markers.detect = lambda t_s, image, attitude=None: calls.append(t_s) or markers_mod.MarkerResult()
+    img = render(FULL, Scene([tape], []), 0.0, 1.8, math.pi / 2, ss=1)
+    for k in range(10):
+        still.process(FrameSample(k * 0.05, k, None if k == 5 else img))
+    assert calls == pytest.approx([0.0, 0.4])
+    # standing with a marker in view: its fixes keep coming at 5 Hz
+    calls.clear()
+    seen = VisionPipeline(FULL, VENUE)
+    found = markers_mod.MarkerResult(detections=(MarkerDetection(0.0, "aruco", "DICT_4X4_50", 4, "", ((0.0, 0.0),) * 4),))
+    seen.markers.detect = lambda t_s, image, attitude=None: calls.append(t_s) or found
+    for k in range(10):
+        seen.process(FrameSample(k * 0.05, k, img))
+    assert calls == pytest.approx([0.0, 0.2, 0.4])
+    never = VisionPipeline(FULL, VENUE, rates=VisionRates(still_view_m=0.0))
+    never.markers.detect = lambda t_s, image, attitude=None: calls.append(t_s) or markers_mod.MarkerResult()
+    calls.clear()
+    for k in range(10):
+        never.process(FrameSample(k * 0.05, k, img))
+    assert calls == pytest.approx([0.0, 0.2, 0.4])
