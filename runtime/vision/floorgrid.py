@@ -15,12 +15,12 @@ which is one matrix-vector product with a precomputed (6, N) weight matrix. Cent
 covariance follow as ``c = (m1, m2) / m0`` and ``C = [[m3, m4], [m4, m5]] / m0 - c c^T``.
 Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0.
 
-A *sampled* grid (:func:`sampled_camera`) holds every ``step``-th pixel of every ``step``-th row
-of the image, ``img[::step, ::step]``: sample ``(i, j)`` is pixel ``(step i, step j)``, so its
-camera has ``f / step`` and ``c / step`` (not the area-downscaling convention of
-:meth:`CameraModel.scaled`), and each sample's area weight is that of the ``step x step`` pixels
-it stands for (the Jacobian of the sampled camera is ``step^2`` times the full one's). Moments on
-the sampled grid estimate the full grid's from a quarter of the pixels (step 2).
+A *sampled* grid (:func:`sampled_camera`) holds every ``col_step``-th pixel of every ``step``-th row
+of the image, ``img[::step, ::col_step]``: sample ``(i, j)`` is pixel ``(col_step i, step j)``, so
+its camera has ``f / step`` and ``c / step`` per axis (not the area-downscaling convention of
+:meth:`CameraModel.scaled`), and each sample's area weight is that of the pixels it stands for (the
+Jacobian of the sampled camera is ``step x col_step`` times the full one's). Moments on the sampled
+grid estimate the full grid's from a share of the pixels.
 """
 
 from __future__ import annotations
@@ -36,17 +36,19 @@ __all__ = ["FloorGrid", "FloorMoments", "sampled_camera"]
 MAX_RANGE_M = 3.5  # [m] floor points farther than this from the camera's floor point are ignored
 
 
-def sampled_camera(camera: CameraModel, step: int) -> CameraModel:
-    """The camera model of ``img[::step, ::step]`` of ``camera``'s images (pose kept)."""
-    if step < 1:
-        raise ValueError(f"sampling step must be >= 1, got {step}")
+def sampled_camera(camera: CameraModel, step: int, col_step: int | None = None) -> CameraModel:
+    """The camera model of ``img[::step, ::col_step]`` of ``camera``'s images (pose kept; ``col_step``
+    defaults to ``step``)."""
+    col_step = step if col_step is None else col_step
+    if step < 1 or col_step < 1:
+        raise ValueError(f"sampling steps must be >= 1, got {step}, {col_step}")
     return replace(
         camera,
-        width=len(range(0, camera.width, step)),
+        width=len(range(0, camera.width, col_step)),
         height=len(range(0, camera.height, step)),
-        fx=camera.fx / step,
+        fx=camera.fx / col_step,
         fy=camera.fy / step,
-        cx=camera.cx / step,
+        cx=camera.cx / col_step,
         cy=camera.cy / step,
     )
 

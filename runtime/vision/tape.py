@@ -13,14 +13,17 @@ blobs (``REGION_MARGIN_PX`` around them: on the 60 s demo walk a third of the Ca
 elsewhere, wood grain and grout) and over the whole image only when that finds no resolved tape;
 an accepted re-sampling then runs the colour pass again with the new boxes.
 
-The colour scheme and the re-sampling work on a *sampled grid*, every ``COLOR_STEP``-th pixel of
-every ``COLOR_STEP``-th row (96x72 of the 192x144 working image; :func:`floorgrid.sampled_camera`):
-the floor moments of a band blob are area-weighted sums, and a quarter of the pixels, each
-weighing the floor of four, estimate them with the same centroid and spread (on the bundled
-venues' vision walks the offset RMS and the heading error stay within 0.02 cm and 0.03 deg of
-the full grid's), at a quarter of the HSV thresholding and moment cost; the boxes' percentiles
-and the plausibility shares are statistics of the band pixels, which a quarter of them estimate
-as well. The geometric scheme and the junction search (whose Hough outline wants every pixel:
+The colour scheme and the re-sampling work on a *sampled grid*, every ``COLOR_STEP``-th row of the
+working image (192x72 of 192x144; :func:`floorgrid.sampled_camera`): the floor moments of a band
+blob are area-weighted sums, and half the rows, each weighing the floor of two, estimate them at
+half the HSV thresholding and moment cost; the boxes' percentiles and the plausibility shares are
+statistics of the band pixels, which half of them estimate as well. Rows, not columns: walking
+along the tape it runs up the image, and its lateral offset is a horizontal position, kept at
+full resolution. On the bundled venues' vision walks (true attitude, the detector's own error)
+the offset RMS stays within 0.05 mm and the heading deviation within 0.01 deg of the full
+grid's; every 2nd pixel of every 2nd row (96x72) was ~35 us per frame cheaper but raised them
+by 0.4-0.6 mm and 0.02-0.06 deg (farm nominal offset RMS 1.99 -> 2.01 cm, over the 2 cm target).
+The geometric scheme and the junction search (whose Hough outline wants every pixel:
 on the sampled grid the crossing point comes out ~1 cm worse) keep the full working image. The
 junction search runs when both bands look wider than straight and still do without their specks
 (on the demo museum's wood floor, grain of the yellow band's colour beside a straight tape
@@ -66,7 +69,7 @@ MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
 MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
 RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
-COLOR_STEP = 2  # [px] the colour pass and the re-sampling look at every 2nd pixel of every 2nd row
+COLOR_STEP = 2  # [rows] the colour pass and the re-sampling look at every 2nd row (every pixel of it)
 REGION_MARGIN_PX = 2  # [sampled px] the mixed scheme's geometric pass looks this far around the colour blobs
 _REGION_KERNEL = np.ones((2 * REGION_MARGIN_PX + 1, 2 * REGION_MARGIN_PX + 1), np.uint8)
 
@@ -139,7 +142,7 @@ class TapeDetector:
             raise UsageError(f"tape band width must be positive, got {band_width_m}")
         self.camera = camera
         self.grid = FloorGrid(camera)
-        self.color_grid = FloorGrid(sampled_camera(camera, COLOR_STEP))
+        self.color_grid = FloorGrid(sampled_camera(camera, COLOR_STEP, 1))
         self.left_name, self.right_name = left_color, right_color
         self.defaults = (color_model(left_color), color_model(right_color))
         self.models: tuple[ColorModel, ColorModel] = self.defaults
@@ -206,12 +209,14 @@ class TapeDetector:
 
     def _still_branching(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
                          models: tuple[ColorModel, ColorModel]) -> bool:
-        """Both bands of a branching colour fit still wider than straight without their specks
-        (:func:`junction.main_blobs` of each band's blob): floor clutter of one colour next to the tape widens
-        a band as a corner does."""
-        masks = (main_blobs(fit.mask_left), main_blobs(fit.mask_right))
-        if masks[0] is fit.mask_left and masks[1] is fit.mask_right:
+        """Both bands of a branching colour fit still wider than straight without their specks (each
+        blob within :func:`junction.main_blobs` of the union of both): floor clutter of a band's colour
+        beside the tape widens a band as a corner does."""
+        union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
+        blobs = main_blobs(union)
+        if blobs is union:
             return True
+        masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
         again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
         return again.observation.visible and again.branching
 
@@ -330,7 +335,7 @@ class _Frame:
 
     @property
     def sampled_hsv(self) -> np.ndarray:
-        """HSV of the sampled grid ``bgr[::COLOR_STEP, ::COLOR_STEP]`` (the colour pass, the re-sampling)."""
+        """HSV of the sampled grid ``bgr[::COLOR_STEP]`` (the colour pass, the re-sampling)."""
         if self._sampled is None:
             # the same pixels' HSV either way (the conversion is per pixel)
             self._sampled = _sample(self._hsv) if self._hsv is not None else to_hsv(_sample(self.bgr))
@@ -338,13 +343,8 @@ class _Frame:
 
 
 def _sample(img: np.ndarray) -> np.ndarray:
-    """``img[::COLOR_STEP, ::COLOR_STEP]``, contiguous (OpenCV's nearest-neighbour resize by an integer
-    factor picks exactly those pixels, ~4x faster than numpy's strided copy)."""
-    h, w = img.shape[:2]
-    size = (len(range(0, w, COLOR_STEP)), len(range(0, h, COLOR_STEP)))
-    if w % COLOR_STEP or h % COLOR_STEP:
-        return np.ascontiguousarray(img[::COLOR_STEP, ::COLOR_STEP])
-    return cv2.resize(img, size, interpolation=cv2.INTER_NEAREST)
+    """``img[::COLOR_STEP]``, contiguous."""
+    return np.ascontiguousarray(img[::COLOR_STEP])
 
 
 class _Regions:

@@ -1,4 +1,4 @@
-"""The colour pass's sampled grid: the same pixels, the same floor points, four times the area."""
+"""The colour pass's sampled grid: the same pixels, the same floor points, the area they stand for."""
 
 from __future__ import annotations
 
@@ -17,18 +17,21 @@ CAM = CameraModel()
 
 
 @pytest.mark.parametrize("shape", [(144, 192, 3), (72, 96, 3), (143, 191, 3), (144, 192)])
-def test_sampling_picks_every_other_pixel_of_every_other_row(shape) -> None:
+def test_sampling_picks_every_other_row(shape) -> None:
     img = np.random.default_rng(7).integers(0, 256, shape, dtype=np.uint8)
-    assert np.array_equal(_sample(img), img[::COLOR_STEP, ::COLOR_STEP])
+    out = _sample(img)
+    assert np.array_equal(out, img[::COLOR_STEP]) and out.flags.c_contiguous
 
 
-def test_sampled_camera_sees_the_full_cameras_floor_points_with_four_times_the_area() -> None:
-    full, coarse = FloorGrid(CAM), FloorGrid(sampled_camera(CAM, 2))
-    assert (coarse.camera.width, coarse.camera.height) == (96, 72)
-    np.testing.assert_allclose(coarse.right_m, full.right_m[::2, ::2], atol=1e-6)
-    np.testing.assert_allclose(coarse.fwd_m, full.fwd_m[::2, ::2], atol=1e-6)
-    np.testing.assert_allclose(coarse.area_m2, 4.0 * full.area_m2[::2, ::2], rtol=1e-5)
-    assert math.isclose(coarse.area_m2.sum(), full.area_m2.sum(), rel_tol=0.01)
+@pytest.mark.parametrize("steps", [(2, 1), (2, 2), (3, 1)])
+def test_sampled_camera_sees_the_full_cameras_floor_points_with_the_area_they_stand_for(steps) -> None:
+    step, col_step = steps
+    full, coarse = FloorGrid(CAM), FloorGrid(sampled_camera(CAM, step, col_step))
+    assert (coarse.camera.width, coarse.camera.height) == (len(range(0, 192, col_step)), len(range(0, 144, step)))
+    np.testing.assert_allclose(coarse.right_m, full.right_m[::step, ::col_step], atol=1e-6)
+    np.testing.assert_allclose(coarse.fwd_m, full.fwd_m[::step, ::col_step], atol=1e-6)
+    np.testing.assert_allclose(coarse.area_m2, step * col_step * full.area_m2[::step, ::col_step], rtol=1e-5)
+    assert math.isclose(coarse.area_m2.sum(), full.area_m2.sum(), rel_tol=0.02)
     with pytest.raises(ValueError):
         sampled_camera(CAM, 0)
 
@@ -37,10 +40,10 @@ def test_sampled_moments_match_the_full_grids_on_a_tape_band() -> None:
     img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), -0.05, 0.0, math.pi / 2 + 0.15)
     blue = (img[:, :, 0] > 150) & (img[:, :, 2] < 100)  # the rendered blue band
     full = FloorGrid(CAM).moments(blue.astype(np.uint8))
-    coarse = FloorGrid(sampled_camera(CAM, 2)).moments(blue[::2, ::2].astype(np.uint8))
+    coarse = FloorGrid(sampled_camera(CAM, COLOR_STEP, 1)).moments(blue[::COLOR_STEP].astype(np.uint8))
     assert full is not None and coarse is not None
-    assert math.isclose(coarse.area_m2, full.area_m2, rel_tol=0.05)
-    assert math.dist(coarse.centroid_m, full.centroid_m) < 0.005
+    assert math.isclose(coarse.area_m2, full.area_m2, rel_tol=0.03)
+    assert math.dist(coarse.centroid_m, full.centroid_m) < 0.003
 
 
 def test_prepare_frame_blank_check_is_exact() -> None:
@@ -55,7 +58,7 @@ def test_prepare_frame_blank_check_is_exact() -> None:
 
 def test_colour_and_mixed_schemes_run_on_the_sampled_grid() -> None:
     det = TapeDetector(CAM, scheme="mixed")
-    assert (det.color_grid.camera.width, det.color_grid.camera.height) == (96, 72)
+    assert (det.color_grid.camera.width, det.color_grid.camera.height) == (192, 72)
     img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), 0.0, 0.0, math.pi / 2)
     res = det.detect(0.0, img)
     assert res.tape.visible and res.resampled

@@ -26,7 +26,7 @@ def test_a_region_around_the_tape_finds_the_same_tape_and_one_without_it_finds_n
     hsv, grid = to_hsv(img), FloorGrid(CAM)
     whole = detect_geometric_tape(0.0, img, hsv, grid, "blue", "yellow", 0.05)
     det = TapeDetector(CAM, scheme="mixed")
-    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(img[::2, ::2])), None, fall_back=True)
+    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(img[::2])), None, fall_back=True)
     region = det._region(fit)
     assert region is not None and region.shape == img.shape[:2] and 0 < np.count_nonzero(region) < region.size // 2
     near = detect_geometric_tape(0.0, img, hsv, grid, "blue", "yellow", 0.05, region=region)
@@ -41,7 +41,7 @@ def test_no_region_without_both_bands_and_the_whole_image_when_the_region_fails(
     det = TapeDetector(CAM, scheme="mixed")
     img = _frame()
     blank = render(CAM, Scene([]), 0.0, 0.0, 0.3)
-    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(blank[::2, ::2])), None, fall_back=True)
+    fit, _ = det._color(0.0, to_hsv(np.ascontiguousarray(blank[::2])), None, fall_back=True)
     assert det._region(fit) is None
     from runtime.vision.tape import _Frame
 
@@ -90,7 +90,7 @@ def test_specks_of_both_colours_beside_a_straight_tape_ask_for_no_junction_searc
         v = int(rng.integers(5, 139))
         cv2.rectangle(img, (u, v), (u + 2, v + 2), (200, 80, 20) if k % 2 else (20, 190, 230), -1)
     det = TapeDetector(CAM, scheme="color")
-    hsv = to_hsv(np.ascontiguousarray(img[::2, ::2]))
+    hsv = to_hsv(np.ascontiguousarray(img[::2]))
     fit, models = det._color(0.0, hsv, None, fall_back=True)
     assert fit.observation.visible and fit.branching  # the specks widen both blobs as a corner would
     assert not det._still_branching(0.0, hsv, fit, None, models)
