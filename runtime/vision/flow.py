@@ -3,12 +3,13 @@
 Corners on the previous frame's floor area are tracked into the current frame with pyramidal
 Lucas-Kanade. The corners are FAST corners (``cv2.FastFeatureDetector``), the strongest by FAST
 score, at most one per ``CORNER_CELL_PX`` cell; the FAST threshold follows the floor's contrast so
-that a detection finds one to 1.6 times ``MAX_CORNERS`` candidates (each one is a Python KeyPoint:
-more cost more). A detection costs ~60 us against ~180 us for ``cv2.goodFeaturesToTrack``
+that a detection finds 1.5 to 3 times ``MAX_CORNERS`` candidates (each one is a Python KeyPoint,
+so fewer would cost less: 1 to 1.6 times saved ~12 us per call but cost the q-path's fused along
+RMS 2-5 mm over 3 seeds). A detection costs ~60 us against ~180 us for ``cv2.goodFeaturesToTrack``
 (minimum-eigenvalue corners, quality 0.01, 5 px apart), whose full-image eigenvalue map was the
 flow's costliest step after Lucas-Kanade; on the four simulated walks the speed RMS came out the
-same or lower (bench demo walk 0.045 -> 0.042 m/s, lab 0.054 -> 0.051, farm 0.039 -> 0.039, demo
-0.051 -> 0.048) and the bias smaller (+0.011 -> +0.004 m/s on the bench walk). Without the cells
+same or lower (bench demo walk 0.045 -> 0.042 m/s, lab 0.054 -> 0.049, farm 0.039 -> 0.039, demo
+0.051 -> 0.047) and the bias smaller (+0.011 -> +0.004 m/s on the bench walk). Without the cells
 (FAST's own 3x3 suppression only) the RMS grew by 9-13% on three of the walks; 8 px cells were
 better on three of four walks (-1% to -18%) but need ~15% more detections. Tried and left out: topping the carried tracks up with corners detected only in the
 image bands that lost tracks (the tracks leave at the bottom and the top, so the bands covered
@@ -84,7 +85,7 @@ FLOW_RANGE_M = 2.2  # [m] features farther than this on the floor are not used
 FAST_START = 12  # [grey levels] FAST threshold of a new estimator ...
 FAST_THRESHOLDS = (6, 40)  # [grey levels] ... kept within these bounds ...
 FAST_STEP = 2  # [grey levels] ... and moved by this after a detection ...
-FAST_WANT = (1.0, 1.6)  # [1] ... that found fewer / more than these multiples of MAX_CORNERS candidates
+FAST_WANT = (1.5, 3.0)  # [1] ... that found fewer / more than these multiples of MAX_CORNERS candidates
 CORNER_CELL_PX = 5  # [px] side of the cells of which each gives at most one corner (the strongest)
 LK_WIN = (9, 9)  # [px] Lucas-Kanade window
 LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
