@@ -29,6 +29,10 @@ Then:
   navigator passes the HMM map matcher's), then an identified junction. The reference's bearing is
   taken where the camera looks (the image centre's floor point, ``view_ahead_m`` ahead along the
   edge as walked): on a bend that is the tangent the camera fits, not the one at the feet.
+  The vision stage is also told whether a venue landmark may be in view
+  (:func:`runtime.vision.reach.markers_near` of the tracked pose, re-evaluated every
+  ``MARKER_HINT_PERIOD_S``; None before the start is known), so that it searches for markers at
+  the full rate only near one.
 
 The streams must come merged in time order (the recording reader and the simulator do this); an
 item older than the last one is still used (the PDR drops IMU samples whose time goes backwards).
@@ -74,6 +78,7 @@ LOST_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when lost
 LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
 ORIENTATION_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when the screen orientation changed
 ORIENTATION_SIGMA_POS_M = 1.0  # [m] position sigma added then
+MARKER_HINT_PERIOD_S = 0.2  # [s] the vision stage's markers_near hint is re-evaluated this often (marker pass: 5 Hz)
 STEADY_RAD = math.radians(20.0)  # [rad] gravity this close to the remap's axis: the phone is not being turned
 
 
@@ -143,8 +148,8 @@ class TrackingPipeline:
         tape_reference: ``(pose, vision) -> TapePosition | None``; default nearest-tape association.
         start: the known start pose (see the module docstring), or None to wait for a marker.
         scheme: the tape detector's scheme ("color", "geometric", "mixed").
-        vision: a ready vision stage (anything with ``process(frame) -> VisionResult``), e.g. for tests;
-            it is given the portrait-rotated frames whatever the orientation and never rebuilt.
+        vision: a ready vision stage (anything with ``process(frame, markers_near=None) -> VisionResult``,
+            e.g. for tests); it is given the portrait-rotated frames whatever the orientation and never rebuilt.
     """
 
     def __init__(self, venue: Venue, graph: VenueGraph, camera: CameraModel, mode: str = "fused",
@@ -170,6 +175,7 @@ class TrackingPipeline:
         self._unmatched_run = 0
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
+        self._hint: tuple[float, bool | None] = (-math.inf, None)  # (t_s, markers_near) last evaluated
 
     @property
     def stats(self) -> PipelineStats:
@@ -259,7 +265,7 @@ class TrackingPipeline:
             self._counts["frames_unoriented"] += 1
             self.last_vision = None
         else:
-            vis = self._vision_stage().process(canonical_frame(item, self._turns))
+            vis = self._vision_stage().process(canonical_frame(item, self._turns), markers_near=self._markers_near(t_s))
             self.last_vision = vis
             self._counts["frames"] += 1
             self._use_vision(vis)
@@ -268,6 +274,23 @@ class TrackingPipeline:
         self._last_emit_t = t_s
         tracker.advance_to(t_s)
         return tracker.t_s
+
+    def _markers_near(self, t_s: float) -> bool | None:
+        """Whether a landmark may be in view, from the tracked pose at most ``MARKER_HINT_PERIOD_S`` old.
+
+        Recomputed when older or when time went backwards; None (search at the full rate) until
+        the start is known. The pose moves ~0.3 m in a period, against a reach of 3 m + 3 sigma.
+        """
+        if not self.initialized:
+            return None
+        t_hint, near = self._hint
+        if 0.0 <= t_s - t_hint < MARKER_HINT_PERIOD_S:
+            return near
+        from runtime.vision.reach import markers_near  # OpenCV only when frames come (as in _vision_stage)
+
+        near = markers_near(self.tracker.pose(), self.venue.landmarks)
+        self._hint = (t_s, near)
+        return near
 
     def _use_vision(self, vis: object) -> bool:
         tr = self.tracker

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -16,7 +16,7 @@ from runtime.fusion.association import NearestTape, identify_junction
 from runtime.fusion.pipeline import TrackingPipeline, start_pose, track, view_ahead_m
 from runtime.values import FrameSample, ImuSample, JunctionObservation, MarkerFix, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
-from runtime.venue.model import Edge, Node, Venue
+from runtime.venue.model import Edge, Landmark, Node, Venue
 
 NOISY = dict(bias=(0.001, -0.001, 0.002), bias_drift_radps=3e-5, acc_noise=0.05, gyro_noise=0.003,
              heading_noise_rad=0.03, offset_noise_m=0.02, flow_noise_m=0.005, cross_m=0.05)
@@ -45,7 +45,7 @@ class StubVision:
         self.flow = {round(f.t_s, 3): f for f in walk.flows}
         self.fixes = {round(f.t_s, 3): f for f in fixes}
 
-    def process(self, frame):
+    def process(self, frame, markers_near=None):
         k = round(frame.t_s, 3)
         fix = self.fixes.get(k)
         return FakeVision(frame.t_s, self.by_t[k], None, self.flow.get(k), (fix,) if fix else ())
@@ -204,3 +204,38 @@ def test_advance_then_pose_is_what_process_returns(l_walk, mode):
             assert t_s == pose.t_s and lazy.pose() == pose
             n += 1
     assert n > 100 and lazy.pose() == eager.pose()
+
+
+class _HintRecorder:
+    """A vision stage that sees no tape and records the ``markers_near`` hints it is given."""
+
+    def __init__(self) -> None:
+        self.hints: list[tuple[float, bool | None]] = []
+
+    def process(self, frame, markers_near=None):
+        self.hints.append((frame.t_s, markers_near))
+        return FakeVision(frame.t_s, TapeObservation(frame.t_s, False), None, None)
+
+
+def _hints_at(start, duration_s=1.0):
+    """The hints a pipeline on a landmark venue gives its vision stage, standing still at ``start``."""
+    landmarks = (Landmark("m1", "aruco", 0.0, 0.0, dictionary="DICT_4X4_50", marker_id=7),)
+    venue = replace(L_VENUE, landmarks=landmarks)
+    vision = _HintRecorder()
+    pipe = TrackingPipeline(venue, VenueGraph(venue), DEFAULT_CAMERA, start=start, vision=vision)
+    image = np.zeros((2, 2, 3), np.uint8)
+    for k in range(int(duration_s * 100)):
+        t_s = k / 100
+        pipe.process(ImuSample(t_s, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0))
+        if k % 5 == 0:
+            pipe.process(FrameSample(t_s, k // 5, image))
+    return vision.hints
+
+
+def test_the_vision_stage_is_told_whether_a_landmark_may_be_in_view():
+    near = _hints_at((1.0, 0.0, 0.0))
+    far = _hints_at((20.0, 14.0, 0.0))  # ~24 m from the only landmark
+    unknown = _hints_at(None)
+    assert near and {h for _, h in near} == {True}
+    assert far and {h for _, h in far} == {False}
+    assert unknown and {h for _, h in unknown} == {None}  # no pose yet: the stage searches at its full rate
