@@ -23,8 +23,9 @@ full resolution. On the bundled venues' vision walks (true attitude, the detecto
 the offset RMS stays within 0.05 mm and the heading deviation within 0.01 deg of the full
 grid's; every 2nd pixel of every 2nd row (96x72) was ~35 us per frame cheaper but raised them
 by 0.4-0.6 mm and 0.02-0.06 deg (farm nominal offset RMS 1.99 -> 2.01 cm, over the 2 cm target).
-The geometric scheme and the junction search (whose Hough outline wants every pixel:
-on the sampled grid the crossing point comes out ~1 cm worse) keep the full working image. The
+The geometric scheme and the junction search (whose Hough outline wants every pixel: on a
+96x72 grid the roma lab walk's crossings came out 1-3 cm farther from the bend, and with the
+4-neighbour outline only 254 of its 335 junctions were found) keep the full working image. The
 junction search runs when both bands look wider than straight and still do without their specks
 (on the demo museum's wood floor, grain of the yellow band's colour beside a straight tape
 widened both blobs on half of the 51 frames that asked for a search on the 60 s demo walk; none
