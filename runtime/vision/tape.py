@@ -204,8 +204,8 @@ class TapeDetector:
         junction = None
         if fit.branching and obs.visible and self._still_branching(t_s, frame.sampled_hsv, fit, prior, models):
             # the outline at full size: the sampled blobs' is too coarse
-            full = replace(fit, mask_left=color_mask(frame.hsv, models[0]), mask_right=color_mask(frame.hsv, models[1]))
-            junction = detect_junction(t_s, full, self.grid, self.band_width_m)
+            left, right = _full_masks(frame, fit, models)
+            junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right), self.grid, self.band_width_m)
         return self._finish(TapeResult(obs, junction, resampled))
 
     def _still_branching(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
@@ -328,6 +328,11 @@ class _Frame:
         self._sampled: np.ndarray | None = None
 
     @property
+    def has_hsv(self) -> bool:
+        """The whole frame's HSV is converted already."""
+        return self._hsv is not None
+
+    @property
     def hsv(self) -> np.ndarray:
         """HSV of the whole frame (the geometric pass, the junction outline)."""
         if self._hsv is None:
@@ -341,6 +346,24 @@ class _Frame:
             # the same pixels' HSV either way (the conversion is per pixel)
             self._sampled = _sample(self._hsv) if self._hsv is not None else to_hsv(_sample(self.bgr))
         return self._sampled
+
+
+def _full_masks(frame: _Frame, fit: ColorTapeFit, models: tuple[ColorModel, ColorModel]) -> tuple[np.ndarray, np.ndarray]:
+    """The colour fit's blobs over the whole frame: ``color_mask`` of the full HSV, built from the
+    fit's sampled rows and the other rows thresholded now (the same pixels, the same boxes: the
+    same masks, without converting the sampled rows again)."""
+    if frame.has_hsv:
+        return color_mask(frame.hsv, models[0]), color_mask(frame.hsv, models[1])
+    shape = frame.bgr.shape[:2]
+    others = [(r, to_hsv(np.ascontiguousarray(frame.bgr[r::COLOR_STEP]))) for r in range(1, COLOR_STEP)]
+    out = []
+    for sampled, model in ((fit.mask_left, models[0]), (fit.mask_right, models[1])):
+        full = np.empty(shape, np.uint8)
+        full[::COLOR_STEP] = sampled
+        for r, hsv in others:
+            full[r::COLOR_STEP] = color_mask(hsv, model)
+        out.append(full)
+    return out[0], out[1]
 
 
 def _sample(img: np.ndarray) -> np.ndarray:

@@ -62,3 +62,21 @@ def test_colour_and_mixed_schemes_run_on_the_sampled_grid() -> None:
     img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), 0.0, 0.0, math.pi / 2)
     res = det.detect(0.0, img)
     assert res.tape.visible and res.resampled
+
+
+def test_full_masks_from_the_sampled_rows_are_the_full_frames_masks() -> None:
+    from runtime.vision.stages import to_hsv
+    from runtime.vision.tape import _Frame, _full_masks
+    from runtime.vision.colors import color_mask
+
+    img = render(CAM, Scene([TapeRay(0.0, 0.0, math.pi / 2)]), 0.02, 0.0, math.pi / 2 + 0.3)
+    img[::7, ::5] = (20, 190, 230)  # yellow specks on odd and even rows
+    det = TapeDetector(CAM, scheme="color")
+    frame = _Frame(img)
+    fit, models = det._color(0.0, frame.sampled_hsv, None, fall_back=True)
+    want = [color_mask(to_hsv(img), m) for m in models]
+    got = _full_masks(frame, fit, models)
+    assert not frame.has_hsv  # built without converting the whole frame
+    assert all(np.array_equal(g, w) for g, w in zip(got, want)) and want[1].any()
+    frame.hsv  # noqa: B018 - once converted, the whole frame's HSV is used
+    assert all(np.array_equal(g, w) for g, w in zip(_full_masks(frame, fit, models), want))
