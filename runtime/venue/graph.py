@@ -28,6 +28,7 @@ from shapely.geometry import LineString
 from runtime.errors import UsageError, VenueError
 from runtime.venue.geometry import (
     EdgeGeometry,
+    SegmentStack,
     edge_points,
     point_at,
     project_point,
@@ -175,6 +176,7 @@ class VenueGraph:
         self._digraph = self._directed()
         self._geoms = list(self._edges.values())
         self._segments = stack_segments(self._geoms)
+        self._rows = _segment_rows(self._segments)
 
     def _directed(self) -> nx.MultiDiGraph:
         dg = nx.MultiDiGraph()
@@ -237,7 +239,42 @@ class VenueGraph:
         return self._foot(int(np.argmin(proj[2])), *proj)
 
     def candidates(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
-        """The nearest position on every edge within ``radius_m`` of the point, nearest first."""
+        """The nearest position on every edge within ``radius_m`` of the point, nearest first.
+
+        A finite radius first keeps the segments whose bounding box, widened by the radius, holds
+        the point (a segment farther away cannot be within it), then projects on those in floats:
+        the same values and order as :meth:`_project` on every segment (its einsum is the plain
+        two-term sum; the distance is numpy's hypot, which is not always ``math.hypot``).
+        """
+        if not math.isfinite(radius_m):
+            return self._candidates_all(x_m, y_m, radius_m)
+        reach = radius_m * (1.0 + 1e-9) + 1e-9  # [m] (rounding never drops a segment at the radius)
+        left, right, below, above = x_m - reach, x_m + reach, y_m - reach, y_m + reach
+        found = []
+        for row in self._rows:
+            if row[8] <= right and row[9] >= left and row[10] <= above and row[11] >= below:
+                ax, ay, dx, dy, len2 = row[:5]
+                rx, ry = x_m - ax, y_m - ay
+                t = min(max((rx * dx + ry * dy) / len2, 0.0), 1.0)
+                fx, fy = ax + t * dx, ay + t * dy
+                dist = float(np.hypot(x_m - fx, y_m - fy))
+                if dist <= radius_m:
+                    found.append((dist, t, fx, fy, rx, ry, row))
+        found.sort(key=_first)  # stable: equal distances keep the segment order, as argsort(kind="stable")
+        out: list[TapePosition] = []
+        seen: set[int] = set()
+        for dist, t, fx, fy, rx, ry, row in found:
+            k = row[7]
+            if k not in seen:
+                seen.add(k)
+                g = self._geoms[k]
+                seg_len = math.sqrt(row[4])
+                out.append(TapePosition(g.edge.id, float(min(row[5] + t * seg_len, g.length_m)), fx, fy, row[6], dist,
+                                        (row[2] * ry - row[3] * rx) / seg_len))
+        return out
+
+    def _candidates_all(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
+        """:meth:`candidates` by projecting on every segment at once (any radius, also infinite)."""
         proj = self._project(x_m, y_m)
         if proj is None:
             return []
@@ -413,3 +450,20 @@ class VenueGraph:
         if not pts:
             pts = [(route.start.x_m, route.start.y_m)] * 2
         return LineString(pts)
+
+
+def _first(item: tuple) -> float:
+    return item[0]
+
+
+def _segment_rows(s: SegmentStack | None) -> list[tuple]:
+    """Per segment, in floats: (ax, ay, dx, dy, len2, start offset, bearing, edge index, x_min,
+    x_max, y_min, y_max) of its bounding box, for :meth:`VenueGraph.candidates`."""
+    if s is None:
+        return []
+    rows = []
+    for (ax, ay), (dx, dy), len2, off, bearing, k in zip(s.a.tolist(), s.d.tolist(), s.len2.tolist(),
+                                                        s.start_off.tolist(), s.bearing.tolist(), s.edge_of.tolist()):
+        rows.append((ax, ay, dx, dy, len2, off, bearing, k, min(ax, ax + dx), max(ax, ax + dx),
+                     min(ay, ay + dy), max(ay, ay + dy)))
+    return rows

@@ -152,6 +152,22 @@ def test_candidates_within_radius_nearest_first():
     assert g.candidates(2.0, 1.5, 0.5) == []
 
 
+def test_candidates_prefiltered_equal_every_segment_projected():
+    """The bounding-box search gives exactly what projecting on every segment gives (values, order)."""
+    import random
+
+    nodes = (Node("a", 0, 0), Node("b", 4, 0), Node("c", 4, 3), Node("d", 0, 3))
+    edges = (Edge("ab", "a", "b"), Edge("bc", "b", "c", points=((5.0, 1.0), (4.5, 2.0))),
+             Edge("cd", "c", "d"), Edge("da", "d", "a"), Edge("ac", "a", "c", points=((2.0, 1.5),)))
+    g = VenueGraph(Venue("v", "V", nodes=nodes, edges=edges))
+    rng = random.Random(7)
+    for _ in range(3000):
+        x, y, r = rng.uniform(-3.0, 8.0), rng.uniform(-3.0, 6.0), rng.choice([0.2, 1.0, 3.0, 8.0])
+        assert repr(g.candidates(x, y, r)) == repr(g._candidates_all(x, y, r))
+    assert g.candidates(2.0, 0.0, 0.0)[0].edge_id == "ab"  # on the tape, radius 0
+    assert [c.edge_id for c in g.candidates(2.0, 1.5, math.inf)] == [c.edge_id for c in g._candidates_all(2.0, 1.5, math.inf)]
+
+
 def test_position_is_clamped_and_bearing_follows_the_segment():
     nodes = (Node("a", 0, 0), Node("b", 3, 3))
     g = VenueGraph(Venue("v", "V", nodes=nodes, edges=(Edge("ab", "a", "b", points=((3.0, 0.0),)),)))
