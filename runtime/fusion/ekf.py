@@ -39,7 +39,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from runtime.fusion.models import DIM, IG, wrap_angle
 
-__all__ = ["GATE_CHI2", "Ekf", "Measurement", "UpdateResult"]
+__all__ = ["GATE_CHI2", "Ekf", "Measurement", "Scalar", "UpdateResult"]
 
 #: chi-square 99.7 % quantiles by degrees of freedom [-]
 GATE_CHI2 = {1: 8.81, 2: 11.62, 3: 14.16}
@@ -75,6 +75,20 @@ class Measurement(NamedTuple):
     H: np.ndarray
     R: np.ndarray | Sequence[Sequence[float]]
     angles: tuple[int, ...] = ()
+    relock_after: int = 0
+    relock_max: float = math.inf
+
+
+class Scalar(NamedTuple):
+    """One 1-D measurement for :meth:`Ekf.update_scalars`: ``z``, ``h(x)`` and the noise variance
+    ``var`` as floats, ``H`` the Jacobian's row (``DIM`` floats); ``angle``: the residual is wrapped."""
+
+    kind: str
+    z: float
+    hx: float
+    H: Sequence[float]
+    var: float
+    angle: bool = False
     relock_after: int = 0
     relock_max: float = math.inf
 
@@ -222,20 +236,61 @@ class Ekf:
                 d2 = float(y @ np.linalg.solve(S, y))
             except np.linalg.LinAlgError:
                 d2 = math.inf
+        res = self._judge(kind, d2, len(z), H, y, m.relock_after, m.relock_max)
+        return res, ((y, H, R) if res.accepted else None)
+
+    def _judge(self, kind: str, d2: float, dim: int, H: np.ndarray, y, relock_after: int,
+               relock_max: float) -> UpdateResult:
+        """The gate's verdict on a squared distance ``d2``; counts it, relocks after a streak."""
         if not math.isfinite(d2):
             self.count(kind, "invalid")
-            return UpdateResult(False, math.nan, "singular"), None
-        if d2 > GATE_CHI2.get(len(z), 16.0) * self.gate_scale:
+            return UpdateResult(False, math.nan, "singular")
+        if d2 > GATE_CHI2.get(dim, 16.0) * self.gate_scale:
             self.count(kind, "gated")
-            streak = self._streak.get(kind, 0) + 1 if float(np.linalg.norm(y)) <= m.relock_max else 0
+            norm = math.sqrt(y[0] * y[0]) if dim == 1 else float(np.linalg.norm(y))  # (np.linalg.norm's sqrt of the dot)
+            streak = self._streak.get(kind, 0) + 1 if norm <= relock_max else 0
             self._streak[kind] = streak
-            if m.relock_after and streak >= m.relock_after:
+            if relock_after and streak >= relock_after:
                 self._inflate(H, y)
                 self._streak[kind] = 0
-            return UpdateResult(False, d2, "gated"), None
+            return UpdateResult(False, d2, "gated")
         self._streak[kind] = 0
         self.count(kind, "used")
-        return UpdateResult(True, d2, "used"), (y, H, R)
+        return UpdateResult(True, d2, "used")
+
+    def update_scalars(self, measurements: Sequence["Scalar"]) -> list[UpdateResult]:
+        """:meth:`update_many` for 1-D measurements given as floats and Jacobian rows.
+
+        The same gate and update, value for value (``S = H P H^T + r`` by the same two products;
+        residuals, their wrap and the distance in floats, as the 1-D case of :meth:`_gate` reads
+        them), without building and re-reading a ``z``, ``R`` and residual array per measurement:
+        the tape's heading and cross-track come in at 10 Hz.
+        """
+        P = self._kf.P
+        results, ys, rows, variances, Hs = [], [], [], [], []
+        for m in measurements:
+            kind, z, var = m.kind, m.z, m.var
+            if not math.isfinite(z + var):  # NaN or inf in z or r
+                self.count(kind, "invalid")
+                results.append(UpdateResult(False, math.nan, "invalid"))
+                continue
+            y = z - m.hx
+            if m.angle:
+                y = wrap_angle(y)
+            H = np.array([m.H])
+            s00 = (H @ P @ H.T).item() + var
+            res = self._judge(kind, y * y / s00 if s00 > 0.0 else math.inf, 1, H, [y], m.relock_after, m.relock_max)
+            results.append(res)
+            if res.accepted:
+                ys.append(y)
+                rows.append(m.H)
+                variances.append(var)
+                Hs.append(H)
+        if len(ys) == 1:
+            self._apply(np.array(ys), Hs[0], np.array([variances]))
+        elif ys:
+            self._apply(np.array(ys), np.array(rows), np.diag(variances))
+        return results
 
     def _apply(self, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
         """Apply a gated (stacked) measurement with its wrapped residual ``y``."""

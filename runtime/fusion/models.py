@@ -77,7 +77,7 @@ __all__ = [
     "wrap_angle",
     "heading_motion", "step_motion", "step_noise", "stop_motion",
     "h_heading", "H_heading", "h_step", "H_step", "h_position", "H_position", "h_pose", "H_pose",
-    "h_cross_track", "H_cross_track", "h_junction", "H_junction", "lead_point", "H_lead",
+    "h_cross_track", "H_cross_track", "cross_track", "cross_track_row", "HEADING_ROW", "h_junction", "H_junction", "lead_point", "H_lead",
 ]
 
 IX, IY, IS, IG, IB = 0, 1, 2, 3, 4
@@ -158,6 +158,9 @@ def stop_motion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------- measurements
 
 
+HEADING_ROW = (0.0, 0.0, 0.0, 1.0, 0.0)  # [-] the row of H_heading
+
+
 def h_heading(x: np.ndarray) -> np.ndarray:
     """Heading [rad]."""
     return np.array([x[IG]])
@@ -220,12 +223,24 @@ def H_pose(x: np.ndarray, lead_m: float = 0.0) -> np.ndarray:
     return H
 
 
-def h_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
-    """Camera-frame lateral offset of the tape [m] (+ tape to the right)."""
+def cross_track(x, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> float:
+    """:func:`h_cross_track` as a float (``x`` an array or its ``tolist()``)."""
     g = x[IG]
     lx, ly = x[IX] + lead_m * math.cos(g), x[IY] + lead_m * math.sin(g)  # lead_point, as scalars
     c = -(lx - px_m) * math.sin(theta_rad) + (ly - py_m) * math.cos(theta_rad)
-    return np.array([sign * c])
+    return sign * c
+
+
+def h_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
+    """Camera-frame lateral offset of the tape [m] (+ tape to the right)."""
+    return np.array([cross_track(x, px_m, py_m, theta_rad, sign, lead_m)])
+
+
+def cross_track_row(x, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> list[float]:
+    """The row of :func:`H_cross_track` as floats (``x`` an array or its ``tolist()``)."""
+    nx, ny = -sign * math.sin(theta_rad), sign * math.cos(theta_rad)
+    g = x[IG]
+    return [nx, ny, 0.0, lead_m * (ny * math.cos(g) - nx * math.sin(g)), 0.0]
 
 
 def H_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sign: float, lead_m: float = 0.0) -> np.ndarray:
@@ -233,9 +248,7 @@ def H_cross_track(x: np.ndarray, px_m: float, py_m: float, theta_rad: float, sig
 
     Written out (one small array instead of two and a product: it runs at every tape update).
     """
-    nx, ny = -sign * math.sin(theta_rad), sign * math.cos(theta_rad)
-    g = x[IG]
-    return np.array([[nx, ny, 0.0, lead_m * (ny * math.cos(g) - nx * math.sin(g)), 0.0]])
+    return np.array([cross_track_row(x, px_m, py_m, theta_rad, sign, lead_m)])
 
 
 def h_junction(x: np.ndarray, fwd_m: float, right_m: float, lead_m: float = 0.0) -> np.ndarray:

@@ -42,7 +42,7 @@ import numpy as np
 from runtime.fusion import models as m
 from runtime.fusion.config import TrackerConfig
 from runtime.fusion.colors import left_color_flipped
-from runtime.fusion.ekf import Ekf, Measurement, UpdateResult
+from runtime.fusion.ekf import Ekf, Scalar, UpdateResult
 from runtime.fusion.odometry import FlowOdometry, step_measurement
 from runtime.fusion.reanchor import GatedFix, reanchor_agrees, reanchor_covariance
 from runtime.fusion.stats import TrackerStats
@@ -348,36 +348,36 @@ class Tracker:
 
     def _tape_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
         cfg = self.config
-        x = self.ekf.x
+        x = self.ekf.x.tolist()  # (floats: the models read a few components)
+        g = x[m.IG]
         z_g = m.wrap_angle(theta - obs.angle_rad)
         weak = 1.0 / math.sqrt(min(max(obs.confidence, cfg.min_tape_confidence), 1.0))  # low confidence: noisier
         sigma = cfg.sigma_vision_heading_rad * weak
         if not obs.order_resolved:  # one color seen: the direction may be flipped, take the nearer
-            if abs(m.wrap_angle(z_g + math.pi - x[m.IG])) < abs(m.wrap_angle(z_g - x[m.IG])):
+            if abs(m.wrap_angle(z_g + math.pi - g)) < abs(m.wrap_angle(z_g - g)):
                 z_g = m.wrap_angle(z_g + math.pi)
             sigma *= cfg.unresolved_heading_factor
-        batch = [Measurement("heading", [z_g], m.h_heading(x), m.H_heading(x), [[sigma**2]], (0,),
-                             cfg.relock_tape_after)]
+        batch = [Scalar("heading", z_g, g, m.HEADING_ROW, sigma**2, True, cfg.relock_tape_after)]
         if math.isfinite(obs.offset_m):
             sign = 1.0 if math.cos(theta - z_g) >= 0.0 else -1.0
             args = (tape.x_m, tape.y_m, theta, sign, self.lead_m(obs.t_s))
-            batch.append(Measurement("cross_track", [obs.offset_m], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
-                                     [[(cfg.sigma_offset_m * weak) ** 2]], (), cfg.relock_tape_after))
-        self.ekf.update_many(batch)
+            batch.append(Scalar("cross_track", obs.offset_m, m.cross_track(x, *args), m.cross_track_row(x, *args),
+                                (cfg.sigma_offset_m * weak) ** 2, False, cfg.relock_tape_after))
+        self.ekf.update_scalars(batch)
 
     def _quantized_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
         cfg = self.config
-        x = self.ekf.x
+        x = self.ekf.x.tolist()
         along = math.cos(obs.angle_rad) >= 0.0  # walking with the left-color direction or against it
         z_g = m.wrap_angle(theta if along else theta + math.pi)
-        batch = [Measurement("quantized_heading", [z_g], m.h_heading(x), m.H_heading(x),
-                             [[cfg.sigma_quantized_heading_rad**2]], (0,), cfg.relock_tape_after)]
+        batch = [Scalar("quantized_heading", z_g, x[m.IG], m.HEADING_ROW, cfg.sigma_quantized_heading_rad**2, True,
+                        cfg.relock_tape_after)]
         if math.isfinite(obs.offset_m) and obs.offset_m != 0.0:
             z = math.copysign(cfg.quantized_side_m, obs.offset_m)
             args = (tape.x_m, tape.y_m, theta, 1.0 if along else -1.0, self.lead_m(obs.t_s))
-            batch.append(Measurement("quantized_side", [z], m.h_cross_track(x, *args), m.H_cross_track(x, *args),
-                                     [[cfg.sigma_quantized_side_m**2]], (), cfg.relock_tape_after))
-        self.ekf.update_many(batch)
+            batch.append(Scalar("quantized_side", z, m.cross_track(x, *args), m.cross_track_row(x, *args),
+                                cfg.sigma_quantized_side_m**2, False, cfg.relock_tape_after))
+        self.ekf.update_scalars(batch)
 
     def on_marker(self, fix: MarkerFix) -> Pose | None:
         """A marker fix (position + heading with covariance); returns the pose if accepted."""

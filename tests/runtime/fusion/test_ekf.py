@@ -9,7 +9,7 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter
 
 from runtime.fusion import models as m
-from runtime.fusion.ekf import Ekf, Measurement, _Filter
+from runtime.fusion.ekf import Ekf, Measurement, Scalar, _Filter
 
 
 def _random_case(rng: np.random.Generator, dim_z: int):
@@ -37,6 +37,32 @@ def test_update_residual_is_filterpys_update(dim_z, seed):
     np.testing.assert_allclose(x_post, ref.x, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(P_post, ref.P, rtol=1e-12, atol=1e-14)
     assert np.array_equal(lean.x, x) and np.array_equal(lean.P, P)  # the prior is left alone
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_scalar_updates_equal_update_many_value_for_value(seed):
+    """update_scalars (floats and rows) and update_many (arrays): the same states, verdicts and counts."""
+    rng = np.random.default_rng(seed)
+    a, b = None, None
+    for k in range(40):
+        x, P, _, _, _ = _random_case(rng, 1)
+        if a is None:
+            a, b = Ekf(x, P), Ekf(x, P)
+        xl = a.x.tolist()
+        args = (rng.normal(), rng.normal(), rng.uniform(-3, 3), rng.choice([-1.0, 1.0]), rng.uniform(0, 0.5))
+        z_g = rng.normal() * (0.05 if k % 3 else 2.0) + xl[m.IG]  # every third far off: gated, then relocked
+        z_c = rng.normal() * 0.3 if k % 7 else math.nan  # every seventh invalid
+        var_g, var_c = rng.uniform(1e-4, 0.02), rng.uniform(1e-4, 0.02)
+        ra = a.update_many([Measurement("heading", [z_g], m.h_heading(a.x), m.H_heading(a.x), [[var_g]], (0,), 2),
+                            Measurement("cross_track", [z_c], m.h_cross_track(a.x, *args), m.H_cross_track(a.x, *args),
+                                        [[var_c]], (), 2)])
+        rb = b.update_scalars([Scalar("heading", z_g, xl[m.IG], m.HEADING_ROW, var_g, True, 2),
+                               Scalar("cross_track", z_c, m.cross_track(xl, *args), m.cross_track_row(xl, *args), var_c,
+                                      False, 2)])
+        assert [r.reason for r in ra] == [r.reason for r in rb]
+        assert [r.d2 for r in ra if not math.isnan(r.d2)] == [r.d2 for r in rb if not math.isnan(r.d2)]
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.P, b.P)
+    assert a.stats == b.stats and a.stats["heading"]["gated"] > 0 and a.stats["cross_track"]["invalid"] > 0
 
 
 def test_a_batch_is_one_stacked_filterpy_update_with_the_heading_wrapped():
