@@ -336,7 +336,14 @@ class _Frame:
     def hsv(self) -> np.ndarray:
         """HSV of the whole frame (the geometric pass, the junction outline)."""
         if self._hsv is None:
-            self._hsv = to_hsv(self.bgr)
+            if self._sampled is None:
+                self._hsv = to_hsv(self.bgr)
+            else:  # the sampled rows are converted already: only the others (the conversion is per pixel)
+                hsv = np.empty_like(self.bgr)
+                hsv[::COLOR_STEP] = self._sampled
+                for r in range(1, COLOR_STEP):
+                    hsv[r::COLOR_STEP] = to_hsv(self.bgr[r::COLOR_STEP])
+                self._hsv = hsv
         return self._hsv
 
     @property
@@ -344,7 +351,8 @@ class _Frame:
         """HSV of the sampled grid ``bgr[::COLOR_STEP]`` (the colour pass, the re-sampling)."""
         if self._sampled is None:
             # the same pixels' HSV either way (the conversion is per pixel)
-            self._sampled = _sample(self._hsv) if self._hsv is not None else to_hsv(_sample(self.bgr))
+            # (cvtColor reads the row-strided view itself and writes a contiguous image)
+            self._sampled = _sample(self._hsv) if self._hsv is not None else to_hsv(self.bgr[::COLOR_STEP])
         return self._sampled
 
 
@@ -355,7 +363,7 @@ def _full_masks(frame: _Frame, fit: ColorTapeFit, models: tuple[ColorModel, Colo
     if frame.has_hsv:
         return color_mask(frame.hsv, models[0]), color_mask(frame.hsv, models[1])
     shape = frame.bgr.shape[:2]
-    others = [(r, to_hsv(np.ascontiguousarray(frame.bgr[r::COLOR_STEP]))) for r in range(1, COLOR_STEP)]
+    others = [(r, to_hsv(frame.bgr[r::COLOR_STEP])) for r in range(1, COLOR_STEP)]
     out = []
     for sampled, model in ((fit.mask_left, models[0]), (fit.mask_right, models[1])):
         full = np.empty(shape, np.uint8)

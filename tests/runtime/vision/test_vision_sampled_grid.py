@@ -80,3 +80,20 @@ def test_full_masks_from_the_sampled_rows_are_the_full_frames_masks() -> None:
     assert all(np.array_equal(g, w) for g, w in zip(got, want)) and want[1].any()
     frame.hsv  # noqa: B018 - once converted, the whole frame's HSV is used
     assert all(np.array_equal(g, w) for g, w in zip(_full_masks(frame, fit, models), want))
+
+
+def test_frame_hsv_is_the_same_in_either_order() -> None:
+    """The whole frame's HSV built from the sampled rows plus the others is the whole frame converted,
+    and the sampled rows taken from it are the sampled rows converted."""
+    from runtime.vision.stages import to_hsv
+    from runtime.vision.tape import COLOR_STEP, _Frame
+
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 256, (144, 192, 3), dtype=np.uint8)
+    sampled_first = _Frame(img)
+    sampled = sampled_first.sampled_hsv
+    assert sampled.flags.c_contiguous and np.array_equal(sampled, to_hsv(np.ascontiguousarray(img[::COLOR_STEP])))
+    assert np.array_equal(sampled_first.hsv, to_hsv(img))
+    whole_first = _Frame(img)
+    assert np.array_equal(whole_first.hsv, to_hsv(img))
+    assert np.array_equal(whole_first.sampled_hsv, sampled)
