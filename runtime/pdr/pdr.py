@@ -30,6 +30,7 @@ __all__ = ["PdrConfig", "Pdr", "detect_steps"]
 
 NOMINAL_DT_S = 0.01  # [s] sample interval assumed across a backward clock jump
 MAX_ACC_MPS2 = 1000.0  # [m/s^2] ~100 g: larger readings are sensor garbage, the sample is dropped
+_NO_EVENTS: tuple[()] = ()  # what update returns for a sample that caused no event
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,24 +114,26 @@ class Pdr:
 
     # ------------------------------------------------------------------ update
 
-    def update(self, sample: ImuSample) -> list[StepEvent | ActivityChange]:
-        """Process one IMU sample."""
+    def update(self, sample: ImuSample) -> list[StepEvent | ActivityChange] | tuple[()]:
+        """Process one IMU sample: the events it caused, in order (an empty tuple when none, the
+        usual case at 100 Hz: no list is built for it)."""
         t = sample.t_s
         ax, ay, az = sample.ax, sample.ay, sample.az
         if not (math.isfinite(t) and abs(ax) < MAX_ACC_MPS2 and abs(ay) < MAX_ACC_MPS2 and abs(az) < MAX_ACC_MPS2):
             self.dropped += 1  # NaN/inf time, NaN/inf/absurd acceleration (abs(nan) < x is False)
-            return []
-        if t < self.t_s - self._clock_jump_s:  # the clock was set back: carry on from the new time
+            return _NO_EVENTS
+        t_prev = self.t_s
+        if t < t_prev - self._clock_jump_s:  # the clock was set back: carry on from the new time
             self.clock_jumps += 1
-            self.last_jump_s = t - self.t_s
-            self.t_s = t - NOMINAL_DT_S
+            self.last_jump_s = t - t_prev
+            t_prev = self.t_s = t - NOMINAL_DT_S
             self._shift_times(self.last_jump_s)
-        if not t > self.t_s:
+        if not t > t_prev:
             self.dropped += 1
-            return []
-        dt = t - self.t_s
+            return _NO_EVENTS
+        dt = t - t_prev
         self.t_s = t
-        activity, gravity = self.activity, self.gravity
+        activity = self.activity
         if dt > self._max_gap_s:  # first sample, or a stall: nothing to integrate over it
             if math.isfinite(dt):
                 self.gaps += 1
@@ -138,17 +141,17 @@ class Pdr:
             activity.reset_window()
             self.steps.reset_phase()
             dt = 0.0
-        events: list[StepEvent | ActivityChange] = []
-        a_v = gravity.update(ax, ay, az, dt)
-        if activity.update(t, ax, ay, az):
-            events.append(ActivityChange(t_s=t, walking=activity.walking))
-        if dt > 0.0:
-            step = self.steps.update(t, a_v, dt)
+        a_v = self.gravity.update(ax, ay, az, dt)
+        changed = activity.update(t, ax, ay, az)
+        step = self.steps.update(t, a_v, dt) if dt > 0.0 else None
+        events: list[StepEvent | ActivityChange] | tuple[()] = _NO_EVENTS
+        if changed or step is not None:
+            events = [ActivityChange(t_s=t, walking=activity.walking)] if changed else []
             if step is not None:
-                if activity.note_step(t):
+                if activity.note_step(t):  # (before the heading: a step ends a still period)
                     events.append(ActivityChange(t_s=t, walking=True))
                 events.append(step)
-        self.heading.update(t, sample.gx, sample.gy, sample.gz, gravity.up, dt, not activity.walking)
+        self.heading.update(t, sample.gx, sample.gy, sample.gz, self.gravity.up, dt, not activity.walking)
         return events
 
 

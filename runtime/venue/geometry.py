@@ -18,7 +18,8 @@ from shapely.geometry import LineString
 from runtime.venue.model import Edge, Node, Venue
 
 __all__ = [
-    "Point", "poi_point", "edge_points", "polyline_length", "point_at", "project_point", "wrap_angle",
+    "Point", "poi_point", "edge_points", "polyline_length", "point_at", "point_on", "segments_of", "project_point",
+    "wrap_angle",
     "EdgeGeometry", "SegmentStack", "stack_segments", "sub_points",
 ]
 
@@ -42,9 +43,19 @@ def point_at(points: Sequence[Point], offset_m: float) -> tuple[float, float, fl
     The bearing is the direction of the segment the offset falls on (zero-length segments are
     skipped); for a polyline of zero length it is 0.
     """
-    segs = [(p, q, math.dist(p, q)) for p, q in zip(points, points[1:]) if math.dist(p, q) > 0.0]
+    return point_on(segments_of(points), points[0], offset_m)
+
+
+def segments_of(points: Sequence[Point]) -> list[tuple[Point, Point, float]]:
+    """The polyline's segments of non-zero length as ``(p, q, length_m)`` (for :func:`point_on`)."""
+    return [(p, q, math.dist(p, q)) for p, q in zip(points, points[1:]) if math.dist(p, q) > 0.0]
+
+
+def point_on(segs: list[tuple[Point, Point, float]], first: Point, offset_m: float) -> tuple[float, float, float]:
+    """:func:`point_at` on the polyline's :func:`segments_of` (``first``: its first point), so that
+    an edge's segments are listed once, not at every query."""
     if not segs:
-        x, y = points[0]
+        x, y = first
         return float(x), float(y), 0.0
     remaining = max(0.0, offset_m)
     for p, q, length in segs:
@@ -101,11 +112,13 @@ def poi_point(venue: Venue, edge_id: str, offset_m: float) -> tuple[float, float
 
 
 class EdgeGeometry:
-    """One edge's vertices, cumulative offsets ``cum_m``, LineString ``line`` and ``length_m``."""
+    """One edge's vertices, its :func:`segments_of`, cumulative offsets ``cum_m``, LineString ``line``
+    and ``length_m``."""
 
     def __init__(self, edge: Edge, vertices: np.ndarray) -> None:
         self.edge = edge
         self.vertices = [tuple(map(float, p)) for p in vertices]
+        self.segments = segments_of(self.vertices)  # (p, q, length_m) of the non-degenerate segments
         steps = np.hypot(*np.diff(vertices, axis=0).T) if len(vertices) > 1 else np.zeros(0)
         self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
         self.length_m = float(self.cum_m[-1])

@@ -31,6 +31,7 @@ from runtime.venue.geometry import (
     SegmentStack,
     edge_points,
     point_at,
+    point_on,
     project_point,
     stack_segments,
     sub_points,
@@ -216,7 +217,7 @@ class VenueGraph:
         """The exact position at ``offset_m`` along ``edge_id`` (clamped to the edge)."""
         g = self._geom(edge_id)
         offset = min(max(float(offset_m), 0.0), g.length_m)
-        x, y, bearing = point_at(g.vertices, offset)
+        x, y, bearing = point_on(g.segments, g.vertices[0], offset)
         return TapePosition(edge_id, offset, x, y, bearing)
 
     def project_on(self, edge_id: str, x_m: float, y_m: float) -> TapePosition:
