@@ -27,11 +27,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from runtime.camera import CameraModel
 
-__all__ = ["FloorGrid", "FloorMoments", "sampled_camera"]
+__all__ = ["FloorGrid", "FloorMoments", "mask_indices", "sampled_camera"]
 
 MAX_RANGE_M = 3.5  # [m] floor points farther than this from the camera's floor point are ignored
 
@@ -51,6 +52,21 @@ def sampled_camera(camera: CameraModel, step: int, col_step: int | None = None) 
         cx=camera.cx / col_step,
         cy=camera.cy / step,
     )
+
+
+def mask_indices(mask: np.ndarray) -> np.ndarray:
+    """Flat indices of a 2-D mask's non-zero pixels in image order (``np.flatnonzero(mask)``).
+
+    A uint8 mask is scanned by ``cv2.findNonZero`` (row by row, left to right: the same indices
+    in the same order), ~10x cheaper than numpy's scan of a 192x72 mask with a few hundred pixels.
+    """
+    if mask.dtype != np.uint8 or mask.ndim != 2:
+        return np.flatnonzero(mask)
+    pts = cv2.findNonZero(mask)
+    if pts is None:
+        return np.zeros(0, np.intp)
+    pts = pts.reshape(-1, 2).astype(np.intp)
+    return pts[:, 1] * mask.shape[1] + pts[:, 0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +136,7 @@ class FloorGrid:
 
     def floor_points(self, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(right_m, fwd_m, area_m2) of the valid pixels of a mask, in image order, as float64 arrays."""
-        idx = np.flatnonzero(mask)
+        idx = mask_indices(mask)
         if not self._all_valid:
             idx = idx[self._valid_flat[idx]]
         return self._points64[0][idx], self._points64[1][idx], self._points64[2][idx]

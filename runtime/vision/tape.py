@@ -54,7 +54,7 @@ from runtime.vision.colors import (
     fit_color_model,
     simplify,
 )
-from runtime.vision.floorgrid import FloorGrid, sampled_camera
+from runtime.vision.floorgrid import FloorGrid, mask_indices, sampled_camera
 from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
@@ -294,9 +294,9 @@ class TapeDetector:
         across = geo.bands.across_m(grid)  # the extension along leaves it as it is
         in_l, in_r = bands.band_masks(grid, across=across)
         pixels = hsv.reshape(-1, 3)
-        fitted = (  # np.compress: the pixels inside each band in image order, cheaper than boolean indexing
-            fit_color_model(self.left_name, np.compress(in_l.reshape(-1), pixels, axis=0)),
-            fit_color_model(self.right_name, np.compress(in_r.reshape(-1), pixels, axis=0)),
+        fitted = (  # the pixels inside each band in image order, gathered by index (cheaper than np.compress)
+            fit_color_model(self.left_name, pixels.take(mask_indices(in_l), axis=0)),
+            fit_color_model(self.right_name, pixels.take(mask_indices(in_r), axis=0)),
         )
         if fitted[0] is None or fitted[1] is None:
             return None

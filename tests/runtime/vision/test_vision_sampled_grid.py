@@ -97,3 +97,15 @@ def test_frame_hsv_is_the_same_in_either_order() -> None:
     whole_first = _Frame(img)
     assert np.array_equal(whole_first.hsv, to_hsv(img))
     assert np.array_equal(whole_first.sampled_hsv, sampled)
+
+
+@pytest.mark.parametrize("shape", [(72, 192), (144, 192), (5, 7)])
+def test_mask_indices_are_numpys_flat_nonzero_in_image_order(shape) -> None:
+    from runtime.vision.floorgrid import mask_indices
+
+    rng = np.random.default_rng(11)
+    for share in (0.0, 0.02, 0.5, 1.0):
+        mask = np.where(rng.random(shape) < share, 255, 0).astype(np.uint8)
+        got = mask_indices(mask)
+        assert np.array_equal(got, np.flatnonzero(mask)) and got.dtype == np.intp
+        assert np.array_equal(mask_indices(mask > 0), np.flatnonzero(mask))  # bool masks too
