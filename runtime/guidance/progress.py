@@ -86,7 +86,7 @@ class RouteTracker:
 
     def bearing_rad(self) -> float:
         """Walking direction of the route at the walker's position [rad]."""
-        return self.point().bearing_rad
+        return self.graph.route_bearing(self.route, min(max(self.along_m, 0.0), self.route.length_m))
 
     @staticmethod
     def heading_against(heading_rad: float, bearing_rad: float) -> float:

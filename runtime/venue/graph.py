@@ -429,15 +429,30 @@ class VenueGraph:
         """The position ``along_m`` metres along a route (clamped), bearing in walking direction."""
         if not route.pieces:
             return route.start
-        along = min(max(along_m, 0.0), route.length_m)
-        piece = next((p for p in route.pieces if along <= p.start_m + p.length_m), route.pieces[-1])
-        step = min(along - piece.start_m, piece.length_m)
-        offset = piece.start_offset_m + (step if piece.forward else -step)
+        piece, offset = self._route_offset(route, along_m)
         pos = self.position(piece.edge_id, offset)
         if piece.forward:
             return pos
         # at a vertex point_at gives the segment with the lower offsets: the one walked next
         return TapePosition(pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, wrap_angle(pos.bearing_rad + math.pi))
+
+    def route_bearing(self, route: Route, along_m: float) -> float:
+        """``route_point(route, along_m).bearing_rad`` without building the position (the guidance
+        engine asks for the walking direction at every pose)."""
+        if not route.pieces:
+            return route.start.bearing_rad
+        piece, offset = self._route_offset(route, along_m)
+        g = self._geom(piece.edge_id)
+        bearing = point_on(g.segments, g.vertices[0], min(max(float(offset), 0.0), g.length_m))[2]
+        return bearing if piece.forward else wrap_angle(bearing + math.pi)
+
+    @staticmethod
+    def _route_offset(route: Route, along_m: float) -> tuple[RoutePiece, float]:
+        """The piece of a route (with pieces) ``along_m`` metres along it (clamped), and the edge offset there."""
+        along = min(max(along_m, 0.0), route.length_m)
+        piece = next((p for p in route.pieces if along <= p.start_m + p.length_m), route.pieces[-1])
+        step = min(along - piece.start_m, piece.length_m)
+        return piece, piece.start_offset_m + (step if piece.forward else -step)
 
     def route_polyline(self, route: Route) -> LineString:
         """The route as one LineString in walking order."""

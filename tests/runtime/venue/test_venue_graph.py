@@ -203,6 +203,9 @@ def test_route_by_names_and_route_point():
     q = g.route_point(rev, 1.0)
     assert (q.x_m, q.y_m) == (3.0, 0.0) and abs(q.bearing_rad) == pytest.approx(math.pi)
     assert g.route_point(rev, -5).x_m == 4.0 and g.route_point(rev, 50).x_m == 0.0
+    for route in (r, back, rev, g.route("c", "a")):  # the bearing alone is route_point's, also at vertices and ends
+        for along in [-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0, 6.5, 7.0, 99.0]:
+            assert g.route_bearing(route, along) == g.route_point(route, along).bearing_rad
 
 
 def test_route_polyline_in_walking_order():
