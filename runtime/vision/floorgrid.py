@@ -111,8 +111,10 @@ class FloorGrid:
         x = np.where(ok, x, 0.0)
         y = np.where(ok, y, 0.0)
         area = np.where(ok, area, 0.0)
-        self.right_m = x.reshape(h, w).astype(np.float32)
-        self.fwd_m = y.reshape(h, w).astype(np.float32)
+        # float32-rounded coordinates held as float64 (widened once, exactly): the values a float32 grid
+        # has, without widening them at every use (a re-sampling's cross and along offsets per pixel)
+        self.right_m = x.reshape(h, w).astype(np.float32).astype(np.float64)
+        self.fwd_m = y.reshape(h, w).astype(np.float32).astype(np.float64)
         self.area_m2 = area.reshape(h, w).astype(np.float32)
         self.valid = ok.reshape(h, w)
         self.valid_u8 = self.valid.astype(np.uint8) * np.uint8(255)  # the same as a 0/255 mask, for OpenCV
@@ -122,8 +124,8 @@ class FloorGrid:
         self._weights32 = self._weights.astype(np.float32)
         self._valid_flat = self.valid.reshape(-1)
         self._all_valid = bool(self._valid_flat.all())
-        # the float32 coordinates widened once (exactly) for floor_points
-        self._points64 = tuple(a.reshape(-1).astype(np.float64) for a in (self.right_m, self.fwd_m, self.area_m2))
+        # the float32 area widened once (exactly) for floor_points
+        self._points64 = (self.right_m.reshape(-1), self.fwd_m.reshape(-1), self.area_m2.reshape(-1).astype(np.float64))
 
     def raw_moments(self, masks: np.ndarray) -> np.ndarray:
         """Raw moments (6, K) of K masks given as a (K, H*W) or (H*W,) 0/1 float32 array."""
@@ -142,8 +144,8 @@ class FloorGrid:
         return self._points64[0][idx], self._points64[1][idx], self._points64[2][idx]
 
 
-def moments_from_raw(m: np.ndarray) -> FloorMoments | None:
-    """Centroid and covariance from raw moments ``[m0, mx, my, mxx, mxy, myy]``."""
+def moments_from_raw(m: np.ndarray | list[float]) -> FloorMoments | None:
+    """Centroid and covariance from raw moments ``[m0, mx, my, mxx, mxy, myy]`` (an array or a list of floats)."""
     m0 = float(m[0])
     if m0 <= 1e-12:
         return None

@@ -101,8 +101,8 @@ def _confidence(length_m: float, width_ratio: float, both: bool, straight: bool)
     return float(cover * shape * (1.0 if both else 0.6))
 
 
-def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float]:
-    """(angle, offset, band width, length) from both band blobs."""
+def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float, float, float, float, float]:
+    """(angle, offset, band width, length, left spread width, right spread width) from both band blobs."""
     al, ar = ml.area_m2, mr.area_m2
     pooled = [
         [(al * ml.cov_m2[i][j] + ar * mr.cov_m2[i][j]) / (al + ar) for j in range(2)] for i in range(2)
@@ -112,8 +112,9 @@ def _fit_two(ml: FloorMoments, mr: FloorMoments, w: float) -> tuple[float, float
     diff = (cl[0] - cr[0], cl[1] - cr[1])
     angle = axis if _along_normal(diff, axis) < 0.0 else wrap_angle(axis + math.pi)
     ol, orr = _along_normal(cl, angle), _along_normal(cr, angle)
-    width = (al * _spread_width(ml, angle) + ar * _spread_width(mr, angle)) / (al + ar)
-    return angle, 0.5 * (ol + orr), width, (al + ar) / (2.0 * w)
+    wl, wr = _spread_width(ml, angle), _spread_width(mr, angle)
+    width = (al * wl + ar * wr) / (al + ar)
+    return angle, 0.5 * (ol + orr), width, (al + ar) / (2.0 * w), wl, wr
 
 
 def detect_color_tape(
@@ -142,15 +143,15 @@ def detect_color_tape(
     mask_l, mask_r = (color_mask(hsv, left), color_mask(hsv, right)) if masks is None else masks
     stacked = np.empty((2, mask_l.size), np.float32)
     stacked[0], stacked[1] = mask_l.reshape(-1), mask_r.reshape(-1)  # 0/255: scaled back below
-    raw = np.asarray(grid.raw_moments(stacked), dtype=np.float64) * (1.0 / 255.0)
-    ml, mr = moments_from_raw(raw[:, 0]), moments_from_raw(raw[:, 1])
+    raw = (grid.raw_moments(stacked).astype(np.float64) * (1.0 / 255.0)).T.tolist()  # floats, read per band
+    ml, mr = moments_from_raw(raw[0]), moments_from_raw(raw[1])
     ok_l, ok_r = _band_ok(ml, band_width_m), _band_ok(mr, band_width_m)
     if not (ok_l or ok_r):
         return ColorTapeFit(TapeObservation(t_s, False, scheme=scheme), mask_l, mask_r, True)
     w = band_width_m
     if ok_l and ok_r:
-        angle, offset, width, length = _fit_two(ml, mr, w)
-        wide = [_spread_width(m, angle) > STRAIGHT_WIDTH_FACTOR * w for m in (ml, mr)]
+        angle, offset, width, length, wl, wr = _fit_two(ml, mr, w)
+        wide = [wl > STRAIGHT_WIDTH_FACTOR * w, wr > STRAIGHT_WIDTH_FACTOR * w]
         straight = not any(wide)
         conf = _confidence(length, width / w, True, straight)
         obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, True)
