@@ -174,6 +174,7 @@ class DeviceOrientation:
         self._f: tuple[float, float, float] | None = None
         self._t_s = -math.inf
         self._k: int | None = None  # the adopted orientation (None: none yet)
+        self._held: int | None = None  # _k while the estimate is that orientation, known (else None)
         self._flat = False
         self._candidate: int | str | None = None  # k, "ambiguous" or "flat"
         self._candidate_t0 = math.nan
@@ -202,8 +203,7 @@ class DeviceOrientation:
         cand = self._classify()
         if cand != self._candidate:
             self._candidate, self._candidate_t0 = cand, t_s
-        est = self.estimate
-        if not (cand == self._k and est.quarter_turns == cand and est.reason == "" and est.orientation == ORIENTATIONS[cand]):
+        if cand != self._held:
             self._step(t_s, cand)  # (else the orientation held stays: the usual case, what _set would find unchanged)
         return self.estimate
 
@@ -239,6 +239,9 @@ class DeviceOrientation:
             self._set(t_s, UNKNOWN, est.quarter_turns, "flat")
         else:  # a different orientation not settled yet, between two axes, or starting
             self._set(t_s, UNKNOWN, est.quarter_turns, "starting" if est.reason == "starting" else "turning")
+        k, est = self._k, self.estimate
+        held = k is not None and est.quarter_turns == k and est.reason == "" and est.orientation == ORIENTATIONS[k]
+        self._held = k if held else None
 
     def _set(self, t_s: float, orientation: str, k: int, reason: str, changes: int | None = None) -> None:
         est = self.estimate
