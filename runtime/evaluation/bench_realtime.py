@@ -8,9 +8,10 @@ scheme, optical flow, ArUco + QR markers), PDR + EKF, HMM map matching and guida
 Isolation: :func:`measure_walk` runs in a fresh one-thread process (``bench_machine``); it starts
 the simulator in a *second* process that streams the items through a pipe, so the walk's process
 holds only the runtime (its peak RSS is the runtime's, not the simulator's ~30 MB/h of arrays),
-and only ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds). The two processes
-take turns (lockstep): the simulator makes the next ``CHUNK_S`` of walk only when the runtime asks
-for it, after feeding the last one, and the runtime waits (no CPU) while it does. Run side by side,
+and only the loop feeding ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds, once
+per chunk; see :func:`_feed_all`). The two processes take turns (lockstep): the simulator makes the
+next ``CHUNK_S`` of walk only when the runtime asks for it, after feeding the last one, and the
+runtime waits (no CPU) while it does. Run side by side,
 the simulator's rendering on the other vCPU -- on a 2-vCPU machine often the sibling hyperthread of
 the same core -- slowed the runtime's own CPU time by ~10-15% (the same 60 s walk, runtime alone:
 70x; beside a busy process: 62x), so the factor measured the neighbour as much as the runtime; a
@@ -254,16 +255,21 @@ def _next_engine(nav, destinations: tuple[str, ...], k: int):
 
 def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | None,
               then: tuple[str, ...] = ()) -> dict:
-    """Feed every item from the simulator pipe to ``nav``, timing only ``feed``; the WalkCost fields.
+    """Feed every item from the simulator pipe to ``nav``, timing only the feeding; the WalkCost fields.
 
     Each chunk is asked for with ``("next",)`` once the previous one is fed (see ``send_in_chunks``).
+    The CPU time is taken once per chunk around its feeding loop (``time.process_time`` costs ~1.3 us
+    a call here, a tenth of an IMU sample's work, so it is not called per item); the split into
+    IMU samples and frames shares that CPU out by the wall time of each item (``perf_counter``,
+    ~0.2 us a call; in this one-thread process wall time is CPU time plus the host's preemptions).
 
     On every arrival event the navigator gets a new guidance engine towards the next of ``then``
     (built inside the timed span: starting a route is the runtime's work).
     """
-    clock = time.process_time
+    clock, wall = time.process_time, time.perf_counter
     arrivals = 0
-    cpu = {True: 0.0, False: 0.0}  # is a frame -> CPU [s]
+    cpu_s = 0.0
+    wall_s = {True: 0.0, False: 0.0}  # is a frame -> wall time in feed [s]
     count = {True: 0, False: 0}
     kinds: Counter[str] = Counter()
     rss_start = rss_mb()
@@ -274,33 +280,38 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
     try:
         conn.send(("next",))
         while (msg := _receive(conn))[0] != "end":
+            c0 = clock()
             for item in msg[1]:
-                is_frame = isinstance(item, FrameSample)
-                t0 = clock()
+                w0 = wall()
                 try:
                     events = nav.feed(item)
-                    if then and any(e.kind == "arrival" for e in events):
+                    if then and events and any(e.kind == "arrival" for e in events):
                         nav.engine = _next_engine(nav, then, arrivals)
                         arrivals += 1
                 except Exception as exc:  # a runtime crash is a finding: count it, say where, walk on
                     events = ()
                     errors.append(f"t={item.t_s:.2f} s {type(item).__name__}: {type(exc).__name__}: {exc}")
-                cpu[is_frame] += clock() - t0
+                is_frame = isinstance(item, FrameSample)
+                wall_s[is_frame] += wall() - w0
                 count[is_frame] += 1
-                walked_s = item.t_s
-                kinds.update(e.kind for e in events)
+                if events:
+                    kinds.update(e.kind for e in events)
+            cpu_s += clock() - c0
+            if msg[1]:
+                walked_s = msg[1][-1].t_s
             if walked_s >= next_sample:
                 samples.append((next_sample, rss_mb()))
                 if progress is not None:
-                    spent = cpu[True] + cpu[False]
-                    progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {spent:.0f} s "
-                             f"(real-time factor {next_sample / max(spent, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
+                    progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {cpu_s:.0f} s "
+                             f"(real-time factor {next_sample / max(cpu_s, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
                 next_sample += SAMPLE_EVERY_S
             conn.send(("next",))
         sim_cpu_s, complete, walked_s = float(msg[1]), True, duration_s
     except KeyboardInterrupt:  # stopped by the user: what was walked so far is still a measurement
         pass
-    total = cpu[True] + cpu[False]
+    total = cpu_s
+    in_feed_s = wall_s[True] + wall_s[False]
+    cpu = {k: total * wall_s[k] / in_feed_s if in_feed_s > 0 else 0.0 for k in (True, False)}
     return {"duration_s": walked_s, "complete": complete, "imu_samples": count[False], "frames": count[True],
             "cpu_s": total, "rtf": walked_s / total if total > 0 else math.nan,
             "us_per_imu": 1e6 * cpu[False] / max(count[False], 1),
