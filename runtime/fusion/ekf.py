@@ -258,7 +258,7 @@ class Ekf:
         self.count(kind, "used")
         return UpdateResult(True, d2, "used")
 
-    def update_scalars(self, measurements: Sequence["Scalar"]) -> list[UpdateResult]:
+    def update_scalars(self, measurements: Sequence[Scalar]) -> list[UpdateResult]:
         """:meth:`update_many` for 1-D measurements given as floats and Jacobian rows.
 
         The same gate and update, value for value (``S = H P H^T + r`` by the same two products;
