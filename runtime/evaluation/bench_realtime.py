@@ -15,7 +15,11 @@ runtime waits (no CPU) while it does. Run side by side,
 the simulator's rendering on the other vCPU -- on a 2-vCPU machine often the sibling hyperthread of
 the same core -- slowed the runtime's own CPU time by ~10-15% (the same 60 s walk, runtime alone:
 70x; beside a busy process: 62x), so the factor measured the neighbour as much as the runtime; a
-phone's camera and IMU drivers do not render anything on the navigator's core::
+phone's camera and IMU drivers do not render anything on the navigator's core. The chunks are
+10 s of walk: each turn of the simulator evicts the runtime's working set from the caches, and
+with 1 s chunks that cold start cost the runtime ~20% of its CPU (the 60 s walk, interleaved
+runs: 1 s chunks 63-71x, 5 s 73-87x, 10 s 81-87x, all items in memory in one process 76-92x).
+The runtime's RSS includes the chunk in flight (~17 MB of frames, the same at every walk length)::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
@@ -44,7 +48,7 @@ __all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
 WARMUP_S = 120.0  # [s of walk] RSS samples before this are left out of the growth slope
-CHUNK_S = 1.0  # [s of walk] items sent through the pipe at once
+CHUNK_S = 10.0  # [s of walk] items sent through the pipe at once (200 frames of 192 x 144: ~17 MB)
 
 
 @dataclass(frozen=True)
