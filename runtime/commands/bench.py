@@ -112,7 +112,8 @@ def _json_section(value) -> list[str]:
         lines = [json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
                              "share_pct": round(s.share_pct, 2)}) for s in value.shares]
         lines.append(json.dumps({"kind": "tape_schemes", "frames": value.frames, "mixed_us": round(1e6 * value.mixed_s, 1),
-                                 "geometric_us": round(1e6 * value.geometric_s, 1), "duration_s": value.duration_s,
+                                 "geometric_us": round(1e6 * value.geometric_s, 1),
+                                 "junction_us": round(1e6 * value.junction_s, 1), "duration_s": value.duration_s,
                                  "errors": value.errors, "first_errors": list(value.first_errors)}))
         return lines
     return [json.dumps({"kind": "stage", **r.as_dict()}) for r in value]

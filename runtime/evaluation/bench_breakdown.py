@@ -10,7 +10,11 @@ up to the whole of ``Navigator.feed``.
 A shadow geometric-scheme tape detector runs on every frame beside the navigator's mixed one
 (timed apart, its output unused), which gives the mixed scheme's cost against geometry on every
 frame, on a continuous walk: colour every frame, geometric re-sampling every second and while the
-tape is lost.
+tape is lost. The comparison is like for like, path detection against path detection: the mixed
+detector's junction search (:func:`runtime.vision.junction.detect_junction`, on the frames whose
+colour blobs look branching) is timed as a stage of its own, since the geometric scheme does no
+junction search at all; :attr:`Breakdown.junction_s` gives it per frame, and
+:attr:`Breakdown.mixed_with_junction_ratio` the ratio with it.
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ from dataclasses import dataclass
 
 from runtime.evaluation.bench_realtime import WalkSpec, _simulation
 
-__all__ = ["Breakdown", "StageClock", "StageShare", "instrument", "measure_breakdown"]
+__all__ = ["JUNCTION_STAGE", "Breakdown", "StageClock", "StageShare", "instrument", "measure_breakdown"]
+
+JUNCTION_STAGE = "vision: junction search"
 
 
 @dataclass(frozen=True)
@@ -87,12 +93,14 @@ class StageClock:
 def instrument(nav, clock: StageClock) -> Callable[[], None]:
     """Put a timer on every stage entry point of a navigator built with a ready vision stage.
 
-    The timers sit on the instances, except the QR decoder, a module function of
-    :mod:`runtime.vision.markers`; the returned function puts that one back.
+    The timers sit on the instances, except the QR decoder and the junction search, module
+    functions as :mod:`runtime.vision.markers` and :mod:`runtime.vision.tape` call them; the
+    returned function puts those back.
     """
     import runtime.vision.markers as markers_mod
+    import runtime.vision.tape as tape_mod
 
-    qr_decoder = markers_mod.decode_qr
+    qr_decoder, junction_search = markers_mod.decode_qr, tape_mod.detect_junction
 
     pipe, vision = nav.pipeline, nav.pipeline._vision
     nav.feed = clock.wrap("navigator (bookkeeping)", nav.feed)
@@ -108,11 +116,13 @@ def instrument(nav, clock: StageClock) -> Callable[[], None]:
     if vision.markers is not None:
         vision.markers.detect = clock.wrap("markers: ArUco + pose", vision.markers.detect)
         markers_mod.decode_qr = clock.wrap("markers: QR", markers_mod.decode_qr)
+    tape_mod.detect_junction = clock.wrap(JUNCTION_STAGE, junction_search)  # inside the mixed detector's timer
     nav.matcher.update = clock.wrap("map matcher", nav.matcher.update)
     nav.engine.update = clock.wrap("guidance", nav.engine.update)
 
     def undo() -> None:
         markers_mod.decode_qr = qr_decoder
+        tape_mod.detect_junction = junction_search
 
     return undo
 
@@ -125,7 +135,9 @@ class Breakdown:
         shares: exclusive CPU per stage, most expensive first; duration_s: walk length [s].
         frames: frames the tape detector ran on (the vision stage may skip some, see
             ``runtime.vision.rates``); mixed_s, geometric_s: mean CPU per such frame of the
-            navigator's mixed tape detector and of a shadow geometric-scheme detector on it [s].
+            navigator's mixed tape detector (its junction search apart) and of a shadow
+            geometric-scheme detector on it [s]; junction_s: the mixed detector's junction search
+            per such frame [s].
         errors, first_errors: items on which the navigator raised, as in :class:`WalkCost`.
     """
 
@@ -136,11 +148,17 @@ class Breakdown:
     geometric_s: float
     errors: int = 0
     first_errors: tuple[str, ...] = ()
+    junction_s: float = 0.0
 
     @property
     def mixed_ratio(self) -> float:
-        """Mixed scheme over geometric scheme on every frame."""
+        """Mixed scheme (path detection) over geometric scheme on every frame."""
         return self.mixed_s / self.geometric_s if self.geometric_s > 0 else math.nan
+
+    @property
+    def mixed_with_junction_ratio(self) -> float:
+        """The same with the mixed detector's junction search counted in."""
+        return (self.mixed_s + self.junction_s) / self.geometric_s if self.geometric_s > 0 else math.nan
 
 
 def _shadow_geometric(vision, clock: StageClock) -> dict[str, float]:
@@ -189,4 +207,4 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     n = max(int(shadow["frames"]), 1)
     return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]),
                      clock.cpu_s.get("vision: tape (mixed)", 0.0) / n, shadow["geometric_s"] / n,
-                     len(errors), tuple(errors[:3]))
+                     len(errors), tuple(errors[:3]), clock.cpu_s.get(JUNCTION_STAGE, 0.0) / n)

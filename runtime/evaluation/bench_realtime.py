@@ -284,8 +284,9 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
     try:
         conn.send(("next",))
         while (msg := _receive(conn))[0] != "end":
+            chunk, msg = msg[1], None
             c0 = clock()
-            for item in msg[1]:
+            for item in chunk:
                 w0 = wall()
                 try:
                     events = nav.feed(item)
@@ -301,8 +302,9 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
                 if events:
                     kinds.update(e.kind for e in events)
             cpu_s += clock() - c0
-            if msg[1]:
-                walked_s = msg[1][-1].t_s
+            if chunk:
+                walked_s = chunk[-1].t_s
+            chunk = None  # let the fed chunk go before the next one arrives (one chunk in memory, not two)
             if walked_s >= next_sample:
                 samples.append((next_sample, rss_mb()))
                 if progress is not None:

@@ -4,7 +4,9 @@ Targets (issue 8):
 
 * real-time factor of the whole runtime on the ten-minute walk >= ``RTF_TARGET``;
 * the mixed scheme's cost <= ``MIXED_TARGET`` of the geometric scheme on every frame (measured on
-  the breakdown walk's continuous frames; the Table-1 frames' ratio is shown beside it);
+  the breakdown walk's continuous frames, path detection against path detection: the mixed
+  detector's junction search is shown apart and with it, see :mod:`bench_breakdown`; the Table-1
+  frames' ratio is shown beside it);
 * peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's.
 
 A measurement that is missing (the bench was stopped, or a measurement crashed) misses its target
@@ -136,8 +138,10 @@ def _mixed_target(breakdown: Breakdown | None, table_ratio: float) -> Target:
     ratio = breakdown.mixed_ratio
     return Target("mixed_vs_geometric", ratio, MIXED_TARGET, math.isfinite(ratio) and ratio <= MIXED_TARGET,
                   f"mixed scheme {100 * ratio:.0f}% of geometric-every-frame on the walk "
-                  f"({format_duration(breakdown.mixed_s)} vs {format_duration(breakdown.geometric_s)} per frame; "
-                  f"{table}); target <= {100 * MIXED_TARGET:.0f}%")
+                  f"({format_duration(breakdown.mixed_s)} vs {format_duration(breakdown.geometric_s)} per frame, "
+                  f"path detection only; its junction search, which the geometric scheme does not do, adds "
+                  f"{format_duration(breakdown.junction_s)} per frame: {100 * breakdown.mixed_with_junction_ratio:.0f}% "
+                  f"with it; {table}); target <= {100 * MIXED_TARGET:.0f}%")
 
 
 def _memory_target(short: WalkCost | None, long: WalkCost | None) -> Target:

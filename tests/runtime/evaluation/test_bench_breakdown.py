@@ -7,7 +7,7 @@ import math
 import pytest
 
 import runtime.vision.markers as markers_mod
-from runtime.evaluation.bench_breakdown import StageClock, measure_breakdown
+from runtime.evaluation.bench_breakdown import JUNCTION_STAGE, StageClock, measure_breakdown
 from runtime.evaluation.bench_realtime import WalkSpec
 
 
@@ -49,9 +49,11 @@ def test_stage_clock_counts_each_timer_without_its_nested_ones():
 
 
 def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
-    decoder = markers_mod.decode_qr
+    import runtime.vision.tape as tape_mod
+
+    decoder, junction_search = markers_mod.decode_qr, tape_mod.detect_junction
     b = measure_breakdown(WalkSpec(2.0, seed=3))
-    assert markers_mod.decode_qr is decoder
+    assert markers_mod.decode_qr is decoder and tape_mod.detect_junction is junction_search
     stages = {s.stage: s for s in b.shares}
     for stage in ("vision: tape (mixed)", "vision: optical flow", "markers: ArUco + pose", "markers: QR",
                   "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance",
@@ -65,3 +67,6 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     assert sum(s.share_pct for s in b.shares) == pytest.approx(100.0)
     assert 10 <= b.frames <= 41  # 20 Hz camera; the vision stage may run the tape detector at a lower rate
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
+    junction = stages.get(JUNCTION_STAGE)  # timed apart from the mixed detector, when it ran at all
+    assert b.junction_s == (junction.cpu_s / b.frames if junction else 0.0)
+    assert b.mixed_with_junction_ratio >= b.mixed_ratio

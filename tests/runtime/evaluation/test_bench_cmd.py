@@ -51,6 +51,15 @@ def test_targets_pass_and_fail_on_their_bounds():
     assert not targets(short, long, _breakdown(2e-4, 0.0), 0.3)[1].ok  # no geometric figure: not a pass
 
 
+def test_the_mixed_target_is_path_detection_and_shows_the_junction_search_apart():
+    from dataclasses import replace
+
+    b = replace(_breakdown(2e-4, 1e-3), junction_s=6e-5)  # 20% without, 26% with the junction search
+    t = targets(_walk(600, 5.0, 200.0), _walk(3600, 30.0, 201.0), b, 0.3)[1]
+    assert t.ok and t.value == pytest.approx(0.2) and b.mixed_with_junction_ratio == pytest.approx(0.26)
+    assert "mixed scheme 20% of geometric" in t.text and "adds 60.0 us per frame: 26% with it" in t.text
+
+
 def test_stopped_or_missing_measurements_miss_their_targets_and_say_so():
     stopped = _walk(1500, 10.0, 205.0, planned_s=3600)
     ts = targets(_walk(600, 5.0, 200.0), stopped, None, 0.3)
