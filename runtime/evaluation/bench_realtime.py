@@ -19,7 +19,9 @@ phone's camera and IMU drivers do not render anything on the navigator's core. T
 10 s of walk: each turn of the simulator evicts the runtime's working set from the caches, and
 with 1 s chunks that cold start cost the runtime ~20% of its CPU (the 60 s walk, interleaved
 runs: 1 s chunks 63-71x, 5 s 73-87x, 10 s 81-87x, all items in memory in one process 76-92x).
-The runtime's RSS includes the chunk in flight (~17 MB of frames, the same at every walk length)::
+The runtime's RSS includes the chunk in flight: ~17 MB of frames in one buffer per chunk, and
+while a chunk is received the pipe's copy of it too (peak RSS ~60 MB above the 1 s chunks' ~160 MB,
+the same at every walk length, so the memory target compares like with like)::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
@@ -40,14 +42,19 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb, rss_slope_mb_per_h
 from runtime.values import FrameSample
 
-__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "measure_walk", "send_in_chunks", "serve_simulation"]
+__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "fix_mmap_threshold", "measure_walk", "send_in_chunks",
+           "serve_simulation", "unpack"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
 WARMUP_S = 120.0  # [s of walk] RSS samples before this are left out of the growth slope
+M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number
+MMAP_THRESHOLD_BYTES = 1 << 20  # [B] allocations this big or bigger get their own mapping (a chunk's frames: ~17 MB)
 CHUNK_S = 10.0  # [s of walk] items sent through the pipe at once (200 frames of 192 x 144: ~17 MB)
 
 
@@ -136,21 +143,58 @@ def send_in_chunks(conn, items, chunk_s: float = CHUNK_S, lockstep: bool = False
     """Send a time-ordered stream through a pipe as ``("items", [...])`` messages of ``chunk_s`` of walk each.
 
     With ``lockstep`` every chunk is made only after the other end asked for it with ``("next",)``
-    (and the end waits for the request after the last chunk), so the two processes take turns.
+    (and the end waits for the request after the last chunk), so the two processes take turns, and
+    the frames' pixels travel in one buffer per chunk (:func:`_pack`; read with :func:`unpack`).
     """
     if lockstep:
         _await_request(conn)
     chunk, until = [], chunk_s
     for item in items:
         if item.t_s >= until:
-            conn.send(("items", chunk))
+            conn.send(_pack(chunk) if lockstep else ("items", chunk))
             if lockstep:
                 _await_request(conn)
             chunk, until = [], until + chunk_s
         chunk.append(item)
-    conn.send(("items", chunk))
+    conn.send(_pack(chunk) if lockstep else ("items", chunk))
     if lockstep:
         _await_request(conn)
+
+
+def _pack(chunk: list) -> tuple[str, list, bytearray]:
+    """``("items", items, blob)``: the chunk with its frames' pixels in one buffer.
+
+    Each FrameSample becomes ``(t_s, index, shape, offset)`` into ``blob``; :func:`unpack` makes
+    the frames again as views of it. One buffer per chunk, not one allocation per frame: the
+    measuring process gets it back from the allocator whole when the chunk is let go (see
+    :func:`measure_walk`), so the RSS samples show the runtime, not the heap left by 200 frames.
+    """
+    out, parts, offset = [], [], 0
+    for item in chunk:
+        if isinstance(item, FrameSample) and isinstance(item.image, np.ndarray) and item.image.dtype == np.uint8:
+            data = np.ascontiguousarray(item.image).tobytes()
+            out.append((item.t_s, item.index, item.image.shape, offset))
+            parts.append(data)
+            offset += len(data)
+        else:
+            out.append(item)
+    return "items", out, bytearray(b"".join(parts))
+
+
+def unpack(msg: tuple) -> list:
+    """The items of an ``("items", items[, blob])`` message, frames as (writable) views of the blob."""
+    if len(msg) < 3:
+        return msg[1]
+    blob = msg[2]
+    items = []
+    for item in msg[1]:
+        if isinstance(item, tuple):
+            t_s, index, shape, offset = item
+            n = int(np.prod(shape))
+            items.append(FrameSample(t_s, index, np.frombuffer(blob, np.uint8, n, offset).reshape(shape)))
+        else:
+            items.append(item)
+    return items
 
 
 def _await_request(conn) -> None:
@@ -194,6 +238,24 @@ def _produce(spec: WalkSpec, conn) -> None:
     serve_simulation(conn, body)
 
 
+def fix_mmap_threshold(threshold_bytes: int = MMAP_THRESHOLD_BYTES) -> bool:
+    """Make glibc serve every allocation of ``threshold_bytes`` or more by its own mapping (True if done).
+
+    By default glibc raises that threshold to the size of each mapped block freed, so after the
+    first chunk the next chunk's buffer comes from the heap, which keeps its high-water mark: the
+    RSS samples then swing with the chunk in flight (+-30 MB: "+224 MB/h" on a 6-min walk). A fixed
+    threshold gives each chunk's buffer back when it is let go. The runtime's own allocations at
+    192 x 144 are far smaller and unaffected. Elsewhere than glibc: nothing is done.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        return bool(libc.mallopt(M_MMAP_THRESHOLD, int(threshold_bytes)))
+    except (OSError, AttributeError):
+        return False
+
+
 def _receive(conn):
     msg = conn.recv()
     if msg[0] == "error":
@@ -228,6 +290,7 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
+    fix_mmap_threshold()
     wall0 = time.perf_counter()
     ctx = mp.get_context("spawn")
     conn, child_conn = ctx.Pipe(duplex=True)  # items one way, ("next",) requests the other
@@ -284,7 +347,7 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
     try:
         conn.send(("next",))
         while (msg := _receive(conn))[0] != "end":
-            chunk, msg = msg[1], None
+            chunk, msg = unpack(msg), None
             c0 = clock()
             for item in chunk:
                 w0 = wall()

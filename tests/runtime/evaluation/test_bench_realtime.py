@@ -116,3 +116,30 @@ def test_each_arrival_starts_guidance_to_the_next_destination():
     assert nav.goals == ["cafe", "cafe", "exit", "exit", "cafe"]
     assert cost["events"] == {"arrival": 2} and cost["complete"] and cost["imu_samples"] == 5
     assert pipe.requests == [("next",), ("next",)]  # one request before each chunk and after the last
+
+
+def test_a_lockstep_chunk_carries_its_frames_in_one_buffer_and_unpacks_to_the_same_items():
+    import pickle
+
+    import numpy as np
+
+    from runtime.evaluation.bench_realtime import fix_mmap_threshold, unpack
+    from runtime.values import FrameSample, ImuSample
+
+    rng = np.random.default_rng(5)
+    frames = [FrameSample(k * 0.05, k, rng.integers(0, 256, (144, 192, 3), dtype=np.uint8)) for k in range(3)]
+    items = [ImuSample(0.01, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0), frames[0], frames[1], ImuSample(0.07, 0.0, 0.0, 9.81, 0.0, 0.0, 0.0), frames[2]]
+    pipe = _Pipe([("next",), ("next",)])
+    send_in_chunks(pipe, iter(items), 10.0, lockstep=True)
+    kind, packed, blob = pickle.loads(pickle.dumps(pipe.requests[0]))  # as it crosses the pipe
+    assert kind == "items" and len(blob) == 3 * 144 * 192 * 3
+    got = unpack((kind, packed, blob))
+    assert [type(i) for i in got] == [type(i) for i in items]
+    for a, b in zip(got, items, strict=True):
+        if isinstance(b, FrameSample):
+            assert (a.t_s, a.index) == (b.t_s, b.index) and np.array_equal(a.image, b.image)
+            assert a.image.flags.writeable and a.image.shape == (144, 192, 3)
+        else:
+            assert repr(a) == repr(b)  # (its magnetometer fields are NaN: no == between them)
+    assert unpack(("items", items)) is items  # an unpacked message (the soak's) passes as it is
+    assert fix_mmap_threshold() in (True, False)  # glibc here; elsewhere nothing is done
