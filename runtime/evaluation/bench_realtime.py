@@ -367,7 +367,7 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
             cpu_s += clock() - c0
             if chunk:
                 walked_s = chunk[-1].t_s
-            chunk = None  # let the fed chunk go before the next one arrives (one chunk in memory, not two)
+            chunk = item = None  # let the fed chunk go (its last frame holds the whole buffer) before the next arrives
             if walked_s >= next_sample:
                 samples.append((next_sample, rss_mb()))
                 if progress is not None:
