@@ -15,13 +15,13 @@ runtime waits (no CPU) while it does. Run side by side,
 the simulator's rendering on the other vCPU -- on a 2-vCPU machine often the sibling hyperthread of
 the same core -- slowed the runtime's own CPU time by ~10-15% (the same 60 s walk, runtime alone:
 70x; beside a busy process: 62x), so the factor measured the neighbour as much as the runtime; a
-phone's camera and IMU drivers do not render anything on the navigator's core. The chunks are
-10 s of walk: each turn of the simulator evicts the runtime's working set from the caches, and
-with 1 s chunks that cold start cost the runtime ~20% of its CPU (the 60 s walk, interleaved
-runs: 1 s chunks 63-71x, 5 s 73-87x, 10 s 81-87x, all items in memory in one process 76-92x).
-The runtime's RSS includes the chunk in flight: ~17 MB of frames in one buffer per chunk, and
-while a chunk is received the pipe's copy of it too (peak RSS ~60 MB above the 1 s chunks' ~160 MB,
-the same at every walk length, so the memory target compares like with like)::
+phone's camera and IMU drivers do not render anything on the navigator's core. Each simulator
+turn also evicts the runtime's working set from the caches; with 1 s chunks that cold start costs
+the runtime a share of its CPU (the 60 s walk, interleaved runs: 1 s chunks 63-71x, 5 s 73-87x,
+10 s 81-87x, all items in memory in one process 76-92x), but the chunk in flight is part of the
+runtime's RSS, and with 10 s chunks (~17 MB of frames, twice while one is received) its transient
+peaks moved the peak-RSS comparison of the 10- and 60-minute walks to +8% of its 10% bound. So
+the chunks stay at 1 s (~1.7 MB), and the real-time factor printed here is, if anything, low::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
@@ -54,8 +54,8 @@ KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 H
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
 WARMUP_S = 120.0  # [s of walk] RSS samples before this are left out of the growth slope
 M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number
-MMAP_THRESHOLD_BYTES = 1 << 20  # [B] allocations this big or bigger get their own mapping (a chunk's frames: ~17 MB)
-CHUNK_S = 10.0  # [s of walk] items sent through the pipe at once (200 frames of 192 x 144: ~17 MB)
+MMAP_THRESHOLD_BYTES = 1 << 20  # [B] allocations this big or bigger get their own mapping (a chunk's frames: ~1.7 MB)
+CHUNK_S = 1.0  # [s of walk] items sent through the pipe at once (20 frames of 192 x 144: ~1.7 MB)
 
 
 @dataclass(frozen=True)
@@ -243,7 +243,7 @@ def fix_mmap_threshold(threshold_bytes: int = MMAP_THRESHOLD_BYTES) -> bool:
 
     By default glibc raises that threshold to the size of each mapped block freed, so after the
     first chunk the next chunk's buffer comes from the heap, which keeps its high-water mark: the
-    RSS samples then swing with the chunk in flight (+-30 MB: "+224 MB/h" on a 6-min walk). A fixed
+    RSS samples then swing with the chunk in flight (10 s chunks: +-30 MB, "+224 MB/h" on a 6-min walk). A fixed
     threshold gives each chunk's buffer back when it is let go. The runtime's own allocations at
     192 x 144 are far smaller and unaffected. Elsewhere than glibc: nothing is done.
     """
