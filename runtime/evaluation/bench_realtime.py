@@ -256,17 +256,7 @@ def fix_mmap_threshold(threshold_bytes: int = MMAP_THRESHOLD_BYTES) -> bool:
         return False
 
 
-def _receive(conn, spin: bool = False):
-    """The next message; with ``spin``, waited for by polling rather than sleeping in ``recv``.
-
-    The measuring process waits for every chunk while the simulator makes it. Asleep, its vCPU
-    halts, and on this virtual machine it comes back slow for a while: the 60 s walk in lockstep,
-    interleaved runs, sleeping 40-48x, polling 49-65x (the runtime alone, all items in memory, 93x).
-    The polling itself is outside the timed feeding loop.
-    """
-    if spin:
-        while not conn.poll(0):
-            pass
+def _receive(conn):
     msg = conn.recv()
     if msg[0] == "error":
         raise RuntimeError(f"simulator: {msg[1]}")
@@ -356,7 +346,7 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
     errors: list[str] = []
     try:
         conn.send(("next",))
-        while (msg := _receive(conn, spin=True))[0] != "end":
+        while (msg := _receive(conn))[0] != "end":
             chunk, msg = unpack(msg), None
             c0 = clock()
             for item in chunk:

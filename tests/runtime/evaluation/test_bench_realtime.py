@@ -37,9 +37,6 @@ class _Pipe:
     def recv(self):
         return self.replies.pop(0)
 
-    def poll(self, timeout=0.0) -> bool:
-        return bool(self.replies)
-
 
 def test_a_short_walk_streams_from_the_simulator_in_lockstep_and_every_item_is_fed():
     import multiprocessing
