@@ -47,8 +47,8 @@ import numpy as np
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb, rss_slope_mb_per_h
 from runtime.values import FrameSample
 
-__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "fix_mmap_threshold", "measure_walk", "send_in_chunks",
-           "serve_simulation", "unpack"]
+__all__ = ["KEEP_TRACK", "InMemoryCost", "WalkCost", "WalkSpec", "fix_mmap_threshold", "measure_in_memory",
+           "measure_walk", "send_in_chunks", "serve_simulation", "unpack"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
@@ -312,6 +312,49 @@ def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) 
         producer.join(timeout=10.0)
         if producer.is_alive():
             producer.kill()
+
+
+@dataclass(frozen=True)
+class InMemoryCost:
+    """The runtime alone on a walk simulated first and held in memory (no simulator process beside it).
+
+    Attributes:
+        duration_s: the walk [s]; cpu_s: CPU seconds in ``Navigator.feed``, one per run [s];
+        rtf: ``duration_s / min(cpu_s)``, the best run's real-time factor.
+    """
+
+    duration_s: float
+    cpu_s: tuple[float, ...]
+    rtf: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready (floats rounded)."""
+        return {"duration_s": self.duration_s, "cpu_s": [round(c, 4) for c in self.cpu_s], "rtf": round(self.rtf, 2)}
+
+
+def measure_in_memory(spec: WalkSpec, runs: int = 3, progress: Callable[[str], None] | None = None) -> InMemoryCost:
+    """The runtime's CPU on ``spec``'s walk fed from memory, ``runs`` times (run it in a fresh process).
+
+    The walk is simulated first (untimed) and every item kept, so nothing else runs between the
+    items: the runtime's own cost, against which the streamed walks' factor shows what feeding it
+    from a simulator process costs it on this machine. A new navigator for each run, as
+    :func:`measure_walk` builds it; each run is timed as a whole with ``time.process_time``.
+    """
+    from runtime.evaluation.bench_machine import limit_threads_here
+
+    limit_threads_here()
+    venue, graph, sim = _simulation(spec)
+    items = list(sim.stream())
+    cpu: list[float] = []
+    for k in range(runs):
+        nav = _navigator(venue, graph, spec, sim.camera)
+        c0 = time.process_time()
+        for item in items:
+            nav.feed(item)
+        cpu.append(time.process_time() - c0)
+        if progress is not None:
+            progress(f"run {k + 1} of {runs}: {sim.duration_s / cpu[-1]:.1f}x")
+    return InMemoryCost(sim.duration_s, tuple(cpu), sim.duration_s / min(cpu))
 
 
 def _next_engine(nav, destinations: tuple[str, ...], k: int):

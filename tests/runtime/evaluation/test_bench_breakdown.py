@@ -7,7 +7,11 @@ import math
 import pytest
 
 import runtime.vision.markers as markers_mod
-from runtime.evaluation.bench_breakdown import JUNCTION_STAGE, StageClock, measure_breakdown
+from runtime.evaluation.bench_breakdown import (
+    JUNCTION_STAGE,
+    StageClock,
+    measure_breakdown,
+)
 from runtime.evaluation.bench_realtime import WalkSpec
 
 

@@ -10,7 +10,7 @@ import pytest
 import runtime.commands.bench as bench_cmd
 from runtime.cli import main
 from runtime.evaluation.bench_breakdown import Breakdown, StageShare
-from runtime.evaluation.bench_realtime import WalkCost
+from runtime.evaluation.bench_realtime import InMemoryCost, WalkCost
 from runtime.evaluation.bench_report import (
     format_duration,
     stage_table,
@@ -94,10 +94,13 @@ def test_tables_show_both_sizes_and_size_free_rows():
     assert format_duration(2.5) == "2.50 s" and format_duration(math.nan) == "n/a"
 
 
+IN_MEMORY = InMemoryCost(60.0, (0.62, 0.60, 0.75), 100.0)
+
+
 def _fake_measure(short, long, breakdown):
     def measure(args, plan, on_result):
         assert plan is (bench_cmd.QUICK if args.quick else bench_cmd.FULL)
-        for value in (long, ROWS, breakdown, short):
+        for value in (long, ROWS, breakdown, short, IN_MEMORY):
             on_result(0, value)
         return short, long, ROWS, breakdown
 
@@ -111,7 +114,8 @@ def test_json_lines_end_with_a_summary_and_a_missed_target_exits_1(monkeypatch, 
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     kinds = [d["kind"] for d in lines]
     assert kinds[0] == "machine" and kinds[-1] == "summary"
-    assert {"stage", "breakdown", "tape_schemes", "walk", "target"} <= set(kinds)
+    assert {"stage", "breakdown", "tape_schemes", "walk", "in_memory", "target"} <= set(kinds)
+    assert next(d for d in lines if d["kind"] == "in_memory")["cpu_s"] == [0.62, 0.6, 0.75]
     assert lines[-1]["ok"] is False and lines[-1]["failed"] == ["real_time_factor"]
 
 
@@ -123,6 +127,7 @@ def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
     assert out.count("PASS: ") == 4 and "FAIL" not in out
     assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
     assert out.index("60-min walk") < out.index("Table 1") < out.index("10-min walk")  # printed as they come
+    assert "held in memory" in out and "best of 3 100.0x (96.8x, 100.0x, 80.0x)" in out  # shown, not judged
 
 
 def test_bad_jobs_is_a_usage_error(capsys):

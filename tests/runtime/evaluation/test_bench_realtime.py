@@ -143,3 +143,20 @@ def test_a_lockstep_chunk_carries_its_frames_in_one_buffer_and_unpacks_to_the_sa
             assert repr(a) == repr(b)  # (its magnetometer fields are NaN: no == between them)
     assert unpack(("items", items)) is items  # an unpacked message (the soak's) passes as it is
     assert fix_mmap_threshold() in (True, False)  # glibc here; elsewhere nothing is done
+
+
+def test_the_runtime_alone_is_timed_on_a_walk_held_in_memory():
+    import cv2
+
+    from runtime.evaluation.bench_realtime import measure_in_memory
+
+    threads = cv2.getNumThreads()
+    progress: list[str] = []
+    try:
+        cost = measure_in_memory(WalkSpec(2.0, seed=3), runs=2, progress=progress.append)
+    finally:
+        cv2.setNumThreads(threads)
+    assert len(cost.cpu_s) == 2 and min(cost.cpu_s) > 0 and len(progress) == 2
+    assert cost.duration_s == pytest.approx(2.0, abs=0.05)
+    assert cost.rtf == pytest.approx(cost.duration_s / min(cost.cpu_s))
+    assert cost.as_dict()["rtf"] == round(cost.rtf, 2)
