@@ -20,7 +20,7 @@ the angle's net turn over it, so tremor leaves nothing behind).
 
 Then:
 
-* ``ImuSample`` -> :meth:`Tracker.on_imu` (PDR, prediction at steps);
+* ``ImuSample`` -> :meth:`Tracker.advance_imu` (PDR, prediction at steps);
 * ``FrameSample`` (not in ``pdr`` mode, where the camera is never looked at) -> the vision stage
   (:class:`runtime.vision.pipeline.VisionPipeline` for the portrait-rotated camera model, built
   lazily on the first frame and again after an orientation change) -> the
@@ -58,9 +58,9 @@ from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
 from runtime.pdr.orientation import (
     HELD_REASONS,
-    UNKNOWN,
     DeviceOrientation,
     OrientationEstimate,
+    angle_off,
     canonical_camera,
     canonical_frame,
     canonical_imu,
@@ -206,11 +206,9 @@ class TrackingPipeline:
         est = orientation.update(item)
         if est.quarter_turns != self._turns:
             self._new_remap(est.quarter_turns)
-        # the phantom yaw of the phone turning in its screen plane is taken out (see the module
-        # docstring; inlined: it runs at every IMU sample)
+        # the phantom yaw of the phone turning in its screen plane is taken out (see the module docstring)
         beta_rad = orientation.beta_rad
-        off_rad = abs(math.remainder(beta_rad - self._turns * math.pi / 2.0, 2.0 * math.pi))  # angle_off, inline
-        if (((off_rad >= STEADY_RAD and est.orientation != UNKNOWN) or est.reason == "turning")
+        if (((est.known and angle_off(beta_rad, self._turns) >= STEADY_RAD) or est.reason == "turning")
                 and math.isfinite(self._beta_used_rad) and self.initialized):
             self.tracker.ekf.shift(IG, -(beta_rad - self._beta_used_rad) * orientation.up_z, 0.0)
         self._beta_used_rad = beta_rad
@@ -286,7 +284,9 @@ class TrackingPipeline:
         t_hint, near = self._hint
         if 0.0 <= t_s - t_hint < MARKER_HINT_PERIOD_S:
             return near
-        from runtime.vision.reach import markers_near  # OpenCV only when frames come (as in _vision_stage)
+        from runtime.vision.reach import (
+            markers_near,  # OpenCV only when frames come (as in _vision_stage)
+        )
 
         near = markers_near(self.tracker.pose(), self.venue.landmarks)
         self._hint = (t_s, near)

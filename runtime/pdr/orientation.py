@@ -78,7 +78,6 @@ FLAT_ENTER = math.sin(math.radians(8.0))  # [1] screen-plane share of gravity un
 FLAT_LEAVE = math.sin(math.radians(12.0))  # [1] ... and over which it is no longer flat
 MAX_DT_S = 0.5  # [s] a longer gap between samples restarts the low-pass from the next sample
 _TWO_PI = 2.0 * math.pi  # [rad]
-_AXIS_RAD = tuple(k * math.pi / 2.0 for k in range(4))  # [rad] k pi/2 as angle_off computes it
 
 
 @dataclass(frozen=True, slots=True)
@@ -219,7 +218,7 @@ class DeviceOrientation:
         beta = math.atan2(fx, fy)
         self.beta_rad += math.remainder(beta - self.beta_rad, _TWO_PI)
         k = self._k
-        if k is not None and abs(math.remainder(beta - _AXIS_RAD[k], _TWO_PI)) <= KEEP_RAD:  # angle_off, inlined
+        if k is not None and angle_off(beta, k) <= KEEP_RAD:
             return k
         k = round(beta / (math.pi / 2.0)) % 4
         return k if angle_off(beta, k) <= ACCEPT_RAD else "ambiguous"
