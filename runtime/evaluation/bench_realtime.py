@@ -167,7 +167,7 @@ def _pack(chunk: list) -> tuple[str, list, bytearray]:
     Each FrameSample becomes ``(t_s, index, shape, offset)`` into ``blob``; :func:`unpack` makes
     the frames again as views of it. One buffer per chunk, not one allocation per frame: the
     measuring process gets it back from the allocator whole when the chunk is let go (see
-    :func:`measure_walk`), so the RSS samples show the runtime, not the heap left by 200 frames.
+    :func:`measure_walk`), so the RSS samples show the runtime, not the heap left by a chunk of frames.
     """
     out, parts, offset = [], [], 0
     for item in chunk:
