@@ -8,9 +8,8 @@ Prints, with the machine it ran on:
 * the runtime's CPU by stage on a short walk, and the mixed tape scheme against the geometric
   scheme on every frame of it;
 * the real-time factor and peak memory of the whole navigator on a ten-minute and a one-hour walk
-  (``--quick``: one and six minutes), each in a fresh process (:mod:`runtime.evaluation.bench_realtime`);
-* for comparison (not a target), the runtime alone on a one-minute walk simulated first and held in
-  memory, best of three: what feeding the walks from a simulator process costs on this machine.
+  (``--quick``: one and six minutes), each in a fresh process, the walk recorded first by a
+  simulator process and then replayed (:mod:`runtime.evaluation.bench_realtime`).
 
 Exits 1 when a target is missed: real-time factor >= 100, mixed <= 25 % of geometric, the long
 walk's peak memory within 10 % of the short one's, and no exception out of ``Navigator.feed`` (the
@@ -31,7 +30,6 @@ __all__ = ["add_arguments", "run"]
 
 FULL = {"walks_s": (600.0, 3600.0), "breakdown_s": 120.0, "passes": 7}
 QUICK = {"walks_s": (60.0, 360.0), "breakdown_s": 40.0, "passes": 3}
-IN_MEMORY_S = 60.0  # [s] the walk the runtime is also fed from memory (~100 MB of frames held)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -60,11 +58,7 @@ def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
     """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished."""
     from runtime.evaluation.bench_breakdown import measure_breakdown
     from runtime.evaluation.bench_machine import run_isolated_all
-    from runtime.evaluation.bench_realtime import (
-        WalkSpec,
-        measure_in_memory,
-        measure_walk,
-    )
+    from runtime.evaluation.bench_realtime import WalkSpec, measure_walk
     from runtime.evaluation.bench_stages import table1
 
     short_s, long_s = plan["walks_s"]
@@ -73,18 +67,17 @@ def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
         (table1, (plan["passes"],)),
         (measure_breakdown, (WalkSpec(plan["breakdown_s"], seed=args.seed),)),
         (measure_walk, (WalkSpec(short_s, seed=args.seed),)),
-        (measure_in_memory, (WalkSpec(IN_MEMORY_S, seed=args.seed),)),
     ]
-    labels = [f"{long_s / 60:.0f}-min walk", "table 1", "breakdown", f"{short_s / 60:.0f}-min walk", "in memory"]
-    long_walk, rows, breakdown, short_walk, _in_memory = run_isolated_all(jobs, _Progress(labels),
-                                                                          max_parallel=args.jobs, on_result=on_result)
+    labels = [f"{long_s / 60:.0f}-min walk", "table 1", "breakdown", f"{short_s / 60:.0f}-min walk"]
+    long_walk, rows, breakdown, short_walk = run_isolated_all(jobs, _Progress(labels), max_parallel=args.jobs,
+                                                              on_result=on_result)
     return short_walk, long_walk, rows, breakdown
 
 
 def _text_section(value) -> list[str]:
     """The report lines of one finished measurement."""
     from runtime.evaluation.bench_breakdown import Breakdown
-    from runtime.evaluation.bench_realtime import InMemoryCost, WalkCost
+    from runtime.evaluation.bench_realtime import WalkCost
     from runtime.evaluation.bench_report import breakdown_table, stage_table, walk_table
 
     if isinstance(value, WalkCost):
@@ -92,19 +85,13 @@ def _text_section(value) -> list[str]:
         sim_cpu = f"{value.sim_cpu_s:.0f} s" if value.complete else "n/a"
         stopped = "" if value.complete else f" (stopped after {value.duration_s / 60:.1f} of {value.planned_s / 60:.0f} min)"
         title = (f"Whole runtime, {value.planned_s / 60:.0f}-min walk{stopped} (IMU 100 Hz, camera 20 Hz, vision, "
-                 "EKF, map matching, guidance; simulator excluded)")
-        note = (f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (not counted), "
-                f"wall {value.wall_s:.0f} s")
+                 "EKF, map matching, guidance; recorded by the simulator first, then replayed)")
+        note = (f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (recording, not counted), "
+                f"wall {value.wall_s:.0f} s ({value.replay_wall_s:.0f} s replaying)")
         return [title, walk_table([value]), note, *_error_lines(value), ""]
     if isinstance(value, Breakdown):
         return ["Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)",
                 breakdown_table(value), *_error_lines(value), ""]
-    if isinstance(value, InMemoryCost):
-        runs = ", ".join(f"{value.duration_s / c:.1f}x" for c in value.cpu_s)
-        line = (f"Runtime alone, {value.duration_s / 60:.0f}-min walk simulated first and held in memory (no simulator "
-                f"process; not a target, for comparison with the walks above): best of {len(value.cpu_s)} "
-                f"{value.rtf:.1f}x ({runs})")
-        return [line, ""]
     return ["Table 1, measured (per call: median / best pass)", stage_table(value), ""]
 
 
@@ -118,12 +105,10 @@ def _error_lines(value) -> list[str]:
 def _json_section(value) -> list[str]:
     """The JSON lines of one finished measurement."""
     from runtime.evaluation.bench_breakdown import Breakdown
-    from runtime.evaluation.bench_realtime import InMemoryCost, WalkCost
+    from runtime.evaluation.bench_realtime import WalkCost
 
     if isinstance(value, WalkCost):
         return [json.dumps({"kind": "walk", **value.as_dict()})]
-    if isinstance(value, InMemoryCost):
-        return [json.dumps({"kind": "in_memory", **value.as_dict()})]
     if isinstance(value, Breakdown):
         lines = [json.dumps({"kind": "breakdown", "stage": s.stage, "cpu_s": round(s.cpu_s, 4), "calls": s.calls,
                              "share_pct": round(s.share_pct, 2)}) for s in value.shares]

@@ -2,7 +2,9 @@
 
 The navigator is built as :meth:`Navigator.create` builds it (with the vision stage made up
 front, so its parts can be timed) and run on the demo museum's walk (``bench_realtime``'s walk,
-shorter) in this process. A wrap-timer sits on each stage's entry point (tape detector, optical
+shorter) in this process, the walk simulated first and held in memory (~1.7 MB per second of walk),
+so that no rendering runs between the items and the stages are timed as the navigator runs them
+on a recording. A wrap-timer sits on each stage's entry point (tape detector, optical
 flow, ArUco locator, QR decoder, PDR, tracker updates, map matcher, guidance, and the glue around
 them); each timer counts its own CPU time minus the timers nested inside it, so the shares add
 up to the whole of ``Navigator.feed``.
@@ -162,7 +164,11 @@ class Breakdown:
 
 
 def _shadow_geometric(vision, clock: StageClock) -> dict[str, float]:
-    """Also run a geometric-scheme detector on every frame the mixed one sees (timed apart, not fed on)."""
+    """Also run a geometric-scheme detector on every frame the mixed one sees (timed apart, not fed on).
+
+    The shadow runs second, on a frame the mixed detector has just read; run first on every other
+    frame instead, it cost the same within 0-4 % (60 s walk: 1182 vs 1182 us, 1347 vs 1291 us).
+    """
     from runtime.vision.tape import TapeDetector
 
     det = vision.tape
@@ -187,6 +193,7 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     from runtime.vision.pipeline import VisionPipeline
 
     venue, graph, sim = _simulation(spec)
+    items = list(sim.stream())  # rendered first: the simulator's work between items would leave each stage cold
     start = start_from_place(graph, spec.waypoints[0], spec.destination)
     vision = VisionPipeline(sim.camera, venue, "mixed", markers=True)  # as the tracker builds it; made here to be timed
     nav = Navigator.create(venue, graph, spec.destination, sim.camera, mode="fused", start=start, vision=vision)
@@ -195,7 +202,7 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     shadow = _shadow_geometric(vision, clock)
     errors: list[str] = []
     try:
-        for item in sim.stream():
+        for item in items:
             try:
                 nav.feed(item)
             except Exception as exc:  # counted and reported like the walks' (see _feed_all)

@@ -5,23 +5,13 @@ forth until ``duration_s``) with every stage on: IMU 100 Hz, camera 20 Hz, visio
 scheme, optical flow, ArUco + QR markers), PDR + EKF, HMM map matching and guidance, all through
 :class:`runtime.nav.navigator.Navigator`, as ``arianna navigate`` runs it.
 
-Isolation: :func:`measure_walk` runs in a fresh one-thread process (``bench_machine``); it starts
-the simulator in a *second* process that streams the items through a pipe, so the walk's process
-holds only the runtime (its peak RSS is the runtime's, not the simulator's ~30 MB/h of arrays),
-and only the loop feeding ``Navigator.feed`` is timed with ``time.process_time`` (CPU seconds, once
-per chunk; see :func:`_feed_all`). The two processes take turns (lockstep): the simulator makes the
-next ``CHUNK_S`` of walk only when the runtime asks for it, after feeding the last one, and the
-runtime waits (no CPU) while it does. Run side by side,
-the simulator's rendering on the other vCPU -- on a 2-vCPU machine often the sibling hyperthread of
-the same core -- slowed the runtime's own CPU time by ~10-15% (the same 60 s walk, runtime alone:
-70x; beside a busy process: 62x), so the factor measured the neighbour as much as the runtime; a
-phone's camera and IMU drivers do not render anything on the navigator's core. Each simulator
-turn also evicts the runtime's working set from the caches; with 1 s chunks that cold start costs
-the runtime a share of its CPU (the 60 s walk, interleaved runs: 1 s chunks 63-71x, 5 s 73-87x,
-10 s 81-87x, all items in memory in one process 76-92x), but the chunk in flight is part of the
-runtime's RSS, and with 10 s chunks (~17 MB of frames, twice while one is received) its transient
-peaks moved the peak-RSS comparison of the 10- and 60-minute walks to +8% of its 10% bound. So
-the chunks stay at 1 s (~1.7 MB), and the real-time factor printed here is, if anything, low::
+Isolation: :func:`measure_walk` runs in a fresh one-thread process (``bench_machine``). The walk
+is recorded first, by a simulator process of its own, into a scratch file, and then replayed into
+the navigator, chunk by chunk (:mod:`runtime.evaluation.bench_feed`, which says why: a simulator
+running at the same time, side by side or taking turns, measured itself as much as the runtime).
+So the measuring process holds only the runtime and the chunk being fed (its peak RSS is the
+runtime's, not the simulator's ~30 MB/h of arrays), and only the loop feeding ``Navigator.feed``
+is timed with ``time.process_time`` (CPU seconds, once per chunk; see :func:`_feed_all`)::
 
     real-time factor = walk duration [s] / CPU seconds spent in Navigator.feed
 
@@ -39,23 +29,20 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
-
-import numpy as np
 
 from runtime.evaluation.bench_machine import peak_rss_mb, rss_mb, rss_slope_mb_per_h
 from runtime.values import FrameSample
 
-__all__ = ["KEEP_TRACK", "InMemoryCost", "WalkCost", "WalkSpec", "fix_mmap_threshold", "measure_in_memory",
-           "measure_walk", "send_in_chunks", "serve_simulation", "unpack"]
+__all__ = ["KEEP_TRACK", "WalkCost", "WalkSpec", "fix_mmap_threshold", "measure_walk", "recorded_bytes",
+           "simulate_walk"]
 
 KEEP_TRACK = 1200  # [records] Navigator.track kept (one minute of poses at 20 Hz)
 SAMPLE_EVERY_S = 60.0  # [s of walk] between RSS samples and progress messages
 WARMUP_S = 120.0  # [s of walk] RSS samples before this are left out of the growth slope
 M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number
 MMAP_THRESHOLD_BYTES = 1 << 20  # [B] allocations this big or bigger get their own mapping (a chunk's frames: ~1.7 MB)
-CHUNK_S = 1.0  # [s of walk] items sent through the pipe at once (20 frames of 192 x 144: ~1.7 MB)
 
 
 @dataclass(frozen=True)
@@ -89,8 +76,9 @@ class WalkCost:
         rss_end_mb: RSS at the end; growth_mb_per_h: slope of the RSS samples after warm-up.
         rss_samples: (walk time [s], RSS [MB]) every ``SAMPLE_EVERY_S``.
         events: guidance events by kind; poses: poses the navigator produced.
-        sim_cpu_s: the simulator process's own CPU (not part of cpu_s; NaN when stopped) [s];
-        wall_s: elapsed [s]; errors: items on which ``Navigator.feed`` raised (the walk goes on with
+        sim_cpu_s: the simulator process's own CPU, recording the walk (not part of cpu_s; NaN when
+        stopped) [s]; wall_s: elapsed, recording included [s]; replay_wall_s: elapsed while the
+        recorded walk was fed [s]; errors: items on which ``Navigator.feed`` raised (the walk goes on with
         the next item), first_errors: the first three, with the item's time and the exception.
     """
 
@@ -116,6 +104,7 @@ class WalkCost:
     wall_s: float
     errors: int = 0
     first_errors: tuple[str, ...] = ()
+    replay_wall_s: float = math.nan
 
     def as_dict(self) -> dict:
         """JSON-ready (floats rounded)."""
@@ -124,7 +113,7 @@ class WalkCost:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in d.items()}
 
 
-# --------------------------------------------------------------------------- simulator side
+# --------------------------------------------------------------------------- the walk
 
 
 def _simulation(spec: WalkSpec):
@@ -139,103 +128,18 @@ def _simulation(spec: WalkSpec):
     return venue, graph, simulate(venue, list(spec.waypoints), cfg, spec.seed, graph=graph, scenario="demo")
 
 
-def send_in_chunks(conn, items, chunk_s: float = CHUNK_S, lockstep: bool = False) -> None:
-    """Send a time-ordered stream through a pipe as ``("items", [...])`` messages of ``chunk_s`` of walk each.
-
-    With ``lockstep`` every chunk is made only after the other end asked for it with ``("next",)``
-    (and the end waits for the request after the last chunk), so the two processes take turns, and
-    the frames' pixels travel in one buffer per chunk (:func:`_pack`; read with :func:`unpack`).
-    """
-    if lockstep:
-        _await_request(conn)
-    chunk, until = [], chunk_s
-    for item in items:
-        if item.t_s >= until:
-            conn.send(_pack(chunk) if lockstep else ("items", chunk))
-            if lockstep:
-                _await_request(conn)
-            chunk, until = [], until + chunk_s
-        chunk.append(item)
-    conn.send(_pack(chunk) if lockstep else ("items", chunk))
-    if lockstep:
-        _await_request(conn)
+def simulate_walk(spec: WalkSpec):
+    """The simulation of ``spec``'s walk (what the simulator process records)."""
+    return _simulation(spec)[2]
 
 
-def _pack(chunk: list) -> tuple[str, list, bytearray]:
-    """``("items", items, blob)``: the chunk with its frames' pixels in one buffer.
+def recorded_bytes(spec: WalkSpec) -> int:
+    """Estimated size of ``spec``'s walk recorded to the scratch file [B] (before simulating it)."""
+    from runtime.evaluation.bench_feed import scratch_bytes
+    from runtime.sim.scenarios import SCENARIOS
 
-    Each FrameSample becomes ``(t_s, index, shape, offset)`` into ``blob``; :func:`unpack` makes
-    the frames again as views of it. One buffer per chunk, not one allocation per frame: the
-    measuring process gets it back from the allocator whole when the chunk is let go (see
-    :func:`measure_walk`), so the RSS samples show the runtime, not the heap left by a chunk of frames.
-    """
-    out, parts, offset = [], [], 0
-    for item in chunk:
-        if isinstance(item, FrameSample) and isinstance(item.image, np.ndarray) and item.image.dtype == np.uint8:
-            data = np.ascontiguousarray(item.image).tobytes()
-            out.append((item.t_s, item.index, item.image.shape, offset))
-            parts.append(data)
-            offset += len(data)
-        else:
-            out.append(item)
-    return "items", out, bytearray(b"".join(parts))
-
-
-def unpack(msg: tuple) -> list:
-    """The items of an ``("items", items[, blob])`` message, frames as (writable) views of the blob."""
-    if len(msg) < 3:
-        return msg[1]
-    blob = msg[2]
-    items = []
-    for item in msg[1]:
-        if isinstance(item, tuple):
-            t_s, index, shape, offset = item
-            n = int(np.prod(shape))
-            items.append(FrameSample(t_s, index, np.frombuffer(blob, np.uint8, n, offset).reshape(shape)))
-        else:
-            items.append(item)
-    return items
-
-
-def _await_request(conn) -> None:
-    """Block until the measuring process asks for the next chunk (EOFError when it went away)."""
-    msg = conn.recv()
-    if msg != ("next",):
-        raise RuntimeError(f"simulator: expected a ('next',) request on the pipe, got {msg!r}")
-
-
-def serve_simulation(conn, body: Callable[[], None]) -> None:
-    """Run a simulator process's ``body`` (which sends its messages through ``conn``), then close the pipe.
-
-    The other end going away (or Ctrl-C) ends it quietly: there is nobody to report to. Any other
-    exception is sent as ``("error", text)``, for the measuring process to report as the walk's.
-    """
-    try:
-        body()
-    except (BrokenPipeError, EOFError, KeyboardInterrupt):
-        return
-    except Exception as exc:
-        try:
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
-        except OSError:
-            pass
-    finally:
-        conn.close()
-
-
-def _produce(spec: WalkSpec, conn) -> None:
-    """Simulator process: meta first, then the stream in chunks of ``CHUNK_S`` (each on request), then its own CPU."""
-    from runtime.evaluation.bench_machine import limit_threads_here
-
-    limit_threads_here()
-
-    def body() -> None:
-        _, _, sim = _simulation(spec)
-        conn.send(("meta", sim.camera, sim.duration_s, sim.distance_m))
-        send_in_chunks(conn, sim.stream(), lockstep=True)
-        conn.send(("end", time.process_time()))
-
-    serve_simulation(conn, body)
+    cfg = SCENARIOS["demo"].config
+    return scratch_bytes(spec.duration_s, cfg.camera_model.width, cfg.camera_model.height, cfg.frame_rate_hz)
 
 
 def fix_mmap_threshold(threshold_bytes: int = MMAP_THRESHOLD_BYTES) -> bool:
@@ -254,13 +158,6 @@ def fix_mmap_threshold(threshold_bytes: int = MMAP_THRESHOLD_BYTES) -> bool:
         return bool(libc.mallopt(M_MMAP_THRESHOLD, int(threshold_bytes)))
     except (OSError, AttributeError):
         return False
-
-
-def _receive(conn):
-    msg = conn.recv()
-    if msg[0] == "error":
-        raise RuntimeError(f"simulator: {msg[1]}")
-    return msg
 
 
 # --------------------------------------------------------------------------- runtime side
@@ -282,79 +179,28 @@ def _slope_mb_per_h(samples: list[tuple[float, float]]) -> float:
 def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) -> WalkCost:
     """CPU and memory of the navigator over one simulated walk (run it in a fresh process).
 
-    The simulator runs in its own process (started here) and streams the items; only
-    ``Navigator.feed`` is timed. Ctrl-C stops the walk and returns what was measured so far.
+    The walk is recorded first by a simulator process (:class:`~runtime.evaluation.bench_feed.RecordedWalk`),
+    then replayed from its scratch file into the navigator; only ``Navigator.feed`` is timed.
+    Ctrl-C during the replay stops the walk and returns what was measured so far.
     """
-    import multiprocessing as mp
+    import functools
 
+    from runtime.evaluation.bench_feed import RecordedWalk
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
     fix_mmap_threshold()
     wall0 = time.perf_counter()
-    ctx = mp.get_context("spawn")
-    conn, child_conn = ctx.Pipe(duplex=True)  # items one way, ("next",) requests the other
-    producer = ctx.Process(target=_produce, args=(spec, child_conn), daemon=True)
-    producer.start()
-    child_conn.close()
-    try:
+    with RecordedWalk(functools.partial(simulate_walk, spec), progress, recorded_bytes(spec)) as walk:
         c0 = time.process_time()
         venue = load_venue(find_venue(spec.venue_id))
         graph = VenueGraph(venue)
-        _, camera, duration_s, distance_m = _receive(conn)
-        nav = _navigator(venue, graph, spec, camera)
+        nav = _navigator(venue, graph, spec, walk.camera)
         setup_cpu_s = time.process_time() - c0
-        cost = _feed_all(conn, nav, duration_s, progress, spec.then)
-        return WalkCost(planned_s=duration_s, distance_m=distance_m, setup_cpu_s=setup_cpu_s,
-                        wall_s=time.perf_counter() - wall0, **cost)
-    finally:
-        conn.close()
-        producer.join(timeout=10.0)
-        if producer.is_alive():
-            producer.kill()
-
-
-@dataclass(frozen=True)
-class InMemoryCost:
-    """The runtime alone on a walk simulated first and held in memory (no simulator process beside it).
-
-    Attributes:
-        duration_s: the walk [s]; cpu_s: CPU seconds in ``Navigator.feed``, one per run [s];
-        rtf: ``duration_s / min(cpu_s)``, the best run's real-time factor.
-    """
-
-    duration_s: float
-    cpu_s: tuple[float, ...]
-    rtf: float
-
-    def as_dict(self) -> dict:
-        """JSON-ready (floats rounded)."""
-        return {"duration_s": self.duration_s, "cpu_s": [round(c, 4) for c in self.cpu_s], "rtf": round(self.rtf, 2)}
-
-
-def measure_in_memory(spec: WalkSpec, runs: int = 3, progress: Callable[[str], None] | None = None) -> InMemoryCost:
-    """The runtime's CPU on ``spec``'s walk fed from memory, ``runs`` times (run it in a fresh process).
-
-    The walk is simulated first (untimed) and every item kept, so nothing else runs between the
-    items: the runtime's own cost, against which the streamed walks' factor shows what feeding it
-    from a simulator process costs it on this machine. A new navigator for each run, as
-    :func:`measure_walk` builds it; each run is timed as a whole with ``time.process_time``.
-    """
-    from runtime.evaluation.bench_machine import limit_threads_here
-
-    limit_threads_here()
-    venue, graph, sim = _simulation(spec)
-    items = list(sim.stream())
-    cpu: list[float] = []
-    for k in range(runs):
-        nav = _navigator(venue, graph, spec, sim.camera)
-        c0 = time.process_time()
-        for item in items:
-            nav.feed(item)
-        cpu.append(time.process_time() - c0)
-        if progress is not None:
-            progress(f"run {k + 1} of {runs}: {sim.duration_s / cpu[-1]:.1f}x")
-    return InMemoryCost(sim.duration_s, tuple(cpu), sim.duration_s / min(cpu))
+        replay0 = time.perf_counter()
+        cost = _feed_all(walk.messages(), nav, walk.duration_s, progress, spec.then)
+        return WalkCost(planned_s=walk.duration_s, distance_m=walk.distance_m, setup_cpu_s=setup_cpu_s,
+                        wall_s=time.perf_counter() - wall0, replay_wall_s=time.perf_counter() - replay0, **cost)
 
 
 def _next_engine(nav, destinations: tuple[str, ...], k: int):
@@ -363,19 +209,22 @@ def _next_engine(nav, destinations: tuple[str, ...], k: int):
     return GuidanceEngine(nav.engine.graph, destinations[k % len(destinations)], nav.engine.config)
 
 
-def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | None,
+def _feed_all(messages: Iterator[tuple], nav, duration_s: float, progress: Callable[[str], None] | None,
               then: tuple[str, ...] = ()) -> dict:
-    """Feed every item from the simulator pipe to ``nav``, timing only the feeding; the WalkCost fields.
+    """Feed every item of the recorded ``messages`` to ``nav``, timing only the feeding; the WalkCost fields.
 
-    Each chunk is asked for with ``("next",)`` once the previous one is fed (see ``send_in_chunks``).
-    The CPU time is taken once per chunk around its feeding loop (``time.process_time`` costs ~1.3 us
-    a call here, a tenth of an IMU sample's work, so it is not called per item); the split into
-    IMU samples and frames shares that CPU out by the wall time of each item (``perf_counter``,
-    ~0.2 us a call; in this one-thread process wall time is CPU time plus the host's preemptions).
+    ``messages``: ``("items", ...)`` chunks (packed or not, see ``bench_feed.unpack``), then
+    ``("end", simulator CPU [s])``. The CPU time is taken once per chunk around its feeding loop
+    (``time.process_time`` costs ~1.3 us a call here, a tenth of an IMU sample's work, so it is
+    not called per item); the split into IMU samples and frames shares that CPU out by the wall
+    time of each item (``perf_counter``, ~0.2 us a call; in this one-thread process wall time is
+    CPU time plus the host's preemptions).
 
     On every arrival event the navigator gets a new guidance engine towards the next of ``then``
     (built inside the timed span: starting a route is the runtime's work).
     """
+    from runtime.evaluation.bench_feed import unpack
+
     clock, wall = time.process_time, time.perf_counter
     arrivals = 0
     cpu_s = 0.0
@@ -388,8 +237,9 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
     walked_s, sim_cpu_s, complete = 0.0, math.nan, False
     errors: list[str] = []
     try:
-        conn.send(("next",))
-        while (msg := _receive(conn))[0] != "end":
+        for msg in messages:
+            if msg[0] == "end":
+                break
             chunk, msg = unpack(msg), None
             c0 = clock()
             for item in chunk:
@@ -410,14 +260,15 @@ def _feed_all(conn, nav, duration_s: float, progress: Callable[[str], None] | No
             cpu_s += clock() - c0
             if chunk:
                 walked_s = chunk[-1].t_s
-            chunk = item = None  # let the fed chunk go (its last frame holds the whole buffer) before the next arrives
+            chunk = item = None  # let the fed chunk go (its frames hold the whole buffer) before the next is read
             if walked_s >= next_sample:
                 samples.append((next_sample, rss_mb()))
                 if progress is not None:
                     progress(f"{next_sample / 60:.0f}/{duration_s / 60:.0f} min of walk, runtime CPU {cpu_s:.0f} s "
                              f"(real-time factor {next_sample / max(cpu_s, 1e-9):.1f}x), RSS {samples[-1][1]:.0f} MB")
                 next_sample += SAMPLE_EVERY_S
-            conn.send(("next",))
+        else:
+            raise RuntimeError("recorded walk: its messages end without an 'end' message")
         sim_cpu_s, complete, walked_s = float(msg[1]), True, duration_s
     except KeyboardInterrupt:  # stopped by the user: what was walked so far is still a measurement
         pass

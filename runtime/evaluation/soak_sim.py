@@ -69,8 +69,8 @@ def produce(duration_s: float, seed: int, waypoints: tuple[str, ...], conn) -> N
     """
     import signal
 
+    from runtime.evaluation.bench_feed import send_in_chunks, serve_simulation
     from runtime.evaluation.bench_machine import limit_threads_here, peak_rss_mb
-    from runtime.evaluation.bench_realtime import send_in_chunks, serve_simulation
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_threads_here()  # the child must not take the cores the navigating process is measured on

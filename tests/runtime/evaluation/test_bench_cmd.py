@@ -10,7 +10,7 @@ import pytest
 import runtime.commands.bench as bench_cmd
 from runtime.cli import main
 from runtime.evaluation.bench_breakdown import Breakdown, StageShare
-from runtime.evaluation.bench_realtime import InMemoryCost, WalkCost
+from runtime.evaluation.bench_realtime import WalkCost
 from runtime.evaluation.bench_report import (
     format_duration,
     stage_table,
@@ -26,7 +26,7 @@ def _walk(duration_s: float, cpu_s: float, peak_mb: float, planned_s: float | No
                     frames=int(duration_s * 20), cpu_s=cpu_s, rtf=duration_s / cpu_s, us_per_imu=20.0,
                     us_per_frame=900.0, setup_cpu_s=0.5, rss_start_mb=150.0, peak_rss_mb=peak_mb,
                     rss_end_mb=peak_mb - 1, growth_mb_per_h=1.5, rss_samples=((60.0, 151.0), (120.0, 152.0)),
-                    events={"start": 1, "turn": 2}, poses=1000, sim_cpu_s=9.0, wall_s=30.0)
+                    events={"start": 1, "turn": 2}, poses=1000, sim_cpu_s=9.0, wall_s=30.0, replay_wall_s=6.0)
 
 
 def _breakdown(mixed_s: float, geometric_s: float) -> Breakdown:
@@ -94,13 +94,10 @@ def test_tables_show_both_sizes_and_size_free_rows():
     assert format_duration(2.5) == "2.50 s" and format_duration(math.nan) == "n/a"
 
 
-IN_MEMORY = InMemoryCost(60.0, (0.62, 0.60, 0.75), 100.0)
-
-
 def _fake_measure(short, long, breakdown):
     def measure(args, plan, on_result):
         assert plan is (bench_cmd.QUICK if args.quick else bench_cmd.FULL)
-        for value in (long, ROWS, breakdown, short, IN_MEMORY):
+        for value in (long, ROWS, breakdown, short):
             on_result(0, value)
         return short, long, ROWS, breakdown
 
@@ -114,8 +111,7 @@ def test_json_lines_end_with_a_summary_and_a_missed_target_exits_1(monkeypatch, 
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     kinds = [d["kind"] for d in lines]
     assert kinds[0] == "machine" and kinds[-1] == "summary"
-    assert {"stage", "breakdown", "tape_schemes", "walk", "in_memory", "target"} <= set(kinds)
-    assert next(d for d in lines if d["kind"] == "in_memory")["cpu_s"] == [0.62, 0.6, 0.75]
+    assert {"stage", "breakdown", "tape_schemes", "walk", "target"} <= set(kinds)
     assert lines[-1]["ok"] is False and lines[-1]["failed"] == ["real_time_factor"]
 
 
@@ -127,7 +123,7 @@ def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
     assert out.count("PASS: ") == 4 and "FAIL" not in out
     assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
     assert out.index("60-min walk") < out.index("Table 1") < out.index("10-min walk")  # printed as they come
-    assert "held in memory" in out and "best of 3 100.0x (96.8x, 100.0x, 80.0x)" in out  # shown, not judged
+    assert "recorded by the simulator first, then replayed" in out and "wall 30 s (6 s replaying)" in out
 
 
 def test_bad_jobs_is_a_usage_error(capsys):
