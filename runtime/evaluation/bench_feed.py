@@ -20,7 +20,10 @@ measuring process allocates one block per chunk and gives it back whole when the
 runtime, not a heap high-water mark left by frames. The scratch file holds every frame (192 x 144
 colour at 20 Hz: ~1.7 MB per second of walk, ~6 GB for the hour); its folder is made in the
 system's temporary directory (``TMPDIR``) and removed at the end, also after Ctrl-C or an error.
-Free space is checked first, and a walk that does not fit says so before anything is simulated.
+Its name carries the measuring process's id; a bench that was killed outright (SIGKILL, power)
+cannot clean up, so each new recording first removes the folders of processes that no longer
+exist (:func:`remove_stale_scratch`). Free space is checked after that, and a walk that does not
+fit says so before anything is simulated.
 
 :func:`send_in_chunks` and :func:`serve_simulation` are shared with the soak test, which streams
 its walk live (the soak measures memory and errors, not CPU).
@@ -41,10 +44,11 @@ import numpy as np
 
 from runtime.values import FrameSample
 
-__all__ = ["CHUNK_S", "RecordedWalk", "pack", "record_walk", "scratch_bytes", "send_in_chunks", "serve_simulation",
-           "unpack"]
+__all__ = ["CHUNK_S", "RecordedWalk", "pack", "record_walk", "remove_stale_scratch", "scratch_bytes", "send_in_chunks",
+           "serve_simulation", "unpack"]
 
 CHUNK_S = 1.0  # [s of walk] items per message (20 frames of 192 x 144: ~1.7 MB)
+SCRATCH_PREFIX = "arianna-bench-"  # scratch folders: SCRATCH_PREFIX + "<pid>-" + random
 SCRATCH_MARGIN = 1.1  # [1] free space wanted beyond the estimated size of the recorded walk
 IMU_BYTES_PER_S = 100 * 200  # [B/s] pickled IMU samples at 100 Hz (~100 B each: twice that, to be safe)
 
@@ -123,6 +127,29 @@ def scratch_bytes(duration_s: float, width: int, height: int, fps: float) -> int
     return int(duration_s * (fps * width * height * 3 + IMU_BYTES_PER_S))
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, but not ours to signal
+        return True
+    return True
+
+
+def remove_stale_scratch(root: str | None = None) -> list[str]:
+    """Remove the scratch folders in ``root`` (default: the temporary directory) whose process is gone; their paths."""
+    root = root or tempfile.gettempdir()
+    removed = []
+    for name in sorted(os.listdir(root)):
+        pid = name[len(SCRATCH_PREFIX):].split("-", 1)[0]
+        path = os.path.join(root, name)
+        if name.startswith(SCRATCH_PREFIX) and pid.isdigit() and not _alive(int(pid)) and os.path.isdir(path):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 def _check_space(folder: str, need_b: int) -> None:
     free_b = shutil.disk_usage(folder).free
     if free_b < SCRATCH_MARGIN * need_b:
@@ -196,7 +223,8 @@ class RecordedWalk:
         return os.path.join(self._folder, "walk.pickle")
 
     def __enter__(self) -> Self:
-        self._folder = tempfile.mkdtemp(prefix="arianna-bench-")
+        remove_stale_scratch()
+        self._folder = tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-")
         try:
             if self._need_bytes is not None:
                 _check_space(self._folder, self._need_bytes)

@@ -15,6 +15,7 @@ from runtime.camera import CameraModel
 from runtime.evaluation.bench_feed import (
     RecordedWalk,
     pack,
+    remove_stale_scratch,
     scratch_bytes,
     send_in_chunks,
     unpack,
@@ -118,3 +119,18 @@ def test_a_truncated_recording_is_an_error_not_a_short_walk(tmp_path, monkeypatc
 def test_the_estimated_size_counts_colour_frames_and_imu():
     assert scratch_bytes(3600.0, 192, 144, 20.0) == pytest.approx(3600 * (20 * 192 * 144 * 3 + 20000))
     assert 5.9e9 < scratch_bytes(3600.0, 192, 144, 20.0) < 6.2e9
+
+
+def test_the_scratch_folders_of_dead_benches_are_removed_and_live_ones_kept(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True, check=True)
+    dead = tmp_path / f"arianna-bench-{int(done.stdout)}-abc"  # that process has ended
+    live = tmp_path / f"arianna-bench-{os.getpid()}-def"
+    other = tmp_path / "arianna-bench-notapid"
+    for folder in (dead, live, other):
+        folder.mkdir()
+        (folder / "walk.pickle").write_bytes(b"x")
+    assert remove_stale_scratch(str(tmp_path)) == [str(dead)]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])
