@@ -3,7 +3,16 @@
 Mixed scheme (the paper's): the colour scheme runs on every frame; every ``resample_period_s``
 (and at most every ``RETRY_PERIOD_S`` while the colour scheme sees nothing) the geometric scheme
 delimits the tape and the HSV boxes of both colours are re-sampled from the pixels inside the
-bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). A re-sampled
+bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). While the
+colour fit is *confident* -- both bands seen, each as wide as one straight band, confidence (seen
+length x width plausibility) at least ``MIN_CONFIDENT`` -- the current boxes demonstrably work and
+the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (3 s); any frame whose fit is not confident
+(a shadow or a light change the boxes miss, floor passing as tape, a corner, lost tape) gets the
+pass at once when ``resample_period_s`` has gone by since the last one. On the 60 s demo walk 17
+instead of 41 geometric passes (~1.1 ms each) and re-samplings (~0.4 ms); on the bundled venues'
+vision walks (mixed, nominal attitude, whole walks) offset RMS 1.15/2.17/1.57 -> 1.15/2.16/1.58 cm,
+detection and crossings as before, low-confidence frames on the outdoor walk 7 -> 20 of 1457
+(demo 75 -> 68). A re-sampled
 model is accepted only if it is plausible: it must cover most of its own band, little of the
 other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
 tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
@@ -65,6 +74,8 @@ __all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_fra
 SCHEMES = ("color", "geometric", "mixed")
 WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at
 RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
+CONFIDENT_PERIOD_FACTOR = 3.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
+MIN_CONFIDENT = 0.75  # [1] colour fit confidence (coverage x width plausibility) that counts as confident
 MIN_OWN_BAND_COVER = 0.7  # [1] a re-sampled colour must cover this share of its own band
 MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
 MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
@@ -125,7 +136,8 @@ class TapeDetector:
         left_color, right_color: tape colour names (left band walking the tape's direction).
         band_width_m: nominal width of one band [m].
         scheme: "color", "geometric" or "mixed".
-        resample_period_s: mixed scheme: period of the geometric re-sampling [s].
+        resample_period_s: mixed scheme: period of the geometric re-sampling [s]
+            (``CONFIDENT_PERIOD_FACTOR`` times longer while the colour fit is confident).
     """
 
     def __init__(
@@ -184,7 +196,7 @@ class TapeDetector:
             return self._finish(TapeResult(geo.observation))
         geo, masks, resampled = None, None, False
         fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=True)
-        if self.scheme == "mixed" and self._since_geometric(t_s) >= self.resample_period_s:
+        if self.scheme == "mixed" and self._since_geometric(t_s) >= self._period(fit):
             # due whatever the colour scheme sees; the geometric pass looks around the colour blobs first
             geo = self._geometric(t_s, frame, prior, self._region(fit))
             masks = self._resample(frame.sampled_hsv, geo)
@@ -256,6 +268,14 @@ class TapeDetector:
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
         near = cv2.dilate(union, _REGION_KERNEL)
         return cv2.resize(near, (self.camera.width, self.camera.height), interpolation=cv2.INTER_NEAREST)
+
+    def _period(self, fit: ColorTapeFit) -> float:
+        """Period of the geometric pass: ``resample_period_s``, ``CONFIDENT_PERIOD_FACTOR`` times longer
+        while the colour fit is confident (both bands, straight, confidence ``MIN_CONFIDENT``)."""
+        o = fit.observation
+        if o.visible and o.order_resolved and fit.straight and o.confidence >= MIN_CONFIDENT:
+            return CONFIDENT_PERIOD_FACTOR * self.resample_period_s
+        return self.resample_period_s
 
     def _since_geometric(self, t_s: float) -> float:
         """Time since the last geometric pass [s]; infinite when time went backwards (a new recording)."""
