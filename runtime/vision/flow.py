@@ -47,6 +47,11 @@ track (the finite-step error is then second order) and a weak prior ``P`` (``PRI
 pulling vertical motion, pitch and roll changes to zero, through the 6x6 normal equations
 ``(A^T A + P) s = A^T b`` (Cholesky), which keeps the solution rigid-like when the tracks cluster
 in a small part of the image (a featureless floor) and lets the data decide when they spread.
+A track's two rows are quadratic polynomials of its midpoint (``1 / Z`` is linear in it), and the
+normalised midpoint is affine in the pixel sum ``(u0 + u1, v0 + v1)``, so all rows are one product
+``vec(e e^T) K`` of each track's monomials ``e = (1, u0 + u1, v0 + v1)`` with a (9, 12) map ``K``
+fixed per camera (:func:`_row_map`): a few array operations per pair instead of one per entry
+(the solve 55 -> 47 us per call on the bench walk, same solution to 1e-14 m).
 Which tracks to use is decided first by RANSAC of a rigid 2D motion of the tracks mapped to the
 floor (the shoes and a wrong track are not floor); tracks whose residual exceeds
 ``OUTLIER_FACTOR`` x the median are then dropped and the system solved once more (not when none
@@ -101,9 +106,13 @@ PRIOR = np.diag([0.0, 0.0, PRIOR_WEIGHT, PRIOR_WEIGHT, PRIOR_WEIGHT, 0.0]) + 1e-
 
 def rigid_inliers(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> np.ndarray:
     """Tracks consistent with one rigid motion of the floor (RANSAC on the nominal floor mapping)."""
-    n = len(p0_px)
-    both = np.concatenate([p0_px, p1_px]).reshape(-1, 1, 2).astype(np.float64)
-    q = cv2.perspectiveTransform(both, nominal_geometry(camera).pixel_to_floor)
+    ends = np.concatenate([p0_px, p1_px]).reshape(-1, 1, 2).astype(np.float64)
+    return _rigid_inliers(nominal_geometry(camera).pixel_to_floor, ends, len(p0_px))
+
+
+def _rigid_inliers(pixel_to_floor: np.ndarray, ends_px: np.ndarray, n: int) -> np.ndarray:
+    """:func:`rigid_inliers` of ``ends_px`` (2N, 1, 2) float64: the N start points, then their N end points."""
+    q = cv2.perspectiveTransform(ends_px, pixel_to_floor)
     _, inl = cv2.estimateAffinePartial2D(
         q[:n], q[n:], method=cv2.RANSAC,
         ransacReprojThreshold=RANSAC_TOL_M, maxIters=200, confidence=0.99, refineIters=0,
@@ -112,35 +121,48 @@ def rigid_inliers(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> 
 
 
 @functools.lru_cache(maxsize=16)
-def _solve_constants(camera: CameraModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(principal point [px], 1 / focal lengths [1/px], -n / h [1/m], (6, 6) camera-to-floor-axes map)."""
+def _row_map(camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+    """(the (9, 12) map ``K`` from a track's pixel monomials to its u and v rows in floor axes, 1 / focal lengths [1/px]).
+
+    A track's rows are polynomials of its normalised midpoint ``(x, y)`` (see the module
+    docstring); ``x = ((u0 + u1) / 2 - cx) / fx`` is affine in the pixel sum, so they are linear
+    in the monomials ``e e^T`` of ``e = (1, u0 + u1, v0 + v1)`` too: ``rows = vec(e e^T) K``.
+    """
     geo = nominal_geometry(camera)
-    to_floor_t = np.zeros((6, 6))  # rows: floor-axes unknowns; applied to the camera-axes rows
-    to_floor_t[:3, :3], to_floor_t[3:, 3:] = geo.axes, geo.axes
-    out = (np.array([camera.cx, camera.cy]), np.array([1.0 / camera.fx, 1.0 / camera.fy]),
-           -geo.up_cam / camera.height_m, to_floor_t)
-    for a in out:
-        a.flags.writeable = False
-    return out
+    a, b, c = -geo.up_cam / camera.height_m  # 1 / Z = a x + b y + c [1/m]
+    one, x, y, xx, xy, yy = 0, 1, 2, 4, 5, 8  # places in vec(m m^T) of m = (1, x, y)
+    rows_u, rows_v = np.zeros((9, 6)), np.zeros((9, 6))  # monomial x camera-axes unknown (T_x..z, W_x..z)
+    rows_u[[one, x, y], 0] = -c, -a, -b  # -1/Z
+    rows_u[[x, xx, xy], 2] = c, a, b  # x/Z
+    rows_u[xy, 3] = 1.0
+    rows_u[[one, xx], 4] = -1.0
+    rows_u[y, 5] = 1.0
+    rows_v[[one, x, y], 1] = -c, -a, -b
+    rows_v[[y, xy, yy], 2] = c, a, b  # y/Z
+    rows_v[[one, yy], 3] = 1.0
+    rows_v[xy, 4] = -1.0
+    rows_v[x, 5] = -1.0
+    to_floor = np.zeros((6, 6))  # camera-axes unknowns from floor-axes ones: T = C^T T_f, W = C^T W_f
+    to_floor[:3, :3], to_floor[3:, 3:] = geo.axes.T, geo.axes.T
+    norm = np.array([[1.0, 0.0, 0.0],  # (1, x, y) from (1, u0 + u1, v0 + v1)
+                     [-camera.cx / camera.fx, 0.5 / camera.fx, 0.0],
+                     [-camera.cy / camera.fy, 0.0, 0.5 / camera.fy]])
+    k = np.kron(norm, norm).T @ np.hstack([rows_u @ to_floor, rows_v @ to_floor])
+    inv_f = np.array([1.0 / camera.fx, 1.0 / camera.fy])
+    for arr in (k, inv_f):
+        arr.flags.writeable = False
+    return k, inv_f
 
 
 def _motion_rows(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The motion-field equations of the tracks: ``(A^T (6, 2N), b (2N,))``, u rows then v rows."""
-    centre, inv_f, inv_depth, to_floor_t = _solve_constants(camera)
-    q0 = (p0_px - centre) * inv_f
-    q1 = (p1_px - centre) * inv_f
-    mid = (q0 + q1) * 0.5
-    x, y = mid[:, 0], mid[:, 1]
-    invz = x * inv_depth[0] + y * inv_depth[1] + inv_depth[2]
-    xy = x * y
-    rows = np.empty((6, 2, len(x)))  # unknown, (u, v) equation, track; camera axes
-    rows[0, 0] = rows[1, 1] = -invz
-    rows[0, 1] = rows[1, 0] = 0.0
-    rows[2] = mid.T * invz
-    rows[3, 0], rows[3, 1] = xy, y * y + 1.0
-    rows[4, 0], rows[4, 1] = -1.0 - x * x, -xy
-    rows[5, 0], rows[5, 1] = y, -x
-    return to_floor_t @ rows.reshape(6, -1), (q1 - q0).T.ravel()
+    """The motion-field equations of the tracks (N, 2) float64: ``(A (N, 2, 6), b (N, 2))``, (u, v) of each track."""
+    k, inv_f = _row_map(camera)
+    n = len(p0_px)
+    e = np.empty((n, 3))
+    e[:, 0] = 1.0
+    np.add(p0_px, p1_px, out=e[:, 1:])
+    rows = (e[:, :, None] * e[:, None, :]).reshape(n, 9) @ k
+    return rows.reshape(n, 2, 6), (p1_px - p0_px) * inv_f
 
 
 def solve_floor_motion(
@@ -156,26 +178,34 @@ def solve_floor_motion(
         (translation (right, fwd, up) [m], rotation (about right, fwd, up) [rad], tracks used in
         the last solve), both in the previous frame's floor axes.
     """
-    at, b = _motion_rows(camera, np.asarray(p0_px, np.float64), np.asarray(p1_px, np.float64))
-    n = len(p0_px)
-    keep = np.ones(n, bool) if keep is None else np.array(keep, bool)
+    p0_px, p1_px = np.asarray(p0_px, np.float64).reshape(-1, 2), np.asarray(p1_px, np.float64).reshape(-1, 2)
+    if keep is not None:
+        keep = np.asarray(keep, bool)
+        p0_px, p1_px = p0_px[keep], p1_px[keep]
+    return _solve(camera, p0_px, p1_px, passes)
+
+
+def _solve(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray, passes: int = 2) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`solve_floor_motion` on the tracks kept (N, 2) float64."""
+    rows, b = _motion_rows(camera, p0_px, p1_px)
     sol, used = np.zeros(6), 0
     for k in range(passes):
-        used = int(np.count_nonzero(keep))
+        used = len(rows)
         if used < 3:
             break
-        aw = at * np.concatenate([keep, keep])  # rows of the left-out tracks zeroed
-        _, s = cv2.solve(aw @ at.T + PRIOR, (aw @ b).reshape(6, 1), flags=cv2.DECOMP_CHOLESKY)
+        a = rows.reshape(-1, 6)
+        a_t = a.T
+        _, s = cv2.solve(a_t @ a + PRIOR, a_t @ b.reshape(-1, 1), flags=cv2.DECOMP_CHOLESKY)
         sol = s.ravel()
         if k == passes - 1:
             break
-        r = sol @ at - b
-        rr = r[:n] * r[:n] + r[n:] * r[n:]  # squared residual of each track
-        limit = max(OUTLIER_FACTOR * math.sqrt(_median(rr[keep])), OUTLIER_FLOOR)
-        kept = keep & (rr <= limit * limit)
+        r = rows @ sol - b
+        rr = np.einsum("ij,ij->i", r, r)  # squared residual of each track
+        limit = max(OUTLIER_FACTOR * math.sqrt(_median(rr)), OUTLIER_FLOOR)
+        kept = rr <= limit * limit
         if np.count_nonzero(kept) == used:
             break
-        keep = kept
+        rows, b = rows[kept], b[kept]
     return sol[:3], sol[3:], used
 
 
@@ -202,6 +232,8 @@ class FlowEstimator:
         self.max_rotation_rad_s = float(max_rotation_rad_s)
         self.min_tracks = int(min_tracks)
         self._mask = self._feature_mask(camera)
+        self._on_floor = self._mask > 0  # the mask as booleans, for the carried tracks' test
+        self._last_px = np.array([camera.width - 1, camera.height - 1])  # [px] last column and row
         self._fast = cv2.FastFeatureDetector_create(FAST_START)  # its threshold adapts (see _corners)
         geo = nominal_geometry(camera)
         self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
@@ -247,10 +279,10 @@ class FlowEstimator:
     def _features(self, g0: np.ndarray, carried: np.ndarray | None) -> np.ndarray | None:
         """The last pair's inlier tracks still inside the mask while enough remain, else fresh corners of ``g0``."""
         if carried is not None:
-            # np.minimum/np.maximum: np.clip's per-call dtype checks cost more than the clipping here
-            u = np.minimum(np.maximum(np.rint(carried[:, 0, 0]).astype(int), 0), self.camera.width - 1)
-            v = np.minimum(np.maximum(np.rint(carried[:, 0, 1]).astype(int), 0), self.camera.height - 1)
-            kept = carried[self._mask[v, u] > 0]
+            uv = np.rint(carried.reshape(-1, 2)).astype(np.intp)
+            # np.maximum/np.minimum in place: np.clip's per-call checks cost more than the clipping here
+            np.minimum(np.maximum(uv, 0, out=uv), self._last_px, out=uv)
+            kept = carried[self._on_floor[uv[:, 1], uv[:, 0]]]
             if len(kept) >= max(self.min_tracks, min(MIN_KEPT_TRACKS, math.ceil(KEPT_SHARE * self._detected))):
                 return kept
         corners = self._corners(g0)
@@ -273,11 +305,17 @@ class FlowEstimator:
         if not n:
             return None
         resp = np.array([k.response for k in kps], np.float32)
-        pts = cv2.KeyPoint.convert(kps)[np.argsort(-resp, kind="stable")]
-        cell = (pts[:, 1] // CORNER_CELL_PX).astype(int) * self.camera.width + (pts[:, 0] // CORNER_CELL_PX).astype(int)
-        _, first = np.unique(cell, return_index=True)  # the strongest corner of each cell ...
-        first.sort()  # ... strongest first
-        return pts[first[:MAX_CORNERS]].reshape(-1, 1, 2)
+        pts = cv2.KeyPoint.convert(kps)[np.argsort(-resp, kind="stable")]  # strongest first
+        cell_xy = (pts // CORNER_CELL_PX).astype(np.intp)
+        cell = cell_xy[:, 1] * self.camera.width + cell_xy[:, 0]
+        by_cell = np.argsort(cell, kind="stable")  # within a cell still strongest first ...
+        first = np.empty(n, bool)
+        first[0] = True
+        cell = cell[by_cell]
+        np.not_equal(cell[1:], cell[:-1], out=first[1:])
+        best = by_cell[first]  # ... so the strongest corner of each cell
+        best.sort()  # strongest first
+        return pts[best[:MAX_CORNERS]].reshape(-1, 1, 2)
 
     def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
         """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""
@@ -305,21 +343,30 @@ class FlowEstimator:
         self, t_s: float, dt_s: float, g0: np.ndarray, g1: np.ndarray, carried: np.ndarray | None = None,
         last: tuple[float, float, float, float] | None = None,
     ) -> FlowObservation:
-        bad = FlowObservation(t_s, dt_s, math.nan, math.nan, math.nan, math.nan, False, 0)
         p0 = self._features(g0, carried)
         if p0 is None or len(p0) < self.min_tracks:
-            return bad
+            return _unmeasured(t_s, dt_s)
         p1, ok = self._track(g0, g1, p0, dt_s, last)
-        if np.count_nonzero(ok) < self.min_tracks:
-            return bad
-        a, b = p0.reshape(-1, 2)[ok], p1.reshape(-1, 2)[ok]
-        inliers = rigid_inliers(self.camera, a, b)
-        move, turn, n = solve_floor_motion(self.camera, a, b, inliers)
-        self._carried = b[inliers].reshape(-1, 1, 2)
+        n = int(np.count_nonzero(ok))
         if n < self.min_tracks:
-            return bad
+            return _unmeasured(t_s, dt_s)
+        ends = np.concatenate((p0, p1))  # (2N, 1, 2) float32: the starts, then the ends
+        if n < len(p0):
+            ends = ends[np.concatenate((ok, ok))]
+        ends_px = ends.astype(np.float64)
+        inliers = _rigid_inliers(self._pixel_to_floor, ends_px, n)
+        flat = ends_px.reshape(-1, 2)
+        move, turn, used = _solve(self.camera, flat[:n][inliers], flat[n:][inliers])
+        self._carried = ends[n:][inliers]
+        if used < self.min_tracks:
+            return _unmeasured(t_s, dt_s)
         right, fwd, yaw = float(move[0]), float(move[1]), float(turn[2])
         self._last = (dt_s, right, fwd, yaw)
         if abs(yaw) / dt_s > self.max_rotation_rad_s:
-            return FlowObservation(t_s, dt_s, fwd, right, math.nan, yaw, False, n)
-        return FlowObservation(t_s, dt_s, fwd, right, math.hypot(right, fwd) / dt_s, yaw, True, n)
+            return FlowObservation(t_s, dt_s, fwd, right, math.nan, yaw, False, used)
+        return FlowObservation(t_s, dt_s, fwd, right, math.hypot(right, fwd) / dt_s, yaw, True, used)
+
+
+def _unmeasured(t_s: float, dt_s: float) -> FlowObservation:
+    """The observation of a pair that could not be measured (too few features or tracks)."""
+    return FlowObservation(t_s, dt_s, math.nan, math.nan, math.nan, math.nan, False, 0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -89,6 +90,31 @@ def test_motion_field_solution_on_exact_projections() -> None:
     assert abs(turn[2] - 0.02) < 5e-4 and abs(turn[0]) < 5e-4
 
 
+def test_motion_rows_are_the_motion_field_at_the_track_midpoints() -> None:
+    """The monomial form of the rows equals the Longuet-Higgins-Prazdny equations written out per track."""
+    from runtime.camera import nominal_geometry
+    from runtime.vision.flow import _motion_rows
+
+    cam = CameraModel(fx=160.0, fy=150.0, cx=90.0, cy=70.0)
+    rng = np.random.default_rng(5)
+    p0 = rng.uniform([0, 40], [191, 143], (30, 2))
+    p1 = p0 + rng.normal(0.0, 6.0, (30, 2))
+    rows, b = _motion_rows(cam, p0, p1)
+    geo = nominal_geometry(cam)
+    n_h = -geo.up_cam / cam.height_m
+    for k in range(30):
+        q0 = (p0[k] - (cam.cx, cam.cy)) / (cam.fx, cam.fy)
+        q1 = (p1[k] - (cam.cx, cam.cy)) / (cam.fx, cam.fy)
+        x, y = (q0 + q1) / 2
+        invz = n_h @ (x, y, 1.0)
+        u = np.array([-invz, 0.0, x * invz, x * y, -(1 + x * x), y])  # camera-axes unknowns
+        v = np.array([0.0, -invz, y * invz, 1 + y * y, -x * y, -x])
+        to_floor = np.kron(np.eye(2), geo.axes.T)  # rows of floor-axes unknowns: T = C^T T_f
+        np.testing.assert_allclose(rows[k, 0], u @ to_floor, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(rows[k, 1], v @ to_floor, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(b[k], q1 - q0, rtol=1e-12, atol=1e-15)
+
+
 def _walk_frames(step_m, yaw0: float = math.pi / 2 + 0.1, scene: Scene = SCENE, yaw_steps=None):
     """Frames of a walk along ``yaw0`` moving ``step_m[k]`` forward (and turning ``yaw_steps[k]``) before frame k + 1."""
     x, y, yaw = 0.1, 0.0, yaw0
@@ -151,7 +177,7 @@ def test_corners_are_the_strongest_one_per_cell_and_the_fast_threshold_follows_t
         est._corners(faint)
         thresholds.append(est._fast.getThreshold())
     assert min(thresholds) == flow_mod.FAST_THRESHOLDS[0] < max(thresholds)
-    assert all(b <= a for a, b in zip(thresholds, thresholds[1:]))
+    assert all(b <= a for a, b in itertools.pairwise(thresholds))
     # a busy (noisy) floor gives many: it steps up again, not above its ceiling
     busy = np.random.default_rng(3).integers(0, 256, g.shape).astype(np.uint8)
     for _ in range(30):
