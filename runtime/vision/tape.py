@@ -12,10 +12,8 @@ pass at once when ``resample_period_s`` has gone by since the last one. On the 6
 instead of 41 geometric passes (~1.1 ms each) and re-samplings (~0.4 ms); on the bundled venues'
 vision walks (mixed, nominal attitude, whole walks) offset RMS 1.15/2.17/1.57 -> 1.15/2.16/1.58 cm,
 detection and crossings as before, low-confidence frames on the outdoor walk 7 -> 20 of 1457
-(demo 75 -> 68). A re-sampled
-model is accepted only if it is plausible: it must cover most of its own band, little of the
-other band and little of the floor outside the tape -- otherwise a grout line mistaken for the
-tape would teach the detector the floor's colour. When the colour scheme sees nothing but the
+(demo 75 -> 68). A re-sampled model is accepted only if it is plausible
+(:mod:`tape_resample`). When the colour scheme sees nothing but the
 geometric one does, the geometric observation is returned for that frame. The colour pass runs
 first on every frame; when it saw both bands, the periodic geometric pass looks only around its
 blobs (``REGION_MARGIN_PX`` around them: on the 60 s demo walk a third of the Canny pixels are
@@ -56,18 +54,13 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.attitude import correct_for_attitude, correct_junction
-from runtime.vision.colors import (
-    ColorModel,
-    color_mask,
-    color_model,
-    fit_color_model,
-    simplify,
-)
-from runtime.vision.floorgrid import FloorGrid, mask_indices, sampled_camera
+from runtime.vision.colors import ColorModel, color_mask, color_model
+from runtime.vision.floorgrid import FloorGrid, sampled_camera
 from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
+from runtime.vision.tape_resample import resample_models
 
 __all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
 
@@ -76,10 +69,6 @@ WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical fl
 RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
 CONFIDENT_PERIOD_FACTOR = 3.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
 MIN_CONFIDENT = 0.75  # [1] colour fit confidence (coverage x width plausibility) that counts as confident
-MIN_OWN_BAND_COVER = 0.7  # [1] a re-sampled colour must cover this share of its own band
-MAX_OTHER_BAND_COVER = 0.1  # [1] ... and at most this share of the other band
-MAX_FLOOR_COVER = 0.02  # [1] ... and at most this share of the floor outside the tape
-RESAMPLE_EXTEND_M = 0.6  # [m] bands are sampled this far beyond the delimited edge (into shadow)
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
 COLOR_STEP = 2  # [rows] the colour pass and the re-sampling look at every 2nd row (every pixel of it)
 REGION_MARGIN_PX = 2  # [sampled px] the mixed scheme's geometric pass looks this far around the colour blobs
@@ -297,44 +286,14 @@ class TapeDetector:
         return fit, models
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> tuple[np.ndarray, np.ndarray] | None:
-        """Re-sample both colour models from the delimited bands; the new models' masks when accepted, else None.
-
-        Each new model keeps the default boxes too when they are themselves plausible in this
-        frame (they then only gain the modes the light calls for, e.g. the shadowed part), and
-        drops them when they match the floor or the other band.
-        """
-        if geo.bands is None or not geo.observation.order_resolved:
+        """Re-sample both colour models from the delimited bands (:func:`tape_resample.resample_models`);
+        the new models' masks when accepted, else None."""
+        out = resample_models(hsv, geo, self.color_grid, self.defaults)
+        if out is None:
             return None
-        bands = replace(
-            geo.bands,
-            along_min_m=geo.bands.along_min_m - RESAMPLE_EXTEND_M,
-            along_max_m=geo.bands.along_max_m + RESAMPLE_EXTEND_M,
-        )
-        grid = self.color_grid
-        across = geo.bands.across_m(grid)  # the extension along leaves it as it is
-        in_l, in_r = bands.band_masks(grid, across=across)
-        pixels = hsv.reshape(-1, 3)
-        fitted = (  # the pixels inside each band in image order, gathered by index (cheaper than np.compress)
-            fit_color_model(self.left_name, pixels.take(mask_indices(in_l), axis=0)),
-            fit_color_model(self.right_name, pixels.take(mask_indices(in_r), axis=0)),
-        )
-        if fitted[0] is None or fitted[1] is None:
-            return None
-        regions = _Regions(in_l, in_r, geo.bands.floor_mask(grid, 3.0 * geo.bands.band_width_m, across))
-        chosen, masks = [], []
-        for new, default, own, other in ((fitted[0], self.defaults[0], 0, 1), (fitted[1], self.defaults[1], 1, 0)):
-            mask = color_mask(hsv, new)
-            default_mask = color_mask(hsv, default)
-            if regions.plausible(default_mask, own, other, need_own=0.0):
-                new = ColorModel(new.name, simplify(new.intervals + default.intervals), resampled=True)
-                mask = cv2.bitwise_or(mask, default_mask)  # the union of the boxes' masks is the joined model's
-            if not regions.plausible(mask, own, other, need_own=MIN_OWN_BAND_COVER):
-                return None
-            chosen.append(new)
-            masks.append(mask)
-        self.models = (chosen[0], chosen[1])
+        self.models, masks = out
         self.n_resampled += 1
-        return masks[0], masks[1]
+        return masks
 
 
 class _Frame:
@@ -397,31 +356,3 @@ def _full_masks(frame: _Frame, fit: ColorTapeFit, models: tuple[ColorModel, Colo
 def _sample(img: np.ndarray) -> np.ndarray:
     """``img[::COLOR_STEP]``, contiguous."""
     return np.ascontiguousarray(img[::COLOR_STEP])
-
-
-class _Regions:
-    """The left band, the right band and the floor of one re-sampling (0/255 masks) with pixel counts.
-
-    A colour model's share of a region is ``count(mask & region) / count(region)`` (the mean of
-    the model's boolean mask over the region's pixels, counted by OpenCV).
-    """
-
-    __slots__ = ("counts", "masks")
-
-    def __init__(self, *regions: np.ndarray) -> None:
-        self.masks = list(regions)
-        self.counts = [cv2.countNonZero(m) for m in self.masks]
-
-    def share(self, mask: np.ndarray, k: int) -> float:
-        """Share of region ``k``'s pixels inside ``mask`` (NaN for an empty region)."""
-        n = self.counts[k]
-        return cv2.countNonZero(cv2.bitwise_and(mask, self.masks[k])) / n if n else math.nan
-
-    def plausible(self, m: np.ndarray, own: int, other: int, need_own: float) -> bool:
-        """A colour model's mask ``m`` covers ``need_own`` of its band (region ``own``) and little of
-        the other band and of the floor."""
-        if self.counts[own] and self.share(m, own) < need_own:
-            return False
-        if self.counts[other] and self.share(m, other) > MAX_OTHER_BAND_COVER:
-            return False
-        return not (self.counts[2] and self.share(m, 2) > MAX_FLOOR_COVER)
