@@ -27,9 +27,14 @@ since the last pair, so one pyramid level and a 9x9 window do, and on a repeatin
 bricks ~10 px apart) a displacement of 20-25 px between frames 0.1 s apart does not snap to the
 wrong brick row. Without a last pair (first pair, after a dropped measurement) tracks start in
 place with ``LK_LEVELS_COLD`` levels. Started at the prediction (median 3 px, 90th percentile 7 px
-off on the demo walk), a track stops after ``LK_STOP`` (15 iterations or a step under 0.02 px
-instead of OpenCV's 30 and 0.01): Lucas-Kanade 126 -> 115 us per pair, the end points 0.1 px or
-less apart for 95% of the tracks, the speed RMS unchanged (0.042 m/s on the demo walk).
+off on the demo walk), a track stops after ``LK_STOP`` (15 iterations or a step under 0.05 px
+instead of OpenCV's 30 and 0.01): with 0.02 px Lucas-Kanade took 126 -> 115 us per pair, the end
+points 0.1 px or less apart for 95% of the tracks, the speed RMS unchanged; 0.02 -> 0.05 px took
+the flow 325 -> 316 us per call in the vision pipeline on the bench walk (A/B, best of 4) with
+the speed RMS of ``vision --eval`` on four simulated walks (s-path, q-path, outdoor, demo; seed 1)
+0.061/0.087/0.047/0.057 -> 0.059/0.088/0.047/0.057 m/s and ``eval --quick`` unchanged. A track
+stopped early is left short of its end, towards the prediction, by less than its last step
+(0.05 px, ~0.5 mm of floor near the phone), which the 50-odd tracks average down further.
 
 A camera translating by ``T`` and rotating by a small ``W`` (both in camera axes) moves the
 normalised image point ``(x, y)`` of a static point at depth ``Z`` by the motion field
@@ -95,7 +100,7 @@ CORNER_CELL_PX = 5  # [px] side of the cells of which each gives at most one cor
 LK_WIN = (9, 9)  # [px] Lucas-Kanade window
 LK_LEVELS = 1  # [1] pyramid levels above the base image, tracks started at the predicted place
 LK_LEVELS_COLD = 2  # [1] ... tracks started in place (no last pair to predict from)
-LK_STOP = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 15, 0.02)  # [1, px] most iterations, least step
+LK_STOP = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 15, 0.05)  # [1, px] most iterations, least step
 BORDER_PX = 4  # [px] features this close to the image border are not used
 OUTLIER_FACTOR = 3.0  # [1] residuals above this x the median are left out
 OUTLIER_FLOOR = 2e-3  # [normalised image units] ... but never below this (~0.3 px at fx = 150)
