@@ -4,11 +4,12 @@ Mixed scheme (the paper's): the colour scheme runs on every frame; every ``resam
 (and at most every ``RETRY_PERIOD_S`` while the colour scheme sees nothing) the geometric scheme
 delimits the tape and the HSV boxes of both colours are re-sampled from the pixels inside the
 bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). While the
-colour fit is *confident* -- both bands seen, each as wide as one straight band, confidence (seen
-length x width plausibility) at least ``MIN_CONFIDENT`` -- the current boxes demonstrably work and
-the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (3 s); any frame whose fit is not confident
-(a shadow or a light change the boxes miss, floor passing as tape, a corner, lost tape) gets the
-pass at once when ``resample_period_s`` has gone by since the last one. On the 60 s demo walk 17
+colour fit with the current boxes is *confident* -- both bands seen, each as wide as one straight
+band, confidence (seen length x width plausibility) at least ``MIN_CONFIDENT`` -- the boxes
+demonstrably work and the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (3 s); any frame whose
+fit is not confident (a shadow or a light change the boxes miss, floor passing as tape, a corner,
+lost tape, or a fit made with the default boxes fallen back to) gets the pass at once when
+``resample_period_s`` has gone by since the last one. On the 60 s demo walk 17
 instead of 41 geometric passes (~1.1 ms each) and re-samplings (~0.4 ms); on the bundled venues'
 vision walks (mixed, nominal attitude, whole walks) offset RMS 1.15/2.17/1.57 -> 1.15/2.16/1.58 cm,
 detection and crossings as before, low-confidence frames on the outdoor walk 7 -> 20 of 1457
@@ -185,7 +186,7 @@ class TapeDetector:
             return self._finish(TapeResult(geo.observation))
         geo, masks, resampled = None, None, False
         fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=True)
-        if self.scheme == "mixed" and self._since_geometric(t_s) >= self._period(fit):
+        if self.scheme == "mixed" and self._since_geometric(t_s) >= self._period(fit, models):
             # due whatever the colour scheme sees; the geometric pass looks around the colour blobs first
             geo = self._geometric(t_s, frame, prior, self._region(fit))
             masks = self._resample(frame.sampled_hsv, geo)
@@ -258,11 +259,13 @@ class TapeDetector:
         near = cv2.dilate(union, _REGION_KERNEL)
         return cv2.resize(near, (self.camera.width, self.camera.height), interpolation=cv2.INTER_NEAREST)
 
-    def _period(self, fit: ColorTapeFit) -> float:
+    def _period(self, fit: ColorTapeFit, models: tuple[ColorModel, ColorModel]) -> float:
         """Period of the geometric pass: ``resample_period_s``, ``CONFIDENT_PERIOD_FACTOR`` times longer
-        while the colour fit is confident (both bands, straight, confidence ``MIN_CONFIDENT``)."""
+        while the colour fit with the current boxes (``models``, not the default ones fallen back to)
+        is confident (both bands, straight, confidence ``MIN_CONFIDENT``)."""
         o = fit.observation
-        if o.visible and o.order_resolved and fit.straight and o.confidence >= MIN_CONFIDENT:
+        if (models is self.models and o.visible and o.order_resolved and fit.straight
+                and o.confidence >= MIN_CONFIDENT):
             return CONFIDENT_PERIOD_FACTOR * self.resample_period_s
         return self.resample_period_s
 

@@ -8,6 +8,7 @@ import pytest
 
 import runtime.vision.tape as tape_mod
 from runtime.camera import CameraModel
+from runtime.vision.colors import ColorModel, HsvInterval
 from runtime.vision.tape import CONFIDENT_PERIOD_FACTOR, TapeDetector
 
 from .synth import Scene, TapeRay, render
@@ -66,3 +67,17 @@ def test_walking_into_a_shadow_brings_the_geometric_pass_back_at_once(geometric_
     assert res.resampled and res.tape.visible and res.tape.order_resolved
     later = det.detect(1.6, deep)
     assert later.tape.visible and abs(later.tape.offset_m - (-0.03)) < 0.01
+
+
+def test_a_fit_with_the_default_boxes_fallen_back_to_keeps_the_one_second_period(geometric_times) -> None:
+    # re-sampled boxes that no longer see the tape (the light changed): the default boxes see it
+    # confidently, but the current boxes are what the pass must refresh
+    det = TapeDetector(CAM, scheme="mixed", resample_period_s=1.0)
+    img = render(CAM, STRAIGHT, 0.02, 0.0, math.pi / 2 + 0.1)
+    det.detect(0.0, img)
+    blind = HsvInterval(60, 70, 200, 255, 200, 255)  # green: neither band
+    det.models = (ColorModel("blue", (blind,), resampled=True), ColorModel("yellow", (blind,), resampled=True))
+    res = det.detect(1.05, img)
+    assert geometric_times == [0.0, 1.05]
+    assert res.resampled and res.tape.visible and res.tape.confidence >= tape_mod.MIN_CONFIDENT
+    assert all(blind not in m.intervals for m in det.models)
