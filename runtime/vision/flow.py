@@ -241,7 +241,8 @@ class FlowEstimator:
         self._last_px = np.array([camera.width - 1, camera.height - 1])  # [px] last column and row
         self._fast = cv2.FastFeatureDetector_create(FAST_START)  # its threshold adapts (see _corners)
         geo = nominal_geometry(camera)
-        self._floor_to_pixel, self._pixel_to_floor = geo.floor_to_pixel, geo.pixel_to_floor
+        self._pixel_to_floor = geo.pixel_to_floor
+        self._motion_basis = self._pixel_motion_basis(geo.floor_to_pixel, geo.pixel_to_floor)
         self._prev: tuple[float, np.ndarray] | None = None
         self._carried: np.ndarray | None = None  # inlier track ends of the last pair, (N, 1, 2) float32
         self._detected = 0  # corners the last detection found
@@ -322,15 +323,30 @@ class FlowEstimator:
         best.sort()  # strongest first
         return pts[best[:MAX_CORNERS]].reshape(-1, 1, 2)
 
+    @staticmethod
+    def _pixel_motion_basis(floor_to_pixel: np.ndarray, pixel_to_floor: np.ndarray) -> np.ndarray:
+        """(5, 9): ``H E_i H^-1`` flattened for the rigid floor motion's terms ``E_i`` (cos, sin, x shift, y shift, 1).
+
+        ``H R H^-1`` is linear in ``R``'s entries, so a pixel mapping is one (5,) @ (5, 9) product.
+        """
+        terms = np.zeros((5, 3, 3))
+        terms[0, 0, 0] = terms[0, 1, 1] = 1.0  # cos
+        terms[1, 0, 1], terms[1, 1, 0] = 1.0, -1.0  # sin
+        terms[2, 0, 2] = terms[3, 1, 2] = terms[4, 2, 2] = 1.0
+        basis = (floor_to_pixel @ terms @ pixel_to_floor).reshape(5, 9)
+        basis.flags.writeable = False
+        return basis
+
     def _predicted(self, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float]) -> np.ndarray:
         """Where the last pair's floor motion, scaled to ``dt_s``, carries the pixels ``p0`` (N, 1, 2)."""
         last_dt_s, right_m, fwd_m, yaw_rad = last
         k = dt_s / last_dt_s
         right_m, fwd_m, yaw_rad = k * right_m, k * fwd_m, k * yaw_rad
         c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-        # a floor point q (previous frame) is at R(-yaw) (q - d) in the next one
-        rigid = np.array([[c, s, -(c * right_m + s * fwd_m)], [-s, c, s * right_m - c * fwd_m], [0.0, 0.0, 1.0]])
-        return cv2.perspectiveTransform(p0, self._floor_to_pixel @ rigid @ self._pixel_to_floor)
+        # a floor point q (previous frame) is at R(-yaw) (q - d) in the next one:
+        # R = [[c, s, -(c right + s fwd)], [-s, c, s right - c fwd], [0, 0, 1]], in pixels H R H^-1
+        terms = np.array([c, s, -(c * right_m + s * fwd_m), s * right_m - c * fwd_m, 1.0])
+        return cv2.perspectiveTransform(p0, (terms @ self._motion_basis).reshape(3, 3))
 
     def _track(
         self, g0: np.ndarray, g1: np.ndarray, p0: np.ndarray, dt_s: float, last: tuple[float, float, float, float] | None

@@ -115,6 +115,21 @@ def test_motion_rows_are_the_motion_field_at_the_track_midpoints() -> None:
         np.testing.assert_allclose(b[k], q1 - q0, rtol=1e-12, atol=1e-15)
 
 
+def test_predicted_pixels_follow_the_last_floor_motion_scaled_to_the_gap() -> None:
+    """The prediction maps each pixel to the floor, moves it by the last motion (scaled by the gap ratio), maps it back."""
+    est = FlowEstimator(CAM)
+    rng = np.random.default_rng(8)
+    p0 = rng.uniform([10, 50], [180, 140], (25, 1, 2)).astype(np.float32)
+    right, fwd, yaw = 0.02, 0.09, 0.05  # the last pair (0.1 s): predicted over 0.05 s, half of it
+    got = est._predicted(p0, 0.05, (0.1, right, fwd, yaw))
+    x, y, hits = CAM.unproject(p0[:, 0, 0].astype(float), p0[:, 0, 1].astype(float))
+    assert hits.all()
+    c, s = math.cos(yaw / 2), math.sin(yaw / 2)
+    dx, dy = x - right / 2, y - fwd / 2
+    u1, v1, _ = CAM.project(c * dx + s * dy, -s * dx + c * dy)
+    np.testing.assert_allclose(got[:, 0], np.column_stack([u1, v1]), atol=1e-3)
+
+
 def _walk_frames(step_m, yaw0: float = math.pi / 2 + 0.1, scene: Scene = SCENE, yaw_steps=None):
     """Frames of a walk along ``yaw0`` moving ``step_m[k]`` forward (and turning ``yaw_steps[k]``) before frame k + 1."""
     x, y, yaw = 0.1, 0.0, yaw0
