@@ -69,6 +69,17 @@ the yaw change is ``W_f,up`` (CCW positive, as the gyro's yaw). A measurement is
 (``valid = False``) when the yaw rate exceeds ``max_rotation_rad_s`` (the paper found flow
 unreliable at corners) or fewer than ``min_tracks`` tracks remain. Unusable frames reset the
 tracker.
+
+Cost (issue 8; flow alone on the bench walk's 599 pairs, ~260 us per call): Lucas-Kanade ~125 us
+(~37 us of it building both pyramids and the first frame's derivatives, which cannot be shared
+between pairs from Python: ``calcOpticalFlowPyrLK`` does not take ``buildOpticalFlowPyramid``'s
+output there, opencv issues 4777 and 7236), a detection ~110 us on half the pairs, the solve ~45,
+the grey conversion ~15-20, RANSAC ~12. Tried and left out: a 7x7 window (265 -> 318 us per
+call, and less accurate); no pyramid level with 9-13 px windows (pairs off by up to 6-9 cm);
+RANSAC of a pixel homography (``findHomography``, exact for a plane: ~580 us); a 2 cm RANSAC
+tolerance (-8 us, q-path speed RMS +6%; the tracks RANSAC drops, ~7 of 55 per pair, are true
+outliers, median residual 8 px against 0.13 px); carrying tracks down to a share of 0.80 / 47
+(no saving, RMS +3-13%); the prior as six extra rows of one ``cv2.solve(DECOMP_NORMAL)`` (no faster).
 """
 
 from __future__ import annotations
