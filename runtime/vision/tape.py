@@ -9,12 +9,12 @@ band, confidence (seen length x width plausibility) at least ``MIN_CONFIDENT`` -
 demonstrably work and the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (3 s); any frame whose
 fit is not confident (a shadow or a light change the boxes miss, floor passing as tape, a corner,
 lost tape, or a fit made with the default boxes fallen back to) gets the pass at once when
-``resample_period_s`` has gone by since the last one. On the 60 s demo walk 17
-instead of 41 geometric passes (~1.1 ms each) and re-samplings (~0.4 ms); on the bundled venues'
-vision walks (mixed, nominal attitude, whole walks) offset RMS 1.15/2.17/1.57 -> 1.15/2.16/1.58 cm,
-detection and crossings as before, low-confidence frames on the outdoor walk 7 -> 20 of 1457
-(demo 75 -> 68). A re-sampled model is accepted only if it is plausible
-(:mod:`tape_resample`). When the colour scheme sees nothing but the
+``resample_period_s`` has gone by since the last one. On the 60 s demo walk 26 instead of 58
+geometric passes (~1.1 ms each, each with a re-sampling of ~0.4 ms; 17 instead of 41 accepted);
+on the bundled venues' vision walks (mixed, nominal attitude, whole walks) offset RMS
+1.15/2.17/1.57 -> 1.15/2.16/1.58 cm, detection and crossings as before, low-confidence frames on
+the outdoor walk 7 -> 20 of 1457 (demo 75 -> 68). A re-sampled model is accepted only if it is
+plausible (:mod:`tape_resample`). When the colour scheme sees nothing but the
 geometric one does, the geometric observation is returned for that frame. The colour pass runs
 first on every frame; when it saw both bands, the periodic geometric pass looks only around its
 blobs (``REGION_MARGIN_PX`` around them: on the 60 s demo walk a third of the Canny pixels are
