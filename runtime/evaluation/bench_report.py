@@ -131,7 +131,8 @@ def _rtf_target(short: WalkCost | None, long: WalkCost | None) -> Target:
 
 
 def _mixed_target(breakdown: Breakdown | None, table_ratio: float) -> Target:
-    table = f"{100 * table_ratio:.0f}% on the Table-1 frames" if math.isfinite(table_ratio) else "Table 1 not measured"
+    table = (f"{100 * table_ratio:.0f}% on the Table-1 frames, scattered over the walk: a fresh detector's start"
+             if math.isfinite(table_ratio) else "Table 1 not measured")
     if breakdown is None:
         return Target("mixed_vs_geometric", math.nan, MIXED_TARGET, False,
                       f"mixed scheme against geometric not measured on a walk ({table})")

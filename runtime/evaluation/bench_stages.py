@@ -15,7 +15,11 @@ Markers are decoded at the frame's own size at both (the runtime decodes them at
 
 The mixed scheme's cost relative to the geometric scheme on every frame is
 ``mixed / geometric`` at the working size, with the mixed scheme's own geometric re-sampling
-every second included (the paper's energy argument: colour every frame, geometry every 1 s).
+included (the paper's energy argument: colour every frame, geometry now and then). On these
+frames it reads high: they are scattered over the walk, not one continuous second, so a fresh
+detector starts with its geometric pass and meets every landmark's junction search, and the
+schedule that waits while the colour fit is confident never settles. The bench's target is
+judged on a continuous walk instead (:mod:`runtime.evaluation.bench_breakdown`).
 """
 
 from __future__ import annotations
