@@ -32,7 +32,9 @@ Then:
   The vision stage is also told whether a venue landmark may be in view
   (:func:`runtime.vision.reach.markers_near` of the tracked pose, re-evaluated every
   ``MARKER_HINT_PERIOD_S``; None before the start is known), so that it searches for markers at
-  the full rate only near one.
+  the full rate only near one; and whether the phone is held still (:class:`runtime.fusion.still.StillHint`
+  over the IMU samples, None without a recent one), so that it runs the tape and the flow slowly
+  while the walker stands and at full rate again from the first sample that moves.
 
 The streams must come merged in time order (the recording reader and the simulator do this); an
 item older than the last one is still used (the PDR drops IMU samples whose time goes backwards).
@@ -54,6 +56,7 @@ from runtime.fusion.association import NearestTape, identify_junction
 from runtime.fusion.config import TrackerConfig
 from runtime.fusion.models import IG
 from runtime.fusion.stats import TrackerStats
+from runtime.fusion.still import StillHint
 from runtime.fusion.tracker import MODES, Tracker
 from runtime.pdr import PdrConfig
 from runtime.pdr.orientation import (
@@ -148,7 +151,7 @@ class TrackingPipeline:
         tape_reference: ``(pose, vision) -> TapePosition | None``; default nearest-tape association.
         start: the known start pose (see the module docstring), or None to wait for a marker.
         scheme: the tape detector's scheme ("color", "geometric", "mixed").
-        vision: a ready vision stage (anything with ``process(frame, markers_near=None) -> VisionResult``,
+        vision: a ready vision stage (anything with ``process(frame, markers_near=None, still=None) -> VisionResult``,
             e.g. for tests); it is given the portrait-rotated frames whatever the orientation and never rebuilt.
     """
 
@@ -176,6 +179,7 @@ class TrackingPipeline:
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
         self._hint: tuple[float, bool | None] = (-math.inf, None)  # (t_s, markers_near) last evaluated
+        self._still = StillHint()
 
     @property
     def stats(self) -> PipelineStats:
@@ -247,6 +251,7 @@ class TrackingPipeline:
         tracker = self.tracker
         if isinstance(item, ImuSample):
             changed = tracker.advance_imu(self._orient(item))
+            self._still.update(item, tracker.pdr)
             if not self.initialized:
                 return None
             if not changed and self.mode == "pdr" and t_s - self._last_emit_t >= PDR_POSE_PERIOD_S:
@@ -263,7 +268,8 @@ class TrackingPipeline:
             self._counts["frames_unoriented"] += 1
             self.last_vision = None
         else:
-            vis = self._vision_stage().process(canonical_frame(item, self._turns), markers_near=self._markers_near(t_s))
+            vis = self._vision_stage().process(canonical_frame(item, self._turns), markers_near=self._markers_near(t_s),
+                                               still=self._still.at(t_s))
             self.last_vision = vis
             self._counts["frames"] += 1
             self._use_vision(vis)

@@ -22,7 +22,11 @@ given on the frame whose stage produced them. ``rates=EVERY_FRAME`` runs everyth
 The caller may say whether a venue landmark can be in view (``markers_near``, from the tracked
 pose: :func:`runtime.vision.reach.markers_near`); where none can be, or while the optical flow
 says the view has not moved since a marker pass that decoded nothing (``rates.still_view_m``),
-the marker pass slows to ``rates.markers_far_hz`` (see :mod:`runtime.vision.rates`).
+the marker pass slows to ``rates.markers_far_hz`` (see :mod:`runtime.vision.rates`). The caller
+may say the phone is held still (``still``, from the IMU: :class:`runtime.fusion.still.StillHint`):
+then the tape and the flow run at ``rates.still_tape_hz`` / ``rates.still_flow_hz`` only, and the
+first frame that is not still is on their full-rate clocks again (and counts as motion for the
+marker pass's still view: its tick on that frame need not wait for the next flow pair).
 """
 
 from __future__ import annotations
@@ -117,6 +121,8 @@ class VisionPipeline:
         self._scale = math.nan
         self._tape_clock, self._flow_clock = StageClock(rates.tape_hz), StageClock(rates.flow_hz)
         self._markers_clock, self._far_clock = StageClock(rates.markers_hz), StageClock(rates.markers_far_hz)
+        self._still_tape_clock, self._still_flow_clock = StageClock(rates.still_tape_hz), StageClock(rates.still_flow_hz)
+        self._was_still = False  # the last frame's still hint was True
         self._last_tape: TapeObservation | None = None
         self._moved_m = math.inf  # [m] floor motion the flow measured since the last marker pass (inf: not known)
         self._last_pass_found = False  # the last marker pass decoded a marker
@@ -130,7 +136,7 @@ class VisionPipeline:
         self._scale = ratio if math.isnan(self._scale) else (1 - SCALE_SMOOTHING) * self._scale + SCALE_SMOOTHING * ratio
 
     def process(self, frame: FrameSample, attitude: tuple[float, ...] | None = None,
-                markers_near: bool | None = None) -> VisionResult:
+                markers_near: bool | None = None, still: bool | None = None) -> VisionResult:
         """Run the vision stages due on one frame (every stage with ``EVERY_FRAME`` rates).
 
         Args:
@@ -140,12 +146,23 @@ class VisionPipeline:
             markers_near: whether a venue landmark may be in view (:func:`runtime.vision.reach.markers_near`):
                 False runs the marker pass at ``rates.markers_far_hz`` only; True or None (not
                 known) at ``rates.markers_hz``.
+            still: whether the phone is held still (:class:`runtime.fusion.still.StillHint`): True
+                runs the tape and the flow at ``rates.still_tape_hz`` / ``rates.still_flow_hz``
+                only; False or None (not known) at their full rates. The first frame after a still
+                one that is not counts as motion for the marker pass's still-view rule.
         """
         t_s, image = frame.t_s, frame.image
         tape_clock, flow_clock = self._tape_clock, self._flow_clock
         tape_due, flow_due = tape_clock.is_due(t_s), flow_clock.is_due(t_s)
+        if still is True:  # the slow passes fall on the full-rate ticks (as the marker pass's far ones)
+            tape_due = tape_due and self._still_tape_clock.is_due(t_s)
+            flow_due = flow_due and self._still_flow_clock.is_due(t_s)
+        elif self._was_still:
+            self._moved_m = math.inf  # the IMU says the phone moves: the view is no longer known to stand
+        self._was_still = still is True
         if tape_due:
             tape_clock.ran(t_s)
+            self._still_tape_clock.ran(t_s)
         fresh = tape_due or self._last_tape is None
         small = _NOT_PREPARED
         if fresh or flow_due or not isinstance(image, np.ndarray):
@@ -163,6 +180,7 @@ class VisionPipeline:
         if small is None or flow_due:
             if small is not None:
                 flow_clock.ran(t_s)
+                self._still_flow_clock.ran(t_s)
             flow = self.flow.update(t_s, small, prepared=True)
             self._note_motion(flow)
         if (self.markers is not None and isinstance(image, np.ndarray) and self._markers_clock.due(t_s)

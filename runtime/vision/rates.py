@@ -22,6 +22,21 @@ recording for the whole runtime). The defaults, and what each one gives up:
   2-4.5 cm too short), which the 20 Hz over-reading happened to offset. Against that, the flow
   at 10 Hz takes the ``bench --quick`` real-time factor from ~51x to ~62x (flow 40% -> 26% of
   the runtime's CPU), which the issue-8 budget needs more than those centimetres;
+* tape and flow at 2 Hz (``still_tape_hz``, ``still_flow_hz``) while the phone is held still
+  (``VisionPipeline.process(still=True)``, from the IMU: :class:`runtime.fusion.still.StillHint`,
+  which ends stillness on the first sample that moves, 0-10 ms after the walker starts on the
+  simulator's walks). Standing, the view and so the tape and the flow measure the same nothing
+  ten times a second (the paper's energy argument, section V): the bench's demo walk stands for
+  a third of its time, and still for ~21 % of it (a stop's first 1-2 s go to the classifier).
+  The slow passes fall on the 10 Hz ticks, so the first frame after a still one is a full-rate
+  tick and the flow's pair across the end of a still stretch starts at its last slow frame: up to
+  0.5 s long, it measures the motion since then, which the tracker's odometry prorates like any
+  pair (the first step after standing measures a 1.5 s window, which covers that pair whole).
+  The tracker's tape heading corrections while standing come at 2 Hz instead of 10. On the 60 s bench walk (navigator alone, A/B
+  interleaved, best of 3) the real-time factor goes 92.4x -> 122.2x (CPU 0.649 -> 0.491 s), with
+  the same 8 fixes, 49 steps and 17 navigator events; ``eval --quick`` keeps its end errors
+  (fused 0.13 / 0.01 / 0.39 %) and the s-path's along RMS goes 0.24 -> 0.20 m (checkpoint mean
+  0.38 -> 0.30 m; the q-path and outdoor tables are unchanged);
 * ArUco markers at 5 Hz while a venue landmark may be in view, 1 Hz otherwise. A 15 cm marker
   stays in view for about a second at walking speed, so at 5 Hz it is still seen ~5 times. The
   caller says whether a landmark may be in view (``VisionPipeline.process(markers_near=...)``,
@@ -81,6 +96,9 @@ class VisionRates:
             pass adds up to less than this much floor motion (0: never) [m].
         qr_gate: decode QR only when the ArUco pass saw a QR-like pattern (or ``qr_period_s`` passed).
         qr_period_s: longest time between two QR attempts on a marker pass, gate or not [s].
+        still_tape_hz, still_flow_hz: the tape detector and the optical flow while the caller says
+            the phone is held still (``VisionPipeline.process(still=True)``) [Hz]; at most
+            ``tape_hz`` / ``flow_hz`` (one of their passes).
     """
 
     tape_hz: float = 10.0
@@ -90,9 +108,11 @@ class VisionRates:
     qr_period_s: float = math.inf
     markers_far_hz: float = 1.0
     still_view_m: float = 0.03
+    still_tape_hz: float = 2.0
+    still_flow_hz: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz"):
+        for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz", "still_tape_hz", "still_flow_hz"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"VisionRates.{name} must be positive, got {getattr(self, name)}")
         if not self.still_view_m >= 0:
@@ -102,7 +122,8 @@ class VisionRates:
 
 
 REALTIME = VisionRates()
-EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf, still_view_m=0.0)
+EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf, still_view_m=0.0,
+                          still_tape_hz=math.inf, still_flow_hz=math.inf)
 
 
 class StageClock:

@@ -45,7 +45,7 @@ class StubVision:
         self.flow = {round(f.t_s, 3): f for f in walk.flows}
         self.fixes = {round(f.t_s, 3): f for f in fixes}
 
-    def process(self, frame, markers_near=None):
+    def process(self, frame, markers_near=None, still=None):
         k = round(frame.t_s, 3)
         fix = self.fixes.get(k)
         return FakeVision(frame.t_s, self.by_t[k], None, self.flow.get(k), (fix,) if fix else ())
@@ -212,7 +212,7 @@ class _HintRecorder:
     def __init__(self) -> None:
         self.hints: list[tuple[float, bool | None]] = []
 
-    def process(self, frame, markers_near=None):
+    def process(self, frame, markers_near=None, still=None):
         self.hints.append((frame.t_s, markers_near))
         return FakeVision(frame.t_s, TapeObservation(frame.t_s, False), None, None)
 
