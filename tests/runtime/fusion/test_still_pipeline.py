@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from runtime.camera import DEFAULT_CAMERA
 from runtime.fusion.pipeline import TrackingPipeline
@@ -121,3 +122,32 @@ def test_the_pipeline_tells_the_vision_stage_when_the_phone_is_still() -> None:
     for k in range(10):
         pipe.process(FrameSample(k * 0.05, k, image))
     assert {h for _, h in frames_only.hints} == {None}
+
+
+def _first_step(still_pair_s: float) -> tuple[float | None, int]:
+    """The flow's measurement of the first step after a stand whose pairs are ``still_pair_s`` long.
+
+    Standing until 5.0 s (pairs of 0 m), then walking off at 1 m/s: the pair across the end of the
+    stand starts at its last still frame, so with 0.5 s pairs it is [4.5, 5.1] with 0.1 m in it.
+    """
+    from runtime.fusion.config import TrackerConfig
+    from runtime.fusion.odometry import FlowOdometry, step_measurement
+
+    odo = FlowOdometry(memory_s=10.0)
+    t_s = 0.0
+    while t_s + still_pair_s <= 5.0 + 1e-9:
+        t_s += still_pair_s
+        odo.add(t_s, still_pair_s, 0.0)
+    odo.add(5.1, 5.1 - t_s, 0.1)  # the onset pair
+    for k in range(2, 7):  # walking pairs to 5.6 s
+        odo.add(5.0 + 0.1 * k, 0.1, 0.1)
+    z, _, refused = step_measurement(odo, TrackerConfig(), (5.6 - 1.5, 5.6), 0.6, 0.5, first=True)
+    return z, refused
+
+
+def test_the_first_step_after_a_slow_stand_is_measured_as_after_a_full_rate_one() -> None:
+    """The odometry takes the long pair across the stand's end whole (the first step's window covers it)."""
+    slow, slow_refused = _first_step(0.5)
+    full, full_refused = _first_step(0.1)
+    assert slow is not None and full is not None and slow_refused == full_refused == 0
+    assert slow == pytest.approx(0.6, abs=1e-9) and full == pytest.approx(0.6, abs=1e-9)
