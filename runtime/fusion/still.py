@@ -3,16 +3,18 @@
 Per IMU sample, after the PDR has taken it, the phone is *quiet* when
 
     sigma < STILL_SIGMA_MPS2  and  |omega_z| < STILL_YAW_RATE_RADPS  and  |w| < STILL_GYRO_RADPS
-    and not walking
 
 with ``sigma`` the activity classifier's running accelerometer spread over its 1 s window
 (:class:`runtime.pdr.activity.ActivityClassifier`: ``sqrt(trace C)``), ``omega_z`` the
-bias-corrected yaw rate (:attr:`runtime.pdr.pdr.Pdr.yaw_rate_radps`), ``|w|`` the raw gyro
-vector's norm (a tilt of the phone moves the view too) and ``walking`` the classifier's state.
-The phone is *still* once it has been quiet for ``STILL_HOLD_S`` without a break, and stops being
-still on the first sample that is not quiet: none of the classifier's ~1 s hysteresis on the way
-out (it is only there on the way in, through ``walking``). A frame whose newest IMU sample is more
-than ``STILL_STALE_S`` old (an IMU stall, a stream without IMU) gets None: not known.
+bias-corrected yaw rate (:attr:`runtime.pdr.pdr.Pdr.yaw_rate_radps`) and ``|w|`` the raw gyro
+vector's norm (a tilt of the phone moves the view too). The phone is *still* once it has been
+quiet for ``STILL_HOLD_S`` without a break, and stops being still on the first sample that is not
+quiet: none of the classifier's hysteresis (~1 s each way). Its walking state is not asked
+either: after a stop it turns to still only ~2 s after the last step, while the window's sigma
+falls under ``STILL_SIGMA_MPS2`` ~1 s after it (requiring both kept 65 % of the demo walk's
+standing time still instead of 80 %, with the same ``eval`` tables, fault table and soak). A frame
+whose newest IMU sample is more than ``STILL_STALE_S`` old (an IMU stall, a stream without IMU)
+gets None: not known.
 
 Thresholds, from the bench's demo-museum walk (300 s, seed of the bench; the simulator's hand
 sways while standing): standing steadily (classifier "still"), sigma is 0.083 m/s^2 median and
@@ -21,9 +23,12 @@ sways while standing): standing steadily (classifier "still"), sigma is 0.083 m/
 samples and 1.6 median; a pivot on the spot turns at 1.5-2.7 rad/s. A step's onset drives the
 window's variance over 0.2^2 within a few samples (a 1 m/s^2 swing on 3 of the window's 100
 samples does), so on that walk every one of the 16 stops ends within 0-10 ms of the walker
-starting to move (the simulator's true speed turning positive), and the hint said still on 0.18 s
-of moving time in all (300 s). Still covers ~63 % of the standing time: a stop's first ~1-2 s go
-to the classifier's window and hysteresis.
+starting to move (the simulator's true speed turning positive), and the hint said still on 0.15 s
+of moving time in all (300 s); on the eval walks (s-path, q-path, outdoor, seeds 1-3) too, every
+stand ends within 12 ms. Still covers ~80 % of the standing time (27 % of the demo walk): a
+stop's first ~1.3 s go to the classifier's window and the hold. On a real walk (Oxford Step
+Counter, phone in the hand, 194 s) sigma never drops under 1.5 m/s^2 between the first and the
+last step, so the hint never says still there.
 """
 
 from __future__ import annotations
@@ -45,7 +50,7 @@ STILL_STALE_S = 0.1  # [s] a frame later than this after the newest IMU sample: 
 class StillHint:
     """Tracks quiet IMU samples; :meth:`at` says whether the phone is still at a frame's time."""
 
-    __slots__ = ("_quiet_since_s", "_last_t_s")
+    __slots__ = ("_last_t_s", "_quiet_since_s")
 
     def __init__(self) -> None:
         self._quiet_since_s = math.nan  # [s] first sample of the current quiet run (NaN: not quiet)
@@ -60,7 +65,7 @@ class StillHint:
         gx, gy, gz = sample.gx, sample.gy, sample.gz
         # (NaN in any term makes a comparison False: not quiet)
         if (pdr.activity.sigma_mps2 < STILL_SIGMA_MPS2 and abs(pdr.yaw_rate_radps) < STILL_YAW_RATE_RADPS
-                and gx * gx + gy * gy + gz * gz < STILL_GYRO_RADPS * STILL_GYRO_RADPS and not pdr.walking):
+                and gx * gx + gy * gy + gz * gz < STILL_GYRO_RADPS * STILL_GYRO_RADPS):
             if self._quiet_since_s != self._quiet_since_s:  # NaN: a quiet run starts
                 self._quiet_since_s = t_s
         else:

@@ -27,27 +27,33 @@ recording for the whole runtime). The defaults, and what each one gives up:
   which ends stillness on the first sample that moves, 0-10 ms after the walker starts on the
   simulator's walks). Standing, the view and so the tape and the flow measure the same nothing
   ten times a second (the paper's energy argument, section V): the bench's demo walk stands for
-  a third of its time, and still for ~21 % of it (a stop's first 1-2 s go to the classifier).
+  a third of its time, and is still for ~26 % of its frames (a stop's first ~1.3 s go to the
+  accelerometer window); on its 5 min the tape runs 2977 -> 2357 times, the flow 2976 -> 2356,
+  with the same 43 marker fixes.
   The slow passes fall on the 10 Hz ticks, so the first frame after a still one is a full-rate
   tick and the flow's pair across the end of a still stretch starts at its last slow frame: up to
   0.5 s long, it measures the motion since then, which the tracker's odometry prorates like any
   pair (the first step after standing measures a 1.5 s window, which covers that pair whole).
-  The tracker's tape heading corrections while standing come at 2 Hz instead of 10. On the 60 s bench walk (navigator alone, A/B
-  interleaved, best of 3) the real-time factor goes 92.4x -> 122.2x (CPU 0.649 -> 0.491 s), with
-  the same 8 fixes, 49 steps and 17 navigator events; ``eval --quick`` keeps its end errors
-  (fused 0.13 / 0.01 / 0.39 %) and the s-path's along RMS goes 0.24 -> 0.20 m (checkpoint mean
-  0.38 -> 0.30 m; the q-path and outdoor tables are unchanged); ``eval --seeds 3`` fused along
+  The tracker's tape heading corrections while standing come at 2 Hz instead of 10. On the 60 s
+  bench walk (navigator alone, A/B interleaved, best of 5) the real-time factor goes 103.7x ->
+  124.4x (CPU 0.579 -> 0.483 s), with the same 8 fixes, 49 steps and 17 navigator events (the
+  poses differ: fingerprint 19ccdeb6511a89aa -> 388c05a36917434c); ``eval --quick`` keeps its
+  end errors (fused 0.13 / 0.01 / 0.39 %) and the s-path's along RMS goes 0.24 -> 0.20 m
+  (checkpoint mean 0.38 -> 0.30 m; the q-path and outdoor tables are unchanged); ``eval --seeds 3`` fused along
   RMS median (worst) s-path 0.21 (0.24) -> 0.20 (0.21) m, q-path 0.11 (0.13) and outdoor 0.14
   (0.16) m both, end errors equal. Standing 60 s at each point of interest of the demo route
   (no marker in view), the heading error at the end of each stop is 0.48 / -0.12 / -0.38 / 0.14
   deg at 10 Hz and 0.57 / -0.08 / -0.35 / 0.12 deg at 2 Hz: the 2 Hz sightings hold it. 1 and
-  3 Hz were measured too (60 s walk, interleaved, best of 5): off 100.5x, 1 Hz 120.2x, 2 Hz
+  3 Hz were measured too (60 s walk, interleaved, best of 5, a hint that then also waited for
+  the classifier's "still"): off 100.5x, 1 Hz 120.2x, 2 Hz
   118.2x, 3 Hz 116.6x, ``eval --quick`` the same table at all three; 2 Hz keeps a margin on the
   tape's sightings for little CPU. The fault table still survives every fault with no wrong
   instruction, but its along max moves where the tape detector's state after a slow stand
   differs (its re-sampling runs by time; the same frames then give other confidences, and the
   map matching diverges later): upside-down-at-20s 1.51 -> 2.21 m, diagonal-8s 2.67 -> 2.30 m,
-  camera-gap-45s 3.70 -> 3.87 m, the sum over the 23 faults 43.8 -> 44.2 m;
+  camera-gap-45s 3.70 -> 3.87 m, the sum over the 23 faults 43.8 -> 44.2 m. ``eval --soak 60``:
+  the worst error before a marker fix is 2.01 m with and without (the same passage; the 2.0 m
+  bound is missed by the code this came on either way);
 * ArUco markers at 5 Hz while a venue landmark may be in view, 1 Hz otherwise. A 15 cm marker
   stays in view for about a second at walking speed, so at 5 Hz it is still seen ~5 times. The
   caller says whether a landmark may be in view (``VisionPipeline.process(markers_near=...)``,

@@ -151,3 +151,16 @@ def test_the_first_step_after_a_slow_stand_is_measured_as_after_a_full_rate_one(
     full, full_refused = _first_step(0.1)
     assert slow is not None and full is not None and slow_refused == full_refused == 0
     assert slow == pytest.approx(0.6, abs=1e-9) and full == pytest.approx(0.6, abs=1e-9)
+
+
+def test_a_real_walk_in_the_hand_is_never_still(shared_data) -> None:
+    """Oxford Step Counter, phone in the hand (Galaxy S6, ~100 Hz, accelerometer only): from the first
+    ground-truth step to the last, the hint never says still (the walking sigma stays above 1.5 m/s^2)."""
+    path = next((shared_data / "oxford-step-counter").glob("user1_hand_*.csv"))
+    rows = np.loadtxt(path, delimiter=",")
+    rows = rows[np.any(rows[:, 1:4] != 0.0, axis=1)]  # the first row can be all zeros
+    t_s = (rows[:, 0] - rows[0, 0]) * 1e-9
+    steps_t = t_s[np.nonzero(np.diff(rows[:, 5]) > 0)[0] + 1]
+    out = _run([ImuSample(t, ax, ay, az, 0.0, 0.0, 0.0) for t, ax, ay, az in zip(t_s, rows[:, 1], rows[:, 2], rows[:, 3])])
+    walking = [s for t, s in out if steps_t[0] <= t <= steps_t[-1]]
+    assert len(walking) > 15000 and not any(walking)
