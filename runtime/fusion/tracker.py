@@ -5,7 +5,8 @@ Event flow (all inputs in time order; see :mod:`runtime.fusion.models` for the e
 * ``on_imu``: the PDR stage integrates the gyro; at a detected step the filter first applies the
   heading change integrated so far, then the step prediction; (fused mode) the optical-flow
   displacement over that step then measures ``s`` as soon as the flow has covered the step's end.
-  A switch to "still" zeroes ``s``.
+  A switch to "still" first adds the flow's distance since the last step (the soft last steps
+  before a stop that no step event counted, :meth:`Tracker._catch_up`), then zeroes ``s``.
 * ``on_tape``: a heading prediction up to the frame time, then the vision heading made absolute
   with the tape the user is matched to (``z = theta_left - alpha``), then the lateral offset as a
   cross-track constraint to the tape centreline. ``theta_left`` is the tape bearing (from->to) or
@@ -57,7 +58,10 @@ __all__ = ["MODES", "Tracker", "TrackerStats", "left_color_flipped"]
 MODES = ("fused", "pdr", "quantized")
 MAX_FLOW_STEP_S = 1.2  # [s] longest step period over which summed flow still measures one step
 FIRST_STEP_WINDOW_S = 1.5  # [s] flow window of the first step after standing (start-up half step + step)
-FLOW_MEMORY_S = 3.0  # [s] how much flow history is kept
+FLOW_MEMORY_S = 8.0  # [s] how much flow history is kept (a stop's catch-up looks back to the last step)
+CATCH_UP_MIN_M = 0.2  # [m] least flow distance since the last step that a stop adds to the position
+CATCH_UP_MAX_MPS = 2.5  # [m/s] flow pairs faster than this (either way) are not walking: left out
+CATCH_UP_SIGMA_FRAC = 0.3  # [1] noise of the catch-up, as a share of its distance
 FLOW_WAIT_S = 0.3  # [s] longest wait after a step for the flow to cover it (then: what came)
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
@@ -100,6 +104,8 @@ class Tracker:
         self._frame_times: deque[float] = deque(maxlen=FRAME_MEMORY)  # [s] recent camera frame times
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
+        self._t_fix = -math.inf  # [s] time of the last marker or junction fix used
+        self._step_heading = float(heading_rad)  # [rad] heading right after the last step
         self._period_s = 0.55  # [s] step period used to extrapolate between steps
         self.blind_m = 0.0  # [m] walked since the last flow, marker or junction update measured the distance
         self._lead_cap_m = math.inf  # [m] longest lead (a first step's s holds the start-up half step)
@@ -197,6 +203,7 @@ class Tracker:
                 self._on_step(ev)
                 changed = True
             elif isinstance(ev, ActivityChange) and not ev.walking:
+                self._catch_up(ev.t_s)
                 x_next, F = m.stop_motion(self.ekf.x)
                 self.ekf.predict(x_next, F, np.zeros((m.DIM, m.DIM)))
                 changed = True
@@ -209,6 +216,7 @@ class Tracker:
         self.t_s += jump_s
         self._t_heading += jump_s
         self._t_step += jump_s
+        self._t_fix += jump_s
         self._last_tape_t += jump_s
         self._frame_times = deque((t + jump_s for t in self._frame_times), maxlen=FRAME_MEMORY)
         self._odometry.shift(jump_s)
@@ -240,6 +248,38 @@ class Tracker:
             self.ekf.shift(m.IG, 0.0, sigma_g**2)
         self.ekf.count("imu_gap", "used")
 
+    def _catch_up(self, t_s: float) -> None:
+        """At a stop, the walk since the last step that no step event counted, from the flow (fused mode).
+
+        Slowing down to stand, a walker's last steps can be too soft for the step detector (1.8 m
+        on the soak's approach to the toilets, where the track stood still while the flow read
+        0.5-0.7 m/s). Over ``[t0, t_s]``, ``t0`` the last step or the last marker or junction fix
+        after it (a fix has placed the track already), the flow's distance (gaps filled from the
+        neighbouring pairs) moves the position along the last step's heading, with
+        ``CATCH_UP_SIGMA_FRAC`` of it as noise, when the pairs cover at least half of that time and it is at least
+        ``CATCH_UP_MIN_M``. The next step's flow window starts here.
+        """
+        t0 = max(self._t_step, self._t_fix)
+        if self.mode != "fused" or not (t_s > t0) or t_s - t0 > FLOW_MEMORY_S:
+            return
+        span = self._odometry.measure(t0, t_s, (-CATCH_UP_MAX_MPS, CATCH_UP_MAX_MPS))
+        dist = span.dist_m + span.filled_m
+        if span.covered_s < 0.5 * (t_s - t0) or not (dist >= CATCH_UP_MIN_M):
+            return
+        # along the heading of the last step, not the current one: the stop is often noticed only
+        # once the walker has begun to turn round on the spot (the soak's entrance: 180 deg)
+        c, s = math.cos(self._step_heading), math.sin(self._step_heading)
+        x_next = self.ekf.x.copy()
+        x_next[m.IX] += dist * c
+        x_next[m.IY] += dist * s
+        Q = np.zeros((m.DIM, m.DIM))
+        var = (CATCH_UP_SIGMA_FRAC * dist) ** 2
+        Q[m.IX, m.IX], Q[m.IX, m.IY], Q[m.IY, m.IX], Q[m.IY, m.IY] = var * c * c, var * c * s, var * c * s, var * s * s
+        self.ekf.predict(x_next, np.eye(m.DIM), Q)
+        self.blind_m = 0.0
+        self._t_step = t_s
+        self.ekf.count("catch_up", "used")
+
     def _on_step(self, ev: StepEvent) -> None:
         cfg = self.config
         self._advance_heading(ev.t_s)
@@ -254,6 +294,7 @@ class Tracker:
         Q += m.blind_drift_noise(x_next, self.blind_m, cfg.blind_drift_frac)  # so "uncertain" can come true
         self.blind_m += max(float(x_next[m.IS]), 0.0)
         self.ekf.predict(x_next, F, Q)
+        self._step_heading = float(self.ekf.x[m.IG])
         self.steps += 1
         self.step_times.append(ev.t_s)
         self._lead_cap_m = float(x_next[m.IS]) if first else math.inf
@@ -404,6 +445,7 @@ class Tracker:
             self._gated_fix = None
         if res:
             self.blind_m = 0.0
+            self._t_fix = max(self._t_fix, fix.t_s)
         return self.pose() if res else None
 
     def _marker_update(self, fix: MarkerFix, R: np.ndarray) -> UpdateResult:
@@ -429,4 +471,5 @@ class Tracker:
                               m.H_junction(x, obs.fwd_m, obs.right_m, lead), np.diag([var, var]))
         if res:
             self.blind_m = 0.0
+            self._t_fix = max(self._t_fix, obs.t_s)
         return self.pose() if res else None
