@@ -69,7 +69,8 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     assert stages["tracking pipeline (association)"].calls >= items >= 200
     assert stages["EKF (tracker updates)"].calls >= 195
     assert sum(s.share_pct for s in b.shares) == pytest.approx(100.0)
-    assert 10 <= b.frames <= 41  # 20 Hz camera; the vision stage may run the tape detector at a lower rate
+    # 20 Hz camera; the tape detector runs at 10 Hz, and at 2 Hz while the phone is held still (this walk's start)
+    assert 3 <= b.frames <= 41
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
     junction = stages.get(JUNCTION_STAGE)  # timed apart from the mixed detector, when it ran at all
     assert b.junction_s == (junction.cpu_s / b.frames if junction else 0.0)
