@@ -23,7 +23,9 @@ system's temporary directory (``TMPDIR``) and removed at the end, also after Ctr
 Its name carries the measuring process's id; a bench that was killed outright (SIGKILL, power)
 cannot clean up, so each new recording first removes the folders of processes that no longer
 exist (:func:`remove_stale_scratch`). Free space is checked after that, and a walk that does not
-fit says so before anything is simulated.
+fit says so before anything is simulated. The simulator syncs the file before the replay starts,
+so that the kernel does not write gigabytes back while the runtime is timed, and the replay lets
+the page cache drop what it has read.
 
 :func:`send_in_chunks` and :func:`serve_simulation` are shared with the soak test, which streams
 its walk live (the soak measures memory and errors, not CPU).
@@ -50,6 +52,7 @@ __all__ = ["CHUNK_S", "RecordedWalk", "pack", "record_walk", "remove_stale_scrat
 CHUNK_S = 1.0  # [s of walk] items per message (20 frames of 192 x 144: ~1.7 MB)
 SCRATCH_PREFIX = "arianna-bench-"  # scratch folders: SCRATCH_PREFIX + "<pid>-" + random
 SCRATCH_MARGIN = 1.1  # [1] free space wanted beyond the estimated size of the recorded walk
+DROP_CACHE_BYTES = 64 << 20  # [B] the replay lets the page cache drop what it has read, this much at a time
 IMU_BYTES_PER_S = 100 * 200  # [B/s] pickled IMU samples at 100 Hz (~100 B each: twice that, to be safe)
 
 
@@ -181,6 +184,8 @@ def record_walk(make_simulation: Callable[[], object], path: str, conn, every_s:
                     conn.send(("recorded", next_report))
                     next_report += every_s
             pickle.dump(("end", time.process_time()), f, protocol=pickle.HIGHEST_PROTOCOL)
+            f.flush()
+            os.fsync(f.fileno())  # written back now, not by the kernel while the replay is timed
         conn.send(("done",))
 
     serve_simulation(conn, body)
@@ -275,11 +280,16 @@ class RecordedWalk:
         """
         if self._file is None:
             raise RuntimeError("RecordedWalk: not entered")
+        dropped = 0
         while True:
             try:
                 msg = pickle.load(self._file)
             except EOFError:
                 raise RuntimeError(f"recorded walk {self.path}: ends before its 'end' message (truncated)") from None
+            pos = self._file.tell()
+            if pos - dropped >= DROP_CACHE_BYTES and hasattr(os, "posix_fadvise"):
+                os.posix_fadvise(self._file.fileno(), 0, pos, os.POSIX_FADV_DONTNEED)  # read once: not kept cached
+                dropped = pos
             yield msg
             if msg[0] == "end":
                 return
