@@ -116,16 +116,22 @@ class WalkCost:
 # --------------------------------------------------------------------------- the walk
 
 
+def _sim_config(spec: WalkSpec):
+    """The simulator settings of ``spec``'s walk: the demo scenario's, for ``duration_s``."""
+    from runtime.sim.scenarios import SCENARIOS
+
+    return SCENARIOS["demo"].config.with_(duration_s=float(spec.duration_s))
+
+
 def _simulation(spec: WalkSpec):
     from runtime.sim import simulate
-    from runtime.sim.scenarios import SCENARIOS
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
     venue = load_venue(find_venue(spec.venue_id))
     graph = VenueGraph(venue)
-    cfg = SCENARIOS["demo"].config.with_(duration_s=float(spec.duration_s))
-    return venue, graph, simulate(venue, list(spec.waypoints), cfg, spec.seed, graph=graph, scenario="demo")
+    return venue, graph, simulate(venue, list(spec.waypoints), _sim_config(spec), spec.seed, graph=graph,
+                                  scenario="demo")
 
 
 def simulate_walk(spec: WalkSpec):
@@ -136,9 +142,8 @@ def simulate_walk(spec: WalkSpec):
 def recorded_bytes(spec: WalkSpec) -> int:
     """Estimated size of ``spec``'s walk recorded to the scratch file [B] (before simulating it)."""
     from runtime.evaluation.bench_feed import scratch_bytes
-    from runtime.sim.scenarios import SCENARIOS
 
-    cfg = SCENARIOS["demo"].config
+    cfg = _sim_config(spec)
     return scratch_bytes(spec.duration_s, cfg.camera_model.width, cfg.camera_model.height, cfg.frame_rate_hz)
 
 

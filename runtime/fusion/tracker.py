@@ -256,8 +256,8 @@ class Tracker:
         0.5-0.7 m/s). Over ``[t0, t_s]``, ``t0`` the last step or the last marker or junction fix
         after it (a fix has placed the track already), the flow's distance (gaps filled from the
         neighbouring pairs) moves the position along the last step's heading, with
-        ``CATCH_UP_SIGMA_FRAC`` of it as noise, when the pairs cover at least half of that time and it is at least
-        ``CATCH_UP_MIN_M``. The next step's flow window starts here.
+        ``CATCH_UP_SIGMA_FRAC`` of it as noise, when the pairs cover at least half of that time
+        and it is at least ``CATCH_UP_MIN_M``. The next step's flow window starts here.
         """
         t0 = max(self._t_step, self._t_fix)
         if self.mode != "fused" or not (t_s > t0) or t_s - t0 > FLOW_MEMORY_S:

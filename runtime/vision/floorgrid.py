@@ -16,8 +16,8 @@ covariance follow as ``c = (m1, m2) / m0`` and ``C = [[m3, m4], [m4, m5]] / m0 -
 Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0.
 
 A *sampled* grid (:func:`sampled_camera`) holds every ``col_step``-th pixel of every ``step``-th row
-of the image, ``img[::step, ::col_step]``: sample ``(i, j)`` is pixel ``(col_step i, step j)``, so
-its camera has ``f / step`` and ``c / step`` per axis (not the area-downscaling convention of
+of the image, ``img[::step, ::col_step]``: sample row ``i``, column ``j`` is pixel row ``step i``,
+column ``col_step j``, so its camera has ``fx, cx / col_step`` and ``fy, cy / step`` (not the area-downscaling convention of
 :meth:`CameraModel.scaled`), and each sample's area weight is that of the pixels it stands for (the
 Jacobian of the sampled camera is ``step x col_step`` times the full one's). Moments on the sampled
 grid estimate the full grid's from a share of the pixels.

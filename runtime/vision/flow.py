@@ -5,8 +5,8 @@ Lucas-Kanade. The corners are FAST corners (``cv2.FastFeatureDetector``), the st
 score, at most one per ``CORNER_CELL_PX`` cell; the FAST threshold follows the floor's contrast so
 that a detection finds 1.5 to 3 times ``MAX_CORNERS`` candidates (each one is a Python KeyPoint,
 so fewer would cost less: 1 to 1.6 times saved ~12 us per call but cost the q-path's fused along
-RMS 2-5 mm over 3 seeds). A detection costs ~60 us against ~180 us for ``cv2.goodFeaturesToTrack``
-(minimum-eigenvalue corners, quality 0.01, 5 px apart), whose full-image eigenvalue map was the
+RMS 2-5 mm over 3 seeds). A detection cost ~60 us (at 1 to 1.6 times; see "Cost" below for now)
+against ~180 us for ``cv2.goodFeaturesToTrack`` (minimum-eigenvalue corners, quality 0.01, 5 px apart), whose full-image eigenvalue map was the
 flow's costliest step after Lucas-Kanade; on the four simulated walks the speed RMS came out the
 same or lower (bench demo walk 0.045 -> 0.042 m/s, lab 0.054 -> 0.049, farm 0.039 -> 0.039, demo
 0.051 -> 0.047) and the bias smaller (+0.011 -> +0.004 m/s on the bench walk). Without the cells
@@ -92,6 +92,7 @@ import numpy as np
 
 from runtime.camera import CameraModel, nominal_geometry
 from runtime.values import FlowObservation
+from runtime.vision.orderstats import median
 from runtime.vision.stages import to_gray
 from runtime.vision.tape import prepare_frame
 
@@ -217,19 +218,12 @@ def _solve(camera: CameraModel, p0_px: np.ndarray, p1_px: np.ndarray, passes: in
             break
         r = rows @ sol - b
         rr = np.einsum("ij,ij->i", r, r)  # squared residual of each track
-        limit = max(OUTLIER_FACTOR * math.sqrt(_median(rr)), OUTLIER_FLOOR)
+        limit = max(OUTLIER_FACTOR * math.sqrt(median(rr)), OUTLIER_FLOOR)
         kept = rr <= limit * limit
         if np.count_nonzero(kept) == used:
             break
         rows, b = rows[kept], b[kept]
     return sol[:3], sol[3:], used
-
-
-def _median(values: np.ndarray) -> float:
-    """``np.median`` of a short 1-D array without its per-call overhead (same value)."""
-    s = np.sort(values)
-    k = len(s) // 2
-    return float(s[k]) if len(s) % 2 else 0.5 * (float(s[k - 1]) + float(s[k]))
 
 
 class FlowEstimator:

@@ -48,7 +48,7 @@ from runtime.values import (
 from runtime.venue.model import Venue
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.markers import MarkerLocator
-from runtime.vision.rates import REALTIME, StageClock, VisionRates
+from runtime.vision.rates import REALTIME, StageClock, VisionRates, min_gap_of
 from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 __all__ = ["VisionPipeline", "VisionResult"]
@@ -121,7 +121,7 @@ class VisionPipeline:
         self._scale = math.nan
         self._tape_clock, self._flow_clock = StageClock(rates.tape_hz), StageClock(rates.flow_hz)
         self._markers_clock, self._far_clock = StageClock(rates.markers_hz), StageClock(rates.markers_far_hz)
-        self._still_tape_clock, self._still_flow_clock = StageClock(rates.still_tape_hz), StageClock(rates.still_flow_hz)
+        self._still_tape_gap_s, self._still_flow_gap_s = min_gap_of(rates.still_tape_hz), min_gap_of(rates.still_flow_hz)
         self._was_still = False  # the last frame's still hint was True
         self._last_tape: TapeObservation | None = None
         self._moved_m = math.inf  # [m] floor motion the flow measured since the last marker pass (inf: not known)
@@ -155,14 +155,13 @@ class VisionPipeline:
         tape_clock, flow_clock = self._tape_clock, self._flow_clock
         tape_due, flow_due = tape_clock.is_due(t_s), flow_clock.is_due(t_s)
         if still is True:  # the slow passes fall on the full-rate ticks (as the marker pass's far ones)
-            tape_due = tape_due and self._still_tape_clock.is_due(t_s)
-            flow_due = flow_due and self._still_flow_clock.is_due(t_s)
+            tape_due = tape_due and tape_clock.is_due(t_s, self._still_tape_gap_s)
+            flow_due = flow_due and flow_clock.is_due(t_s, self._still_flow_gap_s)
         elif self._was_still:
             self._moved_m = math.inf  # the IMU says the phone moves: the view is no longer known to stand
         self._was_still = still is True
         if tape_due:
             tape_clock.ran(t_s)
-            self._still_tape_clock.ran(t_s)
         fresh = tape_due or self._last_tape is None
         small = _NOT_PREPARED
         if fresh or flow_due or not isinstance(image, np.ndarray):
@@ -180,7 +179,6 @@ class VisionPipeline:
         if small is None or flow_due:
             if small is not None:
                 flow_clock.ran(t_s)
-                self._still_flow_clock.ran(t_s)
             flow = self.flow.update(t_s, small, prepared=True)
             self._note_motion(flow)
         if (self.markers is not None and isinstance(image, np.ndarray) and self._markers_clock.due(t_s)

@@ -96,7 +96,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "VisionRates"]
+__all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "VisionRates", "min_gap_of"]
 
 DUE_FRACTION = 0.9  # [1] share of a stage's period after which the next frame is due
 
@@ -143,19 +143,28 @@ EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_f
                           still_tape_hz=math.inf, still_flow_hz=math.inf)
 
 
+def min_gap_of(rate_hz: float) -> float:
+    """The least time between two runs of a stage at ``rate_hz`` [s] (0 for an infinite rate)."""
+    return DUE_FRACTION / rate_hz if math.isfinite(rate_hz) else 0.0
+
+
 class StageClock:
     """When one stage last ran; :meth:`due` says whether it runs on the frame at ``t_s``."""
 
     __slots__ = ("last_t_s", "min_gap_s")
 
     def __init__(self, rate_hz: float) -> None:
-        self.min_gap_s = DUE_FRACTION / rate_hz if math.isfinite(rate_hz) else 0.0
+        self.min_gap_s = min_gap_of(rate_hz)
         self.last_t_s = -math.inf
 
-    def is_due(self, t_s: float) -> bool:
-        """Whether the stage should run at ``t_s`` (without counting it as run; see :meth:`ran`)."""
+    def is_due(self, t_s: float, min_gap_s: float | None = None) -> bool:
+        """Whether the stage should run at ``t_s`` (without counting it as run; see :meth:`ran`).
+
+        ``min_gap_s``: another rate's gap (:func:`min_gap_of`) instead of this clock's, counted from
+        the same last run (the still-phone rates slow a stage on its own clock).
+        """
         gap = t_s - self.last_t_s
-        return gap >= self.min_gap_s or gap < 0.0  # due, or time went backwards (a new recording)
+        return gap >= (self.min_gap_s if min_gap_s is None else min_gap_s) or gap < 0.0  # or time went backwards
 
     def ran(self, t_s: float) -> None:
         """Count the stage as run at ``t_s``."""

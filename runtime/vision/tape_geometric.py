@@ -127,7 +127,7 @@ class _EdgePixels:
         ok = grid.valid[vs, us]
         vs, us = vs[ok], us[ok]
         self.u, self.v = us.astype(np.float64), vs.astype(np.float64)
-        self.x, self.y = grid.right_m[vs, us].astype(np.float64), grid.fwd_m[vs, us].astype(np.float64)
+        self.x, self.y = grid.right_m[vs, us], grid.fwd_m[vs, us]  # (the grid's maps are float64)
 
 
 def _refine(pix: _EdgePixels, rho: float, theta: float):
