@@ -9,7 +9,8 @@ Prints, with the machine it ran on:
   scheme on every frame of it;
 * the real-time factor and peak memory of the whole navigator on a ten-minute and a one-hour walk
   (``--quick``: one and six minutes), each in a fresh process, the walk recorded first by a
-  simulator process and then replayed (:mod:`runtime.evaluation.bench_realtime`).
+  simulator process and then replayed (:mod:`runtime.evaluation.bench_realtime`); the short walk,
+  on which the real-time target is judged, three times (the median replay counts).
 
 Exits 1 when a target is missed: real-time factor >= 100, mixed <= 25 % of geometric, the long
 walk's peak memory within 10 % of the short one's, and no exception out of ``Navigator.feed`` (the
@@ -28,8 +29,8 @@ from runtime.errors import UsageError
 
 __all__ = ["add_arguments", "run"]
 
-FULL = {"walks_s": (600.0, 3600.0), "breakdown_s": 120.0, "passes": 7}
-QUICK = {"walks_s": (60.0, 360.0), "breakdown_s": 40.0, "passes": 3}
+FULL = {"walks_s": (600.0, 3600.0), "breakdown_s": 120.0, "passes": 7, "replays": 3}
+QUICK = {"walks_s": (60.0, 360.0), "breakdown_s": 40.0, "passes": 3, "replays": 3}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -55,7 +56,14 @@ class _Progress:
 
 
 def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
-    """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished."""
+    """(short walk, long walk, Table-1 rows, breakdown); any of them None when stopped before it finished.
+
+    The short walk, which the real-time target is judged on, is replayed ``plan["replays"]`` times
+    (its median replay counts, :func:`~runtime.evaluation.bench_realtime.measure_walk`); the long
+    one, there for memory, once.
+    """
+    import functools
+
     from runtime.evaluation.bench_breakdown import measure_breakdown
     from runtime.evaluation.bench_machine import run_isolated_all
     from runtime.evaluation.bench_realtime import WalkSpec, measure_walk
@@ -66,7 +74,7 @@ def _measure(args: argparse.Namespace, plan: dict, on_result) -> tuple:
         (measure_walk, (WalkSpec(long_s, seed=args.seed),)),  # the longest first: it sets the elapsed time
         (table1, (plan["passes"],)),
         (measure_breakdown, (WalkSpec(plan["breakdown_s"], seed=args.seed),)),
-        (measure_walk, (WalkSpec(short_s, seed=args.seed),)),
+        (functools.partial(measure_walk, replays=plan["replays"]), (WalkSpec(short_s, seed=args.seed),)),
     ]
     labels = [f"{long_s / 60:.0f}-min walk", "table 1", "breakdown", f"{short_s / 60:.0f}-min walk"]
     long_walk, rows, breakdown, short_walk = run_isolated_all(jobs, _Progress(labels), max_parallel=args.jobs,
@@ -84,10 +92,14 @@ def _text_section(value) -> list[str]:
         kinds = ", ".join(f"{k} {n}" for k, n in value.events.items())
         sim_cpu = f"{value.sim_cpu_s:.0f} s" if value.complete else "n/a"
         stopped = "" if value.complete else f" (stopped after {value.duration_s / 60:.1f} of {value.planned_s / 60:.0f} min)"
+        replays = value.replay_rtfs
+        replayed = ("replayed" if len(replays) < 2 else
+                    f"replayed {len(replays)} times: CPU of the median replay (real-time factors "
+                    + ", ".join(f"{r:.1f}x" for r in replays) + "), memory of the first")
         title = (f"Whole runtime, {value.planned_s / 60:.0f}-min walk{stopped} (IMU 100 Hz, camera 20 Hz, vision, "
-                 "EKF, map matching, guidance; recorded by the simulator first, then replayed)")
+                 f"EKF, map matching, guidance; recorded by the simulator first, then {replayed})")
         note = (f"  {value.poses} poses, events: {kinds or 'none'}; simulator CPU {sim_cpu} (recording, not counted), "
-                f"wall {value.wall_s:.0f} s ({value.replay_wall_s:.0f} s replaying)")
+                f"wall {value.wall_s:.0f} s ({value.replay_wall_s:.0f} s replaying{' once' if len(replays) > 1 else ''})")
         return [title, walk_table([value]), note, *_error_lines(value), ""]
     if isinstance(value, Breakdown):
         return ["Runtime CPU by stage (navigator on a simulated walk of the demo museum, every stage on)",

@@ -215,6 +215,7 @@ class RecordedWalk:
         self._need_bytes = need_bytes
         self._folder: str | None = None
         self._file = None
+        self._start = 0  # [B] where the messages after the meta begin
         self.camera = None
         self.duration_s = math.nan
         self.distance_m = math.nan
@@ -236,6 +237,7 @@ class RecordedWalk:
             self._record()
             self._file = open(self.path, "rb")
             kind, self.camera, self.duration_s, self.distance_m = pickle.load(self._file)
+            self._start = self._file.tell()
             if kind != "meta":
                 raise RuntimeError(f"recorded walk {self.path}: starts with {kind!r}, not its meta")
         except BaseException:
@@ -275,11 +277,14 @@ class RecordedWalk:
     def messages(self) -> Iterator[tuple]:
         """The recorded messages after the meta: ``("items", ...)`` per chunk, then ``("end", simulator CPU [s])``.
 
+        Each call replays the recording from its start (one replay at a time).
+
         Raises:
             RuntimeError: the file ends before its ``"end"`` message (truncated: disk full, killed).
         """
         if self._file is None:
             raise RuntimeError("RecordedWalk: not entered")
+        self._file.seek(self._start)
         dropped = 0
         while True:
             try:

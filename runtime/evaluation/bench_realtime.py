@@ -78,8 +78,10 @@ class WalkCost:
         events: guidance events by kind; poses: poses the navigator produced.
         sim_cpu_s: the simulator process's own CPU, recording the walk (not part of cpu_s; NaN when
         stopped) [s]; wall_s: elapsed, recording included [s]; replay_wall_s: elapsed while the
-        recorded walk was fed [s]; errors: items on which ``Navigator.feed`` raised (the walk goes on with
-        the next item), first_errors: the first three, with the item's time and the exception.
+        recorded walk was fed [s]; replay_rtfs: the real-time factor of every replay, in order (the
+        CPU figures are the median replay's, the memory figures the first's: see :func:`measure_walk`);
+        errors: items on which ``Navigator.feed`` raised (the walk goes on with the next item; the
+        replay with most), first_errors: the first three, with the item's time and the exception.
     """
 
     duration_s: float
@@ -105,11 +107,13 @@ class WalkCost:
     errors: int = 0
     first_errors: tuple[str, ...] = ()
     replay_wall_s: float = math.nan
+    replay_rtfs: tuple[float, ...] = ()
 
     def as_dict(self) -> dict:
         """JSON-ready (floats rounded)."""
         d = asdict(self)
         d["rss_samples"] = [[round(t, 1), round(m, 1)] for t, m in self.rss_samples]
+        d["replay_rtfs"] = [round(r, 2) for r in self.replay_rtfs]
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in d.items()}
 
 
@@ -181,31 +185,74 @@ def _slope_mb_per_h(samples: list[tuple[float, float]]) -> float:
     return rss_slope_mb_per_h(samples, WARMUP_S)
 
 
-def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None) -> WalkCost:
+def measure_walk(spec: WalkSpec, progress: Callable[[str], None] | None = None, replays: int = 1) -> WalkCost:
     """CPU and memory of the navigator over one simulated walk (run it in a fresh process).
 
     The walk is recorded first by a simulator process (:class:`~runtime.evaluation.bench_feed.RecordedWalk`),
     then replayed from its scratch file into the navigator; only ``Navigator.feed`` is timed.
     Ctrl-C during the replay stops the walk and returns what was measured so far.
+
+    ``replays`` > 1 replays the recording that many times, each into a new navigator on a freshly
+    loaded venue (nothing a replay warmed is shared but the imported code), and gives the CPU
+    figures of the median replay (by CPU time) with every replay's real-time factor in
+    ``replay_rtfs``: this machine's speed swings by 20-25 % within minutes, which one replay
+    reads as the runtime's. The memory figures stay the first replay's, made in a fresh process
+    as the other walks' are (``ru_maxrss`` cannot be reset between replays).
     """
     import functools
 
     from runtime.evaluation.bench_feed import RecordedWalk
+
+    if replays < 1:
+        raise ValueError(f"measure_walk: replays must be at least 1, got {replays}")
+    fix_mmap_threshold()
+    _import_runtime()
+    wall0 = time.perf_counter()
+    runs: list[dict] = []
+    with RecordedWalk(functools.partial(simulate_walk, spec), progress, recorded_bytes(spec)) as walk:
+        for k in range(replays):
+            say = progress if k == 0 or progress is None else (lambda m, k=k: progress(f"replay {k + 1}/{replays}: {m}"))
+            runs.append(_replay(walk, spec, say))
+            if not runs[-1]["complete"]:  # stopped (Ctrl-C): no further replay
+                break
+    first = runs[0]
+    timed = sorted((r for r in runs if r["complete"]), key=lambda r: r["cpu_s"]) or runs
+    median = timed[(len(timed) - 1) // 2]
+    memory = {k: first[k] for k in _MEMORY_FIELDS}
+    worst = max(runs, key=lambda r: r["errors"])  # an exception in any replay is a finding
+    errors = {"errors": worst["errors"], "first_errors": worst["first_errors"]}
+    return WalkCost(**{**median, **memory, **errors}, planned_s=walk.duration_s, distance_m=walk.distance_m,
+                    wall_s=time.perf_counter() - wall0, replay_rtfs=tuple(r["rtf"] for r in runs))
+
+
+_MEMORY_FIELDS = ("rss_start_mb", "peak_rss_mb", "rss_end_mb", "growth_mb_per_h", "rss_samples")
+
+
+def _import_runtime() -> None:
+    """Import the modules the navigator loads on its first frame, before anything is timed.
+
+    An app has its code loaded before the walk starts; here (``PYTHONDONTWRITEBYTECODE`` is set on
+    this machine, so no ``.pyc`` is kept) the vision package's first import compiles its ~22
+    modules, ~30 ms inside the first timed frames (5 % of a 1-min walk). Building the vision
+    stage's detectors stays timed: that is the runtime's own work on every start.
+    """
+    import runtime.vision.pipeline  # noqa: F401  (the tracker's vision stage)
+    import runtime.vision.reach  # noqa: F401  (the marker hint)
+
+
+def _replay(walk, spec: WalkSpec, progress: Callable[[str], None] | None) -> dict:
+    """One replay of the recorded ``walk`` into a new navigator: the WalkCost fields it measures."""
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
-    fix_mmap_threshold()
-    wall0 = time.perf_counter()
-    with RecordedWalk(functools.partial(simulate_walk, spec), progress, recorded_bytes(spec)) as walk:
-        c0 = time.process_time()
-        venue = load_venue(find_venue(spec.venue_id))
-        graph = VenueGraph(venue)
-        nav = _navigator(venue, graph, spec, walk.camera)
-        setup_cpu_s = time.process_time() - c0
-        replay0 = time.perf_counter()
-        cost = _feed_all(walk.messages(), nav, walk.duration_s, progress, spec.then)
-        return WalkCost(planned_s=walk.duration_s, distance_m=walk.distance_m, setup_cpu_s=setup_cpu_s,
-                        wall_s=time.perf_counter() - wall0, replay_wall_s=time.perf_counter() - replay0, **cost)
+    c0 = time.process_time()
+    venue = load_venue(find_venue(spec.venue_id))
+    graph = VenueGraph(venue)
+    nav = _navigator(venue, graph, spec, walk.camera)
+    setup_cpu_s = time.process_time() - c0
+    replay0 = time.perf_counter()
+    cost = _feed_all(walk.messages(), nav, walk.duration_s, progress, spec.then)
+    return {**cost, "setup_cpu_s": setup_cpu_s, "replay_wall_s": time.perf_counter() - replay0}
 
 
 def _next_engine(nav, destinations: tuple[str, ...], k: int):

@@ -126,8 +126,12 @@ def _rtf_target(short: WalkCost | None, long: WalkCost | None) -> Target:
     if short is None or not short.duration_s > 0:
         return Target("real_time_factor", math.nan, RTF_TARGET, False, "real-time factor not measured (walk stopped)")
     other = f" ({long.rtf:.1f}x on the {_walk_name(long)})" if long is not None and long.duration_s > 0 else ""
+    replays = short.replay_rtfs
+    median = (f", the median of {len(replays)} replays: " + ", ".join(f"{r:.1f}x" for r in replays)
+              if len(replays) > 1 else "")
     return Target("real_time_factor", short.rtf, RTF_TARGET, short.rtf >= RTF_TARGET,
-                  f"real-time factor {short.rtf:.1f}x on the {_walk_name(short)}{other}; target >= {RTF_TARGET:.0f}x")
+                  f"real-time factor {short.rtf:.1f}x on the {_walk_name(short)}{median}{other}; "
+                  f"target >= {RTF_TARGET:.0f}x")
 
 
 def _mixed_target(breakdown: Breakdown | None, table_ratio: float) -> Target:

@@ -46,6 +46,27 @@ def test_a_short_walk_is_recorded_by_a_simulator_process_then_every_item_is_fed(
     assert progress == []  # no whole minute walked
 
 
+def test_replays_feed_the_whole_recording_each_time_and_the_median_counts(tmp_path, monkeypatch):
+    import cv2
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setattr("tempfile.tempdir", None)
+    threads = cv2.getNumThreads()
+    try:
+        once = measure_walk(WalkSpec(2.0, seed=3))
+        thrice = measure_walk(WalkSpec(2.0, seed=3), replays=3)
+    finally:
+        cv2.setNumThreads(threads)
+    assert len(once.replay_rtfs) == 1 and once.rtf == once.replay_rtfs[0]
+    assert len(thrice.replay_rtfs) == 3 and thrice.complete
+    assert thrice.rtf == sorted(thrice.replay_rtfs)[1]  # the median replay's CPU figures
+    assert thrice.rtf == pytest.approx(thrice.duration_s / thrice.cpu_s)
+    # every replay saw the whole recording (a replay that did not rewind would find it truncated)
+    assert (thrice.imu_samples, thrice.frames, thrice.events) == (once.imu_samples, once.frames, once.events)
+    with pytest.raises(ValueError, match="replays"):
+        measure_walk(WalkSpec(2.0, seed=3), replays=0)
+
+
 def test_each_arrival_starts_guidance_to_the_next_destination():
     from runtime.guidance.engine import GuidanceEngine
     from runtime.values import GuidanceEvent, ImuSample
