@@ -12,6 +12,11 @@ For positions a on edge (u_a, v_a) at offset o_a and b on edge (u_b, v_b) at off
 
 with d(a, u_a) = o_a, d(a, v_a) = L_a - o_a and D the cached node distances.
 
+The four node distances ``D[n][m]`` a pair of edges needs are looked up once per pair and kept
+(:meth:`GraphDistances.between` runs for every pair of candidates at every HMM step, 3-4 times a
+second, and an edge pair recurs for metres of walk): the sums and the order of the minimum stay as
+written above, so the distance is the same float.
+
 Example::
 
     >>> d = GraphDistances(graph)                    # doctest: +SKIP
@@ -39,22 +44,33 @@ class GraphDistances:
         self._nodes_m: dict[str, dict[str, float]] = {
             n: dict(d) for n, d in nx.all_pairs_dijkstra_path_length(graph.graph, weight="length_m")
         }
+        self._pairs: dict[tuple[str, str], tuple[float, float, float, float]] = {}  # see _pair
 
     def nodes(self, a: str, b: str) -> float:
         """Shortest distance between two nodes [m]; inf when not connected."""
         return self._nodes_m.get(a, {}).get(b, math.inf)
 
-    def _to_ends(self, p: TapePosition) -> tuple[tuple[str, float], tuple[str, float]]:
-        u, v = self._ends[p.edge_id]
-        return (u, p.offset_m), (v, self._length_m[p.edge_id] - p.offset_m)
+    def _pair(self, edge_a: str, edge_b: str) -> tuple[float, float, float, float]:
+        """``(D[u_a][u_b], D[u_a][v_b], D[v_a][u_b], D[v_a][v_b])`` (inf when not connected), cached."""
+        key = (edge_a, edge_b)
+        pair = self._pairs.get(key)
+        if pair is None:
+            (ua, va), (ub, vb) = self._ends[edge_a], self._ends[edge_b]
+            row_u, row_v = self._nodes_m.get(ua, {}), self._nodes_m.get(va, {})
+            pair = self._pairs[key] = (row_u.get(ub, math.inf), row_u.get(vb, math.inf),
+                                       row_v.get(ub, math.inf), row_v.get(vb, math.inf))
+        return pair
 
     def between(self, a: TapePosition, b: TapePosition) -> float:
         """Shortest distance along the tape from ``a`` to ``b`` [m] (inf when not connected)."""
-        best = abs(a.offset_m - b.offset_m) if a.edge_id == b.edge_id else math.inf
-        for n, da in self._to_ends(a):
-            row = self._nodes_m.get(n, {})
-            for m, db in self._to_ends(b):
-                best = min(best, da + row.get(m, math.inf) + db)
+        ea, eb, oa, ob = a.edge_id, b.edge_id, a.offset_m, b.offset_m
+        best = abs(oa - ob) if ea == eb else math.inf
+        d_uu, d_uv, d_vu, d_vv = self._pair(ea, eb)
+        to_va, to_vb = self._length_m[ea] - oa, self._length_m[eb] - ob
+        # via (u_a, u_b), (u_a, v_b), (v_a, u_b), (v_a, v_b), in this order (as min(best, d) would)
+        for d in (oa + d_uu + ob, oa + d_uv + to_vb, to_va + d_vu + ob, to_va + d_vv + to_vb):
+            if d < best:
+                best = d
         return best
 
 
