@@ -19,7 +19,10 @@ The update is refused when ``d2`` exceeds the chi-square quantile ``GATE_CHI2[di
 computed by :meth:`_Filter.update_residual` from the residual already gated (filterpy's
 ``update`` would recompute ``S`` and ``y`` and pay, on every call, for argument checks, scipy's
 validated ``inv`` and copies of ``z``, ``x`` and ``P`` that nothing here reads; ``S^-1`` of a 1-D
-update is a division). ``stats`` counts
+update is a division). The products on the hot paths (these updates, the gate's ``H P H^T``) are
+``ndarray.dot``, as in filterpy, rather than the ``@`` operator: the same BLAS call and so the same
+floats (``tests/runtime/fusion/test_ekf.py`` checks it), without the matmul ufunc's dispatch, which
+on these 5x5 and 2x5 arrays costs ~0.5 us a product, more than the arithmetic. ``stats`` counts
 ``used``, ``gated`` and ``invalid`` per measurement kind. After ``relock_after`` gated updates of
 the same kind in a row, the state is too sure of itself for a measurement that keeps agreeing with
 itself (e.g. the tape after a long camera gap): the covariance is inflated along ``H`` by the
@@ -58,12 +61,12 @@ class _Filter(ExtendedKalmanFilter):
         the caller can keep the prior when the posterior is not finite.
         """
         P = self.P
-        PHT = P @ H.T
-        S = H @ PHT + R
+        PHT = P.dot(H.T)
+        S = H.dot(PHT) + R
         SI = 1.0 / S if S.shape == (1, 1) else np.linalg.inv(S)  # a 1x1 inverse is exactly 1/s
-        K = PHT @ SI
-        I_KH = self._I - K @ H
-        return self.x + K @ y, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
+        K = PHT.dot(SI)
+        I_KH = self._I - K.dot(H)
+        return self.x + K.dot(y), I_KH.dot(P).dot(I_KH.T) + K.dot(R).dot(K.T)
 
 
 class Measurement(NamedTuple):
@@ -227,7 +230,7 @@ class Ekf:
                 yl[i] = wrap_angle(yl[i])
             y = np.array(yl)
         H = m.H
-        S = H @ self._kf.P @ H.T + R
+        S = H.dot(self._kf.P).dot(H.T) + R
         if len(y) == 1:
             s00, y0 = S.item(0), y.item(0)
             d2 = y0 * y0 / s00 if s00 > 0.0 else math.inf
@@ -278,7 +281,7 @@ class Ekf:
             if m.angle:
                 y = wrap_angle(y)
             H = np.array([m.H])
-            s00 = (H @ P @ H.T).item() + var
+            s00 = H.dot(P).dot(H.T).item() + var
             res = self._judge(kind, y * y / s00 if s00 > 0.0 else math.inf, 1, H, [y], m.relock_after, m.relock_max)
             results.append(res)
             if res.accepted:

@@ -149,7 +149,7 @@ class Tracker:
             c, sn = math.cos(g_rad), math.sin(g_rad)
             J = _EYE.copy()  # H_lead over the identity's last rows
             J[0, m.IG], J[1, m.IG] = -lead * sn, lead * c
-            px, py, P = px + lead * c, py + lead * sn, J @ P @ J.T  # lead_point
+            px, py, P = px + lead * c, py + lead * sn, J.dot(P).dot(J.T)  # lead_point (dot: see runtime.fusion.ekf)
         return Pose(t_s=self.t_s, x_m=px, y_m=py, step_m=s_m, heading_rad=m.wrap_angle(g_rad), beta_m=beta_m,
                     cov=tuple(P.ravel().tolist()), source=self.mode)
 

@@ -39,6 +39,26 @@ def test_update_residual_is_filterpys_update(dim_z, seed):
     assert np.array_equal(lean.x, x) and np.array_equal(lean.P, P)  # the prior is left alone
 
 
+
+@pytest.mark.parametrize("dim_z", [1, 2, 3])
+@pytest.mark.parametrize("seed", range(4))
+def test_update_residual_products_are_the_matmul_formula_bit_for_bit(dim_z, seed):
+    """ndarray.dot in the update (for speed) gives exactly the floats of the ``@`` formula."""
+    rng = np.random.default_rng(10 + seed)
+    for _ in range(50):
+        x, P, H, R, y = _random_case(rng, dim_z)
+        P = P * 10.0 ** rng.uniform(-3, 3)
+        lean = _Filter(dim_x=5, dim_z=1)
+        lean.x, lean.P = x.copy(), P.copy()
+        x_post, P_post = lean.update_residual(y, H, R)
+        PHT = P @ H.T
+        S = H @ PHT + R
+        K = PHT @ (1.0 / S if dim_z == 1 else np.linalg.inv(S))
+        I_KH = np.eye(5) - K @ H
+        assert np.array_equal(x_post, x + K @ y)
+        assert np.array_equal(P_post, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_scalar_updates_equal_update_many_value_for_value(seed):
     """update_scalars (floats and rows) and update_many (arrays): the same states, verdicts and counts."""
