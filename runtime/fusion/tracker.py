@@ -123,8 +123,9 @@ class Tracker:
                             invalid={k: v["invalid"] for k, v in st.items()}, steps=self.steps,
                             imu_dropped=self.pdr.dropped, imu_gaps=self.pdr.gaps)
 
-    def lead_m(self, t_s: float) -> float:
-        """How far the phone has walked past the last step position at ``t_s`` [m].
+    def lead_m(self, t_s: float, s_m: float | None = None) -> float:
+        """How far the phone has walked past the last step position at ``t_s`` [m] (``s_m``: the state's
+        step displacement, when the caller has read it already).
 
         The elapsed fraction of the step period (at most 1) times the last step's displacement
         (after a first step, which holds the start-up half step too, at most that step's predicted
@@ -133,7 +134,8 @@ class Tracker:
         elapsed = t_s - self._t_step
         if not (elapsed > 0.0) or elapsed > 1.25 * self._period_s:
             return 0.0
-        return min(elapsed / self._period_s, 1.0) * max(min(float(self.ekf.x[m.IS]), self._lead_cap_m), 0.0)
+        s_m = float(self.ekf.x[m.IS]) if s_m is None else s_m
+        return min(elapsed / self._period_s, 1.0) * max(min(s_m, self._lead_cap_m), 0.0)
 
     def pose(self) -> Pose:
         """The current estimate (at the lead point, see :mod:`runtime.fusion.models`) with its covariance.
@@ -142,16 +144,16 @@ class Tracker:
         so a caller that thins the poses (the navigator uses one per ``POSE_PERIOD_S``) does not pay
         for a covariance product and tuple at every frame.
         """
-        x, P = self.ekf.x, self.ekf.P
-        px, py, s_m, g_rad, beta_m = x.tolist()
-        lead = self.lead_m(self.t_s)
+        ekf, t_s = self.ekf, self.t_s
+        P, (px, py, s_m, g_rad, beta_m) = ekf.P, ekf.x.tolist()
+        lead = self.lead_m(t_s, s_m)
         if lead > 0.0:
             c, sn = math.cos(g_rad), math.sin(g_rad)
             J = _EYE.copy()  # H_lead over the identity's last rows
             J[0, m.IG], J[1, m.IG] = -lead * sn, lead * c
             px, py, P = px + lead * c, py + lead * sn, J.dot(P).dot(J.T)  # lead_point (dot: see runtime.fusion.ekf)
-        return Pose(t_s=self.t_s, x_m=px, y_m=py, step_m=s_m, heading_rad=m.wrap_angle(g_rad), beta_m=beta_m,
-                    cov=tuple(P.ravel().tolist()), source=self.mode)
+        # (positional: a frozen dataclass's keyword construction costs ~0.6 us more, at 10-20 poses a second)
+        return Pose(t_s, px, py, s_m, m.wrap_angle(g_rad), beta_m, tuple(P.ravel().tolist()), self.mode)
 
     # ------------------------------------------------------------------ prediction
 
@@ -166,13 +168,8 @@ class Tracker:
         self._turn_rad += dg
         self.ekf.shift(m.IG, dg, self.config.q_heading_rad2ps * dt)
 
-    def predict_to(self, t_s: float) -> Pose:
-        """Bring the heading up to ``t_s`` (no measurement) and return the pose there."""
-        self.advance_to(t_s)
-        return self.pose()
-
     def advance_to(self, t_s: float) -> None:
-        """Bring the heading up to ``t_s`` (no measurement); :meth:`predict_to` without the pose."""
+        """Bring the heading up to ``t_s`` (no measurement); :meth:`pose` then gives the pose there."""
         self._advance_heading(t_s)
         if t_s > self.t_s:
             self.t_s = t_s
