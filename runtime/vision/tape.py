@@ -6,14 +6,20 @@ delimits the tape and the HSV boxes of both colours are re-sampled from the pixe
 bands (:func:`colors.fit_color_model`, bimodal when a shadow covers part of a band). While the
 colour fit with the current boxes is *confident* -- both bands seen, each as wide as one straight
 band, confidence (seen length x width plausibility) at least ``MIN_CONFIDENT`` -- the boxes
-demonstrably work and the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (3 s); any frame whose
+demonstrably work and the pass waits ``CONFIDENT_PERIOD_FACTOR`` periods (10 s); any frame whose
 fit is not confident (a shadow or a light change the boxes miss, floor passing as tape, a corner,
 lost tape, or a fit made with the default boxes fallen back to) gets the pass at once when
-``resample_period_s`` has gone by since the last one. On the 60 s demo walk 26 instead of 58
-geometric passes (~1.1 ms each, each with a re-sampling of ~0.4 ms; 17 instead of 41 accepted);
-on the bundled venues' vision walks (mixed, nominal attitude, whole walks) offset RMS
-1.15/2.17/1.57 -> 1.15/2.16/1.58 cm, detection and crossings as before, low-confidence frames on
-the outdoor walk 7 -> 20 of 1457 (demo 75 -> 68). A re-sampled model is accepted only if it is
+``resample_period_s`` has gone by since the last one. A slow light drift therefore costs no
+more than it did with a shorter wait: it shows first as an unconfident fit, which gets the pass.
+On the bench's 200 s demo walk 55 geometric passes (with a 3 s wait 95, 6 s 63); most of the
+rest are on frames whose yellow boxes catch the museum's wood floor beside the band, and on the
+tape's corners. Also tried and left out: a pass that could not make an
+unconfident fit confident making the next one wait as long (95 -> 47 passes, but on the outdoor
+walk of seed 2 the low-confidence frames went 37 -> 164 of 1496: a re-sampling refused in one
+view of a shadow succeeds a second later in the next). On the bundled venues' vision walks
+(mixed, nominal attitude, whole walks, seeds 1-3) 3 s -> 10 s left offset RMS, detection,
+crossings and false detections as they were within 0.01 cm (demo seed 1 low-confidence frames
+68 -> 79 of 1242, seed 2 155 -> 155, seed 3 171 -> 170). A re-sampled model is accepted only if it is
 plausible (:mod:`tape_resample`). When the colour scheme sees nothing but the
 geometric one does, the geometric observation is returned for that frame. The colour pass runs
 first on every frame; when it saw both bands, the periodic geometric pass looks only around its
@@ -68,7 +74,7 @@ __all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_fra
 SCHEMES = ("color", "geometric", "mixed")
 WORKING_SIZE = (192, 144)  # [px] width, height the tape detector and optical flow work at
 RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees no tape
-CONFIDENT_PERIOD_FACTOR = 3.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
+CONFIDENT_PERIOD_FACTOR = 10.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
 MIN_CONFIDENT = 0.75  # [1] colour fit confidence (coverage x width plausibility) that counts as confident
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
 COLOR_STEP = 2  # [rows] the colour pass and the re-sampling look at every 2nd row (every pixel of it)
@@ -184,22 +190,10 @@ class TapeDetector:
         if self.scheme == "geometric":
             geo = self._geometric(t_s, frame, prior)
             return self._finish(TapeResult(geo.observation))
-        geo, masks, resampled = None, None, False
         fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=True)
-        if self.scheme == "mixed" and self._since_geometric(t_s) >= self._period(fit, models):
-            # due whatever the colour scheme sees; the geometric pass looks around the colour blobs first
-            geo = self._geometric(t_s, frame, prior, self._region(fit))
-            masks = self._resample(frame.sampled_hsv, geo)
-            resampled = masks is not None
-            if resampled:
-                fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
-        if (self.scheme == "mixed" and geo is None and not fit.observation.visible
-                and self._since_geometric(t_s) >= RETRY_PERIOD_S):
-            geo = self._geometric(t_s, frame, prior)
-            masks = self._resample(frame.sampled_hsv, geo)
-            resampled = masks is not None
-            if resampled:
-                fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
+        geo, resampled = None, False
+        if self.scheme == "mixed":
+            fit, models, geo, resampled = self._mixed_pass(t_s, frame, prior, fit, models)
         obs = fit.observation
         if geo is not None and not obs.visible and geo.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)
@@ -209,6 +203,24 @@ class TapeDetector:
             left, right = _full_masks(frame, fit, models)
             junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right), self.grid, self.band_width_m)
         return self._finish(TapeResult(obs, junction, resampled))
+
+    def _mixed_pass(self, t_s: float, frame: _Frame, prior: float | None, fit: ColorTapeFit,
+                    models: tuple[ColorModel, ColorModel]) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel],
+                                                                    GeometricTapeFit | None, bool]:
+        """The mixed scheme's geometric pass and re-sampling on this frame when due: the colour fit and
+        boxes to use, the geometric fit (None when no pass ran) and whether the boxes were re-sampled."""
+        since = self._since_geometric(t_s)
+        if since >= self._period(fit, models):
+            region = self._region(fit)  # due whatever the colour scheme sees; around the colour blobs first
+        elif not fit.observation.visible and since >= RETRY_PERIOD_S:
+            region = None
+        else:
+            return fit, models, None, False
+        geo = self._geometric(t_s, frame, prior, region)
+        masks = self._resample(frame.sampled_hsv, geo)
+        if masks is not None:
+            fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
+        return fit, models, geo, masks is not None
 
     def _still_branching(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
                          models: tuple[ColorModel, ColorModel]) -> bool:
@@ -261,13 +273,17 @@ class TapeDetector:
 
     def _period(self, fit: ColorTapeFit, models: tuple[ColorModel, ColorModel]) -> float:
         """Period of the geometric pass: ``resample_period_s``, ``CONFIDENT_PERIOD_FACTOR`` times longer
-        while the colour fit with the current boxes (``models``, not the default ones fallen back to)
-        is confident (both bands, straight, confidence ``MIN_CONFIDENT``)."""
-        o = fit.observation
-        if (models is self.models and o.visible and o.order_resolved and fit.straight
-                and o.confidence >= MIN_CONFIDENT):
+        while the colour fit with the current boxes is confident."""
+        if self._confident(fit, models):
             return CONFIDENT_PERIOD_FACTOR * self.resample_period_s
         return self.resample_period_s
+
+    def _confident(self, fit: ColorTapeFit, models: tuple[ColorModel, ColorModel]) -> bool:
+        """The colour fit with the current boxes (``models``, not the default ones fallen back to) saw
+        both bands, straight, with confidence ``MIN_CONFIDENT``."""
+        o = fit.observation
+        return (models is self.models and o.visible and o.order_resolved and fit.straight
+                and o.confidence >= MIN_CONFIDENT)
 
     def _since_geometric(self, t_s: float) -> float:
         """Time since the last geometric pass [s]; infinite when time went backwards (a new recording)."""

@@ -81,3 +81,19 @@ def test_a_fit_with_the_default_boxes_fallen_back_to_keeps_the_one_second_period
     assert geometric_times == [0.0, 1.05]
     assert res.resampled and res.tape.visible and res.tape.confidence >= tape_mod.MIN_CONFIDENT
     assert all(blind not in m.intervals for m in det.models)
+
+
+def test_light_the_boxes_miss_gets_the_pass_at_once_deep_in_the_long_wait(geometric_times) -> None:
+    # the long wait costs nothing when the light changes: a dimmer view the boxes still see whole
+    # needs no pass, and one they miss shows as an unconfident fit and gets the pass on that frame
+    det = TapeDetector(CAM, scheme="mixed", resample_period_s=1.0)
+    scene = Scene([TapeRay(0.0, 0.0, math.pi / 2)])
+    lit = render(CAM, scene, 0.03, 0.0, math.pi / 2)
+    dimmer = render(CAM, Scene(scene.tapes, shadow_y_above=-5.0, shadow_gain=0.5), 0.03, 0.0, math.pi / 2)
+    deep = render(CAM, Scene(scene.tapes, shadow_y_above=-5.0, shadow_gain=0.22), 0.03, 0.0, math.pi / 2)
+    for t_s in (0.0, 1.0, 2.0, 3.0, 4.0):
+        assert det.detect(t_s, lit).tape.confidence >= tape_mod.MIN_CONFIDENT
+    assert det.detect(5.0, dimmer).tape.confidence >= tape_mod.MIN_CONFIDENT
+    res = det.detect(5.5, deep)
+    assert geometric_times == [0.0, 5.5]
+    assert res.resampled and res.tape.confidence >= tape_mod.MIN_CONFIDENT
