@@ -77,7 +77,7 @@ __all__ = [
     "wrap_angle",
     "heading_motion", "step_motion", "step_noise", "stop_motion",
     "h_heading", "H_heading", "h_step", "H_step", "h_position", "H_position", "h_pose", "H_pose",
-    "h_cross_track", "H_cross_track", "cross_track", "cross_track_row", "HEADING_ROW", "h_junction", "H_junction", "lead_point", "H_lead",
+    "h_cross_track", "H_cross_track", "cross_track", "cross_track_row", "HEADING_ROW", "STEP_ROW", "h_junction", "H_junction", "lead_point", "H_lead",
 ]
 
 IX, IY, IS, IG, IB = 0, 1, 2, 3, 4
@@ -159,6 +159,7 @@ def stop_motion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 HEADING_ROW = (0.0, 0.0, 0.0, 1.0, 0.0)  # [-] the row of H_heading
+STEP_ROW = (0.0, 0.0, 1.0, 0.0, 0.0)  # [-] the row of H_step
 
 
 def h_heading(x: np.ndarray) -> np.ndarray:

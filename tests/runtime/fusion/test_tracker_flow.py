@@ -45,14 +45,13 @@ def _measured(walk, flows):
     walk.flows = flows
     tracker = Tracker(TrackerConfig(), *walk.start, mode="fused")
     updates = []
-    update = tracker.ekf.update
+    update = tracker.ekf.update_scalars
 
-    def spy(kind, z, *args, **kw):
-        if kind == "flow":
-            updates.append((tracker.t_s, float(z[0]), float(args[-1][0][0])))
-        return update(kind, z, *args, **kw)
+    def spy(batch):
+        updates.extend((tracker.t_s, float(s.z), float(s.var)) for s in batch if s.kind == "flow")
+        return update(batch)
 
-    tracker.ekf.update = spy
+    tracker.ekf.update_scalars = spy
     run_tracker(tracker, walk)
     return tracker, updates
 
