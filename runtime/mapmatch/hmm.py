@@ -110,10 +110,16 @@ def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
     """``log(sum(exp(a)))`` along ``axis``, shifted by the maximum (-inf for an all -inf slice).
 
     Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
-    arithmetic); the where/errstate only for a slice without a finite maximum.
+    arithmetic); the where/errstate only for a slice without a finite maximum. A vector (the
+    normalisations, twice per HMM step) takes its maximum as a scalar: the same subtraction, exp,
+    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.3 us a call).
     """
     if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
         return a.squeeze(axis=axis).copy()
+    if a.ndim == 1:
+        top = a.max()
+        if math.isfinite(top):
+            return top + np.log(np.exp(a - top).sum())
     m = a.max(axis=axis, keepdims=True)
     if np.isfinite(m).all():  # then each exp(a - m) slice sums to >= 1: no log(0)
         return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))

@@ -38,6 +38,19 @@ def test_logsumexp_matches_the_direct_sum_and_keeps_all_minus_inf_slices():
     assert _logsumexp(np.array([-2.5])) == -2.5 and _logsumexp(np.array([[-np.inf, 1.0]]), axis=0).tolist() == [-np.inf, 1.0]
 
 
+def test_logsumexp_of_a_vector_is_the_keepdims_formula_bit_for_bit():
+    """The vector fast path (a scalar maximum) gives exactly the floats of the general formula."""
+    rng = np.random.default_rng(8)
+    for n in range(2, 10):
+        for _ in range(100):
+            a = rng.normal(-5.0, 10.0 ** rng.uniform(-2, 2), size=n)
+            a[rng.random(n) < 0.2] = -np.inf
+            if not np.isfinite(a).any():
+                continue
+            m = a.max(axis=0, keepdims=True)
+            assert _logsumexp(a) == m.squeeze(axis=0) + np.log(np.exp(a - m).sum(axis=0))
+
+
 def test_heading_error_either_way_on_two_way_tape():
     assert heading_error(math.pi, 0.0, bidirectional=True) == pytest.approx(0.0)
     assert heading_error(math.pi, 0.0, bidirectional=False) == pytest.approx(math.pi)
