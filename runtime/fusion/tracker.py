@@ -180,18 +180,18 @@ class Tracker:
 
     def advance_imu(self, sample: ImuSample) -> bool:
         """:meth:`on_imu` without the pose: True when a step, a stop or a coast changed the state."""
-        changed = False
-        gaps, jumps, t_prev = self.pdr.gaps, self.pdr.clock_jumps, self.pdr.t_s
-        events = self.pdr.update(sample)
-        if self._flow_wait is not None and (events or self.pdr.gaps > gaps or sample.t_s - self._flow_wait[1] > FLOW_WAIT_S):
+        changed, pdr = False, self.pdr
+        gaps, jumps, t_prev = pdr.gaps, pdr.clock_jumps, pdr.t_s
+        events = pdr.update(sample)
+        if self._flow_wait is not None and (events or pdr.gaps > gaps or sample.t_s - self._flow_wait[1] > FLOW_WAIT_S):
             self._flow_update()  # before a step, stop or coast changes s; or the flow is late: use what came
-        if self.pdr.clock_jumps > jumps:
-            self._rebase(self.pdr.last_jump_s)
-        if self.pdr.gaps > gaps:
+        if pdr.clock_jumps > jumps:
+            self._rebase(pdr.last_jump_s)
+        if pdr.gaps > gaps:
             # frames inside the IMU gap show that time really passed; none: the clock jumped forward
             inside = any(t_prev < t < sample.t_s - GAP_EDGE_S for t in self._frame_times)
             since = self._t_step if t_prev - self._t_step < 1.25 * self._period_s else t_prev
-            self._coast(self.pdr.last_gap_s, sample.t_s - since if inside else 0.0)
+            self._coast(pdr.last_gap_s, sample.t_s - since if inside else 0.0)
             if inside:
                 self._t_step = sample.t_s  # the coasted position is where the phone is now
             changed = True

@@ -89,7 +89,7 @@ class _Step:
     def best_of(self) -> tuple[int, float]:
         """The best candidate's index and its posterior (read once per step, not per pose)."""
         if self.best < 0:
-            best = int(np.argmax(self.log_v))
+            best = int(self.log_v.argmax())  # (the method: np.argmax's wrapper costs more than the search)
             self.best, self.best_conf = best, float(np.exp(self.log_alpha[best]))
         return self.best, self.best_conf
 
