@@ -13,13 +13,16 @@ lost tape, or a fit made with the default boxes fallen back to) gets the pass at
 more than it did with a shorter wait: it shows first as an unconfident fit, which gets the pass.
 On the bench's 200 s demo walk 55 geometric passes (with a 3 s wait 95, 6 s 63); most of the
 rest are on frames whose yellow boxes catch the museum's wood floor beside the band, and on the
-tape's corners. Also tried and left out: a pass that could not make an
-unconfident fit confident making the next one wait as long (95 -> 47 passes, but on the outdoor
-walk of seed 2 the low-confidence frames went 37 -> 164 of 1496: a re-sampling refused in one
-view of a shadow succeeds a second later in the next). On the bundled venues' vision walks
-(mixed, nominal attitude, whole walks, seeds 1-3) 3 s -> 10 s left offset RMS, detection,
-crossings and false detections as they were within 0.01 cm (demo seed 1 low-confidence frames
-68 -> 79 of 1242, seed 2 155 -> 155, seed 3 171 -> 170). A re-sampled model is accepted only if it is
+tape's corners. A pass looking around the colour blobs costs ~1.2 ms (replayed; ~1.6 line fits
+each), one over the whole image ~4 ms (frames with one band seen, 4 of the 55; the region-first
+pass found no tape on 2); a re-sampling ~0.3 ms. Also tried and left out: a pass that could not
+make an unconfident fit confident making the next one wait as long (95 -> 47 passes, but on the
+outdoor walk of seed 2 the low-confidence frames went 37 -> 164 of 1496, and 37 -> 195 with bent
+fits only: a re-sampling refused in one view of a shadow or of the wood succeeds a second later
+in the next). On the bundled venues' vision walks (mixed, nominal attitude, whole walks, seeds
+1-3) 3 s -> 10 s left offset RMS within 0.01 cm, detection and false detections as they were
+(crossings found on the demo walk of seed 1 34 -> 35; its low-confidence frames 68 -> 79 of
+1242, seed 2 155 -> 155, seed 3 171 -> 170). A re-sampled model is accepted only if it is
 plausible (:mod:`tape_resample`). When the colour scheme sees nothing but the
 geometric one does, the geometric observation is returned for that frame. The colour pass runs
 first on every frame; when it saw both bands, the periodic geometric pass looks only around its
