@@ -179,6 +179,7 @@ class TrackingPipeline:
         self.view_ahead_m = view_ahead_m(camera)
         self._last_emit_t = -math.inf
         self._hint: tuple[float, bool | None] = (-math.inf, None)  # (t_s, markers_near) last evaluated
+        self._reach: Callable[..., bool | None] | None = None  # runtime.vision.reach.markers_near, once imported
         self._still = StillHint()
 
     @property
@@ -290,11 +291,10 @@ class TrackingPipeline:
         t_hint, near = self._hint
         if 0.0 <= t_s - t_hint < MARKER_HINT_PERIOD_S:
             return near
-        from runtime.vision.reach import (
-            markers_near,  # OpenCV only when frames come (as in _vision_stage)
-        )
-
-        near = markers_near(self.tracker.pose(), self.venue.landmarks)
+        if self._reach is None:  # imported on the first frame, then kept: OpenCV only when frames come
+            from runtime.vision.reach import markers_near
+            self._reach = markers_near
+        near = self._reach(self.tracker.pose(), self.venue.landmarks)
         self._hint = (t_s, near)
         return near
 

@@ -112,7 +112,7 @@ def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
     Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
     arithmetic); the where/errstate only for a slice without a finite maximum. A vector (the
     normalisations, twice per HMM step) takes its maximum as a scalar: the same subtraction, exp,
-    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.3 us a call).
+    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.6 us a call).
     """
     if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
         return a.squeeze(axis=axis).copy()
