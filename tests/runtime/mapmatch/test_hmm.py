@@ -23,6 +23,25 @@ def test_graph_distances_on_the_tee(tee):
     assert d.nodes("A", "D") == pytest.approx(20.0)
 
 
+@pytest.mark.parametrize("graph_name", ["tee", "ladder"])
+def test_graph_distances_equal_the_formula_over_node_ends_exactly(graph_name, request):
+    """The cached edge-pair lookups give exactly the module docstring's minimum, term for term."""
+    graph = request.getfixturevalue(graph_name)
+    d = GraphDistances(graph)
+    rng = np.random.default_rng(5)
+    edges = [e for e in graph.venue.edges]
+    for _ in range(300):
+        ea, eb = rng.choice(len(edges), 2)
+        ea, eb = edges[ea], edges[eb]
+        a = graph.position(ea.id, rng.uniform(0.0, graph.length(ea.id)))
+        b = graph.position(eb.id, rng.uniform(0.0, graph.length(eb.id)))
+        best = abs(a.offset_m - b.offset_m) if ea.id == eb.id else math.inf
+        for n, da in ((ea.from_node, a.offset_m), (ea.to_node, graph.length(ea.id) - a.offset_m)):
+            for m, db in ((eb.from_node, b.offset_m), (eb.to_node, graph.length(eb.id) - b.offset_m)):
+                best = min(best, da + d.nodes(n, m) + db)
+        assert d.between(a, b) == best
+
+
 def test_logsumexp_matches_the_direct_sum_and_keeps_all_minus_inf_slices():
     rng = np.random.default_rng(3)
     a = rng.normal(-3.0, 2.0, size=(4, 3))
