@@ -47,24 +47,6 @@ __all__ = ["GATE_CHI2", "Ekf", "Measurement", "Scalar", "UpdateResult"]
 #: chi-square 99.7 % quantiles by degrees of freedom [-]
 GATE_CHI2 = {1: 8.81, 2: 11.62, 3: 14.16}
 
-try:  # the LAPACK gufunc np.linalg.inv wraps: the same call and floats, ~0.8 us instead of ~4.3 us a call
-    from numpy.linalg import _umath_linalg  # (private to numpy, hence the fallback)
-except ImportError:  # pragma: no cover - a numpy without it
-    _umath_linalg = None
-
-
-def _inverse(S: np.ndarray) -> np.ndarray:
-    """``np.linalg.inv(S)`` of a float (n, n) ``S`` without the wrapper's checks and error state.
-
-    The tape's 2-D update inverts its ``S`` 4-5 times a second, where the wrapper's argument checks
-    and ``errstate`` context cost four times the inversion. A singular ``S`` (not seen: ``R`` is
-    positive definite) gives NaN with numpy's "invalid value" warning instead of ``LinAlgError``;
-    :meth:`Ekf._apply` then keeps the prior.
-    """
-    if _umath_linalg is None:  # pragma: no cover
-        return np.linalg.inv(S)
-    return _umath_linalg.inv(S, signature="d->d")
-
 
 class _Filter(ExtendedKalmanFilter):
     """filterpy EKF whose ``predict_x`` takes the already propagated state as ``u``."""
@@ -81,7 +63,7 @@ class _Filter(ExtendedKalmanFilter):
         P = self.P
         PHT = P.dot(H.T)
         S = H.dot(PHT) + R
-        SI = 1.0 / S if S.shape == (1, 1) else _inverse(S)  # a 1x1 inverse is exactly 1/s
+        SI = 1.0 / S if S.shape == (1, 1) else np.linalg.inv(S)  # a 1x1 inverse is exactly 1/s
         K = PHT.dot(SI)
         I_KH = self._I - K.dot(H)
         return self.x + K.dot(y), I_KH.dot(P).dot(I_KH.T) + K.dot(R).dot(K.T)

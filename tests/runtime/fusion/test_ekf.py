@@ -9,7 +9,7 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter
 
 from runtime.fusion import models as m
-from runtime.fusion.ekf import Ekf, Measurement, Scalar, _Filter, _inverse
+from runtime.fusion.ekf import Ekf, Measurement, Scalar, _Filter
 
 
 def _random_case(rng: np.random.Generator, dim_z: int):
@@ -57,26 +57,6 @@ def test_update_residual_products_are_the_matmul_formula_bit_for_bit(dim_z, seed
         I_KH = np.eye(5) - K @ H
         assert np.array_equal(x_post, x + K @ y)
         assert np.array_equal(P_post, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T)
-
-
-
-def test_inverse_is_numpys_inv_bit_for_bit_and_nan_when_singular():
-    rng = np.random.default_rng(21)
-    for dim in (2, 3, 5):
-        for _ in range(200):
-            B = rng.normal(size=(dim, dim)) * 10.0 ** rng.uniform(-4, 4)
-            S = B @ B.T + np.eye(dim) * 10.0 ** rng.uniform(-6, 0)
-            assert np.array_equal(_inverse(S), np.linalg.inv(S))
-    with pytest.warns(RuntimeWarning):
-        assert np.isnan(_inverse(np.zeros((2, 2)))).all()
-
-
-def test_a_singular_innovation_keeps_the_prior():
-    ekf = Ekf([0.0] * 5, np.zeros((5, 5)))
-    rows = np.array([[1.0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0]])
-    with pytest.warns(RuntimeWarning):
-        ekf._apply(np.array([0.1, 0.2]), rows, np.zeros((2, 2)))
-    assert np.array_equal(ekf.x, np.zeros(5)) and np.array_equal(ekf.P, np.zeros((5, 5)))
 
 
 @pytest.mark.parametrize("seed", range(6))
