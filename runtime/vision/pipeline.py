@@ -48,7 +48,13 @@ from runtime.values import (
 from runtime.venue.model import Venue
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.markers import MarkerLocator
-from runtime.vision.rates import REALTIME, StageClock, VisionRates, min_gap_of
+from runtime.vision.rates import (
+    REALTIME,
+    StageClock,
+    SteadyTape,
+    VisionRates,
+    min_gap_of,
+)
 from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
 
 __all__ = ["VisionPipeline", "VisionResult"]
@@ -122,6 +128,8 @@ class VisionPipeline:
         self._tape_clock, self._flow_clock = StageClock(rates.tape_hz), StageClock(rates.flow_hz)
         self._markers_clock, self._far_clock = StageClock(rates.markers_hz), StageClock(rates.markers_far_hz)
         self._still_tape_gap_s, self._still_flow_gap_s = min_gap_of(rates.still_tape_hz), min_gap_of(rates.still_flow_hz)
+        self._steady_tape_gap_s = min_gap_of(rates.steady_tape_hz)
+        self._steady = SteadyTape()
         self._was_still = False  # the last frame's still hint was True
         self._last_tape: TapeObservation | None = None
         self._moved_m = math.inf  # [m] floor motion the flow measured since the last marker pass (inf: not known)
@@ -157,8 +165,12 @@ class VisionPipeline:
         if still is True:  # the slow passes fall on the full-rate ticks (as the marker pass's far ones)
             tape_due = tape_due and tape_clock.is_due(t_s, self._still_tape_gap_s)
             flow_due = flow_due and flow_clock.is_due(t_s, self._still_flow_gap_s)
-        elif self._was_still:
-            self._moved_m = math.inf  # the IMU says the phone moves: the view is no longer known to stand
+        else:
+            if self._was_still:
+                self._moved_m = math.inf  # the IMU says the phone moves: the view is no longer known to stand
+                self._steady.reset()  # sightings made standing say nothing of the walk: a new run
+            if self._steady.steady:  # a straight tape walked along: the slow passes fall on full-rate ticks too
+                tape_due = tape_due and tape_clock.is_due(t_s, self._steady_tape_gap_s)
         self._was_still = still is True
         if tape_due:
             tape_clock.ran(t_s)
@@ -172,6 +184,7 @@ class VisionPipeline:
             tape_res = self.tape.detect(t_s, small, attitude, prepared=True)
             tape, junction = tape_res.tape, tape_res.junction
             self._last_tape = tape
+            self._steady.update(tape, junction)
             self._update_scale(tape)
         else:
             tape = self._last_tape

@@ -54,6 +54,34 @@ recording for the whole runtime). The defaults, and what each one gives up:
   camera-gap-45s 3.70 -> 3.87 m, the sum over the 23 faults 43.8 -> 44.2 m. ``eval --soak 60``:
   the worst error before a marker fix is 2.01 m with and without (the same passage; the 2.0 m
   bound is missed by the code this came on either way);
+* tape at 5 Hz (``steady_tape_hz``) while the tape is *steady* (:class:`SteadyTape`): the last
+  ``STEADY_RUN`` tape observations each saw both bands with confidence >= ``STEADY_CONFIDENCE``
+  and no junction, and the tape's direction in the image moved by under ``STEADY_TURN_RAD``
+  from one to the next -- a straight tape walked along without turning, where a tenth of a
+  second adds nothing the gyro does not carry (the tracker's tape update corrects a heading
+  drift of ~0.1 deg/s and a lateral offset the walker changes slowly). The first observation
+  that is not steady (a bend or a junction coming into view, a shadow, the tape lost, a turn)
+  brings the 10 Hz rate back from the next tick; so does the end of a still stretch (a new run:
+  sightings made standing say nothing of the walk). On the bench's 200 s demo walk the tape
+  runs 1561 -> 1068 times and the tracker's tape updates 887 -> 736, with 108 instead of 105
+  junction observations (and 60 instead of 55 geometric passes: they run by time), and the
+  navigator's CPU on that walk 1.71 / 1.81 -> 1.53 / 1.63 s (A/B interleaved, best of 3, twice:
+  116.8 / 110.7x -> 130.4 / 122.8x); ``eval
+  --quick`` gives the same fused table (end 0.13 / 0.01 / 0.02 %, along RMS 0.20 / 0.10 / 0.16
+  m), where the tape at 5 Hz everywhere cost the s-path's bends 0.20 -> 0.25 m of along RMS
+  (checkpoint mean 0.30 -> 0.38 m); ``eval --seeds 3`` fused end 0.16 (0.20) / 0.01 (0.01) /
+  0.03 (0.37) %, along RMS 0.20 (0.21) / 0.11 (0.12) / 0.14 (0.16) m, median (worst), as
+  before or better. ``eval --soak 60``: worst error before a marker fix 0.86 m (0.91 m before),
+  mean 0.19 / 0.22 m, no re-route. The fault table survives every fault with no wrong
+  instruction (diagonal-8s' one "uncertain" is gone); its along max sum goes 39.2 -> 44.2 m,
+  most of it one event early in the walk that all faults share (t = 37.6 s, 'none' 1.41 ->
+  1.80 m): the track was 0.74 m off the tape sideways in both runs, and with the slower
+  sightings a tape update came in at a slightly wider covariance, passed the gate and corrected
+  the side error at once -- and, through the covariance's heading-position correlation, moved
+  the position 0.31 m back along the tape and the heading 10 deg off, which later sightings took
+  ~14 s to undo (with 10 Hz sightings the side error went away by t = 40 s without that). The
+  tracker's reaction to a large lateral innovation is the weak point; the rate only changed
+  which update met it;
 * ArUco markers at 5 Hz while a venue landmark may be in view, 1 Hz otherwise. A 15 cm marker
   stays in view for about a second at walking speed, so at 5 Hz it is still seen ~5 times. The
   caller says whether a landmark may be in view (``VisionPipeline.process(markers_near=...)``,
@@ -96,9 +124,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "VisionRates", "min_gap_of"]
+from runtime.values import TapeObservation
+
+__all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "SteadyTape", "VisionRates", "min_gap_of"]
 
 DUE_FRACTION = 0.9  # [1] share of a stage's period after which the next frame is due
+STEADY_RUN = 3  # [observations] steady tape observations in a row before the tape slows to steady_tape_hz
+STEADY_CONFIDENCE = 0.75  # [1] least confidence of a steady observation (the tape detector's "confident")
+STEADY_TURN_RAD = math.radians(6.0)  # [rad] most change of the tape's image direction between steady observations
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +149,8 @@ class VisionRates:
         still_tape_hz, still_flow_hz: the tape detector and the optical flow while the caller says
             the phone is held still (``VisionPipeline.process(still=True)``) [Hz]; at most
             ``tape_hz`` / ``flow_hz`` (one of their passes).
+        steady_tape_hz: the tape detector while the tape is steady (:class:`SteadyTape`) [Hz];
+            at most ``tape_hz`` (one of its passes).
     """
 
     tape_hz: float = 10.0
@@ -127,9 +162,11 @@ class VisionRates:
     still_view_m: float = 0.03
     still_tape_hz: float = 2.0
     still_flow_hz: float = 2.0
+    steady_tape_hz: float = 5.0
 
     def __post_init__(self) -> None:
-        for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz", "still_tape_hz", "still_flow_hz"):
+        for name in ("tape_hz", "flow_hz", "markers_hz", "markers_far_hz", "still_tape_hz", "still_flow_hz",
+                     "steady_tape_hz"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"VisionRates.{name} must be positive, got {getattr(self, name)}")
         if not self.still_view_m >= 0:
@@ -140,7 +177,7 @@ class VisionRates:
 
 REALTIME = VisionRates()
 EVERY_FRAME = VisionRates(math.inf, math.inf, math.inf, qr_gate=False, markers_far_hz=math.inf, still_view_m=0.0,
-                          still_tape_hz=math.inf, still_flow_hz=math.inf)
+                          still_tape_hz=math.inf, still_flow_hz=math.inf, steady_tape_hz=math.inf)
 
 
 def min_gap_of(rate_hz: float) -> float:
@@ -181,3 +218,33 @@ class StageClock:
     def reset(self) -> None:
         """Run on the next frame."""
         self.last_t_s = -math.inf
+
+
+class SteadyTape:
+    """Whether the tape is steady: the last ``STEADY_RUN`` observations confident, junction-free and
+    in line (see the module docstring); :meth:`update` with each fresh tape observation."""
+
+    __slots__ = ("_last_angle_rad", "_run")
+
+    def __init__(self) -> None:
+        self._run = 0
+        self._last_angle_rad = math.nan
+
+    @property
+    def steady(self) -> bool:
+        """The last ``STEADY_RUN`` observations were steady."""
+        return self._run >= STEADY_RUN
+
+    def update(self, tape: TapeObservation, junction: object | None) -> bool:
+        """Count one fresh observation (and the junction seen with it, if any); :attr:`steady` after it."""
+        angle_rad = tape.angle_rad
+        turn_rad = abs(math.remainder(angle_rad - self._last_angle_rad, math.tau))  # NaN after a miss: a new run
+        ok = tape.visible and tape.order_resolved and tape.confidence >= STEADY_CONFIDENCE and junction is None
+        self._run = (self._run + 1 if turn_rad < STEADY_TURN_RAD else 1) if ok else 0
+        self._last_angle_rad = angle_rad if ok else math.nan
+        return self._run >= STEADY_RUN
+
+    def reset(self) -> None:
+        """Not steady until ``STEADY_RUN`` more steady observations."""
+        self._run = 0
+        self._last_angle_rad = math.nan

@@ -58,7 +58,8 @@ def test_realtime_rates_run_tape_and_flow_at_10_hz_and_markers_at_5() -> None:
 
 def test_pipeline_skips_stages_and_repeats_the_last_tape() -> None:
     full = CAM.scaled(640, 480)
-    pipe = VisionPipeline(full, VENUE, rates=VisionRates(tape_hz=10.0, flow_hz=10.0))
+    # (steady_tape_hz as tape_hz: the straight walk would slow the tape after 3 sightings, test_vision_rates_steady)
+    pipe = VisionPipeline(full, VENUE, rates=VisionRates(tape_hz=10.0, flow_hz=10.0, steady_tape_hz=10.0))
     tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
     results = []
     for k in range(9):
@@ -161,7 +162,7 @@ def test_a_frame_no_stage_is_due_on_is_not_prepared(monkeypatch) -> None:
     prepared = []
     real = pipeline_mod.prepare_frame
     monkeypatch.setattr(pipeline_mod, "prepare_frame", lambda img, w, h: prepared.append(1) or real(img, w, h))
-    pipe = VisionPipeline(FULL, VENUE, markers=False)
+    pipe = VisionPipeline(FULL, VENUE, markers=False, rates=VisionRates(steady_tape_hz=10.0))  # (not slowed when steady)
     tape = TapeRay(0.0, 0.0, math.pi / 2, length_m=12.0, both_ways=False)
     img = render(FULL, Scene([tape], []), 0.0, 1.8, math.pi / 2, ss=1)
     for k in range(6):

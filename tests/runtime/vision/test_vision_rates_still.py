@@ -39,7 +39,9 @@ def test_tape_and_flow_run_at_the_still_rates_and_at_full_rate_from_the_first_mo
     flow_k = [k for k, r in enumerate(results) if r.flow is not None]
     assert tape_k[:3] == [0, 9, 18]  # 2 Hz: the first 10 Hz tick 0.45 s after the last pass
     assert flow_k[:2] == [9, 18]
-    assert tape_k[3:] == [20, 22, 24, 26, 28] and flow_k[2:] == [20, 22, 24, 26, 28]  # 10 Hz again at once
+    assert flow_k[2:] == [20, 22, 24, 26, 28]  # 10 Hz again at once
+    # the tape too, for a new steady run (the sightings made standing do not count), then at the steady rate
+    assert tape_k[3:] == [20, 22, 24, 28]
     onset = results[20].flow  # the pair across the stillness' end: 0.1 s long, the motion since frame 18
     assert onset.valid and onset.dt_s == pytest.approx(0.1)
     assert onset.fwd_m == pytest.approx(_y_m(20) - _y_m(18), abs=0.01)
