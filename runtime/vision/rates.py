@@ -85,7 +85,8 @@ recording for the whole runtime). The defaults, and what each one gives up:
 * ArUco markers at 5 Hz while a venue landmark may be in view, 1 Hz otherwise. A 15 cm marker
   stays in view for about a second at walking speed, so at 5 Hz it is still seen ~5 times. The
   caller says whether a landmark may be in view (``VisionPipeline.process(markers_near=...)``,
-  computed by :func:`runtime.vision.reach.markers_near` from the tracked pose and its sigma);
+  computed by :func:`runtime.vision.reach.markers_near` from the tracked pose and its sigmas: within
+  3 m + 3 sigma and not behind the phone);
   where none can be, the pass runs at ``markers_far_hz`` only, so that a marker the venue file
   does not know, or one the tracker does not expect (lost or wrongly placed track), is still
   found (it stays in view ~1 s, so about once as it passes). The slow passes fall on the 5 Hz

@@ -43,3 +43,25 @@ def test_no_pose_or_a_broken_pose_is_dont_know_and_no_landmarks_is_never_near() 
     assert markers_near(_pose(0.0, 0.0, math.inf), LANDMARKS) is None
     assert markers_near(_pose(0.0, 0.0, math.nan), LANDMARKS) is None
     assert markers_near(_pose(10.0, 0.0, 0.1), ()) is False
+
+
+def _facing(x_m: float, heading_rad: float, sigma_m: float = 0.1, sigma_heading_rad: float = 0.0) -> Pose:
+    pose = _pose(x_m, 0.0, sigma_m)
+    cov = list(pose.cov)
+    cov[18] = sigma_heading_rad * sigma_heading_rad
+    return Pose(0.0, x_m, 0.0, 0.7, heading_rad, 0.0, tuple(cov))
+
+
+def test_a_landmark_behind_the_phone_is_not_in_view_unless_within_the_view_behind_it() -> None:
+    from runtime.vision.reach import VIEW_BEHIND_M
+
+    away = math.pi  # facing -x from x < 10 m: the landmark m1 at x = 10 m is behind
+    margin = VIEW_BEHIND_M + SIGMA_MARGIN * 0.1
+    assert markers_near(_facing(10.0 - 1.5, away), LANDMARKS) is False  # 1.5 m behind
+    assert markers_near(_facing(10.0 - margin + 0.05, away), LANDMARKS) is True  # just inside the view behind
+    assert markers_near(_facing(10.0 - margin - 0.05, away), LANDMARKS) is False
+    assert markers_near(_facing(10.0 - 1.5, 0.0), LANDMARKS) is True  # the same distance ahead
+    # an unsure heading widens the view: 3 sigma of 0.4 rad turns 1.5 m by ~1.4 m
+    assert markers_near(_facing(10.0 - 1.5, away, sigma_heading_rad=0.4), LANDMARKS) is True
+    assert markers_near(_facing(10.0 - 1.5, math.nan), LANDMARKS) is True  # heading unknown: within reach counts
+    assert markers_near(_facing(10.0, math.pi / 2), LANDMARKS) is True  # the landmark under the phone
