@@ -236,7 +236,7 @@ def _import_runtime() -> None:
     modules, ~30 ms inside the first timed frames (5 % of a 1-min walk). Building the vision
     stage's detectors stays timed: that is the runtime's own work on every start.
     """
-    import runtime.vision.pipeline  # noqa: F401  (the tracker's vision stage)
+    import runtime.vision.pipeline  # (the tracker's vision stage)
     import runtime.vision.reach  # noqa: F401  (the marker hint)
 
 

@@ -329,9 +329,9 @@ class Tracker:
                                            self._period_s, first)
         for _ in range(refused):
             self.ekf.count("flow_pair", "gated")
-        if z is not None:  # (as update("flow", [z], h_step, H_step, [[var]]), value for value, in floats)
-            if self.ekf.update_scalars([Scalar("flow", z, float(self.ekf.x[m.IS]), m.STEP_ROW, var)])[0]:
-                self.blind_m = 0.0
+        # (as update("flow", [z], h_step, H_step, [[var]]), value for value, in floats)
+        if z is not None and self.ekf.update_scalars([Scalar("flow", z, float(self.ekf.x[m.IS]), m.STEP_ROW, var)])[0]:
+            self.blind_m = 0.0
 
     # ------------------------------------------------------------------ vision
 
