@@ -126,12 +126,13 @@ import math
 from dataclasses import dataclass
 
 from runtime.values import TapeObservation
+from runtime.vision.tape import MIN_CONFIDENT
 
 __all__ = ["DUE_FRACTION", "EVERY_FRAME", "REALTIME", "StageClock", "SteadyTape", "VisionRates", "min_gap_of"]
 
 DUE_FRACTION = 0.9  # [1] share of a stage's period after which the next frame is due
 STEADY_RUN = 3  # [observations] steady tape observations in a row before the tape slows to steady_tape_hz
-STEADY_CONFIDENCE = 0.75  # [1] least confidence of a steady observation (the tape detector's "confident")
+STEADY_CONFIDENCE = MIN_CONFIDENT  # [1] least confidence of a steady observation: the tape detector's "confident"
 STEADY_TURN_RAD = math.radians(6.0)  # [rad] most change of the tape's image direction between steady observations
 
 
