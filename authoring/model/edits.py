@@ -282,8 +282,11 @@ def add_poi(venue: Venue, name: str, x_m: float, y_m: float, *, description: str
     return _with(venue, "poi", [*venue.pois, poi]), poi_id
 
 
-def update(venue: Venue, kind: str, element_id: str, **changes: Any) -> Venue:
-    """Change fields of one element (``id`` cannot change here)."""
+def update(venue: Venue, kind: str, element_id: str, /, **changes: Any) -> Venue:
+    """Change fields of one element (``id`` cannot change here).
+
+    The first three are positional-only, so a node's own ``kind`` field can be among ``changes``.
+    """
     item = element(venue, kind, element_id)
     names = {f.name for f in fields(KINDS[kind][2])}
     unknown = set(changes) - names
