@@ -30,6 +30,8 @@ class AuthorApp(App):
 
     def on_mount(self) -> None:
         self.push_screen(EditorScreen(self.session))
+        if self.session.is_new:
+            self.notify(f"new venue: {self.session.folder.resolve()} (created on the first save, ctrl+s)", title="new venue", markup=False, timeout=8)
         recovered = self.session.recovery()
         if recovered is not None:
             self.push_screen(

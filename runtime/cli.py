@@ -11,6 +11,7 @@ import argparse
 import importlib
 import sys
 
+from runtime import __version__
 from runtime.errors import AriannaError
 
 __all__ = ["COMMANDS", "main", "build_parser"]
@@ -44,6 +45,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The top-level parser; with ``command``, only that sub-command's module is imported."""
     parser = _Parser(prog="arianna", description="ARIANNA venue toolkit and navigation runtime.")
+    parser.add_argument("--version", action="version", version=f"arianna {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)

@@ -67,7 +67,8 @@ class Problem:
 
     def __str__(self) -> str:
         loc = f"{self.file}:{self.line}" if self.line is not None else self.file
-        return f"{loc}: {self.severity}: [{self.element}] {self.message} ({self.code})"
+        tag = f"[{self.element}] " if self.element and self.element != "(file)" else ""  # the file itself: loc says it
+        return f"{loc}: {self.severity}: {tag}{self.message} ({self.code})"
 
 
 class VenueError(AriannaError):

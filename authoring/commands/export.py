@@ -7,16 +7,16 @@ import json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("venue", help="venue folder or its venue.yaml")
+    parser.add_argument("venue", help="venue folder, its venue.yaml, or a bundled venue id")
     parser.add_argument("--geojson", required=True, metavar="FILE", help="GeoJSON file to write")
     parser.add_argument("--json", action="store_true", help="print a JSON summary line")
 
 
 def run(args: argparse.Namespace) -> int:
     from authoring.geojson import venue_to_geojson, write_geojson
-    from runtime.venue.loader import load_venue
+    from runtime.venue.loader import find_venue, load_venue
 
-    venue = load_venue(args.venue)
+    venue = load_venue(find_venue(args.venue))
     path = write_geojson(venue, args.geojson)
     data = venue_to_geojson(venue)
     counts: dict[str, int] = {}

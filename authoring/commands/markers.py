@@ -9,7 +9,7 @@ from authoring.markers import DEFAULT_DPI, PAPERS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("venue", help="venue folder or its venue.yaml")
+    parser.add_argument("venue", help="venue folder, its venue.yaml, or a bundled venue id")
     parser.add_argument("--out", required=True, help="FILE.pdf (true size, one page per sheet) or FILE.png (FILE-2.png, ... for more sheets)")
     parser.add_argument("--dpi", type=int, default=DEFAULT_DPI, help=f"PNG resolution in dots per inch, written in the file (default {DEFAULT_DPI})")
     parser.add_argument("--paper", default="auto", choices=["auto", *PAPERS], help="page size (default auto: A4, or A3 when a marker does not fit A4)")
@@ -18,9 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from authoring.markers import choose_paper, layout_cards, write_marker_sheets
-    from runtime.venue.loader import load_venue
+    from runtime.venue.loader import find_venue, load_venue
 
-    venue = load_venue(args.venue)
+    venue = load_venue(find_venue(args.venue))
     paths = write_marker_sheets(venue, args.out, dpi=args.dpi, paper=args.paper)
     paper = choose_paper(venue.landmarks) if args.paper == "auto" else args.paper
     cards = layout_cards(venue.landmarks, paper)

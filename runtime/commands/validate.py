@@ -1,7 +1,7 @@
 """``arianna validate VENUE``: every problem of a venue, with file, line, element id and message.
 
 Exit 0 when there is no error (warnings allowed unless ``--strict``), 1 when problems were found,
-2 when the venue cannot be read at all (no such file).
+2 when the venue cannot be read at all (no such file, broken YAML, not a venue document).
 """
 
 from __future__ import annotations
@@ -40,4 +40,6 @@ def run(args: argparse.Namespace) -> int:
         name = f"venue {venue.id!r}" if venue else str(path)
         verdict = "FAILED" if failed else "ok"
         print(f"{name}: {errors} error(s), {warnings} warning(s): {verdict}")
+    if venue is None:
+        return 2  # unusable input: nothing could be built
     return 1 if failed else 0

@@ -45,9 +45,10 @@ def test_validate_strict_fails_on_warnings(capsys):
     assert "short-edge" in capsys.readouterr().out
 
 
-def test_validate_bad_yaml_exits_1_and_missing_venue_exits_2(capsys):
-    assert main(["validate", str(FIXTURES / "bad" / "yaml_syntax.yaml")]) == 1
-    assert "yaml-syntax" in capsys.readouterr().out
+def test_validate_bad_yaml_and_missing_venue_exit_2(capsys):
+    assert main(["validate", str(FIXTURES / "bad" / "yaml_syntax.yaml")]) == 2  # unreadable input (issue 21 bug 10)
+    out = capsys.readouterr().out
+    assert "yaml-syntax" in out and "[(file)]" not in out and "yaml_syntax.yaml:" in out
     assert main(["validate", "/nonexistent/venue"]) == 2
     assert "no venue" in capsys.readouterr().err
 
