@@ -22,7 +22,13 @@ from runtime.recording.meta import RecordingMeta
 from runtime.recording.writer import RecordingWriter
 from runtime.values import ImuSample
 
-__all__ = ["ImportReport", "ImuArrays", "interp_onto", "align", "estimate_rate_hz", "write_recording", "check_out"]
+__all__ = ["ImportReport", "ImuArrays", "interp_onto", "align", "estimate_rate_hz", "write_recording", "check_out",
+           "check_rate", "acc_scale_from_gravity", "MIN_RATE_HZ", "MAX_RATE_HZ", "G0"]
+
+G0 = 9.80665  # [m/s^2] standard gravity
+MIN_RATE_HZ, MAX_RATE_HZ = 10.0, 1000.0  # [Hz] plausible IMU rates of a phone; outside: wrong time unit
+_G_UNITS = (0.5, 1.6)  # a median |a| in this range [input units] means the file is in units of g
+_MPS2_UNITS = (6.0, 14.0)  # and in this one, m/s^2 with gravity
 
 
 @dataclass
@@ -136,6 +142,55 @@ def estimate_rate_hz(t_s: np.ndarray) -> float:
         return 0.0
     dt = float(np.median(np.diff(t_s)))
     return 1.0 / dt if dt > 0 else 0.0
+
+
+def check_rate(t_s: np.ndarray, where: str, *, column: str | None = None, units: dict[str, float] | None = None
+               ) -> float:
+    """The median rate of ``t_s`` [Hz]; RecordingError (exit 2) when it is not 10-1000 Hz.
+
+    A phone IMU logs at 10-1000 Hz; anything else means the time column was read in the wrong unit
+    (nanoseconds read as seconds gives ~1e-7 Hz). ``units`` maps the ``--columns`` time names to
+    seconds per unit (e.g. ``{"t_ns": 1e-9, "t_ms": 1e-3, "t_s": 1.0}``) and ``column`` is the one
+    used: the message then names the unit that would give a plausible rate.
+    """
+    if t_s.size < 3:
+        return estimate_rate_hz(t_s)
+    rate = estimate_rate_hz(t_s)
+    if MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+        return rate
+    found = f"{rate:.3g} Hz" if rate > 0 else "no rate (the times do not increase)"
+    what = f"time column {column!r}" if column else "the time column"
+    hint = "check the time column's unit"
+    if column and units and column in units and rate > 0:
+        fits = [name for name, scale in units.items()
+                if MIN_RATE_HZ <= rate * units[column] / scale <= MAX_RATE_HZ]
+        if fits:
+            hint = f"the times look like {fits[0][2:]} units: use {fits[0]} in --columns instead of {column}"
+    raise RecordingError(f"{what} gives a sample rate of {found}, not a phone's {MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz",
+                         where=where, hint=hint)
+
+
+def acc_scale_from_gravity(acc: np.ndarray | None, where: str, notes: list[str]) -> float:
+    """The factor that puts ``acc`` in m/s^2, decided from the median magnitude (gravity included).
+
+    Standing or walking, the median ``|a|`` is gravity: ~1 in units of g, ~9.8 in m/s^2. A file in g
+    gets the factor ``G0`` (with a note); one in m/s^2 gets 1; anything else gets 1 and a note (it
+    may be acceleration without gravity, which step detection cannot use as is).
+    """
+    if acc is None or acc.shape[0] == 0:
+        return 1.0
+    norm = np.linalg.norm(acc, axis=1)
+    norm = norm[np.isfinite(norm)]
+    if norm.size == 0:
+        return 1.0
+    med = float(np.median(norm))
+    if _G_UNITS[0] <= med <= _G_UNITS[1]:
+        notes.append(f"{where}: median |a| is {med:.3f}: acceleration in units of g, converted to m/s^2")
+        return G0
+    if not _MPS2_UNITS[0] <= med <= _MPS2_UNITS[1]:
+        notes.append(f"{where}: median |a| is {med:.3g}, neither 1 g nor 9.8 m/s^2: is gravity missing "
+                     "or the unit unusual? kept as m/s^2")
+    return 1.0
 
 
 def check_out(out: Path, overwrite: bool) -> None:

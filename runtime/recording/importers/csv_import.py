@@ -10,6 +10,12 @@ The column map names each input column from a fixed vocabulary:
 * ``_`` or ``skip``: ignore the column; any other lower-case word names a column that is ignored
   unless listed in ``keep`` (then it is stored in ``extra.csv``).
 
+Units and time are checked against the data, not assumed: the median rate must be a phone's
+10-1000 Hz, else the import stops (exit 2) naming the time column, the rate found and the unit
+that would fit (nanosecond times read as ``t_s`` give ~1e-7 Hz: use ``t_ns``); the median ``|a|``
+decides m/s^2 from g (~9.8 or ~1: a file in g is converted, with a note). With ``header=True`` a
+first line made only of numbers is data, not a header (a note says so).
+
 A row is dropped (and counted, with the line of the first one) when a used field is empty,
 non-numeric, NaN or infinite, when its timestamp is 0 or its accelerometer reads exactly 0 on all
 axes (a sensor that has not started: no real accelerometer reads 0 with gravity), when its field
@@ -19,6 +25,7 @@ written as zeros and listed in ``meta.extra["missing"]`` (so ``imu.csv`` never h
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 from dataclasses import dataclass
@@ -28,7 +35,8 @@ import numpy as np
 
 from runtime.errors import RecordingError, UsageError
 from runtime.recording import rows as R
-from runtime.recording.importers.common import ImportReport, ImuArrays, check_out, write_recording
+from runtime.recording.importers.common import (ImportReport, ImuArrays, acc_scale_from_gravity, check_out,
+                                                check_rate, write_recording)
 from runtime.recording.meta import RecordingMeta
 from runtime.values import ImuSample
 
@@ -176,21 +184,34 @@ def _read_data(lines, src: Path, cmap: ColumnMap, expected: int | None, delimite
     return rows
 
 
+def _is_numbers(text: str, delimiter: str) -> bool:
+    """Every field of a line is a number (then it is data, not a header)."""
+    fields = [f.strip().strip('"') for f in text.split(delimiter)]
+    return bool(fields) and all(f and R.parse_time(f) is not None for f in fields)
+
+
 def _map_and_width(lines, src: Path, columns: list[str] | None, header: bool, delimiter: str,
-                   keep: tuple[str, ...] | list[str]) -> tuple[ColumnMap, int | None]:
-    """Consume the header (if any); the column map and the header's field count (None without header)."""
+                   keep: tuple[str, ...] | list[str], notes: list[str]):
+    """Consume the header (if any): the column map, the header's field count (None without
+    header) and the remaining lines. A first line of numbers is data, not a header."""
     if not header:
-        return parse_column_map(list(columns or []), keep), None
+        return parse_column_map(list(columns or []), keep), None, lines
     first = next(lines, None)
     if first is None or first.binary or not first.text.strip():
         raise RecordingError("line 1 is not a text CSV header", where=str(src),
                              hint="pass --no-header if the file starts with data")
+    if _is_numbers(first.text, delimiter):
+        if columns is None:
+            raise RecordingError("line 1 is numbers, not column names: the file has no header", where=f"{src}:1",
+                                 hint="name the columns with --columns (e.g. t_ns,ax,ay,az)")
+        notes.append(f"{src.name}: line 1 is numbers, read as data (the file has no header)")
+        return parse_column_map(list(columns), keep), None, itertools.chain([first], lines)
     names = R.split_header(first.text, delimiter)
     if columns is not None:
-        return parse_column_map(list(columns), keep), len(names)
+        return parse_column_map(list(columns), keep), len(names), lines
     derived = [n.lower() if n.lower() in _all_vocab() or _LABEL.match(n.lower()) else "_" for n in names]
     try:
-        return parse_column_map(derived, keep), len(names)
+        return parse_column_map(derived, keep), len(names), lines
     except UsageError as exc:
         raise RecordingError(f"the header does not give a usable column map: {exc.message}",
                              where=f"{src}:1", hint="name the columns with --columns") from None
@@ -224,9 +245,10 @@ def read_csv_arrays(
     if rate_hz is not None and not rate_hz > 0:
         raise UsageError(f"the rate must be positive, got {rate_hz}")
     drops = R.DropCounter(src.name)
+    notes: list[str] = []
     with R.open_binary(src) as fh:
         lines = R.iter_lines(fh, where=str(src), refuse_long=True)
-        cmap, expected = _map_and_width(lines, src, columns, header, delimiter, keep)
+        cmap, expected, lines = _map_and_width(lines, src, columns, header, delimiter, keep, notes)
         if cmap.time is None and rate_hz is None:
             if columns is None:  # the map came from the file's own header: the file is at fault
                 raise RecordingError(f"the header of {src} names no time column (t_ns, t_ms or t_s)",
@@ -234,8 +256,14 @@ def read_csv_arrays(
             raise UsageError("the column map has no time column (t_ns, t_ms or t_s): give the rate with --rate HZ")
         rows = _read_data(lines, src, cmap, expected, delimiter, rate_hz, drops)
     data = rows.arrays(cmap.time[1] if cmap.time else 1.0)
+    time_name = next((n for n, sc in TIME_SCALES.items() if cmap.time and sc == cmap.time[1]), None)
+    check_rate(data.t_s, str(src), column=time_name, units=TIME_SCALES)
+    scale = acc_scale_from_gravity(data.acc, src.name, notes)
+    if data.acc is not None and scale != 1.0:
+        data.acc = data.acc * scale
     if drops.message():
         data.problems.append(drops.message())
+    data.problems.extend(notes)
     data.dropped = {reason: n for reason, n in drops.counts.items()}
     return data
 

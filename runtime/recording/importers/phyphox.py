@@ -31,7 +31,8 @@ import numpy as np
 
 from runtime.errors import RecordingError
 from runtime.recording import rows as R
-from runtime.recording.importers.common import ImportReport, ImuArrays, align, check_out, write_recording
+from runtime.recording.importers.common import (ImportReport, ImuArrays, acc_scale_from_gravity, align, check_out,
+                                                check_rate, write_recording)
 from runtime.recording.importers.sensor_table import SensorTable, read_sensor_table
 from runtime.recording.meta import RecordingMeta
 
@@ -159,6 +160,8 @@ def read_phyphox(ex, notes: list[str]) -> ImuArrays:
         raise RecordingError(f"no usable accelerometer data: {why}", where=str(ex.path),
                              hint="; ".join(notes) or None)
     t_acc, acc, _ = found["acc"]
+    check_rate(t_acc, str(ex.path) + " (accelerometer)", column="Time (s)")
+    acc = acc * acc_scale_from_gravity(acc, "acceleration", notes)  # the header's unit, checked against |a|
     others = {k: (found[k][0], found[k][1]) for k in ("gyro", "mag") if k in found}
     keep, aligned = align(t_acc, others, trim={"gyro"})
     if not keep.all():

@@ -9,11 +9,14 @@ Acceleration. The recording needs specific force with gravity (Android ``TYPE_AC
 gravity) plus ``Gravity.csv`` interpolated onto its times, ``a = a_lin + g``.
 
 Platforms. Android files are in m/s^2 with a flat, screen-up phone reading +9.81 on z. iOS files
-(CoreMotion) are in units of g with the opposite sign (flat phone: z = -1), so iOS acceleration is
-converted ``a_android = -G0 * a_ios`` with ``G0 = 9.80665 m/s^2``, unless ``Metadata.csv`` says
-the export was standardised. Without a platform in ``Metadata.csv`` it is inferred from the
-magnitude (median ``|a|`` under 3 means units of g, i.e. iOS). Gyroscope (rad/s) and magnetometer
-(uT) use the same axes and signs on both.
+(CoreMotion) have the opposite sign (flat phone: z < 0), so iOS acceleration is negated unless
+``Metadata.csv`` says the export was standardised. The unit is decided from the data on every
+platform, never from the platform: older iOS exports are in g, recent ones already in m/s^2 (their
+Gravity.csv reads 9.807), so the median ``|a|`` (gravity included) says which, and a file in g is
+multiplied by ``G0 = 9.80665 m/s^2`` (:func:`~runtime.recording.importers.common.acc_scale_from_gravity`).
+Without a platform in ``Metadata.csv`` it is inferred from the magnitude (median ``|a|`` under 3
+means units of g, i.e. an old iOS export). Gyroscope (rad/s) and magnetometer (uT) use the same
+axes and signs on both. The accelerometer's rate must be 10-1000 Hz (else exit 2).
 
 Timeline: the accelerometer's times; gyroscope and gravity are linearly interpolated onto them
 and the accelerometer samples outside their span are trimmed; the magnetometer reads NaN outside
@@ -34,14 +37,14 @@ import numpy as np
 
 from runtime.errors import RecordingError
 from runtime.recording import rows as R
-from runtime.recording.importers.common import ImportReport, ImuArrays, align, check_out, write_recording
+from runtime.recording.importers.common import (G0, ImportReport, ImuArrays, acc_scale_from_gravity, align,
+                                                check_out, check_rate, write_recording)
 from runtime.recording.importers.sensor_table import SensorTable, read_sensor_table
 from runtime.recording.importers.video import iter_video_frames
 from runtime.recording.meta import RecordingMeta
 
 __all__ = ["import_sensorlogger", "read_sensorlogger", "G0"]
 
-G0 = 9.80665  # [m/s^2] standard gravity
 _VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi")
 _TIME_SCALE = {"time": 1e-9, "seconds_elapsed": 1.0}  # [s per unit]
 
@@ -98,10 +101,12 @@ def _android_acc(acc: np.ndarray, keep: np.ndarray, meta: dict[str, str], notes:
     """Acceleration in the Android convention, and the platform it came from."""
     platform = _platform(meta, acc[keep], notes)
     standardised = meta.get("standardisation", meta.get("standardised", "")).lower() in ("true", "yes", "1")
+    scale = acc_scale_from_gravity(acc[keep], "acceleration", notes)
     if platform == "ios" and not standardised:
-        notes.append("iOS export: acceleration converted from g (iOS sign) to m/s^2 (Android sign)")
-        return -G0 * acc, platform
-    return acc, platform
+        unit = "g" if scale != 1.0 else "m/s^2"
+        notes.append(f"iOS export: acceleration in {unit} (iOS sign) converted to m/s^2 (Android sign)")
+        return -scale * acc, platform
+    return scale * acc, platform
 
 
 def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
@@ -131,6 +136,7 @@ def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
     clock = _clock(tables)
     t0 = acc_t.t_raw[0] if acc_t.time_key == clock else acc_t.values[clock][0]
     t_s = _times(acc_t, clock, t0)
+    check_rate(t_s, acc_t.label, column=clock)
     keep, aligned = align(t_s, {k: (_times(v, clock, t0), v.xyz()) for k, v in others.items()},
                           trim={"gravity", "gyro"})
     acc, platform = _android_acc(acc_t.xyz() + aligned.get("gravity", 0.0), keep, meta, notes)

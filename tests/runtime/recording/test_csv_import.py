@@ -195,3 +195,56 @@ def test_a_header_without_a_time_column_is_a_recording_error_naming_the_file(tmp
     with pytest.raises(RecordingError, match="names no time column") as err:
         read_csv_imu(src, None, True)
     assert str(src) in str(err.value)
+
+
+def _walk_rows(n=400, rate_hz=100.0, unit_scale=1.0):
+    """A still-then-swaying phone: times [s] and specific force divided by ``unit_scale``."""
+    rng = np.random.default_rng(8)
+    t = np.arange(n) / rate_hz
+    acc = np.column_stack([0.2 * np.sin(3 * t), 0.5 + 0 * t, 9.75 + 1.2 * np.sin(2 * np.pi * 1.8 * t)])
+    acc = acc + rng.normal(0, 0.05, acc.shape)
+    return t, acc / unit_scale
+
+
+def test_csv_in_g_and_in_mps2_read_the_same(tmp_path):
+    t, acc = _walk_rows()
+    for name, scale in (("mps2.csv", 1.0), ("g.csv", 9.80665)):
+        lines = ["t_s,ax,ay,az"] + [f"{ti:.6f},{a[0] / scale:.9g},{a[1] / scale:.9g},{a[2] / scale:.9g}"
+                                   for ti, a in zip(t, acc)]
+        (tmp_path / name).write_text("\n".join(lines) + "\n")
+    s_m, p_m = read_csv_imu(tmp_path / "mps2.csv", None)
+    s_g, p_g = read_csv_imu(tmp_path / "g.csv", None)
+    assert [s.az for s in s_g] == pytest.approx([s.az for s in s_m], abs=1e-5)
+    assert any("in units of g, converted to m/s^2" in p for p in p_g)
+    assert not any("units of g" in p for p in p_m)
+
+
+def test_nanoseconds_read_as_seconds_exit_2_with_the_unit_to_use(tmp_path, capsys):
+    src = _oxford_like(tmp_path / "ox.csv", n=200)
+    for argv in (["import", "csv", str(src), "--out", str(tmp_path / "rec"), "--columns", "t_s,ax,ay,az,_,_,_",
+                  "--no-header"],
+                 ["steps", str(src), "--format", "csv", "--columns", "t_s,ax,ay,az,_,_,_", "--no-header"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "time column 't_s' gives a sample rate of 1e-07 Hz" in err, err
+        assert "use t_ns in --columns instead of t_s" in err, err
+    assert not (tmp_path / "rec").exists()
+
+
+def test_milliseconds_read_as_nanoseconds_names_t_ms(tmp_path):
+    src = tmp_path / "ms.csv"
+    src.write_text("".join(f"{1000 + 10 * i},0,0.5,9.8\n" for i in range(50)))
+    with pytest.raises(RecordingError) as exc:
+        read_csv_imu(src, ["t_ns", "ax", "ay", "az"], header=False)
+    assert "1e+08 Hz" in str(exc.value) and "use t_ms" in str(exc.value)
+
+
+def test_a_first_row_of_numbers_is_data_not_a_header(tmp_path):
+    src = _oxford_like(tmp_path / "ox.csv", n=50, first_zero=False)
+    with_flag, _ = read_csv_imu(src, OXFORD_COLUMNS.split(","), header=False)
+    detected, problems = read_csv_imu(src, OXFORD_COLUMNS.split(","), header=True)
+    assert len(detected) == len(with_flag) == 50
+    assert [s.az for s in detected] == [s.az for s in with_flag]
+    assert any("line 1 is numbers, read as data" in p for p in problems)
+    with pytest.raises(RecordingError, match="line 1 is numbers, not column names"):
+        read_csv_imu(src, None, header=True)

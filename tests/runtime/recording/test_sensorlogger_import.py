@@ -199,3 +199,50 @@ def test_cli_sensorlogger(tmp_path, capsys):
     assert main(["import", "sensorlogger", str(src), "--out", str(tmp_path / "rec")]) == 0
     assert "300 IMU samples, 2.99 s" in capsys.readouterr().out
     assert main(["import", "sensorlogger", str(src), "--out", str(tmp_path / "rec2"), "--columns", "t_s"]) == 2
+
+
+@pytest.mark.parametrize("variant", ["total", "lin+grav"])
+def test_ios_export_in_mps2_and_in_g_import_to_the_same_values(tmp_path, variant):
+    """Recent iOS exports are already in m/s^2 (Gravity.csv reads 9.807); older ones in g (issue 19)."""
+    files_g = _export("ios", variant=variant)
+    files_mps2 = {name: text for name, text in files_g.items()}
+    for name, text in _export("android", variant=variant).items():  # same motion, m/s^2, then iOS sign
+        if name.endswith("Acceleration.csv") or name in ("Accelerometer.csv", "Gravity.csv"):
+            files_mps2[name] = _negate_values(text)
+    arrays = []
+    for tag, files in (("g", files_g), ("mps2", files_mps2)):
+        src = tmp_path / f"export-{tag}"
+        src.mkdir()
+        for name, text in files.items():
+            (src / name).write_text(text)
+        rep = import_sensorlogger(src, tmp_path / f"rec-{tag}")
+        assert any("iOS export" in p for p in rep.problems)
+        arrays.append(_check(tmp_path / f"rec-{tag}", 300, "ios").imu_array())
+    np.testing.assert_allclose(arrays[0], arrays[1], atol=1e-4)
+    assert 9.0 < np.median(np.linalg.norm(arrays[1][:, 1:4], axis=1)) < 10.5
+
+
+def _negate_values(csv_text: str) -> str:
+    """Negate the z, y, x columns of a Sensor Logger CSV (the iOS sign), keeping the times."""
+    head, *rows = csv_text.strip().splitlines()
+    n_time = head.split(",").index("z")
+    out = [head]
+    for row in rows:
+        f = row.split(",")
+        out.append(",".join(f[:n_time] + [f"{-float(v):.9g}" for v in f[n_time:]]))
+    return "\n".join(out) + "\n"
+
+
+def test_seconds_read_as_nanoseconds_rate_is_refused(tmp_path, capsys):
+    src = tmp_path / "export"
+    src.mkdir()
+    files = _export("android", variant="total", clock="time")
+    for name, text in files.items():  # times written in seconds in the ns column: 1e-9 s per sample
+        if name != "Metadata.csv" and "time," in text:
+            head, *rows = text.strip().splitlines()
+            text = "\n".join([head] + [f"{i}," + r.split(",", 1)[1] for i, r in enumerate(rows)]) + "\n"
+        (src / name).write_text(text)
+    assert main(["import", "sensorlogger", str(src), "--out", str(tmp_path / "rec")]) == 2
+    err = capsys.readouterr().err
+    assert "sample rate of 1e+09 Hz" in err and "'time'" in err
+    assert not (tmp_path / "rec").exists()
