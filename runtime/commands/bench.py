@@ -41,6 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="measurements run at once, one process each (CPU time and peak memory are per process; "
                         "default 2)")
     p.add_argument("--json", action="store_true", help="JSON lines instead of tables")
+    p.add_argument("--qr", metavar="DIR", help="only compare the QR decoders on a folder of photos with NAME.txt "
+                   "payloads (e.g. ../shared/data/qr-photos): photos read, wrong, exceptions, median ms")
 
 
 class _Progress:
@@ -132,6 +134,30 @@ def _json_section(value) -> list[str]:
     return [json.dumps({"kind": "stage", **r.as_dict()}) for r in value]
 
 
+def _run_qr(args: argparse.Namespace) -> int:
+    """``--qr DIR``: the QR decoders side by side; 0 when the runtime's reads every photo, never wrongly."""
+    from pathlib import Path
+
+    from runtime.evaluation.bench_machine import machine_info, machine_line
+    from runtime.vision.qr_bench import bench_qr
+
+    info = machine_info()
+    rows = bench_qr(Path(args.qr))
+    if args.json:
+        print(json.dumps({"kind": "machine", **info}))
+        for r in rows:
+            print(json.dumps({"kind": "qr", "decoder": r.decoder, "photos": r.photos, "read": r.read, "wrong": r.wrong,
+                              "errors": r.errors, "median_ms": round(r.median_ms, 3)}))
+    else:
+        print(f"QR decoders on {args.qr} (one thread; median over the photos of the best of 3 decodes)")
+        print(machine_line(info))
+        for r in rows:
+            print(f"  {r.decoder:34s} read {r.read}/{r.photos} ({100 * r.read / r.photos:5.1f} %)  wrong {r.wrong}  "
+                  f"exceptions {r.errors}  {r.median_ms:7.2f} ms per photo")
+    ours = rows[1]
+    return 0 if ours.read == ours.photos and not ours.wrong and not ours.errors else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
     from runtime.evaluation.bench_machine import machine_info, machine_line
@@ -140,6 +166,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.jobs < 1:
         raise UsageError("--jobs must be at least 1")
+    if args.qr:
+        return _run_qr(args)
     t0 = time.perf_counter()
     info = machine_info()
     plan = QUICK if args.quick else FULL

@@ -186,7 +186,7 @@ class MarkerLocator:
         for name, det in self._detectors:
             try:
                 corners, ids, rej = det.detectMarkers(gray)
-            except cv2.error:  # an OpenCV assertion on a pathological frame: no markers from it
+            except Exception:  # noqa: BLE001 - an OpenCV assertion on a pathological frame: no markers from it
                 continue
             rejected.extend(rej)
             for c, i in zip(corners, [] if ids is None else ids.ravel()):
@@ -204,7 +204,10 @@ class MarkerLocator:
         if not self.qr_gate or not 0.0 <= t_s - self._last_qr_t < self.qr_period_s:
             return True
         if not self._detectors:  # no ArUco pass to borrow candidates from: find them here
-            rejected = list(self._candidates.detectMarkers(gray)[2])
+            try:
+                rejected = list(self._candidates.detectMarkers(gray)[2])
+            except Exception:  # noqa: BLE001 - as in decode: no candidates from this frame, the gate stays shut
+                return False
         return qr_finder_triple(rejected, gray)
 
     def detect(self, t_s: float, image_bgr: object, attitude: tuple[float, ...] | None = None) -> MarkerResult:

@@ -1,24 +1,40 @@
-"""QR decoding with retries: the plain detector first, then rescaled, ArUco-based and binarised tries.
+"""QR decoding through zxing-cpp, with a retry ladder, text encodings handled and no decoder error escaping.
 
-OpenCV's plain ``QRCodeDetector.detectAndDecode`` misses codes that are small, blurred or seen at
-a slant. The ladder below was chosen on the zxing-cpp ``qrcode-1`` photos (../shared/data: plain
-decodes 3 of 8, the ladder all 8, each payload exact): each step is tried only when the previous
-ones decoded nothing, and corners found on a rescaled image
-are scaled back to the input's pixels. Payloads are normalised to ``\\n`` line ends (some
-encoders write ``\\r\\n``), so they compare equal to what installers type.
+Why zxing-cpp (issue 18). OpenCV's ``QRCodeDetector`` decoded 3 of the 8 zxing-cpp ``qrcode-1``
+photos (../shared/data/qr-photos) plainly and needed a nine-step ladder of rescaled, ArUco-based and
+binarised retries (~33 ms median per photo) to read them all; on zxing-cpp's 74 real photos it read
+39, and a byte-mode payload that is not UTF-8 (Latin-1, Shift-JIS without an ECI) raised a
+``UnicodeDecodeError`` out of OpenCV's Python binding that crashed ``arianna vision``. zxing-cpp
+(PyPI ``zxing-cpp``) reads every photo of the set at its first try in about 1 ms, handles ECI and
+Shift-JIS itself and gives the raw bytes. ``arianna bench --qr DIR`` prints both decoders' rates
+and times on a folder of photos.
+
+Text. A payload zxing-cpp identified as text (an ECI, or its own charset guess) is its text; a
+byte-mode payload it calls binary is decoded from its bytes as UTF-8, else Shift-JIS, else
+Latin-1 (the standard's default, which decodes any bytes). Payloads are normalised to ``\\n`` line
+ends (some encoders write ``\\r\\n``), so they compare equal to what installers type.
+
+Corners. zxing-cpp gives the symbol's four corners in its own orientation (top-left, top-right,
+bottom-right, bottom-left of the printed code, whatever the code's rotation in the image), which is
+OpenCV's order too and what the marker pose (:func:`runtime.vision.markers.marker_pose`) needs.
+
+Failure. Every decoder call is guarded: any exception from a decoder (a wrapped C++ error, a text
+conversion) is a failed attempt, the ladder goes on, and at worst no code is read from that frame.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+import zxingcpp
 
-__all__ = ["QrHit", "decode_qr", "finder_like", "normalise_payload", "qr_finder_triple"]
+__all__ = ["QrHit", "decode_bytes", "decode_qr", "finder_like", "normalise_payload", "qr_finder_triple"]
 
-SHARPEN_KERNEL = np.array([[0, -1, 0], [-1, 5, -1], [0, -1, 0]], np.float32)
-CLAHE = cv2.createCLAHE(clipLimit=3.0, tileGridSize=(4, 4))  # local contrast for low-contrast codes
+_log = logging.getLogger(__name__)
+
 FINDER_SIDE_RATIO = 1.8  # [1] largest side ratio of two finder patterns of one code (perspective)
 FINDER_LEG_RATIO = 1.8  # [1] largest ratio of the two legs of the finder L
 FINDER_HYPOT_MIN, FINDER_HYPOT_MAX = 1.1, 1.8  # [1] hypotenuse / mean leg of the L (sqrt 2 square-on)
@@ -121,63 +137,94 @@ def _blocked(centre: np.ndarray, side: np.ndarray, similar: np.ndarray) -> np.nd
     return on.any(axis=2)
 
 
+
+
+def decode_bytes(raw: bytes) -> str:
+    """Text of a byte-mode payload with no declared charset: UTF-8, else Shift-JIS, else Latin-1.
+
+    Shift-JIS is taken only without half-width katakana (single bytes 0xA1-0xDF, which are also
+    Latin-1's accented letters: ``Stra\\xdfe`` is "Straße", not "Straﾟe").
+    """
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    try:
+        text = raw.decode("shift_jis")
+        if not any("\uff61" <= c <= "\uff9f" for c in text):
+            return text
+    except UnicodeDecodeError:
+        pass
+    return raw.decode("latin-1")
+
+
+def _payload(code) -> str | None:
+    """A decoded symbol's text (see the module's notes), None when it has none."""
+    if not code.valid:
+        return None
+    if code.content_type == zxingcpp.ContentType.Text:
+        text = code.text
+    else:
+        text = decode_bytes(bytes(code.bytes))
+    return normalise_payload(text) if text else None
+
+
+def _corners(code, scale: float) -> tuple[tuple[float, float], ...]:
+    p = code.position
+    return tuple((float(q.x) / scale, float(q.y) / scale) for q in (p.top_left, p.top_right, p.bottom_right, p.bottom_left))
+
+
+def _read(img: np.ndarray, scale: float, name: str, **options) -> list[QrHit]:
+    """One zxing-cpp attempt; any error in it is a failed attempt (logged), never raised."""
+    try:
+        codes = zxingcpp.read_barcodes(img, formats=zxingcpp.BarcodeFormat.QRCode, text_mode=zxingcpp.TextMode.Plain,
+                                       **options)
+        hits = []
+        for code in codes:
+            text = _payload(code)
+            if text is not None:
+                hits.append(QrHit(text, _corners(code, scale), name))
+        return hits
+    except Exception as exc:  # noqa: BLE001 - a decoder's failure must never stop the vision stage
+        _log.debug("QR attempt %s failed: %r", name, exc)
+        return []
+
+
 def _resize(gray: np.ndarray, k: float) -> np.ndarray:
     interp = cv2.INTER_AREA if k < 1 else cv2.INTER_CUBIC
     return cv2.resize(gray, None, fx=k, fy=k, interpolation=interp)
 
 
 def _attempts(gray: np.ndarray, thorough: bool):
-    """(name, image, scale, detector kind) in the order they are tried."""
-    yield "plain", gray, 1.0, "plain"
-    yield "x2", _resize(gray, 2.0), 2.0, "plain"
+    """(name, image, scale, zxing options) in the order they are tried."""
+    yield "plain", gray, 1.0, {}
     if not thorough:
         return
-    yield "x1.5-aruco", _resize(gray, 1.5), 1.5, "aruco"
-    yield "x0.5-aruco", _resize(gray, 0.5), 0.5, "aruco"
-    yield "plain-aruco", gray, 1.0, "aruco"
-    yield "adaptive", cv2.adaptiveThreshold(gray, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY, 31, 5), 1.0, "plain"
-    yield "sharpen", cv2.filter2D(gray, -1, SHARPEN_KERNEL), 1.0, "plain"
-    yield "x3", _resize(gray, 3.0), 3.0, "plain"
-    blocky = cv2.resize(gray, None, fx=2.5, fy=2.5, interpolation=cv2.INTER_AREA)  # keeps module edges hard
-    yield "x2.5-clahe", CLAHE.apply(blocky), 2.5, "plain"
-
-
-def _decode_multi(detector, img: np.ndarray) -> list[tuple[str, np.ndarray]]:
-    try:
-        ok, texts, points, _ = detector.detectAndDecodeMulti(img)
-    except cv2.error:  # OpenCV asserts on some degenerate candidate quadrangles: nothing decoded
-        return []
-    if not ok or points is None:
-        return []
-    return [(t, p) for t, p in zip(texts, points) if t]
-
-
-def _decode_one(detector, img: np.ndarray) -> list[tuple[str, np.ndarray]]:
-    try:
-        text, points, _ = detector.detectAndDecode(img)
-    except cv2.error:  # as above: a failed attempt, the ladder goes on
-        return []
-    if not text or points is None:
-        return []
-    return [(text, points.reshape(-1, 2))]
+    yield "denoise", gray, 1.0, {"try_denoise": True}
+    yield "global-histogram", gray, 1.0, {"binarizer": zxingcpp.Binarizer.GlobalHistogram}
+    yield "x2", _resize(gray, 2.0), 2.0, {"try_denoise": True}
+    if min(gray.shape[:2]) >= 480:
+        yield "x0.5", _resize(gray, 0.5), 0.5, {}
 
 
 def decode_qr(image: np.ndarray, thorough: bool = True) -> list[QrHit]:
     """Every QR code decoded in an image (BGR or grey), trying harder until one decodes.
 
     Args:
-        image: the image.
-        thorough: False stops after the plain and x2 attempts (per-frame use); True runs the whole
-            ladder (still photos, the ``arianna vision`` command on images).
+        image: the image (uint8, grey or BGR).
+        thorough: False makes one attempt (per-frame use); True runs the whole ladder (still
+            photos, the ``arianna vision`` command on images).
+
+    Never raises on any image: a frame that is not a usable uint8 image decodes nothing.
     """
-    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    plain, aruco = cv2.QRCodeDetector(), cv2.QRCodeDetectorAruco()
-    for name, img, scale, kind in _attempts(gray, thorough):
-        det = plain if kind == "plain" else aruco
-        found = _decode_multi(det, img) if name == "plain" else _decode_one(det, img)
+    try:
+        gray = np.ascontiguousarray(image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY))
+    except (cv2.error, AttributeError, TypeError, ValueError):
+        return []
+    if gray.dtype != np.uint8 or gray.ndim != 2 or min(gray.shape) < 8:
+        return []
+    for name, img, scale, options in _attempts(gray, thorough):
+        found = _read(img, scale, name, **options)
         if found:
-            return [
-                QrHit(normalise_payload(t), tuple((float(u) / scale, float(v) / scale) for u, v in pts.reshape(-1, 2)), name)
-                for t, pts in found
-            ]
+            return found
     return []

@@ -1,8 +1,8 @@
 """How often each vision stage runs on a live stream: the one place the real-time budget is set.
 
 A phone's camera gives 20-30 frames per second; the navigator does not need every stage on
-every frame, and running them all costs ~15 ms of CPU per frame (the QR ladder alone ~12 ms), far
-over the real-time budget (issue 8: real-time factor >= 100, i.e. 10 ms of CPU per second of
+every frame, and running them all costs ~15 ms of CPU per frame (OpenCV's QR retries alone were
+~12 ms before zxing-cpp replaced them, issue 18), far over the real-time budget (issue 8: real-time factor >= 100, i.e. 10 ms of CPU per second of
 recording for the whole runtime). The defaults, and what each one gives up:
 
 * tape at 10 Hz: the paper's own camera rate, and the tracker takes at most one tape update per

@@ -12,7 +12,7 @@ from runtime.camera import CameraModel
 from runtime.errors import UsageError
 from runtime.venue.model import Landmark, Venue
 from runtime.vision.markers import MarkerLocator, aruco_dictionary
-from runtime.vision.qr import decode_qr, qr_finder_triple
+from runtime.vision.qr import qr_finder_triple
 
 from .synth import FloorMarker, Scene, render
 
@@ -113,34 +113,3 @@ def test_the_locators_aruco_pass_opens_the_qr_gate_on_every_qr_photo(shared_data
     for img_path in photos:
         gray = cv2.cvtColor(cv2.imread(str(img_path)), cv2.COLOR_BGR2GRAY)
         assert qr_finder_triple(list(det.detectMarkers(gray)[2]), gray), img_path.name
-
-
-def test_qr_photos_decode_more_than_plain_opencv(shared_data) -> None:
-    folder = shared_data / "qr-photos"
-    exact = plain = 0
-    for img_path in sorted(folder.glob("*.webp")):
-        expected = img_path.with_suffix(".txt").read_text(encoding="utf-8")
-        img = cv2.imread(str(img_path))
-        payloads = [h.payload for h in decode_qr(img, thorough=True)]
-        exact += expected in payloads
-        assert all(p == expected for p in payloads)  # never a wrong payload
-        plain += cv2.QRCodeDetector().detectAndDecode(img)[0] == expected
-    assert plain == 3 and exact == 8
-
-
-def test_an_opencv_error_inside_a_decoder_is_a_failed_attempt_not_a_crash(monkeypatch) -> None:
-    from runtime.vision import qr
-
-    class Exploding:
-        def detectAndDecodeMulti(self, img):
-            raise cv2.error("synthetic assertion")
-
-        def detectAndDecode(self, img):
-            raise cv2.error("synthetic assertion")
-
-    monkeypatch.setattr(qr.cv2, "QRCodeDetector", Exploding)
-    monkeypatch.setattr(qr.cv2, "QRCodeDetectorAruco", Exploding)
-    img = np.full((120, 160, 3), 200, np.uint8)
-    assert decode_qr(img, thorough=True) == []
-    loc = MarkerLocator(FULL, _venue(Landmark("q", "qr", 0.0, 1.0, payload="x")))
-    assert loc.detect(0.0, img).detections == ()
