@@ -1,0 +1,306 @@
+// The page's flow: start (one tap: sound, motion permission, camera permission) -> destination
+// (from the URL or a tap) -> recording consent when the server records -> walk -> end.
+//
+// URL: /v/<venue-id>?from=<place>&to=<destination>&staff=1. The page keeps a read-only summary of
+// itself in window.arianna (counts, sources, times) for staff and for the end-to-end test.
+
+import { Camera } from "./camera.js";
+import { Connection, socketUrl } from "./connection.js";
+import { Guide, PHRASES } from "./guide.js";
+import { Earcons, Haptics } from "./haptics.js";
+import { FRAME_SIZE, screenOrientation } from "./protocol.js";
+import { Imu, requestMotionPermission } from "./sensors.js";
+import { Speaker } from "./speech.js";
+import { StaffView } from "./staff.js";
+import { $, addNote, announce, renderDestinations, setText, showScreen } from "./ui.js";
+
+const params = new URLSearchParams(window.location.search);
+const app = {
+  venueId: decodeURIComponent(window.location.pathname.split("/").filter(Boolean).pop() || ""),
+  from: params.get("from"),
+  to: params.get("to"),
+  staff: params.get("staff") === "1",
+  venue: null, // {id, name, language, destinations, places}
+  destination: null,
+  conn: null,
+  camera: null,
+  imu: null,
+  wakeLock: null,
+  paused: false,
+  streaming: false,
+};
+const speaker = new Speaker("en");
+const haptics = new Haptics();
+const earcons = new Earcons();
+const staff = app.staff ? new StaffView() : null;
+const guide = new Guide({ speaker, haptics, earcons, staff });
+window.arianna = { app, speaker, haptics, guide, staff };
+
+async function loadVenue() {
+  const resp = await fetch(`/api/venues/${encodeURIComponent(app.venueId)}`);
+  if (!resp.ok) throw new Error(`the venue "${app.venueId}" is not served here (HTTP ${resp.status})`);
+  setVenue(await resp.json());
+}
+
+function setVenue(v) {
+  app.venue = v;
+  speaker.setLang(v.language || "en");
+  document.documentElement.lang = v.language || "en";
+  setText("venue-name", v.name);
+  document.title = `ARIANNA guide: ${v.name}`;
+  const place = app.from && (v.places || []).find((p) => p.id === app.from);
+  if (place) {
+    $("start-place").hidden = false;
+    setText("start-place", `You are at: ${place.name}.`);
+  }
+}
+
+function say(text, priority = "high") {
+  announce(text, priority === "high");
+  speaker.say(text, priority);
+}
+
+// ---- start: the one tap that unlocks sound, motion and camera -------------------------------
+
+async function onStart() {
+  const btn = $("btn-start");
+  btn.disabled = true;
+  speaker.enabled = $("opt-voice").checked;
+  earcons.unlock();
+  say("To guide you, this page needs the camera, pointed at the floor, and the motion sensors. " +
+      "Your phone will now ask for permission.");
+  try {
+    const motion = await requestMotionPermission();
+    if (motion !== "granted") throw new Error("motion sensors were not allowed. Allow Motion and Orientation access for this site in the browser settings, then tap Start again");
+    await checkCamera();
+    noteMissingFeatures();
+    chooseOrStart();
+  } catch (err) {
+    const text = `Cannot start: ${err.message}.`;
+    $("start-error").hidden = false;
+    setText("start-error", text);
+    say(text);
+    btn.disabled = false;
+  }
+}
+
+/** Ask for the camera once (the permission prompt), then close it until the walk starts. */
+async function checkCamera() {
+  if (!navigator.mediaDevices || !navigator.mediaDevices.getUserMedia) {
+    throw new Error("this browser gives no camera to web pages. Open the page over https, in Chrome or Safari");
+  }
+  try {
+    const s = await navigator.mediaDevices.getUserMedia({ video: { facingMode: { ideal: "environment" } }, audio: false });
+    s.getTracks().forEach((t) => t.stop());
+  } catch (err) {
+    const why = err.name === "NotAllowedError" ? "the camera was not allowed. Allow the camera for this site in the browser settings, then tap Start again"
+      : `the camera could not be opened (${err.name})`;
+    throw new Error(why);
+  }
+}
+
+function noteMissingFeatures() {
+  const notes = [];
+  if (!haptics.available) notes.push(["vibrate", "This phone's browser cannot vibrate (iPhones cannot from a web page): you will hear every instruction, but you will not feel the tape."]);
+  if (!("wakeLock" in navigator)) notes.push(["wakelock", "This browser cannot keep the screen on: turn off auto-lock in the phone's settings, or guidance stops when the screen turns off."]);
+  if (!speaker.available) notes.push(["speech", "This browser cannot speak: your screen reader will read the guidance."]);
+  for (const [key, text] of notes) if (addNote(key, text)) say(text, "normal");
+}
+
+function chooseOrStart() {
+  const dest = app.to && app.venue.destinations.find((d) => d.id === app.to);
+  if (dest) pickDestination(dest);
+  else showDestinations();
+}
+
+function showDestinations() {
+  renderDestinations(app.venue.destinations, app.destination && app.destination.id, pickDestination);
+  $("btn-dest-back").hidden = !app.streaming;
+  showScreen("destination");
+}
+
+function pickDestination(dest) {
+  app.destination = dest;
+  setText("walk-title", `Guiding you to ${dest.name}`);
+  if (app.conn && app.conn.open) {
+    app.conn.sendJson({ type: "destination", id: dest.id });
+    showScreen("walk");
+    return;
+  }
+  connect();
+}
+
+// ---- the session ------------------------------------------------------------------------------
+
+function connect() {
+  const conn = new Connection(socketUrl(), {
+    venue: app.venueId,
+    destination: app.destination.id,
+    start: app.from,
+    orientation: screenOrientation(),
+    camera: { ...FRAME_SIZE, fov_deg: null },
+    lang: null,
+  });
+  app.conn = conn;
+  window.arianna.conn = conn;
+  conn.addEventListener("welcome", (e) => onWelcome(e.detail));
+  conn.addEventListener("event", (e) => guide.event(e.detail));
+  conn.addEventListener("state", (e) => guide.state(e.detail));
+  conn.addEventListener("where", (e) => guide.where(e.detail));
+  conn.addEventListener("error", (e) => onServerError(e.detail));
+  conn.addEventListener("lost", () => guide.lost());
+  conn.addEventListener("back", () => guide.back());
+  conn.addEventListener("expired", () => onExpired());
+  conn.addEventListener("bye", (e) => onBye(e.detail));
+  conn.connect();
+}
+
+function onWelcome(msg) {
+  if (msg.venue) setVenue(msg.venue);
+  if (staff && msg.camera) staff.setCamera(msg.camera);
+  if (msg.resumed || app.streaming) return; // a resume: the walk goes on
+  setText("st-conn", "connected");
+  if (msg.recording) {
+    showScreen("consent");
+    say(`${$("consent-title").textContent}. ${$("consent-text").textContent}`, "normal");
+  } else {
+    startWalk();
+  }
+}
+
+function onServerError(msg) {
+  guide.error(msg);
+  if (!msg.fatal) return;
+  endSession("Guidance stopped", msg.message);
+}
+
+function onBye(msg) {
+  if (msg.reason === "stop") return; // we asked for it
+  const text = msg.reason === "replaced" ? "This walk goes on in another page or tab; this one has stopped."
+    : "The venue's guide server has stopped. Ask the staff.";
+  endSession("Guidance stopped", text);
+}
+
+function onExpired() {
+  say(PHRASES.expired);
+  stopStreaming();
+  app.conn.close();
+  app.conn = null;
+  guide.live = true;
+  showDestinations();
+}
+
+/**
+ * Camera first, then the IMU, then frames: the walk's first item is the first frame, and IMU
+ * samples from before it are not sent (the walk time starts with both streams running).
+ */
+async function startWalk() {
+  showScreen("walk");
+  app.streaming = true;
+  guide.onArrival = (ev) => onArrival(ev);
+  keepAwake();
+  try {
+    app.camera = new Camera($("camera"));
+    window.arianna.camera = app.camera;
+    await app.camera.open();
+    app.imu = new Imu((batch) => sendImu(batch), app.conn.limits.imu_batch_ms || 50);
+    window.arianna.imu = app.imu;
+    const source = await app.imu.start();
+    if (staff) staff.log(`IMU from ${source}; camera ${app.camera.settings.width}x${app.camera.settings.height}`);
+    const limits = { ...app.conn.limits, frame_width: FRAME_SIZE.width, frame_height: FRAME_SIZE.height };
+    app.camera.start(limits, (t, w, h, jpeg, canvas) => {
+      if (app.conn && app.conn.sendFrame(t, w, h, jpeg) && staff) staff.frame(canvas);
+    });
+  } catch (err) {
+    endSession("Cannot guide", `The sensors could not be started: ${err.message}. Reload the page to try again.`);
+  }
+}
+
+function sendImu(batch) {
+  const t0 = app.camera && app.camera.firstFrameT;
+  if (!app.conn || t0 === null || t0 === undefined) return;
+  const fresh = batch[0][0] >= t0 ? batch : batch.filter((s) => s[0] >= t0);
+  app.conn.sendImu(fresh);
+}
+
+function onArrival(ev) {
+  setText("end-title", `You have arrived at ${app.destination.name}`);
+  setText("end-text", ev.text);
+  haptics.stopLoop();
+  showScreen("end");
+}
+
+function stopStreaming() {
+  if (!app.streaming) return;
+  app.streaming = false;
+  if (app.imu) app.imu.stop();
+  if (app.camera) app.camera.stop();
+  haptics.stopLoop();
+  if (app.wakeLock) app.wakeLock.release().catch(() => {});
+  app.wakeLock = null;
+}
+
+function endSession(title, text) {
+  stopStreaming();
+  if (app.conn) { app.conn.control("stop"); app.conn.close(); }
+  app.conn = null;
+  setText("end-title", title);
+  setText("end-text", text);
+  showScreen("end");
+  say(text);
+}
+
+async function keepAwake() {
+  if (!("wakeLock" in navigator)) return;
+  try {
+    app.wakeLock = await navigator.wakeLock.request("screen");
+    app.wakeLock.addEventListener("release", () => { app.wakeLock = null; });
+  } catch (err) {
+    if (addNote("wakelock-denied", "This browser did not let the page keep the screen on: touch the screen now and then, or turn off auto-lock.")) {
+      say("The screen may turn off. Keep it on by touching it now and then.", "normal");
+    }
+  }
+}
+
+// ---- buttons ----------------------------------------------------------------------------------
+
+function onPause() {
+  app.paused = !app.paused;
+  app.conn && app.conn.control(app.paused ? "pause" : "resume");
+  setText("btn-pause", app.paused ? "Resume guidance" : "Pause guidance");
+  if (app.paused) { speaker.clear(); haptics.stopLoop(); }
+  say(app.paused ? PHRASES.paused : PHRASES.resumed);
+}
+
+function wire() {
+  $("btn-start").addEventListener("click", onStart);
+  $("btn-repeat").addEventListener("click", () => {
+    if (!app.conn || !app.conn.control("repeat")) guide.repeat(); // offline: what this page said last
+  });
+  $("btn-where").addEventListener("click", () => {
+    if (!app.conn || !app.conn.control("where")) say("Not connected: I cannot tell where you are now.");
+  });
+  $("btn-pause").addEventListener("click", onPause);
+  $("btn-change").addEventListener("click", showDestinations);
+  $("btn-dest-back").addEventListener("click", () => showScreen("walk"));
+  $("btn-stop").addEventListener("click", () => endSession("Guidance stopped", PHRASES.stopped));
+  $("btn-consent-yes").addEventListener("click", startWalk);
+  $("btn-consent-no").addEventListener("click", () => endSession("Guidance stopped", "Nothing was recorded. Ask the staff if you want to be guided without recording."));
+  $("btn-again").addEventListener("click", () => {
+    if (app.conn && app.conn.open) showDestinations();
+    else window.location.reload();
+  });
+  const sendOrientation = () => app.conn && app.conn.sendJson({ type: "orientation", value: screenOrientation() });
+  if (screen.orientation) screen.orientation.addEventListener("change", sendOrientation);
+  else window.addEventListener("orientationchange", sendOrientation);
+  document.addEventListener("visibilitychange", () => {
+    if (document.visibilityState === "visible" && app.streaming && !app.wakeLock) keepAwake();
+  });
+}
+
+wire();
+loadVenue().then(() => showScreen("start")).catch((err) => {
+  $("start-error").hidden = false;
+  setText("start-error", `This page cannot guide you: ${err.message}.`);
+  $("btn-start").disabled = true;
+});

@@ -1,0 +1,71 @@
+// DOM helpers: one screen at a time, focus on its heading, live-region announcements.
+
+const SCREENS = ["start", "destination", "consent", "walk", "end"];
+
+export const $ = (id) => document.getElementById(id);
+
+/** Show one screen, hide the others, and move focus to its heading (screen readers read it). */
+export function showScreen(name) {
+  for (const s of SCREENS) $(`screen-${s}`).hidden = s !== name;
+  const h = document.querySelector(`#screen-${name} h1`);
+  if (h) h.focus();
+  document.body.dataset.screen = name;
+}
+
+let politeTimer = null;
+
+/**
+ * Tell screen-reader users: "assertive" for turns, warnings and connection news, "polite" for
+ * place descriptions. The region is emptied first so that the same sentence is read again.
+ */
+export function announce(text, assertive) {
+  const region = $(assertive ? "live-assertive" : "live-polite");
+  region.textContent = "";
+  clearTimeout(politeTimer);
+  politeTimer = setTimeout(() => { region.textContent = text; }, 60);
+}
+
+export function setText(id, text) {
+  $(id).textContent = text;
+}
+
+/** The destination buttons; onPick(destination) on a tap. */
+export function renderDestinations(destinations, current, onPick) {
+  const list = $("dest-list");
+  list.replaceChildren();
+  for (const d of destinations) {
+    const li = document.createElement("li");
+    const b = document.createElement("button");
+    b.type = "button";
+    b.className = "big";
+    b.dataset.id = d.id;
+    b.textContent = d.name;
+    if (d.id === current) {
+      const sub = document.createElement("span");
+      sub.className = "sub";
+      sub.textContent = "current destination";
+      b.append(sub);
+    }
+    b.addEventListener("click", () => onPick(d));
+    li.append(b);
+    list.append(li);
+  }
+}
+
+const notesSaid = new Set();
+
+/** A note about a missing feature, shown once (returns false when it was already shown). */
+export function addNote(key, text) {
+  if (notesSaid.has(key)) return false;
+  notesSaid.add(key);
+  const li = document.createElement("li");
+  li.textContent = text;
+  $("notes-list").append(li);
+  $("notes").hidden = false;
+  return true;
+}
+
+export function formatMetres(m) {
+  if (m === null || m === undefined || !Number.isFinite(m)) return "unknown";
+  return m < 10 ? `${m.toFixed(1)} metres` : `${Math.round(m)} metres`;
+}
