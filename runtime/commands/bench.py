@@ -43,6 +43,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="JSON lines instead of tables")
     p.add_argument("--qr", metavar="DIR", help="only compare the QR decoders on a folder of photos with NAME.txt "
                    "payloads (e.g. ../shared/data/qr-photos): photos read, wrong, exceptions, median ms")
+    p.add_argument("--venue-size", metavar="SIZES", nargs="?", const="demo,1000,10000,50000", default=None,
+                   help="instead of the walks: what venue size costs (load, validate, route, graph build, map "
+                        "matcher, per-update matching, memory) on synthetic campuses of these numbers of edges, "
+                        "comma-separated ('demo' is the bundled museum; default demo,1000,10000,50000)")
+    p.add_argument("--venue-timeout", type=float, default=600.0, metavar="S",
+                   help="with --venue-size: stop a size after this many seconds (default 600)")
+    p.add_argument("--venue-memory", type=float, default=8000.0, metavar="MB",
+                   help="with --venue-size: cap each size's address space at this many MB, 0 for none (default "
+                        "8000; a process past it fails with MemoryError instead of exhausting the machine)")
 
 
 class _Progress:
@@ -158,6 +167,55 @@ def _run_qr(args: argparse.Namespace) -> int:
     return 0 if ours.read == ours.photos and not ours.wrong and not ours.errors else 1
 
 
+def _sizes(text: str) -> list[str]:
+    sizes = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in sizes if s != "demo" and not (s.isdigit() and 1 <= int(s) <= 200_000)]
+    if not sizes or bad:
+        raise UsageError(f"--venue-size {text!r}: each size is 'demo' or a number of edges from 1 to 200000",
+                         hint="e.g. --venue-size demo,1000,10000,50000")
+    return sizes
+
+
+def _run_venue_sizes(args: argparse.Namespace) -> int:
+    """``--venue-size``: the venue-size figures, a table and the judged targets; 0 when all are met."""
+    from runtime.evaluation.bench_machine import machine_info, machine_line
+    from runtime.evaluation.bench_venue import measure_sizes
+    from runtime.evaluation.bench_venue_report import venue_table, venue_targets
+
+    sizes = _sizes(args.venue_size)
+    if not args.venue_timeout > 0:
+        raise UsageError("--venue-timeout must be more than 0 seconds")
+    t0 = time.perf_counter()
+    info = machine_info()
+    if args.json:
+        print(json.dumps({"kind": "machine", **info}), flush=True)
+    else:
+        print("ARIANNA bench --venue-size: what venue size costs (one thread; each size in a fresh process)")
+        print(machine_line(info), flush=True)
+
+    def progress(message: str) -> None:
+        print(f"[bench {time.perf_counter() - t0:6.0f} s] {message}", file=sys.stderr, flush=True)
+
+    def on_result(cost) -> None:
+        if args.json:
+            print(json.dumps({"kind": "venue", "size": cost.size, "edges": cost.edges, "stopped": cost.stopped,
+                              "error": cost.error, **{k: round(v, 6) for k, v in cost.figures.items()}}), flush=True)
+
+    costs = measure_sizes(sizes, args.venue_timeout, progress, on_result, memory_mb=args.venue_memory)
+    ts = venue_targets(costs)
+    if args.json:
+        for t in ts:
+            print(json.dumps(t.as_dict()))
+        print(json.dumps({"kind": "summary", "ok": all(t.ok for t in ts), "elapsed_s": round(time.perf_counter() - t0, 1)}))
+    else:
+        print(venue_table(costs))
+        for t in ts:
+            print(f"  {'ok  ' if t.ok else 'MISS'} {t.name}: {t.value:.4g} (limit {t.limit:.4g})")
+        print(f"elapsed {time.perf_counter() - t0:.0f} s")
+    sys.stdout.flush()
+    return 0 if all(t.ok for t in ts) and not any(c.error or c.stopped for c in costs) else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
     from runtime.evaluation.bench_machine import machine_info, machine_line
@@ -168,6 +226,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--jobs must be at least 1")
     if args.qr:
         return _run_qr(args)
+    if args.venue_size is not None:
+        return _run_venue_sizes(args)
     t0 = time.perf_counter()
     info = machine_info()
     plan = QUICK if args.quick else FULL
