@@ -75,29 +75,43 @@ class NavAccuracy:
         return out
 
 
+class _TruthTrack:
+    """The truth as time-ordered arrays, built once per scoring (not once per pose)."""
+
+    def __init__(self, truth: Sequence[TruthSample]) -> None:
+        self.t = np.array([s.t_s for s in truth], dtype=float)
+        self.x = np.array([s.x_m for s in truth], dtype=float)
+        self.y = np.array([s.y_m for s in truth], dtype=float)
+
+    def at(self, t_s: np.ndarray | float) -> np.ndarray:
+        """Position(s) at ``t_s``, linearly interpolated (clamped at the ends), shape (..., 2)."""
+        t = np.asarray(t_s, dtype=float)
+        return np.stack([np.interp(t, self.t, self.x), np.interp(t, self.t, self.y)], axis=-1)
+
+
 def truth_xy(truth: Sequence[TruthSample], t_s: np.ndarray | float) -> np.ndarray:
     """Truth position(s) at ``t_s``, linearly interpolated (clamped at the ends), shape (..., 2)."""
-    ts = np.array([s.t_s for s in truth])
-    t = np.asarray(t_s, dtype=float)
-    x = np.interp(t, ts, [s.x_m for s in truth])
-    y = np.interp(t, ts, [s.y_m for s in truth])
-    return np.stack([x, y], axis=-1)
+    return _TruthTrack(truth).at(t_s)
 
 
-def _path_length_m(truth: Sequence[TruthSample]) -> float:
-    xy = np.array([(s.x_m, s.y_m) for s in truth])
-    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+def _path_length_m(truth: _TruthTrack) -> float:
+    return float(np.sum(np.hypot(np.diff(truth.x), np.diff(truth.y)))) if len(truth.t) > 1 else 0.0
 
 
-def _errors(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequence[NavRecord]):
+def _errors(graph: VenueGraph, truth: _TruthTrack, track: Sequence[NavRecord]):
+    """Along-track errors of the matches on the right edge, cross-track errors, right-edge count.
+
+    The truth at every pose time is interpolated in one call (O(n log m) for n poses and m truth
+    samples; np.interp gives each element exactly as a call per pose would)."""
+    recs = [r for r in track if r.match is not None]
     along, cross, right = [], [], 0
-    for rec in track:
-        if rec.match is None:
-            continue
-        tx, ty = truth_xy(truth, rec.pose.t_s)
+    if not recs:
+        return np.array(along), np.array(cross), right
+    txy = truth.at(np.array([r.pose.t_s for r in recs])).tolist()
+    for rec, (tx, ty) in zip(recs, txy):
         b = rec.match.bearing_rad
         cross.append((rec.pose.x_m - tx) * -math.sin(b) + (rec.pose.y_m - ty) * math.cos(b))
-        true_pos = project_on_edge(graph, rec.match.edge_id, float(tx), float(ty))
+        true_pos = project_on_edge(graph, rec.match.edge_id, tx, ty)
         if true_pos.distance_m <= SAME_EDGE_M:
             right += 1
             along.append(rec.match.offset_m - true_pos.offset_m)
@@ -114,32 +128,56 @@ def _max_abs(a: np.ndarray) -> float:
 
 def _passage_near(ts: np.ndarray, d: np.ndarray, t_s: float) -> float:
     """Time of the truth's passage by a node (closest approach of a run within NODE_PASS_M)
-    nearest in time to ``t_s``; NaN when none within PASS_WINDOW_S."""
-    close = d <= NODE_PASS_M
+    nearest in time to ``t_s``; NaN when none within PASS_WINDOW_S. Of equally near passages,
+    the first."""
+    near = np.flatnonzero(d <= NODE_PASS_M)
     best, best_gap = math.nan, PASS_WINDOW_S
-    k = 0
-    while k < len(d):
-        if not close[k]:
-            k += 1
-            continue
-        end = k
-        while end < len(d) and close[end]:
-            end += 1
+    if not near.size:
+        return best
+    cuts = np.flatnonzero(np.diff(near) > 1)  # runs of consecutive close samples
+    starts = near[np.concatenate(([0], cuts + 1))].tolist()
+    ends = (near[np.concatenate((cuts, [near.size - 1]))] + 1).tolist()
+    for k, end in zip(starts, ends):
         i = k + int(np.argmin(d[k:end]))
         if abs(ts[i] - t_s) <= best_gap:
             best, best_gap = float(ts[i]), abs(ts[i] - t_s)
-        k = end
     return best
 
 
-def turn_checks(graph: VenueGraph, truth: Sequence[TruthSample], passes: Sequence[TurnPass]) -> list[TurnCheck]:
-    """Whether each prompted turn walked through was prompted before the truth reached its node."""
-    ts = np.array([s.t_s for s in truth])
-    xy = np.array([(s.x_m, s.y_m) for s in truth])
+def _window(ts: np.ndarray, close_at, t_s: float) -> tuple[int, int]:
+    """The samples within PASS_WINDOW_S of ``t_s``, widened to whole runs of close samples.
+
+    A run whose closest approach lies outside the window cannot be chosen by :func:`_passage_near`
+    (its gap exceeds PASS_WINDOW_S), and a run crossing the window's edge is taken whole, so the
+    passage found in the window is the one found on the whole truth."""
+    lo = int(np.searchsorted(ts, t_s - PASS_WINDOW_S, side="left"))
+    hi = int(np.searchsorted(ts, t_s + PASS_WINDOW_S, side="right"))
+    while 0 < lo < len(ts) and close_at(lo - 1) and close_at(lo):
+        lo -= 1
+    while 0 < hi < len(ts) and close_at(hi - 1) and close_at(hi):
+        hi += 1
+    return lo, hi
+
+
+def turn_checks(graph: VenueGraph, truth: Sequence[TruthSample] | _TruthTrack,
+                passes: Sequence[TurnPass]) -> list[TurnCheck]:
+    """Whether each prompted turn walked through was prompted before the truth reached its node.
+
+    Each pass looks at the truth within PASS_WINDOW_S of it (widened to whole runs near the node),
+    not at the whole walk: O(log m + window) per pass."""
+    tr = truth if isinstance(truth, _TruthTrack) else _TruthTrack(truth)
+    ts, xs, ys = tr.t, tr.x, tr.y
     out = []
     for p in passes:
         node = graph.venue.node(p.node_id)
-        truth_t = _passage_near(ts, np.hypot(xy[:, 0] - node.x_m, xy[:, 1] - node.y_m), p.t_s)
+        nx_m, ny_m = node.x_m, node.y_m
+
+        def close_at(i: int, nx_m=nx_m, ny_m=ny_m) -> bool:
+            return bool(np.hypot(xs[i] - nx_m, ys[i] - ny_m) <= NODE_PASS_M)
+
+        lo, hi = _window(ts, close_at, p.t_s)
+        d = np.hypot(xs[lo:hi] - nx_m, ys[lo:hi] - ny_m)
+        truth_t = _passage_near(ts[lo:hi], d, p.t_s)
         prompts = [t for t in (p.far_t_s, p.near_t_s) if math.isfinite(t)]
         ok = bool(prompts) and math.isfinite(truth_t) and max(prompts) <= truth_t
         out.append(TurnCheck(p.node_id, max(prompts) if prompts else math.nan, truth_t, ok))
@@ -150,24 +188,25 @@ def nav_accuracy(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequenc
                  passes: Sequence[TurnPass] = (), arrival: GuidanceEvent | None = None,
                  goal: TapePosition | None = None) -> NavAccuracy:
     """The accuracy summary of a walk (see the module docstring)."""
-    along, cross, right = _errors(graph, truth, track)
+    tr = _TruthTrack(truth)
+    along, cross, right = _errors(graph, tr, track)
     n = sum(1 for r in track if r.match is not None)
     last = track[-1].pose if track else None
-    distance_m = _path_length_m(truth)
+    distance_m = _path_length_m(tr)
     end_m = math.nan
     if last is not None:
-        tx, ty = truth_xy(truth, last.t_s)
+        tx, ty = tr.at(last.t_s)
         end_m = math.hypot(last.x_m - tx, last.y_m - ty)
     arrival_along = arrival_goal = math.nan
     if arrival is not None:
         at = [r for r in track if r.pose.t_s == arrival.t_s and r.match is not None]
         if at:
-            a, _, ok = _errors(graph, truth, at[-1:])
+            a, _, ok = _errors(graph, tr, at[-1:])
             arrival_along = abs(float(a[0])) if ok else math.nan
         if goal is not None:
-            tx, ty = truth_xy(truth, arrival.t_s)
+            tx, ty = tr.at(arrival.t_s)
             arrival_goal = math.hypot(goal.x_m - tx, goal.y_m - ty)
-    checks = turn_checks(graph, truth, passes)
+    checks = turn_checks(graph, tr, passes)
     return NavAccuracy(
         samples=n, along_rms_m=_rms(along), along_max_m=_max_abs(along), cross_rms_m=_rms(cross),
         cross_max_m=_max_abs(cross), right_edge_pct=100.0 * right / n if n else math.nan, end_m=end_m,
