@@ -16,7 +16,8 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    above ``uncertain_sigma_m``; when the camera sees a junction ahead and the tracker puts the next
    turn within ``JUNCTION_SEEN_M``, the seen distance counts (the tracker may lag behind); the venue's per-edge messages on entering an edge of the route;
 6. POIs within their radius, once each, no sooner than ``poi_min_interval_s`` after the previous
-   callout nor while another message is being spoken (queued until then);
+   callout nor while another message is being spoken (queued until then), with the side taken from
+   the route's geometry at that moment and held back through a turn (:mod:`runtime.guidance.pois`);
    :meth:`GuidanceEngine.repeat_last` repeats the last callout;
 7. progress every ``progress_every_m`` with the residual distance; marker read-outs.
 
@@ -35,7 +36,8 @@ from dataclasses import dataclass, replace
 from runtime.errors import UsageError
 from runtime.guidance import haptics, phrases
 from runtime.guidance.config import GuidanceConfig
-from runtime.guidance.progress import OFF_ROUTE, RouteTracker
+from runtime.guidance.pois import PoiCallouts, bends_along
+from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
 from runtime.pdr.orientation import HELD_REASONS
 from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose
@@ -48,8 +50,8 @@ UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
 PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
 MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
 JUNCTION_SEEN_M = 4.0  # [m] a junction seen ahead is the next turn's if the tracker puts it this close
-AT_POI_M = 0.5  # [m] a POI this close to the matched point is where the walker is ("You are at ...")
 ACROSS_DEG = 60.0  # [deg] heading this far off the tape's direction: the walker faces across it
+START_POI_M = 1.0  # [m] a POI this close to where the walk starts is not called out (the walker is leaving it)
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 HOLD_HINT_AFTER_S = 5.0  # [s] screen orientation unknown (phone held between two ways, or turning) this long: hint
@@ -114,10 +116,10 @@ class GuidanceEngine:
         self.prompter: TurnPrompter | None = None
         self._prompt_t: dict[tuple[int, str], tuple[float, str]] = {}
         self._passed: set[int] = set()
-        self._pois_done: set[str] = set()
-        # POIs not called out yet, in venue order, as (x_m, y_m, radius_m, poi): tested at every update
-        self._pois_left = [(p.x_m, p.y_m, p.radius_m, p) for p in self.venue.pois if p.id != self.destination.id]
-        self._poi_queue: list[Poi] = []
+        # POIs not called out yet, in venue order (the destination is announced by the arrival)
+        self._poi_calls = PoiCallouts([p for p in self.venue.pois if p.id != self.destination.id])
+        self._route_status = ON_ROUTE
+        self._bends: tuple[float, ...] = ()
         self._last_spoken: GuidanceEvent | None = None
         self._last_poi: GuidanceEvent | None = None
         self._tape_state: bool | None = None
@@ -192,7 +194,8 @@ class GuidanceEngine:
             self._plan(pose, match, "start", out)
         else:
             prev_along = self.tracker.along_m
-            if self.tracker.update(match) == OFF_ROUTE and self._plan(pose, match, "reroute", out):
+            self._route_status = self.tracker.update(match)
+            if self._route_status == OFF_ROUTE and self._plan(pose, match, "reroute", out):
                 prev_along = 0.0
             self._record_passes(pose.t_s, prev_along)
         if self.tracker.residual_m <= self.config.arrive_m:
@@ -233,6 +236,8 @@ class GuidanceEngine:
             return False  # no way from this branch (one-way tape): keep the old route
         self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
         self.prompter = TurnPrompter(self.venue, route, self.config)
+        self._route_status = ON_ROUTE
+        self._bends = bends_along(self.tracker.polyline, self.config.straight_rad)
         self._prompt_t = {}
         self._passed: set[int] = set()
         self._progress_along_m = 0.0
@@ -240,6 +245,7 @@ class GuidanceEngine:
         self._wrong_m, self._wrong_told = 0.0, False
         name = self.destination.name
         if kind == "start":
+            self._poi_calls.skip_near(pose.x_m, pose.y_m, START_POI_M)
             against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad())
             first = "Turn around, then walk along the tape." if against > self.config.wrong_way_rad else ""
             self._emit(out, "start", phrases.start_text(route.length_m, name, first), pose, match,
@@ -361,29 +367,24 @@ class GuidanceEngine:
                 self._emit(out, "message", text.strip(), pose, match, edge_id=piece.edge_id)
 
     def _pois(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
-        x_m, y_m = pose.x_m, pose.y_m
-        near = [q[3] for q in self._pois_left if math.hypot(q[0] - x_m, q[1] - y_m) <= q[2]]
-        if near:
-            for p in near:
-                if p.id not in self._pois_done:
-                    self._pois_done.add(p.id)
-                    self._poi_queue.append(p)
-            self._pois_left = [q for q in self._pois_left if q[3].id not in self._pois_done]
-        if not self._poi_queue or self._quiet_for_s(pose.t_s) < POI_QUIET_S:
+        calls = self._poi_calls
+        calls.reach(pose.x_m, pose.y_m)
+        if not calls.queue or self._quiet_for_s(pose.t_s) < POI_QUIET_S:
             return
         if self._last_poi is not None and pose.t_s - self._last_poi.t_s < self.config.poi_min_interval_s - EPS_S:
             return
-        p = self._poi_queue.pop(0)
-        if math.hypot(p.x_m - match.x_m, p.y_m - match.y_m) <= AT_POI_M:
-            self._last_poi = self._emit(out, "poi", phrases.at_poi_text(p.name, p.description), pose, match,
-                                        poi_id=p.id, side="here")
+        tr = self.tracker
+        along_route = RouteTracker.heading_against(pose.heading_rad, tr.bearing_rad()) < math.pi / 2
+        on_route = along_route and self._route_status != OFF_ROUTE and tr.along_m >= 0.0
+        found = calls.next(tr.polyline, self._bearing_at, self._bends, tr.along_m, on_route)
+        if found is None:
             return
-        bearing = pose.heading_rad  # the side as the walker faces, even when walking the wrong way
-        side = phrases.lateral_side(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m))
-        if side is None:
-            side = "behind" if phrases.side_of(bearing, (match.x_m, match.y_m), (p.x_m, p.y_m)) == "behind" else "ahead"
-        self._last_poi = self._emit(out, "poi", phrases.poi_text(p.name, side, p.description), pose, match,
-                                    poi_id=p.id, side=side)
+        p, side = found
+        text = phrases.at_poi_text(p.name, p.description) if side == "here" else phrases.poi_text(p.name, side, p.description)
+        self._last_poi = self._emit(out, "poi", text, pose, match, poi_id=p.id, side=side)
+
+    def _bearing_at(self, along_m: float) -> float:
+        return self.graph.route_bearing(self.tracker.route, along_m)
 
     def _progress(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
         cfg, tr = self.config, self.tracker

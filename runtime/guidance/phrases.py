@@ -127,9 +127,15 @@ def arrival_text(name: str, side: str) -> str:
 
 
 def poi_text(name: str, side: str, description: str = "") -> str:
-    """'You are passing <name>, on your left. <description>'"""
-    where = "straight ahead" if side == "ahead" else ("behind you" if side == "behind" else f"on your {side}")
-    text = f"You are passing {name}, {where}."
+    """'You are passing <name>, on your left. <description>' (``side`` "" : no side is sure)."""
+    if side == "behind":
+        text = f"You have just passed {name}, behind you."
+    elif side == "ahead":
+        text = f"{name} is straight ahead."
+    elif side in ("left", "right"):
+        text = f"You are passing {name}, on your {side}."
+    else:
+        text = f"You are near {name}."
     return f"{text} {_sentence(description)}" if description.strip() else text
 
 

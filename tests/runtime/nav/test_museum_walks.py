@@ -58,10 +58,14 @@ def test_arrival_within_2_m_and_along_track_error_under_30_cm(museum, to_mosaic)
 def test_every_poi_on_the_way_announced_once(museum, to_mosaic):
     _, engine, _ = to_mosaic
     announced = [e.extra["poi_id"] for e in engine.events if e.kind == "poi"]
-    # on this route: the exit (start), tactile map, ticket desk (hall), shop, lift; not the far ones
-    assert sorted(announced) == sorted({"exit", "tactile_map", "ticket_desk", "shop", "lift"})
+    # on this route: tactile map, ticket desk (hall), shop, lift; not the far ones, nor the exit
+    # where the walk starts ("You are at Main exit" was the first sentence at the entrance)
+    assert sorted(announced) == sorted({"tactile_map", "ticket_desk", "shop", "lift"})
     sides = {e.extra["poi_id"]: e.extra["side"] for e in engine.events if e.kind == "poi"}
-    assert sides["tactile_map"] == "left" and sides["ticket_desk"] == "right" and sides["lift"] == "right"
+    assert sides["tactile_map"] == "left" and sides["lift"] == "right" and sides["shop"] == "left"
+    # the desk, 2 m before the hall's turn, is said either before the turn or, when the sentence would
+    # run into the turn, once the walker is past it, where it is behind them
+    assert sides["ticket_desk"] in ("right", "behind")
 
 
 def test_wrong_branch_is_rerouted(museum):

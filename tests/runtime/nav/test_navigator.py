@@ -53,7 +53,7 @@ def test_arrival_within_2_m_and_along_track_error(fused_walk):
 def test_pois_on_the_way_announced_once(fused_walk):
     _, nav, _ = fused_walk
     pois = [e.extra["poi_id"] for e in nav.events if e.kind == "poi"]
-    assert sorted(pois) == ["exit", "tactile_map", "ticket_desk"]
+    assert sorted(pois) == ["tactile_map", "ticket_desk"]  # not the exit, where the walk starts
 
 
 def test_markers_read_and_matcher_feeds_the_tracker(fused_walk):
