@@ -18,6 +18,7 @@ from authoring.errors import EditError
 from shapely.geometry import LineString, Point
 
 from authoring.model.geometry import edge_coords, edge_line, point_from_bearing, snap_to_tapes, split_coords
+from runtime.venue.validate import LIMITS
 from runtime.venue.model import (
     LANDMARK_KINDS,
     NODE_KINDS,
@@ -33,6 +34,8 @@ from runtime.venue.model import (
 
 __all__ = [
     "KINDS",
+    "NUMBERS",
+    "number",
     "DEFAULT_DICTIONARY",
     "next_id",
     "next_marker_id",
@@ -72,14 +75,51 @@ def _all_ids(venue: Venue) -> set[str]:
     return {item.id for kind in KINDS for item in _items(venue, kind)}
 
 
+#: field name -> (what a form calls it, low, high): the runtime validator's ranges, so that the
+#: editor refuses at once what ``arianna validate`` would call an error
+NUMBERS: dict[str, tuple[str, float, float]] = {
+    "x_m": ("x [m]", *LIMITS["coordinate"]),
+    "y_m": ("y [m]", *LIMITS["coordinate"]),
+    "size_m": ("printed size [m]", *LIMITS["size_m"]),
+    "radius_m": ("announce radius [m]", *LIMITS["radius_m"]),
+    "orientation_deg": ("orientation [deg]", *LIMITS["orientation_deg"]),
+    "bearing_deg": ("bearing [deg]", *LIMITS["bearing_deg"]),
+    "distance_m": ("distance [m]", 0.01, 10_000.0),
+    "offset_m": ("offset along the tape [m]", 0.0, 2 * LIMITS["coordinate"][1]),
+    "lat_deg": ("origin latitude [deg]", *LIMITS["lat_deg"]),
+    "lon_deg": ("origin longitude [deg]", *LIMITS["lon_deg"]),
+    "band_width_m": ("band width [m]", *LIMITS["band_width_m"]),
+}
+
+
 def _finite(name: str, value: float) -> float:
+    """``value`` as a float within the range of field ``name`` (:data:`NUMBERS`); EditError in the form's words otherwise."""
+    label, low, high = NUMBERS.get(name, (name, -math.inf, math.inf))
     try:
-        v = float(value)
+        v = float(str(value).strip()) if isinstance(value, str) else float(value)
     except (TypeError, ValueError):
-        raise EditError(f"{name} must be a number, got {value!r}") from None
+        raise EditError(f"{label} must be a number, got {value!r}") from None
     if not math.isfinite(v):
-        raise EditError(f"{name} must be a finite number, got {value!r}")
+        raise EditError(f"{label} must be a number, got {value!r}", hint="type digits, e.g. 2.5")
+    if not low <= v <= high:
+        raise EditError(f"{label} must be between {low:g} and {high:g}, got {v:g}")
     return v
+
+
+def number(name: str, value: object) -> float:
+    """A typed value of field ``name`` (a :data:`NUMBERS` key) as a float, checked as every edit checks it."""
+    return _finite(name, value)  # type: ignore[arg-type]
+
+
+def _floor_mm(value: float) -> float:
+    return math.floor(value * 1000.0 + 1e-6) / 1000.0
+
+
+def _offset_on(venue: Venue, edge_id: str, offset_m: float) -> float:
+    """An offset along a tape rounded to the millimetre and never past its end (so the validator accepts it)."""
+    line = edge_line(venue, venue.edge(edge_id))
+    length = _floor_mm(line.length) if line is not None else 0.0
+    return min(max(round(offset_m, 3), 0.0), length)
 
 
 def next_id(venue: Venue, kind: str) -> str:
@@ -142,8 +182,6 @@ def add_node_from(venue: Venue, from_id: str, bearing_deg: float, distance_m: fl
     """Add a node ``distance_m`` from node ``from_id`` at compass ``bearing_deg``, optionally taped to it."""
     base = element(venue, "node", from_id)
     distance = _finite("distance_m", distance_m)
-    if distance <= 0:
-        raise EditError(f"distance must be positive, got {distance_m}", hint="measure from the existing node, in metres")
     x, y = point_from_bearing(venue, base.x_m, base.y_m, _finite("bearing_deg", bearing_deg), distance)
     venue, node_id = add_node(venue, round(x, 3), round(y, 3), kind)
     if connect:
@@ -201,12 +239,17 @@ def split_edge(venue: Venue, edge_id: str, x_m: float, y_m: float) -> tuple[Venu
     edges = []
     for e in venue.edges:
         edges.extend([first, second] if e.id == edge_id else [e])
+    venue = replace(venue, edges=tuple(edges))
     pois = []
     for p in venue.pois:
-        if p.edge == edge_id and p.offset_m is not None and p.offset_m > snap.offset_m:
-            p = replace(p, edge=second_id, offset_m=p.offset_m - snap.offset_m)
+        if p.edge == edge_id and p.offset_m is not None:
+            # the cut node is rounded to the mm, so the halves' lengths are measured, not subtracted
+            if p.offset_m > snap.offset_m:
+                p = replace(p, edge=second_id, offset_m=_offset_on(venue, second_id, p.offset_m - snap.offset_m))
+            else:
+                p = replace(p, offset_m=_offset_on(venue, edge_id, p.offset_m))
         pois.append(p)
-    return _refresh_pois(replace(venue, edges=tuple(edges), pois=tuple(pois))), node_id
+    return _refresh_pois(replace(venue, pois=tuple(pois))), node_id
 
 
 def add_edge_point(venue: Venue, edge_id: str, x_m: float, y_m: float) -> Venue:
@@ -246,8 +289,6 @@ def add_landmark(venue: Venue, x_m: float, y_m: float, *, kind: str = "aruco", d
     if kind not in LANDMARK_KINDS:
         raise EditError(f"landmark kind {kind!r} is unknown", hint=f"use one of {', '.join(LANDMARK_KINDS)}")
     size = _finite("size_m", size_m)
-    if not 0.02 <= size <= 2.0:
-        raise EditError(f"marker size {size} m is implausible", hint="printed side length in metres, e.g. 0.15")
     x, y = _finite("x_m", x_m), _finite("y_m", y_m)
     orientation = 90.0
     s = snap_to_tapes(venue, x, y) if snap else None
@@ -270,15 +311,13 @@ def add_poi(venue: Venue, name: str, x_m: float, y_m: float, *, description: str
     if side is not None and side not in POI_SIDES:
         raise EditError(f"POI side {side!r} is unknown", hint=f"use one of {', '.join(POI_SIDES)}")
     radius = _finite("radius_m", radius_m)
-    if radius <= 0:
-        raise EditError(f"announce radius must be positive, got {radius_m}")
     x, y = _finite("x_m", x_m), _finite("y_m", y_m)
     s = snap_to_tapes(venue, x, y)
     poi_id = next_id(venue, "poi")
     if s is None:
         poi = Poi(poi_id, name.strip(), x, y, description.strip(), side=side or "ahead", radius_m=radius, category=category.strip(), destination=destination)
     else:
-        poi = Poi(poi_id, name.strip(), s.x_m, s.y_m, description.strip(), s.edge_id, round(s.offset_m, 3), side or s.side, radius, category.strip(), destination)
+        poi = Poi(poi_id, name.strip(), s.x_m, s.y_m, description.strip(), s.edge_id, _offset_on(venue, s.edge_id, s.offset_m), side or s.side, radius, category.strip(), destination)
     return _with(venue, "poi", [*venue.pois, poi]), poi_id
 
 
@@ -295,9 +334,13 @@ def update(venue: Venue, kind: str, element_id: str, /, **changes: Any) -> Venue
     if kind == "edge" and "colors" in changes:
         changes["colors"] = _colors(changes["colors"])
     for key in ("x_m", "y_m", "size_m", "radius_m", "orientation_deg", "offset_m"):
-        if key in changes:
+        if key in changes and changes[key] is not None:
             changes[key] = _finite(key, changes[key])
     new = replace(item, **changes)
+    if kind == "poi" and new.edge and new.offset_m is not None and "offset_m" in changes:
+        line = edge_line(venue, venue.edge(new.edge))
+        if line is not None and new.offset_m > line.length + 1e-9:
+            raise EditError(f"offset along the tape [m] must be at most {_floor_mm(line.length):g} (tape {new.edge} is {line.length:.2f} m long), got {new.offset_m:g}")
     return _with(venue, kind, [new if i.id == element_id else i for i in _items(venue, kind)])
 
 

@@ -84,6 +84,7 @@ class EditSession:
         self._redo: list[tuple[str, Venue]] = []
         self._checked: tuple[Venue, list[Problem]] | None = None  # last venue validated, its problems
         self.autosave_enabled = True
+        self.last_backup: Path | None = None  # the copy of the previous file made by the last save
 
     # -- history -------------------------------------------------------------------------------
     @property
@@ -162,7 +163,10 @@ class EditSession:
                 hint="reload it (your edits stay undoable), or keep yours and save theirs as a copy",
             )
         self.folder.mkdir(parents=True, exist_ok=True)
+        existed = self.path.exists()
         save_venue(self.venue, self.path)
+        backup = self.path.with_name(self.path.name + ".bak")
+        self.last_backup = backup if existed and backup.exists() else None
         self._disk_digest = _digest(self.path)
         self.saved = self.venue
         self.is_new = False

@@ -23,7 +23,7 @@ from authoring.screens.dialogs import ChoiceScreen, FormScreen
 from authoring.widgets.footer import KeyFooter
 from authoring.widgets.inspector import Inspector
 from authoring.widgets.map_canvas import MapCanvas
-from authoring.widgets.validation import ValidationPanel
+from authoring.widgets.validation import ValidationPanel, element_of
 from runtime.errors import AriannaError
 
 __all__ = ["EditorScreen"]
@@ -261,7 +261,12 @@ class EditorScreen(Screen):
         self.app.push_screen(RouteScreen(self.session.venue))
 
     # -- save and quit --------------------------------------------------------------------------
-    def action_save(self, then_quit: bool = False) -> None:
+    def action_save(self, then_quit: bool = False, checked: bool = False) -> None:
+        """Save; a venue with errors is saved only after the user chose to (the runtime would refuse it)."""
+        errors = [p for p in self.session.problems() if p.severity == "error"]
+        if errors and not checked:
+            self._ask_save_with_errors(errors, then_quit)
+            return
         try:
             path = self.session.save()
         except DiskConflictError:
@@ -270,10 +275,30 @@ class EditorScreen(Screen):
         except AriannaError as exc:
             self.notify(str(exc), severity="error", title="not saved", markup=False)
             return
-        self.notify(f"saved {path} (previous version in {path.name}.bak)", markup=False)
+        backup = self.session.last_backup
+        kept = f"; the previous version is in {backup.relative_to(self.session.folder)}" if backup else ""
+        if errors:
+            self.notify(f"saved {path} WITH {len(errors)} error(s): arianna will not load it until they are fixed{kept}", severity="warning", markup=False)
+        else:
+            self.notify(f"saved {path}{kept}", markup=False)
         self.redraw()
         if then_quit:
             self.app.exit()
+
+    def _ask_save_with_errors(self, errors: list, then_quit: bool) -> None:
+        def answer(choice: str | None) -> None:
+            if choice == "s":
+                self.action_save(then_quit, checked=True)
+            elif choice == "f":
+                self.on_validation_panel_problem_picked(ValidationPanel.ProblemPicked(errors[0], element_of(self.session.venue, errors[0])))
+
+        first = errors[0]
+        where = f" ({first.element})" if first.element and first.element != "(file)" else ""
+        question = Text.assemble(
+            (f"The venue has {len(errors)} error(s).", "bold"),
+            f"\nFirst{where}: {first.message}\nThe runtime refuses a venue with errors until they are fixed. Save anyway, or go to the first error?",
+        )
+        self.app.push_screen(ChoiceScreen(question, [("f", "Go to the error"), ("s", "Save anyway"), ("escape", "Cancel")]), answer)
 
     def _conflict(self, then_quit: bool) -> None:
         def answer(choice: str | None) -> None:

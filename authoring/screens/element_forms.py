@@ -27,11 +27,17 @@ BEARING_NOTE = (
 
 
 def _num(values: dict[str, Any], name: str, label: str) -> float:
+    """The typed number of form field ``name``; ``label`` is an :data:`edits.NUMBERS` key (its range and wording) or the field's label."""
+    if label in edits.NUMBERS:
+        return edits.number(label, str(values[name]))
     text = str(values[name]).strip()
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise EditError(f"{label} must be a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise EditError(f"{label} must be a number, got {text!r}")
+    return value
 
 
 def _opt_num(values: dict[str, Any], name: str, label: str) -> float | None:
@@ -47,7 +53,7 @@ def node_form(x_m: float, y_m: float) -> Form:
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
-        return s.apply("add node", edits.add_node, _num(v, "x", "x"), _num(v, "y", "y"), v["kind"], v["name"])
+        return s.apply("add node", edits.add_node, _num(v, "x", "x_m"), _num(v, "y", "y_m"), v["kind"], v["name"])
 
     return "Add a node at venue coordinates", fields, "Prefilled with the cursor position.", apply
 
@@ -61,7 +67,7 @@ def bearing_form(from_id: str) -> Form:
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
-        return s.apply("add node by bearing", edits.add_node_from, v["from"], _num(v, "bearing", "bearing"), _num(v, "distance", "distance"), connect=bool(v["connect"]))
+        return s.apply("add node by bearing", edits.add_node_from, v["from"], _num(v, "bearing", "bearing_deg"), _num(v, "distance", "distance_m"), connect=bool(v["connect"]))
 
     return "Add a node by bearing and distance", fields, BEARING_NOTE, apply
 
@@ -98,9 +104,9 @@ def landmark_form(venue: Venue, x_m: float, y_m: float) -> Form:
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
         return s.apply(
-            "add landmark", edits.add_landmark, _num(v, "x", "x"), _num(v, "y", "y"), kind=v["kind"],
-            dictionary=v["dictionary"] or edits.DEFAULT_DICTIONARY, size_m=_num(v, "size", "size"),
-            orientation_deg=_opt_num(v, "orientation", "orientation"), payload=v["payload"], text=v["text"],
+            "add landmark", edits.add_landmark, _num(v, "x", "x_m"), _num(v, "y", "y_m"), kind=v["kind"],
+            dictionary=v["dictionary"] or edits.DEFAULT_DICTIONARY, size_m=_num(v, "size", "size_m"),
+            orientation_deg=_opt_num(v, "orientation", "orientation_deg"), payload=v["payload"], text=v["text"],
         )
 
     note = f"Snapped onto the nearest tape. The next free ArUco id ({next_id} in {edits.DEFAULT_DICTIONARY}) is assigned automatically."
@@ -121,8 +127,8 @@ def poi_form(x_m: float, y_m: float) -> Form:
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
         return s.apply(
-            "add POI", edits.add_poi, v["name"], _num(v, "x", "x"), _num(v, "y", "y"), description=v["description"],
-            side=None if v["side"] == "auto" else v["side"], radius_m=_num(v, "radius", "radius"),
+            "add POI", edits.add_poi, v["name"], _num(v, "x", "x_m"), _num(v, "y", "y_m"), description=v["description"],
+            side=None if v["side"] == "auto" else v["side"], radius_m=_num(v, "radius", "radius_m"),
             destination=bool(v["destination"]), category=v["category"],
         )
 
@@ -211,11 +217,11 @@ def venue_form(venue: Venue) -> Form:
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> None:
-        lat, lon = _opt_num(v, "lat", "latitude"), _opt_num(v, "lon", "longitude")
+        lat, lon = _opt_num(v, "lat", "lat_deg"), _opt_num(v, "lon", "lon_deg")
         if (lat is None) != (lon is None):
             raise EditError("give both latitude and longitude, or neither")
-        new_geo = GeoRef(lat, lon, _num(v, "bearing", "bearing")) if lat is not None and lon is not None else None
-        tape = TapeStyle(v["left"], v["right"], _num(v, "band", "band width"))
+        new_geo = GeoRef(lat, lon, _num(v, "bearing", "bearing_deg")) if lat is not None and lon is not None else None
+        tape = TapeStyle(v["left"], v["right"], _num(v, "band", "band_width_m"))
         from dataclasses import replace
 
         s.apply("venue properties", lambda ven: replace(ven, name=v["name"] or ven.name, description=v["description"], geo=new_geo, tape=tape))

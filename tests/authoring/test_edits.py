@@ -34,7 +34,7 @@ def test_nodes_by_bearing_are_connected_with_sequential_ids():
     v = _square()
     assert [(n.id, n.x_m, n.y_m) for n in v.nodes] == [("n1", 0, 0), ("n2", 10, 0), ("n3", 10, 6)]
     assert [(e.id, e.from_node, e.to_node) for e in v.edges] == [("e1", "n1", "n2"), ("e2", "n2", "n3")]
-    with pytest.raises(EditError, match="positive"):
+    with pytest.raises(EditError, match=r"distance \[m\] must be between 0.01 and 10000, got 0"):
         edits.add_node_from(v, "n1", 0, 0)
     with pytest.raises(EditError, match="no node"):
         edits.add_node_from(v, "n9", 0, 1)
@@ -100,7 +100,7 @@ def test_moving_a_node_moves_pois_on_its_tapes_and_delete_cascades():
 
 def test_bad_values_are_refused_with_the_field_named():
     v = _square()
-    with pytest.raises(EditError, match="x_m must be a number"):
+    with pytest.raises(EditError, match=r"x \[m\] must be a number"):
         edits.add_node(v, "abc", 0)
     with pytest.raises(EditError, match="color 'purple'"):
         edits.add_edge(v, "n1", "n3", colors=("purple", "blue"))
