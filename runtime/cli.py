@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "steps": ("runtime.commands.steps", "run step detection on an IMU file or recording"),
     "eval": ("runtime.commands.eval_cmd", "the paper's experiments: PDR-only against the fused tracker"),
     "bench": ("runtime.commands.bench", "per-stage cost and real-time factor"),
+    "serve": ("runtime.commands.serve", "the live venue server: phones stream camera and IMU, guidance comes back"),
     "author": ("authoring.commands.author", "the authoring TUI (creates the venue if it does not exist)"),
     "markers": ("authoring.commands.markers", "printable marker sheets (PNG or PDF) at true size"),
     "export": ("authoring.commands.export", "export a venue as GeoJSON"),

@@ -1,0 +1,380 @@
+"""The aiohttp application of ``arianna serve``: pages, the venue API and the session WebSocket.
+
+:class:`Server` holds the served venues (read-only), the sessions by token, the worker pool the
+navigators run on, and one ticker task (every 50 ms: merge timeouts; every 1 / state_hz s: the
+``state`` of every attached session; resume grace). :class:`Connection` is one socket's outbox: a
+bounded queue drained by its own task, so a client that never reads fills only its own queue and
+is then disconnected (its session waits for a resume), and nobody else waits for it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import html
+import json
+import logging
+import os
+import secrets
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from urllib.parse import urlsplit
+
+from aiohttp import WSCloseCode, WSMsgType, web
+
+from runtime.errors import AriannaError
+from runtime.serve.protocol import (HARD_MESSAGE_BYTES, PROTOCOL, Control, Destination, Hello, ImuBatch, Limits,
+                                    Orientation, Ping, ProtocolError, parse_frame, parse_text)
+from runtime.serve.session import Session
+from runtime.serve.venues import ServedVenue
+
+__all__ = ["Server", "Connection", "WEB_DIR"]
+
+log = logging.getLogger("arianna.serve")
+
+WEB_DIR = Path(__file__).resolve().parent / "web"
+HELLO_TIMEOUT_S = 10.0  # [s] for the first message
+TICK_S = 0.05  # [s] ticker period
+OUTBOX_MAX = 256  # [messages] queued for one client at most
+SEND_TIMEOUT_S = 10.0  # [s] one send may block this long (a client that does not read)
+CLOSE_REPLACED = 4001
+
+
+class Connection:
+    """One WebSocket's outbox (bounded; its own sender task)."""
+
+    def __init__(self, ws: web.WebSocketResponse) -> None:
+        self.ws = ws
+        self.queue: asyncio.Queue = asyncio.Queue(OUTBOX_MAX)
+        self.closing = False
+        self.task = asyncio.get_running_loop().create_task(self._run())
+
+    def send(self, msg: dict) -> None:
+        if self.closing:
+            return
+        try:
+            self.queue.put_nowait(json.dumps(msg, ensure_ascii=False, allow_nan=False))
+        except asyncio.QueueFull:
+            log.warning("a client does not read its messages: disconnected")
+            self.close(WSCloseCode.POLICY_VIOLATION, b"not reading")
+
+    def close(self, code: int = WSCloseCode.OK, message: bytes = b"") -> None:
+        """Send what is queued, then close (without waiting for the caller)."""
+        if self.closing:
+            return
+        self.closing = True
+        try:
+            self.queue.put_nowait((code, message))
+        except asyncio.QueueFull:
+            self.task.cancel()
+            asyncio.get_running_loop().create_task(self._force_close(code, message))
+
+    async def _force_close(self, code: int, message: bytes) -> None:
+        try:
+            await asyncio.wait_for(self.ws.close(code=code, message=message), 2.0)
+        except (asyncio.TimeoutError, ConnectionError, RuntimeError):
+            pass
+        finally:
+            if self.ws._req is not None and self.ws._req.transport is not None:
+                self.ws._req.transport.abort()
+
+    async def _run(self) -> None:
+        try:
+            while True:
+                item = await self.queue.get()
+                if isinstance(item, tuple):
+                    await asyncio.wait_for(self.ws.close(code=item[0], message=item[1]), SEND_TIMEOUT_S)
+                    return
+                await asyncio.wait_for(self.ws.send_str(item), SEND_TIMEOUT_S)
+        except asyncio.TimeoutError:
+            log.warning("a client stopped reading for %.0f s: disconnected", SEND_TIMEOUT_S)
+            self.closing = True
+            await self._force_close(WSCloseCode.POLICY_VIOLATION, b"not reading")
+        except (ConnectionError, RuntimeError):
+            self.closing = True
+
+
+class Server:
+    """Everything ``arianna serve`` runs; :meth:`app` is the aiohttp application."""
+
+    def __init__(self, venues: dict[str, ServedVenue], *, limits: Limits | None = None, max_sessions: int = 25,
+                 record_dir: Path | None = None, workers: int | None = None,
+                 hello_timeout_s: float = HELLO_TIMEOUT_S) -> None:
+        self.venues = venues
+        self.limits = limits or Limits()
+        self.max_sessions = max_sessions
+        self.record_dir = Path(record_dir) if record_dir is not None else None
+        self.workers = workers or min(4, os.cpu_count() or 1)
+        self.pool = ThreadPoolExecutor(self.workers, thread_name_prefix="walk")
+        self.hello_timeout_s = hello_timeout_s
+        self.sessions: dict[str, Session] = {}
+        self.conns: dict[str, Connection] = {}  # token -> attached connection
+        self.sockets: set[web.WebSocketResponse] = set()
+        self.recordings: list[Path] = []
+        self._ticker: asyncio.Task | None = None
+
+    # ------------------------------------------------------------------ app
+
+    def app(self) -> web.Application:
+        app = web.Application(client_max_size=64 * 1024)
+        app.router.add_get("/", self.index)
+        app.router.add_get("/v/{venue}", self.venue_page)
+        app.router.add_get("/api/venues", self.api_venues)
+        app.router.add_get("/api/venues/{venue}", self.api_venue)
+        app.router.add_get("/ws", self.websocket)
+        if WEB_DIR.is_dir():
+            app.router.add_static("/static", WEB_DIR, show_index=False, follow_symlinks=False)
+        app.on_startup.append(self._startup)
+        app.on_shutdown.append(self._shutdown)
+        return app
+
+    async def _startup(self, app: web.Application) -> None:
+        loop = asyncio.get_running_loop()
+        self.pool.submit(_warm_up)  # imports before the first visitor needs them, without delaying the start
+        self._ticker = loop.create_task(self._tick())
+
+    async def _shutdown(self, app: web.Application) -> None:
+        if self._ticker is not None:
+            self._ticker.cancel()
+        await asyncio.gather(*(s.end("shutdown") for s in list(self.sessions.values())), return_exceptions=True)
+        for s in list(self.sessions.values()):
+            self._forget(s)
+        for ws in list(self.sockets):
+            await ws.close(code=WSCloseCode.GOING_AWAY, message=b"server shutdown")
+        self.pool.shutdown(wait=True)
+
+    # ------------------------------------------------------------------ HTTP
+
+    async def index(self, request: web.Request) -> web.Response:
+        items = "".join(f'<li><a href="/v/{html.escape(v.id)}">{html.escape(v.venue.name or v.id)}</a></li>'
+                        for v in self.venues.values())
+        body = (f'<!doctype html><html lang="en"><head><meta charset="utf-8"><meta name="viewport" '
+                f'content="width=device-width, initial-scale=1"><title>ARIANNA venues</title></head><body>'
+                f'<main><h1>Choose a venue</h1><ul>{items}</ul></main></body></html>')
+        return web.Response(text=body, content_type="text/html")
+
+    async def venue_page(self, request: web.Request) -> web.StreamResponse:
+        vid = request.match_info["venue"]
+        if vid not in self.venues:
+            raise web.HTTPNotFound(text=f"This server does not serve a venue {vid!r}.")
+        page = WEB_DIR / "index.html"
+        if not page.is_file():
+            return web.Response(status=503, text="The visitor page (runtime/serve/web/index.html) is not installed.")
+        return web.FileResponse(page, headers={"Cache-Control": "no-cache"})
+
+    async def api_venues(self, request: web.Request) -> web.Response:
+        return web.json_response({"protocol": PROTOCOL, "venues": [v.summary() for v in self.venues.values()]})
+
+    async def api_venue(self, request: web.Request) -> web.Response:
+        served = self.venues.get(request.match_info["venue"])
+        if served is None:
+            err = {"code": "unknown_venue", "message": f"no venue {request.match_info['venue']!r} here"}
+            return web.json_response({"error": err}, status=404)
+        return web.json_response(served.summary())
+
+    # ------------------------------------------------------------------ WebSocket
+
+    async def websocket(self, request: web.Request) -> web.StreamResponse:
+        origin = request.headers.get("Origin")
+        if origin is not None and urlsplit(origin).netloc.lower() != (request.host or "").lower():
+            raise web.HTTPForbidden(text="This page may not open a session here (the Origin is another site).")
+        ws = web.WebSocketResponse(max_msg_size=HARD_MESSAGE_BYTES, heartbeat=20.0, compress=False)
+        await ws.prepare(request)
+        self.sockets.add(ws)
+        conn = Connection(ws)
+        session: Session | None = None
+        try:
+            session = await self._first(ws, conn)
+            if session is not None:
+                await self._serve(ws, conn, session)
+        finally:
+            self.sockets.discard(ws)
+            if session is not None and self.conns.get(session.token) is conn:
+                del self.conns[session.token]
+                session.detach(time.monotonic())
+            conn.close()
+            try:
+                await asyncio.wait_for(asyncio.shield(conn.task), SEND_TIMEOUT_S + 1.0)
+            except (asyncio.TimeoutError, asyncio.CancelledError):
+                pass
+        return ws
+
+    async def _first(self, ws: web.WebSocketResponse, conn: Connection) -> Session | None:
+        """Wait for the hello (other messages before it are 'not_ready'); the session, or None."""
+        deadline = time.monotonic() + self.hello_timeout_s
+        while True:
+            try:
+                msg = await asyncio.wait_for(ws.receive(), max(0.0, deadline - time.monotonic()))
+            except asyncio.TimeoutError:
+                self._fatal(conn, ProtocolError("timeout", f"no hello within {self.hello_timeout_s:g} s", fatal=True))
+                return None
+            if msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
+                return None
+            try:
+                if msg.type != WSMsgType.TEXT:
+                    raise ProtocolError("not_ready", "send hello first")
+                hello = parse_text(msg.data, self.limits)
+                if not isinstance(hello, Hello):
+                    raise ProtocolError("not_ready", "send hello first")
+                return await self._hello(hello, conn)
+            except ProtocolError as err:
+                if err.fatal:
+                    self._fatal(conn, err)
+                    return None
+                conn.send(err.to_message())
+
+    async def _hello(self, hello: Hello, conn: Connection) -> Session:
+        served = self.venues.get(hello.venue)
+        if served is None:
+            raise ProtocolError("unknown_venue", f"this server serves {', '.join(self.venues)}, not {hello.venue!r}",
+                                fatal=True, venues=list(self.venues))
+        now = time.monotonic()
+        if hello.resume is not None:
+            return self._resume(hello, served, conn, now)
+        if sum(not s.ended for s in self.sessions.values()) >= self.max_sessions:
+            raise ProtocolError("server_full", f"all {self.max_sessions} places are taken; try again in a minute",
+                                fatal=True)
+        errors = []
+        if hello.start is not None and not served.has_place(hello.start):
+            errors.append(ProtocolError("unknown_place", f"{served.venue.name} has no place {hello.start!r}; "
+                                        "the start is unknown until a floor marker is seen"))
+            hello = _replace(hello, start=None)
+        poi = served.poi(hello.destination) if hello.destination is not None else None
+        if hello.destination is not None and poi is None:
+            errors.append(ProtocolError("unknown_destination", f"{served.venue.name} has no destination "
+                                        f"{hello.destination!r}; choose one of the list"))
+        token = secrets.token_urlsafe(18)
+        session = Session(token, served, hello, self.limits, self.pool, self.record_dir, conn.send)
+        self.sessions[token] = session
+        self.conns[token] = conn
+        if poi is not None:
+            try:
+                await session.begin(poi.id, at_hello=True)
+            except AriannaError as exc:
+                errors.append(ProtocolError("bad_value", f"the walk cannot start: {exc.message}"))
+        conn.send(self._welcome(session, resumed=False))
+        for err in errors:
+            conn.send(err.to_message())
+        log.info("session %s: %s -> %s", token[:6], hello.start, session.destination)
+        return session
+
+    def _resume(self, hello: Hello, served: ServedVenue, conn: Connection, now: float) -> Session:
+        session = self.sessions.get(hello.resume)
+        if session is None or session.ended or session.served is not served:
+            raise ProtocolError("bad_resume", "that session is over or unknown; start a new one", fatal=True)
+        old = self.conns.pop(session.token, None)
+        if old is not None:
+            old.close(CLOSE_REPLACED, b"replaced")
+        session.resume(hello, conn.send, now)
+        self.conns[session.token] = conn
+        conn.send(self._welcome(session, resumed=True))
+        conn.send(session.state())
+        return session
+
+    def _welcome(self, session: Session, resumed: bool) -> dict:
+        cam = session.camera
+        return {"type": "welcome", "protocol": PROTOCOL, "session": session.token, "resumed": resumed,
+                "venue": session.served.summary(), "destination": session.destination, "start": session.start,
+                "recording": self.record_dir is not None,
+                "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx,
+                           "cy": cam.cy, "height_m": cam.height_m, "pitch_deg": cam.pitch_deg},
+                "limits": self.limits.to_dict()}
+
+    async def _serve(self, ws: web.WebSocketResponse, conn: Connection, session: Session) -> None:
+        async for msg in ws:
+            if session.ended or conn.closing:
+                break
+            now = time.monotonic()
+            try:
+                if msg.type == WSMsgType.BINARY:
+                    session.on_frame(parse_frame(msg.data, self.limits), now)
+                elif msg.type == WSMsgType.TEXT:
+                    session.check_text_rate(now)
+                    await self._dispatch(session, parse_text(msg.data, self.limits), now)
+                else:
+                    break
+            except ProtocolError as err:
+                if err.fatal:
+                    self._fatal(conn, err)
+                    break
+                session.error(err)
+            except Exception:  # a bug: this session ends, the server goes on
+                log.exception("session %s: message handling failed", session.token[:6])
+                self._fatal(conn, ProtocolError("internal", "the server failed on this session; start again", fatal=True))
+                await session.end("internal")
+                break
+            if session.ended:
+                conn.close()
+                self._forget(session)
+                break
+
+    async def _dispatch(self, session: Session, msg: object, now: float) -> None:
+        if isinstance(msg, ImuBatch):
+            session.on_imu(msg, now)
+        elif isinstance(msg, Control):
+            await session.on_control(msg)
+        elif isinstance(msg, Destination):
+            await session.on_destination(msg)
+        elif isinstance(msg, Orientation):
+            session.on_orientation(msg)
+        elif isinstance(msg, Ping):
+            session.estimator.add(now * 1000.0, msg.t_ms)
+            session.send({"type": "pong", "t_ms": msg.t_ms, "server_t_s": round(now, 6)})
+        elif isinstance(msg, Hello):
+            raise ProtocolError("bad_message", "hello was already sent on this connection")
+
+    def _fatal(self, conn: Connection, err: ProtocolError) -> None:
+        conn.send(err.to_message())
+        code = WSCloseCode.TRY_AGAIN_LATER if err.code == "server_full" else (
+            WSCloseCode.INTERNAL_ERROR if err.code == "internal" else WSCloseCode.POLICY_VIOLATION)
+        conn.close(code, err.code.encode())
+
+    def _forget(self, session: Session) -> None:
+        self.sessions.pop(session.token, None)
+        self.conns.pop(session.token, None)
+        if session.recording_path is not None and session.recording_path.is_dir():
+            self.recordings.append(session.recording_path)
+
+    # ------------------------------------------------------------------ ticker
+
+    async def _tick(self) -> None:
+        period = 1.0 / self.limits.state_hz
+        next_state = time.monotonic()
+        while True:
+            await asyncio.sleep(TICK_S)
+            now = time.monotonic()
+            send_state = now >= next_state
+            if send_state:
+                next_state = now + period
+            for session in list(self.sessions.values()):
+                try:
+                    self._tick_one(session, now, send_state)
+                except Exception:
+                    log.exception("session %s: tick failed", session.token[:6])
+
+    def _tick_one(self, session: Session, now: float, send_state: bool) -> None:
+        if session.finished:
+            self._forget(session)
+            return
+        if session.ended:
+            return
+        session.tick(now)
+        if session.detached_at is not None:
+            if now - session.detached_at > self.limits.resume_grace_s:
+                task = asyncio.get_running_loop().create_task(session.end("grace"))
+                task.add_done_callback(lambda _t, s=session: self._forget(s))
+        elif send_state:
+            session.send(session.state())
+
+
+def _replace(hello: Hello, **changes) -> Hello:
+    from dataclasses import replace
+
+    return replace(hello, **changes)
+
+
+def _warm_up() -> None:
+    """Import what the first navigator needs (OpenCV, the tracker) before a visitor waits for it."""
+    import cv2  # noqa: F401
+
+    import runtime.fusion.pipeline  # noqa: F401

@@ -1,0 +1,342 @@
+"""Live protocol 1 (``PROTOCOL.md`` beside this file): limits, message parsing and validation.
+
+Every client message goes through here before a session sees it: :func:`parse_text` turns a
+WebSocket text message into a typed value (:class:`Hello`, :class:`ImuBatch`, :class:`Control`,
+...) and :func:`parse_frame` a binary one into a :class:`FrameMsg`, or they raise
+:class:`ProtocolError` with the code and the sentence the client is sent. Nothing here touches a
+socket, a file or the navigator. The image size of a frame is read from its JPEG (SOFn marker) or
+PNG (IHDR) header, so a small message that would decode to a huge image is refused before it is
+decoded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["PROTOCOL", "Limits", "ProtocolError", "Hello", "CameraSpec", "ImuBatch", "FrameMsg", "Control",
+           "Destination", "Orientation", "Ping", "parse_text", "parse_frame", "image_size", "FRAME_MAGIC",
+           "FRAME_HEADER", "CONTROL_ACTIONS", "ORIENTATIONS"]
+
+PROTOCOL = 1
+FRAME_MAGIC = b"ARF1"
+FRAME_HEADER = struct.Struct("<4sdHH")  # magic, t_ms, width, height: 16 bytes
+CONTROL_ACTIONS = ("repeat", "where", "pause", "resume", "stop")
+ORIENTATIONS = ("portrait", "portrait-primary", "portrait-secondary", "landscape", "landscape-primary",
+                "landscape-secondary")
+HARD_MESSAGE_BYTES = 1 << 20  # [bytes] aiohttp closes the socket (1009) above this
+MAX_STRING = 200  # [chars] device strings, ids
+CAMERA_W = (16, 1280)  # [px] allowed frame width
+CAMERA_H = (16, 960)  # [px] allowed frame height
+FOV_DEG = (20.0, 120.0)  # [deg] horizontal field of view
+HEIGHT_M = (0.3, 2.5)  # [m] camera height above the floor
+PITCH_DEG = (-10.0, 80.0)  # [deg] phone tilt
+ABS_ACCEL = 1000.0  # [m/s^2] beyond this an accelerometer value is not a phone's
+ABS_GYRO = 100.0  # [rad/s] beyond this a gyroscope value is not a phone's
+ABS_T_MS = 1e13  # [ms] client times beyond this (300 years) are not a clock
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the server accepts from one session (sent in ``welcome.limits``)."""
+
+    max_text_bytes: int = 65536
+    max_frame_bytes: int = 262144
+    max_frame_hz: float = 30.0
+    max_imu_batch: int = 400
+    max_imu_hz: float = 500.0
+    max_text_hz: float = 60.0
+    frame_width: int = 192
+    frame_height: int = 144
+    jpeg_quality: float = 0.8
+    imu_batch_ms: int = 50
+    max_frame_wait_ms: float = 150.0
+    max_frame_backlog: int = 3
+    state_hz: float = 2.0
+    resume_grace_s: float = 60.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``welcome.limits`` object."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+class ProtocolError(Exception):
+    """A client message the server refuses: ``code`` and ``message`` go to the client as ``error``."""
+
+    def __init__(self, code: str, message: str, fatal: bool = False, **extra: Any) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+        self.fatal = fatal
+        self.extra = extra
+
+    def to_message(self) -> dict[str, Any]:
+        """The ``error`` message."""
+        return {"type": "error", "code": self.code, "message": self.message, "fatal": self.fatal, **self.extra}
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """``hello.camera``: the frame size and what the client knows of its camera (None: unknown)."""
+
+    width: int
+    height: int
+    fov_deg: float | None = None
+    height_m: float | None = None
+    pitch_deg: float | None = None
+    intrinsics: tuple[float, float, float, float] | None = None  # fx, fy, cx, cy [px]
+
+
+@dataclass(frozen=True)
+class Hello:
+    """The first message of a connection."""
+
+    venue: str
+    camera: CameraSpec
+    t_ms: float
+    destination: str | None = None
+    start: str | None = None
+    device: dict | None = None
+    orientation: str = ""
+    t0_ms: float | None = None
+    lang: str = ""
+    resume: str | None = None
+    stats: bool = False
+
+
+@dataclass(frozen=True)
+class ImuBatch:
+    """IMU rows ``(t_ms, ax, ay, az, gx, gy, gz)``, client clock, Android axes, m/s^2 and rad/s."""
+
+    rows: tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class FrameMsg:
+    """One binary camera frame: capture time (client clock) and the encoded image."""
+
+    t_ms: float
+    width: int
+    height: int
+    data: bytes
+
+
+@dataclass(frozen=True)
+class Control:
+    action: str
+
+
+@dataclass(frozen=True)
+class Destination:
+    id: str
+
+
+@dataclass(frozen=True)
+class Orientation:
+    value: str
+
+
+@dataclass(frozen=True)
+class Ping:
+    t_ms: float
+
+
+# ----------------------------------------------------------------------------- field checks
+
+
+def _bad(message: str) -> ProtocolError:
+    return ProtocolError("bad_message", message)
+
+
+def _number(obj: dict, key: str, lo: float, hi: float, *, required: bool = True, where: str = "") -> float | None:
+    value = obj.get(key)
+    name = f"{where}{key}"
+    if value is None:
+        if required:
+            raise _bad(f"'{name}' is missing: it must be a number")
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _bad(f"'{name}' must be a number, not {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise ProtocolError("bad_value", f"'{name}' is {value}, outside {lo:g}..{hi:g}")
+    return value
+
+
+def _string(obj: dict, key: str, *, required: bool = False, where: str = "") -> str | None:
+    value = obj.get(key)
+    if value is None:
+        if required:
+            raise _bad(f"'{where}{key}' is missing")
+        return None
+    if not isinstance(value, str):
+        raise _bad(f"'{where}{key}' must be a string, not {type(value).__name__}")
+    if len(value) > MAX_STRING or any(ord(c) < 32 for c in value):
+        raise ProtocolError("bad_value", f"'{where}{key}' is longer than {MAX_STRING} characters or has control characters")
+    return value
+
+
+def _camera(raw: Any) -> CameraSpec:
+    if not isinstance(raw, dict):
+        raise _bad("'camera' must be an object {width, height, fov_deg}")
+    w = _number(raw, "width", *CAMERA_W, where="camera.")
+    h = _number(raw, "height", *CAMERA_H, where="camera.")
+    if w != int(w) or h != int(h):
+        raise ProtocolError("bad_value", "camera.width and camera.height must be whole pixels")
+    k = [_number(raw, key, -1e5, 1e5, required=False, where="camera.") for key in ("fx", "fy", "cx", "cy")]
+    intrinsics = None
+    if all(v is not None for v in k):
+        if k[0] <= 0 or k[1] <= 0:
+            raise ProtocolError("bad_value", "camera.fx and camera.fy must be positive")
+        intrinsics = tuple(k)
+    return CameraSpec(int(w), int(h), _number(raw, "fov_deg", *FOV_DEG, required=False, where="camera."),
+                      _number(raw, "height_m", *HEIGHT_M, required=False, where="camera."),
+                      _number(raw, "pitch_deg", *PITCH_DEG, required=False, where="camera."), intrinsics)
+
+
+def _device(raw: Any) -> dict | None:
+    if raw is None:
+        return None
+    if not isinstance(raw, dict):
+        raise _bad("'device' must be an object of strings {model, platform, user_agent}")
+    out = {}
+    for key in ("model", "platform", "user_agent"):
+        value = _string(raw, key, where="device.")
+        if value is not None:
+            out[key] = value
+    return out
+
+
+def _hello(obj: dict) -> Hello:
+    version = obj.get("protocol")
+    if version != PROTOCOL or isinstance(version, bool):
+        raise ProtocolError("bad_version", f"this server speaks protocol {PROTOCOL}, the page sent {version!r}: "
+                            "reload the page", fatal=True, supported=[PROTOCOL])
+    orientation = _string(obj, "orientation") or ""
+    if orientation and orientation not in ORIENTATIONS:
+        raise ProtocolError("bad_value", f"orientation {orientation!r} is not one of {', '.join(ORIENTATIONS)}")
+    stats = obj.get("stats", False)
+    return Hello(
+        venue=_string(obj, "venue", required=True), camera=_camera(obj.get("camera")),
+        t_ms=_number(obj, "t_ms", -ABS_T_MS, ABS_T_MS), destination=_string(obj, "destination"),
+        start=_string(obj, "start"), device=_device(obj.get("device")), orientation=orientation,
+        t0_ms=_number(obj, "t0_ms", -ABS_T_MS, ABS_T_MS, required=False), lang=_string(obj, "lang") or "",
+        resume=_string(obj, "resume"), stats=stats is True)
+
+
+def _imu(obj: dict, limits: Limits) -> ImuBatch:
+    samples = obj.get("samples")
+    if not isinstance(samples, list):
+        raise _bad("'samples' must be a list of [t_ms, ax, ay, az, gx, gy, gz] rows")
+    if len(samples) > limits.max_imu_batch:
+        raise ProtocolError("too_big", f"an IMU batch has {len(samples)} samples, more than {limits.max_imu_batch}: "
+                            "send smaller batches more often")
+    rows = []
+    for i, row in enumerate(samples):
+        if not isinstance(row, list) or len(row) != 7:
+            raise ProtocolError("bad_value", f"IMU sample {i} is not a row of 7 numbers [t_ms, ax, ay, az, gx, gy, gz]")
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in row):
+            raise ProtocolError("bad_value", f"IMU sample {i} has a value that is not a number")
+        t, ax, ay, az, gx, gy, gz = (float(v) for v in row)
+        if not all(math.isfinite(v) for v in (t, ax, ay, az, gx, gy, gz)):
+            raise ProtocolError("bad_value", f"IMU sample {i} has a NaN or infinite value; the batch is dropped")
+        if abs(t) > ABS_T_MS or max(abs(ax), abs(ay), abs(az)) > ABS_ACCEL or max(abs(gx), abs(gy), abs(gz)) > ABS_GYRO:
+            raise ProtocolError("bad_value", f"IMU sample {i} is out of range (|a| <= {ABS_ACCEL:g} m/s^2, "
+                                f"|g| <= {ABS_GYRO:g} rad/s); the batch is dropped")
+        rows.append((t, ax, ay, az, gx, gy, gz))
+    return ImuBatch(tuple(rows))
+
+
+def parse_text(text: str, limits: Limits) -> Hello | ImuBatch | Control | Destination | Orientation | Ping:
+    """One client text message as a typed value.
+
+    Raises:
+        ProtocolError: too big, not JSON, not an object, unknown type, or a bad field.
+    """
+    if len(text) > limits.max_text_bytes or len(text.encode("utf-8", "surrogatepass")) > limits.max_text_bytes:
+        raise ProtocolError("too_big", f"a text message is over {limits.max_text_bytes} bytes; it is dropped")
+    try:
+        obj = json.loads(text)
+    except (ValueError, RecursionError):
+        raise ProtocolError("bad_json", "a message is not valid JSON; it is dropped") from None
+    if not isinstance(obj, dict):
+        raise ProtocolError("bad_json", "a message must be a JSON object with a 'type'")
+    kind = obj.get("type")
+    if kind == "imu":
+        return _imu(obj, limits)
+    if kind == "hello":
+        return _hello(obj)
+    if kind == "control":
+        action = obj.get("action")
+        if action not in CONTROL_ACTIONS:
+            raise _bad(f"control action {action!r} is not one of {', '.join(CONTROL_ACTIONS)}")
+        return Control(action)
+    if kind == "destination":
+        return Destination(_string(obj, "id", required=True))
+    if kind == "orientation":
+        value = _string(obj, "value", required=True)
+        if value not in ORIENTATIONS:
+            raise ProtocolError("bad_value", f"orientation {value!r} is not one of {', '.join(ORIENTATIONS)}")
+        return Orientation(value)
+    if kind == "ping":
+        return Ping(_number(obj, "t_ms", -ABS_T_MS, ABS_T_MS))
+    shown = kind if isinstance(kind, str) and len(kind) <= 40 else type(kind).__name__
+    raise _bad(f"unknown message type {shown!r} (protocol {PROTOCOL}: hello, imu, destination, control, "
+               "orientation, ping)")
+
+
+def parse_frame(data: bytes, limits: Limits) -> FrameMsg:
+    """One binary frame message (``ARF1`` header + JPEG or PNG).
+
+    Raises:
+        ProtocolError: too big, a bad header, or an image whose own size differs from the header's.
+    """
+    if len(data) > limits.max_frame_bytes + FRAME_HEADER.size:
+        raise ProtocolError("too_big", f"a frame of {len(data)} bytes is over {limits.max_frame_bytes}; it is dropped")
+    if len(data) < FRAME_HEADER.size + 8:
+        raise ProtocolError("bad_frame", "a binary message is shorter than the 16-byte ARF1 header and an image")
+    magic, t_ms, width, height = FRAME_HEADER.unpack_from(data)
+    if magic != FRAME_MAGIC:
+        raise ProtocolError("bad_frame", "a binary message does not start with the ARF1 frame header")
+    if not math.isfinite(t_ms) or abs(t_ms) > ABS_T_MS:
+        raise ProtocolError("bad_value", f"a frame's capture time {t_ms} is not a clock time in ms")
+    image = data[FRAME_HEADER.size:]
+    size = image_size(image)
+    if size is None:
+        raise ProtocolError("bad_frame", "a frame is neither a JPEG nor a PNG image (or its header is cut)")
+    if size != (width, height):
+        raise ProtocolError("bad_frame", f"a frame's header says {width}x{height} but its image is {size[0]}x{size[1]}")
+    return FrameMsg(t_ms, width, height, image)
+
+
+def image_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) from a JPEG's SOFn segment or a PNG's IHDR, without decoding; None if neither."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR" and len(data) >= 24:
+        w, h = struct.unpack(">II", data[16:24])
+        return w, h
+    if data[:2] != b"\xff\xd8":
+        return None
+    i, n = 2, len(data)
+    while i + 4 <= n:
+        if data[i] != 0xFF:
+            return None
+        marker = data[i + 1]
+        if marker == 0xFF:  # fill byte
+            i += 1
+            continue
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:  # no length
+            i += 2
+            continue
+        length = struct.unpack(">H", data[i + 2:i + 4])[0]
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            if i + 9 > n:
+                return None
+            h, w = struct.unpack(">HH", data[i + 5:i + 9])
+            return w, h
+        if length < 2:
+            return None
+        i += 2 + length
+    return None

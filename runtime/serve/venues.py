@@ -1,0 +1,106 @@
+"""The venues a server serves (loaded once, read-only, shared by every session) and the camera of a hello.
+
+A client names a venue by id only; the set is fixed when the server starts, so no message can
+reach a file path or a venue outside it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from runtime.camera import DEFAULT_CAMERA, CameraModel
+from runtime.errors import UsageError
+from runtime.guidance.config import GuidanceConfig, venue_guidance_config
+from runtime.guidance.engine import find_poi
+from runtime.serve.protocol import CameraSpec
+from runtime.venue.graph import VenueGraph
+from runtime.venue.loader import find_venue, load_venue
+from runtime.venue.model import Poi, Venue
+
+__all__ = ["ServedVenue", "load_served", "camera_from_spec", "DEFAULT_LANGUAGE"]
+
+DEFAULT_LANGUAGE = "en"
+
+
+@dataclass(frozen=True, eq=False)
+class ServedVenue:
+    """One venue as the server holds it: the model, its graph, its guidance settings."""
+
+    venue: Venue
+    graph: VenueGraph
+    guidance: GuidanceConfig
+    path: Path
+
+    @property
+    def id(self) -> str:
+        return self.venue.id
+
+    @property
+    def language(self) -> str:
+        return str(getattr(self.venue, "language", "") or DEFAULT_LANGUAGE)
+
+    def destinations(self) -> tuple[Poi, ...]:
+        """The POIs a visitor can choose (all POIs when none is marked as a destination)."""
+        return tuple(self.venue.destinations or self.venue.pois)
+
+    def poi(self, ref: str) -> Poi | None:
+        """The POI of an id or name, None when there is none."""
+        try:
+            return find_poi(self.venue, ref)
+        except UsageError:
+            return None
+
+    def has_place(self, ref: str) -> bool:
+        """``ref`` is a node, POI or landmark id that a start can name."""
+        try:
+            self.graph.resolve(ref)
+        except (UsageError, KeyError, ValueError):
+            return False
+        return True
+
+    def summary(self) -> dict[str, Any]:
+        """The venue summary of ``welcome`` and ``/api/venues/<id>`` (PROTOCOL.md)."""
+        v = self.venue
+        places = [{"id": n.id, "name": n.name, "kind": n.kind} for n in v.nodes if n.name]
+        places += [{"id": p.id, "name": p.name, "kind": "poi"} for p in v.pois]
+        return {"id": v.id, "name": v.name, "description": v.description, "language": self.language,
+                "destinations": [{"id": p.id, "name": p.name, "description": p.description}
+                                 for p in self.destinations()],
+                "places": places}
+
+
+def load_served(refs: list[str]) -> dict[str, ServedVenue]:
+    """Load each venue (folder, venue.yaml or bundled id) once; ids must be distinct.
+
+    Raises:
+        UsageError / VenueError: a venue cannot be loaded, or two have the same id.
+    """
+    out: dict[str, ServedVenue] = {}
+    for ref in refs:
+        path = find_venue(ref)
+        venue = load_venue(path)
+        if venue.id in out:
+            raise UsageError(f"two venues have the id {venue.id!r}", where=os.fspath(path),
+                             hint="serve each venue once")
+        out[venue.id] = ServedVenue(venue, VenueGraph(venue), venue_guidance_config(path), Path(path))
+    return out
+
+
+def camera_from_spec(spec: CameraSpec) -> CameraModel:
+    """The camera model of a ``hello.camera`` (PROTOCOL.md: intrinsics, else fov, else the default)."""
+    w, h = spec.width, spec.height
+    if spec.intrinsics is not None:
+        fx, fy, cx, cy = spec.intrinsics
+    elif spec.fov_deg is not None:
+        fx = fy = (w / 2.0) / math.tan(math.radians(spec.fov_deg) / 2.0)
+        cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    else:
+        fx = fy = DEFAULT_CAMERA.fx * w / DEFAULT_CAMERA.width  # the default field of view, square pixels
+        cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    return CameraModel(width=w, height=h, fx=float(fx), fy=float(fy), cx=float(cx), cy=float(cy),
+                       height_m=DEFAULT_CAMERA.height_m if spec.height_m is None else spec.height_m,
+                       pitch_deg=DEFAULT_CAMERA.pitch_deg if spec.pitch_deg is None else spec.pitch_deg)

@@ -1,0 +1,219 @@
+"""One visitor's walk: the navigator (unchanged, as ``arianna navigate`` builds it) and its recording.
+
+:meth:`Walk.feed` runs on a worker thread, one call at a time per walk: it decodes frames,
+writes what it feeds to the recording (when recording), feeds the navigator and returns the
+guidance events; at the end of each call it refreshes :attr:`Walk.snapshot`, the plain values
+that ``state`` and ``where`` report, so the event loop never reads the navigator while it runs.
+
+A recording holds exactly the items fed, with the values the navigator saw (times at 1 us, IMU
+values at 7 significant digits, frames lossless), so ``arianna navigate`` replays it to the same
+events.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from runtime.camera import CameraModel
+from runtime.nav.navigator import Navigator
+from runtime.nav.session import start_from_place
+from runtime.recording import RecordingMeta, RecordingWriter
+from runtime.serve.timing import PendingFrame
+from runtime.serve.venues import ServedVenue
+from runtime.values import FrameSample, GuidanceEvent, ImuSample
+
+__all__ = ["Walk", "Fed", "round7"]
+
+
+def round7(value: float) -> float:
+    """``value`` at the 7 significant digits a recording stores."""
+    return float(f"{value:.7g}")
+
+
+@dataclass
+class Fed:
+    """What one :meth:`Walk.feed` call did."""
+
+    events: list[GuidanceEvent]
+    frame_latency_ms: list[float]
+    frames_bad: int = 0
+
+
+class Walk:
+    """Navigator + optional recording for one session's walk.
+
+    Attributes:
+        nav: the navigator; destination: the POI id; start: the start place id (None: unknown).
+        snapshot: the latest plain state (see :meth:`_snap`).
+    """
+
+    def __init__(self, served: ServedVenue, destination: str, start: str | None, camera: CameraModel,
+                 record_to: Path | None = None, device: str = "", extra: dict | None = None) -> None:
+        self.served = served
+        poi = served.poi(destination)
+        if poi is None:
+            raise ValueError(f"no destination {destination!r}")
+        self.destination = poi.id
+        self.start = start
+        self.camera = camera
+        start_pose = start_from_place(served.graph, start, poi.id) if start else None
+        self.nav = Navigator.create(served.venue, served.graph, poi.id, camera, start=start_pose,
+                                    guidance=served.guidance)
+        self.frames_fed = 0
+        self.imu_fed = 0
+        self.frames_bad = 0
+        self._imu_t: list[float] = []
+        self.writer: RecordingWriter | None = None
+        if record_to is not None:
+            route = (start, poi.id) if start else ()
+            meta = RecordingMeta(device=device, source="arianna-serve", camera=camera, venue_id=served.id,
+                                 route=route, extra={"live": dict(extra or {})})
+            self.writer = RecordingWriter(record_to, meta)
+        self.snapshot: dict[str, Any] = self._snap()
+
+    # ------------------------------------------------------------------ feeding (worker thread)
+
+    def feed(self, items: list[ImuSample | PendingFrame]) -> Fed:
+        """Feed items in order; the events due and, per frame, arrival-to-done latency [ms]."""
+        events: list[GuidanceEvent] = []
+        arrivals: list[float] = []
+        bad = 0
+        for item in items:
+            if isinstance(item, PendingFrame):
+                image = _decode(item.data)
+                if image is None or image.shape[1] != self.camera.width or image.shape[0] != self.camera.height:
+                    bad += 1
+                    continue
+                sample = FrameSample(item.t_s, self.frames_fed, image)
+                if self.writer is not None:
+                    self.writer.add_frame(item.t_s, image)
+                self.frames_fed += 1
+                arrivals.append(item.arrived_s)
+            else:
+                sample = item
+                if self.writer is not None:
+                    self.writer.add_imu(sample)
+                if len(self._imu_t) < 2000:
+                    self._imu_t.append(sample.t_s)
+                self.imu_fed += 1
+            events.extend(self.nav.feed(sample))
+        self.frames_bad += bad
+        self.snapshot = self._snap()
+        done = time.monotonic()
+        return Fed(events, [(done - a) * 1000.0 for a in arrivals], bad)
+
+    def repeat(self, t_s: float) -> GuidanceEvent | None:
+        """The last spoken instruction again (kind ``repeat``)."""
+        return self.nav.engine.repeat_last(t_s, kind=None)
+
+    def change_destination(self, ref: str) -> str:
+        """Guide to another POI from where the visitor is (the tracker keeps its state)."""
+        from runtime.guidance.engine import GuidanceEngine
+
+        poi = self.served.poi(ref)
+        if poi is None:
+            raise ValueError(f"no destination {ref!r}")
+        self.nav.engine = GuidanceEngine(self.served.graph, poi.id, self.served.guidance)
+        self.destination = poi.id
+        self.snapshot = self._snap()
+        return poi.id
+
+    # ------------------------------------------------------------------ state
+
+    def _snap(self) -> dict[str, Any]:
+        nav = self.nav
+        rec = nav.track[-1] if nav.track else None
+        vision = getattr(nav.pipeline, "last_vision", None)
+        tape = getattr(vision, "tape", None)
+        tape_d = None
+        if tape is not None and tape.visible:
+            tape_d = {"angle_rad": _f(tape.angle_rad), "offset_m": _f(tape.offset_m), "confidence": _f(tape.confidence)}
+        engine = nav.engine
+        match = rec.match if rec is not None else None
+        return {
+            "t_s": _f(rec.pose.t_s) if rec is not None else None,
+            "destination": self.destination, "arrived": bool(engine.arrived),
+            "position_known": match is not None,
+            "tape_visible": bool(rec.tape_visible) if rec is not None else None,
+            "sigma_m": _f(rec.pose.pos_sigma_m) if rec is not None else None,
+            "edge": match.edge_id if match is not None else None,
+            "offset_m": _f(match.offset_m) if match is not None else None,
+            "distance_left_m": _f(engine.residual_m), "tape": tape_d,
+            "next_junction": self._next_junction(),
+        }
+
+    def _next_junction(self) -> str | None:
+        tracker = self.nav.engine.tracker
+        if tracker is None or not tracker.route.pieces:
+            return None
+        piece = tracker.route.pieces[min(tracker.piece_index, len(tracker.route.pieces) - 1)]
+        if piece is tracker.route.pieces[-1]:
+            return None
+        edge = self.served.venue.edge(piece.edge_id)
+        node = self.served.venue.node(edge.to_node if piece.forward else edge.from_node)
+        return node.name or node.id
+
+    def where_text(self) -> str:
+        """What ``where`` says: the tape the visitor is on, the next junction, the distance left."""
+        snap = self.snapshot
+        dest = self.served.poi(self.destination)
+        if snap["edge"] is None:
+            return f"Your position is not known yet. Walk on along the tape towards {dest.name}."
+        edge = self.served.venue.edge(snap["edge"])
+        a, b = (self.served.venue.node(n) for n in (edge.from_node, edge.to_node))
+        parts = [f"On the tape between {a.name or a.id} and {b.name or b.id}."]
+        if snap["arrived"]:
+            parts.append(f"You have arrived at {dest.name}.")
+        else:
+            if snap["next_junction"]:
+                parts.append(f"Next: {snap['next_junction']}.")
+            left = snap["distance_left_m"]
+            if left is not None:
+                parts.append(f"{round(left)} metres to {dest.name}.")
+        if snap["sigma_m"] is not None and snap["sigma_m"] > 3.0:
+            parts.append("The position is uncertain.")
+        return " ".join(parts)
+
+    # ------------------------------------------------------------------ end
+
+    def imu_rate_hz(self) -> float:
+        """The IMU rate of the walk's first samples (median interval), 100 when unknown."""
+        if len(self._imu_t) < 3:
+            return 100.0
+        dt = float(np.median(np.diff(self._imu_t)))
+        return round(1.0 / dt, 3) if dt > 0 else 100.0
+
+    def close(self, extra: dict | None = None) -> Path | None:
+        """Finish the recording (atomically moved into place); its path, or None when not recording."""
+        if self.writer is None:
+            return None
+        writer, self.writer = self.writer, None
+        live = {**writer.meta.extra.get("live", {}), **(extra or {})}
+        writer.meta = replace(writer.meta, imu_rate_hz=self.imu_rate_hz(), extra={**writer.meta.extra, "live": live})
+        if writer.n_imu == 0:  # the reader refuses a recording without an IMU sample
+            writer.abort()
+            return None
+        return writer.close()
+
+    def abort(self) -> None:
+        """Drop the recording being written."""
+        if self.writer is not None:
+            self.writer.abort()
+            self.writer = None
+
+
+def _decode(data: bytes) -> np.ndarray | None:
+    import cv2
+
+    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    return image if image is not None and image.size else None
+
+
+def _f(value: float | None, digits: int = 3) -> float | None:
+    return round(float(value), digits) if value is not None and math.isfinite(value) else None

@@ -1,0 +1,68 @@
+"""A simulated walk replayed over a real WebSocket on loopback gives ``arianna navigate``'s events.
+
+Unpaced (as fast as the socket takes it, lossless PNG frames: the very same events, times
+included), and a ``--record``ed live walk replays with ``arianna navigate`` to the same events.
+One replay of a ~27 s walk (recording on: it does not change the events) and one navigate of
+the recorded walk: a few seconds of CPU.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+
+import pytest
+import yaml
+from serve_helpers import REPLAY_LIMITS, assert_same_events, live_events, running
+
+from runtime.cli import main as cli_main
+from runtime.recording import open_recording
+from runtime.serve.app import Server
+from runtime.serve.client import plan_replay, replay
+from runtime.serve.venues import load_served
+
+VENUE, START, DEST = "demo-museum", "hall", "toilets"
+
+
+@pytest.fixture(scope="module")
+def recorded(walk_rec, tmp_path_factory):
+    """(server, result, record dir) of one unpaced replay with --record."""
+    walks = tmp_path_factory.mktemp("walks")
+
+    async def go():
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS, record_dir=walks)
+        async with running(server) as url:
+            result = await replay(url, plan_replay(str(walk_rec)), VENUE, DEST, START, speed=None)
+        return server, result
+    return (*asyncio.run(go()), walks)
+
+
+def test_unpaced_replay_gives_the_events_of_navigate(recorded, reference_events):
+    server, result, _ = recorded
+    assert result.errors == []
+    assert result.welcome["recording"] is True and result.welcome["destination"] == DEST
+    assert result.bye["type"] == "bye" and result.bye["reason"] == "stop"
+    assert_same_events(live_events(result), reference_events, tol_s=1e-3)  # lossless frames: identical
+    assert result.events[-1]["kind"] == "arrival"
+    turn = next(e for e in result.events if e["kind"] == "turn")
+    assert turn["priority"] == "high" and turn["haptic"]["pattern_ms"] and turn["earcon"] == "turn"
+    assert server.sessions == {}  # the stopped session is gone
+
+
+def test_a_recorded_live_walk_replays_with_navigate_to_the_same_events(recorded, walk_rec, capsys):
+    server, result, walks = recorded
+    folder = walks / result.bye["recording"]
+    assert sorted(p.name for p in folder.iterdir()) == ["frames", "frames.csv", "imu.csv", "meta.yaml"]  # no truth
+    meta = yaml.safe_load((folder / "meta.yaml").read_text())
+    assert meta["source"] == "arianna-serve" and meta["device"] == "replay" and meta["route"] == [START, DEST]
+    assert meta["camera"]["width"] == 192 and meta["extra"]["live"]["end"] == "stop"
+    rec = open_recording(folder)
+    src = open_recording(walk_rec)
+    assert rec.meta.camera == src.meta.camera
+    assert len(rec.frame_times()) == len(src.frame_times()) and rec.problems == []
+    assert not [p for p in walks.iterdir() if p.name.startswith(".")]  # no staging left
+    capsys.readouterr()
+    assert cli_main(["navigate", VENUE, "--recording", str(folder), "--to", DEST, "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    replayed = [(d["t_s"], d["kind"], d["text"]) for d in lines if not d.get("summary")]
+    assert_same_events(replayed, live_events(result), tol_s=1e-3)
