@@ -14,6 +14,13 @@ columns of R. The rear camera looks along device -z; OpenCV camera axes are
 
 which on the plane z = 0 is the homography ``H = K [C^T e1, C^T e2, -h C^T e3]``. For pitch 0 the
 camera looks straight down and the walking direction is the top of the image.
+
+Lens distortion (OpenCV's model: ``k1, k2, p1, p2[, k3, ...]``, ``dist``) is applied to points,
+never to whole images: :meth:`CameraModel.undistort_pixels` maps measured pixels to the ideal
+pinhole pixels the homography above works in (the floor grid's pixels, marker corners). Without
+a calibration a camera gets :func:`camera_from_fov`: square pixels, the principal point in the
+middle and a diagonal field of view (the default's 77.3 deg is the 192x144 model's ``fx = 150``),
+so that a portrait or odd-sized frame is never given stretched intrinsics.
 """
 
 from __future__ import annotations
@@ -22,9 +29,13 @@ import math
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
+import cv2
 import numpy as np
 
-__all__ = ["DEFAULT_CAMERA", "CameraModel", "NominalGeometry", "nominal_geometry"]
+__all__ = ["DEFAULT_CAMERA", "DEFAULT_DIAGONAL_FOV_DEG", "CameraModel", "NominalGeometry", "camera_from_fov",
+           "nominal_geometry"]
+
+DEFAULT_DIAGONAL_FOV_DEG = 2.0 * math.degrees(math.atan(120.0 / 150.0))  # [deg] 77.3: fx 150 at 192x144
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,6 +47,7 @@ class CameraModel:
         fx, fy, cx, cy: pinhole intrinsics [px].
         height_m: camera height above the floor [m].
         pitch_deg: tilt of the phone's top edge above horizontal [deg] (0 = flat, looking down).
+        dist: OpenCV distortion coefficients (k1, k2, p1, p2[, k3...]); empty for an ideal pinhole.
     """
 
     width: int = 192
@@ -46,11 +58,15 @@ class CameraModel:
     cy: float = 71.5
     height_m: float = 1.1
     pitch_deg: float = 20.0
+    dist: tuple[float, ...] = ()
 
     # ------------------------------------------------------------------ construction
 
     def scaled(self, width: int, height: int) -> "CameraModel":
-        """The same camera at another image size (intrinsics scaled, pose kept)."""
+        """The same camera at another image size (intrinsics scaled, pose and distortion kept).
+
+        Distortion coefficients act on normalised coordinates, so they do not change with the size.
+        """
         sx, sy = width / self.width, height / self.height
         return replace(
             self,
@@ -69,6 +85,36 @@ class CameraModel:
             height_m=self.height_m if height_m is None else float(height_m),
             pitch_deg=self.pitch_deg if pitch_deg is None else float(pitch_deg),
         )
+
+    def fitted(self, width: int, height: int) -> "CameraModel":
+        """This calibration at a frame size of the same aspect ratio (uniform scale, never stretched).
+
+        Raises:
+            ValueError: the frame's aspect ratio differs from the calibration's by more than 1 %
+                (a crop or a rotated frame: the intrinsics do not apply).
+        """
+        if (width, height) == (self.width, self.height):
+            return self
+        if abs(width * self.height - height * self.width) > 0.01 * width * self.height:
+            raise ValueError(f"the camera is calibrated at {self.width}x{self.height}, the frames are {width}x{height} "
+                             "(another aspect ratio: a crop or a rotated frame)")
+        return self.scaled(width, height)
+
+    @property
+    def distorted(self) -> bool:
+        """Whether the lens model has any non-zero distortion coefficient."""
+        return any(c != 0.0 for c in self.dist)
+
+    def undistort_pixels(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measured pixels -> the ideal pinhole pixels of the same rays (unchanged without distortion)."""
+        u = np.asarray(u, np.float64)
+        v = np.asarray(v, np.float64)
+        if not self.distorted:
+            return u, v
+        pts = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+        out = cv2.undistortPoints(pts, self.K, np.asarray(self.dist, np.float64), None, None, self.K,
+                                  (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6)).reshape(-1, 2)
+        return out[:, 0].reshape(u.shape), out[:, 1].reshape(v.shape)
 
     @property
     def K(self) -> np.ndarray:
@@ -169,6 +215,15 @@ def nominal_geometry(camera: CameraModel) -> NominalGeometry:
     for a in arrays:
         a.flags.writeable = False
     return NominalGeometry(*arrays)
+
+
+def camera_from_fov(width: int, height: int, diagonal_fov_deg: float = DEFAULT_DIAGONAL_FOV_DEG,
+                    height_m: float = 1.1, pitch_deg: float = 20.0) -> CameraModel:
+    """An uncalibrated camera: square pixels, centred principal point, the given diagonal field of view."""
+    if not 1.0 < diagonal_fov_deg < 179.0:
+        raise ValueError(f"diagonal field of view must be between 1 and 179 deg, got {diagonal_fov_deg}")
+    f = 0.5 * math.hypot(width, height) / math.tan(math.radians(diagonal_fov_deg) / 2.0)
+    return CameraModel(int(width), int(height), f, f, (width - 1) / 2.0, (height - 1) / 2.0, height_m, pitch_deg)
 
 
 DEFAULT_CAMERA = CameraModel()

@@ -19,6 +19,7 @@ import argparse
 import json
 import sys
 
+from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
 from runtime.errors import UsageError
 from runtime.guidance.config import venue_guidance_config
 from runtime.nav.accuracy import nav_accuracy
@@ -41,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speak", action="store_true", help="play the spoken events (needs espeak-ng and a player)")
     parser.add_argument("--voice", default="en", help="espeak-ng voice (default: en)")
     parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
+    add_camera_arguments(parser)
 
 
 def _start(args: argparse.Namespace, graph: VenueGraph, rec) -> StartPose:
@@ -64,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
     graph = VenueGraph(venue)
     rec = open_recording(args.recording)
     start = _start(args, graph, rec)
-    nav = Navigator.create(venue, graph, args.destination, rec.meta.camera,
+    cam_file = camera_file(args)
+    camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
+    nav = Navigator.create(venue, graph, args.destination, camera_for(args, camera),
                            mode="pdr" if args.pdr_only else "fused", start=start,
                            guidance=venue_guidance_config(venue_yaml),
                            keep_track=None if rec.has_truth else TRACK_KEEP_RECORDS)  # truth: score the whole walk

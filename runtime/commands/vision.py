@@ -14,11 +14,12 @@ import argparse
 import json
 import math
 
+from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
 from runtime.errors import UsageError
 from runtime.values import FrameSample
 from runtime.venue.model import Venue
 from runtime.vision.evaluate import TARGETS, VisionScores, evaluate_vision
-from runtime.vision.markers import ARUCO_DICTIONARIES
+from runtime.vision.markers import aruco_dictionary
 from runtime.vision.pipeline import VisionPipeline, VisionResult
 from runtime.vision.rates import EVERY_FRAME
 from runtime.vision.sources import open_frames
@@ -33,7 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--venue", help="venue folder, venue.yaml or bundled venue id (tape colours, landmarks)")
     parser.add_argument("--colors", help="tape colours left,right when no venue is given (default blue,yellow)")
     parser.add_argument("--aruco-dict", action="append", default=[], metavar="NAME",
-                        help="also decode this ArUco dictionary (repeatable), e.g. DICT_6X6_250")
+                        help="also decode this ArUco dictionary (repeatable): an OpenCV name (DICT_6X6_250), an "
+                             "AprilTag family (DICT_APRILTAG_36h11 or tag36h11) or an OpenCV dictionary file (.yml)")
+    add_camera_arguments(parser)
     parser.add_argument("--scheme", choices=SCHEMES, default="mixed", help="tape scheme (default %(default)s)")
     parser.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
     parser.add_argument("--eval", action="store_true",
@@ -118,12 +121,12 @@ def _line(d: dict) -> str:
 
 
 def _run_frames(args: argparse.Namespace) -> int:
-    src = open_frames(args.path)
+    src = open_frames(args.path, camera_file(args))
+    camera = camera_for(args, src.camera)
     venue = _venue(args, src.venue_id)
     for name in args.aruco_dict:
-        if name not in ARUCO_DICTIONARIES:
-            raise UsageError(f"unknown ArUco dictionary {name!r}", hint="use an OpenCV name such as DICT_4X4_50")
-    pipe = VisionPipeline(src.camera, venue, args.scheme, True, tuple(args.aruco_dict), _colors(args),
+        aruco_dictionary(name)  # a UsageError (exit 2) before any frame when unknown or unreadable
+    pipe = VisionPipeline(camera, venue, args.scheme, True, tuple(args.aruco_dict), _colors(args),
                           rates=EVERY_FRAME)  # a diagnostic: every stage on every frame
     if src.kind == "image" and pipe.markers is not None:
         pipe.markers.thorough_qr = True  # a still photo: try every QR retry
@@ -215,7 +218,14 @@ def _run_eval(args: argparse.Namespace) -> int:
     if not args.venue:
         raise UsageError("--eval needs --venue (the venue walked in the recording)")
     venue = _venue(args, "")
-    scores = evaluate_vision(args.path, venue, SCHEMES, max_frames=args.max_frames)
+    cam_file = camera_file(args)
+    camera = None
+    if cam_file is not None or args.camera_height is not None or args.camera_pitch is not None:
+        from runtime.recording import open_recording
+
+        meta_cam = open_recording(args.path).meta.camera
+        camera = camera_for(args, meta_cam if cam_file is None else cam_file.for_frames(meta_cam.width, meta_cam.height))
+    scores = evaluate_vision(args.path, venue, SCHEMES, max_frames=args.max_frames, camera=camera)
     _print_scores(scores, args.json)
     _print_markers(scores, args.json)
     chosen = scores.scheme(args.scheme)

@@ -25,7 +25,7 @@ from typing import Any
 
 from runtime.camera import CameraModel
 
-__all__ = ["FORMAT", "RecordingMeta", "meta_to_dict", "meta_from_dict"]
+__all__ = ["FORMAT", "RecordingMeta", "camera_from_dict", "meta_to_dict", "meta_from_dict"]
 
 FORMAT = "arianna-recording/1"
 _CAMERA_INT = ("width", "height")
@@ -75,6 +75,7 @@ def meta_to_dict(meta: RecordingMeta) -> dict[str, Any]:
             "width": int(cam.width),
             "height": int(cam.height),
             **{k: float(getattr(cam, k)) for k in _CAMERA_FLOAT},
+            **({"dist": [float(c) for c in cam.dist]} if cam.dist else {}),
         },
     }
     if meta.venue_id:
@@ -112,6 +113,22 @@ def _number(raw: Any, key: str, errors: list[str], *, integer: bool = False) -> 
     return float(raw)
 
 
+def camera_from_dict(raw: Any, errors: list[str]) -> CameraModel:
+    """A ``camera:`` mapping (width, height, fx, fy, cx, cy, height_m, pitch_deg, optional dist list);
+    every problem is appended to ``errors`` and the key's default kept."""
+    return _camera(raw, errors)
+
+
+def _dist(raw: Any, errors: list[str]) -> tuple[float, ...]:
+    if raw is None:
+        return ()
+    if not isinstance(raw, (list, tuple)) or len(raw) not in (0, 4, 5, 8, 12, 14):
+        errors.append("meta.yaml: camera.dist must be a list of 4, 5, 8, 12 or 14 OpenCV distortion coefficients")
+        return ()
+    values = [_number(c, "camera.dist", errors) for c in raw]
+    return () if any(v is None for v in values) else tuple(float(v) for v in values)
+
+
 def _camera(raw: Any, errors: list[str]) -> CameraModel:
     if raw is None:
         return CameraModel()
@@ -128,7 +145,8 @@ def _camera(raw: Any, errors: list[str]) -> CameraModel:
         if key in values and values[key] <= 0:
             errors.append(f"meta.yaml: camera.{key} must be positive, got {values[key]}")
             values.pop(key)
-    return CameraModel(**values)
+    dist = _dist(raw.get("dist"), errors)
+    return CameraModel(**values, dist=dist)
 
 
 def meta_from_dict(raw: Any) -> tuple[RecordingMeta, list[str]]:

@@ -342,6 +342,7 @@ def evaluate_vision(
     flow: bool = True,
     attitudes: tuple[str, ...] = ("nominal", "imu", "true"),
     markers: bool = True,
+    camera: CameraModel | None = None,
 ) -> VisionScores:
     """Score the tape detector (each scheme) and the optical flow against the truth.
 
@@ -358,6 +359,7 @@ def evaluate_vision(
             source has no IMU stream); "true" corrected with the true pitch, roll and height of
             each frame (the bound a perfect attitude would give).
         markers: also score the marker fixes (full-resolution frames, nominal attitude).
+        camera: the camera model to use instead of the source's (``--camera FILE``).
     """
     schemes = (scheme,) if isinstance(scheme, str) else tuple(scheme)
     for s in schemes:
@@ -366,7 +368,8 @@ def evaluate_vision(
     for a in attitudes:
         if a not in ("nominal", "imu", "true"):
             raise UsageError(f"unknown attitude source {a!r}", hint="use nominal, imu or true")
-    label, camera, frames, truth_at, stream = _source_frames(source)
+    label, source_camera, frames, truth_at, stream = _source_frames(source)
+    camera = source_camera if camera is None else camera
     if "imu" in attitudes and stream is None:
         attitudes = tuple(a for a in attitudes if a != "imu")  # no IMU to estimate it from
     elif "imu" in attitudes:

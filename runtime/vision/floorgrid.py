@@ -13,7 +13,9 @@ square metre) and far pixels (few) count in proportion to the floor they cover:
 
 which is one matrix-vector product with a precomputed (6, N) weight matrix. Centroid and
 covariance follow as ``c = (m1, m2) / m0`` and ``C = [[m3, m4], [m4, m5]] / m0 - c c^T``.
-Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0.
+Pixels whose ray misses the floor or lands farther than ``max_range_m`` get weight 0. With lens
+distortion in the camera model, each pixel's position is undistorted first (points, not the
+image: the grid is computed once per camera) and its area gets the lens's Jacobian too.
 
 A *sampled* grid (:func:`sampled_camera`) holds every ``col_step``-th pixel of every ``step``-th row
 of the image, ``img[::step, ::col_step]``: sample row ``i``, column ``j`` is pixel row ``step i``,
@@ -100,13 +102,14 @@ class FloorGrid:
         self.camera = camera
         h, w = camera.height, camera.width
         u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        u, v, lens = _ideal_pixels(camera, u, v)
         g = camera.pixel_to_floor()
         hom = g @ np.vstack([u.ravel(), v.ravel(), np.ones(u.size)])
         wz = hom[2]
         x, y, hits = camera.unproject(u.ravel(), v.ravel())
         ok = hits & (np.abs(wz) > 1e-12)
         with np.errstate(divide="ignore", invalid="ignore"):
-            area = np.abs(np.linalg.det(g)) / np.abs(wz) ** 3
+            area = np.abs(np.linalg.det(g)) / np.abs(wz) ** 3 * lens
         ok &= np.hypot(x, y) <= max_range_m
         x = np.where(ok, x, 0.0)
         y = np.where(ok, y, 0.0)
@@ -142,6 +145,16 @@ class FloorGrid:
         if not self._all_valid:
             idx = idx[self._valid_flat[idx]]
         return self._points64[0][idx], self._points64[1][idx], self._points64[2][idx]
+
+
+def _ideal_pixels(camera: CameraModel, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each pixel's ideal pinhole position and the lens's area factor |d(u', v') / d(u, v)| (1 without distortion)."""
+    if not camera.distorted:
+        return u, v, np.ones(u.size)
+    ui, vi = camera.undistort_pixels(u, v)
+    du_dv, du_du = np.gradient(ui)
+    dv_dv, dv_du = np.gradient(vi)
+    return ui, vi, np.abs(du_du * dv_dv - du_dv * dv_du).ravel()
 
 
 def moments_from_raw(m: np.ndarray | list[float]) -> FloorMoments | None:

@@ -38,7 +38,9 @@ distance ``d`` from the phone to the marker centre and with ``r``:
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 from dataclasses import dataclass, field
 
 import cv2
@@ -50,7 +52,7 @@ from runtime.values import MarkerDetection, MarkerFix
 from runtime.venue.model import Landmark, Venue
 from runtime.vision.qr import decode_qr, normalise_payload, qr_finder_triple
 
-__all__ = ["ARUCO_DICTIONARIES", "MarkerLocator", "MarkerResult", "aruco_dictionary", "marker_pose"]
+__all__ = ["APRILTAG_FAMILIES", "ARUCO_DICTIONARIES", "MarkerLocator", "MarkerResult", "aruco_dictionary", "marker_pose"]
 
 ARUCO_DICTIONARIES = tuple(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
 POS_SIGMA0_M = 0.01  # [m] position sigma of a marker fix at zero distance
@@ -73,11 +75,42 @@ class MarkerResult:
     unknown: tuple[MarkerDetection, ...] = field(default=())
 
 
+APRILTAG_FAMILIES = {"tag16h5": "DICT_APRILTAG_16h5", "tag25h9": "DICT_APRILTAG_25h9",
+                     "tag36h10": "DICT_APRILTAG_36h10", "tag36h11": "DICT_APRILTAG_36h11"}
+DICTIONARY_FILE_SUFFIXES = (".yml", ".yaml", ".json", ".xml")
+
+
 def aruco_dictionary(name: str):
-    """The OpenCV predefined ArUco dictionary called ``name`` (e.g. "DICT_4X4_50")."""
-    if name not in ARUCO_DICTIONARIES:
-        raise UsageError(f"unknown ArUco dictionary {name!r}", hint="use an OpenCV name such as DICT_4X4_50 or DICT_6X6_250")
-    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+    """An ArUco dictionary: an OpenCV predefined name ("DICT_4X4_50", "DICT_APRILTAG_36h11"), an
+    AprilTag family name ("tag36h11") or an OpenCV dictionary file (``nmarkers``, ``markersize``,
+    ``maxCorrectionBits``, ``marker_0``..., as ``cv2.aruco.Dictionary.writeDictionary`` writes)."""
+    name = APRILTAG_FAMILIES.get(name, name)
+    if name in ARUCO_DICTIONARIES:
+        return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+    if name.lower().endswith(DICTIONARY_FILE_SUFFIXES):
+        return _dictionary_file(name)
+    raise UsageError(f"unknown ArUco dictionary {name!r}",
+                     hint="use an OpenCV name such as DICT_4X4_50 or DICT_6X6_250, an AprilTag family such as "
+                          "tag36h11, or an OpenCV dictionary file (.yml)")
+
+
+@functools.lru_cache(maxsize=16)
+def _dictionary_file(path: str):
+    hint = "an OpenCV dictionary file has nmarkers, markersize, maxCorrectionBits and marker_0, marker_1, ..."
+    if not os.path.isfile(path):
+        raise UsageError(f"no such ArUco dictionary file: {path}", hint=hint)
+    fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
+    try:
+        d = cv2.aruco.Dictionary()
+        ok = fs.isOpened() and d.readDictionary(fs.root())
+        n = int(fs.getNode("nmarkers").real()) if ok else 0
+    except cv2.error as exc:
+        raise UsageError(f"cannot read the ArUco dictionary: {exc.err}", where=path, hint=hint) from exc
+    finally:
+        fs.release()
+    if not ok or n <= 0 or d.markerSize < 3 or d.bytesList is None or len(d.bytesList) != n:
+        raise UsageError("not a readable ArUco dictionary", where=path, hint=hint)
+    return d
 
 
 def marker_pose(
@@ -86,7 +119,8 @@ def marker_pose(
     """A floor marker seen by the phone: ``(c_right, c_fwd, a, residual)``.
 
     Args:
-        corners_px: the 4 image corners (TL, TR, BR, BL of the printed marker).
+        corners_px: the 4 image corners (TL, TR, BR, BL of the printed marker) as measured; with
+            lens distortion in the camera model they are undistorted first.
         size_m: printed side [m].
         camera: camera model at the image's size.
         attitude: actual ``(pitch_rad, roll_rad[, height_m])``; default the nominal pose.
@@ -98,6 +132,8 @@ def marker_pose(
     """
     g = camera.pixel_to_floor(*(attitude or ()))
     c = np.asarray(corners_px, np.float64).reshape(4, 2)
+    if camera.distorted:  # the lens bends the square's sides: its corners are measured, the homography is ideal
+        c = np.stack(camera.undistort_pixels(c[:, 0], c[:, 1]), axis=1)
     h = g @ np.vstack([c[:, 0], c[:, 1], np.ones(4)])
     front = np.sign((g @ np.array([camera.cx, camera.cy, 1.0]))[2])
     if not np.all(np.sign(h[2]) == front):

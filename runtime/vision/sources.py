@@ -1,8 +1,11 @@
 """Frames for the ``arianna vision`` command: a still image, a video file or a recording folder.
 
-A recording brings its camera model (``meta.yaml``); a still image or a video gets the default
-camera model scaled to its size (nominal height 1.1 m, pitch 20 deg), which is right for the
-markers' decoding and close enough for a look at the tape.
+A recording brings its camera model (``meta.yaml``). A camera file (``--camera FILE``,
+:mod:`runtime.camera_file`) replaces it, fitted to the frames' size. A still image or a video
+without one gets :func:`runtime.camera.camera_from_fov` at its own size: square pixels and the
+default's diagonal field of view, never intrinsics stretched to the frame (a 368x656 portrait
+video gets fx = fy = 470 px, not 287.5 and 683.3), held at the nominal 1.1 m and 20 deg unless
+the caller gives a height or pitch.
 """
 
 from __future__ import annotations
@@ -14,11 +17,12 @@ from pathlib import Path
 
 import cv2
 
-from runtime.camera import DEFAULT_CAMERA, CameraModel
+from runtime.camera import CameraModel, camera_from_fov
+from runtime.camera_file import CameraFile
 from runtime.errors import UsageError, VisionError
 from runtime.values import FrameSample
 
-__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "FrameSource", "open_frames"]
+__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "FrameSource", "open_frames", "with_hold"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".webp", ".tif", ".tiff", ".pgm", ".ppm")
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".webm")
@@ -36,15 +40,19 @@ class FrameSource:
     venue_id: str = ""
 
 
-def _image(path: Path) -> FrameSource:
+def _camera(camera: CameraFile | None, width: int, height: int) -> CameraModel:
+    return camera_from_fov(width, height) if camera is None else camera.for_frames(width, height)
+
+
+def _image(path: Path, camera: CameraFile | None) -> FrameSource:
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise VisionError("cannot read the image (corrupt, or a format OpenCV does not know)", where=str(path))
-    cam = DEFAULT_CAMERA.scaled(img.shape[1], img.shape[0])
+    cam = _camera(camera, img.shape[1], img.shape[0])
     return FrameSource("image", path, cam, iter([FrameSample(0.0, 0, img)]))
 
 
-def _video(path: Path) -> FrameSource:
+def _video(path: Path, camera: CameraFile | None) -> FrameSource:
     cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         raise VisionError("cannot open the video", where=str(path), hint="try converting it to mp4 (H.264)")
@@ -67,30 +75,45 @@ def _video(path: Path) -> FrameSource:
         finally:
             cap.release()
 
-    return FrameSource("video", path, DEFAULT_CAMERA.scaled(w, h), frames())
+    try:
+        cam = _camera(camera, w, h)
+    except UsageError:
+        cap.release()
+        raise
+    return FrameSource("video", path, cam, frames())
 
 
-def _recording(path: Path) -> FrameSource:
+def _recording(path: Path, camera: CameraFile | None) -> FrameSource:
     from runtime.recording import open_recording
 
     rec = open_recording(path)
     if not rec.has_frames:
         raise VisionError("the recording has no camera frames", where=str(path), hint="frames.csv lists none")
-    return FrameSource("recording", path, rec.meta.camera, rec.frames(), rec, rec.meta.venue_id or "")
+    cam = rec.meta.camera if camera is None else camera.for_frames(rec.meta.camera.width, rec.meta.camera.height)
+    return FrameSource("recording", path, cam, rec.frames(), rec, rec.meta.venue_id or "")
 
 
-def open_frames(path: str | os.PathLike) -> FrameSource:
-    """Open an image, a video or a recording folder for the vision stage."""
+def with_hold(camera: CameraModel, height_m: float | None, pitch_deg: float | None) -> CameraModel:
+    """The camera held at another height / pitch (None keeps the model's); bad values are a UsageError."""
+    if height_m is not None and not 0.05 <= height_m <= 3.0:
+        raise UsageError(f"--camera-height must be between 0.05 and 3 m, got {height_m}")
+    if pitch_deg is not None and not -10.0 <= pitch_deg <= 80.0:
+        raise UsageError(f"--camera-pitch must be between -10 and 80 deg, got {pitch_deg}")
+    return camera.with_pose(height_m=height_m, pitch_deg=pitch_deg)
+
+
+def open_frames(path: str | os.PathLike, camera: CameraFile | None = None) -> FrameSource:
+    """Open an image, a video or a recording folder for the vision stage (``camera``: ``--camera FILE``)."""
     p = Path(path)
     if not p.exists():
         raise UsageError(f"no such file or folder: {p}", hint="give an image, a video or a recording folder")
     if p.is_dir():
-        return _recording(p)
+        return _recording(p, camera)
     suffix = p.suffix.lower()
     if suffix in IMAGE_SUFFIXES:
-        return _image(p)
+        return _image(p, camera)
     if suffix in VIDEO_SUFFIXES:
-        return _video(p)
+        return _video(p, camera)
     raise UsageError(
         f"{p.name}: unknown kind of file {suffix or '(no suffix)'}",
         hint=f"images: {' '.join(IMAGE_SUFFIXES)}; videos: {' '.join(VIDEO_SUFFIXES)}; or a recording folder",
