@@ -6,8 +6,9 @@ near prompt within ``turn_near_m``; a junction passed straight on (more than two
 near prompt only. If the next prompted turn follows within ``combine_turns_m``, it is said in the
 same sentence ("..., then bear right") and its own far prompt is dropped; its near prompt stays.
 Wording of the turn itself: :func:`runtime.guidance.wording.turn_phrase`, the one place for it.
-The landmark spoken with a turn is the node's name, else the nearest POI within
-``LANDMARK_RADIUS_M`` of the node.
+The landmark spoken with a turn is the node's name, else the POI the author tied to the node
+(``landmark``); a POI that merely lies near never names a turn ("turn right at Reading room" at an
+unnamed corner, then "You have arrived at Reading room" 3 m later, misled).
 """
 
 from __future__ import annotations
@@ -17,14 +18,13 @@ from dataclasses import dataclass
 
 from runtime.guidance import phrases
 from runtime.guidance.config import GuidanceConfig
-from runtime.guidance.wording import turn_phrase
+from runtime.guidance.wording import place_name, turn_phrase
 from runtime.venue.graph import Route, Turn
 from runtime.venue.model import Venue
 
 __all__ = ["FAR", "NEAR", "Prompt", "PromptedTurn", "TurnPrompter"]
 
 FAR, NEAR = "far", "near"
-LANDMARK_RADIUS_M = 3.0  # [m] a POI this close to a turn node names the turn
 MISSED_M = 0.5  # [m] a turn this far behind the walker is no longer prompted
 
 
@@ -49,12 +49,8 @@ class Prompt:
 
 
 def _landmark(venue: Venue, turn: Turn) -> str:
-    node = venue.node(turn.node_id)
-    if node.name:
-        return node.name
-    near = [(math.hypot(p.x_m - turn.x_m, p.y_m - turn.y_m), p.name) for p in venue.pois]
-    near = [item for item in near if item[0] <= LANDMARK_RADIUS_M]
-    return min(near)[1] if near else ""
+    """The node's own name, else the name of the POI the author tied to it (``landmark``), else ""."""
+    return place_name(venue, turn.node_id)
 
 
 def prompted_turns(venue: Venue, route: Route, config: GuidanceConfig) -> list[PromptedTurn]:

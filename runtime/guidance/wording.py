@@ -21,7 +21,7 @@ from runtime.venue.model import Poi, Venue
 
 __all__ = [
     "STRAIGHT_DEG", "SLIGHT_DEG", "TURN_DEG", "COMBINE_M",
-    "Instruction", "turn_class", "turn_phrase", "distance_phrase", "arrival_text", "route_instructions",
+    "Instruction", "place_name", "turn_class", "turn_phrase", "distance_phrase", "arrival_text", "route_instructions",
 ]
 
 STRAIGHT_DEG = 22.5  # [deg] |angle| up to this is straight on
@@ -115,11 +115,23 @@ def _decisions(route: Route) -> list[tuple[Turn, Turn | None]]:
     return out
 
 
-def _place(venue: Venue, node_id: str) -> str:
+def place_name(venue: Venue, node_id: str) -> str:
+    """What a turn at ``node_id`` is spoken "at": the node's own name, else the name of the POI the
+    author tied to it (the node's ``landmark``), else "". A POI that merely lies near never counts."""
     try:
-        name = venue.node(node_id).name
+        node = venue.node(node_id)
     except KeyError:
         return ""
+    if node.name or not node.landmark:
+        return node.name
+    try:
+        return venue.poi(node.landmark).name
+    except KeyError:
+        return ""
+
+
+def _place(venue: Venue, node_id: str) -> str:
+    name = place_name(venue, node_id)
     return f" at {name}" if name else ""
 
 

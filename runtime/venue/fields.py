@@ -22,7 +22,7 @@ __all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "place_
 
 TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape",
             "nodes", "edges", "landmarks", "pois")
-NODE_KEYS = ("id", "x", "y", "kind", "name")
+NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark")
 EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages")
 LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "orientation_deg",
                  "size_m", "text")
@@ -168,9 +168,10 @@ def node(r: Reader, item: Any, path: KeyPath, el: str) -> Node | None:
     nid = r.text(m, "id", path, el, required=True)
     x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
     kind, name = r.text(m, "kind", path, el), r.text(m, "name", path, el, free=True)
+    landmark = r.text(m, "landmark", path, el)
     if nid is None or x is None or y is None:
         return None
-    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""))
+    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""), _opt(landmark, ""))
 
 
 def _points(r: Reader, value: Any, path: KeyPath, el: str) -> tuple | None:

@@ -72,13 +72,18 @@ class TapeStyle:
 
 @dataclass(frozen=True, slots=True)
 class Node:
-    """A junction, corner or end of the tape graph."""
+    """A junction, corner or end of the tape graph.
+
+    ``landmark``: the id of a POI the author ties to this node; a turn here is spoken "at" its name
+    when the node has no name of its own (a POI that merely lies near never names a turn).
+    """
 
     id: str
     x_m: float
     y_m: float
     kind: str = "junction"
     name: str = ""
+    landmark: str = ""
 
 
 @dataclass(frozen=True, slots=True)

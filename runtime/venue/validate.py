@@ -162,10 +162,15 @@ def _ids(c: Checker) -> None:
 
 
 def _nodes(c: Checker) -> None:
+    poi_ids = {p.id for p in c.venue.pois}
     for n in c.venue.nodes:
         c.number("nodes", n, "x", n.x_m, "coordinate")
         c.number("nodes", n, "y", n.y_m, "coordinate")
         c.choice("nodes", n, "kind", n.kind, NODE_KINDS, "node kind")
+        if n.landmark and n.landmark not in poi_ids:
+            c.error("nodes", n, "landmark", f"landmark {n.landmark!r} is not a POI id; a node's landmark names "
+                    f"the point of interest its turns are spoken at (known: {', '.join(sorted(poi_ids)) or 'none'})",
+                    "unknown-ref")
 
 
 def _edges(c: Checker) -> None:

@@ -27,6 +27,8 @@ def _node(n: Node) -> dict[str, Any]:
     d: dict[str, Any] = {"id": n.id, "x": n.x_m, "y": n.y_m, "kind": n.kind}
     if n.name:
         d["name"] = n.name
+    if n.landmark:
+        d["landmark"] = n.landmark
     return d
 
 
