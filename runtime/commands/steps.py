@@ -5,6 +5,13 @@ Prints the steps found, their times, the cadence and the walked distance for a W
 e.g. the Oxford step-counter files::
 
     arianna steps user1_hand.csv --format csv --columns t_ns,ax,ay,az,_,_,_ --no-header
+
+With several paths and ``--truth NAME`` (a column of the map holding a cumulative true step count,
+e.g. the Oxford foot switch), it prints one line per file with the step error and a summary of
+the mean absolute and the worst error; exit 1 when they exceed ``--max-mean-pct`` /
+``--max-worst-pct``::
+
+    arianna steps user1_*.csv --columns t_ns,ax,ay,az,_,gt_steps,_ --truth gt_steps
 """
 
 from __future__ import annotations
@@ -15,6 +22,8 @@ import math
 import statistics
 from pathlib import Path
 
+import numpy as np
+
 from runtime.errors import UsageError
 from runtime.pdr import Pdr, PdrConfig
 from runtime.values import ImuSample, StepEvent
@@ -24,7 +33,13 @@ __all__ = ["add_arguments", "run", "summarize"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``arianna steps``."""
-    parser.add_argument("path", help="a recording folder or an IMU CSV file")
+    parser.add_argument("path", nargs="+", help="recording folders or IMU CSV files")
+    parser.add_argument("--truth", metavar="NAME",
+                        help="a --columns name holding the true cumulative step count: print the error table")
+    parser.add_argument("--max-mean-pct", type=float, default=1.0,
+                        help="with --truth: exit 1 when the mean absolute step error exceeds this [%%] (default 1)")
+    parser.add_argument("--max-worst-pct", type=float, default=2.0,
+                        help="with --truth: exit 1 when any file's step error exceeds this [%%] (default 2)")
     parser.add_argument("--format", choices=("auto", "recording", "csv"), default="auto",
                         help="how to read PATH (auto: a folder is a recording, a file is CSV)")
     parser.add_argument("--columns", default="t_s,ax,ay,az,gx,gy,gz",
@@ -36,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="one JSON object per step, then a summary line")
 
 
-def _load(args: argparse.Namespace) -> tuple[list[ImuSample], list[str]]:
-    path = Path(args.path)
+def _load(args: argparse.Namespace, path_text: str) -> tuple[list[ImuSample], list[str]]:
+    path = Path(path_text)
     if not path.exists():
         raise UsageError(f"no such file or folder: {path}", hint="give a recording folder or an IMU CSV file")
     fmt = args.format
@@ -93,16 +108,63 @@ def summarize(steps: list[StepEvent], duration_s: float, walking_s: float, beta_
     }
 
 
+def _truth_steps(args: argparse.Namespace, path_text: str) -> int:
+    """The true step count of a CSV: last minus first value of the ``--truth`` column."""
+    from runtime.recording.importers import read_csv_arrays
+
+    columns = [c.strip() for c in args.columns.split(",")]
+    data = read_csv_arrays(path_text, columns, header=not args.no_header, keep=[args.truth])
+    col = data.extra[args.truth.lower()]
+    col = col[~np.isnan(col)]
+    if col.size == 0:
+        raise UsageError(f"{path_text}: the --truth column {args.truth!r} holds no numbers")
+    return int(round(col[-1] - col[0]))
+
+
+def _run_table(args: argparse.Namespace) -> int:
+    """One line per file: steps found, truth, error; then the mean absolute and worst error."""
+    rows = []
+    for path_text in args.path:
+        samples, _ = _load(args, path_text)
+        if not samples:
+            raise UsageError(f"{path_text}: no usable IMU samples", hint="check --columns and --no-header")
+        found = len(_run_pdr(samples)[0])
+        truth = _truth_steps(args, path_text)
+        err = 100.0 * (found - truth) / truth if truth else math.nan
+        rows.append({"kind": "file", "path": path_text, "steps": found, "truth": truth, "error_pct": round(err, 3)})
+    errors = [abs(r["error_pct"]) for r in rows]
+    mean, worst = statistics.fmean(errors), max(errors)
+    ok = mean <= args.max_mean_pct and worst <= args.max_worst_pct
+    summary = {"kind": "summary", "files": len(rows), "mean_abs_error_pct": round(mean, 3),
+               "worst_abs_error_pct": round(worst, 3), "ok": ok}
+    if args.json:
+        for r in rows:
+            print(json.dumps(r))
+        print(json.dumps(summary))
+    else:
+        print(f"{'file':48s} {'steps':>6s} {'truth':>6s} {'error %':>8s}")
+        for r in rows:
+            print(f"{Path(r['path']).name[:48]:48s} {r['steps']:6d} {r['truth']:6d} {r['error_pct']:+8.2f}")
+        print(f"mean absolute error {mean:.2f} % (bound {args.max_mean_pct:g}), worst {worst:.2f} % "
+              f"(bound {args.max_worst_pct:g}): {'PASS' if ok else 'FAIL'}")
+    return 0 if ok else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Detect the steps and print them."""
     if not (args.beta > 0.0 and math.isfinite(args.beta)):
         raise UsageError(f"--beta must be a positive number of metres, got {args.beta}")
-    samples, problems = _load(args)
+    if args.truth:
+        return _run_table(args)
+    if len(args.path) > 1:
+        raise UsageError("several paths need --truth NAME (the error table)", hint="give one path, or --truth")
+    path_text = args.path[0]
+    samples, problems = _load(args, path_text)
     if not samples:
-        raise UsageError(f"{args.path}: no usable IMU samples", hint="; ".join(problems) or "check --columns and --no-header")
+        raise UsageError(f"{path_text}: no usable IMU samples", hint="; ".join(problems) or "check --columns and --no-header")
     steps, walking_s = _run_pdr(samples)
     summary = summarize(steps, samples[-1].t_s - samples[0].t_s, walking_s, args.beta)
-    summary["path"] = str(args.path)
+    summary["path"] = path_text
     summary["problems"] = problems
     if args.json:
         for s in steps:

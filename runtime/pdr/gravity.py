@@ -36,14 +36,15 @@ class GravityEstimator:
         self.up = (0.0, 0.0, 1.0)
         self.magnitude_mps2 = GRAVITY_MPS2
 
-    def update(self, ax: float, ay: float, az: float, dt_s: float) -> float:
+    def update(self, ax: float, ay: float, az: float, dt_s: float, tau_s: float | None = None) -> float:
         """Feed one accelerometer sample [m/s^2] taken ``dt_s`` after the previous one; returns its
-        vertical acceleration (:meth:`vertical`) against the updated estimate [m/s^2]."""
+        vertical acceleration (:meth:`vertical`) against the updated estimate [m/s^2].
+        ``tau_s`` overrides the time constant for this sample (a phone being turned over)."""
         if not self._started:
             fx, fy, fz = ax, ay, az
             self._started = True
         else:
-            alpha = dt_s / (self.tau_s + dt_s)
+            alpha = dt_s / ((self.tau_s if tau_s is None else tau_s) + dt_s)
             fx, fy, fz = self._f
             fx, fy, fz = fx + alpha * (ax - fx), fy + alpha * (ay - fy), fz + alpha * (az - fz)
         self._f = (fx, fy, fz)

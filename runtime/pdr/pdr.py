@@ -20,6 +20,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from runtime.pdr.activity import ActivityClassifier, ActivityConfig
+from runtime.pdr.bouts import AttitudeWatch
 from runtime.pdr.gravity import GravityEstimator
 from runtime.pdr.heading import HeadingIntegrator
 from runtime.pdr.orientation import rotate_xy
@@ -39,6 +40,7 @@ class PdrConfig:
 
     Attributes:
         gravity_tau_s: low-pass time constant of the gravity estimate [s].
+        handled_gravity_tau_s: the same while the phone is being turned over [s].
         max_gap_s: longest time between samples that is still integrated [s].
         clock_jump_s: a sample this much older than the previous one means the clock was set back
             [s]: the stream continues from the new time instead of being dropped until it catches up.
@@ -49,6 +51,7 @@ class PdrConfig:
     """
 
     gravity_tau_s: float = 1.0
+    handled_gravity_tau_s: float = 0.2
     max_gap_s: float = 0.2
     clock_jump_s: float = 0.5
     min_still_s: float = 1.0
@@ -66,6 +69,7 @@ class Pdr:
         self.gravity = GravityEstimator(cfg.gravity_tau_s)
         self.activity = ActivityClassifier(cfg.activity)
         self.steps = StepDetector(cfg.steps)
+        self.attitude = AttitudeWatch(cfg.steps.bouts.turn_deg, cfg.steps.bouts.turn_window_s)
         self.heading = HeadingIntegrator(cfg.min_still_s, cfg.initial_bias_radps)
         self.t_s = -math.inf
         self.dropped = 0
@@ -74,6 +78,8 @@ class Pdr:
         self.clock_jumps = 0
         self.last_jump_s = 0.0  # [s] size of the latest backward clock jump (negative)
         self._max_gap_s, self._clock_jump_s = cfg.max_gap_s, cfg.clock_jump_s  # [s] read on every sample
+        self._gravity_tau_s, self._handled_tau_s = cfg.gravity_tau_s, cfg.handled_gravity_tau_s
+        self._calm_mps2 = cfg.activity.still_off_mps2  # [m/s^2] sigma of a calm phone, for the bout gate
 
     # ------------------------------------------------------------------ read-outs
 
@@ -105,10 +111,12 @@ class Pdr:
 
         self.gravity.turn_axes(rotate)
         self.heading.turn_axes(rotate)
+        self.attitude.reset()  # its history is in the old axes
 
     def _shift_times(self, delta_s: float) -> None:
         """Move the stages' remembered times with a clock that was set back by ``-delta_s``."""
         self.steps.shift_times(delta_s)
+        self.attitude.reset()
         self.activity.shift_times(delta_s)
         self.heading.reset_still()
 
@@ -141,16 +149,21 @@ class Pdr:
             activity.reset_window()
             self.steps.reset_phase()
             dt = 0.0
-        a_v = self.gravity.update(ax, ay, az, dt)
+        handled = t <= self.attitude.handled_until
+        # while the phone is turned over, gravity is followed faster: after handling the slow
+        # estimate would lag for seconds, and its error, in a_v, would hide the walk's first steps
+        a_v = self.gravity.update(ax, ay, az, dt, self._handled_tau_s if handled else self._gravity_tau_s)
         changed = activity.update(t, ax, ay, az)
-        step = self.steps.update(t, a_v, dt) if dt > 0.0 else None
+        self.attitude.update(t, self.gravity.up)
+        steps = (self.steps.update(t, a_v, dt, activity.sigma_mps2 < self._calm_mps2, handled)
+                 if dt > 0.0 else _NO_EVENTS)
         events: list[StepEvent | ActivityChange] | tuple[()] = _NO_EVENTS
-        if changed or step is not None:
+        if changed or steps:
             events = [ActivityChange(t_s=t, walking=activity.walking)] if changed else []
-            if step is not None:
+            if steps:
                 if activity.note_step(t):  # (before the heading: a step ends a still period)
                     events.append(ActivityChange(t_s=t, walking=True))
-                events.append(step)
+                events.extend(steps)
         self.heading.update(t, sample.gx, sample.gy, sample.gz, self.gravity.up, dt, not activity.walking)
         return events
 

@@ -15,14 +15,23 @@ strike, then a minimum ``a_min < 0``. A two-phase state machine finds them:
    confirmed once the signal rises ``hyst`` above it, below ``-peak_thr`` (a downward zero crossing
    lies between peak and valley).
 
-The pair is a step when ``a_max - a_min >= amp_thr`` and at least ``min_interval`` passed since the
-previous step; a valley that comes too early keeps the peak and waits for a later, deeper valley
-(a pocketed phone sees a double-humped cycle on the leg without the phone). The thresholds adapt to the walker, learning from the first steps: with ``A`` the
-exponential mean of accepted amplitudes and ``P`` that of accepted periods (both start at the
-config's priors and learn quickly over the first ``learn_steps`` steps, then slowly)::
+The pair is a step *candidate* when ``a_max - a_min >= amp_thr`` and at least ``min_interval``
+passed since the previous candidate; a valley that comes too early keeps the peak and waits for a
+later, deeper valley (a pocketed phone sees a double-humped cycle on the leg without the phone).
+A candidate counts as a step only inside a walking bout (:mod:`runtime.pdr.bouts`: a calm phone
+that starts walking, or candidates of a steady rhythm), so handling the phone adds no steps.
+
+The thresholds adapt to the walker from robust statistics over a window: with ``A`` the median
+range and ``P`` the median period of the counted steps of the last ``stats_window_s`` seconds
+(at most ``stats_steps`` of them; with one step, its mean with the prior; with none, the config's
+priors)::
 
     amp_thr = max(min_amp, k_amp A),  peak_thr = max(min_peak, k_peak A / 2),  hyst = k_hyst A / 2
     min_interval = clip(k_interval P, min_period, max_refractory)
+
+The thresholds therefore come back down by themselves: steps leave the window with time, so a
+burst of violent motion (which, not being walking, is not learnt either) cannot lock the walk
+that follows out for minutes, as an exponential mean that only accepted steps could lower did.
 
 Detection runs on the smoothed ``s2``, whose amplitude the two low-passes shrink (by ~25% at a
 1.8 Hz cadence); ``a_max`` and ``a_min`` reported with the step are therefore the extremes, since
@@ -37,12 +46,17 @@ that detection time, so events stay in stream order. The Weinberg input is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import statistics
+from collections import deque
+from dataclasses import dataclass, field
 
+from runtime.pdr.bouts import BoutConfig, BoutGate
 from runtime.pdr.weinberg import weinberg_u2
 from runtime.values import StepEvent
 
 __all__ = ["StepConfig", "StepDetector"]
+
+_NONE: tuple[()] = ()  # what update returns for a sample that counted no step
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,8 +76,9 @@ class StepConfig:
         max_refractory_s: upper bound of ``min_interval`` [s]; without it, a detector that once
             locked on strides (a phone in a trouser pocket sees one leg) would refuse every
             other step forever.
-        learn_steps: number of first steps learnt with a fast rate [-].
-        learn_rate_fast, learn_rate_slow: exponential-mean weights of a new step [-].
+        stats_window_s: the thresholds' statistics cover the counted steps this recent [s].
+        stats_steps: and at most this many of them [-].
+        bouts: the walking-bout gate's parameters.
     """
 
     smooth_hz: float = 3.0
@@ -79,9 +94,9 @@ class StepConfig:
     min_period_s: float = 0.25
     max_period_s: float = 2.0
     max_refractory_s: float = 0.4
-    learn_steps: int = 4
-    learn_rate_fast: float = 0.4
-    learn_rate_slow: float = 0.1
+    stats_window_s: float = 10.0
+    stats_steps: int = 10
+    bouts: BoutConfig = field(default_factory=BoutConfig)
 
 
 class StepDetector:
@@ -93,6 +108,10 @@ class StepDetector:
         self.amp_mps2 = cfg.prior_amp_mps2
         self.period_s = cfg.prior_period_s
         self.n_steps = 0
+        self.gate = BoutGate(cfg.bouts)
+        self._stats: deque[tuple[float, float, float]] = deque(maxlen=cfg.stats_steps)  # (t, amp, period)
+        self._stats_expire_t = math.inf  # [s] when the oldest counted step leaves the window
+        self._calm_t = -math.inf  # [s] when the phone was last calm
         self._thr: tuple[float, float, float, float] | None = None
         self._s1 = self._s2 = self._fast = 0.0
         self._last_step_t = -math.inf
@@ -107,6 +126,8 @@ class StepDetector:
         self._max_t = -math.inf
         self._min = math.inf
         self._win_max, self._win_min = -math.inf, math.inf
+        if hasattr(self, "gate"):
+            self.gate.discard_pending()
 
     @property
     def smoothed_mps2(self) -> float:
@@ -114,7 +135,7 @@ class StepDetector:
         return self._s2
 
     def _thresholds(self) -> tuple[float, float, float, float]:
-        """(amp_thr, peak_thr, hyst, min_interval), recomputed only when a step was learnt."""
+        """(amp_thr, peak_thr, hyst, min_interval), recomputed only when the statistics changed."""
         if self._thr is None:
             self._thr = self._compute_thresholds()
         return self._thr
@@ -132,9 +153,35 @@ class StepDetector:
         """The clock was set back by ``-delta_s``: move the remembered step and peak times with it."""
         self._last_step_t += delta_s
         self._max_t += delta_s
+        self._calm_t += delta_s
+        self._stats = deque(((t + delta_s, a, p) for t, a, p in self._stats), maxlen=self._stats.maxlen)
+        self._stats_expire_t += delta_s
+        self.gate.shift_times(delta_s)
 
-    def update(self, t_s: float, a_v_mps2: float, dt_s: float) -> StepEvent | None:
-        """Feed one vertical acceleration sample; returns a step when one is confirmed now."""
+    def _learnt(self, t_s: float) -> None:
+        """Drop the counted steps that left the window; set ``amp_mps2``, ``period_s`` from the rest."""
+        cfg = self.config
+        stats = self._stats
+        while stats and stats[0][0] < t_s - cfg.stats_window_s:
+            stats.popleft()
+        self._stats_expire_t = stats[0][0] + cfg.stats_window_s if stats else math.inf
+        amps = [a for _, a, _ in stats]
+        periods = [p for _, _, p in stats if p <= cfg.max_period_s]
+        self.amp_mps2 = (statistics.median(amps) if len(amps) > 1
+                         else (amps[0] + cfg.prior_amp_mps2) / 2.0 if amps else cfg.prior_amp_mps2)
+        self.period_s = (statistics.median(periods) if len(periods) > 1
+                         else (periods[0] + cfg.prior_period_s) / 2.0 if periods else cfg.prior_period_s)
+        self._thr = None
+
+    def update(self, t_s: float, a_v_mps2: float, dt_s: float, calm: bool = False, handled: bool = False
+               ) -> tuple[StepEvent, ...]:
+        """Feed one vertical acceleration sample (``calm``: the activity classifier sees a still
+        phone now; ``handled``: the phone is being turned over); returns the steps counted now (usually none; several when a bout starts out
+        of motion, see :mod:`runtime.pdr.bouts`)."""
+        if calm:
+            self._calm_t = t_s
+        if t_s > self._stats_expire_t:
+            self._learnt(t_s)
         alpha = dt_s / (self._smooth_tau_s + dt_s)
         s1 = self._s1 + alpha * (a_v_mps2 - self._s1)
         s = self._s2 + alpha * (s1 - self._s2)
@@ -153,35 +200,37 @@ class StepDetector:
             if self._max > peak_thr and s < self._max - hyst:
                 self._seek_peak = False
                 self._min = s
-            return None
+            return _NONE
         if s > self._max:  # a higher peak before any valley: it replaces the first one
             self._max, self._max_t, self._min = s, t_s, s
-            return None
+            return _NONE
         if s < self._min:
             self._min = s
         if self._min < -peak_thr and s > self._min + hyst:
             if t_s - self._last_step_t < thr[3]:
                 self._min = s  # too early: keep the peak and wait for a later, deeper valley
-                return None
-            step = self._candidate(t_s, self._max - self._min, self._win_max, self._win_min)
+                return _NONE
+            steps = self._candidate(t_s, self._max - self._min, self._win_max, self._win_min, handled)
             self._win_max, self._win_min = -math.inf, math.inf
             self._seek_peak = True
             self._max, self._max_t = s, t_s
-            return step
-        return None
+            return steps
+        return _NONE
 
-    def _candidate(self, t_s: float, amp: float, a_max: float, a_min: float) -> StepEvent | None:
-        cfg = self.config
-        amp_thr = self._thresholds()[0]
+    def _candidate(self, t_s: float, amp: float, a_max: float, a_min: float, handled: bool
+                   ) -> tuple[StepEvent, ...]:
+        """A peak/valley pair of detection range ``amp``: the steps the bout gate counts now."""
+        if amp < self._thresholds()[0]:
+            return _NONE
         period = t_s - self._last_step_t
-        if amp < amp_thr:
-            return None
-        rate = cfg.learn_rate_fast if self.n_steps < cfg.learn_steps else cfg.learn_rate_slow
-        self.amp_mps2 += rate * (amp - self.amp_mps2)
-        if period <= cfg.max_period_s:
-            self.period_s += rate * (period - self.period_s)
-        self.n_steps += 1
-        self._thr = None
         self._last_step_t = t_s
         period_out = period if math.isfinite(period) else math.nan
-        return StepEvent(t_s=t_s, a_max=a_max, a_min=a_min, u2=weinberg_u2(a_max, a_min), period_s=period_out)
+        step = StepEvent(t_s=t_s, a_max=a_max, a_min=a_min, u2=weinberg_u2(a_max, a_min), period_s=period_out)
+        counted = self.gate.offer(step, amp, self._calm_t, handled)
+        if not counted:
+            return _NONE
+        for ev, ev_amp in counted:
+            self._stats.append((ev.t_s, ev_amp, ev.period_s))
+        self.n_steps += len(counted)
+        self._learnt(t_s)
+        return tuple(ev for ev, _ in counted)

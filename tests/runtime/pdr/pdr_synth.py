@@ -1,6 +1,7 @@
 """Synthetic IMU for PDR tests: a walker with a known step pattern, yaw rate and gyro bias.
 
-The vertical acceleration is one sine cycle per step with range ``(step_m / beta_m) ** 4`` (so the
+Segments: ``still``, ``walk`` and ``handling`` (the phone shaken and turned over, see
+:func:`_handling`). The vertical acceleration is one sine cycle per step with range ``(step_m / beta_m) ** 4`` (so the
 Weinberg relation holds exactly on the raw signal), plus a forward sway at the step rate. The phone
 is pitched by ``pitch_deg`` (top edge up): ``up`` in device axes is ``(0, sin p, cos p)``.
 """
@@ -26,6 +27,45 @@ class SynthWalk:
     bias: tuple[float, float, float]
 
 
+def _handling(rng: np.random.Generator, t0: float, length: float, dt: float, peak_mps2: float
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Violent handling: the phone turned over, picked up, shaken, at no steady rhythm.
+
+    Gravity's direction in the device wanders (a smooth random rotation, up to ~3 rad/s), and
+    jolts (Gaussian pulses 0.04-0.35 s wide, random directions, at random Poisson times, about
+    three a second) add linear acceleration, scaled so the largest |f| is ``peak_mps2``.
+    Returns the times, the specific force (N, 3) and the angular rate (N, 3) of the segment.
+    """
+    t = t0 + np.arange(int(round(length / dt))) * dt
+    n = t.size
+    rates = np.cumsum(rng.normal(0.0, 0.25, (n, 3)), axis=0)
+    rates -= np.linspace(0, 1, n)[:, None] * rates[-1]  # a random walk of the rate that returns to 0
+    rates = np.clip(rates, -3.0, 3.0)
+    up = np.empty((n, 3))
+    u = np.array([0.0, 0.3, 0.95])
+    u /= np.linalg.norm(u)
+    for i in range(n):  # rotate "up" in the device frame by the angular rate
+        u = u - np.cross(rates[i], u) * dt
+        u /= np.linalg.norm(u)
+        up[i] = u
+    lin = np.zeros((n, 3))
+    k = 0.0
+    while True:
+        k += rng.exponential(1.0 / 3.0)
+        if k >= length:
+            break
+        width = rng.uniform(0.04, 0.35)
+        direction = rng.normal(0.0, 1.0, 3)
+        direction /= np.linalg.norm(direction)
+        lin += np.exp(-0.5 * ((t - t0 - k) / width) ** 2)[:, None] * direction * rng.uniform(0.3, 1.0)
+    f = G * up
+    scale = 1.0
+    for _ in range(30):  # scale the jolts so that the largest |f| is the peak asked for
+        peak = np.linalg.norm(f + scale * lin, axis=1).max()
+        scale *= 1.0 + 0.8 * (peak_mps2 - peak) / peak_mps2
+    return t, f + scale * lin, rates
+
+
 def synth_walk(
     seed: int,
     *,
@@ -40,6 +80,7 @@ def synth_walk(
     gyro_noise: float = 0.002,
     rate_hz: float = 100.0,
     jitter_s: float = 0.0,
+    handling_peak_mps2: float = 23.0,
 ) -> SynthWalk:
     rng = np.random.default_rng(seed)
     p = math.radians(pitch_deg)
@@ -53,6 +94,13 @@ def synth_walk(
     for kind, length in segments:
         t_end = t + length
         t_walk0 = t
+        if kind == "handling":  # violent handling peaking at handling_peak_mps2
+            ts, fs, ws = _handling(rng, t, length, dt, handling_peak_mps2)
+            for ti, fi, wi in zip(ts, fs, ws):
+                samples.append(ImuSample(float(ti), *map(float, fi + rng.normal(0.0, acc_noise, 3)),
+                                         *map(float, wi + np.asarray(bias))))
+            t = t_end
+            continue
         while t < t_end:
             if kind == "walk":
                 phase = 2 * math.pi * cadence_hz * (t - t_walk0)

@@ -82,3 +82,22 @@ def test_bad_inputs_exit_2(tmp_path, capsys):
     assert main(["steps", str(bad), "--columns", "time,ax,ay,az", "--no-header"]) == 2
     assert main(["steps", str(bad), "--beta", "-1"]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_error_table_over_files_with_a_truth_column(tmp_path, capsys):
+    paths = []
+    for seed in (21, 22):
+        walk = synth_walk(seed, segments=(("still", 2.0), ("walk", 15.0), ("still", 1.0)))
+        truth = [sum(1 for t in walk.step_times if t <= s.t_s) for s in walk.samples]
+        path = tmp_path / f"w{seed}.csv"
+        path.write_text("".join(f"{int(round(s.t_s * 1e9)) + 10**12},{s.ax:.6f},{s.ay:.6f},{s.az:.6f},{n + 5}\n"
+                                for s, n in zip(walk.samples, truth)))
+        paths.append(str(path))
+    argv = ["steps", *paths, "--columns", "t_ns,ax,ay,az,gt", "--truth", "gt", "--json"]
+    code, lines = run_json(capsys, argv)
+    assert code == 0 and [r["kind"] for r in lines] == ["file", "file", "summary"]
+    assert all(r["truth"] == 27 and abs(r["steps"] - 27) <= 1 for r in lines[:2])
+    assert lines[-1]["ok"] and lines[-1]["worst_abs_error_pct"] <= 100 / 27
+    assert main(argv[:-1] + ["--max-worst-pct", "-1"]) == 1  # over the bound: exit 1
+    assert "FAIL" in capsys.readouterr().out
+    assert main(["steps", *paths]) == 2  # several files need --truth
