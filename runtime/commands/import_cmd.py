@@ -1,7 +1,9 @@
 """``arianna import FORMAT SRC --out REC``: turn a phone export or a data set CSV into a recording.
 
 Formats: ``sensorlogger`` (folder or zip), ``phyphox`` (folder or zip of CSVs), ``csv`` (any CSV
-with ``--columns``). Prints what was imported: samples, duration, rate, frames, missing sensors,
+with ``--columns``), ``indoor-location`` (a Microsoft Indoor Location Competition path file) and
+``getsensordata`` (a GetSensorData / IPIN competition logfile); the last two bring their position
+truth into ``truth.csv`` (:mod:`runtime.recording.importers.logfile`). Prints what was imported: samples, duration, rate, frames, missing sensors,
 and every dropped row group with its reason and first line. Refuses to replace an existing REC
 unless ``--force``; the recording appears atomically, so killing the import leaves nothing half
 written. Exit codes: 0 imported (dropped rows are reported, not failures), 2 unreadable input or
@@ -17,7 +19,7 @@ from pathlib import Path
 from runtime.errors import UsageError
 from runtime.recording import rows as R
 
-FORMATS = ("sensorlogger", "phyphox", "csv")
+FORMATS = ("sensorlogger", "phyphox", "csv", "indoor-location", "getsensordata")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,6 +56,11 @@ def _run_import(args: argparse.Namespace):
                           device=args.device, max_bytes=max_bytes)
     if args.columns or args.keep or args.no_header:
         raise UsageError("--columns, --keep and --no-header are for the csv format only")
+    if args.format in ("indoor-location", "getsensordata"):
+        from runtime.recording.importers.logfile import import_logfile
+
+        return import_logfile(args.format, args.src, args.out, overwrite=args.force, device=args.device,
+                              max_bytes=max_bytes)
     if args.format == "sensorlogger":
         from runtime.recording.importers.sensorlogger import import_sensorlogger
 

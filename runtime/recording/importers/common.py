@@ -216,7 +216,7 @@ def _unique_times(data: ImuArrays) -> ImuArrays:
 
 
 def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays, *, fmt: str, source: str,
-                    frames=None, video: bool = True, rate_hz: float | None = None) -> ImportReport:
+                    frames=None, video: bool = True, rate_hz: float | None = None, truth=()) -> ImportReport:
     """Write an import as a recording (atomically) and return the report.
 
     Args:
@@ -226,6 +226,7 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
         frames: optional iterable of ``(t_s, image_bgr)``.
         video: store frames as ``frames.avi`` (MJPG) rather than PNG files.
         rate_hz: nominal IMU rate for ``meta.yaml``; default: the median rate of ``data``.
+        truth: :class:`~runtime.values.TruthSample` values for ``truth.csv`` (increasing times).
     """
     data = _unique_times(data)
     if data.t_s.size == 0:
@@ -255,6 +256,8 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
             w.write_extra(data.t_s, data.extra)
         for t_s, image in frames or ():
             w.add_frame(t_s, image)
+        for sample in truth:
+            w.add_truth(sample)
         n_frames = w.n_frames
     return ImportReport(
         format=fmt, source=source, out=os.fspath(out), n_imu=n, n_frames=n_frames,
