@@ -6,11 +6,11 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    walker is on another branch farther than ``reroute_m`` from the route (event ``reroute``);
 2. arrival when the residual distance along the route is within ``arrive_m``; nothing after it but
    marker read-outs;
-3. the tape: a haptic-only ``on_tape`` / ``tape_lost`` event when visibility changes (debounced;
-   the phone loops the on-tape pattern until told to stop); after ``off_tape_after_s`` without the
-   tape, ``off_tape`` says where the tape is (left or right of the way the walker goes along it;
-   ahead/behind when they face across it; distance from the cross-track), repeated every
-   ``off_tape_repeat_s``; ``back_on_tape`` after;
+3. the tape (:mod:`runtime.guidance.tape`): a haptic-only ``on_tape`` / ``tape_lost`` event when
+   the camera's visibility changes (debounced; the phone loops the on-tape pattern until told to
+   stop); after ``off_tape_after_s`` without the tape, ``off_tape``: the tape's distance and side
+   only from an offset the camera measured in the last second, else "Tape lost: sweep slowly left
+   and right", the pose giving only the side to sweep first; ``back_on_tape`` after;
 4. wrong way: heading against the route by more than ``wrong_way_deg`` for ``wrong_way_m`` walked;
 5. turn prompts (:mod:`runtime.guidance.turns`), replaced by ``uncertain`` when the pose sigma is
    above ``uncertain_sigma_m``; when the camera sees a junction ahead and the tracker puts the next
@@ -40,7 +40,8 @@ from runtime.guidance.pois import PoiCallouts, bends_along
 from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
 from runtime.pdr.orientation import HELD_REASONS
-from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose
+from runtime.guidance.tape import SWEEP_HINT_M, TapeGuide
+from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Poi, Venue
 
@@ -122,10 +123,8 @@ class GuidanceEngine:
         self._bends: tuple[float, ...] = ()
         self._last_spoken: GuidanceEvent | None = None
         self._last_poi: GuidanceEvent | None = None
-        self._tape_state: bool | None = None
-        self._tape_candidate: tuple[bool, float] | None = None
-        self._lost_since_s: float | None = None
-        self._off_told_s: float | None = None
+        self._tape_guide = TapeGuide(self.config)
+        self._seen: TapeObservation | None = None
         self._wrong_m = 0.0
         self._wrong_told = False
         self._prev_xy: tuple[float, float] | None = None
@@ -148,15 +147,20 @@ class GuidanceEngine:
         """The current route (None before the first match)."""
         return self.tracker.route if self.tracker else None
 
-    def update(self, pose: Pose, match: MapMatch | None, tape_visible: bool,
-               fixes: Sequence[MarkerFix] = (), junction: JunctionObservation | None = None) -> list[GuidanceEvent]:
+    def update(self, pose: Pose, match: MapMatch | None, tape_visible: bool | None,
+               fixes: Sequence[MarkerFix] = (), junction: JunctionObservation | None = None,
+               tape: TapeObservation | None = None) -> list[GuidanceEvent]:
         """The events due at ``pose.t_s`` (often none).
 
-        ``junction``: a junction or corner the camera sees now; when the next prompted turn is
-        plausibly that one, its distance ahead replaces the tracked distance for the turn prompt.
+        ``tape_visible``: the camera sees the tape (None: no camera, as in PDR-only tracking: no
+        tape vibration, no off-tape hints). ``tape``: the camera's last tape observation (its
+        measured offset is what an off-tape distance is spoken from). ``junction``: a junction or
+        corner the camera sees now; when the next prompted turn is plausibly that one, its distance
+        ahead replaces the tracked distance for the turn prompt.
         """
         out: list[GuidanceEvent] = []
         self._junction = junction
+        self._seen = tape
         if match is not None and not self.arrived:
             self._guide(pose, match, tape_visible, out)
         self._markers(pose, match, fixes, out)
@@ -189,9 +193,9 @@ class GuidanceEngine:
 
     # ------------------------------------------------------------------ the steps
 
-    def _guide(self, pose: Pose, match: MapMatch, tape_visible: bool, out: list[GuidanceEvent]) -> None:
+    def _guide(self, pose: Pose, match: MapMatch, tape_visible: bool | None, out: list[GuidanceEvent]) -> None:
         if self.tracker is None:
-            self._plan(pose, match, "start", out)
+            self._plan(pose, match, "start" if tape_visible is not None else "start_no_camera", out)
         else:
             prev_along = self.tracker.along_m
             self._route_status = self.tracker.update(match)
@@ -231,7 +235,7 @@ class GuidanceEngine:
         try:
             route = self.graph.route(start, self.goal)
         except UsageError:
-            if kind == "start":
+            if kind.startswith("start"):
                 raise
             return False  # no way from this branch (one-way tape): keep the old route
         self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
@@ -244,12 +248,13 @@ class GuidanceEngine:
         self._pieces_told = 0 if self._starts_at_node(route) else 1
         self._wrong_m, self._wrong_told = 0.0, False
         name = self.destination.name
-        if kind == "start":
+        if kind.startswith("start"):
             self._poi_calls.skip_near(pose.x_m, pose.y_m, START_POI_M)
             against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad())
             first = "Turn around, then walk along the tape." if against > self.config.wrong_way_rad else ""
+            # the on-tape buzz starts with the route only when a camera can tell it is on the tape
             self._emit(out, "start", phrases.start_text(route.length_m, name, first), pose, match,
-                       route_m=route.length_m)
+                       haptic=haptics.ON_TAPE if kind == "start" else haptics.ATTENTION, route_m=route.length_m)
         else:
             self.reroutes += 1
             against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad()) > self.config.wrong_way_rad
@@ -283,26 +288,10 @@ class GuidanceEngine:
         self.arrived = True
         self._emit(out, "arrival", phrases.arrival_text(p.name, side), pose, match, poi_id=p.id, side=side)
 
-    def _tape(self, pose: Pose, match: MapMatch, visible: bool, out: list[GuidanceEvent]) -> None:
-        cfg, t_s = self.config, pose.t_s
-        if self._tape_candidate is None or self._tape_candidate[0] != visible:
-            self._tape_candidate = (visible, t_s)
-        if self._tape_state != visible and (self._tape_state is None or t_s - self._tape_candidate[1] >= cfg.tape_debounce_s):
-            self._tape_state = visible
-            self._emit(out, "on_tape" if visible else "tape_lost", "", pose, match)
-        if visible:
-            if self._off_told_s is not None:
-                self._emit(out, "back_on_tape", phrases.BACK_ON_TAPE, pose, match)
-            self._lost_since_s = self._off_told_s = None
-            return
-        if self._lost_since_s is None:
-            self._lost_since_s = t_s
-        due = t_s - self._lost_since_s >= cfg.off_tape_after_s - EPS_S
-        if due and (self._off_told_s is None or t_s - self._off_told_s >= cfg.off_tape_repeat_s - EPS_S):
-            side = self._tape_side(pose, match)
-            dist_m = abs(match.cross_track_m)
-            self._off_told_s = t_s
-            self._emit(out, "off_tape", phrases.off_tape_text(side, dist_m), pose, match, side=side, distance_m=dist_m)
+    def _tape(self, pose: Pose, match: MapMatch, visible: bool | None, out: list[GuidanceEvent]) -> None:
+        side = self._tape_side(pose, match) if abs(match.cross_track_m) >= SWEEP_HINT_M else ""
+        for kind, text, extra in self._tape_guide.update(pose.t_s, visible, self._seen, side if side in ("left", "right") else ""):
+            self._emit(out, kind, text, pose, match, **extra)
 
     @staticmethod
     def _tape_side(pose: Pose, match: MapMatch) -> str:

@@ -35,6 +35,7 @@ __all__ = [
     "side_of",
     "start_text",
     "straight_text",
+    "tape_lost_text",
     "turn_far_text",
     "turn_near_text",
     "wrong_way_text",
@@ -115,6 +116,13 @@ def off_tape_text(side: str, distance_m: float) -> str:
         return "The tape is right under you: sweep the phone slowly left and right."
     where = {"left": "to your left", "right": "to your right", "ahead": "ahead of you", "behind": "behind you"}[side]
     return f"The tape is {distance_words(distance_m)} {where}."
+
+
+def tape_lost_text(side: str = "") -> str:
+    """'Tape lost: sweep slowly left and right.' (+ ', starting to your left.' with a side)."""
+    if side in ("left", "right"):
+        return f"Tape lost: sweep slowly left and right, starting to your {side}."
+    return "Tape lost: sweep slowly left and right."
 
 
 def arrival_text(name: str, side: str) -> str:

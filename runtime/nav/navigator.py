@@ -20,8 +20,10 @@ the whole track) passes ``keep_track=None``, which keeps everything.
 Poses are thinned to at most one per ``POSE_PERIOD_S`` (the tracker gives one per camera frame
 and one per step): map matching and guidance run at up to 10 Hz, the rate of the tracker's tape
 updates and of the vision stage's tape detector (:mod:`runtime.vision.rates`); that halves their
-cost on a 20 Hz camera, and a spoken prompt is not late by a tenth of a second. Tape visibility comes from the last frame the vision stage processed; in ``pdr`` mode (no camera
-used) the tape is taken as always in view, so no off-tape prompts are given there.
+cost on a 20 Hz camera, and a spoken prompt is not late by a tenth of a second. Tape visibility comes from the last frame the vision stage processed, with the last
+tape offset the camera measured (the only source of a spoken off-tape distance); in ``pdr`` mode
+(no camera used) the matcher takes the tape as in view and the guidance is told there is no
+camera: no tape vibration, no off-tape prompts.
 
 Example::
 
@@ -100,6 +102,7 @@ class Navigator:
         self.track_dropped = 0
         self.frames = 0
         self._tape_visible = True
+        self._tape_seen = None
         self._pending_fixes: list = []
         self._junction = None
         self._last_t_s = -float("inf")
@@ -146,6 +149,8 @@ class Navigator:
             vision = getattr(self.pipeline, "last_vision", None)
             if vision is not None and self.uses_camera:
                 self._tape_visible = bool(vision.tape.visible)
+                if vision.tape.visible:  # the last measured offset, kept across thinned poses
+                    self._tape_seen = vision.tape
                 self._pending_fixes.extend(getattr(vision, "fixes", ()) or ())
                 junction = getattr(vision, "junction", None)
                 if junction is not None:  # kept until a pose is used (poses are thinned)
@@ -161,7 +166,8 @@ class Navigator:
         match = self.matcher.update(pose, self._tape_visible)
         self._record(NavRecord(pose, match, self._tape_visible))
         junction, self._junction = self._junction, None
-        events = self.engine.update(pose, match, self._tape_visible, fixes, junction)
+        events = self.engine.update(pose, match, self._tape_visible if self.uses_camera else None, fixes, junction,
+                                    tape=self._tape_seen)
         orientation = getattr(self.pipeline, "orientation_estimate", None)  # a stand-in tracker may have none
         if orientation is not None:
             events = events + self.engine.device_hint(pose, orientation)  # "Hold the phone upright" when due

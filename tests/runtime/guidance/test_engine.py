@@ -68,16 +68,18 @@ def test_wrong_branch_reroutes_once_and_says_wrong_way(hall):
 
 
 @pytest.mark.parametrize("dx, side", [(0.4, "left"), (-0.6, "right")])
-def test_off_tape_points_to_the_right_side(hall, dx, side):
-    """Walking north 0.4 m east of the tape, the camera loses it at 3 s: the tape is on the left."""
+def test_tape_lost_sends_a_sweep_the_pose_only_says_where_to_start(hall, dx, side):
+    """Walking north 0.4 m east of the tape, the camera loses it at 3 s: the pose puts the tape on
+    the left, which is where to sweep first; no distance (only the camera may give one)."""
     eng = run_walk(hall, "garden", [(0, 0), (0, 9)], shift=(dx, 0.0), visible=lambda t: not 3.0 <= t < 6.5)
     off = kinds(eng, "off_tape")
     assert off and off[0].t_s == pytest.approx(5.0, abs=0.11)
-    cm = int(round(abs(dx) * 100))
-    assert off[0].text == f"The tape is {cm} centimetres to your {side}."
+    assert off[0].text == f"Tape lost: sweep slowly left and right, starting to your {side}."
+    assert "distance_m" not in off[0].extra and off[0].extra["source"] == "pose"
     assert off[0].haptic == haptics.OFF_TAPE.timings_ms and off[0].earcon == "alert"
     (back,) = kinds(eng, "back_on_tape")
-    assert back.text == "You are back on the tape." and back.t_s == pytest.approx(6.5, abs=0.15)
+    # once the camera has had it for the debounce time (a single frame of a worn stretch is not enough)
+    assert back.text == "You are back on the tape." and back.t_s == pytest.approx(6.8, abs=0.15)
     states = [e.kind for e in kinds(eng, "on_tape", "tape_lost")]
     assert states == ["on_tape", "tape_lost", "on_tape"]
 
@@ -191,3 +193,61 @@ def test_an_oversized_guidance_yaml_is_refused_with_a_message(tmp_path):
     with pytest.raises(UsageError, match="more than") as err:
         venue_guidance_config(venue_yaml)
     assert err.value.where == str(tmp_path / "guidance.yaml")
+
+
+def _drifting_walk(hall, seen):
+    """On the tape in truth, the pose drifting 2 m east while the camera has lost the tape (3-11 s);
+    ``seen(t)``: the camera's tape observation at t (None: nothing)."""
+    from runtime.guidance.engine import GuidanceEngine
+    from runtime.mapmatch import MapMatcher
+    from tests.synthetic_poses import pose_at, walk
+
+    eng, matcher = GuidanceEngine(hall, "garden"), MapMatcher(hall)
+    for t_s, x, y, h in walk([(0, 0), (0, 12)], speed_mps=1.0):
+        drift = min(max(t_s - 3.0, 0.0) * 0.25, 2.0)
+        pose = pose_at(t_s, x + drift, y, h - math.radians(15.0) * (drift > 0), 0.4)
+        obs = seen(t_s)
+        visible = not 3.0 <= t_s < 11.0 or (obs is not None and obs.visible)
+        eng.update(pose, matcher.update(pose, visible), visible, tape=obs)
+    return eng
+
+
+def test_no_off_tape_distance_from_a_drifting_pose(hall):
+    """Issue 20: 'The tape is 2 metres to your right' with the walker on the tape (0.02 m)."""
+    eng = _drifting_walk(hall, lambda t: None)
+    off = kinds(eng, "off_tape")
+    assert len(off) >= 2
+    assert all(e.text.startswith("Tape lost: sweep slowly left and right") for e in off)
+    assert not any("metre" in e.text for e in off)
+
+
+def test_off_tape_distance_from_what_the_camera_measured_in_the_last_second(hall):
+    """Single frames of a worn stretch see the tape 0.3 m to the left at 6.0 s: said at the prompt
+    within the second after, never later."""
+    from runtime.values import TapeObservation
+
+    def seen(t_s):
+        if abs(t_s - 4.5) < 0.05:
+            return TapeObservation(t_s, True, 0.0, -0.3, 0.05, 0.6)
+        return None
+
+    eng = _drifting_walk(hall, seen)
+    off = kinds(eng, "off_tape")
+    assert off[0].t_s == pytest.approx(5.0, abs=0.11)  # 2 s after the loss at 3 s
+    assert off[0].text == "The tape is 30 centimetres to your left."
+    assert off[0].extra["source"] == "camera" and off[0].extra["distance_m"] == pytest.approx(0.3)
+    assert all(e.text.startswith("Tape lost") for e in off[1:])  # 6 s later the offset is old
+
+
+def test_no_tape_haptics_without_a_camera(hall):
+    """PDR-only: no camera, so no on-tape buzz and no off-tape hint, whatever the pose says."""
+    from runtime.guidance.engine import GuidanceEngine
+    from tests.synthetic_poses import pose_at, walk
+
+    eng = GuidanceEngine(hall, "garden")
+    for t_s, x, y, h in walk([(0, 0), (0, 9)]):
+        pose = pose_at(t_s, x + 1.0, y, h)
+        from runtime.values import MapMatch
+        eng.update(pose, MapMatch(t_s, "s_j", y, 0.0, y, math.pi / 2, -1.0, 0.9), None)
+    assert not kinds(eng, "on_tape", "tape_lost", "off_tape", "back_on_tape")
+    assert kinds(eng, "start")[0].haptic == haptics.ATTENTION.timings_ms

@@ -84,11 +84,12 @@ def test_wrong_branch_is_rerouted(museum):
 
 @pytest.mark.parametrize("dx, side", [(0.5, "left"), (-0.3, "right")])
 def test_off_tape_guidance_points_to_the_tape(museum, dx, side):
-    """Walking north up the entrance tape with a known cross-track while the camera misses it."""
+    """Walking north up the entrance tape with a known cross-track while the camera misses it: the
+    pose says where to sweep first, never how far (only the camera may)."""
     truth = route_walk(museum, ["entrance", "hall"])
     poses = noisy_poses(truth, seed=9, white_m=0.0, drift_m=0.0, shift=lambda t: (dx, 0.0) if 2.0 <= t < 6.0 else (0, 0))
     engine, _ = navigate_poses(museum, "cafe", poses, visible=lambda t: not 2.0 <= t < 6.0)
     off = [e for e in engine.events if e.kind == "off_tape"]
     assert len(off) == 1
-    assert off[0].text == f"The tape is {int(round(abs(dx) * 100))} centimetres to your {side}."
+    assert off[0].text == f"Tape lost: sweep slowly left and right, starting to your {side}."
     assert [e.kind for e in engine.events if e.kind == "back_on_tape"] == ["back_on_tape"]

@@ -82,8 +82,9 @@ def test_wrong_branch_rerouted_with_the_pdr_tracker(museum):
 
 
 def test_off_tape_guidance_points_to_the_tape(museum):
-    """Frequent 1.5 m departures from the tape: every "The tape is ... to your left/right" points the
-    way the tape really is from the walker (relative to the way along it), about as far as it is."""
+    """Frequent 1.5 m departures from the tape: every off-tape hint points the way the tape really
+    is from the walker (relative to the way along it): a sweep's starting side from the pose, or a
+    distance the camera measured in the last second, about as far as it is."""
     from runtime.guidance.phrases import lateral_side
     from runtime.nav.accuracy import truth_xy
 
@@ -98,7 +99,13 @@ def test_off_tape_guidance_points_to_the_tape(museum):
     for ev in off:
         tx, ty = truth_xy(truth, ev.t_s)
         tape = museum.nearest(float(tx), float(ty))  # both tapes of this walk are walked from->to
+        if not ev.extra["side"]:
+            assert ev.text == "Tape lost: sweep slowly left and right."
+            continue
         assert ev.extra["side"] == lateral_side(tape.bearing_rad, (tx, ty), (tape.x_m, tape.y_m), min_m=0.0)
         assert ev.text.endswith(f"to your {ev.extra['side']}.")
-        assert abs(ev.extra["distance_m"] - tape.distance_m) < 0.5
+        if ev.extra["source"] == "camera":
+            assert abs(ev.extra["distance_m"] - tape.distance_m) < 0.5
+        else:
+            assert "distance_m" not in ev.extra and ev.text.startswith("Tape lost: sweep slowly")
     assert len([e for e in nav.events if e.kind == "back_on_tape"]) >= 1
