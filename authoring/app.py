@@ -22,6 +22,8 @@ class AuthorApp(App):
 
     CSS_PATH = "authoring.tcss"
     TITLE = "ARIANNA author"
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (100, "-wide")]  # class on each screen: 80 columns get narrower labels
+    VERTICAL_BREAKPOINTS = [(0, "-short"), (32, "-tall")]  # 24 rows: form fields without blank lines between them
     BINDINGS = [Binding("ctrl+q", "quit", "quit", show=False, priority=True)]
 
     def __init__(self, session: EditSession) -> None:

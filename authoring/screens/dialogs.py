@@ -18,7 +18,7 @@ from textual.widgets import Button, Checkbox, Input, Label, Select, Static
 
 from runtime.errors import AriannaError
 
-__all__ = ["Field", "FormScreen", "ChoiceScreen"]
+__all__ = ["Field", "FormScreen", "ChoiceScreen", "YesNo"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +33,23 @@ class Field:
     help: str = ""
 
 
+class YesNo(Checkbox, inherit_bindings=False):
+    """A check box that says "yes" or "no" beside it; ``space`` toggles it, ``enter`` submits the form."""
+
+    BINDINGS = [Binding("space", "toggle_button", "toggle", show=False)]
+
+    def __init__(self, value: bool, *, id: str | None = None) -> None:
+        super().__init__(self._word(value), value=value, compact=True, id=id)
+
+    @staticmethod
+    def _word(value: bool) -> str:
+        return "yes (space: no)" if value else "no (space: yes)"
+
+    def watch_value(self) -> None:
+        super().watch_value()
+        self.label = self._word(self.value)
+
+
 class FormScreen(ModalScreen[bool]):
     """A titled form; ``enter`` in a text field (or ``ctrl+o``, or OK) applies ``on_submit(values)``, ``escape`` cancels."""
 
@@ -41,6 +58,7 @@ class FormScreen(ModalScreen[bool]):
     BINDINGS = [
         Binding("escape", "cancel", "cancel"),
         Binding("ctrl+o", "submit", "OK"),
+        Binding("enter", "submit", "OK", show=False),  # reached from a check box or a button-less focus
     ]
 
     def __init__(self, title: str, fields: list[Field], on_submit: Callable[[dict[str, str | bool]], None], note: str = "") -> None:
@@ -59,7 +77,7 @@ class FormScreen(ModalScreen[bool]):
                         if f.kind == "select":
                             yield Select([(o, o) for o in f.options], value=f.value if f.value in f.options else f.options[0], allow_blank=False, compact=True, id=f"f-{f.name}")
                         elif f.kind == "bool":
-                            yield Checkbox("", value=bool(f.value), compact=True, id=f"f-{f.name}")
+                            yield YesNo(bool(f.value), id=f"f-{f.name}")
                         else:
                             yield Input(value=str(f.value), compact=True, id=f"f-{f.name}")
                     if f.help:
@@ -68,6 +86,20 @@ class FormScreen(ModalScreen[bool]):
             with Horizontal(id="form-buttons"):
                 yield Button("OK (enter)", variant="primary", compact=True, id="ok")
                 yield Button("Cancel (esc)", compact=True, id="cancel")
+
+    def on_resize(self) -> None:
+        self.call_after_refresh(self._fit_fields)
+
+    def on_mount(self) -> None:
+        self.call_after_refresh(self._fit_fields)
+
+    def _fit_fields(self) -> None:
+        """Let the fields scroll in what the screen leaves after the title, note, error and buttons (80x24 too)."""
+        form = self.query_one("#form")
+        fields = self.query_one("#form-fields")
+        others = sum(w.outer_size.height for w in form.children if w is not fields)
+        room = self.size.height - others - form.styles.gutter.height - 1
+        fields.styles.max_height = max(room, 3)
 
     def values(self) -> dict[str, str | bool]:
         out: dict[str, str | bool] = {}

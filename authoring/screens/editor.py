@@ -13,7 +13,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
-from textual.widgets import Header, Static
+from textual.widgets import Header, HelpPanel, Static
 
 from authoring.errors import DiskConflictError
 from authoring.model import edits
@@ -51,8 +51,9 @@ class EditorScreen(Screen):
         Binding("k", "markers", "sheets"),
         Binding("i", "venue", "venue"),
         Binding("right_square_bracket", "cycle(1)", "next", key_display="]"),
-        Binding("left_square_bracket", "cycle(-1)", "prev", key_display="["),
-        Binding("question_mark", "app.show_help_panel", "keys", key_display="?"),
+        Binding("left_square_bracket", "cycle(-1)", "prev", key_display="[", show=False),  # 24 keys: 3 rows at 80 columns
+        Binding("question_mark", "toggle_keys", "keys", key_display="?"),
+        Binding("escape", "hide_keys", "close keys", show=False),
         Binding("q", "quit_editor", "quit"),
     ]
 
@@ -259,6 +260,17 @@ class EditorScreen(Screen):
         from authoring.screens.route import RouteScreen
 
         self.app.push_screen(RouteScreen(self.session.venue))
+
+    def action_toggle_keys(self) -> None:
+        """``?`` opens the keys panel and closes it again (so does ``escape``)."""
+        if self.query(HelpPanel):
+            self.app.action_hide_help_panel()
+        else:
+            self.app.action_show_help_panel()
+
+    def action_hide_keys(self) -> None:
+        if self.query(HelpPanel):
+            self.app.action_hide_help_panel()
 
     # -- save and quit --------------------------------------------------------------------------
     def action_save(self, then_quit: bool = False, checked: bool = False) -> None:

@@ -122,7 +122,7 @@ def poi_form(x_m: float, y_m: float) -> Form:
         Field("side", "side of the tape", "auto", "select", ("auto", *POI_SIDES), help="auto = where x, y lies"),
         Field("radius", "announce radius [m]", "4"),
         Field("category", "category", ""),
-        Field("destination", "users can choose it as a destination", True, "bool"),
+        Field("destination", "a destination users can pick", True, "bool"),
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:

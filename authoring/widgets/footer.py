@@ -1,18 +1,47 @@
-"""A footer of two rows, so that every key of the editor shows at 120 columns."""
+"""A footer that wraps its keys onto as many rows as the width needs, so every key shows with its label."""
 
 from __future__ import annotations
 
+import math
+
+from textual import events
 from textual.app import ComposeResult
 from textual.widgets import Footer
+from textual.widgets._footer import FooterKey
 
-__all__ = ["KeyFooter"]
+__all__ = ["KeyFooter", "footer_grid"]
 
-COLUMNS = 13  # [keys] per footer row
+KEY_CELLS = 9  # [cells] the widest "key label" pair ("spc pick") and the gap after it
+
+
+def footer_grid(keys: int, width: int) -> tuple[int, int]:
+    """(columns, rows) for ``keys`` keys in ``width`` cells: the fewest rows (at least 2) whose columns fit."""
+    rows = 2
+    while rows < keys and math.ceil(keys / rows) * KEY_CELLS > width:
+        rows += 1
+    return max(math.ceil(keys / rows), 1), rows
 
 
 class KeyFooter(Footer):
-    """Textual's footer laid out as a grid of :data:`COLUMNS` keys per row (two rows in the CSS)."""
+    """Textual's footer laid out as a grid: two rows at 120 columns, three at 80."""
 
     def compose(self) -> ComposeResult:
-        yield from super().compose()
-        self.styles.grid_size_columns = COLUMNS
+        items = list(super().compose())  # recomposed whenever the bindings change: lay out again
+        self._count = sum(isinstance(i, FooterKey) for i in items)
+        if self.size.width:
+            self._layout(self.size.width)
+        yield from items
+
+    def on_resize(self, event: events.Resize) -> None:
+        self._layout(event.size.width)
+
+    def on_mount(self) -> None:
+        self.call_after_refresh(lambda: self._layout(self.size.width))
+
+    def _layout(self, width: int) -> None:
+        count = getattr(self, "_count", 0) or len(self.query(FooterKey))
+        if not count or not width:
+            return
+        columns, rows = footer_grid(count, width)
+        self.styles.grid_size_columns = columns
+        self.styles.height = rows

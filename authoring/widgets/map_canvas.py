@@ -18,7 +18,7 @@ from textual.widget import Widget
 from authoring.widgets.map_render import ZOOM_STEP, MapView, fit_view, render_map
 from runtime.venue.model import Venue
 
-__all__ = ["MapCanvas", "nearest_element"]
+__all__ = ["MapCanvas", "nearest_element", "keep_cursor_resized"]
 
 PICK_CELLS = 2.5  # [cells] a click this close to an element selects it
 PAN_CELLS = 8  # [cells] per pan key press
@@ -42,6 +42,21 @@ def nearest_element(venue: Venue, view: MapView, x_m: float, y_m: float) -> tupl
     if snap is not None and snap.distance_m <= radius_m:
         return "edge", snap.edge_id
     return None
+
+
+def keep_cursor_resized(view: MapView, width: int, height: int) -> MapView:
+    """The view at a new size with the top-left corner and the cursor's venue point unchanged.
+
+    A panel opening beside the map (the keys panel) must not move the cursor; when the cursor
+    no longer fits, the view is centred on it.
+    """
+    x, y = view.cursor_m
+    w, h = max(width, 4), max(height, 3)
+    moved = replace(view, width=w, height=h, center_x_m=view.center_x_m + (w - view.width) * view.m_per_dot,
+                    center_y_m=view.center_y_m + 2 * (view.height - h) * view.m_per_dot)
+    if 0 <= moved.cursor_col < w and 0 <= moved.cursor_row < h - 1:
+        return moved
+    return replace(moved, center_x_m=x, center_y_m=y).with_cursor_at(x, y)
 
 
 class MapCanvas(Widget, can_focus=True):
@@ -93,10 +108,11 @@ class MapCanvas(Widget, can_focus=True):
         return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True)
 
     def on_resize(self, event: events.Resize) -> None:
-        self.view = self.view.resized(self.content_size.width, self.content_size.height)
         if not self._fitted:
-            self.view = fit_view(self.venue, self.view)
+            self.view = fit_view(self.venue, self.view.resized(self.content_size.width, self.content_size.height))
             self._fitted = True
+        else:
+            self.view = keep_cursor_resized(self.view, self.content_size.width, self.content_size.height)
         self._moved()
 
     def _moved(self) -> None:

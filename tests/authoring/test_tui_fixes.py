@@ -106,3 +106,89 @@ def test_saving_a_venue_with_errors_warns_and_asks(tmp_path):
 
     drive(folder, script)
     assert (folder / "venue.yaml").read_text(encoding="utf-8") != before
+
+
+def test_the_keys_panel_closes_with_its_key_or_escape_and_leaves_the_cursor(tmp_path):
+    from textual.widgets import HelpPanel
+
+    from authoring.widgets.map_canvas import MapCanvas
+
+    async def script(app, pilot):
+        canvas = app.screen.query_one(MapCanvas)
+        canvas.center_on(5.3, 28.0)
+        await pilot.pause()
+        before, cell = canvas.view.cursor_m, 4 * canvas.view.m_per_dot  # a cell is 2 x 4 dots
+        await keys(pilot, "question_mark")
+        assert app.screen.query(HelpPanel)
+        after = canvas.view.cursor_m
+        assert abs(after[0] - before[0]) < cell and abs(after[1] - before[1]) < cell
+        await keys(pilot, "question_mark")
+        assert not app.screen.query(HelpPanel)
+        await keys(pilot, "question_mark", "escape")
+        assert not app.screen.query(HelpPanel)
+        after = canvas.view.cursor_m
+        assert abs(after[0] - before[0]) < cell and abs(after[1] - before[1]) < cell
+
+    drive(_museum(tmp_path), script)
+
+
+def test_the_destination_box_says_its_state_space_toggles_and_enter_submits(tmp_path):
+    from authoring.screens.dialogs import YesNo
+
+    async def script(app, pilot):
+        await keys(pilot, "p")
+        await fill_only(app, name="Bench", description="a bench by the door", x="0", y="5")
+        box = app.screen.query_one("#f-destination", YesNo)
+        box.focus()
+        await pilot.pause()
+        assert box.value is True and "yes" in str(box.label)
+        await keys(pilot, "space")
+        assert box.value is False and str(box.label).startswith("no")
+        await keys(pilot, "enter")
+        assert isinstance(app.screen, EditorScreen)
+        poi = next(p for p in app.session.venue.pois if p.name == "Bench")
+        assert poi.destination is False
+
+    drive(_museum(tmp_path), script)
+
+
+async def fill_only(app, **values: object) -> None:
+    """Type values into the open form without submitting it."""
+    for name, value in values.items():
+        app.screen.query_one(f"#f-{name}").value = str(value)
+
+
+def test_at_80x24_the_poi_and_landmark_forms_fit_and_tab_reaches_every_field(tmp_path):
+    import asyncio
+
+    from textual.widgets import Button
+
+    from authoring.app import build_app
+    from authoring.widgets.footer import KeyFooter
+
+    app = build_app(_museum(tmp_path))
+
+    async def main():
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            footer = app.screen.query_one(KeyFooter)
+            labels = [str(k.description) for k in footer.query("FooterKey")]
+            assert all(k.size.width >= len(f"{k.key_display} {k.description}") for k in footer.query("FooterKey")), labels
+            for key in ("p", "l"):
+                await keys(pilot, key)
+                form = app.screen
+                assert isinstance(form, FormScreen)
+                ok = form.query_one("#ok", Button)
+                assert 0 <= ok.region.y and ok.region.bottom <= 24 and ok.region.height == 1
+                scroller = form.query_one("#form-fields")
+                seen = set()
+                for _ in range(len(form.fields) + 2):
+                    await keys(pilot, "tab")
+                    focused = app.focused
+                    if focused is not None and focused.id and focused.id.startswith("f-"):
+                        seen.add(focused.id)
+                        assert scroller.region.contains_region(focused.region), focused.id
+                assert seen == {f"f-{f.name}" for f in form.fields}
+                await keys(pilot, "escape")
+
+    asyncio.run(main())
