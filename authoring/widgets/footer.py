@@ -28,8 +28,7 @@ class KeyFooter(Footer):
     def compose(self) -> ComposeResult:
         items = list(super().compose())  # recomposed whenever the bindings change: lay out again
         self._count = sum(isinstance(i, FooterKey) for i in items)
-        if self.size.width:
-            self._layout(self.size.width)
+        self._layout(self.size.width or self.app.size.width)  # the footer spans the screen
         yield from items
 
     def on_resize(self, event: events.Resize) -> None:
