@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -47,6 +48,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="instead of the walks: what venue size costs (load, validate, route, graph build, map "
                         "matcher, per-update matching, memory) on synthetic campuses of these numbers of edges, "
                         "comma-separated ('demo' is the bundled museum; default demo,1000,10000,50000)")
+    p.add_argument("--serve", metavar="N[,N...]", nargs="?", const="1,10,25,50", default=None,
+                   help="instead of the walks: the live server under N phone sessions at once at real time "
+                        "(frames dropped, latency p50/p95/p99, CPU and memory per session; default 1,10,25,50)")
+    p.add_argument("--serve-workers", type=int, metavar="N", help="with --serve: the server's navigator threads")
     p.add_argument("--venue-timeout", type=float, default=600.0, metavar="S",
                    help="with --venue-size: stop a size after this many seconds (default 600)")
     p.add_argument("--venue-memory", type=float, default=8000.0, metavar="MB",
@@ -216,6 +221,48 @@ def _run_venue_sizes(args: argparse.Namespace) -> int:
     return 0 if all(t.ok for t in ts) and not any(c.error or c.stopped for c in costs) else 1
 
 
+def _run_serve(args: argparse.Namespace) -> int:
+    """``--serve``: N sessions at real time against ``arianna serve``; 0 when 25 fit (p95 < 100 ms, none dropped)."""
+    from runtime.evaluation.bench_machine import machine_info, machine_line
+    from runtime.evaluation.bench_serve import TARGET_N, measure_serve, serve_table
+
+    try:
+        ns = [int(x) for x in args.serve.split(",") if x.strip()]
+    except ValueError:
+        ns = []
+    if not ns or any(not 1 <= n <= 500 for n in ns):
+        raise UsageError(f"--serve {args.serve!r}: numbers of sessions from 1 to 500, comma-separated",
+                         hint="e.g. --serve 1,10,25,50")
+    t0 = time.perf_counter()
+    info = machine_info()
+    load = os.getloadavg()
+    if args.json:
+        print(json.dumps({"kind": "machine", **info, "loadavg": load}), flush=True)
+    else:
+        print("ARIANNA bench --serve: phone sessions at once at real time against arianna serve on loopback")
+        print(machine_line(info))
+        print(f"load average before: {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (other work on the machine counts)",
+              flush=True)
+
+    def on_result(res: dict) -> None:
+        print(f"[bench {time.perf_counter() - t0:6.0f} s] {res['sessions']} sessions done", file=sys.stderr, flush=True)
+        if args.json:
+            print(json.dumps(res), flush=True)
+
+    results = measure_serve(ns, seed=args.seed, workers=args.serve_workers, on_result=on_result)
+    lines = serve_table(results)
+    ok = all(r["frames_dropped_behind"] == 0 and r["latency_ms"]["p95"] < 100.0 and not r["failed"]
+             for r in results if r["sessions"] <= TARGET_N)
+    if args.json:
+        print(json.dumps({"kind": "summary", "ok": ok, "elapsed_s": round(time.perf_counter() - t0, 1),
+                          "loadavg_after": os.getloadavg()}))
+    else:
+        print("\n".join(lines))
+        load = os.getloadavg()
+        print(f"load average after: {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}; elapsed {time.perf_counter() - t0:.0f} s")
+    return 0 if ok else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
     from runtime.evaluation.bench_machine import machine_info, machine_line
@@ -228,6 +275,8 @@ def run(args: argparse.Namespace) -> int:
         return _run_qr(args)
     if args.venue_size is not None:
         return _run_venue_sizes(args)
+    if args.serve is not None:
+        return _run_serve(args)
     t0 = time.perf_counter()
     info = machine_info()
     plan = QUICK if args.quick else FULL

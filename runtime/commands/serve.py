@@ -27,6 +27,8 @@ from runtime.errors import UsageError
 __all__ = ["add_arguments", "run"]
 
 HTTPS_PORT, HTTP_PORT = 8443, 8080
+THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+              "VECLIB_MAXIMUM_THREADS", "OPENCV_FOR_THREADS_NUM")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -138,6 +140,9 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
     from runtime.serve.app import Server
     from runtime.serve.venues import load_served
 
+    import cv2
+
+    cv2.setNumThreads(1)  # many sessions on few cores: the worker threads are the parallelism, not OpenCV's pool
     venues = load_served(args.venues)
     record = _record_dir(args.record)
     ssl_ctx = _ssl(args)
@@ -180,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C / SIGTERM; returns the exit code."""
     t_start = time.monotonic()
     _check(args)
+    for var in THREAD_ENV:  # before numpy and OpenCV load: one thread each, the sessions are the parallelism
+        os.environ.setdefault(var, "1")  # (a BLAS pool per 5x5 product spins CPU that no session gets)
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="arianna: %(message)s",
                         stream=sys.stderr)
     logging.getLogger("aiohttp").setLevel(logging.WARNING)

@@ -84,6 +84,8 @@ def plan_replay(path: str, *, batch_ms: float = 50.0, image_format: str = "png",
     if batch:
         messages.append((batch[-1][0] / 1000.0, json.dumps({"type": "imu", "samples": batch})))
     n_frames = 0
+    if image_format not in ("png", "jpg"):
+        raise ValueError(f"image_format is 'png' or 'jpg', not {image_format!r}")
     params = [cv2.IMWRITE_PNG_COMPRESSION, 1] if image_format == "png" else [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality]
     for f in rec.frames():
         ok, buf = cv2.imencode("." + image_format, f.image, params)
@@ -121,6 +123,7 @@ async def _receive(ws: aiohttp.ClientWebSocketResponse, out: ReplayResult) -> No
             out.welcome = data
         elif kind == "bye":
             out.bye = data
+            out.latencies_ms.extend(data.get("frame_latency_ms", ()))
         else:
             out.others.append(data)
 

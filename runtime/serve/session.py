@@ -33,7 +33,8 @@ __all__ = ["Session", "TokenBucket"]
 
 log = logging.getLogger("arianna.serve")
 
-SLICE_IMU = 200  # [samples] fed in one worker call at most
+SLICE_ITEMS = 200  # [items] fed in one worker call at most (one call per arriving IMU batch, typically)
+SLICE_FRAMES = 2  # [frames] fed in one worker call at most (the drop check runs between calls)
 RATE_SAY_S = 5.0  # [s] between two 'rate' errors
 FLOOD_S = 10.0  # [s] of sustained excess that ends the connection
 AXES_CHECK_S = 2.0  # [s] of walk IMU looked at for the sign check
@@ -266,11 +267,11 @@ class Session:
             inbox.clear()
             inbox.extend(kept)
         out = []
-        while inbox and len(out) < SLICE_IMU:
+        frames_out = 0
+        while inbox and len(out) < SLICE_ITEMS and frames_out < SLICE_FRAMES:
             item = inbox.popleft()
             out.append(item)
-            if isinstance(item, PendingFrame):
-                break
+            frames_out += isinstance(item, PendingFrame)
         return out
 
     async def _pump(self) -> None:
@@ -289,8 +290,9 @@ class Session:
             if not self.paused:
                 for ev in fed.events:
                     self.send(event_message(ev))
-            if self.stats:
-                self.n.latencies_ms.extend(fed.frame_latency_ms)
+            if self.stats:  # from a frame's arrival to its events handed to the connection
+                done = time.monotonic()
+                self.n.latencies_ms.extend((done - a) * 1000.0 for a in fed.frame_arrivals_s)
 
     def tick(self, now: float) -> None:
         """Called about every 50 ms: releases items whose wait is over."""
@@ -362,7 +364,14 @@ class Session:
                 log.exception("session %s: the recording could not be finished", self.token[:6])
                 self.walk.abort()
         self.finished = True
-        self.send({"type": "bye", "reason": reason, "recording": path.name if path is not None else None})
+        state = self.state()
+        bye = {"type": "bye", "reason": reason, "recording": path.name if path is not None else None,
+               "frames": state["frames"], "imu": state["imu"], "events": self.n.events}
+        if self.walk is not None:
+            bye["cpu_s"] = {k: round(v, 4) for k, v in self.walk.cpu_s.items()}
+        if self.stats:
+            bye["frame_latency_ms"] = state.get("frame_latency_ms", [])
+        self.send(bye)
 
 
 def _drop(msg: dict) -> None:

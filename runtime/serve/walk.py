@@ -41,7 +41,7 @@ class Fed:
     """What one :meth:`Walk.feed` call did."""
 
     events: list[GuidanceEvent]
-    frame_latency_ms: list[float]
+    frame_arrivals_s: list[float]  # server monotonic arrival time of each frame fed
     frames_bad: int = 0
 
 
@@ -69,6 +69,7 @@ class Walk:
         self.imu_fed = 0
         self.frames_bad = 0
         self._imu_t: list[float] = []
+        self.cpu_s = {"decode": 0.0, "navigator": 0.0, "record": 0.0}  # [s] thread CPU time of each part
         self.writer: RecordingWriter | None = None
         if record_to is not None:
             route = (start, poi.id) if start else ()
@@ -80,13 +81,18 @@ class Walk:
     # ------------------------------------------------------------------ feeding (worker thread)
 
     def feed(self, items: list[ImuSample | PendingFrame]) -> Fed:
-        """Feed items in order; the events due and, per frame, arrival-to-done latency [ms]."""
+        """Feed items in order; the events due and the arrival time of each frame fed."""
         events: list[GuidanceEvent] = []
         arrivals: list[float] = []
         bad = 0
+        cpu = self.cpu_s
+        clock = time.thread_time
         for item in items:
+            t0 = clock()
             if isinstance(item, PendingFrame):
                 image = _decode(item.data)
+                t1 = clock()
+                cpu["decode"] += t1 - t0
                 if image is None or image.shape[1] != self.camera.width or image.shape[0] != self.camera.height:
                     bad += 1
                     continue
@@ -96,17 +102,20 @@ class Walk:
                 self.frames_fed += 1
                 arrivals.append(item.arrived_s)
             else:
+                t1 = t0
                 sample = item
                 if self.writer is not None:
                     self.writer.add_imu(sample)
                 if len(self._imu_t) < 2000:
                     self._imu_t.append(sample.t_s)
                 self.imu_fed += 1
+            t2 = clock()
+            cpu["record"] += t2 - t1
             events.extend(self.nav.feed(sample))
+            cpu["navigator"] += clock() - t2
         self.frames_bad += bad
         self.snapshot = self._snap()
-        done = time.monotonic()
-        return Fed(events, [(done - a) * 1000.0 for a in arrivals], bad)
+        return Fed(events, arrivals, bad)
 
     def repeat(self, t_s: float) -> GuidanceEvent | None:
         """The last spoken instruction again (kind ``repeat``)."""

@@ -112,7 +112,8 @@ async def _bad_clients(url: str, port: int, camera: dict, jpeg: bytes) -> None:
             await asyncio.sleep(2.0)  # let the bucket refill
             await _alive(ws)
             await ws.send_bytes(b"\0" * (1 << 20) + b"\0")  # over the hard cap: the socket closes (1009)
-            msg = await ws.receive()
+            while (msg := await asyncio.wait_for(ws.receive(), 10.0)).type == aiohttp.WSMsgType.TEXT:
+                pass  # what was queued before (states)
             assert msg.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED) and ws.close_code == 1009
         async with http.ws_connect(url) as ws:  # a flood: disconnected
             await ws.send_str(_hello(camera))
