@@ -35,6 +35,8 @@ LIMITS = {
     "bearing_deg": (-360.0, 360.0),
     "orientation_deg": (-360.0, 360.0),
 }
+MAX_NAME_BYTES = 255  # [bytes] longest file or folder name most file systems take (NAME_MAX)
+MAX_PATH_BYTES = 1024  # [bytes] longest asset path accepted (well under PATH_MAX)
 
 
 class Checker:
@@ -298,6 +300,24 @@ def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:
         c.error(section, el, field, f"`{field}` {rel!r} points outside the venue folder; give a path "
                 "relative to the folder, without '..'", "unsafe-path")
         return
+    long_part = next((part for part in path.parts if len(part.encode("utf-8", "surrogatepass")) > MAX_NAME_BYTES), None)
+    if long_part is not None or len(rel.encode("utf-8", "surrogatepass")) > MAX_PATH_BYTES:
+        what = f"a name of {len(long_part)} characters" if long_part is not None else f"{len(rel)} characters"
+        c.error(section, el, field, f"`{field}` {_short(rel)!r} is too long for a file path ({what}; a file "
+                f"name may have at most {MAX_NAME_BYTES} bytes); give the file a shorter name", "bad-path")
+        return
+    try:
+        _asset_on_disk(c, section, el, field, rel, path)
+    except (OSError, ValueError) as exc:  # an unusable name (a NUL byte, ...) or an unreadable folder
+        c.error(section, el, field, f"`{field}` {_short(rel)!r} cannot be looked up on disk "
+                f"({getattr(exc, 'strerror', None) or exc}); give a plain file name", "bad-path")
+
+
+def _short(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _asset_on_disk(c: Checker, section: str, el: Any, field: str, rel: str, path: PurePosixPath) -> None:
     folder = Path(c.venue.source).parent if c.venue.source else None
     if folder is not None and (folder / path).exists() and not (folder / path).resolve().is_relative_to(folder.resolve()):
         c.error(section, el, field, f"`{field}` {rel!r} leads outside the venue folder through a link; "
