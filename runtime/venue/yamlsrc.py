@@ -76,7 +76,12 @@ def parse_yaml(data: bytes, file: str) -> tuple[Any, dict[KeyPath, int], list[Pr
         return None, {}, [_problem(file, None, f"bad YAML value: {exc}", "yaml-syntax")]
     finally:
         loader.dispose()
-    return doc, _line_map(root) if root is not None else {}, []
+    if root is None:
+        return doc, {}, []
+    lines, duplicates = _line_map(root, file)
+    if duplicates:
+        return None, {}, duplicates
+    return doc, lines, []
 
 
 def _char(character: object) -> str:
@@ -84,8 +89,14 @@ def _char(character: object) -> str:
     return f"U+{code:04X}"
 
 
-def _line_map(root: yaml.Node) -> dict[KeyPath, int]:
+def _line_map(root: yaml.Node, file: str) -> tuple[dict[KeyPath, int], list[Problem]]:
+    """Lines of every key path, and a problem for every key that a mapping repeats.
+
+    YAML says a mapping's keys are unique, but PyYAML lets the last one win silently: a second
+    ``pois:`` list would replace the first. Each repeated key is an error naming both lines.
+    """
     lines: dict[KeyPath, int] = {}
+    duplicates: list[Problem] = []
     seen: set[int] = set()
     stack: list[tuple[KeyPath, yaml.Node]] = [((), root)]
     while stack:
@@ -95,11 +106,27 @@ def _line_map(root: yaml.Node) -> dict[KeyPath, int]:
             continue
         seen.add(id(node))
         if isinstance(node, yaml.MappingNode):
+            first: dict[tuple[str, str], int] = {}
             for key, value in node.value:
                 if isinstance(key, yaml.ScalarNode):
+                    line = key.start_mark.line + 1
+                    ident = (key.tag, key.value)
+                    if ident in first:
+                        duplicates.append(_duplicate(file, path, key.value, first[ident], line))
+                    elif key.tag != "tag:yaml.org,2002:merge":
+                        first[ident] = line
                     sub = (*path, key.value)
-                    lines.setdefault(sub, key.start_mark.line + 1)
+                    lines.setdefault(sub, line)
                     stack.append((sub, value))
         elif isinstance(node, yaml.SequenceNode):
             stack.extend(((*path, i), item) for i, item in enumerate(node.value))
-    return lines
+    duplicates.sort(key=lambda p: p.line or 0)
+    return lines, duplicates
+
+
+def _duplicate(file: str, path: KeyPath, key: str, first_line: int, line: int) -> Problem:
+    where = ".".join(str(p) for p in (*path, key))
+    shown = key if len(key) <= 60 else key[:60] + "..."
+    return Problem("error", file, line, where, f"key {shown!r} is given twice in the same mapping, at line "
+                   f"{first_line} and at line {line}; YAML keeps only one of them: merge the two or remove one",
+                   "duplicate-key")
