@@ -21,6 +21,7 @@ import sys
 
 from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
 from runtime.errors import UsageError
+from runtime.imagesize import DEFAULT_MAX_PIXELS
 from runtime.guidance.config import venue_guidance_config
 from runtime.nav.accuracy import nav_accuracy
 from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
@@ -41,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--audio-dir", metavar="DIR", help="write one WAV per spoken event into DIR")
     parser.add_argument("--speak", action="store_true", help="play the spoken events (needs espeak-ng and a player)")
     parser.add_argument("--voice", default="en", help="espeak-ng voice (default: en)")
+    parser.add_argument("--max-pixels", type=int, default=DEFAULT_MAX_PIXELS, metavar="N",
+                        help="drop frames with more pixels than this, read from the header before decoding "
+                             "(default %(default)s)")
     parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
     add_camera_arguments(parser)
 
@@ -64,7 +68,9 @@ def run(args: argparse.Namespace) -> int:
     venue_yaml = find_venue(args.venue)
     venue = load_venue(venue_yaml)
     graph = VenueGraph(venue)
-    rec = open_recording(args.recording)
+    if args.max_pixels <= 0:
+        raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")
+    rec = open_recording(args.recording, max_pixels=args.max_pixels)
     start = _start(args, graph, rec)
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
@@ -92,7 +98,9 @@ def _summary(args, graph, rec, nav, audio) -> int:
     summary = {"summary": True, "venue": graph.venue.id, "destination": engine.destination.id,
                "mode": "pdr" if args.pdr_only else "fused", "arrived": arrival is not None,
                "events": len(engine.events), "reroutes": engine.reroutes, "poses": len(nav.track) + nav.track_dropped,
-               "frames": nav.frames, "audio_files": len(audio.written) if audio else 0}
+               "frames": nav.frames, "audio_files": len(audio.written) if audio else 0,
+               "dropped_imu_rows": rec.imu_drops.total,
+               "dropped_frames": 0 if args.pdr_only else rec.frame_drops.total, "problems": rec.problems}
     code = 0
     acc = None
     if rec.has_truth and nav.track:
@@ -102,6 +110,8 @@ def _summary(args, graph, rec, nav, audio) -> int:
     if args.json:
         print(json.dumps(summary, ensure_ascii=False))
         return code
+    for problem in summary["problems"]:
+        print(f"note: {problem}")
     state = "arrived" if arrival is not None else "did not arrive"
     print(f"{state} at {engine.destination.name}; {len(engine.events)} events, {engine.reroutes} re-routes")
     if acc is not None:

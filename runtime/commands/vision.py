@@ -16,6 +16,7 @@ import math
 
 from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
 from runtime.errors import UsageError
+from runtime.imagesize import DEFAULT_MAX_PIXELS
 from runtime.values import FrameSample
 from runtime.venue.model import Venue
 from runtime.vision.evaluate import TARGETS, VisionScores, evaluate_vision
@@ -39,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_camera_arguments(parser)
     parser.add_argument("--scheme", choices=SCHEMES, default="mixed", help="tape scheme (default %(default)s)")
     parser.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
+    parser.add_argument("--max-pixels", type=int, default=DEFAULT_MAX_PIXELS, metavar="N",
+                        help="refuse images and frames with more pixels than this, read from the file header "
+                             "before decoding (default %(default)s)")
     parser.add_argument("--eval", action="store_true",
                         help="score against truth (truth_frames.csv or truth.csv) for every scheme; needs --venue")
     parser.add_argument("--json", action="store_true", help="one JSON object per frame, then a summary line")
@@ -121,7 +125,7 @@ def _line(d: dict) -> str:
 
 
 def _run_frames(args: argparse.Namespace) -> int:
-    src = open_frames(args.path, camera_file(args))
+    src = open_frames(args.path, camera_file(args), max_pixels=args.max_pixels)
     camera = camera_for(args, src.camera)
     venue = _venue(args, src.venue_id)
     for name in args.aruco_dict:
@@ -134,8 +138,10 @@ def _run_frames(args: argparse.Namespace) -> int:
     speeds: list[float] = []
     decoded: set[str] = set()
     fixes = unknown = 0
+    stopped = False
     for k, frame in enumerate(src.frames):
         if args.max_frames is not None and k >= args.max_frames:
+            stopped = True
             break
         r = pipe.process(FrameSample(frame.t_s, frame.index, frame.image))
         d = result_to_dict(r, frame.index)
@@ -153,12 +159,16 @@ def _run_frames(args: argparse.Namespace) -> int:
                "tape_rate": _num(seen / n, 4) if n else None, "flow_valid": valid,
                "mean_speed_mps": _num(sum(speeds) / len(speeds), 3) if speeds else None,
                "markers_decoded": len(decoded), "fixes": fixes, "unknown": unknown}
+    lost, problems = src.dropped(n, stopped)
+    summary.update(dropped_frames=lost, problems=problems)
     if args.json:
         print(json.dumps(summary))
     else:
+        for problem in problems:
+            print(f"note: {problem}")
         print(f"{n} frame(s) from {src.kind} {src.path}: tape in {seen} ({100.0 * seen / max(n, 1):.1f} %), "
               f"valid flow {valid}, mean speed {summary['mean_speed_mps']} m/s, {len(decoded)} distinct marker(s), "
-              f"{fixes} fix(es), {unknown} unknown")
+              f"{fixes} fix(es), {unknown} unknown" + (f", {lost} frame(s) dropped" if lost else ""))
     return 0
 
 
@@ -241,4 +251,6 @@ def run(args: argparse.Namespace) -> int:
     """Run ``arianna vision``."""
     if args.max_frames is not None and args.max_frames <= 0:
         raise UsageError("--max-frames must be positive")
+    if args.max_pixels <= 0:
+        raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")
     return _run_eval(args) if args.eval else _run_frames(args)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from runtime.imagesize import DEFAULT_MAX_PIXELS, image_size
 from runtime.recording import rows as R
 from runtime.recording.table import Table
 from runtime.values import FrameSample
@@ -25,7 +26,9 @@ from runtime.values import FrameSample
 __all__ = ["FrameIndex", "VIDEO_NAMES"]
 
 VIDEO_NAMES = ("frames.mp4", "frames.avi")
+MAX_FRAME_INDEX = 2**31 - 1  # frame ids are 6-digit file stems or video positions: 2 G is absurd
 _NOT_INCREASING = "with a frame index that does not increase"
+_INDEX_TOO_LARGE = f"with a frame index over {MAX_FRAME_INDEX}"
 
 
 class FrameIndex:
@@ -38,7 +41,7 @@ class FrameIndex:
         video: path of the video, or None for PNG frames.
     """
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, *, max_pixels: int | None = None) -> None:
         self.folder = folder
         self.errors: list[str] = []
         self.problems: list[str] = []
@@ -46,6 +49,7 @@ class FrameIndex:
         self.frame = np.zeros(0, dtype=np.int64)
         self.line = np.zeros(0, dtype=np.int64)
         self.video: Path | None = None
+        self.max_pixels = max_pixels or DEFAULT_MAX_PIXELS  # [pixels] larger frames are never decoded
         self.decode_drops = R.DropCounter("frames.csv", unit="frames")
         csv = folder / "frames.csv"
         png_dir = folder / "frames"
@@ -71,6 +75,9 @@ class FrameIndex:
         for number, (t_s, frame) in table.rows(drops):
             if frame != int(frame) or frame < 0:
                 drops.drop(R.NON_NUMERIC, number)
+                continue
+            if frame > MAX_FRAME_INDEX:
+                drops.drop(_INDEX_TOO_LARGE, number)
                 continue
             if self.video is not None and frame <= last_frame:
                 drops.drop(_NOT_INCREASING, number)
@@ -108,8 +115,12 @@ class FrameIndex:
                 self.errors.append(f"{self.video.name} cannot be opened as a video")
                 return
             count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+            w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
         finally:
             cap.release()
+        if w * h > self.max_pixels:
+            self.errors.append(f"{self.video.name}: frames of {w}x{h} = {w * h:,} pixels, more than the "
+                               f"{self.max_pixels:,} allowed (scale the video down, or raise --max-pixels)")
         if count > 0 and self.frame.size and int(self.frame.max()) >= count:
             past = int(np.count_nonzero(self.frame >= count))
             first = int(self.line[np.argmax(self.frame >= count)])
@@ -125,16 +136,29 @@ class FrameIndex:
         self.decode_drops.reset()
         source = self._iter_png() if self.video is None else self._iter_video()
         for i, image in source:
+            if isinstance(image, str):
+                self.decode_drops.drop(image, int(self.line[i]))
+                continue
             if image is None:
                 self.decode_drops.drop(R.UNREADABLE, int(self.line[i]))
                 continue
             yield FrameSample(float(self.t_s[i]), int(self.frame[i]), _resize(image, width, height))
 
-    def _iter_png(self) -> Iterator[tuple[int, np.ndarray | None]]:
+    def _iter_png(self) -> Iterator[tuple[int, np.ndarray | str | None]]:
+        """Decoded PNG frames; a frame whose header gives no size, or too many pixels, is never decoded."""
         import cv2
 
+        too_large = f"larger than {self.max_pixels:,} pixels (not decoded)"
         for i, fr in enumerate(self.frame):
-            image = cv2.imread(str(self._png(int(fr))), cv2.IMREAD_COLOR)
+            path = self._png(int(fr))
+            size = image_size(path)
+            if size is None:
+                yield i, None
+                continue
+            if size[0] * size[1] > self.max_pixels:
+                yield i, too_large
+                continue
+            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
             yield i, (image if image is not None and image.size else None)
 
     def _iter_video(self) -> Iterator[tuple[int, np.ndarray | None]]:

@@ -108,6 +108,16 @@ class Recording:
         """Frames in time order, decoded lazily; optional resize (one of width/height keeps aspect)."""
         return self._frames.iter_frames(width, height)
 
+    @property
+    def frame_drops(self) -> R.DropCounter:
+        """Frames dropped while decoding so far (unreadable, too large)."""
+        return self._frames.decode_drops
+
+    @property
+    def imu_drops(self) -> R.DropCounter:
+        """IMU rows dropped so far by the last pass over ``imu.csv``."""
+        return self._imu_drops
+
     def frame_times(self) -> np.ndarray:
         """Times [s] of the listed frames."""
         return self._frames.t_s.copy()
@@ -170,8 +180,8 @@ def _load_meta(path: Path, errors: list[str]) -> RecordingMeta:
     return meta
 
 
-def open_recording(path: str | os.PathLike) -> Recording:
-    """Open and check a recording folder.
+def open_recording(path: str | os.PathLike, *, max_pixels: int | None = None) -> Recording:
+    """Open and check a recording folder; frames over ``max_pixels`` pixels are never decoded.
 
     Raises:
         RecordingError: with every fatal problem of the folder in one message.
@@ -191,7 +201,7 @@ def open_recording(path: str | os.PathLike) -> Recording:
         errors.extend(imu.errors)
         if imu.unknown:
             notes.append(f"imu.csv: unknown column(s) ignored: {', '.join(imu.unknown)}")
-    frames = FrameIndex(folder)
+    frames = FrameIndex(folder, max_pixels=max_pixels)
     errors.extend(frames.errors)
     truth = None
     if (folder / "truth.csv").is_file():
