@@ -151,6 +151,9 @@ def read_geojson(path: str | Path, *, max_bytes: int = MAX_GEOJSON_BYTES) -> dic
         raise GeoJsonError(f"not valid JSON: {exc.msg}", where=f"{path}:{exc.lineno}:{exc.colno}", hint="export it again as GeoJSON") from None
     except RecursionError:
         raise GeoJsonError("the JSON is nested too deeply to be GeoJSON", where=str(path), hint="export it again as GeoJSON") from None
+    except ValueError as exc:  # an integer of thousands of digits ("Exceeds the limit ... for integer string conversion")
+        raise GeoJsonError(f"a number in the file cannot be read ({exc})", where=str(path),
+                           hint="coordinates are decimal numbers of a few digits; export it again as GeoJSON") from None
     if not isinstance(data, dict):
         raise GeoJsonError("the top level is not a JSON object", where=str(path), hint="a GeoJSON file is a FeatureCollection object")
     return data

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from runtime.errors import UsageError
 from runtime.recording import rows as R
+from runtime.recording.meta import IMU_RATE_RANGE_HZ
 
 FORMATS = ("sensorlogger", "phyphox", "csv", "indoor-location", "getsensordata")
 
@@ -73,8 +74,16 @@ def _run_import(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Import and print the summary."""
-    if args.rate is not None and not args.rate > 0:
-        raise UsageError(f"--rate must be positive, got {args.rate}")
+    low, high = IMU_RATE_RANGE_HZ
+    if args.rate is not None and not low <= args.rate <= high:
+        raise UsageError(f"--rate is {args.rate:g} Hz, outside the range of a phone's IMU ({low:g}..{high:g} Hz)",
+                         hint="give the IMU rate in Hz, e.g. --rate 100")
+    if args.format == "csv" and (len(args.delimiter) != 1 and args.delimiter not in ("\\t", "tab")
+                                 or args.delimiter in ('"', "'", "\n", "\r", ".", "-", "+")):
+        raise UsageError(f"--delimiter must be one character that separates fields, got {args.delimiter!r}",
+                         hint="e.g. --delimiter ';' or --delimiter tab")
+    if args.max_mb is not None and not args.max_mb > 0:
+        raise UsageError(f"--max-mb must be positive, got {args.max_mb:g}")
     report = _run_import(args)
     if args.json:
         for problem in report.problems:

@@ -31,6 +31,12 @@ FORMAT = "arianna-recording/1"
 _CAMERA_INT = ("width", "height")
 _CAMERA_FLOAT = ("fx", "fy", "cx", "cy", "height_m", "pitch_deg")
 _KNOWN = {"format", "device", "source", "imu_rate_hz", "camera", "venue_id", "route", "extra"}
+#: physical ranges (low, high) a recording's values must lie in; outside them the file is wrong
+IMU_RATE_RANGE_HZ = (1.0, 10_000.0)  # [Hz] phones give 50-500 Hz
+IMAGE_SIDE_RANGE_PX = (8, 20_000)  # [px] width or height of the recorded frames
+FOCAL_PER_WIDTH = (0.05, 20.0)  # [-] fx / width: a field of view from ~3 to ~170 degrees
+HEIGHT_RANGE_M = (0.05, 5.0)  # [m] camera above the floor: a phone held in a hand
+PITCH_RANGE_DEG = (-90.0, 90.0)  # [deg] from looking straight down to straight up
 
 
 @dataclass(frozen=True)
@@ -145,8 +151,41 @@ def _camera(raw: Any, errors: list[str]) -> CameraModel:
         if key in values and values[key] <= 0:
             errors.append(f"meta.yaml: camera.{key} must be positive, got {values[key]}")
             values.pop(key)
+    _plausible_camera(values, errors)
     dist = _dist(raw.get("dist"), errors)
     return CameraModel(**values, dist=dist)
+
+
+def _out_of(errors: list[str], key: str, value: float, low: float, high: float, unit: str, why: str) -> bool:
+    if low <= value <= high:
+        return False
+    errors.append(f"meta.yaml: {key} is {value:g}{unit}, outside the physical range {low:g}..{high:g}{unit} "
+                  f"({why}); fix the value or re-import the recording")
+    return True
+
+
+def _plausible_camera(values: dict[str, Any], errors: list[str]) -> None:
+    """Drop (with an error each) camera values outside physical ranges, so that nothing absurd is used."""
+    defaults = CameraModel()
+    for key in _CAMERA_INT:
+        if key in values and _out_of(errors, f"camera.{key}", values[key], *IMAGE_SIDE_RANGE_PX, " px", "image size"):
+            values.pop(key)
+    width, height = values.get("width", defaults.width), values.get("height", defaults.height)
+    for key, side in (("fx", width), ("fy", height)):
+        if key in values:
+            low, high = FOCAL_PER_WIDTH[0] * side, FOCAL_PER_WIDTH[1] * side
+            if _out_of(errors, f"camera.{key}", values[key], low, high, " px", f"a field of view of 3-170 degrees at {side} px"):
+                values.pop(key)
+    for key, side in (("cx", width), ("cy", height)):
+        if key in values and _out_of(errors, f"camera.{key}", values[key], -0.5, side - 0.5, " px",
+                                     "the principal point lies in the image"):
+            values.pop(key)
+    if "height_m" in values and _out_of(errors, "camera.height_m", values["height_m"], *HEIGHT_RANGE_M, " m",
+                                        "the phone's height above the floor"):
+        values.pop("height_m")
+    if "pitch_deg" in values and _out_of(errors, "camera.pitch_deg", values["pitch_deg"], *PITCH_RANGE_DEG, " deg",
+                                         "the phone's tilt"):
+        values.pop("pitch_deg")
 
 
 def meta_from_dict(raw: Any) -> tuple[RecordingMeta, list[str]]:
@@ -167,6 +206,8 @@ def meta_from_dict(raw: Any) -> tuple[RecordingMeta, list[str]]:
     rate_v = _number(rate, "imu_rate_hz", errors)
     if rate_v is not None and rate_v <= 0:
         errors.append(f"meta.yaml: imu_rate_hz must be positive, got {rate_v}")
+        rate_v = None
+    if rate_v is not None and _out_of(errors, "imu_rate_hz", rate_v, *IMU_RATE_RANGE_HZ, " Hz", "a phone's IMU rate"):
         rate_v = None
     route = raw.get("route") or ()
     if not isinstance(route, (list, tuple)):

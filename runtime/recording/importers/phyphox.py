@@ -118,7 +118,10 @@ def _device(ex) -> str:
     if member is None:
         return ""
     text = ex.read_bytes(member).decode("utf-8", errors="replace").lstrip("\ufeff")
-    props = {row[0].strip().lower(): row[1].strip() for row in csv.reader(io.StringIO(text)) if len(row) >= 2}
+    try:
+        props = {row[0].strip().lower(): row[1].strip() for row in csv.reader(io.StringIO(text)) if len(row) >= 2}
+    except csv.Error:  # e.g. a field over csv's 131072-character limit: the device name is only informational
+        return ""
     return " ".join(p for p in (props.get("devicebrand", ""), props.get("devicemodel", "")) if p)
 
 

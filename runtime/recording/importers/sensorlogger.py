@@ -66,7 +66,10 @@ def _metadata(ex) -> dict[str, str]:
     if member is None:
         return {}
     text = ex.read_bytes(member).decode("utf-8", errors="replace").lstrip("\ufeff")
-    rows = list(csv.reader(io.StringIO(text)))
+    try:
+        rows = list(csv.reader(io.StringIO(text)))
+    except csv.Error:  # e.g. a field over csv's 131072-character limit: the metadata is only informational
+        return {}
     if len(rows) < 2:
         return {}
     return {k.strip().lower(): v.strip() for k, v in zip(rows[0], rows[1])}
