@@ -12,7 +12,7 @@ import importlib
 import sys
 
 from runtime import __version__
-from runtime.errors import AriannaError
+from runtime.errors import AriannaError, file_access_error
 
 __all__ = ["COMMANDS", "main", "build_parser"]
 
@@ -72,11 +72,14 @@ def main(argv: list[str] | None = None) -> int:
     except AriannaError as exc:
         print(f"arianna: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        return 0
+    except OSError as exc:  # a file the command reads or writes: disk full, read-only, no permission, bad name
+        print(f"arianna: error: {file_access_error(exc)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("arianna: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

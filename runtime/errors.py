@@ -7,6 +7,7 @@ validation problems that were found by work that ran are reported and give exit 
 
 from __future__ import annotations
 
+import errno
 from dataclasses import dataclass
 
 __all__ = [
@@ -16,6 +17,9 @@ __all__ = [
     "Problem",
     "RecordingError",
     "VisionError",
+    "FileAccessError",
+    "os_error_hint",
+    "file_access_error",
 ]
 
 
@@ -91,3 +95,36 @@ class RecordingError(AriannaError):
 
 class VisionError(AriannaError):
     """An image or video given to the vision stage could not be read."""
+
+
+class FileAccessError(AriannaError):
+    """A file or folder could not be read or written (disk full, read-only, no permission, bad name)."""
+
+
+_OS_HINTS = {
+    errno.ENOSPC: "the disk is full: free some space (or write somewhere else) and try again",
+    errno.EDQUOT: "the disk quota is used up: free some space and try again",
+    errno.EROFS: "that disk is mounted read-only: write to a writable place instead",
+    errno.EACCES: "you may not write or read there: check the permissions, or use another place",
+    errno.EPERM: "you may not write or read there: check the permissions, or use another place",
+    errno.ENAMETOOLONG: "a file name is too long for the file system: give a shorter one",
+    errno.ENOENT: "check the path",
+    errno.ENOTDIR: "a part of the path is a file, not a folder: check the path",
+    errno.EISDIR: "the path is a folder: give a file name",
+    errno.EEXIST: "something is already there: remove it or choose another name",
+}
+
+
+def os_error_hint(exc: OSError) -> str:
+    """What the user can do about an OS error, by its errno."""
+    return _OS_HINTS.get(exc.errno or 0, "check the disk and the path, then try again")
+
+
+def file_access_error(exc: OSError, what: str = "") -> FileAccessError:
+    """An OS error as a user-facing error: what could not be done, where, why, what to do."""
+    where = exc.filename if exc.filename is not None else None
+    why = exc.strerror or str(exc)
+    message = f"cannot {what}: {why}" if what else why
+    if exc.filename2 is not None:
+        message += f" (with {exc.filename2})"
+    return FileAccessError(message, where=None if where is None else str(where), hint=os_error_hint(exc))

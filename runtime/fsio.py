@@ -72,8 +72,11 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = F
         The destination path.
     """
     dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    except OSError as exc:
+        raise _named(exc, dest) from None
     tmp = Path(tmp_name)
     fcntl.flock(fd, fcntl.LOCK_EX)  # held until the rename: marks the temp file as in use
     _clear_stale_temps(dest)
@@ -84,17 +87,40 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, backup: bool = F
             fh.flush()
             os.fsync(fh.fileno())
         if backup and dest.exists():
-            bak = dest.with_name(dest.name + ".bak")
-            fd2, tmp_bak = tempfile.mkstemp(prefix=f".{bak.name}.", suffix=".tmp", dir=dest.parent)
-            os.close(fd2)
-            shutil.copy2(dest, tmp_bak)
-            os.replace(tmp_bak, bak)
+            _backup(dest)
         os.replace(tmp, dest)
+    except OSError as exc:  # disk full, read-only: the old file is untouched, the temp file goes
+        tmp.unlink(missing_ok=True)
+        raise _named(exc, dest) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
     _fsync_dir(dest.parent)
     return dest
+
+
+def _named(exc: OSError, dest: Path) -> OSError:
+    """The same error, naming the destination instead of an internal temp file."""
+    name = exc.filename
+    if name is None or str(name).endswith(".tmp"):
+        return OSError(exc.errno, exc.strerror, str(dest))
+    return exc
+
+
+def _backup(dest: Path) -> None:
+    """Copy ``dest`` to ``dest.bak`` atomically and durably; a failed copy leaves no temp file."""
+    bak = dest.with_name(dest.name + ".bak")
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{bak.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        with os.fdopen(fd, "wb") as out, open(dest, "rb") as src:
+            shutil.copyfileobj(src, out)
+            out.flush()
+            os.fsync(out.fileno())
+        shutil.copystat(dest, tmp_name)
+        os.replace(tmp_name, bak)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
 
 
 def atomic_write_text(path: str | os.PathLike, text: str, *, backup: bool = False) -> Path:

@@ -14,6 +14,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from runtime.errors import file_access_error
 from runtime.guidance import speech
 from runtime.guidance.earcons import earcon
 from runtime.nav.accuracy import NavAccuracy
@@ -49,6 +50,18 @@ def event_line(ev: GuidanceEvent) -> str:
     return f"{ev.t_s:7.1f} s  [{ev.kind:<12}] {left}  {body}"
 
 
+def _check_writable(folder: Path) -> None:
+    """Create ``folder`` and make sure files can be written in it, before the walk starts."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(folder)
+        raise file_access_error(exc, "write the spoken events' WAV files there (--audio-dir)") from None
+
+
 class AudioOut:
     """Renders spoken events to WAV files (and plays them with ``play=True``).
 
@@ -69,6 +82,8 @@ class AudioOut:
             self._tmp = tempfile.TemporaryDirectory(prefix="arianna-speech-")
             folder = self._tmp.name
         self.folder = Path(folder) if folder is not None else None
+        if self.folder is not None and self._tmp is None:
+            _check_writable(self.folder)
         self.written: list[Path] = []
         self._play_failed = False
 

@@ -129,3 +129,34 @@ def png_header_only(path: Path, width: int, height: int) -> Path:
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
                      + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
     return path
+
+
+def namespaces_available() -> bool:
+    """True when this process may make a private mount namespace (root or user namespaces in a container)."""
+    import shutil
+
+    if shutil.which("unshare") is None or shutil.which("mount") is None:
+        return False
+    probe = subprocess.run(["unshare", "-m", "sh", "-c", "mount -t tmpfs -o size=64k tmpfs /mnt 2>/dev/null || "
+                            "mount -t tmpfs -o size=64k tmpfs /tmp"], capture_output=True, timeout=30)
+    return probe.returncode == 0
+
+
+def run_in_namespace(setup: str, *args: str | os.PathLike, python: str | None = None, mem_mb: int = 1536,
+                     cpu_s: int = 60, timeout_s: float = 120.0) -> Result:
+    """Run ``setup`` (shell: mounts) then ``arianna ARGS`` (or ``python -c PYTHON``) in a private mount namespace.
+
+    The mounts (a read-only bind, a 200 KB tmpfs) exist only for that process and vanish with it;
+    ``setup`` can copy files in, and the command's trailing shell can copy results out.
+    """
+    import shlex
+
+    if python is not None:
+        command = f"{shlex.quote(sys.executable)} -c {shlex.quote(python)}"
+    else:
+        command = " ".join(shlex.quote(str(a)) for a in (sys.executable, "-m", "runtime.cli", *args))
+    script = f"set -e\n{setup}\nset +e\n{command}\n"
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    proc = subprocess.run(["unshare", "-m", "sh", "-c", script], cwd=REPO, env=env, capture_output=True, text=True,
+                          errors="replace", timeout=timeout_s, preexec_fn=_limits(mem_mb, cpu_s))
+    return Result(proc.returncode, proc.stdout, proc.stderr, set(), set(), set())

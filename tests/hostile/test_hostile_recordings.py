@@ -55,7 +55,7 @@ ABSURD = [("fx", "1.0e-300", "camera.fx"), ("fx", "1.0e+300", "camera.fx"), ("ra
 @pytest.mark.parametrize(("key", "value", "named"), ABSURD)
 def test_f13_f14_absurd_meta_values_are_refused_naming_the_key(tmp_path, key, value, named):
     rec = make_recording(tmp_path / "rec", **{key: value})
-    r = run_cli("navigate", "demo-museum", "--recording", rec, "--to", "cafe", "--start", "entrance_hall",
+    r = run_cli("navigate", "demo-museum", "--recording", rec, "--to", "cafe", "--start", "entrance",
                 mem_mb=MEM_MB, watch=tmp_path)
     r.assert_clean_error(2, "meta.yaml", named, "physical range")
     assert "overflow" not in r.err.lower()
