@@ -31,29 +31,43 @@ class AuthorApp(App):
         self.session = session
 
     def on_mount(self) -> None:
+        self.session.report = lambda message: self.notify(message, severity="error", title="autosave failed",
+                                                          timeout=30, markup=False)
         self.push_screen(EditorScreen(self.session))
         if self.session.is_new:
             self.notify(f"new venue: {self.session.folder.resolve()} (created on the first save, ctrl+s)", title="new venue", markup=False, timeout=8)
-        recovered = self.session.recovery()
-        if recovered is not None:
-            self.push_screen(
-                ChoiceScreen(
-                    "[b]An autosave from an editing session that did not end cleanly was found.[/b]\n"
-                    f"It has {len(recovered.nodes)} nodes, {len(recovered.edges)} tapes, {len(recovered.landmarks)} landmarks and "
-                    f"{len(recovered.pois)} POIs. Restore it (you can still undo), or discard it?",
-                    [("y", "Restore it"), ("n", "Discard it")],
-                ),
-                lambda choice: self._recover(recovered, choice),
-            )
+        if self.session.read_only is not None:
+            self.notify(f"READ-ONLY: {self.session.folder} cannot be written ({self.session.read_only}). You can look "
+                        "and try edits, but nothing can be saved or autosaved here: copy the folder to a writable "
+                        "place to edit it.", severity="warning", title="read-only venue", timeout=60, markup=False)
+        self._offer_recovery(self.session.abandoned_autosaves())
 
-    def _recover(self, recovered, choice: str | None) -> None:
+    def _offer_recovery(self, found: list) -> None:
+        """Offer each abandoned autosave in turn, newest first."""
+        if not found:
+            return
+        (path, recovered), rest = found[0], found[1:]
+        more = f" ({len(rest)} more after this one)" if rest else ""
+        self.push_screen(
+            ChoiceScreen(
+                "[b]An autosave from an editing session that did not end cleanly was found[/b]"
+                f"{more}.\nIt has {len(recovered.nodes)} nodes, {len(recovered.edges)} tapes, "
+                f"{len(recovered.landmarks)} landmarks and {len(recovered.pois)} POIs. Restore it (you can still "
+                "undo), or discard it?",
+                [("y", "Restore it"), ("n", "Discard it")],
+            ),
+            lambda choice: self._recover(path, recovered, choice, rest),
+        )
+
+    def _recover(self, path, recovered, choice: str | None, rest: list) -> None:
         if choice == "y":
-            self.session.restore(recovered)
+            self.session.restore(recovered, path)
             self.notify("restored the autosave; save with ctrl+s", markup=False)
         else:
-            self.session.discard_autosave()
+            self.session.discard_abandoned(path)
         if isinstance(self.screen, EditorScreen):
             self.screen.redraw()
+        self._offer_recovery(rest)
 
     async def action_quit(self) -> None:
         """Quit through the editor, which asks when there are unsaved changes."""

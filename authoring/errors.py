@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from runtime.errors import AriannaError
 
-__all__ = ["AuthoringError", "EditError", "DiskConflictError", "GeoJsonError", "MarkerSheetError"]
+__all__ = ["AuthoringError", "EditError", "DiskConflictError", "DiskWriteError", "GeoJsonError", "MarkerSheetError",
+           "disk_error"]
 
 
 class AuthoringError(AriannaError):
@@ -21,6 +22,18 @@ class EditError(AuthoringError):
 
 class DiskConflictError(AuthoringError):
     """``venue.yaml`` changed on disk since it was opened; saving would overwrite someone's work."""
+
+
+class DiskWriteError(AuthoringError):
+    """A file could not be written: the disk is full, the folder is read-only, a name is too long."""
+
+
+def disk_error(exc: OSError, what: str, path: object) -> DiskWriteError:
+    """A :class:`DiskWriteError` saying what could not be written, where, why and what to do."""
+    from runtime.errors import os_error_hint
+
+    return DiskWriteError(f"cannot write {what}: {exc.strerror or exc}",
+                          where=str(exc.filename if exc.filename is not None else path), hint=os_error_hint(exc))
 
 
 class GeoJsonError(AuthoringError):

@@ -10,23 +10,33 @@ Pure Python (no Textual), driven by the TUI and by unit tests alike.
   no longer matches, :meth:`EditSession.save` raises :class:`DiskConflictError` instead of
   overwriting. The user then reloads (an undoable edit, nothing lost), or keeps theirs: their
   file is copied to ``venue.theirs-<UTC time>.yaml`` and ours is saved.
-* **Autosave**: after every edit the venue is written atomically to ``.autosave/venue.yaml`` in
-  the venue folder; a clean save or quit removes it. When the editor starts and finds one that
-  differs from ``venue.yaml``, it offers to restore it (after a crash or a kill).
+* **Autosave**: after every edit the venue is written atomically to its own
+  ``.autosave/venue.<token>.yaml`` (one per editor process, so that two editors on one folder
+  never remove each other's); the live editor holds an ``flock`` on ``venue.<token>.lock`` beside
+  it, which the kernel drops when the process dies. A clean save or quit removes the editor's own
+  autosave. When an editor starts, every autosave whose lock is free (its editor crashed or was
+  killed) and that differs from ``venue.yaml`` is offered for restore, newest first.
+* **Disk trouble**: a folder that cannot be written opens read-only (:attr:`EditSession.read_only`,
+  with the reason); a failed save raises :class:`DiskWriteError` (the edits stay in the editor);
+  a failed autosave is reported through :attr:`EditSession.report` and retried at the next edit.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
+import os
 import re
+import secrets
 import shutil
+import tempfile
 from collections.abc import Callable
 from dataclasses import replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from authoring.errors import DiskConflictError, EditError
+from authoring.errors import DiskConflictError, DiskWriteError, EditError, disk_error
 from runtime.errors import Problem, VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import read_venue
@@ -52,6 +62,34 @@ def _digest(path: Path) -> str | None:
         return hashlib.sha256(path.read_bytes()).hexdigest()
     except FileNotFoundError:
         return None
+
+
+def _unwritable(folder: Path) -> str | None:
+    """Why nothing can be written in ``folder`` (or the nearest existing parent), or None when it can."""
+    target = folder
+    while not target.exists() and target != target.parent:
+        target = target.parent
+    try:
+        with tempfile.TemporaryFile(dir=target):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+def _lock_is_free(lock: Path) -> bool:
+    """True when no live process holds ``lock`` (or it does not exist): its editor has ended."""
+    try:
+        fd = os.open(lock, os.O_RDONLY)
+    except OSError:
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return False
+    finally:
+        os.close(fd)  # closing drops the probe's lock at once
+    return True
 
 
 def _read(path: Path) -> Venue:
@@ -85,6 +123,11 @@ class EditSession:
         self._checked: tuple[Venue, list[Problem]] | None = None  # last venue validated, its problems
         self.autosave_enabled = True
         self.last_backup: Path | None = None  # the copy of the previous file made by the last save
+        self.read_only: str | None = _unwritable(folder)  # why the folder cannot be written, or None
+        self.report: Callable[[str], None] = lambda message: None  # the TUI shows autosave trouble here
+        self.autosave_problem: str | None = None  # the last autosave failure, None once one works again
+        self._token = f"{os.getpid()}-{secrets.token_hex(4)}"
+        self._lock: Any = None  # the open, flock'ed lock file while this editor has an autosave
 
     # -- history -------------------------------------------------------------------------------
     @property
@@ -156,15 +199,22 @@ class EditSession:
         Raises:
             DiskConflictError: the file changed since it was opened (unless ``force``).
         """
+        if self.read_only is not None:
+            raise DiskWriteError(f"the venue folder is read-only ({self.read_only}): nothing can be saved there",
+                                 where=str(self.folder), hint="copy the folder to a writable place and open the copy; "
+                                 "your edits stay in this editor until you quit")
         if self.disk_changed() and not force:
             raise DiskConflictError(
                 "venue.yaml changed on disk since it was opened",
                 where=str(self.path),
                 hint="reload it (your edits stay undoable), or keep yours and save theirs as a copy",
             )
-        self.folder.mkdir(parents=True, exist_ok=True)
         existed = self.path.exists()
-        save_venue(self.venue, self.path)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            save_venue(self.venue, self.path)
+        except OSError as exc:
+            raise disk_error(exc, "venue.yaml (it is unchanged on disk; your edits are still here)", self.path) from None
         backup = self.path.with_name(self.path.name + ".bak")
         self.last_backup = backup if existed and backup.exists() else None
         self._disk_digest = _digest(self.path)
@@ -179,7 +229,11 @@ class EditSession:
         if self.path.exists():
             stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
             copy = self.folder / f"venue.theirs-{stamp}.yaml"
-            shutil.copy2(self.path, copy)
+            try:
+                shutil.copy2(self.path, copy)
+            except OSError as exc:
+                copy.unlink(missing_ok=True)
+                raise disk_error(exc, f"the copy of their file {copy.name} (nothing was saved)", copy) from None
         self.save(force=True)
         return copy
 
@@ -193,39 +247,106 @@ class EditSession:
     # -- autosave ----------------------------------------------------------------------------
     @property
     def autosave_path(self) -> Path:
-        return self.folder / AUTOSAVE_DIR / VENUE_FILE
+        """This editor's own autosave file."""
+        return self.folder / AUTOSAVE_DIR / f"venue.{self._token}.yaml"
+
+    def _take_lock(self) -> None:
+        if self._lock is not None:
+            return
+        lock = self.autosave_path.with_suffix(".lock")
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        fh = open(lock, "a+b")  # noqa: SIM115 - held open (and locked) while the autosave exists
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        self._lock = fh
 
     def write_autosave(self) -> None:
-        """Write the current venue to the autosave file (atomically); removes it when clean."""
-        if not self.autosave_enabled:
+        """Write the current venue to this editor's autosave (atomically); removes it when clean.
+
+        A failure (disk full, folder gone read-only) never loses the edit, which is in memory: it
+        is reported once through :attr:`report` and the next edit tries again.
+        """
+        if not self.autosave_enabled or self.read_only is not None:
             return
         if not self.dirty:
             self.discard_autosave()
             return
-        atomic_write_text(self.autosave_path, venue_to_yaml(self.venue))
+        try:
+            self._take_lock()
+            atomic_write_text(self.autosave_path, venue_to_yaml(self.venue))
+        except OSError as exc:
+            problem = str(disk_error(exc, "the autosave (your edits are kept in the editor; save when there is room)",
+                                     self.autosave_path))
+            if problem != self.autosave_problem:
+                self.report(problem)
+            self.autosave_problem = problem
+            return
+        self.autosave_problem = None
 
     def discard_autosave(self) -> None:
-        """Remove the autosave file (after a save, a clean quit, or a refused recovery)."""
-        self.autosave_path.unlink(missing_ok=True)
+        """Remove this editor's autosave and its lock (after a save, a clean quit, or when clean)."""
+        self._remove(self.autosave_path)
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def _remove(self, autosave: Path) -> None:
+        for path in (autosave, autosave.with_suffix(".lock")):
+            try:
+                path.unlink(missing_ok=True)
+            except OSError:
+                pass  # a read-only folder: nothing was written there by this editor either
         try:
-            self.autosave_path.parent.rmdir()
+            autosave.parent.rmdir()
         except OSError:
             pass
 
-    def recovery(self) -> Venue | None:
-        """The autosaved venue left by a crash, when it differs from the file; None otherwise."""
-        if not self.autosave_path.exists():
-            return None
-        try:
-            venue = _read(self.autosave_path)
-        except VenueError:
-            return None
-        venue = replace(venue, source=str(self.path))
-        return venue if venue != self.saved else None
+    def abandoned_autosaves(self) -> list[tuple[Path, Venue]]:
+        """Every autosave of this venue left by an editor that ended without saving, newest first.
 
-    def restore(self, venue: Venue) -> None:
-        """Take the recovered venue as an undoable edit (the saved file is untouched until saving)."""
+        An autosave whose lock a live editor holds is that editor's, and is left alone; one equal to
+        the saved venue holds nothing to recover; one that cannot be read is skipped.
+        """
+        folder = self.folder / AUTOSAVE_DIR
+        try:
+            files = [p for p in folder.glob("venue*.yaml") if p != self.autosave_path]
+            files.sort(key=lambda p: p.stat().st_mtime_ns, reverse=True)
+        except OSError:
+            return []
+        found = []
+        for path in files:
+            if not _lock_is_free(path.with_suffix(".lock")):
+                continue
+            try:
+                venue = replace(_read(path), source=str(self.path))
+            except (VenueError, OSError):
+                continue
+            if venue != self.saved:
+                found.append((path, venue))
+        return found
+
+    def recovery(self) -> Venue | None:
+        """The newest autosaved venue left by a crash, when it differs from the file; None otherwise."""
+        found = self.abandoned_autosaves()
+        return found[0][1] if found else None
+
+    def discard_abandoned(self, path: Path | None = None) -> None:
+        """Remove one abandoned autosave (``path``), or every one when ``path`` is None."""
+        for found, _ in self.abandoned_autosaves():
+            if path is None or found == path:
+                self._remove(found)
+
+    def restore(self, venue: Venue, path: Path | None = None) -> None:
+        """Take the recovered venue as an undoable edit (the saved file is untouched until saving).
+
+        The abandoned autosave it came from (``path``, else the newest) is removed once this
+        editor's own autosave holds the venue.
+        """
+        if path is None:
+            found = self.abandoned_autosaves()
+            path = next((p for p, v in found if v == venue), None)
         self.apply("restore autosave", lambda _v: venue)
+        if path is not None and (self.autosave_problem is None and self.autosave_path.exists()):
+            self._remove(path)
 
 
 def open_session(folder: str | Path) -> EditSession:

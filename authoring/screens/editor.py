@@ -15,7 +15,7 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import Header, HelpPanel, Static
 
-from authoring.errors import DiskConflictError
+from authoring.errors import DiskConflictError, disk_error
 from authoring.model import edits
 from authoring.model.session import EditSession
 from authoring.screens import element_forms as forms
@@ -92,7 +92,7 @@ class EditorScreen(Screen):
         kind, eid = self.selection or (None, None)
         self.query_one(Inspector).show(venue, kind, eid)
         self.query_one(ValidationPanel).show(venue, self.session.problems())
-        self.app.sub_title = f"{self.session.folder.name}/{self.session.path.name}" + (" [unsaved]" if self.session.dirty else "") + (" (new)" if self.session.is_new else "")
+        self.app.sub_title = f"{self.session.folder.name}/{self.session.path.name}" + (" [unsaved]" if self.session.dirty else "") + (" (new)" if self.session.is_new else "") + (" [READ-ONLY]" if self.session.read_only else "")
         self._status()
 
     def _status(self) -> None:
@@ -100,6 +100,8 @@ class EditorScreen(Screen):
         view = self.query_one(MapCanvas).view
         sel = f"{self.selection[0]} {self.selection[1]}" if self.selection else "nothing"
         dirty = "unsaved changes" if self.session.dirty else "saved"
+        if self.session.read_only:
+            dirty += " | READ-ONLY: cannot save here"
         self.query_one("#status", Static).update(Text(f"cursor x={x:.2f} y={y:.2f} m | 1 cell = {2 * view.m_per_dot:.3g} m | selected: {sel} | {dirty}"))
 
     def _exists(self, kind: str, element_id: str) -> bool:
@@ -254,6 +256,10 @@ class EditorScreen(Screen):
         except AriannaError as exc:
             self.notify(str(exc), severity="error", title="marker sheets", markup=False)
             return
+        except OSError as exc:  # disk full, read-only folder: the TUI says so and keeps running
+            self.notify(str(disk_error(exc, "the marker sheets", self.session.folder / "markers.pdf")),
+                        severity="error", title="marker sheets", markup=False)
+            return
         self.notify(f"wrote {paths[0]}: print at 100 %", title="marker sheets", markup=False)
 
     def action_route(self) -> None:
@@ -322,7 +328,11 @@ class EditorScreen(Screen):
                     return
                 self.notify("reloaded the file from disk; u brings your version back", markup=False)
             elif choice == "k":
-                copy = self.session.keep_mine()
+                try:
+                    copy = self.session.keep_mine()
+                except AriannaError as exc:
+                    self.notify(str(exc), severity="error", title="not saved", markup=False)
+                    return
                 self.notify(f"saved yours; theirs is kept as {copy.name if copy else 'nothing (file was gone)'}", markup=False)
                 if then_quit:
                     self.app.exit()

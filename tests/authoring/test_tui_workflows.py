@@ -178,7 +178,8 @@ def test_autosave_is_offered_for_restore_after_a_crash(tmp_path):
     crashed = open_session(folder)
     crashed.apply("node", edits.add_node, 1, 2)
     crashed.apply("node", edits.add_node_from, "n1", 0, 5)
-    assert crashed.autosave_path.exists()  # the editor was killed here
+    assert crashed.autosave_path.exists()
+    del crashed  # the editor was killed here: the kernel drops its autosave lock
 
     async def script(app, pilot):
         assert isinstance(app.screen, ChoiceScreen)
