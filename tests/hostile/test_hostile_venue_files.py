@@ -38,7 +38,7 @@ def test_f2_a_second_pois_list_is_an_error_naming_both_lines(demo_copy):
     second = len(text.splitlines()) + 1
     for command in (["validate"], ["info"]):
         r = run_cli(command[0], demo_copy)
-        r.assert_clean_error(1 if command[0] == "validate" else 2, f"line {first} and at line {second}", "'pois'")
+        r.assert_clean_error(2, f"line {first} and at line {second}", "'pois'")
 
 
 def test_f2_a_repeated_coordinate_key_is_an_error(demo_copy):
@@ -47,11 +47,11 @@ def test_f2_a_repeated_coordinate_key_is_an_error(demo_copy):
     assert "    x: 0.4\n" in text
     path.write_text(text.replace("    x: 0.4\n", "    x: 0.4\n    x: 5.0\n", 1))
     r = run_cli("validate", demo_copy)
-    r.assert_clean_error(1, "key 'x' is given twice", "duplicate-key")
+    r.assert_clean_error(2, "key 'x' is given twice", "duplicate-key")
 
 
 def test_f2_a_flow_mapping_with_a_repeated_key_on_one_line(demo_copy):
     path = demo_copy / "venue.yaml"
     path.write_text(path.read_text() + "extra_pois_test: {x: 0.0, x: 5.0}\n")
     r = run_cli("validate", demo_copy)
-    r.assert_clean_error(1, "key 'x' is given twice")
+    r.assert_clean_error(2, "key 'x' is given twice")
