@@ -51,10 +51,18 @@ def event_line(ev: GuidanceEvent) -> str:
 
 
 def _check_writable(folder: Path) -> None:
-    """Create ``folder`` and make sure files can be written in it, before the walk starts."""
+    """Make sure files can be written in ``folder`` (or where it will be made), before the walk starts.
+
+    Nothing is left behind: the probe is an unnamed temporary file in the folder or its nearest
+    existing parent.
+    """
+    target = folder
+    while not target.exists() and target != target.parent:
+        target = target.parent
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
+        if not target.is_dir():
+            raise NotADirectoryError(20, "Not a directory", str(target))
+        with tempfile.TemporaryFile(dir=target):
             pass
     except OSError as exc:
         if exc.filename is None:
