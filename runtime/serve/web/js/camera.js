@@ -20,6 +20,7 @@ export class Camera {
     this.firstMeta = null; // requestVideoFrameCallback metadata of that frame
     this.streamZeroT = null; // [ms] when the camera stream's media time was 0 (staff diagnostics)
     this.framesCaptured = 0;
+    this.pendingT = null; // [ms] capture time of the frame being encoded, or null
     this.settings = {};
   }
 
@@ -90,10 +91,12 @@ export class Camera {
     if (this.firstFrameT === null) this.firstFrameT = tMs;
     this.framesCaptured += 1;
     this.busy = true;
+    this.pendingT = tMs;
     this.canvas.toBlob(async (blob) => {
       this.busy = false;
-      if (!blob || !this.running) return;
-      this.onFrame(tMs, this.width, this.height, await blob.arrayBuffer(), this.canvas);
+      if (blob && this.running) this.onFrame(tMs, this.width, this.height, await blob.arrayBuffer(), this.canvas);
+      this.pendingT = null;
+      if (this.onIdle) this.onIdle();
     }, "image/jpeg", this.quality);
   }
 

@@ -56,6 +56,7 @@ function setVenue(v) {
 }
 
 function say(text, priority = "high") {
+  text = text.replace(/\s+/g, " ").trim();
   announce(text, priority === "high");
   speaker.say(text, priority);
 }
@@ -207,6 +208,7 @@ async function startWalk() {
     window.arianna.imu = app.imu;
     const source = await app.imu.start();
     if (staff) staff.log(`IMU from ${source}; camera ${app.camera.settings.width}x${app.camera.settings.height}`);
+    app.camera.onIdle = releaseImu;
     const limits = { ...app.conn.limits, frame_width: FRAME_SIZE.width, frame_height: FRAME_SIZE.height };
     app.camera.start(limits, (t, w, h, jpeg, canvas) => {
       if (app.conn && app.conn.sendFrame(t, w, h, jpeg) && staff) staff.frame(canvas);
@@ -216,22 +218,44 @@ async function startWalk() {
   }
 }
 
+const IMU_HOLD_MAX_MS = 400; // [ms] the longest an IMU sample waits for a frame being encoded
+let imuHeld = [];
+
+/** IMU from the first frame on; samples newer than a frame still being encoded wait for it. */
 function sendImu(batch) {
   const t0 = app.camera && app.camera.firstFrameT;
   if (!app.conn || t0 === null || t0 === undefined) return;
-  const fresh = batch[0][0] >= t0 ? batch : batch.filter((s) => s[0] >= t0);
-  app.conn.sendImu(fresh);
+  for (const s of batch) if (s[0] >= t0) imuHeld.push(s);
+  releaseImu();
+}
+
+/**
+ * The server merges IMU and frames by capture time and drops a frame that arrives after the IMU
+ * has gone past it, so IMU samples newer than the frame being JPEG-encoded (tens of ms on a slow
+ * phone) are held until it has been sent, at most IMU_HOLD_MAX_MS: guidance stays live.
+ */
+function releaseImu() {
+  if (!app.conn || !imuHeld.length) return;
+  const pending = app.camera ? app.camera.pendingT : null;
+  const cutoff = pending === null ? Infinity : Math.max(pending, performance.now() - IMU_HOLD_MAX_MS);
+  let n = 0;
+  while (n < imuHeld.length && imuHeld[n][0] <= cutoff) n += 1;
+  if (!n) return;
+  app.conn.sendImu(imuHeld.slice(0, n));
+  imuHeld = imuHeld.slice(n);
 }
 
 function onArrival(ev) {
   setText("end-title", `You have arrived at ${app.destination.name}`);
   setText("end-text", ev.text);
   haptics.stopLoop();
+  $("btn-finish").hidden = false;
   showScreen("end");
 }
 
 function stopStreaming() {
   if (!app.streaming) return;
+  imuHeld = [];
   app.streaming = false;
   if (app.imu) app.imu.stop();
   if (app.camera) app.camera.stop();
@@ -246,6 +270,7 @@ function endSession(title, text) {
   app.conn = null;
   setText("end-title", title);
   setText("end-text", text);
+  $("btn-finish").hidden = true;
   showScreen("end");
   say(text);
 }
@@ -286,6 +311,7 @@ function wire() {
   $("btn-stop").addEventListener("click", () => endSession("Guidance stopped", PHRASES.stopped));
   $("btn-consent-yes").addEventListener("click", startWalk);
   $("btn-consent-no").addEventListener("click", () => endSession("Guidance stopped", "Nothing was recorded. Ask the staff if you want to be guided without recording."));
+  $("btn-finish").addEventListener("click", () => endSession("Guidance stopped", PHRASES.stopped));
   $("btn-again").addEventListener("click", () => {
     if (app.conn && app.conn.open) showDestinations();
     else window.location.reload();

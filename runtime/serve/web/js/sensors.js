@@ -129,7 +129,9 @@ export class Imu {
   stop() {
     this.flush();
     clearInterval(this._timer);
+    const used = this.source;
     this._stopAll();
+    this.source = used; // what it was, for the staff view
   }
 }
 
