@@ -1,5 +1,8 @@
 """``arianna eval``: the paper's section VII in simulation, PDR-only against the fused tracker.
 
+``--recording REC...`` scores the PDR on real recordings with truth instead
+(:mod:`runtime.evaluation.recording_eval`).
+
 Exits 1 when a bound is missed: the fused end error must be <= 1 % of the distance walked in every
 scenario, for every seed (the paper's outdoor result: 0.41 m of 76 m).
 """
@@ -31,6 +34,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plots", metavar="DIR", help="write PNG figures (tracks like the paper's Figs. 7-9, Fig. 10)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
                    help="walks simulated in parallel, one process each (default: all cores)")
+    p.add_argument("--recording", nargs="+", metavar="REC",
+                   help="score the PDR on real recordings with truth instead (steps, distance, position; issue 19)")
+    p.add_argument("--beta-from-first", action="store_true",
+                   help="--recording: fit beta on the first recording's distance, score the others with it")
+    p.add_argument("--beta", type=float, help="--recording: Weinberg beta [m] (default: the height default)")
+    p.add_argument("--min-distance-m", type=float, default=5.0,
+                   help="--recording: walks shorter than this are listed, not summarized (default 5)")
+    p.add_argument("--max-distance-error-pct", type=float,
+                   help="--recording: exit 1 when the median absolute distance error exceeds this [%%]")
+    p.add_argument("--max-end-error-pct", type=float,
+                   help="--recording: exit 1 when the median end position error exceeds this [%% of distance]")
     p.add_argument("--json", action="store_true", help="JSON lines instead of tables")
 
 
@@ -51,6 +65,10 @@ def _map(fn, jobs: list, n: int) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.recording:
+        from runtime.evaluation.recording_eval import run_recording_eval
+
+        return run_recording_eval(args)
     if args.faults:
         from runtime.evaluation.fault_table import run_fault_table
 

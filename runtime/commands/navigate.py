@@ -16,8 +16,11 @@ Guidance timing follows the venue's optional ``guidance.yaml`` (see runtime.guid
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import sys
+from pathlib import Path
 
 from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
 from runtime.errors import UsageError
@@ -30,6 +33,8 @@ from runtime.venue.graph import VenueGraph
 from runtime.venue.loader import find_venue, load_venue
 
 __all__ = ["add_arguments", "run"]
+
+MIN_WRITE_BACK_STEPS = 20  # a walk this short teaches too little about beta to write it back
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -45,6 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-pixels", type=int, default=DEFAULT_MAX_PIXELS, metavar="N",
                         help="drop frames with more pixels than this, read from the header before decoding "
                              "(default %(default)s)")
+    parser.add_argument("--profile", metavar="FILE",
+                        help="step-length profile: start from its beta, write back the beta learnt (see calibrate-steps)")
+    parser.add_argument("--height-m", type=float,
+                        help="the walker's height [m]: start from the height default of beta when there is no profile")
     parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
     add_camera_arguments(parser)
 
@@ -74,9 +83,10 @@ def run(args: argparse.Namespace) -> int:
     start = _start(args, graph, rec)
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
+    profile = _profile(args)
     nav = Navigator.create(venue, graph, args.destination, camera_for(args, camera),
                            mode="pdr" if args.pdr_only else "fused", start=start,
-                           guidance=venue_guidance_config(venue_yaml),
+                           guidance=venue_guidance_config(venue_yaml), tracker_config=_tracker_config(profile),
                            keep_track=None if rec.has_truth else TRACK_KEEP_RECORDS)  # truth: score the whole walk
     audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
     if audio is not None and audio.note:
@@ -89,7 +99,49 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if audio is not None:
             audio.close()
+    if args.profile and not args.pdr_only:
+        _write_back(args, nav, profile)
     return _summary(args, graph, rec, nav, audio)
+
+
+def _profile(args: argparse.Namespace):
+    """The step profile to start from: ``--profile`` (if it exists), else ``--height-m``, else None
+    (the tracker's own default: behaviour unchanged without either)."""
+    from runtime.pdr.profile import height_profile, load_profile
+
+    if args.profile and Path(args.profile).is_file():
+        return load_profile(args.profile)
+    if args.profile or args.height_m is not None:
+        return height_profile(args.height_m)
+    return None
+
+
+def _tracker_config(profile):
+    if profile is None:
+        return None
+    from runtime.fusion.config import TrackerConfig
+
+    return dataclasses.replace(TrackerConfig(), beta0_m=profile.beta_m, sigma_beta0_m=profile.sigma_beta_m)
+
+
+def _write_back(args: argparse.Namespace, nav, profile) -> None:
+    """The fused tracker's beta at the end of the walk goes back to the profile (when it learnt)."""
+    from runtime.fusion.models import IB
+    from runtime.pdr.profile import MIN_SIGMA_M, StepProfile, save_profile
+
+    tracker = getattr(nav.pipeline, "tracker", None)
+    if tracker is None or tracker.steps < MIN_WRITE_BACK_STEPS:
+        print(f"arianna: profile {args.profile} not updated: fewer than {MIN_WRITE_BACK_STEPS} steps", file=sys.stderr)
+        return
+    beta = float(tracker.ekf.x[IB])
+    sigma = max(math.sqrt(float(tracker.ekf.P[IB, IB])), MIN_SIGMA_M)
+    if not (sigma < profile.sigma_beta_m and 0.1 <= beta <= 1.5):
+        print(f"arianna: profile {args.profile} not updated: the walk taught nothing about beta", file=sys.stderr)
+        return
+    # the posterior already holds the profile's information: it replaces it (no double counting)
+    new = StepProfile(beta, sigma, profile.height_m, f"navigate {Path(args.recording).name}", profile.walks + 1)
+    save_profile(args.profile, new)
+    print(f"arianna: profile {args.profile}: beta {profile.beta_m:.4f} -> {beta:.4f} +- {sigma:.4f} m", file=sys.stderr)
 
 
 def _summary(args, graph, rec, nav, audio) -> int:

@@ -127,3 +127,17 @@ def test_navigate_without_truth_or_route_needs_a_start(recording, tmp_path, caps
     code = main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only", "--json",
                  "--start", "entrance"])
     assert code == 0 and _json_lines(capsys.readouterr().out)[-1]["arrived"]
+
+
+def test_navigate_profile_starts_from_it_and_gets_the_learnt_beta_back(recording, tmp_path, capsys):
+    """The fused tracker starts from the profile's beta and writes back what it learnt (issue 19)."""
+    from runtime.pdr.profile import StepProfile, load_profile, save_profile
+
+    profile = save_profile(tmp_path / "profile.yaml", StepProfile(0.40, 0.08, 1.7, "test", 1))
+    main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--json",
+          "--profile", str(profile)])
+    err = capsys.readouterr().err
+    learnt = load_profile(profile)
+    assert "profile" in err and learnt.walks == 2
+    assert learnt.sigma_beta_m < 0.08 and learnt.beta_m != 0.40  # the flow taught it (the sim's walker: ~0.48)
+    assert abs(learnt.beta_m - 0.48) < abs(0.40 - 0.48)
