@@ -51,7 +51,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--serve", metavar="N[,N...]", nargs="?", const="1,10,25,50", default=None,
                    help="instead of the walks: the live server under N phone sessions at once at real time "
                         "(frames dropped, latency p50/p95/p99, CPU and memory per session; default 1,10,25,50)")
-    p.add_argument("--serve-workers", type=int, metavar="N", help="with --serve: the server's navigator threads")
+    p.add_argument("--serve-processes", type=int, metavar="N",
+                   help="with --serve: the server's --processes (default: its own default, one per CPU)")
     p.add_argument("--venue-timeout", type=float, default=600.0, metavar="S",
                    help="with --venue-size: stop a size after this many seconds (default 600)")
     p.add_argument("--venue-memory", type=float, default=8000.0, metavar="MB",
@@ -249,7 +250,7 @@ def _run_serve(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(res), flush=True)
 
-    results = measure_serve(ns, seed=args.seed, workers=args.serve_workers, on_result=on_result)
+    results = measure_serve(ns, seed=args.seed, processes=args.serve_processes, on_result=on_result)
     lines = serve_table(results)
     ok = all(r["frames_dropped_behind"] == 0 and r["latency_ms"]["p95"] < 100.0 and not r["failed"]
              for r in results if r["sessions"] <= TARGET_N)

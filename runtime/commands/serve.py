@@ -45,7 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", metavar="DIR", help="write every walk as a recording into DIR (off by default)")
     parser.add_argument("--max-sessions", type=int, default=25, metavar="N", help="visitors at once (default 25)")
     parser.add_argument("--qr-png", metavar="FILE", help="also write the entrance QR code of the first venue as PNG")
-    parser.add_argument("--workers", type=int, metavar="N", help="navigator threads (default: min(4, CPUs))")
+    parser.add_argument("--processes", type=int, metavar="N",
+                        help="navigator processes (default: one per CPU when there are several; 0: threads of the "
+                             "server process, which share its GIL)")
+    parser.add_argument("--workers", type=int, metavar="N", help="with --processes 0: navigator threads (default: min(4, CPUs))")
     parser.add_argument("--quiet", action="store_true", help="no QR code in the terminal, no session log lines")
 
 
@@ -72,6 +75,8 @@ def _check(args: argparse.Namespace) -> None:
         raise UsageError(f"--max-sessions must be 1..10000, not {args.max_sessions}", where="arianna serve")
     if args.port is not None and not 0 <= args.port <= 65535:
         raise UsageError(f"--port must be 0..65535, not {args.port}", where="arianna serve")
+    if args.processes is not None and not 0 <= args.processes <= 64:
+        raise UsageError(f"--processes must be 0..64, not {args.processes}", where="arianna serve")
     if args.workers is not None and not 1 <= args.workers <= 64:
         raise UsageError(f"--workers must be 1..64, not {args.workers}", where="arianna serve")
 
@@ -146,7 +151,9 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
     venues = load_served(args.venues)
     record = _record_dir(args.record)
     ssl_ctx = _ssl(args)
-    server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers)
+    cores = os.cpu_count() or 1
+    processes = args.processes if args.processes is not None else (cores if cores > 1 else 0)
+    server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers, processes=processes)
     runner = web.AppRunner(server.app(), access_log=None, handle_signals=False)
     await runner.setup()
     host = args.host or ("127.0.0.1" if args.insecure_http else None)
@@ -166,7 +173,8 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
     for url in urls:
         print(url, flush=True)
     _qr(urls[0], args.qr_png, args.quiet)
-    print(f"arianna: serving {', '.join(venues)} (max {args.max_sessions} visitors"
+    print(f"arianna: serving {', '.join(venues)} (max {args.max_sessions} visitors, navigators in "
+          f"{str(processes) + ' processes' if processes else 'threads'}"
           f"{', recording to ' + str(record) if record else ''}); ready in {time.monotonic() - t_start:.1f} s; "
           "Ctrl-C stops", file=sys.stderr, flush=True)
     stop = asyncio.Event()

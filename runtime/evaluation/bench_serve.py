@@ -9,7 +9,8 @@ replay the walk at real time, their starts spread over the first second (seeded)
 * frames sent, processed and dropped (behind, rate, late, undecodable) from each session's ``bye``;
 * latency from a frame's arrival at the server to its events handed to the socket (the server
   measures it: ``hello.stats``), p50 / p95 / p99 over every frame of every session;
-* the server process's CPU time over the run (``/proc/PID/stat``), as % of one core per session,
+* the CPU time of the server process and its navigator processes over the run (``/proc/PID/stat``),
+  as % of one core per session,
   and where it goes: JPEG decoding, the navigator, recording bookkeeping (thread CPU time
   summed from the sessions' ``bye.cpu_s``), the rest being the event loop (WebSocket, JSON,
   validation, merging);
@@ -43,18 +44,50 @@ TARGET_N, TARGET_P95_MS = 25, 100.0
 _TICK = os.sysconf("SC_CLK_TCK")
 
 
+def _tree(pid: int) -> list[int]:
+    """``pid`` and its descendants (the server's navigator processes)."""
+    parents: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            parents.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo.extend(parents.get(p, ()))
+    return out
+
+
 def _proc_cpu_s(pid: int) -> float:
-    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / _TICK
+    """CPU time [s] of the server process and its children."""
+    total = 0.0
+    for p in _tree(pid):
+        try:
+            with open(f"/proc/{p}/stat", encoding="ascii", errors="replace") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / _TICK
+    return total
 
 
 def _proc_rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status", encoding="ascii") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    return float("nan")
+    """Resident memory [MB] of the server process and its children."""
+    total = 0.0
+    for p in _tree(pid):
+        try:
+            with open(f"/proc/{p}/status", encoding="ascii", errors="replace") as f:
+                for line in f:
+                    if line.startswith("VmRSS:"):
+                        total += int(line.split()[1]) / 1024.0
+        except OSError:
+            continue
+    return total
 
 
 def _free_port() -> int:
@@ -94,9 +127,9 @@ def _reference(rec: Path) -> list[tuple[str, str]]:
     return [(e.kind, e.text) for e in nav.run(r.stream())]
 
 
-def _start_server(port: int, n: int, workers: int | None) -> subprocess.Popen:
+def _start_server(port: int, n: int, processes: int | None) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "runtime.cli", "serve", VENUE, "--insecure-http", "--port", str(port),
-           "--max-sessions", str(max(n + 1, 2)), "--quiet"] + (["--workers", str(workers)] if workers else [])
+           "--max-sessions", str(max(n + 1, 2)), "--quiet"] + (["--processes", str(processes)] if processes is not None else [])
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=_env(), text=True)
     line = proc.stdout.readline()
     if not line.startswith("http://"):
@@ -128,14 +161,15 @@ async def _sessions(url: str, plan, n: int, seed: int, pid: int) -> tuple[list, 
     return list(results), max(peak)
 
 
-def _one(n: int, plan, reference, seed: int, workers: int | None) -> dict[str, Any]:
+def _one(n: int, plan, reference, seed: int, processes: int | None) -> dict[str, Any]:
     from runtime.serve.client import replay
 
     port = _free_port()
-    proc = _start_server(port, n, workers)
+    proc = _start_server(port, n, processes)
     url = f"ws://127.0.0.1:{port}/ws"
     try:
-        asyncio.run(replay(url, plan, VENUE, DEST, START, speed=None, upto_s=2.0))  # warm-up session
+        for _ in range(4):  # warm-up sessions: every navigator process has started and loaded the tracker
+            asyncio.run(replay(url, plan, VENUE, DEST, START, speed=None, upto_s=2.0))
         time.sleep(0.5)
         cpu0, rss0, t0 = _proc_cpu_s(proc.pid), _proc_rss_mb(proc.pid), time.monotonic()
         me0 = time.process_time()
@@ -176,7 +210,7 @@ def _summarise(n, results, reference, plan, wall, cpu, me, rss0, peak) -> dict[s
             "arrived": arrived, "same_events_as_navigate": same}
 
 
-def measure_serve(ns: list[int], *, seed: int = 7, workers: int | None = None, on_result=None) -> list[dict]:
+def measure_serve(ns: list[int], *, seed: int = 7, processes: int | None = None, on_result=None) -> list[dict]:
     """One result dict per N (see the module docstring)."""
     from runtime.serve.client import plan_replay
 
@@ -186,7 +220,7 @@ def measure_serve(ns: list[int], *, seed: int = 7, workers: int | None = None, o
         plan = plan_replay(str(rec), image_format="jpg", jpeg_quality=80)
         reference = _reference(rec)
         for n in ns:
-            res = _one(n, plan, reference, seed, workers)
+            res = _one(n, plan, reference, seed, processes)
             res["reference_events"] = len(reference)
             out.append(res)
             if on_result is not None:

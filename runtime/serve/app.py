@@ -13,10 +13,8 @@ import asyncio
 import html
 import json
 import logging
-import os
 import secrets
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -27,6 +25,7 @@ from runtime.serve.protocol import (HARD_MESSAGE_BYTES, PROTOCOL, Control, Desti
                                     Orientation, Ping, ProtocolError, parse_frame, parse_text)
 from runtime.serve.session import Session
 from runtime.serve.venues import ServedVenue
+from runtime.serve.workers import make_walks
 
 __all__ = ["Server", "Connection", "WEB_DIR"]
 
@@ -98,14 +97,13 @@ class Server:
     """Everything ``arianna serve`` runs; :meth:`app` is the aiohttp application."""
 
     def __init__(self, venues: dict[str, ServedVenue], *, limits: Limits | None = None, max_sessions: int = 25,
-                 record_dir: Path | None = None, workers: int | None = None,
+                 record_dir: Path | None = None, workers: int | None = None, processes: int = 0,
                  hello_timeout_s: float = HELLO_TIMEOUT_S) -> None:
         self.venues = venues
         self.limits = limits or Limits()
         self.max_sessions = max_sessions
         self.record_dir = Path(record_dir) if record_dir is not None else None
-        self.workers = workers or min(4, os.cpu_count() or 1)
-        self.pool = ThreadPoolExecutor(self.workers, thread_name_prefix="walk")
+        self.walks = make_walks(venues, processes=processes, threads=workers)
         self.hello_timeout_s = hello_timeout_s
         self.sessions: dict[str, Session] = {}
         self.conns: dict[str, Connection] = {}  # token -> attached connection
@@ -130,7 +128,7 @@ class Server:
 
     async def _startup(self, app: web.Application) -> None:
         loop = asyncio.get_running_loop()
-        self.pool.submit(_warm_up)  # imports before the first visitor needs them, without delaying the start
+        self.walks.warm_up()  # imports before the first visitor needs them, without delaying the start
         self._ticker = loop.create_task(self._tick())
 
     async def _shutdown(self, app: web.Application) -> None:
@@ -141,7 +139,7 @@ class Server:
             self._forget(s)
         for ws in list(self.sockets):
             await ws.close(code=WSCloseCode.GOING_AWAY, message=b"server shutdown")
-        self.pool.shutdown(wait=True)
+        await asyncio.get_running_loop().run_in_executor(None, self.walks.shutdown)
 
     # ------------------------------------------------------------------ HTTP
 
@@ -244,7 +242,7 @@ class Server:
             errors.append(ProtocolError("unknown_destination", f"{served.venue.name} has no destination "
                                         f"{hello.destination!r}; choose one of the list"))
         token = secrets.token_urlsafe(18)
-        session = Session(token, served, hello, self.limits, self.pool, self.record_dir, conn.send)
+        session = Session(token, served, hello, self.limits, self.walks, self.record_dir, conn.send)
         self.sessions[token] = session
         self.conns[token] = conn
         if poi is not None:
@@ -372,9 +370,3 @@ def _replace(hello: Hello, **changes) -> Hello:
 
     return replace(hello, **changes)
 
-
-def _warm_up() -> None:
-    """Import what the first navigator needs (OpenCV, the tracker) before a visitor waits for it."""
-    import cv2  # noqa: F401
-
-    import runtime.fusion.pipeline  # noqa: F401

@@ -17,7 +17,6 @@ import logging
 import math
 import time
 from collections import deque
-from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -26,7 +25,8 @@ from runtime.serve.messages import event_message
 from runtime.serve.protocol import Control, Destination, FrameMsg, Hello, ImuBatch, Limits, Orientation, ProtocolError
 from runtime.serve.timing import ClockEstimator, Merger, PendingFrame, WalkClock
 from runtime.serve.venues import ServedVenue, camera_from_spec
-from runtime.serve.walk import Walk, round7
+from runtime.serve.walk import round7
+from runtime.serve.workers import Walks
 from runtime.values import ImuSample
 
 __all__ = ["Session", "TokenBucket"]
@@ -82,19 +82,20 @@ class Counters:
 class Session:
     """A visitor's session; the server makes one per new ``hello`` (see ``runtime.serve.app``)."""
 
-    def __init__(self, token: str, served: ServedVenue, hello: Hello, limits: Limits, pool: Executor,
+    def __init__(self, token: str, served: ServedVenue, hello: Hello, limits: Limits, walks: Walks,
                  record_dir: Path | None, send: Callable[[dict], None]) -> None:
         self.token = token
         self.served = served
         self.hello = hello
         self.limits = limits
-        self.pool = pool
+        self.walks = walks
         self.record_dir = record_dir
         self.send = send  # the attached connection's outbox (a no-op while detached)
         self.camera = camera_from_spec(hello.camera)
         self.start = hello.start
         self.destination: str | None = None
-        self.walk: Walk | None = None
+        self.walking = False  # the walk exists (in a worker): items are fed
+        self.snapshot: dict[str, Any] | None = None  # its latest state (from the worker)
         self.clock: WalkClock | None = None
         self.estimator = ClockEstimator()
         self.merger = Merger()
@@ -109,6 +110,7 @@ class Session:
         self.created = time.monotonic()
         self.recording_path: Path | None = None
         self._pump_task: asyncio.Task | None = None
+        self._lock = asyncio.Lock()
         self._starting = False
         self._said: dict[str, float] = {}
         self._axes: list[float] = []
@@ -188,21 +190,25 @@ class Session:
         if msg.action == "stop":
             await self.end("stop")
             return
-        if self.walk is None:
+        if not self.walking:
             raise ProtocolError("not_ready", f"'{msg.action}' needs a walk: choose a destination first")
-        t_s = self.walk.snapshot["t_s"] or 0.0
+        t_s = self.snapshot["t_s"] or 0.0
         if msg.action == "where":
-            snap = self.walk.snapshot
-            self.send({"type": "where", "text": self.walk.where_text(), "edge": snap["edge"],
-                       "next_junction": snap["next_junction"], "distance_left_m": snap["distance_left_m"],
-                       "position_known": snap["position_known"]})
+            text, snap = await self._call("where_text")
+            self.send({"type": "where", "text": text, "edge": snap["edge"], "next_junction": snap["next_junction"],
+                       "distance_left_m": snap["distance_left_m"], "position_known": snap["position_known"]})
         elif msg.action == "pause":
             self.paused = True
         elif msg.action in ("repeat", "resume"):
             self.paused = False if msg.action == "resume" else self.paused
-            ev = self.walk.repeat(t_s)
+            ev, _ = await self._call("repeat", t_s)
             if ev is not None:
                 self.send(event_message(ev))
+
+    async def _call(self, name: str, *args: Any) -> tuple[Any, dict]:
+        async with self._lock:  # one call at a time per walk, feeds included
+            out, self.snapshot = await self.walks.call(self.token, name, *args)
+        return out, self.snapshot
 
     async def on_destination(self, msg: Destination) -> None:
         poi = self.served.poi(msg.id)
@@ -210,33 +216,34 @@ class Session:
             names = ", ".join(f"{p.id} ({p.name})" for p in self.served.destinations())
             raise ProtocolError("unknown_destination", f"{self.served.venue.name} has no destination {msg.id!r}; "
                                 f"it has: {names}")
-        if self.walk is None:
+        if not self.walking:
             await self.begin(poi.id)
             return
-        await asyncio.get_running_loop().run_in_executor(self.pool, self.walk.change_destination, poi.id)
+        await self._call("change_destination", poi.id)
         self.destination = poi.id
-        self._live["destinations"].append([self.walk.snapshot["t_s"] or 0.0, poi.id])
+        self._live["destinations"].append([self.snapshot["t_s"] or 0.0, poi.id])
 
     def on_orientation(self, msg: Orientation) -> None:
         if len(self._live["orientation"]) < 1000:
-            t_s = self.walk.snapshot["t_s"] if self.walk is not None else None
+            t_s = self.snapshot["t_s"] if self.snapshot is not None else None
             self._live["orientation"].append([t_s or 0.0, msg.value])
 
     # ------------------------------------------------------------------ walk
 
     async def begin(self, destination: str, at_hello: bool = False) -> None:
         """Start the walk towards ``destination`` (navigator and, with --record, the recording)."""
-        if self.walk is not None or self._starting:
+        if self.walking or self._starting:
             return
         self._starting = True
         self.destination = destination
         path = self._recording_path() if self.record_dir is not None else None
         device = (self.hello.device or {}).get("model", "")
         try:
-            self.walk = await asyncio.get_running_loop().run_in_executor(
-                self.pool, lambda: Walk(self.served, destination, self.start, self.camera, path, device, self._live))
+            self.snapshot = await self.walks.create(self.token, self.served.id, destination, self.start, self.camera,
+                                                    path, device, self._live)
         finally:
             self._starting = False
+        self.walking = True
         self.recording_path = path
         self.clock = WalkClock(self.hello.t0_ms if at_hello else None)
         self._live["destinations"].append([0.0, destination])
@@ -249,7 +256,7 @@ class Session:
         ready = self.merger.ready()
         if ready:
             self.inbox.extend(ready)
-        if (self.inbox and (self._pump_task is None or self._pump_task.done()) and self.walk is not None
+        if (self.inbox and (self._pump_task is None or self._pump_task.done()) and self.walking
                 and not self._ending):
             self._pump_task = asyncio.get_running_loop().create_task(self._pump())
 
@@ -275,11 +282,12 @@ class Session:
         return out
 
     async def _pump(self) -> None:
-        loop = asyncio.get_running_loop()
-        while self.inbox and not self.ended and self.walk is not None:
+        while self.inbox and not self.ended and self.walking:
             items = self._take_slice(time.monotonic())
             try:
-                fed = await loop.run_in_executor(self.pool, self.walk.feed, items)
+                async with self._lock:
+                    fed = await self.walks.feed(self.token, items)
+                    self.snapshot = fed.snapshot
             except Exception:  # a bug in the runtime: this session ends, the server goes on
                 log.exception("session %s: the navigator failed", self.token[:6])
                 self.send(ProtocolError("internal", "the server failed on this walk; start again", fatal=True).to_message())
@@ -301,14 +309,16 @@ class Session:
 
     def state(self) -> dict[str, Any]:
         """The ``state`` message."""
-        snap = dict(self.walk.snapshot) if self.walk is not None else {
+        snap = dict(self.snapshot) if self.snapshot is not None else {
             "t_s": None, "destination": None, "arrived": False, "position_known": False, "tape_visible": None,
             "sigma_m": None, "edge": None, "offset_m": None, "distance_left_m": None, "tape": None}
-        snap.pop("next_junction", None)
+        for key in ("next_junction", "frames_fed", "cpu_s"):
+            snap.pop(key, None)
         offset, jitter = self.estimator.estimate()
         n = self.n
         msg = {"type": "state", **snap, "paused": self.paused, "recording": self.record_dir is not None,
-               "frames": {"received": n.frames_received, "processed": self.walk.frames_fed if self.walk else 0,
+               "frames": {"received": n.frames_received,
+                          "processed": self.snapshot["frames_fed"] if self.snapshot else 0,
                           "dropped_late": n.frames_dropped_late, "dropped_behind": n.frames_dropped_behind,
                           "dropped_rate": n.frames_dropped_rate, "dropped_bad": n.frames_dropped_bad},
                "imu": {"received": n.imu_received, "dropped_late": n.imu_dropped_late},
@@ -329,7 +339,7 @@ class Session:
         self.detached_at = None
         self.stats = hello.stats or self.stats
         if self.clock is not None and self.clock.origin_ms is not None:
-            walk_now = (self.walk.snapshot["t_s"] or 0.0) if self.walk else 0.0
+            walk_now = (self.snapshot["t_s"] or 0.0) if self.snapshot else 0.0
             if self.clock.t_s(hello.t_ms) < walk_now - 1.0:
                 self.clock.rebase(hello.t_ms, walk_now + gap_s)
 
@@ -348,27 +358,31 @@ class Session:
                 await self._pump_task
             except Exception:
                 log.exception("session %s: pump failed at the end", self.token[:6])
-        if self.walk is not None and reason in ("stop", "grace", "shutdown"):  # what waits is fed first
+        if self.walking and reason in ("stop", "grace", "shutdown"):  # what waits is fed first
             self.inbox.extend(self.merger.ready(flush=True))
             await self._pump()
         self.ended = True
         path = None
-        if self.walk is not None:
+        if self.walking:
             n = self.n
-            extra = {"end": reason, "frames_received": n.frames_received, "frames_dropped_behind": n.frames_dropped_behind,
-                     "frames_dropped_late": n.frames_dropped_late, "frames_dropped_rate": n.frames_dropped_rate,
-                     "frames_dropped_bad": n.frames_dropped_bad, "imu_dropped_late": n.imu_dropped_late}
+            extra = {**self._live, "end": reason, "frames_received": n.frames_received,
+                     "frames_dropped_behind": n.frames_dropped_behind, "frames_dropped_late": n.frames_dropped_late,
+                     "frames_dropped_rate": n.frames_dropped_rate, "frames_dropped_bad": n.frames_dropped_bad,
+                     "imu_dropped_late": n.imu_dropped_late}
             try:
-                path = await asyncio.get_running_loop().run_in_executor(self.pool, self.walk.close, extra)
+                path, _ = await self._call("close", extra)
             except Exception:
                 log.exception("session %s: the recording could not be finished", self.token[:6])
-                self.walk.abort()
+                try:
+                    await self._call("abort")
+                except Exception:
+                    log.exception("session %s: the walk could not be dropped", self.token[:6])
         self.finished = True
         state = self.state()
         bye = {"type": "bye", "reason": reason, "recording": path.name if path is not None else None,
                "frames": state["frames"], "imu": state["imu"], "events": self.n.events}
-        if self.walk is not None:
-            bye["cpu_s"] = {k: round(v, 4) for k, v in self.walk.cpu_s.items()}
+        if self.snapshot is not None and "cpu_s" in self.snapshot:
+            bye["cpu_s"] = {k: round(v, 4) for k, v in self.snapshot["cpu_s"].items()}
         if self.stats:
             bye["frame_latency_ms"] = state.get("frame_latency_ms", [])
         self.send(bye)

@@ -155,6 +155,7 @@ class Walk:
             "offset_m": _f(match.offset_m) if match is not None else None,
             "distance_left_m": _f(engine.residual_m), "tape": tape_d,
             "next_junction": self._next_junction(),
+            "frames_fed": self.frames_fed, "cpu_s": dict(self.cpu_s),
         }
 
     def _next_junction(self) -> str | None:

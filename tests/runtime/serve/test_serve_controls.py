@@ -61,7 +61,7 @@ def test_controls_of_a_live_walk(walk_rec):
             token = welcome["session"]
             await _send(ws, plan, -1.0, 1.0)  # before a destination: not navigated
             await _barrier(ws, got, server, token)
-            assert server.sessions[token].walk is None
+            assert not server.sessions[token].walking
             await ws.send_str(json.dumps({"type": "destination", "id": "Toilets"}))  # by its spoken name
             await _send(ws, plan, 1.0, 6.0)
             await _barrier(ws, got, server, token)
@@ -81,7 +81,7 @@ def test_controls_of_a_live_walk(walk_rec):
             await ws.send_str(json.dumps({"type": "destination", "id": "cafe"}))
             await _send(ws, plan, 9.0, 12.0)
             await _barrier(ws, got, server, token)
-            dest = server.sessions[token].walk.destination
+            dest = server.sessions[token].snapshot["destination"]
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
             bye = await _upto(ws, "bye", got)
             flip_ws = await http.ws_connect(url)

@@ -22,6 +22,7 @@ from runtime.serve.client import plan_replay, replay
 from runtime.serve.venues import load_served
 
 VENUE, START, DEST = "demo-museum", "hall", "toilets"
+PREFIX_S = 12.0  # [s] of the walk replayed through a worker process
 
 
 @pytest.fixture(scope="module")
@@ -66,3 +67,15 @@ def test_a_recorded_live_walk_replays_with_navigate_to_the_same_events(recorded,
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     replayed = [(d["t_s"], d["kind"], d["text"]) for d in lines if not d.get("summary")]
     assert_same_events(replayed, live_events(result), tol_s=1e-3)
+
+
+def test_navigators_in_worker_processes_give_the_same_events(walk_rec, reference_events):
+    """``--processes 1``: the walk runs in a spawned worker process (items and answers pickled)."""
+    async def go():
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS, processes=1)
+        async with running(server) as url:
+            return await replay(url, plan_replay(str(walk_rec)), VENUE, DEST, START, speed=None, upto_s=PREFIX_S)
+    result = asyncio.run(go())
+    assert result.errors == [] and result.bye["frames"]["dropped_behind"] == 0
+    ref = [e for e in reference_events if e[0] <= PREFIX_S - 0.3]  # (what waits at the cut is flushed at stop)
+    assert_same_events(live_events(result)[:len(ref)], ref, tol_s=1e-3)
