@@ -20,6 +20,7 @@ import argparse
 import json
 import math
 import statistics
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="one JSON object per step, then a summary line")
 
 
-def _load(args: argparse.Namespace, path_text: str) -> tuple[list[ImuSample], list[str]]:
+def _load(args: argparse.Namespace, path_text: str) -> tuple[Iterable[ImuSample], Callable[[], list[str]]]:
+    """The samples of PATH (a recording's are streamed, never all in memory) and its problems once read."""
     path = Path(path_text)
     if not path.exists():
         raise UsageError(f"no such file or folder: {path}", hint="give a recording folder or an IMU CSV file")
@@ -62,22 +64,24 @@ def _load(args: argparse.Namespace, path_text: str) -> tuple[list[ImuSample], li
         from runtime.recording import open_recording
 
         rec = open_recording(path)
-        return list(rec.imu()), list(rec.problems)
+        return rec.imu(), lambda: list(rec.problems)
     if path.is_dir():
         raise UsageError(f"{path} is a folder", hint="use --format recording (or auto) for a recording folder")
     columns = [c.strip() for c in args.columns.split(",")]
     from runtime.recording.importers import read_csv_imu
 
     samples, problems = read_csv_imu(path, columns, header=not args.no_header)
-    return list(samples), [str(p) for p in problems]
+    return samples, lambda: [str(p) for p in problems]
 
 
-def _run_pdr(samples: list[ImuSample]) -> tuple[list[StepEvent], float]:
-    """The steps, and the time classified as walking [s]."""
+def _run_pdr(samples: Iterable[ImuSample]) -> tuple[list[StepEvent], float, float]:
+    """The steps, the time classified as walking [s] and the time spanned by the samples [s] (NaN: none)."""
     pdr = Pdr(PdrConfig())
     steps: list[StepEvent] = []
-    walking_s, last_t = 0.0, None
+    walking_s, last_t, first_t = 0.0, None, None
     for s in samples:
+        if first_t is None:
+            first_t = s.t_s
         was_walking = pdr.walking
         for ev in pdr.update(s):
             if isinstance(ev, StepEvent):
@@ -85,7 +89,7 @@ def _run_pdr(samples: list[ImuSample]) -> tuple[list[StepEvent], float]:
         if last_t is not None and was_walking and s.t_s > last_t:
             walking_s += min(s.t_s - last_t, pdr.config.max_gap_s)
         last_t = s.t_s if last_t is None else max(last_t, s.t_s)
-    return steps, walking_s
+    return steps, walking_s, (last_t - first_t) if first_t is not None else math.nan
 
 
 def summarize(steps: list[StepEvent], duration_s: float, walking_s: float, beta_m: float) -> dict:
@@ -126,9 +130,10 @@ def _run_table(args: argparse.Namespace) -> int:
     rows = []
     for path_text in args.path:
         samples, _ = _load(args, path_text)
-        if not samples:
+        found_steps, _, span_s = _run_pdr(samples)
+        if math.isnan(span_s):
             raise UsageError(f"{path_text}: no usable IMU samples", hint="check --columns and --no-header")
-        found = len(_run_pdr(samples)[0])
+        found = len(found_steps)
         truth = _truth_steps(args, path_text)
         err = 100.0 * (found - truth) / truth if truth else math.nan
         rows.append({"kind": "file", "path": path_text, "steps": found, "truth": truth, "error_pct": round(err, 3)})
@@ -159,11 +164,12 @@ def run(args: argparse.Namespace) -> int:
     if len(args.path) > 1:
         raise UsageError("several paths need --truth NAME (the error table)", hint="give one path, or --truth")
     path_text = args.path[0]
-    samples, problems = _load(args, path_text)
-    if not samples:
+    samples, problems_of = _load(args, path_text)
+    steps, walking_s, span_s = _run_pdr(samples)
+    problems = problems_of()
+    if math.isnan(span_s):
         raise UsageError(f"{path_text}: no usable IMU samples", hint="; ".join(problems) or "check --columns and --no-header")
-    steps, walking_s = _run_pdr(samples)
-    summary = summarize(steps, samples[-1].t_s - samples[0].t_s, walking_s, args.beta)
+    summary = summarize(steps, span_s, walking_s, args.beta)
     summary["path"] = path_text
     summary["problems"] = problems
     if args.json:

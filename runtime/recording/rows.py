@@ -44,6 +44,8 @@ MAX_INPUT_BYTES = 2 * 1024**3  # [bytes] largest input file accepted by default 
 NON_NUMERIC = "with NaN/non-numeric values"
 FIELD_COUNT = "with the wrong number of fields"
 TIME_ORDER = "with time going backwards or repeating"
+TIME_JUMP = "with a lone timestamp far ahead of the rows around it (a clock glitch)"
+JUMP_S = 1.0  # [s] a forward step this large is held until the next row shows whether it was a glitch
 ZERO_TIME = "with a zero timestamp"
 ZERO_ACCEL = "with an all-zero accelerometer (sensor not started)"
 TOO_LONG = f"longer than {MAX_LINE_CHARS} characters"
@@ -96,6 +98,19 @@ class DropCounter:
     def as_dict(self) -> dict[str, int]:
         """Reason -> count, for JSON summaries."""
         return dict(self.counts)
+
+
+def lone_jump(before: float, jumped: float, t: float, min_jump: float = 0.0) -> bool:
+    """True when ``jumped`` was a lone sample far in the future: the next time ``t`` came back below it.
+
+    One glitched timestamp (t = 1e9 on one line) must cost that one row, not every row after it
+    as "going backwards". ``before`` is the last time kept before the jump; the jump must be over
+    ``min_jump`` and ten times the step from ``before`` to ``t`` (so that, in any unit, two rows
+    merely swapped are not taken for a glitch).
+    """
+    if not (math.isfinite(before) and before < t < jumped):
+        return False
+    return jumped - before > max(min_jump, 10 * (t - before))
 
 
 @dataclass(frozen=True, slots=True)

@@ -3,7 +3,9 @@
 The header is checked when the table is opened (bad headers are fatal, reported by the caller in
 one message with everything else). Rows are read lazily, one line at a time; a row is kept when
 its required columns are finite numbers, it has as many fields as the header, and its time (the
-first required column) is strictly after the last kept row's time. Optional columns (the
+first required column) is strictly after the last kept row's time; a row that jumps more than
+:data:`~runtime.recording.rows.JUMP_S` ahead is held for one row, and dropped as a clock glitch
+when the next row's time comes back between the two. Optional columns (the
 magnetometer) may be empty or non-numeric: they become NaN and the row is kept.
 """
 
@@ -88,6 +90,7 @@ class Table:
             fh = open(self.path, "rb")  # noqa: SIM115 - closed below
         except OSError as exc:
             raise RecordingError(f"cannot be read any more ({exc.strerror or exc})", where=str(self.path)) from exc
+        pending: tuple[int, list[float]] | None = None  # a row far ahead of the last, until the next one shows
         with fh:
             lines = R.iter_lines(fh, where=self.label)
             next(lines, None)  # header
@@ -95,11 +98,23 @@ class Table:
                 values = self._parse(line, req, opt, n_fields, counter)
                 if values is None:
                     continue
+                if pending is not None:
+                    if R.lone_jump(last_t, pending[1][0], values[0], R.JUMP_S):
+                        counter.drop(R.TIME_JUMP, pending[0])
+                    else:
+                        last_t = pending[1][0]
+                        yield pending
+                    pending = None
                 if values[0] <= last_t:
                     counter.drop(R.TIME_ORDER, line.number)
                     continue
+                if math.isfinite(last_t) and values[0] - last_t > R.JUMP_S:
+                    pending = (line.number, values)
+                    continue
                 last_t = values[0]
                 yield line.number, values
+            if pending is not None:
+                yield pending
 
     @staticmethod
     def _parse(

@@ -33,6 +33,11 @@ def _snapshot(folder: Path | None) -> dict[str, tuple[int, int]]:
     return out
 
 
+#: the CLI, then its peak resident memory on stderr as "MAXRSS_KB <n>"
+_WITH_RSS = ("import resource, sys\nfrom runtime.cli import main\nrc = main(sys.argv[1:])\n"
+             "print('MAXRSS_KB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\nsys.exit(rc)")
+
+
 @dataclass
 class Result:
     """What one command did: exit code, output, and the files it touched under the watched folder."""
@@ -47,6 +52,12 @@ class Result:
     @property
     def text(self) -> str:
         return self.out + self.err
+
+    @property
+    def max_rss_mb(self) -> float:
+        """Peak resident memory of a ``report_rss=True`` run [MiB]."""
+        line = next(x for x in self.err.splitlines() if x.startswith("MAXRSS_KB "))
+        return int(line.split()[1]) / 1024
 
     def assert_clean_error(self, rc: int = 2, *needles: str) -> None:
         """Exit ``rc``, no traceback, one ``arianna: error:`` line (or validate's report), each needle present."""
@@ -66,13 +77,15 @@ def _limits(mem_mb: int, cpu_s: int):
 
 
 def run_cli(*args: str | os.PathLike, watch: Path | None = None, mem_mb: int = 1536, cpu_s: int = 60,
-            timeout_s: float = 90.0, env: dict[str, str] | None = None, stdin: str | None = None) -> Result:
+            timeout_s: float = 90.0, env: dict[str, str] | None = None, stdin: str | None = None,
+            report_rss: bool = False) -> Result:
     """Run ``arianna ARGS`` in a subprocess under limits; ``watch`` is the folder whose files are compared."""
     before = _snapshot(watch)
     full_env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "OPENBLAS_NUM_THREADS": "1",
                 "OMP_NUM_THREADS": "1", "COLUMNS": "200", **(env or {})}
+    head = [sys.executable, "-c", _WITH_RSS] if report_rss else [sys.executable, "-m", "runtime.cli"]
     proc = subprocess.run(
-        [sys.executable, "-m", "runtime.cli", *map(str, args)], cwd=REPO, env=full_env,
+        [*head, *map(str, args)], cwd=REPO, env=full_env,
         capture_output=True, text=True, errors="replace", timeout=timeout_s,
         preexec_fn=_limits(mem_mb, cpu_s), input=stdin,
     )

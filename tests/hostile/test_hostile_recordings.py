@@ -106,3 +106,51 @@ def test_f14_a_5000_digit_integer_in_geojson_is_named(tmp_path):
     r = run_cli("import-geojson", src, "--out", tmp_path / "v", watch=tmp_path)
     r.assert_clean_error(2, "big.geojson", "number")
     assert not r.created
+
+
+def _rows_with_glitch(n: int = 600, line: int = 7) -> list[str]:
+    rows = [f"{k / 100:.2f},0.0,0.0,9.81,0.0,0.0,0.0" for k in range(n)]
+    rows[line - 2] = "1000000000.0,0.0,0.0,9.81,0.0,0.0,0.0"  # line 1 is the header
+    return rows
+
+
+def test_f12_one_far_future_timestamp_costs_one_row_in_steps_and_navigate(tmp_path):
+    rec = make_recording(tmp_path / "rec", imu_rows=_rows_with_glitch())
+    r = run_cli("steps", rec, "--json", mem_mb=MEM_MB)
+    assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+    assert "1000000000" not in r.out.splitlines()[-1]
+    assert "1 row dropped" in r.text and "clock glitch" in r.text and "line 7" in r.text
+    r = run_cli("navigate", "demo-museum", "--recording", rec, "--to", "cafe", "--start", "entrance", "--json",
+                mem_mb=MEM_MB)
+    assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+    summary = json.loads(r.out.splitlines()[-1])
+    assert summary["dropped_imu_rows"] == 1
+    assert any("clock glitch" in p and "line 7" in p for p in summary["problems"])
+
+
+def test_f12_the_csv_importer_drops_the_lone_glitch_only(tmp_path):
+    src = tmp_path / "data.csv"
+    src.write_text("t_s,ax,ay,az,gx,gy,gz\n" + "\n".join(_rows_with_glitch()[1:]) + "\n")
+    r = run_cli("import", "csv", src, "--out", tmp_path / "rec", "--json", mem_mb=MEM_MB)
+    assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+    summary = json.loads(r.out.splitlines()[-1])
+    assert summary["n_imu"] == 598, summary
+
+
+def _walking_rows(n: int) -> list[str]:
+    import math
+
+    return [f"{k / 100:.2f},{0.3 * math.sin(k / 10):.3f},0.0,{9.81 + 2 * math.sin(k * 2 * math.pi / 55):.3f},0,0,0"
+            for k in range(n)]
+
+
+def test_f10_steps_streams_a_recording_memory_does_not_grow_with_its_length(tmp_path):
+    """12x more rows must not cost memory: the samples are never all held (10 M rows needed 3.44 GB)."""
+    peaks = []
+    for n in (10_000, 120_000):
+        rec = make_recording(tmp_path / f"rec{n}", imu_rows=_walking_rows(n))
+        r = run_cli("steps", rec, "--json", report_rss=True, mem_mb=MEM_MB)
+        assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+        assert json.loads(r.out.splitlines()[-1])["duration_s"] == pytest.approx((n - 1) / 100)
+        peaks.append(r.max_rss_mb)
+    assert peaks[1] - peaks[0] < 8.0, peaks  # a list of 110 000 more ImuSamples alone is ~20 MB

@@ -137,6 +137,9 @@ class _Rows:
         if "acc" in values and values["acc"] == [0.0, 0.0, 0.0]:
             drops.drop(R.ZERO_ACCEL, line.number)
             return
+        if len(self.t_raw) >= 2 and R.lone_jump(self.t_raw[-2], self.t_raw[-1], t):
+            self._pop_last()  # a lone far-future timestamp, not every row after it
+            drops.drop(R.TIME_JUMP, line.number - 1)
         if self.t_raw and t <= self.t_raw[-1]:
             drops.drop(R.TIME_ORDER, line.number)
             return
@@ -146,6 +149,11 @@ class _Rows:
         for name, i in cmap.extra.items():
             v = R.parse_floats([fields[i]])
             self.extra[name].append(v[0] if v else np.nan)
+
+    def _pop_last(self) -> None:
+        self.t_raw.pop()
+        for values in (*self.sensors.values(), *self.extra.values()):
+            values.pop()
 
     def arrays(self, scale: float) -> ImuArrays:
         if self.t_raw:

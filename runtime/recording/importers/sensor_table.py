@@ -126,6 +126,10 @@ def _read_rows(lines, label: str, header: list[str], index: dict[str, int], deli
         if t is None or v is None:
             drops.drop(bad, line.number)
             continue
+        if len(t_raw) >= 2 and R.lone_jump(t_raw[-2], t_raw[-1], t):
+            t_raw.pop()  # a lone far-future timestamp, not every row after it
+            vals.pop()
+            drops.drop(R.TIME_JUMP, line.number - 1)
         if t_raw and t <= t_raw[-1]:
             drops.drop(R.TIME_ORDER, line.number)
             continue
