@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 
 import networkx as nx
+import numpy as np
+import shapely
 from shapely import STRtree
 from shapely.geometry import LineString, MultiPoint, Point
 
@@ -28,6 +30,11 @@ ZERO_LENGTH_M = 1e-6  # [m]
 MIN_GAP_M = 0.3  # [m] tapes that do not meet should stay this far apart
 NODE_CLEARANCE_M = 0.6  # [m] around a shared node, closeness is expected
 TOUCH_TOL_M = 1e-3  # [m]
+#: two straight tapes from one node at an angle whose cosine is at most this are MIN_GAP_M apart
+#: outside the node's clearance zone (a buffer of 4 or more segments a quarter circle holds the disc
+#: of radius NODE_CLEARANCE_M cos(pi / 16)); a hair of margin against rounding
+_R_INSIDE_M = NODE_CLEARANCE_M * math.cos(math.pi / 16.0)  # [m]
+_COS_APART = math.cos(2.0 * math.asin(MIN_GAP_M * (1.0 + 1e-6) / (2.0 * _R_INSIDE_M))) - 1e-9
 
 
 def run(c: Checker) -> None:
@@ -73,41 +80,135 @@ def _usable_lines(c: Checker) -> dict[str, tuple[Edge, LineString]]:
 
 
 def _crossings(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
+    """Every pair of tapes within MIN_GAP_M of each other (an STRtree query), checked by :func:`_pair`.
+
+    The GEOS operations run on all pairs at once (shapely's array functions: the same operations,
+    so the same results, without a Python call each), and what depends on one tape and the nodes
+    it shares with another (the zones around shared nodes and the tape outside them) is computed
+    once per tape and node set, not once per pair: O(n log n) for n tapes, as they meet at
+    junctions. Problems come in the pairs' order, as checked one by one."""
     items = list(lines.values())
     if len(items) < 2:
         return
-    geoms = [line for _, line in items]
-    tree = STRtree(geoms)
-    pairs = tree.query(geoms, predicate="dwithin", distance=MIN_GAP_M)
-    for i, j in zip(*pairs):
-        if i >= j:
-            continue
-        _pair(c, items[i], items[j])
-
-
-def _pair(c: Checker, a: tuple[Edge, LineString], b: tuple[Edge, LineString]) -> None:
-    (ea, la), (eb, lb) = a, b
-    shared = {ea.from_node, ea.to_node} & {eb.from_node, eb.to_node}
-    ends = {ea.from_node: la.coords[0], ea.to_node: la.coords[-1]}
-    shared_pts = MultiPoint([ends[n] for n in shared]) if shared else None
-    inter = la.intersection(lb)
-    if shared_pts is not None and not inter.is_empty:
-        inter = inter.difference(shared_pts.buffer(TOUCH_TOL_M))
-    if not inter.is_empty:
-        p = inter.representative_point()
-        how = "cross or touch" if not shared else "meet away from their shared node"
-        c.error("edges", eb, "", f"tapes {ea.id!r} and {eb.id!r} {how} at ({p.x:.2f}, {p.y:.2f}) without "
-                "a node there; add a junction node and split both edges at it, or move one", "tapes-cross")
+    geoms = np.array([line for _, line in items], dtype=object)
+    i_all, j_all = STRtree(geoms).query(geoms, predicate="dwithin", distance=MIN_GAP_M)
+    keep = i_all < j_all
+    i_all, j_all = i_all[keep], j_all[keep]
+    cache = _Zones(items, geoms)
+    slow = ~cache.clearly_apart(i_all, j_all)
+    pairs = list(zip(i_all[slow].tolist(), j_all[slow].tolist()))
+    if not pairs:
         return
-    if shared_pts is not None:
-        zone = shared_pts.buffer(NODE_CLEARANCE_M)
-        la, lb = la.difference(zone), lb.difference(zone)
-        if la.is_empty or lb.is_empty:
-            return
-    gap = la.distance(lb)
-    if gap < MIN_GAP_M:
-        c.warn("edges", eb, "", f"tapes {ea.id!r} and {eb.id!r} come within {gap:.2f} m of each other; the "
-               f"camera may see both: keep them at least {MIN_GAP_M} m apart", "tapes-close")
+    inter = shapely.intersection(geoms[i_all[slow]], geoms[j_all[slow]])
+    empty = shapely.is_empty(inter).tolist()
+    point = (shapely.get_type_id(inter) == 0).tolist()  # a single point
+    px, py = shapely.get_x(inter).tolist(), shapely.get_y(inter).tolist()  # (NaN when not a point)
+    verdicts: list = []
+    left, right = [], []
+    for k, (i, j) in enumerate(pairs):
+        at = (px[k], py[k]) if point[k] and not empty[k] else None
+        verdict = cache.pair(i, j, None if empty[k] else inter[k], at)
+        if verdict is not None and verdict[0] == "gap":  # the two tapes outside the zones: measured below
+            left.append(verdict[1])
+            right.append(verdict[2])
+            verdict = len(left) - 1
+        verdicts.append(verdict)
+    gaps = shapely.distance(np.array(left, dtype=object), np.array(right, dtype=object)).tolist() if left else []
+    for (i, j), verdict in zip(pairs, verdicts):
+        (ea, _), (eb, _) = items[i], items[j]
+        if isinstance(verdict, int):
+            if gaps[verdict] < MIN_GAP_M:
+                c.warn("edges", eb, "", f"tapes {ea.id!r} and {eb.id!r} come within {gaps[verdict]:.2f} m of each "
+                       f"other; the camera may see both: keep them at least {MIN_GAP_M} m apart", "tapes-close")
+        elif verdict is not None:
+            _, how, p = verdict
+            c.error("edges", eb, "", f"tapes {ea.id!r} and {eb.id!r} {how} at ({p.x:.2f}, {p.y:.2f}) without "
+                    "a node there; add a junction node and split both edges at it, or move one", "tapes-cross")
+
+
+class _Zones:
+    """The per-tape and per-node-set parts of the pair check, each computed once."""
+
+    def __init__(self, items: list[tuple[Edge, LineString]], geoms: np.ndarray) -> None:
+        self.items = items
+        xy, which = shapely.get_coordinates(geoms, return_index=True)
+        starts = np.searchsorted(which, np.arange(len(items)))
+        ends = np.append(starts[1:], len(which)) - 1
+        self._first, self._last = xy[starts], xy[ends]
+        self._straight = (ends - starts) == 1  # two coordinates: one straight segment
+        self._node_ends = [(e.from_node, e.to_node) for e, _ in items]
+        first, last = self._first.tolist(), self._last.tolist()
+        # tape -> {its from-node: its first point, its to-node: its last point} (line.coords[0], [-1])
+        self._ends = [{e.from_node: tuple(first[k]), e.to_node: tuple(last[k])} for k, (e, _) in enumerate(items)]
+        self._touch: dict[frozenset, object] = {}  # shared nodes -> their TOUCH_TOL_M zone
+        self._clear: dict[frozenset, object] = {}  # shared nodes -> their NODE_CLEARANCE_M zone
+        self._outside: dict[tuple[int, frozenset], object] = {}  # (tape, shared nodes) -> tape minus the zone
+
+    def clearly_apart(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Per pair, True when the check cannot find a problem: two straight tapes from one shared
+        node at an angle wide enough that, outside the node's clearance zone (a polygon holding the
+        disc of radius ``r = NODE_CLEARANCE_M cos(pi / 16)``), they are at least ``2 r sin(angle / 2)``
+        >= MIN_GAP_M apart; straight tapes from one point meet only there. Most pairs, at
+        junctions, are such: they skip the GEOS operations."""
+        ok = self._straight[i] & self._straight[j]
+        nodes = self._node_ends
+        a_from = np.zeros(len(i), dtype=bool)  # the shared node is tape i's from-node (else its to-node)
+        b_from = np.zeros(len(i), dtype=bool)
+        one = np.zeros(len(i), dtype=bool)
+        for k in np.flatnonzero(ok).tolist():
+            (fa, ta), (fb, tb) = nodes[i[k]], nodes[j[k]]
+            common = {fa, ta} & {fb, tb}
+            if len(common) == 1:
+                (n,) = common
+                one[k], a_from[k], b_from[k] = True, fa == n, fb == n
+        ok &= one
+        first, last = self._first, self._last
+        apex = np.where(a_from[:, None], first[i], last[i])
+        far_a = np.where(a_from[:, None], last[i], first[i]) - apex
+        far_b = np.where(b_from[:, None], last[j], first[j]) - np.where(b_from[:, None], first[j], last[j])
+        norm = np.hypot(far_a[:, 0], far_a[:, 1]) * np.hypot(far_b[:, 0], far_b[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = (far_a[:, 0] * far_b[:, 0] + far_a[:, 1] * far_b[:, 1]) / norm
+        return ok & (norm > 0) & (cos <= _COS_APART)
+
+    def _points(self, i: int, shared: frozenset) -> MultiPoint:
+        ends = self._ends[i]
+        return MultiPoint([ends[n] for n in shared])
+
+    def _zone(self, table: dict, radius_m: float, i: int, shared: frozenset):
+        zone = table.get(shared)
+        if zone is None:
+            zone = table[shared] = self._points(i, shared).buffer(radius_m)
+        return zone
+
+    def _out(self, i: int, shared: frozenset):
+        key = (i, shared)
+        got = self._outside.get(key)
+        if got is None:
+            got = self._outside[key] = self.items[i][1].difference(self._zone(self._clear, NODE_CLEARANCE_M, i, shared))
+        return got
+
+    def pair(self, i: int, j: int, inter, at: tuple[float, float] | None):
+        """None (fine), ("cross", how, point) when the tapes meet away from shared nodes, or ("gap",
+        a, b): the two tapes outside the shared nodes' clearance zones, whose gap decides.
+        ``inter``: their intersection (None when empty); ``at``: its coordinates when one point."""
+        (ea, la), (eb, lb) = self.items[i], self.items[j]
+        shared = frozenset({ea.from_node, ea.to_node} & {eb.from_node, eb.to_node})
+        ends = self._ends[i]
+        # a single point at a shared node is the centre of that node's zone: nothing is left outside it
+        if shared and inter is not None and not (at is not None and any(ends[n] == at for n in shared)):
+            inter = inter.difference(self._zone(self._touch, TOUCH_TOL_M, i, shared))
+        elif shared:
+            inter = None
+        if inter is not None and not inter.is_empty:
+            how = "cross or touch" if not shared else "meet away from their shared node"
+            return "cross", how, inter.representative_point()
+        if not shared:
+            return "gap", la, lb
+        outside_a, outside_b = self._out(i, shared), self._out(j, shared)
+        if outside_a.is_empty or outside_b.is_empty:
+            return None
+        return "gap", outside_a, outside_b
 
 
 def _off_tape(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
