@@ -95,12 +95,12 @@ def _beyond_end_m_of(graph: VenueGraph, cand: TapePosition, x_m: float, y_m: flo
 def _node_directions(graph: VenueGraph, node_id: str) -> list[float]:
     """Directions [rad] of the tapes leaving a node, measured just off it."""
     out = []
-    for e in graph.venue.edges:
-        if e.from_node == node_id:
-            out.append(graph.position(e.id, NODE_PROBE_M).bearing_rad)
-        if e.to_node == node_id:
-            length = graph.length(e.id)
-            out.append(graph.position(e.id, max(length - NODE_PROBE_M, 0.0)).bearing_rad + math.pi)
+    for eid, at_end in graph.node_edges(node_id):
+        if not at_end:
+            out.append(graph.position(eid, NODE_PROBE_M).bearing_rad)
+        else:
+            length = graph.length(eid)
+            out.append(graph.position(eid, max(length - NODE_PROBE_M, 0.0)).bearing_rad + math.pi)
     return out
 
 
@@ -117,8 +117,11 @@ def identify_junction(graph: VenueGraph, pose: Pose, obs: JunctionObservation, m
     c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
     px = pose.x_m + obs.fwd_m * c + obs.right_m * s
     py = pose.y_m + obs.fwd_m * s - obs.right_m * c
-    dists = sorted((math.hypot(n.x_m - px, n.y_m - py), n.id, n.x_m, n.y_m) for n in graph.venue.nodes
-                   if n.kind in ("junction", "corner"))
+    # every node within reach_m (all the two nearest can matter: beyond it the nearest is too far,
+    # or the second too far to make the nearest ambiguous), by the graph's spatial index
+    reach_m = max_node_m * max(1.0, ambiguity_ratio)
+    dists = sorted((math.hypot(n.x_m - px, n.y_m - py), n.id, n.x_m, n.y_m)
+                   for n in graph.nodes_near(px, py, reach_m) if n.kind in ("junction", "corner"))
     if not dists or dists[0][0] > max_node_m:
         return None
     if len(dists) > 1 and dists[1][0] < ambiguity_ratio * dists[0][0]:

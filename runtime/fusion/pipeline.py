@@ -294,7 +294,8 @@ class TrackingPipeline:
         if self._reach is None:  # imported on the first frame, then kept: OpenCV only when frames come
             from runtime.vision.reach import markers_near
             self._reach = markers_near
-        near = self._reach(self.tracker.pose(), self.venue.landmarks)
+        marks = self.graph.landmarks_near if self.graph is not None else self.venue.landmarks  # (an index: not all)
+        near = self._reach(self.tracker.pose(), marks)
         self._hint = (t_s, near)
         return near
 

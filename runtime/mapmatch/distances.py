@@ -1,19 +1,27 @@
-"""Shortest distances along the tape between two tape positions, with node distances cached.
+"""Shortest distances along the tape between two tape positions, node distances found lazily.
 
-At venue scale (tens to hundreds of nodes) all-pairs node distances are computed once at load
-(Dijkstra from every node on the undirected tape graph, weight = edge length). A walker may walk
-a one-way tape backwards, so map matching uses the undirected graph; one-way edges constrain
-routing only.
+A walker may walk a one-way tape backwards, so map matching uses the undirected graph (weight =
+edge length, the shortest of parallel tapes); one-way edges constrain routing only.
 
 For positions a on edge (u_a, v_a) at offset o_a and b on edge (u_b, v_b) at offset o_b::
 
     d(a, b) = min( |o_a - o_b|                       if a and b are on the same edge,
                    min over n in {u_a, v_a}, m in {u_b, v_b} of  d(a, n) + D[n][m] + d(m, b) )
 
-with d(a, u_a) = o_a, d(a, v_a) = L_a - o_a and D the cached node distances.
+with d(a, u_a) = o_a, d(a, v_a) = L_a - o_a and D the node distances.
 
-The four node distances ``D[n][m]`` a pair of edges needs are looked up once per pair and kept
-(:meth:`GraphDistances.between` runs for every pair of candidates at every HMM step, 3-4 times a
+Node distances ``D[n][...]`` come from a Dijkstra from ``n`` stopped at ``reach_m`` (what a
+walker covers between two HMM steps plus the candidate radius on both sides, with room: by
+default 50 m), kept in a bounded least-recently-used cache of rows (at most ``max_entries``
+distances in all). A node farther than the reach is found by searching again from ``n`` with a
+reach four times larger, until it is found or the search covered every node it can reach; nodes
+of different connected parts are apart without any search. A Dijkstra's distance to a node does
+not depend on where it stops (a node's distance is the minimum over its neighbours nearer than
+it), so every D is the float the all-pairs table of old gave; nothing is O(n^2): a venue of 50 000
+tapes costs the nodes near the walk.
+
+The four node distances a pair of edges needs are looked up once per pair and kept (bounded too:
+:meth:`GraphDistances.between` runs for every pair of candidates at every HMM step, 3-4 times a
 second, and an edge pair recurs for metres of walk): the sums and the order of the minimum stay as
 written above, so the distance is the same float.
 
@@ -25,7 +33,9 @@ Example::
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections import OrderedDict
 
 import networkx as nx
 
@@ -34,21 +44,56 @@ from runtime.venue.graph import TapePosition, VenueGraph
 __all__ = ["GraphDistances", "project_on_edge"]
 
 
-class GraphDistances:
-    """Distances along the tape graph; node-to-node distances cached at construction."""
+REACH_M = 50.0  # [m] first search radius of a node's distances
+MAX_ENTRIES = 500_000  # node distances kept in all (~50 MB at most)
+MAX_PAIRS = 200_000  # edge pairs kept
 
-    def __init__(self, graph: VenueGraph) -> None:
+
+class GraphDistances:
+    """Distances along the tape graph; node-to-node distances searched lazily and cached (bounded)."""
+
+    def __init__(self, graph: VenueGraph, reach_m: float = REACH_M, max_entries: int = MAX_ENTRIES) -> None:
         self.graph = graph
+        self.reach_m = float(reach_m)
+        self.max_entries = int(max_entries)
         self._ends = {e.id: (e.from_node, e.to_node) for e in graph.venue.edges}
         self._length_m = {e.id: graph.length(e.id) for e in graph.venue.edges}
-        self._nodes_m: dict[str, dict[str, float]] = {
-            n: dict(d) for n, d in nx.all_pairs_dijkstra_path_length(graph.graph, weight="length_m")
-        }
+        self._adj = _adjacency(graph.graph)
+        self._part = _parts(graph.graph)
+        # node -> (reach searched [m] (inf: complete), distances); least recently used first
+        self._rows: OrderedDict[str, tuple[float, dict[str, float]]] = OrderedDict()
+        self._entries = 0
         self._pairs: dict[tuple[str, str], tuple[float, float, float, float]] = {}  # see _pair
 
     def nodes(self, a: str, b: str) -> float:
-        """Shortest distance between two nodes [m]; inf when not connected."""
-        return self._nodes_m.get(a, {}).get(b, math.inf)
+        """Shortest distance between two nodes [m]; inf when not connected (or not nodes)."""
+        part_a = self._part.get(a)
+        if part_a is None or part_a != self._part.get(b):
+            return math.inf
+        reach, row = self._row(a)
+        while b not in row and reach < math.inf:
+            reach, row = self._search(a, reach * 4.0)
+        return row.get(b, math.inf)
+
+    def _row(self, a: str) -> tuple[float, dict[str, float]]:
+        got = self._rows.get(a)
+        if got is None:
+            return self._search(a, self.reach_m)
+        self._rows.move_to_end(a)
+        return got
+
+    def _search(self, a: str, reach_m: float) -> tuple[float, dict[str, float]]:
+        """Dijkstra from ``a`` up to ``reach_m`` (inf when nothing was left beyond it), cached."""
+        row, complete = _dijkstra(self._adj, a, reach_m)
+        old = self._rows.pop(a, None)
+        if old is not None:
+            self._entries -= len(old[1])
+        got = self._rows[a] = (math.inf if complete else reach_m, row)
+        self._entries += len(row)
+        while self._entries > self.max_entries and len(self._rows) > 1:
+            _, (_, dropped) = self._rows.popitem(last=False)
+            self._entries -= len(dropped)
+        return got
 
     def _pair(self, edge_a: str, edge_b: str) -> tuple[float, float, float, float]:
         """``(D[u_a][u_b], D[u_a][v_b], D[v_a][u_b], D[v_a][v_b])`` (inf when not connected), cached."""
@@ -56,9 +101,9 @@ class GraphDistances:
         pair = self._pairs.get(key)
         if pair is None:
             (ua, va), (ub, vb) = self._ends[edge_a], self._ends[edge_b]
-            row_u, row_v = self._nodes_m.get(ua, {}), self._nodes_m.get(va, {})
-            pair = self._pairs[key] = (row_u.get(ub, math.inf), row_u.get(vb, math.inf),
-                                       row_v.get(ub, math.inf), row_v.get(vb, math.inf))
+            if len(self._pairs) >= MAX_PAIRS:
+                self._pairs.clear()
+            pair = self._pairs[key] = (self.nodes(ua, ub), self.nodes(ua, vb), self.nodes(va, ub), self.nodes(va, vb))
         return pair
 
     def between(self, a: TapePosition, b: TapePosition) -> float:
@@ -72,6 +117,44 @@ class GraphDistances:
             if d < best:
                 best = d
         return best
+
+
+def _adjacency(g: nx.MultiGraph) -> dict[str, list[tuple[str, float]]]:
+    """node -> [(neighbour, length of the shortest tape between them)] in the graph's order."""
+    return {v: [(u, min(d["length_m"] for d in keyed.values())) for u, keyed in nbrs.items()]
+            for v, nbrs in g.adjacency()}
+
+
+def _parts(g: nx.MultiGraph) -> dict[str, int]:
+    """node -> number of its connected part."""
+    out: dict[str, int] = {}
+    for k, part in enumerate(nx.connected_components(g)):
+        for n in part:
+            out[n] = k
+    return out
+
+
+def _dijkstra(adj: dict[str, list[tuple[str, float]]], source: str, reach_m: float) -> tuple[dict[str, float], bool]:
+    """(distances of the nodes within ``reach_m`` of ``source``, True when no node was left out)."""
+    dist: dict[str, float] = {}
+    seen = {source: 0.0}
+    fringe = [(0.0, source)]
+    pop, push = heapq.heappop, heapq.heappush
+    complete = True
+    while fringe:
+        d, v = pop(fringe)
+        if v in dist:
+            continue
+        dist[v] = d
+        for u, w in adj.get(v, ()):
+            vu = d + w
+            if vu > reach_m:
+                complete = False
+                continue
+            if u not in dist and (u not in seen or vu < seen[u]):
+                seen[u] = vu
+                push(fringe, (vu, u))
+    return dist, complete
 
 
 def project_on_edge(graph: VenueGraph, edge_id: str, x_m: float, y_m: float) -> TapePosition:

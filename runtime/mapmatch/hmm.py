@@ -269,8 +269,8 @@ class MapMatcher:
 
     def _candidates(self, pose: Pose) -> list[TapePosition]:
         found = self.graph.candidates(pose.x_m, pose.y_m, self.config.radius_m)
-        if not found:
-            found = self.graph.candidates(pose.x_m, pose.y_m, math.inf)[:1]
+        if not found:  # the nearest tape (candidates(..., inf)[:1], by the spatial index)
+            found = [self.graph.nearest(pose.x_m, pose.y_m)] if self.graph.has_tape else []
         return found[: self.config.max_candidates]
 
     def _emission(self, cands: list[TapePosition], pose: Pose) -> np.ndarray:

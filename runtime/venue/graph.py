@@ -17,9 +17,11 @@ from->to; turn ``angle_rad`` is + for a left (CCW) turn, in (-pi, pi].
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from itertools import count
 
 import networkx as nx
 import numpy as np
@@ -37,7 +39,8 @@ from runtime.venue.geometry import (
     sub_points,
     wrap_angle,
 )
-from runtime.venue.model import Venue
+from runtime.venue.model import Landmark, Node, Venue
+from runtime.venue.spatial import Grid
 
 __all__ = ["TapePosition", "RoutePiece", "Turn", "Route", "VenueGraph"]
 
@@ -118,6 +121,8 @@ class Route:
 
 _START, _GOAL = "\x00start", "\x00goal"  # virtual route nodes (cannot clash with venue ids)
 _EPS_M = 1e-9  # [m] pieces shorter than this are dropped
+SEGMENT_CELL_M = 4.0  # [m] grid cell of the tape segments (the map matcher asks within 3 m)
+POINT_CELL_M = 8.0  # [m] grid cell of nodes and landmarks
 
 
 def _listing(names: Iterable[str], limit: int = 30) -> str:
@@ -175,9 +180,19 @@ class VenueGraph:
             self.graph.add_edge(e.from_node, e.to_node, key=e.id, line=geom.line,
                                 length_m=geom.length_m, edge_id=e.id, from_node=e.from_node)
         self._digraph = self._directed()
+        self._succ = _successors(self._digraph)
         self._geoms = list(self._edges.values())
         self._segments = stack_segments(self._geoms)
         self._rows = _segment_rows(self._segments)
+        self._grid = Grid.of_segments([(r[0], r[1], r[0] + r[2], r[1] + r[3]) for r in self._rows], SEGMENT_CELL_M)
+        self._node_edges: dict[str, list[tuple[str, bool]]] = {}  # node -> (edge id, at its to-node), venue order
+        for e in venue.edges:
+            if e.id in self._edges and self._edges[e.id].edge is e:
+                self._node_edges.setdefault(e.from_node, []).append((e.id, False))
+                self._node_edges.setdefault(e.to_node, []).append((e.id, True))
+        self._node_grid: Grid | None = None  # built on first use
+        self._mark_grid: Grid | None = None
+        self._places: tuple[dict, dict, dict, dict] | None = None
 
     def _directed(self) -> nx.MultiDiGraph:
         dg = nx.MultiDiGraph()
@@ -209,6 +224,11 @@ class VenueGraph:
         return self._geom(edge_id).length_m
 
     @property
+    def has_tape(self) -> bool:
+        """True when the venue has at least one tape segment."""
+        return bool(self._rows)
+
+    @property
     def total_length_m(self) -> float:
         """Sum of all tape lengths [m]."""
         return float(sum(g.length_m for g in self._edges.values()))
@@ -233,17 +253,36 @@ class VenueGraph:
 
     def nearest(self, x_m: float, y_m: float) -> TapePosition:
         """The nearest tape position to a point, with distance and signed cross-track."""
-        proj = self._project(x_m, y_m)
-        if proj is None:
+        if not self._rows:
             raise UsageError("the venue has no tape", where=self.venue.id,
                              hint="add at least one edge between two nodes")
+        found = self._nearest_near(x_m, y_m)
+        if found is not None:
+            return found
+        proj = self._project(x_m, y_m)
         return self._foot(int(np.argmin(proj[2])), *proj)
+
+    def _nearest_near(self, x_m: float, y_m: float) -> TapePosition | None:
+        """The nearest tape position found by :meth:`candidates` within growing radii (the first of
+        a non-empty answer is the nearest of all segments: any other is farther than the radius;
+        of equal distances the first segment, as argmin), None when the point is far from all tape
+        (then a scan of every segment is cheaper than more cells) or not finite."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            return None
+        radius = SEGMENT_CELL_M
+        for _ in range(12):  # up to 4 km
+            found = self.candidates(x_m, y_m, radius)
+            if found:
+                return found[0]
+            radius *= 2.0
+        return None
 
     def candidates(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
         """The nearest position on every edge within ``radius_m`` of the point, nearest first.
 
-        A finite radius first keeps the segments whose bounding box, widened by the radius, holds
-        the point (a segment farther away cannot be within it), then projects on those in floats:
+        A finite radius first keeps the segments the grid files near the point and whose bounding
+        box, widened by the radius, holds it (a segment farther away cannot be within it), in
+        segment order, then projects on those in floats:
         the same values and order as :meth:`_project` on every segment (its einsum is the plain
         two-term sum; the distance is numpy's hypot, which is not always ``math.hypot``).
         """
@@ -252,7 +291,9 @@ class VenueGraph:
         reach = radius_m * (1.0 + 1e-9) + 1e-9  # [m] (rounding never drops a segment at the radius)
         left, right, below, above = x_m - reach, x_m + reach, y_m - reach, y_m + reach
         found = []
-        for row in self._rows:
+        rows = self._rows
+        for i in self._grid.box(left, right, below, above):
+            row = rows[i]
             if row[8] <= right and row[9] >= left and row[10] <= above and row[11] >= below:
                 ax, ay, dx, dy, len2 = row[:5]
                 rx, ry = x_m - ax, y_m - ay
@@ -321,16 +362,15 @@ class VenueGraph:
         v = self.venue
         if ref in self._nodes:
             return self._node_position(ref)
-        pois = {p.id: p for p in v.pois}
-        marks = {lm.id: lm for lm in v.landmarks}
-        poi = pois.get(ref) or next((p for p in v.pois if p.name.casefold() == ref.casefold()), None)
+        pois, poi_names, marks, node_names = self._named()
+        poi = pois.get(ref) or poi_names.get(ref.casefold())
         if poi is not None:
             if poi.edge and poi.edge in self._edges and poi.offset_m is not None:
                 return self.position(poi.edge, poi.offset_m)
             return self.nearest(poi.x_m, poi.y_m)
         if ref in marks:
             return self.nearest(marks[ref].x_m, marks[ref].y_m)
-        node = next((n for n in v.nodes if n.name and n.name.casefold() == ref.casefold()), None)
+        node = node_names.get(ref.casefold())
         if node is not None:
             return self._node_position(node.id)
         raise UsageError(
@@ -339,12 +379,47 @@ class VenueGraph:
                  f"{_listing([f'{p.id} ({p.name})' for p in v.pois])}; landmarks: {_listing(marks)}",
         )
 
+    def _named(self) -> tuple[dict, dict, dict, dict]:
+        """(POIs by id, POIs by casefolded name, landmarks by id, nodes by casefolded name); of
+        repeated keys the first in venue order, as a scan would find; built once."""
+        if self._places is None:
+            v = self.venue
+            pois = {p.id: p for p in v.pois}  # (the last of a repeated id, as the dict always did)
+            marks = {lm.id: lm for lm in v.landmarks}
+            poi_names: dict = {}
+            for p in v.pois:
+                poi_names.setdefault(p.name.casefold(), p)
+            node_names: dict = {}
+            for n in v.nodes:
+                if n.name:
+                    node_names.setdefault(n.name.casefold(), n)
+            self._places = (pois, poi_names, marks, node_names)
+        return self._places
+
+    def node_edges(self, node_id: str) -> list[tuple[str, bool]]:
+        """The tapes at a node in venue order, as (edge id, True when the node is its to-node); a
+        tape from and to the node twice. Empty for an unknown node or one without tape."""
+        return list(self._node_edges.get(node_id, ()))
+
+    def nodes_near(self, x_m: float, y_m: float, r_m: float) -> list[Node]:
+        """The nodes within the square of half-side ``r_m`` around a point (and perhaps a few more
+        near it), in venue order: callers test the distance exactly."""
+        if self._node_grid is None:
+            self._node_grid = Grid.of_points([(n.x_m, n.y_m) for n in self.venue.nodes], POINT_CELL_M)
+        nodes = self.venue.nodes
+        return [nodes[i] for i in self._node_grid.near(x_m, y_m, r_m)]
+
+    def landmarks_near(self, x_m: float, y_m: float, r_m: float) -> list[Landmark]:
+        """The landmarks within the square of half-side ``r_m`` around a point (perhaps a few more),
+        in venue order."""
+        if self._mark_grid is None:
+            self._mark_grid = Grid.of_points([(m.x_m, m.y_m) for m in self.venue.landmarks], POINT_CELL_M)
+        marks = self.venue.landmarks
+        return [marks[i] for i in self._mark_grid.near(x_m, y_m, r_m)]
+
     def _node_position(self, node_id: str) -> TapePosition:
-        for g in self._edges.values():
-            if g.edge.from_node == node_id:
-                return self.position(g.edge.id, 0.0)
-            if g.edge.to_node == node_id:
-                return self.position(g.edge.id, g.length_m)
+        for eid, at_end in self._node_edges.get(node_id, ())[:1]:
+            return self.position(eid, self._edges[eid].length_m if at_end else 0.0)
         raise UsageError(f"node {node_id!r} has no tape attached", where=self.venue.id,
                          hint="connect it with an edge, or choose another place")
 
@@ -357,25 +432,29 @@ class VenueGraph:
         """
         s = self.resolve(start) if isinstance(start, str) else start
         g = self.resolve(goal) if isinstance(goal, str) else goal
-        dg = self._with_virtual(s, g)
-        try:
-            path = nx.dijkstra_path(dg, _START, _GOAL, weight="length_m")
-        except nx.NetworkXNoPath:
+        found = self._shortest(*self._virtual(s, g))
+        if found is None:
             raise UsageError(
                 f"no route from {_describe(start)} to {_describe(goal)} in venue {self.venue.id!r}",
                 hint="the places are on disconnected tapes, or one-way tapes point the other way",
             ) from None
-        hops = [min(dg[u][v].values(), key=lambda d: d["length_m"])["piece"] for u, v in zip(path, path[1:])]
-        return self._assemble(s, g, path, hops)
+        return self._assemble(s, g, *found)
 
-    def _with_virtual(self, s: TapePosition, g: TapePosition) -> nx.MultiDiGraph:
+    def _virtual(self, s: TapePosition, g: TapePosition) -> tuple[list, dict]:
+        """The virtual hops of a query: (START's hops, node -> its hop to GOAL), each hop
+        ``(to, length, piece)``, in the order a copy of the digraph with START and GOAL added would
+        hold them (START's to its edge's to-node, from-node, then GOAL; GOAL's after a node's own)."""
         es, eg = self._geom(s.edge_id), self._geom(g.edge_id)
         so, go = min(max(s.offset_m, 0.0), es.length_m), min(max(g.offset_m, 0.0), eg.length_m)
-        dg = self._digraph.copy()
-        dg.add_nodes_from((_START, _GOAL))
+        start: list = []
+        to_goal: dict = {}
 
         def hop(u: str, v: str, eid: str, forward: bool, a: float, b: float) -> None:
-            dg.add_edge(u, v, key=(eid, forward, u, v), length_m=abs(b - a), piece=(eid, forward, a, b))
+            item = (v, abs(b - a), (eid, forward, a, b))
+            if u == _START:
+                start.append(item)
+            else:
+                to_goal[u] = item
 
         e = es.edge
         hop(_START, e.to_node, e.id, True, so, es.length_m)
@@ -387,7 +466,47 @@ class VenueGraph:
             hop(e.to_node, _GOAL, e.id, False, eg.length_m, go)
         if s.edge_id == g.edge_id and (go >= so or e.bidirectional or so - go <= _EPS_M):
             hop(_START, _GOAL, e.id, go >= so, so, go)
-        return dg
+        return start, to_goal
+
+    def _shortest(self, start: list, to_goal: dict) -> tuple[list, list] | None:
+        """(nodes, pieces) of the shortest START -> GOAL path, None when there is none.
+
+        networkx's Dijkstra (``dijkstra_path``) step for step on the directed graph plus the
+        virtual hops, without copying the graph: the same heap order (distance, then push count),
+        the same strict improvement rule and successor order, the shortest of parallel tapes (the
+        first of equal ones), so the same path and the same floats."""
+        succ = self._succ
+        dist: dict = {}
+        seen: dict = {_START: 0}
+        pred: dict = {_START: None}
+        push, pop, c = heapq.heappush, heapq.heappop, count()
+        fringe = [(0, next(c), _START)]
+        while fringe:
+            d, _, v = pop(fringe)
+            if v in dist:
+                continue
+            dist[v] = d
+            if v == _GOAL:
+                break
+            hops = start if v == _START else succ.get(v, ())
+            extra = to_goal.get(v)
+            for u, w, piece in (hops if extra is None else [*hops, extra]):
+                vu = d + w
+                if u in dist:
+                    continue
+                if u not in seen or vu < seen[u]:
+                    seen[u] = vu
+                    push(fringe, (vu, next(c), u))
+                    pred[u] = (v, piece)
+        if _GOAL not in dist:
+            return None
+        path, hops, node = [], [], _GOAL
+        while node != _START:
+            path.append(node)
+            node, piece = pred[node]
+            hops.append(piece)
+        path.append(_START)
+        return path[::-1], hops[::-1]
 
     def _assemble(self, s: TapePosition, g: TapePosition, path: list, hops: list) -> Route:
         pieces: list[RoutePiece] = []
@@ -466,6 +585,20 @@ class VenueGraph:
         if not pts:
             pts = [(route.start.x_m, route.start.y_m)] * 2
         return LineString(pts)
+
+
+def _successors(dg: nx.MultiDiGraph) -> dict[str, list[tuple[str, float, tuple]]]:
+    """node -> [(successor, length, piece)] in the digraph's adjacency order; of parallel tapes
+    the shortest (the first of equal ones: ``min`` over the keys in insertion order), as networkx's
+    Dijkstra weighs a multigraph and :meth:`VenueGraph.route` picked the piece."""
+    out = {}
+    for v, nbrs in dg.adjacency():
+        row = []
+        for u, keyed in nbrs.items():
+            best = min(keyed.values(), key=lambda d: d["length_m"])
+            row.append((u, best["length_m"], best["piece"]))
+        out[v] = row
+    return out
 
 
 def _first(item: tuple) -> float:

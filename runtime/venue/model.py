@@ -187,35 +187,36 @@ class Venue:
     pois: tuple[Poi, ...] = ()
     source: str = field(default="", compare=False)
     lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
+    #: section -> id -> the first element with that id; filled on first lookup (the venue is frozen)
+    _by_id: dict[str, dict[str, object]] = field(default_factory=dict, init=False, repr=False, compare=False,
+                                                 hash=False)
 
-    # small lookups used everywhere; the graph module holds the geometry
+    # small lookups used everywhere, by dict (a scan per lookup made routes on big venues quadratic);
+    # the graph module holds the geometry
+    def _find(self, section: str, element_id: str):
+        index = self._by_id.get(section)
+        if index is None:
+            index = {}
+            for el in getattr(self, section):
+                index.setdefault(el.id, el)  # the first of a repeated id, as a scan finds
+            self._by_id[section] = index
+        return index[element_id]
+
     def node(self, node_id: str) -> Node:
         """The node with this id (KeyError if absent)."""
-        for n in self.nodes:
-            if n.id == node_id:
-                return n
-        raise KeyError(node_id)
+        return self._find("nodes", node_id)
 
     def edge(self, edge_id: str) -> Edge:
         """The edge with this id (KeyError if absent)."""
-        for e in self.edges:
-            if e.id == edge_id:
-                return e
-        raise KeyError(edge_id)
+        return self._find("edges", edge_id)
 
     def landmark(self, landmark_id: str) -> Landmark:
         """The landmark with this id (KeyError if absent)."""
-        for lm in self.landmarks:
-            if lm.id == landmark_id:
-                return lm
-        raise KeyError(landmark_id)
+        return self._find("landmarks", landmark_id)
 
     def poi(self, poi_id: str) -> Poi:
         """The POI with this id (KeyError if absent)."""
-        for p in self.pois:
-            if p.id == poi_id:
-                return p
-        raise KeyError(poi_id)
+        return self._find("pois", poi_id)
 
     def edge_colors(self, edge: Edge) -> tuple[str, str]:
         """(left, right) colors walking ``edge`` from->to."""

@@ -31,7 +31,7 @@ with a small sigma. A venue without landmarks: False.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 from runtime.values import Pose
 from runtime.venue.model import Landmark
@@ -43,13 +43,15 @@ SIGMA_MARGIN = 3.0  # [sigmas] position (and heading) uncertainty added to the m
 VIEW_BEHIND_M = 0.75  # [m] farthest a landmark behind the phone can be in view (phone held flat)
 
 
-def markers_near(pose: Pose | None, landmarks: Iterable[Landmark], reach_m: float = MAX_FIX_DISTANCE_M,
-                 k_sigma: float = SIGMA_MARGIN) -> bool | None:
+def markers_near(pose: Pose | None, landmarks: Iterable[Landmark] | Callable[[float, float, float], Iterable[Landmark]],
+                 reach_m: float = MAX_FIX_DISTANCE_M, k_sigma: float = SIGMA_MARGIN) -> bool | None:
     """Whether a landmark may be close enough to the phone to be seen and give a fix.
 
     Args:
         pose: the tracked pose (venue frame), or None when the position is not known.
-        landmarks: the venue's landmarks (ArUco and QR alike).
+        landmarks: the venue's landmarks (ArUco and QR alike), or a function ``(x_m, y_m, r_m)`` giving
+            at least those within the square of half-side ``r_m`` around a point (a spatial
+            index: ``VenueGraph.landmarks_near``), so that not every landmark is looked at.
         reach_m: farthest floor distance at which a marker gives a fix [m].
         k_sigma: how many position sigmas are added to ``reach_m``.
 
@@ -67,6 +69,8 @@ def markers_near(pose: Pose | None, landmarks: Iterable[Landmark], reach_m: floa
     r2_m2 = r_m * r_m
     behind_m = VIEW_BEHIND_M + k_sigma * sigma_m
     c, s, turn = _heading(pose, k_sigma)
+    if callable(landmarks):
+        landmarks = landmarks(x_m, y_m, r_m)
     for lm in landmarks:
         dx_m, dy_m = lm.x_m - x_m, lm.y_m - y_m
         d2_m2 = dx_m * dx_m + dy_m * dy_m

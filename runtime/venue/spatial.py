@@ -1,0 +1,89 @@
+"""A uniform grid over the venue plane: which items may lie within a box, without scanning them all.
+
+Items are points or straight segments, numbered in the order given. A point is filed in its one
+cell; a segment in every cell its pieces' bounding boxes overlap (it is cut into pieces no longer
+than a cell, each box widened by a hair for rounding), so in every cell it passes through.
+:meth:`Grid.box` returns the numbers of the items filed in the cells the box overlaps, ascending
+(the caller's original order), and so every item with a point in the box: callers then test each
+exactly as they would have tested every item, and get the same result in the same order. A box
+spanning more cells than the grid has occupied (and over 256) gives every item (a scan is then
+cheaper than visiting the cells).
+
+Cost: O(k + c) per query for k items near the box and c cells in it; memory O(items + cells
+crossed by segments).
+
+Example:
+    >>> g = Grid.of_points([(0.0, 0.0), (10.0, 0.0), (0.5, 0.5)], cell_m=2.0)
+    >>> g.box(-1.0, 1.0, -1.0, 1.0)
+    [0, 2]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+__all__ = ["Grid"]
+
+
+class Grid:
+    """Items filed by cell; see the module docstring."""
+
+    def __init__(self, cell_m: float, count: int) -> None:
+        self.cell_m = float(cell_m)
+        self.count = count
+        self._cells: dict[tuple[int, int], list[int]] = {}
+
+    @classmethod
+    def of_points(cls, points: Sequence[tuple[float, float]], cell_m: float) -> Grid:
+        """A grid of points (non-finite ones are filed nowhere: only a query giving all returns them)."""
+        g = cls(cell_m, len(points))
+        inv = 1.0 / g.cell_m
+        for i, (x, y) in enumerate(points):
+            if math.isfinite(x) and math.isfinite(y):
+                g._cells.setdefault((math.floor(x * inv), math.floor(y * inv)), []).append(i)
+        return g
+
+    @classmethod
+    def of_segments(cls, segments: Sequence[tuple[float, float, float, float]], cell_m: float) -> Grid:
+        """A grid of segments ``(ax, ay, bx, by)``."""
+        g = cls(cell_m, len(segments))
+        inv = 1.0 / g.cell_m
+        cells = g._cells
+        for i, (ax, ay, bx, by) in enumerate(segments):
+            n = max(int(math.ceil(math.hypot(bx - ax, by - ay) * inv)), 1)
+            hair = 1e-9 * (1.0 + abs(ax) + abs(ay) + abs(bx) + abs(by))
+            mine: set[tuple[int, int]] = set()
+            x0, y0 = ax, ay
+            for k in range(1, n + 1):
+                x1, y1 = (bx, by) if k == n else (ax + (bx - ax) * k / n, ay + (by - ay) * k / n)
+                for ci in range(math.floor((min(x0, x1) - hair) * inv), math.floor((max(x0, x1) + hair) * inv) + 1):
+                    for cj in range(math.floor((min(y0, y1) - hair) * inv), math.floor((max(y0, y1) + hair) * inv) + 1):
+                        mine.add((ci, cj))
+                x0, y0 = x1, y1
+            for c in mine:
+                cells.setdefault(c, []).append(i)
+        return g
+
+    def box(self, x_min: float, x_max: float, y_min: float, y_max: float) -> list[int]:
+        """Ascending numbers of the items that may have a point in the box (all of them for a huge
+        or non-finite box)."""
+        inv = 1.0 / self.cell_m
+        if not all(math.isfinite(v) for v in (x_min, x_max, y_min, y_max)):
+            return list(range(self.count))
+        i0, i1 = math.floor(x_min * inv), math.floor(x_max * inv)
+        j0, j1 = math.floor(y_min * inv), math.floor(y_max * inv)
+        if (i1 - i0 + 1) * (j1 - j0 + 1) > max(len(self._cells), 256):
+            return list(range(self.count))
+        cells = self._cells
+        found: set[int] = set()
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                items = cells.get((i, j))
+                if items:
+                    found.update(items)
+        return sorted(found)
+
+    def near(self, x_m: float, y_m: float, r_m: float) -> list[int]:
+        """:meth:`box` of the square of half-side ``r_m`` around a point."""
+        return self.box(x_m - r_m, x_m + r_m, y_m - r_m, y_m + r_m)
