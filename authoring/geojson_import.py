@@ -26,6 +26,7 @@ from shapely.ops import substring
 from authoring.errors import EditError, GeoJsonError
 from authoring.geojson import LocalFrame
 from authoring.model import edits
+from runtime.venue.fields import MAX_POINTS
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, TAPE_COLORS, Edge, EdgeMessages, GeoRef, Node, Venue
 
 __all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
@@ -66,6 +67,11 @@ def _crs_name(data: dict[str, Any]) -> str | None:
 def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: list[str]) -> tuple[LocalFrame | None, GeoRef | None]:
     meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
     if meta.get("frame") == "local-metres":
+        return None, None
+    if meta.get("frame") not in (None, "WGS84"):
+        shown = str(meta.get("frame"))[:40]
+        problems.append(f"'arianna.frame' is {shown!r}, which is not a frame this importer knows; use \"WGS84\" "
+                        "(longitude, latitude) or \"local-metres\" (x, y in metres)")
         return None, None
     crs = _crs_name(data)
     if crs is not None and crs not in WGS84_CRS_NAMES:
@@ -299,6 +305,10 @@ def geojson_to_venue(data: dict[str, Any], venue_id: str, name: str = "", *, tol
         where = f"feature {i}" + (f" ({props['id']})" if "id" in props else "")
         if "kind" in props:
             venue = _add_point(venue, props, *conv(pos), tolerance_m, problems, where)
+    for e in venue.edges:
+        if len(e.points) > MAX_POINTS:
+            problems.append(f"tape {e.id}: {len(e.points)} points between its ends, more than the {MAX_POINTS} a tape "
+                            "may have; simplify the line (e.g. QGIS Vector > Geometry Tools > Simplify) and export again")
     if problems:
         _fail(problems, source)
     return venue

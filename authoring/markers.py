@@ -38,6 +38,7 @@ GAP_MM = 6.0  # [mm] between cards
 TEXT_MM = 30.0  # [mm] below the marker: id, kind, placement texts and the orientation plan
 CARD_MIN_W_MM = 58.0  # [mm] narrowest card (room for the texts and the plan)
 BAR_MM = 100.0  # [mm] calibration bar length (10 cm), one per sheet
+MAX_PAGE_PIXELS = 100_000_000  # [pixels] largest PNG page rendered (~400 MB of RGBA; A4 up to ~1000 dpi)
 FOOTER_MM = 24.0  # [mm] reserved at the bottom of a sheet for the calibration bar
 QUIET_MODULES = 4  # [modules] white margin around a QR code
 DEFAULT_DPI = 300  # [dots/inch] PNG resolution
@@ -203,6 +204,21 @@ def _check_request(venue: Venue, out: Path, dpi: int, paper: str) -> None:
         raise MarkerSheetError(f"unknown paper {paper!r}", hint=f"use auto or one of {', '.join(PAPERS)}")
 
 
+def _check_png_size(out: Path, dpi: int, paper: str) -> None:
+    """A PNG page is a bitmap of the whole sheet: refuse one over :data:`MAX_PAGE_PIXELS` before rendering."""
+    if out.suffix.lower() != ".png":
+        return  # a PDF is vector: its size does not grow with --dpi
+    w_in, h_in = (side / MM_PER_INCH for side in PAPERS[paper])
+    pixels = round(w_in * dpi) * round(h_in * dpi)
+    if pixels > MAX_PAGE_PIXELS:
+        best = int(math.sqrt(MAX_PAGE_PIXELS / (w_in * h_in)))
+        raise MarkerSheetError(
+            f"a {paper.upper()} page at {dpi} dpi is {round(w_in * dpi)}x{round(h_in * dpi)} = {pixels:,} pixels, more "
+            f"than the {MAX_PAGE_PIXELS:,} a PNG page may have", where=str(out),
+            hint=f"use --dpi {best} or less for {paper.upper()} (600 is plenty for markers), or write a PDF, "
+                 "which prints at true size at any resolution")
+
+
 def _save(figures: list, paths: list[Path], dpi: int) -> None:
     """Render in memory, then write each file atomically (one PDF of all pages, or one PNG per page)."""
     from io import BytesIO
@@ -236,6 +252,7 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
     out = Path(out)
     _check_request(venue, out, dpi, paper)
     paper = choose_paper(venue.landmarks) if paper == "auto" else paper
+    _check_png_size(out, dpi, paper)
     cards = layout_cards(venue.landmarks, paper)
     pages = max(c.page for c in cards) + 1
     figures = []

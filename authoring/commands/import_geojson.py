@@ -34,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
         raise GeoJsonError(f"tolerance {tolerance} m is outside (0, 10]")
     data = read_geojson(args.file)
     venue = geojson_to_venue(data, args.id or new_venue_id(out), args.name, tolerance_m=tolerance, source=str(args.file))
+    _check_loads(venue, out)
     path = save_venue(venue, out)
     problems = validate_venue(venue)
     errors = sum(p.severity == "error" for p in problems)
@@ -47,3 +48,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {path}: {summary['nodes']} nodes, {summary['tapes']} tapes, {summary['landmarks']} landmarks, {summary['pois']} POIs; "
               f"{errors} errors, {summary['warnings']} warnings (open it with `arianna author {out}`)")
     return 1 if errors else 0
+
+
+def _check_loads(venue, out: Path) -> None:
+    """Refuse to write a venue that the runtime's loader would not read back (a rule only the loader checks)."""
+    from runtime.venue.loader import parse_venue
+    from runtime.venue.writer import venue_to_yaml
+
+    loaded, problems, _ = parse_venue(venue_to_yaml(venue), str(out / "venue.yaml"))
+    if loaded is None:
+        errors = [p for p in problems if p.severity == "error"] or problems
+        shown = "; ".join(f"[{p.element}] {p.message}" for p in errors[:5])
+        raise GeoJsonError(f"the imported venue would not load: {shown}", where=str(out / "venue.yaml"),
+                           hint="fix the GeoJSON (nothing was written)")
