@@ -9,7 +9,9 @@ Pure Python (no Textual), driven by the TUI and by unit tests alike.
 * **On-disk guard**: the SHA-256 of ``venue.yaml`` is kept from open/save; if the file on disk
   no longer matches, :meth:`EditSession.save` raises :class:`DiskConflictError` instead of
   overwriting. The user then reloads (an undoable edit, nothing lost), or keeps theirs: their
-  file is copied to ``venue.theirs-<UTC time>.yaml`` and ours is saved.
+  file is copied to ``.arianna/venue.theirs-<UTC time>.yaml`` and ours is saved.
+* **Saving** patches the author's own text (see :mod:`authoring.model.saving`): only what
+  changed changes; the previous file is kept as ``.arianna/venue.yaml.bak``.
 * **Autosave**: after every edit the venue is written atomically to its own
   ``.autosave/venue.<token>.yaml`` (one per editor process, so that two editors on one folder
   never remove each other's); the live editor holds an ``flock`` on ``venue.<token>.lock`` beside
@@ -28,11 +30,9 @@ import hashlib
 import os
 import re
 import secrets
-import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import replace
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +42,8 @@ from runtime.fsio import atomic_write_text
 from runtime.venue.loader import read_venue
 from runtime.venue.model import Venue
 from runtime.venue.validate import validate_venue
-from runtime.venue.writer import save_venue, venue_to_yaml
+from runtime.venue.writer import venue_to_yaml
+from authoring.model.saving import copy_aside, venue_text, write_venue
 
 __all__ = ["VENUE_FILE", "AUTOSAVE_DIR", "EditSession", "open_session", "new_venue_id"]
 
@@ -118,6 +119,7 @@ class EditSession:
         self.saved = venue
         self.is_new = is_new
         self._disk_digest = _digest(self.path)
+        self._text = venue_text(self.path)  # the text ``saved`` came from: saves patch it
         self._undo: list[tuple[str, Venue]] = []
         self._redo: list[tuple[str, Venue]] = []
         self._checked: tuple[Venue, list[Problem]] | None = None  # last venue validated, its problems
@@ -194,7 +196,7 @@ class EditSession:
         return _digest(self.path) != self._disk_digest
 
     def save(self, *, force: bool = False) -> Path:
-        """Save atomically with ``venue.yaml.bak`` (runtime writer); refuses if the file changed on disk.
+        """Save atomically (a patch of the file as opened, the previous one in ``.arianna/``); refuses if the file changed on disk.
 
         Raises:
             DiskConflictError: the file changed since it was opened (unless ``force``).
@@ -209,14 +211,11 @@ class EditSession:
                 where=str(self.path),
                 hint="reload it (your edits stay undoable), or keep yours and save theirs as a copy",
             )
-        existed = self.path.exists()
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            save_venue(self.venue, self.path)
+            self._text, self.last_backup = write_venue(self.path, self._text, self.saved, self.venue)
         except OSError as exc:
             raise disk_error(exc, "venue.yaml (it is unchanged on disk; your edits are still here)", self.path) from None
-        backup = self.path.with_name(self.path.name + ".bak")
-        self.last_backup = backup if existed and backup.exists() else None
         self._disk_digest = _digest(self.path)
         self.saved = self.venue
         self.is_new = False
@@ -224,16 +223,11 @@ class EditSession:
         return self.path
 
     def keep_mine(self) -> Path | None:
-        """Copy the changed file on disk to ``venue.theirs-<UTC>.yaml``, then save ours; returns the copy."""
-        copy = None
-        if self.path.exists():
-            stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-            copy = self.folder / f"venue.theirs-{stamp}.yaml"
-            try:
-                shutil.copy2(self.path, copy)
-            except OSError as exc:
-                copy.unlink(missing_ok=True)
-                raise disk_error(exc, f"the copy of their file {copy.name} (nothing was saved)", copy) from None
+        """Copy the changed file on disk to ``.arianna/venue.theirs-<UTC>.yaml``, then save ours; returns the copy."""
+        try:
+            copy = copy_aside(self.path)
+        except OSError as exc:
+            raise disk_error(exc, "the copy of their file in .arianna/ (nothing was saved)", self.path) from None
         self.save(force=True)
         return copy
 
@@ -241,6 +235,7 @@ class EditSession:
         """Replace the venue with the file on disk, as an undoable edit."""
         theirs = _read(self.path)
         self._disk_digest = _digest(self.path)
+        self._text = venue_text(self.path)
         self.saved = theirs
         self.apply("reload from disk", lambda _v: theirs)
 

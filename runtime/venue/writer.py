@@ -20,7 +20,7 @@ from runtime.fsio import atomic_write_text
 from runtime.venue.loader import venue_file
 from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Venue
 
-__all__ = ["venue_to_dict", "venue_to_yaml", "save_venue"]
+__all__ = ["venue_to_dict", "venue_to_yaml", "save_venue", "element_dict", "header_dict"]
 
 
 def _node(n: Node) -> dict[str, Any]:
@@ -89,8 +89,16 @@ def _tape(t: TapeStyle) -> dict[str, Any]:
     return {"left_color": t.left_color, "right_color": t.right_color, "band_width_m": t.band_width_m}
 
 
-def venue_to_dict(venue: Venue) -> dict[str, Any]:
-    """The venue as plain data in the stable key order of ``venue.yaml``."""
+_ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _poi}
+
+
+def element_dict(section: str, element: Any) -> dict[str, Any]:
+    """One element of ``section`` ("nodes", "edges", "landmarks", "pois") as the plain data written for it."""
+    return _ELEMENTS[section](element)
+
+
+def header_dict(venue: Venue) -> dict[str, Any]:
+    """The keys of ``venue.yaml`` before the element sections."""
     d: dict[str, Any] = {"format": VENUE_FORMAT, "id": venue.id, "name": venue.name}
     if venue.description:
         d["description"] = venue.description
@@ -98,6 +106,12 @@ def venue_to_dict(venue: Venue) -> dict[str, Any]:
     if venue.geo is not None:
         d["geo"] = _geo(venue.geo)
     d["tape"] = _tape(venue.tape)
+    return d
+
+
+def venue_to_dict(venue: Venue) -> dict[str, Any]:
+    """The venue as plain data in the stable key order of ``venue.yaml``."""
+    d = header_dict(venue)
     d["nodes"] = [_node(n) for n in venue.nodes]
     d["edges"] = [_edge(e) for e in venue.edges]
     d["landmarks"] = [_landmark(lm) for lm in venue.landmarks]

@@ -40,7 +40,10 @@ def test_save_then_runtime_loads_the_same_venue(tmp_path):
     assert loaded == s.venue
     s.apply("move", edits.move_node, "n2", 9, 0)
     s.save()
-    assert (tmp_path / "site" / "venue.yaml.bak").exists()
+    backup = tmp_path / "site" / ".arianna" / "venue.yaml.bak"
+    assert s.last_backup == backup and load_venue(backup).node("n2").x_m == 8  # the previous version
+    assert (tmp_path / "site" / ".arianna" / ".gitignore").read_text().splitlines()[-1] == "*"
+    assert sorted(p.name for p in (tmp_path / "site").iterdir()) == [".arianna", "venue.yaml"]
     assert open_session(tmp_path / "site").venue.node("n2").x_m == 9
 
 
@@ -55,7 +58,7 @@ def test_disk_change_guard_reload_or_keep_both(tmp_path):
     with pytest.raises(DiskConflictError, match="changed on disk"):
         s.save()
     copy = s.keep_mine()
-    assert copy is not None and copy.name.startswith("venue.theirs-")
+    assert copy is not None and copy.name.startswith("venue.theirs-") and copy.parent.name == ".arianna"
     assert any(n.x_m == 50 for n in load_venue(copy).nodes)
     assert any(n.x_m == -5 for n in load_venue(tmp_path / "site").nodes)
     other.apply("again", edits.add_node, 60, 60)

@@ -192,3 +192,39 @@ def test_at_80x24_the_poi_and_landmark_forms_fit_and_tab_reaches_every_field(tmp
                 await keys(pilot, "escape")
 
     asyncio.run(main())
+
+
+def test_a_small_edit_saved_from_the_editor_is_a_small_diff_and_git_sees_only_venue_yaml(tmp_path):
+    import shutil as sh
+    import subprocess
+
+    if sh.which("git") is None:
+        import pytest
+
+        pytest.skip("git is not installed")
+    folder = _museum(tmp_path)
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(folder), *args], check=True, capture_output=True, text=True).stdout
+
+    git("init", "-q")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "add", "venue.yaml")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "venue")
+
+    async def script(app, pilot):
+        screen: EditorScreen = app.screen
+        screen.select("poi", "cafe", center=True)
+        await keys(pilot, "enter")
+        await fill(app, pilot, name="Museum cafe", description="The cafe, with a terrace.")
+        await keys(pilot, "p")
+        await fill(app, pilot, name="Lockers", description="Lockers for bags.", x="-15", y="5")
+        screen.select("poi", "shop", center=True)
+        await keys(pilot, "x", "ctrl+s")
+        assert not app.session.dirty
+
+    drive(folder, script)
+    assert git("status", "--porcelain").splitlines() == [" M venue.yaml"]
+    added, removed = (int(k) for k in git("diff", "--numstat").split()[:2])
+    shop_lines = 9  # the deleted POI's block
+    assert removed <= 2 + shop_lines and added <= 2 + 8, git("diff")
+    assert "environment: indoor" not in git("diff") and "destination: false" not in git("diff")

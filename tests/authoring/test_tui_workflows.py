@@ -135,7 +135,7 @@ def test_saving_over_a_file_changed_on_disk_asks_and_keeps_both(tmp_path):
         assert not app.session.dirty
 
     drive(_saved_site(folder), script)
-    copies = list(folder.glob("venue.theirs-*.yaml"))
+    copies = list((folder / ".arianna").glob("venue.theirs-*.yaml"))
     assert len(copies) == 1 and any(n.x_m == 99 for n in load_venue(copies[0]).nodes)
     assert any(n.x_m == -3 for n in load_venue(folder).nodes)
 

@@ -93,7 +93,7 @@ def test_editor_killed_mid_save_never_loses_confirmed_work(tmp_path):
     final, _ = read_venue(folder)
     assert final is not None and len(final.nodes) >= 4  # four runs, each kept its edits
     # a write killed between its temp file and the rename leaves ``.venue.yaml.*.tmp`` (see the xfail below)
-    left = {p.name for p in folder.iterdir() if not p.name.endswith(".tmp")} - {"venue.yaml", "venue.yaml.bak", ".autosave"}
+    left = {p.name for p in folder.iterdir() if not p.name.endswith(".tmp")} - {"venue.yaml", ".arianna", ".autosave"}
     assert not left, f"stray files after killed saves: {sorted(left)}"
 
 
