@@ -264,7 +264,7 @@ function stopStreaming() {
   app.wakeLock = null;
 }
 
-function endSession(title, text) {
+function endSession(title, text, spoken = text) {
   stopStreaming();
   if (app.conn) { app.conn.control("stop"); app.conn.close(); }
   app.conn = null;
@@ -272,7 +272,7 @@ function endSession(title, text) {
   setText("end-text", text);
   $("btn-finish").hidden = true;
   showScreen("end");
-  say(text);
+  say(spoken);
 }
 
 async function keepAwake() {
@@ -297,6 +297,11 @@ function onPause() {
   say(app.paused ? PHRASES.paused : PHRASES.resumed);
 }
 
+function stopByVisitor() {
+  endSession("Guidance stopped", "The camera and the motion sensors are off. To be guided again, choose a destination.",
+             PHRASES.stopped);
+}
+
 function wire() {
   $("btn-start").addEventListener("click", onStart);
   $("btn-repeat").addEventListener("click", () => {
@@ -308,10 +313,10 @@ function wire() {
   $("btn-pause").addEventListener("click", onPause);
   $("btn-change").addEventListener("click", showDestinations);
   $("btn-dest-back").addEventListener("click", () => showScreen("walk"));
-  $("btn-stop").addEventListener("click", () => endSession("Guidance stopped", PHRASES.stopped));
+  $("btn-stop").addEventListener("click", stopByVisitor);
   $("btn-consent-yes").addEventListener("click", startWalk);
   $("btn-consent-no").addEventListener("click", () => endSession("Guidance stopped", "Nothing was recorded. Ask the staff if you want to be guided without recording."));
-  $("btn-finish").addEventListener("click", () => endSession("Guidance stopped", PHRASES.stopped));
+  $("btn-finish").addEventListener("click", stopByVisitor);
   $("btn-again").addEventListener("click", () => {
     if (app.conn && app.conn.open) showDestinations();
     else window.location.reload();

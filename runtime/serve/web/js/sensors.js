@@ -7,7 +7,7 @@
 
 import { motionSample, sensorSample } from "./protocol.js";
 
-const WANT_HZ = 100; // [Hz] asked for; Chrome caps motion sensors at 60 Hz
+const WANT_HZ = 60; // [Hz] asked for: the most Chrome gives motion sensors (more only warns)
 const BATCH_MS = 50; // [ms] one IMU message every this long (welcome.limits.imu_batch_ms)
 const FIRST_READING_MS = 1500; // [ms] a source that gives nothing by then is given up
 

@@ -290,8 +290,15 @@ async def visitor_walk(ctx, base: str, imu: np.ndarray, relay, cut_at_s: float, 
         await page.get_by_role("button", name="Toilets").click()
         await page.get_by_role("heading", name="Guiding you to Toilets").wait_for()
         await audit(page, "walk-controls", run, shots)
+        await page.get_by_role("button", name="Repeat last instruction").click()
+        await wait_for(lambda: received_kind(page, "repeat"), 10, "the server's repeat event")
         await page.get_by_role("button", name="Where am I?").click()
-        await asyncio.sleep(1.0)
+        await wait_for(lambda: page.evaluate("window.__spy.received.some((r) => r.msg.type === 'where')"), 10,
+                       "the answer to 'where am I'")
+        await page.get_by_role("button", name="Pause guidance").click()
+        await page.get_by_role("button", name="Resume guidance").click()
+        await wait_for(lambda: spoken(page, "Guidance resumed."), 10, "'Guidance resumed' spoken")
+        await asyncio.sleep(0.5)
         await page.get_by_role("button", name="Stop guidance").click()
         await page.get_by_role("heading", name="Guidance stopped").wait_for()
         await audit(page, "stopped", run, shots)
@@ -384,8 +391,9 @@ async def module_checks(ctx, base: str, run: WalkRun) -> None:
 
 
 async def missing_features(browser, base: str, run: WalkRun, shots: Path) -> None:
-    """A browser without vibration and Wake Lock (an iPhone): said once, and the page carries on."""
-    ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+    """A browser without vibration and Wake Lock (an iPhone): said once, and the page carries on.
+    This context prefers the dark colour scheme, so the audit covers the dark colours too."""
+    ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True, color_scheme="dark",
                                     permissions=["accelerometer", "gyroscope", "camera"])
     await ctx.add_init_script(INIT_SCRIPT + "\ndelete navigator.vibrate; delete Navigator.prototype.vibrate; delete Navigator.prototype.wakeLock;")
     page = await ctx.new_page()

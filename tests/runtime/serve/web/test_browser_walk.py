@@ -145,6 +145,16 @@ def test_a_turn_interrupts_a_place_description(live):
     assert run.module_checks["afterHigh"][-1] == "Another place."
 
 
+def test_the_buttons_repeat_answer_pause_and_resume(live):
+    run, _ = live
+    spoken = [u.get("text", "") for u in run.speech]
+    repeat = [r["msg"] for r in run.received if r["msg"]["type"] == "event" and r["msg"]["kind"] == "repeat"]
+    assert repeat and repeat[0]["text"] in spoken, "Repeat last instruction: the server's repeat was spoken"
+    where = [r["msg"] for r in run.received if r["msg"]["type"] == "where"]
+    assert where and where[0]["text"] in spoken, "Where am I?: the answer was spoken"
+    assert "Guidance paused. Tap Resume guidance to go on." in spoken and "Guidance resumed." in spoken
+
+
 # ---- vibration --------------------------------------------------------------------------------------
 
 
