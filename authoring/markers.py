@@ -1,6 +1,6 @@
 """Printable marker sheets: every landmark's ArUco marker or QR code at its true printed size.
 
-A page is an A4 sheet (210 x 297 mm; A3 when a marker does not fit A4) drawn by matplotlib on axes whose data units are
+A page is an A4 sheet (210 x 297 mm; a marker larger than the paper is cut into tiles at true size) drawn by matplotlib on axes whose data units are
 millimetres and which fill the figure exactly, so one data unit prints as one millimetre:
 
     figure = (W_mm / 25.4) x (H_mm / 25.4) inches;  a marker of side s_m spans 1000 * s_m units.
@@ -20,6 +20,7 @@ it); every sheet carries one 10 cm calibration bar to check the print scale with
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,6 +86,8 @@ class Card:
     y_mm: float
     outer_mm: float
     width_mm: float
+    crop_mm: tuple[float, float, float, float] | None = None  # (x, y, w, h) of the marker on this tile, None = whole
+    tile: str = ""  # "tile 2 of 4 (row 1, column 2)" for a marker larger than the paper
 
 
 def _outer_mm(landmark: Landmark) -> float:
@@ -103,7 +106,12 @@ def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark], paper: str = 
         outer = _outer_mm(lm)
         w, h = max(outer, CARD_MIN_W_MM), outer + TEXT_MM
         if w > usable_w or h > usable_h:
-            raise MarkerSheetError(f"a {lm.size_m * 100:.0f} cm {lm.kind} marker ({outer:.0f} mm with its quiet zone) does not fit on {paper.upper()} paper", where=f"landmark {lm.id}", hint="choose a larger --paper (a3), or a smaller marker")
+            if cards and cards[-1].page == page:
+                page += 1
+            tiles = _tiles(lm, outer, page, usable_w, usable_h - TEXT_MM)
+            cards.extend(tiles)
+            page, x, y, row_h = tiles[-1].page + 1, MARGIN_MM, MARGIN_MM, 0.0
+            continue
         if x + w > MARGIN_MM + usable_w + 1e-9:
             x, y, row_h = MARGIN_MM, y + row_h + GAP_MM, 0.0
         if y + h > MARGIN_MM + usable_h + 1e-9:
@@ -113,24 +121,64 @@ def layout_cards(landmarks: tuple[Landmark, ...] | list[Landmark], paper: str = 
     return cards
 
 
+def _tiles(lm: Landmark, outer: float, first_page: int, tile_w: float, tile_h: float) -> list[Card]:
+    """A marker larger than the paper, cut into pages at true size (printed, trimmed and butted edge to edge)."""
+    cols, rows = math.ceil(outer / tile_w - 1e-9), math.ceil(outer / tile_h - 1e-9)
+    cw, ch = outer / cols, outer / rows
+    out = []
+    for r in range(rows):
+        for c in range(cols):
+            k = r * cols + c
+            label = f"tile {k + 1} of {rows * cols} (row {r + 1}, column {c + 1}): trim on the grey lines, butt the edges"
+            out.append(Card(lm, first_page + k, MARGIN_MM, MARGIN_MM, outer, max(cw, CARD_MIN_W_MM), (c * cw, r * ch, cw, ch), label))
+    return out
+
+
 def _describe(lm: Landmark) -> str:
     if lm.kind == "aruco":
         return f"ArUco {lm.dictionary} id {lm.marker_id}, {lm.size_m * 100:.1f} cm"
     return f"QR \"{lm.payload}\", {lm.size_m * 100:.1f} cm"
 
 
+TITLE_MM_PER_CHAR = 1.8  # [mm] average width of a bold 8 pt character
+TITLE_LINES = 3
+
+
+def caption_lines(title: str, width_mm: float) -> list[str]:
+    """The card's title wrapped to the room left of the plan (at most :data:`TITLE_LINES`, the last one shortened with "...")."""
+    chars = max(int((width_mm - 16.0) / TITLE_MM_PER_CHAR), 12)
+    lines = textwrap.wrap(title, chars) or [""]
+    if len(lines) > TITLE_LINES:
+        lines = lines[:TITLE_LINES]
+        lines[-1] = lines[-1][: chars - 3].rstrip() + "..."
+    return lines
+
+
 def _draw_card(ax, card: Card) -> None:
     lm, x0, y0, outer = card.landmark, card.x_mm, card.y_mm, card.outer_mm
     image, _ = marker_image(lm)
-    ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="none", extent=(x0, x0 + outer, y0 + outer, y0))
-    ty = y0 + outer + 3
+    if card.crop_mm is None:
+        ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="none", extent=(x0, x0 + outer, y0 + outer, y0))
+        shown_h = outer
+    else:
+        cx, cy, cw, ch = card.crop_mm
+        im = ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="none", extent=(x0 - cx, x0 - cx + outer, y0 - cy + outer, y0 - cy))
+        frame = _rect(x0, y0, cw, ch)
+        frame.set(fill=False, color="0.6", lw=0.3)
+        ax.add_patch(frame)
+        im.set_clip_path(frame)
+        shown_h = ch
+    ty = y0 + shown_h + 3
     title = f"{lm.id}" + (f" - {lm.text}" if lm.text else "")
-    ax.text(x0, ty, title[:40], fontsize=8, weight="bold", va="top")
-    ax.text(x0, ty + 4.5, _describe(lm), fontsize=6, va="top")
+    lines = caption_lines(title, card.width_mm)
+    for k, line in enumerate(lines):
+        ax.text(x0, ty + 3.5 * k, line, fontsize=8, weight="bold", va="top")
+    ty += 3.5 * (len(lines) - 1)
+    ax.text(x0, ty + 4.5, _describe(lm) + (f"; {card.tile}" if card.tile else ""), fontsize=6, va="top")
     ax.text(x0, ty + 8.5, f"centre: x = {lm.x_m:.2f} m, y = {lm.y_m:.2f} m", fontsize=6, va="top")
     ax.text(x0, ty + 12.5, f"top edge: {lm.orientation_deg % 360:.0f} deg CCW from +x", fontsize=6, va="top")
     ax.text(x0, ty + 16.5, f"black square = {lm.size_m * 1000:.0f} mm", fontsize=6, va="top")
-    _draw_plan(ax, x0 + card.width_mm - 14, ty + 6, lm.orientation_deg)
+    _draw_plan(ax, x0 + card.width_mm - 14, y0 + shown_h + 9, lm.orientation_deg)
 
 
 def _draw_bar(ax, page_h_mm: float) -> None:
@@ -161,14 +209,7 @@ def _draw_plan(ax, cx: float, cy: float, orientation_deg: float) -> None:
 
 
 def choose_paper(landmarks: tuple[Landmark, ...] | list[Landmark]) -> str:
-    """A4 when every card fits on it, else A3 (else the A4 error is raised)."""
-    for paper in ("a4", "a3"):
-        try:
-            layout_cards(landmarks, paper)
-            return paper
-        except MarkerSheetError:
-            continue
-    layout_cards(landmarks, "a4")
+    """A4: a marker larger than A4 is cut into A4 tiles, so one big QR never forces every sheet to A3."""
     return "a4"
 
 
@@ -243,7 +284,7 @@ def _save(figures: list, paths: list[Path], dpi: int) -> None:
 def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI, paper: str = "auto") -> list[Path]:
     """Write the sheets as one PDF (one page per sheet) or PNGs (``out``, ``out-2.png``, ...).
 
-    ``paper`` is "a4", "a3", "letter" or "auto" (A4, or A3 when a marker does not fit A4).
+    ``paper`` is "a4", "a3", "letter" or "auto" (A4); a marker larger than the paper is printed in tiles.
     Written atomically (rendered in memory, then :func:`runtime.fsio.atomic_write_bytes`).
 
     Raises:

@@ -12,7 +12,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("venue", help="venue folder, its venue.yaml, or a bundled venue id")
     parser.add_argument("--out", required=True, help="FILE.pdf (true size, one page per sheet) or FILE.png (FILE-2.png, ... for more sheets)")
     parser.add_argument("--dpi", type=int, default=DEFAULT_DPI, help=f"PNG resolution in dots per inch, written in the file (default {DEFAULT_DPI})")
-    parser.add_argument("--paper", default="auto", choices=["auto", *PAPERS], help="page size (default auto: A4, or A3 when a marker does not fit A4)")
+    parser.add_argument("--paper", default="auto", choices=["auto", *PAPERS], help="page size (default auto: A4); a marker larger than the paper is printed on several sheets (tiles) at true size")
     parser.add_argument("--json", action="store_true", help="one JSON object per landmark, then a summary line")
 
 

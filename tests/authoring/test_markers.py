@@ -82,9 +82,6 @@ def test_errors_name_the_problem(tmp_path):
         write_marker_sheets(Venue("site", "Site"), tmp_path / "m.pdf")
     with pytest.raises(MarkerSheetError, match="FILE.pdf or FILE.png"):
         write_marker_sheets(Venue("site", "Site", landmarks=LANDMARKS), tmp_path / "m.svg")
-    huge = Landmark("big", "aruco", 0, 0, 90, 0.5, "DICT_4X4_50", 1)
-    with pytest.raises(MarkerSheetError, match="does not fit"):
-        write_marker_sheets(Venue("site", "Site", landmarks=(huge,)), tmp_path / "m.pdf")
     bad = Landmark("odd", "aruco", 0, 0, 90, 0.1, "DICT_NOPE", 1)
     with pytest.raises(MarkerSheetError, match="unknown ArUco dictionary"):
         write_marker_sheets(Venue("site", "Site", landmarks=(bad,)), tmp_path / "m.pdf")
@@ -106,3 +103,41 @@ def test_small_markers_share_a_page():
     assert {c.page for c in layout_cards(small, "a4")} == {0}
     medium = [Landmark(f"m{k}", "aruco", 0, 0, 90, 0.08, "DICT_4X4_50", k) for k in range(5)]
     assert [c.page for c in layout_cards(medium, "a4")] == [0, 0, 0, 0, 1]
+
+
+def test_a_qr_larger_than_a4_is_printed_in_a4_tiles_that_butt_into_the_true_size_code(tmp_path):
+    """Issue 21 bug 11: one 20 cm QR used to force every sheet to A3 and --paper a4 was refused."""
+    import zxingcpp
+
+    from authoring.markers import MARGIN_MM, layout_cards
+
+    big = Landmark("qr_entrance", "qr", 0, 0.5, 90, 0.20, "", -1, "arianna:demo-museum:entrance-south", "Demo Museum, main entrance.")
+    venue = Venue("site", "Site", landmarks=(*LANDMARKS, big))
+    cards = layout_cards(venue.landmarks, "a4")
+    tiles = [c for c in cards if c.tile]
+    assert len(tiles) >= 2 and {c.landmark.id for c in tiles} == {"qr_entrance"}
+    assert {c.page for c in cards if not c.tile}.isdisjoint({c.page for c in tiles})  # small markers on their own A4 page
+    paths = write_marker_sheets(venue, tmp_path / "m.png", dpi=DPI, paper="a4")
+    px = DPI / 25.4
+    pieces: dict[tuple[int, int], np.ndarray] = {}
+    for card in tiles:
+        page = np.asarray(Image.open(paths[card.page]).convert("L"))
+        assert abs(page.shape[1] - PAPERS["a4"][0] / 25.4 * DPI) <= 1  # every page is A4
+        cx, cy, cw, ch = card.crop_mm
+        x0, y0 = round(MARGIN_MM * px), round(MARGIN_MM * px)
+        pieces[(round(cy / ch), round(cx / cw))] = page[y0 : y0 + round(ch * px), x0 : x0 + round(cw * px)]
+    rows = max(r for r, _ in pieces) + 1
+    cols = max(c for _, c in pieces) + 1
+    stitched = np.vstack([np.hstack([pieces[(r, c)] for c in range(cols)]) for r in range(rows)])
+    found = zxingcpp.read_barcodes(stitched)
+    assert [f.text for f in found] == ["arianna:demo-museum:entrance-south"]
+    side_mm = np.mean([abs(found[0].position.top_right.x - found[0].position.top_left.x), abs(found[0].position.bottom_left.y - found[0].position.top_left.y)]) / px
+    assert side_mm == pytest.approx(200, rel=0.02)  # the code is at true size across the tiles
+
+
+def test_long_captions_wrap_instead_of_being_cut():
+    from authoring.markers import caption_lines
+
+    title = "qr_entrance - Demo Museum, main entrance. The tape starts here and goes north to the hall."
+    lines = caption_lines(title, 80.0)
+    assert len(lines) > 1 and " ".join(lines) == title
