@@ -38,6 +38,7 @@ from shapely.geometry import LineString, Point
 from shapely.ops import substring
 
 from runtime.venue.model import Poi
+from runtime.venue.spatial import Grid
 
 __all__ = ["AT_POI_M", "PoiCallouts", "PoiPlace", "bends_along", "callout_side", "poi_place"]
 
@@ -48,6 +49,7 @@ PAST_TURN_M = 1.0  # [m] this far beyond a turn the walker faces the new way
 BEHIND_M = 1.0  # [m] a POI this far behind along the route has been passed
 WINDOW_M = 10.0  # [m] the stretch of route either side of the walker the POI is projected on
 FORGET_M = 5.0  # [m] a queued POI this far beyond its radius is not said any more
+SCAN_MAX = 64  # [-] more POIs left than this: only those a grid files near the walker are tested
 
 
 @dataclass(frozen=True, slots=True)
@@ -125,6 +127,17 @@ class PoiCallouts:
     def __init__(self, pois: Sequence[Poi]) -> None:
         self._left = [(p.x_m, p.y_m, p.radius_m, p) for p in pois]
         self.queue: list[Poi] = []
+        self._reach_m = max((q[2] for q in self._left), default=0.0)  # [m] the largest radius
+        self._grid: tuple[list, Grid] | None = None  # (the _left it files, the grid)
+
+    def _nearby(self, x_m: float, y_m: float) -> list:
+        """The POIs left that may be within their radius of (x, y), in venue order: all of them
+        when few, else those a grid (cell: the largest radius) files near the point."""
+        if len(self._left) <= SCAN_MAX:
+            return self._left
+        if self._grid is None or self._grid[0] is not self._left:
+            self._grid = (self._left, Grid.of_points([(q[0], q[1]) for q in self._left], max(self._reach_m, 1.0)))
+        return [self._left[i] for i in self._grid[1].near(x_m, y_m, self._reach_m)]
 
     def skip_near(self, x_m: float, y_m: float, within_m: float) -> None:
         """Never call out the POIs within ``within_m`` of (x, y): where the walk starts, the walker
@@ -133,7 +146,7 @@ class PoiCallouts:
 
     def reach(self, x_m: float, y_m: float) -> None:
         """Queue the POIs within their radius of (x, y); forget queued ones now far away."""
-        near = [q for q in self._left if math.hypot(q[0] - x_m, q[1] - y_m) <= q[2]]
+        near = [q for q in self._nearby(x_m, y_m) if math.hypot(q[0] - x_m, q[1] - y_m) <= q[2]]
         if near:
             self.queue.extend(q[3] for q in near)
             self._left = [q for q in self._left if q not in near]
