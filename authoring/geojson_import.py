@@ -17,9 +17,11 @@ Every problem is collected (feature index, id, what is wrong) before one :class:
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import replace
 from typing import Any
 
+from shapely import STRtree
 from shapely.geometry import LineString, Point
 from shapely.ops import substring
 
@@ -28,6 +30,7 @@ from authoring.geojson import LocalFrame
 from authoring.model import edits
 from runtime.venue.fields import MAX_POINTS
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, TAPE_COLORS, Edge, EdgeMessages, GeoRef, Node, Venue
+from runtime.venue.spatial import Grid
 
 __all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
 
@@ -147,13 +150,15 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
     return lines, points
 
 
-def _cut_offsets(k: int, lines: list[LineString], tol: float) -> list[float]:
-    """Offsets along line ``k`` where another line crosses it or ends on it."""
+def _cut_offsets(k: int, lines: list[LineString], tol: float, near: list[int]) -> list[float]:
+    """Offsets along line ``k`` where another line crosses it or ends on it (``near``: the lines
+    within ``tol`` of it, ascending; no other can cross it or end on it)."""
     line = lines[k]
     offsets = []
-    for j, other in enumerate(lines):
+    for j in near:
         if j == k:
             continue
+        other = lines[j]
         hits = [Point(other.coords[0]), Point(other.coords[-1])]
         hits = [p for p in hits if line.distance(p) <= tol]
         inter = line.intersection(other)
@@ -171,20 +176,41 @@ def _cut_offsets(k: int, lines: list[LineString], tol: float) -> list[float]:
 
 
 def _pieces(lines: list[LineString], tol: float) -> list[tuple[int, LineString]]:
+    """Every line cut where others cross it or end on it; the neighbours of each line come from an
+    STRtree (O(n log n) for many short lines, not every pair)."""
+    if not lines:
+        return []
+    tree = STRtree(lines)
+    src, dst = tree.query(lines, predicate="dwithin", distance=tol)
+    near: list[list[int]] = [[] for _ in lines]
+    for i, j in zip(src.tolist(), dst.tolist()):
+        near[i].append(j)
     out = []
     for k, line in enumerate(lines):
-        cuts = [0.0, *_cut_offsets(k, lines, tol), line.length]
+        cuts = [0.0, *_cut_offsets(k, lines, tol, sorted(near[k])), line.length]
         out.extend((k, substring(line, a, b)) for a, b in zip(cuts, cuts[1:]))
     return out
 
 
-def _node_for(nodes: list[list], x: float, y: float, tol: float) -> int:
-    for k, (nx_, ny_, _deg) in enumerate(nodes):
-        if math.hypot(nx_ - x, ny_ - y) <= tol:
-            nodes[k][2] += 1
-            return k
-    nodes.append([x, y, 1])
-    return len(nodes) - 1
+class _Nodes:
+    """Node positions made while cutting, with degrees; a point within ``tol`` of a node made before
+    is that node (the first such, in the order made), found through a grid of cell ``tol``."""
+
+    def __init__(self, tol: float) -> None:
+        self.tol = tol
+        self.rows: list[list] = []  # [x, y, degree]
+        self._grid = Grid(max(tol, 1e-9), 0)
+
+    def at(self, x: float, y: float) -> int:
+        tol = self.tol
+        for k in self._grid.near(x, y, tol):
+            nx_, ny_, _deg = self.rows[k]
+            if math.hypot(nx_ - x, ny_ - y) <= tol:
+                self.rows[k][2] += 1
+                return k
+        self.rows.append([x, y, 1])
+        self._grid.add(len(self.rows) - 1, x, y)
+        return len(self.rows) - 1
 
 
 def _edge_from(props: dict, edge_id: str, a: str, b: str, pts: tuple, problems: list[str], where: str) -> Edge:
@@ -202,12 +228,13 @@ def _edge_from(props: dict, edge_id: str, a: str, b: str, pts: tuple, problems: 
 def _build_tapes(venue: Venue, parsed: list[tuple[int, dict, list]], tol: float, problems: list[str]) -> Venue:
     lines = [LineString(c) for _, _, c in parsed]
     pieces = _pieces(lines, tol)
-    counts = {k: sum(1 for kk, _ in pieces if kk == k) for k in range(len(lines))}
-    nodes: list[list] = []
+    counts = Counter(k for k, _ in pieces)
+    made = _Nodes(tol)
+    nodes = made.rows
     ends = []
     for k, piece in pieces:
         coords = list(piece.coords)
-        ends.append((_node_for(nodes, *coords[0], tol), _node_for(nodes, *coords[-1], tol), tuple((round(x, 3), round(y, 3)) for x, y in coords[1:-1])))
+        ends.append((made.at(*coords[0]), made.at(*coords[-1]), tuple((round(x, 3), round(y, 3)) for x, y in coords[1:-1])))
     kinds = {1: "end", 2: "corner"}
     venue = replace(venue, nodes=tuple(Node(f"n{i + 1}", round(x, 3) + 0.0, round(y, 3) + 0.0, kinds.get(deg, "junction")) for i, (x, y, deg) in enumerate(nodes)))
     edges, used = [], set()

@@ -44,6 +44,13 @@ class Grid:
                 g._cells.setdefault((math.floor(x * inv), math.floor(y * inv)), []).append(i)
         return g
 
+    def add(self, index: int, x_m: float, y_m: float) -> None:
+        """File one more point (numbered ``index``, which should exceed every number filed so far)."""
+        self.count = max(self.count, index + 1)
+        if math.isfinite(x_m) and math.isfinite(y_m):
+            inv = 1.0 / self.cell_m
+            self._cells.setdefault((math.floor(x_m * inv), math.floor(y_m * inv)), []).append(index)
+
     @classmethod
     def of_segments(cls, segments: Sequence[tuple[float, float, float, float]], cell_m: float) -> Grid:
         """A grid of segments ``(ax, ay, bx, by)``."""
