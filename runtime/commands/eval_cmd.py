@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         from runtime.evaluation.soak import run_soak_command
 
         return run_soak_command(args)
-    from runtime.evaluation.report import END_ERROR_BOUND_PCT, format_table, summarize
+    from runtime.evaluation.report import END_ERROR_BOUND_PCT, format_coverage, format_table, summarize
     from runtime.sim.scenarios import SCENARIOS
 
     scenarios = tuple(args.scenario or PAPER_SCENARIOS)
@@ -102,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"ARIANNA evaluation: {len(scenarios)} scenarios x {seeds} seed(s), modes pdr / quantized / fused")
         print(format_table(summaries))
+        print(format_coverage(runs))
         for sc, seed, mode, err in crashed:
             print(f"CRASH {sc} seed {seed} {mode}: {err}")
     vision_ok = True

@@ -44,8 +44,11 @@ class RunScores:
         checkpoint_mean_m, checkpoint_max_m: position error at the true step events [m].
         end_error_m: distance between the last pose and the true end point [m];
             end_error_pct: the same as % of the walked distance.
-        along_rms_m: RMS along-track error of the map-matched position on the right tape [m]
-            (``runtime.nav.accuracy``); right_edge_pct: % of matches on the tape truly walked.
+        along_rms_m: RMS along-track error of the map-matched position on the path walked, every
+            match counted (``runtime.nav.accuracy``); right_tape_along_rms_m: the same on the
+            right tape only (matches on another tape dropped, as before); right_edge_pct: % of
+            matches on the tape truly walked.
+        sigma1_pct, sigma2_pct: % of poses whose error is within 1 / 2 stated sigmas.
         gated: measurements refused by the Mahalanobis gate.
         cpu_s: CPU time spent in this mode's pipeline and matcher (simulation excluded) [s].
     """
@@ -64,6 +67,9 @@ class RunScores:
     n_poses: int
     gated: int
     cpu_s: float
+    right_tape_along_rms_m: float = math.nan
+    sigma1_pct: float = math.nan
+    sigma2_pct: float = math.nan
 
     def as_dict(self) -> dict:
         """Plain dict for ``--json``."""
@@ -183,10 +189,13 @@ def _score(scenario: str, seed: int, r: _ModeRun, graph: VenueGraph, sim, truth,
         checkpoint_max_m=float(ts.checkpoint_max_m) if ts else nan,
         end_error_m=float(ts.end_error_m) if ts else nan,
         end_error_pct=float(ts.end_error_pct) if ts else nan,
-        along_rms_m=nav.along_rms_m,
+        along_rms_m=nav.walked_along_rms_m,
         right_edge_pct=nav.right_edge_pct,
         n_poses=len(r.poses),
         gated=r.pipe.stats.total_gated,
         cpu_s=r.cpu_s,
+        right_tape_along_rms_m=nav.along_rms_m,
+        sigma1_pct=nav.sigma1_pct,
+        sigma2_pct=nav.sigma2_pct,
     )
 

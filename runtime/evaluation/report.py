@@ -10,7 +10,7 @@ import numpy as np
 
 from runtime.evaluation.experiments import RunScores
 
-__all__ = ["ModeSummary", "summarize", "format_table", "END_ERROR_BOUND_PCT"]
+__all__ = ["ModeSummary", "summarize", "format_table", "format_coverage", "END_ERROR_BOUND_PCT"]
 
 END_ERROR_BOUND_PCT = 1.0  # [% of distance] fused end error bound (the paper: 0.41 m of 76 m)
 
@@ -82,6 +82,21 @@ def format_table(summaries: Sequence[ModeSummary]) -> str:
             f"{cell(s, 'checkpoint_max_m', 16)}  {cell(s, 'end_error_m', 12)}  {cell(s, 'end_error_pct', 12)}  "
             f"{cell(s, 'along_rms_m', 13)}  {s.realtime_factor:>6.0f}"
         )
-    lines.append("figures: median (worst) over seeds; along RMS = map-matched along-track error on the right tape; "
-                 "RTF = seconds of walk per CPU second of runtime")
+    lines.append("figures: median (worst) over seeds; along RMS = map-matched along-track error on the path walked "
+                 "(every sample); RTF = seconds of walk per CPU second of runtime")
     return "\n".join(lines)
+
+
+def format_coverage(runs: Sequence[RunScores]) -> str:
+    """How often the stated position sigma covers the true error, per mode over every walk."""
+    parts = []
+    for mode in dict.fromkeys(r.mode for r in runs):
+        group = [r for r in runs if r.mode == mode and math.isfinite(r.sigma1_pct)]
+        if not group:
+            continue
+        w = np.array([max(r.n_poses, 1) for r in group], float)  # pooled over poses
+        c1 = float(np.average([r.sigma1_pct for r in group], weights=w))
+        c2 = float(np.average([r.sigma2_pct for r in group], weights=w))
+        parts.append(f"{mode} {c1:.0f}% / {c2:.0f}%")
+    return ("sigma coverage (share of poses with the true error within 1 / 2 stated sigmas; calibrated: "
+            "about 68% / 95%, target 60-75% at 1 sigma): " + ", ".join(parts))

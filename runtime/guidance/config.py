@@ -3,8 +3,9 @@
 Defaults: turn instructions 6 m and 2 m before a turn (NavCog's "in N feet" and "now" prompts,
 metric); progress every 12 m (Wayfindr: reassure at regular intervals, 10-15 m); POIs announced
 within 4 m, at most one callout every 4 s; arrival within 2 m; off the tape after 2 s without it;
-wrong way after 5 m against the route by more than 120 degrees; no turn instruction when the
-position sigma exceeds 1.5 m (the user is sent to the next marker instead).
+wrong way after 5 m against the route by more than 120 degrees; a turn instruction only when the
+walker is before the right junction with 90 % probability given the position's sigma, arrival only
+when within 2 m with 80 % probability (:mod:`runtime.guidance.uncertainty`).
 
 A venue may override any field: :meth:`GuidanceConfig.with_overrides` takes a mapping and rejects
 unknown keys with the list of known ones; :func:`venue_guidance_config` reads the optional
@@ -53,7 +54,8 @@ class GuidanceConfig:
     wrong_way_deg: float = 120.0  # [deg] heading against the route by more than this ...
     wrong_way_m: float = 5.0  # [m] ... for this far walked
     reroute_m: float = 1.0  # [m] on another branch this far from the route: new route
-    uncertain_sigma_m: float = 1.5  # [m] position sigma above which no turn prompt is given
+    p_right_junction: float = 0.9  # [-] a turn prompt needs this probability of being before the right junction
+    p_arrived: float = 0.8  # [-] "You have arrived" needs this probability of being within arrive_m
     marker_repeat_s: float = 20.0  # [s] the same marker is not read out again within this
 
     @property

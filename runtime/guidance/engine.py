@@ -12,8 +12,11 @@ Per update (one fused pose, its map match, whether the camera sees the tape, mar
    only from an offset the camera measured in the last second, else "Tape lost: sweep slowly left
    and right", the pose giving only the side to sweep first; ``back_on_tape`` after;
 4. wrong way: heading against the route by more than ``wrong_way_deg`` for ``wrong_way_m`` walked;
-5. turn prompts (:mod:`runtime.guidance.turns`), replaced by ``uncertain`` when the pose sigma is
-   above ``uncertain_sigma_m``; when the camera sees a junction ahead and the tracker puts the next
+5. turn prompts (:mod:`runtime.guidance.turns`), brought forward by the along-route sigma and
+   worded "about N metres" when it is large, replaced by ``uncertain`` when the walker is not
+   before the right junction with probability ``p_right_junction``
+   (:mod:`runtime.guidance.uncertainty`); arrival needs ``p_arrived`` of being within
+   ``arrive_m``, else ``near_goal`` ("X should be close, about 2 metres"); when the camera sees a junction ahead and the tracker puts the next
    turn within ``JUNCTION_SEEN_M``, the seen distance counts (the tracker may lag behind); the venue's per-edge messages on entering an edge of the route;
 6. POIs within their radius, once each, no sooner than ``poi_min_interval_s`` after the previous
    callout nor while another message is being spoken (queued until then), with the side taken from
@@ -40,7 +43,8 @@ from runtime.guidance.pois import PoiCallouts, bends_along
 from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
 from runtime.pdr.orientation import HELD_REASONS
-from runtime.guidance.tape import SWEEP_HINT_M, TapeGuide
+from runtime.guidance.tape import SWEEP_HINT_M, TapeGuide, tape_side
+from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, along_sigma_m, p_between, p_within
 from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
 from runtime.venue.model import Poi, Venue
@@ -51,7 +55,6 @@ UNCERTAIN_REPEAT_S = 10.0  # [s] between two "position uncertain" messages
 PROGRESS_QUIET_S = 2.0  # [s] no progress prompt this soon after another message
 MESSAGE_AFTER_M = 1.0  # [m] an edge's message is spoken this far into it (not on a brush at a junction)
 JUNCTION_SEEN_M = 4.0  # [m] a junction seen ahead is the next turn's if the tracker puts it this close
-ACROSS_DEG = 60.0  # [deg] heading this far off the tape's direction: the walker faces across it
 START_POI_M = 1.0  # [m] a POI this close to where the walk starts is not called out (the walker is leaving it)
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
@@ -130,6 +133,8 @@ class GuidanceEngine:
         self._prev_xy: tuple[float, float] | None = None
         self._marker_t: dict[str, float] = {}
         self._uncertain_t = -math.inf
+        self._sigma_a = 0.0  # [m] the position's sigma along the route, at the last update
+        self._near_told = False
         self._progress_along_m = 0.0
         self._pieces_told = 0
         self._junction: JunctionObservation | None = None
@@ -202,9 +207,15 @@ class GuidanceEngine:
             if self._route_status == OFF_ROUTE and self._plan(pose, match, "reroute", out):
                 prev_along = 0.0
             self._record_passes(pose.t_s, prev_along)
+        self._sigma_a = along_sigma_m(pose, self.tracker.bearing_rad())
         if self.tracker.residual_m <= self.config.arrive_m:
-            self._arrive(pose, match, out)
-            return
+            if p_within(self.tracker.residual_m, self.config.arrive_m, self._sigma_a) >= self.config.p_arrived:
+                self._arrive(pose, match, out)
+                return
+            if not self._near_told:  # close, but not sure enough to say "arrived"
+                self._near_told = True
+                self._emit(out, "near_goal", phrases.near_goal_text(self.tracker.residual_m, self.destination.name),
+                           pose, match, sigma_m=self._sigma_a)
         self._tape(pose, match, tape_visible, out)
         self._wrong_way(pose, match, out)
         self._turns(pose, match, out)
@@ -289,22 +300,9 @@ class GuidanceEngine:
         self._emit(out, "arrival", phrases.arrival_text(p.name, side), pose, match, poi_id=p.id, side=side)
 
     def _tape(self, pose: Pose, match: MapMatch, visible: bool | None, out: list[GuidanceEvent]) -> None:
-        side = self._tape_side(pose, match) if abs(match.cross_track_m) >= SWEEP_HINT_M else ""
+        side = tape_side(pose, match) if abs(match.cross_track_m) >= SWEEP_HINT_M else ""
         for kind, text, extra in self._tape_guide.update(pose.t_s, visible, self._seen, side if side in ("left", "right") else ""):
             self._emit(out, kind, text, pose, match, **extra)
-
-    @staticmethod
-    def _tape_side(pose: Pose, match: MapMatch) -> str:
-        """Where the matched tape is for the walker: left/right of the way they walk along it, or,
-        when they face across it (more than ``ACROSS_DEG`` off its direction), ahead/behind/left/right
-        of their heading."""
-        bearing = match.bearing_rad
-        if RouteTracker.heading_against(pose.heading_rad, bearing) > math.pi / 2:
-            bearing += math.pi  # walking the tape to->from
-        pose_xy, tape_xy = (pose.x_m, pose.y_m), (match.x_m, match.y_m)
-        if RouteTracker.heading_against(pose.heading_rad, bearing) <= math.radians(ACROSS_DEG):
-            return phrases.lateral_side(bearing, pose_xy, tape_xy, min_m=0.0) or "left"
-        return phrases.side_of(pose.heading_rad, pose_xy, tape_xy)
 
     def _wrong_way(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
         moved = 0.0 if self._prev_xy is None else math.hypot(pose.x_m - self._prev_xy[0], pose.y_m - self._prev_xy[1])
@@ -332,8 +330,12 @@ class GuidanceEngine:
         return along
 
     def _turns(self, pose: Pose, match: MapMatch, out: list[GuidanceEvent]) -> None:
-        for prompt in self.prompter.due(self._prompt_along_m()):
-            if pose.pos_sigma_m > self.config.uncertain_sigma_m:
+        sigma = self._sigma_a
+        along = self._prompt_along_m()
+        for prompt in self.prompter.due(along, Z_BEFORE * sigma, about=sigma >= ABOUT_SIGMA_M):
+            before = [t.at_m for t in self.tracker.route.turns if t.at_m < prompt.turn.at_m - 1e-6]
+            gap_m = prompt.turn.at_m - before[-1] if before else math.inf
+            if p_between(prompt.turn.at_m - along, gap_m, sigma) < self.config.p_right_junction:
                 if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                     self._uncertain_t = pose.t_s
                     self._emit(out, "uncertain", phrases.UNCERTAIN, pose, match, node_id=prompt.turn.node_id)
@@ -365,7 +367,7 @@ class GuidanceEngine:
         tr = self.tracker
         along_route = RouteTracker.heading_against(pose.heading_rad, tr.bearing_rad()) < math.pi / 2
         on_route = along_route and self._route_status != OFF_ROUTE and tr.along_m >= 0.0
-        found = calls.next(tr.polyline, self._bearing_at, self._bends, tr.along_m, on_route)
+        found = calls.next(tr.polyline, self._bearing_at, self._bends, tr.along_m, on_route, pose.pos_sigma_m)
         if found is None:
             return
         p, side = found
@@ -383,7 +385,8 @@ class GuidanceEngine:
         if upcoming or self._quiet_for_s(pose.t_s) < PROGRESS_QUIET_S:
             return
         self._progress_along_m = tr.along_m
-        self._emit(out, "progress", phrases.progress_text(tr.residual_m, self.destination.name), pose, match)
+        about = self._sigma_a >= ABOUT_SIGMA_M
+        self._emit(out, "progress", phrases.progress_text(tr.residual_m, self.destination.name, about), pose, match)
 
     def _markers(self, pose: Pose, match: MapMatch | None, fixes: Sequence[MarkerFix], out: list[GuidanceEvent]) -> None:
         for fix in fixes:

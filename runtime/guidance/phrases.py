@@ -28,6 +28,7 @@ __all__ = [
     "at_poi_text",
     "distance_words",
     "lateral_side",
+    "near_goal_text",
     "off_tape_text",
     "poi_text",
     "progress_text",
@@ -91,10 +92,11 @@ def _sentence(text: str) -> str:
     return text[:1].upper() + text[1:] + ("" if text.endswith((".", "!", "?")) else ".")
 
 
-def turn_far_text(distance_m: float, phrase: str, landmark: str = "", then: str = "") -> str:
-    """'In 6 metres, turn left at Cafe, then bear right.'"""
+def turn_far_text(distance_m: float, phrase: str, landmark: str = "", then: str = "", about: bool = False) -> str:
+    """'In 6 metres, turn left at Cafe, then bear right.' ('In about 6 metres' when ``about``)."""
     tail = f", then {then}" if then else ""
-    return _sentence(f"In {distance_words(distance_m)}, {phrase}{_at(landmark)}{tail}")
+    return _sentence(f"In {'about ' if about else ''}{distance_words(max(distance_m, 1.0) if about else distance_m)}, "
+                     f"{phrase}{_at(landmark)}{tail}")
 
 
 def turn_near_text(phrase: str, landmark: str = "", then: str = "", then_m: float = math.nan) -> str:
@@ -153,9 +155,14 @@ def at_poi_text(name: str, description: str = "") -> str:
     return f"{text} {_sentence(description)}" if description.strip() else text
 
 
-def progress_text(residual_m: float, destination: str) -> str:
-    """'Keep walking straight on, 24 metres to <destination>.'"""
-    return f"Keep walking straight on, {distance_words(residual_m)} to {destination}."
+def progress_text(residual_m: float, destination: str, about: bool = False) -> str:
+    """'Keep walking straight on, 24 metres to <destination>.' ('about 24 metres' when ``about``)."""
+    return f"Keep walking straight on, {'about ' if about else ''}{distance_words(residual_m)} to {destination}."
+
+
+def near_goal_text(residual_m: float, destination: str) -> str:
+    """'<destination> should be close, about 2 metres.' (arrival not sure enough to be said)."""
+    return f"{_sentence(destination)[:-1]} should be close, about {distance_words(max(residual_m, 1.0))}."
 
 
 def start_text(length_m: float, destination: str, first: str = "") -> str:

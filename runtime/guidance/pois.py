@@ -153,9 +153,13 @@ class PoiCallouts:
         self.queue = [p for p in self.queue if math.hypot(p.x_m - x_m, p.y_m - y_m) <= p.radius_m + FORGET_M]
 
     def next(self, route_line: LineString, bearing_at, bends_at_m: Sequence[float], along_m: float,
-             on_route: bool) -> tuple[Poi, str] | None:
-        """The first queued POI that may be said now and its side ("" off the route), or None."""
+             on_route: bool, sigma_m: float = 0.0) -> tuple[Poi, str] | None:
+        """The first queued POI that may be said now and its side ("" off the route), or None.
+        A POI whose radius is smaller than the position's sigma ``sigma_m`` waits (the walker may
+        not be near it at all)."""
         for i, p in enumerate(self.queue):
+            if sigma_m > p.radius_m:
+                continue
             side = ""
             if on_route:
                 side = callout_side(poi_place(route_line, bearing_at, (p.x_m, p.y_m), along_m), along_m, bends_at_m)

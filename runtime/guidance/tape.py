@@ -30,11 +30,12 @@ import math
 
 from runtime.guidance import phrases
 from runtime.guidance.config import GuidanceConfig
-from runtime.values import TapeObservation
+from runtime.values import MapMatch, Pose, TapeObservation
 
-__all__ = ["SEEN_WITHIN_S", "SWEEP_HINT_M", "TapeGuide"]
+__all__ = ["ACROSS_DEG", "SEEN_WITHIN_S", "SWEEP_HINT_M", "TapeGuide", "tape_side"]
 
 SEEN_WITHIN_S = 1.0  # [s] a camera offset this recent may be spoken as a distance
+ACROSS_DEG = 60.0  # [deg] heading this far off the tape's direction: the walker faces across it
 SWEEP_HINT_M = 0.3  # [m] the pose this far off the matched tape: say which way to sweep first
 EPS_S = 1e-6  # [s]
 
@@ -91,3 +92,16 @@ class TapeGuide:
         else:
             out.append(("off_tape", phrases.tape_lost_text(sweep_side), {"side": sweep_side, "source": "pose"}))
         return out
+
+
+def tape_side(pose: Pose, match: MapMatch) -> str:
+    """Where the matched tape is for the walker: left/right of the way they walk along it, or,
+    when they face across it (more than ``ACROSS_DEG`` off its direction), ahead/behind/left/right
+    of their heading."""
+    bearing = match.bearing_rad
+    if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) > math.pi / 2:
+        bearing += math.pi  # walking the tape to->from
+    pose_xy, tape_xy = (pose.x_m, pose.y_m), (match.x_m, match.y_m)
+    if abs(math.remainder(pose.heading_rad - bearing, 2.0 * math.pi)) <= math.radians(ACROSS_DEG):
+        return phrases.lateral_side(bearing, pose_xy, tape_xy, min_m=0.0) or "left"
+    return phrases.side_of(pose.heading_rad, pose_xy, tape_xy)

@@ -81,29 +81,33 @@ class TurnPrompter:
             return "", math.nan
         return self.turns[i + 1].phrase, gap_m
 
-    def _text(self, i: int, stage: str, remaining_m: float) -> str:
+    def _text(self, i: int, stage: str, remaining_m: float, about: bool) -> str:
         t = self.turns[i]
         if t.near_only:
             return phrases.straight_text(t.phrase, t.landmark)
         then, gap_m = self._then(i)
         if then:
             self.done.add((i + 1, FAR))
-        if stage == FAR:
-            return phrases.turn_far_text(remaining_m, t.phrase, t.landmark, then)
+        if stage == FAR or about:  # unsure where the walker is: never "now", a distance "about"
+            return phrases.turn_far_text(remaining_m, t.phrase, t.landmark, then, about=about)
         return phrases.turn_near_text(t.phrase, t.landmark, then, gap_m)
 
-    def due(self, along_m: float) -> list[Prompt]:
-        """Prompts to give at ``along_m``; each is returned once (then marked done)."""
+    def due(self, along_m: float, lead_m: float = 0.0, about: bool = False) -> list[Prompt]:
+        """Prompts to give at ``along_m``; each is returned once (then marked done).
+
+        ``lead_m``: every prompt this much earlier (the position's uncertainty); ``about``: the
+        distances are spoken "about N metres" and the near prompt is no "now".
+        """
         out: list[Prompt] = []
         cfg = self.config
         for i, t in enumerate(self.turns):
             remaining_m = t.turn.at_m - along_m
-            if remaining_m > cfg.turn_far_m:
+            if remaining_m > cfg.turn_far_m + lead_m:
                 break
             if remaining_m < -MISSED_M:
                 self.done.update({(i, FAR), (i, NEAR)})
                 continue
-            if remaining_m <= cfg.turn_near_m:
+            if remaining_m <= cfg.turn_near_m + lead_m:
                 stage = NEAR
                 self.done.add((i, FAR))
             elif t.near_only:
@@ -113,5 +117,5 @@ class TurnPrompter:
             if (i, stage) in self.done:
                 continue
             self.done.add((i, stage))
-            out.append(Prompt(i, stage, self._text(i, stage, remaining_m), t.turn))
+            out.append(Prompt(i, stage, self._text(i, stage, remaining_m, about), t.turn))
         return out

@@ -5,6 +5,12 @@ is interpolated linearly (x, y) and projected onto e, giving the true offset o*.
 
 * along-track error of the match: o - o* (counted only when the truth is within
   ``SAME_EDGE_M`` of e; otherwise the sample counts as matched to the wrong edge);
+* along-track error on the walked path, for every match (none dropped): the matched point is
+  projected onto the truth's own path within ``WALKED_WINDOW_S`` of t, and its arc length there
+  minus the truth's arc length at t is the error (a match on the wrong tape counts by how far
+  along it puts the walker);
+* sigma coverage: the share of poses whose position error is within 1 and 2 times the pose's
+  stated sigma (``Pose.pos_sigma_m``; a calibrated sigma covers about 63-68 % and 95 %);
 * cross-track error of the fused pose: (p - truth) . n with n = (-sin b, cos b), + left;
 * end error: |last pose - truth at its time|, also as % of the true path length;
 * at arrival: the along-track error of the match and the truth's distance to the goal point;
@@ -32,6 +38,8 @@ __all__ = ["NavAccuracy", "TurnCheck", "nav_accuracy", "truth_xy", "turn_checks"
 SAME_EDGE_M = 1.0  # [m] truth this close to the matched edge: the match is on the right tape
 NODE_PASS_M = 1.5  # [m] truth this close to a node passes it
 PASS_WINDOW_S = 30.0  # [s] look for the truth's passage this long around the navigator's
+WALKED_WINDOW_S = 30.0  # [s] the walked path this long around a pose is where its match is placed
+WALKED_MAX_POINTS = 600  # the window's truth is thinned to at most this many points
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +69,10 @@ class NavAccuracy:
     arrival_to_goal_m: float
     turns: int
     turns_in_time: int
+    walked_along_rms_m: float = math.nan
+    walked_along_max_m: float = math.nan
+    sigma1_pct: float = math.nan
+    sigma2_pct: float = math.nan
 
     @property
     def all_turns_in_time(self) -> bool:
@@ -82,6 +94,27 @@ class _TruthTrack:
         self.t = np.array([s.t_s for s in truth], dtype=float)
         self.x = np.array([s.x_m for s in truth], dtype=float)
         self.y = np.array([s.y_m for s in truth], dtype=float)
+        steps = np.hypot(np.diff(self.x), np.diff(self.y)) if len(self.t) > 1 else np.zeros(0)
+        self.s = np.concatenate(([0.0], np.cumsum(steps)))  # arc length walked [m]
+
+    def walked_along(self, t_s: float, x_m: float, y_m: float) -> float:
+        """Arc length of (x, y) projected onto the path walked within WALKED_WINDOW_S of ``t_s``,
+        minus the arc length walked at ``t_s`` [m]."""
+        lo = int(np.searchsorted(self.t, t_s - WALKED_WINDOW_S, side="left"))
+        hi = int(np.searchsorted(self.t, t_s + WALKED_WINDOW_S, side="right"))
+        idx = np.arange(lo, max(hi, lo + 1))
+        if len(idx) > WALKED_MAX_POINTS:
+            idx = np.unique(np.concatenate((idx[:: len(idx) // WALKED_MAX_POINTS + 1], idx[-1:])))
+        px, py, ps = self.x[idx], self.y[idx], self.s[idx]
+        s_t = float(np.interp(t_s, self.t, self.s))
+        if len(idx) < 2:
+            return float(ps[0]) - s_t
+        dx, dy = np.diff(px), np.diff(py)
+        seg2 = dx * dx + dy * dy
+        u = np.clip(((x_m - px[:-1]) * dx + (y_m - py[:-1]) * dy) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
+        d = np.hypot(px[:-1] + u * dx - x_m, py[:-1] + u * dy - y_m)
+        k = int(np.argmin(d))
+        return float(ps[k] + u[k] * (ps[k + 1] - ps[k])) - s_t
 
     def at(self, t_s: np.ndarray | float) -> np.ndarray:
         """Position(s) at ``t_s``, linearly interpolated (clamped at the ends), shape (..., 2)."""
@@ -116,6 +149,17 @@ def _errors(graph: VenueGraph, truth: _TruthTrack, track: Sequence[NavRecord]):
             right += 1
             along.append(rec.match.offset_m - true_pos.offset_m)
     return np.array(along), np.array(cross), right
+
+
+def _walked(tr: _TruthTrack, track: Sequence[NavRecord]) -> tuple[np.ndarray, float, float]:
+    """Along-track errors on the walked path (every match), and the sigma coverage [%] at 1 and 2 sigma."""
+    along = np.array([tr.walked_along(r.pose.t_s, r.match.x_m, r.match.y_m) for r in track if r.match is not None])
+    if not track:
+        return along, math.nan, math.nan
+    txy = tr.at(np.array([r.pose.t_s for r in track]))
+    err = np.hypot(np.array([r.pose.x_m for r in track]) - txy[:, 0], np.array([r.pose.y_m for r in track]) - txy[:, 1])
+    sig = np.array([r.pose.pos_sigma_m for r in track])
+    return along, 100.0 * float(np.mean(err <= sig)), 100.0 * float(np.mean(err <= 2.0 * sig))
 
 
 def _rms(a: np.ndarray) -> float:
@@ -207,10 +251,12 @@ def nav_accuracy(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequenc
             tx, ty = tr.at(arrival.t_s)
             arrival_goal = math.hypot(goal.x_m - tx, goal.y_m - ty)
     checks = turn_checks(graph, tr, passes)
+    walked, cov1, cov2 = _walked(tr, track)
     return NavAccuracy(
         samples=n, along_rms_m=_rms(along), along_max_m=_max_abs(along), cross_rms_m=_rms(cross),
         cross_max_m=_max_abs(cross), right_edge_pct=100.0 * right / n if n else math.nan, end_m=end_m,
         end_pct=100.0 * end_m / distance_m if distance_m > 0 else math.nan, distance_m=distance_m,
         arrival_along_m=arrival_along, arrival_to_goal_m=arrival_goal,
         turns=len(checks), turns_in_time=sum(c.ok for c in checks),
+        walked_along_rms_m=_rms(walked), walked_along_max_m=_max_abs(walked), sigma1_pct=cov1, sigma2_pct=cov2,
     )

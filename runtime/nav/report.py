@@ -125,8 +125,11 @@ def accuracy_lines(name: str, acc: NavAccuracy) -> list[str]:
     turns = f"{acc.turns_in_time}/{acc.turns} turn prompts before the turn"
     return [
         f"{name}: end error {m(acc.end_m)} ({acc.end_pct:.1f}% of {acc.distance_m:.1f} m walked)",
-        f"{' ' * len(name)}  map-matched along-track RMS {m(acc.along_rms_m)} (max {m(acc.along_max_m)}), "
+        f"{' ' * len(name)}  map-matched along-track RMS on the walked path {m(acc.walked_along_rms_m)} "
+        f"(max {m(acc.walked_along_max_m)}; on the right tape only {m(acc.along_rms_m)}), "
         f"cross-track RMS {m(acc.cross_rms_m)}, on the right tape {acc.right_edge_pct:.0f}% of the time",
+        f"{' ' * len(name)}  stated position sigma covers the true error {acc.sigma1_pct:.0f}% of the time at "
+        f"1 sigma, {acc.sigma2_pct:.0f}% at 2 sigma",
         f"{' ' * len(name)}  at arrival: along-track error {m(acc.arrival_along_m)}, "
         f"{m(acc.arrival_to_goal_m)} from the destination; {turns}",
     ]

@@ -89,8 +89,19 @@ def test_short_tape_dropout_says_nothing(hall):
     assert not kinds(eng, "off_tape", "back_on_tape")
 
 
-def test_uncertain_position_gives_no_turn_instruction(hall):
+def test_a_large_sigma_prompts_earlier_with_about(hall):
+    """Sigma 3 m (2.1 m along the route): the far prompt 3.5 m earlier, both "about", no "now"."""
     eng = run_walk(hall, "cafe", TO_CAFE, sigma=lambda t: 3.0)
+    turns = kinds(eng, "turn")
+    assert [t.extra["stage"] for t in turns] == ["far", "near"]
+    assert turns[0].text == "In about 9 metres, turn right at Hall." and turns[0].pose[1] <= 0.7
+    assert turns[1].text == "In about 5 metres, turn right at Hall." and 4.4 <= turns[1].pose[1] <= 4.7
+    assert not kinds(eng, "uncertain")
+
+
+def test_uncertain_position_gives_no_turn_instruction(hall):
+    """Sigma 12 m (8.5 m along the route): not even sure to be before the junction 10 m ahead."""
+    eng = run_walk(hall, "cafe", TO_CAFE, sigma=lambda t: 12.0)
     assert not kinds(eng, "turn")
     (unc,) = kinds(eng, "uncertain")
     assert unc.text == "Position uncertain, walk on to the next marker."
@@ -160,9 +171,10 @@ def _lagging_walk(graph, junction_seen: bool):
 
 
 def test_junction_in_view_brings_the_turn_prompt_forward(hall):
-    """Without the camera the "now" prompt comes when the walker is already 0.5 m from the node;
-    with the junction in view it comes when the junction appears 1.5 m ahead."""
-    assert _lagging_walk(hall, junction_seen=False) == pytest.approx(10.5, abs=0.15)
+    """Without the camera the "now" prompt comes when the walker is already 0.5 m from the node
+    (less the 95 % lead of the stated sigma, 1.645 x 0.14 m along the route); with the junction in
+    view it comes when the junction appears 1.5 m ahead."""
+    assert _lagging_walk(hall, junction_seen=False) == pytest.approx(10.5 - 0.23, abs=0.15)
     assert _lagging_walk(hall, junction_seen=True) == pytest.approx(8.5, abs=0.15)
 
 

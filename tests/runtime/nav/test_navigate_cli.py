@@ -35,9 +35,13 @@ def test_navigate_json_events_and_summary(recording, capsys):
     code = main(["navigate", "demo-museum", "--recording", str(recording), "--to", "Museum shop", "--pdr-only", "--json"])
     lines = _json_lines(capsys.readouterr().out)
     events, summary = lines[:-1], lines[-1]
-    assert summary["summary"] and summary["arrived"] and summary["mode"] == "pdr"
-    assert code == (0 if summary["accuracy"]["all_turns_in_time"] else 1)
-    assert events[0]["kind"] == "start" and events[-1]["kind"] == "arrival"
+    assert summary["summary"] and summary["mode"] == "pdr"
+    # PDR-only: "arrived" only when within 2 m with 80 % probability given the stated sigma, else
+    # "Museum shop should be close, about N metres" (and the walk counts as not arrived)
+    done = [e["kind"] for e in events if e["kind"] in ("arrival", "near_goal")]
+    assert done in (["arrival"], ["near_goal"], ["near_goal", "arrival"]) and summary["arrived"] == (done[-1] == "arrival")
+    assert code == (0 if summary["arrived"] and summary["accuracy"]["all_turns_in_time"] else 1)
+    assert events[0]["kind"] == "start"
     for ev in events:
         assert set(ev) >= {"t_s", "kind", "text", "haptic", "residual_m", "edge", "offset_m", "pose"}
     acc = summary["accuracy"]
@@ -49,7 +53,8 @@ def test_navigate_text_output(recording, capsys):
     main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only"])
     out = capsys.readouterr().out
     assert "[start" in out and "Route to Museum shop" in out
-    assert "arrived at Museum shop" in out and "end error" in out
+    # PDR-only: "arrived" only when sure enough, else "did not arrive" after "... should be close"
+    assert ("arrived at Museum shop" in out or "[near_goal" in out) and "end error" in out
 
 
 @pytest.mark.skipif(not speech.available(), reason="espeak-ng not installed")
@@ -67,7 +72,7 @@ def test_navigate_without_espeak_says_speech_is_off(recording, capsys, monkeypat
     code = main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only",
                  "--audio-dir", str(tmp_path / "wav")])
     captured = capsys.readouterr()
-    assert captured.err.count("speech is off") == 1 and "[arrival" in captured.out
+    assert captured.err.count("speech is off") == 1 and ("[arrival" in captured.out or "[near_goal" in captured.out)
     assert code in (0, 1) and not (tmp_path / "wav").exists()
 
 
@@ -82,8 +87,10 @@ def test_navigate_without_truth_uses_the_route_start(recording, tmp_path, capsys
     shutil.copytree(recording, bare)
     (bare / "truth.csv").unlink()
     code = main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only", "--json"])
-    summary = _json_lines(capsys.readouterr().out)[-1]
-    assert code == 0 and "accuracy" not in summary and summary["arrived"]
+    lines = _json_lines(capsys.readouterr().out)
+    summary = lines[-1]
+    assert code == 0 and "accuracy" not in summary
+    assert {e["kind"] for e in lines[:-1]} & {"arrival", "near_goal"}  # PDR-only: arrival when sure
 
 
 def test_navigate_missing_recording_is_exit_2(tmp_path, capsys):
@@ -126,7 +133,8 @@ def test_navigate_without_truth_or_route_needs_a_start(recording, tmp_path, caps
     assert "--start PLACE" in capsys.readouterr().err
     code = main(["navigate", "demo-museum", "--recording", str(bare), "--to", "shop", "--pdr-only", "--json",
                  "--start", "entrance"])
-    assert code == 0 and _json_lines(capsys.readouterr().out)[-1]["arrived"]
+    lines = _json_lines(capsys.readouterr().out)
+    assert code == 0 and {e["kind"] for e in lines[:-1]} & {"arrival", "near_goal"}
 
 
 def test_navigate_profile_starts_from_it_and_gets_the_learnt_beta_back(recording, tmp_path, capsys):

@@ -107,7 +107,8 @@ def test_accuracy_of_a_perfect_track_is_zero(museum, walk):
     arrival = nav.engine.events[-1]
     acc = nav_accuracy(museum, truth, nav.track, nav.engine.turn_passes, arrival, nav.engine.goal)
     assert acc.along_rms_m < 1e-6 and acc.cross_rms_m < 1e-6 and acc.end_m < 1e-6
-    assert acc.arrival_to_goal_m == pytest.approx(2.0, abs=0.15)
+    # within 2 m with 80 % probability at the stated sigma (0.2 m): a little under 2 m
+    assert 1.7 <= acc.arrival_to_goal_m <= 2.0
     assert acc.all_turns_in_time and acc.turns == 2
     assert acc.distance_m == pytest.approx(36.0, abs=0.2)
     d = acc.to_dict()
