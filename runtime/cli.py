@@ -13,6 +13,7 @@ import sys
 
 from runtime import __version__
 from runtime.errors import AriannaError, file_access_error
+from runtime.terminal import escape_controls, install
 
 __all__ = ["COMMANDS", "main", "build_parser"]
 
@@ -38,6 +39,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: commands that draw the whole terminal themselves (their output is not escaped text)
+_FULL_SCREEN = frozenset({"author"})
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse exits 2 on bad usage, as the design wants
         self.print_usage(sys.stderr)
@@ -57,11 +62,25 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    Everything a command prints goes through :mod:`runtime.terminal`: control and bidi characters
+    in names and texts from outside are escaped (not for the full-screen TUI, which draws itself).
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     if command is not None and command not in COMMANDS:
         command = None
+    saved = sys.stdout, sys.stderr
+    if command not in _FULL_SCREEN:
+        sys.stdout, sys.stderr = install(sys.stdout, sys.stderr)
+    try:
+        return _dispatch(argv, command)
+    finally:
+        sys.stdout, sys.stderr = saved
+
+
+def _dispatch(argv: list[str], command: str | None) -> int:
     try:
         parser = build_parser(command)
         args = parser.parse_args(argv)
@@ -71,12 +90,12 @@ def main(argv: list[str] | None = None) -> int:
         module = importlib.import_module(COMMANDS[args.command][0])
         return int(module.run(args) or 0)
     except AriannaError as exc:
-        print(f"arianna: error: {exc}", file=sys.stderr)
+        print(f"arianna: error: {escape_controls(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
     except OSError as exc:  # a file the command reads or writes: disk full, read-only, no permission, bad name
-        print(f"arianna: error: {file_access_error(exc)}", file=sys.stderr)
+        print(f"arianna: error: {escape_controls(str(file_access_error(exc)))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("arianna: interrupted", file=sys.stderr)

@@ -67,6 +67,14 @@ def _colors(args: argparse.Namespace) -> tuple[str, str] | None:
     parts = [c.strip() for c in args.colors.split(",")]
     if len(parts) != 2 or not all(parts):
         raise UsageError(f"--colors wants two names, left,right; got {args.colors!r}", hint="e.g. --colors blue,yellow")
+    from runtime.venue.model import TAPE_COLORS
+
+    unknown = [c for c in parts if c not in TAPE_COLORS]
+    if unknown:
+        raise UsageError(f"--colors: unknown tape colour {unknown[0]!r}", hint=f"use two of {', '.join(TAPE_COLORS)}")
+    if parts[0] == parts[1]:
+        raise UsageError(f"--colors: both bands are {parts[0]}; a tape has two different colours, and their order "
+                         "tells which way it runs", hint="e.g. --colors blue,yellow")
     return parts[0], parts[1]
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "parse_time",
     "check_size",
     "split_header",
+    "repeated_names",
     "open_binary",
 ]
 
@@ -186,9 +187,29 @@ def iter_lines(
 
 
 def split_header(text: str, delimiter: str = ",") -> list[str]:
-    """Header names: split, strip whitespace, quotes and a UTF-8 BOM."""
+    """Header names: split (a quoted name may hold the delimiter), strip whitespace, quotes and a BOM."""
+    import csv
+
     text = text.lstrip("\ufeff")
-    return [name.strip().strip('"').strip("'").strip() for name in text.split(delimiter)]
+    try:
+        names = next(csv.reader([text], delimiter=delimiter, skipinitialspace=True), [])
+    except csv.Error:
+        names = text.split(delimiter)
+    if not names:
+        names = [""]
+    return [name.strip().strip('"').strip("'").strip() for name in names]
+
+
+def repeated_names(names: list[str], wanted: object) -> str | None:
+    """A message for the first name of ``wanted`` that the header gives twice, or None."""
+    first: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in wanted:  # type: ignore[operator]
+            if name in first:
+                return (f"column {name!r} is given twice (columns {first[name] + 1} and {i + 1}); "
+                        "keep one, or rename the other")
+            first[name] = i
+    return None
 
 
 def parse_floats(fields: list[str], decimal_comma: bool = False) -> list[float] | None:

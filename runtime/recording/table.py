@@ -61,6 +61,9 @@ class Table:
             self.errors.append(f"{self.label}: line 1 is not a text CSV header (expected '{expected}')")
             return
         self.columns = [c.lower() for c in R.split_header(first.text)]
+        repeated = R.repeated_names(self.columns, {*self.required, *self.optional})
+        if repeated:
+            self.errors.append(f"{self.label}: line 1: {repeated}")
         for i, name in enumerate(self.columns):
             self.index.setdefault(name, i)
         missing = [c for c in self.required if c not in self.index]

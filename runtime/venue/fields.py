@@ -278,7 +278,23 @@ def geo(r: Reader, value: Any) -> GeoRef | None:
     lat = r.number(m, "lat_deg", ("geo",), "geo", required=True)
     lon = r.number(m, "lon_deg", ("geo",), "geo", required=True)
     bearing = r.number(m, "bearing_deg", ("geo",), "geo")
-    return None if lat is None or lon is None else GeoRef(lat, lon, _opt(bearing, 0.0))
+    if lat is None or lon is None:  # no GeoRef to validate later: check the fields that are there now
+        for key, v in (("lat_deg", lat), ("lon_deg", lon), ("bearing_deg", bearing)):
+            _geo_range(r, key, v)
+        return None
+    return GeoRef(lat, lon, _opt(bearing, 0.0))
+
+
+def _geo_range(r: Reader, key: str, value: float | None) -> None:
+    from runtime.venue.validate import LIMITS
+
+    if value is None:
+        return
+    lo, hi = LIMITS[key]
+    if not math.isfinite(value):
+        r.error(("geo", key), "geo", f"`geo.{key}` is {value}; give a finite number", "not-finite")
+    elif not lo <= value <= hi:
+        r.error(("geo", key), "geo", f"`geo.{key}` is {value:g}, outside {lo:g} .. {hi:g}", "out-of-range")
 
 
 def tape(r: Reader, value: Any) -> TapeStyle:

@@ -86,8 +86,13 @@ def read_sensor_table(
         index: dict[str, int] = {}
         for i, name in enumerate(header):
             key = classify(name)
+            if key is not None and key in index:
+                raise RecordingError(
+                    f"columns {index[key] + 1} ({header[index[key]]!r}) and {i + 1} ({name!r}) are both read as "
+                    f"{key!r}; which one is meant is not known", where=f"{label}:1",
+                    hint="remove one of them from the export (they may differ in units)")
             if key is not None:
-                index.setdefault(key, i)
+                index[key] = i
         alternatives = (time_key,) if isinstance(time_key, str) else tuple(time_key)
         chosen = next((k for k in alternatives if k in index), None)
         missing = [k for k in required if k not in index] + ([] if chosen else [" or ".join(alternatives)])
