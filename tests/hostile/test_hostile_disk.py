@@ -119,3 +119,32 @@ def test_f18_enospc_while_copying_the_backup_leaves_no_temp_file(tmp_path):
     out = json.loads(r.out.splitlines()[-1])
     assert out["outcome"].startswith("28 ") and out["outcome"].endswith("venue.yaml"), out
     assert out["old_kept"] and out["left"] == [], out
+
+
+OPEN_READ_ONLY = r"""
+import json
+from pathlib import Path
+from authoring.model import edits
+from authoring.model.session import open_session
+from runtime.errors import AriannaError
+s = open_session({folder!r})
+s.apply("node", edits.add_node, 5.0, 5.0)
+try:
+    s.save()
+    saved = "saved"
+except AriannaError as exc:
+    saved = str(exc)
+print(json.dumps({{"read_only": s.read_only, "saved": saved, "dirty": s.dirty}}))
+"""
+
+
+def test_f4_the_editor_session_opens_a_read_only_folder_read_only(tmp_path):
+    folder = tmp_path / "venue"
+    folder.mkdir()
+    (folder / "venue.yaml").write_bytes((REPO / "venues" / "demo-museum" / "venue.yaml").read_bytes())
+    r = run_in_namespace(_read_only(folder), python=OPEN_READ_ONLY.format(folder=str(folder)))
+    assert r.rc == 0 and "Traceback" not in r.text, r.text[-3000:]
+    out = json.loads(r.out.splitlines()[-1])
+    assert out["read_only"] == "Read-only file system" and out["dirty"]
+    assert "read-only" in out["saved"] and "copy the folder" in out["saved"]
+    assert sorted(p.name for p in folder.iterdir()) == ["venue.yaml"]

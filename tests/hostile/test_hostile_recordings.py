@@ -154,3 +154,23 @@ def test_f10_steps_streams_a_recording_memory_does_not_grow_with_its_length(tmp_
         assert json.loads(r.out.splitlines()[-1])["duration_s"] == pytest.approx((n - 1) / 100)
         peaks.append(r.max_rss_mb)
     assert peaks[1] - peaks[0] < 8.0, peaks  # a list of 110 000 more ImuSamples alone is ~20 MB
+
+
+def test_f11_a_truncated_video_reports_the_frames_it_lost(tmp_path):
+    import cv2
+    import numpy as np
+
+    path = tmp_path / "walk.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (192, 144))
+    rng = np.random.default_rng(24)
+    for _ in range(40):
+        writer.write(rng.integers(0, 255, (144, 192, 3), dtype=np.uint8))
+    writer.release()
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])  # the copy was cut off half way
+    r = run_cli("vision", path, "--json", mem_mb=MEM_MB)
+    assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+    summary = json.loads(r.out.splitlines()[-1])
+    assert 0 < summary["frames"] < 40 and summary["dropped_frames"] == 40 - summary["frames"]
+    assert "could not be decoded" in summary["problems"][0]
+    text = run_cli("vision", path, mem_mb=MEM_MB)
+    assert "frame(s) dropped" in text.out and "note: walk.avi" in text.out
