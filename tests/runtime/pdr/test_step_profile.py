@@ -88,3 +88,19 @@ def test_eval_recording_scores_distance_and_position_and_applies_bounds(tmp_path
 def test_height_profile_is_the_start_of_a_profile():
     p = height_profile(1.70)
     assert p.walks == 0 and p.sigma_beta_m == pytest.approx(0.15 * p.beta_m)
+
+
+def test_calibrate_steps_takes_the_distance_from_a_venue_route(tmp_path, capsys):
+    """--venue with the recording's route: the tape length between its first and last place."""
+    rec = tmp_path / "walk"
+    assert main(["simulate", "demo-museum", "--from", "hall", "--to", "toilets", "--out", str(rec),
+                 "--seed", "3", "--clean"]) == 0
+    capsys.readouterr()
+    assert main(["route", "demo-museum", "--from", "hall", "--to", "toilets", "--json"]) == 0
+    length = json.loads(capsys.readouterr().out.splitlines()[-1])["length_m"]
+    assert main(["calibrate-steps", str(rec), "--venue", "demo-museum", "--from", "hall", "--to", "toilets",
+                 "--dry-run", "--json", "--profile", str(tmp_path / "p.yaml")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["distance_m"] == pytest.approx(length) and not out["written"]
+    assert 0.3 < out["beta_m"] < 0.7 and not (tmp_path / "p.yaml").exists()
+    assert main(["calibrate-steps", str(rec), "--venue", "demo-museum", "--distance-m", "3"]) == 2
