@@ -358,9 +358,8 @@ class Server:
             return
         session.tick(now)
         if session.detached_at is not None:
-            if now - session.detached_at > self.limits.resume_grace_s:
-                task = asyncio.get_running_loop().create_task(session.end("grace"))
-                task.add_done_callback(lambda _t, s=session: self._forget(s))
+            if now - session.detached_at > self.limits.resume_grace_s and not session.ending:
+                asyncio.get_running_loop().create_task(session.end("grace"))  # the tick forgets it once finished
         elif send_state:
             session.send(session.state())
 

@@ -27,6 +27,7 @@ FRAME_HEADER = struct.Struct("<4sdHH")  # magic, t_ms, width, height: 16 bytes
 CONTROL_ACTIONS = ("repeat", "where", "pause", "resume", "stop")
 ORIENTATIONS = ("portrait", "portrait-primary", "portrait-secondary", "landscape", "landscape-primary",
                 "landscape-secondary")
+MAX_BRACKETS_PER_SAMPLE = 2  # ['s and {'s per IMU sample a message may have (an IMU row has one)
 HARD_MESSAGE_BYTES = 1 << 20  # [bytes] aiohttp closes the socket (1009) above this
 MAX_STRING = 200  # [chars] device strings, ids
 CAMERA_W = (16, 1280)  # [px] allowed frame width
@@ -258,6 +259,11 @@ def parse_text(text: str, limits: Limits) -> Hello | ImuBatch | Control | Destin
     """
     if len(text) > limits.max_text_bytes or len(text.encode("utf-8", "surrogatepass")) > limits.max_text_bytes:
         raise ProtocolError("too_big", f"a text message is over {limits.max_text_bytes} bytes; it is dropped")
+    if text.count("[") + text.count("{") > MAX_BRACKETS_PER_SAMPLE * limits.max_imu_batch + 16:
+        # (never let json.loads hit Python's recursion limit: a RecursionError caught in C leaves
+        # CPython 3.11's compiler with a wrong depth count, and later imports fail with SystemError)
+        raise ProtocolError("bad_json", "a message has more nested lists and objects than any of protocol 1; "
+                            "it is dropped")
     try:
         obj = json.loads(text)
     except (ValueError, RecursionError):

@@ -36,6 +36,7 @@ log = logging.getLogger("arianna.serve")
 SLICE_ITEMS = 200  # [items] fed in one worker call at most (one call per arriving IMU batch, typically)
 SLICE_FRAMES = 2  # [frames] fed in one worker call at most (the drop check runs between calls)
 RATE_SAY_S = 5.0  # [s] between two 'rate' errors
+RATE_BURST_S = 3.0  # [s] of a rate taken at once
 FLOOD_S = 10.0  # [s] of sustained excess that ends the connection
 AXES_CHECK_S = 2.0  # [s] of walk IMU looked at for the sign check
 AXES_BAD_AZ = -6.0  # [m/s^2] mean az below this: gravity along -z, the signs were not converted
@@ -117,9 +118,16 @@ class Session:
         self._axes_done = False
         self._live: dict[str, Any] = {"protocol": 1, "orientation": [[0.0, hello.orientation or "unknown"]],
                                       "destinations": [], "user_agent": (hello.device or {}).get("user_agent", "")}
-        self.text_rate = TokenBucket(limits.max_text_hz, 2 * limits.max_text_hz)
-        self.frame_rate = TokenBucket(limits.max_frame_hz, max(2.0, limits.max_frame_hz / 2))
-        self.imu_rate = TokenBucket(limits.max_imu_hz, 2 * limits.max_imu_hz)
+        # bursts of RATE_BURST_S of the rate: messages that waited in the socket while the server was busy
+        # (a starved event loop reads them at once) are not a flood; a flood is still stopped within seconds
+        self.text_rate = TokenBucket(limits.max_text_hz, RATE_BURST_S * limits.max_text_hz)
+        self.frame_rate = TokenBucket(limits.max_frame_hz, RATE_BURST_S * limits.max_frame_hz)
+        self.imu_rate = TokenBucket(limits.max_imu_hz, RATE_BURST_S * limits.max_imu_hz)
+
+    @property
+    def ending(self) -> bool:
+        """The walk is being (or has been) ended."""
+        return self._ending
 
     # ------------------------------------------------------------------ messages
 

@@ -17,7 +17,7 @@ import struct
 
 import aiohttp
 import pytest
-from serve_helpers import FRAME_S, live_events, running
+from tests.runtime.serve.serve_helpers import FRAME_S, live_events, running
 
 from runtime.serve.app import Server
 from runtime.serve.client import camera_dict, frame_message, plan_replay, replay
@@ -105,16 +105,17 @@ async def _bad_clients(url: str, port: int, camera: dict, jpeg: bytes) -> None:
             await _error_after(ws, json.dumps({"type": "control", "action": "fly"}), "bad_message")
             await _error_after(ws, json.dumps({"type": "destination", "id": "moon"}), "unknown_destination")
             await _alive(ws)
-            for _ in range(200):  # a burst over the 60/s text rate: dropped, said once, still connected
+            for _ in range(400):  # a burst over the 60/s text rate (3 s of it at once): dropped, said once, still connected
                 await ws.send_str(json.dumps({"type": "ping", "t_ms": 1.0}))
             got = await _until(ws, "error")
             assert got[-1]["code"] == "rate" and not got[-1]["fatal"]
-            await asyncio.sleep(2.0)  # let the bucket refill
+            await asyncio.sleep(3.0)  # let the bucket refill
             await _alive(ws)
             await ws.send_bytes(b"\0" * (1 << 20) + b"\0")  # over the hard cap: the socket closes (1009)
             while (msg := await asyncio.wait_for(ws.receive(), 10.0)).type == aiohttp.WSMsgType.TEXT:
                 pass  # what was queued before (states)
-            assert msg.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED) and ws.close_code == 1009
+            assert msg.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED)
+            assert (msg.data if msg.type == aiohttp.WSMsgType.CLOSE else ws.close_code) == 1009
         async with http.ws_connect(url) as ws:  # a flood: disconnected
             await ws.send_str(_hello(camera))
             await _until(ws, "welcome")

@@ -7,7 +7,7 @@ import asyncio
 import json
 
 import aiohttp
-from serve_helpers import REPLAY_LIMITS, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, running
 
 from runtime.serve.app import Server
 from runtime.serve.client import hello_message, plan_replay

@@ -13,7 +13,7 @@ import json
 
 import pytest
 import yaml
-from serve_helpers import REPLAY_LIMITS, assert_same_events, live_events, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, live_events, running
 
 from runtime.cli import main as cli_main
 from runtime.recording import open_recording

@@ -7,10 +7,11 @@ import asyncio
 import json
 
 import aiohttp
-from serve_helpers import FRAME_S, REPLAY_LIMITS, running
+from tests.runtime.serve.serve_helpers import FRAME_S, REPLAY_LIMITS, running
 
 from runtime.serve.app import Server
 from runtime.serve.client import hello_message, plan_replay, replay
+from runtime.serve.protocol import Limits
 from runtime.serve.venues import load_served
 
 VENUE, START, DEST = "demo-museum", "hall", "toilets"
@@ -87,3 +88,31 @@ def test_paced_at_real_time_gives_the_events_of_navigate(walk_rec, reference_eve
     assert [(k, t) for _, k, t in live] == [(k, t) for _, k, t in ref]
     assert max(abs(a[0] - b[0]) for a, b in zip(live, ref)) <= FRAME_S + 1e-3
     assert result.bye["frames"]["received"] == result.sent_frames and result.latencies_ms
+
+
+def test_after_the_grace_period_the_session_is_over(walk_rec, tmp_path):
+    plan = plan_replay(str(walk_rec))
+
+    async def go():
+        server = Server(load_served([VENUE]), limits=Limits(resume_grace_s=0.5), record_dir=tmp_path)
+        async with running(server) as url, aiohttp.ClientSession() as http:
+            ws = await http.ws_connect(url)
+            await ws.send_str(json.dumps(hello_message(plan, VENUE, DEST, START)))
+            token = (await _collect(ws, "welcome", []))["session"]
+            for due_s, payload in plan.messages[:40]:
+                await (ws.send_bytes(payload) if isinstance(payload, bytes) else ws.send_str(payload))
+            await ws.send_str(json.dumps({"type": "ping", "t_ms": 1.0}))
+            await _collect(ws, "pong", [])
+            ws._writer.transport.abort()
+            for _ in range(100):
+                await asyncio.sleep(0.1)
+                if token not in server.sessions:
+                    break
+            ws2 = await http.ws_connect(url)
+            await ws2.send_str(json.dumps(hello_message(plan, VENUE, DEST, START, resume=token)))
+            err = await _collect(ws2, "error", [])
+            await ws2.close()
+        return token in server.sessions, err, server.recordings
+    still, err, recordings = asyncio.run(go())
+    assert not still and err["code"] == "bad_resume" and err["fatal"]
+    assert len(recordings) == 1 and (recordings[0] / "imu.csv").is_file()  # the walk so far was kept
