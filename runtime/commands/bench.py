@@ -196,7 +196,7 @@ def _run_venue_sizes(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"kind": "machine", **info}), flush=True)
     else:
-        print("ARIANNA bench --venue-size: what venue size costs (one thread; each size in a fresh process)")
+        print("ARIANNA bench --venue-size: what venue size costs (CPU time of one thread; each size in a fresh process)")
         print(machine_line(info), flush=True)
 
     def progress(message: str) -> None:

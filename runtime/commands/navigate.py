@@ -19,7 +19,9 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
+import time
 from pathlib import Path
 
 from runtime.commands.camera_args import add_camera_arguments, camera_file, camera_for
@@ -55,14 +57,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height-m", type=float,
                         help="the walker's height [m]: start from the height default of beta when there is no profile")
     parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
+    parser.add_argument("--timing", action="store_true",
+                        help="print to stderr where the command's wall time went: interpreter start and imports, "
+                             "venue and recording set-up, the navigator loop, scoring against truth")
     add_camera_arguments(parser)
 
 
-def _start(args: argparse.Namespace, graph: VenueGraph, rec) -> StartPose:
+def _start(args: argparse.Namespace, graph: VenueGraph, rec, truth) -> StartPose:
     if args.start:
         return start_from_place(graph, args.start, args.destination)
     if rec.has_truth:
-        return start_from_truth(rec.truth())
+        return start_from_truth(truth)
     if rec.meta.route:
         return start_from_place(graph, rec.meta.route[0], args.destination)
     raise UsageError("the start pose is unknown: the recording has no truth.csv and no route in meta.yaml",
@@ -74,13 +79,15 @@ def run(args: argparse.Namespace) -> int:
     from runtime.nav.navigator import TRACK_KEEP_RECORDS, Navigator
     from runtime.recording import open_recording
 
+    clock = _Clock()
     venue_yaml = find_venue(args.venue)
     venue = load_venue(venue_yaml)
     graph = VenueGraph(venue)
     if args.max_pixels <= 0:
         raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")
     rec = open_recording(args.recording, max_pixels=args.max_pixels)
-    start = _start(args, graph, rec)
+    truth = rec.truth() if rec.has_truth else []  # read once: the start and the scoring
+    start = _start(args, graph, rec, truth)
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
     profile = _profile(args)
@@ -91,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
     audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
+    clock.lap("set-up")
     try:
         items = rec.imu() if args.pdr_only else rec.stream()  # PDR-only never looks at the frames
         for ev in nav.run(items):
@@ -99,9 +107,52 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if audio is not None:
             audio.close()
+    clock.lap("navigator loop")
     if args.profile and not args.pdr_only:
         _write_back(args, nav, profile)
-    return _summary(args, graph, rec, nav, audio)
+    code = _summary(args, graph, rec, nav, audio, truth)
+    clock.lap("scoring and summary")
+    if args.timing:
+        print(clock.line(), file=sys.stderr)
+    return code
+
+
+class _Clock:
+    """Wall and CPU time by phase of the command, and since the interpreter started (Linux: /proc)."""
+
+    def __init__(self) -> None:
+        self.t0, self.c0 = time.perf_counter(), time.process_time()
+        self.before_s = _since_process_start_s()  # interpreter start-up and imports, before run()
+        self.laps: list[tuple[str, float, float]] = []
+        self._last = (self.t0, self.c0)
+
+    def lap(self, name: str) -> None:
+        now = (time.perf_counter(), time.process_time())
+        self.laps.append((name, now[0] - self._last[0], now[1] - self._last[1]))
+        self._last = now
+
+    def line(self) -> str:
+        """One line: each phase's wall (CPU) time, the whole command's, and its ratio to the loop."""
+        before = f"{self.before_s:.2f} s" if math.isfinite(self.before_s) else "n/a"
+        parts = [f"start-up and imports {before} ({self.c0:.2f} s CPU)"]
+        parts += [f"{name} {wall:.2f} s ({cpu:.2f} s CPU)" for name, wall, cpu in self.laps]
+        wall = (self.before_s if math.isfinite(self.before_s) else 0.0) + self._last[0] - self.t0
+        cpu = self._last[1]
+        loop = {name: (w, c) for name, w, c in self.laps}.get("navigator loop", (math.nan, math.nan))
+        ratio = f"; {wall / loop[0]:.2f}x the loop's wall time, {cpu / loop[1]:.2f}x its CPU" if loop[1] > 0 else ""
+        return f"timing: {', '.join(parts)}; whole command {wall:.2f} s ({cpu:.2f} s CPU){ratio}"
+
+
+def _since_process_start_s() -> float:
+    """Seconds since this process started (clock-tick resolution), NaN where /proc is missing."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime_s = float(f.read().split()[0])
+        return max(uptime_s - start_ticks / os.sysconf("SC_CLK_TCK"), 0.0)
+    except (OSError, ValueError, IndexError):
+        return math.nan
 
 
 def _profile(args: argparse.Namespace):
@@ -144,7 +195,7 @@ def _write_back(args: argparse.Namespace, nav, profile) -> None:
     print(f"arianna: profile {args.profile}: beta {profile.beta_m:.4f} -> {beta:.4f} +- {sigma:.4f} m", file=sys.stderr)
 
 
-def _summary(args, graph, rec, nav, audio) -> int:
+def _summary(args, graph, rec, nav, audio, truth) -> int:
     engine = nav.engine
     arrival = next((e for e in engine.events if e.kind == "arrival"), None)
     summary = {"summary": True, "venue": graph.venue.id, "destination": engine.destination.id,
@@ -156,7 +207,7 @@ def _summary(args, graph, rec, nav, audio) -> int:
     code = 0
     acc = None
     if rec.has_truth and nav.track:
-        acc = nav_accuracy(graph, rec.truth(), nav.track, engine.turn_passes, arrival, engine.goal)
+        acc = nav_accuracy(graph, truth, nav.track, engine.turn_passes, arrival, engine.goal)
         summary["accuracy"] = acc.to_dict()
         code = 0 if (arrival is not None and acc.all_turns_in_time) else 1
     if args.json:

@@ -2,7 +2,8 @@
 
 For each size (a synthetic campus of :mod:`runtime.evaluation.campus`, or the bundled demo museum
 as the small reference), one fresh one-thread process writes the venue to a temporary folder and
-measures, in this order and each once unless said:
+measures, in this order and each once unless said, in CPU time of its one thread (on a machine
+shared with other work, wall time would count their load too):
 
 * load: ``read_venue`` (YAML parse and build) [s]; validate: ``validate_venue`` [s];
 * graph: ``VenueGraph(venue)`` [s]; route: the median of ``ROUTES`` ``graph.route`` queries between
@@ -69,9 +70,11 @@ def _venue_text(size: str) -> tuple[str, str]:
 
 
 def _timed(fn, *args):
-    t0 = time.perf_counter()
+    """(result, CPU time of this thread [s]): on a shared machine wall time counts the other
+    processes' load too (the bench pins one thread, so this is the work done)."""
+    t0 = time.thread_time()
     out = fn(*args)
-    return out, time.perf_counter() - t0
+    return out, time.thread_time() - t0
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -129,11 +132,11 @@ def measure_one(size: str, folder: str, send) -> None:
 def _point_queries(graph, poses, send) -> None:
     per = {"nearest_us": [], "candidates_us": []}
     for p in poses:
-        t0 = time.perf_counter_ns()
+        t0 = time.thread_time_ns()
         graph.nearest(p.x_m, p.y_m)
-        t1 = time.perf_counter_ns()
+        t1 = time.thread_time_ns()
         graph.candidates(p.x_m, p.y_m, 3.0)
-        t2 = time.perf_counter_ns()
+        t2 = time.thread_time_ns()
         per["nearest_us"].append((t1 - t0) / 1e3)
         per["candidates_us"].append((t2 - t1) / 1e3)
     for k, v in per.items():
@@ -149,9 +152,9 @@ def _updates(graph, matcher, walks) -> tuple[list[float], list[str]]:
         if k:  # a new walker (the distances, built once per venue, shared)
             matcher = MapMatcher(graph, distances=matcher.distances)
         for pose in poses:
-            t0 = time.perf_counter_ns()
+            t0 = time.thread_time_ns()
             m = matcher.update(pose, tape_visible=True)
-            times.append((time.perf_counter_ns() - t0) / 1e3)
+            times.append((time.thread_time_ns() - t0) / 1e3)
             matched.append(m.edge_id if m is not None else "")
     return times, matched
 
