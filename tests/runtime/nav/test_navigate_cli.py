@@ -49,6 +49,16 @@ def test_navigate_json_events_and_summary(recording, capsys):
     assert 17.0 < acc["distance_m"] < 19.0
 
 
+def test_navigate_timing_names_every_phase(recording, capsys):
+    main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only", "--timing"])
+    captured = capsys.readouterr()
+    line = next(t for t in captured.err.splitlines() if t.startswith("timing:"))
+    for phase in ("start-up and imports", "set-up", "navigator loop", "scoring and summary", "whole command",
+                  "x the loop"):
+        assert phase in line
+    assert "timing:" not in captured.out  # the events and the summary stay clean on stdout
+
+
 def test_navigate_text_output(recording, capsys):
     main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only"])
     out = capsys.readouterr().out
