@@ -284,7 +284,8 @@ def add_landmark(venue: Venue, x_m: float, y_m: float, *, kind: str = "aruco", d
     """Add a landmark snapped onto the nearest tape with the next free marker id.
 
     ``orientation_deg`` defaults to the tape direction there (the marker's top edge points along
-    the tape from->to); a QR landmark gets ``payload`` (default ``<venue id>/<landmark id>``).
+    the tape from->to); a QR landmark gets ``payload`` (default ``arianna:<venue id>:<landmark id>``,
+    the convention of venues/README.md).
     """
     if kind not in LANDMARK_KINDS:
         raise EditError(f"landmark kind {kind!r} is unknown", hint=f"use one of {', '.join(LANDMARK_KINDS)}")
@@ -300,7 +301,7 @@ def add_landmark(venue: Venue, x_m: float, y_m: float, *, kind: str = "aruco", d
     if kind == "aruco":
         lm = Landmark(lm_id, kind, x, y, orientation, size, dictionary, next_marker_id(venue, dictionary), "", text)
     else:
-        lm = Landmark(lm_id, kind, x, y, orientation, size, "", -1, payload or f"{venue.id}/{lm_id}", text)
+        lm = Landmark(lm_id, kind, x, y, orientation, size, "", -1, payload or f"arianna:{venue.id}:{lm_id}", text)
     return _with(venue, "landmark", [*venue.landmarks, lm]), lm_id
 
 

@@ -17,6 +17,7 @@ from textual.widgets import Header, HelpPanel, Static
 
 from authoring.errors import DiskConflictError, disk_error
 from authoring.model import edits
+from authoring.model.geometry import snap_to_tapes
 from authoring.model.session import EditSession
 from authoring.screens import element_forms as forms
 from authoring.screens.dialogs import ChoiceScreen, FormScreen
@@ -26,7 +27,9 @@ from authoring.widgets.map_canvas import MapCanvas
 from authoring.widgets.validation import ValidationPanel, element_of
 from runtime.errors import AriannaError
 
-__all__ = ["EditorScreen"]
+__all__ = ["EditorScreen", "BEND_MAX_M"]
+
+BEND_MAX_M = 3.0  # [m] a bend farther than this from its tape is refused (a slip of the cursor, not a survey)
 
 
 class EditorScreen(Screen):
@@ -196,8 +199,13 @@ class EditorScreen(Screen):
 
     def action_bend(self) -> None:
         edge_id = self._need("edge")
-        if edge_id:
-            self._run("bend tape", edits.add_edge_point, edge_id, *self.cursor_m)
+        if not edge_id:
+            return
+        snap = snap_to_tapes(self.session.venue, *self.cursor_m, edge_id)
+        if snap is not None and snap.distance_m > BEND_MAX_M:
+            self.notify(f"the cursor is {snap.distance_m:.1f} m from tape {edge_id}; a bend goes where the tape really turns, within {BEND_MAX_M:g} m of it: move the cursor there", severity="warning", title="bend tape", markup=False)
+            return
+        self._run("bend tape", edits.add_edge_point, edge_id, *self.cursor_m)
 
     def action_add_landmark(self) -> None:
         self.open_form(forms.landmark_form(self.session.venue, *self.cursor_m))
@@ -222,10 +230,25 @@ class EditorScreen(Screen):
             self._run("swap colors", edits.swap_colors, edge_id)
 
     def action_delete(self) -> None:
-        if self.selection:
-            kind, eid = self.selection
-            self._run(f"delete {kind} {eid}", edits.delete, kind, eid)
-            self.notify(f"deleted {kind} {eid} (u undoes)", markup=False)
+        if not self.selection:
+            return
+        kind, eid = self.selection
+        tapes = [e.id for e in self.session.venue.edges if eid in (e.from_node, e.to_node)] if kind == "node" else []
+        if not tapes:
+            self._delete(kind, eid, [])
+            return
+
+        def answer(choice: str | None) -> None:
+            if choice == "y":
+                self._delete(kind, eid, tapes)
+
+        question = Text.assemble((f"Node {eid} has {len(tapes)} tape(s): {', '.join(tapes)}.", "bold"), "\nDeleting the node deletes them too (u undoes). Delete them?")
+        self.app.push_screen(ChoiceScreen(question, [("y", "Delete node and tapes"), ("escape", "Cancel")]), answer)
+
+    def _delete(self, kind: str, eid: str, tapes: list[str]) -> None:
+        self._run(f"delete {kind} {eid}", edits.delete, kind, eid)
+        also = f" and its tapes {', '.join(tapes)}" if tapes else ""
+        self.notify(f"deleted {kind} {eid}{also} (u undoes)", markup=False)
 
     def action_undo(self) -> None:
         label = self.session.undo()

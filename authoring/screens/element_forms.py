@@ -99,7 +99,7 @@ def landmark_form(venue: Venue, x_m: float, y_m: float) -> Form:
         Field("size", "printed size [m]", "0.15", help="side of the black square"),
         Field("orientation", "orientation [deg]", "", help="top edge, CCW from +x; empty = along the tape"),
         Field("text", "spoken text", ""),
-        Field("payload", "QR payload", "", help="empty = <venue>/<id>"),
+        Field("payload", "QR payload", "", help="empty = arianna:<venue-id>:<id>"),
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:

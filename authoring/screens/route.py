@@ -112,8 +112,8 @@ class RouteScreen(Screen):
             with tempfile.TemporaryDirectory(prefix="arianna-preview-") as tmp:
                 wav = speech.synthesize(text, Path(tmp) / "instruction.wav")
                 speech.play(wav)
-        except AriannaError as exc:
-            self.app.call_from_thread(self.notify, str(exc), severity="error", title="speech")
+        except AriannaError as exc:  # no espeak-ng, no player, no sound device: say so, show the words
+            self.app.call_from_thread(self.notify, f"cannot play it on this computer ({exc.message}). It would say: {text}", severity="warning", title="speech", markup=False)
             return
         self.app.call_from_thread(self.notify, f"spoke: {text}")
 

@@ -29,6 +29,14 @@ def _format(value: object) -> str:
     return str(value)
 
 
+def _hidden(kind: str, item: object) -> set[str]:
+    """Fields that mean nothing for this element (a QR code has no ArUco id, an ArUco marker no payload)."""
+    hidden = {"id"}
+    if kind == "landmark":
+        hidden |= {"marker_id", "dictionary"} if item.kind == "qr" else {"payload"}
+    return hidden
+
+
 def describe(venue: Venue, kind: str, element_id: str) -> Text:
     """The element's fields as plain text (user text is never read as markup), and for a tape its length and bearing."""
     from authoring.model.edits import element
@@ -36,9 +44,13 @@ def describe(venue: Venue, kind: str, element_id: str) -> Text:
     item = element(venue, kind, element_id)
     lines = []
     for f in fields(item):
-        if f.name == "id":
+        if f.name in _hidden(kind, item):
             continue
         value = getattr(item, f.name)
+        if f.name == "colors":
+            left, right = venue.edge_colors(item)
+            lines.append(f"colors: {left} left, {right} right" + (" (the venue's)" if value is None else ""))
+            continue
         if f.name == "messages":
             lines.append(f"message forward: {value.forward or '-'}")
             lines.append(f"message backward: {value.backward or '-'}")

@@ -149,6 +149,22 @@ def _glyphs(venue: Venue) -> list[tuple[str, float, float, str, str]]:
     return out
 
 
+def _place_glyphs(venue: Venue, view: MapView, selection: str | None) -> dict[tuple[int, int], tuple[str, str]]:
+    """Cell -> (glyph, style). A node wins its cell; a marker or POI in a node's cell is drawn in the
+    neighbouring cell on its side of the node (so a marker 0.7 m from a junction is not hidden)."""
+    glyphs: dict[tuple[int, int], tuple[str, str]] = {}
+    node_cells = {view.venue_to_cell(n.x_m, n.y_m): n for n in venue.nodes}
+    for item_id, x, y, glyph, style in _glyphs(venue):
+        cell = view.venue_to_cell(x, y)
+        node = node_cells.get(cell)
+        if node is not None and node.id != item_id:
+            dx, dy = x - node.x_m, y - node.y_m
+            step = (1 if dx >= 0 else -1, 0) if abs(dx) >= abs(dy) else (0, -1 if dy > 0 else 1)
+            cell = (cell[0] + step[0], cell[1] + step[1])
+        glyphs[cell] = (glyph, style + (" reverse" if item_id == selection else ""))
+    return glyphs
+
+
 def _labels(venue: Venue, view: MapView, occupied: set[tuple[int, int]]) -> dict[tuple[int, int], tuple[str, str]]:
     """Node ids and POI names beside their glyphs, only in cells nothing else is drawn in."""
     out: dict[tuple[int, int], tuple[str, str]] = {}
@@ -182,10 +198,7 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
     marks: dict[tuple[int, int], str] = {}
     _draw_tapes(venue, view, dots, colors, marks, selection)
     route = _route_cells(view, route_coords)
-    glyphs: dict[tuple[int, int], tuple[str, str]] = {}
-    for item_id, x, y, glyph, style in _glyphs(venue):
-        cell = view.venue_to_cell(x, y)
-        glyphs[cell] = (glyph, style + (" reverse" if item_id == selection else ""))
+    glyphs = _place_glyphs(venue, view, selection)
     labels = _labels(venue, view, set(dots) | set(glyphs)) if show_labels else {}
     text = Text(no_wrap=True, overflow="crop")
     for row in range(view.height - 1):

@@ -81,7 +81,7 @@ def test_landmarks_get_the_next_free_marker_id_and_snap_onto_the_tape():
     assert [v.landmark(i).marker_id for i in (l1, l2)] == [0, 1]
     assert (v.landmark(l1).x_m, v.landmark(l1).y_m, v.landmark(l1).orientation_deg) == (3, 0, 0)
     assert v.landmark(l2).orientation_deg == 90 and v.landmark(l2).x_m == 10
-    assert v.landmark(q).payload == f"t/{q}" and v.landmark(q).marker_id == -1
+    assert v.landmark(q).payload == f"arianna:t:{q}" and v.landmark(q).marker_id == -1  # the README convention
     v = edits.delete(v, "landmark", l1)
     v, l3 = edits.add_landmark(v, 5, 0)
     assert v.landmark(l3).marker_id == 0  # the freed id is reused

@@ -228,3 +228,80 @@ def test_a_small_edit_saved_from_the_editor_is_a_small_diff_and_git_sees_only_ve
     shop_lines = 9  # the deleted POI's block
     assert removed <= 2 + shop_lines and added <= 2 + 8, git("diff")
     assert "environment: indoor" not in git("diff") and "destination: false" not in git("diff")
+
+
+def _notes(app) -> list[str]:
+    return [n.message for n in app._notifications]
+
+
+def test_smaller_things_an_installer_met(tmp_path, monkeypatch):
+    """Issue 21 bug 12: sound-less preview, first save, inspector values, QR payload, deleting a junction, far bends."""
+    from authoring.screens.dialogs import ChoiceScreen
+    from authoring.screens.route import RouteScreen
+    from authoring.widgets.inspector import Inspector
+    from authoring.widgets.map_canvas import MapCanvas
+    from runtime.guidance import speech
+    from runtime.guidance.speech import SpeechError
+
+    def no_device(path):
+        raise SpeechError("aplay could not play the file: no sound card", hint="check that a sound device is available, or use --audio-dir without --speak")
+
+    monkeypatch.setattr(speech, "play", no_device)
+    monkeypatch.setattr(speech, "synthesize", lambda text, path, **kw: path)
+
+    async def museum(app, pilot):
+        screen: EditorScreen = app.screen
+        screen.select("landmark", "qr_entrance")
+        shown = str(screen.query_one(Inspector).render())
+        assert "marker_id" not in shown and "dictionary" not in shown and "arianna:demo-museum:entrance-south" in shown
+        screen.select("edge", "hall_west")
+        shown = str(screen.query_one(Inspector).render())
+        assert "colors: blue left, yellow right (the venue's)" in shown and "('" not in shown
+        screen.select("node", "hall")  # a junction with three tapes
+        await keys(pilot, "x")
+        assert isinstance(app.screen, ChoiceScreen) and "3 tape(s)" in str(app.screen.query_one("#choice-question").render())
+        await keys(pilot, "escape")
+        assert len(app.session.venue.edges) == len(app.session.saved.edges)
+        await keys(pilot, "x", "y")
+        assert "hall" not in {n.id for n in app.session.venue.nodes}
+        assert any("and its tapes" in m for m in _notes(app))
+        await keys(pilot, "u")
+        screen.select("edge", "hall_west")
+        app.screen.query_one(MapCanvas).center_on(-7.0, 19.0)  # 9 m north of the tape
+        await keys(pilot, "a")
+        assert app.session.venue.edge("hall_west").points == () and any(" m from tape hall_west; a bend goes" in m for m in _notes(app))
+        await keys(pilot, "l")
+        await fill(app, pilot, x="-8", y="10", kind="qr")
+        new = app.session.venue.landmarks[-1]
+        assert new.payload == f"arianna:demo-museum:{new.id}"
+        await keys(pilot, "v")
+        assert isinstance(app.screen, RouteScreen)
+        app.screen.action_play()
+        await pilot.pause(0.5)
+        spoken = [m for m in _notes(app) if "cannot play it on this computer" in m]
+        assert spoken and "--" not in spoken[-1] and "It would say: " in spoken[-1]
+
+    drive(_museum(tmp_path), museum)
+
+    async def new_venue(app, pilot):
+        await keys(pilot, "n")
+        await fill(app, pilot, x="0", y="0")
+        await keys(pilot, "b")
+        await fill(app, pilot, bearing="90", distance="5")
+        await keys(pilot, "ctrl+s")
+        saved = [m for m in _notes(app) if m.startswith("saved")]
+        assert saved and ".bak" not in saved[-1] and "previous version" not in saved[-1]
+
+    drive(tmp_path / "fresh", new_venue)
+
+
+def test_a_marker_next_to_a_node_is_drawn_beside_it():
+    from authoring.widgets.map_render import GLYPHS, MapView, fit_view, render_map
+
+    venue = load_venue(VENUES_DIR / "demo-museum")
+    view = fit_view(venue, MapView(width=76, height=34))
+    rows = render_map(venue, view, show_cursor=False).plain.splitlines()
+    for lm in venue.landmarks:
+        col, row = view.venue_to_cell(lm.x_m, lm.y_m)
+        near = {rows[r][c] for r in range(row - 1, row + 2) for c in range(col - 1, col + 2) if 0 <= r < len(rows) and 0 <= c < len(rows[r])}
+        assert GLYPHS[lm.kind] in near, lm.id
