@@ -115,14 +115,22 @@ class EdgeGeometry:
     """One edge's vertices, its :func:`segments_of`, cumulative offsets ``cum_m``, LineString ``line``
     and ``length_m``."""
 
-    def __init__(self, edge: Edge, vertices: np.ndarray) -> None:
+    def __init__(self, edge: Edge, vertices: np.ndarray | list, cum_m: list[float] | None = None,
+                 line: LineString | None = None) -> None:
+        """``cum_m`` and ``line``, when given, must be what this would compute (the graph makes them
+        for all edges at once: np.hypot over every step, summed in order as np.cumsum does, and
+        shapely.linestrings)."""
         self.edge = edge
-        self.vertices = [tuple(map(float, p)) for p in vertices]
+        # (given with cum_m: already tuples of floats)
+        self.vertices = list(vertices) if cum_m is not None else [tuple(map(float, p)) for p in vertices]
         self.segments = segments_of(self.vertices)  # (p, q, length_m) of the non-degenerate segments
-        steps = np.hypot(*np.diff(vertices, axis=0).T) if len(vertices) > 1 else np.zeros(0)
-        self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
+        if cum_m is None:
+            steps = np.hypot(*np.diff(np.asarray(vertices, dtype=float), axis=0).T) if len(vertices) > 1 else np.zeros(0)
+            self.cum_m = np.concatenate(([0.0], np.cumsum(steps)))
+        else:
+            self.cum_m = np.array(cum_m, dtype=float)
         self.length_m = float(self.cum_m[-1])
-        self.line = LineString(self.vertices)
+        self.line = LineString(self.vertices) if line is None else line
 
 
 @dataclass(frozen=True)

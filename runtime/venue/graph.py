@@ -25,6 +25,7 @@ from itertools import count
 
 import networkx as nx
 import numpy as np
+import shapely
 from shapely.geometry import LineString
 
 from runtime.errors import UsageError, VenueError
@@ -166,25 +167,17 @@ class VenueGraph:
         self.graph = nx.MultiGraph()
         for n in venue.nodes:
             self.graph.add_node(n.id, x_m=n.x_m, y_m=n.y_m)
-        for e in venue.edges:
-            try:
-                pts = edge_points(self._nodes, e)
-            except KeyError as exc:
-                raise VenueError(
-                    f"edge {e.id!r} refers to unknown node {exc.args[0]!r}",
-                    where=venue.source or venue.id,
-                    hint="run `arianna validate` on the venue and fix its errors first",
-                ) from None
-            geom = EdgeGeometry(e, np.asarray(pts, dtype=float))
+        for e, (pts, cum, line) in zip(venue.edges, _polylines(self._nodes, venue)):
+            geom = EdgeGeometry(e, pts, cum, line)
             self._edges[e.id] = geom
             self.graph.add_edge(e.from_node, e.to_node, key=e.id, line=geom.line,
                                 length_m=geom.length_m, edge_id=e.id, from_node=e.from_node)
-        self._digraph = self._directed()
-        self._succ = _successors(self._digraph)
+        self._succ = self._successors()
         self._geoms = list(self._edges.values())
         self._segments = stack_segments(self._geoms)
         self._rows = _segment_rows(self._segments)
-        self._grid = Grid.of_segments([(r[0], r[1], r[0] + r[2], r[1] + r[3]) for r in self._rows], SEGMENT_CELL_M)
+        seg = self._segments
+        self._grid = Grid.of_segments(np.hstack([seg.a, seg.a + seg.d]) if seg is not None else [], SEGMENT_CELL_M)
         self._node_edges: dict[str, list[tuple[str, bool]]] = {}  # node -> (edge id, at its to-node), venue order
         for e in venue.edges:
             if e.id in self._edges and self._edges[e.id].edge is e:
@@ -193,6 +186,25 @@ class VenueGraph:
         self._node_grid: Grid | None = None  # built on first use
         self._mark_grid: Grid | None = None
         self._places: tuple[dict, dict, dict, dict] | None = None
+
+    def _successors(self) -> dict[str, list[tuple[str, float, tuple]]]:
+        """node -> [(successor, length, piece)] of the directed graph (:meth:`_directed`) in its
+        adjacency order (nodes in venue order, a node's successors in the order their first tape
+        was added); of parallel tapes the shortest, the first of equal ones, as networkx's Dijkstra
+        weighs a multigraph and the route's piece was picked. Built without networkx (100 000
+        add_edge calls at 50 000 tapes)."""
+        keyed: dict[str, dict[str, list]] = {n: {} for n in self._nodes}
+        for g in self._edges.values():
+            e = g.edge
+            keyed[e.from_node].setdefault(e.to_node, []).append((g.length_m, (e.id, True, 0.0, g.length_m)))
+            if e.bidirectional:
+                keyed[e.to_node].setdefault(e.from_node, []).append((g.length_m, (e.id, False, g.length_m, 0.0)))
+        return {v: [(u, *min(hops, key=_first)) for u, hops in nbrs.items()] for v, nbrs in keyed.items()}
+
+    @property
+    def _digraph(self) -> nx.MultiDiGraph:
+        """The directed graph (routes: both ways on bidirectional tapes), made on demand."""
+        return self._directed()
 
     def _directed(self) -> nx.MultiDiGraph:
         dg = nx.MultiDiGraph()
@@ -587,17 +599,35 @@ class VenueGraph:
         return LineString(pts)
 
 
-def _successors(dg: nx.MultiDiGraph) -> dict[str, list[tuple[str, float, tuple]]]:
-    """node -> [(successor, length, piece)] in the digraph's adjacency order; of parallel tapes
-    the shortest (the first of equal ones: ``min`` over the keys in insertion order), as networkx's
-    Dijkstra weighs a multigraph and :meth:`VenueGraph.route` picked the piece."""
-    out = {}
-    for v, nbrs in dg.adjacency():
-        row = []
-        for u, keyed in nbrs.items():
-            best = min(keyed.values(), key=lambda d: d["length_m"])
-            row.append((u, best["length_m"], best["piece"]))
-        out[v] = row
+def _polylines(nodes: dict, venue: Venue) -> list[tuple[list, list[float], LineString]]:
+    """Per edge, in venue order: its vertices (floats), cumulative offsets and LineString, made for
+    all edges at once (one np.hypot over every step, one shapely.linestrings call); the offsets are
+    summed in order, as np.cumsum does, so every value is EdgeGeometry's own."""
+    all_pts, counts = [], []
+    for e in venue.edges:
+        try:
+            pts = edge_points(nodes, e)
+        except KeyError as exc:
+            raise VenueError(
+                f"edge {e.id!r} refers to unknown node {exc.args[0]!r}",
+                where=venue.source or venue.id,
+                hint="run `arianna validate` on the venue and fix its errors first",
+            ) from None
+        all_pts.extend(pts)
+        counts.append(len(pts))
+    if not all_pts:
+        return []
+    xy = np.asarray(all_pts, dtype=float)
+    steps = np.hypot(xy[1:, 0] - xy[:-1, 0], xy[1:, 1] - xy[:-1, 1]).tolist()
+    lines = shapely.linestrings(xy, indices=np.repeat(np.arange(len(counts)), counts))
+    flat = xy.tolist()
+    out, start = [], 0
+    for k, n in enumerate(counts):
+        cum = [0.0]
+        for step in steps[start:start + n - 1]:
+            cum.append(cum[-1] + step)
+        out.append(([tuple(q) for q in flat[start:start + n]], cum, lines[k]))
+        start += n
     return out
 
 

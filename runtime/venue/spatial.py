@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 __all__ = ["Grid"]
 
 
@@ -53,24 +55,51 @@ class Grid:
 
     @classmethod
     def of_segments(cls, segments: Sequence[tuple[float, float, float, float]], cell_m: float) -> Grid:
-        """A grid of segments ``(ax, ay, bx, by)``."""
-        g = cls(cell_m, len(segments))
+        """A grid of segments ``(ax, ay, bx, by)``: a short one (its widened bounding box within
+        2 x 2 cells) in the cells of its box, computed for all at once; a longer one piece by piece."""
+        s = np.asarray(segments, dtype=float).reshape(-1, 4)
+        g = cls(cell_m, len(s))
+        if not len(s):
+            return g
         inv = 1.0 / g.cell_m
+        ax, ay, bx, by = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+        hair = 1e-9 * (1.0 + np.abs(s).sum(axis=1))
+        with np.errstate(invalid="ignore"):
+            i0, i1 = np.floor((np.minimum(ax, bx) - hair) * inv), np.floor((np.maximum(ax, bx) + hair) * inv)
+            j0, j1 = np.floor((np.minimum(ay, by) - hair) * inv), np.floor((np.maximum(ay, by) + hair) * inv)
+        finite = np.isfinite(s).all(axis=1)
+        short = finite & (i1 - i0 <= 1) & (j1 - j0 <= 1)
+        idx = np.flatnonzero(short)
+        ci = np.concatenate([i0[idx], i1[idx], i0[idx], i1[idx]]).astype(np.int64)
+        cj = np.concatenate([j0[idx], j0[idx], j1[idx], j1[idx]]).astype(np.int64)
+        seg = np.concatenate([idx, idx, idx, idx])
+        order = np.lexsort((seg, cj, ci))
+        ci, cj, seg = ci[order], cj[order], seg[order]
+        keep = np.ones(len(seg), dtype=bool)  # one entry per (cell, segment): i0 == i1 or j0 == j1 repeats
+        keep[1:] = (ci[1:] != ci[:-1]) | (cj[1:] != cj[:-1]) | (seg[1:] != seg[:-1])
+        ci, cj, seg = ci[keep].tolist(), cj[keep].tolist(), seg[keep].tolist()
         cells = g._cells
-        for i, (ax, ay, bx, by) in enumerate(segments):
-            n = max(int(math.ceil(math.hypot(bx - ax, by - ay) * inv)), 1)
-            hair = 1e-9 * (1.0 + abs(ax) + abs(ay) + abs(bx) + abs(by))
-            mine: set[tuple[int, int]] = set()
-            x0, y0 = ax, ay
-            for k in range(1, n + 1):
-                x1, y1 = (bx, by) if k == n else (ax + (bx - ax) * k / n, ay + (by - ay) * k / n)
-                for ci in range(math.floor((min(x0, x1) - hair) * inv), math.floor((max(x0, x1) + hair) * inv) + 1):
-                    for cj in range(math.floor((min(y0, y1) - hair) * inv), math.floor((max(y0, y1) + hair) * inv) + 1):
-                        mine.add((ci, cj))
-                x0, y0 = x1, y1
-            for c in mine:
-                cells.setdefault(c, []).append(i)
+        for c, d, k in zip(ci, cj, seg):
+            cells.setdefault((c, d), []).append(k)
+        for i in np.flatnonzero(finite & ~short).tolist():
+            g._file_long(i, *s[i].tolist())
         return g
+
+    def _file_long(self, i: int, ax: float, ay: float, bx: float, by: float) -> None:
+        """File a long segment in every cell its pieces (no longer than a cell) touch."""
+        inv = 1.0 / self.cell_m
+        hair = 1e-9 * (1.0 + abs(ax) + abs(ay) + abs(bx) + abs(by))
+        n = max(int(math.ceil(math.hypot(bx - ax, by - ay) * inv)), 1)
+        mine: set[tuple[int, int]] = set()
+        x0, y0 = ax, ay
+        for k in range(1, n + 1):
+            x1, y1 = (bx, by) if k == n else (ax + (bx - ax) * k / n, ay + (by - ay) * k / n)
+            for ci in range(math.floor((min(x0, x1) - hair) * inv), math.floor((max(x0, x1) + hair) * inv) + 1):
+                for cj in range(math.floor((min(y0, y1) - hair) * inv), math.floor((max(y0, y1) + hair) * inv) + 1):
+                    mine.add((ci, cj))
+            x0, y0 = x1, y1
+        for c in mine:
+            self._cells.setdefault(c, []).append(i)
 
     def box(self, x_min: float, x_max: float, y_min: float, y_max: float) -> list[int]:
         """Ascending numbers of the items that may have a point in the box (all of them for a huge
