@@ -15,7 +15,8 @@ export class StaffView {
     $("staff").hidden = false;
   }
 
-  /** A frame as sent (the downscaled canvas), with the last state's detection over it. */
+  /** A frame as sent (the downscaled canvas), with the last state's detection over it (the state
+   *  comes at about 2 Hz, so the line may lag the picture by up to half a second). */
   frame(source) {
     this.frames += 1;
     const w = source.width * SCALE;

@@ -10,8 +10,9 @@ IMU follows the camera: the page records when the camera stream's media time was
 (``window.arianna.camera.streamZeroT``: the first frame's ``requestVideoFrameCallback``
 ``captureTime - mediaTime``, on the page's ``performance.now()`` clock); the test maps that onto
 its own clock (from the round trip of ``performance.now()`` reads) and from then on sets the
-sensor overrides, about 60 times a second, to the walk's IMU sample at the same walk time. A late
-tick skips samples instead of drifting. Until that moment (the page has not opened the camera
+sensor overrides, about 60 times a second, to the mean of the walk's IMU samples since the
+previous tick (:class:`~tests.runtime.serve.web.walkfeed.ImuFeed`): a late tick neither drifts
+nor holds one sample over the gap, so the integral of the rates (the heading) is kept. Until that moment (the page has not opened the camera
 yet) it plays the first second of the walk, standing still, in a loop, so that the sensors are
 live when the page checks them. The page sends nothing from before its first camera frame, so
 the live walk's time is the simulated walk's time minus ``first frame - stream zero``
@@ -29,17 +30,28 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.runtime.serve.web.walkfeed import ImuFeed
+
 __all__ = ["CHROMIUM", "WalkRun", "run_walk"]
 
 CHROMIUM = Path("/usr/bin/chromium")
 AXE_JS = Path(__file__).parent / "fixtures" / "axe-core" / "axe.min.js"
 PHONE = {"width": 390, "height": 844}
-FEED_HZ = 60.0  # [Hz] sensor override updates (Chromium delivers motion sensors at up to 60 Hz)
 
 #: spies installed before any page script: what was spoken, vibrated and received
 INIT_SCRIPT = r"""
 (() => {
-  const spy = window.__spy = { speech: [], cancels: 0, vibrate: [], received: [] };
+  const spy = window.__spy = { speech: [], cancels: 0, vibrate: [], received: [], tones: [] };
+  const AC = window.AudioContext;
+  if (AC) {
+    const createOscillator = AC.prototype.createOscillator;
+    AC.prototype.createOscillator = function () {
+      const osc = createOscillator.call(this);
+      const start = osc.start.bind(osc);
+      osc.start = (when) => { spy.tones.push(osc.frequency.value); start(when); };
+      return osc;
+    };
+  }
   const ss = window.speechSynthesis;
   if (ss) {
     const speak = ss.speak.bind(ss);
@@ -91,6 +103,7 @@ class WalkRun:
     speech: list[dict] = field(default_factory=list)
     vibrate: list[dict] = field(default_factory=list)
     received: list[dict] = field(default_factory=list)
+    tones: list[float] = field(default_factory=list)
     screens: dict[str, Path] = field(default_factory=dict)
     axe: dict[str, list[dict]] = field(default_factory=dict)
     page_stats: dict = field(default_factory=dict)
@@ -107,108 +120,9 @@ class WalkRun:
         return [r["msg"] for r in self.received if r["msg"].get("type") == "event"]
 
 
-class ImuFeed:
-    """Sets the accelerometer and gyroscope overrides from the walk's IMU, following the camera."""
-
-    def __init__(self, page, cdp, imu: np.ndarray):
-        self.page, self.cdp, self.imu = page, cdp, imu
-        self.standing = imu[imu[:, 0] < 1.0]
-        self.zero_py: float | None = None  # perf_counter() at walk time 0 (the camera's media time 0)
-        self.zero_page_ms: float | None = None
-        self._stop = asyncio.Event()
-        self.ticks = 0
-
-    async def start(self) -> None:
-        for kind in ("accelerometer", "gyroscope"):
-            await self.cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
-        await self._set(self.standing[0])
-        self._tasks = [asyncio.create_task(self._feed()), asyncio.create_task(self._watch_camera())]
-
-    async def stop(self) -> None:
-        self._stop.set()
-        await asyncio.gather(*self._tasks)
-
-    def walk_time(self) -> float | None:
-        return None if self.zero_py is None else time.perf_counter() - self.zero_py
-
-    def _send(self, row) -> list[asyncio.Task]:
-        """Both overrides as tasks: the CDP pipe keeps their order, the feed does not wait for it."""
-        _, ax, ay, az, gx, gy, gz = (float(v) for v in row)
-        return [asyncio.create_task(self.cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": xyz}}))
-                for kind, xyz in (("accelerometer", {"x": ax, "y": ay, "z": az}), ("gyroscope", {"x": gx, "y": gy, "z": gz}))]
-
-    async def _set(self, row) -> None:
-        await asyncio.gather(*self._send(row))
-
-    def _row_at(self, since_t: float, walk_t: float) -> np.ndarray:
-        """The mean of the walk's samples in (since_t, walk_t]: a late tick keeps the integral of
-        the rates (heading) instead of holding one sample for the whole gap."""
-        t = self.imu[:, 0]
-        a, b = np.searchsorted(t, since_t, side="right"), np.searchsorted(t, walk_t, side="right")
-        if b > a:
-            return self.imu[a:b].mean(axis=0)
-        return self.imu[min(b, len(t) - 1)]
-
-    async def _feed(self) -> None:
-        from playwright.async_api import Error as PlaywrightError
-
-        i = 0
-        period = 1.0 / FEED_HZ
-        inflight: list[asyncio.Task] = []
-        next_t = time.perf_counter()
-        last_walk_t = None
-        while not self._stop.is_set():
-            walk_t = self.walk_time()
-            inflight = [t for t in inflight if not t.done()]
-            if len(inflight) < 8:  # else the browser is behind: the next tick covers this one
-                if walk_t is None:
-                    row = self.standing[i % len(self.standing)]
-                    i += 1
-                else:
-                    row = self._row_at(walk_t - period if last_walk_t is None else last_walk_t, walk_t)
-                    last_walk_t = walk_t
-                inflight += self._send(row)
-                self.ticks += 1
-            next_t = max(next_t + period, time.perf_counter() - period)
-            await asyncio.sleep(max(0.0, next_t - time.perf_counter()))
-        for t in inflight:
-            try:
-                await t
-            except PlaywrightError:  # the page closed under it
-                pass
-
-    async def _watch_camera(self) -> None:
-        from playwright.async_api import Error as PlaywrightError
-
-        while not self._stop.is_set() and self.zero_py is None:
-            try:
-                zero = await self.page.evaluate("window.arianna && window.arianna.camera ? window.arianna.camera.streamZeroT : null")
-            except PlaywrightError:  # the page is navigating: ask again
-                zero = None
-            if zero is not None:
-                self.zero_page_ms = zero
-                self.zero_py = await page_to_py(self.page, zero)
-                return
-            await asyncio.sleep(0.02)
-
-
-async def page_to_py(page, page_ms: float) -> float:
-    """perf_counter() time of a page performance.now() value (best of five round trips)."""
-    best = None
-    for _ in range(5):
-        a = time.perf_counter()
-        now_ms = await page.evaluate("performance.now()")
-        b = time.perf_counter()
-        if best is None or b - a < best[0]:
-            best = (b - a, (a + b) / 2 - now_ms / 1000.0)
-    return page_ms / 1000.0 + best[1]
-
-
 async def audit(page, name: str, run: WalkRun, shots: Path) -> None:
     """Screenshot at phone size and an axe-core audit of what is on screen now."""
-    path = shots / f"{len(run.screens) + 1:02d}-{name}.png"
-    await page.screenshot(path=str(path), full_page=True)
-    run.screens[name] = path
+    await page.screenshot(path=str(_shot_path(run, shots, name)), full_page=True)
     if not await page.evaluate("typeof window.axe !== 'undefined'"):
         await page.add_script_tag(path=str(AXE_JS))
     result = await page.evaluate("async () => (await axe.run(document, { resultTypes: ['violations'] })).violations"
@@ -240,71 +154,85 @@ def received_kind(page, kind: str):
     return page.evaluate("(kind) => window.__spy.received.some((r) => r.msg.type === 'event' && r.msg.kind === kind)", kind)
 
 
+def _shot_path(run: WalkRun, shots: Path, name: str) -> Path:
+    path = shots / f"{len(run.screens) + 1:02d}-{name}.png"
+    run.screens[name] = path
+    return path
+
+
+async def _choose_and_start(page, run: WalkRun, shots: Path, feed: ImuFeed) -> None:
+    """Start, the destination tapped, the recording agreed to, until the camera's first frame."""
+    await page.get_by_role("heading", name="Guide me along the tape").wait_for()
+    await audit(page, "start", run, shots)
+    await page.get_by_role("button", name="Start", exact=True).click()
+    await page.get_by_role("heading", name="Where do you want to go?").wait_for()
+    await audit(page, "destination", run, shots)
+    await page.get_by_role("button", name="Cafe").click()
+    consent = page.get_by_role("button", name="I agree, start guiding")
+    walk_heading = page.get_by_role("heading", name="Guiding you to Cafe")
+    await consent.or_(walk_heading).wait_for()
+    if await consent.is_visible():
+        await audit(page, "consent", run, shots)
+        await consent.click()
+    await walk_heading.wait_for()
+    await wait_for(lambda: feed.zero_py, 20, "the camera's first frame")
+    first_ms = await page.evaluate("window.arianna.camera.firstFrameT")
+    run.time_shift_s = (first_ms - feed.zero_page_ms) / 1000.0
+
+
+async def _drop_and_arrive(page, run: WalkRun, shots: Path, feed: ImuFeed, relay, cut_at_s: float) -> None:
+    """The Wi-Fi drop at ``cut_at_s`` of walk (2 s down), the rest of the walk, the arrival."""
+    await wait_for(lambda: feed.walk_time() >= cut_at_s, 60, f"walk time {cut_at_s} s")
+    run.cut_at_page_ms = await page.evaluate("performance.now()")
+    relay.cut(down_s=2.0)
+    await wait_for(lambda: spoken(page, "Connection lost"), 10, "'Connection lost' spoken")
+    await page.screenshot(path=str(_shot_path(run, shots, "connection-lost")), full_page=True)
+    await wait_for(lambda: spoken(page, "Connection back"), 15, "'Connection back' spoken")
+    await wait_for(lambda: feed.walk_time() >= 20.0, 60, "walk time 20 s")
+    await page.screenshot(path=str(_shot_path(run, shots, "walk")), full_page=True)
+    await wait_for(lambda: received_kind(page, "arrival"), 40, "the arrival event")
+    await page.get_by_role("heading", name="You have arrived at Cafe").wait_for()
+    await audit(page, "arrived", run, shots)
+
+
+async def _buttons_after_arrival(page, run: WalkRun, shots: Path) -> None:
+    """A new destination, then Repeat, Where am I, Pause, Resume and Stop, through the server."""
+    await page.get_by_role("button", name="Choose another destination").click()
+    await page.get_by_role("heading", name="Where do you want to go?").wait_for()
+    await page.get_by_role("button", name="Toilets").click()
+    await page.get_by_role("heading", name="Guiding you to Toilets").wait_for()
+    await audit(page, "walk-controls", run, shots)
+    await page.get_by_role("button", name="Repeat last instruction").click()
+    await wait_for(lambda: received_kind(page, "repeat"), 10, "the server's repeat event")
+    await page.get_by_role("button", name="Where am I?").click()
+    await wait_for(lambda: page.evaluate("window.__spy.received.some((r) => r.msg.type === 'where')"), 10,
+                   "the answer to 'where am I'")
+    await page.get_by_role("button", name="Pause guidance").click()
+    await page.get_by_role("button", name="Resume guidance").click()
+    await wait_for(lambda: spoken(page, "Guidance resumed."), 10, "'Guidance resumed' spoken")
+    await asyncio.sleep(0.5)
+    await page.get_by_role("button", name="Stop guidance").click()
+    await page.get_by_role("heading", name="Guidance stopped").wait_for()
+    await audit(page, "stopped", run, shots)
+
+
 async def visitor_walk(ctx, base: str, imu: np.ndarray, relay, cut_at_s: float, run: WalkRun, shots: Path) -> None:
     """Open the page at the entrance, tap Start, tap the destination, agree, walk, lose and regain
-    the connection, arrive, then change destination and stop."""
+    the connection, arrive, then change destination, press the buttons and stop."""
     page = await ctx.new_page()
     page.on("console", lambda m: run.console.append(f"{m.type}: {m.text}"))
     page.on("pageerror", lambda e: run.console.append(f"pageerror: {e}"))
-    cdp = await ctx.new_cdp_session(page)
-    feed = ImuFeed(page, cdp, imu)
+    feed = ImuFeed(page, await ctx.new_cdp_session(page), imu)
     await feed.start()
     try:
         await page.goto(f"{base}/v/demo-museum?from=entrance")
-        await page.get_by_role("heading", name="Guide me along the tape").wait_for()
-        await audit(page, "start", run, shots)
-        await page.get_by_role("button", name="Start", exact=True).click()
-        await page.get_by_role("heading", name="Where do you want to go?").wait_for()
-        await audit(page, "destination", run, shots)
-        await page.get_by_role("button", name="Cafe").click()
-        consent = page.get_by_role("button", name="I agree, start guiding")
-        walk_heading = page.get_by_role("heading", name="Guiding you to Cafe")
-        await consent.or_(walk_heading).wait_for()
-        if await consent.is_visible():
-            await audit(page, "consent", run, shots)
-            await consent.click()
-        await walk_heading.wait_for()
-        await wait_for(lambda: feed.zero_py, 20, "the camera's first frame")
-        first_ms = await page.evaluate("window.arianna.camera.firstFrameT")
-        run.time_shift_s = (first_ms - feed.zero_page_ms) / 1000.0
-
-        await wait_for(lambda: feed.walk_time() >= cut_at_s, 60, f"walk time {cut_at_s} s")
-        run.cut_at_page_ms = await page.evaluate("performance.now()")
-        relay.cut(down_s=2.0)
-        await wait_for(lambda: spoken(page, "Connection lost"), 10, "'Connection lost' spoken")
-        await page.screenshot(path=str(shots / f"{len(run.screens) + 1:02d}-connection-lost.png"), full_page=True)
-        run.screens["connection-lost"] = shots / f"{len(run.screens) + 1:02d}-connection-lost.png"
-        await wait_for(lambda: spoken(page, "Connection back"), 15, "'Connection back' spoken")
-        await wait_for(lambda: feed.walk_time() >= 20.0, 60, "walk time 20 s")
-        path = shots / f"{len(run.screens) + 1:02d}-walk.png"
-        await page.screenshot(path=str(path), full_page=True)
-        run.screens["walk"] = path
-
-        await wait_for(lambda: received_kind(page, "arrival"), 40, "the arrival event")
-        await page.get_by_role("heading", name="You have arrived at Cafe").wait_for()
-        await audit(page, "arrived", run, shots)
+        await _choose_and_start(page, run, shots, feed)
+        await _drop_and_arrive(page, run, shots, feed, relay, cut_at_s)
         await feed.stop()
-
-        await page.get_by_role("button", name="Choose another destination").click()
-        await page.get_by_role("heading", name="Where do you want to go?").wait_for()
-        await page.get_by_role("button", name="Toilets").click()
-        await page.get_by_role("heading", name="Guiding you to Toilets").wait_for()
-        await audit(page, "walk-controls", run, shots)
-        await page.get_by_role("button", name="Repeat last instruction").click()
-        await wait_for(lambda: received_kind(page, "repeat"), 10, "the server's repeat event")
-        await page.get_by_role("button", name="Where am I?").click()
-        await wait_for(lambda: page.evaluate("window.__spy.received.some((r) => r.msg.type === 'where')"), 10,
-                       "the answer to 'where am I'")
-        await page.get_by_role("button", name="Pause guidance").click()
-        await page.get_by_role("button", name="Resume guidance").click()
-        await wait_for(lambda: spoken(page, "Guidance resumed."), 10, "'Guidance resumed' spoken")
-        await asyncio.sleep(0.5)
-        await page.get_by_role("button", name="Stop guidance").click()
-        await page.get_by_role("heading", name="Guidance stopped").wait_for()
-        await audit(page, "stopped", run, shots)
+        await _buttons_after_arrival(page, run, shots)
     finally:
         s = await spy(page)
-        run.speech, run.vibrate, run.received = s["speech"], s["vibrate"], s["received"]
+        run.speech, run.vibrate, run.received, run.tones = s["speech"], s["vibrate"], s["received"], s["tones"]
         run.page_stats.update(await page.evaluate(PAGE_STATS))
         run.page_stats["feed_ticks"] = feed.ticks
         await feed.stop()

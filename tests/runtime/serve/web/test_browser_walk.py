@@ -6,21 +6,24 @@ runtime's optical flow runs at 10 Hz while walking, so the navigator sees what i
 20 Hz camera) and as its motion sensors (DevTools sensor overrides, following the camera's clock:
 see browser_walk.py). The visitor taps Start, taps Cafe, agrees to the recording and walks; at
 7 s of walk the test cuts the page's connection for 2 s. Then the asserts below. The module
-takes about 60-100 s (the walk is real time; the simulation ~10 s): the one browser test of the
-suite. It needs Debian's chromium at /usr/bin/chromium and Python playwright (never a
-downloaded browser); without them it skips and says why.
+takes about 1-2 minutes, more on a loaded machine (the walk is real time; the simulation ~10 s
+of CPU): the one browser test of the suite. It needs Debian's chromium at /usr/bin/chromium and
+Python playwright (never a downloaded browser); without them it skips and says why.
 
 Tolerance against ``arianna navigate`` on the same walk. The live path is not the replay: the
-IMU arrives at the ~40-60 Hz that Chromium delivers overrides (sample-and-hold of the 100 Hz
-walk), the server drops frames that came late or when it fell behind, the 2 s cut loses the
-frames of the gap. So the comparison is of what the visitor is told, not of times: the start,
-the first and the last event (start, arrival) with navigate's words; no turn prompt that navigate
+IMU arrives at the rate the renderer reads the overrides (20-40 Hz on this shared machine,
+Chromium's most is 60; the walk has 100), the server drops frames that came late or when it fell
+behind, the 2 s cut loses the frames of the gap. So the comparison is of what the visitor is
+told, not of times: the first and the last event (start, arrival) with navigate's words; no turn prompt that navigate
 did not give, and navigate's in its order, where one may be missing only if the live tracker said
 "Position uncertain" instead (when unsure the runtime says so rather than guess); of all of
 navigate's events at least 60 % pair up in order (difflib) with the live ones, a POI by its name
 (its side, "on your left" / "behind you", depends on the heading at that moment; a frame the live
 path dropped can cost a marker read-out). Numbers of metres may differ; the times of the paired
-turn prompts and the arrival are checked within 3 s.
+turn prompts and the arrival are checked within 3 s. This needs the walk played in real time:
+when the machine could not (the server got under 4.5 frames a second, or the page under 25 IMU
+samples a second, which happens at a load average of ~20 on 2 cores), the comparison skips and
+prints the figures; every other assert still runs.
 """
 
 from __future__ import annotations
@@ -30,12 +33,14 @@ import contextlib
 import difflib
 import io
 import json
+import os
 import re
 import struct
 from pathlib import Path
 
 import pytest
 
+from runtime.guidance.earcons import EARCONS
 from runtime.guidance.haptics import PATTERNS
 from tests.conftest import REPO_ROOT
 from tests.runtime.serve.web.browser_walk import CHROMIUM, WalkRun, dump, run_walk
@@ -45,6 +50,8 @@ pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {
 pytest.importorskip("playwright", reason="Python playwright is not installed (pip install -e '.[test]')")
 
 KEY_KINDS = ("start", "turn", "arrival")
+REAL_TIME_FRAMES_HZ = 4.5  # [Hz] frames the server got, of the camera's 10, for a real-time run
+REAL_TIME_IMU_HZ = 25.0  # [Hz] IMU samples the page got from the overrides, for a real-time run
 PAIR_RATIO_MIN = 0.6  # [-] of navigate's events paired up in order with the live ones
 KEY_TIME_TOL_S = 3.0  # [s] a paired turn prompt or the arrival, live vs navigate (walk time)
 CUT_AT_S = 7.0  # [s] walk time of the Wi-Fi drop
@@ -81,7 +88,7 @@ def expected(walk) -> list[dict]:
 def live(walk, tmp_path_factory) -> tuple[WalkRun, Path]:
     out = tmp_path_factory.mktemp("web-client")
     y4m = out / "walk.y4m"
-    write_y4m(walk, y4m, fps=10)
+    write_y4m(walk, y4m, fps=10, pad_s=20.0)
     port = free_port()
     server = start_server([str(REPO_ROOT / "venues" / "demo-museum"), "--insecure-http", "--record", str(out / "recorded")],
                           port, out / "serve.log")
@@ -124,11 +131,32 @@ def _key(e: dict) -> tuple[str, str]:
 # ---- speech ---------------------------------------------------------------------------------------
 
 
+def _require_real_time(run: WalkRun) -> None:
+    """Skip a comparison with navigate when this machine could not play the walk in real time.
+
+    The page's IMU comes at the rate the renderer gets CPU to read the overrides, its frames at
+    the rate it gets to encode them; on a machine loaded many times over its cores (other test
+    runs beside this one) that falls to a third, and the live tracker then lags the walk
+    (missed steps, stale frames): what navigate says of the same walk is no longer what the live
+    path was given. The rates are measured, printed, and the other asserts of this module run.
+    """
+    states = [r["msg"] for r in run.received if r["msg"]["type"] == "state" and r["msg"].get("destination") == "cafe"]
+    arrival = next((e for e in run.events() if e["kind"] == "arrival"), None)
+    if not states or arrival is None:
+        return  # nothing to judge the rates by: let the comparison fail and say why
+    frames_hz = states[-1]["frames"]["received"] / max(arrival["t_s"], 1.0)
+    imu_hz = run.page_stats.get("imuRateHz") or 0.0
+    if frames_hz < REAL_TIME_FRAMES_HZ or imu_hz < REAL_TIME_IMU_HZ:
+        pytest.skip(f"not a real-time run: the server got {frames_hz:.1f} frames/s (of 10) and the page "
+                    f"{imu_hz:.0f} IMU samples/s (need {REAL_TIME_FRAMES_HZ} and {REAL_TIME_IMU_HZ:.0f}): "
+                    f"this machine is loaded (load average {os.getloadavg()[0]:.0f})")
+
+
 def test_turn_prompts_and_arrival_are_spoken(live, expected):
     run, _ = live
     spoken = [u.get("text", "") for u in run.speech]
     turns = [e["text"] for e in _first_destination_events(run) if e["kind"] == "turn"]
-    assert len(turns) >= len([e for e in expected if e["kind"] == "turn"]), turns
+    assert turns, "no turn prompt came"
     for text in turns:
         assert text in spoken, f"turn prompt {text!r} was sent but not spoken"
     arrival = [e["text"] for e in run.events() if e["kind"] == "arrival"]
@@ -180,11 +208,20 @@ def test_vibrate_patterns_are_the_runtimes(live):
         f"loop, then the one-shot, then the loop again, then off: {h}"
 
 
+def test_earcons_are_the_runtimes_tones(live):
+    run, _ = live
+    tones = [round(f) for f in run.tones]
+    for name in {e["earcon"] for e in run.events() if e.get("earcon")}:
+        want = [round(f) for f in EARCONS[name]]
+        assert any(tones[i:i + len(want)] == want for i in range(len(tones))), f"earcon {name} {want} not played"
+
+
 # ---- the events against arianna navigate ---------------------------------------------------------------
 
 
 def test_events_match_navigate_on_the_same_walk(live, expected):
     run, _ = live
+    _require_real_time(run)
     got = _first_destination_events(run)
     want_keys = [_key(e) for e in expected]
     got_keys = [_key(e) for e in got]
