@@ -53,6 +53,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(frames dropped, latency p50/p95/p99, CPU and memory per session; default 1,10,25,50)")
     p.add_argument("--serve-processes", type=int, metavar="N",
                    help="with --serve: the server's --processes (default: its own default, one per CPU)")
+    p.add_argument("--sessions", metavar="N", nargs="?", const="1,4,16", default=None,
+                   help="instead of the walks: navigator CPU per session-second on the demo walk and how many "
+                        "sessions fit on one core, N navigators in one process and in N processes "
+                        "(comma-separated; default 1,4,16)")
     p.add_argument("--venue-timeout", type=float, default=600.0, metavar="S",
                    help="with --venue-size: stop a size after this many seconds (default 600)")
     p.add_argument("--venue-memory", type=float, default=8000.0, metavar="MB",
@@ -264,6 +268,42 @@ def _run_serve(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _run_sessions(args: argparse.Namespace) -> int:
+    """``--sessions``: CPU per session-second and sessions per core; 0 when every N ran with identical events."""
+    from runtime.evaluation.bench_machine import machine_info, machine_line
+    from runtime.evaluation.bench_sessions import measure_sessions
+
+    text = args.sessions
+    counts = [int(s) for s in text.split(",") if s.strip().isdigit() and 1 <= int(s) <= 256]
+    if not counts or len(counts) != len([s for s in text.split(",") if s.strip()]):
+        raise UsageError(f"--sessions {text!r}: give numbers of sessions from 1 to 256, comma-separated",
+                         hint="e.g. --sessions 1,4,16")
+    t0 = time.perf_counter()
+    duration_s = 60.0 if args.quick else 200.0
+    costs = measure_sessions(counts, duration_s, args.seed, progress=lambda m: print(
+        f"[bench {time.perf_counter() - t0:6.0f} s] {m}", file=sys.stderr, flush=True))
+    if args.json:
+        print(json.dumps({"kind": "machine", **machine_info()}))
+        for c in costs:
+            print(json.dumps({"kind": "sessions", "n": c.sessions, "walk_s": c.walk_s,
+                              "one_process_cpu_per_session_s": round(c.one_process_cpu_per_s, 6),
+                              "n_processes_cpu_per_session_s": round(c.n_processes_cpu_per_s, 6),
+                              "per_core_one_process": round(c.per_core_one_process, 1),
+                              "per_core_n_processes": round(c.per_core_n_processes, 1),
+                              "events_identical": c.events_identical, "peak_rss_mb": round(c.rss_mb, 1)}))
+    else:
+        print(f"ARIANNA bench --sessions: navigators on the {duration_s:.0f} s demo walk (CPU time)")
+        print(machine_line(machine_info()))
+        print("  N   one process: CPU/session-s  sessions/core   N processes: CPU/session-s  sessions/core  "
+              "events identical  peak RSS")
+        for c in costs:
+            print(f"{c.sessions:3d}   {1e3 * c.one_process_cpu_per_s:18.2f} ms  {c.per_core_one_process:13.1f}   "
+                  f"{1e3 * c.n_processes_cpu_per_s:20.2f} ms  {c.per_core_n_processes:13.1f}  "
+                  f"{'yes' if c.events_identical else 'NO':>16}  {c.rss_mb:6.0f} MB")
+        print(f"elapsed {time.perf_counter() - t0:.0f} s")
+    return 0 if all(c.events_identical for c in costs) else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
     from runtime.evaluation.bench_machine import machine_info, machine_line
@@ -276,6 +316,8 @@ def run(args: argparse.Namespace) -> int:
         return _run_qr(args)
     if args.venue_size is not None:
         return _run_venue_sizes(args)
+    if args.sessions is not None:
+        return _run_sessions(args)
     if args.serve is not None:
         return _run_serve(args)
     t0 = time.perf_counter()
