@@ -84,7 +84,7 @@ class RouteScreen(Screen):
             return
         summary.update(Text.assemble((f"{self.start} -> {self.goal}", "bold"), f": {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions"))
         for ins in self.preview.instructions:
-            listing.add_option(Option(Text(f"{ins.at_m:6.1f} m  {ins.text}")))
+            listing.add_option(Option(Text(f"{ins.spoken_at_m:6.1f} m  {ins.text}")))
         self.query_one(MapCanvas).show(self.venue, None, list(self.preview.coords))
 
     def instruction_texts(self) -> list[str]:

@@ -11,6 +11,8 @@ the route from there), else the recording's first truth sample, else the first p
 recording's route. ``--audio-dir DIR`` writes one WAV per spoken event (earcon + espeak-ng),
 ``--speak`` plays them; without espeak-ng the events are text and one note says speech is off.
 Guidance timing follows the venue's optional ``guidance.yaml`` (see runtime.guidance.config).
+A recording whose ``meta.yaml`` names another venue is refused (exit 2) unless ``--force``: its
+walk would be matched onto the wrong tapes and end in "Position uncertain" and "did not arrive".
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timing", action="store_true",
                         help="print to stderr where the command's wall time went: interpreter start and imports, "
                              "venue and recording set-up, the navigator loop, scoring against truth")
+    parser.add_argument("--force", action="store_true",
+                        help="navigate a recording whose meta.yaml names another venue")
     add_camera_arguments(parser)
 
 
@@ -86,6 +90,10 @@ def run(args: argparse.Namespace) -> int:
     if args.max_pixels <= 0:
         raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")
     rec = open_recording(args.recording, max_pixels=args.max_pixels)
+    if rec.meta.venue_id and rec.meta.venue_id != venue.id and not args.force:
+        raise UsageError(f"the recording was made in venue {rec.meta.venue_id!r}, not in {venue.id!r}",
+                         where=str(args.recording),
+                         hint=f"navigate it in its own venue ({rec.meta.venue_id}), or pass --force to try anyway")
     truth = rec.truth() if rec.has_truth else []  # read once: the start and the scoring
     start = _start(args, graph, rec, truth)
     cam_file = camera_file(args)

@@ -35,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     edges = [p.edge_id for p in route.pieces]
     if args.json:
         for i in steps:
-            print(json.dumps({"at_m": round(i.at_m, 3), "kind": i.kind, "text": i.text, "node": i.node_id,
+            print(json.dumps({"at_m": round(i.at_m, 3), "spoken_at_m": round(i.spoken_at_m, 3), "kind": i.kind,
+                              "text": i.text, "node": i.node_id,
                               "angle_deg": round(math.degrees(i.angle_rad), 1)}, ensure_ascii=False))
         print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal,
                           "length_m": round(route.length_m, 3), "nodes": list(route.nodes), "edges": edges,
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"  nodes: {' -> '.join(route.nodes) or '(none: start and goal on one tape)'}")
     pieces = [f"{p.edge_id}{'' if p.forward else ' (reversed)'} {p.length_m:.1f} m" for p in route.pieces]
     print(f"  edges: {' -> '.join(pieces)}")
-    print("  instructions:")
-    for i in steps:
-        print(f"    {i.at_m:6.1f} m  {i.text}")
+    print("  instructions (the distance along the route where each is said):")
+    for i in sorted(steps, key=lambda s: s.spoken_at_m):  # stable: the order of equal places is kept
+        print(f"    {i.spoken_at_m:6.1f} m  {i.text}")
     return 0

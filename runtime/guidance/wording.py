@@ -51,6 +51,12 @@ class Instruction:
     angle_rad: float = 0.0
     distance_m: float = 0.0
 
+    @property
+    def spoken_at_m(self) -> float:
+        """Where along the route the text is said [m]: "In 10 metres, turn right" at the previous
+        instruction, 10 m before its turn; everything else where it applies."""
+        return self.at_m - self.distance_m if self.kind in ("turn", "straight") else self.at_m
+
 
 def turn_class(angle_rad: float) -> str:
     """"straight", "slight", "turn" or "sharp" for a turn angle."""

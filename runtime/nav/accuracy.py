@@ -39,6 +39,7 @@ SAME_EDGE_M = 1.0  # [m] truth this close to the matched edge: the match is on t
 NODE_PASS_M = 1.5  # [m] truth this close to a node passes it
 PASS_WINDOW_S = 30.0  # [s] look for the truth's passage this long around the navigator's
 WALKED_WINDOW_S = 30.0  # [s] the walked path this long around a pose is where its match is placed
+WALKED_TIE_M = 2.0  # [m] passages of the path this much farther than the nearest still count (the walker wanders off the tape)
 WALKED_MAX_POINTS = 600  # the window's truth is thinned to at most this many points
 
 
@@ -113,8 +114,14 @@ class _TruthTrack:
         seg2 = dx * dx + dy * dy
         u = np.clip(((x_m - px[:-1]) * dx + (y_m - py[:-1]) * dy) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
         d = np.hypot(px[:-1] + u * dx - x_m, py[:-1] + u * dy - y_m)
-        k = int(np.argmin(d))
-        return float(ps[k] + u[k] * (ps[k + 1] - ps[k])) - s_t
+        along = ps[:-1] + u * (ps[1:] - ps[:-1]) - s_t
+        # where the path passes the point more than once (a lap, a crossing, back and forth), each
+        # passage (a run of segments within WALKED_TIE_M of the nearest) gives its own nearest point,
+        # and of those the one nearest the truth's own place along the path is where the walker was
+        near = np.flatnonzero(d <= float(d.min()) + WALKED_TIE_M)
+        runs = np.split(near, np.flatnonzero(np.diff(near) > 1) + 1)
+        best = [int(r[np.argmin(d[r])]) for r in runs]
+        return float(min((along[k] for k in best), key=abs))
 
     def at(self, t_s: np.ndarray | float) -> np.ndarray:
         """Position(s) at ``t_s``, linearly interpolated (clamped at the ends), shape (..., 2)."""

@@ -159,3 +159,19 @@ def test_navigate_profile_starts_from_it_and_gets_the_learnt_beta_back(recording
     assert "profile" in err and learnt.walks == 2
     assert learnt.sigma_beta_m < 0.08 and learnt.beta_m != 0.40  # the flow taught it (the sim's walker: ~0.48)
     assert abs(learnt.beta_m - 0.48) < abs(0.40 - 0.48)
+
+
+def test_a_recording_of_another_venue_is_refused_unless_forced(recording, tmp_path, capsys):
+    """Issue 20: another venue's recording was accepted silently and ended in "did not arrive"."""
+    import yaml
+
+    other = tmp_path / "other"
+    shutil.copytree(recording, other)
+    meta = yaml.safe_load((other / "meta.yaml").read_text())
+    meta["venue_id"] = "roma-tre-lab"
+    (other / "meta.yaml").write_text(yaml.safe_dump(meta))
+    assert main(["navigate", "demo-museum", "--recording", str(other), "--to", "shop", "--pdr-only"]) == 2
+    err = capsys.readouterr().err
+    assert "'roma-tre-lab', not in 'demo-museum'" in err and "--force" in err
+    code = main(["navigate", "demo-museum", "--recording", str(other), "--to", "shop", "--pdr-only", "--force", "--json"])
+    assert code in (0, 1) and _json_lines(capsys.readouterr().out)[-1]["summary"]

@@ -76,6 +76,10 @@ def test_route_text(capsys):
     assert "36.0 m" in out and "entrance -> hall -> east_jn -> cafe_end" in out
     assert "In 10 metres, turn right at Entrance hall." in out
     assert "You have arrived at Cafe, straight ahead." in out
+    # the distance column is where each phrase is said (issue 20: it stood 10 m after "In 10 metres")
+    assert "   0.0 m  In 10 metres, turn right at Entrance hall." in out
+    assert "  10.0 m  In 15 metres, continue straight through the junction at East corridor." in out
+    assert "  36.0 m  You have arrived at Cafe, straight ahead." in out
 
 
 def test_route_json_length_matches_pieces(capsys):
