@@ -34,4 +34,4 @@ def run(args: argparse.Namespace) -> int:
 
     app = build_app(venue_folder(args.venue))
     app.run()
-    return 0
+    return app.return_code or 0  # 1 when the app stopped on an error: the shell must see it
