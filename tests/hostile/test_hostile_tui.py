@@ -62,7 +62,7 @@ def test_f3_disk_full_on_autosave_and_save_keeps_the_tui_running_and_says_so(tmp
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(folder / ".autosave" / "x"))
 
     monkeypatch.setattr("authoring.model.session.atomic_write_text", full)
-    monkeypatch.setattr("authoring.model.session.save_venue", full)
+    monkeypatch.setattr("authoring.model.session.write_venue", full)
 
     async def script(app, pilot):
         await keys(pilot, "n")
