@@ -212,7 +212,8 @@ class GuidanceEngine:
             if p_within(self.tracker.residual_m, self.config.arrive_m, self._sigma_a) >= self.config.p_arrived:
                 self._arrive(pose, match, out)
                 return
-            if not self._near_told:  # close, but not sure enough to say "arrived"
+            sure_at_goal = p_within(0.0, self.config.arrive_m, self._sigma_a) >= self.config.p_arrived
+            if not self._near_told and not sure_at_goal:  # close, and "arrived" cannot be said at this sigma
                 self._near_told = True
                 self._emit(out, "near_goal", phrases.near_goal_text(self.tracker.residual_m, self.destination.name),
                            pose, match, sigma_m=self._sigma_a)

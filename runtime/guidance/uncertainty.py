@@ -11,8 +11,9 @@ taken as Gaussian around the tracked one r with sigma s. Then:
 * distances are spoken "about N metres" once s reaches ``ABOUT_SIGMA_M`` (PDR-only tracking,
   a long stretch without the camera);
 * arrival is said only when the probability of being within ``arrive_m`` of the destination,
-  Phi((d - r) / s) - Phi((-d - r) / s), is at least ``P_ARRIVED``; nearer than ``arrive_m`` but
-  less sure, "The destination should be close, about N metres."
+  Phi((d - r) / s) - Phi((-d - r) / s), is at least ``P_ARRIVED``; nearer than ``arrive_m`` with
+  a sigma so large that even at the destination it could not be said, "X should be close, about N
+  metres" (with a small sigma the arrival follows a few decimetres later: nothing is said before).
 
 Example::
 

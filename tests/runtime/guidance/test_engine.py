@@ -34,6 +34,7 @@ def test_walk_to_the_cafe_gets_every_instruction_in_order(hall):
     assert arrival.text == "You have arrived at Cafe, on your left."
     assert arrival.residual_m <= 2.0 and arrival.haptic == haptics.ARRIVAL.timings_ms
     assert arrival is eng.events[-1] and eng.arrived
+    assert not kinds(eng, "near_goal")  # sure enough at this sigma: no "should be close" first
     assert [e.text for e in kinds(eng, "message")] == ["Hall ahead.", "East corridor, towards the cafe."]
     assert all(e.earcon for e in spoken)
 
