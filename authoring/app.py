@@ -13,6 +13,7 @@ from textual.binding import Binding
 from authoring.model.session import EditSession, open_session
 from authoring.screens.dialogs import ChoiceScreen
 from authoring.screens.editor import EditorScreen
+from authoring.screens.find import ElementCommands
 
 __all__ = ["AuthorApp", "build_app"]
 
@@ -25,6 +26,7 @@ class AuthorApp(App):
     HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (100, "-wide")]  # class on each screen: 80 columns get narrower labels
     VERTICAL_BREAKPOINTS = [(0, "-short"), (32, "-tall")]  # 24 rows: form fields without blank lines between them
     BINDINGS = [Binding("ctrl+q", "quit", "quit", show=False, priority=True)]
+    COMMANDS = App.COMMANDS | {ElementCommands}  # "/" or ctrl+p: jump to an element by name or id
 
     def __init__(self, session: EditSession) -> None:
         super().__init__()

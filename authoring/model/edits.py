@@ -371,3 +371,45 @@ def parse_points(text: str) -> tuple[tuple[float, float], ...]:
 
 
 __all__.append("parse_points")
+
+
+def move_element(venue: Venue, kind: str, element_id: str, x_m: float, y_m: float) -> Venue:
+    """Move a node (its tapes follow), a landmark, or a POI (re-snapped onto the nearest tape, edge + offset)."""
+    if kind == "node":
+        return move_node(venue, element_id, x_m, y_m)
+    x, y = round(_finite("x_m", x_m), 3), round(_finite("y_m", y_m), 3)
+    if kind == "landmark":
+        return update(venue, "landmark", element_id, x_m=x, y_m=y)
+    if kind == "poi":
+        poi = element(venue, "poi", element_id)
+        s = snap_to_tapes(venue, x, y) if poi.edge else None
+        if s is None:
+            return update(venue, "poi", element_id, x_m=x, y_m=y)
+        return update(venue, "poi", element_id, edge=s.edge_id, offset_m=_offset_on(venue, s.edge_id, s.offset_m))
+    raise EditError(f"a {kind} cannot be moved by itself", hint="move its nodes: the tape follows them")
+
+
+def rename(venue: Venue, kind: str, old_id: str, new_id: str) -> Venue:
+    """Give an element a new id, updating every reference to it (tapes' nodes, POIs' tapes, nodes' landmark POIs)."""
+    from runtime.venue.validate import ID_PATTERN
+
+    element(venue, kind, old_id)
+    new_id = new_id.strip()
+    if new_id == old_id:
+        return venue
+    if not ID_PATTERN.match(new_id):
+        raise EditError(f"id {new_id!r} is not valid", hint="letters, digits, '-' and '_', starting with a letter or digit, at most 64")
+    if new_id in _all_ids(venue):
+        raise EditError(f"id {new_id!r} is already used", hint="ids are unique across nodes, tapes, landmarks and POIs")
+    venue = _with(venue, kind, [replace(i, id=new_id) if i.id == old_id else i for i in _items(venue, kind)])
+    if kind == "node":
+        venue = replace(venue, edges=tuple(replace(e, from_node=new_id if e.from_node == old_id else e.from_node,
+                                                   to_node=new_id if e.to_node == old_id else e.to_node) for e in venue.edges))
+    elif kind == "edge":
+        venue = replace(venue, pois=tuple(replace(p, edge=new_id) if p.edge == old_id else p for p in venue.pois))
+    elif kind == "poi":
+        venue = replace(venue, nodes=tuple(replace(n, landmark=new_id) if n.landmark == old_id else n for n in venue.nodes))
+    return venue
+
+
+__all__ += ["move_element", "rename"]

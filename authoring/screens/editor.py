@@ -8,6 +8,8 @@ except the selection.
 
 from __future__ import annotations
 
+import math
+
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
@@ -17,7 +19,7 @@ from textual.widgets import Header, HelpPanel, Static
 
 from authoring.errors import DiskConflictError, disk_error
 from authoring.model import edits
-from authoring.model.geometry import snap_to_tapes
+from authoring.model.geometry import bearing_between, snap_to_tapes
 from authoring.model.session import EditSession
 from authoring.screens import element_forms as forms
 from authoring.screens.dialogs import ChoiceScreen, FormScreen
@@ -53,7 +55,10 @@ class EditorScreen(Screen):
         Binding("v", "route", "route"),
         Binding("k", "markers", "sheets"),
         Binding("i", "venue", "venue"),
-        Binding("right_square_bracket", "cycle(1)", "next", key_display="]"),
+        Binding("d", "measure", "measure", tooltip="distance and bearing from a point: d at the first point, then move the cursor"),
+        Binding("R", "rename", "rename", key_display="R"),
+        Binding("slash", "find", "find", key_display="/", tooltip="jump to an element by name or id (the command palette, also ctrl+p)"),
+        Binding("right_square_bracket", "cycle(1)", "next", key_display="]", show=False),
         Binding("left_square_bracket", "cycle(-1)", "prev", key_display="[", show=False),  # 24 keys: 3 rows at 80 columns
         Binding("question_mark", "toggle_keys", "keys", key_display="?"),
         Binding("escape", "hide_keys", "close keys", show=False),
@@ -66,6 +71,7 @@ class EditorScreen(Screen):
         self.selection: tuple[str, str] | None = None
         self.previous_node: str | None = None
         self.cursor_m = (0.0, 0.0)
+        self.measure_from: tuple[float, float] | None = None  # the measure tool's first point
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -91,7 +97,9 @@ class EditorScreen(Screen):
         venue = self.session.venue
         if self.selection and not self._exists(*self.selection):
             self.selection = None
-        self.query_one(MapCanvas).show(venue, self.selected_id)
+        canvas = self.query_one(MapCanvas)
+        canvas.movable = bool(self.selection) and self.selection[0] in ("node", "landmark", "poi")
+        canvas.show(venue, self.selected_id)
         kind, eid = self.selection or (None, None)
         self.query_one(Inspector).show(venue, kind, eid)
         self.query_one(ValidationPanel).show(venue, self.session.problems())
@@ -105,7 +113,20 @@ class EditorScreen(Screen):
         dirty = "unsaved changes" if self.session.dirty else "saved"
         if self.session.read_only:
             dirty += " | READ-ONLY: cannot save here"
-        self.query_one("#status", Static).update(Text(f"cursor x={x:.2f} y={y:.2f} m | 1 cell = {2 * view.m_per_dot:.3g} m | selected: {sel} | {dirty}"))
+        canvas = self.query_one(MapCanvas)
+        move = f" (shift+arrows move {canvas.move_step_m:g} m)" if canvas.movable else ""
+        # what matters most first: at 80 columns the end of the line is cut
+        parts = [f"selected: {sel}{move}", dirty, f"cursor x={x:.2f} y={y:.2f} m", f"1 cell = {2 * view.m_per_dot:.3g} m"]
+        if self.measure_from is not None:
+            distance, bearing = self.measured()
+            parts.insert(0, f"measure: {distance:.2f} m at compass {bearing:.0f} deg")
+        self.query_one("#status", Static).update(Text(" | ".join(parts)))
+
+    def measured(self) -> tuple[float, float]:
+        """(distance [m], compass bearing [deg]) from the measure tool's first point to the cursor."""
+        (x0, y0), (x1, y1) = self.measure_from or self.cursor_m, self.cursor_m
+        bearing, _ = bearing_between(self.session.venue, x0, y0, x1, y1)
+        return math.hypot(x1 - x0, y1 - y0), bearing % 360.0
 
     def _exists(self, kind: str, element_id: str) -> bool:
         try:
@@ -129,6 +150,16 @@ class EditorScreen(Screen):
     def on_map_canvas_cursor_moved(self, message: MapCanvas.CursorMoved) -> None:
         self.cursor_m = (message.x_m, message.y_m)
         self._status()
+
+    def on_map_canvas_move_requested(self, message: MapCanvas.MoveRequested) -> None:
+        if not self.selection or self.selection[0] not in ("node", "landmark", "poi"):
+            return
+        kind, eid = self.selection
+        item = edits.element(self.session.venue, kind, eid)
+        x, y = message.to if message.to is not None else (item.x_m + message.dx_m, item.y_m + message.dy_m)
+        self._run(f"move {kind} {eid}", edits.move_element, kind, eid, x, y)
+        item = edits.element(self.session.venue, kind, eid)
+        self.query_one(MapCanvas).center_on(item.x_m, item.y_m)
 
     def on_map_canvas_picked(self, message: MapCanvas.Picked) -> None:
         self.select(message.kind, message.element_id)
@@ -267,6 +298,26 @@ class EditorScreen(Screen):
             return
         k = order.index(self.selection) + step if self.selection in order else (0 if step > 0 else -1)
         self.select(*order[k % len(order)], center=True)
+
+    def action_measure(self) -> None:
+        """``d``: the first point of a measure (the status line then shows distance and bearing to the cursor); ``d`` again ends it."""
+        if self.measure_from is None:
+            self.measure_from = self.cursor_m
+            self.notify("measuring from here: move the cursor; d again to stop", markup=False)
+        else:
+            distance, bearing = self.measured()
+            self.notify(f"{distance:.2f} m at compass {bearing:.0f} deg", title="measure", markup=False)
+            self.measure_from = None
+        self._status()
+
+    def action_rename(self) -> None:
+        if not self.selection:
+            self.notify("select the element to rename first", severity="warning", markup=False)
+            return
+        self.open_form(forms.rename_form(*self.selection))
+
+    def action_find(self) -> None:
+        self.app.action_command_palette()
 
     def action_venue(self) -> None:
         self.open_form(forms.venue_form(self.session.venue))

@@ -17,7 +17,7 @@ from authoring.model.session import EditSession
 from authoring.screens.dialogs import Field
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
-__all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form"]
+__all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form"]
 
 Form = tuple[str, list[Field], str, Callable[[EditSession, dict[str, Any]], str | None]]
 BEARING_NOTE = (
@@ -202,6 +202,17 @@ def edit_form(venue: Venue, kind: str, element_id: str) -> Form:
         return element_id
 
     return f"Edit {kind} {element_id}", _edit_fields(venue, kind, item), "", apply
+
+
+def rename_form(kind: str, element_id: str) -> Form:
+    fields = [Field("new_id", "new id", element_id, help="letters, digits, - and _")]
+
+    def apply(s: EditSession, v: dict[str, Any]) -> str:
+        s.apply(f"rename {kind} {element_id}", edits.rename, kind, element_id, str(v["new_id"]))
+        return str(v["new_id"]).strip()
+
+    note = "Every reference is updated: the tapes of a node, the POIs on a tape, the nodes named after a POI."
+    return f"Rename {kind} {element_id}", fields, note, apply
 
 
 def venue_form(venue: Venue) -> Form:

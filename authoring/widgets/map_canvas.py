@@ -18,7 +18,7 @@ from textual.widget import Widget
 from authoring.widgets.map_render import ZOOM_STEP, MapView, fit_view, render_map
 from runtime.venue.model import Venue
 
-__all__ = ["MapCanvas", "nearest_element", "keep_cursor_resized"]
+__all__ = ["MapCanvas", "nearest_element", "keep_cursor_resized", "move_step"]
 
 PICK_CELLS = 2.5  # [cells] a click this close to an element selects it
 PAN_CELLS = 8  # [cells] per pan key press
@@ -44,6 +44,14 @@ def nearest_element(venue: Venue, view: MapView, x_m: float, y_m: float) -> tupl
     return None
 
 
+STEPS_M = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
+
+
+def move_step(cell_m: float) -> float:
+    """The largest round step not above one map cell (so a move is always visible), at least 1 cm."""
+    return max([s for s in STEPS_M if s <= cell_m + 1e-9] or [STEPS_M[0]])
+
+
 def keep_cursor_resized(view: MapView, width: int, height: int) -> MapView:
     """The view at a new size with the top-left corner and the cursor's venue point unchanged.
 
@@ -60,20 +68,27 @@ def keep_cursor_resized(view: MapView, width: int, height: int) -> MapView:
 
 
 class MapCanvas(Widget, can_focus=True):
-    """The venue map with a cursor (arrows), zoom (+/-), pan (shift+arrows) and fit (f)."""
+    """The venue map with a cursor (arrows), zoom (+/-), pan (ctrl+arrows, or shift+arrows with nothing movable selected), fit (f).
+
+    With a node, landmark or POI selected, shift+arrows move it by :attr:`move_step_m` and a mouse
+    drag from it moves it to where the button is released (the editor applies the edit)."""
 
     BINDINGS = [
         Binding("up", "cursor(0, -1)", "cursor", show=False),
         Binding("down", "cursor(0, 1)", "cursor", show=False),
         Binding("left", "cursor(-1, 0)", "cursor", show=False),
         Binding("right", "cursor(1, 0)", "cursor", show=False),
-        Binding("shift+up", "pan(0, -1)", "pan", show=False),
-        Binding("shift+down", "pan(0, 1)", "pan", show=False),
-        Binding("shift+left", "pan(-1, 0)", "pan", show=False),
-        Binding("shift+right", "pan(1, 0)", "pan", show=False),
+        Binding("shift+up", "shift(0, -1)", "move/pan", show=False),
+        Binding("shift+down", "shift(0, 1)", "move/pan", show=False),
+        Binding("shift+left", "shift(-1, 0)", "move/pan", show=False),
+        Binding("shift+right", "shift(1, 0)", "move/pan", show=False),
+        Binding("ctrl+up", "pan(0, -1)", "pan", show=False),
+        Binding("ctrl+down", "pan(0, 1)", "pan", show=False),
+        Binding("ctrl+left", "pan(-1, 0)", "pan", show=False),
+        Binding("ctrl+right", "pan(1, 0)", "pan", show=False),
         Binding("plus,equals_sign", "zoom(0.6667)", "zoom", key_display="+"),
-        Binding("minus", "zoom(1.5)", "out", key_display="-"),
-        Binding("f", "fit", "fit"),
+        Binding("minus", "zoom(1.5)", "out", key_display="-", show=False),
+        Binding("f", "fit", "fit", show=False),
         Binding("space", "pick", "pick", key_display="spc"),
     ]
 
@@ -83,6 +98,13 @@ class MapCanvas(Widget, can_focus=True):
         def __init__(self, x_m: float, y_m: float) -> None:
             super().__init__()
             self.x_m, self.y_m = x_m, y_m
+
+    class MoveRequested(Message):
+        """Move the selection by ``dx_m, dy_m`` (shift+arrows) or to ``to`` (a mouse drag)."""
+
+        def __init__(self, dx_m: float, dy_m: float, to: tuple[float, float] | None = None) -> None:
+            super().__init__()
+            self.dx_m, self.dy_m, self.to = dx_m, dy_m, to
 
     class Picked(Message):
         """The user picked what is under the cursor (space or a click): ``kind, element_id`` or None."""
@@ -97,7 +119,9 @@ class MapCanvas(Widget, can_focus=True):
         self.view = MapView()
         self.selection: str | None = None
         self.route_coords: list[tuple[float, float]] | None = None
+        self.movable = False  # the selection can be moved (a node, landmark or POI): shift+arrows move it
         self._fitted = False
+        self._drag: tuple[int, int] | None = None  # the cell a drag of the selection started in
 
     def show(self, venue: Venue, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None) -> None:
         """Draw a new state (after an edit, a selection or a route)."""
@@ -127,6 +151,33 @@ class MapCanvas(Widget, can_focus=True):
             col, row = col - dcol * PAN_CELLS, row - drow * PAN_CELLS
         self.view = replace(self.view, cursor_col=col, cursor_row=row)
         self._moved()
+
+    @property
+    def move_step_m(self) -> float:
+        """What one shift+arrow moves the selection by: the roundest step within one cell [m]."""
+        return move_step(2 * self.view.m_per_dot)
+
+    def action_shift(self, dcol: int, drow: int) -> None:
+        if not self.movable:
+            self.action_pan(dcol, drow)
+            return
+        step = self.move_step_m
+        self.post_message(self.MoveRequested(dcol * step, -drow * step))
+
+    def on_mouse_down(self, event: events.MouseDown) -> None:
+        offset = event.get_content_offset(self)
+        if offset is None or not self.movable or self.selection is None:
+            return
+        x, y = self.view.cell_to_venue(offset.x, offset.y)
+        hit = nearest_element(self.venue, self.view, x, y)
+        self._drag = (offset.x, offset.y) if hit is not None and hit[1] == self.selection else None
+
+    def on_mouse_up(self, event: events.MouseUp) -> None:
+        start, self._drag = self._drag, None
+        offset = event.get_content_offset(self)
+        if start is None or offset is None or (offset.x, offset.y) == start:
+            return
+        self.post_message(self.MoveRequested(0.0, 0.0, to=self.view.cell_to_venue(offset.x, offset.y)))
 
     def action_pan(self, dcol: int, drow: int) -> None:
         self.view = self.view.panned(dcol * PAN_CELLS, drow * PAN_CELLS)

@@ -140,8 +140,13 @@ def _patch_section(t: _Text, section: str, old: Venue, new: Venue, edits: list[t
     flow = any(item.fa.flow_style() for item in seq) if len(seq) else True
     dash = len(t.lines[items[0][1]]) - len(t.lines[items[0][1]].lstrip()) if items else 2
     kept = {eid for eid, _ in news}
+    old_order = [e.id for e in getattr(old, section)]
+    for k, (eid, _) in enumerate(news):  # a renamed element keeps its place: patch it, do not delete and add
+        was = old_order[k] if k < len(old_order) else None
+        if eid not in where and was is not None and was not in kept and was in where:
+            where[eid], olds[eid], by_id[eid] = where.pop(was), olds.pop(was), by_id.pop(was)
     for eid, first, last in items:
-        if eid not in kept:
+        if eid not in kept and eid in where:
             edits.append((first, last, []))
     previous = None
     for eid, data in news:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import pytest
 from textual.widgets import Input
 
 from authoring.app import build_app
@@ -71,3 +72,68 @@ def test_route_preview_screen(snap_compare, tmp_path):
         await pilot.pause()
 
     assert snap_compare(build_app(folder), terminal_size=SIZE, run_before=run_before)
+
+
+SMALL = (80, 24)  # [cells] the smallest terminal the editor supports
+
+
+def _museum(tmp_path: Path) -> Path:
+    folder = tmp_path / "museum"
+    shutil.copytree(VENUES_DIR / "demo-museum", folder)
+    return folder
+
+
+def _moved(size):
+    async def run_before(pilot):
+        pilot.app.screen.select("node", "court_end", center=True)
+        await pilot.press("shift+right", "shift+up")
+        await pilot.pause()
+
+    return run_before
+
+
+def _measuring(size):
+    async def run_before(pilot):
+        from authoring.widgets.map_canvas import MapCanvas
+
+        canvas = pilot.app.screen.query_one(MapCanvas)
+        canvas.center_on(0.0, 0.0)
+        await pilot.press("d")
+        canvas.center_on(15.0, 10.0)
+        await pilot.pause()
+
+    return run_before
+
+
+def _finding(size):
+    async def run_before(pilot):
+        await pilot.press("slash", "c", "a", "f", "e")
+        await pilot.pause(0.5)
+        await _no_blink(pilot)
+
+    return run_before
+
+
+def _renaming(size):
+    async def run_before(pilot):
+        pilot.app.screen.select("poi", "cafe", center=True)
+        await pilot.press("R")
+        await pilot.pause()
+        await _no_blink(pilot)
+
+    return run_before
+
+
+def _poi_form(size):
+    async def run_before(pilot):
+        await pilot.press("p")
+        await pilot.pause()
+        await _no_blink(pilot)
+
+    return run_before
+
+
+@pytest.mark.parametrize("size", [SIZE, SMALL], ids=["120x40", "80x24"])
+@pytest.mark.parametrize("scene", [_moved, _measuring, _finding, _renaming, _poi_form], ids=lambda f: f.__name__.strip("_"))
+def test_moving_finding_renaming_measuring(snap_compare, tmp_path, scene, size):
+    assert snap_compare(build_app(_museum(tmp_path)), terminal_size=size, run_before=scene(size))

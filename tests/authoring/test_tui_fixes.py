@@ -305,3 +305,78 @@ def test_a_marker_next_to_a_node_is_drawn_beside_it():
         col, row = view.venue_to_cell(lm.x_m, lm.y_m)
         near = {rows[r][c] for r in range(row - 1, row + 2) for c in range(col - 1, col + 2) if 0 <= r < len(rows) and 0 <= c < len(rows[r])}
         assert GLYPHS[lm.kind] in near, lm.id
+
+
+def test_move_with_shift_arrows_and_drag_tapes_follow(tmp_path):
+    from authoring.widgets.map_canvas import MapCanvas
+
+    async def script(app, pilot):
+        screen: EditorScreen = app.screen
+        canvas = screen.query_one(MapCanvas)
+        screen.select("node", "court_end", center=True)
+        await pilot.pause()
+        step = canvas.move_step_m
+        assert f"shift+arrows move {step:g} m" in str(screen.query_one("#status").render())
+        await keys(pilot, "shift+right", "shift+right", "shift+up")
+        node = app.session.venue.node("court_end")
+        assert (node.x_m, node.y_m) == (3.0 + 2 * step, 18.0 + step)
+        from authoring.model.geometry import edge_coords
+
+        tape = next(e for e in app.session.venue.edges if "court_end" in (e.from_node, e.to_node))
+        assert (node.x_m, node.y_m) in edge_coords(app.session.venue, tape)  # the tape follows its node
+        await keys(pilot, "u", "u", "u")
+        assert app.session.venue.node("court_end").x_m == 3.0
+        screen.select("landmark", "m_cross", center=True)
+        await keys(pilot, "shift+left")
+        assert app.session.venue.landmark("m_cross").x_m == round(3.0 - canvas.move_step_m, 3)
+        screen.select("node", "cafe_end", center=True)
+        await pilot.pause()
+        col, row = canvas.view.venue_to_cell(26.0, 10.0)
+        await pilot.mouse_down(MapCanvas, offset=(col + 1, row + 1))
+        await pilot.mouse_up(MapCanvas, offset=(col + 1, row - 1))  # two rows up = north
+        await pilot.pause()
+        moved = app.session.venue.node("cafe_end")
+        assert moved.x_m == pytest.approx(26.0, abs=2 * canvas.view.m_per_dot) and moved.y_m > 10.0 + canvas.view.m_per_dot
+
+    import pytest
+
+    drive(_museum(tmp_path), script)
+
+
+def test_find_by_name_rename_with_references_and_measure(tmp_path):
+    from authoring.screens.find import element_titles
+    from authoring.widgets.map_canvas import MapCanvas
+
+    async def script(app, pilot):
+        screen: EditorScreen = app.screen
+        await keys(pilot, "slash")
+        for ch in "court_end":
+            await pilot.press("underscore" if ch == "_" else ch)
+        await pilot.pause(0.5)
+        await keys(pilot, "down", "enter")  # down: highlight the best hit
+        await pilot.pause(0.2)
+        assert app.screen is screen and screen.selection == ("node", "court_end")
+        await keys(pilot, "R")
+        await fill(app, pilot, new_id="sculpture_court")
+        venue = app.session.venue
+        assert "court_end" not in {n.id for n in venue.nodes} and any(e.to_node == "sculpture_court" for e in venue.edges)
+        assert screen.selection == ("node", "sculpture_court")
+        await keys(pilot, "R")
+        await fill(app, pilot, new_id="hall")  # taken
+        assert "already used" in str(app.screen.query_one("#form-error").render())
+        await keys(pilot, "escape")
+        canvas = screen.query_one(MapCanvas)
+        canvas.center_on(0.0, 0.0)
+        await keys(pilot, "d")
+        canvas.center_on(0.0, 10.0)
+        await pilot.pause()
+        distance, bearing = screen.measured()
+        assert distance == pytest.approx(10.0, abs=2 * canvas.view.m_per_dot * 2) and bearing == pytest.approx(0.0, abs=8) or bearing > 352
+        assert "measure: " in str(screen.query_one("#status").render())
+        await keys(pilot, "d")
+        assert screen.measure_from is None
+
+    import pytest
+
+    assert ("node", "court_end", "node court_end: Sculpture court") in element_titles(load_venue(VENUES_DIR / "demo-museum"))
+    drive(_museum(tmp_path), script)

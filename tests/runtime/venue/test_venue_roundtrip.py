@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -82,3 +83,16 @@ def test_a_file_that_cannot_be_patched_faithfully_gives_none(tmp_path):
     assert patch_venue_text(text, other, venue) is None  # the text does not hold the venue it is said to
     assert patch_venue_text("- just\n- a list\n", venue, venue) is None
     assert venue_to_yaml(venue)  # the caller's fallback
+
+
+def test_renaming_an_id_changes_only_the_lines_that_name_it():
+    from authoring.model.edits import rename
+
+    path = VENUES_DIR / "demo-museum" / "venue.yaml"
+    text, venue = path.read_text(encoding="utf-8"), load_venue(path)
+    new = rename(venue, "node", "hall", "main_hall")
+    out = patch_venue_text(text, venue, new)
+    minus, plus = _diff(text, out)
+    naming = [s for s in text.splitlines() if re.search(r"\bhall\b(?! ahead)", s) and ("id: hall" in s or "from: hall" in s or "to: hall" in s)]
+    assert len(minus) == len(plus) == len(naming) and all("main_hall" in s for s in plus)
+    assert parse_venue(out)[0] == new

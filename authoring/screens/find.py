@@ -1,0 +1,48 @@
+"""Jump to any element by name or id from Textual's command palette (``/`` or ``ctrl+p``)."""
+
+from __future__ import annotations
+
+from functools import partial
+
+from textual.command import DiscoveryHit, Hit, Hits, Provider
+
+from authoring.model import edits
+
+__all__ = ["ElementCommands", "element_titles"]
+
+
+def element_titles(venue) -> list[tuple[str, str, str]]:
+    """(kind, id, what the palette shows) for every element: "POI cafe: Cafe", "node hall: Entrance hall"."""
+    out = []
+    for kind, (section, _prefix, _type) in edits.KINDS.items():
+        for item in getattr(venue, section):
+            name = getattr(item, "name", "") or getattr(item, "text", "")
+            label = {"poi": "POI", "edge": "tape"}.get(kind, kind)
+            out.append((kind, item.id, f"{label} {item.id}" + (f": {name}" if name else "")))
+    return out
+
+
+class ElementCommands(Provider):
+    """One command per node, tape, landmark and POI: selecting it selects the element and centres the map on it."""
+
+    def _editor(self):
+        from authoring.screens.editor import EditorScreen
+
+        return next((s for s in reversed(self.app.screen_stack) if isinstance(s, EditorScreen)), None)
+
+    async def discover(self) -> Hits:
+        editor = self._editor()
+        if editor is None:
+            return
+        for kind, eid, title in element_titles(editor.session.venue):
+            yield DiscoveryHit(title, partial(editor.select, kind, eid, center=True), help=f"go to {kind} {eid}")
+
+    async def search(self, query: str) -> Hits:
+        editor = self._editor()
+        if editor is None:
+            return
+        matcher = self.matcher(query)
+        for kind, eid, title in element_titles(editor.session.venue):
+            score = matcher.match(title)
+            if score > 0:
+                yield Hit(score, matcher.highlight(title), partial(editor.select, kind, eid, center=True), text=title, help=f"go to {kind} {eid}")
