@@ -113,6 +113,7 @@ class WalkRun:
     motion_check: dict = field(default_factory=dict)
     module_checks: dict = field(default_factory=dict)
     cuts: int = 0
+    arrived: bool = False
     missing_features: dict = field(default_factory=dict)
     console: list[str] = field(default_factory=list)
 
@@ -190,14 +191,20 @@ async def _drop_and_arrive(page, run: WalkRun, shots: Path, feed: ImuFeed, relay
     await wait_for(lambda: spoken(page, "Connection back"), 15, "'Connection back' spoken")
     await wait_for(lambda: feed.walk_time() >= 20.0, 60, "walk time 20 s")
     await page.screenshot(path=str(_shot_path(run, shots, "walk")), full_page=True)
-    await wait_for(lambda: received_kind(page, "arrival"), 40, "the arrival event")
+    try:
+        await wait_for(lambda: received_kind(page, "arrival"), 40, "the arrival event")
+    except TimeoutError:
+        run.arrived = False  # the tests that need the arrival fail and say so; the rest go on
+        return
+    run.arrived = True
     await page.get_by_role("heading", name="You have arrived at Cafe").wait_for()
     await audit(page, "arrived", run, shots)
 
 
 async def _buttons_after_arrival(page, run: WalkRun, shots: Path) -> None:
     """A new destination, then Repeat, Where am I, Pause, Resume and Stop, through the server."""
-    await page.get_by_role("button", name="Choose another destination").click()
+    again = "Choose another destination" if run.arrived else "Change destination"
+    await page.get_by_role("button", name=again).click()
     await page.get_by_role("heading", name="Where do you want to go?").wait_for()
     await page.get_by_role("button", name="Toilets").click()
     await page.get_by_role("heading", name="Guiding you to Toilets").wait_for()

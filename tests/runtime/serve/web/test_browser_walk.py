@@ -107,9 +107,11 @@ def live(walk, tmp_path_factory) -> tuple[WalkRun, Path]:
 
 
 def _first_destination_events(run: WalkRun) -> list[dict]:
-    """The live events of the walk to Cafe (up to its arrival; later ones are the next walk)."""
+    """The live events of the walk to Cafe (up to its arrival, or the next walk's start)."""
     out = []
     for e in run.events():
+        if e["kind"] == "start" and out:
+            break
         out.append(e)
         if e["kind"] == "arrival":
             break
@@ -142,9 +144,10 @@ def _require_real_time(run: WalkRun) -> None:
     """
     states = [r["msg"] for r in run.received if r["msg"]["type"] == "state" and r["msg"].get("destination") == "cafe"]
     arrival = next((e for e in run.events() if e["kind"] == "arrival"), None)
-    if not states or arrival is None:
+    if not states:
         return  # nothing to judge the rates by: let the comparison fail and say why
-    frames_hz = states[-1]["frames"]["received"] / max(arrival["t_s"], 1.0)
+    walked_s = arrival["t_s"] if arrival is not None else (states[-1]["t_s"] or 0.0)
+    frames_hz = states[-1]["frames"]["received"] / max(walked_s, 1.0)
     imu_hz = run.page_stats.get("imuRateHz") or 0.0
     if frames_hz < REAL_TIME_FRAMES_HZ or imu_hz < REAL_TIME_IMU_HZ:
         pytest.skip(f"not a real-time run: the server got {frames_hz:.1f} frames/s (of 10) and the page "
@@ -160,7 +163,9 @@ def test_turn_prompts_and_arrival_are_spoken(live, expected):
     for text in turns:
         assert text in spoken, f"turn prompt {text!r} was sent but not spoken"
     arrival = [e["text"] for e in run.events() if e["kind"] == "arrival"]
-    assert arrival and arrival[0] in spoken
+    table = "\n".join(f"  {e['t_s']:6.1f} {e['kind']:10s} {e['text'][:60]}" for e in _first_destination_events(run))
+    assert run.arrived and arrival, f"no arrival within 40 s of the walk's 20th second; live events:\n{table}"
+    assert arrival[0] in spoken
     assert {u.get("lang") for u in run.speech} == {"en"}, "speech in the venue's language"
 
 
@@ -194,7 +199,7 @@ def _web(name: str) -> list[int]:
 def test_vibrate_patterns_are_the_runtimes(live):
     run, _ = live
     calls = [c["pattern"] for c in run.vibrate]
-    for name in ("turn_ahead", "turn_now", "arrival"):
+    for name in ("turn_ahead", "turn_now") + (("arrival",) if run.arrived else ()):
         assert _web(name) in calls, f"{name} {_web(name)} not vibrated; calls: {calls[:40]}"
     loop = _web("on_tape")
     assert any(isinstance(c, list) and len(c) > 2 and c[:2] == loop and len(c) % 2 == 0 for c in calls), \
@@ -295,8 +300,9 @@ def _png_size(path: Path) -> tuple[int, int]:
 def test_every_screen_passes_axe_and_is_photographed_at_phone_size(live):
     run, out = live
     audited = set(run.axe)
-    assert {"start", "destination", "consent", "arrived", "walk-controls", "stopped", "staff",
+    assert {"start", "destination", "consent", "walk-controls", "stopped", "staff",
             "no-vibration-no-wakelock"} <= audited
+    assert "arrived" in audited or not run.arrived
     bad = {name: [v for v in found if v["impact"] in ("serious", "critical")] for name, found in run.axe.items()}
     assert not any(bad.values()), json.dumps(bad, indent=1)
     for name, path in run.screens.items():
