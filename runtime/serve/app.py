@@ -98,13 +98,16 @@ class Server:
 
     def __init__(self, venues: dict[str, ServedVenue], *, limits: Limits | None = None, max_sessions: int = 25,
                  record_dir: Path | None = None, workers: int | None = None, processes: int = 0,
-                 hello_timeout_s: float = HELLO_TIMEOUT_S) -> None:
+                 hello_timeout_s: float = HELLO_TIMEOUT_S, max_connections: int | None = None) -> None:
         self.venues = venues
         self.limits = limits or Limits()
         self.max_sessions = max_sessions
         self.record_dir = Path(record_dir) if record_dir is not None else None
         self.walks = make_walks(venues, processes=processes, threads=workers)
         self.hello_timeout_s = hello_timeout_s
+        # open WebSockets at most (sessions, resumes overlapping a dead socket, pages waiting to say hello):
+        # thousands of idle connections cannot pile up tasks and buffers
+        self.max_connections = max_connections or 4 * max_sessions + 64
         self.sessions: dict[str, Session] = {}
         self.conns: dict[str, Connection] = {}  # token -> attached connection
         self.sockets: set[web.WebSocketResponse] = set()
@@ -176,6 +179,9 @@ class Server:
         origin = request.headers.get("Origin")
         if origin is not None and urlsplit(origin).netloc.lower() != (request.host or "").lower():
             raise web.HTTPForbidden(text="This page may not open a session here (the Origin is another site).")
+        if len(self.sockets) >= self.max_connections:
+            raise web.HTTPServiceUnavailable(text="Too many connections; try again in a minute.",
+                                             headers={"Retry-After": "30"})
         ws = web.WebSocketResponse(max_msg_size=HARD_MESSAGE_BYTES, heartbeat=20.0, compress=False)
         await ws.prepare(request)
         self.sockets.add(ws)
@@ -232,6 +238,9 @@ class Server:
         if sum(not s.ended for s in self.sessions.values()) >= self.max_sessions:
             raise ProtocolError("server_full", f"all {self.max_sessions} places are taken; try again in a minute",
                                 fatal=True)
+        if any(s.lag_s() > self.limits.admit_lag_s for s in self.sessions.values()):  # the walks under way come first
+            raise ProtocolError("server_full", "the server is too busy to guide one more visitor now; "
+                                "try again in a minute", fatal=True)
         errors = []
         if hello.start is not None and not served.has_place(hello.start):
             errors.append(ProtocolError("unknown_place", f"{served.venue.name} has no place {hello.start!r}; "

@@ -142,7 +142,7 @@ async def replay(url: str, plan: ReplayPlan, venue: str, destination: str | None
             await ws.send_str(json.dumps(hello_message(plan, venue, destination, start, stats=stats)))
             t0 = time.monotonic()
             for due_s, payload in plan.messages:
-                if due_s > upto_s:
+                if due_s > upto_s or ws.closed:  # (the server may refuse the session: its error is kept)
                     break
                 if speed is not None:
                     wait = t0 + due_s / speed - time.monotonic()
@@ -153,8 +153,10 @@ async def replay(url: str, plan: ReplayPlan, venue: str, destination: str | None
                     out.sent_frames += 1
                 else:
                     await ws.send_str(payload)
-            if stop:
+            if stop and not ws.closed:
                 await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
+                await asyncio.wait_for(receiver, timeout_s)
+            elif stop:
                 await asyncio.wait_for(receiver, timeout_s)
             else:
                 receiver.cancel()

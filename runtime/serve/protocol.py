@@ -56,6 +56,8 @@ class Limits:
     imu_batch_ms: int = 50
     max_frame_wait_ms: float = 150.0
     max_frame_backlog: int = 3
+    lag_warn_s: float = 2.0
+    admit_lag_s: float = 1.0
     state_hz: float = 2.0
     resume_grace_s: float = 60.0
 

@@ -38,6 +38,7 @@ SLICE_FRAMES = 2  # [frames] fed in one worker call at most (the drop check runs
 RATE_SAY_S = 5.0  # [s] between two 'rate' errors
 RATE_BURST_S = 3.0  # [s] of a rate taken at once
 FLOOD_S = 10.0  # [s] of sustained excess that ends the connection
+LAG_WARN_REPEAT_S = 30.0  # [s] between two such warnings
 AXES_CHECK_S = 2.0  # [s] of walk IMU looked at for the sign check
 AXES_BAD_AZ = -6.0  # [m/s^2] mean az below this: gravity along -z, the signs were not converted
 
@@ -311,9 +312,20 @@ class Session:
                 self.n.latencies_ms.extend((done - a) * 1000.0 for a in fed.frame_arrivals_s)
 
     def tick(self, now: float) -> None:
-        """Called about every 50 ms: releases items whose wait is over."""
+        """Called about every 50 ms: releases items whose wait is over; says so when guidance lags."""
         if self.clock is not None and not self.ended:
             self._release(now)
+            lag = self.lag_s()
+            if lag > self.limits.lag_warn_s and now - self._said.get("overloaded", -math.inf) > LAG_WARN_REPEAT_S:
+                self.error(ProtocolError("overloaded", f"the server is too busy: guidance is {lag:.0f} s behind; "
+                                         "stand still until it catches up, or ask the staff"))
+
+    def lag_s(self) -> float:
+        """How far the navigator is behind what the phone has sent [s of walk time] (0 when it is not)."""
+        if self.snapshot is None or not self.inbox:
+            return 0.0
+        done = self.snapshot["t_s"] if self.snapshot["t_s"] is not None else 0.0
+        return max(0.0, self.merger.latest_t_s - done)
 
     def state(self) -> dict[str, Any]:
         """The ``state`` message."""
@@ -330,7 +342,7 @@ class Session:
                           "dropped_late": n.frames_dropped_late, "dropped_behind": n.frames_dropped_behind,
                           "dropped_rate": n.frames_dropped_rate, "dropped_bad": n.frames_dropped_bad},
                "imu": {"received": n.imu_received, "dropped_late": n.imu_dropped_late},
-               "clock": {"offset_ms": _r(offset), "jitter_ms": _r(jitter)}}
+               "clock": {"offset_ms": _r(offset), "jitter_ms": _r(jitter)}, "lag_s": round(self.lag_s(), 2)}
         if self.stats:
             msg["frame_latency_ms"] = [round(v, 2) for v in n.latencies_ms]
             n.latencies_ms = []

@@ -155,6 +155,11 @@ class Merger:
         return out
 
     @property
+    def latest_t_s(self) -> float:
+        """The newest walk time received on either stream (-inf before any)."""
+        return max(self._last_in)
+
+    @property
     def waiting(self) -> int:
         """Items queued, not yet ready."""
         return len(self._imu) + len(self._frames)

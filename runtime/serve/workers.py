@@ -152,7 +152,7 @@ class ProcessWalks(Walks):
     """Walks in worker processes; a session stays in the process it was created in."""
 
     def __init__(self, venues: dict[str, ServedVenue], processes: int) -> None:
-        paths = [str(v.path) for v in venues.values()]
+        paths = self._paths = [str(v.path) for v in venues.values()]
         spawn = multiprocessing.get_context("spawn")  # not fork: the server has threads and an event loop
         self.execs = [ProcessPoolExecutor(1, mp_context=spawn, initializer=_init_process, initargs=(paths,))
                       for _ in range(processes)]
@@ -166,11 +166,26 @@ class ProcessWalks(Walks):
         return self.execs[k], None
 
     def _where(self, token: str) -> tuple[Executor, None]:
-        return self.execs[self.home[token]], None
+        k = self.home[token]
+        if k < 0:
+            raise RuntimeError("this walk was lost with its navigator process")
+        ex = self.execs[k]
+        if getattr(ex, "_broken", False):  # its process died (killed, out of memory): its walks are lost,
+            self._restart(k)                # the next walks get a new process
+        return ex, None
+
+    def _restart(self, k: int) -> None:
+        old, paths = self.execs[k], self._paths
+        spawn = multiprocessing.get_context("spawn")
+        self.execs[k] = ProcessPoolExecutor(1, mp_context=spawn, initializer=_init_process, initargs=(paths,))
+        for token in [t for t, h in self.home.items() if h == k]:
+            self.home[token] = -1  # such a session's next call fails: it ends with 'internal'
+        self.load[k] = 0
+        old.shutdown(wait=False, cancel_futures=True)
 
     def _release(self, token: str) -> None:
         k = self.home.pop(token, None)
-        if k is not None:
+        if k is not None and k >= 0:
             self.load[k] -= 1
 
     def warm_up(self) -> None:
