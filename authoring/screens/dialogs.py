@@ -14,7 +14,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import ModalScreen
-from textual.widgets import Button, Checkbox, Input, Label, Select, Static
+from textual.widgets import Button, Checkbox, Input, Label, Select, Static, TextArea
 
 from runtime.errors import AriannaError
 
@@ -23,7 +23,7 @@ __all__ = ["Field", "FormScreen", "ChoiceScreen", "YesNo"]
 
 @dataclass(frozen=True, slots=True)
 class Field:
-    """One form field: ``kind`` is "text", "select" (``options``) or "bool"; ``help`` is shown beside it."""
+    """One form field: ``kind`` is "text", "long" (several lines, for spoken texts), "select" (``options``) or "bool"; ``help`` is shown beside it."""
 
     name: str
     label: str
@@ -53,7 +53,7 @@ class YesNo(Checkbox, inherit_bindings=False):
 class FormScreen(ModalScreen[bool]):
     """A titled form; ``enter`` in a text field (or ``ctrl+o``, or OK) applies ``on_submit(values)``, ``escape`` cancels."""
 
-    AUTO_FOCUS = "Input, Select, Checkbox"
+    AUTO_FOCUS = "Input, TextArea, Select, Checkbox"
 
     BINDINGS = [
         Binding("escape", "cancel", "cancel"),
@@ -72,12 +72,14 @@ class FormScreen(ModalScreen[bool]):
                 yield Static(Text(self.note), id="form-note")
             with VerticalScroll(id="form-fields", can_focus=False):
                 for f in self.fields:
-                    with Horizontal(classes="field-row"):
+                    with Horizontal(classes="field-row long-row" if f.kind == "long" else "field-row"):
                         yield Label(Text(f.label), classes="field-label")
                         if f.kind == "select":
                             yield Select([(o, o) for o in f.options], value=f.value if f.value in f.options else f.options[0], allow_blank=False, compact=True, id=f"f-{f.name}")
                         elif f.kind == "bool":
                             yield YesNo(bool(f.value), id=f"f-{f.name}")
+                        elif f.kind == "long":
+                            yield TextArea(str(f.value), soft_wrap=True, show_line_numbers=False, compact=True, id=f"f-{f.name}", classes="long")
                         else:
                             yield Input(value=str(f.value), compact=True, id=f"f-{f.name}")
                     if f.help:
@@ -105,7 +107,10 @@ class FormScreen(ModalScreen[bool]):
         out: dict[str, str | bool] = {}
         for f in self.fields:
             widget = self.query_one(f"#f-{f.name}")
-            out[f.name] = widget.value if f.kind != "text" else widget.value.strip()
+            if f.kind == "long":
+                out[f.name] = " ".join(widget.text.split())  # wrapped for reading, spoken as one text
+            else:
+                out[f.name] = widget.value if f.kind != "text" else widget.value.strip()
         return out
 
     def action_submit(self) -> None:

@@ -116,7 +116,7 @@ def landmark_form(venue: Venue, x_m: float, y_m: float) -> Form:
 def poi_form(x_m: float, y_m: float) -> Form:
     fields = [
         Field("name", "name", ""),
-        Field("description", "spoken description", ""),
+        Field("description", "spoken description", "", "long", help="ctrl+o or OK saves; enter here is a new line"),
         Field("x", "x [m]", f"{x_m:.2f}"),
         Field("y", "y [m]", f"{y_m:.2f}"),
         Field("side", "side of the tape", "auto", "select", ("auto", *POI_SIDES), help="auto = where x, y lies"),
@@ -163,11 +163,11 @@ def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
     if kind == "landmark":
         return [
             Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("orientation_deg", "orientation [deg]", f"{item.orientation_deg:g}", help="CCW from +x"),
-            Field("size_m", "size [m]", f"{item.size_m:g}"), Field("marker_id", "marker id", str(item.marker_id)), Field("payload", "QR payload", item.payload), Field("text", "spoken text", item.text),
+            Field("size_m", "size [m]", f"{item.size_m:g}"), Field("marker_id", "marker id", str(item.marker_id)), Field("payload", "QR payload", item.payload), Field("text", "spoken text", item.text, "long"),
         ]
     where = [Field("offset_m", f"offset along tape {item.edge} [m]", f"{item.offset_m:g}", help="from its from-node")] if item.edge and item.offset_m is not None else []
     return [
-        Field("name", "name", item.name), Field("description", "spoken description", item.description), *where, Field("side", "side", item.side, "select", POI_SIDES),
+        Field("name", "name", item.name), Field("description", "spoken description", item.description, "long"), *where, Field("side", "side", item.side, "select", POI_SIDES),
         Field("radius_m", "announce radius [m]", f"{item.radius_m:g}"), Field("category", "category", item.category), Field("destination", "destination", item.destination, "bool"),
         Field("audio", "recorded description", item.audio, help="a file in the venue folder, e.g. audio/cafe.wav"),
     ]

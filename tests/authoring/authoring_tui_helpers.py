@@ -6,7 +6,7 @@ import asyncio
 from collections.abc import Awaitable, Callable
 from pathlib import Path
 
-from textual.widgets import Checkbox, Input, Select
+from textual.widgets import Checkbox, Input, Select, TextArea
 
 from authoring.app import AuthorApp, build_app
 
@@ -35,6 +35,8 @@ async def fill(app: AuthorApp, pilot, **values: object) -> None:
             widget.value = str(value)
         elif isinstance(widget, (Select, Checkbox)):
             widget.value = value
+        elif isinstance(widget, TextArea):
+            widget.load_text(str(value))
     screen.query(Input).first().focus()
     await pilot.pause()
     await pilot.press("enter")

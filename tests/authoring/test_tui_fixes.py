@@ -380,3 +380,26 @@ def test_find_by_name_rename_with_references_and_measure(tmp_path):
 
     assert ("node", "court_end", "node court_end: Sculpture court") in element_titles(load_venue(VENUES_DIR / "demo-museum"))
     drive(_museum(tmp_path), script)
+
+
+def test_the_description_field_has_several_lines(tmp_path):
+    from textual.widgets import TextArea
+
+    async def script(app, pilot):
+        await keys(pilot, "p")
+        box = app.screen.query_one("#f-description", TextArea)
+        assert box.size.height >= 3
+        box.focus()
+        await pilot.pause()
+        for ch in "Lockers":
+            await pilot.press(ch)
+        await keys(pilot, "enter")  # a new line in the description, not the end of the form
+        for ch in "for bags":
+            await pilot.press("space" if ch == " " else ch)
+        assert isinstance(app.screen, FormScreen)
+        app.screen.query_one("#f-name").value = "Lockers"
+        await keys(pilot, "ctrl+o")
+        assert isinstance(app.screen, EditorScreen)
+        assert app.session.venue.pois[-1].description == "Lockers for bags"
+
+    drive(_museum(tmp_path), script)
