@@ -31,9 +31,12 @@ __all__ = ["add_arguments", "result_to_dict", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``arianna vision``."""
-    parser.add_argument("path", help="an image, a video, or a recording folder")
+    parser.add_argument("path", nargs="?", help="an image, a video, or a recording folder")
     parser.add_argument("--venue", help="venue folder, venue.yaml or bundled venue id (tape colours, landmarks)")
-    parser.add_argument("--colors", help="tape colours left,right when no venue is given (default blue,yellow)")
+    parser.add_argument("--colors", help="tape colours left,right when no venue is given (default blue,yellow); "
+                        "one name (black) or the same twice for single-colour tape")
+    parser.add_argument("--band-width", type=float, metavar="M",
+                        help="width of one tape band [m] (single-colour tape: the tape's width); default the venue's or 0.05")
     parser.add_argument("--aruco-dict", action="append", default=[], metavar="NAME",
                         help="also decode this ArUco dictionary (repeatable): an OpenCV name (DICT_6X6_250), an "
                              "AprilTag family (DICT_APRILTAG_36h11 or tag36h11) or an OpenCV dictionary file (.yml)")
@@ -45,6 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "before decoding (default %(default)s)")
     parser.add_argument("--eval", action="store_true",
                         help="score against truth (truth_frames.csv or truth.csv) for every scheme; needs --venue")
+    parser.add_argument("--eval-labels", metavar="LABELS",
+                        help="score the vision stage on hand-labelled frames (a labels YAML such as "
+                             "tests/data/real-tape-labels/labels.yaml): tape precision and recall, heading in the "
+                             "image, junction precision and recall, branches")
     parser.add_argument("--json", action="store_true", help="one JSON object per frame, then a summary line")
 
 
@@ -65,6 +72,8 @@ def _colors(args: argparse.Namespace) -> tuple[str, str] | None:
     if not args.colors:
         return None
     parts = [c.strip() for c in args.colors.split(",")]
+    if len(parts) == 1 and parts[0]:
+        parts = parts * 2  # single-colour tape
     if len(parts) != 2 or not all(parts):
         raise UsageError(f"--colors wants two names, left,right; got {args.colors!r}", hint="e.g. --colors blue,yellow")
     from runtime.venue.model import TAPE_COLORS
@@ -72,9 +81,8 @@ def _colors(args: argparse.Namespace) -> tuple[str, str] | None:
     unknown = [c for c in parts if c not in TAPE_COLORS]
     if unknown:
         raise UsageError(f"--colors: unknown tape colour {unknown[0]!r}", hint=f"use two of {', '.join(TAPE_COLORS)}")
-    if parts[0] == parts[1]:
-        raise UsageError(f"--colors: both bands are {parts[0]}; a tape has two different colours, and their order "
-                         "tells which way it runs", hint="e.g. --colors blue,yellow")
+    # the same colour twice (or one name) is single-colour tape (issue 18): one band, no colour order, and the
+    # stage says so on every frame ("order?", order_resolved false) instead of guessing a direction
     return parts[0], parts[1]
 
 
@@ -138,8 +146,10 @@ def _run_frames(args: argparse.Namespace) -> int:
     venue = _venue(args, src.venue_id)
     for name in args.aruco_dict:
         aruco_dictionary(name)  # a UsageError (exit 2) before any frame when unknown or unreadable
+    if args.band_width is not None and not 0.005 <= args.band_width <= 0.5:
+        raise UsageError(f"--band-width must be between 0.005 and 0.5 m, got {args.band_width}")
     pipe = VisionPipeline(camera, venue, args.scheme, True, tuple(args.aruco_dict), _colors(args),
-                          rates=EVERY_FRAME)  # a diagnostic: every stage on every frame
+                          rates=EVERY_FRAME, band_width_m=args.band_width)  # a diagnostic: every stage on every frame
     if src.kind == "image" and pipe.markers is not None:
         pipe.markers.thorough_qr = True  # a still photo: try every QR retry
     n = seen = valid = 0
@@ -255,10 +265,55 @@ def _run_eval(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _run_labels(args: argparse.Namespace) -> int:
+    """``--eval-labels``: per-set scores and the totals; 0 when the issue-18 targets are met, else 1."""
+    from runtime.vision.labels import LABEL_TARGETS, evaluate_labels, label_misses
+
+    scores = evaluate_labels(args.eval_labels)
+    by_set: dict[str, list] = {}
+    for f in scores.frames:
+        by_set.setdefault(f.set, []).append(f)
+    from runtime.vision.labels import LabelScores
+
+    rows = [(name, LabelScores(frames).totals()) for name, frames in by_set.items()] + [("all", scores.totals())]
+    misses = label_misses(scores)
+    if args.json:
+        for f in scores.frames:
+            print(json.dumps({"set": f.set, "frame": f.name, "tape": f.tape, "seen": f.seen, "junction": f.junction,
+                              "junction_seen": f.junction_seen, "heading_err_deg": _num(f.heading_err_deg, 2),
+                              "sign_ok": f.sign_ok, "branches": f.branches, "branches_found": f.branches_found}))
+        for name, t in rows:
+            print(json.dumps({"summary": name == "all", "set": name, **{k: _num(v, 4) if isinstance(v, float) else v
+                                                                           for k, v in t.items()}}))
+        print(json.dumps({"targets": LABEL_TARGETS, "misses": misses}))
+    else:
+        for name, t in rows:
+            print(f"{name:22s} frames {t['frames']:4d} (tape in {t['tape_frames']})  tape precision "
+                  f"{_pct(t['tape_precision'])} recall {_pct(t['tape_recall'])} (false {t['false_tape']})  heading in "
+                  f"image median {_deg(t['heading_err_median_deg'])} max {_deg(t['heading_err_max_deg'])} on "
+                  f"{t['heading_scored']}, sign wrong {t['sign_wrong']}/{t['sign_scored']}  junction precision "
+                  f"{_pct(t['junction_precision'])} recall {_pct(t['junction_recall'])} (false {t['junction_false']})  "
+                  f"branches within {10:.0f} deg {t['branches_found']}/{t['branches']}")
+        print("targets " + ("met" if not misses else "missed: " + "; ".join(misses)))
+    return 0 if not misses else 1
+
+
+def _pct(x: float) -> str:
+    return "  n/a" if not math.isfinite(x) else f"{100 * x:5.1f} %"
+
+
+def _deg(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:.1f} deg"
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``arianna vision``."""
     if args.max_frames is not None and args.max_frames <= 0:
         raise UsageError("--max-frames must be positive")
     if args.max_pixels <= 0:
         raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")
+    if args.eval_labels:
+        return _run_labels(args)
+    if not args.path:
+        raise UsageError("give an image, a video or a recording folder (or --eval-labels LABELS)")
     return _run_eval(args) if args.eval else _run_frames(args)

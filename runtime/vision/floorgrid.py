@@ -27,6 +27,7 @@ grid estimate the full grid's from a share of the pixels.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import cv2
@@ -127,6 +128,9 @@ class FloorGrid:
         self._weights32 = self._weights.astype(np.float32)
         self._valid_flat = self.valid.reshape(-1)
         self._all_valid = bool(self._valid_flat.all())
+        xs, ys = x[ok], y[ok]
+        # the view's shorter floor extent [m] (inf when nothing is floor): how much tape can be in view at most
+        self.short_extent_m = float(min(np.ptp(xs), np.ptp(ys))) if xs.size else math.inf
         # the float32 area widened once (exactly) for floor_points
         self._points64 = (self.right_m.reshape(-1), self.fwd_m.reshape(-1), self.area_m2.reshape(-1).astype(np.float64))
 

@@ -38,7 +38,8 @@ __all__ = ["MIN_SEPARATION_RAD", "detect_junction", "main_blobs"]
 
 MIN_SEPARATION_RAD = math.radians(25.0)  # [rad] two tape directions must differ by this much
 MIN_SECOND_VOTES = 0.3  # [1] the second line needs this share of the first line's votes
-MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch
+MIN_BRANCH_LENGTH_M = 0.1  # [m] tape beyond the crossing needed to call it a branch ...
+MIN_BRANCH_VIEW_SHARE = 0.2  # [1] ... or this share of the view's shorter floor extent, when that is less
 MAX_LINES = 24  # [1] strongest outline lines looked at
 MIN_PIECE_SHARE = 0.1  # [1] blob pieces under this share of the largest piece's area are clutter
 MIN_VOTES = 15  # [outline pixels] weakest outline line looked at
@@ -156,6 +157,7 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
     if cross is None:
         return None
     branches: list[float] = []
+    min_branch = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
     for axis, n, o, off in ((a1, normals[0], across[0], o1), (a2, normals[1], across[1], o2)):
         before = len(branches)
         d = np.array([-n[1], n[0]])
@@ -164,7 +166,7 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         a_near = area[near]
         for sign in (1.0, -1.0):
             beyond = sign * s > 2.0 * w
-            if a_near[beyond].sum() / (2.0 * w) >= MIN_BRANCH_LENGTH_M:
+            if a_near[beyond].sum() / (2.0 * w) >= min_branch:
                 branches.append(wrap_angle(axis if sign > 0 else axis + math.pi))
         if len(branches) == before:
             return None  # this direction has no tape beyond the crossing: not a junction

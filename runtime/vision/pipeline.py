@@ -102,6 +102,8 @@ class VisionPipeline:
         extra_dictionaries: more ArUco dictionaries to decode.
         colors: (left, right) colour names overriding the venue's.
         rates: how often each stage runs (default :data:`~runtime.vision.rates.REALTIME`).
+        band_width_m: one band's width [m] overriding the venue's (single-colour tape: the tape's).
+        color_models: calibrated (left, right) :class:`~runtime.vision.colors.ColorModel` to start from.
     """
 
     def __init__(
@@ -113,13 +115,15 @@ class VisionPipeline:
         extra_dictionaries: tuple[str, ...] = (),
         colors: tuple[str, str] | None = None,
         rates: VisionRates = REALTIME,
+        band_width_m: float | None = None,
+        color_models: tuple | None = None,
     ) -> None:
         self.camera_full_res = camera_full_res
         self.camera = working_camera(camera_full_res)
         style = venue.tape if venue is not None else None
         left, right = colors or ((style.left_color, style.right_color) if style else ("blue", "yellow"))
-        width = style.band_width_m if style else 0.05
-        self.tape = TapeDetector(self.camera, left, right, width, scheme)
+        width = band_width_m if band_width_m is not None else (style.band_width_m if style else 0.05)
+        self.tape = TapeDetector(self.camera, left, right, width, scheme, models=color_models)
         self.flow = FlowEstimator(self.camera)
         self.rates = rates
         self.markers = (MarkerLocator(camera_full_res, venue, extra_dictionaries, qr_gate=rates.qr_gate,

@@ -48,6 +48,15 @@ junction search runs when both bands look wider than straight and still do witho
 widened both blobs on half of the 51 frames that asked for a search on the 60 s demo walk; none
 of those found a junction).
 
+No false tape (issue 18): a colour fit is reported only when its blob is a band of tape
+(:mod:`tape_check`: width in tolerance, a strip along it full of the tape's colours and clear
+floor beside it on both sides, straight or in smoothly curving pieces), and a junction only when
+every branch is such a band; anything else is "no tape" (a floor, a screen, noise of the tape's
+colours). With the same colour left and right (single-colour tape) there is one band and no
+colour order: the observation says so (``order_resolved`` False, the direction folded to point
+ahead) and the direction along the tape is the tracker's to take from the IMU heading and the
+graph; the mixed scheme's geometric pass (which looks for two bands) does not run.
+
 Input frames of any size are area-downscaled to the camera model's working size first; invalid
 frames (None, wrong dtype or shape, empty, all one value) give a "no tape" observation.
 """
@@ -68,6 +77,7 @@ from runtime.vision.colors import ColorModel, color_mask, color_model
 from runtime.vision.floorgrid import FloorGrid, sampled_camera
 from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
+from runtime.vision.tape_check import bent_ok, branches_ok, curved_ok, tape_ok
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
 from runtime.vision.tape_resample import resample_models
@@ -137,6 +147,7 @@ class TapeDetector:
         scheme: "color", "geometric" or "mixed".
         resample_period_s: mixed scheme: period of the geometric re-sampling [s]
             (``CONFIDENT_PERIOD_FACTOR`` times longer while the colour fit is confident).
+        models: calibrated (left, right) colour models to start from instead of the named defaults.
     """
 
     def __init__(
@@ -147,6 +158,7 @@ class TapeDetector:
         band_width_m: float = 0.05,
         scheme: str = "mixed",
         resample_period_s: float = 1.0,
+        models: tuple[ColorModel, ColorModel] | None = None,
     ) -> None:
         if scheme not in SCHEMES:
             raise UsageError(f"unknown tape scheme {scheme!r}", hint=f"use one of {', '.join(SCHEMES)}")
@@ -156,7 +168,11 @@ class TapeDetector:
         self.grid = FloorGrid(camera)
         self.color_grid = FloorGrid(sampled_camera(camera, COLOR_STEP, 1))
         self.left_name, self.right_name = left_color, right_color
-        self.defaults = (color_model(left_color), color_model(right_color))
+        # single-colour tape: one band, no colour order (the direction along it is the tracker's, from
+        # the IMU heading and the graph); the geometric pass and its re-sampling look for two bands
+        self.single = left_color == right_color
+        # calibrated colour models (a venue's, ``arianna vision --eval-labels``'s) or the named defaults
+        self.defaults = models if models is not None else (color_model(left_color), color_model(right_color))
         self.models: tuple[ColorModel, ColorModel] = self.defaults
         self.band_width_m = float(band_width_m)
         self.scheme = scheme
@@ -195,17 +211,59 @@ class TapeDetector:
             return self._finish(TapeResult(geo.observation))
         fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=True)
         geo, resampled = None, False
-        if self.scheme == "mixed":
+        if self.scheme == "mixed" and not self.single:
             fit, models, geo, resampled = self._mixed_pass(t_s, frame, prior, fit, models)
         obs = fit.observation
-        if geo is not None and not obs.visible and geo.observation.visible:
-            obs = replace(geo.observation, scheme=self.scheme)
-        junction = None
+        junction, bent_tape = None, False
         if fit.branching and obs.visible and self._still_branching(t_s, frame.sampled_hsv, fit, prior, models):
-            # the outline at full size: the sampled blobs' is too coarse
-            left, right = _full_masks(frame, fit, models)
-            junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right), self.grid, self.band_width_m)
+            junction, found = self._junction(t_s, frame, fit, models, obs)
+            bent_tape = found >= 2  # a corner's two pieces are tape, whatever the other branches are
+        if (obs.visible and junction is None and not bent_tape
+                and not self._is_tape(t_s, frame.sampled_hsv, fit, prior, models)
+                and not (not fit.straight and self._junction(t_s, frame, fit, models, obs)[1] >= 2)):
+            obs = TapeObservation(t_s, False, scheme=self.scheme)  # tape colours, but no band of tape
+        if geo is not None and not obs.visible and geo.observation.visible and not fit.observation.visible:
+            obs = replace(geo.observation, scheme=self.scheme)  # the geometric scheme checks its bands' contrast itself
         return self._finish(TapeResult(obs, junction, resampled))
+
+    def _junction(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, models: tuple[ColorModel, ColorModel],
+                  obs: TapeObservation) -> tuple[JunctionObservation | None, int]:
+        """The junction search on the full-size blobs, and how many of its branches are bands of tape
+        (:func:`tape_check.branches_ok`); the junction is None unless every branch is."""
+        left, right = _full_masks(frame, fit, models)  # the outline at full size: the sampled blobs' is too coarse
+        if self.single:
+            right = np.zeros_like(left)
+        # one band of the full width (single colour) is what two bands of half its width are to the search
+        half = 0.5 * self.band_width_m if self.single else self.band_width_m
+        junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right), self.grid, half)
+        if junction is None:
+            return None, 0
+        found = branches_ok(self.grid, cv2.bitwise_or(left, right), junction, self._tape_width(obs))
+        # a branch without a band of tape along it (clutter, or tape under a marker): no junction said
+        return (junction if found == len(junction.angles_rad) else None), found
+
+    def _tape_width(self, obs: TapeObservation) -> float:
+        """The tape's total nominal width in view: both bands when the order is resolved, else the one seen."""
+        return 2.0 * self.band_width_m if obs.order_resolved else self.band_width_m
+
+    def _is_tape(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
+                 models: tuple[ColorModel, ColorModel]) -> bool:
+        """The colour fit passes the band evidence (:func:`tape_check.tape_ok`) on the sampled grid, or,
+        when specks of the tape's colours beside it spoil its width, the fit of its main blobs does."""
+        o = fit.observation
+        union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
+        width = self._tape_width(o)
+        if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m):
+            return True
+        if (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m):
+            return True
+        blobs = main_blobs(union)
+        if blobs is union:
+            return False
+        masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
+        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks).observation
+        return again.visible and tape_ok(self.color_grid, blobs, again.angle_rad, self._tape_width(again),
+                                         self.band_width_m, again.band_width_m)
 
     def _mixed_pass(self, t_s: float, frame: _Frame, prior: float | None, fit: ColorTapeFit,
                     models: tuple[ColorModel, ColorModel]) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel],
@@ -301,6 +359,9 @@ class TapeDetector:
         ``masks`` are the current boxes' masks of this frame when the re-sampling made them already.
         """
         models = self.models
+        if self.single:  # one mask: the left band's, nothing of a right band
+            left = color_mask(hsv, models[0]) if masks is None else masks[0]
+            masks = (left, np.zeros_like(left))
         fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
         if fall_back and not fit.observation.visible and models is not self.defaults:
             models = self.defaults

@@ -45,6 +45,7 @@ from runtime.vision.geometry import (
 __all__ = ["MIN_BAND_LENGTH_M", "ColorTapeFit", "detect_color_tape"]
 
 MIN_BAND_LENGTH_M = 0.12  # [m] a band must show at least this much length (as area / width)
+MIN_VIEW_SHARE = 0.5  # [1] ... or this share of the view's shorter floor extent, when that is less
 STRAIGHT_WIDTH_FACTOR = 2.0  # [1] cross-band spread above this x nominal means "not one straight band"
 FULL_CONFIDENCE_LENGTH_M = 0.5  # [m] visible tape length at which coverage confidence saturates
 NOT_STRAIGHT_CONFIDENCE = 0.25  # [1] shape factor of a blob that is not one straight band
@@ -69,8 +70,14 @@ class ColorTapeFit:
     branching: bool = False
 
 
-def _band_ok(m: FloorMoments | None, band_width_m: float) -> bool:
-    return m is not None and m.area_m2 >= band_width_m * MIN_BAND_LENGTH_M
+def _band_ok(m: FloorMoments | None, band_width_m: float, grid: FloorGrid) -> bool:
+    return m is not None and m.area_m2 >= band_width_m * min_band_length(grid)
+
+
+def min_band_length(grid: FloorGrid) -> float:
+    """Band length a blob must show [m]: ``MIN_BAND_LENGTH_M``, or ``MIN_VIEW_SHARE`` of the view's
+    shorter floor extent when the view is smaller (a camera a few centimetres above the floor)."""
+    return min(MIN_BAND_LENGTH_M, MIN_VIEW_SHARE * grid.short_extent_m)
 
 
 def _spread_width(m: FloorMoments, angle_rad: float) -> float:
@@ -145,7 +152,7 @@ def detect_color_tape(
     stacked[0], stacked[1] = mask_l.reshape(-1), mask_r.reshape(-1)  # 0/255: scaled back below
     raw = (grid.raw_moments(stacked).astype(np.float64) * (1.0 / 255.0)).T.tolist()  # floats, read per band
     ml, mr = moments_from_raw(raw[0]), moments_from_raw(raw[1])
-    ok_l, ok_r = _band_ok(ml, band_width_m), _band_ok(mr, band_width_m)
+    ok_l, ok_r = _band_ok(ml, band_width_m, grid), _band_ok(mr, band_width_m, grid)
     if not (ok_l or ok_r):
         return ColorTapeFit(TapeObservation(t_s, False, scheme=scheme), mask_l, mask_r, True)
     w = band_width_m

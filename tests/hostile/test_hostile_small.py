@@ -38,9 +38,13 @@ def test_f18_a_wrong_type_lon_does_not_hide_the_other_geo_checks(demo_copy):
     assert "geo.lat_deg` is 123" in r.text and "geo.bearing_deg` is 9999" in r.text
 
 
-def test_f18_vision_colors_must_be_two_different_tape_colours(tmp_path):
+def test_f18_vision_colors_of_one_colour_are_single_colour_tape_never_a_resolved_order(tmp_path):
+    """Issue 18 supports single-colour tape (it was refused here while the stage reported it backwards as resolved)."""
     rec = make_recording(tmp_path / "rec", n_frames=1)
-    run_cli("vision", rec, "--colors", "blue,blue").assert_clean_error(2, "--colors", "both bands are blue")
+    r = run_cli("vision", rec, "--colors", "blue,blue", "--json")
+    assert r.rc == 0 and "Traceback" not in r.text, r.text
+    assert '"order_resolved": true' not in r.text
+    run_cli("vision", rec, "--colors", "blue,purple").assert_clean_error(2, "--colors", "purple")
 
 
 def test_f18_a_quoted_comma_in_a_header_keeps_every_row(tmp_path):

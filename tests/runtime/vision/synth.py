@@ -24,6 +24,7 @@ BGR = {
     "red": (40, 40, 210),
     "green": (60, 170, 40),
     "white": (245, 245, 245),
+    "black": (25, 25, 28),
 }
 TEXTURE_M_PER_PX = 0.005  # [m] floor texture resolution
 TEXTURE_HALF_M = 5.0  # [m] texture covers [-5, 5] in x and y

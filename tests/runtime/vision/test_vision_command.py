@@ -103,7 +103,7 @@ def test_a_video_file(tmp_path, capsys) -> None:
     "argv",
     [
         ["vision", "/nonexistent/rec"],
-        ["vision", "{img}", "--colors", "blue"],
+        ["vision", "{img}", "--colors", "blue,yellow,red"],  # one name is single-colour tape (issue 18)
         ["vision", "{img}", "--colors", "purple,blue"],
         ["vision", "{img}", "--aruco-dict", "DICT_9X9_7"],
         ["vision", "{img}", "--eval"],

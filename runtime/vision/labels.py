@@ -1,0 +1,282 @@
+"""``arianna vision --eval-labels LABELS``: the vision stage scored on hand-labelled real footage (issue 18).
+
+A labels file (``format: arianna-vision-labels/1``; tests/data/real-tape-labels/ has the
+project's) lists *sets* of frames: photos, video frame ranges or synthetic negatives
+(:mod:`runtime.vision.negatives`), each with the camera held as the footage was taken, the tape's
+colours and width, optionally a calibration frame whose labelled tape gives the colour model
+(:func:`colors.fit_color_model`), and per item: tape in view or not, its centreline(s), junction or
+not and the branches. Each photo and each video runs through its own :class:`VisionPipeline`
+(every stage on every frame, no venue, markers off).
+
+Scores: tape precision (frames reported with tape that have it) and recall (frames with tape
+reported), the tape's heading in the image (the reported floor line projected back into the
+image, against the labelled line, as undirected lines folded to (-90, 90] deg from "up") with its
+sign, junction precision and recall, and per labelled branch whether a reported branch lies
+within ``BRANCH_TOLERANCE_DEG``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+from runtime.camera import CameraModel, camera_from_fov
+from runtime.errors import UsageError
+from runtime.values import FrameSample, JunctionObservation, TapeObservation
+from runtime.vision.colors import ColorModel, color_model, fit_color_model
+from runtime.vision.geometry import device_offset, direction, right_normal
+
+__all__ = ["BRANCH_TOLERANCE_DEG", "LABEL_TARGETS", "FrameScore", "LabelScores", "evaluate_labels", "label_misses"]
+
+FORMAT = "arianna-vision-labels/1"
+BRANCH_TOLERANCE_DEG = 10.0  # [deg] a labelled branch is found when a reported one is this close
+LABEL_TARGETS = {"tape_precision_min": 0.98, "tape_recall_min": 0.90, "sign_wrong_max": 0, "junction_false_max": 0,
+                 "branches_within_deg": BRANCH_TOLERANCE_DEG, "false_tape_on_negatives_max": 0}  # issue 18
+SIGN_DEADBAND_DEG = 2.0  # [deg] labelled lines this close to "up" have no heading sign to get right
+
+
+@dataclass(frozen=True, slots=True)
+class FrameScore:
+    """One labelled frame: what it is and what the stage said."""
+
+    set: str
+    name: str
+    tape: bool
+    seen: bool
+    junction: bool
+    junction_seen: bool
+    heading_err_deg: float = math.nan
+    sign_ok: bool | None = None
+    branches: int = 0
+    branches_found: int = 0
+    note: str = ""
+
+
+@dataclass
+class LabelScores:
+    """All frames' scores and the totals."""
+
+    frames: list[FrameScore] = field(default_factory=list)
+
+    def _count(self, pred) -> int:
+        return sum(1 for f in self.frames if pred(f))
+
+    def totals(self) -> dict:
+        tp = self._count(lambda f: f.tape and f.seen)
+        fp = self._count(lambda f: not f.tape and f.seen)
+        pos = self._count(lambda f: f.tape)
+        jtp = self._count(lambda f: f.junction and f.junction_seen)
+        jfp = self._count(lambda f: not f.junction and f.junction_seen)
+        jpos = self._count(lambda f: f.junction)
+        errs = [f.heading_err_deg for f in self.frames if math.isfinite(f.heading_err_deg)]
+        signs = [f.sign_ok for f in self.frames if f.sign_ok is not None]
+        return {"frames": len(self.frames), "tape_frames": pos, "tape_precision": tp / (tp + fp) if tp + fp else math.nan,
+                "tape_recall": tp / pos if pos else math.nan, "false_tape": fp,
+                "heading_err_median_deg": float(np.median(errs)) if errs else math.nan,
+                "heading_err_max_deg": max(errs) if errs else math.nan, "heading_scored": len(errs),
+                "sign_wrong": sum(1 for s in signs if not s), "sign_scored": len(signs),
+                "junction_precision": jtp / (jtp + jfp) if jtp + jfp else math.nan,
+                "junction_recall": jtp / jpos if jpos else math.nan, "junction_false": jfp,
+                "branches": sum(f.branches for f in self.frames), "branches_found": sum(f.branches_found for f in self.frames)}
+
+
+def _image_angle(du: float, dv: float) -> float:
+    """Angle [deg] of an image direction from "up", counter-clockwise positive."""
+    return math.degrees(math.atan2(-du, -dv))
+
+
+def _fold(a_deg: float) -> float:
+    """An undirected line's angle in (-90, 90]."""
+    a = math.remainder(a_deg, 180.0)
+    return 90.0 if a == -90.0 else a
+
+
+def _project(camera: CameraModel, pts: np.ndarray) -> np.ndarray | None:
+    h = camera.floor_to_pixel() @ np.vstack([pts.T, np.ones(len(pts))])
+    if np.any(h[2] <= 1e-9):
+        return None
+    return (h[:2] / h[2]).T
+
+
+def tape_image_angle(obs: TapeObservation, camera: CameraModel) -> float:
+    """The reported tape line in the image: its angle [deg, folded] (NaN when it does not project)."""
+    a = obs.angle_rad
+    p0 = device_offset(obs.offset_m, a) * right_normal(a)
+    uv = _project(camera, np.array([p0, p0 + 0.05 * direction(a)]))
+    return math.nan if uv is None else _fold(_image_angle(*(uv[1] - uv[0])))
+
+
+def branch_image_angles(j: JunctionObservation, camera: CameraModel) -> list[float]:
+    """Each reported branch's direction in the image [deg, not folded], from the crossing outwards."""
+    c = np.array([j.right_m, j.fwd_m])
+    out = []
+    for a in j.angles_rad:
+        uv = _project(camera, np.array([c, c + 0.03 * direction(a)]))
+        if uv is not None:
+            out.append(_image_angle(*(uv[1] - uv[0])))
+    return out
+
+
+def _line_angle(seg) -> float:
+    x1, y1, x2, y2 = (float(v) for v in seg)
+    return _image_angle(x2 - x1, y2 - y1)
+
+
+def _camera(spec: dict, width: int, height: int) -> CameraModel:
+    return camera_from_fov(width, height, float(spec.get("diagonal_fov_deg", 77.3)),
+                           float(spec.get("height_m", 1.1)), float(spec.get("pitch_deg", 20.0)))
+
+
+def _calibrated(root: Path, spec: dict | None, name: str, where: str) -> ColorModel:
+    """The colour model measured from a calibration frame's labelled tape, or the named default."""
+    if not spec:
+        return color_model(name)
+    img = _read_image(root / str(spec["file"]), where)
+    x1, y1, x2, y2 = (float(v) for v in spec["line"])
+    v, u = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    length = math.hypot(x2 - x1, y2 - y1)
+    n = np.array([y2 - y1, -(x2 - x1)]) / length
+    along = ((u - x1) * (x2 - x1) + (v - y1) * (y2 - y1)) / length**2
+    strip = (np.abs((u - x1) * n[0] + (v - y1) * n[1]) <= float(spec.get("half_width_px", 5))) & (along >= 0) & (along <= 1)
+    model = fit_color_model(name, cv2.cvtColor(img, cv2.COLOR_BGR2HSV)[strip])
+    if model is None:
+        raise UsageError(f"the calibration frame's tape gives no colour model for {name!r}", where=where)
+    return model
+
+
+def _read_image(path: Path, where: str) -> np.ndarray:
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise UsageError(f"cannot read {path}", where=where, hint="the labels' root is relative to the labels file")
+    return img
+
+
+def _frames(root: Path, item: dict, where: str) -> Iterator[tuple[str, np.ndarray]]:
+    """(name, image) of an item's frames: a photo, a video's frame range, or a synthetic negative."""
+    if "synthetic" in item:
+        from runtime.vision.negatives import negative
+
+        img = negative(str(item["synthetic"]))
+        if img is not None:
+            yield str(item["synthetic"]), img
+        return
+    path = root / str(item["file"])
+    if "frames" not in item:
+        yield path.name, _read_image(path, where)
+        return
+    first, last = (int(v) for v in item["frames"])
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        raise UsageError(f"cannot open the video {path}", where=where)
+    try:
+        k = 0
+        while k <= last:
+            ok, img = cap.read()
+            if not ok:
+                break
+            if k >= first:
+                yield f"{path.name}#{k}", img
+            k += 1
+    finally:
+        cap.release()
+
+
+def _pipelines(tape: dict, camera: CameraModel, models_for) -> Iterator[tuple[str, object]]:
+    from runtime.vision.pipeline import VisionPipeline
+    from runtime.vision.rates import EVERY_FRAME
+
+    sets = tape.get("color_sets") or [tape["colors"]]
+    for colors in sets:
+        left, right = (colors[0], colors[0]) if len(colors) == 1 else (colors[0], colors[1])
+        yield "/".join(colors), VisionPipeline(camera, None, "mixed", False, colors=(left, right), rates=EVERY_FRAME,
+                                               band_width_m=float(tape["band_width_m"]), color_models=models_for(left, right))
+
+
+def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str) -> FrameScore:
+    t, j = r.tape, r.junction
+    err, sign = math.nan, None
+    lines = item.get("lines") or []
+    if t.visible and lines:
+        got = tape_image_angle(t, camera)
+        want = _fold(_line_angle(lines[0]))
+        err = abs(_fold(got - want))
+        if abs(want) > SIGN_DEADBAND_DEG:
+            sign = (got > 0) == (want > 0)
+    wanted = [_line_angle(b) for b in item.get("branches") or []]
+    found = 0
+    if j is not None and wanted:
+        got = branch_image_angles(j, camera)
+        found = sum(1 for w in wanted if any(abs(math.remainder(g - w, 360.0)) <= BRANCH_TOLERANCE_DEG for g in got))
+    return FrameScore(set_name, name, bool(item.get("tape")), t.visible, bool(item.get("junction")), j is not None,
+                      err, sign, len(wanted), found)
+
+
+def evaluate_labels(path: str | Path) -> LabelScores:
+    """Run the vision stage on every labelled frame of a labels file and score it."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise UsageError(f"cannot read the labels file: {exc}", where=str(path)) from exc
+    if not isinstance(raw, dict) or raw.get("format") != FORMAT or not isinstance(raw.get("sets"), list):
+        raise UsageError(f"not a labels file (want format: {FORMAT} and a list of sets)", where=str(path))
+    scores = LabelScores()
+    for s in raw["sets"]:
+        where = f"{path}: set {s.get('name', '?')}"
+        root = (path.parent / str(s.get("root", "."))).resolve()
+        cal = s.get("calibrate")
+        cache: dict = {}
+
+        def models_for(left: str, right: str, root=root, cal=cal, where=where, cache=cache):
+            key = (left, right)
+            if key not in cache:
+                cache[key] = (_calibrated(root, cal, left, where), _calibrated(root, cal, right, where)) if cal else None
+            return cache[key]
+
+        for item in s.get("items") or []:
+            _score_item(scores, s, item, root, where, models_for)
+    return scores
+
+
+def _score_item(scores: LabelScores, s: dict, item: dict, root: Path, where: str, models_for) -> None:
+    """Every frame of one item through a fresh pipeline per colour set (a video's frames through one)."""
+    frames = list(_frames(root, item, where))
+    if not frames:
+        return
+    h, w = frames[0][1].shape[:2]
+    camera = _camera(s.get("camera") or {}, w, h)
+    for colors, pipe in _pipelines(s["tape"], camera, models_for):
+        for k, (name, img) in enumerate(frames):
+            r = pipe.process(FrameSample(0.05 * k, k, img))
+            label = name if len(list(_pipelines_names(s["tape"]))) == 1 else f"{name} [{colors}]"
+            scores.frames.append(_score_frame(r, item, camera, str(s.get("name")), label))
+
+
+def _pipelines_names(tape: dict) -> list[str]:
+    return ["/".join(c) for c in (tape.get("color_sets") or [tape["colors"]])]
+
+
+def label_misses(scores: LabelScores) -> list[str]:
+    """The issue-18 targets missed, each as "what: got, want"."""
+    t = scores.totals()
+    out = []
+    if not t["tape_precision"] >= LABEL_TARGETS["tape_precision_min"] and t["tape_precision"] == t["tape_precision"]:
+        out.append(f"tape precision {t['tape_precision']:.3f} < {LABEL_TARGETS['tape_precision_min']}")
+    if not t["tape_recall"] >= LABEL_TARGETS["tape_recall_min"]:
+        out.append(f"tape recall {t['tape_recall']:.3f} < {LABEL_TARGETS['tape_recall_min']}")
+    if t["sign_wrong"]:
+        out.append(f"heading sign wrong on {t['sign_wrong']} frames")
+    if t["junction_false"]:
+        out.append(f"{t['junction_false']} junctions on frames without one")
+    if t["branches_found"] < t["branches"]:
+        out.append(f"{t['branches'] - t['branches_found']} of {t['branches']} labelled branches not within "
+                   f"{BRANCH_TOLERANCE_DEG:.0f} deg")
+    if t["false_tape"]:
+        out.append(f"tape reported on {t['false_tape']} frames without tape")
+    return out

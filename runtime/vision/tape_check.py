@@ -1,0 +1,237 @@
+"""Is it tape? The evidence every tape and junction report must pass (issue 18: no false tape).
+
+The colour and geometric schemes find the pixels of the tape's colours and fit a line; a floor, a
+screen, furniture or sensor noise can have pixels of those colours too (wood grain counts as
+yellow, a dark screen as black tape, noise as every colour). A real tape is a *band*: along the
+fitted centreline, a strip of the tape's width is (nearly) all tape-coloured, and the floor
+beside it, on both sides, (nearly) is not. That is tested on the floor, with the floor grid's
+per-pixel coordinates and areas (so it means the same at any distance and camera):
+
+* in-band density: the area share of the tape's colours within ``IN_BAND`` x the tape's total
+  width ``W`` (both bands for bi-colour tape, the one band seen otherwise) of the centreline,
+  over the blob's own along-track extent, at least ``MIN_IN_DENSITY``;
+* contrast on both sides: the share in each flank strip (``FLANK_FROM`` .. ``FLANK_TO`` x ``W``
+  from the centreline, beside the band) at most ``MAX_FLANK_DENSITY``;
+* width in metres within the venue's tolerance: the measured cross-band width within
+  ``WIDTH_TOLERANCE`` of the nominal (a factor either way);
+* enough of it: the band strip covers at least ``MIN_LENGTH_W`` tape widths along the tape.
+
+Straightness comes with it: a scattered blob does not fill a straight strip. A smoothly curving
+tape (an S-path's bend, a marker over it) is tested in pieces ``CHUNK_W`` x W long, each along
+its own axis (:func:`curved_ok`): over a short piece a curve is straight. Noise of
+the tape's colour fills strip and flanks alike (a low in-band density); a screen, a wall or a
+floor of that colour fills both flanks; clutter beside a tape fills one flank only as far as its
+own share. A junction (:func:`junction_ok`) needs the same evidence on every branch: a band along
+each branch direction beyond the crossing, with clear flanks.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.values import JunctionObservation
+from runtime.vision.floorgrid import FloorGrid, moments_from_raw
+from runtime.vision.geometry import direction
+
+__all__ = ["BandEvidence", "band_evidence", "bent_ok", "branches_ok", "curved_ok", "junction_ok", "tape_ok"]
+
+IN_BAND = 0.35  # [W] half-width of the strip tested for tape (0.7 W: blur and a few degrees of angle error leave it)
+FLANK_FROM, FLANK_TO = 0.85, 1.85  # [W] the flank strips beside the band, each side
+MIN_IN_DENSITY = 0.5  # [1] tape-coloured share of the strip (a bi-colour tape's blended middle is in neither colour)
+MAX_FLANK_DENSITY = 0.3  # [1] tape-coloured share of either flank
+WIDTH_TOLERANCE = 2.0  # [1] measured band width within nominal / this .. nominal x this
+MIN_LENGTH_W = 3.0  # [W] the strip must be at least this many tape widths long on the floor (a band, not a spot)
+BRANCH_FROM_W = 1.0  # [W] a junction branch's strip starts this far from the crossing (past the other branches)
+BRANCH_LENGTH_M = 0.25  # [m] and is looked at this far
+MIN_BRANCH_LENGTH_M = 0.1  # [m] of band needed there (as the junction search's own branch test) ...
+MIN_BRANCH_VIEW_SHARE = 0.15  # [1] ... or this share of the view's shorter floor extent, when that is less
+
+
+@dataclass(frozen=True, slots=True)
+class BandEvidence:
+    """Tape-coloured area shares in the band strip and its two flanks, and the strip's floor length."""
+
+    in_density: float
+    flank_left: float
+    flank_right: float
+    length_m: float
+
+    def ok(self, width_m: float, min_length_m: float | None = None) -> bool:
+        """Whether this is a band of tape (see the module's notes); ``min_length_m`` default ``MIN_LENGTH_W`` x W."""
+        length = MIN_LENGTH_W * width_m if min_length_m is None else min_length_m
+        return (self.in_density >= MIN_IN_DENSITY and max(self.flank_left, self.flank_right) <= MAX_FLANK_DENSITY
+                and self.length_m >= length)
+
+
+EVIDENCE_COL_STEP = 2  # [px] the evidence looks at every 2nd column of a grid
+_POINTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(flat indices, right, fwd, area) of the grid's valid pixels in every ``EVIDENCE_COL_STEP``-th
+    column, float32, cached per grid (each point's area is that of the pixels it stands for)."""
+    pts = _POINTS.get(grid)
+    if pts is None:
+        sub = np.zeros_like(grid.valid)
+        sub[:, ::EVIDENCE_COL_STEP] = True  # shares are statistics: every 2nd column estimates them at half the cost
+        idx = np.flatnonzero(grid.valid & sub)
+        pts = (idx, grid.right_m.reshape(-1)[idx].astype(np.float32), grid.fwd_m.reshape(-1)[idx].astype(np.float32),
+               grid.area_m2.reshape(-1)[idx].astype(np.float32) * np.float32(EVIDENCE_COL_STEP))
+        _POINTS[grid] = pts
+    return pts
+
+
+def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float], angle_rad: float,
+                  width_m: float, along: tuple[float, float]) -> BandEvidence:
+    """Shares of ``mask`` (uint8 on ``grid``) in the strip along a line and its flanks.
+
+    Args:
+        origin: a point of the centreline (right, fwd) [m]; angle_rad: its direction (relative to device +y).
+        width_m: the tape's total width W [m].
+        along: the stretch of the line looked at, (from, to) [m] along the direction from ``origin``.
+    """
+    idx, x, y, area = _points(grid)
+    return _evidence(x, y, area, mask.reshape(-1)[idx] > 0, origin, angle_rad, width_m, along)
+
+
+def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, origin: tuple[float, float],
+              angle_rad: float, width_m: float, along: tuple[float, float]) -> BandEvidence:
+    """:func:`band_evidence` on given floor points (float32 right, fwd, area and whether each is tape-coloured)."""
+    d = direction(angle_rad)
+    dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
+    t = dx * np.float32(d[0]) + dy * np.float32(d[1])
+    c = dx * np.float32(d[1]) - dy * np.float32(d[0])  # + to the right of the direction
+    span = (t >= along[0]) & (t <= along[1])
+    ac = np.abs(c)
+    strip = span & (ac <= IN_BAND * width_m)
+    flank = span & (ac >= FLANK_FROM * width_m) & (ac <= FLANK_TO * width_m)
+    right = flank & (c > 0)
+    left = flank & ~right
+    shares = []
+    strip_area = 0.0
+    for k, region in enumerate((strip, left, right)):
+        a = area[region]
+        total = float(a.sum())
+        strip_area = total if k == 0 else strip_area
+        shares.append(float(a[on[region]].sum()) / total if total > 0 else math.nan)
+    length = strip_area / (2.0 * IN_BAND * width_m)
+    inside, fl, fr = (0.0 if math.isnan(shares[0]) else shares[0]), shares[1], shares[2]
+    # a flank wholly out of view says nothing against the tape (the tape runs along the image's edge)
+    return BandEvidence(inside, 0.0 if math.isnan(fl) else fl, 0.0 if math.isnan(fr) else fr, length)
+
+
+def tape_ok(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float, nominal_width_m: float,
+            measured_width_m: float) -> bool:
+    """Whether a straight tape fit (its blob ``mask`` of every band on ``grid``, its direction) is a band of tape.
+
+    Args:
+        width_m: the tape's total nominal width W seen (both bands, or the one band seen) [m].
+        nominal_width_m, measured_width_m: one band's nominal and measured width [m].
+    """
+    if not (math.isfinite(measured_width_m)
+            and nominal_width_m / WIDTH_TOLERANCE <= measured_width_m <= nominal_width_m * WIDTH_TOLERANCE):
+        return False
+    ev = _blob_evidence(grid, mask, angle_rad, width_m)
+    return ev is not None and ev.ok(width_m)
+
+
+def _blob_evidence(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float) -> BandEvidence | None:
+    """The band evidence along the blob's own centreline (through its centroid) over its along-track extent."""
+    m = moments_from_raw(grid.raw_moments((mask.reshape(-1) > 0).astype(np.float32)).astype(np.float64).ravel())
+    if m is None:
+        return None
+    d = direction(angle_rad)
+    (cxx, cxy), (_, cyy) = m.cov_m2
+    var_along = cxx * d[0] * d[0] + 2.0 * cxy * d[0] * d[1] + cyy * d[1] * d[1]
+    half = math.sqrt(3.0 * max(var_along, 0.0))  # a uniform band of length L has variance L^2 / 12
+    return band_evidence(grid, mask, m.centroid_m, angle_rad, width_m, (-half, half))
+
+
+def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> int:
+    """How many branches of a junction are a band of tape leaving the crossing (``mask`` on ``grid``)."""
+    origin = (junction.right_m, junction.fwd_m)
+    start = BRANCH_FROM_W * width_m
+    min_length = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
+    return sum(1 for a in junction.angles_rad
+               if band_evidence(grid, mask, origin, a, width_m, (start, start + BRANCH_LENGTH_M)).ok(width_m, min_length))
+
+
+def junction_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> bool:
+    """Whether every branch of a junction is a band of tape leaving the crossing (``mask`` on ``grid``)."""
+    return len(junction.angles_rad) >= 2 and branches_ok(grid, mask, junction, width_m) == len(junction.angles_rad)
+
+
+CHUNK_W = 3.0  # [W] a curved tape is tested in pieces this long along its principal axis
+MIN_CHUNK_SHARE = 0.6  # [1] area share of the blob in pieces that pass for the whole to pass
+
+
+CUT_DIRECTIONS_DEG = (0.0, 45.0, 90.0, 135.0)  # [deg] from the blob's axis: a bend's pieces are cut along one of them
+
+
+def bent_ok(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float, nominal_width_m: float) -> bool:
+    """Whether a blob is a curving or bent tape: :func:`curved_ok` with the pieces cut along the blob's
+    axis or at 45, 90 or 135 deg to it (an L's pieces are bands when cut along one of its branches)."""
+    return any(curved_ok(grid, mask, angle_rad + math.radians(d), width_m, nominal_width_m) for d in CUT_DIRECTIONS_DEG)
+
+
+def curved_ok(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float, nominal_width_m: float) -> bool:
+    """Whether a blob that is not one straight band is a smoothly curving tape: cut across the
+    direction ``angle_rad`` into pieces ``CHUNK_W`` x W long, each piece with its own axis must be a
+    band (width in tolerance, the band evidence), for at least ``MIN_CHUNK_SHARE`` of the blob's area.
+
+    A curve is straight over a short piece; noise, a floor or a screen is not a band in any piece.
+    The pieces' moments come from one ``bincount`` each; each piece's evidence looks only at the
+    floor points of its own slice.
+    """
+    idx, x, y, area = _points(grid)
+    on = mask.reshape(-1)[idx] > 0
+    if not on.any():
+        return False
+    d = direction(angle_rad)
+    t = x * np.float32(d[0]) + y * np.float32(d[1])
+    t_on = t[on]
+    t0, t1 = float(t_on.min()), float(t_on.max())
+    if t1 - t0 < MIN_LENGTH_W * width_m:  # a spot, not a band
+        return False
+    step = CHUNK_W * width_m
+    bins = np.floor((t - t0) / step).astype(np.int64)
+    n = int((t1 - t0) // step) + 1
+    b_on = bins[on]
+    xo, yo, ao = x[on].astype(np.float64), y[on].astype(np.float64), area[on].astype(np.float64)
+    m = [np.bincount(b_on, w, minlength=n)[:n] for w in (ao, ao * xo, ao * yo, ao * xo * xo, ao * xo * yo, ao * yo * yo)]
+    total = passed = 0.0
+    order = np.argsort(bins, kind="stable")
+    edges = np.searchsorted(bins[order], np.arange(n + 1))
+    for b in range(n):
+        m0 = float(m[0][b])
+        if m0 < 0.25 * step * width_m:  # a sliver at the blob's end: not counted either way
+            continue
+        total += m0
+        sel = order[edges[b]:edges[b + 1]]
+        if _piece_ok([float(mk[b]) for mk in m], x[sel], y[sel], area[sel], on[sel], width_m, nominal_width_m):
+            passed += m0
+    return total > 0 and passed >= MIN_CHUNK_SHARE * total
+
+
+def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, width_m: float,
+              nominal_width_m: float) -> bool:
+    """One piece (raw moments ``m`` of its tape pixels; its slice's floor points) is a band of tape."""
+    m0 = m[0]
+    cx, cy = m[1] / m0, m[2] / m0
+    cxx, cxy, cyy = m[3] / m0 - cx * cx, m[4] / m0 - cx * cy, m[5] / m0 - cy * cy
+    half_tr, det = 0.5 * (cxx + cyy), cxx * cyy - cxy * cxy
+    disc = math.sqrt(max(half_tr * half_tr - det, 0.0))
+    major, minor = half_tr + disc, max(half_tr - disc, 0.0)
+    theta = 0.5 * math.atan2(2.0 * cxy, cxx - cyy)  # the major axis from +right
+    angle = math.atan2(-math.cos(theta), math.sin(theta))
+    across = math.sqrt(12.0 * minor)
+    bands = max(1, round(width_m / nominal_width_m))
+    if not nominal_width_m * bands / WIDTH_TOLERANCE <= across <= nominal_width_m * bands * WIDTH_TOLERANCE:
+        return False
+    half = math.sqrt(3.0 * max(major, 0.0))
+    ev = _evidence(x, y, area, on, (cx, cy), angle, width_m, (-half, half))
+    return ev.ok(width_m, min(2.0 * half, width_m))

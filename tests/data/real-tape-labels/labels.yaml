@@ -1,0 +1,52 @@
+# Hand labels of the real-footage regression set (issue 18). See README.md beside this file.
+# Paths are relative to this file's folder. Image coordinates are pixels of the file as stored,
+# x right, y down; a line is its centreline through two points [x1, y1, x2, y2]; an angle in the
+# image is measured from "up" (towards smaller y), counter-clockwise positive (towards the left),
+# and a branch points away from the crossing.
+format: arianna-vision-labels/1
+sets:
+  - name: robocup-rescue-line
+    root: ../../../../shared/data/real-tape/robocup-rescue-line
+    # Raspberry Pi camera looking straight down; no intrinsics are known: square pixels with the
+    # default field of view, held at 9 cm, the height at which 19 mm electrical tape is ~110 px wide.
+    camera: {height_m: 0.09, pitch_deg: 0.0}
+    tape: {colors: [black], band_width_m: 0.019}
+    # the colour model is measured (colors.fit_color_model) from the pixels within 35 px of the
+    # labelled centreline of this frame (the installer's "film the tape once"); it is scored too
+    calibrate: {file: straight.png, line: [244, 0, 253, 479], half_width_px: 35}
+    items:
+      - {file: straight.png, tape: true, lines: [[244, 0, 253, 479]], junction: false}
+      # an L: one branch down, one to the left, meeting near (310, 125)
+      - {file: 90_left.png, tape: true, junction: true, branches: [[311, 200, 320, 479], [240, 121, 0, 131]]}
+      # X crossings: each branch from the crossing outwards
+      - {file: junction.png, tape: true, junction: true,
+         branches: [[305, 150, 312, 0], [302, 330, 298, 479], [220, 236, 0, 230], [390, 240, 639, 246]]}
+      - {file: junc2.png, tape: true, junction: true,
+         branches: [[262, 110, 267, 0], [252, 290, 242, 479], [180, 188, 0, 174], [340, 203, 639, 222]]}
+      - {file: junc3.png, tape: true, junction: true,
+         branches: [[374, 110, 372, 0], [378, 260, 380, 479], [300, 192, 0, 200], [440, 180, 639, 168]]}
+      # the upward branch is a stub (about 40 px of tape beyond the crossing band): not required
+      - {file: junc4.png, tape: true, junction: true,
+         branches: [[212, 200, 190, 479], [140, 95, 0, 75], [290, 110, 639, 137]], stubs: [[214, 40, 215, 0]]}
+  - name: deeppicar
+    root: ../../../../shared/data/real-tape/deeppicar
+    # a wide-angle Raspberry Pi camera on a small car, about 10 cm up, looking forward and a little
+    # down (the horizon is in view): no intrinsics are known; 120 deg diagonal, square pixels
+    camera: {height_m: 0.10, pitch_deg: 75.0, diagonal_fov_deg: 120.0}
+    tape: {colors: [blue], band_width_m: 0.048}
+    # the colour model from a still frame of the same track that is not in the video
+    calibrate: {file: road1_240x320.png, line: [225, 126, 305, 200], half_width_px: 3}
+    items:
+      # two lines of blue painter's tape in view on every frame (a lane), no junction anywhere;
+      # which of the two lines a detector follows is not labelled, so no heading is scored here
+      - {file: video01.avi, frames: [0, 221], tape: true, junction: false}
+  - name: synthetic-negatives
+    # runtime.vision.negatives: no tape in any of them, whatever the colours looked for
+    camera: {height_m: 1.1, pitch_deg: 20.0}
+    tape: {color_sets: [[blue, yellow], [black], [blue], [yellow]], band_width_m: 0.05}
+    items:
+      - {synthetic: black-screen, tape: false, junction: false}
+      - {synthetic: noise, tape: false, junction: false}
+      - {synthetic: terrazzo, tape: false, junction: false}
+      - {synthetic: wood, tape: false, junction: false}
+      - {synthetic: desk-markers, tape: false, junction: false}

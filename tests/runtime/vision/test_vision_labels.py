@@ -1,0 +1,68 @@
+"""The real-footage regression set (issue 18): ``arianna vision --eval-labels`` on the hand labels.
+
+Runs the photos and the negatives of tests/data/real-tape-labels/labels.yaml (~3 s) and the whole
+file through the command (~10 s with the 222-frame video). What is asserted is what holds today and
+must not get worse: no false tape and no false junction anywhere, the photos' tape and junctions
+seen, the straight photo's heading; the issue's recall target is not met on the video yet (the
+command exits 1 and says so).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from runtime.cli import main
+from runtime.vision.labels import evaluate_labels
+
+LABELS = Path(__file__).resolve().parents[2] / "data" / "real-tape-labels" / "labels.yaml"
+
+
+@pytest.fixture(scope="module")
+def photos_and_negatives(tmp_path_factory):
+    if not (LABELS.parents[4] / "shared" / "data" / "real-tape").is_dir():
+        pytest.skip("the real footage is not in ../shared/data/real-tape")
+    raw = yaml.safe_load(LABELS.read_text(encoding="utf-8"))
+    raw["sets"] = [s for s in raw["sets"] if s["name"] != "deeppicar"]
+    for s in raw["sets"]:
+        if "root" in s:
+            s["root"] = str((LABELS.parent / s["root"]).resolve())
+    path = tmp_path_factory.mktemp("labels") / "labels.yaml"
+    path.write_text(yaml.safe_dump(raw), encoding="utf-8")
+    return evaluate_labels(path)
+
+
+def test_no_false_tape_and_no_false_junction(photos_and_negatives) -> None:
+    t = photos_and_negatives.totals()
+    assert t["false_tape"] == 0 and t["junction_false"] == 0
+    negatives = [f for f in photos_and_negatives.frames if f.set == "synthetic-negatives"]
+    assert len(negatives) == 20 and not any(f.seen or f.junction_seen for f in negatives)
+
+
+def test_the_robocup_photos(photos_and_negatives) -> None:
+    frames = {f.name: f for f in photos_and_negatives.frames if f.set == "robocup-rescue-line"}
+    assert all(f.seen for f in frames.values())  # black single-colour tape in all six
+    straight = frames["straight.png"]
+    assert not straight.junction_seen and straight.heading_err_deg < 2.0
+    crossings = [frames[n] for n in ("junction.png", "junc2.png", "junc3.png", "junc4.png")]
+    assert all(f.junction_seen for f in crossings)
+    assert sum(f.branches_found for f in crossings) >= 13  # of 15 labelled branches within 10 deg
+
+
+def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, capsys) -> None:
+    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 1  # the video's recall: see the module doc
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    total = next(r for r in lines if r.get("summary"))
+    assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
+    assert math.isclose(total["tape_precision"], 1.0)
+    assert any("tape recall" in m for m in lines[-1]["misses"])
+
+
+def test_a_bad_labels_file_is_a_usage_error(tmp_path) -> None:
+    (tmp_path / "l.yaml").write_text("format: other\n")
+    assert main(["vision", "--eval-labels", str(tmp_path / "l.yaml")]) == 2
+    assert main(["vision"]) == 2

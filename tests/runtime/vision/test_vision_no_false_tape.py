@@ -1,0 +1,63 @@
+"""No false tape (issue 18): frames without tape say "not visible", with any tape colours; single-colour tape."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from runtime.camera import camera_from_fov
+from runtime.values import FrameSample
+from runtime.vision.pipeline import VisionPipeline
+from runtime.vision.negatives import NEGATIVES, negative
+from runtime.vision.rates import EVERY_FRAME
+from runtime.vision.tape import TapeDetector
+
+from .fakewalk import CAM
+from .synth import Scene, TapeRay, render
+
+COLOURS = (None, ("black", "black"), ("blue", "blue"), ("yellow", "yellow"), ("red", "green"), ("black", "white"))
+
+
+@pytest.mark.parametrize("name", sorted(NEGATIVES))
+@pytest.mark.parametrize("seed", [0, 1])  # ~1-2 s each
+def test_a_frame_without_tape_has_no_tape_and_no_junction(name, seed) -> None:
+    img = negative(name, seed)
+    if img is None:
+        pytest.skip("OpenCV's desk photo is not in ../shared/data")
+    for colors in COLOURS:
+        pipe = VisionPipeline(camera_from_fov(640, 480), None, colors=colors, rates=EVERY_FRAME, markers=False)
+        for k in range(3):  # the mixed scheme's geometric retries (every 0.25 s) and re-sampling on later frames
+            r = pipe.process(FrameSample(0.15 * k, k, img))
+            assert not r.tape.visible and r.junction is None, (name, seed, colors, k, r.tape)
+
+
+def test_the_negatives_are_what_they_say() -> None:
+    """They really look as named (a check on the generator, so that the test above tests something)."""
+    assert negative("black-screen").mean() < 25
+    assert 120 < negative("noise").mean() < 135 and negative("noise").std() > 60
+    wood = negative("wood").reshape(-1, 3).mean(axis=0)
+    assert wood[2] > wood[1] > wood[0]  # red > green > blue: brown-amber
+    terrazzo = negative("terrazzo")
+    assert len(np.unique(terrazzo.reshape(-1, 3)[::97], axis=0)) > 100  # many chip colours
+
+
+def test_a_tape_beside_the_negatives_texture_is_still_seen() -> None:
+    """The evidence does not refuse real tape: the straight bi-colour tape of the simulator is seen on every frame."""
+    det = TapeDetector(CAM, scheme="mixed")
+    for k, yaw in enumerate(np.linspace(math.pi / 2 - 0.4, math.pi / 2 + 0.4, 9)):
+        img = render(CAM, Scene([TapeRay(0.05 * k - 0.2, 0.0, math.pi / 2)]), 0.0, 0.0, float(yaw))
+        obs = det.detect(0.1 * k, img).tape
+        assert obs.visible and obs.order_resolved
+        assert abs(math.remainder(obs.angle_rad - (math.pi / 2 - yaw), 2 * math.pi)) < math.radians(2.0)
+
+
+def test_single_colour_tape_is_seen_with_the_order_unresolved() -> None:
+    scene = Scene([TapeRay(0.1, 0.0, math.pi / 2 + 0.3, left="black", right="black", band_width_m=0.05)])
+    det = TapeDetector(CAM, "black", "black", 0.1, scheme="mixed")
+    for k in range(6):
+        obs = det.detect(0.1 * k, render(CAM, scene, 0.0, 0.0, math.pi / 2)).tape
+        assert obs.visible and not obs.order_resolved  # one colour: the direction along it is not the stage's to say
+        # the line's direction, folded to point ahead (never the order-resolved backwards of issue 18)
+        assert abs(math.remainder(obs.angle_rad - 0.3, 2 * math.pi)) < math.radians(2.0)
