@@ -188,8 +188,11 @@ def _one(n: int, plan, reference, seed: int, processes: int | None) -> dict[str,
 
 def _summarise(n, results, reference, plan, wall, cpu, me, rss0, peak) -> dict[str, Any]:
     ok = [r for r in results if not isinstance(r, BaseException) and r.bye is not None]
+    refused = sum(1 for r in results if not isinstance(r, BaseException) and r.bye is None
+                  and any(e.get("code") == "server_full" for e in r.errors))
     failed = [repr(r)[:200] for r in results if isinstance(r, BaseException)] + [
-        f"no bye, errors {r.errors[:2]}" for r in results if not isinstance(r, BaseException) and r.bye is None]
+        f"no bye, errors {r.errors[:2]}" for r in results if not isinstance(r, BaseException) and r.bye is None
+        and not any(e.get("code") == "server_full" for e in r.errors)]
     frames = {k: sum(r.bye["frames"][k] for r in ok) for k in
               ("received", "processed", "dropped_behind", "dropped_rate", "dropped_late", "dropped_bad")}
     lat = np.asarray([v for r in ok for v in r.latencies_ms], dtype=float)
@@ -197,7 +200,7 @@ def _summarise(n, results, reference, plan, wall, cpu, me, rss0, peak) -> dict[s
     same = sum([(e["kind"], e["text"]) for e in r.events] == reference for r in ok)
     arrived = sum(any(e["kind"] == "arrival" for e in r.events) for r in ok)
     pct = (lambda q: float(np.percentile(lat, q)) if lat.size else float("nan"))
-    return {"kind": "serve", "sessions": n, "completed": len(ok), "failed": failed,
+    return {"kind": "serve", "sessions": n, "completed": len(ok), "refused": refused, "failed": failed,
             "walk_s": round(plan.duration_s, 1), "wall_s": round(wall, 1),
             "frames_sent": n * plan.n_frames, **{f"frames_{k}": v for k, v in frames.items()},
             "latency_ms": {"p50": round(pct(50), 1), "p95": round(pct(95), 1), "p99": round(pct(99), 1),
@@ -243,7 +246,8 @@ def serve_table(results: list[dict]) -> list[str]:
         lines.append(f"         server CPU {c['server']:.1f} s: navigator {c['navigator']:.1f}, JPEG decode "
                      f"{c['decode']:.1f}, record/bookkeeping {c['record']:.1f}, event loop and the rest "
                      f"{c['loop_and_rest']:.1f}; load generator {c['load_generator']:.1f} s; wall {r['wall_s']} s "
-                     f"for a {r['walk_s']} s walk" + (f"; FAILED {len(r['failed'])}: {r['failed'][:2]}" if r["failed"] else ""))
+                     f"for a {r['walk_s']} s walk" + (f"; {r['refused']} refused (server busy)" if r.get("refused") else "")
+                     + (f"; FAILED {len(r['failed'])}: {r['failed'][:2]}" if r["failed"] else ""))
     fit = [r["sessions"] for r in results if r["frames_dropped_behind"] == 0 and r["latency_ms"]["p95"] < TARGET_P95_MS
            and not r["failed"]]
     lines.append(f"no frame dropped and p95 < {TARGET_P95_MS:.0f} ms up to: {max(fit) if fit else 'none'} sessions "

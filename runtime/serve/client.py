@@ -148,15 +148,19 @@ async def replay(url: str, plan: ReplayPlan, venue: str, destination: str | None
                     wait = t0 + due_s / speed - time.monotonic()
                     if wait > 0:
                         await asyncio.sleep(wait)
-                if isinstance(payload, bytes):
-                    await ws.send_bytes(payload)
-                    out.sent_frames += 1
-                else:
-                    await ws.send_str(payload)
-            if stop and not ws.closed:
-                await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
-                await asyncio.wait_for(receiver, timeout_s)
-            elif stop:
+                try:
+                    if isinstance(payload, bytes):
+                        await ws.send_bytes(payload)
+                        out.sent_frames += 1
+                    else:
+                        await ws.send_str(payload)
+                except ConnectionResetError:  # (aiohttp.ClientConnectionResetError is one)
+                    break  # the server closed the session (a fatal error, e.g. server_full): kept in errors
+            if stop:
+                try:
+                    await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
+                except ConnectionResetError:  # (aiohttp.ClientConnectionResetError is one)
+                    pass
                 await asyncio.wait_for(receiver, timeout_s)
             else:
                 receiver.cancel()
