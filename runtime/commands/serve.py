@@ -18,6 +18,7 @@ import io
 import logging
 import os
 import signal
+import urllib.parse
 import sys
 import time
 from pathlib import Path
@@ -27,6 +28,7 @@ from runtime.errors import UsageError
 __all__ = ["add_arguments", "run"]
 
 HTTPS_PORT, HTTP_PORT = 8443, 8080
+SHUTDOWN_S = 5.0  # [s] open connections get this long to close on Ctrl-C / SIGTERM (aiohttp's default is 60)
 THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
               "VECLIB_MAXIMUM_THREADS", "OPENCV_FOR_THREADS_NUM")
 
@@ -45,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", metavar="DIR", help="write every walk as a recording into DIR (off by default)")
     parser.add_argument("--max-sessions", type=int, default=25, metavar="N", help="visitors at once (default 25)")
     parser.add_argument("--qr-png", metavar="FILE", help="also write the entrance QR code of the first venue as PNG")
+    parser.add_argument("--qr-from", metavar="PLACE",
+                        help="the place where the entrance QR code is posted (a node, POI or landmark id of the first "
+                             "venue): the page opened from it starts there instead of waiting for a floor marker")
     parser.add_argument("--processes", type=int, metavar="N",
                         help="navigator processes (default: one per CPU when there are several; 0: threads of the "
                              "server process, which share its GIL)")
@@ -149,16 +154,20 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
 
     cv2.setNumThreads(1)  # many sessions on few cores: the worker threads are the parallelism, not OpenCV's pool
     venues = load_served(args.venues)
+    first = next(iter(venues.values()))
+    if args.qr_from and not first.has_place(args.qr_from):
+        raise UsageError(f"--qr-from {args.qr_from!r} is not a place of venue {first.id!r}", where="arianna serve",
+                         hint=f"give a node, POI or landmark id of it (see 'arianna info {first.id}')")
     record = _record_dir(args.record)
     ssl_ctx = _ssl(args)
     cores = os.cpu_count() or 1
     processes = args.processes if args.processes is not None else (cores if cores > 1 else 0)
     server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers, processes=processes)
-    runner = web.AppRunner(server.app(), access_log=None, handle_signals=False)
+    runner = web.AppRunner(server.app(), access_log=None, handle_signals=False, shutdown_timeout=SHUTDOWN_S)
     await runner.setup()
     host = args.host or ("127.0.0.1" if args.insecure_http else None)
     port = args.port if args.port is not None else (HTTP_PORT if args.insecure_http else HTTPS_PORT)
-    site = web.TCPSite(runner, host, port, ssl_context=ssl_ctx, shutdown_timeout=5.0)
+    site = web.TCPSite(runner, host, port, ssl_context=ssl_ctx)
     try:
         await site.start()
     except OSError as exc:
@@ -167,6 +176,8 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
                          hint="choose another --port, or stop what uses it") from exc
     port = site._server.sockets[0].getsockname()[1]
     urls = _urls(args, port, list(venues))
+    if args.qr_from:
+        urls[0] += "?" + urllib.parse.urlencode({"from": args.qr_from})
     if args.insecure_http:
         print("arianna: plain HTTP on loopback, for tests only: phones give the camera and sensors to HTTPS pages only",
               file=sys.stderr)

@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[3]
     (["serve", "demo-museum", "--cert", "c.pem"], "--cert and --key go together"),
     (["serve", "demo-museum", "--self-signed", "--insecure-http"], "choose one of"),
     (["serve", "no-such-venue", "--insecure-http"], "no venue"),
+    (["serve", "demo-museum", "--insecure-http", "--qr-from", "nowhere"], "is not a place of venue"),
 ])
 def test_unusable_options_exit_2_with_a_reason(argv, words, capsys):
     assert cli_main(argv) == 2
@@ -77,3 +78,32 @@ def test_the_self_signed_certificate_is_made_once_and_kept(tmp_path):
     tls.ssl_context(cert, key)  # loads
     with pytest.raises(Exception, match="cannot use this certificate"):
         tls.ssl_context(cert, cert)
+
+
+def test_the_entrance_qr_carries_its_place_and_sigterm_stops_with_a_connection_open(tmp_path):
+    """--qr-from puts the start place in the QR; SIGTERM does not wait aiohttp's 60 s for a kept-alive socket."""
+    import socket
+
+    png = tmp_path / "entrance.png"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "runtime.cli", "serve", "demo-museum", "--insecure-http", "--port", "0",
+                             "--quiet", "--qr-png", str(png), "--qr-from", "entrance"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.endswith("/v/demo-museum?from=entrance")
+        host, port = url.split("//", 1)[1].split("/", 1)[0].rsplit(":", 1)
+        idle = socket.create_connection((host, int(port)), timeout=10)  # a browser's kept-alive connection
+        idle.sendall(b"GET /api/venues HTTP/1.1\r\nHost: x\r\nConnection: keep-alive\r\n\r\n")
+        assert idle.recv(100).startswith(b"HTTP/1.1 200")
+        image = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE)
+        zxingcpp = pytest.importorskip("zxingcpp")
+        assert [r.text for r in zxingcpp.read_barcodes(image)] == [url]
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        t0 = time.monotonic()
+        out, err = proc.communicate(timeout=60)
+        stopped_s = time.monotonic() - t0
+    assert proc.returncode == 0, err
+    assert stopped_s < 30.0, f"took {stopped_s:.1f} s to stop"  # 5 s shutdown (+ process pool) on an idle machine
+    idle.close()
