@@ -251,7 +251,8 @@ class Server:
             errors.append(ProtocolError("unknown_destination", f"{served.venue.name} has no destination "
                                         f"{hello.destination!r}; choose one of the list"))
         token = secrets.token_urlsafe(18)
-        session = Session(token, served, hello, self.limits, self.walks, self.record_dir, conn.send)
+        early: list[dict] = []  # what the walk says while it starts waits for the welcome (the protocol's first message)
+        session = Session(token, served, hello, self.limits, self.walks, self.record_dir, early.append)
         self.sessions[token] = session
         self.conns[token] = conn
         if poi is not None:
@@ -260,6 +261,9 @@ class Server:
             except AriannaError as exc:
                 errors.append(ProtocolError("bad_value", f"the walk cannot start: {exc.message}"))
         conn.send(self._welcome(session, resumed=False))
+        for msg in early:
+            conn.send(msg)
+        session.send = conn.send
         for err in errors:
             conn.send(err.to_message())
         log.info("session %s: %s -> %s", token[:6], hello.start, session.destination)

@@ -102,3 +102,24 @@ def test_controls_of_a_live_walk(walk_rec):
     assert resumed["kind"] == "repeat"  # ... and the last instruction again on resume
     assert heard > 0 and dest == "cafe" and bye["reason"] == "stop"
     assert flip_err["code"] == "imu_axes" and not flip_err["fatal"]
+
+
+def test_the_welcome_is_the_first_message_even_when_the_walk_starts_at_hello(walk_rec):
+    """A hello with a destination starts the walk at once; what it says then follows the welcome."""
+    plan = plan_replay(str(walk_rec))
+
+    async def go():
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
+        got: list = []
+        async with running(server) as url, aiohttp.ClientSession() as http:
+            ws = await http.ws_connect(url)
+            await ws.send_str(json.dumps(hello_message(plan, VENUE, DEST, START)))
+            await _upto(ws, "welcome", got)
+            await _send(ws, plan, -1.0, 2.0)
+            await _barrier(ws, got, server, got[-1]["session"])
+            await ws.close()
+        return got
+
+    got = asyncio.run(go())
+    assert got[0]["type"] == "welcome", [m["type"] for m in got[:5]]
+    assert any(m["type"] == "event" for m in got[1:])
