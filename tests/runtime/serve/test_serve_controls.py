@@ -4,6 +4,7 @@ chosen later and changed, and the IMU sign check. A few seconds (12 s of walk, u
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 
 import aiohttp
@@ -48,16 +49,24 @@ async def _barrier(ws, got, server, token):
     await _upto(ws, "pong", got)
 
 
+@contextlib.asynccontextmanager
+async def _visitor(plan, destination, got):
+    """A server on loopback and one visitor who said hello from START.
+
+    Yields (server, http, url, ws, welcome): the client session and URL let a test add a visitor."""
+    server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
+    async with running(server) as url, aiohttp.ClientSession() as http:
+        ws = await http.ws_connect(url)
+        await ws.send_str(json.dumps(hello_message(plan, VENUE, destination, START)))
+        yield server, http, url, ws, await _upto(ws, "welcome", got)
+
+
 def test_controls_of_a_live_walk(walk_rec):
     plan = plan_replay(str(walk_rec))
 
     async def go():
-        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
         got: list = []
-        async with running(server) as url, aiohttp.ClientSession() as http:
-            ws = await http.ws_connect(url)
-            await ws.send_str(json.dumps(hello_message(plan, VENUE, None, START)))  # choose later
-            welcome = await _upto(ws, "welcome", got)
+        async with _visitor(plan, None, got) as (server, http, url, ws, welcome):  # destination: choose later
             token = welcome["session"]
             await _send(ws, plan, -1.0, 1.0)  # before a destination: not navigated
             await _barrier(ws, got, server, token)
@@ -109,12 +118,8 @@ def test_the_welcome_is_the_first_message_even_when_the_walk_starts_at_hello(wal
     plan = plan_replay(str(walk_rec))
 
     async def go():
-        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
         got: list = []
-        async with running(server) as url, aiohttp.ClientSession() as http:
-            ws = await http.ws_connect(url)
-            await ws.send_str(json.dumps(hello_message(plan, VENUE, DEST, START)))
-            await _upto(ws, "welcome", got)
+        async with _visitor(plan, DEST, got) as (server, _http, _url, ws, _welcome):
             await _send(ws, plan, -1.0, 2.0)
             await _barrier(ws, got, server, got[-1]["session"])
             await ws.close()
