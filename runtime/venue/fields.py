@@ -15,12 +15,12 @@ from typing import Any
 
 from runtime.errors import Problem
 from runtime.venue.geometry import edge_points, point_at
-from runtime.venue.model import Edge, EdgeMessages, GeoRef, Landmark, Node, Poi, TapeStyle
+from runtime.venue.model import Edge, EdgeMessages, GeoRef, Landmark, Node, Poi, TapeStyle, Underlay
 from runtime.venue.yamlsrc import KeyPath
 
-__all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "place_poi"]
+__all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "underlays", "place_poi"]
 
-TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape",
+TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays",
             "nodes", "edges", "landmarks", "pois")
 NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark")
 EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages")
@@ -309,6 +309,33 @@ def tape(r: Reader, value: Any) -> TapeStyle:
     left, right = r.text(m, "left_color", ("tape",), "tape"), r.text(m, "right_color", ("tape",), "tape")
     width = r.number(m, "band_width_m", ("tape",), "tape")
     return TapeStyle(_opt(left, d.left_color), _opt(right, d.right_color), _opt(width, d.band_width_m))
+
+
+UNDERLAY_KEYS = ("file", "px_per_m", "top_left", "rotation_deg")
+
+
+def underlays(r: Reader, value: Any) -> tuple[Underlay, ...]:
+    """The optional ``underlays`` list -> Underlays (an item with a broken field is left out, reported)."""
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        r.error(("underlays",), "underlays", "`underlays` must be a list of mappings (`- file: plan.png`), "
+                f"not a {type_name(value)}", "wrong-type")
+        return ()
+    out = []
+    for i, item in enumerate(value):
+        path, el = ("underlays", i), f"underlays.{i}"
+        m = r.mapping(item, path, el, "an underlay")
+        if m is None:
+            continue
+        r.known_keys(m, UNDERLAY_KEYS, path, el)
+        file = r.text(m, "file", path, el, required=True)
+        ppm, rot = r.number(m, "px_per_m", path, el), r.number(m, "rotation_deg", path, el)
+        corner = None if m.get("top_left") is None else r.pair(m["top_left"], (*path, "top_left"), el, "`top_left`", float)
+        if file is None or (corner is None and m.get("top_left") is not None):
+            continue
+        out.append(Underlay(file, ppm, corner or (0.0, 0.0), _opt(rot, 0.0)))
+    return tuple(out)
 
 
 BUILDERS = {"nodes": node, "edges": edge, "landmarks": landmark, "pois": poi}

@@ -161,6 +161,7 @@ class _Builder:
             description=r.text(doc, "description", ("description",), "(venue)") or "",
             geo=F.geo(r, doc.get("geo")),
             tape=F.tape(r, doc.get("tape")),
+            underlays=F.underlays(r, doc.get("underlays")),
             nodes=tuple(elements["nodes"]), edges=tuple(elements["edges"]),
             landmarks=tuple(elements["landmarks"]), pois=pois,
             source=r.file, lines=self.venue_lines,

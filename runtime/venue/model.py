@@ -22,6 +22,9 @@ __all__ = [
     "Edge",
     "Landmark",
     "Poi",
+    "Underlay",
+    "UNDERLAY_IMAGE_SUFFIXES",
+    "UNDERLAY_PLAN_SUFFIXES",
     "Venue",
     "SECTIONS",
     "VENUE_FORMAT",
@@ -172,6 +175,36 @@ class Poi:
     audio: str = ""
 
 
+#: file types an underlay may be: a floor-plan image, or a GeoJSON plan (rooms, shops, walls)
+UNDERLAY_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+UNDERLAY_PLAN_SUFFIXES = (".geojson", ".json")
+
+
+@dataclass(frozen=True, slots=True)
+class Underlay:
+    """A floor plan the editor draws under the map for tracing (the runtime never reads the file).
+
+    Attributes:
+        file: path relative to the venue folder, a PNG/JPEG image or a GeoJSON plan.
+        px_per_m: image pixels per metre (images only; None for a GeoJSON plan, which is placed
+            by its own coordinates through the venue's ``geo``, or as local metres).
+        top_left: venue point [m] of the image's top-left corner.
+        rotation_deg: rotation of the image, CCW from the venue +x axis [deg] (0: the image's
+            rows run along +x, its columns down -y).
+    """
+
+    file: str
+    px_per_m: float | None = None
+    top_left: tuple[float, float] = (0.0, 0.0)
+    rotation_deg: float = 0.0
+
+    @property
+    def kind(self) -> str:
+        """"image", "geojson", or "" for a file type the editor cannot draw."""
+        suffix = "." + self.file.rsplit(".", 1)[-1].lower() if "." in self.file else ""
+        return "image" if suffix in UNDERLAY_IMAGE_SUFFIXES else "geojson" if suffix in UNDERLAY_PLAN_SUFFIXES else ""
+
+
 @dataclass(frozen=True, slots=True)
 class Venue:
     """A whole venue. ``lines`` maps element ids (and key paths) to their YAML line numbers."""
@@ -185,6 +218,7 @@ class Venue:
     edges: tuple[Edge, ...] = ()
     landmarks: tuple[Landmark, ...] = ()
     pois: tuple[Poi, ...] = ()
+    underlays: tuple[Underlay, ...] = ()
     source: str = field(default="", compare=False)
     lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
     #: section -> id -> the first element with that id; filled on first lookup (the venue is frozen)

@@ -28,7 +28,7 @@ __all__ = ["patch_venue_text"]
 SECTIONS = ("nodes", "edges", "landmarks", "pois")
 #: values a new element does not write out (the loader's defaults)
 DEFAULTS = {"edges": {"environment": "indoor"}, "pois": {"destination": False}}
-HEADER_KEYS = ("format", "id", "name", "description", "units", "geo", "tape")
+HEADER_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays")
 
 
 def _yaml(sequence: int, offset: int) -> YAML:
@@ -48,7 +48,8 @@ def _plain(value: Any, flow: bool) -> Any:
         return m
     if isinstance(value, list):
         s = CommentedSeq(_plain(v, True) for v in value)
-        s.fa.set_flow_style()
+        if not (value and all(isinstance(v, dict) for v in value)):  # a list of mappings: one `- {...}` line each
+            s.fa.set_flow_style()
         return s
     return value
 

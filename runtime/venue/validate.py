@@ -34,6 +34,8 @@ LIMITS = {
     "lon_deg": (-180.0, 180.0),
     "bearing_deg": (-360.0, 360.0),
     "orientation_deg": (-360.0, 360.0),
+    "px_per_m": (0.001, 10_000.0),  # [px/m] an underlay image: 1 px per km .. 10 px per mm
+    "rotation_deg": (-360.0, 360.0),
 }
 MAX_NAME_BYTES = 255  # [bytes] longest file or folder name most file systems take (NAME_MAX)
 MAX_PATH_BYTES = 1024  # [bytes] longest asset path accepted (well under PATH_MAX)
@@ -119,6 +121,7 @@ def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Proble
     _edges(c)
     _landmarks(c)
     _pois(c)
+    _underlays(c)
     checks_geometry.run(c)
     order = {"error": 0, "warning": 1}
     return sorted(c.problems, key=lambda p: (order.get(p.severity, 2), p.line if p.line is not None else 0))
@@ -291,6 +294,40 @@ def _pois(c: Checker) -> None:
         if p.destination and not p.description.strip():
             c.warn("pois", p, "description", f"destination {p.name!r} has no spoken `description`; "
                    "add one sentence saying what is there", "no-description")
+
+
+def _underlays(c: Checker) -> None:
+    """Underlays are drawn by the editor only, but a venue folder must stay complete and portable."""
+    from runtime.venue.model import UNDERLAY_IMAGE_SUFFIXES, UNDERLAY_PLAN_SUFFIXES
+
+    seen: set[str] = set()
+    for i, u in enumerate(c.venue.underlays):
+        where = f"underlays.{i}"
+        if not u.file.strip():
+            c.error("", None, f"{where}.file", f"underlay {i + 1} has an empty `file`; give the plan's path in "
+                    "the venue folder, e.g. plans/floor.png", "missing-field")
+            continue
+        _asset(c, "", None, f"{where}.file", u.file)
+        if u.kind == "":
+            c.error("", None, f"{where}.file", f"underlay {_short(u.file)!r} is not a file type the editor draws: "
+                    f"give an image ({', '.join(UNDERLAY_IMAGE_SUFFIXES)}) or a GeoJSON plan "
+                    f"({', '.join(UNDERLAY_PLAN_SUFFIXES)})", "bad-underlay")
+        if u.file in seen:
+            c.warn("", None, f"{where}.file", f"underlay {_short(u.file)!r} is listed twice; remove one", "duplicate-underlay")
+        seen.add(u.file)
+        if u.kind == "image":
+            if u.px_per_m is None:
+                c.error("", None, where, f"underlay image {_short(u.file)!r} needs `px_per_m` (image pixels per "
+                        "metre) to be drawn to scale", "missing-field")
+            else:
+                c.number("", None, f"{where}.px_per_m", u.px_per_m, "px_per_m")
+            for value in u.top_left:
+                if not c.number("", None, f"{where}.top_left", value, "coordinate"):
+                    break
+            c.number("", None, f"{where}.rotation_deg", u.rotation_deg, "rotation_deg")
+        elif u.kind == "geojson" and (u.px_per_m is not None or u.top_left != (0.0, 0.0) or u.rotation_deg):
+            c.warn("", None, where, f"a GeoJSON underlay is placed by its own coordinates: `px_per_m`, `top_left` "
+                   f"and `rotation_deg` of {_short(u.file)!r} are ignored; remove them", "ignored-field")
 
 
 def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:

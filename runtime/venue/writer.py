@@ -18,7 +18,7 @@ import yaml
 from runtime.errors import VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import venue_file
-from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Venue
+from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Underlay, Venue
 
 __all__ = ["venue_to_dict", "venue_to_yaml", "save_venue", "element_dict", "header_dict"]
 
@@ -89,6 +89,17 @@ def _tape(t: TapeStyle) -> dict[str, Any]:
     return {"left_color": t.left_color, "right_color": t.right_color, "band_width_m": t.band_width_m}
 
 
+def _underlay(u: Underlay) -> dict[str, Any]:
+    d: dict[str, Any] = {"file": u.file}
+    if u.px_per_m is not None:
+        d["px_per_m"] = u.px_per_m
+    if u.top_left != (0.0, 0.0):
+        d["top_left"] = list(u.top_left)
+    if u.rotation_deg:
+        d["rotation_deg"] = u.rotation_deg
+    return d
+
+
 _ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _poi}
 
 
@@ -106,6 +117,8 @@ def header_dict(venue: Venue) -> dict[str, Any]:
     if venue.geo is not None:
         d["geo"] = _geo(venue.geo)
     d["tape"] = _tape(venue.tape)
+    if venue.underlays:
+        d["underlays"] = [_underlay(u) for u in venue.underlays]
     return d
 
 
