@@ -42,6 +42,7 @@ from runtime.guidance.config import GuidanceConfig
 from runtime.guidance.pois import PoiCallouts, bends_along
 from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
+from runtime.guidance.wording import place_name
 from runtime.pdr.orientation import HELD_REASONS
 from runtime.guidance.tape import SWEEP_HINT_M, TapeGuide, tape_side
 from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, along_sigma_m, p_between, p_within
@@ -59,6 +60,8 @@ START_POI_M = 1.0  # [m] a POI this close to where the walk starts is not called
 POI_QUIET_S = 1.5  # [s] no POI callout this soon after another message (let it finish)
 EPS_S = 1e-6  # [s] timing tolerance of sample clocks
 HOLD_HINT_AFTER_S = 5.0  # [s] screen orientation unknown (phone held between two ways, or turning) this long: hint
+EPS_M = 0.05  # [m] a node this close to the route's start is its start
+WHERE_AT_M = 1.0  # [m] "where" says the walker is at a turn's junction when sure to be this close to it
 HOLD_HINT_REPEAT_S = 20.0  # [s] between two such hints
 
 _EARCON = {"turn": "turn", "arrival": "arrive", "off_tape": "alert", "wrong_way": "alert", "uncertain": "alert",
@@ -195,6 +198,58 @@ class GuidanceEngine:
         ev = replace(last, t_s=t_s, kind="repeat", extra={**last.extra, "of": last.kind})
         self.events.append(ev)
         return ev
+
+    def where_text(self) -> str:
+        """What "where am I" says now, from the last update, under the prompts' own uncertainty rule.
+
+        The tape's two named ends, when the walker is on that piece of the route with probability
+        ``p_right_junction`` (given the along-route sigma); the next prompted turn with its distance
+        under the same rule (else :data:`~runtime.guidance.phrases.UNCERTAIN`), or "no more turns"
+        once past the last one by that rule ("you are at" the turn's junction when sure to be within
+        ``WHERE_AT_M`` of it but not which side); the distance left, "about" from ``ABOUT_SIGMA_M``. A
+        node without a name is never named (no id is spoken): the sentence then leaves it out.
+        """
+        dest = self.destination.name
+        if self.arrived:
+            return phrases.arrival_text(dest, "")
+        tr = self.tracker
+        if tr is None:
+            return phrases.WHERE_UNKNOWN
+        if self._route_status == OFF_ROUTE:
+            return phrases.WHERE_OFF_ROUTE
+        sigma, along, p_min = self._sigma_a, tr.along_m, self.config.p_right_junction
+        about = sigma >= ABOUT_SIGMA_M
+        parts = []
+        pieces = tr.route.pieces
+        if pieces:
+            piece = pieces[min(tr.piece_index, len(pieces) - 1)]
+            edge = self.venue.edge(piece.edge_id)
+            a, b = (edge.from_node, edge.to_node) if piece.forward else (edge.to_node, edge.from_node)
+            names = place_name(self.venue, a), place_name(self.venue, b)
+            end_m = piece.start_m + piece.length_m
+            if all(names) and p_between(end_m - along, piece.length_m, sigma) >= p_min:
+                parts.append(phrases.where_between_text(*names))
+        turns = self.prompter.turns if self.prompter is not None else []
+        ahead = [t for t in turns if t.turn.at_m > along]
+        if ahead:
+            nxt = ahead[0]
+            # past the node before it (a node at the route's very start is where the route was planned
+            # from the walker's own match: no other junction to mistake it for)
+            before = [t.at_m for t in tr.route.turns if EPS_M < t.at_m < nxt.turn.at_m - 1e-6]
+            gap_m = nxt.turn.at_m - before[-1] if before else math.inf
+            if p_between(nxt.turn.at_m - along, gap_m, sigma) >= p_min:
+                parts.append(phrases.where_next_text(nxt.turn.at_m - along, nxt.phrase, nxt.landmark, about,
+                                                     straight=nxt.near_only))
+            elif p_within(nxt.turn.at_m - along, WHERE_AT_M, sigma) >= p_min:  # standing at it: before or just past
+                parts.append(phrases.where_at_turn_text(nxt.phrase, nxt.landmark, straight=nxt.near_only))
+            else:
+                parts.append(phrases.UNCERTAIN)
+        elif turns and p_between(tr.route.length_m - along, tr.route.length_m - turns[-1].turn.at_m, sigma) < p_min:
+            parts.append(phrases.UNCERTAIN)  # maybe not past the last turn yet
+        else:
+            parts.append(phrases.where_no_more_turns_text(dest))
+        parts.append(phrases.where_left_text(tr.residual_m, dest, about))
+        return " ".join(parts)
 
     # ------------------------------------------------------------------ the steps
 

@@ -24,6 +24,8 @@ __all__ = [
     "BACK_ON_TAPE",
     "HOLD_UPRIGHT",
     "UNCERTAIN",
+    "WHERE_OFF_ROUTE",
+    "WHERE_UNKNOWN",
     "arrival_text",
     "at_poi_text",
     "distance_words",
@@ -39,12 +41,19 @@ __all__ = [
     "tape_lost_text",
     "turn_far_text",
     "turn_near_text",
+    "where_at_turn_text",
+    "where_between_text",
+    "where_left_text",
+    "where_next_text",
+    "where_no_more_turns_text",
     "wrong_way_text",
 ]
 
 BACK_ON_TAPE = "You are back on the tape."
 UNCERTAIN = "Position uncertain, walk on to the next marker."
 HOLD_UPRIGHT = "Hold the phone upright, camera towards the floor."
+WHERE_UNKNOWN = "Your position is not known yet. Keep following the tape."
+WHERE_OFF_ROUTE = "You are off the route."
 UNDER_YOU_M = 0.1  # [m] closer than this the tape is "right under the phone"
 AHEAD_RAD = math.radians(45.0)  # [rad] within this of the heading: ahead
 BEHIND_RAD = math.radians(135.0)  # [rad] beyond this from the heading: behind
@@ -180,3 +189,39 @@ def reroute_text(length_m: float, destination: str, turn_around: bool = False) -
 def wrong_way_text(destination: str) -> str:
     """'You are walking away from <destination>. Turn around.'"""
     return f"You are walking away from {destination}. Turn around."
+
+
+# ---------------------------------------------------------------- "where am I" (the live page's button)
+# The engine puts these together (GuidanceEngine.where_text) from what it is sure of under its own
+# uncertainty rule; a place without a name is never named (no node id is ever spoken).
+
+
+def where_between_text(from_name: str, to_name: str) -> str:
+    """'You are on the tape between Entrance hall and East corridor.'"""
+    return f"You are on the tape between {from_name} and {to_name}."
+
+
+def where_next_text(distance_m: float, phrase: str, landmark: str = "", about: bool = False,
+                    straight: bool = False) -> str:
+    """The next turn: 'Next, in 6 metres, turn left at Cafe.'; a junction passed straight on:
+    'Next, in 6 metres, a junction at Hall: continue straight on.' (``about``: 'in about 6 metres')."""
+    dist = f"in {'about ' if about else ''}{distance_words(max(distance_m, 1.0) if about else distance_m)}"
+    if straight:
+        return f"Next, {dist}, a junction{_at(landmark)}: {phrase} on."
+    return f"Next, {dist}, {phrase}{_at(landmark)}."
+
+
+def where_at_turn_text(phrase: str, landmark: str = "", straight: bool = False) -> str:
+    """At the next turn's junction: 'You are at Hall: turn left.' ('You are at a junction: ...' unnamed)."""
+    where = landmark or "a junction"
+    return f"You are at {where}: {phrase}{' on' if straight else ''}."
+
+
+def where_no_more_turns_text(destination: str) -> str:
+    """'No more turns before Cafe.'"""
+    return f"No more turns before {destination}."
+
+
+def where_left_text(residual_m: float, destination: str, about: bool = False) -> str:
+    """'16 metres to Cafe.' ('About 16 metres to Cafe.' when ``about``)."""
+    return _sentence(f"{'about ' if about else ''}{distance_words(residual_m)} to {destination}")

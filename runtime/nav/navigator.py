@@ -101,6 +101,7 @@ class Navigator:
         self.track: list[NavRecord] = []
         self.track_dropped = 0
         self.frames = 0
+        self._earlier_events: list[GuidanceEvent] = []
         self._tape_visible = True
         self._tape_seen = None
         self._pending_fixes: list = []
@@ -133,8 +134,27 @@ class Navigator:
 
     @property
     def events(self) -> list[GuidanceEvent]:
-        """Every event the engine emitted."""
-        return self.engine.events
+        """Every event the guidance emitted, those towards earlier destinations of the walk first."""
+        return self._earlier_events + self.engine.events if self._earlier_events else self.engine.events
+
+    def change_destination(self, destination: str) -> str:
+        """Guide to another POI (id or name) from here on; the tracker and the map matcher keep their state.
+
+        A new guidance engine takes over (same graph and guidance settings): it plans its route from the
+        next map-matched pose and says so ("Route to ..."). The events said so far stay in :attr:`events`.
+        Returns the POI id.
+
+        Raises:
+            UsageError: no such POI (the message lists the destinations).
+        """
+        engine = GuidanceEngine(self.engine.graph, destination, self.engine.config)
+        self._earlier_events = self._earlier_events + self.engine.events
+        self.engine = engine
+        return engine.destination.id
+
+    def where_text(self) -> str:
+        """What "where am I" says now (:meth:`GuidanceEngine.where_text`)."""
+        return self.engine.where_text()
 
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:
         """Process one sensor item; the guidance events due now (often none)."""

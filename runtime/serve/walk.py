@@ -122,16 +122,13 @@ class Walk:
         return self.nav.engine.repeat_last(t_s, kind=None)
 
     def change_destination(self, ref: str) -> str:
-        """Guide to another POI from where the visitor is (the tracker keeps its state)."""
-        from runtime.guidance.engine import GuidanceEngine
-
+        """Guide to another POI from where the visitor is (:meth:`Navigator.change_destination`)."""
         poi = self.served.poi(ref)
         if poi is None:
             raise ValueError(f"no destination {ref!r}")
-        self.nav.engine = GuidanceEngine(self.served.graph, poi.id, self.served.guidance)
-        self.destination = poi.id
+        self.destination = self.nav.change_destination(poi.id)
         self.snapshot = self._snap()
-        return poi.id
+        return self.destination
 
     # ------------------------------------------------------------------ state
 
@@ -159,36 +156,17 @@ class Walk:
         }
 
     def _next_junction(self) -> str | None:
-        tracker = self.nav.engine.tracker
-        if tracker is None or not tracker.route.pieces:
+        """The id of the next prompted turn's node (data for the page, never spoken), None past the last."""
+        engine = self.nav.engine
+        if engine.tracker is None or engine.prompter is None:
             return None
-        piece = tracker.route.pieces[min(tracker.piece_index, len(tracker.route.pieces) - 1)]
-        if piece is tracker.route.pieces[-1]:
-            return None
-        edge = self.served.venue.edge(piece.edge_id)
-        node = self.served.venue.node(edge.to_node if piece.forward else edge.from_node)
-        return node.name or node.id
+        along = engine.tracker.along_m
+        ahead = [t for t in engine.prompter.turns if t.turn.at_m > along]
+        return ahead[0].turn.node_id if ahead else None
 
     def where_text(self) -> str:
-        """What ``where`` says: the tape the visitor is on, the next junction, the distance left."""
-        snap = self.snapshot
-        dest = self.served.poi(self.destination)
-        if snap["edge"] is None:
-            return f"Your position is not known yet. Walk on along the tape towards {dest.name}."
-        edge = self.served.venue.edge(snap["edge"])
-        a, b = (self.served.venue.node(n) for n in (edge.from_node, edge.to_node))
-        parts = [f"On the tape between {a.name or a.id} and {b.name or b.id}."]
-        if snap["arrived"]:
-            parts.append(f"You have arrived at {dest.name}.")
-        else:
-            if snap["next_junction"]:
-                parts.append(f"Next: {snap['next_junction']}.")
-            left = snap["distance_left_m"]
-            if left is not None:
-                parts.append(f"{round(left)} metres to {dest.name}.")
-        if snap["sigma_m"] is not None and snap["sigma_m"] > 3.0:
-            parts.append("The position is uncertain.")
-        return " ".join(parts)
+        """What ``where`` says (worded by the guidance: :meth:`Navigator.where_text`)."""
+        return self.nav.where_text()
 
     # ------------------------------------------------------------------ end
 

@@ -105,7 +105,9 @@ def test_controls_of_a_live_walk(walk_rec):
     assert welcome["destination"] is None and {"id": "toilets", "name": "Toilets"}.items() <= next(
         d for d in welcome["venue"]["destinations"] if d["id"] == "toilets").items()
     assert n_before > 0
-    assert where["position_known"] and where["text"].startswith("On the tape between") and "to Toilets" in where["text"]
+    assert where["position_known"] and "turn left at West corridor" in where["text"]
+    assert where["text"].endswith(" metres to Toilets.") and where["next_junction"] == "west_jn"
+    assert not {"hall", "hall_east", "hall_west", "west_jn", "toilets"} & set(where["text"].replace(".", " ").split())
     assert repeat["kind"] == "repeat" and repeat["text"]
     assert paused_events == []  # held while paused ...
     assert resumed["kind"] == "repeat"  # ... and the last instruction again on resume

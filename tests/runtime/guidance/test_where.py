@@ -1,0 +1,56 @@
+""""Where am I" (the live page's button): worded by the guidance, true, and never an id.
+
+The hall venue (conftest): S "Start" (0,0) north to J "Hall" (0,10), right to E (10,10), an end
+without a name; the cafe is on J-E, 10 m from Hall.
+"""
+
+from __future__ import annotations
+
+import re
+
+from guidance_helpers import run_walk
+
+from runtime.guidance.engine import GuidanceEngine
+
+
+def _ids(graph) -> set[str]:
+    v = graph.venue
+    return {n.id for n in v.nodes} | {e.id for e in v.edges}
+
+
+def _words(text: str) -> set[str]:
+    return set(re.findall(r"[A-Za-z_]+", text))
+
+
+def test_before_a_turn_it_names_the_tape_the_turn_and_the_distance(hall):
+    text = run_walk(hall, "cafe", [(0, 0), (0, 6)]).where_text()
+    assert text == "You are on the tape between Start and Hall. Next, in 4 metres, turn right at Hall. 14 metres to Cafe."
+
+
+def test_a_tape_end_without_a_name_is_left_out_not_spoken_as_its_id(hall):
+    text = run_walk(hall, "cafe", [(0, 0), (0, 10), (5, 10)]).where_text()
+    assert text == "No more turns before Cafe. 5 metres to Cafe."
+    assert not _words(text) & _ids(hall)
+
+
+def test_an_unsure_position_gives_no_tape_and_no_turn_and_about_distances(hall):
+    text = run_walk(hall, "cafe", [(0, 0), (0, 6)], sigma=lambda t_s: 6.0).where_text()
+    assert text == "Position uncertain, walk on to the next marker. About 14 metres to Cafe."
+
+
+def test_the_rule_is_the_turn_prompts_own(hall):
+    """A sigma that still lets the turn prompt be given lets "where" name the turn, with "about"."""
+    text = run_walk(hall, "cafe", [(0, 0), (0, 6)], sigma=lambda t_s: 0.8).where_text()
+    assert "Next, in about 4 metres, turn right at Hall." in text and text.endswith("About 14 metres to Cafe.")
+
+
+def test_before_the_first_match_and_after_arrival(hall):
+    assert GuidanceEngine(hall, "cafe").where_text() == "Your position is not known yet. Keep following the tape."
+    eng = run_walk(hall, "cafe", [(0, 0), (0, 10), (10, 10)])
+    assert eng.arrived and eng.where_text() == "You have arrived at Cafe."
+
+
+def test_standing_at_the_turn_says_so(hall):
+    """At the junction (sure to be within a metre, not of which side): the turn, not 'uncertain'."""
+    text = run_walk(hall, "cafe", [(0, 0), (0, 9.9)], sigma=lambda t_s: 0.6).where_text()
+    assert text.startswith("You are at Hall: turn right.")
