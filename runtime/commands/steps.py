@@ -23,7 +23,6 @@ import statistics
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-import numpy as np
 
 from runtime.errors import UsageError
 from runtime.pdr import Pdr, PdrConfig
@@ -53,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _load(args: argparse.Namespace, path_text: str) -> tuple[Iterable[ImuSample], Callable[[], list[str]]]:
-    """The samples of PATH (a recording's are streamed, never all in memory) and its problems once read."""
+    """The samples of PATH (streamed, never all in memory: a recording's or a CSV's) and its problems once read."""
     path = Path(path_text)
     if not path.exists():
         raise UsageError(f"no such file or folder: {path}", hint="give a recording folder or an IMU CSV file")
@@ -68,9 +67,9 @@ def _load(args: argparse.Namespace, path_text: str) -> tuple[Iterable[ImuSample]
     if path.is_dir():
         raise UsageError(f"{path} is a folder", hint="use --format recording (or auto) for a recording folder")
     columns = [c.strip() for c in args.columns.split(",")]
-    from runtime.recording.importers import read_csv_imu
+    from runtime.recording.importers import iter_csv_imu
 
-    samples, problems = read_csv_imu(path, columns, header=not args.no_header)
+    samples, problems = iter_csv_imu(path, columns, header=not args.no_header)
     return samples, lambda: [str(p) for p in problems]
 
 
@@ -113,16 +112,14 @@ def summarize(steps: list[StepEvent], duration_s: float, walking_s: float, beta_
 
 
 def _truth_steps(args: argparse.Namespace, path_text: str) -> int:
-    """The true step count of a CSV: last minus first value of the ``--truth`` column."""
-    from runtime.recording.importers import read_csv_arrays
+    """The true step count of a CSV: last minus first value of the ``--truth`` column (one streamed pass)."""
+    from runtime.recording.importers import csv_column_ends
 
     columns = [c.strip() for c in args.columns.split(",")]
-    data = read_csv_arrays(path_text, columns, header=not args.no_header, keep=[args.truth])
-    col = data.extra[args.truth.lower()]
-    col = col[~np.isnan(col)]
-    if col.size == 0:
+    ends = csv_column_ends(path_text, columns, args.truth, header=not args.no_header)
+    if ends is None:
         raise UsageError(f"{path_text}: the --truth column {args.truth!r} holds no numbers")
-    return int(round(col[-1] - col[0]))
+    return int(round(ends[1] - ends[0]))
 
 
 def _run_table(args: argparse.Namespace) -> int:

@@ -92,6 +92,8 @@ class RecordingWriter:
         self._frames_csv: IO[str] | None = None
         self._truth: IO[str] | None = None
         self._extra_written = False
+        self._extra: IO[str] | None = None
+        self._extra_names: list[str] = []
         self._video_writer = None
         self._video_size: tuple[int, int] | None = None
         self._pool: ThreadPoolExecutor | None = None
@@ -216,18 +218,29 @@ class RecordingWriter:
 
     def write_extra(self, t_s: np.ndarray, columns: dict[str, np.ndarray]) -> None:
         """Write ``extra.csv``: ``t_s`` plus named per-sample columns kept from an import."""
+        self.add_extra(t_s, columns)
+
+    def add_extra(self, t_s: np.ndarray, columns: dict[str, np.ndarray]) -> None:
+        """Append rows to ``extra.csv`` (``t_s`` plus named per-sample columns kept from an import);
+        the first call names the columns, later ones (a streamed import's chunks) must give the same."""
         t = np.asarray(t_s, dtype=float)
         names = list(columns)
-        bad = [n for n in names if not n or any(c in n for c in ',\n"') or n == "t_s"]
-        if bad:
-            raise RecordingError(f"extra column names must be plain words, got {bad}")
+        if self._extra is None:
+            bad = [n for n in names if not n or any(c in n for c in ',\n"') or n == "t_s"]
+            if bad:
+                raise RecordingError(f"extra column names must be plain words, got {bad}")
+            self._extra = open(self.staging / "extra.csv", "w", encoding="utf-8", newline="\n", buffering=_BUF_BYTES)
+            self._extra.write("t_s," + ",".join(names) + "\n")
+            self._extra_names = names
+        elif names != self._extra_names:
+            raise RecordingError(f"extra columns {names} differ from the first rows' {self._extra_names}")
         cols = [np.asarray(columns[n], dtype=float) for n in names]
         if any(c.shape != t.shape for c in cols):
             raise RecordingError("every extra column must have one value per time")
-        lines = ["t_s," + ",".join(names)]
-        for i in range(t.size):
-            lines.append(f"{t[i]:.6f}," + ",".join(f"{c[i]:.10g}" if math.isfinite(c[i]) else "" for c in cols))
-        (self.staging / "extra.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+        lists = [c.tolist() for c in cols]
+        write = self._extra.write
+        for i, ti in enumerate(t.tolist()):
+            write(f"{ti:.6f}," + ",".join(f"{c[i]:.10g}" if math.isfinite(c[i]) else "" for c in lists) + "\n")
         self._extra_written = True
 
     def write_text(self, name: str, text: str) -> None:
@@ -240,7 +253,7 @@ class RecordingWriter:
 
     def _close_files(self) -> None:
         self._drain_pngs(wait_errors=True)
-        for fh in (self._imu, self._frames_csv, self._truth):
+        for fh in (self._imu, self._frames_csv, self._truth, self._extra):
             if fh is not None and not fh.closed:
                 fh.flush()
                 os.fsync(fh.fileno())
@@ -274,7 +287,7 @@ class RecordingWriter:
             return
         self._closed = True
         self._drain_pngs(wait_errors=False)
-        for fh in (self._imu, self._frames_csv, self._truth):
+        for fh in (self._imu, self._frames_csv, self._truth, self._extra):
             if fh is not None and not fh.closed:
                 fh.close()
         if self._video_writer is not None:

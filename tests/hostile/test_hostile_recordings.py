@@ -1,4 +1,4 @@
-"""Hostile recordings, images and phone exports (issue 24: F6, F13, F14 and parts of F18).
+"""Hostile recordings, images and phone exports (issue 24: F6, F10, F11, F12, F13, F14 and parts of F18).
 
 Each case is built here, small, and run through the real command under a 1 GiB address-space
 limit: a decoder that trusted an image's header would need more than that.
@@ -154,6 +154,51 @@ def test_f10_steps_streams_a_recording_memory_does_not_grow_with_its_length(tmp_
         assert json.loads(r.out.splitlines()[-1])["duration_s"] == pytest.approx((n - 1) / 100)
         peaks.append(r.max_rss_mb)
     assert peaks[1] - peaks[0] < 8.0, peaks  # a list of 110 000 more ImuSamples alone is ~20 MB
+
+
+def _walking_csv(path, n: int):
+    """An IMU CSV of ``n`` rows (epoch nanoseconds, 100 Hz) of a swaying, stepping phone."""
+    rows = _walking_rows(n)
+    with open(path, "w") as fh:
+        fh.write("t_ns,ax,ay,az,gx,gy,gz\n")
+        for k, row in enumerate(rows):
+            fh.write(f"{1_600_000_000_000_000_000 + k * 10_000_000}," + row.split(",", 1)[1] + "\n")
+    return path
+
+
+@pytest.mark.parametrize("command", ["import", "steps"])
+def test_f10_a_csv_is_streamed_memory_does_not_grow_with_its_length(tmp_path, command):
+    """12x more rows must not cost memory in `import csv` or `steps FILE.csv` (10 M rows took 4.98 and
+    3.44 GB): rows are read, checked and written a chunk (32 768 rows) at a time, here 1 then 2 chunks."""
+    peaks = []
+    for n in (3_000, 36_000):
+        src = _walking_csv(tmp_path / f"walk{n}.csv", n)
+        if command == "import":
+            out = tmp_path / f"rec{n}"
+            r = run_cli("import", "csv", src, "--out", out, "--json", report_rss=True, mem_mb=MEM_MB)
+            assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+            summary = json.loads(r.out.splitlines()[-1])
+            assert (summary["n_imu"], summary["rate_hz"]) == (n, 100.0)
+            assert sum(1 for _ in open(out / "imu.csv")) == n + 1
+        else:
+            r = run_cli("steps", src, "--columns", "t_ns,ax,ay,az,gx,gy,gz", "--json", report_rss=True,
+                        mem_mb=MEM_MB)
+            assert r.rc == 0 and "Traceback" not in r.text, r.text[-2000:]
+            assert json.loads(r.out.splitlines()[-1])["duration_s"] == pytest.approx((n - 1) / 100)
+        peaks.append(r.max_rss_mb)
+    assert peaks[1] - peaks[0] < 10.0, peaks  # read whole, 33 000 more rows cost 18 MB (streamed: ~5)
+
+
+def test_f10_a_streamed_csv_keeps_the_importers_clear_errors(tmp_path):
+    """Nanoseconds read as seconds: exit 2 with the unit to use, nothing written (the chunk edges' own
+    checks are in tests/runtime/recording/test_csv_import.py)."""
+    src = _walking_csv(tmp_path / "walk.csv", 3_000)
+    r = run_cli("import", "csv", src, "--out", tmp_path / "rec", "--columns", "t_s,ax,ay,az,gx,gy,gz",
+                mem_mb=MEM_MB, watch=tmp_path)
+    r.assert_clean_error(2, "time column 't_s' gives a sample rate of 1e-07 Hz", "use t_ns in --columns")
+    assert not (r.created or r.changed or r.removed)
+    r = run_cli("steps", src, "--columns", "t_s,ax,ay,az,gx,gy,gz", mem_mb=MEM_MB)
+    r.assert_clean_error(2, "use t_ns in --columns instead of t_s")
 
 
 def test_f11_a_truncated_video_reports_the_frames_it_lost(tmp_path):

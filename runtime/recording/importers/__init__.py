@@ -1,6 +1,7 @@
 """Importers: real phone exports and other people's data sets -> ARIANNA recordings.
 
-* :func:`import_csv` / :func:`read_csv_imu`: any CSV with a column map (e.g. the Oxford step counter);
+* :func:`import_csv` / :func:`iter_csv_imu` / :func:`read_csv_imu`: any CSV with a column map (e.g. the Oxford
+  step counter), streamed (:class:`CsvStream`);
 * :func:`import_sensorlogger`: Sensor Logger exports (folder or zip, Android or iOS);
 * :func:`import_phyphox`: phyphox CSV exports (folder or zip).
 
@@ -10,7 +11,8 @@ Every importer checks its input, writes through :class:`~runtime.recording.Recor
 """
 
 from runtime.recording.importers.common import ImportReport, ImuArrays
-from runtime.recording.importers.csv_import import import_csv, parse_column_map, read_csv_arrays, read_csv_imu
+from runtime.recording.importers.csv_import import (CsvStream, csv_column_ends, import_csv, iter_csv_imu, parse_column_map,
+                                                    read_csv_arrays, read_csv_imu)
 from runtime.recording.importers.phyphox import import_phyphox
 from runtime.recording.importers.sensorlogger import import_sensorlogger
 
@@ -21,6 +23,9 @@ __all__ = [
     "import_sensorlogger",
     "import_phyphox",
     "read_csv_imu",
+    "iter_csv_imu",
+    "csv_column_ends",
+    "CsvStream",
     "read_csv_arrays",
     "parse_column_map",
 ]

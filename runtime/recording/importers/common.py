@@ -23,12 +23,14 @@ from runtime.recording.writer import RecordingWriter
 from runtime.values import ImuSample
 
 __all__ = ["ImportReport", "ImuArrays", "interp_onto", "align", "estimate_rate_hz", "write_recording", "check_out",
-           "check_rate", "acc_scale_from_gravity", "MIN_RATE_HZ", "MAX_RATE_HZ", "G0"]
+           "check_rate", "rate_problem", "acc_scale_from_gravity", "acc_unit_from_median",
+           "write_recording_stream", "MIN_RATE_HZ", "MAX_RATE_HZ", "G0"]
 
 G0 = 9.80665  # [m/s^2] standard gravity
 MIN_RATE_HZ, MAX_RATE_HZ = 10.0, 1000.0  # [Hz] plausible IMU rates of a phone; outside: wrong time unit
 _G_UNITS = (0.5, 1.6)  # a median |a| in this range [input units] means the file is in units of g
 _MPS2_UNITS = (6.0, 14.0)  # and in this one, m/s^2 with gravity
+_SLICE = 4096  # [rows] converted to Python values at a time when writing
 
 
 @dataclass
@@ -156,8 +158,18 @@ def check_rate(t_s: np.ndarray, where: str, *, column: str | None = None, units:
     if t_s.size < 3:
         return estimate_rate_hz(t_s)
     rate = estimate_rate_hz(t_s)
+    problem = rate_problem(rate, where, column=column, units=units)
+    if problem is not None:
+        raise problem
+    return rate
+
+
+def rate_problem(rate: float, where: str, *, column: str | None = None, units: dict[str, float] | None = None,
+                 whole: str = "") -> RecordingError | None:
+    """The error for a median rate outside 10-1000 Hz (see :func:`check_rate`), or None when it is plausible.
+    ``whole`` says over what the rate was found (e.g. "over its 10000000 rows")."""
     if MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
-        return rate
+        return None
     found = f"{rate:.3g} Hz" if rate > 0 else "no rate (the times do not increase)"
     what = f"time column {column!r}" if column else "the time column"
     hint = "check the time column's unit"
@@ -166,8 +178,8 @@ def check_rate(t_s: np.ndarray, where: str, *, column: str | None = None, units:
                 if MIN_RATE_HZ <= rate * units[column] / scale <= MAX_RATE_HZ]
         if fits:
             hint = f"the times look like {fits[0][2:]} units: use {fits[0]} in --columns instead of {column}"
-    raise RecordingError(f"{what} gives a sample rate of {found}, not a phone's {MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz",
-                         where=where, hint=hint)
+    return RecordingError(f"{what} gives a sample rate of {found}{' ' + whole if whole else ''}, "
+                          f"not a phone's {MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz", where=where, hint=hint)
 
 
 def acc_scale_from_gravity(acc: np.ndarray | None, where: str, notes: list[str]) -> float:
@@ -183,14 +195,20 @@ def acc_scale_from_gravity(acc: np.ndarray | None, where: str, notes: list[str])
     norm = norm[np.isfinite(norm)]
     if norm.size == 0:
         return 1.0
-    med = float(np.median(norm))
+    scale, note = acc_unit_from_median(float(np.median(norm)), where)
+    if note:
+        notes.append(note)
+    return scale
+
+
+def acc_unit_from_median(med: float, where: str) -> tuple[float, str | None]:
+    """(factor to m/s^2, note or None) for a median ``|a|`` of ``med`` (see :func:`acc_scale_from_gravity`)."""
     if _G_UNITS[0] <= med <= _G_UNITS[1]:
-        notes.append(f"{where}: median |a| is {med:.3f}: acceleration in units of g, converted to m/s^2")
-        return G0
+        return G0, f"{where}: median |a| is {med:.3f}: acceleration in units of g, converted to m/s^2"
     if not _MPS2_UNITS[0] <= med <= _MPS2_UNITS[1]:
-        notes.append(f"{where}: median |a| is {med:.3g}, neither 1 g nor 9.8 m/s^2: is gravity missing "
+        return 1.0, (f"{where}: median |a| is {med:.3g}, neither 1 g nor 9.8 m/s^2: is gravity missing "
                      "or the unit unusual? kept as m/s^2")
-    return 1.0
+    return 1.0, None
 
 
 def check_out(out: Path, overwrite: bool) -> None:
@@ -215,6 +233,54 @@ def _unique_times(data: ImuArrays) -> ImuArrays:
     return out
 
 
+class _ImuOut:
+    """Writes IMU chunks to a :class:`RecordingWriter`, dropping times that repeat at its 1 us resolution
+    (also across chunks) and counting them."""
+
+    def __init__(self, writer: RecordingWriter) -> None:
+        self.w = writer
+        self.last = -math.inf  # [s] last time written, rounded to 1 us
+        self.repeated = 0
+        self.n = 0
+        self.first_t = math.nan
+        self.last_t = math.nan
+
+    def add(self, data: ImuArrays) -> None:
+        if data.t_s.size == 0:
+            return
+        r = np.round(data.t_s, 6)
+        keep = np.empty(r.size, dtype=bool)
+        keep[0] = r[0] > self.last
+        keep[1:] = r[1:] > r[:-1]
+        if not keep.all():  # times increase, so rounded ones never decrease: a False is a repeat at 1 us
+            self.repeated += int(np.count_nonzero(~keep))
+            data = data.select(keep)
+            r = r[keep]
+            if data.t_s.size == 0:
+                return
+        n = data.t_s.size
+        add = self.w.add_imu
+        for lo in range(0, n, _SLICE):  # Python floats for a slice at a time: the peak stays small
+            sl = slice(lo, lo + _SLICE)
+            t_s = data.t_s[sl]
+            zeros = np.zeros((t_s.size, 3))
+            acc = (data.acc[sl] if data.acc is not None else zeros).tolist()
+            gyro = (data.gyro[sl] if data.gyro is not None else zeros).tolist()
+            mag = data.mag[sl].tolist() if data.mag is not None else None
+            for i, t in enumerate(t_s.tolist()):
+                if mag is None:
+                    add(ImuSample(t, *acc[i], *gyro[i]))
+                else:
+                    add(ImuSample(t, *acc[i], *gyro[i], *mag[i]))
+            if data.extra:
+                self.w.add_extra(t_s, {k: v[sl] for k, v in data.extra.items()})
+        if self.n == 0:
+            self.first_t = float(data.t_s[0])
+        self.n += n
+        self.last = float(r[-1])
+        self.last_t = float(data.t_s[-1])
+
+
 def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays, *, fmt: str, source: str,
                     frames=None, video: bool = True, rate_hz: float | None = None, truth=()) -> ImportReport:
     """Write an import as a recording (atomically) and return the report.
@@ -233,27 +299,10 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
         raise RecordingError("no usable IMU samples in the input", where=source,
                              hint="; ".join(data.problems) or "check the file and the column map")
     n = data.t_s.size
-    zeros = np.zeros((n, 3))
-    acc = data.acc if data.acc is not None else zeros
-    gyro = data.gyro if data.gyro is not None else zeros
-    extra = dict(meta.extra)
-    if data.missing:
-        extra["missing"] = data.missing
-    rate = rate_hz if rate_hz and math.isfinite(rate_hz) and rate_hz > 0 else estimate_rate_hz(data.t_s)
-    rate = rate if rate > 0 else 100.0  # a single sample has no rate; keep the format's default
-    meta = RecordingMeta(format=meta.format, device=meta.device, source=meta.source, imu_rate_hz=rate,
-                         camera=meta.camera, venue_id=meta.venue_id, route=meta.route, extra=extra)
+    meta = _final_meta(meta, data.missing, rate_hz, estimate_rate_hz(data.t_s))
     n_frames = 0
     with RecordingWriter(out, meta, video=video, magnetometer=data.mag is not None) as w:
-        mag = data.mag
-        for i in range(n):
-            a, g = acc[i], gyro[i]
-            if mag is None:
-                w.add_imu(ImuSample(float(data.t_s[i]), a[0], a[1], a[2], g[0], g[1], g[2]))
-            else:
-                w.add_imu(ImuSample(float(data.t_s[i]), a[0], a[1], a[2], g[0], g[1], g[2], *mag[i]))
-        if data.extra:
-            w.write_extra(data.t_s, data.extra)
+        _ImuOut(w).add(data)
         for t_s, image in frames or ():
             w.add_frame(t_s, image)
         for sample in truth:
@@ -263,4 +312,47 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
         format=fmt, source=source, out=os.fspath(out), n_imu=n, n_frames=n_frames,
         duration_s=float(data.t_s[-1]), rate_hz=estimate_rate_hz(data.t_s), dropped=dict(data.dropped),
         problems=list(data.problems), missing=tuple(data.missing), kept=tuple(data.extra),
+    )
+
+
+def _final_meta(meta: RecordingMeta, missing: list[str], rate_hz: float | None, median_rate_hz: float) -> RecordingMeta:
+    """``meta`` with the missing sensors and the nominal rate (``rate_hz`` if given, else the median rate)."""
+    extra = dict(meta.extra)
+    if missing:
+        extra["missing"] = list(missing)
+    rate = rate_hz if rate_hz and math.isfinite(rate_hz) and rate_hz > 0 else median_rate_hz
+    rate = rate if rate > 0 else 100.0  # a single sample has no rate; keep the format's default
+    return RecordingMeta(format=meta.format, device=meta.device, source=meta.source, imu_rate_hz=rate,
+                         camera=meta.camera, venue_id=meta.venue_id, route=meta.route, extra=extra)
+
+
+def write_recording_stream(out: str | os.PathLike, meta: RecordingMeta, stream, *, fmt: str, source: str,
+                           rate_hz: float | None = None) -> ImportReport:
+    """Write an import streamed chunk by chunk (a :class:`~runtime.recording.importers.csv_import.CsvStream`)
+    as a recording, atomically, in memory that does not grow with the input; returns the report.
+
+    The first chunk is read (and its units checked) before anything is created; an error later in
+    the input (a unit that changes part way) abandons the staging folder, leaving ``out`` as it was.
+    """
+    chunks = stream.chunks()
+    first = next(chunks)
+    if first.t_s.size == 0:
+        for _ in chunks:  # an empty first chunk is the only one; let the stream finish its report
+            pass
+        raise RecordingError("no usable IMU samples in the input", where=source,
+                             hint="; ".join(stream.problems) or "check the file and the column map")
+    kept = tuple(first.extra)
+    with RecordingWriter(out, meta, video=True, magnetometer=first.mag is not None) as w:
+        imu = _ImuOut(w)
+        imu.add(first)
+        for chunk in chunks:
+            imu.add(chunk)
+        problems, dropped = list(stream.problems), dict(stream.dropped)
+        if imu.repeated:
+            problems.append(f"{imu.repeated} samples dropped: closer than 1 us to the previous one")
+            dropped["repeated time at 1 us"] = imu.repeated
+        w.meta = _final_meta(meta, stream.missing, rate_hz, stream.rate_hz)
+    return ImportReport(
+        format=fmt, source=source, out=os.fspath(out), n_imu=imu.n, n_frames=0, duration_s=imu.last_t,
+        rate_hz=stream.rate_hz, dropped=dropped, problems=problems, missing=tuple(stream.missing), kept=kept,
     )

@@ -248,3 +248,76 @@ def test_a_first_row_of_numbers_is_data_not_a_header(tmp_path):
     assert any("line 1 is numbers, read as data" in p for p in problems)
     with pytest.raises(RecordingError, match="line 1 is numbers, not column names"):
         read_csv_imu(src, None, header=True)
+
+
+def _hostile_rows(n=60):
+    """Rows with every drop reason, a lone far-future timestamp and a kept column, in t_ms."""
+    lines = ["t_ms,ax,ay,az,gt"]
+    for i in range(n):
+        t = 1000 + 10 * i
+        lines.append(f"{t},0.1,0.5,{9.8 + 0.01 * i:.2f},{i // 3}")
+        if i == 7:
+            lines.append("1000000000,0.1,0.5,9.8,2")  # a lone clock glitch
+        if i == 12:
+            lines.append(f"{t - 30},0.1,0.5,9.8,4")  # backwards
+        if i == 20:
+            lines.append(f"{t + 5},0.1,nan,9.8,6")
+        if i == 29:
+            lines.append(f"{t + 5},0.1,0.5")  # short
+        if i == 33:
+            lines.append(f"{t},0.1,0.5,9.8,11")  # repeated time
+    return "\n".join(lines) + "\n"
+
+
+def test_a_streamed_import_writes_the_same_recording_in_any_chunk_size(tmp_path):
+    """F10: rows go to the recording a chunk at a time; drops, the glitch test and the kept column
+    work across chunk edges exactly as on the whole file."""
+    src = tmp_path / "in.csv"
+    src.write_text(_hostile_rows())
+    reports, files = [], []
+    for chunk_rows in (1000, 3, 4, 5, 7, 8):
+        out = tmp_path / f"rec{chunk_rows}"
+        reports.append(import_csv(src, out, None, keep=["gt"], chunk_rows=chunk_rows))
+        files.append({name: (out / name).read_text() for name in ("imu.csv", "extra.csv", "meta.yaml")})
+    whole = reports[0]
+    assert whole.n_imu == 60 and whole.rate_hz == pytest.approx(100.0)
+    assert whole.dropped == {"with a lone timestamp far ahead of the rows around it (a clock glitch)": 1,
+                             "with time going backwards or repeating": 2, "with NaN/non-numeric values": 1,
+                             "with the wrong number of fields": 1}
+    for rep, f in zip(reports[1:], files[1:]):
+        assert f == files[0]
+        assert (rep.n_imu, rep.duration_s, rep.rate_hz, rep.dropped, rep.problems, rep.kept) == \
+               (whole.n_imu, whole.duration_s, whole.rate_hz, whole.dropped, whole.problems, whole.kept)
+
+
+def test_a_streamed_file_whose_units_change_part_way_is_refused_and_nothing_is_written(tmp_path):
+    """The units are decided on the first chunk and checked on the whole file at its end."""
+    from runtime.recording.importers import CsvStream
+
+    rows = [f"{k * 10_000_000},0,0.1,{1.0 if k < 40 else 9.8}" for k in range(1, 200)]  # g, then m/s^2
+    src = tmp_path / "mixed.csv"
+    src.write_text("\n".join(rows) + "\n")
+    with pytest.raises(RecordingError, match="acceleration unit changes part way"):
+        import_csv(src, tmp_path / "rec", ["t_ns", "ax", "ay", "az"], header=False, chunk_rows=50)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mixed.csv"]
+    slow = tmp_path / "slow.csv"  # 100 Hz, then one row a minute: the median rate of the whole file is not a phone's
+    slow.write_text("".join(f"{k * 10},0,0.1,9.8\n" for k in range(1, 40))
+                    + "".join(f"{400 + k * 60_000},0,0.1,9.8\n" for k in range(1, 100)))
+    with pytest.raises(RecordingError, match=r"gives a sample rate of 0.0167 Hz over its 138 rows"):
+        with CsvStream(slow, ["t_ms", "ax", "ay", "az"], header=False, chunk_rows=30) as stream:
+            for _ in stream.chunks():
+                pass
+    with pytest.raises(RecordingError, match="sample rate of 1e-07 Hz"):  # a wrong unit stops on the first chunk
+        with CsvStream(src, ["t_s", "ax", "ay", "az"], header=False, chunk_rows=50) as stream:
+            next(stream.chunks())
+
+
+def test_the_median_sketch_is_exact_on_a_clock_and_close_on_anything():
+    from runtime.recording.importers.csv_import import MedianSketch
+
+    rng = np.random.default_rng(19)
+    for data, tol in ((rng.integers(1, 50, 10_001) * 0.01, 0.0), (rng.lognormal(0, 1, 20_000), 5e-4)):
+        sketch = MedianSketch()
+        for part in np.array_split(data, 9):
+            sketch.add(part)
+        assert sketch.median() == pytest.approx(float(np.median(data)), rel=tol, abs=0.0 if tol else 1e-12)
