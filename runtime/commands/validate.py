@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Validate and print; returns the exit code."""
     path = find_venue(args.venue)
-    venue, problems = check_venue(path)
+    venue, problems = check_venue(path, cache="refresh")  # in full; the next commands reuse it
     errors = sum(p.severity == "error" for p in problems)
     warnings = len(problems) - errors
     failed = errors > 0 or venue is None or (args.strict and warnings > 0)

@@ -5,7 +5,9 @@ as the small reference), one fresh one-thread process writes the venue to a temp
 measures, in this order and each once unless said, in CPU time of its one thread (on a machine
 shared with other work, wall time would count their load too):
 
-* load: ``read_venue`` (YAML parse and build) [s]; validate: ``validate_venue`` [s];
+* load: ``read_venue`` (YAML parse and build) [s]; validate: ``validate_venue`` [s] (what the first
+  command after an edit pays); validate, cached: the same from the validation cache, as every later
+  command gets it (``checkcache.cached_problems`` on a hit: hash of the file, read, replay) [s];
 * graph: ``VenueGraph(venue)`` [s]; route: the median of ``ROUTES`` ``graph.route`` queries between
   seeded far-apart places [s];
 * nearest / candidates: median per call over the walk's poses [us];
@@ -37,7 +39,8 @@ WALKS = 3
 DEMO = "demo"  # the size name of the bundled demo museum
 #: figure name -> (label, unit)
 FIGURES = {
-    "load_s": ("load", "s"), "validate_s": ("validate", "s"), "graph_s": ("graph build", "s"),
+    "load_s": ("load", "s"), "validate_s": ("validate", "s"), "validate_cached_s": ("validate, cached", "s"),
+    "graph_s": ("graph build", "s"),
     "route_s": ("route", "s"), "nearest_us": ("nearest", "us"), "candidates_us": ("candidates", "us"),
     "matcher_s": ("matcher build", "s"), "update_p50_us": ("update p50", "us"), "update_p99_us": ("update p99", "us"),
     "peak_rss_mb": ("memory", "MB"),
@@ -89,6 +92,7 @@ def measure_one(size: str, folder: str, send) -> None:
     from runtime.evaluation.campus import campus_walk
     from runtime.mapmatch.hmm import MapMatcher
     from runtime.venue.graph import VenueGraph
+    from runtime.venue.checkcache import cached_problems
     from runtime.venue.loader import read_venue
     from runtime.venue.validate import validate_venue
 
@@ -107,6 +111,14 @@ def measure_one(size: str, folder: str, send) -> None:
     if errors:
         raise RuntimeError(f"the {size} venue has {len(errors)} errors, first {errors[0]}")
     send("validate_s", t)
+    send("stage", "validate, cached")
+    os.environ["ARIANNA_CACHE_DIR"] = str(Path(folder) / "cache")  # this run's own cache
+    data = path.read_bytes()
+    cached_problems(venue, data)  # the first command: validates in full and stores
+    cached, t = _timed(cached_problems, venue, data)
+    if cached != problems:
+        raise RuntimeError(f"the {size} venue's cached validation differs from the full one")
+    send("validate_cached_s", t)
     send("stage", "graph build")
     graph, t = _timed(VenueGraph, venue)
     send("graph_s", t)

@@ -1,7 +1,8 @@
 """The table and the targets of ``arianna bench --venue-size`` (figures of :mod:`bench_venue`).
 
 Targets (issue 23), judged on what was measured: on a venue of 50 000 edges or more, load +
-validate < 10 s, graph build < 5 s, map-matcher build < 5 s, update p99 < 1 ms, peak memory
+validate < 10 s (judged twice: validated in full, as the first command after an edit pays it, and
+from the validation cache, as every later command does), graph build < 5 s, map-matcher build < 5 s, update p99 < 1 ms, peak memory
 < 500 MB; on a 1 000-edge campus, every figure within 1.5x of the demo museum's (memory, whose
 floor is the interpreter and its imports, too). A target whose figure is missing fails.
 """
@@ -16,7 +17,7 @@ from runtime.evaluation.bench_venue import DEMO, FIGURES, VenueCost, growth_orde
 __all__ = ["VenueTarget", "venue_table", "venue_targets"]
 
 BIG_EDGES = 50_000
-BIG_LIMITS = {"load+validate_s": 10.0, "graph_s": 5.0, "matcher_s": 5.0, "update_p99_us": 1000.0,
+BIG_LIMITS = {"load+validate_s": 10.0, "load+validate_cached_s": 10.0, "graph_s": 5.0, "matcher_s": 5.0, "update_p99_us": 1000.0,
               "peak_rss_mb": 500.0}
 SMALL_EDGES, SMALL_RATIO = 1_000, 1.5
 
@@ -67,9 +68,9 @@ def venue_table(costs: list[VenueCost]) -> str:
     return "\n".join(lines)
 
 
-def _load_validate(c: VenueCost) -> float:
+def _load_validate(c: VenueCost, validate: str = "validate_s") -> float:
     f = c.figures
-    return f["load_s"] + f["validate_s"] if "load_s" in f and "validate_s" in f else math.nan
+    return f["load_s"] + f[validate] if "load_s" in f and validate in f else math.nan
 
 
 def venue_targets(costs: list[VenueCost]) -> list[VenueTarget]:
@@ -79,7 +80,10 @@ def venue_targets(costs: list[VenueCost]) -> list[VenueTarget]:
         if c.size == DEMO or c.edges < BIG_EDGES:
             continue
         for name, limit in BIG_LIMITS.items():
-            value = _load_validate(c) if name == "load+validate_s" else c.figures.get(name, math.nan)
+            if name.startswith("load+validate"):
+                value = _load_validate(c, "validate_cached_s" if "cached" in name else "validate_s")
+            else:
+                value = c.figures.get(name, math.nan)
             out.append(VenueTarget(f"{c.edges} edges: {name}", value, limit, math.isfinite(value) and value < limit))
     demo = next((c for c in costs if c.size == DEMO), None)
     small = next((c for c in costs if c.size != DEMO and c.edges == SMALL_EDGES), None)

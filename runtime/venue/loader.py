@@ -69,24 +69,36 @@ def read_venue(path: str | os.PathLike) -> tuple[Venue | None, list[Problem]]:
         that is not a mapping); otherwise it holds every element that could be built (a broken
         optional field falls back to its default; the problem is reported either way).
     """
-    venue, problems, _ = _read(path)
+    venue, problems, _, _ = _read_data(path)
     return venue, problems
 
 
-def check_venue(path: str | os.PathLike) -> tuple[Venue | None, list[Problem]]:
-    """:func:`read_venue` plus every validation rule, in one pass: errors, then warnings, by line."""
-    from runtime.venue.validate import validate_venue
+def check_venue(path: str | os.PathLike, *, cache: bool | str = True) -> tuple[Venue | None, list[Problem]]:
+    """:func:`read_venue` plus every validation rule, in one pass: errors, then warnings, by line.
 
-    venue, problems, broken = _read(path)
+    With ``cache`` the rules' results for this exact content are taken from the user's cache when
+    this validator found them before (:mod:`runtime.venue.checkcache`: the same problems; asset
+    files are looked up again), else found in full and stored; ``cache="refresh"``: found in full
+    and stored; ``cache=False``: found in full, nothing stored.
+    """
+    venue, problems, broken, data = _read_data(path)
     if venue is not None:
-        problems = problems + validate_venue(venue, broken=broken)
+        if cache:
+            from runtime.venue.checkcache import cached_problems
+
+            problems = problems + cached_problems(venue, data, broken, refresh=cache == "refresh")
+        else:
+            from runtime.venue.validate import validate_venue
+
+            problems = problems + validate_venue(venue, broken=broken)
     rank = {"error": 0, "warning": 1}
     return venue, sorted(problems, key=lambda p: (rank.get(p.severity, 2), p.line or 0))
 
 
-def load_venue(path: str | os.PathLike) -> Venue:
-    """Read and validate a venue; raise :class:`VenueError` listing every problem on any error."""
-    venue, problems = check_venue(path)
+def load_venue(path: str | os.PathLike, *, cache: bool | str = True) -> Venue:
+    """Read and validate a venue (the rules' results cached per content, see :func:`check_venue`);
+    raise :class:`VenueError` listing every problem on any error."""
+    venue, problems = check_venue(path, cache=cache)
     errors = [p for p in problems if p.severity == "error"]
     if venue is None or errors:
         raise VenueError(f"the venue has {len(errors)} error(s)", problems,
@@ -111,21 +123,22 @@ def parse_venue(data: bytes | str, file: str = "<venue>") -> tuple[Venue | None,
     return venue, builder.r.problems, frozenset(builder.broken)
 
 
-def _read(path: str | os.PathLike) -> tuple[Venue | None, list[Problem], frozenset[str]]:
+def _read_data(path: str | os.PathLike) -> tuple[Venue | None, list[Problem], frozenset[str], bytes]:
+    """(venue, problems, broken, the file's bytes)."""
     file = venue_file(path)
     try:
         size = file.stat().st_size
         if size > MAX_BYTES:
             return None, [Problem("error", str(file), None, "(file)",
                                   f"the file is {size} bytes, more than the {MAX_BYTES} a venue "
-                                  "may have; split it or remove unused data", "file-too-large")], frozenset()
+                                  "may have; split it or remove unused data", "file-too-large")], frozenset(), b""
         data = file.read_bytes()
     except FileNotFoundError:
         raise UsageError(f"no venue at {file}", hint="give a venue folder holding venue.yaml, or its "
                          "venue.yaml (bundled venues are under venues/)") from None
     except OSError as exc:
         raise UsageError(f"cannot read {file}: {exc.strerror or exc}") from None
-    return parse_venue(data, str(file))
+    return (*parse_venue(data, str(file)), data)
 
 
 class _Builder:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 from collections import defaultdict
+from dataclasses import dataclass
 from collections.abc import Collection
 from functools import lru_cache
 from pathlib import Path, PurePosixPath, PureWindowsPath
@@ -21,7 +22,7 @@ from runtime.venue.model import (
     ENVIRONMENTS, LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, Landmark, Venue, line_key,
 )
 
-__all__ = ["ID_PATTERN", "LIMITS", "Checker", "validate_venue", "aruco_dictionary_size", "aruco_dictionaries"]
+__all__ = ["ID_PATTERN", "LIMITS", "Checker", "DiskCheck", "validate_venue", "find_problems", "run_disk_check", "sort_problems", "aruco_dictionary_size", "aruco_dictionaries"]
 
 ID_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$")
 #: name -> (low, high, low inclusive) for numeric fields
@@ -44,11 +45,14 @@ MAX_PATH_BYTES = 1024  # [bytes] longest asset path accepted (well under PATH_MA
 class Checker:
     """Collects problems for one venue, finding each element's line in ``venue.lines``."""
 
-    def __init__(self, venue: Venue, broken: Collection[str] = ()) -> None:
+    def __init__(self, venue: Venue, broken: Collection[str] = (), *, defer_disk: bool = False) -> None:
         self.venue = venue
         self.broken = set(broken)
         self.file = venue.source or f"<venue {venue.id}>"
-        self.problems: list[Problem] = []
+        #: problems in the order found; with ``defer_disk`` also a :class:`DiskCheck` where an asset
+        #: file would have been looked up (the rest depends on the file's text alone)
+        self.problems: list[Problem | DiskCheck] = []
+        self.defer_disk = defer_disk
         self._occurrence: dict[int, int] = {}
         for section in ("nodes", "edges", "landmarks", "pois"):
             seen: dict[str, int] = defaultdict(int)
@@ -104,17 +108,28 @@ class Checker:
         return True
 
 
-def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Problem]:
-    """Every problem of ``venue``: errors first in file order, then warnings.
+@dataclass(frozen=True)
+class DiskCheck:
+    """Where a check of an asset file on disk belongs in the problem order (see :func:`find_problems`)."""
 
-    Args:
-        venue: the venue (loaded, or built in code).
-        broken: line keys of elements the loader had to leave out (and ``"id"``/``"name"`` when
-            the venue's own were missing); they are not reported again.
-    """
+    section: str
+    element: Any
+    field: str
+    rel: str
+
+
+def sort_problems(problems: list[Problem]) -> list[Problem]:
+    """Errors first, then warnings, each in file order (stable: same line, order found)."""
+    order = {"error": 0, "warning": 1}
+    return sorted(problems, key=lambda p: (order.get(p.severity, 2), p.line if p.line is not None else 0))
+
+
+def find_problems(venue: Venue, *, broken: Collection[str] = (), defer_disk: bool = False) -> list[Problem | DiskCheck]:
+    """Every rule, the problems in the order found (unsorted); with ``defer_disk`` the asset files
+    are not looked up but a :class:`DiskCheck` marks each place (:func:`run_disk_check` does it)."""
     from runtime.venue import checks_geometry
 
-    c = Checker(venue, broken)
+    c = Checker(venue, broken, defer_disk=defer_disk)
     _venue_fields(c)
     _ids(c)
     _nodes(c)
@@ -123,8 +138,24 @@ def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Proble
     _pois(c)
     _underlays(c)
     checks_geometry.run(c)
-    order = {"error": 0, "warning": 1}
-    return sorted(c.problems, key=lambda p: (order.get(p.severity, 2), p.line if p.line is not None else 0))
+    return c.problems
+
+
+def run_disk_check(c: Checker, check: DiskCheck) -> None:
+    """Look up a deferred asset file now, adding its problems to ``c``."""
+    _asset_on_disk_checked(c, check.section, check.element, check.field, check.rel,
+                           PurePosixPath(check.rel.replace("\\", "/")))
+
+
+def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Problem]:
+    """Every problem of ``venue``: errors first in file order, then warnings.
+
+    Args:
+        venue: the venue (loaded, or built in code).
+        broken: line keys of elements the loader had to leave out (and ``"id"``/``"name"`` when
+            the venue's own were missing); they are not reported again.
+    """
+    return sort_problems(find_problems(venue, broken=broken))  # type: ignore[arg-type]
 
 
 def _venue_fields(c: Checker) -> None:
@@ -343,6 +374,13 @@ def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:
         c.error(section, el, field, f"`{field}` {_short(rel)!r} is too long for a file path ({what}; a file "
                 f"name may have at most {MAX_NAME_BYTES} bytes); give the file a shorter name", "bad-path")
         return
+    if c.defer_disk:
+        c.problems.append(DiskCheck(section, el, field, rel))
+    else:
+        _asset_on_disk_checked(c, section, el, field, rel, path)
+
+
+def _asset_on_disk_checked(c: Checker, section: str, el: Any, field: str, rel: str, path: PurePosixPath) -> None:
     try:
         _asset_on_disk(c, section, el, field, rel, path)
     except (OSError, ValueError) as exc:  # an unusable name (a NUL byte, ...) or an unreadable folder
