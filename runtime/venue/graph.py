@@ -29,6 +29,7 @@ import shapely
 from shapely.geometry import LineString
 
 from runtime.errors import UsageError, VenueError
+from runtime.gcpause import without_gc
 from runtime.venue.geometry import (
     EdgeGeometry,
     SegmentStack,
@@ -160,6 +161,7 @@ class VenueGraph:
     venue: Venue
     graph: nx.MultiGraph
 
+    @without_gc  # thousands of dicts and geometries that all live on: see runtime/gcpause.py
     def __init__(self, venue: Venue) -> None:
         self.venue = venue
         self._nodes = {n.id: n for n in venue.nodes}

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from runtime.errors import Problem, UsageError, VenueError
+from runtime.gcpause import without_gc
 from runtime.venue import fields as F
 from runtime.venue.model import SECTIONS, VENUE_FORMAT, Venue, line_key
 from runtime.venue.yamlsrc import MAX_BYTES, KeyPath, parse_yaml
@@ -107,6 +108,7 @@ def load_venue(path: str | os.PathLike, *, cache: bool | str = True) -> Venue:
     return venue
 
 
+@without_gc  # a million objects that all live on: the collector would walk them again and again
 def parse_venue(data: bytes | str, file: str = "<venue>") -> tuple[Venue | None, list[Problem], frozenset[str]]:
     """Build a venue from the text of a ``venue.yaml``.
 

@@ -18,6 +18,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
 from runtime.errors import Problem
+from runtime.gcpause import without_gc
 from runtime.venue.model import (
     ENVIRONMENTS, LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, Landmark, Venue, line_key,
 )
@@ -124,6 +125,7 @@ def sort_problems(problems: list[Problem]) -> list[Problem]:
     return sorted(problems, key=lambda p: (order.get(p.severity, 2), p.line if p.line is not None else 0))
 
 
+@without_gc  # builds geometry and graphs for every element: see runtime/gcpause.py
 def find_problems(venue: Venue, *, broken: Collection[str] = (), defer_disk: bool = False) -> list[Problem | DiskCheck]:
     """Every rule, the problems in the order found (unsorted); with ``defer_disk`` the asset files
     are not looked up but a :class:`DiskCheck` marks each place (:func:`run_disk_check` does it)."""
