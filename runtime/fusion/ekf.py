@@ -38,7 +38,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
+from runtime.fusion.filterpy_import import ExtendedKalmanFilter  # filterpy, scipy.stats not at start-up
 
 from runtime.fusion.models import DIM, IG, wrap_angle
 
