@@ -44,7 +44,7 @@ def describe(venue: Venue, kind: str, element_id: str) -> Text:
     item = element(venue, kind, element_id)
     lines = []
     for f in fields(item):
-        if f.name in _hidden(kind, item):
+        if f.name in _hidden(kind, item) or (f.name == "level" and not venue.levels):  # one floor: no level
             continue
         value = getattr(item, f.name)
         if f.name == "colors":

@@ -41,6 +41,10 @@ def run(args: argparse.Namespace) -> int:
     """Print the venue's figures; returns the exit code."""
     graph = VenueGraph(load_venue(find_venue(args.venue)))
     s = summary(graph)
+    v = graph.venue
+    if v.levels:  # (a one-floor venue's summary stays as it was)
+        s["levels"] = [{"id": lv.id, "name": lv.name, "ordinal": lv.ordinal, "height_m": lv.height_m} for lv in v.levels]
+        s["connectors"] = [{"id": k.id, "kind": k.kind, "nodes": list(k.nodes)} for k in v.connectors]
     dests = graph.venue.destinations
     if args.json:
         for p in dests:
@@ -55,6 +59,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"  tape {s['tape_length_m']:.1f} m ({', '.join(s['environments']) or 'none'})")
     print(f"  bounding box x {x0:.1f} .. {x1:.1f} m, y {y0:.1f} .. {y1:.1f} m "
           f"({x1 - x0:.1f} x {y1 - y0:.1f} m)")
+    for lv in sorted(graph.venue.levels, key=lambda lv: lv.ordinal):
+        n = sum(node.level == lv.id for node in graph.venue.nodes)
+        print(f"  level {lv.id}: {lv.name} (ordinal {lv.ordinal}, {lv.height_m:g} m), {n} nodes")
+    for k in graph.venue.connectors:
+        print(f"  {k.kind} {k.id}: " + " <-> ".join(f"{n} (level {graph.venue.node(n).level})" for n in k.nodes)
+              + (f", {k.steps} steps" if k.steps else "") + ("" if k.bidirectional else ", one way"))
     if s["geo"]:
         g = s["geo"]
         print(f"  origin at {g['lat_deg']:.6f} N, {g['lon_deg']:.6f} E, +y bearing {g['bearing_deg']:g} deg")

@@ -34,6 +34,7 @@ from runtime.nav.accuracy import nav_accuracy
 from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
 from runtime.nav.session import StartPose, start_from_place, start_from_truth
 from runtime.venue.graph import VenueGraph
+from runtime.venue.levelroute import one_plane
 from runtime.venue.loader import find_venue, load_venue
 
 __all__ = ["add_arguments", "run"]
@@ -86,6 +87,11 @@ def run(args: argparse.Namespace) -> int:
     clock = _Clock()
     venue_yaml = find_venue(args.venue)
     venue = load_venue(venue_yaml)
+    if venue.levels:  # the level walked: the destination's (and the start's, when named)
+        from runtime.recording import open_recording as _open
+
+        named = args.start or (_open(args.recording).meta.route or [None])[0]
+        venue = one_plane(venue, [p for p in (named, args.destination) if p], "arianna navigate")
     graph = VenueGraph(venue)
     if args.max_pixels <= 0:
         raise UsageError("--max-pixels must be positive", hint=f"the default is {DEFAULT_MAX_PIXELS}")

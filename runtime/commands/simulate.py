@@ -23,6 +23,7 @@ from runtime.sim.config import SimConfig
 from runtime.sim.output import write_recording
 from runtime.sim.scenarios import SCENARIOS, WALKERS, get_scenario, walker_profile
 from runtime.sim.simulate import simulate
+from runtime.venue.levelroute import one_plane
 from runtime.venue.loader import find_venue, load_venue
 
 __all__ = ["add_arguments", "run"]
@@ -94,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario and venue.id != get_scenario(args.scenario).venue_id and not (args.start and args.goal):
         raise UsageError(f"scenario {args.scenario!r} walks venue {get_scenario(args.scenario).venue_id!r}, not {venue.id!r}",
                          hint="leave out VENUE, or give --from/--to for this venue")
+    venue = one_plane(venue, waypoints, "arianna simulate")  # a venue with levels: the level walked
     sim = simulate(venue, waypoints, cfg, args.seed, scenario=name)
     summary = write_recording(sim, args.out, overwrite=args.force, video=args.frames == "avi")
     elapsed = time.perf_counter() - t0

@@ -37,7 +37,8 @@ class Instruction:
     Attributes:
         at_m: where along the route it applies [m] (the node of a turn, 0 for the start).
         kind: "start", "turn", "straight" (through a junction), "message" (the venue's text for
-            the edge being entered) or "arrive".
+            the edge being entered), "arrive"; across levels also "approach" (a connector ahead)
+            and "connector" (what to do in it, :mod:`runtime.guidance.floors`).
         text: what is spoken.
         node_id: the node concerned ("" for none).
         angle_rad: the turn angle (+ left), 0 when not a turn.
@@ -54,8 +55,9 @@ class Instruction:
     @property
     def spoken_at_m(self) -> float:
         """Where along the route the text is said [m]: "In 10 metres, turn right" at the previous
-        instruction, 10 m before its turn; everything else where it applies."""
-        return self.at_m - self.distance_m if self.kind in ("turn", "straight") else self.at_m
+        instruction, 10 m before its turn (an ``approach`` to a lift or stairs likewise); everything else
+        where it applies."""
+        return self.at_m - self.distance_m if self.kind in ("turn", "straight", "approach") else self.at_m
 
 
 def turn_class(angle_rad: float) -> str:

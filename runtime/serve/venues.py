@@ -86,6 +86,10 @@ def load_served(refs: list[str]) -> dict[str, ServedVenue]:
         if venue.id in out:
             raise UsageError(f"two venues have the id {venue.id!r}", where=os.fspath(path),
                              hint="serve each venue once")
+        if venue.levels:
+            raise UsageError(f"venue {venue.id!r} has {len(venue.levels)} levels; the live server guides on "
+                             "one-floor venues only so far (issue 22)", where=os.fspath(path),
+                             hint="serve a one-floor venue; `arianna route` gives routes across levels")
         out[venue.id] = ServedVenue(venue, VenueGraph(venue), venue_guidance_config(path), Path(path))
     return out
 

@@ -254,7 +254,9 @@ def _side(c: Checker, p: Poi, pt: Point, nearest: tuple[Edge, LineString]) -> No
                "side-mismatch")
 
 
-def _graph(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
+def _graph(c: Checker, lines: dict[str, tuple[Edge, LineString]], extra: list[tuple[str, str]] = ()) -> None:
+    """Isolated nodes, disconnected parts, one-way traps; ``extra``: directed (a, b) hops that are
+    not tape (a venue with levels: its connectors)."""
     g = nx.MultiGraph()
     dg = nx.DiGraph()
     g.add_nodes_from(n.id for n in c.venue.nodes)
@@ -263,6 +265,9 @@ def _graph(c: Checker, lines: dict[str, tuple[Edge, LineString]]) -> None:
         dg.add_edge(e.from_node, e.to_node)
         if e.bidirectional:
             dg.add_edge(e.to_node, e.from_node)
+    for a, b in extra:
+        g.add_edge(a, b)
+        dg.add_edge(a, b)
     nodes = {}
     for n in c.venue.nodes:
         nodes.setdefault(n.id, n)

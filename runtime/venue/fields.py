@@ -15,19 +15,22 @@ from typing import Any
 
 from runtime.errors import Problem
 from runtime.venue.geometry import edge_points, point_at
-from runtime.venue.model import Edge, EdgeMessages, GeoRef, Landmark, Node, Poi, TapeStyle, Underlay
+from runtime.venue.model import Connector, Edge, EdgeMessages, GeoRef, Landmark, Level, Node, Poi, TapeStyle, Underlay
 from runtime.venue.yamlsrc import KeyPath
 
 __all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "underlays", "place_poi"]
 
 TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays",
-            "nodes", "edges", "landmarks", "pois")
-NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark")
+            "levels", "nodes", "edges", "connectors", "landmarks", "pois")
+NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark", "level")
+LEVEL_KEYS = ("id", "name", "ordinal", "height_m", "button")
+CONNECTOR_KEYS = ("id", "kind", "name", "stops", "from", "to", "steps", "handrail", "bidirectional", "door",
+                  "call", "buttons", "wait_s", "length_m", "text")
 EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages")
 LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "orientation_deg",
-                 "size_m", "text")
+                 "size_m", "text", "level")
 POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "radius_m",
-            "category", "destination", "audio")
+            "category", "destination", "audio", "level")
 MAX_POINTS = 10_000  # intermediate points per edge
 _EXPONENT = re.compile(r"^[-+]?\d+(\.\d*)?[eE][-+]?\d+$")
 
@@ -169,9 +172,10 @@ def node(r: Reader, item: Any, path: KeyPath, el: str) -> Node | None:
     x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
     kind, name = r.text(m, "kind", path, el), r.text(m, "name", path, el, free=True)
     landmark = r.text(m, "landmark", path, el)
+    level = r.text(m, "level", path, el, free=True)
     if nid is None or x is None or y is None:
         return None
-    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""), _opt(landmark, ""))
+    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""), _opt(landmark, ""), _opt(level, ""))
 
 
 def _points(r: Reader, value: Any, path: KeyPath, el: str) -> tuple | None:
@@ -225,10 +229,11 @@ def landmark(r: Reader, item: Any, path: KeyPath, el: str) -> Landmark | None:
     orient, size = r.number(m, "orientation_deg", path, el), r.number(m, "size_m", path, el)
     dictionary, marker_id = r.text(m, "dictionary", path, el), r.integer(m, "marker_id", path, el)
     payload, text = r.text(m, "payload", path, el, free=True), r.text(m, "text", path, el, free=True)
+    level = r.text(m, "level", path, el, free=True)
     if None in (lid, kind, x, y):
         return None
     return Landmark(lid, kind, x, y, _opt(orient, 90.0), _opt(size, 0.15), _opt(dictionary, ""),
-                    _opt(marker_id, -1), _opt(payload, ""), _opt(text, ""))
+                    _opt(marker_id, -1), _opt(payload, ""), _opt(text, ""), _opt(level, ""))
 
 
 def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
@@ -250,21 +255,86 @@ def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
     desc, side = r.text(m, "description", path, el, free=True), r.text(m, "side", path, el)
     radius, cat = r.number(m, "radius_m", path, el), r.text(m, "category", path, el, free=True)
     dest, audio = r.boolean(m, "destination", path, el), r.text(m, "audio", path, el)
+    level = r.text(m, "level", path, el, free=True)
     if pid is None or name is None:
         return None
     return Poi(pid, name, _opt(x, math.nan), _opt(y, math.nan), _opt(desc, ""), _opt(edge_id, ""),
-               offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False), _opt(audio, ""))
+               offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False), _opt(audio, ""),
+               _opt(level, ""))
 
 
 def place_poi(p: Poi, nodes: dict[str, Node], edges: dict[str, Edge]) -> Poi:
-    """Fill ``x_m, y_m`` of a POI given as edge + offset (left NaN when the edge is unknown)."""
+    """Fill ``x_m, y_m`` of a POI given as edge + offset (left NaN when the edge is unknown), and
+    its ``level`` from the edge's from-node when the POI does not name one."""
     if not p.edge or p.offset_m is None or p.edge not in edges:
         return p
     try:
         x, y, _ = point_at(edge_points(nodes, edges[p.edge]), p.offset_m)
     except KeyError:
         return p
-    return dataclasses.replace(p, x_m=x, y_m=y)
+    level = p.level or nodes[edges[p.edge].from_node].level
+    return dataclasses.replace(p, x_m=x, y_m=y, level=level)
+
+
+def level(r: Reader, item: Any, path: KeyPath, el: str) -> Level | None:
+    """A level mapping -> Level."""
+    m = r.mapping(item, path, el, "a level")
+    if m is None:
+        return None
+    r.known_keys(m, LEVEL_KEYS, path, el)
+    lid = r.text(m, "id", path, el, required=True, free=True)
+    name = r.text(m, "name", path, el, required=True, free=True)
+    ordinal = r.integer(m, "ordinal", path, el)
+    if m.get("ordinal") is None:
+        r.error(path, el, "missing `ordinal`; add it (0 the ground floor, 1 the floor above, -1 below)",
+                "missing-field")
+    height = r.number(m, "height_m", path, el)
+    button = r.text(m, "button", path, el, free=True)
+    if None in (lid, name, ordinal):
+        return None
+    return Level(lid, name, ordinal, _opt(height, 0.0), _opt(button, ""))
+
+
+def connector(r: Reader, item: Any, path: KeyPath, el: str) -> Connector | None:
+    """A connector mapping -> Connector (a lift lists ``stops``; the others have ``from`` and ``to``)."""
+    m = r.mapping(item, path, el, "a connector")
+    if m is None:
+        return None
+    r.known_keys(m, CONNECTOR_KEYS, path, el)
+    cid, kind = r.text(m, "id", path, el, required=True), r.text(m, "kind", path, el, required=True)
+    nodes: tuple[str, ...] | None
+    if kind == "lift":
+        stops = m.get("stops")
+        if not (isinstance(stops, list) and stops and all(isinstance(s, str) for s in stops)):
+            r.error((*path, "stops") if stops is not None else path, el, "a lift needs `stops`: the list of "
+                    "node ids where its door is, one per level it serves, e.g. [lift_0, lift_1]",
+                    "missing-field" if stops is None else "wrong-type")
+            nodes = None
+        else:
+            nodes = tuple(stops)
+        for key in ("from", "to"):
+            if m.get(key) is not None:
+                r.error((*path, key), el, f"a lift has `stops`, not `{key}`; list its door nodes in `stops`",
+                        "ignored-field")
+    else:
+        a = r.text(m, "from", path, el, required=True)
+        b = r.text(m, "to", path, el, required=True)
+        nodes = None if a is None or b is None else (a, b)
+        if m.get("stops") is not None:
+            r.error((*path, "stops"), el, f"`stops` is for lifts; {kind or 'this connector'} has `from` and `to`",
+                    "ignored-field")
+    name = r.text(m, "name", path, el, free=True)
+    steps = r.integer(m, "steps", path, el)
+    handrail, door = r.text(m, "handrail", path, el), r.text(m, "door", path, el)
+    bidir = r.boolean(m, "bidirectional", path, el)
+    call, buttons = r.text(m, "call", path, el, free=True), r.text(m, "buttons", path, el, free=True)
+    wait, length = r.number(m, "wait_s", path, el), r.number(m, "length_m", path, el)
+    text = r.text(m, "text", path, el, free=True)
+    if None in (cid, kind, nodes):
+        return None
+    return Connector(cid, kind, nodes, _opt(name, ""), _opt(steps, 0), _opt(handrail, ""),
+                     _opt(bidir, kind != "escalator"), _opt(door, "behind"), _opt(call, ""), _opt(buttons, ""),
+                     _opt(wait, 30.0), _opt(length, 0.0), _opt(text, ""))
 
 
 def geo(r: Reader, value: Any) -> GeoRef | None:
@@ -338,4 +408,5 @@ def underlays(r: Reader, value: Any) -> tuple[Underlay, ...]:
     return tuple(out)
 
 
-BUILDERS = {"nodes": node, "edges": edge, "landmarks": landmark, "pois": poi}
+BUILDERS = {"nodes": node, "edges": edge, "landmarks": landmark, "pois": poi, "levels": level,
+            "connectors": connector}

@@ -179,6 +179,7 @@ class _Builder:
             underlays=F.underlays(r, doc.get("underlays")),
             nodes=tuple(elements["nodes"]), edges=tuple(elements["edges"]),
             landmarks=tuple(elements["landmarks"]), pois=pois,
+            levels=tuple(elements["levels"]), connectors=tuple(elements["connectors"]),
             source=r.file, lines=self.venue_lines,
         )
 

@@ -25,6 +25,11 @@ __all__ = [
     "Underlay",
     "UNDERLAY_IMAGE_SUFFIXES",
     "UNDERLAY_PLAN_SUFFIXES",
+    "Level",
+    "Connector",
+    "CONNECTOR_KINDS",
+    "HANDRAIL_SIDES",
+    "DOOR_SIDES",
     "Venue",
     "SECTIONS",
     "VENUE_FORMAT",
@@ -37,8 +42,14 @@ NODE_KINDS = ("junction", "end", "corner")
 LANDMARK_KINDS = ("aruco", "qr")
 POI_SIDES = ("left", "right", "ahead")
 ENVIRONMENTS = ("indoor", "outdoor")
+#: ways between levels (venues/README.md "Levels and connectors")
+CONNECTOR_KINDS = ("lift", "stairs", "escalator", "ramp")
+#: the handrail of stairs, an escalator or a ramp, walking it from its ``from`` node
+HANDRAIL_SIDES = ("left", "right", "both", "none")
+#: where the lift door a rider leaves by is, for one who entered and faces into the car
+DOOR_SIDES = ("behind", "ahead", "left", "right")
 #: the element lists of a venue, as named in venue.yaml and in ``Venue.lines`` keys
-SECTIONS = ("nodes", "edges", "landmarks", "pois")
+SECTIONS = ("levels", "nodes", "edges", "connectors", "landmarks", "pois")
 VENUE_FORMAT = "arianna-venue/1"
 
 
@@ -87,6 +98,7 @@ class Node:
     kind: str = "junction"
     name: str = ""
     landmark: str = ""
+    level: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,6 +156,7 @@ class Landmark:
     marker_id: int = -1
     payload: str = ""
     text: str = ""
+    level: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -173,6 +186,69 @@ class Poi:
     category: str = ""
     destination: bool = False
     audio: str = ""
+    level: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Level:
+    """A floor of a venue with several (a venue without ``levels`` is one plane, as ever).
+
+    Attributes:
+        name: as spoken ("first floor"); ordinal: 0 the ground floor, 1 the one above, -1 below;
+        height_m: its floor's height above the floor of ordinal 0 [m] (the barometer's evidence);
+        button: the label of its lift button ("1", "G"; default the ordinal).
+    """
+
+    id: str
+    name: str
+    ordinal: int
+    height_m: float = 0.0
+    button: str = ""
+
+    @property
+    def button_label(self) -> str:
+        """What the lift button for this level says."""
+        return self.button or str(self.ordinal)
+
+
+@dataclass(frozen=True, slots=True)
+class Connector:
+    """A way between levels: a lift, stairs, an escalator or a ramp. Tape ends at each of its nodes.
+
+    Attributes:
+        kind: one of :data:`CONNECTOR_KINDS`.
+        nodes: a lift's stops (one node per level it serves); stairs, escalator, ramp: (from, to).
+        name: spoken ("the lift", "the main stairs"; default from the kind).
+        steps: stairs: the number of steps (0: unknown).
+        handrail: stairs, escalator, ramp: the handrail side walking from->to (one of :data:`HANDRAIL_SIDES`, "" unknown).
+        bidirectional: False for an escalator (it runs from->to only) and for one-way stairs.
+        door: lift: the side of the door the rider leaves by (one of :data:`DOOR_SIDES`).
+        call: lift: how to call it, spoken at its door ("The call button is right of the door").
+        buttons: lift: where the floor buttons are, spoken inside ("Buttons on the right, in braille").
+        wait_s: lift: the usual wait for the car [s] (routing cost).
+        length_m: ramp, escalator, stairs: length along the way [m] (0: estimated from the heights).
+        text: anything else worth saying at its start.
+    """
+
+    id: str
+    kind: str
+    nodes: tuple[str, ...]
+    name: str = ""
+    steps: int = 0
+    handrail: str = ""
+    bidirectional: bool = True
+    door: str = "behind"
+    call: str = ""
+    buttons: str = ""
+    wait_s: float = 30.0
+    length_m: float = 0.0
+    text: str = ""
+
+    @property
+    def spoken_name(self) -> str:
+        """The name said in instructions ("the lift")."""
+        return self.name or {"lift": "the lift", "stairs": "the stairs", "escalator": "the escalator",
+                             "ramp": "the ramp"}.get(self.kind, self.kind)
 
 
 #: file types an underlay may be: a floor-plan image, or a GeoJSON plan (rooms, shops, walls)
@@ -219,6 +295,8 @@ class Venue:
     landmarks: tuple[Landmark, ...] = ()
     pois: tuple[Poi, ...] = ()
     underlays: tuple[Underlay, ...] = ()
+    levels: tuple[Level, ...] = ()
+    connectors: tuple[Connector, ...] = ()
     source: str = field(default="", compare=False)
     lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
     #: section -> id -> the first element with that id; filled on first lookup (the venue is frozen)
@@ -251,6 +329,19 @@ class Venue:
     def poi(self, poi_id: str) -> Poi:
         """The POI with this id (KeyError if absent)."""
         return self._find("pois", poi_id)
+
+    def level(self, level_id: str) -> Level:
+        """The level with this id (KeyError if absent)."""
+        return self._find("levels", level_id)
+
+    def connector(self, connector_id: str) -> Connector:
+        """The connector with this id (KeyError if absent)."""
+        return self._find("connectors", connector_id)
+
+    @property
+    def multi_level(self) -> bool:
+        """True when the venue declares ``levels``."""
+        return bool(self.levels)
 
     def edge_colors(self, edge: Edge) -> tuple[str, str]:
         """(left, right) colors walking ``edge`` from->to."""

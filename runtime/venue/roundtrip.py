@@ -25,9 +25,10 @@ from runtime.venue.writer import element_dict, header_dict
 
 __all__ = ["patch_venue_text"]
 
-SECTIONS = ("nodes", "edges", "landmarks", "pois")
+SECTIONS = ("levels", "nodes", "edges", "connectors", "landmarks", "pois")
 #: values a new element does not write out (the loader's defaults)
-DEFAULTS = {"edges": {"environment": "indoor"}, "pois": {"destination": False}}
+DEFAULTS = {"edges": {"environment": "indoor"}, "pois": {"destination": False},
+            "levels": {"height_m": 0.0}, "connectors": {"door": "behind", "wait_s": 30.0}}
 HEADER_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays")
 
 

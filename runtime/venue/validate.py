@@ -55,7 +55,7 @@ class Checker:
         self.problems: list[Problem | DiskCheck] = []
         self.defer_disk = defer_disk
         self._occurrence: dict[int, int] = {}
-        for section in ("nodes", "edges", "landmarks", "pois"):
+        for section in ("levels", "nodes", "edges", "connectors", "landmarks", "pois"):
             seen: dict[str, int] = defaultdict(int)
             for el in getattr(venue, section):
                 self._occurrence[id(el)] = seen[el.id]
@@ -139,7 +139,17 @@ def find_problems(venue: Venue, *, broken: Collection[str] = (), defer_disk: boo
     _landmarks(c)
     _pois(c)
     _underlays(c)
-    checks_geometry.run(c)
+    if c.venue.levels or c.venue.connectors:
+        from runtime.venue import checks_levels
+
+        checks_levels.run(c)
+    else:
+        for section in ("nodes", "landmarks", "pois"):
+            for el in getattr(c.venue, section):
+                if el.level:
+                    c.error(section, el, "level", f"`level` {el.level!r} is given, but the venue declares no "
+                            "`levels`; add a `levels:` list (id, name, ordinal) or remove `level`", "no-levels")
+        checks_geometry.run(c)
     return c.problems
 
 
@@ -184,7 +194,7 @@ def _venue_fields(c: Checker) -> None:
 
 def _ids(c: Checker) -> None:
     first: dict[str, tuple[str, Any]] = {}
-    for section in ("nodes", "edges", "landmarks", "pois"):
+    for section in ("nodes", "edges", "connectors", "landmarks", "pois"):
         for el in getattr(c.venue, section):
             if not ID_PATTERN.match(el.id):
                 c.error(section, el, "id", f"id {el.id!r} must be 1-64 letters, digits, '-' or '_', "
@@ -194,7 +204,7 @@ def _ids(c: Checker) -> None:
                 where = c.line(c.key(other_section, other))
                 c.error(section, el, "id", f"id {el.id!r} is already used by {other_section[:-1]} "
                         f"{el.id!r}" + (f" at line {where}" if where else "") + "; ids must be unique "
-                        "across nodes, edges, landmarks and POIs: rename one", "duplicate-id")
+                        "across nodes, edges, connectors, landmarks and POIs: rename one", "duplicate-id")
             else:
                 first[el.id] = (section, el)
 

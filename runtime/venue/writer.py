@@ -18,7 +18,7 @@ import yaml
 from runtime.errors import VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import venue_file
-from runtime.venue.model import VENUE_FORMAT, Edge, GeoRef, Landmark, Node, Poi, TapeStyle, Underlay, Venue
+from runtime.venue.model import VENUE_FORMAT, Connector, Edge, GeoRef, Landmark, Level, Node, Poi, TapeStyle, Underlay, Venue
 
 __all__ = ["venue_to_dict", "venue_to_yaml", "save_venue", "element_dict", "header_dict"]
 
@@ -29,6 +29,8 @@ def _node(n: Node) -> dict[str, Any]:
         d["name"] = n.name
     if n.landmark:
         d["landmark"] = n.landmark
+    if n.level:
+        d["level"] = n.level
     return d
 
 
@@ -60,6 +62,8 @@ def _landmark(lm: Landmark) -> dict[str, Any]:
     d.update({"x": lm.x_m, "y": lm.y_m, "orientation_deg": lm.orientation_deg, "size_m": lm.size_m})
     if lm.text:
         d["text"] = lm.text
+    if lm.level:
+        d["level"] = lm.level
     return d
 
 
@@ -78,6 +82,40 @@ def _poi(p: Poi) -> dict[str, Any]:
     d["destination"] = p.destination
     if p.audio:
         d["audio"] = p.audio
+    if p.level and not p.edge:  # a POI on an edge is on its edge's level (the loader fills it)
+        d["level"] = p.level
+    return d
+
+
+def _level(lv: Level) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": lv.id, "name": lv.name, "ordinal": lv.ordinal, "height_m": lv.height_m}
+    if lv.button:
+        d["button"] = lv.button
+    return d
+
+
+def _connector(k: Connector) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": k.id, "kind": k.kind}
+    if k.name:
+        d["name"] = k.name
+    if k.kind == "lift":
+        d["stops"] = list(k.nodes)
+    else:
+        d["from"], d["to"] = k.nodes[0], k.nodes[-1]
+    if k.steps:
+        d["steps"] = k.steps
+    if k.handrail:
+        d["handrail"] = k.handrail
+    if k.bidirectional != (k.kind != "escalator"):
+        d["bidirectional"] = k.bidirectional
+    if k.kind == "lift":
+        d["door"] = k.door
+        d["wait_s"] = k.wait_s
+    for key in ("call", "buttons", "text"):
+        if getattr(k, key):
+            d[key] = getattr(k, key)
+    if k.length_m:
+        d["length_m"] = k.length_m
     return d
 
 
@@ -100,7 +138,8 @@ def _underlay(u: Underlay) -> dict[str, Any]:
     return d
 
 
-_ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _poi}
+_ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _poi, "levels": _level,
+             "connectors": _connector}
 
 
 def element_dict(section: str, element: Any) -> dict[str, Any]:
@@ -125,8 +164,12 @@ def header_dict(venue: Venue) -> dict[str, Any]:
 def venue_to_dict(venue: Venue) -> dict[str, Any]:
     """The venue as plain data in the stable key order of ``venue.yaml``."""
     d = header_dict(venue)
+    if venue.levels:
+        d["levels"] = [_level(lv) for lv in venue.levels]
     d["nodes"] = [_node(n) for n in venue.nodes]
     d["edges"] = [_edge(e) for e in venue.edges]
+    if venue.connectors:
+        d["connectors"] = [_connector(k) for k in venue.connectors]
     d["landmarks"] = [_landmark(lm) for lm in venue.landmarks]
     d["pois"] = [_poi(p) for p in venue.pois]
     return d

@@ -14,7 +14,7 @@ REPO_ROOT = Path(__file__).resolve().parents[3]
 VENUES_DIR = REPO_ROOT / "venues"
 
 
-@pytest.mark.parametrize("name", ["roma-tre-lab", "farm-cultural-park", "demo-museum"])
+@pytest.mark.parametrize("name", ["roma-tre-lab", "farm-cultural-park", "demo-museum", "civic-library"])
 def test_bundled_venue_has_no_errors_and_no_warnings(name: str):
     venue, problems = check_venue(VENUES_DIR / name)
     assert venue is not None and venue.id == name

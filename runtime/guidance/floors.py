@@ -1,0 +1,125 @@
+"""The spoken steps of a route across levels: the approach to a connector, what to do in it, leaving it.
+
+Each tape leg is worded by :func:`~runtime.guidance.wording.route_instructions` on its level (the
+one-floor wording, unchanged); a leg that ends at a connector does not "arrive" but approaches
+it ("In 5 metres, the lift. The tape ends at its door."), said where its arrival would have been
+announced (the last decision before it). At the connector (kind ``connector``, where the tape
+ends) come what to do there and on leaving it:
+
+- lift: its ``call`` text and the direction to call ("Press the up button."); inside, its
+  ``buttons`` text and "Press the button for level 1, First floor."; leaving: the door's side.
+- stairs: "18 steps up, handrail on your right." (the handrail side as walked; unknown counts
+  and sides are not guessed: "the number of steps is not known").
+- escalator, ramp: the direction, the level and the handrail.
+
+What the phone says about the level it is on after a connector is the tracker's business (a
+level is confirmed only by evidence); these are the route's instructions.
+
+Example:
+    >>> handrail_phrase("right", True), handrail_phrase("right", False), handrail_phrase("both", False)
+    ('handrail on your right', 'handrail on your left', 'handrails on both sides')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from runtime.guidance.wording import Instruction, distance_phrase, route_instructions
+from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter
+from runtime.venue.levels import level_phrase
+from runtime.venue.model import Venue
+
+__all__ = ["handrail_phrase", "approach_text", "connector_texts", "level_route_instructions"]
+
+
+def handrail_phrase(side: str, forward: bool) -> str:
+    """The handrail as the walker has it ("" when the venue does not say)."""
+    if side == "both":
+        return "handrails on both sides"
+    if side == "none":
+        return "no handrail"
+    if side in ("left", "right"):
+        if not forward:
+            side = "left" if side == "right" else "right"
+        return f"handrail on your {side}"
+    return ""
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def approach_text(leg: ConnectorLeg, distance_m: float) -> str:
+    """"In 5 metres, the lift. The tape ends at its door." (its foot, for the others)."""
+    k = leg.connector
+    where = "its door" if k.kind == "lift" else "its foot" if leg.rise_m > 0 else "its top" if leg.rise_m < 0 else "it"
+    head = distance_phrase(distance_m)
+    lead = f"{head}, {k.spoken_name}" if head != "Now" else _cap(k.spoken_name) + " is here"
+    return f"{lead}. The tape ends at {where}."
+
+
+def _way(leg: ConnectorLeg) -> str:
+    return "up" if leg.levels > 0 or leg.rise_m > 0 else "down"
+
+
+def connector_texts(venue: Venue, leg: ConnectorLeg) -> list[str]:
+    """What is said at a connector, in order: at its start, inside it, on leaving it."""
+    k = leg.connector
+    to = level_phrase(venue.level(leg.to_level))
+    way = _way(leg)
+    extra = [k.text.strip()] if k.text.strip() else []
+    if k.kind == "lift":
+        out = [" ".join(x for x in (f"At {k.spoken_name}.", k.call.strip(), f"Press the {way} button to call it.") if x)]
+        out.append(" ".join(x for x in ("Inside the lift:", k.buttons.strip(), f"Press the button for {to}.") if x))
+        out.extend(extra)
+        door = {"behind": "turn around: the door is behind you",
+                "ahead": "the door is ahead of you, opposite the one you came in by",
+                "left": "the door is on your left", "right": "the door is on your right"}.get(k.door, "")
+        out.append(f"When the doors open at {to}, leave the lift" + (f"; {door}." if door else ".")
+                   + " The tape starts at the door.")
+        return out
+    forward = leg.enter == k.nodes[0]
+    rail = handrail_phrase(k.handrail, forward)
+    if k.kind == "stairs":
+        count = f"{k.steps} steps {way}" if k.steps else f"the stairs go {way}; the number of steps is not known"
+        out = [f"{_cap(k.spoken_name)} to {to}: " + ", ".join(x for x in (count, rail) if x) + "."]
+        end = "top" if way == "up" else "bottom"
+        out.extend(extra)
+        out.append(f"At the {end} of the stairs, the tape starts again.")
+        return out
+    if k.kind == "escalator":
+        out = [f"{_cap(k.spoken_name)}, going {way} to {to}" + (f", {rail}" if rail else "")
+               + ". Step on when you feel the steps moving."]
+        out.extend(extra)
+        out.append(f"Step off at the {'top' if way == 'up' else 'bottom'}; the tape starts again there.")
+        return out
+    out = [f"{_cap(k.spoken_name)}, {way} to {to}" + (f", {rail}" if rail else "") + "."]
+    out.extend(extra)
+    out.append(f"At the {'top' if way == 'up' else 'bottom'} of the ramp, the tape starts again.")
+    return out
+
+
+def level_route_instructions(router: LevelRouter, route: LevelRoute, goal_ref: str | None = None) -> list[Instruction]:
+    """Every instruction of a route across levels, in walking order; ``at_m`` counts tape metres
+    from the start (a connector adds none)."""
+    venue = router.venue
+    out: list[Instruction] = []
+    legs = route.legs
+    for i, leg in enumerate(legs):
+        if isinstance(leg, FloorLeg):
+            view = router.graph(leg.level).venue
+            last = i == len(legs) - 1
+            steps = route_instructions(router.graph(leg.level), leg.route, view, goal_ref=goal_ref if last else None)
+            for s in steps:
+                if s.kind == "arrive" and not last:
+                    nxt = legs[i + 1]
+                    assert isinstance(nxt, ConnectorLeg)
+                    out.append(Instruction(leg.start_m + s.at_m, "approach", approach_text(nxt, s.distance_m),
+                                           nxt.enter, 0.0, s.distance_m))
+                    continue
+                out.append(dataclasses.replace(s, at_m=s.at_m + leg.start_m))
+        else:
+            assert isinstance(leg, ConnectorLeg)
+            for text in connector_texts(venue, leg):
+                out.append(Instruction(leg.at_m, "connector", text, leg.enter))
+    return out
