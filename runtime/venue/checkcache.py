@@ -38,8 +38,8 @@ __all__ = ["CACHE_FORMAT", "MAX_ENTRIES", "cache_dir", "validator_fingerprint", 
 CACHE_FORMAT = 1
 MAX_ENTRIES = 64  # results kept; a cache entry is ~1 KB per problem found
 #: the modules whose code decides what validation finds (any edit changes the key)
-_VALIDATOR_MODULES = ("validate", "checks_geometry", "geometry", "model", "fields", "loader", "yamlsrc",
-                      "checkcache")
+_VALIDATOR_MODULES = ("validate", "checks_geometry", "checks_levels", "levels", "geometry", "model", "fields",
+                      "loader", "yamlsrc", "checkcache")
 _LIBRARIES = ("shapely", "networkx", "numpy", "opencv-contrib-python-headless", "PyYAML")
 
 
