@@ -10,12 +10,16 @@ For positions a on edge (u_a, v_a) at offset o_a and b on edge (u_b, v_b) at off
 
 with d(a, u_a) = o_a, d(a, v_a) = L_a - o_a and D the node distances.
 
-Node distances ``D[n][...]`` come from a Dijkstra from ``n`` stopped at ``reach_m`` (what a
-walker covers between two HMM steps plus the candidate radius on both sides, with room: by
-default 50 m), kept in a bounded least-recently-used cache of rows (at most ``max_entries``
+Node distances ``D[n][...]`` come from a Dijkstra from ``n`` stopped at ``reach_m``, kept in a bounded least-recently-used cache of rows (at most ``max_entries``
 distances in all). A node farther than the reach is found by searching again from ``n`` with a
 reach four times larger, until it is found or the search covered every node it can reach; nodes
-of different connected parts are apart without any search. A Dijkstra's distance to a node does
+of different connected parts are apart without any search. The reach a step needs: two
+candidates within ``radius_m`` of poses a step apart are at most ``2 radius_m + step`` apart, and
+the node distances between their edges' ends add at most both edges' lengths; so by default
+``reach_m = 2 L90 + 2 radius_m + STEP_ROOM_M`` with L90 the 90th percentile of the venue's edge
+lengths (at least ``MIN_REACH_M``): 54 m in the demo museum (edges of 14-28 m), 23 m on an 8 m
+campus grid, where a 50 m reach cost each first search of a node about four times the nodes (the
+p99 of an update at 50 000 tapes 0.9 -> 0.5 ms). A longer edge costs a second, wider search. A Dijkstra's distance to a node does
 not depend on where it stops (a node's distance is the minimum over its neighbours nearer than
 it), so every D is the float the all-pairs table of old gave; nothing is O(n^2): a venue of 50 000
 tapes costs the nodes near the walk.
@@ -41,10 +45,11 @@ import networkx as nx
 
 from runtime.venue.graph import TapePosition, VenueGraph
 
-__all__ = ["GraphDistances", "project_on_edge"]
+__all__ = ["GraphDistances", "default_reach_m", "project_on_edge"]
 
 
-REACH_M = 50.0  # [m] first search radius of a node's distances
+STEP_ROOM_M = 1.0  # [m] walk between two HMM steps allowed for in the reach (steps are 0.2 m)
+MIN_REACH_M = 10.0  # [m]
 MAX_ENTRIES = 500_000  # node distances kept in all (~50 MB at most)
 MAX_PAIRS = 200_000  # edge pairs kept
 
@@ -52,9 +57,10 @@ MAX_PAIRS = 200_000  # edge pairs kept
 class GraphDistances:
     """Distances along the tape graph; node-to-node distances searched lazily and cached (bounded)."""
 
-    def __init__(self, graph: VenueGraph, reach_m: float = REACH_M, max_entries: int = MAX_ENTRIES) -> None:
+    def __init__(self, graph: VenueGraph, reach_m: float | None = None, max_entries: int = MAX_ENTRIES,
+                 radius_m: float = 3.0) -> None:
         self.graph = graph
-        self.reach_m = float(reach_m)
+        self.reach_m = float(reach_m) if reach_m is not None else default_reach_m(graph, radius_m)
         self.max_entries = int(max_entries)
         self._ends = {e.id: (e.from_node, e.to_node) for e in graph.venue.edges}
         self._length_m = {e.id: graph.length(e.id) for e in graph.venue.edges}
@@ -117,6 +123,15 @@ class GraphDistances:
             if d < best:
                 best = d
         return best
+
+
+def default_reach_m(graph: VenueGraph, radius_m: float = 3.0) -> float:
+    """The first search radius of a node's distances for candidates within ``radius_m`` (module doc)."""
+    lengths = sorted(graph.length(e.id) for e in graph.venue.edges)
+    if not lengths:
+        return MIN_REACH_M
+    l90 = lengths[min(len(lengths) - 1, int(0.9 * len(lengths)))]
+    return max(MIN_REACH_M, 2.0 * l90 + 2.0 * radius_m + STEP_ROOM_M)
 
 
 def _adjacency(g: nx.MultiGraph) -> dict[str, list[tuple[str, float]]]:

@@ -142,7 +142,7 @@ class MapMatcher:
                  distances: GraphDistances | None = None) -> None:
         self.graph = graph
         self.config = config or MapMatchConfig()
-        self.distances = distances or GraphDistances(graph)
+        self.distances = distances or GraphDistances(graph, radius_m=self.config.radius_m)
         self._bidir = {e.id: e.bidirectional for e in graph.venue.edges}
         venue = graph.venue
         swapped = (venue.tape.right_color, venue.tape.left_color)

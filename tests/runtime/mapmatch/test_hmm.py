@@ -237,3 +237,21 @@ def test_committed_matches_are_a_bounded_history(tee):
     assert len(matcher.committed) == COMMITTED_KEEP
     newest = matcher.committed[-1]
     assert newest.edge_id == "e1" and matcher.last.t_s - newest.t_s < 2 * MapMatchConfig().lag_s
+
+
+def test_the_first_search_reach_follows_the_edge_lengths_and_distances_do_not_depend_on_it():
+    from runtime.evaluation.campus import campus_venue
+    from runtime.mapmatch.distances import default_reach_m
+    from runtime.venue.graph import VenueGraph
+    from runtime.venue.loader import find_venue, load_venue
+
+    demo = VenueGraph(load_venue(find_venue("demo-museum")))
+    campus = VenueGraph(campus_venue(200))
+    assert default_reach_m(campus) == pytest.approx(2 * 8.0 + 6.0 + 1.0, abs=0.5)  # an 8 m grid
+    assert 40.0 < default_reach_m(demo) < 60.0  # edges of 14-28 m
+    rng = np.random.default_rng(3)
+    for graph in (demo, campus):
+        near, wide = GraphDistances(graph), GraphDistances(graph, reach_m=math.inf)
+        nodes = [n.id for n in graph.venue.nodes]
+        for a, b in rng.choice(nodes, size=(200, 2)):
+            assert near.nodes(a, b) == wide.nodes(a, b)  # the same float, found by a wider search if need be
