@@ -11,9 +11,12 @@ replay the walk at real time, their starts spread over the first second (seeded)
   measures it: ``hello.stats``), p50 / p95 / p99 over every frame of every session;
 * the CPU time of the server process and its navigator processes over the run (``/proc/PID/stat``),
   as % of one core per session,
-  and where it goes: JPEG decoding, the navigator, recording bookkeeping (thread CPU time
-  summed from the sessions' ``bye.cpu_s``), the rest being the event loop (WebSocket, JSON,
-  validation, merging);
+  and where it goes: JPEG decoding, the navigator (with the worker's per-item bookkeeping),
+  writing the recording (thread CPU time summed from the sessions' ``bye.cpu_s``), the rest being
+  the event loop (WebSocket, JSON, validation, merging) and the trips to the navigator processes;
+* what the CPU alone would allow: the machine's cores divided by the server CPU per session of
+  the smallest N that dropped nothing (the other programs on the machine not counted; the load
+  generator is not part of a venue's server: the phones are);
 * the server's resident memory at its peak minus before the sessions, per session;
 * sessions that arrived, and sessions whose event sequence (kind, text) equals the one of
   ``arianna navigate`` on the same walk.
@@ -244,7 +247,7 @@ def serve_table(results: list[dict]) -> list[str]:
                      f" {r['arrived']:4d}/{r['sessions']:<3d} {r['same_events_as_navigate']:4d}/{r['sessions']}")
         c = r["cpu_s"]
         lines.append(f"         server CPU {c['server']:.1f} s: navigator {c['navigator']:.1f}, JPEG decode "
-                     f"{c['decode']:.1f}, record/bookkeeping {c['record']:.1f}, event loop and the rest "
+                     f"{c['decode']:.1f}, recording {c['record']:.1f}, event loop, IPC and the rest "
                      f"{c['loop_and_rest']:.1f}; load generator {c['load_generator']:.1f} s; wall {r['wall_s']} s "
                      f"for a {r['walk_s']} s walk" + (f"; {r['refused']} refused (server busy)" if r.get("refused") else "")
                      + (f"; FAILED {len(r['failed'])}: {r['failed'][:2]}" if r["failed"] else ""))
@@ -252,4 +255,11 @@ def serve_table(results: list[dict]) -> list[str]:
            and not r["failed"]]
     lines.append(f"no frame dropped and p95 < {TARGET_P95_MS:.0f} ms up to: {max(fit) if fit else 'none'} sessions "
                  f"(of {', '.join(str(r['sessions']) for r in results)})")
+    clean = [r for r in results if r["frames_dropped_behind"] == 0 and not r["failed"] and r["cpu_pct_per_session"] > 0]
+    if clean:
+        r = min(clean, key=lambda r: r["sessions"])
+        cores = os.cpu_count() or 1
+        lines.append(f"by CPU alone: {cores} cores / {r['cpu_pct_per_session']:.2f} % of a core per session "
+                     f"(at {r['sessions']}, nothing dropped) = about {int(cores * 100 / r['cpu_pct_per_session'])} "
+                     "sessions, if nothing else ran on the machine")
     return lines

@@ -239,14 +239,22 @@ def _imu(obj: dict, limits: Limits) -> ImuBatch:
                             "send smaller batches more often")
     rows = []
     for i, row in enumerate(samples):
-        if not isinstance(row, list) or len(row) != 7:
+        # (the per-sample cost of every phone's 100 Hz stream: plain type checks, one finiteness test
+        # of the sum (NaN or infinity anywhere makes it non-finite), the exact reason only on failure)
+        if type(row) is not list or len(row) != 7:
             raise ProtocolError("bad_value", f"IMU sample {i} is not a row of 7 numbers [t_ms, ax, ay, az, gx, gy, gz]")
-        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in row):
-            raise ProtocolError("bad_value", f"IMU sample {i} has a value that is not a number")
-        t, ax, ay, az, gx, gy, gz = (float(v) for v in row)
-        if not all(math.isfinite(v) for v in (t, ax, ay, az, gx, gy, gz)):
-            raise ProtocolError("bad_value", f"IMU sample {i} has a NaN or infinite value; the batch is dropped")
-        if abs(t) > ABS_T_MS or max(abs(ax), abs(ay), abs(az)) > ABS_ACCEL or max(abs(gx), abs(gy), abs(gz)) > ABS_GYRO:
+        for v in row:
+            if type(v) is not float and type(v) is not int:  # (JSON gives only these; a bool is neither)
+                raise ProtocolError("bad_value", f"IMU sample {i} has a value that is not a number")
+        try:
+            t, ax, ay, az, gx, gy, gz = map(float, row)
+        except OverflowError:  # an integer too big for a float
+            raise ProtocolError("bad_value", f"IMU sample {i} is out of range; the batch is dropped") from None
+        if not (math.isfinite(t + ax + ay + az + gx + gy + gz) and -ABS_T_MS <= t <= ABS_T_MS
+                and -ABS_ACCEL <= ax <= ABS_ACCEL and -ABS_ACCEL <= ay <= ABS_ACCEL and -ABS_ACCEL <= az <= ABS_ACCEL
+                and -ABS_GYRO <= gx <= ABS_GYRO and -ABS_GYRO <= gy <= ABS_GYRO and -ABS_GYRO <= gz <= ABS_GYRO):
+            if not all(math.isfinite(v) for v in (t, ax, ay, az, gx, gy, gz)):
+                raise ProtocolError("bad_value", f"IMU sample {i} has a NaN or infinite value; the batch is dropped")
             raise ProtocolError("bad_value", f"IMU sample {i} is out of range (|a| <= {ABS_ACCEL:g} m/s^2, "
                                 f"|g| <= {ABS_GYRO:g} rad/s); the batch is dropped")
         rows.append((t, ax, ay, az, gx, gy, gz))

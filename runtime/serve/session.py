@@ -25,7 +25,6 @@ from runtime.serve.messages import event_message
 from runtime.serve.protocol import Control, Destination, FrameMsg, Hello, ImuBatch, Limits, Orientation, ProtocolError
 from runtime.serve.timing import ClockEstimator, Merger, PendingFrame, WalkClock
 from runtime.serve.venues import ServedVenue, camera_from_spec
-from runtime.serve.walk import round7
 from runtime.serve.workers import Walks
 from runtime.values import ImuSample
 
@@ -33,6 +32,7 @@ __all__ = ["Session", "TokenBucket"]
 
 log = logging.getLogger("arianna.serve")
 
+_SEVEN = ",".join(["%.7g"] * 6)  # six values as round7 writes them
 SLICE_ITEMS = 200  # [items] fed in one worker call at most (one call per arriving IMU batch, typically)
 SLICE_FRAMES = 2  # [frames] fed in one worker call at most (the drop check runs between calls)
 RATE_SAY_S = 5.0  # [s] between two 'rate' errors
@@ -159,10 +159,11 @@ class Session:
         self.n.imu_received += len(batch.rows)
         if self.clock is None:
             return  # no walk yet (choosing a destination): nothing is navigated or stored
+        walk_t_s, add = self.clock.t_s, self.merger.add_imu
         for row in batch.rows:
-            t_s = self.clock.t_s(row[0])
-            sample = ImuSample(t_s, *(round7(v) for v in row[1:]))
-            if not self.merger.add_imu(sample, now):
+            # the values at the 7 significant digits a recording stores (round7), six in one formatting
+            sample = ImuSample(walk_t_s(row[0]), *map(float, (_SEVEN % row[1:]).split(",")))
+            if not add(sample, now):
                 self.n.imu_dropped_late += 1
             elif not self._axes_done:
                 self._check_axes(sample)

@@ -21,7 +21,6 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-import numpy as np
 
 from runtime.values import ImuSample
 
@@ -75,9 +74,11 @@ class ClockEstimator:
         """(offset_ms, jitter_ms); NaN before the first message."""
         if not self._samples:
             return math.nan, math.nan
-        d = np.fromiter((s[1] for s in self._samples), dtype=float, count=len(self._samples))
-        offset = float(d.min())
-        return offset, float(np.percentile(d, 95.0) - offset)
+        d = sorted(s[1] for s in self._samples)  # (a few hundred values: cheaper than numpy for each state)
+        pos = 0.95 * (len(d) - 1)  # the 95th percentile, linear between neighbours as numpy's default
+        lo = int(pos)
+        p95 = d[lo] + (d[min(lo + 1, len(d) - 1)] - d[lo]) * (pos - lo)
+        return d[0], p95 - d[0]
 
 
 class Merger:

@@ -81,40 +81,54 @@ class Walk:
     # ------------------------------------------------------------------ feeding (worker thread)
 
     def feed(self, items: list[ImuSample | PendingFrame]) -> Fed:
-        """Feed items in order; the events due and the arrival time of each frame fed."""
+        """Feed items in order; the events due and the arrival time of each frame fed.
+
+        Thread CPU time is read around the whole call and around each decode and recording write
+        (not around each IMU sample: a clock read costs a few microseconds in a VM, as much as a
+        sample's PDR); the navigator's share is the rest.
+        """
         events: list[GuidanceEvent] = []
         arrivals: list[float] = []
         bad = 0
         cpu = self.cpu_s
         clock = time.thread_time
+        writer = self.writer
+        feed = self.nav.feed
+        start = clock()
+        decode_s = record_s = 0.0
         for item in items:
-            t0 = clock()
-            if isinstance(item, PendingFrame):
+            if type(item) is PendingFrame:
+                t0 = clock()
                 image = _decode(item.data)
-                t1 = clock()
-                cpu["decode"] += t1 - t0
+                decode_s += clock() - t0
                 if image is None or image.shape[1] != self.camera.width or image.shape[0] != self.camera.height:
                     bad += 1
                     continue
                 sample = FrameSample(item.t_s, self.frames_fed, image)
-                if self.writer is not None:
-                    self.writer.add_frame(item.t_s, image)
+                if writer is not None:
+                    t0 = clock()
+                    writer.add_frame(item.t_s, image)
+                    record_s += clock() - t0
                 self.frames_fed += 1
                 arrivals.append(item.arrived_s)
             else:
-                t1 = t0
                 sample = item
-                if self.writer is not None:
-                    self.writer.add_imu(sample)
+                if writer is not None:
+                    t0 = clock()
+                    writer.add_imu(sample)
+                    record_s += clock() - t0
                 if len(self._imu_t) < 2000:
                     self._imu_t.append(sample.t_s)
                 self.imu_fed += 1
-            t2 = clock()
-            cpu["record"] += t2 - t1
-            events.extend(self.nav.feed(sample))
-            cpu["navigator"] += clock() - t2
+            out = feed(sample)
+            if out:
+                events.extend(out)
         self.frames_bad += bad
         self.snapshot = self._snap()
+        total = clock() - start
+        cpu["decode"] += decode_s
+        cpu["record"] += record_s
+        cpu["navigator"] += max(total - decode_s - record_s, 0.0)
         return Fed(events, arrivals, bad)
 
     def repeat(self, t_s: float) -> GuidanceEvent | None:
