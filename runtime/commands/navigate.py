@@ -11,7 +11,9 @@ the route from there), else the recording's first truth sample, else the first p
 recording's route. ``--audio-dir DIR`` writes one WAV per spoken event (earcon + espeak-ng),
 ``--speak`` plays them; without espeak-ng the events are text and one note says speech is off.
 Guidance timing follows the venue's optional ``guidance.yaml`` (see runtime.guidance.config).
-A recording whose ``meta.yaml`` names another venue is refused (exit 2) unless ``--force``: its
+A live walk recorded by ``arianna serve --record`` may hold the walker's destination changes
+(``controls.csv``): each is replayed where it happened in the stream, so the events are the live
+walk's; ``--to`` is the first destination. A recording whose ``meta.yaml`` names another venue is refused (exit 2) unless ``--force``: its
 walk would be matched onto the wrong tapes and end in "Position uncertain" and "did not arrive".
 """
 
@@ -100,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"the recording was made in venue {rec.meta.venue_id!r}, not in {venue.id!r}",
                          where=str(args.recording),
                          hint=f"navigate it in its own venue ({rec.meta.venue_id}), or pass --force to try anyway")
+    controls = rec.controls()  # a live walk's destination changes (arianna serve --record), replayed where they happened
     truth = rec.truth() if rec.has_truth else []  # read once: the start and the scoring
     start = _start(args, graph, rec, truth)
     cam_file = camera_file(args)
@@ -115,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     clock.lap("set-up")
     try:
         items = rec.imu() if args.pdr_only else rec.stream()  # PDR-only never looks at the frames
-        for ev in nav.run(items):
+        for ev in nav.run(items, controls):
             wav = audio.say(ev) if audio is not None else None
             print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
     finally:
@@ -214,7 +217,8 @@ def _summary(args, graph, rec, nav, audio, truth) -> int:
     arrival = next((e for e in engine.events if e.kind == "arrival"), None)
     summary = {"summary": True, "venue": graph.venue.id, "destination": engine.destination.id,
                "mode": "pdr" if args.pdr_only else "fused", "arrived": arrival is not None,
-               "events": len(engine.events), "reroutes": engine.reroutes, "poses": len(nav.track) + nav.track_dropped,
+               "events": len(nav.events), "destination_changes": nav.destination_changes, "reroutes": engine.reroutes,
+               "poses": len(nav.track) + nav.track_dropped,
                "frames": nav.frames, "audio_files": len(audio.written) if audio else 0,
                "dropped_imu_rows": rec.imu_drops.total,
                "dropped_frames": 0 if args.pdr_only else rec.frame_drops.total, "problems": rec.problems}
@@ -230,7 +234,9 @@ def _summary(args, graph, rec, nav, audio, truth) -> int:
     for problem in summary["problems"]:
         print(f"note: {problem}")
     state = "arrived" if arrival is not None else "did not arrive"
-    print(f"{state} at {engine.destination.name}; {len(engine.events)} events, {engine.reroutes} re-routes")
+    changes = (f", {nav.destination_changes} destination change{'' if nav.destination_changes == 1 else 's'} "
+               "replayed (controls.csv)") if nav.destination_changes else ""
+    print(f"{state} at {engine.destination.name}; {len(nav.events)} events, {engine.reroutes} re-routes{changes}")
     if acc is not None:
         for line in accuracy_lines(summary["mode"], acc):
             print(line)

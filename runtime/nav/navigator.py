@@ -102,6 +102,7 @@ class Navigator:
         self.track_dropped = 0
         self.frames = 0
         self._earlier_events: list[GuidanceEvent] = []
+        self.destination_changes = 0  # applied by run() from a recording's controls
         self._tape_visible = True
         self._tape_seen = None
         self._pending_fixes: list = []
@@ -202,7 +203,21 @@ class Navigator:
             del self.track[:n]
             self.track_dropped += n
 
-    def run(self, items: Iterable[ImuSample | FrameSample]) -> Iterator[GuidanceEvent]:
-        """Feed every item; yields the events as they happen."""
+    def run(self, items: Iterable[ImuSample | FrameSample], controls: Iterable[object] = ()) -> Iterator[GuidanceEvent]:
+        """Feed every item; yields the events as they happen.
+
+        ``controls``: a recorded live walk's controls (:class:`runtime.recording.RecordedControl`,
+        in order), each applied where it happened in the stream: before the first item after its
+        position (a destination change: :meth:`change_destination`; other actions are not replayed).
+        """
+        pending = [c for c in controls if getattr(c, "action", "") == "destination"][::-1]
         for item in items:
+            if pending:
+                key = (item.t_s, 1 if isinstance(item, FrameSample) else 0)
+                while pending and pending[-1].key < key:
+                    self.change_destination(pending.pop().value)
+                    self.destination_changes += 1
             yield from self.feed(item)
+        while pending:  # after the last item: no event follows, the destination still changes
+            self.change_destination(pending.pop().value)
+            self.destination_changes += 1

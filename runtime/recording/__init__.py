@@ -1,4 +1,4 @@
-"""Recordings: the folder format (``meta.yaml``, ``imu.csv``, frames, ``truth.csv``), its reader and writer.
+"""Recordings: the folder format (``meta.yaml``, ``imu.csv``, frames, ``truth.csv``, a live walk's ``controls.csv``), its reader and writer.
 
 * :func:`open_recording` checks a folder and returns a :class:`Recording` with lazy, time-ordered
   streams (:meth:`Recording.imu`, :meth:`Recording.frames`, :meth:`Recording.stream`);
@@ -8,9 +8,11 @@
 The format is specified in ``../shared/DESIGN.md`` and :mod:`runtime.recording.meta`.
 """
 
+from runtime.recording.controls import RecordedControl, read_controls
 from runtime.recording.extra import read_extra
 from runtime.recording.meta import FORMAT, RecordingMeta
 from runtime.recording.reader import Recording, open_recording
 from runtime.recording.writer import RecordingWriter
 
-__all__ = ["FORMAT", "RecordingMeta", "Recording", "open_recording", "RecordingWriter", "read_extra"]
+__all__ = ["FORMAT", "RecordingMeta", "Recording", "open_recording", "RecordingWriter", "read_extra", "RecordedControl",
+           "read_controls"]

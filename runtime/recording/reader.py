@@ -69,6 +69,16 @@ class Recording:
                 out.append(msg)
         return out
 
+    def controls(self) -> list:
+        """The walker's controls of a live walk (``controls.csv``, :mod:`runtime.recording.controls`), [] when none.
+
+        Raises:
+            RecordingError: a bad ``controls.csv`` (file and line say where).
+        """
+        from runtime.recording.controls import read_controls
+
+        return read_controls(self.path)
+
     # ------------------------------------------------------------------ IMU
 
     def _imu_rows(self) -> Iterator[list[float]]:

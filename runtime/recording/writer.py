@@ -45,7 +45,7 @@ VIDEO_FPS = 20.0  # [Hz] nominal rate stored in frames.avi (timing comes from fr
 _BUF_BYTES = 1 << 20  # [bytes] write buffer of the CSV files
 _PNG_WORKERS = 2  # threads encoding PNG frames (cv2.imencode releases the GIL)
 _PNG_PENDING = 32  # frames queued at most before add_frame waits (bounds memory)
-_OWN_FILES = {"meta.yaml", "imu.csv", "frames.csv", "truth.csv", "extra.csv", "frames", "frames.avi"}
+_OWN_FILES = {"meta.yaml", "imu.csv", "frames.csv", "truth.csv", "extra.csv", "frames", "frames.avi", "controls.csv"}
 
 
 class RecordingWriter:
@@ -104,6 +104,7 @@ class RecordingWriter:
         self.n_imu = 0
         self.n_frames = 0
         self.n_truth = 0
+        self.controls: list = []  # RecordedControl, written as controls.csv on close
 
     # ------------------------------------------------------------------ context manager
 
@@ -243,6 +244,18 @@ class RecordingWriter:
             write(f"{ti:.6f}," + ",".join(f"{c[i]:.10g}" if math.isfinite(c[i]) else "" for c in lists) + "\n")
         self._extra_written = True
 
+    def add_control(self, control) -> None:
+        """Note a control of the walk (a :class:`~runtime.recording.controls.RecordedControl`), for
+        ``controls.csv``; its position is after everything added so far.
+
+        Raises:
+            RecordingError: a control controls.csv cannot hold (checked now, not when the walk ends).
+        """
+        from runtime.recording.controls import check_control
+
+        check_control(control, where=str(self.path / "controls.csv"))
+        self.controls.append(control)
+
     def write_text(self, name: str, text: str) -> None:
         """Add a side file (e.g. the simulator's ``truth_steps.csv``) to the recording being written."""
         if not name or "/" in name or "\\" in name or name.startswith(".") or name in _OWN_FILES:
@@ -268,6 +281,10 @@ class RecordingWriter:
             return self.path
         try:
             self._close_files()
+            if self.controls:
+                from runtime.recording.controls import write_controls
+
+                write_controls(self.staging, self.controls)
             text = yaml.safe_dump(meta_to_dict(self.meta), sort_keys=False, allow_unicode=True)
             atomic_write_text(self.staging / "meta.yaml", text)
             atomic_replace_dir(self.staging, self.path)

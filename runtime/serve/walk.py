@@ -6,8 +6,8 @@ guidance events; at the end of each call it refreshes :attr:`Walk.snapshot`, the
 that ``state`` and ``where`` report, so the event loop never reads the navigator while it runs.
 
 A recording holds exactly the items fed, with the values the navigator saw (times at 1 us, IMU
-values at 7 significant digits, frames lossless), so ``arianna navigate`` replays it to the same
-events.
+values at 7 significant digits, frames lossless), and each destination change in ``controls.csv``
+at its place in that stream, so ``arianna navigate`` replays it to the same events.
 """
 
 from __future__ import annotations
@@ -69,6 +69,7 @@ class Walk:
         self.imu_fed = 0
         self.frames_bad = 0
         self._imu_t: list[float] = []
+        self._last_fed: tuple[float | None, str] = (None, "start")  # the last item fed: (t_s, stream)
         self.cpu_s = {"decode": 0.0, "navigator": 0.0, "record": 0.0}  # [s] thread CPU time of each part
         self.writer: RecordingWriter | None = None
         if record_to is not None:
@@ -96,6 +97,7 @@ class Walk:
         feed = self.nav.feed
         start = clock()
         decode_s = record_s = 0.0
+        last = None
         for item in items:
             if type(item) is PendingFrame:
                 t0 = clock()
@@ -121,8 +123,11 @@ class Walk:
                     self._imu_t.append(sample.t_s)
                 self.imu_fed += 1
             out = feed(sample)
+            last = item
             if out:
                 events.extend(out)
+        if last is not None:  # where a control given now happens in the stream (controls.csv)
+            self._last_fed = (last.t_s, "frame" if type(last) is PendingFrame else "imu")
         self.frames_bad += bad
         self.snapshot = self._snap()
         total = clock() - start
@@ -140,6 +145,10 @@ class Walk:
         poi = self.served.poi(ref)
         if poi is None:
             raise ValueError(f"no destination {ref!r}")
+        if self.writer is not None:  # replayed by arianna navigate at the same place in the stream
+            from runtime.recording.controls import RecordedControl
+
+            self.writer.add_control(RecordedControl(*self._last_fed, "destination", poi.id))
         self.destination = self.nav.change_destination(poi.id)
         self.snapshot = self._snap()
         return self.destination

@@ -8,8 +8,10 @@ import contextlib
 import json
 
 import aiohttp
-from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, running
 
+from runtime.cli import main as cli_main
+from runtime.recording import RecordedControl, open_recording
 from runtime.serve.app import Server
 from runtime.serve.client import hello_message, plan_replay
 from runtime.serve.venues import load_served
@@ -50,11 +52,11 @@ async def _barrier(ws, got, server, token):
 
 
 @contextlib.asynccontextmanager
-async def _visitor(plan, destination, got):
+async def _visitor(plan, destination, got, record_dir=None):
     """A server on loopback and one visitor who said hello from START.
 
     Yields (server, http, url, ws, welcome): the client session and URL let a test add a visitor."""
-    server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
+    server = Server(load_served([VENUE]), limits=REPLAY_LIMITS, record_dir=record_dir)
     async with running(server) as url, aiohttp.ClientSession() as http:
         ws = await http.ws_connect(url)
         await ws.send_str(json.dumps(hello_message(plan, VENUE, destination, START)))
@@ -130,3 +132,43 @@ def test_the_welcome_is_the_first_message_even_when_the_walk_starts_at_hello(wal
     got = asyncio.run(go())
     assert got[0]["type"] == "welcome", [m["type"] for m in got[:5]]
     assert any(m["type"] == "event" for m in got[1:])
+
+
+def test_a_destination_changed_mid_walk_is_recorded_and_navigate_replays_it(walk_rec, tmp_path, capsys):
+    """The walker heads for the toilets, changes to the cafe 6 s in, and back to the toilets at 11 s:
+    controls.csv holds both changes where they happened; navigate gives the live walk's events."""
+    plan = plan_replay(str(walk_rec))
+
+    async def go():
+        got: list = []
+        async with _visitor(plan, DEST, got, record_dir=tmp_path) as (server, _http, _url, ws, welcome):
+            token = welcome["session"]
+            for lo, hi, dest in ((-1.0, 6.0, "cafe"), (6.0, 11.0, DEST), (11.0, 16.0, None)):
+                await _send(ws, plan, lo, hi)
+                await _barrier(ws, got, server, token)
+                if dest is not None:
+                    await ws.send_str(json.dumps({"type": "destination", "id": dest}))
+            await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
+            bye = await _upto(ws, "bye", got)
+        return got, bye
+
+    got, bye = asyncio.run(go())
+    live = [(m["t_s"], m["kind"], m["text"]) for m in got if m["type"] == "event"]
+    assert any(t.startswith("Route to Cafe") for _, _, t in live)  # the change was heard ...
+    assert sum(t.startswith("Route to Toilets") for _, _, t in live) == 2  # ... and the change back
+    rec = open_recording(tmp_path / bye["recording"])
+    controls = rec.controls()
+    assert [(c.action, c.value) for c in controls] == [("destination", "cafe"), ("destination", DEST)]
+    assert all(isinstance(c, RecordedControl) and c.after in ("imu", "frame") and 5.0 < c.t_s < 11.0 for c in controls)
+    capsys.readouterr()
+    assert cli_main(["navigate", VENUE, "--recording", str(rec.path), "--to", DEST, "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    replayed = [(d["t_s"], d["kind"], d["text"]) for d in lines if not d.get("summary")]
+    assert_same_events(replayed, live, tol_s=1e-3)
+    assert lines[-1]["destination_changes"] == 2 and lines[-1]["destination"] == DEST
+    # without the controls the replay is another walk: the file is what makes it the same
+    (rec.path / "controls.csv").unlink()
+    capsys.readouterr()
+    cli_main(["navigate", VENUE, "--recording", str(rec.path), "--to", DEST, "--json"])
+    plain = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert [(d["kind"], d["text"]) for d in plain if not d.get("summary")] != [(k, t) for _, k, t in live]
