@@ -10,7 +10,9 @@ shared with other work, wall time would count their load too):
   command gets it (``checkcache.cached_problems`` on a hit: hash of the file, read, replay) [s];
 * graph: ``VenueGraph(venue)`` [s]; route: the median of ``ROUTES`` ``graph.route`` queries between
   seeded far-apart places [s];
-* nearest / candidates: median per call over the walk's poses [us];
+* nearest / candidates: median per call over the walk's poses [us]; candidates per pose: their
+  mean number within the 3 m radius (the venue's density near the walk, which sets the per-query
+  and per-update costs: not a cost itself, so not judged);
 * matcher: ``MapMatcher(graph)`` construction [s]; update p50 / p99: per ``MapMatcher.update`` call
   over ``WALKS`` seeded walks of 60-200 m (poses at 10 Hz) [us];
 * memory: the process's peak RSS at the end [MB] (the interpreter and imports included).
@@ -42,7 +44,7 @@ FIGURES = {
     "load_s": ("load", "s"), "validate_s": ("validate", "s"), "validate_cached_s": ("validate, cached", "s"),
     "graph_s": ("graph build", "s"),
     "route_s": ("route", "s"), "nearest_us": ("nearest", "us"), "candidates_us": ("candidates", "us"),
-    "matcher_s": ("matcher build", "s"), "update_p50_us": ("update p50", "us"), "update_p99_us": ("update p99", "us"),
+    "cands_mean": ("candidates per pose", "-"), "matcher_s": ("matcher build", "s"), "update_p50_us": ("update p50", "us"), "update_p99_us": ("update p99", "us"),
     "peak_rss_mb": ("memory", "MB"),
 }
 
@@ -143,16 +145,19 @@ def measure_one(size: str, folder: str, send) -> None:
 
 def _point_queries(graph, poses, send) -> None:
     per = {"nearest_us": [], "candidates_us": []}
+    counts = []
     for p in poses:
         t0 = time.thread_time_ns()
         graph.nearest(p.x_m, p.y_m)
         t1 = time.thread_time_ns()
-        graph.candidates(p.x_m, p.y_m, 3.0)
+        found = graph.candidates(p.x_m, p.y_m, 3.0)
         t2 = time.thread_time_ns()
         per["nearest_us"].append((t1 - t0) / 1e3)
         per["candidates_us"].append((t2 - t1) / 1e3)
+        counts.append(len(found))
     for k, v in per.items():
         send(k, _percentile(v, 50))
+    send("cands_mean", sum(counts) / len(counts) if counts else math.nan)
 
 
 def _updates(graph, matcher, walks) -> tuple[list[float], list[str]]:

@@ -4,7 +4,8 @@ Targets (issue 23), judged on what was measured: on a venue of 50 000 edges or m
 validate < 10 s (judged twice: validated in full, as the first command after an edit pays it, and
 from the validation cache, as every later command does), graph build < 5 s, map-matcher build < 5 s, update p99 < 1 ms, peak memory
 < 500 MB; on a 1 000-edge campus, every figure within 1.5x of the demo museum's (memory, whose
-floor is the interpreter and its imports, too). A target whose figure is missing fails.
+floor is the interpreter and its imports, too; "candidates per pose" describes the venue's density
+and is not judged). A target whose figure is missing fails.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ BIG_EDGES = 50_000
 BIG_LIMITS = {"load+validate_s": 10.0, "load+validate_cached_s": 10.0, "graph_s": 5.0, "matcher_s": 5.0, "update_p99_us": 1000.0,
               "peak_rss_mb": 500.0}
 SMALL_EDGES, SMALL_RATIO = 1_000, 1.5
+CONTEXT = {"cands_mean"}  # figures that describe the venue, not a cost: not judged
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,6 +46,8 @@ def _round(v: float) -> float | None:
 def _cell(value: float | None, unit: str) -> str:
     if value is None or not math.isfinite(value):
         return "-"
+    if unit == "-":
+        return f"{value:.2f}"
     if unit == "s":
         return f"{value:.3f}" if value < 10 else f"{value:.1f}"
     return f"{value:.0f}" if value >= 100 else f"{value:.1f}"
@@ -56,7 +60,7 @@ def venue_table(costs: list[VenueCost]) -> str:
     rows = [head]
     for name, (label, unit) in FIGURES.items():
         order = growth_order(costs, name)
-        rows.append([f"{label} [{unit}]"] + [_cell(c.figures.get(name), unit) for c in costs]
+        rows.append([label if unit == "-" else f"{label} [{unit}]"] + [_cell(c.figures.get(name), unit) for c in costs]
                     + ["-" if not math.isfinite(order) else f"n^{order:.2f}"])
     widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
     lines = ["  ".join(v.ljust(w) if i == 0 else v.rjust(w) for i, (v, w) in enumerate(zip(r, widths))) for r in rows]
@@ -89,6 +93,8 @@ def venue_targets(costs: list[VenueCost]) -> list[VenueTarget]:
     small = next((c for c in costs if c.size != DEMO and c.edges == SMALL_EDGES), None)
     if demo is not None and small is not None:
         for name in FIGURES:
+            if name in CONTEXT:
+                continue
             ref, value = demo.figures.get(name, math.nan), small.figures.get(name, math.nan)
             limit = SMALL_RATIO * ref
             ok = math.isfinite(value) and math.isfinite(limit) and value <= limit
