@@ -36,7 +36,7 @@ __all__ = ["SNAP_TOLERANCE_M", "geojson_to_venue"]
 
 SNAP_TOLERANCE_M = 0.25  # [m] line ends and crossings closer than this are one node
 MAX_PROBLEMS_SHOWN = 12  # [problems] listed in one error message
-MAX_COORD = 1e5  # [m or deg] larger coordinates are refused (the venue rules' bound; huge ones overflow GEOS)
+MAX_COORD = 2.1e7  # [m or deg] larger coordinates are refused (Web Mercator reaches 2.004e7 m; huge ones overflow GEOS)
 
 
 def _fail(problems: list[str], source: str) -> None:
@@ -67,7 +67,19 @@ def _crs_name(data: dict[str, Any]) -> str | None:
     return None
 
 
-def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: list[str]) -> tuple[LocalFrame | None, GeoRef | None]:
+def _plan_rings(geom: dict[str, Any]) -> list[list[tuple[float, float]]]:
+    """The rings of a Polygon or MultiPolygon that hold [x, y] numbers (others are left out)."""
+    c = geom.get("coordinates")
+    rings = (c if geom.get("type") == "Polygon" else [r for poly in c for r in poly if isinstance(poly, list)]) if isinstance(c, list) else []
+    out = []
+    for ring in rings:
+        pos = _positions(ring) if isinstance(ring, list) else None
+        if pos:
+            out.append(pos)
+    return out
+
+
+def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: list[str], *, crs_checked: bool = False) -> tuple[LocalFrame | None, GeoRef | None]:
     meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
     if meta.get("frame") == "local-metres":
         return None, None
@@ -77,7 +89,7 @@ def _frame(data: dict[str, Any], coords: list[tuple[float, float]], problems: li
                         "(longitude, latitude) or \"local-metres\" (x, y in metres)")
         return None, None
     crs = _crs_name(data)
-    if crs is not None and crs not in WGS84_CRS_NAMES:
+    if crs is not None and crs not in WGS84_CRS_NAMES and not crs_checked:
         problems.append(f"coordinates are in {crs}; export the layer as WGS84 (EPSG:4326), as GeoJSON requires")
         return None, None
     geo = meta.get("geo")
@@ -131,6 +143,8 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
             parts = [coords]
         elif gtype == "MultiLineString" and isinstance(coords, list):
             parts = coords
+        elif gtype in ("Polygon", "MultiPolygon"):
+            continue  # rooms, shops, walls: the plan drawn under the map (authoring.plan), not tapes
         elif gtype == "Point":
             pos = _positions([coords])
             if pos is None:
@@ -139,7 +153,8 @@ def _parse(features: list[dict[str, Any]], problems: list[str]) -> tuple[list[tu
                 points.append((i, props, pos[0]))
             continue
         else:
-            problems.append(f"{where}: geometry {gtype!r} is not used (only LineString, MultiLineString and Point)")
+            problems.append(f"{where}: geometry {gtype!r} is not used (LineString and MultiLineString are tapes, Point "
+                            "landmarks and POIs, Polygon and MultiPolygon the plan)")
             continue
         for part in parts:
             pos = _positions(part)
@@ -314,13 +329,27 @@ def geojson_to_venue(data: dict[str, Any], venue_id: str, name: str = "", *, tol
     Raises:
         GeoJsonError: with every problem found (feature index, id, what is wrong).
     """
+    from authoring.plan import mercator_to_wgs84, plan_crs
+
     problems: list[str] = []
     features = _features(data, problems)
     lines, points = _parse(features, problems)
-    if not lines and not problems:
-        problems.append("no LineString features: draw the tapes as lines")
-    every = [c for _, _, cs in lines for c in cs] + [p for _, _, p in points]
-    frame, geo = _frame(data, every, problems)
+    rings = [r for f in features if isinstance(f, dict) and isinstance(f.get("geometry"), dict)
+             and f["geometry"].get("type") in ("Polygon", "MultiPolygon") for r in _plan_rings(f["geometry"])]
+    if not lines and not rings and not problems:
+        problems.append("no LineString features (tapes) and no Polygon with coordinates (a plan): draw the tapes as lines")
+    every = [c for _, _, cs in lines for c in cs] + [p for _, _, p in points] + [p for r in rings for p in r]
+    crs = "WGS84"
+    if every and not problems:
+        try:
+            crs, _note = plan_crs(data, every)
+        except GeoJsonError as exc:
+            problems.append(f"{exc.message} ({exc.hint})")
+    if crs == "Web Mercator":  # exactly to degrees first; the frame below then works as for WGS84
+        lines = [(i, props, [mercator_to_wgs84(*c) for c in cs]) for i, props, cs in lines]
+        points = [(i, props, mercator_to_wgs84(*c)) for i, props, c in points]
+        every = [mercator_to_wgs84(*c) for c in every]
+    frame, geo = _frame(data, every, problems, crs_checked=True) if not problems else (None, None)
     if problems:
         _fail(problems, source)
     conv = (lambda c: frame.to_venue(*c)) if frame else (lambda c: c)

@@ -166,12 +166,12 @@ def venue_to_dict(venue: Venue) -> dict[str, Any]:
     d = header_dict(venue)
     if venue.levels:
         d["levels"] = [_level(lv) for lv in venue.levels]
-    d["nodes"] = [_node(n) for n in venue.nodes]
-    d["edges"] = [_edge(e) for e in venue.edges]
-    if venue.connectors:
-        d["connectors"] = [_connector(k) for k in venue.connectors]
-    d["landmarks"] = [_landmark(lm) for lm in venue.landmarks]
-    d["pois"] = [_poi(p) for p in venue.pois]
+    # an empty section is left out (the loader's default), so the first element added is a pure addition
+    for section, items, write in (("nodes", venue.nodes, _node), ("edges", venue.edges, _edge),
+                                  ("connectors", venue.connectors, _connector), ("landmarks", venue.landmarks, _landmark),
+                                  ("pois", venue.pois, _poi)):
+        if items:
+            d[section] = [write(el) for el in items]
     return d
 
 
