@@ -41,7 +41,7 @@ from authoring.errors import GeoJsonError
 from authoring.geojson import LocalFrame
 from runtime.venue.model import GeoRef
 
-__all__ = ["Unit", "Plan", "plan_crs", "read_plan", "plan_origin", "unit_at", "mercator_to_wgs84", "MERCATOR_R_M"]
+__all__ = ["Unit", "Plan", "plan_crs", "read_plan", "plan_origin", "plan_frame", "unit_at", "mercator_to_wgs84", "MERCATOR_R_M"]
 
 MERCATOR_R_M = 6378137.0  # [m] the sphere of EPSG:3857
 WGS84_NAMES = ("crs84", "epsg::4326", "epsg:4326", "epsg/4326", "4326/")
@@ -202,6 +202,12 @@ def _category(props: dict[str, Any]) -> str:
         if isinstance(value, str):
             return value
     return ""
+
+
+def plan_frame(data: dict[str, Any]) -> str:
+    """The coordinates a plan is in: "WGS84", "Web Mercator" or "local metres" (see :func:`plan_crs`)."""
+    points = [p for f in _features(data) for r in _coords(f.get("geometry")) for p in r]
+    return plan_crs(data, points)[0]
 
 
 def plan_origin(data: dict[str, Any]) -> GeoRef:

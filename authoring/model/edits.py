@@ -413,3 +413,55 @@ def rename(venue: Venue, kind: str, old_id: str, new_id: str) -> Venue:
 
 
 __all__ += ["move_element", "rename"]
+
+
+def _auto_kind(degree: int) -> str:
+    """The node kind a traced node gets from its number of tapes."""
+    return {0: "end", 1: "end", 2: "corner"}.get(degree, "junction")
+
+
+def _degree(venue: Venue, node_id: str) -> int:
+    return sum((e.from_node == node_id) + (e.to_node == node_id) for e in venue.edges)
+
+
+def trace_to(venue: Venue, from_id: str | None, x_m: float, y_m: float, *, node_snap_m: float, tape_snap_m: float) -> tuple[Venue, str]:
+    """Trace a tape from node ``from_id`` to a point, as one edit; returns (venue, the node reached).
+
+    The point is an existing node when one is within ``node_snap_m`` (closing a loop), else a new
+    junction splitting the tape within ``tape_snap_m`` (a branch), else a new node there (to the
+    cm). With ``from_id`` None nothing is taped: the node reached is where the next trace starts.
+    Nodes whose kind was what their tape count gave (end, corner, junction) follow the new count.
+
+    Raises:
+        EditError: the point is the start node, or the two nodes are already taped directly.
+    """
+    x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+    degrees_before = {n.id: _degree(venue, n.id) for n in venue.nodes}
+    near = [(math.hypot(n.x_m - x, n.y_m - y), n.id) for n in venue.nodes]
+    near = [d for d in near if d[0] <= node_snap_m]
+    if near:
+        target = min(near)[1]
+    else:
+        s = snap_to_tapes(venue, x, y)
+        line = edge_line(venue, venue.edge(s.edge_id)) if s is not None else None
+        if s is not None and line is not None and s.distance_m <= tape_snap_m and 0.01 < s.offset_m < line.length - 0.01:
+            venue, target = split_edge(venue, s.edge_id, x, y)
+        else:
+            venue, target = add_node(venue, round(x, 2) + 0.0, round(y, 2) + 0.0, "end")
+    if from_id is not None:
+        element(venue, "node", from_id)
+        if target == from_id:
+            raise EditError(f"the cursor is on node {from_id}, where the tape starts", hint="move the cursor to where the tape goes, then t")
+        if any({e.from_node, e.to_node} == {from_id, target} and not e.points for e in venue.edges):
+            raise EditError(f"nodes {from_id} and {target} are already joined by a tape", hint="move the cursor elsewhere")
+        venue, _ = add_edge(venue, from_id, target)
+    nodes = []
+    for n in venue.nodes:
+        before = degrees_before.get(n.id)
+        if before is None or n.kind == _auto_kind(before) or (n.id == target and before is None):
+            n = replace(n, kind=_auto_kind(_degree(venue, n.id)))
+        nodes.append(n)
+    return replace(venue, nodes=tuple(nodes)), target
+
+
+__all__ += ["trace_to"]

@@ -359,7 +359,7 @@ def open_session(folder: str | Path) -> EditSession:
         return EditSession(folder, _read(path), is_new=False)
     if folder.exists() and not folder.is_dir():
         raise EditError(f"{folder} is a file, not a venue folder", hint="give the folder that holds venue.yaml")
-    others = [p.name for p in folder.iterdir() if p.name != AUTOSAVE_DIR] if folder.exists() else []
+    others = [p.name for p in folder.iterdir() if p.name not in (AUTOSAVE_DIR, "plans", ".arianna")] if folder.exists() else []
     if others:
         raise EditError(
             f"{folder} has files but no {VENUE_FILE}",

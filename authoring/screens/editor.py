@@ -53,7 +53,10 @@ class EditorScreen(Screen):
         Binding("r,ctrl+y", "redo", "redo", key_display="r"),
         Binding("ctrl+s", "save", "save"),
         Binding("v", "route", "route"),
-        Binding("k", "markers", "sheets"),
+        Binding("t", "trace", "trace", tooltip="lay a tape from the selected node to the cursor (a new node, a node there, or a junction on a tape there)"),
+        Binding("k", "markers", "sheets", show=False),  # the footer's 24 keys fill 3 rows at 80 columns: trace took its place
+        Binding("U", "underlay", "plan", key_display="U", show=False, tooltip="place a floor plan (image or GeoJSON) under the map"),
+        Binding("o", "toggle_underlay", "plan on/off", show=False),
         Binding("i", "venue", "venue"),
         Binding("d", "measure", "measure", tooltip="distance and bearing from a point: d at the first point, then move the cursor"),
         Binding("R", "rename", "rename", key_display="R"),
@@ -76,7 +79,7 @@ class EditorScreen(Screen):
     def compose(self) -> ComposeResult:
         yield Header()
         with Horizontal(id="main"):
-            yield MapCanvas(self.session.venue, id="map")
+            yield MapCanvas(self.session.venue, id="map", underlays=self._load_underlays())
             with Vertical(id="side"):
                 yield Inspector(id="inspector")
                 yield ValidationPanel(id="problems")
@@ -86,6 +89,32 @@ class EditorScreen(Screen):
     def on_mount(self) -> None:
         self.query_one(MapCanvas).focus()
         self.redraw()
+        self._underlay_notes()
+
+    # -- underlays ---------------------------------------------------------------------------------
+    def _load_underlays(self) -> list:
+        from authoring.model.underlay import load_underlays
+
+        venue = self.session.venue
+        self._underlays_of = (venue.underlays, venue.geo)
+        self._loaded = load_underlays(venue, self.session.folder)
+        return self._loaded
+
+    def _underlay_notes(self) -> None:
+        """Say why an underlay is not drawn (what a plan's reader assumed is said when it is placed, by U or import-geojson)."""
+        for item in self._loaded:
+            if item.error:
+                self.notify(f"plan {item.underlay.file} is not drawn: {item.error}", severity="warning", title="plan", markup=False, timeout=12)
+
+    def _refresh_underlays(self) -> None:
+        venue = self.session.venue
+        if getattr(self, "_underlays_of", None) != (venue.underlays, venue.geo):
+            self.query_one(MapCanvas).set_underlays(self._load_underlays())
+            self._underlay_notes()
+
+    def plan_units(self) -> list:
+        """The named units of every GeoJSON plan drawn (POI candidates)."""
+        return [u for item in getattr(self, "_loaded", []) if item.plan is not None for u in item.plan.units]
 
     # -- drawing ---------------------------------------------------------------------------------
     @property
@@ -97,6 +126,7 @@ class EditorScreen(Screen):
         venue = self.session.venue
         if self.selection and not self._exists(*self.selection):
             self.selection = None
+        self._refresh_underlays()
         canvas = self.query_one(MapCanvas)
         canvas.movable = bool(self.selection) and self.selection[0] in ("node", "landmark", "poi")
         canvas.show(venue, self.selected_id)
@@ -242,7 +272,68 @@ class EditorScreen(Screen):
         self.open_form(forms.landmark_form(self.session.venue, *self.cursor_m))
 
     def action_add_poi(self) -> None:
-        self.open_form(forms.poi_form(*self.cursor_m))
+        from authoring.plan import unit_at
+
+        unit = next((u for item in self._loaded if item.plan is not None for u in [unit_at(item.plan, *self.cursor_m)] if u), None)
+        if unit is not None:
+            self.add_poi_for_unit(unit)
+        else:
+            self.open_form(forms.poi_form(*self.cursor_m))
+
+    def add_poi_for_unit(self, unit) -> None:
+        """The POI form for a plan's unit: its name, placed at its door (the point of its outline nearest the tapes)."""
+        from authoring.model.geometry import edge_line
+
+        tapes = [line for e in self.session.venue.edges if (line := edge_line(self.session.venue, e)) is not None]
+        x, y = unit.door(tapes)
+        self.query_one(MapCanvas).center_on(x, y)
+        self.open_form(forms.poi_form(x, y, name=unit.name, category=unit.category if len(unit.category) <= 40 else "",
+                                      note=f"From the plan's unit {unit.name!r}: placed at its door, the point of its outline nearest the tape."))
+
+    def action_trace(self) -> None:
+        """``t``: a tape from the selected node to the cursor; the node reached is selected, so ``t`` again goes on."""
+        canvas = self.query_one(MapCanvas)
+        cell_m = 2 * canvas.view.m_per_dot
+        start = self.selected_id if self.selection and self.selection[0] == "node" else None
+        label = f"trace tape from {start}" if start else "start a trace"
+        node = self._run(label, edits.trace_to, start, *self.cursor_m, node_snap_m=1.5 * cell_m, tape_snap_m=cell_m)
+        if node:
+            tapes = [e.id for e in self.session.venue.edges if node in (e.from_node, e.to_node)]
+            self.select("node", node)
+            said = f"tape {tapes[-1]} to node {node}" if start and tapes else f"trace starts at node {node}"
+            self.notify(f"{said}: move the cursor on and press t again (space on empty floor ends the trace)", markup=False, timeout=4)
+
+    def action_underlay(self) -> None:
+        """``U``: place a floor plan under the map (or change or remove one)."""
+        venue = self.session.venue
+        if not venue.underlays:
+            self.open_form(forms.underlay_form(self, None))
+            return
+        options = [(str(k + 1), f"Change {u.file}") for k, u in enumerate(venue.underlays[:8])] + [("a", "Add another plan"), ("escape", "Cancel")]
+
+        def answer(choice: str | None) -> None:
+            if choice == "a":
+                self.open_form(forms.underlay_form(self, None))
+            elif choice and choice.isdigit():
+                self.open_form(forms.underlay_form(self, int(choice) - 1))
+
+        self.app.push_screen(ChoiceScreen("[b]Plans under the map[/b]\nChange one, or add another?", options), answer)
+
+    def action_toggle_underlay(self) -> None:
+        canvas = self.query_one(MapCanvas)
+        if not self.session.venue.underlays:
+            self.notify("no plan under the map: U places one (a PNG/JPEG image or a GeoJSON plan)", markup=False)
+            return
+        canvas.underlay_visible = not canvas.underlay_visible
+        canvas.refresh()
+        self.notify("plan shown" if canvas.underlay_visible else "plan hidden (o shows it again)", markup=False)
+
+    def image_pixel_at_cursor(self) -> tuple[float, float] | None:
+        """The pixel of the first image underlay under the cursor (to prefill a reference point)."""
+        from authoring.model.underlay import venue_to_pixel
+
+        item = next((i for i in self._loaded if i.rgba is not None), None)
+        return venue_to_pixel(item.underlay, *self.cursor_m) if item is not None else None
 
     def action_edit(self) -> None:
         if self.selection:

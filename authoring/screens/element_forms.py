@@ -17,7 +17,7 @@ from authoring.model.session import EditSession
 from authoring.screens.dialogs import Field
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
-__all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form"]
+__all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
 
 Form = tuple[str, list[Field], str, Callable[[EditSession, dict[str, Any]], str | None]]
 BEARING_NOTE = (
@@ -113,15 +113,15 @@ def landmark_form(venue: Venue, x_m: float, y_m: float) -> Form:
     return "Add a landmark", fields, note, apply
 
 
-def poi_form(x_m: float, y_m: float) -> Form:
+def poi_form(x_m: float, y_m: float, *, name: str = "", category: str = "", note: str = "") -> Form:
     fields = [
-        Field("name", "name", ""),
+        Field("name", "name", name),
         Field("description", "spoken description", "", "long", help="ctrl+o or OK saves; enter here is a new line"),
         Field("x", "x [m]", f"{x_m:.2f}"),
         Field("y", "y [m]", f"{y_m:.2f}"),
         Field("side", "side of the tape", "auto", "select", ("auto", *POI_SIDES), help="auto = where x, y lies"),
         Field("radius", "announce radius [m]", "4"),
-        Field("category", "category", ""),
+        Field("category", "category", category),
         Field("destination", "a destination users can pick", True, "bool"),
     ]
 
@@ -132,7 +132,7 @@ def poi_form(x_m: float, y_m: float) -> Form:
             destination=bool(v["destination"]), category=v["category"],
         )
 
-    return "Add a point of interest", fields, "Snapped onto the nearest tape (edge + offset).", apply
+    return "Add a point of interest", fields, (note + " " if note else "") + "Snapped onto the nearest tape (edge + offset).", apply
 
 
 def messages_form(venue: Venue, edge_id: str) -> Form:
@@ -241,3 +241,120 @@ def venue_form(venue: Venue) -> Form:
     return "Venue properties", fields, "The geo-reference is used by the GeoJSON export and compass bearings.", apply
 
 
+
+
+UNDERLAY_NOTE = (
+    "PNG/JPEG or GeoJSON; a file outside the venue folder is copied into plans/. Place an image by pixels per "
+    "metre and its top-left corner, or by two reference points (a plan pixel, and where it really is); with "
+    "neither, by a floor_info.json beside it."
+)
+
+
+def _pair(values: dict[str, Any], name: str, label: str) -> tuple[float, float] | None:
+    text = str(values[name]).strip()
+    if not text:
+        return None
+    parts = [p for p in text.replace(";", ",").replace(" ", ",").split(",") if p]
+    if len(parts) != 2:
+        raise EditError(f"{label} must be two numbers 'a, b', got {text!r}")
+    return _num({"v": parts[0]}, "v", label), _num({"v": parts[1]}, "v", label)
+
+
+def underlay_form(editor: Any, index: int | None) -> Form:
+    """Add (``index`` None) or change the ``index``-th underlay of the editor's venue."""
+    from pathlib import Path
+
+    from authoring.model.underlay import add_underlay_file, floor_info_placement, from_two_points, set_underlay
+    from runtime.venue.model import Underlay
+
+    venue = editor.session.venue
+    old = venue.underlays[index] if index is not None else None
+    pixel = editor.image_pixel_at_cursor()
+    fields = [
+        Field("file", "plan file", old.file if old else "", help="a path, or ~/..."),
+        Field("ppm", "pixels per metre", f"{old.px_per_m:g}" if old and old.px_per_m else "", help="empty: from the references"),
+        Field("top_left", "top-left corner at x, y [m]", f"{old.top_left[0]:g}, {old.top_left[1]:g}" if old and old.kind == "image" else ""),
+        Field("rotation", "rotation [deg]", f"{old.rotation_deg:g}" if old else "0", help="CCW from +x"),
+        Field("ref1_px", "reference 1: plan pixel u, v", f"{pixel[0]:.0f}, {pixel[1]:.0f}" if pixel else "", help="prefilled: the cursor's"),
+        Field("ref1_m", "is at venue x, y [m]", ""),
+        Field("ref2_px", "reference 2: plan pixel u, v", ""),
+        Field("ref2_m", "is at venue x, y [m]", ""),
+    ]
+    if old is not None:
+        fields.append(Field("remove", "remove this plan", False, "bool"))
+
+    def apply(s: EditSession, v: dict[str, Any]) -> None:
+        from dataclasses import replace
+
+        if v.get("remove"):
+            s.apply(f"remove plan {old.file}", set_underlay, index, None)
+            editor.notify(f"removed the plan {old.file} from the venue (the file stays in the folder; u undoes)", markup=False)
+            return None
+        typed = str(v["file"]).strip()
+        if not typed:
+            raise EditError("give the plan file", hint="a PNG/JPEG image or a GeoJSON file")
+        probe = Underlay(typed)
+        if probe.kind == "":
+            raise EditError(f"{typed!r} is not a PNG/JPEG image or a GeoJSON plan", hint="give a .png, .jpg, .jpeg, .geojson or .json file")
+        source = Path(typed).expanduser()
+        source = source if source.is_absolute() or not (s.folder / source).is_file() else s.folder / source
+        if probe.kind == "geojson":
+            new_geo, assumed = _plan_geo(s, source)
+            rel = add_underlay_file(s.folder, source)
+            new = Underlay(rel)
+            said = f"; {assumed}" if assumed else ""
+            if new_geo is not None:
+                said += f"; the venue's origin is now the plan's south-west corner ({new_geo.lat_deg:.6f}, {new_geo.lon_deg:.6f}): change it with i"
+            s.apply(f"plan {rel}", lambda ven: set_underlay(replace(ven, geo=new_geo or ven.geo), index, new))
+            editor.notify(f"plan {rel} placed by its own coordinates{said}", markup=False, timeout=8)
+            return None
+        refs = [_pair(v, k, label) for k, label in (("ref1_px", "reference 1 pixel"), ("ref1_m", "reference 1 venue point"),
+                                                      ("ref2_px", "reference 2 pixel"), ("ref2_m", "reference 2 venue point"))]
+        ppm = _opt_num(v, "ppm", "pixels per metre")
+        corner = _pair(v, "top_left", "top-left corner")
+        rotation = _num(v, "rotation", "rotation [deg]") if str(v["rotation"]).strip() else 0.0
+        how = "as typed"
+        if all(r is not None for r in refs):
+            ppm, corner, rotation = from_two_points(*refs)
+            how = "by the two reference points"
+        elif any(r is not None for r in refs[2:]) or (refs[1] is not None and ppm is None):
+            raise EditError("two reference points need a pixel and a venue point each", hint="fill all four, or give pixels per metre")
+        elif refs[0] is not None and refs[1] is not None:  # one point: the scale and rotation stay, the plan moves
+            if ppm is None:
+                raise EditError("one reference point moves the plan; it also needs pixels per metre", hint="give pixels per metre, or a second reference point")
+            at = Underlay("x.png", ppm, (0.0, 0.0), rotation)
+            from authoring.model.underlay import pixel_to_venue
+
+            px, py = pixel_to_venue(at, *refs[0])
+            corner = (refs[1][0] - px, refs[1][1] - py)
+            how = "by reference point 1"
+        if ppm is None:
+            info = floor_info_placement(source) if source.is_file() else None
+            if info is None:
+                raise EditError("the plan's scale is unknown", hint="give pixels per metre (a wall's length on the plan in pixels / in metres), or two reference points")
+            ppm, info_corner, how = info
+            corner = corner or info_corner
+        if not (ppm > 0):
+            raise EditError(f"pixels per metre must be above 0, got {ppm:g}")
+        from authoring.model.underlay import image_size
+
+        image_size(source)  # refuses a file that is not an image before anything is copied
+        rel = add_underlay_file(s.folder, source)
+        new = Underlay(rel, round(ppm, 6), (round((corner or (0.0, 0.0))[0], 3) + 0.0, round((corner or (0.0, 0.0))[1], 3) + 0.0), round(rotation, 3) + 0.0)
+        s.apply(f"plan {rel}", set_underlay, index, new)
+        editor.notify(f"plan {rel}: {new.px_per_m:.4g} px/m, top-left at ({new.top_left[0]:g}, {new.top_left[1]:g}), rotated {new.rotation_deg:g} deg ({how})", markup=False, timeout=8)
+        return None
+
+    return ("Change the plan under the map" if old else "Place a floor plan under the map"), fields, UNDERLAY_NOTE, apply
+
+
+def _plan_geo(s: EditSession, source: Any) -> tuple[GeoRef | None, str]:
+    """(the geo-reference a GeoJSON plan needs when the venue has none: its south-west corner, what the reader
+    assumed); refuses a plan it cannot place."""
+    from authoring.geojson import read_geojson
+    from authoring.plan import plan_frame, plan_origin, read_plan
+
+    data = read_geojson(source)
+    new_geo = plan_origin(data) if s.venue.geo is None and plan_frame(data) != "local metres" else None
+    plan = read_plan(data, s.venue.geo or new_geo, source=str(source))
+    return new_geo, plan.note

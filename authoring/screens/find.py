@@ -1,4 +1,5 @@
-"""Jump to any element by name or id from Textual's command palette (``/`` or ``ctrl+p``)."""
+"""Jump to any element by name or id from Textual's command palette (``/`` or ``ctrl+p``); add a POI for
+a named unit (room, shop) of the plan under the map."""
 
 from __future__ import annotations
 
@@ -30,19 +31,26 @@ class ElementCommands(Provider):
 
         return next((s for s in reversed(self.app.screen_stack) if isinstance(s, EditorScreen)), None)
 
+    def _commands(self, editor):
+        for kind, eid, title in element_titles(editor.session.venue):
+            yield title, partial(editor.select, kind, eid, center=True), f"go to {kind} {eid}"
+        for unit in editor.plan_units():  # the plan's named rooms and shops: POI candidates
+            x, y = unit.centre
+            yield f"add POI {unit.name} (plan unit at {x:.0f}, {y:.0f})", partial(editor.add_poi_for_unit, unit), "a POI at its door, named after it"
+
     async def discover(self) -> Hits:
         editor = self._editor()
         if editor is None:
             return
-        for kind, eid, title in element_titles(editor.session.venue):
-            yield DiscoveryHit(title, partial(editor.select, kind, eid, center=True), help=f"go to {kind} {eid}")
+        for title, run, help_text in self._commands(editor):
+            yield DiscoveryHit(title, run, help=help_text)
 
     async def search(self, query: str) -> Hits:
         editor = self._editor()
         if editor is None:
             return
         matcher = self.matcher(query)
-        for kind, eid, title in element_titles(editor.session.venue):
+        for title, run, help_text in self._commands(editor):
             score = matcher.match(title)
             if score > 0:
-                yield Hit(score, matcher.highlight(title), partial(editor.select, kind, eid, center=True), text=title, help=f"go to {kind} {eid}")
+                yield Hit(score, matcher.highlight(title), run, text=title, help=help_text)

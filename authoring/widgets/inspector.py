@@ -20,6 +20,12 @@ GUIDE = (
     "selected node, [b]e[/b] tape, [b]l[/b] landmark, [b]p[/b] POI, [b]v[/b] route preview."
 )
 
+TRACE_GUIDE = (
+    "\n[b]Tracing the plan:[/b] [b]t[/b] lays a tape from the selected node to the cursor (nothing "
+    "selected: the trace starts there); [b]p[/b] inside a unit of the plan adds its POI; [b]U[/b] places "
+    "the plan, [b]o[/b] hides it."
+)
+
 
 def _format(value: object) -> str:
     if isinstance(value, float):
@@ -72,7 +78,7 @@ class Inspector(Static):
 
     def show(self, venue: Venue, kind: str | None, element_id: str | None) -> None:
         if kind is None or element_id is None:
-            self.update(GUIDE)
+            self.update(GUIDE + (TRACE_GUIDE if venue.underlays else ""))
             return
         try:
             self.update(describe(venue, kind, element_id))

@@ -113,9 +113,12 @@ class MapCanvas(Widget, can_focus=True):
             super().__init__()
             self.kind, self.element_id, self.x_m, self.y_m = kind, element_id, x_m, y_m
 
-    def __init__(self, venue: Venue, *, id: str | None = None) -> None:
+    def __init__(self, venue: Venue, *, id: str | None = None, underlays: list | None = None) -> None:
         super().__init__(id=id)
         self.venue = venue
+        self.underlays: list = list(underlays or [])  # LoadedUnderlay values drawn under the map
+        self.underlay_visible = True
+        self._backdrop: tuple[tuple, object] | None = None  # (view key, Backdrop) of the last frame
         self.view = MapView()
         self.selection: str | None = None
         self.route_coords: list[tuple[float, float]] | None = None
@@ -128,12 +131,40 @@ class MapCanvas(Widget, can_focus=True):
         self.venue, self.selection, self.route_coords = venue, selection, route_coords
         self.refresh()
 
+    def set_underlays(self, underlays: list) -> None:
+        """Draw these loaded underlays (:func:`authoring.model.underlay.load_underlays`) under the map."""
+        self.underlays = list(underlays)
+        self._backdrop = None
+        self.refresh()
+
+    def underlay_bounds(self) -> tuple[float, float, float, float] | None:
+        """What the shown underlays cover [m], for fitting the view."""
+        boxes = [u.bounds for u in self.underlays if u.bounds is not None] if self.underlay_visible else []
+        if not boxes:
+            return None
+        return min(b[0] for b in boxes), min(b[1] for b in boxes), max(b[2] for b in boxes), max(b[3] for b in boxes)
+
+    def backdrop(self):
+        """The underlays for the current view (cached while the view and the underlays stay)."""
+        from authoring.widgets.underlay_render import backdrop
+
+        drawn = [u for u in self.underlays if u.rgba is not None or u.plan is not None]
+        if not drawn or not self.underlay_visible:
+            return None
+        v = self.view
+        key = (v.center_x_m, v.center_y_m, v.m_per_dot, v.width, v.height, tuple(id(u) for u in drawn))
+        if self._backdrop is None or self._backdrop[0] != key:
+            bg = self.styles.background
+            base = (bg.r, bg.g, bg.b) if bg.a > 0 else (0, 0, 0)
+            self._backdrop = (key, backdrop(drawn, v, base))
+        return self._backdrop[1]
+
     def render(self) -> Text:
-        return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True)
+        return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True, backdrop=self.backdrop())
 
     def on_resize(self, event: events.Resize) -> None:
         if not self._fitted:
-            self.view = fit_view(self.venue, self.view.resized(self.content_size.width, self.content_size.height))
+            self.view = fit_view(self.venue, self.view.resized(self.content_size.width, self.content_size.height), extra=self.underlay_bounds())
             self._fitted = True
         else:
             self.view = keep_cursor_resized(self.view, self.content_size.width, self.content_size.height)
@@ -188,7 +219,7 @@ class MapCanvas(Widget, can_focus=True):
         self._moved()
 
     def action_fit(self) -> None:
-        self.view = fit_view(self.venue, self.view)
+        self.view = fit_view(self.venue, self.view, extra=self.underlay_bounds())
         self._moved()
 
     def action_pick(self) -> None:
@@ -200,7 +231,7 @@ class MapCanvas(Widget, can_focus=True):
         """Put the cursor on a venue point; when it is off screen, fit the venue (or pan to it)."""
         col, row = self.view.venue_to_cell(x_m, y_m)
         if not (0 <= col < self.view.width and 0 <= row < self.view.height - 1):
-            fitted = fit_view(self.venue, self.view)
+            fitted = fit_view(self.venue, self.view, extra=self.underlay_bounds())
             if fitted.m_per_dot <= self.view.m_per_dot * 4:
                 self.view = fitted
             col, row = self.view.venue_to_cell(x_m, y_m)

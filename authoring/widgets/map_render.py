@@ -21,8 +21,16 @@ from dataclasses import dataclass, replace
 
 from rich.text import Text
 
+from typing import TYPE_CHECKING
+
 from authoring.model.geometry import edge_coords, venue_bounds
 from runtime.venue.model import Venue
+
+if TYPE_CHECKING:
+    from authoring.widgets.underlay_render import Backdrop
+
+OUTLINE_STYLE = "#5c7080"  # a plan's outlines (GeoJSON underlay): a muted blue-grey, darker than every tape colour
+UNIT_LABEL_STYLE = "italic #7d8f9c"  # a plan unit's name
 
 __all__ = ["MapView", "TAPE_STYLES", "GLYPHS", "fit_view", "render_map", "scale_bar"]
 
@@ -88,9 +96,12 @@ class MapView:
         return replace(self, cursor_col=min(max(col, 0), self.width - 1), cursor_row=min(max(row, 0), self.height - 2))
 
 
-def fit_view(venue: Venue, view: MapView, margin_cells: int = 3) -> MapView:
-    """The view that shows the whole venue (a 20 m square around the origin when it is empty)."""
-    bounds = venue_bounds(venue) or (-10.0, -10.0, 10.0, 10.0)
+def fit_view(venue: Venue, view: MapView, margin_cells: int = 3, extra: tuple[float, float, float, float] | None = None) -> MapView:
+    """The view that shows the whole venue and ``extra`` bounds (its underlays); a 20 m square around the origin when empty."""
+    bounds = venue_bounds(venue)
+    if extra is not None:
+        bounds = extra if bounds is None else (min(bounds[0], extra[0]), min(bounds[1], extra[1]), max(bounds[2], extra[2]), max(bounds[3], extra[3]))
+    bounds = bounds or (-10.0, -10.0, 10.0, 10.0)
     x0, y0, x1, y1 = bounds
     w_dots = max(2 * (view.width - 2 * margin_cells), 2)
     h_dots = max(4 * (view.height - 1 - 2 * margin_cells), 4)
@@ -191,8 +202,10 @@ def _route_cells(view: MapView, route_coords: list[tuple[float, float]] | None) 
     return cells
 
 
-def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True, show_labels: bool = True) -> Text:
-    """The map as ``view.height`` lines of ``view.width`` cells (the last one the scale bar)."""
+def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True, show_labels: bool = True, backdrop: Backdrop | None = None) -> Text:
+    """The map as ``view.height`` lines of ``view.width`` cells (the last one the scale bar).
+
+    ``backdrop``: dimmed underlays (:mod:`authoring.widgets.underlay_render`) drawn under everything."""
     dots: dict[tuple[int, int], int] = {}
     colors: dict[tuple[int, int], str] = {}
     marks: dict[tuple[int, int], str] = {}
@@ -200,28 +213,54 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
     route = _route_cells(view, route_coords)
     glyphs = _place_glyphs(venue, view, selection)
     labels = _labels(venue, view, set(dots) | set(glyphs)) if show_labels else {}
+    plan_dots = backdrop.dots if backdrop is not None else {}
+    plan_labels = backdrop.labels if backdrop is not None and show_labels else {}
     text = Text(no_wrap=True, overflow="crop")
+    run: list[str] = []  # consecutive cells of one style are appended as one span (fewer segments to paint)
+    run_style: str | None = None
+
+    def put(glyph: str, style: str | None) -> None:
+        nonlocal run_style
+        if style != run_style and run:
+            text.append("".join(run), style=run_style)
+            run.clear()
+        run_style = style
+        run.append(glyph)
+
     for row in range(view.height - 1):
         for col in range(view.width):
             cell = (col, row)
             at_cursor = show_cursor and cell == (view.cursor_col, view.cursor_row)
             if at_cursor and cell not in glyphs:
-                text.append(GLYPHS["cursor"], style="bold bright_red")
+                put(GLYPHS["cursor"], "bold bright_red")
                 continue
+            under = None  # the underlay's colour behind what is drawn here
             if cell in glyphs:
                 glyph, style = glyphs[cell]
             elif cell in labels:
                 glyph, style = labels[cell]
             elif cell in dots:
                 glyph, style = chr(0x2800 + dots[cell]), colors[cell] + (" " + marks[cell] if cell in marks else "")
+            elif cell in plan_labels:
+                glyph, style = plan_labels[cell], UNIT_LABEL_STYLE
+            elif cell in plan_dots:
+                glyph, style = chr(0x2800 + plan_dots[cell]), OUTLINE_STYLE
+            elif backdrop is not None and (halves := backdrop.colors(col, row)) is not None:
+                glyph, style = ("▀", f"{halves[0]} on {halves[1]}") if halves[0] != halves[1] else (" ", f"on {halves[1]}")
             else:
                 glyph, style = " ", ""
+            if backdrop is not None and glyph not in ("▀", " "):
+                under = backdrop.mean(col, row)
             if cell in route:
                 style = (style + " bold on grey23").strip()
             if at_cursor:
                 style = (style + " on red").strip()
-            text.append(glyph, style=style or None)
-        text.append("\n")
+            if under is not None and cell not in route and not at_cursor:
+                style = (style + f" on {under}").strip()
+            put(glyph, style or None)
+        put("\n", None)
+    if run:
+        text.append("".join(run), style=run_style)
     cells, label = scale_bar(view, max_cells=max(min(20, view.width // 3), 1))
     bar = "├" + "─" * max(cells - 2, 0) + "┤" if cells >= 2 else "│"
     text.append(f"{bar} {label}"[: view.width], style="bold")

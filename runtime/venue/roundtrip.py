@@ -179,7 +179,8 @@ def _patch_key(t: _Text, key: str, old: Any, new: Any, edits: list[tuple[int, in
 
 def _splice(lines: list[str], edits: list[tuple[int, int, list[str]]]) -> list[str]:
     out = list(lines)
-    for first, last, body in sorted(edits, key=lambda e: (e[0], e[1]), reverse=True):
+    order = sorted(range(len(edits)), key=lambda k: (edits[k][0], edits[k][1], k), reverse=True)
+    for first, last, body in (edits[k] for k in order):  # insertions at one place keep the order they were made in
         out[first : last + 1] = body
     return out
 
