@@ -285,8 +285,10 @@ def _run_labels(args: argparse.Namespace) -> int:
         for name, t in rows:
             print(json.dumps({"summary": name == "all", "set": name, **{k: _num(v, 4) if isinstance(v, float) else v
                                                                            for k, v in t.items()}}))
-        print(json.dumps({"targets": LABEL_TARGETS, "misses": misses}))
+        print(json.dumps({"targets": LABEL_TARGETS, "misses": misses, "calibrations": scores.notes}))
     else:
+        for note in scores.notes:
+            print(f"calibrated: {note}")
         for name, t in rows:
             print(f"{name:22s} frames {t['frames']:4d} (tape in {t['tape_frames']})  tape precision "
                   f"{_pct(t['tape_precision'])} recall {_pct(t['tape_recall'])} (false {t['false_tape']})  heading in "

@@ -15,7 +15,8 @@ from typing import Any
 
 from runtime.errors import Problem
 from runtime.venue.geometry import edge_points, point_at
-from runtime.venue.model import Connector, Edge, EdgeMessages, GeoRef, Landmark, Level, Node, Poi, TapeStyle, Underlay
+from runtime.venue.model import (ColorCalibration, Connector, Edge, EdgeMessages, GeoRef, Landmark, Level, Node, Poi,
+                                 TapeStyle, Underlay)
 from runtime.venue.yamlsrc import KeyPath
 
 __all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "underlays", "place_poi"]
@@ -374,11 +375,43 @@ def tape(r: Reader, value: Any) -> TapeStyle:
     m = r.mapping(value, ("tape",), "tape", "`tape`")
     if m is None:
         return TapeStyle()
-    r.known_keys(m, ("left_color", "right_color", "band_width_m"), ("tape",), "tape")
+    r.known_keys(m, ("left_color", "right_color", "band_width_m", "color_models"), ("tape",), "tape")
     d = TapeStyle()
     left, right = r.text(m, "left_color", ("tape",), "tape"), r.text(m, "right_color", ("tape",), "tape")
     width = r.number(m, "band_width_m", ("tape",), "tape")
-    return TapeStyle(_opt(left, d.left_color), _opt(right, d.right_color), _opt(width, d.band_width_m))
+    models = _color_models(r, m.get("color_models"))
+    return TapeStyle(_opt(left, d.left_color), _opt(right, d.right_color), _opt(width, d.band_width_m), models)
+
+
+def _color_models(r: Reader, value: Any) -> tuple[ColorCalibration, ...]:
+    """``tape.color_models``: colour name -> {hsv: [[h_lo, h_hi, s_lo, s_hi, v_lo, v_hi], ...], source: text}.
+
+    Shapes and types here; names and ranges are the validator's. A broken model is left out (the
+    named default is used), with its error."""
+    if value is None:
+        return ()
+    path = ("tape", "color_models")
+    m = r.mapping(value, path, "tape", "`tape.color_models`")
+    if m is None:
+        return ()
+    out = []
+    for name, spec in m.items():
+        where = (*path, str(name))
+        spec = r.mapping(spec, where, "tape", f"`tape.color_models.{name}`")
+        if spec is None:
+            continue
+        r.known_keys(spec, ("hsv", "source"), where, "tape")
+        source = r.text(spec, "source", where, "tape", free=True)
+        boxes = spec.get("hsv")
+        shape = ("`hsv` must be a list of boxes, each [h_lo, h_hi, s_lo, s_hi, v_lo, v_hi] (six whole "
+                 "numbers; arianna calibrate writes them)")
+        if (not isinstance(boxes, list) or not boxes or not all(
+                isinstance(b, list) and len(b) == 6 and all(isinstance(v, int) and not isinstance(v, bool) for v in b)
+                for b in boxes)):
+            r.error((*where, "hsv"), "tape", f"{shape}, not {boxes!r:.60}", "wrong-type")
+            continue
+        out.append(ColorCalibration(str(name), tuple(tuple(b) for b in boxes), source or ""))
+    return tuple(out)
 
 
 UNDERLAY_KEYS = ("file", "px_per_m", "top_left", "rotation_deg")

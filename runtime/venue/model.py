@@ -15,6 +15,7 @@ __all__ = [
     "LANDMARK_KINDS",
     "POI_SIDES",
     "ENVIRONMENTS",
+    "ColorCalibration",
     "GeoRef",
     "TapeStyle",
     "Node",
@@ -76,12 +77,35 @@ class GeoRef:
 
 
 @dataclass(frozen=True, slots=True)
+class ColorCalibration:
+    """A tape colour measured at the venue (``arianna calibrate``): the name people use for it and
+    the HSV boxes its pixels fall in under the venue's light.
+
+    Attributes:
+        name: one of :data:`TAPE_COLORS`.
+        hsv: boxes ``(h_lo, h_hi, s_lo, s_hi, v_lo, v_hi)`` in OpenCV's 8-bit HSV (hue 0..179, a box
+            with ``h_lo > h_hi`` wraps through red; saturation and value 0..255).
+        source: what it was fitted from (free text, for people).
+    """
+
+    name: str
+    hsv: tuple[tuple[int, int, int, int, int, int], ...]
+    source: str = ""
+
+
+@dataclass(frozen=True, slots=True)
 class TapeStyle:
-    """Tape defaults: walking an edge from->to, ``left_color`` is on the left."""
+    """Tape defaults: walking an edge from->to, ``left_color`` is on the left. ``color_models`` are
+    the colours calibrated at the venue (none: the vision stage's named defaults)."""
 
     left_color: str = "blue"
     right_color: str = "yellow"
     band_width_m: float = 0.05
+    color_models: tuple[ColorCalibration, ...] = ()
+
+    def calibration(self, name: str) -> ColorCalibration | None:
+        """The venue's calibrated model of a colour name, or None."""
+        return next((c for c in self.color_models if c.name == name), None)
 
 
 @dataclass(frozen=True, slots=True)

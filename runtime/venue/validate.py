@@ -170,6 +170,21 @@ def validate_venue(venue: Venue, *, broken: Collection[str] = ()) -> list[Proble
     return sort_problems(find_problems(venue, broken=broken))  # type: ignore[arg-type]
 
 
+def _color_model(c: Checker, cal) -> None:
+    """A calibrated colour: a known name, boxes within OpenCV's HSV ranges, low <= high (hue may wrap)."""
+    field = f"tape.color_models.{cal.name}"
+    c.choice("", None, field, cal.name, TAPE_COLORS, "tape color", "bad-color")
+    if sum(1 for o in c.venue.tape.color_models if o.name == cal.name) > 1:
+        c.error("", None, field, f"colour {cal.name!r} is calibrated twice; keep one", "duplicate-id")
+    for k, (h0, h1, s0, s1, v0, v1) in enumerate(cal.hsv):
+        bad = [what for what, ok in (("hue", 0 <= h0 <= 179 and 0 <= h1 <= 179),
+                                     ("saturation", 0 <= s0 <= s1 <= 255), ("value", 0 <= v0 <= v1 <= 255)) if not ok]
+        if bad:
+            c.error("", None, f"{field}.hsv.{k}", f"box {k + 1} of colour {cal.name!r} has a bad {' and '.join(bad)} "
+                    "range: hue 0..179 (low > high wraps through red), saturation and value 0..255, low <= high; "
+                    "run arianna calibrate again", "out-of-range")
+
+
 def _venue_fields(c: Checker) -> None:
     v = c.venue
     if not ID_PATTERN.match(v.id) and "id" not in c.broken:
@@ -184,6 +199,8 @@ def _venue_fields(c: Checker) -> None:
         c.error("", None, "tape.left_color", "left and right tape colors must differ, or walkers cannot "
                 "tell the direction of the tape", "same-colors")
     c.number("", None, "tape.band_width_m", t.band_width_m, "band_width_m")
+    for cal in t.color_models:
+        _color_model(c, cal)
     if v.geo is not None:
         for field in ("lat_deg", "lon_deg", "bearing_deg"):
             c.number("", None, f"geo.{field}", getattr(v.geo, field), field)

@@ -124,7 +124,11 @@ def _geo(g: GeoRef) -> dict[str, float]:
 
 
 def _tape(t: TapeStyle) -> dict[str, Any]:
-    return {"left_color": t.left_color, "right_color": t.right_color, "band_width_m": t.band_width_m}
+    d: dict[str, Any] = {"left_color": t.left_color, "right_color": t.right_color, "band_width_m": t.band_width_m}
+    if t.color_models:
+        d["color_models"] = {c.name: {"hsv": [list(b) for b in c.hsv], **({"source": c.source} if c.source else {})}
+                             for c in t.color_models}
+    return d
 
 
 def _underlay(u: Underlay) -> dict[str, Any]:

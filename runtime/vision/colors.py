@@ -29,8 +29,10 @@ __all__ = [
     "HsvInterval",
     "color_mask",
     "color_model",
+    "venue_color_models",
     "contains",
     "fit_color_model",
+    "measured_chromatic",
     "prototype_distance",
     "simplify",
 ]
@@ -45,6 +47,7 @@ MIN_CHROMA_SAT = 50  # [0..255] re-sampled boxes of chromatic colours never go b
 MIN_VALUE = 15  # [0..255] ... nor any box below this value (sensor black)
 ACHROMATIC = ("white", "black")
 MAX_HUE_SPREAD = 24.0  # [OpenCV hue units] 5..95 percentile hue spread of one paint (48 deg)
+MIN_MEASURED_SAT = 25.0  # [0..255] a measured paint with a lower median saturation is grey: its hue is noise
 MAX_MODE_HUE_SHIFT = 8.0  # [OpenCV hue units] a shadowed mode keeps the lit mode's hue within this
 
 
@@ -124,6 +127,16 @@ def simplify(intervals: tuple[HsvInterval, ...]) -> tuple[HsvInterval, ...]:
             continue
         out.append(iv)
     return tuple(out)
+
+
+def venue_color_models(tape, left: str, right: str) -> tuple[ColorModel, ColorModel] | None:
+    """The (left, right) models a venue's tape style holds calibrated (``arianna calibrate``), each
+    colour not calibrated there its named default; None when the venue calibrated neither."""
+    cals = [tape.calibration(n) for n in (left, right)]
+    if not any(cals):
+        return None
+    return tuple(color_model(n) if c is None else ColorModel(n, tuple(HsvInterval(*b) for b in c.hsv))
+                 for n, c in zip((left, right), cals))  # type: ignore[return-value]
 
 
 def color_model(name: str) -> ColorModel:
@@ -206,12 +219,14 @@ def _hue_stats(px: np.ndarray) -> tuple[float, float, float]:
     return mean_h, float(lo), float(hi)
 
 
-def _box(px: np.ndarray, chromatic: bool, hue: tuple[float, float, float] | None = None) -> HsvInterval:
+def _box(px: np.ndarray, chromatic: bool, hue: tuple[float, float, float] | None = None,
+         measured: bool = False) -> HsvInterval:
     """One padded box around the central 90 % of HSV pixels (N, 3), hue unwrapped.
 
     For a chromatic colour the saturation floor stays at ``MIN_CHROMA_SAT`` at least: worn spots
     and pixels blended with the floor at the band's edges would otherwise open the box to grey.
-    ``hue`` is ``_hue_stats(px)`` when the caller has it already.
+    ``hue`` is ``_hue_stats(px)`` when the caller has it already. A ``measured`` paint (a calibration's)
+    keeps a floor of half its own 5th-percentile saturation instead, when that is lower (a dull paint).
     """
     mean_h, lo_h, hi_h = _hue_stats(px) if hue is None else hue
     (lo_s, lo_v), (hi_s, hi_v) = _percentiles_5_95(px[:, 1:3])
@@ -219,12 +234,21 @@ def _box(px: np.ndarray, chromatic: bool, hue: tuple[float, float, float] | None
     h_hi = math.ceil(mean_h + hi_h + HUE_PAD) % 180
     if not chromatic or hi_h - lo_h + 2 * HUE_PAD >= 179:
         h_lo, h_hi = 0, 179
-    s_floor = MIN_CHROMA_SAT if chromatic else 0
+    s_floor = (min(MIN_CHROMA_SAT, 0.5 * lo_s) if measured else MIN_CHROMA_SAT) if chromatic else 0
     return HsvInterval(
         h_lo, h_hi,
         int(max(lo_s - SAT_PAD, s_floor)), int(min(hi_s + SAT_PAD, 255)),
         int(max(lo_v - VAL_PAD, MIN_VALUE)), int(min(hi_v + VAL_PAD, 255)),
     )
+
+
+def measured_chromatic(hsv_pixels: np.ndarray) -> bool:
+    """Whether a paint's measured pixels (N, 3) have a hue to count: saturated enough
+    (median ``S`` >= ``MIN_MEASURED_SAT``) and one hue (5..95 % spread within ``MAX_HUE_SPREAD``)."""
+    px = np.asarray(hsv_pixels).reshape(-1, 3)
+    if len(px) < MIN_SAMPLE_PIXELS or median(px[:, 1].astype(np.float64)) < MIN_MEASURED_SAT:
+        return False
+    return _consistent(_hue_stats(px), True)
 
 
 def _consistent(hue: tuple[float, float, float], chromatic: bool) -> bool:
@@ -236,18 +260,22 @@ def _consistent(hue: tuple[float, float, float], chromatic: bool) -> bool:
     return not chromatic or hi - lo <= MAX_HUE_SPREAD
 
 
-def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
+def fit_color_model(name: str, hsv_pixels: np.ndarray, chromatic: bool | None = None) -> ColorModel | None:
     """Re-sample a colour's boxes from the HSV pixels (N, 3) of one tape band.
 
     Returns one box, or two when the value channel is bimodal (part of the band in shadow) and
     the dark mode keeps the lit mode's hue (a shadow darkens a paint, it does not change its hue;
     dark pixels of another hue are a shoe or a marker and are dropped). None when there are too
-    few pixels or their hue is spread too wide to be one paint.
+    few pixels or their hue is spread too wide to be one paint. ``chromatic`` says whether the
+    paint's hue counts (default: by its name, white and black not); a calibration measures it
+    (:func:`measured_chromatic`): blue tape under a warm lamp can be nearly grey.
     """
     px = np.asarray(hsv_pixels).reshape(-1, 3)
     if len(px) < MIN_SAMPLE_PIXELS:
         return None
-    chromatic = name not in ACHROMATIC
+    measured = chromatic is not None
+    if chromatic is None:
+        chromatic = name not in ACHROMATIC
     v = px[:, 2]
     thr = _otsu_split(v)
     dark_px = v <= thr
@@ -265,9 +293,10 @@ def fit_color_model(name: str, hsv_pixels: np.ndarray) -> ColorModel | None:
             if _consistent(hue_dark, chromatic) and (
                 not chromatic or abs(((hue_dark[0] - hue_lit[0]) + 90.0) % 180.0 - 90.0) <= MAX_MODE_HUE_SHIFT
             ):
-                return ColorModel(name, (_box(lit, chromatic, hue_lit), _box(dark, chromatic, hue_dark)), resampled=True)
-            return ColorModel(name, (_box(lit, chromatic, hue_lit),), resampled=True)
+                boxes = (_box(lit, chromatic, hue_lit, measured), _box(dark, chromatic, hue_dark, measured))
+                return ColorModel(name, boxes, resampled=True)
+            return ColorModel(name, (_box(lit, chromatic, hue_lit, measured),), resampled=True)
     hue_all = _hue_stats(px)
     if not _consistent(hue_all, chromatic):
         return None
-    return ColorModel(name, (_box(px, chromatic, hue_all),), resampled=True)
+    return ColorModel(name, (_box(px, chromatic, hue_all, measured),), resampled=True)

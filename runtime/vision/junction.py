@@ -143,6 +143,8 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         return None
     a1, a2, vote_ratio = axes
     x, y, area = grid.floor_points(union)
+    if x.size == 0:  # the blob lies off the floor (above the horizon): no crossing on it
+        return None
     w = band_width_m
     normals = (right_normal(a1), right_normal(a2))
     across = [x * n[0] + y * n[1] for n in normals]  # each floor point's offset across each axis

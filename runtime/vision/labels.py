@@ -63,6 +63,7 @@ class LabelScores:
     """All frames' scores and the totals."""
 
     frames: list[FrameScore] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)  # what each held-out calibration fitted, for the report
 
     def _count(self, pred) -> int:
         return sum(1 for f in self.frames if pred(f))
@@ -231,6 +232,9 @@ def evaluate_labels(path: str | Path) -> LabelScores:
         where = f"{path}: set {s.get('name', '?')}"
         root = (path.parent / str(s.get("root", "."))).resolve()
         cal = s.get("calibrate")
+        if isinstance(cal, dict) and "folds" in cal:
+            _score_folds(scores, s, root, where, int(cal["folds"]))
+            continue
         cache: dict = {}
 
         def models_for(left: str, right: str, root=root, cal=cal, where=where, cache=cache):
@@ -242,6 +246,63 @@ def evaluate_labels(path: str | Path) -> LabelScores:
         for item in s.get("items") or []:
             _score_item(scores, s, item, root, where, models_for)
     return scores
+
+
+def _score_folds(scores: LabelScores, s: dict, root: Path, where: str, folds: int) -> None:
+    """Score a set as an installer would calibrate it: its frames (in file order) cut into ``folds``
+    contiguous parts; each part is scored with the colour models :func:`calibrate_colors` fitted on
+    the other parts' frames, never on its own (no labels are used by the fit)."""
+    from runtime.vision.calibrate_colors import calibrate_colors
+
+    tape = s["tape"]
+    colors = tape.get("colors") or []
+    if tape.get("color_sets") or not 1 <= len(colors) <= 2:
+        raise UsageError("a set calibrated by folds names one tape (colors: [one] or [left, right])", where=where)
+    left, right = (colors[0], colors[0]) if len(colors) == 1 else (colors[0], colors[1])
+    width = float(tape["band_width_m"])
+    items = s.get("items") or []
+    frames = [(i, name, img) for i, item in enumerate(items) for name, img in _frames(root, item, where)]
+    if not frames:
+        return
+    if folds < 2 or folds > len(frames):
+        raise UsageError(f"calibrate folds must be between 2 and the set's {len(frames)} frames, got {folds}",
+                         where=where)
+    sizes = {img.shape[:2] for _, _, img in frames}
+    if len(sizes) != 1:
+        raise UsageError("a set calibrated by folds needs frames of one size", where=where)
+    h, w = frames[0][2].shape[:2]
+    camera = _camera(s.get("camera") or {}, w, h)
+    bounds = np.linspace(0, len(frames), folds + 1).round().astype(int)
+    for f in range(folds):
+        lo, hi = int(bounds[f]), int(bounds[f + 1])
+        fitted = calibrate_colors([img for k, (_, _, img) in enumerate(frames) if not lo <= k < hi], camera,
+                                  left, right, width)
+        if fitted is None:
+            models = None
+            scores.notes.append(f"{s.get('name')}: frames {lo}-{hi - 1} scored with the default colours "
+                                f"(the other frames gave no colour model)")
+        else:
+            models = (fitted.fits[left].model, fitted.fits[right].model)
+            scores.notes.append(f"{s.get('name')}: frames {lo}-{hi - 1} scored with colours fitted on "
+                                f"{fitted.frames} other frames: " + "; ".join(
+                                    f"{n} {_boxes(fit.model)} (found in {fit.frames_found}, floor "
+                                    f"{100 * fit.floor_share:.1f} %)" for n, fit in fitted.fits.items()))
+        k = lo
+        while k < hi:  # each item's frames of this fold through one pipeline (a video's in order)
+            item_index = frames[k][0]
+            run = []
+            while k < hi and frames[k][0] == item_index:
+                run.append(frames[k][1:])
+                k += 1
+            pipe = next(p for _, p in _pipelines({"colors": colors, "band_width_m": width}, camera,
+                                                  lambda _l, _r: models))
+            for j, (name, img) in enumerate(run):
+                r = pipe.process(FrameSample(0.05 * j, j, img))
+                scores.frames.append(_score_frame(r, items[item_index], camera, str(s.get("name")), name))
+
+
+def _boxes(model: ColorModel) -> str:
+    return " + ".join(f"H {iv.h_lo}-{iv.h_hi} S {iv.s_lo}-{iv.s_hi} V {iv.v_lo}-{iv.v_hi}" for iv in model.intervals)
 
 
 def _score_item(scores: LabelScores, s: dict, item: dict, root: Path, where: str, models_for) -> None:

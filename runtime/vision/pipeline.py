@@ -46,6 +46,7 @@ from runtime.values import (
     TapeObservation,
 )
 from runtime.venue.model import Venue
+from runtime.vision.colors import venue_color_models
 from runtime.vision.flow import FlowEstimator
 from runtime.vision.markers import MarkerLocator
 from runtime.vision.rates import (
@@ -103,7 +104,8 @@ class VisionPipeline:
         colors: (left, right) colour names overriding the venue's.
         rates: how often each stage runs (default :data:`~runtime.vision.rates.REALTIME`).
         band_width_m: one band's width [m] overriding the venue's (single-colour tape: the tape's).
-        color_models: calibrated (left, right) :class:`~runtime.vision.colors.ColorModel` to start from.
+        color_models: calibrated (left, right) :class:`~runtime.vision.colors.ColorModel` to start from
+            (default: the venue's ``tape.color_models``, else the named colours' defaults).
     """
 
     def __init__(
@@ -123,6 +125,8 @@ class VisionPipeline:
         style = venue.tape if venue is not None else None
         left, right = colors or ((style.left_color, style.right_color) if style else ("blue", "yellow"))
         width = band_width_m if band_width_m is not None else (style.band_width_m if style else 0.05)
+        if color_models is None and style is not None:
+            color_models = venue_color_models(style, left, right)  # the venue's calibrated colours, if any
         self.tape = TapeDetector(self.camera, left, right, width, scheme, models=color_models)
         self.flow = FlowEstimator(self.camera)
         self.rates = rates

@@ -90,6 +90,8 @@ RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees
 CONFIDENT_PERIOD_FACTOR = 10.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
 MIN_CONFIDENT = 0.75  # [1] colour fit confidence (coverage x width plausibility) that counts as confident
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
+SECOND_PIECE_SHARE = 0.3  # [1] a second blob piece this large (of the largest) makes the blob two things, not one curve
+MAX_PIECES = 3  # [1] largest pieces of a blob that failed the evidence tried one by one
 COLOR_STEP = 2  # [rows] the colour pass and the re-sampling look at every 2nd row (every pixel of it)
 REGION_MARGIN_PX = 2  # [sampled px] the mixed scheme's geometric pass looks this far around the colour blobs
 _REGION_KERNEL = np.ones((2 * REGION_MARGIN_PX + 1, 2 * REGION_MARGIN_PX + 1), np.uint8)
@@ -221,7 +223,10 @@ class TapeDetector:
         if (obs.visible and junction is None and not bent_tape
                 and not self._is_tape(t_s, frame.sampled_hsv, fit, prior, models)
                 and not (not fit.straight and self._junction(t_s, frame, fit, models, obs)[1] >= 2)):
-            obs = TapeObservation(t_s, False, scheme=self.scheme)  # tape colours, but no band of tape
+            # tape colours, but the whole is no band of tape: one of its pieces may be (two tapes in
+            # view, or a tape and floor clutter of its colour far from it), else no tape
+            piece = self._piece(t_s, frame.sampled_hsv, fit, prior, models)
+            obs = piece if piece is not None else TapeObservation(t_s, False, scheme=self.scheme)
         if geo is not None and not obs.visible and geo.observation.visible and not fit.observation.visible:
             obs = replace(geo.observation, scheme=self.scheme)  # the geometric scheme checks its bands' contrast itself
         return self._finish(TapeResult(obs, junction, resampled))
@@ -255,15 +260,54 @@ class TapeDetector:
         width = self._tape_width(o)
         if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m):
             return True
-        if (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m):
+        if (self._one_piece(union)
+                and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
             return True
         blobs = main_blobs(union)
         if blobs is union:
             return False
         masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
-        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks).observation
+        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks,
+                                  self.single).observation
         return again.visible and tape_ok(self.color_grid, blobs, again.angle_rad, self._tape_width(again),
                                          self.band_width_m, again.band_width_m)
+
+    def _one_piece(self, union: np.ndarray) -> bool:
+        """The colour blobs on the floor are one piece (specks aside: no second piece of at least
+        ``SECOND_PIECE_SHARE`` of the largest one's area). Two tapes in view (a lane) cut into slices
+        along them pass the curved-tape test slice by slice, but their fit is the line between them."""
+        n, _, stats, _ = cv2.connectedComponentsWithStats(cv2.bitwise_and(union, self.color_grid.valid_u8),
+                                                          connectivity=8, ltype=cv2.CV_16U)
+        if n <= 2:
+            return True
+        areas = np.sort(stats[1:, cv2.CC_STAT_AREA])
+        return bool(areas[-2] < SECOND_PIECE_SHARE * areas[-1])
+
+    def _piece(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
+               models: tuple[ColorModel, ColorModel]) -> TapeObservation | None:
+        """The observation of the largest connected piece of the colour blobs that is a band of tape on
+        its own (:func:`tape_check.tape_ok`, or :func:`tape_check.curved_ok` for a curving one), among
+        the ``MAX_PIECES`` largest; None when none is. Runs only on frames whose blobs as a whole failed
+        the evidence (two tapes in view, a lane; a tape and a rug's edge of its colour)."""
+        # pieces of the floor only: above the horizon a curtain or a wall of the tape's colour joins the
+        # tape's far ends into one piece
+        union = cv2.bitwise_and(cv2.bitwise_or(fit.mask_left, fit.mask_right), self.color_grid.valid_u8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8, ltype=cv2.CV_16U)
+        if n <= 2:
+            return None
+        order = np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:MAX_PIECES] + 1
+        for k in order:
+            piece = cv2.compare(labels, int(k), cv2.CMP_EQ)
+            masks = (cv2.bitwise_and(fit.mask_left, piece), cv2.bitwise_and(fit.mask_right, piece))
+            again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks, self.single)
+            o = again.observation
+            if not o.visible:
+                continue
+            width = self._tape_width(o)
+            if (tape_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m, o.band_width_m)
+                    or curved_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m)):
+                return o
+        return None
 
     def _mixed_pass(self, t_s: float, frame: _Frame, prior: float | None, fit: ColorTapeFit,
                     models: tuple[ColorModel, ColorModel]) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel],
@@ -293,7 +337,7 @@ class TapeDetector:
         if blobs is union:
             return True
         masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
-        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
+        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks, self.single)
         return again.observation.visible and again.branching
 
     def reset_colors(self) -> None:
@@ -362,10 +406,11 @@ class TapeDetector:
         if self.single:  # one mask: the left band's, nothing of a right band
             left = color_mask(hsv, models[0]) if masks is None else masks[0]
             masks = (left, np.zeros_like(left))
-        fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks)
+        fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks, self.single)
         if fall_back and not fit.observation.visible and models is not self.defaults:
             models = self.defaults
-            fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme)
+            fit = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme,
+                                    single=self.single)
         return fit, models
 
     def _resample(self, hsv: np.ndarray, geo: GeometricTapeFit) -> tuple[np.ndarray, np.ndarray] | None:

@@ -134,6 +134,7 @@ def detect_color_tape(
     prior_angle_rad: float | None = None,
     scheme: str = "color",
     masks: tuple[np.ndarray, np.ndarray] | None = None,
+    single: bool = False,
 ) -> ColorTapeFit:
     """Run the colour scheme on one working-size HSV frame.
 
@@ -146,6 +147,8 @@ def detect_color_tape(
         prior_angle_rad: direction to fold towards when only one colour is seen.
         scheme: name written into the observation.
         masks: ``(color_mask(hsv, left), color_mask(hsv, right))`` when the caller has them already.
+        single: single-colour tape (one band, ``band_width_m`` wide, in the left mask): its centroid
+            is the tape's centreline (not half a band beside it, as for one band of a bi-colour tape).
     """
     mask_l, mask_r = (color_mask(hsv, left), color_mask(hsv, right)) if masks is None else masks
     stacked = np.empty((2, mask_l.size), np.float32)
@@ -167,7 +170,7 @@ def detect_color_tape(
     axis, _, _ = principal_axis(m.cov())
     angle = fold_to_prior(axis, 0.0 if prior_angle_rad is None else prior_angle_rad)
     c = _along_normal(m.centroid_m, angle)
-    offset = c + w / 2.0 if is_left else c - w / 2.0
+    offset = c if single else c + w / 2.0 if is_left else c - w / 2.0
     width = _spread_width(m, angle)
     straight = width <= STRAIGHT_WIDTH_FACTOR * w
     conf = _confidence(m.area_m2 / w, width / w, False, straight)

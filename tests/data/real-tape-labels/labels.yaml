@@ -11,9 +11,9 @@ sets:
     # default field of view, held at 9 cm, the height at which 19 mm electrical tape is ~110 px wide.
     camera: {height_m: 0.09, pitch_deg: 0.0}
     tape: {colors: [black], band_width_m: 0.019}
-    # the colour model is measured (colors.fit_color_model) from the pixels within 35 px of the
-    # labelled centreline of this frame (the installer's "film the tape once"); it is scored too
-    calibrate: {file: straight.png, line: [244, 0, 253, 479], half_width_px: 35}
+    # colours calibrated as an installer would (calibrate_colors, no labels used): each photo is
+    # scored with the colour model fitted on the other five, never on itself
+    calibrate: {folds: 6}
     items:
       - {file: straight.png, tape: true, lines: [[244, 0, 253, 479]], junction: false}
       # an L: one branch down, one to the left, meeting near (310, 125)
@@ -30,12 +30,19 @@ sets:
          branches: [[212, 200, 190, 479], [140, 95, 0, 75], [290, 110, 639, 137]], stubs: [[214, 40, 215, 0]]}
   - name: deeppicar
     root: ../../../../shared/data/real-tape/deeppicar
-    # a wide-angle Raspberry Pi camera on a small car, about 10 cm up, looking forward and a little
-    # down (the horizon is in view): no intrinsics are known; 120 deg diagonal, square pixels
-    camera: {height_m: 0.10, pitch_deg: 75.0, diagonal_fov_deg: 120.0}
+    # a wide-angle Raspberry Pi camera on a small car looking forward and a little down (the horizon
+    # is in view): no intrinsics are known; 120 deg diagonal, square pixels. The hold is measured
+    # from the footage with that field of view: the far floor's horizon at row ~60 of 144 (the
+    # optical axis 9-10 deg below it: pitch 80 deg) and the 48 mm tape ~18 px wide at 192 px
+    # across the image's bottom row (0.2 m up). The earlier guess (10 cm, pitch 75) made the tape
+    # half as wide and a quarter of its area on the floor, under the band evidence's minimums.
+    camera: {height_m: 0.20, pitch_deg: 80.0, diagonal_fov_deg: 120.0}
     tape: {colors: [blue], band_width_m: 0.048}
-    # the colour model from a still frame of the same track that is not in the video
-    calibrate: {file: road1_240x320.png, line: [225, 126, 305, 200], half_width_px: 3}
+    # colours calibrated as an installer would (calibrate_colors on the frames, no labels used):
+    # the first half of the video is scored with the model fitted on the second half and the other
+    # way round. (road1_240x320.png, a still of the same track in daylight, is no help: under the
+    # video's warm lamp the "blue" tape is grey-green.)
+    calibrate: {folds: 2}
     items:
       # two lines of blue painter's tape in view on every frame (a lane), no junction anywhere;
       # which of the two lines a detector follows is not labelled, so no heading is scored here

@@ -1,10 +1,11 @@
 """The real-footage regression set (issue 18): ``arianna vision --eval-labels`` on the hand labels.
 
 Runs the photos and the negatives of tests/data/real-tape-labels/labels.yaml (~3 s) and the whole
-file through the command (~10 s with the 222-frame video). What is asserted is what holds today and
-must not get worse: no false tape and no false junction anywhere, the photos' tape and junctions
-seen, the straight photo's heading; the issue's recall target is not met on the video yet (the
-command exits 1 and says so).
+file through the command (~10 s of CPU with the 222-frame video). Both real sets are scored with
+colour models calibrated on their other frames (held out, no labels used). What is asserted is
+what holds today and must not get worse: no false tape and no false junction anywhere, the tape
+recall target met, the photos' tape and junctions seen, the straight photo's heading; the L photo's
+branches are still missed (the command exits 1 and says so).
 """
 
 from __future__ import annotations
@@ -58,8 +59,12 @@ def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, caps
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     total = next(r for r in lines if r.get("summary"))
     assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
-    assert math.isclose(total["tape_precision"], 1.0)
-    assert any("tape recall" in m for m in lines[-1]["misses"])
+    assert math.isclose(total["tape_precision"], 1.0) and total["tape_recall"] >= 0.90
+    assert not any("tape recall" in m for m in lines[-1]["misses"])
+    assert any("branches" in m for m in lines[-1]["misses"])
+    # each part of the video scored with colours fitted on the other part, never on itself
+    video = [c for c in lines[-1]["calibrations"] if c.startswith("deeppicar")]
+    assert len(video) == 2 and all("fitted on" in c for c in video)
 
 
 def test_a_bad_labels_file_is_a_usage_error(tmp_path) -> None:
