@@ -75,6 +75,7 @@ from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.attitude import correct_for_attitude, correct_junction
 from runtime.vision.colors import ColorModel, color_mask, color_model
 from runtime.vision.floorgrid import FloorGrid, sampled_camera
+from runtime.vision.geometry import principal_axis, right_normal
 from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape_check import bent_ok, branches_ok, curved_ok, tape_ok
@@ -90,6 +91,8 @@ RETRY_PERIOD_S = 0.25  # [s] geometric retry period while the colour scheme sees
 CONFIDENT_PERIOD_FACTOR = 10.0  # [1] the geometric pass waits this x resample_period_s while the colour fit is confident
 MIN_CONFIDENT = 0.75  # [1] colour fit confidence (coverage x width plausibility) that counts as confident
 PRIOR_MEMORY_S = 2.0  # [s] a resolved direction is used to fold one-colour sightings this long
+PARALLEL_RAD = math.radians(20.0)  # [rad] two pieces' axes this close are parallel (a lane), not a bend
+SIDE_BY_SIDE_W = 3.0  # [W] a second piece this far across the first one's axis is another tape
 SECOND_PIECE_SHARE = 0.3  # [1] a second blob piece this large (of the largest) makes the blob two things, not one curve
 MAX_PIECES = 3  # [1] largest pieces of a blob that failed the evidence tried one by one
 COLOR_STEP = 2  # [rows] the colour pass and the re-sampling look at every 2nd row (every pixel of it)
@@ -260,7 +263,7 @@ class TapeDetector:
         width = self._tape_width(o)
         if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m):
             return True
-        if (self._one_piece(union)
+        if (self._one_piece(union, width)
                 and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
             return True
         blobs = main_blobs(union)
@@ -272,16 +275,31 @@ class TapeDetector:
         return again.visible and tape_ok(self.color_grid, blobs, again.angle_rad, self._tape_width(again),
                                          self.band_width_m, again.band_width_m)
 
-    def _one_piece(self, union: np.ndarray) -> bool:
-        """The colour blobs on the floor are one piece (specks aside: no second piece of at least
-        ``SECOND_PIECE_SHARE`` of the largest one's area). Two tapes in view (a lane) cut into slices
-        along them pass the curved-tape test slice by slice, but their fit is the line between them."""
-        n, _, stats, _ = cv2.connectedComponentsWithStats(cv2.bitwise_and(union, self.color_grid.valid_u8),
-                                                          connectivity=8, ltype=cv2.CV_16U)
+    def _one_piece(self, union: np.ndarray, width_m: float) -> bool:
+        """The colour blobs on the floor are one tape: no second piece of at least ``SECOND_PIECE_SHARE``
+        of the largest one's area parallel to it (axes within ``PARALLEL_RAD``) and beside it (its
+        centroid over ``SIDE_BY_SIDE_W`` tape widths across the largest piece's axis). Two tapes in view (a lane) cut into slices along them pass the
+        curved-tape test slice by slice, but their fit is the line between them; a tape that a shadow
+        or a marker cuts in two has its pieces end to end."""
+        union = cv2.bitwise_and(union, self.color_grid.valid_u8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8, ltype=cv2.CV_16U)
         if n <= 2:
             return True
-        areas = np.sort(stats[1:, cv2.CC_STAT_AREA])
-        return bool(areas[-2] < SECOND_PIECE_SHARE * areas[-1])
+        order = np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1
+        first, second = int(order[0]), int(order[1])
+        if stats[second, cv2.CC_STAT_AREA] < SECOND_PIECE_SHARE * stats[first, cv2.CC_STAT_AREA]:
+            return True
+        a = self.color_grid.moments(cv2.compare(labels, first, cv2.CMP_EQ))
+        b = self.color_grid.moments(cv2.compare(labels, second, cv2.CMP_EQ))
+        if a is None or b is None:
+            return True
+        axis, _, _ = principal_axis(a.cov())
+        axis_b, _, _ = principal_axis(b.cov())
+        if abs(math.remainder(axis - axis_b, math.pi)) > PARALLEL_RAD:
+            return True  # pieces at an angle: a bend or a crossing cut by a marker or a shadow, one tape
+        n_r = right_normal(axis)
+        across = abs((b.centroid_m[0] - a.centroid_m[0]) * n_r[0] + (b.centroid_m[1] - a.centroid_m[1]) * n_r[1])
+        return across <= SIDE_BY_SIDE_W * width_m
 
     def _piece(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
                models: tuple[ColorModel, ColorModel]) -> TapeObservation | None:
