@@ -308,3 +308,34 @@ def write_marker_sheets(venue: Venue, out: str | Path, *, dpi: int = DEFAULT_DPI
     paths = _page_paths(out, pages)
     _save(figures, paths, dpi)
     return paths
+
+
+def write_charuco_sheet(out: str | Path, *, dpi: int = DEFAULT_DPI, paper: str = "a4") -> Path:
+    """The camera-calibration sheet (``arianna calibrate-camera``): the ChArUco board of
+    :data:`runtime.vision.charuco.SHEET` at true size, centred, with the 10 cm bar. PDF or PNG, atomic."""
+    from runtime.vision.charuco import SHEET
+
+    out = Path(out)
+    if out.suffix.lower() not in (".pdf", ".png"):
+        raise MarkerSheetError(f"cannot write the sheet as {out.suffix or 'a file without extension'}", where=str(out),
+                               hint="name the output FILE.pdf or FILE.png")
+    if not 72 <= dpi <= 2400:
+        raise MarkerSheetError(f"dpi {dpi} is outside 72..2400")
+    paper = "a4" if paper == "auto" else paper
+    if paper not in PAPERS:
+        raise MarkerSheetError(f"unknown paper {paper!r}", hint=f"use one of {', '.join(PAPERS)}")
+    _check_png_size(out, dpi, paper)
+    w_mm, h_mm = SHEET.cols * SHEET.square_m * 1000, SHEET.rows * SHEET.square_m * 1000
+    page_w, page_h = PAPERS[paper]
+    px_per_mm = 20  # the board's bitmap: 0.05 mm per pixel, far under any printer's dot
+    image = SHEET.board().generateImage((round(w_mm * px_per_mm), round(h_mm * px_per_mm)), marginSize=0, borderBits=1)
+    fig, ax = _page_figure(paper)
+    x0, y0 = (page_w - w_mm) / 2, MARGIN_MM + 14
+    ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="none", extent=(x0, x0 + w_mm, y0 + h_mm, y0))
+    ax.text(MARGIN_MM, MARGIN_MM + 2, "ARIANNA camera calibration sheet - print at 100 % (no fit to page), lay flat",
+            fontsize=8, weight="bold", va="top")
+    ax.text(MARGIN_MM, MARGIN_MM + 7, f"{SHEET.describe()}; photograph it 10-20 times from different angles, "
+            "then run arianna calibrate-camera PHOTOS --device MODEL", fontsize=6, va="top")
+    _draw_bar(ax, page_h)
+    _save([fig], [out], dpi)
+    return out

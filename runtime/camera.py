@@ -116,6 +116,18 @@ class CameraModel:
                                   (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6)).reshape(-1, 2)
         return out[:, 0].reshape(u.shape), out[:, 1].reshape(v.shape)
 
+    def distort_pixels(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ideal pinhole pixels -> where the lens puts them in the image (unchanged without distortion)."""
+        u = np.asarray(u, np.float64)
+        v = np.asarray(v, np.float64)
+        if not self.distorted:
+            return u, v
+        rays = np.stack([(u.ravel() - self.cx) / self.fx, (v.ravel() - self.cy) / self.fy, np.ones(u.size)], axis=1)
+        out, _ = cv2.projectPoints(rays.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.K,
+                                   np.asarray(self.dist, np.float64))
+        out = out.reshape(-1, 2)
+        return out[:, 0].reshape(u.shape), out[:, 1].reshape(v.shape)
+
     @property
     def K(self) -> np.ndarray:
         """3x3 intrinsic matrix."""

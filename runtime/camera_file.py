@@ -29,7 +29,7 @@ import yaml
 from runtime.camera import CameraModel
 from runtime.errors import UsageError
 
-__all__ = ["CameraFile", "read_camera_file"]
+__all__ = ["CameraFile", "device_camera_path", "read_camera_file"]
 
 HINT = ("give an OpenCV calibration file (camera_matrix, distortion_coefficients, image_width, image_height), "
         "a recording folder or its meta.yaml")
@@ -125,9 +125,33 @@ def _meta(path: Path, raw) -> CameraFile:
     return CameraFile(cam, True, str(path))
 
 
+def cameras_dir() -> Path:
+    """Where ``arianna calibrate-camera --device`` keeps intrinsics per phone model:
+    ``$ARIANNA_CAMERAS``, else ``~/.config/arianna/cameras``."""
+    env = os.environ.get("ARIANNA_CAMERAS")
+    return Path(env) if env else Path.home() / ".config" / "arianna" / "cameras"
+
+
+def device_camera_path(device: str) -> Path:
+    """The calibration file of a phone model (``"Pixel 7"`` -> ``.../pixel-7.yml``)."""
+    slug = "".join(ch if ch.isalnum() else "-" for ch in device.strip().lower()).strip("-")
+    while "--" in slug:
+        slug = slug.replace("--", "-")
+    if not slug:
+        raise UsageError(f"device model {device!r} has no letters or digits", hint='e.g. --device "Pixel 7"')
+    return cameras_dir() / f"{slug}.yml"
+
+
 def read_camera_file(path: str | os.PathLike) -> CameraFile:
-    """Read ``--camera FILE`` (see the module's notes); :class:`UsageError` on anything unusable."""
+    """Read ``--camera FILE`` (see the module's notes); :class:`UsageError` on anything unusable.
+
+    A name that is no file but a phone model calibrated with ``arianna calibrate-camera --device``
+    reads that model's file."""
     p = Path(path)
+    if not p.exists() and len(p.parts) == 1 and any(ch.isalnum() for ch in str(path)):
+        stored = device_camera_path(str(path))
+        if stored.is_file():
+            p = stored
     if p.is_dir():
         p = p / "meta.yaml"
     if not p.is_file():

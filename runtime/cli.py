@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "vision": ("runtime.commands.vision", "run the vision stage on an image, a video or a recording"),
     "steps": ("runtime.commands.steps", "run step detection on an IMU file or recording"),
     "calibrate": ("runtime.commands.calibrate", "fit the venue's tape colour models from photos or a recording of its tape"),
+    "calibrate-camera": ("runtime.commands.calibrate_camera", "a phone camera's intrinsics from photos of the ChArUco sheet"),
     "calibrate-steps": ("runtime.commands.calibrate_steps", "fit the walker's step length (Weinberg beta) on a walk of known length"),
     "eval": ("runtime.commands.eval_cmd", "the paper's experiments: PDR-only against the fused tracker"),
     "bench": ("runtime.commands.bench", "per-stage cost and real-time factor"),

@@ -44,6 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="make (once) and use a self-signed certificate for this machine's LAN names")
     parser.add_argument("--insecure-http", action="store_true",
                         help="plain HTTP, for tests on loopback only (phones give no camera or sensors to it)")
+    parser.add_argument("--camera", metavar="FILE",
+                        help="the phones' camera: an OpenCV calibration file (arianna calibrate-camera) or a calibrated "
+                             "phone model's name, used for visitors whose hello gives no intrinsics (default: each phone "
+                             "model's own calibration if kept, else the hello's field of view)")
     parser.add_argument("--record", metavar="DIR", help="write every walk as a recording into DIR (off by default)")
     parser.add_argument("--max-sessions", type=int, default=25, metavar="N", help="visitors at once (default 25)")
     parser.add_argument("--qr-png", metavar="FILE", help="also write the entrance QR code of the first venue as PNG")
@@ -162,7 +166,13 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
     ssl_ctx = _ssl(args)
     cores = os.cpu_count() or 1
     processes = args.processes if args.processes is not None else (cores if cores > 1 else 0)
-    server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers, processes=processes)
+    camera = None
+    if args.camera:
+        from runtime.camera_file import read_camera_file
+
+        camera = read_camera_file(args.camera)  # a bad file stops the server here, with what and where
+    server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers, processes=processes,
+                    camera_file=camera)
     runner = web.AppRunner(server.app(), access_log=None, handle_signals=False, shutdown_timeout=SHUTDOWN_S)
     await runner.setup()
     host = args.host or ("127.0.0.1" if args.insecure_http else None)

@@ -98,8 +98,10 @@ class Server:
 
     def __init__(self, venues: dict[str, ServedVenue], *, limits: Limits | None = None, max_sessions: int = 25,
                  record_dir: Path | None = None, workers: int | None = None, processes: int = 0,
-                 hello_timeout_s: float = HELLO_TIMEOUT_S, max_connections: int | None = None) -> None:
+                 hello_timeout_s: float = HELLO_TIMEOUT_S, max_connections: int | None = None,
+                 camera_file=None) -> None:
         self.venues = venues
+        self.camera_file = camera_file  # arianna serve --camera: a CameraFile for hellos without intrinsics
         self.limits = limits or Limits()
         self.max_sessions = max_sessions
         self.record_dir = Path(record_dir) if record_dir is not None else None
@@ -252,7 +254,8 @@ class Server:
                                         f"{hello.destination!r}; choose one of the list"))
         token = secrets.token_urlsafe(18)
         early: list[dict] = []  # what the walk says while it starts waits for the welcome (the protocol's first message)
-        session = Session(token, served, hello, self.limits, self.walks, self.record_dir, early.append)
+        session = Session(token, served, hello, self.limits, self.walks, self.record_dir, early.append,
+                          camera_file=self.camera_file)
         self.sessions[token] = session
         self.conns[token] = conn
         if poi is not None:
@@ -288,7 +291,8 @@ class Server:
                 "venue": session.served.summary(), "destination": session.destination, "start": session.start,
                 "recording": self.record_dir is not None,
                 "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx,
-                           "cy": cam.cy, "height_m": cam.height_m, "pitch_deg": cam.pitch_deg},
+                           "cy": cam.cy, "height_m": cam.height_m, "pitch_deg": cam.pitch_deg,
+                           **({"dist": list(cam.dist)} if cam.distorted else {})},
                 "limits": self.limits.to_dict()}
 
     async def _serve(self, ws: web.WebSocketResponse, conn: Connection, session: Session) -> None:

@@ -85,7 +85,7 @@ class Session:
     """A visitor's session; the server makes one per new ``hello`` (see ``runtime.serve.app``)."""
 
     def __init__(self, token: str, served: ServedVenue, hello: Hello, limits: Limits, walks: Walks,
-                 record_dir: Path | None, send: Callable[[dict], None]) -> None:
+                 record_dir: Path | None, send: Callable[[dict], None], camera_file=None) -> None:
         self.token = token
         self.served = served
         self.hello = hello
@@ -93,7 +93,8 @@ class Session:
         self.walks = walks
         self.record_dir = record_dir
         self.send = send  # the attached connection's outbox (a no-op while detached)
-        self.camera = camera_from_spec(hello.camera)
+        # the hello's intrinsics, else the server's --camera or the phone model's calibration, else its field of view
+        self.camera = camera_from_spec(hello.camera, camera_file, str((hello.device or {}).get("model", "")))
         self.start = hello.start
         self.destination: str | None = None
         self.walking = False  # the walk exists (in a worker): items are fed

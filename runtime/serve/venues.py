@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -94,9 +94,29 @@ def load_served(refs: list[str]) -> dict[str, ServedVenue]:
     return out
 
 
-def camera_from_spec(spec: CameraSpec) -> CameraModel:
-    """The camera model of a ``hello.camera`` (PROTOCOL.md: intrinsics, else fov, else the default)."""
+def camera_from_spec(spec: CameraSpec, calibrated=None, device: str = "") -> CameraModel:
+    """The camera model of a ``hello.camera`` (PROTOCOL.md): the hello's intrinsics when it gives all
+    four; else a calibration (``arianna serve --camera FILE``, or the phone model's own from
+    ``arianna calibrate-camera --device``: lens distortion included) when it fits the frames' aspect
+    ratio; else the hello's field of view; else the default field of view, square pixels.
+
+    Args:
+        calibrated: the server's ``--camera`` (a :class:`runtime.camera_file.CameraFile`) or None.
+        device: ``hello.device.model``, looked up among the calibrated phone models.
+    """
     w, h = spec.width, spec.height
+    pose = {"height_m": DEFAULT_CAMERA.height_m if spec.height_m is None else spec.height_m,
+            "pitch_deg": DEFAULT_CAMERA.pitch_deg if spec.pitch_deg is None else spec.pitch_deg}
+    if spec.intrinsics is None:
+        cal = calibrated if calibrated is not None else _device_camera(device)
+        if cal is not None:
+            try:
+                model = cal.for_frames(w, h)
+            except UsageError:
+                model = None  # another aspect ratio (a rotated or cropped stream): the field of view below
+            if model is not None:
+                return replace(model, height_m=spec.height_m if spec.height_m is not None else model.height_m,
+                               pitch_deg=spec.pitch_deg if spec.pitch_deg is not None else model.pitch_deg)
     if spec.intrinsics is not None:
         fx, fy, cx, cy = spec.intrinsics
     elif spec.fov_deg is not None:
@@ -105,6 +125,17 @@ def camera_from_spec(spec: CameraSpec) -> CameraModel:
     else:
         fx = fy = DEFAULT_CAMERA.fx * w / DEFAULT_CAMERA.width  # the default field of view, square pixels
         cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
-    return CameraModel(width=w, height=h, fx=float(fx), fy=float(fy), cx=float(cx), cy=float(cy),
-                       height_m=DEFAULT_CAMERA.height_m if spec.height_m is None else spec.height_m,
-                       pitch_deg=DEFAULT_CAMERA.pitch_deg if spec.pitch_deg is None else spec.pitch_deg)
+    return CameraModel(width=w, height=h, fx=float(fx), fy=float(fy), cx=float(cx), cy=float(cy), **pose)
+
+
+def _device_camera(device: str):
+    """The calibration ``arianna calibrate-camera --device`` kept for a phone model, or None."""
+    from runtime.camera_file import device_camera_path, read_camera_file
+
+    if not device or not any(ch.isalnum() for ch in device):
+        return None
+    try:
+        path = device_camera_path(device)
+        return read_camera_file(path) if path.is_file() else None
+    except UsageError:
+        return None  # an unreadable file of that model: as if none (the field of view is used)

@@ -380,6 +380,9 @@ class FlowEstimator:
         if n < len(p0):
             ends = ends[np.concatenate((ok, ok))]
         ends_px = ends.astype(np.float64)
+        if self.camera.distorted:  # the tracked points through the lens model (points, not the frames)
+            u, v = self.camera.undistort_pixels(ends_px[:, 0, 0], ends_px[:, 0, 1])
+            ends_px = np.stack([u, v], axis=1).reshape(-1, 1, 2)
         inliers = _rigid_inliers(self._pixel_to_floor, ends_px, n)
         flat = ends_px.reshape(-1, 2)
         move, turn, used = _solve(self.camera, flat[:n][inliers], flat[n:][inliers])

@@ -61,7 +61,10 @@ def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> Iterator[float]:
     t = (mid_u - rho * c) * -s + (mid_v - rho * s) * c  # along-line coordinate of the centre's foot
     bu, bv = rho * c - s * t, rho * s + c * t
     g = _pixel_to_floor(cam)
-    ends = [g @ np.vstack([bu - k * 20.0 * s, bv + k * 20.0 * c, np.ones(len(bu))]) for k in (-1.0, 1.0)]
+    ends = []
+    for k in (-1.0, 1.0):
+        u, v = cam.undistort_pixels(bu - k * 20.0 * s, bv + k * 20.0 * c)  # unchanged without lens distortion
+        ends.append(g @ np.vstack([u, v, np.ones(len(bu))]))
     h0, h1 = ends
     ok = (np.abs(h0[2]) > 1e-9) & (np.abs(h1[2]) > 1e-9) & _in_front(grid, ends)
     x0, y0 = h0[0] / np.where(ok, h0[2], 1.0), h0[1] / np.where(ok, h0[2], 1.0)

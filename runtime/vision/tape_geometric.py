@@ -186,6 +186,8 @@ def _sample_profile(images, camera: CameraModel, q, d, n, s_lo, s_hi, offsets):
     wsafe = np.where(wpos, w, 1.0)
     u = (h[0, 0] * px + h[0, 1] * py + h[0, 2]) / wsafe
     v = (h[1, 0] * px + h[1, 1] * py + h[1, 2]) / wsafe
+    if camera.distorted:  # the floor points where the lens puts them (points, not the image)
+        u, v = camera.distort_pixels(u, v)
     ok = wpos & (u >= 0) & (u <= camera.width - 1) & (v >= 0) & (v <= camera.height - 1)
     ui = np.where(ok, u + 0.5, 0).astype(np.intp)
     vi = np.where(ok, v + 0.5, 0).astype(np.intp)

@@ -123,6 +123,29 @@ def test_camera_from_the_hello():
     assert (k.fx, k.fy, k.cx, k.cy) == (140.0, 141.0, 90.0, 70.0)
 
 
+def test_a_calibrated_camera_is_used_when_the_hello_gives_no_intrinsics(tmp_path, monkeypatch):
+    """arianna serve --camera FILE, or the phone model's calibration (calibrate-camera --device), lens included."""
+    from runtime.camera_file import device_camera_path, read_camera_file
+
+    monkeypatch.setenv("ARIANNA_CAMERAS", str(tmp_path))
+    cal = tmp_path / "cal.yml"
+    cal.write_text("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
+                   "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 520., 0., 320., 0., 522., 240., 0., 0., 1. ]\n"
+                   "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                   "   data: [ -0.28, 0.09, 0., 0., 0. ]\n", encoding="utf-8")
+    file = read_camera_file(cal)
+    m = camera_from_spec(CameraSpec(192, 144, fov_deg=60.0, pitch_deg=25.0), file)
+    assert m.fx == pytest.approx(520 * 192 / 640) and m.distorted and m.pitch_deg == 25.0  # the file wins over the fov
+    k = camera_from_spec(CameraSpec(192, 144, intrinsics=(140.0, 141.0, 90.0, 70.0)), file)
+    assert (k.fx, k.dist) == (140.0, ())  # the hello's own intrinsics (a replay) win
+    portrait = camera_from_spec(CameraSpec(144, 192, fov_deg=60.0), file)  # another aspect: the file does not fit
+    assert portrait.fx == pytest.approx(72 / math.tan(math.radians(30))) and not portrait.distorted
+    device_camera_path("Pixel 7").write_text(cal.read_text(encoding="utf-8"), encoding="utf-8")
+    phone = camera_from_spec(CameraSpec(192, 144), None, "Pixel 7")
+    assert phone.fx == pytest.approx(156.0) and phone.distorted
+    assert camera_from_spec(CameraSpec(192, 144), None, "Unknown Phone") == DEFAULT_CAMERA
+
+
 def test_the_walk_clock_gives_recording_times():
     clock = WalkClock(0.0)
     assert clock.t_s(0.000415 * 1000.0) == 0.000415 and clock.t_s(12345.6789) == 12.345679

@@ -267,3 +267,30 @@ def test_every_second_frame_of_a_simulated_walk_on_paving_bricks() -> None:
     e = np.array(errors)
     assert len(e) >= 80
     assert abs(e.mean()) < 0.02 and math.sqrt(np.mean(e**2)) < 0.06 and np.abs(e).max() < 0.25
+
+
+def _through_lens(img: np.ndarray, lens: CameraModel) -> np.ndarray:
+    """What a camera with ``lens``'s distortion records of the ideal pinhole frame ``img``: each recorded
+    pixel shows the ideal pixel its ray goes through (points undistorted, the frame resampled once)."""
+    v, u = np.mgrid[0:img.shape[0], 0:img.shape[1]].astype(np.float64)
+    ui, vi = lens.undistort_pixels(u, v)
+    import cv2
+
+    return cv2.remap(img, ui.astype(np.float32), vi.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+
+
+def test_lens_distortion_is_undone_on_the_tracked_points() -> None:
+    """A wide lens (k1 = -0.25) bends the floor's motion field; with the lens in the camera model the
+    flow measures the shift as on an ideal lens, without it the shift comes out wrong."""
+    from dataclasses import replace
+
+    lens = replace(CAM, dist=(-0.25, 0.05, 0.0, 0.0, 0.0))
+    a, b = (_through_lens(img, lens) for img in _pair(0.0, 0.05, 0.0))
+    errs = {}
+    for name, cam in (("lens", lens), ("pinhole", CAM)):
+        est = FlowEstimator(cam)
+        est.update(0.0, a)
+        obs = est.update(0.05, b)
+        assert obs is not None and obs.valid
+        errs[name] = abs(obs.fwd_m - 0.05) + abs(obs.right_m)
+    assert errs["lens"] < 0.004 and errs["pinhole"] > 3 * errs["lens"], errs
