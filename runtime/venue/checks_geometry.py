@@ -46,15 +46,21 @@ def run(c: Checker) -> None:
 
 
 def _usable_lines(c: Checker) -> dict[str, tuple[Edge, LineString]]:
-    """Edges whose nodes exist and whose coordinates are finite, as LineStrings; length rules."""
+    """Edges whose nodes exist and whose coordinates are finite, as LineStrings; length rules.
+
+    The LineStrings and their self-crossing test are made for all edges at once (shapely's array
+    functions: the same geometries, without a Python call each); the problems come in edge order."""
     nodes: dict = {}
     for n in c.venue.nodes:
         nodes.setdefault(n.id, n)
-    out: dict[str, tuple[Edge, LineString]] = {}
+    events: list[tuple] = []  # in edge order: ("problem", severity, edge, field, message, code) or ("line", edge, k)
+    coords: list = []
+    which: list[int] = []  # per coordinate: the number of its geometry
+    coords_of: list[int] = []  # per geometry: its number of coordinates
     for e in c.venue.edges:
         if e.from_node == e.to_node:
-            c.error("edges", e, "to", f"edge {e.id!r} starts and ends at node {e.from_node!r}; a loop "
-                    "needs at least two nodes on it (split the tape with a corner node)", "self-loop")
+            events.append(("problem", "error", e, "to", f"edge {e.id!r} starts and ends at node {e.from_node!r}; a "
+                           "loop needs at least two nodes on it (split the tape with a corner node)", "self-loop"))
             continue
         try:
             pts = edge_points(nodes, e)
@@ -64,14 +70,31 @@ def _usable_lines(c: Checker) -> dict[str, tuple[Edge, LineString]]:
             continue
         length = polyline_length(pts)
         if length < ZERO_LENGTH_M:
-            c.error("edges", e, "", f"edge {e.id!r} has zero length: nodes {e.from_node!r} and "
-                    f"{e.to_node!r} are at the same place; move one or remove the edge", "zero-length")
+            events.append(("problem", "error", e, "", f"edge {e.id!r} has zero length: nodes {e.from_node!r} and "
+                           f"{e.to_node!r} are at the same place; move one or remove the edge", "zero-length"))
             continue
         if length < SHORT_EDGE_M:
-            c.warn("edges", e, "", f"edge {e.id!r} is only {length:.2f} m long; the camera may not see it "
-                   f"as a tape (merge it with its neighbour or make it at least {SHORT_EDGE_M} m)", "short-edge")
-        line = LineString(pts)
-        if not line.is_simple:
+            events.append(("problem", "warning", e, "", f"edge {e.id!r} is only {length:.2f} m long; the camera may "
+                           f"not see it as a tape (merge it with its neighbour or make it at least {SHORT_EDGE_M} m)",
+                           "short-edge"))
+        events.append(("line", e, len(coords_of)))
+        which.extend([len(coords_of)] * len(pts))
+        coords_of.append(len(pts))
+        coords.extend(pts)
+    built: list[LineString] = []
+    simple: list[bool] = []
+    if coords:
+        geoms = shapely.linestrings(np.asarray(coords, dtype=float), indices=np.asarray(which))
+        built, simple = geoms.tolist(), shapely.is_simple(geoms).tolist()
+    out: dict[str, tuple[Edge, LineString]] = {}
+    for ev in events:
+        if ev[0] == "problem":
+            _, severity, e, field, message, code = ev
+            c.add(severity, "edges", e, field, message, code)
+            continue
+        _, e, k = ev
+        line = built[k]
+        if not simple[k]:
             c.error("edges", e, "points", f"edge {e.id!r} crosses itself; reorder its points or split it "
                     "with a node where it crosses", "tape-self-cross")
         if e.id not in out:
@@ -256,34 +279,88 @@ def _side(c: Checker, p: Poi, pt: Point, nearest: tuple[Edge, LineString]) -> No
 
 def _graph(c: Checker, lines: dict[str, tuple[Edge, LineString]], extra: list[tuple[str, str]] = ()) -> None:
     """Isolated nodes, disconnected parts, one-way traps; ``extra``: directed (a, b) hops that are
-    not tape (a venue with levels: its connectors)."""
-    g = nx.MultiGraph()
-    dg = nx.DiGraph()
-    g.add_nodes_from(n.id for n in c.venue.nodes)
+    not tape (a venue with levels: its connectors).
+
+    On plain dicts (networkx's graphs cost ~1 s to build at 50 000 tapes): the parts are sets, the
+    same whatever the search order; a part is strongly connected when one node reaches all of
+    it and all of it reaches that node. Only a part that is not gets networkx's condensation (the
+    same digraph, built in the same order, so the same warning)."""
+    degree: dict[str, int] = {n.id: 0 for n in c.venue.nodes}
+    nbrs: dict[str, set[str]] = {n: set() for n in degree}
+    succ: dict[str, set[str]] = {}
+    pred: dict[str, set[str]] = {}
+    directed: list[tuple[str, str]] = []  # in the order the digraph of old added them
+
+    def tape(a: str, b: str) -> None:
+        for n in (a, b):
+            degree[n] = degree.get(n, 0) + 1
+            nbrs.setdefault(n, set())
+        nbrs[a].add(b)
+        nbrs[b].add(a)
+
+    def hop(a: str, b: str) -> None:
+        directed.append((a, b))
+        succ.setdefault(a, set()).add(b)
+        pred.setdefault(b, set()).add(a)
+        succ.setdefault(b, set())
+        pred.setdefault(a, set())
+
     for e, _ in lines.values():
-        g.add_edge(e.from_node, e.to_node, key=e.id)
-        dg.add_edge(e.from_node, e.to_node)
+        tape(e.from_node, e.to_node)
+        hop(e.from_node, e.to_node)
         if e.bidirectional:
-            dg.add_edge(e.to_node, e.from_node)
+            hop(e.to_node, e.from_node)
     for a, b in extra:
-        g.add_edge(a, b)
-        dg.add_edge(a, b)
+        tape(a, b)
+        hop(a, b)
     nodes = {}
     for n in c.venue.nodes:
         nodes.setdefault(n.id, n)
     attached = {e.from_node for e in c.venue.edges} | {e.to_node for e in c.venue.edges}
     for nid, n in nodes.items():
-        if g.degree(nid) == 0 and nid not in attached:
+        if degree.get(nid, 0) == 0 and nid not in attached:
             c.warn("nodes", n, "", f"node {nid!r} has no tape; connect it with an edge or remove it", "isolated-node")
-    parts = sorted((p for p in nx.connected_components(g) if len(p) > 1 or g.degree(next(iter(p))) > 0),
-                   key=lambda p: (-len(p), sorted(p)[0]))
+    parts = sorted((p for p in _parts(nbrs) if len(p) > 1 or degree[next(iter(p))] > 0),
+                   key=lambda p: (-len(p), min(p)))
     for part in parts[1:]:
         first = nodes[sorted(part)[0]]
         c.warn("nodes", first, "", f"nodes {', '.join(sorted(part)[:6])}{' ...' if len(part) > 6 else ''} are "
                f"not connected to the main tape network (from {sorted(parts[0])[0]!r}); routes cannot "
                "reach them: join them with a tape if walkers should", "disconnected")
+    dg = None
     for part in parts:
+        inside = [n for n in part if n in succ]
+        if len(inside) < 2 or (len(_reached(succ, inside[0])) == len(inside)
+                               and len(_reached(pred, inside[0])) == len(inside)):
+            continue
+        if dg is None:
+            dg = nx.DiGraph()
+            dg.add_edges_from(directed)
         _one_way(c, dg.subgraph(part), nodes)
+
+
+def _parts(nbrs: dict[str, set[str]]) -> list[set[str]]:
+    """The connected parts of an undirected graph given by its neighbour sets."""
+    seen: set[str] = set()
+    out = []
+    for start in nbrs:
+        if start not in seen:
+            part = _reached(nbrs, start)
+            seen |= part
+            out.append(part)
+    return out
+
+
+def _reached(adj: dict[str, set[str]], start: str) -> set[str]:
+    """Every node reachable from ``start`` (itself included)."""
+    found = {start}
+    todo = [start]
+    while todo:
+        for m in adj[todo.pop()]:
+            if m not in found:
+                found.add(m)
+                todo.append(m)
+    return found
 
 
 def _one_way(c: Checker, dg: nx.DiGraph, nodes: dict) -> None:
