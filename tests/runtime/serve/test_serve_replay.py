@@ -79,3 +79,45 @@ def test_navigators_in_worker_processes_give_the_same_events(walk_rec, reference
     assert result.errors == [] and result.bye["frames"]["dropped_behind"] == 0
     ref = [e for e in reference_events if e[0] <= PREFIX_S - 0.3]  # (what waits at the cut is flushed at stop)
     assert_same_events(live_events(result)[:len(ref)], ref, tol_s=1e-3)
+
+
+def test_a_killed_navigator_process_ends_its_walks_and_the_next_visitor_gets_a_new_one(walk_rec):
+    """Out of memory or killed: its sessions end with 'internal' (no hang), the server goes on."""
+    import os
+    import signal
+
+    import aiohttp
+
+    from runtime.serve.client import hello_message
+
+    plan = plan_replay(str(walk_rec))
+
+    async def go():
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS, processes=1)
+        async with running(server) as url, aiohttp.ClientSession() as http:
+            ws = await http.ws_connect(url)
+            await ws.send_str(json.dumps(hello_message(plan, VENUE, DEST, START)))
+            seen = []
+            for due_s, payload in plan.messages:
+                if due_s > 1.0:
+                    break
+                await (ws.send_bytes(payload) if isinstance(payload, bytes) else ws.send_str(payload))
+            while not any(m.get("type") == "event" for m in seen):  # the walk runs in the process
+                seen.append(json.loads((await asyncio.wait_for(ws.receive(), 60.0)).data))
+            pid = server.walks.workers[0].proc.pid
+            os.kill(pid, signal.SIGKILL)
+            await asyncio.to_thread(server.walks.workers[0].proc.join, 10.0)
+            for due_s, payload in plan.messages:
+                if 1.0 < due_s <= 2.0:
+                    await (ws.send_bytes(payload) if isinstance(payload, bytes) else ws.send_str(payload))
+            while True:
+                msg = await asyncio.wait_for(ws.receive(), 60.0)
+                if msg.type != aiohttp.WSMsgType.TEXT:
+                    break
+                seen.append(json.loads(msg.data))
+            await ws.close()
+            after = await replay(url, plan, VENUE, DEST, START, speed=None, upto_s=2.0, timeout_s=60.0)
+            return seen, after, pid, server.walks.workers[0].proc.pid
+    seen, after, old_pid, new_pid = asyncio.run(go())
+    assert [m["code"] for m in seen if m.get("type") == "error"] == ["internal"]
+    assert new_pid != old_pid and after.errors == [] and after.bye["reason"] == "stop" and after.events
