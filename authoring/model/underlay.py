@@ -38,6 +38,7 @@ __all__ = ["LoadedUnderlay", "load_underlays", "pixel_to_venue", "venue_to_pixel
 PLANS_DIR = "plans"  # where a plan from outside the venue folder is copied
 MAX_SIDE_PX = 4096  # [px] a larger image is drawn from a copy shrunk to this side (the terminal shows far less)
 MAX_IMAGE_BYTES = 64 * 1024 * 1024  # [bytes] a larger file is not read
+MAX_IMAGE_PIXELS = 100_000_000  # [px] a larger image (by its header) is not decoded: 400 MB of RGBA
 
 
 @dataclass(frozen=True)
@@ -125,17 +126,46 @@ def floor_info_placement(image: Path) -> tuple[float, tuple[float, float], str] 
     return w_px / width_m, (0.0, round(height_m, 3)), f"{info.name}: the floor is {width_m:.2f} x {height_m:.2f} m"
 
 
+def _declared_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) a PNG or JPEG says it has, read from its header (before decoding it); None if not found."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR":
+        return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    if data[:2] == b"\xff\xd8":
+        k = 2
+        while k + 9 < len(data):
+            if data[k] != 0xFF:
+                k += 1
+                continue
+            marker = data[k + 1]
+            if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7 or marker == 0xFF:
+                k += 1 if marker == 0xFF else 2
+                continue
+            length = int.from_bytes(data[k + 2:k + 4], "big")
+            if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):  # a start of frame
+                return int.from_bytes(data[k + 7:k + 9], "big"), int.from_bytes(data[k + 5:k + 7], "big")
+            k += 2 + length
+    return None
+
+
 def _read_image(path: Path) -> np.ndarray:
     import cv2
 
     try:
+        if not path.is_file():
+            raise EditError(f"the plan {path} is not a file", hint="give a PNG or JPEG file")
         size = path.stat().st_size
+        if size > MAX_IMAGE_BYTES:
+            raise EditError(f"the plan {path} is {size // 2**20} MB, more than {MAX_IMAGE_BYTES // 2**20} MB",
+                            hint="export it at a lower resolution (a few thousand pixels a side is plenty)")
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_IMAGE_BYTES + 1)
     except OSError as exc:
         raise EditError(f"cannot read the plan {path}: {exc.strerror}", hint="check the path") from None
-    if size > MAX_IMAGE_BYTES:
-        raise EditError(f"the plan {path} is {size // 2**20} MB, more than {MAX_IMAGE_BYTES // 2**20} MB",
+    declared = _declared_size(raw)
+    if declared is not None and declared[0] * declared[1] > MAX_IMAGE_PIXELS:
+        raise EditError(f"the plan {path} is {declared[0]} x {declared[1]} pixels, more than {MAX_IMAGE_PIXELS // 10**6} million",
                         hint="export it at a lower resolution (a few thousand pixels a side is plenty)")
-    data = np.fromfile(str(path), dtype=np.uint8)
+    data = np.frombuffer(raw, dtype=np.uint8)
     image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
     if image is None or image.ndim not in (2, 3):
         raise EditError(f"{path} is not a PNG or JPEG image this editor can read", hint="export the plan as PNG or JPEG")
@@ -179,6 +209,12 @@ def load_underlays(venue: Venue, folder: Path) -> list[LoadedUnderlay]:
     for u in venue.underlays:
         path = folder / u.file
         try:
+            if not path.resolve().is_relative_to(folder.resolve()):
+                out.append(LoadedUnderlay(u, error="it leads outside the venue folder; put the file itself in the folder"))
+                continue
+            if not path.is_file():
+                out.append(LoadedUnderlay(u, error="no such file in the venue folder" if not path.exists() else "not a plain file"))
+                continue
             stat = path.stat()
             key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, u, venue.geo if u.kind == "geojson" else None)
         except OSError as exc:

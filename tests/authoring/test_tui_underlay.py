@@ -172,3 +172,26 @@ def test_a_plan_hidden_with_o_and_an_image_placed_by_two_points(tmp_path):
 
     drive(folder, script)
     assert (folder / "plans" / "scan.png").is_file()
+
+
+def test_plans_that_cannot_be_drawn_say_why_and_nothing_is_read_from_outside(tmp_path):
+    import os
+    import struct
+    import zlib
+
+    from authoring.model.underlay import load_underlays
+    from runtime.venue.model import Venue
+
+    folder = tmp_path / "v"
+    folder.mkdir()
+    (folder / "bomb.png").write_bytes(b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + b"IHDR" + struct.pack(">II", 60000, 60000)
+                                      + b"\x08\x06\x00\x00\x00" + struct.pack(">I", zlib.crc32(b"IHDR")))
+    (folder / "text.png").write_text("not an image")
+    os.symlink("/dev/zero", folder / "zero.png")
+    os.mkfifo(folder / "fifo.png")
+    names = ["bomb.png", "text.png", "zero.png", "fifo.png", "missing.png"]
+    venue = Venue("v", "V", underlays=tuple(Underlay(n, 10.0) for n in names))
+    said = {u.underlay.file: u.error for u in load_underlays(venue, folder)}
+    assert "60000 x 60000 pixels" in said["bomb.png"] and "not a PNG or JPEG" in said["text.png"]
+    assert "outside the venue folder" in said["zero.png"] and "not a plain file" in said["fifo.png"]
+    assert "no such file" in said["missing.png"]
