@@ -256,14 +256,22 @@ def add_underlay_file(folder: Path, source: Path) -> str:
         return source.resolve().relative_to(folder.resolve()).as_posix()
     except ValueError:
         pass
+    from authoring.errors import disk_error
+
     name = "".join(c if c.isalnum() or c in "-_." else "_" for c in source.name)[:120] or "plan"
     target = folder / PLANS_DIR / name
-    data = source.read_bytes()
+    try:
+        data = source.read_bytes()
+    except OSError as exc:
+        raise EditError(f"cannot read {source}: {exc.strerror or exc}", hint="check the file") from None
     if target.exists() and target.read_bytes() != data:
         raise EditError(f"{PLANS_DIR}/{name} already holds another file", hint="rename the plan, or remove the old one from plans/")
     if not target.exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(target, data)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(target, data)
+        except OSError as exc:  # disk full, read-only folder: said in the form, the venue unchanged
+            raise disk_error(exc, f"the copy of the plan in {PLANS_DIR}/ (the venue is unchanged)", target) from None
     return f"{PLANS_DIR}/{name}"
 
 

@@ -195,3 +195,32 @@ def test_plans_that_cannot_be_drawn_say_why_and_nothing_is_read_from_outside(tmp
     assert "60000 x 60000 pixels" in said["bomb.png"] and "not a PNG or JPEG" in said["text.png"]
     assert "outside the venue folder" in said["zero.png"] and "not a plain file" in said["fifo.png"]
     assert "no such file" in said["missing.png"]
+
+
+def test_a_plan_that_cannot_be_copied_on_a_full_disk_is_said_in_the_form(tmp_path, monkeypatch):
+    import errno
+
+    import cv2
+    import numpy as np
+
+    import runtime.fsio
+
+    folder = tmp_path / "site"
+    s = open_session(folder)
+    s.apply("", edits.add_node, 0, 0)
+    s.save()
+    plan = tmp_path / "scan.png"
+    cv2.imwrite(str(plan), np.full((50, 80, 3), 255, np.uint8))
+
+    def full(path, data, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    async def script(app, pilot):
+        monkeypatch.setattr(runtime.fsio, "atomic_write_bytes", full)
+        await keys(pilot, "U")
+        await fill(app, pilot, file=str(plan), ppm="10")
+        assert isinstance(app.screen, FormScreen)  # still open, the reason under the fields
+        assert "cannot write the copy of the plan" in str(app.screen.query_one("#form-error").render())
+        assert app.session.venue.underlays == () and not (folder / "plans").exists()
+
+    drive(folder, script)
