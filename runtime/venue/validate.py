@@ -195,9 +195,11 @@ def _venue_fields(c: Checker) -> None:
     t = v.tape
     for field, color in (("tape.left_color", t.left_color), ("tape.right_color", t.right_color)):
         c.choice("", None, field, color, TAPE_COLORS, "tape color", "bad-color")
-    if t.left_color == t.right_color:
-        c.error("", None, "tape.left_color", "left and right tape colors must differ, or walkers cannot "
-                "tell the direction of the tape", "same-colors")
+    if t.left_color == t.right_color:  # single-colour tape (issue 18): the vision stage says the order is unresolved
+        c.warn("", None, "tape.left_color", f"single-colour tape ({t.left_color} both sides): the camera cannot tell "
+               "which way along a tape the walker faces; the runtime takes it from the phone's heading and the map. "
+               "Use two colours where you can",
+               "single-color")
     c.number("", None, "tape.band_width_m", t.band_width_m, "band_width_m")
     for cal in t.color_models:
         _color_model(c, cal)

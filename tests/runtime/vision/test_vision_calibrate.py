@@ -165,3 +165,14 @@ def test_the_command_writes_the_models_and_the_picture(tmp_path, dull, capsys) -
     assert main(["calibrate", str(folder), "--from", str(tmp_path / "wood.png"), "--colors", "blue", *cam]) == 1
     assert (folder / "venue.yaml").read_text(encoding="utf-8") == after
     assert main(["calibrate", str(folder), "--from", str(shots[0]), "--colors", "teal"]) == 2
+
+
+def test_a_single_colour_venue_is_valid_with_a_warning(tmp_path) -> None:
+    """Issue 18: a venue can describe single-colour tape (the stage then says the order is unresolved)."""
+    path = _venue_copy(tmp_path) / "venue.yaml"
+    path.write_text(path.read_text(encoding="utf-8").replace("  right_color: yellow\n", "  right_color: blue\n", 1),
+                    encoding="utf-8")
+    venue, problems = check_venue(path)
+    assert not [p for p in problems if p.severity == "error"]
+    assert [p.code for p in problems if p.severity == "warning" and p.code == "single-color"] == ["single-color"]
+    assert VisionPipeline(CAM, venue, markers=False).tape.single
