@@ -6,6 +6,8 @@ reach a file path or a venue outside it.
 
 from __future__ import annotations
 
+import functools
+import logging
 import math
 import os
 from dataclasses import dataclass, replace
@@ -112,8 +114,9 @@ def camera_from_spec(spec: CameraSpec, calibrated=None, device: str = "") -> Cam
         if cal is not None:
             try:
                 model = cal.for_frames(w, h)
-            except UsageError:
-                model = None  # another aspect ratio (a rotated or cropped stream): the field of view below
+            except UsageError as exc:  # another aspect ratio (a rotated or cropped stream): the field of view below
+                model = None
+                _say_unfit(cal.source, w, h, str(exc))
             if model is not None:
                 return replace(model, height_m=spec.height_m if spec.height_m is not None else model.height_m,
                                pitch_deg=spec.pitch_deg if spec.pitch_deg is not None else model.pitch_deg)
@@ -126,6 +129,13 @@ def camera_from_spec(spec: CameraSpec, calibrated=None, device: str = "") -> Cam
         fx = fy = DEFAULT_CAMERA.fx * w / DEFAULT_CAMERA.width  # the default field of view, square pixels
         cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
     return CameraModel(width=w, height=h, fx=float(fx), fy=float(fy), cx=float(cx), cy=float(cy), **pose)
+
+
+@functools.lru_cache(maxsize=64)
+def _say_unfit(source: str, width: int, height: int, why: str) -> None:
+    """Log once per calibration and frame size that it does not fit (the session uses the field of view)."""
+    logging.getLogger("arianna.serve").warning("the camera calibration %s does not fit %dx%d frames (%s); "
+                                               "those sessions use the page's field of view", source, width, height, why)
 
 
 def _device_camera(device: str):
