@@ -21,6 +21,7 @@ __all__ = [
     "ImuSample",
     "FrameSample",
     "TruthSample",
+    "PressureSample",
     "TapeObservation",
     "JunctionObservation",
     "FlowObservation",
@@ -83,6 +84,14 @@ class TruthSample:
     x_m: float
     y_m: float
     heading_rad: float
+
+
+@dataclass(frozen=True, slots=True)
+class PressureSample:
+    """One barometer reading (recording format: the optional ``pressure.csv``, ``t_s,hpa``)."""
+
+    t_s: float
+    hpa: float
 
 
 # --------------------------------------------------------------------------- vision outputs

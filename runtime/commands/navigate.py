@@ -36,7 +36,7 @@ from runtime.nav.accuracy import nav_accuracy
 from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
 from runtime.nav.session import StartPose, start_from_place, start_from_truth
 from runtime.venue.graph import VenueGraph
-from runtime.venue.levelroute import one_plane
+from runtime.venue.levelroute import PROFILE_HELP, PROFILES, LevelRouter, check_profile, one_plane
 from runtime.venue.loader import find_venue, load_venue
 
 __all__ = ["add_arguments", "run"]
@@ -67,6 +67,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "venue and recording set-up, the navigator loop, scoring against truth")
     parser.add_argument("--force", action="store_true",
                         help="navigate a recording whose meta.yaml names another venue")
+    parser.add_argument("--needs", default="shortest", metavar="P",
+                        help=f"a venue with levels: the route profile, one of {', '.join(PROFILES)} ({PROFILE_HELP})")
     add_camera_arguments(parser)
 
 
@@ -89,10 +91,14 @@ def run(args: argparse.Namespace) -> int:
     clock = _Clock()
     venue_yaml = find_venue(args.venue)
     venue = load_venue(venue_yaml)
+    check_profile(args.needs)
     if venue.levels:  # the level walked: the destination's (and the start's, when named)
         from runtime.recording import open_recording as _open
 
         named = args.start or (_open(args.recording).meta.route or [None])[0]
+        router = LevelRouter(venue)
+        if named and router.level_of(named) != router.level_of(args.destination):
+            return _run_levels(args, venue, venue_yaml, named)
         venue = one_plane(venue, [p for p in (named, args.destination) if p], "arianna navigate")
     graph = VenueGraph(venue)
     if args.max_pixels <= 0:
@@ -243,3 +249,42 @@ def _summary(args, graph, rec, nav, audio, truth) -> int:
     else:
         print("no ground truth in the recording: no accuracy figures")
     return code
+
+
+def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str) -> int:
+    """A walk across levels (:class:`runtime.nav.floors.LevelNavigator`): the events, then where the
+    level was confirmed and whether the walk arrived. Truth scoring is per level only in the tests."""
+    import heapq
+
+    from runtime.nav.floors import LevelNavigator
+    from runtime.recording import open_recording
+    from runtime.recording.pressure import read_pressure
+
+    rec = open_recording(args.recording, max_pixels=args.max_pixels)
+    if rec.meta.venue_id and rec.meta.venue_id != venue.id and not args.force:
+        raise UsageError(f"the recording was made in venue {rec.meta.venue_id!r}, not in {venue.id!r}",
+                         where=str(args.recording),
+                         hint=f"navigate it in its own venue ({rec.meta.venue_id}), or pass --force to try anyway")
+    cam_file = camera_file(args)
+    camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
+    nav = LevelNavigator(venue, start, args.destination, camera_for(args, camera), profile=args.needs,
+                         mode="pdr" if args.pdr_only else "fused", guidance=venue_guidance_config(venue_yaml),
+                         tracker_config=_tracker_config(_profile(args)))
+    pressure = read_pressure(rec)
+    items = rec.imu() if args.pdr_only else rec.stream()
+    if pressure is not None:
+        items = heapq.merge(items, pressure.samples, key=lambda s: s.t_s)
+    for ev in nav.run(items):
+        print(json.dumps(event_dict(ev), ensure_ascii=False) if args.json else event_line(ev), flush=True)
+    summary = {"summary": True, "venue": venue.id, "destination": args.destination, "needs": args.needs,
+               "connectors": [leg.connector.id for leg in nav.route.connectors],
+               "levels_confirmed": [{"t_s": round(t, 2), "level": lv, "by": how} for t, lv, how in nav.confirmations],
+               "barometer": pressure is not None, "arrived": nav.arrived, "events": len(nav.events)}
+    if args.json:
+        print(json.dumps(summary, ensure_ascii=False))
+    else:
+        conf = ", ".join(f"level {lv} by {how} at {t:.1f} s" for t, lv, how in nav.confirmations) or "none"
+        print(f"{'arrived' if nav.arrived else 'did not arrive'} at {args.destination}; {len(nav.events)} events; "
+              f"connectors: {', '.join(summary['connectors']) or 'none'}; levels confirmed: {conf}"
+              f"{'' if pressure is not None else ' (no barometer in the recording)'}")
+    return 0 if nav.arrived else 1

@@ -23,7 +23,7 @@ from runtime.sim.config import SimConfig
 from runtime.sim.output import write_recording
 from runtime.sim.scenarios import SCENARIOS, WALKERS, get_scenario, walker_profile
 from runtime.sim.simulate import simulate
-from runtime.venue.levelroute import one_plane
+from runtime.venue.levelroute import PROFILE_HELP, PROFILES, LevelRouter, check_profile, one_plane
 from runtime.venue.loader import find_venue, load_venue
 
 __all__ = ["add_arguments", "run"]
@@ -48,6 +48,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=int, help="frame height [px] (default 144)")
     parser.add_argument("--duration-s", type=float, help="walk on (looping or back and forth) until this time [s]")
     parser.add_argument("--stops", action="store_true", help="stop at points of interest along the route")
+    parser.add_argument("--needs", default="shortest", metavar="P",
+                        help=f"a venue with levels: the route profile, one of {', '.join(PROFILES)} ({PROFILE_HELP})")
+    parser.add_argument("--no-barometer", action="store_true", help="a walk across levels: no pressure.csv")
+    parser.add_argument("--hide-marker", action="append", metavar="ID",
+                        help="a walk across levels: leave this marker off the floor (repeatable)")
     parser.add_argument("--frames", choices=("avi", "png"), default="avi",
                         help="frames.avi (MJPG, compressed once like a phone video; default, 2x faster) "
                              "or lossless frames/NNNNNN.png files")
@@ -95,6 +100,9 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario and venue.id != get_scenario(args.scenario).venue_id and not (args.start and args.goal):
         raise UsageError(f"scenario {args.scenario!r} walks venue {get_scenario(args.scenario).venue_id!r}, not {venue.id!r}",
                          hint="leave out VENUE, or give --from/--to for this venue")
+    if venue.levels and len(waypoints) == 2 and LevelRouter(venue).level_of(waypoints[0]) != LevelRouter(venue).level_of(waypoints[1]):
+        return _run_levels(args, venue, waypoints, cfg)
+    check_profile(args.needs)
     venue = one_plane(venue, waypoints, "arianna simulate")  # a venue with levels: the level walked
     sim = simulate(venue, waypoints, cfg, args.seed, scenario=name)
     summary = write_recording(sim, args.out, overwrite=args.force, video=args.frames == "avi")
@@ -123,4 +131,24 @@ def run(args: argparse.Namespace) -> int:
           f"truth.csv {summary.n_truth} rows, {summary.n_steps} steps")
     print(f"walked {summary.distance_m:.1f} m in {summary.duration_s:.1f} s (seed {args.seed}{', clean' if args.clean else ''})")
     print(f"simulated {summary.duration_s:.0f} s in {elapsed:.1f} s")
+    return 0
+
+
+def _run_levels(args: argparse.Namespace, venue, waypoints: list[str], cfg) -> int:
+    """A walk across levels (:func:`runtime.sim.levels.simulate_levels`)."""
+    from runtime.sim.levels import simulate_levels
+
+    check_profile(args.needs)
+    walk = simulate_levels(venue, waypoints[0], waypoints[1], args.out, cfg, args.seed, profile=args.needs,
+                           barometer=not args.no_barometer, hide_markers=tuple(args.hide_marker or ()),
+                           overwrite=args.force)
+    result = {"kind": "summary", "out": walk.path, "seed": args.seed, "duration_s": round(walk.duration_s, 3),
+              "connectors": list(walk.connectors), "levels": [[round(t, 3), lv] for t, lv in walk.levels],
+              "frames": walk.n_frames, "barometer": walk.barometer}
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"wrote {walk.path}: {walk.duration_s:.1f} s across levels by {', '.join(walk.connectors)}, "
+          f"{walk.n_frames} frames, barometer {'on' if walk.barometer else 'off'}")
+    print("  levels: " + "; ".join(f"{t:.1f} s {lv}" for t, lv in walk.levels))
     return 0

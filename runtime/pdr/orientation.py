@@ -188,6 +188,8 @@ class DeviceOrientation:
         # (abs(nan) < x is False: one comparison per value tests finite and sane; it runs at 100 Hz)
         if not (abs(ax) < 1e3 and abs(ay) < 1e3 and abs(az) < 1e3 and math.isfinite(t_s)):
             return self.estimate
+        if self.samples == 0 and t_s > 0.0:  # a tracker started mid-walk (the next floor's): "starting" from now
+            self.estimate = OrientationEstimate(t_s, UNKNOWN, 0, "starting", t_s)
         self.samples += 1
         dt_s = t_s - self._t_s
         f = self._f

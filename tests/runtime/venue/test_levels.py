@@ -133,13 +133,13 @@ def test_the_writer_keeps_levels_and_connectors(library):
     assert problems == [] and again == dataclasses.replace(library, source="again.yaml")
 
 
-def test_one_floor_commands_refuse_a_walk_across_levels_and_take_a_walk_on_one(tmp_path, capsys):
+def test_one_floor_paths_refuse_a_walk_across_levels_and_take_a_walk_on_one(tmp_path, capsys):
     from runtime.serve.venues import load_served
     from runtime.errors import UsageError
     from runtime.venue.levelroute import one_plane
 
-    assert main(["simulate", "civic-library", "--from", "entrance", "--to", "map_room",
-                 "--out", str(tmp_path / "rec")]) == 2
+    assert main(["simulate", "civic-library", "--from", "entrance", "--via", "info_desk", "--to", "map_room",
+                 "--out", str(tmp_path / "rec")]) == 2  # (a walk across levels has no via places yet)
     assert "on different levels" in capsys.readouterr().err
     view = one_plane(load_venue(VENUES / "civic-library"), ["entrance", "info_desk"], "test")
     assert {n.level for n in view.nodes} == {"0"} and view.id == "civic-library"
