@@ -54,6 +54,7 @@ class ImuArrays:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     dropped: dict[str, int] = field(default_factory=dict)
+    pressure: tuple = ()  # PressureSample values on the same clock (the barometer, when the export has one)
 
     @property
     def missing(self) -> list[str]:
@@ -64,7 +65,7 @@ class ImuArrays:
         """The rows where ``mask`` is True (sharing this one's ``problems`` and ``dropped``)."""
         pick = (lambda a: None if a is None else a[mask])
         return ImuArrays(self.t_s[mask], pick(self.acc), pick(self.gyro), pick(self.mag),
-                         {k: v[mask] for k, v in self.extra.items()}, self.problems, self.dropped)
+                         {k: v[mask] for k, v in self.extra.items()}, self.problems, self.dropped, self.pressure)
 
 
 @dataclass
@@ -294,6 +295,7 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
         rate_hz: nominal IMU rate for ``meta.yaml``; default: the median rate of ``data``.
         truth: :class:`~runtime.values.TruthSample` values for ``truth.csv`` (increasing times).
     """
+    pressure = data.pressure
     data = _unique_times(data)
     if data.t_s.size == 0:
         raise RecordingError("no usable IMU samples in the input", where=source,
@@ -307,6 +309,10 @@ def write_recording(out: str | os.PathLike, meta: RecordingMeta, data: ImuArrays
             w.add_frame(t_s, image)
         for sample in truth:
             w.add_truth(sample)
+        if pressure:
+            from runtime.recording.pressure import PRESSURE_FILE, pressure_csv
+
+            w.write_text(PRESSURE_FILE, pressure_csv(pressure))
         n_frames = w.n_frames
     return ImportReport(
         format=fmt, source=source, out=os.fspath(out), n_imu=n, n_frames=n_frames,
@@ -356,3 +362,42 @@ def write_recording_stream(out: str | os.PathLike, meta: RecordingMeta, stream, 
         format=fmt, source=source, out=os.fspath(out), n_imu=imu.n, n_frames=0, duration_s=imu.last_t,
         rate_hz=stream.rate_hz, dropped=dropped, problems=problems, missing=tuple(stream.missing), kept=kept,
     )
+
+
+#: pressure units a barometer file may use -> hPa per unit
+PRESSURE_UNITS = {"hpa": 1.0, "mbar": 1.0, "millibar": 1.0, "kpa": 10.0, "pa": 0.01}
+
+
+def pressure_samples(t_s: np.ndarray, values: np.ndarray, unit: str, label: str, notes: list[str]) -> tuple:
+    """Barometer readings -> :class:`~runtime.values.PressureSample` values in hPa, in time order.
+
+    ``unit``: the file's unit (one of :data:`PRESSURE_UNITS`), or "" to decide from the values
+    (a median of 30-110 is kPa, 300-1100 hPa, 30 000-110 000 Pa). Rows out of time order,
+    repeated, non-finite or outside 300-1100 hPa are dropped and counted in ``notes``; a file
+    whose unit cannot be told is left out with a note (the recording then has no barometer).
+    """
+    from runtime.values import PressureSample
+
+    t, v = np.asarray(t_s, dtype=float), np.asarray(values, dtype=float)
+    ok = np.isfinite(t) & np.isfinite(v)
+    if not ok.any():
+        return ()
+    scale = PRESSURE_UNITS.get(unit.strip().lower())
+    if scale is None:
+        med = float(np.median(v[ok]))
+        scale = next((k for lo, hi, k in ((30.0, 110.0, 10.0), (300.0, 1100.0, 1.0), (30000.0, 110000.0, 0.01))
+                      if lo <= med <= hi), None)
+        if scale is None:
+            notes.append(f"{label}: pressure readings around {med:g} in no known unit (hPa, kPa, Pa); "
+                         "the barometer is left out")
+            return ()
+    out, last, dropped = [], -math.inf, 0
+    for ti, vi, good in zip(t.tolist(), (v * scale).tolist(), ok.tolist()):
+        if not good or ti <= last or not 300.0 <= vi <= 1100.0:
+            dropped += 1
+            continue
+        out.append(PressureSample(ti, vi))
+        last = ti
+    if dropped:
+        notes.append(f"{label}: {dropped} barometer rows dropped (out of order, repeated or implausible)")
+    return tuple(out)

@@ -15,7 +15,8 @@ gravity) and "absolute acceleration" columns are not specific force and are not 
 phyphox reports acceleration with gravity in the Android convention on every platform (flat
 phone: +9.81 on z), as the recording wants. Timeline: the accelerometer's times, relative to its
 first sample; the gyroscope is interpolated onto them (samples outside its span are trimmed), the
-magnetometer reads NaN outside its span.
+magnetometer reads NaN outside its span. A ``Pressure.csv`` (``"Time (s)","Pressure (hPa)"``; kPa,
+Pa and mbar are converted) becomes the recording's ``pressure.csv`` on the same clock.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import numpy as np
 from runtime.errors import RecordingError
 from runtime.recording import rows as R
 from runtime.recording.importers.common import (ImportReport, ImuArrays, acc_scale_from_gravity, align, check_out,
-                                                check_rate, write_recording)
+                                                check_rate, pressure_samples, write_recording)
 from runtime.recording.importers.sensor_table import SensorTable, read_sensor_table
 from runtime.recording.meta import RecordingMeta
 
@@ -171,9 +172,41 @@ def read_phyphox(ex, notes: list[str]) -> ImuArrays:
         notes.append(f"{int(np.count_nonzero(~keep))} accelerometer samples outside the gyroscope time span trimmed")
     data = ImuArrays(t_acc - t_acc[0], acc, aligned.get("gyro"), aligned.get("mag"), problems=notes,
                      dropped=dropped).select(keep)
+    origin = float(t_acc[np.argmax(keep)]) if keep.any() else float(t_acc[0])
     if data.t_s.size:
         data.t_s = data.t_s - data.t_s[0]
+    data.pressure = _pressure(ex, origin, notes)
     return data
+
+
+_PRESSURE_HEADER = re.compile(r"^\s*(time|pressure)\b\s*(?:[\(\[]\s*([^()\[\]]*?)\s*[\)\]])?", re.I)
+
+
+def _pressure(ex, origin_s: float, notes: list[str]) -> tuple:
+    """The barometer (``Pressure.csv``: ``"Time (s)","Pressure (hPa)"``) on the accelerometer's clock."""
+    for member in _sensor_members(ex):
+        if "pressure" not in PurePosixPath(member).name.lower():
+            continue
+        units: dict[str, str] = {}
+
+        def classify(name: str) -> str | None:
+            m = _PRESSURE_HEADER.match(name)
+            if m is None:
+                return None
+            key = "t" if m.group(1).lower() == "time" else "p"
+            units.setdefault(key, _unit(m.group(2)))
+            return key
+
+        with ex.open(member) as fh:
+            table = read_sensor_table(fh, ex.where(member), classify, ("p",), "t")
+        if table.drops.message():
+            notes.append(table.drops.message())
+        t_scale = _UNITS["t"].get(units.get("t", ""), None)
+        if t_scale is None or not len(table):
+            continue
+        t = np.asarray(table.t_raw, dtype=float) * t_scale - origin_s
+        return pressure_samples(t, table.values["p"], units.get("p", ""), table.label, notes)
+    return ()
 
 
 def import_phyphox(

@@ -2,7 +2,9 @@
 
 An export is a folder or a zip of one CSV per sensor, each with columns ``time`` (epoch ns),
 optionally ``seconds_elapsed`` (s), then ``z, y, x`` (matched by name, so order does not matter),
-plus ``Metadata.csv`` (one row: ``device name``, ``platform``, ``appVersion``, ...).
+plus ``Metadata.csv`` (one row: ``device name``, ``platform``, ``appVersion``, ...). ``Barometer.csv``
+(``time``, ``seconds_elapsed``, ``relativeAltitude``, ``pressure``), when there is one, becomes the
+recording's ``pressure.csv`` on the same clock (the unit told from the values: hPa or kPa).
 
 Acceleration. The recording needs specific force with gravity (Android ``TYPE_ACCELEROMETER``):
 ``TotalAcceleration.csv`` is that; otherwise ``Accelerometer.csv`` (Sensor Logger's is *without*
@@ -38,7 +40,7 @@ import numpy as np
 from runtime.errors import RecordingError
 from runtime.recording import rows as R
 from runtime.recording.importers.common import (G0, ImportReport, ImuArrays, acc_scale_from_gravity, align,
-                                                check_out, check_rate, write_recording)
+                                                check_out, check_rate, pressure_samples, write_recording)
 from runtime.recording.importers.sensor_table import SensorTable, read_sensor_table
 from runtime.recording.importers.video import iter_video_frames
 from runtime.recording.meta import RecordingMeta
@@ -54,6 +56,11 @@ def _classify(name: str) -> str | None:
     if n in ("time", "seconds_elapsed", "x", "y", "z"):
         return n
     return None
+
+
+def _classify_baro(name: str) -> str | None:
+    n = name.strip().lower()
+    return n if n in ("time", "seconds_elapsed", "pressure") else None
 
 
 def _table(ex, member: str) -> SensorTable:
@@ -148,6 +155,16 @@ def read_sensorlogger(ex, notes: list[str]) -> tuple[ImuArrays, dict[str, str]]:
                      "time span trimmed")
     data = ImuArrays(t_s, acc, aligned.get("gyro"), aligned.get("mag"))
     data = data.select(keep)  # times stay on the first accelerometer sample's clock (the video's too)
+    baro = ex.find("Barometer.csv")
+    if baro is not None:  # time, seconds_elapsed, relativeAltitude, pressure: on the same clock
+        with ex.open(baro) as fh:
+            bt = read_sensor_table(fh, ex.where(baro), _classify_baro, ("pressure",), ("time", "seconds_elapsed"))
+        if bt.drops.message():
+            notes.append(bt.drops.message())
+        if len(bt) and (bt.time_key == clock or clock in bt.values):
+            data.pressure = pressure_samples(_times(bt, clock, t0), bt.values["pressure"], "", bt.label, notes)
+        elif len(bt):
+            notes.append(f"{bt.label}: no {clock} column like the other sensors'; the barometer is left out")
     data.problems = list(notes)
     data.dropped = {}
     for t in tables:

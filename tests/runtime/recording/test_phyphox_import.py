@@ -163,3 +163,27 @@ def test_cli_phyphox_json(tmp_path, capsys):
     assert main(["import", "phyphox", str(src), "--out", str(tmp_path / "rec"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out.splitlines()[-1])
     assert summary["summary"] and summary["n_imu"] == 200 and summary["format"] == "phyphox"
+
+
+def test_a_pressure_file_becomes_the_barometer_stream_on_the_accelerometer_clock(tmp_path):
+    """Issue 22: phyphox's "Pressure (hPa)" (here in kPa) -> pressure.csv in hPa, timed from the first
+    accelerometer sample like the IMU; a recording without it has no barometer."""
+    from runtime.recording.pressure import read_pressure
+
+    files = _files()
+    t_p = 0.0031 + np.arange(12) * 0.08
+    files["Pressure.csv"] = _csv('"Time (s)","Pressure (kPa)"', t_p, (101.3 - 0.001 * np.arange(12))[:, None])
+    src = tmp_path / "exp"
+    src.mkdir()
+    for name, text in files.items():
+        (src / name).parent.mkdir(parents=True, exist_ok=True)
+        (src / name).write_text(text)
+    import_phyphox(src, tmp_path / "rec")
+    stream = read_pressure(tmp_path / "rec")
+    assert stream is not None and len(stream.samples) == 12 and stream.dropped == 0
+    assert stream.samples[0].t_s == pytest.approx(0.0, abs=1e-6) and stream.samples[1].t_s == pytest.approx(0.08)
+    assert stream.samples[0].hpa == pytest.approx(1013.0) and stream.samples[-1].hpa == pytest.approx(1012.89)
+    del files["Pressure.csv"]
+    (src / "Pressure.csv").unlink()
+    import_phyphox(src, tmp_path / "rec2")
+    assert read_pressure(tmp_path / "rec2") is None

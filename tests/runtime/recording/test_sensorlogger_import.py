@@ -246,3 +246,26 @@ def test_seconds_read_as_nanoseconds_rate_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "sample rate of 1e+09 Hz" in err and "'time'" in err
     assert not (tmp_path / "rec").exists()
+
+
+def test_the_barometer_is_imported_on_the_accelerometer_clock(tmp_path):
+    """Issue 22: Barometer.csv (time, seconds_elapsed, relativeAltitude, pressure in hPa) -> pressure.csv."""
+    from runtime.recording.pressure import read_pressure
+
+    files = _export("android", variant="total")
+    t_b = np.arange(-3, 30) * 0.1 + 0.05
+    rows = ["time,seconds_elapsed,relativeAltitude,pressure"]
+    rows += [f"{EPOCH_NS + int(round(t * 1e9))},{t + 12.5:.9f},{-0.1 * k:.3f},{1009.5 + 0.01 * k:.4f}"
+             for k, t in enumerate(t_b)]
+    rows.append(f"{EPOCH_NS + int(round(1.0 * 1e9))},13.5,0.0,1009.6")  # back in time: dropped
+    files["Barometer.csv"] = "\n".join(rows) + "\n"
+    src = tmp_path / "export"
+    src.mkdir()
+    for name, text in files.items():
+        (src / name).write_text(text)
+    rep = import_sensorlogger(src, tmp_path / "rec")
+    stream = read_pressure(tmp_path / "rec")
+    assert stream is not None and len(stream.samples) == len(t_b)
+    assert stream.samples[3].t_s == pytest.approx(0.05, abs=1e-6)  # the clock of the first accelerometer sample
+    assert stream.samples[0].hpa == pytest.approx(1009.5)
+    assert any("Barometer.csv" in p and "1 " in p for p in rep.problems), rep.problems  # said, not silent
