@@ -86,8 +86,20 @@ def _feature(geometry: dict[str, Any], properties: dict[str, Any]) -> dict[str, 
     return {"type": "Feature", "id": properties["id"], "geometry": geometry, "properties": properties}
 
 
-def venue_to_geojson(venue: Venue) -> dict[str, Any]:
-    """The venue as a GeoJSON FeatureCollection (see the module docstring for the layout)."""
+def venue_to_geojson(venue: Venue, level: str | None = None) -> dict[str, Any]:
+    """The venue as a GeoJSON FeatureCollection (see the module docstring for the layout).
+
+    A venue with levels: every feature has a ``level`` property (the level id, as IMDF's features
+    name their level) and ``level_ordinal``; connectors are features of kind ``connector`` (a lift: a
+    Point per stop; stairs, escalator, ramp: a LineString from its ``from`` to its ``to`` end, with
+    ``levels``); the ``arianna`` member lists the levels. ``level``: only that level's features (and
+    the connectors that stop there). A one-floor venue's export is as before.
+    """
+    from runtime.venue.levels import on_level
+
+    whole = venue
+    if level is not None:
+        venue = on_level(venue, level)
     frame = LocalFrame(venue.geo) if venue.geo else None
     features = []
     for n in venue.nodes:
@@ -118,14 +130,48 @@ def venue_to_geojson(venue: Venue) -> dict[str, Any]:
         features.append(_feature({"type": "Point", "coordinates": _point(frame, p.x_m, p.y_m)}, props))
     geo = {"lat_deg": venue.geo.lat_deg, "lon_deg": venue.geo.lon_deg, "bearing_deg": venue.geo.bearing_deg} if venue.geo else None
     meta = {"format": FORMAT, "venue": venue.id, "name": venue.name, "frame": "WGS84" if frame else "local-metres", "geo": geo}
+    if whole.levels:
+        _levels(whole, frame, features, level)
+        meta["levels"] = [{"id": lv.id, "name": lv.name, "ordinal": lv.ordinal, "height_m": lv.height_m}
+                          for lv in whole.levels if level is None or lv.id == level]
     return {"type": "FeatureCollection", "arianna": meta, "features": features}
 
 
-def write_geojson(venue: Venue, path: str | Path) -> Path:
+def _levels(venue: Venue, frame: LocalFrame | None, features: list[dict[str, Any]], only: str | None) -> None:
+    """Give each feature its level; add the connectors (see :func:`venue_to_geojson`)."""
+    ordinal = {lv.id: lv.ordinal for lv in venue.levels}
+    nodes = {n.id: n for n in venue.nodes}
+    level_of = {n.id: n.level for n in venue.nodes}
+    level_of.update({e.id: level_of.get(e.from_node, "") for e in venue.edges})
+    level_of.update({m.id: m.level for m in venue.landmarks})
+    level_of.update({p.id: p.level for p in venue.pois})
+    for f in features:
+        lv = level_of.get(f["properties"]["id"], "")
+        f["properties"].update(level=lv, level_ordinal=ordinal.get(lv))
+    for k in venue.connectors:
+        ends = [nodes[n] for n in k.nodes if n in nodes]
+        levels = [n.level for n in ends]
+        if only is not None and only not in levels:
+            continue
+        props = {"kind": "connector", "connector_kind": k.kind, "name": k.spoken_name, "levels": levels,
+                 "steps": k.steps, "handrail": k.handrail, "bidirectional": k.bidirectional}
+        if k.kind == "lift":
+            for n in ends:
+                if only is None or n.level == only:
+                    features.append(_feature({"type": "Point", "coordinates": _point(frame, n.x_m, n.y_m)},
+                                             {**props, "id": f"{k.id}@{n.id}", "connector": k.id, "node": n.id,
+                                              "level": n.level, "level_ordinal": ordinal.get(n.level)}))
+        elif len(ends) == 2:
+            features.append(_feature({"type": "LineString", "coordinates": [_point(frame, n.x_m, n.y_m) for n in ends]},
+                                     {**props, "id": k.id, "connector": k.id, "from": ends[0].id, "to": ends[1].id,
+                                      "level": ends[0].level, "level_ordinal": ordinal.get(ends[0].level)}))
+
+
+def write_geojson(venue: Venue, path: str | Path, level: str | None = None) -> Path:
     """Write :func:`venue_to_geojson` to ``path`` atomically; returns the path."""
     from runtime.fsio import atomic_write_text
 
-    return atomic_write_text(path, json.dumps(venue_to_geojson(venue), indent=1, ensure_ascii=False) + "\n")
+    return atomic_write_text(path, json.dumps(venue_to_geojson(venue, level), indent=1, ensure_ascii=False) + "\n")
 
 
 def read_geojson(path: str | Path, *, max_bytes: int = MAX_GEOJSON_BYTES) -> dict[str, Any]:

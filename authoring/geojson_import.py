@@ -333,6 +333,15 @@ def geojson_to_venue(data: dict[str, Any], venue_id: str, name: str = "", *, tol
 
     problems: list[str] = []
     features = _features(data, problems)
+    features = [f for f in features if not (isinstance(f, dict) and isinstance(f.get("properties"), dict)
+                                            and f["properties"].get("kind") == "connector")]
+    levels = {str(f["properties"].get("level")) for f in features if isinstance(f, dict)
+              and isinstance(f.get("properties"), dict) and f["properties"].get("level") not in (None, "")}
+    if len(levels) > 1:  # tapes are joined by where they meet: two floors would be welded together
+        raise GeoJsonError(f"the GeoJSON holds {len(levels)} levels ({', '.join(sorted(levels))}); importing a venue "
+                           "with several levels is not supported yet", where=source,
+                           hint="import one level at a time (`arianna export VENUE --geojson F --level L`), then add "
+                                "the levels and connectors to venue.yaml (venues/README.md, Levels and connectors)")
     lines, points = _parse(features, problems)
     rings = [r for f in features if isinstance(f, dict) and isinstance(f.get("geometry"), dict)
              and f["geometry"].get("type") in ("Polygon", "MultiPolygon") for r in _plan_rings(f["geometry"])]
