@@ -135,8 +135,19 @@ class FloorGrid:
         self._points64 = (self.right_m.reshape(-1), self.fwd_m.reshape(-1), self.area_m2.reshape(-1).astype(np.float64))
 
     def raw_moments(self, masks: np.ndarray) -> np.ndarray:
-        """Raw moments (6, K) of K masks given as a (K, H*W) or (H*W,) 0/1 float32 array."""
-        return self._weights32 @ masks.T.astype(np.float32, copy=False)
+        """Raw moments (6, K) of K masks given as a (K, H*W) or (H*W,) 0/1 float32 array ((6,) for one).
+
+        One matrix-vector product per mask: OpenBLAS's ``sgemm`` for a (6, N) x (N, 2) product
+        took ~150 us at 192x72 where two ``sgemv`` take ~25 us each (the floats differ in the
+        last bits, the summation order being BLAS's either way).
+        """
+        masks = masks.astype(np.float32, copy=False)
+        if masks.ndim == 1:
+            return self._weights32 @ masks
+        out = np.empty((6, masks.shape[0]), np.float32)
+        for k in range(masks.shape[0]):
+            out[:, k] = self._weights32 @ masks[k]
+        return out
 
     def moments(self, mask: np.ndarray) -> FloorMoments | None:
         """Floor moments of a uint8/bool mask (H, W); None when it covers no floor."""

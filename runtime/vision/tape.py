@@ -219,13 +219,15 @@ class TapeDetector:
         if self.scheme == "mixed" and not self.single:
             fit, models, geo, resampled = self._mixed_pass(t_s, frame, prior, fit, models)
         obs = fit.observation
-        junction, bent_tape = None, False
-        if fit.branching and obs.visible and self._still_branching(t_s, frame.sampled_hsv, fit, prior, models):
-            junction, found = self._junction(t_s, frame, fit, models, obs)
+        junction, bent_tape, searched = None, False, None
+        if fit.branching and obs.visible and self._still_branching(t_s, frame, fit, prior, models):
+            searched = self._junction(t_s, frame, fit, models, obs)
+            junction, found = searched
             bent_tape = found >= 2  # a corner's two pieces are tape, whatever the other branches are
         if (obs.visible and junction is None and not bent_tape
-                and not self._is_tape(t_s, frame.sampled_hsv, fit, prior, models)
-                and not (not fit.straight and self._junction(t_s, frame, fit, models, obs)[1] >= 2)):
+                and not self._is_tape(t_s, frame, fit, prior, models)
+                and not (not fit.straight  # the search's answer when it ran already (the same fit: the same answer)
+                         and (searched or self._junction(t_s, frame, fit, models, obs))[1] >= 2)):
             # tape colours, but the whole is no band of tape: one of its pieces may be (two tapes in
             # view, or a tape and floor clutter of its colour far from it), else no tape
             piece = self._piece(t_s, frame.sampled_hsv, fit, prior, models)
@@ -254,7 +256,7 @@ class TapeDetector:
         """The tape's total nominal width in view: both bands when the order is resolved, else the one seen."""
         return 2.0 * self.band_width_m if obs.order_resolved else self.band_width_m
 
-    def _is_tape(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
+    def _is_tape(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                  models: tuple[ColorModel, ColorModel]) -> bool:
         """The colour fit passes the band evidence (:func:`tape_check.tape_ok`) on the sampled grid, or,
         when specks of the tape's colours beside it spoil its width, the fit of its main blobs does."""
@@ -266,14 +268,29 @@ class TapeDetector:
         if (self._one_piece(union, width)
                 and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
             return True
-        blobs = main_blobs(union)
-        if blobs is union:
+        blobs, again = self._main_fit(t_s, frame, fit, prior, models, union)
+        if again is None:
             return False
-        masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
-        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks,
-                                  self.single).observation
+        again = again.observation
         return again.visible and tape_ok(self.color_grid, blobs, again.angle_rad, self._tape_width(again),
                                          self.band_width_m, again.band_width_m)
+
+    def _main_fit(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
+                  models: tuple[ColorModel, ColorModel], union: np.ndarray) -> tuple[np.ndarray, ColorTapeFit | None]:
+        """The colour fit's main blobs (:func:`junction.main_blobs` of the union of both) and the colour
+        fit of those alone (None when no speck is dropped); made once per frame and fit (both the
+        branching test and the band evidence ask for it)."""
+        key = (fit, models)
+        if frame.main_fit is not None and frame.main_fit[0][0] is fit and frame.main_fit[0][1] is models:
+            return frame.main_fit[1]
+        blobs = main_blobs(union)
+        again = None
+        if blobs is not union:
+            masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
+            again = detect_color_tape(t_s, frame.sampled_hsv, self.color_grid, *models, self.band_width_m, prior,
+                                      self.scheme, masks, self.single)
+        frame.main_fit = (key, (blobs, again))
+        return blobs, again
 
     def _one_piece(self, union: np.ndarray, width_m: float) -> bool:
         """The colour blobs on the floor are one tape: no second piece of at least ``SECOND_PIECE_SHARE``
@@ -345,18 +362,14 @@ class TapeDetector:
             fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
         return fit, models, geo, masks is not None
 
-    def _still_branching(self, t_s: float, hsv: np.ndarray, fit: ColorTapeFit, prior: float | None,
+    def _still_branching(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                          models: tuple[ColorModel, ColorModel]) -> bool:
         """Both bands of a branching colour fit still wider than straight without their specks (each
         blob within :func:`junction.main_blobs` of the union of both): floor clutter of a band's colour
         beside the tape widens a band as a corner does."""
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
-        blobs = main_blobs(union)
-        if blobs is union:
-            return True
-        masks = (cv2.bitwise_and(fit.mask_left, blobs), cv2.bitwise_and(fit.mask_right, blobs))
-        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme, masks, self.single)
-        return again.observation.visible and again.branching
+        _, again = self._main_fit(t_s, frame, fit, prior, models, union)
+        return again is None or (again.observation.visible and again.branching)
 
     def reset_colors(self) -> None:
         """Forget re-sampled colour boxes (back to the default ones)."""
@@ -445,12 +458,13 @@ class TapeDetector:
 class _Frame:
     """One prepared frame and its HSV images, each converted when first asked for."""
 
-    __slots__ = ("_hsv", "_sampled", "bgr")
+    __slots__ = ("_hsv", "_sampled", "bgr", "main_fit")
 
     def __init__(self, bgr: np.ndarray) -> None:
         self.bgr = bgr
         self._hsv: np.ndarray | None = None
         self._sampled: np.ndarray | None = None
+        self.main_fit: tuple | None = None  # ((fit, models), (main blobs, their colour fit)): TapeDetector._main_fit
 
     @property
     def has_hsv(self) -> bool:

@@ -90,10 +90,10 @@ def test_specks_of_both_colours_beside_a_straight_tape_ask_for_no_junction_searc
         v = int(rng.integers(5, 139))
         cv2.rectangle(img, (u, v), (u + 2, v + 2), (200, 80, 20) if k % 2 else (20, 190, 230), -1)
     det = TapeDetector(CAM, scheme="color")
-    hsv = to_hsv(np.ascontiguousarray(img[::2]))
-    fit, models = det._color(0.0, hsv, None, fall_back=True)
+    frame = tape_module._Frame(img)
+    fit, models = det._color(0.0, frame.sampled_hsv, None, fall_back=True)
     assert fit.observation.visible and fit.branching  # the specks widen both blobs as a corner would
-    assert not det._still_branching(0.0, hsv, fit, None, models)
+    assert not det._still_branching(0.0, frame, fit, None, models)
     calls = []
     real = tape_module.detect_junction
     tape_module.detect_junction = lambda *a: calls.append(a) or real(*a)
