@@ -13,8 +13,9 @@ Prints, with the machine it ran on:
   on which the real-time target is judged, three times (the median replay counts).
 
 Exits 1 when a target is missed: real-time factor >= 100, mixed <= 25 % of geometric, the long
-walk's peak memory within 10 % of the short one's, and no exception out of ``Navigator.feed`` (the
-bench counts such items, prints the first ones and walks on). Each measurement is printed as it
+walk's peak memory within 10 % of the short one's, no exception out of ``Navigator.feed`` (the
+bench counts such items, prints the first ones and walks on), the colour scheme as run <= 0.15 ms
+per frame at 192x144 (issue 18) and the real-time factor >= 200 (issue 23). Each measurement is printed as it
 finishes; Ctrl-C stops the walks and prints what they measured so far. Progress goes to stderr.
 """
 
@@ -308,7 +309,7 @@ def run(args: argparse.Namespace) -> int:
     """Measure, print each result as it comes, judge; 0 when every target is met, 1 otherwise."""
     from runtime.evaluation.bench_machine import machine_info, machine_line
     from runtime.evaluation.bench_report import target_lines, targets
-    from runtime.evaluation.bench_stages import mixed_ratio
+    from runtime.evaluation.bench_stages import color_runtime_s, mixed_ratio
 
     if args.jobs < 1:
         raise UsageError("--jobs must be at least 1")
@@ -336,7 +337,8 @@ def run(args: argparse.Namespace) -> int:
             print("\n".join(section(value)), flush=True)
 
     short_walk, long_walk, rows, breakdown = _measure(args, plan, on_result)
-    ts = targets(short_walk, long_walk, breakdown, mixed_ratio(rows) if rows else float("nan"))
+    ts = targets(short_walk, long_walk, breakdown, mixed_ratio(rows) if rows else float("nan"),
+                 color_runtime_s(rows) if rows else float("nan"))
     elapsed_s = time.perf_counter() - t0
     if args.json:
         for t in ts:

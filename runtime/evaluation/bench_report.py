@@ -7,7 +7,11 @@ Targets (issue 8):
   the breakdown walk's continuous frames, path detection against path detection: the mixed
   detector's junction search is shown apart and with it, see :mod:`bench_breakdown`; the Table-1
   frames' ratio is shown beside it);
-* peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's.
+* peak memory of the one-hour walk within ``MEMORY_TARGET`` of the ten-minute walk's;
+* (issue 18) the colour scheme's per-frame cost, as the runtime runs it (every 2nd row and the band
+  evidence that keeps floors and screens from passing for tape), <= ``COLOR_TARGET_S`` at 192x144
+  (Table 1's frames, median pass);
+* (issue 23) the real-time factor on the ten-minute walk >= ``RTF_SCALE_TARGET``.
 
 A measurement that is missing (the bench was stopped, or a measurement crashed) misses its target
 and says so; the memory target is not judged when either walk was stopped early. A fourth line
@@ -24,8 +28,10 @@ from runtime.evaluation.bench_realtime import WalkCost
 from runtime.evaluation.bench_stages import SIZES, StageCost
 
 __all__ = [
+    "COLOR_TARGET_S",
     "MEMORY_TARGET",
     "MIXED_TARGET",
+    "RTF_SCALE_TARGET",
     "RTF_TARGET",
     "Target",
     "breakdown_table",
@@ -39,6 +45,8 @@ __all__ = [
 RTF_TARGET = 100.0  # [s of recording per CPU s]
 MIXED_TARGET = 0.25  # [-] mixed / geometric-every-frame
 MEMORY_TARGET = 0.10  # [-] long walk's peak RSS over the short walk's, minus 1
+COLOR_TARGET_S = 150e-6  # [s] the colour scheme per frame at 192x144, as run (issue 18)
+RTF_SCALE_TARGET = 200.0  # [s of recording per CPU s] the real-time factor issue 23 asks for
 
 
 @dataclass(frozen=True)
@@ -122,16 +130,25 @@ def _walk_name(w: WalkCost) -> str:
     return f"{w.planned_s / 60:.0f}-min walk stopped after {w.duration_s / 60:.1f} min"
 
 
-def _rtf_target(short: WalkCost | None, long: WalkCost | None) -> Target:
+def _rtf_target(short: WalkCost | None, long: WalkCost | None, bound: float = RTF_TARGET,
+                name: str = "real_time_factor", issue: str = "") -> Target:
     if short is None or not short.duration_s > 0:
-        return Target("real_time_factor", math.nan, RTF_TARGET, False, "real-time factor not measured (walk stopped)")
+        return Target(name, math.nan, bound, False, f"real-time factor not measured (walk stopped){issue}")
     other = f" ({long.rtf:.1f}x on the {_walk_name(long)})" if long is not None and long.duration_s > 0 else ""
     replays = short.replay_rtfs
     median = (f", the median of {len(replays)} replays: " + ", ".join(f"{r:.1f}x" for r in replays)
               if len(replays) > 1 else "")
-    return Target("real_time_factor", short.rtf, RTF_TARGET, short.rtf >= RTF_TARGET,
+    return Target(name, short.rtf, bound, short.rtf >= bound,
                   f"real-time factor {short.rtf:.1f}x on the {_walk_name(short)}{median}{other}; "
-                  f"target >= {RTF_TARGET:.0f}x")
+                  f"target >= {bound:.0f}x{issue}")
+
+
+def _color_target(color_s: float) -> Target:
+    if not math.isfinite(color_s):
+        return Target("color_scheme", math.nan, COLOR_TARGET_S, False, "colour scheme as run not measured (Table 1)")
+    return Target("color_scheme", color_s, COLOR_TARGET_S, color_s <= COLOR_TARGET_S,
+                  f"colour scheme as run (every 2nd row, tape evidence) {format_duration(color_s)} per frame at "
+                  f"192x144 (Table 1, median pass); target <= {format_duration(COLOR_TARGET_S)} (issue 18)")
 
 
 def _mixed_target(breakdown: Breakdown | None, table_ratio: float) -> Target:
@@ -169,13 +186,19 @@ def _errors_target(short: WalkCost | None, long: WalkCost | None, breakdown: Bre
 
 
 def targets(short: WalkCost | None, long: WalkCost | None, breakdown: Breakdown | None,
-            table_ratio: float) -> list[Target]:
-    """The three targets of the issue, measured, and that the runtime never raised on the walks.
+            table_ratio: float, color_s: float | None = None) -> list[Target]:
+    """The three targets of issue 8, measured, that the runtime never raised on the walks, and (with
+    ``color_s``, Table 1's colour scheme as run [s]) issue 18's colour-scheme cost and issue 23's
+    real-time factor.
 
     A missing measurement is a miss that says so.
     """
-    return [_rtf_target(short, long), _mixed_target(breakdown, table_ratio), _memory_target(short, long),
-            _errors_target(short, long, breakdown)]
+    ts = [_rtf_target(short, long), _mixed_target(breakdown, table_ratio), _memory_target(short, long),
+          _errors_target(short, long, breakdown)]
+    if color_s is not None:
+        ts += [_color_target(color_s),
+               _rtf_target(short, long, RTF_SCALE_TARGET, "real_time_factor_200", " (issue 23)")]
+    return ts
 
 
 def target_lines(ts: list[Target]) -> list[str]:

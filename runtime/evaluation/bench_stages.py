@@ -39,6 +39,8 @@ __all__ = [
     "filter_rows",
     "marker_rows",
     "matcher_rows",
+    "COLOR_RUNTIME_ROW",
+    "color_runtime_s",
     "mixed_ratio",
     "sample_frames",
     "stage_rows",
@@ -128,9 +130,14 @@ def sample_frames(width: int, height: int, n_frames: int, seed: int = 7) -> Fram
 # --------------------------------------------------------------------------- vision
 
 
+#: Table 1's row of the colour scheme as the runtime runs it (the "colour scheme" row above it is the
+#: paper's scheme on every row of the working image, without the band evidence)
+COLOR_RUNTIME_ROW = "colour scheme as run (every 2nd row, tape evidence)"
+
 _VISION_ROWS = (("gaussian_smoothing", "Gaussian smoothing"), ("canny", "Canny"), ("hough", "Hough"),
                 ("hsv", "HSV conversion"), ("hsv_threshold", "HSV thresholding (2 colours)"),
-                ("blob_moments", "blob moments"), ("color", "colour scheme"), ("geometric", "geometric scheme"),
+                ("blob_moments", "blob moments"), ("color", "colour scheme"),
+                ("color_runtime", COLOR_RUNTIME_ROW), ("geometric", "geometric scheme"),
                 ("mixed", "mixed scheme (per frame)"), ("flow", "optical flow"))
 
 
@@ -278,6 +285,12 @@ def table1(passes: int = 5, n_frames: int = 20, progress: Callable[[str], None] 
             progress(f"table 1 at {width}x{height} done ({len(frames.images)} frames, "
                      f"{frames.markers_in_view} with a marker nearby)")
     return rows
+
+
+def color_runtime_s(rows: list[StageCost]) -> float:
+    """Median per-frame cost of the colour scheme as the runtime runs it, at the working size [s] (NaN if missing)."""
+    row = next((r for r in rows if r.size == "192x144" and r.stage == COLOR_RUNTIME_ROW), None)
+    return row.median_s if row is not None else math.nan
 
 
 def mixed_ratio(rows: list[StageCost]) -> float:

@@ -58,7 +58,9 @@ def bench_stages(
 
     ``clock``: wall time by default; ``arianna bench`` passes ``time.process_time`` (CPU seconds).
 
-    Keys: ``hsv``, ``hsv_threshold``, ``blob_moments``, ``color`` (the whole colour scheme from BGR),
+    Keys: ``hsv``, ``hsv_threshold``, ``blob_moments``, ``color`` (the whole colour scheme from BGR, on
+    every row), ``color_runtime`` (the tape detector in the colour scheme, as the runtime runs it: every
+    2nd row, the band evidence of :mod:`runtime.vision.tape_check`, the junction search when asked for),
     ``gaussian_smoothing``, ``canny``, ``hough``, ``geometric`` (the whole geometric scheme),
     ``mixed`` (the detector in the mixed scheme, per frame), ``flow`` (per frame pair).
     """
@@ -98,6 +100,8 @@ def bench_stages(
         }
         det = TapeDetector(cam, left_color, right_color, band_width_m, "mixed")
         out["mixed"] = _best(lambda k: det.detect(k * 0.05, imgs[k], prepared=True), n, rounds, clock)
+        color_det = TapeDetector(cam, left_color, right_color, band_width_m, "color")
+        out["color_runtime"] = _best(lambda k: color_det.detect(k * 0.05, imgs[k], prepared=True), n, rounds, clock)
         flow = FlowEstimator(cam)
         frame_no = itertools.count(1)
         flow.update(0.0, imgs[-1], prepared=True)

@@ -38,7 +38,8 @@ ROWS = [StageCost("Gaussian smoothing", "192x144", 6.5e-5, 6.0e-5, 20, 3),
         StageCost("Gaussian smoothing", "640x480", 2.0e-3, 1.9e-3, 20, 3),
         StageCost("mixed scheme (per frame)", "192x144", 2e-4, 2e-4, 20, 3),
         StageCost("geometric scheme", "192x144", 1.6e-3, 1.5e-3, 20, 3),
-        StageCost("EKF predict (step)", "-", 1.5e-5, 1.3e-5, 200, 3)]
+        StageCost("EKF predict (step)", "-", 1.5e-5, 1.3e-5, 200, 3),
+        StageCost("colour scheme as run (every 2nd row, tape evidence)", "192x144", 1.4e-4, 1.3e-4, 20, 3)]
 
 
 def test_targets_pass_and_fail_on_their_bounds():
@@ -49,6 +50,19 @@ def test_targets_pass_and_fail_on_their_bounds():
     assert [t.ok for t in ts] == [False, False, False, True]
     assert ts[0].value == pytest.approx(60.0) and ts[2].value == pytest.approx(0.105)
     assert not targets(short, long, _breakdown(2e-4, 0.0), 0.3)[1].ok  # no geometric figure: not a pass
+
+
+def test_the_colour_scheme_as_run_and_issue_23s_real_time_factor_are_judged_when_table_1_is_given():
+    from runtime.evaluation.bench_stages import COLOR_RUNTIME_ROW, color_runtime_s
+
+    short, long = _walk(600, 2.5, 200.0), _walk(3600, 30.0, 201.0)  # 240x on the short walk
+    rows = ROWS[:-1] + [StageCost(COLOR_RUNTIME_ROW, "192x144", 1.4e-4, 1.3e-4, 20, 3)]
+    ts = targets(short, long, _breakdown(2e-4, 1e-3), 0.3, color_runtime_s(rows))
+    assert [t.name for t in ts[4:]] == ["color_scheme", "real_time_factor_200"] and all(t.ok for t in ts)
+    assert "140.0 us per frame" in ts[4].text and "target >= 200x (issue 23)" in ts[5].text
+    ts = targets(_walk(600, 5.0, 200.0), long, _breakdown(2e-4, 1e-3), 0.3, 1.6e-4)
+    assert [t.ok for t in ts] == [True, True, True, True, False, False]  # 160 us; 120x
+    assert not targets(short, long, None, 0.3, color_runtime_s(ROWS[:-1]))[4].ok  # the row missing: not a pass
 
 
 def test_the_mixed_target_is_path_detection_and_shows_the_junction_search_apart():
@@ -112,15 +126,15 @@ def test_json_lines_end_with_a_summary_and_a_missed_target_exits_1(monkeypatch, 
     kinds = [d["kind"] for d in lines]
     assert kinds[0] == "machine" and kinds[-1] == "summary"
     assert {"stage", "breakdown", "tape_schemes", "walk", "target"} <= set(kinds)
-    assert lines[-1]["ok"] is False and lines[-1]["failed"] == ["real_time_factor"]
+    assert lines[-1]["ok"] is False and lines[-1]["failed"] == ["real_time_factor", "real_time_factor_200"]
 
 
 def test_text_report_says_pass_per_target_and_exits_0(monkeypatch, capsys):
-    monkeypatch.setattr(bench_cmd, "_measure", _fake_measure(_walk(600, 5.0, 200.0), _walk(3600, 30.0, 201.0),
+    monkeypatch.setattr(bench_cmd, "_measure", _fake_measure(_walk(600, 2.5, 200.0), _walk(3600, 30.0, 201.0),
                                                              _breakdown(2e-4, 1e-3)))
     assert main(["bench"]) == 0
     out = capsys.readouterr().out
-    assert out.count("PASS: ") == 4 and "FAIL" not in out
+    assert out.count("PASS: ") == 6 and "FAIL" not in out
     assert "machine: " in out and "Table 1, measured" in out and "markers: QR" in out
     assert out.index("60-min walk") < out.index("Table 1") < out.index("10-min walk")  # printed as they come
     assert "recorded by the simulator first, then replayed" in out and "wall 30 s (6 s replaying)" in out

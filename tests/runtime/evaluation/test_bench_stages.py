@@ -11,6 +11,7 @@ import pytest
 import runtime.vision.bench as vision_bench
 from runtime.evaluation.bench_stages import (
     StageCost,
+    color_runtime_s,
     filter_rows,
     marker_rows,
     matcher_rows,
@@ -59,6 +60,7 @@ def test_vision_rows_cover_table1_at_the_working_size_and_restore_the_clock(smal
     _sane(rows)
     assert vision_bench.time is time
     assert 0 < mixed_ratio(rows) < 10
+    assert 0 < color_runtime_s(rows) < 1  # the colour scheme as the runtime runs it (issue 18's target)
 
 
 def test_stage_marker_filter_and_matcher_rows(small_frames):
