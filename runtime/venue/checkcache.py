@@ -56,13 +56,18 @@ def cache_dir() -> Path | None:
 
 @lru_cache(maxsize=1)
 def validator_fingerprint() -> str:
-    """A hash of the validator's source and of the library versions it depends on."""
+    """A hash of the validator's source and of the library versions it depends on ("" when a
+    module's source cannot be read, e.g. an install of compiled files only: then no cache)."""
     from importlib import metadata
 
     h = hashlib.sha256(f"format {CACHE_FORMAT}; python {sys.version}\n".encode())
     here = Path(__file__).resolve().parent
     for name in _VALIDATOR_MODULES:
-        h.update(name.encode() + b"\0" + (here / f"{name}.py").read_bytes() + b"\0")
+        try:
+            source = (here / f"{name}.py").read_bytes()
+        except OSError:
+            return ""
+        h.update(name.encode() + b"\0" + source + b"\0")
     for lib in _LIBRARIES:
         try:
             version = metadata.version(lib)
@@ -84,7 +89,7 @@ def cached_problems(venue: Venue, data: bytes, broken: Collection[str] = (), *,
     from runtime.venue.validate import validate_venue
 
     folder = cache_dir()
-    if folder is None:
+    if folder is None or not validator_fingerprint():
         return validate_venue(venue, broken=broken)
     key = _key(data)
     entry = folder / f"{key}.json"

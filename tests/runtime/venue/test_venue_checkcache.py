@@ -138,3 +138,14 @@ def test_at_most_max_entries_are_kept(tmp_path, cache, monkeypatch):
         venue.write_text(f"{text}\n# copy {k}\n")
         check_venue(venue)
     assert len(list(cache.glob("*.json"))) == 3
+
+
+def test_no_cache_when_the_validator_source_cannot_be_read(cache, monkeypatch, full_runs):
+    checkcache.validator_fingerprint.cache_clear()
+    monkeypatch.setattr(checkcache, "_VALIDATOR_MODULES", ("no_such_module",))
+    try:
+        path = FIXTURES / "five_mistakes.yaml"
+        assert check_venue(path)[1] == check_venue(path, cache=False)[1]
+        assert not cache.exists()
+    finally:
+        checkcache.validator_fingerprint.cache_clear()
