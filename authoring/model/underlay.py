@@ -103,13 +103,47 @@ def from_two_points(p1: tuple[float, float], q1: tuple[float, float], p2: tuple[
 
 
 def image_size(path: Path) -> tuple[int, int]:
-    """(width, height) in pixels of a PNG/JPEG.
+    """(width, height) in pixels of a PNG/JPEG (in points of a PDF's first page).
 
     Raises:
-        EditError: not an image OpenCV can read.
+        EditError: not an image (or PDF) this editor can read.
     """
+    _rgba, _scale, size = _read_raster(path)
+    return size
+
+
+def _read_raster(path: Path) -> tuple[np.ndarray, float, tuple[int, int]]:
+    """(RGBA uint8, array pixels per file pixel, (width, height) in file pixels) of an image or a PDF's first page."""
+    if path.suffix.lower() == ".pdf":
+        return _render_pdf(path)
     rgba = _read_image(path)
-    return rgba.shape[1], rgba.shape[0]
+    return rgba, 1.0, (rgba.shape[1], rgba.shape[0])
+
+
+def _render_pdf(path: Path) -> tuple[np.ndarray, float, tuple[int, int]]:
+    """The first page of a PDF rendered on white, at most :data:`MAX_SIDE_PX` a side (pypdfium2, PDFium)."""
+    import pypdfium2 as pdfium
+
+    if not path.is_file():
+        raise EditError(f"the plan {path} is not a file", hint="give a PDF file")
+    if path.stat().st_size > MAX_IMAGE_BYTES:
+        raise EditError(f"the plan {path} is more than {MAX_IMAGE_BYTES // 2**20} MB", hint="export the floor's page alone")
+    try:
+        pdf = pdfium.PdfDocument(str(path))
+        try:
+            if len(pdf) < 1:
+                raise EditError(f"the PDF {path} has no page", hint="export the plan again")
+            page = pdf[0]
+            w_pt, h_pt = page.get_size()
+            scale = min(MAX_SIDE_PX / max(w_pt, h_pt, 1.0), 8.0)
+            bitmap = page.render(scale=scale, fill_color=(255, 255, 255, 255), rev_byteorder=True)
+            rgb = np.array(bitmap.to_numpy()[:, :, :3], dtype=np.uint8)
+        finally:
+            pdf.close()
+    except pdfium.PdfiumError as exc:
+        raise EditError(f"{path} is not a PDF this editor can read ({exc})", hint="export the plan as PDF, PNG or JPEG") from None
+    rgba = np.dstack([rgb, np.full(rgb.shape[:2], 255, np.uint8)])
+    return rgba, rgba.shape[1] / w_pt, (int(round(w_pt)), int(round(h_pt)))
 
 
 def floor_info_placement(image: Path) -> tuple[float, tuple[float, float], str] | None:
@@ -181,14 +215,14 @@ def _read_image(path: Path) -> np.ndarray:
 def _load_image(u: Underlay, path: Path) -> LoadedUnderlay:
     import cv2
 
-    rgba = _read_image(path)
+    rgba, raster_scale, size = _read_raster(path)
     h, w = rgba.shape[:2]
     scale = min(1.0, MAX_SIDE_PX / max(w, h))
     if scale < 1.0:
         rgba = cv2.resize(rgba, (max(int(w * scale), 1), max(int(h * scale), 1)), interpolation=cv2.INTER_AREA)
     f = rgba.astype(np.float32) / 255.0
     f[:, :, :3] *= f[:, :, 3:4]  # premultiplied: averaging never bleeds the colour of transparent pixels
-    return LoadedUnderlay(u, rgba=f, scale=scale, size_px=(w, h))
+    return LoadedUnderlay(u, rgba=f, scale=scale * raster_scale, size_px=size)
 
 
 def _load_plan(u: Underlay, path: Path, venue: Venue) -> LoadedUnderlay:
@@ -229,7 +263,7 @@ def load_underlays(venue: Venue, folder: Path) -> list[LoadedUnderlay]:
                 elif u.kind == "geojson":
                     loaded = _load_plan(u, path, venue)
                 else:
-                    loaded = LoadedUnderlay(u, error="not a PNG/JPEG image or a GeoJSON plan")
+                    loaded = LoadedUnderlay(u, error="not a PNG/JPEG image, a PDF or a GeoJSON plan")
             except AriannaError as exc:
                 loaded = LoadedUnderlay(u, error=str(exc))
             if len(_CACHE) > 16:

@@ -322,7 +322,7 @@ class EditorScreen(Screen):
     def action_toggle_underlay(self) -> None:
         canvas = self.query_one(MapCanvas)
         if not self.session.venue.underlays:
-            self.notify("no plan under the map: U places one (a PNG/JPEG image or a GeoJSON plan)", markup=False)
+            self.notify("no plan under the map: U places one (a PNG/JPEG image, a PDF or a GeoJSON plan)", markup=False)
             return
         canvas.underlay_visible = not canvas.underlay_visible
         canvas.refresh()

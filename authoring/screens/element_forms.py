@@ -244,9 +244,9 @@ def venue_form(venue: Venue) -> Form:
 
 
 UNDERLAY_NOTE = (
-    "PNG/JPEG or GeoJSON; a file outside the venue folder is copied into plans/. Place an image by pixels per "
-    "metre and its top-left corner, or by two reference points (a plan pixel, and where it really is); with "
-    "neither, by a floor_info.json beside it."
+    "PNG/JPEG, PDF or GeoJSON; a file outside the venue folder is copied into plans/. Place an image by pixels "
+    "per metre (a PDF's are points: 1:100 is 28.35) and its top-left corner, or by two reference points (a plan "
+    "pixel, and where it really is); with neither, by a floor_info.json beside it."
 )
 
 
@@ -292,10 +292,10 @@ def underlay_form(editor: Any, index: int | None) -> Form:
             return None
         typed = str(v["file"]).strip()
         if not typed:
-            raise EditError("give the plan file", hint="a PNG/JPEG image or a GeoJSON file")
+            raise EditError("give the plan file", hint="a PNG/JPEG image, a PDF or a GeoJSON file")
         probe = Underlay(typed)
         if probe.kind == "":
-            raise EditError(f"{typed!r} is not a PNG/JPEG image or a GeoJSON plan", hint="give a .png, .jpg, .jpeg, .geojson or .json file")
+            raise EditError(f"{typed!r} is not a PNG/JPEG image, a PDF or a GeoJSON plan", hint="give a .png, .jpg, .jpeg, .pdf, .geojson or .json file")
         source = Path(typed).expanduser()
         source = source if source.is_absolute() or not (s.folder / source).is_file() else s.folder / source
         if probe.kind == "geojson":

@@ -275,8 +275,9 @@ class Connector:
                              "ramp": "the ramp"}.get(self.kind, self.kind)
 
 
-#: file types an underlay may be: a floor-plan image, or a GeoJSON plan (rooms, shops, walls)
-UNDERLAY_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+#: file types an underlay may be: a floor-plan image (a PDF's first page; its pixels are PDF points,
+#: 1/72 inch), or a GeoJSON plan (rooms, shops, walls)
+UNDERLAY_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".pdf")
 UNDERLAY_PLAN_SUFFIXES = (".geojson", ".json")
 
 
@@ -285,8 +286,9 @@ class Underlay:
     """A floor plan the editor draws under the map for tracing (the runtime never reads the file).
 
     Attributes:
-        file: path relative to the venue folder, a PNG/JPEG image or a GeoJSON plan.
-        px_per_m: image pixels per metre (images only; None for a GeoJSON plan, which is placed
+        file: path relative to the venue folder, a PNG/JPEG image, a PDF (its first page) or a GeoJSON plan.
+        px_per_m: image pixels per metre (a PDF's pixels are points: a 1:100 plan is 28.35 px/m;
+            images only; None for a GeoJSON plan, which is placed
             by its own coordinates through the venue's ``geo``, or as local metres).
         top_left: venue point [m] of the image's top-left corner.
         rotation_deg: rotation of the image, CCW from the venue +x axis [deg] (0: the image's

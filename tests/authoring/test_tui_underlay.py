@@ -189,12 +189,13 @@ def test_plans_that_cannot_be_drawn_say_why_and_nothing_is_read_from_outside(tmp
     (folder / "text.png").write_text("not an image")
     os.symlink("/dev/zero", folder / "zero.png")
     os.mkfifo(folder / "fifo.png")
-    names = ["bomb.png", "text.png", "zero.png", "fifo.png", "missing.png"]
+    (folder / "bad.pdf").write_text("%PDF-1.4 not really")
+    names = ["bomb.png", "text.png", "zero.png", "fifo.png", "missing.png", "bad.pdf"]
     venue = Venue("v", "V", underlays=tuple(Underlay(n, 10.0) for n in names))
     said = {u.underlay.file: u.error for u in load_underlays(venue, folder)}
     assert "60000 x 60000 pixels" in said["bomb.png"] and "not a PNG or JPEG" in said["text.png"]
     assert "outside the venue folder" in said["zero.png"] and "not a plain file" in said["fifo.png"]
-    assert "no such file" in said["missing.png"]
+    assert "no such file" in said["missing.png"] and "not a PDF this editor can read" in said["bad.pdf"]
 
 
 def test_a_plan_that_cannot_be_copied_on_a_full_disk_is_said_in_the_form(tmp_path, monkeypatch):
@@ -224,3 +225,46 @@ def test_a_plan_that_cannot_be_copied_on_a_full_disk_is_said_in_the_form(tmp_pat
         assert app.session.venue.underlays == () and not (folder / "plans").exists()
 
     drive(folder, script)
+
+
+def test_a_pdf_plan_drawn_at_1_to_100_is_placed_by_its_points(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from authoring.model.underlay import load_underlays
+
+    folder = tmp_path / "site"
+    s = open_session(folder)
+    s.apply("", edits.add_node, 0, 0)
+    s.apply("", edits.add_node, 20, 0)
+    s.apply("", edits.add_edge, "n1", "n2")
+    s.save()
+    pdf = tmp_path / "plan.pdf"
+    fig = plt.figure(figsize=(0.2 / 0.0254, 0.1 / 0.0254))  # a 20 x 10 m floor at 1:100: 20 x 10 cm of paper
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_axis_off()
+    ax.add_patch(plt.Rectangle((0.0, 0.0), 0.5, 1.0, color="black"))  # the west half of the floor is dark
+    fig.savefig(pdf)
+    plt.close(fig)
+
+    async def script(app, pilot):
+        await keys(pilot, "U")
+        await fill(app, pilot, file=str(pdf), ppm=f"{72 / 0.0254 / 100:.4f}", top_left="0, 10")
+        u = app.session.venue.underlays[0]
+        assert u.file == "plans/plan.pdf" and u.px_per_m == pytest.approx(28.3465, abs=1e-3)
+        assert app.screen.query_one(MapCanvas).backdrop() is not None
+        await keys(pilot, "ctrl+s")
+
+    drive(folder, script)
+    loaded = load_underlays(load_venue_of(folder), folder)[0]
+    assert loaded.error == "" and loaded.bounds == pytest.approx((0.0, 0.0, 20.0, 10.0), abs=0.05)
+    rgba = loaded.rgba
+    assert rgba[rgba.shape[0] // 2, rgba.shape[1] // 4, 0] < 0.1 and rgba[rgba.shape[0] // 2, 3 * rgba.shape[1] // 4, 0] > 0.9
+
+
+def load_venue_of(folder):
+    from runtime.venue.loader import load_venue
+
+    return load_venue(folder)

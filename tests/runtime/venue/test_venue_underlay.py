@@ -56,7 +56,7 @@ def test_an_image_and_a_geojson_underlay_load(tmp_path):
     ("underlays:\n  - {file: /tmp/floor.png, px_per_m: 3}\n", (), "unsafe-path", "error", 6),
     ("underlays:\n  - {file: ../floor.png, px_per_m: 3}\n", (), "unsafe-path", "error", 6),
     ("underlays:\n  - {file: plans/floor.png, px_per_m: 3}\n", (), "missing-file", "warning", 6),
-    ("underlays:\n  - {file: plans/floor.pdf, px_per_m: 3}\n", ("plans/floor.pdf",), "bad-underlay", "error", 6),
+    ("underlays:\n  - {file: plans/floor.tiff, px_per_m: 3}\n", ("plans/floor.tiff",), "bad-underlay", "error", 6),
     ("underlays:\n  - {file: floor.png}\n", ("floor.png",), "missing-field", "error", 6),
     ("underlays:\n  - {file: floor.png, px_per_m: -2}\n", ("floor.png",), "out-of-range", "error", 6),
     ("underlays:\n  - {file: floor.png, px_per_m: 2, rotation_deg: 1000}\n", ("floor.png",), "out-of-range", "error", 6),
