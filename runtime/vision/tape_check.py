@@ -85,48 +85,6 @@ def _points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nda
     return pts
 
 
-RUN_POINTS = 16  # [points] the evidence's points in runs of this many (in index order), each with its floor box
-RUN_MARGIN_M = 1e-4  # [m] a run's box widened by this before the line's tests (far above float32 rounding)
-_RUNS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-@dataclass(frozen=True, slots=True)
-class _Runs:
-    """:func:`_points` in runs of ``RUN_POINTS`` (R, RUN_POINTS) arrays, the last run padded with NaN
-    points (no test passes them, no area counts), and each run's floor box: centre and half sides [m]."""
-
-    idx: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    area: np.ndarray
-    cx: np.ndarray
-    cy: np.ndarray
-    hx: np.ndarray
-    hy: np.ndarray
-
-
-def _runs(grid: FloorGrid) -> _Runs:
-    runs = _RUNS.get(grid)
-    if runs is None:
-        idx, x, y, area = _points(grid)
-        n = len(idx)
-        r = max(-(-n // RUN_POINTS), 1)
-
-        def padded(a: np.ndarray, fill) -> np.ndarray:
-            out = np.full(r * RUN_POINTS, fill, a.dtype)
-            out[:n] = a
-            return out.reshape(r, RUN_POINTS)
-
-        px, py = padded(x, np.nan), padded(y, np.nan)
-        with np.errstate(invalid="ignore"):
-            x0, x1 = np.nanmin(px, 1).astype(np.float64), np.nanmax(px, 1).astype(np.float64)
-            y0, y1 = np.nanmin(py, 1).astype(np.float64), np.nanmax(py, 1).astype(np.float64)
-        runs = _Runs(padded(idx, 0), px, py, padded(area, 0.0), 0.5 * (x0 + x1), 0.5 * (y0 + y1),
-                     0.5 * (x1 - x0) + RUN_MARGIN_M, 0.5 * (y1 - y0) + RUN_MARGIN_M)
-        _RUNS[grid] = runs
-    return runs
-
-
 def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float], angle_rad: float,
                   width_m: float, along: tuple[float, float]) -> BandEvidence:
     """Shares of ``mask`` (uint8 on ``grid``) in the strip along a line and its flanks.
@@ -135,21 +93,9 @@ def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float]
         origin: a point of the centreline (right, fwd) [m]; angle_rad: its direction (relative to device +y).
         width_m: the tape's total width W [m].
         along: the stretch of the line looked at, (from, to) [m] along the direction from ``origin``.
-
-    Only the runs of points whose floor box reaches the strip or a flank are looked at: the points
-    left out fail every test of :func:`_evidence`, and the others keep their order, so the shares
-    are the same floats as over every point (at a third of the cost for a tape across the view).
     """
-    runs = _runs(grid)
-    d0, d1 = direction(angle_rad)
-    ex, ey = runs.cx - origin[0], runs.cy - origin[1]
-    c = np.abs(ex * d1 - ey * d0) - (abs(d1) * runs.hx + abs(d0) * runs.hy)
-    t = ex * d0 + ey * d1
-    t_half = abs(d0) * runs.hx + abs(d1) * runs.hy
-    sel = np.flatnonzero((c <= FLANK_TO * width_m) & (t + t_half >= along[0]) & (t - t_half <= along[1]))
-    on = mask.reshape(-1)[runs.idx[sel].ravel()] > 0
-    return _evidence(runs.x[sel].ravel(), runs.y[sel].ravel(), runs.area[sel].ravel(), on, origin, angle_rad,
-                     width_m, along)
+    idx, x, y, area = _points(grid)
+    return _evidence(x, y, area, mask.reshape(-1)[idx] > 0, origin, angle_rad, width_m, along)
 
 
 def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, origin: tuple[float, float],
@@ -159,12 +105,11 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
     t = dx * np.float32(d[0]) + dy * np.float32(d[1])
     c = dx * np.float32(d[1]) - dy * np.float32(d[0])  # + to the right of the direction
-    with np.errstate(invalid="ignore"):  # NaN points of a padded run: in no strip
-        span = (t >= along[0]) & (t <= along[1])
-        ac = np.abs(c)
-        strip = span & (ac <= IN_BAND * width_m)
-        flank = span & (ac >= FLANK_FROM * width_m) & (ac <= FLANK_TO * width_m)
-        right = flank & (c > 0)
+    span = (t >= along[0]) & (t <= along[1])
+    ac = np.abs(c)
+    strip = span & (ac <= IN_BAND * width_m)
+    flank = span & (ac >= FLANK_FROM * width_m) & (ac <= FLANK_TO * width_m)
+    right = flank & (c > 0)
     left = flank & ~right
     shares = []
     strip_area = 0.0
