@@ -12,8 +12,18 @@ steady period and similar size. The gate keeps a candidate only inside a walking
   their rhythm is walking: each period within ``min_period_s..max_period_s``, the strides (two
   steps, ``t[i] - t[i-2]``: a phone in a trouser pocket or a swinging hand alternates long and
   short steps, but its strides stay steady) at most ``max_period_ratio`` apart (longest over
-  shortest), and the ranges similar (largest over smallest at most ``max_amp_ratio``). The waiting steps are then released together, with their own times, so a
-  walk resumed out of handling is counted whole, a few steps late.
+  shortest), and the ranges similar (largest over smallest at most ``max_amp_ratio``). The
+  waiting steps are then released together, with their own times, so a walk resumed out of
+  handling is counted whole, a few steps late: the confirming ones and the earlier waiting ones
+  that go on the same rhythm as a bout would (each run of ``confirm_steps`` of them within the
+  bounds that keep a bout, below; up to ``max_waiting``), not only the last ``confirm_steps``: a
+  walker who hesitated (a waypoint, a look at the phone) broke the bout, and the steps since then
+  are walking.
+* **Stale and calm.** Waiting candidates older than the bout gap cannot be part of a rhythm with
+  a new one and are forgotten (so they no longer keep a calm start from happening). When the
+  phone becomes calm while candidates wait, the waiting run that walks (at least
+  ``confirm_steps - 1``, the fewest with two strides to compare) was a short walk that ended
+  standing: it is counted then; anything else waiting is forgotten.
 * **Handling.** While the phone turns over (:class:`AttitudeWatch`: the gravity direction moved by
   more than ``turn_deg`` (30) within the last ``turn_window_s`` (0.5 s); in one second walking
   moves it by 1.5-3 deg (median of the Oxford files, every position), 7-26 deg at the 99th
@@ -30,6 +40,7 @@ steady period and similar size. The gate keeps a candidate only inside a walking
 
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 from collections import deque
@@ -56,6 +67,7 @@ class BoutConfig:
         max_jolt_ratio: a candidate this many times the bout's median range ends the bout [-].
         bout_gap_s, gap_periods: a bout ends after max(bout_gap_s, gap_periods * period) [s].
         amp_memory: ranges of the bout's last steps kept for its median [-].
+        max_waiting: candidates kept waiting at most (released as one run when a bout starts) [-].
         turn_deg, turn_window_s: the phone is handled while gravity's direction in the device
             turns by more than ``turn_deg`` within ``turn_window_s`` [deg], [s].
     """
@@ -72,6 +84,7 @@ class BoutConfig:
     bout_gap_s: float = 2.0
     gap_periods: float = 3.0
     amp_memory: int = 8
+    max_waiting: int = 20
     turn_deg: float = 30.0
     turn_window_s: float = 0.5
 
@@ -107,8 +120,11 @@ class BoutGate:
             self.discard_pending()
             self.refused += 1
             return ()
-        if self.in_bout and t - self._last_t > max(cfg.bout_gap_s, cfg.gap_periods * self._period_s):
+        gap_s = max(cfg.bout_gap_s, cfg.gap_periods * self._period_s)
+        if self.in_bout and t - self._last_t > gap_s:
             self.in_bout = False
+        if self._pending and t - self._pending[-1][0].t_s > gap_s:
+            self.discard_pending()  # stale: a rhythm with this candidate is impossible
         if self.in_bout:
             if self._keeps_rhythm(t, amp):
                 return (self._count(step, amp),)
@@ -141,25 +157,54 @@ class BoutGate:
         return step, amp
 
     def _wait(self, step: StepEvent, amp: float) -> tuple[tuple[StepEvent, float], ...]:
-        """Queue the candidate; release the queue when its rhythm is walking."""
+        """Queue the candidate; when the last ``confirm_steps`` walk, start a bout and release the run."""
         cfg = self.config
         pending = self._pending
         pending.append((step, amp))
-        if len(pending) > cfg.confirm_steps:
+        if len(pending) > cfg.max_waiting:
             pending.popleft()
             self.refused += 1
-        if len(pending) < cfg.confirm_steps or not self._rhythmic():
+        if len(pending) < cfg.confirm_steps or not self._walks(len(pending) - cfg.confirm_steps, cfg.confirm_steps):
             return _NONE
-        self._start()
-        out = tuple(self._count(s, a) for s, a in pending)
-        pending.clear()
-        return out
+        return self._release(cfg.confirm_steps)
 
-    def _rhythmic(self) -> bool:
-        """The waiting candidates have a steady stride and similar ranges."""
+    def on_calm(self, t_s: float) -> tuple[tuple[StepEvent, float], ...]:
+        """The phone is calm at ``t_s``: the waiting run that walks (``confirm_steps - 1`` or more)
+        was a short walk that ended standing, counted now; anything else waiting is forgotten."""
+        n = self.config.confirm_steps - 1
+        if len(self._pending) >= n and self._walks(len(self._pending) - n, n):
+            out = self._release(n)
+            self.in_bout = False  # standing now: the next step starts its own bout
+            return out
+        self.discard_pending()
+        return _NONE
+
+    @property
+    def waiting(self) -> int:
+        """Candidates waiting for a rhythm."""
+        return len(self._pending)
+
+    def _walks(self, start: int, n: int, keep: bool = False) -> bool:
+        """The ``n`` waiting candidates from index ``start`` have a walking rhythm: the bounds that
+        start a bout, or (``keep``) the looser ones that keep one going."""
         cfg = self.config
-        items = [(s.t_s, a) for s, a in self._pending]
+        items = [(s.t_s, a) for s, a in itertools.islice(self._pending, start, start + n)]
+        if keep:
+            return _rhythmic(items, cfg.min_period_s, cfg.bout_gap_s, cfg.keep_period_ratio, cfg.keep_amp_ratio)
         return _rhythmic(items, cfg.min_period_s, cfg.max_period_s, cfg.max_period_ratio, cfg.max_amp_ratio)
+
+    def _release(self, n: int) -> tuple[tuple[StepEvent, float], ...]:
+        """Start a bout with the last ``n`` waiting candidates (they walk) and the earlier ones that
+        go on their rhythm as a bout would (every run of ``n`` within the bounds that keep a bout);
+        the ones before are forgotten."""
+        start = len(self._pending) - n
+        while start > 0 and self._walks(start - 1, n, keep=True):
+            start -= 1
+        self.refused += start
+        run = list(itertools.islice(self._pending, start, None))
+        self._pending.clear()
+        self._start()
+        return tuple(self._count(s, a) for s, a in run)
 
     def discard_pending(self) -> None:
         """Forget the waiting candidates (a gap in the stream broke their rhythm)."""

@@ -176,10 +176,18 @@ class StepDetector:
     def update(self, t_s: float, a_v_mps2: float, dt_s: float, calm: bool = False, handled: bool = False
                ) -> tuple[StepEvent, ...]:
         """Feed one vertical acceleration sample (``calm``: the activity classifier sees a still
-        phone now; ``handled``: the phone is being turned over); returns the steps counted now (usually none; several when a bout starts out
-        of motion, see :mod:`runtime.pdr.bouts`)."""
+        phone now; ``handled``: the phone is being turned over); returns the steps counted now
+        (usually none; several when a bout starts out of motion or a short walk ends standing, see
+        :mod:`runtime.pdr.bouts`)."""
         if calm:
             self._calm_t = t_s
+            if self.gate.waiting:
+                released = self._counted(self.gate.on_calm(t_s), t_s)
+                return released + self._advance(t_s, a_v_mps2, dt_s, handled)
+        return self._advance(t_s, a_v_mps2, dt_s, handled)
+
+    def _advance(self, t_s: float, a_v_mps2: float, dt_s: float, handled: bool) -> tuple[StepEvent, ...]:
+        """The detector's state machine over one sample (see :meth:`update`)."""
         if t_s > self._stats_expire_t:
             self._learnt(t_s)
         alpha = dt_s / (self._smooth_tau_s + dt_s)
@@ -226,7 +234,10 @@ class StepDetector:
         self._last_step_t = t_s
         period_out = period if math.isfinite(period) else math.nan
         step = StepEvent(t_s=t_s, a_max=a_max, a_min=a_min, u2=weinberg_u2(a_max, a_min), period_s=period_out)
-        counted = self.gate.offer(step, amp, self._calm_t, handled)
+        return self._counted(self.gate.offer(step, amp, self._calm_t, handled), t_s)
+
+    def _counted(self, counted: tuple[tuple[StepEvent, float], ...], t_s: float) -> tuple[StepEvent, ...]:
+        """The steps the gate counted now: learnt from, then returned."""
         if not counted:
             return _NONE
         for ev, ev_amp in counted:

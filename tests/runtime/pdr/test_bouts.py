@@ -63,3 +63,48 @@ def test_attitude_watch_sees_a_turn_over_not_a_sway():
         a = math.pi * k / 50
         watch.update(2.0 + k / 100, (0.0, math.sin(a), math.cos(a)))
     assert watch.handled(2.5)
+
+
+def test_a_short_walk_that_ends_standing_is_counted_when_the_phone_is_calm():
+    """Four steps out of motion (a phone just turned in the hand), then standing: no bout was
+    confirmed, but the run walks; it counts when the phone goes calm (the diagonal-grip fault lost
+    them and froze the track 3 m behind for 10 s, with a 0.3 m sigma)."""
+    gate = BoutGate()
+    times = [22.2, 22.72, 23.28, 23.85]
+    assert all(gate.offer(_cand(t, 0.55), a, calm_t=20.0) == () for t, a in zip(times, (1.2, 1.7, 1.6, 1.2)))
+    assert [ev.t_s for ev, _ in gate.on_calm(25.0)] == times
+    assert gate.waiting == 0 and not gate.in_bout
+
+
+def test_a_burst_that_does_not_walk_is_forgotten_when_the_phone_is_calm():
+    gate = BoutGate()
+    for t, a in ((1.3, 9.0), (1.6, 2.0), (2.7, 15.0), (3.0, 3.0)):  # irregular: handling
+        gate.offer(_cand(t, 0.4), a, calm_t=0.0)
+    assert gate.on_calm(4.0) == () and gate.waiting == 0
+
+
+def test_stale_waiting_candidates_do_not_keep_a_calm_start_from_happening():
+    """Candidates left waiting before a stand are older than the bout gap: the first step after the
+    stand starts a bout at once, as any walk-off from standing does."""
+    gate = BoutGate()
+    gate.offer(_cand(5.0, 0.5), 2.0, calm_t=0.0)
+    gate.offer(_cand(5.3, 0.3), 9.0, calm_t=0.0)  # waiting, not walking
+    assert gate.waiting == 2
+    assert len(gate.offer(_cand(12.0, 6.7), 2.0, calm_t=11.2)) == 1 and gate.in_bout
+
+
+def test_a_walk_resumed_after_a_hesitation_is_released_whole():
+    """A pause broke the bout; the uneven steps after it wait until five confirm a rhythm, and the
+    earlier waiting ones that go on it as a bout would are released too (not only the five)."""
+    gate = BoutGate()
+    for k in range(6):
+        gate.offer(_cand(1.0 + 0.55 * k, 0.55), 2.0, calm_t=0.9)
+    assert gate.in_bout
+    after = [6.15, 6.5, 7.5, 8.05, 8.6, 9.15, 9.7]  # a short then a long step (strides 1.35, 1.55 s), then steady
+    released = []
+    for t in after:
+        out = gate.offer(_cand(t, 0.55), 2.0, calm_t=0.9)
+        released += [ev.t_s for ev, _ in out]
+        if t < 9.7:
+            assert out == ()  # the first two windows of five are too uneven to start a bout
+    assert released == after and gate.in_bout
