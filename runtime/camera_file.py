@@ -111,6 +111,12 @@ def _model(path: Path, k: np.ndarray, dist: tuple[float, ...], size: tuple[int, 
     if w <= 0 or h <= 0:
         raise UsageError(f"image size {w}x{h} is not positive", where=str(path), hint=HINT)
     pose = {key: v for key, v in extra.items() if v is not None}
+    from runtime.recording.meta import HEIGHT_RANGE_M, PITCH_RANGE_DEG
+
+    for key, (low, high), unit in (("height_m", HEIGHT_RANGE_M, " m"), ("pitch_deg", PITCH_RANGE_DEG, " deg")):
+        if key in pose and not low <= pose[key] <= high:  # (NaN fails too)
+            raise UsageError(f"{key} is {pose[key]:g}{unit}, outside the physical range {low:g}..{high:g}{unit}",
+                             where=str(path), hint=f"fix or remove {key} in the file (or give --camera-height / --camera-pitch)")
     model = CameraModel(w, h, fx, fy, cx, cy, dist=dist, **pose)
     return CameraFile(model, size is not None, str(path))
 

@@ -109,6 +109,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("say where the calibration goes: --device NAME (kept for that phone model) or --out FILE")
     if args.every < 1:
         raise UsageError("--every must be at least 1")
+    # the hold is checked before any photo is read (a NaN height made every metric value NaN later)
+    if args.height_m is not None and not 0.05 <= args.height_m <= 3.0:
+        raise UsageError(f"--height-m must be between 0.05 and 3 m, got {args.height_m}")
+    if args.pitch_deg is not None and not -10.0 <= args.pitch_deg <= 80.0:
+        raise UsageError(f"--pitch-deg must be between -10 and 80 deg, got {args.pitch_deg}")
     spec = parse_board(args.board)
     cal = calibrate_camera(_frames(args.sources, args.every), spec)
     out = Path(args.out) if args.out else device_camera_path(args.device)

@@ -154,3 +154,23 @@ def test_vision_command_takes_a_camera_and_a_dictionary_file(tmp_path, shared_da
     assert main(["vision", str(photo), "--camera", str(tmp_path / "none.yml")]) == 2
     assert main(["vision", str(photo), "--aruco-dict", "DICT_NOPE"]) == 2
     assert main(["vision", str(photo), "--camera-height", "-1"]) == 2
+
+
+@pytest.mark.parametrize("extra", [{"height_m": float("nan")}, {"height_m": -1.0}, {"pitch_deg": 500.0},
+                                   {"pitch_deg": float("inf")}])
+def test_a_calibration_files_hold_outside_physical_ranges_is_refused(tmp_path, extra) -> None:
+    """The hold an OpenCV file carries meets the same ranges as a recording's meta.yaml: a NaN height
+    made every metric value NaN (vision: 'no tape' on every frame; calibrate: a cv2 traceback)."""
+    path = _write_opencv(tmp_path / "cam.yml", TUTORIAL.K, TUTORIAL.dist, (640, 480), **extra)
+    with pytest.raises(UsageError, match="outside the physical range"):
+        read_camera_file(path)
+
+
+@pytest.mark.parametrize("flag", [["--height-m", "nan"], ["--pitch-deg", "500"], ["--height-m", "-2"]])
+def test_calibrate_camera_refuses_an_impossible_hold_before_fitting(tmp_path, flag, capsys) -> None:
+    """The hold is checked before the photos are read: nothing is written."""
+    out = tmp_path / "cam.yml"
+    rc = main(["calibrate-camera", str(tmp_path / "none.png"), "--out", str(out), *flag])
+    err = capsys.readouterr().err
+    assert rc == 2 and not out.exists()
+    assert flag[0] in err and "must be between" in err, err
