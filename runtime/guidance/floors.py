@@ -72,11 +72,13 @@ def connector_texts(venue: Venue, leg: ConnectorLeg) -> list[str]:
         out = [" ".join(x for x in (f"At {k.spoken_name}.", k.call.strip(), f"Press the {way} button to call it.") if x)]
         out.append(" ".join(x for x in ("Inside the lift:", k.buttons.strip(), f"Press the button for {to}.") if x))
         out.extend(extra)
-        door = {"behind": "turn around: the door is behind you",
-                "ahead": "the door is ahead of you, opposite the one you came in by",
-                "left": "the door is on your left", "right": "the door is on your right"}.get(k.door, "")
-        out.append(f"When the doors open at {to}, leave the lift" + (f"; {door}." if door else ".")
-                   + " The tape starts at the door.")
+        # The way out first, then "leave": said the other way round ("leave the lift; turn around")
+        # a rider who follows it in order steps out and then faces back into the car.
+        leave = {"behind": "turn around and leave the lift by the door behind you",
+                 "ahead": "leave the lift by the door ahead of you, opposite the one you came in by",
+                 "left": "leave the lift by the door on your left",
+                 "right": "leave the lift by the door on your right"}.get(k.door, "leave the lift")
+        out.append(f"When the doors open at {to}, {leave}. The tape starts at the door.")
         return out
     forward = leg.enter == k.nodes[0]
     rail = handrail_phrase(k.handrail, forward)

@@ -57,8 +57,8 @@ def test_each_level_view_holds_that_floor_only(library):
     ("lift-only", "lift", ["In 5 metres, the lift. The tape ends at its door.",
                            "At the lift. The call button is to the right of the door, at waist height. "
                            "Press the up button to call it.",
-                           "When the doors open at level 1, First floor, leave the lift; turn around: the door "
-                           "is behind you. The tape starts at the door."]),
+                           "When the doors open at level 1, First floor, turn around and leave the lift by the door "
+                           "behind you. The tape starts at the door."]),
 ])
 def test_route_with_each_profile_takes_the_right_connector(library, profile, connector, lines):
     router = LevelRouter(library)
