@@ -25,21 +25,39 @@ class Preview:
 
 def place_choices(venue: Venue) -> list[tuple[str, str]]:
     """(label, ref) of the places a route can start or end at: destinations first, then other POIs, nodes."""
-    out = [(f"{p.name} ({p.id})", p.id) for p in venue.pois if p.destination]
-    out += [(f"{p.name} ({p.id}, not a destination)", p.id) for p in venue.pois if not p.destination]
-    out += [(f"node {n.id}" + (f" {n.name}" if n.name else ""), n.id) for n in venue.nodes]
+    at = (lambda el: f", level {el.level}" if venue.levels and el.level else "")
+    out = [(f"{p.name} ({p.id}{at(p)})", p.id) for p in venue.pois if p.destination]
+    out += [(f"{p.name} ({p.id}, not a destination{at(p)})", p.id) for p in venue.pois if not p.destination]
+    out += [(f"node {n.id}" + (f" {n.name}" if n.name else "") + (f" (level {n.level})" if venue.levels else ""), n.id)
+            for n in venue.nodes]
     return out
 
 
-def preview_route(venue: Venue, start: str, goal: str) -> Preview:
+def preview_route(venue: Venue, start: str, goal: str, profile: str = "shortest") -> Preview:
     """The route from ``start`` to ``goal`` (POI, node or landmark ids) and its spoken instructions.
 
+    A venue with levels: the route across levels the person's ``profile`` allows
+    (:class:`runtime.venue.levelroute.LevelRouter`), worded by :mod:`runtime.guidance.floors`; its
+    polyline joins the legs of every level in walking order (a connector is the straight line
+    between its ends).
+
     Raises:
-        AriannaError: unknown place, unreachable goal, or a venue the graph cannot be built from.
+        AriannaError: unknown place, unreachable goal (with the profile's reason), or a venue the graph
+        cannot be built from.
     """
     from runtime.guidance.wording import route_instructions
     from runtime.venue.graph import VenueGraph
 
+    if venue.levels:
+        from runtime.guidance.floors import level_route_instructions
+        from runtime.venue.levelroute import LevelRouter
+
+        router = LevelRouter(venue)
+        lroute = router.route(start, goal, profile)
+        coords: list[tuple[float, float]] = []
+        for leg in lroute.floors:
+            coords += [(float(x), float(y)) for x, y in router.graph(leg.level).route_polyline(leg.route).coords]
+        return Preview(tuple(coords), float(lroute.length_m), tuple(level_route_instructions(router, lroute, goal)))
     graph = VenueGraph(venue)
     route = graph.route(start, goal)
     coords = tuple((float(x), float(y)) for x, y in graph.route_polyline(route).coords)

@@ -124,6 +124,7 @@ class EditSession:
         self._redo: list[tuple[str, Venue]] = []
         self._checked: tuple[Venue, list[Problem]] | None = None  # last venue validated, its problems
         self.autosave_enabled = True
+        self.level = ""  # a venue with levels: the level new nodes, markers and POIs are put on (the one shown)
         self.last_backup: Path | None = None  # the copy of the previous file made by the last save
         self.read_only: str | None = _unwritable(folder)  # why the folder cannot be written, or None
         self.report: Callable[[str], None] = lambda message: None  # the TUI shows autosave trouble here
@@ -155,6 +156,8 @@ class EditSession:
         new, value = result if isinstance(result, tuple) else (result, None)
         if not isinstance(new, Venue):
             raise EditError(f"edit {label!r} did not return a venue")
+        if self.level and new.levels:
+            new = _on_level(self.venue, new, self.level)
         if new != self.venue:
             self._undo.append((label, self.venue))
             del self._undo[:-HISTORY_LIMIT]
@@ -367,3 +370,25 @@ def open_session(folder: str | Path) -> EditSession:
         )
     name = folder.resolve().name
     return EditSession(folder, Venue(id=new_venue_id(folder), name=name, source=str(path)), is_new=True)
+
+
+def _on_level(old: Venue, new: Venue, level: str) -> Venue:
+    """``new`` with every node, marker and free-standing POI that ``old`` did not have, and that names
+    no level, put on ``level`` (what an author adds while a level is shown is on that level)."""
+    from dataclasses import replace
+
+    changes = {}
+    for section in ("nodes", "landmarks", "pois"):
+        before = {el.id for el in getattr(old, section)}
+        items = getattr(new, section)
+        fixed = tuple(replace(el, level=level) if el.id not in before and not el.level
+                      and not (section == "pois" and el.edge) else el for el in items)
+        if fixed != items:
+            changes[section] = fixed
+    nodes = {n.id: n for n in changes.get("nodes", new.nodes)}
+    pois = changes.get("pois", new.pois)
+    placed = tuple(replace(p, level=nodes[new.edge(p.edge).from_node].level) if p.edge and not p.level
+                   and p.edge in {e.id for e in new.edges} and new.edge(p.edge).from_node in nodes else p for p in pois)
+    if placed != new.pois:
+        changes["pois"] = placed
+    return replace(new, **changes) if changes else new

@@ -66,6 +66,7 @@ class EditorScreen(Screen):
         Binding("question_mark", "toggle_keys", "keys", key_display="?"),
         Binding("escape", "hide_keys", "close keys", show=False),
         Binding("q", "quit_editor", "quit"),
+        Binding("g", "next_level", "level", show=False, tooltip="a venue with levels: show the next level (the others dimmed)"),
     ]
 
     def __init__(self, session: EditSession) -> None:
@@ -130,6 +131,7 @@ class EditorScreen(Screen):
         canvas = self.query_one(MapCanvas)
         canvas.movable = bool(self.selection) and self.selection[0] in ("node", "landmark", "poi")
         canvas.show(venue, self.selected_id)
+        self.session.level = canvas.level or ""  # what is added now goes on the level shown
         kind, eid = self.selection or (None, None)
         self.query_one(Inspector).show(venue, kind, eid)
         self.query_one(ValidationPanel).show(venue, self.session.problems())
@@ -147,6 +149,12 @@ class EditorScreen(Screen):
         move = f" (shift+arrows move {canvas.move_step_m:g} m)" if canvas.movable else ""
         # what matters most first: at 80 columns the end of the line is cut
         parts = [f"selected: {sel}{move}", dirty, f"cursor x={x:.2f} y={y:.2f} m", f"1 cell = {2 * view.m_per_dot:.3g} m"]
+        if canvas.level is not None and self.session.venue.levels:
+            try:
+                lv = self.session.venue.level(canvas.level)
+                parts.insert(0, f"level {lv.id} {lv.name} (g: next)")
+            except KeyError:
+                pass
         if self.measure_from is not None:
             distance, bearing = self.measured()
             parts.insert(0, f"measure: {distance:.2f} m at compass {bearing:.0f} deg")
@@ -237,6 +245,30 @@ class EditorScreen(Screen):
             self.redraw()
 
     # -- actions -------------------------------------------------------------------------------
+    def action_next_level(self) -> None:
+        """Show the next level of a venue with levels (the others dimmed); new elements go on it."""
+        canvas = self.query_one(MapCanvas)
+        level = canvas.cycle_level()
+        if level is None:
+            self.notify("this venue has one floor (add `levels:` to venue.yaml for more)", markup=False)
+            return
+        if self.selection and not self._on_shown_level(*self.selection):
+            self.selection = None
+        lv = self.session.venue.level(level)
+        self.notify(f"level {lv.id}: {lv.name}", markup=False)
+        self.redraw()
+
+    def _on_shown_level(self, kind: str, element_id: str) -> bool:
+        from runtime.venue.levels import edge_level
+
+        v, level = self.session.venue, self.query_one(MapCanvas).level
+        try:
+            found = {"node": lambda: v.node(element_id).level, "edge": lambda: edge_level(v, element_id),
+                     "landmark": lambda: v.landmark(element_id).level, "poi": lambda: v.poi(element_id).level}[kind]()
+        except KeyError:
+            return False
+        return found == level
+
     def action_add_node(self) -> None:
         self.open_form(forms.node_form(*self.cursor_m))
 

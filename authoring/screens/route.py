@@ -39,6 +39,7 @@ class RouteScreen(Screen):
         self.choices = choices
         self.start = choices[0][1] if choices else None
         self.goal = choices[1][1] if len(choices) > 1 else self.start
+        self.profile = "shortest"  # a venue with levels: the person's needs between levels
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -51,6 +52,11 @@ class RouteScreen(Screen):
                     yield Select(options, value=self.start, id="from", allow_blank=False)
                     yield Static("[b]to[/b]")
                     yield Select(options, value=self.goal, id="to", allow_blank=False)
+                    if self.venue.levels:
+                        from runtime.venue.levelroute import PROFILES
+
+                        yield Static("[b]needs[/b]")
+                        yield Select([(p, p) for p in PROFILES], value=self.profile, id="needs", allow_blank=False)
                 yield Static("", id="route-summary")
                 yield OptionList(id="instructions")
         yield Footer()
@@ -64,6 +70,8 @@ class RouteScreen(Screen):
             return
         if event.select.id == "from":
             self.start = str(event.value)
+        elif event.select.id == "needs":
+            self.profile = str(event.value)
         else:
             self.goal = str(event.value)
         self.action_compute()
@@ -77,7 +85,7 @@ class RouteScreen(Screen):
             summary.update("add POIs or nodes to preview a route")
             return
         try:
-            self.preview = preview_route(self.venue, self.start, self.goal)
+            self.preview = preview_route(self.venue, self.start, self.goal, self.profile)
         except AriannaError as exc:
             summary.update(Text.assemble(("no route: ", "bold red"), str(exc)))
             self.query_one(MapCanvas).show(self.venue, None, None)

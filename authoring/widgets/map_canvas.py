@@ -44,6 +44,12 @@ def nearest_element(venue: Venue, view: MapView, x_m: float, y_m: float) -> tupl
     return None
 
 
+def _first_level(venue: Venue) -> str | None:
+    """The level shown first: the lowest at or above the ground (ordinal 0), else the lowest."""
+    levels = sorted(venue.levels, key=lambda lv: (lv.ordinal < 0, abs(lv.ordinal)))
+    return levels[0].id if levels else None
+
+
 STEPS_M = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
 
 
@@ -125,10 +131,13 @@ class MapCanvas(Widget, can_focus=True):
         self.movable = False  # the selection can be moved (a node, landmark or POI): shift+arrows move it
         self._fitted = False
         self._drag: tuple[int, int] | None = None  # the cell a drag of the selection started in
+        self.level: str | None = _first_level(venue)  # a venue with levels: the one shown (the others dimmed)
 
     def show(self, venue: Venue, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None) -> None:
         """Draw a new state (after an edit, a selection or a route)."""
         self.venue, self.selection, self.route_coords = venue, selection, route_coords
+        if venue.levels and self.level not in {lv.id for lv in venue.levels}:
+            self.level = _first_level(venue)
         self.refresh()
 
     def set_underlays(self, underlays: list) -> None:
@@ -160,7 +169,27 @@ class MapCanvas(Widget, can_focus=True):
         return self._backdrop[1]
 
     def render(self) -> Text:
-        return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True, backdrop=self.backdrop())
+        return render_map(self.venue, self.view, self.selection, self.route_coords, show_cursor=True, backdrop=self.backdrop(),
+                          level=self.level)
+
+    @property
+    def shown_venue(self) -> Venue:
+        """What the cursor can pick: the shown level (the venue itself without levels)."""
+        from runtime.venue.levels import on_level
+
+        if not self.venue.levels or self.level not in {lv.id for lv in self.venue.levels}:
+            return self.venue
+        return on_level(self.venue, self.level)
+
+    def cycle_level(self) -> str | None:
+        """Show the next level up (after the top one, the lowest); returns its id (None: one floor)."""
+        levels = sorted(self.venue.levels, key=lambda lv: lv.ordinal)
+        if not levels:
+            return None
+        ids = [lv.id for lv in levels]
+        self.level = ids[(ids.index(self.level) + 1) % len(ids)] if self.level in ids else ids[0]
+        self.refresh()
+        return self.level
 
     def on_resize(self, event: events.Resize) -> None:
         if not self._fitted:
@@ -200,7 +229,7 @@ class MapCanvas(Widget, can_focus=True):
         if offset is None or not self.movable or self.selection is None:
             return
         x, y = self.view.cell_to_venue(offset.x, offset.y)
-        hit = nearest_element(self.venue, self.view, x, y)
+        hit = nearest_element(self.shown_venue, self.view, x, y)
         self._drag = (offset.x, offset.y) if hit is not None and hit[1] == self.selection else None
 
     def on_mouse_up(self, event: events.MouseUp) -> None:
@@ -224,7 +253,7 @@ class MapCanvas(Widget, can_focus=True):
 
     def action_pick(self) -> None:
         x, y = self.view.cursor_m
-        hit = nearest_element(self.venue, self.view, x, y)
+        hit = nearest_element(self.shown_venue, self.view, x, y)
         self.post_message(self.Picked(hit[0] if hit else None, hit[1] if hit else None, x, y))
 
     def center_on(self, x_m: float, y_m: float) -> None:

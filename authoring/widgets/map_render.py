@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 OUTLINE_STYLE = "#5c7080"  # a plan's outlines (GeoJSON underlay): a muted blue-grey, darker than every tape colour
 UNIT_LABEL_STYLE = "italic #7d8f9c"  # a plan unit's name
+OTHER_LEVEL_STYLE = "grey30"  # the tapes of the levels not shown
 
 __all__ = ["MapView", "TAPE_STYLES", "GLYPHS", "fit_view", "render_map", "scale_bar"]
 
@@ -202,13 +203,23 @@ def _route_cells(view: MapView, route_coords: list[tuple[float, float]] | None) 
     return cells
 
 
-def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True, show_labels: bool = True, backdrop: Backdrop | None = None) -> Text:
+def render_map(venue: Venue, view: MapView, selection: str | None = None, route_coords: list[tuple[float, float]] | None = None, show_cursor: bool = True, show_labels: bool = True, backdrop: Backdrop | None = None, level: str | None = None) -> Text:
     """The map as ``view.height`` lines of ``view.width`` cells (the last one the scale bar).
 
-    ``backdrop``: dimmed underlays (:mod:`authoring.widgets.underlay_render`) drawn under everything."""
+    ``backdrop``: dimmed underlays (:mod:`authoring.widgets.underlay_render`) drawn under everything.
+    ``level``: a venue with levels shows that level; the other levels' tapes are drawn dimmed
+    (``OTHER_LEVEL_STYLE``), without their nodes, markers and POIs."""
     dots: dict[tuple[int, int], int] = {}
     colors: dict[tuple[int, int], str] = {}
     marks: dict[tuple[int, int], str] = {}
+    if venue.levels and level is not None:
+        from runtime.venue.levels import on_level
+
+        shown = on_level(venue, level)
+        ids = {e.id for e in shown.edges}
+        _draw_tapes(replace(venue, edges=tuple(e for e in venue.edges if e.id not in ids)), view, dots, colors, marks, None)
+        colors = dict.fromkeys(colors, OTHER_LEVEL_STYLE)
+        venue = shown
     _draw_tapes(venue, view, dots, colors, marks, selection)
     route = _route_cells(view, route_coords)
     glyphs = _place_glyphs(venue, view, selection)
