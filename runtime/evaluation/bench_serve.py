@@ -19,7 +19,7 @@ replay the walk at real time, their starts spread over the first second (seeded)
   generator is not part of a venue's server: the phones are);
 * the server's resident memory at its peak minus before the sessions, per session;
 * sessions that arrived, and sessions whose event sequence (kind, text) equals the one of
-  ``arianna navigate`` on the same walk.
+  ``arianna navigate`` on the same walk as the phones send it (the JPEG frames).
 
 The load generator shares the machine: its own CPU is printed too.
 """
@@ -112,12 +112,21 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
-def _reference(rec: Path) -> list[tuple[str, str]]:
-    """(kind, text) of navigate's events on the walk (in this process, as navigate builds it)."""
+def _reference(rec: Path, plan=None) -> list[tuple[str, str]]:
+    """(kind, text) of navigate's events on the walk (in this process, as navigate builds it), on the
+    frames the phones send: the plan's JPEGs decoded, merged with the IMU in time order (what a
+    ``--record``ed session stores; JPEG, not the recording's PNG, can move a spoken distance by a metre)."""
+    import heapq
+
+    import cv2
+    import numpy as np
+
     from runtime.guidance.config import venue_guidance_config
     from runtime.nav.navigator import Navigator
     from runtime.nav.session import start_from_place
     from runtime.recording import open_recording
+    from runtime.serve.protocol import FRAME_HEADER
+    from runtime.values import FrameSample
     from runtime.venue.graph import VenueGraph
     from runtime.venue.loader import find_venue, load_venue
 
@@ -127,7 +136,18 @@ def _reference(rec: Path) -> list[tuple[str, str]]:
     r = open_recording(rec)
     nav = Navigator.create(venue, graph, DEST, r.meta.camera, start=start_from_place(graph, START, DEST),
                            guidance=venue_guidance_config(path))
-    return [(e.kind, e.text) for e in nav.run(r.stream())]
+    if plan is None:
+        return [(e.kind, e.text) for e in nav.run(r.stream())]
+
+    def frames():
+        jpegs = [m for _, m in plan.messages if isinstance(m, bytes)]
+        for i, m in enumerate(jpegs):
+            t_ms = FRAME_HEADER.unpack_from(m)[1]
+            image = cv2.imdecode(np.frombuffer(m[FRAME_HEADER.size:], dtype=np.uint8), cv2.IMREAD_COLOR)
+            yield FrameSample(round(t_ms / 1000.0, 6), i, image)
+
+    items = heapq.merge(((s.t_s, 0, s) for s in r.imu()), ((f.t_s, 1, f) for f in frames()), key=lambda x: x[:2])
+    return [(e.kind, e.text) for e in nav.run(x[2] for x in items)]
 
 
 def _start_server(port: int, n: int, processes: int | None) -> subprocess.Popen:
@@ -224,7 +244,7 @@ def measure_serve(ns: list[int], *, seed: int = 7, processes: int | None = None,
     with tempfile.TemporaryDirectory(prefix="arianna-bench-serve-") as tmp:
         rec = _simulate(Path(tmp), seed)
         plan = plan_replay(str(rec), image_format="jpg", jpeg_quality=80)
-        reference = _reference(rec)
+        reference = _reference(rec, plan)
         for n in ns:
             res = _one(n, plan, reference, seed, processes)
             res["reference_events"] = len(reference)
