@@ -15,7 +15,7 @@ replay the walk at real time, their starts spread over the first second (seeded)
   writing the recording (thread CPU time summed from the sessions' ``bye.cpu_s``), the rest being
   the event loop (WebSocket, JSON, validation, merging) and the trips to the navigator processes;
 * what the CPU alone would allow: the machine's cores divided by the server CPU per session of
-  the smallest N that dropped nothing (the other programs on the machine not counted; the load
+  the smallest N that dropped at most 1 % of its frames (the other programs on the machine not counted; the load
   generator is not part of a venue's server: the phones are);
 * the server's resident memory at its peak minus before the sessions, per session;
 * sessions that arrived, and sessions whose event sequence (kind, text) equals the one of
@@ -275,11 +275,12 @@ def serve_table(results: list[dict]) -> list[str]:
            and not r["failed"]]
     lines.append(f"no frame dropped and p95 < {TARGET_P95_MS:.0f} ms up to: {max(fit) if fit else 'none'} sessions "
                  f"(of {', '.join(str(r['sessions']) for r in results)})")
-    clean = [r for r in results if r["frames_dropped_behind"] == 0 and not r["failed"] and r["cpu_pct_per_session"] > 0]
+    clean = [r for r in results if r["frames_dropped_behind"] <= 0.01 * r["frames_sent"] and not r["failed"]
+             and r["cpu_pct_per_session"] > 0]  # (at most 1 % dropped: the CPU it took is the walk's)
     if clean:
         r = min(clean, key=lambda r: r["sessions"])
         cores = os.cpu_count() or 1
         lines.append(f"by CPU alone: {cores} cores / {r['cpu_pct_per_session']:.2f} % of a core per session "
-                     f"(at {r['sessions']}, nothing dropped) = about {int(cores * 100 / r['cpu_pct_per_session'])} "
-                     "sessions, if nothing else ran on the machine")
+                     f"(at {r['sessions']}, {r['frames_dropped_behind']} frames dropped) = about "
+                     f"{int(cores * 100 / r['cpu_pct_per_session'])} sessions, if nothing else ran on the machine")
     return lines
