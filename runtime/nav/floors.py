@@ -18,7 +18,10 @@ evidence:
   ``BARO_TOL_M`` of another level's height difference, steady (spread under ``BARO_STEADY_M``
   over ``BARO_STEADY_S``: the medians of its three thirds); the walk goes on from the connector's node on that level.
 
-A level that is not the one planned (the wrong button) is said and the route re-planned from there.
+A level that is not the one planned (the wrong button) is said and the route re-planned from there;
+a marker of the start level read within ``STILL_AT_DOOR_M`` of the door says nothing (the walker is
+still waiting there), one farther away means the connector was not taken: "You are still on ...",
+and a new route from there.
 Then "You are on level 1, First floor." and the next leg's navigator takes over. While the level
 is not confirmed "Position uncertain." is repeated every ``UNCERTAIN_REPEAT_S``.
 """
@@ -47,6 +50,7 @@ BARO_STEADY_S = 3.0  # [s] the height must hold this long (climbing stairs at 0.
 BARO_STEADY_M = 0.3  # [m] ... within this spread
 TAPE_FRAMES = 3  # frames seeing the tape after a barometer confirmation before the next floor's guidance starts
 UNCERTAIN_REPEAT_S = 20.0  # [s]
+STILL_AT_DOOR_M = 3.0  # [m] a marker of the start level this close to the connector's door: not taken yet
 UNCERTAIN_TEXT = "Position uncertain: the floor is not confirmed yet."
 
 
@@ -139,8 +143,13 @@ class LevelNavigator:
         """The level is known: say it and guide on from ``pose`` (None: the connector's node there)."""
         leg = self._connector
         assert leg is not None
+        if level == leg.from_level and pose is not None:
+            door = self.venue.node(leg.enter)
+            if math.hypot(pose.x_m - door.x_m, pose.y_m - door.y_m) <= STILL_AT_DOOR_M:
+                return []  # a marker by the door it has not gone through yet: still waiting, nothing to say
         self.confirmations.append((t_s, level, how))
-        out = [GuidanceEvent(t_s, "level", f"You are on {level_phrase(self.venue.level(level))}.",
+        still = level == leg.from_level
+        out = [GuidanceEvent(t_s, "level", f"You are {'still ' if still else ''}on {level_phrase(self.venue.level(level))}.",
                              earcon="marker", extra={"level": level, "by": how})]
         node = next((n for n in leg.connector.nodes if self.venue.node(n).level == level), None)
         if level == leg.to_level and self._legs and isinstance(self._legs[0], FloorLeg):
@@ -153,8 +162,8 @@ class LevelNavigator:
                 place = node
             else:
                 place = None
-            out.append(GuidanceEvent(t_s, "reroute", "This is not the floor planned; new route from here.",
-                                     extra={"level": level}))
+            out.append(GuidanceEvent(t_s, "reroute", "New route from here." if still else
+                                     "This is not the floor planned. New route from here.", extra={"level": level}))
         self._connector = None
         self.level = level
         leg_next = self._legs.pop(0)

@@ -124,3 +124,43 @@ def test_a_missing_marker_leaves_the_level_uncertain_until_the_next_one_is_read(
     between = [e for e in events if ride <= e.t_s < t_conf]
     assert {e.kind for e in between} <= {"connector", "uncertain"} and any(e.kind == "uncertain" for e in between)
     assert not any(e.kind == "level" and e.t_s < t_conf for e in events)
+
+
+class _Seen:
+    """A vision stage's answer for one frame: a marker fix (or none) and no tape."""
+
+    def __init__(self, fix):
+        self.fixes = (fix,) if fix is not None else ()
+        self.tape = type("Tape", (), {"visible": False})()
+        self.tape_fresh = True
+
+
+def test_a_start_level_marker_by_the_door_says_nothing_one_away_from_it_replans(library):
+    """At the lift door (level 0) a ground-floor marker is no news; read 5 m away, the lift was not
+    taken: "still on" level 0 and a new route from there (which leads back to the lift)."""
+    from runtime.camera import camera_from_fov
+    from runtime.values import FrameSample, MarkerFix
+
+    nav = LevelNavigator(library, "entrance", "map_room", camera_from_fov(192, 144), profile="lift-only", mode="pdr")
+    leg = nav._legs[0]
+    nav._nav = None
+    nav._arrived_at_connector(type("E", (), {"t_s": 20.0, "haptic": (), "residual_m": 0.0, "edge": "",
+                                             "offset_m": 0.0, "pose": (5.0, 5.0, 0.0)})())
+    assert nav._connector is leg and nav.level == ""
+
+    class Vision:
+        def __init__(self, fix):
+            self.fix = fix
+
+        def process(self, frame):
+            return _Seen(self.fix)
+
+    frame = FrameSample(21.0, 0, None)
+    near = MarkerFix(21.0, "m_lobby", 4.0, 5.0, 0.0, (0.0,) * 9, 0.5)  # 1 m from lift_0 (5, 5)
+    nav._evidence_vision = Vision(near)
+    assert nav.feed(frame) == [] and nav._connector is leg and not nav.confirmations
+    far = MarkerFix(22.0, "m_lobby", 0.0, 4.3, 1.57, (0.0,) * 9, 0.5)  # back at the lobby, 5 m away
+    nav._evidence_vision = Vision(far)
+    said = nav.feed(FrameSample(22.0, 1, None))
+    assert [e.text for e in said][:2] == ["You are still on level 0, Ground floor.", "New route from here."]
+    assert nav.level == "0" and [c.connector.id for c in nav.route.connectors] == ["lift"]
