@@ -274,8 +274,16 @@ def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str) -> int:
     items = rec.imu() if args.pdr_only else rec.stream()
     if pressure is not None:
         items = heapq.merge(items, pressure.samples, key=lambda s: s.t_s)
-    for ev in nav.run(items):
-        print(json.dumps(event_dict(ev), ensure_ascii=False) if args.json else event_line(ev), flush=True)
+    audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
+    if audio is not None and audio.note:
+        print(f"arianna: {audio.note}", file=sys.stderr)
+    try:
+        for ev in nav.run(items):
+            wav = audio.say(ev) if audio is not None else None
+            print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
+    finally:
+        if audio is not None:
+            audio.close()
     summary = {"summary": True, "venue": venue.id, "destination": args.destination, "needs": args.needs,
                "connectors": [leg.connector.id for leg in nav.route.connectors],
                "levels_confirmed": [{"t_s": round(t, 2), "level": lv, "by": how} for t, lv, how in nav.confirmations],
