@@ -46,6 +46,7 @@ __all__ = [
     "where_left_text",
     "where_next_text",
     "where_no_more_turns_text",
+    "where_planning_text",
     "wrong_way_text",
 ]
 
@@ -215,6 +216,11 @@ def where_at_turn_text(phrase: str, landmark: str = "", straight: bool = False) 
     """At the next turn's junction: 'You are at Hall: turn left.' ('You are at a junction: ...' unnamed)."""
     where = landmark or "a junction"
     return f"You are at {where}: {phrase}{' on' if straight else ''}."
+
+
+def where_planning_text(destination: str) -> str:
+    """A destination just chosen, its route not planned yet (it is at the next pose): 'Planning the route to Cafe.'"""
+    return f"Planning the route to {destination}."
 
 
 def where_no_more_turns_text(destination: str) -> str:

@@ -154,7 +154,13 @@ class Navigator:
         return engine.destination.id
 
     def where_text(self) -> str:
-        """What "where am I" says now (:meth:`GuidanceEngine.where_text`)."""
+        """What "where am I" says now (:meth:`GuidanceEngine.where_text`); right after a destination
+        change, before the next pose plans its route, that the route is being planned (the position
+        is known: "not known yet" would be false)."""
+        from runtime.guidance import phrases
+
+        if self.engine.tracker is None and not self.engine.arrived and self.track and self.track[-1].match is not None:
+            return phrases.where_planning_text(self.engine.destination.name)
         return self.engine.where_text()
 
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:

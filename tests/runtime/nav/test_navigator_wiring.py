@@ -180,3 +180,16 @@ def test_the_navigator_asks_to_hold_the_phone_upright_when_its_orientation_stays
     assert hints[0].t_s >= 2.0 + 5.0 - 0.2  # after HOLD_HINT_AFTER_S of unknown orientation, not at once
     assert "upright" in hints[0].text
     assert all(b.t_s - a.t_s >= 19.9 for a, b in zip(hints, hints[1:]))  # repeated, not every pose
+
+
+def test_where_right_after_a_destination_change_says_the_route_is_being_planned(museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses)
+    items = list(_items(truth))
+    list(nav.run(items[:60]))
+    assert nav.where_text().endswith("to Cafe.")
+    assert nav.change_destination("toilets") == "toilets"
+    assert nav.where_text() == "Planning the route to Toilets."  # the position is known: not "not known yet"
+    events = list(nav.run(items[60:64]))
+    assert [e.text for e in events if e.kind == "start"][0].startswith("Route to Toilets")
+    assert nav.where_text().endswith("to Toilets.") and "Planning" not in nav.where_text()
