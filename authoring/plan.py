@@ -151,6 +151,9 @@ def plan_crs(data: dict[str, Any], points: list[tuple[float, float]]) -> tuple[s
     meta = data.get("arianna") if isinstance(data.get("arianna"), dict) else {}
     if meta.get("frame") == "local-metres":
         return "local metres", ""
+    if meta.get("frame") not in (None, "WGS84"):  # e.g. "mars-km": never silently taken as WGS84 (issue 24 F16)
+        raise GeoJsonError(f"'arianna.frame' is {str(meta.get('frame'))[:40]!r}, which is not a frame this importer knows",
+                           hint="use \"WGS84\" (longitude, latitude) or \"local-metres\" (x, y in metres)")
     names = _crs_names(data, data.get("features") if isinstance(data.get("features"), list) else [])
     mercator = [n for n in names if any(k in n.lower() for k in MERCATOR_NAMES)]
     wgs84 = [n for n in names if any(k in n.lower() for k in WGS84_NAMES)]
