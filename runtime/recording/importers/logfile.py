@@ -12,9 +12,12 @@ Two formats, one line per sensor reading, all sensors of a walk interleaved in o
   ``%`` lines are comments. Used: ``ACCE;t_app;t_sensor;x;y;z;accuracy`` [m/s^2], ``GYRO``
   [rad/s], ``MAGN`` [uT], and ``POSI;t_app;counter;latitude;longitude;floor;building`` (the
   truth points the walker marked, WGS84 degrees). PRES, LIGH, AHRS, GNSS, WIFI, BLUE, SOUN, ... are
-  ignored (counted). *This reader was written from the format as documented by the app and the
-  competition (recalled, not checked against a file here: no such file was available); the test
-  builds its fixture from the same description.* Sensor lines are timed by their own sensor clock
+  ignored (counted). The layout was checked against the app's own logfile writer and the LOPSI
+  group's MATLAB reader (public sources; no real logfile is in this repository, the test builds
+  its fixture from that layout): data lines have single ``;`` even where the app's header comment
+  shows ``Mag_X(uT);;Mag_Y``, and a POSI line at latitude 0, longitude 0 is a mark whose position
+  was never filled in (the app writes the walker's button press; the position is assigned
+  afterwards), skipped and counted, never a truth point in the Gulf of Guinea. Sensor lines are timed by their own sensor clock
   moved onto the app clock (the median ``t_app - t_sensor`` of that sensor), so jitter of the app
   timestamps does not reach the IMU; POSI has only the app clock. Positions are turned into metres
   east/north of the first POSI point (equirectangular, exact to millimetres over a building).
@@ -132,6 +135,9 @@ def read_getsensordata(path: str | os.PathLike, drops: R.DropCounter, *, max_byt
             v = R.parse_floats(fields[1:5]) if len(fields) >= 5 else None
             if v is None or not (-90.0 <= v[2] <= 90.0 and -180.0 <= v[3] <= 180.0):
                 drops.drop(R.NON_NUMERIC, line.number)
+                continue
+            if v[2] == 0.0 and v[3] == 0.0:  # a mark whose position was never filled in (see the module doc)
+                out.ignored["POSI without a position (0, 0)"] = out.ignored.get("POSI without a position (0, 0)", 0) + 1
                 continue
             posi.append((v[0], v[2], v[3]))
         else:

@@ -110,3 +110,14 @@ def test_real_mall_walk_imports(shared_data, tmp_path):
     rec = open_recording(tmp_path / "rec")
     assert rep.rate_hz == pytest.approx(50.0, rel=0.05) and len(rec.truth()) >= 2
     assert 9.0 < np.median(np.linalg.norm(rec.imu_array()[:, 1:4], axis=1)) < 10.6
+
+
+def test_getsensordata_posi_marks_without_a_position_are_skipped_and_counted(tmp_path, capsys):
+    """The app writes POSI;t;counter;0;0;... for a mark whose position is assigned afterwards: never a truth point."""
+    src = _gsd_file(tmp_path / "logfile.txt")
+    src.write_text(src.read_text() + "POSI;6.500;3;0;0;0;0\n")
+    assert main(["import", "getsensordata", str(src), "--out", str(tmp_path / "rec")]) == 0
+    out = capsys.readouterr().out
+    assert "2 truth points written" in out and "POSI without a position (0, 0) 1" in out
+    truth = open_recording(tmp_path / "rec").truth()
+    assert [(round(p.x_m, 3), round(p.y_m, 3)) for p in truth] == [(0.0, 0.0), (0.0, 10.0)]
