@@ -274,7 +274,9 @@ def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str) -> int:
     items = rec.imu() if args.pdr_only else rec.stream()
     if pressure is not None:
         items = heapq.merge(items, pressure.samples, key=lambda s: s.t_s)
-    audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
+    # (the walk across levels is worded in English only so far: its voice too, whatever --voice defaults to)
+    audio = (AudioOut(args.audio_dir, play=args.speak, voice=args.voice or "en")
+             if (args.audio_dir or args.speak) else None)
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
     try:

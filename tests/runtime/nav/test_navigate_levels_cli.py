@@ -39,3 +39,20 @@ def test_a_walk_across_levels_renders_its_spoken_events(tmp_path, capsys) -> Non
     assert spoken and spoken[0]["text"].startswith("Route to the lift")
     assert all("audio" in e and Path(e["audio"]).is_file() for e in spoken)
     assert sorted(p.name for p in audio.glob("*.wav")) == sorted(Path(e["audio"]).name for e in spoken)
+
+
+@pytest.mark.skipif(not speech.available(), reason="espeak-ng is not installed")
+def test_a_walk_across_levels_speaks_with_no_voice_given(tmp_path, capsys) -> None:
+    """``--voice`` left unset (None once it defaults to the language's voice): English, not a failed render."""
+    import argparse
+
+    from runtime.commands import navigate
+
+    rec = _standing(tmp_path / "rec", 1.0)
+    parser = argparse.ArgumentParser()
+    navigate.add_arguments(parser)
+    args = parser.parse_args([str(VENUE), "--recording", str(rec), "--to", "map_room", "--pdr-only",
+                              "--audio-dir", str(tmp_path / "audio")])
+    args.voice = None
+    assert navigate.run(args) == 1  # not arrived: the phone stood still
+    assert list((tmp_path / "audio").glob("*.wav"))
