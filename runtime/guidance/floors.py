@@ -23,13 +23,17 @@ Example:
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from runtime.guidance.wording import Instruction, distance_phrase, route_instructions
 from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter
 from runtime.venue.levels import level_phrase
 from runtime.venue.model import Venue
 
-__all__ = ["handrail_phrase", "approach_text", "connector_texts", "level_route_instructions"]
+__all__ = ["handrail_phrase", "approach_text", "connector_texts", "where_tape_starts", "next_bearing",
+           "level_route_instructions", "MIN_RUN_M"]
+
+MIN_RUN_M = 1.0  # [m] ends of stairs closer than this on the plan (a switchback stair): no direction said
 
 
 def handrail_phrase(side: str, forward: bool) -> str:
@@ -62,9 +66,35 @@ def _way(leg: ConnectorLeg) -> str:
     return "up" if leg.levels > 0 or leg.rise_m > 0 else "down"
 
 
-def connector_texts(venue: Venue, leg: ConnectorLeg) -> list[str]:
-    """What is said at a connector, in order: at its start, inside it, on leaving it."""
+def where_tape_starts(venue: Venue, leg: ConnectorLeg, out_bearing_rad: float | None) -> str:
+    """Where the tape is at the end of stairs, an escalator or a ramp, from the plan: "ahead",
+    "behind", "left", "right", or "" when it cannot be told (no next tape, or ends closer than
+    ``MIN_RUN_M`` on the plan, as a switchback stair's are)."""
+    a, b = venue.node(leg.enter), venue.node(leg.leave)
+    if out_bearing_rad is None or math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) < MIN_RUN_M:
+        return ""
+    turn = math.remainder(out_bearing_rad - math.atan2(b.y_m - a.y_m, b.x_m - a.x_m), 2.0 * math.pi)
+    if abs(turn) <= math.radians(45.0):
+        return "ahead"
+    if abs(turn) >= math.radians(135.0):
+        return "behind"
+    return "left" if turn > 0 else "right"
+
+
+def _starts_again(where: str) -> str:
+    """"the tape starts again ahead of you" / "turn around: the tape starts again behind you" / ..."""
+    return {"ahead": "the tape starts again ahead of you", "behind": "turn around: the tape starts again behind you",
+            "left": "the tape starts again on your left", "right": "the tape starts again on your right"}.get(
+        where, "the tape starts again")
+
+
+def connector_texts(venue: Venue, leg: ConnectorLeg, out_bearing_rad: float | None = None) -> list[str]:
+    """What is said at a connector, in order: at its start, inside it, on leaving it.
+
+    ``out_bearing_rad``: the walking direction of the tape after it (stairs, escalator, ramp: where
+    it starts is said, :func:`where_tape_starts`)."""
     k = leg.connector
+    there = where_tape_starts(venue, leg, out_bearing_rad) if k.kind != "lift" else ""
     to = level_phrase(venue.level(leg.to_level))
     way = _way(leg)
     extra = [k.text.strip()] if k.text.strip() else []
@@ -87,18 +117,26 @@ def connector_texts(venue: Venue, leg: ConnectorLeg) -> list[str]:
         out = [f"{_cap(k.spoken_name)} to {to}: " + ", ".join(x for x in (count, rail) if x) + "."]
         end = "top" if way == "up" else "bottom"
         out.extend(extra)
-        out.append(f"At the {end} of the stairs, the tape starts again.")
+        out.append(f"At the {end} of the stairs, {_starts_again(there)}.")
         return out
     if k.kind == "escalator":
         out = [f"{_cap(k.spoken_name)}, going {way} to {to}" + (f", {rail}" if rail else "")
                + ". Step on when you feel the steps moving."]
         out.extend(extra)
-        out.append(f"Step off at the {'top' if way == 'up' else 'bottom'}; the tape starts again there.")
+        out.append(f"Step off at the {'top' if way == 'up' else 'bottom'}; {_starts_again(there)}.")
         return out
     out = [f"{_cap(k.spoken_name)}, {way} to {to}" + (f", {rail}" if rail else "") + "."]
     out.extend(extra)
-    out.append(f"At the {'top' if way == 'up' else 'bottom'} of the ramp, the tape starts again.")
+    out.append(f"At the {'top' if way == 'up' else 'bottom'} of the ramp, {_starts_again(there)}.")
     return out
+
+
+def next_bearing(router: LevelRouter, legs, i: int) -> float | None:
+    """The walking direction where the tape leg after ``legs[i]`` (a connector) starts, None without one."""
+    nxt = legs[i + 1] if i + 1 < len(legs) else None
+    if not isinstance(nxt, FloorLeg) or nxt.route.length_m <= 0.0:
+        return None
+    return router.graph(nxt.level).route_point(nxt.route, 0.0).bearing_rad
 
 
 def level_route_instructions(router: LevelRouter, route: LevelRoute, goal_ref: str | None = None) -> list[Instruction]:
@@ -122,6 +160,6 @@ def level_route_instructions(router: LevelRouter, route: LevelRoute, goal_ref: s
                 out.append(dataclasses.replace(s, at_m=s.at_m + leg.start_m))
         else:
             assert isinstance(leg, ConnectorLeg)
-            for text in connector_texts(venue, leg):
+            for text in connector_texts(venue, leg, next_bearing(router, legs, i)):
                 out.append(Instruction(leg.at_m, "connector", text, leg.enter))
     return out

@@ -33,7 +33,7 @@ import math
 from collections import deque
 from collections.abc import Iterable, Iterator
 
-from runtime.guidance.floors import connector_texts
+from runtime.guidance.floors import connector_texts, next_bearing
 from runtime.nav.session import StartPose, start_from_place
 from runtime.recording.pressure import height_change_m
 from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
@@ -125,7 +125,7 @@ class LevelNavigator:
         out = [GuidanceEvent(ev.t_s, "connector", text, ev.haptic if i == 0 else (), ev.residual_m, ev.edge,
                              ev.offset_m, ev.pose, "arrive" if i == 0 else "",
                              {"connector": leg.connector.id, "to_level": leg.to_level})
-               for i, text in enumerate(connector_texts(self.venue, leg))]
+               for i, text in enumerate(connector_texts(self.venue, leg, next_bearing(self.router, [leg, *self._legs], 0)))]
         out.append(self._uncertain(ev.t_s))
         recent = [s.hpa for s in self._pressure if s.t_s >= ev.t_s - BARO_BASE_S]
         self._baseline_hpa = _median(recent) if recent else None

@@ -53,7 +53,7 @@ def test_each_level_view_holds_that_floor_only(library):
     ("avoid-stairs", "escalator", ["In 5 metres, the escalator. The tape ends at its foot."]),
     ("avoid-escalators", "stairs", ["In 5 metres, the stairs. The tape ends at its foot.",
                                     "The stairs to level 1, First floor: 18 steps up, handrail on your right.",
-                                    "At the top of the stairs, the tape starts again."]),
+                                    "At the top of the stairs, turn around: the tape starts again behind you."]),
     ("lift-only", "lift", ["In 5 metres, the lift. The tape ends at its door.",
                            "At the lift. The call button is to the right of the door, at waist height. "
                            "Press the up button to call it.",
@@ -90,6 +90,8 @@ def test_an_up_escalator_is_never_taken_down_and_stairs_going_down_swap_the_hand
     assert [leg.connector.id for leg in down.connectors] == ["stairs"]
     texts = [i.text for i in level_route_instructions(router, down, "entrance")]
     assert "The stairs to level 0, Ground floor: 18 steps down, handrail on your left." in texts
+    # the stairs climb west and the tape upstairs leads east; coming down, it goes on east
+    assert "At the bottom of the stairs, the tape starts again ahead of you." in texts
     assert [leg.connector.id for leg in router.route("map_room", "entrance", "avoid-stairs").connectors] == ["lift"]
 
 
