@@ -275,9 +275,11 @@ def swap_colors(venue: Venue, edge_id: str) -> Venue:
     return update(venue, "edge", edge_id, colors=(right, left))
 
 
-def set_edge_messages(venue: Venue, edge_id: str, forward: str, backward: str) -> Venue:
-    """Spoken messages on entering an edge: ``forward`` from its from-node, ``backward`` from its to-node."""
-    return update(venue, "edge", edge_id, messages=EdgeMessages(forward.strip(), backward.strip()))
+def set_edge_messages(venue: Venue, edge_id: str, forward: str, backward: str, i18n: tuple | None = None) -> Venue:
+    """Spoken messages on entering an edge: ``forward`` from its from-node, ``backward`` from its to-node;
+    ``i18n``: their texts in the venue's other languages (None: kept as they are)."""
+    kept = element(venue, "edge", edge_id).messages.i18n if i18n is None else i18n
+    return update(venue, "edge", edge_id, messages=EdgeMessages(forward.strip(), backward.strip(), tuple(kept)))
 
 
 def add_landmark(venue: Venue, x_m: float, y_m: float, *, kind: str = "aruco", dictionary: str = DEFAULT_DICTIONARY, size_m: float = 0.15, orientation_deg: float | None = None, payload: str = "", text: str = "", snap: bool = True) -> tuple[Venue, str]:

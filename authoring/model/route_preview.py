@@ -33,8 +33,9 @@ def place_choices(venue: Venue) -> list[tuple[str, str]]:
     return out
 
 
-def preview_route(venue: Venue, start: str, goal: str, profile: str = "shortest") -> Preview:
-    """The route from ``start`` to ``goal`` (POI, node or landmark ids) and its spoken instructions.
+def preview_route(venue: Venue, start: str, goal: str, profile: str = "shortest", lang: str | None = None) -> Preview:
+    """The route from ``start`` to ``goal`` (POI, node or landmark ids) and its spoken instructions,
+    in ``lang`` (default: the venue's language; a venue with levels: English so far).
 
     A venue with levels: the route across levels the person's ``profile`` allows
     (:class:`runtime.venue.levelroute.LevelRouter`), worded by :mod:`runtime.guidance.floors`; its
@@ -61,4 +62,4 @@ def preview_route(venue: Venue, start: str, goal: str, profile: str = "shortest"
     graph = VenueGraph(venue)
     route = graph.route(start, goal)
     coords = tuple((float(x), float(y)) for x, y in graph.route_polyline(route).coords)
-    return Preview(coords, float(route.length_m), tuple(route_instructions(graph, route, venue, goal_ref=goal)))
+    return Preview(coords, float(route.length_m), tuple(route_instructions(graph, route, venue, goal_ref=goal, lang=lang)))

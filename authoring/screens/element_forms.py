@@ -15,6 +15,8 @@ from authoring.errors import EditError
 from authoring.model import edits
 from authoring.model.session import EditSession
 from authoring.screens.dialogs import Field
+from runtime.venue.fields import LANGUAGE_CODE
+from runtime.venue.i18n import text_in, with_texts
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
 __all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
@@ -137,21 +139,49 @@ def poi_form(x_m: float, y_m: float, *, name: str = "", category: str = "", note
 
 def messages_form(venue: Venue, edge_id: str) -> Form:
     edge = venue.edge(edge_id)
+    fwd, back = f"entering from {edge.from_node} (walking {edge.from_node}->{edge.to_node})", f"entering from {edge.to_node} (walking {edge.to_node}->{edge.from_node})"
     fields = [
-        Field("forward", f"entering from {edge.from_node} (walking {edge.from_node}->{edge.to_node})", edge.messages.forward),
-        Field("backward", f"entering from {edge.to_node} (walking {edge.to_node}->{edge.from_node})", edge.messages.backward),
+        Field("forward", _label(venue, fwd), edge.messages.forward), *_lang_fields(venue, edge.messages, "forward", fwd),
+        Field("backward", _label(venue, back), edge.messages.backward), *_lang_fields(venue, edge.messages, "backward", back),
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
-        s.apply("edge messages", edits.set_edge_messages, edge_id, v["forward"], v["backward"])
+        texts = dict(v)
+        i18n = _take_texts(s.venue, s.venue.edge(edge_id).messages, texts).i18n
+        s.apply("edge messages", edits.set_edge_messages, edge_id, texts["forward"], texts["backward"], i18n)
         return edge_id
 
     return f"Spoken messages of tape {edge_id}", fields, "Said when a walker enters the tape from that end.", apply
 
 
+LANG_SEP = "__"  # a form field "name__it": the name in Italian
+
+
+def _lang_fields(venue: Venue, holder: Any, field: str, label: str, kind: str = "text") -> list[Field]:
+    """The field in each of the venue's other languages ("name [it]"), after the default one."""
+    return [Field(f"{field}{LANG_SEP}{code}", f"{label} [{code}]", text_in(holder, field, code, venue.language) if code != venue.language else "", kind)
+            for code in venue.spoken_languages[1:]]
+
+
+def _label(venue: Venue, label: str) -> str:
+    return f"{label} [{venue.language}]" if len(venue.spoken_languages) > 1 else label
+
+
+def _take_texts(venue: Venue, holder: Any, changes: dict[str, Any]) -> Any:
+    """``holder`` with the texts of the per-language fields in ``changes`` (which loses those keys)."""
+    by_field: dict[str, dict[str, str]] = {}
+    for key in [k for k in changes if LANG_SEP in k]:
+        field, code = key.split(LANG_SEP, 1)
+        by_field.setdefault(field, {})[code] = str(changes.pop(key)).strip()
+    for field, texts in by_field.items():
+        holder = with_texts(holder, field, texts, venue.language)
+    return holder
+
+
 def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
     if kind == "node":
-        return [Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("kind", "kind", item.kind, "select", NODE_KINDS), Field("name", "name", item.name)]
+        return [Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("kind", "kind", item.kind, "select", NODE_KINDS),
+                Field("name", _label(venue, "name"), item.name), *_lang_fields(venue, item, "name", "name")]
     if kind == "edge":
         left, right = venue.edge_colors(item)
         pts = "; ".join(f"{x:g},{y:g}" for x, y in item.points)
@@ -163,17 +193,20 @@ def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
     if kind == "landmark":
         return [
             Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("orientation_deg", "orientation [deg]", f"{item.orientation_deg:g}", help="CCW from +x"),
-            Field("size_m", "size [m]", f"{item.size_m:g}"), Field("marker_id", "marker id", str(item.marker_id)), Field("payload", "QR payload", item.payload), Field("text", "spoken text", item.text, "long"),
+            Field("size_m", "size [m]", f"{item.size_m:g}"), Field("marker_id", "marker id", str(item.marker_id)), Field("payload", "QR payload", item.payload),
+            Field("text", _label(venue, "spoken text"), item.text, "long"), *_lang_fields(venue, item, "text", "spoken text", "long"),
         ]
     where = [Field("offset_m", f"offset along tape {item.edge} [m]", f"{item.offset_m:g}", help="from its from-node")] if item.edge and item.offset_m is not None else []
     return [
-        Field("name", "name", item.name), Field("description", "spoken description", item.description, "long"), *where, Field("side", "side", item.side, "select", POI_SIDES),
+        Field("name", _label(venue, "name"), item.name), *_lang_fields(venue, item, "name", "name"),
+        Field("description", _label(venue, "spoken description"), item.description, "long"),
+        *_lang_fields(venue, item, "description", "spoken description", "long"), *where, Field("side", "side", item.side, "select", POI_SIDES),
         Field("radius_m", "announce radius [m]", f"{item.radius_m:g}"), Field("category", "category", item.category), Field("destination", "destination", item.destination, "bool"),
         Field("audio", "recorded description", item.audio, help="a file in the venue folder, e.g. audio/cafe.wav"),
     ]
 
 
-def _edit_changes(venue: Venue, kind: str, v: dict[str, Any]) -> dict[str, Any]:
+def _edit_changes(venue: Venue, kind: str, v: dict[str, Any], element_id: str = "") -> dict[str, Any]:
     changes = dict(v)
     for key in ("x_m", "y_m", "orientation_deg", "size_m", "radius_m", "offset_m"):
         if key in changes:
@@ -183,6 +216,8 @@ def _edit_changes(venue: Venue, kind: str, v: dict[str, Any]) -> dict[str, Any]:
             changes["marker_id"] = int(str(v["marker_id"]).strip())
         except ValueError:
             raise EditError(f"marker id must be a whole number, got {v['marker_id']!r}") from None
+    if any(LANG_SEP in k for k in changes):
+        changes["i18n"] = _take_texts(venue, edits.element(venue, kind, element_id), changes).i18n
     if kind == "edge":
         changes["points"] = edits.parse_points(changes["points"])
         left, right = changes.pop("left"), changes.pop("right")
@@ -194,7 +229,7 @@ def edit_form(venue: Venue, kind: str, element_id: str) -> Form:
     item = edits.element(venue, kind, element_id)
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
-        changes = _edit_changes(s.venue, kind, v)
+        changes = _edit_changes(s.venue, kind, v, element_id)
         if kind == "node":
             s.apply(f"move/edit node {element_id}", lambda ven: edits.update(edits.move_node(ven, element_id, changes.pop("x_m"), changes.pop("y_m")), kind, element_id, **changes))
         else:
@@ -218,7 +253,10 @@ def rename_form(kind: str, element_id: str) -> Form:
 def venue_form(venue: Venue) -> Form:
     geo = venue.geo
     fields = [
-        Field("name", "venue name", venue.name), Field("description", "description", venue.description),
+        Field("name", _label(venue, "venue name"), venue.name), *_lang_fields(venue, venue, "name", "venue name"),
+        Field("description", _label(venue, "description"), venue.description), *_lang_fields(venue, venue, "description", "description"),
+        Field("languages", "languages", ", ".join(venue.spoken_languages),
+              help=f"codes, the default ({venue.language}) first, e.g. {venue.language}, it; each text then has a field per language"),
         Field("lat", "origin latitude [deg]", f"{geo.lat_deg:.7f}" if geo else "", help="empty = no geo-reference"),
         Field("lon", "origin longitude [deg]", f"{geo.lon_deg:.7f}" if geo else ""),
         Field("bearing", "bearing of +y [deg]", f"{geo.bearing_deg:g}" if geo else "0", help="clockwise from north"),
@@ -235,7 +273,21 @@ def venue_form(venue: Venue) -> Form:
         tape = TapeStyle(v["left"], v["right"], _num(v, "band", "band_width_m"))
         from dataclasses import replace
 
-        s.apply("venue properties", lambda ven: replace(ven, name=v["name"] or ven.name, description=v["description"], geo=new_geo, tape=tape))
+        codes = [c.strip() for c in str(v.get("languages", "")).replace(";", ",").split(",") if c.strip()]
+        bad = [c for c in codes if not LANGUAGE_CODE.match(c)]
+        if bad:
+            raise EditError(f"languages: {bad[0]!r} is not a language code; write codes like en, it, pt-BR")
+        if codes and codes[0] != venue.language:
+            raise EditError(f"languages: the first is the venue's default language, {venue.language}; add the others after it "
+                            f"(the default of a venue is changed in venue.yaml, `language:`)")
+        langs = tuple(dict.fromkeys(codes)) if len(set(codes)) > 1 else ()
+        texts = {k: val for k, val in v.items() if LANG_SEP in k}
+
+        def change(ven: Venue) -> Venue:
+            ven = _take_texts(ven, ven, texts) if texts else ven
+            return replace(ven, name=v["name"] or ven.name, description=v["description"], geo=new_geo, tape=tape, languages=langs)
+
+        s.apply("venue properties", change)
         return None
 
     return "Venue properties", fields, "The geo-reference is used by the GeoJSON export and compass bearings.", apply

@@ -40,6 +40,7 @@ class RouteScreen(Screen):
         self.start = choices[0][1] if choices else None
         self.goal = choices[1][1] if len(choices) > 1 else self.start
         self.profile = "shortest"  # a venue with levels: the person's needs between levels
+        self.lang = venue.language  # the language the instructions are shown and spoken in
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -57,6 +58,10 @@ class RouteScreen(Screen):
 
                         yield Static("[b]needs[/b]")
                         yield Select([(p, p) for p in PROFILES], value=self.profile, id="needs", allow_blank=False)
+                if len(self.venue.spoken_languages) > 1:
+                    yield Static("[b]language[/b]")
+                    yield Select([(code, code) for code in self.venue.spoken_languages], value=self.lang, id="lang",
+                                 allow_blank=False)
                 yield Static("", id="route-summary")
                 yield OptionList(id="instructions")
         yield Footer()
@@ -72,6 +77,8 @@ class RouteScreen(Screen):
             self.start = str(event.value)
         elif event.select.id == "needs":
             self.profile = str(event.value)
+        elif event.select.id == "lang":
+            self.lang = str(event.value)
         else:
             self.goal = str(event.value)
         self.action_compute()
@@ -85,7 +92,7 @@ class RouteScreen(Screen):
             summary.update("add POIs or nodes to preview a route")
             return
         try:
-            self.preview = preview_route(self.venue, self.start, self.goal, self.profile)
+            self.preview = preview_route(self.venue, self.start, self.goal, self.profile, self.lang)
         except AriannaError as exc:
             summary.update(Text.assemble(("no route: ", "bold red"), str(exc)))
             self.query_one(MapCanvas).show(self.venue, None, None)
@@ -115,10 +122,11 @@ class RouteScreen(Screen):
     @work(thread=True, exclusive=True)
     def _speak(self, text: str) -> None:
         from runtime.guidance import speech
+        from runtime.guidance.i18n import voice
 
         try:
             with tempfile.TemporaryDirectory(prefix="arianna-preview-") as tmp:
-                wav = speech.synthesize(text, Path(tmp) / "instruction.wav")
+                wav = speech.synthesize(text, Path(tmp) / "instruction.wav", voice=voice(self.lang))
                 speech.play(wav)
         except AriannaError as exc:  # no espeak-ng, no player, no sound device: say so, show the words
             self.app.call_from_thread(self.notify, f"cannot play it on this computer ({exc.message}). It would say: {text}", severity="warning", title="speech", markup=False)

@@ -37,10 +37,15 @@ def _format(value: object) -> str:
 
 def _hidden(kind: str, item: object) -> set[str]:
     """Fields that mean nothing for this element (a QR code has no ArUco id, an ArUco marker no payload)."""
-    hidden = {"id"}
+    hidden = {"id", "i18n"}  # the other languages' texts are shown under their field
     if kind == "landmark":
         hidden |= {"marker_id", "dictionary"} if item.kind == "qr" else {"payload"}
     return hidden
+
+
+def _translations(holder: object, field: str, label: str) -> list[str]:
+    """``name [it]: Caffè`` lines: the field's texts in the venue's other languages."""
+    return [f"{label} [{code}]: {text}" for f, code, text in getattr(holder, "i18n", ()) if f == field]
 
 
 def describe(venue: Venue, kind: str, element_id: str) -> Text:
@@ -59,9 +64,12 @@ def describe(venue: Venue, kind: str, element_id: str) -> Text:
             continue
         if f.name == "messages":
             lines.append(f"message forward: {value.forward or '-'}")
+            lines += _translations(value, "forward", "message forward")
             lines.append(f"message backward: {value.backward or '-'}")
+            lines += _translations(value, "backward", "message backward")
             continue
         lines.append(f"{f.name}: {_format(value) if value not in ('', None, ()) else '-'}")
+        lines += _translations(item, f.name, f.name)
     if kind == "edge":
         coords = edge_coords(venue, item)
         if coords:

@@ -43,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from", dest="start", default="entrance", metavar="PLACE",
                         help="start place (default: entrance)")
     parser.add_argument("--venue", default=DEMO_VENUE, help=f"venue folder or bundled id (default: {DEMO_VENUE})")
+    parser.add_argument("--lang", metavar="LANG",
+                        help="language spoken: en or it (default: the venue's `language`); the WAVs use its voice")
     parser.add_argument("--audio", action="store_true", help="also write one WAV per spoken event (espeak-ng)")
     parser.add_argument("--json", action="store_true", help="one JSON object per event, then a summary")
 
@@ -89,14 +91,14 @@ class _Bar:
             self.stream.write("\r" + " " * (BAR_WIDTH + 45) + "\r")
 
 
-def _navigators(venue, graph, destination: str, camera, start, guidance):
+def _navigators(venue, graph, destination: str, camera, start, guidance, language: str | None = None):
     from runtime.nav.navigator import Navigator
 
     # the demo scores and plots the whole walk: keep every record
     fused = Navigator.create(venue, graph, destination, camera, mode="fused", start=start, guidance=guidance,
-                             keep_track=None)
+                             keep_track=None, language=language)
     pdr = Navigator.create(venue, graph, destination, camera, mode="pdr", start=start, guidance=guidance,
-                           keep_track=None)
+                           keep_track=None, language=language)
     return fused, pdr
 
 
@@ -158,21 +160,24 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     from runtime.guidance.config import venue_guidance_config
     from runtime.guidance.engine import find_poi
+    from runtime.guidance.i18n import spoken_language, voice
     from runtime.nav.session import start_from_place
     from runtime.sim import simulate
     from runtime.sim.scenarios import SCENARIOS
     from runtime.venue.graph import VenueGraph
+    from runtime.venue.i18n import localize
     from runtime.venue.loader import load_venue
 
     venue_yaml = _venue_path(args.venue)
     venue = load_venue(venue_yaml)
+    lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
     graph = VenueGraph(venue)
-    dest = find_poi(venue, args.destination)
+    dest = find_poi(localize(venue, lang), args.destination)
     start = start_from_place(graph, args.start, dest.id)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="arianna-demo-"))
     sim = simulate(venue, [args.start, dest.id], SCENARIOS["demo"].config, args.seed, graph=graph, scenario="demo")
-    fused, pdr = _navigators(venue, graph, dest.id, sim.camera, start, venue_guidance_config(venue_yaml))
-    audio = AudioOut(out / "audio") if args.audio else None
+    fused, pdr = _navigators(venue, graph, dest.id, sim.camera, start, venue_guidance_config(venue_yaml), lang)
+    audio = AudioOut(out / "audio", voice=voice(lang)) if args.audio else None
     if not args.json:
         print(f"ARIANNA demo: {venue.name}, {args.start} -> {dest.name}, simulated walk of "
               f"{sim.distance_m:.0f} m in {sim.duration_s:.0f} s (seed {args.seed})")
@@ -180,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"note: {audio.note}")
     lines = _walk(sim, fused, pdr, args, audio)
     accs, png = _results(graph, sim, fused, pdr, out, f"{venue.name}: {args.start} to {dest.name} (seed {args.seed})", lines)
-    summary = {"summary": True, "venue": venue.id, "from": args.start, "to": dest.id, "seed": args.seed,
+    summary = {"summary": True, "venue": venue.id, "from": args.start, "to": dest.id, "seed": args.seed, "lang": lang,
                "arrived": fused.engine.arrived, "distance_m": finite(sim.distance_m), "walk_s": finite(sim.duration_s),
                "fused": accs["fused"].to_dict(), "pdr": accs["pdr"].to_dict(), "plot": str(png),
                "events_file": str(out / "events.jsonl"), "elapsed_s": finite(time.perf_counter() - t0, 2)}

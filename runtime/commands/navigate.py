@@ -33,6 +33,7 @@ from runtime.errors import UsageError
 from runtime.imagesize import DEFAULT_MAX_PIXELS
 from runtime.guidance.config import venue_guidance_config
 from runtime.nav.accuracy import nav_accuracy
+from runtime.guidance.i18n import spoken_language, voice as speech_voice
 from runtime.nav.report import AudioOut, accuracy_lines, event_dict, event_line
 from runtime.nav.session import StartPose, start_from_place, start_from_truth
 from runtime.venue.graph import VenueGraph
@@ -53,7 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pdr-only", action="store_true", help="track with the IMU only (the paper's baseline)")
     parser.add_argument("--audio-dir", metavar="DIR", help="write one WAV per spoken event into DIR")
     parser.add_argument("--speak", action="store_true", help="play the spoken events (needs espeak-ng and a player)")
-    parser.add_argument("--voice", default="en", help="espeak-ng voice (default: en)")
+    parser.add_argument("--lang", metavar="LANG",
+                        help="language spoken: en or it (default: the venue's `language`)")
+    parser.add_argument("--voice", help="espeak-ng voice (default: the language's, e.g. it for --lang it)")
     parser.add_argument("--max-pixels", type=int, default=DEFAULT_MAX_PIXELS, metavar="N",
                         help="drop frames with more pixels than this, read from the header before decoding "
                              "(default %(default)s)")
@@ -114,11 +117,13 @@ def run(args: argparse.Namespace) -> int:
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
     profile = _profile(args)
-    nav = Navigator.create(venue, graph, args.destination, camera_for(args, camera),
+    lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
+    nav = Navigator.create(venue, graph, args.destination, camera_for(args, camera), language=lang,
                            mode="pdr" if args.pdr_only else "fused", start=start,
                            guidance=venue_guidance_config(venue_yaml), tracker_config=_tracker_config(profile),
                            keep_track=None if rec.has_truth else TRACK_KEEP_RECORDS)  # truth: score the whole walk
-    audio = AudioOut(args.audio_dir, play=args.speak, voice=args.voice) if (args.audio_dir or args.speak) else None
+    voice = args.voice or speech_voice(lang)
+    audio = AudioOut(args.audio_dir, play=args.speak, voice=voice) if (args.audio_dir or args.speak) else None
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
     clock.lap("set-up")

@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 from runtime.guidance.floors import level_route_instructions
+from runtime.guidance.i18n import spoken_language
 from runtime.guidance.wording import route_instructions
 from runtime.venue.graph import VenueGraph
 from runtime.venue.levelroute import PROFILE_HELP, PROFILES, ConnectorLeg, LevelRouter, check_profile
@@ -30,6 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="goal: node id, POI id or name, or landmark id")
     parser.add_argument("--profile", default="shortest", metavar="P",
                         help=f"the person's needs between levels, one of {', '.join(PROFILES)} ({PROFILE_HELP})")
+    parser.add_argument("--lang", metavar="LANG",
+                        help="language of the instructions: en or it (default: the venue's `language`)")
     parser.add_argument("--json", action="store_true", help="one JSON object per instruction, then a summary")
 
 
@@ -40,15 +44,16 @@ def run(args: argparse.Namespace) -> int:
     if venue.levels:
         return _run_levels(args, venue)
     graph = VenueGraph(venue)
+    lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
     route = graph.route(args.start, args.goal)
-    steps = route_instructions(graph, route, venue, goal_ref=args.goal)
+    steps = route_instructions(graph, route, venue, goal_ref=args.goal, lang=lang)
     edges = [p.edge_id for p in route.pieces]
     if args.json:
         for i in steps:
             print(json.dumps({"at_m": round(i.at_m, 3), "spoken_at_m": round(i.spoken_at_m, 3), "kind": i.kind,
                               "text": i.text, "node": i.node_id,
                               "angle_deg": round(math.degrees(i.angle_rad), 1)}, ensure_ascii=False))
-        print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal,
+        print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal, "lang": lang,
                           "length_m": round(route.length_m, 3), "nodes": list(route.nodes), "edges": edges,
                           "turns": [{"node": t.node_id, "at_m": round(t.at_m, 3),
                                      "angle_deg": round(math.degrees(t.angle_rad), 1)} for t in route.turns]},

@@ -39,6 +39,7 @@ from dataclasses import dataclass, replace
 from runtime.errors import UsageError
 from runtime.guidance import haptics, phrases
 from runtime.guidance.config import GuidanceConfig
+from runtime.guidance.i18n import check_language
 from runtime.guidance.pois import PoiCallouts, bends_along
 from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
@@ -48,6 +49,7 @@ from runtime.guidance.tape import SWEEP_HINT_M, TapeGuide, tape_side
 from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, along_sigma_m, p_between, p_within
 from runtime.values import GuidanceEvent, JunctionObservation, MapMatch, MarkerFix, Pose, TapeObservation
 from runtime.venue.graph import TapePosition, VenueGraph
+from runtime.venue.i18n import localize, names_of
 from runtime.venue.model import Poi, Venue
 
 __all__ = ["GuidanceEngine", "TurnPass", "find_poi"]
@@ -84,7 +86,7 @@ class TurnPass:
 
 
 def find_poi(venue: Venue, ref: str) -> Poi:
-    """The POI with id ``ref``, or else with that name (case-insensitive).
+    """The POI with id ``ref``, or else with that name in any of the venue's languages (case-insensitive).
 
     Raises:
         UsageError: no such POI; the message lists the destinations (or all POIs).
@@ -92,8 +94,9 @@ def find_poi(venue: Venue, ref: str) -> Poi:
     for p in venue.pois:
         if p.id == ref:
             return p
+    key = ref.strip().casefold()
     for p in venue.pois:
-        if p.name.casefold() == ref.strip().casefold():
+        if any(n.casefold() == key for n in names_of(p)):
             return p
     choices = venue.destinations or venue.pois
     listing = ", ".join(f"{p.id} ({p.name})" for p in choices) or "none"
@@ -109,9 +112,15 @@ class GuidanceEngine:
         arrived: True after the arrival event; reroutes: number of new routes after the first.
     """
 
-    def __init__(self, graph: VenueGraph, destination: str, config: GuidanceConfig | None = None) -> None:
+    def __init__(self, graph: VenueGraph, destination: str, config: GuidanceConfig | None = None,
+                 language: str | None = None) -> None:
         self.graph = graph
-        self.venue = graph.venue
+        #: the language spoken: ``language``, else the venue's default (:mod:`runtime.guidance.i18n`)
+        # (a venue in a language without a catalogue: its own texts, the navigator's in English,
+        # as the validator warns)
+        self.language = check_language(language, where="language") if language else graph.venue.language
+        # the venue's texts (names, descriptions, messages, marker texts) in that language
+        self.venue = localize(graph.venue, self.language)
         self.config = config or GuidanceConfig()
         self.destination = find_poi(self.venue, destination)
         self.goal: TapePosition = graph.resolve(self.destination.id)
@@ -129,7 +138,7 @@ class GuidanceEngine:
         self._bends: tuple[float, ...] = ()
         self._last_spoken: GuidanceEvent | None = None
         self._last_poi: GuidanceEvent | None = None
-        self._tape_guide = TapeGuide(self.config)
+        self._tape_guide = TapeGuide(self.config, self.language)
         self._seen: TapeObservation | None = None
         self._wrong_m = 0.0
         self._wrong_told = False
@@ -187,7 +196,7 @@ class GuidanceEngine:
             return []
         self._hold_hint_t = pose.t_s
         out: list[GuidanceEvent] = []
-        self._emit(out, "hold_upright", phrases.HOLD_UPRIGHT, pose, None, haptic=haptics.ATTENTION)
+        self._emit(out, "hold_upright", phrases.say(phrases.HOLD_UPRIGHT, self.language), pose, None, haptic=haptics.ATTENTION)
         return out
 
     def repeat_last(self, t_s: float, kind: str | None = "poi") -> GuidanceEvent | None:
@@ -270,7 +279,7 @@ class GuidanceEngine:
             sure_at_goal = p_within(0.0, self.config.arrive_m, self._sigma_a) >= self.config.p_arrived
             if not self._near_told and not sure_at_goal:  # close, and "arrived" cannot be said at this sigma
                 self._near_told = True
-                self._emit(out, "near_goal", phrases.near_goal_text(self.tracker.residual_m, self.destination.name),
+                self._emit(out, "near_goal", phrases.near_goal_text(self.tracker.residual_m, self.destination.name, lang=self.language),
                            pose, match, sigma_m=self._sigma_a)
         self._tape(pose, match, tape_visible, out)
         self._wrong_way(pose, match, out)
@@ -306,7 +315,7 @@ class GuidanceEngine:
                 raise
             return False  # no way from this branch (one-way tape): keep the old route
         self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
-        self.prompter = TurnPrompter(self.venue, route, self.config)
+        self.prompter = TurnPrompter(self.venue, route, self.config, self.language)
         self._route_status = ON_ROUTE
         self._bends = bends_along(self.tracker.polyline, self.config.straight_rad)
         self._prompt_t = {}
@@ -318,14 +327,14 @@ class GuidanceEngine:
         if kind.startswith("start"):
             self._poi_calls.skip_near(pose.x_m, pose.y_m, START_POI_M)
             against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad())
-            first = "Turn around, then walk along the tape." if against > self.config.wrong_way_rad else ""
+            first = phrases.turn_around_text(self.language) if against > self.config.wrong_way_rad else ""
             # the on-tape buzz starts with the route only when a camera can tell it is on the tape
-            self._emit(out, "start", phrases.start_text(route.length_m, name, first), pose, match,
+            self._emit(out, "start", phrases.start_text(route.length_m, name, first, lang=self.language), pose, match,
                        haptic=haptics.ON_TAPE if kind == "start" else haptics.ATTENTION, route_m=route.length_m)
         else:
             self.reroutes += 1
             against = RouteTracker.heading_against(pose.heading_rad, self.tracker.bearing_rad()) > self.config.wrong_way_rad
-            self._emit(out, "reroute", phrases.reroute_text(route.length_m, name, against), pose, match,
+            self._emit(out, "reroute", phrases.reroute_text(route.length_m, name, against, lang=self.language), pose, match,
                        route_m=route.length_m)
         return True
 
@@ -353,7 +362,7 @@ class GuidanceEngine:
         side = phrases.lateral_side(goal_pt.bearing_rad, (goal_pt.x_m, goal_pt.y_m), (p.x_m, p.y_m))
         side = side or (p.side if p.side in ("left", "right") else "ahead")
         self.arrived = True
-        self._emit(out, "arrival", phrases.arrival_text(p.name, side), pose, match, poi_id=p.id, side=side)
+        self._emit(out, "arrival", phrases.arrival_text(p.name, side, lang=self.language), pose, match, poi_id=p.id, side=side)
 
     def _tape(self, pose: Pose, match: MapMatch, visible: bool | None, out: list[GuidanceEvent]) -> None:
         side = tape_side(pose, match) if abs(match.cross_track_m) >= SWEEP_HINT_M else ""
@@ -368,7 +377,7 @@ class GuidanceEngine:
             self._wrong_m, self._wrong_told = 0.0, False
         if self._wrong_m >= self.config.wrong_way_m and not self._wrong_told:
             self._wrong_told = True
-            self._emit(out, "wrong_way", phrases.wrong_way_text(self.destination.name), pose, match)
+            self._emit(out, "wrong_way", phrases.wrong_way_text(self.destination.name, lang=self.language), pose, match)
 
     def _prompt_along_m(self) -> float:
         """Along-route distance for turn prompts: the tracked one, or later when the camera sees the
@@ -394,7 +403,7 @@ class GuidanceEngine:
             if p_between(prompt.turn.at_m - along, gap_m, sigma) < self.config.p_right_junction:
                 if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                     self._uncertain_t = pose.t_s
-                    self._emit(out, "uncertain", phrases.UNCERTAIN, pose, match, node_id=prompt.turn.node_id)
+                    self._emit(out, "uncertain", phrases.say(phrases.UNCERTAIN, self.language), pose, match, node_id=prompt.turn.node_id)
                 continue
             self._prompt_t[(prompt.index, prompt.stage)] = (pose.t_s, prompt.text)
             pattern = haptics.TURN_AHEAD if prompt.stage == FAR else haptics.TURN_NOW
@@ -427,7 +436,8 @@ class GuidanceEngine:
         if found is None:
             return
         p, side = found
-        text = phrases.at_poi_text(p.name, p.description) if side == "here" else phrases.poi_text(p.name, side, p.description)
+        text = (phrases.at_poi_text(p.name, p.description, self.language) if side == "here"
+                else phrases.poi_text(p.name, side, p.description, self.language))
         self._last_poi = self._emit(out, "poi", text, pose, match, poi_id=p.id, side=side)
 
     def _bearing_at(self, along_m: float) -> float:
@@ -442,7 +452,7 @@ class GuidanceEngine:
             return
         self._progress_along_m = tr.along_m
         about = self._sigma_a >= ABOUT_SIGMA_M
-        self._emit(out, "progress", phrases.progress_text(tr.residual_m, self.destination.name, about), pose, match)
+        self._emit(out, "progress", phrases.progress_text(tr.residual_m, self.destination.name, about, lang=self.language), pose, match)
 
     def _markers(self, pose: Pose, match: MapMatch | None, fixes: Sequence[MarkerFix], out: list[GuidanceEvent]) -> None:
         for fix in fixes:

@@ -6,12 +6,19 @@ tens of centimetres below. Sides are taken relative to the walker's heading h: w
 from the walker to the thing, a = wrap(atan2(v) - h); |a| <= 45 deg is ahead, |a| >= 135 deg
 behind, a > 0 left, a < 0 right.
 
+Every sentence takes ``lang`` (default English) and is translated through the gettext catalogues
+of :mod:`runtime.guidance.i18n`: whole sentences with named placeholders, plurals with
+``ngettext``, so that a translation reads as that language is spoken ("Il nastro è a 40
+centimetri alla tua sinistra.").
+
 Example::
 
     >>> distance_words(0.43), distance_words(1.0), distance_words(6.4)
     ('40 centimetres', '1 metre', '6 metres')
     >>> off_tape_text("left", 0.4)
     'The tape is 40 centimetres to your left.'
+    >>> off_tape_text("left", 0.4, lang="it")
+    'Il nastro è a 40 centimetri alla tua sinistra.'
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ from __future__ import annotations
 import math
 
 from runtime.guidance import wording
+from runtime.guidance.i18n import N_, tr
 
 __all__ = [
     "BACK_ON_TAPE",
@@ -35,10 +43,12 @@ __all__ = [
     "poi_text",
     "progress_text",
     "reroute_text",
+    "say",
     "side_of",
     "start_text",
     "straight_text",
     "tape_lost_text",
+    "turn_around_text",
     "turn_far_text",
     "turn_near_text",
     "where_at_turn_text",
@@ -50,24 +60,31 @@ __all__ = [
     "wrong_way_text",
 ]
 
-BACK_ON_TAPE = "You are back on the tape."
-UNCERTAIN = "Position uncertain, walk on to the next marker."
-HOLD_UPRIGHT = "Hold the phone upright, camera towards the floor."
-WHERE_UNKNOWN = "Your position is not known yet. Keep following the tape."
-WHERE_OFF_ROUTE = "You are off the route."
+# constant sentences, in English; :func:`say` gives them in a language
+BACK_ON_TAPE = N_("You are back on the tape.")
+UNCERTAIN = N_("Position uncertain, walk on to the next marker.")
+HOLD_UPRIGHT = N_("Hold the phone upright, camera towards the floor.")
+WHERE_UNKNOWN = N_("Your position is not known yet. Keep following the tape.")
+WHERE_OFF_ROUTE = N_("You are off the route.")
 UNDER_YOU_M = 0.1  # [m] closer than this the tape is "right under the phone"
 AHEAD_RAD = math.radians(45.0)  # [rad] within this of the heading: ahead
 BEHIND_RAD = math.radians(135.0)  # [rad] beyond this from the heading: behind
 
 
-def distance_words(distance_m: float) -> str:
+def say(message: str, lang: str = "en") -> str:
+    """One of the constant sentences of this module (``UNCERTAIN``, ...) in ``lang``."""
+    return tr(lang).gettext(message)
+
+
+def distance_words(distance_m: float, lang: str = "en") -> str:
     """A spoken distance: '40 centimetres', '1 metre', '12 metres'."""
+    t = tr(lang)
     d = abs(float(distance_m))
     if d < 0.95:
         cm = max(10, int(round(d * 10.0)) * 10)
-        return f"{cm} centimetres"
+        return t.ngettext("{n} centimetre", "{n} centimetres", cm).format(n=cm)
     m = int(round(d))
-    return "1 metre" if m == 1 else f"{m} metres"
+    return t.ngettext("{n} metre", "{n} metres", m).format(n=m)
 
 
 def side_of(heading_rad: float, from_xy: tuple[float, float], to_xy: tuple[float, float]) -> str:
@@ -93,103 +110,143 @@ def lateral_side(bearing_rad: float, on_line_xy: tuple[float, float], thing_xy: 
     return "left" if lateral > 0 else "right"
 
 
-def _at(landmark: str) -> str:
-    return f" at {landmark}" if landmark else ""
-
-
 def _sentence(text: str) -> str:
     text = text.strip()
     return text[:1].upper() + text[1:] + ("" if text.endswith((".", "!", "?")) else ".")
 
 
-def turn_far_text(distance_m: float, phrase: str, landmark: str = "", then: str = "", about: bool = False) -> str:
-    """'In 6 metres, turn left at Cafe, then bear right.' ('In about 6 metres' when ``about``)."""
-    tail = f", then {then}" if then else ""
-    return _sentence(f"In {'about ' if about else ''}{distance_words(max(distance_m, 1.0) if about else distance_m)}, "
-                     f"{phrase}{_at(landmark)}{tail}")
+def turn_far_text(distance_m: float, phrase: str, landmark: str = "", then: str = "", about: bool = False,
+                  lang: str = "en") -> str:
+    """'In 6 metres, turn left at Cafe, then bear right.' ('In about 6 metres' when ``about``).
+
+    ``phrase`` and ``then`` are turn phrases in ``lang`` (:func:`wording.turn_phrase`).
+    """
+    t = tr(lang)
+    place = wording.place_words(landmark, lang)
+    tail = t.gettext(", then {turn}").format(turn=then) if then else ""
+    if about:
+        text = t.gettext("In about {distance}, {turn}{place}{then}.")
+    else:
+        text = t.gettext("In {distance}, {turn}{place}{then}.")
+    dist = distance_words(max(distance_m, 1.0) if about else distance_m, lang)
+    return _sentence(text.format(distance=dist, turn=phrase, place=place, then=tail))
 
 
-def turn_near_text(phrase: str, landmark: str = "", then: str = "", then_m: float = math.nan) -> str:
+def turn_near_text(phrase: str, landmark: str = "", then: str = "", then_m: float = math.nan,
+                   lang: str = "en") -> str:
     """'Turn left now at Cafe, then in 3 metres bear right.'"""
+    t = tr(lang)
     tail = ""
     if then:
-        tail = f", then in {distance_words(then_m)} {then}" if math.isfinite(then_m) else f", then {then}"
-    return _sentence(f"{phrase} now{_at(landmark)}{tail}")
+        tail = (t.gettext(", then in {distance} {turn}").format(distance=distance_words(then_m, lang), turn=then)
+                if math.isfinite(then_m) else t.gettext(", then {turn}").format(turn=then))
+    text = t.gettext("{turn} now{place}{then}.")
+    return _sentence(text.format(turn=phrase, place=wording.place_words(landmark, lang), then=tail))
 
 
-def straight_text(phrase: str, landmark: str = "") -> str:
+def straight_text(phrase: str, landmark: str = "", lang: str = "en") -> str:
     """Through a junction without turning: 'Continue straight on at Hall.'"""
-    return _sentence(f"{phrase} on{_at(landmark)}")
+    text = tr(lang).gettext("{turn} on{place}.")
+    return _sentence(text.format(turn=phrase, place=wording.place_words(landmark, lang)))
 
 
-def off_tape_text(side: str, distance_m: float) -> str:
+def off_tape_text(side: str, distance_m: float, lang: str = "en") -> str:
     """Where the tape is: 'The tape is 40 centimetres to your left.'"""
+    t = tr(lang)
     if distance_m < UNDER_YOU_M:
-        return "The tape is right under you: sweep the phone slowly left and right."
-    where = {"left": "to your left", "right": "to your right", "ahead": "ahead of you", "behind": "behind you"}[side]
-    return f"The tape is {distance_words(distance_m)} {where}."
+        return t.gettext("The tape is right under you: sweep the phone slowly left and right.")
+    text = {"left": t.gettext("The tape is {distance} to your left."),
+            "right": t.gettext("The tape is {distance} to your right."),
+            "ahead": t.gettext("The tape is {distance} ahead of you."),
+            "behind": t.gettext("The tape is {distance} behind you.")}[side]
+    return text.format(distance=distance_words(distance_m, lang))
 
 
-def tape_lost_text(side: str = "") -> str:
+def tape_lost_text(side: str = "", lang: str = "en") -> str:
     """'Tape lost: sweep slowly left and right.' (+ ', starting to your left.' with a side)."""
-    if side in ("left", "right"):
-        return f"Tape lost: sweep slowly left and right, starting to your {side}."
-    return "Tape lost: sweep slowly left and right."
+    t = tr(lang)
+    if side == "left":
+        return t.gettext("Tape lost: sweep slowly left and right, starting to your left.")
+    if side == "right":
+        return t.gettext("Tape lost: sweep slowly left and right, starting to your right.")
+    return t.gettext("Tape lost: sweep slowly left and right.")
 
 
-def arrival_text(name: str, side: str) -> str:
+def arrival_text(name: str, side: str, lang: str = "en") -> str:
     """'You have arrived at <name>, on your <side>.' ('straight ahead' when it is ahead).
 
     The wording is :func:`runtime.guidance.wording.arrival_text`, the same sentence the route
     preview and ``arianna route`` print; a destination just behind the walker counts as ahead.
     """
-    return wording.arrival_text(name, "ahead" if side == "behind" else side)
+    return wording.arrival_text(name, "ahead" if side == "behind" else side, lang=lang)
 
 
-def poi_text(name: str, side: str, description: str = "") -> str:
+def _with_description(text: str, description: str) -> str:
+    return f"{text} {_sentence(description)}" if description.strip() else text
+
+
+def poi_text(name: str, side: str, description: str = "", lang: str = "en") -> str:
     """'You are passing <name>, on your left. <description>' (``side`` "" : no side is sure)."""
+    t = tr(lang)
     if side == "behind":
-        text = f"You have just passed {name}, behind you."
+        text = t.gettext("You have just passed {name}, behind you.")
     elif side == "ahead":
-        text = f"{name} is straight ahead."
-    elif side in ("left", "right"):
-        text = f"You are passing {name}, on your {side}."
+        text = t.gettext("{name} is straight ahead.")
+    elif side == "left":
+        text = t.gettext("You are passing {name}, on your left.")
+    elif side == "right":
+        text = t.gettext("You are passing {name}, on your right.")
     else:
-        text = f"You are near {name}."
-    return f"{text} {_sentence(description)}" if description.strip() else text
+        text = t.gettext("You are near {name}.")
+    return _with_description(text.format(name=name), description)
 
 
-def at_poi_text(name: str, description: str = "") -> str:
+def at_poi_text(name: str, description: str = "", lang: str = "en") -> str:
     """'You are at <name>. <description>'"""
-    text = f"You are at {name}."
-    return f"{text} {_sentence(description)}" if description.strip() else text
+    return _with_description(tr(lang).gettext("You are at {name}.").format(name=name), description)
 
 
-def progress_text(residual_m: float, destination: str, about: bool = False) -> str:
+def progress_text(residual_m: float, destination: str, about: bool = False, lang: str = "en") -> str:
     """'Keep walking straight on, 24 metres to <destination>.' ('about 24 metres' when ``about``)."""
-    return f"Keep walking straight on, {'about ' if about else ''}{distance_words(residual_m)} to {destination}."
+    t = tr(lang)
+    text = (t.gettext("Keep walking straight on, about {distance} to {destination}.") if about
+            else t.gettext("Keep walking straight on, {distance} to {destination}."))
+    return text.format(distance=distance_words(residual_m, lang), destination=destination)
 
 
-def near_goal_text(residual_m: float, destination: str) -> str:
+def near_goal_text(residual_m: float, destination: str, lang: str = "en") -> str:
     """'<destination> should be close, about 2 metres.' (arrival not sure enough to be said)."""
-    return f"{_sentence(destination)[:-1]} should be close, about {distance_words(max(residual_m, 1.0))}."
+    text = tr(lang).gettext("{destination} should be close, about {distance}.")
+    return _sentence(text.format(destination=destination, distance=distance_words(max(residual_m, 1.0), lang)))
 
 
-def start_text(length_m: float, destination: str, first: str = "") -> str:
+def turn_around_text(lang: str = "en") -> str:
+    """The first instruction when the walker starts facing away from the route."""
+    return tr(lang).gettext("Turn around, then walk along the tape.")
+
+
+def start_text(length_m: float, destination: str, first: str = "", lang: str = "en") -> str:
     """'Route to <destination>, 35 metres. Walk straight on along the tape.'"""
-    lead = first or "Walk straight on along the tape."
-    return f"Route to {destination}, {distance_words(length_m)}. {_sentence(lead)}"
+    t = tr(lang)
+    lead = first or t.gettext("Walk straight on along the tape.")
+    head = t.gettext("Route to {destination}, {distance}.").format(destination=destination,
+                                                                 distance=distance_words(length_m, lang))
+    return f"{head} {_sentence(lead)}"
 
 
-def reroute_text(length_m: float, destination: str, turn_around: bool = False) -> str:
+def reroute_text(length_m: float, destination: str, turn_around: bool = False, lang: str = "en") -> str:
     """'You have left the route. New route to <destination>, 18 metres.' (+ 'Turn around.')"""
-    text = f"You have left the route. New route to {destination}, {distance_words(length_m)}."
-    return text + " Turn around." if turn_around else text
+    t = tr(lang)
+    text = t.gettext("You have left the route. New route to {destination}, {distance}.").format(
+        destination=destination, distance=distance_words(length_m, lang))
+    if not turn_around:
+        return text
+    return text + " " + t.gettext("Turn around.")
 
 
-def wrong_way_text(destination: str) -> str:
+def wrong_way_text(destination: str, lang: str = "en") -> str:
     """'You are walking away from <destination>. Turn around.'"""
-    return f"You are walking away from {destination}. Turn around."
+    return tr(lang).gettext("You are walking away from {destination}. Turn around.").format(destination=destination)
 
 
 # ---------------------------------------------------------------- "where am I" (the live page's button)
@@ -197,37 +254,48 @@ def wrong_way_text(destination: str) -> str:
 # uncertainty rule; a place without a name is never named (no node id is ever spoken).
 
 
-def where_between_text(from_name: str, to_name: str) -> str:
+def where_between_text(from_name: str, to_name: str, lang: str = "en") -> str:
     """'You are on the tape between Entrance hall and East corridor.'"""
-    return f"You are on the tape between {from_name} and {to_name}."
+    return tr(lang).gettext("You are on the tape between {start} and {end}.").format(start=from_name, end=to_name)
 
 
 def where_next_text(distance_m: float, phrase: str, landmark: str = "", about: bool = False,
-                    straight: bool = False) -> str:
+                    straight: bool = False, lang: str = "en") -> str:
     """The next turn: 'Next, in 6 metres, turn left at Cafe.'; a junction passed straight on:
     'Next, in 6 metres, a junction at Hall: continue straight on.' (``about``: 'in about 6 metres')."""
-    dist = f"in {'about ' if about else ''}{distance_words(max(distance_m, 1.0) if about else distance_m)}"
+    t = tr(lang)
     if straight:
-        return f"Next, {dist}, a junction{_at(landmark)}: {phrase} on."
-    return f"Next, {dist}, {phrase}{_at(landmark)}."
+        text = (t.gettext("Next, in about {distance}, a junction{place}: {turn} on.") if about
+                else t.gettext("Next, in {distance}, a junction{place}: {turn} on."))
+    else:
+        text = (t.gettext("Next, in about {distance}, {turn}{place}.") if about
+                else t.gettext("Next, in {distance}, {turn}{place}."))
+    dist = distance_words(max(distance_m, 1.0) if about else distance_m, lang)
+    return _sentence(text.format(distance=dist, turn=phrase, place=wording.place_words(landmark, lang)))
 
 
-def where_at_turn_text(phrase: str, landmark: str = "", straight: bool = False) -> str:
+def where_at_turn_text(phrase: str, landmark: str = "", straight: bool = False, lang: str = "en") -> str:
     """At the next turn's junction: 'You are at Hall: turn left.' ('You are at a junction: ...' unnamed)."""
-    where = landmark or "a junction"
-    return f"You are at {where}: {phrase}{' on' if straight else ''}."
+    t = tr(lang)
+    if landmark:
+        text = t.gettext("You are at {place}: {turn} on.") if straight else t.gettext("You are at {place}: {turn}.")
+    else:
+        text = t.gettext("You are at a junction: {turn} on.") if straight else t.gettext("You are at a junction: {turn}.")
+    return text.format(place=landmark, turn=phrase)
 
 
-def where_planning_text(destination: str) -> str:
+def where_planning_text(destination: str, lang: str = "en") -> str:
     """A destination just chosen, its route not planned yet (it is at the next pose): 'Planning the route to Cafe.'"""
-    return f"Planning the route to {destination}."
+    return tr(lang).gettext("Planning the route to {destination}.").format(destination=destination)
 
 
-def where_no_more_turns_text(destination: str) -> str:
+def where_no_more_turns_text(destination: str, lang: str = "en") -> str:
     """'No more turns before Cafe.'"""
-    return f"No more turns before {destination}."
+    return tr(lang).gettext("No more turns before {destination}.").format(destination=destination)
 
 
-def where_left_text(residual_m: float, destination: str, about: bool = False) -> str:
+def where_left_text(residual_m: float, destination: str, about: bool = False, lang: str = "en") -> str:
     """'16 metres to Cafe.' ('About 16 metres to Cafe.' when ``about``)."""
-    return _sentence(f"{'about ' if about else ''}{distance_words(residual_m)} to {destination}")
+    t = tr(lang)
+    text = t.gettext("About {distance} to {destination}.") if about else t.gettext("{distance} to {destination}.")
+    return _sentence(text.format(distance=distance_words(residual_m, lang), destination=destination))

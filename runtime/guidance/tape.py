@@ -43,8 +43,9 @@ EPS_S = 1e-6  # [s]
 class TapeGuide:
     """The tape state and its hints for one walk (see the module docstring)."""
 
-    def __init__(self, config: GuidanceConfig) -> None:
+    def __init__(self, config: GuidanceConfig, lang: str = "en") -> None:
         self.config = config
+        self.lang = lang
         self.state: bool | None = None  # debounced camera visibility (None: not known yet)
         self._candidate: tuple[bool, float] | None = None
         self._lost_since_s: float | None = None
@@ -76,7 +77,7 @@ class TapeGuide:
                 self._lost_since_s = self._candidate[1]
         if self.state:
             if self._told_s is not None:
-                out.append(("back_on_tape", phrases.BACK_ON_TAPE, {}))
+                out.append(("back_on_tape", phrases.say(phrases.BACK_ON_TAPE, self.lang), {}))
             self._lost_since_s = self._told_s = None
             return out
         if self._lost_since_s is None or t_s - self._lost_since_s < cfg.off_tape_after_s - EPS_S:
@@ -87,10 +88,10 @@ class TapeGuide:
         if self._seen is not None and t_s - self._seen[0] <= SEEN_WITHIN_S + EPS_S:
             side = "left" if self._seen[1] < 0 else "right"
             dist_m = abs(self._seen[1])
-            out.append(("off_tape", phrases.off_tape_text(side, dist_m), {"side": side, "distance_m": dist_m,
+            out.append(("off_tape", phrases.off_tape_text(side, dist_m, self.lang), {"side": side, "distance_m": dist_m,
                                                                          "source": "camera"}))
         else:
-            out.append(("off_tape", phrases.tape_lost_text(sweep_side), {"side": sweep_side, "source": "pose"}))
+            out.append(("off_tape", phrases.tape_lost_text(sweep_side, self.lang), {"side": sweep_side, "source": "pose"}))
         return out
 
 

@@ -53,23 +53,24 @@ def _landmark(venue: Venue, turn: Turn) -> str:
     return place_name(venue, turn.node_id)
 
 
-def prompted_turns(venue: Venue, route: Route, config: GuidanceConfig) -> list[PromptedTurn]:
-    """The turns of ``route`` that get prompts, in route order."""
+def prompted_turns(venue: Venue, route: Route, config: GuidanceConfig, lang: str = "en") -> list[PromptedTurn]:
+    """The turns of ``route`` that get prompts, in route order, worded in ``lang``."""
     out = []
     for turn in route.turns:
         straight = abs(turn.angle_rad) < config.straight_rad
         if straight and turn.branches <= 2:
             continue
-        out.append(PromptedTurn(turn, turn_phrase(turn.angle_rad), _landmark(venue, turn), near_only=straight))
+        out.append(PromptedTurn(turn, turn_phrase(turn.angle_rad, lang), _landmark(venue, turn), near_only=straight))
     return out
 
 
 class TurnPrompter:
     """Which turn prompts are due as the walker advances along one route."""
 
-    def __init__(self, venue: Venue, route: Route, config: GuidanceConfig) -> None:
+    def __init__(self, venue: Venue, route: Route, config: GuidanceConfig, lang: str = "en") -> None:
         self.config = config
-        self.turns = prompted_turns(venue, route, config)
+        self.lang = lang
+        self.turns = prompted_turns(venue, route, config, lang)
         self.done: set[tuple[int, str]] = set()
 
     def _then(self, i: int) -> tuple[str, float]:
@@ -84,13 +85,13 @@ class TurnPrompter:
     def _text(self, i: int, stage: str, remaining_m: float, about: bool) -> str:
         t = self.turns[i]
         if t.near_only:
-            return phrases.straight_text(t.phrase, t.landmark)
+            return phrases.straight_text(t.phrase, t.landmark, lang=self.lang)
         then, gap_m = self._then(i)
         if then:
             self.done.add((i + 1, FAR))
         if stage == FAR or about:  # unsure where the walker is: never "now", a distance "about"
-            return phrases.turn_far_text(remaining_m, t.phrase, t.landmark, then, about=about)
-        return phrases.turn_near_text(t.phrase, t.landmark, then, gap_m)
+            return phrases.turn_far_text(remaining_m, t.phrase, t.landmark, then, about=about, lang=self.lang)
+        return phrases.turn_near_text(t.phrase, t.landmark, then, gap_m, lang=self.lang)
 
     def due(self, along_m: float, lead_m: float = 0.0, about: bool = False) -> list[Prompt]:
         """Prompts to give at ``along_m``; each is returned once (then marked done).

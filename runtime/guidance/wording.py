@@ -4,11 +4,15 @@ Turn classes by the absolute turn angle |a| (+ left, - right, as in :class:`runt
 straight |a| <= 22.5 deg, slight 22.5-60, turn 60-120, sharp 120-180. Instructions are verb +
 direction (+ place): "In 6 metres, turn left at Entrance hall." Two turns closer than
 ``COMBINE_M`` are spoken as one ("turn left, then right"). Distances are rounded to whole metres.
+Every phrase takes ``lang`` and is translated through the gettext catalogues of
+:mod:`runtime.guidance.i18n` ("Tra 6 metri, gira a destra.").
 
 Example:
     >>> import math
     >>> turn_phrase(math.radians(90)), turn_phrase(math.radians(-40)), turn_phrase(0.1)
     ('turn left', 'bear right', 'continue straight')
+    >>> turn_phrase(math.radians(-90), lang="it")
+    'gira a destra'
 """
 
 from __future__ import annotations
@@ -16,12 +20,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from runtime.guidance.i18n import tr
 from runtime.venue.graph import Route, Turn, VenueGraph
 from runtime.venue.model import Poi, Venue
 
 __all__ = [
     "STRAIGHT_DEG", "SLIGHT_DEG", "TURN_DEG", "COMBINE_M",
-    "Instruction", "place_name", "turn_class", "turn_phrase", "distance_phrase", "arrival_text", "route_instructions",
+    "Instruction", "place_name", "place_words", "turn_class", "turn_phrase", "distance_phrase", "arrival_text", "route_instructions",
 ]
 
 STRAIGHT_DEG = 22.5  # [deg] |angle| up to this is straight on
@@ -74,35 +79,60 @@ def _side(angle_rad: float) -> str:
     return "left" if angle_rad > 0 else "right"
 
 
-def turn_phrase(angle_rad: float) -> str:
+def turn_phrase(angle_rad: float, lang: str = "en") -> str:
     """"continue straight", "bear left", "turn left" or "turn sharp left" (right for negative)."""
+    t = tr(lang)
     cls = turn_class(angle_rad)
     if cls == "straight":
-        return "continue straight"
-    return {"slight": "bear", "turn": "turn", "sharp": "turn sharp"}[cls] + " " + _side(angle_rad)
+        return t.gettext("continue straight")
+    left = angle_rad > 0
+    if cls == "slight":
+        return t.gettext("bear left") if left else t.gettext("bear right")
+    if cls == "turn":
+        return t.gettext("turn left") if left else t.gettext("turn right")
+    return t.gettext("turn sharp left") if left else t.gettext("turn sharp right")
 
 
-def _then_phrase(angle_rad: float) -> str:
+def _then_phrase(angle_rad: float, lang: str = "en") -> str:
+    """The second of two close turns, after "then": "straight on", "bear left", "left", "sharp left"."""
+    t = tr(lang)
     cls = turn_class(angle_rad)
-    return {"straight": "straight on", "slight": "bear " + _side(angle_rad),
-            "turn": _side(angle_rad), "sharp": "sharp " + _side(angle_rad)}[cls]
+    left = angle_rad > 0
+    if cls == "straight":
+        return t.pgettext("then", "straight on")
+    if cls == "slight":
+        return t.pgettext("then", "bear left") if left else t.pgettext("then", "bear right")
+    if cls == "turn":
+        return t.pgettext("then", "left") if left else t.pgettext("then", "right")
+    return t.pgettext("then", "sharp left") if left else t.pgettext("then", "sharp right")
 
 
-def distance_phrase(distance_m: float) -> str:
+def distance_phrase(distance_m: float, lang: str = "en") -> str:
     """"In 6 metres", "In 1 metre" or "Now" (under half a metre)."""
+    t = tr(lang)
     d = round(distance_m)
     if d <= 0:
-        return "Now"
-    return f"In {d} metre" + ("" if d == 1 else "s")
+        return t.gettext("Now")
+    return t.ngettext("In {n} metre", "In {n} metres", d).format(n=d)
 
 
-def arrival_text(name: str, side: str = "") -> str:
+def place_words(name: str, lang: str = "en") -> str:
+    """" at Cafe" (with its leading space) for a turn's place, "" for none."""
+    return tr(lang).gettext(" at {place}").format(place=name) if name else ""
+
+
+def arrival_text(name: str, side: str = "", lang: str = "en") -> str:
     """"You have arrived at Cafe, on your left." (``side`` left/right/ahead, or "" for none)."""
-    if side in ("left", "right"):
-        return f"You have arrived at {name}, on your {side}."
-    if side == "ahead":
-        return f"You have arrived at {name}, straight ahead."
-    return f"You have arrived at {name}."
+    t = tr(lang)
+    if side == "left":
+        text = t.gettext("You have arrived at {name}, on your left.")
+    elif side == "right":
+        text = t.gettext("You have arrived at {name}, on your right.")
+    elif side == "ahead":
+        text = t.gettext("You have arrived at {name}, straight ahead.")
+    else:
+        text = t.gettext("You have arrived at {name}.")
+    return text.format(name=name)
 
 
 def _decisions(route: Route) -> list[tuple[Turn, Turn | None]]:
@@ -138,14 +168,12 @@ def place_name(venue: Venue, node_id: str) -> str:
         return ""
 
 
-def _place(venue: Venue, node_id: str) -> str:
-    name = place_name(venue, node_id)
-    return f" at {name}" if name else ""
-
-
 def _goal_poi(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None) -> Poi | None:
     if goal_ref is not None:
-        found = [p for p in venue.pois if p.id == goal_ref or p.name.casefold() == goal_ref.casefold()]
+        from runtime.venue.i18n import names_of
+
+        ref = goal_ref.casefold()
+        found = [p for p in venue.pois if p.id == goal_ref or ref in (n.casefold() for n in names_of(p))]
         return found[0] if found else None
     for p in venue.pois:
         pos = graph.resolve(p.id)
@@ -171,14 +199,14 @@ def _walker_side(graph: VenueGraph, route: Route, poi: Poi) -> str:
     return poi.side
 
 
-def _arrival(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None) -> str:
+def _arrival(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | None, lang: str) -> str:
     poi = _goal_poi(graph, route, venue, goal_ref)
     if poi is not None:
-        return arrival_text(poi.name, _walker_side(graph, route, poi))
+        return arrival_text(poi.name, _walker_side(graph, route, poi), lang=lang)
     at_node = route.goal.offset_m in (0.0, graph.length(route.goal.edge_id))
     node = route.nodes[-1] if route.nodes and at_node else ""
-    name = _place(venue, node)[len(" at "):] if node else ""
-    return arrival_text(name or node or "your destination")
+    name = (place_name(venue, node) or node) if node else ""
+    return arrival_text(name, lang=lang) if name else tr(lang).gettext("You have arrived at your destination.")
 
 
 def _messages(graph: VenueGraph, route: Route, venue: Venue) -> list[Instruction]:
@@ -194,34 +222,44 @@ def _messages(graph: VenueGraph, route: Route, venue: Venue) -> list[Instruction
 
 
 def route_instructions(graph: VenueGraph, route: Route, venue: Venue | None = None,
-                       goal_ref: str | None = None) -> list[Instruction]:
+                       goal_ref: str | None = None, lang: str | None = None) -> list[Instruction]:
     """The instructions for walking ``route``, in order along it.
 
     Args:
         graph: the venue's graph; route: the route; venue: defaults to ``graph.venue``.
         goal_ref: the place the user asked for (a POI id or name gives "on your left"); when
             None, a POI at the route's goal is found by position.
+        lang: the language spoken (default: the venue's); the venue's own texts (names, messages)
+            in it where the venue gives them (:func:`runtime.venue.i18n.localize`).
     """
+    from runtime.venue.i18n import localize
+
     venue = venue or graph.venue
+    lang = lang or venue.language
+    venue = localize(venue, lang)
+    t_ = tr(lang)
     out: list[Instruction] = []
     last_m = 0.0
     decisions = _decisions(route)
     for t, then in decisions:
         d = t.at_m - last_m
-        place = _place(venue, t.node_id)
+        place = place_words(place_name(venue, t.node_id), lang)
         if then is not None:
-            phrase = f"{turn_phrase(t.angle_rad)}{place}, then {_then_phrase(then.angle_rad)}"
+            phrase = turn_phrase(t.angle_rad, lang) + place + t_.gettext(", then {turn}").format(
+                turn=_then_phrase(then.angle_rad, lang))
         elif turn_class(t.angle_rad) == "straight":
-            phrase = f"continue straight through the junction{place}"
+            phrase = t_.gettext("continue straight through the junction{place}").format(place=place)
         else:
-            phrase = f"{turn_phrase(t.angle_rad)}{place}"
+            phrase = turn_phrase(t.angle_rad, lang) + place
         kind = "straight" if turn_class(t.angle_rad) == "straight" and then is None else "turn"
-        out.append(Instruction(t.at_m, kind, f"{distance_phrase(d)}, {phrase}.", t.node_id, t.angle_rad, d))
+        text = t_.gettext("{when}, {instruction}.").format(when=distance_phrase(d, lang), instruction=phrase)
+        out.append(Instruction(t.at_m, kind, text, t.node_id, t.angle_rad, d))
         last_m = (then or t).at_m
     first = round(decisions[0][0].at_m if decisions else route.length_m)
-    start_text = f"Follow the tape for {first} metre{'' if first == 1 else 's'}." if first >= 1 else "Follow the tape."
+    start_text = (t_.ngettext("Follow the tape for {n} metre.", "Follow the tape for {n} metres.", first).format(n=first)
+                  if first >= 1 else t_.gettext("Follow the tape."))
     start = Instruction(0.0, "start", start_text, route.nodes[0] if route.nodes else "")
-    arrive = Instruction(route.length_m, "arrive", _arrival(graph, route, venue, goal_ref),
+    arrive = Instruction(route.length_m, "arrive", _arrival(graph, route, venue, goal_ref, lang),
                          route.nodes[-1] if route.nodes else "", 0.0, route.length_m - last_m)
     rank = {"start": 0, "turn": 1, "straight": 1, "message": 2, "arrive": 3}
     events = [start, *out, *_messages(graph, route, venue), arrive]

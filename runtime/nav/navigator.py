@@ -114,11 +114,13 @@ class Navigator:
     def create(cls, venue: Venue, graph: VenueGraph, destination: str, camera: CameraModel, *,
                mode: str = "fused", start: object | None = None, guidance: GuidanceConfig | None = None,
                matching: MapMatchConfig | None = None, tracker_config: object | None = None,
-               keep_track: int | None = TRACK_KEEP_RECORDS, vision: object | None = None) -> Navigator:
+               keep_track: int | None = TRACK_KEEP_RECORDS, vision: object | None = None,
+               language: str | None = None) -> Navigator:
         """A navigator with the fused tracker (``mode`` "fused" or "pdr") towards ``destination``.
 
         ``keep_track``: records of :attr:`track` kept (None: every one, for offline evaluation).
         ``vision``: a ready vision stage for the tracker (default: it builds its own on the first frame).
+        ``language``: the language spoken (default: the venue's ``language``).
 
         Raises:
             UsageError: unknown destination (the message lists the destinations); keep_track < 1.
@@ -127,7 +129,7 @@ class Navigator:
             TrackingPipeline,  # the tracker pulls in vision and OpenCV
         )
 
-        engine = GuidanceEngine(graph, destination, guidance)
+        engine = GuidanceEngine(graph, destination, guidance, language)
         matcher = MapMatcher(graph, matching)
         pipeline = TrackingPipeline(venue, graph, camera, mode=mode, config=tracker_config,
                                     tape_reference=matcher.tape_reference, start=start, vision=vision)

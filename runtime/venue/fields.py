@@ -15,13 +15,14 @@ from typing import Any
 
 from runtime.errors import Problem
 from runtime.venue.geometry import edge_points, point_at
-from runtime.venue.model import (ColorCalibration, Connector, Edge, EdgeMessages, GeoRef, Landmark, Level, Node, Poi,
-                                 TapeStyle, Underlay)
+from runtime.venue.model import (DEFAULT_LANGUAGE, ColorCalibration, Connector, Edge, EdgeMessages, GeoRef, Landmark,
+                                 Level, Node, Poi, TapeStyle, Underlay)
 from runtime.venue.yamlsrc import KeyPath
 
-__all__ = ["TOP_KEYS", "BUILDERS", "Reader", "type_name", "geo", "tape", "underlays", "place_poi"]
+__all__ = ["TOP_KEYS", "BUILDERS", "LANGUAGE_CODE", "Reader", "type_name", "geo", "tape", "underlays", "place_poi",
+           "languages"]
 
-TOP_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays",
+TOP_KEYS = ("format", "id", "name", "description", "language", "languages", "units", "geo", "tape", "underlays",
             "levels", "nodes", "edges", "connectors", "landmarks", "pois")
 NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark", "level")
 LEVEL_KEYS = ("id", "name", "ordinal", "height_m", "button")
@@ -34,6 +35,8 @@ POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "
             "category", "destination", "audio", "level")
 MAX_POINTS = 10_000  # intermediate points per edge
 _EXPONENT = re.compile(r"^[-+]?\d+(\.\d*)?[eE][-+]?\d+$")
+#: a language code: ISO 639 (two or three letters), optionally a region ("pt-BR")
+LANGUAGE_CODE = re.compile(r"^[a-z]{2,3}(-[A-Za-z0-9]{2,8})?$")
 
 
 def type_name(value: Any) -> str:
@@ -58,6 +61,7 @@ class Reader:
         self.file = file
         self.lines = lines
         self.problems: list[Problem] = []
+        self.language = DEFAULT_LANGUAGE  # the venue's default language (plain texts are in it)
 
     def line(self, path: KeyPath) -> int | None:
         """The line of ``path`` or of its nearest recorded parent."""
@@ -104,6 +108,47 @@ class Reader:
         self.error((*path, key), element, f"`{key}` must be text, not a {type_name(value)}"
                    f" ({value!r:.40}); quote it", "wrong-type")
         return None
+
+    def texts(self, m: dict, key: str, path: KeyPath, element: str, *, required: bool = False,
+              free: bool = True, i18n: list | None = None, field: str | None = None) -> str | None:
+        """A spoken text: plain (the venue's default language) or a mapping language -> text.
+
+        The default language's text is returned (a mapping without it gives its first text, and
+        the validator warns); the others are appended to ``i18n`` as (``field`` or ``key``,
+        language, text).
+        """
+        value = m.get(key)
+        if not isinstance(value, dict):
+            return self.text(m, key, path, element, required=required, free=free)
+        out: dict[str, str] = {}
+        for code, text in value.items():
+            where = (*path, key, code)
+            if not isinstance(code, str) or not LANGUAGE_CODE.match(code):
+                self.error(where, element, f"`{key}` holds {code!r}, which is not a language code; write "
+                           f"`{key}: {{en: ..., it: ...}}` (ISO 639 codes, e.g. en, it, pt-BR)", "bad-language")
+                continue
+            if isinstance(text, (int, float)) and not isinstance(text, bool):
+                text = str(text)
+            if not isinstance(text, str):
+                self.error(where, element, f"`{key}.{code}` must be text, not a {type_name(text)}; quote it",
+                           "wrong-type")
+                continue
+            out[code] = text
+        if not out:
+            if not value:
+                self.error((*path, key), element, f"`{key}` is an empty mapping; give a text, or "
+                           f"`{key}: {{en: ..., it: ...}}`", "wrong-type")
+            return None
+        if self.language not in out:
+            first = next(iter(out))
+            self.problems.append(Problem("warning", self.file, self.line((*path, key)), element,
+                                        f"`{key}` has no text in the venue's language {self.language!r}; the "
+                                        f"{first!r} one is spoken instead: add `{self.language}: ...`",
+                                        "missing-translation"))
+        default = out.get(self.language, next(iter(out.values())))
+        if i18n is not None:
+            i18n.extend((field or key, code, text) for code, text in out.items() if code != self.language)
+        return default
 
     def number(self, m: dict, key: str, path: KeyPath, element: str, *,
                required: bool = False) -> float | None:
@@ -171,12 +216,14 @@ def node(r: Reader, item: Any, path: KeyPath, el: str) -> Node | None:
     r.known_keys(m, NODE_KEYS, path, el)
     nid = r.text(m, "id", path, el, required=True)
     x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
-    kind, name = r.text(m, "kind", path, el), r.text(m, "name", path, el, free=True)
+    i18n: list = []
+    kind, name = r.text(m, "kind", path, el), r.texts(m, "name", path, el, i18n=i18n)
     landmark = r.text(m, "landmark", path, el)
     level = r.text(m, "level", path, el, free=True)
     if nid is None or x is None or y is None:
         return None
-    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""), _opt(landmark, ""), _opt(level, ""))
+    return Node(nid, x, y, _opt(kind, "junction"), _opt(name, ""), _opt(landmark, ""), _opt(level, ""),
+                i18n=tuple(sorted(i18n)))
 
 
 def _points(r: Reader, value: Any, path: KeyPath, el: str) -> tuple | None:
@@ -215,8 +262,9 @@ def _messages(r: Reader, value: Any, path: KeyPath, el: str) -> EdgeMessages | N
     if m is None:
         return None
     r.known_keys(m, ("forward", "backward"), path, el)
-    fwd, back = r.text(m, "forward", path, el, free=True), r.text(m, "backward", path, el, free=True)
-    return EdgeMessages(_opt(fwd, ""), _opt(back, ""))
+    i18n: list = []
+    fwd, back = r.texts(m, "forward", path, el, i18n=i18n), r.texts(m, "backward", path, el, i18n=i18n)
+    return EdgeMessages(_opt(fwd, ""), _opt(back, ""), tuple(sorted(i18n)))
 
 
 def landmark(r: Reader, item: Any, path: KeyPath, el: str) -> Landmark | None:
@@ -229,12 +277,13 @@ def landmark(r: Reader, item: Any, path: KeyPath, el: str) -> Landmark | None:
     x, y = r.number(m, "x", path, el, required=True), r.number(m, "y", path, el, required=True)
     orient, size = r.number(m, "orientation_deg", path, el), r.number(m, "size_m", path, el)
     dictionary, marker_id = r.text(m, "dictionary", path, el), r.integer(m, "marker_id", path, el)
-    payload, text = r.text(m, "payload", path, el, free=True), r.text(m, "text", path, el, free=True)
+    i18n: list = []
+    payload, text = r.text(m, "payload", path, el, free=True), r.texts(m, "text", path, el, i18n=i18n)
     level = r.text(m, "level", path, el, free=True)
     if None in (lid, kind, x, y):
         return None
     return Landmark(lid, kind, x, y, _opt(orient, 90.0), _opt(size, 0.15), _opt(dictionary, ""),
-                    _opt(marker_id, -1), _opt(payload, ""), _opt(text, ""), _opt(level, ""))
+                    _opt(marker_id, -1), _opt(payload, ""), _opt(text, ""), _opt(level, ""), i18n=tuple(sorted(i18n)))
 
 
 def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
@@ -243,7 +292,8 @@ def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
     if m is None:
         return None
     r.known_keys(m, POI_KEYS, path, el)
-    pid, name = r.text(m, "id", path, el, required=True), r.text(m, "name", path, el, required=True, free=True)
+    i18n: list = []
+    pid, name = r.text(m, "id", path, el, required=True), r.texts(m, "name", path, el, required=True, i18n=i18n)
     on_edge = m.get("edge") is not None or m.get("offset_m") is not None
     has_xy = m.get("x") is not None or m.get("y") is not None
     if on_edge == has_xy:
@@ -253,7 +303,7 @@ def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
     y = r.number(m, "y", path, el, required=not on_edge)
     edge_id = r.text(m, "edge", path, el, required=on_edge)
     offset = r.number(m, "offset_m", path, el, required=on_edge)
-    desc, side = r.text(m, "description", path, el, free=True), r.text(m, "side", path, el)
+    desc, side = r.texts(m, "description", path, el, i18n=i18n), r.text(m, "side", path, el)
     radius, cat = r.number(m, "radius_m", path, el), r.text(m, "category", path, el, free=True)
     dest, audio = r.boolean(m, "destination", path, el), r.text(m, "audio", path, el)
     level = r.text(m, "level", path, el, free=True)
@@ -261,7 +311,7 @@ def poi(r: Reader, item: Any, path: KeyPath, el: str) -> Poi | None:
         return None
     return Poi(pid, name, _opt(x, math.nan), _opt(y, math.nan), _opt(desc, ""), _opt(edge_id, ""),
                offset, _opt(side, "ahead"), _opt(radius, 4.0), _opt(cat, ""), _opt(dest, False), _opt(audio, ""),
-               _opt(level, ""))
+               _opt(level, ""), i18n=tuple(sorted(i18n)))
 
 
 def place_poi(p: Poi, nodes: dict[str, Node], edges: dict[str, Edge]) -> Poi:
@@ -366,6 +416,25 @@ def _geo_range(r: Reader, key: str, value: float | None) -> None:
         r.error(("geo", key), "geo", f"`geo.{key}` is {value}; give a finite number", "not-finite")
     elif not lo <= value <= hi:
         r.error(("geo", key), "geo", f"`geo.{key}` is {value:g}, outside {lo:g} .. {hi:g}", "out-of-range")
+
+
+def languages(r: Reader, doc: dict) -> tuple[str, tuple[str, ...]]:
+    """The optional ``language`` (default ``en``) and ``languages`` (a list of codes) of the venue."""
+    lang = r.text(doc, "language", ("language",), "language")
+    if lang is not None and not LANGUAGE_CODE.match(lang):
+        r.error(("language",), "language", f"`language` is {lang!r}, not a language code; write e.g. "
+                "`language: it` (ISO 639, as in the mappings of the texts)", "bad-language")
+        lang = None
+    lang = lang or DEFAULT_LANGUAGE
+    value = doc.get("languages")
+    if value is None:
+        return lang, ()
+    if not isinstance(value, list) or not all(isinstance(v, str) and LANGUAGE_CODE.match(v) for v in value):
+        r.error(("languages",), "languages", f"`languages` must be a list of language codes, e.g. "
+                f"`languages: [{lang}, en]`, not {value!r:.60}", "bad-language")
+        return lang, ()
+    codes = tuple(dict.fromkeys(value))
+    return lang, (lang, *(c for c in codes if c != lang))
 
 
 def tape(r: Reader, value: Any) -> TapeStyle:

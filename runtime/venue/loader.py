@@ -161,6 +161,7 @@ class _Builder:
             return None
         r.known_keys(doc, F.TOP_KEYS, (), "(venue)")
         self._header(doc)
+        r.language, langs = F.languages(r, doc)  # before the elements: their plain texts are in it
         top = {k: v for k, v in self.r.lines.items() if k and (k[0] not in SECTIONS or len(k) == 1)}
         self.venue_lines.update({".".join(map(str, k)): v for k, v in top.items()})
         elements = {s: self._section(doc, s) for s in SECTIONS}
@@ -168,18 +169,20 @@ class _Builder:
         edges = {e.id: e for e in elements["edges"]}
         pois = tuple(F.place_poi(p, nodes, edges) for p in elements["pois"])
         vid = r.text(doc, "id", ("id",), "id", required=True)
-        name = r.text(doc, "name", ("name",), "name", required=True, free=True)
+        i18n: list = []
+        name = r.texts(doc, "name", (), "name", required=True, i18n=i18n)
         self.broken.update(k for k, v in (("id", vid), ("name", name)) if v is None)
         return Venue(
             id=vid or "",
             name=name or "",
-            description=r.text(doc, "description", ("description",), "(venue)") or "",
+            description=r.texts(doc, "description", (), "(venue)", i18n=i18n) or "",
             geo=F.geo(r, doc.get("geo")),
             tape=F.tape(r, doc.get("tape")),
             underlays=F.underlays(r, doc.get("underlays")),
             nodes=tuple(elements["nodes"]), edges=tuple(elements["edges"]),
             landmarks=tuple(elements["landmarks"]), pois=pois,
             levels=tuple(elements["levels"]), connectors=tuple(elements["connectors"]),
+            language=r.language, languages=langs, i18n=tuple(sorted(i18n)),
             source=r.file, lines=self.venue_lines,
         )
 

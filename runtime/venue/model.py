@@ -35,6 +35,8 @@ __all__ = [
     "SECTIONS",
     "VENUE_FORMAT",
     "line_key",
+    "Translations",
+    "DEFAULT_LANGUAGE",
 ]
 
 #: Tape colors the vision stage knows HSV ranges for.
@@ -52,6 +54,10 @@ DOOR_SIDES = ("behind", "ahead", "left", "right")
 #: the element lists of a venue, as named in venue.yaml and in ``Venue.lines`` keys
 SECTIONS = ("levels", "nodes", "edges", "connectors", "landmarks", "pois")
 VENUE_FORMAT = "arianna-venue/1"
+DEFAULT_LANGUAGE = "en"  # a venue that names no language speaks English
+#: an element's texts in languages other than the venue's default: (field, language, text), e.g.
+#: ("name", "it", "Caffè"); the default language's text is the field itself (see runtime.venue.i18n)
+Translations = tuple[tuple[str, str, str], ...]
 
 
 def line_key(section: str, element_id: str, occurrence: int = 0) -> str:
@@ -123,6 +129,7 @@ class Node:
     name: str = ""
     landmark: str = ""
     level: str = ""
+    i18n: Translations = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +138,7 @@ class EdgeMessages:
 
     forward: str = ""
     backward: str = ""
+    i18n: Translations = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,6 +189,7 @@ class Landmark:
     payload: str = ""
     text: str = ""
     level: str = ""
+    i18n: Translations = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -211,6 +220,7 @@ class Poi:
     destination: bool = False
     audio: str = ""
     level: str = ""
+    i18n: Translations = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -309,7 +319,12 @@ class Underlay:
 
 @dataclass(frozen=True, slots=True)
 class Venue:
-    """A whole venue. ``lines`` maps element ids (and key paths) to their YAML line numbers."""
+    """A whole venue. ``lines`` maps element ids (and key paths) to their YAML line numbers.
+
+    ``language``: the language of the venue's plain texts and the one spoken by default;
+    ``languages``: the languages the venue is spoken in (the default first), each element's texts
+    in the others are in its ``i18n``.
+    """
 
     id: str
     name: str
@@ -323,6 +338,9 @@ class Venue:
     underlays: tuple[Underlay, ...] = ()
     levels: tuple[Level, ...] = ()
     connectors: tuple[Connector, ...] = ()
+    language: str = DEFAULT_LANGUAGE
+    languages: tuple[str, ...] = ()
+    i18n: Translations = ()
     source: str = field(default="", compare=False)
     lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
     #: section -> id -> the first element with that id; filled on first lookup (the venue is frozen)
@@ -372,6 +390,11 @@ class Venue:
     def edge_colors(self, edge: Edge) -> tuple[str, str]:
         """(left, right) colors walking ``edge`` from->to."""
         return edge.colors or (self.tape.left_color, self.tape.right_color)
+
+    @property
+    def spoken_languages(self) -> tuple[str, ...]:
+        """The venue's languages, the default first (just the default when none are declared)."""
+        return (self.language, *(x for x in self.languages if x != self.language))
 
     @property
     def destinations(self) -> tuple[Poi, ...]:

@@ -21,7 +21,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.util import load_yaml_guess_indent
 
 from runtime.venue.model import Venue
-from runtime.venue.writer import element_dict, header_dict
+from runtime.venue.writer import Texts, element_dict, header_dict
 
 __all__ = ["patch_venue_text"]
 
@@ -29,7 +29,7 @@ SECTIONS = ("levels", "nodes", "edges", "connectors", "landmarks", "pois")
 #: values a new element does not write out (the loader's defaults)
 DEFAULTS = {"edges": {"environment": "indoor"}, "pois": {"destination": False},
             "levels": {"height_m": 0.0}, "connectors": {"door": "behind", "wait_s": 30.0}}
-HEADER_KEYS = ("format", "id", "name", "description", "units", "geo", "tape", "underlays")
+HEADER_KEYS = ("format", "id", "name", "description", "language", "languages", "units", "geo", "tape", "underlays")
 
 
 def _yaml(sequence: int, offset: int) -> YAML:
@@ -44,7 +44,7 @@ def _plain(value: Any, flow: bool) -> Any:
     """Writer data -> ruamel data: lists of scalars (points, colors) always in flow style."""
     if isinstance(value, dict):
         m = CommentedMap((k, _plain(v, flow)) for k, v in value.items())
-        if flow:
+        if flow or isinstance(value, Texts):  # a text's languages: {it: Caffè, en: Cafe}
             m.fa.set_flow_style()
         return m
     if isinstance(value, list):
@@ -131,8 +131,8 @@ def _new_map(data: dict[str, Any], defaults: dict[str, Any], flow: bool) -> Comm
 
 def _patch_section(t: _Text, section: str, old: Venue, new: Venue, edits: list[tuple[int, int, list[str]]]) -> None:
     """Collect line edits (first, last, replacement; first > last inserts) for one section."""
-    olds = {e.id: element_dict(section, e) for e in getattr(old, section)}
-    news = [(e.id, element_dict(section, e)) for e in getattr(new, section)]
+    olds = {e.id: element_dict(section, e, old.language) for e in getattr(old, section)}
+    news = [(e.id, element_dict(section, e, new.language)) for e in getattr(new, section)]
     items = t.items(section)
     where = {eid: (a, b) for eid, a, b in items}
     if len(where) != len(items) or set(where) != set(olds):
@@ -200,8 +200,9 @@ def patch_venue_text(text: str, old: Venue, new: Venue) -> str | None:
             _patch_key(t, key, old_head.get(key), new_head.get(key), edits)
         for section in SECTIONS:
             if section not in t.key_line or not t.items(section):
-                _patch_key(t, section, [element_dict(section, e) for e in getattr(old, section)] or None,
-                           [_clean(section, element_dict(section, e)) for e in getattr(new, section)] or None, edits)
+                _patch_key(t, section, [element_dict(section, e, old.language) for e in getattr(old, section)] or None,
+                           [_clean(section, element_dict(section, e, new.language)) for e in getattr(new, section)] or None,
+                           edits)
             else:
                 _patch_section(t, section, old, new, edits)
     except Exception:  # noqa: BLE001 - any surprise in a hand-written file: the caller rewrites it whole

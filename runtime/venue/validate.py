@@ -139,6 +139,7 @@ def find_problems(venue: Venue, *, broken: Collection[str] = (), defer_disk: boo
     _landmarks(c)
     _pois(c)
     _underlays(c)
+    _languages(c)
     if c.venue.levels or c.venue.connectors:
         from runtime.venue import checks_levels
 
@@ -390,6 +391,47 @@ def _underlays(c: Checker) -> None:
         elif u.kind == "geojson" and (u.px_per_m is not None or u.top_left != (0.0, 0.0) or u.rotation_deg):
             c.warn("", None, where, f"a GeoJSON underlay is placed by its own coordinates: `px_per_m`, `top_left` "
                    f"and `rotation_deg` of {_short(u.file)!r} are ignored; remove them", "ignored-field")
+
+
+def _languages(c: Checker) -> None:
+    """Each spoken text in every language the venue declares; translations only in declared ones;
+    languages the navigator speaks (its own sentences would be English otherwise)."""
+    from runtime.guidance.i18n import LANGUAGES, base_language
+
+    v = c.venue
+    declared = v.spoken_languages
+    for code in declared:
+        if base_language(code) not in LANGUAGES:
+            c.warn("", None, "languages" if code != v.language else "language",
+                   f"the navigator's own sentences (turns, distances, arrival) are not translated into {code!r}: "
+                   f"they would be spoken in English; it speaks {', '.join(LANGUAGES)}", "unsupported-language")
+    groups = [("", None, v), *(("nodes", n, n) for n in v.nodes), *(("edges", e, e.messages) for e in v.edges),
+              *(("landmarks", lm, lm) for lm in v.landmarks), *(("pois", p, p) for p in v.pois)]
+    from runtime.venue.i18n import TEXT_FIELDS
+
+    for section, el, holder in groups:
+        fields = TEXT_FIELDS[type(holder)]
+        have = {(f, code) for f, code, text in holder.i18n if text.strip()}
+        for f, code, _ in holder.i18n:
+            if code not in declared:
+                where = f"messages.{f}" if section == "edges" else f
+                c.warn(section, el, where, f"`{where}` has a {code!r} text, but the venue's `languages` are "
+                       f"{', '.join(declared)}: add {code!r} to `languages` or remove it", "undeclared-language")
+        if len(declared) < 2:
+            continue
+        for f in fields:
+            default = getattr(holder, f)
+            if not default.strip() and not any(x[0] == f for x in have):
+                continue  # no text in any language: nothing to translate
+            missing = [code for code in declared
+                       if (code == v.language and not default.strip()) or (code != v.language and (f, code) not in have)]
+            if missing:
+                where = f"messages.{f}" if section == "edges" else f
+                what = f"venue {where}" if el is None else f"`{where}`"
+                c.warn(section, el, where, f"{what} has no {', '.join(map(repr, missing))} text, so "
+                       f"{'that language hears' if len(missing) == 1 else 'those languages hear'} the "
+                       f"{v.language!r} one; write `{f}: {{{', '.join(f'{x}: ...' for x in declared)}}}`",
+                       "missing-translation")
 
 
 def _asset(c: Checker, section: str, el: Any, field: str, rel: str) -> None:

@@ -18,15 +18,29 @@ import yaml
 from runtime.errors import VenueError
 from runtime.fsio import atomic_write_text
 from runtime.venue.loader import venue_file
-from runtime.venue.model import VENUE_FORMAT, Connector, Edge, GeoRef, Landmark, Level, Node, Poi, TapeStyle, Underlay, Venue
+from runtime.venue.model import DEFAULT_LANGUAGE, VENUE_FORMAT, Connector, Edge, GeoRef, Landmark, Level, Node, Poi, TapeStyle, Underlay, Venue
 
-__all__ = ["venue_to_dict", "venue_to_yaml", "save_venue", "element_dict", "header_dict"]
+__all__ = ["Texts", "venue_to_dict", "venue_to_yaml", "save_venue", "element_dict", "header_dict"]
 
 
-def _node(n: Node) -> dict[str, Any]:
+class Texts(dict):
+    """A text's languages: written in flow style, ``{it: Caffè, en: Cafe}``."""
+
+
+def _text(element: Any, field: str, lang: str) -> str | dict[str, str]:
+    """A spoken text as written: plain text, or {default language: text, other: text} when it has
+    translations (:mod:`runtime.venue.i18n`)."""
+    value = getattr(element, field)
+    others = [(code, text) for f, code, text in element.i18n if f == field and code != lang]
+    if not others:
+        return value
+    return Texts({lang: value, **dict(others)})
+
+
+def _node(n: Node, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     d: dict[str, Any] = {"id": n.id, "x": n.x_m, "y": n.y_m, "kind": n.kind}
-    if n.name:
-        d["name"] = n.name
+    if n.name or n.i18n:
+        d["name"] = _text(n, "name", lang)
     if n.landmark:
         d["landmark"] = n.landmark
     if n.level:
@@ -34,7 +48,7 @@ def _node(n: Node) -> dict[str, Any]:
     return d
 
 
-def _edge(e: Edge) -> dict[str, Any]:
+def _edge(e: Edge, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     d: dict[str, Any] = {"id": e.id, "from": e.from_node, "to": e.to_node}
     if e.points:
         d["points"] = [[x, y] for x, y in e.points]
@@ -45,13 +59,14 @@ def _edge(e: Edge) -> dict[str, Any]:
     d["environment"] = e.environment
     if e.surface:
         d["surface"] = e.surface
-    msgs = {k: v for k, v in (("forward", e.messages.forward), ("backward", e.messages.backward)) if v}
+    msgs = {k: _text(e.messages, k, lang) for k in ("forward", "backward")}
+    msgs = {k: v for k, v in msgs.items() if v}
     if msgs:
         d["messages"] = msgs
     return d
 
 
-def _landmark(lm: Landmark) -> dict[str, Any]:
+def _landmark(lm: Landmark, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     d: dict[str, Any] = {"id": lm.id, "kind": lm.kind}
     if lm.dictionary:
         d["dictionary"] = lm.dictionary
@@ -60,17 +75,18 @@ def _landmark(lm: Landmark) -> dict[str, Any]:
     if lm.payload:
         d["payload"] = lm.payload
     d.update({"x": lm.x_m, "y": lm.y_m, "orientation_deg": lm.orientation_deg, "size_m": lm.size_m})
-    if lm.text:
-        d["text"] = lm.text
+    if lm.text or lm.i18n:
+        d["text"] = _text(lm, "text", lang)
     if lm.level:
         d["level"] = lm.level
     return d
 
 
-def _poi(p: Poi) -> dict[str, Any]:
-    d: dict[str, Any] = {"id": p.id, "name": p.name}
-    if p.description:
-        d["description"] = p.description
+def _poi(p: Poi, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": p.id, "name": _text(p, "name", lang)}
+    description = _text(p, "description", lang)
+    if description:
+        d["description"] = description
     if p.edge:
         d["edge"] = p.edge
         d["offset_m"] = p.offset_m
@@ -146,16 +162,25 @@ _ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _po
              "connectors": _connector}
 
 
-def element_dict(section: str, element: Any) -> dict[str, Any]:
-    """One element of ``section`` ("nodes", "edges", "landmarks", "pois") as the plain data written for it."""
-    return _ELEMENTS[section](element)
+def element_dict(section: str, element: Any, language: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
+    """One element of ``section`` ("nodes", "edges", "landmarks", "pois") as the plain data written
+    for it; ``language``: the venue's default language (the one of its plain texts)."""
+    if section in ("levels", "connectors"):  # no translated texts (yet)
+        return _ELEMENTS[section](element)
+    return _ELEMENTS[section](element, language)
 
 
 def header_dict(venue: Venue) -> dict[str, Any]:
     """The keys of ``venue.yaml`` before the element sections."""
-    d: dict[str, Any] = {"format": VENUE_FORMAT, "id": venue.id, "name": venue.name}
-    if venue.description:
-        d["description"] = venue.description
+    lang = venue.language
+    d: dict[str, Any] = {"format": VENUE_FORMAT, "id": venue.id, "name": _text(venue, "name", lang)}
+    description = _text(venue, "description", lang)
+    if description:
+        d["description"] = description
+    if lang != DEFAULT_LANGUAGE or venue.languages:
+        d["language"] = lang
+    if venue.languages:
+        d["languages"] = list(venue.languages)
     d["units"] = "metres"
     if venue.geo is not None:
         d["geo"] = _geo(venue.geo)
@@ -170,12 +195,13 @@ def venue_to_dict(venue: Venue) -> dict[str, Any]:
     d = header_dict(venue)
     if venue.levels:
         d["levels"] = [_level(lv) for lv in venue.levels]
+    lang = venue.language
     # an empty section is left out (the loader's default), so the first element added is a pure addition
     for section, items, write in (("nodes", venue.nodes, _node), ("edges", venue.edges, _edge),
                                   ("connectors", venue.connectors, _connector), ("landmarks", venue.landmarks, _landmark),
                                   ("pois", venue.pois, _poi)):
         if items:
-            d[section] = [write(el) for el in items]
+            d[section] = [write(el, lang) if section != "connectors" else write(el) for el in items]
     return d
 
 
@@ -190,6 +216,8 @@ def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
 
 
 _Dumper.add_representer(list, _represent_list)
+_Dumper.add_representer(Texts, lambda dumper, data: dumper.represent_mapping("tag:yaml.org,2002:map", data,
+                                                                             flow_style=True))
 
 #: YAML line breaks beyond \n and \r: PyYAML writes them raw in plain and single-quoted scalars and
 #: reads them back folded to a space, so such strings are written double-quoted (escaped as \N, \L, \P)

@@ -225,7 +225,9 @@ def test_a_small_edit_saved_from_the_editor_is_a_small_diff_and_git_sees_only_ve
     drive(folder, script)
     assert git("status", "--porcelain").splitlines() == [" M venue.yaml"]
     added, removed = (int(k) for k in git("diff", "--numstat").split()[:2])
-    shop_lines = 9  # the deleted POI's block
+    lines = git("show", "HEAD:venue.yaml").splitlines()
+    at = lines.index("  - id: shop")
+    shop_lines = next(i for i in range(at + 1, len(lines)) if lines[i].startswith("  - ")) - at  # the deleted POI's block
     assert removed <= 2 + shop_lines and added <= 2 + 8, git("diff")
     assert "environment: indoor" not in git("diff") and "destination: false" not in git("diff")
 
