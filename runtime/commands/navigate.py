@@ -55,7 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--audio-dir", metavar="DIR", help="write one WAV per spoken event into DIR")
     parser.add_argument("--speak", action="store_true", help="play the spoken events (needs espeak-ng and a player)")
     parser.add_argument("--lang", metavar="LANG",
-                        help="language spoken: en or it (default: the venue's `language`)")
+                        help="language spoken: en or it (default: the one a live recording was heard in, else the "
+                             "venue's `language`)")
     parser.add_argument("--voice", help="espeak-ng voice (default: the language's, e.g. it for --lang it)")
     parser.add_argument("--max-pixels", type=int, default=DEFAULT_MAX_PIXELS, metavar="N",
                         help="drop frames with more pixels than this, read from the header before decoding "
@@ -117,7 +118,10 @@ def run(args: argparse.Namespace) -> int:
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
     profile = _profile(args)
-    lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
+    live = rec.meta.extra.get("live") if isinstance(rec.meta.extra, dict) else None
+    recorded = live.get("language") if isinstance(live, dict) and isinstance(live.get("language"), str) else None
+    # a walk recorded by `arianna serve` replays in the language the visitor heard
+    lang = spoken_language(venue, args.lang or recorded, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
     nav = Navigator.create(venue, graph, args.destination, camera_for(args, camera), language=lang,
                            mode="pdr" if args.pdr_only else "fused", start=start,
                            guidance=venue_guidance_config(venue_yaml), tracker_config=_tracker_config(profile),

@@ -58,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="navigator processes (default: one per CPU when there are several; 0: threads of the "
                              "server process, which share its GIL)")
     parser.add_argument("--workers", type=int, metavar="N", help="with --processes 0: navigator threads (default: min(4, CPUs))")
+    parser.add_argument("--lang", metavar="LANG",
+                        help="language visitors hear: en or it (default: each venue's `language`); a phone whose "
+                             "language is another of the venue's languages hears that one")
     parser.add_argument("--quiet", action="store_true", help="no QR code in the terminal, no session log lines")
 
 
@@ -157,7 +160,15 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
     import cv2
 
     cv2.setNumThreads(1)  # many sessions on few cores: the worker threads are the parallelism, not OpenCV's pool
+    from runtime.guidance.i18n import check_language
+
+    lang = check_language(args.lang, where="--lang") if args.lang else None
     venues = load_served(args.venues)
+    for served in venues.values():
+        if lang and lang not in served.venue.spoken_languages:
+            print(f"arianna: note: venue {served.id!r} has no {lang!r} texts (its languages: "
+                  f"{', '.join(served.venue.spoken_languages)}): its names and descriptions are heard in "
+                  f"{served.language!r}", file=sys.stderr)
     first = next(iter(venues.values()))
     if args.qr_from and not first.has_place(args.qr_from):
         raise UsageError(f"--qr-from {args.qr_from!r} is not a place of venue {first.id!r}", where="arianna serve",
@@ -172,7 +183,7 @@ async def _serve(args: argparse.Namespace, t_start: float) -> int:
 
         camera = read_camera_file(args.camera)  # a bad file stops the server here, with what and where
     server = Server(venues, max_sessions=args.max_sessions, record_dir=record, workers=args.workers, processes=processes,
-                    camera_file=camera)
+                    camera_file=camera, language=lang)
     runner = web.AppRunner(server.app(), access_log=None, handle_signals=False, shutdown_timeout=SHUTDOWN_S)
     await runner.setup()
     host = args.host or ("127.0.0.1" if args.insecure_http else None)

@@ -220,12 +220,12 @@ class GuidanceEngine:
         """
         dest = self.destination.name
         if self.arrived:
-            return phrases.arrival_text(dest, "")
+            return phrases.arrival_text(dest, "", lang=self.language)
         tr = self.tracker
         if tr is None:
-            return phrases.WHERE_UNKNOWN
+            return phrases.say(phrases.WHERE_UNKNOWN, self.language)
         if self._route_status == OFF_ROUTE:
-            return phrases.WHERE_OFF_ROUTE
+            return phrases.say(phrases.WHERE_OFF_ROUTE, self.language)
         sigma, along, p_min = self._sigma_a, tr.along_m, self.config.p_right_junction
         about = sigma >= ABOUT_SIGMA_M
         parts = []
@@ -237,7 +237,7 @@ class GuidanceEngine:
             names = place_name(self.venue, a), place_name(self.venue, b)
             end_m = piece.start_m + piece.length_m
             if all(names) and p_between(end_m - along, piece.length_m, sigma) >= p_min:
-                parts.append(phrases.where_between_text(*names))
+                parts.append(phrases.where_between_text(*names, lang=self.language))
         turns = self.prompter.turns if self.prompter is not None else []
         ahead = [t for t in turns if t.turn.at_m > along]
         if ahead:
@@ -248,16 +248,17 @@ class GuidanceEngine:
             gap_m = nxt.turn.at_m - before[-1] if before else math.inf
             if p_between(nxt.turn.at_m - along, gap_m, sigma) >= p_min:
                 parts.append(phrases.where_next_text(nxt.turn.at_m - along, nxt.phrase, nxt.landmark, about,
-                                                     straight=nxt.near_only))
+                                                     straight=nxt.near_only, lang=self.language))
             elif p_within(nxt.turn.at_m - along, WHERE_AT_M, sigma) >= p_min:  # standing at it: before or just past
-                parts.append(phrases.where_at_turn_text(nxt.phrase, nxt.landmark, straight=nxt.near_only))
+                parts.append(phrases.where_at_turn_text(nxt.phrase, nxt.landmark, straight=nxt.near_only,
+                                                        lang=self.language))
             else:
-                parts.append(phrases.UNCERTAIN)
+                parts.append(phrases.say(phrases.UNCERTAIN, self.language))
         elif turns and p_between(tr.route.length_m - along, tr.route.length_m - turns[-1].turn.at_m, sigma) < p_min:
-            parts.append(phrases.UNCERTAIN)  # maybe not past the last turn yet
+            parts.append(phrases.say(phrases.UNCERTAIN, self.language))  # maybe not past the last turn yet
         else:
-            parts.append(phrases.where_no_more_turns_text(dest))
-        parts.append(phrases.where_left_text(tr.residual_m, dest, about))
+            parts.append(phrases.where_no_more_turns_text(dest, lang=self.language))
+        parts.append(phrases.where_left_text(tr.residual_m, dest, about, lang=self.language))
         return " ".join(parts)
 
     # ------------------------------------------------------------------ the steps

@@ -150,7 +150,7 @@ class Navigator:
         Raises:
             UsageError: no such POI (the message lists the destinations).
         """
-        engine = GuidanceEngine(self.engine.graph, destination, self.engine.config)
+        engine = GuidanceEngine(self.engine.graph, destination, self.engine.config, self.engine.language)
         self._earlier_events = self._earlier_events + self.engine.events
         self.engine = engine
         return engine.destination.id

@@ -99,9 +99,11 @@ class Server:
     def __init__(self, venues: dict[str, ServedVenue], *, limits: Limits | None = None, max_sessions: int = 25,
                  record_dir: Path | None = None, workers: int | None = None, processes: int = 0,
                  hello_timeout_s: float = HELLO_TIMEOUT_S, max_connections: int | None = None,
-                 camera_file=None) -> None:
+                 camera_file=None, language: str | None = None) -> None:
         self.venues = venues
         self.camera_file = camera_file  # arianna serve --camera: a CameraFile for hellos without intrinsics
+        self.language = language  # ``arianna serve --lang``: sessions are spoken in it unless the visitor's page asks
+        # for another of the venue's languages (None: each venue's own)
         self.limits = limits or Limits()
         self.max_sessions = max_sessions
         self.record_dir = Path(record_dir) if record_dir is not None else None
@@ -166,14 +168,14 @@ class Server:
         return web.FileResponse(page, headers={"Cache-Control": "no-cache"})
 
     async def api_venues(self, request: web.Request) -> web.Response:
-        return web.json_response({"protocol": PROTOCOL, "venues": [v.summary() for v in self.venues.values()]})
+        return web.json_response({"protocol": PROTOCOL, "venues": [v.summary(self._lang(v)) for v in self.venues.values()]})
 
     async def api_venue(self, request: web.Request) -> web.Response:
         served = self.venues.get(request.match_info["venue"])
         if served is None:
             err = {"code": "unknown_venue", "message": f"no venue {request.match_info['venue']!r} here"}
             return web.json_response({"error": err}, status=404)
-        return web.json_response(served.summary())
+        return web.json_response(served.summary(self._lang(served)))
 
     # ------------------------------------------------------------------ WebSocket
 
@@ -256,6 +258,7 @@ class Server:
         early: list[dict] = []  # what the walk says while it starts waits for the welcome (the protocol's first message)
         session = Session(token, served, hello, self.limits, self.walks, self.record_dir, early.append,
                           camera_file=self.camera_file)
+        session.language = served.session_language(hello.lang, self.language)
         self.sessions[token] = session
         self.conns[token] = conn
         if poi is not None:
@@ -285,10 +288,15 @@ class Server:
         conn.send(session.state())
         return session
 
+    def _lang(self, served: ServedVenue) -> str:
+        """The language of a venue's summary before a session: ``--lang`` when the venue is spoken in it."""
+        return served.session_language(None, self.language)
+
     def _welcome(self, session: Session, resumed: bool) -> dict:
         cam = session.camera
         return {"type": "welcome", "protocol": PROTOCOL, "session": session.token, "resumed": resumed,
-                "venue": session.served.summary(), "destination": session.destination, "start": session.start,
+                "venue": session.served.summary(session.language), "destination": session.destination,
+                "start": session.start,
                 "recording": self.record_dir is not None,
                 "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx,
                            "cy": cam.cy, "height_m": cam.height_m, "pitch_deg": cam.pitch_deg,

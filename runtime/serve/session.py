@@ -96,6 +96,7 @@ class Session:
         # the hello's intrinsics, else the server's --camera or the phone model's calibration, else its field of view
         self.camera = camera_from_spec(hello.camera, camera_file, str((hello.device or {}).get("model", "")))
         self.start = hello.start
+        self.language = served.language  # what the visitor hears (the server sets it: Server._start)
         self.destination: str | None = None
         self.walking = False  # the walk exists (in a worker): items are fed
         self.snapshot: dict[str, Any] | None = None  # its latest state (from the worker)
@@ -251,7 +252,7 @@ class Session:
         device = (self.hello.device or {}).get("model", "")
         try:
             self.snapshot = await self.walks.create(self.token, self.served.id, destination, self.start, self.camera,
-                                                    path, device, self._live)
+                                                    path, device, self._live, self.language)
         finally:
             self._starting = False
         self.walking = True

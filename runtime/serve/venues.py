@@ -18,8 +18,10 @@ from runtime.camera import DEFAULT_CAMERA, CameraModel
 from runtime.errors import UsageError
 from runtime.guidance.config import GuidanceConfig, venue_guidance_config
 from runtime.guidance.engine import find_poi
+from runtime.guidance.i18n import base_language, supported
 from runtime.serve.protocol import CameraSpec
 from runtime.venue.graph import VenueGraph
+from runtime.venue.i18n import localize
 from runtime.venue.loader import find_venue, load_venue
 from runtime.venue.model import Poi, Venue
 
@@ -43,7 +45,19 @@ class ServedVenue:
 
     @property
     def language(self) -> str:
+        """The venue's default language (its plain texts are in it)."""
         return str(getattr(self.venue, "language", "") or DEFAULT_LANGUAGE)
+
+    def session_language(self, asked: str | None, default: str | None = None) -> str:
+        """The language a visitor's session is spoken in: the one the visitor's page asks for (its
+        ``hello.lang``, the phone's language) when the venue is spoken in it and the navigator speaks
+        it, else ``default`` (``arianna serve --lang``), else the venue's own."""
+        if asked:
+            base = base_language(asked)
+            for code in self.venue.spoken_languages:
+                if base_language(code) == base and supported(code):
+                    return code
+        return default or self.language
 
     def destinations(self) -> tuple[Poi, ...]:
         """The POIs a visitor can choose (all POIs when none is marked as a destination)."""
@@ -64,14 +78,18 @@ class ServedVenue:
             return False
         return True
 
-    def summary(self) -> dict[str, Any]:
-        """The venue summary of ``welcome`` and ``/api/venues/<id>`` (PROTOCOL.md)."""
-        v = self.venue
+    def summary(self, lang: str | None = None) -> dict[str, Any]:
+        """The venue summary of ``welcome`` and ``/api/venues/<id>`` (PROTOCOL.md), its texts in
+        ``lang`` (default: the venue's language) where the venue has them."""
+        lang = lang or self.language
+        v = localize(self.venue, lang)
         places = [{"id": n.id, "name": n.name, "kind": n.kind} for n in v.nodes if n.name]
         places += [{"id": p.id, "name": p.name, "kind": "poi"} for p in v.pois]
-        return {"id": v.id, "name": v.name, "description": v.description, "language": self.language,
+        destinations = {p.id for p in self.destinations()}
+        return {"id": v.id, "name": v.name, "description": v.description, "language": lang,
+                "languages": list(v.spoken_languages),
                 "destinations": [{"id": p.id, "name": p.name, "description": p.description}
-                                 for p in self.destinations()],
+                                 for p in (v.destinations or v.pois) if p.id in destinations],
                 "places": places}
 
 

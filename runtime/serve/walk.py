@@ -54,7 +54,8 @@ class Walk:
     """
 
     def __init__(self, served: ServedVenue, destination: str, start: str | None, camera: CameraModel,
-                 record_to: Path | None = None, device: str = "", extra: dict | None = None) -> None:
+                 record_to: Path | None = None, device: str = "", extra: dict | None = None,
+                 language: str | None = None) -> None:
         self.served = served
         poi = served.poi(destination)
         if poi is None:
@@ -63,8 +64,9 @@ class Walk:
         self.start = start
         self.camera = camera
         start_pose = start_from_place(served.graph, start, poi.id) if start else None
+        self.language = language or served.language  # the session's: what the visitor hears
         self.nav = Navigator.create(served.venue, served.graph, poi.id, camera, start=start_pose,
-                                    guidance=served.guidance)
+                                    guidance=served.guidance, language=self.language)
         self.frames_fed = 0
         self.imu_fed = 0
         self.frames_bad = 0
@@ -75,7 +77,7 @@ class Walk:
         if record_to is not None:
             route = (start, poi.id) if start else ()
             meta = RecordingMeta(device=device, source="arianna-serve", camera=camera, venue_id=served.id,
-                                 route=route, extra={"live": dict(extra or {})})
+                                 route=route, extra={"live": {**dict(extra or {}), "language": self.language}})
             self.writer = RecordingWriter(record_to, meta)
         self.snapshot: dict[str, Any] = self._snap()
 

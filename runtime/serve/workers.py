@@ -73,9 +73,10 @@ def _init_process(venue_paths: list[str]) -> None:
 
 
 def _create(store: _Store | None, token: str, venue_id: str, destination: str, start: str | None,
-            camera: CameraModel, record_to: Path | None, device: str, extra: dict) -> dict[str, Any]:
+            camera: CameraModel, record_to: Path | None, device: str, extra: dict,
+            language: str | None = None) -> dict[str, Any]:
     store = store or _STORE
-    walk = Walk(store.venues[venue_id], destination, start, camera, record_to, device, extra)
+    walk = Walk(store.venues[venue_id], destination, start, camera, record_to, device, extra, language)
     store.walks[token] = walk
     return walk.snapshot
 
@@ -126,10 +127,10 @@ class Walks:
         raise NotImplementedError
 
     async def create(self, token: str, venue_id: str, destination: str, start: str | None, camera: CameraModel,
-                     record_to: Path | None, device: str, extra: dict) -> dict[str, Any]:
+                     record_to: Path | None, device: str, extra: dict, language: str | None = None) -> dict[str, Any]:
         ex, store = self._assign(token)
         return await asyncio.get_running_loop().run_in_executor(
-            ex, _create, store, token, venue_id, destination, start, camera, record_to, device, extra)
+            ex, _create, store, token, venue_id, destination, start, camera, record_to, device, extra, language)
 
     async def feed(self, token: str, items: list) -> FedResult:
         ex, store = self._where(token)

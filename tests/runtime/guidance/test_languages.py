@@ -50,7 +50,13 @@ def _every_sentence(lang: str) -> list[str]:
             phrases.progress_text(1, "Caffè", about=True, lang=lang), phrases.near_goal_text(1.4, "Caffè", lang),
             phrases.start_text(35, "Caffè", lang=lang), phrases.start_text(1, "Caffè", phrases.turn_around_text(lang), lang),
             phrases.reroute_text(18, "Caffè", True, lang), phrases.wrong_way_text("Caffè", lang),
-            wording.distance_phrase(0.2, lang), wording.distance_phrase(1, lang), wording.distance_phrase(12, lang)]
+            wording.distance_phrase(0.2, lang), wording.distance_phrase(1, lang), wording.distance_phrase(12, lang),
+            phrases.say(phrases.WHERE_UNKNOWN, lang), phrases.say(phrases.WHERE_OFF_ROUTE, lang),
+            phrases.where_between_text("Atrio", "Corridoio est", lang), phrases.where_no_more_turns_text("Caffè", lang),
+            phrases.where_left_text(16, "Caffè", lang=lang), phrases.where_left_text(16, "Caffè", True, lang)]
+    for t in turns[:4]:
+        out += [phrases.where_next_text(6, t, "Atrio", about, straight, lang) for about in (False, True) for straight in (False, True)]
+        out += [phrases.where_at_turn_text(t, place, straight, lang) for place in ("", "Atrio") for straight in (False, True)]
     return out
 
 

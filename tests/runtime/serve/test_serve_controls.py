@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import re
 
 import aiohttp
 from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, running
@@ -172,3 +173,35 @@ def test_a_destination_changed_mid_walk_is_recorded_and_navigate_replays_it(walk
     cli_main(["navigate", VENUE, "--recording", str(rec.path), "--to", DEST, "--json"])
     plain = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     assert [(d["kind"], d["text"]) for d in plain if not d.get("summary")] != [(k, t) for _, k, t in live]
+
+
+def test_a_visitor_whose_phone_speaks_italian_is_guided_in_italian(walk_rec):
+    """hello.lang "it-IT" in a venue spoken in English and Italian: the welcome, the destinations and
+    every spoken event are Italian; a phone in a language the venue lacks hears the venue's own."""
+    plan = plan_replay(str(walk_rec))
+
+    async def go(lang):
+        got: list = []
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
+        async with running(server) as url, aiohttp.ClientSession() as http:
+            ws = await http.ws_connect(url)
+            hello = {**hello_message(plan, VENUE, DEST, START), "lang": lang}
+            await ws.send_str(json.dumps(hello))
+            welcome = await _upto(ws, "welcome", got)
+            await _send(ws, plan, -1.0, 6.0)
+            await _barrier(ws, got, server, welcome["session"])
+            await ws.send_str(json.dumps({"type": "control", "action": "where"}))
+            await _upto(ws, "where", got)
+            await ws.close()
+        return welcome, got
+
+    welcome, got = asyncio.run(go("it-IT"))
+    assert welcome["venue"]["language"] == "it" and welcome["venue"]["languages"] == ["en", "it"]
+    assert {d["id"]: d["name"] for d in welcome["venue"]["destinations"]}["toilets"] == "Bagni"
+    spoken = [m["text"] for m in got if m["type"] in ("event", "where") and m.get("text")]
+    assert spoken[0].startswith("Destinazione Bagni: "), spoken
+    assert any("gira a sinistra presso Corridoio ovest" in s for s in spoken), spoken  # where am I, in Italian
+    assert not [s for s in spoken if re.search(r"\b(the|you|turn|left|metres|tape)\b", s, re.I)], spoken
+    welcome, got = asyncio.run(go("fr-FR"))
+    assert welcome["venue"]["language"] == "en"
+    assert [m["text"] for m in got if m["type"] == "event" and m.get("text")][0].startswith("Route to Toilets, ")

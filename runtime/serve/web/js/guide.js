@@ -25,22 +25,24 @@ export class Guide {
   }
 
   /** Tell the visitor something: screen text, live region, voice, earcon, vibration. */
-  tell(text, priority, { earcon = null, haptic = null, remember = true } = {}) {
+  tell(text, priority, { earcon = null, haptic = null, remember = true, guidance = false } = {}) {
     if (earcon) this.earcons.play(earcon);
     if (haptic) this.haptics.play(haptic);
     if (!text) return;
+    const lang = guidance ? this.speaker.lang : undefined; // the server's sentences: the session's language
     setText("instruction", text);
+    $("instruction").lang = lang || "en";
     $("instruction").classList.remove("stale");
-    announce(text, priority === "high");
-    this.speaker.say(text, priority);
-    if (remember) this.last = { text, priority };
+    announce(text, priority === "high", lang);
+    this.speaker.say(text, priority, lang);
+    if (remember) this.last = { text, priority, guidance };
   }
 
   event(msg) {
     if (this.staff) this.staff.log(`${fmtT(msg.t_s)} ${msg.kind}: ${msg.text || "(haptic)"}`);
     if (!this.live) return; // a message from before the drop, arriving late: not acted upon
     if (msg.kind === "tape_lost") this.haptics.stopLoop();
-    this.tell(msg.text, msg.priority || "normal", { earcon: msg.earcon, haptic: msg.haptic });
+    this.tell(msg.text, msg.priority || "normal", { earcon: msg.earcon, haptic: msg.haptic, guidance: true });
     if (msg.distance_left_m !== undefined && msg.distance_left_m !== null) {
       setText("st-distance", formatMetres(msg.distance_left_m));
     }
@@ -57,7 +59,7 @@ export class Guide {
 
   where(msg) {
     if (this.staff) this.staff.log(`where: ${msg.text}`);
-    this.tell(msg.text, "high", { earcon: "info", remember: false });
+    this.tell(msg.text, "high", { earcon: "info", remember: false, guidance: true });
   }
 
   error(msg) {
@@ -70,7 +72,7 @@ export class Guide {
       this.tell(PHRASES.noRepeat, "high", { remember: false });
       return;
     }
-    this.tell(this.last.text, "high", { remember: false });
+    this.tell(this.last.text, "high", { remember: false, guidance: this.last.guidance });
   }
 
   /** The socket dropped: stop everything that came from the old state, say so. */

@@ -44,8 +44,9 @@ async function loadVenue() {
 
 function setVenue(v) {
   app.venue = v;
-  speaker.setLang(v.language || "en");
-  document.documentElement.lang = v.language || "en";
+  speaker.setLang(v.language || "en"); // the guidance's language (the session's); the page itself is English
+  $("venue-name").lang = v.language || "en";
+  $("dest-list").lang = v.language || "en";
   setText("venue-name", v.name);
   document.title = `ARIANNA guide: ${v.name}`;
   const place = app.from && (v.places || []).find((p) => p.id === app.from);

@@ -12,9 +12,13 @@ const LOW_STALE_MS = 15000;
 const MS_PER_CHAR = 75; // [ms] slow speech, for the watchdog only
 const WATCHDOG_EXTRA_MS = 1500;
 
+// Each utterance is spoken in its own language: the guidance (events, "where am I") in the session's
+// (welcome.venue.language), the page's own sentences in the page's (PAGE_LANG, English).
+export const PAGE_LANG = "en";
+
 export class Speaker {
-  constructor(lang = "en") {
-    this.lang = lang;
+  constructor(lang = PAGE_LANG) {
+    this.lang = lang; // the guidance's language
     this.enabled = true;
     this.queue = [];
     this.current = null;
@@ -23,13 +27,13 @@ export class Speaker {
   }
 
   setLang(lang) {
-    this.lang = lang || "en";
+    this.lang = lang || PAGE_LANG;
   }
 
-  /** Queue text with a priority ("high" | "normal" | "low"). */
-  say(text, priority = "normal") {
+  /** Queue text with a priority ("high" | "normal" | "low"), spoken in ``lang`` (default: the page's). */
+  say(text, priority = "normal", lang = PAGE_LANG) {
     if (!text) return;
-    const item = { text, rank: RANK[priority] || RANK.normal, at: performance.now() };
+    const item = { text, rank: RANK[priority] || RANK.normal, at: performance.now(), lang: lang || PAGE_LANG };
     if (!this.available || !this.enabled) return;
     if (item.rank === RANK.high && this.current && this.current.rank < RANK.high) {
       this._interrupt();
@@ -59,8 +63,8 @@ export class Speaker {
     if (!item) return;
     this.current = item;
     const u = new SpeechSynthesisUtterance(item.text);
-    u.lang = this.lang;
-    const voice = pickVoice(this.lang);
+    u.lang = item.lang;
+    const voice = pickVoice(item.lang);
     if (voice) u.voice = voice;
     const done = () => {
       if (this.current !== item) return;

@@ -18,8 +18,9 @@ let politeTimer = null;
  * Tell screen-reader users: "assertive" for turns, warnings and connection news, "polite" for
  * place descriptions. The region is emptied first so that the same sentence is read again.
  */
-export function announce(text, assertive) {
+export function announce(text, assertive, lang = "en") {
   const region = $(assertive ? "live-assertive" : "live-polite");
+  region.lang = lang || "en"; // a screen reader reads it with that language's voice
   region.textContent = "";
   clearTimeout(politeTimer);
   politeTimer = setTimeout(() => { region.textContent = text; }, 60);
