@@ -49,6 +49,8 @@ class RunScores:
             right tape only (matches on another tape dropped, as before); right_edge_pct: % of
             matches on the tape truly walked.
         sigma1_pct, sigma2_pct: % of poses whose error is within 1 / 2 stated sigmas.
+        nees68: 68.3rd percentile of the position NEES e' P^-1 e of the stated covariance (2.30 when
+            calibrated; sqrt(nees68 / 2.30) is the factor the sigma is off by).
         gated: measurements refused by the Mahalanobis gate.
         cpu_s: CPU time spent in this mode's pipeline and matcher (simulation excluded) [s].
     """
@@ -70,6 +72,7 @@ class RunScores:
     right_tape_along_rms_m: float = math.nan
     sigma1_pct: float = math.nan
     sigma2_pct: float = math.nan
+    nees68: float = math.nan
 
     def as_dict(self) -> dict:
         """Plain dict for ``--json``."""
@@ -197,5 +200,6 @@ def _score(scenario: str, seed: int, r: _ModeRun, graph: VenueGraph, sim, truth,
         right_tape_along_rms_m=nav.along_rms_m,
         sigma1_pct=nav.sigma1_pct,
         sigma2_pct=nav.sigma2_pct,
+        nees68=nav.nees68,
     )
 

@@ -87,6 +87,9 @@ def format_table(summaries: Sequence[ModeSummary]) -> str:
     return "\n".join(lines)
 
 
+NEES68_2D = 2.30  # [-] the 68.3rd percentile of chi-square with 2 degrees of freedom (a consistent filter's NEES)
+
+
 def format_coverage(runs: Sequence[RunScores]) -> str:
     """How often the stated position sigma covers the true error, per mode over every walk."""
     parts = []
@@ -97,6 +100,10 @@ def format_coverage(runs: Sequence[RunScores]) -> str:
         w = np.array([max(r.n_poses, 1) for r in group], float)  # pooled over poses
         c1 = float(np.average([r.sigma1_pct for r in group], weights=w))
         c2 = float(np.average([r.sigma2_pct for r in group], weights=w))
-        parts.append(f"{mode} {c1:.0f}% / {c2:.0f}%")
+        n68 = [(r.nees68, wi) for r, wi in zip(group, w) if math.isfinite(r.nees68)]
+        scale = (f", sigma off by x{math.sqrt(np.average([n for n, _ in n68], weights=[wi for _, wi in n68]) / NEES68_2D):.2f}"
+                 if n68 else "")
+        parts.append(f"{mode} {c1:.0f}% / {c2:.0f}%{scale}")
     return ("sigma coverage (share of poses with the true error within 1 / 2 stated sigmas; calibrated: "
-            "about 68% / 95%, target 60-75% at 1 sigma): " + ", ".join(parts))
+            "about 68% / 95%, target 60-75% at 1 sigma; 'off by': sqrt of the NEES 68th percentile over "
+            f"{NEES68_2D}): " + ", ".join(parts))

@@ -82,6 +82,17 @@ class TrackerConfig:
             errors are correlated, so 20 Hz updates would make the filter over-confident).
         min_tape_confidence: tape observations below this detector confidence are not used [-];
             above it the heading and offset sigmas are divided by sqrt(confidence).
+        reported_sigma_scale: the fused tracker reports its position covariance with the position
+            rows and columns times this [-] (the filter itself keeps its own): its errors are not
+            all in its model (the pose trails the walker by a steady 7-11 cm along the tape, and
+            corners are cut on loops), so its own covariance covered the true error only 52 % of
+            the time at 1 sigma. Derived from the filter's NEES e' P^-1 e over the evaluation's
+            walks (s-path, q-path, outdoor, seeds 1-2: 9,668 poses): its 68.3rd percentile is 4.39
+            where a consistent 2-D Gaussian has 2.30, so sqrt(4.39 / 2.30) = 1.38; ``arianna
+            eval`` prints the NEES percentile of the reported covariance again (1 when calibrated,
+            see runtime.evaluation.report.format_coverage), so the factor is checked on every run
+            and on held-out seeds. PDR-only and quantized tracking report their own (they cover
+            94-99 %).
     """
 
     sigma_pos0_m: float = 0.3
@@ -120,3 +131,4 @@ class TrackerConfig:
     reanchor_heading_tol_rad: float = math.radians(25.0)  # [rad]
     tape_update_period_s: float = 0.1
     min_tape_confidence: float = 0.3
+    reported_sigma_scale: float = 1.38

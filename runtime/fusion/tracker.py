@@ -88,6 +88,9 @@ class Tracker:
             raise ValueError(f"unknown tracker mode {mode!r}; use one of {', '.join(MODES)}")
         self.config = cfg = config or TrackerConfig()
         self.mode = mode
+        k = cfg.reported_sigma_scale if mode == "fused" else 1.0
+        d = np.array([k, k, 1.0, 1.0, 1.0])[: m.DIM]  # x, y first (runtime.fusion.models)
+        self._report_scale = None if k == 1.0 else np.outer(d, d)  # D P D: position block x k^2, stays PSD
         self.venue = venue
         self.pdr = Pdr(pdr_config)
         x0 = [x_m, y_m, 0.0, m.wrap_angle(heading_rad), cfg.beta0_m]
@@ -152,6 +155,8 @@ class Tracker:
             J = _EYE.copy()  # H_lead over the identity's last rows
             J[0, m.IG], J[1, m.IG] = -lead * sn, lead * c
             px, py, P = px + lead * c, py + lead * sn, J.dot(P).dot(J.T)  # lead_point (dot: see runtime.fusion.ekf)
+        if self._report_scale is not None:  # the reported covariance (TrackerConfig.reported_sigma_scale)
+            P = P * self._report_scale
         # (positional: a frozen dataclass's keyword construction costs ~0.6 us more, at 10-20 poses a second)
         return Pose(t_s, px, py, s_m, m.wrap_angle(g_rad), beta_m, tuple(P.ravel().tolist()), self.mode)
 

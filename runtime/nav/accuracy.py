@@ -74,6 +74,7 @@ class NavAccuracy:
     walked_along_max_m: float = math.nan
     sigma1_pct: float = math.nan
     sigma2_pct: float = math.nan
+    nees68: float = math.nan  # 68.3rd percentile of e' P^-1 e over the poses (2.30 for a consistent filter)
 
     @property
     def all_turns_in_time(self) -> bool:
@@ -158,15 +159,23 @@ def _errors(graph: VenueGraph, truth: _TruthTrack, track: Sequence[NavRecord]):
     return np.array(along), np.array(cross), right
 
 
-def _walked(tr: _TruthTrack, track: Sequence[NavRecord]) -> tuple[np.ndarray, float, float]:
-    """Along-track errors on the walked path (every match), and the sigma coverage [%] at 1 and 2 sigma."""
+def _walked(tr: _TruthTrack, track: Sequence[NavRecord]) -> tuple[np.ndarray, float, float, float]:
+    """Along-track errors on the walked path (every match), the sigma coverage [%] at 1 and 2 sigma
+    and the 68.3rd percentile of the position NEES e' P^-1 e (a consistent filter: 2.30, chi-square
+    with 2 degrees of freedom)."""
     along = np.array([tr.walked_along(r.pose.t_s, r.match.x_m, r.match.y_m) for r in track if r.match is not None])
     if not track:
-        return along, math.nan, math.nan
+        return along, math.nan, math.nan, math.nan
     txy = tr.at(np.array([r.pose.t_s for r in track]))
-    err = np.hypot(np.array([r.pose.x_m for r in track]) - txy[:, 0], np.array([r.pose.y_m for r in track]) - txy[:, 1])
+    ex, ey = np.array([r.pose.x_m for r in track]) - txy[:, 0], np.array([r.pose.y_m for r in track]) - txy[:, 1]
+    err = np.hypot(ex, ey)
     sig = np.array([r.pose.pos_sigma_m for r in track])
-    return along, 100.0 * float(np.mean(err <= sig)), 100.0 * float(np.mean(err <= 2.0 * sig))
+    cov = np.array([(r.pose.cov[0], r.pose.cov[1], r.pose.cov[6]) for r in track])  # xx, xy, yy
+    det = cov[:, 0] * cov[:, 2] - cov[:, 1] ** 2
+    ok = det > 1e-18
+    nees = (cov[ok, 2] * ex[ok] ** 2 - 2.0 * cov[ok, 1] * ex[ok] * ey[ok] + cov[ok, 0] * ey[ok] ** 2) / det[ok]
+    n68 = float(np.quantile(nees, 0.6827)) if nees.size else math.nan
+    return along, 100.0 * float(np.mean(err <= sig)), 100.0 * float(np.mean(err <= 2.0 * sig)), n68
 
 
 def _rms(a: np.ndarray) -> float:
@@ -258,7 +267,7 @@ def nav_accuracy(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequenc
             tx, ty = tr.at(arrival.t_s)
             arrival_goal = math.hypot(goal.x_m - tx, goal.y_m - ty)
     checks = turn_checks(graph, tr, passes)
-    walked, cov1, cov2 = _walked(tr, track)
+    walked, cov1, cov2, nees68 = _walked(tr, track)
     return NavAccuracy(
         samples=n, along_rms_m=_rms(along), along_max_m=_max_abs(along), cross_rms_m=_rms(cross),
         cross_max_m=_max_abs(cross), right_edge_pct=100.0 * right / n if n else math.nan, end_m=end_m,
@@ -266,4 +275,5 @@ def nav_accuracy(graph: VenueGraph, truth: Sequence[TruthSample], track: Sequenc
         arrival_along_m=arrival_along, arrival_to_goal_m=arrival_goal,
         turns=len(checks), turns_in_time=sum(c.ok for c in checks),
         walked_along_rms_m=_rms(walked), walked_along_max_m=_max_abs(walked), sigma1_pct=cov1, sigma2_pct=cov2,
+        nees68=nees68,
     )

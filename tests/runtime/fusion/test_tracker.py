@@ -125,7 +125,7 @@ def test_nan_burst_camera_gap_and_imu_stall_do_not_break_the_filter():
 def test_covariance_grows_without_vision_and_stays_bounded_with_it():
     walk = synth_path_walk(10, [(0.0, 0.0), (40.0, 0.0)], **NOISY)
     _, pdr_poses, _ = track(walk, "pdr")
-    _, fused_poses, _ = track(walk, "fused")
+    _, fused_poses, _ = track(walk, "fused", TrackerConfig(reported_sigma_scale=1.0))  # the filter's own covariance
     assert pdr_poses[-1].pos_sigma_m > 3 * pdr_poses[len(pdr_poses) // 4].pos_sigma_m
     cov = np.array(fused_poses[-1].cov).reshape(5, 5)
     assert math.sqrt(cov[1, 1]) < 0.05  # the tape pins the cross-track position
@@ -210,14 +210,14 @@ def test_along_track_sigma_grows_with_the_distance_walked_blind_and_falls_back_w
         tracker = Tracker(config, *walk.start, mode="fused")
         return tracker, run_tracker(tracker, walk, skip=skip)
 
-    cfg = TrackerConfig()
+    cfg = TrackerConfig(reported_sigma_scale=1.0)  # the filter's own covariance, as its model has it
     tracker, poses = blind_run(cfg)
     before, p0 = sigma_along_at(poses, blind[0])
     end, p1 = sigma_along_at(poses, blind[1] - 0.05)
     walked = p1.x_m - p0.x_m
     assert walked > 20.0
     assert end >= 0.8 * cfg.blind_drift_frac * walked > 2 * before  # linear growth while blind
-    _, off_poses = blind_run(TrackerConfig(blind_drift_frac=0.0))
+    _, off_poses = blind_run(TrackerConfig(blind_drift_frac=0.0, reported_sigma_scale=1.0))
     end_off, _ = sigma_along_at(off_poses, blind[1] - 0.05)
     assert end_off < 0.8 * end  # step noise and the learnt gain alone stay below it
     # the flow is back: it measures the steps again, so sigma stops growing that fast (only a

@@ -175,3 +175,23 @@ def test_a_recording_of_another_venue_is_refused_unless_forced(recording, tmp_pa
     assert "'roma-tre-lab', not in 'demo-museum'" in err and "--force" in err
     code = main(["navigate", "demo-museum", "--recording", str(other), "--to", "shop", "--pdr-only", "--force", "--json"])
     assert code in (0, 1) and _json_lines(capsys.readouterr().out)[-1]["summary"]
+
+
+def test_navigate_and_route_speak_italian_with_the_italian_voice(recording, tmp_path, capsys, monkeypatch):
+    """--lang it: every spoken event in Italian, each WAV made by espeak-ng's Italian voice (issue 20)."""
+    if not speech.available():
+        pytest.skip("espeak-ng is not installed")
+    voices = []
+    real = speech._run_espeak
+    monkeypatch.setattr(speech, "_run_espeak", lambda text, out, voice, wpm: (voices.append(voice), real(text, out, voice, wpm)))
+    main(["navigate", "demo-museum", "--recording", str(recording), "--to", "Negozio del museo", "--pdr-only", "--json",
+          "--lang", "it", "--audio-dir", str(tmp_path / "wav")])
+    lines = _json_lines(capsys.readouterr().out)
+    spoken = [ev["text"] for ev in lines[:-1] if ev["text"]]
+    assert spoken[0].startswith("Destinazione Negozio del museo: ") and voices and set(voices) == {"it"}
+    assert len(list((tmp_path / "wav").glob("*.wav"))) == len(spoken)
+    assert main(["route", "demo-museum", "--from", "entrance", "--to", "cafe", "--lang", "it"]) == 0
+    out = capsys.readouterr().out
+    assert "Tra 10 metri, gira a destra presso Atrio." in out and "Sei a destinazione: Caffè, davanti a te." in out
+    assert main(["route", "demo-museum", "--from", "entrance", "--to", "cafe", "--lang", "fr"]) == 2
+    assert "does not speak 'fr'" in capsys.readouterr().err

@@ -38,8 +38,10 @@ def test_turn_prompted_before_the_turn(fused_walk):
     (passed,) = nav.engine.turn_passes
     assert passed.node_id == "hall" and passed.near_text == "Turn right now at Entrance hall."
     assert acc.turns == 1 and acc.all_turns_in_time
-    far = [e.text for e in nav.events if e.kind == "turn" and e.extra["stage"] == "far"]
-    assert far == ["In 6 metres, turn right at Entrance hall."]
+    (far,) = [e for e in nav.events if e.kind == "turn" and e.extra["stage"] == "far"]
+    # said about 6 m before the turn, earlier by 1.645 along-track sigmas: the distance said is the one left then
+    left_m = far.extra["at_m"] - (nav.engine.route.length_m - far.residual_m)
+    assert 6.0 <= left_m < 7.5 and far.text == f"In {round(left_m)} metres, turn right at Entrance hall."
 
 
 def test_arrival_within_2_m_and_along_track_error(fused_walk):
