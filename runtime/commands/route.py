@@ -42,6 +42,10 @@ def run(args: argparse.Namespace) -> int:
     check_profile(args.profile)
     venue = load_venue(find_venue(args.venue))
     if venue.levels:
+        lang = spoken_language(venue, args.lang)
+        if lang != "en":  # runtime.guidance.floors is not in the catalogue yet
+            print(f"arianna: note: the instructions of a venue with levels are in English only so far, not {lang!r}",
+                  file=sys.stderr)
         return _run_levels(args, venue)
     graph = VenueGraph(venue)
     lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
