@@ -16,6 +16,7 @@ from runtime.serve.venues import load_served
 
 VENUE, START, DEST = "demo-museum", "hall", "toilets"
 CUT_S = 12.0  # [s] of the walk sent before the socket drops
+SAID_WITH_DISTANCE = ("turn", "progress", "near_goal")
 PACED_S = 8.0  # [s] of the walk replayed at real time
 
 
@@ -67,9 +68,13 @@ def test_a_dropped_socket_resumes_the_session(walk_rec, reference_events):
     assert state["imu"]["received"] == sum(len(json.loads(p)["samples"]) for p in sent if isinstance(p, str))
     assert bye["events"] == len(reference_events)  # the navigator saw the whole walk
     assert bye["frames"]["processed"] == plan.n_frames and bye["imu"]["dropped_late"] == 0
-    ref = [(k, t) for _, k, t in reference_events]
+    # what the phone heard is the walk's, in order; the resumed walk's clock goes on from the phone's
+    # (the seconds the socket was down are a gap in the walk), so the tracker coasts through it and a
+    # distance said after it (a turn prompt, progress) may be said earlier or "about", with its
+    # calibrated sigma (issue 20); every other sentence is the reference's own
+    ref = [(k, t if k not in SAID_WITH_DISTANCE else "") for _, k, t in reference_events]
     it = iter(ref)
-    assert all(e in it for e in [(k, t) for _, k, t in seen])  # what the phone heard is the walk's, in order
+    assert all(e in it for e in [(k, t if k not in SAID_WITH_DISTANCE else "") for _, k, t in seen]), seen
     assert seen[-1][1] == "arrival"
 
 
