@@ -162,7 +162,7 @@ class Navigator:
         from runtime.guidance import phrases
 
         if self.engine.tracker is None and not self.engine.arrived and self.track and self.track[-1].match is not None:
-            return phrases.where_planning_text(self.engine.destination.name)
+            return phrases.where_planning_text(self.engine.destination.name, self.engine.language)
         return self.engine.where_text()
 
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:

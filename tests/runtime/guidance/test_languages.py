@@ -53,6 +53,7 @@ def _every_sentence(lang: str) -> list[str]:
             wording.distance_phrase(0.2, lang), wording.distance_phrase(1, lang), wording.distance_phrase(12, lang),
             phrases.say(phrases.WHERE_UNKNOWN, lang), phrases.say(phrases.WHERE_OFF_ROUTE, lang),
             phrases.where_between_text("Atrio", "Corridoio est", lang), phrases.where_no_more_turns_text("Caffè", lang),
+            phrases.where_planning_text("Caffè", lang),
             phrases.where_left_text(16, "Caffè", lang=lang), phrases.where_left_text(16, "Caffè", True, lang)]
     for t in turns[:4]:
         out += [phrases.where_next_text(6, t, "Atrio", about, straight, lang) for about in (False, True) for straight in (False, True)]
