@@ -354,7 +354,7 @@ def connector(r: Reader, item: Any, path: KeyPath, el: str) -> Connector | None:
     r.known_keys(m, CONNECTOR_KEYS, path, el)
     cid, kind = r.text(m, "id", path, el, required=True), r.text(m, "kind", path, el, required=True)
     nodes: tuple[str, ...] | None
-    if kind == "lift":
+    if isinstance(kind, str) and kind.strip().lower() == "lift":  # ("Lift": the validator says write 'lift')
         stops = m.get("stops")
         if not (isinstance(stops, list) and stops and all(isinstance(s, str) for s in stops)):
             r.error((*path, "stops") if stops is not None else path, el, "a lift needs `stops`: the list of "

@@ -147,3 +147,12 @@ def test_one_floor_paths_refuse_a_walk_across_levels_and_take_a_walk_on_one(tmp_
     assert {n.level for n in view.nodes} == {"0"} and view.id == "civic-library"
     with pytest.raises(UsageError, match="levels"):
         load_served(["civic-library"])
+
+
+def test_a_lift_kind_in_capitals_is_named_not_taken_for_stairs(tmp_path):
+    text = (Path(__file__).parent / "fixtures" / "good_levels.yaml").read_text().replace("kind: lift,", "kind: Lift,")
+    (tmp_path / "venue.yaml").write_text(text)
+    problems = check_venue(tmp_path)[1]
+    bad = [p for p in problems if p.code == "bad-enum"]
+    assert bad and "write 'lift'" in bad[0].message
+    assert not any(p.code == "missing-field" for p in problems)  # not "missing from/to" as if it were stairs
