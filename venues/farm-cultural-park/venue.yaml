@@ -42,7 +42,7 @@ edges:
     surface: pavement
     messages:
       forward: Passage between the first and the second courtyard. Mind the step down at its end.
-      backward: Passage back to the first courtyard.
+      backward: Passage back to the first courtyard. Mind the step up at its start.
   - id: garden_walk
     from: second_court
     to: third_court
@@ -72,8 +72,8 @@ pois:
   - id: welcome_mural
     name: Welcome mural
     description: >-
-      A wall-high mural of faces in bright colours runs along the courtyard on your left; the
-      paint is rough under the hand where the old plaster shows through.
+      A wall-high mural of faces in bright colours runs along the courtyard wall beside the path;
+      the paint is rough under the hand where the old plaster shows through.
     x: -0.4
     y: 8.0
     side: left
@@ -113,7 +113,7 @@ pois:
     destination: true
   - id: fountain
     name: Stone fountain
-    description: A small stone fountain with drinking water, on your left, at the height of a table.
+    description: A small stone fountain with drinking water, at the height of a table.
     x: 14.6
     y: 34.0
     side: left
@@ -122,7 +122,7 @@ pois:
   - id: rooftop_stairs
     name: Rooftop stairs
     description: >-
-      Stairs up to the rooftop terrace, on your left; fifteen steps with a handrail on the right side.
+      Stairs up to the rooftop terrace; fifteen steps, with a handrail on your right as you go up.
     x: 5.0
     y: 37.6
     side: left
