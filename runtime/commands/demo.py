@@ -173,6 +173,22 @@ def run(args: argparse.Namespace) -> int:
     lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
     graph = VenueGraph(venue)
     dest = find_poi(localize(venue, lang), args.destination)
+    if venue.levels:
+        # The demo's simulator walks one plane. Across levels it used to fail deep in the router
+        # with "no route ... the places are on disconnected tapes", which is false: a connector
+        # joins them, and simulate + navigate walk it.
+        from runtime.venue.levelroute import LevelRouter
+        from runtime.venue.levels import on_level
+        router = LevelRouter(venue)
+        here, there = router.level_of(args.start), router.level_of(dest.id)
+        if here != there:
+            raise UsageError(f"arianna demo walks one level, but {args.start!r} is on level {here} and "
+                             f"{dest.id!r} on level {there} of {venue.id!r}",
+                             hint=f"`arianna simulate {args.venue} --from {args.start} --to {dest.id} --out REC` "
+                                  f"then `arianna navigate {args.venue} --recording REC --to {dest.id}` walk it "
+                                  "across levels")
+        venue = on_level(venue, here)
+        graph = VenueGraph(venue)
     start = start_from_place(graph, args.start, dest.id)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="arianna-demo-"))
     sim = simulate(venue, [args.start, dest.id], SCENARIOS["demo"].config, args.seed, graph=graph, scenario="demo")

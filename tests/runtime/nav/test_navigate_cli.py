@@ -113,6 +113,15 @@ def test_demo_unknown_venue_says_what_to_do(capsys):
     assert "--venue PATH" in capsys.readouterr().err
 
 
+def test_demo_across_levels_says_it_walks_one_level_and_what_walks_more(capsys):
+    """Not "no route ... disconnected tapes": a connector joins the places; simulate + navigate walk it."""
+    assert main(["demo", "--venue", "civic-library", "--from", "entrance", "--to", "map_room"]) == 2
+    err = capsys.readouterr().err
+    assert "walks one level" in err and "level 0" in err and "level 1" in err
+    assert "arianna simulate civic-library" in err and "arianna navigate civic-library" in err
+    assert "disconnected" not in err and "Traceback" not in err
+
+
 def test_demo_progress_bar_plain_text():
     buf = io.StringIO()
     bar = demo._Bar(40.0, stream=buf)
