@@ -20,10 +20,11 @@ steady period and similar size. The gate keeps a candidate only inside a walking
   walker who hesitated (a waypoint, a look at the phone) broke the bout, and the steps since then
   are walking.
 * **Stale and calm.** Waiting candidates older than the bout gap cannot be part of a rhythm with
-  a new one and are forgotten (so they no longer keep a calm start from happening). When the
-  phone becomes calm while candidates wait, the waiting run that walks (at least
-  ``confirm_steps - 1``, the fewest with two strides to compare) was a short walk that ended
-  standing: it is counted then; anything else waiting is forgotten.
+  a new one, and candidates still waiting when the phone becomes calm never will be: both are
+  forgotten, so that they no longer keep the calm start of the next walk from happening. (Counting
+  a waiting run that walked when the phone goes calm was tried: a turn on the spot gives such a
+  run too, and the one-hour soak then put the track 1.9-2.3 m ahead after stops with turns and
+  re-routed three times.)
 * **Handling.** While the phone turns over (:class:`AttitudeWatch`: the gravity direction moved by
   more than ``turn_deg`` (30) within the last ``turn_window_s`` (0.5 s); in one second walking
   moves it by 1.5-3 deg (median of the Oxford files, every position), 7-26 deg at the 99th
@@ -169,13 +170,8 @@ class BoutGate:
         return self._release(cfg.confirm_steps)
 
     def on_calm(self, t_s: float) -> tuple[tuple[StepEvent, float], ...]:
-        """The phone is calm at ``t_s``: the waiting run that walks (``confirm_steps - 1`` or more)
-        was a short walk that ended standing, counted now; anything else waiting is forgotten."""
-        n = self.config.confirm_steps - 1
-        if len(self._pending) >= n and self._walks(len(self._pending) - n, n):
-            out = self._release(n)
-            self.in_bout = False  # standing now: the next step starts its own bout
-            return out
+        """The phone is calm at ``t_s``: the waiting candidates will never start a bout; forgotten
+        (see the module docstring, Stale and calm). Returns the steps counted now: none."""
         self.discard_pending()
         return _NONE
 

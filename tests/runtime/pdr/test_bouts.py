@@ -65,15 +65,15 @@ def test_attitude_watch_sees_a_turn_over_not_a_sway():
     assert watch.handled(2.5)
 
 
-def test_a_short_walk_that_ends_standing_is_counted_when_the_phone_is_calm():
-    """Four steps out of motion (a phone just turned in the hand), then standing: no bout was
-    confirmed, but the run walks; it counts when the phone goes calm (the diagonal-grip fault lost
-    them and froze the track 3 m behind for 10 s, with a 0.3 m sigma)."""
+def test_waiting_candidates_are_forgotten_when_the_phone_is_calm_and_the_next_walk_starts_at_once():
+    """Four steps out of motion (a phone just turned in the hand), then standing: they never started
+    a bout, and they must not keep the next walk-off from starting one at once (the diagonal-grip
+    fault froze the track 3-5 m behind for 10 s with a 0.3 m sigma, and the hall's prompt came late)."""
     gate = BoutGate()
     times = [22.2, 22.72, 23.28, 23.85]
     assert all(gate.offer(_cand(t, 0.55), a, calm_t=20.0) == () for t, a in zip(times, (1.2, 1.7, 1.6, 1.2)))
-    assert [ev.t_s for ev, _ in gate.on_calm(25.0)] == times
-    assert gate.waiting == 0 and not gate.in_bout
+    assert gate.on_calm(24.6) == () and gate.waiting == 0
+    assert len(gate.offer(_cand(25.5, 1.65), 1.3, calm_t=24.8)) == 1 and gate.in_bout  # 0.7 s after calm
 
 
 def test_a_burst_that_does_not_walk_is_forgotten_when_the_phone_is_calm():
