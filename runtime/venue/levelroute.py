@@ -167,14 +167,22 @@ class LevelRouter:
             if n.id == ref:
                 return n.level
         for p in v.pois:
-            if p.id == ref or p.name.casefold() == folded:
+            if p.id == ref:
                 return p.level
         for m in v.landmarks:
             if m.id == ref:
                 return m.level
-        for n in v.nodes:
-            if n.name and n.name.casefold() == folded:
-                return n.level
+        # by name: POIs first, then nodes (as before); a name that places on several levels share is not
+        # guessed (both lift doors called "Lift door": the person's floor cannot be told from it)
+        for named in ([p for p in v.pois if p.name.casefold() == folded],
+                      [n for n in v.nodes if n.name and n.name.casefold() == folded]):
+            levels = {x.level for x in named}
+            if len(levels) > 1:
+                raise UsageError(f"{ref!r} names places on several levels: "
+                                 + ", ".join(f"{x.id} (level {x.level})" for x in named),
+                                 hint="give the id of the one meant")
+            if named:
+                return named[0].level
         raise UsageError(f"no node, point of interest or landmark called {ref!r} in venue {v.id!r}",
                          hint="nodes: " + ", ".join(n.id for n in v.nodes[:30]) + "; points of interest: "
                          + ", ".join(f"{p.id} ({p.name})" for p in v.pois[:30]))
