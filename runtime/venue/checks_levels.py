@@ -26,6 +26,7 @@ from runtime.venue.validate import ID_PATTERN, Checker
 __all__ = ["run", "MAX_STEP_RISE_M"]
 
 MAX_STEP_RISE_M = 0.25  # [m] steps higher than this (height difference / steps) are likely a typo
+MIN_STEP_RISE_M = 0.05  # [m] ... and lower than this (a flight of 3 m in 60+ steps): a typo spoken as a count
 
 
 def run(c: Checker) -> None:
@@ -177,6 +178,10 @@ def _stairs(c: Checker, k: Connector, ends: list) -> None:
         if math.isfinite(rise) and rise > 0 and rise / k.steps > MAX_STEP_RISE_M:
             c.warn("connectors", k, "steps", f"{k.steps} steps for a rise of {rise:g} m is {rise / k.steps:.2f} m "
                    f"a step (more than {MAX_STEP_RISE_M} m); check `steps` or the levels' `height_m`", "step-rise")
+        elif math.isfinite(rise) and rise > 0 and rise / k.steps < MIN_STEP_RISE_M:
+            c.warn("connectors", k, "steps", f"{k.steps} steps for a rise of {rise:g} m is {rise / k.steps * 1000:.1f} mm "
+                   f"a step (less than {MIN_STEP_RISE_M * 1000:.0f} mm); check `steps` or the levels' `height_m`",
+                   "step-rise")
 
 
 def _graph(c: Checker, lines: dict) -> None:
