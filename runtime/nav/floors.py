@@ -150,7 +150,7 @@ class LevelNavigator:
         self.confirmations.append((t_s, level, how))
         still = level == leg.from_level
         out = [GuidanceEvent(t_s, "level", f"You are {'still ' if still else ''}on {level_phrase(self.venue.level(level))}.",
-                             earcon="marker", extra={"level": level, "by": how})]
+                             earcon="info", extra={"level": level, "by": how})]
         node = next((n for n in leg.connector.nodes if self.venue.node(n).level == level), None)
         if level == leg.to_level and self._legs and isinstance(self._legs[0], FloorLeg):
             place = node

@@ -163,4 +163,9 @@ def test_a_start_level_marker_by_the_door_says_nothing_one_away_from_it_replans(
     nav._evidence_vision = Vision(far)
     said = nav.feed(FrameSample(22.0, 1, None))
     assert [e.text for e in said][:2] == ["You are still on level 0, Ground floor.", "New route from here."]
+    # every event has a tone the audio can play ("marker" was none: `navigate --audio-dir` across
+    # levels stopped with a KeyError traceback at the first level confirmed)
+    from runtime.guidance.earcons import earcon
+    for e in said:
+        assert len(earcon(e.earcon or "info")) > 0
     assert nav.level == "0" and [c.connector.id for c in nav.route.connectors] == ["lift"]
