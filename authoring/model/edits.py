@@ -467,3 +467,37 @@ def trace_to(venue: Venue, from_id: str | None, x_m: float, y_m: float, *, node_
 
 
 __all__ += ["trace_to"]
+
+
+def add_connector(venue: Venue, kind: str, nodes: list[str], *, name: str = "", steps: int = 0, handrail: str = "",
+                  door: str = "behind", call: str = "", buttons: str = "") -> tuple[Venue, str]:
+    """Add a lift (``nodes``: its stops, one per level) or stairs / escalator / ramp (``nodes``:
+    from, to) to a venue with levels; returns (venue, new id). The venue's rules (each node on the
+    level it says, a tape to each) are the validator's: the panel lists what is wrong."""
+    from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES, Connector
+
+    if not venue.levels:
+        raise EditError("connectors join levels, but this venue has one floor",
+                        hint="add `levels:` to venue.yaml first (venues/README.md, Levels and connectors)")
+    if kind not in CONNECTOR_KINDS:
+        raise EditError(f"connector kind {kind!r} is unknown", hint=f"use one of {', '.join(CONNECTOR_KINDS)}")
+    ids = [n.strip() for n in nodes if n.strip()]
+    known = {n.id for n in venue.nodes}
+    missing = [n for n in ids if n not in known]
+    if missing:
+        raise EditError(f"no node {missing[0]!r}", hint="give node ids, separated by commas (a lift: one per level)")
+    if (kind == "lift" and len(ids) < 2) or (kind != "lift" and len(ids) != 2):
+        raise EditError(f"a {kind} needs " + ("two or more stops (one node per level)" if kind == "lift" else
+                                              "two nodes: from and to"), hint="e.g. lift_0, lift_1")
+    if handrail and handrail not in HANDRAIL_SIDES:
+        raise EditError(f"handrail {handrail!r} is unknown", hint=f"use one of {', '.join(HANDRAIL_SIDES)}")
+    if door not in DOOR_SIDES:
+        raise EditError(f"door {door!r} is unknown", hint=f"use one of {', '.join(DOOR_SIDES)}")
+    used = _all_ids(venue) | {k.id for k in venue.connectors}
+    k = 1
+    while f"{kind}{k}" in used:
+        k += 1
+    new = Connector(f"{kind}{k}", kind, tuple(ids), name.strip(), int(steps), handrail if kind != "lift" else "",
+                    kind != "escalator", door if kind == "lift" else "behind", call.strip() if kind == "lift" else "",
+                    buttons.strip() if kind == "lift" else "")
+    return replace(venue, connectors=(*venue.connectors, new)), new.id

@@ -67,6 +67,8 @@ class EditorScreen(Screen):
         Binding("escape", "hide_keys", "close keys", show=False),
         Binding("q", "quit_editor", "quit"),
         Binding("g", "next_level", "level", show=False, tooltip="a venue with levels: show the next level (the others dimmed)"),
+        Binding("C", "add_connector", "connector", key_display="C", show=False,
+                tooltip="a venue with levels: add a lift, stairs, escalator or ramp (the selected node filled in)"),
     ]
 
     def __init__(self, session: EditSession) -> None:
@@ -268,6 +270,13 @@ class EditorScreen(Screen):
         except KeyError:
             return False
         return found == level
+
+    def action_add_connector(self) -> None:
+        if not self.session.venue.levels:
+            self.notify("connectors join levels: this venue has one floor (add `levels:` to venue.yaml)", markup=False)
+            return
+        node = self.selection[1] if self.selection and self.selection[0] == "node" else ""
+        self.open_form(forms.connector_form(self.session.venue, node))
 
     def action_add_node(self) -> None:
         self.open_form(forms.node_form(*self.cursor_m))

@@ -19,7 +19,7 @@ from runtime.venue.fields import LANGUAGE_CODE
 from runtime.venue.i18n import text_in, with_texts
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
-__all__ = ["BEARING_NOTE", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
+__all__ = ["BEARING_NOTE", "connector_form", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
 
 Form = tuple[str, list[Field], str, Callable[[EditSession, dict[str, Any]], str | None]]
 BEARING_NOTE = (
@@ -410,3 +410,30 @@ def _plan_geo(s: EditSession, source: Any) -> tuple[GeoRef | None, str]:
     new_geo = plan_origin(data) if s.venue.geo is None and plan_frame(data) != "local metres" else None
     plan = read_plan(data, s.venue.geo or new_geo, source=str(source))
     return new_geo, plan.note
+
+
+def connector_form(venue: Venue, node_id: str = "") -> Form:
+    """Add a lift, stairs, an escalator or a ramp between nodes of different levels."""
+    from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES
+
+    fields = [
+        Field("kind", "kind", "lift", "select", CONNECTOR_KINDS),
+        Field("nodes", "nodes", node_id, help="a lift: its door node on each level; the others: from, to (commas)"),
+        Field("name", "spoken name (optional)", "", help="e.g. the main stairs"),
+        Field("steps", "steps (stairs)", "", help="how many: people count them"),
+        Field("handrail", "handrail (from -> to)", "right", "select", HANDRAIL_SIDES),
+        Field("door", "lift: way out", "behind", "select", DOOR_SIDES),
+        Field("call", "lift: call button", "", "long", help="said at its door: where the call button is"),
+        Field("buttons", "lift: floor buttons", "", "long", help="said inside: where the floor buttons are"),
+    ]
+
+    def apply(s: EditSession, v: dict[str, Any]) -> str:
+        steps_text = str(v["steps"]).strip()
+        if steps_text and not steps_text.isdigit():
+            raise EditError(f"steps must be a whole number, got {steps_text!r}")
+        return s.apply("add connector", edits.add_connector, v["kind"], str(v["nodes"]).split(","), name=v["name"],
+                       steps=int(steps_text or 0), handrail=v["handrail"], door=v["door"], call=v["call"],
+                       buttons=v["buttons"])
+
+    note = "Tape ends at each of its nodes (kind end); the problems panel says what is missing."
+    return "Add a lift, stairs, escalator or ramp between levels", fields, note, apply

@@ -54,3 +54,30 @@ def test_switch_level_add_a_node_there_and_preview_a_route_by_lift(tmp_path):
         assert isinstance(app.screen, EditorScreen)
 
     drive(folder, script)
+
+
+def test_add_a_ramp_between_levels_from_the_editor_and_save_it(tmp_path):
+    from runtime.venue.loader import check_venue
+
+    folder = tmp_path / "civic-library"
+    shutil.copytree(VENUES_DIR / "civic-library", folder)
+
+    async def script(app, pilot):
+        await keys(pilot, "C")
+        await fill(app, pilot, kind="ramp", nodes="toilets_end, maps_end", handrail="both")
+        ramp = next(k for k in app.screen.session.venue.connectors if k.kind == "ramp")
+        assert ramp.nodes == ("toilets_end", "maps_end") and ramp.handrail == "both"
+        await keys(pilot, "C")
+        await fill(app, pilot, kind="stairs", nodes="toilets_end")  # one node: said in the form, nothing added
+        from authoring.screens.dialogs import FormScreen
+
+        assert isinstance(app.screen, FormScreen)  # the form stays open with the reason
+        assert any("two nodes" in str(w.render()) for w in app.screen.query(Static))
+        await keys(pilot, "escape")
+        assert sum(k.kind == "stairs" for k in app.screen.session.venue.connectors) == 1
+        await keys(pilot, "ctrl+s")
+
+    drive(folder, script)
+    venue, problems = check_venue(folder)
+    assert [k.id for k in venue.connectors] == ["lift", "stairs", "escalator", "ramp1"]
+    assert not [p for p in problems if p.severity == "error"]
