@@ -405,6 +405,17 @@ def _languages(c: Checker) -> None:
             c.warn("", None, "languages" if code != v.language else "language",
                    f"the navigator's own sentences (turns, distances, arrival) are not translated into {code!r}: "
                    f"they would be spoken in English; it speaks {', '.join(LANGUAGES)}", "unsupported-language")
+    for code in declared[1:]:  # destinations are chosen by name in each language too
+        seen: dict[str, str] = {}
+        for p in v.pois:
+            name = next((t for f, lang, t in p.i18n if f == "name" and lang == code and t.strip()), "")
+            if not name:
+                continue
+            if name.casefold() in seen:
+                c.warn("pois", p, "name", f"the {code!r} name {name!r} is also the {code!r} name of POI "
+                       f"{seen[name.casefold()]!r}; users choose destinations by name: make them differ", "duplicate-name")
+            else:
+                seen[name.casefold()] = p.id
     groups = [("", None, v), *(("nodes", n, n) for n in v.nodes), *(("edges", e, e.messages) for e in v.edges),
               *(("landmarks", lm, lm) for lm in v.landmarks), *(("pois", p, p) for p in v.pois)]
     from runtime.venue.i18n import TEXT_FIELDS

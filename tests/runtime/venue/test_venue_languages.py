@@ -95,3 +95,10 @@ def test_bad_language_codes_and_languages_are_errors_with_the_fix():
     assert any(p.code == "bad-language" and "language: it" in p.message for p in problems)
     problems = check_text(VENUE.replace("languages: [it, en]", "languages: [it, en, fr]"))
     assert any(p.code == "unsupported-language" and "'fr'" in p.message for p in problems)
+
+
+def test_two_pois_with_one_name_in_a_language_are_warned_about():
+    problems = check_text(VENUE.replace("name: {it: Caffè, en: Cafe}", "name: {it: Caffè, en: Shop}")
+                          .replace("name: Negozio", "name: {it: Negozio, en: shop}"))
+    dup = [p for p in problems if p.code == "duplicate-name"]
+    assert len(dup) == 1 and "'en' name 'shop'" in dup[0].message and dup[0].element == "shop"
