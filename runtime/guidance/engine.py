@@ -401,7 +401,16 @@ class GuidanceEngine:
         for prompt in self.prompter.due(along, Z_BEFORE * sigma, about=sigma >= ABOUT_SIGMA_M):
             before = [t.at_m for t in self.tracker.route.turns if t.at_m < prompt.turn.at_m - 1e-6]
             gap_m = prompt.turn.at_m - before[-1] if before else math.inf
-            if p_between(prompt.turn.at_m - along, gap_m, sigma) < self.config.p_right_junction:
+            remaining_m = prompt.turn.at_m - along
+            if p_between(remaining_m, gap_m, sigma) < self.config.p_right_junction:
+                if (math.isfinite(gap_m) and remaining_m > gap_m / 2
+                        and p_between(gap_m / 2, gap_m, sigma) >= self.config.p_right_junction):
+                    # Not yet past the junction before this turn, with a position good enough to
+                    # be sure once it is: the prompt is not due yet. (Junctions 5 m apart made
+                    # this "Position uncertain" to a walker known to centimetres, and the prompt
+                    # was lost.) It comes once that junction is behind.
+                    self.prompter.done.discard((prompt.index, prompt.stage))
+                    continue
                 if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                     self._uncertain_t = pose.t_s
                     self._emit(out, "uncertain", phrases.say(phrases.UNCERTAIN, self.language), pose, match, node_id=prompt.turn.node_id)

@@ -108,6 +108,29 @@ def test_uncertain_position_gives_no_turn_instruction(hall):
     assert unc.text == "Position uncertain, walk on to the next marker."
 
 
+def test_a_turn_5_m_after_a_junction_is_prompted_once_that_junction_is_behind():
+    """Junctions 5 m apart (the civic library's lobby and desk): the desk's far prompt falls due
+    before the lobby is passed. It waits for the lobby, then says the distance; no "Position
+    uncertain" to a walker whose sigma is 0.2 m (it said that, and the prompt was lost)."""
+    from runtime.venue.graph import VenueGraph
+    from runtime.venue.model import Edge, Node, Poi, Venue
+
+    venue = Venue(
+        id="two", name="Two junctions",
+        nodes=(Node("S", 0, 0, "end"), Node("L", 0, 5, "junction", "Lobby"), Node("W", -5, 5, "end"),
+               Node("D", 0, 10, "junction", "Desk"), Node("N", 0, 15, "end"), Node("T", 5, 10, "end")),
+        edges=(Edge("sl", "S", "L"), Edge("lw", "L", "W"), Edge("ld", "L", "D"), Edge("dn", "D", "N"),
+               Edge("dt", "D", "T")),
+        pois=(Poi("toilets", "Toilets", 5.0, 10.0, side="ahead", destination=True),),
+    )
+    eng = run_walk(VenueGraph(venue), "toilets", [(0, 0), (0, 10), (5, 10)])
+    turns = kinds(eng, "turn")
+    assert [t.text for t in turns] == ["Continue straight on at Lobby.", "In 5 metres, turn right at Desk.",
+                                       "Turn right now at Desk."]
+    assert 5.0 < turns[1].pose[1] < 6.0  # just past the lobby
+    assert not kinds(eng, "uncertain")
+
+
 def test_progress_with_residual_on_a_long_straight(hall):
     eng = run_walk(hall, "garden", [(0, 0), (0, 20)])
     (prog,) = kinds(eng, "progress")
