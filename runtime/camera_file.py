@@ -116,7 +116,7 @@ def _model(path: Path, k: np.ndarray, dist: tuple[float, ...], size: tuple[int, 
     for key, (low, high), unit in (("height_m", HEIGHT_RANGE_M, " m"), ("pitch_deg", PITCH_RANGE_DEG, " deg")):
         if key in pose and not low <= pose[key] <= high:  # (NaN fails too)
             raise UsageError(f"{key} is {pose[key]:g}{unit}, outside the physical range {low:g}..{high:g}{unit}",
-                             where=str(path), hint=f"fix or remove {key} in the file (or give --camera-height / --camera-pitch)")
+                             where=str(path), hint=f"fix or remove {key} in the file (the hold a calibration records: height above the floor, tilt)")
     model = CameraModel(w, h, fx, fy, cx, cy, dist=dist, **pose)
     return CameraFile(model, size is not None, str(path))
 

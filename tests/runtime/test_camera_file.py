@@ -162,8 +162,9 @@ def test_a_calibration_files_hold_outside_physical_ranges_is_refused(tmp_path, e
     """The hold an OpenCV file carries meets the same ranges as a recording's meta.yaml: a NaN height
     made every metric value NaN (vision: 'no tape' on every frame; calibrate: a cv2 traceback)."""
     path = _write_opencv(tmp_path / "cam.yml", TUTORIAL.K, TUTORIAL.dist, (640, 480), **extra)
-    with pytest.raises(UsageError, match="outside the physical range"):
+    with pytest.raises(UsageError, match="outside the physical range") as err:
         read_camera_file(path)
+    assert "--camera-height" not in str(err.value)  # the file is refused before any option applies: fix the file
 
 
 @pytest.mark.parametrize("flag", [["--height-m", "nan"], ["--pitch-deg", "500"], ["--height-m", "-2"]])
