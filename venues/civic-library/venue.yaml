@@ -122,7 +122,7 @@ pois:
     destination: true
   - id: reading_room
     name: Reading room desks
-    description: Long desks with reading lamps; the large-print shelf is on the left.
+    description: Long desks with reading lamps, and a shelf of large-print books.
     edge: landing_reading
     offset_m: 6.5
     side: left
