@@ -12,8 +12,9 @@ EVIL = "Caf\x1b]0;pwned\x07e \u202eexit\x9b"
 def test_f18_control_and_bidi_characters_in_names_are_escaped_on_the_terminal(demo_copy):
     path = demo_copy / "venue.yaml"
     text = path.read_text()
-    assert "\n    name: Cafe\n" in text
-    path.write_text(text.replace("\n    name: Cafe\n", f'\n    name: "{EVIL.encode("unicode_escape").decode()}"\n', 1))
+    cafe = "\n    name: {en: Cafe, it: Caffè}\n"  # the POI's names per language (issue 20)
+    assert cafe in text
+    path.write_text(text.replace(cafe, f'\n    name: "{EVIL.encode("unicode_escape").decode()}"\n', 1))
     for command in (["info"], ["route", "--from", "entrance", "--to", "cafe"]):
         r = run_cli(command[0], demo_copy, *command[1:])
         assert r.rc == 0, r.text[-2000:]
