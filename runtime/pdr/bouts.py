@@ -14,11 +14,10 @@ steady period and similar size. The gate keeps a candidate only inside a walking
   short steps, but its strides stay steady) at most ``max_period_ratio`` apart (longest over
   shortest), and the ranges similar (largest over smallest at most ``max_amp_ratio``). The
   waiting steps are then released together, with their own times, so a walk resumed out of
-  handling is counted whole, a few steps late: the confirming ones and the earlier waiting ones
-  that go on the same rhythm as a bout would (each run of ``confirm_steps`` of them within the
-  bounds that keep a bout, below; up to ``max_waiting``), not only the last ``confirm_steps``: a
-  walker who hesitated (a waypoint, a look at the phone) broke the bout, and the steps since then
-  are walking.
+  handling is counted whole, a few steps late. (Releasing also the earlier waiting ones that went
+  on the same rhythm under the bounds that keep a bout was tried, for walkers who hesitate: the
+  one-hour soak then counted the steps of turns on the spot as walked, ran 1.9-2.3 m ahead after
+  stops with turns and re-routed three times.)
 * **Stale and calm.** Waiting candidates older than the bout gap cannot be part of a rhythm with
   a new one, and candidates still waiting when the phone becomes calm never will be: both are
   forgotten, so that they no longer keep the calm start of the next walk from happening. (Counting
@@ -68,7 +67,6 @@ class BoutConfig:
         max_jolt_ratio: a candidate this many times the bout's median range ends the bout [-].
         bout_gap_s, gap_periods: a bout ends after max(bout_gap_s, gap_periods * period) [s].
         amp_memory: ranges of the bout's last steps kept for its median [-].
-        max_waiting: candidates kept waiting at most (released as one run when a bout starts) [-].
         turn_deg, turn_window_s: the phone is handled while gravity's direction in the device
             turns by more than ``turn_deg`` within ``turn_window_s`` [deg], [s].
     """
@@ -85,7 +83,6 @@ class BoutConfig:
     bout_gap_s: float = 2.0
     gap_periods: float = 3.0
     amp_memory: int = 8
-    max_waiting: int = 20
     turn_deg: float = 30.0
     turn_window_s: float = 0.5
 
@@ -162,7 +159,7 @@ class BoutGate:
         cfg = self.config
         pending = self._pending
         pending.append((step, amp))
-        if len(pending) > cfg.max_waiting:
+        if len(pending) > cfg.confirm_steps:
             pending.popleft()
             self.refused += 1
         if len(pending) < cfg.confirm_steps or not self._walks(len(pending) - cfg.confirm_steps, cfg.confirm_steps):
@@ -180,22 +177,15 @@ class BoutGate:
         """Candidates waiting for a rhythm."""
         return len(self._pending)
 
-    def _walks(self, start: int, n: int, keep: bool = False) -> bool:
-        """The ``n`` waiting candidates from index ``start`` have a walking rhythm: the bounds that
-        start a bout, or (``keep``) the looser ones that keep one going."""
+    def _walks(self, start: int, n: int) -> bool:
+        """The ``n`` waiting candidates from index ``start`` have a walking rhythm (the bounds that start a bout)."""
         cfg = self.config
         items = [(s.t_s, a) for s, a in itertools.islice(self._pending, start, start + n)]
-        if keep:
-            return _rhythmic(items, cfg.min_period_s, cfg.bout_gap_s, cfg.keep_period_ratio, cfg.keep_amp_ratio)
         return _rhythmic(items, cfg.min_period_s, cfg.max_period_s, cfg.max_period_ratio, cfg.max_amp_ratio)
 
     def _release(self, n: int) -> tuple[tuple[StepEvent, float], ...]:
-        """Start a bout with the last ``n`` waiting candidates (they walk) and the earlier ones that
-        go on their rhythm as a bout would (every run of ``n`` within the bounds that keep a bout);
-        the ones before are forgotten."""
+        """Start a bout with the last ``n`` waiting candidates (they walk); any before them are forgotten."""
         start = len(self._pending) - n
-        while start > 0 and self._walks(start - 1, n, keep=True):
-            start -= 1
         self.refused += start
         run = list(itertools.islice(self._pending, start, None))
         self._pending.clear()

@@ -91,20 +91,3 @@ def test_stale_waiting_candidates_do_not_keep_a_calm_start_from_happening():
     gate.offer(_cand(5.3, 0.3), 9.0, calm_t=0.0)  # waiting, not walking
     assert gate.waiting == 2
     assert len(gate.offer(_cand(12.0, 6.7), 2.0, calm_t=11.2)) == 1 and gate.in_bout
-
-
-def test_a_walk_resumed_after_a_hesitation_is_released_whole():
-    """A pause broke the bout; the uneven steps after it wait until five confirm a rhythm, and the
-    earlier waiting ones that go on it as a bout would are released too (not only the five)."""
-    gate = BoutGate()
-    for k in range(6):
-        gate.offer(_cand(1.0 + 0.55 * k, 0.55), 2.0, calm_t=0.9)
-    assert gate.in_bout
-    after = [6.15, 6.5, 7.5, 8.05, 8.6, 9.15, 9.7]  # a short then a long step (strides 1.35, 1.55 s), then steady
-    released = []
-    for t in after:
-        out = gate.offer(_cand(t, 0.55), 2.0, calm_t=0.9)
-        released += [ev.t_s for ev, _ in out]
-        if t < 9.7:
-            assert out == ()  # the first two windows of five are too uneven to start a bout
-    assert released == after and gate.in_bout
