@@ -194,6 +194,9 @@ def _profile(args: argparse.Namespace):
 
     if args.profile and Path(args.profile).is_file():
         return load_profile(args.profile)
+    if args.profile in PROFILES:  # `--profile lift-only` meant the route's needs: never a new step file of that name
+        raise UsageError(f"--profile {args.profile!r} names a route profile, but navigate's --profile is the "
+                         "step-length profile file", hint=f"give the person's needs as --needs {args.profile}")
     if args.profile or args.height_m is not None:
         return height_profile(args.height_m)
     return None

@@ -30,8 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start: node id, POI id or name, or landmark id")
     parser.add_argument("--to", dest="goal", required=True, metavar="B",
                         help="goal: node id, POI id or name, or landmark id")
-    parser.add_argument("--profile", default="shortest", metavar="P",
-                        help=f"the person's needs between levels, one of {', '.join(PROFILES)} ({PROFILE_HELP})")
+    parser.add_argument("--needs", "--profile", dest="profile", default="shortest", metavar="P",
+                        help=f"the person's needs between levels (--needs, as navigate and simulate call it), one of {', '.join(PROFILES)} ({PROFILE_HELP})")
     parser.add_argument("--lang", metavar="LANG",
                         help="language of the instructions: en or it (default: the venue's `language`)")
     parser.add_argument("--json", action="store_true", help="one JSON object per instruction, then a summary")

@@ -204,3 +204,19 @@ def test_navigate_and_route_speak_italian_with_the_italian_voice(recording, tmp_
     assert "Tra 10 metri, gira a destra presso Atrio." in out and "Sei a destinazione: Caffè, davanti a te." in out
     assert main(["route", "demo-museum", "--from", "entrance", "--to", "cafe", "--lang", "fr"]) == 2
     assert "does not speak 'fr'" in capsys.readouterr().err
+
+
+def test_a_route_profile_given_as_profile_is_exit_2_and_writes_no_step_file(recording, tmp_path, capsys, monkeypatch):
+    # --profile is the step-length file; `--profile lift-only` meant the route's needs (--needs): refused,
+    # never a silent 'shortest' route nor a new step file named lift-only in the current folder
+    monkeypatch.chdir(tmp_path)
+    code = main(["navigate", "demo-museum", "--recording", str(recording), "--to", "shop", "--pdr-only",
+                 "--profile", "lift-only"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--needs lift-only" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_route_takes_the_needs_by_the_name_navigate_uses(capsys):
+    assert main(["route", "civic-library", "--from", "entrance", "--to", "map_room", "--needs", "lift-only"]) == 0
+    assert "lift" in capsys.readouterr().out.lower()
