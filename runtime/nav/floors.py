@@ -52,6 +52,79 @@ TAPE_FRAMES = 3  # frames seeing the tape after a barometer confirmation before 
 UNCERTAIN_REPEAT_S = 20.0  # [s]
 STILL_AT_DOOR_M = 3.0  # [m] a marker of the start level this close to the connector's door: not taken yet
 UNCERTAIN_TEXT = "Position uncertain: the floor is not confirmed yet."
+GRAVITY_S = 1.5  # [s] at the lift door: the mean specific force over this long is gravity (the rider waits)
+RIDE_LP_S = 1.0  # [s] the vertical acceleration is averaged over this long (a step's swing cancels)
+RIDE_ACCEL_MPS2 = 0.25  # [m/s^2] a lift starting or braking: the averaged vertical acceleration beyond this ...
+RIDE_QUIET_MPS2 = 0.1  # [m/s^2] ... and after braking, back under this for RIDE_END_S: the ride has ended
+RIDE_END_S = 0.3  # [s]
+RIDE_BARO_M = 0.5  # [m] a height change this large since the door: the ride has started
+INSIDE_TURN_RAD = math.radians(90.0)  # turning this much after the wait: the rider is (likely) in the car
+INSIDE_AFTER_S = 10.0  # [s] after the lift's expected wait, its inside text is said anyway ("Once inside")
+
+
+class _LiftRide:
+    """What the phone's IMU and barometer tell of a lift ride, from the door on.
+
+    The rider stands at the door first: the mean specific force of the first ``GRAVITY_S`` is
+    gravity. Then the acceleration along gravity, averaged over ``RIDE_LP_S`` (a step's swing
+    cancels, a lift's push does not): beyond ``RIDE_ACCEL_MPS2`` the ride has started; the opposite
+    sign (braking) and then quiet for ``RIDE_END_S``: it has ended. A height change of
+    ``RIDE_BARO_M`` also says it started. The yaw turned about gravity since then says the rider
+    probably stepped in and turned (evidence, not proof: the inside text is worded "Once inside").
+    """
+
+    def __init__(self, t0: float) -> None:
+        self.t0 = t0
+        self._g: list[tuple[float, float, float]] = []
+        self._up: tuple[float, float, float] | None = None
+        self._g_norm = 0.0
+        self._win: deque[tuple[float, float]] = deque()
+        self.started_t: float | None = None
+        self.ended_t: float | None = None
+        self._sign = 0.0
+        self._braked = False
+        self._quiet_since: float | None = None
+        self.yaw_rad = 0.0
+        self._last_t: float | None = None
+
+    def imu(self, s: ImuSample) -> None:
+        if self._up is None:
+            self._g.append((s.ax, s.ay, s.az))
+            if s.t_s - self.t0 >= GRAVITY_S and len(self._g) >= 10:
+                m = [sum(v[i] for v in self._g) / len(self._g) for i in range(3)]
+                self._g_norm = math.sqrt(sum(c * c for c in m))
+                self._up = tuple(c / self._g_norm for c in m) if self._g_norm > 0 else None
+                self._g = []
+            self._last_t = s.t_s
+            return
+        up = self._up
+        dt = 0.0 if self._last_t is None else max(s.t_s - self._last_t, 0.0)
+        self._last_t = s.t_s
+        self.yaw_rad += (s.gx * up[0] + s.gy * up[1] + s.gz * up[2]) * dt
+        vert = s.ax * up[0] + s.ay * up[1] + s.az * up[2] - self._g_norm
+        self._win.append((s.t_s, vert))
+        while self._win and self._win[0][0] < s.t_s - RIDE_LP_S:
+            self._win.popleft()
+        if self._win[-1][0] - self._win[0][0] < 0.8 * RIDE_LP_S or self.ended_t is not None:
+            return
+        lp = sum(v for _, v in self._win) / len(self._win)
+        if self.started_t is None:
+            if abs(lp) > RIDE_ACCEL_MPS2:
+                self.started_t, self._sign = s.t_s, math.copysign(1.0, lp)
+            return
+        if not self._braked:
+            self._braked = lp * self._sign < -RIDE_ACCEL_MPS2
+            return
+        if abs(lp) < RIDE_QUIET_MPS2:
+            self._quiet_since = s.t_s if self._quiet_since is None else self._quiet_since
+            if s.t_s - self._quiet_since >= RIDE_END_S:
+                self.ended_t = s.t_s
+        else:
+            self._quiet_since = None
+
+    def height(self, t_s: float, dh_m: float) -> None:
+        if self.started_t is None and abs(dh_m) >= RIDE_BARO_M:
+            self.started_t = t_s
 
 
 def _connector_poi(view: Venue, graph: VenueGraph, leg: ConnectorLeg) -> Poi:
@@ -93,6 +166,9 @@ class LevelNavigator:
         self._last_t = 0.0
         self._waiting: tuple[FloorLeg, StartPose] | None = None  # the next leg, until the tape is seen
         self._tape_frames = 0
+        self._ride: _LiftRide | None = None
+        self._lift_said: dict[str, list[str]] = {}  # the lift's texts not said yet: "inside", "leave"
+        self._lift_ev: GuidanceEvent | None = None
         self._start_leg(self._legs.pop(0), start_place=start)
 
     # ------------------------------------------------------------------ legs
@@ -122,10 +198,20 @@ class LevelNavigator:
         self._connector = leg
         self._nav = None
         self.level = ""
+        texts = connector_texts(self.venue, leg, next_bearing(self.router, [leg, *self._legs], 0))
+        self._ride, self._lift_said = None, {}
+        if leg.connector.kind == "lift":
+            # At the door only the call: what to do inside is said once the rider is (likely) in the
+            # car, the way out when the ride has ended (_lift_progress): ~20 s of speech at once is
+            # not held in memory, and "Inside the lift" at its door is not true yet.
+            self._ride = _LiftRide(ev.t_s)
+            self._lift_said = {"inside": texts[1:-1], "leave": texts[-1:]}
+            self._lift_ev = ev
+            texts = texts[:1]
         out = [GuidanceEvent(ev.t_s, "connector", text, ev.haptic if i == 0 else (), ev.residual_m, ev.edge,
                              ev.offset_m, ev.pose, "arrive" if i == 0 else "",
-                             {"connector": leg.connector.id, "to_level": leg.to_level})
-               for i, text in enumerate(connector_texts(self.venue, leg, next_bearing(self.router, [leg, *self._legs], 0)))]
+                             {"connector": leg.connector.id, "to_level": leg.to_level, "stage": "door"})
+               for i, text in enumerate(texts)]
         out.append(self._uncertain(ev.t_s))
         recent = [s.hpa for s in self._pressure if s.t_s >= ev.t_s - BARO_BASE_S]
         self._baseline_hpa = _median(recent) if recent else None
@@ -149,8 +235,9 @@ class LevelNavigator:
                 return []  # a marker by the door it has not gone through yet: still waiting, nothing to say
         self.confirmations.append((t_s, level, how))
         still = level == leg.from_level
+        pending = self._lift_pending(t_s, level, how)
         out = [GuidanceEvent(t_s, "level", f"You are {'still ' if still else ''}on {level_phrase(self.venue.level(level))}.",
-                             earcon="info", extra={"level": level, "by": how})]
+                             earcon="info", extra={"level": level, "by": how})] + pending
         node = next((n for n in leg.connector.nodes if self.venue.node(n).level == level), None)
         if level == leg.to_level and self._legs and isinstance(self._legs[0], FloorLeg):
             place = node
@@ -181,6 +268,39 @@ class LevelNavigator:
         self._evidence_vision = None
         self._start_leg(leg_next, pose=dataclasses.replace(pose, t_s=t_s))
         return out
+
+    def _lift_event(self, t_s: float, text: str, stage: str) -> GuidanceEvent:
+        leg = self._connector
+        return GuidanceEvent(t_s, "connector", text, (), math.nan, "", math.nan, self._lift_ev.pose if self._lift_ev else (math.nan,) * 3,
+                             "info", {"connector": leg.connector.id, "to_level": leg.to_level, "stage": stage})
+
+    def _lift_progress(self, t_s: float) -> list[GuidanceEvent]:
+        """The lift's inside text once the rider is likely in the car (turned after the wait, the ride
+        started, or the expected wait long over), the way out once the ride has ended."""
+        ride, leg = self._ride, self._connector
+        if ride is None or leg is None:
+            return []
+        out = []
+        if "inside" in self._lift_said:
+            late = t_s - ride.t0 >= leg.connector.wait_s + INSIDE_AFTER_S
+            if ride.started_t is not None or abs(ride.yaw_rad) >= INSIDE_TURN_RAD or late:
+                texts = self._lift_said.pop("inside")
+                if ride.started_t is None:  # not known to be inside yet: say it as a condition
+                    texts = [texts[0].replace("Inside the lift:", "Once inside the lift:", 1)] + texts[1:]
+                out += [self._lift_event(t_s, x, "inside") for x in texts]
+        if "leave" in self._lift_said and "inside" not in self._lift_said and ride.ended_t is not None:
+            out += [self._lift_event(t_s, x, "leave") for x in self._lift_said.pop("leave")]
+        return out
+
+    def _lift_pending(self, t_s: float, level: str, how: str) -> list[GuidanceEvent]:
+        """At the level's confirmation: the way out not said yet, when it is still news (the
+        barometer, the rider possibly still in the car, at the planned level); a marker read means
+        the rider is out already, and another level makes it false."""
+        said, self._lift_said, self._ride = self._lift_said, {}, None
+        leg = self._connector
+        if not said.get("leave") or how != "barometer" or leg is None or level != leg.to_level:
+            return []
+        return [self._lift_event(t_s, x, "leave") for x in said["leave"]]
 
     # ------------------------------------------------------------------ evidence
 
@@ -218,10 +338,13 @@ class LevelNavigator:
             while self._pressure and self._pressure[0].t_s < t - max(BARO_BASE_S, BARO_STEADY_S) - 1.0:
                 self._pressure.popleft()
             out = []
+            if self._ride is not None and self._baseline_hpa is not None:
+                self._ride.height(t, height_change_m(self._baseline_hpa, item.hpa))
+                out += self._lift_progress(t)
             if self._connector is not None:
                 level = self._barometer(t)
                 if level is not None:
-                    out = self._confirm(t, level, "barometer", None)
+                    out += self._confirm(t, level, "barometer", None)
             self.events.extend(out)
             return out
         out: list[GuidanceEvent] = []
@@ -244,6 +367,9 @@ class LevelNavigator:
                     self._waiting, self._evidence_vision = None, None
                     self._start_leg(leg, pose=dataclasses.replace(pose, t_s=t))
         elif self._connector is not None:
+            if self._ride is not None and isinstance(item, ImuSample):
+                self._ride.imu(item)
+                out.extend(self._lift_progress(t))
             if isinstance(item, FrameSample) and self._evidence_vision is not None:
                 vis = self._evidence_vision.process(item)
                 fix = vis.fixes[0] if vis.fixes else None

@@ -73,8 +73,10 @@ def _assert_in_time(library, walk, events, truth):
             assert said, f"no prompt for the turn at {name}"
             assert said[0] < _reached(library, truth, node, spans[level]), (name, said[0])
     ride = next(lv for lv in spans if lv.startswith("~"))
-    told = [e.t_s for e in events if e.kind == "connector"]
+    told = [e.t_s for e in events if e.kind == "connector" and e.extra.get("stage") == "door"]
     assert told and max(told) <= spans[ride][0] + 0.5  # said at its door, before taking it
+    later = [e.t_s for e in events if e.kind == "connector" and e.extra.get("stage") != "door"]
+    assert all(spans[ride][0] < t <= spans[ride][1] + 0.5 for t in later)  # a lift's inside / way out: in it
 
 
 @pytest.mark.parametrize("which, profile", [("lift", "lift-only"), ("stairs", "avoid-escalators")])
