@@ -53,11 +53,14 @@ def _cap(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
-def approach_text(leg: ConnectorLeg, distance_m: float) -> str:
-    """"In 5 metres, the lift. The tape ends at its door." (its foot, for the others)."""
+def approach_text(leg: ConnectorLeg, distance_m: float, about: bool = False) -> str:
+    """"In 5 metres, the lift. The tape ends at its door." (its foot, for the others; "In about 5
+    metres" when ``about``: the position is not known to a metre)."""
     k = leg.connector
     where = "its door" if k.kind == "lift" else "its foot" if leg.rise_m > 0 else "its top" if leg.rise_m < 0 else "it"
-    head = distance_phrase(distance_m)
+    head = distance_phrase(max(distance_m, 1.0) if about else distance_m)
+    if about and head.startswith("In "):
+        head = "In about " + head[3:]
     lead = f"{head}, {k.spoken_name}" if head != "Now" else _cap(k.spoken_name) + " is here"
     return f"{lead}. The tape ends at {where}."
 

@@ -33,7 +33,9 @@ import math
 from collections import deque
 from collections.abc import Iterable, Iterator
 
-from runtime.guidance.floors import connector_texts, next_bearing
+from runtime.guidance.engine import find_poi
+from runtime.guidance.floors import approach_text, connector_texts, next_bearing
+from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, p_between
 from runtime.nav.session import StartPose, start_from_place
 from runtime.recording.pressure import height_change_m
 from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
@@ -169,6 +171,7 @@ class LevelNavigator:
         self._ride: _LiftRide | None = None
         self._lift_said: dict[str, list[str]] = {}  # the lift's texts not said yet: "inside", "leave"
         self._lift_ev: GuidanceEvent | None = None
+        self._approach_told = False  # "In 5 metres, the lift." said on this leg
         self._start_leg(self._legs.pop(0), start_place=start)
 
     # ------------------------------------------------------------------ legs
@@ -191,6 +194,52 @@ class LevelNavigator:
         self._nav = Navigator.create(view, graph, target, self.camera, mode=self.mode, start=pose,
                                      guidance=self.guidance, tracker_config=self.tracker_config, keep_track=None)
         self.level = leg.level
+        self._approach_told = False
+
+    def _start_text(self, ev: GuidanceEvent) -> GuidanceEvent:
+        """"Route to the lift, 10 metres." names the person's destination and its level too:
+        "Route to Map room, on level 1, First floor: first the lift, 10 metres." (English: the
+        connector texts are; another language's start text is left as the engine said it)."""
+        nxt = self._legs[0] if self._legs else None
+        if not isinstance(nxt, ConnectorLeg):
+            return ev
+        head = f"Route to {nxt.connector.spoken_name}, "
+        if not ev.text.startswith(head):
+            return ev
+        last = next(lg for lg in reversed(self.route.legs) if isinstance(lg, FloorLeg))
+        name = find_poi(self.venue, self.destination).name
+        where = f"on {level_phrase(self.venue.level(last.level))}: " if last.level != self.level else ""
+        return dataclasses.replace(ev, text=f"Route to {name}, {where}first {nxt.connector.spoken_name}, "
+                                   + ev.text[len(head):])
+
+    def _approach(self) -> list[GuidanceEvent]:
+        """"In 5 metres, the lift. The tape ends at its door.", once, timed and worded as a turn
+        prompt (:meth:`~runtime.guidance.engine.GuidanceEngine._turns`): due within ``turn_far_m``
+        plus 1.645 sigmas of the along-route position, "about" from ``ABOUT_SIGMA_M``, and only
+        once the walker is surely past the junction before the door (else it waits; never said of
+        the wrong tape end)."""
+        nxt = self._legs[0] if self._legs else None
+        eng = self._nav.engine if self._nav is not None else None
+        if self._approach_told or not isinstance(nxt, ConnectorLeg) or eng is None or eng.tracker is None or eng.arrived:
+            return []
+        tr, cfg, sigma = eng.tracker, eng.config, eng._sigma_a
+        remaining = tr.residual_m
+        if remaining > cfg.turn_far_m + Z_BEFORE * sigma:
+            return []
+        before = [t.at_m for t in tr.route.turns if t.at_m < tr.route.length_m - 1e-6]
+        gap = tr.route.length_m - before[-1] if before else math.inf
+        if p_between(remaining, gap, sigma) < cfg.p_right_junction:
+            return []  # not sure the next tape end is this one yet
+        if remaining <= cfg.arrive_m:
+            self._approach_told = True  # at the door already: the door's text comes now
+            return []
+        self._approach_told = True
+        last = eng.events[-1] if eng.events else None
+        text = approach_text(nxt, remaining, about=sigma >= ABOUT_SIGMA_M)
+        pose = last.pose if last is not None else (math.nan,) * 3
+        return [GuidanceEvent(self._last_t, "approach", text, (), remaining, last.edge if last else "",
+                              last.offset_m if last else math.nan, pose, "turn",
+                              {"connector": nxt.connector.id, "level": self.level})]
 
     def _arrived_at_connector(self, ev: GuidanceEvent) -> list[GuidanceEvent]:
         leg = self._legs.pop(0)
@@ -353,7 +402,11 @@ class LevelNavigator:
                 if ev.kind == "arrival" and self._legs and isinstance(self._legs[0], ConnectorLeg):
                     out.extend(self._arrived_at_connector(ev))
                     break
+                if ev.kind == "start":
+                    ev = self._start_text(ev)
                 out.append(dataclasses.replace(ev, extra={**ev.extra, "level": self.level}))
+            else:
+                out.extend(self._approach())
         elif self._waiting is not None:  # the floor confirmed by the barometer: guidance starts on the tape
             if isinstance(item, FrameSample):
                 vis = self._evidence_vision.process(item)

@@ -86,6 +86,15 @@ def test_a_walk_to_level_1_arrives_with_every_instruction_in_time(library, walks
     nav, events, truth = _navigate(library, walk, profile)
     assert nav.arrived and events[-1].kind == "arrival" and "Map room" in events[-1].text
     _assert_in_time(library, walk, events, truth)
+    # the connector announced ahead, as a turn is ("In 5 metres, the lift."), once, before its door
+    approach = [e for e in events if e.kind == "approach"]
+    assert len(approach) == 1, [e.text for e in approach]
+    name = "the lift" if which == "lift" else "the stairs"
+    assert approach[0].text.startswith("In ") and f"metres, {name}. The tape ends at its" in approach[0].text
+    door = library.node(walk.connectors[0] + "_0")
+    at = min(truth, key=lambda s: abs(s.t_s - approach[0].t_s))
+    assert 2.5 <= math.hypot(at.x_m - door.x_m, at.y_m - door.y_m) <= 8.0  # ahead of the door, not at it
+    assert approach[0].t_s < next(e.t_s for e in events if e.kind == "connector")
     texts = [e.text for e in events if e.kind == "connector"]
     if which == "lift":
         assert any("Press the button for level 1, First floor." in t for t in texts)

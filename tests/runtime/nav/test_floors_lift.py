@@ -83,3 +83,17 @@ def test_without_evidence_the_inside_text_comes_after_the_expected_wait_as_a_con
                  if e.kind == "connector"]
     assert [e.text.split(":")[0] for e in said] == ["Once inside the lift"]
     assert not any(e.text.startswith("When the doors open") for e in said)  # no ride: no way out said
+
+
+@pytest.mark.parametrize("profile, first", [("lift-only", "the lift, 10 metres"), ("avoid-escalators", "the stairs, 10 metres"),
+                                            ("shortest", "the escalator, 15 metres")])
+def test_the_start_names_the_destination_and_its_level_then_the_connector(library, profile, first):
+    """It said "Route to the escalator, 15 metres.": not the place the person chose."""
+    nav = LevelNavigator(library, "entrance", "map_room", camera_from_fov(192, 144), profile=profile, mode="pdr")
+    rng = np.random.default_rng(0)
+    said = []
+    for i in range(300):  # standing at the entrance, 3 s
+        f = rng.normal(0.0, 0.05, 3)
+        said += nav.feed(ImuSample(i * 0.01, f[0], f[1], G + f[2], 0.0, 0.0, 0.0))
+    start = [e.text for e in said if e.kind == "start"]
+    assert start == [f"Route to Map room, on level 1, First floor: first {first}. Walk straight on along the tape."]
