@@ -165,5 +165,13 @@ def _device_camera(device: str):
     try:
         path = device_camera_path(device)
         return read_camera_file(path) if path.is_file() else None
-    except UsageError:
-        return None  # an unreadable file of that model: as if none (the field of view is used)
+    except UsageError as exc:  # an unusable file of that model: as if none (the field of view is used), said in the log
+        _say_unusable(device, str(exc))
+        return None
+
+
+@functools.lru_cache(maxsize=64)
+def _say_unusable(device: str, why: str) -> None:
+    """Log once per phone model and problem that its kept calibration cannot be used."""
+    logging.getLogger("arianna.serve").warning("the camera calibration kept for %r cannot be used (%s); its "
+                                               "sessions use the page's field of view", device, why)

@@ -203,3 +203,21 @@ def test_merge_does_not_wait_for_a_silent_stream_or_past_the_hold():
     assert m2.ready() == []
     m2.add_frame(_frame(0.4), 0.11)  # frames 0.3 s ahead of the IMU: the oldest goes on
     assert [i.t_s for i in m2.ready()] == [0.1]
+
+
+def test_a_broken_calibration_of_the_phone_model_is_logged_not_ignored(tmp_path, monkeypatch, caplog) -> None:
+    """A kept calibration that cannot be used (here a NaN hold) falls back to the field of view, and
+    the server's log says which file and why (it was swallowed without a word)."""
+    import logging
+
+    from runtime.camera_file import device_camera_path
+
+    monkeypatch.setenv("ARIANNA_CAMERAS", str(tmp_path))
+    path = device_camera_path("Broken Phone")
+    path.write_text("%YAML:1.0\n---\nimage_width: 192\nimage_height: 144\ncamera_matrix: !!opencv-matrix\n"
+                    "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 150., 0., 95.5, 0., 150., 71.5, 0., 0., 1. ]\n"
+                    "height_m: .Nan\n", encoding="utf-8")
+    with caplog.at_level(logging.WARNING, logger="arianna.serve"):
+        cam = camera_from_spec(CameraSpec(192, 144), device="Broken Phone")
+    assert cam == DEFAULT_CAMERA  # the default field of view, as without a calibration
+    assert any(str(path) in r.getMessage() and "height_m" in r.getMessage() for r in caplog.records)
