@@ -36,7 +36,7 @@ def test_a_walk_across_levels_renders_its_spoken_events(tmp_path, capsys) -> Non
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     spoken = [e for e in lines if not e.get("summary") and e.get("text")]
     assert rc == 1 and lines[-1]["summary"] and not lines[-1]["arrived"]  # standing still: not arrived
-    assert spoken and spoken[0]["text"].startswith("Route to the lift")
+    assert spoken and spoken[0]["text"].startswith("Route to Map room, on level 1, First floor: first the lift")
     assert all("audio" in e and Path(e["audio"]).is_file() for e in spoken)
     assert sorted(p.name for p in audio.glob("*.wav")) == sorted(Path(e["audio"]).name for e in spoken)
 
