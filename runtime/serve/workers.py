@@ -342,14 +342,14 @@ class ProcessWalks(Walks):
         self.home: dict[str, int] = {}
 
     async def create(self, token: str, venue_id: str, destination: str, start: str | None, camera: CameraModel,
-                     record_to: Path | None, device: str, extra: dict) -> dict[str, Any]:
+                     record_to: Path | None, device: str, extra: dict, language: str | None = None) -> dict[str, Any]:
         k = min(range(len(self.workers)), key=self.load.__getitem__)
         if not self.workers[k].alive():
             self._restart(k)
         self.load[k] += 1
         self.home[token] = k
         return await self.workers[k].request("create", token, venue_id, destination, start, camera, record_to,
-                                             device, extra)
+                                             device, extra, language)
 
     async def feed(self, token: str, items: list) -> FedResult:
         return await self._worker(token).feed(token, items)

@@ -182,7 +182,8 @@ def test_a_visitor_whose_phone_speaks_italian_is_guided_in_italian(walk_rec):
 
     async def go(lang):
         got: list = []
-        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS)
+        # in a navigator process, as `arianna serve` runs on two cores or more (the language crosses to it)
+        server = Server(load_served([VENUE]), limits=REPLAY_LIMITS, processes=1)
         async with running(server) as url, aiohttp.ClientSession() as http:
             ws = await http.ws_connect(url)
             hello = {**hello_message(plan, VENUE, DEST, START), "lang": lang}

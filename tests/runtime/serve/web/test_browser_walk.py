@@ -121,10 +121,28 @@ def _first_destination_events(run: WalkRun) -> list[dict]:
 _POI_LEAD = re.compile(r"^(You are passing|You have just passed|You are at|You are near|You have passed) ")
 
 
-def _key(e: dict) -> tuple[str, str]:
-    """What an event tells: its kind and words, numbers of metres left out; a POI by its name only
+def _stage(e: dict) -> str:
+    """The vibration of an event, by name, from a live message ({name, ...}) or navigate's timings."""
+    from runtime.serve.messages import _BY_TIMINGS
+
+    h = e.get("haptic")
+    if isinstance(h, dict):
+        return str(h.get("name", ""))
+    known = _BY_TIMINGS.get(tuple(h or ()))
+    return known.name if known is not None else ""
+
+
+def _key(e: dict) -> tuple[str, ...]:
+    """What an event tells: its kind and words, numbers of metres and "about" left out; a POI by its name only
     (whether it is "on your left" or "behind you" depends on the heading at that moment)."""
     text = re.sub(r"\d+(\.\d+)?", "#", e["text"])
+    # "about" is the position's uncertainty at that moment (issue 20's calibrated sigma): the live tracker,
+    # whose frames may drop under load, can be less sure than navigate on the whole recording
+    text = text.replace("In about #", "In #").replace("about #", "#")
+    if e["kind"] == "turn":  # which turn and which prompt (its vibration), not how sure the distance is:
+        # an unsure near prompt is "In about 3 metres, turn right" where navigate said "Turn right now"
+        text = re.sub(r"^In # metres?, ", "", text).replace(" now", "")
+        return e["kind"], _stage(e), text[:1].lower() + text[1:]
     if e["kind"] in ("poi", "progress"):
         text = _POI_LEAD.sub("", text).split(",")[0].split(".")[0]
     return e["kind"], text
