@@ -30,7 +30,8 @@ from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRo
 from runtime.venue.levels import level_phrase
 from runtime.venue.model import Venue
 
-__all__ = ["handrail_phrase", "approach_text", "connector_texts", "where_tape_starts", "next_bearing",
+__all__ = ["handrail_phrase", "approach_text", "connector_texts", "where_tape_starts", "next_bearing", "arrival_bearing",
+           "facing_text",
            "level_route_instructions", "MIN_RUN_M"]
 
 MIN_RUN_M = 1.0  # [m] ends of stairs closer than this on the plan (a switchback stair): no direction said
@@ -84,6 +85,44 @@ def where_tape_starts(venue: Venue, leg: ConnectorLeg, out_bearing_rad: float | 
     return "left" if turn > 0 else "right"
 
 
+def arrival_bearing(venue: Venue, node_id: str) -> float | None:
+    """The walking direction on reaching ``node_id`` along its one tape (a connector's end is a tape
+    end); None when it has no tape or several."""
+    edges = [e for e in venue.edges if node_id in (e.from_node, e.to_node)]
+    if len(edges) != 1:
+        return None
+    e = edges[0]
+    other = e.to_node if e.from_node == node_id else e.from_node
+    n, o = venue.node(node_id), venue.node(other)
+    pts = [(o.x_m, o.y_m)] + list(e.points if e.to_node == node_id else reversed(e.points))
+    px, py = pts[-1]
+    if math.hypot(n.x_m - px, n.y_m - py) < 1e-9:
+        return None
+    return math.atan2(n.y_m - py, n.x_m - px)
+
+
+def facing_text(venue: Venue, leg: ConnectorLeg) -> str:
+    """Stairs, an escalator or a ramp not ahead of the walker at the tape's end, from the plan:
+    "Turn around: the stairs go down behind you." (or on the left / right); "" when they are
+    ahead, for a lift, or when it cannot be told (no single tape into the end, or ends closer
+    than ``MIN_RUN_M`` on the plan)."""
+    k = leg.connector
+    if k.kind == "lift":
+        return ""
+    a, b = venue.node(leg.enter), venue.node(leg.leave)
+    into = arrival_bearing(venue, leg.enter)
+    if into is None or math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) < MIN_RUN_M:
+        return ""
+    turn = math.remainder(math.atan2(b.y_m - a.y_m, b.x_m - a.x_m) - into, 2.0 * math.pi)
+    verb = "go" if k.kind == "stairs" else "goes"
+    what = f"{k.spoken_name} {verb} {_way(leg)}"
+    if abs(turn) <= math.radians(45.0):
+        return ""
+    if abs(turn) >= math.radians(135.0):
+        return f"Turn around: {what} behind you."
+    return f"Turn left: {what} on your left." if turn > 0 else f"Turn right: {what} on your right."
+
+
 def _starts_again(where: str) -> str:
     """"the tape starts again ahead of you" / "turn around: the tape starts again behind you" / ..."""
     return {"ahead": "the tape starts again ahead of you", "behind": "turn around: the tape starts again behind you",
@@ -115,20 +154,22 @@ def connector_texts(venue: Venue, leg: ConnectorLeg, out_bearing_rad: float | No
         return out
     forward = leg.enter == k.nodes[0]
     rail = handrail_phrase(k.handrail, forward)
+    face = facing_text(venue, leg)
+    face = face + " " if face else ""
     if k.kind == "stairs":
         count = f"{k.steps} steps {way}" if k.steps else f"the stairs go {way}; the number of steps is not known"
-        out = [f"{_cap(k.spoken_name)} to {to}: " + ", ".join(x for x in (count, rail) if x) + "."]
+        out = [face + f"{_cap(k.spoken_name)} to {to}: " + ", ".join(x for x in (count, rail) if x) + "."]
         end = "top" if way == "up" else "bottom"
         out.extend(extra)
         out.append(f"At the {end} of the stairs, {_starts_again(there)}.")
         return out
     if k.kind == "escalator":
-        out = [f"{_cap(k.spoken_name)}, going {way} to {to}" + (f", {rail}" if rail else "")
+        out = [face + f"{_cap(k.spoken_name)}, going {way} to {to}" + (f", {rail}" if rail else "")
                + ". Step on when you feel the steps moving."]
         out.extend(extra)
         out.append(f"Step off at the {'top' if way == 'up' else 'bottom'}; {_starts_again(there)}.")
         return out
-    out = [f"{_cap(k.spoken_name)}, {way} to {to}" + (f", {rail}" if rail else "") + "."]
+    out = [face + f"{_cap(k.spoken_name)}, {way} to {to}" + (f", {rail}" if rail else "") + "."]
     out.extend(extra)
     out.append(f"At the {'top' if way == 'up' else 'bottom'} of the ramp, {_starts_again(there)}.")
     return out

@@ -89,7 +89,9 @@ def test_an_up_escalator_is_never_taken_down_and_stairs_going_down_swap_the_hand
     down = router.route("Map room", "entrance", "shortest")
     assert [leg.connector.id for leg in down.connectors] == ["stairs"]
     texts = [i.text for i in level_route_instructions(router, down, "entrance")]
-    assert "The stairs to level 0, Ground floor: 18 steps down, handrail on your left." in texts
+    # the tape reaches the top heading west, the flight goes down east: turned round, the rail is on the left
+    assert ("Turn around: the stairs go down behind you. The stairs to level 0, Ground floor: 18 steps down, "
+            "handrail on your left.") in texts
     # the stairs climb west and the tape upstairs leads east; coming down, it goes on east
     assert "At the bottom of the stairs, the tape starts again ahead of you." in texts
     assert [leg.connector.id for leg in router.route("map_room", "entrance", "avoid-stairs").connectors] == ["lift"]
