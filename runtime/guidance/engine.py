@@ -41,7 +41,7 @@ from runtime.guidance import haptics, phrases
 from runtime.guidance.config import GuidanceConfig
 from runtime.guidance.i18n import check_language
 from runtime.guidance.pois import PoiCallouts, bends_along
-from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker
+from runtime.guidance.progress import OFF_ROUTE, ON_ROUTE, RouteTracker, markers_along
 from runtime.guidance.turns import FAR, NEAR, TurnPrompter
 from runtime.guidance.wording import place_name
 from runtime.pdr.orientation import HELD_REASONS
@@ -145,6 +145,7 @@ class GuidanceEngine:
         self._prev_xy: tuple[float, float] | None = None
         self._marker_t: dict[str, float] = {}
         self._uncertain_t = -math.inf
+        self._markers_at_m: tuple[float, ...] = ()  # the route's markers, as distances along it [m]
         self._sigma_a = 0.0  # [m] the position's sigma along the route, at the last update
         self._near_told = False
         self._progress_along_m = 0.0
@@ -208,6 +209,13 @@ class GuidanceEngine:
         self.events.append(ev)
         return ev
 
+    def _uncertain_text(self, along_m: float) -> str:
+        """"Position uncertain": with "walk on to the next marker" only when a marker lies on the route
+        ahead of the estimate (one not read yet: a read one would have pinned the position), else
+        "keep following the tape" (past the last marker, or none on the route)."""
+        ahead = any(at_m > along_m for at_m in self._markers_at_m)
+        return phrases.say(phrases.UNCERTAIN if ahead else phrases.UNCERTAIN_NO_MARKER, self.language)
+
     def where_text(self) -> str:
         """What "where am I" says now, from the last update, under the prompts' own uncertainty rule.
 
@@ -253,9 +261,9 @@ class GuidanceEngine:
                 parts.append(phrases.where_at_turn_text(nxt.phrase, nxt.landmark, straight=nxt.near_only,
                                                         lang=self.language))
             else:
-                parts.append(phrases.say(phrases.UNCERTAIN, self.language))
+                parts.append(self._uncertain_text(along))
         elif turns and p_between(tr.route.length_m - along, tr.route.length_m - turns[-1].turn.at_m, sigma) < p_min:
-            parts.append(phrases.say(phrases.UNCERTAIN, self.language))  # maybe not past the last turn yet
+            parts.append(self._uncertain_text(along))  # maybe not past the last turn yet
         else:
             parts.append(phrases.where_no_more_turns_text(dest, lang=self.language))
         parts.append(phrases.where_left_text(tr.residual_m, dest, about, lang=self.language))
@@ -316,6 +324,7 @@ class GuidanceEngine:
                 raise
             return False  # no way from this branch (one-way tape): keep the old route
         self.tracker = RouteTracker(self.graph, route, self.config.reroute_m)
+        self._markers_at_m = markers_along(self.venue, self.tracker.polyline)
         self.prompter = TurnPrompter(self.venue, route, self.config, self.language)
         self._route_status = ON_ROUTE
         self._bends = bends_along(self.tracker.polyline, self.config.straight_rad)
@@ -413,7 +422,8 @@ class GuidanceEngine:
                     continue
                 if pose.t_s - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                     self._uncertain_t = pose.t_s
-                    self._emit(out, "uncertain", phrases.say(phrases.UNCERTAIN, self.language), pose, match, node_id=prompt.turn.node_id)
+                    self._emit(out, "uncertain", self._uncertain_text(along), pose, match,
+                               node_id=prompt.turn.node_id)
                 continue
             self._prompt_t[(prompt.index, prompt.stage)] = (pose.t_s, prompt.text)
             pattern = haptics.TURN_AHEAD if prompt.stage == FAR else haptics.TURN_NOW

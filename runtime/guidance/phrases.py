@@ -32,6 +32,7 @@ __all__ = [
     "BACK_ON_TAPE",
     "HOLD_UPRIGHT",
     "UNCERTAIN",
+    "UNCERTAIN_NO_MARKER",
     "WHERE_OFF_ROUTE",
     "WHERE_UNKNOWN",
     "arrival_text",
@@ -63,6 +64,9 @@ __all__ = [
 # constant sentences, in English; :func:`say` gives them in a language
 BACK_ON_TAPE = N_("You are back on the tape.")
 UNCERTAIN = N_("Position uncertain, walk on to the next marker.")
+# said instead of UNCERTAIN when no marker is surely ahead on the route (after the last one, or a
+# venue without markers): the walker is never sent looking for a marker that is not there
+UNCERTAIN_NO_MARKER = N_("Position uncertain, keep following the tape.")
 HOLD_UPRIGHT = N_("Hold the phone upright, camera towards the floor.")
 WHERE_UNKNOWN = N_("Your position is not known yet. Keep following the tape.")
 WHERE_OFF_ROUTE = N_("You are off the route.")

@@ -16,10 +16,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+import shapely
 from shapely.geometry import Point
 
 from runtime.values import MapMatch
 from runtime.venue.graph import Route, TapePosition, VenueGraph
+from runtime.venue.model import Venue
 
 __all__ = ["NEAR_ROUTE", "OFF_ROUTE", "ON_ROUTE", "RouteTracker"]
 
@@ -92,3 +95,16 @@ class RouteTracker:
     def heading_against(heading_rad: float, bearing_rad: float) -> float:
         """Absolute angle between a heading and the route's walking direction [rad]."""
         return abs(math.remainder(heading_rad - bearing_rad, 2.0 * math.pi))
+
+
+MARKER_ON_ROUTE_M = 1.0  # [m] a marker this close to the route's line is passed over by the camera
+
+
+def markers_along(venue: Venue, polyline: shapely.LineString) -> tuple[float, ...]:
+    """The distances along ``polyline`` (a route's line) of the venue's markers that lie on it
+    (within :data:`MARKER_ON_ROUTE_M`), sorted."""
+    if not venue.landmarks:
+        return ()
+    pts = shapely.points(np.array([[lm.x_m, lm.y_m] for lm in venue.landmarks], dtype=float))
+    near = shapely.distance(polyline, pts) <= MARKER_ON_ROUTE_M
+    return tuple(sorted(float(m) for m in shapely.line_locate_point(polyline, pts[near])))

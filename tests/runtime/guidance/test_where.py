@@ -54,3 +54,14 @@ def test_standing_at_the_turn_says_so(hall):
     """At the junction (sure to be within a metre, not of which side): the turn, not 'uncertain'."""
     text = run_walk(hall, "cafe", [(0, 0), (0, 9.9)], sigma=lambda t_s: 0.6).where_text()
     assert text.startswith("You are at Hall: turn right.")
+
+
+def test_unsure_with_no_marker_ahead_it_does_not_send_the_walker_to_one(hall, zigzag):
+    """Past the route's last marker, or on a venue without markers, "walk on to the next marker"
+    would send a blind walker looking for a marker that is not there: "keep following the tape"."""
+    past = run_walk(hall, "cafe", [(0, 0), (0, 10), (4, 10)], sigma=lambda t_s: 6.0).where_text()
+    assert past.startswith("Position uncertain, keep following the tape.") and "marker" not in past
+    none = run_walk(zigzag, "top", [(0, 0), (0, 5)], sigma=lambda t_s: 6.0).where_text()
+    assert none.startswith("Position uncertain, keep following the tape.") and "marker" not in none
+    ahead = run_walk(hall, "cafe", [(0, 0), (0, 6)], sigma=lambda t_s: 6.0).where_text()
+    assert ahead.startswith("Position uncertain, walk on to the next marker.")  # m_j at (0, 9.5) is ahead
