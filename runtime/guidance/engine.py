@@ -216,8 +216,12 @@ class GuidanceEngine:
         ahead = any(at_m > along_m for at_m in self._markers_at_m)
         return phrases.say(phrases.UNCERTAIN if ahead else phrases.UNCERTAIN_NO_MARKER, self.language)
 
-    def where_text(self) -> str:
+    def where_text(self, tape_visible: bool | None = None) -> str:
         """What "where am I" says now, from the last update, under the prompts' own uncertainty rule.
+
+        ``tape_visible``: what the camera's latest frame showed (None: no camera, or no recent frame).
+        When known it is said first ("The camera sees the tape." / "The camera does not see the
+        tape now."), and with the tape not seen the walker is "near" the tape's piece, not "on" it.
 
         The tape's two named ends, when the walker is on that piece of the route with probability
         ``p_right_junction`` (given the along-route sigma); the next prompted turn with its distance
@@ -229,14 +233,15 @@ class GuidanceEngine:
         dest = self.destination.name
         if self.arrived:
             return phrases.arrival_text(dest, "", lang=self.language)
+        tape = phrases.where_tape_text(tape_visible, self.language)
+        parts = [tape] if tape else []
         tr = self.tracker
         if tr is None:
-            return phrases.say(phrases.WHERE_UNKNOWN, self.language)
+            return " ".join([*parts, phrases.say(phrases.WHERE_UNKNOWN, self.language)])
         if self._route_status == OFF_ROUTE:
-            return phrases.say(phrases.WHERE_OFF_ROUTE, self.language)
+            return " ".join([*parts, phrases.say(phrases.WHERE_OFF_ROUTE, self.language)])
         sigma, along, p_min = self._sigma_a, tr.along_m, self.config.p_right_junction
         about = sigma >= ABOUT_SIGMA_M
-        parts = []
         pieces = tr.route.pieces
         if pieces:
             piece = pieces[min(tr.piece_index, len(pieces) - 1)]
@@ -245,7 +250,7 @@ class GuidanceEngine:
             names = place_name(self.venue, a), place_name(self.venue, b)
             end_m = piece.start_m + piece.length_m
             if all(names) and p_between(end_m - along, piece.length_m, sigma) >= p_min:
-                parts.append(phrases.where_between_text(*names, lang=self.language))
+                parts.append(phrases.where_between_text(*names, lang=self.language, on_tape=tape_visible is not False))
         turns = self.prompter.turns if self.prompter is not None else []
         ahead = [t for t in turns if t.turn.at_m > along]
         if ahead:

@@ -34,6 +34,8 @@ __all__ = [
     "UNCERTAIN",
     "UNCERTAIN_NO_MARKER",
     "WHERE_OFF_ROUTE",
+    "WHERE_TAPE_NOT_SEEN",
+    "WHERE_TAPE_SEEN",
     "WHERE_UNKNOWN",
     "arrival_text",
     "at_poi_text",
@@ -70,6 +72,9 @@ UNCERTAIN_NO_MARKER = N_("Position uncertain, keep following the tape.")
 HOLD_UPRIGHT = N_("Hold the phone upright, camera towards the floor.")
 WHERE_UNKNOWN = N_("Your position is not known yet. Keep following the tape.")
 WHERE_OFF_ROUTE = N_("You are off the route.")
+#: "where am I": what the camera's last frame showed (only said when that frame is recent)
+WHERE_TAPE_SEEN = N_("The camera sees the tape.")
+WHERE_TAPE_NOT_SEEN = N_("The camera does not see the tape now.")
 UNDER_YOU_M = 0.1  # [m] closer than this the tape is "right under the phone"
 AHEAD_RAD = math.radians(45.0)  # [rad] within this of the heading: ahead
 BEHIND_RAD = math.radians(135.0)  # [rad] beyond this from the heading: behind
@@ -258,9 +263,22 @@ def wrong_way_text(destination: str, lang: str = "en") -> str:
 # uncertainty rule; a place without a name is never named (no node id is ever spoken).
 
 
-def where_between_text(from_name: str, to_name: str, lang: str = "en") -> str:
-    """'You are on the tape between Entrance hall and East corridor.'"""
-    return tr(lang).gettext("You are on the tape between {start} and {end}.").format(start=from_name, end=to_name)
+def where_between_text(from_name: str, to_name: str, lang: str = "en", on_tape: bool = True) -> str:
+    """'You are on the tape between Entrance hall and East corridor.'; ``on_tape`` False (the camera
+    does not see the tape now): 'You are near the tape between ...' (the tracker puts the walker on
+    that piece of the route, not necessarily on the tape itself)."""
+    t = tr(lang)
+    text = (t.gettext("You are on the tape between {start} and {end}.") if on_tape
+            else t.gettext("You are near the tape between {start} and {end}."))
+    return text.format(start=from_name, end=to_name)
+
+
+def where_tape_text(tape_visible: bool | None, lang: str = "en") -> str:
+    """'The camera sees the tape.' / 'The camera does not see the tape now.'; '' when not known
+    (no camera, or no recent frame: nothing is claimed)."""
+    if tape_visible is None:
+        return ""
+    return say(WHERE_TAPE_SEEN if tape_visible else WHERE_TAPE_NOT_SEEN, lang)
 
 
 def where_next_text(distance_m: float, phrase: str, landmark: str = "", about: bool = False,

@@ -52,6 +52,7 @@ __all__ = ["POSE_PERIOD_S", "TRACK_KEEP_RECORDS", "TRACK_TRIM_RECORDS", "NavReco
 
 POSE_PERIOD_S = 0.1  # [s] map matching and guidance run at up to 10 Hz
 POSE_SLACK_S = 0.01  # [s] frame-time jitter tolerated (a 10 Hz beat on a 20 Hz camera stays every 2nd frame)
+TAPE_FRESH_S = 1.0  # [s] "where am I" tells what the camera sees only from a frame at most this old (walk time)
 TRACK_KEEP_RECORDS = 3000  # [records] Navigator.track kept by default: 5 min of poses at 10 Hz (~3.5 MB)
 TRACK_TRIM_RECORDS = 500  # [records] dropped at once beyond the kept ones (50 s of poses)
 
@@ -105,6 +106,8 @@ class Navigator:
         self.destination_changes = 0  # applied by run() from a recording's controls
         self._tape_visible = True
         self._tape_seen = None
+        self._frame_t_s = -float("inf")  # walk time of the last frame the camera stage looked at
+        self._item_t_s = -float("inf")  # walk time of the last item fed
         self._pending_fixes: list = []
         self._junction = None
         self._last_t_s = -float("inf")
@@ -163,7 +166,15 @@ class Navigator:
 
         if self.engine.tracker is None and not self.engine.arrived and self.track and self.track[-1].match is not None:
             return phrases.where_planning_text(self.engine.destination.name, self.engine.language)
-        return self.engine.where_text()
+        return self.engine.where_text(tape_visible=self.tape_visible_now())
+
+    def tape_visible_now(self) -> bool | None:
+        """Whether the camera's latest frame showed the tape; None when that is not known: no camera
+        (PDR only), no frame yet, or the latest frame more than ``TAPE_FRESH_S`` of walk time older
+        than the latest sensor item (the phone stopped sending pictures: nothing is claimed)."""
+        if not self.uses_camera or self._item_t_s - self._frame_t_s > TAPE_FRESH_S:
+            return None
+        return self._tape_visible
 
     def feed(self, item: ImuSample | FrameSample) -> list[GuidanceEvent]:
         """Process one sensor item; the guidance events due now (often none)."""
@@ -173,11 +184,13 @@ class Navigator:
         else:
             pose = self.pipeline.process(item)
             t_s = None if pose is None else pose.t_s
+        self._item_t_s = max(self._item_t_s, item.t_s)
         if isinstance(item, FrameSample):
             self.frames += 1
             vision = getattr(self.pipeline, "last_vision", None)
             if vision is not None and self.uses_camera:
                 self._tape_visible = bool(vision.tape.visible)
+                self._frame_t_s = item.t_s
                 if vision.tape.visible:  # the last measured offset, kept across thinned poses
                     self._tape_seen = vision.tape
                 self._pending_fixes.extend(getattr(vision, "fixes", ()) or ())

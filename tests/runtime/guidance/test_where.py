@@ -65,3 +65,29 @@ def test_unsure_with_no_marker_ahead_it_does_not_send_the_walker_to_one(hall, zi
     assert none.startswith("Position uncertain, keep following the tape.") and "marker" not in none
     ahead = run_walk(hall, "cafe", [(0, 0), (0, 6)], sigma=lambda t_s: 6.0).where_text()
     assert ahead.startswith("Position uncertain, walk on to the next marker.")  # m_j at (0, 9.5) is ahead
+
+
+def test_it_says_first_whether_the_camera_sees_the_tape(hall):
+    """The camera's evidence leads; without the tape in view the walker is "near" its piece, not "on" it."""
+    eng = run_walk(hall, "cafe", [(0, 0), (0, 6)])
+    assert eng.where_text(tape_visible=True) == ("The camera sees the tape. You are on the tape between Start and Hall. "
+                                                 "Next, in 4 metres, turn right at Hall. 14 metres to Cafe.")
+    assert eng.where_text(tape_visible=False) == ("The camera does not see the tape now. You are near the tape between "
+                                                  "Start and Hall. Next, in 4 metres, turn right at Hall. 14 metres to Cafe.")
+    assert "camera" not in eng.where_text(tape_visible=None)  # no camera evidence: nothing is claimed
+
+
+def test_the_tape_state_is_said_even_before_the_position_is_known_but_not_after_arrival(hall):
+    assert GuidanceEngine(hall, "cafe").where_text(tape_visible=False) == (
+        "The camera does not see the tape now. Your position is not known yet. Keep following the tape.")
+    eng = run_walk(hall, "cafe", [(0, 0), (0, 10), (10, 10)])
+    assert eng.where_text(tape_visible=True) == "You have arrived at Cafe."
+
+
+def test_the_tape_state_in_italian(hall):
+    eng = GuidanceEngine(hall, "cafe", language="it")
+    assert eng.where_text(tape_visible=True).startswith("La fotocamera vede il nastro. ")
+    assert eng.where_text(tape_visible=False).startswith("Ora la fotocamera non vede il nastro. ")
+    eng = run_walk(hall, "cafe", [(0, 0), (0, 6)])
+    eng.language = "it"
+    assert "Sei vicino al nastro tra Start e Hall." in eng.where_text(tape_visible=False)

@@ -193,3 +193,22 @@ def test_where_right_after_a_destination_change_says_the_route_is_being_planned(
     events = list(nav.run(items[60:64]))
     assert [e.text for e in events if e.kind == "start"][0].startswith("Route to Toilets")
     assert nav.where_text().endswith("to Toilets.") and "Planning" not in nav.where_text()
+
+
+def test_where_tells_what_the_latest_camera_frame_showed_and_nothing_once_frames_stop(museum, walk):
+    truth, poses = walk
+    nav = _nav(museum, poses, lost=(3.0, 6.0))
+    items = list(_items(truth))
+    k_lost = next(i for i, it in enumerate(items) if isinstance(it, FrameSample) and 4.0 <= it.t_s)
+    list(nav.run(items[:k_lost + 1]))
+    assert nav.where_text().startswith("The camera does not see the tape now. ")
+    k_seen = next(i for i, it in enumerate(items) if isinstance(it, FrameSample) and 7.0 <= it.t_s)
+    list(nav.run(items[k_lost + 1:k_seen + 1]))
+    assert nav.where_text().startswith("The camera sees the tape. ")
+    # the phone stops sending pictures: more than TAPE_FRESH_S of IMU alone, and the camera is not vouched for
+    t0 = items[k_seen].t_s
+    list(nav.run(ImuSample(t0 + 0.01 * k, 0, 0, 9.81, 0, 0, 0) for k in range(1, 150)))
+    assert "camera" not in nav.where_text() and nav.where_text().endswith("to Cafe.")
+    pdr = _nav(museum, poses, uses_camera=False)
+    list(pdr.run(items[:k_seen + 1]))
+    assert "camera" not in pdr.where_text()

@@ -109,6 +109,7 @@ def test_controls_of_a_live_walk(walk_rec):
         d for d in welcome["venue"]["destinations"] if d["id"] == "toilets").items()
     assert n_before > 0
     assert where["position_known"] and "turn left at West corridor" in where["text"]
+    assert where["text"].startswith(("The camera sees the tape. ", "The camera does not see the tape now. "))
     assert where["text"].endswith(" metres to Toilets.") and where["next_junction"] == "west_jn"
     assert not {"hall", "hall_east", "hall_west", "west_jn", "toilets"} & set(where["text"].replace(".", " ").split())
     assert repeat["kind"] == "repeat" and repeat["text"]
