@@ -215,7 +215,35 @@ async function startWalk() {
       if (app.conn && app.conn.sendFrame(t, w, h, jpeg) && staff) staff.frame(canvas);
     });
   } catch (err) {
-    endSession("Cannot guide", `The sensors could not be started: ${err.message}. Reload the page to try again.`);
+    endSession("Cannot guide", `The sensors could not be started: ${err.message}. ${RETRY_HINT}`, undefined, { retry: true });
+  }
+}
+
+const RETRY_HINT = "Tap Try again to start them again. If that fails too, this phone's browser does not give " +
+  "its camera or motion sensors to web pages: try Chrome or Safari, or ask the staff.";
+
+/**
+ * "Try again" after the sensors failed: from this tap (iOS asks for motion permission only from
+ * one), the permissions and the camera are checked again, then a new session to the same
+ * destination starts the walk (its sensors are started anew in startWalk).
+ */
+async function onRetry() {
+  const btn = $("btn-retry");
+  btn.disabled = true;
+  $("btn-again").disabled = true;
+  say("Trying again to start the camera and the motion sensors.");
+  try {
+    const motion = await requestMotionPermission();
+    if (motion !== "granted") throw new Error("motion sensors were not allowed. Allow Motion and Orientation access for this site in the browser settings");
+    await checkCamera();
+    connect(); // welcome -> startWalk (or the recording consent), which shows the walk screen
+  } catch (err) {
+    const text = `Still cannot guide: ${err.message}. ${RETRY_HINT}`;
+    setText("end-text", text);
+    btn.disabled = false;
+    $("btn-again").disabled = false;
+    btn.focus();
+    say(text);
   }
 }
 
@@ -251,6 +279,8 @@ function onArrival(ev) {
   setText("end-text", ev.text);
   haptics.stopLoop();
   $("btn-finish").hidden = false;
+  $("btn-retry").hidden = true;
+  $("btn-again").classList.add("primary");
   showScreen("end");
 }
 
@@ -265,13 +295,18 @@ function stopStreaming() {
   app.wakeLock = null;
 }
 
-function endSession(title, text, spoken = text) {
+/** The end screen; ``retry``: the problem may pass (sensors), and "Try again" is offered first. */
+function endSession(title, text, spoken = text, { retry = false } = {}) {
   stopStreaming();
   if (app.conn) { app.conn.control("stop"); app.conn.close(); }
   app.conn = null;
   setText("end-title", title);
   setText("end-text", text);
   $("btn-finish").hidden = true;
+  $("btn-retry").hidden = !retry;
+  $("btn-retry").disabled = false;
+  $("btn-again").disabled = false;
+  $("btn-again").classList.toggle("primary", !retry);
   showScreen("end");
   say(spoken);
 }
@@ -318,6 +353,7 @@ function wire() {
   $("btn-consent-yes").addEventListener("click", startWalk);
   $("btn-consent-no").addEventListener("click", () => endSession("Guidance stopped", "Nothing was recorded. Ask the staff if you want to be guided without recording."));
   $("btn-finish").addEventListener("click", stopByVisitor);
+  $("btn-retry").addEventListener("click", onRetry);
   $("btn-again").addEventListener("click", () => {
     if (app.conn && app.conn.open) showDestinations();
     else window.location.reload();

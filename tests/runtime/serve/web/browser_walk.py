@@ -22,6 +22,7 @@ the live walk's time is the simulated walk's time minus ``first frame - stream z
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import inspect
 import json
 import time
@@ -115,6 +116,7 @@ class WalkRun:
     cuts: int = 0
     arrived: bool = False
     missing_features: dict = field(default_factory=dict)
+    sensor_failure: dict = field(default_factory=dict)
     console: list[str] = field(default_factory=list)
 
     def events(self) -> list[dict]:
@@ -342,6 +344,48 @@ async def missing_features(browser, base: str, run: WalkRun, shots: Path) -> Non
     await ctx.close()
 
 
+async def sensor_failure(browser, base: str, run: WalkRun, shots: Path) -> None:
+    """No motion-sensor readings (no override): the end screen says so and offers "Try again";
+    once the sensors give readings, that button starts the walk (then it is stopped)."""
+    ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+                                    permissions=["accelerometer", "gyroscope", "camera"])
+    await ctx.add_init_script(INIT_SCRIPT)
+    page = await ctx.new_page()
+    cdp = await ctx.new_cdp_session(page)
+    out = run.sensor_failure
+    try:
+        await page.goto(f"{base}/v/demo-museum?from=entrance")
+        await page.get_by_role("button", name="Start", exact=True).click()
+        await page.get_by_role("button", name="Cafe").click()
+        with contextlib.suppress(Exception):  # the server records: consent first
+            await page.get_by_role("button", name="I agree, start guiding").click(timeout=10_000)
+        await page.get_by_role("heading", name="Cannot guide").wait_for(timeout=20_000)
+        await audit(page, "cannot-guide", run, shots)
+        out.update(await page.evaluate(SCREEN_STATE))
+        for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
+            await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
+            await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+        await page.get_by_role("button", name="Try again").click()
+        with contextlib.suppress(Exception):
+            await page.get_by_role("button", name="I agree, start guiding").click(timeout=10_000)
+        await page.get_by_role("button", name="Where am I?").wait_for(timeout=20_000)
+        with contextlib.suppress(Exception):  # the walk's first pose plans the route
+            await page.wait_for_function("window.__spy.speech.some((u) => u.text.startsWith('Route to'))", timeout=20_000)
+        out["after_retry"] = await page.evaluate(SCREEN_STATE)
+        await page.get_by_role("button", name="Stop guidance").click()
+    finally:
+        await ctx.close()
+
+
+SCREEN_STATE = """() => ({
+    screen: document.body.dataset.screen, heading: document.querySelector(`#screen-${document.body.dataset.screen} h1`).textContent,
+    focus: document.activeElement ? document.activeElement.textContent.trim() : null,
+    text: document.getElementById('end-text').textContent,
+    buttons: [...document.querySelectorAll('button')].filter((b) => b.offsetParent !== null).map((b) => b.textContent.trim()),
+    assertive: document.getElementById('live-assertive').textContent,
+    spoken: window.__spy.speech.map((u) => u.text) })"""
+
+
 async def run_walk(run: WalkRun, base: str, y4m: Path, imu: np.ndarray, relay, shots: Path,
                    cut_at_s: float = 7.0) -> None:
     """The whole browser session; fills ``run`` with what it saw (also when a step fails)."""
@@ -359,6 +403,7 @@ async def run_walk(run: WalkRun, base: str, y4m: Path, imu: np.ndarray, relay, s
             await motion_conversion(ctx, base, run)
             await module_checks(ctx, base, run)
             await missing_features(browser, base, run, shots)
+            await sensor_failure(browser, base, run, shots)
         finally:
             await browser.close()
 

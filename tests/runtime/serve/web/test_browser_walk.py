@@ -203,6 +203,8 @@ def test_the_buttons_repeat_answer_pause_and_resume(live):
     assert repeat and repeat[0]["text"] in spoken, "Repeat last instruction: the server's repeat was spoken"
     where = [r["msg"] for r in run.received if r["msg"]["type"] == "where"]
     assert where and where[0]["text"] in spoken, "Where am I?: the answer was spoken"
+    assert where[0]["text"].startswith(("The camera sees the tape. ", "The camera does not see the tape now. ")), \
+        "Where am I?: it says whether the camera sees the tape"
     assert "Guidance paused. Tap Resume guidance to go on." in spoken and "Guidance resumed." in spoken
 
 
@@ -319,7 +321,7 @@ def test_every_screen_passes_axe_and_is_photographed_at_phone_size(live):
     run, out = live
     audited = set(run.axe)
     assert {"start", "destination", "consent", "walk-controls", "stopped", "staff",
-            "no-vibration-no-wakelock"} <= audited
+            "no-vibration-no-wakelock", "cannot-guide"} <= audited
     assert "arrived" in audited or not run.arrived
     bad = {name: [v for v in found if v["impact"] in ("serious", "critical")] for name, found in run.axe.items()}
     assert not any(bad.values()), json.dumps(bad, indent=1)
@@ -352,3 +354,17 @@ def test_devicemotion_is_converted_to_android_axes(live):
     assert sample is not None
     assert sample[1:] == pytest.approx([0.5, 2.5, 9.3, 0.1, -0.2, 0.3], abs=2e-3)
     assert run.page_stats["imuSource"] in ("generic-sensor", "devicemotion")
+
+
+def test_a_sensor_failure_offers_try_again_and_it_starts_the_walk(live):
+    """What the end screen says and what it offers agree: "Tap Try again", and a Try again button
+    (focus on the heading, the text in the assertive live region) that starts the walk once the
+    sensors give readings."""
+    run, _ = live
+    sf = run.sensor_failure
+    assert sf.get("heading") == "Cannot guide", sf
+    assert "Tap Try again" in sf["text"] and "Reload" not in sf["text"], sf["text"]
+    assert sf["buttons"][0] == "Try again", sf["buttons"]
+    assert sf["focus"] == "Cannot guide" and sf["assertive"] == sf["text"] and sf["text"] in sf["spoken"]
+    assert sf.get("after_retry", {}).get("screen") == "walk", sf
+    assert any(t.startswith("Route to Cafe") for t in sf["after_retry"]["spoken"]), sf["after_retry"]["spoken"]
