@@ -54,7 +54,7 @@ TAPE_FRAMES = 3  # frames seeing the tape after a barometer confirmation before 
 UNCERTAIN_REPEAT_S = 20.0  # [s]
 STILL_AT_DOOR_M = 3.0  # [m] a marker of the start level this close to the connector's door: not taken yet
 UNCERTAIN_TEXT = "Position uncertain: the floor is not confirmed yet."
-GRAVITY_S = 1.5  # [s] at the lift door: the mean specific force over this long is gravity (the rider waits)
+STILL_STD_MPS2 = 0.15  # [m/s^2] the phone still: its specific force's magnitude varies less than this
 RIDE_LP_S = 1.0  # [s] the vertical acceleration is averaged over this long (a step's swing cancels)
 RIDE_ACCEL_MPS2 = 0.25  # [m/s^2] a lift starting or braking: the averaged vertical acceleration beyond this ...
 RIDE_QUIET_MPS2 = 0.1  # [m/s^2] ... and after braking, back under this for RIDE_END_S: the ride has ended
@@ -67,20 +67,21 @@ INSIDE_AFTER_S = 10.0  # [s] after the lift's expected wait, its inside text is 
 class _LiftRide:
     """What the phone's IMU and barometer tell of a lift ride, from the door on.
 
-    The rider stands at the door first: the mean specific force of the first ``GRAVITY_S`` is
-    gravity. Then the acceleration along gravity, averaged over ``RIDE_LP_S`` (a step's swing
-    cancels, a lift's push does not): beyond ``RIDE_ACCEL_MPS2`` the ride has started; the opposite
-    sign (braking) and then quiet for ``RIDE_END_S``: it has ended. A height change of
-    ``RIDE_BARO_M`` also says it started. The yaw turned about gravity since then says the rider
-    probably stepped in and turned (evidence, not proof: the inside text is worded "Once inside").
+    Gravity is the mean specific force over a still stretch (the spread of its magnitude under
+    ``STILL_STD_MPS2`` for ``RIDE_LP_S``) ending ``RIDE_LP_S`` ago, updated until the ride starts
+    (a mean over walking is not gravity: it read 0.16 m/s^2 short and no ride ended). The
+    acceleration along it, averaged over ``RIDE_LP_S`` (a step's swing cancels, a lift's push does
+    not): beyond ``RIDE_ACCEL_MPS2`` the ride has started; the opposite sign (braking) and then
+    quiet for ``RIDE_END_S``: it has ended. A height change of ``RIDE_BARO_M`` also says it
+    started. The yaw turned about gravity since the door says the rider probably stepped in and
+    turned (evidence, not proof: the inside text is worded "Once inside").
     """
 
     def __init__(self, t0: float) -> None:
         self.t0 = t0
-        self._g: list[tuple[float, float, float]] = []
+        self._raw: deque[tuple[float, float, float, float]] = deque()
         self._up: tuple[float, float, float] | None = None
         self._g_norm = 0.0
-        self._win: deque[tuple[float, float]] = deque()
         self.started_t: float | None = None
         self.ended_t: float | None = None
         self._sign = 0.0
@@ -89,27 +90,35 @@ class _LiftRide:
         self.yaw_rad = 0.0
         self._last_t: float | None = None
 
-    def imu(self, s: ImuSample) -> None:
-        if self._up is None:
-            self._g.append((s.ax, s.ay, s.az))
-            if s.t_s - self.t0 >= GRAVITY_S and len(self._g) >= 10:
-                m = [sum(v[i] for v in self._g) / len(self._g) for i in range(3)]
-                self._g_norm = math.sqrt(sum(c * c for c in m))
-                self._up = tuple(c / self._g_norm for c in m) if self._g_norm > 0 else None
-                self._g = []
-            self._last_t = s.t_s
+    def _gravity(self, t_s: float) -> None:
+        seg = [r for r in self._raw if t_s - 2.0 * RIDE_LP_S <= r[0] < t_s - RIDE_LP_S]
+        if len(seg) < 10 or seg[-1][0] - seg[0][0] < 0.8 * RIDE_LP_S:
             return
-        up = self._up
+        norms = [math.sqrt(r[1] ** 2 + r[2] ** 2 + r[3] ** 2) for r in seg]
+        mean_n = sum(norms) / len(norms)
+        if math.sqrt(sum((x - mean_n) ** 2 for x in norms) / len(norms)) > STILL_STD_MPS2:
+            return
+        m = [sum(r[i] for r in seg) / len(seg) for i in (1, 2, 3)]
+        self._g_norm = math.sqrt(sum(c * c for c in m))
+        if self._g_norm > 0:
+            self._up = (m[0] / self._g_norm, m[1] / self._g_norm, m[2] / self._g_norm)
+
+    def imu(self, s: ImuSample) -> None:
         dt = 0.0 if self._last_t is None else max(s.t_s - self._last_t, 0.0)
         self._last_t = s.t_s
-        self.yaw_rad += (s.gx * up[0] + s.gy * up[1] + s.gz * up[2]) * dt
-        vert = s.ax * up[0] + s.ay * up[1] + s.az * up[2] - self._g_norm
-        self._win.append((s.t_s, vert))
-        while self._win and self._win[0][0] < s.t_s - RIDE_LP_S:
-            self._win.popleft()
-        if self._win[-1][0] - self._win[0][0] < 0.8 * RIDE_LP_S or self.ended_t is not None:
+        self._raw.append((s.t_s, s.ax, s.ay, s.az))
+        while self._raw and self._raw[0][0] < s.t_s - 2.0 * RIDE_LP_S:
+            self._raw.popleft()
+        if self.started_t is None:
+            self._gravity(s.t_s)
+        up = self._up
+        if up is None or self.ended_t is not None:
             return
-        lp = sum(v for _, v in self._win) / len(self._win)
+        self.yaw_rad += (s.gx * up[0] + s.gy * up[1] + s.gz * up[2]) * dt
+        win = [r for r in self._raw if r[0] >= s.t_s - RIDE_LP_S]
+        if win[-1][0] - win[0][0] < 0.8 * RIDE_LP_S:
+            return
+        lp = sum(r[1] * up[0] + r[2] * up[1] + r[3] * up[2] for r in win) / len(win) - self._g_norm
         if self.started_t is None:
             if abs(lp) > RIDE_ACCEL_MPS2:
                 self.started_t, self._sign = s.t_s, math.copysign(1.0, lp)

@@ -35,20 +35,25 @@ def _at_door(library, t0=20.0):
     return nav, nav._arrived_at_connector(ev)
 
 
-def _ride(t0, wait_s, turn_rad, seed=0):
-    """IMU at 100 Hz: waiting at the door, turning inside, up 3 m (0.8 m/s^2 to 1 m/s), the doors."""
+def _ride(t0, wait_s, turn_rad, seed=0, walk_s=0.0):
+    """IMU at 100 Hz: (the last steps to the door: a swing whose mean is not g,) waiting at the
+    door, turning inside, up 3 m (0.8 m/s^2 to 1 m/s), the doors."""
     rng = np.random.default_rng(seed)
-    phases = [(wait_s, 0.0, 0.0), (2.5, 0.0, turn_rad / 2.5), (1.25, 0.8, 0.0), (1.75, 0.0, 0.0),
+    phases = [(walk_s, "walk", 0.0), (wait_s, 0.0, 0.0), (2.5, 0.0, turn_rad / 2.5), (1.25, 0.8, 0.0), (1.75, 0.0, 0.0),
               (1.25, -0.8, 0.0), (2.0, 0.0, 0.0)]
     out, t, marks = [], t0, []
     for dur, a, w in phases:
         marks.append(t)
         for _ in range(int(round(dur * 100))):
             f = rng.normal(0.0, 0.05, 3)
-            out.append(ImuSample(t, f[0], f[1], G + a + f[2], 0.0, 0.0, w + rng.normal(0.0, 0.003)))
+            if a == "walk":  # steps at 2 Hz; the mean along gravity 0.3 m/s^2 short of g
+                a_t = 2.5 * math.sin(4.0 * math.pi * t) - 0.6 * math.sin(2.0 * math.pi * t) ** 2
+            else:
+                a_t = a
+            out.append(ImuSample(t, f[0], f[1], G + a_t + f[2], 0.0, 0.0, w + rng.normal(0.0, 0.003)))
             t += 0.01
     marks.append(t)
-    return out, marks  # marks: wait, turn, accel, cruise, brake, doors, end
+    return out, marks[1:]  # marks: wait, turn, accel, cruise, brake, doors, end
 
 
 def test_at_the_lift_door_only_the_call_is_said(library):
@@ -58,10 +63,12 @@ def test_at_the_lift_door_only_the_call_is_said(library):
                      "Press the up button to call it."]
 
 
-@pytest.mark.parametrize("turn", [math.pi, 0.0])
-def test_inside_once_in_the_car_and_the_way_out_once_the_ride_ended(library, turn):
+@pytest.mark.parametrize("turn, walk_s", [(math.pi, 0.0), (0.0, 0.0), (math.pi, 2.0)])
+def test_inside_once_in_the_car_and_the_way_out_once_the_ride_ended(library, turn, walk_s):
+    """(walk_s: the door's text is said ~2 m before it, the rider still walking: gravity taken as
+    the mean over those steps left a bias and the ride's end was never seen.)"""
     nav, _ = _at_door(library)
-    imu, (wait, turned, accel, cruise, brake, doors, end) = _ride(20.0, 6.0, turn)
+    imu, (wait, turned, accel, cruise, brake, doors, end) = _ride(20.0, 6.0, turn, walk_s=walk_s)
     said = [e for s in imu for e in nav.feed(s) if e.kind == "connector"]
     inside = [e for e in said if "Press the button for level 1, First floor." in e.text]
     leave = [e for e in said if e.text.startswith("When the doors open at level 1")]
