@@ -158,13 +158,30 @@ class Navigator:
         self.engine = engine
         return engine.destination.id
 
+    def repeat_last(self, t_s: float) -> GuidanceEvent | None:
+        """The last spoken instruction again (kind ``repeat``); right after a destination change,
+        before the next pose plans the new route, that the route is being planned (the old route's
+        last words would be stale, and silence would leave the visitor waiting)."""
+        ev = self.engine.repeat_last(t_s, kind=None)
+        if ev is None and self._planning():
+            from runtime.guidance import phrases
+
+            ev = GuidanceEvent(t_s=t_s, kind="repeat", earcon="info",
+                               text=phrases.where_planning_text(self.engine.destination.name, self.engine.language))
+        return ev
+
+    def _planning(self) -> bool:
+        """A destination chosen (or changed), its route not planned yet, the position known."""
+        return (self.engine.tracker is None and not self.engine.arrived and bool(self.track)
+                and self.track[-1].match is not None)
+
     def where_text(self) -> str:
         """What "where am I" says now (:meth:`GuidanceEngine.where_text`); right after a destination
         change, before the next pose plans its route, that the route is being planned (the position
         is known: "not known yet" would be false)."""
         from runtime.guidance import phrases
 
-        if self.engine.tracker is None and not self.engine.arrived and self.track and self.track[-1].match is not None:
+        if self._planning():
             return phrases.where_planning_text(self.engine.destination.name, self.engine.language)
         return self.engine.where_text(tape_visible=self.tape_visible_now())
 

@@ -140,7 +140,7 @@ class Walk:
 
     def repeat(self, t_s: float) -> GuidanceEvent | None:
         """The last spoken instruction again (kind ``repeat``)."""
-        return self.nav.engine.repeat_last(t_s, kind=None)
+        return self.nav.repeat_last(t_s)
 
     def change_destination(self, ref: str) -> str:
         """Guide to another POI from where the visitor is (:meth:`Navigator.change_destination`)."""

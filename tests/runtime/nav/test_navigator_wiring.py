@@ -190,8 +190,14 @@ def test_where_right_after_a_destination_change_says_the_route_is_being_planned(
     assert nav.where_text().endswith("to Cafe.")
     assert nav.change_destination("toilets") == "toilets"
     assert nav.where_text() == "Planning the route to Toilets."  # the position is known: not "not known yet"
+    # Repeat pressed now: not silence (the new route has said nothing yet), not the old route's words
+    again = nav.repeat_last(3.0)
+    assert again.kind == "repeat" and again.text == "Planning the route to Toilets."
     events = list(nav.run(items[60:64]))
-    assert [e.text for e in events if e.kind == "start"][0].startswith("Route to Toilets")
+    start = [e for e in events if e.kind == "start"][0]
+    assert start.text.startswith("Route to Toilets")
+    said = [e.text for e in nav.engine.events if e.text]
+    assert nav.repeat_last(4.0).text == said[-1] and said[0] == start.text  # then the new route's own last words
     assert nav.where_text().endswith("to Toilets.") and "Planning" not in nav.where_text()
 
 
