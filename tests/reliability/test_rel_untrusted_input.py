@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import socket
 import subprocess
 from pathlib import Path
@@ -46,7 +47,11 @@ def test_python_tags_are_refused_with_a_message_and_never_run(tmp_path, tag, cap
     folder = tmp_path / "v"
     folder.mkdir()
     text = DEMO.joinpath("venue.yaml").read_text() if DEMO.is_dir() else DEMO.read_text()
-    text = text.replace("name: Demo Museum", "name: " + tag.format(marker=marker), 1)
+    # the venue's top-level name, whatever it reads (plain or per language): the test must really
+    # plant the tag (it stopped doing so, silently, when the demo's name became {en: ..., it: ...})
+    text, planted = re.subn(r"^name: .*$", lambda m: "name: " + tag.format(marker=marker), text, count=1,
+                            flags=re.MULTILINE)
+    assert planted == 1
     (folder / "venue.yaml").write_text(text)
     venue, problems = read_venue(folder)
     errors = [p for p in problems if p.severity == "error"]
