@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -30,6 +31,7 @@ import numpy as np
 
 from authoring.errors import EditError
 from authoring.plan import Plan
+from runtime.imagesize import header_size
 from runtime.venue.model import Underlay, Venue
 
 __all__ = ["LoadedUnderlay", "load_underlays", "pixel_to_venue", "venue_to_pixel", "from_two_points",
@@ -161,24 +163,11 @@ def floor_info_placement(image: Path) -> tuple[float, tuple[float, float], str] 
 
 
 def _declared_size(data: bytes) -> tuple[int, int] | None:
-    """(width, height) a PNG or JPEG says it has, read from its header (before decoding it); None if not found."""
-    if data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR":
-        return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
-    if data[:2] == b"\xff\xd8":
-        k = 2
-        while k + 9 < len(data):
-            if data[k] != 0xFF:
-                k += 1
-                continue
-            marker = data[k + 1]
-            if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7 or marker == 0xFF:
-                k += 1 if marker == 0xFF else 2
-                continue
-            length = int.from_bytes(data[k + 2:k + 4], "big")
-            if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):  # a start of frame
-                return int.from_bytes(data[k + 7:k + 9], "big"), int.from_bytes(data[k + 5:k + 7], "big")
-            k += 2 + length
-    return None
+    """(width, height) the image's header declares (before decoding it); None if not found."""
+    try:
+        return header_size(data)
+    except struct.error:  # a header cut short
+        return None
 
 
 def _read_image(path: Path) -> np.ndarray:
