@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -263,18 +264,10 @@ class _ImuOut:
         add = self.w.add_imu
         for lo in range(0, n, _SLICE):  # Python floats for a slice at a time: the peak stays small
             sl = slice(lo, lo + _SLICE)
-            t_s = data.t_s[sl]
-            zeros = np.zeros((t_s.size, 3))
-            acc = (data.acc[sl] if data.acc is not None else zeros).tolist()
-            gyro = (data.gyro[sl] if data.gyro is not None else zeros).tolist()
-            mag = data.mag[sl].tolist() if data.mag is not None else None
-            for i, t in enumerate(t_s.tolist()):
-                if mag is None:
-                    add(ImuSample(t, *acc[i], *gyro[i]))
-                else:
-                    add(ImuSample(t, *acc[i], *gyro[i], *mag[i]))
+            for sample in slice_samples(data, sl):
+                add(sample)
             if data.extra:
-                self.w.add_extra(t_s, {k: v[sl] for k, v in data.extra.items()})
+                self.w.add_extra(data.t_s[sl], {k: v[sl] for k, v in data.extra.items()})
         if self.n == 0:
             self.first_t = float(data.t_s[0])
         self.n += n
@@ -366,6 +359,17 @@ def write_recording_stream(out: str | os.PathLike, meta: RecordingMeta, stream, 
 
 #: pressure units a barometer file may use -> hPa per unit
 PRESSURE_UNITS = {"hpa": 1.0, "mbar": 1.0, "millibar": 1.0, "kpa": 10.0, "pa": 0.01}
+
+
+def slice_samples(data: ImuArrays, sl: slice) -> Iterator[ImuSample]:
+    """The samples of ``data[sl]`` as Python values (converted a slice at a time: the peak stays small)."""
+    t_s = data.t_s[sl]
+    zeros = np.zeros((t_s.size, 3))
+    acc = (data.acc[sl] if data.acc is not None else zeros).tolist()
+    gyro = (data.gyro[sl] if data.gyro is not None else zeros).tolist()
+    mag = data.mag[sl].tolist() if data.mag is not None else None
+    for i, t in enumerate(t_s.tolist()):
+        yield ImuSample(t, *acc[i], *gyro[i], *(mag[i] if mag is not None else ()))
 
 
 def pressure_samples(t_s: np.ndarray, values: np.ndarray, unit: str, label: str, notes: list[str]) -> tuple:

@@ -42,7 +42,7 @@ import numpy as np
 
 from runtime.errors import RecordingError, UsageError
 from runtime.recording import rows as R
-from runtime.recording.importers.common import (ImportReport, ImuArrays, acc_scale_from_gravity, acc_unit_from_median,
+from runtime.recording.importers.common import (slice_samples, ImportReport, ImuArrays, acc_scale_from_gravity, acc_unit_from_median,
                                                 check_out, check_rate, rate_problem, write_recording_stream)
 from runtime.recording.meta import RecordingMeta
 from runtime.values import ImuSample
@@ -494,14 +494,7 @@ def _all_vocab() -> set[str]:
 def _samples(chunk: ImuArrays, slice_rows: int = 4096) -> Iterator[ImuSample]:
     """The samples of a chunk, converted to Python values a slice at a time (the peak stays small)."""
     for lo in range(0, chunk.t_s.size, slice_rows):
-        sl = slice(lo, lo + slice_rows)
-        t_s = chunk.t_s[sl]
-        zeros = np.zeros((t_s.size, 3))
-        acc = (chunk.acc[sl] if chunk.acc is not None else zeros).tolist()
-        gyro = (chunk.gyro[sl] if chunk.gyro is not None else zeros).tolist()
-        mag = chunk.mag[sl].tolist() if chunk.mag is not None else None
-        for i, t in enumerate(t_s.tolist()):
-            yield ImuSample(t, *acc[i], *gyro[i], *(mag[i] if mag is not None else ()))
+        yield from slice_samples(chunk, slice(lo, lo + slice_rows))
 
 
 def iter_csv_imu(path: str | os.PathLike, columns: list[str] | None, header: bool = True, *,
