@@ -178,11 +178,13 @@ class Navigator:
     def where_text(self) -> str:
         """What "where am I" says now (:meth:`GuidanceEngine.where_text`); right after a destination
         change, before the next pose plans its route, that the route is being planned (the position
-        is known: "not known yet" would be false)."""
+        is known: "not known yet" would be false), after what the camera sees, as every answer starts."""
         from runtime.guidance import phrases
 
         if self._planning():
-            return phrases.where_planning_text(self.engine.destination.name, self.engine.language)
+            lang = self.engine.language
+            tape = phrases.where_tape_text(self.tape_visible_now(), lang)
+            return " ".join(p for p in (tape, phrases.where_planning_text(self.engine.destination.name, lang)) if p)
         return self.engine.where_text(tape_visible=self.tape_visible_now())
 
     def tape_visible_now(self) -> bool | None:

@@ -189,7 +189,10 @@ def test_where_right_after_a_destination_change_says_the_route_is_being_planned(
     list(nav.run(items[:60]))
     assert nav.where_text().endswith("to Cafe.")
     assert nav.change_destination("toilets") == "toilets"
-    assert nav.where_text() == "Planning the route to Toilets."  # the position is known: not "not known yet"
+    # the position is known: not "not known yet"; what the camera sees first, as in every answer
+    seen = "The camera sees the tape." if nav.tape_visible_now() else "The camera does not see the tape now."
+    assert nav.tape_visible_now() is not None
+    assert nav.where_text() == f"{seen} Planning the route to Toilets."
     # Repeat pressed now: not silence (the new route has said nothing yet), not the old route's words
     again = nav.repeat_last(3.0)
     assert again.kind == "repeat" and again.text == "Planning the route to Toilets."
