@@ -10,9 +10,24 @@ not and the branches. Each photo and each video runs through its own :class:`Vis
 
 Scores: tape precision (frames reported with tape that have it) and recall (frames with tape
 reported), the tape's heading in the image (the reported floor line projected back into the
-image, against the labelled line, as undirected lines folded to (-90, 90] deg from "up") with its
-sign, junction precision and recall, and per labelled branch whether a reported branch lies
-within ``BRANCH_TOLERANCE_DEG``.
+image, against the labelled line, as undirected lines folded to (-90, 90] deg from "up"), the
+heading *sign* (the direction along the tape, below), junction precision and recall, and per
+labelled branch whether a reported branch lies within ``BRANCH_TOLERANCE_DEG``.
+
+Heading sign: on every frame reported with tape, the direction along the tape the stage reports
+(``angle_rad``, which way the tape runs, not only its line) against the direction the labels give
+(``direction:`` on the item or its set, one of :data:`DIRECTIONS`):
+
+- ``lines``: each labelled line's point order, from (x1, y1) to (x2, y2), is the direction (for
+  bi-colour tape the one with the left colour on the left); the reported direction, projected into
+  the image, is right when it is within 90 deg of the nearest labelled line's;
+- ``forward``: the tape runs away from the camera on the floor (footage taken travelling along the
+  tape, camera ahead): right when the reported direction points ahead (device +y);
+- ``none``: nothing in the frame tells the direction (single-colour tape in a still photo): any
+  direction the stage claims as resolved is wrong.
+
+A frame whose observation says the order is unresolved (single-colour tape: the direction is the
+tracker's, from the IMU heading and the graph) is counted as *unresolved*, neither right nor wrong.
 """
 
 from __future__ import annotations
@@ -38,7 +53,8 @@ FORMAT = "arianna-vision-labels/1"
 BRANCH_TOLERANCE_DEG = 10.0  # [deg] a labelled branch is found when a reported one is this close
 LABEL_TARGETS = {"tape_precision_min": 0.98, "tape_recall_min": 0.90, "sign_wrong_max": 0, "junction_false_max": 0,
                  "branches_within_deg": BRANCH_TOLERANCE_DEG, "false_tape_on_negatives_max": 0}  # issue 18
-SIGN_DEADBAND_DEG = 2.0  # [deg] labelled lines this close to "up" have no heading sign to get right
+DIRECTIONS = ("lines", "forward", "none")  # how a labels item gives the direction along its tape (module doc)
+SIGNS = ("right", "wrong", "unresolved")  # a detected frame's heading sign
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +68,7 @@ class FrameScore:
     junction: bool
     junction_seen: bool
     heading_err_deg: float = math.nan
-    sign_ok: bool | None = None
+    sign: str = ""  # one of SIGNS on a frame reported with tape whose labels give a direction, else ""
     branches: int = 0
     branches_found: int = 0
     note: str = ""
@@ -76,12 +92,11 @@ class LabelScores:
         jfp = self._count(lambda f: not f.junction and f.junction_seen)
         jpos = self._count(lambda f: f.junction)
         errs = [f.heading_err_deg for f in self.frames if math.isfinite(f.heading_err_deg)]
-        signs = [f.sign_ok for f in self.frames if f.sign_ok is not None]
         return {"frames": len(self.frames), "tape_frames": pos, "tape_precision": tp / (tp + fp) if tp + fp else math.nan,
                 "tape_recall": tp / pos if pos else math.nan, "false_tape": fp,
                 "heading_err_median_deg": float(np.median(errs)) if errs else math.nan,
                 "heading_err_max_deg": max(errs) if errs else math.nan, "heading_scored": len(errs),
-                "sign_wrong": sum(1 for s in signs if not s), "sign_scored": len(signs),
+                **{f"sign_{k}": self._count(lambda f, k=k: f.sign == k) for k in SIGNS},
                 "junction_precision": jtp / (jtp + jfp) if jtp + jfp else math.nan,
                 "junction_recall": jtp / jpos if jpos else math.nan, "junction_false": jfp,
                 "branches": sum(f.branches for f in self.frames), "branches_found": sum(f.branches_found for f in self.frames)}
@@ -199,16 +214,54 @@ def _pipelines(tape: dict, camera: CameraModel, models_for) -> Iterator[tuple[st
                                                band_width_m=float(tape["band_width_m"]), color_models=models_for(left, right))
 
 
-def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str) -> FrameScore:
+def tape_image_direction(obs: TapeObservation, camera: CameraModel) -> float:
+    """The reported tape's direction along it in the image [deg from "up", not folded]; NaN off the image."""
+    a = obs.angle_rad
+    p0 = device_offset(obs.offset_m, a) * right_normal(a)
+    uv = _project(camera, np.array([p0, p0 + 0.05 * direction(a)]))
+    return math.nan if uv is None else _image_angle(*(uv[1] - uv[0]))
+
+
+def _direction(s: dict, item: dict, where: str) -> str | None:
+    """The item's ``direction:`` (or its set's); required on an item with tape in view."""
+    d = item.get("direction", s.get("direction"))
+    if d is None and item.get("tape"):
+        raise UsageError(f"{item.get('file') or item.get('synthetic')}: an item with tape in view needs a direction",
+                         where=where, hint=f"add direction: one of {', '.join(DIRECTIONS)} to the item or its set")
+    if d is not None and d not in DIRECTIONS:
+        raise UsageError(f"direction {d!r} is not one of {', '.join(DIRECTIONS)}", where=where)
+    if d == "lines" and not item.get("lines"):
+        raise UsageError(f"{item.get('file')}: direction: lines needs the item's lines", where=where)
+    return d
+
+
+def _sign(t: TapeObservation, item: dict, camera: CameraModel, how: str | None) -> str:
+    """Heading sign of a frame reported with tape (module doc); "" when the labels give no direction."""
+    if not t.visible or how is None:
+        return ""
+    if not t.order_resolved:
+        return "unresolved"
+    if how == "none":
+        return "wrong"  # a direction claimed that nothing in the frame shows
+    if how == "forward":
+        return "right" if math.cos(t.angle_rad) > 0.0 else "wrong"
+    got = tape_image_direction(t, camera)
+    if not math.isfinite(got):
+        return "wrong"
+    wanted = [_line_angle(seg) for seg in item["lines"]]  # the nearest labelled line (by its undirected angle)
+    want = min(wanted, key=lambda w: abs(_fold(got - w)))
+    return "right" if abs(math.remainder(got - want, 360.0)) < 90.0 else "wrong"
+
+
+def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str, how: str | None) -> FrameScore:
     t, j = r.tape, r.junction
-    err, sign = math.nan, None
+    err = math.nan
     lines = item.get("lines") or []
     if t.visible and lines:
         got = tape_image_angle(t, camera)
         want = _fold(_line_angle(lines[0]))
         err = abs(_fold(got - want))
-        if abs(want) > SIGN_DEADBAND_DEG:
-            sign = (got > 0) == (want > 0)
+    sign = _sign(t, item, camera, how)
     wanted = [_line_angle(b) for b in item.get("branches") or []]
     found = 0
     if j is not None and wanted:
@@ -261,6 +314,7 @@ def _score_folds(scores: LabelScores, s: dict, root: Path, where: str, folds: in
     left, right = (colors[0], colors[0]) if len(colors) == 1 else (colors[0], colors[1])
     width = float(tape["band_width_m"])
     items = s.get("items") or []
+    hows = [_direction(s, item, where) for item in items]
     frames = [(i, name, img) for i, item in enumerate(items) for name, img in _frames(root, item, where)]
     if not frames:
         return
@@ -298,7 +352,8 @@ def _score_folds(scores: LabelScores, s: dict, root: Path, where: str, folds: in
                                                   lambda _l, _r: models))
             for j, (name, img) in enumerate(run):
                 r = pipe.process(FrameSample(0.05 * j, j, img))
-                scores.frames.append(_score_frame(r, items[item_index], camera, str(s.get("name")), name))
+                scores.frames.append(_score_frame(r, items[item_index], camera, str(s.get("name")), name,
+                                                  hows[item_index]))
 
 
 def _boxes(model: ColorModel) -> str:
@@ -307,6 +362,7 @@ def _boxes(model: ColorModel) -> str:
 
 def _score_item(scores: LabelScores, s: dict, item: dict, root: Path, where: str, models_for) -> None:
     """Every frame of one item through a fresh pipeline per colour set (a video's frames through one)."""
+    how = _direction(s, item, where)
     frames = list(_frames(root, item, where))
     if not frames:
         return
@@ -316,7 +372,7 @@ def _score_item(scores: LabelScores, s: dict, item: dict, root: Path, where: str
         for k, (name, img) in enumerate(frames):
             r = pipe.process(FrameSample(0.05 * k, k, img))
             label = name if len(list(_pipelines_names(s["tape"]))) == 1 else f"{name} [{colors}]"
-            scores.frames.append(_score_frame(r, item, camera, str(s.get("name")), label))
+            scores.frames.append(_score_frame(r, item, camera, str(s.get("name")), label, how))
 
 
 def _pipelines_names(tape: dict) -> list[str]:
@@ -332,7 +388,8 @@ def label_misses(scores: LabelScores) -> list[str]:
     if not t["tape_recall"] >= LABEL_TARGETS["tape_recall_min"]:
         out.append(f"tape recall {t['tape_recall']:.3f} < {LABEL_TARGETS['tape_recall_min']}")
     if t["sign_wrong"]:
-        out.append(f"heading sign wrong on {t['sign_wrong']} frames")
+        out.append(f"heading sign wrong on {t['sign_wrong']} of {t['sign_right'] + t['sign_wrong']} frames "
+                   f"with the order resolved")
     if t["junction_false"]:
         out.append(f"{t['junction_false']} junctions on frames without one")
     if t["branches_found"] < t["branches"]:

@@ -2,7 +2,9 @@
 # Paths are relative to this file's folder. Image coordinates are pixels of the file as stored,
 # x right, y down; a line is its centreline through two points [x1, y1, x2, y2]; an angle in the
 # image is measured from "up" (towards smaller y), counter-clockwise positive (towards the left),
-# and a branch points away from the crossing.
+# and a branch points away from the crossing. `direction:` (on a set or an item) says which way the
+# tape runs, for the heading sign: `lines` (each line's point order), `forward` (away from the camera
+# on the floor: footage taken travelling along the tape) or `none` (nothing in the frame shows it).
 format: arianna-vision-labels/1
 sets:
   - name: robocup-rescue-line
@@ -11,6 +13,9 @@ sets:
     # default field of view, held at 9 cm, the height at which 19 mm electrical tape is ~110 px wide.
     camera: {height_m: 0.09, pitch_deg: 0.0}
     tape: {colors: [black], band_width_m: 0.019}
+    # single-colour tape in still photos taken with no travel: nothing shows which way it runs, so
+    # the stage must say the order is unresolved (a direction it claims as resolved is scored wrong)
+    direction: none
     # colours calibrated as an installer would (calibrate_colors, no labels used): each photo is
     # scored with the colour model fitted on the other five, never on itself
     calibrate: {folds: 6}
@@ -38,6 +43,9 @@ sets:
     # half as wide and a quarter of its area on the floor, under the band evidence's minimums.
     camera: {height_m: 0.20, pitch_deg: 80.0, diagonal_fov_deg: 120.0}
     tape: {colors: [blue], band_width_m: 0.048}
+    # the car drives forward along its lane on every frame (checked by eye on every 20th frame): each
+    # tape in view runs from the image's bottom towards the horizon, away from the camera
+    direction: forward
     # colours calibrated as an installer would (calibrate_colors on the frames, no labels used):
     # the first half of the video is scored with the model fitted on the second half and the other
     # way round. (road1_240x320.png, a still of the same track in daylight, is no help: under the

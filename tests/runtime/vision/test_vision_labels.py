@@ -4,8 +4,9 @@ Runs the photos and the negatives of tests/data/real-tape-labels/labels.yaml (~3
 file through the command (~10 s of CPU with the 222-frame video). Both real sets are scored with
 colour models calibrated on their other frames (held out, no labels used). What is asserted is
 what holds today and must not get worse: no false tape and no false junction anywhere, the tape
-recall target met, the photos' tape and junctions seen, the straight photo's heading; the L photo's
-branches are still missed (the command exits 1 and says so).
+recall target met, the photos' tape and junctions seen, the straight photo's heading, the heading
+sign never wrong (single-colour tape: unresolved on every detected frame); the L photo's branches
+are still missed (the command exits 1 and says so).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ def test_no_false_tape_and_no_false_junction(photos_and_negatives) -> None:
 def test_the_robocup_photos(photos_and_negatives) -> None:
     frames = {f.name: f for f in photos_and_negatives.frames if f.set == "robocup-rescue-line"}
     assert all(f.seen for f in frames.values())  # black single-colour tape in all six
+    assert {f.sign for f in frames.values()} == {"unresolved"}  # and the stage says it cannot tell its direction
     straight = frames["straight.png"]
     assert not straight.junction_seen and straight.heading_err_deg < 2.0
     crossings = [frames[n] for n in ("junction.png", "junc2.png", "junc3.png", "junc4.png")]
@@ -59,6 +61,7 @@ def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, caps
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     total = next(r for r in lines if r.get("summary"))
     assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
+    assert total["sign_wrong"] == 0 and total["sign_unresolved"] == sum(r["seen"] for r in lines if "seen" in r)
     assert math.isclose(total["tape_precision"], 1.0) and total["tape_recall"] >= 0.90
     assert not any("tape recall" in m for m in lines[-1]["misses"])
     assert any("branches" in m for m in lines[-1]["misses"])
@@ -71,3 +74,51 @@ def test_a_bad_labels_file_is_a_usage_error(tmp_path) -> None:
     (tmp_path / "l.yaml").write_text("format: other\n")
     assert main(["vision", "--eval-labels", str(tmp_path / "l.yaml")]) == 2
     assert main(["vision"]) == 2
+
+
+def _directed_labels(tmp_path, colors: list[str], items: list[dict]) -> Path:
+    """Two rendered photos of a bi-colour tape (blue left of yellow walking world +y) and a labels file."""
+    import cv2
+
+    from runtime.camera import camera_from_fov
+
+    from .synth import Scene, TapeRay, render
+
+    cam = camera_from_fov(192, 144, 77.3, 1.1, 20.0)
+    scene = Scene([TapeRay(0.0, 0.0, math.pi / 2)])
+    cv2.imwrite(str(tmp_path / "ahead.png"), render(cam, scene, 0.0, 0.0, math.pi / 2))  # the tape runs up the image
+    cv2.imwrite(str(tmp_path / "behind.png"), render(cam, scene, 0.0, 0.0, -math.pi / 2))  # ... and down it
+    labels = {"format": "arianna-vision-labels/1", "sets": [{
+        "name": "rendered", "root": str(tmp_path), "camera": {"height_m": 1.1, "pitch_deg": 20.0},
+        "tape": {"colors": colors, "band_width_m": 0.05}, "items": items}]}
+    path = tmp_path / "labels.yaml"
+    path.write_text(yaml.safe_dump(labels), encoding="utf-8")
+    return path
+
+
+UP, DOWN = [95.5, 143, 95.5, 0], [95.5, 0, 95.5, 143]
+
+
+def test_the_heading_sign_is_the_direction_along_the_tape(tmp_path) -> None:
+    """Bi-colour tape resolves its direction: right against the labelled direction, wrong against the
+    reverse, with lines or with direction: forward; single-colour tape is counted as unresolved."""
+    items = [{"file": "ahead.png", "tape": True, "direction": "lines", "lines": [UP]},
+             {"file": "ahead.png", "tape": True, "direction": "lines", "lines": [DOWN]},
+             {"file": "ahead.png", "tape": True, "direction": "forward"},
+             {"file": "behind.png", "tape": True, "direction": "lines", "lines": [DOWN]},
+             {"file": "behind.png", "tape": True, "direction": "forward"},
+             {"file": "behind.png", "tape": True, "direction": "none"}]
+    scores = evaluate_labels(_directed_labels(tmp_path, ["blue", "yellow"], items))
+    assert [f.seen for f in scores.frames] == [True] * 6
+    assert [f.sign for f in scores.frames] == ["right", "wrong", "right", "right", "wrong", "wrong"]
+    t = scores.totals()
+    assert (t["sign_right"], t["sign_wrong"], t["sign_unresolved"]) == (3, 3, 0)
+    single = evaluate_labels(_directed_labels(tmp_path, ["blue"], items)).frames
+    assert [f.seen for f in single] == [True] * 6 and {f.sign for f in single} == {"unresolved"}
+
+
+def test_an_item_with_tape_needs_a_direction(tmp_path) -> None:
+    path = _directed_labels(tmp_path, ["blue", "yellow"], [{"file": "ahead.png", "tape": True, "lines": [UP]}])
+    assert main(["vision", "--eval-labels", str(path)]) == 2
+    path = _directed_labels(tmp_path, ["blue", "yellow"], [{"file": "ahead.png", "tape": True, "direction": "up"}])
+    assert main(["vision", "--eval-labels", str(path)]) == 2
