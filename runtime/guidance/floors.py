@@ -26,12 +26,12 @@ import dataclasses
 import math
 
 from runtime.guidance.wording import Instruction, distance_phrase, route_instructions
-from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter
+from runtime.venue.levelroute import PROFILE_LABELS, ConnectorLeg, FloorLeg, LevelRoute, LevelRouter, NoRoute
 from runtime.venue.levels import level_phrase
 from runtime.venue.model import Venue
 
 __all__ = ["handrail_phrase", "approach_text", "connector_texts", "where_tape_starts", "next_bearing", "arrival_bearing",
-           "facing_text",
+           "facing_text", "no_route_text",
            "level_route_instructions", "MIN_RUN_M"]
 
 MIN_RUN_M = 1.0  # [m] ends of stairs closer than this on the plan (a switchback stair): no direction said
@@ -64,6 +64,32 @@ def approach_text(leg: ConnectorLeg, distance_m: float, about: bool = False) -> 
         head = "In about " + head[3:]
     lead = f"{head}, {k.spoken_name}" if head != "Now" else _cap(k.spoken_name) + " is here"
     return f"{lead}. The tape ends at {where}."
+
+
+def no_route_text(venue: Venue, err: NoRoute, destination: str, profile: str) -> str:
+    """What a visitor is told when no route meets their needs, and what they can do: "There is no
+    route to Map room that meets your route needs, Lift only: Map room is on level 1, First floor,
+    and from level 0, Ground floor, the only way up is by the stairs or the escalator. Choose
+    other route needs or another destination, or ask the staff for help." (``destination``: its
+    spoken name; ``profile``: the profile asked for, named as the page names it)."""
+    label = PROFILE_LABELS.get(profile, profile)
+    tail = "Choose other route needs or another destination, or ask the staff for help."
+    if err.disconnected or not err.goal_level or not err.start_level:
+        return f"There is no route along the tapes from here to {destination}. Choose another destination, or ask the staff for help."
+    goal, start = venue.level(err.goal_level), venue.level(err.start_level)
+    where = f"{destination} is on {level_phrase(goal)}"
+    if not err.avoided:
+        return (f"There is no route to {destination}: {where}, and nothing leads to that floor from here. "
+                "Ask the staff for help.")
+    names: list[str] = []
+    for k in err.avoided:
+        if k.spoken_name not in names:
+            names.append(k.spoken_name)
+    ways = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+    way = "up" if goal.ordinal > start.ordinal else "down"
+    here = f"from {level_phrase(start)}" if len(err.reach) <= 1 else "from the floors it reaches"
+    return (f"There is no route to {destination} that meets your route needs, {label}: {where}, and {here}, "
+            f"the only way {way} is by {ways}. {tail}")
 
 
 def _way(leg: ConnectorLeg) -> str:

@@ -34,17 +34,17 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 
 from runtime.guidance.engine import find_poi
-from runtime.guidance.floors import approach_text, connector_texts, next_bearing
+from runtime.guidance.floors import approach_text, connector_texts, next_bearing, no_route_text
 from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, p_between
 from runtime.nav.session import StartPose, start_from_place
 from runtime.recording.pressure import height_change_m
 from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
 from runtime.venue.graph import VenueGraph
-from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter
+from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter, NoRoute, check_profile
 from runtime.venue.levels import level_phrase, on_level
 from runtime.venue.model import Poi, Venue
 
-__all__ = ["LevelNavigator", "BARO_TOL_M", "UNCERTAIN_TEXT"]
+__all__ = ["LevelNavigator", "BARO_TOL_M", "UNCERTAIN_TEXT", "LOCATING_TEXT"]
 
 BARO_BASE_S = 3.0  # [s] readings before the connector that make its baseline
 BARO_TOL_M = 0.8  # [m] a level's height difference is matched within this
@@ -54,6 +54,7 @@ TAPE_FRAMES = 3  # frames seeing the tape after a barometer confirmation before 
 UNCERTAIN_REPEAT_S = 20.0  # [s]
 STILL_AT_DOOR_M = 3.0  # [m] a marker of the start level this close to the connector's door: not taken yet
 UNCERTAIN_TEXT = "Position uncertain: the floor is not confirmed yet."
+LOCATING_TEXT = "Your position is not known yet. Keep following the tape to a floor marker."
 STILL_STD_MPS2 = 0.15  # [m/s^2] the phone still: its specific force's magnitude varies less than this
 RIDE_LP_S = 1.0  # [s] the vertical acceleration is averaged over this long (a step's swing cancels)
 RIDE_ACCEL_MPS2 = 0.25  # [m/s^2] a lift starting or braking: the averaged vertical acceleration beyond this ...
@@ -148,26 +149,40 @@ def _connector_poi(view: Venue, graph: VenueGraph, leg: ConnectorLeg) -> Poi:
 class LevelNavigator:
     """Guides a walk whose route changes level (see the module doc).
 
+    ``start`` None (the live server, a visitor who did not scan a place): the position and the
+    level are unknown until the first marker is read; "Your position is not known yet" until then,
+    and the route is planned from that marker.
+
     Attributes:
-        route: the plan (re-planned after an unexpected level); level: the level confirmed, "" while
-        uncertain; events: every event so far; confirmations: (t_s, level, "marker"/"barometer").
+        route: the plan (re-planned after an unexpected level; None while the start is unknown);
+        level: the level confirmed, "" while uncertain; events: every event so far; confirmations:
+        (t_s, level, "marker"/"barometer"); no_route: the sentence said when no route meets the
+        profile from where the walker was found ("" otherwise).
+
+    Raises:
+        NoRoute: no route from ``start`` under ``profile`` (the message says why).
     """
 
-    def __init__(self, venue: Venue, start: str, destination: str, camera: object, *, profile: str = "shortest",
-                 mode: str = "fused", guidance: object | None = None, tracker_config: object | None = None) -> None:
+    def __init__(self, venue: Venue, start: str | None, destination: str, camera: object, *,
+                 profile: str = "shortest", mode: str = "fused", guidance: object | None = None,
+                 tracker_config: object | None = None, keep_track: int | None = None,
+                 language: str | None = None) -> None:
         self.venue = venue
         self.router = LevelRouter(venue)
-        self.destination = destination
+        self.destination = find_poi(venue, destination).id
         self.profile = profile
         self.camera = camera
         self.mode = mode
         self.guidance = guidance
         self.tracker_config = tracker_config
-        self.route: LevelRoute = self.router.route(start, destination, profile)
+        self.keep_track = keep_track
+        self.language = language
+        check_profile(profile)
+        self.route: LevelRoute | None = self.router.route(start, self.destination, profile) if start else None
         self.events: list[GuidanceEvent] = []
         self.confirmations: list[tuple[float, str, str]] = []
-        self.level = self.route.floors[0].level
-        self._legs = list(self.route.legs)
+        self.level = self.route.floors[0].level if self.route is not None else ""
+        self._legs = list(self.route.legs) if self.route is not None else []
         self._nav = None
         self._connector: ConnectorLeg | None = None
         self._evidence_vision = None
@@ -181,7 +196,18 @@ class LevelNavigator:
         self._lift_said: dict[str, list[str]] = {}  # the lift's texts not said yet: "inside", "leave"
         self._lift_ev: GuidanceEvent | None = None
         self._approach_told = False  # "In 5 metres, the lift." said on this leg
-        self._start_leg(self._legs.pop(0), start_place=start)
+        self._pending: tuple[str, str] | None = None  # a destination change asked on a connector: (poi id, profile)
+        self._locating = self.route is None  # the start unknown: waiting for a marker
+        self._stuck: StartPose | None = None  # no route under the profile from here: where the walker was
+        self.no_route = ""
+        if self.route is None:
+            self._uncertain_t = -math.inf
+            if mode != "pdr":
+                from runtime.vision.pipeline import VisionPipeline
+
+                self._evidence_vision = VisionPipeline(camera, venue, markers=True)
+        else:
+            self._start_leg(self._legs.pop(0), start_place=start)
 
     # ------------------------------------------------------------------ legs
 
@@ -201,8 +227,11 @@ class LevelNavigator:
         if pose is None:
             pose = start_from_place(graph, start_place, target)
         self._nav = Navigator.create(view, graph, target, self.camera, mode=self.mode, start=pose,
-                                     guidance=self.guidance, tracker_config=self.tracker_config, keep_track=None)
+                                     guidance=self.guidance, tracker_config=self.tracker_config,
+                                     keep_track=self.keep_track, language=self.language)
+        self._view = view
         self.level = leg.level
+        self._leg = leg
         self._approach_told = False
 
     def _start_text(self, ev: GuidanceEvent) -> GuidanceEvent:
@@ -297,18 +326,26 @@ class LevelNavigator:
         out = [GuidanceEvent(t_s, "level", f"You are {'still ' if still else ''}on {level_phrase(self.venue.level(level))}.",
                              earcon="info", extra={"level": level, "by": how})] + pending
         node = next((n for n in leg.connector.nodes if self.venue.node(n).level == level), None)
-        if level == leg.to_level and self._legs and isinstance(self._legs[0], FloorLeg):
+        pending, self._pending = self._pending, None
+        if pending is not None:  # a destination (or needs) changed on the way: planned from the new floor
+            self.destination, self.profile = pending
+        if level == leg.to_level and self._legs and isinstance(self._legs[0], FloorLeg) and pending is None:
             place = node
-        else:  # another level than planned (or back where it started): plan again from there
+        else:  # another level than planned (or back where it started, or a new destination): plan again from there
             start = node if pose is None else self.router.graph(level).nearest(pose.x_m, pose.y_m)
-            self.route = self.router.route(start, self.destination, self.profile, start_level=level)
+            try:
+                self.route = self.router.route(start, self.destination, self.profile, start_level=level)
+            except NoRoute as err:
+                self._connector, self.level = None, level
+                return out + self._no_route(t_s, err, level, pose, node)
             self._legs = list(self.route.legs)
             if pose is None and node is not None:
                 place = node
             else:
                 place = None
-            out.append(GuidanceEvent(t_s, "reroute", "New route from here." if still else
-                                     "This is not the floor planned. New route from here.", extra={"level": level}))
+            if still or level != leg.to_level:
+                out.append(GuidanceEvent(t_s, "reroute", "New route from here." if still else
+                                         "This is not the floor planned. New route from here.", extra={"level": level}))
         self._connector = None
         self.level = level
         leg_next = self._legs.pop(0)
@@ -360,6 +397,157 @@ class LevelNavigator:
             return []
         return [self._lift_event(t_s, x, "leave") for x in said["leave"]]
 
+    def _no_route(self, t_s: float, err: NoRoute, level: str, pose: StartPose | None, node: str | None) -> list[GuidanceEvent]:
+        """No route under the profile from where the walker now is: said once, plainly; nothing is
+        guided until the visitor chooses other needs or another destination (:meth:`change_destination`)."""
+        self._nav, self._legs, self._evidence_vision, self._waiting = None, [], None, None
+        if pose is None:
+            p = self.venue.node(node) if node is not None else None
+            pose = StartPose(t_s, p.x_m if p else math.nan, p.y_m if p else math.nan, 0.0)
+        self._stuck = pose
+        self.level = level
+        self.no_route = no_route_text(self.venue, err, find_poi(self.venue, self.destination).name, self.profile)
+        return [GuidanceEvent(t_s, "no_route", self.no_route, earcon="alert", extra={"level": level})]
+
+    def _locate(self, item: FrameSample) -> list[GuidanceEvent]:
+        """The start unknown: the first marker read gives the level and the place; the route is planned from it."""
+        vis = self._evidence_vision.process(item)
+        fix = vis.fixes[0] if vis.fixes else None
+        if fix is None:
+            return []
+        level = self.venue.landmark(fix.landmark_id).level
+        pose = StartPose(item.t_s, fix.x_m, fix.y_m, fix.heading_rad)
+        self._locating, self._evidence_vision = False, None
+        self.confirmations.append((item.t_s, level, "marker"))
+        out = [GuidanceEvent(item.t_s, "level", f"You are on {level_phrase(self.venue.level(level))}.",
+                             earcon="info", extra={"level": level, "by": "marker"})]
+        try:
+            self.route = self.router.route(self.router.graph(level).nearest(pose.x_m, pose.y_m), self.destination,
+                                           self.profile, start_level=level)
+        except NoRoute as err:
+            return out + self._no_route(item.t_s, err, level, pose, None)
+        self._legs = list(self.route.legs)
+        self._start_leg(self._legs.pop(0), pose=pose)
+        return out
+
+    # ------------------------------------------------------------------ the visitor's controls (live)
+
+    @property
+    def current(self):
+        """The navigator of the floor leg being walked, None while the floor (or the place) is not known."""
+        return self._nav
+
+    @property
+    def tape_after_m(self) -> float:
+        """[m] of tape on the route's later floor legs (after the current one)."""
+        return sum(leg.route.length_m for leg in self._legs if isinstance(leg, FloorLeg))
+
+    def change_destination(self, destination: str, profile: str | None = None) -> str:
+        """Guide to another POI (id or name), or with other needs (``profile``), from where the walker is.
+
+        On a floor leg the tracker keeps its state and a new route is planned from the nearest tape
+        (its start is said: "Route to ..."); on a connector (the floor not known) the change is made
+        when the floor is confirmed, if a route exists from the connector's far end; after "no
+        route", from where the walker was. Returns "" when done, else the sentence that says why no
+        route meets the needs (nothing changes then).
+
+        Raises:
+            UsageError: an unknown POI or profile.
+        """
+        poi = find_poi(self.venue, destination)
+        profile = profile or self.profile
+        check_profile(profile)
+        name = poi.name
+        if self._connector is not None:  # on the lift or stairs: planned when the floor is known
+            leg = self._connector
+            try:
+                self.router.route(leg.leave, poi.id, profile, start_level=leg.to_level)
+            except NoRoute as err:
+                return no_route_text(self.venue, err, name, profile)
+            self._pending = (poi.id, profile)
+            return ""
+        if self._locating or (self._nav is None and self._waiting is None and self._stuck is None):
+            self.destination, self.profile = poi.id, profile
+            return ""
+        if self._waiting is not None:
+            level, pose = self.level, self._waiting[1]
+        elif self._stuck is not None:
+            level, pose = self.level, self._stuck
+        else:
+            level = self.level
+            rec = self._nav.track[-1] if self._nav.track else None
+            pose = (StartPose(rec.pose.t_s, rec.pose.x_m, rec.pose.y_m, rec.pose.heading_rad) if rec is not None
+                    else None)
+        graph = self.router.graph(level)
+        start = graph.nearest(pose.x_m, pose.y_m) if pose is not None else None
+        if start is None:  # no pose yet on this leg: from where the leg starts
+            start = self._leg.route.start
+        try:
+            route = self.router.route(start, poi.id, profile, start_level=level)
+        except NoRoute as err:
+            return no_route_text(self.venue, err, name, profile)
+        self.destination, self.profile, self.route = poi.id, profile, route
+        legs = list(route.legs)
+        first = legs.pop(0)
+        self._legs = legs
+        if self._stuck is not None:
+            pose, self._stuck, self.no_route = self._stuck, None, ""
+            self._start_leg(first, pose=dataclasses.replace(pose, t_s=self._last_t))
+            return ""
+        if self._waiting is not None:
+            self._waiting = (first, self._waiting[1])
+            return ""
+        nxt = legs[0] if legs else None
+        if isinstance(nxt, ConnectorLeg):
+            view = on_level(self.venue, level)
+            door = _connector_poi(view, VenueGraph(view), nxt)
+            view = dataclasses.replace(view, pois=view.pois + (door,))
+            self._nav.change_destination(door.id, graph=VenueGraph(view))
+            self._view = view
+        else:
+            view = on_level(self.venue, level)
+            self._nav.change_destination(poi.id, graph=VenueGraph(view))
+            self._view = view
+        self._approach_told = False
+        return ""
+
+    def repeat_last(self, t_s: float) -> GuidanceEvent | None:
+        """The last spoken instruction again (kind ``repeat``); right after a destination change on a
+        floor leg, that the route is being planned (as the one-floor navigator says)."""
+        if self._nav is not None and self._nav._planning():
+            return self._nav.repeat_last(t_s)
+        last = next((e for e in reversed(self.events) if e.text and e.kind != "repeat"), None)
+        if last is None:
+            return None
+        ev = dataclasses.replace(last, t_s=t_s, kind="repeat", extra={**last.extra, "of": last.kind})
+        self.events.append(ev)
+        return ev
+
+    def where_text(self) -> str:
+        """What "where am I" says: on a floor leg the one-floor answer (to the connector's door, then
+        which connector leads on to the destination's floor); on a connector that the floor is not
+        confirmed yet and where the route goes; while the start is unknown, that it is."""
+        dest = find_poi(self.venue, self.destination).name
+        if self._stuck is not None:
+            return self.no_route
+        if self._locating:
+            return LOCATING_TEXT
+        if self._connector is not None:
+            leg = self._connector
+            return (f"{UNCERTAIN_TEXT} The route takes {leg.connector.spoken_name} to "
+                    f"{level_phrase(self.venue.level(leg.to_level))}, then on to {dest}.")
+        if self._waiting is not None:
+            return (f"You are on {level_phrase(self.venue.level(self.level))}. Guidance to {dest} goes on once the "
+                    "camera sees the tape.")
+        text = self._nav.where_text() if self._nav is not None else ""
+        nxt = self._legs[0] if self._legs else None
+        if isinstance(nxt, ConnectorLeg):
+            last = next(lg for lg in reversed(self._legs) if isinstance(lg, FloorLeg))
+            text += (f" There, {nxt.connector.spoken_name} to {level_phrase(self.venue.level(nxt.to_level))}"
+                     + (f"; {dest} is on {level_phrase(self.venue.level(last.level))}." if last.level != nxt.to_level
+                        else f", then on to {dest}."))
+        return text.strip()
+
     # ------------------------------------------------------------------ evidence
 
     def _barometer(self, t_s: float) -> str | None:
@@ -406,7 +594,13 @@ class LevelNavigator:
             self.events.extend(out)
             return out
         out: list[GuidanceEvent] = []
-        if self._nav is not None:
+        if self._locating:
+            if isinstance(item, FrameSample) and self._evidence_vision is not None:
+                out.extend(self._locate(item))
+            if self._locating and t - self._uncertain_t >= UNCERTAIN_REPEAT_S:
+                self._uncertain_t = t
+                out.append(GuidanceEvent(t, "uncertain", LOCATING_TEXT, earcon="alert", extra={"level": ""}))
+        elif self._nav is not None:
             for ev in self._nav.feed(item):
                 if ev.kind == "arrival" and self._legs and isinstance(self._legs[0], ConnectorLeg):
                     out.extend(self._arrived_at_connector(ev))
@@ -450,9 +644,10 @@ class LevelNavigator:
 
     @property
     def arrived(self) -> bool:
-        """True once the final destination's arrival was said."""
-        return (any(e.kind == "arrival" for e in self.events) and not self._legs and self._connector is None
-                and self._waiting is None)
+        """True once the final destination's arrival was said (and not undone by a new destination)."""
+        nav = self._nav
+        return (nav is not None and nav.engine.arrived and not self._legs and self._connector is None
+                and self._waiting is None and self._stuck is None)
 
 
 def _median(values: list[float]) -> float:

@@ -143,17 +143,18 @@ class Navigator:
         """Every event the guidance emitted, those towards earlier destinations of the walk first."""
         return self._earlier_events + self.engine.events if self._earlier_events else self.engine.events
 
-    def change_destination(self, destination: str) -> str:
+    def change_destination(self, destination: str, graph: VenueGraph | None = None) -> str:
         """Guide to another POI (id or name) from here on; the tracker and the map matcher keep their state.
 
         A new guidance engine takes over (same graph and guidance settings): it plans its route from the
         next map-matched pose and says so ("Route to ..."). The events said so far stay in :attr:`events`.
-        Returns the POI id.
+        Returns the POI id. ``graph``: the same tape with other points of interest (a walk across
+        levels adds the door of the connector it now heads for); default the engine's own.
 
         Raises:
             UsageError: no such POI (the message lists the destinations).
         """
-        engine = GuidanceEngine(self.engine.graph, destination, self.engine.config, self.engine.language)
+        engine = GuidanceEngine(graph or self.engine.graph, destination, self.engine.config, self.engine.language)
         self._earlier_events = self._earlier_events + self.engine.events
         self.engine = engine
         return engine.destination.id

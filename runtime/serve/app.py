@@ -22,7 +22,7 @@ from aiohttp import WSCloseCode, WSMsgType, web
 
 from runtime.errors import AriannaError
 from runtime.serve.protocol import (HARD_MESSAGE_BYTES, PROTOCOL, Control, Destination, Hello, ImuBatch, Limits,
-                                    Orientation, Ping, ProtocolError, parse_frame, parse_text)
+                                    Orientation, Ping, PressureBatch, ProtocolError, parse_frame, parse_text)
 from runtime.serve.session import Session
 from runtime.serve.venues import ServedVenue
 from runtime.serve.workers import make_walks
@@ -264,6 +264,8 @@ class Server:
         if poi is not None:
             try:
                 await session.begin(poi.id, at_hello=True)
+            except ProtocolError as err:  # no route under the visitor's needs: said after the welcome
+                errors.append(err)
             except AriannaError as exc:
                 errors.append(ProtocolError("bad_value", f"the walk cannot start: {exc.message}"))
         conn.send(self._welcome(session, resumed=False))
@@ -298,6 +300,7 @@ class Server:
                 "venue": session.served.summary(session.language), "destination": session.destination,
                 "start": session.start,
                 "recording": self.record_dir is not None,
+                **({"profile": session.profile} if session.served.venue.levels else {}),
                 "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx,
                            "cy": cam.cy, "height_m": cam.height_m, "pitch_deg": cam.pitch_deg,
                            **({"dist": list(cam.dist)} if cam.distorted else {})},
@@ -334,6 +337,8 @@ class Server:
     async def _dispatch(self, session: Session, msg: object, now: float) -> None:
         if isinstance(msg, ImuBatch):
             session.on_imu(msg, now)
+        elif isinstance(msg, PressureBatch):
+            session.on_pressure(msg, now)
         elif isinstance(msg, Control):
             await session.on_control(msg)
         elif isinstance(msg, Destination):

@@ -3,7 +3,8 @@
 :func:`plan_replay` turns a recording into the messages a phone would send: IMU batches every
 ``batch_ms`` (each sent when its last sample is due) and one ``ARF1`` frame message per frame
 (PNG, lossless, so the server sees the recording's pixels; or JPEG, as a phone sends), in the
-order they become due. :func:`replay` sends them paced (``speed`` x real time) or as fast as the
+order they become due, and the barometer's readings (a recording's ``pressure.csv``) as
+``pressure`` messages, each sent with the IMU batch it falls in. :func:`replay` sends them paced (``speed`` x real time) or as fast as the
 socket takes them (``speed=None``), collects everything the server says, and ends with
 ``control: stop`` (the server feeds what waits, closes the walk and says ``bye``).
 """
@@ -68,8 +69,23 @@ def plan_replay(path: str, *, batch_ms: float = 50.0, image_format: str = "png",
 
     from runtime.recording import open_recording
 
+    from runtime.recording.pressure import read_pressure
+
     rec = open_recording(path)
     messages: list[tuple[float, str | bytes]] = []
+    baro = read_pressure(rec)
+    if baro is not None:  # one message per IMU batch interval, sent just before that interval's IMU batch
+        rows: list[list[float]] = []
+        end = batch_ms / 1000.0
+        for p in baro.samples:
+            if p.t_s >= end and rows:
+                messages.append((rows[-1][0] / 1000.0, json.dumps({"type": "pressure", "samples": rows})))
+                rows = []
+            while p.t_s >= end:
+                end += batch_ms / 1000.0
+            rows.append([p.t_s * 1000.0, p.hpa])
+        if rows:
+            messages.append((rows[-1][0] / 1000.0, json.dumps({"type": "pressure", "samples": rows})))
     batch: list[list[float]] = []
     batch_end = batch_ms / 1000.0
     n_imu = 0
@@ -99,11 +115,15 @@ def plan_replay(path: str, *, batch_ms: float = 50.0, image_format: str = "png",
 
 
 def hello_message(plan: ReplayPlan, venue: str, destination: str | None, start: str | None, *,
-                  stats: bool = False, resume: str | None = None, model: str = "replay") -> dict[str, Any]:
-    """The hello of a replay (t0_ms = 0: the walk time is the recording's)."""
-    return {"type": "hello", "protocol": 1, "venue": venue, "destination": destination, "start": start,
-            "device": {"model": model, "platform": "replay"}, "orientation": "portrait",
-            "camera": camera_dict(plan.camera), "t_ms": 0.0, "t0_ms": 0.0, "resume": resume, "stats": stats}
+                  stats: bool = False, resume: str | None = None, model: str = "replay",
+                  profile: str | None = None) -> dict[str, Any]:
+    """The hello of a replay (t0_ms = 0: the walk time is the recording's); ``profile``: the route needs."""
+    out = {"type": "hello", "protocol": 1, "venue": venue, "destination": destination, "start": start,
+           "device": {"model": model, "platform": "replay"}, "orientation": "portrait",
+           "camera": camera_dict(plan.camera), "t_ms": 0.0, "t0_ms": 0.0, "resume": resume, "stats": stats}
+    if profile is not None:
+        out["profile"] = profile
+    return out
 
 
 async def _receive(ws: aiohttp.ClientWebSocketResponse, out: ReplayResult) -> None:
@@ -131,7 +151,7 @@ async def _receive(ws: aiohttp.ClientWebSocketResponse, out: ReplayResult) -> No
 async def replay(url: str, plan: ReplayPlan, venue: str, destination: str | None, start: str | None, *,
                  speed: float | None = 1.0, stats: bool = False, stop: bool = True,
                  session: aiohttp.ClientSession | None = None, ssl: Any = True, timeout_s: float = 120.0,
-                 upto_s: float = math.inf) -> ReplayResult:
+                 upto_s: float = math.inf, profile: str | None = None) -> ReplayResult:
     """Replay ``plan`` against the server at ``url`` (``ws://host:port/ws``); what the server said."""
     own = session is None
     session = session or aiohttp.ClientSession()
@@ -139,7 +159,7 @@ async def replay(url: str, plan: ReplayPlan, venue: str, destination: str | None
     try:
         async with session.ws_connect(url, ssl=ssl, max_msg_size=0) as ws:
             receiver = asyncio.get_running_loop().create_task(_receive(ws, out))
-            await ws.send_str(json.dumps(hello_message(plan, venue, destination, start, stats=stats)))
+            await ws.send_str(json.dumps(hello_message(plan, venue, destination, start, stats=stats, profile=profile)))
             t0 = time.monotonic()
             for due_s, payload in plan.messages:
                 if due_s > upto_s or ws.closed:  # (the server may refuse the session: its error is kept)

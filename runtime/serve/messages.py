@@ -14,7 +14,10 @@ from runtime.values import GuidanceEvent
 
 __all__ = ["event_message", "haptic_message", "priority_of", "HIGH_KINDS", "LOW_KINDS"]
 
-HIGH_KINDS = frozenset({"turn", "arrival", "off_tape", "wrong_way", "reroute", "uncertain", "hold_upright"})
+# (across levels: the connector's texts come with "Position uncertain" right after them; as "normal"
+# the page would cut the lift's call text for it: a high message never cuts another high one)
+HIGH_KINDS = frozenset({"turn", "arrival", "off_tape", "wrong_way", "reroute", "uncertain", "hold_upright",
+                        "approach", "connector", "level", "no_route"})
 LOW_KINDS = frozenset({"poi", "progress"})
 _BY_TIMINGS = {p.timings_ms: p for p in PATTERNS.values()}
 

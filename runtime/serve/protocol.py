@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = ["PROTOCOL", "Limits", "ProtocolError", "Hello", "CameraSpec", "ImuBatch", "FrameMsg", "Control",
-           "Destination", "Orientation", "Ping", "parse_text", "parse_frame", "image_size", "FRAME_MAGIC",
+           "Destination", "Orientation", "Ping", "PressureBatch", "PROFILE_IDS", "MAX_PRESSURE_BATCH", "parse_text", "parse_frame", "image_size", "FRAME_MAGIC",
            "FRAME_HEADER", "CONTROL_ACTIONS", "ORIENTATIONS"]
 
 PROTOCOL = 1
@@ -38,6 +38,9 @@ PITCH_DEG = (-10.0, 80.0)  # [deg] phone tilt
 ABS_ACCEL = 1000.0  # [m/s^2] beyond this an accelerometer value is not a phone's
 ABS_GYRO = 100.0  # [rad/s] beyond this a gyroscope value is not a phone's
 ABS_T_MS = 1e13  # [ms] client times beyond this (300 years) are not a clock
+PRESSURE_HPA = (300.0, 1100.0)  # [hPa] a barometer reading outside this is not air pressure on Earth's surface
+MAX_PRESSURE_BATCH = 100  # [readings] in one pressure message at most
+PROFILE_IDS = ("shortest", "avoid-stairs", "avoid-escalators", "lift-only")  # runtime.venue.levelroute.PROFILES
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,7 @@ class Limits:
     max_imu_batch: int = 400
     max_imu_hz: float = 500.0
     max_text_hz: float = 60.0
+    max_pressure_hz: float = 50.0
     frame_width: int = 192
     frame_height: int = 144
     jpeg_quality: float = 0.8
@@ -108,6 +112,7 @@ class Hello:
     lang: str = ""
     resume: str | None = None
     stats: bool = False
+    profile: str | None = None  # the visitor's route needs (a venue with levels); None: "shortest"
 
 
 @dataclass(frozen=True)
@@ -135,6 +140,14 @@ class Control:
 @dataclass(frozen=True)
 class Destination:
     id: str
+    profile: str | None = None  # the route needs chosen with it (None: as before)
+
+
+@dataclass(frozen=True)
+class PressureBatch:
+    """Barometer readings ``(t_ms, hpa)``, client clock, oldest first."""
+
+    rows: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -227,7 +240,34 @@ def _hello(obj: dict) -> Hello:
         t_ms=_number(obj, "t_ms", -ABS_T_MS, ABS_T_MS), destination=_string(obj, "destination"),
         start=_string(obj, "start"), device=_device(obj.get("device")), orientation=orientation,
         t0_ms=_number(obj, "t0_ms", -ABS_T_MS, ABS_T_MS, required=False), lang=_string(obj, "lang") or "",
-        resume=_string(obj, "resume"), stats=stats is True)
+        resume=_string(obj, "resume"), stats=stats is True, profile=_profile(obj))
+
+
+def _profile(obj: dict) -> str | None:
+    value = _string(obj, "profile")
+    if value is not None and value not in PROFILE_IDS:
+        raise ProtocolError("bad_value", f"profile {value!r} is not one of {', '.join(PROFILE_IDS)}")
+    return value
+
+
+def _pressure(obj: dict) -> PressureBatch:
+    samples = obj.get("samples")
+    if not isinstance(samples, list):
+        raise _bad("'samples' must be a list of [t_ms, hpa] rows")
+    if len(samples) > MAX_PRESSURE_BATCH:
+        raise ProtocolError("too_big", f"a pressure batch has {len(samples)} readings, more than {MAX_PRESSURE_BATCH}")
+    rows = []
+    for i, row in enumerate(samples):
+        if (type(row) is not list or len(row) != 2
+                or any(type(v) is not float and type(v) is not int for v in row)):
+            raise ProtocolError("bad_value", f"pressure reading {i} is not a row of 2 numbers [t_ms, hpa]")
+        t, hpa = float(row[0]), float(row[1])
+        if not (math.isfinite(t) and math.isfinite(hpa) and -ABS_T_MS <= t <= ABS_T_MS
+                and PRESSURE_HPA[0] <= hpa <= PRESSURE_HPA[1]):
+            raise ProtocolError("bad_value", f"pressure reading {i} is not finite or outside {PRESSURE_HPA[0]:g}.."
+                                f"{PRESSURE_HPA[1]:g} hPa; the batch is dropped")
+        rows.append((t, hpa))
+    return PressureBatch(tuple(rows))
 
 
 def _imu(obj: dict, limits: Limits) -> ImuBatch:
@@ -291,7 +331,9 @@ def parse_text(text: str, limits: Limits) -> Hello | ImuBatch | Control | Destin
             raise _bad(f"control action {action!r} is not one of {', '.join(CONTROL_ACTIONS)}")
         return Control(action)
     if kind == "destination":
-        return Destination(_string(obj, "id", required=True))
+        return Destination(_string(obj, "id", required=True), _profile(obj))
+    if kind == "pressure":
+        return _pressure(obj)
     if kind == "orientation":
         value = _string(obj, "value", required=True)
         if value not in ORIENTATIONS:
@@ -300,7 +342,7 @@ def parse_text(text: str, limits: Limits) -> Hello | ImuBatch | Control | Destin
     if kind == "ping":
         return Ping(_number(obj, "t_ms", -ABS_T_MS, ABS_T_MS))
     shown = kind if isinstance(kind, str) and len(kind) <= 40 else type(kind).__name__
-    raise _bad(f"unknown message type {shown!r} (protocol {PROTOCOL}: hello, imu, destination, control, "
+    raise _bad(f"unknown message type {shown!r} (protocol {PROTOCOL}: hello, imu, pressure, destination, control, "
                "orientation, ping)")
 
 

@@ -22,11 +22,12 @@ from pathlib import Path
 from typing import Any, Callable
 
 from runtime.serve.messages import event_message
-from runtime.serve.protocol import Control, Destination, FrameMsg, Hello, ImuBatch, Limits, Orientation, ProtocolError
+from runtime.serve.protocol import (Control, Destination, FrameMsg, Hello, ImuBatch, Limits, Orientation,
+                                    PressureBatch, ProtocolError)
 from runtime.serve.timing import ClockEstimator, Merger, PendingFrame, WalkClock
 from runtime.serve.venues import ServedVenue, camera_from_spec
 from runtime.serve.workers import Walks
-from runtime.values import ImuSample
+from runtime.values import ImuSample, PressureSample
 
 __all__ = ["Session", "TokenBucket"]
 
@@ -77,6 +78,8 @@ class Counters:
     frames_dropped_bad: int = 0
     imu_received: int = 0
     imu_dropped_late: int = 0
+    pressure_received: int = 0
+    pressure_dropped_late: int = 0
     events: int = 0
     latencies_ms: list = field(default_factory=list)
 
@@ -96,6 +99,7 @@ class Session:
         # the hello's intrinsics, else the server's --camera or the phone model's calibration, else its field of view
         self.camera = camera_from_spec(hello.camera, camera_file, str((hello.device or {}).get("model", "")))
         self.start = hello.start
+        self.profile = hello.profile or "shortest"  # the visitor's route needs (a venue with levels)
         self.language = served.language  # what the visitor hears (the server sets it: Server._start)
         self.destination: str | None = None
         self.walking = False  # the walk exists (in a worker): items are fed
@@ -126,6 +130,7 @@ class Session:
         self.text_rate = TokenBucket(limits.max_text_hz, RATE_BURST_S * limits.max_text_hz)
         self.frame_rate = TokenBucket(limits.max_frame_hz, RATE_BURST_S * limits.max_frame_hz)
         self.imu_rate = TokenBucket(limits.max_imu_hz, RATE_BURST_S * limits.max_imu_hz)
+        self.pressure_rate = TokenBucket(limits.max_pressure_hz, RATE_BURST_S * limits.max_pressure_hz)
 
     @property
     def ending(self) -> bool:
@@ -169,6 +174,21 @@ class Session:
                 self.n.imu_dropped_late += 1
             elif not self._axes_done:
                 self._check_axes(sample)
+        self._release(now)
+
+    def on_pressure(self, batch: PressureBatch, now: float) -> None:
+        """Barometer readings (the page sends them when the phone's browser has a pressure sensor)."""
+        if not batch.rows:
+            return
+        self.estimator.add(now * 1000.0, batch.rows[-1][0])
+        if not self.pressure_rate.take(now, len(batch.rows)):
+            self._rate_excess(self.pressure_rate, "pressure readings", self.limits.max_pressure_hz)
+        self.n.pressure_received += len(batch.rows)
+        if self.clock is None:
+            return
+        for t_ms, hpa in batch.rows:  # (hPa at the 5 decimals pressure.csv keeps: a recording replays the same)
+            if not self.merger.add_pressure(PressureSample(self.clock.t_s(t_ms), round(hpa, 5))):
+                self.n.pressure_dropped_late += 1
         self._release(now)
 
     def on_frame(self, frame: FrameMsg, now: float) -> None:
@@ -228,11 +248,18 @@ class Session:
             names = ", ".join(f"{p.id} ({p.name})" for p in self.served.destinations())
             raise ProtocolError("unknown_destination", f"{self.served.venue.name} has no destination {msg.id!r}; "
                                 f"it has: {names}")
+        profile = msg.profile or self.profile
         if not self.walking:
+            self.profile = profile
             await self.begin(poi.id)
             return
-        await self._call("change_destination", poi.id)
+        problem, _ = await self._call("change_destination", poi.id, profile if self.served.venue.levels else None)
+        if problem:  # no route meets the needs from here: the walk goes on as it was
+            now = self.served.poi(self.destination)
+            raise ProtocolError("no_route", f"{problem} Guidance to {now.name if now else self.destination} goes on.",
+                                destination=poi.id, profile=profile)
         self.destination = poi.id
+        self.profile = profile
         self._live["destinations"].append([self.snapshot["t_s"] or 0.0, poi.id])
 
     def on_orientation(self, msg: Orientation) -> None:
@@ -246,13 +273,16 @@ class Session:
         """Start the walk towards ``destination`` (navigator and, with --record, the recording)."""
         if self.walking or self._starting:
             return
+        problem = self.served.route_problem(self.start, destination, self.profile)
+        if problem:  # said plainly; no walk yet: the visitor chooses other needs or another destination
+            raise ProtocolError("no_route", problem, destination=destination, profile=self.profile)
         self._starting = True
         self.destination = destination
         path = self._recording_path() if self.record_dir is not None else None
         device = (self.hello.device or {}).get("model", "")
         try:
             self.snapshot = await self.walks.create(self.token, self.served.id, destination, self.start, self.camera,
-                                                    path, device, self._live, self.language)
+                                                    path, device, self._live, self.language, self.profile)
         finally:
             self._starting = False
         self.walking = True
@@ -345,6 +375,8 @@ class Session:
                           "dropped_late": n.frames_dropped_late, "dropped_behind": n.frames_dropped_behind,
                           "dropped_rate": n.frames_dropped_rate, "dropped_bad": n.frames_dropped_bad},
                "imu": {"received": n.imu_received, "dropped_late": n.imu_dropped_late},
+               **({"pressure": {"received": n.pressure_received, "dropped_late": n.pressure_dropped_late}}
+                  if n.pressure_received else {}),
                "clock": {"offset_ms": _r(offset), "jitter_ms": _r(jitter)}, "lag_s": round(self.lag_s(), 2)}
         if self.stats:
             msg["frame_latency_ms"] = [round(v, 2) for v in n.latencies_ms]

@@ -13,6 +13,10 @@
   own kept arriving (no camera: IMU goes on at once). The decision depends on the order of the
   messages and on their client times, not on how busy the server is when it reads them (a
   starved event loop must not turn waiting items into late ones).
+  Barometer readings (a venue with levels) ride along: one goes out just before the first IMU
+  sample or frame later than it, as ``arianna navigate`` merges a recording's ``pressure.csv``
+  (``heapq.merge``: at equal times the sensor item first); one older than an item already fed
+  is late.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from collections import deque
 from dataclasses import dataclass
 
 
-from runtime.values import ImuSample
+from runtime.values import ImuSample, PressureSample
 
 __all__ = ["WalkClock", "ClockEstimator", "Merger", "PendingFrame", "HOLD_S", "STALE_S"]
 
@@ -96,8 +100,20 @@ class Merger:
         self._last_in = [-math.inf, -math.inf]  # last accepted t_s of IMU, frames
         self._last_arrival = [-math.inf, -math.inf]  # server time of the last item of each stream
         self._fed_key: tuple[float, int] = (-math.inf, 0)
+        self._pressure: deque[PressureSample] = deque()
+        self._last_pressure = -math.inf
         self.imu_late = 0
         self.frames_late = 0
+        self.pressure_late = 0
+
+    def add_pressure(self, sample: PressureSample) -> bool:
+        """Queue one barometer reading; False (and counted) when it is late."""
+        if sample.t_s < 0.0 or sample.t_s <= self._last_pressure or sample.t_s < self._fed_key[0]:
+            self.pressure_late += 1
+            return False
+        self._last_pressure = sample.t_s
+        self._pressure.append(sample)
+        return True
 
     def _accept(self, stream: int, t_s: float, now_s: float) -> bool:
         if t_s < 0.0 or t_s <= self._last_in[stream] or (t_s, stream) <= self._fed_key:
@@ -129,10 +145,10 @@ class Merger:
         return (t_s <= self._last_in[other] or self._last_in[stream] - t_s >= self.hold_s
                 or self._last_arrival[stream] - self._last_arrival[other] >= self.stale_s)
 
-    def ready(self, flush: bool = False) -> list[ImuSample | PendingFrame]:
+    def ready(self, flush: bool = False) -> list[ImuSample | PendingFrame | PressureSample]:
         """The items that can be fed now, in time order (``flush``: everything, the walk ends)."""
-        out: list[ImuSample | PendingFrame] = []
-        imu, frames = self._imu, self._frames
+        out: list[ImuSample | PendingFrame | PressureSample] = []
+        imu, frames, pressure = self._imu, self._frames, self._pressure
         while imu or frames:
             if flush and not (imu and frames):
                 take_imu = bool(imu)
@@ -152,7 +168,12 @@ class Merger:
             else:
                 item = frames.popleft()
                 self._fed_key = (item.t_s, 1)
+            while pressure and pressure[0].t_s < item.t_s:
+                out.append(pressure.popleft())
             out.append(item)
+        if flush:
+            out.extend(pressure)
+            pressure.clear()
         return out
 
     @property

@@ -59,6 +59,31 @@ class ServedVenue:
                     return code
         return default or self.language
 
+    @functools.cached_property
+    def router(self):
+        """The router across levels (:class:`runtime.venue.levelroute.LevelRouter`; the event loop's own)."""
+        from runtime.venue.levelroute import LevelRouter
+
+        return LevelRouter(self.venue)
+
+    def route_problem(self, start: str | None, destination: str, profile: str) -> str:
+        """The sentence a visitor hears when no route from ``start`` to ``destination`` meets the route
+        needs ``profile`` (a venue with levels), "" when one does, or when it cannot be told yet
+        (a one-floor venue; the start unknown: planned from the first marker read)."""
+        if not self.venue.levels or not start:
+            return ""
+        from runtime.guidance.floors import no_route_text
+        from runtime.venue.levelroute import NoRoute
+
+        poi = self.poi(destination)
+        try:
+            self.router.route(start, poi.id if poi else destination, profile)
+        except NoRoute as err:
+            return no_route_text(self.venue, err, poi.name if poi else destination, profile)
+        except UsageError:  # an unknown or ambiguous place: the walk's own error says it
+            return ""
+        return ""
+
     def destinations(self) -> tuple[Poi, ...]:
         """The POIs a visitor can choose (all POIs when none is marked as a destination)."""
         return tuple(self.venue.destinations or self.venue.pois)
@@ -86,11 +111,28 @@ class ServedVenue:
         places = [{"id": n.id, "name": n.name, "kind": n.kind} for n in v.nodes if n.name]
         places += [{"id": p.id, "name": p.name, "kind": "poi"} for p in v.pois]
         destinations = {p.id for p in self.destinations()}
-        return {"id": v.id, "name": v.name, "description": v.description, "language": lang,
-                "languages": list(v.spoken_languages),
-                "destinations": [{"id": p.id, "name": p.name, "description": p.description}
-                                 for p in (v.destinations or v.pois) if p.id in destinations],
-                "places": places}
+        out = {"id": v.id, "name": v.name, "description": v.description, "language": lang,
+               "languages": list(v.spoken_languages),
+               "destinations": [{"id": p.id, "name": p.name, "description": p.description}
+                                for p in (v.destinations or v.pois) if p.id in destinations],
+               "places": places}
+        if v.levels:  # (a one-floor venue's summary stays as it was)
+            from runtime.venue.levelroute import PROFILE_LABELS
+
+            levels = {lv.id: lv for lv in v.levels}
+            kinds = {k.kind for k in v.connectors}
+            out["levels"] = [{"id": lv.id, "name": lv.name, "ordinal": lv.ordinal}
+                             for lv in sorted(v.levels, key=lambda lv: lv.ordinal)]
+            for d in out["destinations"]:
+                d["level"] = next(p.level for p in v.pois if p.id == d["id"])
+                d["level_name"] = levels[d["level"]].name
+            for p in places:
+                p["level"] = self.router.level_of(p["id"])
+            out["destinations"].sort(key=lambda d: levels[d["level"]].ordinal)  # (stable: the venue's order per level)
+            shown = {"shortest": True, "avoid-stairs": "stairs" in kinds, "avoid-escalators": "escalator" in kinds,
+                     "lift-only": "lift" in kinds}  # (a need the venue has nothing for is not offered)
+            out["profiles"] = [{"id": pid, "name": label} for pid, label in PROFILE_LABELS.items() if shown.get(pid)]
+        return out
 
 
 def load_served(refs: list[str]) -> dict[str, ServedVenue]:
@@ -106,10 +148,6 @@ def load_served(refs: list[str]) -> dict[str, ServedVenue]:
         if venue.id in out:
             raise UsageError(f"two venues have the id {venue.id!r}", where=os.fspath(path),
                              hint="serve each venue once")
-        if venue.levels:
-            raise UsageError(f"venue {venue.id!r} has {len(venue.levels)} levels; the live server guides on "
-                             "one-floor venues only so far (issue 22)", where=os.fspath(path),
-                             hint="serve a one-floor venue; `arianna route` gives routes across levels")
         out[venue.id] = ServedVenue(venue, VenueGraph(venue), venue_guidance_config(path), Path(path))
     return out
 

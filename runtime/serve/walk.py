@@ -8,6 +8,11 @@ that ``state`` and ``where`` report, so the event loop never reads the navigator
 A recording holds exactly the items fed, with the values the navigator saw (times at 1 us, IMU
 values at 7 significant digits, frames lossless), and each destination change in ``controls.csv``
 at its place in that stream, so ``arianna navigate`` replays it to the same events.
+
+A venue with levels is walked by :class:`runtime.nav.floors.LevelNavigator` (what ``arianna
+navigate --needs`` runs): the route for the visitor's profile, the connector's guidance, the level
+changed only on evidence (a marker, or the phone's barometer: ``pressure`` messages, written to
+the recording's ``pressure.csv``).
 """
 
 from __future__ import annotations
@@ -26,9 +31,11 @@ from runtime.nav.session import start_from_place
 from runtime.recording import RecordingMeta, RecordingWriter
 from runtime.serve.timing import PendingFrame
 from runtime.serve.venues import ServedVenue
-from runtime.values import FrameSample, GuidanceEvent, ImuSample
+from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
 
 __all__ = ["Walk", "Fed", "round7"]
+
+MAX_PRESSURE_KEPT = 200_000  # [readings] written to a recording at most (a day at 2 Hz; ~6 MB)
 
 
 def round7(value: float) -> float:
@@ -55,7 +62,7 @@ class Walk:
 
     def __init__(self, served: ServedVenue, destination: str, start: str | None, camera: CameraModel,
                  record_to: Path | None = None, device: str = "", extra: dict | None = None,
-                 language: str | None = None) -> None:
+                 language: str | None = None, profile: str = "shortest") -> None:
         self.served = served
         poi = served.poi(destination)
         if poi is None:
@@ -63,10 +70,21 @@ class Walk:
         self.destination = poi.id
         self.start = start
         self.camera = camera
-        start_pose = start_from_place(served.graph, start, poi.id) if start else None
         self.language = language or served.language  # the session's: what the visitor hears
-        self.nav = Navigator.create(served.venue, served.graph, poi.id, camera, start=start_pose,
-                                    guidance=served.guidance, language=self.language)
+        self.levels = bool(served.venue.levels)
+        self.profile = profile
+        if self.levels:  # as `arianna navigate --needs` walks it (raises NoRoute when the profile cannot)
+            from runtime.nav.floors import LevelNavigator
+            from runtime.nav.navigator import TRACK_KEEP_RECORDS
+
+            self.nav = LevelNavigator(served.venue, start, poi.id, camera, profile=profile, guidance=served.guidance,
+                                      keep_track=TRACK_KEEP_RECORDS, language=self.language)
+        else:
+            start_pose = start_from_place(served.graph, start, poi.id) if start else None
+            self.nav = Navigator.create(served.venue, served.graph, poi.id, camera, start=start_pose,
+                                        guidance=served.guidance, language=self.language)
+        self.pressure: list[PressureSample] = []  # what was fed, for the recording's pressure.csv
+        self.pressure_fed = 0
         self.frames_fed = 0
         self.imu_fed = 0
         self.frames_bad = 0
@@ -77,7 +95,8 @@ class Walk:
         if record_to is not None:
             route = (start, poi.id) if start else ()
             meta = RecordingMeta(device=device, source="arianna-serve", camera=camera, venue_id=served.id,
-                                 route=route, extra={"live": {**dict(extra or {}), "language": self.language}})
+                                 route=route, extra={"live": {**dict(extra or {}), "language": self.language,
+                                                              **({"profile": profile} if self.levels else {})}})
             self.writer = RecordingWriter(record_to, meta)
         self.snapshot: dict[str, Any] = self._snap()
 
@@ -115,6 +134,14 @@ class Walk:
                     record_s += clock() - t0
                 self.frames_fed += 1
                 arrivals.append(item.arrived_s)
+            elif type(item) is PressureSample:
+                sample = item
+                self.pressure_fed += 1
+                if writer is not None and len(self.pressure) < MAX_PRESSURE_KEPT:
+                    self.pressure.append(item)
+                if not self.levels:  # (a one-floor walk has no use for it; the one-floor navigator takes none)
+                    last = item
+                    continue
             else:
                 sample = item
                 if writer is not None:
@@ -128,9 +155,12 @@ class Walk:
             last = item
             if out:
                 events.extend(out)
-        if last is not None:  # where a control given now happens in the stream (controls.csv)
+        if last is not None and type(last) is not PressureSample:  # where a control given now happens (controls.csv)
             self._last_fed = (last.t_s, "frame" if type(last) is PendingFrame else "imu")
         self.frames_bad += bad
+        if self.levels and events:  # the distance left is to the destination, not to the connector's door
+            after = self.nav.tape_after_m
+            events = [replace(e, residual_m=e.residual_m + after) if math.isfinite(e.residual_m) else e for e in events]
         self.snapshot = self._snap()
         total = clock() - start
         cpu["decode"] += decode_s
@@ -142,22 +172,33 @@ class Walk:
         """The last spoken instruction again (kind ``repeat``)."""
         return self.nav.repeat_last(t_s)
 
-    def change_destination(self, ref: str) -> str:
-        """Guide to another POI from where the visitor is (:meth:`Navigator.change_destination`)."""
+    def change_destination(self, ref: str, profile: str | None = None) -> str:
+        """Guide to another POI from where the visitor is (:meth:`Navigator.change_destination`; across
+        levels with ``profile``, the visitor's needs). Returns "" when done, else the sentence that
+        says why no route meets the needs (the walk goes on as before then)."""
         poi = self.served.poi(ref)
         if poi is None:
             raise ValueError(f"no destination {ref!r}")
+        if self.levels:
+            problem = self.nav.change_destination(poi.id, profile or self.profile)
+            if problem:
+                return problem
+            self.profile = profile or self.profile
         if self.writer is not None:  # replayed by arianna navigate at the same place in the stream
             from runtime.recording.controls import RecordedControl
 
             self.writer.add_control(RecordedControl(*self._last_fed, "destination", poi.id))
-        self.destination = self.nav.change_destination(poi.id)
+        if not self.levels:
+            self.nav.change_destination(poi.id)
+        self.destination = poi.id
         self.snapshot = self._snap()
-        return self.destination
+        return ""
 
     # ------------------------------------------------------------------ state
 
     def _snap(self) -> dict[str, Any]:
+        if self.levels:
+            return self._snap_levels()
         nav = self.nav
         rec = nav.track[-1] if nav.track else None
         vision = getattr(nav.pipeline, "last_vision", None)
@@ -180,9 +221,43 @@ class Walk:
             "frames_fed": self.frames_fed, "cpu_s": dict(self.cpu_s),
         }
 
-    def _next_junction(self) -> str | None:
+    def _snap_levels(self) -> dict[str, Any]:
+        """The state of a walk across levels: the floor leg's (None while the floor is not known)
+        with the tape after it in the distance left, and the level confirmed ("" while not)."""
+        levels = self.nav
+        leg = levels.current
+        level = levels.level
+        lv = self.served.venue.level(level) if level else None
+        out = {"level": level or None, "level_name": lv.name if lv is not None else None,
+               "destination": self.destination, "arrived": bool(levels.arrived), "frames_fed": self.frames_fed,
+               "cpu_s": dict(self.cpu_s), "profile": self.profile}
+        if leg is None:
+            return {"t_s": _f(levels._last_t) if levels.events or self.imu_fed else None, "position_known": False,
+                    "tape_visible": None, "sigma_m": None, "edge": None, "offset_m": None, "distance_left_m": None,
+                    "tape": None, "next_junction": None, **out}
+        snap = self._snap_of(leg)
+        left = snap["distance_left_m"]
+        snap["distance_left_m"] = _f(left + levels.tape_after_m) if left is not None else None
+        return {**snap, **out}
+
+    def _snap_of(self, nav: Navigator) -> dict[str, Any]:
+        rec = nav.track[-1] if nav.track else None
+        vision = getattr(nav.pipeline, "last_vision", None)
+        tape = getattr(vision, "tape", None)
+        tape_d = None
+        if tape is not None and tape.visible:
+            tape_d = {"angle_rad": _f(tape.angle_rad), "offset_m": _f(tape.offset_m), "confidence": _f(tape.confidence)}
+        match = rec.match if rec is not None else None
+        return {"t_s": _f(rec.pose.t_s) if rec is not None else None, "position_known": match is not None,
+                "tape_visible": bool(rec.tape_visible) if rec is not None else None,
+                "sigma_m": _f(rec.pose.pos_sigma_m) if rec is not None else None,
+                "edge": match.edge_id if match is not None else None,
+                "offset_m": _f(match.offset_m) if match is not None else None,
+                "distance_left_m": _f(nav.engine.residual_m), "tape": tape_d, "next_junction": self._next_junction(nav)}
+
+    def _next_junction(self, nav: Navigator | None = None) -> str | None:
         """The id of the next prompted turn's node (data for the page, never spoken), None past the last."""
-        engine = self.nav.engine
+        engine = (nav or self.nav).engine
         if engine.tracker is None or engine.prompter is None:
             return None
         along = engine.tracker.along_m
@@ -207,6 +282,10 @@ class Walk:
         if self.writer is None:
             return None
         writer, self.writer = self.writer, None
+        if self.pressure:  # the barometer as fed: `arianna navigate` merges it in the same order
+            from runtime.recording.pressure import PRESSURE_FILE, pressure_csv
+
+            writer.write_text(PRESSURE_FILE, pressure_csv(self.pressure))
         live = {**writer.meta.extra.get("live", {}), **(extra or {})}
         writer.meta = replace(writer.meta, imu_rate_hz=self.imu_rate_hz(), extra={**writer.meta.extra, "live": live})
         if writer.n_imu == 0:  # the reader refuses a recording without an IMU sample

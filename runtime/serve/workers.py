@@ -32,7 +32,7 @@ from runtime.camera import CameraModel
 from runtime.serve.timing import PendingFrame
 from runtime.serve.venues import ServedVenue, load_served
 from runtime.serve.walk import Walk
-from runtime.values import ImuSample
+from runtime.values import ImuSample, PressureSample
 
 __all__ = ["Walks", "ThreadWalks", "ProcessWalks", "FedResult", "make_walks"]
 
@@ -74,9 +74,9 @@ def _init_process(venue_paths: list[str]) -> None:
 
 def _create(store: _Store | None, token: str, venue_id: str, destination: str, start: str | None,
             camera: CameraModel, record_to: Path | None, device: str, extra: dict,
-            language: str | None = None) -> dict[str, Any]:
+            language: str | None = None, profile: str = "shortest") -> dict[str, Any]:
     store = store or _STORE
-    walk = Walk(store.venues[venue_id], destination, start, camera, record_to, device, extra, language)
+    walk = Walk(store.venues[venue_id], destination, start, camera, record_to, device, extra, language, profile)
     store.walks[token] = walk
     return walk.snapshot
 
@@ -89,13 +89,13 @@ def _feed(store: _Store | None, token: str, items: list) -> FedResult:
 
 def _wire(items: list) -> list[tuple]:
     """Items as tuples for the trip to a worker process: IMU (t_s, ax, ay, az, gx, gy, gz), a frame
-    (t_s, jpeg, arrived_s). The serve path has no magnetometer."""
-    return [(i.t_s, i.data, i.arrived_s) if type(i) is PendingFrame else (i.t_s, i.ax, i.ay, i.az, i.gx, i.gy, i.gz)
-            for i in items]
+    (t_s, jpeg, arrived_s), a barometer reading (t_s, hpa). The serve path has no magnetometer."""
+    return [(i.t_s, i.data, i.arrived_s) if type(i) is PendingFrame else (i.t_s, i.hpa) if type(i) is PressureSample
+            else (i.t_s, i.ax, i.ay, i.az, i.gx, i.gy, i.gz) for i in items]
 
 
 def _unwire(rows: list[tuple]) -> list:
-    return [PendingFrame(*r) if len(r) == 3 else ImuSample(*r) for r in rows]
+    return [PendingFrame(*r) if len(r) == 3 else PressureSample(*r) if len(r) == 2 else ImuSample(*r) for r in rows]
 
 
 def _feed_many(store: _Store | None, batch: list[tuple[str, list[tuple]]]) -> list[tuple]:
@@ -127,10 +127,12 @@ class Walks:
         raise NotImplementedError
 
     async def create(self, token: str, venue_id: str, destination: str, start: str | None, camera: CameraModel,
-                     record_to: Path | None, device: str, extra: dict, language: str | None = None) -> dict[str, Any]:
+                     record_to: Path | None, device: str, extra: dict, language: str | None = None,
+                     profile: str = "shortest") -> dict[str, Any]:
         ex, store = self._assign(token)
         return await asyncio.get_running_loop().run_in_executor(
-            ex, _create, store, token, venue_id, destination, start, camera, record_to, device, extra, language)
+            ex, _create, store, token, venue_id, destination, start, camera, record_to, device, extra, language,
+            profile)
 
     async def feed(self, token: str, items: list) -> FedResult:
         ex, store = self._where(token)
@@ -342,14 +344,15 @@ class ProcessWalks(Walks):
         self.home: dict[str, int] = {}
 
     async def create(self, token: str, venue_id: str, destination: str, start: str | None, camera: CameraModel,
-                     record_to: Path | None, device: str, extra: dict, language: str | None = None) -> dict[str, Any]:
+                     record_to: Path | None, device: str, extra: dict, language: str | None = None,
+                     profile: str = "shortest") -> dict[str, Any]:
         k = min(range(len(self.workers)), key=self.load.__getitem__)
         if not self.workers[k].alive():
             self._restart(k)
         self.load[k] += 1
         self.home[token] = k
         return await self.workers[k].request("create", token, venue_id, destination, start, camera, record_to,
-                                             device, extra, language)
+                                             device, extra, language, profile)
 
     async def feed(self, token: str, items: list) -> FedResult:
         return await self._worker(token).feed(token, items)

@@ -34,7 +34,7 @@ from runtime.venue.graph import Route, TapePosition, VenueGraph
 from runtime.venue.levels import connector_ends, level_of_node, on_level
 from runtime.venue.model import CONNECTOR_KINDS, Connector, Venue
 
-__all__ = ["PROFILES", "PROFILE_HELP", "WALK_MPS", "FloorLeg", "ConnectorLeg", "LevelRoute", "NoRoute",
+__all__ = ["PROFILES", "PROFILE_LABELS", "PROFILE_HELP", "WALK_MPS", "FloorLeg", "ConnectorLeg", "LevelRoute", "NoRoute",
            "LevelRouter", "connector_cost_s", "check_profile"]
 
 #: profile -> the connector kinds it takes
@@ -43,6 +43,13 @@ PROFILES: dict[str, frozenset[str]] = {
     "avoid-stairs": frozenset({"lift", "escalator", "ramp"}),
     "avoid-escalators": frozenset({"lift", "stairs", "ramp"}),
     "lift-only": frozenset({"lift"}),
+}
+#: profile -> how a visitor's page names it (the choice of route needs) and how a sentence says it
+PROFILE_LABELS: dict[str, str] = {
+    "shortest": "Quickest way: any lift, stairs or escalator",
+    "avoid-stairs": "No stairs",
+    "avoid-escalators": "No escalators",
+    "lift-only": "Lift only",
 }
 PROFILE_HELP = ("shortest: any lift, stairs, escalator or ramp, the quickest (a lift's wait counted); "
                 "avoid-stairs: no stairs; avoid-escalators: no escalators; lift-only: lifts only")
@@ -117,7 +124,22 @@ class LevelRoute:
 
 
 class NoRoute(UsageError):
-    """No route under the profile; the message says why."""
+    """No route under the profile; the message says why.
+
+    Attributes (for a sentence to a visitor, :func:`runtime.guidance.floors.no_route_text`):
+        start_level, goal_level: the level ids; reach: the levels the profile reaches from the
+        start; avoided: the connectors (that the profile does not take) that lead on from there,
+        empty when the tapes themselves are not connected (``disconnected``).
+    """
+
+    def __init__(self, message: str, *, hint: str | None = None, start_level: str = "", goal_level: str = "",
+                 reach: tuple[str, ...] = (), avoided: tuple[Connector, ...] = (), disconnected: bool = False) -> None:
+        super().__init__(message, hint=hint)
+        self.start_level = start_level
+        self.goal_level = goal_level
+        self.reach = reach
+        self.avoided = avoided
+        self.disconnected = disconnected
 
 
 def connector_cost_s(venue: Venue, k: Connector, enter: str, leave: str) -> float:
@@ -313,9 +335,10 @@ class LevelRouter:
                         grew = True
         place = f"from {start!r} to {goal!r}"
         if g_level not in reach:
-            avoided = sorted({f"{k.kind} {k.id!r}" for k in v.connectors if k.kind not in kinds
-                              for a, b in connector_ends(k)
-                              if level_of_node(v, a) in reach and level_of_node(v, b) not in reach})
+            leading = [k for k in v.connectors if k.kind not in kinds
+                       and any(level_of_node(v, a) in reach and level_of_node(v, b) not in reach
+                               for a, b in connector_ends(k))]
+            avoided = sorted({f"{k.kind} {k.id!r}" for k in leading})
             others = [p for p, ks in PROFILES.items() if p != profile and ks - kinds]
             return NoRoute(
                 f"no route {place} with profile {profile}: {goal!r} is on level {g_level!r} ({names.get(g_level)}), "
@@ -323,10 +346,12 @@ class LevelRouter:
                 f"{', '.join(repr(x) for x in sorted(reach))}; the way on is by "
                 f"{', '.join(avoided) or 'no connector at all'}, which {profile} does not take",
                 hint=(f"ask for help at the venue, or choose another profile ({', '.join(others)})" if avoided
-                      else "the venue has no connector to that level; tell the venue's staff"))
+                      else "the venue has no connector to that level; tell the venue's staff"),
+                start_level=s_level, goal_level=g_level, reach=tuple(sorted(reach)), avoided=tuple(leading))
         return NoRoute(f"no route {place} with profile {profile}: the tapes that lead there are not connected "
                        "to the start (or one-way tapes point the other way)",
-                       hint="run `arianna validate` on the venue; choose another start or destination")
+                       hint="run `arianna validate` on the venue; choose another start or destination",
+                       start_level=s_level, goal_level=g_level, reach=tuple(sorted(reach)), disconnected=True)
 
 
 def one_plane(venue: Venue, places: list[str], what: str) -> Venue:

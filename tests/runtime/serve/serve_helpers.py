@@ -13,7 +13,7 @@ from runtime.serve.protocol import Limits
 FRAME_S = 0.05  # [s] one frame of the simulated 20 Hz camera
 
 #: what an unpaced replay needs: no rate caps, no frame dropped for being behind
-REPLAY_LIMITS = Limits(max_frame_hz=1e6, max_imu_hz=1e8, max_text_hz=1e6, max_frame_wait_ms=1e12,
+REPLAY_LIMITS = Limits(max_frame_hz=1e6, max_imu_hz=1e8, max_text_hz=1e6, max_pressure_hz=1e6, max_frame_wait_ms=1e12,
                        max_frame_backlog=10**9, lag_warn_s=1e9, admit_lag_s=1e9)
 
 

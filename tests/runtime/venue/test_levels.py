@@ -147,8 +147,8 @@ def test_one_floor_paths_refuse_a_walk_across_levels_and_take_a_walk_on_one(tmp_
     assert "on different levels" in capsys.readouterr().err
     view = one_plane(load_venue(VENUES / "civic-library"), ["entrance", "info_desk"], "test")
     assert {n.level for n in view.nodes} == {"0"} and view.id == "civic-library"
-    with pytest.raises(UsageError, match="levels"):
-        load_served(["civic-library"])
+    served = load_served(["civic-library"])["civic-library"]  # the live server takes it (tests/runtime/serve/test_serve_levels.py)
+    assert [lv["id"] for lv in served.summary()["levels"]] == ["0", "1"]
 
 
 def test_a_lift_kind_in_capitals_is_named_not_taken_for_stairs(tmp_path):
