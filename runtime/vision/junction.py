@@ -15,7 +15,14 @@ Image lines map to floor lines through the camera homography; the strongest line
 direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an undirected line) the
 second. Each direction's centreline offset is the median cross offset of the blob's floor points
 near that line; the crossing point is the intersection of the two centrelines. A branch exists on a
-side of the crossing when enough tape lies along the centreline beyond ``2 w`` from it; each branch
+side of the crossing when enough tape lies along the centreline beyond ``2 w`` from it: at least
+``MIN_BRANCH_LENGTH_M`` (or ``MIN_BRANCH_VIEW_SHARE`` of the view's shorter floor extent), or, when
+the view ends sooner along that side, tape over at least ``MIN_OUT_OF_VIEW_COVER`` of the strip the
+view holds there, the strip itself as long as the band evidence's least branch (:mod:`tape_check`).
+A branch that leaves the view is judged by what the view can show of it: a close-up camera (a view
+4-5 tape widths across) sees a crossing's branches for one or two tape widths before they leave
+it, less than the fixed length however much of the strip they fill (two of the real X photos'
+branches were dropped so), while a stub ending in view fills little of its strip. Each branch
 direction points away from the crossing.
 """
 
@@ -43,6 +50,7 @@ MIN_BRANCH_VIEW_SHARE = 0.2  # [1] ... or this share of the view's shorter floor
 MAX_LINES = 24  # [1] strongest outline lines looked at
 MIN_PIECE_SHARE = 0.1  # [1] blob pieces under this share of the largest piece's area are clutter
 MIN_VOTES = 15  # [outline pixels] weakest outline line looked at
+MIN_OUT_OF_VIEW_COVER = 0.5  # [1] tape share of the strip in view that makes a branch of one that leaves the view
 _KERNEL = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))  # 4-neighbour dilation
 
 
@@ -122,6 +130,20 @@ def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
     return np.linalg.solve(m, np.array([o1, o2]))
 
 
+def _fills_view(view: tuple[np.ndarray, np.ndarray, np.ndarray], short_extent_m: float, cross: np.ndarray,
+                d: np.ndarray, n: np.ndarray, off: float, w: float, tape_m: float) -> bool:
+    """Whether ``tape_m`` of tape along direction ``d`` beyond ``2 w`` from the crossing is a branch that
+    leaves the view: at least ``MIN_OUT_OF_VIEW_COVER`` of the strip (the same ``1.5 w`` either side of
+    the centreline) that the view holds there, that strip at least the band evidence's least branch."""
+    from runtime.vision.tape_check import MIN_BRANCH_LENGTH_M as EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE
+
+    x, y, area = view
+    strip = (np.abs(x * n[0] + y * n[1] - off) <= 1.5 * w) & ((x - cross[0]) * d[0] + (y - cross[1]) * d[1] > 2.0 * w)
+    in_view_m = float(area[strip].sum()) / (3.0 * w)  # the strip's length in view
+    least = min(EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE * short_extent_m)
+    return in_view_m >= least and tape_m >= MIN_OUT_OF_VIEW_COVER * in_view_m
+
+
 def main_blobs(mask: np.ndarray) -> np.ndarray:
     """The mask's 8-connected pieces of at least ``MIN_PIECE_SHARE`` of its largest piece's area
     (the mask itself when nothing is dropped)."""
@@ -163,6 +185,7 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         return None
     branches: list[float] = []
     min_branch = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
+    view = None
     for axis, n, o, off in ((a1, normals[0], across[0], o1), (a2, normals[1], across[1], o2)):
         before = len(branches)
         d = np.array([-n[1], n[0]])
@@ -170,9 +193,13 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         s = (x[near] - cross[0]) * d[0] + (y[near] - cross[1]) * d[1]
         a_near = area[near]
         for sign in (1.0, -1.0):
-            beyond = sign * s > 2.0 * w
-            if a_near[beyond].sum() / (2.0 * w) >= min_branch:
-                branches.append(wrap_angle(axis if sign > 0 else axis + math.pi))
+            tape_m = a_near[sign * s > 2.0 * w].sum() / (2.0 * w)
+            if tape_m < min_branch:  # short: a branch only if it leaves the view and fills what the view holds of it
+                if view is None:
+                    view = grid.floor_points(grid.valid_u8)
+                if not _fills_view(view, grid.short_extent_m, cross, d * sign, n, off, w, tape_m):
+                    continue
+            branches.append(wrap_angle(axis if sign > 0 else axis + math.pi))
         if len(branches) == before:
             return None  # this direction has no tape beyond the crossing: not a junction
     return JunctionObservation(

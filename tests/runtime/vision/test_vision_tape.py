@@ -236,3 +236,26 @@ def test_known_attitude_also_corrects_a_junction() -> None:
     j = TapeDetector(CAM, scheme="color").detect(0.0, img, attitude=(pitch, roll)).junction
     assert j is not None and abs(j.fwd_m - 0.6) < 0.04 and abs(j.right_m) < 0.03
     assert _branches_near(j.angles_rad, (-90.0, 180.0), 3.0)
+
+
+@pytest.mark.parametrize("stub", [False, True])
+def test_a_close_up_crossing_branch_that_leaves_the_view_is_a_branch_a_stub_is_not(stub: bool) -> None:
+    """A camera 9 cm over 19 mm single-colour tape sees ~4.5 tape widths across: a crossing's upward branch
+    leaves the view ~1.2 tape widths past the crossing band, less than the fixed least branch length, and is
+    still a branch (it fills what the view holds of it); a stub ending 0.75 W past the band is not."""
+    from runtime.camera import camera_from_fov
+
+    w = 0.019
+    cam = camera_from_fov(192, 144, 77.3, 0.09, 0.0)
+    yc = 0.011  # the crossing band's centre, 1.7 cm ahead: the view's top edge is 4.3 cm ahead
+    tape = dict(left="black", right="black", band_width_m=w / 2)  # the renderer's bands are half the tape each
+    tapes = [TapeRay(0.0, yc, 0.0, **tape)]
+    if stub:
+        tapes += [TapeRay(0.0, yc, -math.pi / 2, length_m=1.0, both_ways=False, **tape),
+                  TapeRay(0.0, yc, math.pi / 2, length_m=0.75 * w, both_ways=False, **tape)]  # + its W/2 cap
+    else:
+        tapes.append(TapeRay(0.0, 0.0, math.pi / 2, **tape))
+    res = TapeDetector(cam, "black", "black", w, scheme="mixed").detect(0.0, render(cam, Scene(tapes), 0.0, 0.0, math.pi / 2))
+    assert res.tape.visible and res.junction is not None
+    want = (-90.0, 90.0, 180.0) if stub else (-90.0, 0.0, 90.0, 180.0)
+    assert _branches_near(res.junction.angles_rad, want, 3.0), [math.degrees(a) for a in res.junction.angles_rad]
