@@ -55,6 +55,7 @@ export class Guide {
     setText("st-tape", msg.tape_visible ? "seen" : "not seen");
     if (!msg.tape_visible) this.haptics.stopLoop();
     setText("st-distance", formatMetres(msg.distance_left_m));
+    if ("level" in msg) setText("st-level", msg.level_name || "not confirmed yet");
   }
 
   where(msg) {

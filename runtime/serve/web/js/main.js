@@ -1,7 +1,8 @@
 // The page's flow: start (one tap: sound, motion permission, camera permission) -> destination
 // (from the URL or a tap) -> recording consent when the server records -> walk -> end.
 //
-// URL: /v/<venue-id>?from=<place>&to=<destination>&staff=1. The page keeps a read-only summary of
+// URL: /v/<venue-id>?from=<place>&to=<destination>&needs=<profile>&staff=1 (needs: a venue with
+// floors, the route needs: shortest, avoid-stairs, avoid-escalators, lift-only). The page keeps a read-only summary of
 // itself in window.arianna (counts, sources, times) for staff and for the end-to-end test.
 
 import { Camera } from "./camera.js";
@@ -9,10 +10,10 @@ import { Connection, socketUrl } from "./connection.js";
 import { Guide, PHRASES } from "./guide.js";
 import { Earcons, Haptics } from "./haptics.js";
 import { FRAME_SIZE, screenOrientation } from "./protocol.js";
-import { Imu, requestMotionPermission } from "./sensors.js";
+import { Barometer, Imu, requestMotionPermission } from "./sensors.js";
 import { Speaker } from "./speech.js";
 import { StaffView } from "./staff.js";
-import { $, addNote, announce, renderDestinations, setText, showScreen } from "./ui.js";
+import { $, addNote, announce, renderDestinations, renderNeeds, setText, showScreen } from "./ui.js";
 
 const params = new URLSearchParams(window.location.search);
 const app = {
@@ -20,11 +21,13 @@ const app = {
   from: params.get("from"),
   to: params.get("to"),
   staff: params.get("staff") === "1",
+  needs: params.get("needs") || "shortest", // the route needs (a venue with floors)
   venue: null, // {id, name, language, destinations, places}
   destination: null,
   conn: null,
   camera: null,
   imu: null,
+  barometer: null,
   wakeLock: null,
   paused: false,
   streaming: false,
@@ -49,6 +52,11 @@ function setVenue(v) {
   $("dest-list").lang = v.language || "en";
   setText("venue-name", v.name);
   document.title = `ARIANNA guide: ${v.name}`;
+  const profiles = v.profiles || [];
+  if (profiles.length && !profiles.some((p) => p.id === app.needs)) app.needs = profiles[0].id;
+  renderNeeds(profiles, app.needs, (id) => { app.needs = id; });
+  $("st-level-label").hidden = !v.levels;
+  $("st-level").hidden = !v.levels;
   const place = app.from && (v.places || []).find((p) => p.id === app.from);
   if (place) {
     $("start-place").hidden = false;
@@ -106,6 +114,9 @@ function noteMissingFeatures() {
   if (!haptics.available) notes.push(["vibrate", "This phone's browser cannot vibrate (iPhones cannot from a web page): you will hear every instruction, but you will not feel the tape."]);
   if (!("wakeLock" in navigator)) notes.push(["wakelock", "This browser cannot keep the screen on: turn off auto-lock in the phone's settings, or guidance stops when the screen turns off."]);
   if (!speaker.available) notes.push(["speech", "This browser cannot speak: your screen reader will read the guidance."]);
+  if (app.venue && app.venue.levels && !Barometer.available()) {
+    notes.push(["barometer", "This browser gives web pages no barometer: after a lift or stairs, the floor is confirmed when the camera reads a marker on the floor there."]);
+  }
   for (const [key, text] of notes) if (addNote(key, text)) say(text, "normal");
 }
 
@@ -123,13 +134,39 @@ function showDestinations() {
 
 function pickDestination(dest) {
   app.destination = dest;
+  $("dest-error").hidden = true;
   setText("walk-title", `Guiding you to ${dest.name}`);
   if (app.conn && app.conn.open) {
-    app.conn.sendJson({ type: "destination", id: dest.id });
-    showScreen("walk");
+    app.conn.sendJson({ type: "destination", id: dest.id, ...(app.venue.levels ? { profile: app.needs } : {}) });
+    if (app.streaming) showScreen("walk");
+    else app.awaiting = dest.id; // the walk starts once the server has it (state), or no_route says why not
     return;
   }
   connect();
+}
+
+/** No route meets the route needs: said plainly, and the choice of needs and destinations shown again. */
+function onNoRoute(msg) {
+  renderDestinations(app.venue.destinations, app.streaming ? (app.walkingTo && app.walkingTo.id) : null, pickDestination);
+  $("btn-dest-back").hidden = !app.streaming;
+  showScreen("destination");
+  $("dest-error").hidden = false;
+  setText("dest-error", msg.message);
+  speaker.say(msg.message, "high", speaker.lang);
+  app.awaiting = null;
+  app.destination = app.streaming ? app.walkingTo : null;
+  if (app.destination) setText("walk-title", `Guiding you to ${app.destination.name}`);
+}
+
+/** The server's state: a destination chosen after "no route" has started its walk. */
+function onState(msg) {
+  if (app.awaiting && msg.destination === app.awaiting) {
+    app.awaiting = null;
+    startOrConsent();
+  }
+  if (app.streaming && msg.destination && (!app.walkingTo || app.walkingTo.id !== msg.destination)) {
+    app.walkingTo = app.venue.destinations.find((d) => d.id === msg.destination) || app.walkingTo;
+  }
 }
 
 // ---- the session ------------------------------------------------------------------------------
@@ -139,6 +176,7 @@ function connect() {
     venue: app.venueId,
     destination: app.destination.id,
     start: app.from,
+    ...(app.venue && app.venue.levels ? { profile: app.needs } : {}),
     orientation: screenOrientation(),
     camera: { ...FRAME_SIZE, fov_deg: null },
     lang: null,
@@ -147,7 +185,7 @@ function connect() {
   window.arianna.conn = conn;
   conn.addEventListener("welcome", (e) => onWelcome(e.detail));
   conn.addEventListener("event", (e) => guide.event(e.detail));
-  conn.addEventListener("state", (e) => guide.state(e.detail));
+  conn.addEventListener("state", (e) => { onState(e.detail); guide.state(e.detail); });
   conn.addEventListener("where", (e) => guide.where(e.detail));
   conn.addEventListener("error", (e) => onServerError(e.detail));
   conn.addEventListener("lost", () => guide.lost());
@@ -162,7 +200,15 @@ function onWelcome(msg) {
   if (staff && msg.camera) staff.setCamera(msg.camera);
   if (msg.resumed || app.streaming) return; // a resume: the walk goes on
   setText("st-conn", "connected");
-  if (msg.recording) {
+  app.welcomed = true;
+  app.recording = !!msg.recording;
+  // no walk started (no route meets the route needs): the error that follows says why
+  if (!msg.destination && app.venue && app.venue.levels) return;
+  startOrConsent();
+}
+
+function startOrConsent() {
+  if (app.recording) {
     showScreen("consent");
     say(`${$("consent-title").textContent}. ${$("consent-text").textContent}`, "normal");
   } else {
@@ -171,6 +217,11 @@ function onWelcome(msg) {
 }
 
 function onServerError(msg) {
+  if (msg.code === "no_route") {
+    if (staff) staff.log(`error no_route: ${msg.message}`);
+    onNoRoute(msg);
+    return;
+  }
   guide.error(msg);
   if (!msg.fatal) return;
   endSession("Guidance stopped", msg.message);
@@ -199,6 +250,7 @@ function onExpired() {
 async function startWalk() {
   showScreen("walk");
   app.streaming = true;
+  app.walkingTo = app.destination;
   guide.onArrival = (ev) => onArrival(ev);
   keepAwake();
   try {
@@ -209,6 +261,13 @@ async function startWalk() {
     window.arianna.imu = app.imu;
     const source = await app.imu.start();
     if (staff) staff.log(`IMU from ${source}; camera ${app.camera.settings.width}x${app.camera.settings.height}`);
+    if (app.venue.levels && Barometer.available()) { // readings wait for the IMU they go with (releaseImu)
+      app.barometer = new Barometer((r) => { if (pressureHeld.length < 200) pressureHeld.push(r); });
+      const ok = await app.barometer.start();
+      if (!ok && addNote("barometer", "This phone's barometer gives no readings to this page: after a lift or stairs, the floor is confirmed when the camera reads a marker on the floor there.")) {
+        say("The barometer gives no readings: the floor is confirmed by the floor markers.", "normal");
+      }
+    }
     app.camera.onIdle = releaseImu;
     const limits = { ...app.conn.limits, frame_width: FRAME_SIZE.width, frame_height: FRAME_SIZE.height };
     app.camera.start(limits, (t, w, h, jpeg, canvas) => {
@@ -249,6 +308,7 @@ async function onRetry() {
 
 const IMU_HOLD_MAX_MS = 400; // [ms] the longest an IMU sample waits for a frame being encoded
 let imuHeld = [];
+let pressureHeld = []; // barometer readings, sent just before the IMU batch they fall in (PROTOCOL.md)
 
 /** IMU from the first frame on; samples newer than a frame still being encoded wait for it. */
 function sendImu(batch) {
@@ -270,6 +330,15 @@ function releaseImu() {
   let n = 0;
   while (n < imuHeld.length && imuHeld[n][0] <= cutoff) n += 1;
   if (!n) return;
+  const last = imuHeld[n - 1][0];
+  const t0 = app.camera && app.camera.firstFrameT;
+  pressureHeld = pressureHeld.filter((r) => t0 === null || t0 === undefined || r[0] >= t0);
+  let k = 0;
+  while (k < pressureHeld.length && pressureHeld[k][0] <= last) k += 1;
+  if (k) {
+    app.conn.sendJson({ type: "pressure", samples: pressureHeld.slice(0, k) });
+    pressureHeld = pressureHeld.slice(k);
+  }
   app.conn.sendImu(imuHeld.slice(0, n));
   imuHeld = imuHeld.slice(n);
 }
@@ -287,8 +356,11 @@ function onArrival(ev) {
 function stopStreaming() {
   if (!app.streaming) return;
   imuHeld = [];
+  pressureHeld = [];
   app.streaming = false;
   if (app.imu) app.imu.stop();
+  if (app.barometer) app.barometer.stop();
+  app.barometer = null;
   if (app.camera) app.camera.stop();
   haptics.stopLoop();
   if (app.wakeLock) app.wakeLock.release().catch(() => {});

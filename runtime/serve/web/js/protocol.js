@@ -50,8 +50,9 @@ export function frameMessage(tMs, width, height, jpeg) {
 }
 
 /** The hello message. */
-export function helloMessage({ venue, destination, start, orientation, camera, lang, resume }) {
+export function helloMessage({ venue, destination, start, orientation, camera, lang, resume, profile }) {
   return {
+    ...(profile ? { profile } : {}), // the route needs (a venue with floors)
     type: "hello",
     protocol: PROTOCOL_VERSION,
     venue,

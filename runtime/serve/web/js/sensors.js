@@ -139,3 +139,53 @@ export function isIos() {
   return /iP(hone|ad|od)/.test(navigator.userAgent) ||
     (navigator.platform === "MacIntel" && navigator.maxTouchPoints > 1);
 }
+
+/**
+ * The phone's barometer, where the browser gives web pages one: a Generic Sensor API pressure
+ * sensor (`PressureSensor` or `Barometer`, readings in hPa; no shipping browser has one so far).
+ * Readings go to onReading([t_ms, hpa]) on the performance.now() clock, as the IMU's. start()
+ * resolves to true when readings come, false otherwise (the walk goes on without it: the floor is
+ * confirmed by a marker read there).
+ */
+export class Barometer {
+  constructor(onReading) {
+    this.onReading = onReading;
+    this.count = 0;
+    this._stop = null;
+  }
+
+  static available() {
+    return typeof window.PressureSensor === "function" || typeof window.Barometer === "function";
+  }
+
+  async start() {
+    const Ctor = window.PressureSensor || window.Barometer;
+    if (typeof Ctor !== "function") return false;
+    try {
+      const s = new Ctor({ frequency: 10 });
+      const failed = new Promise((resolve) => s.addEventListener("error", () => resolve(false)));
+      const first = new Promise((resolve) => {
+        s.addEventListener("reading", () => {
+          const hpa = s.pressure;
+          if (Number.isFinite(hpa) && hpa >= 300 && hpa <= 1100) {
+            this.count += 1;
+            this.onReading([s.timestamp, hpa]);
+            resolve(true);
+          }
+        });
+      });
+      s.start();
+      this._stop = () => s.stop();
+      const ok = await Promise.race([first, failed, new Promise((r) => setTimeout(() => r(false), FIRST_READING_MS))]);
+      if (!ok) this.stop();
+      return ok;
+    } catch (err) {
+      return false; // not allowed or not supported here
+    }
+  }
+
+  stop() {
+    if (this._stop) this._stop();
+    this._stop = null;
+  }
+}

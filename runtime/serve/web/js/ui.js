@@ -30,7 +30,34 @@ export function setText(id, text) {
   $(id).textContent = text;
 }
 
-/** The destination buttons; onPick(destination) on a tap. */
+/**
+ * The route needs of a venue with floors as a radio group (a fieldset with a legend: a screen
+ * reader says "Route needs between floors, Lift only, radio button, 4 of 4"); hidden without any.
+ */
+export function renderNeeds(profiles, chosen, onChange) {
+  const box = $("needs");
+  const list = $("needs-list");
+  list.replaceChildren();
+  box.hidden = !(profiles && profiles.length);
+  for (const p of profiles || []) {
+    const div = document.createElement("div");
+    div.className = "opt";
+    const input = document.createElement("input");
+    input.type = "radio";
+    input.name = "needs";
+    input.id = `needs-${p.id}`;
+    input.value = p.id;
+    input.checked = p.id === chosen;
+    input.addEventListener("change", () => { if (input.checked) onChange(p.id); });
+    const label = document.createElement("label");
+    label.htmlFor = input.id;
+    label.textContent = p.name;
+    div.append(input, label);
+    list.append(div);
+  }
+}
+
+/** The destination buttons; onPick(destination) on a tap. A venue with floors: "Map room, First floor". */
 export function renderDestinations(destinations, current, onPick) {
   const list = $("dest-list");
   list.replaceChildren();
@@ -40,7 +67,7 @@ export function renderDestinations(destinations, current, onPick) {
     b.type = "button";
     b.className = "big";
     b.dataset.id = d.id;
-    b.textContent = d.name;
+    b.textContent = d.level_name ? `${d.name}, ${d.level_name}` : d.name;
     if (d.id === current) {
       const sub = document.createElement("span");
       sub.className = "sub";
