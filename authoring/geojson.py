@@ -115,6 +115,8 @@ def venue_to_geojson(venue: Venue, level: str | None = None) -> dict[str, Any]:
             "right_color": right, "bidirectional": e.bidirectional, "environment": e.environment,
             "surface": e.surface, "message_forward": e.messages.forward, "message_backward": e.messages.backward,
         }
+        if e.band_width_m is not None:  # only a tape's own (the venue's default is not copied to every tape)
+            props["band_width_m"] = e.band_width_m
         features.append(_feature({"type": "LineString", "coordinates": [_point(frame, x, y) for x, y in coords]}, props))
     for lm in venue.landmarks:
         props = {

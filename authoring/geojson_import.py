@@ -237,7 +237,13 @@ def _edge_from(props: dict, edge_id: str, a: str, b: str, pts: tuple, problems: 
         else:
             problems.append(f"{where}: tape colors {left!r}/{right!r} must be among {', '.join(TAPE_COLORS)}")
     messages = EdgeMessages(str(props.get("message_forward") or ""), str(props.get("message_backward") or ""))
-    return Edge(edge_id, a, b, pts, colors, bool(props.get("bidirectional", True)), str(props.get("environment") or "indoor"), str(props.get("surface") or ""), messages)
+    width = props.get("band_width_m")  # this tape's own band width [m]; absent or null: the venue's
+    if width is not None and (isinstance(width, bool) or not isinstance(width, (int, float))):
+        problems.append(f"{where}: band_width_m {width!r} must be a number of metres (one colour band, e.g. 0.05), "
+                        "or left out for the venue's")
+        width = None
+    return Edge(edge_id, a, b, pts, colors, bool(props.get("bidirectional", True)), str(props.get("environment") or "indoor"), str(props.get("surface") or ""), messages,
+                None if width is None else float(width))
 
 
 def _build_tapes(venue: Venue, parsed: list[tuple[int, dict, list]], tol: float, problems: list[str]) -> Venue:

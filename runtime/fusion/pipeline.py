@@ -35,6 +35,11 @@ Then:
   the full rate only near one; and whether the phone is held still (:class:`runtime.fusion.still.StillHint`
   over the IMU samples, None without a recent one), so that it runs the tape and the flow slowly
   while the walker stands and at full rate again from the first sample that moves.
+  On a venue whose edges have their own band widths (``Edge.band_width_m``) the vision stage is
+  told the band width of the tape near the tracked pose before each frame: the nearest edge
+  within ``BAND_WIDTH_RADIUS_M`` (the map matcher's candidates), re-evaluated every
+  ``MARKER_HINT_PERIOD_S``; the venue's ``tape.band_width_m`` with none near or before the start
+  is known. The band evidence (:mod:`runtime.vision.tape_check`) measures the tape against it.
 
 The streams must come merged in time order (the recording reader and the simulator do this); an
 item older than the last one is still used (the PDR drops IMU samples whose time goes backwards).
@@ -82,6 +87,7 @@ LOST_SIGMA_POS_M = 1.0  # [m] position sigma added when lost
 ORIENTATION_SIGMA_HEADING_RAD = math.pi / 2  # [rad] heading sigma added when the screen orientation changed
 ORIENTATION_SIGMA_POS_M = 1.0  # [m] position sigma added then
 MARKER_HINT_PERIOD_S = 0.2  # [s] the vision stage's markers_near hint is re-evaluated this often (marker pass: 5 Hz)
+BAND_WIDTH_RADIUS_M = 3.0  # [m] edges this near the pose are the tape in view (the HMM map matcher's candidate radius)
 STEADY_RAD = math.radians(20.0)  # [rad] gravity this close to the remap's axis: the phone is not being turned
 
 
@@ -181,6 +187,9 @@ class TrackingPipeline:
         self._hint: tuple[float, bool | None] = (-math.inf, None)  # (t_s, markers_near) last evaluated
         self._reach: Callable[..., bool | None] | None = None  # runtime.vision.reach.markers_near, once imported
         self._still = StillHint()
+        # edges with a band width of their own (none: the vision stage keeps the venue's, as ever)
+        self._edge_widths = {e.id: e.band_width_m for e in venue.edges if e.band_width_m is not None}
+        self._width_hint: tuple[float, float] = (-math.inf, venue.tape.band_width_m)
 
     @property
     def stats(self) -> PipelineStats:
@@ -269,8 +278,11 @@ class TrackingPipeline:
             self._counts["frames_unoriented"] += 1
             self.last_vision = None
         else:
-            vis = self._vision_stage().process(canonical_frame(item, self._turns), markers_near=self._markers_near(t_s),
-                                               still=self._still.at(t_s))
+            stage = self._vision_stage()
+            if self._edge_widths and hasattr(stage, "use_band_width"):
+                stage.use_band_width(self._band_width(t_s))
+            vis = stage.process(canonical_frame(item, self._turns), markers_near=self._markers_near(t_s),
+                                still=self._still.at(t_s))
             self.last_vision = vis
             self._counts["frames"] += 1
             self._use_vision(vis)
@@ -298,6 +310,20 @@ class TrackingPipeline:
         near = self._reach(self.tracker.pose(), marks)
         self._hint = (t_s, near)
         return near
+
+    def _band_width(self, t_s: float) -> float:
+        """The band width [m] of the tape near the tracked pose (module doc), at most ``MARKER_HINT_PERIOD_S`` old."""
+        default = self.venue.tape.band_width_m
+        if not self.initialized or self.graph is None:
+            return default
+        t_hint, width = self._width_hint
+        if 0.0 <= t_s - t_hint < MARKER_HINT_PERIOD_S:
+            return width
+        pose = self.tracker.pose()
+        near = self.graph.candidates(pose.x_m, pose.y_m, BAND_WIDTH_RADIUS_M)
+        width = self._edge_widths.get(near[0].edge_id, default) if near else default
+        self._width_hint = (t_s, width)
+        return width
 
     def _use_vision(self, vis: object) -> bool:
         tr = self.tracker

@@ -7,7 +7,7 @@ plan). Tile ``(i, j)`` holds columns ``[i N, (i+1) N)`` and rows ``[j N, (j+1) N
 
 What a tile shows: the floor texture of the nearest tape's ``surface`` (bands of
 ``SURFACE_BAND_M`` around each edge whose surface differs from the venue's most common one), the
-two tape bands of every edge (``left`` color on the left walking from->to, ``band_width_m`` each;
+two tape bands of every edge (``left`` color on the left walking from->to, the edge's ``band_width_m`` each, else the venue's;
 exact shapely single-sided buffers filled with sub-pixel precision; where tapes meet each runs on by
 one band width, as an installer overlaps them, so corners have no notch), tape wear (smooth value noise:
 where it is high the floor shows through), and hard shadows fixed in the world (dark quadrilaterals
@@ -117,13 +117,13 @@ class TileCanvas:
 
     def _tape_shapes(self) -> list[_Shape]:
         shapes = []
-        w = self.venue.tape.band_width_m
         degree: dict[str, int] = {}
         for e in self.venue.edges:
             for n in (e.from_node, e.to_node):
                 degree[n] = degree.get(n, 0) + 1
         for e in self.venue.edges:
             left, right = self.venue.edge_colors(e)
+            w = self.venue.edge_band_width(e)  # its own width, else the venue's
             # where tapes meet, each runs on by a band width so a corner has no notch (as laid)
             line = _extend(self._lines[e.id], w if degree[e.from_node] > 1 else 0.0, w if degree[e.to_node] > 1 else 0.0)
             for dist, color in ((w, left), (-w, right)):

@@ -28,7 +28,8 @@ NODE_KEYS = ("id", "x", "y", "kind", "name", "landmark", "level")
 LEVEL_KEYS = ("id", "name", "ordinal", "height_m", "button")
 CONNECTOR_KEYS = ("id", "kind", "name", "stops", "from", "to", "steps", "handrail", "bidirectional", "door",
                   "call", "buttons", "wait_s", "length_m", "text")
-EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages")
+EDGE_KEYS = ("id", "from", "to", "points", "colors", "bidirectional", "environment", "surface", "messages",
+             "band_width_m")
 LANDMARK_KEYS = ("id", "kind", "dictionary", "marker_id", "payload", "x", "y", "orientation_deg",
                  "size_m", "text", "level")
 POI_KEYS = ("id", "name", "description", "x", "y", "edge", "offset_m", "side", "radius_m",
@@ -250,9 +251,10 @@ def edge(r: Reader, item: Any, path: KeyPath, el: str) -> Edge | None:
     bidir = r.boolean(m, "bidirectional", path, el)
     env, surface = r.text(m, "environment", path, el), r.text(m, "surface", path, el, free=True)
     messages = _messages(r, m.get("messages"), (*path, "messages"), el)
+    width = r.number(m, "band_width_m", path, el)  # None when absent (the venue's) or broken (its error)
     if None in (eid, a, b, pts, messages) or (colors is None and m.get("colors") is not None):
         return None
-    return Edge(eid, a, b, pts, colors, _opt(bidir, True), _opt(env, "indoor"), _opt(surface, ""), messages)
+    return Edge(eid, a, b, pts, colors, _opt(bidir, True), _opt(env, "indoor"), _opt(surface, ""), messages, width)
 
 
 def _messages(r: Reader, value: Any, path: KeyPath, el: str) -> EdgeMessages | None:

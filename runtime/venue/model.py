@@ -150,6 +150,8 @@ class Edge:
         colors: (left, right) override of the venue's tape colors for from->to, or None.
         bidirectional: False means the tape may only be walked from->to.
         environment: "indoor" or "outdoor".
+        band_width_m: this tape's band width [m] where it differs from the venue's
+            ``tape.band_width_m`` (one colour band; single-colour tape: the tape), else None.
     """
 
     id: str
@@ -161,6 +163,7 @@ class Edge:
     environment: str = "indoor"
     surface: str = ""
     messages: EdgeMessages = field(default_factory=EdgeMessages)
+    band_width_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -390,6 +393,10 @@ class Venue:
     def edge_colors(self, edge: Edge) -> tuple[str, str]:
         """(left, right) colors walking ``edge`` from->to."""
         return edge.colors or (self.tape.left_color, self.tape.right_color)
+
+    def edge_band_width(self, edge: Edge) -> float:
+        """The band width [m] of ``edge``'s tape: its own, else the venue's ``tape.band_width_m``."""
+        return self.tape.band_width_m if edge.band_width_m is None else edge.band_width_m
 
     @property
     def spoken_languages(self) -> tuple[str, ...]:

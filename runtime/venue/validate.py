@@ -201,7 +201,7 @@ def _venue_fields(c: Checker) -> None:
                "which way along a tape the walker faces; the runtime takes it from the phone's heading and the map. "
                "Use two colours where you can",
                "single-color")
-    c.number("", None, "tape.band_width_m", t.band_width_m, "band_width_m")
+    _band_width(c, "", None, "tape.band_width_m", t.band_width_m)
     for cal in t.color_models:
         _color_model(c, cal)
     if v.geo is not None:
@@ -210,6 +210,18 @@ def _venue_fields(c: Checker) -> None:
     if not v.edges and not any(k.startswith("edges.") for k in c.broken):
         c.error("", None, "edges", "the venue has no tape: add at least one edge between two nodes",
                 "no-tape")
+
+
+def _band_width(c: Checker, section: str, el: Any, field: str, value: float) -> None:
+    """A band width: metres within ``LIMITS``; a value that reads as centimetres or millimetres says so."""
+    lo, hi = LIMITS["band_width_m"]
+    if math.isfinite(value) and hi < value <= 500.0:
+        unit = "centimetres" if value <= 50.0 else "millimetres"
+        metres = value / (100.0 if unit == "centimetres" else 1000.0)
+        c.error(section, el, field, f"`{field}` is {value:g}, outside {lo:g} .. {hi:g}: it is in metres "
+                f"(one colour band); {value:g} {unit} is {metres:g}", "out-of-range")
+        return
+    c.number(section, el, field, value, "band_width_m")
 
 
 def _ids(c: Checker) -> None:
@@ -258,6 +270,8 @@ def _edges(c: Checker) -> None:
             if e.colors[0] == e.colors[1]:
                 c.error("edges", e, "colors", "left and right colors must differ", "same-colors")
         c.choice("edges", e, "environment", e.environment, ENVIRONMENTS, "environment")
+        if e.band_width_m is not None:  # this tape's own band width (issue 18), else the venue's
+            _band_width(c, "edges", e, "band_width_m", e.band_width_m)
 
 
 @lru_cache(maxsize=1)

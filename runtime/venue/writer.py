@@ -59,6 +59,8 @@ def _edge(e: Edge, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     d["environment"] = e.environment
     if e.surface:
         d["surface"] = e.surface
+    if e.band_width_m is not None:
+        d["band_width_m"] = e.band_width_m
     msgs = {k: _text(e.messages, k, lang) for k in ("forward", "backward")}
     msgs = {k: v for k, v in msgs.items() if v}
     if msgs:

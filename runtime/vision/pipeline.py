@@ -143,6 +143,13 @@ class VisionPipeline:
         self._moved_m = math.inf  # [m] floor motion the flow measured since the last marker pass (inf: not known)
         self._last_pass_found = False  # the last marker pass decoded a marker
 
+    def use_band_width(self, band_width_m: float) -> None:
+        """The nominal band width [m] of the tape in view from the next frame on (a venue whose edges
+        have their own widths: the tracker's nearest edge's, :mod:`runtime.fusion.pipeline`); the band
+        evidence and the flow's scale measure against it. Not a positive finite number: ignored."""
+        if math.isfinite(band_width_m) and band_width_m > 0:
+            self.tape.band_width_m = float(band_width_m)
+
     def _update_scale(self, tape: TapeObservation) -> None:
         if not (tape.visible and tape.order_resolved and tape.confidence >= SCALE_MIN_CONFIDENCE):
             return

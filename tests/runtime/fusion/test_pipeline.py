@@ -239,3 +239,37 @@ def test_the_vision_stage_is_told_whether_a_landmark_may_be_in_view():
     assert near and {h for _, h in near} == {True}
     assert far and {h for _, h in far} == {False}
     assert unknown and {h for _, h in unknown} == {None}  # no pose yet: the stage searches at its full rate
+
+
+class WidthRecordingVision(StubVision):
+    """The stub vision stage, also recording the band width it is told before each frame."""
+
+    def __init__(self, walk):
+        super().__init__(walk)
+        self.width, self.told = None, []
+
+    def use_band_width(self, band_width_m):
+        self.width = band_width_m
+
+    def process(self, frame, markers_near=None, still=None):
+        self.told.append((frame.t_s, self.width))
+        return super().process(frame, markers_near, still)
+
+
+def test_the_vision_stage_is_told_the_band_width_of_the_tape_near_the_pose(l_walk):
+    """An edge with a band width of its own (issue 18): the frames walked along it are measured against
+    its width, the others against the venue's; a venue without any is never told (nothing changes)."""
+    narrow = replace(L_VENUE, edges=(Edge("ab", "a", "b"), Edge("bc", "b", "c", band_width_m=0.02)))
+    vision = WidthRecordingVision(l_walk)
+    track(stream_of(l_walk), narrow, VenueGraph(narrow), DEFAULT_CAMERA, "fused", start=l_walk.start, vision=vision)
+    truth = {round(s.t_s, 3): s for s in l_walk.truth}
+    on_ab, on_bc = set(), set()
+    for t, width in vision.told:
+        s = truth.get(round(t, 3))
+        if s is None or math.hypot(s.x_m - 20.0, s.y_m) < 1.5:  # near the corner both tapes are near
+            continue
+        (on_ab if s.y_m < 1.0 else on_bc).add(width)
+    assert on_ab == {0.05} and on_bc == {0.02}
+    plain = WidthRecordingVision(l_walk)
+    track(stream_of(l_walk), L_VENUE, VenueGraph(L_VENUE), DEFAULT_CAMERA, "fused", start=l_walk.start, vision=plain)
+    assert {w for _, w in plain.told} == {None}

@@ -61,3 +61,16 @@ def test_single_colour_tape_is_seen_with_the_order_unresolved() -> None:
         assert obs.visible and not obs.order_resolved  # one colour: the direction along it is not the stage's to say
         # the line's direction, folded to point ahead (never the order-resolved backwards of issue 18)
         assert abs(math.remainder(obs.angle_rad - 0.3, 2 * math.pi)) < math.radians(2.0)
+
+
+@pytest.mark.parametrize("real, venue_default", [(0.02, 0.05), (0.1, 0.04)])
+def test_the_band_evidence_measures_against_the_edges_own_width(real: float, venue_default: float) -> None:
+    """A tape laid narrower or wider than the venue's default (an edge's own ``band_width_m``): against the
+    default its width is out of tolerance and it is no tape; told the edge's width, it is seen."""
+    img = render(CAM, Scene([TapeRay(0.05, 0.0, math.pi / 2 + 0.2, band_width_m=real)]), 0.0, 0.0, math.pi / 2)
+    for told, seen in ((venue_default, False), (real, True)):
+        pipe = VisionPipeline(CAM, None, rates=EVERY_FRAME, markers=False, band_width_m=venue_default)
+        pipe.use_band_width(told)
+        obs = [pipe.process(FrameSample(0.1 * k, k, img)).tape for k in range(3)]
+        assert all(o.visible == seen for o in obs), (told, obs[-1])
+    assert abs(obs[-1].band_width_m - real) < 0.25 * real
