@@ -245,7 +245,7 @@ class TapeDetector:
             right = np.zeros_like(left)
         # one band of the full width (single colour) is what two bands of half its width are to the search
         half = 0.5 * self.band_width_m if self.single else self.band_width_m
-        junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right), self.grid, half)
+        junction = detect_junction(t_s, replace(fit, mask_left=left, mask_right=right, band_moments=None), self.grid, half)
         if junction is None:
             return None, 0
         found = branches_ok(self.grid, cv2.bitwise_or(left, right), junction, self._tape_width(obs))
@@ -263,7 +263,7 @@ class TapeDetector:
         o = fit.observation
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
         width = self._tape_width(o)
-        if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m):
+        if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m, fit.union_moments()):
             return True
         if (self._one_piece(union, width)
                 and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
@@ -271,9 +271,9 @@ class TapeDetector:
         blobs, again = self._main_fit(t_s, frame, fit, prior, models, union)
         if again is None:
             return False
-        again = again.observation
-        return again.visible and tape_ok(self.color_grid, blobs, again.angle_rad, self._tape_width(again),
-                                         self.band_width_m, again.band_width_m)
+        a = again.observation
+        return a.visible and tape_ok(self.color_grid, blobs, a.angle_rad, self._tape_width(a), self.band_width_m,
+                                     a.band_width_m, again.union_moments())
 
     def _main_fit(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                   models: tuple[ColorModel, ColorModel], union: np.ndarray) -> tuple[np.ndarray, ColorTapeFit | None]:
@@ -339,7 +339,8 @@ class TapeDetector:
             if not o.visible:
                 continue
             width = self._tape_width(o)
-            if (tape_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m, o.band_width_m)
+            if (tape_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m, o.band_width_m,
+                        again.union_moments())
                     or curved_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m)):
                 return o
         return None

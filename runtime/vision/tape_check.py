@@ -125,23 +125,28 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
 
 
 def tape_ok(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float, nominal_width_m: float,
-            measured_width_m: float) -> bool:
+            measured_width_m: float, raw: list[float] | None = None) -> bool:
     """Whether a straight tape fit (its blob ``mask`` of every band on ``grid``, its direction) is a band of tape.
 
     Args:
         width_m: the tape's total nominal width W seen (both bands, or the one band seen) [m].
         nominal_width_m, measured_width_m: one band's nominal and measured width [m].
+        raw: the mask's raw floor moments when the caller has them (:meth:`ColorTapeFit.union_moments`:
+            the colour fit made its bands' already), else computed here.
     """
     if not (math.isfinite(measured_width_m)
             and nominal_width_m / WIDTH_TOLERANCE <= measured_width_m <= nominal_width_m * WIDTH_TOLERANCE):
         return False
-    ev = _blob_evidence(grid, mask, angle_rad, width_m)
+    ev = _blob_evidence(grid, mask, angle_rad, width_m, raw)
     return ev is not None and ev.ok(width_m)
 
 
-def _blob_evidence(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float) -> BandEvidence | None:
+def _blob_evidence(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m: float,
+                   raw: list[float] | None = None) -> BandEvidence | None:
     """The band evidence along the blob's own centreline (through its centroid) over its along-track extent."""
-    m = moments_from_raw(grid.raw_moments((mask.reshape(-1) > 0).astype(np.float32)).astype(np.float64).ravel())
+    if raw is None:
+        raw = grid.raw_moments((mask.reshape(-1) > 0).astype(np.float32)).astype(np.float64).ravel()
+    m = moments_from_raw(raw)
     if m is None:
         return None
     d = direction(angle_rad)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from runtime.values import TapeObservation
@@ -61,6 +62,9 @@ class ColorTapeFit:
         straight: False when a blob is too wide to be one straight band.
         branching: True when every band seen is too wide to be straight (a corner or junction
             is possible; see the module docstring).
+        band_moments: the raw floor moments ``[m0, mx, my, mxx, mxy, myy]`` of ``mask_left`` and
+            ``mask_right`` on that grid (:meth:`FloorGrid.raw_moments`), as the fit computed them;
+            None when not known (masks replaced after the fit).
     """
 
     observation: TapeObservation
@@ -68,6 +72,15 @@ class ColorTapeFit:
     mask_right: np.ndarray
     straight: bool
     branching: bool = False
+    band_moments: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+
+    def union_moments(self) -> list[float] | None:
+        """Raw floor moments of ``mask_left | mask_right`` from the bands' own (their sum, when the two
+        masks share no pixel); None when not known or when they overlap (the caller computes them)."""
+        if self.band_moments is None or cv2.countNonZero(cv2.bitwise_and(self.mask_left, self.mask_right)):
+            return None
+        left, right = self.band_moments
+        return [a + b for a, b in zip(left, right)]
 
 
 def _band_ok(m: FloorMoments | None, band_width_m: float, grid: FloorGrid) -> bool:
@@ -155,9 +168,10 @@ def detect_color_tape(
     stacked[0], stacked[1] = mask_l.reshape(-1), mask_r.reshape(-1)  # 0/255: scaled back below
     raw = (grid.raw_moments(stacked).astype(np.float64) * (1.0 / 255.0)).T.tolist()  # floats, read per band
     ml, mr = moments_from_raw(raw[0]), moments_from_raw(raw[1])
+    raw = (tuple(raw[0]), tuple(raw[1]))
     ok_l, ok_r = _band_ok(ml, band_width_m, grid), _band_ok(mr, band_width_m, grid)
     if not (ok_l or ok_r):
-        return ColorTapeFit(TapeObservation(t_s, False, scheme=scheme), mask_l, mask_r, True)
+        return ColorTapeFit(TapeObservation(t_s, False, scheme=scheme), mask_l, mask_r, True, band_moments=raw)
     w = band_width_m
     if ok_l and ok_r:
         angle, offset, width, length, wl, wr = _fit_two(ml, mr, w)
@@ -165,7 +179,7 @@ def detect_color_tape(
         straight = not any(wide)
         conf = _confidence(length, width / w, True, straight)
         obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, True)
-        return ColorTapeFit(obs, mask_l, mask_r, straight, all(wide))
+        return ColorTapeFit(obs, mask_l, mask_r, straight, all(wide), raw)
     m, is_left = (ml, True) if ok_l else (mr, False)
     axis, _, _ = principal_axis(m.cov())
     angle = fold_to_prior(axis, 0.0 if prior_angle_rad is None else prior_angle_rad)
@@ -175,4 +189,4 @@ def detect_color_tape(
     straight = width <= STRAIGHT_WIDTH_FACTOR * w
     conf = _confidence(m.area_m2 / w, width / w, False, straight)
     obs = TapeObservation(t_s, True, angle, device_offset(offset, angle), width, conf, scheme, False)
-    return ColorTapeFit(obs, mask_l, mask_r, straight, not straight)
+    return ColorTapeFit(obs, mask_l, mask_r, straight, not straight, raw)

@@ -9,10 +9,14 @@ import pytest
 
 from runtime.camera import camera_from_fov
 from runtime.values import FrameSample
+from runtime.vision.colors import color_model
+from runtime.vision.floorgrid import FloorGrid, sampled_camera
 from runtime.vision.pipeline import VisionPipeline
 from runtime.vision.negatives import NEGATIVES, negative
 from runtime.vision.rates import EVERY_FRAME
-from runtime.vision.tape import TapeDetector
+from runtime.vision.stages import to_hsv
+from runtime.vision.tape import COLOR_STEP, TapeDetector
+from runtime.vision.tape_color import detect_color_tape
 
 from .fakewalk import CAM
 from .synth import Scene, TapeRay, render
@@ -74,3 +78,22 @@ def test_the_band_evidence_measures_against_the_edges_own_width(real: float, ven
         obs = [pipe.process(FrameSample(0.1 * k, k, img)).tape for k in range(3)]
         assert all(o.visible == seen for o in obs), (told, obs[-1])
     assert abs(obs[-1].band_width_m - real) < 0.25 * real
+
+
+def test_the_union_moments_of_a_colour_fit_are_those_of_its_union_mask() -> None:
+    """The band evidence takes the blob's moments from the colour fit's per-band ones (their sum): the
+    same as the union mask's own, and not used when the two masks share pixels (their sum would count
+    those twice)."""
+    grid = FloorGrid(sampled_camera(CAM, COLOR_STEP, 1))
+    img = render(CAM, Scene([TapeRay(0.05, 0.0, math.pi / 2 + 0.2)]), 0.0, 0.0, math.pi / 2)
+    hsv = to_hsv(np.ascontiguousarray(img[::COLOR_STEP]))
+    fit = detect_color_tape(0.0, hsv, grid, color_model("blue"), color_model("yellow"), 0.05)
+    assert fit.observation.visible and fit.observation.order_resolved
+    union = np.maximum(fit.mask_left, fit.mask_right)
+    direct = grid.raw_moments((union.reshape(-1) > 0).astype(np.float32)).astype(np.float64)
+    assert np.allclose(fit.union_moments(), direct, rtol=1e-5, atol=0.0)
+    overlap = fit.mask_left.copy()
+    overlap[fit.mask_right > 0] = 255  # the left mask covers the right band too: the sum would count it twice
+    shared = detect_color_tape(0.0, hsv, grid, color_model("blue"), color_model("yellow"), 0.05,
+                               masks=(overlap, fit.mask_right))
+    assert shared.union_moments() is None
