@@ -157,12 +157,26 @@ def _blob_evidence(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m:
 
 
 def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> int:
-    """How many branches of a junction are a band of tape leaving the crossing (``mask`` on ``grid``)."""
+    """How many branches of a junction are a band of tape leaving the crossing (``mask`` on ``grid``).
+
+    Every branch's strip and flanks lie within ``start + BRANCH_LENGTH_M`` along and ``FLANK_TO`` x W
+    across from the crossing, so within that disc around it: the branches are tested on the floor
+    points of that disc only (picked once for all branches, in index order: the same points and the
+    same sums as over the whole grid, at a third to a half of the cost).
+    """
     origin = (junction.right_m, junction.fwd_m)
     start = BRANCH_FROM_W * width_m
+    along = (start, start + BRANCH_LENGTH_M)
     min_length = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
+    idx, x, y, area = _points(grid)
+    dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
+    # a margin of 1 % over the disc's radius covers the float32 rounding of the strips' own offsets
+    reach = 1.01 * math.hypot(along[1], FLANK_TO * width_m)
+    near = np.flatnonzero(dx * dx + dy * dy <= np.float32(reach * reach))
+    x, y, area = x[near], y[near], area[near]
+    on = mask.reshape(-1)[idx[near]] > 0
     return sum(1 for a in junction.angles_rad
-               if band_evidence(grid, mask, origin, a, width_m, (start, start + BRANCH_LENGTH_M)).ok(width_m, min_length))
+               if _evidence(x, y, area, on, origin, a, width_m, along).ok(width_m, min_length))
 
 
 def junction_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> bool:

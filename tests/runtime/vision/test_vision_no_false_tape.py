@@ -8,14 +8,22 @@ import numpy as np
 import pytest
 
 from runtime.camera import camera_from_fov
-from runtime.values import FrameSample
-from runtime.vision.colors import color_model
+from runtime.values import FrameSample, JunctionObservation
+from runtime.vision.colors import color_mask, color_model
 from runtime.vision.floorgrid import FloorGrid, sampled_camera
 from runtime.vision.pipeline import VisionPipeline
 from runtime.vision.negatives import NEGATIVES, negative
 from runtime.vision.rates import EVERY_FRAME
 from runtime.vision.stages import to_hsv
 from runtime.vision.tape import COLOR_STEP, TapeDetector
+from runtime.vision.tape_check import (
+    BRANCH_FROM_W,
+    BRANCH_LENGTH_M,
+    MIN_BRANCH_LENGTH_M,
+    MIN_BRANCH_VIEW_SHARE,
+    band_evidence,
+    branches_ok,
+)
 from runtime.vision.tape_color import detect_color_tape
 
 from .fakewalk import CAM
@@ -97,3 +105,22 @@ def test_the_union_moments_of_a_colour_fit_are_those_of_its_union_mask() -> None
     shared = detect_color_tape(0.0, hsv, grid, color_model("blue"), color_model("yellow"), 0.05,
                                masks=(overlap, fit.mask_right))
     assert shared.union_moments() is None
+
+
+def test_a_junctions_branches_are_judged_as_over_the_whole_grid() -> None:
+    """``branches_ok`` looks only at the floor points near the crossing: the same evidence, branch by
+    branch, as over every point of the grid, for branches that are tape and branches that are not."""
+    grid = FloorGrid(CAM)
+    scene = Scene([TapeRay(0, -2, math.pi / 2, length_m=2.6, both_ways=False), TapeRay(0, 0.6, 0.0, both_ways=False)])
+    hsv = to_hsv(render(CAM, scene, 0.0, 0.0, math.pi / 2))
+    mask = np.maximum(color_mask(hsv, color_model("blue")), color_mask(hsv, color_model("yellow")))
+    w = 0.1
+    start = BRANCH_FROM_W * w
+    min_length = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
+    for (right, fwd), angles, passing in (((0.0, 0.6), (-math.pi / 2, math.pi), 2),  # the corner's own branches
+                                          ((0.0, 0.6), (0.0, math.pi / 2, -math.pi / 2, math.pi), 2),  # two are floor
+                                          ((0.3, 0.4), (0.0, 1.0, 2.0), 0)):  # beside the tape: none is tape
+        whole = sum(band_evidence(grid, mask, (right, fwd), a, w, (start, start + BRANCH_LENGTH_M)).ok(w, min_length)
+                    for a in angles)
+        junction = JunctionObservation(0.0, angles, fwd, right, 1.0)
+        assert branches_ok(grid, mask, junction, w) == whole == passing
