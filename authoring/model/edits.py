@@ -20,10 +20,14 @@ from shapely.geometry import LineString, Point
 from authoring.model.geometry import edge_coords, edge_line, point_from_bearing, snap_to_tapes, split_coords
 from runtime.venue.validate import LIMITS
 from runtime.venue.model import (
+    CONNECTOR_KINDS,
+    DOOR_SIDES,
+    HANDRAIL_SIDES,
     LANDMARK_KINDS,
     NODE_KINDS,
     POI_SIDES,
     TAPE_COLORS,
+    Connector,
     Edge,
     EdgeMessages,
     Landmark,
@@ -60,6 +64,7 @@ KINDS: dict[str, tuple[str, str, type]] = {
     "edge": ("edges", "e", Edge),
     "landmark": ("landmarks", "lm", Landmark),
     "poi": ("pois", "poi", Poi),
+    "connector": ("connectors", "", Connector),  # ids from the kind: lift1, stairs1 (see add_connector)
 }
 DEFAULT_DICTIONARY = "DICT_4X4_50"
 DICTIONARY_SIZES = {"50": 50, "100": 100, "250": 250, "1000": 1000}  # markers per dictionary
@@ -354,11 +359,31 @@ def delete(venue: Venue, kind: str, element_id: str) -> Venue:
     if kind == "node":
         gone = {e.id for e in venue.edges if element_id in (e.from_node, e.to_node)}
         venue = replace(venue, edges=tuple(e for e in venue.edges if e.id not in gone))
+        venue = replace(venue, connectors=tuple(_without_stop(k, element_id) for k in venue.connectors
+                                                if k.id not in connectors_lost(venue, element_id)))
     else:
         gone = {element_id} if kind == "edge" else set()
     if gone:
         venue = replace(venue, pois=tuple(replace(p, edge="", offset_m=None) if p.edge in gone else p for p in venue.pois))
     return venue
+
+
+def connectors_at(venue: Venue, node_id: str) -> list[Connector]:
+    """The connectors with an end (a lift: a stop) at node ``node_id``."""
+    return [k for k in venue.connectors if node_id in k.nodes]
+
+
+def connectors_lost(venue: Venue, node_id: str) -> set[str]:
+    """Ids of the connectors deleting node ``node_id`` deletes too: stairs, escalators and ramps ending
+    there, lifts left with one stop (a lift with more loses the stop only)."""
+    return {k.id for k in connectors_at(venue, node_id) if k.kind != "lift" or len(k.nodes) <= 2}
+
+
+def _without_stop(k: Connector, node_id: str) -> Connector:
+    return replace(k, nodes=tuple(n for n in k.nodes if n != node_id)) if node_id in k.nodes else k
+
+
+__all__ += ["connectors_at", "connectors_lost"]
 
 
 def parse_points(text: str) -> tuple[tuple[float, float], ...]:
@@ -388,6 +413,8 @@ def move_element(venue: Venue, kind: str, element_id: str, x_m: float, y_m: floa
         if s is None:
             return update(venue, "poi", element_id, x_m=x, y_m=y)
         return update(venue, "poi", element_id, edge=s.edge_id, offset_m=_offset_on(venue, s.edge_id, s.offset_m))
+    if kind == "connector":
+        raise EditError("a connector cannot be moved by itself", hint="move its nodes (its doors, or the foot and top): it follows them")
     raise EditError(f"a {kind} cannot be moved by itself", hint="move its nodes: the tape follows them")
 
 
@@ -406,7 +433,9 @@ def rename(venue: Venue, kind: str, old_id: str, new_id: str) -> Venue:
     venue = _with(venue, kind, [replace(i, id=new_id) if i.id == old_id else i for i in _items(venue, kind)])
     if kind == "node":
         venue = replace(venue, edges=tuple(replace(e, from_node=new_id if e.from_node == old_id else e.from_node,
-                                                   to_node=new_id if e.to_node == old_id else e.to_node) for e in venue.edges))
+                                                   to_node=new_id if e.to_node == old_id else e.to_node) for e in venue.edges),
+                        connectors=tuple(replace(k, nodes=tuple(new_id if n == old_id else n for n in k.nodes))
+                                         if old_id in k.nodes else k for k in venue.connectors))
     elif kind == "edge":
         venue = replace(venue, pois=tuple(replace(p, edge=new_id) if p.edge == old_id else p for p in venue.pois))
     elif kind == "poi":
@@ -469,35 +498,81 @@ def trace_to(venue: Venue, from_id: str | None, x_m: float, y_m: float, *, node_
 __all__ += ["trace_to"]
 
 
-def add_connector(venue: Venue, kind: str, nodes: list[str], *, name: str = "", steps: int = 0, handrail: str = "",
-                  door: str = "behind", call: str = "", buttons: str = "") -> tuple[Venue, str]:
-    """Add a lift (``nodes``: its stops, one per level) or stairs / escalator / ramp (``nodes``:
-    from, to) to a venue with levels; returns (venue, new id). The venue's rules (each node on the
-    level it says, a tape to each) are the validator's: the panel lists what is wrong."""
-    from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES, Connector
-
+def _connector_fields(venue: Venue, kind: str, nodes: list[str], *, name: str, steps: int, handrail: str,
+                      bidirectional: bool | None, door: str, call: str, buttons: str, wait_s: float, length_m: float,
+                      text: str) -> dict[str, Any]:
+    """The checked fields of a connector (what :func:`add_connector` and :func:`edit_connector` refuse in
+    the form's words: what the validator would call an error about the connector itself)."""
     if not venue.levels:
         raise EditError("connectors join levels, but this venue has one floor",
                         hint="add `levels:` to venue.yaml first (venues/README.md, Levels and connectors)")
     if kind not in CONNECTOR_KINDS:
         raise EditError(f"connector kind {kind!r} is unknown", hint=f"use one of {', '.join(CONNECTOR_KINDS)}")
     ids = [n.strip() for n in nodes if n.strip()]
-    known = {n.id for n in venue.nodes}
+    known = {n.id: n for n in venue.nodes}
     missing = [n for n in ids if n not in known]
     if missing:
-        raise EditError(f"no node {missing[0]!r}", hint="give node ids, separated by commas (a lift: one per level)")
+        raise EditError(f"no node {missing[0]!r}", hint="give node ids (a lift: its door on each level it serves)")
     if (kind == "lift" and len(ids) < 2) or (kind != "lift" and len(ids) != 2):
         raise EditError(f"a {kind} needs " + ("two or more stops (one node per level)" if kind == "lift" else
                                               "two nodes: from and to"), hint="e.g. lift_0, lift_1")
+    if len(set(ids)) != len(ids):
+        raise EditError(f"node {next(n for n in ids if ids.count(n) > 1)!r} is given twice", hint="one node per level")
+    levels = {lv.id for lv in venue.levels}
+    for n in ids:
+        if known[n].level not in levels:
+            raise EditError(f"node {n!r} is on no level of this venue" + (f" (it says {known[n].level!r})" if known[n].level else ""),
+                            hint="select the node, enter, and choose its level")
+    on = [known[n].level for n in ids]
+    twice = next((lv for lv in on if on.count(lv) > 1), None)
+    if twice is not None:
+        both = [n for n in ids if known[n].level == twice]
+        raise EditError(f"{', '.join(both)} are both on level {twice}: a connector joins different levels",
+                        hint="a lift: one door node per level; stairs, escalator, ramp: one end on each level")
     if handrail and handrail not in HANDRAIL_SIDES:
         raise EditError(f"handrail {handrail!r} is unknown", hint=f"use one of {', '.join(HANDRAIL_SIDES)}")
     if door not in DOOR_SIDES:
         raise EditError(f"door {door!r} is unknown", hint=f"use one of {', '.join(DOOR_SIDES)}")
-    used = _all_ids(venue) | {k.id for k in venue.connectors}
+    if not (isinstance(steps, int) and 0 <= steps <= 1000):
+        raise EditError(f"steps must be a whole number from 0 (unknown) to 1000, got {steps!r}")
+    if not (math.isfinite(wait_s) and 0.0 <= wait_s <= 600.0):
+        raise EditError(f"the lift's usual wait must be 0 to 600 s, got {wait_s:g}")
+    if not (math.isfinite(length_m) and 0.0 <= length_m <= 1000.0):
+        raise EditError(f"length must be 0 (from the heights) to 1000 m, got {length_m:g}")
+    lift = kind == "lift"
+    two_way = kind != "escalator" if bidirectional is None or kind in ("lift", "escalator") else bool(bidirectional)
+    return dict(kind=kind, nodes=tuple(ids), name=name.strip(), steps=int(steps) if kind == "stairs" else 0,
+                handrail=handrail if not lift else "", bidirectional=two_way, door=door if lift else "behind",
+                call=call.strip() if lift else "", buttons=buttons.strip() if lift else "",
+                wait_s=float(wait_s) if lift else 30.0, length_m=float(length_m) if not lift else 0.0, text=text.strip())
+
+
+def add_connector(venue: Venue, kind: str, nodes: list[str], *, name: str = "", steps: int = 0, handrail: str = "",
+                  bidirectional: bool | None = None, door: str = "behind", call: str = "", buttons: str = "",
+                  wait_s: float = 30.0, length_m: float = 0.0, text: str = "") -> tuple[Venue, str]:
+    """Add a lift (``nodes``: its stops, one per level) or stairs / escalator / ramp (``nodes``:
+    from, to) to a venue with levels; returns (venue, new id ``<kind><k>``). Refused here: unknown
+    nodes, nodes on no level or two on one level, a wrong count; the venue's other rules (a tape
+    to each end, its kind ``end``, every level reachable) are the validator's: the panel lists them."""
+    values = _connector_fields(venue, kind, nodes, name=name, steps=steps, handrail=handrail, bidirectional=bidirectional,
+                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text)
+    used = _all_ids(venue)
     k = 1
     while f"{kind}{k}" in used:
         k += 1
-    new = Connector(f"{kind}{k}", kind, tuple(ids), name.strip(), int(steps), handrail if kind != "lift" else "",
-                    kind != "escalator", door if kind == "lift" else "behind", call.strip() if kind == "lift" else "",
-                    buttons.strip() if kind == "lift" else "")
+    new = Connector(f"{kind}{k}", **values)
     return replace(venue, connectors=(*venue.connectors, new)), new.id
+
+
+def edit_connector(venue: Venue, connector_id: str, kind: str, nodes: list[str], *, name: str = "", steps: int = 0,
+                   handrail: str = "", bidirectional: bool | None = None, door: str = "behind", call: str = "",
+                   buttons: str = "", wait_s: float = 30.0, length_m: float = 0.0, text: str = "") -> Venue:
+    """Change every field of connector ``connector_id`` (its id stays: ``rename`` changes it), checked
+    as :func:`add_connector` checks a new one."""
+    element(venue, "connector", connector_id)
+    values = _connector_fields(venue, kind, nodes, name=name, steps=steps, handrail=handrail, bidirectional=bidirectional,
+                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text)
+    return update(venue, "connector", connector_id, **values)
+
+
+__all__ += ["add_connector", "edit_connector"]

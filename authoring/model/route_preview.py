@@ -21,6 +21,14 @@ class Preview:
     coords: tuple[tuple[float, float], ...]
     length_m: float
     instructions: tuple  # runtime.guidance.wording.Instruction values
+    #: a venue with levels: (level id, the route's polyline on that level) in walking order
+    legs: tuple[tuple[str, tuple[tuple[float, float], ...]], ...] = ()
+
+    def coords_on(self, level: str | None) -> tuple[tuple[float, float], ...]:
+        """The route's polyline on one level (all of it in a one-floor venue)."""
+        if not self.legs or level is None:
+            return self.coords
+        return tuple(pt for lv, pts in self.legs if lv == level for pt in pts)
 
 
 def place_choices(venue: Venue) -> list[tuple[str, str]]:
@@ -56,9 +64,12 @@ def preview_route(venue: Venue, start: str, goal: str, profile: str = "shortest"
         router = LevelRouter(venue)
         lroute = router.route(start, goal, profile)
         coords: list[tuple[float, float]] = []
+        legs = []
         for leg in lroute.floors:
-            coords += [(float(x), float(y)) for x, y in router.graph(leg.level).route_polyline(leg.route).coords]
-        return Preview(tuple(coords), float(lroute.length_m), tuple(level_route_instructions(router, lroute, goal)))
+            pts = tuple((float(x), float(y)) for x, y in router.graph(leg.level).route_polyline(leg.route).coords)
+            coords += pts
+            legs.append((leg.level, pts))
+        return Preview(tuple(coords), float(lroute.length_m), tuple(level_route_instructions(router, lroute, goal)), tuple(legs))
     graph = VenueGraph(venue)
     route = graph.route(start, goal)
     coords = tuple((float(x), float(y)) for x, y in graph.route_polyline(route).coords)

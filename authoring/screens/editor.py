@@ -68,7 +68,8 @@ class EditorScreen(Screen):
         Binding("q", "quit_editor", "quit"),
         Binding("g", "next_level", "level", show=False, tooltip="a venue with levels: show the next level (the others dimmed)"),
         Binding("C", "add_connector", "connector", key_display="C", show=False,
-                tooltip="a venue with levels: add a lift, stairs, escalator or ramp (the selected node filled in)"),
+                tooltip="a venue with levels: add a lift, stairs, escalator or ramp (the selected node filled in), "
+                        "or edit the selected one (space twice on its end selects it)"),
     ]
 
     def __init__(self, session: EditSession) -> None:
@@ -135,7 +136,7 @@ class EditorScreen(Screen):
         canvas.show(venue, self.selected_id)
         self.session.level = canvas.level or ""  # what is added now goes on the level shown
         kind, eid = self.selection or (None, None)
-        self.query_one(Inspector).show(venue, kind, eid)
+        self.query_one(Inspector).show(venue, kind, eid, self.session.problems())
         self.query_one(ValidationPanel).show(venue, self.session.problems())
         self.app.sub_title = f"{self.session.folder.name}/{self.session.path.name}" + (" [unsaved]" if self.session.dirty else "") + (" (new)" if self.session.is_new else "") + (" [READ-ONLY]" if self.session.read_only else "")
         self._status()
@@ -182,9 +183,38 @@ class EditorScreen(Screen):
         self.selection = (kind, element_id) if kind and element_id else None
         if center and self.selection:
             item = edits.element(self.session.venue, kind, element_id)
+            if kind == "connector":
+                item = self._connector_end_shown(item)
+            else:
+                self._show_level_of(kind, element_id)
             if hasattr(item, "x_m"):
                 self.query_one(MapCanvas).center_on(item.x_m, item.y_m)
         self.redraw()
+
+    def _show_level_of(self, kind: str, element_id: str) -> None:
+        """Show the level an element is on (found by name, picked from the problems panel)."""
+        from runtime.venue.levels import edge_level
+
+        v, canvas = self.session.venue, self.query_one(MapCanvas)
+        if not v.levels:
+            return
+        try:
+            level = edge_level(v, element_id) if kind == "edge" else edits.element(v, kind, element_id).level
+        except (AriannaError, AttributeError):
+            return
+        if level in {lv.id for lv in v.levels}:
+            canvas.level = level
+
+    def _connector_end_shown(self, connector):
+        """The node of a connector on the level shown (switching to its first end's level when none is), or None."""
+        canvas = self.query_one(MapCanvas)
+        ends = [n for n in self.session.venue.nodes if n.id in connector.nodes]
+        if not ends:
+            return None
+        here = next((n for n in ends if n.level == canvas.level), None)
+        if here is None and ends[0].level in {lv.id for lv in self.session.venue.levels}:
+            canvas.level, here = ends[0].level, ends[0]
+        return here
 
     # -- messages ------------------------------------------------------------------------------
     def on_map_canvas_cursor_moved(self, message: MapCanvas.CursorMoved) -> None:
@@ -202,7 +232,16 @@ class EditorScreen(Screen):
         self.query_one(MapCanvas).center_on(item.x_m, item.y_m)
 
     def on_map_canvas_picked(self, message: MapCanvas.Picked) -> None:
-        self.select(message.kind, message.element_id)
+        kind, eid = message.kind, message.element_id
+        if kind == "node" and eid:
+            at = edits.connectors_at(self.session.venue, eid)
+            if at:  # space again on a connector's end selects the connector (then its next one, then the node)
+                order = [("node", eid)] + [("connector", k.id) for k in at]
+                if self.selection in order:
+                    kind, eid = order[(order.index(self.selection) + 1) % len(order)]
+                if kind == "node" and self.selection != ("node", eid):
+                    self.notify(f"node {eid} is an end of {at[0].kind} {at[0].id}: space again selects the {at[0].kind}", markup=False, timeout=4)
+        self.select(kind, eid)
 
     def on_validation_panel_problem_picked(self, message: ValidationPanel.ProblemPicked) -> None:
         if message.element_id is None:
@@ -228,6 +267,11 @@ class EditorScreen(Screen):
                 new_id = made[-1]
                 kind = next((k for k in edits.KINDS if new_id and self._exists(k, new_id)), None)
                 self.select(kind, new_id, center=True) if kind else self.redraw()
+                if kind == "connector":
+                    said = forms.connector_problems(self.session, new_id)
+                    if said:
+                        self.notify("\n".join(said[:3]) + (f"\n(+{len(said) - 3} more in the problems panel)" if len(said) > 3 else ""),
+                                    title=f"{new_id}: {len(said)} problem(s)", severity="warning", markup=False, timeout=10)
 
         self.app.push_screen(FormScreen(title, fields, submit, note), done)
 
@@ -264,6 +308,11 @@ class EditorScreen(Screen):
         from runtime.venue.levels import edge_level
 
         v, level = self.session.venue, self.query_one(MapCanvas).level
+        if kind == "connector":
+            try:
+                return any(n.level == level for n in v.nodes if n.id in v.connector(element_id).nodes)
+            except KeyError:
+                return False
         try:
             found = {"node": lambda: v.node(element_id).level, "edge": lambda: edge_level(v, element_id),
                      "landmark": lambda: v.landmark(element_id).level, "poi": lambda: v.poi(element_id).level}[kind]()
@@ -272,11 +321,30 @@ class EditorScreen(Screen):
         return found == level
 
     def action_add_connector(self) -> None:
-        if not self.session.venue.levels:
+        """``C``: edit the selected connector; on a connector's end, edit it or add another; else add one."""
+        venue = self.session.venue
+        if not venue.levels:
             self.notify("connectors join levels: this venue has one floor (add `levels:` to venue.yaml)", markup=False)
             return
+        if self.selection and self.selection[0] == "connector":
+            self.open_form(forms.connector_form(venue, connector_id=self.selection[1]))
+            return
         node = self.selection[1] if self.selection and self.selection[0] == "node" else ""
-        self.open_form(forms.connector_form(self.session.venue, node))
+        at = edits.connectors_at(venue, node) if node else []
+        if not at:
+            self.open_form(forms.connector_form(venue, node))
+            return
+        options = [(str(k + 1), f"Edit {c.kind} {c.id}") for k, c in enumerate(at[:8])] + [("a", "Add another"), ("escape", "Cancel")]
+
+        def answer(choice: str | None) -> None:
+            if choice == "a":
+                self.open_form(forms.connector_form(self.session.venue, node))
+            elif choice and choice.isdigit():
+                self.select("connector", at[int(choice) - 1].id)
+                self.open_form(forms.connector_form(self.session.venue, connector_id=at[int(choice) - 1].id))
+
+        names = ", ".join(f"{c.kind} {c.id}" for c in at)
+        self.app.push_screen(ChoiceScreen(f"[b]Node {node} is an end of {names}.[/b]\nEdit it, or add another connector here?", options), answer)
 
     def action_add_node(self) -> None:
         self.open_form(forms.node_form(*self.cursor_m))
@@ -397,7 +465,8 @@ class EditorScreen(Screen):
             return
         kind, eid = self.selection
         tapes = [e.id for e in self.session.venue.edges if eid in (e.from_node, e.to_node)] if kind == "node" else []
-        if not tapes:
+        at = edits.connectors_at(self.session.venue, eid) if kind == "node" else []
+        if not tapes and not at:
             self._delete(kind, eid, [])
             return
 
@@ -405,7 +474,11 @@ class EditorScreen(Screen):
             if choice == "y":
                 self._delete(kind, eid, tapes)
 
-        question = Text.assemble((f"Node {eid} has {len(tapes)} tape(s): {', '.join(tapes)}.", "bold"), "\nDeleting the node deletes them too (u undoes). Delete them?")
+        lost = edits.connectors_lost(self.session.venue, eid)
+        also = [f"{c.kind} {c.id} " + ("is deleted too" if c.id in lost else "loses this stop") for c in at]
+        what = f"Node {eid} has {len(tapes)} tape(s)" + (f": {', '.join(tapes)}" if tapes else "") + "."
+        question = Text.assemble((what, "bold"), (f"\nIt is an end of a connector: {'; '.join(also)}." if also else ""),
+                                 "\nDeleting the node deletes its tapes too (u undoes). Delete?")
         self.app.push_screen(ChoiceScreen(question, [("y", "Delete node and tapes"), ("escape", "Cancel")]), answer)
 
     def _delete(self, kind: str, eid: str, tapes: list[str]) -> None:

@@ -8,6 +8,7 @@ shows in place.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -19,7 +20,7 @@ from runtime.venue.fields import LANGUAGE_CODE
 from runtime.venue.i18n import text_in, with_texts
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
-__all__ = ["BEARING_NOTE", "connector_form", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
+__all__ = ["BEARING_NOTE", "connector_form", "connector_problems", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
 
 Form = tuple[str, list[Field], str, Callable[[EditSession, dict[str, Any]], str | None]]
 BEARING_NOTE = (
@@ -181,7 +182,11 @@ def _take_texts(venue: Venue, holder: Any, changes: dict[str, Any]) -> Any:
 def _edit_fields(venue: Venue, kind: str, item: Any) -> list[Field]:
     if kind == "node":
         return [Field("x_m", "x [m]", f"{item.x_m:g}"), Field("y_m", "y [m]", f"{item.y_m:g}"), Field("kind", "kind", item.kind, "select", NODE_KINDS),
-                Field("name", _label(venue, "name"), item.name), *_lang_fields(venue, item, "name", "name")]
+                Field("name", _label(venue, "name"), item.name), *_lang_fields(venue, item, "name", "name"),
+                *([Field("level", "level", item.level, "select", tuple(lv.id for lv in venue.levels),
+                         help=", ".join(f"{lv.id}: {lv.name}" for lv in venue.levels))] if venue.levels else [])]
+    if kind == "connector":
+        raise EditError("a connector is edited in its own form", hint="C, or enter on the connector")
     if kind == "edge":
         left, right = venue.edge_colors(item)
         pts = "; ".join(f"{x:g},{y:g}" for x, y in item.points)
@@ -226,6 +231,8 @@ def _edit_changes(venue: Venue, kind: str, v: dict[str, Any], element_id: str = 
 
 
 def edit_form(venue: Venue, kind: str, element_id: str) -> Form:
+    if kind == "connector":
+        return connector_form(venue, connector_id=element_id)
     item = edits.element(venue, kind, element_id)
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
@@ -412,28 +419,125 @@ def _plan_geo(s: EditSession, source: Any) -> tuple[GeoRef | None, str]:
     return new_geo, plan.note
 
 
-def connector_form(venue: Venue, node_id: str = "") -> Form:
-    """Add a lift, stairs, an escalator or a ramp between nodes of different levels."""
+def _stacked(venue: Venue, node_id: str, level: str, within_m: float = 2.0) -> str:
+    """The tape end on ``level`` nearest above or below node ``node_id`` (a lift's door on another floor), or ""."""
+    try:
+        base = venue.node(node_id)
+    except KeyError:
+        return ""
+    near = sorted((math.hypot(n.x_m - base.x_m, n.y_m - base.y_m), n.id) for n in venue.nodes
+                  if n.level == level and n.kind == "end" and math.hypot(n.x_m - base.x_m, n.y_m - base.y_m) <= within_m)
+    return near[0][1] if near else ""
+
+
+def connector_problems(s_or_venue: Any, connector_id: str) -> list[str]:
+    """What the validator says about a connector and its nodes (and levels no connector reaches), one line each."""
+    from runtime.venue.validate import validate_venue
+
+    venue = s_or_venue.venue if isinstance(s_or_venue, EditSession) else s_or_venue
+    found = s_or_venue.problems() if isinstance(s_or_venue, EditSession) else validate_venue(venue)
+    try:
+        k = venue.connector(connector_id)
+    except KeyError:
+        return []
+    mine = {k.id, *k.nodes}
+    return [f"{'E' if p.severity == 'error' else 'W'} {p.message}" for p in found
+            if p.element in mine or p.code == "level-unreachable"]
+
+
+def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> Form:
+    """Add (``connector_id`` empty) or edit a lift, stairs, an escalator or a ramp between levels.
+
+    One node field per level: a lift's door on each level it serves (empty: it does not stop there),
+    the two ends of stairs, an escalator or a ramp; ``direction`` says which end is ``from`` (the
+    handrail side is as walked from->to, an escalator runs from->to)."""
+    from runtime.venue.levels import levels_by_ordinal
     from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES
 
-    fields = [
-        Field("kind", "kind", "lift", "select", CONNECTOR_KINDS),
-        Field("nodes", "nodes", node_id, help="a lift: its door node on each level; the others: from, to (commas)"),
-        Field("name", "spoken name (optional)", "", help="e.g. the main stairs"),
-        Field("steps", "steps (stairs)", "", help="how many: people count them"),
-        Field("handrail", "handrail (from -> to)", "right", "select", HANDRAIL_SIDES),
-        Field("door", "lift: way out", "behind", "select", DOOR_SIDES),
-        Field("call", "lift: call button", "", "long", help="said at its door: where the call button is"),
-        Field("buttons", "lift: floor buttons", "", "long", help="said inside: where the floor buttons are"),
+    old = venue.connector(connector_id) if connector_id else None
+    levels = levels_by_ordinal(venue)
+    by_level = {lv.id: "" for lv in levels}
+    if old is not None:
+        for n in old.nodes:
+            try:
+                by_level[venue.node(n).level] = n
+            except KeyError:
+                pass
+        unplaced = [n for n in old.nodes if n not in by_level.values()]  # unknown nodes, or two on one level
+    else:
+        unplaced = []
+        if node_id:
+            try:
+                own = venue.node(node_id).level
+            except KeyError:
+                own = ""
+            if own in by_level:
+                by_level[own] = node_id
+                for lv in by_level:
+                    if lv != own:
+                        by_level[lv] = _stacked(venue, node_id, lv)
+    ordinal = {lv.id: lv.ordinal for lv in levels}
+    direction = "up"
+    if old is not None and old.kind != "lift" and len(old.nodes) == 2:
+        a, b = (venue.node(n).level if n in {x.id for x in venue.nodes} else "" for n in old.nodes)
+        if a in ordinal and b in ordinal and ordinal[a] > ordinal[b]:
+            direction = "down"
+    kind = old.kind if old is not None else "lift"
+    fields = [Field("kind", "kind", kind, "select", CONNECTOR_KINDS),
+              Field("name", "spoken name (optional)", old.name if old else "", help="empty: the lift, the stairs ...")]
+    for lv in levels:
+        fields.append(Field(f"at_{lv.id}", f"level {lv.id} ({lv.name}): node", by_level[lv.id],
+                            help="lift: its door (empty: no stop)"))
+    if unplaced:
+        fields.append(Field("other_nodes", "nodes on no level shown", ", ".join(unplaced), help="fix or clear: commas"))
+    fields += [
+        Field("direction", "from -> to (not lift)", direction, "select", ("up", "down"),
+              help="up: from the lower level"),
+        Field("steps", "steps (stairs)", str(old.steps) if old and old.steps else "", help="people count them"),
+        Field("handrail", "handrail (from -> to)", (old.handrail or "unknown") if old else "unknown", "select",
+              ("unknown", *HANDRAIL_SIDES), help="as walked from -> to"),
+        Field("one_way", "one way only (stairs, ramp)", bool(old and old.kind in ("stairs", "ramp") and not old.bidirectional), "bool"),
+        Field("length", "length [m] (not lift)", f"{old.length_m:g}" if old and old.length_m else "", help="empty: from the heights"),
+        Field("door", "lift: way out", old.door if old else "behind", "select", DOOR_SIDES,
+              help="facing into the car"),
+        Field("wait", "lift: usual wait [s]", f"{old.wait_s:g}" if old else "30"),
+        Field("call", "lift: call button", old.call if old else "", "long", help="said at its door"),
+        Field("buttons", "lift: floor buttons", old.buttons if old else "", "long", help="said inside the car"),
+        Field("text", "also said at its start", old.text if old else "", "long", help="e.g. A landing half way."),
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
         steps_text = str(v["steps"]).strip()
         if steps_text and not steps_text.isdigit():
             raise EditError(f"steps must be a whole number, got {steps_text!r}")
-        return s.apply("add connector", edits.add_connector, v["kind"], str(v["nodes"]).split(","), name=v["name"],
-                       steps=int(steps_text or 0), handrail=v["handrail"], door=v["door"], call=v["call"],
-                       buttons=v["buttons"])
+        chosen = [(lv, str(v[f"at_{lv.id}"]).strip()) for lv in levels]
+        for lv, n in chosen:
+            if not n:
+                continue
+            try:
+                actual = s.venue.node(n).level
+            except KeyError:
+                raise EditError(f"level {lv.id}: no node {n!r}", hint="give the id of its node on that level (space on it shows it)") from None
+            if actual != lv.id:
+                raise EditError(f"node {n!r} is on level {actual or '(none)'}, not level {lv.id}",
+                                hint=f"put it in the level {actual} field" if actual else "give the node a level first (enter on it)")
+        nodes = [n for _lv, n in chosen if n] + [n.strip() for n in str(v.get("other_nodes", "")).split(",") if n.strip()]
+        if v["kind"] != "lift" and len(nodes) == 2 and v["direction"] == "down":
+            nodes.reverse()
+        wait = _num(v, "wait", "lift's usual wait [s]") if str(v["wait"]).strip() else 30.0
+        length = _num(v, "length", "length [m]") if str(v["length"]).strip() else 0.0
+        handrail = v["handrail"] if v["kind"] != "lift" and v["handrail"] != "unknown" else ""
+        common = dict(name=v["name"], steps=int(steps_text or 0), handrail=handrail, bidirectional=not v["one_way"],
+                      door=v["door"], call=v["call"], buttons=v["buttons"], wait_s=wait, length_m=length, text=v["text"])
+        if old is None:
+            return s.apply("add connector", edits.add_connector, v["kind"], nodes, **common)
+        s.apply(f"edit connector {old.id}", edits.edit_connector, old.id, v["kind"], nodes, **common)
+        return old.id
 
-    note = "Tape ends at each of its nodes (kind end); the problems panel says what is missing."
-    return "Add a lift, stairs, escalator or ramp between levels", fields, note, apply
+    if old is None:
+        note = ("One node per level: a lift's door on each level it serves; stairs, an escalator or a ramp: its two "
+                "ends (from -> to: up or down). Lay the tape to each end first (t); the problems panel says what is missing.")
+        return "Add a lift, stairs, escalator or ramp between levels", fields, note, apply
+    said = connector_problems(venue, old.id)
+    note = "Now: " + (" | ".join(said) if said else "no problems.")
+    return f"Edit {old.kind} {old.id}", fields, note, apply

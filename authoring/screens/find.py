@@ -18,7 +18,9 @@ def element_titles(venue) -> list[tuple[str, str, str]]:
     for kind, (section, _prefix, _type) in edits.KINDS.items():
         for item in getattr(venue, section):
             name = getattr(item, "name", "") or getattr(item, "text", "")
-            label = {"poi": "POI", "edge": "tape"}.get(kind, kind)
+            if kind == "connector":
+                name = f"{item.spoken_name} (connector: {', '.join(item.nodes)})"
+            label = {"poi": "POI", "edge": "tape"}.get(kind, item.kind if kind == "connector" else kind)
             out.append((kind, item.id, f"{label} {item.id}" + (f": {name}" if name else "")))
     return out
 

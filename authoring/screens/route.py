@@ -29,6 +29,7 @@ class RouteScreen(Screen):
         Binding("escape,q", "back", "back to editor"),
         Binding("p", "play", "play instruction"),
         Binding("g", "compute", "route"),
+        Binding("l", "next_level", "level", tooltip="a venue with levels: show the route on the next level"),
     ]
 
     def __init__(self, venue: Venue) -> None:
@@ -100,7 +101,34 @@ class RouteScreen(Screen):
         summary.update(Text.assemble((f"{self.start} -> {self.goal}", "bold"), f": {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions"))
         for ins in self.preview.instructions:
             listing.add_option(Option(Text(f"{ins.spoken_at_m:6.1f} m  {ins.text}")))
-        self.query_one(MapCanvas).show(self.venue, None, list(self.preview.coords))
+        canvas = self.query_one(MapCanvas)
+        if self.preview.legs and canvas.level not in {lv for lv, _pts in self.preview.legs}:
+            canvas.level = self.preview.legs[0][0]  # a new route: shown from the level it starts on
+        self._draw()
+
+    def _draw(self) -> None:
+        """The route on the map; a venue with levels: its part on the level shown (l shows the next)."""
+        canvas = self.query_one(MapCanvas)
+        if self.preview is None:
+            return
+        text = Text.assemble((f"{self.start} -> {self.goal}", "bold"), f": {self.preview.length_m:.1f} m, {len(self.preview.instructions)} instructions")
+        if self.preview.legs:
+            on = list(dict.fromkeys(lv for lv, _pts in self.preview.legs))
+            text.append(f"; levels {' -> '.join(on)}; map: level {canvas.level}" + ("" if canvas.level in on else " (not on the route)") + " (l: next)")
+        self.query_one("#route-summary", Static).update(text)
+        coords = self.preview.coords_on(canvas.level if self.venue.levels else None)
+        canvas.show(self.venue, None, list(coords) if coords else None)
+
+    def check_action(self, action: str, parameters: tuple) -> bool | None:
+        """``l`` is there (and in the footer) only for a venue with levels."""
+        return bool(self.venue.levels) if action == "next_level" else True
+
+    def action_next_level(self) -> None:
+        canvas = self.query_one(MapCanvas)
+        if canvas.cycle_level() is None:
+            self.notify("this venue has one floor", markup=False)
+            return
+        self._draw()
 
     def instruction_texts(self) -> list[str]:
         """The instructions as shown (for tests and for the player)."""

@@ -48,11 +48,13 @@ def _translations(holder: object, field: str, label: str) -> list[str]:
     return [f"{label} [{code}]: {text}" for f, code, text in getattr(holder, "i18n", ()) if f == field]
 
 
-def describe(venue: Venue, kind: str, element_id: str) -> Text:
+def describe(venue: Venue, kind: str, element_id: str, problems: list | None = None) -> Text:
     """The element's fields as plain text (user text is never read as markup), and for a tape its length and bearing."""
     from authoring.model.edits import element
 
     item = element(venue, kind, element_id)
+    if kind == "connector":
+        return describe_connector(venue, item, problems)
     lines = []
     for f in fields(item):
         if f.name in _hidden(kind, item) or (f.name == "level" and not venue.levels):  # one floor: no level
@@ -70,6 +72,10 @@ def describe(venue: Venue, kind: str, element_id: str) -> Text:
             continue
         lines.append(f"{f.name}: {_format(value) if value not in ('', None, ()) else '-'}")
         lines += _translations(item, f.name, f.name)
+    if kind == "node":
+        ends = [k for k in venue.connectors if element_id in k.nodes]
+        if ends:
+            lines.append("end of " + ", ".join(f"{k.kind} {k.id}" for k in ends) + " (space again selects it, C edits it)")
     if kind == "edge":
         coords = edge_coords(venue, item)
         if coords:
@@ -81,14 +87,56 @@ def describe(venue: Venue, kind: str, element_id: str) -> Text:
     return Text.assemble((f"{kind} {element_id}", "bold"), "\n", "\n".join(lines))
 
 
+def describe_connector(venue: Venue, k, problems: list | None = None) -> Text:
+    """A connector: its kind, the levels it joins by which node, its kind's fields, and what the validator says of it."""
+    from runtime.venue.levels import connector_ends
+    from runtime.venue.validate import validate_venue
+
+    nodes = {n.id: n for n in venue.nodes}
+    levels = {lv.id: lv for lv in venue.levels}
+
+    def at(nid: str) -> str:
+        n = nodes.get(nid)
+        if n is None:
+            return f"{nid} (no such node)"
+        lv = levels.get(n.level)
+        return f"level {n.level} {lv.name if lv else '(unknown level)'}: {nid}" + (f" {n.name}" if n.name else "")
+
+    lines = [f"name: {k.spoken_name}" + ("" if k.name else " (default)")]
+    if k.kind == "lift":
+        lines += ["stops:"] + [f"  {at(n)}" for n in k.nodes]
+        lines += [f"way out: {k.door}", f"usual wait: {k.wait_s:g} s", f"call button: {k.call or '-'}", f"floor buttons: {k.buttons or '-'}"]
+    else:
+        lines += [f"from {at(k.nodes[0])}", f"to {at(k.nodes[-1])}"] if k.nodes else ["no nodes"]
+        ways = "both ways" if len(connector_ends(k)) == 2 else "from -> to only"
+        lines.append(f"taken: {ways}")
+        if k.kind == "stairs":
+            lines.append(f"steps: {k.steps or 'unknown'}")
+        lines.append(f"handrail (from -> to): {k.handrail or 'unknown'}")
+        if k.length_m:
+            lines.append(f"length: {k.length_m:g} m")
+    if k.text:
+        lines.append(f"also said: {k.text}")
+    mine = {k.id, *k.nodes}
+    found = [p for p in (validate_venue(venue) if problems is None else problems) if p.element in mine or p.code == "level-unreachable"]
+    text = Text.assemble((f"{k.kind} {k.id}", "bold"), "\n", "\n".join(lines))
+    text.append("\n")
+    if found:
+        for p in found:
+            text.append(f"\n{'E' if p.severity == 'error' else 'W'} {p.message}", style="red" if p.severity == "error" else "yellow")
+    else:
+        text.append("\nno problems", style="green")
+    return text
+
+
 class Inspector(Static):
     """Shows :func:`describe` of the selection."""
 
-    def show(self, venue: Venue, kind: str | None, element_id: str | None) -> None:
+    def show(self, venue: Venue, kind: str | None, element_id: str | None, problems: list | None = None) -> None:
         if kind is None or element_id is None:
             self.update(GUIDE + (TRACE_GUIDE if venue.underlays else ""))
             return
         try:
-            self.update(describe(venue, kind, element_id))
+            self.update(describe(venue, kind, element_id, problems))
         except EditError:  # the element was deleted under the selection
             self.update(GUIDE)

@@ -33,7 +33,7 @@ OUTLINE_STYLE = "#5c7080"  # a plan's outlines (GeoJSON underlay): a muted blue-
 UNIT_LABEL_STYLE = "italic #7d8f9c"  # a plan unit's name
 OTHER_LEVEL_STYLE = "grey30"  # the tapes of the levels not shown
 
-__all__ = ["MapView", "TAPE_STYLES", "GLYPHS", "fit_view", "render_map", "scale_bar"]
+__all__ = ["MapView", "TAPE_STYLES", "GLYPHS", "CONNECTOR_GLYPHS", "connector_ends_of", "fit_view", "render_map", "scale_bar"]
 
 #: tape color name -> terminal color
 TAPE_STYLES = {
@@ -41,6 +41,9 @@ TAPE_STYLES = {
     "orange": "dark_orange", "magenta": "magenta", "black": "grey50",
 }
 GLYPHS = {"node": "●", "aruco": "▣", "qr": "▦", "poi": "☆", "destination": "★", "cursor": "┼"}
+#: a node that is a connector's end (a lift's door, the foot or top of stairs) is drawn as its connector
+CONNECTOR_GLYPHS = {"lift": "⇅", "stairs": "≡", "escalator": "⇗", "ramp": "◢"}
+CONNECTOR_STYLE = "bold bright_magenta"
 _BITS = ((0x01, 0x08), (0x02, 0x10), (0x04, 0x20), (0x40, 0x80))  # [row][col] braille dot bits
 BAND_DOTS = 3  # [dots] length of one color band along a drawn tape
 LABEL_CHARS = 12  # [cells] longest POI name label drawn
@@ -153,27 +156,41 @@ def _draw_tapes(venue: Venue, view: MapView, dots: dict, colors: dict, marks: di
                     marks[(col, row)] = "reverse"
 
 
-def _glyphs(venue: Venue) -> list[tuple[str, float, float, str, str]]:
-    """(id, x, y, glyph, style) of everything drawn as a glyph, lowest priority first."""
+def _glyphs(venue: Venue, ends: dict[str, tuple[str, str]] | None = None) -> list[tuple[str, float, float, str, str]]:
+    """(id, x, y, glyph, style) of everything drawn as a glyph, lowest priority first; ``ends``:
+    node id -> (connector id, kind) of the connectors' ends, drawn as their connector."""
+    ends = ends or {}
     out = [(p.id, p.x_m, p.y_m, GLYPHS["destination" if p.destination else "poi"], "bold bright_green") for p in venue.pois]
     out += [(lm.id, lm.x_m, lm.y_m, GLYPHS[lm.kind] if lm.kind in GLYPHS else "?", "bold bright_cyan") for lm in venue.landmarks]
-    out += [(n.id, n.x_m, n.y_m, GLYPHS["node"], "bold white") for n in venue.nodes]
+    out += [(n.id, n.x_m, n.y_m, CONNECTOR_GLYPHS.get(ends[n.id][1], "?"), CONNECTOR_STYLE) if n.id in ends else
+            (n.id, n.x_m, n.y_m, GLYPHS["node"], "bold white") for n in venue.nodes]
     return out
 
 
-def _place_glyphs(venue: Venue, view: MapView, selection: str | None) -> dict[tuple[int, int], tuple[str, str]]:
+def connector_ends_of(venue: Venue) -> dict[str, tuple[str, str]]:
+    """node id -> (connector id, connector kind) for every node a connector starts or stops at (the first connector)."""
+    out: dict[str, tuple[str, str]] = {}
+    for k in venue.connectors:
+        for n in k.nodes:
+            out.setdefault(n, (k.id, k.kind))
+    return out
+
+
+def _place_glyphs(venue: Venue, view: MapView, selection: str | None, ends: dict[str, tuple[str, str]] | None = None) -> dict[tuple[int, int], tuple[str, str]]:
     """Cell -> (glyph, style). A node wins its cell; a marker or POI in a node's cell is drawn in the
     neighbouring cell on its side of the node (so a marker 0.7 m from a junction is not hidden)."""
     glyphs: dict[tuple[int, int], tuple[str, str]] = {}
     node_cells = {view.venue_to_cell(n.x_m, n.y_m): n for n in venue.nodes}
-    for item_id, x, y, glyph, style in _glyphs(venue):
+    ends = ends or {}
+    for item_id, x, y, glyph, style in _glyphs(venue, ends):
         cell = view.venue_to_cell(x, y)
         node = node_cells.get(cell)
         if node is not None and node.id != item_id:
             dx, dy = x - node.x_m, y - node.y_m
             step = (1 if dx >= 0 else -1, 0) if abs(dx) >= abs(dy) else (0, -1 if dy > 0 else 1)
             cell = (cell[0] + step[0], cell[1] + step[1])
-        glyphs[cell] = (glyph, style + (" reverse" if item_id == selection else ""))
+        chosen = item_id == selection or (item_id in ends and ends[item_id][0] == selection)
+        glyphs[cell] = (glyph, style + (" reverse" if chosen else ""))
     return glyphs
 
 
@@ -208,8 +225,10 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
 
     ``backdrop``: dimmed underlays (:mod:`authoring.widgets.underlay_render`) drawn under everything.
     ``level``: a venue with levels shows that level; the other levels' tapes are drawn dimmed
-    (``OTHER_LEVEL_STYLE``), without their nodes, markers and POIs."""
+    (``OTHER_LEVEL_STYLE``), without their nodes, markers and POIs. A connector's ends are drawn as
+    its glyph (:data:`CONNECTOR_GLYPHS`), reversed when the connector is the ``selection``."""
     dots: dict[tuple[int, int], int] = {}
+    ends = connector_ends_of(venue)
     colors: dict[tuple[int, int], str] = {}
     marks: dict[tuple[int, int], str] = {}
     if venue.levels and level is not None:
@@ -222,7 +241,7 @@ def render_map(venue: Venue, view: MapView, selection: str | None = None, route_
         venue = shown
     _draw_tapes(venue, view, dots, colors, marks, selection)
     route = _route_cells(view, route_coords)
-    glyphs = _place_glyphs(venue, view, selection)
+    glyphs = _place_glyphs(venue, view, selection, ends)
     labels = _labels(venue, view, set(dots) | set(glyphs)) if show_labels else {}
     plan_dots = backdrop.dots if backdrop is not None else {}
     plan_labels = backdrop.labels if backdrop is not None and show_labels else {}

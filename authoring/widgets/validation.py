@@ -17,7 +17,7 @@ __all__ = ["ValidationPanel", "element_of"]
 
 def element_of(venue: Venue, problem: Problem) -> str | None:
     """The id of the venue element a problem is about (its ``element`` may be a key path)."""
-    ids = {i.id for i in (*venue.nodes, *venue.edges, *venue.landmarks, *venue.pois)}
+    ids = {i.id for i in (*venue.nodes, *venue.edges, *venue.landmarks, *venue.pois, *venue.connectors)}
     if problem.element in ids:
         return problem.element
     for part in problem.element.replace("[", ".").replace("]", "").replace("/", ".").split("."):

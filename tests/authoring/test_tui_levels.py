@@ -50,6 +50,14 @@ def test_switch_level_add_a_node_there_and_preview_a_route_by_lift(tmp_path):
         texts = screen.instruction_texts()
         assert any("Press the button for level 1, First floor." in t for t in texts)
         assert texts[-1].startswith("You have arrived at Map room")
+        # the map shows the route's part on one level at a time: l shows the next
+        route_map = screen.query_one(MapCanvas)
+        assert route_map.level == "0" and route_map.route_coords == list(screen.preview.coords_on("0"))
+        assert route_map.route_coords[-1] == (5.0, 5.0)  # to the lift's door downstairs
+        await keys(pilot, "l")
+        assert route_map.level == "1" and route_map.route_coords[0] == (5.0, 5.0)
+        assert route_map.route_coords == list(screen.preview.coords_on("1")) != list(screen.preview.coords_on("0"))
+        assert "map: level 1" in str(screen.query_one("#route-summary", Static).render())
         await keys(pilot, "escape")
         assert isinstance(app.screen, EditorScreen)
 
@@ -64,11 +72,11 @@ def test_add_a_ramp_between_levels_from_the_editor_and_save_it(tmp_path):
 
     async def script(app, pilot):
         await keys(pilot, "C")
-        await fill(app, pilot, kind="ramp", nodes="toilets_end, maps_end", handrail="both")
+        await fill(app, pilot, kind="ramp", at_0="toilets_end", at_1="maps_end", handrail="both")
         ramp = next(k for k in app.screen.session.venue.connectors if k.kind == "ramp")
         assert ramp.nodes == ("toilets_end", "maps_end") and ramp.handrail == "both"
         await keys(pilot, "C")
-        await fill(app, pilot, kind="stairs", nodes="toilets_end")  # one node: said in the form, nothing added
+        await fill(app, pilot, kind="stairs", at_0="toilets_end", at_1="")  # one node: said in the form, nothing added
         from authoring.screens.dialogs import FormScreen
 
         assert isinstance(app.screen, FormScreen)  # the form stays open with the reason

@@ -1,0 +1,154 @@
+"""Placing and editing connectors in the editor (issue 22): a lift between two levels made, saved,
+reopened and validated; the stairs' step count edited, undone and redone; what is wrong with a
+connector said in its form, the inspector and the problems panel; a connector's end deleted."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from textual.widgets import Static
+
+from authoring.model.session import open_session
+from authoring.screens.dialogs import ChoiceScreen, FormScreen
+from authoring.screens.editor import EditorScreen
+from authoring.widgets.map_canvas import MapCanvas
+from authoring.widgets.map_render import CONNECTOR_GLYPHS, render_map
+from authoring.widgets.validation import ValidationPanel
+from authoring_tui_helpers import drive, fill, keys
+from runtime.venue.loader import check_venue
+
+VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"
+
+
+def _library(tmp_path: Path) -> Path:
+    folder = tmp_path / "civic-library"
+    shutil.copytree(VENUES_DIR / "civic-library", folder)
+    return folder
+
+
+async def _pick(app, pilot, x: float, y: float) -> None:
+    canvas = app.screen.query_one(MapCanvas)
+    col, row = canvas.view.venue_to_cell(x, y)
+    await pilot.click(MapCanvas, offset=(col + 1, row + 1))
+    await pilot.pause()
+
+
+def _inspector(app) -> str:
+    return str(app.screen.query_one("#inspector", Static).render())
+
+
+def test_make_a_lift_between_two_levels_save_reopen_and_validate(tmp_path):
+    folder = _library(tmp_path)
+
+    async def script(app, pilot):
+        canvas = app.screen.query_one(MapCanvas)
+        drawn = render_map(canvas.venue, canvas.view, level="0")
+        assert CONNECTOR_GLYPHS["lift"] in drawn.plain and CONNECTOR_GLYPHS["stairs"] in drawn.plain
+        await _pick(app, pilot, 5.0, 5.0)  # the lift's door downstairs: the node first
+        assert app.screen.selection == ("node", "lift_0")
+        assert "end of lift lift" in _inspector(app)
+        await _pick(app, pilot, 5.0, 5.0)  # again: the lift itself
+        assert app.screen.selection == ("connector", "lift")
+        await keys(pilot, "x")  # delete it (the library still has its stairs and escalator)
+        assert not any(k.kind == "lift" for k in app.screen.session.venue.connectors)
+        await _pick(app, pilot, 5.0, 5.0)
+        assert app.screen.selection == ("node", "lift_0")
+        await keys(pilot, "C")
+        form = app.screen
+        assert isinstance(form, FormScreen)
+        # the door upstairs is right above this one: filled in
+        assert form.query_one("#f-at_0").value == "lift_0" and form.query_one("#f-at_1").value == "lift_1"
+        await fill(app, pilot, door="ahead", wait="40", call="The call button is left of the door.",
+                   buttons="Buttons on the right, with braille.")
+        assert isinstance(app.screen, EditorScreen)
+        lift = app.screen.session.venue.connector("lift1")
+        assert (lift.kind, lift.nodes, lift.door, lift.wait_s) == ("lift", ("lift_0", "lift_1"), "ahead", 40.0)
+        assert app.screen.selection == ("connector", "lift1")
+        text = _inspector(app)
+        assert "level 1 First floor: lift_1" in text and "no problems" in text
+        await keys(pilot, "ctrl+s")
+        assert not app.screen.session.dirty
+
+    drive(folder, script)
+    venue, problems = check_venue(folder)
+    assert not [p for p in problems if p.severity == "error"], problems
+    lift = venue.connector("lift1")
+    assert lift.nodes == ("lift_0", "lift_1") and lift.call == "The call button is left of the door."
+    assert open_session(folder).venue.connector("lift1") == lift  # reopened in the editor: the same lift
+
+
+def test_edit_the_stairs_step_count_undo_redo_and_save_only_that_line(tmp_path):
+    folder = _library(tmp_path)
+    before = (folder / "venue.yaml").read_text()
+
+    async def script(app, pilot):
+        await _pick(app, pilot, -5.0, 5.0)
+        await _pick(app, pilot, -5.0, 5.0)
+        assert app.screen.selection == ("connector", "stairs")
+        await keys(pilot, "enter")
+        assert isinstance(app.screen, FormScreen)
+        assert app.screen.query_one("#f-steps").value == "18" and app.screen.query_one("#f-direction").value == "up"
+        await fill(app, pilot, steps="20")
+        session = app.screen.session
+        assert session.venue.connector("stairs").steps == 20 and session.dirty
+        assert session.autosave_path.exists()  # the edit is on disk before any save
+        await keys(pilot, "u")
+        assert session.venue.connector("stairs").steps == 18 and not session.dirty
+        await keys(pilot, "r")
+        assert session.venue.connector("stairs").steps == 20
+        await keys(pilot, "ctrl+s")
+
+    drive(folder, script)
+    after = (folder / "venue.yaml").read_text()
+    changed = [(a, b) for a, b in zip(before.splitlines(), after.splitlines()) if a != b]
+    assert changed == [("    steps: 18", "    steps: 20")]  # the author's file, patched in place
+    venue, problems = check_venue(folder)
+    assert venue.connector("stairs").steps == 20 and not [p for p in problems if p.severity == "error"]
+
+
+def test_a_connector_wrong_for_its_levels_is_said_in_its_form(tmp_path):
+    folder = _library(tmp_path)
+
+    async def script(app, pilot):
+        session = app.screen.session
+        await keys(pilot, "C")
+        await fill(app, pilot, kind="stairs", at_0="toilets_end", at_1="lift_0")  # lift_0 is downstairs
+        assert isinstance(app.screen, FormScreen)
+        said = str(app.screen.query_one("#form-error", Static).render())
+        assert "node 'lift_0' is on level 0, not level 1" in said
+        await fill(app, pilot, at_1="maps_end", steps="x")
+        assert "steps must be a whole number" in str(app.screen.query_one("#form-error", Static).render())
+        await fill(app, pilot, steps="16", direction="down")
+        assert isinstance(app.screen, EditorScreen)
+        new = session.venue.connector("stairs1")
+        assert new.nodes == ("maps_end", "toilets_end") and new.steps == 16  # down: from the upper level
+        assert new.handrail == ""  # left unknown: the validator asks for it
+        assert "'stairs1' do not say where the handrail is" in _inspector(app)
+
+    drive(folder, script)
+
+
+def test_levels_left_unreachable_are_said_and_deleting_a_connector_end_asks_first(tmp_path):
+    folder = _library(tmp_path)
+
+    async def script(app, pilot):
+        session = app.screen.session
+        for kid in ("lift", "stairs", "escalator"):
+            app.screen.select("connector", kid)
+            await keys(pilot, "x")
+        panel = app.screen.query_one(ValidationPanel)
+        assert any(p.code == "level-unreachable" for p in panel.problems)
+        assert not session.venue.connectors
+        await keys(pilot, *["u"] * 3)
+        assert [k.id for k in session.venue.connectors] == ["lift", "stairs", "escalator"]
+        app.screen.select("node", "lift_0")
+        await keys(pilot, "x")
+        assert isinstance(app.screen, ChoiceScreen)
+        assert "lift lift is deleted too" in str(app.screen.query_one("#choice-question", Static).render())
+        await keys(pilot, "y")
+        assert "lift" not in {k.id for k in session.venue.connectors}
+        await keys(pilot, "u")
+        assert session.venue.connector("lift").nodes == ("lift_0", "lift_1")
+
+    drive(folder, script)
