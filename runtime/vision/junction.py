@@ -13,7 +13,8 @@ pixels along oblique edges, ~15 % more Hough cost, and on the bundled venues' vi
 crossing farther from the true bend: roma lab RMS 10.9 cm against 9.3 cm with the cross).
 Image lines map to floor lines through the camera homography; the strongest line gives the first
 direction, the strongest line at least ``MIN_SEPARATION_RAD`` away (as an undirected line) the
-second. Each direction's centreline offset is the median cross offset of the blob's floor points
+second. With lens distortion the outline's points are undistorted and the Hough transform votes on
+those (:func:`stages.hough_point_lines`: a straight tape edge is straight again). Each direction's centreline offset is the median cross offset of the blob's floor points
 near that line; the crossing point is the intersection of the two centrelines. A branch exists on a
 side of the crossing when enough tape lies along the centreline beyond ``2 w`` from it: at least
 ``MIN_BRANCH_LENGTH_M`` (or ``MIN_BRANCH_VIEW_SHARE`` of the view's shorter floor extent), or, when
@@ -39,7 +40,7 @@ from runtime.values import JunctionObservation
 from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
 from runtime.vision.orderstats import median
-from runtime.vision.stages import hough_lines
+from runtime.vision.stages import hough_lines, hough_point_lines
 
 __all__ = ["MIN_SEPARATION_RAD", "detect_junction", "main_blobs"]
 
@@ -54,13 +55,14 @@ MIN_OUT_OF_VIEW_COVER = 0.5  # [1] tape share of the strip in view that makes a 
 _KERNEL = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))  # 4-neighbour dilation
 
 
-def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> Iterator[float]:
+def _floor_axes(grid: FloorGrid, lines: np.ndarray, ideal: bool = False) -> Iterator[float]:
     """Floor direction (folded to a line, relative to device +y) of each image line, in order; NaN if off the floor.
 
     Each line (rho, theta) is sampled at two points 20 px either side of its point nearest the
     image centre, and both are mapped to the floor with the nominal homography (all lines at
     once); the directions are folded one by one as the caller asks for them (it usually stops
-    at the second or third line).
+    at the second or third line). ``ideal``: the lines are in ideal pinhole pixels (found on the
+    undistorted outline points), else in the image's (their two points are undistorted).
     """
     cam = grid.camera
     rho, theta = lines[:, 0], lines[:, 1]
@@ -71,7 +73,9 @@ def _floor_axes(grid: FloorGrid, lines: np.ndarray) -> Iterator[float]:
     g = _pixel_to_floor(cam)
     ends = []
     for k in (-1.0, 1.0):
-        u, v = cam.undistort_pixels(bu - k * 20.0 * s, bv + k * 20.0 * c)  # unchanged without lens distortion
+        u, v = bu - k * 20.0 * s, bv + k * 20.0 * c
+        if not ideal:
+            u, v = cam.undistort_pixels(u, v)  # unchanged without lens distortion
         ends.append(g @ np.vstack([u, v, np.ones(len(bu))]))
     h0, h1 = ends
     ok = (np.abs(h0[2]) > 1e-9) & (np.abs(h1[2]) > 1e-9) & _in_front(grid, ends)
@@ -99,10 +103,16 @@ def _pixel_to_floor(camera) -> np.ndarray:
 
 def _two_axes(grid: FloorGrid, union: np.ndarray) -> tuple[float, float, float] | None:
     edges = cv2.subtract(cv2.dilate(union, _KERNEL), union)
-    lines = hough_lines(edges, min_votes=MIN_VOTES)[:MAX_LINES]
+    ideal = grid.camera.distorted
+    if ideal:  # with lens distortion the outline's points undistorted (points, not the image) vote
+        vs, us = np.nonzero(edges)
+        lines = hough_point_lines(*grid.camera.undistort_pixels(us.astype(np.float64), vs.astype(np.float64)),
+                                  min_votes=MIN_VOTES, max_lines=MAX_LINES)
+    else:
+        lines = hough_lines(edges, min_votes=MIN_VOTES)[:MAX_LINES]
     if len(lines) < 2:
         return None
-    axes = _floor_axes(grid, lines)
+    axes = _floor_axes(grid, lines, ideal)
     first = None
     for a, votes in zip(axes, lines[:, 2]):
         if not math.isfinite(a):

@@ -5,6 +5,9 @@ Geometric scheme: Gaussian smoothing with a standard deviation relative to the i
 value defocuses the same share of the scene at any size), Canny edges, and the Hough transform of
 the edge map of which only the global maximum (the line with the most votes) is kept, so that the
 thin, short grout lines of a tiled floor lose against the long, high-contrast tape edges.
+With lens distortion a straight tape edge is curved in the image: the Hough transform then votes
+on the edge *points* undistorted (:func:`hough_point_lines`, OpenCV's ``HoughLinesPointSet`` on
+the ideal pinhole pixels of the same rays), never on a resampled image.
 
 Colour scheme: HSV conversion and per-colour thresholding (a blob of pixels), and the second-order
 moments of the blob (orientation from the principal axis, position from the centroid).
@@ -27,6 +30,7 @@ __all__ = [
     "gaussian_smoothing",
     "hough_global_max",
     "hough_lines",
+    "hough_point_lines",
     "hsv_threshold",
     "to_gray",
     "to_hsv",
@@ -80,6 +84,26 @@ def hough_lines(edges: np.ndarray, min_votes: int = HOUGH_MIN_VOTES) -> np.ndarr
     if lines is None or len(lines) == 0:
         return np.zeros((0, 3))
     out = lines.reshape(-1, 3).astype(np.float64)
+    return out[np.argsort(-out[:, 2], kind="stable")]
+
+
+HOUGH_MAX_POINT_LINES = 64  # [1] strongest lines a point-set Hough transform reports (its callers look at 10-24)
+
+
+def hough_point_lines(u: np.ndarray, v: np.ndarray, min_votes: int = HOUGH_MIN_VOTES,
+                      max_lines: int = HOUGH_MAX_POINT_LINES) -> np.ndarray:
+    """:func:`hough_lines` of a point set (pixels, sub-pixel allowed: e.g. edge pixels undistorted), with
+    the same accumulator (rho and theta steps, votes above ``min_votes``), (rho_px, theta_rad, votes)
+    rows, most votes first; on an image's integer pixels it gives the lines :func:`hough_lines` does."""
+    if len(u) == 0:
+        return np.zeros((0, 3))
+    pts = np.stack([np.asarray(u, np.float32), np.asarray(v, np.float32)], axis=1).reshape(-1, 1, 2)
+    reach = float(math.ceil(float(np.abs(pts).max()) * math.sqrt(2.0))) + 1.0  # |rho| <= |(u, v)|
+    lines = cv2.HoughLinesPointSet(pts, max_lines, min_votes, -reach, reach, HOUGH_RHO_PX, 0.0, math.pi,
+                                   HOUGH_THETA_RAD)
+    if lines is None or len(lines) == 0:
+        return np.zeros((0, 3))
+    out = lines.reshape(-1, 3)[:, [1, 2, 0]].astype(np.float64)  # (votes, rho, theta) -> (rho, theta, votes)
     return out[np.argsort(-out[:, 2], kind="stable")]
 
 

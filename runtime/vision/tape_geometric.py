@@ -2,7 +2,10 @@
 
 1. Grey image, Gaussian smoothing (sigma relative to the width), Canny, Hough; the global maximum
    is the strongest straight edge, which on a bi-coloured tape is one of its three parallel edges
-   (outer left, middle, outer right), as the paper notes.
+   (outer left, middle, outer right), as the paper notes. With lens distortion the Canny pixels
+   are undistorted first (points, not the image: a straight edge is straight again) and the Hough
+   transform votes on those points (:func:`stages.hough_point_lines`); the lines and the pixels
+   near them are then in ideal pinhole pixels.
 2. The Canny pixels within ``REFINE_PX`` of that line are mapped to the floor and fitted by their
    principal axis: the floor direction ``d`` (heading is not quantised to the Hough bin) and a
    point ``q`` on the edge, plus the visible extent along it -- the longest unbroken run of edge
@@ -43,7 +46,7 @@ from runtime.vision.geometry import (
     wrap_angle,
 )
 from runtime.vision.orderstats import median
-from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, to_gray
+from runtime.vision.stages import canny_edges, gaussian_smoothing, hough_lines, hough_point_lines, to_gray
 
 __all__ = ["GeometricTapeFit", "TapeBands", "detect_geometric_tape"]
 
@@ -120,13 +123,16 @@ class GeometricTapeFit:
 
 
 class _EdgePixels:
-    """The Canny pixels of a frame that see the floor: image (u, v) and floor (x, y) coordinates."""
+    """The Canny pixels of a frame that see the floor: image (u, v) and floor (x, y) coordinates; with
+    ``ideal`` the image coordinates are the ideal pinhole pixels of the same rays (lens undone)."""
 
-    def __init__(self, edges: np.ndarray, grid: FloorGrid) -> None:
+    def __init__(self, edges: np.ndarray, grid: FloorGrid, ideal: bool = False) -> None:
         vs, us = np.nonzero(edges)
         ok = grid.valid[vs, us]
         vs, us = vs[ok], us[ok]
         self.u, self.v = us.astype(np.float64), vs.astype(np.float64)
+        if ideal:
+            self.u, self.v = grid.camera.undistort_pixels(self.u, self.v)
         self.x, self.y = grid.right_m[vs, us], grid.fwd_m[vs, us]  # (the grid's maps are float64)
 
 
@@ -346,8 +352,12 @@ def detect_geometric_tape(
     edges = canny_edges(gaussian_smoothing(to_gray(image_bgr)))
     if region is not None:
         edges = cv2.bitwise_and(edges, region)
-    lines = hough_lines(edges)
-    pix = _EdgePixels(edges, grid) if len(lines) else None
+    if grid.camera.distorted:  # the Hough transform of the edge points undistorted (module doc, 1.)
+        pix = _EdgePixels(edges, grid, ideal=True)
+        lines = hough_point_lines(pix.u, pix.v)
+    else:
+        lines = hough_lines(edges)
+        pix = _EdgePixels(edges, grid) if len(lines) else None
     fallback = None
     tried: list[tuple[float, float]] = []
     for line in lines[:MAX_LINES_TRIED]:

@@ -142,3 +142,50 @@ def test_median_is_numpys(n: int, dtype) -> None:
 
     values = np.random.default_rng(n).normal(0.0, 1.0, n).astype(dtype)
     assert median(values) == float(np.median(values))  # float32 pairs are averaged in float32, as numpy does
+
+
+def _through_lens(img: np.ndarray, lens: CameraModel) -> np.ndarray:
+    """What a camera with ``lens``'s distortion records of the ideal pinhole frame ``img`` (each recorded
+    pixel shows the ideal pixel its ray goes through)."""
+    v, u = np.mgrid[0:img.shape[0], 0:img.shape[1]].astype(np.float64)
+    ui, vi = lens.undistort_pixels(u, v)
+    return cv2.remap(img, ui.astype(np.float32), vi.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+
+
+LENS = CameraModel(dist=(-0.25, 0.05, 0.0, 0.0, 0.0))  # a wide phone lens's barrel distortion
+
+
+def test_hough_of_points_is_the_image_hough_on_integer_pixels() -> None:
+    from runtime.vision.stages import hough_lines, hough_point_lines
+
+    for bearing in (0.3, 1.0, -0.7):
+        img = render(CAM, Scene([TapeRay(0.05, 0.0, math.pi / 2 + bearing)]), 0.0, 0.0, math.pi / 2)
+        edges = canny_edges(gaussian_smoothing(to_gray(img)))
+        vs, us = np.nonzero(edges)
+        a, b = hough_lines(edges), hough_point_lines(us, vs)
+        assert len(b) == 64 and np.array_equal(a[:64], b)
+
+
+def test_the_hough_transform_votes_on_undistorted_edge_points() -> None:
+    """A straight edge near the side of the view, through a k1 -0.25 lens: in the image it is bent and
+    its strongest Hough line takes half its pixels, at the wrong angle; its points undistorted with the
+    lens in the model are a straight line again, at the edge's angle, every pixel voting for it."""
+    from runtime.vision.stages import hough_lines, hough_point_lines
+
+    ss = 4
+    big = np.full((CAM.height * ss, CAM.width * ss, 3), 200, np.uint8)
+    x0, x1 = 12, 30  # the ideal edge: from (12, -10) to (30, 160) in the 192x144 frame
+    cv2.fillPoly(big, [np.array([[x0 * ss, -10 * ss], [x1 * ss, 160 * ss], [-400 * ss, 160 * ss],
+                                 [-400 * ss, -10 * ss]], np.int32)], (40, 40, 40))
+    img = _through_lens(cv2.resize(big, (CAM.width, CAM.height), interpolation=cv2.INTER_AREA), LENS)
+    edges = canny_edges(gaussian_smoothing(to_gray(img)))
+    vs, us = np.nonzero(edges)
+    want = math.degrees(math.atan2(x1 - x0, 170.0))  # the edge from the image's vertical
+
+    def angle(line) -> float:  # (rho, theta): theta is the normal's angle
+        return math.degrees(math.remainder(-float(line[1]), math.pi))
+
+    lens = hough_point_lines(*LENS.undistort_pixels(us.astype(np.float64), vs.astype(np.float64)))[0]
+    image = hough_lines(edges)[0]  # the lens not in the model: the pixels as recorded
+    assert abs(angle(lens) - want) <= 1.0 and abs(angle(image) - want) >= 1.5, (angle(lens), angle(image), want)
+    assert lens[2] >= 1.5 * image[2], (lens[2], image[2])

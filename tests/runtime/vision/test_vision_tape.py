@@ -259,3 +259,33 @@ def test_a_close_up_crossing_branch_that_leaves_the_view_is_a_branch_a_stub_is_n
     assert res.tape.visible and res.junction is not None
     want = (-90.0, 90.0, 180.0) if stub else (-90.0, 0.0, 90.0, 180.0)
     assert _branches_near(res.junction.angles_rad, want, 3.0), [math.degrees(a) for a in res.junction.angles_rad]
+
+
+def test_the_geometric_scheme_through_a_wide_lens_needs_the_lens_in_the_model() -> None:
+    """Twelve straight tapes seen through a k1 -0.25 lens: with the lens in the camera model (its edge
+    points undistorted for the Hough transform and mapped to the floor through it) every heading is within
+    0.8 deg and every offset within 1 cm; without it the same frames give headings off by up to ~2.5 deg."""
+    from dataclasses import replace
+
+    from runtime.vision.floorgrid import FloorGrid
+    from runtime.vision.stages import to_hsv
+    from runtime.vision.tape_geometric import detect_geometric_tape
+
+    from .test_vision_stages import _through_lens
+
+    lens = replace(CAM, dist=(-0.25, 0.05, 0.0, 0.0, 0.0))
+    grids = {"lens": FloorGrid(lens), "pinhole": FloorGrid(CAM)}
+    rng = np.random.default_rng(7)
+    errs: dict[str, list[float]] = {"lens": [], "pinhole": []}
+    for _ in range(12):
+        tape = TapeRay(float(rng.uniform(-0.5, 0.5)), 0.0, math.pi / 2 + float(rng.uniform(-1.2, 1.2)))
+        img = _through_lens(render(CAM, Scene([tape]), 0.0, 0.0, math.pi / 2), lens)
+        want_angle, want_offset = expected_tape(tape, 0.0, 0.0, math.pi / 2)
+        for name, grid in grids.items():
+            obs = detect_geometric_tape(0.0, img, to_hsv(img), grid, "blue", "yellow", 0.05).observation
+            assert obs.visible and obs.order_resolved
+            errs[name].append(_err_deg(obs.angle_rad, want_angle))
+            if name == "lens":
+                assert abs(obs.offset_m - want_offset) < 0.01
+    assert max(errs["lens"]) < 0.8, errs["lens"]
+    assert max(errs["pinhole"]) > 1.5 and np.median(errs["pinhole"]) > 2.0 * np.median(errs["lens"]), errs
