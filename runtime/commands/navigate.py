@@ -71,8 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "venue and recording set-up, the navigator loop, scoring against truth")
     parser.add_argument("--force", action="store_true",
                         help="navigate a recording whose meta.yaml names another venue")
-    parser.add_argument("--needs", default="shortest", metavar="P",
-                        help=f"a venue with levels: the route profile, one of {', '.join(PROFILES)} ({PROFILE_HELP})")
+    parser.add_argument("--needs", default=None, metavar="P",
+                        help=f"a venue with levels: the route profile, one of {', '.join(PROFILES)} ({PROFILE_HELP}); "
+                             "default: the one a walk recorded by `arianna serve` was guided with, else shortest")
     add_camera_arguments(parser)
 
 
@@ -95,13 +96,21 @@ def run(args: argparse.Namespace) -> int:
     clock = _Clock()
     venue_yaml = find_venue(args.venue)
     venue = load_venue(venue_yaml)
-    check_profile(args.needs)
+    if args.needs is not None:
+        check_profile(args.needs)
     if venue.levels:  # the level walked: the destination's (and the start's, when named)
         from runtime.recording import open_recording as _open
 
-        named = args.start or (_open(args.recording).meta.route or [None])[0]
+        meta = _open(args.recording).meta
+        live = meta.extra.get("live") if isinstance(meta.extra, dict) else None
+        recorded = live.get("profile") if isinstance(live, dict) else None  # a live walk of `arianna serve`
+        if args.needs is None and isinstance(recorded, str) and recorded in PROFILES:
+            args.needs = recorded
+        args.needs = args.needs or "shortest"
+        named = args.start or (meta.route or [None])[0]
         router = LevelRouter(venue)
-        if named and router.level_of(named) != router.level_of(args.destination):
+        # a live walk across levels replays as it was guided (its start may be unknown, its destination changed)
+        if isinstance(recorded, str) or (named and router.level_of(named) != router.level_of(args.destination)):
             return _run_levels(args, venue, venue_yaml, named)
         venue = one_plane(venue, [p for p in (named, args.destination) if p], "arianna navigate")
     graph = VenueGraph(venue)
@@ -263,9 +272,11 @@ def _summary(args, graph, rec, nav, audio, truth) -> int:
     return code
 
 
-def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str) -> int:
+def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str | None) -> int:
     """A walk across levels (:class:`runtime.nav.floors.LevelNavigator`): the events, then where the
-    level was confirmed and whether the walk arrived. Truth scoring is per level only in the tests."""
+    level was confirmed and whether the walk arrived. Truth scoring is per level only in the tests.
+    A live walk's controls (``controls.csv``: a ``profile`` then the ``destination`` it goes with)
+    are applied where they happened, as :meth:`runtime.nav.navigator.Navigator.run` does."""
     import heapq
 
     from runtime.nav.floors import LevelNavigator
@@ -291,17 +302,31 @@ def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str) -> int:
              if (args.audio_dir or args.speak) else None)
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)
+    from runtime.values import FrameSample
+
+    pending = [c for c in rec.controls() if c.action in ("destination", "profile")][::-1]
+    changes, profile_next = 0, None
     try:
-        for ev in nav.run(items):
-            wav = audio.say(ev) if audio is not None else None
-            print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
+        for item in items:
+            key = (item.t_s, 1 if isinstance(item, FrameSample) else 0)
+            while pending and pending[-1].key < key:
+                c = pending.pop()
+                if c.action == "profile":
+                    profile_next = c.value
+                else:
+                    nav.change_destination(c.value, profile_next)
+                    profile_next, changes = None, changes + 1
+            for ev in nav.feed(item):
+                wav = audio.say(ev) if audio is not None else None
+                print(json.dumps(event_dict(ev, wav), ensure_ascii=False) if args.json else event_line(ev), flush=True)
     finally:
         if audio is not None:
             audio.close()
     summary = {"summary": True, "venue": venue.id, "destination": args.destination, "needs": args.needs,
-               "connectors": [leg.connector.id for leg in nav.route.connectors],
+               "connectors": [leg.connector.id for leg in nav.route.connectors] if nav.route is not None else [],
                "levels_confirmed": [{"t_s": round(t, 2), "level": lv, "by": how} for t, lv, how in nav.confirmations],
-               "barometer": pressure is not None, "arrived": nav.arrived, "events": len(nav.events)}
+               "barometer": pressure is not None, "arrived": nav.arrived, "events": len(nav.events),
+               "destination_changes": changes}
     if args.json:
         print(json.dumps(summary, ensure_ascii=False))
     else:

@@ -179,14 +179,18 @@ class Walk:
         poi = self.served.poi(ref)
         if poi is None:
             raise ValueError(f"no destination {ref!r}")
+        new_profile = None
         if self.levels:
             problem = self.nav.change_destination(poi.id, profile or self.profile)
             if problem:
                 return problem
-            self.profile = profile or self.profile
+            if (profile or self.profile) != self.profile:
+                new_profile = self.profile = profile
         if self.writer is not None:  # replayed by arianna navigate at the same place in the stream
             from runtime.recording.controls import RecordedControl
 
+            if new_profile is not None:  # (the needs first, then the destination they go with)
+                self.writer.add_control(RecordedControl(*self._last_fed, "profile", new_profile))
             self.writer.add_control(RecordedControl(*self._last_fed, "destination", poi.id))
         if not self.levels:
             self.nav.change_destination(poi.id)

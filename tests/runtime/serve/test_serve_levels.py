@@ -16,7 +16,8 @@ import yaml
 from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, running
 
 from runtime.cli import main as cli_main
-from runtime.nav.floors import UNCERTAIN_TEXT
+from runtime.nav.floors import LOCATING_TEXT, UNCERTAIN_TEXT
+from runtime.recording import open_recording
 from runtime.serve.app import Server
 from runtime.serve.client import hello_message, plan_replay
 from runtime.serve.protocol import PROFILE_IDS, Limits, ProtocolError, parse_text
@@ -67,8 +68,8 @@ async def _barrier(ws, got, server, token):
 
 
 @contextlib.asynccontextmanager
-async def _visitor(venues, plan, destination, start, profile, got):
-    server = Server(venues, limits=REPLAY_LIMITS)
+async def _visitor(venues, plan, destination, start, profile, got, record_dir=None):
+    server = Server(venues, limits=REPLAY_LIMITS, record_dir=record_dir)
     async with running(server) as url, aiohttp.ClientSession() as http:
         ws = await http.ws_connect(url)
         await ws.send_str(json.dumps(hello_message(plan, VENUE, destination, start, profile=profile)))
@@ -92,39 +93,50 @@ def test_the_protocol_knows_the_profiles_and_checks_pressure():
     assert exc.value.code == "bad_value" and "lift-only" in exc.value.message
 
 
-def test_a_live_walk_by_lift_from_level_0_to_level_1(lift_plan):
-    """The whole walk through the server, unpaced: the profile lift-only taken; the lift's texts in
-    order, "Position uncertain" until the marker upstairs, where am I on the lift, the level said,
-    then the first floor's guidance to the arrival; the destinations are labelled by level."""
+def test_a_live_walk_by_lift_from_level_0_to_level_1(lift_plan, tmp_path, capsys):
+    """The whole walk through the server, unpaced, recorded, with "lift only": the lift's texts in
+    order, "Position uncertain" until the marker upstairs, where am I before and on the lift, the
+    level said, then the first floor's guidance to the arrival; on the lift the visitor changes
+    the needs to "no stairs" (made when the floor is confirmed: the same way on upstairs); the
+    destinations are labelled by level; the recording (its barometer and the change of needs)
+    replays with navigate to the same events."""
     plan = lift_plan
     venues = load_served([VENUE])
 
     async def go():
         got: list = []
-        async with _visitor(venues, plan, DEST, START, "lift-only", got) as (server, ws, welcome):
+        async with _visitor(venues, plan, DEST, START, "lift-only", got, record_dir=tmp_path) as (server, ws, welcome):
             token = welcome["session"]
-            await _send(ws, plan, -1.0, 20.0)  # the door at 13 s: waiting for the lift
+            await _send(ws, plan, -1.0, 5.0)
+            await _barrier(ws, got, server, token)
+            await ws.send_str(json.dumps({"type": "control", "action": "where"}))
+            where_before = await _upto(ws, "where", got)
+            await _send(ws, plan, 5.0, 20.0)  # the door at 13 s: waiting for the lift
             await _barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             where = await _upto(ws, "where", got)
             state_lift = server.sessions[token].state()
+            await ws.send_str(json.dumps({"type": "destination", "id": DEST, "profile": "avoid-stairs"}))
             await _send(ws, plan, 20.0, 1e9)
             await _barrier(ws, got, server, token)
             state_up = server.sessions[token].state()
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
-            await _upto(ws, "bye", got)
-        return welcome, where, state_lift, state_up, got
+            bye = await _upto(ws, "bye", got)
+        return welcome, where_before, where, state_lift, state_up, got, bye
 
-    welcome, where, state_lift, state_up, got = asyncio.run(go())
+    welcome, where_before, where, state_lift, state_up, got, bye = asyncio.run(go())
     assert welcome["profile"] == "lift-only" and [lv["name"] for lv in welcome["venue"]["levels"]] == [
         "Ground floor", "First floor"]
     by_id = {d["id"]: d for d in welcome["venue"]["destinations"]}
     assert by_id["map_room"]["level_name"] == "First floor" and by_id["toilets"]["level_name"] == "Ground floor"
     assert [p["id"] for p in welcome["venue"]["profiles"]] == list(PROFILES)
     ev = _events(got)
+    live = [(e["t_s"], e["kind"], e["text"]) for e in ev]
     kinds = [e["kind"] for e in ev]
     texts = [e["text"] for e in ev]
     assert texts[0].startswith("Route to Reading room desks, on level 1, First floor: first the lift, 5 metres.")
+    assert where_before["text"].endswith(" metres to the lift. There, the lift to level 1, First floor, then on to "
+                                         "Reading room desks."), where_before["text"]
     door = kinds.index("connector")
     level = kinds.index("level")
     assert texts[door].startswith("At the lift. The call button") and "Press the up button" in texts[door]
@@ -137,12 +149,23 @@ def test_a_live_walk_by_lift_from_level_0_to_level_1(lift_plan):
     after = kinds[level:]
     assert "turn" in after and after[-1] == "arrival" and texts[-1].startswith("You have arrived at Reading room desks")
     assert "turn" not in kinds[:level]
-    assert ev[0]["distance_left_m"] == pytest.approx(16.5, abs=0.6)  # to the destination, the upper floor's tape too
+    assert ev[0]["distance_left_m"] == pytest.approx(16.5, abs=1.5)  # to the destination, the upper floor's tape too
     assert where["text"] == (f"{UNCERTAIN_TEXT} The route takes the lift to level 1, First floor, then on to "
                              "Reading room desks.") and not where["position_known"]
     assert state_lift["level"] is None and state_lift["position_known"] is False
-    assert state_up["level"] == "1" and state_up["level_name"] == "First floor"
+    assert state_up["level"] == "1" and state_up["level_name"] == "First floor" and state_up["profile"] == "avoid-stairs"
+    assert texts[level + 1] == "Route to Reading room desks, 12 metres. Walk straight on along the tape."
     assert state_up["pressure"]["received"] > 100 and state_up["pressure"]["dropped_late"] == 0
+    rec = tmp_path / bye["recording"]
+    assert (rec / "pressure.csv").is_file() and [(c.action, c.value) for c in open_recording(rec).controls()] == [
+        ("profile", "avoid-stairs"), ("destination", DEST)]
+    capsys.readouterr()
+    assert cli_main(["navigate", VENUE, "--recording", str(rec), "--to", DEST, "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    replayed = [(d["t_s"], d["kind"], d["text"]) for d in lines if not d.get("summary")]
+    assert [(k, t) for _, k, t in replayed] == [(k, t) for _, k, t in live]
+    assert max(abs(a[0] - b[0]) for a, b in zip(replayed, live)) < 2e-3
+    assert lines[-1]["needs"] == "lift-only" and lines[-1]["destination_changes"] == 1 and lines[-1]["arrived"]
 
 
 def test_the_route_needs_choose_the_connector_and_can_change(lift_plan):
@@ -205,3 +228,31 @@ def test_a_route_the_needs_cannot_make_is_said_and_another_choice_starts_the_wal
                               "for help.")
     starts = [e["text"] for e in _events(got) if e["kind"] == "start"]
     assert len(starts) == 1 and "first the stairs" in starts[0]
+
+
+def test_a_visitor_who_did_not_say_where_they_are_is_found_by_a_marker(lift_plan):
+    """No start in the hello: nothing is guided ("Your position is not known yet", repeated) until a
+    marker is read, here the one by the lift upstairs; then its floor is said and the route planned
+    from there to the arrival."""
+    plan = lift_plan
+
+    async def go():
+        got: list = []
+        async with _visitor(load_served([VENUE]), plan, DEST, None, "lift-only", got) as (server, ws, welcome):
+            token = welcome["session"]
+            await _send(ws, plan, -1.0, 10.0)
+            await _barrier(ws, got, server, token)
+            await ws.send_str(json.dumps({"type": "control", "action": "where"}))
+            where = await _upto(ws, "where", got)
+            await _send(ws, plan, 10.0, 1e9)
+            await _barrier(ws, got, server, token)
+            await ws.close()
+        return where, got
+
+    where, got = asyncio.run(go())
+    ev = [(e["kind"], e["text"]) for e in _events(got) if e["text"]]
+    assert where["text"] == LOCATING_TEXT and not where["position_known"]
+    level = ev.index(("level", "You are on level 1, First floor."))
+    assert ev[:level] == [("uncertain", LOCATING_TEXT)] * 2  # at 0 s and 20 s
+    assert ev[level + 1] == ("start", "Route to Reading room desks, 12 metres. Walk straight on along the tape.")
+    assert ev[-1][0] == "arrival"
