@@ -36,7 +36,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "serve": ("runtime.commands.serve", "the live venue server: phones stream camera and IMU, guidance comes back"),
     "author": ("authoring.commands.author", "the authoring TUI (creates the venue if it does not exist)"),
     "markers": ("authoring.commands.markers", "printable marker sheets (PNG or PDF) at true size"),
-    "export": ("authoring.commands.export", "export a venue as GeoJSON"),
+    "export": ("authoring.commands.export", "export a venue as GeoJSON or as an IMDF archive"),
     "import-geojson": ("authoring.commands.import_geojson", "start a venue from a GeoJSON file"),
 }
 
