@@ -6,7 +6,10 @@ labelled by floor ("Map room, First floor"); the page says once that the browser
 barometer. Choosing "Lift only" and Map room starts the walk by the lift (the first words say
 so). In the copy, "No stairs" from the first floor to the information desk cannot be made (the
 escalator only goes up): the page says why, shows the choice again, and "Quickest way" then starts
-the walk by the stairs. Each screen is audited with axe-core and photographed. About 10-20 s.
+the walk by the stairs. A browser that has a pressure sensor (a stand-in ``PressureSensor`` in
+the Generic Sensor API's shape: Chromium has none) sends its readings as ``pressure`` messages and
+says nothing about a missing barometer. Each screen is audited with axe-core and photographed.
+About 20-30 s.
 """
 
 from __future__ import annotations
@@ -75,6 +78,7 @@ async def _visit(base: str, shots: Path) -> dict:
             out["floor_shown"] = await page.text_content("#st-level")
             out["lift_words"] = await page.evaluate("window.__spy.speech.map((u) => u.text).filter((t) => t.startsWith('Route to'))")
             await page.get_by_role("button", name="Stop guidance").click()
+            out["speech1"] = await page.evaluate("window.__spy.speech.map((u) => u.text)")
             # 2. the copy without a lift, from the first floor: no stairs cannot go down
             await page.goto(f"{base}/v/library-no-lift?from=maps_end")
             await page.get_by_role("button", name="Start", exact=True).click()
@@ -95,9 +99,46 @@ async def _visit(base: str, shots: Path) -> dict:
             out["stairs_words"] = await page.evaluate(
                 "window.__spy.speech.map((u) => u.text).filter((t) => t.startsWith('Route to Information'))")
             await page.get_by_role("button", name="Stop guidance").click()
+            out["speech2"] = await page.evaluate("window.__spy.speech.map((u) => u.text)")
+            await ctx.close()
+            # 3. a browser with a barometer: its readings reach the server
+            ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+                                            permissions=["accelerometer", "gyroscope", "camera"])
+            await ctx.add_init_script(INIT_SCRIPT + FAKE_BAROMETER)
+            page = await ctx.new_page()
+            cdp = await ctx.new_cdp_session(page)
+            for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
+                await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
+                await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+            await page.goto(f"{base}/v/civic-library?from=lobby&to=map_room&needs=lift-only")
+            await page.get_by_role("button", name="Start", exact=True).click()
+            await page.get_by_role("heading", name="Guiding you to Map room").wait_for(timeout=30_000)
+            await page.wait_for_function("window.__spy.received.some((r) => r.msg.type === 'state' && r.msg.pressure"
+                                         " && r.msg.pressure.received >= 5)", timeout=30_000)
+            out["baro"] = await page.evaluate("""() => ({
+                notes: [...document.querySelectorAll('#notes-list li')].map((li) => li.textContent),
+                state: window.__spy.received.filter((r) => r.msg.type === 'state').pop().msg,
+                spoken: window.__spy.speech.map((u) => u.text) })""")
+            await page.get_by_role("button", name="Stop guidance").click()
         finally:
             await browser.close()
     return out
+
+
+#: a stand-in barometer in the Generic Sensor API's shape (no shipping browser has one)
+FAKE_BAROMETER = r"""
+window.PressureSensor = class extends EventTarget {
+  constructor(opts) { super(); this.period = 1000 / ((opts && opts.frequency) || 10); this.pressure = null; this.timestamp = null; }
+  start() {
+    this.timer = setInterval(() => {
+      this.timestamp = performance.now();
+      this.pressure = 1013.25;
+      this.dispatchEvent(new Event("reading"));
+    }, this.period);
+  }
+  stop() { clearInterval(this.timer); }
+};
+"""
 
 
 def test_route_needs_floors_and_no_route_on_the_page(tmp_path):
@@ -117,6 +158,8 @@ def test_route_needs_floors_and_no_route_on_the_page(tmp_path):
         server.terminate()
         server.wait(15)
     print(f"screens in {shots}")
+    for key in ("speech1", "speech2"):  # what the visitor heard, for a person to read
+        print(key, *out.get(key, []), sep="\n  ")
     assert out["radios"] == ["shortest", "avoid-stairs", "avoid-escalators", "lift-only"] and out["checked"] == "shortest"
     assert out["checked_after"] == "lift-only"
     assert out["destinations"] == ["Information desk, Ground floor", "Toilets, Ground floor",
@@ -127,3 +170,8 @@ def test_route_needs_floors_and_no_route_on_the_page(tmp_path):
     assert out["no_route"] == NO_ROUTE and out["no_route_screen"] == "destination" and out["no_route_spoken"]
     assert out["stairs_words"][0].startswith("Route to Information desk, on level 0, Ground floor: first the stairs")
     assert out["axe"] and not any(out["axe"].values()), out["axe"]
+    baro = out["baro"]
+    assert not any("barometer" in n for n in baro["notes"]), baro["notes"]
+    assert baro["state"]["pressure"]["received"] >= 5 and baro["state"]["pressure"]["dropped_late"] == 0
+    assert baro["state"]["profile"] == "lift-only"
+    assert any(t.startswith("Route to Map room, on level 1, First floor: first the lift") for t in baro["spoken"])
