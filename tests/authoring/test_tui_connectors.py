@@ -125,6 +125,13 @@ def test_a_connector_wrong_for_its_levels_is_said_in_its_form(tmp_path):
         assert new.nodes == ("maps_end", "toilets_end") and new.steps == 16  # down: from the upper level
         assert new.handrail == ""  # left unknown: the validator asks for it
         assert "'stairs1' do not say where the handrail is" in _inspector(app)
+        # the problems panel names it; picking the problem selects the connector
+        panel = app.screen.query_one(ValidationPanel)
+        problem = next(p for p in panel.problems if p.element == "stairs1")
+        app.screen.select(None, None)
+        app.screen.on_validation_panel_problem_picked(ValidationPanel.ProblemPicked(problem, "stairs1"))
+        await pilot.pause()
+        assert app.screen.selection == ("connector", "stairs1")
 
     drive(folder, script)
 
@@ -152,3 +159,24 @@ def test_levels_left_unreachable_are_said_and_deleting_a_connector_end_asks_firs
         assert session.venue.connector("lift").nodes == ("lift_0", "lift_1")
 
     drive(folder, script)
+
+
+def test_a_selected_connector_is_drawn_reversed_at_its_end_on_the_level_shown():
+    from authoring.widgets.map_render import MapView, fit_view
+    from runtime.venue.loader import load_venue
+
+    venue = load_venue(VENUES_DIR / "civic-library")
+    view = fit_view(venue, MapView(width=60, height=20))
+    col, row = view.venue_to_cell(-5.0, 5.0)  # stairs_0, the foot of the stairs
+
+    def cell(text, level):
+        lines = text.plain.split("\n")
+        line = lines[row]
+        start = sum(len(x) + 1 for x in lines[:row]) + col
+        styles = [str(sp.style) for sp in text.spans if sp.start <= start < sp.end]
+        return line[col], styles
+
+    glyph, styles = cell(render_map(venue, view, selection="stairs", level="0", show_labels=False), "0")
+    assert glyph == CONNECTOR_GLYPHS["stairs"] and any("reverse" in st for st in styles)
+    glyph, styles = cell(render_map(venue, view, selection=None, level="0", show_labels=False), "0")
+    assert glyph == CONNECTOR_GLYPHS["stairs"] and not any("reverse" in st for st in styles)
