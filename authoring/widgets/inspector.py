@@ -129,12 +129,18 @@ def describe_connector(venue: Venue, k, problems: list | None = None) -> Text:
     return text
 
 
+LEVELS_GUIDE = (
+    "\n[b]Levels:[/b] [b]g[/b] shows the next level; [b]C[/b] adds a lift, stairs, escalator or ramp "
+    "(space twice on one's end selects it, [b]C[/b] or [b]enter[/b] edits it)."
+)
+
+
 class Inspector(Static):
     """Shows :func:`describe` of the selection."""
 
     def show(self, venue: Venue, kind: str | None, element_id: str | None, problems: list | None = None) -> None:
         if kind is None or element_id is None:
-            self.update(GUIDE + (TRACE_GUIDE if venue.underlays else ""))
+            self.update(GUIDE + (TRACE_GUIDE if venue.underlays else "") + (LEVELS_GUIDE if venue.levels else ""))
             return
         try:
             self.update(describe(venue, kind, element_id, problems))
