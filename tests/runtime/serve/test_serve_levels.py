@@ -215,10 +215,22 @@ def test_a_route_the_needs_cannot_make_is_said_and_another_choice_starts_the_wal
             await ws.send_str(json.dumps({"type": "destination", "id": "map_room", "profile": "avoid-escalators"}))
             await _send(ws, plan, -1.0, 1.0)
             await _barrier(ws, got, server, token)
+            mark = len(got)
+            await ws.send_str(json.dumps({"type": "destination", "id": "reading_room", "profile": "lift-only"}))
+            err2 = await _upto(ws, "error", got)  # during the walk: said, and the walk goes on as it was
+            await _send(ws, plan, 1.0, 2.0)
+            await _barrier(ws, got, server, token)
+            kept = (server.sessions[token].destination, server.sessions[token].profile,
+                    server.sessions[token].snapshot["destination"])
             await ws.close()
-        return welcome, err, walking, got
+        return welcome, err, walking, got, err2, kept, got[mark:]
 
-    welcome, err, walking, got = asyncio.run(go())
+    welcome, err, walking, got, err2, kept, after = asyncio.run(go())
+    assert err2["code"] == "no_route" and err2["message"].startswith("There is no route to Reading room desks that "
+                                                                     "meets your route needs, Lift only: ")
+    assert err2["message"].endswith(" Guidance to Map room goes on.")
+    assert kept == ("map_room", "avoid-escalators", "map_room")
+    assert not [e for e in after if e["type"] == "event" and e["kind"] in ("start", "reroute")]
     assert welcome["destination"] is None and not walking
     assert [p["id"] for p in welcome["venue"]["profiles"]] == ["shortest", "avoid-stairs", "avoid-escalators"]
     assert err["code"] == "no_route" and not err["fatal"] and err["destination"] == "map_room"
