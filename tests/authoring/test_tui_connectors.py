@@ -180,3 +180,21 @@ def test_a_selected_connector_is_drawn_reversed_at_its_end_on_the_level_shown():
     assert glyph == CONNECTOR_GLYPHS["stairs"] and any("reverse" in st for st in styles)
     glyph, styles = cell(render_map(venue, view, selection=None, level="0", show_labels=False), "0")
     assert glyph == CONNECTOR_GLYPHS["stairs"] and not any("reverse" in st for st in styles)
+
+
+def test_renaming_or_deleting_a_node_carries_its_connectors_along():
+    from authoring.errors import EditError
+    from authoring.model import edits
+    from runtime.venue.loader import load_venue
+
+    venue = load_venue(VENUES_DIR / "civic-library")
+    assert edits.rename(venue, "node", "lift_0", "lift_door_0").connector("lift").nodes == ("lift_door_0", "lift_1")
+    assert [k.id for k in edits.rename(venue, "connector", "stairs", "main_stairs").connectors] == ["lift", "main_stairs", "escalator"]
+    assert [k.id for k in edits.delete(venue, "node", "stairs_0").connectors] == ["lift", "escalator"]
+    assert edits.connectors_lost(venue, "lift_1") == {"lift"}  # a lift of two stops goes with either
+    try:
+        edits.edit_connector(venue, "stairs", "stairs", ["stairs_0", "lobby"])
+    except EditError as exc:
+        assert "both on level 0" in str(exc)
+    else:
+        raise AssertionError("two ends on one level were accepted")
