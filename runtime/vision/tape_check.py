@@ -246,16 +246,27 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
     n = int((t1 - t0) // step) + 1
     b_on = bins[on]
     m = [np.bincount(b_on, w, minlength=n)[:n] for w in blob.weights]
-    total = passed = 0.0
-    for b in range(n):
-        m0 = float(m[0][b])
-        if m0 < 0.25 * step * width_m:  # a sliver at the blob's end: not counted either way
-            continue
-        total += m0
+    areas = m[0].tolist()
+    counted = [b for b in range(n) if areas[b] >= 0.25 * step * width_m]  # a sliver at the blob's end: not counted
+    total = 0.0
+    for b in counted:
+        total += areas[b]
+    if not total > 0:
+        return False
+    need = MIN_CHUNK_SHARE * total
+    passed = 0.0
+    for k, b in enumerate(counted):
         sel = np.flatnonzero(bins == b)  # the slice's points in index order (a few slices: no sort)
         if _piece_ok([float(mk[b]) for mk in m], x[sel], y[sel], area[sel], on[sel], width_m, nominal_width_m):
-            passed += m0
-    return total > 0 and passed >= MIN_CHUNK_SHARE * total
+            passed += areas[b]
+            if passed >= need:  # decided: the pieces left can only add to it
+                return True
+        best = passed  # decided too when even every piece left passing would not be enough (summed in the
+        for rest in counted[k + 1:]:  # same order: a float sum of fewer of them is never larger)
+            best += areas[rest]
+        if best < need:
+            return False
+    return False
 
 
 def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, width_m: float,

@@ -124,3 +124,60 @@ def test_a_junctions_branches_are_judged_as_over_the_whole_grid() -> None:
                     for a in angles)
         junction = JunctionObservation(0.0, angles, fwd, right, 1.0)
         assert branches_ok(grid, mask, junction, w) == whole == passing
+
+
+def _curved_every_piece(blob, angle_rad: float, width_m: float, nominal_width_m: float) -> bool:
+    """The curved-tape test over every piece, no early answer (what ``tape_check._curved`` decides sooner)."""
+    from runtime.vision.geometry import direction
+    from runtime.vision.tape_check import CHUNK_W, MIN_CHUNK_SHARE, MIN_LENGTH_W, _piece_ok
+
+    d = direction(angle_rad)
+    t = blob.x * np.float32(d[0]) + blob.y * np.float32(d[1])
+    t0, t1 = float(t[blob.on].min()), float(t[blob.on].max())
+    if t1 - t0 < MIN_LENGTH_W * width_m:
+        return False
+    step = CHUNK_W * width_m
+    bins = np.floor((t - t0) / step).astype(np.int64)
+    n = int((t1 - t0) // step) + 1
+    m = [np.bincount(bins[blob.on], w, minlength=n)[:n] for w in blob.weights]
+    total = passed = 0.0
+    for b in range(n):
+        if float(m[0][b]) < 0.25 * step * width_m:
+            continue
+        total += float(m[0][b])
+        sel = np.flatnonzero(bins == b)
+        if _piece_ok([float(mk[b]) for mk in m], blob.x[sel], blob.y[sel], blob.area[sel], blob.on[sel], width_m,
+                     nominal_width_m):
+            passed += float(m[0][b])
+    return total > 0 and passed >= MIN_CHUNK_SHARE * total
+
+
+def test_the_curved_tape_test_answers_as_over_every_piece() -> None:
+    """The curved-tape test stops once its answer is decided: the same answer as testing every piece, on
+    a corner, an S-curve, a straight band, and noise and floor clutter of the tape's colours, at every
+    cut direction."""
+    from runtime.vision.tape_check import CUT_DIRECTIONS_DEG, _Blob, _curved
+
+    grid = FloorGrid(sampled_camera(CAM, COLOR_STEP, 1))
+    scenes = [Scene([TapeRay(0, -2, math.pi / 2, length_m=2.6, both_ways=False), TapeRay(0, 0.6, 0.0, both_ways=False)]),
+              Scene([TapeRay(-0.1, -2, math.pi / 2 + 0.15, length_m=2.55, both_ways=False),
+                     TapeRay(0.28, 0.52, math.pi / 2 - 0.35, both_ways=False)]),
+              Scene([TapeRay(0.05, 0.0, math.pi / 2 + 0.2)])]
+    masks = []
+    for scene in scenes:
+        hsv = to_hsv(np.ascontiguousarray(render(CAM, scene, 0.0, 0.0, math.pi / 2)[::COLOR_STEP]))
+        masks.append(np.maximum(color_mask(hsv, color_model("blue")), color_mask(hsv, color_model("yellow"))))
+    rng = np.random.default_rng(3)
+    masks.append(np.where(rng.random(masks[0].shape) < 0.2, 255, 0).astype(np.uint8))  # noise of the colours
+    clutter = masks[2].copy()
+    clutter[5:60, 10:40] = 255  # a rug of the tape's colour beside it
+    masks.append(clutter)
+    answers = []
+    for mask in masks:
+        blob = _Blob(grid, mask)
+        for cut in CUT_DIRECTIONS_DEG + (20.0, 70.0):
+            angle = math.pi / 2 + math.radians(cut)
+            early, every = _curved(blob, angle, 0.1, 0.05), _curved_every_piece(blob, angle, 0.1, 0.05)
+            assert early == every, (cut, early, every)
+            answers.append(every)
+    assert any(answers) and not all(answers)  # both answers were tested
