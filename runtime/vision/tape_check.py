@@ -107,17 +107,18 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     c = dx * np.float32(d[1]) - dy * np.float32(d[0])  # + to the right of the direction
     span = (t >= along[0]) & (t <= along[1])
     ac = np.abs(c)
-    strip = span & (ac <= IN_BAND * width_m)
     flank = span & (ac >= FLANK_FROM * width_m) & (ac <= FLANK_TO * width_m)
     right = flank & (c > 0)
-    left = flank & ~right
-    shares = []
-    strip_area = 0.0
-    for k, region in enumerate((strip, left, right)):
-        a = area[region]
-        total = float(a.sum())
-        strip_area = total if k == 0 else strip_area
-        shares.append(float(a[on[region]].sum()) / total if total > 0 else math.nan)
+    # the strip's and the flanks' floor areas and tape-coloured areas: one matrix-vector product each
+    # (numpy's per-call cost, not the arithmetic, is what a selection and a sum per region cost)
+    regions = np.empty((3, len(x)), np.float32)
+    regions[0] = span & (ac <= IN_BAND * width_m)
+    regions[1] = flank ^ right  # left
+    regions[2] = right
+    totals = (regions @ area).tolist()
+    hits = (regions @ (area * on)).tolist()
+    shares = [h / a if a > 0 else math.nan for a, h in zip(totals, hits)]
+    strip_area = totals[0]
     length = strip_area / (2.0 * IN_BAND * width_m)
     inside, fl, fr = (0.0 if math.isnan(shares[0]) else shares[0]), shares[1], shares[2]
     # a flank wholly out of view says nothing against the tape (the tape runs along the image's edge)
