@@ -143,9 +143,10 @@ def _patch_section(t: _Text, section: str, old: Venue, new: Venue, edits: list[t
     dash = len(t.lines[items[0][1]]) - len(t.lines[items[0][1]].lstrip()) if items else 2
     kept = {eid for eid, _ in news}
     old_order = [e.id for e in getattr(old, section)]
-    for k, (eid, _) in enumerate(news):  # a renamed element keeps its place: patch it, do not delete and add
+    for k, (eid, data) in enumerate(news):  # a renamed element keeps its place: patch it, do not delete and add
         was = old_order[k] if k < len(old_order) else None
-        if eid not in where and was is not None and was not in kept and was in where:
+        if (eid not in where and was is not None and was not in kept and was in where
+                and _but_id(olds[was]) == _but_id(data)):  # (the same element under a new id, not a new one in a deleted one's place)
             where[eid], olds[eid], by_id[eid] = where.pop(was), olds.pop(was), by_id.pop(was)
     for eid, first, last in items:
         if eid not in kept and eid in where:
@@ -163,6 +164,10 @@ def _patch_section(t: _Text, section: str, old: Venue, new: Venue, edits: list[t
         if after is None:
             raise ValueError("no place for the first item")  # an empty section: the whole key is re-emitted
         edits.append((after + 1, after, _indent_like(_dump(t.y, [_new_map(data, DEFAULTS.get(section, {}), flow)]), dash)))
+
+
+def _but_id(data: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in data.items() if k != "id"}
 
 
 def _patch_key(t: _Text, key: str, old: Any, new: Any, edits: list[tuple[int, int, list[str]]]) -> None:

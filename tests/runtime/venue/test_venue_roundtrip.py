@@ -96,3 +96,25 @@ def test_renaming_an_id_changes_only_the_lines_that_name_it():
     naming = [s for s in text.splitlines() if re.search(r"\bhall\b(?! ahead)", s) and ("id: hall" in s or "from: hall" in s or "to: hall" in s)]
     assert len(minus) == len(plus) == len(naming) and all("main_hall" in s for s in plus)
     assert parse_venue(out)[0] == new
+
+
+def test_connectors_deleted_and_new_ones_added_in_their_places_keep_the_rest_of_the_file():
+    """The editor's delete-then-`C` on civic-library (the lift and the stairs made again): the new
+    connectors are new elements, not renames of the deleted ones at the same index; the file is
+    patched (its comments kept), not rewritten whole."""
+    from runtime.venue.model import Connector
+
+    path = VENUES_DIR / "civic-library" / "venue.yaml"
+    text, venue = path.read_text(encoding="utf-8"), load_venue(path)
+    assert [k.id for k in venue.connectors] == ["lift", "stairs", "escalator"]
+    escalator = venue.connectors[2]
+    lift = Connector("lift1", "lift", ("lift_0", "lift_1"), wait_s=45.0, call="The call button is to the left of the door.")
+    stairs = Connector("stairs1", "stairs", ("stairs_0", "stairs_1"), name="the main stairs", steps=18, handrail="left")
+    new = _with(venue, "connectors", [escalator, lift, stairs])
+    out = patch_venue_text(text, venue, new)
+    assert out is not None
+    assert parse_venue(out)[0] == new
+    assert "# ground floor" in out and out.startswith("# ARIANNA bundled venue with two levels")
+    minus, plus = _diff(text, out)
+    assert all(s.startswith("    ") or s.startswith("  - id:") for s in minus + plus)  # connector lines only
+    assert "  - id: lift1" in plus and "  - id: stairs1" in plus and "  - id: lift" in minus
