@@ -81,7 +81,7 @@ from runtime.vision.stages import to_hsv
 from runtime.vision.tape_check import bent_ok, branches_ok, curved_ok, tape_ok
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
-from runtime.vision.tape_resample import resample_models
+from runtime.vision.tape_resample import resample_models, resample_single
 
 __all__ = ["SCHEMES", "WORKING_SIZE", "TapeDetector", "TapeResult", "prepare_frame", "working_camera"]
 
@@ -218,6 +218,8 @@ class TapeDetector:
         geo, resampled = None, False
         if self.scheme == "mixed" and not self.single:
             fit, models, geo, resampled = self._mixed_pass(t_s, frame, prior, fit, models)
+        elif self.scheme == "mixed":
+            fit, models, resampled = self._single_pass(t_s, frame, prior, fit, models)
         obs = fit.observation
         junction, bent_tape, searched = None, False, None
         if fit.branching and obs.visible and self._still_branching(t_s, frame, fit, prior, models):
@@ -362,6 +364,30 @@ class TapeDetector:
         if masks is not None:
             fit, models = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=masks)
         return fit, models, geo, masks is not None
+
+    def _single_pass(self, t_s: float, frame: _Frame, prior: float | None, fit: ColorTapeFit,
+                     models: tuple[ColorModel, ColorModel]) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel], bool]:
+        """Single-colour tape's re-sampling every ``resample_period_s`` while a blob is seen
+        (:func:`tape_resample.resample_single`, grown by contrast: there is no second band for the
+        geometric pass); its boxes' fit is used for this frame when it is tape (the band evidence)
+        or a junction whose every branch is, and the boxes are not kept: kept, on the simulator's single-colour demo walk
+        (blue both sides, seed 1) the boxes grown over the blended edge pixels lost the tape on 528
+        of 838 frames against 309 without the pass; used for the frame only, on 309 as before."""
+        if not fit.observation.visible or self._since_geometric(t_s) < self.resample_period_s:
+            return fit, models, False
+        self._last_geometric_t = t_s
+        out = resample_single(frame.sampled_hsv, _sample(frame.bgr), fit.mask_left, self.color_grid, models[0],
+                              self.defaults[0])
+        if out is None:
+            return fit, models, False
+        old, self.models = self.models, (out[0], out[0])
+        again, used = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=(out[1], out[1]))
+        self.models = old
+        if again.observation.visible and (self._is_tape(t_s, frame, again, prior, used) or (
+                again.branching and self._junction(t_s, frame, again, used, again.observation)[0] is not None)):
+            self.n_resampled += 1
+            return again, used, True
+        return fit, models, False
 
     def _still_branching(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                          models: tuple[ColorModel, ColorModel]) -> bool:

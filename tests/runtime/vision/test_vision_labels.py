@@ -4,9 +4,10 @@ Runs the photos and the negatives of tests/data/real-tape-labels/labels.yaml (~3
 file through the command (~10 s of CPU with the 222-frame video). Both real sets are scored with
 colour models calibrated on their other frames (held out, no labels used). What is asserted is
 what holds today and must not get worse: no false tape and no false junction anywhere, the tape
-recall target met, the photos' tape and junctions seen, the straight photo's heading, the heading
-sign never wrong (single-colour tape: unresolved on every detected frame); the L photo's branches
-are still missed (the command exits 1 and says so).
+recall target met, the photos' tape and junctions seen with every labelled branch within 10 deg
+(the L photo's lighter branch since single-colour tape is re-sampled by contrast), the straight
+photo's heading, the heading sign never wrong (single-colour tape: unresolved on every detected
+frame); the command exits 0 with every target met.
 """
 
 from __future__ import annotations
@@ -51,20 +52,19 @@ def test_the_robocup_photos(photos_and_negatives) -> None:
     assert {f.sign for f in frames.values()} == {"unresolved"}  # and the stage says it cannot tell its direction
     straight = frames["straight.png"]
     assert not straight.junction_seen and straight.heading_err_deg < 2.0
-    crossings = [frames[n] for n in ("junction.png", "junc2.png", "junc3.png", "junc4.png")]
+    crossings = [frames[n] for n in ("90_left.png", "junction.png", "junc2.png", "junc3.png", "junc4.png")]
     assert all(f.junction_seen for f in crossings)
-    assert sum(f.branches_found for f in crossings) >= 13  # of 15 labelled branches within 10 deg
+    assert all(f.branches_found == f.branches for f in crossings)  # all 17 labelled branches within 10 deg
 
 
 def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, capsys) -> None:
-    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 1  # the video's recall: see the module doc
+    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 0
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     total = next(r for r in lines if r.get("summary"))
     assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
     assert total["sign_wrong"] == 0 and total["sign_unresolved"] == sum(r["seen"] for r in lines if "seen" in r)
     assert math.isclose(total["tape_precision"], 1.0) and total["tape_recall"] >= 0.90
-    assert not any("tape recall" in m for m in lines[-1]["misses"])
-    assert any("branches" in m for m in lines[-1]["misses"])
+    assert lines[-1]["misses"] == [] and total["branches_found"] == total["branches"] == 17
     # each part of the video scored with colours fitted on the other part, never on itself
     video = [c for c in lines[-1]["calibrations"] if c.startswith("deeppicar")]
     assert len(video) == 2 and all("fitted on" in c for c in video)
