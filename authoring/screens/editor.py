@@ -13,7 +13,7 @@ import math
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import Screen
 from textual.widgets import Header, HelpPanel, Static
 
@@ -79,13 +79,15 @@ class EditorScreen(Screen):
         self.previous_node: str | None = None
         self.cursor_m = (0.0, 0.0)
         self.measure_from: tuple[float, float] | None = None  # the measure tool's first point
+        self._inspected: tuple[str | None, str | None] | None = None  # what the inspector shows (scrolled to its top when it changes)
 
     def compose(self) -> ComposeResult:
         yield Header()
         with Horizontal(id="main"):
             yield MapCanvas(self.session.venue, id="map", underlays=self._load_underlays())
             with Vertical(id="side"):
-                yield Inspector(id="inspector")
+                with VerticalScroll(id="inspector-box"):  # a long inspector (a lift's texts, 80x24) scrolls: tab, arrows
+                    yield Inspector(id="inspector")
                 yield ValidationPanel(id="problems")
         yield Static("", id="status")
         yield KeyFooter(compact=True, show_command_palette=False)
@@ -136,8 +138,15 @@ class EditorScreen(Screen):
         canvas.show(venue, self.selected_id)
         self.session.level = canvas.level or ""  # what is added now goes on the level shown
         kind, eid = self.selection or (None, None)
-        self.query_one(Inspector).show(venue, kind, eid, self.session.problems())
-        self.query_one(ValidationPanel).show(venue, self.session.problems())
+        problems = self.session.problems()
+        inspector = self.query_one(Inspector)
+        shown = (kind, eid)
+        inspector.show(venue, kind, eid, problems)
+        if self._inspected != shown:  # another element: its description from the top
+            self._inspected = shown
+            self.query_one("#inspector-box", VerticalScroll).scroll_home(animate=False)
+        self.query_one(ValidationPanel).show(venue, problems)
+        self.query_one("#side").set_class(not problems, "-valid")  # nothing to list: the inspector may take the room
         self.app.sub_title = f"{self.session.folder.name}/{self.session.path.name}" + (" [unsaved]" if self.session.dirty else "") + (" (new)" if self.session.is_new else "") + (" [READ-ONLY]" if self.session.read_only else "")
         self._status()
 

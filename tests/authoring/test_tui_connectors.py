@@ -198,3 +198,41 @@ def test_renaming_or_deleting_a_node_carries_its_connectors_along():
         assert "both on level 0" in str(exc)
     else:
         raise AssertionError("two ends on one level were accepted")
+
+
+def test_a_long_inspector_scrolls_at_80x24_and_fits_at_100x30_with_no_problems(tmp_path):
+    """The lift's inspector (stops, texts, then what the validator says of it) was cut at the
+    side panel's half: the validator's "no problems" never showed, nor the floor-button text at
+    80x24. Now it scrolls (tab to it, arrows / End), and takes more room when the problems panel
+    has nothing to list."""
+    import asyncio
+
+    from textual.containers import VerticalScroll
+
+    from authoring.app import build_app
+
+    folder = _library(tmp_path)
+
+    async def at(size):
+        app = build_app(folder)
+        async with app.run_test(size=size) as pilot:
+            await pilot.pause()
+            screen = app.screen
+            screen.selection = ("connector", "lift")
+            screen.redraw()
+            await pilot.pause()
+            box = screen.query_one("#inspector-box", VerticalScroll)
+            assert "no problems" in _inspector(app)
+            whole = box.virtual_size.height
+            shown = box.scrollable_content_region.height
+            if whole > shown:  # too long for the panel: it scrolls to its end by keyboard
+                await keys(pilot, "tab")
+                assert app.focused is box
+                await keys(pilot, "end")
+                assert box.scroll_y == box.max_scroll_y > 0
+            return whole, shown
+
+    whole, shown = asyncio.run(at((100, 30)))
+    assert whole <= shown  # all of it, "no problems" included, with nothing in the problems panel
+    whole, shown = asyncio.run(at((80, 24)))
+    assert whole > shown
