@@ -281,7 +281,8 @@ def _run_labels(args: argparse.Namespace) -> int:
         for f in scores.frames:
             print(json.dumps({"set": f.set, "frame": f.name, "tape": f.tape, "seen": f.seen, "junction": f.junction,
                               "junction_seen": f.junction_seen, "heading_err_deg": _num(f.heading_err_deg, 2),
-                              "heading_sign": f.sign or None, "branches": f.branches, "branches_found": f.branches_found}))
+                              "heading_sign": f.sign or None, "on_tape": f.on_tape,
+                              "floor_err_deg": _num(f.floor_err_deg, 2), "branches": f.branches, "branches_found": f.branches_found}))
         for name, t in rows:
             print(json.dumps({"summary": name == "all", "set": name, **{k: _num(v, 4) if isinstance(v, float) else v
                                                                            for k, v in t.items()}}))
@@ -294,7 +295,7 @@ def _run_labels(args: argparse.Namespace) -> int:
                   f"{_pct(t['tape_precision'])} recall {_pct(t['tape_recall'])} (false {t['false_tape']})  heading in "
                   f"image median {_deg(t['heading_err_median_deg'])} max {_deg(t['heading_err_max_deg'])} on "
                   f"{t['heading_scored']}  heading sign right {t['sign_right']} wrong {t['sign_wrong']} unresolved "
-                  f"{t['sign_unresolved']}  junction precision "
+                  f"{t['sign_unresolved']}  line on a tape {t['line_on_tape']}/{t['line_scored']}  junction precision "
                   f"{_pct(t['junction_precision'])} recall {_pct(t['junction_recall'])} (false {t['junction_false']})  "
                   f"branches within {10:.0f} deg {t['branches_found']}/{t['branches']}")
         print("targets " + ("met" if not misses else "missed: " + "; ".join(misses)))

@@ -28,6 +28,12 @@ Heading sign: on every frame reported with tape, the direction along the tape th
 
 A frame whose observation says the order is unresolved (single-colour tape: the direction is the
 tracker's, from the IMU heading and the graph) is counted as *unresolved*, neither right nor wrong.
+
+Line on a tape: a video item's ``frame_lines`` (frame index -> the centrelines of the tapes in
+that frame, each a chord of its near part) are compared on the floor, through the set's camera:
+the reported line is *on a tape* when, against the nearest labelled one, its direction is within
+``ON_TAPE_DEG`` and the labelled chord's middle lies within ``ON_TAPE_W`` tape widths of it. Tape
+precision counts frames; this says whether the line reported on them is a tape's.
 """
 
 from __future__ import annotations
@@ -45,16 +51,19 @@ from runtime.camera import CameraModel, camera_from_fov
 from runtime.errors import UsageError
 from runtime.values import FrameSample, JunctionObservation, TapeObservation
 from runtime.vision.colors import ColorModel, color_model, fit_color_model
-from runtime.vision.geometry import device_offset, direction, right_normal
+from runtime.vision.geometry import angle_of, device_offset, direction, right_normal
 
 __all__ = ["BRANCH_TOLERANCE_DEG", "LABEL_TARGETS", "FrameScore", "LabelScores", "evaluate_labels", "label_misses"]
 
 FORMAT = "arianna-vision-labels/1"
 BRANCH_TOLERANCE_DEG = 10.0  # [deg] a labelled branch is found when a reported one is this close
 LABEL_TARGETS = {"tape_precision_min": 0.98, "tape_recall_min": 0.90, "sign_wrong_max": 0, "junction_false_max": 0,
-                 "branches_within_deg": BRANCH_TOLERANCE_DEG, "false_tape_on_negatives_max": 0}  # issue 18
+                 "branches_within_deg": BRANCH_TOLERANCE_DEG, "false_tape_on_negatives_max": 0,
+                 "line_on_tape_min": 0.98}  # issue 18 (the last: its tape precision, of the line reported, not the frame)
 DIRECTIONS = ("lines", "forward", "none")  # how a labels item gives the direction along its tape (module doc)
 SIGNS = ("right", "wrong", "unresolved")  # a detected frame's heading sign
+ON_TAPE_DEG = 10.0  # [deg] a reported line this close in direction to a labelled tape's ...
+ON_TAPE_W = 2.0  # [tape widths] ... and this close to its chord's middle, on the floor, lies on that tape
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +81,8 @@ class FrameScore:
     branches: int = 0
     branches_found: int = 0
     note: str = ""
+    on_tape: bool | None = None  # the reported line lies on a labelled tape (frames with frame_lines, tape seen)
+    floor_err_deg: float = math.nan  # its direction on the floor against the nearest labelled tape's
 
 
 @dataclass
@@ -92,6 +103,7 @@ class LabelScores:
         jfp = self._count(lambda f: not f.junction and f.junction_seen)
         jpos = self._count(lambda f: f.junction)
         errs = [f.heading_err_deg for f in self.frames if math.isfinite(f.heading_err_deg)]
+        floor = [f.floor_err_deg for f in self.frames if math.isfinite(f.floor_err_deg)]
         return {"frames": len(self.frames), "tape_frames": pos, "tape_precision": tp / (tp + fp) if tp + fp else math.nan,
                 "tape_recall": tp / pos if pos else math.nan, "false_tape": fp,
                 "heading_err_median_deg": float(np.median(errs)) if errs else math.nan,
@@ -99,7 +111,11 @@ class LabelScores:
                 **{f"sign_{k}": self._count(lambda f, k=k: f.sign == k) for k in SIGNS},
                 "junction_precision": jtp / (jtp + jfp) if jtp + jfp else math.nan,
                 "junction_recall": jtp / jpos if jpos else math.nan, "junction_false": jfp,
-                "branches": sum(f.branches for f in self.frames), "branches_found": sum(f.branches_found for f in self.frames)}
+                "branches": sum(f.branches for f in self.frames), "branches_found": sum(f.branches_found for f in self.frames),
+                "line_scored": self._count(lambda f: f.on_tape is not None),
+                "line_on_tape": self._count(lambda f: f.on_tape is True),
+                "floor_err_median_deg": float(np.median(floor)) if floor else math.nan,
+                "floor_err_max_deg": max(floor) if floor else math.nan}
 
 
 def _image_angle(du: float, dv: float) -> float:
@@ -253,7 +269,34 @@ def _sign(t: TapeObservation, item: dict, camera: CameraModel, how: str | None) 
     return "right" if abs(math.remainder(got - want, 360.0)) < 90.0 else "wrong"
 
 
-def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str, how: str | None) -> FrameScore:
+def _to_floor(camera: CameraModel, u: float, v: float) -> np.ndarray | None:
+    """The floor point (right, fwd) [m] a pixel sees; None above the horizon."""
+    uu, vv = camera.undistort_pixels(np.array([u]), np.array([v]))
+    h = camera.pixel_to_floor() @ np.array([float(uu[0]), float(vv[0]), 1.0])
+    centre = camera.pixel_to_floor() @ np.array([(camera.width - 1) / 2.0, (camera.height - 1) / 2.0, 1.0])
+    if abs(h[2]) < 1e-12 or np.sign(h[2]) != np.sign(centre[2]):
+        return None
+    return h[:2] / h[2]
+
+
+def _line_on_tape(t: TapeObservation, segs: list, camera: CameraModel, tape_width_m: float) -> tuple[bool, float]:
+    """(on a tape, direction error [deg]) of a reported line against labelled tape chords (module doc)."""
+    foot = device_offset(t.offset_m, t.angle_rad) * right_normal(t.angle_rad)
+    n = right_normal(t.angle_rad)
+    best = (False, math.inf)
+    for seg in segs:
+        a, b = _to_floor(camera, seg[0], seg[1]), _to_floor(camera, seg[2], seg[3])
+        if a is None or b is None:
+            continue
+        err = abs(math.degrees(math.remainder(angle_of(*(b - a)) - t.angle_rad, math.pi)))
+        dist = abs(float((0.5 * (a + b) - foot) @ n))
+        if err < best[1]:
+            best = (err <= ON_TAPE_DEG and dist <= ON_TAPE_W * tape_width_m, err)
+    return best
+
+
+def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str, how: str | None,
+                 tape_width_m: float = math.nan) -> FrameScore:
     t, j = r.tape, r.junction
     err = math.nan
     lines = item.get("lines") or []
@@ -262,13 +305,17 @@ def _score_frame(r, item: dict, camera: CameraModel, set_name: str, name: str, h
         want = _fold(_line_angle(lines[0]))
         err = abs(_fold(got - want))
     sign = _sign(t, item, camera, how)
+    on_tape, floor_err = None, math.nan
+    segs = (item.get("frame_lines") or {}).get(int(name.rsplit("#", 1)[1])) if "#" in name else None
+    if t.visible and segs:
+        on_tape, floor_err = _line_on_tape(t, segs, camera, tape_width_m)
     wanted = [_line_angle(b) for b in item.get("branches") or []]
     found = 0
     if j is not None and wanted:
         got = branch_image_angles(j, camera)
         found = sum(1 for w in wanted if any(abs(math.remainder(g - w, 360.0)) <= BRANCH_TOLERANCE_DEG for g in got))
     return FrameScore(set_name, name, bool(item.get("tape")), t.visible, bool(item.get("junction")), j is not None,
-                      err, sign, len(wanted), found)
+                      err, sign, len(wanted), found, on_tape=on_tape, floor_err_deg=floor_err)
 
 
 def evaluate_labels(path: str | Path) -> LabelScores:
@@ -353,7 +400,7 @@ def _score_folds(scores: LabelScores, s: dict, root: Path, where: str, folds: in
             for j, (name, img) in enumerate(run):
                 r = pipe.process(FrameSample(0.05 * j, j, img))
                 scores.frames.append(_score_frame(r, items[item_index], camera, str(s.get("name")), name,
-                                                  hows[item_index]))
+                                                  hows[item_index], width if left == right else 2.0 * width))
 
 
 def _boxes(model: ColorModel) -> str:
@@ -372,7 +419,8 @@ def _score_item(scores: LabelScores, s: dict, item: dict, root: Path, where: str
         for k, (name, img) in enumerate(frames):
             r = pipe.process(FrameSample(0.05 * k, k, img))
             label = name if len(list(_pipelines_names(s["tape"]))) == 1 else f"{name} [{colors}]"
-            scores.frames.append(_score_frame(r, item, camera, str(s.get("name")), label, how))
+            tape_width = float(s["tape"]["band_width_m"]) * (1.0 if "/" not in colors else 2.0)  # the whole tape's
+            scores.frames.append(_score_frame(r, item, camera, str(s.get("name")), label, how, tape_width))
 
 
 def _pipelines_names(tape: dict) -> list[str]:
@@ -397,4 +445,7 @@ def label_misses(scores: LabelScores) -> list[str]:
                    f"{BRANCH_TOLERANCE_DEG:.0f} deg")
     if t["false_tape"]:
         out.append(f"tape reported on {t['false_tape']} frames without tape")
+    if t["line_scored"] and t["line_on_tape"] < LABEL_TARGETS["line_on_tape_min"] * t["line_scored"]:
+        out.append(f"the line reported lies on a labelled tape on {t['line_on_tape']} of {t['line_scored']} frames "
+                   f"(precision of the line, not the frame: want {LABEL_TARGETS['line_on_tape_min']})")
     return out

@@ -54,7 +54,26 @@ sets:
     items:
       # two lines of blue painter's tape in view on every frame (a lane), no junction anywhere;
       # which of the two lines a detector follows is not labelled, so no heading is scored here
-      - {file: video01.avi, frames: [0, 221], tape: true, junction: false}
+      - file: video01.avi
+        frames: [0, 221]
+        tape: true
+        junction: false
+        # the two tapes' centrelines on every 24th frame, each a chord of its near part (from the
+        # image's bottom away from the camera), read by eye on a 20-px grid over the frame doubled
+        # (2026-12-22, issue 18 session; expect ~5 px and a few degrees: the tapes curve, and the
+        # lens bends them). Frame 24 shows only a sliver of the left tape at the image's edge: not
+        # labelled. Scored on the floor (labels.py, "Line on a tape"), not as headings in the image.
+        frame_lines:
+          0: [[5, 225, 70, 165], [315, 220, 225, 145]]
+          24: [[310, 225, 160, 160]]
+          48: [[240, 235, 165, 160], [3, 185, 37, 130]]
+          72: [[45, 235, 100, 160], [318, 205, 230, 150]]
+          96: [[50, 235, 102, 150], [315, 195, 230, 145]]
+          120: [[112, 238, 117, 145], [318, 172, 225, 135]]
+          144: [[128, 238, 97, 145], [318, 172, 210, 132]]
+          168: [[30, 238, 45, 160], [318, 180, 210, 145]]
+          192: [[100, 238, 105, 155], [318, 175, 220, 138]]
+          216: [[145, 238, 127, 172], [318, 165, 255, 145]]
   - name: synthetic-negatives
     # runtime.vision.negatives: no tape in any of them, whatever the colours looked for
     camera: {height_m: 1.1, pitch_deg: 20.0}

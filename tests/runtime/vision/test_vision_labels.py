@@ -7,7 +7,8 @@ what holds today and must not get worse: no false tape and no false junction any
 recall target met, the photos' tape and junctions seen with every labelled branch within 10 deg
 (the L photo's lighter branch since single-colour tape is re-sampled by contrast), the straight
 photo's heading, the heading sign never wrong (single-colour tape: unresolved on every detected
-frame); the command exits 0 with every target met.
+frame); on the video the line reported is checked against its labelled tapes on ten frames, and
+lies on one on only some of them: the command exits 1 and says so.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -58,13 +60,17 @@ def test_the_robocup_photos(photos_and_negatives) -> None:
 
 
 def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, capsys) -> None:
-    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 0
+    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 1  # the video's lines: see below
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     total = next(r for r in lines if r.get("summary"))
     assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
     assert total["sign_wrong"] == 0 and total["sign_unresolved"] == sum(r["seen"] for r in lines if "seen" in r)
     assert math.isclose(total["tape_precision"], 1.0) and total["tape_recall"] >= 0.90
-    assert lines[-1]["misses"] == [] and total["branches_found"] == total["branches"] == 17
+    assert total["branches_found"] == total["branches"] == 17
+    # the video's ten frames with their tapes labelled: the line reported is a tape's on only some (4 of 10
+    # when written), the one target missed
+    assert total["line_scored"] == 10 and total["line_on_tape"] < 10
+    assert len(lines[-1]["misses"]) == 1 and "labelled tape" in lines[-1]["misses"][0]
     # each part of the video scored with colours fitted on the other part, never on itself
     video = [c for c in lines[-1]["calibrations"] if c.startswith("deeppicar")]
     assert len(video) == 2 and all("fitted on" in c for c in video)
@@ -122,3 +128,23 @@ def test_an_item_with_tape_needs_a_direction(tmp_path) -> None:
     assert main(["vision", "--eval-labels", str(path)]) == 2
     path = _directed_labels(tmp_path, ["blue", "yellow"], [{"file": "ahead.png", "tape": True, "direction": "up"}])
     assert main(["vision", "--eval-labels", str(path)]) == 2
+
+
+def test_a_reported_line_is_on_a_labelled_tape_only_when_along_it_and_over_it() -> None:
+    """frame_lines are compared on the floor: the line through the labelled chord is on the tape; turned
+    by 20 deg, or 20 cm beside it, it is not."""
+    from runtime.camera import camera_from_fov
+    from runtime.values import TapeObservation
+    from runtime.vision.labels import _line_on_tape, _project
+
+    cam = camera_from_fov(320, 240, 120.0, 0.2, 80.0)
+    a, b = np.array([0.05, 0.4]), np.array([0.15, 0.9])  # a tape on the floor, away from the camera
+    seg = list(_project(cam, np.array([a, b])).ravel())
+    angle = math.atan2(-(b - a)[0], (b - a)[1])
+    n = np.array([math.cos(angle), math.sin(angle)])
+    offset = float(a @ n)
+    on = TapeObservation(0.0, True, angle, offset if math.cos(angle) >= 0 else -offset)
+    assert _line_on_tape(on, [seg], cam, 0.048) == (True, pytest.approx(0.0, abs=0.01))
+    turned = TapeObservation(0.0, True, angle + math.radians(20.0), on.offset_m)
+    beside = TapeObservation(0.0, True, angle, on.offset_m + 0.2)
+    assert not _line_on_tape(turned, [seg], cam, 0.048)[0] and not _line_on_tape(beside, [seg], cam, 0.048)[0]
