@@ -484,10 +484,10 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
             direction = "down"
     kind = old.kind if old is not None else "lift"
     fields = [Field("kind", "kind", kind, "select", CONNECTOR_KINDS),
-              Field("name", "spoken name (optional)", old.name if old else "", help="empty: the lift, the stairs ...")]
+              Field("name", "spoken name (optional)", old.name if old else "", help="empty: the lift, the stairs")]
     for lv in levels:
         fields.append(Field(f"at_{lv.id}", f"level {lv.id} ({lv.name}): node", by_level[lv.id],
-                            help="lift: its door (empty: no stop)"))
+                            help="lift: door; empty: no stop"))
     if unplaced:
         fields.append(Field("other_nodes", "nodes on no level shown", ", ".join(unplaced), help="fix or clear: commas"))
     fields += [

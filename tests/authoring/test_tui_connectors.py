@@ -236,3 +236,34 @@ def test_a_long_inspector_scrolls_at_80x24_and_fits_at_100x30_with_no_problems(t
     assert whole <= shown  # all of it, "no problems" included, with nothing in the problems panel
     whole, shown = asyncio.run(at((80, 24)))
     assert whole > shown
+
+
+def test_the_connector_form_help_texts_are_not_cut_at_100_columns(tmp_path):
+    """At 100x30 each help line beside a field shows whole ("lift: its door (empty: no stop" lost its
+    last character, "the stairs ..." its dots)."""
+    import asyncio
+
+    from rich.cells import cell_len
+    from textual.widgets import Label
+
+    from authoring.app import build_app
+
+    folder = _library(tmp_path)
+
+    async def run():
+        app = build_app(folder)
+        async with app.run_test(size=(100, 30)) as pilot:
+            await pilot.pause()
+            await _pick(app, pilot, 0.0, 5.0)  # the lobby: not a connector's end, so C adds one
+            await keys(pilot, "C")
+            form = app.screen
+            assert isinstance(form, FormScreen)
+            right = form.query_one("#form-fields").scrollable_content_region.right  # what the fields' box shows
+            cut = []
+            for label in form.query(".field-help").results(Label):
+                text = str(label.render())
+                if label.content_region.x + cell_len(text) > right:
+                    cut.append(text)
+            return cut
+
+    assert asyncio.run(run()) == []
