@@ -22,8 +22,8 @@ opening.geojson     one Opening (pedestrian) at every connector end (a lift's do
                     foot and top of stairs, escalators, ramps): 1 m across the tape where it ends,
                     centred on the node (the model has no door widths)
 amenity.geojson     every POI (category by :func:`amenity_category`, name in every language),
-                    and an ``elevator`` / ``escalator`` amenity at each lift door / escalator end,
-                    the ones of one connector sharing a correlation_id
+                    and an ``elevator`` / ``escalator`` / ``stairs`` / ``ramp`` amenity at each end of a
+                    lift, escalator, stairs, ramp, the ones of one connector sharing a correlation_id
 relationship.geojson  every connector: category elevator / stairs / escalator / ramp, from the
                     Opening at one end to the Opening at the other (a lift: between consecutive
                     stops), ``directed`` when it runs one way; its geometry the line between the ends
@@ -78,7 +78,10 @@ VENUE_CATEGORIES = ("airport", "airport.intl", "aquarium", "businesscampus", "ca
                     "parkingfacility", "resort", "retailstore", "shoppingcenter", "stadium", "stripmall", "theater",
                     "themepark", "trainstation", "transitstation", "university")
 
-#: a POI's ``category`` (lower case) -> IMDF AMENITY-CATEGORY; any other: "unspecified"
+#: a POI's ``category`` (lower case) -> IMDF AMENITY-CATEGORY; any other: "unspecified". Every value
+#: here, "unspecified" and the connector ones ("elevator", "escalator", "stairs", "ramp") are
+#: AMENITY-CATEGORY values of IMDF 1.0.0 (OGC 20-094, Categories; "seating" is one of the
+#: categories its CHANGELOG lists as new in 1.0.0, "unspecified" the catch-all the list ends with)
 AMENITY_CATEGORIES: dict[str, str] = {
     "exhibit": "exhibit", "exhibition": "exhibit", "artwork": "exhibit", "art": "exhibit",
     "information": "information", "info": "information", "desk": "information",
@@ -89,6 +92,9 @@ AMENITY_CATEGORIES: dict[str, str] = {
     "entrance": "entry", "entry": "entry", "exit": "entry",
     "landmark": "landmark", "square": "landmark", "seating": "seating", "seats": "seating",
 }
+
+#: a connector's kind -> the amenity at each of its ends (a lift's door on each floor, the foot and top of stairs ...)
+CONNECTOR_AMENITY = {"lift": "elevator", "escalator": "escalator", "stairs": "stairs", "ramp": "ramp"}
 
 #: what of an ARIANNA venue an IMDF archive does not carry (said in ``arianna export --help`` and the README)
 NOT_MAPPED = (
@@ -279,15 +285,15 @@ def venue_to_imdf(venue: Venue, *, category: str, address: ImdfAddress | None,
         ends = [nodes[n] for n in k.nodes if n in nodes and nodes[n].level in level_of_unit]
         for n in ends:
             name = f"{k.spoken_name}, {next((lv.name for lv in declared if lv.id == n.level), n.level)}"
+            name = name[:1].upper() + name[1:]  # a map label: "The lift, Ground floor" (spoken: "the lift")
             openings.append(_feature(fid("opening", f"{k.id}@{n.id}"), "opening", geo.geometry(_across(venue, n.id)), {
                 "category": "pedestrian", "accessibility": None, "access_control": None, "door": None,
                 "name": {lang: n.name or name}, "alt_name": None, "display_point": geo.geometry(Point(n.x_m, n.y_m)),
                 "level_id": placed(n.level)[0]}))
-            if k.kind in ("lift", "escalator"):
-                amenities.append(_feature(fid("amenity", f"{k.id}@{n.id}"), "amenity", geo.geometry(Point(n.x_m, n.y_m)), {
-                    "category": "elevator" if k.kind == "lift" else "escalator", "accessibility": None,
-                    "name": {lang: name}, "alt_name": None, "hours": None, "phone": None, "website": None,
-                    "unit_ids": [placed(n.level)[1]], "address_id": None, "correlation_id": fid("correlation", k.id)}))
+            amenities.append(_feature(fid("amenity", f"{k.id}@{n.id}"), "amenity", geo.geometry(Point(n.x_m, n.y_m)), {
+                "category": CONNECTOR_AMENITY[k.kind], "accessibility": None, "name": {lang: name}, "alt_name": None,
+                "hours": None, "phone": None, "website": None, "unit_ids": [placed(n.level)[1]], "address_id": None,
+                "correlation_id": fid("correlation", k.id)}))
         pairs = list(zip(sorted(ends, key=lambda n: ordinal.get(n.level, 0)),
                          sorted(ends, key=lambda n: ordinal.get(n.level, 0))[1:])) if k.kind == "lift" else \
             ([(ends[0], ends[1])] if len(ends) == 2 else [])
@@ -347,5 +353,6 @@ def write_imdf(files: dict[str, dict], path: str | Path) -> Path:
         for name in FILES:
             info = zipfile.ZipInfo(name, date_time=stamp)
             info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o100644 << 16  # a regular file, rw-r--r-- once unzipped (none: 0600 with Info-ZIP)
             archive.writestr(info, json.dumps(files[name], indent=1, ensure_ascii=False) + "\n")
     return atomic_write_bytes(path, buffer.getvalue())

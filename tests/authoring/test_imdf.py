@@ -41,6 +41,13 @@ SPEC = {
 }
 
 
+#: the IMDF 1.0.0 AMENITY-CATEGORY values the exporter may write (OGC 20-094, Categories: the list
+#: runs from "amphitheater" to "yoga"; "seating" is new in 1.0.0 per its CHANGELOG, "unspecified"
+#: is a value of the list itself, not a placeholder)
+SPEC_AMENITY_CATEGORIES = {"atm", "eatingdrinking", "elevator", "entry", "escalator", "exhibit", "firstaid", "foodservice",
+                           "information", "landmark", "ramp", "restroom", "seating", "stairs", "unspecified"}
+
+
 def _library_with_geo(tmp_path: Path) -> Path:
     folder = tmp_path / "civic-library"
     shutil.copytree(VENUES_DIR / "civic-library", folder)
@@ -138,6 +145,11 @@ def test_civic_library_as_imdf_has_every_file_type_key_and_reference(tmp_path, c
     assert [levels[lid]["ordinal"] for lid in up] == [0, 1]
     lift_doors = [f for f in of("amenity") if f["properties"]["category"] == "elevator"]
     assert len(lift_doors) == 2 and len({f["properties"]["correlation_id"] for f in lift_doors}) == 1
+    assert sorted(f["properties"]["name"]["en"] for f in lift_doors) == ["The lift, First floor", "The lift, Ground floor"]
+    stairs_ends = [f for f in of("amenity") if f["properties"]["category"] == "stairs"]  # the foot and the top
+    assert len(stairs_ends) == 2 and len({f["properties"]["correlation_id"] for f in stairs_ends}) == 1
+    assert {levels[level_of_unit[f["properties"]["unit_ids"][0]]]["ordinal"] for f in stairs_ends} == {0, 1}
+    assert {f["properties"]["category"] for f in of("amenity")} <= SPEC_AMENITY_CATEGORIES
     assert len(of("detail")) == 11  # every tape
 
 
@@ -149,6 +161,8 @@ def test_ids_are_the_same_every_export_and_the_zip_is_replaced_whole(tmp_path, c
     ids = lambda files: sorted(f["id"] for n, d in files.items() if n != "manifest.json" for f in d["features"])  # noqa: E731
     assert ids(first) == ids(second)
     assert sorted(p.name for p in out.parent.iterdir()) == ["library.zip"]  # no temporary file left beside it
+    with zipfile.ZipFile(out) as z:  # regular files, readable once unzipped (a web server serves them)
+        assert {oct(info.external_attr >> 16) for info in z.infolist()} == {"0o100644"}
     # another venue id gives other ids
     text = (folder / "venue.yaml").read_text()
     (folder / "venue.yaml").write_text(text.replace("id: civic-library", "id: civic-library-2", 1))
@@ -174,6 +188,12 @@ def test_the_help_says_what_does_not_map(capsys):
         main(["export", "--help"])
     text = capsys.readouterr().out
     assert "Not carried by IMDF" in text and "markers" in text and "spoken texts" in text
+
+
+def test_the_category_table_writes_only_imdf_amenity_categories():
+    from authoring.imdf import AMENITY_CATEGORIES, CONNECTOR_AMENITY
+
+    assert set(AMENITY_CATEGORIES.values()) | set(CONNECTOR_AMENITY.values()) | {"unspecified"} <= SPEC_AMENITY_CATEGORIES
 
 
 @pytest.mark.parametrize(("category", "name", "expected"), [
