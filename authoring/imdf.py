@@ -81,7 +81,7 @@ VENUE_CATEGORIES = ("airport", "airport.intl", "aquarium", "businesscampus", "ca
 #: a POI's ``category`` (lower case) -> IMDF AMENITY-CATEGORY; any other: "unspecified". Every value
 #: here, "unspecified" and the connector ones ("elevator", "escalator", "stairs", "ramp") are
 #: AMENITY-CATEGORY values of IMDF 1.0.0 (OGC 20-094, Categories; "seating" is one of the
-#: categories its CHANGELOG lists as new in 1.0.0, "unspecified" the catch-all the list ends with)
+#: categories its CHANGELOG lists as new in 1.0.0, "unspecified" one of the list's own values)
 AMENITY_CATEGORIES: dict[str, str] = {
     "exhibit": "exhibit", "exhibition": "exhibit", "artwork": "exhibit", "art": "exhibit",
     "information": "information", "info": "information", "desk": "information",
