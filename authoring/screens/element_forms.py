@@ -445,6 +445,10 @@ def connector_problems(s_or_venue: Any, connector_id: str) -> list[str]:
             if p.element in mine or p.code == "level-unreachable"]
 
 
+#: the connector form's texts (call, floor buttons, also said) are several-line boxes: enter there is a new line
+TEXT_BOX_KEYS = "In a text box enter is a new line: ctrl+o is OK."
+
+
 def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> Form:
     """Add (``connector_id`` empty) or edit a lift, stairs, an escalator or a ramp between levels.
 
@@ -536,8 +540,9 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
 
     if old is None:
         note = ("One node per level: a lift's door on each level it serves; stairs, an escalator or a ramp: its two "
-                "ends (from -> to: up or down). Lay the tape to each end first (t); the problems panel says what is missing.")
+                "ends (from -> to: up or down). Lay the tape to each end first (t); the problems panel says what is missing. "
+                + TEXT_BOX_KEYS)
         return "Add a lift, stairs, escalator or ramp between levels", fields, note, apply
     said = connector_problems(venue, old.id)
-    note = "Now: " + (" | ".join(said) if said else "no problems.")
+    note = "Now: " + (" | ".join(said) if said else "no problems.") + " " + TEXT_BOX_KEYS
     return f"Edit {old.kind} {old.id}", fields, note, apply

@@ -267,3 +267,32 @@ def test_the_connector_form_help_texts_are_not_cut_at_100_columns(tmp_path):
             return cut
 
     assert asyncio.run(run()) == []
+
+
+def test_in_a_text_box_enter_is_a_new_line_and_ctrl_o_is_ok_as_the_form_says(tmp_path):
+    from textual.widgets import TextArea
+
+    folder = _library(tmp_path)
+
+    async def script(app, pilot):
+        await _pick(app, pilot, 5.0, 5.0)
+        await _pick(app, pilot, 5.0, 5.0)  # the lift itself
+        await keys(pilot, "x")
+        await _pick(app, pilot, 5.0, 5.0)  # its door downstairs: C makes a lift, the door upstairs prefilled
+        await keys(pilot, "C")
+        form = app.screen
+        assert isinstance(form, FormScreen)
+        assert "enter is a new line: ctrl+o is OK" in str(form.query_one("#form-note", Static).render())
+        call = form.query_one("#f-call", TextArea)
+        call.focus()
+        await pilot.pause()
+        for key in ("L", "e", "f", "t", "enter", "."):
+            await pilot.press(key)
+        await pilot.pause()
+        assert app.screen is form and call.text == "Left\n."  # enter stayed in the box
+        await keys(pilot, "ctrl+o")
+        assert app.screen is not form
+        lift = next(k for k in app.screen.session.venue.connectors if k.kind == "lift")
+        assert lift.nodes == ("lift_0", "lift_1") and lift.call == "Left ."  # one spoken text
+
+    drive(folder, script)
