@@ -92,6 +92,9 @@ def _imdf(args: argparse.Namespace, venue) -> int:
         print(json.dumps({"summary": True, "venue": venue.id, "file": str(path), "format": "IMDF 1.0.0", "features": counts}))
     else:
         print(f"wrote {path}: IMDF 1.0.0, " + ", ".join(f"{v} {k}" for k, v in counts.items()))
-        print("not in IMDF: markers, spoken texts, stairs' steps and handrails (extension properties only), "
-              "rooms and walls (none in the venue): see arianna export --help")
+        left = (["markers"] if venue.landmarks else []) + ["spoken texts"]
+        if venue.connectors:
+            left.append("stairs' steps and handrails, a lift's wait (extension properties only)")
+        left.append("rooms and walls (none in the venue)")
+        print(f"not in IMDF: {', '.join(left)}: see arianna export --help")  # (what this venue has that IMDF lacks)
     return 0

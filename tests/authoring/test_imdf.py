@@ -183,6 +183,30 @@ def test_a_venue_without_geo_reference_address_or_category_is_refused(tmp_path, 
     assert "ISO 3166-1" in capsys.readouterr().err and not out.exists()
 
 
+def test_the_summary_names_only_what_this_venue_has_that_imdf_lacks(tmp_path, capsys):
+    import yaml
+
+    library = _library_with_geo(tmp_path)
+    assert main(["export", str(library), "--imdf", str(tmp_path / "library.zip"), *ADDRESS]) == 0
+    said = capsys.readouterr().out
+    assert "not in IMDF: markers, spoken texts, stairs' steps and handrails" in said
+    folder = tmp_path / "one-floor"  # the library without levels, connectors and markers: nothing of that is said
+    src = yaml.safe_load((library / "venue.yaml").read_text())
+    for key in ("levels", "connectors", "landmarks"):
+        src.pop(key)
+    for item in src["nodes"] + src["pois"]:
+        item.pop("level", None)
+    src["nodes"] = [n for n in src["nodes"] if n["id"] in {"entrance", "lobby", "desk", "toilets_end", "lift_0", "stairs_0",
+                                                           "escalator_0"}]
+    src["edges"] = [e for e in src["edges"] if e["from"] in {n["id"] for n in src["nodes"]} and e["to"] in {n["id"] for n in src["nodes"]}]
+    src["pois"] = [p for p in src["pois"] if p.get("edge") in {e["id"] for e in src["edges"]} or "edge" not in p]
+    folder.mkdir()
+    (folder / "venue.yaml").write_text(yaml.safe_dump(src, sort_keys=False))
+    assert main(["export", str(folder), "--imdf", str(tmp_path / "one.zip"), *ADDRESS]) == 0
+    said = capsys.readouterr().out
+    assert "not in IMDF: spoken texts, rooms and walls (none in the venue)" in said and "stairs" not in said.split("not in IMDF")[1]
+
+
 def test_the_help_says_what_does_not_map(capsys):
     with pytest.raises(SystemExit):
         main(["export", "--help"])
