@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterator
+import weakref
+from collections.abc import Callable, Iterator
 
 import cv2
 import numpy as np
@@ -140,17 +141,30 @@ def _intersect(a1: float, o1: float, a2: float, o2: float) -> np.ndarray | None:
     return np.linalg.solve(m, np.array([o1, o2]))
 
 
-def _fills_view(view: tuple[np.ndarray, np.ndarray, np.ndarray], short_extent_m: float, cross: np.ndarray,
+_VIEW_POINTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _view_points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, fwd, area) of every floor point of a grid's view, made once per grid."""
+    pts = _VIEW_POINTS.get(grid)
+    if pts is None:
+        pts = _VIEW_POINTS[grid] = grid.floor_points(grid.valid_u8)
+    return pts
+
+
+def _fills_view(view: Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]], short_extent_m: float, cross: np.ndarray,
                 d: np.ndarray, n: np.ndarray, off: float, w: float, tape_m: float) -> bool:
     """Whether ``tape_m`` of tape along direction ``d`` beyond ``2 w`` from the crossing is a branch that
     leaves the view: at least ``MIN_OUT_OF_VIEW_COVER`` of the strip (the same ``1.5 w`` either side of
     the centreline) that the view holds there, that strip at least the band evidence's least branch."""
     from runtime.vision.tape_check import MIN_BRANCH_LENGTH_M as EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE
 
-    x, y, area = view
+    least = min(EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE * short_extent_m)
+    if tape_m < MIN_OUT_OF_VIEW_COVER * least:
+        return False  # too little tape for any strip the view could hold (an empty side: most of them)
+    x, y, area = view()
     strip = (np.abs(x * n[0] + y * n[1] - off) <= 1.5 * w) & ((x - cross[0]) * d[0] + (y - cross[1]) * d[1] > 2.0 * w)
     in_view_m = float(area[strip].sum()) / (3.0 * w)  # the strip's length in view
-    least = min(EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE * short_extent_m)
     return in_view_m >= least and tape_m >= MIN_OUT_OF_VIEW_COVER * in_view_m
 
 
@@ -195,7 +209,7 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         return None
     branches: list[float] = []
     min_branch = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
-    view = None
+    view = functools.partial(_view_points, grid)
     for axis, n, o, off in ((a1, normals[0], across[0], o1), (a2, normals[1], across[1], o2)):
         before = len(branches)
         d = np.array([-n[1], n[0]])
@@ -205,8 +219,6 @@ def detect_junction(t_s: float, fit, grid: FloorGrid, band_width_m: float) -> Ju
         for sign in (1.0, -1.0):
             tape_m = a_near[sign * s > 2.0 * w].sum() / (2.0 * w)
             if tape_m < min_branch:  # short: a branch only if it leaves the view and fills what the view holds of it
-                if view is None:
-                    view = grid.floor_points(grid.valid_u8)
                 if not _fills_view(view, grid.short_extent_m, cross, d * sign, n, off, w, tape_m):
                     continue
             branches.append(wrap_angle(axis if sign > 0 else axis + math.pi))
