@@ -336,7 +336,8 @@ def level(r: Reader, item: Any, path: KeyPath, el: str) -> Level | None:
         return None
     r.known_keys(m, LEVEL_KEYS, path, el)
     lid = r.text(m, "id", path, el, required=True, free=True)
-    name = r.text(m, "name", path, el, required=True, free=True)
+    i18n: list = []
+    name = r.texts(m, "name", path, el, required=True, i18n=i18n)
     ordinal = r.integer(m, "ordinal", path, el)
     if m.get("ordinal") is None:
         r.error(path, el, "missing `ordinal`; add it (0 the ground floor, 1 the floor above, -1 below)",
@@ -345,7 +346,7 @@ def level(r: Reader, item: Any, path: KeyPath, el: str) -> Level | None:
     button = r.text(m, "button", path, el, free=True)
     if None in (lid, name, ordinal):
         return None
-    return Level(lid, name, ordinal, _opt(height, 0.0), _opt(button, ""))
+    return Level(lid, name, ordinal, _opt(height, 0.0), _opt(button, ""), tuple(sorted(i18n)))
 
 
 def connector(r: Reader, item: Any, path: KeyPath, el: str) -> Connector | None:
@@ -376,18 +377,19 @@ def connector(r: Reader, item: Any, path: KeyPath, el: str) -> Connector | None:
         if m.get("stops") is not None:
             r.error((*path, "stops"), el, f"`stops` is for lifts; {kind or 'this connector'} has `from` and `to`",
                     "ignored-field")
-    name = r.text(m, "name", path, el, free=True)
+    i18n: list = []
+    name = r.texts(m, "name", path, el, i18n=i18n)
     steps = r.integer(m, "steps", path, el)
     handrail, door = r.text(m, "handrail", path, el), r.text(m, "door", path, el)
     bidir = r.boolean(m, "bidirectional", path, el)
-    call, buttons = r.text(m, "call", path, el, free=True), r.text(m, "buttons", path, el, free=True)
+    call, buttons = r.texts(m, "call", path, el, i18n=i18n), r.texts(m, "buttons", path, el, i18n=i18n)
     wait, length = r.number(m, "wait_s", path, el), r.number(m, "length_m", path, el)
-    text = r.text(m, "text", path, el, free=True)
+    text = r.texts(m, "text", path, el, i18n=i18n)
     if None in (cid, kind, nodes):
         return None
     return Connector(cid, kind, nodes, _opt(name, ""), _opt(steps, 0), _opt(handrail, ""),
                      _opt(bidir, kind != "escalator"), _opt(door, "behind"), _opt(call, ""), _opt(buttons, ""),
-                     _opt(wait, 30.0), _opt(length, 0.0), _opt(text, ""))
+                     _opt(wait, 30.0), _opt(length, 0.0), _opt(text, ""), tuple(sorted(i18n)))
 
 
 def geo(r: Reader, value: Any) -> GeoRef | None:

@@ -1,7 +1,8 @@
 """A venue's spoken texts in several languages.
 
 In ``venue.yaml`` every spoken text (a POI's ``name`` and ``description``, a node's ``name``, a
-landmark's ``text``, an edge's ``messages``, the venue's ``name`` and ``description``) is either
+landmark's ``text``, an edge's ``messages``, a level's ``name``, a connector's ``name``, ``call``,
+``buttons`` and ``text``, the venue's ``name`` and ``description``) is either
 plain text, in the venue's ``language``, or a mapping of language code to text::
 
     language: it            # the default: plain texts are Italian, and it is spoken unless asked
@@ -28,14 +29,14 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from runtime.venue.model import Edge, EdgeMessages, Landmark, Node, Poi, Venue
+from runtime.venue.model import Connector, Edge, EdgeMessages, Landmark, Level, Node, Poi, Venue
 
 __all__ = ["TEXT_FIELDS", "localize", "names_of", "text_in", "texts_of", "with_texts"]
 
 #: the translatable fields of each kind of element
 TEXT_FIELDS: dict[type, tuple[str, ...]] = {
     Poi: ("name", "description"), Node: ("name",), Landmark: ("text",), EdgeMessages: ("forward", "backward"),
-    Venue: ("name", "description"),
+    Level: ("name",), Connector: ("name", "call", "buttons", "text"), Venue: ("name", "description"),
 }
 
 
@@ -90,8 +91,8 @@ def localize(venue: Venue, lang: str) -> Venue:
     """
     if not lang or lang == venue.language:
         return venue
-    has = any(code == lang for el in (venue, *venue.nodes, *venue.landmarks, *venue.pois,
-                                      *(e.messages for e in venue.edges)) for _, code, _ in el.i18n)
+    has = any(code == lang for el in (venue, *venue.nodes, *venue.landmarks, *venue.pois, *venue.levels,
+                                      *venue.connectors, *(e.messages for e in venue.edges)) for _, code, _ in el.i18n)
     if not has:
         return venue
     return replace(
@@ -100,5 +101,7 @@ def localize(venue: Venue, lang: str) -> Venue:
         edges=tuple(_edge(e, lang) for e in venue.edges),
         landmarks=tuple(_localized(lm, lang) for lm in venue.landmarks),
         pois=tuple(_localized(p, lang) for p in venue.pois),
+        levels=tuple(_localized(lv, lang) for lv in venue.levels),
+        connectors=tuple(_localized(k, lang) for k in venue.connectors),
         lines=venue.lines,
     )

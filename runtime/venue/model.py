@@ -234,6 +234,7 @@ class Level:
         name: as spoken ("first floor"); ordinal: 0 the ground floor, 1 the one above, -1 below;
         height_m: its floor's height above the floor of ordinal 0 [m] (the barometer's evidence);
         button: the label of its lift button ("1", "G"; default the ordinal).
+        i18n: its name in the venue's other languages (:mod:`runtime.venue.i18n`).
     """
 
     id: str
@@ -241,6 +242,7 @@ class Level:
     ordinal: int
     height_m: float = 0.0
     button: str = ""
+    i18n: Translations = ()
 
     @property
     def button_label(self) -> str:
@@ -265,6 +267,7 @@ class Connector:
         wait_s: lift: the usual wait for the car [s] (routing cost).
         length_m: ramp, escalator, stairs: length along the way [m] (0: estimated from the heights).
         text: anything else worth saying at its start.
+        i18n: ``name``, ``call``, ``buttons``, ``text`` in the venue's other languages (:mod:`runtime.venue.i18n`).
     """
 
     id: str
@@ -280,6 +283,7 @@ class Connector:
     wait_s: float = 30.0
     length_m: float = 0.0
     text: str = ""
+    i18n: Translations = ()
 
     @property
     def spoken_name(self) -> str:

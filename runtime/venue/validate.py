@@ -431,7 +431,8 @@ def _languages(c: Checker) -> None:
             else:
                 seen[name.casefold()] = p.id
     groups = [("", None, v), *(("nodes", n, n) for n in v.nodes), *(("edges", e, e.messages) for e in v.edges),
-              *(("landmarks", lm, lm) for lm in v.landmarks), *(("pois", p, p) for p in v.pois)]
+              *(("landmarks", lm, lm) for lm in v.landmarks), *(("pois", p, p) for p in v.pois),
+              *(("levels", lv, lv) for lv in v.levels), *(("connectors", k, k) for k in v.connectors)]
     from runtime.venue.i18n import TEXT_FIELDS
 
     for section, el, holder in groups:

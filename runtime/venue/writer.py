@@ -105,17 +105,17 @@ def _poi(p: Poi, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     return d
 
 
-def _level(lv: Level) -> dict[str, Any]:
-    d: dict[str, Any] = {"id": lv.id, "name": lv.name, "ordinal": lv.ordinal, "height_m": lv.height_m}
+def _level(lv: Level, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": lv.id, "name": _text(lv, "name", lang), "ordinal": lv.ordinal, "height_m": lv.height_m}
     if lv.button:
         d["button"] = lv.button
     return d
 
 
-def _connector(k: Connector) -> dict[str, Any]:
+def _connector(k: Connector, lang: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     d: dict[str, Any] = {"id": k.id, "kind": k.kind}
-    if k.name:
-        d["name"] = k.name
+    if k.name or any(f == "name" for f, _, _ in k.i18n):
+        d["name"] = _text(k, "name", lang)
     if k.kind == "lift":
         d["stops"] = list(k.nodes)
     else:
@@ -130,8 +130,8 @@ def _connector(k: Connector) -> dict[str, Any]:
         d["door"] = k.door
         d["wait_s"] = k.wait_s
     for key in ("call", "buttons", "text"):
-        if getattr(k, key):
-            d[key] = getattr(k, key)
+        if getattr(k, key) or any(f == key for f, _, _ in k.i18n):
+            d[key] = _text(k, key, lang)
     if k.length_m:
         d["length_m"] = k.length_m
     return d
@@ -167,8 +167,6 @@ _ELEMENTS = {"nodes": _node, "edges": _edge, "landmarks": _landmark, "pois": _po
 def element_dict(section: str, element: Any, language: str = DEFAULT_LANGUAGE) -> dict[str, Any]:
     """One element of ``section`` ("nodes", "edges", "landmarks", "pois") as the plain data written
     for it; ``language``: the venue's default language (the one of its plain texts)."""
-    if section in ("levels", "connectors"):  # no translated texts (yet)
-        return _ELEMENTS[section](element)
     return _ELEMENTS[section](element, language)
 
 
@@ -196,14 +194,14 @@ def venue_to_dict(venue: Venue) -> dict[str, Any]:
     """The venue as plain data in the stable key order of ``venue.yaml``."""
     d = header_dict(venue)
     if venue.levels:
-        d["levels"] = [_level(lv) for lv in venue.levels]
+        d["levels"] = [_level(lv, venue.language) for lv in venue.levels]
     lang = venue.language
     # an empty section is left out (the loader's default), so the first element added is a pure addition
     for section, items, write in (("nodes", venue.nodes, _node), ("edges", venue.edges, _edge),
                                   ("connectors", venue.connectors, _connector), ("landmarks", venue.landmarks, _landmark),
                                   ("pois", venue.pois, _poi)):
         if items:
-            d[section] = [write(el, lang) if section != "connectors" else write(el) for el in items]
+            d[section] = [write(el, lang) for el in items]
     return d
 
 

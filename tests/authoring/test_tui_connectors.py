@@ -66,7 +66,12 @@ def test_make_a_lift_between_two_levels_save_reopen_and_validate(tmp_path):
         assert (lift.kind, lift.nodes, lift.door, lift.wait_s) == ("lift", ("lift_0", "lift_1"), "ahead", 40.0)
         assert app.screen.selection == ("connector", "lift1")
         text = _inspector(app)
-        assert "level 1 First floor: lift_1" in text and "no problems" in text
+        # the library is spoken in English and Italian: the new lift's English-only texts are said
+        # to lack their Italian (the form edits the default language only), nothing else
+        assert "level 1 First floor: lift_1" in text
+        said = [line for line in text.splitlines() if line.startswith(("W ", "E "))]
+        assert len(said) == 2 and all("has no 'it' text" in line for line in said), said
+        assert any(line.startswith("W `call`") for line in said) and any(line.startswith("W `buttons`") for line in said)
         await keys(pilot, "ctrl+s")
         assert not app.screen.session.dirty
 
