@@ -290,15 +290,18 @@ def _run_levels(args: argparse.Namespace, venue, venue_yaml, start: str | None) 
                          hint=f"navigate it in its own venue ({rec.meta.venue_id}), or pass --force to try anyway")
     cam_file = camera_file(args)
     camera = rec.meta.camera if cam_file is None else cam_file.for_frames(rec.meta.camera.width, rec.meta.camera.height)
+    live = rec.meta.extra.get("live") if isinstance(rec.meta.extra, dict) else None
+    recorded = live.get("language") if isinstance(live, dict) and isinstance(live.get("language"), str) else None
+    # a walk recorded by `arianna serve` replays in the language the visitor heard
+    lang = spoken_language(venue, args.lang or recorded, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
     nav = LevelNavigator(venue, start, args.destination, camera_for(args, camera), profile=args.needs,
                          mode="pdr" if args.pdr_only else "fused", guidance=venue_guidance_config(venue_yaml),
-                         tracker_config=_tracker_config(_profile(args)))
+                         tracker_config=_tracker_config(_profile(args)), language=lang)
     pressure = read_pressure(rec)
     items = rec.imu() if args.pdr_only else rec.stream()
     if pressure is not None:
         items = heapq.merge(items, pressure.samples, key=lambda s: s.t_s)
-    # (the walk across levels is worded in English only so far: its voice too, whatever --voice defaults to)
-    audio = (AudioOut(args.audio_dir, play=args.speak, voice=args.voice or "en")
+    audio = (AudioOut(args.audio_dir, play=args.speak, voice=args.voice or speech_voice(lang))
              if (args.audio_dir or args.speak) else None)
     if audio is not None and audio.note:
         print(f"arianna: {audio.note}", file=sys.stderr)

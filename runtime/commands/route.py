@@ -41,14 +41,10 @@ def run(args: argparse.Namespace) -> int:
     """Compute and print the route; returns the exit code."""
     check_profile(args.profile)
     venue = load_venue(find_venue(args.venue))
-    if venue.levels:
-        lang = spoken_language(venue, args.lang)
-        if lang != "en":  # runtime.guidance.floors is not in the catalogue yet
-            print(f"arianna: note: the instructions of a venue with levels are in English only so far, not {lang!r}",
-                  file=sys.stderr)
-        return _run_levels(args, venue)
-    graph = VenueGraph(venue)
     lang = spoken_language(venue, args.lang, warn=lambda m: print(f"arianna: note: {m}", file=sys.stderr))
+    if venue.levels:
+        return _run_levels(args, venue, lang)
+    graph = VenueGraph(venue)
     route = graph.route(args.start, args.goal)
     steps = route_instructions(graph, route, venue, goal_ref=args.goal, lang=lang)
     edges = [p.edge_id for p in route.pieces]
@@ -73,10 +69,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_levels(args: argparse.Namespace, venue) -> int:
+def _run_levels(args: argparse.Namespace, venue, lang: str) -> int:
     router = LevelRouter(venue)
     route = router.route(args.start, args.goal, args.profile)
-    steps = level_route_instructions(router, route, goal_ref=args.goal)
+    steps = level_route_instructions(router, route, goal_ref=args.goal, lang=lang)
     names = {lv.id: lv.name for lv in venue.levels}
     if args.json:
         for i in steps:
@@ -92,7 +88,7 @@ def _run_levels(args: argparse.Namespace, venue) -> int:
             else:
                 legs.append({"level": leg.level, "length_m": round(leg.route.length_m, 3),
                              "nodes": list(leg.route.nodes), "edges": [p.edge_id for p in leg.route.pieces]})
-        print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal,
+        print(json.dumps({"summary": True, "venue": venue.id, "from": args.start, "to": args.goal, "lang": lang,
                           "profile": route.profile, "length_m": round(route.length_m, 3),
                           "cost_s": round(route.cost_s, 1),
                           "connectors": [leg.connector.id for leg in route.connectors], "legs": legs},

@@ -27,7 +27,8 @@ __all__ = ["SOURCES", "compile_catalog", "extract", "po_path", "problems", "upda
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the modules whose sentences are spoken or printed to the walker (paths from the repository root)
-SOURCES = ("runtime/guidance/*.py", "runtime/serve/*.py")
+SOURCES = ("runtime/guidance/*.py", "runtime/serve/*.py", "runtime/nav/floors.py", "runtime/venue/levels.py",
+           "runtime/venue/levelroute.py")
 KEYWORDS = {"gettext": None, "ngettext": (1, 2), "pgettext": ((1, "c"), 2), "N_": None}
 _FIELD = re.compile(r"\{(\w*)\}")
 

@@ -173,7 +173,11 @@ def _goal_poi(graph: VenueGraph, route: Route, venue: Venue, goal_ref: str | Non
         from runtime.venue.i18n import names_of
 
         ref = goal_ref.casefold()
-        found = [p for p in venue.pois if p.id == goal_ref or ref in (n.casefold() for n in names_of(p))]
+        # (``venue`` may be localized: its POIs' names in one language, their i18n the others and
+        # not the default's; the graph's venue has the default's)
+        default = {p.id: p.name for p in graph.venue.pois}
+        found = [p for p in venue.pois if p.id == goal_ref or ref in (n.casefold() for n in names_of(p))
+                 or default.get(p.id, "").casefold() == ref]
         return found[0] if found else None
     for p in venue.pois:
         pos = graph.resolve(p.id)

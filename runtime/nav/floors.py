@@ -34,13 +34,16 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 
 from runtime.guidance.engine import find_poi
-from runtime.guidance.floors import approach_text, connector_texts, next_bearing, no_route_text
+from runtime.guidance.floors import (approach_text, connector_name, connector_texts, inside_lift_lead, next_bearing,
+                                     no_route_text, spoken_connector)
+from runtime.guidance.i18n import N_, tr
 from runtime.guidance.uncertainty import ABOUT_SIGMA_M, Z_BEFORE, p_between
 from runtime.nav.session import StartPose, start_from_place
 from runtime.recording.pressure import height_change_m
 from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
 from runtime.venue.graph import VenueGraph
 from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter, NoRoute, check_profile
+from runtime.venue.i18n import localize
 from runtime.venue.levels import level_phrase, on_level
 from runtime.venue.model import Poi, Venue
 
@@ -53,8 +56,9 @@ BARO_STEADY_M = 0.3  # [m] ... within this spread
 TAPE_FRAMES = 3  # frames seeing the tape after a barometer confirmation before the next floor's guidance starts
 UNCERTAIN_REPEAT_S = 20.0  # [s]
 STILL_AT_DOOR_M = 3.0  # [m] a marker of the start level this close to the connector's door: not taken yet
-UNCERTAIN_TEXT = "Position uncertain: the floor is not confirmed yet."
-LOCATING_TEXT = "Your position is not known yet. Keep following the tape to a floor marker."
+# (English; said in the walk's language)
+UNCERTAIN_TEXT = N_("Position uncertain: the floor is not confirmed yet.")
+LOCATING_TEXT = N_("Your position is not known yet. Keep following the tape to a floor marker.")
 STILL_STD_MPS2 = 0.15  # [m/s^2] the phone still: its specific force's magnitude varies less than this
 RIDE_LP_S = 1.0  # [s] the vertical acceleration is averaged over this long (a step's swing cancels)
 RIDE_ACCEL_MPS2 = 0.25  # [m/s^2] a lift starting or braking: the averaged vertical acceleration beyond this ...
@@ -139,10 +143,15 @@ class _LiftRide:
             self.started_t = t_s
 
 
-def _connector_poi(view: Venue, graph: VenueGraph, leg: ConnectorLeg) -> Poi:
-    """A destination at the connector's door on its level (the tape ends there)."""
+def spoken_leg(spoken: Venue, leg: ConnectorLeg) -> ConnectorLeg:
+    """``leg`` with its connector as the localized venue ``spoken`` has it (its name in the walk's language)."""
+    return dataclasses.replace(leg, connector=spoken_connector(spoken, leg.connector))
+
+
+def _connector_poi(view: Venue, graph: VenueGraph, leg: ConnectorLeg, lang: str = "en") -> Poi:
+    """A destination at the connector's door on its level (the tape ends there), named in ``lang``."""
     pos = graph.resolve(leg.enter)
-    return Poi(f"{leg.connector.id}@{leg.enter}", leg.connector.spoken_name, pos.x_m, pos.y_m, "",
+    return Poi(f"{leg.connector.id}@{leg.enter}", connector_name(leg.connector, lang), pos.x_m, pos.y_m, "",
                pos.edge_id, pos.offset_m, "ahead", 1.5, "connector", True, "", view.nodes[0].level if view.nodes else "")
 
 
@@ -177,6 +186,9 @@ class LevelNavigator:
         self.tracker_config = tracker_config
         self.keep_track = keep_track
         self.language = language
+        self._lang = language or venue.language  # what the walk is spoken in
+        self._t = tr(self._lang)
+        self._spoken = localize(venue, self._lang)  # the venue's names in that language
         check_profile(profile)
         self.route: LevelRoute | None = self.router.route(start, self.destination, profile) if start else None
         self.events: list[GuidanceEvent] = []
@@ -209,6 +221,10 @@ class LevelNavigator:
         else:
             self._start_leg(self._legs.pop(0), start_place=start)
 
+    def _name(self, poi_id: str) -> str:
+        """A POI's name as spoken in the walk's language (the venue's text in it, else its default)."""
+        return next((p.name for p in self._spoken.pois if p.id == poi_id), poi_id)
+
     # ------------------------------------------------------------------ legs
 
     def _start_leg(self, leg: FloorLeg, *, start_place: str | None = None, pose: StartPose | None = None) -> None:
@@ -218,7 +234,7 @@ class LevelNavigator:
         nxt = self._legs[0] if self._legs else None
         if isinstance(nxt, ConnectorLeg):
             graph0 = VenueGraph(view)
-            poi = _connector_poi(view, graph0, nxt)
+            poi = _connector_poi(view, graph0, spoken_leg(self._spoken, nxt), self._lang)
             view = dataclasses.replace(view, pois=view.pois + (poi,))
             target = poi.id
         else:
@@ -236,19 +252,28 @@ class LevelNavigator:
 
     def _start_text(self, ev: GuidanceEvent) -> GuidanceEvent:
         """"Route to the lift, 10 metres." names the person's destination and its level too:
-        "Route to Map room, on level 1, First floor: first the lift, 10 metres." (English: the
-        connector texts are; another language's start text is left as the engine said it)."""
+        "Route to Map room, on level 1, First floor: first the lift, 10 metres." (the engine's
+        sentence, in the walk's language, is recognised and said again as a whole)."""
         nxt = self._legs[0] if self._legs else None
         if not isinstance(nxt, ConnectorLeg):
             return ev
-        head = f"Route to {nxt.connector.spoken_name}, "
-        if not ev.text.startswith(head):
+        t = self._t
+        cname = connector_name(spoken_connector(self._spoken, nxt.connector), self._lang)
+        before, _, after = t.gettext("Route to {destination}, {distance}.").partition("{distance}")
+        head, tail = before.format(destination=cname), after.format(destination=cname)
+        if not ev.text.startswith(head) or tail not in ev.text[len(head):]:
             return ev
+        distance, _, rest = ev.text[len(head):].partition(tail)
         last = next(lg for lg in reversed(self.route.legs) if isinstance(lg, FloorLeg))
-        name = find_poi(self.venue, self.destination).name
-        where = f"on {level_phrase(self.venue.level(last.level))}: " if last.level != self.level else ""
-        return dataclasses.replace(ev, text=f"Route to {name}, {where}first {nxt.connector.spoken_name}, "
-                                   + ev.text[len(head):])
+        name = self._name(self.destination)
+        if last.level != self.level:
+            text = t.gettext("Route to {destination}, on {level}: first {connector}, {distance}.").format(
+                destination=name, level=level_phrase(self._spoken.level(last.level), self._lang), connector=cname,
+                distance=distance)
+        else:
+            text = t.gettext("Route to {destination}, first {connector}, {distance}.").format(
+                destination=name, connector=cname, distance=distance)
+        return dataclasses.replace(ev, text=text + rest)
 
     def _approach(self) -> list[GuidanceEvent]:
         """"In 5 metres, the lift. The tape ends at its door.", once, timed and worded as a turn
@@ -273,7 +298,7 @@ class LevelNavigator:
             return []
         self._approach_told = True
         last = eng.events[-1] if eng.events else None
-        text = approach_text(nxt, remaining, about=sigma >= ABOUT_SIGMA_M)
+        text = approach_text(nxt, remaining, about=sigma >= ABOUT_SIGMA_M, lang=self._lang, venue=self._spoken)
         pose = last.pose if last is not None else (math.nan,) * 3
         return [GuidanceEvent(self._last_t, "approach", text, (), remaining, last.edge if last else "",
                               last.offset_m if last else math.nan, pose, "turn",
@@ -285,7 +310,7 @@ class LevelNavigator:
         self._connector = leg
         self._nav = None
         self.level = ""
-        texts = connector_texts(self.venue, leg, next_bearing(self.router, [leg, *self._legs], 0))
+        texts = connector_texts(self._spoken, leg, next_bearing(self.router, [leg, *self._legs], 0), lang=self._lang)
         self._ride, self._lift_said = None, {}
         if leg.connector.kind == "lift":
             # At the door only the call: what to do inside is said once the rider is (likely) in the
@@ -310,7 +335,7 @@ class LevelNavigator:
 
     def _uncertain(self, t_s: float) -> GuidanceEvent:
         self._uncertain_t = t_s
-        return GuidanceEvent(t_s, "uncertain", UNCERTAIN_TEXT, earcon="alert", extra={"level": ""})
+        return GuidanceEvent(t_s, "uncertain", self._t.gettext(UNCERTAIN_TEXT), earcon="alert", extra={"level": ""})
 
     def _confirm(self, t_s: float, level: str, how: str, pose: StartPose | None) -> list[GuidanceEvent]:
         """The level is known: say it and guide on from ``pose`` (None: the connector's node there)."""
@@ -323,7 +348,9 @@ class LevelNavigator:
         self.confirmations.append((t_s, level, how))
         still = level == leg.from_level
         pending = self._lift_pending(t_s, level, how)
-        out = [GuidanceEvent(t_s, "level", f"You are {'still ' if still else ''}on {level_phrase(self.venue.level(level))}.",
+        where = level_phrase(self._spoken.level(level), self._lang)
+        said = (self._t.gettext("You are still on {level}.") if still else self._t.gettext("You are on {level}.")).format(level=where)
+        out = [GuidanceEvent(t_s, "level", said,
                              earcon="info", extra={"level": level, "by": how})] + pending
         node = next((n for n in leg.connector.nodes if self.venue.node(n).level == level), None)
         pending, self._pending = self._pending, None
@@ -344,8 +371,9 @@ class LevelNavigator:
             else:
                 place = None
             if still or level != leg.to_level:
-                out.append(GuidanceEvent(t_s, "reroute", "New route from here." if still else
-                                         "This is not the floor planned. New route from here.", extra={"level": level}))
+                out.append(GuidanceEvent(t_s, "reroute", self._t.gettext("New route from here.") if still else
+                                         self._t.gettext("This is not the floor planned. New route from here."),
+                                         extra={"level": level}))
         self._connector = None
         self.level = level
         leg_next = self._legs.pop(0)
@@ -381,7 +409,7 @@ class LevelNavigator:
             if ride.started_t is not None or abs(ride.yaw_rad) >= INSIDE_TURN_RAD or late:
                 texts = self._lift_said.pop("inside")
                 if ride.started_t is None:  # not known to be inside yet: say it as a condition
-                    texts = [texts[0].replace("Inside the lift:", "Once inside the lift:", 1)] + texts[1:]
+                    texts = [texts[0].replace(inside_lift_lead(self._lang), inside_lift_lead(self._lang, sure=False), 1)] + texts[1:]
                 out += [self._lift_event(t_s, x, "inside") for x in texts]
         if "leave" in self._lift_said and "inside" not in self._lift_said and ride.ended_t is not None:
             out += [self._lift_event(t_s, x, "leave") for x in self._lift_said.pop("leave")]
@@ -406,7 +434,7 @@ class LevelNavigator:
             pose = StartPose(t_s, p.x_m if p else math.nan, p.y_m if p else math.nan, 0.0)
         self._stuck = pose
         self.level = level
-        self.no_route = no_route_text(self.venue, err, find_poi(self.venue, self.destination).name, self.profile)
+        self.no_route = no_route_text(self._spoken, err, self._name(self.destination), self.profile, self._lang)
         return [GuidanceEvent(t_s, "no_route", self.no_route, earcon="alert", extra={"level": level})]
 
     def _locate(self, item: FrameSample) -> list[GuidanceEvent]:
@@ -419,7 +447,8 @@ class LevelNavigator:
         pose = StartPose(item.t_s, fix.x_m, fix.y_m, fix.heading_rad)
         self._locating, self._evidence_vision = False, None
         self.confirmations.append((item.t_s, level, "marker"))
-        out = [GuidanceEvent(item.t_s, "level", f"You are on {level_phrase(self.venue.level(level))}.",
+        out = [GuidanceEvent(item.t_s, "level",
+                             self._t.gettext("You are on {level}.").format(level=level_phrase(self._spoken.level(level), self._lang)),
                              earcon="info", extra={"level": level, "by": "marker"})]
         try:
             self.route = self.router.route(self.router.graph(level).nearest(pose.x_m, pose.y_m), self.destination,
@@ -457,13 +486,13 @@ class LevelNavigator:
         poi = find_poi(self.venue, destination)
         profile = profile or self.profile
         check_profile(profile)
-        name = poi.name
+        name = self._name(poi.id)
         if self._connector is not None:  # on the lift or stairs: planned when the floor is known
             leg = self._connector
             try:
                 self.router.route(leg.leave, poi.id, profile, start_level=leg.to_level)
             except NoRoute as err:
-                return no_route_text(self.venue, err, name, profile)
+                return no_route_text(self._spoken, err, name, profile, self._lang)
             self._pending = (poi.id, profile)
             return ""
         if self._locating or (self._nav is None and self._waiting is None and self._stuck is None):
@@ -485,7 +514,7 @@ class LevelNavigator:
         try:
             route = self.router.route(start, poi.id, profile, start_level=level)
         except NoRoute as err:
-            return no_route_text(self.venue, err, name, profile)
+            return no_route_text(self._spoken, err, name, profile, self._lang)
         self.destination, self.profile, self.route = poi.id, profile, route
         legs = list(route.legs)
         first = legs.pop(0)
@@ -500,7 +529,7 @@ class LevelNavigator:
         nxt = legs[0] if legs else None
         if isinstance(nxt, ConnectorLeg):
             view = on_level(self.venue, level)
-            door = _connector_poi(view, VenueGraph(view), nxt)
+            door = _connector_poi(view, VenueGraph(view), spoken_leg(self._spoken, nxt), self._lang)
             view = dataclasses.replace(view, pois=view.pois + (door,))
             self._nav.change_destination(door.id, graph=VenueGraph(view))
             self._view = view
@@ -527,25 +556,29 @@ class LevelNavigator:
         """What "where am I" says: on a floor leg the one-floor answer (to the connector's door, then
         which connector leads on to the destination's floor); on a connector that the floor is not
         confirmed yet and where the route goes; while the start is unknown, that it is."""
-        dest = find_poi(self.venue, self.destination).name
+        dest = self._name(self.destination)
         if self._stuck is not None:
             return self.no_route
+        t, lang = self._t, self._lang
         if self._locating:
-            return LOCATING_TEXT
+            return t.gettext(LOCATING_TEXT)
         if self._connector is not None:
             leg = self._connector
-            return (f"{UNCERTAIN_TEXT} The route takes {leg.connector.spoken_name} to "
-                    f"{level_phrase(self.venue.level(leg.to_level))}, then on to {dest}.")
+            return t.gettext(UNCERTAIN_TEXT) + " " + t.gettext("The route takes {connector} to {level}, then on to {destination}.").format(
+                connector=connector_name(spoken_connector(self._spoken, leg.connector), lang), level=level_phrase(self._spoken.level(leg.to_level), lang),
+                destination=dest)
         if self._waiting is not None:
-            return (f"You are on {level_phrase(self.venue.level(self.level))}. Guidance to {dest} goes on once the "
-                    "camera sees the tape.")
+            return t.gettext("You are on {level}. Guidance to {destination} goes on once the camera sees the tape.").format(
+                level=level_phrase(self._spoken.level(self.level), lang), destination=dest)
         text = self._nav.where_text() if self._nav is not None else ""
         nxt = self._legs[0] if self._legs else None
         if isinstance(nxt, ConnectorLeg):
             last = next(lg for lg in reversed(self._legs) if isinstance(lg, FloorLeg))
-            text += (f" There, {nxt.connector.spoken_name} to {level_phrase(self.venue.level(nxt.to_level))}"
-                     + (f"; {dest} is on {level_phrase(self.venue.level(last.level))}." if last.level != nxt.to_level
-                        else f", then on to {dest}."))
+            fields = dict(connector=connector_name(spoken_connector(self._spoken, nxt.connector), lang), destination=dest,
+                          level=level_phrase(self._spoken.level(nxt.to_level), lang),
+                          goal=level_phrase(self._spoken.level(last.level), lang))
+            text += " " + (t.gettext("There, {connector} to {level}; {destination} is on {goal}.") if last.level != nxt.to_level
+                           else t.gettext("There, {connector} to {level}, then on to {destination}.")).format(**fields)
         return text.strip()
 
     # ------------------------------------------------------------------ evidence
@@ -599,7 +632,7 @@ class LevelNavigator:
                 out.extend(self._locate(item))
             if self._locating and t - self._uncertain_t >= UNCERTAIN_REPEAT_S:
                 self._uncertain_t = t
-                out.append(GuidanceEvent(t, "uncertain", LOCATING_TEXT, earcon="alert", extra={"level": ""}))
+                out.append(GuidanceEvent(t, "uncertain", self._t.gettext(LOCATING_TEXT), earcon="alert", extra={"level": ""}))
         elif self._nav is not None:
             for ev in self._nav.feed(item):
                 if ev.kind == "arrival" and self._legs and isinstance(self._legs[0], ConnectorLeg):

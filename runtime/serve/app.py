@@ -21,6 +21,8 @@ from urllib.parse import urlsplit
 from aiohttp import WSCloseCode, WSMsgType, web
 
 from runtime.errors import AriannaError
+from runtime.guidance.i18n import LANGUAGES, N_, base_language, supported
+from runtime.serve.page_text import page_language, page_messages, render_page
 from runtime.serve.protocol import (HARD_MESSAGE_BYTES, PROTOCOL, Control, Destination, Hello, ImuBatch, Limits,
                                     Orientation, Ping, PressureBatch, ProtocolError, parse_frame, parse_text)
 from runtime.serve.session import Session
@@ -126,6 +128,7 @@ class Server:
         app.router.add_get("/v/{venue}", self.venue_page)
         app.router.add_get("/api/venues", self.api_venues)
         app.router.add_get("/api/venues/{venue}", self.api_venue)
+        app.router.add_get("/api/messages/{lang}", self.api_messages)
         app.router.add_get("/ws", self.websocket)
         if WEB_DIR.is_dir():
             app.router.add_static("/static", WEB_DIR, show_index=False, follow_symlinks=False)
@@ -165,7 +168,13 @@ class Server:
         page = WEB_DIR / "index.html"
         if not page.is_file():
             return web.Response(status=503, text="The visitor page (runtime/serve/web/index.html) is not installed.")
-        return web.FileResponse(page, headers={"Cache-Control": "no-cache"})
+        served = self.venues[vid]
+        lang = page_language(",".join(x for x in (request.query.get("lang", ""), request.headers.get("Accept-Language", ""))
+                                      if x), served.venue.spoken_languages, self._lang(served))
+        body = render_page(page.read_text(encoding="utf-8"), lang)
+        return web.Response(text=body, content_type="text/html", headers={"Cache-Control": "no-cache",
+                                                                          "Content-Language": lang,
+                                                                          "Vary": "Accept-Language"})
 
     async def api_venues(self, request: web.Request) -> web.Response:
         return web.json_response({"protocol": PROTOCOL, "venues": [v.summary(self._lang(v)) for v in self.venues.values()]})
@@ -175,7 +184,19 @@ class Server:
         if served is None:
             err = {"code": "unknown_venue", "message": f"no venue {request.match_info['venue']!r} here"}
             return web.json_response({"error": err}, status=404)
-        return web.json_response(served.summary(self._lang(served)))
+        asked = request.query.get("lang")  # the page's language: the venue's texts in it when it has them
+        lang = served.session_language(asked, self.language) if asked else self._lang(served)
+        return web.json_response(served.summary(lang))
+
+    async def api_messages(self, request: web.Request) -> web.Response:
+        """The visitor page's own words in a language (:mod:`runtime.serve.page_text`)."""
+        lang = request.match_info["lang"]
+        if not supported(lang):
+            err = {"code": "unknown_language", "message": f"the page has no words in {lang[:16]!r}; "
+                   f"it has: {', '.join(LANGUAGES)}"}
+            return web.json_response({"error": err}, status=404)
+        return web.json_response({"lang": base_language(lang), "messages": page_messages(lang)},
+                                 headers={"Cache-Control": "max-age=300"})
 
     # ------------------------------------------------------------------ WebSocket
 
@@ -210,11 +231,13 @@ class Server:
     async def _first(self, ws: web.WebSocketResponse, conn: Connection) -> Session | None:
         """Wait for the hello (other messages before it are 'not_ready'); the session, or None."""
         deadline = time.monotonic() + self.hello_timeout_s
+        lang = None  # the language of the visitor's page, once its hello is read
         while True:
             try:
                 msg = await asyncio.wait_for(ws.receive(), max(0.0, deadline - time.monotonic()))
             except asyncio.TimeoutError:
-                self._fatal(conn, ProtocolError("timeout", f"no hello within {self.hello_timeout_s:g} s", fatal=True))
+                self._fatal(conn, ProtocolError("timeout", N_("no hello within {seconds} s"), fatal=True,
+                                                fields={"seconds": f"{self.hello_timeout_s:g}"}, lang=self.language or ""))
                 return None
             if msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
                 return None
@@ -224,27 +247,29 @@ class Server:
                 hello = parse_text(msg.data, self.limits)
                 if not isinstance(hello, Hello):
                     raise ProtocolError("not_ready", "send hello first")
+                lang = self._hello_lang(hello)
                 return await self._hello(hello, conn)
             except ProtocolError as err:
                 if err.fatal:
-                    self._fatal(conn, err)
+                    self._fatal(conn, err, err.lang or lang or self.language)
                     return None
-                conn.send(err.to_message())
+                conn.send(err.to_message(lang))
 
     async def _hello(self, hello: Hello, conn: Connection) -> Session:
         served = self.venues.get(hello.venue)
         if served is None:
-            raise ProtocolError("unknown_venue", f"this server serves {', '.join(self.venues)}, not {hello.venue!r}",
-                                fatal=True, venues=list(self.venues))
+            raise ProtocolError("unknown_venue", N_("this server serves {venues}, not {venue}"), fatal=True,
+                                fields={"venues": ", ".join(self.venues), "venue": repr(hello.venue)},
+                                venues=list(self.venues))
         now = time.monotonic()
         if hello.resume is not None:
             return self._resume(hello, served, conn, now)
         if sum(not s.ended for s in self.sessions.values()) >= self.max_sessions:
-            raise ProtocolError("server_full", f"all {self.max_sessions} places are taken; try again in a minute",
-                                fatal=True)
+            raise ProtocolError("server_full", N_("all {n} places are taken; try again in a minute"), fatal=True,
+                                fields={"n": self.max_sessions})
         if any(s.lag_s() > self.limits.admit_lag_s for s in self.sessions.values()):  # the walks under way come first
-            raise ProtocolError("server_full", "the server is too busy to guide one more visitor now; "
-                                "try again in a minute", fatal=True)
+            raise ProtocolError("server_full", N_("the server is too busy to guide one more visitor now; "
+                                                  "try again in a minute"), fatal=True)
         errors = []
         if hello.start is not None and not served.has_place(hello.start):
             errors.append(ProtocolError("unknown_place", f"{served.venue.name} has no place {hello.start!r}; "
@@ -273,14 +298,14 @@ class Server:
             conn.send(msg)
         session.send = conn.send
         for err in errors:
-            conn.send(err.to_message())
+            conn.send(err.to_message(session.language))
         log.info("session %s: %s -> %s", token[:6], hello.start, session.destination)
         return session
 
     def _resume(self, hello: Hello, served: ServedVenue, conn: Connection, now: float) -> Session:
         session = self.sessions.get(hello.resume)
         if session is None or session.ended or session.served is not served:
-            raise ProtocolError("bad_resume", "that session is over or unknown; start a new one", fatal=True)
+            raise ProtocolError("bad_resume", N_("that session is over or unknown; start a new one"), fatal=True)
         old = self.conns.pop(session.token, None)
         if old is not None:
             old.close(CLOSE_REPLACED, b"replaced")
@@ -289,6 +314,15 @@ class Server:
         conn.send(self._welcome(session, resumed=True))
         conn.send(session.state())
         return session
+
+    def _hello_lang(self, hello: Hello) -> str:
+        """The language a hello's visitor is told things in: the session's would-be language (its
+        page's, when the venue is spoken in it), else the page's when the navigator speaks it, else
+        ``--lang``, else English."""
+        served = self.venues.get(hello.venue)
+        if served is not None:
+            return served.session_language(hello.lang, self.language)
+        return base_language(hello.lang) if supported(hello.lang) else (self.language or "")
 
     def _lang(self, served: ServedVenue) -> str:
         """The language of a venue's summary before a session: ``--lang`` when the venue is spoken in it."""
@@ -321,12 +355,13 @@ class Server:
                     break
             except ProtocolError as err:
                 if err.fatal:
-                    self._fatal(conn, err)
+                    self._fatal(conn, err, session.language)
                     break
                 session.error(err)
             except Exception:  # a bug: this session ends, the server goes on
                 log.exception("session %s: message handling failed", session.token[:6])
-                self._fatal(conn, ProtocolError("internal", "the server failed on this session; start again", fatal=True))
+                self._fatal(conn, ProtocolError("internal", N_("the server failed on this session; start again"), fatal=True),
+                            session.language)
                 await session.end("internal")
                 break
             if session.ended:
@@ -351,8 +386,9 @@ class Server:
         elif isinstance(msg, Hello):
             raise ProtocolError("bad_message", "hello was already sent on this connection")
 
-    def _fatal(self, conn: Connection, err: ProtocolError) -> None:
-        conn.send(err.to_message())
+    def _fatal(self, conn: Connection, err: ProtocolError, lang: str | None = None) -> None:
+        """Send a fatal error (in ``lang``, the visitor's language where known) and close."""
+        conn.send(err.to_message(lang))
         code = WSCloseCode.TRY_AGAIN_LATER if err.code == "server_full" else (
             WSCloseCode.INTERNAL_ERROR if err.code == "internal" else WSCloseCode.POLICY_VIOLATION)
         conn.close(code, err.code.encode())

@@ -17,6 +17,8 @@ import struct
 from dataclasses import dataclass
 from typing import Any
 
+from runtime.guidance.i18n import N_
+
 __all__ = ["PROTOCOL", "Limits", "ProtocolError", "Hello", "CameraSpec", "ImuBatch", "FrameMsg", "Control",
            "Destination", "Orientation", "Ping", "PressureBatch", "PROFILE_IDS", "MAX_PRESSURE_BATCH", "parse_text", "parse_frame", "image_size", "FRAME_MAGIC",
            "FRAME_HEADER", "CONTROL_ACTIONS", "ORIENTATIONS"]
@@ -71,18 +73,38 @@ class Limits:
 
 
 class ProtocolError(Exception):
-    """A client message the server refuses: ``code`` and ``message`` go to the client as ``error``."""
+    """A client message the server refuses: ``code`` and ``message`` go to the client as ``error``.
 
-    def __init__(self, code: str, message: str, fatal: bool = False, **extra: Any) -> None:
-        super().__init__(message)
+    A message the visitor hears (a fatal one, ``no_route``) is an English gettext message marked
+    with ``N_`` and its ``fields`` (``str.format`` names; each field a text already in the
+    visitor's language, or a number): :meth:`to_message` says it in the session's language
+    (``lang``, or the one the error was raised with). ``message`` is always the English text.
+    """
+
+    def __init__(self, code: str, message: str, fatal: bool = False, *, fields: dict[str, Any] | None = None,
+                 lang: str = "", **extra: Any) -> None:
+        self.template = message
+        self.fields = dict(fields or {})
+        self.message = message.format(**self.fields) if self.fields else message
+        super().__init__(self.message)
         self.code = code
-        self.message = message
         self.fatal = fatal
+        self.lang = lang  # the language to say it in when the sender knows none (the hello's, for a bad one)
         self.extra = extra
 
-    def to_message(self) -> dict[str, Any]:
-        """The ``error`` message."""
-        return {"type": "error", "code": self.code, "message": self.message, "fatal": self.fatal, **self.extra}
+    def text(self, lang: str | None = None) -> str:
+        """The message in ``lang`` (default: the error's own; English without a catalogue entry)."""
+        lang = lang or self.lang
+        if not lang:
+            return self.message
+        from runtime.guidance.i18n import tr
+
+        said = tr(lang).gettext(self.template)
+        return said.format(**self.fields) if self.fields else said
+
+    def to_message(self, lang: str | None = None) -> dict[str, Any]:
+        """The ``error`` message, its text in ``lang`` (the session's language) where it is translated."""
+        return {"type": "error", "code": self.code, "message": self.text(lang), "fatal": self.fatal, **self.extra}
 
 
 @dataclass(frozen=True)
@@ -229,8 +251,10 @@ def _device(raw: Any) -> dict | None:
 def _hello(obj: dict) -> Hello:
     version = obj.get("protocol")
     if version != PROTOCOL or isinstance(version, bool):
-        raise ProtocolError("bad_version", f"this server speaks protocol {PROTOCOL}, the page sent {version!r}: "
-                            "reload the page", fatal=True, supported=[PROTOCOL])
+        lang = obj.get("lang") if isinstance(obj.get("lang"), str) else ""
+        raise ProtocolError("bad_version", N_("this server speaks protocol {protocol}, the page sent {version}: "
+                                              "reload the page"), fatal=True,
+                            fields={"protocol": PROTOCOL, "version": repr(version)}, lang=lang[:16], supported=[PROTOCOL])
     orientation = _string(obj, "orientation") or ""
     if orientation and orientation not in ORIENTATIONS:
         raise ProtocolError("bad_value", f"orientation {orientation!r} is not one of {', '.join(ORIENTATIONS)}")

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from runtime.guidance.i18n import N_, tr
 from runtime.serve.messages import event_message
 from runtime.serve.protocol import (Control, Destination, FrameMsg, Hello, ImuBatch, Limits, Orientation,
                                     PressureBatch, ProtocolError)
@@ -145,16 +146,18 @@ class Session:
         if err.code == "rate" and not err.fatal and now - self._said.get("rate", -math.inf) < RATE_SAY_S:
             return
         self._said[err.code] = now
-        self.send(err.to_message())
+        self.send(err.to_message(self.language))
 
     def check_text_rate(self, now: float) -> None:
         if not self.text_rate.take(now):
-            self._rate_excess(self.text_rate, "text messages", self.limits.max_text_hz)
+            self._rate_excess(self.text_rate, N_("text messages"), self.limits.max_text_hz)
 
     def _rate_excess(self, bucket: TokenBucket, what: str, limit: float) -> None:
         if bucket.flooding():
-            raise ProtocolError("rate", f"{what} kept coming faster than {limit:g} a second for {FLOOD_S:g} s: "
-                                "disconnected", fatal=True)
+            raise ProtocolError("rate", N_("{what} kept coming faster than {limit} a second for {seconds} s: "
+                                           "disconnected"), fatal=True,
+                                fields={"what": tr(self.language).gettext(what), "limit": f"{limit:g}",
+                                        "seconds": f"{FLOOD_S:g}"})
         raise ProtocolError("rate", f"{what} are coming faster than {limit:g} a second; the excess is dropped")
 
     def on_imu(self, batch: ImuBatch, now: float) -> None:
@@ -162,7 +165,7 @@ class Session:
             return
         self.estimator.add(now * 1000.0, batch.rows[-1][0])
         if not self.imu_rate.take(now, len(batch.rows)):
-            self._rate_excess(self.imu_rate, "IMU samples", self.limits.max_imu_hz)
+            self._rate_excess(self.imu_rate, N_("IMU samples"), self.limits.max_imu_hz)
         self.n.imu_received += len(batch.rows)
         if self.clock is None:
             return  # no walk yet (choosing a destination): nothing is navigated or stored
@@ -182,7 +185,7 @@ class Session:
             return
         self.estimator.add(now * 1000.0, batch.rows[-1][0])
         if not self.pressure_rate.take(now, len(batch.rows)):
-            self._rate_excess(self.pressure_rate, "pressure readings", self.limits.max_pressure_hz)
+            self._rate_excess(self.pressure_rate, N_("pressure readings"), self.limits.max_pressure_hz)
         self.n.pressure_received += len(batch.rows)
         if self.clock is None:
             return
@@ -196,7 +199,7 @@ class Session:
         self.n.frames_received += 1
         if not self.frame_rate.take(now):
             self.n.frames_dropped_rate += 1
-            self._rate_excess(self.frame_rate, "camera frames", self.limits.max_frame_hz)
+            self._rate_excess(self.frame_rate, N_("camera frames"), self.limits.max_frame_hz)
         if (frame.width, frame.height) != (self.camera.width, self.camera.height):
             self.n.frames_dropped_bad += 1
             raise ProtocolError("bad_frame", f"a frame is {frame.width}x{frame.height}, but hello.camera said "
@@ -256,8 +259,9 @@ class Session:
         problem, _ = await self._call("change_destination", poi.id, profile if self.served.venue.levels else None)
         if problem:  # no route meets the needs from here: the walk goes on as it was
             now = self.served.poi(self.destination)
-            raise ProtocolError("no_route", f"{problem} Guidance to {now.name if now else self.destination} goes on.",
-                                destination=poi.id, profile=profile)
+            name = self.served.poi_name(now.id, self.language) if now else self.destination
+            raise ProtocolError("no_route", N_("{problem} Guidance to {destination} goes on."),
+                                fields={"problem": problem, "destination": name}, destination=poi.id, profile=profile)
         self.destination = poi.id
         self.profile = profile
         self._live["destinations"].append([self.snapshot["t_s"] or 0.0, poi.id])
@@ -273,7 +277,7 @@ class Session:
         """Start the walk towards ``destination`` (navigator and, with --record, the recording)."""
         if self.walking or self._starting:
             return
-        problem = self.served.route_problem(self.start, destination, self.profile)
+        problem = self.served.route_problem(self.start, destination, self.profile, self.language)
         if problem:  # said plainly; no walk yet: the visitor chooses other needs or another destination
             raise ProtocolError("no_route", problem, destination=destination, profile=self.profile)
         self._starting = True
@@ -332,7 +336,8 @@ class Session:
                     self.snapshot = fed.snapshot
             except Exception:  # a bug in the runtime: this session ends, the server goes on
                 log.exception("session %s: the navigator failed", self.token[:6])
-                self.send(ProtocolError("internal", "the server failed on this walk; start again", fatal=True).to_message())
+                self.send(ProtocolError("internal", N_("the server failed on this walk; start again"),
+                                        fatal=True).to_message(self.language))
                 await self.end("internal")
                 return
             self.n.frames_dropped_bad += fed.frames_bad
@@ -388,7 +393,8 @@ class Session:
     def resume(self, hello: Hello, send: Callable[[dict], None], now: float) -> None:
         """Attach a new connection; a restarted client clock is re-based so the walk time goes on."""
         if (hello.camera.width, hello.camera.height) != (self.camera.width, self.camera.height):
-            raise ProtocolError("bad_resume", "the camera size changed; start a new session", fatal=True)
+            raise ProtocolError("bad_resume", N_("the camera size changed; start a new session"), fatal=True,
+                                lang=self.language)
         self.send = send
         gap_s = now - self.detached_at if self.detached_at is not None else 0.0
         self.detached_at = None

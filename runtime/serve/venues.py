@@ -21,7 +21,7 @@ from runtime.guidance.engine import find_poi
 from runtime.guidance.i18n import base_language, supported
 from runtime.serve.protocol import CameraSpec
 from runtime.venue.graph import VenueGraph
-from runtime.venue.i18n import localize
+from runtime.venue.i18n import localize, text_in
 from runtime.venue.loader import find_venue, load_venue
 from runtime.venue.model import Poi, Venue
 
@@ -66,10 +66,11 @@ class ServedVenue:
 
         return LevelRouter(self.venue)
 
-    def route_problem(self, start: str | None, destination: str, profile: str) -> str:
+    def route_problem(self, start: str | None, destination: str, profile: str, lang: str | None = None) -> str:
         """The sentence a visitor hears when no route from ``start`` to ``destination`` meets the route
         needs ``profile`` (a venue with levels), "" when one does, or when it cannot be told yet
-        (a one-floor venue; the start unknown: planned from the first marker read)."""
+        (a one-floor venue; the start unknown: planned from the first marker read); in ``lang``
+        (default: the venue's)."""
         if not self.venue.levels or not start:
             return ""
         from runtime.guidance.floors import no_route_text
@@ -79,7 +80,8 @@ class ServedVenue:
         try:
             self.router.route(start, poi.id if poi else destination, profile)
         except NoRoute as err:
-            return no_route_text(self.venue, err, poi.name if poi else destination, profile)
+            return no_route_text(self.venue, err, self.poi_name(poi.id, lang) if poi else destination, profile,
+                                 lang or self.language)
         except UsageError:  # an unknown or ambiguous place: the walk's own error says it
             return ""
         return ""
@@ -94,6 +96,13 @@ class ServedVenue:
             return find_poi(self.venue, ref)
         except UsageError:
             return None
+
+    def poi_name(self, poi_id: str, lang: str | None = None) -> str:
+        """A POI's name in ``lang`` (the venue's text in it, else its default language's)."""
+        poi = self.poi(poi_id)
+        if poi is None:
+            return poi_id
+        return text_in(poi, "name", lang or self.language, self.language)
 
     def has_place(self, ref: str) -> bool:
         """``ref`` is a node, POI or landmark id that a start can name."""
@@ -117,6 +126,7 @@ class ServedVenue:
                                 for p in (v.destinations or v.pois) if p.id in destinations],
                "places": places}
         if v.levels:  # (a one-floor venue's summary stays as it was)
+            from runtime.guidance.floors import profile_label
             from runtime.venue.levelroute import PROFILE_LABELS
 
             levels = {lv.id: lv for lv in v.levels}
@@ -131,7 +141,7 @@ class ServedVenue:
             out["destinations"].sort(key=lambda d: levels[d["level"]].ordinal)  # (stable: the venue's order per level)
             shown = {"shortest": True, "avoid-stairs": "stairs" in kinds, "avoid-escalators": "escalator" in kinds,
                      "lift-only": "lift" in kinds}  # (a need the venue has nothing for is not offered)
-            out["profiles"] = [{"id": pid, "name": label} for pid, label in PROFILE_LABELS.items() if shown.get(pid)]
+            out["profiles"] = [{"id": pid, "name": profile_label(pid, lang)} for pid in PROFILE_LABELS if shown.get(pid)]
         return out
 
 

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from itertools import count
 
 from runtime.errors import UsageError
+from runtime.guidance.i18n import N_  # (marks the profile names for the catalogues; a leaf module)
 from runtime.venue.graph import Route, TapePosition, VenueGraph
 from runtime.venue.levels import connector_ends, level_of_node, on_level
 from runtime.venue.model import CONNECTOR_KINDS, Connector, Venue
@@ -45,11 +46,12 @@ PROFILES: dict[str, frozenset[str]] = {
     "lift-only": frozenset({"lift"}),
 }
 #: profile -> how a visitor's page names it (the choice of route needs) and how a sentence says it
+#: (English; :func:`runtime.guidance.floors.profile_label` gives them in a language)
 PROFILE_LABELS: dict[str, str] = {
-    "shortest": "Quickest way: any lift, stairs or escalator",
-    "avoid-stairs": "No stairs",
-    "avoid-escalators": "No escalators",
-    "lift-only": "Lift only",
+    "shortest": N_("Quickest way: any lift, stairs or escalator"),
+    "avoid-stairs": N_("No stairs"),
+    "avoid-escalators": N_("No escalators"),
+    "lift-only": N_("Lift only"),
 }
 PROFILE_HELP = ("shortest: any lift, stairs, escalator or ramp, the quickest (a lift's wait counted); "
                 "avoid-stairs: no stairs; avoid-escalators: no escalators; lift-only: lifts only")

@@ -74,10 +74,13 @@ def connector_ends(c: Connector) -> list[tuple[str, str]]:
     return [(a, b), (b, a)] if c.bidirectional else [(a, b)]
 
 
-def level_phrase(level: Level) -> str:
+def level_phrase(level: Level, lang: str = "en") -> str:
     """How a level is named in speech: "level 1, First floor" (the name alone when it already
-    holds the button label, e.g. "Level 1")."""
+    holds the button label, e.g. "Level 1"); in ``lang`` ("livello 1, First floor": the level's
+    name is the venue's text)."""
+    from runtime.guidance.i18n import tr  # (the catalogues: a leaf module, nothing of the guidance)
+
     label = level.button_label
     if label.casefold() in level.name.casefold().split():
         return level.name
-    return f"level {label}, {level.name}"
+    return tr(lang).gettext("level {button}, {name}").format(button=label, name=level.name)

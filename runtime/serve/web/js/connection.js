@@ -7,6 +7,7 @@
 // IMU samples taken while the socket is down are kept (bounded) and sent first on resume, so
 // dead reckoning has no hole; camera frames are not kept (they would only be stale).
 
+import { t } from "./i18n.js";
 import { frameMessage, helloMessage } from "./protocol.js";
 
 const BACKOFF_MS = [250, 500, 1000, 2000, 4000];
@@ -53,7 +54,7 @@ export class Connection extends EventTarget {
     try {
       msg = JSON.parse(m.data);
     } catch (err) {
-      this._emit("error", { code: "bad_json", message: `The server sent something unreadable (${err.message}).`, fatal: false });
+      this._emit("error", { code: "bad_json", message: t("say.unreadable", { error: err.message }), fatal: false });
       return;
     }
     if (msg.type === "welcome") this._onWelcome(msg);

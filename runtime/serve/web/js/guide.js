@@ -1,16 +1,18 @@
 // What the visitor hears, feels and reads for each server message: guidance events, state,
 // "where am I" answers, errors, and the connection's own news.
 
+import { pageLang, setMsg, t } from "./i18n.js";
 import { announce, formatMetres, setText, $ } from "./ui.js";
 
+/** What the page says by itself, in the page's language (the catalogues' "say.*" messages). */
 export const PHRASES = {
-  lost: "Connection lost, stand still.",
-  back: "Connection back.",
-  expired: "Connection back, but the walk could not be resumed. Choose your destination again.",
-  paused: "Guidance paused. Tap Resume guidance to go on.",
-  resumed: "Guidance resumed.",
-  stopped: "Guidance stopped.",
-  noRepeat: "There is no instruction to repeat yet.",
+  get lost() { return t("say.lost"); },
+  get back() { return t("say.back"); },
+  get expired() { return t("say.expired"); },
+  get paused() { return t("say.paused"); },
+  get resumed() { return t("say.resumed"); },
+  get stopped() { return t("say.stopped"); },
+  get noRepeat() { return t("say.no_repeat"); },
 };
 
 export class Guide {
@@ -31,7 +33,7 @@ export class Guide {
     if (!text) return;
     const lang = guidance ? this.speaker.lang : undefined; // the server's sentences: the session's language
     setText("instruction", text);
-    $("instruction").lang = lang || "en";
+    $("instruction").lang = lang || pageLang();
     $("instruction").classList.remove("stale");
     announce(text, priority === "high", lang);
     this.speaker.say(text, priority, lang);
@@ -52,10 +54,13 @@ export class Guide {
   state(msg) {
     if (this.staff) this.staff.state(msg);
     if (!this.live) return;
-    setText("st-tape", msg.tape_visible ? "seen" : "not seen");
+    setMsg($("st-tape"), msg.tape_visible ? "walk.tape_seen" : "walk.tape_not_seen");
     if (!msg.tape_visible) this.haptics.stopLoop();
     setText("st-distance", formatMetres(msg.distance_left_m));
-    if ("level" in msg) setText("st-level", msg.level_name || "not confirmed yet");
+    if ("level" in msg) {
+      if (msg.level_name) setText("st-level", msg.level_name);
+      else setMsg($("st-level"), "walk.floor_not_confirmed");
+    }
   }
 
   where(msg) {
@@ -65,7 +70,8 @@ export class Guide {
 
   error(msg) {
     if (this.staff) this.staff.log(`error ${msg.code}: ${msg.message}`);
-    if (msg.fatal) this.tell(msg.message, "high", { earcon: "alert", remember: false });
+    // (the server says it in the session's language, the page's own once the welcome has come)
+    if (msg.fatal) this.tell(msg.message, "high", { earcon: "alert", remember: false, guidance: true });
   }
 
   repeat() {
@@ -83,14 +89,14 @@ export class Guide {
     this.haptics.stopLoop();
     this.speaker.clear();
     $("instruction").classList.add("stale");
-    setText("st-conn", "lost, reconnecting");
-    setText("st-tape", "unknown while disconnected");
+    setMsg($("st-conn"), "walk.reconnecting");
+    setMsg($("st-tape"), "walk.tape_disconnected");
     this._sayConnection(PHRASES.lost, "alert");
   }
 
   back() {
     this.live = true;
-    setText("st-conn", "connected");
+    setMsg($("st-conn"), "walk.connected");
     this._sayConnection(PHRASES.back, "info");
     clearTimeout(this._barTimer);
     this._barTimer = setTimeout(() => { if (this.live) $("connection-status").hidden = true; }, 5000);

@@ -9,6 +9,7 @@ import { Camera } from "./camera.js";
 import { Connection, socketUrl } from "./connection.js";
 import { Guide, PHRASES } from "./guide.js";
 import { Earcons, Haptics } from "./haptics.js";
+import { pageLang, setMsg, setPageLang, t } from "./i18n.js";
 import { FRAME_SIZE, screenOrientation } from "./protocol.js";
 import { Barometer, Imu, requestMotionPermission } from "./sensors.js";
 import { Speaker } from "./speech.js";
@@ -32,7 +33,7 @@ const app = {
   paused: false,
   streaming: false,
 };
-const speaker = new Speaker("en");
+const speaker = new Speaker(pageLang());
 const haptics = new Haptics();
 const earcons = new Earcons();
 const staff = app.staff ? new StaffView() : null;
@@ -40,18 +41,20 @@ const guide = new Guide({ speaker, haptics, earcons, staff });
 window.arianna = { app, speaker, haptics, guide, staff };
 
 async function loadVenue() {
-  const resp = await fetch(`/api/venues/${encodeURIComponent(app.venueId)}`);
-  if (!resp.ok) throw new Error(`the venue "${app.venueId}" is not served here (HTTP ${resp.status})`);
+  // the venue's texts in the page's language (the server chose it: the browser's when the venue
+  // offers it, else the venue's own)
+  const resp = await fetch(`/api/venues/${encodeURIComponent(app.venueId)}?lang=${encodeURIComponent(pageLang())}`);
+  if (!resp.ok) throw new Error(t("start.venue_missing", { venue: app.venueId, status: resp.status }));
   setVenue(await resp.json());
 }
 
 function setVenue(v) {
   app.venue = v;
-  speaker.setLang(v.language || "en"); // the guidance's language (the session's); the page itself is English
-  $("venue-name").lang = v.language || "en";
-  $("dest-list").lang = v.language || "en";
+  speaker.setLang(v.language || pageLang()); // the guidance's language (the session's, once welcomed)
+  $("venue-name").lang = v.language || pageLang();
+  $("dest-list").lang = v.language || pageLang();
   setText("venue-name", v.name);
-  document.title = `ARIANNA guide: ${v.name}`;
+  document.title = t("page.title_venue", { venue: v.name });
   const profiles = v.profiles || [];
   if (profiles.length && !profiles.some((p) => p.id === app.needs)) app.needs = profiles[0].id;
   renderNeeds(profiles, app.needs, (id) => { app.needs = id; });
@@ -60,7 +63,7 @@ function setVenue(v) {
   const place = app.from && (v.places || []).find((p) => p.id === app.from);
   if (place) {
     $("start-place").hidden = false;
-    setText("start-place", `You are at: ${place.name}.`);
+    setMsg($("start-place"), "start.place", { place: place.name });
   }
 }
 
@@ -77,16 +80,15 @@ async function onStart() {
   btn.disabled = true;
   speaker.enabled = $("opt-voice").checked;
   earcons.unlock();
-  say("To guide you, this page needs the camera, pointed at the floor, and the motion sensors. " +
-      "Your phone will now ask for permission.");
+  say(t("start.asking"));
   try {
     const motion = await requestMotionPermission();
-    if (motion !== "granted") throw new Error("motion sensors were not allowed. Allow Motion and Orientation access for this site in the browser settings, then tap Start again");
+    if (motion !== "granted") throw new Error(t("why.motion"));
     await checkCamera();
     noteMissingFeatures();
     chooseOrStart();
   } catch (err) {
-    const text = `Cannot start: ${err.message}.`;
+    const text = t("start.cannot", { why: err.message });
     $("start-error").hidden = false;
     setText("start-error", text);
     say(text);
@@ -97,26 +99,23 @@ async function onStart() {
 /** Ask for the camera once (the permission prompt), then close it until the walk starts. */
 async function checkCamera() {
   if (!navigator.mediaDevices || !navigator.mediaDevices.getUserMedia) {
-    throw new Error("this browser gives no camera to web pages. Open the page over https, in Chrome or Safari");
+    throw new Error(t("why.no_camera"));
   }
   try {
     const s = await navigator.mediaDevices.getUserMedia({ video: { facingMode: { ideal: "environment" } }, audio: false });
     s.getTracks().forEach((t) => t.stop());
   } catch (err) {
-    const why = err.name === "NotAllowedError" ? "the camera was not allowed. Allow the camera for this site in the browser settings, then tap Start again"
-      : `the camera could not be opened (${err.name})`;
+    const why = err.name === "NotAllowedError" ? t("why.camera_denied") : t("why.camera_failed", { error: err.name });
     throw new Error(why);
   }
 }
 
 function noteMissingFeatures() {
   const notes = [];
-  if (!haptics.available) notes.push(["vibrate", "This phone's browser cannot vibrate (iPhones cannot from a web page): you will hear every instruction, but you will not feel the tape."]);
-  if (!("wakeLock" in navigator)) notes.push(["wakelock", "This browser cannot keep the screen on: turn off auto-lock in the phone's settings, or guidance stops when the screen turns off."]);
-  if (!speaker.available) notes.push(["speech", "This browser cannot speak: your screen reader will read the guidance."]);
-  if (app.venue && app.venue.levels && !Barometer.available()) {
-    notes.push(["barometer", "This browser gives web pages no barometer: after a lift or stairs, the floor is confirmed when the camera reads a marker on the floor there."]);
-  }
+  if (!haptics.available) notes.push(["vibrate", t("note.vibrate")]);
+  if (!("wakeLock" in navigator)) notes.push(["wakelock", t("note.wakelock")]);
+  if (!speaker.available) notes.push(["speech", t("note.speech")]);
+  if (app.venue && app.venue.levels && !Barometer.available()) notes.push(["barometer", t("note.barometer")]);
   for (const [key, text] of notes) if (addNote(key, text)) say(text, "normal");
 }
 
@@ -135,7 +134,7 @@ function showDestinations() {
 function pickDestination(dest) {
   app.destination = dest;
   $("dest-error").hidden = true;
-  setText("walk-title", `Guiding you to ${dest.name}`);
+  setMsg($("walk-title"), "walk.title_to", { destination: dest.name });
   if (app.conn && app.conn.open) {
     app.conn.sendJson({ type: "destination", id: dest.id, ...(app.venue.levels ? { profile: app.needs } : {}) });
     if (app.streaming) showScreen("walk");
@@ -155,7 +154,7 @@ function onNoRoute(msg) {
   speaker.say(msg.message, "high", speaker.lang);
   app.awaiting = null;
   app.destination = app.streaming ? app.walkingTo : null;
-  if (app.destination) setText("walk-title", `Guiding you to ${app.destination.name}`);
+  if (app.destination) setMsg($("walk-title"), "walk.title_to", { destination: app.destination.name });
 }
 
 /** The server's state: a destination chosen after "no route" has started its walk. */
@@ -179,7 +178,7 @@ function connect() {
     ...(app.venue && app.venue.levels ? { profile: app.needs } : {}),
     orientation: screenOrientation(),
     camera: { ...FRAME_SIZE, fov_deg: null },
-    lang: null,
+    lang: pageLang(), // the session is spoken in it when the venue is (the welcome says which)
   });
   app.conn = conn;
   window.arianna.conn = conn;
@@ -195,11 +194,19 @@ function connect() {
   conn.connect();
 }
 
-function onWelcome(msg) {
-  if (msg.venue) setVenue(msg.venue);
+async function onWelcome(msg) {
+  if (msg.venue) {
+    setVenue(msg.venue);
+    // the page in the session's language too (one language heard, and <html lang> says which)
+    if (msg.venue.language && msg.venue.language !== pageLang()) {
+      try { await setPageLang(msg.venue.language); } catch (err) { /* the page stays as it was */ }
+      const d = app.destination && msg.venue.destinations.find((x) => x.id === app.destination.id);
+      if (d) { app.destination = d; setMsg($("walk-title"), "walk.title_to", { destination: d.name }); }
+    }
+  }
   if (staff && msg.camera) staff.setCamera(msg.camera);
   if (msg.resumed || app.streaming) return; // a resume: the walk goes on
-  setText("st-conn", "connected");
+  setMsg($("st-conn"), "walk.connected");
   app.welcomed = true;
   app.recording = !!msg.recording;
   // no walk started (no route meets the route needs): the error that follows says why
@@ -224,14 +231,13 @@ function onServerError(msg) {
   }
   guide.error(msg);
   if (!msg.fatal) return;
-  endSession("Guidance stopped", msg.message);
+  endSession(t("end.stopped"), msg.message);
 }
 
 function onBye(msg) {
   if (msg.reason === "stop") return; // we asked for it
-  const text = msg.reason === "replaced" ? "This walk goes on in another page or tab; this one has stopped."
-    : "The venue's guide server has stopped. Ask the staff.";
-  endSession("Guidance stopped", text);
+  const text = msg.reason === "replaced" ? t("end.replaced") : t("end.server_stopped");
+  endSession(t("end.stopped"), text);
 }
 
 function onExpired() {
@@ -264,8 +270,8 @@ async function startWalk() {
     if (app.venue.levels && Barometer.available()) { // readings wait for the IMU they go with (releaseImu)
       app.barometer = new Barometer((r) => { if (pressureHeld.length < 200) pressureHeld.push(r); });
       const ok = await app.barometer.start();
-      if (!ok && addNote("barometer", "This phone's barometer gives no readings to this page: after a lift or stairs, the floor is confirmed when the camera reads a marker on the floor there.")) {
-        say("The barometer gives no readings: the floor is confirmed by the floor markers.", "normal");
+      if (!ok && addNote("barometer", t("note.barometer_silent"))) {
+        say(t("note.barometer_said"), "normal");
       }
     }
     app.camera.onIdle = releaseImu;
@@ -274,12 +280,10 @@ async function startWalk() {
       if (app.conn && app.conn.sendFrame(t, w, h, jpeg) && staff) staff.frame(canvas);
     });
   } catch (err) {
-    endSession("Cannot guide", `The sensors could not be started: ${err.message}. ${RETRY_HINT}`, undefined, { retry: true });
+    endSession(t("end.cannot"), t("end.sensors_failed", { why: err.message, hint: t("end.retry_hint") }), undefined,
+               { retry: true });
   }
 }
-
-const RETRY_HINT = "Tap Try again to start them again. If that fails too, this phone's browser does not give " +
-  "its camera or motion sensors to web pages: try Chrome or Safari, or ask the staff.";
 
 /**
  * "Try again" after the sensors failed: from this tap (iOS asks for motion permission only from
@@ -290,14 +294,14 @@ async function onRetry() {
   const btn = $("btn-retry");
   btn.disabled = true;
   $("btn-again").disabled = true;
-  say("Trying again to start the camera and the motion sensors.");
+  say(t("end.retrying"));
   try {
     const motion = await requestMotionPermission();
-    if (motion !== "granted") throw new Error("motion sensors were not allowed. Allow Motion and Orientation access for this site in the browser settings");
+    if (motion !== "granted") throw new Error(t("why.motion_retry"));
     await checkCamera();
     connect(); // welcome -> startWalk (or the recording consent), which shows the walk screen
   } catch (err) {
-    const text = `Still cannot guide: ${err.message}. ${RETRY_HINT}`;
+    const text = t("end.still_cannot", { why: err.message, hint: t("end.retry_hint") });
     setText("end-text", text);
     btn.disabled = false;
     $("btn-again").disabled = false;
@@ -344,7 +348,7 @@ function releaseImu() {
 }
 
 function onArrival(ev) {
-  setText("end-title", `You have arrived at ${app.destination.name}`);
+  setMsg($("end-title"), "end.arrived", { destination: app.destination.name });
   setText("end-text", ev.text);
   haptics.stopLoop();
   $("btn-finish").hidden = false;
@@ -389,8 +393,8 @@ async function keepAwake() {
     app.wakeLock = await navigator.wakeLock.request("screen");
     app.wakeLock.addEventListener("release", () => { app.wakeLock = null; });
   } catch (err) {
-    if (addNote("wakelock-denied", "This browser did not let the page keep the screen on: touch the screen now and then, or turn off auto-lock.")) {
-      say("The screen may turn off. Keep it on by touching it now and then.", "normal");
+    if (addNote("wakelock-denied", t("note.wakelock_denied"))) {
+      say(t("note.wakelock_said"), "normal");
     }
   }
 }
@@ -400,14 +404,13 @@ async function keepAwake() {
 function onPause() {
   app.paused = !app.paused;
   app.conn && app.conn.control(app.paused ? "pause" : "resume");
-  setText("btn-pause", app.paused ? "Resume guidance" : "Pause guidance");
+  setMsg($("btn-pause"), app.paused ? "walk.resume" : "walk.pause");
   if (app.paused) { speaker.clear(); haptics.stopLoop(); }
   say(app.paused ? PHRASES.paused : PHRASES.resumed);
 }
 
 function stopByVisitor() {
-  endSession("Guidance stopped", "The camera and the motion sensors are off. To be guided again, choose a destination.",
-             PHRASES.stopped);
+  endSession(t("end.stopped"), t("end.off"), PHRASES.stopped);
 }
 
 function wire() {
@@ -416,14 +419,14 @@ function wire() {
     if (!app.conn || !app.conn.control("repeat")) guide.repeat(); // offline: what this page said last
   });
   $("btn-where").addEventListener("click", () => {
-    if (!app.conn || !app.conn.control("where")) say("Not connected: I cannot tell where you are now.");
+    if (!app.conn || !app.conn.control("where")) say(t("say.not_connected"));
   });
   $("btn-pause").addEventListener("click", onPause);
   $("btn-change").addEventListener("click", showDestinations);
   $("btn-dest-back").addEventListener("click", () => showScreen("walk"));
   $("btn-stop").addEventListener("click", stopByVisitor);
   $("btn-consent-yes").addEventListener("click", startWalk);
-  $("btn-consent-no").addEventListener("click", () => endSession("Guidance stopped", "Nothing was recorded. Ask the staff if you want to be guided without recording."));
+  $("btn-consent-no").addEventListener("click", () => endSession(t("end.stopped"), t("consent.refused")));
   $("btn-finish").addEventListener("click", stopByVisitor);
   $("btn-retry").addEventListener("click", onRetry);
   $("btn-again").addEventListener("click", () => {
@@ -441,6 +444,6 @@ function wire() {
 wire();
 loadVenue().then(() => showScreen("start")).catch((err) => {
   $("start-error").hidden = false;
-  setText("start-error", `This page cannot guide you: ${err.message}.`);
+  setText("start-error", t("start.no_venue", { why: err.message }));
   $("btn-start").disabled = true;
 });

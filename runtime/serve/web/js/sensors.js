@@ -5,6 +5,7 @@
 // it exists and delivers; otherwise DeviceMotionEvent (Safari, Firefox, older Chrome). Both use
 // the performance.now() clock for their timestamps, as the camera frames do.
 
+import { t } from "./i18n.js";
 import { motionSample, sensorSample } from "./protocol.js";
 
 const WANT_HZ = 60; // [Hz] asked for: the most Chrome gives motion sensors (more only warns)
@@ -45,7 +46,7 @@ export class Imu {
     if (await this._tryGenericSensor()) return this.source;
     if (await this._tryDeviceMotion()) return this.source;
     this.stop();
-    throw new Error("this browser gives no motion sensor readings");
+    throw new Error(t("why.no_motion"));
   }
 
   _push(sample) {

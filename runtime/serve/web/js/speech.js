@@ -13,11 +13,12 @@ const MS_PER_CHAR = 75; // [ms] slow speech, for the watchdog only
 const WATCHDOG_EXTRA_MS = 1500;
 
 // Each utterance is spoken in its own language: the guidance (events, "where am I") in the session's
-// (welcome.venue.language), the page's own sentences in the page's (PAGE_LANG, English).
-export const PAGE_LANG = "en";
+// (welcome.venue.language), the page's own sentences in the page's (i18n.js pageLang(): the same
+// once the welcome has come).
+import { pageLang } from "./i18n.js";
 
 export class Speaker {
-  constructor(lang = PAGE_LANG) {
+  constructor(lang = pageLang()) {
     this.lang = lang; // the guidance's language
     this.enabled = true;
     this.queue = [];
@@ -27,13 +28,13 @@ export class Speaker {
   }
 
   setLang(lang) {
-    this.lang = lang || PAGE_LANG;
+    this.lang = lang || pageLang();
   }
 
   /** Queue text with a priority ("high" | "normal" | "low"), spoken in ``lang`` (default: the page's). */
-  say(text, priority = "normal", lang = PAGE_LANG) {
+  say(text, priority = "normal", lang = undefined) {
     if (!text) return;
-    const item = { text, rank: RANK[priority] || RANK.normal, at: performance.now(), lang: lang || PAGE_LANG };
+    const item = { text, rank: RANK[priority] || RANK.normal, at: performance.now(), lang: lang || pageLang() };
     if (!this.available || !this.enabled) return;
     if (item.rank === RANK.high && this.current && this.current.rank < RANK.high) {
       this._interrupt();

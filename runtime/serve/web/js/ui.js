@@ -1,5 +1,7 @@
 // DOM helpers: one screen at a time, focus on its heading, live-region announcements.
 
+import { pageLang, t } from "./i18n.js";
+
 const SCREENS = ["start", "destination", "consent", "walk", "end"];
 
 export const $ = (id) => document.getElementById(id);
@@ -18,16 +20,20 @@ let politeTimer = null;
  * Tell screen-reader users: "assertive" for turns, warnings and connection news, "polite" for
  * place descriptions. The region is emptied first so that the same sentence is read again.
  */
-export function announce(text, assertive, lang = "en") {
+export function announce(text, assertive, lang = undefined) {
   const region = $(assertive ? "live-assertive" : "live-polite");
-  region.lang = lang || "en"; // a screen reader reads it with that language's voice
+  region.lang = lang || pageLang(); // a screen reader reads it with that language's voice
   region.textContent = "";
   clearTimeout(politeTimer);
   politeTimer = setTimeout(() => { region.textContent = text; }, 60);
 }
 
+/** Show a text that is not one of the page's messages (the server's sentences, a name). */
 export function setText(id, text) {
-  $(id).textContent = text;
+  const el = $(id);
+  delete el.dataset.msg; // (a change of the page's language leaves it as it is)
+  delete el.dataset.msgFields;
+  el.textContent = text;
 }
 
 /**
@@ -67,11 +73,11 @@ export function renderDestinations(destinations, current, onPick) {
     b.type = "button";
     b.className = "big";
     b.dataset.id = d.id;
-    b.textContent = d.level_name ? `${d.name}, ${d.level_name}` : d.name;
+    b.textContent = d.level_name ? t("dest.place_level", { name: d.name, level: d.level_name }) : d.name;
     if (d.id === current) {
       const sub = document.createElement("span");
       sub.className = "sub";
-      sub.textContent = "current destination";
+      sub.textContent = t("dest.current");
       b.append(sub);
     }
     b.addEventListener("click", () => onPick(d));
@@ -94,6 +100,9 @@ export function addNote(key, text) {
 }
 
 export function formatMetres(m) {
-  if (m === null || m === undefined || !Number.isFinite(m)) return "unknown";
-  return m < 10 ? `${m.toFixed(1)} metres` : `${Math.round(m)} metres`;
+  if (m === null || m === undefined || !Number.isFinite(m)) return t("walk.unknown");
+  const digits = m < 10 ? 1 : 0; // (a decimal comma in Italian)
+  const n = (digits ? m : Math.round(m)).toLocaleString(pageLang(), { minimumFractionDigits: digits,
+    maximumFractionDigits: digits, useGrouping: false });
+  return t("walk.metres", { n });
 }
