@@ -21,13 +21,14 @@ from urllib.parse import urlsplit
 from aiohttp import WSCloseCode, WSMsgType, web
 
 from runtime.errors import AriannaError
-from runtime.guidance.i18n import LANGUAGES, N_, base_language, supported
+from runtime.guidance.i18n import LANGUAGES, N_, base_language, supported, tr
 from runtime.serve.page_text import page_language, page_messages, render_page
 from runtime.serve.protocol import (HARD_MESSAGE_BYTES, PROTOCOL, Control, Destination, Hello, ImuBatch, Limits,
                                     Orientation, Ping, PressureBatch, ProtocolError, parse_frame, parse_text)
 from runtime.serve.session import Session
 from runtime.serve.venues import ServedVenue
 from runtime.serve.workers import make_walks
+from runtime.venue.i18n import text_in
 
 __all__ = ["Server", "Connection", "WEB_DIR"]
 
@@ -154,12 +155,20 @@ class Server:
     # ------------------------------------------------------------------ HTTP
 
     async def index(self, request: web.Request) -> web.Response:
-        items = "".join(f'<li><a href="/v/{html.escape(v.id)}">{html.escape(v.venue.name or v.id)}</a></li>'
+        """The list of venues, in the browser's language when the navigator speaks it (each venue's
+        name in it where the venue has one)."""
+        lang = page_language(request.headers.get("Accept-Language", ""), LANGUAGES, self.language or "en")
+        t = tr(lang)
+        title, heading = t.gettext("ARIANNA venues"), t.gettext("Choose a venue")
+        items = "".join(f'<li><a href="/v/{html.escape(v.id)}">'
+                        f'{html.escape(text_in(v.venue, "name", lang, v.language) or v.id)}</a></li>'
                         for v in self.venues.values())
-        body = (f'<!doctype html><html lang="en"><head><meta charset="utf-8"><meta name="viewport" '
-                f'content="width=device-width, initial-scale=1"><title>ARIANNA venues</title></head><body>'
-                f'<main><h1>Choose a venue</h1><ul>{items}</ul></main></body></html>')
-        return web.Response(text=body, content_type="text/html")
+        body = (f'<!doctype html><html lang="{html.escape(lang)}"><head><meta charset="utf-8"><meta name="viewport" '
+                f'content="width=device-width, initial-scale=1"><title>{html.escape(title)}'
+                f'</title></head><body><main><h1>{html.escape(heading)}</h1><ul>{items}</ul>'
+                f'</main></body></html>')
+        return web.Response(text=body, content_type="text/html", headers={"Content-Language": lang,
+                                                                          "Vary": "Accept-Language"})
 
     async def venue_page(self, request: web.Request) -> web.StreamResponse:
         vid = request.match_info["venue"]

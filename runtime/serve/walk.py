@@ -32,6 +32,7 @@ from runtime.recording import RecordingMeta, RecordingWriter
 from runtime.serve.timing import PendingFrame
 from runtime.serve.venues import ServedVenue
 from runtime.values import FrameSample, GuidanceEvent, ImuSample, PressureSample
+from runtime.venue.i18n import text_in
 
 __all__ = ["Walk", "Fed", "round7"]
 
@@ -232,7 +233,8 @@ class Walk:
         leg = levels.current
         level = levels.level
         lv = self.served.venue.level(level) if level else None
-        out = {"level": level or None, "level_name": lv.name if lv is not None else None,
+        name = text_in(lv, "name", self.language, self.served.venue.language) if lv is not None else None
+        out = {"level": level or None, "level_name": name,  # (in the session's language)
                "destination": self.destination, "arrived": bool(levels.arrived), "frames_fed": self.frames_fed,
                "cpu_s": dict(self.cpu_s), "profile": self.profile}
         if leg is None:

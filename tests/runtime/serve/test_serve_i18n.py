@@ -161,15 +161,18 @@ def test_the_server_serves_the_page_and_its_words_in_the_visitors_language():
             for accept in ("it-IT,it;q=0.9,en;q=0.8", "en-GB", "fr"):
                 async with http.get(f"{base}/v/civic-library", headers={"Accept-Language": accept}) as r:
                     pages[accept] = (r.headers["Content-Language"], await r.text())
+            async with http.get(f"{base}/", headers={"Accept-Language": "it"}) as r:
+                index = await r.text()
             async with http.get(f"{base}/api/messages/it") as r:
                 msgs = await r.json()
             async with http.get(f"{base}/api/messages/xx") as r:
                 missing = r.status
             async with http.get(f"{base}/api/venues/civic-library?lang=it") as r:
                 summary = await r.json()
-        return pages, msgs, missing, summary
+        return pages, msgs, missing, summary, index
 
-    pages, msgs, missing, summary = asyncio.run(go())
+    pages, msgs, missing, summary, index = asyncio.run(go())
+    assert '<html lang="it">' in index and "<h1>Scegli un luogo</h1>" in index and ">Biblioteca civica</a>" in index
     lang, page = pages["it-IT,it;q=0.9,en;q=0.8"]
     assert lang == "it" and '<html lang="it">' in page and ">Dove vuoi andare?</h1>" in page
     assert pages["en-GB"][0] == "en" and ">Where do you want to go?</h1>" in pages["en-GB"][1]

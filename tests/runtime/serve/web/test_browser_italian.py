@@ -4,8 +4,8 @@ A phone set to Italian (``Accept-Language: it-IT``) opens civic-library (spoken 
 Italian) from the lobby, to the map room, lift only. The page is Italian from the first screen:
 ``<html lang="it">``, its heading and buttons, what it says by itself ("Guida in pausa. Tocca
 Riprendi la guida per continuare.", spoken with an Italian voice) and the server's guidance
-("Destinazione Sala delle mappe, al livello 1, Primo piano: prima l'ascensore, ..."). The
-walk screen is audited with axe-core. About 10-15 s.
+("Destinazione Sala delle mappe, al livello 1, Primo piano: prima l'ascensore, ...") and the
+floor shown ("Piano terra"). The walk screen is audited with axe-core. About 10-15 s.
 """
 
 from __future__ import annotations
@@ -54,6 +54,9 @@ async def _visit(base: str, shots: Path) -> dict:
             out["buttons"] = await page.eval_on_selector_all("#screen-walk button", "bs => bs.map(b => b.textContent)")
             out["labels"] = await page.eval_on_selector_all("#screen-walk dt:not([hidden])", "ds => ds.map(d => d.textContent)")
             out["status"] = await page.text_content("#st-conn")
+            await page.wait_for_function("document.getElementById('st-level').textContent !== 'non ancora noto'",
+                                         timeout=10_000)
+            out["floor"] = await page.text_content("#st-level")
             out["notes"] = await page.eval_on_selector_all("#notes-list li", "ls => ls.map(l => l.textContent)")
             await _audit(page, "italian-walk", shots, out["axe"])
             out["speech"] = await page.evaluate("window.__spy.speech.map((u) => [u.text, u.lang])")
@@ -81,6 +84,7 @@ def test_the_page_in_italian_shows_and_speaks_italian(tmp_path):
     assert out["buttons"] == ["Ripeti l'ultima indicazione", "Dove sono?", "Riprendi la guida", "Cambia destinazione",
                               "Termina la guida"]
     assert out["labels"] == ["Nastro", "Distanza rimanente", "Piano", "Connessione"] and out["status"] == "attiva"
+    assert out["floor"] == "Piano terra"  # the server's state names the floor in the session's language
     assert any("barometro" in n for n in out["notes"]), out["notes"]
     heard = dict(out["speech"])
     assert heard.get("Guida in pausa. Tocca Riprendi la guida per continuare.") == "it"
