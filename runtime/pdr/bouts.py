@@ -8,6 +8,17 @@ steady period and similar size. The gate keeps a candidate only inside a walking
 * **Calm start.** A candidate that comes less than ``calm_lead_s`` after the phone was last calm
   (the activity classifier's sigma below its still threshold) starts a bout at once: someone who
   stood still and walks off (the paper's use) loses no step and gets it without delay.
+* **Walk-off start.** A walk-off can be slower than that: after a turn on the spot, or cautiously,
+  the first one or two steps are short and slow, under the amplitude threshold, and the first
+  candidate comes 2-2.6 s after the phone stopped being calm (the one-hour soak: every walk-off
+  after its 180 deg turnarounds). Candidates waiting since the phone was calm, the first less than
+  ``walkoff_lead_s`` (the calm lead plus one slowest step period) after it, start a bout as soon
+  as ``walkoff_steps`` of them walk from that first one on: periods within
+  ``min_period_s..max_period_s``, strides at most ``max_period_ratio`` apart, ranges at most
+  ``keep_amp_ratio`` apart (a walk-off's first step is smaller than the ones after it). They are
+  released together with their own times. Further from a calm phone, or when the run since the calm
+  does not walk from its first candidate (a turn's wobble, handling), the rhythm start below
+  decides, with more candidates.
 * **Rhythm start.** Otherwise candidates wait: the last ``confirm_steps`` of them start a bout when
   their rhythm is walking: each period within ``min_period_s..max_period_s``, the strides (two
   steps, ``t[i] - t[i-2]``: a phone in a trouser pocket or a swinging hand alternates long and
@@ -18,6 +29,10 @@ steady period and similar size. The gate keeps a candidate only inside a walking
   on the same rhythm under the bounds that keep a bout was tried, for walkers who hesitate: the
   one-hour soak then counted the steps of turns on the spot as walked, ran 1.9-2.3 m ahead after
   stops with turns and re-routed three times.)
+* **First step of a bout.** Its ``period_s`` is the time since the last *counted* step (NaN when
+  there was none), as :class:`runtime.values.StepEvent` says, not since a candidate that was
+  forgotten: the tracker tells a walk-off after standing by it (it measures the start-up walk
+  with the flow and does not walk the turn made on the spot as a curve).
 * **Stale and calm.** Waiting candidates older than the bout gap cannot be part of a rhythm with
   a new one, and candidates still waiting when the phone becomes calm never will be: both are
   forgotten, so that they no longer keep the calm start of the next walk from happening. (Counting
@@ -40,6 +55,7 @@ steady period and similar size. The gate keeps a candidate only inside a walking
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import statistics
@@ -59,6 +75,9 @@ class BoutConfig:
 
     Attributes:
         calm_lead_s: a candidate this soon after a calm phone starts a bout at once [s].
+        walkoff_lead_s: candidates from one this soon after a calm phone on start a bout once
+            ``walkoff_steps`` of them walk [s].
+        walkoff_steps: walking candidates that start a bout from a calm phone's walk-off [-].
         confirm_steps: candidates whose rhythm starts a bout out of motion [-].
         min_period_s, max_period_s: step periods that can be walking [s].
         max_period_ratio: longest / shortest stride among the confirming candidates [-].
@@ -72,6 +91,8 @@ class BoutConfig:
     """
 
     calm_lead_s: float = 1.5
+    walkoff_lead_s: float = 3.0  # calm_lead_s + max_period_s: one more (slowest) step under the threshold
+    walkoff_steps: int = 3
     confirm_steps: int = 5
     min_period_s: float = 0.25
     max_period_s: float = 1.5
@@ -100,6 +121,8 @@ class BoutGate:
         self._amps: deque[float] = deque(maxlen=self.config.amp_memory)
         self._recent: deque[tuple[float, float]] = deque(maxlen=self.config.confirm_steps)  # (t, amp) in the bout
         self._pending: deque[tuple[StepEvent, float]] = deque()
+        self._walkoff = False  # the waiting candidates are a calm phone's walk-off, from its first one
+        self._first = False  # the next counted step is a bout's first
 
     def shift_times(self, delta_s: float) -> None:
         """The clock was set back by ``-delta_s``: forget the waiting candidates, move the last time."""
@@ -130,11 +153,12 @@ class BoutGate:
         elif not self._pending and t - calm_t <= cfg.calm_lead_s:
             self._start()
             return (self._count(step, amp),)
-        return self._wait(step, amp)
+        return self._wait(step, amp, t - calm_t <= cfg.walkoff_lead_s)
 
     def _start(self) -> None:
         self.in_bout = True
         self.bouts += 1
+        self._first = True
         self._amps.clear()
         self._recent.clear()
 
@@ -147,6 +171,10 @@ class BoutGate:
         return _rhythmic(items, cfg.min_period_s, math.inf, cfg.keep_period_ratio, cfg.keep_amp_ratio)
 
     def _count(self, step: StepEvent, amp: float) -> tuple[StepEvent, float]:
+        if self._first:  # the time since the last counted step, not since a forgotten candidate
+            self._first = False
+            since = step.t_s - self._last_t
+            step = dataclasses.replace(step, period_s=since if math.isfinite(since) else math.nan)
         if math.isfinite(step.period_s) and step.period_s <= self.config.max_period_s:
             self._period_s = step.period_s
         self._last_t = step.t_s
@@ -154,14 +182,22 @@ class BoutGate:
         self._recent.append((step.t_s, amp))
         return step, amp
 
-    def _wait(self, step: StepEvent, amp: float) -> tuple[tuple[StepEvent, float], ...]:
-        """Queue the candidate; when the last ``confirm_steps`` walk, start a bout and release the run."""
+    def _wait(self, step: StepEvent, amp: float, near_calm: bool) -> tuple[tuple[StepEvent, float], ...]:
+        """Queue the candidate; when the walk-off since a calm phone walks, or the last
+        ``confirm_steps`` do, start a bout and release the run."""
         cfg = self.config
         pending = self._pending
+        if not pending:
+            self._walkoff = near_calm
         pending.append((step, amp))
         if len(pending) > cfg.confirm_steps:
             pending.popleft()
             self.refused += 1
+            self._walkoff = False  # its first candidate is gone
+        if self._walkoff and len(pending) >= cfg.walkoff_steps:
+            items = [(s.t_s, a) for s, a in pending]
+            if _rhythmic(items, cfg.min_period_s, cfg.max_period_s, cfg.max_period_ratio, cfg.keep_amp_ratio):
+                return self._release(len(pending))
         if len(pending) < cfg.confirm_steps or not self._walks(len(pending) - cfg.confirm_steps, cfg.confirm_steps):
             return _NONE
         return self._release(cfg.confirm_steps)
