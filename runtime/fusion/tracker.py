@@ -62,6 +62,7 @@ FLOW_MEMORY_S = 8.0  # [s] how much flow history is kept (a stop's catch-up look
 CATCH_UP_MIN_M = 0.2  # [m] least flow distance since the last step that a stop adds to the position
 CATCH_UP_MAX_MPS = 2.5  # [m/s] flow pairs faster than this (either way) are not walking: left out
 CATCH_UP_SIGMA_FRAC = 0.3  # [1] noise of the catch-up, as a share of its distance
+TAPE_MOVES_KEPT = 32  # tape updates' position changes kept since the last step (FIRST_STEP_WINDOW_S at 10 Hz: 15)
 FLOW_WAIT_S = 0.3  # [s] longest wait after a step for the flow to cover it (then: what came)
 FRAME_MEMORY = 400  # frame times kept (20 s at 20 Hz) to tell an IMU stall from a clock jump
 GAP_EDGE_S = 0.1  # [s] frames this close to the end of an IMU gap do not prove that time passed
@@ -103,7 +104,8 @@ class Tracker:
         self._t_heading = float(t_s)
         self._turn_rad = 0.0
         self._odometry = FlowOdometry(FLOW_MEMORY_S)
-        self._flow_wait: tuple[float, float, bool] | None = None  # (t0_s, t1_s, first) of the step awaiting flow
+        self._flow_wait: tuple[float, float, bool, float] | None = None  # (t0_s, t1_s, first, slid_m) of the step awaiting flow
+        self._tape_moves: deque[tuple[float, float, float]] = deque(maxlen=TAPE_MOVES_KEPT)  # (t_s, dx, dy) since the last step
         self._frame_times: deque[float] = deque(maxlen=FRAME_MEMORY)  # [s] recent camera frame times
         self._last_tape_t = -math.inf
         self._t_step = -math.inf  # [s] time of the last step event
@@ -223,7 +225,9 @@ class Tracker:
         self._frame_times = deque((t + jump_s for t in self._frame_times), maxlen=FRAME_MEMORY)
         self._odometry.shift(jump_s)
         if self._flow_wait is not None:
-            self._flow_wait = (self._flow_wait[0] + jump_s, self._flow_wait[1] + jump_s, self._flow_wait[2])
+            t0, t1, first, slid = self._flow_wait
+            self._flow_wait = (t0 + jump_s, t1 + jump_s, first, slid)
+        self._tape_moves.clear()
         self.ekf.count("clock_jump", "used")
 
     def _coast(self, gap_s: float, walked_s: float) -> None:
@@ -280,6 +284,7 @@ class Tracker:
         self.ekf.predict(x_next, np.eye(m.DIM), Q)
         self.blind_m = 0.0
         self._t_step = t_s
+        self._tape_moves.clear()
         self.ekf.count("catch_up", "used")
 
     def _on_step(self, ev: StepEvent) -> None:
@@ -301,12 +306,29 @@ class Tracker:
         self.step_times.append(ev.t_s)
         self._lead_cap_m = float(x_next[m.IS]) if first else math.inf
         if self.mode == "fused":  # measured once the flow has covered the step (at most a pair later)
-            self._flow_wait = (max(ev.t_s - (FIRST_STEP_WINDOW_S if first else ev.period_s), self._t_step), ev.t_s, first)
+            t0 = max(ev.t_s - (FIRST_STEP_WINDOW_S if first else ev.period_s), self._t_step, self._t_fix if first else -math.inf)
+            self._flow_wait = (t0, ev.t_s, first, self._slid_since(t0) if first else 0.0)
             if self._odometry.end_s >= ev.t_s:
                 self._flow_update()
         self._t_step = ev.t_s
+        self._tape_moves.clear()
         if not first:
             self._period_s = max(ev.period_s, 0.25)
+
+    def _slid_since(self, t0_s: float) -> float:
+        """How far the tape updates since ``t0_s`` have moved the position along the heading [m] (>= 0).
+
+        Between a stand and the first step the state does not move, but a walker who walks off a
+        little askew of the tape changes the offset the camera sees, and with the along-track
+        uncertainty a stop leaves (its catch-up) the tape updates slide the position along the walk
+        (the soak's walk-offs from the toilets' dead end: 1.2 m before the first step). The first
+        step's flow covers that walk too: only the rest of it is added (else the track ran 1.1-1.8 m
+        ahead).
+        """
+        g = float(self.ekf.x[m.IG])
+        c, sn = math.cos(g), math.sin(g)
+        slid = sum(dx * c + dy * sn for t, dx, dy in self._tape_moves if t >= t0_s)
+        return max(slid, 0.0)
 
     # ------------------------------------------------------------------ flow
 
@@ -328,10 +350,12 @@ class Tracker:
         """The flow over the waiting step's window measures ``s`` (:func:`odometry.step_measurement`)."""
         if self._flow_wait is None:
             return
-        t0, t1, first = self._flow_wait
+        t0, t1, first, slid = self._flow_wait
         self._flow_wait = None
         z, var, refused = step_measurement(self._odometry, self.config, (t0, t1), float(self.ekf.x[m.IS]),
                                            self._period_s, first)
+        if z is not None and slid > 0.0:  # the tape updates moved the position over part of it already
+            z = max(z - slid, 0.0)
         for _ in range(refused):
             self.ekf.count("flow_pair", "gated")
         # (as update("flow", [z], h_step, H_step, [[var]]), value for value, in floats)
@@ -382,10 +406,14 @@ class Tracker:
             if flipped is None:  # looked up once per edge (Venue.edge is a scan)
                 flipped = self._flipped[tape.edge_id] = left_color_flipped(self.venue, tape.edge_id)
         theta = tape.bearing_rad + (math.pi if flipped else 0.0)
+        x0, y0 = float(self.ekf.x[m.IX]), float(self.ekf.x[m.IY])
         if self.mode == "quantized":
             self._quantized_update(obs, tape, theta)
         else:
             self._tape_update(obs, tape, theta)
+        dx, dy = float(self.ekf.x[m.IX]) - x0, float(self.ekf.x[m.IY]) - y0
+        if dx or dy:
+            self._tape_moves.append((obs.t_s, dx, dy))
         return True
 
     def _tape_update(self, obs: TapeObservation, tape: TapePosition, theta: float) -> None:
