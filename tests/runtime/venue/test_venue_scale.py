@@ -147,3 +147,31 @@ def test_fast_pair_check_equals_the_full_one(seed, monkeypatch):
 def test_campus_validates_without_errors():
     problems = validate_venue(campus_venue(1000))
     assert not [p for p in problems if p.severity == "error"]
+
+
+class _ScanCounting(tuple):
+    """A venue section that counts how often it is walked through from the start (a scan)."""
+
+    def __iter__(self):
+        self.scans = getattr(self, "scans", 0) + 1
+        return super().__iter__()
+
+
+def test_f7_a_route_along_thousands_of_tapes_scans_the_edges_a_bounded_number_of_times():
+    """F7: `arianna route` on big venues (10k nodes 20 s, 30k 98 s, 60k > 600 s): Venue.edge() scanned
+    every edge at each lookup, once per piece of the route and more (17.7 of 33 s). Here a corridor
+    of 2 000 tapes, all on the route: the route and its instructions, as the command computes them,
+    may walk through the edges a few times, not once per tape (the scan did 2 000+)."""
+    from runtime.guidance.wording import route_instructions
+
+    n = 2000
+    nodes = tuple(Node(f"n{i}", float(i % 100 if i // 100 % 2 == 0 else 99 - i % 100), 3.0 * (i // 100))
+                  for i in range(n))
+    edges = _ScanCounting(Edge(f"e{i}", f"n{i}", f"n{i + 1}") for i in range(n - 1))
+    venue = Venue(id="corridor", name="Corridor", nodes=nodes, edges=edges)
+    graph = VenueGraph(venue)
+    before = getattr(edges, "scans", 0)
+    route = graph.route("n0", f"n{n - 1}")
+    steps = route_instructions(graph, route, venue, goal_ref=f"n{n - 1}")
+    assert len(route.pieces) == n - 1 and steps
+    assert edges.scans - before <= 3, edges.scans - before
