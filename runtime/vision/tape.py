@@ -226,8 +226,11 @@ class TapeDetector:
             searched = self._junction(t_s, frame, fit, models, obs)
             junction, found = searched
             bent_tape = found >= 2  # a corner's two pieces are tape, whatever the other branches are
-        if (obs.visible and junction is None and not bent_tape
-                and not self._is_tape(t_s, frame, fit, prior, models)
+        passed = (self._is_tape(t_s, frame, fit, prior, models)
+                  if obs.visible and junction is None and not bent_tape else None)
+        if passed is not None:
+            obs = passed  # the fit's own, or its main blobs' when specks spoiled it
+        elif (obs.visible and junction is None and not bent_tape
                 and not (not fit.straight  # the search's answer when it ran already (the same fit: the same answer)
                          and (searched or self._junction(t_s, frame, fit, models, obs))[1] >= 2)):
             # tape colours, but the whole is no band of tape: one of its pieces may be (two tapes in
@@ -259,23 +262,34 @@ class TapeDetector:
         return 2.0 * self.band_width_m if obs.order_resolved else self.band_width_m
 
     def _is_tape(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
-                 models: tuple[ColorModel, ColorModel]) -> bool:
-        """The colour fit passes the band evidence (:func:`tape_check.tape_ok`) on the sampled grid, or,
-        when specks of the tape's colours beside it spoil its width, the fit of its main blobs does."""
+                 models: tuple[ColorModel, ColorModel]) -> TapeObservation | None:
+        """The observation of the tape when the colour fit passes the band evidence
+        (:func:`tape_check.tape_ok`) on the sampled grid -- the fit's own -- or, when specks of the
+        tape's colours beside it spoil its width, the fit of its main blobs does -- that fit's (the
+        whole blob's line and width are the specks' as much as the tape's: on the real DeepPiCar
+        video a fit 0.56 m wide across the floor was reported for 48 mm tape so) --; None when not.
+
+        Not done (it changes the demo walk's events and moves eval figures by a hair, see issue 18's
+        closing note): trying the main blobs' straight band before the whole blob's curved or bent
+        pieces. A speck far off in the view does not stop those pieces being bands, but it turns the
+        whole blob's line: a rendered straight tape with one 4 cm speck near the view's far corner is
+        reported 5-10 deg and 4-5 cm off, 0.4-0.5 m wide, where its main blob's line is the tape's.
+        """
         o = fit.observation
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
         width = self._tape_width(o)
         if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m, fit.union_moments()):
-            return True
+            return o
         if (self._one_piece(union, width)
                 and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
-            return True
+            return o
         blobs, again = self._main_fit(t_s, frame, fit, prior, models, union)
         if again is None:
-            return False
+            return None
         a = again.observation
-        return a.visible and tape_ok(self.color_grid, blobs, a.angle_rad, self._tape_width(a), self.band_width_m,
-                                     a.band_width_m, again.union_moments())
+        ok = a.visible and tape_ok(self.color_grid, blobs, a.angle_rad, self._tape_width(a), self.band_width_m,
+                                   a.band_width_m, again.union_moments())
+        return a if ok else None
 
     def _main_fit(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                   models: tuple[ColorModel, ColorModel], union: np.ndarray) -> tuple[np.ndarray, ColorTapeFit | None]:
@@ -383,7 +397,7 @@ class TapeDetector:
         old, self.models = self.models, (out[0], out[0])
         again, used = self._color(t_s, frame.sampled_hsv, prior, fall_back=False, masks=(out[1], out[1]))
         self.models = old
-        if again.observation.visible and (self._is_tape(t_s, frame, again, prior, used) or (
+        if again.observation.visible and (self._is_tape(t_s, frame, again, prior, used) is not None or (
                 again.branching and self._junction(t_s, frame, again, used, again.observation)[0] is not None)):
             self.n_resampled += 1
             return again, used, True

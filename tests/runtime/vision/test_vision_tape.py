@@ -289,3 +289,21 @@ def test_the_geometric_scheme_through_a_wide_lens_needs_the_lens_in_the_model() 
                 assert abs(obs.offset_m - want_offset) < 0.01
     assert max(errs["lens"]) < 0.8, errs["lens"]
     assert max(errs["pinhole"]) > 1.5 and np.median(errs["pinhole"]) > 2.0 * np.median(errs["lens"]), errs
+
+
+def test_when_only_the_main_blobs_are_a_band_their_line_is_reported(monkeypatch) -> None:
+    """A straight tape and a 4 cm speck of its colour near the view's far corner: the whole blob is no
+    straight band (0.5 m wide, its line 8 deg off). With the bent-tape test out of the way (it would pass
+    the whole blob here: see TapeDetector._is_tape), the evidence passes on the main blob alone, and
+    the line reported is that blob's, not the whole one's (the real DeepPiCar video's frame 36 was
+    reported 0.56 m wide so)."""
+    import runtime.vision.tape as tape_module
+
+    monkeypatch.setattr(tape_module, "bent_ok", lambda *a: False)
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    speck = TapeRay(0.7, 1.0, 0.3, length_m=0.04, both_ways=False, band_width_m=0.03)
+    img = render(CAM, Scene([tape, speck]), 0.0, 0.0, math.pi / 2 + 0.1)
+    want_angle, want_offset = expected_tape(tape, 0.0, 0.0, math.pi / 2 + 0.1)
+    obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
+    assert obs.visible and _err_deg(obs.angle_rad, want_angle) < 0.5 and abs(obs.offset_m - want_offset) < 0.01
+    assert abs(obs.band_width_m - 0.05) < 0.01
