@@ -500,9 +500,11 @@ __all__ += ["trace_to"]
 
 def _connector_fields(venue: Venue, kind: str, nodes: list[str], *, name: str, steps: int, handrail: str,
                       bidirectional: bool | None, door: str, call: str, buttons: str, wait_s: float, length_m: float,
-                      text: str) -> dict[str, Any]:
+                      text: str, i18n: tuple = ()) -> dict[str, Any]:
     """The checked fields of a connector (what :func:`add_connector` and :func:`edit_connector` refuse in
-    the form's words: what the validator would call an error about the connector itself)."""
+    the form's words: what the validator would call an error about the connector itself); ``i18n``: its
+    texts in the venue's other languages (a lift's call and buttons ones dropped for other kinds, as the
+    texts themselves are)."""
     if not venue.levels:
         raise EditError("connectors join levels, but this venue has one floor",
                         hint="add `levels:` to venue.yaml first (venues/README.md, Levels and connectors)")
@@ -544,18 +546,20 @@ def _connector_fields(venue: Venue, kind: str, nodes: list[str], *, name: str, s
     return dict(kind=kind, nodes=tuple(ids), name=name.strip(), steps=int(steps) if kind == "stairs" else 0,
                 handrail=handrail if not lift else "", bidirectional=two_way, door=door if lift else "behind",
                 call=call.strip() if lift else "", buttons=buttons.strip() if lift else "",
-                wait_s=float(wait_s) if lift else 30.0, length_m=float(length_m) if not lift else 0.0, text=text.strip())
+                wait_s=float(wait_s) if lift else 30.0, length_m=float(length_m) if not lift else 0.0, text=text.strip(),
+                i18n=tuple(sorted((f, code, t.strip()) for f, code, t in i18n if t.strip() and (lift or f not in ("call", "buttons")))))
 
 
 def add_connector(venue: Venue, kind: str, nodes: list[str], *, name: str = "", steps: int = 0, handrail: str = "",
                   bidirectional: bool | None = None, door: str = "behind", call: str = "", buttons: str = "",
-                  wait_s: float = 30.0, length_m: float = 0.0, text: str = "") -> tuple[Venue, str]:
+                  wait_s: float = 30.0, length_m: float = 0.0, text: str = "", i18n: tuple = ()) -> tuple[Venue, str]:
     """Add a lift (``nodes``: its stops, one per level) or stairs / escalator / ramp (``nodes``:
     from, to) to a venue with levels; returns (venue, new id ``<kind><k>``). Refused here: unknown
     nodes, nodes on no level or two on one level, a wrong count; the venue's other rules (a tape
-    to each end, its kind ``end``, every level reachable) are the validator's: the panel lists them."""
+    to each end, its kind ``end``, every level reachable) are the validator's: the panel lists them.
+    ``i18n``: its texts in the venue's other languages, (field, language, text) triples."""
     values = _connector_fields(venue, kind, nodes, name=name, steps=steps, handrail=handrail, bidirectional=bidirectional,
-                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text)
+                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text, i18n=i18n)
     used = _all_ids(venue)
     k = 1
     while f"{kind}{k}" in used:
@@ -566,12 +570,14 @@ def add_connector(venue: Venue, kind: str, nodes: list[str], *, name: str = "", 
 
 def edit_connector(venue: Venue, connector_id: str, kind: str, nodes: list[str], *, name: str = "", steps: int = 0,
                    handrail: str = "", bidirectional: bool | None = None, door: str = "behind", call: str = "",
-                   buttons: str = "", wait_s: float = 30.0, length_m: float = 0.0, text: str = "") -> Venue:
+                   buttons: str = "", wait_s: float = 30.0, length_m: float = 0.0, text: str = "",
+                   i18n: tuple | None = None) -> Venue:
     """Change every field of connector ``connector_id`` (its id stays: ``rename`` changes it), checked
-    as :func:`add_connector` checks a new one."""
-    element(venue, "connector", connector_id)
+    as :func:`add_connector` checks a new one; ``i18n``: its texts in the other languages (None: kept)."""
+    old = element(venue, "connector", connector_id)
     values = _connector_fields(venue, kind, nodes, name=name, steps=steps, handrail=handrail, bidirectional=bidirectional,
-                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text)
+                               door=door, call=call, buttons=buttons, wait_s=wait_s, length_m=length_m, text=text,
+                               i18n=old.i18n if i18n is None else i18n)
     return update(venue, "connector", connector_id, **values)
 
 

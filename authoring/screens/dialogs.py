@@ -61,9 +61,13 @@ class FormScreen(ModalScreen[bool]):
         Binding("enter", "submit", "OK", show=False),  # reached from a check box or a button-less focus
     ]
 
-    def __init__(self, title: str, fields: list[Field], on_submit: Callable[[dict[str, str | bool]], None], note: str = "") -> None:
+    def __init__(self, title: str, fields: list[Field], on_submit: Callable[[dict[str, str | bool]], None], note: str = "",
+                 check: Callable[[list[Field], dict[str, str | bool]], str] | None = None) -> None:
+        """``check(fields, values)``: a notice on what is typed so far (not a refusal: OK still applies),
+        shown under the fields as they change, e.g. a translation left as it was when its text changed."""
         super().__init__()
-        self.title_text, self.fields, self.on_submit, self.note = title, fields, on_submit, note
+        self.title_text, self.fields, self.on_submit, self.note, self.check = title, fields, on_submit, note, check
+        self.notice = ""
 
     def compose(self) -> ComposeResult:
         with Vertical(id="form"):
@@ -84,6 +88,9 @@ class FormScreen(ModalScreen[bool]):
                             yield Input(value=str(f.value), compact=True, id=f"f-{f.name}")
                     if f.help:
                         yield Label(Text(f.help), classes="field-help")
+            notice = Static("", id="form-notice")
+            notice.display = False
+            yield notice
             yield Static("", id="form-error")
             with Horizontal(id="form-buttons"):
                 yield Button("OK (enter)", variant="primary", compact=True, id="ok")
@@ -99,7 +106,9 @@ class FormScreen(ModalScreen[bool]):
         """Let the fields scroll in what the screen leaves after the title, note, error and buttons (80x24 too)."""
         form = self.query_one("#form")
         fields = self.query_one("#form-fields")
-        others = sum(w.outer_size.height for w in form.children if w is not fields)
+        # the notice by its wrapped text: just shown, it is not laid out yet (its height still 0)
+        said = len(Text(self.notice).wrap(self.app.console, max(form.content_region.width, 1))) if self.notice else 0
+        others = sum(w.outer_size.height for w in form.children if w is not fields and w.id != "form-notice") + said
         room = self.size.height - others - form.styles.gutter.height - 1
         fields.styles.max_height = max(room, 3)
 
@@ -112,6 +121,29 @@ class FormScreen(ModalScreen[bool]):
             else:
                 out[f.name] = widget.value if f.kind != "text" else widget.value.strip()
         return out
+
+    def _recheck(self) -> None:
+        if self.check is None or not self.is_mounted:
+            return
+        notice = self.check(self.fields, self.values())
+        if notice != self.notice:
+            self.notice = notice
+            widget = self.query_one("#form-notice", Static)
+            widget.update(Text(notice))
+            widget.display = bool(notice)
+            self.call_after_refresh(self._refit_keeping_focus)
+
+    def _refit_keeping_focus(self) -> None:
+        """The fields' box shrinks (or grows) by the notice: the field being typed in stays in view."""
+        self._fit_fields()
+        if self.focused is not None:
+            self.call_after_refresh(self.focused.scroll_visible, animate=False)
+
+    def on_input_changed(self, event: Input.Changed) -> None:
+        self._recheck()
+
+    def on_text_area_changed(self, event: TextArea.Changed) -> None:
+        self._recheck()
 
     def action_submit(self) -> None:
         try:

@@ -282,7 +282,14 @@ class EditorScreen(Screen):
                         self.notify("\n".join(said[:3]) + (f"\n(+{len(said) - 3} more in the problems panel)" if len(said) > 3 else ""),
                                     title=f"{new_id}: {len(said)} problem(s)", severity="warning", markup=False, timeout=10)
 
-        self.app.push_screen(FormScreen(title, fields, submit, note), done)
+        screen = FormScreen(title, fields, submit, note, check=forms.stale_translations)
+
+        def done_and_said(ok: bool | None) -> None:
+            done(ok)
+            if ok and made and screen.notice:  # said in the form; said again once it is closed
+                self.notify(screen.notice, title="other languages", severity="warning", markup=False, timeout=10)
+
+        self.app.push_screen(screen, done_and_said)
 
     def _need(self, kind: str) -> str | None:
         if self.selection and self.selection[0] == kind:

@@ -17,10 +17,10 @@ from authoring.model import edits
 from authoring.model.session import EditSession
 from authoring.screens.dialogs import Field
 from runtime.venue.fields import LANGUAGE_CODE
-from runtime.venue.i18n import text_in, with_texts
+from runtime.venue.i18n import with_texts
 from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
 
-__all__ = ["BEARING_NOTE", "connector_form", "connector_problems", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
+__all__ = ["BEARING_NOTE", "connector_form", "connector_problems", "stale_translations", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
 
 Form = tuple[str, list[Field], str, Callable[[EditSession, dict[str, Any]], str | None]]
 BEARING_NOTE = (
@@ -159,9 +159,40 @@ LANG_SEP = "__"  # a form field "name__it": the name in Italian
 
 
 def _lang_fields(venue: Venue, holder: Any, field: str, label: str, kind: str = "text") -> list[Field]:
-    """The field in each of the venue's other languages ("name [it]"), after the default one."""
-    return [Field(f"{field}{LANG_SEP}{code}", f"{label} [{code}]", text_in(holder, field, code, venue.language) if code != venue.language else "", kind)
+    """The field in each of the venue's other languages ("name [it]"), after the default one: its
+    translation, empty when it has none (not the default language's text, which OK would then save
+    as the translation: the validator's missing-translation warning gone, the English said as Italian)."""
+    return [Field(f"{field}{LANG_SEP}{code}", f"{label} [{code}]", _translation(holder, field, code), kind)
             for code in venue.spoken_languages[1:]]
+
+
+def _translation(holder: Any, field: str, code: str) -> str:
+    return next((text for f, c, text in getattr(holder, "i18n", ()) if f == field and c == code), "")
+
+
+def stale_translations(fields: list[Field], values: dict[str, Any]) -> str:
+    """A notice when a text was changed in the default language but its text in another language,
+    there before, was left as it was (an Italian visitor would hear the old instruction): what the
+    form shows under its fields. A notice, not a refusal: the translation may still be right."""
+    from runtime.guidance.i18n import LANGUAGE_NAMES
+
+    before = {f.name: f.value for f in fields}
+    said = []
+    for f in fields:
+        if LANG_SEP not in f.name:
+            continue
+        field, code = f.name.split(LANG_SEP, 1)
+        if field not in values or f.name not in values or not str(f.value).strip():
+            continue
+        if _same(values[field], before[field]) or not _same(values[f.name], f.value):
+            continue
+        label = f.label.rsplit(" [", 1)[0]
+        said.append(f"{label}: the {LANGUAGE_NAMES.get(code, code)} text [{code}] was not changed: check it still says the same.")
+    return "\n".join(said)
+
+
+def _same(a: Any, b: Any) -> bool:
+    return " ".join(str(a).split()) == " ".join(str(b).split())
 
 
 def _label(venue: Venue, label: str) -> str:
@@ -456,7 +487,7 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
     the two ends of stairs, an escalator or a ramp; ``direction`` says which end is ``from`` (the
     handrail side is as walked from->to, an escalator runs from->to)."""
     from runtime.venue.levels import levels_by_ordinal
-    from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES
+    from runtime.venue.model import CONNECTOR_KINDS, DOOR_SIDES, HANDRAIL_SIDES, Connector
 
     old = venue.connector(connector_id) if connector_id else None
     levels = levels_by_ordinal(venue)
@@ -487,8 +518,10 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
         if a in ordinal and b in ordinal and ordinal[a] > ordinal[b]:
             direction = "down"
     kind = old.kind if old is not None else "lift"
+    blank = old if old is not None else Connector("", kind, ())  # a new one: no text in any language yet
     fields = [Field("kind", "kind", kind, "select", CONNECTOR_KINDS),
-              Field("name", "spoken name (optional)", old.name if old else "", help="empty: the lift, the stairs")]
+              Field("name", _label(venue, "spoken name (optional)"), old.name if old else "", help="empty: the lift, the stairs"),
+              *_lang_fields(venue, blank, "name", "spoken name (optional)")]
     for lv in levels:
         fields.append(Field(f"at_{lv.id}", f"level {lv.id} ({lv.name}): node", by_level[lv.id],
                             help="lift: door; empty: no stop"))
@@ -505,12 +538,17 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
         Field("door", "lift: way out", old.door if old else "behind", "select", DOOR_SIDES,
               help="facing into the car"),
         Field("wait", "lift: usual wait [s]", f"{old.wait_s:g}" if old else "30"),
-        Field("call", "lift: call button", old.call if old else "", "long", help="said at its door"),
-        Field("buttons", "lift: floor buttons", old.buttons if old else "", "long", help="said inside the car"),
-        Field("text", "also said at its start", old.text if old else "", "long", help="e.g. A landing half way."),
+        Field("call", _label(venue, "lift: call button"), old.call if old else "", "long", help="said at its door"),
+        *_lang_fields(venue, blank, "call", "lift: call button", "long"),
+        Field("buttons", _label(venue, "lift: floor buttons"), old.buttons if old else "", "long", help="said inside the car"),
+        *_lang_fields(venue, blank, "buttons", "lift: floor buttons", "long"),
+        Field("text", _label(venue, "also said at its start"), old.text if old else "", "long", help="e.g. A landing half way."),
+        *_lang_fields(venue, blank, "text", "also said at its start", "long"),
     ]
 
     def apply(s: EditSession, v: dict[str, Any]) -> str:
+        v = dict(v)  # the per-language texts ("call__it") become the connector's i18n, as a POI's do
+        i18n = _take_texts(s.venue, s.venue.connector(old.id) if old is not None else blank, v).i18n
         steps_text = str(v["steps"]).strip()
         if steps_text and not steps_text.isdigit():
             raise EditError(f"steps must be a whole number, got {steps_text!r}")
@@ -532,7 +570,7 @@ def connector_form(venue: Venue, node_id: str = "", connector_id: str = "") -> F
         length = _num(v, "length", "length [m]") if str(v["length"]).strip() else 0.0
         handrail = v["handrail"] if v["kind"] != "lift" and v["handrail"] != "unknown" else ""
         common = dict(name=v["name"], steps=int(steps_text or 0), handrail=handrail, bidirectional=not v["one_way"],
-                      door=v["door"], call=v["call"], buttons=v["buttons"], wait_s=wait, length_m=length, text=v["text"])
+                      door=v["door"], call=v["call"], buttons=v["buttons"], wait_s=wait, length_m=length, text=v["text"], i18n=i18n)
         if old is None:
             return s.apply("add connector", edits.add_connector, v["kind"], nodes, **common)
         s.apply(f"edit connector {old.id}", edits.edit_connector, old.id, v["kind"], nodes, **common)

@@ -102,10 +102,12 @@ def describe_connector(venue: Venue, k, problems: list | None = None) -> Text:
         lv = levels.get(n.level)
         return f"level {n.level} {lv.name if lv else '(unknown level)'}: {nid}" + (f" {n.name}" if n.name else "")
 
-    lines = [f"name: {k.spoken_name}" + ("" if k.name else " (default)")]
+    lines = [f"name: {k.spoken_name}" + ("" if k.name else " (default)"), *_translations(k, "name", "name")]
     if k.kind == "lift":
         lines += ["stops:"] + [f"  {at(n)}" for n in k.nodes]
-        lines += [f"way out: {k.door}", f"usual wait: {k.wait_s:g} s", f"call button: {k.call or '-'}", f"floor buttons: {k.buttons or '-'}"]
+        lines += [f"way out: {k.door}", f"usual wait: {k.wait_s:g} s", f"call button: {k.call or '-'}",
+                  *_translations(k, "call", "call button"), f"floor buttons: {k.buttons or '-'}",
+                  *_translations(k, "buttons", "floor buttons")]
     else:
         lines += [f"from {at(k.nodes[0])}", f"to {at(k.nodes[-1])}"] if k.nodes else ["no nodes"]
         ways = "both ways" if len(connector_ends(k)) == 2 else "from -> to only"
@@ -117,6 +119,7 @@ def describe_connector(venue: Venue, k, problems: list | None = None) -> Text:
             lines.append(f"length: {k.length_m:g} m")
     if k.text:
         lines.append(f"also said: {k.text}")
+    lines += _translations(k, "text", "also said")
     mine = {k.id, *k.nodes}
     found = [p for p in (validate_venue(venue) if problems is None else problems) if p.element in mine or p.code == "level-unreachable"]
     text = Text.assemble((f"{k.kind} {k.id}", "bold"), "\n", "\n".join(lines))

@@ -16,6 +16,7 @@ from authoring.widgets.map_canvas import MapCanvas
 from authoring.widgets.map_render import CONNECTOR_GLYPHS, render_map
 from authoring.widgets.validation import ValidationPanel
 from authoring_tui_helpers import drive, fill, keys
+from runtime.venue.i18n import localize
 from runtime.venue.loader import check_venue
 
 VENUES_DIR = Path(__file__).resolve().parents[2] / "venues"
@@ -59,19 +60,18 @@ def test_make_a_lift_between_two_levels_save_reopen_and_validate(tmp_path):
         assert isinstance(form, FormScreen)
         # the door upstairs is right above this one: filled in
         assert form.query_one("#f-at_0").value == "lift_0" and form.query_one("#f-at_1").value == "lift_1"
+        # the library is spoken in English and Italian: each text has its Italian field, empty for a new lift
+        assert form.query_one("#f-call__it").text == "" and form.query_one("#f-name__it").value == ""
         await fill(app, pilot, door="ahead", wait="40", call="The call button is left of the door.",
-                   buttons="Buttons on the right, with braille.")
+                   buttons="Buttons on the right, with braille.", call__it="Il pulsante di chiamata è a sinistra della porta.",
+                   buttons__it="Pulsanti a destra, con il braille.")
         assert isinstance(app.screen, EditorScreen)
         lift = app.screen.session.venue.connector("lift1")
         assert (lift.kind, lift.nodes, lift.door, lift.wait_s) == ("lift", ("lift_0", "lift_1"), "ahead", 40.0)
         assert app.screen.selection == ("connector", "lift1")
         text = _inspector(app)
-        # the library is spoken in English and Italian: the new lift's English-only texts are said
-        # to lack their Italian (the form edits the default language only), nothing else
-        assert "level 1 First floor: lift_1" in text
-        said = [line for line in text.splitlines() if line.startswith(("W ", "E "))]
-        assert len(said) == 2 and all("has no 'it' text" in line for line in said), said
-        assert any(line.startswith("W `call`") for line in said) and any(line.startswith("W `buttons`") for line in said)
+        assert "level 1 First floor: lift_1" in text and "call button [it]: Il pulsante di chiamata è a sinistra" in text
+        assert "no problems" in text  # its texts in both languages: no missing translation
         await keys(pilot, "ctrl+s")
         assert not app.screen.session.dirty
 
@@ -80,7 +80,117 @@ def test_make_a_lift_between_two_levels_save_reopen_and_validate(tmp_path):
     assert not [p for p in problems if p.severity == "error"], problems
     lift = venue.connector("lift1")
     assert lift.nodes == ("lift_0", "lift_1") and lift.call == "The call button is left of the door."
+    assert localize(venue, "it").connector("lift1").call == "Il pulsante di chiamata è a sinistra della porta."
     assert open_session(folder).venue.connector("lift1") == lift  # reopened in the editor: the same lift
+
+
+IT_CALL = "Il pulsante di chiamata è a destra della porta, all'altezza della vita."
+
+
+def test_a_lift_call_text_edited_in_english_and_italian_is_saved_reopened_and_undone(tmp_path):
+    """An installer corrects the lift's call text: the form shows its Italian under the English,
+    both are changed in one edit, undone and redone together, saved in place and read back."""
+    folder = _library(tmp_path)
+    before = (folder / "venue.yaml").read_text(encoding="utf-8")
+    en, it = "The call button is left of the door, at waist height.", "Il pulsante di chiamata è a sinistra della porta."
+
+    async def script(app, pilot):
+        session = app.screen.session
+        app.screen.select("connector", "lift")
+        await keys(pilot, "enter")
+        form = app.screen
+        assert isinstance(form, FormScreen)
+        assert form.query_one("#f-call__it").text == IT_CALL and form.query_one("#f-name__it").value == "l'ascensore"
+        await fill(app, pilot, call=en, call__it=it)
+        assert isinstance(app.screen, EditorScreen) and session.autosave_path.exists()
+        lift = session.venue.connector("lift")
+        assert (lift.call, localize(session.venue, "it").connector("lift").call) == (en, it)
+        assert f"call button [it]: {it}" in _inspector(app)
+        await keys(pilot, "u")
+        lift = session.venue.connector("lift")
+        assert (lift.call, localize(session.venue, "it").connector("lift").call) != (en, it)
+        assert localize(session.venue, "it").connector("lift").call == IT_CALL and not session.dirty  # both back
+        assert f"call button [it]: {IT_CALL}" in _inspector(app)
+        await keys(pilot, "r", "ctrl+s")
+        assert not session.dirty
+
+    drive(folder, script)
+    after = (folder / "venue.yaml").read_text(encoding="utf-8")
+    changed = [(a, b) for a, b in zip(before.splitlines(), after.splitlines()) if a != b]
+    assert len(before.splitlines()) == len(after.splitlines()) and len(changed) == 2, changed  # the two lines only
+    venue, problems = check_venue(folder)
+    assert not [p for p in problems if p.element == "lift"], problems
+    assert (venue.connector("lift").call, localize(venue, "it").connector("lift").call) == (en, it)
+    assert open_session(folder).venue.connector("lift") == venue.connector("lift")
+
+
+def test_changing_only_the_english_call_text_says_the_italian_was_left_as_it_was(tmp_path):
+    """A notice, not a block: the Italian visitor would hear the old instruction, so the form says
+    which text was left unchanged in which language (and says it again once closed); OK still applies."""
+    import asyncio
+
+    from textual.widgets import TextArea
+
+    from authoring.app import build_app
+
+    folder = _library(tmp_path)
+
+    async def script(app, pilot):
+        session = app.screen.session
+        app.screen.select("connector", "lift")
+        await keys(pilot, "enter")
+        form = app.screen
+        notice = form.query_one("#form-notice", Static)
+        assert not notice.display  # nothing changed yet: nothing said
+        call = form.query_one("#f-call", TextArea)
+        call.focus()
+        await keys(pilot, "N", "o", "w", "space")  # typed in, as the installer does
+        said = str(notice.render())
+        assert notice.display and "lift: call button: the Italian text [it] was not changed: check it still says the same" in said
+        assert "floor buttons" not in said  # its English was not changed either
+        await pilot.pause()
+        assert form.query_one("#form-buttons").region.bottom <= form.query_one("#form").content_region.bottom  # the fields made room
+        form.query_one("#f-call__it", TextArea).load_text("Il pulsante di chiamata è a sinistra della porta.")
+        await pilot.pause()
+        assert not notice.display  # both changed: nothing to say
+        form.query_one("#f-call__it", TextArea).load_text(IT_CALL)
+        await pilot.pause()
+        assert notice.display
+        await keys(pilot, "ctrl+o")
+        assert isinstance(app.screen, EditorScreen)  # not a block
+        lift = session.venue.connector("lift")
+        assert lift.call == "Now The call button is to the right of the door, at waist height."
+        assert localize(session.venue, "it").connector("lift").call == IT_CALL
+        assert any("Italian text [it] was not changed" in str(n.message) for n in app._notifications)
+
+    async def main():  # at 100x30, where the form's fields scroll and must make room for the notice
+        app = build_app(folder)
+        async with app.run_test(size=(100, 30)) as pilot:
+            await pilot.pause()
+            await script(app, pilot)
+
+    asyncio.run(main())
+
+
+def test_a_missing_translation_is_an_empty_field_not_the_english_text(tmp_path):
+    """Prefilled with the English, OK on an unchanged form saved the English as the Italian: the
+    validator's missing-translation warning gone and English said to an Italian visitor."""
+    from dataclasses import replace
+
+    from authoring.screens.element_forms import connector_form
+
+    session = open_session(_library(tmp_path))
+    session.autosave_enabled = False
+    lift = session.venue.connector("lift")
+    session.apply("no Italian call", lambda v: replace(v, connectors=tuple(
+        replace(k, i18n=tuple(t for t in k.i18n if t[0] != "call")) if k.id == "lift" else k for k in v.connectors)))
+    _title, fields, _note, apply = connector_form(session.venue, connector_id="lift")
+    values = {f.name: f.value for f in fields}
+    assert values["call__it"] == "" and values["buttons__it"] == {f: t for f, _c, t in lift.i18n}["buttons"]
+    apply(session, values)  # OK on the form as it opened
+    assert localize(session.venue, "it").connector("lift").call == lift.call  # the English, said missing its Italian
+    assert any(p.code == "missing-translation" and p.element == "lift" for p in session.problems())
+    assert ("call", "it") not in {(f, c) for f, c, _t in session.venue.connector("lift").i18n}
 
 
 def test_edit_the_stairs_step_count_undo_redo_and_save_only_that_line(tmp_path):
@@ -205,7 +315,7 @@ def test_renaming_or_deleting_a_node_carries_its_connectors_along():
         raise AssertionError("two ends on one level were accepted")
 
 
-def test_a_long_inspector_scrolls_at_80x24_and_fits_at_100x30_with_no_problems(tmp_path):
+def test_a_long_inspector_scrolls_to_its_end_and_takes_the_room_with_no_problems(tmp_path):
     """The lift's inspector (stops, texts, then what the validator says of it) was cut at the
     side panel's half: the validator's "no problems" never showed, nor the floor-button text at
     80x24. Now it scrolls (tab to it, arrows / End), and takes more room when the problems panel
@@ -238,7 +348,9 @@ def test_a_long_inspector_scrolls_at_80x24_and_fits_at_100x30_with_no_problems(t
             return whole, shown
 
     whole, shown = asyncio.run(at((100, 30)))
-    assert whole <= shown  # all of it, "no problems" included, with nothing in the problems panel
+    # with nothing in the problems panel the inspector takes most of the side (18 of its rows); the
+    # lift's texts in English and Italian are more than that (24 rows), so it scrolls to "no problems"
+    assert shown >= 18 and whole > shown
     whole, shown = asyncio.run(at((80, 24)))
     assert whole > shown
 
