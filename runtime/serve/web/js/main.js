@@ -115,8 +115,10 @@ function noteMissingFeatures() {
   if (!haptics.available) notes.push(["vibrate", t("note.vibrate")]);
   if (!("wakeLock" in navigator)) notes.push(["wakelock", t("note.wakelock")]);
   if (!speaker.available) notes.push(["speech", t("note.speech")]);
-  if (app.venue && app.venue.levels && !Barometer.available()) notes.push(["barometer", t("note.barometer")]);
   for (const [key, text] of notes) if (addNote(key, text)) say(text, "normal");
+  // shown, not spoken: it asks nothing of the visitor (no browser has a barometer yet), and at a
+  // lift or stairs the guidance itself says "the floor is not confirmed yet" until a marker is read
+  if (app.venue && app.venue.levels && !Barometer.available()) addNote("barometer", t("note.barometer"));
 }
 
 function chooseOrStart() {

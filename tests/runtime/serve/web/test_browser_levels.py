@@ -2,13 +2,13 @@
 
 ``arianna serve`` serves civic-library and a copy without its lift. The visitor taps Start; the
 destination screen has the route needs as a radio group with a legend and the destinations
-labelled by floor ("Map room, First floor"); the page says once that the browser has no
-barometer. Choosing "Lift only" and Map room starts the walk by the lift (the first words say
+labelled by floor ("Map room, First floor"); the page shows (not says: it asks nothing of the
+visitor) that the browser has no barometer. Choosing "Lift only" and Map room starts the walk by the lift (the first words say
 so). In the copy, "No stairs" from the first floor to the information desk cannot be made (the
 escalator only goes up): the page says why, shows the choice again, and "Quickest way" then starts
 the walk by the stairs. A browser that has a pressure sensor (a stand-in ``PressureSensor`` in
 the Generic Sensor API's shape: Chromium has none) sends its readings as ``pressure`` messages and
-says nothing about a missing barometer. Each screen is audited with axe-core and photographed.
+shows no note of a missing barometer. Each screen is audited with axe-core and photographed.
 About 20-30 s.
 """
 
@@ -165,6 +165,8 @@ def test_route_needs_floors_and_no_route_on_the_page(tmp_path):
     assert out["destinations"] == ["Information desk, Ground floor", "Toilets, Ground floor",
                                    "Reading room desks, First floor", "Map room, First floor"]
     assert any("no barometer" in n and "marker" in n for n in out["notes"]), out["notes"]
+    # shown, not spoken: it asks nothing of the visitor (the guidance says when the floor is not confirmed)
+    assert not any("barometer" in t for t in out["speech1"]), out["speech1"]
     assert out["lift_words"][0].startswith("Route to Map room, on level 1, First floor: first the lift")
     assert out["floor_shown"] in ("Ground floor", "not known yet")
     assert out["no_route"] == NO_ROUTE and out["no_route_screen"] == "destination" and out["no_route_spoken"]
