@@ -204,27 +204,8 @@ class Walk:
     def _snap(self) -> dict[str, Any]:
         if self.levels:
             return self._snap_levels()
-        nav = self.nav
-        rec = nav.track[-1] if nav.track else None
-        vision = getattr(nav.pipeline, "last_vision", None)
-        tape = getattr(vision, "tape", None)
-        tape_d = None
-        if tape is not None and tape.visible:
-            tape_d = {"angle_rad": _f(tape.angle_rad), "offset_m": _f(tape.offset_m), "confidence": _f(tape.confidence)}
-        engine = nav.engine
-        match = rec.match if rec is not None else None
-        return {
-            "t_s": _f(rec.pose.t_s) if rec is not None else None,
-            "destination": self.destination, "arrived": bool(engine.arrived),
-            "position_known": match is not None,
-            "tape_visible": bool(rec.tape_visible) if rec is not None else None,
-            "sigma_m": _f(rec.pose.pos_sigma_m) if rec is not None else None,
-            "edge": match.edge_id if match is not None else None,
-            "offset_m": _f(match.offset_m) if match is not None else None,
-            "distance_left_m": _f(engine.residual_m), "tape": tape_d,
-            "next_junction": self._next_junction(),
-            "frames_fed": self.frames_fed, "cpu_s": dict(self.cpu_s),
-        }
+        return {**self._snap_of(self.nav), "destination": self.destination, "arrived": bool(self.nav.engine.arrived),
+                "frames_fed": self.frames_fed, "cpu_s": dict(self.cpu_s)}
 
     def _snap_levels(self) -> dict[str, Any]:
         """The state of a walk across levels: the floor leg's (None while the floor is not known)
@@ -261,9 +242,10 @@ class Walk:
                 "offset_m": _f(match.offset_m) if match is not None else None,
                 "distance_left_m": _f(nav.engine.residual_m), "tape": tape_d, "next_junction": self._next_junction(nav)}
 
-    def _next_junction(self, nav: Navigator | None = None) -> str | None:
+    @staticmethod
+    def _next_junction(nav: Navigator) -> str | None:
         """The id of the next prompted turn's node (data for the page, never spoken), None past the last."""
-        engine = (nav or self.nav).engine
+        engine = nav.engine
         if engine.tracker is None or engine.prompter is None:
             return None
         along = engine.tracker.along_m
