@@ -75,10 +75,10 @@ from runtime.values import JunctionObservation, TapeObservation
 from runtime.vision.attitude import correct_for_attitude, correct_junction
 from runtime.vision.colors import ColorModel, color_mask, color_model
 from runtime.vision.floorgrid import FloorGrid, sampled_camera
-from runtime.vision.geometry import principal_axis, right_normal
+from runtime.vision.geometry import direction, principal_axis, right_normal
 from runtime.vision.junction import detect_junction, main_blobs
 from runtime.vision.stages import to_hsv
-from runtime.vision.tape_check import bent_ok, branches_ok, curved_ok, tape_ok
+from runtime.vision.tape_check import CHUNK_W, FLANK_FROM, WIDTH_TOLERANCE, bent_ok, branches_ok, curved_ok, tape_ok
 from runtime.vision.tape_color import ColorTapeFit, detect_color_tape
 from runtime.vision.tape_geometric import GeometricTapeFit, detect_geometric_tape
 from runtime.vision.tape_resample import resample_models, resample_single
@@ -274,6 +274,13 @@ class TapeDetector:
         pieces. A speck far off in the view does not stop those pieces being bands, but it turns the
         whole blob's line: a rendered straight tape with one 4 cm speck near the view's far corner is
         reported 5-10 deg and 4-5 cm off, 0.4-0.5 m wide, where its main blob's line is the tape's.
+        The real video's frame 24 goes this way (one tape 1.4 m long and specks of 4-9 cm^2, the whole
+        fit 0.38 m wide, 78 deg off). Also tried and left out: reporting the nearest stretch's line
+        (:meth:`_near_fit`, as :meth:`_piece` does) when those pieces pass but the whole fit is out of
+        the width tolerance: the video's frame 24 comes right, but on the simulator the quantized
+        mode's s-path end error went 4.99 -> 6.09 % and the demo's "23 metres" became "22 metres"
+        (with the condition that the blob is two pieces of a band piece's area each: 4.99 -> 6.05 %,
+        and frame 24, one piece and specks, not reached).
         """
         o = fit.observation
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
@@ -339,7 +346,9 @@ class TapeDetector:
         """The observation of the largest connected piece of the colour blobs that is a band of tape on
         its own (:func:`tape_check.tape_ok`, or :func:`tape_check.curved_ok` for a curving one), among
         the ``MAX_PIECES`` largest; None when none is. Runs only on frames whose blobs as a whole failed
-        the evidence (two tapes in view, a lane; a tape and a rug's edge of its colour)."""
+        the evidence (two tapes in view, a lane; a tape and a rug's edge of its colour). The line
+        reported is the piece's stretch nearest the camera (:meth:`_near_fit`) when that is a straight
+        band, else the piece's own."""
         # pieces of the floor only: above the horizon a curtain or a wall of the tape's colour joins the
         # tape's far ends into one piece
         union = cv2.bitwise_and(cv2.bitwise_or(fit.mask_left, fit.mask_right), self.color_grid.valid_u8)
@@ -358,8 +367,71 @@ class TapeDetector:
             if (tape_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m, o.band_width_m,
                         again.union_moments())
                     or curved_ok(self.color_grid, piece, o.angle_rad, width, self.band_width_m)):
-                return o
+                local = self._near_fit(t_s, hsv, piece, masks, o.angle_rad, width, prior, models)
+                return local if local is not None else o
         return None
+
+    def _near_fit(self, t_s: float, hsv: np.ndarray, piece: np.ndarray, masks: tuple[np.ndarray, np.ndarray],
+                  angle_rad: float, width_m: float, prior: float | None,
+                  models: tuple[ColorModel, ColorModel]) -> TapeObservation | None:
+        """The colour fit of a blob's stretch nearest the camera (:meth:`_near_stretch`; ``masks`` are the
+        blob's band masks), None when there is no such stretch or it is no straight band of tape
+        (:func:`tape_check.tape_ok`)."""
+        near = self._near_stretch(piece, angle_rad, width_m)
+        if near is None:
+            return None
+        masks = (cv2.bitwise_and(masks[0], near), cv2.bitwise_and(masks[1], near))
+        again = detect_color_tape(t_s, hsv, self.color_grid, *models, self.band_width_m, prior, self.scheme,
+                                  masks, self.single)
+        o = again.observation
+        ok = o.visible and tape_ok(self.color_grid, cv2.bitwise_or(*masks), o.angle_rad, self._tape_width(o),
+                                   self.band_width_m, o.band_width_m, again.union_moments())
+        return o if ok else None
+
+    def _near_stretch(self, piece: np.ndarray, angle_rad: float, width_m: float) -> np.ndarray | None:
+        """The pixels of a tape piece along its stretch nearest the camera: the nearest ``CHUNK_W`` x W of
+        it along its axis fixes a line (the tape's local direction where the phone is), and the piece's
+        pixels within ``FLANK_FROM`` x W of that line are its straight stretch from there (sampled-grid
+        mask); None when that nearest part is no band (too short, or not a band's width across).
+
+        A piece seen from near to far (a forward-looking camera sees 2-3 m of floor) is a curving
+        tape's chord as a whole: its fit weighs the far part, whose floor area per pixel is largest and
+        where the camera model is least sure, and on the DeepPiCar video the lane's near tape was so
+        reported 10-16 deg off its near part, although the piece passed the band evidence. The
+        tracker needs the tape's direction where the phone is. On a straight tape the stretch is the
+        whole piece, and its line the same."""
+        g = self.color_grid
+        on = (piece > 0) & g.valid
+        if int(np.count_nonzero(on)) < 3:
+            return None
+        r2 = np.where(on, g.right_m * g.right_m + g.fwd_m * g.fwd_m, np.inf)
+        row, col = np.unravel_index(int(np.argmin(r2)), r2.shape)  # the piece's pixel nearest the camera
+        _, labels = cv2.connectedComponents(on.astype(np.uint8), connectivity=8, ltype=cv2.CV_16U)
+        piece = cv2.compare(labels, int(labels[row, col]), cv2.CMP_EQ)  # the connected part it is in
+        on = piece > 0
+        x, y, a = g.right_m[on], g.fwd_m[on], g.area_m2[on].astype(np.float64)
+        if len(x) < 3:
+            return None
+        d = direction(angle_rad)
+        t = x * d[0] + y * d[1]
+        k = int(np.argmin(x * x + y * y))
+        t0 = float(t[k])
+        far = 1.0 if float(np.average(t, weights=a)) >= t0 else -1.0
+        sel = (far * (t - t0) >= 0.0) & (far * (t - t0) <= CHUNK_W * width_m)
+        w = a[sel]
+        if not w.sum() > 0:
+            return None
+        cx, cy = float(np.average(x[sel], weights=w)), float(np.average(y[sel], weights=w))
+        dx, dy = x[sel] - cx, y[sel] - cy
+        cov = np.array([[np.average(dx * dx, weights=w), np.average(dx * dy, weights=w)],
+                        [np.average(dx * dy, weights=w), np.average(dy * dy, weights=w)]])
+        near_angle, major, minor = principal_axis(cov)
+        across, length = math.sqrt(12.0 * max(minor, 0.0)), math.sqrt(12.0 * max(major, 0.0))
+        if not (width_m / WIDTH_TOLERANCE <= across <= width_m * WIDTH_TOLERANCE and length >= across):
+            return None
+        n = right_normal(near_angle)
+        c = np.abs((g.right_m - cx) * n[0] + (g.fwd_m - cy) * n[1])
+        return cv2.bitwise_and(piece, ((c <= FLANK_FROM * width_m) & g.valid).astype(np.uint8) * np.uint8(255))
 
     def _mixed_pass(self, t_s: float, frame: _Frame, prior: float | None, fit: ColorTapeFit,
                     models: tuple[ColorModel, ColorModel]) -> tuple[ColorTapeFit, tuple[ColorModel, ColorModel],

@@ -307,3 +307,27 @@ def test_when_only_the_main_blobs_are_a_band_their_line_is_reported(monkeypatch)
     obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
     assert obs.visible and _err_deg(obs.angle_rad, want_angle) < 0.5 and abs(obs.offset_m - want_offset) < 0.01
     assert abs(obs.band_width_m - 0.05) < 0.01
+
+
+@pytest.mark.parametrize("bend_deg", [10.0, 15.0, 20.0])
+def test_a_lane_s_near_tape_that_bends_ahead_is_reported_where_the_phone_is(bend_deg: float) -> None:
+    """A forward-looking wide-angle camera (the DeepPiCar video's hold: 20 cm, pitch 80, 120 deg) over a
+    lane of two single-colour 48 mm tapes; the near one bends ``bend_deg`` to the left 0.4 m ahead. The
+    lane as a whole is no band, so one tape is reported: the near one, with its direction and offset
+    where the phone is. Its whole piece passes the band evidence, but its fit is the far part's (the
+    floor area per pixel grows with distance): reported so, it was the bend's direction and the offset's
+    sign was wrong."""
+    from runtime.camera import camera_from_fov
+
+    cam = camera_from_fov(192, 144, 120.0, 0.20, 80.0)
+    near = TapeRay(-0.05, -0.2, math.pi / 2, "blue", "blue", 0.024, length_m=0.6, both_ways=False)
+    far = TapeRay(-0.05, 0.4, math.pi / 2 + math.radians(bend_deg), "blue", "blue", 0.024, length_m=3.0,
+                  both_ways=False)
+    other = TapeRay(0.3, 0.0, math.pi / 2, "blue", "blue", 0.024)
+    yaw = math.pi / 2 + 0.05
+    img = render(cam, Scene([near, far, other]), 0.0, 0.0, yaw)
+    want_angle, want_offset = expected_tape(near, 0.0, 0.0, yaw)
+    obs = TapeDetector(cam, "blue", "blue", 0.048, scheme="color").detect(0.0, img).tape
+    assert obs.visible and not obs.order_resolved
+    assert abs(math.degrees(math.remainder(obs.angle_rad - want_angle, math.pi))) < 4.0
+    assert abs(obs.offset_m - want_offset) < 0.02 and abs(obs.band_width_m - 0.048) < 0.01
