@@ -97,6 +97,28 @@ def chromium_args(y4m: Path) -> list[str]:
             f"--use-file-for-fake-video-capture={y4m}"]
 
 
+async def launch_no_camera(p):
+    """Headless Chromium with the run's flags but no fake camera file (Chromium's own test pattern:
+    no tape in view), for the short page checks that do not walk."""
+    return await p.chromium.launch(executable_path=str(CHROMIUM),
+                                   args=[a for a in chromium_args(Path("x")) if "fake-video-capture" not in a])
+
+
+async def upright_phone_page(browser, locale: str | None = None, init_script: str = INIT_SCRIPT):
+    """A phone-sized context (camera and motion allowed, the spies installed) and its page, its
+    motion sensors overridden to a phone held upright and still; returns (context, page)."""
+    extra = {"locale": locale} if locale else {}
+    ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+                                    permissions=["accelerometer", "gyroscope", "camera"], **extra)
+    await ctx.add_init_script(init_script)
+    page = await ctx.new_page()
+    cdp = await ctx.new_cdp_session(page)
+    for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
+        await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
+        await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+    return ctx, page
+
+
 @dataclass
 class WalkRun:
     """What one run saw (the test module asserts on it)."""

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import REPO_ROOT
-from tests.runtime.serve.web.browser_walk import CHROMIUM, INIT_SCRIPT, PHONE, chromium_args
+from tests.runtime.serve.web.browser_walk import CHROMIUM, launch_no_camera, upright_phone_page
 from tests.runtime.serve.web.test_browser_levels import _audit
 from tests.runtime.serve.web.walkfeed import free_port, start_server
 
@@ -29,17 +29,9 @@ async def _visit(base: str, shots: Path) -> dict:
 
     out: dict = {"axe": {}}
     async with async_playwright() as p:
-        browser = await p.chromium.launch(executable_path=str(CHROMIUM),
-                                          args=[a for a in chromium_args(Path("x")) if "fake-video-capture" not in a])
+        browser = await launch_no_camera(p)
         try:
-            ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True, locale="it-IT",
-                                            permissions=["accelerometer", "gyroscope", "camera"])
-            await ctx.add_init_script(INIT_SCRIPT)
-            page = await ctx.new_page()
-            cdp = await ctx.new_cdp_session(page)
-            for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
-                await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
-                await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+            _, page = await upright_phone_page(browser, locale="it-IT")
             await page.goto(f"{base}/v/civic-library?from=lobby&to=map_room&needs=lift-only")
             out["lang_start"] = await page.evaluate("document.documentElement.lang")
             out["start_heading"] = await page.text_content("#start-title")

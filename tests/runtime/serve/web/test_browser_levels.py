@@ -21,7 +21,7 @@ import pytest
 import yaml
 
 from tests.conftest import REPO_ROOT
-from tests.runtime.serve.web.browser_walk import (AXE_JS, CHROMIUM, INIT_SCRIPT, PHONE, chromium_args)
+from tests.runtime.serve.web.browser_walk import AXE_JS, CHROMIUM, INIT_SCRIPT, launch_no_camera, upright_phone_page
 from tests.runtime.serve.web.walkfeed import free_port, start_server
 
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {CHROMIUM} (apt-get install chromium)")
@@ -46,17 +46,9 @@ async def _visit(base: str, shots: Path) -> dict:
 
     out: dict = {"axe": {}}
     async with async_playwright() as p:
-        browser = await p.chromium.launch(executable_path=str(CHROMIUM),
-                                          args=[a for a in chromium_args(Path("x")) if "fake-video-capture" not in a])
+        browser = await launch_no_camera(p)
         try:
-            ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
-                                            permissions=["accelerometer", "gyroscope", "camera"])
-            await ctx.add_init_script(INIT_SCRIPT)
-            page = await ctx.new_page()
-            cdp = await ctx.new_cdp_session(page)
-            for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
-                await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
-                await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+            ctx, page = await upright_phone_page(browser)
             # 1. civic-library from the lobby: lift only, to the map room
             await page.goto(f"{base}/v/civic-library?from=lobby")
             await page.get_by_role("button", name="Start", exact=True).click()
@@ -102,14 +94,7 @@ async def _visit(base: str, shots: Path) -> dict:
             out["speech2"] = await page.evaluate("window.__spy.speech.map((u) => u.text)")
             await ctx.close()
             # 3. a browser with a barometer: its readings reach the server
-            ctx = await browser.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
-                                            permissions=["accelerometer", "gyroscope", "camera"])
-            await ctx.add_init_script(INIT_SCRIPT + FAKE_BAROMETER)
-            page = await ctx.new_page()
-            cdp = await ctx.new_cdp_session(page)
-            for kind, xyz in (("accelerometer", (0.0, 6.9, 6.9)), ("gyroscope", (0.0, 0.0, 0.0))):
-                await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
-                await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
+            ctx, page = await upright_phone_page(browser, init_script=INIT_SCRIPT + FAKE_BAROMETER)
             await page.goto(f"{base}/v/civic-library?from=lobby&to=map_room&needs=lift-only")
             await page.get_by_role("button", name="Start", exact=True).click()
             await page.get_by_role("heading", name="Guiding you to Map room").wait_for(timeout=30_000)
