@@ -34,6 +34,17 @@ def _mall(tmp_path: Path) -> Path:
     return folder
 
 
+def _corridor_site(tmp_path: Path) -> Path:
+    """A saved venue of one 20 m tape from (0, 0) to (20, 0), n1 to n2, in ``tmp_path/site``."""
+    folder = tmp_path / "site"
+    s = open_session(folder)
+    s.apply("", edits.add_node, 0, 0)
+    s.apply("", edits.add_node, 20, 0)
+    s.apply("", edits.add_edge, "n1", "n2")
+    s.save()
+    return folder
+
+
 def test_two_reference_points_give_scale_rotation_and_corner():
     truth = Underlay("plan.png", 12.5, (3.0, 40.0), 30.0)
     p1, p2 = (100.0, 50.0), (700.0, 420.0)
@@ -144,12 +155,7 @@ def test_a_plan_hidden_with_o_and_an_image_placed_by_two_points(tmp_path):
     import cv2
     import numpy as np
 
-    folder = tmp_path / "site"
-    s = open_session(folder)
-    s.apply("", edits.add_node, 0, 0)
-    s.apply("", edits.add_node, 20, 0)
-    s.apply("", edits.add_edge, "n1", "n2")
-    s.save()
+    folder = _corridor_site(tmp_path)
     plan = tmp_path / "scan.png"
     image = np.full((200, 400, 3), 255, np.uint8)
     cv2.rectangle(image, (40, 60), (360, 140), (0, 0, 0), 3)
@@ -235,12 +241,7 @@ def test_a_pdf_plan_drawn_at_1_to_100_is_placed_by_its_points(tmp_path):
 
     from authoring.model.underlay import load_underlays
 
-    folder = tmp_path / "site"
-    s = open_session(folder)
-    s.apply("", edits.add_node, 0, 0)
-    s.apply("", edits.add_node, 20, 0)
-    s.apply("", edits.add_edge, "n1", "n2")
-    s.save()
+    folder = _corridor_site(tmp_path)
     pdf = tmp_path / "plan.pdf"
     fig = plt.figure(figsize=(0.2 / 0.0254, 0.1 / 0.0254))  # a 20 x 10 m floor at 1:100: 20 x 10 cm of paper
     ax = fig.add_axes((0, 0, 1, 1))

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import json
 from collections.abc import AsyncIterator
 
 from aiohttp import web
@@ -40,3 +42,12 @@ def assert_same_events(live, ref, tol_s: float = FRAME_S) -> None:
     assert [(k, t) for _, k, t in live] == [(k, t) for _, k, t in ref]
     worst = max((abs(a[0] - b[0]) for a, b in zip(live, ref)), default=0.0)
     assert worst <= tol_s + 1e-3, f"an event is {worst:.3f} s off"
+
+
+async def receive_until(ws, kind: str, got: list, timeout_s: float = 60.0) -> dict:
+    """Read server messages (each appended to ``got``) until one of type ``kind``; that one."""
+    while True:
+        data = json.loads((await asyncio.wait_for(ws.receive(), timeout_s)).data)
+        got.append(data)
+        if data["type"] == kind:
+            return data

@@ -9,7 +9,7 @@ import json
 import re
 
 import aiohttp
-from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, receive_until, running
 
 from runtime.cli import main as cli_main
 from runtime.recording import RecordedControl, open_recording
@@ -33,23 +33,15 @@ async def _send(ws, plan, lo_s, hi_s, flip=False):
                 await ws.send_str(payload)
 
 
-async def _upto(ws, kind, got):
-    while True:
-        data = json.loads((await asyncio.wait_for(ws.receive(), 60.0)).data)
-        got.append(data)
-        if data["type"] == kind:
-            return data
-
-
 async def _barrier(ws, got, server, token):
     """Wait until the server has read everything sent and fed what it could."""
     await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await _upto(ws, "pong", got)
+    await receive_until(ws, "pong", got)
     session = server.sessions[token]
     while session.inbox or (session._pump_task is not None and not session._pump_task.done()):
         await asyncio.sleep(0.05)
     await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))  # and read what the walk said meanwhile
-    await _upto(ws, "pong", got)
+    await receive_until(ws, "pong", got)
 
 
 @contextlib.asynccontextmanager
@@ -61,7 +53,7 @@ async def _visitor(plan, destination, got, record_dir=None):
     async with running(server) as url, aiohttp.ClientSession() as http:
         ws = await http.ws_connect(url)
         await ws.send_str(json.dumps(hello_message(plan, VENUE, destination, START)))
-        yield server, http, url, ws, await _upto(ws, "welcome", got)
+        yield server, http, url, ws, await receive_until(ws, "welcome", got)
 
 
 def test_controls_of_a_live_walk(walk_rec):
@@ -79,9 +71,9 @@ def test_controls_of_a_live_walk(walk_rec):
             await _barrier(ws, got, server, token)
             n_before = sum(m["type"] == "event" for m in got)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
-            where = await _upto(ws, "where", got)
+            where = await receive_until(ws, "where", got)
             await ws.send_str(json.dumps({"type": "control", "action": "repeat"}))
-            repeat = await _upto(ws, "event", got)
+            repeat = await receive_until(ws, "event", got)
             await ws.send_str(json.dumps({"type": "control", "action": "pause"}))
             mark = len(got)
             await _send(ws, plan, 6.0, 9.0)
@@ -89,18 +81,18 @@ def test_controls_of_a_live_walk(walk_rec):
             paused_events = [m for m in got[mark:] if m["type"] == "event"]
             heard = server.sessions[token].n.events
             await ws.send_str(json.dumps({"type": "control", "action": "resume"}))
-            resumed = await _upto(ws, "event", got)
+            resumed = await receive_until(ws, "event", got)
             await ws.send_str(json.dumps({"type": "destination", "id": "cafe"}))
             await _send(ws, plan, 9.0, 12.0)
             await _barrier(ws, got, server, token)
             dest = server.sessions[token].snapshot["destination"]
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
-            bye = await _upto(ws, "bye", got)
+            bye = await receive_until(ws, "bye", got)
             flip_ws = await http.ws_connect(url)
             await flip_ws.send_str(json.dumps(hello_message(plan, VENUE, DEST, START)))
-            await _upto(flip_ws, "welcome", [])
+            await receive_until(flip_ws, "welcome", [])
             await _send(flip_ws, plan, -1.0, 3.0, flip=True)
-            flip_err = await _upto(flip_ws, "error", [])
+            flip_err = await receive_until(flip_ws, "error", [])
             await flip_ws.close()
         return welcome, n_before, where, repeat, paused_events, heard, resumed, dest, bye, flip_err
 
@@ -151,7 +143,7 @@ def test_a_destination_changed_mid_walk_is_recorded_and_navigate_replays_it(walk
                 if dest is not None:
                     await ws.send_str(json.dumps({"type": "destination", "id": dest}))
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
-            bye = await _upto(ws, "bye", got)
+            bye = await receive_until(ws, "bye", got)
         return got, bye
 
     got, bye = asyncio.run(go())
@@ -189,11 +181,11 @@ def test_a_visitor_whose_phone_speaks_italian_is_guided_in_italian(walk_rec):
             ws = await http.ws_connect(url)
             hello = {**hello_message(plan, VENUE, DEST, START), "lang": lang}
             await ws.send_str(json.dumps(hello))
-            welcome = await _upto(ws, "welcome", got)
+            welcome = await receive_until(ws, "welcome", got)
             await _send(ws, plan, -1.0, 6.0)
             await _barrier(ws, got, server, welcome["session"])
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
-            await _upto(ws, "where", got)
+            await receive_until(ws, "where", got)
             await ws.close()
         return welcome, got
 

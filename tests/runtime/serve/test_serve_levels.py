@@ -13,7 +13,7 @@ from pathlib import Path
 import aiohttp
 import pytest
 import yaml
-from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, receive_until, running
 
 from runtime.cli import main as cli_main
 from runtime.nav.floors import LOCATING_TEXT, UNCERTAIN_TEXT
@@ -42,14 +42,6 @@ def lift_plan(lift_rec):
     return plan_replay(str(lift_rec))
 
 
-async def _upto(ws, kind, got):
-    while True:
-        data = json.loads((await asyncio.wait_for(ws.receive(), 60.0)).data)
-        got.append(data)
-        if data["type"] == kind:
-            return data
-
-
 async def _send(ws, plan, lo_s, hi_s):
     for due_s, payload in plan.messages:
         if lo_s < due_s <= hi_s:
@@ -59,12 +51,12 @@ async def _send(ws, plan, lo_s, hi_s):
 async def _barrier(ws, got, server, token):
     """Everything sent has been read and fed; what the walk said meanwhile is in ``got``."""
     await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await _upto(ws, "pong", got)
+    await receive_until(ws, "pong", got)
     session = server.sessions[token]
     while session.inbox or (session._pump_task is not None and not session._pump_task.done()):
         await asyncio.sleep(0.05)
     await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await _upto(ws, "pong", got)
+    await receive_until(ws, "pong", got)
 
 
 @contextlib.asynccontextmanager
@@ -73,7 +65,7 @@ async def _visitor(venues, plan, destination, start, profile, got, record_dir=No
     async with running(server) as url, aiohttp.ClientSession() as http:
         ws = await http.ws_connect(url)
         await ws.send_str(json.dumps(hello_message(plan, VENUE, destination, start, profile=profile)))
-        yield server, ws, await _upto(ws, "welcome", got)
+        yield server, ws, await receive_until(ws, "welcome", got)
 
 
 def _events(got):
@@ -110,18 +102,18 @@ def test_a_live_walk_by_lift_from_level_0_to_level_1(lift_plan, tmp_path, capsys
             await _send(ws, plan, -1.0, 5.0)
             await _barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
-            where_before = await _upto(ws, "where", got)
+            where_before = await receive_until(ws, "where", got)
             await _send(ws, plan, 5.0, 20.0)  # the door at 13 s: waiting for the lift
             await _barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
-            where = await _upto(ws, "where", got)
+            where = await receive_until(ws, "where", got)
             state_lift = server.sessions[token].state()
             await ws.send_str(json.dumps({"type": "destination", "id": DEST, "profile": "avoid-stairs"}))
             await _send(ws, plan, 20.0, 1e9)
             await _barrier(ws, got, server, token)
             state_up = server.sessions[token].state()
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
-            bye = await _upto(ws, "bye", got)
+            bye = await receive_until(ws, "bye", got)
         return welcome, where_before, where, state_lift, state_up, got, bye
 
     welcome, where_before, where, state_lift, state_up, got, bye = asyncio.run(go())
@@ -209,7 +201,7 @@ def test_a_route_the_needs_cannot_make_is_said_and_another_choice_starts_the_wal
     async def go():
         got: list = []
         async with _visitor(venues, plan, "map_room", "entrance", "lift-only", got) as (server, ws, welcome):
-            err = await _upto(ws, "error", got)
+            err = await receive_until(ws, "error", got)
             token = welcome["session"]
             walking = server.sessions[token].walking
             await ws.send_str(json.dumps({"type": "destination", "id": "map_room", "profile": "avoid-escalators"}))
@@ -217,7 +209,7 @@ def test_a_route_the_needs_cannot_make_is_said_and_another_choice_starts_the_wal
             await _barrier(ws, got, server, token)
             mark = len(got)
             await ws.send_str(json.dumps({"type": "destination", "id": "reading_room", "profile": "lift-only"}))
-            err2 = await _upto(ws, "error", got)  # during the walk: said, and the walk goes on as it was
+            err2 = await receive_until(ws, "error", got)  # during the walk: said, and the walk goes on as it was
             await _send(ws, plan, 1.0, 2.0)
             await _barrier(ws, got, server, token)
             kept = (server.sessions[token].destination, server.sessions[token].profile,
@@ -255,7 +247,7 @@ def test_a_visitor_who_did_not_say_where_they_are_is_found_by_a_marker(lift_plan
             await _send(ws, plan, -1.0, 10.0)
             await _barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
-            where = await _upto(ws, "where", got)
+            where = await receive_until(ws, "where", got)
             await _send(ws, plan, 10.0, 1e9)
             await _barrier(ws, got, server, token)
             await ws.close()

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.runtime.serve.web.walkfeed import ImuFeed
+from tests.runtime.serve.web.walkfeed import ImuFeed, free_port, start_server
 
 __all__ = ["CHROMIUM", "WalkRun", "run_walk"]
 
@@ -117,6 +117,23 @@ async def upright_phone_page(browser, locale: str | None = None, init_script: st
         await cdp.send("Emulation.setSensorOverrideEnabled", {"enabled": True, "type": kind})
         await cdp.send("Emulation.setSensorOverrideReadings", {"type": kind, "reading": {"xyz": dict(zip("xyz", xyz))}})
     return ctx, page
+
+
+def visit_served(serve_args: list[str], tmp_path: Path, visit) -> dict:
+    """``arianna serve SERVE_ARGS --insecure-http`` on a free loopback port for the length of
+    ``visit(base_url, shots)`` (a coroutine returning what it saw); its screenshots in
+    ``tmp_path/screens``, the server's log in ``tmp_path/serve.log``."""
+    shots = tmp_path / "screens"
+    shots.mkdir()
+    port = free_port()
+    server = start_server([*serve_args, "--insecure-http"], port, tmp_path / "serve.log")
+    try:
+        out = asyncio.run(visit(f"http://127.0.0.1:{port}", shots))
+    finally:
+        server.terminate()
+        server.wait(15)
+    print(f"screens in {shots}")
+    return out
 
 
 @dataclass

@@ -10,15 +10,13 @@ floor shown ("Piano terra"). The walk screen is audited with axe-core. About 10-
 
 from __future__ import annotations
 
-import asyncio
 from pathlib import Path
 
 import pytest
 
 from tests.conftest import REPO_ROOT
-from tests.runtime.serve.web.browser_walk import CHROMIUM, launch_no_camera, upright_phone_page
+from tests.runtime.serve.web.browser_walk import CHROMIUM, launch_no_camera, upright_phone_page, visit_served
 from tests.runtime.serve.web.test_browser_levels import _audit
-from tests.runtime.serve.web.walkfeed import free_port, start_server
 
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {CHROMIUM} (apt-get install chromium)")
 pytest.importorskip("playwright", reason="Python playwright is not installed (pip install -e '.[test]')")
@@ -60,16 +58,7 @@ async def _visit(base: str, shots: Path) -> dict:
 
 
 def test_the_page_in_italian_shows_and_speaks_italian(tmp_path):
-    shots = tmp_path / "screens"
-    shots.mkdir()
-    port = free_port()
-    server = start_server([str(REPO_ROOT / "venues" / "civic-library"), "--insecure-http"], port, tmp_path / "serve.log")
-    try:
-        out = asyncio.run(_visit(f"http://127.0.0.1:{port}", shots))
-    finally:
-        server.terminate()
-        server.wait(15)
-    print(f"screens in {shots}")
+    out = visit_served([str(REPO_ROOT / "venues" / "civic-library")], tmp_path, _visit)
     print("heard", *out["speech"], sep="\n  ")
     assert out["lang_start"] == "it" and out["start_heading"] == "Guidami lungo il nastro"
     assert out["lang"] == "it" and out["title"] == "Guida ARIANNA: Biblioteca civica"

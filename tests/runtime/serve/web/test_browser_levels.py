@@ -14,15 +14,13 @@ About 20-30 s.
 
 from __future__ import annotations
 
-import asyncio
 from pathlib import Path
 
 import pytest
 import yaml
 
 from tests.conftest import REPO_ROOT
-from tests.runtime.serve.web.browser_walk import AXE_JS, CHROMIUM, INIT_SCRIPT, launch_no_camera, upright_phone_page
-from tests.runtime.serve.web.walkfeed import free_port, start_server
+from tests.runtime.serve.web.browser_walk import AXE_JS, CHROMIUM, INIT_SCRIPT, launch_no_camera, upright_phone_page, visit_served
 
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {CHROMIUM} (apt-get install chromium)")
 pytest.importorskip("playwright", reason="Python playwright is not installed (pip install -e '.[test]')")
@@ -132,17 +130,7 @@ def test_route_needs_floors_and_no_route_on_the_page(tmp_path):
     src["connectors"] = [k for k in src["connectors"] if k["kind"] != "lift"]
     (tmp_path / "no-lift").mkdir()
     (tmp_path / "no-lift" / "venue.yaml").write_text(yaml.safe_dump(src, sort_keys=False), encoding="utf-8")
-    shots = tmp_path / "screens"
-    shots.mkdir()
-    port = free_port()
-    server = start_server([str(REPO_ROOT / "venues" / "civic-library"), str(tmp_path / "no-lift"), "--insecure-http"],
-                          port, tmp_path / "serve.log")
-    try:
-        out = asyncio.run(_visit(f"http://127.0.0.1:{port}", shots))
-    finally:
-        server.terminate()
-        server.wait(15)
-    print(f"screens in {shots}")
+    out = visit_served([str(REPO_ROOT / "venues" / "civic-library"), str(tmp_path / "no-lift")], tmp_path, _visit)
     for key in ("speech1", "speech2"):  # what the visitor heard, for a person to read
         print(key, *out.get(key, []), sep="\n  ")
     assert out["radios"] == ["shortest", "avoid-stairs", "avoid-escalators", "lift-only"] and out["checked"] == "shortest"
