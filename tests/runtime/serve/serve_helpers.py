@@ -51,3 +51,15 @@ async def receive_until(ws, kind: str, got: list, timeout_s: float = 60.0) -> di
         got.append(data)
         if data["type"] == kind:
             return data
+
+
+async def fed_barrier(ws, got: list, server: Server, token: str) -> None:
+    """Everything sent has been read by the server and fed to the walk; what the walk said
+    meanwhile is in ``got`` (a ping answered, the session's inbox and pump drained, a second ping)."""
+    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
+    await receive_until(ws, "pong", got)
+    session = server.sessions[token]
+    while session.inbox or (session._pump_task is not None and not session._pump_task.done()):
+        await asyncio.sleep(0.05)
+    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
+    await receive_until(ws, "pong", got)

@@ -9,7 +9,7 @@ import json
 import re
 
 import aiohttp
-from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, receive_until, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, assert_same_events, fed_barrier, receive_until, running
 
 from runtime.cli import main as cli_main
 from runtime.recording import RecordedControl, open_recording
@@ -33,17 +33,6 @@ async def _send(ws, plan, lo_s, hi_s, flip=False):
                 await ws.send_str(payload)
 
 
-async def _barrier(ws, got, server, token):
-    """Wait until the server has read everything sent and fed what it could."""
-    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await receive_until(ws, "pong", got)
-    session = server.sessions[token]
-    while session.inbox or (session._pump_task is not None and not session._pump_task.done()):
-        await asyncio.sleep(0.05)
-    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))  # and read what the walk said meanwhile
-    await receive_until(ws, "pong", got)
-
-
 @contextlib.asynccontextmanager
 async def _visitor(plan, destination, got, record_dir=None):
     """A server on loopback and one visitor who said hello from START.
@@ -64,11 +53,11 @@ def test_controls_of_a_live_walk(walk_rec):
         async with _visitor(plan, None, got) as (server, http, url, ws, welcome):  # destination: choose later
             token = welcome["session"]
             await _send(ws, plan, -1.0, 1.0)  # before a destination: not navigated
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             assert not server.sessions[token].walking
             await ws.send_str(json.dumps({"type": "destination", "id": "Toilets"}))  # by its spoken name
             await _send(ws, plan, 1.0, 6.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             n_before = sum(m["type"] == "event" for m in got)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             where = await receive_until(ws, "where", got)
@@ -77,14 +66,14 @@ def test_controls_of_a_live_walk(walk_rec):
             await ws.send_str(json.dumps({"type": "control", "action": "pause"}))
             mark = len(got)
             await _send(ws, plan, 6.0, 9.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             paused_events = [m for m in got[mark:] if m["type"] == "event"]
             heard = server.sessions[token].n.events
             await ws.send_str(json.dumps({"type": "control", "action": "resume"}))
             resumed = await receive_until(ws, "event", got)
             await ws.send_str(json.dumps({"type": "destination", "id": "cafe"}))
             await _send(ws, plan, 9.0, 12.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             dest = server.sessions[token].snapshot["destination"]
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
             bye = await receive_until(ws, "bye", got)
@@ -119,7 +108,7 @@ def test_the_welcome_is_the_first_message_even_when_the_walk_starts_at_hello(wal
         got: list = []
         async with _visitor(plan, DEST, got) as (server, _http, _url, ws, _welcome):
             await _send(ws, plan, -1.0, 2.0)
-            await _barrier(ws, got, server, got[-1]["session"])
+            await fed_barrier(ws, got, server, got[-1]["session"])
             await ws.close()
         return got
 
@@ -139,7 +128,7 @@ def test_a_destination_changed_mid_walk_is_recorded_and_navigate_replays_it(walk
             token = welcome["session"]
             for lo, hi, dest in ((-1.0, 6.0, "cafe"), (6.0, 11.0, DEST), (11.0, 16.0, None)):
                 await _send(ws, plan, lo, hi)
-                await _barrier(ws, got, server, token)
+                await fed_barrier(ws, got, server, token)
                 if dest is not None:
                     await ws.send_str(json.dumps({"type": "destination", "id": dest}))
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
@@ -183,7 +172,7 @@ def test_a_visitor_whose_phone_speaks_italian_is_guided_in_italian(walk_rec):
             await ws.send_str(json.dumps(hello))
             welcome = await receive_until(ws, "welcome", got)
             await _send(ws, plan, -1.0, 6.0)
-            await _barrier(ws, got, server, welcome["session"])
+            await fed_barrier(ws, got, server, welcome["session"])
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             await receive_until(ws, "where", got)
             await ws.close()

@@ -13,7 +13,7 @@ from pathlib import Path
 import aiohttp
 import pytest
 import yaml
-from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, receive_until, running
+from tests.runtime.serve.serve_helpers import REPLAY_LIMITS, fed_barrier, receive_until, running
 
 from runtime.cli import main as cli_main
 from runtime.nav.floors import LOCATING_TEXT, UNCERTAIN_TEXT
@@ -46,17 +46,6 @@ async def _send(ws, plan, lo_s, hi_s):
     for due_s, payload in plan.messages:
         if lo_s < due_s <= hi_s:
             await (ws.send_bytes(payload) if isinstance(payload, bytes) else ws.send_str(payload))
-
-
-async def _barrier(ws, got, server, token):
-    """Everything sent has been read and fed; what the walk said meanwhile is in ``got``."""
-    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await receive_until(ws, "pong", got)
-    session = server.sessions[token]
-    while session.inbox or (session._pump_task is not None and not session._pump_task.done()):
-        await asyncio.sleep(0.05)
-    await ws.send_str(json.dumps({"type": "ping", "t_ms": 0.0}))
-    await receive_until(ws, "pong", got)
 
 
 @contextlib.asynccontextmanager
@@ -100,17 +89,17 @@ def test_a_live_walk_by_lift_from_level_0_to_level_1(lift_plan, tmp_path, capsys
         async with _visitor(venues, plan, DEST, START, "lift-only", got, record_dir=tmp_path) as (server, ws, welcome):
             token = welcome["session"]
             await _send(ws, plan, -1.0, 5.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             where_before = await receive_until(ws, "where", got)
             await _send(ws, plan, 5.0, 20.0)  # the door at 13 s: waiting for the lift
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             where = await receive_until(ws, "where", got)
             state_lift = server.sessions[token].state()
             await ws.send_str(json.dumps({"type": "destination", "id": DEST, "profile": "avoid-stairs"}))
             await _send(ws, plan, 20.0, 1e9)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             state_up = server.sessions[token].state()
             await ws.send_str(json.dumps({"type": "control", "action": "stop"}))
             bye = await receive_until(ws, "bye", got)
@@ -170,11 +159,11 @@ def test_the_route_needs_choose_the_connector_and_can_change(lift_plan):
         got: list = []
         async with _visitor(venues, plan, "map_room", START, profile, got) as (server, ws, welcome):
             await _send(ws, plan, -1.0, 1.0)
-            await _barrier(ws, got, server, welcome["session"])
+            await fed_barrier(ws, got, server, welcome["session"])
             if change:
                 await ws.send_str(json.dumps({"type": "destination", "id": "map_room", "profile": change}))
                 await _send(ws, plan, 1.0, 2.5)
-                await _barrier(ws, got, server, welcome["session"])
+                await fed_barrier(ws, got, server, welcome["session"])
             await ws.close()
         return [e["text"] for e in _events(got) if e["kind"] == "start"]
 
@@ -206,12 +195,12 @@ def test_a_route_the_needs_cannot_make_is_said_and_another_choice_starts_the_wal
             walking = server.sessions[token].walking
             await ws.send_str(json.dumps({"type": "destination", "id": "map_room", "profile": "avoid-escalators"}))
             await _send(ws, plan, -1.0, 1.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             mark = len(got)
             await ws.send_str(json.dumps({"type": "destination", "id": "reading_room", "profile": "lift-only"}))
             err2 = await receive_until(ws, "error", got)  # during the walk: said, and the walk goes on as it was
             await _send(ws, plan, 1.0, 2.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             kept = (server.sessions[token].destination, server.sessions[token].profile,
                     server.sessions[token].snapshot["destination"])
             await ws.close()
@@ -245,11 +234,11 @@ def test_a_visitor_who_did_not_say_where_they_are_is_found_by_a_marker(lift_plan
         async with _visitor(load_served([VENUE]), plan, DEST, None, "lift-only", got) as (server, ws, welcome):
             token = welcome["session"]
             await _send(ws, plan, -1.0, 10.0)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             await ws.send_str(json.dumps({"type": "control", "action": "where"}))
             where = await receive_until(ws, "where", got)
             await _send(ws, plan, 10.0, 1e9)
-            await _barrier(ws, got, server, token)
+            await fed_barrier(ws, got, server, token)
             await ws.close()
         return where, got
 
