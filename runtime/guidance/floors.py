@@ -156,10 +156,24 @@ def where_tape_starts(venue: Venue, leg: ConnectorLeg, out_bearing_rad: float | 
     """Where the tape is at the end of stairs, an escalator or a ramp, from the plan: "ahead",
     "behind", "left", "right", or "" when it cannot be told (no next tape, or ends closer than
     ``MIN_RUN_M`` on the plan, as a switchback stair's are)."""
-    a, b = venue.node(leg.enter), venue.node(leg.leave)
-    if out_bearing_rad is None or math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) < MIN_RUN_M:
+    run = _run_bearing(venue, leg)
+    if out_bearing_rad is None or run is None:
         return ""
-    turn = math.remainder(out_bearing_rad - math.atan2(b.y_m - a.y_m, b.x_m - a.x_m), 2.0 * math.pi)
+    return _side(out_bearing_rad - run)
+
+
+def _run_bearing(venue: Venue, leg: ConnectorLeg) -> float | None:
+    """The bearing on the plan from the connector's entry end to its exit end; None when the ends
+    are closer than ``MIN_RUN_M`` (a switchback stair: no direction can be told)."""
+    a, b = venue.node(leg.enter), venue.node(leg.leave)
+    if math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) < MIN_RUN_M:
+        return None
+    return math.atan2(b.y_m - a.y_m, b.x_m - a.x_m)
+
+
+def _side(turn_rad: float) -> str:
+    """A turn as "ahead" (within 45 degrees), "behind" (beyond 135), "left" or "right"."""
+    turn = math.remainder(turn_rad, 2.0 * math.pi)
     if abs(turn) <= math.radians(45.0):
         return "ahead"
     if abs(turn) >= math.radians(135.0):
@@ -191,12 +205,12 @@ def facing_text(venue: Venue, leg: ConnectorLeg, lang: str = "en") -> str:
     k = spoken_connector(venue, leg.connector)
     if k.kind == "lift":
         return ""
-    a, b = venue.node(leg.enter), venue.node(leg.leave)
     into = arrival_bearing(venue, leg.enter)
-    if into is None or math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) < MIN_RUN_M:
+    run = _run_bearing(venue, leg)
+    if into is None or run is None:
         return ""
-    turn = math.remainder(math.atan2(b.y_m - a.y_m, b.x_m - a.x_m) - into, 2.0 * math.pi)
-    if abs(turn) <= math.radians(45.0):
+    side = _side(run - into)
+    if side == "ahead":
         return ""
     t = tr(lang)
     up = _way(leg) == "up"
@@ -205,9 +219,9 @@ def facing_text(venue: Venue, leg: ConnectorLeg, lang: str = "en") -> str:
     else:
         what = t.gettext("{name} goes up") if up else t.gettext("{name} goes down")
     what = what.format(name=connector_name(k, lang))
-    if abs(turn) >= math.radians(135.0):
+    if side == "behind":
         return t.gettext("Turn around: {what} behind you.").format(what=what)
-    if turn > 0:
+    if side == "left":
         return t.gettext("Turn left: {what} on your left.").format(what=what)
     return t.gettext("Turn right: {what} on your right.").format(what=what)
 
