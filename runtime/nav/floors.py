@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from collections import deque
 from collections.abc import Iterable, Iterator
 
@@ -326,7 +327,7 @@ class LevelNavigator:
                for i, text in enumerate(texts)]
         out.append(self._uncertain(ev.t_s))
         recent = [s.hpa for s in self._pressure if s.t_s >= ev.t_s - BARO_BASE_S]
-        self._baseline_hpa = _median(recent) if recent else None
+        self._baseline_hpa = statistics.median(recent) if recent else None
         if self.mode != "pdr":
             from runtime.vision.pipeline import VisionPipeline
 
@@ -595,10 +596,10 @@ class LevelNavigator:
                   for k in range(3)]
         if any(not part for part in thirds):
             return None
-        medians = [_median(part) for part in thirds]  # (the median of each third: a reading's noise cancels)
+        medians = [statistics.median(part) for part in thirds]  # (the median of each third: a reading's noise cancels)
         if max(medians) - min(medians) > BARO_STEADY_M:
             return None
-        dh = _median(medians)
+        dh = statistics.median(medians)
         here = self.venue.level(leg.from_level)
         served = [self.venue.level(self.venue.node(n).level) for n in leg.connector.nodes]  # where it can lead
         best = min(served, key=lambda lv: abs(lv.height_m - here.height_m - dh))
@@ -682,8 +683,3 @@ class LevelNavigator:
         return (nav is not None and nav.engine.arrived and not self._legs and self._connector is None
                 and self._waiting is None and self._stuck is None)
 
-
-def _median(values: list[float]) -> float:
-    s = sorted(values)
-    n = len(s)
-    return s[n // 2] if n % 2 else 0.5 * (s[n // 2 - 1] + s[n // 2])
