@@ -42,6 +42,7 @@ from runtime.vision.floorgrid import FloorGrid
 from runtime.vision.geometry import angle_of, fold_to_prior, right_normal, wrap_angle
 from runtime.vision.orderstats import median
 from runtime.vision.stages import hough_lines, hough_point_lines
+from runtime.vision.tape_check import least_branch_m
 
 __all__ = ["MIN_SEPARATION_RAD", "detect_junction", "main_blobs"]
 
@@ -157,9 +158,7 @@ def _fills_view(view: Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]], s
     """Whether ``tape_m`` of tape along direction ``d`` beyond ``2 w`` from the crossing is a branch that
     leaves the view: at least ``MIN_OUT_OF_VIEW_COVER`` of the strip (the same ``1.5 w`` either side of
     the centreline) that the view holds there, that strip at least the band evidence's least branch."""
-    from runtime.vision.tape_check import MIN_BRANCH_LENGTH_M as EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE
-
-    least = min(EVIDENCE_LENGTH_M, MIN_BRANCH_VIEW_SHARE * short_extent_m)
+    least = least_branch_m(short_extent_m)
     if tape_m < MIN_OUT_OF_VIEW_COVER * least:
         return False  # too little tape for any strip the view could hold (an empty side: most of them)
     x, y, area = view()

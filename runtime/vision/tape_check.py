@@ -37,7 +37,8 @@ from runtime.values import JunctionObservation
 from runtime.vision.floorgrid import FloorGrid, moments_from_raw
 from runtime.vision.geometry import direction
 
-__all__ = ["BandEvidence", "band_evidence", "bent_ok", "branches_ok", "curved_ok", "junction_ok", "tape_ok"]
+__all__ = ["BandEvidence", "band_evidence", "bent_ok", "branches_ok", "curved_ok", "junction_ok", "least_branch_m",
+           "tape_ok"]
 
 IN_BAND = 0.35  # [W] half-width of the strip tested for tape (0.7 W: blur and a few degrees of angle error leave it)
 FLANK_FROM, FLANK_TO = 0.85, 1.85  # [W] the flank strips beside the band, each side
@@ -157,6 +158,12 @@ def _blob_evidence(grid: FloorGrid, mask: np.ndarray, angle_rad: float, width_m:
     return band_evidence(grid, mask, m.centroid_m, angle_rad, width_m, (-half, half))
 
 
+def least_branch_m(short_extent_m: float) -> float:
+    """The least length [m] of band a junction's branch needs (``MIN_BRANCH_LENGTH_M``, or
+    ``MIN_BRANCH_VIEW_SHARE`` of a view ``short_extent_m`` across, when that is less)."""
+    return min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * short_extent_m)
+
+
 def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> int:
     """How many branches of a junction are a band of tape leaving the crossing (``mask`` on ``grid``).
 
@@ -168,7 +175,7 @@ def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation
     origin = (junction.right_m, junction.fwd_m)
     start = BRANCH_FROM_W * width_m
     along = (start, start + BRANCH_LENGTH_M)
-    min_length = min(MIN_BRANCH_LENGTH_M, MIN_BRANCH_VIEW_SHARE * grid.short_extent_m)
+    min_length = least_branch_m(grid.short_extent_m)
     idx, x, y, area = _points(grid)
     dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
     # a margin of 1 % over the disc's radius covers the float32 rounding of the strips' own offsets
