@@ -35,6 +35,7 @@ import numpy as np
 
 from runtime.vision.colors import ColorModel, color_mask, fit_color_model, simplify
 from runtime.vision.floorgrid import FloorGrid, mask_indices
+from runtime.vision.junction import main_blobs
 from runtime.vision.tape_geometric import GeometricTapeFit
 
 __all__ = ["MAX_FLOOR_COVER", "MAX_OTHER_BAND_COVER", "MIN_OWN_BAND_COVER", "RESAMPLE_EXTEND_M", "resample_models",
@@ -135,8 +136,6 @@ def resample_single(hsv: np.ndarray, bgr: np.ndarray, seen: np.ndarray, grid: Fl
         seen: the colour fit's blob with the ``current`` boxes (uint8 0/255).
         default: the detector's starting boxes (calibrated or named), kept when still plausible here.
     """
-    from runtime.vision.junction import main_blobs  # (junction imports nothing of this module)
-
     seed = main_blobs(seen)
     on = seed.reshape(-1) > 0
     valid = grid.valid.reshape(-1)
