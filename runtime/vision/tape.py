@@ -401,14 +401,7 @@ class TapeDetector:
         tracker needs the tape's direction where the phone is. On a straight tape the stretch is the
         whole piece, and its line the same."""
         g = self.color_grid
-        on = (piece > 0) & g.valid
-        if int(np.count_nonzero(on)) < 3:
-            return None
-        r2 = np.where(on, g.right_m * g.right_m + g.fwd_m * g.fwd_m, np.inf)
-        row, col = np.unravel_index(int(np.argmin(r2)), r2.shape)  # the piece's pixel nearest the camera
-        _, labels = cv2.connectedComponents(on.astype(np.uint8), connectivity=8, ltype=cv2.CV_16U)
-        piece = cv2.compare(labels, int(labels[row, col]), cv2.CMP_EQ)  # the connected part it is in
-        on = piece > 0
+        on = (piece > 0) & g.valid  # (one 8-connected piece of the floor: _piece labels them so)
         x, y, a = g.right_m[on], g.fwd_m[on], g.area_m2[on].astype(np.float64)
         if len(x) < 3:
             return None
