@@ -234,8 +234,8 @@ class LevelNavigator:
         view = on_level(self.venue, leg.level)
         nxt = self._legs[0] if self._legs else None
         if isinstance(nxt, ConnectorLeg):
-            graph0 = VenueGraph(view)
-            poi = _connector_poi(view, graph0, spoken_leg(self._spoken, nxt), self._lang)
+            # (the router's graph of this level: the same plan as ``view`` before the door's POI is added)
+            poi = _connector_poi(view, self.router.graph(leg.level), spoken_leg(self._spoken, nxt), self._lang)
             view = dataclasses.replace(view, pois=view.pois + (poi,))
             target = poi.id
         else:
