@@ -46,7 +46,7 @@ from runtime.venue.graph import VenueGraph
 from runtime.venue.levelroute import ConnectorLeg, FloorLeg, LevelRoute, LevelRouter, NoRoute, check_profile
 from runtime.venue.i18n import localize
 from runtime.venue.levels import level_phrase, on_level
-from runtime.venue.model import Poi, Venue
+from runtime.venue.model import Connector, Poi, Venue
 
 __all__ = ["LevelNavigator", "BARO_TOL_M", "UNCERTAIN_TEXT", "LOCATING_TEXT"]
 
@@ -226,6 +226,14 @@ class LevelNavigator:
         """A POI's name as spoken in the walk's language (the venue's text in it, else its default)."""
         return next((p.name for p in self._spoken.pois if p.id == poi_id), poi_id)
 
+    def _connector_name(self, k: Connector) -> str:
+        """A connector's name as spoken in the walk's language ("the lift", the venue's name for it)."""
+        return connector_name(spoken_connector(self._spoken, k), self._lang)
+
+    def _level_name(self, level_id: str) -> str:
+        """A level as spoken in the walk's language ("level 1, First floor")."""
+        return level_phrase(self._spoken.level(level_id), self._lang)
+
     # ------------------------------------------------------------------ legs
 
     def _start_leg(self, leg: FloorLeg, *, start_place: str | None = None, pose: StartPose | None = None) -> None:
@@ -259,7 +267,7 @@ class LevelNavigator:
         if not isinstance(nxt, ConnectorLeg):
             return ev
         t = self._t
-        cname = connector_name(spoken_connector(self._spoken, nxt.connector), self._lang)
+        cname = self._connector_name(nxt.connector)
         before, _, after = t.gettext("Route to {destination}, {distance}.").partition("{distance}")
         head, tail = before.format(destination=cname), after.format(destination=cname)
         if not ev.text.startswith(head) or tail not in ev.text[len(head):]:
@@ -269,7 +277,7 @@ class LevelNavigator:
         name = self._name(self.destination)
         if last.level != self.level:
             text = t.gettext("Route to {destination}, on {level}: first {connector}, {distance}.").format(
-                destination=name, level=level_phrase(self._spoken.level(last.level), self._lang), connector=cname,
+                destination=name, level=self._level_name(last.level), connector=cname,
                 distance=distance)
         else:
             text = t.gettext("Route to {destination}, first {connector}, {distance}.").format(
@@ -349,7 +357,7 @@ class LevelNavigator:
         self.confirmations.append((t_s, level, how))
         still = level == leg.from_level
         pending = self._lift_pending(t_s, level, how)
-        where = level_phrase(self._spoken.level(level), self._lang)
+        where = self._level_name(level)
         said = (self._t.gettext("You are still on {level}.") if still else self._t.gettext("You are on {level}.")).format(level=where)
         out = [GuidanceEvent(t_s, "level", said,
                              earcon="info", extra={"level": level, "by": how})] + pending
@@ -449,7 +457,7 @@ class LevelNavigator:
         self._locating, self._evidence_vision = False, None
         self.confirmations.append((item.t_s, level, "marker"))
         out = [GuidanceEvent(item.t_s, "level",
-                             self._t.gettext("You are on {level}.").format(level=level_phrase(self._spoken.level(level), self._lang)),
+                             self._t.gettext("You are on {level}.").format(level=self._level_name(level)),
                              earcon="info", extra={"level": level, "by": "marker"})]
         try:
             self.route = self.router.route(self.router.graph(level).nearest(pose.x_m, pose.y_m), self.destination,
@@ -560,24 +568,24 @@ class LevelNavigator:
         dest = self._name(self.destination)
         if self._stuck is not None:
             return self.no_route
-        t, lang = self._t, self._lang
+        t = self._t
         if self._locating:
             return t.gettext(LOCATING_TEXT)
         if self._connector is not None:
             leg = self._connector
             return t.gettext(UNCERTAIN_TEXT) + " " + t.gettext("The route takes {connector} to {level}, then on to {destination}.").format(
-                connector=connector_name(spoken_connector(self._spoken, leg.connector), lang), level=level_phrase(self._spoken.level(leg.to_level), lang),
+                connector=self._connector_name(leg.connector), level=self._level_name(leg.to_level),
                 destination=dest)
         if self._waiting is not None:
             return t.gettext("You are on {level}. Guidance to {destination} goes on once the camera sees the tape.").format(
-                level=level_phrase(self._spoken.level(self.level), lang), destination=dest)
+                level=self._level_name(self.level), destination=dest)
         text = self._nav.where_text() if self._nav is not None else ""
         nxt = self._legs[0] if self._legs else None
         if isinstance(nxt, ConnectorLeg):
             last = next(lg for lg in reversed(self._legs) if isinstance(lg, FloorLeg))
-            fields = dict(connector=connector_name(spoken_connector(self._spoken, nxt.connector), lang), destination=dest,
-                          level=level_phrase(self._spoken.level(nxt.to_level), lang),
-                          goal=level_phrase(self._spoken.level(last.level), lang))
+            fields = dict(connector=self._connector_name(nxt.connector), destination=dest,
+                          level=self._level_name(nxt.to_level),
+                          goal=self._level_name(last.level))
             text += " " + (t.gettext("There, {connector} to {level}; {destination} is on {goal}.") if last.level != nxt.to_level
                            else t.gettext("There, {connector} to {level}, then on to {destination}.")).format(**fields)
         return text.strip()
