@@ -236,19 +236,21 @@ class LevelNavigator:
 
     # ------------------------------------------------------------------ legs
 
+    def _floor_plan(self, level: str, nxt: FloorLeg | ConnectorLeg | None) -> tuple[Venue, VenueGraph, str]:
+        """The plan a floor leg on ``level`` is walked on, its graph and the leg's target: the door of
+        ``nxt`` (a POI added to the plan) when the next leg is a connector, else the destination."""
+        view = on_level(self.venue, level)
+        if not isinstance(nxt, ConnectorLeg):
+            return view, VenueGraph(view), self.destination
+        # (the door resolved on the router's graph of the level: the same plan before the POI is added)
+        poi = _connector_poi(view, self.router.graph(level), spoken_leg(self._spoken, nxt), self._lang)
+        view = dataclasses.replace(view, pois=view.pois + (poi,))
+        return view, VenueGraph(view), poi.id
+
     def _start_leg(self, leg: FloorLeg, *, start_place: str | None = None, pose: StartPose | None = None) -> None:
         from runtime.nav.navigator import Navigator
 
-        view = on_level(self.venue, leg.level)
-        nxt = self._legs[0] if self._legs else None
-        if isinstance(nxt, ConnectorLeg):
-            # (the router's graph of this level: the same plan as ``view`` before the door's POI is added)
-            poi = _connector_poi(view, self.router.graph(leg.level), spoken_leg(self._spoken, nxt), self._lang)
-            view = dataclasses.replace(view, pois=view.pois + (poi,))
-            target = poi.id
-        else:
-            target = self.destination
-        graph = VenueGraph(view)
+        view, graph, target = self._floor_plan(leg.level, self._legs[0] if self._legs else None)
         if pose is None:
             pose = start_from_place(graph, start_place, target)
         self._nav = Navigator.create(view, graph, target, self.camera, mode=self.mode, start=pose,
@@ -535,17 +537,9 @@ class LevelNavigator:
         if self._waiting is not None:
             self._waiting = (first, self._waiting[1])
             return ""
-        nxt = legs[0] if legs else None
-        if isinstance(nxt, ConnectorLeg):
-            view = on_level(self.venue, level)
-            door = _connector_poi(view, VenueGraph(view), spoken_leg(self._spoken, nxt), self._lang)
-            view = dataclasses.replace(view, pois=view.pois + (door,))
-            self._nav.change_destination(door.id, graph=VenueGraph(view))
-            self._view = view
-        else:
-            view = on_level(self.venue, level)
-            self._nav.change_destination(poi.id, graph=VenueGraph(view))
-            self._view = view
+        view, graph, target = self._floor_plan(level, legs[0] if legs else None)
+        self._nav.change_destination(target, graph=graph)
+        self._view = view
         self._approach_told = False
         return ""
 
