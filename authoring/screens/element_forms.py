@@ -18,7 +18,7 @@ from authoring.model.session import EditSession
 from authoring.screens.dialogs import Field
 from runtime.venue.fields import LANGUAGE_CODE
 from runtime.venue.i18n import with_texts
-from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, TapeStyle, Venue
+from runtime.venue.model import LANDMARK_KINDS, NODE_KINDS, POI_SIDES, TAPE_COLORS, GeoRef, Venue
 
 __all__ = ["BEARING_NOTE", "connector_form", "connector_problems", "stale_translations", "node_form", "bearing_form", "edge_form", "landmark_form", "poi_form", "messages_form", "edit_form", "venue_form", "rename_form", "underlay_form"]
 
@@ -308,7 +308,7 @@ def venue_form(venue: Venue) -> Form:
         if (lat is None) != (lon is None):
             raise EditError("give both latitude and longitude, or neither")
         new_geo = GeoRef(lat, lon, _num(v, "bearing", "bearing_deg")) if lat is not None and lon is not None else None
-        tape = TapeStyle(v["left"], v["right"], _num(v, "band", "band_width_m"))
+        left, right, band = v["left"], v["right"], _num(v, "band", "band_width_m")
         from dataclasses import replace
 
         codes = [c.strip() for c in str(v.get("languages", "")).replace(";", ",").split(",") if c.strip()]
@@ -323,6 +323,8 @@ def venue_form(venue: Venue) -> Form:
 
         def change(ven: Venue) -> Venue:
             ven = _take_texts(ven, ven, texts) if texts else ven
+            # the tape's other fields (the colours calibrated at the site) are not in this form: kept
+            tape = replace(ven.tape, left_color=left, right_color=right, band_width_m=band)
             return replace(ven, name=v["name"] or ven.name, description=v["description"], geo=new_geo, tape=tape, languages=langs)
 
         s.apply("venue properties", change)
