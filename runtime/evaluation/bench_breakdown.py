@@ -29,9 +29,29 @@ from dataclasses import dataclass
 
 from runtime.evaluation.bench_realtime import WalkSpec, _simulation
 
-__all__ = ["JUNCTION_STAGE", "Breakdown", "StageClock", "StageShare", "instrument", "measure_breakdown"]
+__all__ = ["JUNCTION_STAGE", "TAPE_PARTS", "TAPE_STAGE", "Breakdown", "StageClock", "StageShare", "instrument",
+           "instrument_tape", "measure_breakdown", "tape_stages"]
 
 JUNCTION_STAGE = "vision: junction search"
+TAPE_STAGE = "vision: tape (mixed), the rest"  # the mixed detector's own code around the parts below
+#: the tape detector's parts, timed as stages of their own (module functions as :mod:`runtime.vision.tape`
+#: calls them): what the mixed detector's per-frame cost is made of
+TAPE_PARTS = {
+    "detect_color_tape": "vision: tape, colour fit (masks, moments, line)",
+    "tape_ok": "vision: tape, band evidence (no false tape)",
+    "bent_ok": "vision: tape, band evidence (no false tape)",
+    "curved_ok": "vision: tape, band evidence (no false tape)",
+    "branches_ok": "vision: tape, band evidence (no false tape)",
+    "detect_geometric_tape": "vision: tape, geometric pass",
+    "resample_models": "vision: tape, colour re-sampling",
+    "resample_single": "vision: tape, colour re-sampling",
+    "main_blobs": "vision: tape, main blobs (specks dropped)",
+}
+
+
+def tape_stages() -> tuple[str, ...]:
+    """The stages the mixed tape detector's CPU is split into (its junction search apart)."""
+    return (TAPE_STAGE, *dict.fromkeys(TAPE_PARTS.values()))
 
 
 @dataclass(frozen=True)
@@ -57,11 +77,14 @@ class StageClock:
         self.cpu_s: dict[str, float] = defaultdict(float)
         self.calls: dict[str, int] = defaultdict(int)
         self._stack: list[float] = []
+        self._apart = 0  # > 0 inside apart(): the timers there count nothing
 
     def wrap(self, stage: str, fn: Callable) -> Callable:
-        """``fn`` timed under ``stage``."""
+        """``fn`` timed under ``stage`` (not inside :meth:`apart`)."""
 
         def timed(*args, **kwargs):
+            if self._apart:
+                return fn(*args, **kwargs)
             t0 = self.clock()
             self._stack.append(0.0)
             try:
@@ -77,9 +100,14 @@ class StageClock:
         return timed
 
     def apart(self, fn: Callable, *args, **kwargs) -> float:
-        """Run ``fn`` outside every stage (its time is taken out of the enclosing timer); its CPU [s]."""
+        """Run ``fn`` outside every stage (its time is taken out of the enclosing timer, and timers
+        inside it count nothing); its CPU [s]."""
         t0 = self.clock()
-        fn(*args, **kwargs)
+        self._apart += 1
+        try:
+            fn(*args, **kwargs)
+        finally:
+            self._apart -= 1
         dt = self.clock() - t0
         if self._stack:
             self._stack[-1] += dt
@@ -95,14 +123,13 @@ class StageClock:
 def instrument(nav, clock: StageClock) -> Callable[[], None]:
     """Put a timer on every stage entry point of a navigator built with a ready vision stage.
 
-    The timers sit on the instances, except the QR decoder and the junction search, module
-    functions as :mod:`runtime.vision.markers` and :mod:`runtime.vision.tape` call them; the
-    returned function puts those back.
+    The timers sit on the instances, except the QR decoder, the junction search and the tape
+    detector's parts (``TAPE_PARTS``), module functions as :mod:`runtime.vision.markers` and
+    :mod:`runtime.vision.tape` call them; the returned function puts those back.
     """
     import runtime.vision.markers as markers_mod
-    import runtime.vision.tape as tape_mod
 
-    qr_decoder, junction_search = markers_mod.decode_qr, tape_mod.detect_junction
+    qr_decoder = markers_mod.decode_qr
 
     pipe, vision = nav.pipeline, nav.pipeline._vision
     nav.feed = clock.wrap("navigator (bookkeeping)", nav.feed)
@@ -118,13 +145,30 @@ def instrument(nav, clock: StageClock) -> Callable[[], None]:
     if vision.markers is not None:
         vision.markers.detect = clock.wrap("markers: ArUco + pose", vision.markers.detect)
         markers_mod.decode_qr = clock.wrap("markers: QR", markers_mod.decode_qr)
-    tape_mod.detect_junction = clock.wrap(JUNCTION_STAGE, junction_search)  # inside the mixed detector's timer
+    undo_tape = instrument_tape(clock)  # inside the mixed detector's timer
     nav.matcher.update = clock.wrap("map matcher", nav.matcher.update)
     nav.engine.update = clock.wrap("guidance", nav.engine.update)
 
     def undo() -> None:
         markers_mod.decode_qr = qr_decoder
-        tape_mod.detect_junction = junction_search
+        undo_tape()
+
+    return undo
+
+
+def instrument_tape(clock: StageClock) -> Callable[[], None]:
+    """Timers on the tape detector's junction search and its parts (``TAPE_PARTS``), the module
+    functions as :mod:`runtime.vision.tape` calls them; the returned function puts them back."""
+    import runtime.vision.tape as tape_mod
+
+    names = ("detect_junction", *TAPE_PARTS)
+    saved = {name: getattr(tape_mod, name) for name in names}
+    for name, fn in saved.items():
+        setattr(tape_mod, name, clock.wrap(JUNCTION_STAGE if name == "detect_junction" else TAPE_PARTS[name], fn))
+
+    def undo() -> None:
+        for name, fn in saved.items():
+            setattr(tape_mod, name, fn)
 
     return undo
 
@@ -173,7 +217,7 @@ def _shadow_geometric(vision, clock: StageClock) -> dict[str, float]:
 
     det = vision.tape
     shadow = TapeDetector(det.camera, det.left_name, det.right_name, det.band_width_m, "geometric")
-    mixed = clock.wrap("vision: tape (mixed)", det.detect)
+    mixed = clock.wrap(TAPE_STAGE, det.detect)
     cost = {"geometric_s": 0.0, "frames": 0}
 
     def detect(t_s, image, *args, **kwargs):
@@ -212,6 +256,6 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     if progress is not None:
         progress(f"breakdown walk of {sim.duration_s:.0f} s done")
     n = max(int(shadow["frames"]), 1)
-    return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]),
-                     clock.cpu_s.get("vision: tape (mixed)", 0.0) / n, shadow["geometric_s"] / n,
+    mixed_s = sum(clock.cpu_s.get(stage, 0.0) for stage in tape_stages())  # the detector and its parts
+    return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]), mixed_s / n, shadow["geometric_s"] / n,
                      len(errors), tuple(errors[:3]), clock.cpu_s.get(JUNCTION_STAGE, 0.0) / n)

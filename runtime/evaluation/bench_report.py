@@ -115,12 +115,23 @@ def walk_table(walks: list[WalkCost]) -> str:
 
 
 def breakdown_table(b: Breakdown) -> str:
-    """Markdown table of the runtime's CPU by stage over the breakdown walk."""
-    lines = [f"| stage ({b.duration_s:.0f} s walk, tape detector on {b.frames} frames) | CPU | share | calls | per call |",
-             "|---|---:|---:|---:|---:|"]
+    """Markdown table of the runtime's CPU by stage over the breakdown walk, per second of walk too,
+    and what the real-time factors of issue 8 and issue 23 allow per second (where the time goes,
+    stage by stage, against the budget)."""
+    per_s = 1e3 / b.duration_s if b.duration_s > 0 else math.nan  # [ms of CPU per s of walk] per s of CPU
+    lines = [f"| stage ({b.duration_s:.0f} s walk, tape detector on {b.frames} frames) | CPU | per s of walk | share "
+             "| calls | per call |",
+             "|---|---:|---:|---:|---:|---:|"]
     for s in b.shares:
-        lines.append(f"| {s.stage} | {s.cpu_s:.2f} s | {s.share_pct:.1f}% | {s.calls} "
+        lines.append(f"| {s.stage} | {s.cpu_s:.2f} s | {s.cpu_s * per_s:.2f} ms | {s.share_pct:.1f}% | {s.calls} "
                      f"| {format_duration(s.us_per_call * 1e-6)} |")
+    total = sum(s.cpu_s for s in b.shares)
+    if total > 0 and b.duration_s > 0:
+        lines.append(f"| all stages | {total:.2f} s | {total * per_s:.2f} ms | 100% | | "
+                     f"{b.duration_s / total:.0f}x real time |")
+        lines.append(f"  {RTF_TARGET:.0f}x allows {1e3 / RTF_TARGET:.2f} ms of CPU per s of walk, "
+                     f"{RTF_SCALE_TARGET:.0f}x (issue 23) {1e3 / RTF_SCALE_TARGET:.2f} ms: this walk takes "
+                     f"{total * per_s:.2f} ms ({total * per_s - 1e3 / RTF_SCALE_TARGET:+.2f} ms against {RTF_SCALE_TARGET:.0f}x)")
     return "\n".join(lines)
 
 

@@ -39,7 +39,9 @@ __all__ = [
     "filter_rows",
     "marker_rows",
     "matcher_rows",
+    "COLOR_PART_PREFIX",
     "COLOR_RUNTIME_ROW",
+    "color_runtime_parts",
     "color_runtime_s",
     "mixed_ratio",
     "sample_frames",
@@ -152,6 +154,50 @@ def vision_rows(frames: Frames, passes: int) -> list[StageCost]:
     size = "192x144"
     return [_cost(label, size, [r[key] for r in runs], len(frames.images), "vision.bench")
             for key, label in _VISION_ROWS if runs and key in runs[0]]
+
+
+#: the parts of the colour scheme as run, each a row of its own under it (:func:`color_runtime_parts`)
+COLOR_PART_PREFIX = "  of which: "
+
+
+def color_runtime_parts(frames: Frames, passes: int) -> list[StageCost]:
+    """Where the colour scheme as run spends its time on the Table-1 frames at the working size: its
+    colour fit, the band evidence (issue 18's no false tape), the junction search, the main blobs and
+    the detector's own code around them, per frame (the timers of ``bench_breakdown``, on the
+    module functions :mod:`runtime.vision.tape` calls; the whole row above is timed without them)."""
+    import cv2
+
+    from runtime.evaluation.bench_breakdown import JUNCTION_STAGE, TAPE_PARTS, TAPE_STAGE, StageClock, instrument_tape
+    from runtime.vision.tape import TapeDetector, prepare_frame, working_camera
+
+    cam = working_camera(frames.camera)
+    imgs = [f for f in (prepare_frame(x, cam.width, cam.height) for x in frames.images) if f is not None]
+    if not imgs:
+        return []
+    style = frames.venue.tape
+    stages = (*dict.fromkeys(TAPE_PARTS.values()), JUNCTION_STAGE, TAPE_STAGE)
+    per_frame: dict[str, list[float]] = {stage: [] for stage in stages}
+    old_threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        for _ in range(max(passes, 1)):
+            det = TapeDetector(cam, style.left_color, style.right_color, style.band_width_m, "color")
+            clock = StageClock()
+            undo = instrument_tape(clock)
+            try:
+                detect = clock.wrap(TAPE_STAGE, det.detect)
+                for k, img in enumerate(imgs):
+                    detect(k * FRAME_PERIOD_S, img, prepared=True)
+            finally:
+                undo()
+            for stage in stages:
+                per_frame[stage].append(clock.cpu_s.get(stage, 0.0) / len(imgs))
+    finally:
+        cv2.setNumThreads(old_threads)
+    names = {TAPE_STAGE: "the detector's own code around these", JUNCTION_STAGE: "junction search (with its outline)"}
+    return [_cost(COLOR_PART_PREFIX + names.get(stage, stage.removeprefix("vision: tape, ")), "192x144", costs,
+                  len(imgs), "bench_breakdown timers")
+            for stage, costs in per_frame.items() if max(costs) > 0]
 
 
 def stage_rows(frames: Frames, passes: int) -> list[StageCost]:
@@ -275,7 +321,9 @@ def table1(passes: int = 5, n_frames: int = 20, progress: Callable[[str], None] 
     for width, height in SIZES:
         frames = sample_frames(width, height, n_frames)
         if (width, height) == SIZES[0]:
-            rows += vision_rows(frames, passes)
+            vision = vision_rows(frames, passes)
+            at = next((k + 1 for k, r in enumerate(vision) if r.stage == COLOR_RUNTIME_ROW), len(vision))
+            rows += vision[:at] + color_runtime_parts(frames, passes) + vision[at:]
             rows += filter_rows(passes)
             rows += matcher_rows(frames, passes)
         else:

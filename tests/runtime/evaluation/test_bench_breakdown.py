@@ -9,8 +9,11 @@ import pytest
 import runtime.vision.markers as markers_mod
 from runtime.evaluation.bench_breakdown import (
     JUNCTION_STAGE,
+    TAPE_PARTS,
+    TAPE_STAGE,
     StageClock,
     measure_breakdown,
+    tape_stages,
 )
 from runtime.evaluation.bench_realtime import WalkSpec
 
@@ -35,10 +38,15 @@ def test_stage_clock_counts_each_timer_without_its_nested_ones():
 
     timed_inner = clock.wrap("inner", inner)
 
+    def shadow_with_a_timer() -> None:  # a timer inside apart() (the shadow detector's own calls) counts nothing
+        fake.now += 5.0
+        timed_inner()
+
     def outer() -> str:
         fake.now += 1.0
         timed_inner()
         clock.apart(shadow)
+        clock.apart(shadow_with_a_timer)
         fake.now += 3.0
         return "done"
 
@@ -56,10 +64,12 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     import runtime.vision.tape as tape_mod
 
     decoder, junction_search = markers_mod.decode_qr, tape_mod.detect_junction
+    parts = {name: getattr(tape_mod, name) for name in TAPE_PARTS}
     b = measure_breakdown(WalkSpec(2.0, seed=3))
     assert markers_mod.decode_qr is decoder and tape_mod.detect_junction is junction_search
+    assert all(getattr(tape_mod, name) is fn for name, fn in parts.items())
     stages = {s.stage: s for s in b.shares}
-    for stage in ("vision: tape (mixed)", "vision: optical flow", "markers: ArUco + pose", "markers: QR",
+    for stage in (TAPE_STAGE, "vision: tape, colour fit (masks, moments, line)", "vision: optical flow", "markers: ArUco + pose", "markers: QR",
                   "EKF (tracker updates)", "PDR (steps, heading)", "map matcher", "guidance",
                   "tracking pipeline (association)", "navigator (bookkeeping)"):
         assert stage in stages
@@ -72,6 +82,9 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     # 20 Hz camera; the tape detector runs at 10 Hz, and at 2 Hz while the phone is held still (this walk's start)
     assert 3 <= b.frames <= 41
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
+    # the mixed detector's cost is the whole of it, its parts included (its junction search apart)
+    assert b.mixed_s == pytest.approx(sum(stages[s].cpu_s for s in tape_stages() if s in stages) / b.frames)
+    assert stages[TAPE_STAGE].cpu_s / b.frames < b.mixed_s
     junction = stages.get(JUNCTION_STAGE)  # timed apart from the mixed detector, when it ran at all
     assert b.junction_s == (junction.cpu_s / b.frames if junction else 0.0)
     assert b.mixed_with_junction_ratio >= b.mixed_ratio

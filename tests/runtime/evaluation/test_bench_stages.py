@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 import runtime.vision.bench as vision_bench
+import runtime.vision.tape as tape_mod
 from runtime.evaluation.bench_stages import (
+    COLOR_PART_PREFIX,
     StageCost,
+    color_runtime_parts,
     color_runtime_s,
     filter_rows,
     marker_rows,
@@ -61,6 +64,19 @@ def test_vision_rows_cover_table1_at_the_working_size_and_restore_the_clock(smal
     assert vision_bench.time is time
     assert 0 < mixed_ratio(rows) < 10
     assert 0 < color_runtime_s(rows) < 1  # the colour scheme as the runtime runs it (issue 18's target)
+
+
+def test_the_colour_scheme_as_run_is_split_into_its_parts_and_the_timers_are_put_back(small_frames):
+    fit, evidence = tape_mod.detect_color_tape, tape_mod.tape_ok
+    rows = color_runtime_parts(small_frames, passes=2)
+    assert tape_mod.detect_color_tape is fit and tape_mod.tape_ok is evidence
+    names = {r.stage.removeprefix(COLOR_PART_PREFIX) for r in rows}
+    assert all(r.stage.startswith(COLOR_PART_PREFIX) for r in rows)
+    # every frame is colour-fitted and the detector's own code runs around it; the frames have tape in view
+    assert {"colour fit (masks, moments, line)", "band evidence (no false tape)",
+            "the detector's own code around these"} <= names
+    assert {r.size for r in rows} == {"192x144"} and all(r.passes == 2 for r in rows)
+    _sane(rows)
 
 
 def test_stage_marker_filter_and_matcher_rows(small_frames):
