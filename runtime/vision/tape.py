@@ -264,39 +264,39 @@ class TapeDetector:
     def _is_tape(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                  models: tuple[ColorModel, ColorModel]) -> TapeObservation | None:
         """The observation of the tape when the colour fit passes the band evidence
-        (:func:`tape_check.tape_ok`) on the sampled grid -- the fit's own -- or, when specks of the
-        tape's colours beside it spoil its width, the fit of its main blobs does -- that fit's (the
-        whole blob's line and width are the specks' as much as the tape's: on the real DeepPiCar
-        video a fit 0.56 m wide across the floor was reported for 48 mm tape so) --; None when not.
+        (:func:`tape_check.tape_ok`) on the sampled grid -- the fit's own --; else when its main blobs
+        (:func:`junction.main_blobs`: the specks of the tape's colours beside it dropped) are one
+        straight band -- that fit's --; else when the whole blob is one curving or bent tape
+        (:func:`tape_check.curved_ok`, :func:`tape_check.bent_ok`) -- the fit's own --; None when
+        none is.
 
-        Not done (it changes the demo walk's events and moves eval figures by a hair, see issue 18's
-        closing note): trying the main blobs' straight band before the whole blob's curved or bent
-        pieces. A speck far off in the view does not stop those pieces being bands, but it turns the
-        whole blob's line: a rendered straight tape with one 4 cm speck near the view's far corner is
-        reported 5-10 deg and 4-5 cm off, 0.4-0.5 m wide, where its main blob's line is the tape's.
-        The real video's frame 24 goes this way (one tape 1.4 m long and specks of 4-9 cm^2, the whole
-        fit 0.38 m wide, 78 deg off). Also tried and left out: reporting the nearest stretch's line
-        (:meth:`_near_fit`, as :meth:`_piece` does) when those pieces pass but the whole fit is out of
-        the width tolerance: the video's frame 24 comes right, but on the simulator the quantized
-        mode's s-path end error went 4.99 -> 6.09 % and the demo's "23 metres" became "22 metres"
-        (with the condition that the blob is two pieces of a band piece's area each: 4.99 -> 6.05 %,
-        and frame 24, one piece and specks, not reached).
+        The main blobs' straight band comes before the bent pieces: a speck far off in the view does
+        not stop the whole blob's pieces being bands when cut across one of its axes, so the bent-tape
+        test passes it, but the speck turns the whole blob's line (its floor area weighs most): a
+        rendered straight tape with one 4 cm speck near the view's far corner was reported 5-9 deg
+        and centimetres off, 0.4-0.5 m wide, where its main blob's line is the tape's; on the real
+        DeepPiCar video frame 24 (one tape 1.4 m long, specks of 4-9 cm^2) was reported 78 deg off,
+        0.38 m wide, and is now 6 deg (the line on a labelled tape). On the simulator's demo walk
+        (seed 7) 67 frames changed: heading error against the true tape under the phone median 1.12
+        -> 0.29 deg, worst 174 (the direction reversed) -> 0.9 deg, offset RMS 4.0 -> 2.0 cm, and
+        the spoken "23 metres to Cafe" (true remaining distance then 22.42 m) became "22 metres"
+        (true 22.15 m), 0.2 s later.
         """
         o = fit.observation
         union = cv2.bitwise_or(fit.mask_left, fit.mask_right)
         width = self._tape_width(o)
         if tape_ok(self.color_grid, union, o.angle_rad, width, self.band_width_m, o.band_width_m, fit.union_moments()):
             return o
+        blobs, again = self._main_fit(t_s, frame, fit, prior, models, union)
+        if again is not None:
+            a = again.observation
+            if a.visible and tape_ok(self.color_grid, blobs, a.angle_rad, self._tape_width(a), self.band_width_m,
+                                     a.band_width_m, again.union_moments()):
+                return a
         if (self._one_piece(union, width)
                 and (curved_ok if fit.straight else bent_ok)(self.color_grid, union, o.angle_rad, width, self.band_width_m)):
             return o
-        blobs, again = self._main_fit(t_s, frame, fit, prior, models, union)
-        if again is None:
-            return None
-        a = again.observation
-        ok = a.visible and tape_ok(self.color_grid, blobs, a.angle_rad, self._tape_width(a), self.band_width_m,
-                                   a.band_width_m, again.union_moments())
-        return a if ok else None
+        return None
 
     def _main_fit(self, t_s: float, frame: "_Frame", fit: ColorTapeFit, prior: float | None,
                   models: tuple[ColorModel, ColorModel], union: np.ndarray) -> tuple[np.ndarray, ColorTapeFit | None]:

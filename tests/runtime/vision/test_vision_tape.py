@@ -331,3 +331,21 @@ def test_a_lane_s_near_tape_that_bends_ahead_is_reported_where_the_phone_is(bend
     assert obs.visible and not obs.order_resolved
     assert abs(math.degrees(math.remainder(obs.angle_rad - want_angle, math.pi))) < 4.0
     assert abs(obs.offset_m - want_offset) < 0.02 and abs(obs.band_width_m - 0.048) < 0.01
+
+
+@pytest.mark.parametrize("speck", [(0.7, 1.0, 0.04), (-0.6, 0.9, 0.04), (0.6, 0.8, 0.15)])
+def test_a_speck_far_off_does_not_turn_a_straight_tape_s_line(speck) -> None:
+    """A straight tape and a speck (4 cm) or a short piece (15 cm) of its colour far off in the view: the
+    whole blob is no straight band, but its pieces are bands when cut across one of its axes, so the
+    bent-tape test passes it and the whole blob's line was reported, 5-9 deg and centimetres off the
+    tape (the real DeepPiCar video's frame 24: one tape and specks of 4-9 cm^2, reported 78 deg off,
+    0.38 m wide). The specks dropped (:func:`junction.main_blobs`), the tape is one straight band: that
+    is tried first, and its line is reported."""
+    x, y, length = speck
+    tape = TapeRay(0.0, 0.0, math.pi / 2)
+    other = TapeRay(x, y, 0.3, length_m=length, both_ways=False, band_width_m=0.03)
+    img = render(CAM, Scene([tape, other]), 0.0, 0.0, math.pi / 2 + 0.1)
+    want_angle, want_offset = expected_tape(tape, 0.0, 0.0, math.pi / 2 + 0.1)
+    obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
+    assert obs.visible and _err_deg(obs.angle_rad, want_angle) < 0.5 and abs(obs.offset_m - want_offset) < 0.01
+    assert abs(obs.band_width_m - 0.05) < 0.01
