@@ -125,6 +125,7 @@ _START, _GOAL = "\x00start", "\x00goal"  # virtual route nodes (cannot clash wit
 _EPS_M = 1e-9  # [m] pieces shorter than this are dropped
 SEGMENT_CELL_M = 4.0  # [m] grid cell of the tape segments (the map matcher asks within 3 m)
 POINT_CELL_M = 8.0  # [m] grid cell of nodes and landmarks
+BLOCKS_KEPT = 4096  # grid spans whose segment rows VenueGraph keeps (a few MB at most)
 
 
 def _listing(names: Iterable[str], limit: int = 30) -> str:
@@ -177,9 +178,10 @@ class VenueGraph:
         self._succ = self._successors()
         self._geoms = list(self._edges.values())
         self._segments = stack_segments(self._geoms)
-        self._rows = _segment_rows(self._segments)
+        self._rows = _segment_rows(self._segments, self._geoms)
         seg = self._segments
         self._grid = Grid.of_segments(np.hstack([seg.a, seg.a + seg.d]) if seg is not None else [], SEGMENT_CELL_M)
+        self._blocks: dict[tuple[int, int, int, int], list[tuple]] = {}  # grid span -> its rows (see _block)
         self._node_edges: dict[str, list[tuple[str, bool]]] = {}  # node -> (edge id, at its to-node), venue order
         for e in venue.edges:
             if e.id in self._edges and self._edges[e.id].edge is e:
@@ -272,24 +274,56 @@ class VenueGraph:
                              hint="add at least one edge between two nodes")
         found = self._nearest_near(x_m, y_m)
         if found is not None:
-            return found
+            return _tape_position(found[1], found[2], found[3], found[4], found[5], found[0], found[6])
         proj = self._project(x_m, y_m)
         return self._foot(int(np.argmin(proj[2])), *proj)
 
-    def _nearest_near(self, x_m: float, y_m: float) -> TapePosition | None:
-        """The nearest tape position found by :meth:`candidates` within growing radii (the first of
-        a non-empty answer is the nearest of all segments: any other is farther than the radius;
-        of equal distances the first segment, as argmin), None when the point is far from all tape
-        (then a scan of every segment is cheaper than more cells) or not finite."""
+    def _nearest_near(self, x_m: float, y_m: float) -> tuple | None:
+        """The nearest tape position as a :meth:`hits` item, searched within growing radii (the
+        nearest segment within a radius is the nearest of all: any other is farther than the
+        radius; of equal distances the first segment, as argmin), None when the point is far from
+        all tape (then a scan of every segment is cheaper than more cells) or not finite."""
         if not (math.isfinite(x_m) and math.isfinite(y_m)):
             return None
         radius = SEGMENT_CELL_M
         for _ in range(12):  # up to 4 km
-            found = self.candidates(x_m, y_m, radius)
-            if found:
-                return found[0]
+            found = self._nearest_within(x_m, y_m, radius)
+            if found is not None:
+                return found
             radius *= 2.0
         return None
+
+    def _nearest_within(self, x_m: float, y_m: float, radius_m: float) -> tuple | None:
+        """``self.hits(x_m, y_m, radius_m)[0]`` (None when empty) without projecting the point's
+        distance on every segment: numpy's hypot (the distance :meth:`hits` reports) only for the
+        segments whose squared distance is within 1e-9 of the least (any segment nearer by hypot
+        is among them: both are within a few units of the last place of the exact value)."""
+        reach = radius_m * (1.0 + 1e-9) + 1e-9
+        left, right, below, above = x_m - reach, x_m + reach, y_m - reach, y_m + reach
+        feet = []
+        least = math.inf
+        for row in self._block(left, right, below, above):
+            if row[8] <= right and row[9] >= left and row[10] <= above and row[11] >= below:
+                ax, ay, dx, dy, len2 = row[0], row[1], row[2], row[3], row[4]
+                rx, ry = x_m - ax, y_m - ay
+                t = (rx * dx + ry * dy) / len2
+                t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)  # = min(max(t, 0.0), 1.0), NaN kept
+                fx, fy = ax + t * dx, ay + t * dy
+                ex, ey = x_m - fx, y_m - fy
+                d2 = ex * ex + ey * ey
+                if d2 <= least * (1.0 + 1e-9) + 1e-200:
+                    feet.append((d2, ex, ey, t, fx, fy, rx, ry, row))
+                    if d2 < least:
+                        least = d2
+        close = [f for f in feet if f[0] <= least * (1.0 + 1e-9) + 1e-200]
+        if not close:
+            return None
+        dists = np.hypot([f[1] for f in close], [f[2] for f in close]).tolist()
+        best = min(range(len(close)), key=dists.__getitem__)  # the first of equal ones
+        if not dists[best] <= radius_m:
+            return None
+        _, _, _, t, fx, fy, rx, ry, row = close[best]
+        return _hit(dists[best], t, fx, fy, rx, ry, row)
 
     def candidates(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
         """The nearest position on every edge within ``radius_m`` of the point, nearest first.
@@ -302,32 +336,63 @@ class VenueGraph:
         """
         if not math.isfinite(radius_m):
             return self._candidates_all(x_m, y_m, radius_m)
+        return [_tape_position(eid, off, fx, fy, bearing, dist, cross)
+                for dist, eid, off, fx, fy, bearing, cross in self.hits(x_m, y_m, radius_m)]
+
+    def hits(self, x_m: float, y_m: float, radius_m: float) -> list[tuple]:
+        """:meth:`candidates` (finite radius) as plain tuples ``(distance_m, edge_id, offset_m, x_m,
+        y_m, bearing_rad, cross_track_m)``, for callers that read a few fields of each (the map
+        matcher): no object per candidate. The per-segment work is plain floats, the distances
+        one numpy ``hypot`` call for all the segments near the point."""
+        if not math.isfinite(radius_m):
+            return [(p.distance_m, p.edge_id, p.offset_m, p.x_m, p.y_m, p.bearing_rad, p.cross_track_m)
+                    for p in self._candidates_all(x_m, y_m, radius_m)]
         reach = radius_m * (1.0 + 1e-9) + 1e-9  # [m] (rounding never drops a segment at the radius)
         left, right, below, above = x_m - reach, x_m + reach, y_m - reach, y_m + reach
-        found = []
-        rows = self._rows
-        for i in self._grid.box(left, right, below, above):
-            row = rows[i]
+        feet, exs, eys = [], [], []
+        for row in self._block(left, right, below, above):
             if row[8] <= right and row[9] >= left and row[10] <= above and row[11] >= below:
-                ax, ay, dx, dy, len2 = row[:5]
+                ax, ay, dx, dy, len2 = row[0], row[1], row[2], row[3], row[4]
                 rx, ry = x_m - ax, y_m - ay
-                t = min(max((rx * dx + ry * dy) / len2, 0.0), 1.0)
+                t = (rx * dx + ry * dy) / len2
+                t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)  # = min(max(t, 0.0), 1.0), NaN kept
                 fx, fy = ax + t * dx, ay + t * dy
-                dist = float(np.hypot(x_m - fx, y_m - fy))
-                if dist <= radius_m:
-                    found.append((dist, t, fx, fy, rx, ry, row))
-        found.sort(key=_first)  # stable: equal distances keep the segment order, as argsort(kind="stable")
-        out: list[TapePosition] = []
+                exs.append(x_m - fx)
+                eys.append(y_m - fy)
+                feet.append((t, fx, fy, rx, ry, row))
+        if not feet:
+            return []
+        dists = np.hypot(exs, eys).tolist()
+        # nearest first; equal distances in segment order, as argsort(kind="stable")
+        order = sorted((d, i) for i, d in enumerate(dists) if d <= radius_m) if len(feet) > 1 else \
+            [(dists[0], 0)] if dists[0] <= radius_m else []
+        out: list[tuple] = []
         seen: set[int] = set()
-        for dist, t, fx, fy, rx, ry, row in found:
+        for dist, i in order:
+            t, fx, fy, rx, ry, row = feet[i]
             k = row[7]
             if k not in seen:
                 seen.add(k)
-                g = self._geoms[k]
-                seg_len = math.sqrt(row[4])
-                out.append(TapePosition(g.edge.id, float(min(row[5] + t * seg_len, g.length_m)), fx, fy, row[6], dist,
-                                        (row[2] * ry - row[3] * rx) / seg_len))
+                seg_len = row[12]  # (_hit, inlined)
+                out.append((dist, row[13], min(row[5] + t * seg_len, row[14]), fx, fy, row[6],
+                            (row[2] * ry - row[3] * rx) / seg_len))
         return out
+
+    def _block(self, left: float, right: float, below: float, above: float) -> list[tuple]:
+        """The rows of the segments the grid files in the cells of a box, in segment order; kept by
+        the cells' span (a walker's queries fall in a few spans for metres of walk), at most
+        ``BLOCKS_KEPT`` spans (then all are forgotten)."""
+        grid = self._grid
+        span = grid.span(left, right, below, above)
+        if span is None:
+            return self._rows
+        block = self._blocks.get(span)
+        if block is None:
+            if len(self._blocks) >= BLOCKS_KEPT:
+                self._blocks.clear()
+            rows = self._rows
+            block = self._blocks[span] = [rows[i] for i in grid.in_span(span)]
+        return block
 
     def _candidates_all(self, x_m: float, y_m: float, radius_m: float) -> list[TapePosition]:
         """:meth:`candidates` by projecting on every segment at once (any radius, also infinite)."""
@@ -637,14 +702,48 @@ def _first(item: tuple) -> float:
     return item[0]
 
 
-def _segment_rows(s: SegmentStack | None) -> list[tuple]:
+def _segment_rows(s: SegmentStack | None, geoms: list[EdgeGeometry]) -> list[tuple]:
     """Per segment, in floats: (ax, ay, dx, dy, len2, start offset, bearing, edge index, x_min,
-    x_max, y_min, y_max) of its bounding box, for :meth:`VenueGraph.candidates`."""
+    x_max, y_min, y_max of its bounding box, its length, its edge's id, its edge's length), for
+    :meth:`VenueGraph.hits`."""
     if s is None:
         return []
     rows = []
     for (ax, ay), (dx, dy), len2, off, bearing, k in zip(s.a.tolist(), s.d.tolist(), s.len2.tolist(),
                                                         s.start_off.tolist(), s.bearing.tolist(), s.edge_of.tolist()):
+        g = geoms[k]
         rows.append((ax, ay, dx, dy, len2, off, bearing, k, min(ax, ax + dx), max(ax, ax + dx),
-                     min(ay, ay + dy), max(ay, ay + dy)))
+                     min(ay, ay + dy), max(ay, ay + dy), math.sqrt(len2), g.edge.id, float(g.length_m)))
     return rows
+
+
+def _hit(dist: float, t: float, fx: float, fy: float, rx: float, ry: float, row: tuple) -> tuple:
+    """A :meth:`VenueGraph.hits` item from a segment's foot (t along it, the foot, the point
+    relative to the segment's start)."""
+    seg_len = row[12]
+    return (dist, row[13], min(row[5] + t * seg_len, row[14]), fx, fy, row[6], (row[2] * ry - row[3] * rx) / seg_len)
+
+
+def _fast_init():
+    """A TapePosition made by setting its slots directly: the frozen dataclass's ``__init__`` sets
+    each field through ``object.__setattr__`` (about twice the cost), and the map matcher and the
+    tracker make several per pose. The same object (fields, equality, hash, repr)."""
+    new = object.__new__
+    s_edge, s_off, s_x, s_y, s_bearing, s_dist, s_cross = (TapePosition.__dict__[f].__set__ for f in TapePosition.__slots__)
+
+    def make(edge_id: str, offset_m: float, x_m: float, y_m: float, bearing_rad: float,
+             distance_m: float = 0.0, cross_track_m: float = 0.0) -> TapePosition:
+        p = new(TapePosition)
+        s_edge(p, edge_id)
+        s_off(p, offset_m)
+        s_x(p, x_m)
+        s_y(p, y_m)
+        s_bearing(p, bearing_rad)
+        s_dist(p, distance_m)
+        s_cross(p, cross_track_m)
+        return p
+
+    return make
+
+
+_tape_position = _fast_init()

@@ -104,13 +104,26 @@ class Grid:
     def box(self, x_min: float, x_max: float, y_min: float, y_max: float) -> list[int]:
         """Ascending numbers of the items that may have a point in the box (all of them for a huge
         or non-finite box)."""
-        inv = 1.0 / self.cell_m
-        if not all(math.isfinite(v) for v in (x_min, x_max, y_min, y_max)):
-            return list(range(self.count))
-        i0, i1 = math.floor(x_min * inv), math.floor(x_max * inv)
-        j0, j1 = math.floor(y_min * inv), math.floor(y_max * inv)
+        span = self.span(x_min, x_max, y_min, y_max)
+        return list(range(self.count)) if span is None else self.in_span(span)
+
+    def span(self, x_min: float, x_max: float, y_min: float, y_max: float) -> tuple[int, int, int, int] | None:
+        """The cells ``(i0, i1, j0, j1)`` a box overlaps (first and last column, first and last row),
+        None when :meth:`box` gives every item (a huge or non-finite box). Boxes of the same span
+        give the same items: a caller may keep :meth:`in_span`'s answer by span."""
+        try:
+            inv = 1.0 / self.cell_m
+            i0, i1 = math.floor(x_min * inv), math.floor(x_max * inv)
+            j0, j1 = math.floor(y_min * inv), math.floor(y_max * inv)
+        except (OverflowError, ValueError):  # an infinite or NaN bound
+            return None
         if (i1 - i0 + 1) * (j1 - j0 + 1) > max(len(self._cells), 256):
-            return list(range(self.count))
+            return None
+        return i0, i1, j0, j1
+
+    def in_span(self, span: tuple[int, int, int, int]) -> list[int]:
+        """Ascending numbers of the items filed in the cells of a :meth:`span`."""
+        i0, i1, j0, j1 = span
         cells = self._cells
         found: set[int] = set()
         for i in range(i0, i1 + 1):

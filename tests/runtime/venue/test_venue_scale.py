@@ -11,7 +11,7 @@ import pytest
 
 from runtime.evaluation.campus import campus_venue
 from runtime.venue import checks_geometry
-from runtime.venue.graph import _GOAL, _START, VenueGraph
+from runtime.venue.graph import _GOAL, _START, TapePosition, VenueGraph, _tape_position
 from runtime.venue.model import Edge, Node, Venue
 from runtime.venue.spatial import Grid
 from runtime.venue.validate import validate_venue
@@ -56,6 +56,34 @@ def test_point_queries_equal_the_scan_of_every_segment(campus):
         assert campus.candidates(x, y, 3.0) == [c for c in campus._candidates_all(x, y, 3.0)]
     far = campus.nearest(5000.0, -4000.0)  # beyond every grid radius: the full scan
     assert far.distance_m > 4000.0
+
+
+def test_point_queries_near_the_tape_equal_the_scan_at_every_radius(campus):
+    """Where the walker is (on and beside the tapes, at junctions): the grid's rows kept by span,
+    one hypot call per query and the nearest's squared-distance shortlist give the scan's answer,
+    field for field (hits as tuples of the same floats)."""
+    rng = np.random.default_rng(6)
+    nodes = campus.venue.nodes
+    picks = rng.choice(len(nodes), 150)
+    pts = [(nodes[i].x_m + dx, nodes[i].y_m + dy) for i, (dx, dy) in zip(picks.tolist(), rng.normal(0.0, 2.5, (150, 2)).tolist())]
+    pts += [(nodes[i].x_m, nodes[i].y_m) for i in picks[:20].tolist()]  # on a node: equal distances on its tapes
+    for x, y in pts:
+        proj = campus._project(x, y)
+        assert campus.nearest(x, y) == campus._foot(int(np.argmin(proj[2])), *proj)
+        for r in (0.3, 3.0, 4.0, 9.0):
+            want = campus._candidates_all(x, y, r)
+            assert campus.candidates(x, y, r) == want
+            assert campus.hits(x, y, r) == [(c.distance_m, c.edge_id, c.offset_m, c.x_m, c.y_m, c.bearing_rad,
+                                             c.cross_track_m) for c in want]
+
+
+def test_a_tape_position_made_by_its_slots_is_the_dataclass_one():
+    want = TapePosition("e1", 1.5, 2.0, -3.0, 0.25, 0.5, -0.125)
+    got = _tape_position("e1", 1.5, 2.0, -3.0, 0.25, 0.5, -0.125)
+    assert type(got) is TapePosition and got == want and hash(got) == hash(want) and repr(got) == repr(want)
+    assert _tape_position("e2", 1.0, 0.0, 0.0, 0.0) == TapePosition("e2", 1.0, 0.0, 0.0, 0.0)
+    with pytest.raises(AttributeError):
+        got.offset_m = 2.0  # still frozen
 
 
 def _route_by_copy(graph: VenueGraph, s, g):
