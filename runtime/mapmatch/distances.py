@@ -27,7 +27,10 @@ tapes costs the nodes near the walk.
 The four node distances a pair of edges needs are looked up once per pair and kept (bounded too:
 :meth:`GraphDistances.between` runs for every pair of candidates at every HMM step, 3-4 times a
 second, and an edge pair recurs for metres of walk): the sums and the order of the minimum stay as
-written above, so the distance is the same float.
+written above, so the distance is the same float. The map matcher asks for every pair of two
+candidate lists at once (:meth:`GraphDistances.between_many`): the same sums in one loop, without
+a call and a position object per pair (numpy on these few pairs, 4 x m x n arrays, was slower:
+its per-call cost is several pairs' worth of plain floats).
 
 Example::
 
@@ -111,6 +114,35 @@ class GraphDistances:
                 self._pairs.clear()
             pair = self._pairs[key] = (self.nodes(ua, ub), self.nodes(ua, vb), self.nodes(va, ub), self.nodes(va, vb))
         return pair
+
+    def between_many(self, a: list[tuple[str, float]], b: list[tuple[str, float]]) -> list[list[float]]:
+        """``[[between(p, q) for q in b] for p in a]`` for positions given as (edge id, offset)."""
+        pairs, pair, length = self._pairs, self._pair, self._length_m
+        inf = math.inf
+        ends_b = [(eb, ob, length[eb] - ob) for eb, ob in b]
+        rows = []
+        for ea, oa in a:
+            to_va = length[ea] - oa
+            row = []
+            for eb, ob, to_vb in ends_b:
+                d_uu, d_uv, d_vu, d_vv = pairs.get((ea, eb)) or pair(ea, eb)
+                best = abs(oa - ob) if ea == eb else inf
+                # via (u_a, u_b), (u_a, v_b), (v_a, u_b), (v_a, v_b), in this order, as between()
+                d = oa + d_uu + ob
+                if d < best:
+                    best = d
+                d = oa + d_uv + to_vb
+                if d < best:
+                    best = d
+                d = to_va + d_vu + ob
+                if d < best:
+                    best = d
+                d = to_va + d_vv + to_vb
+                if d < best:
+                    best = d
+                row.append(best)
+            rows.append(row)
+        return rows
 
     def between(self, a: TapePosition, b: TapePosition) -> float:
         """Shortest distance along the tape from ``a`` to ``b`` [m] (inf when not connected)."""

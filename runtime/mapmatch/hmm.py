@@ -1,8 +1,8 @@
 """Online HMM map matching of fused poses onto the tape graph (Newson & Krumm 2009; Valhalla Meili).
 
 Hidden states are tape positions: at every HMM step the candidates are the nearest point of every
-edge within ``radius_m`` of the pose (``VenueGraph.candidates``; the nearest tape when none is that
-close). A new step is taken when the pose has moved ``min_step_m`` since the last one; in between,
+edge within ``radius_m`` of the pose (``VenueGraph.hits``, the plain-tuple form of
+``VenueGraph.candidates``; the nearest tape when none is that close). A new step is taken when the pose has moved ``min_step_m`` since the last one; in between,
 the pose is projected onto the edge of the current best candidate.
 
 Emission of candidate j for a pose at distance d_j from it, with tape bearing b_j and heading h::
@@ -30,6 +30,11 @@ direction agrees with the heading), which is what off-tape guidance should point
 Re-initialisation (a fresh HMM, prior = emission only) happens when the camera sees the tape again
 after losing it for ``reinit_after_lost_s``, when the pose jumps farther than walking explains (a
 marker fix), and when no transition is possible (an HMM break, as in Newson & Krumm).
+
+Cost per step: the candidates, their emissions and the graph distances of every candidate pair are
+plain floats in one loop each (a few candidates: numpy's per-call cost is several candidates'
+worth); the Viterbi and forward recursions are a fixed number of numpy calls whatever their number.
+Every value is the float the per-candidate code of old computed (the matched-walks test).
 
 Example::
 
@@ -79,7 +84,8 @@ class _Step:
     t_s: float
     x_m: float
     y_m: float
-    cands: list[TapePosition]
+    cands: list[tuple]  # VenueGraph.hits items: (distance_m, edge_id, offset_m, x_m, y_m, bearing_rad, cross_track_m)
+    ends: list[tuple[str, float]]  # the candidates' (edge id, offset)
     log_v: np.ndarray
     back: np.ndarray
     log_alpha: np.ndarray
@@ -106,20 +112,38 @@ def to_match(t_s: float, pos: TapePosition, confidence: float) -> MapMatch:
                     pos.cross_track_m, float(min(max(confidence, 0.0), 1.0)))
 
 
+def _hit_match(t_s: float, hit: tuple, confidence: float) -> MapMatch:
+    """:func:`to_match` of a candidate (a :meth:`VenueGraph.hits` item)."""
+    _, edge_id, offset_m, x_m, y_m, bearing_rad, cross_m = hit
+    return MapMatch(t_s, edge_id, offset_m, x_m, y_m, bearing_rad, cross_m, float(min(max(confidence, 0.0), 1.0)))
+
+
+def _as_hit(pos: TapePosition) -> tuple:
+    return (pos.distance_m, pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, pos.bearing_rad, pos.cross_track_m)
+
+
 def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
     """``log(sum(exp(a)))`` along ``axis``, shifted by the maximum (-inf for an all -inf slice).
 
     Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
     arithmetic); the where/errstate only for a slice without a finite maximum. A vector (the
     normalisations, twice per HMM step) takes its maximum as a scalar: the same subtraction, exp,
-    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.6 us a call).
+    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.6 us a call). The
+    maxima are read as plain floats (Python's max of a few floats is the same value as numpy's,
+    and a NaN, which these sums of finite and -inf terms never hold, gives NaN either way), and
+    the columns of a matrix are shifted by a broadcast row instead of a keepdims array: the same
+    subtraction, exp, sum and log of the same numbers.
     """
     if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
         return a.squeeze(axis=axis).copy()
     if a.ndim == 1:
-        top = a.max()
+        top = max(a.tolist())
         if math.isfinite(top):
             return top + np.log(np.exp(a - top).sum())
+    elif axis == 0 and a.ndim == 2:
+        m = a.max(axis=0)
+        if all(map(math.isfinite, m.tolist())):  # then each exp(a - m) column sums to >= 1: no log(0)
+            return m + np.log(np.exp(a - m).sum(axis=0))
     m = a.max(axis=axis, keepdims=True)
     if np.isfinite(m).all():  # then each exp(a - m) slice sums to >= 1: no log(0)
         return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
@@ -225,10 +249,10 @@ class MapMatcher:
         p_best, best = max(post, key=lambda pj: pj[0])  # (the first of equal ones, as argmax)
         if p_best < self.config.feedback_min_confidence * sum(p for p, _ in post):
             return None
-        return project_on_edge(self.graph, step.cands[best].edge_id, pose.x_m, pose.y_m)
+        return project_on_edge(self.graph, step.cands[best][1], pose.x_m, pose.y_m)
 
-    def _agrees(self, cand: TapePosition, seen_rad: float, order_resolved: bool) -> bool:
-        theta = cand.bearing_rad + (math.pi if cand.edge_id in self._flipped else 0.0)
+    def _agrees(self, cand: tuple, seen_rad: float, order_resolved: bool) -> bool:
+        theta = cand[5] + (math.pi if cand[1] in self._flipped else 0.0)
         diff = abs(math.remainder(seen_rad - theta, 2.0 * math.pi))
         if not order_resolved:
             diff = min(diff, math.pi - diff)
@@ -267,20 +291,25 @@ class MapMatcher:
 
     # ------------------------------------------------------------------ HMM maths
 
-    def _candidates(self, pose: Pose) -> list[TapePosition]:
-        found = self.graph.candidates(pose.x_m, pose.y_m, self.config.radius_m)
+    def _candidates(self, pose: Pose) -> list[tuple]:
+        found = self.graph.hits(pose.x_m, pose.y_m, self.config.radius_m)
         if not found:  # the nearest tape (candidates(..., inf)[:1], by the spatial index)
-            found = [self.graph.nearest(pose.x_m, pose.y_m)] if self.graph.has_tape else []
+            found = [_as_hit(self.graph.nearest(pose.x_m, pose.y_m))] if self.graph.has_tape else []
         return found[: self.config.max_candidates]
 
-    def _emission(self, cands: list[TapePosition], pose: Pose) -> np.ndarray:
+    def _emission(self, cands: list[tuple], pose: Pose) -> np.ndarray:
         cfg = self.config
         sigma_m = math.hypot(cfg.sigma_m, min(pose.pos_sigma_m, cfg.pose_sigma_cap_m))
         sigma_h, heading, bidir = cfg.heading_sigma_rad, pose.heading_rad, self._bidir
+        turn, half = 2.0 * math.pi, math.pi
+        remainder = math.remainder
         out = []
         for c in cands:  # in floats (a few candidates; the same roundings as elementwise numpy)
-            d = c.distance_m / sigma_m
-            dh = heading_error(heading, c.bearing_rad, bidir.get(c.edge_id, True)) / sigma_h
+            d = c[0] / sigma_m
+            dh = abs(remainder(heading - c[5], turn))  # heading_error, inlined
+            if bidir.get(c[1], True):
+                dh = min(dh, half - dh)
+            dh = dh / sigma_h
             out.append(-0.5 * d * d - 0.5 * dh * dh)
         return np.array(out)
 
@@ -290,7 +319,7 @@ class MapMatcher:
             return None
         log_e = self._emission(cands, pose)
         log_alpha = log_e - _logsumexp(log_e)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_e - log_e.max(),
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, [(c[1], c[2]) for c in cands], log_e - log_e.max(),
                      np.full(len(cands), -1), log_alpha)
 
     def _new_step(self, pose: Pose) -> tuple[_Step | None, bool]:
@@ -302,42 +331,46 @@ class MapMatcher:
         if not cands:
             return None, False
         walked_m = self._moved_m(prev, pose)
-        between, beta_m = self.distances.between, self.config.beta_m
-        # log T in floats (the same roundings as elementwise numpy); -inf where not connected
-        log_t = np.array([[-abs(between(a, b) - walked_m) / beta_m for b in cands] for a in prev.cands])
+        # log T = -|g - w| / beta (-inf where not connected): g for every pair in one loop of floats,
+        # the rest on the array ((-|x|) / b == |x| / (-b) exactly)
+        ends = [(c[1], c[2]) for c in cands]
+        gap = np.array(self.distances.between_many(prev.ends, ends))
+        log_t = np.abs(gap - walked_m) / -self.config.beta_m
         log_e = self._emission(cands, pose)
         scores = prev.log_v[:, None] + log_t
         back = scores.argmax(axis=0)
         log_v = scores.max(axis=0) + log_e  # = scores[back, j]
-        if not np.isfinite(log_v).any():  # HMM break: start again from this pose
+        top = log_v.max()
+        if top == -math.inf:  # HMM break (no finite score; none is +inf or NaN): start again from this pose
             return self._initial_step(pose), True
         log_alpha = _logsumexp(prev.log_alpha[:, None] + log_t, axis=0) + log_e
         log_alpha = log_alpha - _logsumexp(log_alpha)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, log_v - log_v.max(), back, log_alpha), False
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, ends, log_v - top, back, log_alpha), False
 
     def _commit_lagged(self, now_s: float) -> None:
         """Commit steps older than the lag on the best path and prune what contradicts them."""
         while len(self._steps) > 1 and self._steps[0].t_s < now_s - self.config.lag_s:
             cur = self._steps[-1]
-            ancestors = np.arange(len(cur.cands))
-            for step in reversed(self._steps[1:]):
+            ancestors = cur.back  # (= cur.back[arange(n)]: the chain back from the current step)
+            for step in reversed(self._steps[1:-1]):
                 ancestors = step.back[ancestors]
             oldest = self._steps[0]
             keep = int(ancestors[int(cur.log_v.argmax())])
-            self.committed.append(to_match(oldest.t_s, oldest.cands[keep], float(np.exp(oldest.log_alpha[keep]))))
-            dropped = ancestors != keep
-            cur.log_v = np.where(dropped, -np.inf, cur.log_v)
-            cur.log_alpha = np.where(dropped, -np.inf, cur.log_alpha)
+            self.committed.append(_hit_match(oldest.t_s, oldest.cands[keep], float(np.exp(oldest.log_alpha[keep]))))
+            if any(a != keep for a in ancestors.tolist()):  # (else the where()s give the same values)
+                dropped = ancestors != keep
+                cur.log_v = np.where(dropped, -np.inf, cur.log_v)
+                cur.log_alpha = np.where(dropped, -np.inf, cur.log_alpha)
             cur.log_alpha = cur.log_alpha - _logsumexp(cur.log_alpha)
             cur.best = -1
             self._steps.pop(0)
 
     def _report(self, step: _Step, t_s: float) -> MapMatch:
         best, conf = step.best_of()
-        return to_match(t_s, step.cands[best], conf)
+        return _hit_match(t_s, step.cands[best], conf)
 
     def _reproject(self, pose: Pose) -> MapMatch:
         step = self._steps[-1]
         best, conf = step.best_of()
-        pos = project_on_edge(self.graph, step.cands[best].edge_id, pose.x_m, pose.y_m)
+        pos = project_on_edge(self.graph, step.cands[best][1], pose.x_m, pose.y_m)
         return to_match(pose.t_s, pos, conf)

@@ -70,6 +70,32 @@ def test_logsumexp_of_a_vector_is_the_keepdims_formula_bit_for_bit():
             assert _logsumexp(a) == m.squeeze(axis=0) + np.log(np.exp(a - m).sum(axis=0))
 
 
+def test_logsumexp_of_columns_is_the_keepdims_formula_bit_for_bit():
+    """The columns' fast path (a broadcast row of maxima) gives exactly the general formula's floats."""
+    rng = np.random.default_rng(9)
+    for m in range(2, 9):
+        for n in range(1, 9):
+            a = rng.normal(-5.0, 10.0 ** rng.uniform(-2, 2), size=(m, n))
+            a[rng.random((m, n)) < 0.2] = -np.inf
+            top = a.max(axis=0, keepdims=True)
+            if not np.isfinite(top).all():
+                continue
+            assert _logsumexp(a, axis=0).tolist() == (top.squeeze(axis=0) + np.log(np.exp(a - top).sum(axis=0))).tolist()
+
+
+@pytest.mark.parametrize("graph_name", ["tee", "ladder"])
+def test_between_many_is_between_for_every_pair_bit_for_bit(graph_name, request):
+    graph = request.getfixturevalue(graph_name)
+    d = GraphDistances(graph)
+    rng = np.random.default_rng(11)
+    edges = [e.id for e in graph.venue.edges]
+    for _ in range(100):
+        a = [graph.position(e, rng.uniform(0.0, graph.length(e))) for e in rng.choice(edges, rng.integers(1, 5)).tolist()]
+        b = [graph.position(e, rng.uniform(0.0, graph.length(e))) for e in rng.choice(edges, rng.integers(1, 5)).tolist()]
+        got = d.between_many([(p.edge_id, p.offset_m) for p in a], [(q.edge_id, q.offset_m) for q in b])
+        assert got == [[d.between(p, q) for q in b] for p in a]
+
+
 def test_heading_error_either_way_on_two_way_tape():
     assert heading_error(math.pi, 0.0, bidirectional=True) == pytest.approx(0.0)
     assert heading_error(math.pi, 0.0, bidirectional=False) == pytest.approx(math.pi)
