@@ -15,7 +15,12 @@ shared with other work, wall time would count their load too):
   and per-update costs: not a cost itself, so not judged);
 * matcher: ``MapMatcher(graph)`` construction [s]; update p50 / p99: per ``MapMatcher.update`` call
   over ``WALKS`` seeded walks of 60-200 m (poses at 10 Hz) [us];
-* memory: the process's peak RSS at the end [MB] (the interpreter and imports included).
+* memory: the process's peak RSS at the end [MB] (the interpreter and imports included);
+* per 1 000 edges: load, validate (in full and cached), graph build, route and matcher build
+  divided by the number of edges, times 1 000 [s]. These stages are linear in the venue (each reads,
+  checks, builds or, for a route between far-apart places of a venue this small, searches every
+  tape), so a venue 70 times the museum's can only be compared with it per edge; the per-query
+  figures (nearest, candidates, update) are compared as they are.
 
 Each figure is sent to the parent as it is measured; a size whose process runs past its time limit
 is stopped and the figures not reached are reported as missing, with the stage it was in. The
@@ -34,7 +39,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["FIGURES", "VenueCost", "measure_sizes", "growth_order", "measure_one"]
+__all__ = ["FIGURES", "PER_EDGE", "VenueCost", "measure_sizes", "growth_order", "measure_one"]
 
 ROUTES = 5
 WALKS = 3
@@ -47,6 +52,9 @@ FIGURES = {
     "cands_mean": ("candidates per pose", "-"), "matcher_s": ("matcher build", "s"), "update_p50_us": ("update p50", "us"), "update_p99_us": ("update p99", "us"),
     "peak_rss_mb": ("memory", "MB"),
 }
+#: stages linear in the venue: their figures per 1 000 edges are added as ``<name>_per_ke``
+PER_EDGE = ("load_s", "validate_s", "validate_cached_s", "graph_s", "route_s", "matcher_s")
+FIGURES.update({f"{name}_per_ke": (f"{FIGURES[name][0]} per 1 000 e", FIGURES[name][1]) for name in PER_EDGE})
 
 
 @dataclass
@@ -98,6 +106,14 @@ def measure_one(size: str, folder: str, send) -> None:
     from runtime.venue.loader import read_venue
     from runtime.venue.validate import validate_venue
 
+    edges = 0  # (set once the venue is loaded)
+    report = send
+
+    def send(name, value):  # the figure, and a linear stage's also per 1 000 edges
+        report(name, value)
+        if name in PER_EDGE and edges > 0:
+            report(f"{name}_per_ke", value * 1000.0 / edges)
+
     text, _ = _venue_text(size)
     path = Path(folder) / "venue.yaml"
     path.write_text(text, encoding="utf-8")
@@ -105,7 +121,8 @@ def measure_one(size: str, folder: str, send) -> None:
     (venue, problems), t = _timed(read_venue, path)
     if venue is None:
         raise RuntimeError(f"the {size} venue does not load: {problems[:3]}")
-    send("edges", len(venue.edges))
+    edges = len(venue.edges)
+    send("edges", edges)
     send("load_s", t)
     send("stage", "validate")
     problems, t = _timed(validate_venue, venue)

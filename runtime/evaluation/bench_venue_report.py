@@ -5,7 +5,9 @@ validate < 10 s (judged twice: validated in full, as the first command after an 
 from the validation cache, as every later command does), graph build < 5 s, map-matcher build < 5 s, update p99 < 1 ms, peak memory
 < 500 MB; on a 1 000-edge campus, every figure within 1.5x of the demo museum's (memory, whose
 floor is the interpreter and its imports, too; "candidates per pose" describes the venue's density
-and is not judged). A target whose figure is missing fails.
+and is not judged). The stages linear in the venue (load, validate, graph, route, matcher build:
+``bench_venue.PER_EDGE``) are compared per 1 000 edges, the per-query figures and memory as they
+are. A target whose figure is missing fails.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from runtime.evaluation.bench_venue import DEMO, FIGURES, VenueCost, growth_order
+from runtime.evaluation.bench_venue import DEMO, FIGURES, PER_EDGE, VenueCost, growth_order
 
 __all__ = ["VenueTarget", "venue_table", "venue_targets"]
 
@@ -49,7 +51,7 @@ def _cell(value: float | None, unit: str) -> str:
     if unit == "-":
         return f"{value:.2f}"
     if unit == "s":
-        return f"{value:.3f}" if value < 10 else f"{value:.1f}"
+        return f"{value:.5f}" if value < 0.01 else f"{value:.3f}" if value < 10 else f"{value:.1f}"
     return f"{value:.0f}" if value >= 100 else f"{value:.1f}"
 
 
@@ -93,7 +95,7 @@ def venue_targets(costs: list[VenueCost]) -> list[VenueTarget]:
     small = next((c for c in costs if c.size != DEMO and c.edges == SMALL_EDGES), None)
     if demo is not None and small is not None:
         for name in FIGURES:
-            if name in CONTEXT:
+            if name in CONTEXT or name in PER_EDGE:  # (the linear stages: judged per 1 000 edges)
                 continue
             ref, value = demo.figures.get(name, math.nan), small.figures.get(name, math.nan)
             limit = SMALL_RATIO * ref
