@@ -122,28 +122,46 @@ def _as_hit(pos: TapePosition) -> tuple:
     return (pos.distance_m, pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, pos.bearing_rad, pos.cross_track_m)
 
 
-def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray:
+SEQUENTIAL_SUM_MAX = 7  # numpy sums a vector of up to 7 floats in index order (8 or more: pairwise)
+
+
+def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray | float:
     """``log(sum(exp(a)))`` along ``axis``, shifted by the maximum (-inf for an all -inf slice).
 
-    Array methods rather than numpy's functions (a few elements: their wrappers cost more than the
-    arithmetic); the where/errstate only for a slice without a finite maximum. A vector (the
-    normalisations, twice per HMM step) takes its maximum as a scalar: the same subtraction, exp,
-    sum and log of the same numbers without the keepdims arrays (4.6 -> 2.6 us a call). The
-    maxima are read as plain floats (Python's max of a few floats is the same value as numpy's,
-    and a NaN, which these sums of finite and -inf terms never hold, gives NaN either way), and
-    the columns of a matrix are shifted by a broadcast row instead of a keepdims array: the same
-    subtraction, exp, sum and log of the same numbers.
+    The HMM's vectors and matrices hold 2-8 candidates, where a numpy call costs more than the
+    arithmetic: a vector of up to ``SEQUENTIAL_SUM_MAX`` terms and the columns of a matrix are
+    summed in plain floats, in index order, which is the order numpy's sum adds them in (a
+    vector's up to 7 terms, a matrix's rows along axis 0), with ``math.exp`` and ``math.log``,
+    the C library's functions that numpy's float64 exp and log call on a CPU without AVX-512
+    (on one with it numpy has kernels of its own, which may differ from these in the last bit).
+    Python's max of a few floats is numpy's (a NaN, which these sums of finite and -inf terms
+    never hold, gives NaN either way). Anything else takes numpy's path: the where/errstate only
+    for a slice without a finite maximum.
     """
     if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
         return a.squeeze(axis=axis).copy()
+    exp, log = math.exp, math.log
     if a.ndim == 1:
-        top = max(a.tolist())
+        terms = a.tolist()
+        top = max(terms)
         if math.isfinite(top):
+            if len(terms) <= SEQUENTIAL_SUM_MAX:
+                total = 0.0
+                for v in terms:
+                    total += exp(v - top)
+                return top + log(total)
             return top + np.log(np.exp(a - top).sum())
     elif axis == 0 and a.ndim == 2:
-        m = a.max(axis=0)
-        if all(map(math.isfinite, m.tolist())):  # then each exp(a - m) column sums to >= 1: no log(0)
-            return m + np.log(np.exp(a - m).sum(axis=0))
+        rows = a.tolist()
+        tops = [max(col) for col in zip(*rows)]
+        if all(map(math.isfinite, tops)):  # then each column sums to >= 1: no log(0)
+            out = []
+            for j, top in enumerate(tops):
+                total = 0.0
+                for row in rows:
+                    total += exp(row[j] - top)
+                out.append(top + log(total))
+            return np.array(out)
     m = a.max(axis=axis, keepdims=True)
     if np.isfinite(m).all():  # then each exp(a - m) slice sums to >= 1: no log(0)
         return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
