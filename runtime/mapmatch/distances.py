@@ -112,8 +112,26 @@ class GraphDistances:
             (ua, va), (ub, vb) = self._ends[edge_a], self._ends[edge_b]
             if len(self._pairs) >= MAX_PAIRS:
                 self._pairs.clear()
-            pair = self._pairs[key] = (self.nodes(ua, ub), self.nodes(ua, vb), self.nodes(va, ub), self.nodes(va, vb))
+            pair = self._pairs[key] = (*self._from(ua, ub, vb), *self._from(va, ub, vb))
         return pair
+
+    def _from(self, a: str, b: str, c: str) -> tuple[float, float]:
+        """``(nodes(a, b), nodes(a, c))`` with one look-up of ``a``'s row (the same distances)."""
+        part_a, part = self._part.get(a), self._part
+        if part_a is None:
+            return math.inf, math.inf
+        reach, row = math.nan, None
+        out = []
+        for t in (b, c):
+            if part.get(t) != part_a:
+                out.append(math.inf)
+                continue
+            if row is None:
+                reach, row = self._row(a)
+            while t not in row and reach < math.inf:
+                reach, row = self._search(a, reach * 4.0)
+            out.append(row.get(t, math.inf))
+        return out[0], out[1]
 
     def between_many(self, a: list[tuple[str, float]], b: list[tuple[str, float]]) -> list[list[float]]:
         """``[[between(p, q) for q in b] for p in a]`` for positions given as (edge id, offset)."""
