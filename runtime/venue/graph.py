@@ -336,17 +336,28 @@ class VenueGraph:
         """
         if not math.isfinite(radius_m):
             return self._candidates_all(x_m, y_m, radius_m)
-        return [_tape_position(eid, off, fx, fy, bearing, dist, cross)
-                for dist, eid, off, fx, fy, bearing, cross in self.hits(x_m, y_m, radius_m)]
+        make = _tape_position
+        out: list[TapePosition] = []
+        for dist, t, fx, fy, rx, ry, row in self._nearest_feet(x_m, y_m, radius_m):
+            seg_len = row[12]
+            out.append(make(row[13], min(row[5] + t * seg_len, row[14]), fx, fy, row[6], dist,
+                            (row[2] * ry - row[3] * rx) / seg_len))
+        return out
 
     def hits(self, x_m: float, y_m: float, radius_m: float) -> list[tuple]:
-        """:meth:`candidates` (finite radius) as plain tuples ``(distance_m, edge_id, offset_m, x_m,
-        y_m, bearing_rad, cross_track_m)``, for callers that read a few fields of each (the map
-        matcher): no object per candidate. The per-segment work is plain floats, the distances
-        one numpy ``hypot`` call for all the segments near the point."""
+        """:meth:`candidates` as plain tuples ``(distance_m, edge_id, offset_m, x_m, y_m,
+        bearing_rad, cross_track_m)``, for callers that read a few fields of each (the map
+        matcher): no object per candidate."""
         if not math.isfinite(radius_m):
             return [(p.distance_m, p.edge_id, p.offset_m, p.x_m, p.y_m, p.bearing_rad, p.cross_track_m)
                     for p in self._candidates_all(x_m, y_m, radius_m)]
+        return [_hit(*foot) for foot in self._nearest_feet(x_m, y_m, radius_m)]
+
+    def _nearest_feet(self, x_m: float, y_m: float, radius_m: float) -> list[tuple]:
+        """Per edge within a finite ``radius_m``, nearest first, the foot on its nearest segment:
+        ``(distance, t along the segment, foot x, foot y, point x and y from the segment's start,
+        the segment's row)``. The per-segment work is plain floats, the distances one numpy
+        ``hypot`` call for all the segments near the point."""
         reach = radius_m * (1.0 + 1e-9) + 1e-9  # [m] (rounding never drops a segment at the radius)
         left, right, below, above = x_m - reach, x_m + reach, y_m - reach, y_m + reach
         feet, exs, eys = [], [], []
@@ -363,19 +374,19 @@ class VenueGraph:
         if not feet:
             return []
         dists = np.hypot(exs, eys).tolist()
+        if len(feet) == 1:
+            return [(dists[0], *feet[0])] if dists[0] <= radius_m else []
         # nearest first; equal distances in segment order, as argsort(kind="stable")
-        order = sorted((d, i) for i, d in enumerate(dists) if d <= radius_m) if len(feet) > 1 else \
-            [(dists[0], 0)] if dists[0] <= radius_m else []
+        order = [(d, i) for i, d in enumerate(dists) if d <= radius_m]
+        order.sort()
         out: list[tuple] = []
         seen: set[int] = set()
         for dist, i in order:
-            t, fx, fy, rx, ry, row = feet[i]
-            k = row[7]
+            foot = feet[i]
+            k = foot[5][7]
             if k not in seen:
                 seen.add(k)
-                seg_len = row[12]  # (_hit, inlined)
-                out.append((dist, row[13], min(row[5] + t * seg_len, row[14]), fx, fy, row[6],
-                            (row[2] * ry - row[3] * rx) / seg_len))
+                out.append((dist, *foot))
         return out
 
     def _block(self, left: float, right: float, below: float, above: float) -> list[tuple]:
