@@ -120,6 +120,9 @@ class FloorGrid:
         self.right_m = x.reshape(h, w).astype(np.float32).astype(np.float64)
         self.fwd_m = y.reshape(h, w).astype(np.float32).astype(np.float64)
         self.area_m2 = area.reshape(h, w).astype(np.float32)
+        # each pixel's floor footprint: the floor vectors one pixel step right (along u) and one down
+        # (along v) span, (4, H, W) float32 [m]: d(right, fwd)/du then d(right, fwd)/dv
+        self.footprint = _footprint(camera, g, hom, u, v, ok).reshape(4, h, w)
         self.valid = ok.reshape(h, w)
         self.valid_u8 = self.valid.astype(np.uint8) * np.uint8(255)  # the same as a 0/255 mask, for OpenCV
         self._weights = np.vstack([area, area * x, area * y, area * x * x, area * x * y, area * y * y]).astype(
@@ -170,6 +173,26 @@ def _ideal_pixels(camera: CameraModel, u: np.ndarray, v: np.ndarray) -> tuple[np
     du_dv, du_du = np.gradient(ui)
     dv_dv, dv_du = np.gradient(vi)
     return ui, vi, np.abs(du_du * dv_dv - du_dv * dv_du).ravel()
+
+
+def _footprint(camera: CameraModel, g: np.ndarray, hom: np.ndarray, u: np.ndarray, v: np.ndarray,
+               ok: np.ndarray) -> np.ndarray:
+    """The floor Jacobian d(right, fwd)/d(u, v) of every pixel (rows: dright/du, dfwd/du, dright/dv,
+    dfwd/dv), 0 where the pixel sees no floor: the homography's own derivative, through the lens's
+    (ideal pixel per measured pixel) when the model has distortion."""
+    wz = np.where(ok, hom[2], 1.0)
+    x, y = hom[0] / wz, hom[1] / wz
+    # d(x, y)/d(ideal u, v) of x = (g0 . p) / (g2 . p), y = (g1 . p) / (g2 . p)
+    dx_du, dy_du = (g[0, 0] - x * g[2, 0]) / wz, (g[1, 0] - y * g[2, 0]) / wz
+    dx_dv, dy_dv = (g[0, 1] - x * g[2, 1]) / wz, (g[1, 1] - y * g[2, 1]) / wz
+    if camera.distorted:  # the chain through the lens: d(ideal)/d(measured) by central differences
+        ui_v, ui_u = np.gradient(u)
+        vi_v, vi_u = np.gradient(v)
+        ui_u, ui_v, vi_u, vi_v = ui_u.ravel(), ui_v.ravel(), vi_u.ravel(), vi_v.ravel()
+        dx_du, dy_du, dx_dv, dy_dv = (dx_du * ui_u + dx_dv * vi_u, dy_du * ui_u + dy_dv * vi_u,
+                                      dx_du * ui_v + dx_dv * vi_v, dy_du * ui_v + dy_dv * vi_v)
+    out = np.vstack([dx_du, dy_du, dx_dv, dy_dv])
+    return np.where(ok, out, 0.0).astype(np.float32)
 
 
 def moments_from_raw(m: np.ndarray | list[float]) -> FloorMoments | None:

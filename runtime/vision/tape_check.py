@@ -72,16 +72,43 @@ EVIDENCE_COL_STEP = 2  # [px] the evidence looks at every 2nd column of a grid
 _POINTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(flat indices, right, fwd, area) of the grid's valid pixels in every ``EVIDENCE_COL_STEP``-th
-    column, float32, cached per grid (each point's area is that of the pixels it stands for)."""
+@dataclass(frozen=True, slots=True)
+class _Footprints:
+    """The evidence points' pixel footprints on the floor (:attr:`FloorGrid.footprint`: the floor
+    vectors of one pixel step along u and along v, float32 (4, N)) and the largest a footprint can
+    be along or across any line (the two vectors' lengths summed, over all points) [m]."""
+
+    vectors: np.ndarray
+    widest_m: float
+
+    def resolved(self, angle_rad: float, width_m: float, sel: np.ndarray | None = None) -> np.ndarray | None:
+        """Whether each point (of ``sel`` when given) resolves a tape ``width_m`` wide along a line of
+        direction ``angle_rad``: its footprint at most W across the line and at most the least band
+        (``MIN_LENGTH_W`` x W) along it; None when every point of the grid does."""
+        if self.widest_m <= width_m:
+            return None
+        d = direction(angle_rad)
+        d0, d1 = np.float32(d[0]), np.float32(d[1])
+        f = self.vectors if sel is None else self.vectors[:, sel]
+        across = np.abs(f[0] * d1 - f[1] * d0) + np.abs(f[2] * d1 - f[3] * d0)
+        along = np.abs(f[0] * d0 + f[1] * d1) + np.abs(f[2] * d0 + f[3] * d1)
+        return (across <= np.float32(width_m)) & (along <= np.float32(MIN_LENGTH_W * width_m))
+
+
+def _points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, _Footprints]:
+    """(flat indices, right, fwd, area, footprints) of the grid's valid pixels in every
+    ``EVIDENCE_COL_STEP``-th column, float32, cached per grid (each point's area is that of the
+    pixels it stands for; its footprint is its own pixel's, whose colour the mask holds)."""
     pts = _POINTS.get(grid)
     if pts is None:
         sub = np.zeros_like(grid.valid)
         sub[:, ::EVIDENCE_COL_STEP] = True  # shares are statistics: every 2nd column estimates them at half the cost
         idx = np.flatnonzero(grid.valid & sub)
+        f = grid.footprint.reshape(4, -1)[:, idx]
+        widest = float((np.hypot(f[0], f[1]) + np.hypot(f[2], f[3])).max()) if idx.size else 0.0
         pts = (idx, grid.right_m.reshape(-1)[idx].astype(np.float32), grid.fwd_m.reshape(-1)[idx].astype(np.float32),
-               grid.area_m2.reshape(-1)[idx].astype(np.float32) * np.float32(EVIDENCE_COL_STEP))
+               grid.area_m2.reshape(-1)[idx].astype(np.float32) * np.float32(EVIDENCE_COL_STEP),
+               _Footprints(np.ascontiguousarray(f), widest))
         _POINTS[grid] = pts
     return pts
 
@@ -95,13 +122,27 @@ def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float]
         width_m: the tape's total width W [m].
         along: the stretch of the line looked at, (from, to) [m] along the direction from ``origin``.
     """
-    idx, x, y, area = _points(grid)
-    return _evidence(x, y, area, mask.reshape(-1)[idx] > 0, origin, angle_rad, width_m, along)
+    idx, x, y, area, foot = _points(grid)
+    return _evidence(x, y, area, mask.reshape(-1)[idx] > 0, origin, angle_rad, width_m, along, foot)
 
 
 def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, origin: tuple[float, float],
-              angle_rad: float, width_m: float, along: tuple[float, float]) -> BandEvidence:
-    """:func:`band_evidence` on given floor points (float32 right, fwd, area and whether each is tape-coloured)."""
+              angle_rad: float, width_m: float, along: tuple[float, float], foot: _Footprints | None = None,
+              sel: np.ndarray | None = None) -> BandEvidence:
+    """:func:`band_evidence` on given floor points (float32 right, fwd, area and whether each is
+    tape-coloured; ``foot`` their grid's footprints, of the points ``sel`` of it when given, None
+    for points all resolved).
+
+    The strip counts only the points that resolve the tape (:meth:`_Footprints.resolved`): a pixel
+    wider across the line than the tape cannot be all tape (its colour is the tape's and the
+    floor's mixed), and a pixel longer along it than the least band is a "band" by itself
+    whatever it saw (a speck fills it). Held low and looking ahead (DeepPiCar's camera, 0.2 m up
+    at pitch 80 deg) a camera sees the floor 1.6 m off in pixel rows 0.4-0.6 m deep: two such far
+    specks of the tape's colour carried a line through the floor between two tapes past the band
+    evidence as 48 mm tape. The flanks count every point (tape colour beside the band, however
+    coarsely seen, is no clear floor). A phone held 1.1 m up looking down resolves its tape
+    everywhere (:attr:`_Footprints.widest_m` says so, and nothing is computed).
+    """
     d = direction(angle_rad)
     dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
     t = dx * np.float32(d[0]) + dy * np.float32(d[1])
@@ -114,6 +155,9 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     # (numpy's per-call cost, not the arithmetic, is what a selection and a sum per region cost)
     regions = np.empty((3, len(x)), np.float32)
     regions[0] = span & (ac <= IN_BAND * width_m)
+    resolved = None if foot is None else foot.resolved(angle_rad, width_m, sel)
+    if resolved is not None:  # the strip's resolving points only; the flanks' all
+        regions[0] *= resolved
     regions[1] = flank ^ right  # left
     regions[2] = right
     totals = (regions @ area).tolist()
@@ -176,7 +220,7 @@ def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation
     start = BRANCH_FROM_W * width_m
     along = (start, start + BRANCH_LENGTH_M)
     min_length = least_branch_m(grid.short_extent_m)
-    idx, x, y, area = _points(grid)
+    idx, x, y, area, foot = _points(grid)
     dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
     # a margin of 1 % over the disc's radius covers the float32 rounding of the strips' own offsets
     reach = 1.01 * math.hypot(along[1], FLANK_TO * width_m)
@@ -184,7 +228,7 @@ def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation
     x, y, area = x[near], y[near], area[near]
     on = mask.reshape(-1)[idx[near]] > 0
     return sum(1 for a in junction.angles_rad
-               if _evidence(x, y, area, on, origin, a, width_m, along).ok(width_m, min_length))
+               if _evidence(x, y, area, on, origin, a, width_m, along, foot, near).ok(width_m, min_length))
 
 
 def junction_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> bool:
@@ -228,10 +272,10 @@ class _Blob:
     """A mask's floor points on the evidence grid and its tape pixels' moment weights, shared by the
     cut directions of :func:`bent_ok`."""
 
-    __slots__ = ("any", "area", "on", "weights", "x", "y")
+    __slots__ = ("any", "area", "foot", "on", "weights", "x", "y")
 
     def __init__(self, grid: FloorGrid, mask: np.ndarray) -> None:
-        idx, self.x, self.y, self.area = _points(grid)
+        idx, self.x, self.y, self.area, self.foot = _points(grid)
         self.on = mask.reshape(-1)[idx] > 0
         self.any = bool(self.on.any())
         if self.any:
@@ -265,7 +309,8 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
     passed = 0.0
     for k, b in enumerate(counted):
         sel = np.flatnonzero(bins == b)  # the slice's points in index order (a few slices: no sort)
-        if _piece_ok([float(mk[b]) for mk in m], x[sel], y[sel], area[sel], on[sel], width_m, nominal_width_m):
+        if _piece_ok([float(mk[b]) for mk in m], x[sel], y[sel], area[sel], on[sel], width_m, nominal_width_m,
+                     blob.foot, sel):
             passed += areas[b]
             if passed >= need:  # decided: the pieces left can only add to it
                 return True
@@ -278,8 +323,9 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
 
 
 def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, width_m: float,
-              nominal_width_m: float) -> bool:
-    """One piece (raw moments ``m`` of its tape pixels; its slice's floor points) is a band of tape."""
+              nominal_width_m: float, foot: _Footprints | None = None, sel: np.ndarray | None = None) -> bool:
+    """One piece (raw moments ``m`` of its tape pixels; its slice's floor points, ``sel`` of the grid's
+    evidence points with their footprints ``foot``) is a band of tape."""
     m0 = m[0]
     cx, cy = m[1] / m0, m[2] / m0
     cxx, cxy, cyy = m[3] / m0 - cx * cx, m[4] / m0 - cx * cy, m[5] / m0 - cy * cy
@@ -293,5 +339,5 @@ def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on
     if not nominal_width_m * bands / WIDTH_TOLERANCE <= across <= nominal_width_m * bands * WIDTH_TOLERANCE:
         return False
     half = math.sqrt(3.0 * max(major, 0.0))
-    ev = _evidence(x, y, area, on, (cx, cy), angle, width_m, (-half, half))
+    ev = _evidence(x, y, area, on, (cx, cy), angle, width_m, (-half, half), foot, sel)
     return ev.ok(width_m, min(2.0 * half, width_m))

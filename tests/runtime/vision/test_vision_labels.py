@@ -8,7 +8,7 @@ recall target met, the photos' tape and junctions seen with every labelled branc
 (the L photo's lighter branch since single-colour tape is re-sampled by contrast), the straight
 photo's heading, the heading sign never wrong (single-colour tape: unresolved on every detected
 frame); on the video the line reported is checked against its labelled tapes on ten frames, and
-lies on one on only some of them: the command exits 1 and says so.
+lies on one wherever it is reported: the command exits 0.
 """
 
 from __future__ import annotations
@@ -60,17 +60,18 @@ def test_the_robocup_photos(photos_and_negatives) -> None:
 
 
 def test_the_command_prints_the_scores_and_says_what_is_missed(shared_data, capsys) -> None:
-    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 1  # the video's lines: see below
+    assert main(["vision", "--eval-labels", str(LABELS), "--json"]) == 0  # every target met
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     total = next(r for r in lines if r.get("summary"))
     assert total["frames"] == 248 and total["false_tape"] == 0 and total["junction_false"] == 0
     assert total["sign_wrong"] == 0 and total["sign_unresolved"] == sum(r["seen"] for r in lines if "seen" in r)
     assert math.isclose(total["tape_precision"], 1.0) and total["tape_recall"] >= 0.90
     assert total["branches_found"] == total["branches"] == 17
-    # the video's ten frames with their tapes labelled: the line reported is a tape's on only some (4 of 10
-    # when written), the one target missed
-    assert total["line_scored"] == 10 and total["line_on_tape"] < 10
-    assert len(lines[-1]["misses"]) == 1 and "labelled tape" in lines[-1]["misses"][0]
+    # the video's ten frames with their tapes labelled: the line reported is a tape's on every one it is
+    # reported on (4 of 10 once; frame 0, whose colour fit holds only pixels too coarse to show the tape
+    # and a few specks, says "no tape" now rather than a line across the floor)
+    assert total["line_scored"] >= 9 and total["line_on_tape"] == total["line_scored"]
+    assert lines[-1]["misses"] == []
     # each part of the video scored with colours fitted on the other part, never on itself
     video = [c for c in lines[-1]["calibrations"] if c.startswith("deeppicar")]
     assert len(video) == 2 and all("fitted on" in c for c in video)

@@ -109,3 +109,27 @@ def test_mask_indices_are_numpys_flat_nonzero_in_image_order(shape) -> None:
         got = mask_indices(mask)
         assert np.array_equal(got, np.flatnonzero(mask)) and got.dtype == np.intp
         assert np.array_equal(mask_indices(mask > 0), np.flatnonzero(mask))  # bool masks too
+
+
+@pytest.mark.parametrize("dist", [(), (-0.25, 0.05, 0.0, 0.0, 0.0)])
+def test_a_pixel_s_floor_footprint_is_the_floor_map_s_derivative(dist) -> None:
+    """FloorGrid.footprint (the floor vectors of one pixel step along u and v, which the band evidence's
+    resolution test uses) against the floor points of the neighbouring pixels, with and without a lens,
+    on the sampled grid of a low forward camera (DeepPiCar's hold) where the footprint varies most."""
+    from dataclasses import replace
+
+    from runtime.camera import camera_from_fov
+
+    cam = replace(camera_from_fov(192, 144, 120.0, 0.20, 80.0), dist=dist)
+    g = FloorGrid(sampled_camera(cam, 2, 1))
+    f = g.footprint
+    inner = g.valid.copy()
+    inner[[0, -1], :] = inner[:, [0, -1]] = False
+    for axis in (0, 1):
+        inner &= np.roll(g.valid, 1, axis) & np.roll(g.valid, -1, axis)
+    near = inner & (g.fwd_m < 1.0)  # central differences are exact enough where the floor map bends little
+    for k, (coord, axis) in enumerate(((g.right_m, 1), (g.fwd_m, 1), (g.right_m, 0), (g.fwd_m, 0))):
+        diff = np.gradient(coord, axis=axis)
+        scale = np.abs(diff[near]).max()
+        assert np.abs(f[k][near] - diff[near]).max() <= 0.05 * scale  # the lens chain: central differences too
+    assert (f[:, ~g.valid] == 0).all()

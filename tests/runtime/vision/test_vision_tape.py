@@ -349,3 +349,42 @@ def test_a_speck_far_off_does_not_turn_a_straight_tape_s_line(speck) -> None:
     obs = TapeDetector(CAM, scheme="color").detect(0.0, img).tape
     assert obs.visible and _err_deg(obs.angle_rad, want_angle) < 0.5 and abs(obs.offset_m - want_offset) < 0.01
     assert abs(obs.band_width_m - 0.05) < 0.01
+
+
+def test_a_line_through_pixels_too_coarse_to_show_the_tape_is_no_tape() -> None:
+    """The real DeepPiCar video's frame 0, pixel for pixel: its colour fit held two adjacent pixels 1.6 m
+    off (each row there is 0.4-0.6 m of floor deep, 2.3 cm across) and six near specks, and the band
+    evidence passed their line (50 deg, across the floor between the lane's two tapes, 41 deg off
+    both) as 48 mm tape: the strip along it held little but those two far pixels, whose floor area
+    made a full strip 0.8 m long. A pixel longer along the line than the least band is a band by
+    itself whatever it saw, so it is no evidence of one: with nothing else there, "no tape"."""
+    from runtime.camera import camera_from_fov
+
+    cam = working_camera(camera_from_fov(320, 240, 120.0, 0.20, 80.0))
+    img = np.full((144, 192, 3), (60, 110, 160), np.uint8)  # a warm wooden floor
+    for row, col in [(34, 16), (34, 17), (48, 41), (50, 42), (50, 43), (57, 20), (59, 22), (61, 16)]:
+        img[2 * row:2 * row + 2, col] = (120, 90, 60)  # the tape's colour, on the colour pass's rows
+    obs = TapeDetector(cam, "blue", "blue", 0.048, scheme="color").detect(0.0, img).tape
+    assert not obs.visible
+
+
+@pytest.mark.parametrize("start_m, resolved", [(0.3, True), (0.5, True), (1.0, False), (2.0, False)])
+def test_a_tape_narrower_than_a_pixel_is_not_used_for_the_line(start_m: float, resolved: bool) -> None:
+    """The DeepPiCar hold (20 cm up, pitch 80, 120 deg) looking along a 48 mm tape that starts
+    ``start_m`` ahead, 0.3 m to the side. Starting 0.3-0.5 m ahead, its near part is several pixels
+    wide: its line is reported. Starting 1 m or more ahead, every pixel of it is wider across the
+    tape than the tape (58-170 mm at 1-4 m) and 0.2-1.3 m long: the band is not resolved, and the
+    stage says "no tape" instead of a line (on a clean rendered floor such a line happened to be
+    right; on the real video, through such pixels, it was not)."""
+    from runtime.camera import camera_from_fov
+
+    cam = camera_from_fov(192, 144, 120.0, 0.20, 80.0)
+    tape = TapeRay(0.3, start_m, math.pi / 2, "blue", "blue", 0.024, length_m=3.0, both_ways=False)
+    yaw = math.pi / 2 + 0.05
+    img = render(cam, Scene([tape]), 0.0, 0.0, yaw)
+    obs = TapeDetector(cam, "blue", "blue", 0.048, scheme="color").detect(0.0, img).tape
+    assert obs.visible == resolved
+    if resolved:
+        want_angle, want_offset = expected_tape(tape, 0.0, 0.0, yaw)
+        assert abs(math.degrees(math.remainder(obs.angle_rad - want_angle, math.pi))) < 1.0
+        assert abs(obs.offset_m - want_offset) < 0.01
