@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -149,6 +150,9 @@ def _json_section(value) -> list[str]:
         lines.append(json.dumps({"kind": "tape_schemes", "frames": value.frames, "mixed_us": round(1e6 * value.mixed_s, 1),
                                  "geometric_us": round(1e6 * value.geometric_s, 1),
                                  "junction_us": round(1e6 * value.junction_s, 1), "duration_s": value.duration_s,
+                                 "timers_s": round(value.timers_s, 4), "timed_calls": value.timed_calls,
+                                 "stages_s": round(value.stages_s, 4),
+                                 "untimed_cpu_s": round(value.untimed_cpu_s, 4) if math.isfinite(value.untimed_cpu_s) else None,
                                  "errors": value.errors, "first_errors": list(value.first_errors)}))
         return lines
     return [json.dumps({"kind": "stage", **r.as_dict()}) for r in value]

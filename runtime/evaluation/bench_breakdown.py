@@ -17,6 +17,14 @@ detector's junction search (:func:`runtime.vision.junction.detect_junction`, on 
 colour blobs look branching) is timed as a stage of its own, since the geometric scheme does no
 junction search at all; :attr:`Breakdown.junction_s` gives it per frame, and
 :attr:`Breakdown.mixed_with_junction_ratio` the ratio with it.
+
+The timers cost CPU themselves (~1.5-2 us per timed call here, against ~10 us of work in a PDR
+update): :meth:`StageClock.calibrate` measures that and every stage is given without it. The same
+walk is also fed once to a navigator without timers (:attr:`Breakdown.untimed_cpu_s`): the stages'
+sum comes out ~5-15 % above it (2026-12-22, 40 s walk, the machine loaded: untimed 0.38-0.45 s,
+the stages 0.43-0.45 s without the shadow detector, 0.46-0.48 s with it): a timer costs more in
+the walk than in the calibration's tight loop, and the shadow's geometric passes leave the caches
+colder for the stages after them.
 """
 
 from __future__ import annotations
@@ -70,14 +78,24 @@ class StageShare:
 
 
 class StageClock:
-    """Wrap-timers with exclusive accounting (a timer's own time minus its nested timers')."""
+    """Wrap-timers with exclusive accounting (a timer's own time minus its nested timers').
+
+    A timer costs CPU of its own (two clock reads, ~1 us each here, and the wrapper's Python):
+    on a stage called 100 times per second of walk with ~10 us of work per call that is a third of
+    what the stage seems to cost. :meth:`calibrate` measures it (what one timed call books to its
+    own stage, and what a timed call nested in another books to the outer one), and
+    :meth:`shares` takes it out of every stage, by its calls and its nested calls.
+    """
 
     def __init__(self, clock: Callable[[], float] = time.process_time) -> None:
         self.clock = clock
         self.cpu_s: dict[str, float] = defaultdict(float)
         self.calls: dict[str, int] = defaultdict(int)
-        self._stack: list[float] = []
+        self.nested_calls: dict[str, int] = defaultdict(int)  # timed calls (and apart runs) made inside the stage
+        self._stack: list[list] = []  # [nested CPU [s], stage] of every timer running
         self._apart = 0  # > 0 inside apart(): the timers there count nothing
+        self.own_s = 0.0  # [s] CPU a timed call books to its own stage by being timed (calibrate)
+        self.parent_s = 0.0  # [s] CPU a timed call books to the stage it runs in by being timed (calibrate)
 
     def wrap(self, stage: str, fn: Callable) -> Callable:
         """``fn`` timed under ``stage`` (not inside :meth:`apart`)."""
@@ -86,16 +104,17 @@ class StageClock:
             if self._apart:
                 return fn(*args, **kwargs)
             t0 = self.clock()
-            self._stack.append(0.0)
+            self._stack.append([0.0, stage])
             try:
                 return fn(*args, **kwargs)
             finally:
                 dt = self.clock() - t0
-                nested = self._stack.pop()
+                nested = self._stack.pop()[0]
                 self.cpu_s[stage] += dt - nested
                 self.calls[stage] += 1
                 if self._stack:
-                    self._stack[-1] += dt
+                    self._stack[-1][0] += dt
+                    self.nested_calls[self._stack[-1][1]] += 1
 
         return timed
 
@@ -110,14 +129,49 @@ class StageClock:
             self._apart -= 1
         dt = self.clock() - t0
         if self._stack:
-            self._stack[-1] += dt
+            self._stack[-1][0] += dt
+            self.nested_calls[self._stack[-1][1]] += 1
         return dt
 
+    def calibrate(self, n: int = 2000, rounds: int = 5) -> None:
+        """Measure what timing costs (``own_s``, ``parent_s``): ``n`` timed calls of a function that
+        does nothing, inside one timed call, against the same calls untimed; the least of ``rounds``
+        (the machine is shared: the least disturbed round)."""
+        own, parent = math.inf, math.inf
+        for _ in range(rounds):
+            probe = StageClock(self.clock)
+            inner = probe.wrap("inner", _nothing)
+            probe.wrap("outer", _call_n)(inner, n)
+            t0 = self.clock()
+            _call_n(_nothing, n)
+            plain = self.clock() - t0
+            own = min(own, probe.cpu_s["inner"] / n)
+            parent = min(parent, (probe.cpu_s["outer"] - plain) / n)
+        self.own_s, self.parent_s = max(own, 0.0), max(parent, 0.0)
+
+    def timers_s(self, stage: str) -> float:
+        """CPU the timers themselves put into ``stage`` [s] (0 before :meth:`calibrate`)."""
+        return self.calls.get(stage, 0) * self.own_s + self.nested_calls.get(stage, 0) * self.parent_s
+
+    def stage_s(self, stage: str) -> float:
+        """The CPU of ``stage`` without what the timers themselves cost in it [s]."""
+        return max(self.cpu_s.get(stage, 0.0) - self.timers_s(stage), 0.0)
+
     def shares(self) -> list[StageShare]:
-        """Every stage, most expensive first, with its share of the total."""
-        total = sum(self.cpu_s.values()) or 1.0
-        rows = [StageShare(s, c, self.calls[s], 100.0 * c / total) for s, c in self.cpu_s.items()]
+        """Every stage, most expensive first, with its share of the total (the timers' own cost taken out)."""
+        cpu = {s: self.stage_s(s) for s in self.cpu_s}
+        total = sum(cpu.values()) or 1.0
+        rows = [StageShare(s, c, self.calls[s], 100.0 * c / total) for s, c in cpu.items()]
         return sorted(rows, key=lambda r: -r.cpu_s)
+
+
+def _nothing() -> None:
+    return None
+
+
+def _call_n(fn: Callable[[], None], n: int) -> None:
+    for _ in range(n):
+        fn()
 
 
 def instrument(nav, clock: StageClock) -> Callable[[], None]:
@@ -185,6 +239,11 @@ class Breakdown:
             geometric-scheme detector on it [s]; junction_s: the mixed detector's junction search
             per such frame [s].
         errors, first_errors: items on which the navigator raised, as in :class:`WalkCost`.
+        timers_s: the timers' own CPU, taken out of the stages (and of ``mixed_s``) [s];
+        timer_own_s, timer_parent_s: what one timed call costs its stage and the stage it runs in
+            (:meth:`StageClock.calibrate`) [s]; timed_calls: timed calls in all.
+        untimed_cpu_s: CPU of the same walk fed to a navigator without timers [s] (NaN: not run):
+            what the stages' sum, the timers' cost taken out, should come near.
     """
 
     shares: list[StageShare]
@@ -195,6 +254,16 @@ class Breakdown:
     errors: int = 0
     first_errors: tuple[str, ...] = ()
     junction_s: float = 0.0
+    timers_s: float = 0.0
+    timer_own_s: float = 0.0
+    timer_parent_s: float = 0.0
+    timed_calls: int = 0
+    untimed_cpu_s: float = math.nan
+
+    @property
+    def stages_s(self) -> float:
+        """The stages' CPU summed, the timers' own cost taken out [s]."""
+        return sum(s.cpu_s for s in self.shares)
 
     @property
     def mixed_ratio(self) -> float:
@@ -239,9 +308,11 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     venue, graph, sim = _simulation(spec)
     items = list(sim.stream())  # rendered first: the simulator's work between items would leave each stage cold
     start = start_from_place(graph, spec.waypoints[0], spec.destination)
+    untimed_cpu_s = _untimed(venue, graph, spec, sim.camera, start, items)
     vision = VisionPipeline(sim.camera, venue, "mixed", markers=True)  # as the tracker builds it; made here to be timed
     nav = Navigator.create(venue, graph, spec.destination, sim.camera, mode="fused", start=start, vision=vision)
     clock = StageClock()
+    clock.calibrate()
     undo = instrument(nav, clock)
     shadow = _shadow_geometric(vision, clock)
     errors: list[str] = []
@@ -256,6 +327,22 @@ def measure_breakdown(spec: WalkSpec, progress: Callable[[str], None] | None = N
     if progress is not None:
         progress(f"breakdown walk of {sim.duration_s:.0f} s done")
     n = max(int(shadow["frames"]), 1)
-    mixed_s = sum(clock.cpu_s.get(stage, 0.0) for stage in tape_stages())  # the detector and its parts
+    mixed_s = sum(clock.stage_s(stage) for stage in tape_stages())  # the detector and its parts
+    timers_s = sum(clock.cpu_s.values()) - sum(clock.stage_s(s) for s in clock.cpu_s)
     return Breakdown(clock.shares(), sim.duration_s, int(shadow["frames"]), mixed_s / n, shadow["geometric_s"] / n,
-                     len(errors), tuple(errors[:3]), clock.cpu_s.get(JUNCTION_STAGE, 0.0) / n)
+                     len(errors), tuple(errors[:3]), clock.stage_s(JUNCTION_STAGE) / n, timers_s, clock.own_s,
+                     clock.parent_s, sum(clock.calls.values()), untimed_cpu_s)
+
+
+def _untimed(venue, graph, spec: WalkSpec, camera, start, items: list) -> float:
+    """CPU of the walk's items fed to a navigator without timers [s] (exceptions counted by the timed run)."""
+    from runtime.nav.navigator import Navigator
+
+    nav = Navigator.create(venue, graph, spec.destination, camera, mode="fused", start=start)
+    t0 = time.process_time()
+    for item in items:
+        try:
+            nav.feed(item)
+        except Exception:  # noqa: BLE001  (the timed run reports them)
+            pass
+    return time.process_time() - t0

@@ -125,10 +125,15 @@ def breakdown_table(b: Breakdown) -> str:
     for s in b.shares:
         lines.append(f"| {s.stage} | {s.cpu_s:.2f} s | {s.cpu_s * per_s:.2f} ms | {s.share_pct:.1f}% | {s.calls} "
                      f"| {format_duration(s.us_per_call * 1e-6)} |")
-    total = sum(s.cpu_s for s in b.shares)
+    total = b.stages_s
     if total > 0 and b.duration_s > 0:
         lines.append(f"| all stages | {total:.2f} s | {total * per_s:.2f} ms | 100% | | "
                      f"{b.duration_s / total:.0f}x real time |")
+        untimed = (f"; the same walk without timers {b.untimed_cpu_s:.2f} s ({b.duration_s / b.untimed_cpu_s:.0f}x)"
+                   if b.untimed_cpu_s > 0 else "")
+        lines.append(f"  the timers' own cost is taken out of every stage: {b.timers_s:.2f} s over {b.timed_calls} "
+                     f"timed calls ({1e6 * b.timer_own_s:.1f} us to a call's own stage, "
+                     f"{1e6 * b.timer_parent_s:.1f} us to the stage it runs in){untimed}")
         lines.append(f"  {RTF_TARGET:.0f}x allows {1e3 / RTF_TARGET:.2f} ms of CPU per s of walk, "
                      f"{RTF_SCALE_TARGET:.0f}x (issue 23) {1e3 / RTF_SCALE_TARGET:.2f} ms: this walk takes "
                      f"{total * per_s:.2f} ms ({total * per_s - 1e3 / RTF_SCALE_TARGET:+.2f} ms against {RTF_SCALE_TARGET:.0f}x)")

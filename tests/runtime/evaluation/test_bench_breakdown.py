@@ -60,6 +60,43 @@ def test_stage_clock_counts_each_timer_without_its_nested_ones():
     assert shares[0].us_per_call in (4e6, 2e6)
 
 
+class _CostlyClock(_FakeClock):
+    """Each reading costs ``cost`` of CPU (as clock_gettime does), after the value read."""
+
+    def __init__(self, cost: float) -> None:
+        super().__init__()
+        self.cost = cost
+
+    def __call__(self) -> float:
+        now = self.now
+        self.now += self.cost
+        return now
+
+
+def test_the_timers_own_cost_is_measured_and_taken_out_of_each_stage():
+    fake = _CostlyClock(0.5)
+    clock = StageClock(fake)
+    clock.calibrate(n=10, rounds=2)
+    assert clock.own_s == pytest.approx(0.5) and clock.parent_s == pytest.approx(0.5)
+
+    def inner() -> None:
+        fake.now += 2.0
+
+    timed_inner = clock.wrap("inner", inner)
+
+    def outer() -> None:
+        fake.now += 1.0
+        timed_inner()
+
+    clock.wrap("outer", outer)()
+    # as booked: each stage carries its timers' clock reads (inner 2 + 0.5, outer 1 + 0.5 + 0.5 of inner's)
+    assert clock.cpu_s == {"outer": pytest.approx(2.0), "inner": pytest.approx(2.5)}
+    # the work itself, once the timers' own cost is taken out
+    assert clock.stage_s("outer") == pytest.approx(1.0) and clock.stage_s("inner") == pytest.approx(2.0)
+    assert {s.stage: s.cpu_s for s in clock.shares()} == {"outer": pytest.approx(1.0), "inner": pytest.approx(2.0)}
+    assert clock.timers_s("outer") + clock.timers_s("inner") == pytest.approx(1.5)
+
+
 def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     import runtime.vision.tape as tape_mod
 
@@ -84,6 +121,9 @@ def test_breakdown_names_every_stage_and_puts_the_qr_decoder_back():
     assert b.mixed_s > 0 and b.geometric_s > 0 and math.isfinite(b.mixed_ratio)
     # the mixed detector's cost is the whole of it, its parts included (its junction search apart)
     assert b.mixed_s == pytest.approx(sum(stages[s].cpu_s for s in tape_stages() if s in stages) / b.frames)
+    # the timers' own cost is measured and taken out; the same walk also ran without them
+    assert b.timer_own_s > 0 and b.timer_parent_s > 0 and b.timed_calls >= items
+    assert 0 < b.timers_s < b.timed_calls * 1e-3 and b.untimed_cpu_s > 0
     assert stages[TAPE_STAGE].cpu_s / b.frames < b.mixed_s
     junction = stages.get(JUNCTION_STAGE)  # timed apart from the mixed detector, when it ran at all
     assert b.junction_s == (junction.cpu_s / b.frames if junction else 0.0)
