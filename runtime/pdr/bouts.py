@@ -51,6 +51,13 @@ steady period and similar size. The gate keeps a candidate only inside a walking
   times the bout's median. Otherwise the bout ends and the candidate waits as above: a phone
   picked up from a table starts a bout at once but ends it within a step or two. A bout also
   ends after ``max(bout_gap_s, gap_periods * period)`` without a candidate.
+* **A hesitation** does not end a bout: a walker stops for a moment (a door, a sign, a waypoint
+  marked on the phone in real mall walks: pauses of 1.3-1.5 s among 0.5-0.6 s steps) and walks
+  on, often with one quick step. The strides across the pause break the rhythm above, so it is
+  judged again without them: over the bout's last ``confirm_steps + 2`` candidates, the longest
+  period is taken for the pause and the strides that do not span it (at least two) must keep the
+  ``keep_period_ratio``, the ranges ``keep_amp_ratio``. Ending the bout there lost the walk-on
+  until five new steps had the rhythm (a 3.4 m leg walked in 3.4 s counted 2 steps of 5).
 """
 
 from __future__ import annotations
@@ -119,7 +126,7 @@ class BoutGate:
         self._last_t = -math.inf
         self._period_s = 0.55
         self._amps: deque[float] = deque(maxlen=self.config.amp_memory)
-        self._recent: deque[tuple[float, float]] = deque(maxlen=self.config.confirm_steps)  # (t, amp) in the bout
+        self._recent: deque[tuple[float, float]] = deque(maxlen=self.config.confirm_steps + 1)  # (t, amp) in the bout
         self._pending: deque[tuple[StepEvent, float]] = deque()
         self._walkoff = False  # the waiting candidates are a calm phone's walk-off, from its first one
         self._first = False  # the next counted step is a bout's first
@@ -141,7 +148,7 @@ class BoutGate:
             self.discard_pending()
             self.refused += 1
             return ()
-        gap_s = max(cfg.bout_gap_s, cfg.gap_periods * self._period_s)
+        gap_s = self.gap_s()
         if self.in_bout and t - self._last_t > gap_s:
             self.in_bout = False
         if self._pending and t - self._pending[-1][0].t_s > gap_s:
@@ -155,6 +162,10 @@ class BoutGate:
             return (self._count(step, amp),)
         return self._wait(step, amp, t - calm_t <= cfg.walkoff_lead_s)
 
+    def gap_s(self) -> float:
+        """A bout ends after this long without a candidate [s]."""
+        return max(self.config.bout_gap_s, self.config.gap_periods * self._period_s)
+
     def _start(self) -> None:
         self.in_bout = True
         self.bouts += 1
@@ -167,8 +178,10 @@ class BoutGate:
         cfg = self.config
         if amp > cfg.max_jolt_ratio * statistics.median(self._amps):
             return False
-        items = [*self._recent, (t, amp)][-cfg.confirm_steps:]
-        return _rhythmic(items, cfg.min_period_s, math.inf, cfg.keep_period_ratio, cfg.keep_amp_ratio)
+        items = [*self._recent, (t, amp)]
+        if _rhythmic(items[-cfg.confirm_steps:], cfg.min_period_s, math.inf, cfg.keep_period_ratio, cfg.keep_amp_ratio):
+            return True
+        return _hesitated(items, cfg.min_period_s, cfg.keep_period_ratio, cfg.keep_amp_ratio)
 
     def _count(self, step: StepEvent, amp: float) -> tuple[StepEvent, float]:
         if self._first:  # the time since the last counted step, not since a forgotten candidate
@@ -244,6 +257,24 @@ def _rhythmic(items: list[tuple[float, float]], min_period_s: float, max_period_
         return False
     strides = [b - a for a, b in zip(times, times[2:])]
     if len(strides) > 1 and max(strides) > stride_ratio * min(strides):
+        return False
+    amps = [a for _, a in items]
+    return max(amps) <= amp_ratio * min(amps)
+
+
+def _hesitated(items: list[tuple[float, float]], min_period_s: float, stride_ratio: float, amp_ratio: float) -> bool:
+    """A bout's ``(t, range)`` candidates walk but for one hesitation: the longest period is a
+    pause (a walker stops for a moment at a door, a sign, a waypoint, and walks on) and the strides
+    that do not span it are steady (at least two of them), ranges alike. ``items`` are the bout's
+    last ``confirm_steps + 2`` candidates: the two strides across the pause are left out, two more
+    before it are looked at."""
+    times = [t for t, _ in items]
+    periods = [b - a for a, b in zip(times, times[1:])]
+    if not periods or min(periods) < min_period_s:
+        return False
+    k = periods.index(max(periods))  # strides k-1 and k span it
+    strides = [b - a for i, (a, b) in enumerate(zip(times, times[2:])) if i not in (k - 1, k)]
+    if len(strides) < 2 or max(strides) > stride_ratio * min(strides):
         return False
     amps = [a for _, a in items]
     return max(amps) <= amp_ratio * min(amps)
