@@ -32,6 +32,12 @@ priors)::
 The thresholds therefore come back down by themselves: steps leave the window with time, so a
 burst of violent motion (which, not being walking, is not learnt either) cannot lock the walk
 that follows out for minutes, as an exponential mean that only accepted steps could lower did.
+They also come down when the walker stops: once no step was counted for the bout gap
+(:meth:`runtime.pdr.bouts.BoutGate.gap_s`), the walk's steps count as one, of their median range,
+so the thresholds are half way back to the priors (the one-step rule above). A walk-off is gentle
+(its first steps a fifth of the cruise's range on real mall walks, with the phone in hand, never
+calm, after a 2.3 s stand): under the cruise's ten steps, with a threshold of 2.5 m/s^2, a 3.6 m
+leg walked in 4 s counted none.
 
 Detection runs on the smoothed ``s2``, whose amplitude the two low-passes shrink (by ~25% at a
 1.8 Hz cadence); ``a_max`` and ``a_min`` reported with the step are therefore the extremes, since
@@ -164,7 +170,14 @@ class StepDetector:
         stats = self._stats
         while stats and stats[0][0] < t_s - cfg.stats_window_s:
             stats.popleft()
-        self._stats_expire_t = stats[0][0] + cfg.stats_window_s if stats else math.inf
+        stop_s = self.gate.gap_s()
+        if len(stats) > 1 and t_s - stats[-1][0] > stop_s:  # the walker stopped: the walk's steps
+            t_last, period = stats[-1][0], stats[-1][2]  # count as one, the median of their ranges
+            amp = statistics.median(a for _, a, _ in stats)
+            stats.clear()
+            stats.append((t_last, amp, period))
+        self._stats_expire_t = (min(stats[0][0] + cfg.stats_window_s, stats[-1][0] + stop_s) if len(stats) > 1
+                                else stats[0][0] + cfg.stats_window_s if stats else math.inf)
         amps = [a for _, a, _ in stats]
         periods = [p for _, _, p in stats if p <= cfg.max_period_s]
         self.amp_mps2 = (statistics.median(amps) if len(amps) > 1

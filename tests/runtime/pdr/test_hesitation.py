@@ -13,7 +13,10 @@ from __future__ import annotations
 import math
 
 from runtime.pdr.bouts import BoutGate
+from runtime.pdr.steps import StepDetector
 from runtime.values import StepEvent
+
+RATE_HZ = 100.0
 
 
 def _cand(t: float) -> StepEvent:
@@ -48,3 +51,38 @@ def test_a_pause_followed_by_no_rhythm_still_ends_the_bout():
     assert counted[:len(walk)] == walk
     assert len(counted) - len(walk) <= 2  # at most the pause's own step and one more, then the bout ends
     assert not gate.in_bout
+
+
+def _cycles(ranges_periods: list[tuple[float, float]], t0: float) -> tuple[list[float], list[float], float]:
+    """Samples of a vertical acceleration with one sine cycle per step of the given (range, period)
+    (positive half first, as at heel strike); returns the samples, the step end times and the end."""
+    out, ends, t = [], [], t0
+    for rng, period in ranges_periods:
+        n = int(round(period * RATE_HZ))
+        out += [0.5 * rng * math.sin(2 * math.pi * k / n) for k in range(n)]
+        t += n / RATE_HZ
+        ends.append(t)
+    return out, ends, t
+
+
+def test_a_gentle_walk_off_after_a_stand_in_hand_counts_its_first_steps():
+    """Cruising at 12 m/s^2 peak to valley, a 2.4 s stand with the phone held (a slight sway, never
+    calm), then a walk-off whose first two steps have a sixth of the cruising range. They count:
+    after a stand longer than the bout gap, the cruise's steps weigh as one in the thresholds'
+    statistics (the old detector kept its ten, with a threshold of 2.5 m/s^2, and the walk-off's
+    first steps were never candidates)."""
+    cruise = [(12.0 + 0.8 * (k % 3), 0.56) for k in range(12)]
+    walk_off = [(2.0, 0.62), (1.9, 0.66), (3.0, 0.6), (4.4, 0.56), (5.0, 0.56)] + [(9.0, 0.56)] * 8
+    a1, ends1, t = _cycles(cruise, 0.0)
+    n_stand = int(2.4 * RATE_HZ)
+    stand = [0.12 * math.sin(2 * math.pi * 0.8 * k / RATE_HZ) for k in range(n_stand)]
+    a2, ends2, _ = _cycles(walk_off, t + n_stand / RATE_HZ)
+    det, times = StepDetector(), []
+    dt = 1.0 / RATE_HZ
+    for k, a in enumerate(a1 + stand + a2):
+        times += [ev.t_s for ev in det.update(k * dt, a, dt)]
+    first_off = ends2[0] - walk_off[0][1]
+    off = [t for t in times if t > first_off]
+    assert len(off) == len(walk_off) - 1 or len(off) == len(walk_off), (len(off), len(walk_off))
+    assert off[0] < ends2[1], "the walk-off's first step was not counted"  # it is reported within its next step
+    assert sum(1 for t in times if ends1[-1] + 0.4 < t <= first_off) == 0  # nothing counted while standing
