@@ -210,6 +210,9 @@ def run_recording_eval(args: argparse.Namespace) -> int:
         print(f"PDR on {len(scores)} recording(s) with truth, beta {beta:.4f} m"
               + (f" ({fit_note})" if fit_note else ""))
         print(format_walks(scores))
+        print("truth m: the straight legs between consecutive truth points (a lower bound: a walker who does not "
+              "walk straight between them walks more); pdr m: beta x the Weinberg inputs of the steps counted "
+              "between the first and the last truth point's times")
         print(f"summary over {summary['walks']} walks (not 'fit' or 'short' <{args.min_distance_m:g} m): "
               f"distance error median {summary['median_abs_distance_error_pct']:.1f} % "
               f"(signed {summary['median_signed_distance_error_pct']:+.1f} %, mean {summary['mean_abs_distance_error_pct']:.1f} %, "
