@@ -33,8 +33,10 @@ The thresholds therefore come back down by themselves: steps leave the window wi
 burst of violent motion (which, not being walking, is not learnt either) cannot lock the walk
 that follows out for minutes, as an exponential mean that only accepted steps could lower did.
 They also come down when the walker stops: once no step was counted for the bout gap
-(:meth:`runtime.pdr.bouts.BoutGate.gap_s`), the walk's steps count as one, of their median range,
-so the thresholds are half way back to the priors (the one-step rule above). A walk-off is gentle
+(:meth:`runtime.pdr.bouts.BoutGate.gap_s`), the walk before the stop counts as one step, of its
+median range, beside the steps counted since (with none, the one-step rule above: half way back to
+the prior), as long as its steps are in the window; a stop never raises the thresholds (the
+smaller of that and the window's own median is used). A walk-off is gentle
 (its first steps a fifth of the cruise's range on real mall walks, with the phone in hand, never
 calm, after a 2.3 s stand): under the cruise's ten steps, with a threshold of 2.5 m/s^2, a 3.6 m
 leg walked in 4 s counted none.
@@ -105,6 +107,11 @@ class StepConfig:
     bouts: BoutConfig = field(default_factory=BoutConfig)
 
 
+def _learnt_amp(amps: list[float], prior: float) -> float:
+    """The learnt range from the counted steps' ranges: their median; with one, its mean with the prior."""
+    return statistics.median(amps) if len(amps) > 1 else (amps[0] + prior) / 2.0 if amps else prior
+
+
 class StepDetector:
     """Streaming peak/valley step detector over the vertical acceleration."""
 
@@ -117,6 +124,7 @@ class StepDetector:
         self.gate = BoutGate(cfg.bouts)
         self._stats: deque[tuple[float, float, float]] = deque(maxlen=cfg.stats_steps)  # (t, amp, period)
         self._stats_expire_t = math.inf  # [s] when the oldest counted step leaves the window
+        self._stop_t = -math.inf  # [s] the last step before the walker stopped (while still in the window)
         self._calm_t = -math.inf  # [s] when the phone was last calm
         self._thr: tuple[float, float, float, float] | None = None
         self._s1 = self._s2 = self._fast = 0.0
@@ -160,6 +168,7 @@ class StepDetector:
         self._last_step_t += delta_s
         self._max_t += delta_s
         self._calm_t += delta_s
+        self._stop_t += delta_s
         self._stats = deque(((t + delta_s, a, p) for t, a, p in self._stats), maxlen=self._stats.maxlen)
         self._stats_expire_t += delta_s
         self.gate.shift_times(delta_s)
@@ -171,17 +180,20 @@ class StepDetector:
         while stats and stats[0][0] < t_s - cfg.stats_window_s:
             stats.popleft()
         stop_s = self.gate.gap_s()
-        if len(stats) > 1 and t_s - stats[-1][0] > stop_s:  # the walker stopped: the walk's steps
-            t_last, period = stats[-1][0], stats[-1][2]  # count as one, the median of their ranges
-            amp = statistics.median(a for _, a, _ in stats)
-            stats.clear()
-            stats.append((t_last, amp, period))
-        self._stats_expire_t = (min(stats[0][0] + cfg.stats_window_s, stats[-1][0] + stop_s) if len(stats) > 1
-                                else stats[0][0] + cfg.stats_window_s if stats else math.inf)
+        if stats and t_s - stats[-1][0] > stop_s:
+            self._stop_t = stats[-1][0]  # the walker stopped after this step
+        if not stats or stats[0][0] > self._stop_t:
+            self._stop_t = -math.inf  # the steps before the stop left the window
+        self._stats_expire_t = (math.inf if not stats else stats[0][0] + cfg.stats_window_s
+                                if self._stop_t == stats[-1][0] else min(stats[0][0] + cfg.stats_window_s,
+                                                                         stats[-1][0] + stop_s))
         amps = [a for _, a, _ in stats]
         periods = [p for _, _, p in stats if p <= cfg.max_period_s]
-        self.amp_mps2 = (statistics.median(amps) if len(amps) > 1
-                         else (amps[0] + cfg.prior_amp_mps2) / 2.0 if amps else cfg.prior_amp_mps2)
+        self.amp_mps2 = _learnt_amp(amps, cfg.prior_amp_mps2)
+        if math.isfinite(self._stop_t):  # the walk before the stop counts as one step, of its median range
+            before = [a for t, a, _ in stats if t <= self._stop_t]
+            after = [a for t, a, _ in stats if t > self._stop_t]
+            self.amp_mps2 = min(self.amp_mps2, _learnt_amp([statistics.median(before), *after], cfg.prior_amp_mps2))
         self.period_s = (statistics.median(periods) if len(periods) > 1
                          else (periods[0] + cfg.prior_period_s) / 2.0 if periods else cfg.prior_period_s)
         self._thr = None
