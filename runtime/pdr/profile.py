@@ -17,7 +17,7 @@ anthropometric ratio at a normal pace), and a hand-held phone's Weinberg input i
 ``TYPICAL_U2`` = 1.8, so ``beta ~ 0.415 * height / 1.8``: 0.39 m at 1.70 m. Caveat: 1.8 is the
 mean per-step input read off the 25 real mall walks of the Indoor Location Competition set
 (``../shared/data/indoor-location-site1``), so the default's good score on that set (``arianna
-eval --recording``: median distance error 7.7 %, against +28 % with the tracker's historical 0.5)
+eval --recording``: median distance error 7.7 %, against +30 % with the tracker's historical 0.5)
 is not an independent check; the fitted beta of those walks spreads over 0.31-0.46. The
 navigator keeps its own default (``TrackerConfig.beta0_m``, 0.5) unless a profile or a height is
 given, so that the simulated figures tuned on it do not move silently.
