@@ -31,10 +31,12 @@ Re-initialisation (a fresh HMM, prior = emission only) happens when the camera s
 after losing it for ``reinit_after_lost_s``, when the pose jumps farther than walking explains (a
 marker fix), and when no transition is possible (an HMM break, as in Newson & Krumm).
 
-Cost per step: the candidates, their emissions and the graph distances of every candidate pair are
-plain floats in one loop each (a few candidates: numpy's per-call cost is several candidates'
-worth); the Viterbi and forward recursions are a fixed number of numpy calls whatever their number.
-Every value is the float the per-candidate code of old computed (the matched-walks test).
+Cost per step: the candidates, their emissions, the graph distances of every candidate pair and
+the Viterbi and forward recursions are plain floats (2-8 candidates: one numpy call costs several
+candidates' worth). The sums run in index order, as numpy sums a column or a vector of up to 7, with
+``math.exp``/``math.log`` (the C library's, which numpy's float64 exp and log call on a CPU
+without AVX-512), so every value is the float the numpy code of old computed (the matched-walks
+test, the demo's events).
 
 Example::
 
@@ -86,17 +88,18 @@ class _Step:
     y_m: float
     cands: list[tuple]  # VenueGraph.hits items: (distance_m, edge_id, offset_m, x_m, y_m, bearing_rad, cross_track_m)
     ends: list[tuple[str, float]]  # the candidates' (edge id, offset)
-    log_v: np.ndarray
-    back: np.ndarray
-    log_alpha: np.ndarray
+    log_v: list[float]
+    back: list[int]
+    log_alpha: list[float]
     best: int = -1  # argmax of log_v once read (-1: not yet; reset when log_v changes)
     best_conf: float = math.nan  # exp(log_alpha[best]) then
 
     def best_of(self) -> tuple[int, float]:
         """The best candidate's index and its posterior (read once per step, not per pose)."""
         if self.best < 0:
-            best = int(self.log_v.argmax())  # (the method: np.argmax's wrapper costs more than the search)
-            self.best, self.best_conf = best, float(np.exp(self.log_alpha[best]))
+            lv = self.log_v
+            best = max(range(len(lv)), key=lv.__getitem__)  # the first of equal ones, as argmax
+            self.best, self.best_conf = best, math.exp(self.log_alpha[best])
         return self.best, self.best_conf
 
 
@@ -168,6 +171,19 @@ def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray | float:
     m = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore"):
         return m.squeeze(axis=axis) + np.log(np.exp(a - m).sum(axis=axis))
+
+
+def _lse(terms: list[float]) -> float:
+    """:func:`_logsumexp` of a list of floats (a vector's normalisation, twice per HMM step)."""
+    if len(terms) == 1:  # one term: m + log(exp(a - m)) = a exactly
+        return terms[0]
+    top = max(terms)
+    if math.isfinite(top) and len(terms) <= SEQUENTIAL_SUM_MAX:
+        exp, total = math.exp, 0.0
+        for v in terms:
+            total += exp(v - top)
+        return top + math.log(total)
+    return float(_logsumexp(np.array(terms)))
 
 
 class MapMatcher:
@@ -259,7 +275,7 @@ class MapMatcher:
         seen_rad = pose.heading_rad + float(getattr(tape, "angle_rad", math.nan))
         resolved = getattr(tape, "order_resolved", True)
         agree = not math.isfinite(seen_rad)
-        log_alpha = step.log_alpha.tolist()  # (a few candidates: plain floats, not numpy calls)
+        log_alpha = step.log_alpha
         post = [(math.exp(log_alpha[j]), j) for j, c in enumerate(step.cands)
                 if agree or self._agrees(c, seen_rad, resolved)]
         if not post:
@@ -315,7 +331,7 @@ class MapMatcher:
             found = [_as_hit(self.graph.nearest(pose.x_m, pose.y_m))] if self.graph.has_tape else []
         return found[: self.config.max_candidates]
 
-    def _emission(self, cands: list[tuple], pose: Pose) -> np.ndarray:
+    def _emission(self, cands: list[tuple], pose: Pose) -> list[float]:
         cfg = self.config
         sigma_m = math.hypot(cfg.sigma_m, min(pose.pos_sigma_m, cfg.pose_sigma_cap_m))
         sigma_h, heading, bidir = cfg.heading_sigma_rad, pose.heading_rad, self._bidir
@@ -329,19 +345,23 @@ class MapMatcher:
                 dh = min(dh, half - dh)
             dh = dh / sigma_h
             out.append(-0.5 * d * d - 0.5 * dh * dh)
-        return np.array(out)
+        return out
 
     def _initial_step(self, pose: Pose) -> _Step | None:
         cands = self._candidates(pose)
         if not cands:
             return None
         log_e = self._emission(cands, pose)
-        log_alpha = log_e - _logsumexp(log_e)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, [(c[1], c[2]) for c in cands], log_e - log_e.max(),
-                     np.full(len(cands), -1), log_alpha)
+        norm, top = _lse(log_e), max(log_e)
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, [(c[1], c[2]) for c in cands], [v - top for v in log_e],
+                     [-1] * len(cands), [v - norm for v in log_e])
 
     def _new_step(self, pose: Pose) -> tuple[_Step | None, bool]:
-        """The next step after the last one, and whether the HMM broke (no transition possible)."""
+        """The next step after the last one, and whether the HMM broke (no transition possible).
+
+        In plain floats (module docstring): for every candidate j, the Viterbi maximum over the
+        previous candidates i of log_v_i + log T_ij (the first of equal ones, as numpy's argmax)
+        and the forward log-sum-exp of log_alpha_i + log T_ij in the same loop over i."""
         if not self._steps:
             return self._initial_step(pose), False
         prev = self._steps[-1]
@@ -349,37 +369,61 @@ class MapMatcher:
         if not cands:
             return None, False
         walked_m = self._moved_m(prev, pose)
-        # log T = -|g - w| / beta (-inf where not connected): g for every pair in one loop of floats,
-        # the rest on the array ((-|x|) / b == |x| / (-b) exactly)
         ends = [(c[1], c[2]) for c in cands]
-        gap = np.array(self.distances.between_many(prev.ends, ends))
-        log_t = np.abs(gap - walked_m) / -self.config.beta_m
+        neg_beta = -self.config.beta_m  # (-|x|) / b == |x| / (-b) exactly
+        log_t = [[abs(g - walked_m) / neg_beta for g in row] for row in self.distances.between_many(prev.ends, ends)]
         log_e = self._emission(cands, pose)
-        scores = prev.log_v[:, None] + log_t
-        back = scores.argmax(axis=0)
-        log_v = scores.max(axis=0) + log_e  # = scores[back, j]
-        top = log_v.max()
-        if top == -math.inf:  # HMM break (no finite score; none is +inf or NaN): start again from this pose
+        prev_v, prev_alpha = prev.log_v, prev.log_alpha
+        rows = range(1, len(prev_v))
+        exp, log, inf = math.exp, math.log, math.inf
+        log_v, back, log_alpha = [], [], []
+        for j, e_j in enumerate(log_e):
+            t0 = log_t[0][j]
+            arg, best = 0, prev_v[0] + t0
+            terms = [prev_alpha[0] + t0]
+            for i in rows:
+                t = log_t[i][j]
+                score = prev_v[i] + t
+                if score > best:
+                    arg, best = i, score
+                terms.append(prev_alpha[i] + t)
+            back.append(arg)
+            log_v.append(best + e_j)
+            if len(terms) == 1:  # one term: its log-sum-exp is itself
+                log_alpha.append(terms[0] + e_j)
+                continue
+            top = max(terms)
+            if top == -inf:  # no previous candidate reaches this one
+                log_alpha.append(-inf)
+                continue
+            total = 0.0
+            for v in terms:  # in index order, as numpy sums a column
+                total += exp(v - top)
+            log_alpha.append(top + log(total) + e_j)
+        top = max(log_v)
+        if top == -inf:  # HMM break (no finite score; none is +inf or NaN): start again from this pose
             return self._initial_step(pose), True
-        log_alpha = _logsumexp(prev.log_alpha[:, None] + log_t, axis=0) + log_e
-        log_alpha = log_alpha - _logsumexp(log_alpha)
-        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, ends, log_v - top, back, log_alpha), False
+        norm = _lse(log_alpha)
+        return _Step(pose.t_s, pose.x_m, pose.y_m, cands, ends, [v - top for v in log_v], back,
+                     [v - norm for v in log_alpha]), False
 
     def _commit_lagged(self, now_s: float) -> None:
         """Commit steps older than the lag on the best path and prune what contradicts them."""
         while len(self._steps) > 1 and self._steps[0].t_s < now_s - self.config.lag_s:
             cur = self._steps[-1]
-            ancestors = cur.back  # (= cur.back[arange(n)]: the chain back from the current step)
+            ancestors = cur.back  # the chain back from the current step
             for step in reversed(self._steps[1:-1]):
-                ancestors = step.back[ancestors]
+                back = step.back
+                ancestors = [back[a] for a in ancestors]
             oldest = self._steps[0]
-            keep = int(ancestors[int(cur.log_v.argmax())])
-            self.committed.append(_hit_match(oldest.t_s, oldest.cands[keep], float(np.exp(oldest.log_alpha[keep]))))
-            if any(a != keep for a in ancestors.tolist()):  # (else the where()s give the same values)
-                dropped = ancestors != keep
-                cur.log_v = np.where(dropped, -np.inf, cur.log_v)
-                cur.log_alpha = np.where(dropped, -np.inf, cur.log_alpha)
-            cur.log_alpha = cur.log_alpha - _logsumexp(cur.log_alpha)
+            lv = cur.log_v
+            keep = ancestors[max(range(len(lv)), key=lv.__getitem__)]
+            self.committed.append(_hit_match(oldest.t_s, oldest.cands[keep], math.exp(oldest.log_alpha[keep])))
+            if any(a != keep for a in ancestors):
+                cur.log_v = [v if a == keep else -math.inf for a, v in zip(ancestors, cur.log_v)]
+                cur.log_alpha = [v if a == keep else -math.inf for a, v in zip(ancestors, cur.log_alpha)]
+            norm = _lse(cur.log_alpha)
+            cur.log_alpha = [v - norm for v in cur.log_alpha]
             cur.best = -1
             self._steps.pop(0)
 
