@@ -113,6 +113,24 @@ def _points(grid: FloorGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nda
     return pts
 
 
+class _Work:
+    """Scratch arrays for :func:`_evidence` on up to ``n`` points, its intermediates written into views of them.
+
+    A curved tape's pieces and a junction's disc hold a different number of floor points at almost
+    every frame; numpy keeps up to 7 freed data buffers of each byte size under 1 KiB for reuse,
+    so arrays of each piece's own size (the boolean ones are a byte a point) filled that cache
+    with blocks of ever new sizes for the whole hour of the soak (``arianna eval --soak``:
+    most of the runtime's memory growth after its first 10 minutes). These keep one size per grid.
+    """
+
+    __slots__ = ("b", "f", "r")
+
+    def __init__(self, n: int) -> None:
+        self.f = np.empty((6, n), np.float32)
+        self.b = np.empty((5, n), np.bool_)
+        self.r = np.empty(3 * n, np.float32)
+
+
 def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float], angle_rad: float,
                   width_m: float, along: tuple[float, float]) -> BandEvidence:
     """Shares of ``mask`` (uint8 on ``grid``) in the strip along a line and its flanks.
@@ -128,10 +146,10 @@ def band_evidence(grid: FloorGrid, mask: np.ndarray, origin: tuple[float, float]
 
 def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, origin: tuple[float, float],
               angle_rad: float, width_m: float, along: tuple[float, float], foot: _Footprints | None = None,
-              sel: np.ndarray | None = None) -> BandEvidence:
+              sel: np.ndarray | None = None, work: _Work | None = None) -> BandEvidence:
     """:func:`band_evidence` on given floor points (float32 right, fwd, area and whether each is
     tape-coloured; ``foot`` their grid's footprints, of the points ``sel`` of it when given, None
-    for points all resolved).
+    for points all resolved; ``work`` scratch arrays for at least ``len(x)`` points).
 
     The strip counts only the points that resolve the tape (:meth:`_Footprints.resolved`): a pixel
     wider across the line than the tape cannot be all tape (its colour is the tape's and the
@@ -143,25 +161,37 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     coarsely seen, is no clear floor). A phone held 1.1 m up looking down resolves its tape
     everywhere (:attr:`_Footprints.widest_m` says so, and nothing is computed).
     """
+    m = len(x)
+    if work is None:
+        work = _Work(m)
+    f, b = work.f, work.b
     d = direction(angle_rad)
-    dx, dy = x - np.float32(origin[0]), y - np.float32(origin[1])
-    t = dx * np.float32(d[0]) + dy * np.float32(d[1])
-    c = dx * np.float32(d[1]) - dy * np.float32(d[0])  # + to the right of the direction
-    span = (t >= along[0]) & (t <= along[1])
-    ac = np.abs(c)
-    flank = span & (ac >= FLANK_FROM * width_m) & (ac <= FLANK_TO * width_m)
-    right = flank & (c > 0)
+    # every array below is a view of ``work``, written with out=: the same operations, in the same
+    # order and dtypes, as the plain expressions in the comments (so the same floats), without new
+    # arrays of each piece's own size (see :class:`_Work`)
+    dx = np.subtract(x, np.float32(origin[0]), out=f[0, :m])  # x - origin[0]
+    dy = np.subtract(y, np.float32(origin[1]), out=f[1, :m])
+    t = np.multiply(dx, np.float32(d[0]), out=f[2, :m])  # t = dx d0 + dy d1
+    np.add(t, np.multiply(dy, np.float32(d[1]), out=f[3, :m]), out=t)
+    c = np.multiply(dx, np.float32(d[1]), out=f[4, :m])  # c = dx d1 - dy d0: + to the right of the direction
+    np.subtract(c, np.multiply(dy, np.float32(d[0]), out=f[3, :m]), out=c)
+    span = np.greater_equal(t, along[0], out=b[0, :m])  # span = (t >= along[0]) & (t <= along[1])
+    np.bitwise_and(span, np.less_equal(t, along[1], out=b[1, :m]), out=span)
+    ac = np.abs(c, out=f[5, :m])
+    flank = np.bitwise_and(span, np.greater_equal(ac, FLANK_FROM * width_m, out=b[1, :m]), out=b[1, :m])
+    np.bitwise_and(flank, np.less_equal(ac, FLANK_TO * width_m, out=b[2, :m]), out=flank)
+    right = np.bitwise_and(flank, np.greater(c, 0, out=b[2, :m]), out=b[2, :m])  # flank & (c > 0)
     # the strip's and the flanks' floor areas and tape-coloured areas: one matrix-vector product each
     # (numpy's per-call cost, not the arithmetic, is what a selection and a sum per region cost)
-    regions = np.empty((3, len(x)), np.float32)
-    regions[0] = span & (ac <= IN_BAND * width_m)
+    regions = work.r[: 3 * m].reshape(3, m)
+    regions[0] = np.bitwise_and(span, np.less_equal(ac, IN_BAND * width_m, out=b[3, :m]), out=b[3, :m])
     resolved = None if foot is None else foot.resolved(angle_rad, width_m, sel)
     if resolved is not None:  # the strip's resolving points only; the flanks' all
         regions[0] *= resolved
-    regions[1] = flank ^ right  # left
+    regions[1] = np.bitwise_xor(flank, right, out=b[4, :m])  # left
     regions[2] = right
     totals = (regions @ area).tolist()
-    hits = (regions @ (area * on)).tolist()
+    hits = (regions @ np.multiply(area, on, out=f[3, :m])).tolist()
     shares = [h / a if a > 0 else math.nan for a, h in zip(totals, hits)]
     strip_area = totals[0]
     length = strip_area / (2.0 * IN_BAND * width_m)
@@ -227,8 +257,9 @@ def branches_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation
     near = np.flatnonzero(dx * dx + dy * dy <= np.float32(reach * reach))
     x, y, area = x[near], y[near], area[near]
     on = mask.reshape(-1)[idx[near]] > 0
+    work = _Work(len(idx))  # the grid's size, not the disc's (see _Work)
     return sum(1 for a in junction.angles_rad
-               if _evidence(x, y, area, on, origin, a, width_m, along, foot, near).ok(width_m, min_length))
+               if _evidence(x, y, area, on, origin, a, width_m, along, foot, near, work).ok(width_m, min_length))
 
 
 def junction_ok(grid: FloorGrid, mask: np.ndarray, junction: JunctionObservation, width_m: float) -> bool:
@@ -272,7 +303,7 @@ class _Blob:
     """A mask's floor points on the evidence grid and its tape pixels' moment weights, shared by the
     cut directions of :func:`bent_ok`."""
 
-    __slots__ = ("any", "area", "foot", "on", "weights", "x", "y")
+    __slots__ = ("any", "area", "foot", "on", "piece", "piece_on", "weights", "work", "x", "y")
 
     def __init__(self, grid: FloorGrid, mask: np.ndarray) -> None:
         idx, self.x, self.y, self.area, self.foot = _points(grid)
@@ -282,6 +313,8 @@ class _Blob:
             on = self.on
             xo, yo, ao = self.x[on].astype(np.float64), self.y[on].astype(np.float64), self.area[on].astype(np.float64)
             self.weights = (ao, ao * xo, ao * yo, ao * xo * xo, ao * xo * yo, ao * yo * yo)
+            n = len(self.x)  # a piece's points are gathered into these, and its evidence worked in ``work``
+            self.piece, self.piece_on, self.work = np.empty((3, n), np.float32), np.empty(n, np.bool_), _Work(n)
 
 
 def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: float) -> bool:
@@ -309,8 +342,11 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
     passed = 0.0
     for k, b in enumerate(counted):
         sel = np.flatnonzero(bins == b)  # the slice's points in index order (a few slices: no sort)
-        if _piece_ok([float(mk[b]) for mk in m], x[sel], y[sel], area[sel], on[sel], width_m, nominal_width_m,
-                     blob.foot, sel):
+        ns, g = len(sel), blob.piece  # x[sel], y[sel], area[sel], on[sel], into views of the blob's arrays
+        if _piece_ok([float(mk[b]) for mk in m], np.take(x, sel, out=g[0, :ns], mode="clip"),
+                     np.take(y, sel, out=g[1, :ns], mode="clip"), np.take(area, sel, out=g[2, :ns], mode="clip"),
+                     np.take(on, sel, out=blob.piece_on[:ns], mode="clip"), width_m, nominal_width_m, blob.foot, sel,
+                     blob.work):
             passed += areas[b]
             if passed >= need:  # decided: the pieces left can only add to it
                 return True
@@ -323,7 +359,8 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
 
 
 def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, width_m: float,
-              nominal_width_m: float, foot: _Footprints | None = None, sel: np.ndarray | None = None) -> bool:
+              nominal_width_m: float, foot: _Footprints | None = None, sel: np.ndarray | None = None,
+              work: _Work | None = None) -> bool:
     """One piece (raw moments ``m`` of its tape pixels; its slice's floor points, ``sel`` of the grid's
     evidence points with their footprints ``foot``) is a band of tape."""
     m0 = m[0]
@@ -339,5 +376,5 @@ def _piece_ok(m: list[float], x: np.ndarray, y: np.ndarray, area: np.ndarray, on
     if not nominal_width_m * bands / WIDTH_TOLERANCE <= across <= nominal_width_m * bands * WIDTH_TOLERANCE:
         return False
     half = math.sqrt(3.0 * max(major, 0.0))
-    ev = _evidence(x, y, area, on, (cx, cy), angle, width_m, (-half, half), foot, sel)
+    ev = _evidence(x, y, area, on, (cx, cy), angle, width_m, (-half, half), foot, sel, work)
     return ev.ok(width_m, min(2.0 * half, width_m))
