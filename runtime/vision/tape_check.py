@@ -126,8 +126,8 @@ class _Work:
     __slots__ = ("b", "f", "r")
 
     def __init__(self, n: int) -> None:
-        self.f = np.empty((6, n), np.float32)
-        self.b = np.empty((5, n), np.bool_)
+        self.f = [np.empty(n, np.float32) for _ in range(6)]  # separate rows: a 1-D slice is the cheapest view
+        self.b = [np.empty(n, np.bool_) for _ in range(5)]
         self.r = np.empty(3 * n, np.float32)
 
 
@@ -164,34 +164,35 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     m = len(x)
     if work is None:
         work = _Work(m)
-    f, b = work.f, work.b
+    f0, f1, f2, f3, f4, f5 = (a[:m] for a in work.f)
+    b0, b1, b2, b3, b4 = (a[:m] for a in work.b)
     d = direction(angle_rad)
-    # every array below is a view of ``work``, written with out=: the same operations, in the same
+    # every array below is a view of ``work``, written as the ufuncs' out: the same operations, in the same
     # order and dtypes, as the plain expressions in the comments (so the same floats), without new
     # arrays of each piece's own size (see :class:`_Work`)
-    dx = np.subtract(x, np.float32(origin[0]), out=f[0, :m])  # x - origin[0]
-    dy = np.subtract(y, np.float32(origin[1]), out=f[1, :m])
-    t = np.multiply(dx, np.float32(d[0]), out=f[2, :m])  # t = dx d0 + dy d1
-    np.add(t, np.multiply(dy, np.float32(d[1]), out=f[3, :m]), out=t)
-    c = np.multiply(dx, np.float32(d[1]), out=f[4, :m])  # c = dx d1 - dy d0: + to the right of the direction
-    np.subtract(c, np.multiply(dy, np.float32(d[0]), out=f[3, :m]), out=c)
-    span = np.greater_equal(t, along[0], out=b[0, :m])  # span = (t >= along[0]) & (t <= along[1])
-    np.bitwise_and(span, np.less_equal(t, along[1], out=b[1, :m]), out=span)
-    ac = np.abs(c, out=f[5, :m])
-    flank = np.bitwise_and(span, np.greater_equal(ac, FLANK_FROM * width_m, out=b[1, :m]), out=b[1, :m])
-    np.bitwise_and(flank, np.less_equal(ac, FLANK_TO * width_m, out=b[2, :m]), out=flank)
-    right = np.bitwise_and(flank, np.greater(c, 0, out=b[2, :m]), out=b[2, :m])  # flank & (c > 0)
+    dx = np.subtract(x, np.float32(origin[0]), f0)  # x - origin[0]
+    dy = np.subtract(y, np.float32(origin[1]), f1)
+    t = np.multiply(dx, np.float32(d[0]), f2)  # t = dx d0 + dy d1
+    np.add(t, np.multiply(dy, np.float32(d[1]), f3), t)
+    c = np.multiply(dx, np.float32(d[1]), f4)  # c = dx d1 - dy d0: + to the right of the direction
+    np.subtract(c, np.multiply(dy, np.float32(d[0]), f3), c)
+    span = np.greater_equal(t, along[0], b0)  # span = (t >= along[0]) & (t <= along[1])
+    np.bitwise_and(span, np.less_equal(t, along[1], b1), span)
+    ac = np.abs(c, f5)
+    flank = np.bitwise_and(span, np.greater_equal(ac, FLANK_FROM * width_m, b1), b1)
+    np.bitwise_and(flank, np.less_equal(ac, FLANK_TO * width_m, b2), flank)
+    right = np.bitwise_and(flank, np.greater(c, 0, b2), b2)  # flank & (c > 0)
     # the strip's and the flanks' floor areas and tape-coloured areas: one matrix-vector product each
     # (numpy's per-call cost, not the arithmetic, is what a selection and a sum per region cost)
     regions = work.r[: 3 * m].reshape(3, m)
-    regions[0] = np.bitwise_and(span, np.less_equal(ac, IN_BAND * width_m, out=b[3, :m]), out=b[3, :m])
+    regions[0] = np.bitwise_and(span, np.less_equal(ac, IN_BAND * width_m, b3), b3)
     resolved = None if foot is None else foot.resolved(angle_rad, width_m, sel)
     if resolved is not None:  # the strip's resolving points only; the flanks' all
         regions[0] *= resolved
-    regions[1] = np.bitwise_xor(flank, right, out=b[4, :m])  # left
+    regions[1] = np.bitwise_xor(flank, right, b4)  # left
     regions[2] = right
     totals = (regions @ area).tolist()
-    hits = (regions @ np.multiply(area, on, out=f[3, :m])).tolist()
+    hits = (regions @ np.multiply(area, on, f3)).tolist()
     shares = [h / a if a > 0 else math.nan for a, h in zip(totals, hits)]
     strip_area = totals[0]
     length = strip_area / (2.0 * IN_BAND * width_m)
@@ -313,8 +314,7 @@ class _Blob:
             on = self.on
             xo, yo, ao = self.x[on].astype(np.float64), self.y[on].astype(np.float64), self.area[on].astype(np.float64)
             self.weights = (ao, ao * xo, ao * yo, ao * xo * xo, ao * xo * yo, ao * yo * yo)
-            n = len(self.x)  # a piece's points are gathered into these, and its evidence worked in ``work``
-            self.piece, self.piece_on, self.work = np.empty((3, n), np.float32), np.empty(n, np.bool_), _Work(n)
+        self.work = None  # a piece's points gathered and its evidence worked in these: made by the first piece tested
 
 
 def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: float) -> bool:
@@ -342,10 +342,13 @@ def _curved(blob: _Blob, angle_rad: float, width_m: float, nominal_width_m: floa
     passed = 0.0
     for k, b in enumerate(counted):
         sel = np.flatnonzero(bins == b)  # the slice's points in index order (a few slices: no sort)
+        if blob.work is None:
+            n_all = len(x)
+            blob.piece, blob.piece_on, blob.work = np.empty((3, n_all), np.float32), np.empty(n_all, np.bool_), _Work(n_all)
         ns, g = len(sel), blob.piece  # x[sel], y[sel], area[sel], on[sel], into views of the blob's arrays
-        if _piece_ok([float(mk[b]) for mk in m], np.take(x, sel, out=g[0, :ns], mode="clip"),
-                     np.take(y, sel, out=g[1, :ns], mode="clip"), np.take(area, sel, out=g[2, :ns], mode="clip"),
-                     np.take(on, sel, out=blob.piece_on[:ns], mode="clip"), width_m, nominal_width_m, blob.foot, sel,
+        if _piece_ok([float(mk[b]) for mk in m], x.take(sel, out=g[0, :ns], mode="clip"),
+                     y.take(sel, out=g[1, :ns], mode="clip"), area.take(sel, out=g[2, :ns], mode="clip"),
+                     on.take(sel, out=blob.piece_on[:ns], mode="clip"), width_m, nominal_width_m, blob.foot, sel,
                      blob.work):
             passed += areas[b]
             if passed >= need:  # decided: the pieces left can only add to it
