@@ -140,24 +140,25 @@ def _logsumexp(a: np.ndarray, axis: int = 0) -> np.ndarray | float:
     Python's max of a few floats is numpy's (a NaN, which these sums of finite and -inf terms
     never hold, gives NaN either way). Anything else takes numpy's path: the where/errstate only
     for a slice without a finite maximum.
+
+    The matcher itself calls only :func:`_lse` (whose numpy fallback, 8 terms or no finite
+    maximum, is this function); its forward recursion sums the columns inline
+    (:meth:`MapMatcher._new_step`), as the columns' branch here does.
     """
     if a.shape[axis] == 1:  # one term: m + log(exp(a - m)) = m + log(1) = a exactly (also for -inf)
         return a.squeeze(axis=axis).copy()
-    exp, log = math.exp, math.log
     if a.ndim == 1:
         terms = a.tolist()
         top = max(terms)
         if math.isfinite(top):
             if len(terms) <= SEQUENTIAL_SUM_MAX:
-                total = 0.0
-                for v in terms:
-                    total += exp(v - top)
-                return top + log(total)
+                return _lse(terms)  # its plain-float sum (no numpy call on these terms)
             return top + np.log(np.exp(a - top).sum())
     elif axis == 0 and a.ndim == 2:
         rows = a.tolist()
         tops = [max(col) for col in zip(*rows)]
         if all(map(math.isfinite, tops)):  # then each column sums to >= 1: no log(0)
+            exp, log = math.exp, math.log
             out = []
             for j, top in enumerate(tops):
                 total = 0.0
