@@ -121,10 +121,6 @@ def _hit_match(t_s: float, hit: tuple, confidence: float) -> MapMatch:
     return MapMatch(t_s, edge_id, offset_m, x_m, y_m, bearing_rad, cross_m, float(min(max(confidence, 0.0), 1.0)))
 
 
-def _as_hit(pos: TapePosition) -> tuple:
-    return (pos.distance_m, pos.edge_id, pos.offset_m, pos.x_m, pos.y_m, pos.bearing_rad, pos.cross_track_m)
-
-
 SEQUENTIAL_SUM_MAX = 7  # numpy sums a vector of up to 7 floats in index order (8 or more: pairwise)
 
 
@@ -329,7 +325,7 @@ class MapMatcher:
     def _candidates(self, pose: Pose) -> list[tuple]:
         found = self.graph.hits(pose.x_m, pose.y_m, self.config.radius_m)
         if not found:  # the nearest tape (candidates(..., inf)[:1], by the spatial index)
-            found = [_as_hit(self.graph.nearest(pose.x_m, pose.y_m))] if self.graph.has_tape else []
+            found = [self.graph.nearest_hit(pose.x_m, pose.y_m)] if self.graph.has_tape else []
         return found[: self.config.max_candidates]
 
     def _emission(self, cands: list[tuple], pose: Pose) -> list[float]:

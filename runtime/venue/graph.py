@@ -349,9 +349,12 @@ class VenueGraph:
         bearing_rad, cross_track_m)``, for callers that read a few fields of each (the map
         matcher): no object per candidate."""
         if not math.isfinite(radius_m):
-            return [(p.distance_m, p.edge_id, p.offset_m, p.x_m, p.y_m, p.bearing_rad, p.cross_track_m)
-                    for p in self._candidates_all(x_m, y_m, radius_m)]
+            return [_hit_of(p) for p in self._candidates_all(x_m, y_m, radius_m)]
         return [_hit(*foot) for foot in self._nearest_feet(x_m, y_m, radius_m)]
+
+    def nearest_hit(self, x_m: float, y_m: float) -> tuple:
+        """:meth:`nearest` as a :meth:`hits` item (the map matcher's candidate when none is near)."""
+        return _hit_of(self.nearest(x_m, y_m))
 
     def _nearest_feet(self, x_m: float, y_m: float, radius_m: float) -> list[tuple]:
         """Per edge within a finite ``radius_m``, nearest first, the foot on its nearest segment:
@@ -733,6 +736,11 @@ def _hit(dist: float, t: float, fx: float, fy: float, rx: float, ry: float, row:
     relative to the segment's start)."""
     seg_len = row[12]
     return (dist, row[13], min(row[5] + t * seg_len, row[14]), fx, fy, row[6], (row[2] * ry - row[3] * rx) / seg_len)
+
+
+def _hit_of(p: TapePosition) -> tuple:
+    """A :meth:`VenueGraph.hits` item from a tape position."""
+    return (p.distance_m, p.edge_id, p.offset_m, p.x_m, p.y_m, p.bearing_rad, p.cross_track_m)
 
 
 def _fast_init():
