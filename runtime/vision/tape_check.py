@@ -162,13 +162,16 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     everywhere (:attr:`_Footprints.widest_m` says so, and nothing is computed).
     """
     m = len(x)
-    if work is None:
-        work = _Work(m)
-    f0, f1, f2, f3, f4, f5 = (a[:m] for a in work.f)
-    b0, b1, b2, b3, b4 = (a[:m] for a in work.b)
+    if work is None:  # each intermediate a new array (band_evidence: the whole grid's, one size per grid)
+        f0 = f1 = f2 = f3 = f4 = f5 = b0 = b1 = b2 = b3 = b4 = None
+        regions = np.empty((3, m), np.float32)
+    else:
+        f0, f1, f2, f3, f4, f5 = (a[:m] for a in work.f)
+        b0, b1, b2, b3, b4 = (a[:m] for a in work.b)
+        regions = work.r[: 3 * m].reshape(3, m)
     d = direction(angle_rad)
-    # every array below is a view of ``work``, written as the ufuncs' out: the same operations, in the same
-    # order and dtypes, as the plain expressions in the comments (so the same floats), without new
+    # every array below is a view of ``work`` when given, written as the ufuncs' out: the same operations, in
+    # the same order and dtypes, as the plain expressions in the comments (so the same floats), without new
     # arrays of each piece's own size (see :class:`_Work`)
     dx = np.subtract(x, np.float32(origin[0]), f0)  # x - origin[0]
     dy = np.subtract(y, np.float32(origin[1]), f1)
@@ -184,7 +187,6 @@ def _evidence(x: np.ndarray, y: np.ndarray, area: np.ndarray, on: np.ndarray, or
     right = np.bitwise_and(flank, np.greater(c, 0, b2), b2)  # flank & (c > 0)
     # the strip's and the flanks' floor areas and tape-coloured areas: one matrix-vector product each
     # (numpy's per-call cost, not the arithmetic, is what a selection and a sum per region cost)
-    regions = work.r[: 3 * m].reshape(3, m)
     regions[0] = np.bitwise_and(span, np.less_equal(ac, IN_BAND * width_m, b3), b3)
     resolved = None if foot is None else foot.resolved(angle_rad, width_m, sel)
     if resolved is not None:  # the strip's resolving points only; the flanks' all
