@@ -107,9 +107,10 @@ class StepConfig:
     bouts: BoutConfig = field(default_factory=BoutConfig)
 
 
-def _learnt_amp(amps: list[float], prior: float) -> float:
-    """The learnt range from the counted steps' ranges: their median; with one, its mean with the prior."""
-    return statistics.median(amps) if len(amps) > 1 else (amps[0] + prior) / 2.0 if amps else prior
+def _learnt_from(values: list[float], prior: float) -> float:
+    """A learnt range or period from the counted steps' ones: their median; with one, its mean with
+    the prior; with none, the prior."""
+    return statistics.median(values) if len(values) > 1 else (values[0] + prior) / 2.0 if values else prior
 
 
 class StepDetector:
@@ -189,13 +190,12 @@ class StepDetector:
                                                                          stats[-1][0] + stop_s))
         amps = [a for _, a, _ in stats]
         periods = [p for _, _, p in stats if p <= cfg.max_period_s]
-        self.amp_mps2 = _learnt_amp(amps, cfg.prior_amp_mps2)
+        self.amp_mps2 = _learnt_from(amps, cfg.prior_amp_mps2)
         if math.isfinite(self._stop_t):  # the walk before the stop counts as one step, of its median range
             before = [a for t, a, _ in stats if t <= self._stop_t]
             after = [a for t, a, _ in stats if t > self._stop_t]
-            self.amp_mps2 = min(self.amp_mps2, _learnt_amp([statistics.median(before), *after], cfg.prior_amp_mps2))
-        self.period_s = (statistics.median(periods) if len(periods) > 1
-                         else (periods[0] + cfg.prior_period_s) / 2.0 if periods else cfg.prior_period_s)
+            self.amp_mps2 = min(self.amp_mps2, _learnt_from([statistics.median(before), *after], cfg.prior_amp_mps2))
+        self.period_s = _learnt_from(periods, cfg.prior_period_s)
         self._thr = None
 
     def update(self, t_s: float, a_v_mps2: float, dt_s: float, calm: bool = False, handled: bool = False
