@@ -124,7 +124,7 @@ class StepDetector:
         self.n_steps = 0
         self.gate = BoutGate(cfg.bouts)
         self._stats: deque[tuple[float, float, float]] = deque(maxlen=cfg.stats_steps)  # (t, amp, period)
-        self._stats_expire_t = math.inf  # [s] when the oldest counted step leaves the window
+        self._stats_expire_t = math.inf  # [s] when the oldest counted step leaves the window, or a stop counts
         self._stop_t = -math.inf  # [s] the last step before the walker stopped (while still in the window)
         self._calm_t = -math.inf  # [s] when the phone was last calm
         self._thr: tuple[float, float, float, float] | None = None
@@ -185,9 +185,14 @@ class StepDetector:
             self._stop_t = stats[-1][0]  # the walker stopped after this step
         if not stats or stats[0][0] > self._stop_t:
             self._stop_t = -math.inf  # the steps before the stop left the window
-        self._stats_expire_t = (math.inf if not stats else stats[0][0] + cfg.stats_window_s
-                                if self._stop_t == stats[-1][0] else min(stats[0][0] + cfg.stats_window_s,
-                                                                         stats[-1][0] + stop_s))
+        # learnt again when the oldest step leaves the window, and when the walker has stopped for the
+        # bout gap after the last step (unless that stop is already counted)
+        if not stats:
+            self._stats_expire_t = math.inf
+        elif self._stop_t == stats[-1][0]:
+            self._stats_expire_t = stats[0][0] + cfg.stats_window_s
+        else:
+            self._stats_expire_t = min(stats[0][0] + cfg.stats_window_s, stats[-1][0] + stop_s)
         amps = [a for _, a, _ in stats]
         periods = [p for _, _, p in stats if p <= cfg.max_period_s]
         self.amp_mps2 = _learnt_from(amps, cfg.prior_amp_mps2)
