@@ -2,8 +2,9 @@
 
 Hidden states are tape positions: at every HMM step the candidates are the nearest point of every
 edge within ``radius_m`` of the pose (``VenueGraph.hits``, the plain-tuple form of
-``VenueGraph.candidates``; the nearest tape when none is that close). A new step is taken when the pose has moved ``min_step_m`` since the last one; in between,
-the pose is projected onto the edge of the current best candidate.
+``VenueGraph.candidates``; the nearest tape when none is that close). A new step is taken when the
+pose has moved ``min_step_m`` since the last one; in between, the pose is projected onto the edge of
+the current best candidate.
 
 Emission of candidate j for a pose at distance d_j from it, with tape bearing b_j and heading h::
 
