@@ -367,11 +367,18 @@ def _one_way(c: Checker, dg: nx.DiGraph, nodes: dict) -> None:
     if dg.number_of_nodes() < 2 or nx.is_strongly_connected(dg):
         return
     cond = nx.condensation(dg)
-    sink = next(s for s in sorted(cond.nodes) if cond.out_degree(s) == 0)
-    other = next(s for s in sorted(cond.nodes) if s != sink)
+    # which components to name, by their members' ids: the condensation numbers its components in
+    # the order it found them, which follows the subgraph's node order (a set's: it changed with
+    # PYTHONHASHSEED, and so did the warning)
     members = cond.graph["mapping"]
-    sink_nodes = sorted(n for n, s in members.items() if s == sink)
-    other_nodes = sorted(n for n, s in members.items() if s == other)
+    ids: dict[int, list[str]] = {}
+    for n, s in members.items():
+        ids.setdefault(s, []).append(n)
+    for group in ids.values():
+        group.sort()
+    sink = min((s for s in cond.nodes if cond.out_degree(s) == 0), key=lambda s: ids[s][0])
+    other = min((s for s in cond.nodes if s != sink), key=lambda s: ids[s][0])
+    sink_nodes, other_nodes = ids[sink], ids[other]
     c.warn("nodes", nodes[sink_nodes[0]], "", f"one-way tapes leave walkers stuck: from node {sink_nodes[0]!r} "
            f"there is no way to node {other_nodes[0]!r}; make a tape bidirectional or add a way back",
            "one-way-unreachable")

@@ -66,3 +66,23 @@ def test_the_same_warnings_as_networkx(seed):
         G._graph(new, lines, hops)
         _graph_networkx(old, lines, hops)
         assert new.problems == old.problems
+
+
+def test_the_one_way_warning_names_the_same_nodes_whatever_the_node_order():
+    """Two one-way dead ends (c and e) beside the loop a-b: the warning names the sink and the other
+    component by their members' ids, not by the order the graph holds its nodes in (a set's order,
+    which changed with PYTHONHASHSEED)."""
+    ids = ["a", "b", "c", "d", "e"]
+    venue = Venue("v", "V", nodes=tuple(Node(i, float(k), 0.0) for k, i in enumerate(ids)))
+    nodes = {n.id: n for n in venue.nodes}
+    arcs = [("a", "b"), ("b", "a"), ("b", "c"), ("a", "d"), ("d", "e")]
+    said = set()
+    for order in (ids, ids[::-1], ["d", "e", "c", "b", "a"], ["c", "a", "e", "b", "d"]):
+        dg = nx.DiGraph()
+        dg.add_nodes_from(order)
+        dg.add_edges_from(arcs if order is ids else arcs[::-1])
+        c = Checker(venue)
+        G._one_way(c, dg, nodes)
+        said.add(tuple(p.message for p in c.problems))
+    assert said == {("one-way tapes leave walkers stuck: from node 'c' there is no way to node 'a'; make a tape "
+                     "bidirectional or add a way back",)}
